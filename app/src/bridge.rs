@@ -1,0 +1,88 @@
+//! The bridge between the app and its embedder: the web page's `window.imulab` API (see
+//! `web/`) and tests. The embedder sends [`Command`]s; the app publishes a [`Status`] every frame.
+//!
+//! Thread-safe and cheap to clone; the app owns one and hands clones to the embedder.
+
+use std::sync::{Arc, Mutex, PoisonError};
+
+/// What the app reports about itself, as `window.imulab.status()` returns it (serialised to JSON
+/// with these field names).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Status {
+    /// Name of the loaded recording (the embedded demo has a name too).
+    pub file_name: Option<String>,
+    /// Number of samples in the loaded recording.
+    pub samples: usize,
+    /// Estimated sample rate of the loaded recording, Hz.
+    pub rate_hz: Option<f64>,
+    /// Duration of the loaded recording, seconds.
+    pub duration_secs: f64,
+    /// Current playback position, seconds from the start of the recording.
+    pub playback_time_secs: f64,
+    /// Whether playback is running.
+    pub playing: bool,
+    /// Playback speed factor (1.0 = real time).
+    pub playback_speed: f64,
+    /// Current orientation `earth_from_body` (NED), Hamilton, scalar first `[w, x, y, z]`.
+    pub quaternion_wxyz: [f64; 4],
+    /// Fraction of a file being loaded, `None` when nothing is loading.
+    pub loading_progress: Option<f64>,
+    /// The last error shown to the user (a load that failed, …), `None` if none.
+    pub last_error: Option<String>,
+    /// Warnings from the last load (unit inference, skipped lines, …).
+    pub warnings: Vec<String>,
+    /// Frames the app has drawn since start (lets a test measure frame rate).
+    pub frame_count: u64,
+}
+
+/// A request from the embedder to the app, handled at the start of the next frame.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    /// Load a recording from bytes, as if the user had dropped a file with this name.
+    LoadBytes {
+        /// File name shown to the user (used only as a hint, never for format detection).
+        name: String,
+        /// The file's bytes (plain or gzip).
+        bytes: Vec<u8>,
+    },
+}
+
+#[derive(Default)]
+struct Shared {
+    status: Status,
+    inbox: Vec<Command>,
+}
+
+/// Shared handle between the app and its embedder.
+#[derive(Clone, Default)]
+pub struct Bridge {
+    shared: Arc<Mutex<Shared>>,
+}
+
+impl Bridge {
+    /// The latest status the app published.
+    pub fn status(&self) -> Status {
+        self.lock().status.clone()
+    }
+
+    /// Queue a command for the app.
+    pub fn send(&self, command: Command) {
+        self.lock().inbox.push(command);
+    }
+
+    /// App side: take all queued commands.
+    pub fn take_commands(&self) -> Vec<Command> {
+        std::mem::take(&mut self.lock().inbox)
+    }
+
+    /// App side: publish the current status.
+    pub fn publish(&self, status: Status) {
+        self.lock().status = status;
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Shared> {
+        // A panic while holding the lock cannot leave `Shared` half-written (plain assignments),
+        // so a poisoned lock is still safe to use.
+        self.shared.lock().unwrap_or_else(PoisonError::into_inner)
+    }
+}

@@ -1,0 +1,1 @@
+//! Orientation filters (issue 6 grows this into the full family).

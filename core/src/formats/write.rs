@@ -1,0 +1,1 @@
+//! Writing recordings in the x-io CSV layout (owned by the simulator work).

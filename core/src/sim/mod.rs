@@ -1,0 +1,1 @@
+//! IMU simulator with known truth.

@@ -1,0 +1,1 @@
+//! Shared helpers for imulab's cross-crate tests.

@@ -1,0 +1,1 @@
+//! The browser entry of imulab (wasm32 only; empty elsewhere).
