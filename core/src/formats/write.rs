@@ -1,1 +1,173 @@
 //! Writing recordings in the x-io CSV layout (owned by the simulator work).
+//!
+//! The layout is the one of x-io's example files and of `../shared/data/`: a header row
+//! `Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),Accelerometer X (g),
+//! Accelerometer Y (g),Accelerometer Z (g),Magnetometer X (uT),Magnetometer Y (uT),
+//! Magnetometer Z (uT)`, then one sample a row, `,`-separated, `\n` line ends. Only the columns of
+//! sensors that at least one sample carries are written (time always); a sample that lacks a
+//! written sensor gets empty fields there.
+//!
+//! Units: SI inside ([`ImuSample`]) → deg/s, g (`STANDARD_GRAVITY_M_PER_S2` = 9.80665 m/s² per
+//! g) and µT in the file.
+//!
+//! Precision ([`CsvWriteOptions::significant_digits`]): `None` (default) writes the shortest
+//! decimal that parses back to exactly the same `f64` *in the file's unit*; reading it back and
+//! converting to SI again reproduces the original SI value to within a relative 4.5e-16 (two
+//! roundings of the unit factor). `Some(n)` writes `n` significant digits (relative error
+//! ≤ 0.5·10^(1−n)), e.g. `Some(7)` for a compact embedded asset. Time is always written with the
+//! shortest round-trip decimal. Non-finite values are written as `NaN`, `inf`, `-inf`.
+
+use super::{ImuSample, Sensors};
+use crate::STANDARD_GRAVITY_M_PER_S2;
+use std::fmt::Write as _;
+use std::io::Write as _;
+
+/// Header of the time column.
+pub const TIME_HEADER: &str = "Time (s)";
+/// Headers of the gyroscope columns (deg/s).
+pub const GYRO_HEADERS: [&str; 3] = [
+    "Gyroscope X (deg/s)",
+    "Gyroscope Y (deg/s)",
+    "Gyroscope Z (deg/s)",
+];
+/// Headers of the accelerometer columns (g).
+pub const ACCEL_HEADERS: [&str; 3] = [
+    "Accelerometer X (g)",
+    "Accelerometer Y (g)",
+    "Accelerometer Z (g)",
+];
+/// Headers of the magnetometer columns (µT, written `uT`).
+pub const MAG_HEADERS: [&str; 3] = [
+    "Magnetometer X (uT)",
+    "Magnetometer Y (uT)",
+    "Magnetometer Z (uT)",
+];
+
+/// How numbers are written.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CsvWriteOptions {
+    /// Significant digits of sensor values (1–17). `None` (default): the shortest decimal that
+    /// round-trips exactly in the file's unit. See the module docs for the resulting precision.
+    pub significant_digits: Option<usize>,
+}
+
+/// Which sensors at least one of `samples` carries.
+pub fn sensors_present(samples: &[ImuSample]) -> Sensors {
+    let mut s = Sensors::default();
+    for x in samples {
+        s.gyro |= x.gyro_rad_per_s.is_some();
+        s.accel |= x.accel_m_per_s2.is_some();
+        s.mag |= x.mag_ut.is_some();
+    }
+    s
+}
+
+/// The header row for the given sensors (without the line end).
+pub fn xio_header(sensors: Sensors) -> String {
+    let mut cols = vec![TIME_HEADER];
+    if sensors.gyro {
+        cols.extend(GYRO_HEADERS);
+    }
+    if sensors.accel {
+        cols.extend(ACCEL_HEADERS);
+    }
+    if sensors.mag {
+        cols.extend(MAG_HEADERS);
+    }
+    cols.join(",")
+}
+
+/// Append `v` to `out` with the chosen precision.
+fn push_number(out: &mut String, v: f64, significant_digits: Option<usize>) {
+    // Writing into a String cannot fail; the results are ignored on purpose.
+    match significant_digits {
+        Some(n) if v.is_finite() && v != 0.0 => {
+            let n = n.clamp(1, 17) as i32;
+            let magnitude = v.abs().log10().floor() as i32;
+            let decimals = (n - 1 - magnitude).max(0) as usize;
+            let _ = write!(out, "{v:.decimals$}");
+        }
+        _ => {
+            let _ = write!(out, "{v}");
+        }
+    }
+}
+
+fn push_vector(
+    out: &mut String,
+    v: Option<nalgebra::Vector3<f64>>,
+    scale: f64,
+    digits: Option<usize>,
+) {
+    for i in 0..3 {
+        out.push(',');
+        if let Some(v) = v {
+            push_number(out, v[i] * scale, digits);
+        }
+    }
+}
+
+/// One data row (without the line end) for the given column set.
+fn push_row(out: &mut String, s: &ImuSample, sensors: Sensors, options: &CsvWriteOptions) {
+    let digits = options.significant_digits;
+    push_number(out, s.time_secs, None);
+    if sensors.gyro {
+        push_vector(out, s.gyro_rad_per_s, 180.0 / std::f64::consts::PI, digits);
+    }
+    if sensors.accel {
+        push_vector(
+            out,
+            s.accel_m_per_s2,
+            1.0 / STANDARD_GRAVITY_M_PER_S2,
+            digits,
+        );
+    }
+    if sensors.mag {
+        push_vector(out, s.mag_ut, 1.0, digits);
+    }
+}
+
+/// The whole recording as x-io CSV text (header row, one row per sample, `\n` line ends).
+pub fn xio_csv_string(samples: &[ImuSample], options: &CsvWriteOptions) -> String {
+    let sensors = sensors_present(samples);
+    let mut out = String::with_capacity(64 + samples.len() * 120);
+    out.push_str(&xio_header(sensors));
+    out.push('\n');
+    for s in samples {
+        push_row(&mut out, s, sensors, options);
+        out.push('\n');
+    }
+    out
+}
+
+/// Stream the recording as x-io CSV into `writer` (row by row; memory stays bounded).
+pub fn write_xio_csv<W: std::io::Write>(
+    writer: &mut W,
+    samples: &[ImuSample],
+    options: &CsvWriteOptions,
+) -> std::io::Result<()> {
+    let sensors = sensors_present(samples);
+    let mut line = xio_header(sensors);
+    line.push('\n');
+    writer.write_all(line.as_bytes())?;
+    for s in samples {
+        line.clear();
+        push_row(&mut line, s, sensors, options);
+        line.push('\n');
+        writer.write_all(line.as_bytes())?;
+    }
+    Ok(())
+}
+
+/// Gzip-compress `bytes` (default compression level), e.g. to write a `.csv.gz`.
+pub fn gzip(bytes: &[u8]) -> Vec<u8> {
+    let mut encoder = flate2::write::GzEncoder::new(
+        Vec::with_capacity(bytes.len() / 3 + 64),
+        flate2::Compression::default(),
+    );
+    // Writing into a Vec<u8> cannot fail (the only error source would be the sink).
+    encoder
+        .write_all(bytes)
+        .expect("gzip into a Vec<u8> cannot fail");
+    encoder.finish().expect("gzip into a Vec<u8> cannot fail")
+}
