@@ -1,1 +1,98 @@
 //! Orientation filters (issue 6 grows this into the full family).
+//!
+//! Every filter implements [`OrientationFilter`]: it is fed one sample at a time (gyro in rad/s,
+//! accelerometer specific force in m/s², magnetometer in µT, all in the body frame) and reports
+//! `earth_from_body` in NED. [`Mahony`] is the basic complementary filter with gyro-bias
+//! estimation; [`initial_earth_from_body`] gives an orientation from one accelerometer (and
+//! magnetometer) reading, for initialisation or a still device.
+//!
+//! Conventions as in the crate docs: Hamilton quaternions, `earth_from_body * v_body = v_earth`,
+//! NED (x north, y east, z down), accelerometer reads +1 g *up* at rest.
+
+mod init;
+mod mahony;
+
+pub use init::{earth_from_body_from_tilt, initial_earth_from_body};
+pub use mahony::{Mahony, MahonyParams, MahonyState};
+
+use crate::formats::ImuSample;
+use nalgebra::{UnitQuaternion, Vector3};
+use thiserror::Error;
+
+/// A sensor-fusion orientation filter.
+pub trait OrientationFilter {
+    /// Forget all state: the next update initialises again.
+    fn reset(&mut self);
+
+    /// Feed one sample. `dt_secs` is the time since the previous sample, seconds;
+    /// `gyro_rad_per_s` the angular rate (rad/s), `accel_m_per_s2` the specific force (m/s²) and
+    /// `mag_ut` the magnetic field (µT), all in the body frame, `None` when the sensor has no
+    /// new reading. Non-finite values and unusable `dt_secs` are skipped (and counted), never a
+    /// panic.
+    fn update(
+        &mut self,
+        dt_secs: f64,
+        gyro_rad_per_s: Vector3<f64>,
+        accel_m_per_s2: Option<Vector3<f64>>,
+        mag_ut: Option<Vector3<f64>>,
+    );
+
+    /// The current orientation estimate, `earth_from_body`, earth frame NED.
+    fn earth_from_body(&self) -> UnitQuaternion<f64>;
+}
+
+/// Counters of what a filter did with its input.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FilterStats {
+    /// Samples used (initialisation included).
+    pub updates: u64,
+    /// Samples skipped because the gyro had a non-finite component.
+    pub skipped_non_finite: u64,
+    /// Samples skipped because `dt_secs` was not finite, ≤ 0 or above the filter's maximum.
+    pub skipped_bad_dt: u64,
+    /// Accelerometer readings ignored (non-finite or zero).
+    pub rejected_accel: u64,
+    /// Magnetometer readings ignored (non-finite, zero, or parallel to gravity).
+    pub rejected_mag: u64,
+}
+
+/// Why a filter could not be built.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum FilterError {
+    /// A parameter is not finite or out of range.
+    #[error("filter parameter `{name}` = {value} is invalid: {reason}")]
+    InvalidParameter {
+        /// The parameter's field name.
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What is required.
+        reason: &'static str,
+    },
+}
+
+/// Run `filter` over `samples` in order and return `earth_from_body` after each sample.
+///
+/// `dt_secs` is the difference of consecutive `time_secs` (0 for the first sample, which is
+/// then used only to initialise). A sample without gyro is fed with zero angular rate.
+pub fn run_filter<F: OrientationFilter + ?Sized>(
+    filter: &mut F,
+    samples: &[ImuSample],
+) -> Vec<UnitQuaternion<f64>> {
+    let mut out = Vec::with_capacity(samples.len());
+    let mut prev_time: Option<f64> = None;
+    for s in samples {
+        let dt_secs = prev_time.map_or(0.0, |t| s.time_secs - t);
+        filter.update(
+            dt_secs,
+            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
+            s.accel_m_per_s2,
+            s.mag_ut,
+        );
+        if s.time_secs.is_finite() {
+            prev_time = Some(s.time_secs);
+        }
+        out.push(filter.earth_from_body());
+    }
+    out
+}

@@ -1,0 +1,219 @@
+//! Mahony's explicit complementary filter with gyro-bias estimation.
+//!
+//! R. Mahony, T. Hamel, J.-M. Pflimlin, "Nonlinear Complementary Filters on the Special
+//! Orthogonal Group", IEEE TAC 53(5), 2008, in the quaternion form of S. Madgwick's
+//! `MahonyAHRS`. With `q = earth_from_body` (NED), unit measured directions `a` (specific force)
+//! and `m` (field) in the body frame, and their estimates from the current orientation:
+//!
+//! ```text
+//! â = q⁻¹ · (0, 0, −1)                         estimated "up" in the body frame
+//! h = q · m,  b = (√(h_x² + h_y²), 0, h_z)     field reference in NED, with the measured inclination
+//! ŵ = q⁻¹ · b                                  estimated field direction in the body frame
+//! e = a × â + m × ŵ                            error, rad (small-angle), body frame
+//! ∫ ← ∫ + k_i · e · dt                         integral feedback (= −bias estimate)
+//! ω = gyro + k_p · e + ∫
+//! q ← q ⊗ exp(ω · dt)                          exact exponential-map step
+//! ```
+//!
+//! Because `b` has the measured inclination, `m × ŵ` is parallel to the estimated vertical: the
+//! magnetometer corrects the heading only, never the tilt.
+//!
+//! Parameters ([`MahonyParams`]) and state ([`MahonyState`]) are kept apart; the filter has no
+//! derived coefficients beyond the parameters themselves.
+
+use super::{FilterError, FilterStats, OrientationFilter, initial_earth_from_body};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Parameters of [`Mahony`], each with unit and default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MahonyParams {
+    /// Proportional gain `k_p`, 1/s (≥ 0): how fast the accelerometer (and magnetometer) pull the
+    /// orientation, roughly the inverse time constant of the correction. Small: smooth but slow
+    /// to correct gyro drift; large: follows the accelerometer's noise and any linear
+    /// acceleration. Default 1.0.
+    pub kp_per_s: f64,
+    /// Integral gain `k_i`, 1/s² (≥ 0): how fast the gyro bias is learnt. 0 disables bias
+    /// estimation; large values oscillate. Default 0.05 (bias time constant ≈ `k_p/k_i` = 20 s).
+    pub ki_per_s2: f64,
+    /// Largest `dt_secs` accepted, seconds (> 0); samples after a longer gap are skipped and
+    /// counted. Default 1.0.
+    pub max_dt_secs: f64,
+    /// Use the magnetometer for heading when a reading is given (9D); `false` gives a 6D filter
+    /// whose heading drifts freely. Default `true`.
+    pub use_mag: bool,
+}
+
+impl Default for MahonyParams {
+    fn default() -> Self {
+        Self {
+            kp_per_s: 1.0,
+            ki_per_s2: 0.05,
+            max_dt_secs: 1.0,
+            use_mag: true,
+        }
+    }
+}
+
+/// The evolving state of [`Mahony`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MahonyState {
+    /// Orientation estimate, `earth_from_body`, NED.
+    pub earth_from_body: UnitQuaternion<f64>,
+    /// Integral feedback term, rad/s, body frame (the negated gyro-bias estimate).
+    pub integral_rad_per_s: Vector3<f64>,
+    /// Whether the first usable sample has set the orientation.
+    pub initialised: bool,
+    /// What was done with the input so far.
+    pub stats: FilterStats,
+}
+
+impl Default for MahonyState {
+    fn default() -> Self {
+        Self {
+            earth_from_body: UnitQuaternion::identity(),
+            integral_rad_per_s: Vector3::zeros(),
+            initialised: false,
+            stats: FilterStats::default(),
+        }
+    }
+}
+
+/// Mahony's complementary filter (see the module docs for the equations).
+///
+/// The first sample with a usable accelerometer initialises the orientation from accelerometer
+/// and magnetometer ([`initial_earth_from_body`]); if the first sample has no accelerometer the
+/// filter starts at identity and integrates the gyro.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mahony {
+    params: MahonyParams,
+    state: MahonyState,
+}
+
+fn unit(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<Vector3<f64>> {
+    let v = v?;
+    let n = v.norm();
+    if n.is_finite() && n > 1e-12 {
+        Some(v / n)
+    } else {
+        *rejected += 1;
+        None
+    }
+}
+
+impl Mahony {
+    /// A filter with validated parameters.
+    pub fn new(params: MahonyParams) -> Result<Self, FilterError> {
+        let bad = |name, value: f64, reason| FilterError::InvalidParameter {
+            name,
+            value,
+            reason,
+        };
+        if !(params.kp_per_s.is_finite() && params.kp_per_s >= 0.0) {
+            return Err(bad("kp_per_s", params.kp_per_s, "must be finite and ≥ 0"));
+        }
+        if !(params.ki_per_s2.is_finite() && params.ki_per_s2 >= 0.0) {
+            return Err(bad("ki_per_s2", params.ki_per_s2, "must be finite and ≥ 0"));
+        }
+        if !(params.max_dt_secs.is_finite() && params.max_dt_secs > 0.0) {
+            return Err(bad(
+                "max_dt_secs",
+                params.max_dt_secs,
+                "must be finite and > 0",
+            ));
+        }
+        Ok(Self {
+            params,
+            state: MahonyState::default(),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &MahonyParams {
+        &self.params
+    }
+
+    /// The state.
+    pub fn state(&self) -> &MahonyState {
+        &self.state
+    }
+
+    /// What was done with the input so far.
+    pub fn stats(&self) -> FilterStats {
+        self.state.stats
+    }
+
+    /// The current gyro-bias estimate, rad/s, body frame (`−integral`).
+    pub fn gyro_bias_estimate_rad_per_s(&self) -> Vector3<f64> {
+        -self.state.integral_rad_per_s
+    }
+
+    /// Set the orientation (e.g. from a known start), keeping the bias estimate; marks the
+    /// filter initialised.
+    pub fn set_earth_from_body(&mut self, earth_from_body: UnitQuaternion<f64>) {
+        self.state.earth_from_body = earth_from_body;
+        self.state.initialised = true;
+    }
+}
+
+impl OrientationFilter for Mahony {
+    fn reset(&mut self) {
+        self.state = MahonyState::default();
+    }
+
+    fn update(
+        &mut self,
+        dt_secs: f64,
+        gyro_rad_per_s: Vector3<f64>,
+        accel_m_per_s2: Option<Vector3<f64>>,
+        mag_ut: Option<Vector3<f64>>,
+    ) {
+        let st = &mut self.state;
+        if !gyro_rad_per_s.iter().all(|x| x.is_finite()) {
+            st.stats.skipped_non_finite += 1;
+            return;
+        }
+        let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
+        let m = if self.params.use_mag {
+            unit(mag_ut, &mut st.stats.rejected_mag)
+        } else {
+            None
+        };
+
+        if !st.initialised {
+            st.initialised = true;
+            if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
+                st.earth_from_body = q0;
+                st.stats.updates += 1;
+                return;
+            }
+        }
+        if !(dt_secs.is_finite() && dt_secs > 0.0 && dt_secs <= self.params.max_dt_secs) {
+            st.stats.skipped_bad_dt += 1;
+            return;
+        }
+
+        let q = st.earth_from_body;
+        let mut error = Vector3::zeros();
+        if let Some(a) = a {
+            let up_est = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, -1.0));
+            error += a.cross(&up_est);
+        }
+        if let Some(m) = m {
+            let h = q.transform_vector(&m);
+            let b = Vector3::new(h.x.hypot(h.y), 0.0, h.z);
+            let m_est = q.inverse_transform_vector(&b);
+            error += m.cross(&m_est);
+        }
+        if self.params.ki_per_s2 > 0.0 {
+            st.integral_rad_per_s += self.params.ki_per_s2 * dt_secs * error;
+        }
+        let omega = gyro_rad_per_s + self.params.kp_per_s * error + st.integral_rad_per_s;
+        let q = q * UnitQuaternion::from_scaled_axis(omega * dt_secs);
+        st.earth_from_body = UnitQuaternion::new_normalize(q.into_inner());
+        st.stats.updates += 1;
+    }
+
+    fn earth_from_body(&self) -> UnitQuaternion<f64> {
+        self.state.earth_from_body
+    }
+}
