@@ -13,15 +13,19 @@ pub struct RestPeriod {
 
 /// The body's motion: a smooth random rotation with optional rest periods.
 ///
-/// Each body axis of the angular velocity is a sum of `components_per_axis` sinusoids with
-/// random frequencies in `[min_frequency_hz, max_frequency_hz]`, random phases and random
-/// positive weights that sum to one, scaled by `amplitude_rad_per_s`: so each axis stays within
+/// Each body axis of the angular velocity is a constant rate of `±steady_fraction ·
+/// amplitude_rad_per_s` (random sign; it keeps the body tumbling so that it passes through all
+/// orientations) plus a sum of `components_per_axis` sinusoids with random frequencies in
+/// `[min_frequency_hz, max_frequency_hz]`, random phases and random positive weights summing to
+/// `1 − steady_fraction`, scaled by `amplitude_rad_per_s`: so each axis stays within
 /// `±amplitude_rad_per_s`. Around each rest period the motion is faded out and in with a
 /// raised-cosine ramp of `ramp_secs`, so the angular velocity stays continuous.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MotionConfig {
     /// Peak angular rate of each body axis, rad/s. Default 1.0 (≈ 57 °/s). 0 gives no motion.
     pub amplitude_rad_per_s: f64,
+    /// Fraction of the amplitude that is a constant rate per axis, in `[0, 1]`. Default 0.4.
+    pub steady_fraction: f64,
     /// Sinusoids per axis (1–64). Default 4; more gives a less periodic motion.
     pub components_per_axis: usize,
     /// Lowest sinusoid frequency, Hz (> 0). Default 0.02.
@@ -38,6 +42,7 @@ impl Default for MotionConfig {
     fn default() -> Self {
         Self {
             amplitude_rad_per_s: 1.0,
+            steady_fraction: 0.4,
             components_per_axis: 4,
             min_frequency_hz: 0.02,
             max_frequency_hz: 0.2,
@@ -168,8 +173,9 @@ impl SimConfig {
 
 /// The configuration of the demo recording the app embeds (`assets/`).
 ///
-/// 60 s at 100 Hz (6000 samples), seed 2026; slow smooth motion (peak 0.9 rad/s per axis,
-/// 5 sinusoids per axis between 0.015 and 0.12 Hz) that takes the body through all orientations,
+/// 60 s at 100 Hz (6000 samples), seed 2026; slow smooth motion (peak 0.9 rad/s per axis, 40 %
+/// of it a steady tumble, the rest 5 sinusoids per axis between 0.015 and 0.12 Hz; mean |ω|
+/// ≈ 0.6 rad/s) that takes the body through all orientations,
 /// with rests of 2 s at the start and at 30 s; starting flat with z up and x north (roll 180° in
 /// NED); gyro bias (0.4, −0.6, 0.25) °/s; gyro noise
 /// 0.015 °/s/√Hz, accel noise 300 µg/√Hz, mag noise 0.3 µT; earth field 49 µT at 67° dip;
@@ -182,6 +188,7 @@ pub fn demo_config() -> SimConfig {
         seed: 2026,
         motion: MotionConfig {
             amplitude_rad_per_s: 0.9,
+            steady_fraction: 0.4,
             components_per_axis: 5,
             min_frequency_hz: 0.015,
             max_frequency_hz: 0.12,

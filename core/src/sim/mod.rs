@@ -129,6 +129,12 @@ fn validate(c: &SimConfig) -> Result<usize, SimError> {
         m.amplitude_rad_per_s >= 0.0,
         "must be ≥ 0",
     )?;
+    check(
+        "motion.steady_fraction",
+        m.steady_fraction,
+        (0.0..=1.0).contains(&m.steady_fraction),
+        "must be in [0, 1]",
+    )?;
     let comps = m.components_per_axis as f64;
     check(
         "motion.components_per_axis",

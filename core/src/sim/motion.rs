@@ -17,6 +17,7 @@ struct Component {
 #[derive(Clone, Debug)]
 pub(crate) struct Motion {
     axes: [Vec<Component>; 3],
+    steady_rad_per_s: Vector3<f64>,
     amplitude_rad_per_s: f64,
     rest_periods: Vec<(f64, f64)>,
     ramp_secs: f64,
@@ -25,6 +26,7 @@ pub(crate) struct Motion {
 impl Motion {
     /// Draw the random sinusoids from `rng` (the config is validated by the caller).
     pub(crate) fn new(config: &MotionConfig, rng: &mut Prng) -> Self {
+        let steady = config.steady_fraction;
         let mut draw_axis = || {
             let mut comps: Vec<Component> = (0..config.components_per_axis)
                 .map(|_| Component {
@@ -36,13 +38,18 @@ impl Motion {
                 .collect();
             let total: f64 = comps.iter().map(|c| c.weight).sum();
             for c in &mut comps {
-                c.weight /= total;
+                c.weight *= (1.0 - steady) / total;
             }
-            comps
+            let sign = if rng.uniform() < 0.5 { -1.0 } else { 1.0 };
+            (comps, sign * steady)
         };
-        let axes = [draw_axis(), draw_axis(), draw_axis()];
+        let (x, sx) = draw_axis();
+        let (y, sy) = draw_axis();
+        let (z, sz) = draw_axis();
+        let axes = [x, y, z];
         Self {
             axes,
+            steady_rad_per_s: Vector3::new(sx, sy, sz) * config.amplitude_rad_per_s,
             amplitude_rad_per_s: config.amplitude_rad_per_s,
             rest_periods: config
                 .rest_periods
@@ -89,11 +96,11 @@ impl Motion {
                 .map(|c| c.weight * (c.angular_frequency_rad_per_s * t_secs + c.phase_rad).sin())
                 .sum::<f64>()
         };
-        env * self.amplitude_rad_per_s
-            * Vector3::new(
-                axis(&self.axes[0]),
-                axis(&self.axes[1]),
-                axis(&self.axes[2]),
-            )
+        let varying = Vector3::new(
+            axis(&self.axes[0]),
+            axis(&self.axes[1]),
+            axis(&self.axes[2]),
+        );
+        env * (self.steady_rad_per_s + self.amplitude_rad_per_s * varying)
     }
 }
