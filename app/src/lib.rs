@@ -6,7 +6,7 @@
 
 pub mod app;
 pub mod bridge;
-pub mod render;
 pub mod platform;
+pub mod render;
 
 pub use app::ImulabApp;

@@ -108,18 +108,21 @@ fn same_seed_same_bits_other_seed_other_bits() {
     })
     .expect("valid");
     assert_ne!(a.samples[100], c.samples[100]);
-    // The first sample's bits for seed 2026 are pinned, so a change to the generator (which would
-    // silently change the embedded demo) shows up here.
+    // One sample of seed 2026 is pinned (to 1e-12, as platform maths libraries may differ in the
+    // last bit), so a change to the generator (which would silently change the embedded demo)
+    // shows up here.
     let g = a.samples[1000].gyro_rad_per_s.expect("gyro");
-    assert_eq!(
-        [g.x.to_bits(), g.y.to_bits(), g.z.to_bits()],
-        [
-            0x3feb_ac25_46e3_cc98,
-            0x3fd0_026f_80a1_8b73,
-            0xbfd1_9b6d_78ee_4b85
-        ],
-        "the demo's bits changed: regenerate assets/ and update this pin"
-    );
+    let pinned = [
+        f64::from_bits(0x3feb_ac25_46e3_cc98),
+        f64::from_bits(0x3fd0_026f_80a1_8b73),
+        f64::from_bits(0xbfd1_9b6d_78ee_4b85),
+    ];
+    for (got, want) in g.iter().zip(pinned) {
+        assert!(
+            (got - want).abs() < 1e-12,
+            "the demo changed ({got} vs {want}): regenerate assets/ and update this pin"
+        );
+    }
 }
 
 #[test]

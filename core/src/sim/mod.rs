@@ -3,8 +3,10 @@
 //! [`simulate`] turns a [`SimConfig`] into IMU samples ([`crate::formats::ImuSample`], SI units,
 //! body frame) and the [`SimTruth`] behind them: the true orientation `earth_from_body` (NED) at
 //! every sample, the true angular velocity, gyro bias, hard- and soft-iron distortion and earth
-//! field. Everything is deterministic: the same config (seed included) gives the same bits on
-//! every platform (own xoshiro256** generator, no clock, no global state).
+//! field. Everything is deterministic: the same config (seed included) gives the same bits on a
+//! given platform (own `xoshiro256**` generator, no clock, no global state); across platforms
+//! results agree to rounding (`sin`, `ln`, … of the platform's maths library may differ in the
+//! last bit), which is why the app embeds a generated file rather than regenerating it.
 //!
 //! Truth and gyro are consistent by construction: the body turns with the constant body rate
 //! `ω_k` during `(t_{k−1}, t_k]` (`ω_k` is the smooth motion evaluated at the interval's
