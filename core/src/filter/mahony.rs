@@ -9,20 +9,35 @@
 //! â = q⁻¹ · (0, 0, −1)                         estimated "up" in the body frame
 //! h = q · m,  b = (√(h_x² + h_y²), 0, h_z)     field reference in NED, with the measured inclination
 //! ŵ = q⁻¹ · b                                  estimated field direction in the body frame
-//! e = a × â + m × ŵ                            error, rad (small-angle), body frame
+//! e = a × â + q⁻¹·[(h × b)_z / |h_h|² · ẑ]    error, rad (small-angle), body frame
 //! ∫ ← ∫ + k_i · e · dt                         integral feedback (= −bias estimate)
 //! ω = gyro + k_p · e + ∫
 //! q ← q ⊗ exp(ω · dt)                          exact exponential-map step
 //! ```
 //!
-//! Because `b` has the measured inclination, `m × ŵ` is parallel to the estimated vertical: the
-//! magnetometer corrects the heading only, never the tilt.
+//! The magnetometer term differs from the papers' plain `m × ŵ` (with `ŵ = q⁻¹·b`) in two ways,
+//! both for good reasons. The plain term, `q⁻¹·(h × b)`, has for a heading error `ψ` and dip `I`
+//! the earth-frame value `(cos I sin I sin ψ, cos I sin I (1 − cos ψ), −cos²I sin ψ)`: it also
+//! tilts (the horizontal part), and it corrects the heading at only `k_p·cos²I` (0.15·`k_p` at
+//! 67° dip). imulab keeps only the vertical part and divides it by `|h_h|² = cos²I`, giving
+//! `−sin ψ` about the vertical: the magnetometer corrects the heading only, at the same rate
+//! `k_p` as the tilt, never the tilt. For dips above ≈ 84° (`|h_h| < 0.1`) the heading is left to
+//! the gyro. (`(h × b)_z / |h_h|² = −h_y / |h_h|`.)
+//!
+//! The step is split as predict-then-correct: `q⁻ = q ⊗ exp(gyro·dt)`, the error `e` is
+//! evaluated at `q⁻` (the orientation at the measurement's time), then
+//! `q ← q⁻ ⊗ exp((k_p·e + ∫)·dt)`. Evaluating `e` at the previous orientation instead (as
+//! Madgwick's reference code does) lags by one sample's rotation.
 //!
 //! Parameters ([`MahonyParams`]) and state ([`MahonyState`]) are kept apart; the filter has no
 //! derived coefficients beyond the parameters themselves.
 
 use super::{FilterError, FilterStats, OrientationFilter, initial_earth_from_body};
 use nalgebra::{UnitQuaternion, Vector3};
+
+/// Smallest horizontal fraction of the unit field (`cos(dip)`; dip ≤ ≈ 84°) for which the
+/// magnetometer corrects the heading.
+const MIN_HORIZONTAL_FIELD: f64 = 0.1;
 
 /// Parameters of [`Mahony`], each with unit and default.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -63,6 +78,9 @@ pub struct MahonyState {
     pub integral_rad_per_s: Vector3<f64>,
     /// Whether the first usable sample has set the orientation.
     pub initialised: bool,
+    /// Time of samples skipped for a non-finite gyro, seconds, added to the next good sample's
+    /// `dt_secs` so that the skipped interval's rotation is not lost.
+    pub pending_dt_secs: f64,
     /// What was done with the input so far.
     pub stats: FilterStats,
 }
@@ -73,6 +91,7 @@ impl Default for MahonyState {
             earth_from_body: UnitQuaternion::identity(),
             integral_rad_per_s: Vector3::zeros(),
             initialised: false,
+            pending_dt_secs: 0.0,
             stats: FilterStats::default(),
         }
     }
@@ -83,6 +102,12 @@ impl Default for MahonyState {
 /// The first sample with a usable accelerometer initialises the orientation from accelerometer
 /// and magnetometer ([`initial_earth_from_body`]); if the first sample has no accelerometer the
 /// filter starts at identity and integrates the gyro.
+///
+/// Bad input is skipped and counted in [`FilterStats`], never a panic: a sample with a
+/// non-finite gyro is dropped (its `dt_secs` is carried over to the next good sample, which is
+/// integrated over both intervals); a non-finite or zero accelerometer or magnetometer reading
+/// is ignored (the gyro is still used); `dt_secs` that is not finite, ≤ 0 or (with any
+/// carried-over time) above `max_dt_secs` skips the sample.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mahony {
     params: MahonyParams,
@@ -170,6 +195,9 @@ impl OrientationFilter for Mahony {
         let st = &mut self.state;
         if !gyro_rad_per_s.iter().all(|x| x.is_finite()) {
             st.stats.skipped_non_finite += 1;
+            if dt_secs.is_finite() && dt_secs > 0.0 && st.initialised {
+                st.pending_dt_secs += dt_secs;
+            }
             return;
         }
         let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
@@ -187,12 +215,20 @@ impl OrientationFilter for Mahony {
                 return;
             }
         }
-        if !(dt_secs.is_finite() && dt_secs > 0.0 && dt_secs <= self.params.max_dt_secs) {
+        if !(dt_secs.is_finite() && dt_secs > 0.0) {
+            st.stats.skipped_bad_dt += 1;
+            return;
+        }
+        let dt_secs = dt_secs + std::mem::take(&mut st.pending_dt_secs);
+        if dt_secs > self.params.max_dt_secs {
             st.stats.skipped_bad_dt += 1;
             return;
         }
 
-        let q = st.earth_from_body;
+        // Predict with the gyro first, so that the error compares this sample's measurements with
+        // the orientation at this sample's time (not the previous one: that would lag by one
+        // sample's rotation, ≈ 0.3° at 0.6 rad/s and 100 Hz).
+        let q = st.earth_from_body * UnitQuaternion::from_scaled_axis(gyro_rad_per_s * dt_secs);
         let mut error = Vector3::zeros();
         if let Some(a) = a {
             let up_est = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, -1.0));
@@ -200,15 +236,20 @@ impl OrientationFilter for Mahony {
         }
         if let Some(m) = m {
             let h = q.transform_vector(&m);
-            let b = Vector3::new(h.x.hypot(h.y), 0.0, h.z);
-            let m_est = q.inverse_transform_vector(&b);
-            error += m.cross(&m_est);
+            let horizontal = h.x.hypot(h.y);
+            // Near a magnetic pole the heading is undefined: no mag correction there.
+            if horizontal >= MIN_HORIZONTAL_FIELD {
+                // Vertical (NED z) part of h × b with b = (|h_h|, 0, h_z), divided by |h_h|²:
+                // −sin(heading error), about the earth's vertical, expressed in the body frame.
+                let heading_error = Vector3::new(0.0, 0.0, -h.y / horizontal);
+                error += q.inverse_transform_vector(&heading_error);
+            }
         }
         if self.params.ki_per_s2 > 0.0 {
             st.integral_rad_per_s += self.params.ki_per_s2 * dt_secs * error;
         }
-        let omega = gyro_rad_per_s + self.params.kp_per_s * error + st.integral_rad_per_s;
-        let q = q * UnitQuaternion::from_scaled_axis(omega * dt_secs);
+        let correction = self.params.kp_per_s * error + st.integral_rad_per_s;
+        let q = q * UnitQuaternion::from_scaled_axis(correction * dt_secs);
         st.earth_from_body = UnitQuaternion::new_normalize(q.into_inner());
         st.stats.updates += 1;
     }
