@@ -223,7 +223,7 @@ fn demo_config_is_as_documented() {
     let c = demo_config();
     let out = simulate(&c).expect("valid");
     assert_eq!(out.samples.len(), 6000);
-    assert_eq!(out.samples[0].time_secs, 0.0);
+    assert_eq!(out.samples[0].time_secs.to_bits(), 0.0_f64.to_bits());
     assert!((out.samples[5999].time_secs - 59.99).abs() < 1e-12);
     assert_eq!(c.hard_iron_ut, Vector3::new(12.0, -8.0, 25.0));
     let s = c.soft_iron;

@@ -51,7 +51,11 @@ fn max_rel_error(a: &[ImuSample], b: &[ImuSample]) -> f64 {
     a.iter()
         .zip(b)
         .map(|(s, t)| {
-            assert_eq!(s.time_secs, t.time_secs, "time round-trips exactly");
+            assert_eq!(
+                s.time_secs.to_bits(),
+                t.time_secs.to_bits(),
+                "time round-trips exactly"
+            );
             rel(s.gyro_rad_per_s, t.gyro_rad_per_s)
                 .max(rel(s.accel_m_per_s2, t.accel_m_per_s2))
                 .max(rel(s.mag_ut, t.mag_ut))
