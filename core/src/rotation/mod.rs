@@ -10,10 +10,16 @@
 //!   `[[f64; 3]; 3]` (`m[row][col]`), same mapping as the quaternion.
 //! - [`ypr_from_quat`] / [`quat_from_ypr`]: yaw, pitch, roll of the intrinsic Z-Y-X (aerospace)
 //!   sequence, `earth_from_body = Rz(yaw)·Ry(pitch)·Rx(roll)`.
+//! - [`quat_from_euler`] / [`euler_from_quat`]: all 12 Euler sequences, intrinsic or extrinsic.
 
+mod euler;
 mod matrix;
 mod ypr;
 
+pub use euler::{
+    EulerAngles, EulerKind, EulerSequence, UnknownEulerSequence, axis_rotation, euler_from_quat,
+    quat_from_euler,
+};
 pub use matrix::{matrix_from_quat, quat_from_matrix};
 pub use ypr::{GIMBAL_LOCK_THRESHOLD_RAD, YawPitchRoll, quat_from_ypr, ypr_from_quat};
 

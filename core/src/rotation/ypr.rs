@@ -48,28 +48,19 @@ pub fn quat_from_ypr(yaw_rad: f64, pitch_rad: f64, roll_rad: f64) -> UnitQuatern
 }
 
 /// Yaw, pitch, roll of `earth_from_body` (intrinsic Z-Y-X). Never NaN for a finite input; at
-/// and within [`GIMBAL_LOCK_THRESHOLD_RAD`] of pitch ±90° roll is set to 0 and `gimbal_lock` is
-/// set. Pitch is computed with `atan2` (not `asin`), so it stays accurate near ±90°.
+/// and within [`GIMBAL_LOCK_THRESHOLD_RAD`] of pitch ±90° roll is set to 0 (yaw carries the
+/// whole rotation about the vertical) and `gimbal_lock` is set. Computed from the quaternion's
+/// components (no `asin`, see [`super::euler_from_quat`]), so it stays accurate near ±90°.
 pub fn ypr_from_quat(earth_from_body: &UnitQuaternion<f64>) -> YawPitchRoll {
-    let m = super::matrix_from_quat(earth_from_body);
-    // m[2][0] = −sin(pitch); cos(pitch) = |(m00, m10)| = |(m21, m22)|.
-    let cos_pitch = m[0][0].hypot(m[1][0]);
-    let sin_pitch = (-m[2][0]).clamp(-1.0, 1.0);
-    let pitch_rad = sin_pitch.atan2(cos_pitch);
-    if cos_pitch < GIMBAL_LOCK_THRESHOLD_RAD {
-        // Pitch ±90°: m01 = −sin(yaw ∓ roll), m11 = cos(yaw ∓ roll); choose roll = 0.
-        YawPitchRoll {
-            yaw_rad: (-m[0][1]).atan2(m[1][1]),
-            pitch_rad,
-            roll_rad: 0.0,
-            gimbal_lock: true,
-        }
-    } else {
-        YawPitchRoll {
-            yaw_rad: m[1][0].atan2(m[0][0]),
-            pitch_rad,
-            roll_rad: m[2][1].atan2(m[2][2]),
-            gimbal_lock: false,
-        }
+    let e = super::euler_from_quat(
+        earth_from_body,
+        super::EulerSequence::ZYX,
+        super::EulerKind::Intrinsic,
+    );
+    YawPitchRoll {
+        yaw_rad: e.angles_rad[0],
+        pitch_rad: e.angles_rad[1],
+        roll_rad: e.angles_rad[2],
+        gimbal_lock: e.gimbal_lock,
     }
 }
