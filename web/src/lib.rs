@@ -1,1 +1,29 @@
-//! The browser entry of imulab (wasm32 only; empty elsewhere).
+//! The browser entry of imulab (wasm32 only; on native this library is empty and the crate only
+//! holds the `imulab-serve` static file server).
+//!
+//! On load (`#[wasm_bindgen(start)]`) it
+//! - installs a panic hook that shows a readable error over the canvas (`#imulab-error`),
+//! - starts `eframe::WebRunner` (glow, 24-bit depth buffer) on `#imulab-canvas` with
+//!   [`imulab_app::ImulabApp`] connected through an [`imulab_app::bridge::Bridge`],
+//! - exposes `window.imulab` (see below),
+//! - listens to the hidden file picker `#imulab-file-input`,
+//! - fetches and loads the recording named by the `?data=URL` query parameter.
+//!
+//! `window.imulab`:
+//! - `status()` → the app's `bridge::Status` as a plain object (same field names),
+//! - `loadBytes(name, bytes)` → loads a recording (`Uint8Array` or `ArrayBuffer`) as if dropped,
+//! - `openFile()` → opens the file picker (must be called from a user gesture),
+//! - `benchParse(bytes)` → `{rows, bytes, iterations, median_ms, best_ms, rows_per_sec,
+//!   best_rows_per_sec}`: times `imulab_core::formats::parse_bytes` in the browser,
+//! - `frames()` → frames egui has drawn, `firstFrameMs()` → `performance.now()` at the end of
+//!   the first frame (ms since navigation start) or `null`,
+//! - `version` → the crate version.
+
+#[cfg(target_arch = "wasm32")]
+mod api;
+#[cfg(target_arch = "wasm32")]
+mod entry;
+#[cfg(target_arch = "wasm32")]
+mod loading;
+#[cfg(target_arch = "wasm32")]
+mod page;

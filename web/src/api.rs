@@ -1,0 +1,181 @@
+//! `window.imulab`: the page's embedding and test API (see the crate docs).
+
+use std::cell::RefCell;
+use std::sync::{Arc, OnceLock};
+
+use eframe::egui;
+use imulab_app::bridge::{Bridge, Command};
+use imulab_core::formats::{ParseOptions, parse_bytes};
+use js_sys::{ArrayBuffer, Object, Reflect, Uint8Array};
+use wasm_bindgen::prelude::*;
+
+thread_local! {
+    /// The app's egui context, set when eframe creates the app (to wake it up on commands).
+    static EGUI_CTX: RefCell<Option<egui::Context>> = const { RefCell::new(None) };
+}
+
+/// `performance.now()` at the end of the first egui pass.
+static FIRST_FRAME_MS: OnceLock<f64> = OnceLock::new();
+
+pub fn now_ms() -> f64 {
+    web_sys::window()
+        .and_then(|w| w.performance())
+        .map_or(0.0, |p| p.now())
+}
+
+/// Called from eframe's app creator.
+pub fn set_egui_ctx(ctx: &egui::Context) {
+    ctx.on_end_pass(
+        "imulab_web first frame",
+        Arc::new(|_ctx| {
+            FIRST_FRAME_MS.get_or_init(now_ms);
+        }),
+    );
+    EGUI_CTX.with(|c| *c.borrow_mut() = Some(ctx.clone()));
+}
+
+/// Make the app run a frame soon (it may be idle when paused).
+pub fn request_repaint() {
+    EGUI_CTX.with(|c| {
+        if let Some(ctx) = c.borrow().as_ref() {
+            ctx.request_repaint();
+        }
+    });
+}
+
+/// Queue a recording for the app, as if the user had dropped it.
+pub fn load_bytes(bridge: &Bridge, name: String, bytes: Vec<u8>) {
+    log::info!("loading {name} ({} bytes)", bytes.len());
+    bridge.send(Command::LoadBytes { name, bytes });
+    request_repaint();
+}
+
+fn type_error(message: &str) -> JsValue {
+    js_sys::TypeError::new(message).into()
+}
+
+/// The bytes of a `Uint8Array` (any view) or an `ArrayBuffer`.
+pub fn bytes_from_js(value: &JsValue) -> Result<Vec<u8>, JsValue> {
+    if let Some(array) = value.dyn_ref::<Uint8Array>() {
+        Ok(array.to_vec())
+    } else if let Some(buffer) = value.dyn_ref::<ArrayBuffer>() {
+        Ok(Uint8Array::new(buffer).to_vec())
+    } else {
+        Err(type_error("expected a Uint8Array or an ArrayBuffer"))
+    }
+}
+
+fn set(target: &JsValue, key: &str, value: &JsValue) -> Result<(), JsValue> {
+    Reflect::set(target, &JsValue::from_str(key), value).map(|_| ())
+}
+
+fn status_js(bridge: &Bridge) -> Result<JsValue, JsValue> {
+    let json = serde_json::to_string(&bridge.status())
+        .map_err(|e| JsValue::from(js_sys::Error::new(&format!("status: {e}"))))?;
+    js_sys::JSON::parse(&json)
+}
+
+fn bench_parse(value: &JsValue) -> Result<JsValue, JsValue> {
+    /// At least this many parses, then more until this much time has passed (or 50 parses).
+    const MIN_ITERATIONS: usize = 3;
+    const MIN_TOTAL_MS: f64 = 1000.0;
+    const MAX_ITERATIONS: usize = 50;
+
+    let bytes = bytes_from_js(value)?;
+    let options = ParseOptions::default();
+    let mut times_ms = Vec::new();
+    let mut rows = 0;
+    let start = now_ms();
+    while times_ms.len() < MIN_ITERATIONS
+        || (now_ms() - start < MIN_TOTAL_MS && times_ms.len() < MAX_ITERATIONS)
+    {
+        let t0 = now_ms();
+        let recording = parse_bytes(&bytes, &options)
+            .map_err(|e| JsValue::from(js_sys::Error::new(&format!("parse failed: {e}"))))?;
+        times_ms.push(now_ms() - t0);
+        rows = recording.samples.len();
+    }
+    times_ms.sort_by(f64::total_cmp);
+    let median_ms = times_ms[times_ms.len() / 2];
+    let best_ms = times_ms[0];
+    // performance.now() is coarsened (0.1 ms or more); guard against a zero duration.
+    let per_sec = |ms: f64| rows as f64 / (ms.max(0.001) / 1000.0);
+
+    let out = JsValue::from(Object::new());
+    set(&out, "rows", &JsValue::from_f64(rows as f64))?;
+    set(&out, "bytes", &JsValue::from_f64(bytes.len() as f64))?;
+    set(
+        &out,
+        "iterations",
+        &JsValue::from_f64(times_ms.len() as f64),
+    )?;
+    set(&out, "median_ms", &JsValue::from_f64(median_ms))?;
+    set(&out, "best_ms", &JsValue::from_f64(best_ms))?;
+    set(&out, "rows_per_sec", &JsValue::from_f64(per_sec(median_ms)))?;
+    set(
+        &out,
+        "best_rows_per_sec",
+        &JsValue::from_f64(per_sec(best_ms)),
+    )?;
+    Ok(out)
+}
+
+/// Create `window.imulab`.
+pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
+    let window = web_sys::window().ok_or_else(|| type_error("no window"))?;
+    let api = JsValue::from(Object::new());
+
+    let b = bridge.clone();
+    let status = Closure::<dyn Fn() -> Result<JsValue, JsValue>>::new(move || status_js(&b));
+    set(&api, "status", &status.into_js_value())?;
+
+    let b = bridge.clone();
+    let load = Closure::<dyn Fn(JsValue, JsValue) -> Result<(), JsValue>>::new(
+        move |name: JsValue, bytes: JsValue| {
+            let name = name
+                .as_string()
+                .ok_or_else(|| type_error("loadBytes(name, bytes): name must be a string"))?;
+            load_bytes(&b, name, bytes_from_js(&bytes)?);
+            Ok(())
+        },
+    );
+    set(&api, "loadBytes", &load.into_js_value())?;
+
+    let open = Closure::<dyn Fn() -> bool>::new(crate::loading::open_file_picker);
+    set(&api, "openFile", &open.into_js_value())?;
+
+    let bench = Closure::<dyn Fn(JsValue) -> Result<JsValue, JsValue>>::new(|bytes: JsValue| {
+        bench_parse(&bytes)
+    });
+    set(&api, "benchParse", &bench.into_js_value())?;
+
+    let frames = Closure::<dyn Fn() -> f64>::new(|| {
+        EGUI_CTX.with(|c| {
+            c.borrow()
+                .as_ref()
+                .map_or(0.0, |ctx| ctx.cumulative_frame_nr() as f64)
+        })
+    });
+    set(&api, "frames", &frames.into_js_value())?;
+
+    let first = Closure::<dyn Fn() -> JsValue>::new(|| {
+        FIRST_FRAME_MS
+            .get()
+            .map_or(JsValue::NULL, |ms| JsValue::from_f64(*ms))
+    });
+    set(&api, "firstFrameMs", &first.into_js_value())?;
+
+    // Test hook: a deliberate panic, to check that the error overlay appears. Harmless: it only
+    // stops this page's own app.
+    let panic = Closure::<dyn Fn()>::new(|| {
+        panic!("deliberate test panic from window.imulab._testPanic()");
+    });
+    set(&api, "_testPanic", &panic.into_js_value())?;
+
+    set(
+        &api,
+        "version",
+        &JsValue::from_str(env!("CARGO_PKG_VERSION")),
+    )?;
+    set(&window, "imulab", &api)
+}

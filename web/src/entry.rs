@@ -1,0 +1,72 @@
+//! The start function: panic hook, `window.imulab`, file input, `?data=`, then the eframe runner.
+
+use imulab_app::bridge::Bridge;
+use wasm_bindgen::prelude::*;
+
+use crate::{api, loading, page};
+
+/// Runs once when the module is instantiated (`init()` in index.html).
+#[wasm_bindgen(start)]
+pub fn start() {
+    page::install_panic_hook();
+    // Fails only if a logger is already set (a second start), which is harmless.
+    let _ = eframe::WebLogger::init(log::LevelFilter::Info);
+
+    let bridge = Bridge::default();
+    if let Err(err) = api::install(&bridge) {
+        log::error!(
+            "could not install window.imulab: {}",
+            page::js_to_string(&err)
+        );
+    }
+    loading::listen_file_input(&bridge);
+    if let Some(url) = loading::data_param() {
+        // Fetch while the app starts; the command waits in the bridge until the first frame.
+        let bridge = bridge.clone();
+        wasm_bindgen_futures::spawn_local(
+            async move { loading::fetch_and_load(&url, &bridge).await },
+        );
+    }
+    wasm_bindgen_futures::spawn_local(run(bridge));
+}
+
+async fn run(bridge: Bridge) {
+    let Some(canvas) = page::canvas() else {
+        page::show_fatal(
+            "imulab could not start",
+            "The page has no <canvas id=\"imulab-canvas\">.",
+        );
+        return;
+    };
+    let options = eframe::WebOptions {
+        renderer: eframe::Renderer::Glow,
+        // The 3D views use depth testing. (WebGL contexts get a depth buffer by default; this
+        // states the requirement for renderers that honour it.)
+        depth_buffer: 24,
+        ..Default::default()
+    };
+    let runner = eframe::WebRunner::new();
+    let result = runner
+        .start(
+            canvas,
+            options,
+            Box::new(move |cc| {
+                api::set_egui_ctx(&cc.egui_ctx);
+                // TODO(app merge): `ImulabApp::with_bridge(cc, bridge)` once the app branch adds it.
+                drop(bridge);
+                Ok(Box::new(imulab_app::ImulabApp::new(cc)))
+            }),
+        )
+        .await;
+    match result {
+        Ok(()) => page::hide_loading(),
+        Err(err) => page::show_fatal(
+            "imulab could not start",
+            &format!(
+                "{}\n\nThe app needs WebGL (or WebGL2). Check that hardware acceleration or \
+                 WebGL is enabled in the browser.",
+                page::js_to_string(&err)
+            ),
+        ),
+    }
+}

@@ -1,0 +1,115 @@
+//! The page around the canvas: the loading text, the fatal-error overlay, non-fatal notices.
+//!
+//! Everything here is fallible DOM access that must never panic: it also runs inside the panic
+//! hook.
+
+use wasm_bindgen::{JsCast, JsValue};
+
+/// Id of the canvas eframe draws on.
+pub const CANVAS_ID: &str = "imulab-canvas";
+/// Id of the "Loading imulab…" element, removed once the app has started.
+const LOADING_ID: &str = "imulab-loading";
+/// Id of the fatal-error overlay (a panic, or the app could not start).
+const ERROR_ID: &str = "imulab-error";
+/// Id of the non-fatal notice bar (e.g. `?data=` could not be fetched).
+const NOTICE_ID: &str = "imulab-notice";
+
+pub fn document() -> Option<web_sys::Document> {
+    web_sys::window()?.document()
+}
+
+pub fn canvas() -> Option<web_sys::HtmlCanvasElement> {
+    document()?
+        .get_element_by_id(CANVAS_ID)?
+        .dyn_into::<web_sys::HtmlCanvasElement>()
+        .ok()
+}
+
+/// A readable string from a JS exception or value.
+pub fn js_to_string(value: &JsValue) -> String {
+    if let Some(err) = value.dyn_ref::<js_sys::Error>() {
+        return String::from(err.to_string());
+    }
+    value.as_string().unwrap_or_else(|| format!("{value:?}"))
+}
+
+pub fn hide_loading() {
+    if let Some(el) = document().and_then(|d| d.get_element_by_id(LOADING_ID)) {
+        el.remove();
+    }
+}
+
+/// Show the fatal-error overlay over the canvas: a title, the message and a hint to reload.
+/// Also marks `<body data-imulab-state="crashed">` so tests and embedders can see it.
+pub fn show_fatal(title: &str, detail: &str) {
+    web_sys::console::error_1(&JsValue::from_str(&format!("{title}: {detail}")));
+    let Some(doc) = document() else { return };
+    hide_loading();
+    if let Some(body) = doc.body() {
+        let _ = body.set_attribute("data-imulab-state", "crashed");
+    }
+    let Some(overlay) = doc.get_element_by_id(ERROR_ID).or_else(|| {
+        let el = doc.create_element("div").ok()?;
+        el.set_id(ERROR_ID);
+        doc.body()?.append_child(&el).ok()?;
+        Some(el)
+    }) else {
+        return;
+    };
+    let _ = overlay.set_attribute("role", "alert");
+    overlay.set_text_content(None);
+    let _ = append(&doc, &overlay, "h1", title);
+    let _ = append(&doc, &overlay, "pre", detail);
+    let _ = append(
+        &doc,
+        &overlay,
+        "p",
+        "Reload the page to start again. If this happens again, please report the message above \
+         (the browser console has the details).",
+    );
+    if let Ok(link) = doc.create_element("a") {
+        let href = web_sys::window()
+            .and_then(|w| w.location().href().ok())
+            .unwrap_or_default();
+        let _ = link.set_attribute("href", &href);
+        link.set_text_content(Some("Reload"));
+        let _ = overlay.append_child(&link);
+    }
+    let _ = overlay.remove_attribute("hidden");
+}
+
+/// Show a non-fatal message above the canvas; a click dismisses it.
+pub fn show_notice(message: &str) {
+    let Some(doc) = document() else { return };
+    let Some(el) = doc.get_element_by_id(NOTICE_ID) else {
+        return;
+    };
+    el.set_text_content(Some(message));
+    let _ = el.set_attribute("title", "Click to dismiss");
+    let _ = el.remove_attribute("hidden");
+}
+
+fn append(
+    doc: &web_sys::Document,
+    parent: &web_sys::Element,
+    tag: &str,
+    text: &str,
+) -> Result<(), JsValue> {
+    let el = doc.create_element(tag)?;
+    el.set_text_content(Some(text));
+    parent.append_child(&el)?;
+    Ok(())
+}
+
+/// Show panics on the page instead of leaving a frozen canvas. eframe's own hook (installed by
+/// `WebRunner::new`, after this one) logs the message with its stack and then calls this one.
+pub fn install_panic_hook() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        show_fatal(
+            "imulab stopped because of an internal error",
+            &format!("{info}"),
+        );
+        previous(info);
+    }));
+}
