@@ -75,3 +75,33 @@ pub fn quat_from_matrix(m: &[[f64; 3]; 3]) -> UnitQuaternion<f64> {
     let sign = if w < 0.0 { -1.0 } else { 1.0 };
     UnitQuaternion::from_quaternion(Quaternion::new(sign * w, sign * x, sign * y, sign * z))
 }
+
+/// [`quat_from_matrix`] after checking that `m` is a rotation: finite, `max |MᵀM − I| ≤
+/// tolerance` and `|det − 1| ≤ tolerance` (e.g. `1e-6` for typed input).
+pub fn checked_quat_from_matrix(
+    m: &[[f64; 3]; 3],
+    tolerance: f64,
+) -> Result<UnitQuaternion<f64>, super::RotationError> {
+    if !m.iter().flatten().all(|x| x.is_finite()) {
+        return Err(super::RotationError::NotFinite { what: "matrix" });
+    }
+    let mut orthogonality_error = 0.0_f64;
+    for r in 0..3 {
+        for c in 0..3 {
+            let dot: f64 = (0..3).map(|k| m[k][r] * m[k][c]).sum();
+            let target = if r == c { 1.0 } else { 0.0 };
+            orthogonality_error = orthogonality_error.max((dot - target).abs());
+        }
+    }
+    let determinant = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    if orthogonality_error > tolerance || (determinant - 1.0).abs() > tolerance {
+        return Err(super::RotationError::NotARotation {
+            orthogonality_error,
+            determinant,
+            tolerance,
+        });
+    }
+    Ok(quat_from_matrix(m))
+}

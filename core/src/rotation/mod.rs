@@ -11,20 +11,73 @@
 //! - [`ypr_from_quat`] / [`quat_from_ypr`]: yaw, pitch, roll of the intrinsic Z-Y-X (aerospace)
 //!   sequence, `earth_from_body = Rz(yaw)·Ry(pitch)·Rx(roll)`.
 //! - [`quat_from_euler`] / [`euler_from_quat`]: all 12 Euler sequences, intrinsic or extrinsic.
+//! - [`AxisAngle`], rotation vectors, [`quat_exp`] / [`quat_log`], [`slerp`],
+//!   [`angular_distance_rad`], [`canonical`] sign and [`unwrap_signs`] for time series.
+//! - [`frame`]: the seed's passive `C` matrices (`body_from_earth`) and their relation to the
+//!   active ones; [`ops`]: Table 26's operations with countable arithmetic.
+//!
+//! **Active vs passive.** imulab's rotations are active: `earth_from_body` turns the earth axes
+//! onto the body axes and maps a vector's body coordinates to its earth coordinates. A *frame*
+//! (passive) rotation matrix of the same motion, as in the seed's section 10.1
+//! (`A_body = C·A_earth`), is the transpose: `C = body_from_earth`.
+//!
+//! **Composition.** `q = q2 ⊗ q1` applies `q1` first, then `q2` (both about the fixed frame);
+//! equivalently `a_from_c = a_from_b ⊗ b_from_c`.
 
+mod algebra;
+mod axis_angle;
 mod euler;
+pub mod frame;
 mod matrix;
+pub mod ops;
 mod ypr;
 
+pub use algebra::{
+    angular_distance_rad, canonical, conjugate, continuous_with, hamilton_product, inverse,
+    quat_exp, quat_log, rotate_vector_qvq, slerp, unwrap_signs,
+};
+pub use axis_angle::{
+    AxisAngle, axis_angle_between, axis_angle_from_quat, quat_from_axis_angle,
+    quat_from_rotation_vector, rotation_vector_from_quat,
+};
 pub use euler::{
     EulerAngles, EulerKind, EulerSequence, UnknownEulerSequence, axis_rotation, euler_from_quat,
     quat_from_euler,
 };
-pub use matrix::{matrix_from_quat, quat_from_matrix};
+pub use matrix::{checked_quat_from_matrix, matrix_from_quat, quat_from_matrix};
 pub use ypr::{GIMBAL_LOCK_THRESHOLD_RAD, YawPitchRoll, quat_from_ypr, ypr_from_quat};
 
 use nalgebra::{Quaternion, UnitQuaternion};
+use thiserror::Error;
 
+/// Why a conversion was refused.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RotationError {
+    /// An input had a NaN or infinite component.
+    #[error("{what} has a non-finite component")]
+    NotFinite {
+        /// Which input.
+        what: &'static str,
+    },
+    /// A rotation axis of (near) zero length.
+    #[error("rotation axis has length {norm}, cannot normalise")]
+    ZeroAxis {
+        /// Its length.
+        norm: f64,
+    },
+    /// A matrix that is not a rotation within the tolerance.
+    #[error(
+        "not a rotation matrix: max |MᵀM − I| = {orthogonality_error:.3e}, det = {determinant:.6} (tolerance {tolerance:e})"
+    )]
+    NotARotation {
+        /// Largest entry of `|MᵀM − I|`.
+        orthogonality_error: f64,
+        /// Determinant (must be +1).
+        determinant: f64,
+        /// The tolerance used.
+        tolerance: f64,
+    },
+}
 /// Build a unit quaternion from scalar-first components `[w, x, y, z]` (normalised).
 ///
 /// nalgebra's `Quaternion::new(w, i, j, k)` takes scalar first but *stores* `[i, j, k, w]`;
