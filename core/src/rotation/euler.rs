@@ -302,3 +302,50 @@ pub fn euler_from_quat(
         gimbal_lock: locked,
     }
 }
+
+/// The orientations after the first, second and third elementary rotation of an Euler triplet
+/// (`earth_from_body` of the intermediate frames; the last is the full rotation), for drawing
+/// the intermediate frames. Intrinsic: `R_i(a)`, `R_i(a)·R_j(b)`, `R_i(a)·R_j(b)·R_k(c)`;
+/// extrinsic: `R_i(a)`, `R_j(b)·R_i(a)`, `R_k(c)·R_j(b)·R_i(a)`.
+pub fn intermediate_frames(
+    sequence: EulerSequence,
+    kind: EulerKind,
+    angles_rad: [f64; 3],
+) -> [UnitQuaternion<f64>; 3] {
+    let [i, j, k] = sequence.axes();
+    let [a, b, c] = angles_rad;
+    let (r1, r2, r3) = (
+        axis_rotation(i, a),
+        axis_rotation(j, b),
+        axis_rotation(k, c),
+    );
+    match kind {
+        EulerKind::Intrinsic => [r1, r1 * r2, r1 * r2 * r3],
+        EulerKind::Extrinsic => [r1, r2 * r1, r3 * r2 * r1],
+    }
+}
+
+/// The three rotation axes (unit vectors in the earth frame) of an Euler triplet, as gimbal
+/// rings show them: intrinsic — `e_i`, `R_i(a)·e_j`, `R_i(a)·R_j(b)·e_k` (each axis is carried
+/// by the rotations before it); extrinsic — the fixed `e_i`, `e_j`, `e_k`. At gimbal lock the
+/// first and third coincide (or are opposite).
+pub fn rotation_axes_earth(
+    sequence: EulerSequence,
+    kind: EulerKind,
+    angles_rad: [f64; 3],
+) -> [nalgebra::Vector3<f64>; 3] {
+    let [i, j, k] = sequence.axes();
+    let e = |n: usize| {
+        let mut v = nalgebra::Vector3::zeros();
+        v[n.min(2)] = 1.0;
+        v
+    };
+    match kind {
+        EulerKind::Intrinsic => {
+            let r1 = axis_rotation(i, angles_rad[0]);
+            let r12 = r1 * axis_rotation(j, angles_rad[1]);
+            [e(i), r1 * e(j), r12 * e(k)]
+        }
+        EulerKind::Extrinsic => [e(i), e(j), e(k)],
+    }
+}

@@ -14,7 +14,8 @@
 //! - [`AxisAngle`], rotation vectors, [`quat_exp`] / [`quat_log`], [`slerp`],
 //!   [`angular_distance_rad`], [`canonical`] sign and [`unwrap_signs`] for time series.
 //! - [`frame`]: the seed's passive `C` matrices (`body_from_earth`) and their relation to the
-//!   active ones; [`ops`]: Table 26's operations with countable arithmetic.
+//!   active ones; [`ops`]: Table 26's operations with countable arithmetic;
+//!   [`convert::Representations`]: everything at once, as `imulab convert` prints it.
 //!
 //! **Active vs passive.** imulab's rotations are active: `earth_from_body` turns the earth axes
 //! onto the body axes and maps a vector's body coordinates to its earth coordinates. A *frame*
@@ -26,6 +27,7 @@
 
 mod algebra;
 mod axis_angle;
+pub mod convert;
 mod euler;
 pub mod frame;
 mod matrix;
@@ -42,7 +44,7 @@ pub use axis_angle::{
 };
 pub use euler::{
     EulerAngles, EulerKind, EulerSequence, UnknownEulerSequence, axis_rotation, euler_from_quat,
-    quat_from_euler,
+    intermediate_frames, quat_from_euler, rotation_axes_earth,
 };
 pub use matrix::{checked_quat_from_matrix, matrix_from_quat, quat_from_matrix};
 pub use ypr::{GIMBAL_LOCK_THRESHOLD_RAD, YawPitchRoll, quat_from_ypr, ypr_from_quat};
@@ -59,8 +61,8 @@ pub enum RotationError {
         /// Which input.
         what: &'static str,
     },
-    /// A rotation axis of (near) zero length.
-    #[error("rotation axis has length {norm}, cannot normalise")]
+    /// A rotation axis or quaternion of (near) zero length.
+    #[error("rotation axis or quaternion has length {norm}, cannot normalise")]
     ZeroAxis {
         /// Its length.
         norm: f64,

@@ -1,0 +1,149 @@
+//! All representations at once (the `imulab convert` JSON), and the Learn-mode helpers.
+
+use imulab_core::rotation::convert::{Representations, normalised_quat_from_wxyz};
+use imulab_core::rotation::{
+    EulerKind, EulerSequence, RotationError, angular_distance_rad, checked_quat_from_matrix,
+    intermediate_frames, quat_from_euler, quat_from_rotation_vector, quat_from_ypr,
+    rotation_axes_earth,
+};
+use nalgebra::Vector3;
+use std::f64::consts::FRAC_PI_2;
+
+#[test]
+fn json_has_the_documented_layout() {
+    let q = quat_from_ypr(30f64.to_radians(), 20f64.to_radians(), 10f64.to_radians());
+    let r = Representations::from_quat(&q);
+    let json = serde_json::to_value(&r).expect("serialisable");
+    for key in [
+        "quaternion_wxyz",
+        "earth_from_body",
+        "body_from_earth",
+        "axis_angle",
+        "rotation_vector_rad",
+        "euler_deg",
+        "gimbal_lock",
+    ] {
+        assert!(json.get(key).is_some(), "{key}");
+    }
+    let zyx = &json["euler_deg"]["intrinsic"]["ZYX"];
+    let got: Vec<f64> = zyx
+        .as_array()
+        .expect("array")
+        .iter()
+        .map(|v| v.as_f64().expect("number"))
+        .collect();
+    assert!(
+        (got[0] - 30.0).abs() < 1e-12
+            && (got[1] - 20.0).abs() < 1e-12
+            && (got[2] - 10.0).abs() < 1e-12
+    );
+    // Extrinsic XYZ (roll, pitch, yaw) is the same rotation as intrinsic ZYX (yaw, pitch, roll).
+    let xyz_ex: Vec<f64> = json["euler_deg"]["extrinsic"]["XYZ"]
+        .as_array()
+        .expect("array")
+        .iter()
+        .map(|v| v.as_f64().expect("number"))
+        .collect();
+    assert!((xyz_ex[0] - 10.0).abs() < 1e-12 && (xyz_ex[2] - 30.0).abs() < 1e-12);
+    // Keys in the order of EulerSequence::ALL, 12 of each kind.
+    let text = serde_json::to_string(&r).expect("serialisable");
+    let intrinsic_at = text.find("\"intrinsic\":{").expect("intrinsic");
+    let pos = |name: &str| {
+        text[intrinsic_at..]
+            .find(&format!("\"{name}\""))
+            .expect("key")
+    };
+    assert!(pos("XYZ") < pos("ZYX") && pos("ZYX") < pos("XYX") && pos("XYX") < pos("ZYZ"));
+    assert_eq!(
+        json["gimbal_lock"]["extrinsic"]
+            .as_object()
+            .expect("object")
+            .len(),
+        12
+    );
+    // Every Euler triplet reproduces the rotation.
+    for kind in [EulerKind::Intrinsic, EulerKind::Extrinsic] {
+        for seq in EulerSequence::ALL {
+            let deg = match kind {
+                EulerKind::Intrinsic => r.euler_deg.intrinsic.get(seq),
+                EulerKind::Extrinsic => r.euler_deg.extrinsic.get(seq),
+            };
+            let back = quat_from_euler(seq, kind, deg.map(f64::to_radians));
+            assert!(angular_distance_rad(&back, &q) < 1e-12);
+        }
+    }
+    // Matrices, axis-angle and rotation vector agree.
+    assert!(
+        angular_distance_rad(
+            &checked_quat_from_matrix(&r.earth_from_body, 1e-9).expect("rotation"),
+            &q
+        ) < 1e-12
+    );
+    let rv = Vector3::from(r.rotation_vector_rad);
+    assert!(angular_distance_rad(&quat_from_rotation_vector(rv).expect("finite"), &q) < 1e-12);
+    assert!((rv.norm().to_degrees() - r.axis_angle.angle_deg).abs() < 1e-12);
+    for i in 0..3 {
+        for j in 0..3 {
+            assert!((r.earth_from_body[i][j] - r.body_from_earth[j][i]).abs() < 1e-16);
+        }
+    }
+}
+
+#[test]
+fn gimbal_lock_shows_in_the_flags() {
+    let q = quat_from_ypr(0.3, FRAC_PI_2, 0.0);
+    let r = Representations::from_quat(&q);
+    assert!(r.gimbal_lock.intrinsic.get(EulerSequence::ZYX));
+    assert!(r.gimbal_lock.extrinsic.get(EulerSequence::XYZ));
+    assert!(!r.gimbal_lock.intrinsic.get(EulerSequence::ZXZ));
+}
+
+#[test]
+fn quaternion_input_is_normalised_with_its_norm_reported() {
+    let (q, norm) = normalised_quat_from_wxyz([2.0, 0.0, 0.0, 0.0]).expect("valid");
+    assert!((norm - 2.0).abs() < 1e-15 && q.angle() < 1e-15);
+    assert!(matches!(
+        normalised_quat_from_wxyz([0.0; 4]),
+        Err(RotationError::ZeroAxis { .. })
+    ));
+    assert!(matches!(
+        normalised_quat_from_wxyz([f64::NAN, 0.0, 0.0, 1.0]),
+        Err(RotationError::NotFinite { .. })
+    ));
+}
+
+#[test]
+fn intermediate_frames_and_gimbal_axes() {
+    let angles = [0.4, -0.7, 1.2];
+    for seq in EulerSequence::ALL {
+        for kind in [EulerKind::Intrinsic, EulerKind::Extrinsic] {
+            let frames = intermediate_frames(seq, kind, angles);
+            assert!(angular_distance_rad(&frames[2], &quat_from_euler(seq, kind, angles)) < 1e-15);
+            // After the first rotation only the first angle matters.
+            assert!(
+                angular_distance_rad(
+                    &frames[0],
+                    &quat_from_euler(seq, kind, [angles[0], 0.0, 0.0])
+                ) < 1e-15
+            );
+            assert!(
+                angular_distance_rad(
+                    &frames[1],
+                    &quat_from_euler(seq, kind, [angles[0], angles[1], 0.0])
+                ) < 1e-15
+            );
+            let axes = rotation_axes_earth(seq, kind, angles);
+            assert!(axes.iter().all(|a| (a.norm() - 1.0).abs() < 1e-15));
+        }
+    }
+    // Gimbal lock, intrinsic ZYX at pitch 90°: the yaw axis (earth z) and the roll axis
+    // (body x) line up, so yaw and roll turn about the same line.
+    let axes = rotation_axes_earth(
+        EulerSequence::ZYX,
+        EulerKind::Intrinsic,
+        [0.3, FRAC_PI_2, 0.5],
+    );
+    assert!(axes[0].cross(&axes[2]).norm() < 1e-15);
+    let axes = rotation_axes_earth(EulerSequence::ZYX, EulerKind::Intrinsic, [0.3, 0.2, 0.5]);
+    assert!(axes[0].cross(&axes[2]).norm() > 0.1);
+}
