@@ -14,29 +14,48 @@ fn wrap(a: f64) -> f64 {
     (a + PI).rem_euclid(2.0 * PI) - PI
 }
 
-/// Middle angles: a 15° sweep over the principal range plus ±0.001° from each singularity.
+/// Middle angles: a 15° sweep over the principal range plus 0.001°, 0.01°, 0.1° and 1° on both
+/// sides of each singularity (the outside ones leave the principal range: only the rotation can
+/// round-trip there, the triplet comes back in its equivalent principal form).
 fn middles(seq: EulerSequence) -> Vec<f64> {
-    let near = 0.001f64.to_radians();
     let step = 15f64.to_radians();
-    if seq.is_proper() {
-        (0..=12)
-            .map(|i| f64::from(i) * step)
-            .chain([near, PI - near])
-            .collect()
+    let offsets: Vec<f64> = [0.001f64, 0.01, 0.1, 1.0]
+        .iter()
+        .flat_map(|d| [d.to_radians(), -d.to_radians()])
+        .collect();
+    let (sweep, locks): (Vec<f64>, [f64; 2]) = if seq.is_proper() {
+        ((0..=12).map(|i| f64::from(i) * step).collect(), [0.0, PI])
     } else {
-        (-6..=6)
-            .map(|i| f64::from(i) * step)
-            .chain([FRAC_PI_2 - near, -FRAC_PI_2 + near])
-            .collect()
+        (
+            (-6..=6).map(|i| f64::from(i) * step).collect(),
+            [FRAC_PI_2, -FRAC_PI_2],
+        )
+    };
+    sweep
+        .into_iter()
+        .chain(
+            locks
+                .iter()
+                .flat_map(|l| offsets.iter().map(move |o| l + o)),
+        )
+        .collect()
+}
+
+/// Whether a middle angle is inside the principal range.
+fn in_range(seq: EulerSequence, b: f64) -> bool {
+    if seq.is_proper() {
+        (0.0..=PI).contains(&b)
+    } else {
+        (-FRAC_PI_2..=FRAC_PI_2).contains(&b)
     }
 }
 
 /// Distance of a middle angle from gimbal lock.
 fn lock_distance(seq: EulerSequence, b: f64) -> f64 {
     if seq.is_proper() {
-        b.min(PI - b)
+        b.abs().min((PI - b).abs())
     } else {
-        FRAC_PI_2 - b.abs()
+        (FRAC_PI_2 - b.abs()).abs()
     }
 }
 
@@ -72,6 +91,9 @@ fn round_trips_in_every_sequence_and_kind() {
                             assert_eq!(ec.to_bits(), 0.0_f64.to_bits(), "third angle 0 at lock");
                             continue;
                         }
+                        if !in_range(seq, b) {
+                            continue;
+                        }
                         let err = [wrap(ea - a), eb - b, wrap(ec - c)]
                             .iter()
                             .fold(0.0_f64, |m, x| m.max(x.abs()));
@@ -86,7 +108,7 @@ fn round_trips_in_every_sequence_and_kind() {
         }
     }
     println!(
-        "{cases} cases: rotation round trip ≤ {worst_rot:e} rad; angles ≤ {worst_far:e} rad (≥ 1° from lock), ≤ {worst_near:e} rad (0.001° from lock)"
+        "{cases} cases: rotation round trip ≤ {worst_rot:e} rad; angles ≤ {worst_far:e} rad (≥ 1° from lock), ≤ {worst_near:e} rad (0.001°–0.1° from lock)"
     );
     assert!(worst_rot <= 1e-12, "rotation round trip {worst_rot}");
     assert!(worst_far <= 1e-12, "angle round trip {worst_far}");
@@ -273,7 +295,7 @@ fn glam_agrees_in_all_24_variants() {
                             wrap(e[2] - glam_principal[2]),
                         ];
                         let err = d.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
-                        if err > 1e-5 && worst_extract <= 1e-5 {
+                        if err > 5e-5 && worst_extract <= 5e-5 {
                             println!(
                                 "{seq} {kind:?} ({a}, {b}, {c}): ours {e:?} glam ({x}, {y}, {z})"
                             );
@@ -286,5 +308,6 @@ fn glam_agrees_in_all_24_variants() {
     }
     println!("glam (f32) vs imulab: build ≤ {worst_build:e} rad, extract ≤ {worst_extract:e} rad");
     assert!(worst_build < 1e-6);
-    assert!(worst_extract < 1e-5);
+    // f32 input, 1° from the lock: conditioning 1/sin(1°) ≈ 57 on f32 rounding.
+    assert!(worst_extract < 5e-5);
 }

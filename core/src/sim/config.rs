@@ -175,12 +175,11 @@ impl SimConfig {
 ///
 /// 60 s at 100 Hz (6000 samples), seed 2026; slow smooth motion (peak 0.9 rad/s per axis, 40 %
 /// of it a steady tumble, the rest 5 sinusoids per axis between 0.015 and 0.12 Hz; mean |ω|
-/// ≈ 0.6 rad/s) that takes the body through all orientations,
-/// with rests of 2 s at the start and at 30 s; starting flat with z up and x north (roll 180° in
-/// NED); gyro bias (0.4, −0.6, 0.25) °/s; gyro noise
-/// 0.015 °/s/√Hz, accel noise 300 µg/√Hz, mag noise 0.3 µT; earth field 49 µT at 67° dip;
-/// hard iron (12, −8, 25) µT; soft iron (symmetric positive definite, non-diagonal)
-/// `[[1.06, 0.04, −0.03], [0.04, 0.95, 0.05], [−0.03, 0.05, 1.02]]`.
+/// ≈ 0.6 rad/s) that takes the body through all orientations, with rests of 2 s at the start
+/// and at 30 s; starting flat with z up and x north (roll 180° in NED); gyro bias
+/// (0.4, −0.6, 0.25) °/s; gyro noise 0.015 °/s/√Hz, accel noise 300 µg/√Hz, mag noise 0.3 µT;
+/// earth field 49 µT at 67° dip; hard iron (12, −8, 25) µT; soft iron (symmetric positive
+/// definite, non-diagonal) `[[1.06, 0.04, −0.03], [0.04, 0.95, 0.05], [−0.03, 0.05, 1.02]]`.
 pub fn demo_config() -> SimConfig {
     SimConfig {
         duration_secs: 60.0,
