@@ -11,15 +11,18 @@ use nalgebra::{UnitQuaternion, Vector3};
 const BIAS: Vector3<f64> = Vector3::new(0.01, -0.02, 0.015); // rad/s: 0.57, −1.15, 0.86 °/s
 
 /// A 300 s noisy recording with a known gyro bias, no magnetic distortion.
-fn biased_recording(seed: u64) -> SimOutput {
-    simulate(&SimConfig {
+fn biased_recording_config(seed: u64) -> SimConfig {
+    SimConfig {
         duration_secs: 300.0,
         seed,
         gyro_bias_rad_per_s: BIAS,
         initial_earth_from_body: quat_from_ypr(0.7, 0.2, -0.3),
         ..SimConfig::default()
-    })
-    .expect("valid config")
+    }
+}
+
+fn biased_recording(seed: u64) -> SimOutput {
+    simulate(&biased_recording_config(seed)).expect("valid config")
 }
 
 /// Total angle between estimate and truth, degrees.
@@ -275,4 +278,66 @@ fn invalid_params_are_errors() {
     ] {
         assert!(Mahony::new(p).is_err());
     }
+}
+
+#[test]
+fn sample_and_hold_mag_and_jitter_are_tolerated() {
+    let out = simulate(&SimConfig {
+        mag_rate_hz: Some(20.0),
+        timestamp_jitter_secs: 0.002,
+        ..biased_recording_config(5)
+    })
+    .expect("valid");
+    let mut f = Mahony::default();
+    let est = run_filter(&mut f, &out.samples);
+    let steady = out.samples.len() - 10_000;
+    let s = summarise(
+        (steady..est.len()).map(|k| total_error_deg(&est[k], &out.truth.earth_from_body[k])),
+    );
+    println!(
+        "9D, mag at 20 Hz sample-and-hold, 2 ms jitter: RMS {:.3}° max {:.3}°",
+        s.rms_deg, s.max_deg
+    );
+    assert!(s.rms_deg < 0.15 && s.max_deg < 0.4);
+    // Without the repeat detection the stale field costs about a degree.
+    let mut naive = Mahony::new(MahonyParams {
+        ignore_repeated_mag: false,
+        ..MahonyParams::default()
+    })
+    .expect("valid params");
+    let est = run_filter(&mut naive, &out.samples);
+    let n = summarise(
+        (steady..est.len()).map(|k| total_error_deg(&est[k], &out.truth.earth_from_body[k])),
+    );
+    println!(
+        "  same without repeat detection: RMS {:.3}° max {:.3}°",
+        n.rms_deg, n.max_deg
+    );
+    assert!(n.rms_deg > 5.0 * s.rms_deg);
+}
+
+#[test]
+fn repeated_mag_is_used_when_still() {
+    // A noise-free still device repeats the very same mag reading; with a gyro bias about the
+    // vertical the heading must still be held by the magnetometer.
+    let truth = quat_from_ypr(1.0, 0.1, -0.2);
+    let out = simulate(&SimConfig {
+        duration_secs: 60.0,
+        initial_earth_from_body: truth,
+        gyro_bias_rad_per_s: Vector3::new(0.0, 0.0, 0.01),
+        motion: imulab_core::sim::MotionConfig {
+            rest_periods: vec![RestPeriod {
+                start_secs: 0.0,
+                duration_secs: 100.0,
+            }],
+            ..Default::default()
+        },
+        ..SimConfig::ideal()
+    })
+    .expect("valid");
+    let mut f = Mahony::default();
+    let est = run_filter(&mut f, &out.samples);
+    let last = total_error_deg(est.last().expect("samples"), &truth);
+    println!("still, noise-free repeated mag, 0.57 °/s yaw bias: error after 60 s {last:.3}°");
+    assert!(last < 0.2);
 }

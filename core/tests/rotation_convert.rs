@@ -147,3 +147,31 @@ fn intermediate_frames_and_gimbal_axes() {
     let axes = rotation_axes_earth(EulerSequence::ZYX, EulerKind::Intrinsic, [0.3, 0.2, 0.5]);
     assert!(axes[0].cross(&axes[2]).norm() > 0.1);
 }
+
+#[test]
+fn euler_interpolation_is_not_slerp() {
+    use imulab_core::rotation::{lerp_euler, slerp};
+    let (seq, kind) = (EulerSequence::ZYX, EulerKind::Intrinsic);
+    let (from, to) = ([0.0, 0.0, 0.0], [FRAC_PI_2, 1.2, FRAC_PI_2]);
+    let (a, b) = (
+        quat_from_euler(seq, kind, from),
+        quat_from_euler(seq, kind, to),
+    );
+    let total = angular_distance_rad(&a, &b);
+    let mut worst_rate_deviation = 0.0_f64;
+    for k in 1..10 {
+        let t = f64::from(k) / 10.0;
+        let e = lerp_euler(seq, kind, from, to, t);
+        let s = slerp(&a, &b, t);
+        // Slerp moves at a constant rate; Euler interpolation does not.
+        assert!((angular_distance_rad(&a, &s) - t * total).abs() < 1e-12);
+        worst_rate_deviation =
+            worst_rate_deviation.max((angular_distance_rad(&a, &e) - t * total).abs());
+    }
+    assert!(angular_distance_rad(&lerp_euler(seq, kind, from, to, 1.0), &b) < 1e-15);
+    println!(
+        "Euler lerp deviates from constant rate by up to {:.2}°",
+        worst_rate_deviation.to_degrees()
+    );
+    assert!(worst_rate_deviation > 1f64.to_radians());
+}

@@ -39,6 +39,10 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// magnetometer corrects the heading.
 const MIN_HORIZONTAL_FIELD: f64 = 0.1;
 
+/// Angular rate above which a repeated magnetometer reading counts as stale, rad/s (≈ 3 °/s:
+/// a 50 ms old reading is then at most ≈ 0.15° off).
+const REPEATED_MAG_MIN_RATE_RAD_PER_S: f64 = 0.05;
+
 /// Parameters of [`Mahony`], each with unit and default.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MahonyParams {
@@ -56,6 +60,13 @@ pub struct MahonyParams {
     /// Use the magnetometer for heading when a reading is given (9D); `false` gives a 6D filter
     /// whose heading drifts freely. Default `true`.
     pub use_mag: bool,
+    /// While the body turns (|gyro| > 0.05 rad/s), treat a magnetometer reading bit-identical to
+    /// the previous one as no new reading. Sample-and-hold sensors (x-io's example: a 20 Hz
+    /// magnetometer repeated in a 100 Hz stream) would otherwise compare a stale field with the
+    /// current orientation: with 20 Hz in 100 Hz at ≈ 0.8 rad/s that costs ≈ 1° of error. A still
+    /// device may repeat quantised readings legitimately, so repeats are used when it is still.
+    /// Default `true`.
+    pub ignore_repeated_mag: bool,
 }
 
 impl Default for MahonyParams {
@@ -65,6 +76,7 @@ impl Default for MahonyParams {
             ki_per_s2: 0.05,
             max_dt_secs: 1.0,
             use_mag: true,
+            ignore_repeated_mag: true,
         }
     }
 }
@@ -81,6 +93,8 @@ pub struct MahonyState {
     /// Time of samples skipped for a non-finite gyro, seconds, added to the next good sample's
     /// `dt_secs` so that the skipped interval's rotation is not lost.
     pub pending_dt_secs: f64,
+    /// The last magnetometer reading given, µT (for `ignore_repeated_mag`).
+    pub last_mag_ut: Option<Vector3<f64>>,
     /// What was done with the input so far.
     pub stats: FilterStats,
 }
@@ -92,6 +106,7 @@ impl Default for MahonyState {
             integral_rad_per_s: Vector3::zeros(),
             initialised: false,
             pending_dt_secs: 0.0,
+            last_mag_ut: None,
             stats: FilterStats::default(),
         }
     }
@@ -201,7 +216,14 @@ impl OrientationFilter for Mahony {
             return;
         }
         let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
-        let m = if self.params.use_mag {
+        let repeated = self.params.ignore_repeated_mag
+            && gyro_rad_per_s.norm() > REPEATED_MAG_MIN_RATE_RAD_PER_S
+            && mag_ut.is_some()
+            && mag_ut.map(|m| m.map(f64::to_bits)) == st.last_mag_ut.map(|m| m.map(f64::to_bits));
+        if mag_ut.is_some() {
+            st.last_mag_ut = mag_ut;
+        }
+        let m = if self.params.use_mag && !repeated {
             unit(mag_ut, &mut st.stats.rejected_mag)
         } else {
             None

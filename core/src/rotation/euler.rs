@@ -349,3 +349,17 @@ pub fn rotation_axes_earth(
         EulerKind::Extrinsic => [e(i), e(j), e(k)],
     }
 }
+
+/// Naive Euler-angle interpolation, for comparison with [`super::slerp`] in teaching: each angle
+/// is interpolated linearly, `(1 − t)·from + t·to` (no wrapping), and the result converted to a
+/// rotation. Unlike slerp its path is not the shortest arc and its angular rate is not constant.
+pub fn lerp_euler(
+    sequence: EulerSequence,
+    kind: EulerKind,
+    from_rad: [f64; 3],
+    to_rad: [f64; 3],
+    t: f64,
+) -> UnitQuaternion<f64> {
+    let angles = std::array::from_fn(|i| (1.0 - t) * from_rad[i] + t * to_rad[i]);
+    quat_from_euler(sequence, kind, angles)
+}

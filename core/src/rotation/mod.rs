@@ -44,7 +44,7 @@ pub use axis_angle::{
 };
 pub use euler::{
     EulerAngles, EulerKind, EulerSequence, UnknownEulerSequence, axis_rotation, euler_from_quat,
-    intermediate_frames, quat_from_euler, rotation_axes_earth,
+    intermediate_frames, lerp_euler, quat_from_euler, rotation_axes_earth,
 };
 pub use matrix::{checked_quat_from_matrix, matrix_from_quat, quat_from_matrix};
 pub use ypr::{GIMBAL_LOCK_THRESHOLD_RAD, YawPitchRoll, quat_from_ypr, ypr_from_quat};
