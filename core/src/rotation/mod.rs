@@ -83,7 +83,9 @@ pub enum RotationError {
 /// Build a unit quaternion from scalar-first components `[w, x, y, z]` (normalised).
 ///
 /// nalgebra's `Quaternion::new(w, i, j, k)` takes scalar first but *stores* `[i, j, k, w]`;
-/// this function is the one place that order is crossed.
+/// this function is the one place that order is crossed. A zero or non-finite input gives a
+/// non-finite quaternion (no panic); validate user input with
+/// [`convert::normalised_quat_from_wxyz`], which also reports the input's norm.
 pub fn quat_from_wxyz(wxyz: [f64; 4]) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]))
 }
