@@ -1,57 +1,199 @@
-//! Recording formats: bytes in, samples out. Never paths.
+//! Recording formats: bytes in, samples out. Never paths, never the file name.
 //!
-//! Owned by the formats work of issue 2. The public surface other crates rely on:
-//! [`ImuSample`], [`Recording`], [`ParseOptions`], [`parse_bytes`] and [`StreamParser`].
+//! # Conventions
+//! - Input is bytes (plain text or gzip, detected from the `1f 8b` magic), fed whole to
+//!   [`parse_bytes`] or in chunks of any size to a [`StreamParser`]; both give the same samples.
+//! - The format is detected from the content: a header naming sensor columns (x-io's layout or
+//!   generic names), headerless `x,y,z` rows (a magnetometer dump), or MotionCal `Raw:`/`Uni:`
+//!   serial lines among other log text. See [`FormatKind`].
+//! - Samples are [`ImuSample`]s in SI: time in s, gyroscope in rad/s, accelerometer in m/s² of
+//!   specific force (+1 g up at rest), magnetometer in µT — except a magnetometer of unknown
+//!   unit, which is kept unscaled ([`units::MagUnit::Unscaled`], reported in
+//!   [`Recording::units`] and by [`Recording::mag_is_scaled`]).
+//! - Units come from the header where it states them, else from [`ParseOptions`], else they
+//!   are inferred from the magnitudes of the first 4096 rows; every inference is reported as a
+//!   warning and in [`Recording::units`], never silent.
+//! - Lines and columns in messages are 1-based, counted in the (decompressed) text.
+//! - Nothing here panics on any input; problems that leave no samples are a [`ParseError`],
+//!   others are warnings (the first 20 of each kind, then a count) and what can be read is kept.
 
+mod analysis;
+mod header;
+mod number;
+mod parser;
 mod sample;
+mod stream;
+pub mod units;
+mod warnings;
 pub mod write;
 
+pub use analysis::{
+    AxisStats, Gap, HoldInfo, HoldReport, SensorStats, Summary, TimeSource, Timing,
+};
 pub use sample::{ImuSample, Sensors};
+pub use stream::StreamParser;
+pub use units::{AccelUnit, GyroUnit, MagUnit, TimeUnit, UnitNote, UnitSource, UnitsReport};
 
 use thiserror::Error;
+
+/// Rate assumed for formats without timestamps when [`ParseOptions::assumed_rate_hz`] is not
+/// given, Hz (MotionCal's own `SENSORFS`).
+pub const DEFAULT_ASSUMED_RATE_HZ: f64 = 100.0;
+
+/// Default cap on the length of one line, bytes. Longer lines are skipped with a warning.
+pub const DEFAULT_MAX_LINE_BYTES: usize = 64 * 1024;
+
+/// Default number of warnings of each kind kept in full (the rest are counted).
+pub const DEFAULT_MAX_WARNINGS_PER_KIND: usize = 20;
 
 /// Which layout a recording was detected as.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FormatKind {
-    /// x-io's CSV layout (`Time (s),Gyroscope X (deg/s),…`).
+    /// x-io's CSV layout (`Time (s),Gyroscope X (deg/s),…`), including x-IMU3 GUI files
+    /// (`Timestamp (us),…`, `Inertial.csv`, `Magnetometer.csv`), with any subset of sensors
+    /// and extra columns.
     XioCsv,
-    /// A CSV with a header of common column names.
+    /// A CSV with a header of common column names (`t`, `ax`, `gyro_x [rad/s]`, …), any of
+    /// `,` `;` tab or space as delimiter.
     GenericCsv,
-    /// Headerless `x,y,z` magnetometer dump.
+    /// Headerless `x,y,z` magnetometer dump (unit unknown unless given in the options).
     MagXyz,
     /// MotionCal / Adafruit_Sensor_Calibration serial lines (`Raw:` / `Uni:`).
     MotionCal,
 }
 
 /// Options for parsing. `Default` detects everything from the content.
-#[derive(Clone, Debug, Default)]
-pub struct ParseOptions {}
+///
+/// Units given here apply where the file does not state its own (a header's unit wins; a
+/// disagreement is reported as a warning).
+#[derive(Clone, Debug)]
+pub struct ParseOptions {
+    /// Gyroscope unit when the header does not say.
+    pub gyro_unit: Option<GyroUnit>,
+    /// Accelerometer unit when the header does not say.
+    pub accel_unit: Option<AccelUnit>,
+    /// Magnetometer unit when the header does not say (also for headerless x,y,z dumps).
+    pub mag_unit: Option<MagUnit>,
+    /// Time-column unit when the header does not say.
+    pub time_unit: Option<TimeUnit>,
+    /// Sample rate for formats without timestamps, Hz (default
+    /// [`DEFAULT_ASSUMED_RATE_HZ`]).
+    pub assumed_rate_hz: Option<f64>,
+    /// Longest line accepted, bytes (default [`DEFAULT_MAX_LINE_BYTES`]; at least 64).
+    pub max_line_bytes: usize,
+    /// Warnings of each kind kept in full (default [`DEFAULT_MAX_WARNINGS_PER_KIND`]).
+    pub max_warnings_per_kind: usize,
+}
+
+impl Default for ParseOptions {
+    fn default() -> Self {
+        Self {
+            gyro_unit: None,
+            accel_unit: None,
+            mag_unit: None,
+            time_unit: None,
+            assumed_rate_hz: None,
+            max_line_bytes: DEFAULT_MAX_LINE_BYTES,
+            max_warnings_per_kind: DEFAULT_MAX_WARNINGS_PER_KIND,
+        }
+    }
+}
 
 /// A whole parsed recording.
 #[derive(Clone, Debug)]
 pub struct Recording {
     /// Detected format.
     pub format: FormatKind,
-    /// The samples in file order, in SI units.
+    /// The samples in file order, in SI units (see the module conventions).
     pub samples: Vec<ImuSample>,
     /// Which sensors the recording has.
     pub sensors: Sensors,
-    /// Estimated sample rate, if timestamps allow it.
-    pub rate_hz: Option<f64>,
-    /// Warnings, each naming line (and column where it applies).
+    /// Source units per sensor and how each was determined.
+    pub units: UnitsReport,
+    /// Sample rate, gaps and time-order analysis.
+    pub timing: Timing,
+    /// Sample-and-hold detection per sensor.
+    pub sample_and_hold: HoldReport,
+    /// Warnings, each naming line (and column where it applies); the first
+    /// [`ParseOptions::max_warnings_per_kind`] of each kind, then one line with the count.
     pub warnings: Vec<String>,
+    /// Total number of warnings, including those not listed.
+    pub warnings_total: u64,
+    /// Whether the input was gzip-compressed.
+    pub compressed: bool,
+}
+
+impl Recording {
+    /// Estimated sample rate, Hz (from the timestamps; the assumed rate when there are none,
+    /// see [`Timing::source`]).
+    pub fn rate_hz(&self) -> Option<f64> {
+        self.timing.rate_hz
+    }
+
+    /// Time from the first to the last sample, s (`None` with fewer than two samples).
+    pub fn duration_secs(&self) -> Option<f64> {
+        match (self.samples.first(), self.samples.last()) {
+            (Some(a), Some(b)) if self.samples.len() > 1 => Some(b.time_secs - a.time_secs),
+            _ => None,
+        }
+    }
+
+    /// False when the magnetometer's unit is unknown and its values are unscaled counts rather
+    /// than µT (true when there is no magnetometer).
+    pub fn mag_is_scaled(&self) -> bool {
+        self.units
+            .mag
+            .as_ref()
+            .is_none_or(|n| n.source_unit != MagUnit::Unscaled.label())
+    }
+
+    /// The summary `imulab info` prints as JSON (serialise it with serde).
+    pub fn summary(&self) -> Summary {
+        analysis::summary(self)
+    }
 }
 
 /// Why a recording could not be read at all.
-#[derive(Debug, Error)]
+#[derive(Clone, Debug, Error, PartialEq)]
 pub enum ParseError {
-    /// No samples at all.
-    #[error("no samples found")]
+    /// No bytes, or only blank lines.
+    #[error("empty input: no data")]
     Empty,
+    /// The content is binary, not a text recording.
+    #[error("not a text recording: binary data (from line {line})")]
+    Binary {
+        /// First line (1-based) that looked binary.
+        line: u64,
+    },
+    /// No known format could be recognised.
+    #[error("unrecognised format at line {line}: {reason}")]
+    UnknownFormat {
+        /// Line (1-based) where detection gave up.
+        line: u64,
+        /// What was looked for and not found.
+        reason: String,
+    },
+    /// The format was recognised but not one sample could be read.
+    #[error("no samples could be read ({format:?}): {reason}")]
+    NoSamples {
+        /// The detected format.
+        format: FormatKind,
+        /// The first problem met.
+        reason: String,
+    },
+    /// The gzip stream is corrupt before any data could be decompressed.
+    #[error("corrupt gzip data: {message}")]
+    Gzip {
+        /// The decoder's message.
+        message: String,
+    },
 }
 
 /// Parse a whole file's bytes (plain text or gzip), detecting the format from the content.
-pub fn parse_bytes(_bytes: &[u8], _options: &ParseOptions) -> Result<Recording, ParseError> {
-    Err(ParseError::Empty)
+/// The same as feeding all bytes to one [`StreamParser`].
+pub fn parse_bytes(bytes: &[u8], options: &ParseOptions) -> Result<Recording, ParseError> {
+    let mut parser = StreamParser::new(options.clone());
+    parser.feed(bytes);
+    parser.into_recording()
 }

@@ -1,0 +1,260 @@
+//! Fast decimal number parsing that gives exactly the same `f64` as `str::parse::<f64>`.
+//!
+//! The fast path is Clinger's: a decimal `m · 10^e` whose integer mantissa `m` is below 2^53 and
+//! whose exponent satisfies `|e| ≤ 22` is exactly `m as f64` multiplied or divided by the exactly
+//! representable `10^|e|`, with one IEEE rounding — which is the correctly rounded result, the
+//! same value `std` returns (`std` uses this path itself before Eisel–Lemire). Everything else
+//! (more than 19 digits, large exponents, `inf`, `NaN`, stray characters) falls back to
+//! `str::parse::<f64>` on the same bytes, so results never differ from `std`.
+
+/// Exact powers of ten representable in an `f64` (10^0 ..= 10^22).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Largest mantissa for which `m as f64` is exact.
+const MAX_EXACT_MANTISSA: u64 = 1 << 53;
+
+/// Parse a number at the start of `bytes`. Returns the value and how many bytes it used, or
+/// `None` when the fast path does not apply (the caller then isolates the field and calls
+/// [`parse_field`]). The number ends at the first byte that cannot continue it.
+#[inline]
+pub(crate) fn parse_prefix(bytes: &[u8]) -> Option<(f64, usize)> {
+    let mut i = 0;
+    let negative = match bytes.first() {
+        Some(b'-') => {
+            i = 1;
+            true
+        }
+        Some(b'+') => {
+            i = 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mantissa: u64 = 0;
+    let mut digits = 0u32; // significant digits accumulated (leading zeros skipped)
+    let mut any_digit = false;
+    let mut exp10: i32 = 0;
+    while let Some(&b) = bytes.get(i) {
+        let d = b.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        any_digit = true;
+        if mantissa != 0 || d != 0 {
+            digits += 1;
+            if digits > 19 {
+                return None;
+            }
+            mantissa = mantissa * 10 + u64::from(d);
+        }
+        i += 1;
+    }
+    if bytes.get(i) == Some(&b'.') {
+        i += 1;
+        while let Some(&b) = bytes.get(i) {
+            let d = b.wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            any_digit = true;
+            if mantissa != 0 || d != 0 {
+                digits += 1;
+                if digits > 19 {
+                    return None;
+                }
+                mantissa = mantissa * 10 + u64::from(d);
+            }
+            exp10 -= 1;
+            i += 1;
+        }
+    }
+    if !any_digit {
+        return None;
+    }
+    if let Some(&(b'e' | b'E')) = bytes.get(i) {
+        i += 1;
+        let mut exp_negative = false;
+        match bytes.get(i) {
+            Some(b'-') => {
+                exp_negative = true;
+                i += 1;
+            }
+            Some(b'+') => i += 1,
+            _ => {}
+        }
+        let start = i;
+        let mut e: i32 = 0;
+        while let Some(&b) = bytes.get(i) {
+            let d = b.wrapping_sub(b'0');
+            if d > 9 {
+                break;
+            }
+            if e > 10_000 {
+                return None;
+            }
+            e = e * 10 + i32::from(d);
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        exp10 += if exp_negative { -e } else { e };
+    }
+    // A number must not run straight into letters or another dot ("1.2.3", "1x", "1e5e"):
+    // leave those to the general path, which reports them.
+    if let Some(&b) = bytes.get(i)
+        && (b.is_ascii_alphanumeric() || b == b'.' || b == b'_')
+    {
+        return None;
+    }
+    if mantissa > MAX_EXACT_MANTISSA {
+        return None;
+    }
+    let m = mantissa as f64;
+    let value = if mantissa == 0 {
+        0.0
+    } else if exp10 >= 0 {
+        let e = usize::try_from(exp10).ok()?;
+        m * *POW10.get(e)?
+    } else {
+        let e = usize::try_from(-exp10).ok()?;
+        m / *POW10.get(e)?
+    };
+    Some((if negative { -value } else { value }, i))
+}
+
+/// Parse one whole field (already trimmed): the fast path when it applies to all of it, else
+/// `std`'s parser. `None` when it is not a number at all.
+#[inline]
+pub(crate) fn parse_field(field: &[u8]) -> Option<f64> {
+    if let Some((v, n)) = parse_prefix(field)
+        && n == field.len()
+    {
+        return Some(v);
+    }
+    std::str::from_utf8(field).ok()?.parse::<f64>().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn same(s: &str) {
+        let std = s.parse::<f64>().ok();
+        let ours = parse_field(s.as_bytes());
+        match (std, ours) {
+            (Some(a), Some(b)) => assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{s}: std {a:e} ours {b:e}"
+            ),
+            (None, None) => {}
+            _ => panic!("{s}: std {std:?} ours {ours:?}"),
+        }
+    }
+
+    #[test]
+    fn matches_std_on_edge_cases() {
+        for s in [
+            "0",
+            "-0",
+            "+0",
+            "0.0",
+            "-0.0",
+            "1",
+            "-1",
+            ".5",
+            "5.",
+            "-.5",
+            ".",
+            "-",
+            "+",
+            "",
+            "e5",
+            "1e",
+            "1e+",
+            "1e-5",
+            "5.40E-05",
+            "0.010078907",
+            "135.3165627",
+            "9007199254740993",
+            "9007199254740992",
+            "12345678901234567890",
+            "0.1234567890123456789",
+            "1e22",
+            "1e23",
+            "1e-22",
+            "1e-23",
+            "123456789e-30",
+            "1.7976931348623157e308",
+            "4.9e-324",
+            "inf",
+            "-inf",
+            "NaN",
+            "nan",
+            "infinity",
+            "1.2.3",
+            "1x",
+            "0x10",
+            "1_000",
+            " 1",
+            "1 ",
+            "00000000000000000000001.5",
+            "0.00000000000000000000000000001",
+            "-0.061",
+            "0.9976448",
+            "1e99999999999",
+        ] {
+            same(s);
+        }
+    }
+
+    #[test]
+    fn matches_std_on_pseudo_random_decimals() {
+        // A small deterministic generator (xorshift) so the test needs no dependency.
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for _ in 0..200_000 {
+            let r = next();
+            let int_digits = (r % 12) as usize;
+            let frac_digits = ((r >> 8) % 12) as usize;
+            let mut s = String::new();
+            if r & (1 << 20) != 0 {
+                s.push('-');
+            }
+            let mut d = next();
+            for _ in 0..int_digits {
+                s.push(char::from(b'0' + (d % 10) as u8));
+                d /= 10;
+            }
+            if frac_digits > 0 || int_digits == 0 {
+                s.push('.');
+                let mut d = next();
+                for _ in 0..frac_digits.max(1) {
+                    s.push(char::from(b'0' + (d % 10) as u8));
+                    d /= 10;
+                }
+            }
+            if r & (1 << 21) != 0 {
+                s.push('e');
+                let e = (next() % 60) as i64 - 30;
+                s.push_str(&e.to_string());
+            }
+            same(&s);
+        }
+    }
+
+    #[test]
+    fn prefix_stops_at_delimiter() {
+        assert_eq!(parse_prefix(b"1.5,2"), Some((1.5, 3)));
+        assert_eq!(parse_prefix(b"-2;"), Some((-2.0, 2)));
+        assert_eq!(parse_prefix(b"abc"), None);
+    }
+}

@@ -1,0 +1,281 @@
+//! The byte-level incremental parser: gzip detection and decoding, line splitting with a
+//! line-length cap, and hand-over of whole lines to the line parser.
+
+use std::io::Write;
+
+use flate2::write::MultiGzDecoder;
+
+use super::analysis;
+use super::parser::LineParser;
+use super::warnings::Kind;
+use super::{ImuSample, ParseError, ParseOptions, Recording};
+
+/// Splits bytes into lines and feeds them to the [`LineParser`]; the gzip decoder writes into
+/// it, plain input is written into it directly.
+#[derive(Debug)]
+struct LineSink {
+    parser: LineParser,
+    /// The start of a line whose end has not arrived yet.
+    partial: Vec<u8>,
+    /// Length of the current line when it has gone past the cap (its bytes are dropped).
+    overlong: Option<u64>,
+    max_line_bytes: usize,
+    bytes_out: u64,
+}
+
+impl LineSink {
+    fn new(options: ParseOptions) -> Self {
+        let max_line_bytes = options.max_line_bytes.max(64);
+        Self {
+            parser: LineParser::new(options),
+            partial: Vec::new(),
+            overlong: None,
+            max_line_bytes,
+            bytes_out: 0,
+        }
+    }
+
+    fn push_bytes(&mut self, mut data: &[u8]) {
+        self.bytes_out += data.len() as u64;
+        while !data.is_empty() {
+            match memchr::memchr(b'\n', data) {
+                Some(nl) => {
+                    let piece = &data[..nl];
+                    data = &data[nl + 1..];
+                    self.end_line(piece);
+                }
+                None => {
+                    self.extend_partial(data);
+                    break;
+                }
+            }
+        }
+    }
+
+    /// Append to the current (unfinished) line, respecting the cap.
+    fn extend_partial(&mut self, data: &[u8]) {
+        if let Some(n) = &mut self.overlong {
+            *n += data.len() as u64;
+            return;
+        }
+        if self.partial.len() + data.len() > self.max_line_bytes {
+            self.overlong = Some((self.partial.len() + data.len()) as u64);
+            self.partial = Vec::new();
+        } else {
+            self.partial.extend_from_slice(data);
+        }
+    }
+
+    /// A newline arrived; `tail` is the part of the line in this chunk.
+    fn end_line(&mut self, tail: &[u8]) {
+        if let Some(n) = self.overlong.take() {
+            self.parser
+                .overlong_line(n + tail.len() as u64, self.max_line_bytes);
+            return;
+        }
+        if self.partial.is_empty() {
+            if tail.len() > self.max_line_bytes {
+                self.parser
+                    .overlong_line(tail.len() as u64, self.max_line_bytes);
+            } else {
+                self.parser.line(tail, false);
+            }
+            return;
+        }
+        if self.partial.len() + tail.len() > self.max_line_bytes {
+            let n = (self.partial.len() + tail.len()) as u64;
+            self.partial.clear();
+            self.parser.overlong_line(n, self.max_line_bytes);
+            return;
+        }
+        self.partial.extend_from_slice(tail);
+        let line = std::mem::take(&mut self.partial);
+        self.parser.line(&line, false);
+        // Keep the allocation for the next partial line.
+        self.partial = line;
+        self.partial.clear();
+    }
+
+    /// End of input: the last line may lack its newline.
+    fn flush_last(&mut self) {
+        if let Some(n) = self.overlong.take() {
+            self.parser.overlong_line(n, self.max_line_bytes);
+        } else if !self.partial.is_empty() {
+            let line = std::mem::take(&mut self.partial);
+            self.parser.line(&line, true);
+        }
+    }
+}
+
+impl Write for LineSink {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.push_bytes(buf);
+        Ok(buf.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[derive(Debug)]
+enum Input {
+    /// Fewer than two bytes seen: gzip or not is still open.
+    Sniffing(Vec<u8>, Box<LineSink>),
+    Plain(Box<LineSink>),
+    Gzip(Box<MultiGzDecoder<LineSink>>),
+    /// The gzip stream failed; decoded data so far is kept.
+    GzipFailed(Box<LineSink>, String),
+    /// Transitional state while moving between variants.
+    Poisoned,
+}
+
+/// Incremental parser: feed it chunks of any size (a file read piece by piece, a serial port,
+/// a network stream) and get the same samples as [`super::parse_bytes`] on the whole input,
+/// whatever the chunk boundaries.
+///
+/// Memory stays bounded by the samples themselves: input bytes are not kept beyond the current
+/// line (capped at [`ParseOptions::max_line_bytes`]), warnings are capped per kind, and at most
+/// 4096 rows wait in source units while units are inferred.
+#[derive(Debug)]
+pub struct StreamParser {
+    input: Input,
+    compressed: bool,
+    bytes_in: u64,
+}
+
+impl StreamParser {
+    /// A parser that detects the format (and gzip) from the content.
+    pub fn new(options: ParseOptions) -> Self {
+        Self {
+            input: Input::Sniffing(Vec::with_capacity(2), Box::new(LineSink::new(options))),
+            compressed: false,
+            bytes_in: 0,
+        }
+    }
+
+    /// Feed the next chunk of bytes. Never fails: problems are collected and reported by
+    /// [`StreamParser::into_recording`] (or visible early through [`StreamParser::format`]).
+    pub fn feed(&mut self, chunk: &[u8]) {
+        self.bytes_in += chunk.len() as u64;
+        let mut chunk = chunk;
+        if let Input::Sniffing(head, _) = &mut self.input {
+            while head.len() < 2 && !chunk.is_empty() {
+                head.push(chunk[0]);
+                chunk = &chunk[1..];
+            }
+            if head.len() < 2 {
+                return;
+            }
+            let Input::Sniffing(head, sink) = std::mem::replace(&mut self.input, Input::Poisoned)
+            else {
+                return;
+            };
+            if head[..] == [0x1f, 0x8b] {
+                self.compressed = true;
+                self.input = Input::Gzip(Box::new(MultiGzDecoder::new(*sink)));
+            } else {
+                self.input = Input::Plain(sink);
+            }
+            self.write_inner(&head);
+        }
+        self.write_inner(chunk);
+    }
+
+    fn write_inner(&mut self, data: &[u8]) {
+        if data.is_empty() {
+            return;
+        }
+        match &mut self.input {
+            Input::Plain(sink) => sink.push_bytes(data),
+            Input::Gzip(dec) => {
+                if let Err(e) = dec.write_all(data) {
+                    let msg = e.to_string();
+                    let Input::Gzip(mut dec) = std::mem::replace(&mut self.input, Input::Poisoned)
+                    else {
+                        return;
+                    };
+                    let sink =
+                        std::mem::replace(dec.get_mut(), LineSink::new(ParseOptions::default()));
+                    self.input = Input::GzipFailed(Box::new(sink), msg);
+                }
+            }
+            Input::Sniffing(..) | Input::GzipFailed(..) | Input::Poisoned => {}
+        }
+    }
+
+    fn sink_mut(&mut self) -> Option<&mut LineSink> {
+        match &mut self.input {
+            Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => Some(s),
+            Input::Gzip(d) => Some(d.get_mut()),
+            Input::Poisoned => None,
+        }
+    }
+
+    /// Samples completed since the last call (in SI), for live streams. They are moved out:
+    /// the final [`Recording`] holds only the samples not taken.
+    pub fn take_samples(&mut self) -> Vec<ImuSample> {
+        self.sink_mut()
+            .map(|s| std::mem::take(&mut s.parser.out))
+            .unwrap_or_default()
+    }
+
+    /// The format, once the content has shown it.
+    pub fn format(&self) -> Option<super::FormatKind> {
+        match &self.input {
+            Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => s.parser.format(),
+            Input::Gzip(d) => d.get_ref().parser.format(),
+            Input::Poisoned => None,
+        }
+    }
+
+    /// Lines seen so far (of the decompressed text).
+    pub fn lines_seen(&self) -> u64 {
+        match &self.input {
+            Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => s.parser.line_no,
+            Input::Gzip(d) => d.get_ref().parser.line_no,
+            Input::Poisoned => 0,
+        }
+    }
+
+    /// Compressed or plain bytes fed so far.
+    pub fn bytes_fed(&self) -> u64 {
+        self.bytes_in
+    }
+
+    /// Flush the last line, decide what is still open, and assemble the recording.
+    pub fn into_recording(self) -> Result<Recording, ParseError> {
+        let compressed = self.compressed;
+        let (mut sink, gzip_problem) = match self.input {
+            Input::Sniffing(head, mut sink) => {
+                // Fewer than two bytes in all.
+                sink.push_bytes(&head);
+                (sink, None)
+            }
+            Input::Plain(sink) => (sink, None),
+            Input::Gzip(mut dec) => {
+                let problem = dec.try_finish().err().map(|e| e.to_string());
+                let sink = std::mem::replace(dec.get_mut(), LineSink::new(ParseOptions::default()));
+                (Box::new(sink), problem)
+            }
+            Input::GzipFailed(sink, msg) => (sink, Some(msg)),
+            Input::Poisoned => return Err(ParseError::Empty),
+        };
+        if let Some(msg) = gzip_problem {
+            let bytes = sink.bytes_out;
+            if bytes == 0 {
+                return Err(ParseError::Gzip { message: msg });
+            }
+            let line = sink.parser.line_no + 1;
+            sink.parser.warnings.push(
+                Kind::Truncated,
+                format!(
+                    "gzip stream is truncated or corrupt ({msg}) after {bytes} decompressed \
+                     bytes (line {line}); the data before it is kept"
+                ),
+            );
+        }
+        sink.flush_last();
+        let parsed = sink.parser.finish()?;
+        Ok(analysis::assemble(parsed, compressed))
+    }
+}
