@@ -190,6 +190,13 @@ pub enum ParseError {
     },
 }
 
+/// Parse one numeric field (ASCII bytes, no surrounding spaces) to exactly the `f64` that
+/// `str::parse::<f64>` gives, through a fast path for plain decimals. `None` when it is not a
+/// number.
+pub fn parse_number(field: &[u8]) -> Option<f64> {
+    number::parse_field(field)
+}
+
 /// Parse a whole file's bytes (plain text or gzip), detecting the format from the content.
 /// The same as feeding all bytes to one [`StreamParser`].
 pub fn parse_bytes(bytes: &[u8], options: &ParseOptions) -> Result<Recording, ParseError> {

@@ -16,60 +16,86 @@ const POW10: [f64; 23] = [
 /// Largest mantissa for which `m as f64` is exact.
 const MAX_EXACT_MANTISSA: u64 = 1 << 53;
 
-/// Parse a number at the start of `bytes`. Returns the value and how many bytes it used, or
-/// `None` when the fast path does not apply (the caller then isolates the field and calls
-/// [`parse_field`]). The number ends at the first byte that cannot continue it.
+/// Are all 8 bytes of a little-endian word ASCII digits?
 #[inline]
-pub(crate) fn parse_prefix(bytes: &[u8]) -> Option<(f64, usize)> {
-    let mut i = 0;
-    let negative = match bytes.first() {
-        Some(b'-') => {
-            i = 1;
-            true
+fn is_8digits(v: u64) -> bool {
+    let a = v.wrapping_add(0x4646_4646_4646_4646);
+    let b = v.wrapping_sub(0x3030_3030_3030_3030);
+    (a | b) & 0x8080_8080_8080_8080 == 0
+}
+
+/// The value of 8 ASCII digits read as a little-endian word (SWAR: three multiplications).
+#[inline]
+fn parse_8digits(v: u64) -> u64 {
+    const MASK: u64 = 0x0000_00FF_0000_00FF;
+    const MUL1: u64 = 0x000F_4240_0000_0064; // 100 + (1_000_000 << 32)
+    const MUL2: u64 = 0x0000_2710_0000_0001; // 1 + (10_000 << 32)
+    let v = v.wrapping_sub(0x3030_3030_3030_3030);
+    let v = v.wrapping_mul(10).wrapping_add(v >> 8);
+    let v1 = (v & MASK).wrapping_mul(MUL1);
+    let v2 = ((v >> 16) & MASK).wrapping_mul(MUL2);
+    u64::from(v1.wrapping_add(v2).wrapping_shr(32) as u32)
+}
+
+/// Accumulate a run of digits from `i` into `mantissa`; returns the index after the run, or
+/// `None` when the mantissa would need more than 19 significant digits.
+#[inline]
+fn scan_digits(bytes: &[u8], mut i: usize, mantissa: &mut u64, digits: &mut u32) -> Option<usize> {
+    while let Some(chunk) = bytes.get(i..i + 8) {
+        let mut word = [0u8; 8];
+        word.copy_from_slice(chunk);
+        let v = u64::from_le_bytes(word);
+        if !is_8digits(v) {
+            break;
         }
-        Some(b'+') => {
-            i = 1;
-            false
+        let value = parse_8digits(v);
+        if *mantissa != 0 || value != 0 {
+            // Counts leading zeros of the block too: conservative, never overflows.
+            *digits += 8;
+            if *digits > 19 {
+                return None;
+            }
         }
-        _ => false,
-    };
-    let mut mantissa: u64 = 0;
-    let mut digits = 0u32; // significant digits accumulated (leading zeros skipped)
-    let mut any_digit = false;
-    let mut exp10: i32 = 0;
+        *mantissa = *mantissa * 100_000_000 + value;
+        i += 8;
+    }
     while let Some(&b) = bytes.get(i) {
         let d = b.wrapping_sub(b'0');
         if d > 9 {
             break;
         }
-        any_digit = true;
-        if mantissa != 0 || d != 0 {
-            digits += 1;
-            if digits > 19 {
+        if *mantissa != 0 || d != 0 {
+            *digits += 1;
+            if *digits > 19 {
                 return None;
             }
-            mantissa = mantissa * 10 + u64::from(d);
+            *mantissa = *mantissa * 10 + u64::from(d);
         }
         i += 1;
     }
+    Some(i)
+}
+
+/// Parse a number at the start of `bytes`. Returns the value and how many bytes it used, or
+/// `None` when the fast path does not apply (the caller then isolates the field and calls
+/// [`parse_field`]). The number ends at the first byte that cannot continue it.
+#[inline]
+pub(crate) fn parse_prefix(bytes: &[u8]) -> Option<(f64, usize)> {
+    let (negative, start) = match bytes.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
+        _ => (false, 0),
+    };
+    let mut mantissa: u64 = 0;
+    let mut digits = 0u32; // significant digits accumulated (leading zeros skipped)
+    let mut i = scan_digits(bytes, start, &mut mantissa, &mut digits)?;
+    let mut any_digit = i > start;
+    let mut exp10: i32 = 0;
     if bytes.get(i) == Some(&b'.') {
-        i += 1;
-        while let Some(&b) = bytes.get(i) {
-            let d = b.wrapping_sub(b'0');
-            if d > 9 {
-                break;
-            }
-            any_digit = true;
-            if mantissa != 0 || d != 0 {
-                digits += 1;
-                if digits > 19 {
-                    return None;
-                }
-                mantissa = mantissa * 10 + u64::from(d);
-            }
-            exp10 -= 1;
-            i += 1;
-        }
+        let frac_start = i + 1;
+        i = scan_digits(bytes, frac_start, &mut mantissa, &mut digits)?;
+        any_digit |= i > frac_start;
+        exp10 = -i32::try_from(i - frac_start).ok()?;
     }
     if !any_digit {
         return None;
@@ -85,7 +111,7 @@ pub(crate) fn parse_prefix(bytes: &[u8]) -> Option<(f64, usize)> {
             Some(b'+') => i += 1,
             _ => {}
         }
-        let start = i;
+        let exp_start = i;
         let mut e: i32 = 0;
         while let Some(&b) = bytes.get(i) {
             let d = b.wrapping_sub(b'0');
@@ -98,7 +124,7 @@ pub(crate) fn parse_prefix(bytes: &[u8]) -> Option<(f64, usize)> {
             e = e * 10 + i32::from(d);
             i += 1;
         }
-        if i == start {
+        if i == exp_start {
             return None;
         }
         exp10 += if exp_negative { -e } else { e };
@@ -224,7 +250,7 @@ mod tests {
         for _ in 0..200_000 {
             let r = next();
             let int_digits = (r % 12) as usize;
-            let frac_digits = ((r >> 8) % 12) as usize;
+            let frac_digits = ((r >> 8) % 21) as usize;
             let mut s = String::new();
             if r & (1 << 20) != 0 {
                 s.push('-');
