@@ -811,7 +811,10 @@ impl LineParser {
                 .filter_map(|s| s.gyro_rad_per_s)
                 .map(|v| v.norm())
                 .collect();
-            let (u, why): (GyroUnit, String) = units::infer_gyro(&mut norms);
+            let accel: Vec<Vector3<f64>> =
+                state.raw.iter().filter_map(|s| s.accel_m_per_s2).collect();
+            let at_rest = units::accel_at_rest(&accel);
+            let (u, why): (GyroUnit, String) = units::infer_gyro(&mut norms, at_rest);
             notes.push(("gyroscope".into(), format!("{} ({why})", u.label())));
             state.units.gyro = Some(
                 UnitNote::new(u.label(), u.to_rad_per_s(), UnitSource::Inferred).with_note(why),

@@ -293,34 +293,59 @@ pub(crate) fn infer_accel(norms: &mut [f64]) -> (AccelUnit, String) {
     (unit, note)
 }
 
-/// Infer the gyroscope unit from the 95th percentile of |ω|: hand-held motion rarely exceeds
-/// 10 rad/s (≈ 570 °/s), so larger values mean deg/s. A still recording is ambiguous.
-pub(crate) fn infer_gyro(norms: &mut [f64]) -> (GyroUnit, String) {
-    let Some(p95) = quantile(norms, 0.95) else {
-        return (GyroUnit::RadPerS, "no readings; assumed rad/s".to_owned());
-    };
-    let Some(p50) = quantile(norms, 0.5) else {
+/// Infer the gyroscope unit from |ω|: hand-held motion rarely exceeds 10 rad/s (≈ 570 °/s),
+/// so a 95th percentile above 10 means deg/s. Below that, readings of 0.05–1.5 while the
+/// accelerometer shows the device at rest (`at_rest`: its direction stays within 3°) are the
+/// bias and noise of a gyroscope in deg/s; a still device in rad/s reads below ~0.02.
+pub(crate) fn infer_gyro(norms: &mut [f64], at_rest: Option<bool>) -> (GyroUnit, String) {
+    let (Some(p95), Some(p50)) = (quantile(norms, 0.95), quantile(norms, 0.5)) else {
         return (GyroUnit::RadPerS, "no readings; assumed rad/s".to_owned());
     };
     if p95 > 10.0 {
-        (
+        return (
             GyroUnit::DegPerS,
             format!("95th percentile |w| = {p95:.3}: too fast for rad/s, so deg/s"),
-        )
-    } else if p50 > 0.05 && p95 < 1.5 {
-        (
+        );
+    }
+    match at_rest {
+        Some(true) if p50 > 0.05 && p95 < 1.5 => (
             GyroUnit::DegPerS,
             format!(
-                "median |w| = {p50:.4}, 95th percentile {p95:.3}: noise level of deg/s at rest \
-                 (ambiguous; pass explicit units)"
+                "median |w| = {p50:.4} while the accelerometer shows the device at rest: \
+                 bias/noise of deg/s (ambiguous; pass explicit units)"
             ),
-        )
-    } else {
-        (
+        ),
+        Some(_) => (
             GyroUnit::RadPerS,
-            format!("median |w| = {p50:.4}, 95th percentile {p95:.3}: assumed rad/s (ambiguous)"),
-        )
+            format!("median |w| = {p50:.4}, 95th percentile {p95:.3}: rad/s"),
+        ),
+        None => (
+            GyroUnit::RadPerS,
+            format!(
+                "median |w| = {p50:.4}, 95th percentile {p95:.3}: assumed rad/s (ambiguous \
+                 without an accelerometer; pass explicit units)"
+            ),
+        ),
     }
+}
+
+/// Whether accelerometer readings keep one direction (within 3°): the device is at rest.
+pub(crate) fn accel_at_rest(readings: &[nalgebra::Vector3<f64>]) -> Option<bool> {
+    let units: Vec<nalgebra::Vector3<f64>> = readings
+        .iter()
+        .filter(|v| v.norm() > 0.0)
+        .map(|v| v.normalize())
+        .collect();
+    if units.len() < 10 {
+        return None;
+    }
+    let mean = units.iter().sum::<nalgebra::Vector3<f64>>() / units.len() as f64;
+    if mean.norm() == 0.0 {
+        return Some(false);
+    }
+    let mean = mean.normalize();
+    let cos_limit = 3.0f64.to_radians().cos();
+    Some(units.iter().all(|u| u.dot(&mean) >= cos_limit))
 }
 
 /// Infer the magnetometer unit from the median norm (the earth's field is 25–65 µT).
