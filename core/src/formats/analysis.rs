@@ -69,7 +69,8 @@ pub struct HoldInfo {
     /// Fraction of samples whose reading repeats the previous one exactly.
     pub repeated_fraction: f64,
     /// True when the sensor updates slower than the stream and its value is held
-    /// (repeated fraction ≥ 0.5: it updates at most every other sample on average).
+    /// (repeated fraction ≥ 0.5: it updates at most every other sample on average; at least
+    /// 20 samples and 3 distinct values).
     pub sample_and_hold: bool,
     /// Number of distinct updates (value changes, plus the first reading).
     pub updates: u64,
@@ -249,7 +250,8 @@ fn hold(
     let effective_rate_hz = duration.filter(|d| *d > 0.0).map(|d| updates as f64 / d);
     Some(HoldInfo {
         repeated_fraction,
-        sample_and_hold: repeated_fraction >= HOLD_FRACTION,
+        // A constant reading (a dead sensor) or a handful of samples is not sample-and-hold.
+        sample_and_hold: repeated_fraction >= HOLD_FRACTION && updates >= 3 && present >= 20,
         updates,
         effective_rate_hz,
     })
@@ -324,6 +326,15 @@ pub(crate) fn assemble(parsed: Parsed, compressed: bool) -> Recording {
         ("accelerometer", hold_report.accel),
         ("magnetometer", hold_report.mag),
     ] {
+        if let Some(h) = info
+            && h.updates == 1
+            && samples.len() >= 20
+        {
+            warnings.push(
+                Kind::Timing,
+                format!("{name} reading never changes (the same value in all samples)"),
+            );
+        }
         if let Some(h) = info
             && h.sample_and_hold
         {

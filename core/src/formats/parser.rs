@@ -190,6 +190,8 @@ pub(crate) struct LineParser {
     first_skipped: Option<(u64, String)>,
     binary_lines: u64,
     nonblank_lines: u64,
+    /// Samples already handed out by [`LineParser::take`].
+    taken: u64,
 }
 
 /// Everything the parser produced, for assembling a [`super::Recording`].
@@ -219,7 +221,14 @@ impl LineParser {
             first_skipped: None,
             binary_lines: 0,
             nonblank_lines: 0,
+            taken: 0,
         }
+    }
+
+    /// Move out the samples ready so far (live streams).
+    pub(crate) fn take(&mut self) -> Vec<ImuSample> {
+        self.taken += self.out.len() as u64;
+        std::mem::take(&mut self.out)
     }
 
     /// The format, once detected.
@@ -1188,7 +1197,7 @@ impl LineParser {
             Mode::Detecting | Mode::Failed(_) => {}
         }
         let format = self.format.unwrap_or(FormatKind::GenericCsv);
-        if self.out.is_empty() {
+        if self.out.is_empty() && self.taken == 0 {
             let reason = self
                 .warnings
                 .clone()
@@ -1207,6 +1216,9 @@ impl LineParser {
             if seen.gyro && seen.accel && seen.mag {
                 break;
             }
+        }
+        if self.out.is_empty() {
+            seen = self.sensors;
         }
         let sensors = Sensors {
             gyro: self.sensors.gyro && seen.gyro,

@@ -214,9 +214,7 @@ impl StreamParser {
     /// Samples completed since the last call (in SI), for live streams. They are moved out:
     /// the final [`Recording`] holds only the samples not taken.
     pub fn take_samples(&mut self) -> Vec<ImuSample> {
-        self.sink_mut()
-            .map(|s| std::mem::take(&mut s.parser.out))
-            .unwrap_or_default()
+        self.sink_mut().map(|s| s.parser.take()).unwrap_or_default()
     }
 
     /// The format, once the content has shown it.

@@ -1,0 +1,328 @@
+//! Bad input: a clear error or warning naming line and column, what can be read is kept, memory
+//! stays bounded, and never a panic.
+
+use std::io::Write;
+
+use imulab_core::formats::{FormatKind, ParseError, ParseOptions, StreamParser, parse_bytes};
+
+fn parse(bytes: &[u8]) -> Result<imulab_core::formats::Recording, ParseError> {
+    parse_bytes(bytes, &ParseOptions::default())
+}
+
+const HEADER: &str = "Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),\
+Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g),Magnetometer X (uT),\
+Magnetometer Y (uT),Magnetometer Z (uT)\n";
+
+fn rows(n: usize) -> String {
+    let mut s = String::from(HEADER);
+    for i in 0..n {
+        s.push_str(&format!("{},1,2,3,0,0,1,20,0,-40\n", i as f64 * 0.01));
+    }
+    s
+}
+
+#[test]
+fn empty_and_blank_input() {
+    assert_eq!(parse(b"").err(), Some(ParseError::Empty));
+    assert_eq!(parse(b"\n\n  \r\n\t\n").err(), Some(ParseError::Empty));
+    assert_eq!(
+        parse(b"\x1f").err().map(|e| matches!(
+            e,
+            ParseError::UnknownFormat { .. } | ParseError::Binary { .. }
+        )),
+        Some(true)
+    );
+}
+
+#[test]
+fn binary_garbage_is_an_error_not_a_panic() {
+    let mut state: u64 = 7;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let garbage: Vec<u8> = (0..100_000).map(|_| (next() >> 24) as u8).collect();
+    let err = parse(&garbage).expect_err("garbage");
+    assert!(
+        matches!(
+            err,
+            ParseError::Binary { .. } | ParseError::UnknownFormat { .. }
+        ),
+        "{err}"
+    );
+    assert!(!err.to_string().is_empty());
+    // Many random buffers, random chunking, some with a gzip magic: never a panic.
+    for round in 0..300 {
+        let len = (next() % 3000) as usize;
+        let mut buf: Vec<u8> = (0..len).map(|_| (next() >> 16) as u8).collect();
+        if round % 3 == 0 && buf.len() > 2 {
+            buf[0] = 0x1f;
+            buf[1] = 0x8b;
+        }
+        if round % 5 == 0 {
+            // Text-like garbage built from the formats' own pieces.
+            let pieces: [&[u8]; 9] = [
+                b"Raw:",
+                b",",
+                b"1",
+                b"-",
+                b".",
+                b"\n",
+                b"Time (s)",
+                b"nan",
+                b"e9",
+            ];
+            buf = (0..len)
+                .flat_map(|_| pieces[(next() % 9) as usize].iter().copied())
+                .collect();
+        }
+        let mut p = StreamParser::new(ParseOptions::default());
+        let mut rest = &buf[..];
+        while !rest.is_empty() {
+            let n = ((next() % 97) as usize + 1).min(rest.len());
+            p.feed(&rest[..n]);
+            let _ = p.take_samples();
+            rest = &rest[n..];
+        }
+        let _ = p.into_recording();
+    }
+}
+
+#[test]
+fn truncated_last_line_is_reported_and_the_rest_kept() {
+    let mut text = rows(10);
+    text.push_str("0.1,1,2,3,0,0,1,2"); // cut inside the magnetometer
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 11);
+    let last = rec.samples[10];
+    assert!(
+        last.gyro_rad_per_s.is_some() && last.accel_m_per_s2.is_some() && last.mag_ut.is_none()
+    );
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 12") && w.contains("truncated")),
+        "{:?}",
+        rec.warnings
+    );
+    let mut text = rows(3);
+    text.push_str("0.1,1,");
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 3);
+}
+
+#[test]
+fn non_numeric_field_names_line_and_column() {
+    let mut text = rows(3);
+    text.push_str("0.03,1,abc,3,0,0,1,20,0,-40\n");
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 4);
+    let s = rec.samples[3];
+    assert!(s.gyro_rad_per_s.is_none() && s.accel_m_per_s2.is_some() && s.mag_ut.is_some());
+    let w = rec
+        .warnings
+        .iter()
+        .find(|w| w.contains("abc"))
+        .expect("warning");
+    assert!(
+        w.contains("line 5") && w.contains("column 3") && w.contains("Gyroscope Y"),
+        "{w}"
+    );
+}
+
+#[test]
+fn nan_and_inf_are_missing_values_with_a_warning() {
+    let mut text = rows(2);
+    text.push_str("0.02,NaN,2,3,inf,0,1,20,0,-40\n0.03,1,2,3,0,0,1,-inf,0,-40\n");
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 4);
+    assert!(rec.samples[2].gyro_rad_per_s.is_none() && rec.samples[2].accel_m_per_s2.is_none());
+    assert!(rec.samples[2].mag_ut.is_some());
+    assert!(rec.samples[3].mag_ut.is_none());
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 4") && w.contains("column 2") && w.contains("NaN")),
+        "{:?}",
+        rec.warnings
+    );
+    assert!(rec.samples.iter().all(|s| {
+        s.gyro_rad_per_s
+            .is_none_or(|v| v.iter().all(|x| x.is_finite()))
+    }));
+}
+
+#[test]
+fn mismatched_column_counts() {
+    let mut text = rows(2);
+    text.push_str("0.02,1,2,3,0,0,1,20,0,-40,99\n0.03,1,2,3\n");
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 4);
+    assert!(rec.samples[3].accel_m_per_s2.is_none());
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 4") && w.contains("11 fields")),
+        "{:?}",
+        rec.warnings
+    );
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 5") && w.contains("4 fields")),
+        "{:?}",
+        rec.warnings
+    );
+}
+
+#[test]
+fn non_monotonic_time() {
+    let text = format!(
+        "{HEADER}0,1,2,3,0,0,1,20,0,-40\n0.01,1,2,3,0,0,1,20,0,-40\n0.005,1,2,3,0,0,1,20,0,-40\n0.005,1,2,3,0,0,1,20,0,-40\n0.02,1,2,3,0,0,1,20,0,-40\n"
+    );
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 5);
+    assert_eq!(rec.timing.backwards_steps, 1);
+    assert_eq!(rec.timing.repeated_times, 1);
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 4") && w.contains("backwards")),
+        "{:?}",
+        rec.warnings
+    );
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 5") && w.contains("repeats")),
+        "{:?}",
+        rec.warnings
+    );
+}
+
+#[test]
+fn text_lines_inside_data_and_headers_only() {
+    let mut text = rows(2);
+    text.push_str(HEADER);
+    text.push_str("0.5,1,2,3,0,0,1,20,0,-40\n");
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 3);
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 4") && w.contains("not a data row"))
+    );
+    match parse(HEADER.as_bytes()) {
+        Err(ParseError::NoSamples { format, .. }) => assert_eq!(format, FormatKind::XioCsv),
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn headerless_wide_rows_and_unknown_text_are_errors() {
+    let err = parse(b"1,2,3,4,5,6,7\n1,2,3,4,5,6,7\n").expect_err("no header");
+    assert!(
+        matches!(err, ParseError::UnknownFormat { line: 1, .. }),
+        "{err}"
+    );
+    let err = parse(b"hello world\nthis is a letter\n").expect_err("text");
+    assert!(matches!(err, ParseError::UnknownFormat { .. }), "{err}");
+}
+
+#[test]
+fn warnings_are_capped_but_counted() {
+    let mut text = rows(1);
+    for i in 0..10_000 {
+        text.push_str(&format!(
+            "{},x,2,3,0,0,1,20,0,-40\n",
+            1.0 + f64::from(i) * 0.01
+        ));
+    }
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 10_001);
+    assert!(rec.warnings.len() <= 25, "{}", rec.warnings.len());
+    assert!(rec.warnings_total >= 10_000);
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("more non-numeric field warnings")),
+        "{:?}",
+        rec.warnings
+    );
+}
+
+#[test]
+fn an_enormous_line_does_not_blow_memory() {
+    // 256 MiB without a newline, fed in 1 MiB chunks: only the line cap is buffered.
+    let mut p = StreamParser::new(ParseOptions::default());
+    p.feed(HEADER.as_bytes());
+    let junk = vec![b'7'; 1 << 20];
+    for _ in 0..256 {
+        p.feed(&junk);
+    }
+    p.feed(b"\n0,1,2,3,0,0,1,20,0,-40\n");
+    let rec = p.into_recording().expect("parses");
+    assert_eq!(rec.samples.len(), 1);
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 2") && w.contains("268435456 bytes")),
+        "{:?}",
+        rec.warnings
+    );
+    // Unterminated at the end as well.
+    let mut p = StreamParser::new(ParseOptions::default());
+    p.feed(rows(2).as_bytes());
+    for _ in 0..4 {
+        p.feed(&junk);
+    }
+    let rec = p.into_recording().expect("parses");
+    assert_eq!(rec.samples.len(), 2);
+    assert!(
+        rec.warnings.iter().any(|w| w.contains("longer than")),
+        "{:?}",
+        rec.warnings
+    );
+}
+
+#[test]
+fn truncated_and_corrupt_gzip() {
+    let text = rows(2000);
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    enc.write_all(text.as_bytes()).expect("gzip");
+    let gz = enc.finish().expect("gzip");
+    let half = &gz[..gz.len() / 2];
+    let rec = parse(half).expect("keeps what was decoded");
+    assert!(
+        !rec.samples.is_empty() && rec.samples.len() < 2000,
+        "{}",
+        rec.samples.len()
+    );
+    assert!(
+        rec.warnings.iter().any(|w| w.contains("gzip")),
+        "{:?}",
+        rec.warnings
+    );
+    let err =
+        parse(&[0x1f, 0x8b, 0xff, 0xff, 0xff, 0xff, 0, 0, 0, 0, 1, 2, 3]).expect_err("corrupt");
+    assert!(
+        matches!(err, ParseError::Gzip { .. } | ParseError::Empty),
+        "{err}"
+    );
+    let mut flipped = gz.clone();
+    let mid = flipped.len() / 3;
+    for b in &mut flipped[mid..mid + 50] {
+        *b ^= 0x5a;
+    }
+    let _ = parse(&flipped); // error or partial recording, never a panic
+}
+
+#[test]
+fn crlf_and_bom() {
+    let text = format!("\u{feff}{}", rows(3).replace('\n', "\r\n"));
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 3);
+    assert!(rec.warnings.is_empty(), "{:?}", rec.warnings);
+}

@@ -1,0 +1,107 @@
+//! The incremental parser gives the same result whatever the chunk boundaries.
+
+mod formats_support;
+
+use std::io::Write;
+
+use imulab_core::formats::{ParseOptions, Recording, StreamParser, parse_bytes};
+
+fn streamed(bytes: &[u8], chunk: usize) -> Recording {
+    let mut p = StreamParser::new(ParseOptions::default());
+    for c in bytes.chunks(chunk.max(1)) {
+        p.feed(c);
+    }
+    p.into_recording().expect("parses")
+}
+
+fn gz(bytes: &[u8]) -> Vec<u8> {
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    enc.write_all(bytes).expect("gzip");
+    enc.finish().expect("gzip")
+}
+
+fn inputs() -> Vec<Vec<u8>> {
+    let mut xio = String::from(
+        "Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),Accelerometer X (g),\
+         Accelerometer Y (g),Accelerometer Z (g),Magnetometer X (uT),Magnetometer Y (uT),\
+         Magnetometer Z (uT)\r\n",
+    );
+    for i in 0..500 {
+        let w = (f64::from(i) * 0.1).sin();
+        xio.push_str(&format!(
+            "{},{w},{},3,0.01,0.02,0.99,{},2,-40\r\n",
+            f64::from(i) * 0.01,
+            -w,
+            20.0 + w
+        ));
+        if i == 100 {
+            xio.push_str("0.999,abc,1,2,3,4,5,6,7,8\r\n1.0,NaN,1,1,0,0,1,1,1,1\r\n1,2,3\r\n");
+        }
+    }
+    xio.push_str("5.0,1,2"); // truncated last line
+    let mut generic = String::from("t;ax;ay;az;gx;gy;gz\n");
+    for i in 0..5000 {
+        generic.push_str(&format!("{};0,1;0,2;9,8;0,01;0,02;{}\n", i * 5, i % 7));
+    }
+    let motioncal = "boot\nRaw:1,2,3,4,5,6,7,8,9\nUni:0.1,0.2,0.3,0.4,0.5,0.6,0.7,0.8,0.9\nCal1:1,2\n\
+                     Raw:1,2,3\nRaw:9,8,7,6,5,4,3,2,1\nnoise\nUni:1,1,1,1,1,1,1,1,1\nRaw:0,0,0,0,0,0,0,0,0"
+        .to_owned();
+    let xyz = "1,2,3\n4,5,6\n7,8\n9,10,11\n".to_owned();
+    let mut out = vec![
+        xio.into_bytes(),
+        generic.into_bytes(),
+        motioncal.into_bytes(),
+        xyz.into_bytes(),
+    ];
+    if let Some(real) = formats_support::read("real/xio_fusion_sensor_data.csv") {
+        out.push(real);
+    }
+    out
+}
+
+#[test]
+fn chunk_boundaries_do_not_matter() {
+    for input in inputs() {
+        let whole = parse_bytes(&input, &ParseOptions::default()).expect("parses");
+        let compressed = gz(&input);
+        for chunk in [1, 2, 3, 7, 64, 4096, 1 << 20] {
+            if input.len() > 200_000 && chunk < 7 {
+                continue; // byte-by-byte on the real file is slow in debug builds
+            }
+            let r = streamed(&input, chunk);
+            assert_eq!(r.samples, whole.samples, "chunk {chunk}");
+            assert_eq!(r.warnings, whole.warnings, "chunk {chunk}");
+            assert_eq!(r.format, whole.format);
+            let rz = streamed(&compressed, chunk);
+            assert_eq!(rz.samples, whole.samples, "gzip chunk {chunk}");
+            assert_eq!(rz.warnings, whole.warnings, "gzip chunk {chunk}");
+        }
+    }
+}
+
+#[test]
+fn take_samples_delivers_everything_once() {
+    for input in inputs() {
+        let whole = parse_bytes(&input, &ParseOptions::default()).expect("parses");
+        let mut p = StreamParser::new(ParseOptions::default());
+        let mut got = Vec::new();
+        for c in input.chunks(333) {
+            p.feed(c);
+            got.extend(p.take_samples());
+        }
+        let rest = p.into_recording().expect("parses");
+        got.extend(rest.samples);
+        assert_eq!(got, whole.samples);
+    }
+}
+
+#[test]
+fn format_is_known_as_soon_as_the_header_arrives() {
+    let mut p = StreamParser::new(ParseOptions::default());
+    p.feed(b"Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s)");
+    assert_eq!(p.format(), None);
+    p.feed(b"\n0,1,2,3\n");
+    assert_eq!(p.format(), Some(imulab_core::formats::FormatKind::XioCsv));
+    assert_eq!(p.take_samples().len(), 1);
+    assert_eq!(p.lines_seen(), 2);
+}
