@@ -4,6 +4,7 @@
 //! (`../shared/data/real/xio_fusion_sensor_data.csv`) repeated to about 1 million rows, or a
 //! synthesised x-io file of the same shape when the shared data is absent.
 
+use std::fmt::Write as _;
 use std::hint::black_box;
 use std::io::Write;
 use std::path::PathBuf;
@@ -41,7 +42,7 @@ fn thread_cpu_ticks() -> u64 {
     get(11) + get(12)
 }
 
-/// Linux's USER_HZ (clock ticks per second of /proc times).
+/// Linux's `USER_HZ` (clock ticks per second of /proc times).
 const TICKS_PER_SEC: u64 = 100;
 
 impl Measurement for ThreadCpuTime {
@@ -87,8 +88,9 @@ fn synthesised(rows: usize) -> Vec<u8> {
     for i in 0..rows {
         let t = i as f64 * 0.010_078_907;
         let s = (i as f64 * 0.01).sin();
-        out.push_str(&format!(
-            "{t},{:.7},{:.7},{:.7},{:.9},{:.9},{:.7},{:.5},{:.6},{:.5}\n",
+        let _ = writeln!(
+            out,
+            "{t},{:.7},{:.7},{:.7},{:.9},{:.9},{:.7},{:.5},{:.6},{:.5}",
             0.1 * s,
             -0.15 * s,
             0.108 * s,
@@ -98,7 +100,7 @@ fn synthesised(rows: usize) -> Vec<u8> {
             15.3 + s,
             0.43 - s,
             -41.06 + s
-        ));
+        );
     }
     out.into_bytes()
 }
@@ -109,7 +111,7 @@ fn xio_buffer() -> (Vec<u8>, usize) {
         Some(file) => {
             let nl = file.iter().position(|&b| b == b'\n').map_or(0, |p| p + 1);
             let (header, body) = file.split_at(nl);
-            let body_rows = body.iter().filter(|&&b| b == b'\n').count().max(1);
+            let body_rows = memchr::memchr_iter(b'\n', body).count().max(1);
             let copies = TARGET_ROWS.div_ceil(body_rows);
             let mut out = Vec::with_capacity(header.len() + body.len() * copies);
             out.extend_from_slice(header);

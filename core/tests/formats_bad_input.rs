@@ -1,5 +1,7 @@
 //! Bad input: a clear error or warning naming line and column, what can be read is kept, memory
 //! stays bounded, and never a panic.
+// Test inputs are built with `push_str(&format!(..))` for readability.
+#![allow(clippy::format_push_string)]
 
 use std::io::Write;
 

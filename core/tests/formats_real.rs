@@ -24,7 +24,7 @@ fn xio_fusion_example() {
     assert_eq!(rec.samples.len(), 13_514);
     assert!(rec.sensors.gyro && rec.sensors.accel && rec.sensors.mag);
     let first = rec.samples[0];
-    assert_eq!(first.time_secs, 0.0);
+    assert_eq!(first.time_secs.to_bits(), 0.0f64.to_bits());
     let g = first.gyro_rad_per_s.expect("gyro");
     assert!(close(g.x, 0.016_446_19 * DEG, 1e-15));
     let a = first.accel_m_per_s2.expect("accel");

@@ -1,4 +1,6 @@
 //! The incremental parser gives the same result whatever the chunk boundaries.
+// Test inputs are built with `push_str(&format!(..))` for readability.
+#![allow(clippy::format_push_string)]
 
 mod formats_support;
 

@@ -1,4 +1,6 @@
 //! Every format variant on small synthetic inputs with known values.
+// Test inputs are built with `push_str(&format!(..))` for readability.
+#![allow(clippy::format_push_string)]
 
 use imulab_core::formats::{
     AccelUnit, FormatKind, GyroUnit, MagUnit, ParseOptions, TimeSource, UnitSource, parse_bytes,
@@ -301,11 +303,11 @@ fn header_units_win_over_options_with_a_warning() {
 fn inference_tells_g_from_m_per_s2_and_deg_from_rad_and_gauss_from_ut() {
     let mut text = String::from("time,accx,accy,accz,gyrox,gyroy,gyroz,magx,magy,magz\n");
     for i in 0..500 {
-        let w = (i as f64 * 0.02).sin();
+        let w = (f64::from(i) * 0.02).sin();
         // g, deg/s (turning at up to 90 deg/s), gauss.
         text.push_str(&format!(
             "{},{},0.1,0.99,{},{},5,0.2,0.05,-0.4\n",
-            i as f64 * 0.01,
+            f64::from(i) * 0.01,
             0.05 * w,
             90.0 * w,
             30.0 * w
@@ -326,10 +328,10 @@ fn inference_tells_g_from_m_per_s2_and_deg_from_rad_and_gauss_from_ut() {
 fn a_still_device_tells_deg_per_s_noise_from_rad_per_s() {
     let mut text = String::from("t,ax,ay,az,gx,gy,gz\n");
     for i in 0..300 {
-        let n = ((i * 7919) % 13) as f64 / 13.0 - 0.5;
+        let n = f64::from((i * 7919) % 13) / 13.0 - 0.5;
         text.push_str(&format!(
             "{},0.01,0.02,0.99,{},{},{}\n",
-            i as f64 * 0.01,
+            f64::from(i) * 0.01,
             0.2 + 0.1 * n,
             -0.1,
             0.05 * n
@@ -428,8 +430,11 @@ fn sample_and_hold_and_jittery_rates() {
         if i == 1500 {
             t += 1.0;
         }
-        let held = (i / 5) as f64;
-        text.push_str(&format!("{t},{},0,0,0,0,1,{held},1,1\n", (i as f64).sin()));
+        let held = f64::from(i / 5);
+        text.push_str(&format!(
+            "{t},{},0,0,0,0,1,{held},1,1\n",
+            f64::from(i).sin()
+        ));
     }
     let rec = parse(&text);
     let rate = rec.rate_hz().expect("rate");

@@ -2,7 +2,7 @@
 //!
 //! Names are matched case-insensitively on their words: `Gyroscope X (deg/s)`, `gyro_x[rad/s]`,
 //! `gx`, `acc_x`, `accel_x`, `ax (m/s^2)`, `mag_x`, `mx`, `Magnetometer X (uT)`, x-IMU3's
-//! `Timestamp (us)` and `X (a.u.)`, EuRoC's `w_RS_S_x [rad s^-1]` / `a_RS_S_x [m s^-2]`.
+//! `Timestamp (us)` and `X (a.u.)`, `EuRoC`'s `w_RS_S_x [rad s^-1]` / `a_RS_S_x [m s^-2]`.
 
 use super::units::{AnyUnit, parse_unit};
 
@@ -181,9 +181,9 @@ pub(crate) fn classify(cell: &str) -> Column {
         (Some(s), _) => s,
         (None, Some(AnyUnit::Gyro(_))) => Sensor::Gyro,
         (None, Some(AnyUnit::Accel(_))) => Sensor::Accel,
-        (None, Some(AnyUnit::Mag(_))) => Sensor::Mag,
-        // Bare x, y, z columns (x-IMU3's `X (a.u.)`, calibration dumps with a header).
-        (None, None) => Sensor::Mag,
+        // Bare x, y, z columns (x-IMU3's `X (a.u.)`, calibration dumps with a header) are
+        // taken as a magnetometer.
+        (None, Some(AnyUnit::Mag(_)) | None) => Sensor::Mag,
         (None, Some(AnyUnit::Time(_))) => return column(Target::Ignore, unit),
     };
     // A unit that contradicts the sensor is dropped (and the caller reports the column).

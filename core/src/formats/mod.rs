@@ -4,7 +4,7 @@
 //! - Input is bytes (plain text or gzip, detected from the `1f 8b` magic), fed whole to
 //!   [`parse_bytes`] or in chunks of any size to a [`StreamParser`]; both give the same samples.
 //! - The format is detected from the content: a header naming sensor columns (x-io's layout or
-//!   generic names), headerless `x,y,z` rows (a magnetometer dump), or MotionCal `Raw:`/`Uni:`
+//!   generic names), headerless `x,y,z` rows (a magnetometer dump), or `MotionCal` `Raw:`/`Uni:`
 //!   serial lines among other log text. See [`FormatKind`].
 //! - Samples are [`ImuSample`]s in SI: time in s, gyroscope in rad/s, accelerometer in m/s² of
 //!   specific force (+1 g up at rest), magnetometer in µT — except a magnetometer of unknown
@@ -37,7 +37,7 @@ pub use units::{AccelUnit, GyroUnit, MagUnit, TimeUnit, UnitNote, UnitSource, Un
 use thiserror::Error;
 
 /// Rate assumed for formats without timestamps when [`ParseOptions::assumed_rate_hz`] is not
-/// given, Hz (MotionCal's own `SENSORFS`).
+/// given, Hz (`MotionCal`'s own `SENSORFS`).
 pub const DEFAULT_ASSUMED_RATE_HZ: f64 = 100.0;
 
 /// Default cap on the length of one line, bytes. Longer lines are skipped with a warning.
@@ -59,7 +59,7 @@ pub enum FormatKind {
     GenericCsv,
     /// Headerless `x,y,z` magnetometer dump (unit unknown unless given in the options).
     MagXyz,
-    /// MotionCal / Adafruit_Sensor_Calibration serial lines (`Raw:` / `Uni:`).
+    /// `MotionCal` / `Adafruit_Sensor_Calibration` serial lines (`Raw:` / `Uni:`).
     MotionCal,
 }
 

@@ -426,10 +426,9 @@ impl LineParser {
                 self.warnings.push_with(Kind::Format, || {
                     format!("line {line}: only {have} of the 3 {name} axes have a column; {name} ignored")
                 });
-                for s in base..base + 3 {
-                    if let Some(col) = seen[s] {
+                for entry in &mut seen[base..base + 3] {
+                    if let Some(col) = entry.take() {
                         slots[col] = IGNORE;
-                        seen[s] = None;
                     }
                 }
             }
@@ -766,7 +765,7 @@ impl LineParser {
                 && time_raw <= prev
             {
                 self.warnings.push_with(Kind::Time, || {
-                    if time_raw == prev {
+                    if time_raw.total_cmp(&prev).is_eq() {
                         format!("line {line_no}: time {time_raw} repeats the previous row's")
                     } else {
                         format!("line {line_no}: time goes backwards ({time_raw} after {prev})")
@@ -776,18 +775,17 @@ impl LineParser {
             state.last_raw_time = Some(time_raw);
         }
         state.rows += 1;
-        match state.scales {
-            Some(sc) => self.out.push(scale_sample(
+        if let Some(sc) = state.scales {
+            self.out.push(scale_sample(
                 sample,
                 sc,
                 !state.has_time,
                 self.options.assumed_rate_hz(),
-            )),
-            None => {
-                state.raw.push(sample);
-                if state.raw.len() >= INFER_ROWS {
-                    self.resolve_units();
-                }
+            ));
+        } else {
+            state.raw.push(sample);
+            if state.raw.len() >= INFER_ROWS {
+                self.resolve_units();
             }
         }
     }
@@ -897,25 +895,21 @@ impl LineParser {
         };
         let rate = self.options.assumed_rate_hz();
         let line = self.line_no;
-        match self.options.mag_unit {
-            Some(u) => {
-                self.units.mag = Some(UnitNote::new(u.label(), u.to_ut(), UnitSource::Options));
-            }
-            None => {
-                self.units.mag = Some(
-                    UnitNote::new(MagUnit::Unscaled.label(), 1.0, UnitSource::Unknown).with_note(
-                        "headerless x,y,z: unit unknown, values kept as they are".into(),
-                    ),
-                );
-                self.warnings.push(
-                    Kind::Units,
-                    format!(
-                        "line {line}: headerless x,y,z data taken as magnetometer readings of \
-                         unknown unit: kept unscaled (counts), not uT; pass a magnetometer unit \
-                         to scale them"
-                    ),
-                );
-            }
+        if let Some(u) = self.options.mag_unit {
+            self.units.mag = Some(UnitNote::new(u.label(), u.to_ut(), UnitSource::Options));
+        } else {
+            self.units.mag = Some(
+                UnitNote::new(MagUnit::Unscaled.label(), 1.0, UnitSource::Unknown)
+                    .with_note("headerless x,y,z: unit unknown, values kept as they are".into()),
+            );
+            self.warnings.push(
+                Kind::Units,
+                format!(
+                    "line {line}: headerless x,y,z data taken as magnetometer readings of \
+                     unknown unit: kept unscaled (counts), not uT; pass a magnetometer unit \
+                     to scale them"
+                ),
+            );
         }
         self.units.time = Some(
             UnitNote::new("none", 1.0, UnitSource::Synthesised)
@@ -1158,10 +1152,10 @@ impl LineParser {
         match &mut self.mode {
             Mode::Csv(state) => {
                 timestamps = state.has_time;
-                self.units.time = state.units.time.clone();
-                self.units.gyro = state.units.gyro.clone();
-                self.units.accel = state.units.accel.clone();
-                self.units.mag = state.units.mag.clone();
+                self.units.time.clone_from(&state.units.time);
+                self.units.gyro.clone_from(&state.units.gyro);
+                self.units.accel.clone_from(&state.units.accel);
+                self.units.mag.clone_from(&state.units.mag);
                 if !state.has_time {
                     let rate = self.options.assumed_rate_hz();
                     self.units.time = Some(

@@ -38,16 +38,13 @@ impl LineSink {
     fn push_bytes(&mut self, mut data: &[u8]) {
         self.bytes_out += data.len() as u64;
         while !data.is_empty() {
-            match memchr::memchr(b'\n', data) {
-                Some(nl) => {
-                    let piece = &data[..nl];
-                    data = &data[nl + 1..];
-                    self.end_line(piece);
-                }
-                None => {
-                    self.extend_partial(data);
-                    break;
-                }
+            if let Some(nl) = memchr::memchr(b'\n', data) {
+                let piece = &data[..nl];
+                data = &data[nl + 1..];
+                self.end_line(piece);
+            } else {
+                self.extend_partial(data);
+                break;
             }
         }
     }

@@ -147,7 +147,7 @@ pub enum UnitSource {
     Header,
     /// Given by the caller in [`super::ParseOptions`].
     Options,
-    /// Fixed by the format's protocol (e.g. MotionCal `Raw:` counts).
+    /// Fixed by the format's protocol (e.g. `MotionCal` `Raw:` counts).
     Protocol,
     /// Inferred from the magnitudes of the data: a guess, reported as a warning.
     Inferred,
@@ -207,7 +207,7 @@ pub(crate) fn parse_unit(raw: &str) -> Option<AnyUnit> {
         .chars()
         .filter(|c| !c.is_whitespace() && *c != '*' && *c != '·')
         .collect();
-    let u = u.replace('²', "^2").replace('µ', "u").replace('μ', "u");
+    let u = u.replace('²', "^2").replace(['µ', 'μ'], "u");
     Some(match u.as_str() {
         "rad/s" | "rads^-1" | "rad/sec" | "radps" | "rps" | "rad_s" => {
             AnyUnit::Gyro(GyroUnit::RadPerS)
@@ -334,7 +334,7 @@ pub(crate) fn accel_at_rest(readings: &[nalgebra::Vector3<f64>]) -> Option<bool>
     let units: Vec<nalgebra::Vector3<f64>> = readings
         .iter()
         .filter(|v| v.norm() > 0.0)
-        .map(|v| v.normalize())
+        .map(nalgebra::Matrix::normalize)
         .collect();
     if units.len() < 10 {
         return None;
