@@ -16,6 +16,34 @@
 //! - Lines and columns in messages are 1-based, counted in the (decompressed) text.
 //! - Nothing here panics on any input; problems that leave no samples are a [`ParseError`],
 //!   others are warnings (the first 20 of each kind, then a count) and what can be read is kept.
+//!
+//! # Example
+//! ```
+//! use imulab_core::formats::{FormatKind, ParseOptions, StreamParser, parse_bytes};
+//!
+//! let csv = b"Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s)\n\
+//!             0,0,0,90\n0.01,0,0,90\n0.02,0,0,90\n";
+//! let rec = parse_bytes(csv, &ParseOptions::default())?;
+//! assert_eq!(rec.format, FormatKind::XioCsv);
+//! assert_eq!(rec.samples.len(), 3);
+//! let wz = rec.samples[0].gyro_rad_per_s.map(|w| w.z);
+//! assert!((wz.unwrap_or(0.0) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+//! assert!((rec.rate_hz().unwrap_or(0.0) - 100.0).abs() < 1e-9);
+//!
+//! // The same bytes in chunks of any size, taking samples as they complete.
+//! let mut parser = StreamParser::new(ParseOptions::default());
+//! let mut live = Vec::new();
+//! for chunk in csv.chunks(7) {
+//!     parser.feed(chunk);
+//!     live.extend(parser.take_samples());
+//! }
+//! let rest = parser.into_recording()?;
+//! live.extend(rest.samples);
+//! assert_eq!(live, rec.samples);
+//! let json = rec.summary(); // serde::Serialize: what `imulab info` prints
+//! assert_eq!(json.samples, 3);
+//! # Ok::<(), imulab_core::formats::ParseError>(())
+//! ```
 
 mod analysis;
 mod header;
