@@ -328,3 +328,14 @@ fn crlf_and_bom() {
     assert_eq!(rec.samples.len(), 3);
     assert!(rec.warnings.is_empty(), "{:?}", rec.warnings);
 }
+
+#[test]
+fn orientation_files_are_refused_clearly() {
+    for text in [
+        "Time (s),W,X,Y,Z,Movement\n0,1,0,0,0,0\n",
+        "Timestamp (us),W,X,Y,Z\n1,1,0,0,0\n",
+    ] {
+        let err = parse(text.as_bytes()).expect_err("quaternions are not sensor data");
+        assert!(err.to_string().contains("orientation"), "{err}");
+    }
+}

@@ -131,3 +131,53 @@ fn magcal_xyz_dumps() {
     let m = rec.samples[540].mag_ut.expect("mag");
     assert_eq!((m.x, m.y, m.z), (7637.0, -4965.0, 7620.0));
 }
+
+#[test]
+fn every_broad_trial_parses_cleanly() {
+    let Some(dir) = formats_support::data_dir() else {
+        return;
+    };
+    let Ok(entries) = std::fs::read_dir(dir.join("broad")) else {
+        eprintln!("NOTICE: no broad/ directory; skipping");
+        return;
+    };
+    let mut names: Vec<_> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| p.to_string_lossy().ends_with(".csv.gz"))
+        .collect();
+    names.sort();
+    let mut imu_files = 0;
+    for path in names {
+        let bytes = std::fs::read(&path).expect("readable");
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let result = parse_bytes(&bytes, &ParseOptions::default());
+        if name.ends_with(".truth.csv.gz") {
+            // Orientation references are recognised and refused, not misread as sensors.
+            assert!(
+                matches!(
+                    result,
+                    Err(imulab_core::formats::ParseError::UnknownFormat { .. })
+                ),
+                "{name}: {result:?}"
+            );
+            continue;
+        }
+        let rec = result.expect("parses");
+        imu_files += 1;
+        assert_eq!(rec.format, FormatKind::XioCsv, "{name}");
+        assert!(
+            rec.sensors.gyro && rec.sensors.accel && rec.sensors.mag,
+            "{name}"
+        );
+        let rate = rec.rate_hz().expect("rate");
+        assert!((rate - 285.714).abs() < 0.05, "{name}: rate {rate}");
+        let d = rec.duration_secs().expect("duration");
+        assert!((150.0..230.0).contains(&d), "{name}: duration {d}");
+        assert_eq!(rec.timing.backwards_steps, 0, "{name}");
+    }
+    assert_eq!(imu_files, 18);
+}

@@ -201,6 +201,19 @@ pub(crate) fn classify(cell: &str) -> Column {
     column(Target::Axis(sensor, axis), unit)
 }
 
+/// Does this header hold a quaternion (`W,X,Y,Z` or `qw,qx,qy,qz` columns, like BROAD's
+/// `.truth.csv` or x-IMU3's `Quaternion.csv`) rather than sensor axes?
+pub(crate) fn is_quaternion_header(cells: &[&str]) -> bool {
+    let names: Vec<String> = cells
+        .iter()
+        .map(|c| split_unit(c).0.to_ascii_lowercase())
+        .collect();
+    let has = |n: &str| names.iter().any(|x| x == n);
+    (has("w") && has("x") && has("y") && has("z"))
+        || (has("qw") && has("qx") && has("qy") && has("qz"))
+        || names.iter().any(|n| n.starts_with("quaternion w"))
+}
+
 /// Does this header look like x-io's own layout (x-io GUIs, x-IMU3 `Inertial.csv`)?
 pub(crate) fn is_xio_layout(cells: &[&str]) -> bool {
     let first = cells.first().map(|c| c.trim().to_ascii_lowercase());

@@ -362,6 +362,14 @@ impl LineParser {
             Delim::Byte(b) => text.split(char::from(b)).collect(),
             Delim::Whitespace => text.split_ascii_whitespace().collect(),
         };
+        if header::is_quaternion_header(&cells) {
+            self.mode = Mode::Failed(ParseError::UnknownFormat {
+                line: self.line_no,
+                reason: "an orientation file (W,X,Y,Z quaternion columns), not IMU sensor data"
+                    .into(),
+            });
+            return true;
+        }
         let columns: Vec<Column> = cells.iter().map(|c| header::classify(c)).collect();
         let recognised_axes = columns
             .iter()
