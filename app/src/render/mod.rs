@@ -3,35 +3,39 @@
 //! Owned by the render work of issue 2. Public surface the rest of the app relies on:
 //! [`DeviceView`], [`PointCloudView`], [`PointCloud`] and [`mesh::Mesh`].
 //! glam (f32) is used here only; inputs are converted from core's f64 at this boundary.
+//!
+//! # How it draws
+//! Geometry is real GL: each view adds an `egui::PaintCallback` holding an
+//! `egui_glow::CallbackFn`; the callback locks the view's GL resources (an
+//! `Arc<Mutex<…>>`, created lazily in the first callback from `painter.gl()` and
+//! `painter.shader_version()`, so the same shaders run on desktop GL 3.x/GLES and WebGL2),
+//! clears colour and depth inside the view (scissored), draws with the depth test on, and
+//! restores the state egui expects. Per frame the CPU work is O(1): a handful of uniforms; point
+//! and mesh buffers are uploaded only when their generation changes. Text labels are drawn by
+//! egui's painter at the projected 3D points, on top of the GL image.
+//!
+//! # What the app must set
+//! A depth buffer: `eframe::NativeOptions { depth_buffer: 24, renderer: eframe::Renderer::Glow,
+//! .. }` natively and `eframe::WebOptions { depth_buffer: 24, .. }` on the web (WebGL contexts
+//! have a depth buffer by default, but say so anyway). Without one, the views still draw but
+//! hidden surfaces are not removed. Call [`DeviceView::destroy`] / [`PointCloudView::destroy`]
+//! from `eframe::App::on_exit` to free the GL objects.
+//!
+//! # Frames
+//! The device view's world is NED (x North, y East, z Down); the model is in the body frame
+//! (x forward, y right, z down) and is placed with `earth_from_body_ned`. The point-cloud view's
+//! world is the sensor frame in µT, drawn with -z up as well. See [`camera`].
 
+pub mod camera;
+mod device_view;
+mod gl;
 pub mod mesh;
+mod point_cloud_view;
+mod programs;
 
-use std::sync::Arc;
-
-use eframe::glow;
-
-/// The central 3D view: the device model rotating with `earth_from_body`, an earth-frame grid
-/// and a compass rose.
-pub struct DeviceView {
-    _gl: Option<Arc<glow::Context>>,
-}
-
-impl DeviceView {
-    /// Create the view. `gl` is `None` where no OpenGL context exists (UI tests): the view then
-    /// draws a placeholder.
-    pub fn new(gl: Option<Arc<glow::Context>>) -> Self {
-        Self { _gl: gl }
-    }
-
-    /// Replace the device model (the default is a procedural circuit board).
-    pub fn set_model(&mut self, _mesh: mesh::Mesh) {}
-
-    /// Draw the view filling `ui`'s available rectangle. `earth_from_body_ned` maps body-frame
-    /// vectors to NED earth-frame vectors.
-    pub fn ui(&mut self, ui: &mut egui::Ui, _earth_from_body_ned: glam::Quat) {
-        ui.label("3D view");
-    }
-}
+pub use camera::OrbitCamera;
+pub use device_view::{DeviceView, DeviceViewSettings};
+pub use point_cloud_view::{PointCloudSettings, PointCloudView, PointColorMode};
 
 /// A magnetometer point cloud (µT, body frame), with a generation counter so the GPU buffer is
 /// re-uploaded only when the points change.
@@ -43,20 +47,90 @@ pub struct PointCloud {
     pub generation: u64,
 }
 
-/// The point-cloud view: orbit with the mouse, zoom with the wheel.
-pub struct PointCloudView {
-    _gl: Option<Arc<glow::Context>>,
+impl PointCloud {
+    /// Replace the points and bump the generation.
+    pub fn set_points(&mut self, points_ut: Vec<glam::Vec3>) {
+        self.points_ut = points_ut;
+        self.generation = self.generation.wrapping_add(1);
+    }
 }
 
-impl PointCloudView {
-    /// Create the view (`gl` as for [`DeviceView::new`]).
-    pub fn new(gl: Option<Arc<glow::Context>>) -> Self {
-        Self { _gl: gl }
-    }
+/// GL resources of a view, created in the first paint callback.
+enum GpuSlot<T> {
+    /// Not created yet.
+    Uninit,
+    /// Created and usable.
+    Ready(T),
+    /// Creation failed (the reason was logged once); the view draws nothing.
+    Failed,
+}
 
-    /// Draw the cloud filling `ui`'s available rectangle; `highlight` (if any) is drawn larger
-    /// (the current sample).
-    pub fn ui(&mut self, ui: &mut egui::Ui, cloud: &PointCloud, _highlight: Option<glam::Vec3>) {
-        ui.label(format!("{} points", cloud.points_ut.len()));
+/// Lock a mutex, recovering the data if a previous holder panicked (a panic inside a paint
+/// callback must not take every later frame down with it).
+fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Orbit (drag), zoom (scroll or pinch) and reset (double-click) a camera from a view's
+/// response. Returns `true` if the user reset the view.
+fn camera_input(
+    ui: &egui::Ui,
+    response: &egui::Response,
+    camera: &mut OrbitCamera,
+    min_distance: f32,
+    max_distance: f32,
+) -> bool {
+    if response.double_clicked() {
+        return true;
     }
+    if response.dragged() {
+        let d = response.drag_delta();
+        camera.orbit(glam::Vec2::new(d.x, d.y));
+    }
+    if response.hovered() {
+        let (scroll, pinch) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+        let factor = (scroll * 0.0025).exp() * pinch;
+        if (factor - 1.0).abs() > 1e-6 {
+            camera.zoom(factor, min_distance, max_distance);
+        }
+    }
+    false
+}
+
+/// egui position of a 3D point, or `None` behind the eye.
+fn to_screen(clip_from_world: &glam::Mat4, p: glam::Vec3, rect: egui::Rect) -> Option<egui::Pos2> {
+    camera::project_to_screen(
+        clip_from_world,
+        p,
+        glam::Vec2::new(rect.min.x, rect.min.y),
+        glam::Vec2::new(rect.width(), rect.height()),
+    )
+    .map(|v| egui::pos2(v.x, v.y))
+}
+
+/// A text label with a dark halo, readable over any 3D background.
+fn label(painter: &egui::Painter, pos: egui::Pos2, text: &str, size: f32, color: egui::Color32) {
+    let font = egui::FontId::proportional(size);
+    let halo = egui::Color32::from_black_alpha(190);
+    for (dx, dy) in [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0), (1.0, 1.0)] {
+        painter.text(
+            pos + egui::vec2(dx, dy),
+            egui::Align2::CENTER_CENTER,
+            text,
+            font.clone(),
+            halo,
+        );
+    }
+    painter.text(pos, egui::Align2::CENTER_CENTER, text, font, color);
+}
+
+/// A short hint in the bottom-left corner of a view.
+fn hint(painter: &egui::Painter, rect: egui::Rect, text: &str) {
+    painter.text(
+        rect.left_bottom() + egui::vec2(8.0, -6.0),
+        egui::Align2::LEFT_BOTTOM,
+        text,
+        egui::FontId::proportional(11.0),
+        egui::Color32::from_white_alpha(90),
+    );
 }

@@ -1,0 +1,576 @@
+//! The device view: the model rotating with `earth_from_body_ned` over an earth-frame grid and
+//! compass rose, with the body axes as coloured arrows.
+//!
+//! World frame NED (x North, y East, z Down). The model is unit-sized in the body frame; the
+//! grid and rose lie on a horizontal "floor" below it.
+
+use std::sync::{Arc, Mutex};
+
+use eframe::egui_glow::{self, ShaderVersion};
+use eframe::glow;
+use glam::{Mat4, Quat, Vec3};
+
+use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
+use super::gl::{self, Geometry};
+use super::mesh::Mesh;
+use super::programs::{self, Lighting, MeshProgram, srgb};
+use super::{GpuSlot, camera_input, hint, label, lock, to_screen};
+
+/// Height of the floor (grid and rose) below the model centre, in model units (z down).
+const FLOOR_Z: f32 = 0.7;
+const GRID_HALF: f32 = 1.5;
+const GRID_STEP: f32 = 0.25;
+const ROSE_RADIUS: f32 = 1.2;
+const LABEL_RADIUS: f32 = 1.42;
+const AXIS_LENGTH: f32 = 0.85;
+/// Bounds everything drawn (for the near/far planes).
+const SCENE_RADIUS: f32 = 2.2;
+
+/// What the device view shows (persist it with the app's settings).
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+#[expect(clippy::struct_excessive_bools, reason = "independent on/off switches")]
+pub struct DeviceViewSettings {
+    /// The earth-frame grid on the floor.
+    pub show_grid: bool,
+    /// The compass rose and N/E/S/W labels.
+    pub show_compass: bool,
+    /// The body axes arrows.
+    pub show_axes: bool,
+    /// Text labels (x/y/z, N/E/S/W).
+    pub show_labels: bool,
+}
+
+impl Default for DeviceViewSettings {
+    fn default() -> Self {
+        Self {
+            show_grid: true,
+            show_compass: true,
+            show_axes: true,
+            show_labels: true,
+        }
+    }
+}
+
+/// The central 3D view: the device model rotating with `earth_from_body`, an earth-frame grid
+/// and a compass rose.
+pub struct DeviceView {
+    gl: Option<Arc<glow::Context>>,
+    gpu: Arc<Mutex<GpuSlot<DeviceGpu>>>,
+    model: Arc<Mesh>,
+    model_generation: u64,
+    /// What is shown.
+    pub settings: DeviceViewSettings,
+    /// The orbit camera (drag, scroll, double-click to reset).
+    pub camera: OrbitCamera,
+}
+
+/// Everything the paint callback needs for one frame (cheap to clone: matrices and Arcs).
+struct DeviceFrame {
+    lighting: Lighting,
+    world_from_body: Mat4,
+    settings: DeviceViewSettings,
+    model: Arc<Mesh>,
+    model_generation: u64,
+}
+
+impl DeviceView {
+    /// Create the view. `gl` is `None` where no OpenGL context exists (UI tests): the view then
+    /// draws a placeholder.
+    pub fn new(gl: Option<Arc<glow::Context>>) -> Self {
+        Self {
+            gl,
+            gpu: Arc::new(Mutex::new(GpuSlot::Uninit)),
+            model: Arc::new(Mesh::circuit_board()),
+            model_generation: 0,
+            settings: DeviceViewSettings::default(),
+            camera: OrbitCamera::default(),
+        }
+    }
+
+    /// Replace the device model (the default is a procedural circuit board). The mesh is drawn
+    /// as given (body frame; [`Mesh::from_obj_bytes`] already centres and unit-scales); any
+    /// inconsistency in its arrays is repaired, never a panic.
+    pub fn set_model(&mut self, mesh: Mesh) {
+        self.model = Arc::new(mesh.repaired());
+        self.model_generation += 1;
+    }
+
+    /// Go back to the procedural circuit board.
+    pub fn reset_model(&mut self) {
+        self.set_model(Mesh::circuit_board());
+    }
+
+    /// The model currently shown.
+    pub fn model(&self) -> &Mesh {
+        &self.model
+    }
+
+    /// Put the camera back to the default view.
+    pub fn reset_camera(&mut self) {
+        self.camera = OrbitCamera::default();
+    }
+
+    /// Free the GL resources (call from `eframe::App::on_exit`). Drawing again later recreates
+    /// them.
+    pub fn destroy(&mut self) {
+        let mut slot = lock(&self.gpu);
+        if let (GpuSlot::Ready(gpu), Some(gl)) =
+            (std::mem::replace(&mut *slot, GpuSlot::Uninit), &self.gl)
+        {
+            gpu.destroy(gl);
+        }
+    }
+
+    /// Check boxes for [`DeviceViewSettings`] and a camera reset (also in the view's
+    /// right-click menu).
+    pub fn settings_ui(&mut self, ui: &mut egui::Ui) {
+        ui.checkbox(&mut self.settings.show_grid, "Grid");
+        ui.checkbox(&mut self.settings.show_compass, "Compass rose");
+        ui.checkbox(&mut self.settings.show_axes, "Body axes");
+        ui.checkbox(&mut self.settings.show_labels, "Labels");
+        if ui.button("Reset camera").clicked() {
+            self.reset_camera();
+        }
+    }
+
+    /// Draw the view filling `ui`'s available rectangle. `earth_from_body_ned` maps body-frame
+    /// vectors to NED earth-frame vectors (a non-finite or zero quaternion shows identity).
+    pub fn ui(&mut self, ui: &mut egui::Ui, earth_from_body_ned: Quat) -> egui::Response {
+        let size = ui.available_size();
+        let size = if size.is_finite() {
+            size.max(egui::vec2(32.0, 32.0))
+        } else {
+            egui::vec2(400.0, 300.0)
+        };
+        let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+        if camera_input(ui, &response, &mut self.camera, 1.2, 12.0) {
+            self.reset_camera();
+        }
+        let q = if earth_from_body_ned.is_finite() && earth_from_body_ned.length_squared() > 1e-12 {
+            earth_from_body_ned.normalize()
+        } else {
+            Quat::IDENTITY
+        };
+        let world_from_body = Mat4::from_quat(q);
+        let clip_from_world = self
+            .camera
+            .clip_from_world(rect.width() / rect.height(), SCENE_RADIUS);
+
+        if ui.is_rect_visible(rect) {
+            let painter = ui.painter_at(rect);
+            if self.gl.is_some() {
+                let frame = DeviceFrame {
+                    lighting: Lighting {
+                        clip_from_world,
+                        eye: self.camera.eye(),
+                        light_dir: camera_light_direction(&self.camera),
+                        up: UP_Z_DOWN,
+                    },
+                    world_from_body,
+                    settings: self.settings,
+                    model: Arc::clone(&self.model),
+                    model_generation: self.model_generation,
+                };
+                let gpu = Arc::clone(&self.gpu);
+                let callback = egui_glow::CallbackFn::new(move |info, painter| {
+                    let gl = painter.gl();
+                    let mut slot = lock(&gpu);
+                    if matches!(*slot, GpuSlot::Uninit) {
+                        *slot = match DeviceGpu::new(gl) {
+                            Ok(g) => GpuSlot::Ready(g),
+                            Err(e) => {
+                                log::error!("device view: cannot create GL resources: {e}");
+                                GpuSlot::Failed
+                            }
+                        };
+                    }
+                    if let GpuSlot::Ready(g) = &mut *slot {
+                        g.paint(gl, &info, &frame);
+                    }
+                });
+                painter.add(egui::PaintCallback {
+                    rect,
+                    callback: Arc::new(callback),
+                });
+            } else {
+                self.placeholder(&painter, rect, &clip_from_world, q);
+            }
+            self.labels(&painter, rect, &clip_from_world, q);
+            hint(
+                &painter,
+                rect,
+                "drag: orbit · scroll: zoom · double-click: reset · right-click: options",
+            );
+        }
+        response.context_menu(|ui| self.settings_ui(ui));
+        response
+    }
+
+    fn labels(&self, painter: &egui::Painter, rect: egui::Rect, clip_from_world: &Mat4, q: Quat) {
+        if !self.settings.show_labels {
+            return;
+        }
+        if self.settings.show_compass {
+            for (text, dir, color) in [
+                ("N", Vec3::X, egui::Color32::from_rgb(255, 90, 80)),
+                ("E", Vec3::Y, egui::Color32::from_gray(225)),
+                ("S", Vec3::NEG_X, egui::Color32::from_gray(225)),
+                ("W", Vec3::NEG_Y, egui::Color32::from_gray(225)),
+            ] {
+                let p = dir * LABEL_RADIUS + Vec3::Z * FLOOR_Z;
+                if let Some(s) = to_screen(clip_from_world, p, rect) {
+                    label(painter, s, text, 17.0, color);
+                }
+            }
+        }
+        if self.settings.show_axes {
+            for (text, dir, color) in [
+                ("x", Vec3::X, egui::Color32::from_rgb(255, 110, 100)),
+                ("y", Vec3::Y, egui::Color32::from_rgb(110, 230, 120)),
+                ("z", Vec3::Z, egui::Color32::from_rgb(120, 170, 255)),
+            ] {
+                let p = q * (dir * (AXIS_LENGTH + 0.1));
+                if let Some(s) = to_screen(clip_from_world, p, rect) {
+                    label(painter, s, text, 18.0, color);
+                }
+            }
+        }
+    }
+
+    /// Without GL: a 2D wireframe of the same scene, so UI tests and broken drivers still
+    /// show something meaningful.
+    fn placeholder(
+        &self,
+        painter: &egui::Painter,
+        rect: egui::Rect,
+        clip_from_world: &Mat4,
+        q: Quat,
+    ) {
+        painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(24, 27, 32));
+        let line = |a: Vec3, b: Vec3, color: egui::Color32, width: f32| {
+            if let (Some(sa), Some(sb)) = (
+                to_screen(clip_from_world, a, rect),
+                to_screen(clip_from_world, b, rect),
+            ) {
+                painter.line_segment([sa, sb], egui::Stroke::new(width, color));
+            }
+        };
+        if self.settings.show_grid {
+            let g = GRID_HALF;
+            let mut t = -g;
+            while t <= g + 1e-3 {
+                let c = egui::Color32::from_gray(60);
+                line(Vec3::new(t, -g, FLOOR_Z), Vec3::new(t, g, FLOOR_Z), c, 1.0);
+                line(Vec3::new(-g, t, FLOOR_Z), Vec3::new(g, t, FLOOR_Z), c, 1.0);
+                t += GRID_STEP * 2.0;
+            }
+        }
+        // Board outline.
+        let (hx, hy) = (0.5, 0.31);
+        let corners =
+            [(hx, hy), (hx, -hy), (-hx, -hy), (-hx, hy)].map(|(x, y)| q * Vec3::new(x, y, 0.0));
+        for k in 0..4 {
+            line(
+                corners[k],
+                corners[(k + 1) % 4],
+                egui::Color32::from_rgb(60, 170, 90),
+                2.0,
+            );
+        }
+        if self.settings.show_axes {
+            for (dir, color) in [
+                (Vec3::X, egui::Color32::from_rgb(230, 70, 60)),
+                (Vec3::Y, egui::Color32::from_rgb(70, 190, 90)),
+                (Vec3::Z, egui::Color32::from_rgb(70, 120, 230)),
+            ] {
+                line(Vec3::ZERO, q * (dir * AXIS_LENGTH), color, 3.0);
+            }
+        }
+        painter.text(
+            rect.center_top() + egui::vec2(0.0, 8.0),
+            egui::Align2::CENTER_TOP,
+            "3D view (no OpenGL: wireframe preview)",
+            egui::FontId::proportional(12.0),
+            egui::Color32::from_gray(150),
+        );
+    }
+}
+
+/// The GL side of the device view.
+struct DeviceGpu {
+    version: ShaderVersion,
+    program: MeshProgram,
+    background: Geometry,
+    grid: Geometry,
+    rose: Geometry,
+    axes: Geometry,
+    model: Option<(u64, Geometry)>,
+}
+
+/// sRGB colours of the scene.
+mod colors {
+    pub const BG_TOP: u32 = 0x2e_3540;
+    pub const BG_BOTTOM: u32 = 0x11_1419;
+    pub const GRID: u32 = 0x55_606e;
+    pub const GRID_MAIN: u32 = 0x7d_8998;
+    pub const GRID_FADE: u32 = 0x1d_2127;
+    pub const ROSE_LIGHT: u32 = 0xd9_dee4;
+    pub const ROSE_DARK: u32 = 0x7e_8894;
+    pub const ROSE_NORTH_LIGHT: u32 = 0xf0_4a3e;
+    pub const ROSE_NORTH_DARK: u32 = 0x9c_231c;
+    pub const ROSE_MINOR: u32 = 0x5f_6873;
+    pub const ROSE_RING: u32 = 0x9a_a4af;
+    pub const AXIS_X: u32 = 0xe2_3d32;
+    pub const AXIS_Y: u32 = 0x32_b84c;
+    pub const AXIS_Z: u32 = 0x2f_73e8;
+}
+
+impl DeviceGpu {
+    fn new(gl: &glow::Context) -> Result<Self, String> {
+        let version = ShaderVersion::get(gl);
+        let program = MeshProgram::new(gl, version)?;
+        let background =
+            programs::upload_background(gl, srgb(colors::BG_TOP), srgb(colors::BG_BOTTOM))?;
+        let grid = programs::upload_lines(gl, &grid_segments())?;
+        let rose = programs::upload_mesh(gl, &compass_rose())?;
+        let axes = programs::upload_mesh(gl, &body_axes())?;
+        Ok(Self {
+            version,
+            program,
+            background,
+            grid,
+            rose,
+            axes,
+            model: None,
+        })
+    }
+
+    fn paint(&mut self, gl: &glow::Context, info: &egui::PaintCallbackInfo, frame: &DeviceFrame) {
+        if self
+            .model
+            .as_ref()
+            .is_none_or(|(g, _)| *g != frame.model_generation)
+        {
+            if let Some((_, old)) = self.model.take() {
+                old.destroy(gl);
+            }
+            match programs::upload_mesh(gl, &frame.model) {
+                Ok(g) => self.model = Some((frame.model_generation, g)),
+                Err(e) => log::error!("device view: cannot upload the model: {e}"),
+            }
+        }
+        let bg = srgb(colors::BG_BOTTOM).powf(1.0 / 2.2);
+        if !gl::begin_3d(gl, info, self.version, bg) {
+            return;
+        }
+        let p = &self.program;
+        let lighting = &frame.lighting;
+        p.bind(gl, lighting);
+
+        gl::set_depth_test(gl, false);
+        let screen = Lighting {
+            clip_from_world: Mat4::IDENTITY,
+            ..*lighting
+        };
+        p.draw(gl, &screen, &Mat4::IDENTITY, false, &self.background);
+        gl::set_depth_test(gl, true);
+
+        if frame.settings.show_grid {
+            p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.grid);
+        }
+        if frame.settings.show_compass {
+            p.draw(gl, lighting, &Mat4::IDENTITY, true, &self.rose);
+        }
+        if let Some((_, model)) = &self.model {
+            p.draw(gl, lighting, &frame.world_from_body, true, model);
+        }
+        if frame.settings.show_axes {
+            p.draw(gl, lighting, &frame.world_from_body, true, &self.axes);
+        }
+        gl::end_3d(gl, info, self.version);
+    }
+
+    fn destroy(self, gl: &glow::Context) {
+        self.program.destroy(gl);
+        self.background.destroy(gl);
+        self.grid.destroy(gl);
+        self.rose.destroy(gl);
+        self.axes.destroy(gl);
+        if let Some((_, m)) = self.model {
+            m.destroy(gl);
+        }
+    }
+}
+
+/// The floor grid as line segments, fading out towards its edge; the N–S and E–W lines
+/// through the centre are brighter.
+fn grid_segments() -> Vec<(Vec3, Vec3, Vec3)> {
+    let (grid, main, fade) = (
+        srgb(colors::GRID),
+        srgb(colors::GRID_MAIN),
+        srgb(colors::GRID_FADE),
+    );
+    let n = (GRID_HALF / GRID_STEP).round() as i32;
+    let pieces = 16;
+    let mut out = Vec::new();
+    for k in -n..=n {
+        let t = k as f32 * GRID_STEP;
+        let base = if k == 0 { main } else { grid };
+        for along_x in [true, false] {
+            for s in 0..pieces {
+                let a = -GRID_HALF + 2.0 * GRID_HALF * s as f32 / pieces as f32;
+                let b = -GRID_HALF + 2.0 * GRID_HALF * (s + 1) as f32 / pieces as f32;
+                let (pa, pb) = if along_x {
+                    (Vec3::new(a, t, FLOOR_Z), Vec3::new(b, t, FLOOR_Z))
+                } else {
+                    (Vec3::new(t, a, FLOOR_Z), Vec3::new(t, b, FLOOR_Z))
+                };
+                let mid = (pa + pb) * 0.5;
+                let r = (mid.x * mid.x + mid.y * mid.y).sqrt() / (GRID_HALF * 1.3);
+                let w = (r.clamp(0.0, 1.0)).powf(1.6);
+                out.push((pa, pb, base.lerp(fade, w)));
+            }
+        }
+    }
+    out
+}
+
+/// The compass rose on the floor: four main points (North red), four minor ones, a ring.
+fn compass_rose() -> Mesh {
+    let z = FLOOR_Z - 0.004; // just above the grid (z down)
+    let up = Vec3::NEG_Z;
+    let mut m = Mesh::default();
+    let mut tri = |a: Vec3, b: Vec3, c: Vec3, color: Vec3| {
+        let base = m.positions.len() as u32;
+        for p in [a, b, c] {
+            m.positions.push(Vec3::new(p.x, p.y, z));
+            m.normals.push(up);
+            m.colors.push(color);
+        }
+        m.indices.extend_from_slice(&[base, base + 1, base + 2]);
+    };
+    let centre = Vec3::ZERO;
+    for (k, dir) in [Vec3::X, Vec3::Y, Vec3::NEG_X, Vec3::NEG_Y]
+        .into_iter()
+        .enumerate()
+    {
+        let side = Vec3::new(-dir.y, dir.x, 0.0); // 90° clockwise seen from above
+        let (light, dark) = if k == 0 {
+            (
+                srgb(colors::ROSE_NORTH_LIGHT),
+                srgb(colors::ROSE_NORTH_DARK),
+            )
+        } else {
+            (srgb(colors::ROSE_LIGHT), srgb(colors::ROSE_DARK))
+        };
+        let tip = dir * ROSE_RADIUS;
+        let w = 0.11;
+        tri(centre, tip, (dir + side) * w, light);
+        tri(centre, tip, (dir - side) * w, dark);
+    }
+    let minor = srgb(colors::ROSE_MINOR);
+    for k in 0..4 {
+        let a = (45.0 + 90.0 * k as f32).to_radians();
+        let dir = Vec3::new(a.cos(), a.sin(), 0.0);
+        let side = Vec3::new(-dir.y, dir.x, 0.0);
+        let tip = dir * ROSE_RADIUS * 0.5;
+        tri(centre, tip, (dir + side) * 0.07, minor * 1.25);
+        tri(centre, tip, (dir - side) * 0.07, minor);
+    }
+    let ring = srgb(colors::ROSE_RING);
+    let (r0, r1) = (ROSE_RADIUS * 0.86, ROSE_RADIUS * 0.885);
+    let segs = 96;
+    for k in 0..segs {
+        let a0 = k as f32 / segs as f32 * std::f32::consts::TAU;
+        let a1 = (k + 1) as f32 / segs as f32 * std::f32::consts::TAU;
+        let p = |r: f32, a: f32| Vec3::new(r * a.cos(), r * a.sin(), 0.0);
+        tri(p(r0, a0), p(r1, a0), p(r1, a1), ring);
+        tri(p(r0, a0), p(r1, a1), p(r0, a1), ring);
+    }
+    // Ticks every 30°, outside the ring.
+    for k in 0..12 {
+        if k % 3 == 0 {
+            continue;
+        }
+        let a = (k as f32 * 30.0).to_radians();
+        let dir = Vec3::new(a.cos(), a.sin(), 0.0);
+        let side = Vec3::new(-dir.y, dir.x, 0.0) * 0.008;
+        let (p0, p1) = (dir * r1, dir * (r1 + 0.06));
+        tri(p0 - side, p1 - side, p1 + side, ring);
+        tri(p0 - side, p1 + side, p0 + side, ring);
+    }
+    m
+}
+
+/// The body axes as arrows from the model centre: x red, y green, z blue.
+fn body_axes() -> Mesh {
+    let mut m = Mesh::default();
+    let r = 0.013;
+    m.append(&Mesh::arrow_x(AXIS_LENGTH, r, srgb(colors::AXIS_X)));
+    m.append(
+        &Mesh::arrow_x(AXIS_LENGTH, r, srgb(colors::AXIS_Y))
+            .rotated(Quat::from_rotation_z(std::f32::consts::FRAC_PI_2)),
+    );
+    m.append(
+        &Mesh::arrow_x(AXIS_LENGTH, r, srgb(colors::AXIS_Z))
+            .rotated(Quat::from_rotation_y(-std::f32::consts::FRAC_PI_2)),
+    );
+    m.append(&Mesh::sphere(r * 2.2, 8, 12, srgb(0xe0_e0e0)));
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_point_along_body_axes() {
+        let m = body_axes();
+        let tip = |color: u32| {
+            let c = srgb(color);
+            m.positions
+                .iter()
+                .zip(&m.colors)
+                .filter(|(_, k)| **k == c)
+                .map(|(p, _)| *p)
+                .max_by(|a, b| a.length().total_cmp(&b.length()))
+                .expect("arrow present")
+        };
+        assert!((tip(colors::AXIS_X).normalize() - Vec3::X).length() < 1e-3);
+        assert!((tip(colors::AXIS_Y).normalize() - Vec3::Y).length() < 1e-3);
+        assert!((tip(colors::AXIS_Z).normalize() - Vec3::Z).length() < 1e-3);
+    }
+
+    #[test]
+    fn rose_north_is_red_and_on_the_floor() {
+        let m = compass_rose();
+        let north_tip = m
+            .positions
+            .iter()
+            .zip(&m.colors)
+            .max_by(|a, b| a.0.x.total_cmp(&b.0.x))
+            .expect("vertices");
+        assert!(north_tip.1.x > north_tip.1.y * 3.0, "red");
+        assert!(m.positions.iter().all(|p| (p.z - FLOOR_Z).abs() < 0.01));
+    }
+
+    #[test]
+    fn placeholder_view_without_gl_does_not_panic() {
+        let mut view = DeviceView::new(None);
+        let ctx = egui::Context::default();
+        for q in [
+            Quat::IDENTITY,
+            Quat::from_xyzw(f32::NAN, 0.0, 0.0, 1.0),
+            Quat::from_xyzw(0.0, 0.0, 0.0, 0.0),
+        ] {
+            let mut out = ctx.run_ui(egui::RawInput::default(), |ui| {
+                let _ = view.ui(ui, q);
+            });
+            out.textures_delta.clear();
+        }
+        view.destroy();
+        view.set_model(Mesh::default());
+        assert!(view.model().is_empty());
+    }
+}

@@ -1,0 +1,507 @@
+//! The only module of imulab with `unsafe` code: thin safe wrappers around glow 0.17, whose
+//! `HasContext` methods are all declared `unsafe fn` (they call straight into OpenGL/WebGL).
+//!
+//! Why the calls below are sound: every function here is only called from inside an
+//! `egui_glow::CallbackFn` (or `destroy`, on the thread that owns the context), so the context
+//! is current; every GL object passed in was created by the same context through this module
+//! and is deleted exactly once (its owner is consumed by `destroy`); buffer uploads pass Rust
+//! slices whose length glow reads from the slice itself; draw calls only read ranges that were
+//! uploaded into the bound buffers (the counts are the uploaded lengths); vertex attribute
+//! pointers are offsets into the bound buffer, checked against its stride. Raw pointers are
+//! never formed here.
+#![allow(unsafe_code)]
+
+use eframe::egui_glow::ShaderVersion;
+use eframe::glow::{self, HasContext as _};
+use glam::{Mat3, Mat4, Vec3, Vec4};
+
+/// `GL_PROGRAM_POINT_SIZE` (desktop GL only; always on in GLES/WebGL).
+const PROGRAM_POINT_SIZE: u32 = 0x8642;
+/// `GL_POINT_SPRITE` (needed for `gl_PointCoord` in desktop compatibility profiles).
+const POINT_SPRITE: u32 = 0x8861;
+
+/// Source-level shims so one shader body compiles as GLSL 1.20/1.40 and GLSL ES 1.00/3.00:
+/// `ATTR` (vertex input), `VARY` (vertex out / fragment in) and `FRAG_COLOR`.
+fn prelude(version: ShaderVersion, fragment: bool) -> String {
+    let mut s = version.version_declaration().to_owned();
+    if version.is_embedded() {
+        s.push_str("precision highp float;\n");
+    }
+    match (version.is_new_shader_interface(), fragment) {
+        (true, false) => s.push_str("#define ATTR in\n#define VARY out\n"),
+        (true, true) => {
+            s.push_str("#define VARY in\nout vec4 out_color;\n#define FRAG_COLOR out_color\n")
+        }
+        (false, false) => s.push_str("#define ATTR attribute\n#define VARY varying\n"),
+        (false, true) => s.push_str("#define VARY varying\n#define FRAG_COLOR gl_FragColor\n"),
+    }
+    s
+}
+
+/// A linked shader program.
+pub(crate) struct Program {
+    program: glow::Program,
+}
+
+impl Program {
+    /// Compile and link; attribute `(location, name)` pairs are bound before linking (GLSL 1.x
+    /// has no `layout(location)`).
+    pub(crate) fn new(
+        gl: &glow::Context,
+        version: ShaderVersion,
+        vertex_body: &str,
+        fragment_body: &str,
+        attributes: &[(u32, &str)],
+    ) -> Result<Self, String> {
+        // SAFETY: see the module docs; every object created here is deleted on all paths.
+        unsafe {
+            let program = gl.create_program()?;
+            let mut shaders = Vec::new();
+            for (kind, fragment, body) in [
+                (glow::VERTEX_SHADER, false, vertex_body),
+                (glow::FRAGMENT_SHADER, true, fragment_body),
+            ] {
+                let shader = match gl.create_shader(kind) {
+                    Ok(s) => s,
+                    Err(e) => {
+                        for s in shaders {
+                            gl.delete_shader(s);
+                        }
+                        gl.delete_program(program);
+                        return Err(e);
+                    }
+                };
+                gl.shader_source(shader, &format!("{}{}", prelude(version, fragment), body));
+                gl.compile_shader(shader);
+                if !gl.get_shader_compile_status(shader) {
+                    let log = gl.get_shader_info_log(shader);
+                    gl.delete_shader(shader);
+                    for s in shaders {
+                        gl.delete_shader(s);
+                    }
+                    gl.delete_program(program);
+                    let stage = if fragment { "fragment" } else { "vertex" };
+                    return Err(format!("{stage} shader: {log}"));
+                }
+                gl.attach_shader(program, shader);
+                shaders.push(shader);
+            }
+            for &(location, name) in attributes {
+                gl.bind_attrib_location(program, location, name);
+            }
+            gl.link_program(program);
+            let ok = gl.get_program_link_status(program);
+            let log = if ok {
+                String::new()
+            } else {
+                gl.get_program_info_log(program)
+            };
+            for s in shaders {
+                gl.detach_shader(program, s);
+                gl.delete_shader(s);
+            }
+            if ok {
+                Ok(Self { program })
+            } else {
+                gl.delete_program(program);
+                Err(format!("link: {log}"))
+            }
+        }
+    }
+
+    /// Look up a uniform (`None` if the linker removed it).
+    pub(crate) fn uniform(&self, gl: &glow::Context, name: &str) -> Option<glow::UniformLocation> {
+        // SAFETY: the program belongs to this context (module docs).
+        unsafe { gl.get_uniform_location(self.program, name) }
+    }
+
+    /// Make this the current program.
+    pub(crate) fn bind(&self, gl: &glow::Context) {
+        // SAFETY: the program belongs to this context and is linked.
+        unsafe { gl.use_program(Some(self.program)) }
+    }
+
+    /// Delete the program.
+    pub(crate) fn destroy(self, gl: &glow::Context) {
+        // SAFETY: deleted once; `self` is consumed.
+        unsafe { gl.delete_program(self.program) }
+    }
+}
+
+/// Set a `mat4` uniform of the bound program.
+pub(crate) fn set_mat4(gl: &glow::Context, loc: Option<&glow::UniformLocation>, m: &Mat4) {
+    // SAFETY: the slice has the 16 floats a mat4 needs; a `None` location is a no-op.
+    unsafe { gl.uniform_matrix_4_f32_slice(loc, false, &m.to_cols_array()) }
+}
+
+/// Set a `mat3` uniform of the bound program.
+pub(crate) fn set_mat3(gl: &glow::Context, loc: Option<&glow::UniformLocation>, m: &Mat3) {
+    // SAFETY: 9 floats for a mat3.
+    unsafe { gl.uniform_matrix_3_f32_slice(loc, false, &m.to_cols_array()) }
+}
+
+/// Set a `vec3` uniform of the bound program.
+pub(crate) fn set_vec3(gl: &glow::Context, loc: Option<&glow::UniformLocation>, v: Vec3) {
+    // SAFETY: plain value upload.
+    unsafe { gl.uniform_3_f32(loc, v.x, v.y, v.z) }
+}
+
+/// Set a `vec4` uniform of the bound program.
+pub(crate) fn set_vec4(gl: &glow::Context, loc: Option<&glow::UniformLocation>, v: Vec4) {
+    // SAFETY: plain value upload.
+    unsafe { gl.uniform_4_f32(loc, v.x, v.y, v.z, v.w) }
+}
+
+/// Set a `vec2` uniform of the bound program.
+pub(crate) fn set_vec2(gl: &glow::Context, loc: Option<&glow::UniformLocation>, x: f32, y: f32) {
+    // SAFETY: plain value upload.
+    unsafe { gl.uniform_2_f32(loc, x, y) }
+}
+
+/// Set a `float` uniform of the bound program.
+pub(crate) fn set_f32(gl: &glow::Context, loc: Option<&glow::UniformLocation>, x: f32) {
+    // SAFETY: plain value upload.
+    unsafe { gl.uniform_1_f32(loc, x) }
+}
+
+/// One float vertex attribute inside an interleaved vertex.
+#[derive(Clone, Copy)]
+pub(crate) struct Attribute {
+    /// The location bound with [`Program::new`].
+    pub location: u32,
+    /// 1 to 4 floats.
+    pub components: i32,
+    /// Offset in floats from the start of the vertex.
+    pub offset_floats: i32,
+}
+
+/// A vertex array with one interleaved float buffer and optional `u32` indices.
+pub(crate) struct Geometry {
+    vao: glow::VertexArray,
+    vbo: glow::Buffer,
+    ebo: Option<glow::Buffer>,
+    mode: u32,
+    stride_floats: i32,
+    /// Number of vertices (or indices, if indexed) uploaded.
+    count: i32,
+}
+
+impl Geometry {
+    /// Create an empty geometry drawn as `mode` (`glow::TRIANGLES`, `LINES`, `POINTS`, …).
+    pub(crate) fn new(
+        gl: &glow::Context,
+        attributes: &[Attribute],
+        stride_floats: i32,
+        mode: u32,
+        indexed: bool,
+    ) -> Result<Self, String> {
+        if attributes.iter().any(|a| {
+            !(1..=4).contains(&a.components) || a.offset_floats + a.components > stride_floats
+        }) {
+            return Err("vertex attribute outside the vertex stride".to_owned());
+        }
+        // SAFETY: module docs; objects are created and configured while bound, then unbound.
+        unsafe {
+            let vao = gl.create_vertex_array()?;
+            let vbo = match gl.create_buffer() {
+                Ok(b) => b,
+                Err(e) => {
+                    gl.delete_vertex_array(vao);
+                    return Err(e);
+                }
+            };
+            let ebo = if indexed {
+                match gl.create_buffer() {
+                    Ok(b) => Some(b),
+                    Err(e) => {
+                        gl.delete_buffer(vbo);
+                        gl.delete_vertex_array(vao);
+                        return Err(e);
+                    }
+                }
+            } else {
+                None
+            };
+            gl.bind_vertex_array(Some(vao));
+            gl.bind_buffer(glow::ARRAY_BUFFER, Some(vbo));
+            for a in attributes {
+                gl.enable_vertex_attrib_array(a.location);
+                gl.vertex_attrib_pointer_f32(
+                    a.location,
+                    a.components,
+                    glow::FLOAT,
+                    false,
+                    stride_floats * 4,
+                    a.offset_floats * 4,
+                );
+            }
+            if let Some(ebo) = ebo {
+                gl.bind_buffer(glow::ELEMENT_ARRAY_BUFFER, Some(ebo));
+            }
+            gl.bind_vertex_array(None);
+            gl.bind_buffer(glow::ARRAY_BUFFER, None);
+            gl.bind_buffer(glow::ELEMENT_ARRAY_BUFFER, None);
+            Ok(Self {
+                vao,
+                vbo,
+                ebo,
+                mode,
+                stride_floats,
+                count: 0,
+            })
+        }
+    }
+
+    /// Replace the contents (`vertices.len()` a multiple of the stride; indices are ignored
+    /// for a non-indexed geometry). Indices must be `< vertex count`, which the callers ensure
+    /// (meshes are [`super::mesh::Mesh::repaired`]); out-of-range ones are dropped here anyway.
+    pub(crate) fn upload(&mut self, gl: &glow::Context, vertices: &[f32], indices: &[u32]) {
+        let stride = self.stride_floats.max(1) as usize;
+        let vertex_count = vertices.len() / stride;
+        let vertex_bytes: Vec<u8> = vertices[..vertex_count * stride]
+            .iter()
+            .flat_map(|f| f.to_ne_bytes())
+            .collect();
+        // SAFETY: module docs; the buffers are this geometry's own.
+        unsafe {
+            gl.bind_buffer(glow::ARRAY_BUFFER, Some(self.vbo));
+            gl.buffer_data_u8_slice(glow::ARRAY_BUFFER, &vertex_bytes, glow::STATIC_DRAW);
+            gl.bind_buffer(glow::ARRAY_BUFFER, None);
+            if let Some(ebo) = self.ebo {
+                let index_bytes: Vec<u8> = indices
+                    .chunks_exact(3)
+                    .filter(|t| t.iter().all(|&i| (i as usize) < vertex_count))
+                    .flatten()
+                    .flat_map(|i| i.to_ne_bytes())
+                    .collect();
+                // ELEMENT_ARRAY_BUFFER binding is VAO state: bind ours while uploading.
+                gl.bind_vertex_array(Some(self.vao));
+                gl.bind_buffer(glow::ELEMENT_ARRAY_BUFFER, Some(ebo));
+                gl.buffer_data_u8_slice(
+                    glow::ELEMENT_ARRAY_BUFFER,
+                    &index_bytes,
+                    glow::STATIC_DRAW,
+                );
+                gl.bind_vertex_array(None);
+                self.count = i32::try_from(index_bytes.len() / 4).unwrap_or(0);
+            } else {
+                self.count = i32::try_from(vertex_count).unwrap_or(0);
+            }
+        }
+    }
+
+    /// Number of vertices (or indices) that a draw would read.
+    pub(crate) fn count(&self) -> i32 {
+        self.count
+    }
+
+    /// Draw everything uploaded with the bound program.
+    pub(crate) fn draw(&self, gl: &glow::Context) {
+        self.draw_first(gl, 0, self.count);
+    }
+
+    /// Draw `count` vertices/indices starting at `first` (clamped to what was uploaded).
+    pub(crate) fn draw_first(&self, gl: &glow::Context, first: i32, count: i32) {
+        let first = first.clamp(0, self.count);
+        let count = count.clamp(0, self.count - first);
+        if count == 0 {
+            return;
+        }
+        // SAFETY: the range lies within the uploaded buffers (clamped above).
+        unsafe {
+            gl.bind_vertex_array(Some(self.vao));
+            if self.ebo.is_some() {
+                gl.draw_elements(self.mode, count, glow::UNSIGNED_INT, first * 4);
+            } else {
+                gl.draw_arrays(self.mode, first, count);
+            }
+        }
+    }
+
+    /// Delete the GL objects.
+    pub(crate) fn destroy(self, gl: &glow::Context) {
+        // SAFETY: deleted once; `self` is consumed.
+        unsafe {
+            gl.delete_vertex_array(self.vao);
+            gl.delete_buffer(self.vbo);
+            if let Some(ebo) = self.ebo {
+                gl.delete_buffer(ebo);
+            }
+        }
+    }
+}
+
+/// A rectangle in framebuffer pixels, origin bottom-left (as `glScissor` wants).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct PixelRect {
+    pub left: i32,
+    pub bottom: i32,
+    pub width: i32,
+    pub height: i32,
+}
+
+impl PixelRect {
+    fn from_egui(v: &egui::epaint::ViewportInPixels) -> Self {
+        Self {
+            left: v.left_px,
+            bottom: v.from_bottom_px,
+            width: v.width_px,
+            height: v.height_px,
+        }
+    }
+
+    /// The overlap of two rectangles (`None` if empty).
+    pub(crate) fn intersect(self, other: Self) -> Option<Self> {
+        let left = self.left.max(other.left);
+        let bottom = self.bottom.max(other.bottom);
+        let right = (self.left + self.width).min(other.left + other.width);
+        let top = (self.bottom + self.height).min(other.bottom + other.height);
+        (right > left && top > bottom).then_some(Self {
+            left,
+            bottom,
+            width: right - left,
+            height: top - bottom,
+        })
+    }
+}
+
+/// Set up the 3D state inside a paint callback: scissor to the visible part of the viewport,
+/// clear colour and depth there, depth test on, blending off. Returns `false` (and changes
+/// nothing) when nothing of the viewport is visible. Pair with [`end_3d`].
+pub(crate) fn begin_3d(
+    gl: &glow::Context,
+    info: &eframe::egui::PaintCallbackInfo,
+    version: ShaderVersion,
+    clear_rgb: Vec3,
+) -> bool {
+    let viewport = PixelRect::from_egui(&info.viewport_in_pixels());
+    let clip = PixelRect::from_egui(&info.clip_rect_in_pixels());
+    let Some(visible) = viewport.intersect(clip) else {
+        return false;
+    };
+    // SAFETY: state changes only (module docs).
+    unsafe {
+        gl.enable(glow::SCISSOR_TEST);
+        gl.scissor(visible.left, visible.bottom, visible.width, visible.height);
+        gl.disable(glow::BLEND);
+        gl.disable(glow::CULL_FACE);
+        gl.enable(glow::DEPTH_TEST);
+        gl.depth_func(glow::LEQUAL);
+        gl.depth_mask(true);
+        gl.clear_depth_f32(1.0);
+        gl.clear_color(clear_rgb.x, clear_rgb.y, clear_rgb.z, 1.0);
+        gl.clear(glow::COLOR_BUFFER_BIT | glow::DEPTH_BUFFER_BIT);
+        if !version.is_embedded() {
+            gl.enable(PROGRAM_POINT_SIZE);
+            gl.enable(POINT_SPRITE);
+            // Core profiles reject GL_POINT_SPRITE (always on there): drop that error so egui's
+            // error check after the callback stays quiet.
+            drain_errors(gl);
+        }
+    }
+    true
+}
+
+/// Read and drop pending GL errors (bounded: a lost context reports one forever).
+fn drain_errors(gl: &glow::Context) {
+    for _ in 0..8 {
+        // SAFETY: plain query (module docs).
+        if unsafe { gl.get_error() } == glow::NO_ERROR {
+            break;
+        }
+    }
+}
+
+/// Enable or disable depth writes and testing for overlays drawn on top (depth test off).
+pub(crate) fn set_depth_test(gl: &glow::Context, on: bool) {
+    // SAFETY: state change only.
+    unsafe {
+        if on {
+            gl.enable(glow::DEPTH_TEST);
+        } else {
+            gl.disable(glow::DEPTH_TEST);
+        }
+    }
+}
+
+/// Restore the state egui's painter expects after [`begin_3d`]: depth test off, blending on
+/// (egui's premultiplied blend function), no VAO/program/array buffer bound, scissor back to
+/// the clip rectangle. (egui_glow also re-applies its own state after every callback; this
+/// keeps us correct even if it stops doing so.)
+pub(crate) fn end_3d(
+    gl: &glow::Context,
+    info: &eframe::egui::PaintCallbackInfo,
+    version: ShaderVersion,
+) {
+    let clip = PixelRect::from_egui(&info.clip_rect_in_pixels());
+    // SAFETY: state changes only.
+    unsafe {
+        gl.disable(glow::DEPTH_TEST);
+        gl.depth_mask(true);
+        gl.enable(glow::BLEND);
+        gl.blend_equation_separate(glow::FUNC_ADD, glow::FUNC_ADD);
+        gl.blend_func_separate(
+            glow::ONE,
+            glow::ONE_MINUS_SRC_ALPHA,
+            glow::ONE_MINUS_DST_ALPHA,
+            glow::ONE,
+        );
+        gl.bind_vertex_array(None);
+        gl.use_program(None);
+        gl.bind_buffer(glow::ARRAY_BUFFER, None);
+        if !version.is_embedded() {
+            gl.disable(PROGRAM_POINT_SIZE);
+            gl.disable(POINT_SPRITE);
+            drain_errors(gl);
+        }
+        gl.enable(glow::SCISSOR_TEST);
+        gl.scissor(
+            clip.left,
+            clip.bottom,
+            clip.width.max(0),
+            clip.height.max(0),
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pixel_rect_intersection() {
+        let a = PixelRect {
+            left: 0,
+            bottom: 0,
+            width: 100,
+            height: 50,
+        };
+        let b = PixelRect {
+            left: 50,
+            bottom: 20,
+            width: 100,
+            height: 100,
+        };
+        assert_eq!(
+            a.intersect(b),
+            Some(PixelRect {
+                left: 50,
+                bottom: 20,
+                width: 50,
+                height: 30
+            })
+        );
+        let far = PixelRect { left: 200, ..b };
+        assert_eq!(a.intersect(far), None);
+    }
+
+    #[test]
+    fn prelude_fits_each_glsl_dialect() {
+        let es3 = prelude(ShaderVersion::Es300, true);
+        assert!(es3.starts_with("#version 300 es\n") && es3.contains("precision highp float;"));
+        assert!(es3.contains("out vec4 out_color;"));
+        let gl140 = prelude(ShaderVersion::Gl140, false);
+        assert!(gl140.starts_with("#version 140\n") && !gl140.contains("precision"));
+        assert!(prelude(ShaderVersion::Es100, true).contains("gl_FragColor"));
+    }
+}
