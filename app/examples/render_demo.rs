@@ -1,8 +1,10 @@
-//! A small native demo of the 3D views: the device rotating slowly and a 50,000-point synthetic
+//! A small demo of the 3D views: the device rotating slowly and a 50,000-point synthetic
 //! magnetometer ellipsoid (hard-iron offset, soft-iron distortion, noise).
 //!
-//! `cargo run -p imulab_app --example render_demo` (needs a display; under Xvfb set
-//! `LIBGL_ALWAYS_SOFTWARE=1`). Prints the mean frame time every few seconds.
+//! Native: `cargo run -p imulab_app --example render_demo` (needs a display; under Xvfb set
+//! `LIBGL_ALWAYS_SOFTWARE=1`). `RENDER_DEMO_STATIC=1` shows the identity orientation (body
+//! axes = North, East, Down). The mean frame time is logged every 3 s (stdout natively, the
+//! browser console on the web, where it runs on a canvas with id `the_canvas_id`).
 
 #[cfg(not(target_arch = "wasm32"))]
 fn main() -> eframe::Result {
@@ -13,41 +15,61 @@ fn main() -> eframe::Result {
         viewport: egui::ViewportBuilder::default().with_inner_size([1280.0, 800.0]),
         ..Default::default()
     };
+    let still = std::env::var_os("RENDER_DEMO_STATIC").is_some();
     eframe::run_native(
         "imulab render demo",
         options,
-        Box::new(|cc| Ok(Box::new(Demo::new(cc)))),
+        Box::new(move |cc| Ok(Box::new(Demo::new(cc, still)))),
     )
 }
 
 #[cfg(target_arch = "wasm32")]
-fn main() {}
+fn main() {
+    use eframe::wasm_bindgen::JsCast as _;
+    eframe::WebLogger::init(log::LevelFilter::Info).ok();
+    let options = eframe::WebOptions {
+        depth_buffer: 24,
+        ..Default::default()
+    };
+    wasm_bindgen_futures::spawn_local(async move {
+        let canvas = eframe::web_sys::window()
+            .and_then(|w| w.document())
+            .and_then(|d| d.get_element_by_id("the_canvas_id"))
+            .and_then(|e| e.dyn_into::<eframe::web_sys::HtmlCanvasElement>().ok())
+            .expect("a canvas with id the_canvas_id");
+        eframe::WebRunner::new()
+            .start(
+                canvas,
+                options,
+                Box::new(|cc| Ok(Box::new(Demo::new(cc, false)))),
+            )
+            .await
+            .expect("eframe starts");
+    });
+}
 
-#[cfg(not(target_arch = "wasm32"))]
 use imulab_app::render::{DeviceView, PointCloud, PointCloudView};
 
-#[cfg(not(target_arch = "wasm32"))]
 struct Demo {
     device: DeviceView,
     cloud_view: PointCloudView,
     cloud: PointCloud,
-    start: std::time::Instant,
+    still: bool,
     frames: u32,
-    window_start: std::time::Instant,
+    window_start_secs: f64,
 }
 
-#[cfg(not(target_arch = "wasm32"))]
 impl Demo {
-    fn new(cc: &eframe::CreationContext<'_>) -> Self {
+    fn new(cc: &eframe::CreationContext<'_>, still: bool) -> Self {
         let mut cloud = PointCloud::default();
         cloud.set_points(synthetic_ellipsoid(50_000));
         Self {
             device: DeviceView::new(cc.gl.clone()),
             cloud_view: PointCloudView::new(cc.gl.clone()),
             cloud,
-            start: std::time::Instant::now(),
+            still,
             frames: 0,
-            window_start: std::time::Instant::now(),
+            window_start_secs: 0.0,
         }
     }
 
@@ -64,7 +86,6 @@ impl Demo {
 
 /// Points on an ellipsoid: field 48 µT, hard iron (12, −20, 8) µT, a soft-iron matrix, noise;
 /// visited along a wandering path so the sample index colouring shows a trajectory.
-#[cfg(not(target_arch = "wasm32"))]
 fn synthetic_ellipsoid(n: usize) -> Vec<glam::Vec3> {
     let soft = glam::Mat3::from_cols(
         glam::Vec3::new(1.08, 0.04, -0.02),
@@ -82,8 +103,10 @@ fn synthetic_ellipsoid(n: usize) -> Vec<glam::Vec3> {
     (0..n)
         .map(|i| {
             let t = i as f32 / n as f32;
-            let theta = std::f32::consts::PI * (0.5 + 0.48 * (t * 23.0).sin());
-            let phi = t * 160.0;
+            // A spherical spiral from pole to pole with a wobble, like a user turning the
+            // sensor around while calibrating.
+            let theta = std::f32::consts::PI * (0.04 + 0.92 * t) + 0.12 * (t * 97.0).sin();
+            let phi = t * 90.0 + 0.5 * (t * 31.0).sin();
             let dir = glam::Vec3::new(
                 theta.sin() * phi.cos(),
                 theta.sin() * phi.sin(),
@@ -94,26 +117,31 @@ fn synthetic_ellipsoid(n: usize) -> Vec<glam::Vec3> {
         .collect()
 }
 
-#[cfg(not(target_arch = "wasm32"))]
 impl eframe::App for Demo {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
-        let t = self.start.elapsed().as_secs_f32();
-        let q = Self::earth_from_body(t);
-        let highlight = self
-            .cloud
-            .points_ut
-            .get((t * 400.0) as usize % self.cloud.points_ut.len().max(1))
-            .copied();
+        let now = ui.input(|i| i.time);
+        let t = if self.still { 0.0 } else { now as f32 };
+        let q = if self.still {
+            glam::Quat::IDENTITY
+        } else {
+            Self::earth_from_body(t)
+        };
+        let n = self.cloud.points_ut.len().max(1);
+        let highlight = self.cloud.points_ut.get((t * 400.0) as usize % n).copied();
         self.frames += 1;
-        let window = self.window_start.elapsed().as_secs_f32();
+        let window = now - self.window_start_secs;
         if window > 3.0 {
-            println!(
+            let msg = format!(
                 "mean frame time {:.2} ms ({} frames)",
-                1000.0 * window / self.frames as f32,
+                1000.0 * window / f64::from(self.frames),
                 self.frames
             );
+            #[cfg(not(target_arch = "wasm32"))]
+            println!("{msg}");
+            #[cfg(target_arch = "wasm32")]
+            log::info!("{msg}");
             self.frames = 0;
-            self.window_start = std::time::Instant::now();
+            self.window_start_secs = now;
         }
         egui::Panel::right("cloud")
             .default_size(560.0)

@@ -41,7 +41,7 @@ impl Default for OrbitCamera {
             target: Vec3::ZERO,
             azimuth_rad: 225.0_f32.to_radians(),
             elevation_rad: 28.0_f32.to_radians(),
-            distance: 3.4,
+            distance: 4.0,
             fov_y_rad: 35.0_f32.to_radians(),
         }
     }
@@ -136,7 +136,7 @@ pub fn project_to_screen(
     rect_size: Vec2,
 ) -> Option<Vec2> {
     let clip = *clip_from_world * p_world.extend(1.0);
-    if !(clip.w > 1e-6) {
+    if clip.w.is_nan() || clip.w <= 1e-6 {
         return None;
     }
     let ndc = clip.xy() / clip.w;
@@ -246,7 +246,7 @@ mod tests {
     fn zoom_clamps_and_ignores_garbage() {
         let mut cam = OrbitCamera::default();
         cam.zoom(2.0, 1.0, 10.0);
-        assert!((cam.distance - 1.7).abs() < 1e-5);
+        assert!((cam.distance - 2.0).abs() < 1e-5);
         cam.zoom(100.0, 1.0, 10.0);
         assert!((cam.distance - 1.0).abs() < 1e-6);
         cam.zoom(f32::NAN, 1.0, 10.0);

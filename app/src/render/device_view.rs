@@ -11,18 +11,22 @@ use eframe::glow;
 use glam::{Mat4, Quat, Vec3};
 
 use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
-use super::gl::{self, Geometry};
+use super::gl::{self, Geometry, ShadowStage};
 use super::mesh::Mesh;
 use super::programs::{self, Lighting, MeshProgram, srgb};
 use super::{GpuSlot, camera_input, hint, label, lock, to_screen};
 
 /// Height of the floor (grid and rose) below the model centre, in model units (z down).
-const FLOOR_Z: f32 = 0.7;
+const FLOOR_Z: f32 = 0.8;
 const GRID_HALF: f32 = 1.5;
 const GRID_STEP: f32 = 0.25;
-const ROSE_RADIUS: f32 = 1.2;
-const LABEL_RADIUS: f32 = 1.42;
-const AXIS_LENGTH: f32 = 0.85;
+const ROSE_RADIUS: f32 = 0.95;
+const LABEL_RADIUS: f32 = 1.14;
+const AXIS_LENGTH: f32 = 0.75;
+/// The flattened model (shadow) lies this high, just above the rose (z down)…
+const SHADOW_Z: f32 = FLOOR_Z - 0.012;
+/// …and the darkening quad between the two.
+const SHADOW_QUAD_Z: f32 = FLOOR_Z - 0.008;
 /// Bounds everything drawn (for the near/far planes).
 const SCENE_RADIUS: f32 = 2.2;
 
@@ -84,7 +88,7 @@ impl DeviceView {
             model: Arc::new(Mesh::circuit_board()),
             model_generation: 0,
             settings: DeviceViewSettings::default(),
-            camera: OrbitCamera::default(),
+            camera: Self::default_camera(),
         }
     }
 
@@ -108,7 +112,15 @@ impl DeviceView {
 
     /// Put the camera back to the default view.
     pub fn reset_camera(&mut self) {
-        self.camera = OrbitCamera::default();
+        self.camera = Self::default_camera();
+    }
+
+    /// From south-west above, aimed between the model and the floor so both fill the view.
+    pub fn default_camera() -> OrbitCamera {
+        OrbitCamera {
+            target: Vec3::new(0.0, 0.0, FLOOR_Z * 0.35),
+            ..OrbitCamera::default()
+        }
     }
 
     /// Free the GL resources (call from `eframe::App::on_exit`). Drawing again later recreates
@@ -305,6 +317,7 @@ struct DeviceGpu {
     grid: Geometry,
     rose: Geometry,
     axes: Geometry,
+    shadow_quad: Geometry,
     model: Option<(u64, Geometry)>,
 }
 
@@ -312,15 +325,15 @@ struct DeviceGpu {
 mod colors {
     pub const BG_TOP: u32 = 0x2e_3540;
     pub const BG_BOTTOM: u32 = 0x11_1419;
-    pub const GRID: u32 = 0x55_606e;
+    pub const GRID: u32 = 0x4f_5968;
     pub const GRID_MAIN: u32 = 0x7d_8998;
     pub const GRID_FADE: u32 = 0x1d_2127;
-    pub const ROSE_LIGHT: u32 = 0xd9_dee4;
-    pub const ROSE_DARK: u32 = 0x7e_8894;
-    pub const ROSE_NORTH_LIGHT: u32 = 0xf0_4a3e;
-    pub const ROSE_NORTH_DARK: u32 = 0x9c_231c;
-    pub const ROSE_MINOR: u32 = 0x5f_6873;
-    pub const ROSE_RING: u32 = 0x9a_a4af;
+    pub const ROSE_LIGHT: u32 = 0xa9_b1bb;
+    pub const ROSE_DARK: u32 = 0x5a_636e;
+    pub const ROSE_NORTH_LIGHT: u32 = 0xd8_3a30;
+    pub const ROSE_NORTH_DARK: u32 = 0x82_1d17;
+    pub const ROSE_MINOR: u32 = 0x4a_525c;
+    pub const ROSE_RING: u32 = 0x7d_8792;
     pub const AXIS_X: u32 = 0xe2_3d32;
     pub const AXIS_Y: u32 = 0x32_b84c;
     pub const AXIS_Z: u32 = 0x2f_73e8;
@@ -335,6 +348,15 @@ impl DeviceGpu {
         let grid = programs::upload_lines(gl, &grid_segments())?;
         let rose = programs::upload_mesh(gl, &compass_rose())?;
         let axes = programs::upload_mesh(gl, &body_axes())?;
+        let h = GRID_HALF * 2.0;
+        let shadow_quad = programs::upload_mesh(
+            gl,
+            &Mesh::cuboid(
+                Vec3::new(-h, -h, SHADOW_QUAD_Z),
+                Vec3::new(h, h, SHADOW_QUAD_Z),
+                Vec3::ZERO,
+            ),
+        )?;
         Ok(Self {
             version,
             program,
@@ -342,6 +364,7 @@ impl DeviceGpu {
             grid,
             rose,
             axes,
+            shadow_quad,
             model: None,
         })
     }
@@ -383,6 +406,26 @@ impl DeviceGpu {
             p.draw(gl, lighting, &Mat4::IDENTITY, true, &self.rose);
         }
         if let Some((_, model)) = &self.model {
+            // A soft planar shadow straight down onto the floor, then the model itself.
+            let flatten = Mat4::from_cols(
+                glam::Vec4::X,
+                glam::Vec4::Y,
+                glam::Vec4::ZERO,
+                glam::Vec4::new(0.0, 0.0, SHADOW_Z, 1.0),
+            );
+            gl::set_shadow_stage(gl, ShadowStage::MarkDepth);
+            p.draw(
+                gl,
+                lighting,
+                &(flatten * frame.world_from_body),
+                false,
+                model,
+            );
+            gl::set_shadow_stage(gl, ShadowStage::Darken);
+            p.set_tint(gl, glam::Vec4::new(0.0, 0.0, 0.0, 0.5));
+            p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.shadow_quad);
+            p.set_tint(gl, glam::Vec4::ONE);
+            gl::set_shadow_stage(gl, ShadowStage::Off);
             p.draw(gl, lighting, &frame.world_from_body, true, model);
         }
         if frame.settings.show_axes {
@@ -397,6 +440,7 @@ impl DeviceGpu {
         self.grid.destroy(gl);
         self.rose.destroy(gl);
         self.axes.destroy(gl);
+        self.shadow_quad.destroy(gl);
         if let Some((_, m)) = self.model {
             m.destroy(gl);
         }

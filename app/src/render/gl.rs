@@ -30,7 +30,7 @@ fn prelude(version: ShaderVersion, fragment: bool) -> String {
     match (version.is_new_shader_interface(), fragment) {
         (true, false) => s.push_str("#define ATTR in\n#define VARY out\n"),
         (true, true) => {
-            s.push_str("#define VARY in\nout vec4 out_color;\n#define FRAG_COLOR out_color\n")
+            s.push_str("#define VARY in\nout vec4 out_color;\n#define FRAG_COLOR out_color\n");
         }
         (false, false) => s.push_str("#define ATTR attribute\n#define VARY varying\n"),
         (false, true) => s.push_str("#define VARY varying\n#define FRAG_COLOR gl_FragColor\n"),
@@ -424,9 +424,48 @@ pub(crate) fn set_depth_test(gl: &glow::Context, on: bool) {
     }
 }
 
+/// Stages of the planar shadow (see `DeviceGpu::paint`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ShadowStage {
+    /// Write the flattened model's depth only (no colour).
+    MarkDepth,
+    /// Darken where a slightly lower quad lies *behind* the marked depth: each shadow pixel
+    /// exactly once, however many shadow triangles overlap there.
+    Darken,
+    /// Back to normal opaque drawing.
+    Off,
+}
+
+/// Set the GL state for a [`ShadowStage`].
+pub(crate) fn set_shadow_stage(gl: &glow::Context, stage: ShadowStage) {
+    // SAFETY: state changes only.
+    unsafe {
+        match stage {
+            ShadowStage::MarkDepth => {
+                gl.color_mask(false, false, false, false);
+                gl.depth_mask(true);
+                gl.depth_func(glow::LEQUAL);
+            }
+            ShadowStage::Darken => {
+                gl.color_mask(true, true, true, true);
+                gl.depth_mask(false);
+                gl.depth_func(glow::GREATER);
+                gl.enable(glow::BLEND);
+                gl.blend_func(glow::ONE, glow::ONE_MINUS_SRC_ALPHA);
+            }
+            ShadowStage::Off => {
+                gl.color_mask(true, true, true, true);
+                gl.depth_mask(true);
+                gl.depth_func(glow::LEQUAL);
+                gl.disable(glow::BLEND);
+            }
+        }
+    }
+}
+
 /// Restore the state egui's painter expects after [`begin_3d`]: depth test off, blending on
 /// (egui's premultiplied blend function), no VAO/program/array buffer bound, scissor back to
-/// the clip rectangle. (egui_glow also re-applies its own state after every callback; this
+/// the clip rectangle. (`egui_glow` also re-applies its own state after every callback; this
 /// keeps us correct even if it stops doing so.)
 pub(crate) fn end_3d(
     gl: &glow::Context,
@@ -438,6 +477,8 @@ pub(crate) fn end_3d(
     unsafe {
         gl.disable(glow::DEPTH_TEST);
         gl.depth_mask(true);
+        gl.depth_func(glow::LESS);
+        gl.color_mask(true, true, true, true);
         gl.enable(glow::BLEND);
         gl.blend_equation_separate(glow::FUNC_ADD, glow::FUNC_ADD);
         gl.blend_func_separate(

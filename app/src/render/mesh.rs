@@ -114,6 +114,7 @@ impl Mesh {
     /// Make the mesh safe to upload whatever its fields hold: equal array lengths (missing
     /// normals are computed, missing colours default to grey), non-finite vertices zeroed,
     /// triangles with out-of-range indices dropped.
+    #[must_use]
     pub fn repaired(mut self) -> Mesh {
         let n = self.positions.len();
         for p in &mut self.positions {
@@ -291,7 +292,9 @@ impl Mesh {
     /// wide (y), components on its top (`-z`) face, a row of header pins along the +y edge, a
     /// USB connector at the back (-x) and a silkscreen arrow pointing +x. Unit size, centred.
     pub fn circuit_board() -> Mesh {
-        use palette::*;
+        use palette::{
+            CAP, CHIP, CHIP_MARK, CRYSTAL, GOLD, HEADER, LED, METAL, PCB, PCB_EDGE, RESISTOR, SILK,
+        };
         const L: f32 = 1.0;
         const W: f32 = 0.62;
         const T: f32 = 0.05;
@@ -461,6 +464,7 @@ impl Mesh {
     }
 
     /// The mesh rotated by `rotation` (about the origin).
+    #[must_use]
     pub fn rotated(mut self, rotation: Quat) -> Mesh {
         self.transform(Mat3::from_quat(rotation), Vec3::ZERO);
         self

@@ -412,9 +412,9 @@ mod tests {
 
     #[test]
     fn srgb_round_trip_endpoints() {
-        assert_eq!(srgb(0x000000), Vec3::ZERO);
-        assert!((srgb(0xffffff) - Vec3::ONE).length() < 1e-6);
-        let mid = srgb(0x808080);
+        assert_eq!(srgb(0x00_0000), Vec3::ZERO);
+        assert!((srgb(0xff_ffff) - Vec3::ONE).length() < 1e-6);
+        let mid = srgb(0x80_8080);
         assert!((mid.x - 0.2195).abs() < 0.01);
     }
 

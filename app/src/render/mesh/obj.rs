@@ -1,6 +1,6 @@
 //! A small, defensive Wavefront OBJ reader (geometry only).
 //!
-//! Used statements: `v x y z [w]` or `v x y z r g b` (vertex colours, as MeshLab writes them),
+//! Used statements: `v x y z [w]` or `v x y z r g b` (vertex colours, as `MeshLab` writes them),
 //! `vn x y z`, `f` with corners `v`, `v/vt`, `v//vn` or `v/vt/vn` (1-based, negative = relative
 //! to the end). Everything else (`vt`, `o`, `g`, `s`, `usemtl`, `mtllib`, `l`, `p`, unknown
 //! keywords, comments) is ignored. A trailing `\` joins a line with the next. Limits bound
@@ -395,25 +395,24 @@ fn build_mesh(
     for (f, t) in triangles.iter().enumerate() {
         let own = face_normals[f].normalize_or_zero();
         for c in t {
-            let n = match c.vn {
-                Some(i) => normals[i as usize].normalize_or(own),
-                None => {
-                    let (lo, hi) = (
-                        offsets[c.v as usize] as usize,
-                        offsets[c.v as usize + 1] as usize,
-                    );
-                    let around = &incident[lo..hi];
-                    let sum: Vec3 = if around.len() > MAX_CREASE_VALENCE {
-                        around.iter().map(|&g| face_normals[g as usize]).sum()
-                    } else {
-                        around
-                            .iter()
-                            .map(|&g| face_normals[g as usize])
-                            .filter(|gn| gn.normalize_or_zero().dot(own) >= CREASE_COS)
-                            .sum()
-                    };
-                    sum.normalize_or(if own == Vec3::ZERO { Vec3::NEG_Z } else { own })
-                }
+            let n = if let Some(i) = c.vn {
+                normals[i as usize].normalize_or(own)
+            } else {
+                let (lo, hi) = (
+                    offsets[c.v as usize] as usize,
+                    offsets[c.v as usize + 1] as usize,
+                );
+                let around = &incident[lo..hi];
+                let sum: Vec3 = if around.len() > MAX_CREASE_VALENCE {
+                    around.iter().map(|&g| face_normals[g as usize]).sum()
+                } else {
+                    around
+                        .iter()
+                        .map(|&g| face_normals[g as usize])
+                        .filter(|gn| gn.normalize_or_zero().dot(own) >= CREASE_COS)
+                        .sum()
+                };
+                sum.normalize_or(if own == Vec3::ZERO { Vec3::NEG_Z } else { own })
             };
             let key = (c.v, n.to_array().map(f32::to_bits));
             let next = mesh.positions.len() as u32;
@@ -648,7 +647,7 @@ f 4 1 5 8
     #[test]
     fn face_corner_limit() {
         let mut obj = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\nf");
-        for _ in 0..MAX_FACE_CORNERS + 1 {
+        for _ in 0..=MAX_FACE_CORNERS {
             obj.push_str(" 1");
         }
         assert!(matches!(
@@ -668,7 +667,7 @@ f 4 1 5 8
                 state ^= state << 13;
                 state ^= state >> 17;
                 state ^= state << 5;
-                if state % 3 == 0 {
+                if state.is_multiple_of(3) {
                     bytes.push((state >> 8) as u8);
                 } else {
                     bytes.extend_from_slice(fragments[(state >> 4) as usize % fragments.len()]);
@@ -681,15 +680,16 @@ f 4 1 5 8
 
     #[test]
     fn big_fan_around_one_vertex_stays_linear() {
+        use std::fmt::Write as _;
         // 20k triangles around vertex 1: the valence cap keeps this fast.
         let n = 20_000;
         let mut obj = String::from("v 0 0 0\n");
         for k in 0..=n {
             let a = k as f32 / n as f32 * std::f32::consts::TAU;
-            obj.push_str(&format!("v {} {} 0.1\n", a.cos(), a.sin()));
+            let _ = writeln!(obj, "v {} {} 0.1", a.cos(), a.sin());
         }
         for k in 0..n {
-            obj.push_str(&format!("f 1 {} {}\n", k + 2, k + 3));
+            let _ = writeln!(obj, "f 1 {} {}", k + 2, k + 3);
         }
         let m = parse_str(&obj).expect("valid");
         assert_eq!(m.triangle_count(), n);
