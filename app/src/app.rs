@@ -1,23 +1,559 @@
-//! The top-level application state and layout.
+//! The top-level application state, the frame loop and the layout.
+//!
+//! Each frame: take the embedder's [`Command`]s, pick up dropped files and finished background
+//! work, advance loading and the orientation filter a bounded amount, advance playback, draw the
+//! panels, apply the panels' [`Action`]s and publish a [`Status`].
+
+use std::sync::Arc;
+
+use eframe::glow;
+use nalgebra::UnitQuaternion;
+
+use crate::bridge::{Bridge, Command, Status};
+use crate::loader::{BYTES_PER_FRAME, Background, ChunkedLoad, Outcome};
+use crate::panels::{self, Action};
+use crate::playback::Playback;
+use crate::render::{DeviceView, PointCloud, PointCloudView, mesh::Mesh};
+use crate::session::Session;
+use crate::settings::{MODEL_KEY, SETTINGS_KEY, Settings, StoredModel};
+use crate::{convert, demo, platform};
+
+/// A load in progress.
+enum Loading {
+    /// Bytes in memory, parsed a chunk per frame.
+    Chunked(ChunkedLoad),
+    /// Work running outside the frame loop (a thread, a browser callback).
+    Background(Background),
+}
 
 /// The imulab application.
-#[derive(Default)]
-pub struct ImulabApp {}
+pub struct ImulabApp {
+    bridge: Bridge,
+    settings: Settings,
+    playback: Playback,
+    session: Option<Session>,
+    loading: Option<Loading>,
+    model_pick: Option<Background>,
+    model: Option<StoredModel>,
+    device_view: DeviceView,
+    cloud_view: PointCloudView,
+    empty_cloud: PointCloud,
+    error: Option<String>,
+    last_error: Option<String>,
+    show_about: bool,
+    frame_count: u64,
+    generation: u64,
+    continuous_repaint: bool,
+    applied_dark_mode: Option<bool>,
+}
 
 impl ImulabApp {
-    /// Create the app from eframe's creation context (restores persisted settings).
-    pub fn new(_cc: &eframe::CreationContext<'_>) -> Self {
-        Self::default()
+    /// Create the app from eframe's creation context (native): restores persisted settings and
+    /// the user's model, and starts playing the embedded demo.
+    pub fn new(cc: &eframe::CreationContext<'_>) -> Self {
+        Self::with_bridge(cc, Bridge::default())
+    }
+
+    /// Create the app with an embedder's bridge (the web crate keeps a clone to serve
+    /// `window.imulab`).
+    pub fn with_bridge(cc: &eframe::CreationContext<'_>, bridge: Bridge) -> Self {
+        Self::from_parts(cc.storage, cc.gl.clone(), bridge)
+    }
+
+    /// Create the app from its parts, without a creation context (tests: no storage, no GL).
+    pub fn from_parts(
+        storage: Option<&dyn eframe::Storage>,
+        gl: Option<Arc<glow::Context>>,
+        bridge: Bridge,
+    ) -> Self {
+        let settings = Settings::load(storage);
+        let playback = settings.playback();
+        let mut app = Self {
+            bridge,
+            playback,
+            session: None,
+            loading: None,
+            model_pick: None,
+            model: None,
+            device_view: DeviceView::new(gl.clone()),
+            cloud_view: PointCloudView::new(gl),
+            empty_cloud: PointCloud::default(),
+            error: None,
+            last_error: None,
+            show_about: false,
+            frame_count: 0,
+            generation: 0,
+            continuous_repaint: true,
+            applied_dark_mode: None,
+            settings,
+        };
+        if let Some(model) = StoredModel::load(storage) {
+            app.apply_model(model.name.clone(), model.obj_text.as_bytes());
+        }
+        app.load_demo();
+        app
+    }
+
+    /// The app for UI tests: no storage, no GL, a fresh bridge, no continuous repaint (so
+    /// `Harness::run` settles), the demo loaded if one is embedded.
+    pub fn new_for_tests() -> Self {
+        let mut app = Self::from_parts(None, None, Bridge::default());
+        app.continuous_repaint = false;
+        app
+    }
+
+    /// A clone of the bridge (send commands, read the status).
+    pub fn bridge(&self) -> Bridge {
+        self.bridge.clone()
+    }
+
+    /// Request a repaint every frame while playing or loading (the default). Tests turn it off
+    /// and step frames themselves.
+    pub fn set_continuous_repaint(&mut self, on: bool) {
+        self.continuous_repaint = on;
+    }
+
+    /// The playback state.
+    pub fn playback(&self) -> &Playback {
+        &self.playback
+    }
+
+    /// The loaded recording, if any.
+    pub fn session(&self) -> Option<&Session> {
+        self.session.as_ref()
+    }
+
+    /// The current settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The error shown in the banner, if any.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    /// Orientation `earth_from_body` (NED) at the playback position (identity when empty).
+    pub fn current_earth_from_body(&self) -> UnitQuaternion<f64> {
+        self.session
+            .as_ref()
+            .map_or_else(UnitQuaternion::identity, |s| {
+                s.earth_from_body_at(self.playback.time_secs)
+            })
+    }
+
+    /// Start loading `bytes` as a recording named `name` (parsed a chunk per frame).
+    pub fn load_bytes(&mut self, name: String, bytes: Vec<u8>) {
+        self.loading = Some(Loading::Chunked(ChunkedLoad::new(name, bytes)));
+    }
+
+    /// Load the embedded demo recording at once (it is small) and play it from the start.
+    pub fn load_demo(&mut self) {
+        if !demo::has_demo() {
+            return;
+        }
+        let outcome =
+            ChunkedLoad::new(demo::DEMO_NAME.to_owned(), demo::DEMO_BYTES.to_vec()).run_to_end();
+        self.loading = None;
+        self.handle_outcome(outcome);
+        if let Some(session) = &mut self.session {
+            while !session.orientation.is_done() {
+                session.step_orientation();
+            }
+        }
+        self.playback.playing = true;
     }
 
     /// Draw the whole UI into `ui` (also used by the kittest UI tests, which have no `Frame`).
     pub fn ui_contents(&mut self, ui: &mut egui::Ui) {
-        ui.heading("imulab");
+        let ctx = ui.ctx().clone();
+        self.apply_theme(&ctx);
+        self.handle_commands();
+        self.handle_dropped_files(&ctx);
+        self.step_loading();
+        self.poll_model_pick();
+        if let Some(session) = &mut self.session {
+            session.step_orientation();
+        }
+        self.handle_keys(&ctx);
+        let duration = self.session.as_ref().map(|s| s.duration_secs);
+        let dt_secs = f64::from(ctx.input(|i| i.stable_dt).min(0.1));
+        self.playback.advance(dt_secs, duration.unwrap_or(0.0));
+
+        let mut actions = Vec::new();
+        self.layout(ui, &mut actions);
+        for action in actions {
+            self.apply_action(&action, &ctx);
+        }
+
+        self.frame_count += 1;
+        self.publish_status();
+        let busy = self.loading.is_some()
+            || self
+                .session
+                .as_ref()
+                .is_some_and(|s| !s.orientation.is_done());
+        if busy || (self.continuous_repaint && self.playback.playing && duration.is_some()) {
+            ctx.request_repaint();
+        }
     }
+
+    fn layout(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        let file_name = self.session.as_ref().map(|s| s.name.clone());
+        panels::top_bar::ui(
+            ui,
+            &mut self.settings,
+            &mut self.show_about,
+            &panels::top_bar::TopBarInfo {
+                file_name: file_name.as_deref(),
+                model_name: self.model.as_ref().map(|m| m.name.as_str()),
+                has_demo: demo::has_demo(),
+            },
+            actions,
+        );
+        if let Some(message) = &self.error {
+            panels::banner::ui(ui, message, actions);
+        }
+        self.loading_strip(ui);
+
+        let duration = self.session.as_ref().map(|s| s.duration_secs);
+        egui::Panel::bottom("playback_bar")
+            .exact_size(40.0)
+            .show(ui, |ui| {
+                panels::playback_bar::ui(ui, &mut self.playback, duration);
+            });
+
+        if self.settings.show_plots
+            && let Some(session) = &self.session
+        {
+            egui::Panel::bottom("plots")
+                .resizable(true)
+                .default_size(260.0)
+                .min_size(120.0)
+                .show(ui, |ui| {
+                    panels::plots::ui(
+                        ui,
+                        session,
+                        self.playback.time_secs,
+                        self.settings.plot_window_secs,
+                        actions,
+                    );
+                });
+        }
+
+        let q = self.current_earth_from_body();
+        if self.settings.show_readouts {
+            let input = panels::readouts::ReadoutInput {
+                earth_from_body: q,
+                sample_index: self
+                    .session
+                    .as_ref()
+                    .map(|s| s.index_at(self.playback.time_secs)),
+                has_gyro: self
+                    .session
+                    .as_ref()
+                    .is_none_or(|s| s.orientation.has_gyro()),
+                filter_fraction: self
+                    .session
+                    .as_ref()
+                    .map_or(1.0, |s| s.orientation.fraction()),
+            };
+            egui::Panel::left("readouts")
+                .resizable(true)
+                .default_size(230.0)
+                .min_size(200.0)
+                .show(ui, |ui| {
+                    egui::ScrollArea::vertical().show(ui, |ui| {
+                        panels::readouts::ui(ui, &input);
+                    });
+                });
+        }
+
+        if self.settings.show_point_cloud || self.settings.show_info {
+            egui::Panel::right("side_right")
+                .resizable(true)
+                .default_size(320.0)
+                .min_size(220.0)
+                .show(ui, |ui| {
+                    if self.settings.show_info {
+                        egui::Panel::bottom("info")
+                            .resizable(true)
+                            .default_size(200.0)
+                            .show(ui, |ui| {
+                                egui::ScrollArea::vertical().show(ui, |ui| {
+                                    panels::info::ui(ui, self.session.as_ref());
+                                });
+                            });
+                    }
+                    if self.settings.show_point_cloud {
+                        let (cloud, highlight) = match &self.session {
+                            Some(s) => (
+                                &s.cloud,
+                                s.mag_at(self.playback.time_secs)
+                                    .as_ref()
+                                    .map(convert::vec_to_glam),
+                            ),
+                            None => (&self.empty_cloud, None),
+                        };
+                        panels::point_cloud::ui(ui, &mut self.cloud_view, cloud, highlight);
+                    }
+                });
+        }
+
+        let empty = self.session.is_none() && self.loading.is_none();
+        egui::CentralPanel::default()
+            .frame(egui::Frame::new())
+            .show(ui, |ui| {
+                panels::scene::ui(
+                    ui,
+                    &mut self.device_view,
+                    convert::quat_to_glam(&q),
+                    empty,
+                    demo::has_demo(),
+                    actions,
+                );
+            });
+
+        panels::top_bar::about_window(ui.ctx(), &mut self.show_about);
+    }
+
+    fn loading_strip(&self, ui: &mut egui::Ui) {
+        let Some((name, fraction)) = self.loading_progress() else {
+            return;
+        };
+        egui::Panel::top("loading").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.add(
+                    egui::ProgressBar::new(fraction as f32)
+                        .text(format!("Loading {name}… {:.0}%", fraction * 100.0)),
+                );
+            });
+        });
+    }
+
+    fn loading_progress(&self) -> Option<(String, f64)> {
+        match self.loading.as_ref()? {
+            Loading::Chunked(load) => Some((load.name().to_owned(), load.fraction())),
+            Loading::Background(bg) => bg.progress(),
+        }
+    }
+
+    fn apply_action(&mut self, action: &Action, ctx: &egui::Context) {
+        match action {
+            Action::OpenRecording => {
+                if let Some(bg) = platform::open_recording(ctx) {
+                    self.loading = Some(Loading::Background(bg));
+                }
+            }
+            Action::OpenModel => self.model_pick = platform::pick_model_file(ctx),
+            Action::ResetModel => {
+                self.model = None;
+                self.device_view.set_model(default_model());
+            }
+            Action::LoadDemo => self.load_demo(),
+            Action::DismissError => self.error = None,
+            Action::Seek(t) => {
+                let duration = self.session.as_ref().map_or(0.0, |s| s.duration_secs);
+                self.playback.seek(*t, duration);
+            }
+        }
+    }
+
+    fn handle_commands(&mut self) {
+        for command in self.bridge.take_commands() {
+            let duration = self.session.as_ref().map_or(0.0, |s| s.duration_secs);
+            match command {
+                Command::LoadBytes { name, bytes } => self.load_bytes(name, bytes),
+                Command::SetPlaying { playing } => self.playback.playing = playing,
+                Command::Seek { time_secs } => self.playback.seek(time_secs, duration),
+                Command::SetSpeed { speed } => self.playback.set_speed(speed),
+            }
+        }
+    }
+
+    fn handle_dropped_files(&mut self, ctx: &egui::Context) {
+        let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+        // One recording at a time: the last dropped file wins.
+        if let Some(file) = dropped.into_iter().last()
+            && let Some(bg) = platform::load_dropped(file, ctx)
+        {
+            self.loading = Some(Loading::Background(bg));
+        }
+    }
+
+    fn step_loading(&mut self) {
+        let outcome = match self.loading.as_mut() {
+            None => return,
+            Some(Loading::Chunked(load)) => load.step(BYTES_PER_FRAME),
+            Some(Loading::Background(bg)) => bg.poll(),
+        };
+        if let Some(outcome) = outcome {
+            self.loading = None;
+            self.handle_outcome(outcome);
+        }
+    }
+
+    fn handle_outcome(&mut self, outcome: Outcome) {
+        match outcome {
+            Outcome::Recording { name, recording } => {
+                self.generation += 1;
+                self.session = Some(Session::new(name, recording, self.generation));
+                self.playback.seek(0.0, 0.0);
+                self.error = None;
+                self.last_error = None;
+            }
+            Outcome::Bytes { name, bytes } => self.load_bytes(name, bytes),
+            Outcome::Failed { name, message } => {
+                let message = match name {
+                    Some(name) => format!("Could not load {name}: {message}"),
+                    None => format!("Could not load the file: {message}"),
+                };
+                log::warn!("{message}");
+                self.error = Some(message.clone());
+                self.last_error = Some(message);
+            }
+            Outcome::Cancelled => {}
+        }
+    }
+
+    fn poll_model_pick(&mut self) {
+        let Some(outcome) = self.model_pick.as_ref().and_then(Background::poll) else {
+            return;
+        };
+        self.model_pick = None;
+        match outcome {
+            Outcome::Bytes { name, bytes } => self.apply_model(name, &bytes),
+            Outcome::Failed { message, .. } => {
+                self.show_error(format!("Could not load the model: {message}"));
+            }
+            Outcome::Recording { .. } | Outcome::Cancelled => {}
+        }
+    }
+
+    fn apply_model(&mut self, name: String, bytes: &[u8]) {
+        match parse_model(bytes) {
+            Ok(mesh) => {
+                self.device_view.set_model(mesh);
+                self.model = Some(
+                    StoredModel::from_bytes(&name, bytes).unwrap_or(StoredModel {
+                        name,
+                        obj_text: String::new(),
+                    }),
+                );
+            }
+            Err(e) => self.show_error(format!("Could not load the model {name}: {e}")),
+        }
+    }
+
+    fn show_error(&mut self, message: String) {
+        log::warn!("{message}");
+        self.error = Some(message.clone());
+        self.last_error = Some(message);
+    }
+
+    fn handle_keys(&mut self, ctx: &egui::Context) {
+        if ctx.egui_wants_keyboard_input() {
+            return;
+        }
+        let Some(session) = &self.session else {
+            return;
+        };
+        let duration = session.duration_secs;
+        let step_secs = session
+            .rate_hz
+            .map_or(0.01, |r| 1.0 / r.max(1e-3))
+            .max(1e-4);
+        ctx.input(|i| {
+            if i.key_pressed(egui::Key::Space) {
+                self.playback.toggle(duration);
+            }
+            if i.key_pressed(egui::Key::ArrowRight) {
+                let t = self.playback.time_secs + step_secs;
+                self.playback.seek(t, duration);
+            }
+            if i.key_pressed(egui::Key::ArrowLeft) {
+                let t = self.playback.time_secs - step_secs;
+                self.playback.seek(t, duration);
+            }
+            if i.key_pressed(egui::Key::Home) {
+                self.playback.seek(0.0, duration);
+            }
+            if i.key_pressed(egui::Key::End) {
+                self.playback.seek(duration, duration);
+            }
+        });
+    }
+
+    fn apply_theme(&mut self, ctx: &egui::Context) {
+        if self.applied_dark_mode != Some(self.settings.dark_mode) {
+            ctx.set_theme(if self.settings.dark_mode {
+                egui::Theme::Dark
+            } else {
+                egui::Theme::Light
+            });
+            self.applied_dark_mode = Some(self.settings.dark_mode);
+        }
+    }
+
+    /// The status as the embedder sees it.
+    pub fn status(&self) -> Status {
+        let q = self.current_earth_from_body();
+        let (name, samples, rate_hz, duration_secs, warnings) = match &self.session {
+            Some(s) => (
+                Some(s.name.clone()),
+                s.samples().len(),
+                s.rate_hz,
+                s.duration_secs,
+                s.recording.warnings.clone(),
+            ),
+            None => (None, 0, None, 0.0, Vec::new()),
+        };
+        Status {
+            file_name: name,
+            samples,
+            rate_hz,
+            duration_secs,
+            playback_time_secs: self.playback.time_secs,
+            playing: self.playback.playing,
+            playback_speed: self.playback.speed,
+            quaternion_wxyz: imulab_core::rotation::quat_to_wxyz(&q),
+            loading_progress: self.loading_progress().map(|(_, f)| f),
+            last_error: self.last_error.clone(),
+            warnings,
+            frame_count: self.frame_count,
+        }
+    }
+
+    fn publish_status(&self) {
+        self.bridge.publish(self.status());
+    }
+}
+
+/// The built-in device model.
+fn default_model() -> Mesh {
+    Mesh::default()
+}
+
+/// Parse a user's OBJ model.
+fn parse_model(_bytes: &[u8]) -> Result<Mesh, String> {
+    Err("OBJ models are not supported in this build yet".to_owned())
 }
 
 impl eframe::App for ImulabApp {
     fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
         self.ui_contents(ui);
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.settings.playback_speed = self.playback.speed;
+        self.settings.looping = self.playback.looping;
+        eframe::set_value(storage, SETTINGS_KEY, &self.settings);
+        match &self.model {
+            Some(model) if !model.obj_text.is_empty() => {
+                eframe::set_value(storage, MODEL_KEY, model);
+            }
+            _ => storage.remove_string(MODEL_KEY),
+        }
     }
 }

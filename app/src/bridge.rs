@@ -45,6 +45,21 @@ pub enum Command {
         /// The file's bytes (plain or gzip).
         bytes: Vec<u8>,
     },
+    /// Start or pause playback.
+    SetPlaying {
+        /// `true` to play.
+        playing: bool,
+    },
+    /// Jump to a playback position (clamped to the recording).
+    Seek {
+        /// Seconds from the start of the recording.
+        time_secs: f64,
+    },
+    /// Set the playback speed (clamped to 0.1–10).
+    SetSpeed {
+        /// Speed factor, 1.0 = real time.
+        speed: f64,
+    },
 }
 
 #[derive(Default)]

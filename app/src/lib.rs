@@ -1,12 +1,27 @@
-//! # imulab_app
+//! # `imulab_app`
 //!
 //! The imulab application: one egui code base for the desktop and the browser. Platform code
 //! lives in [`platform`], one module per target chosen with `cfg` at module level. glam (f32) is
-//! used for rendering only; all maths and data come from `imulab_core` (f64).
+//! used for rendering only ([`convert`] is the boundary); all maths and data come from
+//! `imulab_core` (f64).
+//!
+//! Embedders construct [`ImulabApp::new`] (native), [`ImulabApp::with_bridge`] (web, keeping a
+//! [`bridge::Bridge`] clone for `window.imulab`) or [`ImulabApp::from_parts`] /
+//! [`ImulabApp::new_for_tests`] (tests without a creation context).
 
 pub mod app;
 pub mod bridge;
-pub mod render;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod cli;
+pub mod convert;
+pub mod demo;
+pub mod loader;
+pub mod orientation;
+pub mod panels;
 pub mod platform;
+pub mod playback;
+pub mod render;
+pub mod session;
+pub mod settings;
 
 pub use app::ImulabApp;

@@ -1,1 +1,155 @@
-//! Native (desktop) platform code.
+//! Native (desktop) platform code: file dialogs, reading files, background threads.
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+
+use crate::loader::{Background, Outcome, Parser, READ_CHUNK_BYTES};
+
+/// File-name filters for recordings in the open dialog.
+const RECORDING_EXTENSIONS: &[&str] = &["csv", "gz", "txt", "log", "tsv"];
+
+/// "Open…": show the file dialog and read + parse the chosen file on a background thread.
+/// The returned handle reports progress and a parsed [`Outcome::Recording`].
+pub fn open_recording(ctx: &egui::Context) -> Option<Background> {
+    let background = Background::default();
+    let worker = background.clone();
+    let ctx = ctx.clone();
+    spawn("imulab-open", move || {
+        let picked = rfd::FileDialog::new()
+            .set_title("Open a recording")
+            .add_filter("Recordings", RECORDING_EXTENSIONS)
+            .add_filter("All files", &["*"])
+            .pick_file();
+        match picked {
+            Some(path) => load_file(&path, &worker, &ctx),
+            None => worker.finish(Outcome::Cancelled),
+        }
+        ctx.request_repaint();
+    })
+    .map(|()| background)
+}
+
+/// A file dropped on the window: read + parse it from its path on a background thread (or take
+/// its bytes when the integration has no path for it).
+pub fn load_dropped(file: egui::DroppedFileHandle, ctx: &egui::Context) -> Option<Background> {
+    let background = Background::default();
+    let worker = background.clone();
+    let ctx = ctx.clone();
+    spawn("imulab-load", move || {
+        let path: PathBuf = file.path().to_path_buf();
+        if path.is_file() {
+            load_file(&path, &worker, &ctx);
+        } else {
+            let name = file_name(&path);
+            worker.finish(match file.bytes() {
+                Ok(bytes) => Outcome::Bytes { name, bytes },
+                Err(message) => Outcome::Failed {
+                    name: Some(name),
+                    message,
+                },
+            });
+        }
+        ctx.request_repaint();
+    })
+    .map(|()| background)
+}
+
+/// "Open model…": pick an OBJ file; its bytes arrive as [`Outcome::Bytes`].
+pub fn pick_model_file(ctx: &egui::Context) -> Option<Background> {
+    let background = Background::default();
+    let worker = background.clone();
+    let ctx = ctx.clone();
+    spawn("imulab-model", move || {
+        let picked = rfd::FileDialog::new()
+            .set_title("Open a device model")
+            .add_filter("Wavefront OBJ", &["obj"])
+            .add_filter("All files", &["*"])
+            .pick_file();
+        let outcome = match picked {
+            None => Outcome::Cancelled,
+            Some(path) => {
+                let name = file_name(&path);
+                match std::fs::read(&path) {
+                    Ok(bytes) => Outcome::Bytes { name, bytes },
+                    Err(e) => Outcome::Failed {
+                        name: Some(name),
+                        message: format!("cannot read {}: {e}", path.display()),
+                    },
+                }
+            }
+        };
+        worker.finish(outcome);
+        ctx.request_repaint();
+    })
+    .map(|()| background)
+}
+
+/// The last path component, for display.
+pub fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// Read `path` in chunks into the incremental parser, reporting progress; the last report is
+/// the parsed recording or a one-line error.
+fn load_file(path: &Path, worker: &Background, ctx: &egui::Context) {
+    let name = file_name(path);
+    worker.report_progress(&name, 0.0);
+    let outcome = match read_and_parse(path, |fraction| {
+        worker.report_progress(&name, fraction);
+        ctx.request_repaint();
+    }) {
+        Ok(recording) => Outcome::Recording {
+            name: name.clone(),
+            recording,
+        },
+        Err(message) => Outcome::Failed {
+            name: Some(name),
+            message,
+        },
+    };
+    worker.finish(outcome);
+}
+
+/// Read a file in [`READ_CHUNK_BYTES`] chunks, feeding the parser (memory stays bounded by the
+/// parsed samples, the file is never held whole). `progress` gets the fraction read.
+pub fn read_and_parse(
+    path: &Path,
+    mut progress: impl FnMut(f64),
+) -> Result<imulab_core::formats::Recording, String> {
+    let mut file =
+        std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
+    let total = file.metadata().map_or(0, |m| m.len());
+    let mut parser = Parser::new();
+    let mut chunk = vec![0_u8; READ_CHUNK_BYTES];
+    let mut read_total: u64 = 0;
+    loop {
+        let n = file
+            .read(&mut chunk)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        if n == 0 {
+            break;
+        }
+        parser.feed(&chunk[..n]);
+        read_total += n as u64;
+        if total > 0 {
+            progress(read_total as f64 / total as f64);
+        }
+    }
+    parser.finish()
+}
+
+fn spawn(name: &str, work: impl FnOnce() + Send + 'static) -> Option<()> {
+    match std::thread::Builder::new()
+        .name(name.to_owned())
+        .spawn(work)
+    {
+        Ok(_) => Some(()),
+        Err(e) => {
+            log::error!("cannot start a thread: {e}");
+            None
+        }
+    }
+}

@@ -1,1 +1,87 @@
-//! Browser platform code.
+//! Browser platform code: the page's file input, file pickers, no threads.
+//!
+//! Same function signatures as `native.rs`.
+
+use std::path::Path;
+
+use crate::loader::{Background, Outcome};
+
+/// Id of the page's hidden `<input type="file">` for recordings; the web crate listens to its
+/// `change` event and sends [`crate::bridge::Command::LoadBytes`].
+pub const FILE_INPUT_ID: &str = "imulab-file-input";
+
+/// "Open…": click the page's file input (the recording then arrives through the bridge). If the
+/// page has no such input, fall back to a picker whose bytes arrive through the returned handle.
+pub fn open_recording(ctx: &egui::Context) -> Option<Background> {
+    let input = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id(FILE_INPUT_ID))
+        .and_then(|e| wasm_bindgen::JsCast::dyn_into::<web_sys::HtmlElement>(e).ok());
+    if let Some(input) = input {
+        input.click();
+        None
+    } else {
+        log::warn!("no #{FILE_INPUT_ID} on the page; using a generic file picker");
+        Some(pick_bytes(
+            ctx,
+            "Open a recording",
+            &["csv", "gz", "txt", "log", "tsv"],
+        ))
+    }
+}
+
+/// A file dropped on the page: read its bytes asynchronously; they arrive as
+/// [`Outcome::Bytes`] and are parsed a chunk per frame.
+pub fn load_dropped(file: egui::DroppedFileHandle, ctx: &egui::Context) -> Option<Background> {
+    let background = Background::default();
+    let worker = background.clone();
+    let ctx = ctx.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        let name = file_name(file.path());
+        worker.report_progress(&name, 0.0);
+        let outcome = match file.bytes_async().await {
+            Ok(bytes) => Outcome::Bytes { name, bytes },
+            Err(message) => Outcome::Failed {
+                name: Some(name),
+                message,
+            },
+        };
+        worker.finish(outcome);
+        ctx.request_repaint();
+    });
+    Some(background)
+}
+
+/// "Open model…": pick an OBJ file; its bytes arrive as [`Outcome::Bytes`].
+pub fn pick_model_file(ctx: &egui::Context) -> Option<Background> {
+    Some(pick_bytes(ctx, "Open a device model", &["obj"]))
+}
+
+/// The last path component, for display.
+pub fn file_name(path: &Path) -> String {
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+fn pick_bytes(ctx: &egui::Context, title: &str, extensions: &[&str]) -> Background {
+    let background = Background::default();
+    let worker = background.clone();
+    let ctx = ctx.clone();
+    let dialog = rfd::AsyncFileDialog::new()
+        .set_title(title)
+        .add_filter("Files", extensions);
+    wasm_bindgen_futures::spawn_local(async move {
+        let outcome = match dialog.pick_file().await {
+            Some(file) => Outcome::Bytes {
+                name: file.file_name(),
+                bytes: file.read().await,
+            },
+            None => Outcome::Cancelled,
+        };
+        worker.finish(outcome);
+        ctx.request_repaint();
+    });
+    background
+}

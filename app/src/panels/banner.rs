@@ -1,0 +1,28 @@
+//! The dismissable error banner under the top bar.
+
+use super::Action;
+
+/// Draw `message` in a red strip with a dismiss button.
+pub fn ui(ui: &mut egui::Ui, message: &str, actions: &mut Vec<Action>) {
+    let fill = if ui.visuals().dark_mode {
+        egui::Color32::from_rgb(110, 30, 30)
+    } else {
+        egui::Color32::from_rgb(255, 215, 210)
+    };
+    let frame = egui::Frame::new()
+        .fill(fill)
+        .inner_margin(egui::Margin::symmetric(10, 6));
+    egui::Panel::top("error_banner")
+        .frame(frame)
+        .show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.label(egui::RichText::new("⚠").strong());
+                ui.label(egui::RichText::new(message).strong());
+                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                    if ui.button("Dismiss").clicked() {
+                        actions.push(Action::DismissError);
+                    }
+                });
+            });
+        });
+}

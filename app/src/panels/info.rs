@@ -1,0 +1,62 @@
+//! Recording details and the warnings from loading it.
+
+use crate::session::Session;
+
+/// Draw the info panel contents.
+pub fn ui(ui: &mut egui::Ui, session: Option<&Session>) {
+    ui.strong("Recording");
+    let Some(session) = session else {
+        ui.weak("Nothing loaded.");
+        return;
+    };
+    let rec = &session.recording;
+    egui::Grid::new("info_grid")
+        .num_columns(2)
+        .spacing([12.0, 2.0])
+        .show(ui, |ui| {
+            let rows = [
+                ("File", session.name.clone()),
+                ("Format", format!("{:?}", rec.format)),
+                ("Samples", rec.samples.len().to_string()),
+                (
+                    "Rate",
+                    session
+                        .rate_hz
+                        .map_or_else(|| "unknown".to_owned(), |r| format!("{r:.2} Hz")),
+                ),
+                ("Duration", format!("{:.2} s", session.duration_secs)),
+                ("Sensors", sensors_text(rec.sensors)),
+            ];
+            for (name, value) in rows {
+                ui.weak(name);
+                ui.label(value);
+                ui.end_row();
+            }
+        });
+    ui.add_space(6.0);
+    if rec.warnings.is_empty() {
+        ui.weak("No warnings.");
+    } else {
+        ui.strong(format!("Warnings ({})", rec.warnings.len()));
+        egui::ScrollArea::vertical()
+            .id_salt("warnings")
+            .max_height(160.0)
+            .show(ui, |ui| {
+                for w in &rec.warnings {
+                    ui.label(egui::RichText::new(format!("• {w}")).small());
+                }
+            });
+    }
+}
+
+fn sensors_text(s: imulab_core::formats::Sensors) -> String {
+    let names: Vec<&str> = [(s.gyro, "gyro"), (s.accel, "accel"), (s.mag, "mag")]
+        .into_iter()
+        .filter_map(|(present, name)| present.then_some(name))
+        .collect();
+    if names.is_empty() {
+        "none".to_owned()
+    } else {
+        names.join(", ")
+    }
+}

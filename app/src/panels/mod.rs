@@ -1,0 +1,46 @@
+//! The app's panels, one per file. Each draws into a `Ui` it is given, mutates the plain state
+//! it is handed and asks the app for anything with side effects through an [`Action`].
+
+pub mod banner;
+pub mod info;
+pub mod playback_bar;
+pub mod plots;
+pub mod point_cloud;
+pub mod readouts;
+pub mod scene;
+pub mod top_bar;
+
+/// A request from a panel to the app, handled after the panels are drawn.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    /// Show the platform's "open a recording" dialog.
+    OpenRecording,
+    /// Show the platform's "open a device model" dialog.
+    OpenModel,
+    /// Go back to the built-in circuit-board model.
+    ResetModel,
+    /// Load the embedded demo recording.
+    LoadDemo,
+    /// Hide the error banner.
+    DismissError,
+    /// Jump playback to this time, seconds from the start.
+    Seek(f64),
+}
+
+/// Format seconds as `m:ss.s` for readouts.
+pub fn format_time(secs: f64) -> String {
+    let secs = secs.max(0.0);
+    let minutes = (secs / 60.0).floor();
+    let rest = secs - minutes * 60.0;
+    format!("{minutes:.0}:{rest:04.1}")
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn time_format() {
+        assert_eq!(super::format_time(0.0), "0:00.0");
+        assert_eq!(super::format_time(65.25), "1:05.2");
+        assert_eq!(super::format_time(-1.0), "0:00.0");
+    }
+}

@@ -1,0 +1,134 @@
+//! The orientation readouts: Euler ZYX angles, the rotation matrix and the quaternion of
+//! `earth_from_body` (NED) at the playback position.
+
+use nalgebra::UnitQuaternion;
+
+/// Euler ZYX angles of `earth_from_body` in degrees: `(yaw, pitch, roll)` with
+/// `earth_from_body = Rz(yaw) · Ry(pitch) · Rx(roll)`.
+pub fn euler_zyx_deg(earth_from_body: &UnitQuaternion<f64>) -> (f64, f64, f64) {
+    // nalgebra's `euler_angles` is exactly this sequence; it returns (roll, pitch, yaw).
+    let (roll, pitch, yaw) = earth_from_body.euler_angles();
+    (yaw.to_degrees(), pitch.to_degrees(), roll.to_degrees())
+}
+
+/// Text of an angle readout.
+pub fn format_angle_deg(deg: f64) -> String {
+    format!("{deg:+.2}°")
+}
+
+/// Text of a quaternion or matrix component readout.
+pub fn format_component(value: f64) -> String {
+    // Avoid "-0.0000" flicker.
+    let value = if value.abs() < 5e-5 { 0.0 } else { value };
+    format!("{value:+.4}")
+}
+
+/// What the readouts show.
+pub struct ReadoutInput {
+    /// Orientation at the playback position.
+    pub earth_from_body: UnitQuaternion<f64>,
+    /// Sample index at the playback position, if a recording is loaded.
+    pub sample_index: Option<usize>,
+    /// Whether the recording has a gyroscope (otherwise the orientation is not estimated).
+    pub has_gyro: bool,
+    /// Fraction of the recording the filter has processed.
+    pub filter_fraction: f64,
+}
+
+/// Draw the readouts (the contents of the left side panel).
+pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
+    ui.heading("Orientation");
+    ui.weak("earth_from_body · earth frame NED");
+    if !input.has_gyro && input.sample_index.is_some() {
+        ui.colored_label(
+            ui.visuals().warn_fg_color,
+            "No gyroscope in this recording: orientation is not estimated.",
+        );
+    }
+    if input.filter_fraction < 1.0 {
+        ui.add(
+            egui::ProgressBar::new(input.filter_fraction as f32)
+                .text("Estimating orientation…")
+                .show_percentage(),
+        );
+    }
+    ui.add_space(8.0);
+
+    let q = &input.earth_from_body;
+    let (yaw, pitch, roll) = euler_zyx_deg(q);
+    section(ui, "Euler ZYX (degrees)");
+    egui::Grid::new("euler_grid")
+        .num_columns(2)
+        .spacing([16.0, 4.0])
+        .show(ui, |ui| {
+            for (name, value) in [("Yaw", yaw), ("Pitch", pitch), ("Roll", roll)] {
+                ui.label(name);
+                value_label(ui, &format_angle_deg(value));
+                ui.end_row();
+            }
+        });
+
+    ui.add_space(8.0);
+    section(ui, "Rotation matrix");
+    let m = q.to_rotation_matrix();
+    egui::Grid::new("matrix_grid")
+        .num_columns(3)
+        .spacing([10.0, 4.0])
+        .striped(true)
+        .show(ui, |ui| {
+            for row in 0..3 {
+                for col in 0..3 {
+                    value_label(ui, &format_component(m[(row, col)]));
+                }
+                ui.end_row();
+            }
+        });
+
+    ui.add_space(8.0);
+    section(ui, "Quaternion (w, x, y, z)");
+    egui::Grid::new("quaternion_grid")
+        .num_columns(2)
+        .spacing([16.0, 4.0])
+        .show(ui, |ui| {
+            for (name, value) in [("w", q.w), ("x", q.i), ("y", q.j), ("z", q.k)] {
+                ui.label(name);
+                value_label(ui, &format_component(value));
+                ui.end_row();
+            }
+        });
+
+    if let Some(index) = input.sample_index {
+        ui.add_space(8.0);
+        ui.weak(format!("sample #{index}"));
+    }
+}
+
+fn section(ui: &mut egui::Ui, title: &str) {
+    ui.label(egui::RichText::new(title).strong());
+}
+
+fn value_label(ui: &mut egui::Ui, text: &str) {
+    ui.label(egui::RichText::new(text).monospace());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euler_angles_round_trip_zyx() {
+        let (yaw, pitch, roll) = (30.0_f64, -20.0_f64, 10.0_f64);
+        let q = UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), yaw.to_radians())
+            * UnitQuaternion::from_axis_angle(&nalgebra::Vector3::y_axis(), pitch.to_radians())
+            * UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), roll.to_radians());
+        let (y, p, r) = euler_zyx_deg(&q);
+        assert!((y - yaw).abs() < 1e-9 && (p - pitch).abs() < 1e-9 && (r - roll).abs() < 1e-9);
+    }
+
+    #[test]
+    fn components_never_print_negative_zero() {
+        assert_eq!(format_component(-0.000_01), "+0.0000");
+        assert_eq!(format_component(-0.5), "-0.5000");
+        assert_eq!(format_angle_deg(12.346), "+12.35°");
+    }
+}

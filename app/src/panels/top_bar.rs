@@ -1,0 +1,126 @@
+//! The top bar: open a recording, the demo, the device model, the View and Settings menus.
+
+use super::Action;
+use crate::settings::Settings;
+
+/// What the top bar shows on its right side.
+pub struct TopBarInfo<'a> {
+    /// The loaded recording's name.
+    pub file_name: Option<&'a str>,
+    /// The user's device model's name (`None`: the built-in board).
+    pub model_name: Option<&'a str>,
+    /// Whether a demo recording is embedded.
+    pub has_demo: bool,
+}
+
+/// Draw the top bar.
+pub fn ui(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    show_about: &mut bool,
+    info: &TopBarInfo<'_>,
+    actions: &mut Vec<Action>,
+) {
+    egui::Panel::top("top_bar").show(ui, |ui| {
+        egui::MenuBar::new().ui(ui, |ui| {
+            ui.label(egui::RichText::new("imulab").strong().size(16.0));
+            ui.separator();
+            if ui
+                .button("📂 Open…")
+                .on_hover_text("Open a recording (x-io CSV, CSV with a header, MotionCal log, x,y,z magnetometer dump, or any of them .gz). You can also drop a file on the window.")
+                .clicked()
+            {
+                actions.push(Action::OpenRecording);
+            }
+            if ui
+                .add_enabled(info.has_demo, egui::Button::new("✨ Demo"))
+                .on_hover_text("Play the embedded simulated recording")
+                .clicked()
+            {
+                actions.push(Action::LoadDemo);
+            }
+            ui.menu_button("Model", |ui| {
+                if ui.button("Open model… (OBJ)").clicked() {
+                    actions.push(Action::OpenModel);
+                    ui.close();
+                }
+                if ui
+                    .add_enabled(
+                        info.model_name.is_some(),
+                        egui::Button::new("Use the circuit board"),
+                    )
+                    .clicked()
+                {
+                    actions.push(Action::ResetModel);
+                    ui.close();
+                }
+                ui.separator();
+                ui.weak(format!(
+                    "Current: {}",
+                    info.model_name.unwrap_or("circuit board (built in)")
+                ));
+            });
+            ui.menu_button("View", |ui| {
+                ui.checkbox(&mut settings.show_readouts, "Orientation readouts");
+                ui.checkbox(&mut settings.show_point_cloud, "Magnetometer cloud");
+                ui.checkbox(&mut settings.show_info, "Recording info");
+                ui.checkbox(&mut settings.show_plots, "Signal plots");
+            });
+            ui.menu_button("⚙ Settings", |ui| {
+                ui.horizontal(|ui| {
+                    ui.label("Theme");
+                    ui.selectable_value(&mut settings.dark_mode, true, "Dark");
+                    ui.selectable_value(&mut settings.dark_mode, false, "Light");
+                });
+                ui.horizontal(|ui| {
+                    ui.label("Plot window");
+                    ui.add(
+                        egui::DragValue::new(&mut settings.plot_window_secs)
+                            .range(0.5..=600.0)
+                            .speed(0.5)
+                            .suffix(" s"),
+                    );
+                });
+                ui.separator();
+                if ui.button("Reset layout and settings").clicked() {
+                    *settings = Settings::default();
+                    ui.ctx().memory_mut(|m| *m = egui::Memory::default());
+                    ui.close();
+                }
+                ui.separator();
+                if ui.button("About imulab").clicked() {
+                    *show_about = true;
+                    ui.close();
+                }
+            });
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                if let Some(name) = info.file_name {
+                    ui.label(egui::RichText::new(name).monospace());
+                    ui.weak("Recording:");
+                } else {
+                    ui.weak("No recording");
+                }
+            });
+        });
+    });
+}
+
+/// The About window.
+pub fn about_window(ctx: &egui::Context, open: &mut bool) {
+    egui::Window::new("About imulab")
+        .open(open)
+        .collapsible(false)
+        .resizable(false)
+        .anchor(egui::Align2::CENTER_CENTER, egui::Vec2::ZERO)
+        .show(ctx, |ui| {
+            ui.label(egui::RichText::new("imulab").heading());
+            ui.label(format!("version {}", env!("CARGO_PKG_VERSION")));
+            ui.label("An IMU orientation and magnetometer calibration lab.");
+            ui.add_space(6.0);
+            ui.label("Conventions: Hamilton quaternions, scalar first [w, x, y, z];");
+            ui.label("earth_from_body maps body-frame vectors to the NED earth frame;");
+            ui.label("Euler angles are ZYX (yaw, pitch, roll) in degrees.");
+            ui.add_space(6.0);
+            ui.weak("Keys: Space play/pause · ←/→ step · Home/End jump");
+        });
+}

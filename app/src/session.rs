@@ -1,0 +1,102 @@
+//! A loaded recording with everything derived from it: relative times, the orientation of every
+//! sample (computed progressively) and the magnetometer point cloud.
+
+use imulab_core::formats::{ImuSample, Recording};
+use nalgebra::UnitQuaternion;
+
+use crate::convert;
+use crate::orientation::OrientationJob;
+use crate::render::PointCloud;
+
+/// Samples run through the orientation filter per frame (a few ms at opt-level 1).
+pub const FILTER_SAMPLES_PER_FRAME: usize = 200_000;
+
+/// A loaded recording and its derived data.
+pub struct Session {
+    /// File name shown to the user.
+    pub name: String,
+    /// The parsed recording.
+    pub recording: Recording,
+    /// Time of the first sample on the recording's clock, seconds.
+    pub start_secs: f64,
+    /// Last minus first sample time, seconds.
+    pub duration_secs: f64,
+    /// Estimated sample rate, Hz.
+    pub rate_hz: Option<f64>,
+    /// Orientation of every sample.
+    pub orientation: OrientationJob,
+    /// All magnetometer samples, µT, body frame.
+    pub cloud: PointCloud,
+}
+
+impl Session {
+    /// Wrap a freshly parsed recording; `generation` distinguishes its point cloud from the
+    /// previous one.
+    pub fn new(name: String, recording: Recording, generation: u64) -> Self {
+        let samples = &recording.samples;
+        let start_secs = samples.first().map_or(0.0, |s| s.time_secs);
+        let end_secs = samples.last().map_or(0.0, |s| s.time_secs);
+        let duration_secs = (end_secs - start_secs).max(0.0);
+        let rate_hz = recording.rate_hz;
+        let points_ut = samples
+            .iter()
+            .filter_map(|s| s.mag_ut.as_ref().map(convert::vec_to_glam))
+            .collect();
+        let orientation = OrientationJob::new(samples);
+        Self {
+            name,
+            recording,
+            start_secs,
+            duration_secs,
+            rate_hz,
+            orientation,
+            cloud: PointCloud {
+                points_ut,
+                generation,
+            },
+        }
+    }
+
+    /// The samples.
+    pub fn samples(&self) -> &[ImuSample] {
+        &self.recording.samples
+    }
+
+    /// Run the orientation filter a frame's worth further.
+    pub fn step_orientation(&mut self) {
+        if !self.orientation.is_done() {
+            self.orientation
+                .step(&self.recording.samples, FILTER_SAMPLES_PER_FRAME);
+        }
+    }
+
+    /// Index of the sample at playback time `time_secs` (the last sample at or before it).
+    pub fn index_at(&self, time_secs: f64) -> usize {
+        let t = self.start_secs + time_secs;
+        let after = self.samples().partition_point(|s| s.time_secs <= t);
+        after.saturating_sub(1)
+    }
+
+    /// Playback time of sample `index`, seconds from the start.
+    pub fn time_of(&self, index: usize) -> f64 {
+        self.samples()
+            .get(index)
+            .map_or(0.0, |s| s.time_secs - self.start_secs)
+    }
+
+    /// `earth_from_body` (NED) at playback time `time_secs`.
+    pub fn earth_from_body_at(&self, time_secs: f64) -> UnitQuaternion<f64> {
+        self.orientation.earth_from_body(self.index_at(time_secs))
+    }
+
+    /// The most recent magnetometer reading at or before playback time `time_secs`, µT.
+    pub fn mag_at(&self, time_secs: f64) -> Option<nalgebra::Vector3<f64>> {
+        let index = self.index_at(time_secs);
+        self.samples()
+            .get(..=index)?
+            .iter()
+            .rev()
+            .take(1000)
+            .find_map(|s| s.mag_ut)
+    }
+}

@@ -1,0 +1,125 @@
+//! Settings and layout that persist between runs (eframe storage: a file on the desktop,
+//! `localStorage` in the browser).
+
+use crate::playback::Playback;
+
+/// Storage key of [`Settings`].
+pub const SETTINGS_KEY: &str = "imulab.settings";
+/// Storage key of the user's device model (OBJ text).
+pub const MODEL_KEY: &str = "imulab.model";
+/// Largest user model kept in storage, bytes (browsers allow ~5 MB of `localStorage` per site).
+pub const MAX_STORED_MODEL_BYTES: usize = 2 << 20;
+
+/// Which panels are shown and how the views behave.
+// Independent on/off switches of a settings form, not a state machine.
+#[allow(clippy::struct_excessive_bools)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct Settings {
+    /// Orientation readouts (left side panel).
+    pub show_readouts: bool,
+    /// Magnetometer point cloud (right side panel).
+    pub show_point_cloud: bool,
+    /// Recording details and warnings (right side panel, below the cloud).
+    pub show_info: bool,
+    /// Time-series plots (bottom panel).
+    pub show_plots: bool,
+    /// Width of the time window shown in the plots, seconds.
+    pub plot_window_secs: f64,
+    /// Dark theme (otherwise light).
+    pub dark_mode: bool,
+    /// Playback speed and looping (the position is not restored).
+    pub playback_speed: f64,
+    /// Loop at the end of the recording.
+    pub looping: bool,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            show_readouts: true,
+            show_point_cloud: true,
+            show_info: true,
+            show_plots: true,
+            plot_window_secs: 10.0,
+            dark_mode: true,
+            playback_speed: 1.0,
+            looping: true,
+        }
+    }
+}
+
+impl Settings {
+    /// Restore from storage, defaults for anything missing.
+    pub fn load(storage: Option<&dyn eframe::Storage>) -> Self {
+        storage
+            .and_then(|s| eframe::get_value(s, SETTINGS_KEY))
+            .unwrap_or_default()
+    }
+
+    /// The playback state these settings start with.
+    pub fn playback(&self) -> Playback {
+        let mut playback = Playback {
+            looping: self.looping,
+            ..Playback::default()
+        };
+        playback.set_speed(self.playback_speed);
+        playback
+    }
+}
+
+/// A user-loaded device model as persisted: the file name and its OBJ text.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StoredModel {
+    /// File name shown in the menu.
+    pub name: String,
+    /// The OBJ file's text.
+    pub obj_text: String,
+}
+
+impl StoredModel {
+    /// Restore the user's model from storage, if one was saved.
+    pub fn load(storage: Option<&dyn eframe::Storage>) -> Option<Self> {
+        storage.and_then(|s| eframe::get_value(s, MODEL_KEY))
+    }
+
+    /// A model worth storing: UTF-8 text within the size cap, else `None`.
+    pub fn from_bytes(name: &str, bytes: &[u8]) -> Option<Self> {
+        if bytes.len() > MAX_STORED_MODEL_BYTES {
+            return None;
+        }
+        let obj_text = std::str::from_utf8(bytes).ok()?.to_owned();
+        Some(Self {
+            name: name.to_owned(),
+            obj_text,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_round_trip_and_tolerate_missing_fields() {
+        let s = Settings {
+            show_plots: false,
+            plot_window_secs: 3.0,
+            ..Settings::default()
+        };
+        let json = serde_json::to_string(&s).expect("serialises");
+        let back: Settings = serde_json::from_str(&json).expect("deserialises");
+        assert_eq!(back, s);
+        let partial: Settings = serde_json::from_str(r#"{"show_info":false}"#).expect("partial");
+        assert!(!partial.show_info);
+        assert!(partial.show_plots);
+    }
+
+    #[test]
+    fn oversized_or_binary_models_are_not_stored() {
+        assert!(StoredModel::from_bytes("a.obj", b"v 0 0 0\n").is_some());
+        assert!(StoredModel::from_bytes("a.obj", &[0xff, 0xfe, 0x00]).is_none());
+        let big = vec![b'#'; MAX_STORED_MODEL_BYTES + 1];
+        assert!(StoredModel::from_bytes("a.obj", &big).is_none());
+    }
+}
