@@ -16,7 +16,6 @@ pub fn ui(ui: &mut egui::Ui, message: &str, actions: &mut Vec<Action>) {
         .frame(frame)
         .show(ui, |ui| {
             ui.horizontal(|ui| {
-                ui.label(egui::RichText::new("⚠").strong());
                 ui.label(egui::RichText::new(message).strong());
                 ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
                     if ui.button("Dismiss").clicked() {

@@ -4,9 +4,9 @@ use super::format_time;
 use crate::playback::Playback;
 
 /// Label of the play button (paused state).
-pub const PLAY_LABEL: &str = "▶ Play";
+pub const PLAY_LABEL: &str = "Play";
 /// Label of the pause button (playing state).
-pub const PAUSE_LABEL: &str = "⏸ Pause";
+pub const PAUSE_LABEL: &str = "Pause";
 /// Accessible label of the scrub slider.
 pub const POSITION_LABEL: &str = "Position";
 /// Accessible label of the speed slider.
@@ -19,7 +19,7 @@ pub fn ui(ui: &mut egui::Ui, playback: &mut Playback, duration_secs: Option<f64>
     ui.add_enabled_ui(enabled, |ui| {
         ui.horizontal_centered(|ui| {
             if ui
-                .button("⏮")
+                .button("Start")
                 .on_hover_text("Back to the start (Home)")
                 .clicked()
             {
@@ -31,29 +31,24 @@ pub fn ui(ui: &mut egui::Ui, playback: &mut Playback, duration_secs: Option<f64>
                 PLAY_LABEL
             };
             if ui
-                .add(egui::Button::new(label).min_size(egui::vec2(78.0, 0.0)))
+                .add(egui::Button::new(label).min_size(egui::vec2(64.0, 0.0)))
                 .on_hover_text("Play / pause (Space)")
                 .clicked()
             {
                 playback.toggle(duration_secs);
             }
-            ui.toggle_value(&mut playback.looping, "🔁 Loop")
+            ui.toggle_value(&mut playback.looping, "Loop")
                 .on_hover_text("Start again at the end");
             ui.separator();
 
-            let readout = format!(
-                "{} / {}",
-                format_time(playback.time_secs),
-                format_time(duration_secs)
-            );
-            let right_width = 260.0;
-            let readout_width = 110.0;
-            let slider_width = (ui.available_width() - right_width - readout_width).max(80.0);
-            ui.spacing_mut().slider_width = slider_width;
+            // Fixed room for the position label, the time readout and the speed control;
+            // the scrub slider takes the rest.
+            let reserved = 450.0;
+            let label_id = ui
+                .label(egui::RichText::new(POSITION_LABEL).small().weak())
+                .id;
+            ui.spacing_mut().slider_width = (ui.available_width() - reserved).max(60.0);
             let mut t = playback.time_secs;
-            let position_label =
-                egui::Label::new(egui::RichText::new(POSITION_LABEL).small().weak());
-            let label_id = ui.add(position_label).id;
             let slider = ui
                 .add(
                     egui::Slider::new(&mut t, 0.0..=duration_secs.max(1e-6))
@@ -64,27 +59,34 @@ pub fn ui(ui: &mut egui::Ui, playback: &mut Playback, duration_secs: Option<f64>
             if slider.changed() {
                 playback.seek(t, duration_secs);
             }
-            ui.add_sized(
-                [readout_width, ui.spacing().interact_size.y],
-                egui::Label::new(egui::RichText::new(readout).monospace()),
+            ui.label(
+                egui::RichText::new(format!(
+                    "{} / {}",
+                    format_time(playback.time_secs),
+                    format_time(duration_secs)
+                ))
+                .monospace(),
             );
             ui.separator();
-
-            ui.spacing_mut().slider_width = 110.0;
-            let mut speed = playback.speed;
-            let response = ui
-                .add(
-                    egui::Slider::new(&mut speed, Playback::MIN_SPEED..=Playback::MAX_SPEED)
-                        .logarithmic(true)
-                        .max_decimals(2)
-                        .suffix("×")
-                        .text(SPEED_LABEL),
-                )
-                .on_hover_text("Playback speed, 0.1× to 10× (double-click: 1×)");
-            if response.double_clicked() {
-                speed = 1.0;
-            }
-            playback.set_speed(speed);
+            speed_ui(ui, playback);
         });
     });
+}
+
+fn speed_ui(ui: &mut egui::Ui, playback: &mut Playback) {
+    ui.spacing_mut().slider_width = 110.0;
+    let mut speed = playback.speed;
+    let response = ui
+        .add(
+            egui::Slider::new(&mut speed, Playback::MIN_SPEED..=Playback::MAX_SPEED)
+                .logarithmic(true)
+                .max_decimals(2)
+                .suffix("×")
+                .text(SPEED_LABEL),
+        )
+        .on_hover_text("Playback speed, 0.1× to 10× (double-click: 1×)");
+    if response.double_clicked() {
+        speed = 1.0;
+    }
+    playback.set_speed(speed);
 }

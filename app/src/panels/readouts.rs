@@ -13,6 +13,8 @@ pub fn euler_zyx_deg(earth_from_body: &UnitQuaternion<f64>) -> (f64, f64, f64) {
 
 /// Text of an angle readout.
 pub fn format_angle_deg(deg: f64) -> String {
+    // Avoid "-0.00°" flicker.
+    let deg = if deg.abs() < 5e-3 { 0.0 } else { deg };
     format!("{deg:+.2}°")
 }
 

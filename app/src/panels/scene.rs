@@ -40,10 +40,10 @@ fn empty_state(ui: &mut egui::Ui, rect: egui::Rect, has_demo: bool, actions: &mu
                         }
                         ui.add_space(8.0);
                         ui.horizontal(|ui| {
-                            if ui.button("📂 Open a recording…").clicked() {
+                            if ui.button("Open a recording…").clicked() {
                                 actions.push(Action::OpenRecording);
                             }
-                            if has_demo && ui.button("✨ Play the demo").clicked() {
+                            if has_demo && ui.button("Play the demo").clicked() {
                                 actions.push(Action::LoadDemo);
                             }
                         });

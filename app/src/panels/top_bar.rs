@@ -26,14 +26,14 @@ pub fn ui(
             ui.label(egui::RichText::new("imulab").strong().size(16.0));
             ui.separator();
             if ui
-                .button("📂 Open…")
+                .button("Open…")
                 .on_hover_text("Open a recording (x-io CSV, CSV with a header, MotionCal log, x,y,z magnetometer dump, or any of them .gz). You can also drop a file on the window.")
                 .clicked()
             {
                 actions.push(Action::OpenRecording);
             }
             if ui
-                .add_enabled(info.has_demo, egui::Button::new("✨ Demo"))
+                .add_enabled(info.has_demo, egui::Button::new("Demo"))
                 .on_hover_text("Play the embedded simulated recording")
                 .clicked()
             {
@@ -66,7 +66,7 @@ pub fn ui(
                 ui.checkbox(&mut settings.show_info, "Recording info");
                 ui.checkbox(&mut settings.show_plots, "Signal plots");
             });
-            ui.menu_button("⚙ Settings", |ui| {
+            ui.menu_button("Settings", |ui| {
                 ui.horizontal(|ui| {
                     ui.label("Theme");
                     ui.selectable_value(&mut settings.dark_mode, true, "Dark");

@@ -1,0 +1,48 @@
+//! Helpers shared by the app's integration tests.
+#![allow(dead_code)] // Each test binary uses a different subset.
+
+use std::fmt::Write as _;
+
+/// An x-io CSV recording of `n` samples at `rate_hz`: a constant rotation of `yaw_rate_deg_s`
+/// about body z, the board flat (accelerometer +1 g on z), a constant magnetic field.
+pub fn xio_csv(n: usize, rate_hz: f64, yaw_rate_deg_s: f64) -> String {
+    let mut s = String::from(
+        "Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),\
+         Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g),\
+         Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)\n",
+    );
+    for i in 0..n {
+        let t = i as f64 / rate_hz;
+        let yaw = (yaw_rate_deg_s * t).to_radians();
+        // Horizontal field of 20 µT seen from a body rotating about z.
+        let (mx, my) = (20.0 * yaw.cos(), -20.0 * yaw.sin());
+        writeln!(s, "{t:.6},0,0,{yaw_rate_deg_s},0,0,1,{mx:.4},{my:.4},40").expect("write");
+    }
+    s
+}
+
+/// Bytes no parser should accept.
+pub fn garbage() -> Vec<u8> {
+    (0..4096_u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8 | 0x80)
+        .collect()
+}
+
+/// `../shared/data` relative to the workspace root (the nearest ancestor of this crate with a
+/// `shared/data`, so git worktrees nested deeper find it too), if present; tests skip with a
+/// notice when it is absent.
+pub fn shared_data() -> Option<std::path::PathBuf> {
+    let manifest = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let found = manifest
+        .ancestors()
+        .skip(2)
+        .map(|dir| dir.join("shared/data"))
+        .find(|dir| dir.is_dir());
+    if found.is_none() {
+        println!(
+            "notice: no shared/data next to the workspace ({}/../../shared/data), skipping",
+            manifest.display()
+        );
+    }
+    found
+}
