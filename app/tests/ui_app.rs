@@ -1,4 +1,4 @@
-//! UI tests of the whole app with egui_kittest (no GPU): find widgets by label, click, assert.
+//! UI tests of the whole app with `egui_kittest` (no GPU): find widgets by label, click, assert.
 
 mod common;
 
