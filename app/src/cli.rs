@@ -27,13 +27,20 @@ pub enum CliCommand {
     },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
     Simulate {
-        /// Length of the recording, seconds.
-        #[arg(long, default_value_t = 60.0)]
-        seconds: f64,
-        /// Random seed (the same seed gives the same file).
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Output file.
+        /// Length of the recording, seconds (default: the demo configuration's 60 s).
+        #[arg(long)]
+        seconds: Option<f64>,
+        /// Random seed; the same seed gives the same file (default: the demo configuration's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Sample rate, Hz (default: the demo configuration's 100 Hz).
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// Significant digits of the sensor values (1-17; smaller files). Default: the shortest
+        /// decimal that round-trips exactly.
+        #[arg(long)]
+        digits: Option<usize>,
+        /// Output file (`-` for standard output, uncompressed).
         #[arg(long)]
         out: PathBuf,
     },
@@ -43,7 +50,13 @@ pub enum CliCommand {
 pub fn run(command: CliCommand) -> ExitCode {
     let result = match command {
         CliCommand::Info { file } => info(&file),
-        CliCommand::Simulate { seconds, seed, out } => simulate(seconds, seed, &out),
+        CliCommand::Simulate {
+            seconds,
+            seed,
+            rate_hz,
+            digits,
+            out,
+        } => simulate(seconds, seed, rate_hz, digits, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -70,6 +83,56 @@ fn info(file: &std::path::Path) -> Result<(), String> {
     Ok(())
 }
 
-fn simulate(_seconds: f64, _seed: u64, _out: &std::path::Path) -> Result<(), String> {
-    Err("the simulator is not available in this build yet".to_owned())
+/// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
+/// earth field with the known hard-iron offset and soft-iron matrix) with the given length,
+/// seed and rate, written as x-io CSV.
+fn simulate(
+    seconds: Option<f64>,
+    seed: Option<u64>,
+    rate_hz: Option<f64>,
+    digits: Option<usize>,
+    out: &std::path::Path,
+) -> Result<(), String> {
+    use imulab_core::formats::write;
+    let mut config = imulab_core::sim::demo_config();
+    if let Some(seconds) = seconds {
+        config.duration_secs = seconds;
+    }
+    if let Some(seed) = seed {
+        config.seed = seed;
+    }
+    if let Some(rate_hz) = rate_hz {
+        config.rate_hz = rate_hz;
+    }
+    if digits.is_some_and(|d| !(1..=17).contains(&d)) {
+        return Err(format!("--digits must be 1-17, got {}", digits.unwrap_or(0)));
+    }
+    let output = imulab_core::sim::simulate(&config).map_err(|e| e.to_string())?;
+    let options = write::CsvWriteOptions {
+        significant_digits: digits,
+    };
+    let csv = write::xio_csv_string(&output.samples, &options);
+    if out.as_os_str() == "-" {
+        print!("{csv}");
+        return Ok(());
+    }
+    let gz = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+    let bytes = if gz {
+        write::gzip(csv.as_bytes())
+    } else {
+        csv.into_bytes()
+    };
+    std::fs::write(out, &bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    eprintln!(
+        "wrote {} samples ({:.1} s at {} Hz, seed {}) to {} ({} bytes)",
+        output.samples.len(),
+        config.duration_secs,
+        config.rate_hz,
+        config.seed,
+        out.display(),
+        bytes.len()
+    );
+    Ok(())
 }

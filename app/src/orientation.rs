@@ -3,12 +3,9 @@
 //! Runs the core filter sample by sample and keeps `earth_from_body` (NED) for every sample;
 //! playback then only indexes into the result.
 
+use imulab_core::filter::{Mahony, OrientationFilter as _};
 use imulab_core::formats::ImuSample;
-use nalgebra::UnitQuaternion;
-
-/// Largest time step fed to the filter, seconds; longer gaps (pauses in a log) are clamped so
-/// the gyro integration does not jump.
-const MAX_DT_SECS: f64 = 0.1;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// Progressive orientation estimate over a recording.
 pub struct OrientationJob {
@@ -34,12 +31,7 @@ impl OrientationJob {
         let start = self.earth_from_body.len();
         let end = (start + budget).min(self.total).min(samples.len());
         for i in start..end {
-            let dt_secs = if i == 0 {
-                0.0
-            } else {
-                (samples[i].time_secs - samples[i - 1].time_secs).clamp(0.0, MAX_DT_SECS)
-            };
-            let q = self.filter.update(&samples[i], dt_secs);
+            let q = self.filter.update(&samples[i]);
             self.earth_from_body.push(q);
         }
     }
@@ -74,22 +66,54 @@ impl OrientationJob {
     }
 }
 
-/// The filter behind the job.
+/// The filter behind the job: the core Mahony filter with its default gains, fed the time
+/// difference of consecutive finite timestamps (as `imulab_core::filter::run_filter` does).
 struct Filter {
-    earth_from_body: UnitQuaternion<f64>,
+    mahony: Mahony,
+    prev_time_secs: Option<f64>,
 }
 
 impl Filter {
     fn new() -> Self {
         Self {
-            earth_from_body: UnitQuaternion::identity(),
+            mahony: Mahony::default(),
+            prev_time_secs: None,
         }
     }
 
-    fn update(&mut self, sample: &ImuSample, dt_secs: f64) -> UnitQuaternion<f64> {
-        if let Some(gyro) = sample.gyro_rad_per_s {
-            self.earth_from_body *= UnitQuaternion::from_scaled_axis(gyro * dt_secs);
+    fn update(&mut self, sample: &ImuSample) -> UnitQuaternion<f64> {
+        let dt_secs = self
+            .prev_time_secs
+            .map_or(0.0, |t| sample.time_secs - t);
+        self.mahony.update(
+            dt_secs,
+            sample.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
+            sample.accel_m_per_s2,
+            sample.mag_ut,
+        );
+        if sample.time_secs.is_finite() {
+            self.prev_time_secs = Some(sample.time_secs);
         }
-        self.earth_from_body
+        self.mahony.earth_from_body()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use imulab_core::filter::run_filter;
+
+    #[test]
+    fn progressive_steps_match_one_pass_of_the_core_filter() {
+        let output = imulab_core::sim::simulate(&imulab_core::sim::demo_config()).expect("sim");
+        let samples: Vec<ImuSample> = output.samples.iter().take(3000).copied().collect();
+        let expected = run_filter(&mut Mahony::default(), &samples);
+        let mut job = OrientationJob::new(&samples);
+        while !job.is_done() {
+            job.step(&samples, 700);
+        }
+        for (i, q) in expected.iter().enumerate() {
+            assert!(job.earth_from_body(i).angle_to(q) < 1e-12, "sample {i}");
+        }
     }
 }
