@@ -71,16 +71,20 @@ pub fn run(command: CliCommand) -> ExitCode {
 fn info(file: &std::path::Path) -> Result<(), String> {
     let recording = crate::platform::read_and_parse(file, |_| {})
         .map_err(|e| format!("{}: {e}", file.display()))?;
-    let summary = serde_json::json!({
-        "format": recording.format,
-        "samples": recording.samples.len(),
-        "rate_hz": recording.rate_hz,
-        "sensors": recording.sensors,
-        "warnings": recording.warnings,
-    });
-    let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    println!("{text}");
-    Ok(())
+    let text = serde_json::to_string_pretty(&recording.summary()).map_err(|e| e.to_string())?;
+    write_stdout(&text)
+}
+
+/// Print to stdout; a closed pipe (`imulab info f | head`) is not an error.
+fn write_stdout(text: &str) -> Result<(), String> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(format!("cannot write to stdout: {e}"))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
@@ -105,7 +109,10 @@ fn simulate(
         config.rate_hz = rate_hz;
     }
     if digits.is_some_and(|d| !(1..=17).contains(&d)) {
-        return Err(format!("--digits must be 1-17, got {}", digits.unwrap_or(0)));
+        return Err(format!(
+            "--digits must be 1-17, got {}",
+            digits.unwrap_or(0)
+        ));
     }
     let output = imulab_core::sim::simulate(&config).map_err(|e| e.to_string())?;
     let options = write::CsvWriteOptions {
@@ -113,8 +120,7 @@ fn simulate(
     };
     let csv = write::xio_csv_string(&output.samples, &options);
     if out.as_os_str() == "-" {
-        print!("{csv}");
-        return Ok(());
+        return write_stdout(csv.trim_end());
     }
     let gz = out
         .extension()

@@ -10,7 +10,7 @@
 
 use std::sync::{Arc, Mutex, PoisonError};
 
-use imulab_core::formats::{ParseOptions, Recording};
+use imulab_core::formats::{ParseOptions, Recording, StreamParser};
 
 /// Bytes fed to the parser per frame for in-memory loads (keeps a frame well under 16 ms at the
 /// parser's ≥ 2 M rows/s even in the browser).
@@ -155,28 +155,28 @@ impl ChunkedLoad {
     }
 }
 
-/// The incremental parser used by both paths (the core's `StreamParser`).
+/// The incremental parser used by both paths: the core's [`StreamParser`] (gzip and format
+/// detected from the content; input bytes are not kept beyond the current line).
 pub struct Parser {
-    buffered: Vec<u8>,
+    inner: StreamParser,
 }
 
 impl Parser {
     /// A parser detecting everything from the content.
     pub fn new() -> Self {
         Self {
-            buffered: Vec::new(),
+            inner: StreamParser::new(ParseOptions::default()),
         }
     }
 
     /// Feed the next chunk of the file.
     pub fn feed(&mut self, chunk: &[u8]) {
-        self.buffered.extend_from_slice(chunk);
+        self.inner.feed(chunk);
     }
 
     /// Flush and assemble the recording; the error is one line for the user.
     pub fn finish(self) -> Result<Recording, String> {
-        imulab_core::formats::parse_bytes(&self.buffered, &ParseOptions::default())
-            .map_err(|e| e.to_string())
+        self.inner.into_recording().map_err(|e| e.to_string())
     }
 }
 

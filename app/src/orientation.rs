@@ -82,9 +82,7 @@ impl Filter {
     }
 
     fn update(&mut self, sample: &ImuSample) -> UnitQuaternion<f64> {
-        let dt_secs = self
-            .prev_time_secs
-            .map_or(0.0, |t| sample.time_secs - t);
+        let dt_secs = self.prev_time_secs.map_or(0.0, |t| sample.time_secs - t);
         self.mahony.update(
             dt_secs,
             sample.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),

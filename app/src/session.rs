@@ -37,7 +37,7 @@ impl Session {
         let start_secs = samples.first().map_or(0.0, |s| s.time_secs);
         let end_secs = samples.last().map_or(0.0, |s| s.time_secs);
         let duration_secs = (end_secs - start_secs).max(0.0);
-        let rate_hz = recording.rate_hz;
+        let rate_hz = recording.rate_hz();
         let points_ut = samples
             .iter()
             .filter_map(|s| s.mag_ut.as_ref().map(convert::vec_to_glam))

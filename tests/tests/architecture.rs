@@ -19,7 +19,9 @@ fn dependency_names(package: &str, target: Option<&str>) -> Vec<String> {
     let mut command = Command::new(cargo);
     command
         .current_dir(workspace_root())
-        .args(["tree", "--locked", "-p", package, "-e", "normal", "--prefix", "none"])
+        .args([
+            "tree", "--locked", "-p", package, "-e", "normal", "--prefix", "none",
+        ])
         .args(["--format", "{p}"]);
     if let Some(target) = target {
         command.args(["--target", target]);

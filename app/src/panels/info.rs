@@ -33,11 +33,49 @@ pub fn ui(ui: &mut egui::Ui, session: Option<&Session>) {
                 ui.end_row();
             }
         });
+    let units = [
+        (
+            "gyro",
+            rec.units.gyro.as_ref(),
+            rec.sample_and_hold.gyro.as_ref(),
+        ),
+        (
+            "accel",
+            rec.units.accel.as_ref(),
+            rec.sample_and_hold.accel.as_ref(),
+        ),
+        (
+            "mag",
+            rec.units.mag.as_ref(),
+            rec.sample_and_hold.mag.as_ref(),
+        ),
+    ];
+    ui.add_space(6.0);
+    ui.strong("Units in the file");
+    egui::Grid::new("units_grid")
+        .num_columns(2)
+        .spacing([12.0, 2.0])
+        .show(ui, |ui| {
+            for (name, unit, hold) in units {
+                let Some(unit) = unit else { continue };
+                ui.weak(name);
+                let mut text = format!("{} ({:?})", unit.source_unit, unit.determined_by);
+                if let Some(hold) = hold.filter(|h| h.sample_and_hold) {
+                    text.push_str(&match hold.effective_rate_hz {
+                        Some(r) => format!(", held, updates at {r:.1} Hz"),
+                        None => ", held".to_owned(),
+                    });
+                }
+                ui.label(text)
+                    .on_hover_text(unit.note.as_deref().unwrap_or(""));
+                ui.end_row();
+            }
+        });
     ui.add_space(6.0);
     if rec.warnings.is_empty() {
         ui.weak("No warnings.");
     } else {
-        ui.strong(format!("Warnings ({})", rec.warnings.len()));
+        ui.strong(format!("Warnings ({})", rec.warnings_total));
         egui::ScrollArea::vertical()
             .id_salt("warnings")
             .max_height(160.0)
