@@ -15,7 +15,9 @@ use crate::panels::{self, Action};
 use crate::playback::Playback;
 use crate::render::{DeviceView, PointCloud, PointCloudView, mesh::Mesh};
 use crate::session::Session;
-use crate::settings::{MODEL_KEY, SETTINGS_KEY, Settings, StoredModel};
+use crate::settings::{
+    DEVICE_VIEW_KEY, MODEL_KEY, POINT_CLOUD_KEY, SETTINGS_KEY, Settings, StoredModel,
+};
 use crate::{convert, demo, platform};
 
 /// A load in progress.
@@ -87,6 +89,14 @@ impl ImulabApp {
             applied_dark_mode: None,
             settings,
         };
+        if let Some(s) = storage {
+            if let Some(v) = eframe::get_value(s, DEVICE_VIEW_KEY) {
+                app.device_view.settings = v;
+            }
+            if let Some(v) = eframe::get_value(s, POINT_CLOUD_KEY) {
+                app.cloud_view.settings = v;
+            }
+        }
         if let Some(model) = StoredModel::load(storage) {
             app.apply_model(model.name.clone(), model.obj_text.as_bytes());
         }
@@ -203,6 +213,8 @@ impl ImulabApp {
         panels::top_bar::ui(
             ui,
             &mut self.settings,
+            &mut self.device_view,
+            &mut self.cloud_view,
             &mut self.show_about,
             &panels::top_bar::TopBarInfo {
                 file_name: file_name.as_deref(),
@@ -228,8 +240,9 @@ impl ImulabApp {
         {
             egui::Panel::bottom("plots")
                 .resizable(true)
-                .default_size(260.0)
-                .min_size(120.0)
+                .default_size(270.0)
+                .min_size(150.0)
+                .max_size((ui.available_height() * 0.6).max(150.0))
                 .show(ui, |ui| {
                     panels::plots::ui(
                         ui,
@@ -257,6 +270,15 @@ impl ImulabApp {
                     .session
                     .as_ref()
                     .map_or(1.0, |s| s.orientation.fraction()),
+                sample: self.session.as_ref().and_then(|s| {
+                    s.samples()
+                        .get(s.index_at(self.playback.time_secs))
+                        .copied()
+                }),
+                mag_ut: self
+                    .session
+                    .as_ref()
+                    .and_then(|s| s.mag_at(self.playback.time_secs)),
             };
             egui::Panel::left("readouts")
                 .resizable(true)
@@ -349,7 +371,7 @@ impl ImulabApp {
             Action::OpenModel => self.model_pick = platform::pick_model_file(ctx),
             Action::ResetModel => {
                 self.model = None;
-                self.device_view.set_model(default_model());
+                self.device_view.reset_model();
             }
             Action::LoadDemo => self.load_demo(),
             Action::DismissError => self.error = None,
@@ -398,7 +420,7 @@ impl ImulabApp {
         match outcome {
             Outcome::Recording { name, recording } => {
                 self.generation += 1;
-                self.session = Some(Session::new(name, recording, self.generation));
+                self.session = Some(Session::new(name, *recording, self.generation));
                 self.playback.seek(0.0, 0.0);
                 self.error = None;
                 self.last_error = None;
@@ -530,14 +552,9 @@ impl ImulabApp {
     }
 }
 
-/// The built-in device model.
-fn default_model() -> Mesh {
-    Mesh::default()
-}
-
 /// Parse a user's OBJ model.
-fn parse_model(_bytes: &[u8]) -> Result<Mesh, String> {
-    Err("OBJ models are not supported in this build yet".to_owned())
+fn parse_model(bytes: &[u8]) -> Result<Mesh, String> {
+    Mesh::from_obj_bytes(bytes).map_err(|e| e.to_string())
 }
 
 impl eframe::App for ImulabApp {
@@ -549,11 +566,18 @@ impl eframe::App for ImulabApp {
         self.settings.playback_speed = self.playback.speed;
         self.settings.looping = self.playback.looping;
         eframe::set_value(storage, SETTINGS_KEY, &self.settings);
+        eframe::set_value(storage, DEVICE_VIEW_KEY, &self.device_view.settings);
+        eframe::set_value(storage, POINT_CLOUD_KEY, &self.cloud_view.settings);
         match &self.model {
             Some(model) if !model.obj_text.is_empty() => {
                 eframe::set_value(storage, MODEL_KEY, model);
             }
             _ => storage.remove_string(MODEL_KEY),
         }
+    }
+
+    fn on_exit(&mut self, _gl: Option<&glow::Context>) {
+        self.device_view.destroy();
+        self.cloud_view.destroy();
     }
 }

@@ -26,8 +26,8 @@ pub enum Outcome {
     Recording {
         /// File name shown to the user.
         name: String,
-        /// The recording.
-        recording: Recording,
+        /// The recording (boxed: it is large and outcomes move through shared slots).
+        recording: Box<Recording>,
     },
     /// Raw bytes still to be handled by the app (a picked file in the browser, a model file).
     Bytes {
@@ -137,7 +137,10 @@ impl ChunkedLoad {
         let parser = std::mem::take(&mut self.parser);
         let name = std::mem::take(&mut self.name);
         Some(match parser.finish() {
-            Ok(recording) => Outcome::Recording { name, recording },
+            Ok(recording) => Outcome::Recording {
+                name,
+                recording: Box::new(recording),
+            },
             Err(message) => Outcome::Failed {
                 name: Some(name),
                 message,

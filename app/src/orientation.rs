@@ -30,8 +30,8 @@ impl OrientationJob {
     pub fn step(&mut self, samples: &[ImuSample], budget: usize) {
         let start = self.earth_from_body.len();
         let end = (start + budget).min(self.total).min(samples.len());
-        for i in start..end {
-            let q = self.filter.update(&samples[i]);
+        for sample in &samples[start..end] {
+            let q = self.filter.update(sample);
             self.earth_from_body.push(q);
         }
     }

@@ -5,6 +5,10 @@ use crate::playback::Playback;
 
 /// Storage key of [`Settings`].
 pub const SETTINGS_KEY: &str = "imulab.settings";
+/// Storage key of the device view's settings (grid, compass, axes, labels).
+pub const DEVICE_VIEW_KEY: &str = "imulab.device_view";
+/// Storage key of the point-cloud view's settings.
+pub const POINT_CLOUD_KEY: &str = "imulab.point_cloud";
 /// Storage key of the user's device model (OBJ text).
 pub const MODEL_KEY: &str = "imulab.model";
 /// Largest user model kept in storage, bytes (browsers allow ~5 MB of `localStorage` per site).

@@ -1,5 +1,9 @@
 //! Recording details and the warnings from loading it.
 
+use std::fmt::Write as _;
+
+use imulab_core::formats::{FormatKind, UnitSource};
+
 use crate::session::Session;
 
 /// Draw the info panel contents.
@@ -16,7 +20,7 @@ pub fn ui(ui: &mut egui::Ui, session: Option<&Session>) {
         .show(ui, |ui| {
             let rows = [
                 ("File", session.name.clone()),
-                ("Format", format!("{:?}", rec.format)),
+                ("Format", format_name(rec.format).to_owned()),
                 ("Samples", rec.samples.len().to_string()),
                 (
                     "Rate",
@@ -59,12 +63,15 @@ pub fn ui(ui: &mut egui::Ui, session: Option<&Session>) {
             for (name, unit, hold) in units {
                 let Some(unit) = unit else { continue };
                 ui.weak(name);
-                let mut text = format!("{} ({:?})", unit.source_unit, unit.determined_by);
+                let mut text =
+                    format!("{} · {}", unit.source_unit, source_name(unit.determined_by));
                 if let Some(hold) = hold.filter(|h| h.sample_and_hold) {
-                    text.push_str(&match hold.effective_rate_hz {
-                        Some(r) => format!(", held, updates at {r:.1} Hz"),
-                        None => ", held".to_owned(),
-                    });
+                    match hold.effective_rate_hz {
+                        Some(r) => {
+                            let _ = write!(text, ", held, updates at {r:.1} Hz");
+                        }
+                        None => text.push_str(", held"),
+                    }
                 }
                 ui.label(text)
                     .on_hover_text(unit.note.as_deref().unwrap_or(""));
@@ -84,6 +91,26 @@ pub fn ui(ui: &mut egui::Ui, session: Option<&Session>) {
                     ui.label(egui::RichText::new(format!("• {w}")).small());
                 }
             });
+    }
+}
+
+fn format_name(format: FormatKind) -> &'static str {
+    match format {
+        FormatKind::XioCsv => "x-io CSV",
+        FormatKind::GenericCsv => "CSV with a header",
+        FormatKind::MagXyz => "x,y,z magnetometer dump",
+        FormatKind::MotionCal => "MotionCal serial log",
+    }
+}
+
+fn source_name(source: UnitSource) -> &'static str {
+    match source {
+        UnitSource::Header => "from the header",
+        UnitSource::Options => "from the options",
+        UnitSource::Protocol => "fixed by the protocol",
+        UnitSource::Inferred => "inferred from magnitudes",
+        UnitSource::Unknown => "unknown",
+        UnitSource::Synthesised => "synthesised",
     }
 }
 

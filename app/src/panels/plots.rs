@@ -4,7 +4,7 @@
 //! min/max per column so peaks survive; a vertical line marks the playback position and a click
 //! seeks there.
 
-use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
+use egui_plot::{Line, Plot, PlotPoints, VLine};
 use imulab_core::formats::ImuSample;
 use nalgebra::Vector3;
 
@@ -75,12 +75,29 @@ pub fn ui(
         return;
     }
     let spacing = ui.spacing().item_spacing.y;
-    let height = ((ui.available_height() - spacing * (present.len() as f32 - 1.0))
-        / present.len() as f32)
-        .max(60.0);
+    // Each row: a header line, then the plot; the last plot also has the time axis. The sum
+    // must stay below the panel's height, or a resizable panel grows frame after frame.
+    let header_height = ui.spacing().interact_size.y + spacing;
+    let count = present.len();
+    let height =
+        ((ui.available_height() - 12.0 - 4.0) / count as f32 - header_height - spacing).max(30.0);
     let buckets = (ui.available_width() as usize).clamp(50, 4000);
     let link = egui::Id::unique("signal_plots");
-    for channel in present {
+    for (row, channel) in present.into_iter().enumerate() {
+        let last = row + 1 == count;
+        ui.horizontal(|ui| {
+            ui.set_height(ui.spacing().interact_size.y);
+            ui.label(egui::RichText::new(channel.title).small().strong());
+            ui.label(egui::RichText::new(channel.unit).small().weak());
+            for (axis, name) in ["x", "y", "z"].into_iter().enumerate() {
+                ui.label(
+                    egui::RichText::new(name)
+                        .small()
+                        .strong()
+                        .color(AXIS_COLORS[axis]),
+                );
+            }
+        });
         let series: [Vec<[f64; 2]>; 3] = std::array::from_fn(|axis| {
             decimate(
                 session.samples(),
@@ -101,16 +118,15 @@ pub fn ui(
         }
         let margin = ((hi - lo) * 0.08).max(1e-3);
         let response = Plot::new(channel.title)
-            .height(height)
-            .legend(Legend::default().position(egui_plot::Corner::LeftTop))
+            .height(if last { height + 12.0 } else { height })
+            .show_axes([last, true])
             .link_cursor(link, [true, false])
             .allow_drag(false)
             .allow_zoom(false)
             .allow_scroll(false)
             .allow_boxed_zoom(false)
             .allow_double_click_reset(false)
-            .y_axis_label(format!("{} ({})", channel.title, channel.unit))
-            .y_axis_min_width(48.0)
+            .y_axis_min_width(44.0)
             .show(ui, |plot_ui| {
                 plot_ui.set_plot_bounds_x(t0..=t1);
                 plot_ui.set_plot_bounds_y((lo - margin)..=(hi + margin));

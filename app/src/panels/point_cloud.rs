@@ -16,18 +16,5 @@ pub fn ui(
             cloud.points_ut.len()
         ));
     });
-    if let Some(m) = highlight_ut {
-        ui.label(
-            egui::RichText::new(format!(
-                "now  x {:+7.1}  y {:+7.1}  z {:+7.1}  |m| {:.1}",
-                m.x,
-                m.y,
-                m.z,
-                m.length()
-            ))
-            .monospace()
-            .small(),
-        );
-    }
     view.ui(ui, cloud, highlight_ut);
 }

@@ -1,7 +1,8 @@
 //! The orientation readouts: Euler ZYX angles, the rotation matrix and the quaternion of
 //! `earth_from_body` (NED) at the playback position.
 
-use nalgebra::UnitQuaternion;
+use imulab_core::formats::ImuSample;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// Euler ZYX angles of `earth_from_body` in degrees: `(yaw, pitch, roll)` with
 /// `earth_from_body = Rz(yaw) · Ry(pitch) · Rx(roll)`.
@@ -35,6 +36,10 @@ pub struct ReadoutInput {
     pub has_gyro: bool,
     /// Fraction of the recording the filter has processed.
     pub filter_fraction: f64,
+    /// The sample at the playback position (for the raw readings).
+    pub sample: Option<ImuSample>,
+    /// The latest magnetometer reading at or before the playback position, µT.
+    pub mag_ut: Option<Vector3<f64>>,
 }
 
 /// Draw the readouts (the contents of the left side panel).
@@ -99,8 +104,34 @@ pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
             }
         });
 
-    if let Some(index) = input.sample_index {
+    if let Some(sample) = &input.sample {
         ui.add_space(8.0);
+        section(ui, "Sensors now");
+        let gyro = sample.gyro_rad_per_s.map(|g| g.map(f64::to_degrees));
+        let accel = sample
+            .accel_m_per_s2
+            .map(|a| a / imulab_core::STANDARD_GRAVITY_M_PER_S2);
+        egui::Grid::new("sensor_grid")
+            .num_columns(4)
+            .spacing([8.0, 2.0])
+            .show(ui, |ui| {
+                for (name, value, unit) in [
+                    ("gyro", gyro, "°/s"),
+                    ("accel", accel, "g"),
+                    ("mag", input.mag_ut, "µT"),
+                ] {
+                    let Some(v) = value else { continue };
+                    ui.weak(name);
+                    for c in v.iter() {
+                        ui.label(egui::RichText::new(format!("{c:+.2}")).monospace().small());
+                    }
+                    ui.weak(unit);
+                    ui.end_row();
+                }
+            });
+    }
+    if let Some(index) = input.sample_index {
+        ui.add_space(4.0);
         ui.weak(format!("sample #{index}"));
     }
 }

@@ -1,6 +1,7 @@
 //! The top bar: open a recording, the demo, the device model, the View and Settings menus.
 
 use super::Action;
+use crate::render::{DeviceView, PointCloudView};
 use crate::settings::Settings;
 
 /// What the top bar shows on its right side.
@@ -17,6 +18,8 @@ pub struct TopBarInfo<'a> {
 pub fn ui(
     ui: &mut egui::Ui,
     settings: &mut Settings,
+    device_view: &mut DeviceView,
+    cloud_view: &mut PointCloudView,
     show_about: &mut bool,
     info: &TopBarInfo<'_>,
     actions: &mut Vec<Action>,
@@ -65,6 +68,9 @@ pub fn ui(
                 ui.checkbox(&mut settings.show_point_cloud, "Magnetometer cloud");
                 ui.checkbox(&mut settings.show_info, "Recording info");
                 ui.checkbox(&mut settings.show_plots, "Signal plots");
+                ui.separator();
+                ui.menu_button("3D device view", |ui| device_view.settings_ui(ui));
+                ui.menu_button("Point cloud view", |ui| cloud_view.settings_ui(ui));
             });
             ui.menu_button("Settings", |ui| {
                 ui.horizontal(|ui| {

@@ -103,7 +103,7 @@ fn load_file(path: &Path, worker: &Background, ctx: &egui::Context) {
     }) {
         Ok(recording) => Outcome::Recording {
             name: name.clone(),
-            recording,
+            recording: Box::new(recording),
         },
         Err(message) => Outcome::Failed {
             name: Some(name),
