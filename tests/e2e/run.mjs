@@ -12,7 +12,7 @@
 // Prints one line per test, measurements as `e2e: metric NAME=VALUE`, and a final line
 // `e2e: N passed, N failed`; exits non-zero on any failure. Screenshots go to tests/e2e/out/.
 
-import { spawn } from 'node:child_process';
+import { execFileSync, spawn } from 'node:child_process';
 import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
@@ -24,7 +24,7 @@ const HERE = path.dirname(fileURLToPath(import.meta.url));
 const REPO = path.resolve(HERE, '..', '..');
 const DIST = path.resolve(process.env.IMULAB_DIST || path.join(REPO, 'web', 'dist'));
 const CHROMIUM = process.env.IMULAB_CHROMIUM || '/usr/bin/chromium';
-const DATA = path.resolve(process.env.IMULAB_DATA || path.join(REPO, '..', 'shared', 'data'));
+const DATA = findData();
 const OUT = path.join(HERE, 'out');
 
 // Targets from issue 2.
@@ -47,6 +47,23 @@ const CHROMIUM_FLAGS = [
 
 const grepIndex = process.argv.indexOf('--grep');
 const GREP = grepIndex >= 0 ? process.argv[grepIndex + 1] : null;
+
+/**
+ * `../shared/data` next to the repository; from a git worktree, next to the main checkout.
+ */
+function findData() {
+  if (process.env.IMULAB_DATA) return path.resolve(process.env.IMULAB_DATA);
+  const candidates = [path.join(REPO, '..', 'shared', 'data')];
+  try {
+    const common = execFileSync('git', ['rev-parse', '--path-format=absolute', '--git-common-dir'], {
+      cwd: REPO, encoding: 'utf8', stdio: ['ignore', 'pipe', 'ignore'],
+    }).trim();
+    candidates.push(path.join(path.dirname(common), '..', 'shared', 'data'));
+  } catch {
+    // Not a git checkout: only the first candidate.
+  }
+  return path.resolve(candidates.find((c) => fs.existsSync(c)) || candidates[0]);
+}
 
 const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 
@@ -194,6 +211,10 @@ const status = (page) => page.evaluate(() => window.imulab.status());
 const waitForApp = (page) =>
   waitFor('the app to publish a status (status().frame_count > 0)', async () => (await status(page)).frame_count > 0, 30000);
 
+/** Wait until egui has drawn frames (works without the app's status). */
+const waitForFrames = (page, n = 2) =>
+  waitFor(`egui to draw ${n} frames`, () => page.evaluate((k) => window.imulab.frames() >= k, n), 30000);
+
 const qNorm = (q) => Math.hypot(...q);
 
 async function fpsOver(page, ms) {
@@ -240,7 +261,7 @@ test('page loads with no console errors, no external requests, first frame in ti
   const firstFrameMs = await waitFor('the first frame (imulab.firstFrameMs())', () =>
     page.evaluate(() => window.imulab.firstFrameMs()), 30000);
   metric('first_frame_ms', firstFrameMs.toFixed(0), 'ms after navigation start');
-  await waitForApp(page);
+  await waitForFrames(page);
   await sleep(2000);
   const overlay = await page.evaluate(() => ({
     loading: !!document.getElementById('imulab-loading'),
@@ -257,7 +278,7 @@ test('page loads with no console errors, no external requests, first frame in ti
 
 test('the canvas is not blank (screenshot)', async () => {
   const { page } = await openApp();
-  await waitForApp(page);
+  await waitForFrames(page);
   await sleep(1500);
   fs.mkdirSync(OUT, { recursive: true });
   const shot = path.join(OUT, 'app.png');
@@ -402,7 +423,7 @@ test('parse speed in the browser (benchParse)', async () => {
 // Last: it kills the page's app.
 test('a panic shows the readable error overlay', async () => {
   const { page } = await openApp();
-  await waitForApp(page);
+  await waitForFrames(page);
   const thrown = await page.evaluate(() => {
     try {
       window.imulab._testPanic();
