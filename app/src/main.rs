@@ -1,5 +1,7 @@
 //! The `imulab` binary: the GUI with no arguments, CLI subcommands otherwise.
 
+#![forbid(unsafe_code)]
+
 #[cfg(not(target_arch = "wasm32"))]
 fn main() -> std::process::ExitCode {
     use clap::Parser as _;

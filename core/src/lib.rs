@@ -27,6 +27,10 @@
 //!   accelerometer lying flat reads `z ≈ +9.81 m/s²` when its z axis points up.
 //! - **Errors** are `thiserror` enums with named fields. No function panics on any user input.
 
+// The workspace denies `unsafe`; this crate forbids it outright (only the GL module of the app
+// may opt in, see the workspace Cargo.toml).
+#![forbid(unsafe_code)]
+
 pub mod filter;
 pub mod formats;
 pub mod rotation;

@@ -126,3 +126,38 @@ fn core_uses_no_clock_filesystem_or_threads() {
         }
     }
 }
+
+#[test]
+fn unsafe_code_only_in_the_gl_module() {
+    // glow's OpenGL calls are `unsafe fn`; the workspace lint is `deny`, every crate root but the
+    // app's forbids `unsafe`, and within the app only `render/gl.rs` may use it.
+    let root = workspace_root();
+    let mut sources = Vec::new();
+    for dir in ["core", "app", "web", "tests"] {
+        rust_sources(&root.join(dir).join("src"), &mut sources);
+    }
+    let allowed = root.join("app").join("src").join("render").join("gl.rs");
+    for path in sources {
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        let uses_unsafe = text
+            .lines()
+            .filter(|line| !line.trim_start().starts_with("//"))
+            .any(|line| line.contains("unsafe {") || line.contains("unsafe fn"));
+        if uses_unsafe {
+            assert_eq!(path, allowed, "{} uses unsafe", path.display());
+        }
+    }
+    for crate_root in [
+        "core/src/lib.rs",
+        "web/src/lib.rs",
+        "web/src/bin/serve.rs",
+        "tests/src/lib.rs",
+        "app/src/main.rs",
+    ] {
+        let text = std::fs::read_to_string(root.join(crate_root)).unwrap_or_default();
+        assert!(
+            text.contains("#![forbid(unsafe_code)]"),
+            "{crate_root} forbids unsafe"
+        );
+    }
+}

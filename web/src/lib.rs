@@ -19,6 +19,10 @@
 //!   the first frame (ms since navigation start) or `null`,
 //! - `version` → the crate version.
 
+// The workspace denies `unsafe`; this crate forbids it outright (only the GL module of the app
+// may opt in, see the workspace Cargo.toml).
+#![forbid(unsafe_code)]
+
 #[cfg(target_arch = "wasm32")]
 mod api;
 #[cfg(target_arch = "wasm32")]

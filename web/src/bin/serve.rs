@@ -12,6 +12,8 @@
 //! - rejects `..`, backslashes, NUL and anything that resolves outside the served directory
 //!   (symlinks included), with 403.
 
+#![forbid(unsafe_code)]
+
 use std::fmt::Write as _;
 use std::io::{BufRead, BufReader, Write};
 use std::net::{Ipv4Addr, TcpListener, TcpStream};
