@@ -173,47 +173,48 @@ fn timing(samples: &[ImuSample], timestamps: bool, assumed_rate_hz: f64) -> Timi
         t.median_dt_secs = Some(1.0 / assumed_rate_hz);
         return t;
     }
-    let mut dts: Vec<f64> = Vec::with_capacity(samples.len().saturating_sub(1));
-    for w in samples.windows(2) {
-        let dt = w[1].time_secs - w[0].time_secs;
+    // One pass over the samples (they are large; the steps are small): every step, in order.
+    let steps: Vec<f64> = samples
+        .windows(2)
+        .map(|w| w[1].time_secs - w[0].time_secs)
+        .collect();
+    let mut positive: Vec<f64> = Vec::with_capacity(steps.len());
+    for &dt in &steps {
         if dt > 0.0 {
-            dts.push(dt);
+            positive.push(dt);
         } else if dt < 0.0 {
             t.backwards_steps += 1;
         } else {
             t.repeated_times += 1;
         }
     }
-    let mut sorted = dts.clone();
-    let Some(median) = super::units::median(&mut sorted) else {
+    let Some(median) = super::units::median(&mut positive) else {
         return t;
     };
     t.median_dt_secs = Some(median);
     let (lo, hi) = (0.5 * median, GAP_FACTOR * median);
     let mut sum = 0.0;
     let mut n = 0u64;
-    let mut devs = Vec::with_capacity(dts.len());
-    for &d in &dts {
-        if (lo..=hi).contains(&d) {
-            sum += d;
-            n += 1;
-            devs.push((d - median).abs());
-        }
+    // `positive` is reordered by the median selection; reuse it for the deviations.
+    positive.retain(|d| (lo..=hi).contains(d));
+    for d in &mut positive {
+        sum += *d;
+        n += 1;
+        *d = (*d - median).abs();
     }
     if n > 0 && sum > 0.0 {
         t.rate_hz = Some(n as f64 / sum);
     }
-    t.dt_jitter_secs = super::units::median(&mut devs).map(|m| 1.482_6 * m);
+    t.dt_jitter_secs = super::units::median(&mut positive).map(|m| 1.482_6 * m);
     let mut largest: f64 = 0.0;
-    for (i, w) in samples.windows(2).enumerate() {
-        let dt = w[1].time_secs - w[0].time_secs;
+    for (i, &dt) in steps.iter().enumerate() {
         if dt > hi {
             t.gaps += 1;
             t.gap_time_secs += dt - median;
             if t.first_gaps.len() < MAX_LISTED_GAPS {
                 t.first_gaps.push(Gap {
                     after_sample: i,
-                    time_secs: w[0].time_secs,
+                    time_secs: samples[i].time_secs,
                     dt_secs: dt,
                 });
             }
@@ -224,37 +225,66 @@ fn timing(samples: &[ImuSample], timestamps: bool, assumed_rate_hz: f64) -> Timi
     t
 }
 
-fn hold(
-    samples: &[ImuSample],
-    get: impl Fn(&ImuSample) -> Option<Vector3<f64>>,
-    duration: Option<f64>,
-) -> Option<HoldInfo> {
-    let mut prev: Option<Vector3<f64>> = None;
-    let mut present = 0u64;
-    let mut repeats = 0u64;
-    let mut updates = 0u64;
-    for s in samples {
-        let Some(v) = get(s) else { continue };
-        present += 1;
-        if prev == Some(v) {
-            repeats += 1;
+/// Running sample-and-hold counters of one sensor.
+#[derive(Default)]
+struct HoldCounter {
+    prev: Option<Vector3<f64>>,
+    present: u64,
+    repeats: u64,
+    updates: u64,
+}
+
+impl HoldCounter {
+    #[inline]
+    fn add(&mut self, v: Option<Vector3<f64>>) {
+        let Some(v) = v else { return };
+        self.present += 1;
+        if self.prev == Some(v) {
+            self.repeats += 1;
         } else {
-            updates += 1;
+            self.updates += 1;
         }
-        prev = Some(v);
+        self.prev = Some(v);
     }
-    if present == 0 {
-        return None;
+
+    fn finish(self, duration: Option<f64>) -> Option<HoldInfo> {
+        if self.present == 0 {
+            return None;
+        }
+        let repeated_fraction = self.repeats as f64 / self.present as f64;
+        let effective_rate_hz = duration
+            .filter(|d| *d > 0.0)
+            .map(|d| self.updates as f64 / d);
+        Some(HoldInfo {
+            repeated_fraction,
+            // A constant reading (a dead sensor) or a handful of samples is not
+            // sample-and-hold.
+            sample_and_hold: repeated_fraction >= HOLD_FRACTION
+                && self.updates >= 3
+                && self.present >= 20,
+            updates: self.updates,
+            effective_rate_hz,
+        })
     }
-    let repeated_fraction = repeats as f64 / present as f64;
-    let effective_rate_hz = duration.filter(|d| *d > 0.0).map(|d| updates as f64 / d);
-    Some(HoldInfo {
-        repeated_fraction,
-        // A constant reading (a dead sensor) or a handful of samples is not sample-and-hold.
-        sample_and_hold: repeated_fraction >= HOLD_FRACTION && updates >= 3 && present >= 20,
-        updates,
-        effective_rate_hz,
-    })
+}
+
+/// Sample-and-hold analysis of all three sensors in one pass.
+fn hold(samples: &[ImuSample], duration: Option<f64>) -> HoldReport {
+    let (mut g, mut a, mut m) = (
+        HoldCounter::default(),
+        HoldCounter::default(),
+        HoldCounter::default(),
+    );
+    for s in samples {
+        g.add(s.gyro_rad_per_s);
+        a.add(s.accel_m_per_s2);
+        m.add(s.mag_ut);
+    }
+    HoldReport {
+        gyro: g.finish(duration),
+        accel: a.finish(duration),
+        mag: m.finish(duration),
+    }
 }
 
 fn stats(
@@ -316,11 +346,7 @@ pub(crate) fn assemble(parsed: Parsed, compressed: bool) -> Recording {
         let (b, r) = (timing.backwards_steps, timing.repeated_times);
         warnings.push(Kind::Timing, format!("time is not strictly increasing: {b} backward step(s), {r} repeated time(s); samples kept in file order"));
     }
-    let hold_report = HoldReport {
-        gyro: hold(&samples, |s| s.gyro_rad_per_s, duration),
-        accel: hold(&samples, |s| s.accel_m_per_s2, duration),
-        mag: hold(&samples, |s| s.mag_ut, duration),
-    };
+    let hold_report = hold(&samples, duration);
     for (name, info) in [
         ("gyroscope", hold_report.gyro),
         ("accelerometer", hold_report.accel),
