@@ -181,9 +181,17 @@ pub(crate) fn classify(cell: &str) -> Column {
         (Some(s), _) => s,
         (None, Some(AnyUnit::Gyro(_))) => Sensor::Gyro,
         (None, Some(AnyUnit::Accel(_))) => Sensor::Accel,
+        (None, Some(AnyUnit::Mag(_))) => Sensor::Mag,
         // Bare x, y, z columns (x-IMU3's `X (a.u.)`, calibration dumps with a header) are
-        // taken as a magnetometer.
-        (None, Some(AnyUnit::Mag(_)) | None) => Sensor::Mag,
+        // taken as a magnetometer; any other unknown name (`gravity_x`, `pos_x`) is ignored.
+        (None, None) => {
+            let bare = words.iter().all(|w| axis_of(w).is_some() || *w == "axis");
+            if bare {
+                Sensor::Mag
+            } else {
+                return column(Target::Ignore, unit);
+            }
+        }
         (None, Some(AnyUnit::Time(_))) => return column(Target::Ignore, unit),
     };
     // A unit that contradicts the sensor is dropped (and the caller reports the column).
@@ -321,5 +329,8 @@ mod tests {
         assert_eq!(t("Barometer (hPa)").0, Target::Ignore);
         assert_eq!(t("Quaternion X").0, Target::Ignore);
         assert_eq!(t("temperature").0, Target::Ignore);
+        assert_eq!(t("gravity_x").0, Target::Ignore);
+        assert_eq!(t("pos_x").0, Target::Ignore);
+        assert_eq!(t("x").0, Target::Axis(Mag, 0));
     }
 }
