@@ -1,0 +1,485 @@
+//! The line-level parser: detects the format from the first meaningful lines, then turns each
+//! line into a sample. It sees whole lines (without the line ending) in order, so its output
+//! does not depend on how the bytes were chunked.
+
+use memchr::memmem;
+
+use super::header::{Sensor, Target};
+use super::number::parse_field;
+use super::units::{UnitNote, UnitSource, UnitsReport};
+use super::warnings::{Kind, Warnings, snippet};
+use super::{FormatKind, ImuSample, ParseError, ParseOptions, Sensors};
+
+mod csv;
+mod motioncal;
+mod xyz;
+
+/// Lines of non-data text tolerated before the format must be known.
+const MAX_DETECT_LINES: u64 = 1000;
+/// Rows buffered (in source units) while waiting to infer units from their magnitudes.
+const INFER_ROWS: usize = 4096;
+
+/// Slot of a value in a row: 0 time, 1..4 gyro, 4..7 accel, 7..10 mag.
+const IGNORE: u8 = u8::MAX;
+
+fn slot_of(target: Target) -> u8 {
+    match target {
+        Target::Time => 0,
+        Target::Axis(Sensor::Gyro, a) => 1 + a,
+        Target::Axis(Sensor::Accel, a) => 4 + a,
+        Target::Axis(Sensor::Mag, a) => 7 + a,
+        Target::Ignore => IGNORE,
+    }
+}
+
+/// Field delimiter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Delim {
+    Byte(u8),
+    Whitespace,
+}
+
+fn detect_delim(line: &[u8]) -> Delim {
+    let count = |b: u8| memchr::memchr_iter(b, line).count();
+    let (c, s, t) = (count(b','), count(b';'), count(b'\t'));
+    if c == 0 && s == 0 && t == 0 {
+        Delim::Whitespace
+    } else if s > c && s >= t {
+        Delim::Byte(b';')
+    } else if t > c && t > s {
+        Delim::Byte(b'\t')
+    } else {
+        Delim::Byte(b',')
+    }
+}
+
+/// Split a line into fields (slow path, used for headers and odd rows).
+fn split_fields(line: &[u8], delim: Delim) -> Vec<&[u8]> {
+    match delim {
+        Delim::Byte(b) => line.split(move |&x| x == b).collect(),
+        Delim::Whitespace => line
+            .split(|x| *x == b' ' || *x == b'\t')
+            .filter(|f| !f.is_empty())
+            .collect(),
+    }
+}
+
+fn trim(field: &[u8]) -> &[u8] {
+    let field = field.trim_ascii();
+    let field = field.strip_prefix(b"\"").unwrap_or(field);
+    let field = field.strip_suffix(b"\"").unwrap_or(field);
+    field.trim_ascii()
+}
+
+/// Parse a field on the slow path: trimmed, quotes removed, decimal comma accepted when the
+/// delimiter is not a comma.
+fn parse_slow(field: &[u8], delim: Delim) -> Option<f64> {
+    let f = trim(field);
+    if f.is_empty() {
+        return None;
+    }
+    if let Some(v) = parse_field(f) {
+        return Some(v);
+    }
+    if delim != Delim::Byte(b',') && memchr::memchr(b',', f).is_some() {
+        let fixed: Vec<u8> = f
+            .iter()
+            .map(|&b| if b == b',' { b'.' } else { b })
+            .collect();
+        return parse_field(&fixed);
+    }
+    None
+}
+
+fn looks_binary(line: &[u8]) -> bool {
+    let control = line
+        .iter()
+        .filter(|&&b| b == 0 || (b < 0x20 && b != b'\t') || b == 0x7f)
+        .count();
+    control > 0 && (control * 20 > line.len() || memchr::memchr(0, line).is_some())
+}
+
+/// Units decided for a CSV (or fixed by a protocol): the factors to SI.
+#[derive(Clone, Copy, Debug)]
+struct Scales {
+    time: f64,
+    gyro: f64,
+    accel: f64,
+    mag: f64,
+}
+
+/// Per-sensor unit state of a CSV while parsing.
+#[derive(Clone, Debug, Default)]
+struct PendingUnits {
+    time: Option<UnitNote>,
+    gyro: Option<UnitNote>,
+    accel: Option<UnitNote>,
+    mag: Option<UnitNote>,
+}
+
+#[derive(Debug)]
+struct CsvState {
+    delim: Delim,
+    /// Value slot per column.
+    slots: Vec<u8>,
+    names: Vec<String>,
+    header_fields: usize,
+    has_time: bool,
+    sensors: Sensors,
+    units: PendingUnits,
+    scales: Option<Scales>,
+    /// Rows in source units waiting for unit inference.
+    raw: Vec<ImuSample>,
+    /// Time of the last raw (unscaled) row, for order checks before the scale is known.
+    last_raw_time: Option<f64>,
+    rows: u64,
+}
+
+#[derive(Debug)]
+struct XyzState {
+    delim: Delim,
+    index: u64,
+}
+
+#[derive(Debug, Default)]
+struct MotionCalState {
+    /// The last `Raw:` sample, held back one line in case its `Uni:` twin follows.
+    pending: Option<ImuSample>,
+    index: u64,
+    raw_lines: u64,
+    uni_lines: u64,
+    paired: u64,
+    other_lines: u64,
+    first_other: Option<(u64, String)>,
+}
+
+#[derive(Debug)]
+enum Mode {
+    Detecting,
+    Csv(Box<CsvState>),
+    MagXyz(XyzState),
+    MotionCal(MotionCalState),
+    Failed(ParseError),
+}
+
+/// The line parser. Fed whole lines by the byte-level [`super::StreamParser`].
+#[derive(Debug)]
+pub(crate) struct LineParser {
+    options: ParseOptions,
+    mode: Mode,
+    format: Option<FormatKind>,
+    pub(crate) line_no: u64,
+    pub(crate) warnings: Warnings,
+    /// Samples ready for the caller, in SI.
+    pub(crate) out: Vec<ImuSample>,
+    units: UnitsReport,
+    sensors: Sensors,
+    skipped_text: u64,
+    first_skipped: Option<(u64, String)>,
+    binary_lines: u64,
+    nonblank_lines: u64,
+    /// Samples already handed out by [`LineParser::take`].
+    taken: u64,
+}
+
+/// Everything the parser produced, for assembling a [`super::Recording`].
+pub(crate) struct Parsed {
+    pub format: FormatKind,
+    pub samples: Vec<ImuSample>,
+    pub sensors: Sensors,
+    pub units: UnitsReport,
+    pub warnings: Warnings,
+    pub timestamps: bool,
+    pub assumed_rate_hz: f64,
+}
+
+impl LineParser {
+    pub(crate) fn new(options: ParseOptions) -> Self {
+        let cap = options.max_warnings_per_kind;
+        Self {
+            options,
+            mode: Mode::Detecting,
+            format: None,
+            line_no: 0,
+            warnings: Warnings::new(cap),
+            out: Vec::new(),
+            units: UnitsReport::default(),
+            sensors: Sensors::default(),
+            skipped_text: 0,
+            first_skipped: None,
+            binary_lines: 0,
+            nonblank_lines: 0,
+            taken: 0,
+        }
+    }
+
+    /// Move out the samples ready so far (live streams).
+    pub(crate) fn take(&mut self) -> Vec<ImuSample> {
+        self.taken += self.out.len() as u64;
+        std::mem::take(&mut self.out)
+    }
+
+    /// The format, once detected.
+    pub(crate) fn format(&self) -> Option<FormatKind> {
+        self.format
+    }
+
+    /// A line was longer than the cap: it is dropped and reported.
+    pub(crate) fn overlong_line(&mut self, len: u64, cap: usize) {
+        self.line_no += 1;
+        let line = self.line_no;
+        self.warnings.push_with(Kind::LongLine, || {
+            format!("line {line}: {len} bytes, longer than the {cap}-byte line limit; skipped")
+        });
+        if matches!(self.mode, Mode::Detecting) {
+            self.binary_lines += 1;
+            self.count_detect_line();
+        }
+    }
+
+    /// One line without its line ending (a trailing `\r` is removed here). `last` is true for a
+    /// final line that had no newline.
+    pub(crate) fn line(&mut self, mut line: &[u8], truncated: bool) {
+        self.line_no += 1;
+        if let Some(rest) = line.strip_suffix(b"\r") {
+            line = rest;
+        }
+        if self.line_no == 1
+            && let Some(rest) = line.strip_prefix(b"\xEF\xBB\xBF")
+        {
+            line = rest;
+        }
+        match &mut self.mode {
+            Mode::Csv(_) => self.csv_row(line, truncated),
+            Mode::MotionCal(_) => self.motioncal_line(line, truncated),
+            Mode::MagXyz(_) => self.xyz_line(line, truncated),
+            Mode::Detecting => self.detect(line, truncated),
+            Mode::Failed(_) => {}
+        }
+    }
+
+    fn count_detect_line(&mut self) {
+        if self.nonblank_lines >= MAX_DETECT_LINES && matches!(self.mode, Mode::Detecting) {
+            let reason = if self.binary_lines * 2 > self.nonblank_lines {
+                ParseError::Binary {
+                    line: self.first_skipped.as_ref().map_or(1, |f| f.0),
+                }
+            } else {
+                ParseError::UnknownFormat {
+                    line: self.line_no,
+                    reason: format!(
+                        "no header, data row or Raw:/Uni: line in the first {MAX_DETECT_LINES} \
+                         lines"
+                    ),
+                }
+            };
+            self.mode = Mode::Failed(reason);
+        }
+    }
+
+    fn detect(&mut self, line: &[u8], truncated: bool) {
+        let trimmed = line.trim_ascii();
+        if trimmed.is_empty() {
+            return;
+        }
+        self.nonblank_lines += 1;
+        if looks_binary(trimmed) {
+            self.binary_lines += 1;
+            if self.first_skipped.is_none() {
+                self.first_skipped = Some((self.line_no, snippet(trimmed, 40)));
+            }
+            self.skipped_text += 1;
+            self.count_detect_line();
+            return;
+        }
+        // MotionCal serial lines may follow any amount of log text.
+        if memmem::find(trimmed, b"Raw:").is_some() || memmem::find(trimmed, b"Uni:").is_some() {
+            self.start_motioncal();
+            self.motioncal_line(trimmed, truncated);
+            return;
+        }
+        let delim = detect_delim(trimmed);
+        let fields = split_fields(trimmed, delim);
+        let numeric = fields.iter().all(|f| parse_slow(f, delim).is_some());
+        if numeric {
+            if fields.len() == 3 {
+                self.start_xyz(delim);
+                self.xyz_line(trimmed, truncated);
+            } else {
+                self.mode = Mode::Failed(ParseError::UnknownFormat {
+                    line: self.line_no,
+                    reason: format!(
+                        "a headerless row of {} numbers: without a header only x,y,z \
+                         magnetometer dumps (3 columns) are understood",
+                        fields.len()
+                    ),
+                });
+            }
+            return;
+        }
+        if self.try_header(trimmed, delim) {
+            return;
+        }
+        self.skipped_text += 1;
+        if self.first_skipped.is_none() {
+            self.first_skipped = Some((self.line_no, snippet(trimmed, 60)));
+        }
+        self.count_detect_line();
+    }
+
+    fn note_skipped_text(&mut self) {
+        if self.skipped_text > 0 {
+            let n = self.skipped_text;
+            let first = self.first_skipped.clone();
+            self.warnings.push_with(Kind::Format, || match first {
+                Some((line, text)) => format!(
+                    "{n} line(s) of text before the data were skipped (first: line {line}: \"{text}\")"
+                ),
+                None => format!("{n} line(s) of text before the data were skipped"),
+            });
+        }
+    }
+
+    /// Flush everything: pending rows, unit decisions; then hand over the result.
+    pub(crate) fn finish(mut self) -> Result<Parsed, ParseError> {
+        match &self.mode {
+            Mode::Detecting => {
+                let err = if self.nonblank_lines == 0 {
+                    ParseError::Empty
+                } else if self.binary_lines * 2 >= self.nonblank_lines {
+                    ParseError::Binary {
+                        line: self.first_skipped.as_ref().map_or(1, |f| f.0),
+                    }
+                } else {
+                    ParseError::UnknownFormat {
+                        line: self.first_skipped.as_ref().map_or(1, |f| f.0),
+                        reason:
+                            "no header with sensor columns, no x,y,z rows and no Raw:/Uni: lines"
+                                .into(),
+                    }
+                };
+                return Err(err);
+            }
+            Mode::Failed(e) => return Err(e.clone()),
+            _ => {}
+        }
+        self.resolve_units();
+        let mut timestamps = true;
+        match &mut self.mode {
+            Mode::Csv(state) => {
+                timestamps = state.has_time;
+                self.units.time.clone_from(&state.units.time);
+                self.units.gyro.clone_from(&state.units.gyro);
+                self.units.accel.clone_from(&state.units.accel);
+                self.units.mag.clone_from(&state.units.mag);
+                if !state.has_time {
+                    let rate = self.options.assumed_rate_hz();
+                    self.units.time = Some(
+                        UnitNote::new("none", 1.0, UnitSource::Synthesised)
+                            .with_note(format!("no time column; times synthesised at {rate} Hz")),
+                    );
+                }
+            }
+            Mode::MotionCal(state) => {
+                timestamps = false;
+                if let Some(p) = state.pending.take() {
+                    self.out.push(p);
+                }
+                if state.other_lines > 0 {
+                    let n = state.other_lines;
+                    let first = state.first_other.clone();
+                    self.warnings.push_with(Kind::Format, || match first {
+                        Some((l, t)) => {
+                            format!("{n} other log line(s) ignored (first: line {l}: \"{t}\")")
+                        }
+                        None => format!("{n} other log line(s) ignored"),
+                    });
+                }
+                let (r, u, p) = (state.raw_lines, state.uni_lines, state.paired);
+                self.warnings.push(
+                    Kind::Format,
+                    format!(
+                        "{r} Raw: and {u} Uni: lines; {p} pairs merged (the Uni: values are used)"
+                    ),
+                );
+            }
+            Mode::MagXyz(_) => timestamps = false,
+            Mode::Detecting | Mode::Failed(_) => {}
+        }
+        let format = self.format.unwrap_or(FormatKind::GenericCsv);
+        if self.out.is_empty() && self.taken == 0 {
+            let reason = self
+                .warnings
+                .clone()
+                .into_messages()
+                .into_iter()
+                .next()
+                .unwrap_or_else(|| "no data rows".into());
+            return Err(ParseError::NoSamples { format, reason });
+        }
+        // Sensors actually seen.
+        let mut seen = Sensors::default();
+        for s in &self.out {
+            seen.gyro |= s.gyro_rad_per_s.is_some();
+            seen.accel |= s.accel_m_per_s2.is_some();
+            seen.mag |= s.mag_ut.is_some();
+            if seen.gyro && seen.accel && seen.mag {
+                break;
+            }
+        }
+        if self.out.is_empty() {
+            seen = self.sensors;
+        }
+        let sensors = Sensors {
+            gyro: self.sensors.gyro && seen.gyro,
+            accel: self.sensors.accel && seen.accel,
+            mag: self.sensors.mag && seen.mag,
+        };
+        if !sensors.gyro {
+            self.units.gyro = None;
+        }
+        if !sensors.accel {
+            self.units.accel = None;
+        }
+        if !sensors.mag {
+            self.units.mag = None;
+        }
+        let assumed_rate_hz = self.options.assumed_rate_hz();
+        Ok(Parsed {
+            format,
+            samples: self.out,
+            sensors,
+            units: self.units,
+            warnings: self.warnings,
+            timestamps,
+            assumed_rate_hz,
+        })
+    }
+}
+
+fn scale_sample(s: ImuSample, sc: Scales, synthesise_time: bool, rate_hz: f64) -> ImuSample {
+    ImuSample {
+        time_secs: if synthesise_time {
+            s.time_secs / rate_hz
+        } else {
+            s.time_secs * sc.time
+        },
+        gyro_rad_per_s: s.gyro_rad_per_s.map(|v| v * sc.gyro),
+        accel_m_per_s2: s.accel_m_per_s2.map(|v| v * sc.accel),
+        mag_ut: s.mag_ut.map(|v| v * sc.mag),
+    }
+}
+
+/// The `col`-th field of a line (for messages).
+fn field_at(line: &[u8], delim: Delim, col: usize) -> Option<&[u8]> {
+    split_fields(line, delim).get(col).copied()
+}
+
+impl ParseOptions {
+    pub(crate) fn assumed_rate_hz(&self) -> f64 {
+        match self.assumed_rate_hz {
+            Some(r) if r.is_finite() && r > 0.0 => r,
+            _ => super::DEFAULT_ASSUMED_RATE_HZ,
+        }
+    }
+}

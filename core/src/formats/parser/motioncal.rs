@@ -1,0 +1,166 @@
+//! MotionCal / Adafruit_Sensor_Calibration serial lines: `Raw:` counts and `Uni:` SI values
+//! among other log text.
+
+use memchr::memmem;
+use nalgebra::Vector3;
+
+use super::{Delim, LineParser, Mode, MotionCalState, parse_slow};
+use crate::STANDARD_GRAVITY_M_PER_S2;
+use crate::formats::units::{UnitNote, UnitSource};
+use crate::formats::warnings::{Kind, snippet};
+use crate::formats::{FormatKind, ImuSample, Sensors};
+
+// MotionCal / Adafruit_Sensor_Calibration `Raw:` scales. MotionCal's receiver defines them in
+// PaulStoffregen/MotionCal `imuread.h`: G_PER_COUNT = 1/8192 (g), DEG_PER_SEC_PER_COUNT = 1/16,
+// UT_PER_COUNT = 0.1. The Adafruit sender (adafruit/Adafruit_AHRS
+// `examples/calibration/calibration.ino`, with Adafruit_Sensor_Calibration) prints
+// `int(accel_m_s2 * 8192 / 9.8)`, `int(gyro_rad_s * SENSORS_RADS_TO_DPS * 16)` and
+// `int(mag_ut * 10)`, i.e. the same scales with g taken as 9.8 m/s² (0.07 % off standard
+// gravity; we follow the receiver's definition in g and convert with standard gravity). Its
+// `Uni:` line prints the same reading in Adafruit unified-sensor units: m/s², rad/s, µT.
+const MOTIONCAL_ACCEL_COUNTS_PER_G: f64 = 8192.0;
+const MOTIONCAL_GYRO_COUNTS_PER_DEG_S: f64 = 16.0;
+const MOTIONCAL_MAG_COUNTS_PER_UT: f64 = 10.0;
+
+impl LineParser {
+    pub(super) fn start_motioncal(&mut self) {
+        self.note_skipped_text();
+        self.format = Some(FormatKind::MotionCal);
+        self.sensors = Sensors {
+            gyro: true,
+            accel: true,
+            mag: true,
+        };
+        let rate = self.options.assumed_rate_hz();
+        self.units.time = Some(
+            UnitNote::new("none", 1.0, UnitSource::Synthesised)
+                .with_note(format!("no timestamps; times synthesised at {rate} Hz")),
+        );
+        self.units.gyro = Some(UnitNote::new(
+            "1/16 deg/s counts (Raw:) or rad/s (Uni:)",
+            std::f64::consts::PI / 180.0 / MOTIONCAL_GYRO_COUNTS_PER_DEG_S,
+            UnitSource::Protocol,
+        ));
+        self.units.accel = Some(UnitNote::new(
+            "1/8192 g counts (Raw:) or m/s^2 (Uni:)",
+            STANDARD_GRAVITY_M_PER_S2 / MOTIONCAL_ACCEL_COUNTS_PER_G,
+            UnitSource::Protocol,
+        ));
+        self.units.mag = Some(UnitNote::new(
+            "0.1 uT counts (Raw:) or uT (Uni:)",
+            1.0 / MOTIONCAL_MAG_COUNTS_PER_UT,
+            UnitSource::Protocol,
+        ));
+        let line = self.line_no;
+        self.warnings.push(
+            Kind::Timing,
+            format!("line {line}: MotionCal serial data has no timestamps; times synthesised at an assumed {rate} Hz"),
+        );
+        self.mode = Mode::MotionCal(MotionCalState::default());
+    }
+
+    pub(super) fn motioncal_line(&mut self, line: &[u8], truncated: bool) {
+        let Mode::MotionCal(state) = &mut self.mode else {
+            return;
+        };
+        let line_no = self.line_no;
+        let trimmed = line.trim_ascii();
+        if trimmed.is_empty() {
+            return;
+        }
+        let raw_at = memmem::find(trimmed, b"Raw:");
+        let uni_at = memmem::find(trimmed, b"Uni:");
+        let (is_raw, payload) = match (raw_at, uni_at) {
+            (Some(r), _) => (true, &trimmed[r + 4..]),
+            (None, Some(u)) => (false, &trimmed[u + 4..]),
+            (None, None) => {
+                // Cal1:/Cal2: echoes and any other log text.
+                if !(trimmed.starts_with(b"Cal1:") || trimmed.starts_with(b"Cal2:")) {
+                    state.other_lines += 1;
+                    if state.first_other.is_none() {
+                        state.first_other = Some((line_no, snippet(trimmed, 60)));
+                    }
+                }
+                return;
+            }
+        };
+        let fields: Vec<&[u8]> = payload.split(|b| *b == b',').collect();
+        let values: Vec<Option<f64>> = fields
+            .iter()
+            .map(|f| parse_slow(f, Delim::Byte(b',')))
+            .collect();
+        let tag = if is_raw { "Raw:" } else { "Uni:" };
+        if fields.len() != 9 || values.iter().any(Option::is_none) {
+            let n = fields.len();
+            let kind = if truncated {
+                Kind::Truncated
+            } else if n != 9 {
+                Kind::ColumnCount
+            } else {
+                Kind::BadNumber
+            };
+            let text = snippet(trimmed, 60);
+            self.warnings.push_with(kind, || {
+                format!("line {line_no}: {tag} line needs 9 numbers, found {n} fields: \"{text}\"; skipped")
+            });
+            return;
+        }
+        let v: Vec<f64> = values.into_iter().map(|x| x.unwrap_or(0.0)).collect();
+        if v.iter().any(|x| !x.is_finite()) {
+            self.warnings.push_with(Kind::NonFinite, || {
+                format!("line {line_no}: {tag} line has NaN/inf; skipped")
+            });
+            return;
+        }
+        let (accel, gyro, mag) = if is_raw {
+            (
+                Vector3::new(v[0], v[1], v[2])
+                    * (STANDARD_GRAVITY_M_PER_S2 / MOTIONCAL_ACCEL_COUNTS_PER_G),
+                Vector3::new(v[3], v[4], v[5])
+                    * (std::f64::consts::PI / 180.0 / MOTIONCAL_GYRO_COUNTS_PER_DEG_S),
+                Vector3::new(v[6], v[7], v[8]) / MOTIONCAL_MAG_COUNTS_PER_UT,
+            )
+        } else {
+            (
+                Vector3::new(v[0], v[1], v[2]),
+                Vector3::new(v[3], v[4], v[5]),
+                Vector3::new(v[6], v[7], v[8]),
+            )
+        };
+        let rate = self.options.assumed_rate_hz();
+        if is_raw {
+            state.raw_lines += 1;
+            if let Some(prev) = state.pending.take() {
+                self.out.push(prev);
+            }
+            let t = state.index as f64 / rate;
+            state.index += 1;
+            state.pending = Some(ImuSample {
+                time_secs: t,
+                gyro_rad_per_s: Some(gyro),
+                accel_m_per_s2: Some(accel),
+                mag_ut: Some(mag),
+            });
+        } else {
+            state.uni_lines += 1;
+            if let Some(mut prev) = state.pending.take() {
+                // The Uni: twin of the Raw: line before it: the same reading in SI, rounded
+                // rather than truncated, so it replaces the counts.
+                prev.gyro_rad_per_s = Some(gyro);
+                prev.accel_m_per_s2 = Some(accel);
+                prev.mag_ut = Some(mag);
+                state.paired += 1;
+                self.out.push(prev);
+            } else {
+                let t = state.index as f64 / rate;
+                state.index += 1;
+                self.out.push(ImuSample {
+                    time_secs: t,
+                    gyro_rad_per_s: Some(gyro),
+                    accel_m_per_s2: Some(accel),
+                    mag_ut: Some(mag),
+                });
+            }
+        }
+    }
+}
