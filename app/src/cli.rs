@@ -1,0 +1,144 @@
+//! The command line of the native `imulab` binary: no arguments opens the GUI, subcommands
+//! inspect or generate recordings. Errors are one line on stderr with a non-zero exit code.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// imulab: IMU orientation and magnetometer calibration lab. Without a command it opens the
+/// desktop app.
+#[derive(Debug, Parser)]
+#[command(name = "imulab", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do (none: open the GUI).
+    #[command(subcommand)]
+    pub command: Option<CliCommand>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum CliCommand {
+    /// Print a JSON summary of a recording: format, samples, duration, rate, sensors, units,
+    /// per-sensor min/max/mean and warnings.
+    Info {
+        /// The recording (any supported format, optionally gzip-compressed).
+        file: PathBuf,
+    },
+    /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
+    Simulate {
+        /// Length of the recording, seconds (default: the demo configuration's 60 s).
+        #[arg(long)]
+        seconds: Option<f64>,
+        /// Random seed; the same seed gives the same file (default: the demo configuration's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Sample rate, Hz (default: the demo configuration's 100 Hz).
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// Significant digits of the sensor values (1-17; smaller files). Default: the shortest
+        /// decimal that round-trips exactly.
+        #[arg(long)]
+        digits: Option<usize>,
+        /// Output file (`-` for standard output, uncompressed).
+        #[arg(long)]
+        out: PathBuf,
+    },
+}
+
+/// Run a subcommand; returns the process exit code.
+pub fn run(command: CliCommand) -> ExitCode {
+    let result = match command {
+        CliCommand::Info { file } => info(&file),
+        CliCommand::Simulate {
+            seconds,
+            seed,
+            rate_hz,
+            digits,
+            out,
+        } => simulate(seconds, seed, rate_hz, digits, &out),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            // One line, whatever the cause says.
+            eprintln!("imulab: error: {}", message.replace('\n', " "));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn info(file: &std::path::Path) -> Result<(), String> {
+    let recording = crate::platform::read_and_parse(file, |_| {})
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    let text = serde_json::to_string_pretty(&recording.summary()).map_err(|e| e.to_string())?;
+    write_stdout(&text)
+}
+
+/// Print to stdout; a closed pipe (`imulab info f | head`) is not an error.
+fn write_stdout(text: &str) -> Result<(), String> {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(format!("cannot write to stdout: {e}"))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
+/// earth field with the known hard-iron offset and soft-iron matrix) with the given length,
+/// seed and rate, written as x-io CSV.
+fn simulate(
+    seconds: Option<f64>,
+    seed: Option<u64>,
+    rate_hz: Option<f64>,
+    digits: Option<usize>,
+    out: &std::path::Path,
+) -> Result<(), String> {
+    use imulab_core::formats::write;
+    let mut config = imulab_core::sim::demo_config();
+    if let Some(seconds) = seconds {
+        config.duration_secs = seconds;
+    }
+    if let Some(seed) = seed {
+        config.seed = seed;
+    }
+    if let Some(rate_hz) = rate_hz {
+        config.rate_hz = rate_hz;
+    }
+    if digits.is_some_and(|d| !(1..=17).contains(&d)) {
+        return Err(format!(
+            "--digits must be 1-17, got {}",
+            digits.unwrap_or(0)
+        ));
+    }
+    let output = imulab_core::sim::simulate(&config).map_err(|e| e.to_string())?;
+    let options = write::CsvWriteOptions {
+        significant_digits: digits,
+    };
+    let csv = write::xio_csv_string(&output.samples, &options);
+    if out.as_os_str() == "-" {
+        return write_stdout(csv.trim_end());
+    }
+    let gz = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+    let bytes = if gz {
+        write::gzip(csv.as_bytes())
+    } else {
+        csv.into_bytes()
+    };
+    std::fs::write(out, &bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    eprintln!(
+        "wrote {} samples ({:.1} s at {} Hz, seed {}) to {} ({} bytes)",
+        output.samples.len(),
+        config.duration_secs,
+        config.rate_hz,
+        config.seed,
+        out.display(),
+        bytes.len()
+    );
+    Ok(())
+}
