@@ -1,4 +1,4 @@
-//! # imulab_core
+//! # `imulab_core`
 //!
 //! The maths and data of imulab: orientation representations, sensor-fusion filters,
 //! magnetometer calibration and recording formats. Pure Rust, no UI, no platform code, no clock

@@ -1,5 +1,5 @@
-//! MotionCal / Adafruit_Sensor_Calibration serial lines: `Raw:` counts and `Uni:` SI values
-//! among other log text.
+//! PJRC `MotionCal` / `Adafruit_Sensor_Calibration` serial lines: `Raw:` counts and `Uni:` SI
+//! values among other log text.
 
 use memchr::memmem;
 use nalgebra::Vector3;
