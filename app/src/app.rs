@@ -178,17 +178,22 @@ impl ImulabApp {
     pub fn ui_contents(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.apply_theme(&ctx);
-        self.handle_commands();
-        self.handle_dropped_files(&ctx);
-        self.step_loading();
-        self.poll_model_pick();
-        if let Some(session) = &mut self.session {
-            session.step_orientation();
-        }
-        self.handle_keys(&ctx);
         let duration = self.session.as_ref().map(|s| s.duration_secs);
-        let dt_secs = f64::from(ctx.input(|i| i.stable_dt).min(0.1));
-        self.playback.advance(dt_secs, duration.unwrap_or(0.0));
+        // Once per frame, not per layout pass (egui may run a frame twice after a discard).
+        if ctx.current_pass_index() == 0 {
+            self.handle_commands();
+            self.handle_dropped_files(&ctx);
+            self.step_loading();
+            self.poll_model_pick();
+            if let Some(session) = &mut self.session {
+                session.step_orientation();
+            }
+            self.handle_keys(&ctx);
+            let dt_secs = f64::from(ctx.input(|i| i.stable_dt).min(0.1));
+            self.playback.advance(dt_secs, duration.unwrap_or(0.0));
+            self.frame_count += 1;
+        }
+        let duration = self.session.as_ref().map(|s| s.duration_secs);
 
         let mut actions = Vec::new();
         self.layout(ui, &mut actions);
@@ -196,7 +201,6 @@ impl ImulabApp {
             self.apply_action(&action, &ctx);
         }
 
-        self.frame_count += 1;
         self.publish_status();
         let busy = self.loading.is_some()
             || self
@@ -242,7 +246,6 @@ impl ImulabApp {
                 .resizable(true)
                 .default_size(270.0)
                 .min_size(150.0)
-                .max_size((ui.available_height() * 0.6).max(150.0))
                 .show(ui, |ui| {
                     panels::plots::ui(
                         ui,
@@ -337,6 +340,7 @@ impl ImulabApp {
             });
 
         panels::top_bar::about_window(ui.ctx(), &mut self.show_about);
+        drop_overlay(ui.ctx());
     }
 
     fn loading_strip(&self, ui: &mut egui::Ui) {
@@ -550,6 +554,27 @@ impl ImulabApp {
     fn publish_status(&self) {
         self.bridge.publish(self.status());
     }
+}
+
+/// While files are dragged over the window, say what dropping does.
+fn drop_overlay(ctx: &egui::Context) {
+    let hovering = ctx.input(|i| i.raw.hovered_files.len());
+    if hovering == 0 {
+        return;
+    }
+    let rect = ctx.content_rect();
+    let painter = ctx.layer_painter(egui::LayerId::new(
+        egui::Order::Foreground,
+        egui::Id::unique("drop_overlay"),
+    ));
+    painter.rect_filled(rect, 0.0, egui::Color32::from_black_alpha(170));
+    painter.text(
+        rect.center(),
+        egui::Align2::CENTER_CENTER,
+        "Drop to open the recording",
+        egui::FontId::proportional(26.0),
+        egui::Color32::WHITE,
+    );
 }
 
 /// Parse a user's OBJ model.

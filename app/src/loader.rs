@@ -12,9 +12,9 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use imulab_core::formats::{ParseOptions, Recording, StreamParser};
 
-/// Bytes fed to the parser per frame for in-memory loads (keeps a frame well under 16 ms at the
-/// parser's ≥ 2 M rows/s even in the browser).
-pub const BYTES_PER_FRAME: usize = 4 << 20;
+/// Bytes fed to the parser per frame for in-memory loads: about 25,000 x-io rows, ~12 ms at the
+/// parser's ≥ 2 M rows/s, so the UI stays responsive even in the browser.
+pub const BYTES_PER_FRAME: usize = 2 << 20;
 
 /// Chunk size used when reading a file from disk.
 pub const READ_CHUNK_BYTES: usize = 1 << 20;

@@ -8,8 +8,9 @@ use crate::convert;
 use crate::orientation::OrientationJob;
 use crate::render::PointCloud;
 
-/// Samples run through the orientation filter per frame (a few ms at opt-level 1).
-pub const FILTER_SAMPLES_PER_FRAME: usize = 200_000;
+/// Samples run through the orientation filter per frame (a few ms in a release build; the
+/// filter costs well under 100 ns a sample).
+pub const FILTER_SAMPLES_PER_FRAME: usize = 50_000;
 
 /// A loaded recording and its derived data.
 pub struct Session {

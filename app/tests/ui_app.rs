@@ -168,3 +168,45 @@ fn speed_commands_are_clamped_and_published() {
     h.run_steps(2);
     assert!((h.state().playback().speed - 0.5).abs() < 1e-12);
 }
+
+#[test]
+fn a_large_recording_loads_over_several_frames_with_progress() {
+    // The harness settles (runs while repaints are requested) when built, so send afterwards
+    // and step frame by frame.
+    let mut h = harness(ImulabApp::new_for_tests());
+    let bytes = common::xio_csv(200_000, 1000.0, 5.0).into_bytes();
+    assert!(
+        bytes.len() > 3 * imulab_app::loader::BYTES_PER_FRAME,
+        "{}",
+        bytes.len()
+    );
+    h.state().bridge().send(Command::LoadBytes {
+        name: "big.csv".to_owned(),
+        bytes,
+    });
+    let mut progress = Vec::new();
+    for _ in 0..40 {
+        let status = h.state().bridge().status();
+        if status.samples == 200_000 && status.loading_progress.is_none() {
+            break;
+        }
+        if let Some(p) = status.loading_progress {
+            progress.push(p);
+        }
+        h.run_steps(1);
+    }
+    let status = h.state().bridge().status();
+    assert_eq!(status.samples, 200_000);
+    assert!(status.loading_progress.is_none());
+    assert!(
+        progress.len() >= 2,
+        "progress seen over frames: {progress:?}"
+    );
+    assert!(progress.windows(2).all(|w| w[0] <= w[1]), "{progress:?}");
+    // The filter runs progressively too, and finishes.
+    for _ in 0..10 {
+        h.run_steps(1);
+    }
+    let session = h.state().session().expect("loaded");
+    assert!(session.orientation.is_done());
+}
