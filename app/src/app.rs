@@ -242,11 +242,26 @@ impl ImulabApp {
         if self.settings.show_plots
             && let Some(session) = &self.session
         {
+            // The panel's height is a persisted setting, changed by dragging its top edge
+            // (egui sizes a bottom panel by its content, which here fills whatever it gets).
+            let max_height = (ui.available_height() - 200.0).max(120.0);
+            let height = self.settings.plots_height.clamp(120.0, max_height);
             egui::Panel::bottom("plots")
-                .resizable(true)
-                .default_size(270.0)
-                .min_size(150.0)
+                .resizable(false)
+                .exact_size(height)
                 .show(ui, |ui| {
+                    let handle = ui.allocate_rect(
+                        egui::Rect::from_min_size(
+                            ui.max_rect().min - egui::vec2(0.0, 6.0),
+                            egui::vec2(ui.max_rect().width(), 8.0),
+                        ),
+                        egui::Sense::drag(),
+                    );
+                    let handle = handle.on_hover_cursor(egui::CursorIcon::ResizeVertical);
+                    if handle.dragged() {
+                        self.settings.plots_height =
+                            (height - handle.drag_delta().y).clamp(120.0, max_height);
+                    }
                     panels::plots::ui(
                         ui,
                         session,

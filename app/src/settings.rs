@@ -28,6 +28,8 @@ pub struct Settings {
     pub show_info: bool,
     /// Time-series plots (bottom panel).
     pub show_plots: bool,
+    /// Height of the plots panel, points.
+    pub plots_height: f32,
     /// Width of the time window shown in the plots, seconds.
     pub plot_window_secs: f64,
     /// Dark theme (otherwise light).
@@ -45,6 +47,7 @@ impl Default for Settings {
             show_point_cloud: true,
             show_info: true,
             show_plots: true,
+            plots_height: 280.0,
             plot_window_secs: 10.0,
             dark_mode: true,
             playback_speed: 1.0,
