@@ -143,6 +143,11 @@ impl ImulabApp {
         self.error.as_deref()
     }
 
+    /// The user's device model's name (`None`: the built-in circuit board).
+    pub fn model_name(&self) -> Option<&str> {
+        self.model.as_ref().map(|m| m.name.as_str())
+    }
+
     /// Orientation `earth_from_body` (NED) at the playback position (identity when empty).
     pub fn current_earth_from_body(&self) -> UnitQuaternion<f64> {
         self.session
@@ -406,6 +411,7 @@ impl ImulabApp {
             let duration = self.session.as_ref().map_or(0.0, |s| s.duration_secs);
             match command {
                 Command::LoadBytes { name, bytes } => self.load_bytes(name, bytes),
+                Command::LoadModel { name, bytes } => self.apply_model(name, &bytes),
                 Command::SetPlaying { playing } => self.playback.playing = playing,
                 Command::Seek { time_secs } => self.playback.seek(time_secs, duration),
                 Command::SetSpeed { speed } => self.playback.set_speed(speed),

@@ -45,6 +45,13 @@ pub enum Command {
         /// The file's bytes (plain or gzip).
         bytes: Vec<u8>,
     },
+    /// Use a Wavefront OBJ file as the device model (persisted like one opened from the menu).
+    LoadModel {
+        /// File name shown in the Model menu.
+        name: String,
+        /// The OBJ file's bytes.
+        bytes: Vec<u8>,
+    },
     /// Start or pause playback.
     SetPlaying {
         /// `true` to play.

@@ -26,6 +26,7 @@ pub enum CliCommand {
         file: PathBuf,
     },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
+    #[command(allow_negative_numbers = true)]
     Simulate {
         /// Length of the recording, seconds (default: the demo configuration's 60 s).
         #[arg(long)]
@@ -44,6 +45,37 @@ pub enum CliCommand {
         #[arg(long)]
         out: PathBuf,
     },
+}
+
+/// Parse the process arguments. `--help` and `--version` print and return `Err(success)`; a
+/// usage error prints one line to stderr and returns `Err(failure)` (exit code 2, as clap).
+pub fn parse_args() -> Result<Cli, ExitCode> {
+    match Cli::try_parse() {
+        Ok(cli) => Ok(cli),
+        Err(e) => match e.kind() {
+            clap::error::ErrorKind::DisplayHelp
+            | clap::error::ErrorKind::DisplayVersion
+            | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                // Printing help can only fail on a closed stdout; nothing to report then.
+                let _ = e.print();
+                Err(ExitCode::SUCCESS)
+            }
+            _ => {
+                // clap's message without its usage block, on one line.
+                let text = e.to_string();
+                let cause: Vec<&str> = text
+                    .lines()
+                    .take_while(|l| !l.starts_with("Usage:"))
+                    .map(str::trim)
+                    .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+                    .collect();
+                let cause = cause.join(" ");
+                let cause = cause.strip_prefix("error: ").unwrap_or(&cause);
+                eprintln!("imulab: error: {cause} (see imulab --help)");
+                Err(ExitCode::from(2))
+            }
+        },
+    }
 }
 
 /// Run a subcommand; returns the process exit code.

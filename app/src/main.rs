@@ -2,8 +2,10 @@
 
 #[cfg(not(target_arch = "wasm32"))]
 fn main() -> std::process::ExitCode {
-    use clap::Parser as _;
-    let cli = imulab_app::cli::Cli::parse();
+    let cli = match imulab_app::cli::parse_args() {
+        Ok(cli) => cli,
+        Err(code) => return code,
+    };
     if let Some(command) = cli.command {
         return imulab_app::cli::run(command);
     }

@@ -210,3 +210,19 @@ fn a_large_recording_loads_over_several_frames_with_progress() {
     let session = h.state().session().expect("loaded");
     assert!(session.orientation.is_done());
 }
+
+#[test]
+fn the_app_opens_playing_the_embedded_demo() {
+    let mut h = harness(ImulabApp::new_for_tests());
+    h.run_steps(3);
+    let status = h.state().bridge().status();
+    assert_eq!(
+        status.file_name.as_deref(),
+        Some(imulab_app::demo::DEMO_NAME)
+    );
+    assert_eq!(status.samples, 6000);
+    assert!(status.playing);
+    assert!(status.last_error.is_none(), "{:?}", status.last_error);
+    assert!(h.state().session().expect("demo").orientation.is_done());
+    h.get_by_label(PAUSE_LABEL);
+}
