@@ -157,6 +157,14 @@ impl ImulabApp {
             })
     }
 
+    /// Start loading the recording at `path` (read and parsed in the background natively; a no-op
+    /// in the browser, which has no paths).
+    pub fn load_path(&mut self, path: std::path::PathBuf, ctx: &egui::Context) {
+        if let Some(bg) = platform::load_path(path, ctx) {
+            self.loading = Some(Loading::Background(bg));
+        }
+    }
+
     /// Start loading `bytes` as a recording named `name` (parsed a chunk per frame).
     pub fn load_bytes(&mut self, name: String, bytes: Vec<u8>) {
         self.loading = Some(Loading::Chunked(ChunkedLoad::new(name, bytes)));
@@ -323,7 +331,7 @@ impl ImulabApp {
                     if self.settings.show_info {
                         egui::Panel::bottom("info")
                             .resizable(true)
-                            .default_size(200.0)
+                            .default_size(250.0)
                             .show(ui, |ui| {
                                 egui::ScrollArea::vertical().show(ui, |ui| {
                                     panels::info::ui(ui, self.session.as_ref());

@@ -25,6 +25,11 @@ pub enum CliCommand {
         /// The recording (any supported format, optionally gzip-compressed).
         file: PathBuf,
     },
+    /// Open the desktop app with this recording loaded.
+    Open {
+        /// The recording.
+        file: PathBuf,
+    },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
     #[command(allow_negative_numbers = true)]
     Simulate {
@@ -82,6 +87,13 @@ pub fn parse_args() -> Result<Cli, ExitCode> {
 pub fn run(command: CliCommand) -> ExitCode {
     let result = match command {
         CliCommand::Info { file } => info(&file),
+        CliCommand::Open { file } => {
+            if !file.is_file() {
+                Err(format!("{}: no such file", file.display()))
+            } else {
+                run_gui(Some(file)).map_err(|e| e.to_string())
+            }
+        }
         CliCommand::Simulate {
             seconds,
             seed,
@@ -98,6 +110,35 @@ pub fn run(command: CliCommand) -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Run the desktop app (glow renderer with a depth buffer for the 3D views, window state
+/// persisted), optionally loading `file` at start.
+pub fn run_gui(file: Option<PathBuf>) -> eframe::Result {
+    let options = eframe::NativeOptions {
+        renderer: eframe::Renderer::Glow,
+        // The 3D views need a depth buffer.
+        depth_buffer: 24,
+        persist_window: true,
+        viewport: egui::ViewportBuilder::default()
+            .with_title("imulab")
+            .with_app_id("imulab")
+            .with_inner_size([1280.0, 800.0])
+            .with_min_inner_size([800.0, 500.0])
+            .with_drag_and_drop(true),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "imulab",
+        options,
+        Box::new(move |cc| {
+            let mut app = crate::ImulabApp::new(cc);
+            if let Some(file) = file {
+                app.load_path(file, &cc.egui_ctx);
+            }
+            Ok(Box::new(app))
+        }),
+    )
 }
 
 fn info(file: &std::path::Path) -> Result<(), String> {

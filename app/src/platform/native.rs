@@ -54,6 +54,18 @@ pub fn load_dropped(file: egui::DroppedFileHandle, ctx: &egui::Context) -> Optio
     .map(|()| background)
 }
 
+/// Read + parse a recording from a path on a background thread (`imulab open FILE`).
+pub fn load_path(path: PathBuf, ctx: &egui::Context) -> Option<Background> {
+    let background = Background::default();
+    let worker = background.clone();
+    let ctx = ctx.clone();
+    spawn("imulab-load", move || {
+        load_file(&path, &worker, &ctx);
+        ctx.request_repaint();
+    })
+    .map(|()| background)
+}
+
 /// "Open model…": pick an OBJ file; its bytes arrive as [`Outcome::Bytes`].
 pub fn pick_model_file(ctx: &egui::Context) -> Option<Background> {
     let background = Background::default();

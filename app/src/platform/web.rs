@@ -52,6 +52,11 @@ pub fn load_dropped(file: egui::DroppedFileHandle, ctx: &egui::Context) -> Optio
     Some(background)
 }
 
+/// Paths do not exist in the browser: nothing to load.
+pub fn load_path(_path: std::path::PathBuf, _ctx: &egui::Context) -> Option<Background> {
+    None
+}
+
 /// "Open model…": pick an OBJ file; its bytes arrive as [`Outcome::Bytes`].
 pub fn pick_model_file(ctx: &egui::Context) -> Option<Background> {
     Some(pick_bytes(ctx, "Open a device model", &["obj"]))
