@@ -88,10 +88,10 @@ pub fn run(command: CliCommand) -> ExitCode {
     let result = match command {
         CliCommand::Info { file } => info(&file),
         CliCommand::Open { file } => {
-            if !file.is_file() {
-                Err(format!("{}: no such file", file.display()))
-            } else {
+            if file.is_file() {
                 run_gui(Some(file)).map_err(|e| e.to_string())
+            } else {
+                Err(format!("{}: no such file", file.display()))
             }
         }
         CliCommand::Simulate {
