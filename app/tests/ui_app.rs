@@ -226,3 +226,32 @@ fn the_app_opens_playing_the_embedded_demo() {
     assert!(h.state().session().expect("demo").orientation.is_done());
     h.get_by_label(PAUSE_LABEL);
 }
+
+#[test]
+fn space_toggles_playback() {
+    let mut h = loaded();
+    let before = h.state().playback().playing;
+    h.key_press(egui::Key::Space);
+    h.run_steps(2);
+    assert_ne!(h.state().playback().playing, before);
+}
+
+#[test]
+fn a_magnetometer_only_dump_loads_and_says_orientation_is_unavailable() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let bytes = std::fs::read(data.join("magcal/jremington_icm_20948_cal_mag.csv")).expect("read");
+    let mut h = harness(ImulabApp::new_for_tests());
+    h.state().bridge().send(Command::LoadBytes {
+        name: "cal_mag.csv".to_owned(),
+        bytes,
+    });
+    h.run_steps(4);
+    let status = h.state().bridge().status();
+    assert_eq!(status.samples, 300, "{status:?}");
+    assert!(status.last_error.is_none(), "{:?}", status.last_error);
+    let session = h.state().session().expect("loaded");
+    assert_eq!(session.cloud.points_ut.len(), 300);
+    h.get_by_label("No gyroscope in this recording: orientation is not estimated.");
+}
