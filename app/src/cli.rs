@@ -25,7 +25,13 @@ pub enum CliCommand {
         /// The recording (any supported format, optionally gzip-compressed).
         file: PathBuf,
     },
+    /// Open the desktop app with this recording loaded.
+    Open {
+        /// The recording.
+        file: PathBuf,
+    },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
+    #[command(allow_negative_numbers = true)]
     Simulate {
         /// Length of the recording, seconds (default: the demo configuration's 60 s).
         #[arg(long)]
@@ -46,10 +52,48 @@ pub enum CliCommand {
     },
 }
 
+/// Parse the process arguments. `--help` and `--version` print and return `Err(success)`; a
+/// usage error prints one line to stderr and returns `Err(failure)` (exit code 2, as clap).
+pub fn parse_args() -> Result<Cli, ExitCode> {
+    match Cli::try_parse() {
+        Ok(cli) => Ok(cli),
+        Err(e) => match e.kind() {
+            clap::error::ErrorKind::DisplayHelp
+            | clap::error::ErrorKind::DisplayVersion
+            | clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                // Printing help can only fail on a closed stdout; nothing to report then.
+                let _ = e.print();
+                Err(ExitCode::SUCCESS)
+            }
+            _ => {
+                // clap's message without its usage block, on one line.
+                let text = e.to_string();
+                let cause: Vec<&str> = text
+                    .lines()
+                    .take_while(|l| !l.starts_with("Usage:"))
+                    .map(str::trim)
+                    .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+                    .collect();
+                let cause = cause.join(" ");
+                let cause = cause.strip_prefix("error: ").unwrap_or(&cause);
+                eprintln!("imulab: error: {cause} (see imulab --help)");
+                Err(ExitCode::from(2))
+            }
+        },
+    }
+}
+
 /// Run a subcommand; returns the process exit code.
 pub fn run(command: CliCommand) -> ExitCode {
     let result = match command {
         CliCommand::Info { file } => info(&file),
+        CliCommand::Open { file } => {
+            if file.is_file() {
+                run_gui(Some(file)).map_err(|e| e.to_string())
+            } else {
+                Err(format!("{}: no such file", file.display()))
+            }
+        }
         CliCommand::Simulate {
             seconds,
             seed,
@@ -66,6 +110,35 @@ pub fn run(command: CliCommand) -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Run the desktop app (glow renderer with a depth buffer for the 3D views, window state
+/// persisted), optionally loading `file` at start.
+pub fn run_gui(file: Option<PathBuf>) -> eframe::Result {
+    let options = eframe::NativeOptions {
+        renderer: eframe::Renderer::Glow,
+        // The 3D views need a depth buffer.
+        depth_buffer: 24,
+        persist_window: true,
+        viewport: egui::ViewportBuilder::default()
+            .with_title("imulab")
+            .with_app_id("imulab")
+            .with_inner_size([1280.0, 800.0])
+            .with_min_inner_size([800.0, 500.0])
+            .with_drag_and_drop(true),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "imulab",
+        options,
+        Box::new(move |cc| {
+            let mut app = crate::ImulabApp::new(cc);
+            if let Some(file) = file {
+                app.load_path(file, &cc.egui_ctx);
+            }
+            Ok(Box::new(app))
+        }),
+    )
 }
 
 fn info(file: &std::path::Path) -> Result<(), String> {
