@@ -422,7 +422,7 @@ impl DeviceGpu {
                 model,
             );
             gl::set_shadow_stage(gl, ShadowStage::Darken);
-            p.set_tint(gl, glam::Vec4::new(0.0, 0.0, 0.0, 0.5));
+            p.set_tint(gl, glam::Vec4::new(0.0, 0.0, 0.0, 0.38));
             p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.shadow_quad);
             p.set_tint(gl, glam::Vec4::ONE);
             gl::set_shadow_stage(gl, ShadowStage::Off);

@@ -21,6 +21,20 @@
 //! hidden surfaces are not removed. Call [`DeviceView::destroy`] / [`PointCloudView::destroy`]
 //! from `eframe::App::on_exit` to free the GL objects.
 //!
+//! # Use
+//! ```ignore
+//! // In the app's constructor (cc: &eframe::CreationContext):
+//! let mut device = DeviceView::new(cc.gl.clone());
+//! let mut cloud_view = PointCloudView::new(cc.gl.clone());
+//! let mut cloud = PointCloud::default();
+//! cloud.set_points(mag_samples_ut); // bumps `generation`: uploaded once
+//! // Each frame, inside some panel:
+//! device.ui(ui, glam::Quat::from_xyzw(x, y, z, w)); // earth_from_body, NED
+//! cloud_view.ui(ui, &cloud, Some(current_mag_ut));
+//! // Settings persist with serde: `device.settings`, `cloud_view.settings`, and both expose
+//! // `settings_ui(ui)` (also in their right-click menus) and `reset_camera()`.
+//! ```
+//!
 //! # Frames
 //! The device view's world is NED (x North, y East, z Down); the model is in the body frame
 //! (x forward, y right, z down) and is placed with `earth_from_body_ned`. The point-cloud view's

@@ -347,7 +347,7 @@ impl PointCloudView {
             } else {
                 self.placeholder(&painter, rect, &clip_from_world, highlight);
             }
-            self.labels(&painter, rect, &clip_from_world, axis_length);
+            self.labels(&painter, rect, &clip_from_world, axis_length, highlight);
             hint(
                 &painter,
                 rect,
@@ -364,6 +364,7 @@ impl PointCloudView {
         rect: egui::Rect,
         clip_from_world: &Mat4,
         axis_length: f32,
+        highlight: Option<Vec3>,
     ) {
         if !self.settings.show_labels {
             return;
@@ -391,6 +392,17 @@ impl PointCloudView {
                     egui::Color32::from_gray(210),
                 );
             }
+        }
+        if let Some(h) = highlight
+            && let Some(p) = to_screen(clip_from_world, h, rect)
+        {
+            label(
+                painter,
+                p + egui::vec2(0.0, -16.0),
+                &format!("|B| = {:.1} µT", h.length()),
+                12.0,
+                egui::Color32::from_rgb(255, 225, 140),
+            );
         }
         let title = if s.count == 0 {
             "no magnetometer samples".to_owned()
