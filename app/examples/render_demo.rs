@@ -63,8 +63,18 @@ impl Demo {
     fn new(cc: &eframe::CreationContext<'_>, still: bool) -> Self {
         let mut cloud = PointCloud::default();
         cloud.set_points(synthetic_ellipsoid(50_000));
+        let mut device = DeviceView::new(cc.gl.clone());
+        // `RENDER_DEMO_OBJ=model.obj` shows a user model instead of the circuit board.
+        #[cfg(not(target_arch = "wasm32"))]
+        if let Some(path) = std::env::var_os("RENDER_DEMO_OBJ") {
+            match std::fs::read(&path).map(|b| imulab_app::render::mesh::Mesh::from_obj_bytes(&b)) {
+                Ok(Ok(mesh)) => device.set_model(mesh),
+                Ok(Err(e)) => eprintln!("{}: {e}", path.to_string_lossy()),
+                Err(e) => eprintln!("{}: {e}", path.to_string_lossy()),
+            }
+        }
         Self {
-            device: DeviceView::new(cc.gl.clone()),
+            device,
             cloud_view: PointCloudView::new(cc.gl.clone()),
             cloud,
             still,
