@@ -50,7 +50,88 @@ fn main() {
 
 use imulab_app::render::{DeviceView, PointCloud, PointCloudView};
 
+/// Which views the demo shows (for measuring): native env `RENDER_DEMO_VIEWS`, web query
+/// `?views=`; `both` (default), `device`, `cloud` or `none`; `points=N` (web) /
+/// `RENDER_DEMO_POINTS` (native) sets the cloud size (default 50,000).
+#[derive(Clone, Copy)]
+struct Views {
+    device: bool,
+    cloud: bool,
+    points: usize,
+    /// `square` in the query / `RENDER_DEMO_SQUARE`: square points (no discard).
+    square: bool,
+}
+
+fn parse_views(views: &str, points: Option<&str>, square: bool) -> Views {
+    let points = points.and_then(|p| p.parse().ok()).unwrap_or(50_000);
+    let (device, cloud) = match views {
+        "device" => (true, false),
+        "cloud" => (false, true),
+        "none" => (false, false),
+        _ => (true, true),
+    };
+    Views {
+        device,
+        cloud,
+        points,
+        square,
+    }
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn views_option() -> Views {
+    let views = std::env::var("RENDER_DEMO_VIEWS").unwrap_or_default();
+    let points = std::env::var("RENDER_DEMO_POINTS").ok();
+    parse_views(
+        &views,
+        points.as_deref(),
+        std::env::var_os("RENDER_DEMO_SQUARE").is_some(),
+    )
+}
+
+#[cfg(target_arch = "wasm32")]
+fn views_option() -> Views {
+    let search = eframe::web_sys::window()
+        .and_then(|w| w.location().search().ok())
+        .unwrap_or_default();
+    let get = |key: &str| {
+        search
+            .trim_start_matches('?')
+            .split('&')
+            .find_map(|kv| kv.strip_prefix(key).and_then(|v| v.strip_prefix('=')))
+            .map(str::to_owned)
+    };
+    parse_views(
+        &get("views").unwrap_or_default(),
+        get("points").as_deref(),
+        search.contains("square"),
+    )
+}
+
+/// `RENDER_DEMO_OBJ=model.obj` shows a user model instead of the circuit board.
+#[cfg(not(target_arch = "wasm32"))]
+fn user_model() -> Option<imulab_app::render::mesh::Mesh> {
+    let path = std::env::var_os("RENDER_DEMO_OBJ")?;
+    match std::fs::read(&path).map(|b| imulab_app::render::mesh::Mesh::from_obj_bytes(&b)) {
+        Ok(Ok(mesh)) => Some(mesh),
+        Ok(Err(e)) => {
+            eprintln!("{}: {e}", path.to_string_lossy());
+            None
+        }
+        Err(e) => {
+            eprintln!("{}: {e}", path.to_string_lossy());
+            None
+        }
+    }
+}
+
+#[cfg(target_arch = "wasm32")]
+fn user_model() -> Option<imulab_app::render::mesh::Mesh> {
+    None
+}
+
 struct Demo {
+    views: Views,
     device: DeviceView,
     cloud_view: PointCloudView,
     cloud: PointCloud,
@@ -62,20 +143,18 @@ struct Demo {
 impl Demo {
     fn new(cc: &eframe::CreationContext<'_>, still: bool) -> Self {
         let mut cloud = PointCloud::default();
-        cloud.set_points(synthetic_ellipsoid(50_000));
         let mut device = DeviceView::new(cc.gl.clone());
-        // `RENDER_DEMO_OBJ=model.obj` shows a user model instead of the circuit board.
-        #[cfg(not(target_arch = "wasm32"))]
-        if let Some(path) = std::env::var_os("RENDER_DEMO_OBJ") {
-            match std::fs::read(&path).map(|b| imulab_app::render::mesh::Mesh::from_obj_bytes(&b)) {
-                Ok(Ok(mesh)) => device.set_model(mesh),
-                Ok(Err(e)) => eprintln!("{}: {e}", path.to_string_lossy()),
-                Err(e) => eprintln!("{}: {e}", path.to_string_lossy()),
-            }
+        if let Some(mesh) = user_model() {
+            device.set_model(mesh);
         }
+        let views = views_option();
+        cloud.set_points(synthetic_ellipsoid(views.points));
+        let mut cloud_view = PointCloudView::new(cc.gl.clone());
+        cloud_view.settings.round_points = !views.square;
         Self {
+            views,
             device,
-            cloud_view: PointCloudView::new(cc.gl.clone()),
+            cloud_view,
             cloud,
             still,
             frames: 0,
@@ -153,15 +232,19 @@ impl eframe::App for Demo {
             self.frames = 0;
             self.window_start_secs = now;
         }
-        egui::Panel::right("cloud")
-            .default_size(560.0)
-            .show(ui, |ui| {
-                ui.heading("Magnetometer");
-                self.cloud_view.ui(ui, &self.cloud, highlight);
-            });
+        if self.views.cloud {
+            egui::Panel::right("cloud")
+                .default_size(560.0)
+                .show(ui, |ui| {
+                    ui.heading("Magnetometer");
+                    self.cloud_view.ui(ui, &self.cloud, highlight);
+                });
+        }
         egui::CentralPanel::default().show(ui, |ui| {
             ui.heading("Device");
-            self.device.ui(ui, q);
+            if self.views.device {
+                self.device.ui(ui, q);
+            }
         });
         ui.ctx().request_repaint();
     }

@@ -13,7 +13,7 @@ use glam::{Mat4, Quat, Vec3};
 use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
 use super::gl::{self, Geometry, ShadowStage};
 use super::mesh::Mesh;
-use super::programs::{self, Lighting, MeshProgram, srgb};
+use super::programs::{self, Lighting, MeshProgram, srgb, srgb_encoded};
 use super::{GpuSlot, camera_input, hint, label, lock, to_screen};
 
 /// Height of the floor (grid and rose) below the model centre, in model units (z down).
@@ -343,12 +343,15 @@ impl DeviceGpu {
     fn new(gl: &glow::Context) -> Result<Self, String> {
         let version = ShaderVersion::get(gl);
         let program = MeshProgram::new(gl, version)?;
-        let background =
-            programs::upload_background(gl, srgb(colors::BG_TOP), srgb(colors::BG_BOTTOM))?;
+        let background = programs::upload_background(
+            gl,
+            srgb_encoded(colors::BG_TOP),
+            srgb_encoded(colors::BG_BOTTOM),
+        )?;
         let grid = programs::upload_lines(gl, &grid_segments())?;
         let rose = programs::upload_mesh(gl, &compass_rose())?;
         let axes = programs::upload_mesh(gl, &body_axes())?;
-        let h = GRID_HALF * 2.0;
+        let h = 1.1; // the unit model's shadow stays within ±0.87
         let shadow_quad = programs::upload_mesh(
             gl,
             &Mesh::cuboid(
@@ -383,7 +386,7 @@ impl DeviceGpu {
                 Err(e) => log::error!("device view: cannot upload the model: {e}"),
             }
         }
-        let bg = srgb(colors::BG_BOTTOM).powf(1.0 / 2.2);
+        let bg = srgb_encoded(colors::BG_BOTTOM);
         if !gl::begin_3d(gl, info, self.version, bg) {
             return;
         }
@@ -451,9 +454,9 @@ impl DeviceGpu {
 /// through the centre are brighter.
 fn grid_segments() -> Vec<(Vec3, Vec3, Vec3)> {
     let (grid, main, fade) = (
-        srgb(colors::GRID),
-        srgb(colors::GRID_MAIN),
-        srgb(colors::GRID_FADE),
+        srgb_encoded(colors::GRID),
+        srgb_encoded(colors::GRID_MAIN),
+        srgb_encoded(colors::GRID_FADE),
     );
     let n = (GRID_HALF / GRID_STEP).round() as i32;
     let pieces = 16;

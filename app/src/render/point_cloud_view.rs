@@ -15,7 +15,7 @@ use glam::{Mat4, Quat, Vec3};
 use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
 use super::gl::{self, Geometry};
 use super::mesh::Mesh;
-use super::programs::{self, Lighting, MeshProgram, PointProgram, PointStyle, srgb};
+use super::programs::{self, Lighting, MeshProgram, PointProgram, PointStyle, srgb, srgb_encoded};
 use super::{GpuSlot, PointCloud, camera_input, hint, label, lock, to_screen};
 
 /// How points are coloured.
@@ -524,7 +524,8 @@ impl PointGpu {
         let version = ShaderVersion::get(gl);
         let mesh_program = MeshProgram::new(gl, version)?;
         let point_program = PointProgram::new(gl, version)?;
-        let background = programs::upload_background(gl, srgb(0x26_2c35), srgb(0x0e_1014))?;
+        let background =
+            programs::upload_background(gl, srgb_encoded(0x26_2c35), srgb_encoded(0x0e_1014))?;
         let points = PointProgram::geometry(gl)?;
         let mut axes = Mesh::arrow_x(1.0, 0.006, srgb(0xe2_3d32));
         axes.append(
@@ -537,7 +538,10 @@ impl PointGpu {
         );
         axes.append(&Mesh::sphere(0.015, 8, 12, srgb(0xdd_dddd)));
         let axes = programs::upload_mesh(gl, &axes)?;
-        let circles = programs::upload_lines(gl, &unit_circles(srgb(0x8f_99a6), srgb(0x5a_626d)))?;
+        let circles = programs::upload_lines(
+            gl,
+            &unit_circles(srgb_encoded(0x8f_99a6), srgb_encoded(0x5a_626d)),
+        )?;
         let sphere = programs::upload_mesh(gl, &Mesh::sphere(1.0, 12, 18, srgb(0xff_f2c0)))?;
         let shaft =
             programs::upload_mesh(gl, &Mesh::cylinder_x(0.0, 1.0, 1.0, 12, srgb(0xff_d35a)))?;
@@ -562,7 +566,7 @@ impl PointGpu {
             self.points.upload(gl, &up.vertices, &[]);
             self.uploaded = Some(up.id);
         }
-        let bg = srgb(0x0e_1014).powf(1.0 / 2.2);
+        let bg = srgb_encoded(0x0e_1014);
         if !gl::begin_3d(gl, info, self.version, bg) {
             return;
         }

@@ -1,9 +1,10 @@
 //! The shader programs of the 3D views and the vertex layouts they read. Safe code; the GL
 //! calls live in [`super::gl`].
 //!
-//! Lighting: colours are linear RGB; the mesh shader lights them (hemisphere ambient, one
-//! diffuse key light fixed relative to the camera, a Blinn–Phong highlight) and encodes the
-//! result with gamma 2.2 because egui's framebuffer holds gamma-encoded values.
+//! Lighting: colours of lit geometry are linear RGB; the mesh shader lights them (hemisphere
+//! ambient, one diffuse key light fixed relative to the camera, a Blinn–Phong highlight) and
+//! encodes the result with gamma 2 (`sqrt`, cheap on software rasterisers) because egui's framebuffer holds gamma-encoded values.
+//! Unlit geometry (lines, the background) carries gamma-encoded colours ([`srgb_encoded`]).
 
 use eframe::egui_glow::ShaderVersion;
 use eframe::glow;
@@ -55,11 +56,18 @@ void main() {
         vec3 ambient = mix(vec3(0.10, 0.09, 0.085), vec3(0.34, 0.37, 0.42), hemi);
         float diff = max(dot(n, u_light_dir), 0.0);
         vec3 h = normalize(u_light_dir + v);
-        float spec = diff > 0.0 ? pow(max(dot(n, h), 0.0), 40.0) * 0.30 : 0.0;
-        float rim = pow(1.0 - max(dot(n, v), 0.0), 3.0) * 0.10;
+        // pow() is slow on software rasterisers: x^40 and x^3 as products.
+        float s1 = max(dot(n, h), 0.0);
+        float s2 = s1 * s1; float s4 = s2 * s2; float s8 = s4 * s4; float s32 = s8 * s8 * s8 * s8;
+        float spec = diff > 0.0 ? s32 * s8 * 0.30 : 0.0;
+        float r1 = 1.0 - max(dot(n, v), 0.0);
+        float rim = r1 * r1 * r1 * 0.10;
         c = c * (ambient + vec3(1.0, 0.97, 0.92) * 0.95 * diff) + vec3(spec + rim);
+        // Display encoding with gamma 2 (sqrt), the inverse of `srgb()`; cheap per pixel.
+        c = sqrt(clamp(c, 0.0, 1.0));
     }
-    c = pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2));
+    // Unlit colours (lines, background) arrive gamma-encoded already: no per-pixel pow, which
+    // matters on software rasterisers (SwiftShader) for full-viewport quads.
     FRAG_COLOR = vec4(c * u_tint.a, u_tint.a);
 }
 ";
@@ -376,7 +384,7 @@ pub(crate) fn upload_lines(
 }
 
 /// A full-viewport vertical gradient (clip-space quad, drawn unlit with identity matrices and
-/// the depth test off), colours linear.
+/// the depth test off), colours gamma-encoded.
 pub(crate) fn upload_background(
     gl: &glow::Context,
     top: Vec3,
@@ -397,11 +405,18 @@ pub(crate) fn upload_background(
     upload_mesh(gl, &m)
 }
 
-/// Convert an sRGB hex colour (`0xRRGGBB`) to linear RGB.
+/// An sRGB hex colour (`0xRRGGBB`) as gamma-encoded floats, for unlit geometry.
+pub(crate) fn srgb_encoded(hex: u32) -> Vec3 {
+    let ch = |shift: u32| ((hex >> shift) & 0xff) as f32 / 255.0;
+    Vec3::new(ch(16), ch(8), ch(0))
+}
+
+/// Convert an sRGB hex colour (`0xRRGGBB`) to linear RGB, with the gamma-2 curve the mesh
+/// shader inverts (so an unlit-looking surface shows exactly the hex colour).
 pub(crate) fn srgb(hex: u32) -> Vec3 {
     let ch = |shift: u32| {
         let c = ((hex >> shift) & 0xff) as f32 / 255.0;
-        c.powf(2.2)
+        c * c
     };
     Vec3::new(ch(16), ch(8), ch(0))
 }
@@ -415,7 +430,7 @@ mod tests {
         assert_eq!(srgb(0x00_0000), Vec3::ZERO);
         assert!((srgb(0xff_ffff) - Vec3::ONE).length() < 1e-6);
         let mid = srgb(0x80_8080);
-        assert!((mid.x - 0.2195).abs() < 0.01);
+        assert!((mid.x - 0.2522).abs() < 0.01);
     }
 
     #[test]
