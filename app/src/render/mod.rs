@@ -49,7 +49,7 @@ mod programs;
 
 pub use camera::OrbitCamera;
 pub use device_view::{DeviceView, DeviceViewSettings};
-pub use point_cloud_view::{PointCloudSettings, PointCloudView, PointColorMode};
+pub use point_cloud_view::{CloudStats, PointCloudSettings, PointCloudView, PointColorMode};
 
 /// A magnetometer point cloud (µT, body frame), with a generation counter so the GPU buffer is
 /// re-uploaded only when the points change.
