@@ -27,6 +27,7 @@
 //!   accelerometer lying flat reads `z ≈ +9.81 m/s²` when its z axis points up.
 //! - **Errors** are `thiserror` enums with named fields. No function panics on any user input.
 
+pub mod calibration;
 pub mod filter;
 pub mod formats;
 pub mod rotation;
