@@ -38,8 +38,10 @@ pub struct RobustOptions {
     /// Maximum Levenberg–Marquardt iterations (each re-computes the weights). Default 50; 0
     /// keeps the initial calibration and only computes its uncertainty.
     pub max_iterations: usize,
-    /// Weight of the inclination residuals against the radial ones in [`fit_joint`]
-    /// (dimensionless; both are fractions). Default 1.
+    /// Relative weight of the inclination residuals in [`fit_joint`] (dimensionless). The two
+    /// residual groups are first weighted by the inverse of their robust variance (1.4826·MAD)²,
+    /// re-estimated every iteration; this factor multiplies the inclination group's weights
+    /// after that. Default 1.
     pub inclination_weight: f64,
 }
 
@@ -185,7 +187,6 @@ struct Problem<'a> {
     shape: Shape,
     mag: &'a [Vector3<f64>],
     down: Option<&'a [Vector3<f64>]>,
-    incl_weight: f64,
 }
 
 impl Problem<'_> {
@@ -207,7 +208,7 @@ impl Problem<'_> {
                 let u = w * (m - h);
                 let n = u.norm();
                 let v = if n > 0.0 { g.dot(&u) / n - s } else { 0.0 };
-                r.push(self.incl_weight * v);
+                r.push(v);
             }
         }
         r
@@ -252,11 +253,11 @@ impl Problem<'_> {
                 let g = down[i];
                 let s = p[np - 1];
                 let gu = g.dot(&uh);
-                let q = (g - uh * gu) / n * self.incl_weight;
+                let q = (g - uh * gu) / n;
                 row.iter_mut().for_each(|v| *v = 0.0);
                 jac_row(self.shape, &w, &q, &d, &mut row);
-                row[np - 1] = -self.incl_weight;
-                let r = self.incl_weight * (gu - s);
+                row[np - 1] = -1.0;
+                let r = gu - s;
                 let wt = weights[n_mag + i];
                 cost += wt * r * r;
                 add(&row, r, wt, &mut jtj, &mut jtr);
@@ -285,7 +286,7 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 /// Robust weights of one residual group (scale: 1.4826·MAD about the median).
-fn robust_weights(loss: RobustLoss, r: &[f64], out: &mut [f64]) {
+fn robust_weights(loss: RobustLoss, r: &[f64], out: &mut [f64], normalise: bool) {
     let mut tmp: Vec<f64> = r.to_vec();
     let med = median(&mut tmp);
     let mut dev: Vec<f64> = r.iter().map(|x| (x - med).abs()).collect();
@@ -310,6 +311,9 @@ fn robust_weights(loss: RobustLoss, r: &[f64], out: &mut [f64]) {
                 }
             }
         };
+        if normalise {
+            *o /= sigma * sigma;
+        }
     }
 }
 
@@ -332,14 +336,17 @@ fn solve(problem: &Problem<'_>, p0: Vec<f64>, opts: &RobustOptions) -> Result<So
     let mut iterations = 0;
     let update_weights = |p: &[f64], weights: &mut [f64]| {
         let r = problem.residuals(p);
-        robust_weights(opts.loss, &r[..n_mag], &mut weights[..n_mag]);
-        if n_res > n_mag {
-            robust_weights(opts.loss, &r[n_mag..], &mut weights[n_mag..]);
+        let norm = n_res > n_mag;
+        robust_weights(opts.loss, &r[..n_mag], &mut weights[..n_mag], norm);
+        if norm {
+            robust_weights(opts.loss, &r[n_mag..], &mut weights[n_mag..], norm);
+            let f = opts.inclination_weight * opts.inclination_weight;
+            weights[n_mag..].iter_mut().for_each(|w| *w *= f);
         }
     };
     for it in 0..opts.max_iterations {
         iterations = it + 1;
-        if it > 0 && opts.loss != RobustLoss::None {
+        if it > 0 && (opts.loss != RobustLoss::None || n_res > n_mag) {
             update_weights(&p, &mut weights);
         }
         let (jtj, jtr, cost) = problem.normal(&p, &weights);
@@ -521,7 +528,6 @@ pub fn refine(
         shape,
         mag: points,
         down: None,
-        incl_weight: 0.0,
     };
     let solved = solve(&problem, p0, opts)?;
     let (calibration, uncertainty) = to_calibration(shape, initial.model, &solved, points)?;
@@ -605,7 +611,6 @@ pub fn fit_joint(
         shape: Shape::Full,
         mag,
         down: Some(&down),
-        incl_weight: opts.inclination_weight,
     };
     let mut best: Option<Solved> = None;
     for start in &starts {
