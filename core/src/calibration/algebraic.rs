@@ -72,15 +72,29 @@ fn prepare(
     }
     cov /= n;
     let center = mean * pre;
-    let eig = SymmetricEigen::try_new(cov, 1e-15, 200).ok_or(CalibError::Numerical {
+    check_shape(&cov, mean.norm(), pre)?;
+    let rms = (cov.trace()).max(0.0).sqrt() * pre;
+    if !rms.is_finite() {
+        return Err(CalibError::Numerical {
+            stage: "point-cloud spread",
+        });
+    }
+    Ok(Prepared {
+        center,
+        scale: rms,
+        count: points.len(),
+    })
+}
+
+/// Classifies a cloud from its covariance (in units scaled by `pre`) and mean length.
+fn check_shape(cov: &Matrix3<f64>, mean_norm: f64, pre: f64) -> Result<(), CalibError> {
+    let eig = SymmetricEigen::try_new(*cov, 1e-15, 200).ok_or(CalibError::Numerical {
         stage: "point-cloud covariance",
     })?;
     let mut sd: Vec<f64> = eig.eigenvalues.iter().map(|l| l.max(0.0).sqrt()).collect();
     sd.sort_by(|a, b| b.total_cmp(a));
     let (largest, mid, smallest) = (sd[0], sd[1], sd[2]);
-    let rms = (cov.trace()).max(0.0).sqrt() * pre;
-    let mean_norm = mean.norm();
-    if largest <= 1e-3 * mean_norm || largest * pre <= f64::MIN_POSITIVE * 1e6 || !rms.is_finite() {
+    if largest <= 1e-3 * mean_norm || largest * pre <= f64::MIN_POSITIVE * 1e6 {
         return Err(CalibError::Degenerate {
             shape: "one cluster",
             ratio_mid: if largest > 0.0 { mid / largest } else { 0.0 },
@@ -110,11 +124,7 @@ fn prepare(
             hint: "the readings lie in a plane (turned about one axis only): tilt the sensor too",
         });
     }
-    Ok(Prepared {
-        center,
-        scale: rms,
-        count: points.len(),
-    })
+    Ok(())
 }
 
 /// Principal square root of a symmetric positive-definite matrix.
@@ -273,39 +283,164 @@ pub fn fit_seven(points: &[Vector3<f64>]) -> Result<MagCalibration, CalibError> 
     finish(FitModel::Seven, &prep, &a, &center, b2, fit_error)
 }
 
-/// Accumulates the upper triangle of the 10-element design product `DᵀD` (columns
-/// `x², 2xy, 2xz, y², 2yz, z², x, y, z, 1`) of the offset and scaled points.
-fn accumulate_ten(
-    points: &[Vector3<f64>],
-    center: &Vector3<f64>,
-    inv_scale: f64,
-) -> [[f64; 10]; 10] {
-    let mut acc = [[0.0_f64; 10]; 10];
+/// Exponents `(a, b, c)` of the monomials `x^a·y^b·z^c` of degree ≤ 4 (35 of them), in the
+/// order the fast accumulation sums them.
+const MONOMIALS: [(u8, u8, u8); 35] = {
+    let mut out = [(0, 0, 0); 35];
+    let mut k = 0;
+    let mut deg = 0;
+    while deg <= 4 {
+        let mut a = deg;
+        loop {
+            let mut b = deg - a;
+            loop {
+                let c = deg - a - b;
+                out[k] = (a, b, c);
+                k += 1;
+                if b == 0 {
+                    break;
+                }
+                b -= 1;
+            }
+            if a == 0 {
+                break;
+            }
+            a -= 1;
+        }
+        deg += 1;
+    }
+    out
+};
+
+fn monomial_index(a: u8, b: u8, c: u8) -> usize {
+    MONOMIALS.iter().position(|&m| m == (a, b, c)).unwrap_or(0)
+}
+
+/// Sums of the 35 monomials of degree ≤ 4 of `p − center` over all points: everything the
+/// 10-element design product `DᵀD` needs (its 55 distinct entries are sums of these), in one
+/// pass with 35 accumulators instead of 55.
+fn moments4(points: &[Vector3<f64>], center: &Vector3<f64>) -> [f64; 35] {
+    let mut acc = [0.0_f64; 35];
     for p in points {
-        let x = (p.x - center.x) * inv_scale;
-        let y = (p.y - center.y) * inv_scale;
-        let z = (p.z - center.z) * inv_scale;
-        let row = [
-            x * x,
-            2.0 * x * y,
-            2.0 * x * z,
-            y * y,
-            2.0 * y * z,
-            z * z,
+        let x = p.x - center.x;
+        let y = p.y - center.y;
+        let z = p.z - center.z;
+        let (xx, yy, zz, xy, xz, yz) = (x * x, y * y, z * z, x * y, x * z, y * z);
+        let m = [
+            1.0,
             x,
             y,
             z,
-            1.0,
+            xx,
+            xy,
+            xz,
+            yy,
+            yz,
+            zz,
+            xx * x,
+            xx * y,
+            xx * z,
+            xy * y,
+            xy * z,
+            xz * z,
+            yy * y,
+            yy * z,
+            yz * z,
+            zz * z,
+            xx * xx,
+            xx * xy,
+            xx * xz,
+            xx * yy,
+            xx * yz,
+            xx * zz,
+            xy * yy,
+            xy * yz,
+            xy * zz,
+            xz * zz,
+            yy * yy,
+            yy * yz,
+            yy * zz,
+            yz * zz,
+            zz * zz,
         ];
-        for i in 0..10 {
-            let ri = row[i];
-            let acc_i = &mut acc[i];
-            for j in i..10 {
-                acc_i[j] += ri * row[j];
-            }
+        for (a, v) in acc.iter_mut().zip(m) {
+            *a += v;
         }
     }
     acc
+}
+
+/// The 10-element fit's columns `x², 2xy, 2xz, y², 2yz, z², x, y, z, 1` as (factor, exponents).
+const TEN_COLUMNS: [(f64, (u8, u8, u8)); 10] = [
+    (1.0, (2, 0, 0)),
+    (2.0, (1, 1, 0)),
+    (2.0, (1, 0, 1)),
+    (1.0, (0, 2, 0)),
+    (2.0, (0, 1, 1)),
+    (1.0, (0, 0, 2)),
+    (1.0, (1, 0, 0)),
+    (1.0, (0, 1, 0)),
+    (1.0, (0, 0, 1)),
+    (1.0, (0, 0, 0)),
+];
+
+/// Fast preparation for [`fit_ten`]: mean in one pass, moments about it in a second, the
+/// degeneracy checks from the second moments. `None` if the fast path overflows or meets a
+/// non-finite value (then the careful path runs and reports it).
+fn prepare_ten_fast(
+    points: &[Vector3<f64>],
+) -> Option<Result<(Prepared, SMatrix<f64, 10, 10>), CalibError>> {
+    if points.len() < 10 {
+        return None;
+    }
+    let n = points.len() as f64;
+    let sum: Vector3<f64> = points.iter().sum();
+    let mean = sum / n;
+    if !mean.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let mo = moments4(points, &mean);
+    if mo.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    let m2 = |a, b, c| mo[monomial_index(a, b, c)] / n;
+    // Covariance (first moments about the mean are ~0 but subtract them for accuracy).
+    let m1 = Vector3::new(m2(1, 0, 0), m2(0, 1, 0), m2(0, 0, 1));
+    let cov = Matrix3::new(
+        m2(2, 0, 0),
+        m2(1, 1, 0),
+        m2(1, 0, 1),
+        m2(1, 1, 0),
+        m2(0, 2, 0),
+        m2(0, 1, 1),
+        m2(1, 0, 1),
+        m2(0, 1, 1),
+        m2(0, 0, 2),
+    ) - m1 * m1.transpose();
+    if let Err(e) = check_shape(&cov, mean.norm(), 1.0) {
+        return Some(Err(e));
+    }
+    let scale = cov.trace().max(0.0).sqrt();
+    if !(scale > 0.0 && scale.is_finite()) {
+        return None;
+    }
+    let inv = 1.0 / scale;
+    let mut m = SMatrix::<f64, 10, 10>::zeros();
+    for (i, (fi, ei)) in TEN_COLUMNS.iter().enumerate() {
+        for (j, (fj, ej)) in TEN_COLUMNS.iter().enumerate().skip(i) {
+            let (a, b, c) = (ei.0 + ej.0, ei.1 + ej.1, ei.2 + ej.2);
+            let deg = i32::from(a + b + c);
+            m[(i, j)] = fi * fj * mo[monomial_index(a, b, c)] * inv.powi(deg);
+        }
+    }
+    Some(Ok((
+        Prepared {
+            center: mean,
+            scale,
+            count: points.len(),
+        },
+        m,
+    )))
 }
 
 /// NXP 10-element fit: hard iron and a full symmetric soft iron of determinant 1, and `B`
@@ -314,9 +449,25 @@ fn accumulate_ten(
 /// Needs at least 10 points spanning 3-D; fails with [`CalibError::NotEllipsoid`] if the best
 /// quadric is not an ellipsoid (use [`fit_ellipsoid`], which always returns one).
 pub fn fit_ten(points: &[Vector3<f64>]) -> Result<MagCalibration, CalibError> {
-    let prep = prepare(points, "10-element", 10)?;
-    let acc = accumulate_ten(points, &prep.center, 1.0 / prep.scale);
-    let m = SMatrix::<f64, 10, 10>::from_fn(|i, j| if j >= i { acc[i][j] } else { 0.0 });
+    let (prep, m) = match prepare_ten_fast(points) {
+        Some(r) => r?,
+        None => {
+            let prep = prepare(points, "10-element", 10)?;
+            let mut m = SMatrix::<f64, 10, 10>::zeros();
+            for p in points {
+                let d = (p - prep.center) / prep.scale;
+                let row = TEN_COLUMNS.map(|(f, (a, b, c))| {
+                    f * d.x.powi(i32::from(a)) * d.y.powi(i32::from(b)) * d.z.powi(i32::from(c))
+                });
+                for i in 0..10 {
+                    for j in i..10 {
+                        m[(i, j)] += row[i] * row[j];
+                    }
+                }
+            }
+            (prep, m)
+        }
+    };
     let (lambda, mut v) = smallest_eigenvector(m)?;
     let mut a = Matrix3::new(v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5]);
     if a.determinant() < 0.0 {
