@@ -31,16 +31,16 @@ fn benches(c: &mut Criterion) {
     let (big, _) = cloud(100_000);
     c.bench_function("fit_ten 100k", |b| b.iter(|| fit_ten(black_box(&big))));
     c.bench_function("fit_ellipsoid 100k", |b| {
-        b.iter(|| fit_ellipsoid(black_box(&big)))
+        b.iter(|| fit_ellipsoid(black_box(&big)));
     });
     let (buf, acc) = cloud(650);
     c.bench_function("fit_ten 650", |b| b.iter(|| fit_ten(black_box(&buf))));
     let init = fit_ten(&buf).expect("fit");
     c.bench_function("refine (Huber) 650", |b| {
-        b.iter(|| refine(black_box(&buf), &init, &RobustOptions::default()))
+        b.iter(|| refine(black_box(&buf), &init, &RobustOptions::default()));
     });
     c.bench_function("fit_joint 650", |b| {
-        b.iter(|| fit_joint(black_box(&buf), &acc, &RobustOptions::default()))
+        b.iter(|| fit_joint(black_box(&buf), &acc, &RobustOptions::default()));
     });
 }
 

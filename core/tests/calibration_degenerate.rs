@@ -87,17 +87,18 @@ fn clusters_lines_planes() {
     all_fail("duplicates", &vec![Vector3::new(1.0, 2.0, 3.0); 500]);
     let cluster: Vec<_> = (0..500)
         .map(|k| {
-            Vector3::new(30.0, -10.0, 40.0) + Vector3::new(1.0, 0.5, -0.3) * (1e-4 * (k % 7) as f64)
+            Vector3::new(30.0, -10.0, 40.0)
+                + Vector3::new(1.0, 0.5, -0.3) * (1e-4 * f64::from(k % 7))
         })
         .collect();
     all_fail("one cluster", &cluster);
     let line: Vec<_> = (0..500)
-        .map(|k| Vector3::new(1.0, 2.0, 3.0) * (k as f64 - 250.0))
+        .map(|k| Vector3::new(1.0, 2.0, 3.0) * (f64::from(k) - 250.0))
         .collect();
     all_fail("collinear", &line);
     let circle: Vec<_> = (0..500)
         .map(|k| {
-            let a = k as f64 * 0.1;
+            let a = f64::from(k) * 0.1;
             Vector3::new(50.0 * a.cos() + 5.0, 50.0 * a.sin() - 3.0, 12.0)
         })
         .collect();
@@ -204,7 +205,7 @@ fn coverage_matches_motioncal_regions() {
     let cv = coverage(&centred);
     assert!(cv.gaps_percent.abs() < 1e-9);
     for c in cv.region_counts {
-        assert!((c as f64 - 1000.0).abs() < 30.0, "region count {c}");
+        assert!((f64::from(c) - 1000.0).abs() < 30.0, "region count {c}");
     }
     assert!(cv.variance_percent < 1e-9);
     assert!(cv.wobble_percent < 0.5, "wobble {}", cv.wobble_percent);
@@ -245,7 +246,7 @@ fn accel_and_gyro_helpers_recover_truth() {
             let mut g = Vector3::zeros();
             g[axis] = sign * 9.806_65;
             for k in 0..20 {
-                let jitter = Vector3::new(1.0, -1.0, 0.5) * (1e-3 * (k % 5) as f64);
+                let jitter = Vector3::new(1.0, -1.0, 0.5) * (1e-3 * f64::from(k % 5));
                 six.push(g.component_div(&scale) + offset + jitter);
             }
         }
@@ -256,7 +257,7 @@ fn accel_and_gyro_helpers_recover_truth() {
     // Gyro bias from the still part.
     let bias = Vector3::new(0.01, -0.02, 0.005);
     let mut gyro = vec![bias; 200];
-    gyro.extend((0..200).map(|k| bias + Vector3::new(1.0, 0.5, -0.3) * (k as f64 * 0.1).sin()));
+    gyro.extend((0..200).map(|k| bias + Vector3::new(1.0, 0.5, -0.3) * (f64::from(k) * 0.1).sin()));
     let b = gyro_bias_at_rest(&gyro, 20, 0.01).expect("still windows");
     assert!((b.bias_rad_per_s - bias).norm() < 1e-12);
     assert_eq!(b.samples_used, 200);

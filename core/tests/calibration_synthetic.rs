@@ -108,9 +108,9 @@ fn errors(cal: &MagCalibration, raw: &[Vector3<f64>]) -> Errors {
     let n = 2000;
     let mut sum = 0.0;
     for k in 0..n {
-        let z = 1.0 - 2.0 * (k as f64 + 0.5) / n as f64;
+        let z = 1.0 - 2.0 * (f64::from(k) + 0.5) / f64::from(n);
         let r = (1.0 - z * z).sqrt();
-        let phi = k as f64 * 2.399_963_229_728_653;
+        let phi = f64::from(k) * 2.399_963_229_728_653;
         let t = Vector3::new(r * phi.cos(), r * phi.sin(), z) * FIELD_UT;
         let m = soft_inv * t + truth_hard();
         let ang = t.angle(&scaled.apply(&m));
@@ -120,7 +120,7 @@ fn errors(cal: &MagCalibration, raw: &[Vector3<f64>]) -> Errors {
         hard_pct_of_b,
         soft,
         direction_rms_deg,
-        direction_all_rms_deg: (sum / n as f64).sqrt().to_degrees(),
+        direction_all_rms_deg: (sum / f64::from(n)).sqrt().to_degrees(),
     }
 }
 

@@ -2,7 +2,7 @@
 //!
 //! NXP's 4-, 7- and 10-element fits follow NXP's sensor fusion library `magnetic.c`
 //! (`fUpdateMagCalibration4Slow`/`7Slow`/`10Slow`, AN4246 and AN5019), as also found in PJRC
-//! MotionCal's `magcal.c` (`fUpdateCalibration4INV`, `7EIG`, `10EIG`):
+//! `MotionCal`'s `magcal.c` (`fUpdateCalibration4INV`, `7EIG`, `10EIG`):
 //! - 4-element: linear least squares `|m|² = 2·m·V + (B² − |V|²)`; fit error
 //!   `100·√(E/M)/(2B²)` with `E` the residual sum of squares of that system.
 //! - 7/10-element: the eigenvector of the smallest eigenvalue `λ` of `DᵀD` (design matrix with
@@ -449,24 +449,23 @@ fn prepare_ten_fast(
 /// Needs at least 10 points spanning 3-D; fails with [`CalibError::NotEllipsoid`] if the best
 /// quadric is not an ellipsoid (use [`fit_ellipsoid`], which always returns one).
 pub fn fit_ten(points: &[Vector3<f64>]) -> Result<MagCalibration, CalibError> {
-    let (prep, m) = match prepare_ten_fast(points) {
-        Some(r) => r?,
-        None => {
-            let prep = prepare(points, "10-element", 10)?;
-            let mut m = SMatrix::<f64, 10, 10>::zeros();
-            for p in points {
-                let d = (p - prep.center) / prep.scale;
-                let row = TEN_COLUMNS.map(|(f, (a, b, c))| {
-                    f * d.x.powi(i32::from(a)) * d.y.powi(i32::from(b)) * d.z.powi(i32::from(c))
-                });
-                for i in 0..10 {
-                    for j in i..10 {
-                        m[(i, j)] += row[i] * row[j];
-                    }
+    let (prep, m) = if let Some(r) = prepare_ten_fast(points) {
+        r?
+    } else {
+        let prep = prepare(points, "10-element", 10)?;
+        let mut m = SMatrix::<f64, 10, 10>::zeros();
+        for p in points {
+            let d = (p - prep.center) / prep.scale;
+            let row = TEN_COLUMNS.map(|(f, (a, b, c))| {
+                f * d.x.powi(i32::from(a)) * d.y.powi(i32::from(b)) * d.z.powi(i32::from(c))
+            });
+            for i in 0..10 {
+                for j in i..10 {
+                    m[(i, j)] += row[i] * row[j];
                 }
             }
-            (prep, m)
         }
+        (prep, m)
     };
     let (lambda, mut v) = smallest_eigenvector(m)?;
     let mut a = Matrix3::new(v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5]);
@@ -586,7 +585,7 @@ pub fn fit_ellipsoid(points: &[Vector3<f64>]) -> Result<MagCalibration, CalibErr
             j = i;
         }
     }
-    if !(eig.eigenvalues[j] > 0.0) {
+    if eig.eigenvalues[j].is_nan() || eig.eigenvalues[j] <= 0.0 {
         return Err(CalibError::NotEllipsoid {
             model: "ellipsoid",
             detail: "no positive generalised eigenvalue",
@@ -651,7 +650,9 @@ pub fn reject_raw_norm_outliers(
     for (i, p) in points.iter().enumerate() {
         let ok = finite[i]
             && norms[i].is_finite()
-            && (!(sigma_factor > 0.0) || (norms[i] - mean).abs() <= sigma_factor * sigma);
+            && (sigma_factor.is_nan()
+                || sigma_factor <= 0.0
+                || (norms[i] - mean).abs() <= sigma_factor * sigma);
         if ok {
             kept.push(*p);
         } else {

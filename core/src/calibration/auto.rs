@@ -58,7 +58,7 @@ pub struct CalibrationReport {
     pub reason: String,
     /// Every algebraic fit tried, with its NXP fit error (percent) or why it failed.
     pub candidates: Vec<(FitModel, Result<f64, CalibError>)>,
-    /// MotionCal's coverage metrics of the calibrated readings used.
+    /// `MotionCal`'s coverage metrics of the calibrated readings used.
     pub coverage: Coverage,
     /// Parameter uncertainty (`None` if it could not be computed).
     pub uncertainty: Option<Uncertainty>,
@@ -90,7 +90,7 @@ fn median(v: &mut [f64]) -> f64 {
 /// magnetometer reading. Automatic choice, in order:
 /// 1. fewer than NXP's 40/100/150 readings rule out the 4/7/10-element fits (below 40, the
 ///    4-element fit is used with a warning);
-/// 2. with an accelerometer and incomplete coverage (MotionCal gaps > 25 % after the
+/// 2. with an accelerometer and incomplete coverage (`MotionCal` gaps > 25 % after the
 ///    4-element fit), the joint fit;
 /// 3. else the richest allowed model whose fit error is at least 10 % lower than the next
 ///    simpler one's, capped at 7 elements if the gaps exceed 35 % and at 4 if they exceed 60 %
@@ -101,23 +101,23 @@ pub fn calibrate(
     accel: Option<&[Vector3<f64>]>,
     opts: &CalibrateOptions,
 ) -> Result<CalibrationReport, CalibError> {
-    if let Some(a) = accel {
-        if a.len() != mag.len() {
-            return Err(CalibError::LengthMismatch {
-                what: "magnetometer and accelerometer readings",
-                left: mag.len(),
-                right: a.len(),
-            });
-        }
+    if let Some(a) = accel
+        && a.len() != mag.len()
+    {
+        return Err(CalibError::LengthMismatch {
+            what: "magnetometer and accelerometer readings",
+            left: mag.len(),
+            right: a.len(),
+        });
     }
-    if let Some(f) = opts.field_strength {
-        if !(f.is_finite() && f > 0.0) {
-            return Err(CalibError::InvalidOption {
-                name: "field_strength",
-                value: f,
-                expected: "a finite value > 0",
-            });
-        }
+    if let Some(f) = opts.field_strength
+        && !(f.is_finite() && f > 0.0)
+    {
+        return Err(CalibError::InvalidOption {
+            name: "field_strength",
+            value: f,
+            expected: "a finite value > 0",
+        });
     }
     let mut warnings = Vec::new();
     let mut rejected = Vec::new();
@@ -232,13 +232,12 @@ pub fn calibrate(
                 let e4 = four_cal.fit_error_percent;
                 let mut choice = FitModel::Four;
                 let mut best_e = e4;
-                if cap != FitModel::Four {
-                    if let Ok(c7) = &seven {
-                        if c7.fit_error_percent < 0.9 * best_e {
-                            choice = FitModel::Seven;
-                            best_e = c7.fit_error_percent;
-                        }
-                    }
+                if cap != FitModel::Four
+                    && let Ok(c7) = &seven
+                    && c7.fit_error_percent < 0.9 * best_e
+                {
+                    choice = FitModel::Seven;
+                    best_e = c7.fit_error_percent;
                 }
                 if cap == FitModel::Ten {
                     let ten_like = match &ten {
@@ -248,17 +247,17 @@ pub fn calibrate(
                             .ok()
                             .map(|c| (FitModel::Ellipsoid, c.fit_error_percent)),
                     };
-                    if let Some((m, e)) = ten_like {
-                        if e < 0.9 * best_e {
-                            if m == FitModel::Ellipsoid {
-                                let _ = write!(
-                                    reason,
-                                    " The 10-element quadric is not an ellipsoid; the ellipsoid-specific fit replaces it."
-                                );
-                            }
-                            choice = m;
-                            best_e = e;
+                    if let Some((m, e)) = ten_like
+                        && e < 0.9 * best_e
+                    {
+                        if m == FitModel::Ellipsoid {
+                            let _ = write!(
+                                reason,
+                                " The 10-element quadric is not an ellipsoid; the ellipsoid-specific fit replaces it."
+                            );
                         }
+                        choice = m;
+                        best_e = e;
                     }
                 }
                 let _ = write!(

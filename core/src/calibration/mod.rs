@@ -17,7 +17,7 @@
 //! ## Fits
 //!
 //! - [`fit_four`], [`fit_seven`], [`fit_ten`]: NXP's 4-, 7- and 10-element fits (NXP sensor
-//!   fusion `magnetic.c`, application notes AN4246/AN5019; also in PJRC MotionCal `magcal.c`):
+//!   fusion `magnetic.c`, application notes AN4246/AN5019; also in PJRC `MotionCal` `magcal.c`):
 //!   hard iron + field strength `B`; hard iron + diagonal soft iron; hard iron + full symmetric
 //!   soft iron. The soft iron is normalised to determinant 1 and `B` is reported, as NXP does.
 //! - [`fit_ellipsoid`]: the ellipsoid-specific least-squares fit of Li & Griffiths (2004), as
@@ -32,7 +32,7 @@
 //!
 //! ## Quality
 //!
-//! [`Coverage`] (PJRC MotionCal's gaps, variance and wobble over 100 equal-area regions and its
+//! [`Coverage`] (PJRC `MotionCal`'s gaps, variance and wobble over 100 equal-area regions and its
 //! Send Cal thresholds), the NXP fit error (stored in [`MagCalibration::fit_error_percent`]),
 //! [`Uncertainty`], [`inclination`] and [`check_field_strength_ut`].
 //!

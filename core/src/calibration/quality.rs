@@ -1,7 +1,7 @@
-//! Calibration quality: PJRC MotionCal's coverage metrics, field strength plausibility and the
+//! Calibration quality: PJRC `MotionCal`'s coverage metrics, field strength plausibility and the
 //! inclination.
 //!
-//! The coverage metrics follow PJRC MotionCal `quality.c` (github.com/PaulStoffregen/MotionCal,
+//! The coverage metrics follow PJRC `MotionCal` `quality.c` (github.com/PaulStoffregen/MotionCal,
 //! functions `sphere_region`, `quality_surface_gap_error`, `quality_magnitude_variance_error`,
 //! `quality_wobble_error`), computed, as there, on the *calibrated* readings; the Send Cal
 //! thresholds are those of its `gui.cpp` (`MyFrame::OnTimer`).
@@ -10,7 +10,7 @@ use super::{CalibError, MagCalibration};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
-/// Which of MotionCal's 100 equal-area regions a direction falls in (0–99): region 0 is the cap
+/// Which of `MotionCal`'s 100 equal-area regions a direction falls in (0–99): region 0 is the cap
 /// above 78.52° latitude (`z` up), 1–15 the northern temperate zone (42.84°–78.52°, 15 sectors
 /// of longitude), 16–49 the northern tropic zone (34 sectors), 50–83 the southern tropic zone,
 /// 84–98 the southern temperate zone and 99 the southern cap. Longitude is
@@ -31,7 +31,7 @@ pub fn sphere_region(v: &Vector3<f64>) -> usize {
         0
     } else if latitude < -1.370_46 {
         99
-    } else if latitude > 0.747_76 || latitude < -0.747_76 {
+    } else if !(-0.747_76..=0.747_76).contains(&latitude) {
         let r = sector(15.0, 14);
         if latitude > 0.0 { r + 1 } else { r + 84 }
     } else {
@@ -40,7 +40,7 @@ pub fn sphere_region(v: &Vector3<f64>) -> usize {
     }
 }
 
-/// MotionCal's "ideal" unit vector of each region (`quality_reset`), reproduced including its
+/// `MotionCal`'s "ideal" unit vector of each region (`quality_reset`), reproduced including its
 /// quirk: regions 84–98 use longitude index `i − 1` instead of `i − 84` (so their ideal points
 /// are rotated by 8 of 15 sectors; the wobble of a full sphere is unaffected).
 fn sphere_ideal(i: usize) -> Vector3<f64> {
@@ -58,7 +58,7 @@ fn sphere_ideal(i: usize) -> Vector3<f64> {
     }
 }
 
-/// MotionCal's coverage metrics of calibrated readings (all percentages; 0 is perfect).
+/// `MotionCal`'s coverage metrics of calibrated readings (all percentages; 0 is perfect).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Coverage {
     /// Gaps: sum over the 100 regions of 1 (empty), 0.2 (one reading), 0.01 (two readings);
@@ -75,7 +75,7 @@ pub struct Coverage {
     pub count: usize,
 }
 
-/// MotionCal's Send Cal thresholds (`gui.cpp`): all four metrics must be below these (percent).
+/// `MotionCal`'s Send Cal thresholds (`gui.cpp`): all four metrics must be below these (percent).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SendCalThresholds {
     /// Gaps, percent.
@@ -97,7 +97,7 @@ pub const SEND_CAL_ENABLE: SendCalThresholds = SendCalThresholds {
 };
 
 /// Send Cal is withdrawn again only when gaps > 20, variance > 5, wobble > 5 *and* fit error >
-/// 6 % (MotionCal's hysteresis).
+/// 6 % (`MotionCal`'s hysteresis).
 pub const SEND_CAL_DISABLE: SendCalThresholds = SendCalThresholds {
     gaps_percent: 20.0,
     variance_percent: 5.0,
@@ -106,7 +106,7 @@ pub const SEND_CAL_DISABLE: SendCalThresholds = SendCalThresholds {
 };
 
 impl Coverage {
-    /// Whether MotionCal would enable Send Cal for these metrics and an NXP fit error (percent).
+    /// Whether `MotionCal` would enable Send Cal for these metrics and an NXP fit error (percent).
     pub fn send_cal_ready(&self, fit_error_percent: f64) -> bool {
         self.gaps_percent < SEND_CAL_ENABLE.gaps_percent
             && self.variance_percent < SEND_CAL_ENABLE.variance_percent
@@ -114,7 +114,7 @@ impl Coverage {
             && fit_error_percent < SEND_CAL_ENABLE.fit_error_percent
     }
 
-    /// MotionCal's hysteresis: the new Send Cal state given the previous one.
+    /// `MotionCal`'s hysteresis: the new Send Cal state given the previous one.
     pub fn send_cal_state(&self, fit_error_percent: f64, previously_enabled: bool) -> bool {
         if self.send_cal_ready(fit_error_percent) {
             true
@@ -172,7 +172,7 @@ pub fn coverage(calibrated: &[Vector3<f64>]) -> Coverage {
                 used += 1;
             }
         }
-        let wobble = if used == 0 || !(mean > 0.0) {
+        let wobble = if used == 0 || mean.is_nan() || mean <= 0.0 {
             100.0
         } else {
             (off / f64::from(used)).norm() / mean * 100.0

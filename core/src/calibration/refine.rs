@@ -240,11 +240,11 @@ impl Problem<'_> {
             let d = m - h;
             let u = w * d;
             let n = u.norm();
-            if !(n > 0.0) {
+            if n.is_nan() || n <= 0.0 {
                 continue;
             }
             let uh = u / n;
-            row.iter_mut().for_each(|v| *v = 0.0);
+            row.fill(0.0);
             jac_row(self.shape, &w, &uh, &d, &mut row);
             let r = n - 1.0;
             cost += weights[i] * r * r;
@@ -254,7 +254,7 @@ impl Problem<'_> {
                 let s = p[np - 1];
                 let gu = g.dot(&uh);
                 let q = (g - uh * gu) / n;
-                row.iter_mut().for_each(|v| *v = 0.0);
+                row.fill(0.0);
                 jac_row(self.shape, &w, &q, &d, &mut row);
                 row[np - 1] = -1.0;
                 let r = gu - s;
@@ -624,10 +624,10 @@ pub fn fit_joint(
             .sum::<f64>()
             / mag.len() as f64;
         p0.push(mean_dot.clamp(-1.0, 1.0));
-        if let Ok(s) = solve(&problem, p0, opts) {
-            if best.as_ref().is_none_or(|b| s.cost < b.cost) {
-                best = Some(s);
-            }
+        if let Ok(s) = solve(&problem, p0, opts)
+            && best.as_ref().is_none_or(|b| s.cost < b.cost)
+        {
+            best = Some(s);
         }
     }
     let solved = best.ok_or(CalibError::Numerical {
