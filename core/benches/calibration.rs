@@ -1,10 +1,13 @@
 //! Calibration benchmarks: the NXP 10-element fit on 100,000 readings (target ≤ 5 ms natively),
-//! the robust refinement and the joint fit on a typical 650-reading buffer.
+//! the robust refinement, the joint fit and a live-buffer push + refit on a typical 650-reading
+//! buffer.
 //!
 //! Run: `cargo bench -p imulab_core --bench calibration`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use imulab_core::calibration::{RobustOptions, fit_ellipsoid, fit_joint, fit_ten, refine};
+use imulab_core::calibration::{
+    LiveBuffer, LiveOptions, RobustOptions, fit_ellipsoid, fit_joint, fit_ten, refine,
+};
 use nalgebra::{Matrix3, Vector3};
 use std::hint::black_box;
 
@@ -38,6 +41,20 @@ fn benches(c: &mut Criterion) {
     let init = fit_ten(&buf).expect("fit");
     c.bench_function("refine (Huber) 650", |b| {
         b.iter(|| refine(black_box(&buf), &init, &RobustOptions::default()));
+    });
+    let mut live = LiveBuffer::new(LiveOptions::default());
+    let (stream, _) = cloud(20_000);
+    for m in &stream {
+        live.push(*m);
+    }
+    println!("live buffer holds {} readings", live.points().len());
+    let mut k = 0;
+    c.bench_function("live push + refit (full buffer)", |b| {
+        b.iter(|| {
+            k = (k + 7919) % stream.len();
+            live.push(stream[k]);
+            live.refit()
+        });
     });
     c.bench_function("fit_joint 650", |b| {
         b.iter(|| fit_joint(black_box(&buf), &acc, &RobustOptions::default()));

@@ -30,6 +30,11 @@
 //!   only tilted a little.
 //! - [`calibrate`]: the whole pipeline with automatic model choice and the reason for it.
 //!
+//! ## Live
+//!
+//! [`LiveBuffer`]: a spatially diverse buffer fed reading by reading, refitting cheaply with
+//! NXP-style acceptance and ageing.
+//!
 //! ## Quality
 //!
 //! [`Coverage`] (PJRC `MotionCal`'s gaps, variance and wobble over 100 equal-area regions and its
@@ -42,15 +47,18 @@
 mod algebraic;
 mod auto;
 mod inertial;
+mod live;
 mod quality;
 mod refine;
 
 pub use algebraic::{fit_ellipsoid, fit_four, fit_seven, fit_ten, reject_raw_norm_outliers};
-pub use auto::{CalibrateOptions, CalibrationReport, ModelChoice, calibrate};
+pub use auto::{CalibrateOptions, CalibrationReport, ModelChoice, NXP_MIN_COUNTS, calibrate};
 pub use inertial::{AccelCalibration, GyroBias, calibrate_accel, gyro_bias_at_rest};
+pub use live::{LiveBuffer, LiveOptions};
 pub use quality::{
-    Coverage, FieldCheck, Inclination, SEND_CAL_DISABLE, SEND_CAL_ENABLE, SendCalThresholds,
-    check_field_strength_ut, coverage, inclination, sphere_region,
+    Coverage, EARTH_FIELD_MAX_UT, EARTH_FIELD_MIN_UT, FieldCheck, Inclination, SEND_CAL_DISABLE,
+    SEND_CAL_ENABLE, SendCalThresholds, check_field_strength_ut, coverage, inclination,
+    sphere_region,
 };
 pub use refine::{JointFit, RobustFit, RobustLoss, RobustOptions, Uncertainty, fit_joint, refine};
 
