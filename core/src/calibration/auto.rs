@@ -275,7 +275,7 @@ pub fn calibrate(
         max_iterations: 0,
         inclination_weight: 1.0,
     });
-    let (mut cal, uncertainty, weights, incl_fit) = if chosen == FitModel::Joint {
+    let (mut cal, uncertainty, weights) = if chosen == FitModel::Joint {
         let Some(a) = acc.as_deref() else {
             return Err(CalibError::InvalidOption {
                 name: "model",
@@ -289,12 +289,7 @@ pub fn calibrate(
         });
         o.max_iterations = o.max_iterations.max(20);
         let j = fit_joint(&pts, a, &o)?;
-        (
-            j.calibration,
-            Some(j.uncertainty),
-            j.weights,
-            Some(j.inclination_rad),
-        )
+        (j.calibration, Some(j.uncertainty), j.weights)
     } else {
         let initial = match chosen {
             FitModel::Four => four.clone(),
@@ -310,13 +305,13 @@ pub fn calibrate(
                 } else {
                     c.model = chosen;
                 }
-                (c, Some(r.uncertainty), r.weights, None)
+                (c, Some(r.uncertainty), r.weights)
             }
             Err(e) => {
                 warnings.push(format!(
                     "refinement failed ({e}); the algebraic fit is kept"
                 ));
-                (initial, None, vec![1.0; n], None)
+                (initial, None, vec![1.0; n])
             }
         }
     };
@@ -338,10 +333,6 @@ pub fn calibrate(
         .collect();
     let cov = coverage(&used);
     let incl = acc.as_deref().and_then(|a| inclination(&cal, &pts, a).ok());
-    if let (Some(i), Some(fit)) = (incl, incl_fit) {
-        let _ = fit;
-        let _ = i;
-    }
     let field_check = opts
         .units_are_ut
         .then(|| check_field_strength_ut(cal.raw_field_strength));

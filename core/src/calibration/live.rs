@@ -112,12 +112,13 @@ impl LiveBuffer {
             }
         }
         if let Some(k) = nearest
-            && best < spacing2 {
-                // Seen again: refresh its age but keep its position (replacing it would let
-                // stored readings walk along the trajectory of a slowly turning sensor).
-                self.stamps[k] = self.tick;
-                return true;
-            }
+            && best < spacing2
+        {
+            // Seen again: refresh its age but keep its position (replacing it would let
+            // stored readings walk along the trajectory of a slowly turning sensor).
+            self.stamps[k] = self.tick;
+            return true;
+        }
         if self.points.len() < self.options.capacity.max(1) {
             self.points.push(m_raw);
             self.stamps.push(self.tick);
