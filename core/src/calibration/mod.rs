@@ -41,6 +41,9 @@
 //! Send Cal thresholds), the NXP fit error (stored in [`MagCalibration::fit_error_percent`]),
 //! [`Uncertainty`], [`inclination`] and [`check_field_strength_ut`].
 //!
+//! Measured accuracy (against Magneto and synthetic truth) and speed: `RESULTS.md` next to
+//! this file.
+//!
 //! No function here panics on any input: NaN, infinities, huge values, duplicates, coplanar,
 //! collinear or too few points give a [`CalibError`].
 
@@ -169,7 +172,11 @@ impl MagCalibration {
         }
         let det = self.soft_iron.determinant();
         let scale_now = det.cbrt();
-        if !(scale_now.is_finite() && scale_now > 0.0) {
+        if !(scale_now.is_finite()
+            && scale_now > 0.0
+            && self.raw_field_strength.is_finite()
+            && self.raw_field_strength > 0.0)
+        {
             return Err(CalibError::Numerical {
                 stage: "soft-iron determinant",
             });
