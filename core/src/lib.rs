@@ -31,6 +31,7 @@
 // may opt in, see the workspace Cargo.toml).
 #![forbid(unsafe_code)]
 
+pub mod calibration;
 pub mod filter;
 pub mod formats;
 pub mod rotation;
