@@ -61,7 +61,11 @@ fi
 
 # 4. Compile.
 say "cargo build -p imulab_web --target $TARGET --profile $PROFILE"
-cargo build -p imulab_web --lib --target "$TARGET" --profile "$PROFILE"
+# SIMD128 (every current browser has it: Chrome/Edge 91+, Firefox 89+, Safari 16.4+): epaint's
+# vello_cpu uses fearless_simd, whose scalar fallback alone is 1.7 MB of wasm code; with
+# simd128 it is 0.3 MB. `--config` arrays are appended to .cargo/config.toml's rustflags.
+cargo build -p imulab_web --lib --target "$TARGET" --profile "$PROFILE" \
+    --config "target.$TARGET.rustflags=[\"-Ctarget-feature=+simd128\"]"
 TARGET_DIR="${CARGO_TARGET_DIR:-}"
 if [ -z "$TARGET_DIR" ]; then
     TARGET_DIR="$(cargo metadata --format-version 1 --no-deps | grep -o '"target_directory":"[^"]*"' | cut -d'"' -f4)"
@@ -81,7 +85,7 @@ if [ "${IMULAB_SKIP_WASM_OPT:-0}" != 1 ]; then
     say "wasm-opt -Oz (about a minute)"
     # The Rust wasm32 target enables these features by default; wasm-opt must accept them.
     "$WASM_OPT" -Oz --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
-        --enable-mutable-globals --enable-reference-types --enable-multivalue \
+        --enable-mutable-globals --enable-reference-types --enable-multivalue --enable-simd \
         -o "$WASM_OUT.opt" "$WASM_OUT"
     mv "$WASM_OUT.opt" "$WASM_OUT"
 fi

@@ -43,11 +43,16 @@ pub fn request_repaint() {
     });
 }
 
+/// Queue a command for the app and wake it up.
+fn send(bridge: &Bridge, command: Command) {
+    bridge.send(command);
+    request_repaint();
+}
+
 /// Queue a recording for the app, as if the user had dropped it.
 pub fn load_bytes(bridge: &Bridge, name: String, bytes: Vec<u8>) {
     log::info!("loading {name} ({} bytes)", bytes.len());
-    bridge.send(Command::LoadBytes { name, bytes });
-    request_repaint();
+    send(bridge, Command::LoadBytes { name, bytes });
 }
 
 fn type_error(message: &str) -> JsValue {
@@ -140,6 +145,21 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
         },
     );
     set(&api, "loadBytes", &load.into_js_value())?;
+
+    let b = bridge.clone();
+    let play = Closure::<dyn Fn()>::new(move || send(&b, Command::SetPlaying { playing: true }));
+    set(&api, "play", &play.into_js_value())?;
+    let b = bridge.clone();
+    let pause = Closure::<dyn Fn()>::new(move || send(&b, Command::SetPlaying { playing: false }));
+    set(&api, "pause", &pause.into_js_value())?;
+    let b = bridge.clone();
+    let seek =
+        Closure::<dyn Fn(f64)>::new(move |time_secs: f64| send(&b, Command::Seek { time_secs }));
+    set(&api, "seek", &seek.into_js_value())?;
+    let b = bridge.clone();
+    let speed =
+        Closure::<dyn Fn(f64)>::new(move |speed: f64| send(&b, Command::SetSpeed { speed }));
+    set(&api, "setSpeed", &speed.into_js_value())?;
 
     let open = Closure::<dyn Fn() -> bool>::new(crate::loading::open_file_picker);
     set(&api, "openFile", &open.into_js_value())?;

@@ -52,9 +52,7 @@ async fn run(bridge: Bridge) {
             options,
             Box::new(move |cc| {
                 api::set_egui_ctx(&cc.egui_ctx);
-                // TODO(app merge): `ImulabApp::with_bridge(cc, bridge)` once the app branch adds it.
-                drop(bridge);
-                Ok(Box::new(imulab_app::ImulabApp::new(cc)))
+                Ok(Box::new(imulab_app::ImulabApp::with_bridge(cc, bridge)))
             }),
         )
         .await;

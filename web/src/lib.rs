@@ -12,6 +12,7 @@
 //! `window.imulab`:
 //! - `status()` → the app's `bridge::Status` as a plain object (same field names),
 //! - `loadBytes(name, bytes)` → loads a recording (`Uint8Array` or `ArrayBuffer`) as if dropped,
+//! - `play()`, `pause()`, `seek(seconds)`, `setSpeed(factor)` → playback commands,
 //! - `openFile()` → opens the file picker (must be called from a user gesture),
 //! - `benchParse(bytes)` → `{rows, bytes, iterations, median_ms, best_ms, rows_per_sec,
 //!   best_rows_per_sec}`: times `imulab_core::formats::parse_bytes` in the browser,
