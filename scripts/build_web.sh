@@ -9,7 +9,8 @@
 #     node/npm come from apt if missing.
 #
 # Env: IMULAB_WEB_PROFILE (cargo profile, default `web`), IMULAB_SKIP_WASM_OPT=1 (faster dev
-# builds, bigger .wasm), CARGO_TARGET_DIR (respected).
+# builds, bigger .wasm), IMULAB_WASM_BUDGET_STRICT=1 (fail over the 4 MB budget),
+# CARGO_TARGET_DIR (respected).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -106,7 +107,11 @@ awk -v f="$WASM_OUT" -v raw="$RAW" -v before="$RAW_BEFORE" -v gz="$GZ" -v js="$J
     printf "build_web: %s: %d bytes raw (%.2f MB; %.2f MB before wasm-opt), %d bytes gzip (%.2f MB); js glue %d bytes\n",
         f, raw, raw / 1e6, before / 1e6, gz, gz / 1e6, js }'
 if [ "$RAW" -gt "$MAX_WASM_BYTES" ]; then
-    say "FAIL: the .wasm is over the 4 MB budget"
-    exit 1
+    # The browser tests fail on it too (tests/e2e: "release .wasm within budget"); failing here
+    # would stop every other test from running, so only IMULAB_WASM_BUDGET_STRICT=1 does.
+    say "WARNING: the .wasm ($RAW bytes) is over the 4 MB budget ($MAX_WASM_BYTES bytes)"
+    if [ "${IMULAB_WASM_BUDGET_STRICT:-0}" = 1 ]; then
+        exit 1
+    fi
 fi
 say "done: $DIST"

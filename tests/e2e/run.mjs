@@ -17,6 +17,7 @@ import fs from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
+import zlib from 'node:zlib';
 import { chromium } from 'playwright-core';
 import { decodePng, pixelStats } from './png.mjs';
 
@@ -30,6 +31,7 @@ const OUT = path.join(HERE, 'out');
 // Targets from issue 2.
 const FIRST_FRAME_MAX_MS = 3000;
 const MIN_FPS = 30;
+const MAX_WASM_BYTES = 4 * 1000 * 1000;
 const NATIVE_PARSE_ROWS_PER_SEC = 2e6;
 const MIN_BROWSER_PARSE_ROWS_PER_SEC = NATIVE_PARSE_ROWS_PER_SEC / 2;
 
@@ -255,6 +257,15 @@ async function waitForRecording(page, name, samples) {
 
 const tests = [];
 const test = (name, fn) => tests.push({ name, fn });
+
+test('release .wasm within the 4 MB budget', async () => {
+  const wasm = path.join(DIST, 'imulab_web_bg.wasm');
+  const bytes = fs.readFileSync(wasm);
+  const gz = zlib.gzipSync(bytes, { level: 9 }).length;
+  metric('wasm_raw_bytes', bytes.length);
+  metric('wasm_gzip_bytes', gz);
+  assert(bytes.length <= MAX_WASM_BYTES, `${bytes.length} bytes > ${MAX_WASM_BYTES}`);
+});
 
 test('page loads with no console errors, no external requests, first frame in time', async () => {
   const { page, errors, external } = await openApp();
