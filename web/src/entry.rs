@@ -40,11 +40,12 @@ async fn run(bridge: Bridge) {
     };
     let options = eframe::WebOptions {
         renderer: eframe::Renderer::Glow,
-        // The 3D views use depth testing. (WebGL contexts get a depth buffer by default; this
-        // states the requirement for renderers that honour it.)
+        // The 3D views use depth testing. (eframe's WebGL path ignores this field; the context
+        // is created with `depth: true` by `page::prepare_webgl_context`.)
         depth_buffer: 24,
         ..Default::default()
     };
+    page::prepare_webgl_context(&canvas);
     let runner = eframe::WebRunner::new();
     let result = runner
         .start(

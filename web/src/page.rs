@@ -113,3 +113,63 @@ pub fn install_panic_hook() {
         previous(info);
     }));
 }
+
+/// `UNMASKED_RENDERER_WEBGL` of the `WEBGL_debug_renderer_info` extension.
+const UNMASKED_RENDERER_WEBGL: u32 = 0x9246;
+
+/// Whether WebGL runs on a software rasteriser (`SwiftShader`, llvmpipe), judged from a throwaway
+/// context.
+fn software_webgl() -> bool {
+    let renderer = (|| {
+        let canvas = document()?
+            .create_element("canvas")
+            .ok()?
+            .dyn_into::<web_sys::HtmlCanvasElement>()
+            .ok()?;
+        let gl = canvas.get_context("webgl2").ok()??;
+        let get_extension = js_sys::Reflect::get(&gl, &"getExtension".into()).ok()?;
+        let get_extension = get_extension.dyn_ref::<js_sys::Function>()?;
+        get_extension
+            .call1(&gl, &"WEBGL_debug_renderer_info".into())
+            .ok()
+            .filter(|e| !e.is_null() && !e.is_undefined())?;
+        let get_parameter = js_sys::Reflect::get(&gl, &"getParameter".into()).ok()?;
+        get_parameter
+            .dyn_ref::<js_sys::Function>()?
+            .call1(&gl, &JsValue::from(UNMASKED_RENDERER_WEBGL))
+            .ok()?
+            .as_string()
+    })()
+    .unwrap_or_default();
+    log::info!("WebGL renderer: {renderer}");
+    let r = renderer.to_ascii_lowercase();
+    r.contains("swiftshader") || r.contains("llvmpipe") || r.contains("software")
+}
+
+/// Create the canvas's WebGL2 context before eframe does (eframe's `getContext("webgl2")` then
+/// returns this one), to choose its attributes: a depth buffer for the 3D views, and MSAA only
+/// on a GPU — on a software rasteriser 4× MSAA halves the frame rate. `?antialias=0|1`
+/// overrides the choice.
+pub fn prepare_webgl_context(canvas: &web_sys::HtmlCanvasElement) {
+    let forced = web_sys::window()
+        .and_then(|w| w.location().search().ok())
+        .and_then(|s| web_sys::UrlSearchParams::new_with_str(&s).ok())
+        .and_then(|p| p.get("antialias"));
+    let antialias = match forced.as_deref() {
+        Some("0" | "false" | "off") => false,
+        Some(_) => true,
+        None => !software_webgl(),
+    };
+    let options = js_sys::Object::new();
+    let _ = js_sys::Reflect::set(
+        &options,
+        &"antialias".into(),
+        &JsValue::from_bool(antialias),
+    );
+    let _ = js_sys::Reflect::set(&options, &"depth".into(), &JsValue::TRUE);
+    match canvas.get_context_with_context_options("webgl2", &options) {
+        Ok(Some(_)) => log::info!("WebGL2 context: antialias {antialias}, depth on"),
+        // No WebGL2: leave the canvas alone so eframe can fall back to WebGL1.
+        Ok(None) | Err(_) => log::warn!("no WebGL2 context; eframe will try WebGL1"),
+    }
+}
