@@ -143,6 +143,11 @@ impl ImulabApp {
         self.error.as_deref()
     }
 
+    /// The user's device model's name (`None`: the built-in circuit board).
+    pub fn model_name(&self) -> Option<&str> {
+        self.model.as_ref().map(|m| m.name.as_str())
+    }
+
     /// Orientation `earth_from_body` (NED) at the playback position (identity when empty).
     pub fn current_earth_from_body(&self) -> UnitQuaternion<f64> {
         self.session
@@ -150,6 +155,14 @@ impl ImulabApp {
             .map_or_else(UnitQuaternion::identity, |s| {
                 s.earth_from_body_at(self.playback.time_secs)
             })
+    }
+
+    /// Start loading the recording at `path` (read and parsed in the background natively; a no-op
+    /// in the browser, which has no paths).
+    pub fn load_path(&mut self, path: std::path::PathBuf, ctx: &egui::Context) {
+        if let Some(bg) = platform::load_path(path, ctx) {
+            self.loading = Some(Loading::Background(bg));
+        }
     }
 
     /// Start loading `bytes` as a recording named `name` (parsed a chunk per frame).
@@ -178,17 +191,22 @@ impl ImulabApp {
     pub fn ui_contents(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.apply_theme(&ctx);
-        self.handle_commands();
-        self.handle_dropped_files(&ctx);
-        self.step_loading();
-        self.poll_model_pick();
-        if let Some(session) = &mut self.session {
-            session.step_orientation();
-        }
-        self.handle_keys(&ctx);
         let duration = self.session.as_ref().map(|s| s.duration_secs);
-        let dt_secs = f64::from(ctx.input(|i| i.stable_dt).min(0.1));
-        self.playback.advance(dt_secs, duration.unwrap_or(0.0));
+        // Once per frame, not per layout pass (egui may run a frame twice after a discard).
+        if ctx.current_pass_index() == 0 {
+            self.handle_commands();
+            self.handle_dropped_files(&ctx);
+            self.step_loading();
+            self.poll_model_pick();
+            if let Some(session) = &mut self.session {
+                session.step_orientation();
+            }
+            self.handle_keys(&ctx);
+            let dt_secs = f64::from(ctx.input(|i| i.stable_dt).min(0.1));
+            self.playback.advance(dt_secs, duration.unwrap_or(0.0));
+            self.frame_count += 1;
+        }
+        let duration = self.session.as_ref().map(|s| s.duration_secs);
 
         let mut actions = Vec::new();
         self.layout(ui, &mut actions);
@@ -196,7 +214,6 @@ impl ImulabApp {
             self.apply_action(&action, &ctx);
         }
 
-        self.frame_count += 1;
         self.publish_status();
         let busy = self.loading.is_some()
             || self
@@ -238,12 +255,26 @@ impl ImulabApp {
         if self.settings.show_plots
             && let Some(session) = &self.session
         {
+            // The panel's height is a persisted setting, changed by dragging its top edge
+            // (egui sizes a bottom panel by its content, which here fills whatever it gets).
+            let max_height = (ui.available_height() - 200.0).max(120.0);
+            let height = self.settings.plots_height.clamp(120.0, max_height);
             egui::Panel::bottom("plots")
-                .resizable(true)
-                .default_size(270.0)
-                .min_size(150.0)
-                .max_size((ui.available_height() * 0.6).max(150.0))
+                .resizable(false)
+                .exact_size(height)
                 .show(ui, |ui| {
+                    let handle = ui.allocate_rect(
+                        egui::Rect::from_min_size(
+                            ui.max_rect().min - egui::vec2(0.0, 6.0),
+                            egui::vec2(ui.max_rect().width(), 8.0),
+                        ),
+                        egui::Sense::drag(),
+                    );
+                    let handle = handle.on_hover_cursor(egui::CursorIcon::ResizeVertical);
+                    if handle.dragged() {
+                        self.settings.plots_height =
+                            (height - handle.drag_delta().y).clamp(120.0, max_height);
+                    }
                     panels::plots::ui(
                         ui,
                         session,
@@ -300,7 +331,7 @@ impl ImulabApp {
                     if self.settings.show_info {
                         egui::Panel::bottom("info")
                             .resizable(true)
-                            .default_size(200.0)
+                            .default_size(250.0)
                             .show(ui, |ui| {
                                 egui::ScrollArea::vertical().show(ui, |ui| {
                                     panels::info::ui(ui, self.session.as_ref());
@@ -337,6 +368,7 @@ impl ImulabApp {
             });
 
         panels::top_bar::about_window(ui.ctx(), &mut self.show_about);
+        drop_overlay(ui.ctx());
     }
 
     fn loading_strip(&self, ui: &mut egui::Ui) {
@@ -387,6 +419,7 @@ impl ImulabApp {
             let duration = self.session.as_ref().map_or(0.0, |s| s.duration_secs);
             match command {
                 Command::LoadBytes { name, bytes } => self.load_bytes(name, bytes),
+                Command::LoadModel { name, bytes } => self.apply_model(name, &bytes),
                 Command::SetPlaying { playing } => self.playback.playing = playing,
                 Command::Seek { time_secs } => self.playback.seek(time_secs, duration),
                 Command::SetSpeed { speed } => self.playback.set_speed(speed),
@@ -550,6 +583,27 @@ impl ImulabApp {
     fn publish_status(&self) {
         self.bridge.publish(self.status());
     }
+}
+
+/// While files are dragged over the window, say what dropping does.
+fn drop_overlay(ctx: &egui::Context) {
+    let hovering = ctx.input(|i| i.raw.hovered_files.len());
+    if hovering == 0 {
+        return;
+    }
+    let rect = ctx.content_rect();
+    let painter = ctx.layer_painter(egui::LayerId::new(
+        egui::Order::Foreground,
+        egui::Id::unique("drop_overlay"),
+    ));
+    painter.rect_filled(rect, 0.0, egui::Color32::from_black_alpha(170));
+    painter.text(
+        rect.center(),
+        egui::Align2::CENTER_CENTER,
+        "Drop to open the recording",
+        egui::FontId::proportional(26.0),
+        egui::Color32::WHITE,
+    );
 }
 
 /// Parse a user's OBJ model.

@@ -168,3 +168,90 @@ fn speed_commands_are_clamped_and_published() {
     h.run_steps(2);
     assert!((h.state().playback().speed - 0.5).abs() < 1e-12);
 }
+
+#[test]
+fn a_large_recording_loads_over_several_frames_with_progress() {
+    // The harness settles (runs while repaints are requested) when built, so send afterwards
+    // and step frame by frame.
+    let mut h = harness(ImulabApp::new_for_tests());
+    let bytes = common::xio_csv(200_000, 1000.0, 5.0).into_bytes();
+    assert!(
+        bytes.len() > 3 * imulab_app::loader::BYTES_PER_FRAME,
+        "{}",
+        bytes.len()
+    );
+    h.state().bridge().send(Command::LoadBytes {
+        name: "big.csv".to_owned(),
+        bytes,
+    });
+    let mut progress = Vec::new();
+    for _ in 0..40 {
+        let status = h.state().bridge().status();
+        if status.samples == 200_000 && status.loading_progress.is_none() {
+            break;
+        }
+        if let Some(p) = status.loading_progress {
+            progress.push(p);
+        }
+        h.run_steps(1);
+    }
+    let status = h.state().bridge().status();
+    assert_eq!(status.samples, 200_000);
+    assert!(status.loading_progress.is_none());
+    assert!(
+        progress.len() >= 2,
+        "progress seen over frames: {progress:?}"
+    );
+    assert!(progress.windows(2).all(|w| w[0] <= w[1]), "{progress:?}");
+    // The filter runs progressively too, and finishes.
+    for _ in 0..10 {
+        h.run_steps(1);
+    }
+    let session = h.state().session().expect("loaded");
+    assert!(session.orientation.is_done());
+}
+
+#[test]
+fn the_app_opens_playing_the_embedded_demo() {
+    let mut h = harness(ImulabApp::new_for_tests());
+    h.run_steps(3);
+    let status = h.state().bridge().status();
+    assert_eq!(
+        status.file_name.as_deref(),
+        Some(imulab_app::demo::DEMO_NAME)
+    );
+    assert_eq!(status.samples, 6000);
+    assert!(status.playing);
+    assert!(status.last_error.is_none(), "{:?}", status.last_error);
+    assert!(h.state().session().expect("demo").orientation.is_done());
+    h.get_by_label(PAUSE_LABEL);
+}
+
+#[test]
+fn space_toggles_playback() {
+    let mut h = loaded();
+    let before = h.state().playback().playing;
+    h.key_press(egui::Key::Space);
+    h.run_steps(2);
+    assert_ne!(h.state().playback().playing, before);
+}
+
+#[test]
+fn a_magnetometer_only_dump_loads_and_says_orientation_is_unavailable() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let bytes = std::fs::read(data.join("magcal/jremington_icm_20948_cal_mag.csv")).expect("read");
+    let mut h = harness(ImulabApp::new_for_tests());
+    h.state().bridge().send(Command::LoadBytes {
+        name: "cal_mag.csv".to_owned(),
+        bytes,
+    });
+    h.run_steps(4);
+    let status = h.state().bridge().status();
+    assert_eq!(status.samples, 300, "{status:?}");
+    assert!(status.last_error.is_none(), "{:?}", status.last_error);
+    let session = h.state().session().expect("loaded");
+    assert_eq!(session.cloud.points_ut.len(), 300);
+    h.get_by_label("No gyroscope in this recording: orientation is not estimated.");
+}

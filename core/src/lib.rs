@@ -1,4 +1,4 @@
-//! # imulab_core
+//! # `imulab_core`
 //!
 //! The maths and data of imulab: orientation representations, sensor-fusion filters,
 //! magnetometer calibration and recording formats. Pure Rust, no UI, no platform code, no clock
@@ -26,6 +26,10 @@
 //! - **The accelerometer measures specific force**: at rest it reads `+1 g` *up*, i.e. an
 //!   accelerometer lying flat reads `z ≈ +9.81 m/s²` when its z axis points up.
 //! - **Errors** are `thiserror` enums with named fields. No function panics on any user input.
+
+// The workspace denies `unsafe`; this crate forbids it outright (only the GL module of the app
+// may opt in, see the workspace Cargo.toml).
+#![forbid(unsafe_code)]
 
 pub mod filter;
 pub mod formats;
