@@ -62,11 +62,8 @@ fi
 
 # 4. Compile.
 say "cargo build -p imulab_web --target $TARGET --profile $PROFILE"
-# SIMD128 (every current browser has it: Chrome/Edge 91+, Firefox 89+, Safari 16.4+): epaint's
-# vello_cpu uses fearless_simd, whose scalar fallback alone is 1.7 MB of wasm code; with
-# simd128 it is 0.3 MB. `--config` arrays are appended to .cargo/config.toml's rustflags.
-cargo build -p imulab_web --lib --target "$TARGET" --profile "$PROFILE" \
-    --config "target.$TARGET.rustflags=[\"-Ctarget-feature=+simd128\"]"
+# Flags (web_sys_unstable_apis, simd128) come from .cargo/config.toml.
+cargo build -p imulab_web --lib --target "$TARGET" --profile "$PROFILE"
 TARGET_DIR="${CARGO_TARGET_DIR:-}"
 if [ -z "$TARGET_DIR" ]; then
     TARGET_DIR="$(cargo metadata --format-version 1 --no-deps | grep -o '"target_directory":"[^"]*"' | cut -d'"' -f4)"
