@@ -59,6 +59,7 @@ impl ImulabApp {
     /// Create the app with an embedder's bridge (the web crate keeps a clone to serve
     /// `window.imulab`).
     pub fn with_bridge(cc: &eframe::CreationContext<'_>, bridge: Bridge) -> Self {
+        crate::platform::install_fonts(&cc.egui_ctx);
         Self::from_parts(cc.storage, cc.gl.clone(), bridge)
     }
 

@@ -72,7 +72,16 @@ fn the_embedded_demo_is_reproducible_from_its_documented_command() {
     // The command in app/src/demo.rs.
     let out = temp_path("demo.csv.gz");
     let bytes = simulate(
-        &["--seconds", "60", "--seed", "2026", "--digits", "6"],
+        &[
+            "--seconds",
+            "60",
+            "--seed",
+            "2026",
+            "--rate-hz",
+            "50",
+            "--digits",
+            "5",
+        ],
         &out,
     );
     assert_eq!(

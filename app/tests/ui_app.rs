@@ -220,7 +220,7 @@ fn the_app_opens_playing_the_embedded_demo() {
         status.file_name.as_deref(),
         Some(imulab_app::demo::DEMO_NAME)
     );
-    assert_eq!(status.samples, 6000);
+    assert_eq!(status.samples, 3000);
     assert!(status.playing);
     assert!(status.last_error.is_none(), "{:?}", status.last_error);
     assert!(h.state().session().expect("demo").orientation.is_done());

@@ -8,6 +8,10 @@ use crate::loader::{Background, Outcome, Parser, READ_CHUNK_BYTES};
 /// File-name filters for recordings in the open dialog.
 const RECORDING_EXTENSIONS: &[&str] = &["csv", "gz", "txt", "log", "tsv"];
 
+/// Install the fonts: egui's defaults (Ubuntu-Light, Hack for monospace, egui's icons), which
+/// the `default_fonts` feature of the native build provides; nothing to do.
+pub fn install_fonts(_ctx: &egui::Context) {}
+
 /// "Open…": show the file dialog and read + parse the chosen file on a background thread.
 /// The returned handle reports progress and a parsed [`Outcome::Recording`].
 pub fn open_recording(ctx: &egui::Context) -> Option<Background> {

@@ -6,6 +6,37 @@ use std::path::Path;
 
 use crate::loader::{Background, Outcome};
 
+/// Install the fonts: Ubuntu-Light for both families (its digits are tabular, so numbers still
+/// line up) and egui's icon font as the fallback. The native build uses egui's default fonts,
+/// which add Hack for monospace; leaving Hack out keeps 309 KB out of the `.wasm`.
+pub fn install_fonts(ctx: &egui::Context) {
+    use std::sync::Arc;
+
+    use egui::{FontData, FontDefinitions, FontFamily, FontTweak};
+
+    let mut fonts = FontDefinitions::empty();
+    fonts.font_data.insert(
+        "Ubuntu-Light".to_owned(),
+        Arc::new(FontData::from_static(epaint_default_fonts::UBUNTU_LIGHT)),
+    );
+    fonts.font_data.insert(
+        "egui-icons".to_owned(),
+        Arc::new(
+            FontData::from_static(epaint_default_fonts::EGUI_ICONS).tweak(FontTweak {
+                scale: 0.90,
+                ..FontTweak::default()
+            }),
+        ),
+    );
+    for family in [FontFamily::Proportional, FontFamily::Monospace] {
+        fonts.families.insert(
+            family,
+            vec!["Ubuntu-Light".to_owned(), "egui-icons".to_owned()],
+        );
+    }
+    ctx.set_fonts(fonts);
+}
+
 /// Id of the page's hidden `<input type="file">` for recordings; the web crate listens to its
 /// `change` event and sends [`crate::bridge::Command::LoadBytes`].
 pub const FILE_INPUT_ID: &str = "imulab-file-input";

@@ -444,7 +444,8 @@ impl PointCloudView {
     }
 }
 
-/// A small colour bar in the top-right corner explaining the colour mode.
+/// A small colour bar under the title (top left) explaining the colour mode; below the title
+/// rather than beside it so that the two never overlap in a narrow view.
 fn legend(painter: &egui::Painter, rect: egui::Rect, mode: PointColorMode) {
     let (lo, hi, t0, t1) = match mode {
         PointColorMode::SampleIndex => ("first", "last", 0.15, 0.95),
@@ -452,7 +453,7 @@ fn legend(painter: &egui::Painter, rect: egui::Rect, mode: PointColorMode) {
         PointColorMode::Uniform => return,
     };
     let bar = egui::Rect::from_min_size(
-        rect.right_top() + egui::vec2(-150.0, 10.0),
+        rect.left_top() + egui::vec2(44.0, 27.0),
         egui::vec2(100.0, 8.0),
     );
     let mut mesh = egui::Mesh::default();
