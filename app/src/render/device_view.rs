@@ -4,9 +4,9 @@
 //! World frame NED (x North, y East, z Down). The model is unit-sized in the body frame; the
 //! grid and rose lie on a horizontal "floor" below it.
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
-use eframe::egui_glow::{self, ShaderVersion};
+use eframe::egui_glow::ShaderVersion;
 use eframe::glow;
 use glam::{Mat4, Quat, Vec3};
 
@@ -14,7 +14,7 @@ use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
 use super::gl::{self, Geometry, ShadowStage};
 use super::mesh::Mesh;
 use super::programs::{self, Lighting, MeshProgram, srgb, srgb_encoded};
-use super::{GpuSlot, camera_input, hint, label, lock, to_screen};
+use super::{Gpu, GpuResources, camera_input, hint, label, to_screen};
 
 /// Height of the floor (grid and rose) below the model centre, in model units (z down).
 const FLOOR_Z: f32 = 0.8;
@@ -60,7 +60,7 @@ impl Default for DeviceViewSettings {
 /// and a compass rose.
 pub struct DeviceView {
     gl: Option<Arc<glow::Context>>,
-    gpu: Arc<Mutex<GpuSlot<DeviceGpu>>>,
+    gpu: Gpu<DeviceGpu>,
     model: Arc<Mesh>,
     model_generation: u64,
     /// What is shown.
@@ -84,7 +84,7 @@ impl DeviceView {
     pub fn new(gl: Option<Arc<glow::Context>>) -> Self {
         Self {
             gl,
-            gpu: Arc::new(Mutex::new(GpuSlot::Uninit)),
+            gpu: Gpu::new(),
             model: Arc::new(Mesh::circuit_board()),
             model_generation: 0,
             settings: DeviceViewSettings::default(),
@@ -126,12 +126,7 @@ impl DeviceView {
     /// Free the GL resources (call from `eframe::App::on_exit`). Drawing again later recreates
     /// them.
     pub fn destroy(&mut self) {
-        let mut slot = lock(&self.gpu);
-        if let (GpuSlot::Ready(gpu), Some(gl)) =
-            (std::mem::replace(&mut *slot, GpuSlot::Uninit), &self.gl)
-        {
-            gpu.destroy(gl);
-        }
+        self.gpu.destroy(self.gl.as_ref());
     }
 
     /// Check boxes for [`DeviceViewSettings`] and a camera reset (also in the view's
@@ -184,27 +179,7 @@ impl DeviceView {
                     model: Arc::clone(&self.model),
                     model_generation: self.model_generation,
                 };
-                let gpu = Arc::clone(&self.gpu);
-                let callback = egui_glow::CallbackFn::new(move |info, painter| {
-                    let gl = painter.gl();
-                    let mut slot = lock(&gpu);
-                    if matches!(*slot, GpuSlot::Uninit) {
-                        *slot = match DeviceGpu::new(gl) {
-                            Ok(g) => GpuSlot::Ready(g),
-                            Err(e) => {
-                                log::error!("device view: cannot create GL resources: {e}");
-                                GpuSlot::Failed
-                            }
-                        };
-                    }
-                    if let GpuSlot::Ready(g) = &mut *slot {
-                        g.paint(gl, &info, &frame);
-                    }
-                });
-                painter.add(egui::PaintCallback {
-                    rect,
-                    callback: Arc::new(callback),
-                });
+                painter.add(self.gpu.paint_callback(rect, frame));
             } else {
                 self.placeholder(&painter, rect, &clip_from_world, q);
             }
@@ -339,8 +314,11 @@ mod colors {
     pub const AXIS_Z: u32 = 0x2f_73e8;
 }
 
-impl DeviceGpu {
-    fn new(gl: &glow::Context) -> Result<Self, String> {
+impl GpuResources for DeviceGpu {
+    type Frame = DeviceFrame;
+    const VIEW: &'static str = "device view";
+
+    fn create(gl: &glow::Context) -> Result<Self, String> {
         let version = ShaderVersion::get(gl);
         let program = MeshProgram::new(gl, version)?;
         let background = programs::upload_background(

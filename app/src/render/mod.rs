@@ -47,6 +47,10 @@ pub mod mesh;
 mod point_cloud_view;
 mod programs;
 
+use std::sync::Arc;
+
+use eframe::glow;
+
 pub use camera::OrbitCamera;
 pub use device_view::{DeviceView, DeviceViewSettings};
 pub use point_cloud_view::{CloudStats, PointCloudSettings, PointCloudView, PointColorMode};
@@ -69,7 +73,22 @@ impl PointCloud {
     }
 }
 
-/// GL resources of a view, created in the first paint callback.
+/// A view's GL resources: created in the first paint callback, drawn in every later one, freed
+/// on exit.
+trait GpuResources: Sized + Send + 'static {
+    /// What one frame needs to draw, captured by that frame's paint callback.
+    type Frame: Send + Sync + 'static;
+    /// The view's name in log messages.
+    const VIEW: &'static str;
+    /// Create the resources (shaders, buffers) on `gl`.
+    fn create(gl: &glow::Context) -> Result<Self, String>;
+    /// Draw one frame.
+    fn paint(&mut self, gl: &glow::Context, info: &egui::PaintCallbackInfo, frame: &Self::Frame);
+    /// Free the resources.
+    fn destroy(self, gl: &glow::Context);
+}
+
+/// The state of a view's GL resources.
 enum GpuSlot<T> {
     /// Not created yet.
     Uninit,
@@ -77,6 +96,50 @@ enum GpuSlot<T> {
     Ready(T),
     /// Creation failed (the reason was logged once); the view draws nothing.
     Failed,
+}
+
+/// A view's GL resources, shared with its paint callbacks.
+struct Gpu<T>(Arc<std::sync::Mutex<GpuSlot<T>>>);
+
+impl<T: GpuResources> Gpu<T> {
+    fn new() -> Self {
+        Self(Arc::new(std::sync::Mutex::new(GpuSlot::Uninit)))
+    }
+
+    /// The paint callback that draws `frame` in `rect`, creating the resources on first use.
+    fn paint_callback(&self, rect: egui::Rect, frame: T::Frame) -> egui::PaintCallback {
+        let gpu = Arc::clone(&self.0);
+        let callback = eframe::egui_glow::CallbackFn::new(move |info, painter| {
+            let gl = painter.gl();
+            let mut slot = lock(&gpu);
+            if matches!(*slot, GpuSlot::Uninit) {
+                *slot = match T::create(gl) {
+                    Ok(g) => GpuSlot::Ready(g),
+                    Err(e) => {
+                        log::error!("{}: cannot create GL resources: {e}", T::VIEW);
+                        GpuSlot::Failed
+                    }
+                };
+            }
+            if let GpuSlot::Ready(g) = &mut *slot {
+                g.paint(gl, &info, &frame);
+            }
+        });
+        egui::PaintCallback {
+            rect,
+            callback: Arc::new(callback),
+        }
+    }
+
+    /// Free the resources (drawing again later recreates them).
+    fn destroy(&self, gl: Option<&Arc<glow::Context>>) {
+        let mut slot = lock(&self.0);
+        if let (GpuSlot::Ready(gpu), Some(gl)) =
+            (std::mem::replace(&mut *slot, GpuSlot::Uninit), gl)
+        {
+            gpu.destroy(gl);
+        }
+    }
 }
 
 /// Lock a mutex, recovering the data if a previous holder panicked (a panic inside a paint

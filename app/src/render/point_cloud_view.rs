@@ -6,9 +6,9 @@
 //! vertex buffer is rebuilt only when [`PointCloud::generation`] (or the point count) changes;
 //! per frame the CPU work is O(1).
 
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
-use eframe::egui_glow::{self, ShaderVersion};
+use eframe::egui_glow::ShaderVersion;
 use eframe::glow;
 use glam::{Mat4, Quat, Vec3};
 
@@ -16,7 +16,7 @@ use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
 use super::gl::{self, Geometry};
 use super::mesh::Mesh;
 use super::programs::{self, Lighting, MeshProgram, PointProgram, PointStyle, srgb, srgb_encoded};
-use super::{GpuSlot, PointCloud, camera_input, hint, label, lock, to_screen};
+use super::{Gpu, GpuResources, PointCloud, camera_input, hint, label, to_screen};
 
 /// How points are coloured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -133,7 +133,7 @@ struct PointUpload {
 /// The point-cloud view: orbit with the mouse, zoom with the wheel.
 pub struct PointCloudView {
     gl: Option<Arc<glow::Context>>,
-    gpu: Arc<Mutex<GpuSlot<PointGpu>>>,
+    gpu: Gpu<PointGpu>,
     upload: Option<Arc<PointUpload>>,
     seen: Option<(u64, usize)>,
     stats: CloudStats,
@@ -166,7 +166,7 @@ impl PointCloudView {
         let stats = CloudStats::of(&[]);
         let mut view = Self {
             gl,
-            gpu: Arc::new(Mutex::new(GpuSlot::Uninit)),
+            gpu: Gpu::new(),
             upload: None,
             seen: None,
             stats,
@@ -201,12 +201,7 @@ impl PointCloudView {
 
     /// Free the GL resources (call from `eframe::App::on_exit`).
     pub fn destroy(&mut self) {
-        let mut slot = lock(&self.gpu);
-        if let (GpuSlot::Ready(gpu), Some(gl)) =
-            (std::mem::replace(&mut *slot, GpuSlot::Uninit), &self.gl)
-        {
-            gpu.destroy(gl);
-        }
+        self.gpu.destroy(self.gl.as_ref());
     }
 
     /// Controls for [`PointCloudSettings`] and a camera reset (also in the right-click menu).
@@ -323,27 +318,7 @@ impl PointCloudView {
                     highlight,
                     settings: self.settings,
                 };
-                let gpu = Arc::clone(&self.gpu);
-                let callback = egui_glow::CallbackFn::new(move |info, painter| {
-                    let gl = painter.gl();
-                    let mut slot = lock(&gpu);
-                    if matches!(*slot, GpuSlot::Uninit) {
-                        *slot = match PointGpu::new(gl) {
-                            Ok(g) => GpuSlot::Ready(g),
-                            Err(e) => {
-                                log::error!("point cloud view: cannot create GL resources: {e}");
-                                GpuSlot::Failed
-                            }
-                        };
-                    }
-                    if let GpuSlot::Ready(g) = &mut *slot {
-                        g.paint(gl, &info, &frame);
-                    }
-                });
-                painter.add(egui::PaintCallback {
-                    rect,
-                    callback: Arc::new(callback),
-                });
+                painter.add(self.gpu.paint_callback(rect, frame));
             } else {
                 self.placeholder(&painter, rect, &clip_from_world, highlight);
             }
@@ -520,8 +495,11 @@ struct PointGpu {
     shaft: Geometry,
 }
 
-impl PointGpu {
-    fn new(gl: &glow::Context) -> Result<Self, String> {
+impl GpuResources for PointGpu {
+    type Frame = PointFrame;
+    const VIEW: &'static str = "point cloud view";
+
+    fn create(gl: &glow::Context) -> Result<Self, String> {
         let version = ShaderVersion::get(gl);
         let mesh_program = MeshProgram::new(gl, version)?;
         let point_program = PointProgram::new(gl, version)?;
