@@ -17,6 +17,8 @@ pub struct Cli {
 }
 
 /// The subcommands.
+// The doc comments below are clap's `--help` text: plain words, not Markdown.
+#[allow(clippy::doc_markdown)]
 #[derive(Debug, Subcommand)]
 pub enum CliCommand {
     /// Print a JSON summary of a recording: format, samples, duration, rate, sensors, units,
@@ -29,6 +31,39 @@ pub enum CliCommand {
     Open {
         /// The recording.
         file: PathBuf,
+    },
+    /// Convert one orientation to every representation, printed as one JSON object: the
+    /// quaternion (scalar first), earth_from_body and body_from_earth, axis-angle, rotation
+    /// vector, and the Euler angles of all 12 sequences, intrinsic and extrinsic, with their
+    /// gimbal-lock flags. Give exactly one input. Intrinsic ZYX (a,b,c) means
+    /// earth_from_body = Rz(a)·Ry(b)·Rx(c); extrinsic ZYX (a,b,c) means Rx(c)·Ry(b)·Rz(a).
+    #[command(group(
+        clap::ArgGroup::new("input")
+            .required(true)
+            .multiple(false)
+            .args(["quat", "matrix", "euler", "axis_angle", "rotvec"])
+    ))]
+    Convert {
+        /// Quaternion earth_from_body, Hamilton, scalar first (normalised, with a warning if it
+        /// was not unit).
+        #[arg(long, value_name = "W,X,Y,Z", allow_hyphen_values = true)]
+        quat: Option<String>,
+        /// Rotation matrix earth_from_body, row-major (must be a rotation within 1e-6).
+        #[arg(long, value_name = "M11,M12,...,M33", allow_hyphen_values = true)]
+        matrix: Option<String>,
+        /// Euler angles in degrees, SEQ one of XYZ XZY YXZ YZX ZXY ZYX XYX XZX YXY YZY ZXZ ZYZ
+        /// (intrinsic unless --extrinsic), e.g. ZYX:30,-10,5.
+        #[arg(long, value_name = "SEQ:A1,A2,A3", allow_hyphen_values = true)]
+        euler: Option<String>,
+        /// With --euler: rotations about the fixed (earth) axes.
+        #[arg(long, requires = "euler")]
+        extrinsic: bool,
+        /// Rotation axis (any length but zero) and angle in degrees.
+        #[arg(long, value_name = "X,Y,Z,DEG", allow_hyphen_values = true)]
+        axis_angle: Option<String>,
+        /// Rotation vector (axis × angle), radians.
+        #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+        rotvec: Option<String>,
     },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
     #[command(allow_negative_numbers = true)]
@@ -94,6 +129,27 @@ pub fn run(command: CliCommand) -> ExitCode {
                 Err(format!("{}: no such file", file.display()))
             }
         }
+        CliCommand::Convert {
+            quat,
+            matrix,
+            euler,
+            extrinsic,
+            axis_angle,
+            rotvec,
+        } => {
+            use crate::cli_convert::ConvertInput;
+            let input = quat
+                .map(ConvertInput::Quat)
+                .or(matrix.map(ConvertInput::Matrix))
+                .or(euler.map(|text| ConvertInput::Euler { text, extrinsic }))
+                .or(axis_angle.map(ConvertInput::AxisAngle))
+                .or(rotvec.map(ConvertInput::RotationVector));
+            input
+                .ok_or_else(|| {
+                    "give one of --quat, --matrix, --euler, --axis-angle, --rotvec".to_owned()
+                })
+                .and_then(|input| convert(&input))
+        }
         CliCommand::Simulate {
             seconds,
             seed,
@@ -139,6 +195,16 @@ pub fn run_gui(file: Option<PathBuf>) -> eframe::Result {
             Ok(Box::new(app))
         }),
     )
+}
+
+fn convert(input: &crate::cli_convert::ConvertInput) -> Result<(), String> {
+    let converted = crate::cli_convert::convert(input)?;
+    for warning in &converted.warnings {
+        eprintln!("imulab: warning: {warning}");
+    }
+    let json = serde_json::to_string(&converted.representations).map_err(|e| e.to_string())?;
+    println!("{json}");
+    Ok(())
 }
 
 fn info(file: &std::path::Path) -> Result<(), String> {

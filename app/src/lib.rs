@@ -13,6 +13,8 @@ pub mod app;
 pub mod bridge;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod cli_convert;
 pub mod convert;
 pub mod demo;
 pub mod loader;
