@@ -12,6 +12,38 @@ const RECORDING_EXTENSIONS: &[&str] = &["csv", "gz", "txt", "log", "tsv"];
 /// the `default_fonts` feature of the native build provides; nothing to do.
 pub fn install_fonts(_ctx: &egui::Context) {}
 
+/// Whether a desktop file chooser can be reached. rfd's `xdg-portal` backend asks
+/// xdg-desktop-portal over the session D-Bus; with no session bus (a bare X server, a minimal
+/// window manager) it returns "no file" at once, which would look like a dialog that never
+/// opened.
+fn file_chooser_available() -> bool {
+    session_bus_reachable(
+        std::env::var_os("DBUS_SESSION_BUS_ADDRESS").as_deref(),
+        std::env::var_os("XDG_RUNTIME_DIR").as_deref(),
+    )
+}
+
+/// A session bus is named by `DBUS_SESSION_BUS_ADDRESS`, or sits at its default place,
+/// `$XDG_RUNTIME_DIR/bus`.
+fn session_bus_reachable(
+    bus_address: Option<&std::ffi::OsStr>,
+    runtime_dir: Option<&std::ffi::OsStr>,
+) -> bool {
+    bus_address.is_some_and(|a| !a.is_empty())
+        || runtime_dir.is_some_and(|d| Path::new(d).join("bus").exists())
+}
+
+/// What the user is told when no file chooser can open.
+fn no_file_chooser() -> Outcome {
+    Outcome::Failed {
+        name: None,
+        message: "no file chooser is available on this desktop (it needs xdg-desktop-portal on \
+                  the session D-Bus): drag the file onto the window, or start imulab with \
+                  `imulab open FILE`"
+            .to_owned(),
+    }
+}
+
 /// "Open…": show the file dialog and read + parse the chosen file on a background thread.
 /// The returned handle reports progress and a parsed [`Outcome::Recording`].
 pub fn open_recording(ctx: &egui::Context) -> Option<Background> {
@@ -19,6 +51,11 @@ pub fn open_recording(ctx: &egui::Context) -> Option<Background> {
     let worker = background.clone();
     let ctx = ctx.clone();
     spawn("imulab-open", move || {
+        if !file_chooser_available() {
+            worker.finish(no_file_chooser());
+            ctx.request_repaint();
+            return;
+        }
         let picked = rfd::FileDialog::new()
             .set_title("Open a recording")
             .add_filter("Recordings", RECORDING_EXTENSIONS)
@@ -76,6 +113,11 @@ pub fn pick_model_file(ctx: &egui::Context) -> Option<Background> {
     let worker = background.clone();
     let ctx = ctx.clone();
     spawn("imulab-model", move || {
+        if !file_chooser_available() {
+            worker.finish(no_file_chooser());
+            ctx.request_repaint();
+            return;
+        }
         let picked = rfd::FileDialog::new()
             .set_title("Open a device model")
             .add_filter("Wavefront OBJ", &["obj"])
@@ -167,5 +209,28 @@ fn spawn(name: &str, work: impl FnOnce() + Send + 'static) -> Option<()> {
             log::error!("cannot start a thread: {e}");
             None
         }
+    }
+}
+
+#[cfg(test)]
+mod file_chooser_tests {
+    use super::session_bus_reachable;
+    use std::ffi::OsStr;
+
+    #[test]
+    fn a_bus_address_or_the_default_socket_makes_the_chooser_available() {
+        assert!(session_bus_reachable(
+            Some(OsStr::new("unix:path=/run/user/1000/bus")),
+            None
+        ));
+        assert!(!session_bus_reachable(None, None));
+        assert!(!session_bus_reachable(Some(OsStr::new("")), None));
+        // A runtime dir without a bus socket.
+        let dir = std::env::temp_dir().join(format!("imulab-no-bus-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        assert!(!session_bus_reachable(None, Some(dir.as_os_str())));
+        std::fs::write(dir.join("bus"), b"").expect("stand-in socket");
+        assert!(session_bus_reachable(None, Some(dir.as_os_str())));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
