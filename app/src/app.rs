@@ -16,7 +16,7 @@ use crate::playback::Playback;
 use crate::render::{DeviceView, PointCloud, PointCloudView, mesh::Mesh};
 use crate::session::Session;
 use crate::settings::{
-    DEVICE_VIEW_KEY, MODEL_KEY, POINT_CLOUD_KEY, SETTINGS_KEY, Settings, StoredModel,
+    DEVICE_VIEW_KEY, MODEL_KEY, Mode, POINT_CLOUD_KEY, SETTINGS_KEY, Settings, StoredModel,
 };
 use crate::{convert, demo, platform};
 
@@ -36,10 +36,13 @@ pub struct ImulabApp {
     session: Option<Session>,
     loading: Option<Loading>,
     model_pick: Option<Background>,
+    saving: Option<Background>,
     model: Option<StoredModel>,
     device_view: DeviceView,
     cloud_view: PointCloudView,
     empty_cloud: PointCloud,
+    learn: crate::learn::LearnMode,
+    calibrate: crate::calibrate::CalibrateMode,
     error: Option<String>,
     last_error: Option<String>,
     show_about: bool,
@@ -77,9 +80,12 @@ impl ImulabApp {
             session: None,
             loading: None,
             model_pick: None,
+            saving: None,
             model: None,
             device_view: DeviceView::new(gl.clone()),
-            cloud_view: PointCloudView::new(gl),
+            cloud_view: PointCloudView::new(gl.clone()),
+            learn: crate::learn::LearnMode::new(gl.clone()),
+            calibrate: crate::calibrate::CalibrateMode::new(gl),
             empty_cloud: PointCloud::default(),
             error: None,
             last_error: None,
@@ -199,6 +205,7 @@ impl ImulabApp {
             self.handle_dropped_files(&ctx);
             self.step_loading();
             self.poll_model_pick();
+            self.poll_saving();
             if let Some(session) = &mut self.session {
                 session.step_orientation();
             }
@@ -253,6 +260,35 @@ impl ImulabApp {
                 panels::playback_bar::ui(ui, &mut self.playback, duration);
             });
 
+        match self.settings.mode {
+            Mode::View => self.view_mode(ui, actions),
+            Mode::Calibrate => {
+                let mut ctx = crate::calibrate::CalibrateContext {
+                    session: self.session.as_ref(),
+                    playback_time_secs: self.playback.time_secs,
+                    earth_from_body: self.current_earth_from_body(),
+                    actions,
+                };
+                self.calibrate.ui(ui, &mut ctx);
+            }
+            Mode::Learn => {
+                let mut ctx = crate::learn::LearnContext {
+                    recorded_earth_from_body: self
+                        .session
+                        .as_ref()
+                        .map(|_| self.current_earth_from_body()),
+                    actions,
+                };
+                self.learn.ui(ui, &mut ctx);
+            }
+        }
+
+        panels::top_bar::about_window(ui.ctx(), &mut self.show_about);
+        drop_overlay(ui.ctx());
+    }
+
+    /// The View mode: plots, readouts, the point cloud and info, the device in the centre.
+    fn view_mode(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
         if self.settings.show_plots
             && let Some(session) = &self.session
         {
@@ -367,9 +403,6 @@ impl ImulabApp {
                     actions,
                 );
             });
-
-        panels::top_bar::about_window(ui.ctx(), &mut self.show_about);
-        drop_overlay(ui.ctx());
     }
 
     fn loading_strip(&self, ui: &mut egui::Ui) {
@@ -411,6 +444,16 @@ impl ImulabApp {
             Action::Seek(t) => {
                 let duration = self.session.as_ref().map_or(0.0, |s| s.duration_secs);
                 self.playback.seek(*t, duration);
+            }
+            Action::SetMagCalibration(cal) => {
+                if let Some(session) = &mut self.session {
+                    session.set_mag_calibration(cal.clone());
+                }
+            }
+            Action::SaveFile { file_name, bytes } => {
+                if let Some(bg) = platform::save_file(ctx, file_name, bytes.clone()) {
+                    self.saving = Some(bg);
+                }
             }
         }
     }
@@ -484,6 +527,19 @@ impl ImulabApp {
                 self.show_error(format!("Could not load the model: {message}"));
             }
             Outcome::Recording { .. } | Outcome::Cancelled => {}
+        }
+    }
+
+    fn poll_saving(&mut self) {
+        let Some(outcome) = self.saving.as_ref().and_then(Background::poll) else {
+            return;
+        };
+        self.saving = None;
+        if let Outcome::Failed { name, message } = outcome {
+            self.show_error(format!(
+                "Could not save {}: {message}",
+                name.as_deref().unwrap_or("the file")
+            ));
         }
     }
 
@@ -634,5 +690,7 @@ impl eframe::App for ImulabApp {
     fn on_exit(&mut self, _gl: Option<&glow::Context>) {
         self.device_view.destroy();
         self.cloud_view.destroy();
+        self.learn.destroy();
+        self.calibrate.destroy();
     }
 }

@@ -11,12 +11,14 @@
 
 pub mod app;
 pub mod bridge;
+pub mod calibrate;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli_convert;
 pub mod convert;
 pub mod demo;
+pub mod learn;
 pub mod loader;
 pub mod orientation;
 pub mod panels;

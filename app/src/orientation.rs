@@ -3,6 +3,7 @@
 //! Runs the core filter sample by sample and keeps `earth_from_body` (NED) for every sample;
 //! playback then only indexes into the result.
 
+use imulab_core::calibration::MagCalibration;
 use imulab_core::filter::{Mahony, OrientationFilter as _};
 use imulab_core::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -18,8 +19,17 @@ pub struct OrientationJob {
 impl OrientationJob {
     /// Prepare a job over `samples` (nothing is computed until [`Self::step`]).
     pub fn new(samples: &[ImuSample]) -> Self {
+        Self::with_mag_calibration(samples, None)
+    }
+
+    /// Like [`Self::new`], with each magnetometer reading corrected by `mag_calibration`
+    /// (`m_cal = soft_iron · (m_raw − hard_iron)`, µT) before the filter sees it.
+    pub fn with_mag_calibration(
+        samples: &[ImuSample],
+        mag_calibration: Option<MagCalibration>,
+    ) -> Self {
         Self {
-            filter: Filter::new(),
+            filter: Filter::new(mag_calibration),
             earth_from_body: Vec::with_capacity(samples.len()),
             total: samples.len(),
             has_gyro: samples.iter().any(|s| s.gyro_rad_per_s.is_some()),
@@ -71,13 +81,15 @@ impl OrientationJob {
 struct Filter {
     mahony: Mahony,
     prev_time_secs: Option<f64>,
+    mag_calibration: Option<MagCalibration>,
 }
 
 impl Filter {
-    fn new() -> Self {
+    fn new(mag_calibration: Option<MagCalibration>) -> Self {
         Self {
             mahony: Mahony::default(),
             prev_time_secs: None,
+            mag_calibration,
         }
     }
 
@@ -87,7 +99,10 @@ impl Filter {
             dt_secs,
             sample.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
             sample.accel_m_per_s2,
-            sample.mag_ut,
+            match &self.mag_calibration {
+                Some(cal) => sample.mag_ut.map(|m| cal.apply(&m)),
+                None => sample.mag_ut,
+            },
         );
         if sample.time_secs.is_finite() {
             self.prev_time_secs = Some(sample.time_secs);

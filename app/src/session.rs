@@ -1,6 +1,7 @@
 //! A loaded recording with everything derived from it: relative times, the orientation of every
 //! sample (computed progressively) and the magnetometer point cloud.
 
+use imulab_core::calibration::MagCalibration;
 use imulab_core::formats::{ImuSample, Recording};
 use nalgebra::UnitQuaternion;
 
@@ -28,6 +29,8 @@ pub struct Session {
     pub orientation: OrientationJob,
     /// All magnetometer samples, µT, body frame.
     pub cloud: PointCloud,
+    /// The magnetometer calibration the orientation is computed with (`None`: raw readings).
+    pub mag_calibration: Option<MagCalibration>,
 }
 
 impl Session {
@@ -54,8 +57,18 @@ impl Session {
             cloud: PointCloud {
                 points_ut,
                 generation,
+                ..PointCloud::default()
             },
+            mag_calibration: None,
         }
+    }
+
+    /// Use `calibration` (or none) for the magnetometer from now on: the orientation of every
+    /// sample is recomputed progressively with the corrected readings.
+    pub fn set_mag_calibration(&mut self, calibration: Option<MagCalibration>) {
+        self.orientation =
+            OrientationJob::with_mag_calibration(&self.recording.samples, calibration.clone());
+        self.mag_calibration = calibration;
     }
 
     /// The samples.

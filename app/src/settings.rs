@@ -14,12 +14,53 @@ pub const MODEL_KEY: &str = "imulab.model";
 /// Largest user model kept in storage, bytes (browsers allow ~5 MB of `localStorage` per site).
 pub const MAX_STORED_MODEL_BYTES: usize = 2 << 20;
 
+/// The app's modes, chosen in the top bar.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Mode {
+    /// Play a recording: the device, readouts, point cloud and plots.
+    #[default]
+    View,
+    /// The magnetometer calibration session.
+    Calibrate,
+    /// Orientation maths for students and teachers.
+    Learn,
+}
+
+impl Mode {
+    /// Every mode, in top-bar order.
+    pub const ALL: [Self; 3] = [Self::View, Self::Calibrate, Self::Learn];
+
+    /// The name on its top-bar button.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::View => "Orientation",
+            Self::Calibrate => "Calibrate",
+            Self::Learn => "Learn",
+        }
+    }
+
+    /// The button's tooltip.
+    pub fn tooltip(self) -> &'static str {
+        match self {
+            Self::View => {
+                "Play the recording: 3D device, orientation readouts, magnetometer cloud, plots"
+            }
+            Self::Calibrate => "Calibrate the magnetometer: fits, coverage, exports",
+            Self::Learn => {
+                "Learn orientation maths: Euler angles, matrices, quaternions, hard and soft iron"
+            }
+        }
+    }
+}
+
 /// Which panels are shown and how the views behave.
 // Independent on/off switches of a settings form, not a state machine.
 #[allow(clippy::struct_excessive_bools)]
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct Settings {
+    /// The mode shown.
+    pub mode: Mode,
     /// Orientation readouts (left side panel).
     pub show_readouts: bool,
     /// Magnetometer point cloud (right side panel).
@@ -43,6 +84,7 @@ pub struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Self {
+            mode: Mode::View,
             show_readouts: true,
             show_point_cloud: true,
             show_info: true,

@@ -25,6 +25,17 @@ pub enum Action {
     DismissError,
     /// Jump playback to this time, seconds from the start.
     Seek(f64),
+    /// Use this magnetometer calibration (`None`: raw readings) for the fused orientation of
+    /// the loaded recording.
+    SetMagCalibration(Option<imulab_core::calibration::MagCalibration>),
+    /// Save `bytes` as a file the user chooses (native: a save dialog; browser: a download
+    /// named `file_name`).
+    SaveFile {
+        /// Suggested file name.
+        file_name: String,
+        /// The contents.
+        bytes: Vec<u8>,
+    },
 }
 
 /// Format seconds as `m:ss.s` for readouts.

@@ -28,6 +28,11 @@ pub fn ui(
         egui::MenuBar::new().ui(ui, |ui| {
             ui.label(egui::RichText::new("imulab").strong().size(16.0));
             ui.separator();
+            for mode in crate::settings::Mode::ALL {
+                ui.selectable_value(&mut settings.mode, mode, mode.label())
+                    .on_hover_text(mode.tooltip());
+            }
+            ui.separator();
             if ui
                 .button("Open…")
                 .on_hover_text("Open a recording (x-io CSV, CSV with a header, MotionCal log, x,y,z magnetometer dump, or any of them .gz). You can also drop a file on the window.")

@@ -199,6 +199,45 @@ pub fn read_and_parse(
     parser.finish()
 }
 
+/// "Save…": ask where to save `bytes` (suggesting `file_name`) and write them, on a
+/// background thread. The handle reports [`Outcome::Failed`] if that went wrong.
+pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option<Background> {
+    let background = Background::default();
+    let worker = background.clone();
+    let ctx = ctx.clone();
+    let file_name = file_name.to_owned();
+    spawn("imulab-save", move || {
+        if !file_chooser_available() {
+            worker.finish(Outcome::Failed {
+                name: Some(file_name),
+                message: "no file chooser is available on this desktop (it needs \
+                          xdg-desktop-portal on the session D-Bus); `imulab calibrate FILE \
+                          --export FORMAT --out PATH` writes the same files"
+                    .to_owned(),
+            });
+            ctx.request_repaint();
+            return;
+        }
+        let picked = rfd::FileDialog::new()
+            .set_title("Save")
+            .set_file_name(&file_name)
+            .save_file();
+        let outcome = match picked {
+            Some(path) => match std::fs::write(&path, &bytes) {
+                Ok(()) => Outcome::Cancelled,
+                Err(e) => Outcome::Failed {
+                    name: Some(file_name),
+                    message: format!("{}: {e}", path.display()),
+                },
+            },
+            None => Outcome::Cancelled,
+        };
+        worker.finish(outcome);
+        ctx.request_repaint();
+    })
+    .map(|()| background)
+}
+
 fn spawn(name: &str, work: impl FnOnce() + Send + 'static) -> Option<()> {
     match std::thread::Builder::new()
         .name(name.to_owned())

@@ -101,6 +101,35 @@ pub fn file_name(path: &Path) -> String {
     )
 }
 
+/// "Save…": download `bytes` as `file_name` (a Blob URL clicked through a temporary link).
+/// Nothing to poll: returns `None`; a failure is logged.
+#[expect(
+    clippy::needless_pass_by_value,
+    reason = "same signature as the native version, which moves the bytes to a thread"
+)]
+pub fn save_file(_ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option<Background> {
+    if let Err(e) = download(file_name, &bytes) {
+        log::error!("cannot download {file_name}: {e:?}");
+    }
+    None
+}
+
+fn download(file_name: &str, bytes: &[u8]) -> Result<(), wasm_bindgen::JsValue> {
+    use wasm_bindgen::JsCast as _;
+    let window = web_sys::window().ok_or("no window")?;
+    let document = window.document().ok_or("no document")?;
+    let array = js_sys::Uint8Array::from(bytes);
+    let parts = js_sys::Array::of1(&array);
+    let blob = web_sys::Blob::new_with_u8_array_sequence(&parts)?;
+    let url = web_sys::Url::create_object_url_with_blob(&blob)?;
+    let link: web_sys::HtmlAnchorElement = document.create_element("a")?.dyn_into()?;
+    link.set_href(&url);
+    link.set_download(file_name);
+    link.click();
+    web_sys::Url::revoke_object_url(&url)?;
+    Ok(())
+}
+
 fn pick_bytes(ctx: &egui::Context, title: &str, extensions: &[&str]) -> Background {
     let background = Background::default();
     let worker = background.clone();

@@ -14,7 +14,10 @@ use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
 use super::gl::{self, Geometry, ShadowStage};
 use super::mesh::Mesh;
 use super::programs::{self, Lighting, MeshProgram, srgb, srgb_encoded};
-use super::{Gpu, GpuResources, camera_input, hint, label, to_screen};
+use super::{
+    Gpu, GpuResources, Overlay, OverlayCache, OverlayGpu, OverlayLines, camera_input, hint, label,
+    paint_overlay_2d, to_screen,
+};
 
 /// Height of the floor (grid and rose) below the model centre, in model units (z down).
 const FLOOR_Z: f32 = 0.8;
@@ -63,6 +66,7 @@ pub struct DeviceView {
     gpu: Gpu<DeviceGpu>,
     model: Arc<Mesh>,
     model_generation: u64,
+    overlay_cache: OverlayCache,
     /// What is shown.
     pub settings: DeviceViewSettings,
     /// The orbit camera (drag, scroll, double-click to reset).
@@ -76,6 +80,7 @@ struct DeviceFrame {
     settings: DeviceViewSettings,
     model: Arc<Mesh>,
     model_generation: u64,
+    overlay: Option<Arc<OverlayLines>>,
 }
 
 impl DeviceView {
@@ -87,6 +92,7 @@ impl DeviceView {
             gpu: Gpu::new(),
             model: Arc::new(Mesh::circuit_board()),
             model_generation: 0,
+            overlay_cache: OverlayCache::default(),
             settings: DeviceViewSettings::default(),
             camera: Self::default_camera(),
         }
@@ -144,6 +150,18 @@ impl DeviceView {
     /// Draw the view filling `ui`'s available rectangle. `earth_from_body_ned` maps body-frame
     /// vectors to NED earth-frame vectors (a non-finite or zero quaternion shows identity).
     pub fn ui(&mut self, ui: &mut egui::Ui, earth_from_body_ned: Quat) -> egui::Response {
+        self.ui_with_overlay(ui, earth_from_body_ned, &Overlay::default())
+    }
+
+    /// [`Self::ui`] with extra lines and labels in the world frame (NED, model units: the
+    /// board is about 1 long, the floor is 0.8 below its centre).
+    pub fn ui_with_overlay(
+        &mut self,
+        ui: &mut egui::Ui,
+        earth_from_body_ned: Quat,
+        overlay: &Overlay,
+    ) -> egui::Response {
+        let overlay_lines = self.overlay_cache.sync(overlay);
         let size = ui.available_size();
         let size = if size.is_finite() {
             size.max(egui::vec2(32.0, 32.0))
@@ -178,12 +196,14 @@ impl DeviceView {
                     settings: self.settings,
                     model: Arc::clone(&self.model),
                     model_generation: self.model_generation,
+                    overlay: overlay_lines,
                 };
                 painter.add(self.gpu.paint_callback(rect, frame));
             } else {
                 self.placeholder(&painter, rect, &clip_from_world, q);
             }
             self.labels(&painter, rect, &clip_from_world, q);
+            paint_overlay_2d(&painter, rect, &clip_from_world, overlay, self.gl.is_none());
             hint(
                 &painter,
                 rect,
@@ -294,6 +314,7 @@ struct DeviceGpu {
     axes: Geometry,
     shadow_quad: Geometry,
     model: Option<(u64, Geometry)>,
+    overlay: OverlayGpu,
 }
 
 /// sRGB colours of the scene.
@@ -347,6 +368,7 @@ impl GpuResources for DeviceGpu {
             axes,
             shadow_quad,
             model: None,
+            overlay: OverlayGpu::default(),
         })
     }
 
@@ -412,6 +434,7 @@ impl GpuResources for DeviceGpu {
         if frame.settings.show_axes {
             p.draw(gl, lighting, &frame.world_from_body, true, &self.axes);
         }
+        self.overlay.draw(gl, p, lighting, frame.overlay.as_deref());
         gl::end_3d(gl, info, self.version);
     }
 
@@ -422,6 +445,7 @@ impl GpuResources for DeviceGpu {
         self.rose.destroy(gl);
         self.axes.destroy(gl);
         self.shadow_quad.destroy(gl);
+        self.overlay.destroy(gl);
         if let Some((_, m)) = self.model {
             m.destroy(gl);
         }

@@ -61,15 +61,193 @@ pub use point_cloud_view::{CloudStats, PointCloudSettings, PointCloudView, Point
 pub struct PointCloud {
     /// The points, µT.
     pub points_ut: Vec<glam::Vec3>,
-    /// Increment whenever `points_ut` changes.
+    /// Optional value per point (empty, or one per point): `0..=1` is coloured through the
+    /// turbo colour map (blue low, red high) whatever the view's colour mode; a negative value
+    /// draws the point grey (e.g. excluded from a fit).
+    pub scalars: Vec<f32>,
+    /// What [`Self::scalars`] mean, for the legend (`None`: no legend), e.g.
+    /// `("|residual| 0", "≥ 2 µT")` for the low and high ends.
+    pub scalar_legend: Option<(String, String)>,
+    /// Increment whenever `points_ut` or `scalars` change.
     pub generation: u64,
 }
 
 impl PointCloud {
-    /// Replace the points and bump the generation.
+    /// Replace the points (dropping any scalars) and bump the generation.
     pub fn set_points(&mut self, points_ut: Vec<glam::Vec3>) {
         self.points_ut = points_ut;
+        self.scalars.clear();
         self.generation = self.generation.wrapping_add(1);
+    }
+
+    /// Replace the points and their scalars (see [`Self::scalars`]) and bump the generation.
+    pub fn set_points_with_scalars(&mut self, points_ut: Vec<glam::Vec3>, scalars: Vec<f32>) {
+        self.points_ut = points_ut;
+        self.scalars = scalars;
+        self.generation = self.generation.wrapping_add(1);
+    }
+}
+
+/// A coloured line segment in a view's world frame (device view: NED, model units, the board
+/// is about 1 long; point-cloud view: sensor frame, µT).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Line3 {
+    /// Start.
+    pub a: glam::Vec3,
+    /// End.
+    pub b: glam::Vec3,
+    /// Colour (alpha ignored).
+    pub color: egui::Color32,
+}
+
+/// Text drawn at a 3D point of a view's world frame (by egui, on top of the 3D image).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label3 {
+    /// Where, world frame.
+    pub at: glam::Vec3,
+    /// What.
+    pub text: String,
+    /// Colour.
+    pub color: egui::Color32,
+}
+
+/// Extra geometry drawn in a view: depth-tested line segments (uploaded to the GPU when
+/// [`Self::generation`] changes) and text labels (drawn every frame).
+///
+/// Set `generation` from a counter or hash of what the lines depend on, so an unchanged overlay
+/// costs nothing per frame.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overlay {
+    /// Line segments, world frame.
+    pub lines: Vec<Line3>,
+    /// Labels, world frame.
+    pub labels: Vec<Label3>,
+    /// Change it whenever `lines` change.
+    pub generation: u64,
+}
+
+impl Overlay {
+    /// Remove everything (the generation is kept; bump it yourself).
+    pub fn clear(&mut self) {
+        self.lines.clear();
+        self.labels.clear();
+    }
+
+    /// One segment.
+    pub fn push_line(&mut self, a: glam::Vec3, b: glam::Vec3, color: egui::Color32) {
+        self.lines.push(Line3 { a, b, color });
+    }
+
+    /// A label.
+    pub fn push_label(&mut self, at: glam::Vec3, text: impl Into<String>, color: egui::Color32) {
+        self.labels.push(Label3 {
+            at,
+            text: text.into(),
+            color,
+        });
+    }
+
+    /// A circle of `radius` around `centre` in the plane normal to `normal`, as `segments`
+    /// segments (at least 3).
+    pub fn push_circle(
+        &mut self,
+        centre: glam::Vec3,
+        normal: glam::Vec3,
+        radius: f32,
+        color: egui::Color32,
+        segments: usize,
+    ) {
+        let n = normal.normalize_or(glam::Vec3::Z);
+        let (u, v) = n.any_orthonormal_pair();
+        self.push_ellipse(centre, u * radius, v * radius, color, segments);
+    }
+
+    /// The ellipse `centre + cos t · u + sin t · v`, as `segments` segments (at least 3).
+    pub fn push_ellipse(
+        &mut self,
+        centre: glam::Vec3,
+        u: glam::Vec3,
+        v: glam::Vec3,
+        color: egui::Color32,
+        segments: usize,
+    ) {
+        let n = segments.max(3);
+        let point = |k: usize| {
+            let t = std::f32::consts::TAU * k as f32 / n as f32;
+            centre + u * t.cos() + v * t.sin()
+        };
+        for k in 0..n {
+            self.push_line(point(k), point(k + 1), color);
+        }
+    }
+
+    /// The wireframe of the ellipsoid `{centre + axes · s : |s| = 1}` (`axes` maps the unit
+    /// sphere onto it; for a calibration `m_cal = S·(m − h)` the raw-space ellipsoid of field
+    /// `B` is `centre = h`, `axes = B·S⁻¹`): `rings` latitude circles and as many meridians.
+    pub fn push_ellipsoid_wireframe(
+        &mut self,
+        centre: glam::Vec3,
+        axes: glam::Mat3,
+        color: egui::Color32,
+        rings: usize,
+    ) {
+        let rings = rings.max(2);
+        let segments = 48;
+        for k in 1..rings {
+            // Latitude circles in the sphere's xy planes.
+            let lat = std::f32::consts::PI * (k as f32 / rings as f32 - 0.5);
+            let (s, c) = lat.sin_cos();
+            self.push_ellipse(
+                centre + axes * (glam::Vec3::Z * s),
+                axes * (glam::Vec3::X * c),
+                axes * (glam::Vec3::Y * c),
+                color,
+                segments,
+            );
+        }
+        for k in 0..rings {
+            // Meridians through the poles.
+            let lon = std::f32::consts::PI * k as f32 / rings as f32;
+            let (s, c) = lon.sin_cos();
+            self.push_ellipse(
+                centre,
+                axes * glam::Vec3::new(c, s, 0.0),
+                axes * glam::Vec3::Z,
+                color,
+                segments,
+            );
+        }
+    }
+
+    /// Three axes from `origin` along the columns of `rotation` (x red, y green, z blue), each
+    /// `length` long, with a small `x`/`y`/`z` label (prefixed by `name`) at the tips.
+    pub fn push_axes(&mut self, origin: glam::Vec3, rotation: glam::Mat3, length: f32, name: &str) {
+        let colors = [
+            egui::Color32::from_rgb(255, 110, 100),
+            egui::Color32::from_rgb(110, 230, 120),
+            egui::Color32::from_rgb(120, 170, 255),
+        ];
+        for (i, (axis, color)) in ["x", "y", "z"].into_iter().zip(colors).enumerate() {
+            let tip = origin + rotation.col(i) * length;
+            self.push_line(origin, tip, color);
+            self.push_label(tip * 1.06, format!("{name}{axis}"), color);
+        }
+    }
+
+    /// An arrow from `from` to `to` with a small four-line head.
+    pub fn push_arrow(&mut self, from: glam::Vec3, to: glam::Vec3, color: egui::Color32) {
+        self.push_line(from, to, color);
+        let d = to - from;
+        let len = d.length();
+        if !(len.is_finite() && len > 1e-6) {
+            return;
+        }
+        let dir = d / len;
+        let (u, v) = dir.any_orthonormal_pair();
+        let head = len.min(1.0) * 0.12;
+        for side in [u, -u, v, -v] {
+            self.push_line(to, to - dir * head + side * head * 0.45, color);
+        }
     }
 }
 
@@ -210,4 +388,107 @@ fn hint(painter: &egui::Painter, rect: egui::Rect, text: &str) {
         egui::FontId::proportional(11.0),
         egui::Color32::from_white_alpha(90),
     );
+}
+
+/// An overlay's line segments as the GPU takes them, shared with the paint callbacks.
+struct OverlayLines {
+    key: (u64, usize),
+    segments: Vec<(glam::Vec3, glam::Vec3, glam::Vec3)>,
+}
+
+/// A view's copy of its overlay's lines, rebuilt only when the overlay's generation or size
+/// changes.
+#[derive(Default)]
+struct OverlayCache {
+    lines: Option<Arc<OverlayLines>>,
+}
+
+impl OverlayCache {
+    fn sync(&mut self, overlay: &Overlay) -> Option<Arc<OverlayLines>> {
+        if overlay.lines.is_empty() {
+            self.lines = None;
+            return None;
+        }
+        let key = (overlay.generation, overlay.lines.len());
+        if self.lines.as_ref().is_none_or(|l| l.key != key) {
+            let rgb = |c: egui::Color32| {
+                glam::Vec3::new(
+                    f32::from(c.r()) / 255.0,
+                    f32::from(c.g()) / 255.0,
+                    f32::from(c.b()) / 255.0,
+                )
+            };
+            let segments = overlay
+                .lines
+                .iter()
+                .filter(|l| l.a.is_finite() && l.b.is_finite())
+                .map(|l| (l.a, l.b, rgb(l.color)))
+                .collect();
+            self.lines = Some(Arc::new(OverlayLines { key, segments }));
+        }
+        self.lines.clone()
+    }
+}
+
+/// The GPU side of an overlay: one `GL_LINES` geometry, re-uploaded when the lines change.
+#[derive(Default)]
+struct OverlayGpu {
+    uploaded: Option<((u64, usize), gl::Geometry)>,
+}
+
+impl OverlayGpu {
+    fn draw(
+        &mut self,
+        gl: &glow::Context,
+        program: &programs::MeshProgram,
+        lighting: &programs::Lighting,
+        lines: Option<&OverlayLines>,
+    ) {
+        let Some(lines) = lines else {
+            return;
+        };
+        if self.uploaded.as_ref().is_none_or(|(k, _)| *k != lines.key) {
+            if let Some((_, old)) = self.uploaded.take() {
+                old.destroy(gl);
+            }
+            match programs::upload_lines(gl, &lines.segments) {
+                Ok(g) => self.uploaded = Some((lines.key, g)),
+                Err(e) => log::error!("cannot upload overlay lines: {e}"),
+            }
+        }
+        if let Some((_, g)) = &self.uploaded {
+            program.draw(gl, lighting, &glam::Mat4::IDENTITY, false, g);
+        }
+    }
+
+    fn destroy(self, gl: &glow::Context) {
+        if let Some((_, g)) = self.uploaded {
+            g.destroy(gl);
+        }
+    }
+}
+
+/// Draw an overlay's labels (and, without GL, its lines) with egui's painter.
+fn paint_overlay_2d(
+    painter: &egui::Painter,
+    rect: egui::Rect,
+    clip_from_world: &glam::Mat4,
+    overlay: &Overlay,
+    with_lines: bool,
+) {
+    if with_lines {
+        for l in &overlay.lines {
+            if let (Some(a), Some(b)) = (
+                to_screen(clip_from_world, l.a, rect),
+                to_screen(clip_from_world, l.b, rect),
+            ) {
+                painter.line_segment([a, b], egui::Stroke::new(1.0, l.color));
+            }
+        }
+    }
+    for l in &overlay.labels {
+        if let Some(p) = to_screen(clip_from_world, l.at, rect) {
+            label(painter, p, &l.text, 13.0, l.color);
+        }
+    }
 }

@@ -16,7 +16,10 @@ use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
 use super::gl::{self, Geometry};
 use super::mesh::Mesh;
 use super::programs::{self, Lighting, MeshProgram, PointProgram, PointStyle, srgb, srgb_encoded};
-use super::{Gpu, GpuResources, PointCloud, camera_input, hint, label, to_screen};
+use super::{
+    Gpu, GpuResources, Overlay, OverlayCache, OverlayGpu, OverlayLines, PointCloud, camera_input,
+    hint, label, paint_overlay_2d, to_screen,
+};
 
 /// How points are coloured.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -141,6 +144,10 @@ pub struct PointCloudView {
     preview: Vec<Vec3>,
     /// Follow the cloud with the camera until the user moves it.
     auto_fit: bool,
+    /// The cloud carries its own per-point values (coloured by them, see [`PointCloud`]).
+    has_scalars: bool,
+    scalar_legend: Option<(String, String)>,
+    overlay_cache: OverlayCache,
     /// What is shown.
     pub settings: PointCloudSettings,
     /// The orbit camera (drag, scroll, double-click to reset).
@@ -156,6 +163,7 @@ struct PointFrame {
     axis_length: f32,
     highlight: Option<Vec3>,
     settings: PointCloudSettings,
+    overlay: Option<Arc<OverlayLines>>,
 }
 
 const PREVIEW_MAX: usize = 2000;
@@ -172,6 +180,9 @@ impl PointCloudView {
             stats,
             preview: Vec::new(),
             auto_fit: true,
+            has_scalars: false,
+            scalar_legend: None,
+            overlay_cache: OverlayCache::default(),
             settings: PointCloudSettings::default(),
             camera: OrbitCamera::default(),
         };
@@ -236,11 +247,24 @@ impl PointCloudView {
         self.seen = Some(key);
         self.stats = CloudStats::of(&cloud.points_ut);
         let n = cloud.points_ut.len().max(2) - 1;
+        self.has_scalars =
+            cloud.scalars.len() == cloud.points_ut.len() && !cloud.scalars.is_empty();
+        self.scalar_legend.clone_from(&cloud.scalar_legend);
         if self.gl.is_some() {
             let mut vertices = Vec::with_capacity(self.stats.count * 4);
             for (i, p) in cloud.points_ut.iter().enumerate() {
                 if p.is_finite() {
-                    vertices.extend_from_slice(&[p.x, p.y, p.z, i as f32 / n as f32]);
+                    let t = if self.has_scalars {
+                        cloud
+                            .scalars
+                            .get(i)
+                            .copied()
+                            .filter(|v| !v.is_nan())
+                            .unwrap_or(-1.0)
+                    } else {
+                        i as f32 / n as f32
+                    };
+                    vertices.extend_from_slice(&[p.x, p.y, p.z, t]);
                 }
             }
             let id = self.upload.as_ref().map_or(0, |u| u.id + 1);
@@ -268,7 +292,20 @@ impl PointCloudView {
         cloud: &PointCloud,
         highlight: Option<Vec3>,
     ) -> egui::Response {
+        self.ui_with_overlay(ui, cloud, highlight, &Overlay::default())
+    }
+
+    /// [`Self::ui`] with extra lines and labels in the cloud's frame (µT), e.g. a fitted
+    /// ellipsoid's wireframe.
+    pub fn ui_with_overlay(
+        &mut self,
+        ui: &mut egui::Ui,
+        cloud: &PointCloud,
+        highlight: Option<Vec3>,
+        overlay: &Overlay,
+    ) -> egui::Response {
         self.sync(cloud);
+        let overlay_lines = self.overlay_cache.sync(overlay);
         let size = ui.available_size();
         let size = if size.is_finite() {
             size.max(egui::vec2(32.0, 32.0))
@@ -305,7 +342,11 @@ impl PointCloudView {
                     style: PointStyle {
                         clip_from_world,
                         point_size_px: self.settings.point_size.clamp(1.0, 64.0),
-                        mode: self.settings.color_mode.shader_value(),
+                        mode: if self.has_scalars {
+                            3.0
+                        } else {
+                            self.settings.color_mode.shader_value()
+                        },
                         center: self.stats.centre,
                         radius: r,
                         color: Vec3::new(0.35, 0.8, 1.0),
@@ -317,12 +358,14 @@ impl PointCloudView {
                     axis_length,
                     highlight,
                     settings: self.settings,
+                    overlay: overlay_lines,
                 };
                 painter.add(self.gpu.paint_callback(rect, frame));
             } else {
                 self.placeholder(&painter, rect, &clip_from_world, highlight);
             }
             self.labels(&painter, rect, &clip_from_world, axis_length, highlight);
+            paint_overlay_2d(&painter, rect, &clip_from_world, overlay, self.gl.is_none());
             hint(
                 &painter,
                 rect,
@@ -394,8 +437,21 @@ impl PointCloudView {
             egui::FontId::proportional(12.0),
             egui::Color32::from_gray(200),
         );
-        if s.count > 0 && self.settings.color_mode != PointColorMode::Uniform {
-            legend(painter, rect, self.settings.color_mode);
+        if s.count > 0 {
+            if self.has_scalars {
+                if let Some((lo, hi)) = &self.scalar_legend {
+                    legend(painter, rect, lo, hi, 0.1, 0.95);
+                }
+            } else {
+                let (lo, hi, t0, t1) = match self.settings.color_mode {
+                    PointColorMode::SampleIndex => ("first", "last", 0.15, 0.95),
+                    PointColorMode::RadiusError => ("inside", "outside", 0.05, 0.95),
+                    PointColorMode::Uniform => ("", "", 0.0, 0.0),
+                };
+                if !lo.is_empty() {
+                    legend(painter, rect, lo, hi, t0, t1);
+                }
+            }
         }
     }
 
@@ -421,12 +477,7 @@ impl PointCloudView {
 
 /// A small colour bar under the title (top left) explaining the colour mode; below the title
 /// rather than beside it so that the two never overlap in a narrow view.
-fn legend(painter: &egui::Painter, rect: egui::Rect, mode: PointColorMode) {
-    let (lo, hi, t0, t1) = match mode {
-        PointColorMode::SampleIndex => ("first", "last", 0.15, 0.95),
-        PointColorMode::RadiusError => ("inside", "outside", 0.05, 0.95),
-        PointColorMode::Uniform => return,
-    };
+fn legend(painter: &egui::Painter, rect: egui::Rect, lo: &str, hi: &str, t0: f32, t1: f32) {
     let bar = egui::Rect::from_min_size(
         rect.left_top() + egui::vec2(44.0, 27.0),
         egui::vec2(100.0, 8.0),
@@ -493,6 +544,7 @@ struct PointGpu {
     circles: Geometry,
     sphere: Geometry,
     shaft: Geometry,
+    overlay: OverlayGpu,
 }
 
 impl GpuResources for PointGpu {
@@ -535,6 +587,7 @@ impl GpuResources for PointGpu {
             circles,
             sphere,
             shaft,
+            overlay: OverlayGpu::default(),
         })
     }
 
@@ -592,6 +645,8 @@ impl GpuResources for PointGpu {
             };
             self.point_program.draw(gl, &style, &self.points);
         }
+        p.bind(gl, lighting);
+        self.overlay.draw(gl, p, lighting, frame.overlay.as_deref());
         gl::end_3d(gl, info, self.version);
     }
 
@@ -604,6 +659,7 @@ impl GpuResources for PointGpu {
         self.circles.destroy(gl);
         self.sphere.destroy(gl);
         self.shaft.destroy(gl);
+        self.overlay.destroy(gl);
     }
 }
 

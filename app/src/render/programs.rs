@@ -97,7 +97,9 @@ void main() {
     gl_Position = u_clip_from_world * vec4(a_pos, 1.0);
     gl_PointSize = u_point_size;
     vec3 c;
-    if (u_mode < 0.5) {
+    if (u_mode > 2.5) {
+        c = a_t < 0.0 ? vec3(0.42) : turbo(0.1 + 0.85 * a_t);
+    } else if (u_mode < 0.5) {
         c = turbo(0.15 + 0.8 * a_t);
     } else if (u_mode < 1.5) {
         float d = (length(a_pos - u_center) - u_radius) / max(u_radius * 0.2, 1e-6);
