@@ -97,10 +97,10 @@ impl ImulabApp {
             settings,
         };
         if let Some(s) = storage {
-            if let Some(v) = eframe::get_value(s, DEVICE_VIEW_KEY) {
+            if let Some(v) = crate::settings::get_json(s, DEVICE_VIEW_KEY) {
                 app.device_view.settings = v;
             }
-            if let Some(v) = eframe::get_value(s, POINT_CLOUD_KEY) {
+            if let Some(v) = crate::settings::get_json(s, POINT_CLOUD_KEY) {
                 app.cloud_view.settings = v;
             }
         }
@@ -348,21 +348,22 @@ impl ImulabApp {
                     .as_ref()
                     .and_then(|s| s.mag_at(self.playback.time_secs)),
             };
-            egui::Panel::left("readouts")
+            let panel = egui::Panel::left("readouts")
                 .resizable(true)
-                .default_size(230.0)
+                .default_size(self.settings.readouts_width)
                 .min_size(200.0)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
                         panels::readouts::ui(ui, &input);
                     });
                 });
+            self.settings.readouts_width = panel.response.rect.width();
         }
 
         if self.settings.show_point_cloud || self.settings.show_info {
-            egui::Panel::right("side_right")
+            let panel = egui::Panel::right("side_right")
                 .resizable(true)
-                .default_size(320.0)
+                .default_size(self.settings.right_width)
                 .min_size(220.0)
                 .show(ui, |ui| {
                     if self.settings.show_info {
@@ -388,6 +389,7 @@ impl ImulabApp {
                         panels::point_cloud::ui(ui, &mut self.cloud_view, cloud, highlight);
                     }
                 });
+            self.settings.right_width = panel.response.rect.width();
         }
 
         let empty = self.session.is_none() && self.loading.is_none();
@@ -676,12 +678,12 @@ impl eframe::App for ImulabApp {
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         self.settings.playback_speed = self.playback.speed;
         self.settings.looping = self.playback.looping;
-        eframe::set_value(storage, SETTINGS_KEY, &self.settings);
-        eframe::set_value(storage, DEVICE_VIEW_KEY, &self.device_view.settings);
-        eframe::set_value(storage, POINT_CLOUD_KEY, &self.cloud_view.settings);
+        crate::settings::set_json(storage, SETTINGS_KEY, &self.settings);
+        crate::settings::set_json(storage, DEVICE_VIEW_KEY, &self.device_view.settings);
+        crate::settings::set_json(storage, POINT_CLOUD_KEY, &self.cloud_view.settings);
         match &self.model {
             Some(model) if !model.obj_text.is_empty() => {
-                eframe::set_value(storage, MODEL_KEY, model);
+                crate::settings::set_json(storage, MODEL_KEY, model);
             }
             _ => storage.remove_string(MODEL_KEY),
         }

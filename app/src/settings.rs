@@ -14,6 +14,32 @@ pub const MODEL_KEY: &str = "imulab.model";
 /// Largest user model kept in storage, bytes (browsers allow ~5 MB of `localStorage` per site).
 pub const MAX_STORED_MODEL_BYTES: usize = 2 << 20;
 
+/// Read the JSON value stored under `key` (`None` if absent or unreadable, e.g. written by an
+/// older version).
+///
+/// JSON through `serde_json` rather than eframe's RON helpers: eframe's `persistence` feature
+/// (RON, and serialising egui's whole memory) costs about 0.4 MB of `.wasm`, so the web build
+/// leaves it out and keeps the layout in [`Settings`] instead (the browser's `localStorage` is
+/// there without it).
+pub fn get_json<T: serde::de::DeserializeOwned>(storage: &dyn eframe::Storage, key: &str) -> Option<T> {
+    let text = storage.get_string(key)?;
+    match serde_json::from_str(&text) {
+        Ok(v) => Some(v),
+        Err(e) => {
+            log::debug!("ignoring the stored {key}: {e}");
+            None
+        }
+    }
+}
+
+/// Store `value` as JSON under `key`.
+pub fn set_json<T: serde::Serialize>(storage: &mut dyn eframe::Storage, key: &str, value: &T) {
+    match serde_json::to_string(value) {
+        Ok(text) => storage.set_string(key, text),
+        Err(e) => log::warn!("cannot store {key}: {e}"),
+    }
+}
+
 /// The app's modes, chosen in the top bar.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Mode {
@@ -71,6 +97,10 @@ pub struct Settings {
     pub show_plots: bool,
     /// Height of the plots panel, points.
     pub plots_height: f32,
+    /// Width of the readouts panel, points.
+    pub readouts_width: f32,
+    /// Width of the right panel (point cloud and info), points.
+    pub right_width: f32,
     /// Width of the time window shown in the plots, seconds.
     pub plot_window_secs: f64,
     /// Dark theme (otherwise light).
@@ -90,6 +120,8 @@ impl Default for Settings {
             show_info: true,
             show_plots: true,
             plots_height: 280.0,
+            readouts_width: 230.0,
+            right_width: 320.0,
             plot_window_secs: 10.0,
             dark_mode: true,
             playback_speed: 1.0,
@@ -102,7 +134,7 @@ impl Settings {
     /// Restore from storage, defaults for anything missing.
     pub fn load(storage: Option<&dyn eframe::Storage>) -> Self {
         storage
-            .and_then(|s| eframe::get_value(s, SETTINGS_KEY))
+            .and_then(|s| get_json(s, SETTINGS_KEY))
             .unwrap_or_default()
     }
 
@@ -129,7 +161,7 @@ pub struct StoredModel {
 impl StoredModel {
     /// Restore the user's model from storage, if one was saved.
     pub fn load(storage: Option<&dyn eframe::Storage>) -> Option<Self> {
-        storage.and_then(|s| eframe::get_value(s, MODEL_KEY))
+        storage.and_then(|s| get_json(s, MODEL_KEY))
     }
 
     /// A model worth storing: UTF-8 text within the size cap, else `None`.
