@@ -631,7 +631,10 @@ impl ImulabApp {
             playback_time_secs: self.playback.time_secs,
             playing: self.playback.playing,
             playback_speed: self.playback.speed,
-            quaternion_wxyz: imulab_core::rotation::quat_to_wxyz(&q),
+            // The canonical sign, w ≥ 0, as the readouts show it.
+            quaternion_wxyz: imulab_core::rotation::quat_to_wxyz(
+                &imulab_core::rotation::canonical(&q),
+            ),
             loading_progress: self.loading_progress().map(|(_, f)| f),
             last_error: self.last_error.clone(),
             warnings,

@@ -21,7 +21,10 @@ pub const MAX_STORED_MODEL_BYTES: usize = 2 << 20;
 /// (RON, and serialising egui's whole memory) costs about 0.4 MB of `.wasm`, so the web build
 /// leaves it out and keeps the layout in [`Settings`] instead (the browser's `localStorage` is
 /// there without it).
-pub fn get_json<T: serde::de::DeserializeOwned>(storage: &dyn eframe::Storage, key: &str) -> Option<T> {
+pub fn get_json<T: serde::de::DeserializeOwned>(
+    storage: &dyn eframe::Storage,
+    key: &str,
+) -> Option<T> {
     let text = storage.get_string(key)?;
     match serde_json::from_str(&text) {
         Ok(v) => Some(v),

@@ -98,6 +98,9 @@ fn readouts_show_the_current_orientation() {
     let q = h.state().current_earth_from_body();
     let status = h.state().bridge().status();
     let wxyz = status.quaternion_wxyz;
+    // status() and the readouts give the canonical sign (w ≥ 0) of the same rotation.
+    let q = imulab_core::rotation::canonical(&q);
+    assert!(wxyz[0] >= 0.0);
     assert!((wxyz[0] - q.w).abs() < 1e-12 && (wxyz[3] - q.k).abs() < 1e-12);
     // Spinning about z at 30 deg/s for 2 s: the yaw moved by ~60 degrees.
     let (yaw, pitch, roll) = euler_zyx_deg(&q);

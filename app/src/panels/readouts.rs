@@ -61,7 +61,8 @@ pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
     }
     ui.add_space(8.0);
 
-    let q = &input.earth_from_body;
+    // q and −q are the same rotation (seed Eqn. 16): show the canonical one, w ≥ 0.
+    let q = &imulab_core::rotation::canonical(&input.earth_from_body);
     let (yaw, pitch, roll) = euler_zyx_deg(q);
     section(ui, "Euler ZYX (degrees)");
     egui::Grid::new("euler_grid")
@@ -92,7 +93,9 @@ pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
         });
 
     ui.add_space(8.0);
-    section(ui, "Quaternion (w, x, y, z)");
+    section(ui, "Quaternion (w, x, y, z)").on_hover_text(
+        "Hamilton, scalar first; the canonical sign w ≥ 0 (−q is the same rotation)",
+    );
     egui::Grid::new("quaternion_grid")
         .num_columns(2)
         .spacing([16.0, 4.0])
@@ -136,8 +139,8 @@ pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
     }
 }
 
-fn section(ui: &mut egui::Ui, title: &str) {
-    ui.label(egui::RichText::new(title).strong());
+fn section(ui: &mut egui::Ui, title: &str) -> egui::Response {
+    ui.label(egui::RichText::new(title).strong())
 }
 
 fn value_label(ui: &mut egui::Ui, text: &str) {
@@ -156,6 +159,29 @@ mod tests {
             * UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), roll.to_radians());
         let (y, p, r) = euler_zyx_deg(&q);
         assert!((y - yaw).abs() < 1e-9 && (p - pitch).abs() < 1e-9 && (r - roll).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_quaternion_is_shown_with_its_canonical_sign() {
+        // A rotation stored with w < 0: the readouts show −q (w ≥ 0), the same rotation.
+        let q = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(-0.5, 0.5, -0.5, 0.5));
+        let input = ReadoutInput {
+            earth_from_body: q,
+            sample_index: None,
+            has_gyro: true,
+            filter_fraction: 1.0,
+            sample: None,
+            mag_ut: None,
+        };
+        use egui_kittest::kittest::Queryable as _;
+        let h = egui_kittest::Harness::new_ui(|ui| super::ui(ui, &input));
+        assert_eq!(h.query_all_by_label("+0.5000").count(), 2, "w and y of −q");
+        assert_eq!(h.query_all_by_label("-0.5000").count(), 2, "x and z of −q");
+        // The matrix is the same either way: R(q) = R(−q).
+        let m = q.to_rotation_matrix();
+        for v in m.matrix().iter() {
+            assert!(h.query_all_by_label(&format_component(*v)).count() >= 1);
+        }
     }
 
     #[test]

@@ -1,0 +1,63 @@
+// Frame-rate probe of the web build under different layouts (a benchmark helper, not a test).
+//
+//   node tests/e2e/fps_probe.mjs [WIDTHxHEIGHT]
+//
+// Serves web/dist with `imulab-serve` (IMULAB_SERVE, default target/release/imulab-serve), opens
+// headless Chromium (SwiftShader WebGL, the flags of run.mjs) and, for each layout below (set
+// through the app's persisted settings in localStorage before the app starts), reports the
+// frames per second over 5 s while the demo plays.
+
+import { spawn } from 'node:child_process';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const HERE = path.dirname(fileURLToPath(import.meta.url));
+const REPO = path.resolve(HERE, '..', '..');
+const DIST = path.resolve(process.env.IMULAB_DIST || path.join(REPO, 'web', 'dist'));
+const SERVE = process.env.IMULAB_SERVE || path.join(REPO, 'target', 'release', 'imulab-serve');
+const [W, H] = (process.argv[2] || '1280x800').split('x').map(Number);
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+const base = { show_readouts: true, show_point_cloud: true, show_info: true, show_plots: true };
+const LAYOUTS = [
+  ['default', {}],
+  ['no plots', { show_plots: false }],
+  ['no readouts', { show_readouts: false }],
+  ['no right panel', { show_point_cloud: false, show_info: false }],
+  ['device view only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false }],
+  ['learn mode (stub)', { mode: 'Learn' }],
+  ['calibrate mode', { mode: 'Calibrate' }],
+];
+
+const port = 18000 + Math.floor(Math.random() * 1000);
+const server = spawn(SERVE, ['--port', String(port), '--dir', DIST], { stdio: 'ignore' });
+await sleep(800);
+const browser = await chromium.launch({
+  executablePath: process.env.IMULAB_CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking'],
+});
+try {
+  for (const [name, patch] of LAYOUTS) {
+    const context = await browser.newContext({ viewport: { width: W, height: H } });
+    const settings = JSON.stringify({ ...base, ...patch });
+    await context.addInitScript((s) => { localStorage.setItem('imulab.settings', s); }, settings);
+    const page = await context.newPage();
+    await page.goto(`http://127.0.0.1:${port}/`, { waitUntil: 'load' });
+    for (let i = 0; i < 100; i++) {
+      if (await page.evaluate(() => typeof window.imulab === 'object' && window.imulab.status().frame_count > 0)) break;
+      await sleep(100);
+    }
+    await sleep(1500);
+    const a = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
+    await sleep(5000);
+    const b = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
+    const fps = (b.f - a.f) / ((b.t - a.t) / 1000);
+    console.log(`fps_probe ${W}x${H} ${name.padEnd(20)} ${fps.toFixed(1)} fps`);
+    await context.close();
+  }
+} finally {
+  await browser.close();
+  server.kill();
+}
