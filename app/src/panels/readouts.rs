@@ -150,6 +150,7 @@ fn value_label(ui: &mut egui::Ui, text: &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use egui_kittest::kittest::Queryable as _;
 
     #[test]
     fn euler_angles_round_trip_zyx() {
@@ -173,7 +174,6 @@ mod tests {
             sample: None,
             mag_ut: None,
         };
-        use egui_kittest::kittest::Queryable as _;
         let h = egui_kittest::Harness::new_ui(|ui| super::ui(ui, &input));
         assert_eq!(h.query_all_by_label("+0.5000").count(), 2, "w and y of −q");
         assert_eq!(h.query_all_by_label("-0.5000").count(), 2, "x and z of −q");
