@@ -47,6 +47,7 @@ pub struct ImulabApp {
     last_error: Option<String>,
     show_about: bool,
     frame_count: u64,
+    cpu_ms_per_frame: Option<f64>,
     generation: u64,
     continuous_repaint: bool,
     applied_dark_mode: Option<bool>,
@@ -91,6 +92,7 @@ impl ImulabApp {
             last_error: None,
             show_about: false,
             frame_count: 0,
+            cpu_ms_per_frame: None,
             generation: 0,
             continuous_repaint: true,
             applied_dark_mode: None,
@@ -639,6 +641,7 @@ impl ImulabApp {
             last_error: self.last_error.clone(),
             warnings,
             frame_count: self.frame_count,
+            cpu_ms_per_frame: self.cpu_ms_per_frame,
         }
     }
 
@@ -674,7 +677,8 @@ fn parse_model(bytes: &[u8]) -> Result<Mesh, String> {
 }
 
 impl eframe::App for ImulabApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.cpu_ms_per_frame = frame.info().cpu_usage.map(|s| f64::from(s) * 1e3);
         self.ui_contents(ui);
     }
 

@@ -34,6 +34,10 @@ pub struct Status {
     pub warnings: Vec<String>,
     /// Frames the app has drawn since start (lets a test measure frame rate).
     pub frame_count: u64,
+    /// CPU time of the last frame in the app and egui (layout + tessellation), milliseconds, as
+    /// eframe measures it (`None` before the first frame and in tests). Frame time beyond this
+    /// is painting and the browser/compositor.
+    pub cpu_ms_per_frame: Option<f64>,
 }
 
 /// A request from the embedder to the app, handled at the start of the next frame.

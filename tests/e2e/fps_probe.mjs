@@ -30,16 +30,21 @@ const LAYOUTS = [
   ['calibrate mode', { mode: 'Calibrate' }],
 ];
 
+// IMULAB_PROBE_ONLY=name,name restricts the layouts; IMULAB_PROBE_FLAGS adds Chromium flags.
+const only = (process.env.IMULAB_PROBE_ONLY || '').split(',').filter(Boolean);
+const layouts = only.length ? LAYOUTS.filter(([n]) => only.includes(n)) : LAYOUTS;
+const extraFlags = (process.env.IMULAB_PROBE_FLAGS || '').split(' ').filter(Boolean);
+
 const port = 18000 + Math.floor(Math.random() * 1000);
 const server = spawn(SERVE, ['--port', String(port), '--dir', DIST], { stdio: 'ignore' });
 await sleep(800);
 const browser = await chromium.launch({
   executablePath: process.env.IMULAB_CHROMIUM || '/usr/bin/chromium',
   headless: true,
-  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking'],
+  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking', ...extraFlags],
 });
 try {
-  for (const [name, patch] of LAYOUTS) {
+  for (const [name, patch] of layouts) {
     const context = await browser.newContext({ viewport: { width: W, height: H } });
     const settings = JSON.stringify({ ...base, ...patch });
     await context.addInitScript((s) => { localStorage.setItem('imulab.settings', s); }, settings);
@@ -51,10 +56,16 @@ try {
     }
     await sleep(1500);
     const a = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
-    await sleep(5000);
+    const cpu = [];
+    for (let k = 0; k < 10; k++) {
+      await sleep(500);
+      cpu.push(await page.evaluate(() => window.imulab.status().cpu_ms_per_frame));
+    }
     const b = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
     const fps = (b.f - a.f) / ((b.t - a.t) / 1000);
-    console.log(`fps_probe ${W}x${H} ${name.padEnd(20)} ${fps.toFixed(1)} fps`);
+    const cpuMs = cpu.filter((v) => v != null).sort((x, y) => x - y);
+    const median = cpuMs.length ? cpuMs[Math.floor(cpuMs.length / 2)].toFixed(1) : 'n/a';
+    console.log(`fps_probe ${W}x${H} ${name.padEnd(20)} ${fps.toFixed(1)} fps, app+egui CPU ${median} ms/frame (median)`);
     await context.close();
   }
 } finally {

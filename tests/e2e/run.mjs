@@ -371,6 +371,25 @@ test('the file picker loads a file', async () => {
   assert(errors.length === 0, `errors: ${errors.join('; ')}`);
 });
 
+test('dropping a file on the canvas loads it (drag and drop)', async () => {
+  const { page, errors } = await openApp();
+  await waitForApp(page);
+  // What a user's drop delivers: a DataTransfer holding the File, dispatched as dragover then
+  // drop on the canvas (eframe listens there).
+  const transfer = await page.evaluateHandle(async ([u, n]) => {
+    const r = await fetch(u);
+    if (!r.ok) throw new Error(`fetch ${u}: ${r.status}`);
+    const dt = new DataTransfer();
+    dt.items.add(new File([await r.arrayBuffer()], n, { type: 'text/csv' }));
+    return dt;
+  }, [recording.url, recording.name]);
+  await page.dispatchEvent('canvas', 'dragover', { dataTransfer: transfer });
+  await page.dispatchEvent('canvas', 'drop', { dataTransfer: transfer });
+  await waitForRecording(page, recording.name, recording.samples);
+  await page.close();
+  assert(errors.length === 0, `errors: ${errors.join('; ')}`);
+});
+
 test('a garbage file shows an error and the app keeps running', async () => {
   const { page } = await openApp();
   await waitForApp(page);
