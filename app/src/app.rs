@@ -51,6 +51,7 @@ pub struct ImulabApp {
     generation: u64,
     continuous_repaint: bool,
     applied_dark_mode: Option<bool>,
+    applied_anti_aliasing: Option<bool>,
 }
 
 impl ImulabApp {
@@ -96,6 +97,7 @@ impl ImulabApp {
             generation: 0,
             continuous_repaint: true,
             applied_dark_mode: None,
+            applied_anti_aliasing: None,
             settings,
         };
         if let Some(s) = storage {
@@ -602,6 +604,11 @@ impl ImulabApp {
     }
 
     fn apply_theme(&mut self, ctx: &egui::Context) {
+        if self.applied_anti_aliasing != Some(self.settings.anti_aliasing) {
+            let on = self.settings.anti_aliasing;
+            ctx.tessellation_options_mut(|o| o.feathering = on);
+            self.applied_anti_aliasing = Some(on);
+        }
         if self.applied_dark_mode != Some(self.settings.dark_mode) {
             ctx.set_theme(if self.settings.dark_mode {
                 egui::Theme::Dark

@@ -108,6 +108,9 @@ pub struct Settings {
     pub plot_window_secs: f64,
     /// Dark theme (otherwise light).
     pub dark_mode: bool,
+    /// Anti-aliased (feathered) shapes and lines in the 2D UI; off draws fewer, opaque-edged
+    /// triangles, which software renderers fill faster.
+    pub anti_aliasing: bool,
     /// Playback speed and looping (the position is not restored).
     pub playback_speed: f64,
     /// Loop at the end of the recording.
@@ -127,6 +130,7 @@ impl Default for Settings {
             right_width: 320.0,
             plot_window_secs: 10.0,
             dark_mode: true,
+            anti_aliasing: true,
             playback_speed: 1.0,
             looping: true,
         }

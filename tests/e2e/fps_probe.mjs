@@ -28,6 +28,10 @@ const LAYOUTS = [
   ['device view only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false }],
   ['learn mode (stub)', { mode: 'Learn' }],
   ['calibrate mode', { mode: 'Calibrate' }],
+  ['no gradients', {}, { gradient_background: false }, { gradient_background: false }],
+  ['no shadow', {}, { shadow: false }],
+  ['no anti-aliasing', { anti_aliasing: false }],
+  ['all three off', { anti_aliasing: false }, { shadow: false, gradient_background: false }, { gradient_background: false }],
 ];
 
 // IMULAB_PROBE_ONLY=name,name restricts the layouts; IMULAB_PROBE_FLAGS adds Chromium flags.
@@ -44,10 +48,16 @@ const browser = await chromium.launch({
   args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking', ...extraFlags],
 });
 try {
-  for (const [name, patch] of layouts) {
+  for (const [name, patch, device, cloud] of layouts) {
     const context = await browser.newContext({ viewport: { width: W, height: H } });
-    const settings = JSON.stringify({ ...base, ...patch });
-    await context.addInitScript((s) => { localStorage.setItem('imulab.settings', s); }, settings);
+    const stored = {
+      'imulab.settings': JSON.stringify({ ...base, ...patch }),
+      'imulab.device_view': JSON.stringify(device || {}),
+      'imulab.point_cloud': JSON.stringify(cloud || {}),
+    };
+    await context.addInitScript((kv) => {
+      for (const [k, v] of Object.entries(kv)) localStorage.setItem(k, v);
+    }, stored);
     const page = await context.newPage();
     await page.goto(`http://127.0.0.1:${port}/`, { waitUntil: 'load' });
     for (let i = 0; i < 100; i++) {

@@ -46,6 +46,11 @@ pub struct DeviceViewSettings {
     pub show_axes: bool,
     /// Text labels (x/y/z, N/E/S/W).
     pub show_labels: bool,
+    /// The model's shadow on the floor (two extra passes over the floor area).
+    pub shadow: bool,
+    /// A vertical gradient behind the scene (one extra pass over the whole view) instead of a
+    /// flat clear colour.
+    pub gradient_background: bool,
 }
 
 impl Default for DeviceViewSettings {
@@ -55,6 +60,8 @@ impl Default for DeviceViewSettings {
             show_compass: true,
             show_axes: true,
             show_labels: true,
+            shadow: true,
+            gradient_background: true,
         }
     }
 }
@@ -142,6 +149,11 @@ impl DeviceView {
         ui.checkbox(&mut self.settings.show_compass, "Compass rose");
         ui.checkbox(&mut self.settings.show_axes, "Body axes");
         ui.checkbox(&mut self.settings.show_labels, "Labels");
+        ui.checkbox(&mut self.settings.shadow, "Shadow");
+        ui.checkbox(
+            &mut self.settings.gradient_background,
+            "Gradient background",
+        );
         if ui.button("Reset camera").clicked() {
             self.reset_camera();
         }
@@ -394,13 +406,15 @@ impl GpuResources for DeviceGpu {
         let lighting = &frame.lighting;
         p.bind(gl, lighting);
 
-        gl::set_depth_test(gl, false);
-        let screen = Lighting {
-            clip_from_world: Mat4::IDENTITY,
-            ..*lighting
-        };
-        p.draw(gl, &screen, &Mat4::IDENTITY, false, &self.background);
-        gl::set_depth_test(gl, true);
+        if frame.settings.gradient_background {
+            gl::set_depth_test(gl, false);
+            let screen = Lighting {
+                clip_from_world: Mat4::IDENTITY,
+                ..*lighting
+            };
+            p.draw(gl, &screen, &Mat4::IDENTITY, false, &self.background);
+            gl::set_depth_test(gl, true);
+        }
 
         if frame.settings.show_grid {
             p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.grid);
@@ -409,26 +423,28 @@ impl GpuResources for DeviceGpu {
             p.draw(gl, lighting, &Mat4::IDENTITY, true, &self.rose);
         }
         if let Some((_, model)) = &self.model {
-            // A soft planar shadow straight down onto the floor, then the model itself.
-            let flatten = Mat4::from_cols(
-                glam::Vec4::X,
-                glam::Vec4::Y,
-                glam::Vec4::ZERO,
-                glam::Vec4::new(0.0, 0.0, SHADOW_Z, 1.0),
-            );
-            gl::set_shadow_stage(gl, ShadowStage::MarkDepth);
-            p.draw(
-                gl,
-                lighting,
-                &(flatten * frame.world_from_body),
-                false,
-                model,
-            );
-            gl::set_shadow_stage(gl, ShadowStage::Darken);
-            p.set_tint(gl, glam::Vec4::new(0.0, 0.0, 0.0, 0.38));
-            p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.shadow_quad);
-            p.set_tint(gl, glam::Vec4::ONE);
-            gl::set_shadow_stage(gl, ShadowStage::Off);
+            if frame.settings.shadow {
+                // A soft planar shadow straight down onto the floor, then the model itself.
+                let flatten = Mat4::from_cols(
+                    glam::Vec4::X,
+                    glam::Vec4::Y,
+                    glam::Vec4::ZERO,
+                    glam::Vec4::new(0.0, 0.0, SHADOW_Z, 1.0),
+                );
+                gl::set_shadow_stage(gl, ShadowStage::MarkDepth);
+                p.draw(
+                    gl,
+                    lighting,
+                    &(flatten * frame.world_from_body),
+                    false,
+                    model,
+                );
+                gl::set_shadow_stage(gl, ShadowStage::Darken);
+                p.set_tint(gl, glam::Vec4::new(0.0, 0.0, 0.0, 0.38));
+                p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.shadow_quad);
+                p.set_tint(gl, glam::Vec4::ONE);
+                gl::set_shadow_stage(gl, ShadowStage::Off);
+            }
             p.draw(gl, lighting, &frame.world_from_body, true, model);
         }
         if frame.settings.show_axes {

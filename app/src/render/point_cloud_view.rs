@@ -68,6 +68,9 @@ pub struct PointCloudSettings {
     pub show_axes: bool,
     /// Text labels and the legend.
     pub show_labels: bool,
+    /// A gradient behind the cloud (one extra pass over the whole view) instead of a flat
+    /// clear colour.
+    pub gradient_background: bool,
 }
 
 impl Default for PointCloudSettings {
@@ -79,6 +82,7 @@ impl Default for PointCloudSettings {
             show_sphere: true,
             show_axes: true,
             show_labels: true,
+            gradient_background: true,
         }
     }
 }
@@ -233,6 +237,10 @@ impl PointCloudView {
         ui.checkbox(&mut self.settings.show_sphere, "Reference sphere");
         ui.checkbox(&mut self.settings.show_axes, "Axes");
         ui.checkbox(&mut self.settings.show_labels, "Labels");
+        ui.checkbox(
+            &mut self.settings.gradient_background,
+            "Gradient background",
+        );
         if ui.button("Reset camera").clicked() {
             self.reset_camera();
         }
@@ -606,13 +614,15 @@ impl GpuResources for PointGpu {
         let lighting = &frame.lighting;
         let s = frame.stats;
         p.bind(gl, lighting);
-        gl::set_depth_test(gl, false);
-        let screen = Lighting {
-            clip_from_world: Mat4::IDENTITY,
-            ..*lighting
-        };
-        p.draw(gl, &screen, &Mat4::IDENTITY, false, &self.background);
-        gl::set_depth_test(gl, true);
+        if frame.settings.gradient_background {
+            gl::set_depth_test(gl, false);
+            let screen = Lighting {
+                clip_from_world: Mat4::IDENTITY,
+                ..*lighting
+            };
+            p.draw(gl, &screen, &Mat4::IDENTITY, false, &self.background);
+            gl::set_depth_test(gl, true);
+        }
 
         if frame.settings.show_sphere && s.count > 0 {
             let m = Mat4::from_translation(s.centre) * Mat4::from_scale(Vec3::splat(s.radius));
