@@ -458,6 +458,20 @@ test('parse speed in the browser (benchParse)', async () => {
     `best ${Math.round(big.best_rows_per_sec)} rows/s < ${MIN_BROWSER_PARSE_ROWS_PER_SEC} (half of native 2 M rows/s)`);
 });
 
+test('live calibration refit speed in the browser (benchRefit)', async () => {
+  const { page } = await openApp();
+  await waitForApp(page);
+  const r = await page.evaluate(() => window.imulab.benchRefit());
+  await page.close();
+  metric('browser_live_refit_ms', r.mean_ms.toFixed(3),
+    `mean of ${r.iterations} push + refit of a ${r.readings}-reading live buffer (median ${r.median_ms.toFixed(3)} ms, best ${r.best_ms.toFixed(3)} ms; issue 4 target <= 0.5 ms)`);
+  assert(r.readings >= 150, `the buffer holds only ${r.readings} readings`);
+  // The demo's hard iron is known (core sim demo_config); the live fit must find it.
+  const err = Math.hypot(...r.hard_iron_ut.map((v, i) => v - r.true_hard_iron_ut[i]));
+  metric('browser_live_refit_hard_iron_error_ut', err.toFixed(2), `vs truth ${r.true_hard_iron_ut.map((v) => v.toFixed(1))}`);
+  assert(err < 0.05 * r.field_strength_ut, `hard iron ${r.hard_iron_ut} vs truth ${r.true_hard_iron_ut}`);
+});
+
 // Last: it kills the page's app.
 test('a panic shows the readable error overlay', async () => {
   const { page } = await openApp();

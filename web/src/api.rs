@@ -80,6 +80,78 @@ fn status_js(bridge: &Bridge) -> Result<JsValue, JsValue> {
     js_sys::JSON::parse(&json)
 }
 
+/// `window.imulab.benchRefit()`: time the live calibration's refit in this browser. Fills a
+/// [`LiveBuffer`] from the simulator's demo recording (its magnetometer in µT, hard and soft
+/// iron known), then times `push` + `refit` of the full buffer; returns
+/// `{readings, iterations, median_ms, best_ms, mean_ms, hard_iron_ut, true_hard_iron_ut,
+/// field_strength_ut}`.
+fn bench_refit() -> Result<JsValue, JsValue> {
+    use imulab_core::calibration::{LiveBuffer, LiveOptions};
+    const ITERATIONS: usize = 200;
+
+    let js_err = |what: &str| JsValue::from(js_sys::Error::new(what));
+    let config = imulab_core::sim::demo_config();
+    let sim = imulab_core::sim::simulate(&config)
+        .map_err(|e| js_err(&format!("simulate failed: {e}")))?;
+    let stream: Vec<_> = sim.samples.iter().filter_map(|s| s.mag_ut).collect();
+    if stream.is_empty() {
+        return Err(js_err("the simulator gave no magnetometer readings"));
+    }
+    let mut live = LiveBuffer::new(LiveOptions::default());
+    for m in &stream {
+        live.push(*m);
+    }
+    let mut times_ms = Vec::with_capacity(ITERATIONS);
+    for k in 0..ITERATIONS {
+        let t0 = now_ms();
+        live.push(stream[k % stream.len()]);
+        let _ = live.refit();
+        times_ms.push(now_ms() - t0);
+    }
+    // performance.now() is coarsened (0.1 ms or more in some browsers): also time the whole loop.
+    let t0 = now_ms();
+    for k in 0..ITERATIONS {
+        live.push(stream[k % stream.len()]);
+        let _ = live.refit();
+    }
+    let mean_ms = (now_ms() - t0) / ITERATIONS as f64;
+    times_ms.sort_by(f64::total_cmp);
+    let hard = live
+        .calibration()
+        .map(|c| c.hard_iron)
+        .ok_or_else(|| js_err("the live buffer has no calibration"))?;
+    let out = JsValue::from(Object::new());
+    set(
+        &out,
+        "readings",
+        &JsValue::from_f64(live.points().len() as f64),
+    )?;
+    set(&out, "iterations", &JsValue::from_f64(ITERATIONS as f64))?;
+    set(
+        &out,
+        "median_ms",
+        &JsValue::from_f64(times_ms[ITERATIONS / 2]),
+    )?;
+    set(&out, "best_ms", &JsValue::from_f64(times_ms[0]))?;
+    set(&out, "mean_ms", &JsValue::from_f64(mean_ms))?;
+    let hard_js = js_sys::Array::new();
+    for c in hard.iter() {
+        hard_js.push(&JsValue::from_f64(*c));
+    }
+    set(&out, "hard_iron_ut", &hard_js)?;
+    let truth_js = js_sys::Array::new();
+    for c in config.hard_iron_ut.iter() {
+        truth_js.push(&JsValue::from_f64(*c));
+    }
+    set(&out, "true_hard_iron_ut", &truth_js)?;
+    set(
+        &out,
+        "field_strength_ut",
+        &JsValue::from_f64(config.field_strength_ut),
+    )?;
+    Ok(out)
+}
+
 fn bench_parse(value: &JsValue) -> Result<JsValue, JsValue> {
     /// At least this many parses, then more until this much time has passed (or 50 parses).
     const MIN_ITERATIONS: usize = 3;
@@ -168,6 +240,8 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
         bench_parse(&bytes)
     });
     set(&api, "benchParse", &bench.into_js_value())?;
+    let refit = Closure::<dyn Fn() -> Result<JsValue, JsValue>>::new(bench_refit);
+    set(&api, "benchRefit", &refit.into_js_value())?;
 
     let frames = Closure::<dyn Fn() -> f64>::new(|| {
         EGUI_CTX.with(|c| {
