@@ -59,7 +59,7 @@ try {
       for (const [k, v] of Object.entries(kv)) localStorage.setItem(k, v);
     }, stored);
     const page = await context.newPage();
-    await page.goto(`http://127.0.0.1:${port}/`, { waitUntil: 'load' });
+    await page.goto(`http://127.0.0.1:${port}/${process.env.IMULAB_PROBE_QUERY || ''}`, { waitUntil: 'load' });
     for (let i = 0; i < 100; i++) {
       if (await page.evaluate(() => typeof window.imulab === 'object' && window.imulab.status().frame_count > 0)) break;
       await sleep(100);

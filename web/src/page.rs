@@ -150,25 +150,41 @@ fn software_webgl() -> bool {
 /// returns this one), to choose its attributes: a depth buffer for the 3D views, and MSAA only
 /// on a GPU — on a software rasteriser 4× MSAA halves the frame rate. `?antialias=0|1`
 /// overrides the choice.
+///
+/// The canvas is opaque (`alpha: false`: the app paints every pixel, and the compositor then
+/// need not blend the canvas over the page) and `desynchronized` (a low-latency canvas that
+/// skips a compositor copy where the browser supports it); `?alpha=1` and `?desync=0` turn
+/// those back to the browser defaults.
 pub fn prepare_webgl_context(canvas: &web_sys::HtmlCanvasElement) {
-    let forced = web_sys::window()
+    let params = web_sys::window()
         .and_then(|w| w.location().search().ok())
-        .and_then(|s| web_sys::UrlSearchParams::new_with_str(&s).ok())
-        .and_then(|p| p.get("antialias"));
-    let antialias = match forced.as_deref() {
+        .and_then(|s| web_sys::UrlSearchParams::new_with_str(&s).ok());
+    let param = |name: &str| params.as_ref().and_then(|p| p.get(name));
+    let flag = |name: &str, default: bool| match param(name).as_deref() {
         Some("0" | "false" | "off") => false,
         Some(_) => true,
+        None => default,
+    };
+    let antialias = match param("antialias") {
+        Some(_) => flag("antialias", true),
         None => !software_webgl(),
     };
+    let alpha = flag("alpha", false);
+    let desynchronized = flag("desync", true);
     let options = js_sys::Object::new();
-    let _ = js_sys::Reflect::set(
-        &options,
-        &"antialias".into(),
-        &JsValue::from_bool(antialias),
-    );
-    let _ = js_sys::Reflect::set(&options, &"depth".into(), &JsValue::TRUE);
+    for (key, value) in [
+        ("antialias", antialias),
+        ("depth", true),
+        ("alpha", alpha),
+        ("desynchronized", desynchronized),
+    ] {
+        let _ = js_sys::Reflect::set(&options, &key.into(), &JsValue::from_bool(value));
+    }
     match canvas.get_context_with_context_options("webgl2", &options) {
-        Ok(Some(_)) => log::info!("WebGL2 context: antialias {antialias}, depth on"),
+        Ok(Some(_)) => log::info!(
+            "WebGL2 context: antialias {antialias}, depth on, alpha {alpha}, desynchronized \
+             {desynchronized}"
+        ),
         // No WebGL2: leave the canvas alone so eframe can fall back to WebGL1.
         Ok(None) | Err(_) => log::warn!("no WebGL2 context; eframe will try WebGL1"),
     }

@@ -61,7 +61,7 @@ impl Default for DeviceViewSettings {
             show_axes: true,
             show_labels: true,
             shadow: true,
-            gradient_background: true,
+            gradient_background: false,
         }
     }
 }
@@ -333,6 +333,8 @@ struct DeviceGpu {
 mod colors {
     pub const BG_TOP: u32 = 0x2e_3540;
     pub const BG_BOTTOM: u32 = 0x11_1419;
+    /// Without the gradient: between its two ends.
+    pub const BG_FLAT: u32 = 0x1b_2027;
     pub const GRID: u32 = 0x4f_5968;
     pub const GRID_MAIN: u32 = 0x7d_8998;
     pub const GRID_FADE: u32 = 0x1d_2127;
@@ -398,7 +400,11 @@ impl GpuResources for DeviceGpu {
                 Err(e) => log::error!("device view: cannot upload the model: {e}"),
             }
         }
-        let bg = srgb_encoded(colors::BG_BOTTOM);
+        let bg = srgb_encoded(if frame.settings.gradient_background {
+            colors::BG_BOTTOM
+        } else {
+            colors::BG_FLAT
+        });
         if !gl::begin_3d(gl, info, self.version, bg) {
             return;
         }

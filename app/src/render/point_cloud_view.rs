@@ -82,7 +82,7 @@ impl Default for PointCloudSettings {
             show_sphere: true,
             show_axes: true,
             show_labels: true,
-            gradient_background: true,
+            gradient_background: false,
         }
     }
 }
