@@ -8,6 +8,7 @@
 // frames per second over 5 s while the demo plays.
 
 import { spawn } from 'node:child_process';
+import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -31,6 +32,12 @@ const LAYOUTS = [
   ['no gradients', {}, { gradient_background: false }, { gradient_background: false }],
   ['no shadow', {}, { shadow: false }],
   ['no anti-aliasing', { anti_aliasing: false }],
+  ['device only: model only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
+    { show_grid: false, show_compass: false, show_axes: false, shadow: false, show_labels: false }],
+  ['device only: no model extras', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
+    { show_grid: true, show_compass: true, show_axes: true, shadow: false, show_labels: true }],
+  ['device only: grid only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
+    { show_grid: true, show_compass: false, show_axes: false, shadow: false, show_labels: false }],
   ['all three off', { anti_aliasing: false }, { shadow: false, gradient_background: false }, { gradient_background: false }],
 ];
 
@@ -38,6 +45,26 @@ const LAYOUTS = [
 const only = (process.env.IMULAB_PROBE_ONLY || '').split(',').filter(Boolean);
 const layouts = only.length ? LAYOUTS.filter(([n]) => only.includes(n)) : LAYOUTS;
 const extraFlags = (process.env.IMULAB_PROBE_FLAGS || '').split(' ').filter(Boolean);
+
+// CPU seconds used so far by Chromium's processes of each type (gpu-process, renderer, browser):
+// per frame, a measure that does not depend on what else the machine runs.
+function chromiumCpuSecs() {
+  const out = {};
+  const tick = 100; // USER_HZ
+  for (const pid of fs.readdirSync('/proc').filter((d) => /^[0-9]+$/.test(d))) {
+    let cmd;
+    try { cmd = fs.readFileSync(`/proc/${pid}/cmdline`, 'utf8'); } catch { continue; }
+    if (!cmd.includes('chromium')) continue;
+    const m = cmd.match(/--type=([a-z-]+)/);
+    const type = m ? m[1] : 'browser';
+    let stat;
+    try { stat = fs.readFileSync(`/proc/${pid}/stat`, 'utf8'); } catch { continue; }
+    const fields = stat.slice(stat.lastIndexOf(')') + 2).split(' ');
+    const secs = (Number(fields[11]) + Number(fields[12])) / tick;
+    out[type] = (out[type] || 0) + secs;
+  }
+  return out;
+}
 
 const port = 18000 + Math.floor(Math.random() * 1000);
 const server = spawn(SERVE, ['--port', String(port), '--dir', DIST], { stdio: 'ignore' });
@@ -66,16 +93,20 @@ try {
     }
     await sleep(1500);
     const a = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
+    const cpuA = chromiumCpuSecs();
     const cpu = [];
     for (let k = 0; k < 10; k++) {
       await sleep(500);
       cpu.push(await page.evaluate(() => window.imulab.status().cpu_ms_per_frame));
     }
     const b = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
+    const cpuB = chromiumCpuSecs();
+    const frames = Math.max(1, b.f - a.f);
+    const perFrame = (type) => (((cpuB[type] || 0) - (cpuA[type] || 0)) * 1000 / frames).toFixed(1);
     const fps = (b.f - a.f) / ((b.t - a.t) / 1000);
     const cpuMs = cpu.filter((v) => v != null).sort((x, y) => x - y);
     const median = cpuMs.length ? cpuMs[Math.floor(cpuMs.length / 2)].toFixed(1) : 'n/a';
-    console.log(`fps_probe ${W}x${H} ${name.padEnd(20)} ${fps.toFixed(1)} fps, app+egui CPU ${median} ms/frame (median)`);
+    console.log(`fps_probe ${W}x${H} ${name.padEnd(20)} ${fps.toFixed(1)} fps, app+egui ${median} ms/frame; CPU ms/frame: gpu ${perFrame('gpu-process')}, renderer ${perFrame('renderer')}, browser ${perFrame('browser')}`);
     await context.close();
   }
 } finally {

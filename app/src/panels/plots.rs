@@ -127,6 +127,8 @@ pub fn ui(
             .allow_boxed_zoom(false)
             .allow_double_click_reset(false)
             .y_axis_min_width(44.0)
+            // The panel is filled already: a second fill under each plot only costs fill rate.
+            .show_background(false)
             .show(ui, |plot_ui| {
                 plot_ui.set_plot_bounds_x(t0..=t1);
                 plot_ui.set_plot_bounds_y((lo - margin)..=(hi + margin));

@@ -26,10 +26,8 @@ const GRID_STEP: f32 = 0.25;
 const ROSE_RADIUS: f32 = 0.95;
 const LABEL_RADIUS: f32 = 1.14;
 const AXIS_LENGTH: f32 = 0.75;
-/// The flattened model (shadow) lies this high, just above the rose (z down)…
+/// The flattened model (shadow) lies this high, just above the rose (z down).
 const SHADOW_Z: f32 = FLOOR_Z - 0.012;
-/// …and the darkening quad between the two.
-const SHADOW_QUAD_Z: f32 = FLOOR_Z - 0.008;
 /// Bounds everything drawn (for the near/far planes).
 const SCENE_RADIUS: f32 = 2.2;
 
@@ -324,7 +322,6 @@ struct DeviceGpu {
     grid: Geometry,
     rose: Geometry,
     axes: Geometry,
-    shadow_quad: Geometry,
     model: Option<(u64, Geometry)>,
     overlay: OverlayGpu,
 }
@@ -364,15 +361,6 @@ impl GpuResources for DeviceGpu {
         let grid = programs::upload_lines(gl, &grid_segments())?;
         let rose = programs::upload_mesh(gl, &compass_rose())?;
         let axes = programs::upload_mesh(gl, &body_axes())?;
-        let h = 1.1; // the unit model's shadow stays within ±0.87
-        let shadow_quad = programs::upload_mesh(
-            gl,
-            &Mesh::cuboid(
-                Vec3::new(-h, -h, SHADOW_QUAD_Z),
-                Vec3::new(h, h, SHADOW_QUAD_Z),
-                Vec3::ZERO,
-            ),
-        )?;
         Ok(Self {
             version,
             program,
@@ -380,7 +368,6 @@ impl GpuResources for DeviceGpu {
             grid,
             rose,
             axes,
-            shadow_quad,
             model: None,
             overlay: OverlayGpu::default(),
         })
@@ -426,18 +413,21 @@ impl GpuResources for DeviceGpu {
             p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.grid);
         }
         if frame.settings.show_compass {
-            p.draw(gl, lighting, &Mat4::IDENTITY, true, &self.rose);
+            p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.rose);
         }
         if let Some((_, model)) = &self.model {
             if frame.settings.shadow {
-                // A soft planar shadow straight down onto the floor, then the model itself.
+                // A soft planar shadow straight down onto the floor: the model flattened onto
+                // one plane, darkening each covered pixel once (its triangles all lie at the
+                // same depth, so with `LESS` only the first one per pixel passes).
                 let flatten = Mat4::from_cols(
                     glam::Vec4::X,
                     glam::Vec4::Y,
                     glam::Vec4::ZERO,
                     glam::Vec4::new(0.0, 0.0, SHADOW_Z, 1.0),
                 );
-                gl::set_shadow_stage(gl, ShadowStage::MarkDepth);
+                gl::set_shadow_stage(gl, ShadowStage::Darken);
+                p.set_tint(gl, glam::Vec4::new(0.0, 0.0, 0.0, 0.38));
                 p.draw(
                     gl,
                     lighting,
@@ -445,9 +435,6 @@ impl GpuResources for DeviceGpu {
                     false,
                     model,
                 );
-                gl::set_shadow_stage(gl, ShadowStage::Darken);
-                p.set_tint(gl, glam::Vec4::new(0.0, 0.0, 0.0, 0.38));
-                p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.shadow_quad);
                 p.set_tint(gl, glam::Vec4::ONE);
                 gl::set_shadow_stage(gl, ShadowStage::Off);
             }
@@ -466,7 +453,6 @@ impl GpuResources for DeviceGpu {
         self.grid.destroy(gl);
         self.rose.destroy(gl);
         self.axes.destroy(gl);
-        self.shadow_quad.destroy(gl);
         self.overlay.destroy(gl);
         if let Some((_, m)) = self.model {
             m.destroy(gl);
@@ -508,6 +494,8 @@ fn grid_segments() -> Vec<(Vec3, Vec3, Vec3)> {
 }
 
 /// The compass rose on the floor: four main points (North red), four minor ones, a ring.
+/// Drawn unlit (gamma-encoded colours): it lies flat, and per-pixel lighting over its whole
+/// disc is the costliest part of the floor on a software rasteriser.
 fn compass_rose() -> Mesh {
     let z = FLOOR_Z - 0.004; // just above the grid (z down)
     let up = Vec3::NEG_Z;
@@ -529,18 +517,21 @@ fn compass_rose() -> Mesh {
         let side = Vec3::new(-dir.y, dir.x, 0.0); // 90° clockwise seen from above
         let (light, dark) = if k == 0 {
             (
-                srgb(colors::ROSE_NORTH_LIGHT),
-                srgb(colors::ROSE_NORTH_DARK),
+                srgb_encoded(colors::ROSE_NORTH_LIGHT),
+                srgb_encoded(colors::ROSE_NORTH_DARK),
             )
         } else {
-            (srgb(colors::ROSE_LIGHT), srgb(colors::ROSE_DARK))
+            (
+                srgb_encoded(colors::ROSE_LIGHT),
+                srgb_encoded(colors::ROSE_DARK),
+            )
         };
         let tip = dir * ROSE_RADIUS;
         let w = 0.11;
         tri(centre, tip, (dir + side) * w, light);
         tri(centre, tip, (dir - side) * w, dark);
     }
-    let minor = srgb(colors::ROSE_MINOR);
+    let minor = srgb_encoded(colors::ROSE_MINOR);
     for k in 0..4 {
         let a = (45.0 + 90.0 * k as f32).to_radians();
         let dir = Vec3::new(a.cos(), a.sin(), 0.0);
@@ -549,7 +540,7 @@ fn compass_rose() -> Mesh {
         tri(centre, tip, (dir + side) * 0.07, minor * 1.25);
         tri(centre, tip, (dir - side) * 0.07, minor);
     }
-    let ring = srgb(colors::ROSE_RING);
+    let ring = srgb_encoded(colors::ROSE_RING);
     let (r0, r1) = (ROSE_RADIUS * 0.86, ROSE_RADIUS * 0.885);
     let segs = 96;
     for k in 0..segs {

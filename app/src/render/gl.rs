@@ -427,10 +427,8 @@ pub(crate) fn set_depth_test(gl: &glow::Context, on: bool) {
 /// Stages of the planar shadow (see `DeviceGpu::paint`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum ShadowStage {
-    /// Write the flattened model's depth only (no colour).
-    MarkDepth,
-    /// Darken where a slightly lower quad lies *behind* the marked depth: each shadow pixel
-    /// exactly once, however many shadow triangles overlap there.
+    /// Darken with the flattened model: blended, depth written and tested with `LESS`, so of
+    /// its coplanar triangles only the first per pixel darkens it.
     Darken,
     /// Back to normal opaque drawing.
     Off,
@@ -441,15 +439,10 @@ pub(crate) fn set_shadow_stage(gl: &glow::Context, stage: ShadowStage) {
     // SAFETY: state changes only.
     unsafe {
         match stage {
-            ShadowStage::MarkDepth => {
-                gl.color_mask(false, false, false, false);
-                gl.depth_mask(true);
-                gl.depth_func(glow::LEQUAL);
-            }
             ShadowStage::Darken => {
                 gl.color_mask(true, true, true, true);
-                gl.depth_mask(false);
-                gl.depth_func(glow::GREATER);
+                gl.depth_mask(true);
+                gl.depth_func(glow::LESS);
                 gl.enable(glow::BLEND);
                 gl.blend_func(glow::ONE, glow::ONE_MINUS_SRC_ALPHA);
             }
