@@ -41,6 +41,12 @@
 //! Send Cal thresholds), the NXP fit error (stored in [`MagCalibration::fit_error_percent`]),
 //! [`Uncertainty`], [`inclination`] and [`check_field_strength_ut`].
 //!
+//! ## Exports
+//!
+//! [`export`]: JSON, C header, `MotionCal` packet, x-io Fusion, MATLAB `magcal`, Magneto, each
+//! with its equation, and [`export::import`] to read them back; [`packet`]: `MotionCal`'s
+//! 68-byte calibration packet and the device's `Cal1:`/`Cal2:` echo.
+//!
 //! Measured accuracy (against Magneto and synthetic truth) and speed: `RESULTS.md` next to
 //! this file.
 //!
@@ -49,8 +55,10 @@
 
 mod algebraic;
 mod auto;
+pub mod export;
 mod inertial;
 mod live;
+pub mod packet;
 mod quality;
 mod refine;
 
