@@ -65,6 +65,34 @@ pub enum CliCommand {
         #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
         rotvec: Option<String>,
     },
+    /// Calibrate the magnetometer of a recording or a headerless x,y,z dump:
+    /// m_cal = soft_iron · (m_raw − hard_iron). Prints a summary (model and why, hard and soft
+    /// iron, field strength, fit error, MotionCal coverage and Send Cal thresholds, inclination,
+    /// uncertainty, warnings), the JSON object with --json, or an export with --export.
+    /// Units are the file's: µT, or raw counts for a headerless dump.
+    #[command(allow_negative_numbers = true)]
+    Calibrate {
+        /// The recording (any supported format, optionally gzip-compressed) or x,y,z dump.
+        file: PathBuf,
+        /// The fit: auto, 4, 7, 10 (NXP, robustly refined), ellipsoid (Magneto's procedure:
+        /// 2σ |m| rejection, Li–Griffiths fit, no refinement) or joint (with the accelerometer).
+        #[arg(long, default_value = "auto")]
+        model: String,
+        /// Known field strength (Magneto's Hm), in the readings' units (µT, or counts for a
+        /// raw dump): the soft iron is scaled so that |m_cal| equals it.
+        #[arg(long, value_name = "UT")]
+        field: Option<f64>,
+        /// Print one JSON object instead of the summary.
+        #[arg(long)]
+        json: bool,
+        /// Export format: json, c-header, motioncal (68-byte binary packet), fusion, matlab,
+        /// magneto. Written to --out, or to stdout (binary only if stdout is not a terminal).
+        #[arg(long, value_name = "FORMAT")]
+        export: Option<String>,
+        /// The export's output file (`-` for stdout).
+        #[arg(long, value_name = "FILE", requires = "export")]
+        out: Option<PathBuf>,
+    },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
     #[command(allow_negative_numbers = true)]
     Simulate {
@@ -150,6 +178,21 @@ pub fn run(command: CliCommand) -> ExitCode {
                 })
                 .and_then(|input| convert(&input))
         }
+        CliCommand::Calibrate {
+            file,
+            model,
+            field,
+            json,
+            export,
+            out,
+        } => crate::cli_calibrate::run(&crate::cli_calibrate::CalibrateArgs {
+            file,
+            model,
+            field,
+            json,
+            export,
+            out,
+        }),
         CliCommand::Simulate {
             seconds,
             seed,

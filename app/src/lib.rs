@@ -14,6 +14,8 @@ pub mod bridge;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 #[cfg(not(target_arch = "wasm32"))]
+pub mod cli_calibrate;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli_convert;
 pub mod convert;
 pub mod demo;
