@@ -76,6 +76,16 @@ pub struct CalibrationReport {
 /// NXP's minimum buffer counts for the 4-, 7- and 10-element fits (`MINMEASUREMENTS4CAL` …).
 pub const NXP_MIN_COUNTS: [usize; 3] = [40, 100, 150];
 
+/// Fewest readings for which [`calibrate`] chooses the joint fit automatically.
+pub const JOINT_MIN_COUNT: usize = 40;
+
+/// The automatic joint fit is rejected (magnetometer-only fallback) when its radial fit error
+/// exceeds this multiple of the best algebraic fit error plus [`JOINT_FIT_ERROR_SLACK`].
+pub const JOINT_FIT_ERROR_RATIO: f64 = 1.5;
+
+/// Percentage points added to the allowance of [`JOINT_FIT_ERROR_RATIO`].
+pub const JOINT_FIT_ERROR_SLACK: f64 = 0.5;
+
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -90,8 +100,11 @@ fn median(v: &mut [f64]) -> f64 {
 /// magnetometer reading. Automatic choice, in order:
 /// 1. fewer than NXP's 40/100/150 readings rule out the 4/7/10-element fits (below 40, the
 ///    4-element fit is used with a warning);
-/// 2. with an accelerometer and incomplete coverage (`MotionCal` gaps > 25 % after the
-///    4-element fit), the joint fit;
+/// 2. with an accelerometer and at least [`JOINT_MIN_COUNT`] readings, the joint fit (it is as
+///    accurate as the magnetometer-only fits on full coverage and far more accurate on partial
+///    coverage, see `RESULTS.md`), unless it fails or its radial fit error exceeds
+///    [`JOINT_FIT_ERROR_RATIO`]× the best algebraic fit's + [`JOINT_FIT_ERROR_SLACK`] (disturbed
+///    or misaligned accelerometer): then, with a warning, the magnetometer-only choice below;
 /// 3. else the richest allowed model whose fit error is at least 10 % lower than the next
 ///    simpler one's, capped at 7 elements if the gaps exceed 35 % and at 4 if they exceed 60 %
 ///    (ellipsoid fits are unreliable on partial coverage); if the 10-element quadric is not an
@@ -190,19 +203,70 @@ pub fn calibrate(
         (FitModel::Ellipsoid, fe(&ellipsoid)),
     ];
     let mut reason = String::new();
-    let chosen: FitModel = match opts.model {
+    // The magnetometer-only automatic choice (also the fallback when the joint fit fails).
+    let mag_only_choice = |reason: &mut String| -> FitModel {
+        let mut cap = if n >= NXP_MIN_COUNTS[2] {
+            FitModel::Ten
+        } else if n >= NXP_MIN_COUNTS[1] {
+            FitModel::Seven
+        } else {
+            FitModel::Four
+        };
+        if gaps > 60.0 {
+            cap = FitModel::Four;
+            let _ = write!(
+                reason,
+                " Gaps above 60 %: only the 4-element fit is trustworthy."
+            );
+        } else if gaps > 35.0 && cap == FitModel::Ten {
+            cap = FitModel::Seven;
+            let _ = write!(reason, " Gaps above 35 %: at most 7 elements.");
+        }
+        let e4 = four_cal.fit_error_percent;
+        let mut choice = FitModel::Four;
+        let mut best_e = e4;
+        if cap != FitModel::Four
+            && let Ok(c7) = &seven
+            && c7.fit_error_percent < 0.9 * best_e
+        {
+            choice = FitModel::Seven;
+            best_e = c7.fit_error_percent;
+        }
+        if cap == FitModel::Ten {
+            let ten_like = match &ten {
+                Ok(c) => Some((FitModel::Ten, c.fit_error_percent)),
+                Err(_) => ellipsoid
+                    .as_ref()
+                    .ok()
+                    .map(|c| (FitModel::Ellipsoid, c.fit_error_percent)),
+            };
+            if let Some((m, e)) = ten_like
+                && e < 0.9 * best_e
+            {
+                if m == FitModel::Ellipsoid {
+                    let _ = write!(
+                        reason,
+                        " The 10-element quadric is not an ellipsoid; the ellipsoid-specific fit replaces it."
+                    );
+                }
+                choice = m;
+                best_e = e;
+            }
+        }
+        let _ = write!(
+            reason,
+            " Chose {} elements/model '{}' (fit error {best_e:.2} %; simpler models are kept unless a richer one lowers the fit error by 10 % or more).",
+            choice.parameter_count(),
+            choice.as_str()
+        );
+        choice
+    };
+    let mut chosen: FitModel = match opts.model {
         ModelChoice::Fixed(m) => {
             let _ = write!(reason, "model {} requested.", m.as_str());
             m
         }
         ModelChoice::Auto => {
-            let mut cap = if n >= NXP_MIN_COUNTS[2] {
-                FitModel::Ten
-            } else if n >= NXP_MIN_COUNTS[1] {
-                FitModel::Seven
-            } else {
-                FitModel::Four
-            };
             let _ = write!(
                 reason,
                 "{n} readings (NXP needs 40/100/150 for 4/7/10 elements); coverage gaps {gaps:.0} %."
@@ -212,61 +276,14 @@ pub fn calibrate(
                     "only {n} readings: NXP asks for at least 40 even for the 4-element fit"
                 ));
             }
-            if acc.is_some() && gaps > 25.0 && n >= 12 {
+            if acc.is_some() && n >= JOINT_MIN_COUNT {
                 let _ = write!(
                     reason,
-                    " Coverage is partial and an accelerometer is present: the joint fit uses the constant inclination to pin the calibration down."
+                    " An accelerometer is present: the joint fit also uses the constant angle between gravity and the field (the inclination), which pins the calibration down where coverage is partial and is at least as accurate on full coverage."
                 );
                 FitModel::Joint
             } else {
-                if gaps > 60.0 {
-                    cap = FitModel::Four;
-                    let _ = write!(
-                        reason,
-                        " Gaps above 60 %: only the 4-element fit is trustworthy."
-                    );
-                } else if gaps > 35.0 && cap == FitModel::Ten {
-                    cap = FitModel::Seven;
-                    let _ = write!(reason, " Gaps above 35 %: at most 7 elements.");
-                }
-                let e4 = four_cal.fit_error_percent;
-                let mut choice = FitModel::Four;
-                let mut best_e = e4;
-                if cap != FitModel::Four
-                    && let Ok(c7) = &seven
-                    && c7.fit_error_percent < 0.9 * best_e
-                {
-                    choice = FitModel::Seven;
-                    best_e = c7.fit_error_percent;
-                }
-                if cap == FitModel::Ten {
-                    let ten_like = match &ten {
-                        Ok(c) => Some((FitModel::Ten, c.fit_error_percent)),
-                        Err(_) => ellipsoid
-                            .as_ref()
-                            .ok()
-                            .map(|c| (FitModel::Ellipsoid, c.fit_error_percent)),
-                    };
-                    if let Some((m, e)) = ten_like
-                        && e < 0.9 * best_e
-                    {
-                        if m == FitModel::Ellipsoid {
-                            let _ = write!(
-                                reason,
-                                " The 10-element quadric is not an ellipsoid; the ellipsoid-specific fit replaces it."
-                            );
-                        }
-                        choice = m;
-                        best_e = e;
-                    }
-                }
-                let _ = write!(
-                    reason,
-                    " Chose {} elements/model '{}' (fit error {best_e:.2} %; simpler models are kept unless a richer one lowers the fit error by 10 % or more).",
-                    choice.parameter_count(),
-                    choice.as_str()
-                );
-                choice
+                mag_only_choice(&mut reason)
             }
         }
     };
@@ -275,7 +292,8 @@ pub fn calibrate(
         max_iterations: 0,
         inclination_weight: 1.0,
     });
-    let (mut cal, uncertainty, weights) = if chosen == FitModel::Joint {
+    let mut joint_result = None;
+    if chosen == FitModel::Joint {
         let Some(a) = acc.as_deref() else {
             return Err(CalibError::InvalidOption {
                 name: "model",
@@ -288,8 +306,47 @@ pub fn calibrate(
             ..RobustOptions::default()
         });
         o.max_iterations = o.max_iterations.max(20);
-        let j = fit_joint(&pts, a, &o)?;
-        (j.calibration, Some(j.uncertainty), j.weights)
+        let best_algebraic = candidates
+            .iter()
+            .filter_map(|(_, r)| r.as_ref().ok().copied())
+            .fold(f64::INFINITY, f64::min);
+        match fit_joint(&pts, a, &o) {
+            // The accelerometer must agree with the magnetometer: a joint fit whose radial fit
+            // error is far above the magnetometer-only fits' means disturbed or misaligned
+            // accelerometer readings.
+            Ok(j)
+                if opts.model != ModelChoice::Auto
+                    || j.calibration.fit_error_percent
+                        <= JOINT_FIT_ERROR_RATIO * best_algebraic + JOINT_FIT_ERROR_SLACK =>
+            {
+                joint_result = Some((j.calibration, Some(j.uncertainty), j.weights));
+            }
+            Ok(j) => {
+                warnings.push(format!(
+                    "the joint fit disagrees with the magnetometer (fit error {:.2} % vs {best_algebraic:.2} %): accelerometer disturbed or misaligned? magnetometer-only fit used",
+                    j.calibration.fit_error_percent
+                ));
+                let _ = write!(
+                    reason,
+                    " The joint fit's radial error was too high; falling back to the magnetometer alone."
+                );
+                chosen = mag_only_choice(&mut reason);
+            }
+            Err(e) if opts.model == ModelChoice::Auto => {
+                warnings.push(format!(
+                    "the joint fit failed ({e}); magnetometer-only fit used"
+                ));
+                let _ = write!(
+                    reason,
+                    " The joint fit failed; falling back to the magnetometer alone."
+                );
+                chosen = mag_only_choice(&mut reason);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let (mut cal, uncertainty, weights) = if let Some(j) = joint_result {
+        j
     } else {
         let initial = match chosen {
             FitModel::Four => four.clone(),

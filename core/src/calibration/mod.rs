@@ -63,7 +63,10 @@ mod quality;
 mod refine;
 
 pub use algebraic::{fit_ellipsoid, fit_four, fit_seven, fit_ten, reject_raw_norm_outliers};
-pub use auto::{CalibrateOptions, CalibrationReport, ModelChoice, NXP_MIN_COUNTS, calibrate};
+pub use auto::{
+    CalibrateOptions, CalibrationReport, JOINT_FIT_ERROR_RATIO, JOINT_FIT_ERROR_SLACK,
+    JOINT_MIN_COUNT, ModelChoice, NXP_MIN_COUNTS, calibrate,
+};
 pub use inertial::{AccelCalibration, GyroBias, calibrate_accel, gyro_bias_at_rest};
 pub use live::{LiveBuffer, LiveOptions};
 pub use quality::{

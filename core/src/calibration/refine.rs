@@ -7,6 +7,14 @@
 //! determinant-1 soft iron is `B·W`. The joint fit adds `s = sin(inclination)` and, for each
 //! reading with an accelerometer sample, the residual `a_i = d̂_i · û_i − s`, where
 //! `d̂_i = −accel_i/|accel_i|` is the unit "down" vector and `û_i` the unit calibrated field.
+//!
+//! Each residual is divided by its first-order noise gain for isotropic noise on the raw
+//! reading (the Sampson distance): `g_i = |W·û_i|` for `r_i`, `|W·(I − û_iû_iᵀ)·d̂_i| / |u_i|`
+//! for `a_i`, differentiated exactly. Without it the minimum moves by O(σ²) toward soft irons
+//! that shrink the calibrated noise along the covered directions, which partial coverage
+//! amplifies into large errors: on a ±20° tilt session at 67° inclination with noise 2 % of B
+//! the joint fit's hard-iron error dropped from ≈ 10 % to ≈ 1 % of B, and the plain refinement's
+//! from ≈ 270 % to ≈ 15 % (see `RESULTS.md`).
 
 use super::algebraic::sqrtm_spd;
 use super::{CalibError, FitModel, MagCalibration, fit_four, fit_ten};
@@ -181,12 +189,95 @@ fn jac_row(shape: Shape, w: &Matrix3<f64>, q: &Vector3<f64>, d: &Vector3<f64>, r
     }
 }
 
+/// Smallest inclination-residual gain, as a fraction of the radial gain (readings whose field
+/// is nearly parallel to gravity carry almost no inclination information; without a floor
+/// their residuals would be divided by almost zero).
+const INCLINATION_GAIN_FLOOR: f64 = 0.05;
+
+/// Noise gain of the inclination residual `d̂·û − s` for isotropic raw noise,
+/// `g₂ = |W·(I − ûûᵀ)·d̂| / |u|` (floored at [`INCLINATION_GAIN_FLOOR`]` · g_radial`), and its
+/// gradient (zero where floored).
+#[allow(clippy::too_many_arguments)]
+fn inclination_gain(
+    shape: Shape,
+    w: &Matrix3<f64>,
+    d: &Vector3<f64>,
+    uh: &Vector3<f64>,
+    n: f64,
+    down: &Vector3<f64>,
+    g_radial: f64,
+    grad: Option<(&mut [f64], &mut [f64])>,
+) -> f64 {
+    let t = down - uh * uh.dot(down);
+    let q = w * t;
+    let qn = q.norm();
+    let g = qn / n;
+    let floor = INCLINATION_GAIN_FLOOR * g_radial;
+    let Some((grad, tmp)) = grad else {
+        return g.max(floor);
+    };
+    grad.fill(0.0);
+    if !(g > floor && g.is_finite()) {
+        return floor;
+    }
+    let qh = q / qn;
+    // dg₂ = q̂ᵀ·dW·t/|u| + fᵀ·(dW·d − W·dh), f = −((I − ûûᵀ)·e + |q|·û)/|u|²,
+    // e = (û·d̂)·W·q̂ + ((W·q̂)·û)·d̂.
+    let c = w * qh;
+    let e = c * uh.dot(down) + down * c.dot(uh);
+    let pe = e - uh * uh.dot(&e);
+    let f = -(pe + uh * qn) / (n * n);
+    jac_row(shape, w, &f, d, grad);
+    tmp.fill(0.0);
+    jac_row(shape, w, &(qh / n), &t, tmp);
+    for k in 3..3 + shape.count() {
+        grad[k] += tmp[k];
+    }
+    g
+}
+
 /// The least-squares problem: radial residuals for every reading, inclination residuals for the
 /// readings with a down vector.
 struct Problem<'a> {
     shape: Shape,
     mag: &'a [Vector3<f64>],
     down: Option<&'a [Vector3<f64>]>,
+    /// Divide each radial residual by its first-order noise gain `g = |W·û|` (the Sampson
+    /// distance: the radial residual's standard deviation for isotropic raw noise is `σ·g`), so
+    /// that the fit does not shrink `W` along the covered directions to reduce the calibrated
+    /// noise, a bias of order σ² that partial coverage amplifies.
+    sampson: bool,
+}
+
+/// Noise gain of the radial residual `|W·d| − 1` for isotropic raw noise, `g = |W·û|`, and its
+/// gradient with respect to the parameters (in `grad`, same layout as [`jac_row`]).
+fn radial_gain(
+    shape: Shape,
+    w: &Matrix3<f64>,
+    d: &Vector3<f64>,
+    uh: &Vector3<f64>,
+    n: f64,
+    grad: &mut [f64],
+    tmp: &mut [f64],
+) -> f64 {
+    let v = w * uh;
+    let g = v.norm();
+    if !(g > 0.0 && g.is_finite()) {
+        grad.fill(0.0);
+        return 1.0;
+    }
+    let a = v / g;
+    // dg = aᵀ·dW·û + bᵀ·(dW·d − W·dh), b = (I − ûûᵀ)·W·a / |u|.
+    let wa = w * a;
+    let b = (wa - uh * uh.dot(&wa)) / n;
+    grad.fill(0.0);
+    jac_row(shape, w, &b, d, grad);
+    tmp.fill(0.0);
+    jac_row(shape, w, &a, uh, tmp);
+    for k in 3..3 + shape.count() {
+        grad[k] += tmp[k];
+    }
+    g
 }
 
 impl Problem<'_> {
@@ -200,14 +291,29 @@ impl Problem<'_> {
         let h = Vector3::new(p[0], p[1], p[2]);
         let mut r = Vec::with_capacity(self.mag.len() * 2);
         for m in self.mag {
-            r.push((w * (m - h)).norm() - 1.0);
+            let u = w * (m - h);
+            let n = u.norm();
+            let g = if self.sampson && n > 0.0 {
+                (w * (u / n)).norm()
+            } else {
+                1.0
+            };
+            r.push((n - 1.0) / if g > 0.0 && g.is_finite() { g } else { 1.0 });
         }
         if let Some(down) = self.down {
             let s = p[self.param_count() - 1];
             for (m, g) in self.mag.iter().zip(down) {
-                let u = w * (m - h);
+                let d = m - h;
+                let u = w * d;
                 let n = u.norm();
-                let v = if n > 0.0 { g.dot(&u) / n - s } else { 0.0 };
+                let mut v = if n > 0.0 { g.dot(&u) / n - s } else { 0.0 };
+                if self.sampson && n > 0.0 {
+                    let uh = u / n;
+                    let gr = (w * uh).norm();
+                    if gr > 0.0 && gr.is_finite() {
+                        v /= inclination_gain(self.shape, &w, &d, &uh, n, g, gr, None);
+                    }
+                }
                 r.push(v);
             }
         }
@@ -223,6 +329,8 @@ impl Problem<'_> {
         let mut jtr = DVector::<f64>::zeros(np);
         let mut cost = 0.0;
         let mut row = vec![0.0; np];
+        let mut grad = vec![0.0; np];
+        let mut tmp = vec![0.0; np];
         let n_mag = self.mag.len();
         let add = |row: &[f64], r: f64, wt: f64, jtj: &mut DMatrix<f64>, jtr: &mut DVector<f64>| {
             for i in 0..np {
@@ -246,7 +354,17 @@ impl Problem<'_> {
             let uh = u / n;
             row.fill(0.0);
             jac_row(self.shape, &w, &uh, &d, &mut row);
-            let r = n - 1.0;
+            let mut r = n - 1.0;
+            let mut g_radial = 1.0;
+            if self.sampson {
+                let g = radial_gain(self.shape, &w, &d, &uh, n, &mut grad, &mut tmp);
+                g_radial = g;
+                // d(r/g) = dr/g − r·dg/g².
+                for (x, dg) in row.iter_mut().zip(&grad) {
+                    *x = *x / g - r * dg / (g * g);
+                }
+                r /= g;
+            }
             cost += weights[i] * r * r;
             add(&row, r, weights[i], &mut jtj, &mut jtr);
             if let Some(down) = self.down {
@@ -257,7 +375,23 @@ impl Problem<'_> {
                 row.fill(0.0);
                 jac_row(self.shape, &w, &q, &d, &mut row);
                 row[np - 1] = -1.0;
-                let r = gu - s;
+                let mut r = gu - s;
+                if self.sampson {
+                    let g2 = inclination_gain(
+                        self.shape,
+                        &w,
+                        &d,
+                        &uh,
+                        n,
+                        &g,
+                        g_radial,
+                        Some((&mut grad, &mut tmp)),
+                    );
+                    for (x, dg) in row.iter_mut().zip(&grad) {
+                        *x = *x / g2 - r * dg / (g2 * g2);
+                    }
+                    r /= g2;
+                }
                 let wt = weights[n_mag + i];
                 cost += wt * r * r;
                 add(&row, r, wt, &mut jtj, &mut jtr);
@@ -323,7 +457,6 @@ struct Solved {
     iterations: usize,
     cost: f64,
     cov: DMatrix<f64>,
-    sigma2: f64,
 }
 
 fn solve(problem: &Problem<'_>, p0: Vec<f64>, opts: &RobustOptions) -> Result<Solved, CalibError> {
@@ -403,7 +536,6 @@ fn solve(problem: &Problem<'_>, p0: Vec<f64>, opts: &RobustOptions) -> Result<So
         iterations,
         cost,
         cov,
-        sigma2,
     })
 }
 
@@ -436,9 +568,11 @@ fn to_calibration(
     // Weighted NXP-equivalent fit error over the radial residuals.
     let mut num = 0.0;
     let mut den = 0.0;
+    let mut radial = 0.0;
     for (m, wt) in mag.iter().zip(&solved.weights) {
         let n2 = (w * (m - hard)).norm_squared();
         num += wt * (n2 - 1.0).powi(2);
+        radial += wt * (n2.sqrt() - 1.0).powi(2);
         den += wt;
     }
     let fit_error = 100.0 * (num / den.max(1e-300)).sqrt() / 2.0;
@@ -475,7 +609,7 @@ fn to_calibration(
             solved.cov[(2, 2)].max(0.0).sqrt(),
         ),
         field_strength_sigma: var_b.max(0.0).sqrt(),
-        residual_rms: solved.sigma2.max(0.0).sqrt() * b,
+        residual_rms: (radial / den.max(1e-300)).sqrt() * b,
         covariance: solved.cov.clone(),
     };
     let cal = MagCalibration {
@@ -528,6 +662,7 @@ pub fn refine(
         shape,
         mag: points,
         down: None,
+        sampson: true,
     };
     let solved = solve(&problem, p0, opts)?;
     let (calibration, uncertainty) = to_calibration(shape, initial.model, &solved, points)?;
@@ -611,6 +746,7 @@ pub fn fit_joint(
         shape: Shape::Full,
         mag,
         down: Some(&down),
+        sampson: true,
     };
     let mut best: Option<Solved> = None;
     for start in &starts {
