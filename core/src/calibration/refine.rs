@@ -12,9 +12,9 @@
 //! reading (the Sampson distance): `g_i = |W·û_i|` for `r_i`, `|W·(I − û_iû_iᵀ)·d̂_i| / |u_i|`
 //! for `a_i`, differentiated exactly. Without it the minimum moves by O(σ²) toward soft irons
 //! that shrink the calibrated noise along the covered directions, which partial coverage
-//! amplifies into large errors: on a ±20° tilt session at 67° inclination with noise 2 % of B
-//! the joint fit's hard-iron error dropped from ≈ 10 % to ≈ 1 % of B, and the plain refinement's
-//! from ≈ 270 % to ≈ 15 % (see `RESULTS.md`).
+//! amplifies into large errors: on ±20° tilt sessions at 67° inclination with noise 2 % of B
+//! (600 readings) the joint fit's hard-iron error dropped from ≈ 10 % to ≈ 1 % of B, and the
+//! plain refinement's from ≈ 280 % to ≈ 15 % (see `RESULTS.md`).
 
 use super::algebraic::sqrtm_spd;
 use super::{CalibError, FitModel, MagCalibration, fit_four, fit_ten};
@@ -320,6 +320,44 @@ impl Problem<'_> {
         r
     }
 
+    /// The weighted cost `Σ wᵢ rᵢ²` alone (the same residuals as [`Self::normal`], which
+    /// skips readings with a zero or non-finite calibrated length).
+    fn cost(&self, p: &[f64], weights: &[f64]) -> f64 {
+        let w = w_from(self.shape, p);
+        let h = Vector3::new(p[0], p[1], p[2]);
+        let np = self.param_count();
+        let n_mag = self.mag.len();
+        let mut cost = 0.0;
+        for (i, m) in self.mag.iter().enumerate() {
+            let d = m - h;
+            let u = w * d;
+            let n = u.norm();
+            if n.is_nan() || n <= 0.0 {
+                continue;
+            }
+            let uh = u / n;
+            let mut r = n - 1.0;
+            let mut g_radial = 1.0;
+            if self.sampson {
+                let g = (w * uh).norm();
+                if g > 0.0 && g.is_finite() {
+                    g_radial = g;
+                    r /= g;
+                }
+            }
+            cost += weights[i] * r * r;
+            if let Some(down) = self.down {
+                let g = down[i];
+                let mut r = g.dot(&uh) - p[np - 1];
+                if self.sampson {
+                    r /= inclination_gain(self.shape, &w, &d, &uh, n, &g, g_radial, None);
+                }
+                cost += weights[n_mag + i] * r * r;
+            }
+        }
+        cost
+    }
+
     /// Weighted normal equations `JᵀWJ`, `JᵀWr` and the weighted cost.
     fn normal(&self, p: &[f64], weights: &[f64]) -> (DMatrix<f64>, DVector<f64>, f64) {
         let np = self.param_count();
@@ -501,7 +539,7 @@ fn solve(problem: &Problem<'_>, p0: Vec<f64>, opts: &RobustOptions) -> Result<So
             };
             let delta = chol.solve(&(-&jtr));
             let trial: Vec<f64> = p.iter().zip(delta.iter()).map(|(a, b)| a + b).collect();
-            let (_, _, c_trial) = problem.normal(&trial, &weights);
+            let c_trial = problem.cost(&trial, &weights);
             if c_trial.is_finite() && c_trial <= cost {
                 let scale = p.iter().map(|v| v.abs()).fold(0.0, f64::max).max(1e-300);
                 step_norm = delta.amax() / scale;
