@@ -106,6 +106,18 @@ impl ExportFormat {
         }
     }
 
+    /// MIME type for a download: `application/json`, `text/x-c` (C header, Fusion),
+    /// `application/octet-stream` (`MotionCal`), `text/x-matlab`, `text/plain` (Magneto).
+    pub fn mime_type(self) -> &'static str {
+        match self {
+            Self::Json => "application/json",
+            Self::CHeader | Self::Fusion => "text/x-c",
+            Self::MotionCal => "application/octet-stream",
+            Self::Matlab => "text/x-matlab",
+            Self::Magneto => "text/plain",
+        }
+    }
+
     /// Whether the export is binary (only [`Self::MotionCal`]); the others are UTF-8 text.
     pub fn is_binary(self) -> bool {
         self == Self::MotionCal
@@ -893,6 +905,8 @@ mod tests {
         for f in ExportFormat::ALL {
             assert_eq!(ExportFormat::from_name(f.name()), Some(f));
             assert!(!f.equation().contains('\n'));
+            assert!(f.file_name().starts_with("imulab_mag_cal"));
+            assert_eq!(f.is_binary(), f.mime_type() == "application/octet-stream");
         }
         assert_eq!(
             ExportFormat::from_name("C-Header"),
