@@ -72,7 +72,9 @@ await sleep(800);
 const browser = await chromium.launch({
   executablePath: process.env.IMULAB_CHROMIUM || '/usr/bin/chromium',
   headless: true,
-  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking', ...extraFlags],
+  // The flags of run.mjs (with --disable-gpu-compositing unless IMULAB_PROBE_GPU_COMPOSITING=1).
+  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking',
+    ...(process.env.IMULAB_PROBE_GPU_COMPOSITING === '1' ? [] : ['--disable-gpu-compositing']), ...extraFlags],
 });
 try {
   for (const [name, patch, device, cloud] of layouts) {

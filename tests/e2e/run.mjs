@@ -49,6 +49,10 @@ const CHROMIUM_FLAGS = [
   '--disable-default-apps',
   '--use-angle=swiftshader',
   '--enable-unsafe-swiftshader',
+  // WebGL still renders on SwiftShader; the page is composited in software instead of a second
+  // time through SwiftShader, which costs ~15-20 ms of CPU a frame at 1280x800 on this machine
+  // (measured with tests/e2e/fps_probe.mjs: GPU-process CPU time per frame).
+  '--disable-gpu-compositing',
 ];
 
 const grepIndex = process.argv.indexOf('--grep');
