@@ -38,6 +38,8 @@ const LAYOUTS = [
     { show_grid: true, show_compass: true, show_axes: true, shadow: false, show_labels: true }],
   ['device only: grid only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
     { show_grid: true, show_compass: false, show_axes: false, shadow: false, show_labels: false }],
+  ['plot window 2 s', { plot_window_secs: 2 }],
+  ['plot window 30 s', { plot_window_secs: 30 }],
   ['all three off', { anti_aliasing: false }, { shadow: false, gradient_background: false }, { gradient_background: false }],
 ];
 

@@ -1,7 +1,9 @@
 //! Time-series plots of the raw signals (gyro, accel, mag) around the playback position.
 //!
-//! Only the visible window is drawn, decimated to about two points per pixel column with a
-//! min/max per column so peaks survive; a vertical line marks the playback position and a click
+//! Only the visible window is drawn, decimated to at most one point per three pixel columns
+//! (a min/max pair per six columns, so peaks survive): each line segment is several triangles,
+//! and on a software rasteriser the triangle count of three plots of three lines is a large
+//! part of a frame; a vertical line marks the playback position and a click
 //! seeks there.
 
 use egui_plot::{Line, Plot, PlotPoints, VLine};
@@ -81,7 +83,7 @@ pub fn ui(
     let count = present.len();
     let height =
         ((ui.available_height() - 12.0 - 4.0) / count as f32 - header_height - spacing).max(30.0);
-    let buckets = (ui.available_width() as usize).clamp(50, 4000);
+    let buckets = (ui.available_width() as usize / 6).clamp(40, 1000);
     let link = egui::Id::unique("signal_plots");
     for (row, channel) in present.into_iter().enumerate() {
         let last = row + 1 == count;
