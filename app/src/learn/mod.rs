@@ -1,13 +1,34 @@
 //! Learn mode: orientation maths for students and teachers (issue 3), following the theory text
 //! (sections 10.1 and 10.2: rotation matrices, Euler angles, quaternions; section 11: hard and
-//! soft iron). Every number shown comes from `imulab_core::rotation` / `calibration`.
+//! soft iron). Every number shown comes from `imulab_core::rotation` / `calibration`; this module
+//! only lays them out and draws them.
+//!
+//! Sub-tabs, one file each: [`euler`] (angles in any of the 12 sequences and every readout),
+//! [`gimbal`] (proximity meter and a guided demonstration), [`order`] (`q2⊗q1` vs `q1⊗q2`),
+//! [`slerp`] (slerp against naive Euler interpolation), [`vector`] (`W = qVq*` both ways with the
+//! operation counts of Table 26) and [`iron`] (hard and soft iron, fitted live).
+//!
+//! Angles are radians inside; degrees appear only in the widgets and the readouts. The 3D
+//! views' world frame is NED; overlays are rebuilt only when what they show changes
+//! ([`KeyedOverlay`]).
 
+pub mod euler;
+pub mod gimbal;
+pub mod iron;
+pub mod order;
+pub mod slerp;
+pub mod vector;
+
+use std::hash::{Hash as _, Hasher as _};
 use std::sync::Arc;
 
 use eframe::glow;
-use nalgebra::UnitQuaternion;
+use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::panels::Action;
+use crate::render::{DeviceView, Overlay};
+
+pub use crate::panels::readouts::{format_angle_deg, format_component};
 
 /// What Learn mode gets from the app each frame.
 pub struct LearnContext<'a> {
@@ -18,25 +39,335 @@ pub struct LearnContext<'a> {
     pub actions: &'a mut Vec<Action>,
 }
 
+/// The sub-tabs of Learn mode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum LearnTab {
+    /// Euler angles in any sequence, and every representation of the result.
+    #[default]
+    Euler,
+    /// Gimbal lock: proximity meter and guided demonstration.
+    Gimbal,
+    /// Composition order: `q2⊗q1` vs `q1⊗q2`.
+    Order,
+    /// Slerp vs naive Euler-angle interpolation.
+    Interpolation,
+    /// `W = qVq*` by quaternion and by matrix.
+    Vector,
+    /// Hard and soft iron (section 11).
+    Iron,
+}
+
+impl LearnTab {
+    /// Every tab, in tab-bar order.
+    pub const ALL: [Self; 6] = [
+        Self::Euler,
+        Self::Gimbal,
+        Self::Order,
+        Self::Interpolation,
+        Self::Vector,
+        Self::Iron,
+    ];
+
+    /// The text on its tab button.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Euler => "Euler angles",
+            Self::Gimbal => "Gimbal lock",
+            Self::Order => "Order matters",
+            Self::Interpolation => "Interpolation",
+            Self::Vector => "Vector rotation",
+            Self::Iron => "Hard & soft iron",
+        }
+    }
+}
+
 /// Learn mode's state.
 pub struct LearnMode {
     gl: Option<Arc<glow::Context>>,
+    tab: LearnTab,
+    /// Euler angles, sequence and kind (shared by the Euler, gimbal-lock and vector tabs).
+    pub(crate) euler: euler::EulerTab,
+    gimbal: gimbal::GimbalTab,
+    order: order::OrderTab,
+    slerp: slerp::SlerpTab,
+    vector: vector::VectorTab,
+    iron: iron::IronTab,
+    /// The device view of the Euler, gimbal-lock and vector tabs.
+    device: DeviceView,
 }
 
 impl LearnMode {
     /// Create the mode (`gl` is `None` in UI tests: views draw placeholders).
     pub fn new(gl: Option<Arc<glow::Context>>) -> Self {
-        Self { gl }
+        Self {
+            tab: LearnTab::default(),
+            euler: euler::EulerTab::default(),
+            gimbal: gimbal::GimbalTab::default(),
+            order: order::OrderTab::new(gl.clone()),
+            slerp: slerp::SlerpTab::new(gl.clone()),
+            vector: vector::VectorTab::default(),
+            iron: iron::IronTab::new(gl.clone()),
+            device: DeviceView::new(gl.clone()),
+            gl,
+        }
+    }
+
+    /// The tab shown.
+    pub fn tab(&self) -> LearnTab {
+        self.tab
     }
 
     /// Draw the mode into `ui` (everything below the top bar and above the playback bar).
     pub fn ui(&mut self, ui: &mut egui::Ui, ctx: &mut LearnContext<'_>) {
-        let _ = (&self.gl, &ctx.recorded_earth_from_body, &ctx.actions);
-        egui::CentralPanel::default().show(ui, |ui| {
-            ui.heading("Learn");
+        let _ = (&self.gl, &ctx.actions);
+        egui::Panel::top("learn_tabs").show(ui, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                for tab in LearnTab::ALL {
+                    ui.selectable_value(&mut self.tab, tab, tab.label());
+                }
+            });
         });
+        self.euler.follow(ctx.recorded_earth_from_body);
+
+        let width = ui.available_width();
+        let side_max = (width * 0.6).max(220.0);
+        egui::Panel::left("learn_side")
+            .resizable(true)
+            .default_size(400.0_f32.min(side_max))
+            .size_range(220.0..=side_max)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical()
+                    .id_salt(("learn_scroll", self.tab))
+                    .auto_shrink(false)
+                    .show(ui, |ui| self.side_ui(ui, ctx));
+            });
+        egui::CentralPanel::default().show(ui, |ui| self.central_ui(ui));
+    }
+
+    fn side_ui(&mut self, ui: &mut egui::Ui, ctx: &LearnContext<'_>) {
+        let recorded = ctx.recorded_earth_from_body.is_some();
+        match self.tab {
+            LearnTab::Euler => self.euler.side_ui(ui, recorded),
+            LearnTab::Gimbal => self.gimbal.side_ui(ui, &mut self.euler, recorded),
+            LearnTab::Order => self.order.side_ui(ui),
+            LearnTab::Interpolation => self.slerp.side_ui(ui),
+            LearnTab::Vector => self.vector.side_ui(ui, &mut self.euler, recorded),
+            LearnTab::Iron => self.iron.side_ui(ui),
+        }
+    }
+
+    fn central_ui(&mut self, ui: &mut egui::Ui) {
+        match self.tab {
+            LearnTab::Euler | LearnTab::Gimbal => self.euler.central_ui(ui, &mut self.device),
+            LearnTab::Order => self.order.central_ui(ui),
+            LearnTab::Interpolation => self.slerp.central_ui(ui),
+            LearnTab::Vector => {
+                let q = self.euler.earth_from_body();
+                self.vector.central_ui(ui, &mut self.device, &q);
+            }
+            LearnTab::Iron => self.iron.central_ui(ui),
+        }
     }
 
     /// Free GL resources (from `eframe::App::on_exit`).
-    pub fn destroy(&mut self) {}
+    pub fn destroy(&mut self) {
+        self.device.destroy();
+        self.order.destroy();
+        self.slerp.destroy();
+        self.iron.destroy();
+    }
+}
+
+/// An [`Overlay`] rebuilt only when a key (a hash of what it shows) changes; its generation is
+/// bumped exactly then, so the views re-upload nothing on unchanged frames.
+#[derive(Default)]
+pub struct KeyedOverlay {
+    /// The overlay to draw.
+    pub overlay: Overlay,
+    key: Option<u64>,
+}
+
+impl KeyedOverlay {
+    /// Rebuild with `build` if `key` differs from the last one.
+    pub fn update(&mut self, key: u64, build: impl FnOnce(&mut Overlay)) {
+        if self.key != Some(key) {
+            self.key = Some(key);
+            self.overlay.clear();
+            build(&mut self.overlay);
+            self.overlay.generation = self.overlay.generation.wrapping_add(1);
+        }
+    }
+}
+
+/// A hash of some numbers (by their bits) and a tag, for [`KeyedOverlay::update`].
+pub fn hash_key(tag: u64, values: &[f64]) -> u64 {
+    let mut h = std::hash::DefaultHasher::new();
+    tag.hash(&mut h);
+    for v in values {
+        v.to_bits().hash(&mut h);
+    }
+    h.finish()
+}
+
+/// glam's `Quat` of `earth_from_body` (f32, for rendering only).
+pub fn glam_quat(q: &UnitQuaternion<f64>) -> glam::Quat {
+    glam::Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32)
+}
+
+/// glam's rotation matrix of `q` (columns: the rotated x, y, z axes).
+pub fn glam_mat3(q: &UnitQuaternion<f64>) -> glam::Mat3 {
+    glam::Mat3::from_quat(glam_quat(q))
+}
+
+/// glam's `Vec3` of a vector.
+pub fn glam_vec3(v: &Vector3<f64>) -> glam::Vec3 {
+    glam::Vec3::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
+/// A scalar-first quaternion as text: `(+0.9239, +0.0000, +0.0000, +0.3827)`.
+pub fn quat_text(wxyz: [f64; 4]) -> String {
+    format!(
+        "({}, {}, {}, {})",
+        format_component(wxyz[0]),
+        format_component(wxyz[1]),
+        format_component(wxyz[2]),
+        format_component(wxyz[3])
+    )
+}
+
+/// A 3-vector as text: `(+1.0000, +0.0000, -0.5000)`.
+pub fn vec_text(v: [f64; 3]) -> String {
+    format!(
+        "({}, {}, {})",
+        format_component(v[0]),
+        format_component(v[1]),
+        format_component(v[2])
+    )
+}
+
+/// A matrix row as text: `[+1.0000  +0.0000  -0.5000]`.
+pub fn row_text(row: [f64; 3]) -> String {
+    format!(
+        "[{}  {}  {}]",
+        format_component(row[0]),
+        format_component(row[1]),
+        format_component(row[2])
+    )
+}
+
+/// Three angles in degrees as text: `+30.00°, +20.00°, +10.00°`.
+pub fn angles_text(deg: [f64; 3]) -> String {
+    format!(
+        "{}, {}, {}",
+        format_angle_deg(deg[0]),
+        format_angle_deg(deg[1]),
+        format_angle_deg(deg[2])
+    )
+}
+
+/// A bold section title.
+pub fn section(ui: &mut egui::Ui, title: &str) {
+    ui.add_space(6.0);
+    ui.label(egui::RichText::new(title).strong());
+}
+
+/// A monospace value.
+pub fn value_label(ui: &mut egui::Ui, text: &str) {
+    ui.label(egui::RichText::new(text).monospace());
+}
+
+/// A number edited with a slider and a typed value: the label `label` (the accessible name of
+/// the typed value, so tests find it), a slider over `range` (values typed outside it are kept)
+/// and a `DragValue`. Non-finite input is ignored. Returns `true` if the value changed.
+pub fn number_input(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut f64,
+    range: std::ops::RangeInclusive<f64>,
+    suffix: &str,
+) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        let label_id = ui.add_sized([96.0, 18.0], egui::Label::new(label)).id;
+        let mut v = if value.is_finite() { *value } else { 0.0 };
+        let span = (range.end() - range.start()).abs();
+        let slider_width = (ui.available_width() - 90.0).clamp(40.0, 220.0);
+        ui.spacing_mut().slider_width = slider_width;
+        let s = ui.add(
+            egui::Slider::new(&mut v, range.clone())
+                .show_value(false)
+                .clamping(egui::SliderClamping::Never),
+        );
+        let d = ui
+            .add(
+                egui::DragValue::new(&mut v)
+                    .speed(span / 400.0)
+                    .range(typed_range(&range))
+                    .max_decimals(3)
+                    .suffix(suffix),
+            )
+            .labelled_by(label_id);
+        if (s.changed() || d.changed()) && v.is_finite() && v.to_bits() != value.to_bits() {
+            *value = v;
+            changed = true;
+        }
+    });
+    changed
+}
+
+/// The range a typed value may take: the slider's range widened four times away from zero
+/// (typed values may go past the slider's ends).
+fn typed_range(range: &std::ops::RangeInclusive<f64>) -> std::ops::RangeInclusive<f64> {
+    let widen = |x: f64| if x.abs() > 0.0 { x * 4.0 } else { x };
+    let lo = if *range.start() < 0.0 {
+        widen(*range.start())
+    } else {
+        *range.start()
+    };
+    let hi = if *range.end() > 0.0 {
+        widen(*range.end())
+    } else {
+        *range.end()
+    };
+    lo..=hi
+}
+
+/// [`number_input`] for an angle stored in radians and shown in degrees (`range_deg`).
+pub fn angle_input(
+    ui: &mut egui::Ui,
+    label: &str,
+    angle_rad: &mut f64,
+    range_deg: std::ops::RangeInclusive<f64>,
+) -> bool {
+    let mut deg = angle_rad.to_degrees();
+    let changed = number_input(ui, label, &mut deg, range_deg, "°");
+    if changed {
+        *angle_rad = deg.to_radians();
+    }
+    changed
+}
+
+/// A vector edited as three typed values labelled `{prefix} x`, `{prefix} y`, `{prefix} z`.
+/// Non-finite input is ignored. Returns `true` if it changed.
+pub fn vector_input(ui: &mut egui::Ui, prefix: &str, v: &mut [f64; 3], speed: f64) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        for (i, axis) in ["x", "y", "z"].into_iter().enumerate() {
+            let label_id = ui.label(format!("{prefix} {axis}")).id;
+            let mut x = v[i];
+            let r = ui
+                .add(
+                    egui::DragValue::new(&mut x)
+                        .speed(speed)
+                        .range(-1e6..=1e6)
+                        .max_decimals(4),
+                )
+                .labelled_by(label_id);
+            if r.changed() && x.is_finite() {
+                v[i] = x;
+                changed = true;
+            }
+        }
+    });
+    changed
 }

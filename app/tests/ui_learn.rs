@@ -1,0 +1,262 @@
+//! UI tests of Learn mode with `egui_kittest` (no GPU: the 3D views draw placeholders). Values
+//! are typed into the widgets as a user would; readouts are checked against core's conversions
+//! (an independent computation of the same numbers), formatted the way the app formats them.
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::{NodeT as _, Queryable as _};
+use imulab_app::ImulabApp;
+use imulab_app::learn::euler::{ANGLE_LABELS, EXTRINSIC_LABEL, sequence_choice_text};
+use imulab_app::learn::{angles_text, quat_text, row_text, vec_text};
+use imulab_core::rotation::convert::Representations;
+use imulab_core::rotation::{EulerKind, EulerSequence, quat_from_euler};
+
+fn harness() -> Harness<'static, ImulabApp> {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .build_ui_state(
+            |ui, app: &mut ImulabApp| app.ui_contents(ui),
+            ImulabApp::new_for_tests(),
+        );
+    h.run_steps(2);
+    h
+}
+
+/// The app in Learn mode (chosen with the top-bar button), on the given sub-tab.
+fn learn(tab: &str) -> Harness<'static, ImulabApp> {
+    let mut h = harness();
+    h.get_by_label("Learn").click();
+    h.run_steps(2);
+    assert_eq!(h.state().settings().mode, imulab_app::settings::Mode::Learn);
+    h.get_by_label(tab).click();
+    h.run_steps(2);
+    h
+}
+
+/// Type `text` into the value labelled `label` and press Enter, as a user would.
+fn type_into(h: &mut Harness<'static, ImulabApp>, label: &str, text: &str) {
+    h.get_by_label(label).focus();
+    h.run_steps(1);
+    h.get_by_label(label).type_text(text);
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+}
+
+fn set_angles(h: &mut Harness<'static, ImulabApp>, deg: [f64; 3]) {
+    for (label, d) in ANGLE_LABELS.iter().zip(deg) {
+        type_into(h, label, &d.to_string());
+    }
+}
+
+fn expected(sequence: EulerSequence, kind: EulerKind, deg: [f64; 3]) -> Representations {
+    Representations::from_quat(&quat_from_euler(sequence, kind, deg.map(f64::to_radians)))
+}
+
+fn assert_label(h: &Harness<'static, ImulabApp>, text: &str) {
+    assert!(
+        h.query_all_by_label(text).count() >= 1,
+        "no label {text:?} on screen"
+    );
+}
+
+#[test]
+fn typed_angles_drive_every_readout() {
+    let mut h = learn("Euler angles");
+    let deg = [40.0, -25.0, 70.0];
+    set_angles(&mut h, deg);
+    let rep = expected(EulerSequence::ZYX, EulerKind::Intrinsic, deg);
+    let q = rep.quaternion_wxyz;
+    assert_label(&h, &quat_text(q));
+    assert_label(&h, &quat_text(q.map(|c| -c)));
+    for row in rep.earth_from_body {
+        assert_label(&h, &row_text(row));
+    }
+    for row in rep.body_from_earth {
+        assert_label(&h, &row_text(row));
+    }
+    assert_label(&h, &vec_text(rep.axis_angle.axis));
+    // The typed triplet itself, and another sequence's (intrinsic ZXZ, extrinsic XYZ).
+    assert_label(&h, &angles_text(deg));
+    assert_label(
+        &h,
+        &angles_text(*rep.euler_deg.intrinsic.get(EulerSequence::ZXZ)),
+    );
+    assert_label(
+        &h,
+        &angles_text(*rep.euler_deg.extrinsic.get(EulerSequence::XYZ)),
+    );
+    // Independent check of the core numbers the readouts show: C_RPY of the seed (Eqn. 24).
+    let c = imulab_core::rotation::frame::c_rpy(
+        deg[0].to_radians(),
+        deg[1].to_radians(),
+        deg[2].to_radians(),
+    );
+    for (r, row) in c.iter().enumerate() {
+        for (k, v) in row.iter().enumerate() {
+            assert!((v - rep.body_from_earth[r][k]).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn changing_sequence_and_kind_changes_the_readouts() {
+    let mut h = learn("Euler angles");
+    let deg = [30.0, 50.0, -20.0];
+    set_angles(&mut h, deg);
+    let zyx = expected(EulerSequence::ZYX, EulerKind::Intrinsic, deg);
+    assert_label(&h, &quat_text(zyx.quaternion_wxyz));
+
+    // Extrinsic: the same numbers are now about the fixed axes.
+    h.get_by_label(EXTRINSIC_LABEL).click();
+    h.run_steps(2);
+    let ext = expected(EulerSequence::ZYX, EulerKind::Extrinsic, deg);
+    assert_ne!(
+        quat_text(ext.quaternion_wxyz),
+        quat_text(zyx.quaternion_wxyz)
+    );
+    assert_label(&h, &quat_text(ext.quaternion_wxyz));
+    assert!(h.query_by_label(&quat_text(zyx.quaternion_wxyz)).is_none());
+    // Extrinsic ZYX (a, b, c) is intrinsic XYZ (c, b, a).
+    assert_label(&h, &angles_text([deg[2], deg[1], deg[0]]));
+
+    // Another sequence: proper ZXZ, extrinsic.
+    h.get_by_label("Sequence").click();
+    h.run_steps(2);
+    h.get_by_label(&sequence_choice_text(EulerSequence::ZXZ))
+        .click_accesskit();
+    h.run_steps(3);
+    assert_eq!(
+        h.get_by_label("Sequence")
+            .accesskit_node()
+            .value()
+            .as_deref(),
+        Some("ZXZ")
+    );
+    let zxz = expected(EulerSequence::ZXZ, EulerKind::Extrinsic, deg);
+    assert_label(&h, &quat_text(zxz.quaternion_wxyz));
+    for row in zxz.earth_from_body {
+        assert_label(&h, &row_text(row));
+    }
+}
+
+#[test]
+fn nan_and_extreme_typed_angles_do_not_break_anything() {
+    let mut h = learn("Euler angles");
+    set_angles(&mut h, [10.0, 20.0, 30.0]);
+    type_into(&mut h, ANGLE_LABELS[0], "NaN");
+    type_into(&mut h, ANGLE_LABELS[1], "1e300");
+    type_into(&mut h, ANGLE_LABELS[2], "-inf");
+    h.run_steps(3);
+    for tab in [
+        "Gimbal lock",
+        "Order matters",
+        "Interpolation",
+        "Vector rotation",
+        "Hard & soft iron",
+        "Euler angles",
+    ] {
+        h.get_by_label(tab).click();
+        h.run_steps(2);
+    }
+    assert!(h.query_by_label_contains("NaN").is_none());
+}
+
+#[test]
+fn gimbal_meter_shows_locked_at_pitch_90() {
+    let mut h = learn("Gimbal lock");
+    set_angles(&mut h, [30.0, 45.0, 10.0]);
+    assert!(
+        h.query_by_label(imulab_app::learn::gimbal::LOCKED_TEXT)
+            .is_none()
+    );
+    type_into(&mut h, ANGLE_LABELS[1], "90");
+    h.get_by_label(imulab_app::learn::gimbal::LOCKED_TEXT);
+    // The first and third angles now do the same thing.
+    h.get_by_label_contains("Identical:");
+
+    // The guided step goes there too, from anywhere.
+    type_into(&mut h, ANGLE_LABELS[1], "10");
+    assert!(
+        h.query_by_label(imulab_app::learn::gimbal::LOCKED_TEXT)
+            .is_none()
+    );
+    h.get_by_label("Go to the singularity").click();
+    h.run_steps(2);
+    h.get_by_label(imulab_app::learn::gimbal::LOCKED_TEXT);
+}
+
+#[test]
+fn vector_rotation_agrees_both_ways() {
+    let mut h = learn("Vector rotation");
+    set_angles(&mut h, [15.0, -35.0, 120.0]);
+    type_into(&mut h, "V x", "0.3");
+    type_into(&mut h, "V y", "-2");
+    type_into(&mut h, "V z", "1.5");
+    let q = quat_from_euler(
+        EulerSequence::ZYX,
+        EulerKind::Intrinsic,
+        [15.0_f64, -35.0, 120.0].map(f64::to_radians),
+    );
+    let w = q * nalgebra::Vector3::new(0.3, -2.0, 1.5);
+    let text = vec_text([w.x, w.y, w.z]);
+    h.get_by_label(&format!(
+        "{}{text}",
+        imulab_app::learn::vector::W_QUAT_PREFIX
+    ));
+    h.get_by_label(&format!(
+        "{}{text}",
+        imulab_app::learn::vector::W_MATRIX_PREFIX
+    ));
+    h.get_by_label(imulab_app::learn::vector::AGREE_TEXT);
+    // Table 26's counts, counted by core.
+    h.get_by_label("16 mul + 12 add = 28");
+    h.get_by_label("27 mul + 18 add = 45");
+    h.get_by_label("9 mul + 6 add = 15");
+}
+
+fn recovered_hard_iron(h: &Harness<'static, ImulabApp>) -> [f64; 3] {
+    let prefix = imulab_app::learn::iron::RECOVERED_HARD_IRON_PREFIX;
+    let node = h.get_by_label_contains(prefix);
+    let label = node.accesskit_node().value().unwrap_or_default();
+    let inside = label
+        .split_once('(')
+        .and_then(|(_, rest)| rest.split_once(')'))
+        .map(|(inside, _)| inside.to_owned())
+        .unwrap_or_default();
+    let v: Vec<f64> = inside
+        .split(',')
+        .map(|s| s.trim().parse().expect("a number"))
+        .collect();
+    [v[0], v[1], v[2]]
+}
+
+#[test]
+fn hard_iron_slider_is_recovered_by_the_fit() {
+    let mut h = learn("Hard & soft iron");
+    type_into(&mut h, "Hard iron x", "25");
+    type_into(&mut h, "Hard iron y", "-30");
+    type_into(&mut h, "Hard iron z", "7.5");
+    let got = recovered_hard_iron(&h);
+    for (g, want) in got.iter().zip([25.0, -30.0, 7.5]) {
+        assert!((g - want).abs() < 0.3, "recovered {got:?}");
+    }
+    // A stronger soft iron is still recovered.
+    type_into(&mut h, "Scale 1", "1.6");
+    let got = recovered_hard_iron(&h);
+    for (g, want) in got.iter().zip([25.0, -30.0, 7.5]) {
+        assert!((g - want).abs() < 0.3, "recovered {got:?}");
+    }
+}
+
+#[test]
+fn order_and_interpolation_tabs_show_their_results() {
+    let mut h = learn("Order matters");
+    // 90° about x then 90° about z, against the other order: 120° apart.
+    h.get_by_label(imulab_app::learn::order::DISTANCE_LABEL);
+    h.get_by_label("120.000°");
+    h.get_by_label("Interpolation").click();
+    h.run_steps(2);
+    h.get_by_label(imulab_app::learn::slerp::PLAY_LABEL).click();
+    h.run_steps(3);
+    h.get_by_label(imulab_app::learn::slerp::PAUSE_LABEL);
+}
