@@ -260,3 +260,51 @@ fn order_and_interpolation_tabs_show_their_results() {
     h.run_steps(3);
     h.get_by_label(imulab_app::learn::slerp::PAUSE_LABEL);
 }
+
+#[test]
+fn euler_tab_can_follow_the_recording() {
+    let mut h = learn("Euler angles");
+    h.state()
+        .bridge()
+        .send(imulab_app::bridge::Command::SetPlaying { playing: false });
+    h.state()
+        .bridge()
+        .send(imulab_app::bridge::Command::Seek { time_secs: 20.0 });
+    h.run_steps(3);
+    if h.state().session().is_none() {
+        println!("notice: no embedded demo recording, skipping");
+        return;
+    }
+    h.get_by_label(imulab_app::learn::euler::FOLLOW_LABEL)
+        .click();
+    h.run_steps(3);
+    let recorded = h.state().current_earth_from_body();
+    let rep = Representations::from_quat(&recorded);
+    assert_label(&h, &quat_text(rep.quaternion_wxyz));
+    // The sliders show the recorded angles (intrinsic ZYX, the default sequence).
+    let angles = *rep.euler_deg.intrinsic.get(EulerSequence::ZYX);
+    assert_label(&h, &angles_text(angles));
+    // And back to the sliders.
+    h.get_by_label(imulab_app::learn::euler::FOLLOW_LABEL)
+        .click();
+    h.run_steps(2);
+    assert_label(&h, &quat_text(rep.quaternion_wxyz));
+}
+
+#[test]
+fn every_tab_draws_in_a_narrow_window() {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(560.0, 640.0))
+        .build_ui_state(
+            |ui, app: &mut ImulabApp| app.ui_contents(ui),
+            ImulabApp::new_for_tests(),
+        );
+    h.run_steps(2);
+    h.get_by_label("Learn").click();
+    h.run_steps(2);
+    for tab in imulab_app::learn::LearnTab::ALL {
+        h.get_by_label(tab.label()).click();
+        h.run_steps(2);
+    }
+    assert_eq!(h.state().settings().mode, imulab_app::settings::Mode::Learn);
+}

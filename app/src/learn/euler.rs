@@ -162,6 +162,7 @@ impl EulerTab {
             let label_id = ui.label("Sequence").id;
             egui::ComboBox::from_id_salt("learn_sequence")
                 .selected_text(self.sequence.name())
+                .height(400.0)
                 .show_ui(ui, |ui| {
                     for s in EulerSequence::ALL {
                         ui.selectable_value(&mut self.sequence, s, sequence_choice_text(s));
@@ -255,7 +256,7 @@ fn build_overlay(
     let axes = rotation_axes_earth(sequence, kind, angles_rad);
     let names = sequence.axes().map(axis_name);
     for (n, axis) in axes.iter().enumerate() {
-        let radius = [1.35, 1.2, 1.05][n];
+        let radius = [1.15, 1.0, 0.85][n];
         let color = RING_COLORS[n];
         let normal = glam_vec3(axis);
         o.push_circle(origin, normal, radius, color, 72);
@@ -312,8 +313,12 @@ pub fn readouts_ui(
     ui.weak("A_body = C·A_earth (10.1 Eqn. 4); C is the transpose of earth_from_body.");
     let (c_frames, formula) = body_from_earth_by_frames(sequence, kind, angles_rad);
     let [i, j, k] = sequence.axes();
-    let mut eqns = vec![frame_equation(i), frame_equation(j), frame_equation(k)];
-    eqns.dedup();
+    let mut eqns: Vec<&str> = Vec::with_capacity(3);
+    for e in [frame_equation(i), frame_equation(j), frame_equation(k)] {
+        if !eqns.contains(&e) {
+            eqns.push(e);
+        }
+    }
     ui.weak(format!(
         "= {formula} with the seed's C matrices ({})",
         eqns.join(", ")

@@ -17,8 +17,7 @@ use imulab_core::sim::Prng;
 use nalgebra::{Matrix3, Vector3};
 
 use super::{
-    KeyedOverlay, angle_input, glam_vec3, hash_key, number_input, row_text, section, value_label,
-    vec_text,
+    KeyedOverlay, angle_input, glam_vec3, hash_key, number_input, section, value_label, vec_text,
 };
 use crate::render::{PointCloud, PointCloudView};
 
@@ -30,6 +29,16 @@ pub const HARD_IRON_LABELS: [&str; 3] = ["Hard iron x", "Hard iron y", "Hard iro
 const TRUE_COLOR: egui::Color32 = egui::Color32::from_rgb(90, 230, 120);
 /// Colour of the fitted ellipsoid.
 const FIT_COLOR: egui::Color32 = egui::Color32::from_rgb(255, 150, 60);
+
+/// A vector with two decimals (compact, for the side-by-side table).
+fn short_vec_text(v: [f64; 3]) -> String {
+    format!("({:+.2}, {:+.2}, {:+.2})", v[0], v[1], v[2])
+}
+
+/// A matrix row with three decimals (compact, for the side-by-side table).
+fn short_row_text(r: [f64; 3]) -> String {
+    format!("[{:+.3} {:+.3} {:+.3}]", r[0], r[1], r[2])
+}
 
 /// The distortion and the simulated readings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -295,17 +304,17 @@ impl IronTab {
                         ui.label(egui::RichText::new("recovered").strong().color(FIT_COLOR));
                         ui.end_row();
                         ui.label("h (µT)");
-                        value_label(ui, &vec_text(h));
+                        value_label(ui, &short_vec_text(h));
                         value_label(
                             ui,
-                            &vec_text([cal.hard_iron.x, cal.hard_iron.y, cal.hard_iron.z]),
+                            &short_vec_text([cal.hard_iron.x, cal.hard_iron.y, cal.hard_iron.z]),
                         );
                         ui.end_row();
                         for r in 0..3 {
                             ui.label(if r == 0 { "S (det 1)" } else { "" });
                             let row = |m: &Matrix3<f64>| [m[(r, 0)], m[(r, 1)], m[(r, 2)]];
-                            value_label(ui, &row_text(row(&true_s)));
-                            value_label(ui, &row_text(row(&cal.soft_iron)));
+                            value_label(ui, &short_row_text(row(&true_s)));
+                            value_label(ui, &short_row_text(row(&cal.soft_iron)));
                             ui.end_row();
                         }
                         ui.label("field (µT)");

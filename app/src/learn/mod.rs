@@ -130,7 +130,7 @@ impl LearnMode {
         self.euler.follow(ctx.recorded_earth_from_body);
 
         let width = ui.available_width();
-        let side_max = (width * 0.6).max(220.0);
+        let side_max = (width * 0.5).clamp(220.0, 520.0);
         egui::Panel::left("learn_side")
             .resizable(true)
             .default_size(400.0_f32.min(side_max))

@@ -213,10 +213,6 @@ impl SlerpTab {
                         .color(EULER_COLOR),
                 );
                 ui.end_row();
-                ui.label("q");
-                value_label(ui, &quat_text(quat_to_wxyz(&canonical(&qs))));
-                value_label(ui, &quat_text(quat_to_wxyz(&canonical(&qe))));
-                ui.end_row();
                 ui.label("turned from start");
                 value_label(
                     ui,
@@ -230,6 +226,17 @@ impl SlerpTab {
                 ui.label("rate now");
                 value_label(ui, &format!("{:.1}°/t", slerp_rate.to_degrees()));
                 value_label(ui, &format!("{:.1}°/t", euler_rate.to_degrees()));
+                ui.end_row();
+            });
+        egui::Grid::new("learn_slerp_quats")
+            .num_columns(2)
+            .spacing([10.0, 4.0])
+            .show(ui, |ui| {
+                ui.colored_label(SLERP_COLOR, "q slerp");
+                value_label(ui, &quat_text(quat_to_wxyz(&canonical(&qs))));
+                ui.end_row();
+                ui.colored_label(EULER_COLOR, "q Euler");
+                value_label(ui, &quat_text(quat_to_wxyz(&canonical(&qe))));
                 ui.end_row();
             });
         ui.weak(format!(
