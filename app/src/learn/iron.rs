@@ -61,7 +61,7 @@ impl Default for IronParams {
     fn default() -> Self {
         Self {
             hard_iron_ut: [12.0, -8.0, 20.0],
-            scales: [1.25, 0.9, 0.8],
+            scales: [1.4, 0.85, 0.7],
             axes_ypr_rad: [30.0_f64, 15.0, 0.0].map(f64::to_radians),
             field_ut: 50.0,
             noise_ut: 0.3,

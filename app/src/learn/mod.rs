@@ -39,6 +39,10 @@ pub struct LearnContext<'a> {
     pub actions: &'a mut Vec<Action>,
 }
 
+/// Below this width (points) Learn mode stacks the views above the readouts instead of side by
+/// side.
+pub const NARROW_WIDTH: f32 = 860.0;
+
 /// The sub-tabs of Learn mode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum LearnTab {
@@ -130,13 +134,28 @@ impl LearnMode {
         self.euler.follow(ctx.recorded_earth_from_body);
 
         let width = ui.available_width();
+        if width < NARROW_WIDTH {
+            // Narrow (a phone, a small window): the views on top, the readouts below them at
+            // full width.
+            let height = (ui.available_height() * 0.45).clamp(160.0, 420.0);
+            egui::Panel::top("learn_views_narrow")
+                .exact_size(height)
+                .show(ui, |ui| self.central_ui(ui));
+            egui::CentralPanel::default().show(ui, |ui| {
+                egui::ScrollArea::both()
+                    .id_salt(("learn_scroll_narrow", self.tab))
+                    .auto_shrink(false)
+                    .show(ui, |ui| self.side_ui(ui, ctx));
+            });
+            return;
+        }
         let side_max = (width * 0.5).clamp(220.0, 520.0);
         egui::Panel::left("learn_side")
             .resizable(true)
             .default_size(400.0_f32.min(side_max))
             .size_range(220.0..=side_max)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical()
+                egui::ScrollArea::both()
                     .id_salt(("learn_scroll", self.tab))
                     .auto_shrink(false)
                     .show(ui, |ui| self.side_ui(ui, ctx));

@@ -27,6 +27,8 @@ pub const T_LABEL: &str = "t";
 const PATH_SAMPLES: usize = 96;
 /// Seconds for one sweep `t = 0 → 1` when playing.
 const SWEEP_SECS: f64 = 4.0;
+/// Radius of the traced nose (body x) path: inside the floor, which is 0.8 below the centre.
+const NOSE_RADIUS: f64 = 0.78;
 /// Colour of the slerp path.
 const SLERP_COLOR: egui::Color32 = egui::Color32::from_rgb(90, 230, 120);
 /// Colour of the Euler path.
@@ -284,7 +286,7 @@ impl SlerpTab {
         let (a, b) = self.ends();
         let (start, end) = (self.start_rad, self.end_rad);
         self.overlay.update(key, |o| {
-            let nose = |q: UnitQuaternion<f64>| glam_vec3(&(q * Vector3::x() * 1.25));
+            let nose = |q: UnitQuaternion<f64>| glam_vec3(&(q * Vector3::x() * NOSE_RADIUS));
             let n = 64;
             let at = |k: usize| k as f64 / n as f64;
             for (f, color) in [
