@@ -1,14 +1,14 @@
 //! The "order matters" tab: two rotations, each given as axis and angle about the fixed earth
-//! axes, applied in both orders side by side. `q2·q1` applies `q1` first (core's composition
-//! rule); `q1·q2` applies `q2` first. Products by the seed's Eqn. 11 (core's
-//! [`hamilton_product`]).
+//! axes or as yaw, pitch, roll, applied in both orders side by side. `q2·q1` (the Hamilton
+//! product `q2 ⊗ q1`) applies `q1` first (core's composition rule); `q1·q2` applies `q2` first.
+//! Products by the seed's Eqn. 11 (core's [`hamilton_product`]).
 
 use std::sync::Arc;
 
 use eframe::glow;
 use imulab_core::rotation::{
-    angular_distance_rad, canonical, hamilton_product, quat_from_axis_angle, quat_from_wxyz,
-    quat_to_wxyz,
+    EulerKind, EulerSequence, angular_distance_rad, axis_angle_from_quat, canonical,
+    hamilton_product, quat_from_axis_angle, quat_from_euler, quat_from_wxyz, quat_to_wxyz,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -21,22 +21,53 @@ use crate::render::DeviceView;
 /// Label of the angular-distance readout's row.
 pub const DISTANCE_LABEL: &str = "angle between the results";
 
-/// One rotation as axis (earth frame, any length) and angle.
+/// How a rotation is given.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RotationForm {
+    /// Axis (earth frame) and angle.
+    AxisAngle,
+    /// Yaw, pitch, roll (intrinsic ZYX).
+    Euler,
+}
+
+/// One rotation, as axis (earth frame, any length) and angle, or as yaw, pitch, roll.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AxisAngleInput {
+    /// Which of the two forms is used.
+    pub form: RotationForm,
     /// Rotation axis, earth frame (normalised when used).
     pub axis: [f64; 3],
     /// Angle, radians.
     pub angle_rad: f64,
+    /// Yaw, pitch, roll (intrinsic ZYX), radians.
+    pub ypr_rad: [f64; 3],
 }
 
 impl AxisAngleInput {
+    /// A rotation by `angle_rad` about `axis`.
+    pub fn axis_angle(axis: [f64; 3], angle_rad: f64) -> Self {
+        Self {
+            form: RotationForm::AxisAngle,
+            axis,
+            angle_rad,
+            ypr_rad: [0.0; 3],
+        }
+    }
+
     /// The rotation (identity, and `false`, for a zero axis).
     pub fn quat(&self) -> (UnitQuaternion<f64>, bool) {
-        let axis = Vector3::new(self.axis[0], self.axis[1], self.axis[2]);
-        match quat_from_axis_angle(axis, self.angle_rad) {
-            Ok(q) => (q, true),
-            Err(_) => (UnitQuaternion::identity(), false),
+        match self.form {
+            RotationForm::Euler => (
+                quat_from_euler(EulerSequence::ZYX, EulerKind::Intrinsic, self.ypr_rad),
+                true,
+            ),
+            RotationForm::AxisAngle => {
+                let axis = Vector3::new(self.axis[0], self.axis[1], self.axis[2]);
+                match quat_from_axis_angle(axis, self.angle_rad) {
+                    Ok(q) => (q, true),
+                    Err(_) => (UnitQuaternion::identity(), false),
+                }
+            }
         }
     }
 }
@@ -55,14 +86,8 @@ impl OrderTab {
     /// Two 90° turns, about north (x) then down (z).
     pub fn new(gl: Option<Arc<glow::Context>>) -> Self {
         Self {
-            r1: AxisAngleInput {
-                axis: [1.0, 0.0, 0.0],
-                angle_rad: std::f64::consts::FRAC_PI_2,
-            },
-            r2: AxisAngleInput {
-                axis: [0.0, 0.0, 1.0],
-                angle_rad: std::f64::consts::FRAC_PI_2,
-            },
+            r1: AxisAngleInput::axis_angle([1.0, 0.0, 0.0], std::f64::consts::FRAC_PI_2),
+            r2: AxisAngleInput::axis_angle([0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2),
             views: [DeviceView::new(gl.clone()), DeviceView::new(gl)],
             overlays: [KeyedOverlay::default(), KeyedOverlay::default()],
         }
@@ -145,7 +170,6 @@ impl OrderTab {
     /// The two orders side by side.
     pub fn central_ui(&mut self, ui: &mut egui::Ui) {
         let [q1, q2, q21, q12] = self.products();
-        let (r1, r2) = (self.r1, self.r2);
         let (views, overlays) = (&mut self.views, &mut self.overlays);
         ui.columns(2, |cols| {
             let cases = [
@@ -159,34 +183,25 @@ impl OrderTab {
                         .monospace()
                         .small(),
                 );
-                let key = hash_key(
-                    n as u64,
-                    &[
-                        r1.axis[0],
-                        r1.axis[1],
-                        r1.axis[2],
-                        r1.angle_rad,
-                        r2.axis[0],
-                        r2.axis[1],
-                        r2.axis[2],
-                        r2.angle_rad,
-                    ],
-                );
+                let key = hash_key(n as u64, &[q1.w, q1.i, q1.j, q1.k, q2.w, q2.i, q2.j, q2.k]);
                 let (Some(view), Some(overlay)) = (views.get_mut(n), overlays.get_mut(n)) else {
                     continue;
                 };
                 overlay.update(key, |o| {
                     o.push_axes(glam::Vec3::ZERO, glam_mat3(&first), 0.6, "1st ");
-                    for (name, r, color) in [
-                        ("q1", r1, egui::Color32::from_rgb(255, 170, 60)),
-                        ("q2", r2, egui::Color32::from_rgb(230, 90, 230)),
+                    for (name, q, color) in [
+                        ("q1", q1, egui::Color32::from_rgb(255, 170, 60)),
+                        ("q2", q2, egui::Color32::from_rgb(230, 90, 230)),
                     ] {
-                        let axis = Vector3::new(r.axis[0], r.axis[1], r.axis[2]);
-                        let norm = axis.norm();
-                        if norm.is_finite() && norm > 1e-12 {
-                            let tip = glam_vec3(&(axis / norm * 1.4));
+                        let aa = axis_angle_from_quat(&q);
+                        if aa.angle_rad > 1e-9 {
+                            let tip = glam_vec3(&(aa.axis * 1.2));
                             o.push_arrow(glam::Vec3::ZERO, tip, color);
-                            o.push_label(tip * 1.1, format!("{name} axis"), color);
+                            o.push_label(
+                                tip * 1.1,
+                                format!("{name} axis ({:.0}°)", aa.angle_rad.to_degrees()),
+                                color,
+                            );
                         }
                     }
                 });
