@@ -171,8 +171,17 @@ fn gimbal_meter_shows_locked_at_pitch_90() {
     );
     type_into(&mut h, ANGLE_LABELS[1], "90");
     h.get_by_label(imulab_app::learn::gimbal::LOCKED_TEXT);
-    // The first and third angles now do the same thing.
-    h.get_by_label_contains("Identical:");
+    // The first and third angles now do the same thing: at pitch +90° in intrinsic ZYX,
+    // R_z(a)·R_y(90°)·R_x(c) = R_z(a − c)·R_y(90°), so (a + d, 90°, c) ≡ (a, 90°, c − d).
+    let q = |a: f64, c: f64| {
+        quat_from_euler(
+            EulerSequence::ZYX,
+            EulerKind::Intrinsic,
+            [a.to_radians(), std::f64::consts::FRAC_PI_2, c.to_radians()],
+        )
+    };
+    assert!(imulab_core::rotation::angular_distance_rad(&q(50.0, 10.0), &q(30.0, -10.0)) < 1e-9);
+    h.get_by_label_contains("Only a − c matters");
 
     // The guided step goes there too, from anywhere.
     type_into(&mut h, ANGLE_LABELS[1], "10");
@@ -183,6 +192,17 @@ fn gimbal_meter_shows_locked_at_pitch_90() {
     h.get_by_label("Go to the singularity").click();
     h.run_steps(2);
     h.get_by_label(imulab_app::learn::gimbal::LOCKED_TEXT);
+
+    // A proper sequence locks at b = 0, where R_z(a)·R_x(0)·R_z(c) = R_z(a + c).
+    h.get_by_label("Sequence").click();
+    h.run_steps(2);
+    h.get_by_label(&sequence_choice_text(EulerSequence::ZXZ))
+        .click_accesskit();
+    h.run_steps(2);
+    h.get_by_label("Go to the singularity").click();
+    h.run_steps(2);
+    h.get_by_label(imulab_app::learn::gimbal::LOCKED_TEXT);
+    h.get_by_label_contains("Only a + c matters");
 }
 
 #[test]

@@ -212,6 +212,11 @@ impl EulerTab {
     /// The controls and every readout (the side panel).
     pub fn side_ui(&mut self, ui: &mut egui::Ui, recorded_available: bool) {
         self.controls_ui(ui, recorded_available);
+        ui.weak(
+            "In the view: axes 1x, 1y, 1z are the frame after the first rotation, 2x, 2y, 2z \
+             after the second, x, y, z the body; ring n turns about the axis of rotation n; the \
+             yellow arrow is the axis-angle axis u with its angle.",
+        );
         let q = self.earth_from_body();
         let rep = Representations::from_quat(&q);
         readouts_ui(ui, &rep, self.sequence, self.kind, self.angles_rad);

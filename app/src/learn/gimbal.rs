@@ -121,8 +121,7 @@ impl GimbalTab {
                 ui.visuals().warn_fg_color,
                 format!(
                     "Identical: (a + 20°, b, c) and (a, b, c {sign} 20°) are the same orientation. \
-                     Only a {} c matters — one degree of freedom is lost.",
-                    if sign == "+" { "−" } else { "+" }
+                     Only a {sign} c matters — one degree of freedom is lost."
                 ),
             );
         } else {

@@ -87,7 +87,6 @@ impl LearnTab {
 
 /// Learn mode's state.
 pub struct LearnMode {
-    gl: Option<Arc<glow::Context>>,
     tab: LearnTab,
     /// Euler angles, sequence and kind (shared by the Euler, gimbal-lock and vector tabs).
     pub(crate) euler: euler::EulerTab,
@@ -111,8 +110,7 @@ impl LearnMode {
             slerp: slerp::SlerpTab::new(gl.clone()),
             vector: vector::VectorTab::default(),
             iron: iron::IronTab::new(gl.clone()),
-            device: DeviceView::new(gl.clone()),
-            gl,
+            device: DeviceView::new(gl),
         }
     }
 
@@ -123,7 +121,6 @@ impl LearnMode {
 
     /// Draw the mode into `ui` (everything below the top bar and above the playback bar).
     pub fn ui(&mut self, ui: &mut egui::Ui, ctx: &mut LearnContext<'_>) {
-        let _ = (&self.gl, &ctx.actions);
         egui::Panel::top("learn_tabs").show(ui, |ui| {
             ui.horizontal_wrapped(|ui| {
                 for tab in LearnTab::ALL {
