@@ -139,7 +139,7 @@ impl LearnMode {
                 .exact_size(height)
                 .show(ui, |ui| self.central_ui(ui));
             egui::CentralPanel::default().show(ui, |ui| {
-                egui::ScrollArea::both()
+                egui::ScrollArea::vertical()
                     .id_salt(("learn_scroll_narrow", self.tab))
                     .auto_shrink(false)
                     .show(ui, |ui| self.side_ui(ui, ctx));
@@ -152,7 +152,7 @@ impl LearnMode {
             .default_size(400.0_f32.min(side_max))
             .size_range(220.0..=side_max)
             .show(ui, |ui| {
-                egui::ScrollArea::both()
+                egui::ScrollArea::vertical()
                     .id_salt(("learn_scroll", self.tab))
                     .auto_shrink(false)
                     .show(ui, |ui| self.side_ui(ui, ctx));
@@ -307,7 +307,8 @@ pub fn number_input(
         let label_id = ui.add_sized([96.0, 18.0], egui::Label::new(label)).id;
         let mut v = if value.is_finite() { *value } else { 0.0 };
         let span = (range.end() - range.start()).abs();
-        let slider_width = (ui.available_width() - 90.0).clamp(40.0, 220.0);
+        // Room after the slider for the typed value and a short note.
+        let slider_width = (ui.available_width() - 150.0).clamp(40.0, 220.0);
         ui.spacing_mut().slider_width = slider_width;
         let s = ui.add(
             egui::Slider::new(&mut v, range.clone())
