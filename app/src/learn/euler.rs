@@ -416,3 +416,70 @@ pub fn matrix_ui(ui: &mut egui::Ui, id: &str, m: &[[f64; 3]; 3]) {
         }
     });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use imulab_core::rotation::matrix_from_quat;
+
+    /// The product of the seed's frame rotations `C` (Eqns. 7, 17, 23) is the transpose of the
+    /// active `earth_from_body` for every sequence and kind, over a grid of angles.
+    #[test]
+    fn seed_frame_products_are_the_transposed_active_rotation() {
+        let grid = [-170.0_f64, -90.0, -33.0, 0.0, 45.0, 90.0, 120.0];
+        for sequence in EulerSequence::ALL {
+            for kind in [EulerKind::Intrinsic, EulerKind::Extrinsic] {
+                for a in grid {
+                    for b in grid {
+                        for c in [-60.0_f64, 0.0, 100.0] {
+                            let angles = [a, b, c].map(f64::to_radians);
+                            let (c_frames, _) = body_from_earth_by_frames(sequence, kind, angles);
+                            let active = matrix_from_quat(&quat_from_euler(sequence, kind, angles));
+                            let expected = frame::transpose(&active);
+                            for (x, y) in c_frames.iter().flatten().zip(expected.iter().flatten()) {
+                                assert!((x - y).abs() < 1e-12, "{sequence} {kind:?} {angles:?}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// For intrinsic ZYX the product is the seed's `C_RPY` (Eqn. 24), and the formula says so.
+    #[test]
+    fn intrinsic_zyx_is_c_rpy() {
+        let (psi, theta, phi) = (0.3, -0.7, 2.1);
+        let (c, formula) =
+            body_from_earth_by_frames(EulerSequence::ZYX, EulerKind::Intrinsic, [psi, theta, phi]);
+        assert_eq!(formula, "C_x(c)·C_y(b)·C_z(a)");
+        let seed = frame::c_rpy(psi, theta, phi);
+        for (x, y) in c.iter().flatten().zip(seed.iter().flatten()) {
+            assert!((x - y).abs() < 1e-15);
+        }
+        assert_eq!(
+            active_formula(EulerSequence::ZYX, EulerKind::Extrinsic),
+            "R_x(c)·R_y(b)·R_z(a)"
+        );
+    }
+
+    #[test]
+    fn following_the_recording_sets_the_angles_and_ignores_a_broken_quaternion() {
+        let mut tab = EulerTab::default();
+        let q = quat_from_euler(EulerSequence::ZYX, EulerKind::Intrinsic, [0.5, 0.2, -1.0]);
+        tab.follow(Some(q));
+        assert_eq!(
+            tab.earth_from_body(),
+            quat_from_euler(tab.sequence, tab.kind, tab.angles_rad)
+        );
+        tab.follow_recording = true;
+        tab.follow(Some(q));
+        for (a, b) in tab.angles_rad.iter().zip([0.5, 0.2, -1.0]) {
+            assert!((a - b).abs() < 1e-12);
+        }
+        let broken =
+            UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(f64::NAN, 0.0, 0.0, 0.0));
+        tab.follow(Some(broken));
+        assert!(tab.earth_from_body().coords.iter().all(|c| c.is_finite()));
+    }
+}

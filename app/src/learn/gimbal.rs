@@ -178,3 +178,16 @@ impl GimbalTab {
         ));
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_names_locked_close_and_free() {
+        assert_eq!(status_text(0.0, false), LOCKED_TEXT);
+        assert_eq!(status_text(1.0, true), LOCKED_TEXT);
+        assert!(status_text(2.0_f64.to_radians(), false).starts_with("Gimbal lock: close"));
+        assert!(status_text(45.0_f64.to_radians(), false).starts_with("Gimbal lock: free"));
+    }
+}

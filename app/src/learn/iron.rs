@@ -371,3 +371,49 @@ impl IronTab {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Without noise the true calibration maps every reading onto the sphere of radius
+    /// `B·∛det W`, and `S` has determinant 1.
+    #[test]
+    fn true_calibration_undoes_the_distortion() {
+        let p = IronParams {
+            noise_ut: 0.0,
+            ..IronParams::default()
+        };
+        let (s, b) = p.true_calibration();
+        assert!((s.determinant() - 1.0).abs() < 1e-12);
+        let h = Vector3::from(p.hard_iron_ut);
+        for m in p.readings() {
+            assert!(((s * (m - h)).norm() - b).abs() < 1e-9);
+        }
+    }
+
+    /// The NXP 10-element fit recovers it to rounding without noise.
+    #[test]
+    fn the_fit_recovers_the_truth_without_noise() {
+        let p = IronParams {
+            noise_ut: 0.0,
+            ..IronParams::default()
+        };
+        let fit = fit_ten(&p.readings()).expect("fit");
+        let (s, b) = p.true_calibration();
+        assert!((fit.hard_iron - Vector3::from(p.hard_iron_ut)).norm() < 1e-6);
+        assert!((fit.soft_iron - s).abs().max() < 1e-6);
+        assert!((fit.field_strength - b).abs() < 1e-6);
+    }
+
+    #[test]
+    fn silly_counts_are_clamped() {
+        for (count, expected) in [(f64::NAN, 400), (1e12, 5000), (-3.0, 10), (123.4, 123)] {
+            let p = IronParams {
+                count,
+                ..IronParams::default()
+            };
+            assert_eq!(p.point_count(), expected);
+        }
+    }
+}

@@ -388,3 +388,43 @@ pub fn vector_input(ui: &mut egui::Ui, prefix: &str, v: &mut [f64; 3], speed: f6
     });
     changed
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn typed_ranges_widen_away_from_zero() {
+        assert_eq!(typed_range(&(-180.0..=180.0)), -720.0..=720.0);
+        assert_eq!(typed_range(&(0.3..=2.0)), 0.3..=8.0);
+        assert_eq!(typed_range(&(0.0..=5.0)), 0.0..=20.0);
+    }
+
+    #[test]
+    fn texts_are_scalar_first_and_never_negative_zero() {
+        assert_eq!(
+            quat_text([1.0, -0.0, 0.5, -0.25]),
+            "(+1.0000, +0.0000, +0.5000, -0.2500)"
+        );
+        assert_eq!(row_text([0.0, 1.0, -1.0]), "[+0.0000  +1.0000  -1.0000]");
+        assert_eq!(
+            angles_text([30.0, -0.001, 10.0]),
+            "+30.00°, +0.00°, +10.00°"
+        );
+    }
+
+    #[test]
+    fn keyed_overlay_rebuilds_only_on_a_new_key() {
+        let mut o = KeyedOverlay::default();
+        let mut builds = 0;
+        for key in [1, 1, 2, 2, 1] {
+            o.update(key, |ov| {
+                builds += 1;
+                ov.push_line(glam::Vec3::ZERO, glam::Vec3::X, egui::Color32::WHITE);
+            });
+        }
+        assert_eq!(builds, 3);
+        assert_eq!(o.overlay.generation, 3);
+        assert_eq!(o.overlay.lines.len(), 1);
+    }
+}

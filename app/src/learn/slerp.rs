@@ -332,3 +332,20 @@ impl SlerpTab {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Slerp's sampled path is the direct angle at a constant rate; the Euler path is longer.
+    #[test]
+    fn slerp_is_the_shortest_constant_rate_path() {
+        let mut tab = SlerpTab::new(None);
+        let s = tab.stats();
+        assert!((s.slerp_length_rad - s.direct_rad).abs() < 1e-9);
+        let (lo, hi) = s.slerp_rate_range;
+        assert!((hi - lo) < 1e-6 * hi && (hi - s.direct_rad).abs() < 1e-6);
+        assert!(s.euler_length_rad > s.slerp_length_rad + 0.1);
+        assert!(s.euler_rate_range.1 > s.euler_rate_range.0 * 1.1);
+    }
+}

@@ -132,3 +132,19 @@ impl VectorTab {
         device.ui_with_overlay(ui, glam_quat(earth_from_body), &self.overlay.overlay);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn both_ways_match_nalgebra() {
+        let q = UnitQuaternion::from_euler_angles(0.3, -1.1, 2.5);
+        let v = [0.7, -2.0, 4.5];
+        let (a, b) = rotate_both_ways(&q, v);
+        let w = q * Vector3::from(v);
+        for i in 0..3 {
+            assert!((a[i] - w[i]).abs() < 1e-12 && (b[i] - w[i]).abs() < 1e-12);
+        }
+    }
+}
