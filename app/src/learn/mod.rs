@@ -225,6 +225,14 @@ pub fn hash_key(tag: u64, values: &[f64]) -> u64 {
     h.finish()
 }
 
+/// A device view for a half-width column (two side by side): the camera a little farther
+/// back, so the overlays around the model stay in the narrower view.
+pub fn paired_device_view(gl: Option<Arc<glow::Context>>) -> DeviceView {
+    let mut view = DeviceView::new(gl);
+    view.camera.distance *= 1.3;
+    view
+}
+
 /// glam's `Quat` of `earth_from_body` (f32, for rendering only).
 pub fn glam_quat(q: &UnitQuaternion<f64>) -> glam::Quat {
     glam::Quat::from_xyzw(q.i as f32, q.j as f32, q.k as f32, q.w as f32)

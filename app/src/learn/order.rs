@@ -13,8 +13,8 @@ use imulab_core::rotation::{
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
-    KeyedOverlay, angle_input, glam_mat3, glam_quat, glam_vec3, hash_key, quat_text, section,
-    value_label, vector_input,
+    KeyedOverlay, angle_input, glam_mat3, glam_quat, glam_vec3, hash_key, paired_device_view,
+    quat_text, section, value_label, vector_input,
 };
 use crate::render::DeviceView;
 
@@ -88,7 +88,7 @@ impl OrderTab {
         Self {
             r1: AxisAngleInput::axis_angle([1.0, 0.0, 0.0], std::f64::consts::FRAC_PI_2),
             r2: AxisAngleInput::axis_angle([0.0, 0.0, 1.0], std::f64::consts::FRAC_PI_2),
-            views: [DeviceView::new(gl.clone()), DeviceView::new(gl)],
+            views: [paired_device_view(gl.clone()), paired_device_view(gl)],
             overlays: [KeyedOverlay::default(), KeyedOverlay::default()],
         }
     }

@@ -13,7 +13,8 @@ use imulab_core::rotation::{
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
-    KeyedOverlay, angle_input, glam_quat, glam_vec3, hash_key, quat_text, section, value_label,
+    KeyedOverlay, angle_input, glam_quat, glam_vec3, hash_key, paired_device_view, quat_text,
+    section, value_label,
 };
 use crate::render::DeviceView;
 
@@ -92,7 +93,7 @@ impl SlerpTab {
             t: 0.35,
             playing: false,
             stats: None,
-            views: [DeviceView::new(gl.clone()), DeviceView::new(gl)],
+            views: [paired_device_view(gl.clone()), paired_device_view(gl)],
             overlay: KeyedOverlay::default(),
         }
     }
@@ -308,6 +309,16 @@ impl SlerpTab {
         });
         let t = self.t;
         let qs = [self.slerp_at(t), self.euler_at(t)];
+        // Where each method's nose is now: labels only (drawn every frame, no line upload), so
+        // the animation changes no geometry.
+        let overlay = &mut self.overlay.overlay;
+        overlay.labels.truncate(2);
+        for (q, (name, color)) in qs
+            .iter()
+            .zip([("slerp", SLERP_COLOR), ("Euler", EULER_COLOR)])
+        {
+            overlay.push_label(glam_vec3(&(q * Vector3::x() * NOSE_RADIUS)), name, color);
+        }
         let overlay = &self.overlay.overlay;
         let views = &mut self.views;
         ui.columns(2, |cols| {
