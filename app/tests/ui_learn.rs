@@ -276,9 +276,22 @@ fn order_and_interpolation_tabs_show_their_results() {
     h.get_by_label("120.000°");
     h.get_by_label("Interpolation").click();
     h.run_steps(2);
+    let t_label = imulab_app::learn::slerp::T_LABEL;
+    let t_before = h
+        .get_all_by_label(t_label)
+        .find_map(|n| n.accesskit_node().numeric_value());
     h.get_by_label(imulab_app::learn::slerp::PLAY_LABEL).click();
-    h.run_steps(3);
+    h.run_steps(30);
+    // Still playing after many frames, and t moved.
     h.get_by_label(imulab_app::learn::slerp::PAUSE_LABEL);
+    let t_after = h
+        .get_all_by_label(t_label)
+        .find_map(|n| n.accesskit_node().numeric_value());
+    assert_ne!(
+        t_before.map(f64::to_bits),
+        t_after.map(f64::to_bits),
+        "{t_before:?} {t_after:?}"
+    );
 }
 
 #[test]

@@ -19,9 +19,9 @@ use super::{
 use crate::render::DeviceView;
 
 /// Label of the play/pause button while paused.
-pub const PLAY_LABEL: &str = "Play";
+pub const PLAY_LABEL: &str = "Animate";
 /// Label of the play/pause button while playing.
-pub const PAUSE_LABEL: &str = "Pause";
+pub const PAUSE_LABEL: &str = "Stop";
 /// Accessible label of the `t` input.
 pub const T_LABEL: &str = "t";
 /// Samples of each path for its length and rates.
@@ -180,7 +180,11 @@ impl SlerpTab {
             let label_id = ui.label(T_LABEL).id;
             let mut t = self.t;
             if ui
-                .add(egui::Slider::new(&mut t, 0.0..=1.0).max_decimals(3))
+                .add(
+                    egui::Slider::new(&mut t, 0.0..=1.0)
+                        .fixed_decimals(3)
+                        .clamping(egui::SliderClamping::Never),
+                )
                 .labelled_by(label_id)
                 .changed()
                 && t.is_finite()
