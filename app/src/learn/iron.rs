@@ -17,7 +17,8 @@ use imulab_core::sim::Prng;
 use nalgebra::{Matrix3, Vector3};
 
 use super::{
-    KeyedOverlay, angle_input, glam_vec3, hash_key, number_input, section, value_label, vec_text,
+    KeyedOverlay, angle_input, glam_vec3, hash_key, number_input, section, text_color, value_label,
+    vec_text,
 };
 use crate::render::{PointCloud, PointCloudView};
 
@@ -300,8 +301,16 @@ impl IronTab {
                     .spacing([10.0, 4.0])
                     .show(ui, |ui| {
                         ui.label("");
-                        ui.label(egui::RichText::new("true").strong().color(TRUE_COLOR));
-                        ui.label(egui::RichText::new("recovered").strong().color(FIT_COLOR));
+                        ui.label(
+                            egui::RichText::new("true")
+                                .strong()
+                                .color(text_color(ui, TRUE_COLOR)),
+                        );
+                        ui.label(
+                            egui::RichText::new("recovered")
+                                .strong()
+                                .color(text_color(ui, FIT_COLOR)),
+                        );
                         ui.end_row();
                         ui.label("h (µT)");
                         value_label(ui, &short_vec_text(h));
@@ -348,12 +357,12 @@ impl IronTab {
                         egui::RichText::new("Raw readings m (what the sensor sees)").strong(),
                     );
                     col.horizontal(|ui| {
-                        ui.colored_label(TRUE_COLOR, "true ellipsoid");
-                        ui.colored_label(FIT_COLOR, "fitted ellipsoid");
+                        ui.colored_label(text_color(ui, TRUE_COLOR), "true ellipsoid");
+                        ui.colored_label(text_color(ui, FIT_COLOR), "fitted ellipsoid");
                     });
                 } else {
                     col.label(egui::RichText::new("Calibrated m_cal = S·(m − h)").strong());
-                    col.colored_label(TRUE_COLOR, "sphere of the fitted field");
+                    col.colored_label(text_color(col, TRUE_COLOR), "sphere of the fitted field");
                 }
                 if let (Some(view), Some(cloud), Some(o)) =
                     (views.get_mut(n), clouds.get(n), overlays.get(n))

@@ -289,6 +289,17 @@ pub fn angles_text(deg: [f64; 3]) -> String {
     )
 }
 
+/// `color` made legible as text on the panel background: darker in the light theme (the 3D
+/// overlays keep the bright colours; their background is dark in both themes).
+pub fn text_color(ui: &egui::Ui, color: egui::Color32) -> egui::Color32 {
+    if ui.visuals().dark_mode {
+        color
+    } else {
+        let dark = |c: u8| (f32::from(c) * 0.55) as u8;
+        egui::Color32::from_rgb(dark(color.r()), dark(color.g()), dark(color.b()))
+    }
+}
+
 /// A bold section title.
 pub fn section(ui: &mut egui::Ui, title: &str) {
     ui.add_space(6.0);

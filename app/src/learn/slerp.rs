@@ -14,7 +14,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
     KeyedOverlay, angle_input, glam_quat, glam_vec3, hash_key, paired_device_view, quat_text,
-    section, value_label,
+    section, text_color, value_label,
 };
 use crate::render::DeviceView;
 
@@ -213,11 +213,15 @@ impl SlerpTab {
             .spacing([10.0, 4.0])
             .show(ui, |ui| {
                 ui.label("");
-                ui.label(egui::RichText::new("slerp").strong().color(SLERP_COLOR));
+                ui.label(
+                    egui::RichText::new("slerp")
+                        .strong()
+                        .color(text_color(ui, SLERP_COLOR)),
+                );
                 ui.label(
                     egui::RichText::new("Euler lerp")
                         .strong()
-                        .color(EULER_COLOR),
+                        .color(text_color(ui, EULER_COLOR)),
                 );
                 ui.end_row();
                 ui.label("turned from start");
@@ -239,10 +243,10 @@ impl SlerpTab {
             .num_columns(2)
             .spacing([10.0, 4.0])
             .show(ui, |ui| {
-                ui.colored_label(SLERP_COLOR, "q slerp");
+                ui.colored_label(text_color(ui, SLERP_COLOR), "q slerp");
                 value_label(ui, &quat_text(quat_to_wxyz(&canonical(&qs))));
                 ui.end_row();
-                ui.colored_label(EULER_COLOR, "q Euler");
+                ui.colored_label(text_color(ui, EULER_COLOR), "q Euler");
                 value_label(ui, &quat_text(quat_to_wxyz(&canonical(&qe))));
                 ui.end_row();
             });
@@ -257,11 +261,15 @@ impl SlerpTab {
             .spacing([10.0, 4.0])
             .show(ui, |ui| {
                 ui.label("");
-                ui.label(egui::RichText::new("slerp").strong().color(SLERP_COLOR));
+                ui.label(
+                    egui::RichText::new("slerp")
+                        .strong()
+                        .color(text_color(ui, SLERP_COLOR)),
+                );
                 ui.label(
                     egui::RichText::new("Euler lerp")
                         .strong()
-                        .color(EULER_COLOR),
+                        .color(text_color(ui, EULER_COLOR)),
                 );
                 ui.end_row();
                 ui.label("path length");
@@ -332,7 +340,11 @@ impl SlerpTab {
                 } else {
                     ("Euler lerp: yaw, pitch, roll each linear", EULER_COLOR)
                 };
-                col.label(egui::RichText::new(title).strong().color(color));
+                col.label(
+                    egui::RichText::new(title)
+                        .strong()
+                        .color(text_color(col, color)),
+                );
                 if let (Some(view), Some(q)) = (views.get_mut(n), qs.get(n)) {
                     view.ui_with_overlay(col, glam_quat(q), overlay);
                 }
