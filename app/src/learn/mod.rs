@@ -195,13 +195,19 @@ impl LearnMode {
 }
 
 /// An [`Overlay`] rebuilt only when a key (a hash of what it shows) changes; its generation is
-/// bumped exactly then, so the views re-upload nothing on unchanged frames.
+/// changed exactly then, so the views re-upload nothing on unchanged frames.
+///
+/// Generations come from one counter shared by every keyed overlay, so two overlays shown in
+/// the same view (the Euler and vector tabs share a device view) never carry the same one.
 #[derive(Default)]
 pub struct KeyedOverlay {
     /// The overlay to draw.
     pub overlay: Overlay,
     key: Option<u64>,
 }
+
+/// The next overlay generation (see [`KeyedOverlay`]).
+static NEXT_GENERATION: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 impl KeyedOverlay {
     /// Rebuild with `build` if `key` differs from the last one.
@@ -210,7 +216,8 @@ impl KeyedOverlay {
             self.key = Some(key);
             self.overlay.clear();
             build(&mut self.overlay);
-            self.overlay.generation = self.overlay.generation.wrapping_add(1);
+            self.overlay.generation =
+                NEXT_GENERATION.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         }
     }
 }
@@ -436,14 +443,22 @@ mod tests {
     fn keyed_overlay_rebuilds_only_on_a_new_key() {
         let mut o = KeyedOverlay::default();
         let mut builds = 0;
+        let mut generations = Vec::new();
         for key in [1, 1, 2, 2, 1] {
             o.update(key, |ov| {
                 builds += 1;
                 ov.push_line(glam::Vec3::ZERO, glam::Vec3::X, egui::Color32::WHITE);
             });
+            generations.push(o.overlay.generation);
         }
         assert_eq!(builds, 3);
-        assert_eq!(o.overlay.generation, 3);
+        assert_eq!(generations[0], generations[1]);
+        assert_eq!(generations[2], generations[3]);
+        assert!(generations[0] != generations[2] && generations[2] != generations[4]);
         assert_eq!(o.overlay.lines.len(), 1);
+        // Another overlay never repeats a generation.
+        let mut other = KeyedOverlay::default();
+        other.update(1, |_| {});
+        assert!(!generations.contains(&other.overlay.generation));
     }
 }
