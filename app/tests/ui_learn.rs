@@ -228,6 +228,10 @@ fn vector_rotation_agrees_both_ways() {
         imulab_app::learn::vector::W_MATRIX_PREFIX
     ));
     h.get_by_label(imulab_app::learn::vector::AGREE_TEXT);
+    // The angle from V to W by the dot product (Eqns. 19, 20), computed here independently.
+    let v = nalgebra::Vector3::new(0.3, -2.0, 1.5);
+    let alpha = (v.dot(&w) / (v.norm() * w.norm())).clamp(-1.0, 1.0).acos();
+    assert_label(&h, &imulab_app::learn::format_angle_deg(alpha.to_degrees()));
     // Table 26's counts, counted by core.
     h.get_by_label("16 mul + 12 add = 28");
     h.get_by_label("27 mul + 18 add = 45");

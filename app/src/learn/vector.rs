@@ -3,11 +3,17 @@
 //! two Eqn. 11 products with `V = (0, v)`), and the same by the matrix (`W = R·V`), with the
 //! operation counts of the seed's Table 26 counted by core ([`ops::table26_counts`]).
 
-use imulab_core::rotation::{matrix_from_quat, ops, quat_to_wxyz, rotate_vector_qvq};
+use imulab_core::rotation::{
+    axis_angle_between, axis_angle_from_quat, matrix_from_quat, ops, quat_to_wxyz,
+    rotate_vector_qvq,
+};
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::euler::EulerTab;
-use super::{KeyedOverlay, glam_quat, hash_key, section, value_label, vec_text, vector_input};
+use super::{
+    KeyedOverlay, format_angle_deg, glam_quat, hash_key, section, value_label, vec_text,
+    vector_input,
+};
 use crate::render::DeviceView;
 
 /// Prefix of the `V` inputs' labels (`V x`, `V y`, `V z`).
@@ -67,6 +73,36 @@ impl VectorTab {
             "largest difference {diff:.1e} (rounding). qVq* uses V = (0, v) and q* = (q0, −q1, −q2, −q3) \
              (10.2 Eqns. 11, 12); R is 10.2 Eqn. 18."
         ));
+
+        section(ui, "From V to W (10.2 Eqns. 19-22)");
+        let (vv, ww) = (Vector3::from(self.v), Vector3::from(wq));
+        if let Some(between) = axis_angle_between(vv, ww) {
+            egui::Grid::new("learn_between_grid")
+                .num_columns(2)
+                .spacing([10.0, 4.0])
+                .show(ui, |ui| {
+                    ui.label("α from V·W, V×W");
+                    value_label(ui, &format_angle_deg(between.angle_rad.to_degrees()));
+                    ui.end_row();
+                    ui.label("axis n");
+                    value_label(
+                        ui,
+                        &vec_text([between.axis.x, between.axis.y, between.axis.z]),
+                    );
+                    ui.end_row();
+                    let aa = axis_angle_from_quat(&q);
+                    ui.label("q's own angle");
+                    value_label(ui, &format_angle_deg(aa.angle_rad.to_degrees()));
+                    ui.end_row();
+                });
+            ui.weak(
+                "u·v = |u||v| cos α and u×v = |u||v| sin α n give the smallest rotation taking \
+                 V's direction to W's. It is q itself only when V is perpendicular to q's axis: \
+                 many rotations take V to W.",
+            );
+        } else {
+            ui.weak("V is zero: no direction to rotate.");
+        }
 
         section(ui, "Operation counts (Table 26)");
         ui.weak("Counted by running core's code on counting numbers, not copied.");
