@@ -75,6 +75,13 @@ fn typed_angles_drive_every_readout() {
         assert_label(&h, &row_text(row));
     }
     assert_label(&h, &vec_text(rep.axis_angle.axis));
+    // Conjugate (Eqn. 12), q·q* = 1, and log q = half the rotation vector.
+    assert_label(&h, &quat_text([q[0], -q[1], -q[2], -q[3]]));
+    assert_label(&h, &quat_text([1.0, 0.0, 0.0, 0.0]));
+    assert_label(
+        &h,
+        &format!("{} rad", vec_text(rep.rotation_vector_rad.map(|x| x / 2.0))),
+    );
     // The typed triplet itself, and another sequence's (intrinsic ZXZ, extrinsic XYZ).
     assert_label(&h, &angles_text(deg));
     assert_label(

@@ -8,8 +8,9 @@
 
 use imulab_core::rotation::convert::Representations;
 use imulab_core::rotation::{
-    EulerKind, EulerSequence, euler_from_quat, frame, intermediate_frames, ops, quat_from_euler,
-    quat_to_wxyz, rotation_axes_earth,
+    EulerKind, EulerSequence, conjugate, euler_from_quat, frame, hamilton_product,
+    intermediate_frames, ops, quat_from_euler, quat_from_wxyz, quat_log, quat_to_wxyz,
+    rotation_axes_earth,
 };
 use nalgebra::UnitQuaternion;
 
@@ -301,8 +302,22 @@ pub fn readouts_ui(
             ui.label("−q");
             value_label(ui, &quat_text(q.map(|c| -c)));
             ui.end_row();
+            let q_conj = conjugate(q);
+            ui.label("q* = q^-1");
+            value_label(ui, &quat_text(q_conj));
+            ui.end_row();
+            ui.label("q·q*");
+            value_label(ui, &quat_text(hamilton_product(q, q_conj)));
+            ui.end_row();
+            let log = quat_log(&quat_from_wxyz(q));
+            ui.label("log q");
+            value_label(ui, &format!("{} rad", vec_text([log.x, log.y, log.z])));
+            ui.end_row();
         });
-    ui.weak("q and −q are the same rotation (10.2 Eqn. 16); the canonical one has q0 ≥ 0.");
+    ui.weak(
+        "q and −q are the same rotation (10.2 Eqn. 16); the canonical one has q0 ≥ 0. The \
+         conjugate undoes q (Eqns. 12, 15); log q is half the rotation vector.",
+    );
 
     section(ui, "earth_from_body (active rotation matrix)");
     ui.weak(format!(
