@@ -1,0 +1,117 @@
+// Frame-rate probe of the web build under different layouts (a benchmark helper, not a test).
+//
+//   node tests/e2e/fps_probe.mjs [WIDTHxHEIGHT]
+//
+// Serves web/dist with `imulab-serve` (IMULAB_SERVE, default target/release/imulab-serve), opens
+// headless Chromium (SwiftShader WebGL, the flags of run.mjs) and, for each layout below (set
+// through the app's persisted settings in localStorage before the app starts), reports the
+// frames per second over 5 s while the demo plays.
+
+import { spawn } from 'node:child_process';
+import fs from 'node:fs';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const HERE = path.dirname(fileURLToPath(import.meta.url));
+const REPO = path.resolve(HERE, '..', '..');
+const DIST = path.resolve(process.env.IMULAB_DIST || path.join(REPO, 'web', 'dist'));
+const SERVE = process.env.IMULAB_SERVE || path.join(REPO, 'target', 'release', 'imulab-serve');
+const [W, H] = (process.argv[2] || '1280x800').split('x').map(Number);
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+const base = { show_readouts: true, show_point_cloud: true, show_info: true, show_plots: true };
+const LAYOUTS = [
+  ['default', {}],
+  ['no plots', { show_plots: false }],
+  ['no readouts', { show_readouts: false }],
+  ['no right panel', { show_point_cloud: false, show_info: false }],
+  ['device view only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false }],
+  ['learn mode (stub)', { mode: 'Learn' }],
+  ['calibrate mode', { mode: 'Calibrate' }],
+  ['no gradients', {}, { gradient_background: false }, { gradient_background: false }],
+  ['no shadow', {}, { shadow: false }],
+  ['no anti-aliasing', { anti_aliasing: false }],
+  ['device only: model only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
+    { show_grid: false, show_compass: false, show_axes: false, shadow: false, show_labels: false }],
+  ['device only: no model extras', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
+    { show_grid: true, show_compass: true, show_axes: true, shadow: false, show_labels: true }],
+  ['device only: grid only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
+    { show_grid: true, show_compass: false, show_axes: false, shadow: false, show_labels: false }],
+  ['all three off', { anti_aliasing: false }, { shadow: false, gradient_background: false }, { gradient_background: false }],
+];
+
+// IMULAB_PROBE_ONLY=name,name restricts the layouts; IMULAB_PROBE_FLAGS adds Chromium flags.
+const only = (process.env.IMULAB_PROBE_ONLY || '').split(',').filter(Boolean);
+const layouts = only.length ? LAYOUTS.filter(([n]) => only.includes(n)) : LAYOUTS;
+const extraFlags = (process.env.IMULAB_PROBE_FLAGS || '').split(' ').filter(Boolean);
+
+// CPU seconds used so far by Chromium's processes of each type (gpu-process, renderer, browser):
+// per frame, a measure that does not depend on what else the machine runs.
+function chromiumCpuSecs() {
+  const out = {};
+  const tick = 100; // USER_HZ
+  for (const pid of fs.readdirSync('/proc').filter((d) => /^[0-9]+$/.test(d))) {
+    let cmd;
+    try { cmd = fs.readFileSync(`/proc/${pid}/cmdline`, 'utf8'); } catch { continue; }
+    if (!cmd.includes('chromium')) continue;
+    const m = cmd.match(/--type=([a-z-]+)/);
+    const type = m ? m[1] : 'browser';
+    let stat;
+    try { stat = fs.readFileSync(`/proc/${pid}/stat`, 'utf8'); } catch { continue; }
+    const fields = stat.slice(stat.lastIndexOf(')') + 2).split(' ');
+    const secs = (Number(fields[11]) + Number(fields[12])) / tick;
+    out[type] = (out[type] || 0) + secs;
+  }
+  return out;
+}
+
+const port = 18000 + Math.floor(Math.random() * 1000);
+const server = spawn(SERVE, ['--port', String(port), '--dir', DIST], { stdio: 'ignore' });
+await sleep(800);
+const browser = await chromium.launch({
+  executablePath: process.env.IMULAB_CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  // The flags of run.mjs (with --disable-gpu-compositing unless IMULAB_PROBE_GPU_COMPOSITING=1).
+  args: ['--no-sandbox', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-background-networking',
+    ...(process.env.IMULAB_PROBE_GPU_COMPOSITING === '1' ? [] : ['--disable-gpu-compositing']), ...extraFlags],
+});
+try {
+  for (const [name, patch, device, cloud] of layouts) {
+    const context = await browser.newContext({ viewport: { width: W, height: H } });
+    const stored = {
+      'imulab.settings': JSON.stringify({ ...base, ...patch }),
+      'imulab.device_view': JSON.stringify(device || {}),
+      'imulab.point_cloud': JSON.stringify(cloud || {}),
+    };
+    await context.addInitScript((kv) => {
+      for (const [k, v] of Object.entries(kv)) localStorage.setItem(k, v);
+    }, stored);
+    const page = await context.newPage();
+    await page.goto(`http://127.0.0.1:${port}/${process.env.IMULAB_PROBE_QUERY || ''}`, { waitUntil: 'load' });
+    for (let i = 0; i < 100; i++) {
+      if (await page.evaluate(() => typeof window.imulab === 'object' && window.imulab.status().frame_count > 0)) break;
+      await sleep(100);
+    }
+    await sleep(1500);
+    const a = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
+    const cpuA = chromiumCpuSecs();
+    const cpu = [];
+    for (let k = 0; k < 10; k++) {
+      await sleep(500);
+      cpu.push(await page.evaluate(() => window.imulab.status().cpu_ms_per_frame));
+    }
+    const b = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
+    const cpuB = chromiumCpuSecs();
+    const frames = Math.max(1, b.f - a.f);
+    const perFrame = (type) => (((cpuB[type] || 0) - (cpuA[type] || 0)) * 1000 / frames).toFixed(1);
+    const fps = (b.f - a.f) / ((b.t - a.t) / 1000);
+    const cpuMs = cpu.filter((v) => v != null).sort((x, y) => x - y);
+    const median = cpuMs.length ? cpuMs[Math.floor(cpuMs.length / 2)].toFixed(1) : 'n/a';
+    console.log(`fps_probe ${W}x${H} ${name.padEnd(20)} ${fps.toFixed(1)} fps, app+egui ${median} ms/frame; CPU ms/frame: gpu ${perFrame('gpu-process')}, renderer ${perFrame('renderer')}, browser ${perFrame('browser')}`);
+    await context.close();
+  }
+} finally {
+  await browser.close();
+  server.kill();
+}
