@@ -154,8 +154,8 @@ impl VectorTab {
             if !(n.is_finite() && n > 1e-12) {
                 return;
             }
-            // Drawn 1.2 long whatever |V| is (the direction is what rotates).
-            let s = 1.2 / n;
+            // Drawn 0.95 long whatever |V| is (the direction is what rotates).
+            let s = 0.95 / n;
             let vg = glam::Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32) * s as f32;
             let wg = glam::Vec3::new(wq[0] as f32, wq[1] as f32, wq[2] as f32) * s as f32;
             let grey = egui::Color32::from_gray(200);
