@@ -1,0 +1,123 @@
+//! The raw and the corrected point clouds, coloured by residual, with the fitted ellipsoid on
+//! the raw cloud and the ideal sphere on the corrected one.
+
+use imulab_core::calibration::MagCalibration;
+use nalgebra::Vector3;
+
+use super::state::{FitInput, MainFit, PointStatus};
+use crate::convert::vec_to_glam;
+use crate::render::{Overlay, PointCloud};
+
+/// The two clouds and their overlays, rebuilt only when the fit changes.
+#[derive(Default)]
+pub struct Clouds {
+    /// The raw readings.
+    pub raw: PointCloud,
+    /// The calibrated readings `soft_iron · (m_raw − hard_iron)`.
+    pub corrected: PointCloud,
+    /// The fitted ellipsoid (raw space).
+    pub raw_overlay: Overlay,
+    /// The ideal sphere of radius `field_strength` (calibrated space).
+    pub corrected_overlay: Overlay,
+    /// Residual that maps to the top of the colour scale, readings' units.
+    pub scale: f64,
+}
+
+/// Colour wireframes.
+const ELLIPSOID_COLOR: egui::Color32 = egui::Color32::from_rgb(255, 210, 90);
+const SPHERE_COLOR: egui::Color32 = egui::Color32::from_rgb(120, 230, 160);
+
+impl Clouds {
+    /// Rebuild from the input and a fit (`None`: raw points only, no scalars).
+    pub fn rebuild(&mut self, input: &FitInput, fit: Option<&MainFit>, unit: &str) {
+        let raw: Vec<glam::Vec3> = input.mag.iter().map(vec_to_glam).collect();
+        let generation = self.raw_overlay.generation.wrapping_add(1);
+        let cal = fit.and_then(MainFit::calibration);
+        let (Some(fit), Some(cal)) = (fit, cal) else {
+            self.raw.set_points(raw);
+            self.raw.scalar_legend = None;
+            self.corrected.set_points(Vec::new());
+            self.corrected.scalar_legend = None;
+            self.raw_overlay = Overlay {
+                generation,
+                ..Overlay::default()
+            };
+            self.corrected_overlay = self.raw_overlay.clone();
+            return;
+        };
+        let scale = if fit.rms.is_finite() && fit.rms > 0.0 {
+            3.0 * fit.rms
+        } else {
+            1.0
+        };
+        self.scale = scale;
+        let scalars: Vec<f32> = fit
+            .residuals
+            .iter()
+            .zip(&fit.status)
+            .map(|(r, s)| {
+                if *s != PointStatus::Used || !r.is_finite() {
+                    -1.0
+                } else {
+                    #[allow(clippy::cast_possible_truncation)]
+                    let v = (r.abs() / scale).min(1.0) as f32;
+                    v
+                }
+            })
+            .collect();
+        let corrected: Vec<glam::Vec3> = input
+            .mag
+            .iter()
+            .map(|m| vec_to_glam(&cal.apply(m)))
+            .collect();
+        let legend = Some((
+            format!("|residual| 0 {unit}"),
+            format!("≥ {scale:.2} {unit} · grey: not used"),
+        ));
+        self.raw.set_points_with_scalars(raw, scalars.clone());
+        self.raw.scalar_legend.clone_from(&legend);
+        self.corrected.set_points_with_scalars(corrected, scalars);
+        self.corrected.scalar_legend = legend;
+        self.raw_overlay = ellipsoid_overlay(cal, generation);
+        self.corrected_overlay = sphere_overlay(cal.field_strength, generation);
+    }
+}
+
+/// The raw-space ellipsoid `{h + F·S⁻¹·u : |u| = 1}` of a calibration (empty if `S` is
+/// singular).
+fn ellipsoid_overlay(cal: &MagCalibration, generation: u64) -> Overlay {
+    let mut overlay = Overlay {
+        generation,
+        ..Overlay::default()
+    };
+    if let Some(inv) = cal.soft_iron.try_inverse() {
+        let axes = inv * cal.field_strength;
+        let a = |c: usize| vec_to_glam(&Vector3::new(axes[(0, c)], axes[(1, c)], axes[(2, c)]));
+        let m = glam::Mat3::from_cols(a(0), a(1), a(2));
+        if m.is_finite() {
+            let centre = vec_to_glam(&cal.hard_iron);
+            overlay.push_ellipsoid_wireframe(centre, m, ELLIPSOID_COLOR, 8);
+            overlay.push_label(centre, "hard iron", ELLIPSOID_COLOR);
+        }
+    }
+    overlay
+}
+
+/// The ideal sphere of radius `field` at the origin.
+fn sphere_overlay(field: f64, generation: u64) -> Overlay {
+    let mut overlay = Overlay {
+        generation,
+        ..Overlay::default()
+    };
+    if field.is_finite() && field > 0.0 {
+        #[allow(clippy::cast_possible_truncation)]
+        let r = field as f32;
+        overlay.push_ellipsoid_wireframe(
+            glam::Vec3::ZERO,
+            glam::Mat3::from_diagonal(glam::Vec3::splat(r)),
+            SPHERE_COLOR,
+            8,
+        );
+    }
+    overlay
+}
