@@ -359,3 +359,47 @@ fn no_mag_csv() -> String {
     }
     s
 }
+
+#[test]
+fn a_known_field_strength_scales_the_soft_iron() {
+    let mut h = direct(Some(demo_session()));
+    {
+        let opts = h.state_mut().mode.options_mut();
+        opts.known_field = true;
+        opts.field_strength = 49.0;
+    }
+    h.run_steps(3);
+    let cal = h.state().mode.report().expect("fit").calibration.clone();
+    assert!((cal.field_strength - 49.0).abs() < 1e-9);
+    assert!((cal.soft_iron.determinant().cbrt() - 49.0 / cal.raw_field_strength).abs() < 1e-9);
+    h.get_by_label(&soft_iron_row_text(&cal, 0));
+    h.get_by_label("soft_iron (scaled so |m_cal| = 49.00 µT):");
+}
+
+#[test]
+fn readings_in_a_plane_give_a_message_or_a_flagged_fit_never_a_panic() {
+    // The board turned about z only: the readings lie on a circle.
+    let mut h = app_harness();
+    h.state().bridge().send(Command::LoadBytes {
+        name: "disc.csv".to_owned(),
+        bytes: common::xio_csv(1001, 100.0, 30.0).into_bytes(),
+    });
+    h.run_steps(4);
+    h.get_by_label("Calibrate").click();
+    h.run_steps(10);
+    let session = h.state().session().expect("session");
+    let (mag, accel) = readings(session);
+    let result = calibrate(&mag, accel.as_deref(), &CalibrateOptions::default());
+    println!(
+        "{:?}",
+        result.as_ref().map(|r| (&r.calibration, &r.warnings))
+    );
+    match result {
+        Err(e) => {
+            h.get_by_label(&format!("The fit failed: {e}"));
+        }
+        Ok(report) => {
+            h.get_by_label(&hard_iron_text(&report.calibration, "µT"));
+        }
+    }
+}

@@ -70,10 +70,7 @@ impl Clouds {
             .iter()
             .map(|m| vec_to_glam(&cal.apply(m)))
             .collect();
-        let legend = Some((
-            format!("|residual| 0 {unit}"),
-            format!("≥ {scale:.2} {unit} · grey: not used"),
-        ));
+        let legend = Some(("|r| 0".to_owned(), format!("≥ {scale:.2} {unit}")));
         self.raw.set_points_with_scalars(raw, scalars.clone());
         self.raw.scalar_legend.clone_from(&legend);
         self.corrected.set_points_with_scalars(corrected, scalars);

@@ -94,6 +94,8 @@ pub struct CalibrateMode {
     corrected_view: PointCloudView,
     device_view: DeviceView,
     options: FitOptions,
+    /// The known-field value while its drag value is being dragged (committed on release).
+    field_being_dragged: Option<f64>,
     input: Option<FitInput>,
     exclusions: Exclusions,
     fit: Option<MainFit>,
@@ -112,6 +114,7 @@ impl CalibrateMode {
             corrected_view: PointCloudView::new(gl.clone()),
             device_view: DeviceView::new(gl),
             options: FitOptions::default(),
+            field_being_dragged: None,
             input: None,
             exclusions: Exclusions {
                 excluded: Vec::new(),
@@ -205,22 +208,28 @@ impl CalibrateMode {
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| {
+            let table_height = if self.comparison.is_some() {
+                (ui.available_height() * 0.38).clamp(150.0, 260.0)
+            } else {
+                0.0
+            };
+            let cloud_height = (ui.available_height() - table_height).max(120.0);
+            ui.allocate_ui(egui::vec2(ui.available_width(), cloud_height), |ui| {
+                self.clouds_ui(ui, now_raw, now_cal, unit);
+            });
             if let Some(comparison) = &self.comparison {
+                ui.separator();
+                ui.strong("The fits side by side");
+                if let Some(r) = self.fit.as_ref().and_then(|f| f.result.as_ref().ok()) {
+                    ui.label(format!("Chosen: {}", r.reason));
+                }
                 let chosen = cal.as_ref().map(|c| c.model);
-                egui::Panel::bottom("calibrate_fits")
-                    .resizable(true)
-                    .default_size(210.0)
+                egui::ScrollArea::both()
+                    .id_salt("calibrate_fits_scroll")
                     .show(ui, |ui| {
-                        ui.strong("The fits side by side");
-                        if let Some(r) = self.report() {
-                            ui.label(format!("Chosen: {}", r.reason));
-                        }
-                        egui::ScrollArea::both().show(ui, |ui| {
-                            fits::table_ui(ui, comparison, chosen, unit);
-                        });
+                        fits::table_ui(ui, comparison, chosen, unit);
                     });
             }
-            self.clouds_ui(ui, now_raw, now_cal, unit);
         });
     }
 
@@ -298,13 +307,23 @@ impl CalibrateMode {
             });
         ui.horizontal(|ui| {
             ui.checkbox(&mut self.options.known_field, "known field strength");
-            ui.add_enabled(
+            let mut field = self
+                .field_being_dragged
+                .unwrap_or(self.options.field_strength);
+            let response = ui.add_enabled(
                 self.options.known_field,
-                egui::DragValue::new(&mut self.options.field_strength)
+                egui::DragValue::new(&mut field)
                     .range(0.001..=1e6)
                     .speed(0.1)
                     .suffix(format!(" {unit}")),
             );
+            // Refit when the drag ends, not on every step of it (a fit takes ~0.1 s).
+            if response.dragged() {
+                self.field_being_dragged = Some(field);
+            } else {
+                self.options.field_strength = field;
+                self.field_being_dragged = None;
+            }
         });
         ui.checkbox(&mut self.options.robust, "robust refinement (Huber)")
             .on_hover_text("Down-weights disturbed readings; off keeps the algebraic fit.");

@@ -14,7 +14,13 @@ use crate::session::Session;
 /// At most this many readings go into a fit; longer recordings are thinned spatially (an even
 /// share of every occupied cell of a 24³ grid over the cloud), so dense clusters where the
 /// device rested do not outweigh sparse directions.
-pub const MAX_FIT_POINTS: usize = 20_000;
+///
+/// The bound is set by the robust refinement, which costs about 18 µs a reading natively in a
+/// release build (the joint fit about 39 µs; `core/src/calibration/RESULTS.md`: 11.9 ms and
+/// 25.1 ms for 650 readings), more in the browser, and runs on the UI thread: 3,000 readings
+/// keep one fit near 0.1 s natively. `MotionCal` fits 650; more readings than this add little
+/// accuracy (the noise averages as 1/√n) but would freeze the page for seconds.
+pub const MAX_FIT_POINTS: usize = 3_000;
 
 /// Grid cells per axis used by [`spatially_thin`].
 const THIN_GRID_CELLS: usize = 24;
