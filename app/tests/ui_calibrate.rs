@@ -403,3 +403,30 @@ fn readings_in_a_plane_give_a_message_or_a_flagged_fit_never_a_panic() {
         }
     }
 }
+
+#[test]
+fn each_available_export_format_is_saved_with_the_exported_bytes() {
+    use imulab_app::calibrate::export_label;
+    use imulab_app::calibrate::exports::{ExportFormat, export};
+    let mut h = direct(Some(demo_session()));
+    let report = h.state().mode.report().expect("fit").clone();
+    let mut saved = 0;
+    for format in ExportFormat::ALL {
+        let expected = export(&report, format);
+        if expected.is_empty() {
+            continue; // not available until core's export module is on main
+        }
+        h.get_by_label(export_label(format)).click();
+        h.run_steps(2);
+        assert_eq!(
+            h.state().actions.last(),
+            Some(&Action::SaveFile {
+                file_name: format.file_name().to_owned(),
+                bytes: expected,
+            }),
+            "{format:?}"
+        );
+        saved += 1;
+    }
+    assert!(saved >= 2, "at least JSON and the C header");
+}

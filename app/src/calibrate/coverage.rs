@@ -313,6 +313,9 @@ pub struct Guidance {
     pub angle_rad: f64,
     /// The target direction in the body frame (unit).
     pub target_body: Option<Vector3<f64>>,
+    /// Mean direction of the sparse regions, weighted by their gap weight (unit; `None` when
+    /// they surround the sphere evenly or there are none).
+    pub missing_mostly: Option<Vector3<f64>>,
 }
 
 /// Where to go next, from the region counts and the current calibrated field direction
@@ -335,11 +338,28 @@ pub fn guidance(coverage: &Coverage, now: Option<Vector3<f64>>) -> Guidance {
         (Some(u), Some(t)) => u.dot(&t).clamp(-1.0, 1.0).acos(),
         _ => f64::NAN,
     };
+    let mut sum = Vector3::zeros();
+    let mut weight = 0.0;
+    for &r in &sparse_regions {
+        let w = match coverage.region_counts.get(r).copied().unwrap_or(0) {
+            0 => 1.0,
+            1 => 0.2,
+            _ => 0.01,
+        };
+        sum += region_centre(r) * w;
+        weight += w;
+    }
+    let missing_mostly = if weight > 0.0 && (sum / weight).norm() > 0.3 {
+        sum.try_normalize(1e-12)
+    } else {
+        None
+    };
     Guidance {
         sparse_regions,
         target_region,
         angle_rad,
         target_body,
+        missing_mostly,
     }
 }
 
@@ -371,9 +391,15 @@ pub fn guidance_text(g: &Guidance) -> String {
         return "Every region has at least 3 readings: coverage is complete.".to_owned();
     }
     let mut text = format!(
-        "{} of 100 regions have fewer than 3 readings.",
+        "{} of 100 regions have fewer than 3 readings",
         g.sparse_regions.len()
     );
+    match g.missing_mostly {
+        Some(d) => {
+            let _ = write!(text, ", mostly toward {}.", direction_words(&d));
+        }
+        None => text.push_str(", all around."),
+    }
     if let Some(t) = g.target_body {
         let _ = write!(
             text,
@@ -442,6 +468,41 @@ mod tests {
         for r in 0..100 {
             assert_eq!(sphere_region(&region_centre(r)), r, "region {r}");
         }
+    }
+
+    #[test]
+    fn guidance_points_at_the_missing_hemisphere() {
+        // Every region above the equator well covered, the south empty.
+        let mut counts = [0_u32; 100];
+        for (r, c) in counts.iter_mut().enumerate() {
+            if region_centre(r).z > 0.0 {
+                *c = 10;
+            }
+        }
+        let coverage = Coverage {
+            gaps_percent: 50.0,
+            variance_percent: 0.0,
+            wobble_percent: 0.0,
+            region_counts: counts,
+            count: 500,
+        };
+        let g = guidance(&coverage, Some(Vector3::new(1.0, 0.0, 0.1)));
+        assert_eq!(g.sparse_regions.len(), 50);
+        let m = g.missing_mostly.expect("one-sided");
+        assert!(m.z < -0.9, "{m}");
+        let t = g.target_body.expect("target");
+        assert!(t.z < 0.0 && t.x > 0.5, "nearest empty region to +x: {t}");
+        assert!(g.angle_rad < 0.6, "{}", g.angle_rad);
+        assert!(
+            guidance_text(&g).contains("mostly toward −z"),
+            "{}",
+            guidance_text(&g)
+        );
+        let full = Coverage {
+            region_counts: [5; 100],
+            ..coverage
+        };
+        assert!(guidance(&full, None).target_region.is_none());
     }
 
     #[test]
