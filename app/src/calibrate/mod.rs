@@ -265,7 +265,7 @@ impl CalibrateMode {
         if self.fit.as_ref().is_none_or(|f| f.key != key) {
             let fit = MainFit::compute(input, &self.exclusions.excluded, key);
             self.clouds.rebuild(input, Some(&fit), input.unit());
-            self.comparison = Some(Comparison::new(input, key, fit.rms));
+            self.comparison = Some(Comparison::new(input, &fit));
             self.fit = Some(fit);
         }
     }

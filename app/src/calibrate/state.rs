@@ -426,11 +426,14 @@ pub struct Comparison {
     pub pending: Vec<FitModel>,
     /// Half-width of every histogram (4× the main fit's RMS), readings' units.
     pub range: f64,
+    /// The main fit's own model, summarised from it.
+    reused: Option<Candidate>,
 }
 
 impl Comparison {
-    /// The models to compare for `input` (joint only with an accelerometer).
-    pub fn new(input: &FitInput, key: FitKey, main_rms: f64) -> Self {
+    /// The models to compare for `input` (joint only with an accelerometer); the main fit's
+    /// own model is taken from `main` instead of being fitted again.
+    pub fn new(input: &FitInput, main: &MainFit) -> Self {
         let mut pending = vec![
             FitModel::Four,
             FitModel::Seven,
@@ -441,16 +444,29 @@ impl Comparison {
             pending.push(FitModel::Joint);
         }
         pending.reverse(); // popped from the back
-        let range = if main_rms.is_finite() && main_rms > 0.0 {
-            4.0 * main_rms
+        let range = if main.rms.is_finite() && main.rms > 0.0 {
+            4.0 * main.rms
         } else {
             1.0
         };
+        let reused = main.result.as_ref().ok().map(|report| {
+            let used = main
+                .residuals
+                .iter()
+                .zip(&main.status)
+                .filter(|(_, s)| **s == PointStatus::Used)
+                .map(|(r, _)| *r);
+            Candidate {
+                model: report.calibration.model,
+                result: Ok(summarise(report.calibration.clone(), used, range)),
+            }
+        });
         Self {
-            key,
+            key: main.key,
             done: Vec::new(),
             pending,
             range,
+            reused,
         }
     }
 
@@ -459,6 +475,12 @@ impl Comparison {
         let Some(model) = self.pending.pop() else {
             return false;
         };
+        if self.reused.as_ref().is_some_and(|c| c.model == model)
+            && let Some(c) = self.reused.take()
+        {
+            self.done.push(c);
+            return true;
+        }
         let kept: Vec<usize> = (0..input.mag.len())
             .filter(|&i| !excluded.get(i).copied().unwrap_or(false))
             .collect();
@@ -475,6 +497,7 @@ impl Comparison {
             .key
             .options
             .core(input.units_are_ut, ModelChoice::Fixed(model));
+        let range = self.range;
         let result = calibrate(&mag, accel.as_deref(), &opts)
             .map(|report| {
                 let residuals = residuals_of(&report.calibration, &mag);
@@ -484,30 +507,47 @@ impl Comparison {
                         *u = false;
                     }
                 }
-                let rms = rms_where(&residuals, |i| used.get(i).copied().unwrap_or(false));
-                let mut histogram = [0_u32; HISTOGRAM_BINS];
-                for (r, _) in residuals
+                let used = residuals
                     .iter()
                     .zip(&used)
-                    .filter(|(r, u)| **u && r.is_finite())
-                {
-                    let f = f64::midpoint(r / self.range, 1.0) * HISTOGRAM_BINS as f64;
-                    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-                    let bin = (f.floor().max(0.0) as usize).min(HISTOGRAM_BINS - 1);
-                    if let Some(h) = histogram.get_mut(bin) {
-                        *h += 1;
-                    }
-                }
-                CandidateSummary {
-                    calibration: report.calibration,
-                    rms,
-                    histogram,
-                    range: self.range,
-                }
+                    .filter(|(_, u)| **u)
+                    .map(|(r, _)| *r);
+                summarise(report.calibration, used, range)
             })
             .map_err(|e| e.to_string());
         self.done.push(Candidate { model, result });
         true
+    }
+}
+
+/// RMS and histogram over `±range` of the residuals of the used points.
+fn summarise(
+    calibration: MagCalibration,
+    used_residuals: impl Iterator<Item = f64>,
+    range: f64,
+) -> CandidateSummary {
+    let (mut sum, mut n) = (0.0, 0_usize);
+    let mut histogram = [0_u32; HISTOGRAM_BINS];
+    for r in used_residuals.filter(|r| r.is_finite()) {
+        sum += r * r;
+        n += 1;
+        let f = f64::midpoint(r / range, 1.0) * HISTOGRAM_BINS as f64;
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let bin = (f.floor().max(0.0) as usize).min(HISTOGRAM_BINS - 1);
+        if let Some(h) = histogram.get_mut(bin) {
+            *h += 1;
+        }
+    }
+    let rms = if n == 0 {
+        f64::NAN
+    } else {
+        (sum / n as f64).sqrt()
+    };
+    CandidateSummary {
+        calibration,
+        rms,
+        histogram,
+        range,
     }
 }
 
