@@ -430,3 +430,30 @@ fn each_available_export_format_is_saved_with_the_exported_bytes() {
     }
     assert!(saved >= 2, "at least JSON and the C header");
 }
+
+#[test]
+fn a_real_headerless_dump_in_counts_is_fitted_in_counts() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let Ok(bytes) = std::fs::read(data.join("magcal/jremington_icm_20948_cal_mag.csv")) else {
+        println!("notice: jremington_icm_20948_cal_mag.csv absent, skipping");
+        return;
+    };
+    let recording = parse_bytes(&bytes, &ParseOptions::default()).expect("parses");
+    let session = Session::new("icm.csv".to_owned(), recording, 7);
+    let scaled = session.recording.mag_is_scaled();
+    let (mag, accel) = readings(&session);
+    let opts = CalibrateOptions {
+        units_are_ut: scaled,
+        ..CalibrateOptions::default()
+    };
+    let expected = calibrate(&mag, accel.as_deref(), &opts).expect("fits");
+    let h = direct(Some(session));
+    let unit = if scaled { "µT" } else { "counts" };
+    h.get_by_label(&hard_iron_text(&expected.calibration, unit));
+    h.get_by_label(&field_text(&expected.calibration, unit));
+    if !scaled {
+        h.get_by_label("units unknown (counts): no plausibility check");
+    }
+}

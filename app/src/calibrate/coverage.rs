@@ -398,7 +398,7 @@ pub fn guidance_text(g: &Guidance) -> String {
         Some(d) => {
             let _ = write!(text, ", mostly toward {}.", direction_words(&d));
         }
-        None => text.push_str(", all around."),
+        None => text.push_str(", spread over several directions (see the map)."),
     }
     if let Some(t) = g.target_body {
         let _ = write!(

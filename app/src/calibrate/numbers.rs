@@ -18,6 +18,19 @@ pub fn fmt_num(v: f64, digits: usize) -> String {
     }
 }
 
+/// A number with two significant digits (for uncertainties), or `—` if not finite.
+pub fn fmt_sig(v: f64) -> String {
+    if !v.is_finite() {
+        return "—".to_owned();
+    }
+    if v == 0.0 {
+        return "0".to_owned();
+    }
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let digits = (1.0 - v.abs().log10().floor()).clamp(0.0, 9.0) as usize;
+    format!("{v:.digits$}")
+}
+
 /// `(x, y, z)` with `digits` decimals.
 pub fn fmt_vec(v: &Vector3<f64>, digits: usize) -> String {
     format!(
@@ -85,9 +98,12 @@ pub fn numbers_ui(
     ui.label(format!("model: {}", model_label(cal.model)));
     ui.label(hard_iron_text(cal, unit));
     if let Some(u) = &report.uncertainty {
+        let h = &u.hard_iron_sigma;
         ui.weak(format!(
-            "  ± {} {unit} (1σ)",
-            fmt_vec(&u.hard_iron_sigma, 3)
+            "  ± ({}, {}, {}) {unit} (1σ)",
+            fmt_sig(h.x),
+            fmt_sig(h.y),
+            fmt_sig(h.z)
         ));
     }
     let scaled = (cal.field_strength - cal.raw_field_strength).abs()
@@ -106,8 +122,8 @@ pub fn numbers_ui(
     ui.label(field_text(cal, unit));
     if let Some(u) = &report.uncertainty {
         ui.weak(format!(
-            "  ± {} {unit} (1σ); residual RMS {} {unit}",
-            fmt_num(u.field_strength_sigma, 3),
+            "  ± {} {unit} (1σ); weighted residual RMS {} {unit}",
+            fmt_sig(u.field_strength_sigma),
             fmt_num(u.residual_rms, 3)
         ));
     }
@@ -159,5 +175,18 @@ pub fn numbers_ui(
             egui::Color32::from_rgb(230, 170, 60),
             format!("warning: {w}"),
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn significant_digits() {
+        assert_eq!(super::fmt_sig(0.000_412_3), "0.00041");
+        assert_eq!(super::fmt_sig(0.0123), "0.012");
+        assert_eq!(super::fmt_sig(2.345), "2.3");
+        assert_eq!(super::fmt_sig(123.4), "123");
+        assert_eq!(super::fmt_sig(0.0), "0");
+        assert_eq!(super::fmt_sig(f64::NAN), "—");
     }
 }
