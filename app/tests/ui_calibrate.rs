@@ -457,3 +457,42 @@ fn a_real_headerless_dump_in_counts_is_fitted_in_counts() {
         h.get_by_label("units unknown (counts): no plausibility check");
     }
 }
+
+#[test]
+fn too_few_or_absurd_readings_never_panic() {
+    let mut tried = 0;
+    for text in [
+        "1,2,3\n4,5,6\n7,8,9\n",
+        "10,0,0\n0,10,0\n0,0,10\n-10,0,0\n0,-10,0\n0,0,-10\n1e30,1e30,1e30\n7,7,0\n",
+        "0,0,0\n0,0,0\n0,0,0\n0,0,0\n0,0,0\n0,0,0\n0,0,0\n0,0,0\n0,0,0\n",
+    ] {
+        let Ok(recording) = parse_bytes(text.as_bytes(), &ParseOptions::default()) else {
+            continue;
+        };
+        tried += 1;
+        let session = Session::new("tiny.csv".to_owned(), recording, 3);
+        let (mag, accel) = readings(&session);
+        let opts = CalibrateOptions {
+            units_are_ut: session.recording.mag_is_scaled(),
+            ..CalibrateOptions::default()
+        };
+        let expected = calibrate(&mag, accel.as_deref(), &opts);
+        let mut h = direct(Some(session));
+        h.run_steps(8);
+        match expected {
+            Err(e) => {
+                h.get_by_label(&format!("The fit failed: {e}"));
+            }
+            Ok(r) => {
+                let scaled = h
+                    .state()
+                    .session
+                    .as_ref()
+                    .is_some_and(|s| s.recording.mag_is_scaled());
+                let unit = if scaled { "µT" } else { "counts" };
+                h.get_by_label(&hard_iron_text(&r.calibration, unit));
+            }
+        }
+    }
+    assert!(tried >= 2, "the dumps parse: {tried}");
+}
