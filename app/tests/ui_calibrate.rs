@@ -496,3 +496,27 @@ fn too_few_or_absurd_readings_never_panic() {
     }
     assert!(tried >= 2, "the dumps parse: {tried}");
 }
+
+#[test]
+fn a_small_window_still_lays_out_without_panicking() {
+    for size in [egui::vec2(640.0, 400.0), egui::vec2(320.0, 240.0)] {
+        let mut h = Harness::builder().with_size(size).build_ui_state(
+            |ui, d: &mut Direct| {
+                let mut ctx = CalibrateContext {
+                    session: d.session.as_ref(),
+                    playback_time_secs: 1e9,
+                    earth_from_body: UnitQuaternion::identity(),
+                    actions: &mut d.actions,
+                };
+                d.mode.ui(ui, &mut ctx);
+            },
+            Direct {
+                mode: CalibrateMode::new(None),
+                session: Some(demo_session()),
+                actions: Vec::new(),
+            },
+        );
+        h.run_steps(8);
+        assert!(h.state().mode.report().is_some());
+    }
+}
