@@ -47,9 +47,11 @@ pub struct ImulabApp {
     last_error: Option<String>,
     show_about: bool,
     frame_count: u64,
+    cpu_ms_per_frame: Option<f64>,
     generation: u64,
     continuous_repaint: bool,
     applied_dark_mode: Option<bool>,
+    applied_anti_aliasing: Option<bool>,
 }
 
 impl ImulabApp {
@@ -91,16 +93,18 @@ impl ImulabApp {
             last_error: None,
             show_about: false,
             frame_count: 0,
+            cpu_ms_per_frame: None,
             generation: 0,
             continuous_repaint: true,
             applied_dark_mode: None,
+            applied_anti_aliasing: None,
             settings,
         };
         if let Some(s) = storage {
-            if let Some(v) = eframe::get_value(s, DEVICE_VIEW_KEY) {
+            if let Some(v) = crate::settings::get_json(s, DEVICE_VIEW_KEY) {
                 app.device_view.settings = v;
             }
-            if let Some(v) = eframe::get_value(s, POINT_CLOUD_KEY) {
+            if let Some(v) = crate::settings::get_json(s, POINT_CLOUD_KEY) {
                 app.cloud_view.settings = v;
             }
         }
@@ -348,21 +352,22 @@ impl ImulabApp {
                     .as_ref()
                     .and_then(|s| s.mag_at(self.playback.time_secs)),
             };
-            egui::Panel::left("readouts")
+            let panel = egui::Panel::left("readouts")
                 .resizable(true)
-                .default_size(230.0)
+                .default_size(self.settings.readouts_width)
                 .min_size(200.0)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
                         panels::readouts::ui(ui, &input);
                     });
                 });
+            self.settings.readouts_width = panel.response.rect.width();
         }
 
         if self.settings.show_point_cloud || self.settings.show_info {
-            egui::Panel::right("side_right")
+            let panel = egui::Panel::right("side_right")
                 .resizable(true)
-                .default_size(320.0)
+                .default_size(self.settings.right_width)
                 .min_size(220.0)
                 .show(ui, |ui| {
                     if self.settings.show_info {
@@ -388,6 +393,7 @@ impl ImulabApp {
                         panels::point_cloud::ui(ui, &mut self.cloud_view, cloud, highlight);
                     }
                 });
+            self.settings.right_width = panel.response.rect.width();
         }
 
         let empty = self.session.is_none() && self.loading.is_none();
@@ -598,6 +604,11 @@ impl ImulabApp {
     }
 
     fn apply_theme(&mut self, ctx: &egui::Context) {
+        if self.applied_anti_aliasing != Some(self.settings.anti_aliasing) {
+            let on = self.settings.anti_aliasing;
+            ctx.tessellation_options_mut(|o| o.feathering = on);
+            self.applied_anti_aliasing = Some(on);
+        }
         if self.applied_dark_mode != Some(self.settings.dark_mode) {
             ctx.set_theme(if self.settings.dark_mode {
                 egui::Theme::Dark
@@ -629,11 +640,15 @@ impl ImulabApp {
             playback_time_secs: self.playback.time_secs,
             playing: self.playback.playing,
             playback_speed: self.playback.speed,
-            quaternion_wxyz: imulab_core::rotation::quat_to_wxyz(&q),
+            // The canonical sign, w ≥ 0, as the readouts show it.
+            quaternion_wxyz: imulab_core::rotation::quat_to_wxyz(
+                &imulab_core::rotation::canonical(&q),
+            ),
             loading_progress: self.loading_progress().map(|(_, f)| f),
             last_error: self.last_error.clone(),
             warnings,
             frame_count: self.frame_count,
+            cpu_ms_per_frame: self.cpu_ms_per_frame,
         }
     }
 
@@ -669,19 +684,20 @@ fn parse_model(bytes: &[u8]) -> Result<Mesh, String> {
 }
 
 impl eframe::App for ImulabApp {
-    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.cpu_ms_per_frame = frame.info().cpu_usage.map(|s| f64::from(s) * 1e3);
         self.ui_contents(ui);
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         self.settings.playback_speed = self.playback.speed;
         self.settings.looping = self.playback.looping;
-        eframe::set_value(storage, SETTINGS_KEY, &self.settings);
-        eframe::set_value(storage, DEVICE_VIEW_KEY, &self.device_view.settings);
-        eframe::set_value(storage, POINT_CLOUD_KEY, &self.cloud_view.settings);
+        crate::settings::set_json(storage, SETTINGS_KEY, &self.settings);
+        crate::settings::set_json(storage, DEVICE_VIEW_KEY, &self.device_view.settings);
+        crate::settings::set_json(storage, POINT_CLOUD_KEY, &self.cloud_view.settings);
         match &self.model {
             Some(model) if !model.obj_text.is_empty() => {
-                eframe::set_value(storage, MODEL_KEY, model);
+                crate::settings::set_json(storage, MODEL_KEY, model);
             }
             _ => storage.remove_string(MODEL_KEY),
         }

@@ -23,7 +23,8 @@ pub struct Status {
     pub playing: bool,
     /// Playback speed factor (1.0 = real time).
     pub playback_speed: f64,
-    /// Current orientation `earth_from_body` (NED), Hamilton, scalar first `[w, x, y, z]`.
+    /// Current orientation `earth_from_body` (NED), Hamilton, scalar first `[w, x, y, z]`, with
+    /// the canonical sign `w ≥ 0` (seed Eqn. 16: `−q` is the same rotation).
     pub quaternion_wxyz: [f64; 4],
     /// Fraction of a file being loaded, `None` when nothing is loading.
     pub loading_progress: Option<f64>,
@@ -33,6 +34,10 @@ pub struct Status {
     pub warnings: Vec<String>,
     /// Frames the app has drawn since start (lets a test measure frame rate).
     pub frame_count: u64,
+    /// CPU time of the last frame in the app and egui (layout + tessellation), milliseconds, as
+    /// eframe measures it (`None` before the first frame and in tests). Frame time beyond this
+    /// is painting and the browser/compositor.
+    pub cpu_ms_per_frame: Option<f64>,
 }
 
 /// A request from the embedder to the app, handled at the start of the next frame.

@@ -49,6 +49,10 @@ const CHROMIUM_FLAGS = [
   '--disable-default-apps',
   '--use-angle=swiftshader',
   '--enable-unsafe-swiftshader',
+  // WebGL still renders on SwiftShader; the page is composited in software instead of a second
+  // time through SwiftShader, which costs ~15-20 ms of CPU a frame at 1280x800 on this machine
+  // (measured with tests/e2e/fps_probe.mjs: GPU-process CPU time per frame).
+  '--disable-gpu-compositing',
 ];
 
 const grepIndex = process.argv.indexOf('--grep');
@@ -371,6 +375,25 @@ test('the file picker loads a file', async () => {
   assert(errors.length === 0, `errors: ${errors.join('; ')}`);
 });
 
+test('dropping a file on the canvas loads it (drag and drop)', async () => {
+  const { page, errors } = await openApp();
+  await waitForApp(page);
+  // What a user's drop delivers: a DataTransfer holding the File, dispatched as dragover then
+  // drop on the canvas (eframe listens there).
+  const transfer = await page.evaluateHandle(async ([u, n]) => {
+    const r = await fetch(u);
+    if (!r.ok) throw new Error(`fetch ${u}: ${r.status}`);
+    const dt = new DataTransfer();
+    dt.items.add(new File([await r.arrayBuffer()], n, { type: 'text/csv' }));
+    return dt;
+  }, [recording.url, recording.name]);
+  await page.dispatchEvent('canvas', 'dragover', { dataTransfer: transfer });
+  await page.dispatchEvent('canvas', 'drop', { dataTransfer: transfer });
+  await waitForRecording(page, recording.name, recording.samples);
+  await page.close();
+  assert(errors.length === 0, `errors: ${errors.join('; ')}`);
+});
+
 test('a garbage file shows an error and the app keeps running', async () => {
   const { page } = await openApp();
   await waitForApp(page);
@@ -437,6 +460,20 @@ test('parse speed in the browser (benchParse)', async () => {
   // Judged on the best parse: the median moves with whatever else the 2 shared cores run.
   assert(big.best_rows_per_sec >= MIN_BROWSER_PARSE_ROWS_PER_SEC,
     `best ${Math.round(big.best_rows_per_sec)} rows/s < ${MIN_BROWSER_PARSE_ROWS_PER_SEC} (half of native 2 M rows/s)`);
+});
+
+test('live calibration refit speed in the browser (benchRefit)', async () => {
+  const { page } = await openApp();
+  await waitForApp(page);
+  const r = await page.evaluate(() => window.imulab.benchRefit());
+  await page.close();
+  metric('browser_live_refit_ms', r.mean_ms.toFixed(3),
+    `mean of ${r.iterations} push + refit of a ${r.readings}-reading live buffer (median ${r.median_ms.toFixed(3)} ms, best ${r.best_ms.toFixed(3)} ms; issue 4 target <= 0.5 ms)`);
+  assert(r.readings >= 150, `the buffer holds only ${r.readings} readings`);
+  // The demo's hard iron is known (core sim demo_config); the live fit must find it.
+  const err = Math.hypot(...r.hard_iron_ut.map((v, i) => v - r.true_hard_iron_ut[i]));
+  metric('browser_live_refit_hard_iron_error_ut', err.toFixed(2), `vs truth ${r.true_hard_iron_ut.map((v) => v.toFixed(1))}`);
+  assert(err < 0.05 * r.field_strength_ut, `hard iron ${r.hard_iron_ut} vs truth ${r.true_hard_iron_ut}`);
 });
 
 // Last: it kills the page's app.

@@ -26,10 +26,8 @@ const GRID_STEP: f32 = 0.25;
 const ROSE_RADIUS: f32 = 0.95;
 const LABEL_RADIUS: f32 = 1.14;
 const AXIS_LENGTH: f32 = 0.75;
-/// The flattened model (shadow) lies this high, just above the rose (z down)…
+/// The flattened model (shadow) lies this high, just above the rose (z down).
 const SHADOW_Z: f32 = FLOOR_Z - 0.012;
-/// …and the darkening quad between the two.
-const SHADOW_QUAD_Z: f32 = FLOOR_Z - 0.008;
 /// Bounds everything drawn (for the near/far planes).
 const SCENE_RADIUS: f32 = 2.2;
 
@@ -46,6 +44,11 @@ pub struct DeviceViewSettings {
     pub show_axes: bool,
     /// Text labels (x/y/z, N/E/S/W).
     pub show_labels: bool,
+    /// The model's shadow on the floor (two extra passes over the floor area).
+    pub shadow: bool,
+    /// A vertical gradient behind the scene (one extra pass over the whole view) instead of a
+    /// flat clear colour.
+    pub gradient_background: bool,
 }
 
 impl Default for DeviceViewSettings {
@@ -55,6 +58,8 @@ impl Default for DeviceViewSettings {
             show_compass: true,
             show_axes: true,
             show_labels: true,
+            shadow: true,
+            gradient_background: false,
         }
     }
 }
@@ -142,6 +147,11 @@ impl DeviceView {
         ui.checkbox(&mut self.settings.show_compass, "Compass rose");
         ui.checkbox(&mut self.settings.show_axes, "Body axes");
         ui.checkbox(&mut self.settings.show_labels, "Labels");
+        ui.checkbox(&mut self.settings.shadow, "Shadow");
+        ui.checkbox(
+            &mut self.settings.gradient_background,
+            "Gradient background",
+        );
         if ui.button("Reset camera").clicked() {
             self.reset_camera();
         }
@@ -312,7 +322,6 @@ struct DeviceGpu {
     grid: Geometry,
     rose: Geometry,
     axes: Geometry,
-    shadow_quad: Geometry,
     model: Option<(u64, Geometry)>,
     overlay: OverlayGpu,
 }
@@ -321,6 +330,8 @@ struct DeviceGpu {
 mod colors {
     pub const BG_TOP: u32 = 0x2e_3540;
     pub const BG_BOTTOM: u32 = 0x11_1419;
+    /// Without the gradient: between its two ends.
+    pub const BG_FLAT: u32 = 0x1b_2027;
     pub const GRID: u32 = 0x4f_5968;
     pub const GRID_MAIN: u32 = 0x7d_8998;
     pub const GRID_FADE: u32 = 0x1d_2127;
@@ -350,15 +361,6 @@ impl GpuResources for DeviceGpu {
         let grid = programs::upload_lines(gl, &grid_segments())?;
         let rose = programs::upload_mesh(gl, &compass_rose())?;
         let axes = programs::upload_mesh(gl, &body_axes())?;
-        let h = 1.1; // the unit model's shadow stays within ±0.87
-        let shadow_quad = programs::upload_mesh(
-            gl,
-            &Mesh::cuboid(
-                Vec3::new(-h, -h, SHADOW_QUAD_Z),
-                Vec3::new(h, h, SHADOW_QUAD_Z),
-                Vec3::ZERO,
-            ),
-        )?;
         Ok(Self {
             version,
             program,
@@ -366,7 +368,6 @@ impl GpuResources for DeviceGpu {
             grid,
             rose,
             axes,
-            shadow_quad,
             model: None,
             overlay: OverlayGpu::default(),
         })
@@ -386,7 +387,11 @@ impl GpuResources for DeviceGpu {
                 Err(e) => log::error!("device view: cannot upload the model: {e}"),
             }
         }
-        let bg = srgb_encoded(colors::BG_BOTTOM);
+        let bg = srgb_encoded(if frame.settings.gradient_background {
+            colors::BG_BOTTOM
+        } else {
+            colors::BG_FLAT
+        });
         if !gl::begin_3d(gl, info, self.version, bg) {
             return;
         }
@@ -394,41 +399,45 @@ impl GpuResources for DeviceGpu {
         let lighting = &frame.lighting;
         p.bind(gl, lighting);
 
-        gl::set_depth_test(gl, false);
-        let screen = Lighting {
-            clip_from_world: Mat4::IDENTITY,
-            ..*lighting
-        };
-        p.draw(gl, &screen, &Mat4::IDENTITY, false, &self.background);
-        gl::set_depth_test(gl, true);
+        if frame.settings.gradient_background {
+            gl::set_depth_test(gl, false);
+            let screen = Lighting {
+                clip_from_world: Mat4::IDENTITY,
+                ..*lighting
+            };
+            p.draw(gl, &screen, &Mat4::IDENTITY, false, &self.background);
+            gl::set_depth_test(gl, true);
+        }
 
         if frame.settings.show_grid {
             p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.grid);
         }
         if frame.settings.show_compass {
-            p.draw(gl, lighting, &Mat4::IDENTITY, true, &self.rose);
+            p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.rose);
         }
         if let Some((_, model)) = &self.model {
-            // A soft planar shadow straight down onto the floor, then the model itself.
-            let flatten = Mat4::from_cols(
-                glam::Vec4::X,
-                glam::Vec4::Y,
-                glam::Vec4::ZERO,
-                glam::Vec4::new(0.0, 0.0, SHADOW_Z, 1.0),
-            );
-            gl::set_shadow_stage(gl, ShadowStage::MarkDepth);
-            p.draw(
-                gl,
-                lighting,
-                &(flatten * frame.world_from_body),
-                false,
-                model,
-            );
-            gl::set_shadow_stage(gl, ShadowStage::Darken);
-            p.set_tint(gl, glam::Vec4::new(0.0, 0.0, 0.0, 0.38));
-            p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.shadow_quad);
-            p.set_tint(gl, glam::Vec4::ONE);
-            gl::set_shadow_stage(gl, ShadowStage::Off);
+            if frame.settings.shadow {
+                // A soft planar shadow straight down onto the floor: the model flattened onto
+                // one plane, darkening each covered pixel once (its triangles all lie at the
+                // same depth, so with `LESS` only the first one per pixel passes).
+                let flatten = Mat4::from_cols(
+                    glam::Vec4::X,
+                    glam::Vec4::Y,
+                    glam::Vec4::ZERO,
+                    glam::Vec4::new(0.0, 0.0, SHADOW_Z, 1.0),
+                );
+                gl::set_shadow_stage(gl, ShadowStage::Darken);
+                p.set_tint(gl, glam::Vec4::new(0.0, 0.0, 0.0, 0.38));
+                p.draw(
+                    gl,
+                    lighting,
+                    &(flatten * frame.world_from_body),
+                    false,
+                    model,
+                );
+                p.set_tint(gl, glam::Vec4::ONE);
+                gl::set_shadow_stage(gl, ShadowStage::Off);
+            }
             p.draw(gl, lighting, &frame.world_from_body, true, model);
         }
         if frame.settings.show_axes {
@@ -444,7 +453,6 @@ impl GpuResources for DeviceGpu {
         self.grid.destroy(gl);
         self.rose.destroy(gl);
         self.axes.destroy(gl);
-        self.shadow_quad.destroy(gl);
         self.overlay.destroy(gl);
         if let Some((_, m)) = self.model {
             m.destroy(gl);
@@ -486,6 +494,8 @@ fn grid_segments() -> Vec<(Vec3, Vec3, Vec3)> {
 }
 
 /// The compass rose on the floor: four main points (North red), four minor ones, a ring.
+/// Drawn unlit (gamma-encoded colours): it lies flat, and per-pixel lighting over its whole
+/// disc is the costliest part of the floor on a software rasteriser.
 fn compass_rose() -> Mesh {
     let z = FLOOR_Z - 0.004; // just above the grid (z down)
     let up = Vec3::NEG_Z;
@@ -507,18 +517,21 @@ fn compass_rose() -> Mesh {
         let side = Vec3::new(-dir.y, dir.x, 0.0); // 90° clockwise seen from above
         let (light, dark) = if k == 0 {
             (
-                srgb(colors::ROSE_NORTH_LIGHT),
-                srgb(colors::ROSE_NORTH_DARK),
+                srgb_encoded(colors::ROSE_NORTH_LIGHT),
+                srgb_encoded(colors::ROSE_NORTH_DARK),
             )
         } else {
-            (srgb(colors::ROSE_LIGHT), srgb(colors::ROSE_DARK))
+            (
+                srgb_encoded(colors::ROSE_LIGHT),
+                srgb_encoded(colors::ROSE_DARK),
+            )
         };
         let tip = dir * ROSE_RADIUS;
         let w = 0.11;
         tri(centre, tip, (dir + side) * w, light);
         tri(centre, tip, (dir - side) * w, dark);
     }
-    let minor = srgb(colors::ROSE_MINOR);
+    let minor = srgb_encoded(colors::ROSE_MINOR);
     for k in 0..4 {
         let a = (45.0 + 90.0 * k as f32).to_radians();
         let dir = Vec3::new(a.cos(), a.sin(), 0.0);
@@ -527,7 +540,7 @@ fn compass_rose() -> Mesh {
         tri(centre, tip, (dir + side) * 0.07, minor * 1.25);
         tri(centre, tip, (dir - side) * 0.07, minor);
     }
-    let ring = srgb(colors::ROSE_RING);
+    let ring = srgb_encoded(colors::ROSE_RING);
     let (r0, r1) = (ROSE_RADIUS * 0.86, ROSE_RADIUS * 0.885);
     let segs = 96;
     for k in 0..segs {
