@@ -413,8 +413,9 @@ fn each_available_export_format_is_saved_with_the_exported_bytes() {
     let mut saved = 0;
     for format in ExportFormat::ALL {
         let expected = export(&report, format);
-        if expected.is_empty() {
-            continue; // not available until core's export module is on main
+        assert!(!expected.is_empty(), "{format:?}");
+        if format == ExportFormat::MotionCal {
+            assert_eq!(expected.len(), 68, "MotionCal's packet");
         }
         h.get_by_label(export_label(format)).click();
         h.run_steps(2);
@@ -428,7 +429,7 @@ fn each_available_export_format_is_saved_with_the_exported_bytes() {
         );
         saved += 1;
     }
-    assert!(saved >= 2, "at least JSON and the C header");
+    assert_eq!(saved, ExportFormat::ALL.len());
 }
 
 #[test]

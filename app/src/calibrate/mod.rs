@@ -587,16 +587,9 @@ fn apply_ui(
     }
 }
 
-/// A button label per export format.
+/// The button label of an export format (core's menu label).
 pub fn export_label(format: ExportFormat) -> &'static str {
-    match format {
-        ExportFormat::Json => "JSON",
-        ExportFormat::CHeader => "C header",
-        ExportFormat::MotionCal => "MotionCal packet",
-        ExportFormat::Fusion => "x-io Fusion",
-        ExportFormat::Matlab => "MATLAB magcal",
-        ExportFormat::Magneto => "Magneto",
-    }
+    format.label()
 }
 
 /// A button per export format and "Copy C header".
@@ -611,7 +604,7 @@ fn exports_ui(
         for format in ExportFormat::ALL {
             let bytes = fit.export_bytes(format);
             let hover = if bytes.is_empty() {
-                "not available in this build yet".to_owned()
+                "this export produced no bytes".to_owned()
             } else {
                 format!(
                     "Save {} ({} bytes): {}",
@@ -623,7 +616,7 @@ fn exports_ui(
             if ui
                 .add_enabled(!bytes.is_empty(), egui::Button::new(export_label(format)))
                 .on_hover_text(hover)
-                .on_disabled_hover_text("not available in this build yet")
+                .on_disabled_hover_text("this export produced no bytes")
                 .clicked()
             {
                 actions.push(Action::SaveFile {

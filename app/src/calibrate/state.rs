@@ -298,7 +298,7 @@ pub struct MainFit {
     pub status: Vec<PointStatus>,
     /// RMS of the residuals of the used points (readings' units).
     pub rms: f64,
-    /// Every export format's bytes (empty where the format is not available yet).
+    /// Every export format's bytes.
     pub exports: Vec<(ExportFormat, Vec<u8>)>,
 }
 
