@@ -321,6 +321,7 @@ impl ImulabApp {
                         session,
                         self.playback.time_secs,
                         self.settings.plot_window_secs,
+                        self.settings.plot_grid,
                         actions,
                     );
                 });

@@ -106,6 +106,8 @@ pub struct Settings {
     pub right_width: f32,
     /// Width of the time window shown in the plots, seconds.
     pub plot_window_secs: f64,
+    /// Grid lines in the plots.
+    pub plot_grid: bool,
     /// Dark theme (otherwise light).
     pub dark_mode: bool,
     /// Anti-aliased (feathered) shapes and lines in the 2D UI; off draws fewer, opaque-edged
@@ -129,6 +131,7 @@ impl Default for Settings {
             readouts_width: 230.0,
             right_width: 320.0,
             plot_window_secs: 10.0,
+            plot_grid: true,
             dark_mode: true,
             anti_aliasing: true,
             playback_speed: 1.0,

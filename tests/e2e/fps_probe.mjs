@@ -39,6 +39,7 @@ const LAYOUTS = [
   ['device only: grid only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
     { show_grid: true, show_compass: false, show_axes: false, shadow: false, show_labels: false }],
   ['plot window 2 s', { plot_window_secs: 2 }],
+  ['no plot grid', { plot_grid: false }],
   ['plot window 30 s', { plot_window_secs: 30 }],
   ['all three off', { anti_aliasing: false }, { shadow: false, gradient_background: false }, { gradient_background: false }],
 ];

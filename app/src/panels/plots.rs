@@ -54,6 +54,7 @@ pub fn ui(
     session: &Session,
     time_secs: f64,
     window_secs: f64,
+    grid: bool,
     actions: &mut Vec<Action>,
 ) {
     let window_secs = window_secs.clamp(0.1, session.duration_secs.max(0.1));
@@ -131,6 +132,9 @@ pub fn ui(
             .y_axis_min_width(44.0)
             // The panel is filled already: a second fill under each plot only costs fill rate.
             .show_background(false)
+            .show_grid(grid)
+            // Grid lines at least 16 points apart (egui_plot's default is 8).
+            .grid_spacing(16.0..=300.0)
             .show(ui, |plot_ui| {
                 plot_ui.set_plot_bounds_x(t0..=t1);
                 plot_ui.set_plot_bounds_y((lo - margin)..=(hi + margin));

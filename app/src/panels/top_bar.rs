@@ -83,6 +83,7 @@ pub fn ui(
                     ui.selectable_value(&mut settings.dark_mode, true, "Dark");
                     ui.selectable_value(&mut settings.dark_mode, false, "Light");
                 });
+                ui.checkbox(&mut settings.plot_grid, "Plot grid lines");
                 ui.checkbox(&mut settings.anti_aliasing, "Anti-aliased shapes")
                     .on_hover_text("Smooth edges on lines and shapes; off is faster on software rendering");
                 ui.horizontal(|ui| {
