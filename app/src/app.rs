@@ -474,6 +474,17 @@ impl ImulabApp {
                 Command::SetPlaying { playing } => self.playback.playing = playing,
                 Command::Seek { time_secs } => self.playback.seek(time_secs, duration),
                 Command::SetSpeed { speed } => self.playback.set_speed(speed),
+                Command::SetMode { name } => {
+                    match Mode::ALL
+                        .into_iter()
+                        .find(|m| m.label().eq_ignore_ascii_case(name.trim()))
+                    {
+                        Some(mode) => self.settings.mode = mode,
+                        None => self.show_error(format!(
+                            "Unknown mode {name:?}: use Orientation, Calibrate or Learn"
+                        )),
+                    }
+                }
             }
         }
     }
@@ -650,6 +661,7 @@ impl ImulabApp {
             warnings,
             frame_count: self.frame_count,
             cpu_ms_per_frame: self.cpu_ms_per_frame,
+            mode: self.settings.mode.label().to_owned(),
         }
     }
 

@@ -38,6 +38,8 @@ pub struct Status {
     /// eframe measures it (`None` before the first frame and in tests). Frame time beyond this
     /// is painting and the browser/compositor.
     pub cpu_ms_per_frame: Option<f64>,
+    /// The mode shown: `"Orientation"`, `"Calibrate"` or `"Learn"`.
+    pub mode: String,
 }
 
 /// A request from the embedder to the app, handled at the start of the next frame.
@@ -71,6 +73,12 @@ pub enum Command {
     SetSpeed {
         /// Speed factor, 1.0 = real time.
         speed: f64,
+    },
+    /// Show a mode, by its top-bar name (`"Orientation"`, `"Calibrate"`, `"Learn"`, any case);
+    /// an unknown name is an error in the status, not a panic.
+    SetMode {
+        /// The mode's name.
+        name: String,
     },
 }
 

@@ -258,3 +258,28 @@ fn a_magnetometer_only_dump_loads_and_says_orientation_is_unavailable() {
     assert_eq!(session.cloud.points_ut.len(), 300);
     h.get_by_label("No gyroscope in this recording: orientation is not estimated.");
 }
+
+#[test]
+fn modes_switch_from_the_bridge_and_an_unknown_one_is_an_error() {
+    let mut h = loaded();
+    h.state().bridge().send(Command::SetMode {
+        name: "calibrate".to_owned(),
+    });
+    h.run_steps(3);
+    assert_eq!(h.state().bridge().status().mode, "Calibrate");
+    h.state().bridge().send(Command::SetMode {
+        name: "Learn".to_owned(),
+    });
+    h.run_steps(3);
+    assert_eq!(h.state().bridge().status().mode, "Learn");
+    h.state().bridge().send(Command::SetMode {
+        name: "nonsense".to_owned(),
+    });
+    h.run_steps(2);
+    let status = h.state().bridge().status();
+    assert_eq!(status.mode, "Learn");
+    assert!(status.last_error.is_some_and(|e| e.contains("nonsense")));
+    h.get_by_label("Orientation").click();
+    h.run_steps(2);
+    assert_eq!(h.state().bridge().status().mode, "Orientation");
+}

@@ -462,6 +462,28 @@ test('parse speed in the browser (benchParse)', async () => {
     `best ${Math.round(big.best_rows_per_sec)} rows/s < ${MIN_BROWSER_PARSE_ROWS_PER_SEC} (half of native 2 M rows/s)`);
 });
 
+for (const mode of ['Calibrate', 'Learn']) {
+  test(`the ${mode} mode runs in the browser (screenshot, frames, no errors)`, async () => {
+    const { page, errors } = await openApp();
+    await waitForApp(page);
+    await page.evaluate((m) => window.imulab.setMode(m), mode);
+    await waitFor(`status().mode to be ${mode}`, async () => (await status(page)).mode === mode);
+    // Calibrate fits the demo on entering; Learn opens its first tab. Give it a moment.
+    await sleep(2500);
+    const r = await fpsOver(page, 3000);
+    const png = await page.screenshot({ path: path.join(OUT, `mode_${mode.toLowerCase()}.png`) });
+    const st = await status(page);
+    await page.evaluate(() => window.imulab.setMode('Orientation'));
+    await page.close();
+    metric(`fps_${mode.toLowerCase()}`, r.appFps.toFixed(1), `frames/s in the ${mode} mode`);
+    const stats = pixelStats(decodePng(png));
+    assert(stats.distinctColours >= 16, `the ${mode} screenshot looks blank (${stats.distinctColours} colours)`);
+    assert(r.appFps >= MIN_ANIMATING_FPS, `${r.appFps.toFixed(1)} fps in ${mode}`);
+    assert(st.last_error == null, `last_error: ${st.last_error}`);
+    assert(errors.length === 0, `errors: ${errors.join('; ')}`);
+  });
+}
+
 test('live calibration refit speed in the browser (benchRefit)', async () => {
   const { page } = await openApp();
   await waitForApp(page);

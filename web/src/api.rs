@@ -232,6 +232,11 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
     let speed =
         Closure::<dyn Fn(f64)>::new(move |speed: f64| send(&b, Command::SetSpeed { speed }));
     set(&api, "setSpeed", &speed.into_js_value())?;
+    let b = bridge.clone();
+    let mode = Closure::<dyn Fn(String)>::new(move |name: String| {
+        send(&b, Command::SetMode { name });
+    });
+    set(&api, "setMode", &mode.into_js_value())?;
 
     let open = Closure::<dyn Fn() -> bool>::new(crate::loading::open_file_picker);
     set(&api, "openFile", &open.into_js_value())?;

@@ -13,9 +13,12 @@
 //! - `status()` → the app's `bridge::Status` as a plain object (same field names),
 //! - `loadBytes(name, bytes)` → loads a recording (`Uint8Array` or `ArrayBuffer`) as if dropped,
 //! - `play()`, `pause()`, `seek(seconds)`, `setSpeed(factor)` → playback commands,
+//! - `setMode(name)` → shows the mode `"Orientation"`, `"Calibrate"` or `"Learn"`,
 //! - `openFile()` → opens the file picker (must be called from a user gesture),
 //! - `benchParse(bytes)` → `{rows, bytes, iterations, median_ms, best_ms, rows_per_sec,
 //!   best_rows_per_sec}`: times `imulab_core::formats::parse_bytes` in the browser,
+//! - `benchRefit()` → `{readings, iterations, median_ms, best_ms, mean_ms, hard_iron_ut,
+//!   true_hard_iron_ut, field_strength_ut}`: times the live calibration's push + refit,
 //! - `frames()` → frames egui has drawn, `firstFrameMs()` → `performance.now()` at the end of
 //!   the first frame (ms since navigation start) or `null`,
 //! - `version` → the crate version.

@@ -1,7 +1,8 @@
 //! Time-series plots of the raw signals (gyro, accel, mag) around the playback position.
 //!
-//! Only the visible window is drawn, decimated to at most one point per three pixel columns
-//! (a min/max pair per six columns, so peaks survive): each line segment is several triangles,
+//! Only the visible window is drawn, decimated to at most one point per five pixel columns
+//! (a min/max pair per ten columns, so peaks survive), in 1-point lines (egui's cheapest
+//! stroke): each line segment is several triangles,
 //! and on a software rasteriser the triangle count of three plots of three lines is a large
 //! part of a frame; a vertical line marks the playback position and a click
 //! seeks there.
@@ -84,7 +85,7 @@ pub fn ui(
     let count = present.len();
     let height =
         ((ui.available_height() - 12.0 - 4.0) / count as f32 - header_height - spacing).max(30.0);
-    let buckets = (ui.available_width() as usize / 6).clamp(40, 1000);
+    let buckets = (ui.available_width() as usize / 10).clamp(40, 1000);
     let link = egui::Id::unique("signal_plots");
     for (row, channel) in present.into_iter().enumerate() {
         let last = row + 1 == count;
@@ -143,7 +144,7 @@ pub fn ui(
                     plot_ui.line(
                         Line::new(name, PlotPoints::new(points))
                             .color(AXIS_COLORS[axis])
-                            .width(1.25),
+                            .width(1.0),
                     );
                 }
                 plot_ui.vline(
