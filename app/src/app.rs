@@ -372,9 +372,11 @@ impl ImulabApp {
                 .min_size(220.0)
                 .show(ui, |ui| {
                     if self.settings.show_info {
+                        // A third of the side at most by default: the cloud above needs room.
+                        let info_height = (ui.available_height() * 0.35).clamp(120.0, 250.0);
                         egui::Panel::bottom("info")
                             .resizable(true)
-                            .default_size(250.0)
+                            .default_size(info_height)
                             .show(ui, |ui| {
                                 egui::ScrollArea::vertical().show(ui, |ui| {
                                     panels::info::ui(ui, self.session.as_ref());
