@@ -52,6 +52,7 @@ pub struct ImulabApp {
     continuous_repaint: bool,
     applied_dark_mode: Option<bool>,
     applied_anti_aliasing: Option<bool>,
+    transparent_panels: bool,
 }
 
 impl ImulabApp {
@@ -98,6 +99,7 @@ impl ImulabApp {
             continuous_repaint: true,
             applied_dark_mode: None,
             applied_anti_aliasing: None,
+            transparent_panels: false,
             settings,
         };
         if let Some(s) = storage {
@@ -618,6 +620,13 @@ impl ImulabApp {
     }
 
     fn apply_theme(&mut self, ctx: &egui::Context) {
+        if !self.transparent_panels {
+            // Panels draw no fill of their own: the frame is cleared with the panel colour
+            // instead (`clear_color`). A clear is nearly free on a software rasteriser, a
+            // blended fill over most of the window is not (several ms a frame on SwiftShader).
+            ctx.all_styles_mut(|style| style.visuals.panel_fill = egui::Color32::TRANSPARENT);
+            self.transparent_panels = true;
+        }
         if self.applied_anti_aliasing != Some(self.settings.anti_aliasing) {
             let on = self.settings.anti_aliasing;
             ctx.tessellation_options_mut(|o| o.feathering = on);
@@ -699,6 +708,16 @@ fn parse_model(bytes: &[u8]) -> Result<Mesh, String> {
 }
 
 impl eframe::App for ImulabApp {
+    fn clear_color(&self, _visuals: &egui::Visuals) -> [f32; 4] {
+        // The panels' colour (they are drawn without a fill, see `apply_theme`).
+        let visuals = if self.settings.dark_mode {
+            egui::Visuals::dark()
+        } else {
+            egui::Visuals::light()
+        };
+        visuals.panel_fill.to_normalized_gamma_f32()
+    }
+
     fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
         self.cpu_ms_per_frame = frame.info().cpu_usage.map(|s| f64::from(s) * 1e3);
         self.ui_contents(ui);
