@@ -323,6 +323,9 @@ struct DeviceGpu {
     rose: Geometry,
     axes: Geometry,
     model: Option<(u64, Geometry)>,
+    /// The model's bounding box, whose flattened image is the shadow (12 triangles instead of
+    /// the whole model a second time).
+    shadow_box: Option<Geometry>,
     overlay: OverlayGpu,
 }
 
@@ -369,6 +372,7 @@ impl GpuResources for DeviceGpu {
             rose,
             axes,
             model: None,
+            shadow_box: None,
             overlay: OverlayGpu::default(),
         })
     }
@@ -382,9 +386,23 @@ impl GpuResources for DeviceGpu {
             if let Some((_, old)) = self.model.take() {
                 old.destroy(gl);
             }
+            if let Some(old) = self.shadow_box.take() {
+                old.destroy(gl);
+            }
             match programs::upload_mesh(gl, &frame.model) {
                 Ok(g) => self.model = Some((frame.model_generation, g)),
                 Err(e) => log::error!("device view: cannot upload the model: {e}"),
+            }
+            let finite = frame.model.positions.iter().filter(|p| p.is_finite());
+            let (min, max) = finite.fold(
+                (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+            );
+            if min.cmple(max).all() {
+                match programs::upload_mesh(gl, &Mesh::cuboid(min, max, Vec3::ZERO)) {
+                    Ok(g) => self.shadow_box = Some(g),
+                    Err(e) => log::error!("device view: cannot upload the shadow: {e}"),
+                }
             }
         }
         let bg = srgb_encoded(if frame.settings.gradient_background {
@@ -416,10 +434,13 @@ impl GpuResources for DeviceGpu {
             p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.rose);
         }
         if let Some((_, model)) = &self.model {
-            if frame.settings.shadow {
-                // A soft planar shadow straight down onto the floor: the model flattened onto
-                // one plane, darkening each covered pixel once (its triangles all lie at the
-                // same depth, so with `LESS` only the first one per pixel passes).
+            if frame.settings.shadow
+                && let Some(shadow_box) = &self.shadow_box
+            {
+                // A soft planar shadow straight down onto the floor: the model's bounding box
+                // flattened onto one plane, darkening each covered pixel once (its triangles
+                // all lie at the same depth, so with `LESS` only the first one per pixel
+                // passes).
                 let flatten = Mat4::from_cols(
                     glam::Vec4::X,
                     glam::Vec4::Y,
@@ -433,7 +454,7 @@ impl GpuResources for DeviceGpu {
                     lighting,
                     &(flatten * frame.world_from_body),
                     false,
-                    model,
+                    shadow_box,
                 );
                 p.set_tint(gl, glam::Vec4::ONE);
                 gl::set_shadow_stage(gl, ShadowStage::Off);
@@ -454,6 +475,9 @@ impl GpuResources for DeviceGpu {
         self.rose.destroy(gl);
         self.axes.destroy(gl);
         self.overlay.destroy(gl);
+        if let Some(b) = self.shadow_box {
+            b.destroy(gl);
+        }
         if let Some((_, m)) = self.model {
             m.destroy(gl);
         }
