@@ -43,6 +43,8 @@ pub struct ImulabApp {
     empty_cloud: PointCloud,
     learn: crate::learn::LearnMode,
     calibrate: crate::calibrate::CalibrateMode,
+    /// The live device session (issue 5); while open the Orientation mode shows it.
+    live: Option<crate::live::LiveSession>,
     error: Option<String>,
     last_error: Option<String>,
     show_about: bool,
@@ -88,6 +90,7 @@ impl ImulabApp {
             cloud_view: PointCloudView::new(gl.clone()),
             learn: crate::learn::LearnMode::new(gl.clone()),
             calibrate: crate::calibrate::CalibrateMode::new(gl),
+            live: None,
             empty_cloud: PointCloud::default(),
             error: None,
             last_error: None,
@@ -142,6 +145,11 @@ impl ImulabApp {
     /// The loaded recording, if any.
     pub fn session(&self) -> Option<&Session> {
         self.session.as_ref()
+    }
+
+    /// The live device session, if one is open.
+    pub fn live(&self) -> Option<&crate::live::LiveSession> {
+        self.live.as_ref()
     }
 
     /// The current settings.
@@ -213,6 +221,9 @@ impl ImulabApp {
             if let Some(session) = &mut self.session {
                 session.step_orientation();
             }
+            if let Some(live) = &mut self.live {
+                live.step(ctx.input(|i| i.time));
+            }
             self.handle_keys(&ctx);
             let dt_secs = f64::from(ctx.input(|i| i.stable_dt).min(0.1));
             self.playback.advance(dt_secs, duration.unwrap_or(0.0));
@@ -232,7 +243,13 @@ impl ImulabApp {
                 .session
                 .as_ref()
                 .is_some_and(|s| !s.orientation.is_done());
-        if busy || (self.continuous_repaint && self.playback.playing && duration.is_some()) {
+        let live = self
+            .live
+            .as_ref()
+            .is_some_and(crate::live::LiveSession::is_connected);
+        if busy
+            || (self.continuous_repaint && (live || (self.playback.playing && duration.is_some())))
+        {
             ctx.request_repaint();
         }
     }
@@ -249,6 +266,10 @@ impl ImulabApp {
                 file_name: file_name.as_deref(),
                 model_name: self.model.as_ref().map(|m| m.name.as_str()),
                 has_demo: demo::has_demo(),
+                live_connected: self
+                    .live
+                    .as_ref()
+                    .is_some_and(crate::live::LiveSession::is_connected),
             },
             actions,
         );
@@ -263,6 +284,12 @@ impl ImulabApp {
             .show(ui, |ui| {
                 panels::playback_bar::ui(ui, &mut self.playback, duration);
             });
+        if let Some(live) = &mut self.live {
+            live.status_bar(ui, actions);
+            if live.show_console {
+                live.console_panel(ui, actions);
+            }
+        }
 
         match self.settings.mode {
             Mode::View => self.view_mode(ui, actions),
@@ -293,7 +320,9 @@ impl ImulabApp {
 
     /// The View mode: plots, readouts, the point cloud and info, the device in the centre.
     fn view_mode(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        // While live, the live session overrides the device, readouts and cloud (no plots).
         if self.settings.show_plots
+            && self.live.is_none()
             && let Some(session) = &self.session
         {
             // The panel's height is a persisted setting, changed by dragging its top edge
@@ -327,31 +356,15 @@ impl ImulabApp {
                 });
         }
 
-        let q = self.current_earth_from_body();
+        let q = self.live.as_ref().map_or_else(
+            || self.current_earth_from_body(),
+            crate::live::LiveSession::earth_from_body,
+        );
         if self.settings.show_readouts {
-            let input = panels::readouts::ReadoutInput {
-                earth_from_body: q,
-                sample_index: self
-                    .session
-                    .as_ref()
-                    .map(|s| s.index_at(self.playback.time_secs)),
-                has_gyro: self
-                    .session
-                    .as_ref()
-                    .is_none_or(|s| s.orientation.has_gyro()),
-                filter_fraction: self
-                    .session
-                    .as_ref()
-                    .map_or(1.0, |s| s.orientation.fraction()),
-                sample: self.session.as_ref().and_then(|s| {
-                    s.samples()
-                        .get(s.index_at(self.playback.time_secs))
-                        .copied()
-                }),
-                mag_ut: self
-                    .session
-                    .as_ref()
-                    .and_then(|s| s.mag_at(self.playback.time_secs)),
+            let input = if let Some(live) = &self.live {
+                live.readout_input()
+            } else {
+                self.recording_readouts()
             };
             let panel = egui::Panel::left("readouts")
                 .resizable(true)
@@ -382,14 +395,18 @@ impl ImulabApp {
                             });
                     }
                     if self.settings.show_point_cloud {
-                        let (cloud, highlight) = match &self.session {
-                            Some(s) => (
+                        let (cloud, highlight) = match (&self.live, &self.session) {
+                            (Some(live), _) => (
+                                &live.cloud,
+                                live.mag_ut().as_ref().map(convert::vec_to_glam),
+                            ),
+                            (None, Some(s)) => (
                                 &s.cloud,
                                 s.mag_at(self.playback.time_secs)
                                     .as_ref()
                                     .map(convert::vec_to_glam),
                             ),
-                            None => (&self.empty_cloud, None),
+                            (None, None) => (&self.empty_cloud, None),
                         };
                         panels::point_cloud::ui(ui, &mut self.cloud_view, cloud, highlight);
                     }
@@ -397,7 +414,7 @@ impl ImulabApp {
             self.settings.right_width = panel.response.rect.width();
         }
 
-        let empty = self.session.is_none() && self.loading.is_none();
+        let empty = self.session.is_none() && self.loading.is_none() && self.live.is_none();
         egui::CentralPanel::default()
             .frame(egui::Frame::new())
             .show(ui, |ui| {
@@ -410,6 +427,34 @@ impl ImulabApp {
                     actions,
                 );
             });
+    }
+
+    /// What the readouts show for the loaded recording at the playback position.
+    fn recording_readouts(&self) -> panels::readouts::ReadoutInput {
+        panels::readouts::ReadoutInput {
+            earth_from_body: self.current_earth_from_body(),
+            sample_index: self
+                .session
+                .as_ref()
+                .map(|s| s.index_at(self.playback.time_secs)),
+            has_gyro: self
+                .session
+                .as_ref()
+                .is_none_or(|s| s.orientation.has_gyro()),
+            filter_fraction: self
+                .session
+                .as_ref()
+                .map_or(1.0, |s| s.orientation.fraction()),
+            sample: self.session.as_ref().and_then(|s| {
+                s.samples()
+                    .get(s.index_at(self.playback.time_secs))
+                    .copied()
+            }),
+            mag_ut: self
+                .session
+                .as_ref()
+                .and_then(|s| s.mag_at(self.playback.time_secs)),
+        }
     }
 
     fn loading_strip(&self, ui: &mut egui::Ui) {
@@ -460,6 +505,28 @@ impl ImulabApp {
             Action::SaveFile { file_name, bytes } => {
                 if let Some(bg) = platform::save_file(ctx, file_name, bytes.clone()) {
                     self.saving = Some(bg);
+                }
+            }
+            Action::Live(live) => self.apply_live_action(live, ctx),
+        }
+    }
+
+    /// Live devices: connect replaces the session, close drops it, the rest is the session's.
+    fn apply_live_action(&mut self, action: &crate::live::LiveAction, ctx: &egui::Context) {
+        use crate::live::{LiveAction, LiveSession};
+        match action {
+            LiveAction::ConnectSim(config) => {
+                let show_console = self.live.as_ref().is_some_and(|l| l.show_console);
+                let mut live = LiveSession::connect_sim(config);
+                live.show_console = show_console;
+                self.live = Some(live);
+                self.settings.mode = Mode::View;
+            }
+            LiveAction::Close => self.live = None,
+            other => {
+                let save = self.live.as_mut().and_then(|l| l.handle(other));
+                if let Some((file_name, bytes)) = save {
+                    self.apply_action(&Action::SaveFile { file_name, bytes }, ctx);
                 }
             }
         }
@@ -650,6 +717,7 @@ impl ImulabApp {
             warnings,
             frame_count: self.frame_count,
             cpu_ms_per_frame: self.cpu_ms_per_frame,
+            live: self.live.as_ref().map(crate::live::LiveSession::status),
         }
     }
 

@@ -38,6 +38,8 @@ pub struct Status {
     /// eframe measures it (`None` before the first frame and in tests). Frame time beyond this
     /// is painting and the browser/compositor.
     pub cpu_ms_per_frame: Option<f64>,
+    /// The live device session, when one is open (`None`: recordings only).
+    pub live: Option<crate::live::LiveStatus>,
 }
 
 /// A request from the embedder to the app, handled at the start of the next frame.

@@ -21,6 +21,7 @@ pub mod cli_convert;
 pub mod convert;
 pub mod demo;
 pub mod learn;
+pub mod live;
 pub mod loader;
 pub mod orientation;
 pub mod panels;

@@ -36,6 +36,8 @@ pub enum Action {
         /// The contents.
         bytes: Vec<u8>,
     },
+    /// A live-device request (connect, disconnect, record, console), see [`crate::live`].
+    Live(crate::live::LiveAction),
 }
 
 /// Format seconds as `m:ss.s` for readouts.

@@ -12,6 +12,8 @@ pub struct TopBarInfo<'a> {
     pub model_name: Option<&'a str>,
     /// Whether a demo recording is embedded.
     pub has_demo: bool,
+    /// Whether a live source is connected (the Connect menu offers Disconnect).
+    pub live_connected: bool,
 }
 
 /// Draw the top bar.
@@ -47,6 +49,7 @@ pub fn ui(
             {
                 actions.push(Action::LoadDemo);
             }
+            crate::live::ui::connect_menu(ui, info.live_connected, actions);
             ui.menu_button("Model", |ui| {
                 if ui.button("Open model… (OBJ)").clicked() {
                     actions.push(Action::OpenModel);

@@ -1,0 +1,573 @@
+//! The live pipeline: bytes in any chunking → core's [`StreamParser`] (format auto-detected)
+//! → samples in a bounded history, fused orientation (core Mahony, the calibration in force
+//! applied to the magnetometer), the live calibration buffer (core [`LiveBuffer`]) and a
+//! bounded console of the lines the parser does not understand.
+
+use std::collections::VecDeque;
+
+use imulab_core::calibration::{LiveBuffer, LiveOptions, MagCalibration};
+use imulab_core::filter::{Mahony, OrientationFilter as _};
+use imulab_core::formats::{FormatKind, ImuSample, ParseOptions, StreamParser, parse_number};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Hard cap on the history, samples (10 minutes at 1 kHz).
+pub const HISTORY_MAX_SAMPLES: usize = 600_000;
+
+/// Longest console line kept, characters (longer lines are cut with `…`).
+pub const CONSOLE_LINE_MAX_CHARS: usize = 160;
+
+/// Bytes of one line kept for the console while its end has not arrived (the parser has its
+/// own, larger cap).
+const PARTIAL_LINE_MAX_BYTES: usize = 1024;
+
+/// Lines the parser may see without recognising a format before it is restarted (its own
+/// detection gives up at 1000 lines; a live stream must not stay dead after a burst of
+/// garbage, e.g. a wrong baud rate that is then fixed).
+const RESTART_DETECTION_AFTER_LINES: u64 = 900;
+
+/// Window of the measured arrival rate, seconds.
+const RATE_WINDOW_SECS: f64 = 2.0;
+
+/// Options of a [`LivePipeline`], each with its unit and default.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PipelineOptions {
+    /// Rate assumed for protocols without timestamps (`MotionCal` lines), Hz. Default `None`
+    /// (the parser's default, 100 Hz).
+    pub assumed_rate_hz: Option<f64>,
+    /// History length, seconds of the stream (measured rate, else the assumed rate, else
+    /// 100 Hz), capped at [`HISTORY_MAX_SAMPLES`]. Default 600 (10 minutes).
+    pub history_secs: f64,
+    /// Console lines kept. Default 500.
+    pub console_lines: usize,
+    /// Refit the live calibration after this many new magnetometer readings (at most once per
+    /// [`LivePipeline::feed`]). Default 100.
+    pub refit_every_mag_samples: usize,
+    /// Apply the live calibration (once one is accepted) to the magnetometer the orientation
+    /// filter sees; a fixed calibration set with [`LivePipeline::set_fixed_calibration`] wins.
+    /// Default `true`.
+    pub apply_live_calibration: bool,
+    /// The live calibration buffer's options. Default core's [`LiveOptions::default`].
+    pub buffer: LiveOptions,
+}
+
+impl Default for PipelineOptions {
+    fn default() -> Self {
+        Self {
+            assumed_rate_hz: None,
+            history_secs: 600.0,
+            console_lines: 500,
+            refit_every_mag_samples: 100,
+            apply_live_calibration: true,
+            buffer: LiveOptions::default(),
+        }
+    }
+}
+
+/// One live sample with its fused orientation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LiveSample {
+    /// The sample as parsed (SI, body frame; the magnetometer raw, µT).
+    pub sample: ImuSample,
+    /// Orientation after this sample, `earth_from_body` (NED).
+    pub earth_from_body: UnitQuaternion<f64>,
+}
+
+/// A line the parser did not understand, for the serial console.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ConsoleLine {
+    /// Line number since connecting, 1-based.
+    pub line_no: u64,
+    /// The text, non-printable bytes escaped, at most [`CONSOLE_LINE_MAX_CHARS`] characters.
+    pub text: String,
+}
+
+/// The live pipeline (see the module docs). Never panics on any bytes.
+pub struct LivePipeline {
+    options: PipelineOptions,
+    parser: StreamParser,
+    /// Lines fed to the current parser (for the detection restart).
+    parser_lines: u64,
+    /// The line being received, for the console (capped).
+    partial: Vec<u8>,
+    partial_overflow: bool,
+    line_no: u64,
+    /// Field count of the CSV header, once a CSV format is detected.
+    csv_fields: Option<usize>,
+    history: VecDeque<LiveSample>,
+    console: VecDeque<ConsoleLine>,
+    unknown_lines: u64,
+    filter: Mahony,
+    prev_time_secs: Option<f64>,
+    buffer: LiveBuffer,
+    buffer_generation: u64,
+    mag_since_refit: usize,
+    fixed_calibration: Option<MagCalibration>,
+    samples_total: u64,
+    /// `(now_secs, samples_total)` over the last [`RATE_WINDOW_SECS`].
+    arrivals: VecDeque<(f64, u64)>,
+}
+
+impl LivePipeline {
+    /// An empty pipeline.
+    pub fn new(options: PipelineOptions) -> Self {
+        let buffer = LiveBuffer::new(options.buffer);
+        Self {
+            parser: new_parser(options.assumed_rate_hz),
+            parser_lines: 0,
+            partial: Vec::new(),
+            partial_overflow: false,
+            line_no: 0,
+            csv_fields: None,
+            history: VecDeque::new(),
+            console: VecDeque::new(),
+            unknown_lines: 0,
+            filter: Mahony::default(),
+            prev_time_secs: None,
+            buffer,
+            buffer_generation: 0,
+            mag_since_refit: 0,
+            fixed_calibration: None,
+            samples_total: 0,
+            arrivals: VecDeque::new(),
+            options,
+        }
+    }
+
+    /// Feed bytes that arrived at `now_secs` (the app's clock, seconds). Work is linear in
+    /// the bytes plus at most one calibration refit. Returns the number of new samples.
+    pub fn feed(&mut self, bytes: &[u8], now_secs: f64) -> usize {
+        let mut rest = bytes;
+        while !rest.is_empty() {
+            let (piece, complete) = match rest.iter().position(|b| *b == b'\n') {
+                Some(i) => (&rest[..=i], true),
+                None => (rest, false),
+            };
+            rest = &rest[piece.len()..];
+            let format_before = self.parser.format();
+            self.parser.feed(piece);
+            let body = if complete {
+                &piece[..piece.len() - 1]
+            } else {
+                piece
+            };
+            if self.partial.len() + body.len() > PARTIAL_LINE_MAX_BYTES {
+                let room = PARTIAL_LINE_MAX_BYTES.saturating_sub(self.partial.len());
+                self.partial
+                    .extend_from_slice(&body[..room.min(body.len())]);
+                self.partial_overflow = true;
+            } else {
+                self.partial.extend_from_slice(body);
+            }
+            if complete {
+                self.end_line(format_before);
+            }
+        }
+        let samples = self.parser.take_samples();
+        let new = samples.len();
+        for sample in samples {
+            self.push_sample(sample);
+        }
+        self.maybe_refit();
+        self.note_arrivals(now_secs);
+        new
+    }
+
+    fn end_line(&mut self, format_before: Option<FormatKind>) {
+        self.line_no += 1;
+        self.parser_lines += 1;
+        let line = std::mem::take(&mut self.partial);
+        let overflow = std::mem::replace(&mut self.partial_overflow, false);
+        let format_after = self.parser.format();
+        let header = format_before.is_none()
+            && matches!(
+                format_after,
+                Some(FormatKind::XioCsv | FormatKind::GenericCsv)
+            );
+        if header {
+            self.csv_fields = Some(split_fields(line.trim_ascii()).len());
+        } else if !line.trim_ascii().is_empty()
+            && (overflow || !is_data_line(&line, format_after, self.csv_fields))
+        {
+            self.unknown_lines += 1;
+            let mut text = escape_line(&line);
+            if overflow && !text.ends_with('…') {
+                text.push('…');
+            }
+            self.console.push_back(ConsoleLine {
+                line_no: self.line_no,
+                text,
+            });
+            while self.console.len() > self.options.console_lines.max(1) {
+                self.console.pop_front();
+            }
+        }
+        self.partial = line;
+        self.partial.clear();
+        if format_after.is_none() && self.parser_lines >= RESTART_DETECTION_AFTER_LINES {
+            self.parser = new_parser(self.options.assumed_rate_hz);
+            self.parser_lines = 0;
+        }
+    }
+
+    fn push_sample(&mut self, sample: ImuSample) {
+        let dt_secs = self.prev_time_secs.map_or(0.0, |t| sample.time_secs - t);
+        if sample.time_secs.is_finite() {
+            self.prev_time_secs = Some(sample.time_secs);
+        }
+        if let Some(m) = sample.mag_ut
+            && self.buffer.push(m)
+        {
+            self.mag_since_refit += 1;
+            self.buffer_generation = self.buffer_generation.wrapping_add(1);
+        }
+        let mag_for_filter = match self.calibration_in_force() {
+            Some(cal) => sample.mag_ut.map(|m| cal.apply(&m)),
+            None => sample.mag_ut,
+        };
+        self.filter.update(
+            dt_secs,
+            sample.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
+            sample.accel_m_per_s2,
+            mag_for_filter,
+        );
+        self.history.push_back(LiveSample {
+            sample,
+            earth_from_body: self.filter.earth_from_body(),
+        });
+        let cap = self.history_cap();
+        while self.history.len() > cap {
+            self.history.pop_front();
+        }
+        self.samples_total += 1;
+    }
+
+    fn maybe_refit(&mut self) {
+        if self.mag_since_refit >= self.options.refit_every_mag_samples.max(1) {
+            self.mag_since_refit = 0;
+            // Too few or degenerate readings are normal early on; the next refit tries again.
+            let _ = self.buffer.refit();
+        }
+    }
+
+    fn note_arrivals(&mut self, now_secs: f64) {
+        if !now_secs.is_finite() {
+            return;
+        }
+        self.arrivals.push_back((now_secs, self.samples_total));
+        while self
+            .arrivals
+            .front()
+            .is_some_and(|(t, _)| now_secs - t > RATE_WINDOW_SECS)
+        {
+            self.arrivals.pop_front();
+        }
+        // Bounded even if the clock stands still.
+        while self.arrivals.len() > 4096 {
+            self.arrivals.pop_front();
+        }
+    }
+
+    /// The newest `n` samples of the history (fewer if it holds fewer), oldest first: e.g. the
+    /// ones a [`Self::feed`] just added.
+    pub fn newest(&self, n: usize) -> impl Iterator<Item = &LiveSample> {
+        self.history
+            .iter()
+            .skip(self.history.len().saturating_sub(n))
+    }
+
+    /// The history cap now, samples.
+    pub fn history_cap(&self) -> usize {
+        let rate = self
+            .measured_rate_hz()
+            .or(self.options.assumed_rate_hz)
+            .filter(|r| r.is_finite() && *r > 0.0)
+            .unwrap_or(100.0);
+        let secs = if self.options.history_secs.is_finite() {
+            self.options.history_secs.max(1.0)
+        } else {
+            600.0
+        };
+        // In range by the clamp; truncation is intended.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let n = (rate * secs).clamp(100.0, HISTORY_MAX_SAMPLES as f64) as usize;
+        n
+    }
+
+    /// The samples kept, oldest first.
+    pub fn history(&self) -> &VecDeque<LiveSample> {
+        &self.history
+    }
+
+    /// The latest sample with its orientation.
+    pub fn latest(&self) -> Option<&LiveSample> {
+        self.history.back()
+    }
+
+    /// The latest orientation, `earth_from_body` (NED); identity before the first sample.
+    pub fn earth_from_body(&self) -> UnitQuaternion<f64> {
+        self.latest()
+            .map_or_else(UnitQuaternion::identity, |s| s.earth_from_body)
+    }
+
+    /// The latest magnetometer reading within the last 1000 samples, µT (raw).
+    pub fn latest_mag_ut(&self) -> Option<Vector3<f64>> {
+        self.history
+            .iter()
+            .rev()
+            .take(1000)
+            .find_map(|s| s.sample.mag_ut)
+    }
+
+    /// Samples parsed since connecting.
+    pub fn samples_total(&self) -> u64 {
+        self.samples_total
+    }
+
+    /// Arrival rate over the last seconds of the app's clock, Hz (`None` until 0.5 s of it).
+    pub fn measured_rate_hz(&self) -> Option<f64> {
+        let (t0, n0) = *self.arrivals.front()?;
+        let (t1, n1) = *self.arrivals.back()?;
+        let dt = t1 - t0;
+        (dt >= 0.5).then(|| (n1 - n0) as f64 / dt)
+    }
+
+    /// The detected format, once known.
+    pub fn format(&self) -> Option<FormatKind> {
+        self.parser.format()
+    }
+
+    /// The console (lines the parser did not understand), oldest first.
+    pub fn console(&self) -> &VecDeque<ConsoleLine> {
+        &self.console
+    }
+
+    /// All lines not understood since connecting (the console keeps the latest).
+    pub fn unknown_lines(&self) -> u64 {
+        self.unknown_lines
+    }
+
+    /// Empty the console (the count stays).
+    pub fn clear_console(&mut self) {
+        self.console.clear();
+    }
+
+    /// The live calibration buffer.
+    pub fn buffer(&self) -> &LiveBuffer {
+        &self.buffer
+    }
+
+    /// Changes whenever the buffer's readings may have changed (for re-uploading the cloud).
+    pub fn buffer_generation(&self) -> u64 {
+        self.buffer_generation
+    }
+
+    /// The calibration the live buffer accepted, if any.
+    pub fn live_calibration(&self) -> Option<&MagCalibration> {
+        self.buffer.calibration()
+    }
+
+    /// Use `calibration` for the magnetometer the filter sees (`None`: back to the live one,
+    /// if [`PipelineOptions::apply_live_calibration`]).
+    pub fn set_fixed_calibration(&mut self, calibration: Option<MagCalibration>) {
+        self.fixed_calibration = calibration;
+    }
+
+    /// The calibration applied to the magnetometer now: the fixed one, else the live one
+    /// (when applied), else none.
+    pub fn calibration_in_force(&self) -> Option<&MagCalibration> {
+        self.fixed_calibration.as_ref().or_else(|| {
+            if self.options.apply_live_calibration {
+                self.buffer.calibration()
+            } else {
+                None
+            }
+        })
+    }
+
+    /// The filter's current gyro-bias estimate, rad/s, body frame.
+    pub fn gyro_bias_estimate_rad_per_s(&self) -> Vector3<f64> {
+        self.filter.gyro_bias_estimate_rad_per_s()
+    }
+}
+
+fn new_parser(assumed_rate_hz: Option<f64>) -> StreamParser {
+    StreamParser::new(ParseOptions {
+        assumed_rate_hz,
+        ..ParseOptions::default()
+    })
+}
+
+/// Fields of a line, split on the delimiter the parser would choose (`,` `;` tab, else runs
+/// of spaces).
+fn split_fields(line: &[u8]) -> Vec<&[u8]> {
+    let count = |b: u8| line.iter().filter(|x| **x == b).count();
+    let (c, s, t) = (count(b','), count(b';'), count(b'\t'));
+    let delim = if c == 0 && s == 0 && t == 0 {
+        None
+    } else if s > c && s >= t {
+        Some(b';')
+    } else if t > c && t > s {
+        Some(b'\t')
+    } else {
+        Some(b',')
+    };
+    match delim {
+        Some(d) => line.split(|b| *b == d).collect(),
+        None => line
+            .split(|b| *b == b' ' || *b == b'\t')
+            .filter(|f| !f.is_empty())
+            .collect(),
+    }
+}
+
+/// Position of `needle` in `haystack`.
+fn find(haystack: &[u8], needle: &[u8]) -> Option<usize> {
+    haystack.windows(needle.len()).position(|w| w == needle)
+}
+
+fn number(field: &[u8]) -> Option<f64> {
+    let f = field.trim_ascii();
+    let f = f.strip_prefix(b"\"").unwrap_or(f);
+    let f = f.strip_suffix(b"\"").unwrap_or(f);
+    parse_number(f.trim_ascii())
+}
+
+/// Whether the parser uses `line` as data in `format` (a `Raw:`/`Uni:` line with 9 numbers, a
+/// CSV row of numbers with the header's field count, an `x,y,z` row).
+fn is_data_line(line: &[u8], format: Option<FormatKind>, csv_fields: Option<usize>) -> bool {
+    let trimmed = line.trim_ascii();
+    let tagged = find(trimmed, b"Raw:").or_else(|| find(trimmed, b"Uni:"));
+    match format {
+        Some(FormatKind::MotionCal) => tagged.is_some_and(|at| {
+            let payload = trimmed.get(at + 4..).unwrap_or_default();
+            let fields: Vec<&[u8]> = payload.split(|b| *b == b',').collect();
+            fields.len() == 9 && fields.iter().all(|f| number(f).is_some())
+        }),
+        Some(FormatKind::XioCsv | FormatKind::GenericCsv) => {
+            let fields = split_fields(trimmed);
+            let right_count = csv_fields.is_none_or(|n| {
+                fields.len() == n || (fields.len() == n + 1 && trimmed.last() == Some(&b','))
+            });
+            right_count
+                && fields.iter().any(|f| number(f).is_some())
+                && fields
+                    .iter()
+                    .all(|f| f.trim_ascii().is_empty() || number(f).is_some())
+        }
+        Some(FormatKind::MagXyz) => {
+            let fields = split_fields(trimmed);
+            fields.len() == 3 && fields.iter().all(|f| number(f).is_some())
+        }
+        None => false,
+    }
+}
+
+/// The line as console text: lossy UTF-8, control characters escaped, `\r` dropped, at most
+/// [`CONSOLE_LINE_MAX_CHARS`] characters.
+fn escape_line(line: &[u8]) -> String {
+    let line = line.strip_suffix(b"\r").unwrap_or(line);
+    let text = String::from_utf8_lossy(line);
+    let mut out = String::new();
+    let mut chars = 0;
+    for c in text.chars() {
+        if chars >= CONSOLE_LINE_MAX_CHARS {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+        chars += 1;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const RAW: &str = "Raw:0,0,8192,0,0,0,200,0,-450\n";
+
+    #[test]
+    fn raw_lines_in_any_chunking_give_samples() {
+        let text = RAW.repeat(50);
+        for chunk in [1, 3, 7, 64, 10_000] {
+            let mut p = LivePipeline::new(PipelineOptions::default());
+            for (i, c) in text.as_bytes().chunks(chunk).enumerate() {
+                p.feed(c, i as f64 * 0.01);
+            }
+            // The parser holds the last Raw: line back in case its Uni: twin follows.
+            assert_eq!(p.samples_total(), 49, "chunk {chunk}");
+            assert_eq!(p.unknown_lines(), 0);
+            let q = p.earth_from_body();
+            assert!((q.quaternion().norm() - 1.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn garbage_and_text_go_to_the_console_samples_still_parse() {
+        let mut p = LivePipeline::new(PipelineOptions::default());
+        let mut bytes = Vec::new();
+        bytes.extend_from_slice(b"Booting sketch v1.2\r\n");
+        bytes.extend_from_slice(RAW.as_bytes());
+        bytes.extend_from_slice(&[0xff, 0x00, 0x13, b'x', b'\n']);
+        bytes.extend_from_slice(RAW.as_bytes());
+        bytes.extend_from_slice(b"Raw:1,2,3\n");
+        bytes.extend_from_slice(b"Cal1:0,0,0\n");
+        bytes.extend_from_slice(RAW.as_bytes());
+        bytes.extend_from_slice(RAW.as_bytes());
+        p.feed(&bytes, 0.0);
+        assert_eq!(p.samples_total(), 3);
+        let texts: Vec<&str> = p.console().iter().map(|l| l.text.as_str()).collect();
+        assert_eq!(texts.len(), 4, "{texts:?}");
+        assert_eq!(texts[0], "Booting sketch v1.2");
+        assert!(texts[1].contains("\\u{0}"), "{texts:?}");
+        assert_eq!(texts[2], "Raw:1,2,3");
+        assert_eq!(texts[3], "Cal1:0,0,0");
+        assert_eq!(p.console()[0].line_no, 1);
+    }
+
+    #[test]
+    fn console_and_lines_are_bounded() {
+        let mut p = LivePipeline::new(PipelineOptions {
+            console_lines: 10,
+            ..PipelineOptions::default()
+        });
+        let long = vec![b'a'; 100_000];
+        p.feed(&long, 0.0);
+        p.feed(b"\n", 0.0);
+        for i in 0..100 {
+            p.feed(format!("hello {i}\n").as_bytes(), 0.0);
+        }
+        assert_eq!(p.console().len(), 10);
+        assert_eq!(p.unknown_lines(), 101);
+        assert!(
+            p.console()
+                .iter()
+                .all(|l| l.text.chars().count() <= CONSOLE_LINE_MAX_CHARS + 1)
+        );
+        // A stream that starts after a burst of garbage is still detected (parser restart).
+        for _ in 0..1000 {
+            p.feed(b"%%%% noise\n", 0.0);
+        }
+        p.feed(RAW.repeat(3).as_bytes(), 0.0);
+        assert_eq!(p.format(), Some(FormatKind::MotionCal));
+        assert_eq!(p.samples_total(), 2);
+    }
+
+    #[test]
+    fn csv_header_is_not_console_text_bad_rows_are() {
+        let mut p = LivePipeline::new(PipelineOptions::default());
+        p.feed(
+            b"Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s)\n\
+              0,0,0,1\n0.01,0,0,1\nnot,a,row,here\n0.02,0,0,1\n",
+            0.0,
+        );
+        assert_eq!(p.format(), Some(FormatKind::XioCsv));
+        assert_eq!(p.samples_total(), 3);
+        assert_eq!(p.console().len(), 1);
+        assert_eq!(p.console()[0].line_no, 4);
+    }
+}

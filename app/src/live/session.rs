@@ -1,0 +1,204 @@
+//! The app's live session: one source, its pipeline, an optional recording, and what the
+//! Orientation mode shows while live.
+
+use imulab_core::formats::FormatKind;
+use nalgebra::{UnitQuaternion, Vector3};
+
+use super::{
+    LiveAction, LivePipeline, LiveSource, LiveStatus, PipelineOptions, Recorder, SimDevice,
+    SimDeviceConfig, SourceState,
+};
+use crate::convert;
+use crate::panels::readouts::ReadoutInput;
+use crate::render::PointCloud;
+
+/// A live session (see the module docs of [`super`]).
+pub struct LiveSession {
+    source: Box<dyn LiveSource>,
+    pipeline: LivePipeline,
+    recorder: Option<Recorder>,
+    /// The live calibration buffer's readings as a cloud (raw, µT).
+    pub cloud: PointCloud,
+    cloud_seen: Option<u64>,
+    /// Whether the serial console is shown.
+    pub show_console: bool,
+    /// The simulated device's settings being edited in the UI (applied on reconnect).
+    pub sim_edit: SimDeviceConfig,
+    recordings: u32,
+    /// A note for the user (recording full, …).
+    pub note: Option<String>,
+    /// App time of the last step, seconds.
+    last_now_secs: f64,
+}
+
+impl LiveSession {
+    /// A session on `source` with a pipeline whose assumed rate is the source's nominal rate.
+    pub fn new(source: Box<dyn LiveSource>) -> Self {
+        let pipeline = LivePipeline::new(PipelineOptions {
+            assumed_rate_hz: source.nominal_rate_hz(),
+            ..PipelineOptions::default()
+        });
+        let sim_edit = source
+            .as_sim()
+            .map_or_else(SimDeviceConfig::default, |s| s.config().clone());
+        Self {
+            source,
+            pipeline,
+            recorder: None,
+            cloud: PointCloud::default(),
+            cloud_seen: None,
+            show_console: false,
+            sim_edit,
+            recordings: 0,
+            note: None,
+            last_now_secs: 0.0,
+        }
+    }
+
+    /// A session on the simulated device.
+    pub fn connect_sim(config: &SimDeviceConfig) -> Self {
+        Self::new(Box::new(SimDevice::new(config)))
+    }
+
+    /// Poll the source and run the pipeline; `now_secs` is the app's clock, seconds.
+    pub fn step(&mut self, now_secs: f64) {
+        self.last_now_secs = now_secs;
+        let bytes = self.source.poll(now_secs);
+        let new = self.pipeline.feed(&bytes, now_secs);
+        if let Some(rec) = &mut self.recorder
+            && new > 0
+            && !rec.extend(self.pipeline.newest(new).map(|s| &s.sample))
+        {
+            self.note = Some(format!(
+                "Recording full ({} samples): later samples are not recorded. Stop and save it.",
+                rec.len()
+            ));
+        }
+        let generation = self.pipeline.buffer_generation();
+        if self.cloud_seen != Some(generation) {
+            self.cloud_seen = Some(generation);
+            self.cloud.set_points(
+                self.pipeline
+                    .buffer()
+                    .points()
+                    .iter()
+                    .map(convert::vec_to_glam)
+                    .collect(),
+            );
+        }
+    }
+
+    /// Handle a UI request; returns a file to save `(name, bytes)` when a recording stops.
+    /// [`LiveAction::ConnectSim`] and [`LiveAction::Close`] are the app's (they replace or drop
+    /// the session) and are ignored here.
+    pub fn handle(&mut self, action: &LiveAction) -> Option<(String, Vec<u8>)> {
+        match action {
+            LiveAction::Disconnect => self.source.disconnect("disconnected by the user"),
+            LiveAction::StartRecording => {
+                self.recorder = Some(Recorder::new());
+                self.note = None;
+            }
+            LiveAction::StopRecording => {
+                let rec = self.recorder.take()?;
+                self.recordings += 1;
+                let bytes = rec.to_bytes(&self.source.name(), self.pipeline.calibration_in_force());
+                self.note = Some(format!("Recorded {} samples.", rec.len()));
+                return Some((format!("imulab-live-{}.csv", self.recordings), bytes));
+            }
+            LiveAction::ToggleConsole => self.show_console = !self.show_console,
+            LiveAction::ClearConsole => self.pipeline.clear_console(),
+            LiveAction::ConnectSim(_) | LiveAction::Close => {}
+        }
+        None
+    }
+
+    /// The source.
+    pub fn source(&self) -> &dyn LiveSource {
+        self.source.as_ref()
+    }
+
+    /// The pipeline.
+    pub fn pipeline(&self) -> &LivePipeline {
+        &self.pipeline
+    }
+
+    /// The running recording, if any.
+    pub fn recorder(&self) -> Option<&Recorder> {
+        self.recorder.as_ref()
+    }
+
+    /// Whether the source is connecting or streaming.
+    pub fn is_connected(&self) -> bool {
+        matches!(
+            self.source.state(),
+            SourceState::Connecting | SourceState::Streaming
+        )
+    }
+
+    /// The latest fused orientation, `earth_from_body` (NED).
+    pub fn earth_from_body(&self) -> UnitQuaternion<f64> {
+        self.pipeline.earth_from_body()
+    }
+
+    /// The latest magnetometer reading (raw, µT), for the cloud's highlight.
+    pub fn mag_ut(&self) -> Option<Vector3<f64>> {
+        self.pipeline.latest_mag_ut()
+    }
+
+    /// What the readouts show while live.
+    pub fn readout_input(&self) -> ReadoutInput {
+        let latest = self.pipeline.latest();
+        ReadoutInput {
+            earth_from_body: self.earth_from_body(),
+            sample_index: self
+                .pipeline
+                .samples_total()
+                .checked_sub(1)
+                .and_then(|i| usize::try_from(i).ok()),
+            has_gyro: latest.is_none_or(|s| s.sample.gyro_rad_per_s.is_some()),
+            filter_fraction: 1.0,
+            sample: latest.map(|s| s.sample),
+            mag_ut: self.mag_ut(),
+        }
+    }
+
+    /// One line for the status bar: state, measured rate, samples, format.
+    pub fn status_line(&self) -> String {
+        let rate = self
+            .pipeline
+            .measured_rate_hz()
+            .map_or_else(|| "– Hz".to_owned(), |r| format!("{r:.0} Hz"));
+        let format = match self.pipeline.format() {
+            Some(FormatKind::MotionCal) => "MotionCal",
+            Some(FormatKind::XioCsv) => "x-io CSV",
+            Some(FormatKind::GenericCsv) => "CSV",
+            Some(FormatKind::MagXyz) => "x,y,z",
+            None => "detecting format",
+        };
+        format!(
+            "{} · {} · {rate} · {} samples · {format}",
+            self.source.name(),
+            self.source.state().label(),
+            self.pipeline.samples_total()
+        )
+    }
+
+    /// The live part of the bridge status.
+    pub fn status(&self) -> LiveStatus {
+        let cal = self.pipeline.live_calibration();
+        LiveStatus {
+            source: self.source.name(),
+            state: self.source.state(),
+            samples: self.pipeline.samples_total(),
+            rate_hz: self.pipeline.measured_rate_hz(),
+            quaternion_wxyz: imulab_core::rotation::quat_to_wxyz(
+                &imulab_core::rotation::canonical(&self.earth_from_body()),
+            ),
+            buffer_points: self.pipeline.buffer().points().len(),
+            hard_iron_ut: cal.map(|c| [c.hard_iron.x, c.hard_iron.y, c.hard_iron.z]),
+            fit_error_percent: cal.map(|c| c.fit_error_percent),
+            unknown_lines: self.pipeline.unknown_lines(),
+            recording_samples: self.recorder.as_ref().map(Recorder::len),
+        }
+    }
+}
