@@ -169,6 +169,11 @@ impl LivePipeline {
         }
         self.maybe_refit();
         self.note_arrivals(now_secs);
+        // The cap follows the measured rate, which has just changed.
+        let cap = self.history_cap();
+        while self.history.len() > cap {
+            self.history.pop_front();
+        }
         new
     }
 
@@ -400,7 +405,7 @@ fn new_parser(assumed_rate_hz: Option<f64>) -> StreamParser {
 /// Fields of a line, split on the delimiter the parser would choose (`,` `;` tab, else runs
 /// of spaces).
 fn split_fields(line: &[u8]) -> Vec<&[u8]> {
-    let count = |b: u8| line.iter().filter(|x| **x == b).count();
+    let count = |b: u8| count_byte(line, b);
     let (c, s, t) = (count(b','), count(b';'), count(b'\t'));
     let delim = if c == 0 && s == 0 && t == 0 {
         None
@@ -418,6 +423,11 @@ fn split_fields(line: &[u8]) -> Vec<&[u8]> {
             .filter(|f| !f.is_empty())
             .collect(),
     }
+}
+
+/// How many times `byte` occurs in `bytes`.
+pub(crate) fn count_byte(bytes: &[u8], byte: u8) -> usize {
+    bytes.iter().fold(0, |n, b| n + usize::from(*b == byte))
 }
 
 /// Position of `needle` in `haystack`.
@@ -468,8 +478,7 @@ fn escape_line(line: &[u8]) -> String {
     let line = line.strip_suffix(b"\r").unwrap_or(line);
     let text = String::from_utf8_lossy(line);
     let mut out = String::new();
-    let mut chars = 0;
-    for c in text.chars() {
+    for (chars, c) in text.chars().enumerate() {
         if chars >= CONSOLE_LINE_MAX_CHARS {
             out.push('…');
             break;
@@ -479,7 +488,6 @@ fn escape_line(line: &[u8]) -> String {
         } else {
             out.push(c);
         }
-        chars += 1;
     }
     out
 }

@@ -386,14 +386,14 @@ mod tests {
         for frame in 0..=600 {
             let bytes = sim.poll(100.0 + f64::from(frame) / 60.0);
             assert!(bytes.len() <= MAX_BYTES_PER_POLL);
-            lines += bytes.iter().filter(|b| **b == b'\n').count();
+            lines += super::super::pipeline::count_byte(&bytes, b'\n');
         }
         assert_eq!(sim.state(), SourceState::Streaming);
         // 10 s at 1 kHz, plus sample 0.
         assert_eq!(lines, 10_001);
         // A stall of a minute does not make a burst.
         let bytes = sim.poll(170.0);
-        let n = bytes.iter().filter(|b| **b == b'\n').count();
+        let n = super::super::pipeline::count_byte(&bytes, b'\n');
         assert!(n <= MAX_SAMPLES_PER_POLL, "{n}");
         assert!(sim.skipped_secs() > 58.0);
         sim.disconnect("test");

@@ -12,9 +12,9 @@ pub const DISCONNECT_LABEL: &str = "Disconnect";
 /// Label of the status bar's button that leaves live mode.
 pub const CLOSE_LABEL: &str = "Close live";
 /// Label of the Record button.
-pub const RECORD_LABEL: &str = "⏺ Record";
+pub const RECORD_LABEL: &str = "Record";
 /// Label of the button that stops recording and saves the file.
-pub const STOP_SAVE_LABEL: &str = "⏹ Stop and save";
+pub const STOP_SAVE_LABEL: &str = "Stop and save";
 /// Label of the console toggle.
 pub const CONSOLE_LABEL: &str = "Console";
 
@@ -61,7 +61,7 @@ impl LiveSession {
                 } else {
                     ui.visuals().weak_text_color()
                 };
-                ui.colored_label(colour, "● Live");
+                ui.colored_label(colour, "LIVE");
                 ui.label(self.status_line());
                 if let Some(cal) = self.pipeline().live_calibration() {
                     let h = cal.hard_iron;

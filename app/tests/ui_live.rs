@@ -1,0 +1,334 @@
+//! Live devices: the simulated device through the live pipeline against the simulator's truth,
+//! bounded memory at 1 kHz, garbage between good lines, recording round trip, and the UI
+//! (Connect → Simulated device, status, Disconnect). Time is driven through the API (frames
+//! of 1/60 s), never slept.
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use imulab_app::ImulabApp;
+use imulab_app::live::ui::{
+    CLOSE_LABEL, CONNECT_MENU_LABEL, CONSOLE_LABEL, DISCONNECT_LABEL, RECORD_LABEL,
+    SIM_DEVICE_LABEL,
+};
+use imulab_app::live::{
+    LiveAction, LivePipeline, LiveSession, LiveSource, MAX_BYTES_PER_POLL, PipelineOptions,
+    SimDevice, SimDeviceConfig, SimProtocol, SourceState,
+};
+use imulab_core::formats::{ParseOptions, parse_bytes};
+
+const FRAME_SECS: f64 = 1.0 / 60.0;
+
+/// Run `session` for `secs` of app time at 60 frames a second, from `start_secs`.
+fn run(session: &mut LiveSession, start_secs: f64, secs: f64) -> f64 {
+    let frames = (secs / FRAME_SECS).round() as u64;
+    let mut now = start_secs;
+    for k in 1..=frames {
+        now = start_secs + k as f64 * FRAME_SECS;
+        session.step(now);
+    }
+    now
+}
+
+fn sim(session: &LiveSession) -> &SimDevice {
+    session.source().as_sim().expect("a simulated source")
+}
+
+/// Orientation error of the pipeline's latest sample against the simulator's truth, degrees.
+fn orientation_error_deg(session: &LiveSession) -> f64 {
+    let latest = session.pipeline().latest().expect("a sample");
+    let truth = sim(session)
+        .truth_at(latest.sample.time_secs)
+        .expect("truth at the latest sample's time");
+    latest.earth_from_body.angle_to(&truth).to_degrees()
+}
+
+fn check_against_truth(protocol: SimProtocol) {
+    let config = SimDeviceConfig {
+        rate_hz: 100.0,
+        protocol,
+        ..SimDeviceConfig::default()
+    };
+    let mut session = LiveSession::connect_sim(&config);
+    let secs = 40.0;
+    let mut now = 0.0;
+    let mut worst_late = 0.0_f64;
+    for second in 0..40 {
+        now = run(&mut session, now, 1.0);
+        let q = session.earth_from_body();
+        assert!((q.quaternion().norm() - 1.0).abs() < 1e-9);
+        assert!(q.coords.iter().all(|c| c.is_finite()));
+        let err = orientation_error_deg(&session);
+        if second >= 20 {
+            worst_late = worst_late.max(err);
+        }
+        println!("{protocol:?} t={:>2} s error {err:.2}°", second + 1);
+    }
+    let n = session.pipeline().samples_total() as f64;
+    let expected = 100.0 * secs;
+    assert!(
+        (n - expected).abs() <= 3.0,
+        "{n} samples, expected ≈ {expected}"
+    );
+    let rate = session.pipeline().measured_rate_hz().expect("rate");
+    assert!((rate - 100.0).abs() < 5.0, "measured {rate} Hz");
+    assert!(
+        worst_late < 3.0,
+        "orientation error after 20 s up to {worst_late:.2}°"
+    );
+    let cal = session
+        .pipeline()
+        .live_calibration()
+        .expect("a live calibration");
+    let hard_iron_error = (cal.hard_iron - config.hard_iron_ut).norm();
+    println!(
+        "{protocol:?}: hard iron {:?} vs {:?}, error {hard_iron_error:.3} µT, fit error {:.2} %, \
+         model {}",
+        cal.hard_iron,
+        config.hard_iron_ut,
+        cal.fit_error_percent,
+        cal.model.as_str()
+    );
+    assert!(
+        hard_iron_error < 1.0,
+        "hard iron off by {hard_iron_error} µT"
+    );
+    assert_eq!(session.pipeline().unknown_lines(), 0);
+}
+
+#[test]
+fn simulated_device_raw_lines_match_the_truth() {
+    check_against_truth(SimProtocol::MotionCalRaw);
+}
+
+#[test]
+fn simulated_device_xio_csv_matches_the_truth() {
+    check_against_truth(SimProtocol::XioCsv);
+}
+
+#[test]
+fn one_kilohertz_stream_stays_bounded() {
+    let mut device = SimDevice::new(&SimDeviceConfig {
+        rate_hz: 1000.0,
+        ..SimDeviceConfig::default()
+    });
+    let mut pipeline = LivePipeline::new(PipelineOptions {
+        assumed_rate_hz: Some(1000.0),
+        history_secs: 5.0,
+        ..PipelineOptions::default()
+    });
+    let mut now = 0.0;
+    let mut max_new = 0;
+    let mut max_bytes = 0;
+    for _ in 0..(30 * 60) {
+        now += FRAME_SECS;
+        let bytes = device.poll(now);
+        max_bytes = max_bytes.max(bytes.len());
+        let new = pipeline.feed(&bytes, now);
+        max_new = max_new.max(new);
+        assert!(pipeline.history().len() <= pipeline.history_cap());
+    }
+    // A stall of 20 s (a background tab): the next frame does not catch up in a burst.
+    now += 20.0;
+    let bytes = device.poll(now);
+    max_bytes = max_bytes.max(bytes.len());
+    max_new = max_new.max(pipeline.feed(&bytes, now));
+    let n = pipeline.samples_total();
+    println!(
+        "1 kHz: {n} samples in 30 s, history {} (cap {}), at most {max_new} samples and \
+         {max_bytes} bytes per frame",
+        pipeline.history().len(),
+        pipeline.history_cap()
+    );
+    assert!((29_990..=31_010).contains(&n), "{n}");
+    let cap = pipeline.history_cap();
+    assert!((4_500..=5_500).contains(&cap), "cap {cap}");
+    assert_eq!(pipeline.history().len(), cap);
+    assert!(max_new <= 1000, "{max_new} samples in one frame");
+    assert!(max_bytes <= MAX_BYTES_PER_POLL);
+    assert!(pipeline.buffer().points().len() <= 650);
+    // Even an absurd history length is capped.
+    let huge = LivePipeline::new(PipelineOptions {
+        history_secs: 1e12,
+        assumed_rate_hz: Some(1e9),
+        ..PipelineOptions::default()
+    });
+    assert_eq!(huge.history_cap(), imulab_app::live::HISTORY_MAX_SAMPLES);
+}
+
+/// The simulated device's bytes with garbage between lines, and re-chunked so that lines are
+/// split across polls.
+struct NoisyLine {
+    inner: SimDevice,
+    held: Vec<u8>,
+    polls: u64,
+}
+
+impl LiveSource for NoisyLine {
+    fn name(&self) -> String {
+        "noisy".to_owned()
+    }
+    fn poll(&mut self, now_secs: f64) -> Vec<u8> {
+        self.polls += 1;
+        let bytes = self.inner.poll(now_secs);
+        let mut out = std::mem::take(&mut self.held);
+        for (i, line) in bytes.split_inclusive(|b| *b == b'\n').enumerate() {
+            out.extend_from_slice(line);
+            if i == 0 && self.polls.is_multiple_of(7) {
+                out.extend_from_slice(b"\xff\xfe\x00garbage\x07\n");
+            }
+            if i == 0 && self.polls.is_multiple_of(11) {
+                out.extend_from_slice(b"Raw:1,2,3,oops\n");
+            }
+        }
+        // Hold back a ragged tail: the next poll completes the line.
+        let keep = (self.polls as usize * 13) % 29;
+        let cut = out.len().saturating_sub(keep);
+        self.held = out.split_off(cut);
+        out
+    }
+    fn state(&self) -> SourceState {
+        self.inner.state()
+    }
+    fn disconnect(&mut self, reason: &str) {
+        self.inner.disconnect(reason);
+    }
+    fn nominal_rate_hz(&self) -> Option<f64> {
+        self.inner.nominal_rate_hz()
+    }
+    fn as_sim(&self) -> Option<&SimDevice> {
+        Some(&self.inner)
+    }
+}
+
+#[test]
+fn garbage_and_partial_lines_go_to_the_console_samples_still_parse() {
+    let mut session = LiveSession::new(Box::new(NoisyLine {
+        inner: SimDevice::new(&SimDeviceConfig::default()),
+        held: Vec::new(),
+        polls: 0,
+    }));
+    run(&mut session, 0.0, 10.0);
+    let p = session.pipeline();
+    let n = p.samples_total();
+    assert!((995..=1001).contains(&n), "{n} samples");
+    // 600 polls: 85 garbage lines and 54 short Raw: lines.
+    assert_eq!(p.unknown_lines(), 600 / 7 + 600 / 11, "{:?}", p.console());
+    let texts: Vec<&str> = p.console().iter().map(|l| l.text.as_str()).collect();
+    assert!(texts.iter().any(|t| t.contains("garbage")), "{texts:?}");
+    assert!(texts.contains(&"Raw:1,2,3,oops"), "{texts:?}");
+    assert!(p.console().len() <= 500);
+    let q = session.earth_from_body();
+    assert!((q.quaternion().norm() - 1.0).abs() < 1e-9);
+    assert!(orientation_error_deg(&session) < 10.0);
+}
+
+#[test]
+fn recording_parses_back_to_the_same_samples() {
+    let mut session = LiveSession::connect_sim(&SimDeviceConfig::default());
+    let now = run(&mut session, 0.0, 12.0);
+    assert!(session.handle(&LiveAction::StartRecording).is_none());
+    let now = run(&mut session, now, 5.0);
+    let recorded = session.recorder().expect("recording").len();
+    let (name, bytes) = session
+        .handle(&LiveAction::StopRecording)
+        .expect("a file to save");
+    assert!(
+        name.starts_with("imulab-live-") && name.rsplit('.').next() == Some("csv"),
+        "{name}"
+    );
+    assert!((495..=505).contains(&recorded), "{recorded}");
+    // What the pipeline saw in those 5 s is its newest `recorded` samples.
+    let expected: Vec<_> = session
+        .pipeline()
+        .newest(recorded)
+        .map(|s| s.sample)
+        .collect();
+    let text = String::from_utf8_lossy(&bytes);
+    let first = text.lines().next().unwrap_or_default();
+    assert!(
+        first.starts_with('#') && first.contains("hard_iron_ut"),
+        "{first}"
+    );
+    let back = parse_bytes(&bytes, &ParseOptions::default()).expect("parses back");
+    assert_eq!(back.samples.len(), recorded);
+    for (a, b) in back.samples.iter().zip(&expected) {
+        assert!((a.time_secs - b.time_secs).abs() < 1e-9);
+        for (x, y) in [
+            (a.gyro_rad_per_s, b.gyro_rad_per_s),
+            (a.accel_m_per_s2, b.accel_m_per_s2),
+            (a.mag_ut, b.mag_ut),
+        ] {
+            let (x, y) = (x.expect("x"), y.expect("y"));
+            assert!((x - y).norm() <= 1e-12 * (1.0 + y.norm()), "{x} vs {y}");
+        }
+    }
+    // Recording more after stopping does nothing.
+    run(&mut session, now, 1.0);
+    assert!(session.recorder().is_none());
+}
+
+fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .build_ui_state(|ui, app: &mut ImulabApp| app.ui_contents(ui), app);
+    harness.run_steps(2);
+    harness
+}
+
+#[test]
+fn connect_the_simulated_device_from_the_menu_then_disconnect() {
+    let mut h = harness(ImulabApp::new_for_tests());
+    assert!(h.state().bridge().status().live.is_none());
+    h.get_by_label(CONNECT_MENU_LABEL).click();
+    h.run_steps(2);
+    // The transports that are not there yet are shown, disabled.
+    for name in ["Web Serial", "Serial port", "WebSocket"] {
+        h.get_by_label(name);
+    }
+    h.get_by_label(SIM_DEVICE_LABEL).click();
+    h.run_steps(90);
+    let status = h.state().bridge().status();
+    let live = status.live.expect("live status");
+    assert_eq!(live.state, SourceState::Streaming);
+    assert!(live.samples > 50, "{} samples", live.samples);
+    let line = h.state().live().expect("live").status_line();
+    assert!(line.contains("streaming"), "{line}");
+    h.get_by_label(&line);
+    // The readouts show the live orientation (the status too).
+    let q = h.state().live().expect("live").earth_from_body();
+    let wxyz = live.quaternion_wxyz;
+    let q = imulab_core::rotation::canonical(&q);
+    assert!((wxyz[0] - q.w).abs() < 1e-12);
+
+    h.get_by_label(RECORD_LABEL).click();
+    h.run_steps(30);
+    let recording = h
+        .state()
+        .bridge()
+        .status()
+        .live
+        .expect("live")
+        .recording_samples;
+    assert!(recording.is_some_and(|n| n > 20), "{recording:?}");
+
+    h.get_by_label_contains(CONSOLE_LABEL).click();
+    h.run_steps(2);
+    h.get_by_label("Serial console");
+
+    h.get_by_label(DISCONNECT_LABEL).click();
+    h.run_steps(3);
+    let live = h.state().bridge().status().live.expect("live status");
+    assert_eq!(
+        live.state,
+        SourceState::Disconnected("disconnected by the user".to_owned())
+    );
+    let samples = live.samples;
+    h.run_steps(30);
+    assert_eq!(
+        h.state().bridge().status().live.expect("live").samples,
+        samples
+    );
+    h.get_by_label(CLOSE_LABEL).click();
+    h.run_steps(2);
+    assert!(h.state().bridge().status().live.is_none());
+}
