@@ -202,11 +202,13 @@ impl LiveSession {
                         actions.push(Action::Live(LiveAction::ClearConsole));
                     }
                 });
+                let row_height = ui.text_style_height(&egui::TextStyle::Monospace);
+                let console = self.pipeline().console();
                 egui::ScrollArea::vertical()
                     .stick_to_bottom(true)
                     .auto_shrink([false, false])
-                    .show(ui, |ui| {
-                        for line in self.pipeline().console() {
+                    .show_rows(ui, row_height, console.len(), |ui, rows| {
+                        for line in console.iter().skip(rows.start).take(rows.len()) {
                             ui.label(
                                 egui::RichText::new(format!("{:>6}  {}", line.line_no, line.text))
                                     .monospace(),
