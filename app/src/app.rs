@@ -152,6 +152,11 @@ impl ImulabApp {
         self.live.as_ref()
     }
 
+    /// The live device session, mutable (tests edit the simulated device's settings).
+    pub fn live_mut_for_tests(&mut self) -> Option<&mut crate::live::LiveSession> {
+        self.live.as_mut()
+    }
+
     /// The current settings.
     pub fn settings(&self) -> &Settings {
         &self.settings
@@ -516,9 +521,11 @@ impl ImulabApp {
         use crate::live::{LiveAction, LiveSession};
         match action {
             LiveAction::ConnectSim(config) => {
-                let show_console = self.live.as_ref().is_some_and(|l| l.show_console);
                 let mut live = LiveSession::connect_sim(config);
-                live.show_console = show_console;
+                if let Some(old) = &self.live {
+                    live.show_console = old.show_console;
+                    live.show_sim_settings = old.show_sim_settings;
+                }
                 self.live = Some(live);
                 self.settings.mode = Mode::View;
             }

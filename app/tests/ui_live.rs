@@ -8,7 +8,7 @@ use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
 use imulab_app::live::ui::{
     CLOSE_LABEL, CONNECT_MENU_LABEL, CONSOLE_LABEL, DISCONNECT_LABEL, RECORD_LABEL,
-    SIM_DEVICE_LABEL,
+    SIM_DEVICE_LABEL, SIM_SETTINGS_LABEL,
 };
 use imulab_app::live::{
     LiveAction, LivePipeline, LiveSession, LiveSource, MAX_BYTES_PER_POLL, PipelineOptions,
@@ -314,6 +314,21 @@ fn connect_the_simulated_device_from_the_menu_then_disconnect() {
     h.get_by_label_contains(CONSOLE_LABEL).click();
     h.run_steps(2);
     h.get_by_label("Serial console");
+
+    // The simulated device's settings: 1 kHz, applied by reconnecting.
+    h.get_by_label(SIM_SETTINGS_LABEL).click();
+    h.run_steps(3);
+    h.get_by_label("Apply (reconnect)");
+    h.state_mut()
+        .live_mut_for_tests()
+        .expect("live")
+        .sim_edit
+        .rate_hz = 1000.0;
+    h.get_by_label("Apply (reconnect)").click();
+    h.run_steps(60);
+    let live = h.state().bridge().status().live.expect("live");
+    assert!(live.source.contains("1000 Hz"), "{}", live.source);
+    assert!(live.samples > 500, "{}", live.samples);
 
     h.get_by_label(DISCONNECT_LABEL).click();
     h.run_steps(3);

@@ -22,6 +22,8 @@ pub struct LiveSession {
     cloud_seen: Option<u64>,
     /// Whether the serial console is shown.
     pub show_console: bool,
+    /// Whether the simulated device's settings window is shown.
+    pub show_sim_settings: bool,
     /// The simulated device's settings being edited in the UI (applied on reconnect).
     pub sim_edit: SimDeviceConfig,
     recordings: u32,
@@ -48,6 +50,7 @@ impl LiveSession {
             cloud: PointCloud::default(),
             cloud_seen: None,
             show_console: false,
+            show_sim_settings: false,
             sim_edit,
             recordings: 0,
             note: None,

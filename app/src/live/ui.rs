@@ -15,6 +15,8 @@ pub const CLOSE_LABEL: &str = "Close live";
 pub const RECORD_LABEL: &str = "Record";
 /// Label of the button that stops recording and saves the file.
 pub const STOP_SAVE_LABEL: &str = "Stop and save";
+/// Label of the toggle of the simulated device's settings window.
+pub const SIM_SETTINGS_LABEL: &str = "Device settings";
 /// Label of the console toggle.
 pub const CONSOLE_LABEL: &str = "Console";
 
@@ -120,29 +122,42 @@ impl LiveSession {
                 {
                     actions.push(Action::Live(LiveAction::ToggleConsole));
                 }
-                if self.source().as_sim().is_some() || !connected {
-                    ui.menu_button("Device settings", |ui| self.sim_settings(ui, actions));
+                if self.source().as_sim().is_some() {
+                    ui.toggle_value(&mut self.show_sim_settings, SIM_SETTINGS_LABEL);
                 }
                 if let Some(note) = &self.note {
                     ui.weak(note);
                 }
             });
         });
+        if self.show_sim_settings {
+            let mut open = true;
+            egui::Window::new("Simulated device")
+                .open(&mut open)
+                .default_pos(egui::pos2(260.0, 90.0))
+                .resizable(false)
+                .show(ui.ctx(), |ui| self.sim_settings(ui, actions));
+            self.show_sim_settings &= open;
+        }
     }
 
     fn sim_settings(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
         let c = &mut self.sim_edit;
-        ui.strong("Simulated device");
         egui::Grid::new("sim_settings")
             .num_columns(2)
             .show(ui, |ui| {
                 ui.label("Rate");
-                ui.add(
-                    egui::DragValue::new(&mut c.rate_hz)
-                        .range(10.0..=1000.0)
-                        .speed(1.0)
-                        .suffix(" Hz"),
-                );
+                ui.horizontal(|ui| {
+                    for hz in [10.0, 50.0, 100.0, 200.0, 500.0, 1000.0] {
+                        ui.selectable_value(&mut c.rate_hz, hz, format!("{hz:.0}"));
+                    }
+                    ui.add(
+                        egui::DragValue::new(&mut c.rate_hz)
+                            .range(10.0..=1000.0)
+                            .speed(1.0)
+                            .suffix(" Hz"),
+                    );
+                });
                 ui.end_row();
                 ui.label("Protocol");
                 ui.horizontal(|ui| {
@@ -181,7 +196,6 @@ impl LiveSession {
             .clicked()
         {
             actions.push(Action::Live(LiveAction::ConnectSim(c.clone())));
-            ui.close();
         }
     }
 
