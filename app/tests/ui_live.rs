@@ -265,6 +265,18 @@ fn recording_parses_back_to_the_same_samples() {
     // Recording more after stopping does nothing.
     run(&mut session, now, 1.0);
     assert!(session.recorder().is_none());
+
+    // Replay: the file loads through the app's normal loader.
+    let app = ImulabApp::new_for_tests();
+    app.bridge()
+        .send(imulab_app::bridge::Command::LoadBytes { name, bytes });
+    let mut h = harness(app);
+    h.run_steps(4);
+    let status = h.state().bridge().status();
+    assert!(status.last_error.is_none(), "{:?}", status.last_error);
+    assert_eq!(status.samples, recorded);
+    let rate = status.rate_hz.expect("rate");
+    assert!((rate - 100.0).abs() < 0.5, "{rate}");
 }
 
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
