@@ -43,6 +43,8 @@ pub struct ImulabApp {
     empty_cloud: PointCloud,
     learn: crate::learn::LearnMode,
     calibrate: crate::calibrate::CalibrateMode,
+    /// The live device session (issue 5); while open the Orientation mode shows it.
+    live: Option<crate::live::LiveSession>,
     error: Option<String>,
     last_error: Option<String>,
     show_about: bool,
@@ -89,6 +91,7 @@ impl ImulabApp {
             cloud_view: PointCloudView::new(gl.clone()),
             learn: crate::learn::LearnMode::new(gl.clone()),
             calibrate: crate::calibrate::CalibrateMode::new(gl),
+            live: None,
             empty_cloud: PointCloud::default(),
             error: None,
             last_error: None,
@@ -144,6 +147,16 @@ impl ImulabApp {
     /// The loaded recording, if any.
     pub fn session(&self) -> Option<&Session> {
         self.session.as_ref()
+    }
+
+    /// The live device session, if one is open.
+    pub fn live(&self) -> Option<&crate::live::LiveSession> {
+        self.live.as_ref()
+    }
+
+    /// The live device session, mutable (tests edit the simulated device's settings).
+    pub fn live_mut_for_tests(&mut self) -> Option<&mut crate::live::LiveSession> {
+        self.live.as_mut()
     }
 
     /// The current settings.
@@ -215,6 +228,9 @@ impl ImulabApp {
             if let Some(session) = &mut self.session {
                 session.step_orientation();
             }
+            if let Some(live) = &mut self.live {
+                live.step(ctx.input(|i| i.time));
+            }
             self.handle_keys(&ctx);
             let dt_secs = f64::from(ctx.input(|i| i.stable_dt).min(0.1));
             self.playback.advance(dt_secs, duration.unwrap_or(0.0));
@@ -234,7 +250,13 @@ impl ImulabApp {
                 .session
                 .as_ref()
                 .is_some_and(|s| !s.orientation.is_done());
-        if busy || (self.continuous_repaint && self.playback.playing && duration.is_some()) {
+        let live = self
+            .live
+            .as_ref()
+            .is_some_and(crate::live::LiveSession::is_connected);
+        if busy
+            || (self.continuous_repaint && (live || (self.playback.playing && duration.is_some())))
+        {
             ctx.request_repaint();
         }
     }
@@ -251,6 +273,10 @@ impl ImulabApp {
                 file_name: file_name.as_deref(),
                 model_name: self.model.as_ref().map(|m| m.name.as_str()),
                 has_demo: demo::has_demo(),
+                live_connected: self
+                    .live
+                    .as_ref()
+                    .is_some_and(crate::live::LiveSession::is_connected),
             },
             actions,
         );
@@ -265,6 +291,12 @@ impl ImulabApp {
             .show(ui, |ui| {
                 panels::playback_bar::ui(ui, &mut self.playback, duration);
             });
+        if let Some(live) = &mut self.live {
+            live.status_bar(ui, actions);
+            if live.show_console {
+                live.console_panel(ui, actions);
+            }
+        }
 
         match self.settings.mode {
             Mode::View => self.view_mode(ui, actions),
@@ -295,7 +327,9 @@ impl ImulabApp {
 
     /// The View mode: plots, readouts, the point cloud and info, the device in the centre.
     fn view_mode(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        // While live, the live session overrides the device, readouts and cloud (no plots).
         if self.settings.show_plots
+            && self.live.is_none()
             && let Some(session) = &self.session
         {
             // The panel's height is a persisted setting, changed by dragging its top edge
@@ -329,31 +363,15 @@ impl ImulabApp {
                 });
         }
 
-        let q = self.current_earth_from_body();
+        let q = self.live.as_ref().map_or_else(
+            || self.current_earth_from_body(),
+            crate::live::LiveSession::earth_from_body,
+        );
         if self.settings.show_readouts {
-            let input = panels::readouts::ReadoutInput {
-                earth_from_body: q,
-                sample_index: self
-                    .session
-                    .as_ref()
-                    .map(|s| s.index_at(self.playback.time_secs)),
-                has_gyro: self
-                    .session
-                    .as_ref()
-                    .is_none_or(|s| s.orientation.has_gyro()),
-                filter_fraction: self
-                    .session
-                    .as_ref()
-                    .map_or(1.0, |s| s.orientation.fraction()),
-                sample: self.session.as_ref().and_then(|s| {
-                    s.samples()
-                        .get(s.index_at(self.playback.time_secs))
-                        .copied()
-                }),
-                mag_ut: self
-                    .session
-                    .as_ref()
-                    .and_then(|s| s.mag_at(self.playback.time_secs)),
+            let input = if let Some(live) = &self.live {
+                live.readout_input()
+            } else {
+                self.recording_readouts()
             };
             let panel = egui::Panel::left("readouts")
                 .resizable(true)
@@ -386,14 +404,18 @@ impl ImulabApp {
                             });
                     }
                     if self.settings.show_point_cloud {
-                        let (cloud, highlight) = match &self.session {
-                            Some(s) => (
+                        let (cloud, highlight) = match (&self.live, &self.session) {
+                            (Some(live), _) => (
+                                &live.cloud,
+                                live.mag_ut().as_ref().map(convert::vec_to_glam),
+                            ),
+                            (None, Some(s)) => (
                                 &s.cloud,
                                 s.mag_at(self.playback.time_secs)
                                     .as_ref()
                                     .map(convert::vec_to_glam),
                             ),
-                            None => (&self.empty_cloud, None),
+                            (None, None) => (&self.empty_cloud, None),
                         };
                         panels::point_cloud::ui(ui, &mut self.cloud_view, cloud, highlight);
                     }
@@ -401,7 +423,7 @@ impl ImulabApp {
             self.settings.right_width = panel.response.rect.width();
         }
 
-        let empty = self.session.is_none() && self.loading.is_none();
+        let empty = self.session.is_none() && self.loading.is_none() && self.live.is_none();
         egui::CentralPanel::default()
             .frame(egui::Frame::new())
             .show(ui, |ui| {
@@ -414,6 +436,34 @@ impl ImulabApp {
                     actions,
                 );
             });
+    }
+
+    /// What the readouts show for the loaded recording at the playback position.
+    fn recording_readouts(&self) -> panels::readouts::ReadoutInput {
+        panels::readouts::ReadoutInput {
+            earth_from_body: self.current_earth_from_body(),
+            sample_index: self
+                .session
+                .as_ref()
+                .map(|s| s.index_at(self.playback.time_secs)),
+            has_gyro: self
+                .session
+                .as_ref()
+                .is_none_or(|s| s.orientation.has_gyro()),
+            filter_fraction: self
+                .session
+                .as_ref()
+                .map_or(1.0, |s| s.orientation.fraction()),
+            sample: self.session.as_ref().and_then(|s| {
+                s.samples()
+                    .get(s.index_at(self.playback.time_secs))
+                    .copied()
+            }),
+            mag_ut: self
+                .session
+                .as_ref()
+                .and_then(|s| s.mag_at(self.playback.time_secs)),
+        }
     }
 
     fn loading_strip(&self, ui: &mut egui::Ui) {
@@ -464,6 +514,30 @@ impl ImulabApp {
             Action::SaveFile { file_name, bytes } => {
                 if let Some(bg) = platform::save_file(ctx, file_name, bytes.clone()) {
                     self.saving = Some(bg);
+                }
+            }
+            Action::Live(live) => self.apply_live_action(live, ctx),
+        }
+    }
+
+    /// Live devices: connect replaces the session, close drops it, the rest is the session's.
+    fn apply_live_action(&mut self, action: &crate::live::LiveAction, ctx: &egui::Context) {
+        use crate::live::{LiveAction, LiveSession};
+        match action {
+            LiveAction::ConnectSim(config) => {
+                let mut live = LiveSession::connect_sim(config);
+                if let Some(old) = &self.live {
+                    live.show_console = old.show_console;
+                    live.show_sim_settings = old.show_sim_settings;
+                }
+                self.live = Some(live);
+                self.settings.mode = Mode::View;
+            }
+            LiveAction::Close => self.live = None,
+            other => {
+                let save = self.live.as_mut().and_then(|l| l.handle(other));
+                if let Some((file_name, bytes)) = save {
+                    self.apply_action(&Action::SaveFile { file_name, bytes }, ctx);
                 }
             }
         }
@@ -673,6 +747,7 @@ impl ImulabApp {
             frame_count: self.frame_count,
             cpu_ms_per_frame: self.cpu_ms_per_frame,
             mode: self.settings.mode.label().to_owned(),
+            live: self.live.as_ref().map(crate::live::LiveSession::status),
         }
     }
 

@@ -40,6 +40,8 @@ pub struct Status {
     pub cpu_ms_per_frame: Option<f64>,
     /// The mode shown: `"Orientation"`, `"Calibrate"` or `"Learn"`.
     pub mode: String,
+    /// The live device session, when one is open (`None`: recordings only).
+    pub live: Option<crate::live::LiveStatus>,
 }
 
 /// A request from the embedder to the app, handled at the start of the next frame.
