@@ -133,6 +133,23 @@ function xioCsv(rows) {
   return `${lines.join('\n')}\n`;
 }
 
+/** An x-io CSV whose magnetometer sweeps a whole sphere (a dense calibration cloud). */
+function sphereCloudCsv(rows) {
+  const lines = [XIO_HEADER];
+  for (let i = 0; i < rows; i++) {
+    const z = 1 - (2 * (i + 0.5)) / rows;
+    const r = Math.sqrt(1 - z * z);
+    const phi = i * 2.399963229728653;
+    lines.push([
+      (i / 100).toFixed(4), '0.1', '-0.2', '0.3', '0', '0', '1',
+      (12 + 48 * r * Math.cos(phi)).toFixed(3), (-8 + 48 * r * Math.sin(phi)).toFixed(3), (25 + 48 * z).toFixed(3),
+    ].join(','));
+  }
+  return `${lines.join('\n')}\n`;
+}
+const CLOUD_ROWS = 50000;
+fs.writeFileSync(path.join(GEN, 'cloud_50k.csv'), sphereCloudCsv(CLOUD_ROWS));
+
 const REAL_NAME = 'xio_fusion_sensor_data.csv';
 const REAL_PATH = path.join(DATA, 'real', REAL_NAME);
 let recording;
@@ -483,6 +500,20 @@ for (const mode of ['Calibrate', 'Learn']) {
     assert(errors.length === 0, `errors: ${errors.join('; ')}`);
   });
 }
+
+test('a 50,000-point magnetometer cloud plays (frame rate reported)', async () => {
+  const { page, errors } = await openApp();
+  await waitForApp(page);
+  await loadViaApi(page, '/gen/cloud_50k.csv', 'cloud_50k.csv');
+  await waitForRecording(page, 'cloud_50k.csv', CLOUD_ROWS);
+  await page.evaluate(() => window.imulab.play());
+  await sleep(1500);
+  const r = await fpsOver(page, 5000);
+  await page.close();
+  metric('fps_cloud_50k', r.appFps.toFixed(1), `frames/s playing a recording with ${CLOUD_ROWS} magnetometer points`);
+  assert(r.appFps >= MIN_ANIMATING_FPS, `${r.appFps.toFixed(1)} fps with a 50k cloud`);
+  assert(errors.length === 0, `errors: ${errors.join('; ')}`);
+});
 
 test('live calibration refit speed in the browser (benchRefit)', async () => {
   const { page } = await openApp();

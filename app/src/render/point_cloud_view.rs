@@ -151,6 +151,8 @@ pub struct PointCloudView {
     /// The cloud carries its own per-point values (coloured by them, see [`PointCloud`]).
     has_scalars: bool,
     scalar_legend: Option<(String, String)>,
+    /// Points sent to the GPU (fewer than `stats.count` when a large cloud is thinned).
+    drawn: usize,
     overlay_cache: OverlayCache,
     /// What is shown.
     pub settings: PointCloudSettings,
@@ -172,6 +174,45 @@ struct PointFrame {
 
 const PREVIEW_MAX: usize = 2000;
 
+/// Clouds with more points than this are thinned for drawing (see [`thin_for_drawing`]).
+const DRAW_MAX: usize = 8000;
+/// The thinning grid's cell, as a fraction of the cloud's radius: on a sphere of radius r that
+/// is about `4π / 0.04²` ≈ 7,900 cells, a few pixels apart at any usual view size.
+const THIN_CELL_FRACTION: f32 = 0.04;
+
+/// Thin interleaved point vertices (`x, y, z, t`) for drawing: above [`DRAW_MAX`] points, one
+/// (the latest) per cubic cell of [`THIN_CELL_FRACTION`] of the radius. Points in one cell
+/// overlap on screen anyway, while each drawn point has a fixed cost on a software rasteriser
+/// (`SwiftShader`: about 1.7 µs), so a 50,000-point cloud keeps the frame rate of an 8,000-point
+/// one. Returns the vertices and the number of points kept.
+fn thin_for_drawing(vertices: Vec<f32>, stats: &CloudStats) -> (Vec<f32>, usize) {
+    let count = vertices.len() / 4;
+    if count <= DRAW_MAX {
+        return (vertices, count);
+    }
+    let cell = (stats.radius * THIN_CELL_FRACTION).max(1e-6);
+    let mut latest: std::collections::HashMap<(i32, i32, i32), usize> =
+        std::collections::HashMap::with_capacity(DRAW_MAX * 2);
+    for (k, v) in vertices.chunks_exact(4).enumerate() {
+        // Saturating float-to-int casts: huge coordinates land in the edge cells, never panic.
+        let key = (
+            ((v[0] - stats.centre.x) / cell).floor() as i32,
+            ((v[1] - stats.centre.y) / cell).floor() as i32,
+            ((v[2] - stats.centre.z) / cell).floor() as i32,
+        );
+        latest.insert(key, k);
+    }
+    let mut kept: Vec<usize> = latest.into_values().collect();
+    kept.sort_unstable();
+    let mut out = Vec::with_capacity(kept.len() * 4);
+    for k in &kept {
+        if let Some(v) = vertices.get(k * 4..k * 4 + 4) {
+            out.extend_from_slice(v);
+        }
+    }
+    (out, kept.len())
+}
+
 impl PointCloudView {
     /// Create the view (`gl` as for [`super::DeviceView::new`]).
     pub fn new(gl: Option<Arc<glow::Context>>) -> Self {
@@ -186,6 +227,7 @@ impl PointCloudView {
             auto_fit: true,
             has_scalars: false,
             scalar_legend: None,
+            drawn: 0,
             overlay_cache: OverlayCache::default(),
             settings: PointCloudSettings::default(),
             camera: OrbitCamera::default(),
@@ -275,6 +317,8 @@ impl PointCloudView {
                     vertices.extend_from_slice(&[p.x, p.y, p.z, t]);
                 }
             }
+            let (vertices, drawn) = thin_for_drawing(vertices, &self.stats);
+            self.drawn = drawn;
             let id = self.upload.as_ref().map_or(0, |u| u.id + 1);
             self.upload = Some(Arc::new(PointUpload { id, vertices }));
         } else {
@@ -433,8 +477,13 @@ impl PointCloudView {
         let title = if s.count == 0 {
             "no magnetometer samples".to_owned()
         } else {
+            let drawn = if self.gl.is_some() && self.drawn < s.count {
+                format!(" ({} drawn)", self.drawn)
+            } else {
+                String::new()
+            };
             format!(
-                "{} points · centre ({:.1}, {:.1}, {:.1}) µT",
+                "{} points{drawn} · centre ({:.1}, {:.1}, {:.1}) µT",
                 s.count, s.centre.x, s.centre.y, s.centre.z
             )
         };
@@ -692,6 +741,66 @@ fn unit_circles(main: Vec3, dim: Vec3) -> Vec<(Vec3, Vec3, Vec3)> {
     circle(&|a| Vec3::new(c * a.cos(), c * a.sin(), s), dim * 0.7);
     circle(&|a| Vec3::new(c * a.cos(), c * a.sin(), -s), dim * 0.7);
     out
+}
+
+#[cfg(test)]
+mod thin_tests {
+    use super::{CloudStats, DRAW_MAX, thin_for_drawing};
+    use glam::Vec3;
+
+    fn sphere(n: usize, r: f32) -> Vec<Vec3> {
+        (0..n)
+            .map(|k| {
+                let z = 1.0 - 2.0 * (k as f32 + 0.5) / n as f32;
+                let s = (1.0 - z * z).sqrt();
+                let phi = k as f32 * 2.399_963;
+                Vec3::new(s * phi.cos(), s * phi.sin(), z) * r + Vec3::new(10.0, -5.0, 20.0)
+            })
+            .collect()
+    }
+
+    fn vertices(points: &[Vec3]) -> Vec<f32> {
+        points
+            .iter()
+            .enumerate()
+            .flat_map(|(i, p)| [p.x, p.y, p.z, i as f32])
+            .collect()
+    }
+
+    #[test]
+    fn a_50k_sphere_is_thinned_to_about_8k_points_that_still_cover_it() {
+        let points = sphere(50_000, 48.0);
+        let stats = CloudStats::of(&points);
+        let (out, kept) = thin_for_drawing(vertices(&points), &stats);
+        assert_eq!(out.len(), kept * 4);
+        assert!((4_000..=12_000).contains(&kept), "kept {kept}");
+        // Every kept point is an input point, on the sphere, in time order.
+        let mut last = -1.0;
+        for v in out.chunks_exact(4) {
+            let p = Vec3::new(v[0], v[1], v[2]);
+            assert!(((p - Vec3::new(10.0, -5.0, 20.0)).length() - 48.0).abs() < 1e-3);
+            assert!(v[3] > last);
+            last = v[3];
+        }
+        // No direction lost: every one of 100 probe directions has a kept point within 8°.
+        for probe in sphere(100, 1.0) {
+            let d = (probe - Vec3::new(10.0, -5.0, 20.0)).normalize();
+            let near = out.chunks_exact(4).any(|v| {
+                let q = (Vec3::new(v[0], v[1], v[2]) - Vec3::new(10.0, -5.0, 20.0)).normalize();
+                q.dot(d) > 8_f32.to_radians().cos()
+            });
+            assert!(near, "no point near {d}");
+        }
+    }
+
+    #[test]
+    fn small_clouds_are_drawn_whole() {
+        let points = sphere(DRAW_MAX, 48.0);
+        let stats = CloudStats::of(&points);
+        let (out, kept) = thin_for_drawing(vertices(&points), &stats);
+        assert_eq!(kept, DRAW_MAX);
+        assert_eq!(out, vertices(&points));
+    }
 }
 
 #[cfg(test)]
