@@ -29,6 +29,10 @@ enum Loading {
 }
 
 /// The imulab application.
+#[expect(
+    clippy::struct_excessive_bools,
+    reason = "independent flags of the app's state (dialogs, repaint, applied styles)"
+)]
 pub struct ImulabApp {
     bridge: Bridge,
     settings: Settings,
@@ -55,6 +59,7 @@ pub struct ImulabApp {
     applied_dark_mode: Option<bool>,
     applied_anti_aliasing: Option<bool>,
     transparent_panels: bool,
+    software_renderer: bool,
 }
 
 impl ImulabApp {
@@ -78,6 +83,9 @@ impl ImulabApp {
         bridge: Bridge,
     ) -> Self {
         let settings = Settings::load(storage);
+        let software_renderer = gl
+            .as_deref()
+            .is_some_and(crate::render::is_software_renderer);
         let playback = settings.playback();
         let mut app = Self {
             bridge,
@@ -103,6 +111,7 @@ impl ImulabApp {
             applied_dark_mode: None,
             applied_anti_aliasing: None,
             transparent_panels: false,
+            software_renderer,
             settings,
         };
         if let Some(s) = storage {
@@ -126,6 +135,17 @@ impl ImulabApp {
         let mut app = Self::from_parts(None, None, Bridge::default());
         app.continuous_repaint = false;
         app
+    }
+
+    /// Tell the app it renders on a software rasteriser (the web crate knows from WebGL's debug
+    /// extension; natively the GL renderer string says so): cheaper 2D drawing by default.
+    pub fn set_software_renderer(&mut self, software: bool) {
+        self.software_renderer = software;
+    }
+
+    /// Whether the app renders on a software rasteriser.
+    pub fn software_renderer(&self) -> bool {
+        self.software_renderer
     }
 
     /// A clone of the bridge (send commands, read the status).
@@ -701,8 +721,11 @@ impl ImulabApp {
             ctx.all_styles_mut(|style| style.visuals.panel_fill = egui::Color32::TRANSPARENT);
             self.transparent_panels = true;
         }
-        if self.applied_anti_aliasing != Some(self.settings.anti_aliasing) {
-            let on = self.settings.anti_aliasing;
+        let on = self
+            .settings
+            .ui_anti_aliasing
+            .enabled(self.software_renderer);
+        if self.applied_anti_aliasing != Some(on) {
             ctx.tessellation_options_mut(|o| o.feathering = on);
             self.applied_anti_aliasing = Some(on);
         }

@@ -53,7 +53,10 @@ async fn run(bridge: Bridge) {
             options,
             Box::new(move |cc| {
                 api::set_egui_ctx(&cc.egui_ctx);
-                Ok(Box::new(imulab_app::ImulabApp::with_bridge(cc, bridge)))
+                let mut app = imulab_app::ImulabApp::with_bridge(cc, bridge);
+                // WebGL masks GL_RENDERER; the page asked the debug extension.
+                app.set_software_renderer(page::software_webgl());
+                Ok(Box::new(app))
             }),
         )
         .await;

@@ -117,9 +117,14 @@ pub fn install_panic_hook() {
 /// `UNMASKED_RENDERER_WEBGL` of the `WEBGL_debug_renderer_info` extension.
 const UNMASKED_RENDERER_WEBGL: u32 = 0x9246;
 
-/// Whether WebGL runs on a software rasteriser (`SwiftShader`, llvmpipe), judged from a throwaway
-/// context.
-fn software_webgl() -> bool {
+/// Whether WebGL runs on a software rasteriser (`SwiftShader`, llvmpipe), judged once from a
+/// throwaway context.
+pub fn software_webgl() -> bool {
+    static SOFTWARE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *SOFTWARE.get_or_init(probe_software_webgl)
+}
+
+fn probe_software_webgl() -> bool {
     let renderer = (|| {
         let canvas = document()?
             .create_element("canvas")

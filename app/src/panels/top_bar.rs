@@ -87,8 +87,18 @@ pub fn ui(
                     ui.selectable_value(&mut settings.dark_mode, false, "Light");
                 });
                 ui.checkbox(&mut settings.plot_grid, "Plot grid lines");
-                ui.checkbox(&mut settings.anti_aliasing, "Anti-aliased shapes")
-                    .on_hover_text("Smooth edges on lines and shapes; off is faster on software rendering");
+                ui.horizontal(|ui| {
+                    use crate::settings::AntiAliasing;
+                    ui.label("Anti-aliasing")
+                        .on_hover_text("Smooth edges on lines and shapes. Auto: on, except on software rendering (no GPU), where it costs a third of the frame rate");
+                    for (value, name) in [
+                        (AntiAliasing::Auto, "Auto"),
+                        (AntiAliasing::On, "On"),
+                        (AntiAliasing::Off, "Off"),
+                    ] {
+                        ui.selectable_value(&mut settings.ui_anti_aliasing, value, name);
+                    }
+                });
                 ui.horizontal(|ui| {
                     ui.label("Plot window");
                     ui.add(

@@ -365,6 +365,17 @@ impl PixelRect {
     }
 }
 
+/// Whether `gl` renders on a software rasteriser (llvmpipe, softpipe, `SwiftShader`), from its
+/// `GL_RENDERER` string. (In a browser that string is masked; the web crate asks WebGL's
+/// debug extension instead.)
+pub(crate) fn renderer_is_software(gl: &glow::Context) -> bool {
+    // SAFETY: a query of a string constant on a current context.
+    let renderer = unsafe { gl.get_parameter_string(glow::RENDERER) }.to_ascii_lowercase();
+    ["llvmpipe", "softpipe", "swiftshader", "software"]
+        .iter()
+        .any(|s| renderer.contains(s))
+}
+
 /// Set up the 3D state inside a paint callback: scissor to the visible part of the viewport,
 /// clear colour and depth there, depth test on, blending off. Returns `false` (and changes
 /// nothing) when nothing of the viewport is visible. Pair with [`end_3d`].

@@ -251,6 +251,12 @@ impl Overlay {
     }
 }
 
+/// Whether `gl` renders on a software rasteriser (llvmpipe, `SwiftShader`, …): the app then
+/// draws cheaper 2D (no feathering) by default.
+pub fn is_software_renderer(gl: &glow::Context) -> bool {
+    gl::renderer_is_software(gl)
+}
+
 /// A view's GL resources: created in the first paint callback, drawn in every later one, freed
 /// on exit.
 trait GpuResources: Sized + Send + 'static {
