@@ -290,14 +290,23 @@ fn feathering_is_off_by_default_on_a_software_renderer_and_follows_the_setting()
     app.set_software_renderer(true);
     let mut h = harness(app);
     h.run_steps(2);
-    assert!(!h.ctx.tessellation_options(|o| o.feathering), "Auto on software GL: off");
+    assert!(
+        !h.ctx.tessellation_options(|o| o.feathering),
+        "Auto on software GL: off"
+    );
     h.state_mut().set_software_renderer(false);
     h.run_steps(2);
-    assert!(h.ctx.tessellation_options(|o| o.feathering), "Auto on a GPU: on");
+    assert!(
+        h.ctx.tessellation_options(|o| o.feathering),
+        "Auto on a GPU: on"
+    );
     h.state_mut().set_software_renderer(true);
     h.get_by_label("Settings").click();
     h.run_steps(2);
     h.get_by_label("On").click();
     h.run_steps(2);
-    assert!(h.ctx.tessellation_options(|o| o.feathering), "On wins on software GL");
+    assert!(
+        h.ctx.tessellation_options(|o| o.feathering),
+        "On wins on software GL"
+    );
 }
