@@ -35,7 +35,8 @@ const LAYOUTS = [
   ['cloud without sphere+axes', {}, {}, { show_sphere: false, show_axes: false }],
   ['no gradients', {}, { gradient_background: false }, { gradient_background: false }],
   ['no shadow', {}, { shadow: false }],
-  ['no anti-aliasing', { anti_aliasing: false }],
+  ['no anti-aliasing', { ui_anti_aliasing: 'Off' }],
+  ['anti-aliasing on', { ui_anti_aliasing: 'On' }],
   ['device only: model only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
     { show_grid: false, show_compass: false, show_axes: false, shadow: false, show_labels: false }],
   ['device only: no model extras', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
@@ -45,7 +46,7 @@ const LAYOUTS = [
   ['plot window 2 s', { plot_window_secs: 2 }],
   ['no plot grid', { plot_grid: false }],
   ['plot window 30 s', { plot_window_secs: 30 }],
-  ['all three off', { anti_aliasing: false }, { shadow: false, gradient_background: false }, { gradient_background: false }],
+  ['all three off', { ui_anti_aliasing: 'Off' }, { shadow: false, gradient_background: false }, { gradient_background: false }],
 ];
 
 // IMULAB_PROBE_ONLY=name,name restricts the layouts; IMULAB_PROBE_FLAGS adds Chromium flags.
