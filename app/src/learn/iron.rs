@@ -17,8 +17,8 @@ use imulab_core::sim::Prng;
 use nalgebra::{Matrix3, Vector3};
 
 use super::{
-    KeyedOverlay, angle_input, glam_vec3, hash_key, number_input, section, text_color, value_label,
-    vec_text,
+    KeyedOverlay, angle_input, comparison_grid, glam_vec3, hash_key, number_input, section,
+    text_color, value_label, vec_text,
 };
 use crate::render::{PointCloud, PointCloudView};
 
@@ -295,23 +295,12 @@ impl IronTab {
                         vec_text([cal.hard_iron.x, cal.hard_iron.y, cal.hard_iron.z])
                     ),
                 );
-                egui::Grid::new("learn_iron_grid")
-                    .num_columns(3)
-                    .striped(true)
-                    .spacing([10.0, 4.0])
-                    .show(ui, |ui| {
-                        ui.label("");
-                        ui.label(
-                            egui::RichText::new("true")
-                                .strong()
-                                .color(text_color(ui, TRUE_COLOR)),
-                        );
-                        ui.label(
-                            egui::RichText::new("recovered")
-                                .strong()
-                                .color(text_color(ui, FIT_COLOR)),
-                        );
-                        ui.end_row();
+                comparison_grid(
+                    ui,
+                    "learn_iron_grid",
+                    ("true", TRUE_COLOR),
+                    ("recovered", FIT_COLOR),
+                    |ui| {
                         ui.label("h (µT)");
                         value_label(ui, &short_vec_text(h));
                         value_label(
@@ -330,7 +319,8 @@ impl IronTab {
                         value_label(ui, &format!("{true_b:.3}"));
                         value_label(ui, &format!("{:.3}", cal.field_strength));
                         ui.end_row();
-                    });
+                    },
+                );
                 let dh = (cal.hard_iron - Vector3::from(h)).norm();
                 let ds = (cal.soft_iron - true_s).abs().max();
                 ui.label(format!(

@@ -307,6 +307,33 @@ pub fn text_color(ui: &egui::Ui, color: egui::Color32) -> egui::Color32 {
     }
 }
 
+/// A three-column comparison table (a row name, then two columns headed `a` and `b` in their
+/// colours), with `rows` filling the body.
+pub fn comparison_grid(
+    ui: &mut egui::Ui,
+    id: &str,
+    (a, a_color): (&str, egui::Color32),
+    (b, b_color): (&str, egui::Color32),
+    rows: impl FnOnce(&mut egui::Ui),
+) {
+    egui::Grid::new(id)
+        .num_columns(3)
+        .striped(true)
+        .spacing([10.0, 4.0])
+        .show(ui, |ui| {
+            ui.label("");
+            for (text, color) in [(a, a_color), (b, b_color)] {
+                ui.label(
+                    egui::RichText::new(text)
+                        .strong()
+                        .color(text_color(ui, color)),
+                );
+            }
+            ui.end_row();
+            rows(ui);
+        });
+}
+
 /// A bold section title.
 pub fn section(ui: &mut egui::Ui, title: &str) {
     ui.add_space(6.0);

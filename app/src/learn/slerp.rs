@@ -13,8 +13,8 @@ use imulab_core::rotation::{
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
-    KeyedOverlay, angle_input, glam_quat, glam_vec3, hash_key, paired_device_view, quat_text,
-    section, text_color, value_label,
+    KeyedOverlay, angle_input, comparison_grid, glam_quat, glam_vec3, hash_key, paired_device_view,
+    quat_text, section, text_color, value_label,
 };
 use crate::render::DeviceView;
 
@@ -207,23 +207,12 @@ impl SlerpTab {
         let slerp_rate = rate(&|x| self.slerp_at(x));
         let euler_rate = rate(&|x| self.euler_at(x));
         section(ui, "At t");
-        egui::Grid::new("learn_slerp_now")
-            .num_columns(3)
-            .striped(true)
-            .spacing([10.0, 4.0])
-            .show(ui, |ui| {
-                ui.label("");
-                ui.label(
-                    egui::RichText::new("slerp")
-                        .strong()
-                        .color(text_color(ui, SLERP_COLOR)),
-                );
-                ui.label(
-                    egui::RichText::new("Euler lerp")
-                        .strong()
-                        .color(text_color(ui, EULER_COLOR)),
-                );
-                ui.end_row();
+        comparison_grid(
+            ui,
+            "learn_slerp_now",
+            ("slerp", SLERP_COLOR),
+            ("Euler lerp", EULER_COLOR),
+            |ui| {
                 ui.label("turned from start");
                 value_label(
                     ui,
@@ -238,7 +227,8 @@ impl SlerpTab {
                 value_label(ui, &format!("{:.1}°/t", slerp_rate.to_degrees()));
                 value_label(ui, &format!("{:.1}°/t", euler_rate.to_degrees()));
                 ui.end_row();
-            });
+            },
+        );
         egui::Grid::new("learn_slerp_quats")
             .num_columns(2)
             .spacing([10.0, 4.0])
@@ -255,23 +245,12 @@ impl SlerpTab {
             angular_distance_rad(&qs, &qe).to_degrees()
         ));
         section(ui, "Whole path (t from 0 to 1)");
-        egui::Grid::new("learn_slerp_path")
-            .num_columns(3)
-            .striped(true)
-            .spacing([10.0, 4.0])
-            .show(ui, |ui| {
-                ui.label("");
-                ui.label(
-                    egui::RichText::new("slerp")
-                        .strong()
-                        .color(text_color(ui, SLERP_COLOR)),
-                );
-                ui.label(
-                    egui::RichText::new("Euler lerp")
-                        .strong()
-                        .color(text_color(ui, EULER_COLOR)),
-                );
-                ui.end_row();
+        comparison_grid(
+            ui,
+            "learn_slerp_path",
+            ("slerp", SLERP_COLOR),
+            ("Euler lerp", EULER_COLOR),
+            |ui| {
                 ui.label("path length");
                 value_label(ui, &format!("{:.1}°", s.slerp_length_rad.to_degrees()));
                 value_label(ui, &format!("{:.1}°", s.euler_length_rad.to_degrees()));
@@ -284,7 +263,8 @@ impl SlerpTab {
                     );
                 }
                 ui.end_row();
-            });
+            },
+        );
         ui.weak(format!(
             "The shortest rotation between the ends is {:.1}°. Slerp follows it at a constant \
              rate; the Euler path is {:.1}° longer and speeds up and slows down.",
