@@ -130,6 +130,31 @@ pub struct FitInput {
 }
 
 impl FitInput {
+    /// The points not excluded by the user: their indices into `mag`, the magnetometer readings
+    /// and, if present, the accelerometer readings.
+    #[expect(
+        clippy::type_complexity,
+        reason = "three parallel lists, named at the call site"
+    )]
+    pub fn kept(
+        &self,
+        excluded: &[bool],
+    ) -> (Vec<usize>, Vec<Vector3<f64>>, Option<Vec<Vector3<f64>>>) {
+        let kept: Vec<usize> = (0..self.mag.len())
+            .filter(|&i| !excluded.get(i).copied().unwrap_or(false))
+            .collect();
+        let mag = kept
+            .iter()
+            .filter_map(|&i| self.mag.get(i))
+            .copied()
+            .collect();
+        let accel = self
+            .accel
+            .as_ref()
+            .map(|a| kept.iter().filter_map(|&i| a.get(i)).copied().collect());
+        (kept, mag, accel)
+    }
+
     /// The magnetometer samples of `session` (paired with their accelerometer samples when all
     /// have one), thinned to [`MAX_FIT_POINTS`].
     pub fn from_session(session: &Session) -> Self {
@@ -305,18 +330,7 @@ pub struct MainFit {
 impl MainFit {
     /// Run the fit on the input points not excluded by the user.
     pub fn compute(input: &FitInput, excluded: &[bool], key: FitKey) -> Self {
-        let kept: Vec<usize> = (0..input.mag.len())
-            .filter(|&i| !excluded.get(i).copied().unwrap_or(false))
-            .collect();
-        let mag: Vec<Vector3<f64>> = kept
-            .iter()
-            .filter_map(|&i| input.mag.get(i))
-            .copied()
-            .collect();
-        let accel: Option<Vec<Vector3<f64>>> = input
-            .accel
-            .as_ref()
-            .map(|a| kept.iter().filter_map(|&i| a.get(i)).copied().collect());
+        let (kept, mag, accel) = input.kept(excluded);
         let opts = key
             .options
             .core(input.units_are_ut, key.options.model.choice());
@@ -481,18 +495,7 @@ impl Comparison {
             self.done.push(c);
             return true;
         }
-        let kept: Vec<usize> = (0..input.mag.len())
-            .filter(|&i| !excluded.get(i).copied().unwrap_or(false))
-            .collect();
-        let mag: Vec<Vector3<f64>> = kept
-            .iter()
-            .filter_map(|&i| input.mag.get(i))
-            .copied()
-            .collect();
-        let accel: Option<Vec<Vector3<f64>>> = input
-            .accel
-            .as_ref()
-            .map(|a| kept.iter().filter_map(|&i| a.get(i)).copied().collect());
+        let (_, mag, accel) = input.kept(excluded);
         let opts = self
             .key
             .options
