@@ -418,13 +418,7 @@ impl GpuResources for DeviceGpu {
         p.bind(gl, lighting);
 
         if frame.settings.gradient_background {
-            gl::set_depth_test(gl, false);
-            let screen = Lighting {
-                clip_from_world: Mat4::IDENTITY,
-                ..*lighting
-            };
-            p.draw(gl, &screen, &Mat4::IDENTITY, false, &self.background);
-            gl::set_depth_test(gl, true);
+            p.draw_screen_quad(gl, lighting, &self.background);
         }
 
         if frame.settings.show_grid {

@@ -226,6 +226,23 @@ impl MeshProgram {
         geometry.draw(gl);
     }
 
+    /// Draw `geometry` given in clip space (a full-viewport background such as
+    /// [`upload_background`]), unlit, behind everything: depth test off for it, on afterwards.
+    pub(crate) fn draw_screen_quad(
+        &self,
+        gl: &glow::Context,
+        lighting: &Lighting,
+        geometry: &Geometry,
+    ) {
+        gl::set_depth_test(gl, false);
+        let screen = Lighting {
+            clip_from_world: Mat4::IDENTITY,
+            ..*lighting
+        };
+        self.draw(gl, &screen, &Mat4::IDENTITY, false, geometry);
+        gl::set_depth_test(gl, true);
+    }
+
     /// Set the model uniforms only (for several draws with one model).
     pub(crate) fn set_model(
         &self,
