@@ -553,6 +553,21 @@ impl ImulabApp {
                 self.live = Some(live);
                 self.settings.mode = Mode::View;
             }
+            LiveAction::Connect(request) => match LiveSession::open(request) {
+                Ok(mut live) => {
+                    if let Some(old) = &self.live {
+                        live.show_console = old.show_console;
+                    }
+                    self.live = Some(live);
+                    self.settings.mode = Mode::View;
+                }
+                Err(reason) => {
+                    self.error = Some(format!(
+                        "Cannot connect to {}: {reason}",
+                        request.describe()
+                    ));
+                }
+            },
             LiveAction::Close => self.live = None,
             other => {
                 let save = self.live.as_mut().and_then(|l| l.handle(other));

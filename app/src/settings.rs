@@ -140,6 +140,34 @@ pub struct Settings {
     pub playback_speed: f64,
     /// Loop at the end of the recording.
     pub looping: bool,
+    /// The Connect menu's last choices (baud, port, URL).
+    pub connect: ConnectSettings,
+}
+
+/// The Connect menu's form: what the user last chose, persisted.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct ConnectSettings {
+    /// Serial baud rate, bits per second (Web Serial and native serial). Default 115200
+    /// (the Adafruit/PJRC calibration sketches).
+    pub baud: u32,
+    /// Native serial port path last used (`/dev/ttyACM0`, `COM3`); empty: none yet.
+    pub serial_port: String,
+    /// WebSocket URL last used. Default `ws://127.0.0.1:8081`.
+    pub websocket_url: String,
+    /// UDP port to listen on (native). Default 8082.
+    pub udp_port: u16,
+}
+
+impl Default for ConnectSettings {
+    fn default() -> Self {
+        Self {
+            baud: 115_200,
+            serial_port: String::new(),
+            websocket_url: "ws://127.0.0.1:8081".to_owned(),
+            udp_port: 8082,
+        }
+    }
 }
 
 impl Default for Settings {
@@ -159,6 +187,7 @@ impl Default for Settings {
             ui_anti_aliasing: AntiAliasing::Auto,
             playback_speed: 1.0,
             looping: true,
+            connect: ConnectSettings::default(),
         }
     }
 }

@@ -8,7 +8,7 @@ use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
 use imulab_app::live::ui::{
     CLOSE_LABEL, CONNECT_MENU_LABEL, CONSOLE_LABEL, DISCONNECT_LABEL, RECORD_LABEL,
-    SIM_DEVICE_LABEL, SIM_SETTINGS_LABEL,
+    SIM_DEVICE_LABEL, SIM_SETTINGS_LABEL, WEBSOCKET_LABEL,
 };
 use imulab_app::live::{
     LiveAction, LivePipeline, LiveSession, LiveSource, MAX_BYTES_PER_POLL, PipelineOptions,
@@ -293,10 +293,8 @@ fn connect_the_simulated_device_from_the_menu_then_disconnect() {
     assert!(h.state().bridge().status().live.is_none());
     h.get_by_label(CONNECT_MENU_LABEL).click();
     h.run_steps(2);
-    // The transports that are not there yet are shown, disabled.
-    for name in ["Web Serial", "Serial port", "WebSocket"] {
-        h.get_by_label(name);
-    }
+    // The other transports are offered (enabled where this build has them).
+    h.get_by_label(WEBSOCKET_LABEL);
     h.get_by_label(SIM_DEVICE_LABEL).click();
     h.run_steps(90);
     let status = h.state().bridge().status();

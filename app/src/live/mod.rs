@@ -21,6 +21,17 @@ mod session;
 mod sim;
 pub mod ui;
 
+// Platform sources: one module per target (serial ports, sockets natively; Web Serial,
+// WebSocket and the phone's sensors in the browser).
+#[cfg(not(target_arch = "wasm32"))]
+mod native;
+#[cfg(not(target_arch = "wasm32"))]
+use native as platform_sources;
+#[cfg(target_arch = "wasm32")]
+mod web;
+#[cfg(target_arch = "wasm32")]
+use web as platform_sources;
+
 pub use pipeline::{
     CONSOLE_LINE_MAX_CHARS, ConsoleLine, HISTORY_MAX_SAMPLES, LivePipeline, LiveSample,
     PipelineOptions,
@@ -84,6 +95,108 @@ pub trait LiveSource {
     fn as_sim(&self) -> Option<&SimDevice> {
         None
     }
+
+    /// Send bytes to the device (Send Cal). Never blocks: a source queues them and writes on
+    /// its own thread or task. `Err` with a reason a user can read when it cannot send (the
+    /// default: a source without a way back, e.g. UDP or the phone's sensors).
+    fn write(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let _ = bytes;
+        Err(format!("{} cannot send to the device", self.name()))
+    }
+}
+
+/// Serial baud rates offered in the Connect menu, bits per second (any other can be typed).
+pub const BAUD_RATES: [u32; 9] = [
+    9_600, 19_200, 38_400, 57_600, 115_200, 230_400, 460_800, 921_600, 1_000_000,
+];
+
+/// What to connect to. [`open_source`] opens it on the platform that runs; a request the
+/// platform cannot serve gives an error that says so.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SourceRequest {
+    /// The simulated device (both builds).
+    Sim(SimDeviceConfig),
+    /// A serial port by path (native): `/dev/ttyACM0`, `COM3`, at `baud` bits per second.
+    Serial {
+        /// Port path or name.
+        port: String,
+        /// Bits per second.
+        baud: u32,
+    },
+    /// Web Serial (browser, Chrome/Edge): the browser's port picker, then open at `baud`.
+    WebSerial {
+        /// Bits per second.
+        baud: u32,
+    },
+    /// A WebSocket client (both builds): text or binary messages carry the byte stream.
+    WebSocket {
+        /// `ws://host:port/path` (or `wss://` in the browser).
+        url: String,
+    },
+    /// Listen for UDP datagrams carrying the byte stream (native), on all interfaces.
+    Udp {
+        /// Local port.
+        port: u16,
+    },
+    /// The phone's or laptop's own motion sensors (browser: `DeviceMotion` and the Generic
+    /// Sensor API where present).
+    DeviceSensors,
+}
+
+impl SourceRequest {
+    /// A short description for messages: `serial /dev/ttyACM0 at 115200 baud`.
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Sim(c) => format!("simulated device ({:.0} Hz)", c.rate_hz),
+            Self::Serial { port, baud } => format!("serial {port} at {baud} baud"),
+            Self::WebSerial { baud } => format!("Web Serial at {baud} baud"),
+            Self::WebSocket { url } => format!("WebSocket {url}"),
+            Self::Udp { port } => format!("UDP port {port}"),
+            Self::DeviceSensors => "this device's sensors".to_owned(),
+        }
+    }
+}
+
+/// Which kinds of [`SourceRequest`] this build can open (the Connect menu greys out the rest
+/// and says why).
+// Independent capabilities of a platform, not a state machine.
+#[allow(clippy::struct_excessive_bools)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Availability {
+    /// Native serial ports.
+    pub serial: bool,
+    /// Web Serial (the browser has `navigator.serial`).
+    pub web_serial: bool,
+    /// WebSocket client.
+    pub websocket: bool,
+    /// UDP listener.
+    pub udp: bool,
+    /// The device's own motion sensors.
+    pub device_sensors: bool,
+}
+
+/// What this build (and browser) can open.
+pub fn availability() -> Availability {
+    platform_sources::availability()
+}
+
+/// Serial ports to offer (native; empty in the browser, where the browser picks the port).
+/// Each is `(path, description)`, e.g. `("/dev/ttyACM0", "USB ACM: Teensyduino")`.
+pub fn list_serial_ports() -> Vec<(String, String)> {
+    platform_sources::list_serial_ports()
+}
+
+/// Open a source. Opening never blocks: a source that needs time (a browser permission
+/// prompt, a TCP handshake) starts in [`SourceState::Connecting`].
+///
+/// # Errors
+/// A reason a user can read: the port does not exist, permission denied, the platform has
+/// no such source, a malformed URL.
+pub fn open_source(request: &SourceRequest) -> Result<Box<dyn LiveSource>, String> {
+    match request {
+        SourceRequest::Sim(config) => Ok(Box::new(SimDevice::new(config))),
+        other => platform_sources::open(other),
+    }
 }
 
 /// What the live UI asks the app to do (carried by `panels::Action::Live`).
@@ -91,6 +204,14 @@ pub trait LiveSource {
 pub enum LiveAction {
     /// Connect the simulated device with this configuration (replacing any live source).
     ConnectSim(SimDeviceConfig),
+    /// Connect a source (replacing any live source).
+    Connect(SourceRequest),
+    /// Reopen the last source after an unplug or a disconnect, keeping the session: the
+    /// samples, calibration buffer and any running recording carry on.
+    Reconnect,
+    /// Send the calibration in force to the device (`MotionCal`'s 68-byte packet) and wait for
+    /// its `Cal1:`/`Cal2:` echo.
+    SendCal,
     /// Close the live source (its samples stay visible until the next connect).
     Disconnect,
     /// Leave live mode: the Orientation mode shows the loaded recording again.

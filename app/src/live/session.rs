@@ -6,7 +6,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
     LiveAction, LivePipeline, LiveSource, LiveStatus, PipelineOptions, Recorder, SimDevice,
-    SimDeviceConfig, SourceState,
+    SimDeviceConfig, SourceRequest, SourceState,
 };
 use crate::convert;
 use crate::panels::readouts::ReadoutInput;
@@ -15,6 +15,8 @@ use crate::render::PointCloud;
 /// A live session (see the module docs of [`super`]).
 pub struct LiveSession {
     source: Box<dyn LiveSource>,
+    /// What was opened, for [`LiveAction::Reconnect`] (`None`: a source handed in directly).
+    request: Option<SourceRequest>,
     pipeline: LivePipeline,
     recorder: Option<Recorder>,
     /// The live calibration buffer's readings as a cloud (raw, µT).
@@ -45,6 +47,7 @@ impl LiveSession {
             .map_or_else(SimDeviceConfig::default, |s| s.config().clone());
         Self {
             source,
+            request: None,
             pipeline,
             recorder: None,
             cloud: PointCloud::default(),
@@ -60,7 +63,40 @@ impl LiveSession {
 
     /// A session on the simulated device.
     pub fn connect_sim(config: &SimDeviceConfig) -> Self {
-        Self::new(Box::new(SimDevice::new(config)))
+        let mut session = Self::new(Box::new(SimDevice::new(config)));
+        session.request = Some(SourceRequest::Sim(config.clone()));
+        session
+    }
+
+    /// Open `request` (see [`super::open_source`]) in a new session.
+    ///
+    /// # Errors
+    /// The source's reason when it cannot be opened.
+    pub fn open(request: &SourceRequest) -> Result<Self, String> {
+        let mut session = Self::new(super::open_source(request)?);
+        session.request = Some(request.clone());
+        Ok(session)
+    }
+
+    /// Reopen the last source in this session (after an unplug or a disconnect): samples,
+    /// calibration buffer, console and a running recording carry on.
+    ///
+    /// # Errors
+    /// When the session has no request to reopen, or the source cannot be opened.
+    pub fn reconnect(&mut self) -> Result<(), String> {
+        let request = self
+            .request
+            .clone()
+            .ok_or_else(|| "this source cannot be reopened".to_owned())?;
+        self.source.disconnect("reconnecting");
+        self.source = super::open_source(&request)?;
+        self.note = Some(format!("Reconnected to {}.", request.describe()));
+        Ok(())
+    }
+
+    /// What this session opened, if known.
+    pub fn request(&self) -> Option<&SourceRequest> {
+        self.request.as_ref()
     }
 
     /// Poll the source and run the pipeline; `now_secs` is the app's clock, seconds.
@@ -110,7 +146,19 @@ impl LiveSession {
             }
             LiveAction::ToggleConsole => self.show_console = !self.show_console,
             LiveAction::ClearConsole => self.pipeline.clear_console(),
-            LiveAction::ConnectSim(_) | LiveAction::Close => {}
+            LiveAction::Reconnect => {
+                if let Err(reason) = self.reconnect() {
+                    self.note = Some(format!("Cannot reconnect: {reason}"));
+                }
+            }
+            LiveAction::SendCal => {
+                // Send Cal arrives with the serial sources (issue 5); until then say so.
+                self.note = Some(match self.source.write(&[]) {
+                    Ok(()) => "Send Cal: not yet".to_owned(),
+                    Err(reason) => format!("Send Cal: {reason}"),
+                });
+            }
+            LiveAction::ConnectSim(_) | LiveAction::Connect(_) | LiveAction::Close => {}
         }
         None
     }

@@ -1,7 +1,8 @@
 //! The live UI: the top bar's Connect menu, the live status bar and the serial console.
 
-use super::{LiveAction, LiveSession, SimDeviceConfig, SimProtocol};
+use super::{BAUD_RATES, LiveAction, LiveSession, SimDeviceConfig, SimProtocol, SourceRequest};
 use crate::panels::Action;
+use crate::settings::ConnectSettings;
 
 /// Label of the Connect menu in the top bar.
 pub const CONNECT_MENU_LABEL: &str = "Connect";
@@ -20,9 +21,33 @@ pub const SIM_SETTINGS_LABEL: &str = "Device settings";
 /// Label of the console toggle.
 pub const CONSOLE_LABEL: &str = "Console";
 
-/// The Connect menu (in the top bar). `live_connected`: a live source is connected.
-pub fn connect_menu(ui: &mut egui::Ui, live_connected: bool, actions: &mut Vec<Action>) {
+/// Label of the menu entry that opens Web Serial (the browser's port picker).
+pub const WEB_SERIAL_LABEL: &str = "Web Serial…";
+/// Label of the menu entry that opens a native serial port.
+pub const SERIAL_LABEL: &str = "Open serial port";
+/// Label of the menu entry that connects the WebSocket client.
+pub const WEBSOCKET_LABEL: &str = "Connect WebSocket";
+/// Label of the menu entry that listens for UDP.
+pub const UDP_LABEL: &str = "Listen on UDP";
+/// Label of the menu entry that streams this device's own motion sensors.
+pub const DEVICE_SENSORS_LABEL: &str = "This device's sensors";
+/// Label of the status bar's Send Cal button.
+pub const SEND_CAL_LABEL: &str = "Send Cal";
+
+/// The Connect menu (in the top bar). `form`: the persisted choices (baud, port, URL);
+/// `live_connected`: a live source is connected.
+pub fn connect_menu(
+    ui: &mut egui::Ui,
+    form: &mut ConnectSettings,
+    live_connected: bool,
+    actions: &mut Vec<Action>,
+) {
     ui.menu_button(CONNECT_MENU_LABEL, |ui| {
+        let available = super::availability();
+        let mut connect = |ui: &mut egui::Ui, request: SourceRequest| {
+            actions.push(Action::Live(LiveAction::Connect(request)));
+            ui.close();
+        };
         if ui
             .button(SIM_DEVICE_LABEL)
             .on_hover_text(
@@ -31,16 +56,135 @@ pub fn connect_menu(ui: &mut egui::Ui, live_connected: bool, actions: &mut Vec<A
             )
             .clicked()
         {
-            actions.push(Action::Live(LiveAction::ConnectSim(
-                SimDeviceConfig::default(),
-            )));
-            ui.close();
+            connect(ui, SourceRequest::Sim(SimDeviceConfig::default()));
         }
-        for name in ["Web Serial", "Serial port", "WebSocket"] {
-            ui.add_enabled(false, egui::Button::new(name))
-                .on_disabled_hover_text("not yet");
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.label("Baud");
+            egui::ComboBox::from_id_salt("connect_baud")
+                .selected_text(form.baud.to_string())
+                .show_ui(ui, |ui| {
+                    for baud in BAUD_RATES {
+                        ui.selectable_value(&mut form.baud, baud, baud.to_string());
+                    }
+                });
+            ui.add(
+                egui::DragValue::new(&mut form.baud)
+                    .range(300..=4_000_000)
+                    .speed(100.0),
+            );
+        });
+        if available.web_serial || !available.serial {
+            let button = ui.add_enabled(available.web_serial, egui::Button::new(WEB_SERIAL_LABEL));
+            let button = button
+                .on_hover_text("Pick a USB serial port in the browser's prompt, then stream it")
+                .on_disabled_hover_text(
+                    "This browser has no Web Serial (navigator.serial): use Chrome or Edge on \
+                     a desktop, or the desktop app",
+                );
+            if button.clicked() {
+                connect(ui, SourceRequest::WebSerial { baud: form.baud });
+            }
         }
-        ui.weak("Web Serial, serial ports and WebSocket: not yet");
+        if available.serial {
+            let ports = super::list_serial_ports();
+            ui.horizontal(|ui| {
+                ui.label("Port");
+                egui::ComboBox::from_id_salt("connect_port")
+                    .selected_text(if form.serial_port.is_empty() {
+                        "choose…".to_owned()
+                    } else {
+                        form.serial_port.clone()
+                    })
+                    .show_ui(ui, |ui| {
+                        if ports.is_empty() {
+                            ui.weak("no serial ports found");
+                        }
+                        for (path, description) in &ports {
+                            ui.selectable_value(
+                                &mut form.serial_port,
+                                path.clone(),
+                                format!("{path}  {description}"),
+                            );
+                        }
+                    });
+            });
+            ui.horizontal(|ui| {
+                ui.add(
+                    egui::TextEdit::singleline(&mut form.serial_port)
+                        .hint_text("/dev/ttyACM0 or COM3")
+                        .desired_width(150.0),
+                );
+                if ui
+                    .add_enabled(
+                        !form.serial_port.trim().is_empty(),
+                        egui::Button::new(SERIAL_LABEL),
+                    )
+                    .clicked()
+                {
+                    connect(
+                        ui,
+                        SourceRequest::Serial {
+                            port: form.serial_port.trim().to_owned(),
+                            baud: form.baud,
+                        },
+                    );
+                }
+            });
+        }
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::TextEdit::singleline(&mut form.websocket_url)
+                    .hint_text("ws://host:port")
+                    .desired_width(170.0),
+            );
+            if ui
+                .add_enabled(available.websocket, egui::Button::new(WEBSOCKET_LABEL))
+                .on_hover_text("Stream lines from a WebSocket server (a bridge, a phone app)")
+                .on_disabled_hover_text("not available in this build")
+                .clicked()
+            {
+                connect(
+                    ui,
+                    SourceRequest::WebSocket {
+                        url: form.websocket_url.trim().to_owned(),
+                    },
+                );
+            }
+        });
+        if available.udp {
+            ui.horizontal(|ui| {
+                ui.add(egui::DragValue::new(&mut form.udp_port).range(1..=65_535));
+                if ui
+                    .button(UDP_LABEL)
+                    .on_hover_text("Receive datagrams of lines on this port, all interfaces")
+                    .clicked()
+                {
+                    connect(
+                        ui,
+                        SourceRequest::Udp {
+                            port: form.udp_port,
+                        },
+                    );
+                }
+            });
+        }
+        if (available.device_sensors || !available.serial)
+            && ui
+                .add_enabled(
+                    available.device_sensors,
+                    egui::Button::new(DEVICE_SENSORS_LABEL),
+                )
+                .on_hover_text(
+                    "Stream this phone's or tablet's accelerometer, gyroscope and (where the \
+                     browser exposes it) magnetometer",
+                )
+                .on_disabled_hover_text("This browser exposes no motion sensors")
+                .clicked()
+        {
+            connect(ui, SourceRequest::DeviceSensors);
+        }
         if live_connected {
             ui.separator();
             if ui.button(DISCONNECT_LABEL).clicked() {
@@ -82,8 +226,12 @@ impl LiveSession {
                     if ui.button(DISCONNECT_LABEL).clicked() {
                         actions.push(Action::Live(LiveAction::Disconnect));
                     }
-                } else if ui.button("Reconnect").clicked() {
-                    actions.push(Action::Live(LiveAction::ConnectSim(self.sim_edit.clone())));
+                } else if ui
+                    .button("Reconnect")
+                    .on_hover_text("Reopen the source; samples and a running recording carry on")
+                    .clicked()
+                {
+                    actions.push(Action::Live(LiveAction::Reconnect));
                 }
                 if ui
                     .button(CLOSE_LABEL)

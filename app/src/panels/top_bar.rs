@@ -49,7 +49,7 @@ pub fn ui(
             {
                 actions.push(Action::LoadDemo);
             }
-            crate::live::ui::connect_menu(ui, info.live_connected, actions);
+            crate::live::ui::connect_menu(ui, &mut settings.connect, info.live_connected, actions);
             ui.menu_button("Model", |ui| {
                 if ui.button("Open model… (OBJ)").clicked() {
                     actions.push(Action::OpenModel);

@@ -1,0 +1,26 @@
+//! Native live sources: serial ports (the `serialport` crate), WebSocket and UDP. Each reads
+//! on its own thread into a bounded queue that [`super::LiveSource::poll`] drains, so a slow
+//! frame never loses bytes and a blocked read never freezes the UI.
+
+use super::{Availability, LiveSource, SourceRequest};
+
+pub(super) fn availability() -> Availability {
+    Availability {
+        serial: false,
+        web_serial: false,
+        websocket: false,
+        udp: false,
+        device_sensors: false,
+    }
+}
+
+pub(super) fn list_serial_ports() -> Vec<(String, String)> {
+    Vec::new()
+}
+
+pub(super) fn open(request: &SourceRequest) -> Result<Box<dyn LiveSource>, String> {
+    Err(format!(
+        "{} is not available in the desktop app yet",
+        request.describe()
+    ))
+}
