@@ -216,6 +216,17 @@ impl ImulabApp {
         self.loading = Some(Loading::Chunked(ChunkedLoad::new(name, bytes)));
     }
 
+    /// Use this magnetometer calibration for the loaded recording's orientation (`None`: raw
+    /// readings), as the Calibrate mode's "Apply to orientation" does.
+    pub fn set_mag_calibration(
+        &mut self,
+        calibration: Option<imulab_core::calibration::MagCalibration>,
+    ) {
+        if let Some(session) = &mut self.session {
+            session.set_mag_calibration(calibration);
+        }
+    }
+
     /// Load the embedded demo recording at once (it is small) and play it from the start.
     pub fn load_demo(&mut self) {
         if !demo::has_demo() {
@@ -297,6 +308,7 @@ impl ImulabApp {
                     .live
                     .as_ref()
                     .is_some_and(crate::live::LiveSession::is_connected),
+                can_save_session: self.session.is_some() || self.live.is_some(),
             },
             actions,
         );
@@ -536,7 +548,100 @@ impl ImulabApp {
                     self.saving = Some(bg);
                 }
             }
+            Action::SaveSession => match self.session_file() {
+                Some((file_name, bytes)) => {
+                    self.apply_action(&Action::SaveFile { file_name, bytes }, ctx);
+                }
+                None => self.show_error("Nothing to save: open a recording or connect".to_owned()),
+            },
             Action::Live(live) => self.apply_live_action(live, ctx),
+        }
+    }
+
+    /// The session file of what is shown: the live samples while live, else the recording
+    /// (see [`crate::session_file`]). `(suggested file name, bytes)`.
+    pub fn session_file(&self) -> Option<(String, Vec<u8>)> {
+        use crate::session_file::{
+            SESSION_FILE_SUFFIX, SESSION_FILE_VERSION, SessionMeta, StoredCalibration,
+            session_bytes,
+        };
+        let (name, samples, calibration, time_secs) = if let Some(live) = &self.live {
+            let pipeline = live.pipeline();
+            let samples: Vec<_> = pipeline.history().iter().map(|s| s.sample).collect();
+            (
+                format!("live {}", live.source().name()),
+                samples,
+                pipeline.calibration_in_force().cloned(),
+                0.0,
+            )
+        } else {
+            let session = self.session.as_ref()?;
+            (
+                session.name.clone(),
+                session.samples().to_vec(),
+                session.mag_calibration.clone(),
+                self.playback.time_secs,
+            )
+        };
+        let meta = SessionMeta {
+            imulab_session: SESSION_FILE_VERSION,
+            recording_name: name.clone(),
+            playback_time_secs: time_secs,
+            calibration: calibration.as_ref().map(StoredCalibration::from),
+            settings: Settings {
+                playback_speed: self.playback.speed,
+                looping: self.playback.looping,
+                ..self.settings.clone()
+            },
+        };
+        let stem: String = name
+            .trim_end_matches(".gz")
+            .trim_end_matches(".csv")
+            .trim_end_matches(".imulab")
+            .chars()
+            .map(|c| {
+                if c.is_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        Some((
+            format!("{stem}{SESSION_FILE_SUFFIX}"),
+            session_bytes(&samples, &meta),
+        ))
+    }
+
+    /// Apply a session file's session line once its samples are loaded.
+    fn apply_session_meta(&mut self, meta: crate::session_file::SessionMeta) {
+        let connect = self.settings.connect.clone();
+        self.settings = meta.settings;
+        self.settings.connect = connect;
+        self.playback = self.settings.playback();
+        let mut problem = None;
+        if let Some(session) = &mut self.session {
+            session.name = meta.recording_name;
+            let calibration = match meta
+                .calibration
+                .as_ref()
+                .map(crate::session_file::StoredCalibration::to_calibration)
+            {
+                Some(Ok(c)) => Some(c),
+                Some(Err(e)) => {
+                    problem = Some(format!("The session's calibration was not applied: {e}"));
+                    None
+                }
+                None => None,
+            };
+            session.set_mag_calibration(calibration);
+            let duration = session.duration_secs;
+            // Reopened where it was saved, paused there (Space plays on).
+            self.playback.seek(meta.playback_time_secs, duration);
+            self.playback.playing = false;
+        }
+        if let Some(message) = problem {
+            self.show_error(message);
         }
     }
 
@@ -626,12 +731,25 @@ impl ImulabApp {
 
     fn handle_outcome(&mut self, outcome: Outcome) {
         match outcome {
-            Outcome::Recording { name, recording } => {
+            Outcome::Recording {
+                name,
+                recording,
+                session,
+            } => {
                 self.generation += 1;
                 self.session = Some(Session::new(name, *recording, self.generation));
                 self.playback.seek(0.0, 0.0);
                 self.error = None;
                 self.last_error = None;
+                match session.map(|s| *s) {
+                    Some(Ok(meta)) => self.apply_session_meta(meta),
+                    Some(Err(message)) => {
+                        self.show_error(format!(
+                            "The samples loaded, the session did not: {message}"
+                        ));
+                    }
+                    None => {}
+                }
             }
             Outcome::Bytes { name, bytes } => self.load_bytes(name, bytes),
             Outcome::Failed { name, message } => {

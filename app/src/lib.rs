@@ -29,6 +29,7 @@ pub mod platform;
 pub mod playback;
 pub mod render;
 pub mod session;
+pub mod session_file;
 pub mod settings;
 
 pub use app::ImulabApp;

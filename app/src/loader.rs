@@ -12,6 +12,8 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use imulab_core::formats::{ParseOptions, Recording, StreamParser};
 
+use crate::session_file::{MetaSniffer, SessionMeta};
+
 /// Bytes fed to the parser per frame for in-memory loads: about 25,000 x-io rows, ~12 ms at the
 /// parser's ≥ 2 M rows/s, so the UI stays responsive even in the browser.
 pub const BYTES_PER_FRAME: usize = 2 << 20;
@@ -28,6 +30,9 @@ pub enum Outcome {
         name: String,
         /// The recording (boxed: it is large and outcomes move through shared slots).
         recording: Box<Recording>,
+        /// The session the file carried, if it is a session file (`Err`: it is one, but its
+        /// session line could not be read; the samples loaded anyway).
+        session: Option<Box<Result<SessionMeta, String>>>,
     },
     /// Raw bytes still to be handled by the app (a picked file in the browser, a model file).
     Bytes {
@@ -134,12 +139,14 @@ impl ChunkedLoad {
         if self.offset < self.bytes.len() {
             return None;
         }
-        let parser = std::mem::take(&mut self.parser);
+        let mut parser = std::mem::take(&mut self.parser);
         let name = std::mem::take(&mut self.name);
+        let session = parser.take_session();
         Some(match parser.finish() {
             Ok(recording) => Outcome::Recording {
                 name,
                 recording: Box::new(recording),
+                session: session.map(Box::new),
             },
             Err(message) => Outcome::Failed {
                 name: Some(name),
@@ -162,6 +169,7 @@ impl ChunkedLoad {
 /// detected from the content; input bytes are not kept beyond the current line).
 pub struct Parser {
     inner: StreamParser,
+    sniffer: MetaSniffer,
 }
 
 impl Parser {
@@ -169,12 +177,20 @@ impl Parser {
     pub fn new() -> Self {
         Self {
             inner: StreamParser::new(ParseOptions::default()),
+            sniffer: MetaSniffer::default(),
         }
     }
 
     /// Feed the next chunk of the file.
     pub fn feed(&mut self, chunk: &[u8]) {
+        self.sniffer.feed(chunk);
         self.inner.feed(chunk);
+    }
+
+    /// The session line of a session file, once the first line has been fed (see
+    /// [`crate::session_file`]).
+    pub fn take_session(&mut self) -> Option<Result<SessionMeta, String>> {
+        std::mem::take(&mut self.sniffer).finish()
     }
 
     /// Flush and assemble the recording; the error is one line for the user.

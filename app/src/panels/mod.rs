@@ -36,6 +36,9 @@ pub enum Action {
         /// The contents.
         bytes: Vec<u8>,
     },
+    /// Save the session (recording or live samples, calibration in force, playback position,
+    /// settings) as one file that opens like a recording.
+    SaveSession,
     /// A live-device request (connect, disconnect, record, console), see [`crate::live`].
     Live(crate::live::LiveAction),
 }

@@ -4,6 +4,9 @@ use super::Action;
 use crate::render::{DeviceView, PointCloudView};
 use crate::settings::Settings;
 
+/// Label of the button that saves the session.
+pub const SAVE_SESSION_LABEL: &str = "Save session";
+
 /// What the top bar shows on its right side.
 pub struct TopBarInfo<'a> {
     /// The loaded recording's name.
@@ -14,6 +17,8 @@ pub struct TopBarInfo<'a> {
     pub has_demo: bool,
     /// Whether a live source is connected (the Connect menu offers Disconnect).
     pub live_connected: bool,
+    /// Whether there is a recording or live samples to save as a session.
+    pub can_save_session: bool,
 }
 
 /// Draw the top bar.
@@ -41,6 +46,16 @@ pub fn ui(
                 .clicked()
             {
                 actions.push(Action::OpenRecording);
+            }
+            if ui
+                .add_enabled(info.can_save_session, egui::Button::new(SAVE_SESSION_LABEL))
+                .on_hover_text(
+                    "Save the samples with the calibration in force, the playback position and \
+                     the settings in one file (x-io CSV with a session line); open it to carry on",
+                )
+                .clicked()
+            {
+                actions.push(Action::SaveSession);
             }
             if ui
                 .add_enabled(info.has_demo, egui::Button::new("Demo"))

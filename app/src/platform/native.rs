@@ -155,13 +155,14 @@ pub fn file_name(path: &Path) -> String {
 fn load_file(path: &Path, worker: &Background, ctx: &egui::Context) {
     let name = file_name(path);
     worker.report_progress(&name, 0.0);
-    let outcome = match read_and_parse(path, |fraction| {
+    let outcome = match read_and_parse_session(path, |fraction| {
         worker.report_progress(&name, fraction);
         ctx.request_repaint();
     }) {
-        Ok(recording) => Outcome::Recording {
+        Ok((recording, session)) => Outcome::Recording {
             name: name.clone(),
             recording: Box::new(recording),
+            session: session.map(Box::new),
         },
         Err(message) => Outcome::Failed {
             name: Some(name),
@@ -175,8 +176,23 @@ fn load_file(path: &Path, worker: &Background, ctx: &egui::Context) {
 /// parsed samples, the file is never held whole). `progress` gets the fraction read.
 pub fn read_and_parse(
     path: &Path,
-    mut progress: impl FnMut(f64),
+    progress: impl FnMut(f64),
 ) -> Result<imulab_core::formats::Recording, String> {
+    read_and_parse_session(path, progress).map(|(recording, _)| recording)
+}
+
+/// [`read_and_parse`], also returning the session line of a session file.
+#[allow(clippy::type_complexity)] // (recording, optional session or its error)
+pub fn read_and_parse_session(
+    path: &Path,
+    mut progress: impl FnMut(f64),
+) -> Result<
+    (
+        imulab_core::formats::Recording,
+        Option<Result<crate::session_file::SessionMeta, String>>,
+    ),
+    String,
+> {
     let mut file =
         std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
     let total = file.metadata().map_or(0, |m| m.len());
@@ -196,7 +212,8 @@ pub fn read_and_parse(
             progress(read_total as f64 / total as f64);
         }
     }
-    parser.finish()
+    let session = parser.take_session();
+    parser.finish().map(|recording| (recording, session))
 }
 
 /// "Save…": ask where to save `bytes` (suggesting `file_name`) and write them, on a

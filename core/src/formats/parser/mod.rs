@@ -283,6 +283,12 @@ impl LineParser {
             return;
         }
         self.nonblank_lines += 1;
+        // imulab's own notes (`# imulab live recording …`, `# imulab session {…}`) are
+        // comments, whatever they contain.
+        if trimmed.starts_with(b"# imulab ") {
+            self.count_detect_line();
+            return;
+        }
         if looks_binary(trimmed) {
             self.binary_lines += 1;
             if self.first_skipped.is_none() {
@@ -318,6 +324,12 @@ impl LineParser {
             return;
         }
         if self.try_header(trimmed, delim) {
+            return;
+        }
+        // Other `#` lines that are not a header (EuRoC's `#timestamp [ns],…` is one) are a
+        // logger's comments: skipped without a warning.
+        if trimmed.first() == Some(&b'#') {
+            self.count_detect_line();
             return;
         }
         self.skipped_text += 1;
