@@ -86,6 +86,7 @@ impl ImulabApp {
         let software_renderer = gl
             .as_deref()
             .is_some_and(crate::render::is_software_renderer);
+        crate::render::set_software_rasteriser(software_renderer);
         let playback = settings.playback();
         let mut app = Self {
             bridge,
@@ -141,6 +142,7 @@ impl ImulabApp {
     /// extension; natively the GL renderer string says so): cheaper 2D drawing by default.
     pub fn set_software_renderer(&mut self, software: bool) {
         self.software_renderer = software;
+        crate::render::set_software_rasteriser(software);
     }
 
     /// Whether the app renders on a software rasteriser.

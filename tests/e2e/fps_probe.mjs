@@ -43,6 +43,10 @@ const LAYOUTS = [
     { show_grid: true, show_compass: true, show_axes: true, shadow: false, show_labels: true }],
   ['device only: grid only', { show_plots: false, show_readouts: false, show_point_cloud: false, show_info: false },
     { show_grid: true, show_compass: false, show_axes: false, shadow: false, show_labels: false }],
+  ['no grid', {}, { show_grid: false }],
+  ['no compass', {}, { show_compass: false }],
+  ['no body axes', {}, { show_axes: false }],
+  ['no labels', {}, { show_labels: false }],
   ['plot window 2 s', { plot_window_secs: 2 }],
   ['no plot grid', { plot_grid: false }],
   ['plot window 30 s', { plot_window_secs: 30 }],
@@ -56,10 +60,12 @@ const extraFlags = (process.env.IMULAB_PROBE_FLAGS || '').split(' ').filter(Bool
 
 // CPU seconds used so far by Chromium's processes of each type (gpu-process, renderer, browser):
 // per frame, a measure that does not depend on what else the machine runs.
+// Chromium processes that were running before the probe started (someone else's) are left out.
+const foreign = new Set(fs.readdirSync('/proc').filter((d) => /^[0-9]+$/.test(d)));
 function chromiumCpuSecs() {
   const out = {};
   const tick = 100; // USER_HZ
-  for (const pid of fs.readdirSync('/proc').filter((d) => /^[0-9]+$/.test(d))) {
+  for (const pid of fs.readdirSync('/proc').filter((d) => /^[0-9]+$/.test(d) && !foreign.has(d))) {
     let cmd;
     try { cmd = fs.readFileSync(`/proc/${pid}/cmdline`, 'utf8'); } catch { continue; }
     if (!cmd.includes('chromium')) continue;
@@ -95,6 +101,21 @@ try {
     await context.addInitScript((kv) => {
       for (const [k, v] of Object.entries(kv)) localStorage.setItem(k, v);
     }, stored);
+    if (process.env.IMULAB_PROBE_GLCOUNT === '1') {
+      // Count WebGL calls by name (a probe of what the renderer process spends its time on).
+      await context.addInitScript(() => {
+        const counts = {};
+        window.__glCounts = counts;
+        for (const proto of [WebGL2RenderingContext.prototype, WebGLRenderingContext.prototype]) {
+          for (const name of Object.getOwnPropertyNames(proto)) {
+            const d = Object.getOwnPropertyDescriptor(proto, name);
+            if (!d || typeof d.value !== 'function') continue;
+            const f = d.value;
+            proto[name] = function (...args) { counts[name] = (counts[name] || 0) + 1; return f.apply(this, args); };
+          }
+        }
+      });
+    }
     const page = await context.newPage();
     await page.goto(`http://127.0.0.1:${port}/${process.env.IMULAB_PROBE_QUERY || ''}`, { waitUntil: 'load' });
     for (let i = 0; i < 100; i++) {
@@ -103,6 +124,7 @@ try {
     }
     await sleep(1500);
     const a = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
+    const glA = process.env.IMULAB_PROBE_GLCOUNT === '1' ? await page.evaluate(() => ({ ...window.__glCounts })) : null;
     const cpuA = chromiumCpuSecs();
     const cpu = [];
     for (let k = 0; k < 10; k++) {
@@ -110,6 +132,13 @@ try {
       cpu.push(await page.evaluate(() => window.imulab.status().cpu_ms_per_frame));
     }
     const b = await page.evaluate(() => ({ t: performance.now(), f: window.imulab.status().frame_count }));
+    if (glA) {
+      const glB = await page.evaluate(() => ({ ...window.__glCounts }));
+      const fr = Math.max(1, b.f - a.f);
+      const per = Object.entries(glB).map(([k, v]) => [k, (v - (glA[k] || 0)) / fr]).filter(([, v]) => v > 0).sort((x, y) => y[1] - x[1]);
+      const total = per.reduce((acc, [, v]) => acc + v, 0);
+      console.log(`fps_probe GL calls/frame ${total.toFixed(0)}: ${per.slice(0, 25).map(([k, v]) => `${k} ${v.toFixed(1)}`).join(', ')}`);
+    }
     const cpuB = chromiumCpuSecs();
     const frames = Math.max(1, b.f - a.f);
     const perFrame = (type) => (((cpuB[type] || 0) - (cpuA[type] || 0)) * 1000 / frames).toFixed(1);

@@ -376,6 +376,218 @@ pub(crate) fn renderer_is_software(gl: &glow::Context) -> bool {
         .any(|s| renderer.contains(s))
 }
 
+/// An offscreen colour + depth target holding a view's static picture, for views whose scene
+/// changes far less often than the frame (the point cloud: only when the cloud, the camera or
+/// the view's size change, while a recording plays every frame). Drawing it is one
+/// `blitFramebuffer` instead of thousands of points, which on a software rasteriser is most of
+/// the view's cost.
+///
+/// Only used when the window's framebuffer is single-sampled: a blit into a multisampled
+/// framebuffer is an error in GLES 3 / WebGL 2 (with MSAA, on a GPU, the view draws directly).
+pub(crate) struct SceneCache {
+    /// Whether the window framebuffer takes a blit, asked once (a `getParameter` in WebGL can
+    /// be a synchronous round trip to the GPU process).
+    usable: Option<bool>,
+    target: Option<CacheTarget>,
+    /// What the cached picture shows (`None`: nothing valid).
+    key: Option<Vec<u32>>,
+}
+
+struct CacheTarget {
+    framebuffer: glow::Framebuffer,
+    color: glow::Renderbuffer,
+    depth: glow::Renderbuffer,
+    width: i32,
+    height: i32,
+}
+
+impl SceneCache {
+    pub(crate) fn new() -> Self {
+        Self {
+            usable: None,
+            target: None,
+            key: None,
+        }
+    }
+
+    /// Whether the framebuffer being drawn can receive the cache's blit (WebGL 2 or GL 3+,
+    /// single-sampled).
+    pub(crate) fn usable(&mut self, gl: &glow::Context, version: ShaderVersion) -> bool {
+        *self.usable.get_or_insert_with(|| {
+            // GLSL 1.40 / ES 3.00 contexts are GL 3.1+ / WebGL 2, which have blitFramebuffer.
+            version.is_new_shader_interface()
+                // SAFETY: plain query on a current context.
+                && unsafe { gl.get_parameter_i32(glow::SAMPLES) } == 0
+        })
+    }
+
+    /// Make the cached picture show `key`: if it shows something else (or the view's size
+    /// changed), bind the offscreen target, clear it to `clear_rgb`, run `draw` (which draws the
+    /// static scene with the 3D state of [`begin_3d`]), and rebind the window's framebuffer.
+    /// Returns `false` if the target cannot be made (then draw directly).
+    pub(crate) fn update(
+        &mut self,
+        gl: &glow::Context,
+        info: &eframe::egui::PaintCallbackInfo,
+        key: Vec<u32>,
+        clear_rgb: Vec3,
+        draw: impl FnOnce(),
+    ) -> bool {
+        let viewport = PixelRect::from_egui(&info.viewport_in_pixels());
+        let clip = PixelRect::from_egui(&info.clip_rect_in_pixels());
+        let (w, h) = (viewport.width, viewport.height);
+        if w <= 0 || h <= 0 || w > 8192 || h > 8192 {
+            return false;
+        }
+        if self
+            .target
+            .as_ref()
+            .is_none_or(|t| t.width != w || t.height != h)
+        {
+            if let Some(t) = self.target.take() {
+                t.destroy(gl);
+            }
+            self.key = None;
+            match CacheTarget::new(gl, w, h) {
+                Ok(t) => self.target = Some(t),
+                Err(e) => {
+                    log::warn!("scene cache: {e}; drawing directly");
+                    return false;
+                }
+            }
+        }
+        if self.key.as_ref() == Some(&key) {
+            return true;
+        }
+        let Some(target) = &self.target else {
+            return false;
+        };
+        // SAFETY: binds and state changes on objects of this context (module docs).
+        unsafe {
+            let window = window_framebuffer(gl);
+            gl.bind_framebuffer(glow::FRAMEBUFFER, Some(target.framebuffer));
+            gl.viewport(0, 0, w, h);
+            gl.disable(glow::SCISSOR_TEST);
+            gl.clear_color(clear_rgb.x, clear_rgb.y, clear_rgb.z, 1.0);
+            gl.clear(glow::COLOR_BUFFER_BIT | glow::DEPTH_BUFFER_BIT);
+            draw();
+            gl.bind_framebuffer(glow::FRAMEBUFFER, window);
+            gl.viewport(viewport.left, viewport.bottom, w, h);
+            if let Some(visible) = viewport.intersect(clip) {
+                gl.enable(glow::SCISSOR_TEST);
+                gl.scissor(visible.left, visible.bottom, visible.width, visible.height);
+            }
+        }
+        self.key = Some(key);
+        true
+    }
+
+    /// Copy the cached picture (colour only) into the view's viewport of the window's
+    /// framebuffer; the scissor of [`begin_3d`] clips it to the visible part.
+    pub(crate) fn blit(&self, gl: &glow::Context, info: &eframe::egui::PaintCallbackInfo) {
+        let Some(target) = &self.target else { return };
+        let viewport = PixelRect::from_egui(&info.viewport_in_pixels());
+        // SAFETY: binds on objects of this context; the rectangles are the target's size.
+        unsafe {
+            let window = window_framebuffer(gl);
+            gl.bind_framebuffer(glow::READ_FRAMEBUFFER, Some(target.framebuffer));
+            gl.blit_framebuffer(
+                0,
+                0,
+                target.width,
+                target.height,
+                viewport.left,
+                viewport.bottom,
+                viewport.left + target.width,
+                viewport.bottom + target.height,
+                glow::COLOR_BUFFER_BIT,
+                glow::NEAREST,
+            );
+            gl.bind_framebuffer(glow::READ_FRAMEBUFFER, None);
+            gl.bind_framebuffer(glow::DRAW_FRAMEBUFFER, window);
+        }
+    }
+
+    pub(crate) fn destroy(self, gl: &glow::Context) {
+        if let Some(t) = self.target {
+            t.destroy(gl);
+        }
+    }
+}
+
+/// The framebuffer egui draws the window into (restored after drawing offscreen). In the
+/// browser that is the canvas's default framebuffer (`None`), and glow's WebGL backend cannot
+/// map a bound object back to its own handles (it panics), so it is not asked there.
+fn window_framebuffer(gl: &glow::Context) -> Option<glow::Framebuffer> {
+    #[cfg(target_arch = "wasm32")]
+    {
+        let _ = gl;
+        None
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    // SAFETY: plain query on a current context.
+    unsafe {
+        gl.get_parameter_framebuffer(glow::FRAMEBUFFER_BINDING)
+    }
+}
+
+impl CacheTarget {
+    fn new(gl: &glow::Context, width: i32, height: i32) -> Result<Self, String> {
+        // SAFETY: creates and binds objects of this context; deleted in `destroy` (or here on
+        // failure).
+        unsafe {
+            let window = window_framebuffer(gl);
+            let framebuffer = gl.create_framebuffer()?;
+            let color = gl.create_renderbuffer()?;
+            let depth = gl.create_renderbuffer()?;
+            gl.bind_renderbuffer(glow::RENDERBUFFER, Some(color));
+            gl.renderbuffer_storage(glow::RENDERBUFFER, glow::RGBA8, width, height);
+            gl.bind_renderbuffer(glow::RENDERBUFFER, Some(depth));
+            gl.renderbuffer_storage(glow::RENDERBUFFER, glow::DEPTH_COMPONENT24, width, height);
+            gl.bind_renderbuffer(glow::RENDERBUFFER, None);
+            gl.bind_framebuffer(glow::FRAMEBUFFER, Some(framebuffer));
+            gl.framebuffer_renderbuffer(
+                glow::FRAMEBUFFER,
+                glow::COLOR_ATTACHMENT0,
+                glow::RENDERBUFFER,
+                Some(color),
+            );
+            gl.framebuffer_renderbuffer(
+                glow::FRAMEBUFFER,
+                glow::DEPTH_ATTACHMENT,
+                glow::RENDERBUFFER,
+                Some(depth),
+            );
+            let status = gl.check_framebuffer_status(glow::FRAMEBUFFER);
+            gl.bind_framebuffer(glow::FRAMEBUFFER, window);
+            let target = Self {
+                framebuffer,
+                color,
+                depth,
+                width,
+                height,
+            };
+            if status == glow::FRAMEBUFFER_COMPLETE {
+                Ok(target)
+            } else {
+                target.destroy(gl);
+                Err(format!(
+                    "offscreen framebuffer incomplete (status {status:#x})"
+                ))
+            }
+        }
+    }
+
+    fn destroy(self, gl: &glow::Context) {
+        // SAFETY: objects of this context, deleted once (consumed).
+        unsafe {
+            gl.delete_framebuffer(self.framebuffer);
+            gl.delete_renderbuffer(self.color);
+            gl.delete_renderbuffer(self.depth);
+        }
+    }
+}
+
 /// Set up the 3D state inside a paint callback: scissor to the visible part of the viewport,
 /// clear colour and depth there, depth test on, blending off. Returns `false` (and changes
 /// nothing) when nothing of the viewport is visible. Pair with [`end_3d`].

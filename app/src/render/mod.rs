@@ -257,6 +257,21 @@ pub fn is_software_renderer(gl: &glow::Context) -> bool {
     gl::renderer_is_software(gl)
 }
 
+/// The app renders on a software rasteriser (set by the app from the GL renderer string, or by
+/// the web crate from WebGL's debug extension): the views then draw fewer points.
+static SOFTWARE_RASTERISER: std::sync::atomic::AtomicBool =
+    std::sync::atomic::AtomicBool::new(false);
+
+/// Tell the views whether they draw on a software rasteriser (see [`software_rasteriser`]).
+pub fn set_software_rasteriser(software: bool) {
+    SOFTWARE_RASTERISER.store(software, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Whether the views draw on a software rasteriser.
+pub fn software_rasteriser() -> bool {
+    SOFTWARE_RASTERISER.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// A view's GL resources: created in the first paint callback, drawn in every later one, freed
 /// on exit.
 trait GpuResources: Sized + Send + 'static {

@@ -13,7 +13,7 @@ use eframe::glow;
 use glam::{Mat4, Quat, Vec3};
 
 use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
-use super::gl::{self, Geometry};
+use super::gl::{self, Geometry, SceneCache};
 use super::mesh::Mesh;
 use super::programs::{self, Lighting, MeshProgram, PointProgram, PointStyle, srgb, srgb_encoded};
 use super::{
@@ -174,25 +174,50 @@ struct PointFrame {
 
 const PREVIEW_MAX: usize = 2000;
 
-/// Clouds with more points than this are thinned for drawing (see [`thin_for_drawing`]).
-const DRAW_MAX: usize = 8000;
-/// The thinning grid's cell, as a fraction of the cloud's radius: on a sphere of radius r that
-/// is about `4π / 0.04²` ≈ 7,900 cells, a few pixels apart at any usual view size.
-const THIN_CELL_FRACTION: f32 = 0.04;
+/// How many points are drawn before a cloud is thinned, and how finely (see
+/// [`thin_for_drawing`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DrawBudget {
+    /// Clouds with more points than this are thinned for drawing.
+    max_points: usize,
+    /// The thinning grid's cell, as a fraction of the cloud's radius: on a sphere of radius r
+    /// that is about `4π / fraction²` cells.
+    cell_fraction: f32,
+}
 
-/// Thin interleaved point vertices (`x, y, z, t`) for drawing: above [`DRAW_MAX`] points, one
-/// (the latest) per cubic cell of [`THIN_CELL_FRACTION`] of the radius. Points in one cell
-/// overlap on screen anyway, while each drawn point has a fixed cost on a software rasteriser
-/// (`SwiftShader`: about 1.7 µs), so a 50,000-point cloud keeps the frame rate of an 8,000-point
-/// one. Returns the vertices and the number of points kept.
-fn thin_for_drawing(vertices: Vec<f32>, stats: &CloudStats) -> (Vec<f32>, usize) {
+/// On a GPU: thin above 8,000 points, cells of 0.04 r (≈ 7,900 on a sphere, a few pixels apart
+/// at any usual view size).
+const DRAW_BUDGET_GPU: DrawBudget = DrawBudget {
+    max_points: 8000,
+    cell_fraction: 0.04,
+};
+
+/// On a software rasteriser (`SwiftShader`, llvmpipe), where every drawn point costs about
+/// 1.7 µs: thin above 3,000 points, cells of 0.065 r (≈ 3,000 on a sphere, still touching at
+/// the cloud view's usual 300 px). Measured: the cloud view's cost per frame in headless
+/// Chromium drops from ~8 ms to ~3 ms on the demo (BENCHMARKS.md).
+const DRAW_BUDGET_SOFTWARE: DrawBudget = DrawBudget {
+    max_points: 3000,
+    cell_fraction: 0.065,
+};
+
+/// Thin interleaved point vertices (`x, y, z, t`) for drawing: above the budget's points, one
+/// (the latest) per cubic cell of the budget's fraction of the radius. Points in one cell
+/// overlap on screen anyway, while each drawn point has a fixed cost on a software rasteriser,
+/// so a 50,000-point cloud keeps the frame rate of a small one; an outlier keeps its own cell.
+/// Returns the vertices and the number of points kept.
+fn thin_for_drawing(
+    vertices: Vec<f32>,
+    stats: &CloudStats,
+    budget: DrawBudget,
+) -> (Vec<f32>, usize) {
     let count = vertices.len() / 4;
-    if count <= DRAW_MAX {
+    if count <= budget.max_points {
         return (vertices, count);
     }
-    let cell = (stats.radius * THIN_CELL_FRACTION).max(1e-6);
+    let cell = (stats.radius * budget.cell_fraction).max(1e-6);
     let mut latest: std::collections::HashMap<(i32, i32, i32), usize> =
-        std::collections::HashMap::with_capacity(DRAW_MAX * 2);
+        std::collections::HashMap::with_capacity(budget.max_points * 2);
     for (k, v) in vertices.chunks_exact(4).enumerate() {
         // Saturating float-to-int casts: huge coordinates land in the edge cells, never panic.
         let key = (
@@ -317,7 +342,12 @@ impl PointCloudView {
                     vertices.extend_from_slice(&[p.x, p.y, p.z, t]);
                 }
             }
-            let (vertices, drawn) = thin_for_drawing(vertices, &self.stats);
+            let budget = if super::software_rasteriser() {
+                DRAW_BUDGET_SOFTWARE
+            } else {
+                DRAW_BUDGET_GPU
+            };
+            let (vertices, drawn) = thin_for_drawing(vertices, &self.stats, budget);
             self.drawn = drawn;
             let id = self.upload.as_ref().map_or(0, |u| u.id + 1);
             self.upload = Some(Arc::new(PointUpload { id, vertices }));
@@ -589,6 +619,66 @@ fn turbo(x: f32) -> egui::Color32 {
     egui::Color32::from_rgb(to8(r), to8(g), to8(b))
 }
 
+/// What the point cloud view's static picture depends on, as bits for [`SceneCache`]: the
+/// uploaded cloud, camera, style, settings, overlay and the viewport's size and scale.
+fn scene_key(frame: &PointFrame, info: &egui::PaintCallbackInfo) -> Vec<u32> {
+    let mut key = Vec::with_capacity(64);
+    let mut f = |v: f32| key.push(v.to_bits());
+    frame
+        .lighting
+        .clip_from_world
+        .to_cols_array()
+        .into_iter()
+        .for_each(&mut f);
+    for v in [
+        frame.lighting.eye,
+        frame.lighting.light_dir,
+        frame.style.center,
+        frame.style.color,
+    ] {
+        v.to_array().into_iter().for_each(&mut f);
+    }
+    let st = &frame.style;
+    for v in [
+        st.point_size_px,
+        st.mode,
+        st.radius,
+        st.depth_range.0,
+        st.depth_range.1,
+        frame.axis_length,
+        frame.stats.radius,
+        info.pixels_per_point,
+        frame.settings.point_size,
+    ] {
+        f(v);
+    }
+    let up = frame.upload.as_ref().map_or(u64::MAX, |u| u.id);
+    let (ov_a, ov_b) = frame
+        .overlay
+        .as_ref()
+        .map_or((u64::MAX, usize::MAX), |o| o.key);
+    let vp = info.viewport_in_pixels();
+    let settings = &frame.settings;
+    let flags = u32::from(st.round)
+        | u32::from(settings.show_sphere) << 1
+        | u32::from(settings.show_axes) << 2
+        | u32::from(settings.gradient_background) << 3
+        | u32::from(frame.upload.is_some()) << 4;
+    #[expect(clippy::cast_possible_truncation, reason = "hash-like key words")]
+    key.extend_from_slice(&[
+        flags,
+        up as u32,
+        (up >> 32) as u32,
+        ov_a as u32,
+        (ov_a >> 32) as u32,
+        ov_b as u32,
+        frame.stats.count as u32,
+        vp.width_px.cast_unsigned(),
+        vp.height_px.cast_unsigned(),
+    ]);
+    key
+}
+
 /// The GL side of the point-cloud view.
 struct PointGpu {
     version: ShaderVersion,
@@ -602,6 +692,48 @@ struct PointGpu {
     sphere: Geometry,
     shaft: Geometry,
     overlay: OverlayGpu,
+    cache: SceneCache,
+}
+
+impl PointGpu {
+    /// Everything but the current reading: background, reference sphere, axes, the points and
+    /// the overlay, with the 3D state of `begin_3d`.
+    fn draw_static(
+        &mut self,
+        gl: &glow::Context,
+        info: &egui::PaintCallbackInfo,
+        frame: &PointFrame,
+    ) {
+        let p = &self.mesh_program;
+        let lighting = &frame.lighting;
+        let s = frame.stats;
+        p.bind(gl, lighting);
+        if frame.settings.gradient_background {
+            p.draw_screen_quad(gl, lighting, &self.background);
+        }
+        if frame.settings.show_sphere && s.count > 0 {
+            let m = Mat4::from_translation(s.centre) * Mat4::from_scale(Vec3::splat(s.radius));
+            p.draw(gl, lighting, &m, false, &self.circles);
+        }
+        if frame.settings.show_axes {
+            p.draw(
+                gl,
+                lighting,
+                &Mat4::from_scale(Vec3::splat(frame.axis_length)),
+                true,
+                &self.axes,
+            );
+        }
+        if self.points.count() > 0 {
+            let style = PointStyle {
+                point_size_px: frame.style.point_size_px * info.pixels_per_point,
+                ..frame.style
+            };
+            self.point_program.draw(gl, &style, &self.points);
+        }
+        p.bind(gl, lighting);
+        self.overlay.draw(gl, p, lighting, frame.overlay.as_deref());
+    }
 }
 
 impl GpuResources for PointGpu {
@@ -645,6 +777,7 @@ impl GpuResources for PointGpu {
             sphere,
             shaft,
             overlay: OverlayGpu::default(),
+            cache: SceneCache::new(),
         })
     }
 
@@ -659,27 +792,24 @@ impl GpuResources for PointGpu {
         if !gl::begin_3d(gl, info, self.version, bg) {
             return;
         }
+        // The static scene (everything but the current reading) is drawn once into the scene
+        // cache and copied every frame while it shows the same thing.
+        let cached = self.cache.usable(gl, self.version) && {
+            let key = scene_key(frame, info);
+            let mut cache = std::mem::replace(&mut self.cache, SceneCache::new());
+            let ok = cache.update(gl, info, key, bg, || self.draw_static(gl, info, frame));
+            self.cache = cache;
+            ok
+        };
+        if cached {
+            self.cache.blit(gl, info);
+        } else {
+            self.draw_static(gl, info, frame);
+        }
         let p = &self.mesh_program;
         let lighting = &frame.lighting;
         let s = frame.stats;
         p.bind(gl, lighting);
-        if frame.settings.gradient_background {
-            p.draw_screen_quad(gl, lighting, &self.background);
-        }
-
-        if frame.settings.show_sphere && s.count > 0 {
-            let m = Mat4::from_translation(s.centre) * Mat4::from_scale(Vec3::splat(s.radius));
-            p.draw(gl, lighting, &m, false, &self.circles);
-        }
-        if frame.settings.show_axes {
-            p.draw(
-                gl,
-                lighting,
-                &Mat4::from_scale(Vec3::splat(frame.axis_length)),
-                true,
-                &self.axes,
-            );
-        }
         if let Some(h) = frame.highlight {
             let len = h.length();
             if len > 1e-6 {
@@ -691,15 +821,6 @@ impl GpuResources for PointGpu {
             let m = Mat4::from_translation(h) * Mat4::from_scale(Vec3::splat(s.radius * 0.045));
             p.draw(gl, lighting, &m, true, &self.sphere);
         }
-        if self.points.count() > 0 {
-            let style = PointStyle {
-                point_size_px: frame.style.point_size_px * info.pixels_per_point,
-                ..frame.style
-            };
-            self.point_program.draw(gl, &style, &self.points);
-        }
-        p.bind(gl, lighting);
-        self.overlay.draw(gl, p, lighting, frame.overlay.as_deref());
         gl::end_3d(gl, info, self.version);
     }
 
@@ -713,6 +834,7 @@ impl GpuResources for PointGpu {
         self.sphere.destroy(gl);
         self.shaft.destroy(gl);
         self.overlay.destroy(gl);
+        self.cache.destroy(gl);
     }
 }
 
@@ -739,7 +861,7 @@ fn unit_circles(main: Vec3, dim: Vec3) -> Vec<(Vec3, Vec3, Vec3)> {
 
 #[cfg(test)]
 mod thin_tests {
-    use super::{CloudStats, DRAW_MAX, thin_for_drawing};
+    use super::{CloudStats, DRAW_BUDGET_GPU, DRAW_BUDGET_SOFTWARE, thin_for_drawing};
     use glam::Vec3;
 
     fn sphere(n: usize, r: f32) -> Vec<Vec3> {
@@ -763,11 +885,37 @@ mod thin_tests {
 
     #[test]
     fn a_50k_sphere_is_thinned_to_about_8k_points_that_still_cover_it() {
+        check_thinned_sphere(DRAW_BUDGET_GPU, 4_000..=12_000, 8.0);
+    }
+
+    #[test]
+    fn on_a_software_rasteriser_to_about_3k_points_that_still_cover_it() {
+        check_thinned_sphere(DRAW_BUDGET_SOFTWARE, 1_500..=4_500, 10.0);
+    }
+
+    #[test]
+    fn an_outlier_keeps_its_own_cell() {
+        let mut points = sphere(20_000, 48.0);
+        let outlier = Vec3::new(10.0, -5.0, 20.0) + Vec3::new(0.3, 0.2, 0.1) * 48.0;
+        points.insert(1234, outlier);
+        let stats = CloudStats::of(&points);
+        let (out, _) = thin_for_drawing(vertices(&points), &stats, DRAW_BUDGET_SOFTWARE);
+        assert!(
+            out.chunks_exact(4)
+                .any(|v| Vec3::new(v[0], v[1], v[2]) == outlier)
+        );
+    }
+
+    fn check_thinned_sphere(
+        budget: super::DrawBudget,
+        kept_range: std::ops::RangeInclusive<usize>,
+        max_gap_deg: f32,
+    ) {
         let points = sphere(50_000, 48.0);
         let stats = CloudStats::of(&points);
-        let (out, kept) = thin_for_drawing(vertices(&points), &stats);
+        let (out, kept) = thin_for_drawing(vertices(&points), &stats, budget);
         assert_eq!(out.len(), kept * 4);
-        assert!((4_000..=12_000).contains(&kept), "kept {kept}");
+        assert!(kept_range.contains(&kept), "kept {kept}");
         // Every kept point is an input point, on the sphere, in time order.
         let mut last = -1.0;
         for v in out.chunks_exact(4) {
@@ -776,12 +924,12 @@ mod thin_tests {
             assert!(v[3] > last);
             last = v[3];
         }
-        // No direction lost: every one of 100 probe directions has a kept point within 8°.
+        // No direction lost: every one of 100 probe directions has a kept point nearby.
         for probe in sphere(100, 1.0) {
             let d = (probe - Vec3::new(10.0, -5.0, 20.0)).normalize();
             let near = out.chunks_exact(4).any(|v| {
                 let q = (Vec3::new(v[0], v[1], v[2]) - Vec3::new(10.0, -5.0, 20.0)).normalize();
-                q.dot(d) > 8_f32.to_radians().cos()
+                q.dot(d) > max_gap_deg.to_radians().cos()
             });
             assert!(near, "no point near {d}");
         }
@@ -789,10 +937,11 @@ mod thin_tests {
 
     #[test]
     fn small_clouds_are_drawn_whole() {
-        let points = sphere(DRAW_MAX, 48.0);
+        let n = DRAW_BUDGET_GPU.max_points;
+        let points = sphere(n, 48.0);
         let stats = CloudStats::of(&points);
-        let (out, kept) = thin_for_drawing(vertices(&points), &stats);
-        assert_eq!(kept, DRAW_MAX);
+        let (out, kept) = thin_for_drawing(vertices(&points), &stats, DRAW_BUDGET_GPU);
+        assert_eq!(kept, n);
         assert_eq!(out, vertices(&points));
     }
 }
