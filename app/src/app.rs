@@ -21,6 +21,17 @@ use crate::settings::{
 use crate::{convert, demo, platform};
 
 /// A load in progress.
+/// Label of the button that (re)takes the live samples for the Calibrate mode.
+pub const LIVE_SNAPSHOT_LABEL: &str = "Take a new snapshot";
+
+/// The live samples the Calibrate mode fits while live.
+struct LiveSnapshot {
+    /// The samples as a recording (raw magnetometer).
+    session: Session,
+    /// App time it was taken, seconds.
+    taken_at_secs: f64,
+}
+
 enum Loading {
     /// Bytes in memory, parsed a chunk per frame.
     Chunked(ChunkedLoad),
@@ -49,6 +60,10 @@ pub struct ImulabApp {
     calibrate: crate::calibrate::CalibrateMode,
     /// The live device session (issue 5); while open the Orientation mode shows it.
     live: Option<crate::live::LiveSession>,
+    /// The live samples the Calibrate mode works on while live (a snapshot, retaken on request).
+    live_snapshot: Option<LiveSnapshot>,
+    /// The app's clock at the last frame, seconds (egui's input time).
+    last_time_secs: f64,
     error: Option<String>,
     last_error: Option<String>,
     show_about: bool,
@@ -101,6 +116,8 @@ impl ImulabApp {
             learn: crate::learn::LearnMode::new(gl.clone()),
             calibrate: crate::calibrate::CalibrateMode::new(gl),
             live: None,
+            live_snapshot: None,
+            last_time_secs: 0.0,
             empty_cloud: PointCloud::default(),
             error: None,
             last_error: None,
@@ -169,6 +186,18 @@ impl ImulabApp {
     /// The loaded recording, if any.
     pub fn session(&self) -> Option<&Session> {
         self.session.as_ref()
+    }
+
+    /// Samples in the live snapshot the Calibrate mode fits (while live).
+    pub fn live_snapshot_samples(&self) -> Option<usize> {
+        self.live_snapshot
+            .as_ref()
+            .map(|s| s.session.samples().len())
+    }
+
+    /// The Calibrate mode (its current fit, for tests and embedders).
+    pub fn calibrate_mode(&self) -> &crate::calibrate::CalibrateMode {
+        &self.calibrate
     }
 
     /// The live device session, if one is open.
@@ -261,8 +290,12 @@ impl ImulabApp {
             if let Some(session) = &mut self.session {
                 session.step_orientation();
             }
+            self.last_time_secs = ctx.input(|i| i.time);
             if let Some(live) = &mut self.live {
-                live.step(ctx.input(|i| i.time));
+                live.step(self.last_time_secs);
+            }
+            if let Some(snapshot) = &mut self.live_snapshot {
+                snapshot.session.step_orientation();
             }
             self.handle_keys(&ctx);
             let dt_secs = f64::from(ctx.input(|i| i.stable_dt).min(0.1));
@@ -335,9 +368,21 @@ impl ImulabApp {
         match self.settings.mode {
             Mode::View => self.view_mode(ui, actions),
             Mode::Calibrate => {
+                if self.live.is_some() {
+                    if self.live_snapshot.is_none() {
+                        self.take_live_snapshot();
+                    }
+                    self.live_snapshot_strip(ui, actions);
+                }
+                let (session, time_secs) = match (&self.live, &self.live_snapshot) {
+                    (Some(_), Some(snapshot)) => {
+                        (Some(&snapshot.session), snapshot.session.duration_secs)
+                    }
+                    _ => (self.session.as_ref(), self.playback.time_secs),
+                };
                 let mut ctx = crate::calibrate::CalibrateContext {
-                    session: self.session.as_ref(),
-                    playback_time_secs: self.playback.time_secs,
+                    session,
+                    playback_time_secs: time_secs,
                     earth_from_body: self.current_earth_from_body(),
                     actions,
                 };
@@ -541,10 +586,18 @@ impl ImulabApp {
                 self.playback.seek(*t, duration);
             }
             Action::SetMagCalibration(cal) => {
-                if let Some(session) = &mut self.session {
+                if let Some(live) = &mut self.live {
+                    // While live the Calibrate mode works on a snapshot: its calibration goes
+                    // to the live orientation (and is what Send Cal sends).
+                    live.set_fixed_calibration(cal.clone());
+                    if let Some(snapshot) = &mut self.live_snapshot {
+                        snapshot.session.set_mag_calibration(cal.clone());
+                    }
+                } else if let Some(session) = &mut self.session {
                     session.set_mag_calibration(cal.clone());
                 }
             }
+            Action::TakeLiveSnapshot => self.take_live_snapshot(),
             Action::SaveFile { file_name, bytes } => {
                 if let Some(bg) = platform::save_file(ctx, file_name, bytes.clone()) {
                     self.saving = Some(bg);
@@ -558,6 +611,65 @@ impl ImulabApp {
             },
             Action::Live(live) => self.apply_live_action(live, ctx),
         }
+    }
+
+    /// Take the live samples (the pipeline's history, raw magnetometer) as a recording for the
+    /// Calibrate mode.
+    fn take_live_snapshot(&mut self) {
+        let Some(live) = &self.live else { return };
+        let samples: Vec<_> = live.pipeline().history().iter().map(|s| s.sample).collect();
+        let name = format!("live snapshot ({} samples)", samples.len());
+        // The recorder's CSV and core's parser: the same recording a saved live file gives,
+        // with its rate and sensor analysis (a few ms per 10,000 samples; on request only).
+        let bytes = crate::live::recording_bytes(&samples, &live.source().name(), None);
+        match imulab_core::formats::parse_bytes(
+            &bytes,
+            &imulab_core::formats::ParseOptions::default(),
+        ) {
+            Ok(recording) => {
+                self.generation += 1;
+                let taken_at_secs = self.last_time_secs;
+                self.live_snapshot = Some(LiveSnapshot {
+                    session: Session::new(name, recording, self.generation),
+                    taken_at_secs,
+                });
+            }
+            Err(e) => {
+                // No samples yet (or none with a magnetometer): say so in the strip.
+                self.live_snapshot = None;
+                log::info!("live snapshot: {e}");
+            }
+        }
+    }
+
+    /// The strip above the Calibrate mode while live: what the calibration is computed from.
+    fn live_snapshot_strip(&self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        egui::Panel::top("live_snapshot_strip").show(ui, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                ui.colored_label(egui::Color32::from_rgb(220, 60, 60), "LIVE");
+                match &self.live_snapshot {
+                    Some(snapshot) => {
+                        let age = (self.last_time_secs - snapshot.taken_at_secs).max(0.0);
+                        ui.label(format!(
+                            "Calibrating a snapshot of {} live samples, taken {age:.0} s ago; \
+                             \"Apply to orientation\" applies it to the live stream (and Send Cal \
+                             sends it).",
+                            snapshot.session.samples().len()
+                        ));
+                    }
+                    None => {
+                        ui.label("No live samples yet: tumble the device, then take a snapshot.");
+                    }
+                }
+                if ui
+                    .button(LIVE_SNAPSHOT_LABEL)
+                    .on_hover_text("Fit the samples that arrived since connecting")
+                    .clicked()
+                {
+                    actions.push(Action::TakeLiveSnapshot);
+                }
+            });
+        });
     }
 
     /// The session file of what is shown: the live samples while live, else the recording
@@ -658,6 +770,7 @@ impl ImulabApp {
                     live.show_sim_settings = old.show_sim_settings;
                 }
                 self.live = Some(live);
+                self.live_snapshot = None;
                 self.settings.mode = Mode::View;
             }
             LiveAction::Connect(request) => match LiveSession::open(request) {
@@ -666,6 +779,7 @@ impl ImulabApp {
                         live.show_console = old.show_console;
                     }
                     self.live = Some(live);
+                    self.live_snapshot = None;
                     self.settings.mode = Mode::View;
                 }
                 Err(reason) => {
@@ -675,7 +789,10 @@ impl ImulabApp {
                     ));
                 }
             },
-            LiveAction::Close => self.live = None,
+            LiveAction::Close => {
+                self.live = None;
+                self.live_snapshot = None;
+            }
             other => {
                 let save = self.live.as_mut().and_then(|l| l.handle(other));
                 if let Some((file_name, bytes)) = save {

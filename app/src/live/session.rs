@@ -94,6 +94,15 @@ impl LiveSession {
         Ok(())
     }
 
+    /// Use this calibration for the live orientation (and Send Cal) instead of the live fit;
+    /// `None` goes back to the live fit.
+    pub fn set_fixed_calibration(
+        &mut self,
+        calibration: Option<imulab_core::calibration::MagCalibration>,
+    ) {
+        self.pipeline.set_fixed_calibration(calibration);
+    }
+
     /// What this session opened, if known.
     pub fn request(&self) -> Option<&SourceRequest> {
         self.request.as_ref()

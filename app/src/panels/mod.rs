@@ -36,6 +36,8 @@ pub enum Action {
         /// The contents.
         bytes: Vec<u8>,
     },
+    /// Take the live samples as the Calibrate mode's input (while live).
+    TakeLiveSnapshot,
     /// Save the session (recording or live samples, calibration in force, playback position,
     /// settings) as one file that opens like a recording.
     SaveSession,

@@ -1,0 +1,74 @@
+//! The Calibrate mode while live: it fits a snapshot of the live samples, finds the simulated
+//! device's hard iron, and "Apply to orientation" puts that calibration in force on the live
+//! stream (what Send Cal sends).
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use imulab_app::ImulabApp;
+use imulab_app::app::LIVE_SNAPSHOT_LABEL;
+use imulab_app::bridge::Command;
+use imulab_app::calibrate::APPLY_LABEL;
+use imulab_app::live::ui::{CONNECT_MENU_LABEL, SIM_DEVICE_LABEL};
+
+fn harness() -> Harness<'static, ImulabApp> {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1400.0, 900.0))
+        .build_ui_state(
+            |ui, app: &mut ImulabApp| app.ui_contents(ui),
+            ImulabApp::new_for_tests(),
+        );
+    h.run_steps(2);
+    h
+}
+
+#[test]
+fn calibrate_mode_fits_the_live_samples_and_applies_to_the_live_stream() {
+    let mut h = harness();
+    h.get_by_label(CONNECT_MENU_LABEL).click();
+    h.run_steps(2);
+    h.get_by_label(SIM_DEVICE_LABEL).click();
+    // 20 s of the simulated device (frames of 1/60 s of app time).
+    h.run_steps(1200);
+    let samples = h.state().live().expect("live").pipeline().samples_total();
+    assert!(samples > 1000, "{samples} samples");
+    h.state().bridge().send(Command::SetMode {
+        name: "Calibrate".to_owned(),
+    });
+    h.run_steps(10);
+    h.get_by_label_contains("Calibrating a snapshot of");
+    let truth = h
+        .state()
+        .live()
+        .expect("live")
+        .source()
+        .as_sim()
+        .expect("sim")
+        .hard_iron_ut();
+    let report = h
+        .state()
+        .calibrate_mode()
+        .report()
+        .expect("a fit of the snapshot")
+        .clone();
+    let error = (report.calibration.hard_iron - truth).norm();
+    assert!(
+        error < 1.5,
+        "hard iron {:?} vs truth {truth:?}",
+        report.calibration.hard_iron
+    );
+
+    // Apply: the live stream now uses it.
+    h.get_by_label(APPLY_LABEL).click();
+    h.run_steps(3);
+    let live = h.state().live().expect("live");
+    let in_force = live.pipeline().calibration_in_force().expect("in force");
+    assert_eq!(in_force, &report.calibration);
+
+    // A new snapshot holds the samples that arrived since.
+    let before = h.state().live_snapshot_samples().expect("snapshot");
+    h.run_steps(120);
+    h.get_by_label(LIVE_SNAPSHOT_LABEL).click();
+    h.run_steps(3);
+    let after = h.state().live_snapshot_samples().expect("snapshot");
+    assert!(after > before + 100, "{before} → {after}");
+}
