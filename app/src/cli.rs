@@ -93,6 +93,56 @@ pub enum CliCommand {
         #[arg(long, value_name = "FILE", requires = "export")]
         out: Option<PathBuf>,
     },
+    /// List the serial ports (path and, for USB, VID:PID, product and manufacturer).
+    Ports {
+        /// Print a JSON array of {"path", "description"} instead.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Record a serial device (MotionCal Raw:/Uni:, CSV, x-IMU3 … lines, auto-detected) to
+    /// an x-io CSV file (seconds, deg/s, g, µT; magnetometer raw). Lines that cannot be parsed
+    /// are counted and quoted on stderr. Exits 1 (after writing what arrived) when the device
+    /// goes away or stays silent for 10 s before the requested length.
+    #[command(group(
+        clap::ArgGroup::new("length").required(true).multiple(false).args(["seconds", "samples"])
+    ))]
+    Record {
+        /// The serial port: /dev/ttyACM0, /dev/cu.usbmodem1234, COM3 (see imulab ports).
+        #[arg(long)]
+        port: String,
+        /// Baud rate, bits per second.
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// Stop after this many seconds.
+        #[arg(long)]
+        seconds: Option<f64>,
+        /// Stop after this many samples.
+        #[arg(long)]
+        samples: Option<usize>,
+        /// Sample rate assumed for lines without timestamps (MotionCal Raw:), Hz (default 100).
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// The x-io CSV file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Send a calibration to a device as MotionCal's 68-byte packet (Adafruit_Sensor_Calibration
+    /// and PJRC sketches) and wait for its Cal1:/Cal2: echo. Values are rounded to the echo's
+    /// decimals (3, soft iron 4); the packet is resent up to 3 times, 1 s apart. Exits 0 only
+    /// when the echo matches within MotionCal's tolerance, 1 with the cause otherwise.
+    SendCal {
+        /// The serial port (see imulab ports).
+        #[arg(long)]
+        port: String,
+        /// Baud rate, bits per second.
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// The calibration, as `imulab calibrate --json` prints it (µT).
+        calibration: PathBuf,
+        /// Seconds to wait for the echo.
+        #[arg(long, default_value_t = crate::live::SEND_CAL_TIMEOUT_SECS)]
+        timeout: f64,
+    },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
     #[command(allow_negative_numbers = true)]
     Simulate {
@@ -200,6 +250,33 @@ pub fn run(command: CliCommand) -> ExitCode {
             digits,
             out,
         } => simulate(seconds, seed, rate_hz, digits, &out),
+        CliCommand::Ports { json } => crate::cli_live::ports(json),
+        CliCommand::Record {
+            port,
+            baud,
+            seconds,
+            samples,
+            rate_hz,
+            out,
+        } => crate::cli_live::record(&crate::cli_live::RecordArgs {
+            port,
+            baud,
+            seconds,
+            samples,
+            rate_hz,
+            out,
+        }),
+        CliCommand::SendCal {
+            port,
+            baud,
+            calibration,
+            timeout,
+        } => crate::cli_live::send_cal(&crate::cli_live::SendCalArgs {
+            port,
+            baud,
+            calibration,
+            timeout_secs: timeout,
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -18,6 +18,8 @@ pub mod cli;
 pub mod cli_calibrate;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli_convert;
+#[cfg(not(target_arch = "wasm32"))]
+pub mod cli_live;
 pub mod convert;
 pub mod demo;
 pub mod learn;

@@ -357,3 +357,105 @@ fn connect_the_simulated_device_from_the_menu_then_disconnect() {
     h.run_steps(2);
     assert!(h.state().bridge().status().live.is_none());
 }
+
+/// Connect the simulated device from the menu (with `echo`), run until the live fit is
+/// accepted.
+fn connect_sim_with_a_fit(echo: imulab_app::live::SimEcho) -> Harness<'static, ImulabApp> {
+    let mut h = harness(ImulabApp::new_for_tests());
+    h.get_by_label(CONNECT_MENU_LABEL).click();
+    h.run_steps(2);
+    h.get_by_label(SIM_DEVICE_LABEL).click();
+    h.run_steps(2);
+    if echo != imulab_app::live::SimEcho::Correct {
+        h.get_by_label(SIM_SETTINGS_LABEL).click();
+        h.run_steps(2);
+        h.state_mut()
+            .live_mut_for_tests()
+            .expect("live")
+            .sim_edit
+            .echo = echo;
+        h.get_by_label("Apply (reconnect)").click();
+        h.run_steps(2);
+    }
+    for _ in 0..200 {
+        if h.state()
+            .bridge()
+            .status()
+            .live
+            .is_some_and(|l| l.hard_iron_ut.is_some())
+        {
+            break;
+        }
+        h.run_steps(1);
+    }
+    assert!(
+        h.state()
+            .bridge()
+            .status()
+            .live
+            .and_then(|l| l.hard_iron_ut)
+            .is_some(),
+        "no live fit"
+    );
+    h
+}
+
+#[test]
+fn send_cal_to_the_simulated_device_is_confirmed_by_its_echo() {
+    use imulab_app::live::ui::{SEND_CAL_LABEL, SEND_CAL_RESULT_PREFIX};
+    use imulab_app::live::{SendCalState, SimEcho};
+    let mut h = connect_sim_with_a_fit(SimEcho::Correct);
+    h.get_by_label(SEND_CAL_LABEL).click();
+    h.run_steps(3);
+    let live = h.state().bridge().status().live.expect("live");
+    let send_cal = live.send_cal.expect("a Send Cal status");
+    assert_eq!(send_cal.state, SendCalState::Confirmed);
+    assert_eq!(send_cal.sends, 1);
+    let json = serde_json::to_value(&send_cal).expect("serialisable");
+    assert_eq!(json["state"], "confirmed");
+    let session = h.state().live().expect("live");
+    let sent = *session.send_cal_result().expect("sent").packet();
+    // The device stored exactly what was sent (CRC checked by its receiver).
+    let device = session.source().as_sim().expect("sim");
+    assert_eq!(device.stored_calibration(), Some(&sent));
+    assert_eq!(device.packets_received(), 1);
+    // The live fit it carries is near the simulator's hard iron (20, −12, 35) µT.
+    let truth = [20.0_f32, -12.0, 35.0];
+    for (got, want) in sent.mag_hard_iron_ut.iter().zip(truth) {
+        assert!((got - want).abs() < 5.0, "{:?}", sent.mag_hard_iron_ut);
+    }
+    h.get_by_label(&format!(
+        "{SEND_CAL_RESULT_PREFIX}{}",
+        SendCalState::Confirmed.label()
+    ));
+}
+
+#[test]
+fn send_cal_with_a_corrupted_echo_is_not_confirmed() {
+    use imulab_app::live::ui::{SEND_CAL_LABEL, SEND_CAL_RESULT_PREFIX};
+    use imulab_app::live::{SEND_CAL_MAX_SENDS, SendCalState, SimEcho};
+    let mut h = connect_sim_with_a_fit(SimEcho::Corrupt);
+    h.get_by_label(SEND_CAL_LABEL).click();
+    h.run_steps(1);
+    let waiting = h.state().bridge().status().live.expect("live").send_cal;
+    assert_eq!(waiting.map(|s| s.state), Some(SendCalState::Waiting));
+    // Resent every second (4 steps of 0.25 s), decided after the last send's echo.
+    h.run_steps(12);
+    let send_cal = h
+        .state()
+        .bridge()
+        .status()
+        .live
+        .expect("live")
+        .send_cal
+        .expect("status");
+    let SendCalState::NotConfirmed(reason) = &send_cal.state else {
+        panic!("{:?}", send_cal.state);
+    };
+    assert!(reason.contains("hard iron x"), "{reason}");
+    assert_eq!(send_cal.sends, SEND_CAL_MAX_SENDS);
+    h.get_by_label(&format!(
+        "{SEND_CAL_RESULT_PREFIX}{}",
+        send_cal.state.label()
+    ));
+}

@@ -17,6 +17,7 @@
 
 mod pipeline;
 mod record;
+mod sendcal;
 mod session;
 mod sim;
 pub mod ui;
@@ -37,8 +38,13 @@ pub use pipeline::{
     PipelineOptions,
 };
 pub use record::{MAX_RECORDED_SAMPLES, Recorder, recording_bytes};
+pub use sendcal::{
+    DEFAULT_TIMEOUT_SECS as SEND_CAL_TIMEOUT_SECS, MAX_SENDS as SEND_CAL_MAX_SENDS,
+    RESEND_AFTER_SECS as SEND_CAL_RESEND_AFTER_SECS, SendCal, SendCalOptions, SendCalState,
+    SendCalStatus, packet_for, packet_from_parts,
+};
 pub use session::LiveSession;
-pub use sim::{SimDevice, SimDeviceConfig, SimProtocol};
+pub use sim::{SimDevice, SimDeviceConfig, SimEcho, SimProtocol};
 
 /// Most bytes a source hands over in one poll (a frame): 256 KiB, about 4 s of a 1 kHz
 /// `Raw:` stream; a source keeps the rest for the next poll (or drops it, and says so).
@@ -249,4 +255,7 @@ pub struct LiveStatus {
     pub unknown_lines: u64,
     /// Whether a recording is running, and its length in samples.
     pub recording_samples: Option<usize>,
+    /// The latest Send Cal, if any: `{"state":"waiting"|"confirmed"|"not_confirmed",
+    /// "reason":…, "sends":n, "hard_iron_ut":[…]}`.
+    pub send_cal: Option<SendCalStatus>,
 }

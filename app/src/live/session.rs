@@ -5,8 +5,8 @@ use imulab_core::formats::FormatKind;
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
-    LiveAction, LivePipeline, LiveSource, LiveStatus, PipelineOptions, Recorder, SimDevice,
-    SimDeviceConfig, SourceRequest, SourceState,
+    LiveAction, LivePipeline, LiveSource, LiveStatus, PipelineOptions, Recorder, SendCal,
+    SendCalOptions, SimDevice, SimDeviceConfig, SourceRequest, SourceState,
 };
 use crate::convert;
 use crate::panels::readouts::ReadoutInput;
@@ -33,6 +33,8 @@ pub struct LiveSession {
     pub note: Option<String>,
     /// App time of the last step, seconds.
     last_now_secs: f64,
+    /// The latest Send Cal (waiting or its result).
+    send_cal: Option<SendCal>,
 }
 
 impl LiveSession {
@@ -58,6 +60,7 @@ impl LiveSession {
             recordings: 0,
             note: None,
             last_now_secs: 0.0,
+            send_cal: None,
         }
     }
 
@@ -113,6 +116,9 @@ impl LiveSession {
                 rec.len()
             ));
         }
+        if let Some(send_cal) = &mut self.send_cal {
+            send_cal.step(self.source.as_mut(), &self.pipeline, now_secs);
+        }
         let generation = self.pipeline.buffer_generation();
         if self.cloud_seen != Some(generation) {
             self.cloud_seen = Some(generation);
@@ -151,16 +157,36 @@ impl LiveSession {
                     self.note = Some(format!("Cannot reconnect: {reason}"));
                 }
             }
-            LiveAction::SendCal => {
-                // Send Cal arrives with the serial sources (issue 5); until then say so.
-                self.note = Some(match self.source.write(&[]) {
-                    Ok(()) => "Send Cal: not yet".to_owned(),
-                    Err(reason) => format!("Send Cal: {reason}"),
-                });
-            }
+            LiveAction::SendCal => self.send_cal(),
             LiveAction::ConnectSim(_) | LiveAction::Connect(_) | LiveAction::Close => {}
         }
         None
+    }
+
+    /// Send the calibration in force (the fixed one if the app set one, else the live fit) as
+    /// `MotionCal`'s packet and wait for the echo (see [`super::SendCal`]); the result shows
+    /// in [`Self::send_cal`] and the status. Without a calibration yet it is "not confirmed"
+    /// with that reason, never a silent no-op.
+    pub fn send_cal(&mut self) {
+        let now = self.last_now_secs;
+        self.send_cal = Some(match self.pipeline.calibration_in_force() {
+            Some(cal) => SendCal::start(
+                super::packet_for(cal),
+                self.source.as_mut(),
+                &self.pipeline,
+                now,
+                SendCalOptions::default(),
+            ),
+            None => SendCal::failed(
+                "no calibration yet: tumble the device until the live fit is accepted",
+                now,
+            ),
+        });
+    }
+
+    /// The latest Send Cal, if any.
+    pub fn send_cal_result(&self) -> Option<&SendCal> {
+        self.send_cal.as_ref()
     }
 
     /// The source.
@@ -250,6 +276,7 @@ impl LiveSession {
             fit_error_percent: cal.map(|c| c.fit_error_percent),
             unknown_lines: self.pipeline.unknown_lines(),
             recording_samples: self.recorder.as_ref().map(Recorder::len),
+            send_cal: self.send_cal.as_ref().map(SendCal::status),
         }
     }
 }

@@ -17,6 +17,10 @@ use imulab_core::formats::write::{CsvWriteOptions, xio_csv_string};
 use imulab_core::sim::{MotionConfig, SimConfig, simulate};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
+use imulab_core::calibration::packet::{
+    MOTIONCAL_HEADER, MOTIONCAL_PACKET_LEN, MotionCalPacket, crc16_modbus, decode_motioncal_packet,
+};
+
 use super::{LiveSource, MAX_BYTES_PER_POLL, SourceState};
 
 /// Length of one simulated block, seconds.
@@ -55,6 +59,20 @@ impl SimProtocol {
     }
 }
 
+/// What the simulated device answers to a calibration packet (Send Cal).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SimEcho {
+    /// Accept a valid packet and echo it in `Cal1:` / `Cal2:` lines, as the Adafruit and PJRC
+    /// calibration sketches do.
+    #[default]
+    Correct,
+    /// Accept it but echo a hard iron x 1 µT off (a firmware that stores something else):
+    /// Send Cal must say "not confirmed".
+    Corrupt,
+    /// Accept it and print nothing (an old sketch): Send Cal times out.
+    Silent,
+}
+
 /// The simulated device's settings, each with its unit and default.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimDeviceConfig {
@@ -74,6 +92,8 @@ pub struct SimDeviceConfig {
     pub motion_amplitude_rad_per_s: f64,
     /// Seed of the motion and noise. Default 1.
     pub seed: u64,
+    /// Answer to a calibration packet. Default [`SimEcho::Correct`].
+    pub echo: SimEcho,
 }
 
 impl Default for SimDeviceConfig {
@@ -86,6 +106,7 @@ impl Default for SimDeviceConfig {
             soft_iron_scale: Vector3::new(1.08, 0.94, 1.0),
             motion_amplitude_rad_per_s: 1.0,
             seed: 1,
+            echo: SimEcho::Correct,
         }
     }
 }
@@ -106,6 +127,7 @@ impl SimDeviceConfig {
             soft_iron_scale: self.soft_iron_scale.map(|v| fin(v, 1.0).clamp(0.5, 2.0)),
             motion_amplitude_rad_per_s: fin(self.motion_amplitude_rad_per_s, 1.0).clamp(0.0, 10.0),
             seed: self.seed,
+            echo: self.echo,
         }
     }
 
@@ -132,6 +154,14 @@ pub struct SimDevice {
     header_sent: bool,
     skipped_secs: f64,
     error: Option<String>,
+    /// The calibration receiver (Adafruit's `receiveCalibration`): bytes of a packet so far.
+    cal_rx: Vec<u8>,
+    /// The calibration the device stored, from the latest valid packet.
+    stored: Option<MotionCalPacket>,
+    /// Valid packets received.
+    packets_received: u32,
+    /// Text the device prints before its next samples (the echo).
+    out_text: Vec<u8>,
 }
 
 impl SimDevice {
@@ -150,7 +180,80 @@ impl SimDevice {
             header_sent: false,
             skipped_secs: 0.0,
             error: None,
+            cal_rx: Vec::with_capacity(MOTIONCAL_PACKET_LEN),
+            stored: None,
+            packets_received: 0,
+            out_text: Vec::new(),
         }
+    }
+
+    /// The calibration the device stored from the latest valid packet (Send Cal), if any. The
+    /// device keeps streaming raw readings, as the calibration sketches do.
+    pub fn stored_calibration(&self) -> Option<&MotionCalPacket> {
+        self.stored.as_ref()
+    }
+
+    /// Valid calibration packets received.
+    pub fn packets_received(&self) -> u32 {
+        self.packets_received
+    }
+
+    /// One byte into the calibration receiver, as `Adafruit_Sensor_Calibration`'s example
+    /// sketches (`receiveCalibration`) do it: wait for the header `117, 84`, collect 68 bytes,
+    /// accept when the CRC-16/MODBUS over all 68 is 0, else resynchronise on a later header.
+    fn receive_byte(&mut self, b: u8) {
+        let n = self.cal_rx.len();
+        if (n == 0 && b != MOTIONCAL_HEADER[0]) || (n == 1 && b != MOTIONCAL_HEADER[1]) {
+            self.cal_rx.clear();
+            return;
+        }
+        self.cal_rx.push(b);
+        if self.cal_rx.len() < MOTIONCAL_PACKET_LEN {
+            return;
+        }
+        if crc16_modbus(&self.cal_rx) == 0
+            && let Ok(p) = decode_motioncal_packet(&self.cal_rx)
+        {
+            self.cal_rx.clear();
+            self.accept(p);
+            return;
+        }
+        // A header later in the data may start the real packet.
+        let restart = (2..MOTIONCAL_PACKET_LEN - 1)
+            .find(|&i| self.cal_rx.get(i..i + 2) == Some(&MOTIONCAL_HEADER[..]));
+        match restart {
+            Some(i) => {
+                self.cal_rx.drain(..i);
+            }
+            None => {
+                let last_is_start = self.cal_rx.last() == Some(&MOTIONCAL_HEADER[0]);
+                self.cal_rx.clear();
+                if last_is_start {
+                    self.cal_rx.push(MOTIONCAL_HEADER[0]);
+                }
+            }
+        }
+    }
+
+    /// Store a valid packet and queue the echo the configuration asks for.
+    fn accept(&mut self, p: MotionCalPacket) {
+        self.stored = Some(p);
+        self.packets_received += 1;
+        let mut cal1 = p.cal1_values();
+        match self.config.echo {
+            SimEcho::Silent => return,
+            SimEcho::Corrupt => cal1[6] += 1.0,
+            SimEcho::Correct => {}
+        }
+        // The sketches print Cal1: with 3 decimals and the soft iron with 4.
+        let cal1: Vec<String> = cal1.iter().map(|v| format!("{v:.3}")).collect();
+        let cal2: Vec<String> = p.cal2_values().iter().map(|v| format!("{v:.4}")).collect();
+        let text = format!("Cal1:{}\r\nCal2:{}\r\n", cal1.join(","), cal2.join(","));
+        // Bounded: a flood of packets keeps only the latest few echoes.
+        if self.out_text.len() > 4096 {
+            self.out_text.clear();
+        }
+        self.out_text.extend_from_slice(text.as_bytes());
     }
 
     /// The (clamped) configuration.
@@ -347,7 +450,9 @@ impl LiveSource for SimDevice {
             }
         }
         self.emitted += samples.len() as u64;
-        let mut bytes = self.encode(&samples);
+        // The echo of a calibration packet comes before the next samples, at a line start.
+        let mut bytes = std::mem::take(&mut self.out_text);
+        bytes.extend_from_slice(&self.encode(&samples));
         bytes.truncate(MAX_BYTES_PER_POLL);
         bytes
     }
@@ -368,6 +473,19 @@ impl LiveSource for SimDevice {
 
     fn as_sim(&self) -> Option<&SimDevice> {
         Some(self)
+    }
+
+    /// The device's serial input: calibration packets (Send Cal) are accepted as the Adafruit
+    /// library's example sketches do and echoed at the next poll (see [`SimEcho`]); other
+    /// bytes are ignored, as there.
+    fn write(&mut self, bytes: &[u8]) -> Result<(), String> {
+        if let SourceState::Disconnected(reason) = &self.state {
+            return Err(format!("the simulated device is disconnected ({reason})"));
+        }
+        for &b in bytes {
+            self.receive_byte(b);
+        }
+        Ok(())
     }
 }
 

@@ -1,6 +1,8 @@
 //! The live UI: the top bar's Connect menu, the live status bar and the serial console.
 
-use super::{BAUD_RATES, LiveAction, LiveSession, SimDeviceConfig, SimProtocol, SourceRequest};
+use super::{
+    BAUD_RATES, LiveAction, LiveSession, SendCalState, SimDeviceConfig, SimProtocol, SourceRequest,
+};
 use crate::panels::Action;
 use crate::settings::ConnectSettings;
 
@@ -33,6 +35,8 @@ pub const UDP_LABEL: &str = "Listen on UDP";
 pub const DEVICE_SENSORS_LABEL: &str = "This device's sensors";
 /// Label of the status bar's Send Cal button.
 pub const SEND_CAL_LABEL: &str = "Send Cal";
+/// Start of the status bar's Send Cal result (`Send Cal: confirmed by the device's echo`).
+pub const SEND_CAL_RESULT_PREFIX: &str = "Send Cal: ";
 
 /// The Connect menu (in the top bar). `form`: the persisted choices (baud, port, URL);
 /// `live_connected`: a live source is connected.
@@ -269,6 +273,28 @@ impl LiveSession {
                     .clicked()
                 {
                     actions.push(Action::Live(LiveAction::ToggleConsole));
+                }
+                if ui
+                    .add_enabled(connected, egui::Button::new(SEND_CAL_LABEL))
+                    .on_hover_text(
+                        "Send the calibration in force (the live fit) to the device as \
+                         MotionCal's 68-byte packet, then wait for its Cal1:/Cal2: echo",
+                    )
+                    .on_disabled_hover_text("Connect a device first")
+                    .clicked()
+                {
+                    actions.push(Action::Live(LiveAction::SendCal));
+                }
+                if let Some(send_cal) = self.send_cal_result() {
+                    let colour = match send_cal.state() {
+                        SendCalState::Waiting => ui.visuals().text_color(),
+                        SendCalState::Confirmed => egui::Color32::from_rgb(60, 170, 80),
+                        SendCalState::NotConfirmed(_) => egui::Color32::from_rgb(220, 60, 60),
+                    };
+                    ui.colored_label(
+                        colour,
+                        format!("{SEND_CAL_RESULT_PREFIX}{}", send_cal.state().label()),
+                    );
                 }
                 if self.source().as_sim().is_some() {
                     ui.toggle_value(&mut self.show_sim_settings, SIM_SETTINGS_LABEL);

@@ -2,11 +2,13 @@
 //! on its own thread into a bounded queue that [`super::LiveSource::poll`] drains, so a slow
 //! frame never loses bytes and a blocked read never freezes the UI.
 
+mod serial;
+
 use super::{Availability, LiveSource, SourceRequest};
 
 pub(super) fn availability() -> Availability {
     Availability {
-        serial: false,
+        serial: true,
         web_serial: false,
         websocket: false,
         udp: false,
@@ -15,12 +17,17 @@ pub(super) fn availability() -> Availability {
 }
 
 pub(super) fn list_serial_ports() -> Vec<(String, String)> {
-    Vec::new()
+    serial::list_ports()
 }
 
 pub(super) fn open(request: &SourceRequest) -> Result<Box<dyn LiveSource>, String> {
-    Err(format!(
-        "{} is not available in the desktop app yet",
-        request.describe()
-    ))
+    match request {
+        SourceRequest::Serial { port, baud } => {
+            Ok(Box::new(serial::SerialSource::open(port, *baud)?))
+        }
+        other => Err(format!(
+            "{} is not available in the desktop app yet",
+            other.describe()
+        )),
+    }
 }

@@ -1,0 +1,260 @@
+//! A native serial port as a [`LiveSource`] (the `serialport` crate, no libudev).
+//!
+//! One thread owns the port: it writes what [`LiveSource::write`] queued (Send Cal), then
+//! reads with a short timeout ([`READ_TIMEOUT`]) into a bounded queue that
+//! [`LiveSource::poll`] drains, at most [`MAX_BYTES_PER_POLL`] per poll. Beyond
+//! [`QUEUE_MAX_BYTES`] (a UI that stopped polling) the oldest bytes are dropped, counted, and
+//! the source's name says so. A read error or end of file (unplug) ends the thread and makes
+//! the state `Disconnected("device unplugged: <OS reason>")`; bytes that arrived before it
+//! are still handed out. [`LiveSource::disconnect`] stops the thread and waits for it (at
+//! most one read timeout), so the port is free to reopen at once.
+
+use std::collections::VecDeque;
+use std::io::{Read as _, Write as _};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use super::super::{LiveSource, MAX_BYTES_PER_POLL, SourceState};
+
+/// Most bytes waiting for a poll (16 s of a 1 kHz `Raw:` stream); older ones are dropped.
+pub const QUEUE_MAX_BYTES: usize = 1024 * 1024;
+
+/// How long one read waits for bytes: the latency of a queued write and of a disconnect.
+pub const READ_TIMEOUT: Duration = Duration::from_millis(10);
+
+/// What the reader thread and the source share.
+#[derive(Debug)]
+struct Shared {
+    queue: VecDeque<u8>,
+    dropped_bytes: u64,
+    state: SourceState,
+}
+
+/// A serial port being read on its own thread (see the module docs).
+pub struct SerialSource {
+    port_name: String,
+    baud: u32,
+    shared: Arc<Mutex<Shared>>,
+    stop: Arc<AtomicBool>,
+    writes: Sender<Vec<u8>>,
+    thread: Option<JoinHandle<()>>,
+}
+
+fn lock(shared: &Mutex<Shared>) -> MutexGuard<'_, Shared> {
+    // The thread never panics while holding the lock; recover the data if it ever did.
+    shared.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+impl SerialSource {
+    /// Open `port` at `baud` bits per second (8N1, no flow control) and start reading.
+    ///
+    /// # Errors
+    /// A reason a user can read: no such port, permission denied (with the Linux `dialout`
+    /// hint), busy.
+    pub fn open(port: &str, baud: u32) -> Result<Self, String> {
+        let serial = serialport::new(port, baud)
+            .timeout(READ_TIMEOUT)
+            .open()
+            .map_err(|e| open_error(port, &e))?;
+        let shared = Arc::new(Mutex::new(Shared {
+            queue: VecDeque::new(),
+            dropped_bytes: 0,
+            state: SourceState::Streaming,
+        }));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (writes, writes_rx) = mpsc::channel();
+        let thread = {
+            let shared = Arc::clone(&shared);
+            let stop = Arc::clone(&stop);
+            std::thread::Builder::new()
+                .name(format!("serial {port}"))
+                .spawn(move || run(serial, &shared, &stop, &writes_rx))
+                .map_err(|e| format!("cannot start the reader thread for {port}: {e}"))?
+        };
+        Ok(Self {
+            port_name: port.to_owned(),
+            baud,
+            shared,
+            stop,
+            writes,
+            thread: Some(thread),
+        })
+    }
+
+    /// Bytes dropped because nobody polled them in time.
+    pub fn dropped_bytes(&self) -> u64 {
+        lock(&self.shared).dropped_bytes
+    }
+
+    fn stop_thread(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(thread) = self.thread.take() {
+            // The thread only ends on its own; a panic in it has nothing left to report.
+            let _ = thread.join();
+        }
+    }
+}
+
+fn open_error(port: &str, e: &serialport::Error) -> String {
+    use serialport::ErrorKind;
+    let hint = match e.kind() {
+        ErrorKind::NoDevice => " (no such port, or it is in use)",
+        ErrorKind::Io(std::io::ErrorKind::NotFound) => " (no such port)",
+        ErrorKind::Io(std::io::ErrorKind::PermissionDenied) => {
+            if cfg!(target_os = "linux") {
+                " (permission denied: add yourself to the dialout group, then log in again)"
+            } else {
+                " (permission denied)"
+            }
+        }
+        _ => "",
+    };
+    format!("cannot open {port}: {e}{hint}")
+}
+
+/// The reader/writer thread.
+fn run(
+    mut port: Box<dyn serialport::SerialPort>,
+    shared: &Mutex<Shared>,
+    stop: &AtomicBool,
+    writes: &Receiver<Vec<u8>>,
+) {
+    let mut buf = vec![0_u8; 64 * 1024];
+    let fail = |reason: String| {
+        let mut s = lock(shared);
+        if !matches!(s.state, SourceState::Disconnected(_)) {
+            s.state = SourceState::Disconnected(format!("device unplugged: {reason}"));
+        }
+    };
+    while !stop.load(Ordering::Relaxed) {
+        loop {
+            match writes.try_recv() {
+                Ok(bytes) => {
+                    if let Err(e) = port.write_all(&bytes).and_then(|()| port.flush()) {
+                        fail(format!("write failed: {e}"));
+                        return;
+                    }
+                }
+                Err(TryRecvError::Empty) => break,
+                // The source is gone: stop.
+                Err(TryRecvError::Disconnected) => return,
+            }
+        }
+        match port.read(&mut buf) {
+            Ok(0) => {
+                fail("the port closed (end of file)".to_owned());
+                return;
+            }
+            Ok(n) => {
+                let mut s = lock(shared);
+                s.queue.extend(&buf[..n]);
+                let excess = s.queue.len().saturating_sub(QUEUE_MAX_BYTES);
+                if excess > 0 {
+                    s.queue.drain(..excess);
+                    s.dropped_bytes += excess as u64;
+                }
+            }
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::TimedOut
+                        | std::io::ErrorKind::WouldBlock
+                        | std::io::ErrorKind::Interrupted
+                ) => {}
+            Err(e) => {
+                fail(e.to_string());
+                return;
+            }
+        }
+    }
+}
+
+impl LiveSource for SerialSource {
+    fn name(&self) -> String {
+        let dropped = self.dropped_bytes();
+        let mut name = format!("Serial {} ({} baud)", self.port_name, self.baud);
+        if dropped > 0 {
+            name.push_str(&format!(" · {dropped} bytes dropped (not polled in time)"));
+        }
+        name
+    }
+
+    fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
+        let mut s = lock(&self.shared);
+        let n = s.queue.len().min(MAX_BYTES_PER_POLL);
+        s.queue.drain(..n).collect()
+    }
+
+    fn state(&self) -> SourceState {
+        lock(&self.shared).state.clone()
+    }
+
+    fn disconnect(&mut self, reason: &str) {
+        {
+            let mut s = lock(&self.shared);
+            if !matches!(s.state, SourceState::Disconnected(_)) {
+                s.state = SourceState::Disconnected(reason.to_owned());
+            }
+        }
+        self.stop_thread();
+    }
+
+    fn write(&mut self, bytes: &[u8]) -> Result<(), String> {
+        if let SourceState::Disconnected(reason) = self.state() {
+            return Err(format!("the port is closed ({reason})"));
+        }
+        self.writes
+            .send(bytes.to_vec())
+            .map_err(|_| format!("{} is closed", self.port_name))
+    }
+}
+
+impl Drop for SerialSource {
+    fn drop(&mut self) {
+        self.stop_thread();
+    }
+}
+
+/// The serial ports to offer: `(path, description)`, sorted by path. The description names
+/// the USB device where known: `USB 16c0:0483 USB Serial (Teensyduino)`.
+pub fn list_ports() -> Vec<(String, String)> {
+    // Without libudev, serialport scans /sys/class/tty and panics if it does not exist (a
+    // container); there are no ports to offer then.
+    if cfg!(target_os = "linux") && !std::path::Path::new("/sys/class/tty").is_dir() {
+        return Vec::new();
+    }
+    let Ok(ports) = serialport::available_ports() else {
+        return Vec::new();
+    };
+    let mut out: Vec<(String, String)> = ports
+        .into_iter()
+        .map(|p| {
+            let description = match p.port_type {
+                serialport::SerialPortType::UsbPort(usb) => {
+                    let mut d = format!("USB {:04x}:{:04x}", usb.vid, usb.pid);
+                    if let Some(product) = usb.product.filter(|s| !s.is_empty()) {
+                        d.push(' ');
+                        d.push_str(&product);
+                    }
+                    if let Some(maker) = usb.manufacturer.filter(|s| !s.is_empty()) {
+                        d.push_str(&format!(" ({maker})"));
+                    }
+                    if let Some(serial) = usb.serial_number.filter(|s| !s.is_empty()) {
+                        d.push_str(&format!(" serial {serial}"));
+                    }
+                    d
+                }
+                serialport::SerialPortType::PciPort => "PCI serial port".to_owned(),
+                serialport::SerialPortType::BluetoothPort => "Bluetooth serial port".to_owned(),
+                serialport::SerialPortType::Unknown => "serial port".to_owned(),
+            };
+            (p.port_name, description)
+        })
+        .collect();
+    out.sort();
+    out.dedup_by(|a, b| a.0 == b.0);
+    out
+}

@@ -1,0 +1,504 @@
+//! Send Cal, transport-independent: `MotionCal`'s 68-byte calibration packet (core's
+//! [`imulab_core::calibration::packet`]) written with [`LiveSource::write`], then confirmed by
+//! the device's `Cal1:` / `Cal2:` echo lines, which reach the pipeline's console as lines it
+//! does not understand.
+//!
+//! ## What is sent
+//! The GUI sends the calibration in force ([`LivePipeline::calibration_in_force`]): a fixed
+//! one when the app set one, else the live fit, once the live buffer has accepted one (µT,
+//! as the pipeline's samples). The CLI sends the one in a `calibrate --json` file. The
+//! accelerometer and gyroscope offsets are zero (as `MotionCal` sends them). Each value is
+//! rounded to the decimals the usual sketches print in their echo (3 for `Cal1:`, 4 for the
+//! soft iron in `Cal2:`; at most 0.0005 µT and 0.00005, far below the sensor noise): the
+//! firmware then echoes exactly what it stored, and `MotionCal`'s tolerance
+//! (`0.0001 + 0.00003·|sent|`, see [`packet::echo_value_matches`]) can confirm values such as a
+//! 1.2345 µT offset, which it never could from a 3-decimal echo of the unrounded value.
+//!
+//! ## Confirmation
+//! - Only echo lines that arrive after a send count (a sketch prints its old calibration
+//!   periodically). The packet is resent every [`RESEND_AFTER_SECS`] while not confirmed, at
+//!   most [`MAX_SENDS`] times in all: a board that resets when the port opens (DTR) misses
+//!   the first, and a sketch whose periodic echo of the old calibration arrives first gets
+//!   another chance.
+//! - [`SendCalState::Confirmed`] as soon as a `Cal1:` and a `Cal2:` seen since the latest send
+//!   match the packet within `MotionCal`'s tolerance.
+//! - [`SendCalState::NotConfirmed`] when, after the last send, a complete `Cal1:`/`Cal2:` pair
+//!   differs (the reason names the first value that differs), when the source disconnects or
+//!   cannot send, or when [`SendCalOptions::timeout_secs`] (default
+//!   [`DEFAULT_TIMEOUT_SECS`]) pass without a confirming echo. Never a silent success.
+
+use imulab_core::calibration::MagCalibration;
+use imulab_core::calibration::packet::{
+    self, CalEcho, MotionCalPacket, encode_motioncal_packet, parse_echo_line,
+};
+
+use super::{LivePipeline, LiveSource, SourceState};
+
+/// Default time to wait for a confirming echo after the first send, seconds.
+pub const DEFAULT_TIMEOUT_SECS: f64 = 5.0;
+
+/// Resend the packet when this long has passed since the last send without confirmation,
+/// seconds.
+pub const RESEND_AFTER_SECS: f64 = 1.0;
+
+/// Most times the packet is sent in one Send Cal.
+pub const MAX_SENDS: u32 = 3;
+
+/// Options of a [`SendCal`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SendCalOptions {
+    /// Time to wait for a confirming echo after the first send, seconds (non-finite or
+    /// negative: the default). Default [`DEFAULT_TIMEOUT_SECS`].
+    pub timeout_secs: f64,
+}
+
+impl Default for SendCalOptions {
+    fn default() -> Self {
+        Self {
+            timeout_secs: DEFAULT_TIMEOUT_SECS,
+        }
+    }
+}
+
+/// Where a Send Cal is (`window.imulab.status().live.send_cal`:
+/// `{"state":"confirmed"}`, `{"state":"not_confirmed","reason":"…"}`, `{"state":"waiting"}`).
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case", tag = "state", content = "reason")]
+pub enum SendCalState {
+    /// Sent; waiting for the device's echo.
+    Waiting,
+    /// The device echoed the packet's values within `MotionCal`'s tolerance.
+    Confirmed,
+    /// Not confirmed, and why (no echo before the timeout, different values, unplugged, the
+    /// source cannot send, no calibration yet).
+    NotConfirmed(String),
+}
+
+impl SendCalState {
+    /// A short label for the status bar.
+    pub fn label(&self) -> String {
+        match self {
+            Self::Waiting => "waiting for the device's echo…".to_owned(),
+            Self::Confirmed => "confirmed by the device's echo".to_owned(),
+            Self::NotConfirmed(reason) => format!("not confirmed: {reason}"),
+        }
+    }
+}
+
+/// The packet for a magnetometer calibration (µT), zero accelerometer and gyroscope offsets,
+/// each value rounded to the decimals of the sketches' echo (see the module docs).
+pub fn packet_for(calibration: &MagCalibration) -> MotionCalPacket {
+    packet_from_parts(
+        [
+            calibration.hard_iron.x,
+            calibration.hard_iron.y,
+            calibration.hard_iron.z,
+        ],
+        calibration.field_strength,
+        std::array::from_fn(|i| std::array::from_fn(|j| calibration.soft_iron[(i, j)])),
+    )
+}
+
+/// The packet for a hard iron (µT), field strength (µT) and soft-iron matrix (row-major; its
+/// upper triangle is sent), rounded as [`packet_for`].
+pub fn packet_from_parts(
+    hard_iron_ut: [f64; 3],
+    field_strength_ut: f64,
+    soft_iron: [[f64; 3]; 3],
+) -> MotionCalPacket {
+    let r3 = |v: f64| round_to(v, 1e3);
+    let r4 = |v: f64| round_to(v, 1e4);
+    // Symmetric by construction: the packet carries the upper triangle only.
+    let s = |i: usize, j: usize| {
+        let (a, b) = (i.min(j), i.max(j));
+        r4(soft_iron[a][b])
+    };
+    MotionCalPacket {
+        accel_offset_m_s2: [0.0; 3],
+        gyro_offset_rad_s: [0.0; 3],
+        mag_hard_iron_ut: hard_iron_ut.map(r3),
+        field_strength_ut: r3(field_strength_ut),
+        soft_iron: std::array::from_fn(|i| std::array::from_fn(|j| s(i, j))),
+    }
+}
+
+/// `v` rounded to `1/scale` as an `f32` (non-finite values become 0: a packet never carries
+/// NaN, and the echo of one could never confirm).
+fn round_to(v: f64, scale: f64) -> f32 {
+    if v.is_finite() {
+        ((v * scale).round() / scale) as f32
+    } else {
+        0.0
+    }
+}
+
+/// One Send Cal in progress or finished (see the module docs). Drive it with
+/// [`SendCal::step`] after each [`LivePipeline::feed`].
+#[derive(Clone, Debug)]
+pub struct SendCal {
+    packet: MotionCalPacket,
+    bytes: [u8; packet::MOTIONCAL_PACKET_LEN],
+    options: SendCalOptions,
+    started_secs: f64,
+    last_send_secs: f64,
+    sends: u32,
+    /// Console lines up to this number were seen (or predate the latest send).
+    seen_line_no: u64,
+    /// Echo lines since the latest send.
+    echo: CalEcho,
+    /// Why the latest complete echo did not confirm, if it did not.
+    mismatch: Option<String>,
+    state: SendCalState,
+    finished_secs: Option<f64>,
+}
+
+impl SendCal {
+    /// Send `packet` to `source` now (`now_secs`: the caller's clock, seconds) and start
+    /// waiting for its echo in `pipeline`'s console.
+    pub fn start(
+        packet: MotionCalPacket,
+        source: &mut dyn LiveSource,
+        pipeline: &LivePipeline,
+        now_secs: f64,
+        options: SendCalOptions,
+    ) -> Self {
+        let mut this = Self {
+            bytes: encode_motioncal_packet(&packet),
+            packet,
+            options,
+            started_secs: now_secs,
+            last_send_secs: now_secs,
+            sends: 0,
+            seen_line_no: 0,
+            echo: CalEcho::default(),
+            mismatch: None,
+            state: SendCalState::Waiting,
+            finished_secs: None,
+        };
+        this.send(source, pipeline, now_secs);
+        this
+    }
+
+    /// A Send Cal that could not start (e.g. no calibration yet), for the status.
+    pub fn failed(reason: &str, now_secs: f64) -> Self {
+        let packet = MotionCalPacket::default();
+        Self {
+            bytes: encode_motioncal_packet(&packet),
+            packet,
+            options: SendCalOptions::default(),
+            started_secs: now_secs,
+            last_send_secs: now_secs,
+            sends: 0,
+            seen_line_no: 0,
+            echo: CalEcho::default(),
+            mismatch: None,
+            state: SendCalState::NotConfirmed(reason.to_owned()),
+            finished_secs: Some(now_secs),
+        }
+    }
+
+    fn send(&mut self, source: &mut dyn LiveSource, pipeline: &LivePipeline, now_secs: f64) {
+        // Lines already in the console predate this send.
+        self.seen_line_no = pipeline
+            .console()
+            .back()
+            .map_or(self.seen_line_no, |l| l.line_no.max(self.seen_line_no));
+        self.echo = CalEcho::default();
+        self.last_send_secs = now_secs;
+        match source.write(&self.bytes) {
+            Ok(()) => self.sends += 1,
+            Err(reason) => self.finish(SendCalState::NotConfirmed(reason), now_secs),
+        }
+    }
+
+    fn finish(&mut self, state: SendCalState, now_secs: f64) {
+        self.state = state;
+        self.finished_secs = Some(now_secs);
+    }
+
+    fn timeout_secs(&self) -> f64 {
+        let t = self.options.timeout_secs;
+        if t.is_finite() && t >= 0.0 {
+            t
+        } else {
+            DEFAULT_TIMEOUT_SECS
+        }
+    }
+
+    /// Look at the console lines that arrived since the last step, resend or decide. Does
+    /// nothing once the state is final.
+    pub fn step(&mut self, source: &mut dyn LiveSource, pipeline: &LivePipeline, now_secs: f64) {
+        if self.state != SendCalState::Waiting {
+            return;
+        }
+        // New console lines, oldest first (the console is ordered by line number).
+        let console = pipeline.console();
+        let first_new = console.partition_point(|l| l.line_no <= self.seen_line_no);
+        for line in console.iter().skip(first_new) {
+            self.seen_line_no = line.line_no;
+            match parse_echo_line(&line.text) {
+                Ok(Some(echo)) => self.echo.update(echo),
+                Ok(None) => {}
+                Err(e) => self.mismatch = Some(e.to_string()),
+            }
+            if self.echo.cal1.is_some() && self.echo.cal2.is_some() {
+                if packet::confirms(&self.packet, &self.echo) {
+                    self.finish(SendCalState::Confirmed, now_secs);
+                    return;
+                }
+                self.mismatch = Some(self.describe_mismatch());
+                if self.sends >= MAX_SENDS {
+                    let reason = format!(
+                        "the device echoed different values ({})",
+                        self.mismatch.clone().unwrap_or_default()
+                    );
+                    self.finish(SendCalState::NotConfirmed(reason), now_secs);
+                    return;
+                }
+            }
+        }
+        if let SourceState::Disconnected(reason) = source.state() {
+            self.finish(
+                SendCalState::NotConfirmed(format!("the source closed ({reason})")),
+                now_secs,
+            );
+            return;
+        }
+        let elapsed = now_secs - self.started_secs;
+        if elapsed.is_nan() || elapsed > self.timeout_secs() {
+            let reason = match &self.mismatch {
+                Some(m) => format!(
+                    "no matching Cal1:/Cal2: echo within {:.1} s ({m})",
+                    self.timeout_secs()
+                ),
+                None => format!(
+                    "no Cal1:/Cal2: echo from the device within {:.1} s after {} send{} (is \
+                     the calibration sketch running?)",
+                    self.timeout_secs(),
+                    self.sends,
+                    if self.sends == 1 { "" } else { "s" }
+                ),
+            };
+            self.finish(SendCalState::NotConfirmed(reason), now_secs);
+            return;
+        }
+        if self.sends < MAX_SENDS
+            && now_secs - self.last_send_secs >= RESEND_AFTER_SECS
+            && elapsed + RESEND_AFTER_SECS * 0.25 < self.timeout_secs()
+        {
+            self.send(source, pipeline, now_secs);
+        }
+    }
+
+    /// The first value of the echo that differs from the packet, in words.
+    fn describe_mismatch(&self) -> String {
+        const CAL1_NAMES: [&str; 10] = [
+            "accel offset x",
+            "accel offset y",
+            "accel offset z",
+            "gyro offset x",
+            "gyro offset y",
+            "gyro offset z",
+            "hard iron x",
+            "hard iron y",
+            "hard iron z",
+            "field strength",
+        ];
+        const CAL2_NAMES: [&str; 9] = [
+            "soft iron xx",
+            "soft iron xy",
+            "soft iron xz",
+            "soft iron yx",
+            "soft iron yy",
+            "soft iron yz",
+            "soft iron zx",
+            "soft iron zy",
+            "soft iron zz",
+        ];
+        let cal1 = self.echo.cal1.unwrap_or_default();
+        let cal2 = self.echo.cal2.unwrap_or_default();
+        let pairs = cal1
+            .iter()
+            .zip(self.packet.cal1_values())
+            .zip(CAL1_NAMES)
+            .chain(cal2.iter().zip(self.packet.cal2_values()).zip(CAL2_NAMES));
+        for ((echoed, sent), name) in pairs {
+            if !packet::echo_value_matches(*echoed, sent) {
+                return format!("{name}: sent {sent}, echoed {echoed}");
+            }
+        }
+        "values differ".to_owned()
+    }
+
+    /// Where it is.
+    pub fn state(&self) -> &SendCalState {
+        &self.state
+    }
+
+    /// The packet's contents.
+    pub fn packet(&self) -> &MotionCalPacket {
+        &self.packet
+    }
+
+    /// The 68 bytes sent.
+    pub fn bytes(&self) -> &[u8; packet::MOTIONCAL_PACKET_LEN] {
+        &self.bytes
+    }
+
+    /// Times the packet was written.
+    pub fn sends(&self) -> u32 {
+        self.sends
+    }
+
+    /// Seconds from the first send to the decision (`None` while waiting).
+    pub fn elapsed_secs(&self) -> Option<f64> {
+        self.finished_secs.map(|t| t - self.started_secs)
+    }
+
+    /// The status for the bridge.
+    pub fn status(&self) -> SendCalStatus {
+        SendCalStatus {
+            state: self.state.clone(),
+            sends: self.sends,
+            hard_iron_ut: self.packet.mag_hard_iron_ut,
+        }
+    }
+}
+
+/// Send Cal in the bridge status (`window.imulab.status().live.send_cal`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SendCalStatus {
+    /// Where it is: `{"state":"waiting"|"confirmed"|"not_confirmed","reason":…}`.
+    #[serde(flatten)]
+    pub state: SendCalState,
+    /// Times the packet was written.
+    pub sends: u32,
+    /// The hard iron sent, µT.
+    pub hard_iron_ut: [f32; 3],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::live::PipelineOptions;
+    use nalgebra::{Matrix3, Vector3};
+
+    /// A source that records writes and hands back what the test queues.
+    struct Loopback {
+        written: Vec<Vec<u8>>,
+        queued: Vec<u8>,
+        state: SourceState,
+    }
+
+    impl LiveSource for Loopback {
+        fn name(&self) -> String {
+            "loopback".into()
+        }
+        fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
+            std::mem::take(&mut self.queued)
+        }
+        fn state(&self) -> SourceState {
+            self.state.clone()
+        }
+        fn disconnect(&mut self, reason: &str) {
+            self.state = SourceState::Disconnected(reason.into());
+        }
+        fn write(&mut self, bytes: &[u8]) -> Result<(), String> {
+            self.written.push(bytes.to_vec());
+            Ok(())
+        }
+    }
+
+    fn calibration() -> MagCalibration {
+        MagCalibration {
+            hard_iron: Vector3::new(1.234_56, -12.0, 35.5),
+            soft_iron: Matrix3::new(1.08, 0.01, 0.0, 0.01, 0.94, -0.02, 0.0, -0.02, 1.0),
+            field_strength: 48.9,
+            ..MagCalibration::identity(48.9)
+        }
+    }
+
+    fn echo_text(p: &MotionCalPacket, bump: f32) -> String {
+        let c1: Vec<String> = p
+            .cal1_values()
+            .iter()
+            .enumerate()
+            .map(|(i, v)| format!("{:.3}", if i == 6 { v + bump } else { *v }))
+            .collect();
+        let c2: Vec<String> = p.cal2_values().iter().map(|v| format!("{v:.4}")).collect();
+        format!("Cal1:{}\r\nCal2:{}\r\n", c1.join(","), c2.join(","))
+    }
+
+    fn run(bump: Option<f32>) -> (SendCal, Loopback) {
+        let mut src = Loopback {
+            written: Vec::new(),
+            queued: Vec::new(),
+            state: SourceState::Streaming,
+        };
+        let mut pipeline = LivePipeline::new(PipelineOptions::default());
+        // An old calibration echoed before the send does not count.
+        let old = packet_from_parts(
+            [0.0; 3],
+            50.0,
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        );
+        pipeline.feed(echo_text(&old, 0.0).as_bytes(), 0.0);
+        let mut sc = SendCal::start(
+            packet_for(&calibration()),
+            &mut src,
+            &pipeline,
+            0.0,
+            SendCalOptions::default(),
+        );
+        let mut now = 0.0;
+        let mut echoed = 0;
+        while *sc.state() == SendCalState::Waiting && now < 10.0 {
+            now += 0.05;
+            // The device echoes each packet it receives, on the next poll.
+            if let Some(bump) = bump
+                && echoed < src.written.len()
+            {
+                src.queued = echo_text(sc.packet(), bump).into_bytes();
+                echoed = src.written.len();
+            }
+            let bytes = src.poll(now);
+            pipeline.feed(&bytes, now);
+            sc.step(&mut src, &pipeline, now);
+        }
+        (sc, src)
+    }
+
+    #[test]
+    fn rounded_packet_is_confirmed_by_a_three_decimal_echo() {
+        let p = packet_for(&calibration());
+        // 1.23456 → 1.235: what a 3-decimal echo prints, so MotionCal's tolerance holds.
+        assert!((p.mag_hard_iron_ut[0] - 1.235).abs() < 1e-6);
+        assert!((p.soft_iron[1][2] + 0.02).abs() < 1e-6);
+        assert_eq!(p.soft_iron[2][1], p.soft_iron[1][2]);
+        let (sc, src) = run(Some(0.0));
+        assert_eq!(*sc.state(), SendCalState::Confirmed);
+        assert_eq!(src.written[0].len(), 68);
+        assert_eq!(src.written[0], sc.bytes().to_vec());
+    }
+
+    #[test]
+    fn wrong_echo_and_silence_are_not_confirmed() {
+        let (sc, src) = run(Some(1.0));
+        let SendCalState::NotConfirmed(reason) = sc.state() else {
+            panic!("{:?}", sc.state());
+        };
+        assert!(reason.contains("hard iron x"), "{reason}");
+        assert_eq!(src.written.len(), MAX_SENDS as usize);
+        let (sc, src) = run(None);
+        let SendCalState::NotConfirmed(reason) = sc.state() else {
+            panic!("{:?}", sc.state());
+        };
+        assert!(reason.contains("no Cal1:/Cal2: echo"), "{reason}");
+        assert_eq!(src.written.len(), MAX_SENDS as usize);
+        let t = sc.elapsed_secs().expect("finished");
+        assert!(
+            (DEFAULT_TIMEOUT_SECS..DEFAULT_TIMEOUT_SECS + 0.1).contains(&t),
+            "{t}"
+        );
+    }
+}
