@@ -9,20 +9,31 @@
 
 use std::io::{Read as _, Write as _};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock, PoisonError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use imulab_core::STANDARD_GRAVITY_M_PER_S2;
 use serialport::{SerialPort as _, TTYPort};
 
+/// Held while a pty pair's descriptors are not yet close-on-exec and while a child is
+/// spawned: a child that inherited another test's master would keep that pty alive after the
+/// fake device closes it (no hang-up, no "device unplugged").
+static FD_LOCK: Mutex<()> = Mutex::new(());
+
 fn imulab(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_imulab"))
-        .args(args)
-        .output()
-        .expect("runs")
+    let child = {
+        let _guard = FD_LOCK.lock().unwrap_or_else(PoisonError::into_inner);
+        Command::new(env!("CARGO_BIN_EXE_imulab"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("runs")
+    };
+    child.wait_with_output().expect("runs")
 }
 
 fn temp_path(name: &str) -> PathBuf {
@@ -88,10 +99,21 @@ struct FakeDevice {
 
 impl FakeDevice {
     fn start(config: DeviceConfig) -> Self {
-        let (mut master, slave) = TTYPort::pair().expect("a pseudo-terminal pair");
-        master
-            .set_timeout(Duration::from_millis(5))
-            .expect("timeout");
+        let (master, slave) = {
+            let _guard = FD_LOCK.lock().unwrap_or_else(PoisonError::into_inner);
+            let (mut master, slave) = TTYPort::pair().expect("a pseudo-terminal pair");
+            master
+                .set_timeout(Duration::from_millis(5))
+                .expect("timeout");
+            // posix_openpt has no O_CLOEXEC: keep close-on-exec duplicates (F_DUPFD_CLOEXEC)
+            // and close the originals before any child is spawned.
+            let pair = (
+                master.try_clone_native().expect("dup master"),
+                slave.try_clone_native().expect("dup slave"),
+            );
+            drop((master, slave));
+            pair
+        };
         let path = slave.name().expect("slave path");
         let stop = Arc::new(AtomicBool::new(false));
         let thread = {
@@ -432,7 +454,7 @@ fn check_packet(packet: &[u8; 68], json: &serde_json::Value) {
     assert_eq!(stored, crc16(&packet[..66]));
     let f = floats_of(packet);
     for (i, v) in f[..6].iter().enumerate() {
-        assert_eq!(*v, 0.0, "offset {i}");
+        assert_eq!(v.to_bits(), 0, "offset {i}: {v}");
     }
     let num = |v: &serde_json::Value| v.as_f64().expect("number");
     for k in 0..3 {
@@ -488,7 +510,11 @@ fn send_cal_without_an_echo_times_out() {
     let (out, log, took) = send_cal(Echo::Never, "0.8");
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("no Cal1:/Cal2: echo"), "{stderr}");
+    // The sketch's periodic echo of its old calibration was seen, never one of this packet.
+    assert!(
+        stderr.contains("no matching Cal1:/Cal2: echo within 0.8 s"),
+        "{stderr}"
+    );
     assert_eq!(log.packets.len(), 1);
     assert!(took >= Duration::from_millis(800), "{took:?}");
 }

@@ -474,7 +474,7 @@ mod tests {
         // 1.23456 → 1.235: what a 3-decimal echo prints, so MotionCal's tolerance holds.
         assert!((p.mag_hard_iron_ut[0] - 1.235).abs() < 1e-6);
         assert!((p.soft_iron[1][2] + 0.02).abs() < 1e-6);
-        assert_eq!(p.soft_iron[2][1], p.soft_iron[1][2]);
+        assert_eq!(p.soft_iron[2][1].to_bits(), p.soft_iron[1][2].to_bits());
         let (sc, src) = run(Some(0.0));
         assert_eq!(*sc.state(), SendCalState::Confirmed);
         assert_eq!(src.written[0].len(), 68);

@@ -221,16 +221,13 @@ impl SimDevice {
         // A header later in the data may start the real packet.
         let restart = (2..MOTIONCAL_PACKET_LEN - 1)
             .find(|&i| self.cal_rx.get(i..i + 2) == Some(&MOTIONCAL_HEADER[..]));
-        match restart {
-            Some(i) => {
-                self.cal_rx.drain(..i);
-            }
-            None => {
-                let last_is_start = self.cal_rx.last() == Some(&MOTIONCAL_HEADER[0]);
-                self.cal_rx.clear();
-                if last_is_start {
-                    self.cal_rx.push(MOTIONCAL_HEADER[0]);
-                }
+        if let Some(i) = restart {
+            self.cal_rx.drain(..i);
+        } else {
+            let last_is_start = self.cal_rx.last() == Some(&MOTIONCAL_HEADER[0]);
+            self.cal_rx.clear();
+            if last_is_start {
+                self.cal_rx.push(MOTIONCAL_HEADER[0]);
             }
         }
     }

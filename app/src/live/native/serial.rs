@@ -10,6 +10,8 @@
 //! most one read timeout), so the port is free to reopen at once.
 
 use std::collections::VecDeque;
+// Writing into a String cannot fail.
+use std::fmt::Write as _;
 use std::io::{Read as _, Write as _};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
@@ -177,7 +179,7 @@ impl LiveSource for SerialSource {
         let dropped = self.dropped_bytes();
         let mut name = format!("Serial {} ({} baud)", self.port_name, self.baud);
         if dropped > 0 {
-            name.push_str(&format!(" · {dropped} bytes dropped (not polled in time)"));
+            let _ = write!(name, " · {dropped} bytes dropped (not polled in time)");
         }
         name
     }
@@ -240,10 +242,10 @@ pub fn list_ports() -> Vec<(String, String)> {
                         d.push_str(&product);
                     }
                     if let Some(maker) = usb.manufacturer.filter(|s| !s.is_empty()) {
-                        d.push_str(&format!(" ({maker})"));
+                        let _ = write!(d, " ({maker})");
                     }
                     if let Some(serial) = usb.serial_number.filter(|s| !s.is_empty()) {
-                        d.push_str(&format!(" serial {serial}"));
+                        let _ = write!(d, " serial {serial}");
                     }
                     d
                 }
