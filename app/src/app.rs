@@ -240,7 +240,7 @@ impl ImulabApp {
         let duration = self.session.as_ref().map(|s| s.duration_secs);
         // Once per frame, not per layout pass (egui may run a frame twice after a discard).
         if ctx.current_pass_index() == 0 {
-            self.handle_commands();
+            self.handle_commands(&ctx);
             self.handle_dropped_files(&ctx);
             self.step_loading();
             self.poll_model_pick();
@@ -562,7 +562,7 @@ impl ImulabApp {
                     self.settings.mode = Mode::View;
                 }
                 Err(reason) => {
-                    self.error = Some(format!(
+                    self.show_error(format!(
                         "Cannot connect to {}: {reason}",
                         request.describe()
                     ));
@@ -578,7 +578,7 @@ impl ImulabApp {
         }
     }
 
-    fn handle_commands(&mut self) {
+    fn handle_commands(&mut self, ctx: &egui::Context) {
         for command in self.bridge.take_commands() {
             let duration = self.session.as_ref().map_or(0.0, |s| s.duration_secs);
             match command {
@@ -598,6 +598,7 @@ impl ImulabApp {
                         )),
                     }
                 }
+                Command::Live(action) => self.apply_live_action(&action, ctx),
             }
         }
     }

@@ -82,6 +82,10 @@ pub enum Command {
         /// The mode's name.
         name: String,
     },
+    /// A live-device request, as from the Connect menu or the live status bar:
+    /// [`crate::live::LiveAction::Connect`] (a failure to open shows in
+    /// [`Status::last_error`]; later failures in `live.state`), `SendCal`, `Disconnect`, …
+    Live(crate::live::LiveAction),
 }
 
 #[derive(Default)]

@@ -13,7 +13,9 @@
 // `e2e: N passed, N failed`; exits non-zero on any failure. Screenshots go to tests/e2e/out/.
 
 import { execFileSync, spawn } from 'node:child_process';
+import crypto from 'node:crypto';
 import fs from 'node:fs';
+import http from 'node:http';
 import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -527,6 +529,349 @@ test('live calibration refit speed in the browser (benchRefit)', async () => {
   const err = Math.hypot(...r.hard_iron_ut.map((v, i) => v - r.true_hard_iron_ut[i]));
   metric('browser_live_refit_hard_iron_error_ut', err.toFixed(2), `vs truth ${r.true_hard_iron_ut.map((v) => v.toFixed(1))}`);
   assert(err < 0.05 * r.field_strength_ut, `hard iron ${r.hard_iron_ut} vs truth ${r.true_hard_iron_ut}`);
+});
+
+// ---------------------------------------------------------------------------------------------
+// Live devices (issue 5): a WebSocket server, a mocked Web Serial port, mocked DeviceMotion
+// events, the simulated device at 1 kHz.
+
+// The embedded demo recording, from the simulator with known truth: core `sim::demo_config()`
+// (hard iron (12, -8, 25) µT, field 49 µT, 50 Hz, 60 s). Streamed as MotionCal `Raw:` lines.
+const DEMO_HARD_IRON_UT = [12, -8, 25];
+const DEMO_FIELD_UT = 49;
+const DEMO_RAW_LINES = (() => {
+  const text = zlib.gunzipSync(fs.readFileSync(path.join(REPO, 'assets', 'demo.csv.gz'))).toString('utf8');
+  const rows = text.trim().split('\n').slice(1).map((l) => l.split(',').map(Number));
+  // Raw: counts as the Adafruit/PJRC sketches print them: 1/8192 g, 1/16 deg/s, 0.1 uT.
+  return rows.map((r) => {
+    const c = (v, k) => Math.max(-32768, Math.min(32767, Math.round(v * k)));
+    return `Raw:${c(r[4], 8192)},${c(r[5], 8192)},${c(r[6], 8192)},${c(r[1], 16)},${c(r[2], 16)},${c(r[3], 16)},${c(r[7], 10)},${c(r[8], 10)},${c(r[9], 10)}\n`;
+  });
+})();
+
+/** An unmasked server-to-client WebSocket frame (RFC 6455 5.2): opcode 1 text, 2 binary. */
+function wsFrame(payload, opcode = 1) {
+  const n = payload.length;
+  const head = n < 126 ? Buffer.from([0x80 | opcode, n])
+    : n < 65536 ? Buffer.from([0x80 | opcode, 126, n >> 8, n & 255])
+      : Buffer.concat([Buffer.from([0x80 | opcode, 127, 0, 0, 0, 0]), Buffer.from([n >>> 24, (n >> 16) & 255, (n >> 8) & 255, n & 255])]);
+  return Buffer.concat([head, payload]);
+}
+
+/**
+ * A WebSocket server on 127.0.0.1 (a raw RFC 6455 handshake with node's http and crypto): each
+ * client gets `lines` streamed, `perMessage` lines a message every `everyMs`, alternating text
+ * and binary messages, once through.
+ */
+async function startWsServer(lines, perMessage, everyMs) {
+  const clients = new Set();
+  const server = http.createServer((req, res) => { res.writeHead(426); res.end(); });
+  server.on('upgrade', (req, socket) => {
+    const accept = crypto.createHash('sha1')
+      .update(`${req.headers['sec-websocket-key']}258EAFA5-E914-47DA-95CA-C5AB0DC85B11`).digest('base64');
+    socket.write(`HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Accept: ${accept}\r\n\r\n`);
+    socket.on('error', () => {});
+    let i = 0;
+    let k = 0;
+    const timer = setInterval(() => {
+      if (i >= lines.length) { clearInterval(timer); return; }
+      const chunk = Buffer.from(lines.slice(i, i + perMessage).join(''));
+      i += perMessage;
+      socket.write(wsFrame(chunk, (k++ % 2) + 1));
+    }, everyMs);
+    clients.add({ socket, timer });
+    socket.on('close', () => clearInterval(timer));
+  });
+  await new Promise((resolve) => server.listen(0, '127.0.0.1', resolve));
+  return {
+    url: `ws://127.0.0.1:${server.address().port}/imu`,
+    close: () => {
+      for (const c of clients) { clearInterval(c.timer); c.socket.destroy(); }
+      server.close();
+    },
+  };
+}
+
+const liveStatus = async (page) => (await status(page)).live;
+
+/** Wait until the live calibration is within 5 % of the field of the demo's hard iron. */
+async function waitForDemoHardIron(page, what) {
+  return waitFor(`${what}: the live calibration to find the demo's hard iron ${DEMO_HARD_IRON_UT}`, async () => {
+    const live = await liveStatus(page);
+    if (!live || !live.hard_iron_ut) return null;
+    const err = Math.hypot(...live.hard_iron_ut.map((v, i) => v - DEMO_HARD_IRON_UT[i]));
+    return err < 0.05 * DEMO_FIELD_UT ? { live, err } : null;
+  }, 60000, 250);
+}
+
+test('live: WebSocket source streams Raw: lines, the cloud fills, calibration converges', async () => {
+  // The demo's 3000 lines at 10x real time (500 lines/s): 6 s.
+  const ws = await startWsServer(DEMO_RAW_LINES, 25, 50);
+  try {
+    const { page, errors } = await openApp();
+    await waitForApp(page);
+    const avail = await page.evaluate(() => 'WebSocket' in window);
+    assert(avail, 'no WebSocket in this browser');
+    await page.evaluate((url) => window.imulab.connect({ kind: 'websocket', url }), ws.url);
+    const { live, err } = await waitForDemoHardIron(page, 'WebSocket');
+    metric('live_ws_hard_iron_error_ut', err.toFixed(2), `vs truth ${DEMO_HARD_IRON_UT} after ${live.samples} samples`);
+    const s = await status(page);
+    await page.close();
+    console.log(`e2e: live ws status ${JSON.stringify(live)}`);
+    assert(live.source.startsWith('WebSocket ws://127.0.0.1'), `source ${live.source}`);
+    assert(live.state.state === 'streaming', `state ${JSON.stringify(live.state)}`);
+    assert(live.samples > 100 && live.samples <= DEMO_RAW_LINES.length, `samples ${live.samples}`);
+    assert(live.buffer_points >= 100, `the point cloud has only ${live.buffer_points} points`);
+    assert(live.unknown_lines === 0, `${live.unknown_lines} lines not understood`);
+    assert(live.fit_error_percent < 10, `fit error ${live.fit_error_percent} %`);
+    assert(s.last_error == null, `last_error: ${s.last_error}`);
+    assert(errors.length === 0, `errors: ${errors.join('; ')}`);
+  } finally {
+    ws.close();
+  }
+});
+
+test('live: a WebSocket that cannot connect says so, and a bad URL is an error', async () => {
+  const { page } = await openApp();
+  await waitForApp(page);
+  // A port nobody listens on.
+  const free = await new Promise((resolve) => {
+    const srv = http.createServer();
+    srv.listen(0, '127.0.0.1', () => { const { port } = srv.address(); srv.close(() => resolve(port)); });
+  });
+  await page.evaluate((url) => window.imulab.connect({ kind: 'websocket', url }), `ws://127.0.0.1:${free}/`);
+  const live = await waitFor('the WebSocket to report it cannot connect', async () => {
+    const l = await liveStatus(page);
+    return l && l.state.state === 'disconnected' ? l : null;
+  });
+  await page.evaluate(() => window.imulab.connect({ kind: 'websocket', url: 'http://example.invalid/' }));
+  const s = await waitFor('last_error for a non-ws URL', async () => {
+    const st = await status(page);
+    return st.last_error ? st : null;
+  });
+  const thrown = await page.evaluate(() => {
+    try { window.imulab.connect({ kind: 'carrier pigeon' }); return null; } catch (e) { return String(e); }
+  });
+  await page.close();
+  assert(/cannot connect/.test(live.state.reason), `reason: ${live.state.reason}`);
+  assert(/ws:\/\//.test(s.last_error), `last_error: ${s.last_error}`);
+  assert(thrown && /unknown kind/.test(thrown), `connect with a bad kind: ${thrown}`);
+});
+
+/**
+ * A fake `navigator.serial` (installed before the page's scripts): one port whose readable
+ * stream delivers `lines` (10 lines every 20 ms, looping) and whose writable stream plays the
+ * Adafruit calibration sketch: it collects bytes, finds MotionCal's 68-byte packet (header
+ * 117 84, 16 little-endian float32, CRC-16 0xA001 reflected, initial 0xFFFF, over bytes 0..65,
+ * stored little-endian in 66..67), and answers with `Cal1:`/`Cal2:` lines. `window.__fakeSerial`
+ * records what happened; `window.__fakeSerial.unplug()` unplugs the device.
+ */
+function fakeSerialInit(lines) {
+  const enc = new TextEncoder();
+  const log = { requested: 0, opened: null, closed: false, written: 0, packets: [], badPackets: 0, echoes: 0 };
+  window.__fakeSerial = log;
+  let controller = null;
+  let timer = null;
+  const echo = [];
+  let rx = [];
+  const crc16 = (bytes) => {
+    let crc = 0xffff;
+    for (const b of bytes) {
+      crc ^= b;
+      for (let i = 0; i < 8; i++) crc = crc & 1 ? (crc >>> 1) ^ 0xa001 : crc >>> 1;
+    }
+    return crc;
+  };
+  const onBytes = (chunk) => {
+    log.written += chunk.length;
+    rx.push(...chunk);
+    for (;;) {
+      const start = rx.findIndex((b, i) => b === 117 && rx[i + 1] === 84);
+      if (start < 0 || rx.length - start < 68) return;
+      const p = rx.slice(start, start + 68);
+      const crcOk = crc16(p.slice(0, 66)) === (p[66] | (p[67] << 8));
+      if (!crcOk) { log.badPackets++; rx = rx.slice(start + 2); continue; }
+      rx = rx.slice(start + 68);
+      const f = new Float32Array(new Uint8Array(p.slice(2, 66)).buffer);
+      const v = Array.from(f);
+      log.packets.push({ bytes: p, floats: v });
+      // The sketch's echo: offsets and field, then the symmetric soft iron row by row.
+      const soft = [v[10], v[13], v[14], v[13], v[11], v[15], v[14], v[15], v[12]];
+      echo.push(`Cal1:${v.slice(0, 10).map((x) => x.toFixed(3)).join(',')}\n`);
+      echo.push(`Cal2:${soft.map((x) => x.toFixed(4)).join(',')}\n`);
+      log.echoes++;
+    }
+  };
+  const port = {
+    ondisconnect: null,
+    readable: null,
+    writable: null,
+    getInfo: () => ({ usbVendorId: 0x16c0, usbProductId: 0x0483 }),
+    async open(options) {
+      log.opened = options;
+      let i = 0;
+      this.readable = new ReadableStream({
+        start(c) { controller = c; },
+        cancel() { clearInterval(timer); },
+      });
+      timer = setInterval(() => {
+        try {
+          let text = echo.splice(0).join('');
+          for (let k = 0; k < 10; k++) text += lines[i++ % lines.length];
+          controller.enqueue(enc.encode(text));
+        } catch { clearInterval(timer); }
+      }, 20);
+      this.writable = new WritableStream({ write(chunk) { onBytes(Array.from(chunk)); } });
+    },
+    async close() { log.closed = true; clearInterval(timer); },
+  };
+  log.unplug = () => {
+    clearInterval(timer);
+    controller.error(new DOMException('The device has been lost.', 'NetworkError'));
+    if (port.ondisconnect) port.ondisconnect(new Event('disconnect'));
+  };
+  Object.defineProperty(navigator, 'serial', {
+    configurable: true,
+    value: {
+      requestPort: async () => { log.requested++; return port; },
+      getPorts: async () => [port],
+      addEventListener() {},
+      removeEventListener() {},
+    },
+  });
+}
+
+test('live: Web Serial (mocked port): samples arrive, Send Cal reaches the device, unplug', async () => {
+  const page = await context.newPage();
+  const errors = [];
+  page.on('pageerror', (err) => errors.push(`pageerror: ${err.message}`));
+  await page.addInitScript(fakeSerialInit, DEMO_RAW_LINES);
+  await page.goto(BASE, { waitUntil: 'load' });
+  await waitFor('window.imulab', () => page.evaluate(() => typeof window.imulab === 'object'), 30000);
+  await waitForApp(page);
+  await page.evaluate(() => window.imulab.connect({ kind: 'web_serial', baud: 115200 }));
+  const { live, err } = await waitForDemoHardIron(page, 'Web Serial');
+  const opened = await page.evaluate(() => window.__fakeSerial.opened);
+  assert(opened && opened.baudRate === 115200, `port opened with ${JSON.stringify(opened)}`);
+  assert(live.source.includes('Web Serial'), `source ${live.source}`);
+  assert(live.state.state === 'streaming', `state ${JSON.stringify(live.state)}`);
+  metric('live_web_serial_hard_iron_error_ut', err.toFixed(2), `after ${live.samples} samples`);
+
+  await page.evaluate(() => window.imulab.sendCal());
+  const sent = await waitFor('the fake device to receive a Send Cal packet', () =>
+    page.evaluate(() => (window.__fakeSerial.packets.length || window.__fakeSerial.badPackets ? window.__fakeSerial : null)), 10000);
+  const sc = await liveStatus(page);
+  assert(sent.badPackets === 0, `${sent.badPackets} packets with a bad CRC`);
+  const p = sent.packets[0];
+  assert(p.bytes.length === 68 && p.bytes[0] === 117 && p.bytes[1] === 84, 'not a MotionCal packet');
+  // Floats 6..8: the hard iron; 9: the field strength; 10..15 the soft iron (diagonal, then 01 02 12).
+  const sentHard = p.floats.slice(6, 9);
+  const hardErr = Math.hypot(...sentHard.map((v, i) => v - sc.hard_iron_ut[i]));
+  console.log(`e2e: Send Cal packet floats ${p.floats.map((v) => v.toFixed(3)).join(',')}`);
+  assert(hardErr < 0.5, `sent hard iron ${sentHard} vs the live calibration's ${sc.hard_iron_ut}`);
+  assert(Math.hypot(...sentHard.map((v, i) => v - DEMO_HARD_IRON_UT[i])) < 0.05 * DEMO_FIELD_UT, `sent hard iron ${sentHard} vs truth`);
+  if ('send_cal' in sc) {
+    const confirmed = await waitFor('status().live.send_cal to say confirmed', async () => {
+      const l = await liveStatus(page);
+      return JSON.stringify(l.send_cal).toLowerCase().includes('confirmed') && !/not.confirmed/.test(JSON.stringify(l.send_cal).toLowerCase()) ? l.send_cal : null;
+    }, 10000);
+    console.log(`e2e: send_cal ${JSON.stringify(confirmed)}`);
+  } else {
+    console.log('e2e: notice: status().live has no send_cal field yet (Send Cal confirm not checked)');
+  }
+
+  await page.evaluate(() => window.__fakeSerial.unplug());
+  const gone = await waitFor('the unplug to show', async () => {
+    const l = await liveStatus(page);
+    return l.state.state === 'disconnected' ? l : null;
+  }, 10000);
+  const closed = await waitFor('the port to be closed', () => page.evaluate(() => window.__fakeSerial.closed), 5000);
+  await page.close();
+  assert(gone.state.reason === 'device unplugged', `reason: ${gone.state.reason}`);
+  assert(gone.samples >= live.samples, 'samples were lost');
+  assert(closed, 'the port was not closed');
+  assert(errors.length === 0, `errors: ${errors.join('; ')}`);
+});
+
+test('live: device sensors (mocked DeviceMotion): samples arrive in the right frame and units', async () => {
+  const { page, errors } = await openApp();
+  await waitForApp(page);
+  assert(await page.evaluate(() => 'DeviceMotionEvent' in window), 'no DeviceMotionEvent');
+  await page.evaluate(() => window.imulab.connect({ kind: 'device_sensors' }));
+  // A phone held upright (W3C device y axis up: accelerationIncludingGravity (0, 9.81, 0)),
+  // turning about that vertical axis at 45 deg/s (rotationRate.gamma is about y), 100 Hz.
+  await page.evaluate(() => {
+    window.__motion = setInterval(() => {
+      window.dispatchEvent(new DeviceMotionEvent('devicemotion', {
+        acceleration: { x: 0, y: 0, z: 0 },
+        accelerationIncludingGravity: { x: 0, y: 9.81, z: 0 },
+        rotationRate: { alpha: 0, beta: 0, gamma: 45 },
+        interval: 10,
+      }));
+    }, 10);
+  });
+  const first = await waitFor('motion samples to arrive', async () => {
+    const l = await liveStatus(page);
+    return l && l.samples > 50 ? l : null;
+  });
+  // Let the filter settle its tilt, then measure the turn over two seconds.
+  await sleep(2000);
+  const t0 = Date.now();
+  const a = await liveStatus(page);
+  await sleep(2000);
+  const b = await liveStatus(page);
+  const secs = (Date.now() - t0) / 1000;
+  await page.evaluate(() => clearInterval(window.__motion));
+  const s = await status(page);
+  await page.close();
+  console.log(`e2e: live sensors status ${JSON.stringify(b)}`);
+  // Rotate body y by q = earth_from_body (NED): upright means body y points up, (0, 0, -1).
+  const rotate = ([w, x, y, z], v) => {
+    const [vx, vy, vz] = v;
+    const tx = 2 * (y * vz - z * vy); const ty = 2 * (z * vx - x * vz); const tz = 2 * (x * vy - y * vx);
+    return [vx + w * tx + (y * tz - z * ty), vy + w * ty + (z * tx - x * tz), vz + w * tz + (x * ty - y * tx)];
+  };
+  const up = rotate(b.quaternion_wxyz, [0, 1, 0]);
+  const tiltDeg = (Math.acos(Math.max(-1, Math.min(1, -up[2]))) * 180) / Math.PI;
+  // Angle of the rotation between the two orientations: the turn about the vertical.
+  const dot = Math.abs(a.quaternion_wxyz.reduce((acc, v, i) => acc + v * b.quaternion_wxyz[i], 0));
+  const turnDeg = (2 * Math.acos(Math.min(1, dot)) * 180) / Math.PI;
+  const wantDeg = 45 * secs;
+  metric('live_sensors_turn_deg', turnDeg.toFixed(1), `over ${secs.toFixed(2)} s at 45 deg/s (expected ${wantDeg.toFixed(1)})`);
+  metric('live_sensors_tilt_error_deg', tiltDeg.toFixed(1), 'body y from up');
+  assert(first.source.includes("device's sensors"), `source ${first.source}`);
+  assert(b.state.state === 'streaming', `state ${JSON.stringify(b.state)}`);
+  assert(b.unknown_lines === 0, `${b.unknown_lines} lines not understood`);
+  assert(tiltDeg < 10, `body y is ${tiltDeg.toFixed(1)} deg from up: the accelerometer frame or sign is wrong`);
+  // deg/s read as rad/s would turn 57 times faster; wrong axis would tilt instead of turn.
+  assert(Math.abs(turnDeg - wantDeg) < 0.25 * wantDeg, `turned ${turnDeg.toFixed(1)} deg, expected ${wantDeg.toFixed(1)}`);
+  assert(s.last_error == null, `last_error: ${s.last_error}`);
+  assert(errors.length === 0, `errors: ${errors.join('; ')}`);
+});
+
+test('live: the simulated device at 1 kHz keeps up (frame rate reported)', async () => {
+  const { page, errors } = await openApp();
+  await waitForApp(page);
+  await page.evaluate(() => window.imulab.connect({ kind: 'sim', rate_hz: 1000 }));
+  await waitFor('the 1 kHz sim to stream', async () => {
+    const l = await liveStatus(page);
+    return l && l.samples > 1000 ? l : null;
+  });
+  await sleep(1000);
+  const r = await fpsOver(page, 5000);
+  const secs = 5;
+  const a = r.a.live;
+  const b = r.b.live;
+  await page.close();
+  const perSec = (b.samples - a.samples) / secs;
+  metric('fps_live_sim_1khz', r.appFps.toFixed(1), `frames/s while the simulated device streams 1000 Hz Raw: lines (target ${TARGET_FPS})`);
+  metric('live_sim_1khz_samples_per_sec', perSec.toFixed(0), `measured rate_hz ${b.rate_hz && b.rate_hz.toFixed(0)}`);
+  assert(r.appFps >= MIN_ANIMATING_FPS, `${r.appFps.toFixed(1)} fps with a 1 kHz stream`);
+  // No backlog: what arrives per second of wall time is the device's rate (the sim generates
+  // by elapsed time, so a pipeline that fell behind would show fewer).
+  assert(perSec > 900 && perSec < 1100, `${perSec.toFixed(0)} samples/s arrived from a 1 kHz device`);
+  assert(b.unknown_lines === 0, `${b.unknown_lines} lines not understood`);
+  assert(errors.length === 0, `errors: ${errors.join('; ')}`);
 });
 
 // Last: it kills the page's app.

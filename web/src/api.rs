@@ -5,6 +5,7 @@ use std::sync::{Arc, OnceLock};
 
 use eframe::egui;
 use imulab_app::bridge::{Bridge, Command};
+use imulab_app::live::{LiveAction, SimDeviceConfig, SimProtocol, SourceRequest};
 use imulab_core::formats::{ParseOptions, parse_bytes};
 use js_sys::{ArrayBuffer, Object, Reflect, Uint8Array};
 use wasm_bindgen::prelude::*;
@@ -197,6 +198,114 @@ fn bench_parse(value: &JsValue) -> Result<JsValue, JsValue> {
     Ok(out)
 }
 
+/// `obj[key]` as a number, `None` when absent (`undefined`/`null`), an error when not a number.
+fn opt_number(obj: &JsValue, key: &str) -> Result<Option<f64>, JsValue> {
+    let v = Reflect::get(obj, &JsValue::from_str(key))?;
+    if v.is_undefined() || v.is_null() {
+        return Ok(None);
+    }
+    v.as_f64()
+        .filter(|x| x.is_finite())
+        .map(Some)
+        .ok_or_else(|| type_error(&format!("connect(): {key} must be a finite number")))
+}
+
+/// `obj[key]` as three numbers, `None` when absent.
+fn opt_vec3(obj: &JsValue, key: &str) -> Result<Option<[f64; 3]>, JsValue> {
+    let v = Reflect::get(obj, &JsValue::from_str(key))?;
+    if v.is_undefined() || v.is_null() {
+        return Ok(None);
+    }
+    let bad = || type_error(&format!("connect(): {key} must be an array of 3 numbers"));
+    let array = v.dyn_into::<js_sys::Array>().map_err(|_| bad())?;
+    if array.length() != 3 {
+        return Err(bad());
+    }
+    let mut out = [0.0; 3];
+    for (i, o) in (0u32..).zip(out.iter_mut()) {
+        *o = array
+            .get(i)
+            .as_f64()
+            .filter(|x| x.is_finite())
+            .ok_or_else(bad)?;
+    }
+    Ok(Some(out))
+}
+
+/// The [`SourceRequest`] for `window.imulab.connect(options)`:
+/// `{kind: 'sim', rate_hz?, protocol?: 'motioncal_raw'|'xio_csv', noise_scale?,
+/// hard_iron_ut?: [x,y,z], soft_iron_scale?: [x,y,z], motion_amplitude_rad_per_s?, seed?}`,
+/// `{kind: 'websocket', url}`, `{kind: 'web_serial', baud?}` (default 115200),
+/// `{kind: 'device_sensors'}`.
+fn request_from_js(options: &JsValue) -> Result<SourceRequest, JsValue> {
+    let kind = Reflect::get(options, &JsValue::from_str("kind"))
+        .ok()
+        .and_then(|k| k.as_string())
+        .ok_or_else(|| {
+            type_error(
+                "connect(options): options.kind must be 'sim', 'websocket', 'web_serial' or \
+                 'device_sensors'",
+            )
+        })?;
+    match kind.as_str() {
+        "sim" => {
+            let mut c = SimDeviceConfig::default();
+            if let Some(v) = opt_number(options, "rate_hz")? {
+                c.rate_hz = v;
+            }
+            if let Some(v) = opt_number(options, "noise_scale")? {
+                c.noise_scale = v;
+            }
+            if let Some(v) = opt_number(options, "motion_amplitude_rad_per_s")? {
+                c.motion_amplitude_rad_per_s = v;
+            }
+            if let Some(v) = opt_number(options, "seed")? {
+                // A seed is any non-negative integer; fractions are cut.
+                c.seed = v.max(0.0) as u64;
+            }
+            if let Some(v) = opt_vec3(options, "hard_iron_ut")? {
+                c.hard_iron_ut = v.into();
+            }
+            if let Some(v) = opt_vec3(options, "soft_iron_scale")? {
+                c.soft_iron_scale = v.into();
+            }
+            let protocol = Reflect::get(options, &JsValue::from_str("protocol"))?;
+            c.protocol = match protocol.as_string().as_deref() {
+                None if protocol.is_undefined() => SimProtocol::MotionCalRaw,
+                Some("motioncal_raw") => SimProtocol::MotionCalRaw,
+                Some("xio_csv") => SimProtocol::XioCsv,
+                _ => {
+                    return Err(type_error(
+                        "connect(): protocol must be 'motioncal_raw' or 'xio_csv'",
+                    ));
+                }
+            };
+            Ok(SourceRequest::Sim(c.clamped()))
+        }
+        "websocket" => {
+            let url = Reflect::get(options, &JsValue::from_str("url"))?
+                .as_string()
+                .ok_or_else(|| {
+                    type_error("connect({kind: 'websocket', url}): url must be a string")
+                })?;
+            Ok(SourceRequest::WebSocket { url })
+        }
+        "web_serial" => {
+            let baud = opt_number(options, "baud")?.unwrap_or(115_200.0);
+            if !(300.0..=4_000_000.0).contains(&baud) {
+                return Err(type_error("connect(): baud must be 300 to 4000000"));
+            }
+            // In range, so the cast is exact for integers (a fraction is cut).
+            Ok(SourceRequest::WebSerial { baud: baud as u32 })
+        }
+        "device_sensors" => Ok(SourceRequest::DeviceSensors),
+        other => Err(type_error(&format!(
+            "connect(): unknown kind {other:?}: use 'sim', 'websocket', 'web_serial' or \
+             'device_sensors'"
+        ))),
+    }
+}
+
 /// Create `window.imulab`.
 pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
     let window = web_sys::window().ok_or_else(|| type_error("no window"))?;
@@ -237,6 +346,26 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
         send(&b, Command::SetMode { name });
     });
     set(&api, "setMode", &mode.into_js_value())?;
+
+    // Live devices: connect(options) (see `request_from_js`), sendCal(), disconnect(),
+    // closeLive(). Results show in status().live (and status().last_error when opening fails).
+    let b = bridge.clone();
+    let connect =
+        Closure::<dyn Fn(JsValue) -> Result<(), JsValue>>::new(move |options: JsValue| {
+            let request = request_from_js(&options)?;
+            send(&b, Command::Live(LiveAction::Connect(request)));
+            Ok(())
+        });
+    set(&api, "connect", &connect.into_js_value())?;
+    for (name, action) in [
+        ("sendCal", LiveAction::SendCal),
+        ("disconnect", LiveAction::Disconnect),
+        ("closeLive", LiveAction::Close),
+    ] {
+        let b = bridge.clone();
+        let f = Closure::<dyn Fn()>::new(move || send(&b, Command::Live(action.clone())));
+        set(&api, name, &f.into_js_value())?;
+    }
 
     let open = Closure::<dyn Fn() -> bool>::new(crate::loading::open_file_picker);
     set(&api, "openFile", &open.into_js_value())?;

@@ -2,14 +2,16 @@
 //! on its own thread into a bounded queue that [`super::LiveSource::poll`] drains, so a slow
 //! frame never loses bytes and a blocked read never freezes the UI.
 
+mod net;
+
 use super::{Availability, LiveSource, SourceRequest};
 
 pub(super) fn availability() -> Availability {
     Availability {
         serial: false,
         web_serial: false,
-        websocket: false,
-        udp: false,
+        websocket: true,
+        udp: true,
         device_sensors: false,
     }
 }
@@ -19,8 +21,12 @@ pub(super) fn list_serial_ports() -> Vec<(String, String)> {
 }
 
 pub(super) fn open(request: &SourceRequest) -> Result<Box<dyn LiveSource>, String> {
-    Err(format!(
-        "{} is not available in the desktop app yet",
-        request.describe()
-    ))
+    match request {
+        SourceRequest::WebSocket { url } => Ok(Box::new(net::WebSocketSource::open(url)?)),
+        SourceRequest::Udp { port } => Ok(Box::new(net::UdpSource::open(*port)?)),
+        other => Err(format!(
+            "{} is not available in the desktop app yet",
+            other.describe()
+        )),
+    }
 }
