@@ -120,7 +120,7 @@ fn start(window: &JsValue, queue: &SharedQueue, inner: &Rc<RefCell<Inner>>) {
     let (q, i) = (queue.clone(), inner.clone());
     let on_motion = Closure::<dyn FnMut(JsValue)>::new(move |event: JsValue| {
         let mut inner = i.borrow_mut();
-        if let Some(row) = motion_row(&event, inner.with_mag.then_some(inner.mag_ut)) {
+        if let Some(row) = motion_row(&event, inner.with_mag, inner.mag_ut) {
             inner.rows += 1;
             q.push(row.as_bytes());
             q.set_streaming();
@@ -195,9 +195,9 @@ fn cells(out: &mut String, values: [Option<f64>; 3]) {
 }
 
 /// One CSV row for a `devicemotion` event (see the module docs), `None` when it carries no
-/// reading at all (desktop browsers send one such event). `mag`: `Some(latest)` when the
-/// stream has magnetometer columns.
-fn motion_row(event: &JsValue, mag: Option<Option<[f64; 3]>>) -> Option<String> {
+/// reading at all (desktop browsers send one such event). `with_mag`: the stream has
+/// magnetometer columns; `mag_ut` the latest magnetometer reading.
+fn motion_row(event: &JsValue, with_mag: bool, mag_ut: Option<[f64; 3]>) -> Option<String> {
     let time_secs = num(event, "timeStamp")? / 1000.0;
     let accel = get(event, "accelerationIncludingGravity");
     let rate = get(event, "rotationRate");
@@ -211,8 +211,8 @@ fn motion_row(event: &JsValue, mag: Option<Option<[f64; 3]>>) -> Option<String> 
     let _ = write!(row, "{time_secs:.6}");
     cells(&mut row, gyro);
     cells(&mut row, accel);
-    if let Some(mag) = mag {
-        cells(&mut row, mag.map_or([None; 3], |m| m.map(Some)));
+    if with_mag {
+        cells(&mut row, mag_ut.map_or([None; 3], |m| m.map(Some)));
     }
     row.push('\n');
     Some(row)

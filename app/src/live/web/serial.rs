@@ -18,7 +18,7 @@ use crate::live::{LiveSource, SourceState};
 
 /// What the source shares with its read task.
 #[derive(Default)]
-struct Port {
+struct SerialIo {
     port: Option<JsValue>,
     reader: Option<JsValue>,
     writer: Option<JsValue>,
@@ -31,7 +31,7 @@ struct Port {
 pub struct WebSerialSource {
     baud: u32,
     queue: SharedQueue,
-    port: Rc<RefCell<Port>>,
+    port: Rc<RefCell<SerialIo>>,
 }
 
 /// The reason for an unplug, as the app shows it.
@@ -53,7 +53,7 @@ impl WebSerialSource {
                     .to_owned()
             })?;
         let queue = SharedQueue::new(SourceState::Connecting);
-        let port = Rc::new(RefCell::new(Port::default()));
+        let port = Rc::new(RefCell::new(SerialIo::default()));
         let (q, p) = (queue.clone(), port.clone());
         wasm_bindgen_futures::spawn_local(async move {
             if let Err(reason) = run(&serial, baud, &q, &p).await {
@@ -70,7 +70,7 @@ async fn run(
     serial: &JsValue,
     baud: u32,
     queue: &SharedQueue,
-    shared: &Rc<RefCell<Port>>,
+    shared: &Rc<RefCell<SerialIo>>,
 ) -> Result<(), String> {
     let port = call_async(serial, "requestPort", &[]).await.map_err(|e| {
         match js_error_name(&e).as_str() {
@@ -148,7 +148,7 @@ async fn read_loop(reader: &JsValue, queue: &SharedQueue) -> Result<(), JsValue>
 }
 
 /// Release the writer and close the port (ignoring errors: it may be gone).
-async fn close_port(shared: &Rc<RefCell<Port>>) {
+async fn close_port(shared: &Rc<RefCell<SerialIo>>) {
     let (port, writer) = {
         let mut s = shared.borrow_mut();
         (s.port.take(), s.writer.take())
