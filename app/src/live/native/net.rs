@@ -175,13 +175,12 @@ impl WebSocketSource {
 
 /// Host and port of a `ws://` URL (port 80 when absent).
 fn ws_host_port(url: &str) -> Result<(String, u16), String> {
-    let rest = if let Some(rest) = url.strip_prefix("ws://") {
-        rest
-    } else if url.starts_with("wss://") {
+    if url.starts_with("wss://") {
         return Err(
             "wss:// (TLS) is not supported in the desktop app: use ws://, or the web app".into(),
         );
-    } else {
+    }
+    let Some(rest) = url.strip_prefix("ws://") else {
         return Err(format!(
             "a WebSocket URL starts with ws://, e.g. ws://192.168.1.20:8080 (got {url:?})"
         ));
@@ -419,6 +418,7 @@ impl UdpSource {
     }
 
     /// The port listened on.
+    #[cfg(test)]
     pub fn local_port(&self) -> u16 {
         self.port
     }
