@@ -3,6 +3,7 @@
 //! frame never loses bytes and a blocked read never freezes the UI.
 
 mod serial;
+mod net;
 
 use super::{Availability, LiveSource, SourceRequest};
 
@@ -10,8 +11,8 @@ pub(super) fn availability() -> Availability {
     Availability {
         serial: true,
         web_serial: false,
-        websocket: false,
-        udp: false,
+        websocket: true,
+        udp: true,
         device_sensors: false,
     }
 }
@@ -25,6 +26,8 @@ pub(super) fn open(request: &SourceRequest) -> Result<Box<dyn LiveSource>, Strin
         SourceRequest::Serial { port, baud } => {
             Ok(Box::new(serial::SerialSource::open(port, *baud)?))
         }
+        SourceRequest::WebSocket { url } => Ok(Box::new(net::WebSocketSource::open(url)?)),
+        SourceRequest::Udp { port } => Ok(Box::new(net::UdpSource::open(*port)?)),
         other => Err(format!(
             "{} is not available in the desktop app yet",
             other.describe()
