@@ -33,8 +33,9 @@ mod web;
 use web as platform_sources;
 
 pub use pipeline::{
-    CONSOLE_LINE_MAX_CHARS, ConsoleLine, HISTORY_MAX_SAMPLES, LivePipeline, LiveSample,
-    PipelineOptions,
+    BAUD_MIN_BYTES_WITHOUT_DATA, BAUD_WINDOW_BYTES, CONSOLE_LINE_MAX_CHARS, ConsoleLine,
+    DEVICE_ORIENTATION_HOLD_SECS, HISTORY_MAX_SAMPLES, LivePipeline, LiveSample,
+    PARTIAL_LINE_MAX_BYTES, PipelineOptions, RESTART_DETECTION_AFTER_LINES, ShownOrientation,
 };
 pub use record::{MAX_RECORDED_SAMPLES, Recorder, recording_bytes};
 pub use session::LiveSession;
@@ -249,4 +250,12 @@ pub struct LiveStatus {
     pub unknown_lines: u64,
     /// Whether a recording is running, and its length in samples.
     pub recording_samples: Option<usize>,
+    /// A wrong-baud-rate suggestion for the user, when the bytes look like one (serial
+    /// sources only), e.g. `Looks like a wrong baud rate …: try 9600, 19200, 4800.`
+    pub baud_hint: Option<String>,
+    /// Where `quaternion_wxyz` comes from: `"none"`, `"fused"` or `"device"` (the device's own
+    /// orientation, not fused).
+    pub orientation_source: &'static str,
+    /// Orientations the device reported itself since connecting.
+    pub device_orientations: u64,
 }

@@ -2,12 +2,33 @@
 //! → samples in a bounded history, fused orientation (core Mahony, the calibration in force
 //! applied to the magnetometer), the live calibration buffer (core [`LiveBuffer`]) and a
 //! bounded console of the lines the parser does not understand.
+//!
+//! # Which orientation is shown
+//! - Sensor streams (`MotionCal`, CSV, x-IMU3 `I`/`M` only): the Mahony fusion of the samples.
+//! - Devices that report their own orientation (x-IMU3 `Q`/`R`/`A`/`L`/`E`, Adafruit
+//!   `Orientation:`/`Quaternion:` lines; core's [`DeviceOrientation`], `earth_from_body` NED):
+//!   **the device's orientation wins**, shown as it is, never fused. It is used while one has
+//!   arrived within the last [`DEVICE_ORIENTATION_HOLD_SECS`] of the app's clock; when they stop,
+//!   the fusion takes over again. Sensor samples of a mixed stream still go to the history, the
+//!   calibration buffer and the recorder, and the fusion keeps running on them (not shown).
+//! - Orientation-only devices give no samples: the history stays empty and the orientation is
+//!   the device's alone.
+//!
+//! # Faults
+//! Partial lines wait for their end (the console keeps at most [`PARTIAL_LINE_MAX_BYTES`] of
+//! one, the parser its own cap); garbage and any line the parser does not use go to the console;
+//! a parser that found no format in [`RESTART_DETECTION_AFTER_LINES`] lines, or gave up, is
+//! restarted, so a stream that becomes readable (the baud rate fixed) is picked up. The latest
+//! [`BAUD_WINDOW_BYTES`] raw bytes are kept for [`LivePipeline::baud_diagnosis`].
 
 use std::collections::VecDeque;
 
 use imulab_core::calibration::{LiveBuffer, LiveOptions, MagCalibration};
 use imulab_core::filter::{Mahony, OrientationFilter as _};
-use imulab_core::formats::{FormatKind, ImuSample, ParseOptions, StreamParser, parse_number};
+use imulab_core::formats::{
+    BaudDiagnosis, DeviceOrientation, FormatKind, ImuSample, OrientationSource, ParseOptions,
+    StreamParser, diagnose_baud,
+};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Hard cap on the history, samples (10 minutes at 1 kHz).
@@ -18,12 +39,35 @@ pub const CONSOLE_LINE_MAX_CHARS: usize = 160;
 
 /// Bytes of one line kept for the console while its end has not arrived (the parser has its
 /// own, larger cap).
-const PARTIAL_LINE_MAX_BYTES: usize = 1024;
+pub const PARTIAL_LINE_MAX_BYTES: usize = 1024;
 
 /// Lines the parser may see without recognising a format before it is restarted (its own
 /// detection gives up at 1000 lines; a live stream must not stay dead after a burst of
-/// garbage, e.g. a wrong baud rate that is then fixed).
-const RESTART_DETECTION_AFTER_LINES: u64 = 900;
+/// garbage, e.g. a wrong baud rate that is then fixed). A parser that gave up early (a line it
+/// cannot read as any format) is restarted at once.
+pub const RESTART_DETECTION_AFTER_LINES: u64 = 900;
+
+/// Raw bytes kept for the baud-rate diagnosis.
+pub const BAUD_WINDOW_BYTES: usize = 2048;
+
+/// Bytes with no understood line among them before [`LivePipeline::baud_diagnosis`] says
+/// anything.
+pub const BAUD_MIN_BYTES_WITHOUT_DATA: u64 = 256;
+
+/// A device orientation is shown for this long after it arrived (app clock, seconds); then the
+/// fusion takes over again.
+pub const DEVICE_ORIENTATION_HOLD_SECS: f64 = 2.0;
+
+/// Where the shown orientation comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShownOrientation {
+    /// Nothing has arrived yet (identity is shown).
+    None,
+    /// Fused from the samples by the pipeline's filter.
+    Fused,
+    /// The device's own orientation, not fused.
+    Device(OrientationSource),
+}
 
 /// Window of the measured arrival rate, seconds.
 const RATE_WINDOW_SECS: f64 = 2.0;
@@ -63,12 +107,13 @@ impl Default for PipelineOptions {
     }
 }
 
-/// One live sample with its fused orientation.
+/// One live sample with the orientation shown after it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LiveSample {
     /// The sample as parsed (SI, body frame; the magnetometer raw, µT).
     pub sample: ImuSample,
-    /// Orientation after this sample, `earth_from_body` (NED).
+    /// Orientation after this sample, `earth_from_body` (NED): fused, or the device's own when
+    /// it reports one (see the module docs).
     pub earth_from_body: UnitQuaternion<f64>,
 }
 
@@ -91,8 +136,6 @@ pub struct LivePipeline {
     partial: Vec<u8>,
     partial_overflow: bool,
     line_no: u64,
-    /// Field count of the CSV header, once a CSV format is detected.
-    csv_fields: Option<usize>,
     history: VecDeque<LiveSample>,
     console: VecDeque<ConsoleLine>,
     unknown_lines: u64,
@@ -103,8 +146,17 @@ pub struct LivePipeline {
     mag_since_refit: usize,
     fixed_calibration: Option<MagCalibration>,
     samples_total: u64,
-    /// `(now_secs, samples_total)` over the last [`RATE_WINDOW_SECS`].
-    arrivals: VecDeque<(f64, u64)>,
+    /// `(now_secs, samples_total, orientations_total)` over the last [`RATE_WINDOW_SECS`].
+    arrivals: VecDeque<(f64, u64, u64)>,
+    /// The latest device orientation and the app time it arrived.
+    device_orientation: Option<(DeviceOrientation, f64)>,
+    orientations_total: u64,
+    /// App time of the latest feed, seconds.
+    now_secs: f64,
+    /// The latest raw bytes (baud diagnosis).
+    recent_bytes: VecDeque<u8>,
+    /// Bytes since the last line the parser understood.
+    bytes_since_understood: u64,
 }
 
 impl LivePipeline {
@@ -117,7 +169,6 @@ impl LivePipeline {
             partial: Vec::new(),
             partial_overflow: false,
             line_no: 0,
-            csv_fields: None,
             history: VecDeque::new(),
             console: VecDeque::new(),
             unknown_lines: 0,
@@ -129,6 +180,11 @@ impl LivePipeline {
             fixed_calibration: None,
             samples_total: 0,
             arrivals: VecDeque::new(),
+            device_orientation: None,
+            orientations_total: 0,
+            now_secs: 0.0,
+            recent_bytes: VecDeque::with_capacity(BAUD_WINDOW_BYTES),
+            bytes_since_understood: 0,
             options,
         }
     }
@@ -136,6 +192,11 @@ impl LivePipeline {
     /// Feed bytes that arrived at `now_secs` (the app's clock, seconds). Work is linear in
     /// the bytes plus at most one calibration refit. Returns the number of new samples.
     pub fn feed(&mut self, bytes: &[u8], now_secs: f64) -> usize {
+        if now_secs.is_finite() {
+            self.now_secs = now_secs;
+        }
+        self.note_raw_bytes(bytes);
+        let before = self.samples_total;
         let mut rest = bytes;
         while !rest.is_empty() {
             let (piece, complete) = match rest.iter().position(|b| *b == b'\n') {
@@ -143,7 +204,7 @@ impl LivePipeline {
                 None => (rest, false),
             };
             rest = &rest[piece.len()..];
-            let format_before = self.parser.format();
+            let understood_before = self.parser.lines_understood();
             self.parser.feed(piece);
             let body = if complete {
                 &piece[..piece.len() - 1]
@@ -159,14 +220,13 @@ impl LivePipeline {
                 self.partial.extend_from_slice(body);
             }
             if complete {
-                self.end_line(format_before);
+                let understood = self.parser.lines_understood() > understood_before;
+                // Taken line by line, so samples and device orientations keep their order.
+                self.take_parsed();
+                self.end_line(understood, piece.len());
             }
         }
-        let samples = self.parser.take_samples();
-        let new = samples.len();
-        for sample in samples {
-            self.push_sample(sample);
-        }
+        self.take_parsed();
         self.maybe_refit();
         self.note_arrivals(now_secs);
         // The cap follows the measured rate, which has just changed.
@@ -174,25 +234,42 @@ impl LivePipeline {
         while self.history.len() > cap {
             self.history.pop_front();
         }
-        new
+        usize::try_from(self.samples_total - before).unwrap_or(usize::MAX)
     }
 
-    fn end_line(&mut self, format_before: Option<FormatKind>) {
+    fn note_raw_bytes(&mut self, bytes: &[u8]) {
+        let keep = bytes.len().min(BAUD_WINDOW_BYTES);
+        let tail = &bytes[bytes.len() - keep..];
+        while self.recent_bytes.len() + tail.len() > BAUD_WINDOW_BYTES {
+            self.recent_bytes.pop_front();
+        }
+        self.recent_bytes.extend(tail.iter().copied());
+    }
+
+    /// Move the parser's samples and device orientations into the pipeline.
+    fn take_parsed(&mut self) {
+        for o in self.parser.take_orientations() {
+            if o.earth_from_body.coords.iter().all(|c| c.is_finite()) {
+                self.device_orientation = Some((o, self.now_secs));
+                self.orientations_total += 1;
+            }
+        }
+        for sample in self.parser.take_samples() {
+            self.push_sample(sample);
+        }
+    }
+
+    fn end_line(&mut self, understood: bool, line_bytes: usize) {
         self.line_no += 1;
         self.parser_lines += 1;
+        if understood {
+            self.bytes_since_understood = 0;
+        } else {
+            self.bytes_since_understood += line_bytes as u64;
+        }
         let line = std::mem::take(&mut self.partial);
         let overflow = std::mem::replace(&mut self.partial_overflow, false);
-        let format_after = self.parser.format();
-        let header = format_before.is_none()
-            && matches!(
-                format_after,
-                Some(FormatKind::XioCsv | FormatKind::GenericCsv)
-            );
-        if header {
-            self.csv_fields = Some(split_fields(line.trim_ascii()).len());
-        } else if !line.trim_ascii().is_empty()
-            && (overflow || !is_data_line(&line, format_after, self.csv_fields))
-        {
+        if !line.trim_ascii().is_empty() && (overflow || !understood) {
             self.unknown_lines += 1;
             let mut text = escape_line(&line);
             if overflow && !text.ends_with('…') {
@@ -208,7 +285,10 @@ impl LivePipeline {
         }
         self.partial = line;
         self.partial.clear();
-        if format_after.is_none() && self.parser_lines >= RESTART_DETECTION_AFTER_LINES {
+        if self.parser.format().is_none()
+            && (self.parser_lines >= RESTART_DETECTION_AFTER_LINES
+                || self.parser.detection_failed())
+        {
             self.parser = new_parser(self.options.assumed_rate_hz);
             self.parser_lines = 0;
         }
@@ -235,9 +315,12 @@ impl LivePipeline {
             sample.accel_m_per_s2,
             mag_for_filter,
         );
+        let earth_from_body = self
+            .fresh_device_orientation()
+            .map_or_else(|| self.filter.earth_from_body(), |o| o.earth_from_body);
         self.history.push_back(LiveSample {
             sample,
-            earth_from_body: self.filter.earth_from_body(),
+            earth_from_body,
         });
         let cap = self.history_cap();
         while self.history.len() > cap {
@@ -258,11 +341,12 @@ impl LivePipeline {
         if !now_secs.is_finite() {
             return;
         }
-        self.arrivals.push_back((now_secs, self.samples_total));
+        self.arrivals
+            .push_back((now_secs, self.samples_total, self.orientations_total));
         while self
             .arrivals
             .front()
-            .is_some_and(|(t, _)| now_secs - t > RATE_WINDOW_SECS)
+            .is_some_and(|(t, _, _)| now_secs - t > RATE_WINDOW_SECS)
         {
             self.arrivals.pop_front();
         }
@@ -308,10 +392,76 @@ impl LivePipeline {
         self.history.back()
     }
 
-    /// The latest orientation, `earth_from_body` (NED); identity before the first sample.
+    /// The orientation shown now, `earth_from_body` (NED): the device's own while it sends one
+    /// (see the module docs), else the latest fused one; identity before anything arrived.
     pub fn earth_from_body(&self) -> UnitQuaternion<f64> {
+        if let Some(o) = self.fresh_device_orientation() {
+            return o.earth_from_body;
+        }
         self.latest()
-            .map_or_else(UnitQuaternion::identity, |s| s.earth_from_body)
+            .map(|s| s.earth_from_body)
+            .or_else(|| self.device_orientation.map(|(o, _)| o.earth_from_body))
+            .unwrap_or_else(UnitQuaternion::identity)
+    }
+
+    /// The latest device orientation if it arrived within [`DEVICE_ORIENTATION_HOLD_SECS`].
+    fn fresh_device_orientation(&self) -> Option<&DeviceOrientation> {
+        self.device_orientation
+            .as_ref()
+            .filter(|(_, at)| self.now_secs - at <= DEVICE_ORIENTATION_HOLD_SECS)
+            .map(|(o, _)| o)
+    }
+
+    /// Where the shown orientation comes from.
+    pub fn shown_orientation(&self) -> ShownOrientation {
+        if let Some(o) = self.fresh_device_orientation() {
+            ShownOrientation::Device(o.source)
+        } else if !self.history.is_empty() {
+            ShownOrientation::Fused
+        } else if let Some((o, _)) = &self.device_orientation {
+            ShownOrientation::Device(o.source)
+        } else {
+            ShownOrientation::None
+        }
+    }
+
+    /// The latest orientation the device reported itself, if any.
+    pub fn device_orientation(&self) -> Option<&DeviceOrientation> {
+        self.device_orientation.as_ref().map(|(o, _)| o)
+    }
+
+    /// Device orientations received since connecting.
+    pub fn device_orientations_total(&self) -> u64 {
+        self.orientations_total
+    }
+
+    /// Arrival rate of device orientations over the last seconds of the app's clock, Hz
+    /// (`None` until 0.5 s of it).
+    pub fn device_orientation_rate_hz(&self) -> Option<f64> {
+        let (t0, _, n0) = *self.arrivals.front()?;
+        let (t1, _, n1) = *self.arrivals.back()?;
+        let dt = t1 - t0;
+        (dt >= 0.5).then(|| (n1 - n0) as f64 / dt)
+    }
+
+    /// Whether the latest bytes look like a wrong baud rate, read at `current_baud` (when
+    /// known): core's [`diagnose_baud`] over the bytes received since the last line the parser
+    /// understood (at most [`BAUD_WINDOW_BYTES`]), once there are
+    /// [`BAUD_MIN_BYTES_WITHOUT_DATA`] of them; `None` when the stream reads fine.
+    pub fn baud_diagnosis(&self, current_baud: Option<u32>) -> Option<BaudDiagnosis> {
+        if self.bytes_since_understood < BAUD_MIN_BYTES_WITHOUT_DATA {
+            return None;
+        }
+        let n = usize::try_from(self.bytes_since_understood)
+            .unwrap_or(usize::MAX)
+            .min(self.recent_bytes.len());
+        let window: Vec<u8> = self
+            .recent_bytes
+            .iter()
+            .skip(self.recent_bytes.len() - n)
+            .copied()
+            .collect();
+        Some(diagnose_baud(&window, current_baud)).filter(BaudDiagnosis::is_mismatch)
     }
 
     /// The latest magnetometer reading within the last 1000 samples, µT (raw).
@@ -330,8 +480,8 @@ impl LivePipeline {
 
     /// Arrival rate over the last seconds of the app's clock, Hz (`None` until 0.5 s of it).
     pub fn measured_rate_hz(&self) -> Option<f64> {
-        let (t0, n0) = *self.arrivals.front()?;
-        let (t1, n1) = *self.arrivals.back()?;
+        let (t0, n0, _) = *self.arrivals.front()?;
+        let (t1, n1, _) = *self.arrivals.back()?;
         let dt = t1 - t0;
         (dt >= 0.5).then(|| (n1 - n0) as f64 / dt)
     }
@@ -402,74 +552,10 @@ fn new_parser(assumed_rate_hz: Option<f64>) -> StreamParser {
     })
 }
 
-/// Fields of a line, split on the delimiter the parser would choose (`,` `;` tab, else runs
-/// of spaces).
-fn split_fields(line: &[u8]) -> Vec<&[u8]> {
-    let count = |b: u8| count_byte(line, b);
-    let (c, s, t) = (count(b','), count(b';'), count(b'\t'));
-    let delim = if c == 0 && s == 0 && t == 0 {
-        None
-    } else if s > c && s >= t {
-        Some(b';')
-    } else if t > c && t > s {
-        Some(b'\t')
-    } else {
-        Some(b',')
-    };
-    match delim {
-        Some(d) => line.split(|b| *b == d).collect(),
-        None => line
-            .split(|b| *b == b' ' || *b == b'\t')
-            .filter(|f| !f.is_empty())
-            .collect(),
-    }
-}
-
 /// How many times `byte` occurs in `bytes`.
+#[cfg(test)]
 pub(crate) fn count_byte(bytes: &[u8], byte: u8) -> usize {
     bytes.iter().fold(0, |n, b| n + usize::from(*b == byte))
-}
-
-/// Position of `needle` in `haystack`.
-fn find(haystack: &[u8], needle: &[u8]) -> Option<usize> {
-    haystack.windows(needle.len()).position(|w| w == needle)
-}
-
-fn number(field: &[u8]) -> Option<f64> {
-    let f = field.trim_ascii();
-    let f = f.strip_prefix(b"\"").unwrap_or(f);
-    let f = f.strip_suffix(b"\"").unwrap_or(f);
-    parse_number(f.trim_ascii())
-}
-
-/// Whether the parser uses `line` as data in `format` (a `Raw:`/`Uni:` line with 9 numbers, a
-/// CSV row of numbers with the header's field count, an `x,y,z` row).
-fn is_data_line(line: &[u8], format: Option<FormatKind>, csv_fields: Option<usize>) -> bool {
-    let trimmed = line.trim_ascii();
-    let tagged = find(trimmed, b"Raw:").or_else(|| find(trimmed, b"Uni:"));
-    match format {
-        Some(FormatKind::MotionCal) => tagged.is_some_and(|at| {
-            let payload = trimmed.get(at + 4..).unwrap_or_default();
-            let fields: Vec<&[u8]> = payload.split(|b| *b == b',').collect();
-            fields.len() == 9 && fields.iter().all(|f| number(f).is_some())
-        }),
-        Some(FormatKind::XioCsv | FormatKind::GenericCsv) => {
-            let fields = split_fields(trimmed);
-            let right_count = csv_fields.is_none_or(|n| {
-                fields.len() == n || (fields.len() == n + 1 && trimmed.last() == Some(&b','))
-            });
-            right_count
-                && fields.iter().any(|f| number(f).is_some())
-                && fields
-                    .iter()
-                    .all(|f| f.trim_ascii().is_empty() || number(f).is_some())
-        }
-        Some(FormatKind::MagXyz) => {
-            let fields = split_fields(trimmed);
-            fields.len() == 3 && fields.iter().all(|f| number(f).is_some())
-        }
-        None => false,
-    }
 }
 
 /// The line as console text: lossy UTF-8, control characters escaped, `\r` dropped, at most

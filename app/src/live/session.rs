@@ -224,6 +224,8 @@ impl LiveSession {
             Some(FormatKind::XioCsv) => "x-io CSV",
             Some(FormatKind::GenericCsv) => "CSV",
             Some(FormatKind::MagXyz) => "x,y,z",
+            Some(FormatKind::XImu3Ascii) => "x-IMU3 ASCII",
+            Some(FormatKind::AdafruitAhrs) => "Adafruit AHRS (orientation only)",
             None => "detecting format",
         };
         format!(
@@ -250,6 +252,13 @@ impl LiveSession {
             fit_error_percent: cal.map(|c| c.fit_error_percent),
             unknown_lines: self.pipeline.unknown_lines(),
             recording_samples: self.recorder.as_ref().map(Recorder::len),
+            baud_hint: self.baud_hint(),
+            orientation_source: match self.pipeline.shown_orientation() {
+                super::ShownOrientation::None => "none",
+                super::ShownOrientation::Fused => "fused",
+                super::ShownOrientation::Device(_) => "device",
+            },
+            device_orientations: self.pipeline.device_orientations_total(),
         }
     }
 }

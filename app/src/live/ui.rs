@@ -1,6 +1,9 @@
 //! The live UI: the top bar's Connect menu, the live status bar and the serial console.
 
-use super::{BAUD_RATES, LiveAction, LiveSession, SimDeviceConfig, SimProtocol, SourceRequest};
+use super::{
+    BAUD_RATES, LiveAction, LiveSession, ShownOrientation, SimDeviceConfig, SimProtocol,
+    SourceRequest,
+};
 use crate::panels::Action;
 use crate::settings::ConnectSettings;
 
@@ -196,6 +199,49 @@ pub fn connect_menu(
 }
 
 impl LiveSession {
+    /// The baud-rate hint for the status bar: for serial sources (and sources handed in
+    /// directly, whose rate is unknown) whose bytes look like a wrong baud rate; `None` for
+    /// sources that have no baud rate (simulator, WebSocket, UDP, sensors).
+    pub fn baud_hint(&self) -> Option<String> {
+        let baud = match self.request() {
+            Some(SourceRequest::Serial { baud, .. } | SourceRequest::WebSerial { baud }) => {
+                Some(*baud)
+            }
+            Some(_) => return None,
+            None => None,
+        };
+        self.pipeline()
+            .baud_diagnosis(baud)
+            .and_then(|d| d.message())
+    }
+
+    /// Where the shown orientation comes from, for the status bar, when it is the device's.
+    pub fn orientation_note(&self) -> Option<String> {
+        let p = self.pipeline();
+        match p.shown_orientation() {
+            ShownOrientation::Device(source) => {
+                let rate = p
+                    .device_orientation_rate_hz()
+                    .map_or_else(String::new, |r| format!(", {r:.0} Hz"));
+                let n = p.device_orientations_total();
+                Some(if p.samples_total() == 0 {
+                    format!(
+                        "· orientation from the device ({}{rate}, {n} updates), shown as sent, \
+                         no fusion",
+                        source.label()
+                    )
+                } else {
+                    format!(
+                        "· orientation from the device ({}{rate}), not fused; its sensor \
+                         samples feed the calibration",
+                        source.label()
+                    )
+                })
+            }
+            ShownOrientation::Fused | ShownOrientation::None => None,
+        }
+    }
+
     /// The live status bar (a top panel): status line, Disconnect/Close, Record, Console and
     /// the simulated device's settings.
     pub fn status_bar(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
@@ -209,6 +255,12 @@ impl LiveSession {
                 };
                 ui.colored_label(colour, "LIVE");
                 ui.label(self.status_line());
+                if let Some(note) = self.orientation_note() {
+                    ui.weak(note);
+                }
+                if let Some(hint) = self.baud_hint() {
+                    ui.colored_label(egui::Color32::from_rgb(230, 160, 40), hint);
+                }
                 if let Some(cal) = self.pipeline().live_calibration() {
                     let h = cal.hard_iron;
                     ui.weak(format!(

@@ -100,6 +100,8 @@ fn format_name(format: FormatKind) -> &'static str {
         FormatKind::GenericCsv => "CSV with a header",
         FormatKind::MagXyz => "x,y,z magnetometer dump",
         FormatKind::MotionCal => "MotionCal serial log",
+        FormatKind::XImu3Ascii => "x-IMU3 ASCII messages",
+        FormatKind::AdafruitAhrs => "Adafruit AHRS orientation lines",
     }
 }
 

@@ -320,6 +320,7 @@ pub(crate) fn assemble(parsed: Parsed, compressed: bool) -> Recording {
     let Parsed {
         format,
         samples,
+        orientations,
         sensors,
         units,
         mut warnings,
@@ -376,6 +377,7 @@ pub(crate) fn assemble(parsed: Parsed, compressed: bool) -> Recording {
     Recording {
         format,
         samples,
+        orientations,
         sensors,
         units,
         timing,

@@ -5,7 +5,15 @@
 //!   [`parse_bytes`] or in chunks of any size to a [`StreamParser`]; both give the same samples.
 //! - The format is detected from the content: a header naming sensor columns (x-io's layout or
 //!   generic names), headerless `x,y,z` rows (a magnetometer dump), or `MotionCal` `Raw:`/`Uni:`
-//!   serial lines among other log text. See [`FormatKind`].
+//!   serial lines among other log text, x-IMU3 ASCII messages (`I,…`, `M,…`, `Q,…`), Adafruit
+//!   AHRS viewer lines (`Orientation:`, `Quaternion:`). See [`FormatKind`].
+//! - Orientations a device computes itself (x-IMU3 `Q`/`R`/`A`/`L`/`E` messages, Adafruit
+//!   lines) are not samples: they come out separately as [`DeviceOrientation`]s
+//!   (`earth_from_body`, NED; [`orientation`] gives each protocol's frame and how it is
+//!   converted), through [`StreamParser::take_orientations`] and [`Recording::orientations`].
+//! - [`StreamParser::lines_understood`] counts the lines used as data or header, so a live
+//!   caller can show the others (log text, notifications) in a console.
+//! - [`diagnose_baud`] looks at raw serial bytes for the signature of a wrong baud rate.
 //! - Samples are [`ImuSample`]s in SI: time in s, gyroscope in rad/s, accelerometer in m/s² of
 //!   specific force (+1 g up at rest), magnetometer in µT — except a magnetometer of unknown
 //!   unit, which is kept unscaled ([`units::MagUnit::Unscaled`], reported in
@@ -46,8 +54,10 @@
 //! ```
 
 mod analysis;
+pub mod baud;
 mod header;
 mod number;
+pub mod orientation;
 mod parser;
 mod sample;
 mod stream;
@@ -58,6 +68,8 @@ pub mod write;
 pub use analysis::{
     AxisStats, Gap, HoldInfo, HoldReport, SensorStats, Summary, TimeSource, Timing,
 };
+pub use baud::{BaudDiagnosis, BaudVerdict, diagnose_baud};
+pub use orientation::{DeviceOrientation, OrientationSource};
 pub use sample::{ImuSample, Sensors};
 pub use stream::StreamParser;
 pub use units::{AccelUnit, GyroUnit, MagUnit, TimeUnit, UnitNote, UnitSource, UnitsReport};
@@ -87,8 +99,14 @@ pub enum FormatKind {
     GenericCsv,
     /// Headerless `x,y,z` magnetometer dump (unit unknown unless given in the options).
     MagXyz,
-    /// `MotionCal` / `Adafruit_Sensor_Calibration` serial lines (`Raw:` / `Uni:`).
+    /// `MotionCal` / `Adafruit_Sensor_Calibration` serial lines (`Raw:` / `Uni:`), possibly
+    /// with Adafruit `Orientation:` / `Quaternion:` lines among them.
     MotionCal,
+    /// x-IMU3 ASCII data messages (`I,<us>,gx,gy,gz,ax,ay,az`, `M,…`, `Q,…`, …).
+    XImu3Ascii,
+    /// Adafruit AHRS viewer lines only (`Orientation: heading, pitch, roll`, `Quaternion: w, x,
+    /// y, z`): an orientation-only device.
+    AdafruitAhrs,
 }
 
 /// Options for parsing. `Default` detects everything from the content.
@@ -135,6 +153,8 @@ pub struct Recording {
     pub format: FormatKind,
     /// The samples in file order, in SI units (see the module conventions).
     pub samples: Vec<ImuSample>,
+    /// Orientations the device reported itself, in file order (empty for most formats).
+    pub orientations: Vec<DeviceOrientation>,
     /// Which sensors the recording has.
     pub sensors: Sensors,
     /// Source units per sensor and how each was determined.

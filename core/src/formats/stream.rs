@@ -214,6 +214,37 @@ impl StreamParser {
         self.sink_mut().map(|s| s.parser.take()).unwrap_or_default()
     }
 
+    /// Device orientations completed since the last call (see [`super::orientation`]), for
+    /// live streams; moved out like [`StreamParser::take_samples`].
+    pub fn take_orientations(&mut self) -> Vec<super::DeviceOrientation> {
+        self.sink_mut()
+            .map(|s| s.parser.take_orientations())
+            .unwrap_or_default()
+    }
+
+    /// Lines used so far as data (a sample, an orientation, a status message of the protocol)
+    /// or as a header. A live caller that feeds one line at a time sees this count not move
+    /// for a line that is text to show: log output, notifications, garbage, bad rows.
+    pub fn lines_understood(&self) -> u64 {
+        match &self.input {
+            Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => {
+                s.parser.understood
+            }
+            Input::Gzip(d) => d.get_ref().parser.understood,
+            Input::Poisoned => 0,
+        }
+    }
+
+    /// Whether format detection has given up ([`StreamParser::into_recording`] will say why);
+    /// a live caller may start a new parser.
+    pub fn detection_failed(&self) -> bool {
+        match &self.input {
+            Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => s.parser.failed(),
+            Input::Gzip(d) => d.get_ref().parser.failed(),
+            Input::Poisoned => false,
+        }
+    }
+
     /// The format, once the content has shown it.
     pub fn format(&self) -> Option<super::FormatKind> {
         match &self.input {

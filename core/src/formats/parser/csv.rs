@@ -44,6 +44,7 @@ impl LineParser {
         };
         self.note_skipped_text();
         self.start_csv(format, delim, columns);
+        self.understood += 1;
         true
     }
 
@@ -442,6 +443,7 @@ impl LineParser {
             state.last_raw_time = Some(time_raw);
         }
         state.rows += 1;
+        self.understood += 1;
         if let Some(sc) = state.scales {
             self.out.push(scale_sample(
                 sample,

@@ -8,11 +8,14 @@ use super::header::{Sensor, Target};
 use super::number::parse_field;
 use super::units::{UnitNote, UnitSource, UnitsReport};
 use super::warnings::{Kind, Warnings, snippet};
-use super::{FormatKind, ImuSample, ParseError, ParseOptions, Sensors};
+use super::{DeviceOrientation, FormatKind, ImuSample, ParseError, ParseOptions, Sensors};
 
 mod csv;
 mod motioncal;
+mod ximu3;
 mod xyz;
+
+pub(crate) use ximu3::XImu3State;
 
 /// Lines of non-data text tolerated before the format must be known.
 const MAX_DETECT_LINES: u64 = 1000;
@@ -151,6 +154,13 @@ struct MotionCalState {
     paired: u64,
     other_lines: u64,
     first_other: Option<(u64, String)>,
+    /// Adafruit `Orientation:` / `Quaternion:` lines read.
+    orientation_lines: u64,
+    /// A `Quaternion:` line has been seen: `Orientation:` lines (the same filter state, rounded
+    /// to 2 decimals) are then read but not emitted.
+    quaternion_seen: bool,
+    /// Orientations emitted (their clock when there are no sensor lines).
+    orientation_index: u64,
 }
 
 #[derive(Debug)]
@@ -159,6 +169,7 @@ enum Mode {
     Csv(Box<CsvState>),
     MagXyz(XyzState),
     MotionCal(MotionCalState),
+    XImu3(Box<XImu3State>),
     Failed(ParseError),
 }
 
@@ -172,6 +183,10 @@ pub(crate) struct LineParser {
     pub(crate) warnings: Warnings,
     /// Samples ready for the caller, in SI.
     pub(crate) out: Vec<ImuSample>,
+    /// Orientations the device reported itself, ready for the caller.
+    pub(crate) orientations: Vec<DeviceOrientation>,
+    /// Lines used as data or as a header (the rest are text the caller may show).
+    pub(crate) understood: u64,
     units: UnitsReport,
     sensors: Sensors,
     skipped_text: u64,
@@ -186,6 +201,7 @@ pub(crate) struct LineParser {
 pub(crate) struct Parsed {
     pub format: FormatKind,
     pub samples: Vec<ImuSample>,
+    pub orientations: Vec<DeviceOrientation>,
     pub sensors: Sensors,
     pub units: UnitsReport,
     pub warnings: Warnings,
@@ -203,6 +219,8 @@ impl LineParser {
             line_no: 0,
             warnings: Warnings::new(cap),
             out: Vec::new(),
+            orientations: Vec::new(),
+            understood: 0,
             units: UnitsReport::default(),
             sensors: Sensors::default(),
             skipped_text: 0,
@@ -219,9 +237,19 @@ impl LineParser {
         std::mem::take(&mut self.out)
     }
 
+    /// Move out the device orientations ready so far (live streams).
+    pub(crate) fn take_orientations(&mut self) -> Vec<DeviceOrientation> {
+        std::mem::take(&mut self.orientations)
+    }
+
     /// The format, once detected.
     pub(crate) fn format(&self) -> Option<FormatKind> {
         self.format
+    }
+
+    /// Whether detection has given up (the parser ignores all further lines).
+    pub(crate) fn failed(&self) -> bool {
+        matches!(self.mode, Mode::Failed(_))
     }
 
     /// A line was longer than the cap: it is dropped and reported.
@@ -253,6 +281,7 @@ impl LineParser {
             Mode::Csv(_) => self.csv_row(line, truncated),
             Mode::MotionCal(_) => self.motioncal_line(line, truncated),
             Mode::MagXyz(_) => self.xyz_line(line, truncated),
+            Mode::XImu3(_) => self.ximu3_line(line, truncated),
             Mode::Detecting => self.detect(line, truncated),
             Mode::Failed(_) => {}
         }
@@ -268,8 +297,8 @@ impl LineParser {
                 ParseError::UnknownFormat {
                     line: self.line_no,
                     reason: format!(
-                        "no header, data row or Raw:/Uni: line in the first {MAX_DETECT_LINES} \
-                         lines"
+                        "no header, data row, Raw:/Uni:/Orientation:/Quaternion: line or \
+                         x-IMU3 message in the first {MAX_DETECT_LINES} lines"
                     ),
                 }
             };
@@ -292,10 +321,22 @@ impl LineParser {
             self.count_detect_line();
             return;
         }
-        // MotionCal serial lines may follow any amount of log text.
-        if memmem::find(trimmed, b"Raw:").is_some() || memmem::find(trimmed, b"Uni:").is_some() {
-            self.start_motioncal();
+        // MotionCal and Adafruit AHRS serial lines may follow any amount of log text.
+        let sensor_tag =
+            memmem::find(trimmed, b"Raw:").is_some() || memmem::find(trimmed, b"Uni:").is_some();
+        if sensor_tag || motioncal::orientation_tag(trimmed).is_some() {
+            self.start_motioncal(if sensor_tag {
+                FormatKind::MotionCal
+            } else {
+                FormatKind::AdafruitAhrs
+            });
             self.motioncal_line(trimmed, truncated);
+            return;
+        }
+        // x-IMU3 ASCII data messages: `I,<timestamp us>,…`.
+        if ximu3::is_data_message(trimmed) {
+            self.start_ximu3();
+            self.ximu3_line(trimmed, truncated);
             return;
         }
         let delim = detect_delim(trimmed);
@@ -353,9 +394,9 @@ impl LineParser {
                 } else {
                     ParseError::UnknownFormat {
                         line: self.first_skipped.as_ref().map_or(1, |f| f.0),
-                        reason:
-                            "no header with sensor columns, no x,y,z rows and no Raw:/Uni: lines"
-                                .into(),
+                        reason: "no header with sensor columns, no x,y,z rows, no Raw:/Uni:/\
+                                 Orientation:/Quaternion: lines and no x-IMU3 messages"
+                            .into(),
                     }
                 };
                 return Err(err);
@@ -364,6 +405,9 @@ impl LineParser {
             _ => {}
         }
         self.resolve_units();
+        if matches!(self.mode, Mode::XImu3(_)) {
+            self.finish_ximu3();
+        }
         let mut timestamps = true;
         match &mut self.mode {
             Mode::Csv(state) => {
@@ -396,17 +440,38 @@ impl LineParser {
                     });
                 }
                 let (r, u, p) = (state.raw_lines, state.uni_lines, state.paired);
-                self.warnings.push(
-                    Kind::Format,
-                    format!(
-                        "{r} Raw: and {u} Uni: lines; {p} pairs merged (the Uni: values are used)"
-                    ),
-                );
+                if r + u > 0 {
+                    self.warnings.push(
+                        Kind::Format,
+                        format!(
+                            "{r} Raw: and {u} Uni: lines; {p} pairs merged (the Uni: values are used)"
+                        ),
+                    );
+                }
+                if state.orientation_lines > 0 {
+                    let (n, e) = (state.orientation_lines, state.orientation_index);
+                    self.warnings.push(
+                        Kind::Format,
+                        format!(
+                            "{n} Orientation:/Quaternion: lines; {e} device orientations \
+                             (earth_from_body, NED)"
+                        ),
+                    );
+                }
             }
             Mode::MagXyz(_) => timestamps = false,
-            Mode::Detecting | Mode::Failed(_) => {}
+            Mode::XImu3(_) | Mode::Detecting | Mode::Failed(_) => {}
         }
         let format = self.format.unwrap_or(FormatKind::GenericCsv);
+        if self.out.is_empty() && self.taken == 0 && !self.orientations.is_empty() {
+            let n = self.orientations.len();
+            return Err(ParseError::NoSamples {
+                format,
+                reason: format!(
+                    "an orientation-only stream: {n} device orientations and no sensor samples"
+                ),
+            });
+        }
         if self.out.is_empty() && self.taken == 0 {
             let reason = self
                 .warnings
@@ -448,6 +513,7 @@ impl LineParser {
         Ok(Parsed {
             format,
             samples: self.out,
+            orientations: self.orientations,
             sensors,
             units: self.units,
             warnings: self.warnings,

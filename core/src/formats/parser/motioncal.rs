@@ -1,14 +1,47 @@
 //! PJRC `MotionCal` / `Adafruit_Sensor_Calibration` serial lines: `Raw:` counts and `Uni:` SI
-//! values among other log text.
+//! values among other log text; and the Adafruit AHRS viewer lines `Orientation: heading,
+//! pitch, roll` (degrees) and `Quaternion: w, x, y, z` (device orientations, see
+//! [`crate::formats::orientation`]), alone or mixed with the sensor lines.
 
 use memchr::memmem;
 use nalgebra::Vector3;
 
 use super::{Delim, LineParser, Mode, MotionCalState, parse_slow};
 use crate::STANDARD_GRAVITY_M_PER_S2;
+use crate::formats::orientation::{
+    DeviceOrientation, OrientationSource, adafruit_orientation_deg_to_ned, ned_from_nwu_orientation,
+};
 use crate::formats::units::{UnitNote, UnitSource};
 use crate::formats::warnings::{Kind, snippet};
 use crate::formats::{FormatKind, ImuSample, Sensors};
+
+/// Which Adafruit orientation line a line is, and where its numbers start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum OrientationTag {
+    /// `Orientation: heading, pitch, roll` (3 numbers, degrees).
+    Orientation(usize),
+    /// `Quaternion: w, x, y, z` (4 numbers).
+    Quaternion(usize),
+}
+
+/// The Adafruit orientation tag in a line, if any (anywhere in the line, like `Raw:`).
+pub(super) fn orientation_tag(line: &[u8]) -> Option<OrientationTag> {
+    const ORIENTATION: &[u8] = b"Orientation:";
+    const QUATERNION: &[u8] = b"Quaternion:";
+    if let Some(at) = memmem::find(line, QUATERNION) {
+        return Some(OrientationTag::Quaternion(at + QUATERNION.len()));
+    }
+    memmem::find(line, ORIENTATION).map(|at| OrientationTag::Orientation(at + ORIENTATION.len()))
+}
+
+/// Numbers separated by commas and/or spaces (the Adafruit examples print both ways).
+fn loose_numbers(payload: &[u8]) -> Option<Vec<f64>> {
+    payload
+        .split(|b| *b == b',' || b.is_ascii_whitespace())
+        .filter(|f| !f.is_empty())
+        .map(|f| parse_slow(f, Delim::Byte(b',')))
+        .collect()
+}
 
 // MotionCal / Adafruit_Sensor_Calibration `Raw:` scales. MotionCal's receiver defines them in
 // PaulStoffregen/MotionCal `imuread.h`: G_PER_COUNT = 1/8192 (g), DEG_PER_SEC_PER_COUNT = 1/16,
@@ -23,9 +56,9 @@ const MOTIONCAL_GYRO_COUNTS_PER_DEG_S: f64 = 16.0;
 const MOTIONCAL_MAG_COUNTS_PER_UT: f64 = 10.0;
 
 impl LineParser {
-    pub(super) fn start_motioncal(&mut self) {
+    pub(super) fn start_motioncal(&mut self, format: FormatKind) {
         self.note_skipped_text();
-        self.format = Some(FormatKind::MotionCal);
+        self.format = Some(format);
         self.sensors = Sensors {
             gyro: true,
             accel: true,
@@ -54,20 +87,27 @@ impl LineParser {
         let line = self.line_no;
         self.warnings.push(
             Kind::Timing,
-            format!("line {line}: MotionCal serial data has no timestamps; times synthesised at an assumed {rate} Hz"),
+            format!("line {line}: serial lines have no timestamps; times synthesised at an assumed {rate} Hz"),
         );
         self.mode = Mode::MotionCal(MotionCalState::default());
     }
 
     pub(super) fn motioncal_line(&mut self, line: &[u8], truncated: bool) {
-        let Mode::MotionCal(state) = &mut self.mode else {
+        if !matches!(self.mode, Mode::MotionCal(_)) {
             return;
-        };
+        }
         let line_no = self.line_no;
         let trimmed = line.trim_ascii();
         if trimmed.is_empty() {
             return;
         }
+        if let Some(tag) = orientation_tag(trimmed) {
+            self.adafruit_orientation_line(trimmed, tag, truncated);
+            return;
+        }
+        let Mode::MotionCal(state) = &mut self.mode else {
+            return;
+        };
         let raw_at = memmem::find(trimmed, b"Raw:");
         let uni_at = memmem::find(trimmed, b"Uni:");
         let (is_raw, payload) = match (raw_at, uni_at) {
@@ -128,6 +168,9 @@ impl LineParser {
             )
         };
         let rate = self.options.assumed_rate_hz();
+        self.understood += 1;
+        // Sensor lines outrank orientation lines in the reported format.
+        self.format = Some(FormatKind::MotionCal);
         if is_raw {
             state.raw_lines += 1;
             if let Some(prev) = state.pending.take() {
@@ -162,5 +205,78 @@ impl LineParser {
                 });
             }
         }
+    }
+}
+
+impl LineParser {
+    /// An Adafruit `Orientation:` or `Quaternion:` line (in the MotionCal line mode).
+    fn adafruit_orientation_line(&mut self, line: &[u8], tag: OrientationTag, truncated: bool) {
+        let line_no = self.line_no;
+        let rate = self.options.assumed_rate_hz();
+        let Mode::MotionCal(state) = &mut self.mode else {
+            return;
+        };
+        let (at, need, name) = match tag {
+            OrientationTag::Orientation(at) => (at, 3, "Orientation:"),
+            OrientationTag::Quaternion(at) => (at, 4, "Quaternion:"),
+        };
+        let payload = line.get(at..).unwrap_or_default();
+        let values = loose_numbers(payload).filter(|v| v.len() == need);
+        let Some(v) = values.filter(|v| v.iter().all(|x| x.is_finite())) else {
+            let kind = if truncated {
+                Kind::Truncated
+            } else {
+                Kind::ColumnCount
+            };
+            let text = snippet(line, 60);
+            self.warnings.push_with(kind, || {
+                format!("line {line_no}: {name} line needs {need} numbers: \"{text}\"; skipped")
+            });
+            return;
+        };
+        let (earth_from_body, source) = match tag {
+            OrientationTag::Orientation(_) => {
+                state.orientation_lines += 1;
+                if state.quaternion_seen {
+                    // The same filter state as the Quaternion: lines, rounded: read, not used.
+                    self.understood += 1;
+                    return;
+                }
+                (
+                    adafruit_orientation_deg_to_ned(v[0], v[1], v[2]),
+                    OrientationSource::AdafruitOrientation,
+                )
+            }
+            OrientationTag::Quaternion(_) => {
+                let Ok((q, _norm)) =
+                    crate::rotation::convert::normalised_quat_from_wxyz([v[0], v[1], v[2], v[3]])
+                else {
+                    self.warnings.push_with(Kind::BadNumber, || {
+                        format!("line {line_no}: Quaternion: of zero length; skipped")
+                    });
+                    return;
+                };
+                state.orientation_lines += 1;
+                state.quaternion_seen = true;
+                (
+                    ned_from_nwu_orientation(&q),
+                    OrientationSource::AdafruitQuaternion,
+                )
+            }
+        };
+        // With sensor lines, the orientation belongs to the latest sample; alone, it has its
+        // own clock at the assumed rate.
+        let time_secs = if state.raw_lines + state.uni_lines > 0 {
+            state.index.saturating_sub(1) as f64 / rate
+        } else {
+            state.orientation_index as f64 / rate
+        };
+        state.orientation_index += 1;
+        self.understood += 1;
+        self.orientations.push(DeviceOrientation {
+            time_secs,
+            earth_from_body,
+            source,
+        });
     }
 }

@@ -96,6 +96,7 @@ impl LineParser {
         ) * scale;
         let t = state.index as f64 / self.options.assumed_rate_hz();
         state.index += 1;
+        self.understood += 1;
         self.out.push(ImuSample {
             time_secs: t,
             gyro_rad_per_s: None,
