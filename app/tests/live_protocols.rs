@@ -124,7 +124,9 @@ fn orientation_only_device_is_shown_not_fused() {
     assert_eq!(p.samples_total(), 0);
     assert!(p.history().is_empty());
     assert_eq!(p.unknown_lines(), 0);
-    assert_eq!(p.device_orientations_total(), 100);
+    // The first Orientation: line (before any Quaternion: line), then the 100 Quaternion: lines
+    // (the same state with more digits; the later Orientation: lines are read, not used).
+    assert_eq!(p.device_orientations_total(), 101);
     let err = angular_distance_rad(&p.earth_from_body(), &expected) / DEG;
     assert!(err < 0.02, "{err}°");
     assert_eq!(
@@ -166,9 +168,10 @@ fn mixed_sensor_and_orientation_lines_device_wins_then_fusion_takes_over() {
         p.feed(b"Raw:0,0,8192,0,0,0,200,0,-450\r\n", now);
     }
     assert_eq!(p.shown_orientation(), ShownOrientation::Fused);
-    // Flat board, fused: body z down in NED (gravity), so body z = +D.
+    // Flat board, fused: the accelerometer reads +1 g on z, so body z points up (−D), as the
+    // device's own quaternion (identity in NWU) said.
     let z = p.earth_from_body() * Vector3::z();
-    assert!(z.z > 0.99, "{z}");
+    assert!(z.z < -0.99, "{z}");
 }
 
 /// `Raw:` lines as an Adafruit calibration sketch prints them.

@@ -80,7 +80,7 @@ fn a_slower_device_is_detected_and_its_rate_ranked_first() {
                 d.bytes,
                 d.non_text_fraction * 100.0,
                 d.transitions_per_bit,
-                d.estimated_device_baud.map(|e| e.round()),
+                d.estimated_device_baud.map(f64::round),
                 d.suggestions
             );
             assert_eq!(d.verdict, BaudVerdict::DeviceSlower, "{tx} on {rx}: {d:?}");

@@ -3,6 +3,8 @@
 //! independently (body axes pointing known ways; the devices' own Euler formulas re-implemented
 //! here from their published sources), any chunking, mixed streams, the console count.
 
+use std::fmt::Write as _;
+
 use imulab_core::STANDARD_GRAVITY_M_PER_S2;
 use imulab_core::formats::{
     DeviceOrientation, FormatKind, ImuSample, OrientationSource, ParseError, ParseOptions,
@@ -161,7 +163,7 @@ fn ximu3_orientations_are_earth_from_body_ned() {
     assert!(angular_distance_rad(&o[3].earth_from_body, &o[0].earth_from_body) < 1e-9);
 }
 
-/// x-io Fusion's quaternion-to-Euler formulas (FusionQuaternionToEuler), degrees.
+/// x-io Fusion's quaternion-to-Euler formulas (`FusionQuaternionToEuler`), degrees.
 fn fusion_euler_deg(q: [f64; 4]) -> [f64; 3] {
     let [w, x, y, z] = q;
     let roll = (w * x + y * z).atan2(0.5 - y * y - x * x);
@@ -170,7 +172,7 @@ fn fusion_euler_deg(q: [f64; 4]) -> [f64; 3] {
     [roll / DEG, pitch / DEG, yaw / DEG]
 }
 
-/// Adafruit_Mahony/Madgwick `computeAngles` and `getYaw()`'s +180°: heading, pitch, roll, deg.
+/// `Adafruit_Mahony`/`Adafruit_Madgwick` `computeAngles` and `getYaw()`'s +180°: heading, pitch, roll, deg.
 fn adafruit_angles_deg(q: [f64; 4]) -> [f64; 3] {
     let [q0, q1, q2, q3] = q;
     let roll = (q0 * q1 + q2 * q3).atan2(0.5 - q1 * q1 - q2 * q2);
@@ -272,7 +274,7 @@ fn adafruit_lines_mixed_with_raw_lines_and_log_text() {
     // ahrs_fusion_usb.ino: Orientation: and Quaternion: of the same state.
     let mut text = String::from("Failed to find sensors\r\n");
     for i in 0..20 {
-        text.push_str(&format!("Raw:{i},0,8192,0,0,0,200,0,-450\r\n"));
+        let _ = write!(text, "Raw:{i},0,8192,0,0,0,200,0,-450\r\n");
         text.push_str("Orientation: 180.00, 0.00, 0.00\r\n");
         text.push_str("Quaternion: 1.0000, 0.0000, 0.0000, 0.0000\r\n");
         text.push_str("Took 3 ms\r\n");

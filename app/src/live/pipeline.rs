@@ -219,11 +219,16 @@ impl LivePipeline {
             } else {
                 self.partial.extend_from_slice(body);
             }
+            let understood = complete && self.parser.lines_understood() > understood_before;
+            if understood {
+                self.bytes_since_understood = 0;
+            } else {
+                self.bytes_since_understood += piece.len() as u64;
+            }
             if complete {
-                let understood = self.parser.lines_understood() > understood_before;
                 // Taken line by line, so samples and device orientations keep their order.
                 self.take_parsed();
-                self.end_line(understood, piece.len());
+                self.end_line(understood);
             }
         }
         self.take_parsed();
@@ -259,14 +264,9 @@ impl LivePipeline {
         }
     }
 
-    fn end_line(&mut self, understood: bool, line_bytes: usize) {
+    fn end_line(&mut self, understood: bool) {
         self.line_no += 1;
         self.parser_lines += 1;
-        if understood {
-            self.bytes_since_understood = 0;
-        } else {
-            self.bytes_since_understood += line_bytes as u64;
-        }
         let line = std::mem::take(&mut self.partial);
         let overflow = std::mem::replace(&mut self.partial_overflow, false);
         if !line.trim_ascii().is_empty() && (overflow || !understood) {

@@ -172,8 +172,8 @@ fn bounded_runs(byte: u8, runs: &mut [u32; 9]) {
 pub fn diagnose_baud(window: &[u8], current_baud: Option<u32>) -> BaudDiagnosis {
     let n = window.len();
     let non_text = window.iter().filter(|b| !is_text(**b)).count();
-    let nuls = window.iter().filter(|b| **b == 0).count();
-    let newlines = window.iter().filter(|b| **b == b'\n').count();
+    let nuls = memchr::memchr_iter(0, window).count();
+    let newlines = memchr::memchr_iter(b'\n', window).count();
     let mut transitions = 0u64;
     let mut runs = [0u32; 9];
     for &b in window.iter().filter(|b| **b != 0) {

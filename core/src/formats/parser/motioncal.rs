@@ -209,7 +209,7 @@ impl LineParser {
 }
 
 impl LineParser {
-    /// An Adafruit `Orientation:` or `Quaternion:` line (in the MotionCal line mode).
+    /// An Adafruit `Orientation:` or `Quaternion:` line (in the `MotionCal` line mode).
     fn adafruit_orientation_line(&mut self, line: &[u8], tag: OrientationTag, truncated: bool) {
         let line_no = self.line_no;
         let rate = self.options.assumed_rate_hz();
