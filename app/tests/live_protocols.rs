@@ -4,6 +4,8 @@
 //! recovery once the rate is right, partial and very long lines. Time is driven through the
 //! API, never slept.
 
+use std::fmt::Write as _;
+
 use imulab_app::live::{
     DEVICE_ORIENTATION_HOLD_SECS, LivePipeline, LiveSession, LiveSource, PARTIAL_LINE_MAX_BYTES,
     PipelineOptions, ShownOrientation, SourceState,
@@ -40,26 +42,21 @@ fn ximu3_stream(secs: f64) -> (String, usize, usize, UnitQuaternion<f64>) {
     for i in 0..n {
         let ts = 1_000_000 + i as u64 * 2500;
         if i % 20 == 0 {
-            s.push_str(&format!("M,{ts},0.4000,0.0000,-0.9000\n"));
+            let _ = writeln!(s, "M,{ts},0.4000,0.0000,-0.9000");
         }
-        s.push_str(&format!(
-            "I,{ts},0.0000,0.0000,10.0000,0.0000,0.0000,1.0000\n"
-        ));
+        let _ = writeln!(s, "I,{ts},0.0000,0.0000,10.0000,0.0000,0.0000,1.0000");
         if i % 4 == 0 {
             let yaw = 10.0 * DEG * (i as f64 / 400.0);
             let q = quat_from_ypr(yaw, 0.0, 0.0);
-            s.push_str(&format!(
-                "Q,{ts},{:.4},{:.4},{:.4},{:.4}\n",
-                q.w, q.i, q.j, q.k
-            ));
+            let _ = writeln!(s, "Q,{ts},{:.4},{:.4},{:.4},{:.4}", q.w, q.i, q.j, q.k);
             quats += 1;
             last = q;
         }
         if i % 400 == 0 {
-            s.push_str(&format!("T,{ts},25.0000\n"));
+            let _ = writeln!(s, "T,{ts},25.0000");
         }
         if i == n / 2 {
-            s.push_str(&format!("N,{ts},Button pressed.\n"));
+            let _ = writeln!(s, "N,{ts},Button pressed.");
         }
     }
     (s, n, quats, last)
@@ -105,10 +102,10 @@ fn orientation_only_device_is_shown_not_fused() {
     let mut now = 0.0;
     let mut expected = UnitQuaternion::identity();
     for i in 0..100 {
-        let q = quat_from_ypr((i as f64 * 2.0) * DEG, 15.0 * DEG, -30.0 * DEG);
+        let q = quat_from_ypr((f64::from(i) * 2.0) * DEG, 15.0 * DEG, -30.0 * DEG);
         let line = format!(
             "Orientation: {:.2}, {:.2}, {:.2}\r\nQuaternion: {:.4}, {:.4}, {:.4}, {:.4}\r\n",
-            i as f64 * 2.0 + 180.0,
+            f64::from(i) * 2.0 + 180.0,
             15.0,
             -30.0,
             q.w,
