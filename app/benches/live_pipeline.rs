@@ -8,7 +8,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use imulab_app::live::{LivePipeline, LiveSource as _, PipelineOptions, SimDevice, SimDeviceConfig};
+use imulab_app::live::{
+    LivePipeline, LiveSource as _, PipelineOptions, SimDevice, SimDeviceConfig,
+};
 
 const RATE_HZ: f64 = 1000.0;
 const SECONDS: f64 = 20.0;

@@ -110,6 +110,8 @@ fn format_name(format: Option<FormatKind>) -> &'static str {
         Some(FormatKind::XioCsv) => "x-io CSV",
         Some(FormatKind::GenericCsv) => "CSV",
         Some(FormatKind::MagXyz) => "x,y,z",
+        Some(FormatKind::XImu3Ascii) => "x-IMU3 ASCII",
+        Some(FormatKind::AdafruitAhrs) => "Adafruit AHRS (orientation only)",
         None => "no format detected",
     }
 }

@@ -259,6 +259,8 @@ impl LiveSession {
             Some(FormatKind::XioCsv) => "x-io CSV",
             Some(FormatKind::GenericCsv) => "CSV",
             Some(FormatKind::MagXyz) => "x,y,z",
+            Some(FormatKind::XImu3Ascii) => "x-IMU3 ASCII",
+            Some(FormatKind::AdafruitAhrs) => "Adafruit AHRS (orientation only)",
             None => "detecting format",
         };
         format!(
@@ -286,6 +288,13 @@ impl LiveSession {
             unknown_lines: self.pipeline.unknown_lines(),
             recording_samples: self.recorder.as_ref().map(Recorder::len),
             send_cal: self.send_cal.as_ref().map(SendCal::status),
+            baud_hint: self.baud_hint(),
+            orientation_source: match self.pipeline.shown_orientation() {
+                super::ShownOrientation::None => "none",
+                super::ShownOrientation::Fused => "fused",
+                super::ShownOrientation::Device(_) => "device",
+            },
+            device_orientations: self.pipeline.device_orientations_total(),
         }
     }
 }

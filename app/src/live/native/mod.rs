@@ -2,8 +2,8 @@
 //! on its own thread into a bounded queue that [`super::LiveSource::poll`] drains, so a slow
 //! frame never loses bytes and a blocked read never freezes the UI.
 
-mod serial;
 mod net;
+mod serial;
 
 use super::{Availability, LiveSource, SourceRequest};
 
