@@ -335,7 +335,7 @@ fn info(file: &std::path::Path) -> Result<(), String> {
 }
 
 /// Print to stdout; a closed pipe (`imulab info f | head`) is not an error.
-fn write_stdout(text: &str) -> Result<(), String> {
+pub(crate) fn write_stdout(text: &str) -> Result<(), String> {
     use std::io::Write as _;
     let mut out = std::io::stdout().lock();
     match writeln!(out, "{text}").and_then(|()| out.flush()) {

@@ -14,6 +14,8 @@ use std::time::{Duration, Instant};
 use imulab_core::calibration::export::{self, ExportFormat};
 use imulab_core::formats::FormatKind;
 
+use crate::cli::write_stdout;
+
 use crate::live::{
     self, LivePipeline, MAX_RECORDED_SAMPLES, PipelineOptions, Recorder, SendCal, SendCalOptions,
     SendCalState, SourceRequest, SourceState,
@@ -82,17 +84,6 @@ pub fn ports(json: bool) -> Result<(), String> {
         .map(|(path, description)| format!("{path:width$}  {description}"))
         .collect();
     write_stdout(&text.join("\n"))
-}
-
-fn write_stdout(text: &str) -> Result<(), String> {
-    use std::io::Write as _;
-    let mut out = std::io::stdout().lock();
-    match writeln!(out, "{text}").and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(format!("cannot write to stdout: {e}"))
-        }
-        _ => Ok(()),
-    }
 }
 
 /// The pipeline the CLI uses: no calibration applied (the file's magnetometer is raw).
