@@ -32,7 +32,10 @@
 //! Parameters ([`MahonyParams`]) and state ([`MahonyState`]) are kept apart; the filter has no
 //! derived coefficients beyond the parameters themselves.
 
-use super::{FilterError, FilterStats, OrientationFilter, initial_earth_from_body};
+use super::{
+    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    initial_earth_from_body,
+};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// Smallest horizontal fraction of the unit field (`cos(dip)`; dip ≤ ≈ 84°) for which the
@@ -278,5 +281,66 @@ impl OrientationFilter for Mahony {
 
     fn earth_from_body(&self) -> UnitQuaternion<f64> {
         self.state.earth_from_body
+    }
+
+    fn stats(&self) -> FilterStats {
+        self.state.stats
+    }
+
+    fn internals(&self) -> FilterInternals {
+        FilterInternals {
+            gyro_bias_rad_per_s: Some(self.gyro_bias_estimate_rad_per_s()),
+            ..FilterInternals::default()
+        }
+    }
+
+    fn parameters(&self) -> Vec<ParamInfo> {
+        let d = MahonyParams::default();
+        let p = &self.params;
+        vec![
+            ParamInfo {
+                name: "kp_per_s",
+                unit: "1/s",
+                default: d.kp_per_s,
+                min: 0.0,
+                max: 100.0,
+                value: p.kp_per_s,
+                doc: "Proportional gain: how fast accelerometer and magnetometer pull the \
+                      orientation. Small: smooth, slow to correct drift; large: follows noise \
+                      and linear acceleration.",
+            },
+            ParamInfo {
+                name: "ki_per_s2",
+                unit: "1/s²",
+                default: d.ki_per_s2,
+                min: 0.0,
+                max: 10.0,
+                value: p.ki_per_s2,
+                doc: "Integral gain: how fast the gyro bias is learnt; 0 disables bias \
+                      estimation, large values oscillate.",
+            },
+        ]
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
+        let info = self
+            .parameters()
+            .into_iter()
+            .find(|p| p.name == name)
+            .ok_or_else(|| FilterError::UnknownParameter {
+                name: name.to_owned(),
+            })?;
+        if !(value.is_finite() && value >= info.min && value <= info.max) {
+            return Err(FilterError::InvalidParameter {
+                name: info.name,
+                value,
+                reason: "outside the parameter's range",
+            });
+        }
+        match info.name {
+            "kp_per_s" => self.params.kp_per_s = value,
+            _ => self.params.ki_per_s2 = value,
+        }
+        Ok(())
     }
 }

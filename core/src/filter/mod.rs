@@ -9,11 +9,15 @@
 //! Conventions as in the crate docs: Hamilton quaternions, `earth_from_body * v_body = v_earth`,
 //! NED (x north, y east, z down), accelerometer reads +1 g *up* at rest.
 
+mod frame;
 mod init;
 mod mahony;
+mod registry;
 
+pub use frame::EarthFrame;
 pub use init::{earth_from_body_from_tilt, initial_earth_from_body};
 pub use mahony::{Mahony, MahonyParams, MahonyState};
+pub use registry::{DEFAULT_FILTER, FILTERS, FilterSpec, SensorNeeds, build_filter, filter_spec};
 
 use crate::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -39,6 +43,68 @@ pub trait OrientationFilter {
 
     /// The current orientation estimate, `earth_from_body`, earth frame NED.
     fn earth_from_body(&self) -> UnitQuaternion<f64>;
+
+    /// What was done with the input so far.
+    fn stats(&self) -> FilterStats {
+        FilterStats::default()
+    }
+
+    /// The internal state worth showing (bias estimate, rest and disturbance flags, gains);
+    /// `None` fields are states this filter does not have.
+    fn internals(&self) -> FilterInternals {
+        FilterInternals::default()
+    }
+
+    /// Every tunable parameter with its unit, default, range, documentation and current value,
+    /// in a fixed order (for the UI's live parameter editing and `imulab fuse --list`).
+    fn parameters(&self) -> Vec<ParamInfo> {
+        Vec::new()
+    }
+
+    /// Change one parameter by name (as in [`OrientationFilter::parameters`]) while running;
+    /// the state is kept. Unknown names and values outside the range are errors, and leave the
+    /// filter unchanged.
+    fn set_parameter(&mut self, name: &str, _value: f64) -> Result<(), FilterError> {
+        Err(FilterError::UnknownParameter {
+            name: name.to_owned(),
+        })
+    }
+}
+
+/// A filter's internal state for display. Every field is optional: `None` means the filter has
+/// no such state.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FilterInternals {
+    /// Gyro-bias estimate, rad/s, body frame.
+    pub gyro_bias_rad_per_s: Option<Vector3<f64>>,
+    /// Whether the filter believes the body is at rest.
+    pub rest: Option<bool>,
+    /// Whether the accelerometer is currently judged disturbed (linear acceleration) and not used.
+    pub accel_disturbed: Option<bool>,
+    /// Whether the magnetometer is currently judged disturbed (not the earth field) and not used.
+    pub mag_disturbed: Option<bool>,
+    /// Other named scalars worth plotting (effective gains, innovation norms, …), each with its
+    /// unit in the name (`"accel_gain_per_s"`).
+    pub scalars: Vec<(&'static str, f64)>,
+}
+
+/// One tunable parameter of a filter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamInfo {
+    /// Field name, with the unit in it (`"tau_acc_secs"`), as accepted by `set_parameter`.
+    pub name: &'static str,
+    /// Unit as shown to the user (`"s"`, `"1/s"`, `"rad/s"`, `""` for flags and ratios).
+    pub unit: &'static str,
+    /// The default value.
+    pub default: f64,
+    /// Smallest accepted value.
+    pub min: f64,
+    /// Largest accepted value.
+    pub max: f64,
+    /// The current value.
+    pub value: f64,
+    /// What it does: one or two sentences, the effect of small and large values.
+    pub doc: &'static str,
 }
 
 /// Counters of what a filter did with its input.
@@ -56,9 +122,31 @@ pub struct FilterStats {
     pub rejected_mag: u64,
 }
 
-/// Why a filter could not be built.
+/// Why a filter could not be built or changed.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum FilterError {
+    /// No filter of that name (see [`FILTERS`]).
+    #[error("unknown filter `{name}` (known: {known})")]
+    UnknownFilter {
+        /// The name asked for.
+        name: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
+    /// The filter needs a sensor the recording does not have.
+    #[error("filter `{filter}` needs the {sensor}, which the recording does not have")]
+    MissingSensor {
+        /// The filter's name.
+        filter: &'static str,
+        /// `"gyroscope"`, `"accelerometer"` or `"magnetometer"`.
+        sensor: &'static str,
+    },
+    /// No parameter of that name.
+    #[error("unknown filter parameter `{name}`")]
+    UnknownParameter {
+        /// The name asked for.
+        name: String,
+    },
     /// A parameter is not finite or out of range.
     #[error("filter parameter `{name}` = {value} is invalid: {reason}")]
     InvalidParameter {
