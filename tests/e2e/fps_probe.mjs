@@ -50,6 +50,8 @@ const LAYOUTS = [
   ['plot window 2 s', { plot_window_secs: 2 }],
   ['no plot grid', { plot_grid: false }],
   ['plot window 30 s', { plot_window_secs: 30 }],
+  ['3d full res', { view_resolution: 'Full' }],
+  ['3d half res', { view_resolution: 'Half' }],
   ['all three off', { ui_anti_aliasing: 'Off' }, { shadow: false, gradient_background: false }, { gradient_background: false }],
 ];
 
@@ -116,6 +118,82 @@ try {
         }
       });
     }
+    if (process.env.IMULAB_PROBE_NODITHER === '1') {
+      // egui's shader without its dithering step (what `WebOptions::dithering = false` gives).
+      await context.addInitScript(() => {
+        const src = WebGL2RenderingContext.prototype.shaderSource;
+        WebGL2RenderingContext.prototype.shaderSource = function (sh, text) {
+          return src.call(this, sh, text.replace('#define DITHERING 1', '#define DITHERING 0'));
+        };
+      });
+    }
+    if (process.env.IMULAB_PROBE_AREA === '1') {
+      // Pixel area of egui's triangles per draw call (program 0 is egui's painter): egui
+      // uploads each mesh's vertices (x, y, u, v: f32; rgba: u8 — 20 bytes) and u32 indices
+      // with bufferData just before drawing it.
+      await context.addInitScript(() => {
+        const P = WebGL2RenderingContext.prototype;
+        let next = 0; let arr = null; let idx = null; let frame = [];
+        window.__areas = [];
+        const create = P.createProgram;
+        P.createProgram = function () { const p = create.call(this); p.__id = next++; return p; };
+        const use = P.useProgram;
+        P.useProgram = function (p) { this.__prog = p ? p.__id : -1; return use.call(this, p); };
+        const bd = P.bufferData;
+        P.bufferData = function (target, data, ...rest) {
+          if (this.__prog === 0 && data && data.buffer) {
+            if (target === this.ARRAY_BUFFER) arr = new Float32Array(data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength));
+            if (target === this.ELEMENT_ARRAY_BUFFER) idx = new Uint32Array(data.buffer.slice(data.byteOffset, data.byteOffset + data.byteLength));
+          }
+          return bd.call(this, target, data, ...rest);
+        };
+        const de = P.drawElements;
+        P.drawElements = function (mode, count, type, offset) {
+          if (this.__prog === 0 && arr && idx) {
+            let area = 0; let minx = 1e9; let miny = 1e9; let maxx = -1e9; let maxy = -1e9;
+            for (let t = 0; t + 2 < count; t += 3) {
+              const a = idx[t] * 5; const b = idx[t + 1] * 5; const c = idx[t + 2] * 5;
+              const ax = arr[a]; const ay = arr[a + 1]; const bx = arr[b]; const by = arr[b + 1]; const cx = arr[c]; const cy = arr[c + 1];
+              area += Math.abs((bx - ax) * (cy - ay) - (cx - ax) * (by - ay)) / 2;
+              minx = Math.min(minx, ax, bx, cx); maxx = Math.max(maxx, ax, bx, cx); miny = Math.min(miny, ay, by, cy); maxy = Math.max(maxy, ay, by, cy);
+            }
+            frame.push({ tris: count / 3, area: Math.round(area), box: [Math.round(minx), Math.round(miny), Math.round(maxx), Math.round(maxy)] });
+          }
+          return de.call(this, mode, count, type, offset);
+        };
+        const raf = window.requestAnimationFrame;
+        window.requestAnimationFrame = function (cb) { return raf.call(window, (t) => { if (frame.length) { window.__areas = frame; } frame = []; cb(t); }); };
+      });
+    }
+    if (process.env.IMULAB_PROBE_PROGRAMS) {
+      // Per-program draw statistics; IMULAB_PROBE_PROGRAMS=skip:N skips the draws of the N-th
+      // program created (to measure what its draws cost the GPU process).
+      await context.addInitScript((spec) => {
+        const skip = spec.startsWith('skip:') ? spec.slice(5).split('+').map(Number) : [];
+        const stats = {};
+        window.__progStats = stats;
+        let next = 0;
+        for (const proto of [WebGL2RenderingContext.prototype]) {
+          const create = proto.createProgram;
+          proto.createProgram = function () { const p = create.call(this); p.__id = next++; return p; };
+          const use = proto.useProgram;
+          proto.useProgram = function (p) { this.__prog = p ? p.__id : -1; return use.call(this, p); };
+          for (const name of ['drawArrays', 'drawElements', 'blitFramebuffer', 'clear']) {
+            const f = proto[name];
+            proto[name] = function (...args) {
+              const id = name.startsWith('draw') ? this.__prog : name;
+              const key = String(id);
+              const st = stats[key] || (stats[key] = { calls: 0, verts: 0 });
+              st.calls += 1;
+              if (name === 'drawArrays') st.verts += args[2];
+              if (name === 'drawElements') st.verts += args[1];
+              if (name.startsWith('draw') && skip.includes(this.__prog)) return undefined;
+              return f.apply(this, args);
+            };
+          }
+        }
+      }, process.env.IMULAB_PROBE_PROGRAMS);
+    }
     const page = await context.newPage();
     await page.goto(`http://127.0.0.1:${port}/${process.env.IMULAB_PROBE_QUERY || ''}`, { waitUntil: 'load' });
     for (let i = 0; i < 100; i++) {
@@ -138,6 +216,17 @@ try {
       const per = Object.entries(glB).map(([k, v]) => [k, (v - (glA[k] || 0)) / fr]).filter(([, v]) => v > 0).sort((x, y) => y[1] - x[1]);
       const total = per.reduce((acc, [, v]) => acc + v, 0);
       console.log(`fps_probe GL calls/frame ${total.toFixed(0)}: ${per.slice(0, 25).map(([k, v]) => `${k} ${v.toFixed(1)}`).join(', ')}`);
+    }
+    if (process.env.IMULAB_PROBE_PROGRAMS) {
+      const st = await page.evaluate(() => window.__progStats);
+      const fr = Math.max(1, b.f - a.f);
+      console.log(`fps_probe programs (cumulative since load, frames so far ~${b.f}): ${Object.entries(st).map(([k, v]) => `${k}: ${v.calls} calls ${v.verts} verts`).join('; ')}`);
+    }
+    if (process.env.IMULAB_PROBE_AREA === '1') {
+      const areas = await page.evaluate(() => window.__areas);
+      const total = areas.reduce((acc, d) => acc + d.area, 0);
+      console.log(`fps_probe egui draws in one frame: ${areas.length}, total area ${total} px`);
+      for (const d of areas) console.log(`  ${String(d.tris).padStart(6)} tris ${String(d.area).padStart(8)} px box ${d.box.join(',')}`);
     }
     const cpuB = chromiumCpuSecs();
     const frames = Math.max(1, b.f - a.f);

@@ -43,6 +43,10 @@ async fn run(bridge: Bridge) {
         // The 3D views use depth testing. (eframe's WebGL path ignores this field; the context
         // is created with `depth: true` by `page::prepare_webgl_context`.)
         depth_buffer: 24,
+        // egui's dithering step costs a few operations per shaded pixel, which on a software
+        // rasteriser (every pixel shaded on the CPU) is 1–2 ms a frame at 1280×800; banding
+        // matters little next to that.
+        dithering: !page::software_webgl(),
         ..Default::default()
     };
     page::prepare_webgl_context(&canvas);

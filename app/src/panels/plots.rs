@@ -85,7 +85,15 @@ pub fn ui(
     let count = present.len();
     let height =
         ((ui.available_height() - 12.0 - 4.0) / count as f32 - header_height - spacing).max(30.0);
-    let buckets = (ui.available_width() as usize / 10).clamp(40, 1000);
+    // A min/max pair per 10 pixel columns (per 20 on a software rasteriser, where each line
+    // segment's triangles have a fixed cost: the nine lines are then ~2,300 triangles instead of
+    // ~4,600, ~3 ms of a SwiftShader frame at 1280×800).
+    let columns = if crate::render::software_rasteriser() {
+        20
+    } else {
+        10
+    };
+    let buckets = (ui.available_width() as usize / columns).clamp(40, 1000);
     let link = egui::Id::unique("signal_plots");
     for (row, channel) in present.into_iter().enumerate() {
         let last = row + 1 == count;

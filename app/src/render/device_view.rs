@@ -361,7 +361,7 @@ impl GpuResources for DeviceGpu {
             srgb_encoded(colors::BG_TOP),
             srgb_encoded(colors::BG_BOTTOM),
         )?;
-        let grid = programs::upload_lines(gl, &grid_segments())?;
+        let grid = programs::upload_graded_lines(gl, &grid_segments())?;
         let rose = programs::upload_mesh(gl, &compass_rose())?;
         let axes = programs::upload_mesh(gl, &body_axes())?;
         Ok(Self {
@@ -479,19 +479,25 @@ impl GpuResources for DeviceGpu {
 }
 
 /// The floor grid as line segments, fading out towards its edge; the N–S and E–W lines
-/// through the centre are brighter.
-fn grid_segments() -> Vec<(Vec3, Vec3, Vec3)> {
+/// through the centre are brighter. Each line is four segments with a colour per end (the
+/// fade interpolated along them): on a software rasteriser every line segment has a fixed
+/// cost, so 104 segments cost a quarter of the 416 that a colour per segment needed.
+fn grid_segments() -> Vec<(Vec3, Vec3, Vec3, Vec3)> {
     let (grid, main, fade) = (
         srgb_encoded(colors::GRID),
         srgb_encoded(colors::GRID_MAIN),
         srgb_encoded(colors::GRID_FADE),
     );
     let n = (GRID_HALF / GRID_STEP).round() as i32;
-    let pieces = 16;
+    let pieces = 4;
     let mut out = Vec::new();
     for k in -n..=n {
         let t = k as f32 * GRID_STEP;
         let base = if k == 0 { main } else { grid };
+        let color_at = |p: Vec3| {
+            let r = (p.x * p.x + p.y * p.y).sqrt() / (GRID_HALF * 1.3);
+            base.lerp(fade, r.clamp(0.0, 1.0).powf(1.6))
+        };
         for along_x in [true, false] {
             for s in 0..pieces {
                 let a = -GRID_HALF + 2.0 * GRID_HALF * s as f32 / pieces as f32;
@@ -501,10 +507,7 @@ fn grid_segments() -> Vec<(Vec3, Vec3, Vec3)> {
                 } else {
                     (Vec3::new(t, a, FLOOR_Z), Vec3::new(t, b, FLOOR_Z))
                 };
-                let mid = (pa + pb) * 0.5;
-                let r = (mid.x * mid.x + mid.y * mid.y).sqrt() / (GRID_HALF * 1.3);
-                let w = (r.clamp(0.0, 1.0)).powf(1.6);
-                out.push((pa, pb, base.lerp(fade, w)));
+                out.push((pa, color_at(pa), pb, color_at(pb)));
             }
         }
     }

@@ -762,7 +762,10 @@ impl GpuResources for PointGpu {
             gl,
             &unit_circles(srgb_encoded(0x8f_99a6), srgb_encoded(0x5a_626d)),
         )?;
-        let sphere = programs::upload_mesh(gl, &Mesh::sphere(1.0, 12, 18, srgb(0xff_f2c0)))?;
+        // The current reading's marker is a few pixels across: 8×12 quads look round at that size
+        // and cost a third of a finer sphere's triangles (each has a fixed cost on a software
+        // rasteriser, where this is drawn every frame).
+        let sphere = programs::upload_mesh(gl, &Mesh::sphere(1.0, 8, 12, srgb(0xff_f2c0)))?;
         let shaft =
             programs::upload_mesh(gl, &Mesh::cylinder_x(0.0, 1.0, 1.0, 12, srgb(0xff_d35a)))?;
         Ok(Self {

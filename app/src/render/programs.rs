@@ -385,6 +385,28 @@ pub(crate) fn line_vertices(segments: &[(Vec3, Vec3, Vec3)]) -> Vec<f32> {
     out
 }
 
+/// Interleaved vertices of line segments whose colour changes along them:
+/// `(from, from_colour, to, to_colour)`, interpolated in between.
+pub(crate) fn graded_line_vertices(segments: &[(Vec3, Vec3, Vec3, Vec3)]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(segments.len() * 2 * MESH_STRIDE as usize);
+    for (a, ca, b, cb) in segments {
+        for (p, c) in [(a, ca), (b, cb)] {
+            out.extend_from_slice(&[p.x, p.y, p.z, 0.0, 0.0, 0.0, c.x, c.y, c.z]);
+        }
+    }
+    out
+}
+
+/// Upload line segments with a colour per end into a new `GL_LINES` geometry.
+pub(crate) fn upload_graded_lines(
+    gl: &glow::Context,
+    segments: &[(Vec3, Vec3, Vec3, Vec3)],
+) -> Result<Geometry, String> {
+    let mut g = MeshProgram::geometry(gl, glow::LINES, false)?;
+    g.upload(gl, &graded_line_vertices(segments), &[]);
+    Ok(g)
+}
+
 /// Upload `mesh` into a new indexed triangle geometry.
 pub(crate) fn upload_mesh(gl: &glow::Context, mesh: &Mesh) -> Result<Geometry, String> {
     let mut g = MeshProgram::geometry(gl, glow::TRIANGLES, true)?;
