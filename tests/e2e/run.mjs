@@ -531,6 +531,24 @@ test('live calibration refit speed in the browser (benchRefit)', async () => {
   assert(err < 0.05 * r.field_strength_ut, `hard iron ${r.hard_iron_ut} vs truth ${r.true_hard_iron_ut}`);
 });
 
+test('filter speed in the browser (benchFilters)', async () => {
+  const { page } = await openApp();
+  await waitForApp(page);
+  const rows = await page.evaluate(() => window.imulab.benchFilters());
+  await page.close();
+  assert(rows.length >= 1, 'no filter was timed');
+  for (const r of rows) {
+    metric(`browser_filter_${r.name}_samples_per_sec`, (r.samples_per_sec / 1e6).toFixed(2) + 'M',
+      `${r.ns_per_sample.toFixed(1)} ns/sample over ${r.samples} samples of the demo (9D where it can); final error ${r.final_error_deg.toFixed(2)} deg vs the simulator's truth`);
+    assert(Number.isFinite(r.final_error_deg), `${r.name}: no finite orientation`);
+  }
+  // The 9D filters with a magnetometer must really track the demo (gyro-only and tilt drift or
+  // have no heading, so they are not checked here).
+  for (const r of rows.filter((x) => ['mahony', 'madgwick', 'eskf', 'imulab'].includes(x.name))) {
+    assert(r.final_error_deg < 5, `${r.name}: final error ${r.final_error_deg.toFixed(2)} deg`);
+  }
+});
+
 // ---------------------------------------------------------------------------------------------
 // Live devices (issue 5): a WebSocket server, a mocked Web Serial port, mocked DeviceMotion
 // events, the simulated device at 1 kHz.

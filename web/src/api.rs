@@ -153,6 +153,80 @@ fn bench_refit() -> Result<JsValue, JsValue> {
     Ok(out)
 }
 
+/// `window.imulab.benchFilters()`: time every registered filter (`filter::FILTERS`, 9D where
+/// it can use the magnetometer) in this browser on the simulator's demo recording, fed sample
+/// by sample as `imulab fuse` does; returns `[{name, samples, ms, samples_per_sec,
+/// ns_per_sample, final_error_deg}]` (the last: the angle between the orientation after one
+/// pass and the simulator's truth, a check that the filters really track it).
+fn bench_filters() -> Result<JsValue, JsValue> {
+    use imulab_core::filter::{FILTERS, build_filter};
+    /// Repeat the recording until at least this many samples were timed per filter.
+    const MIN_SAMPLES: usize = 400_000;
+
+    let js_err = |what: &str| JsValue::from(js_sys::Error::new(what));
+    let config = imulab_core::sim::demo_config();
+    let sim = imulab_core::sim::simulate(&config)
+        .map_err(|e| js_err(&format!("simulate failed: {e}")))?;
+    let samples = &sim.samples;
+    let Some(truth_last) = sim.truth.earth_from_body.last().copied() else {
+        return Err(js_err("the simulator gave no samples"));
+    };
+    // The demo's magnetometer has hard and soft iron; the filters get it calibrated with the
+    // simulator's true calibration (`m_cal = soft_iron · (m_raw − hard_iron)`).
+    let (hard, soft) = (sim.truth.hard_iron_ut, sim.truth.soft_iron);
+    let inputs: Vec<_> = samples
+        .windows(2)
+        .map(|w| {
+            (
+                w[1].time_secs - w[0].time_secs,
+                w[1].gyro_rad_per_s.unwrap_or_default(),
+                w[1].accel_m_per_s2,
+                w[1].mag_ut.map(|m| soft * (m - hard)),
+            )
+        })
+        .collect();
+    if inputs.is_empty() {
+        return Err(js_err("the simulator gave too few samples"));
+    }
+    let passes = MIN_SAMPLES.div_ceil(inputs.len());
+    let out = js_sys::Array::new();
+    for spec in FILTERS {
+        let Ok(mut filter) = build_filter(spec.name, true) else {
+            continue;
+        };
+        // One untimed pass: initialisation and the final-error check.
+        for &(dt, g, a, m) in &inputs {
+            filter.update(dt, g, a, m);
+        }
+        let error_deg = filter.earth_from_body().angle_to(&truth_last).to_degrees();
+        let t0 = now_ms();
+        for _ in 0..passes {
+            for &(dt, g, a, m) in &inputs {
+                filter.update(dt, g, a, m);
+            }
+        }
+        let ms = (now_ms() - t0).max(0.001);
+        let n = passes * inputs.len();
+        let row = JsValue::from(Object::new());
+        set(&row, "name", &JsValue::from_str(spec.name))?;
+        set(&row, "samples", &JsValue::from_f64(n as f64))?;
+        set(&row, "ms", &JsValue::from_f64(ms))?;
+        set(
+            &row,
+            "samples_per_sec",
+            &JsValue::from_f64(n as f64 / (ms / 1000.0)),
+        )?;
+        set(
+            &row,
+            "ns_per_sample",
+            &JsValue::from_f64(ms * 1e6 / n as f64),
+        )?;
+        set(&row, "final_error_deg", &JsValue::from_f64(error_deg))?;
+        out.push(&row);
+    }
+    Ok(out.into())
+}
+
 fn bench_parse(value: &JsValue) -> Result<JsValue, JsValue> {
     /// At least this many parses, then more until this much time has passed (or 50 parses).
     const MIN_ITERATIONS: usize = 3;
@@ -376,6 +450,8 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
     set(&api, "benchParse", &bench.into_js_value())?;
     let refit = Closure::<dyn Fn() -> Result<JsValue, JsValue>>::new(bench_refit);
     set(&api, "benchRefit", &refit.into_js_value())?;
+    let filters = Closure::<dyn Fn() -> Result<JsValue, JsValue>>::new(bench_filters);
+    set(&api, "benchFilters", &filters.into_js_value())?;
 
     let frames = Closure::<dyn Fn() -> f64>::new(|| {
         EGUI_CTX.with(|c| {
