@@ -10,11 +10,15 @@
 //! NED (x north, y east, z down), accelerometer reads +1 g *up* at rest.
 
 mod frame;
+mod imulab;
 mod init;
 mod mahony;
+pub mod metrics;
+pub mod offline;
 mod registry;
 
 pub use frame::EarthFrame;
+pub use imulab::{Imulab, ImulabCoefficients, ImulabParams, ImulabState, MagState};
 pub use init::{earth_from_body_from_tilt, initial_earth_from_body};
 pub use mahony::{Mahony, MahonyParams, MahonyState};
 pub use registry::{DEFAULT_FILTER, FILTERS, FilterSpec, SensorNeeds, build_filter, filter_spec};

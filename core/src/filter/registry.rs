@@ -1,7 +1,7 @@
 //! The filter family by name: what `imulab fuse --list`, `--filter NAME` and the app's filter
 //! picker offer.
 
-use super::{FilterError, Mahony, MahonyParams, OrientationFilter};
+use super::{FilterError, Imulab, ImulabParams, Mahony, MahonyParams, OrientationFilter};
 
 /// Which sensors a filter reads.
 // Four independent yes/no facts; an enum of their combinations would read worse.
@@ -35,17 +35,31 @@ pub struct FilterSpec {
 pub const DEFAULT_FILTER: &str = "mahony";
 
 /// Every filter, in the order they are listed.
-pub const FILTERS: &[FilterSpec] = &[FilterSpec {
-    name: "mahony",
-    label: "Mahony",
-    summary: "Mahony's explicit complementary filter with gyro-bias integral (Mahony et al. 2008)",
-    needs: SensorNeeds {
-        gyro: true,
-        accel: true,
-        mag_required: false,
-        mag_optional: true,
+pub const FILTERS: &[FilterSpec] = &[
+    FilterSpec {
+        name: "mahony",
+        label: "Mahony",
+        summary: "Mahony's explicit complementary filter with gyro-bias integral (Mahony et al. 2008)",
+        needs: SensorNeeds {
+            gyro: true,
+            accel: true,
+            mag_required: false,
+            mag_optional: true,
+        },
     },
-}];
+    FilterSpec {
+        name: "imulab",
+        label: "imulab",
+        summary: "imulab's own filter: error-state Kalman tilt and gyro bias, rest detection, \
+              adaptive accelerometer weighting, magnetometer heading with disturbance rejection",
+        needs: SensorNeeds {
+            gyro: true,
+            accel: true,
+            mag_required: false,
+            mag_optional: true,
+        },
+    },
+];
 
 /// The spec of the filter called `name` (case-insensitive).
 pub fn filter_spec(name: &str) -> Result<&'static FilterSpec, FilterError> {
@@ -74,6 +88,10 @@ pub fn build_filter(
         "mahony" => Box::new(Mahony::new(MahonyParams {
             use_mag,
             ..MahonyParams::default()
+        })?),
+        "imulab" => Box::new(Imulab::new(ImulabParams {
+            use_mag,
+            ..ImulabParams::default()
         })?),
         _ => {
             return Err(FilterError::UnknownFilter {

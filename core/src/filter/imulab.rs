@@ -1,0 +1,942 @@
+//! imulab's own filter: an error-state Kalman filter for tilt and gyro bias, with rest
+//! detection, adaptive accelerometer weighting, and a separate magnetometer heading correction
+//! with disturbance detection and rejection.
+//!
+//! # Design
+//! The structure follows ideas from the literature, written afresh for imulab:
+//! - **Tilt and bias (6D)**: a 6-state error-state Kalman filter (Solà, "Quaternion kinematics
+//!   for the error-state Kalman filter", 2017; NXP's accel+gyro Kalman filter, AN5023) with the
+//!   state `x = [φ, δb]`: `φ` the attitude error in the *earth* frame
+//!   (`q_est = exp(φ) ⊗ q_true`) and `δb = b_est − b_true` the gyro-bias error (body frame).
+//!   The nominal orientation integrates the bias-corrected gyro with the exact exponential map,
+//!   `q ← q ⊗ exp((ω − b)·dt)`. The error propagates as `φ̇ = −R·δb + n_g`, `δḃ = n_b`, so with
+//!   `R = earth_from_body` the transition is `Φ = [[I, −R·dt], [0, I]]` and the covariance
+//!   `P ← Φ P Φᵀ + diag(σ_g²·dt, σ_b²·dt)`.
+//! - **Accelerometer**: the measured specific force, unit length and rotated to the earth
+//!   frame, `u = R·a/|a|`, is "up" `(0, 0, −1)` plus `φ × up`, so `(u_y, −u_x) = (φ_x, φ_y)`
+//!   plus noise: a linear measurement of two error components. The heading component `φ_z` and
+//!   the bias are corrected through their correlations in `P`: this is how the bias is learnt
+//!   *in motion* (the body axes turn relative to gravity). The measurement noise density
+//!   `σ_a` (rad·√s; variance per sample `σ_a²/dt`, so behaviour does not depend on the rate) is
+//!   inflated by linear acceleration, detected from the deviation of `|a|` from `g` and from the
+//!   angular rate, after the adaptive-noise idea of Sabatini (2006) and x-io Fusion's
+//!   acceleration rejection: `σ² = σ_a²·(1 + (Δ|a|/accel_norm_scale)² + (|ω|/rate_scale)²)`.
+//!   An earth-frame low-pass of the accelerometer (as VQF, Laidig & Seel 2023, uses) is not
+//!   needed: the Kalman gain does the averaging.
+//! - **Rest**: the body is at rest when, for `rest_min_secs`, the gyro and accelerometer stay
+//!   within `rest_gyro_th_rad_per_s` and `rest_accel_th_m_per_s2` of their own low-passed values
+//!   (time constant `rest_filter_tau_secs`), the rest criterion of VQF. At rest the gyro itself is
+//!   a measurement of the bias (`ω = b + n`, noise density `rest_bias_noise`), which pins the
+//!   bias (including its vertical component, which the accelerometer cannot see) within seconds.
+//! - **Heading (9D)**: the 9D orientation is `rot_z(δ) ⊗ q6`, the 6D estimate turned about the
+//!   vertical by the heading offset `δ`. Each magnetometer reading, rotated into the 6D earth
+//!   frame, gives the offset that puts the field's horizontal part to north; `δ` follows it with
+//!   the time constant `tau_mag_secs` (a running mean over the first readings: fast initial
+//!   convergence). Keeping the magnetometer out of the tilt/bias filter keeps magnetic
+//!   disturbances out of the inclination (the decoupling of Madgwick's and VQF's filters).
+//! - **Magnetic disturbances**: the field's norm and dip angle are compared with a reference
+//!   (learnt from the first readings, then slowly updated while undisturbed); a reading off by
+//!   more than `mag_norm_th` (relative) or `mag_dip_th_rad` is disturbed and not used. A new,
+//!   steady field that persists for `mag_new_field_secs` becomes the reference (the sensor moved
+//!   to a different environment).
+//!
+//! Parameters ([`ImulabParams`]), state ([`ImulabState`]) and derived coefficients
+//! ([`ImulabCoefficients`], recomputed when a parameter changes) are kept apart.
+//!
+//! Conventions as in the crate docs: NED, Hamilton quaternions, `earth_from_body`.
+
+use super::{
+    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    initial_earth_from_body,
+};
+use nalgebra::{Matrix2, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector2, Vector3};
+
+/// Angular rate above which a repeated magnetometer reading counts as stale, rad/s.
+const REPEATED_MAG_MIN_RATE_RAD_PER_S: f64 = 0.05;
+
+/// Smallest horizontal fraction of the unit field for a heading (dip ≤ ≈ 84°).
+const MIN_HORIZONTAL_FIELD: f64 = 0.1;
+
+/// Parameters of [`Imulab`], each with unit and default (see [`ImulabParams::default`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImulabParams {
+    /// Use the magnetometer for heading (9D). Default `true`.
+    pub use_mag: bool,
+    /// Gyro noise density for the attitude, rad/s/√Hz (> 0): how fast the attitude uncertainty
+    /// grows between corrections. It stands for everything the gyro gets wrong beyond the bias
+    /// (white noise, scale-factor and misalignment errors), so it is larger than a datasheet's
+    /// noise density. Larger: trusts the accelerometer more (faster, noisier tilt). Default
+    /// 0.004.
+    pub gyro_noise_rad_per_s_sqrt_hz: f64,
+    /// Bias random walk, rad/s/√s (≥ 0): how fast the true bias may wander. Larger: the bias
+    /// estimate follows changes faster but is noisier. Default 2e-5.
+    pub bias_walk_rad_per_s_sqrt_s: f64,
+    /// Initial bias uncertainty, rad/s (> 0, one sigma). Default 0.5 °/s.
+    pub bias_sigma_init_rad_per_s: f64,
+    /// Largest bias estimate, rad/s per axis (> 0): the estimate is clipped to this. Default
+    /// 2 °/s.
+    pub bias_clip_rad_per_s: f64,
+    /// Tilt-measurement noise density of the accelerometer, rad·√s (> 0). With the gyro noise
+    /// it sets the tilt correction's time constant, ≈ `accel_noise / gyro_noise` seconds.
+    /// Larger: slower, less disturbed by linear acceleration. Default 0.012.
+    pub accel_noise_rad_sqrt_s: f64,
+    /// Time constant of the earth-frame low-pass of the accelerometer, seconds (≥ 0; 0: off).
+    /// The specific force rotated to the earth frame is gravity plus the linear acceleration,
+    /// and the linear acceleration averages out over a window (its integral, the velocity, is
+    /// bounded), so the low-passed direction is a far better "up" during motion (the central
+    /// idea of VQF, Laidig & Seel 2023). Larger: more robust to linear acceleration, slower to
+    /// follow. Default 3.
+    pub accel_lp_tau_secs: f64,
+    /// Linear-acceleration scale, m/s² (> 0): a deviation `Δ|a|` of the accelerometer norm from
+    /// gravity multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
+    /// more. Default 1.0.
+    pub accel_norm_scale_m_per_s2: f64,
+    /// Rate scale, rad/s (> 0): the angular rate `|ω|` multiplies the accelerometer's variance
+    /// by `1 + (|ω|/scale)²` (fast rotation comes with centripetal and tangential
+    /// acceleration). Larger: less effect. Default 3 rad/s.
+    pub accel_rate_scale_rad_per_s: f64,
+    /// Accelerometer variance multiplier at rest (≤ 1): at rest the accelerometer is pure
+    /// gravity. Default 0.25.
+    pub accel_rest_factor: f64,
+    /// Initial tilt uncertainty, rad (> 0, one sigma): after initialisation from one sample.
+    /// Default 0.1 rad (≈ 6°).
+    pub tilt_sigma_init_rad: f64,
+    /// Time constant of the low-pass filters of the rest detector, seconds (> 0). Default 0.5.
+    pub rest_filter_tau_secs: f64,
+    /// Rest threshold of the gyro's deviation from its low-pass, rad/s (> 0). Default 2 °/s.
+    pub rest_gyro_th_rad_per_s: f64,
+    /// Rest threshold of the accelerometer's deviation from its low-pass, m/s² (> 0).
+    /// Default 0.5.
+    pub rest_accel_th_m_per_s2: f64,
+    /// Time the thresholds must hold before rest is declared, seconds (≥ 0). Default 1.5.
+    pub rest_min_secs: f64,
+    /// Noise density of the gyro as a bias measurement at rest, rad/s/√Hz (> 0). Smaller: the
+    /// bias converges faster at rest. Default 0.003.
+    pub rest_bias_noise_rad_per_s_sqrt_hz: f64,
+    /// Heading time constant of the magnetometer correction, seconds (> 0). Larger: less
+    /// affected by magnetometer noise and short disturbances, slower to correct heading drift.
+    /// Default 10.
+    pub tau_mag_secs: f64,
+    /// Relative field-norm deviation from the reference above which a reading is disturbed
+    /// (> 0). Default 0.1.
+    pub mag_norm_th: f64,
+    /// Dip-angle deviation from the reference above which a reading is disturbed, rad (> 0).
+    /// Default 10°.
+    pub mag_dip_th_rad: f64,
+    /// Time constant of the reference field's slow update while undisturbed, seconds (> 0).
+    /// Default 20.
+    pub mag_ref_tau_secs: f64,
+    /// A steady new field (norm and dip within the thresholds of a fast-tracking candidate)
+    /// that persists this long while disturbed becomes the new reference, seconds (> 0).
+    /// Default 20.
+    pub mag_new_field_secs: f64,
+    /// Largest `dt_secs` accepted, seconds (> 0); longer gaps skip the sample. Default 1.0.
+    pub max_dt_secs: f64,
+    /// While turning, treat a magnetometer reading bit-identical to the previous one as no new
+    /// reading (sample-and-hold magnetometers). Default `true`.
+    pub ignore_repeated_mag: bool,
+}
+
+impl Default for ImulabParams {
+    fn default() -> Self {
+        let deg = std::f64::consts::PI / 180.0;
+        Self {
+            use_mag: true,
+            gyro_noise_rad_per_s_sqrt_hz: 0.004,
+            bias_walk_rad_per_s_sqrt_s: 2e-5,
+            bias_sigma_init_rad_per_s: 0.5 * deg,
+            bias_clip_rad_per_s: 2.0 * deg,
+            accel_noise_rad_sqrt_s: 0.012,
+            accel_lp_tau_secs: 3.0,
+            accel_norm_scale_m_per_s2: 1.0,
+            accel_rate_scale_rad_per_s: 3.0,
+            accel_rest_factor: 0.25,
+            tilt_sigma_init_rad: 0.1,
+            rest_filter_tau_secs: 0.5,
+            rest_gyro_th_rad_per_s: 2.0 * deg,
+            rest_accel_th_m_per_s2: 0.5,
+            rest_min_secs: 1.5,
+            rest_bias_noise_rad_per_s_sqrt_hz: 0.003,
+            tau_mag_secs: 10.0,
+            mag_norm_th: 0.1,
+            mag_dip_th_rad: 10.0 * deg,
+            mag_ref_tau_secs: 20.0,
+            mag_new_field_secs: 20.0,
+            max_dt_secs: 1.0,
+            ignore_repeated_mag: true,
+        }
+    }
+}
+
+/// Coefficients derived from the parameters (squares), recomputed on every parameter change.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ImulabCoefficients {
+    /// `σ_g²`, rad²/s.
+    pub gyro_var_rate: f64,
+    /// `σ_b²`, rad²/s³.
+    pub bias_var_rate: f64,
+    /// `σ_a²`, rad²·s.
+    pub accel_var_density: f64,
+    /// `1/accel_norm_scale²`, s⁴/m².
+    pub inv_norm_scale_sq: f64,
+    /// `1/accel_rate_scale²`, s²/rad².
+    pub inv_rate_scale_sq: f64,
+    /// Rest bias-measurement variance density, rad²/s.
+    pub rest_var_density: f64,
+}
+
+impl ImulabCoefficients {
+    fn from_params(p: &ImulabParams) -> Self {
+        Self {
+            gyro_var_rate: p.gyro_noise_rad_per_s_sqrt_hz.powi(2),
+            bias_var_rate: p.bias_walk_rad_per_s_sqrt_s.powi(2),
+            accel_var_density: p.accel_noise_rad_sqrt_s.powi(2),
+            inv_norm_scale_sq: p.accel_norm_scale_m_per_s2.powi(-2),
+            inv_rate_scale_sq: p.accel_rate_scale_rad_per_s.powi(-2),
+            rest_var_density: p.rest_bias_noise_rad_per_s_sqrt_hz.powi(2),
+        }
+    }
+}
+
+/// The magnetometer part of the state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MagState {
+    /// Heading offset `δ` of the 9D estimate from the 6D one, rad (about NED z).
+    pub heading_offset_rad: f64,
+    /// Readings used so far for `δ` (for the running-mean start).
+    pub readings_used: u64,
+    /// Reference field norm, µT (0 before the first reading).
+    pub ref_norm_ut: f64,
+    /// Reference dip angle, rad (positive down).
+    pub ref_dip_rad: f64,
+    /// Fast-tracking candidate norm and dip for a new reference.
+    pub candidate_norm_ut: f64,
+    /// Candidate dip, rad.
+    pub candidate_dip_rad: f64,
+    /// How long the candidate has been steady while disturbed, seconds.
+    pub candidate_secs: f64,
+    /// Whether the last reading was judged disturbed.
+    pub disturbed: bool,
+    /// The last reading given, µT (for `ignore_repeated_mag`).
+    pub last_mag_ut: Option<Vector3<f64>>,
+}
+
+/// The evolving state of [`Imulab`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImulabState {
+    /// 6D orientation `earth_from_body` (NED up to a heading).
+    pub q6: UnitQuaternion<f64>,
+    /// Gyro-bias estimate, rad/s, body frame.
+    pub bias_rad_per_s: Vector3<f64>,
+    /// Error covariance of `[φ (earth, rad), δb (body, rad/s)]`.
+    pub covariance: Matrix6<f64>,
+    /// Whether the first usable sample has set the orientation.
+    pub initialised: bool,
+    /// Low-passed gyro, rad/s (rest detector).
+    pub gyro_lp_rad_per_s: Vector3<f64>,
+    /// Low-passed accelerometer, m/s² (rest detector).
+    pub accel_lp_m_per_s2: Vector3<f64>,
+    /// Earth-frame (6D) low-pass of the specific force, m/s² (zero before the first reading).
+    pub accel_earth_lp_m_per_s2: Vector3<f64>,
+    /// How long the rest criterion has held, seconds.
+    pub rest_secs: f64,
+    /// Whether the body is judged at rest.
+    pub rest: bool,
+    /// The accelerometer's last variance inflation factor (1 = undisturbed).
+    pub accel_inflation: f64,
+    /// Time of skipped samples carried to the next good one, seconds.
+    pub pending_dt_secs: f64,
+    /// Magnetometer part.
+    pub mag: MagState,
+    /// What was done with the input so far.
+    pub stats: FilterStats,
+}
+
+impl Default for ImulabState {
+    fn default() -> Self {
+        Self {
+            q6: UnitQuaternion::identity(),
+            bias_rad_per_s: Vector3::zeros(),
+            covariance: Matrix6::zeros(),
+            initialised: false,
+            gyro_lp_rad_per_s: Vector3::zeros(),
+            accel_lp_m_per_s2: Vector3::zeros(),
+            accel_earth_lp_m_per_s2: Vector3::zeros(),
+            rest_secs: 0.0,
+            rest: false,
+            accel_inflation: 1.0,
+            pending_dt_secs: 0.0,
+            mag: MagState::default(),
+            stats: FilterStats::default(),
+        }
+    }
+}
+
+/// imulab's filter (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Imulab {
+    params: ImulabParams,
+    coefficients: ImulabCoefficients,
+    state: ImulabState,
+}
+
+impl Default for Imulab {
+    fn default() -> Self {
+        let params = ImulabParams::default();
+        Self {
+            params,
+            coefficients: ImulabCoefficients::from_params(&params),
+            state: ImulabState::default(),
+        }
+    }
+}
+
+fn wrap(a: f64) -> f64 {
+    a.sin().atan2(a.cos())
+}
+
+fn finite(v: &Vector3<f64>) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// `(name, unit, min, max, doc)` of every numeric parameter, in order.
+const PARAM_TABLE: &[(&str, &str, f64, f64, &str)] = &[
+    (
+        "gyro_noise_rad_per_s_sqrt_hz",
+        "rad/s/√Hz",
+        1e-6,
+        1.0,
+        "Attitude noise of the gyro (noise plus scale and misalignment errors). Larger: trusts \
+         the accelerometer more, faster and noisier tilt.",
+    ),
+    (
+        "bias_walk_rad_per_s_sqrt_s",
+        "rad/s/√s",
+        0.0,
+        0.01,
+        "How fast the true gyro bias may wander. Larger: follows bias changes faster, noisier.",
+    ),
+    (
+        "bias_sigma_init_rad_per_s",
+        "rad/s",
+        1e-6,
+        1.0,
+        "Initial gyro-bias uncertainty (one sigma).",
+    ),
+    (
+        "bias_clip_rad_per_s",
+        "rad/s",
+        1e-6,
+        1.0,
+        "Largest bias estimate per axis.",
+    ),
+    (
+        "accel_noise_rad_sqrt_s",
+        "rad·√s",
+        1e-6,
+        10.0,
+        "Tilt-measurement noise density of the accelerometer; with the gyro noise it sets the \
+         tilt time constant (≈ accel/gyro noise, s). Larger: slower, less disturbed by linear \
+         acceleration.",
+    ),
+    (
+        "accel_lp_tau_secs",
+        "s",
+        0.0,
+        100.0,
+        "Time constant of the earth-frame low-pass of the accelerometer (0: off). Larger: more \
+         robust to linear acceleration, slower to follow.",
+    ),
+    (
+        "accel_norm_scale_m_per_s2",
+        "m/s²",
+        1e-3,
+        100.0,
+        "A deviation of |a| from g multiplies the accelerometer variance by 1 + (Δ/scale)². \
+         Smaller: rejects linear acceleration more.",
+    ),
+    (
+        "accel_rate_scale_rad_per_s",
+        "rad/s",
+        1e-3,
+        1000.0,
+        "The angular rate multiplies the accelerometer variance by 1 + (|ω|/scale)². Larger: \
+         less effect.",
+    ),
+    (
+        "accel_rest_factor",
+        "",
+        1e-3,
+        1.0,
+        "Accelerometer variance multiplier at rest.",
+    ),
+    (
+        "tilt_sigma_init_rad",
+        "rad",
+        1e-6,
+        3.2,
+        "Initial tilt uncertainty after initialisation from one sample.",
+    ),
+    (
+        "rest_filter_tau_secs",
+        "s",
+        1e-3,
+        100.0,
+        "Time constant of the rest detector's low-pass filters.",
+    ),
+    (
+        "rest_gyro_th_rad_per_s",
+        "rad/s",
+        1e-6,
+        10.0,
+        "Rest threshold of the gyro's deviation from its low-pass. Larger: rest is found \
+         during slow motion too.",
+    ),
+    (
+        "rest_accel_th_m_per_s2",
+        "m/s²",
+        1e-6,
+        100.0,
+        "Rest threshold of the accelerometer's deviation from its low-pass.",
+    ),
+    (
+        "rest_min_secs",
+        "s",
+        0.0,
+        100.0,
+        "Time the rest thresholds must hold before rest is declared.",
+    ),
+    (
+        "rest_bias_noise_rad_per_s_sqrt_hz",
+        "rad/s/√Hz",
+        1e-6,
+        1.0,
+        "Noise of the gyro as a bias measurement at rest. Smaller: faster bias convergence at \
+         rest.",
+    ),
+    (
+        "tau_mag_secs",
+        "s",
+        1e-3,
+        1000.0,
+        "Time constant of the magnetometer heading correction. Larger: smoother, slower to \
+         correct drift.",
+    ),
+    (
+        "mag_norm_th",
+        "",
+        1e-3,
+        10.0,
+        "Relative deviation of the field norm from the reference above which a reading is \
+         disturbed.",
+    ),
+    (
+        "mag_dip_th_rad",
+        "rad",
+        1e-3,
+        3.2,
+        "Deviation of the dip angle from the reference above which a reading is disturbed.",
+    ),
+    (
+        "mag_ref_tau_secs",
+        "s",
+        1e-3,
+        1e4,
+        "Time constant of the reference field's slow update while undisturbed.",
+    ),
+    (
+        "mag_new_field_secs",
+        "s",
+        1e-3,
+        1e4,
+        "A steady new field persisting this long while disturbed becomes the reference.",
+    ),
+];
+
+impl Imulab {
+    /// A filter with validated parameters.
+    pub fn new(params: ImulabParams) -> Result<Self, FilterError> {
+        let mut f = Self::default();
+        f.params.use_mag = params.use_mag;
+        f.params.ignore_repeated_mag = params.ignore_repeated_mag;
+        if !(params.max_dt_secs.is_finite() && params.max_dt_secs > 0.0) {
+            return Err(FilterError::InvalidParameter {
+                name: "max_dt_secs",
+                value: params.max_dt_secs,
+                reason: "must be finite and > 0",
+            });
+        }
+        f.params.max_dt_secs = params.max_dt_secs;
+        for &(name, ..) in PARAM_TABLE {
+            f.set_parameter(name, Self::get(&params, name))?;
+        }
+        Ok(f)
+    }
+
+    fn get(p: &ImulabParams, name: &str) -> f64 {
+        match name {
+            "gyro_noise_rad_per_s_sqrt_hz" => p.gyro_noise_rad_per_s_sqrt_hz,
+            "bias_walk_rad_per_s_sqrt_s" => p.bias_walk_rad_per_s_sqrt_s,
+            "bias_sigma_init_rad_per_s" => p.bias_sigma_init_rad_per_s,
+            "bias_clip_rad_per_s" => p.bias_clip_rad_per_s,
+            "accel_noise_rad_sqrt_s" => p.accel_noise_rad_sqrt_s,
+            "accel_lp_tau_secs" => p.accel_lp_tau_secs,
+            "accel_norm_scale_m_per_s2" => p.accel_norm_scale_m_per_s2,
+            "accel_rate_scale_rad_per_s" => p.accel_rate_scale_rad_per_s,
+            "accel_rest_factor" => p.accel_rest_factor,
+            "tilt_sigma_init_rad" => p.tilt_sigma_init_rad,
+            "rest_filter_tau_secs" => p.rest_filter_tau_secs,
+            "rest_gyro_th_rad_per_s" => p.rest_gyro_th_rad_per_s,
+            "rest_accel_th_m_per_s2" => p.rest_accel_th_m_per_s2,
+            "rest_min_secs" => p.rest_min_secs,
+            "rest_bias_noise_rad_per_s_sqrt_hz" => p.rest_bias_noise_rad_per_s_sqrt_hz,
+            "tau_mag_secs" => p.tau_mag_secs,
+            "mag_norm_th" => p.mag_norm_th,
+            "mag_dip_th_rad" => p.mag_dip_th_rad,
+            "mag_ref_tau_secs" => p.mag_ref_tau_secs,
+            _ => p.mag_new_field_secs,
+        }
+    }
+
+    fn slot<'a>(p: &'a mut ImulabParams, name: &str) -> Option<&'a mut f64> {
+        Some(match name {
+            "gyro_noise_rad_per_s_sqrt_hz" => &mut p.gyro_noise_rad_per_s_sqrt_hz,
+            "bias_walk_rad_per_s_sqrt_s" => &mut p.bias_walk_rad_per_s_sqrt_s,
+            "bias_sigma_init_rad_per_s" => &mut p.bias_sigma_init_rad_per_s,
+            "bias_clip_rad_per_s" => &mut p.bias_clip_rad_per_s,
+            "accel_noise_rad_sqrt_s" => &mut p.accel_noise_rad_sqrt_s,
+            "accel_lp_tau_secs" => &mut p.accel_lp_tau_secs,
+            "accel_norm_scale_m_per_s2" => &mut p.accel_norm_scale_m_per_s2,
+            "accel_rate_scale_rad_per_s" => &mut p.accel_rate_scale_rad_per_s,
+            "accel_rest_factor" => &mut p.accel_rest_factor,
+            "tilt_sigma_init_rad" => &mut p.tilt_sigma_init_rad,
+            "rest_filter_tau_secs" => &mut p.rest_filter_tau_secs,
+            "rest_gyro_th_rad_per_s" => &mut p.rest_gyro_th_rad_per_s,
+            "rest_accel_th_m_per_s2" => &mut p.rest_accel_th_m_per_s2,
+            "rest_min_secs" => &mut p.rest_min_secs,
+            "rest_bias_noise_rad_per_s_sqrt_hz" => &mut p.rest_bias_noise_rad_per_s_sqrt_hz,
+            "tau_mag_secs" => &mut p.tau_mag_secs,
+            "mag_norm_th" => &mut p.mag_norm_th,
+            "mag_dip_th_rad" => &mut p.mag_dip_th_rad,
+            "mag_ref_tau_secs" => &mut p.mag_ref_tau_secs,
+            "mag_new_field_secs" => &mut p.mag_new_field_secs,
+            _ => return None,
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ImulabParams {
+        &self.params
+    }
+
+    /// The derived coefficients.
+    pub fn coefficients(&self) -> &ImulabCoefficients {
+        &self.coefficients
+    }
+
+    /// The state.
+    pub fn state(&self) -> &ImulabState {
+        &self.state
+    }
+
+    /// The 6D estimate (heading free), `earth_from_body`, NED up to a rotation about z.
+    pub fn earth_from_body_6d(&self) -> UnitQuaternion<f64> {
+        self.state.q6
+    }
+
+    /// The 9D estimate, `rot_z(δ) ⊗ q6` (equal to the 6D one until a magnetometer reading).
+    pub fn earth_from_body_9d(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.state.mag.heading_offset_rad)
+            * self.state.q6
+    }
+
+    /// Set the 6D orientation and bias (e.g. to start a backward pass from a forward pass's
+    /// end) with the given tilt and bias uncertainties; marks the filter initialised.
+    pub fn set_state(
+        &mut self,
+        earth_from_body: UnitQuaternion<f64>,
+        bias_rad_per_s: Vector3<f64>,
+        tilt_sigma_rad: f64,
+        bias_sigma_rad_per_s: f64,
+    ) {
+        let st = &mut self.state;
+        st.q6 = earth_from_body;
+        st.bias_rad_per_s = bias_rad_per_s;
+        st.covariance = Matrix6::zeros();
+        let (t, b) = (tilt_sigma_rad.powi(2), bias_sigma_rad_per_s.powi(2));
+        for i in 0..3 {
+            st.covariance[(i, i)] = t;
+            st.covariance[(i + 3, i + 3)] = b;
+        }
+        st.mag.heading_offset_rad = 0.0;
+        st.initialised = true;
+    }
+
+    /// Replace the magnetometer state (heading offset, reference field), e.g. to continue a
+    /// forward pass's state in a backward pass.
+    pub fn set_mag_state(&mut self, mag: MagState) {
+        self.state.mag = mag;
+        self.state.mag.last_mag_ut = None;
+    }
+
+    fn initialise(&mut self, a: &Vector3<f64>, m: Option<Vector3<f64>>) -> bool {
+        let Some(q0) = initial_earth_from_body(*a, None) else {
+            return false;
+        };
+        let p = self.params;
+        self.set_state(
+            q0,
+            Vector3::zeros(),
+            p.tilt_sigma_init_rad,
+            p.bias_sigma_init_rad_per_s,
+        );
+        // A large heading uncertainty too (the 6D heading is arbitrary anyway).
+        self.state.covariance[(2, 2)] = p.tilt_sigma_init_rad.powi(2);
+        self.state.accel_lp_m_per_s2 = *a;
+        if let Some(m) = m {
+            self.mag_update(m, 0.0);
+        }
+        true
+    }
+
+    fn predict(&mut self, gyro: &Vector3<f64>, dt: f64) {
+        let c = self.coefficients;
+        let st = &mut self.state;
+        let w = gyro - st.bias_rad_per_s;
+        st.q6 *= UnitQuaternion::from_scaled_axis(w * dt);
+        let r = st.q6.to_rotation_matrix().into_inner();
+        // P = Φ P Φᵀ + Q with Φ = [[I, −R dt], [0, I]], blockwise.
+        let p = &mut st.covariance;
+        let a: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0).into_owned();
+        let b: Matrix3<f64> = p.fixed_view::<3, 3>(0, 3).into_owned();
+        let cc: Matrix3<f64> = p.fixed_view::<3, 3>(3, 3).into_owned();
+        let rdt = r * dt;
+        let rc = rdt * cc;
+        let rbt = rdt * b.transpose();
+        let mut a2 = a - rbt - rbt.transpose() + rc * rdt.transpose();
+        let b2 = b - rc;
+        let mut c2 = cc;
+        for i in 0..3 {
+            a2[(i, i)] += c.gyro_var_rate * dt;
+            c2[(i, i)] += c.bias_var_rate * dt;
+        }
+        p.fixed_view_mut::<3, 3>(0, 0).copy_from(&a2);
+        p.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
+        p.fixed_view_mut::<3, 3>(3, 0).copy_from(&b2.transpose());
+        p.fixed_view_mut::<3, 3>(3, 3).copy_from(&c2);
+    }
+
+    /// Apply an error-state correction `x̂ = [φ̂, δb̂]` and symmetrise `P`.
+    fn apply(&mut self, x: &SMatrix<f64, 6, 1>) {
+        let st = &mut self.state;
+        let phi = Vector3::new(x[0], x[1], x[2]);
+        let correction = UnitQuaternion::from_scaled_axis(-phi);
+        st.q6 = correction * st.q6;
+        st.accel_earth_lp_m_per_s2 = correction * st.accel_earth_lp_m_per_s2;
+        st.q6 = UnitQuaternion::new_normalize(st.q6.into_inner());
+        let clip = self.params.bias_clip_rad_per_s;
+        st.bias_rad_per_s -= Vector3::new(x[3], x[4], x[5]);
+        st.bias_rad_per_s = st.bias_rad_per_s.map(|v| v.clamp(-clip, clip));
+        let p = &mut st.covariance;
+        *p = (*p + p.transpose()) * 0.5;
+    }
+
+    fn accel_update(&mut self, a: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64) {
+        let c = self.coefficients;
+        let norm = a.norm();
+        let a_earth = self.state.q6 * a;
+        let tau = self.params.accel_lp_tau_secs;
+        let lp = &mut self.state.accel_earth_lp_m_per_s2;
+        if tau > 0.0 {
+            if lp.norm_squared() == 0.0 {
+                *lp = a_earth;
+            } else {
+                *lp += (1.0 - (-dt / tau).exp()) * (a_earth - *lp);
+            }
+        } else {
+            *lp = a_earth;
+        }
+        let lp_norm = lp.norm();
+        if !(lp_norm > 1e-6) {
+            return;
+        }
+        let u = *lp / lp_norm;
+        let dn = norm - crate::STANDARD_GRAVITY_M_PER_S2;
+        let w2 = (gyro - self.state.bias_rad_per_s).norm_squared();
+        let mut inflation = 1.0 + dn * dn * c.inv_norm_scale_sq + w2 * c.inv_rate_scale_sq;
+        if self.state.rest {
+            inflation *= self.params.accel_rest_factor;
+        }
+        self.state.accel_inflation = inflation;
+        let r = c.accel_var_density / dt * inflation;
+        // Measurement z = (u_y, −u_x) = (φ_x, φ_y) + noise; H selects the first two states.
+        let z = Vector2::new(u.y, -u.x);
+        let p = &self.state.covariance;
+        let s = Matrix2::new(p[(0, 0)] + r, p[(0, 1)], p[(1, 0)], p[(1, 1)] + r);
+        let Some(s_inv) = s.try_inverse() else {
+            return;
+        };
+        let ph: SMatrix<f64, 6, 2> = p.fixed_view::<6, 2>(0, 0).into_owned();
+        let k = ph * s_inv;
+        let x = k * z;
+        let kh_p = k * ph.transpose();
+        self.state.covariance -= kh_p;
+        self.apply(&x);
+    }
+
+    fn rest_bias_update(&mut self, gyro: &Vector3<f64>, dt: f64) {
+        let r = self.coefficients.rest_var_density / dt;
+        let p = &self.state.covariance;
+        let mut s: Matrix3<f64> = p.fixed_view::<3, 3>(3, 3).into_owned();
+        for i in 0..3 {
+            s[(i, i)] += r;
+        }
+        let Some(s_inv) = s.try_inverse() else {
+            return;
+        };
+        // Innovation: predicted δb minus measured (b_est − ω): z = b_est − ω.
+        let z = self.state.bias_rad_per_s - gyro;
+        let ph: SMatrix<f64, 6, 3> = p.fixed_view::<6, 3>(0, 3).into_owned();
+        let k = ph * s_inv;
+        let x = k * z;
+        let kh_p = k * ph.transpose();
+        self.state.covariance -= kh_p;
+        self.apply(&x);
+    }
+
+    fn rest_detect(&mut self, gyro: &Vector3<f64>, accel: Option<&Vector3<f64>>, dt: f64) {
+        let p = self.params;
+        let st = &mut self.state;
+        let k = 1.0 - (-dt / p.rest_filter_tau_secs).exp();
+        st.gyro_lp_rad_per_s += k * (gyro - st.gyro_lp_rad_per_s);
+        let gyro_ok = (gyro - st.gyro_lp_rad_per_s).norm() < p.rest_gyro_th_rad_per_s
+            && (st.gyro_lp_rad_per_s - st.bias_rad_per_s).norm() < p.rest_gyro_th_rad_per_s;
+        let accel_ok = accel.is_some_and(|a| {
+            st.accel_lp_m_per_s2 += k * (a - st.accel_lp_m_per_s2);
+            (a - st.accel_lp_m_per_s2).norm() < p.rest_accel_th_m_per_s2
+        });
+        if gyro_ok && accel_ok {
+            st.rest_secs += dt;
+        } else {
+            st.rest_secs = 0.0;
+        }
+        st.rest = st.rest_secs >= p.rest_min_secs;
+    }
+
+    fn mag_update(&mut self, m: Vector3<f64>, dt: f64) {
+        let p = self.params;
+        let norm = m.norm();
+        let h = self.state.q6 * m;
+        let horizontal = h.x.hypot(h.y);
+        let dip = h.z.atan2(horizontal);
+        let ms = &mut self.state.mag;
+        if ms.ref_norm_ut <= 0.0 {
+            ms.ref_norm_ut = norm;
+            ms.ref_dip_rad = dip;
+            ms.candidate_norm_ut = norm;
+            ms.candidate_dip_rad = dip;
+        }
+        let off = |n: f64, d: f64, rn: f64, rd: f64| {
+            (n / rn - 1.0).abs() > p.mag_norm_th || (d - rd).abs() > p.mag_dip_th_rad
+        };
+        let disturbed = off(norm, dip, ms.ref_norm_ut, ms.ref_dip_rad);
+        ms.disturbed = disturbed;
+        if disturbed {
+            // Track a candidate new field; adopt it when it stays steady long enough.
+            if off(norm, dip, ms.candidate_norm_ut, ms.candidate_dip_rad) {
+                ms.candidate_norm_ut = norm;
+                ms.candidate_dip_rad = dip;
+                ms.candidate_secs = 0.0;
+            } else {
+                let k = (dt / 1.0).min(1.0);
+                ms.candidate_norm_ut += k * (norm - ms.candidate_norm_ut);
+                ms.candidate_dip_rad += k * (dip - ms.candidate_dip_rad);
+                ms.candidate_secs += dt;
+            }
+            if ms.candidate_secs >= p.mag_new_field_secs {
+                ms.ref_norm_ut = ms.candidate_norm_ut;
+                ms.ref_dip_rad = ms.candidate_dip_rad;
+                ms.candidate_secs = 0.0;
+                ms.disturbed = false;
+            } else {
+                return;
+            }
+        } else {
+            let k = (dt / p.mag_ref_tau_secs).min(1.0);
+            ms.ref_norm_ut += k * (norm - ms.ref_norm_ut);
+            ms.ref_dip_rad += k * (dip - ms.ref_dip_rad);
+            ms.candidate_norm_ut = ms.ref_norm_ut;
+            ms.candidate_dip_rad = ms.ref_dip_rad;
+            ms.candidate_secs = 0.0;
+        }
+        if horizontal < MIN_HORIZONTAL_FIELD * norm {
+            return;
+        }
+        // δ that puts the field's horizontal part to north: rot_z(δ)·h has y = 0, x > 0.
+        let target = -h.y.atan2(h.x);
+        ms.readings_used += 1;
+        let k = (dt / p.tau_mag_secs)
+            .max(1.0 / ms.readings_used as f64)
+            .min(1.0);
+        ms.heading_offset_rad =
+            wrap(ms.heading_offset_rad + k * wrap(target - ms.heading_offset_rad));
+    }
+}
+
+impl OrientationFilter for Imulab {
+    fn reset(&mut self) {
+        self.state = ImulabState::default();
+    }
+
+    fn update(
+        &mut self,
+        dt_secs: f64,
+        gyro_rad_per_s: Vector3<f64>,
+        accel_m_per_s2: Option<Vector3<f64>>,
+        mag_ut: Option<Vector3<f64>>,
+    ) {
+        let st = &mut self.state;
+        if !finite(&gyro_rad_per_s) {
+            st.stats.skipped_non_finite += 1;
+            if dt_secs.is_finite() && dt_secs > 0.0 && st.initialised {
+                st.pending_dt_secs += dt_secs;
+            }
+            return;
+        }
+        let a = accel_m_per_s2.filter(|a| {
+            let ok = finite(a) && a.norm() > 1e-6;
+            if !ok {
+                st.stats.rejected_accel += 1;
+            }
+            ok
+        });
+        let repeated = self.params.ignore_repeated_mag
+            && gyro_rad_per_s.norm() > REPEATED_MAG_MIN_RATE_RAD_PER_S
+            && mag_ut.is_some()
+            && mag_ut.map(|m| m.map(f64::to_bits))
+                == st.mag.last_mag_ut.map(|m| m.map(f64::to_bits));
+        if mag_ut.is_some() {
+            st.mag.last_mag_ut = mag_ut;
+        }
+        let m = if self.params.use_mag && !repeated {
+            mag_ut.filter(|m| {
+                let ok = finite(m) && m.norm() > 1e-9;
+                if !ok {
+                    st.stats.rejected_mag += 1;
+                }
+                ok
+            })
+        } else {
+            None
+        };
+        if !st.initialised {
+            if let Some(a) = a {
+                if self.initialise(&a, m) {
+                    self.state.stats.updates += 1;
+                    return;
+                }
+            }
+            // No accelerometer yet: start at identity and integrate the gyro.
+            let p = self.params;
+            self.set_state(
+                UnitQuaternion::identity(),
+                Vector3::zeros(),
+                1.0,
+                p.bias_sigma_init_rad_per_s,
+            );
+        }
+        if !(dt_secs.is_finite() && dt_secs > 0.0) {
+            self.state.stats.skipped_bad_dt += 1;
+            return;
+        }
+        let dt = dt_secs + std::mem::take(&mut self.state.pending_dt_secs);
+        if dt > self.params.max_dt_secs {
+            self.state.stats.skipped_bad_dt += 1;
+            return;
+        }
+        self.predict(&gyro_rad_per_s, dt);
+        self.rest_detect(&gyro_rad_per_s, a.as_ref(), dt);
+        if self.state.rest {
+            self.rest_bias_update(&gyro_rad_per_s, dt);
+        }
+        if let Some(a) = a {
+            self.accel_update(&a, &gyro_rad_per_s, dt);
+        }
+        if let Some(m) = m {
+            self.mag_update(m, dt);
+        }
+        self.state.stats.updates += 1;
+    }
+
+    fn earth_from_body(&self) -> UnitQuaternion<f64> {
+        if self.params.use_mag {
+            self.earth_from_body_9d()
+        } else {
+            self.state.q6
+        }
+    }
+
+    fn stats(&self) -> FilterStats {
+        self.state.stats
+    }
+
+    fn internals(&self) -> FilterInternals {
+        let st = &self.state;
+        let p = &st.covariance;
+        FilterInternals {
+            gyro_bias_rad_per_s: Some(st.bias_rad_per_s),
+            rest: Some(st.rest),
+            accel_disturbed: Some(st.accel_inflation > 4.0),
+            mag_disturbed: self.params.use_mag.then_some(st.mag.disturbed),
+            scalars: vec![
+                ("accel_variance_inflation", st.accel_inflation),
+                ("tilt_sigma_rad", (p[(0, 0)] + p[(1, 1)]).max(0.0).sqrt()),
+                ("heading_sigma_rad", p[(2, 2)].max(0.0).sqrt()),
+                (
+                    "bias_sigma_rad_per_s",
+                    (p[(3, 3)] + p[(4, 4)] + p[(5, 5)]).max(0.0).sqrt(),
+                ),
+                ("heading_offset_rad", st.mag.heading_offset_rad),
+                ("mag_ref_norm_ut", st.mag.ref_norm_ut),
+                ("mag_ref_dip_rad", st.mag.ref_dip_rad),
+            ],
+        }
+    }
+
+    fn parameters(&self) -> Vec<ParamInfo> {
+        let d = ImulabParams::default();
+        PARAM_TABLE
+            .iter()
+            .map(|&(name, unit, min, max, doc)| ParamInfo {
+                name,
+                unit,
+                default: Self::get(&d, name),
+                min,
+                max,
+                value: Self::get(&self.params, name),
+                doc,
+            })
+            .collect()
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
+        let &(pname, _, min, max, _) =
+            PARAM_TABLE.iter().find(|p| p.0 == name).ok_or_else(|| {
+                FilterError::UnknownParameter {
+                    name: name.to_owned(),
+                }
+            })?;
+        if !(value.is_finite() && value >= min && value <= max) {
+            return Err(FilterError::InvalidParameter {
+                name: pname,
+                value,
+                reason: "outside the parameter's range",
+            });
+        }
+        if let Some(slot) = Self::slot(&mut self.params, pname) {
+            *slot = value;
+        }
+        self.coefficients = ImulabCoefficients::from_params(&self.params);
+        Ok(())
+    }
+}
