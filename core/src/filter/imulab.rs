@@ -66,7 +66,7 @@ pub struct ImulabParams {
     /// grows between corrections. It stands for everything the gyro gets wrong beyond the bias
     /// (white noise, scale-factor and misalignment errors), so it is larger than a datasheet's
     /// noise density. Larger: trusts the accelerometer more (faster, noisier tilt). Default
-    /// 0.004.
+    /// 0.016 (tuned on BROAD, all 18 trials, one value).
     pub gyro_noise_rad_per_s_sqrt_hz: f64,
     /// Bias random walk, rad/s/√s (≥ 0): how fast the true bias may wander. Larger: the bias
     /// estimate follows changes faster but is noisier. Default 2e-5.
@@ -89,11 +89,13 @@ pub struct ImulabParams {
     pub accel_lp_tau_secs: f64,
     /// Linear-acceleration scale, m/s² (> 0): a deviation `Δ|a|` of the accelerometer norm from
     /// gravity multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
-    /// more. Default 1.0.
+    /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection by
+    /// the norm made BROAD's errors larger — 1 m/s² cost ≈ 0.35° mean total RMSE in 9D).
     pub accel_norm_scale_m_per_s2: f64,
     /// Rate scale, rad/s (> 0): the angular rate `|ω|` multiplies the accelerometer's variance
     /// by `1 + (|ω|/scale)²` (fast rotation comes with centripetal and tangential
-    /// acceleration). Larger: less effect. Default 3 rad/s.
+    /// acceleration). Larger: less effect. Default 1000 rad/s (effectively off, for the same
+    /// reason as the norm scale).
     pub accel_rate_scale_rad_per_s: f64,
     /// Accelerometer variance multiplier at rest (≤ 1): at rest the accelerometer is pure
     /// gravity. Default 0.25.
@@ -118,7 +120,9 @@ pub struct ImulabParams {
     /// Default 10.
     pub tau_mag_secs: f64,
     /// Relative field-norm deviation from the reference above which a reading is disturbed
-    /// (> 0). Default 0.1.
+    /// (> 0). Default 0.05 (tuned on BROAD: indoors the field varies from place to place, and
+    /// readings whose norm is off by more than 5 % also tend to point off north; 0.1 gave
+    /// ≈ 14 % larger 9D errors on the undisturbed trials, 0.04 ≈ 13 %: a sensitive choice).
     pub mag_norm_th: f64,
     /// Dip-angle deviation from the reference above which a reading is disturbed, rad (> 0).
     /// Default 10°.
@@ -142,14 +146,14 @@ impl Default for ImulabParams {
         let deg = std::f64::consts::PI / 180.0;
         Self {
             use_mag: true,
-            gyro_noise_rad_per_s_sqrt_hz: 0.004,
+            gyro_noise_rad_per_s_sqrt_hz: 0.016,
             bias_walk_rad_per_s_sqrt_s: 2e-5,
             bias_sigma_init_rad_per_s: 0.5 * deg,
             bias_clip_rad_per_s: 2.0 * deg,
             accel_noise_rad_sqrt_s: 0.012,
             accel_lp_tau_secs: 3.0,
-            accel_norm_scale_m_per_s2: 1.0,
-            accel_rate_scale_rad_per_s: 3.0,
+            accel_norm_scale_m_per_s2: 100.0,
+            accel_rate_scale_rad_per_s: 1000.0,
             accel_rest_factor: 0.25,
             tilt_sigma_init_rad: 0.1,
             rest_filter_tau_secs: 0.5,
@@ -158,7 +162,7 @@ impl Default for ImulabParams {
             rest_min_secs: 1.5,
             rest_bias_noise_rad_per_s_sqrt_hz: 0.003,
             tau_mag_secs: 10.0,
-            mag_norm_th: 0.1,
+            mag_norm_th: 0.05,
             mag_dip_th_rad: 10.0 * deg,
             mag_ref_tau_secs: 20.0,
             mag_new_field_secs: 20.0,
@@ -238,6 +242,8 @@ pub struct ImulabState {
     pub accel_lp_m_per_s2: Vector3<f64>,
     /// Earth-frame (6D) low-pass of the specific force, m/s² (zero before the first reading).
     pub accel_earth_lp_m_per_s2: Vector3<f64>,
+    /// Accelerometer readings averaged into the low-pass so far (for its running-mean start).
+    pub accel_readings: u64,
     /// How long the rest criterion has held, seconds.
     pub rest_secs: f64,
     /// Whether the body is judged at rest.
@@ -262,6 +268,7 @@ impl Default for ImulabState {
             gyro_lp_rad_per_s: Vector3::zeros(),
             accel_lp_m_per_s2: Vector3::zeros(),
             accel_earth_lp_m_per_s2: Vector3::zeros(),
+            accel_readings: 0,
             rest_secs: 0.0,
             rest: false,
             accel_inflation: 1.0,
@@ -648,11 +655,11 @@ impl Imulab {
         let tau = self.params.accel_lp_tau_secs;
         let lp = &mut self.state.accel_earth_lp_m_per_s2;
         if tau > 0.0 {
-            if lp.norm_squared() == 0.0 {
-                *lp = a_earth;
-            } else {
-                *lp += (1.0 - (-dt / tau).exp()) * (a_earth - *lp);
-            }
+            // A running mean over the first readings (fast initial convergence), then the
+            // exponential low-pass.
+            self.state.accel_readings += 1;
+            let k = (1.0 - (-dt / tau).exp()).max(1.0 / self.state.accel_readings as f64);
+            *lp += k * (a_earth - *lp);
         } else {
             *lp = a_earth;
         }
@@ -775,8 +782,10 @@ impl Imulab {
         // δ that puts the field's horizontal part to north: rot_z(δ)·h has y = 0, x > 0.
         let target = -h.y.atan2(h.x);
         ms.readings_used += 1;
+        // Weights growing linearly over the first readings (2/(n+1)): a fast start that forgets
+        // the earliest readings, taken while the tilt was still converging.
         let k = (dt / p.tau_mag_secs)
-            .max(1.0 / ms.readings_used as f64)
+            .max(2.0 / (ms.readings_used + 1) as f64)
             .min(1.0);
         ms.heading_offset_rad =
             wrap(ms.heading_offset_rad + k * wrap(target - ms.heading_offset_rad));

@@ -11,6 +11,61 @@ pub struct RestPeriod {
     pub duration_secs: f64,
 }
 
+/// A magnetic disturbance with known timing: an extra field, fixed in the earth frame (a magnet
+/// or steel nearby), added to the magnetometer's true field during `[start_secs, start_secs +
+/// duration_secs)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MagDisturbance {
+    /// Start, seconds since the start of the recording.
+    pub start_secs: f64,
+    /// Length, seconds (≥ 0).
+    pub duration_secs: f64,
+    /// The extra field in NED, µT.
+    pub field_ned_ut: Vector3<f64>,
+}
+
+/// A linear-acceleration episode with known timing: the body is shaken along a fixed earth-frame
+/// direction, `a(t) = amplitude · sin(2π·frequency·(t − start))` during `[start_secs,
+/// start_secs + duration_secs)`, added to the specific force (the orientation truth is
+/// unchanged; position is not simulated).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearAccelEpisode {
+    /// Start, seconds since the start of the recording.
+    pub start_secs: f64,
+    /// Length, seconds (≥ 0); whole periods keep the velocity change zero.
+    pub duration_secs: f64,
+    /// Peak acceleration along `direction_ned`, m/s² (≥ 0).
+    pub amplitude_m_per_s2: f64,
+    /// Frequency, Hz (> 0).
+    pub frequency_hz: f64,
+    /// Direction in NED (normalised when used; zero gives no acceleration).
+    pub direction_ned: Vector3<f64>,
+}
+
+impl MagDisturbance {
+    /// Whether time `t_secs` is inside the disturbance.
+    pub fn contains(&self, t_secs: f64) -> bool {
+        t_secs >= self.start_secs && t_secs < self.start_secs + self.duration_secs
+    }
+}
+
+impl LinearAccelEpisode {
+    /// Whether time `t_secs` is inside the episode.
+    pub fn contains(&self, t_secs: f64) -> bool {
+        t_secs >= self.start_secs && t_secs < self.start_secs + self.duration_secs
+    }
+
+    /// The linear acceleration at `t_secs`, NED, m/s² (zero outside the episode).
+    pub fn accel_ned_m_per_s2(&self, t_secs: f64) -> Vector3<f64> {
+        let n = self.direction_ned.norm();
+        if !self.contains(t_secs) || !(n > 0.0) {
+            return Vector3::zeros();
+        }
+        let phase = std::f64::consts::TAU * self.frequency_hz * (t_secs - self.start_secs);
+        self.direction_ned / n * (self.amplitude_m_per_s2 * phase.sin())
+    }
+}
+
 /// The body's motion: a smooth random rotation with optional rest periods.
 ///
 /// Each body axis of the angular velocity is a constant rate of `±steady_fraction ·
@@ -110,6 +165,10 @@ pub struct SimConfig {
     /// uniform in `[−1, 1]`; the timestamps are the true (jittered) sample times. Clamped to
     /// `0.45/rate_hz` so time stays increasing. Default 0.
     pub timestamp_jitter_secs: f64,
+    /// Magnetic disturbances (extra earth-fixed fields) with known timing. Default none.
+    pub mag_disturbances: Vec<MagDisturbance>,
+    /// Linear-acceleration episodes with known timing. Default none.
+    pub linear_accel_episodes: Vec<LinearAccelEpisode>,
 }
 
 impl Default for SimConfig {
@@ -132,6 +191,8 @@ impl Default for SimConfig {
             mag_noise_ut: 0.2,
             mag_rate_hz: None,
             timestamp_jitter_secs: 0.0,
+            mag_disturbances: Vec::new(),
+            linear_accel_episodes: Vec::new(),
         }
     }
 }
@@ -220,5 +281,7 @@ pub fn demo_config() -> SimConfig {
         mag_noise_ut: 0.3,
         mag_rate_hz: None,
         timestamp_jitter_secs: 0.0,
+        mag_disturbances: Vec::new(),
+        linear_accel_episodes: Vec::new(),
     }
 }

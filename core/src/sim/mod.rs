@@ -21,7 +21,9 @@ mod config;
 mod motion;
 mod prng;
 
-pub use config::{MotionConfig, RestPeriod, SimConfig, demo_config};
+pub use config::{
+    LinearAccelEpisode, MagDisturbance, MotionConfig, RestPeriod, SimConfig, demo_config,
+};
 pub use prng::Prng;
 
 use crate::formats::ImuSample;
@@ -76,8 +78,12 @@ pub struct SimTruth {
     pub soft_iron: Matrix3<f64>,
     /// Earth field in NED, µT.
     pub field_ned_ut: Vector3<f64>,
-    /// Specific force in NED, m/s² (`(0, 0, −g)`: the body only rotates).
+    /// Specific force in NED, m/s², without linear-acceleration episodes (`(0, 0, −g)`).
     pub specific_force_ned_m_per_s2: Vector3<f64>,
+    /// Per sample: whether a magnetic disturbance was active.
+    pub mag_disturbed: Vec<bool>,
+    /// Per sample: the linear acceleration of the episodes, NED, m/s² (zero outside them).
+    pub linear_accel_ned_m_per_s2: Vec<Vector3<f64>>,
 }
 
 /// Simulated samples and their truth.
@@ -223,6 +229,48 @@ fn validate(c: &SimConfig) -> Result<usize, SimError> {
     if let Some(r) = c.mag_rate_hz {
         check("mag_rate_hz", r, r > 0.0, "must be > 0")?;
     }
+    for d in &c.mag_disturbances {
+        check(
+            "mag_disturbances.start_secs",
+            d.start_secs,
+            true,
+            "must be finite",
+        )?;
+        check(
+            "mag_disturbances.duration_secs",
+            d.duration_secs,
+            d.duration_secs >= 0.0,
+            "must be ≥ 0",
+        )?;
+        check_vec("mag_disturbances.field_ned_ut", &d.field_ned_ut)?;
+    }
+    for e in &c.linear_accel_episodes {
+        check(
+            "linear_accel_episodes.start_secs",
+            e.start_secs,
+            true,
+            "must be finite",
+        )?;
+        check(
+            "linear_accel_episodes.duration_secs",
+            e.duration_secs,
+            e.duration_secs >= 0.0,
+            "must be ≥ 0",
+        )?;
+        check(
+            "linear_accel_episodes.amplitude_m_per_s2",
+            e.amplitude_m_per_s2,
+            e.amplitude_m_per_s2 >= 0.0,
+            "must be ≥ 0",
+        )?;
+        check(
+            "linear_accel_episodes.frequency_hz",
+            e.frequency_hz,
+            e.frequency_hz > 0.0,
+            "must be > 0",
+        )?;
+        check_vec("linear_accel_episodes.direction_ned", &e.direction_ned)?;
+    }
     Ok(samples as usize)
 }
 
@@ -264,6 +312,8 @@ pub fn simulate(config: &SimConfig) -> Result<SimOutput, SimError> {
     let mut samples = Vec::with_capacity(n);
     let mut truth_q = Vec::with_capacity(n);
     let mut truth_w = Vec::with_capacity(n);
+    let mut truth_mag_disturbed = Vec::with_capacity(n);
+    let mut truth_linear = Vec::with_capacity(n);
     let mut q = config.initial_earth_from_body;
     let mut prev_t = 0.0;
     let mut held_mag: Option<Vector3<f64>> = None;
@@ -290,13 +340,26 @@ pub fn simulate(config: &SimConfig) -> Result<SimOutput, SimError> {
         let body_from_earth = q.inverse();
 
         let gyro = w + config.gyro_bias_rad_per_s + noise(&mut gyro_rng, gyro_sigma);
-        let accel = body_from_earth * specific_force_ned + noise(&mut accel_rng, accel_sigma);
+        let linear: Vector3<f64> = config
+            .linear_accel_episodes
+            .iter()
+            .map(|e| e.accel_ned_m_per_s2(t))
+            .sum();
+        let accel =
+            body_from_earth * (specific_force_ned + linear) + noise(&mut accel_rng, accel_sigma);
+        let disturbance: Vector3<f64> = config
+            .mag_disturbances
+            .iter()
+            .filter(|d| d.contains(t))
+            .map(|d| d.field_ned_ut)
+            .sum();
+        let disturbed = config.mag_disturbances.iter().any(|d| d.contains(t));
         let new_mag = match config.mag_rate_hz {
             None => true,
             Some(r) => k == 0 || (t * r).floor() > (prev_t * r).floor(),
         };
         if new_mag || held_mag.is_none() {
-            let m_body = body_from_earth * field_ned_ut;
+            let m_body = body_from_earth * (field_ned_ut + disturbance);
             held_mag =
                 Some(soft_iron_inv * m_body + config.hard_iron_ut + noise(&mut mag_rng, mag_sigma));
         }
@@ -308,6 +371,8 @@ pub fn simulate(config: &SimConfig) -> Result<SimOutput, SimError> {
         });
         truth_q.push(q);
         truth_w.push(w);
+        truth_mag_disturbed.push(disturbed);
+        truth_linear.push(linear);
         prev_t = t;
     }
     Ok(SimOutput {
@@ -320,6 +385,8 @@ pub fn simulate(config: &SimConfig) -> Result<SimOutput, SimError> {
             soft_iron: config.soft_iron,
             field_ned_ut,
             specific_force_ned_m_per_s2: specific_force_ned,
+            mag_disturbed: truth_mag_disturbed,
+            linear_accel_ned_m_per_s2: truth_linear,
         },
     })
 }

@@ -1,0 +1,274 @@
+//! imulab's own filter on simulated recordings with known truth: gyro bias, rest, magnetic
+//! disturbances and linear-acceleration episodes with known timing (the simulator's
+//! `mag_disturbances` / `linear_accel_episodes`), bad input, and the offline smoother.
+//! Errors are BROAD's metrics ([`imulab_core::filter::metrics`]) against the simulator's truth.
+
+use imulab_core::filter::{
+    Imulab, ImulabParams, Mahony, OrientationFilter, build_filter, metrics, offline, run_filter,
+};
+use imulab_core::formats::ImuSample;
+use imulab_core::formats::reference::reference_from_truth;
+use imulab_core::rotation::quat_from_ypr;
+use imulab_core::sim::{
+    LinearAccelEpisode, MagDisturbance, MotionConfig, RestPeriod, SimConfig, SimOutput, simulate,
+};
+use nalgebra::{UnitQuaternion, Vector3};
+
+const BIAS: Vector3<f64> = Vector3::new(0.008, -0.012, 0.01); // rad/s: 0.46, −0.69, 0.57 °/s
+
+/// 60 s at 100 Hz: 5 s rest at the start, a rest at 30–34 s, gyro bias, default noise.
+fn config(seed: u64) -> SimConfig {
+    SimConfig {
+        duration_secs: 60.0,
+        seed,
+        gyro_bias_rad_per_s: BIAS,
+        initial_earth_from_body: quat_from_ypr(0.7, 0.2, -0.3),
+        motion: MotionConfig {
+            rest_periods: vec![
+                RestPeriod {
+                    start_secs: 0.0,
+                    duration_secs: 5.0,
+                },
+                RestPeriod {
+                    start_secs: 30.0,
+                    duration_secs: 4.0,
+                },
+            ],
+            ..MotionConfig::default()
+        },
+        ..SimConfig::default()
+    }
+}
+
+fn sim(c: &SimConfig) -> SimOutput {
+    simulate(c).expect("valid config")
+}
+
+/// BROAD errors (degrees: total, heading, inclination) from `from_secs` on.
+fn errors(est: &[UnitQuaternion<f64>], out: &SimOutput, from_secs: f64, six_d: bool) -> [f64; 3] {
+    let times: Vec<f64> = out.samples.iter().map(|s| s.time_secs).collect();
+    let reference = reference_from_truth(&times, &out.truth.earth_from_body, from_secs);
+    let e = metrics::broad_errors(est, &reference, six_d).expect("samples scored");
+    [
+        e.total_rms_rad.to_degrees(),
+        e.heading_rms_rad.to_degrees(),
+        e.inclination_rms_rad.to_degrees(),
+    ]
+}
+
+fn imulab(use_mag: bool) -> Imulab {
+    Imulab::new(ImulabParams {
+        use_mag,
+        ..ImulabParams::default()
+    })
+    .expect("default parameters are valid")
+}
+
+/// Run and also collect internals per sample.
+fn run_with_internals(
+    f: &mut Imulab,
+    samples: &[ImuSample],
+) -> (
+    Vec<UnitQuaternion<f64>>,
+    Vec<imulab_core::filter::FilterInternals>,
+) {
+    let mut qs = Vec::new();
+    let mut internals = Vec::new();
+    let mut prev: Option<f64> = None;
+    for s in samples {
+        let dt = prev.map_or(0.0, |t| s.time_secs - t);
+        f.update(
+            dt,
+            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
+            s.accel_m_per_s2,
+            s.mag_ut,
+        );
+        prev = Some(s.time_secs);
+        qs.push(f.earth_from_body());
+        internals.push(f.internals());
+    }
+    (qs, internals)
+}
+
+#[test]
+fn learns_the_bias_at_rest_and_in_motion_and_tracks_the_truth() {
+    for seed in [1, 2] {
+        let out = sim(&config(seed));
+        let mut f9 = imulab(true);
+        let (est9, internals) = run_with_internals(&mut f9, &out.samples);
+        let e9 = errors(&est9, &out, 5.0, false);
+        let est6 = run_filter(&mut imulab(false), &out.samples);
+        let e6 = errors(&est6, &out, 5.0, true);
+        let bias = internals
+            .last()
+            .and_then(|i| i.gyro_bias_rad_per_s)
+            .expect("bias");
+        let bias_err = (bias - BIAS).norm().to_degrees();
+        println!(
+            "seed {seed}: 9D total {:.3}° (heading {:.3}°, incl {:.3}°); 6D total {:.3}°, incl \
+             {:.3}°; bias error {bias_err:.4} °/s",
+            e9[0], e9[1], e9[2], e6[0], e6[2]
+        );
+        assert!(e9[0] < 0.8, "9D total {}", e9[0]);
+        assert!(e9[2] < 0.4, "9D inclination {}", e9[2]);
+        assert!(e6[2] < 0.4, "6D inclination {}", e6[2]);
+        assert!(e6[0] < 1.5, "6D total {}", e6[0]);
+        assert!(bias_err < 0.05, "bias error {bias_err} °/s");
+        // Rest found in the rests (after rest_min_secs), not in motion.
+        let rest_at = |t: f64| internals[(t * 100.0) as usize].rest == Some(true);
+        assert!(rest_at(3.5) && rest_at(33.0), "rest not detected");
+        assert!(!rest_at(15.0) && !rest_at(45.0), "rest detected in motion");
+    }
+}
+
+#[test]
+fn converges_fast_from_an_unknown_start() {
+    // Bias learnt within the 5 s rest: 0.5 s after the motion starts the error is small.
+    let out = sim(&config(3));
+    let est = run_filter(&mut imulab(true), &out.samples);
+    let e = errors(&est[..700], &out, 5.0, false);
+    println!("first 2 s of motion: total {:.3}°", e[0]);
+    assert!(e[0] < 1.0, "{}", e[0]);
+}
+
+#[test]
+fn rejects_a_magnetic_disturbance_with_known_timing() {
+    let mut c = config(4);
+    // A 30 µT field pointing east (a magnet nearby) from 12 s to 27 s.
+    c.mag_disturbances = vec![MagDisturbance {
+        start_secs: 12.0,
+        duration_secs: 15.0,
+        field_ned_ut: Vector3::new(0.0, 30.0, 0.0),
+    }];
+    let out = sim(&c);
+    let mut f = imulab(true);
+    let (est, internals) = run_with_internals(&mut f, &out.samples);
+    let e = errors(&est, &out, 5.0, false);
+    let mahony = run_filter(&mut Mahony::default(), &out.samples);
+    let em = errors(&mahony, &out, 5.0, false);
+    let inside: Vec<bool> = internals
+        .iter()
+        .zip(&out.truth.mag_disturbed)
+        .filter(|(_, d)| **d)
+        .map(|(i, _)| i.mag_disturbed == Some(true))
+        .collect();
+    let outside_flagged = internals
+        .iter()
+        .zip(&out.truth.mag_disturbed)
+        .filter(|(i, d)| !**d && i.mag_disturbed == Some(true))
+        .count();
+    let detected = inside.iter().filter(|x| **x).count() as f64 / inside.len() as f64;
+    println!(
+        "mag disturbance: imulab heading {:.3}° total {:.3}°, Mahony heading {:.3}°; detected \
+         {:.1} % of the disturbed samples, {outside_flagged} false alarms",
+        e[1],
+        e[0],
+        em[1],
+        100.0 * detected
+    );
+    assert!(detected > 0.95, "detected {detected}");
+    assert!(outside_flagged < 50, "{outside_flagged} false alarms");
+    assert!(e[1] < 1.0, "heading {}", e[1]);
+    assert!(e[1] < 0.25 * em[1], "imulab {} vs Mahony {}", e[1], em[1]);
+}
+
+#[test]
+fn keeps_the_inclination_through_linear_acceleration() {
+    let mut c = config(5);
+    // Shaken horizontally at 2 Hz, 4 m/s² peak, 15–25 s; vertically 1 Hz, 3 m/s², 40–48 s.
+    c.linear_accel_episodes = vec![
+        LinearAccelEpisode {
+            start_secs: 15.0,
+            duration_secs: 10.0,
+            amplitude_m_per_s2: 4.0,
+            frequency_hz: 2.0,
+            direction_ned: Vector3::new(1.0, 1.0, 0.0),
+        },
+        LinearAccelEpisode {
+            start_secs: 40.0,
+            duration_secs: 8.0,
+            amplitude_m_per_s2: 3.0,
+            frequency_hz: 1.0,
+            direction_ned: Vector3::z(),
+        },
+    ];
+    let out = sim(&c);
+    let est = run_filter(&mut imulab(false), &out.samples);
+    let e = errors(&est, &out, 5.0, true);
+    let mahony = run_filter(
+        build_filter("mahony", false).expect("mahony").as_mut(),
+        &out.samples,
+    );
+    let em = errors(&mahony, &out, 5.0, true);
+    println!(
+        "linear acceleration: imulab 6D inclination {:.3}°, Mahony {:.3}°",
+        e[2], em[2]
+    );
+    assert!(e[2] < 0.6, "inclination {}", e[2]);
+    assert!(e[2] < 0.5 * em[2], "imulab {} vs Mahony {}", e[2], em[2]);
+}
+
+#[test]
+fn skips_bad_input_and_counts_it() {
+    let out = sim(&config(6));
+    let mut samples = out.samples.clone();
+    for k in (700..5000).step_by(97) {
+        samples[k].gyro_rad_per_s = Some(Vector3::new(f64::NAN, 0.0, 0.0));
+    }
+    for k in (800..5000).step_by(89) {
+        samples[k].accel_m_per_s2 = Some(Vector3::new(f64::INFINITY, 0.0, 0.0));
+        samples[k].mag_ut = Some(Vector3::zeros());
+    }
+    let mut f = imulab(true);
+    let est = run_filter(&mut f, &samples);
+    assert!(est.iter().all(|q| q.coords.iter().all(|x| x.is_finite())));
+    let stats = f.stats();
+    assert!(stats.skipped_non_finite > 40);
+    assert!(stats.rejected_accel > 40 && stats.rejected_mag > 40);
+    let e = errors(&est, &out, 5.0, false);
+    assert!(e[0] < 1.0, "{}", e[0]);
+    // Parameters: every one round-trips, out-of-range values are refused.
+    for p in f.parameters() {
+        assert!(f.set_parameter(p.name, p.default).is_ok(), "{}", p.name);
+        assert!(f.set_parameter(p.name, f64::NAN).is_err());
+        assert!(!p.doc.is_empty() && p.min <= p.default && p.default <= p.max);
+    }
+    assert!(f.set_parameter("nonsense", 1.0).is_err());
+    // Odd dt and empty input never panic.
+    f.update(-1.0, Vector3::zeros(), None, None);
+    f.update(f64::NAN, Vector3::zeros(), None, None);
+    f.update(1e9, Vector3::zeros(), None, None);
+    assert!(run_filter(&mut imulab(true), &[]).is_empty());
+}
+
+#[test]
+fn offline_smoothing_removes_the_start_up_error() {
+    // No initial rest: the online filter must learn the bias in motion.
+    let mut c = config(7);
+    c.motion.rest_periods.clear();
+    let out = sim(&c);
+    let online = run_filter(&mut imulab(true), &out.samples);
+    let smoothed = offline::smooth("imulab", true, &out.samples).expect("smooths");
+    let (e_on, e_off) = (
+        errors(&online, &out, 0.0, false),
+        errors(&smoothed, &out, 0.0, false),
+    );
+    let first_on = errors(&online[..1500], &out, 0.0, false);
+    let first_off = errors(&smoothed[..1500], &out, 0.0, false);
+    println!(
+        "offline: total {:.3}° vs online {:.3}°; first 15 s {:.3}° vs {:.3}°",
+        e_off[0], e_on[0], first_off[0], first_on[0]
+    );
+    assert_eq!(smoothed.len(), out.samples.len());
+    assert!(
+        e_off[0] < e_on[0],
+        "offline {} online {}",
+        e_off[0],
+        e_on[0]
+    );
+    assert!(first_off[0] < 0.8 * first_on[0]);
+    // Other filters smooth too (forward–backward blend), and unknown names are errors.
+    let m = offline::smooth("mahony", true, &out.samples).expect("mahony smooths");
+    assert_eq!(m.len(), out.samples.len());
+    assert!(offline::smooth("nope", true, &out.samples).is_err());
+}
