@@ -117,9 +117,12 @@ def run_methods(ts, gyr, acc, mag, with_ahrs):
     if with_ahrs:
         from ahrs.filters import Madgwick, Mahony
         freq = 1.0 / ts
+        # ahrs's Mahony with a magnetometer comes out with x east (measured: read as NWU its 9D
+        # heading errors are ~90 deg on every trial, read as ENU ~3 deg like imulab's Mahony),
+        # so its output is taken as ENU. 6D: the frame's heading does not matter (z is up).
         out["ahrs-mahony"] = {
-            "6d": nwu_to_enu(Mahony(gyr=gyr, acc=acc, frequency=freq).Q),
-            "9d": nwu_to_enu(Mahony(gyr=gyr, acc=acc, mag=mag, frequency=freq).Q),
+            "6d": Mahony(gyr=gyr, acc=acc, frequency=freq).Q,
+            "9d": Mahony(gyr=gyr, acc=acc, mag=mag, frequency=freq).Q,
         }
         out["ahrs-madgwick"] = {
             "6d": nwu_to_enu(Madgwick(gyr=gyr, acc=acc, frequency=freq).Q),

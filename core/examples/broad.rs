@@ -123,7 +123,10 @@ fn main() {
             rd.filter_map(|e| {
                 let n = e.ok()?.file_name().into_string().ok()?;
                 let stem = n.strip_suffix(".csv.gz")?;
-                (!stem.ends_with(".truth")).then(|| stem.to_owned())
+                (!std::path::Path::new(stem)
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("truth")))
+                .then(|| stem.to_owned())
             })
             .collect()
         })
@@ -176,8 +179,15 @@ fn main() {
                 for (p, v) in &args.params {
                     let _ = f.set_parameter(p, *v);
                 }
+                let started = std::time::Instant::now();
                 let est = run_filter(f.as_mut(), &samples);
-                let (enu, v) = score(&est, &truth, !use_mag);
+                let secs = started.elapsed().as_secs_f64();
+                let (enu, mut v) = score(&est, &truth, !use_mag);
+                if let Value::Object(m) = &mut v {
+                    // run_filter's loop including the output Vec: an end-to-end rate, not a
+                    // criterion figure.
+                    m.insert("samples_per_sec".into(), json!(samples.len() as f64 / secs));
+                }
                 if let Some(d) = &args.dump {
                     dump(d, trial, name, dim, &enu);
                 }

@@ -664,7 +664,8 @@ impl Imulab {
             *lp = a_earth;
         }
         let lp_norm = lp.norm();
-        if !(lp_norm > 1e-6) {
+        // Also false for NaN.
+        if lp_norm.partial_cmp(&1e-6) != Some(std::cmp::Ordering::Greater) {
             return;
         }
         let u = *lp / lp_norm;
@@ -839,11 +840,11 @@ impl OrientationFilter for Imulab {
             None
         };
         if !st.initialised {
-            if let Some(a) = a {
-                if self.initialise(&a, m) {
-                    self.state.stats.updates += 1;
-                    return;
-                }
+            if let Some(a) = a
+                && self.initialise(&a, m)
+            {
+                self.state.stats.updates += 1;
+                return;
             }
             // No accelerometer yet: start at identity and integrate the gyro.
             let p = self.params;

@@ -31,8 +31,9 @@ pub struct FilterSpec {
     pub needs: SensorNeeds,
 }
 
-/// The filter used when none is named.
-pub const DEFAULT_FILTER: &str = "mahony";
+/// The filter used when none is named (imulab's own: the most accurate on BROAD, see
+/// `BENCHMARKS.md`).
+pub const DEFAULT_FILTER: &str = "imulab";
 
 /// Every filter, in the order they are listed.
 pub const FILTERS: &[FilterSpec] = &[

@@ -58,7 +58,7 @@ impl LinearAccelEpisode {
     /// The linear acceleration at `t_secs`, NED, m/s² (zero outside the episode).
     pub fn accel_ned_m_per_s2(&self, t_secs: f64) -> Vector3<f64> {
         let n = self.direction_ned.norm();
-        if !self.contains(t_secs) || !(n > 0.0) {
+        if !self.contains(t_secs) || n.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             return Vector3::zeros();
         }
         let phase = std::f64::consts::TAU * self.frequency_hz * (t_secs - self.start_secs);
