@@ -33,15 +33,34 @@ const HANDOVER_BIAS_SIGMA_RAD_PER_S: f64 = 0.002;
 
 /// The samples in reverse order with reversed gyro and times mirrored (`t' = t_end − t`), so
 /// that consecutive differences stay positive.
+///
+/// A filter integrates sample `k`'s gyro over the interval *before* it, `(t_{k−1}, t_k]`. Run
+/// backwards, the step that arrives at original sample `k` covers `(t_k, t_{k+1}]`, whose rate
+/// is sample `k + 1`'s: so the reversed sample for `k` carries `−ω_{k+1}` (the last keeps its
+/// own). Without this shift the backward pass lags by one sample (≈ 1° at 300 °/s and
+/// 285 Hz). Repeated (sample-and-hold) magnetometer readings are dropped, see below.
 fn reversed(samples: &[ImuSample]) -> Vec<ImuSample> {
     let t_end = samples.last().map_or(0.0, |s| s.time_secs);
-    samples
-        .iter()
+    (0..samples.len())
         .rev()
-        .map(|s| ImuSample {
-            time_secs: t_end - s.time_secs,
-            gyro_rad_per_s: s.gyro_rad_per_s.map(|w| -w),
-            ..*s
+        .filter_map(|k| {
+            let s = samples.get(k)?;
+            let next = samples.get(k + 1).unwrap_or(s);
+            // A sample-and-hold magnetometer repeats each reading after it was taken; backwards
+            // the first sample of such a run would be its *last* one, a stale reading. Show
+            // each reading only where it first appeared.
+            let repeat = k > 0
+                && samples
+                    .get(k - 1)
+                    .and_then(|p| p.mag_ut)
+                    .map(|m| m.map(f64::to_bits))
+                    == s.mag_ut.map(|m| m.map(f64::to_bits));
+            Some(ImuSample {
+                time_secs: t_end - s.time_secs,
+                gyro_rad_per_s: next.gyro_rad_per_s.map(|w| -w),
+                mag_ut: if repeat { None } else { s.mag_ut },
+                ..*s
+            })
         })
         .collect()
 }
