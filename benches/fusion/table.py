@@ -89,6 +89,18 @@ def main():
                      f"Rust metrics and by the Python (numpy) metrics differ by at most "
                      f"{max(diffs):.1e}° over {len(diffs)} figures.")
         lines.append("")
+    speeds = []
+    for m in our_methods:
+        for d in ["9d", "6d"]:
+            v = sorted(res[t][m][d]["samples_per_sec"] for t in trials
+                       if res[t].get(m, {}).get(d) and "samples_per_sec" in res[t][m][d])
+            if v:
+                speeds.append(f"`{m}` {d.upper()} {v[len(v) // 2] / 1e6:.1f} M")
+    if speeds:
+        lines.append("Throughput of `run_filter` in the runner (one core, release, median over the "
+                     "trials, samples/s; the criterion bench is `core/benches/filters.rs`): "
+                     + ", ".join(speeds) + ".")
+        lines.append("")
     text = "\n".join(lines)
     print(text)
     if a.benchmarks:
