@@ -15,8 +15,9 @@ mkdir -p "$OUT/dump"
 rm -f "$OUT"/dump/*.csv
 cargo build --release -p imulab_core --example broad
 BIN=target/release/examples/broad
+LOAD=$(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null || echo unknown)
 "$BIN" --offline --out "$OUT/imulab.json"
 "$BIN" --filter imulab --trials 01,21,32 --dump "$OUT/dump" --out "$OUT/dump.json"
 python3 benches/fusion/broad_reference.py --score-csv "$OUT/dump" --out "$OUT/reference.json"
 python3 benches/fusion/table.py "$OUT/imulab.json" "$OUT/reference.json" \
-    --benchmarks BENCHMARKS.md --command "bash benches/fusion/run.sh"
+    --benchmarks BENCHMARKS.md --command "bash benches/fusion/run.sh" --load "$LOAD"

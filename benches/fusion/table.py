@@ -21,6 +21,7 @@ def main():
     ap.add_argument("reference")
     ap.add_argument("--benchmarks", default=None)
     ap.add_argument("--command", default="bash benches/fusion/run.sh")
+    ap.add_argument("--load", default=None, help="load average while the runner ran")
     a = ap.parse_args()
     ours = json.load(open(a.imulab))["trials"]
     ref = json.load(open(a.reference))
@@ -99,7 +100,9 @@ def main():
     if speeds:
         lines.append("Throughput of `run_filter` in the runner (one core, release, median over the "
                      "trials, samples/s; the criterion bench is `core/benches/filters.rs`): "
-                     + ", ".join(speeds) + ".")
+                     + ", ".join(speeds) + "."
+                     + (f" Load average when the runner ran: {a.load} on 2 cores, so these "
+                        "are pessimistic." if a.load else ""))
         lines.append("")
     text = "\n".join(lines)
     print(text)
