@@ -9,15 +9,28 @@
 //! Conventions as in the crate docs: Hamilton quaternions, `earth_from_body * v_body = v_earth`,
 //! NED (x north, y east, z down), accelerometer reads +1 g *up* at rest.
 
+mod common;
+mod ecompass;
+mod eskf;
 mod frame;
+mod gyro;
 mod init;
+mod madgwick;
 mod mahony;
 mod registry;
+pub mod remap;
+mod tilt;
 
+pub use ecompass::{ECompass, ECompassParams, ECompassState};
+pub use eskf::{Eskf, EskfParams, EskfState};
 pub use frame::EarthFrame;
+pub use gyro::{GyroIntegration, GyroParams, GyroState};
 pub use init::{earth_from_body_from_tilt, initial_earth_from_body};
+pub use madgwick::{Madgwick, MadgwickParams, MadgwickState};
 pub use mahony::{Mahony, MahonyParams, MahonyState};
 pub use registry::{DEFAULT_FILTER, FILTERS, FilterSpec, SensorNeeds, build_filter, filter_spec};
+pub use remap::{AxisRemap, RemapError, SensorRemap, run_filter_remapped};
+pub use tilt::{Tilt, TiltParams, TiltState};
 
 use crate::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};

@@ -1,7 +1,10 @@
 //! The filter family by name: what `imulab fuse --list`, `--filter NAME` and the app's filter
 //! picker offer.
 
-use super::{FilterError, Mahony, MahonyParams, OrientationFilter};
+use super::{
+    ECompass, ECompassParams, Eskf, EskfParams, FilterError, GyroIntegration, GyroParams, Madgwick,
+    MadgwickParams, Mahony, MahonyParams, OrientationFilter, Tilt, TiltParams,
+};
 
 /// Which sensors a filter reads.
 // Four independent yes/no facts; an enum of their combinations would read worse.
@@ -35,17 +38,82 @@ pub struct FilterSpec {
 pub const DEFAULT_FILTER: &str = "mahony";
 
 /// Every filter, in the order they are listed.
-pub const FILTERS: &[FilterSpec] = &[FilterSpec {
-    name: "mahony",
-    label: "Mahony",
-    summary: "Mahony's explicit complementary filter with gyro-bias integral (Mahony et al. 2008)",
-    needs: SensorNeeds {
-        gyro: true,
-        accel: true,
-        mag_required: false,
-        mag_optional: true,
+pub const FILTERS: &[FilterSpec] = &[
+    FilterSpec {
+        name: "mahony",
+        label: "Mahony",
+        summary: "Mahony's explicit complementary filter with gyro-bias integral (Mahony et al. 2008)",
+        needs: SensorNeeds {
+            gyro: true,
+            accel: true,
+            mag_required: false,
+            mag_optional: true,
+        },
     },
-}];
+    // family: Madgwick.
+    FilterSpec {
+        name: "madgwick",
+        label: "Madgwick",
+        summary: "Madgwick's gradient-descent filter with gain β, IMU and MARG (Madgwick 2010/2011)",
+        needs: SensorNeeds {
+            gyro: true,
+            accel: true,
+            mag_required: false,
+            mag_optional: true,
+        },
+    },
+    // family: error-state Kalman filter.
+    FilterSpec {
+        name: "eskf",
+        label: "Error-state Kalman",
+        summary: "Error-state Kalman filter with gyro-bias states, 6D/9D, heading-only magnetometer \
+                  (after NXP's accel+gyro(+mag) Kalman filters)",
+        needs: SensorNeeds {
+            gyro: true,
+            accel: true,
+            mag_required: false,
+            mag_optional: true,
+        },
+    },
+    // family: eCompass.
+    FilterSpec {
+        name: "ecompass",
+        label: "eCompass",
+        summary: "Tilt-compensated compass from accelerometer and magnetometer, no gyro, with the \
+                  inclination δ (NXP's 6DOF eCompass, AN4248)",
+        needs: SensorNeeds {
+            gyro: false,
+            accel: true,
+            mag_required: true,
+            mag_optional: false,
+        },
+    },
+    // family: accelerometer-only tilt.
+    FilterSpec {
+        name: "tilt",
+        label: "Accelerometer tilt",
+        summary: "Roll and pitch from the accelerometer alone, heading 0 (NXP AN3461)",
+        needs: SensorNeeds {
+            gyro: false,
+            accel: true,
+            mag_required: false,
+            mag_optional: false,
+        },
+    },
+    // family: gyro-only integration.
+    FilterSpec {
+        name: "gyro",
+        label: "Gyro integration",
+        summary: "Gyro-only integration from the first sample's accelerometer/magnetometer \
+                  orientation; drifts with the gyro bias",
+        needs: SensorNeeds {
+            gyro: true,
+            accel: false,
+            mag_required: false,
+            mag_optional: true,
+        },
+    },
+];
 
 /// The spec of the filter called `name` (case-insensitive).
 pub fn filter_spec(name: &str) -> Result<&'static FilterSpec, FilterError> {
@@ -74,6 +142,25 @@ pub fn build_filter(
         "mahony" => Box::new(Mahony::new(MahonyParams {
             use_mag,
             ..MahonyParams::default()
+        })?),
+        // family: Madgwick.
+        "madgwick" => Box::new(Madgwick::new(MadgwickParams {
+            use_mag,
+            ..MadgwickParams::default()
+        })?),
+        // family: error-state Kalman filter.
+        "eskf" => Box::new(Eskf::new(EskfParams {
+            use_mag,
+            ..EskfParams::default()
+        })?),
+        // family: eCompass (always uses the magnetometer).
+        "ecompass" => Box::new(ECompass::new(ECompassParams::default())?),
+        // family: accelerometer-only tilt.
+        "tilt" => Box::new(Tilt::new(TiltParams::default())?),
+        // family: gyro-only integration (the magnetometer only for the start heading).
+        "gyro" => Box::new(GyroIntegration::new(GyroParams {
+            use_mag,
+            ..GyroParams::default()
         })?),
         _ => {
             return Err(FilterError::UnknownFilter {

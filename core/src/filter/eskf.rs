@@ -1,0 +1,479 @@
+//! Error-state (indirect) Kalman filter with gyro-bias states, 6D (accelerometer + gyro) and 9D
+//! (+ magnetometer), modelled on NXP's accel+gyro and accel+gyro+mag Kalman filters (NXP
+//! Sensor Fusion Library, "Sensor Fusion Kalman Filters", AN5023; the error-state formulation
+//! of J. Solà, "Quaternion kinematics for the error-state Kalman filter", 2017, §7).
+//!
+//! Nominal state: `q = earth_from_body` (NED) and the gyro bias `b` (rad/s, body). Error state
+//! `δx = (δθ, δb)` (6): the true orientation is `q ⊗ exp(δθ)` (δθ in the body frame, rad), the
+//! true bias `b + δb`; `P` is its 6×6 covariance. Per sample, with `ω = gyro − b`:
+//!
+//! ```text
+//! predict   q ← q ⊗ exp(ω·dt)
+//!           F = [[exp(−[ω·dt]×), −I·dt], [0, I]]
+//!           P ← F P Fᵀ + diag(σ_g²·dt·I, σ_w²·dt·I)
+//! accel     z = a/|a|, ẑ = q⁻¹·(0, 0, −1) (up), y = z − ẑ, H = [[ẑ]×, 0]
+//!           R = (σ_a²/dt)·(1 + ((|a|/g − 1)/ε)²)·I       inflated under linear acceleration
+//! mag (9D)  h = q·m/|m| (NED), y = −atan2(h_y, h_x) (heading error), H = [(q⁻¹·ẑ_NED)ᵀ, 0]
+//!           R = σ_m²/dt / (h_x² + h_y²)                   a heading measurement: never tilts
+//! update    K = P Hᵀ (H P Hᵀ + R)⁻¹, δx = K y, P ← (I − K H) P (symmetrised)
+//! inject    q ← q ⊗ exp(δθ), b ← b + δb, δx ← 0
+//! ```
+//!
+//! The noises are densities, so the filter behaves the same at any sample rate: the steady
+//! tilt correction bandwidth is about `σ_g/σ_a` (1/s), the heading's `σ_g/σ_m`. Like NXP's
+//! filters, the magnetometer enters only through the heading (the field's inclination is not
+//! assumed, and a distorted field cannot tilt the estimate); unlike NXP's there is no
+//! linear-acceleration or magnetic-disturbance state: linear acceleration is handled by
+//! inflating the accelerometer's noise with `| |a|/g − 1 |`, magnetic disturbances are not
+//! detected (imulab's own filter does that).
+//!
+//! Parameters ([`EskfParams`]), state ([`EskfState`]) and the derived per-sample noise
+//! variances are kept apart.
+
+use super::common::{
+    UP_NED, check_all, check_parameter, finite, flag_param, max_dt_param, skip_non_finite_gyro,
+    stale_mag, unit, usable_dt,
+};
+use super::{
+    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    initial_earth_from_body,
+};
+use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, UnitQuaternion, Vector3, Vector6};
+
+/// Smallest horizontal fraction of the unit field (`cos(dip)`) for which the magnetometer
+/// corrects the heading (as in [`super::Mahony`]).
+const MIN_HORIZONTAL_FIELD: f64 = 0.1;
+
+/// Parameters of [`Eskf`], each with unit and default.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EskfParams {
+    /// Gyro white-noise density `σ_g`, rad/s/√Hz (> 0): how fast the orientation uncertainty
+    /// grows between corrections. Larger: the accelerometer and magnetometer are trusted more
+    /// (faster, noisier); smaller: smoother, slower to correct. Default 0.005.
+    pub gyro_noise_rad_per_s_sqrt_hz: f64,
+    /// Gyro-bias random walk `σ_w`, rad/s/√s (≥ 0): how fast the bias may change. 0: a constant
+    /// bias (its uncertainty only shrinks); larger: tracks a drifting bias, noisier estimate.
+    /// Default 1e-4.
+    pub bias_walk_rad_per_s_sqrt_s: f64,
+    /// Accelerometer direction noise density `σ_a`, rad/√Hz (> 0): how much a gravity reading
+    /// is trusted. Larger: slower, more robust tilt correction. Default 0.01.
+    pub accel_noise_rad_sqrt_s: f64,
+    /// Linear-acceleration tolerance `ε`, fraction of g (> 0): the accelerometer's noise is
+    /// multiplied by `1 + ((|a|/g − 1)/ε)²`, so readings far from 1 g barely count. Small:
+    /// strict (little correction during motion); large: accelerations tilt the estimate.
+    /// Default 0.05.
+    pub accel_tolerance: f64,
+    /// Magnetometer heading noise density `σ_m`, rad/√Hz (> 0) for a horizontal field (divided
+    /// by `cos(dip)`). Larger: slower, more robust heading correction. Default 0.02.
+    pub mag_noise_rad_sqrt_s: f64,
+    /// Initial bias uncertainty, rad/s (≥ 0), used at the start and after `reset`. 0: the bias
+    /// is assumed 0 and is learnt only through `σ_w`. Default 0.02 (≈ 1.1 °/s).
+    pub initial_bias_sigma_rad_per_s: f64,
+    /// Use the magnetometer (9D) when a reading is given; `false` gives 6D. Default `true`.
+    pub use_mag: bool,
+    /// Largest `dt_secs` accepted, seconds (> 0). Default 1.0.
+    pub max_dt_secs: f64,
+    /// While the body turns, treat a magnetometer reading bit-identical to the previous one as
+    /// no new reading (sample-and-hold). Default `true`.
+    pub ignore_repeated_mag: bool,
+}
+
+impl Default for EskfParams {
+    fn default() -> Self {
+        Self {
+            gyro_noise_rad_per_s_sqrt_hz: 0.005,
+            bias_walk_rad_per_s_sqrt_s: 1e-4,
+            accel_noise_rad_sqrt_s: 0.01,
+            accel_tolerance: 0.05,
+            mag_noise_rad_sqrt_s: 0.02,
+            initial_bias_sigma_rad_per_s: 0.02,
+            use_mag: true,
+            max_dt_secs: 1.0,
+            ignore_repeated_mag: true,
+        }
+    }
+}
+
+/// Initial orientation uncertainty after the accelerometer/magnetometer start, rad.
+const INITIAL_ANGLE_SIGMA_RAD: f64 = 0.1;
+
+/// The evolving state of [`Eskf`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EskfState {
+    /// Orientation estimate, `earth_from_body`, NED.
+    pub earth_from_body: UnitQuaternion<f64>,
+    /// Gyro-bias estimate, rad/s, body frame (subtracted from the gyro).
+    pub gyro_bias_rad_per_s: Vector3<f64>,
+    /// Covariance of the error state `(δθ, δb)`: rad² and (rad/s)².
+    pub covariance: Matrix6<f64>,
+    /// Whether the first usable sample has set the orientation.
+    pub initialised: bool,
+    /// Time of samples skipped for a non-finite gyro, seconds, added to the next good sample.
+    pub pending_dt_secs: f64,
+    /// The last magnetometer reading given, µT (for `ignore_repeated_mag`).
+    pub last_mag_ut: Option<Vector3<f64>>,
+    /// `| |a|/g − 1 |` of the last accelerometer reading (0 before one).
+    pub accel_deviation: f64,
+    /// What was done with the input so far.
+    pub stats: FilterStats,
+}
+
+impl EskfState {
+    fn new(params: &EskfParams) -> Self {
+        let mut covariance = Matrix6::zeros();
+        let sa = INITIAL_ANGLE_SIGMA_RAD * INITIAL_ANGLE_SIGMA_RAD;
+        let sb = params.initial_bias_sigma_rad_per_s * params.initial_bias_sigma_rad_per_s;
+        for i in 0..3 {
+            covariance[(i, i)] = sa;
+            covariance[(i + 3, i + 3)] = sb;
+        }
+        Self {
+            earth_from_body: UnitQuaternion::identity(),
+            gyro_bias_rad_per_s: Vector3::zeros(),
+            covariance,
+            initialised: false,
+            pending_dt_secs: 0.0,
+            last_mag_ut: None,
+            accel_deviation: 0.0,
+            stats: FilterStats::default(),
+        }
+    }
+}
+
+/// The error-state Kalman filter (see the module docs).
+///
+/// The first sample with a usable accelerometer initialises the orientation
+/// ([`initial_earth_from_body`]); without one the filter starts at identity. Bad input is
+/// skipped and counted as in [`super::Mahony`]; an update that would make the state or the
+/// covariance non-finite is dropped and counted as `skipped_non_finite`. Never a panic.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Eskf {
+    params: EskfParams,
+    state: EskfState,
+}
+
+impl Default for Eskf {
+    fn default() -> Self {
+        let params = EskfParams::default();
+        Self {
+            state: EskfState::new(&params),
+            params,
+        }
+    }
+}
+
+fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+impl Eskf {
+    /// A filter with validated parameters.
+    pub fn new(params: EskfParams) -> Result<Self, FilterError> {
+        let f = Self {
+            state: EskfState::new(&params),
+            params,
+        };
+        check_all(&f.parameters())?;
+        Ok(f)
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &EskfParams {
+        &self.params
+    }
+
+    /// The state.
+    pub fn state(&self) -> &EskfState {
+        &self.state
+    }
+
+    /// The gyro-bias estimate, rad/s, body frame.
+    pub fn gyro_bias_estimate_rad_per_s(&self) -> Vector3<f64> {
+        self.state.gyro_bias_rad_per_s
+    }
+
+    /// Standard deviations of the heading and tilt errors, rad (from the covariance).
+    fn heading_tilt_sigma_rad(&self) -> (f64, f64) {
+        let p = self.state.covariance.fixed_view::<3, 3>(0, 0);
+        let vertical = self
+            .state
+            .earth_from_body
+            .inverse_transform_vector(&Vector3::z());
+        let heading = (vertical.transpose() * p * vertical)[(0, 0)].max(0.0);
+        let tilt = (p.trace() - heading).max(0.0);
+        (heading.sqrt(), (tilt / 2.0).sqrt())
+    }
+
+    /// A Kalman update with `N` measurements; dropped (and counted) if anything is non-finite.
+    fn correct<const N: usize>(
+        &mut self,
+        innovation: &SMatrix<f64, N, 1>,
+        h: &SMatrix<f64, N, 6>,
+        noise_variance: f64,
+    ) {
+        let st = &mut self.state;
+        let p = &st.covariance;
+        let pht = p * h.transpose();
+        let s = h * pht + SMatrix::<f64, N, N>::identity() * noise_variance;
+        let Some(s_inv) = s.try_inverse() else {
+            st.stats.skipped_non_finite += 1;
+            return;
+        };
+        let k = pht * s_inv;
+        let dx: Vector6<f64> = k * innovation;
+        let p_new = (Matrix6::identity() - k * h) * p;
+        let p_new = (p_new + p_new.transpose()) * 0.5;
+        if !(dx.iter().all(|x| x.is_finite()) && p_new.iter().all(|x| x.is_finite())) {
+            st.stats.skipped_non_finite += 1;
+            return;
+        }
+        let dtheta = Vector3::new(dx[0], dx[1], dx[2]);
+        st.earth_from_body = UnitQuaternion::new_normalize(
+            (st.earth_from_body * UnitQuaternion::from_scaled_axis(dtheta)).into_inner(),
+        );
+        st.gyro_bias_rad_per_s += Vector3::new(dx[3], dx[4], dx[5]);
+        st.covariance = p_new;
+    }
+}
+
+impl OrientationFilter for Eskf {
+    fn reset(&mut self) {
+        self.state = EskfState::new(&self.params);
+    }
+
+    fn update(
+        &mut self,
+        dt_secs: f64,
+        gyro_rad_per_s: Vector3<f64>,
+        accel_m_per_s2: Option<Vector3<f64>>,
+        mag_ut: Option<Vector3<f64>>,
+    ) {
+        let params = self.params;
+        let st = &mut self.state;
+        if !finite(&gyro_rad_per_s) {
+            skip_non_finite_gyro(
+                dt_secs,
+                st.initialised,
+                &mut st.pending_dt_secs,
+                &mut st.stats,
+            );
+            return;
+        }
+        let accel_norm = accel_m_per_s2.map_or(0.0, |a| a.norm());
+        let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
+        let stale = stale_mag(
+            params.ignore_repeated_mag,
+            &gyro_rad_per_s,
+            mag_ut,
+            &mut st.last_mag_ut,
+        );
+        let m = if params.use_mag && !stale {
+            unit(mag_ut, &mut st.stats.rejected_mag)
+        } else {
+            None
+        };
+        if !st.initialised {
+            st.initialised = true;
+            if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
+                st.earth_from_body = q0;
+                st.stats.updates += 1;
+                return;
+            }
+        }
+        let Some(dt_secs) = usable_dt(
+            dt_secs,
+            &mut st.pending_dt_secs,
+            params.max_dt_secs,
+            &mut st.stats,
+        ) else {
+            return;
+        };
+
+        // Predict.
+        let omega = gyro_rad_per_s - st.gyro_bias_rad_per_s;
+        let step = omega * dt_secs;
+        st.earth_from_body = UnitQuaternion::new_normalize(
+            (st.earth_from_body * UnitQuaternion::from_scaled_axis(step)).into_inner(),
+        );
+        let rot_t = Rotation3::from_scaled_axis(-step).into_inner();
+        let p = st.covariance;
+        // F P Fᵀ with F = [[A, −I·dt], [0, I]], by blocks (A = exp(−[ω dt]×)).
+        let paa = p.fixed_view::<3, 3>(0, 0).into_owned();
+        let pab = p.fixed_view::<3, 3>(0, 3).into_owned();
+        let pbb = p.fixed_view::<3, 3>(3, 3).into_owned();
+        let top = rot_t * pab - pbb * dt_secs; // (F P)_ab = A P_ab − dt P_bb
+        let new_aa = rot_t * paa * rot_t.transpose()
+            - (rot_t * pab + (rot_t * pab).transpose()) * dt_secs
+            + pbb * (dt_secs * dt_secs)
+            + Matrix3::identity()
+                * (params.gyro_noise_rad_per_s_sqrt_hz
+                    * params.gyro_noise_rad_per_s_sqrt_hz
+                    * dt_secs);
+        let new_bb = pbb
+            + Matrix3::identity()
+                * (params.bias_walk_rad_per_s_sqrt_s * params.bias_walk_rad_per_s_sqrt_s * dt_secs);
+        let mut p = Matrix6::zeros();
+        p.fixed_view_mut::<3, 3>(0, 0).copy_from(&new_aa);
+        p.fixed_view_mut::<3, 3>(0, 3).copy_from(&top);
+        p.fixed_view_mut::<3, 3>(3, 0).copy_from(&top.transpose());
+        p.fixed_view_mut::<3, 3>(3, 3).copy_from(&new_bb);
+        st.covariance = p;
+
+        // Accelerometer: the direction of "up".
+        if let Some(a) = a {
+            let deviation = (accel_norm / crate::STANDARD_GRAVITY_M_PER_S2 - 1.0).abs();
+            st.accel_deviation = deviation;
+            let up_est = st.earth_from_body.inverse_transform_vector(&UP_NED);
+            let innovation = a - up_est;
+            let mut h = SMatrix::<f64, 3, 6>::zeros();
+            h.fixed_view_mut::<3, 3>(0, 0).copy_from(&skew(&up_est));
+            let ratio = deviation / params.accel_tolerance;
+            let variance = params.accel_noise_rad_sqrt_s * params.accel_noise_rad_sqrt_s / dt_secs
+                * (1.0 + ratio * ratio);
+            self.correct(&innovation, &h, variance);
+        }
+
+        // Magnetometer: the heading only.
+        if let Some(m) = m {
+            let st = &self.state;
+            let field = st.earth_from_body.transform_vector(&m);
+            let horizontal_sq = field.x * field.x + field.y * field.y;
+            if horizontal_sq >= MIN_HORIZONTAL_FIELD * MIN_HORIZONTAL_FIELD {
+                let innovation = SMatrix::<f64, 1, 1>::new(-field.y.atan2(field.x));
+                let vertical = st.earth_from_body.inverse_transform_vector(&Vector3::z());
+                let mut h = SMatrix::<f64, 1, 6>::zeros();
+                h[(0, 0)] = vertical.x;
+                h[(0, 1)] = vertical.y;
+                h[(0, 2)] = vertical.z;
+                let variance = params.mag_noise_rad_sqrt_s * params.mag_noise_rad_sqrt_s
+                    / dt_secs
+                    / horizontal_sq;
+                self.correct(&innovation, &h, variance);
+            }
+        }
+        self.state.stats.updates += 1;
+    }
+
+    fn earth_from_body(&self) -> UnitQuaternion<f64> {
+        self.state.earth_from_body
+    }
+
+    fn stats(&self) -> FilterStats {
+        self.state.stats
+    }
+
+    fn internals(&self) -> FilterInternals {
+        let (heading, tilt) = self.heading_tilt_sigma_rad();
+        let p = &self.state.covariance;
+        let bias_sigma = ((p[(3, 3)] + p[(4, 4)] + p[(5, 5)]).max(0.0) / 3.0).sqrt();
+        FilterInternals {
+            gyro_bias_rad_per_s: Some(self.state.gyro_bias_rad_per_s),
+            accel_disturbed: Some(self.state.accel_deviation > self.params.accel_tolerance),
+            scalars: vec![
+                ("tilt_sigma_rad", tilt),
+                ("heading_sigma_rad", heading),
+                ("bias_sigma_rad_per_s", bias_sigma),
+                ("accel_deviation", self.state.accel_deviation),
+            ],
+            ..FilterInternals::default()
+        }
+    }
+
+    fn parameters(&self) -> Vec<ParamInfo> {
+        let d = EskfParams::default();
+        let p = &self.params;
+        vec![
+            ParamInfo {
+                name: "gyro_noise_rad_per_s_sqrt_hz",
+                unit: "rad/s/√Hz",
+                default: d.gyro_noise_rad_per_s_sqrt_hz,
+                min: 1e-6,
+                max: 1.0,
+                value: p.gyro_noise_rad_per_s_sqrt_hz,
+                doc: "Gyro noise density: how fast the orientation uncertainty grows. Larger: \
+                      accelerometer and magnetometer trusted more (faster, noisier).",
+            },
+            ParamInfo {
+                name: "bias_walk_rad_per_s_sqrt_s",
+                unit: "rad/s/√s",
+                default: d.bias_walk_rad_per_s_sqrt_s,
+                min: 0.0,
+                max: 0.1,
+                value: p.bias_walk_rad_per_s_sqrt_s,
+                doc: "Gyro-bias random walk: how fast the bias may change. 0: constant bias; \
+                      larger: tracks drift, noisier bias estimate.",
+            },
+            ParamInfo {
+                name: "accel_noise_rad_sqrt_s",
+                unit: "rad/√Hz",
+                default: d.accel_noise_rad_sqrt_s,
+                min: 1e-5,
+                max: 10.0,
+                value: p.accel_noise_rad_sqrt_s,
+                doc: "Accelerometer direction noise density. Larger: slower, more robust tilt \
+                      correction; smaller: faster, follows linear acceleration.",
+            },
+            ParamInfo {
+                name: "accel_tolerance",
+                unit: "g",
+                default: d.accel_tolerance,
+                min: 1e-3,
+                max: 10.0,
+                value: p.accel_tolerance,
+                doc: "Linear-acceleration tolerance: readings whose norm is this fraction of g \
+                      away from 1 g count half; further ones barely at all.",
+            },
+            ParamInfo {
+                name: "mag_noise_rad_sqrt_s",
+                unit: "rad/√Hz",
+                default: d.mag_noise_rad_sqrt_s,
+                min: 1e-5,
+                max: 10.0,
+                value: p.mag_noise_rad_sqrt_s,
+                doc: "Magnetometer heading noise density. Larger: slower, more robust heading \
+                      correction.",
+            },
+            ParamInfo {
+                name: "initial_bias_sigma_rad_per_s",
+                unit: "rad/s",
+                default: d.initial_bias_sigma_rad_per_s,
+                min: 0.0,
+                max: 1.0,
+                value: p.initial_bias_sigma_rad_per_s,
+                doc: "Initial gyro-bias uncertainty (applies at the next reset). Larger: the \
+                      bias is learnt faster at the start.",
+            },
+            flag_param(
+                "use_mag",
+                d.use_mag,
+                p.use_mag,
+                "1: the magnetometer corrects the heading (9D); 0: 6D, the heading drifts.",
+            ),
+            max_dt_param(d.max_dt_secs, p.max_dt_secs),
+            flag_param(
+                "ignore_repeated_mag",
+                d.ignore_repeated_mag,
+                p.ignore_repeated_mag,
+                "1: while turning, a magnetometer reading identical to the previous one \
+                 (sample-and-hold) is not used again.",
+            ),
+        ]
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
+        let name = check_parameter(&self.parameters(), name, value)?;
+        let p = &mut self.params;
+        match name {
+            "gyro_noise_rad_per_s_sqrt_hz" => p.gyro_noise_rad_per_s_sqrt_hz = value,
+            "bias_walk_rad_per_s_sqrt_s" => p.bias_walk_rad_per_s_sqrt_s = value,
+            "accel_noise_rad_sqrt_s" => p.accel_noise_rad_sqrt_s = value,
+            "accel_tolerance" => p.accel_tolerance = value,
+            "mag_noise_rad_sqrt_s" => p.mag_noise_rad_sqrt_s = value,
+            "initial_bias_sigma_rad_per_s" => p.initial_bias_sigma_rad_per_s = value,
+            "use_mag" => p.use_mag = value >= 0.5,
+            "max_dt_secs" => p.max_dt_secs = value,
+            _ => p.ignore_repeated_mag = value >= 0.5,
+        }
+        Ok(())
+    }
+}

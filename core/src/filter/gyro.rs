@@ -1,0 +1,196 @@
+//! Gyro-only integration: the orientation follows the angular rate alone, drifting with the
+//! gyro's bias and noise (the baseline every fusion filter improves on).
+//!
+//! With `q = earth_from_body` (NED) and the body rate `ω` constant over the step,
+//!
+//! ```text
+//! q ← q ⊗ exp(ω·dt)          exp(v) = (cos(|v|/2), sin(|v|/2)·v/|v|), exact for constant ω
+//! ```
+//!
+//! The start orientation is the first sample's accelerometer tilt (and magnetometer heading
+//! when `use_mag`), [`initial_earth_from_body`], or identity when `init_from_accel` is off or
+//! the first sample has no usable accelerometer. After that the accelerometer and magnetometer
+//! are never read.
+//!
+//! Parameters ([`GyroParams`]) and state ([`GyroState`]) are apart; there are no derived
+//! coefficients.
+
+use super::common::{
+    check_all, check_parameter, finite, flag_param, max_dt_param, skip_non_finite_gyro, unit,
+    usable_dt,
+};
+use super::{
+    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    initial_earth_from_body,
+};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Parameters of [`GyroIntegration`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GyroParams {
+    /// Take the start orientation from the first sample's accelerometer (and magnetometer when
+    /// `use_mag`). Default `true`; `false` starts at identity (body axes = NED axes).
+    pub init_from_accel: bool,
+    /// Use the first magnetometer reading for the start heading. Default `true`; `false`
+    /// starts with heading 0.
+    pub use_mag: bool,
+    /// Largest `dt_secs` accepted, seconds (> 0); a sample after a longer gap is skipped and
+    /// counted, the orientation is held across the gap. Default 1.0.
+    pub max_dt_secs: f64,
+}
+
+impl Default for GyroParams {
+    fn default() -> Self {
+        Self {
+            init_from_accel: true,
+            use_mag: true,
+            max_dt_secs: 1.0,
+        }
+    }
+}
+
+/// The evolving state of [`GyroIntegration`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GyroState {
+    /// Orientation estimate, `earth_from_body`, NED.
+    pub earth_from_body: UnitQuaternion<f64>,
+    /// Whether the first sample has set the start orientation.
+    pub initialised: bool,
+    /// Time of samples skipped for a non-finite gyro, seconds, integrated with the next good
+    /// sample.
+    pub pending_dt_secs: f64,
+    /// What was done with the input so far.
+    pub stats: FilterStats,
+}
+
+/// Gyro-only integration (see the module docs).
+///
+/// A non-finite gyro skips the sample (its time is integrated with the next good sample's
+/// rate); an unusable `dt_secs` skips the sample; both are counted, never a panic.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GyroIntegration {
+    params: GyroParams,
+    state: GyroState,
+}
+
+impl GyroIntegration {
+    /// A filter with validated parameters.
+    pub fn new(params: GyroParams) -> Result<Self, FilterError> {
+        let f = Self {
+            params,
+            state: GyroState::default(),
+        };
+        check_all(&f.parameters())?;
+        Ok(f)
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &GyroParams {
+        &self.params
+    }
+
+    /// The state.
+    pub fn state(&self) -> &GyroState {
+        &self.state
+    }
+
+    /// Set the orientation (e.g. a known start); marks the filter initialised.
+    pub fn set_earth_from_body(&mut self, earth_from_body: UnitQuaternion<f64>) {
+        self.state.earth_from_body = earth_from_body;
+        self.state.initialised = true;
+    }
+}
+
+impl OrientationFilter for GyroIntegration {
+    fn reset(&mut self) {
+        self.state = GyroState::default();
+    }
+
+    fn update(
+        &mut self,
+        dt_secs: f64,
+        gyro_rad_per_s: Vector3<f64>,
+        accel_m_per_s2: Option<Vector3<f64>>,
+        mag_ut: Option<Vector3<f64>>,
+    ) {
+        let st = &mut self.state;
+        if !finite(&gyro_rad_per_s) {
+            skip_non_finite_gyro(
+                dt_secs,
+                st.initialised,
+                &mut st.pending_dt_secs,
+                &mut st.stats,
+            );
+            return;
+        }
+        if !st.initialised {
+            st.initialised = true;
+            st.stats.updates += 1;
+            if self.params.init_from_accel {
+                let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
+                let m = if self.params.use_mag {
+                    unit(mag_ut, &mut st.stats.rejected_mag)
+                } else {
+                    None
+                };
+                if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
+                    st.earth_from_body = q0;
+                }
+            }
+            return;
+        }
+        let Some(dt_secs) = usable_dt(
+            dt_secs,
+            &mut st.pending_dt_secs,
+            self.params.max_dt_secs,
+            &mut st.stats,
+        ) else {
+            return;
+        };
+        let q = st.earth_from_body * UnitQuaternion::from_scaled_axis(gyro_rad_per_s * dt_secs);
+        st.earth_from_body = UnitQuaternion::new_normalize(q.into_inner());
+        st.stats.updates += 1;
+    }
+
+    fn earth_from_body(&self) -> UnitQuaternion<f64> {
+        self.state.earth_from_body
+    }
+
+    fn stats(&self) -> FilterStats {
+        self.state.stats
+    }
+
+    fn internals(&self) -> FilterInternals {
+        FilterInternals::default()
+    }
+
+    fn parameters(&self) -> Vec<ParamInfo> {
+        let d = GyroParams::default();
+        let p = &self.params;
+        vec![
+            flag_param(
+                "init_from_accel",
+                d.init_from_accel,
+                p.init_from_accel,
+                "1: start from the first sample's accelerometer tilt (and magnetometer \
+                 heading); 0: start at identity.",
+            ),
+            flag_param(
+                "use_mag",
+                d.use_mag,
+                p.use_mag,
+                "1: the first magnetometer reading sets the start heading; 0: heading 0.",
+            ),
+            max_dt_param(d.max_dt_secs, p.max_dt_secs),
+        ]
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
+        match check_parameter(&self.parameters(), name, value)? {
+            "init_from_accel" => self.params.init_from_accel = value >= 0.5,
+            "use_mag" => self.params.use_mag = value >= 0.5,
+            _ => self.params.max_dt_secs = value,
+        }
+        Ok(())
+    }
+}

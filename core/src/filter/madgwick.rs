@@ -1,0 +1,344 @@
+//! Madgwick's gradient-descent orientation filter, 6D (IMU) and 9D (MARG).
+//!
+//! S. O. H. Madgwick, "An efficient orientation filter for inertial and inertial/magnetic
+//! sensor arrays", report, University of Bristol, 2010; S. O. H. Madgwick, A. J. L. Harrison,
+//! R. Vaidyanathan, "Estimation of IMU and MARG orientation using a gradient descent
+//! algorithm", IEEE ICORR 2011. Equation numbers are the report's.
+//!
+//! Madgwick works in an earth frame with z up and the field's horizontal part along x, i.e.
+//! North-West-Up; the filter runs there exactly as published (so that it can be compared with
+//! other implementations term by term) and [`OrientationFilter::earth_from_body`] re-expresses
+//! the result in NED (`ned_from_body = ned_from_nwu ⊗ nwu_from_body`, a fixed 180° turn about
+//! north; the algorithm is equivariant under it, so nothing else changes). With
+//! `q = (w, x, y, z) = nwu_from_body`, unit accelerometer `a` and magnetometer `m` (body):
+//!
+//! ```text
+//! q̇_ω = ½ q ⊗ (0, ω)                                               (12)
+//! h = q ⊗ (0, m) ⊗ q*,  b = (√(h_x² + h_y²), 0, h_z)               (45, 46)
+//! f_g = [2(xz − wy) − a_x;  2(wx + yz) − a_y;  2(½ − x² − y²) − a_z]   (25)
+//! f_b = [2b_x(½ − y² − z²) + 2b_z(xz − wy) − m_x;
+//!        2b_x(xy − wz) + 2b_z(wx + yz) − m_y;
+//!        2b_x(wy + xz) + 2b_z(½ − x² − y²) − m_z]                  (29)
+//! ∇f = Jᵀ f  (J the Jacobian of f = [f_g; f_b], (26), (32); f_g alone in 6D)   (34)
+//! q ← q + (q̇_ω − β ∇f / |∇f|) dt,   q ← q / |q|                    (33, 13)
+//! ```
+//!
+//! `β` is the gyro measurement error the gradient step removes, rad/s. Without a usable
+//! accelerometer reading (or when `∇f = 0`) the step is the gyro's alone; without a usable
+//! magnetometer reading (or in 6D) `f_g` alone is used. There is no gyro-bias estimate (the
+//! 2011 paper's bias compensation is not part of the standard filter).
+//!
+//! Parameters ([`MadgwickParams`]) and state ([`MadgwickState`]) are kept apart; there are no
+//! derived coefficients.
+
+use super::common::{
+    check_all, check_parameter, finite, flag_param, max_dt_param, skip_non_finite_gyro, stale_mag,
+    unit, usable_dt,
+};
+use super::{
+    EarthFrame, FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    initial_earth_from_body,
+};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+/// Parameters of [`Madgwick`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MadgwickParams {
+    /// Gain `β`, rad/s (≥ 0): the rate at which the gradient step pulls the orientation
+    /// towards the accelerometer (and magnetometer), Madgwick's `√(3/4)·ω̃_β` for a gyro
+    /// error `ω̃_β`. Small: smooth, slow to correct drift and the start; large: follows noise
+    /// and linear acceleration. Default 0.041 (Madgwick's report's MARG value; it gives
+    /// 0.033 for the IMU case).
+    pub beta_rad_per_s: f64,
+    /// Use the magnetometer (9D, MARG) when a reading is given; `false` gives the 6D (IMU)
+    /// filter whose heading drifts freely. Default `true`.
+    pub use_mag: bool,
+    /// Largest `dt_secs` accepted, seconds (> 0); a sample after a longer gap is skipped and
+    /// counted. Default 1.0.
+    pub max_dt_secs: f64,
+    /// While the body turns, treat a magnetometer reading bit-identical to the previous one as
+    /// no new reading (sample-and-hold magnetometers; as [`super::MahonyParams`]).
+    /// Default `true`.
+    pub ignore_repeated_mag: bool,
+}
+
+impl Default for MadgwickParams {
+    fn default() -> Self {
+        Self {
+            beta_rad_per_s: 0.041,
+            use_mag: true,
+            max_dt_secs: 1.0,
+            ignore_repeated_mag: true,
+        }
+    }
+}
+
+/// The evolving state of [`Madgwick`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MadgwickState {
+    /// Orientation estimate in Madgwick's own earth frame, `nwu_from_body` (North-West-Up).
+    pub nwu_from_body: UnitQuaternion<f64>,
+    /// Whether the first usable sample has set the orientation.
+    pub initialised: bool,
+    /// Time of samples skipped for a non-finite gyro, seconds, added to the next good sample.
+    pub pending_dt_secs: f64,
+    /// The last magnetometer reading given, µT (for `ignore_repeated_mag`).
+    pub last_mag_ut: Option<Vector3<f64>>,
+    /// Norm of the last normalised gradient step's objective `|f|` (0 without a correction),
+    /// dimensionless: how far the measurements are from the model.
+    pub objective_norm: f64,
+    /// What was done with the input so far.
+    pub stats: FilterStats,
+}
+
+impl Default for MadgwickState {
+    fn default() -> Self {
+        Self {
+            nwu_from_body: UnitQuaternion::identity(),
+            initialised: false,
+            pending_dt_secs: 0.0,
+            last_mag_ut: None,
+            objective_norm: 0.0,
+            stats: FilterStats::default(),
+        }
+    }
+}
+
+/// Madgwick's gradient-descent filter (see the module docs).
+///
+/// The first sample with a usable accelerometer initialises the orientation from
+/// accelerometer and magnetometer ([`initial_earth_from_body`]); without one the filter starts
+/// at identity (NED) and integrates. Bad input is skipped and counted as in
+/// [`super::Mahony`], never a panic.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Madgwick {
+    params: MadgwickParams,
+    state: MadgwickState,
+}
+
+impl Madgwick {
+    /// A filter with validated parameters.
+    pub fn new(params: MadgwickParams) -> Result<Self, FilterError> {
+        let f = Self {
+            params,
+            state: MadgwickState::default(),
+        };
+        check_all(&f.parameters())?;
+        Ok(f)
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &MadgwickParams {
+        &self.params
+    }
+
+    /// The state.
+    pub fn state(&self) -> &MadgwickState {
+        &self.state
+    }
+
+    /// Set the orientation, `earth_from_body` in NED; marks the filter initialised.
+    pub fn set_earth_from_body(&mut self, earth_from_body: UnitQuaternion<f64>) {
+        self.state.nwu_from_body = EarthFrame::Nwu.from_ned(earth_from_body);
+        self.state.initialised = true;
+    }
+}
+
+/// One step of Madgwick's filter on `q = nwu_from_body` (w, x, y, z): returns the new,
+/// normalised quaternion and `|f|`. `a` and `m` are unit vectors (body frame).
+fn madgwick_step(
+    q: &Quaternion<f64>,
+    g: &Vector3<f64>,
+    a: Option<Vector3<f64>>,
+    m: Option<Vector3<f64>>,
+    beta: f64,
+    dt: f64,
+) -> (Quaternion<f64>, f64) {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    // (12): q̇ = ½ q ⊗ (0, ω).
+    let mut dw = 0.5 * (-x * g.x - y * g.y - z * g.z);
+    let mut dx = 0.5 * (w * g.x + y * g.z - z * g.y);
+    let mut dy = 0.5 * (w * g.y - x * g.z + z * g.x);
+    let mut dz = 0.5 * (w * g.z + x * g.y - y * g.x);
+    let mut objective = 0.0;
+    if let Some(a) = a {
+        // (25) and (26): the gravity objective and its Jacobian; s = Jᵀ f.
+        let f1 = 2.0 * (x * z - w * y) - a.x;
+        let f2 = 2.0 * (w * x + y * z) - a.y;
+        let f3 = 2.0 * (0.5 - x * x - y * y) - a.z;
+        let mut s = [
+            -2.0 * y * f1 + 2.0 * x * f2,
+            2.0 * z * f1 + 2.0 * w * f2 - 4.0 * x * f3,
+            -2.0 * w * f1 + 2.0 * z * f2 - 4.0 * y * f3,
+            2.0 * x * f1 + 2.0 * y * f2,
+        ];
+        let mut ff = f1 * f1 + f2 * f2 + f3 * f3;
+        if let Some(m) = m {
+            // (45), (46): the field in the earth frame, its horizontal part put on x.
+            let h = UnitQuaternion::new_unchecked(*q).transform_vector(&m);
+            let bx = h.x.hypot(h.y);
+            let bz = h.z;
+            // (29) and (32).
+            let f4 = 2.0 * bx * (0.5 - y * y - z * z) + 2.0 * bz * (x * z - w * y) - m.x;
+            let f5 = 2.0 * bx * (x * y - w * z) + 2.0 * bz * (w * x + y * z) - m.y;
+            let f6 = 2.0 * bx * (w * y + x * z) + 2.0 * bz * (0.5 - x * x - y * y) - m.z;
+            s[0] += -2.0 * bz * y * f4 + (-2.0 * bx * z + 2.0 * bz * x) * f5 + 2.0 * bx * y * f6;
+            s[1] += 2.0 * bz * z * f4
+                + (2.0 * bx * y + 2.0 * bz * w) * f5
+                + (2.0 * bx * z - 4.0 * bz * x) * f6;
+            s[2] += (-4.0 * bx * y - 2.0 * bz * w) * f4
+                + (2.0 * bx * x + 2.0 * bz * z) * f5
+                + (2.0 * bx * w - 4.0 * bz * y) * f6;
+            s[3] += (-4.0 * bx * z + 2.0 * bz * x) * f4
+                + (-2.0 * bx * w + 2.0 * bz * y) * f5
+                + 2.0 * bx * x * f6;
+            ff += f4 * f4 + f5 * f5 + f6 * f6;
+        }
+        let norm = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3]).sqrt();
+        // (33): the normalised gradient step; none when the gradient vanishes.
+        if norm > 0.0 && norm.is_finite() {
+            let k = beta / norm;
+            dw -= k * s[0];
+            dx -= k * s[1];
+            dy -= k * s[2];
+            dz -= k * s[3];
+            objective = ff.sqrt();
+        }
+    }
+    // (13): Euler step, then normalise.
+    let q = Quaternion::new(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt);
+    (q, objective)
+}
+
+impl OrientationFilter for Madgwick {
+    fn reset(&mut self) {
+        self.state = MadgwickState::default();
+    }
+
+    fn update(
+        &mut self,
+        dt_secs: f64,
+        gyro_rad_per_s: Vector3<f64>,
+        accel_m_per_s2: Option<Vector3<f64>>,
+        mag_ut: Option<Vector3<f64>>,
+    ) {
+        let st = &mut self.state;
+        if !finite(&gyro_rad_per_s) {
+            skip_non_finite_gyro(
+                dt_secs,
+                st.initialised,
+                &mut st.pending_dt_secs,
+                &mut st.stats,
+            );
+            return;
+        }
+        let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
+        let stale = stale_mag(
+            self.params.ignore_repeated_mag,
+            &gyro_rad_per_s,
+            mag_ut,
+            &mut st.last_mag_ut,
+        );
+        let m = if self.params.use_mag && !stale {
+            unit(mag_ut, &mut st.stats.rejected_mag)
+        } else {
+            None
+        };
+        if !st.initialised {
+            st.initialised = true;
+            if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
+                st.nwu_from_body = EarthFrame::Nwu.from_ned(q0);
+                st.stats.updates += 1;
+                return;
+            }
+        }
+        let Some(dt_secs) = usable_dt(
+            dt_secs,
+            &mut st.pending_dt_secs,
+            self.params.max_dt_secs,
+            &mut st.stats,
+        ) else {
+            return;
+        };
+        // The magnetometer term needs the accelerometer's (as in Madgwick's MARG update).
+        let m = if a.is_some() { m } else { None };
+        let (q, objective) = madgwick_step(
+            st.nwu_from_body.quaternion(),
+            &gyro_rad_per_s,
+            a,
+            m,
+            self.params.beta_rad_per_s,
+            dt_secs,
+        );
+        let n = q.norm();
+        if n.is_finite() && n > 0.0 {
+            st.nwu_from_body = UnitQuaternion::new_unchecked(q / n);
+            st.objective_norm = objective;
+            st.stats.updates += 1;
+        } else {
+            st.stats.skipped_non_finite += 1;
+        }
+    }
+
+    fn earth_from_body(&self) -> UnitQuaternion<f64> {
+        EarthFrame::Nwu.to_ned(self.state.nwu_from_body)
+    }
+
+    fn stats(&self) -> FilterStats {
+        self.state.stats
+    }
+
+    fn internals(&self) -> FilterInternals {
+        FilterInternals {
+            scalars: vec![
+                ("beta_rad_per_s", self.params.beta_rad_per_s),
+                ("objective_norm", self.state.objective_norm),
+            ],
+            ..FilterInternals::default()
+        }
+    }
+
+    fn parameters(&self) -> Vec<ParamInfo> {
+        let d = MadgwickParams::default();
+        let p = &self.params;
+        vec![
+            ParamInfo {
+                name: "beta_rad_per_s",
+                unit: "rad/s",
+                default: d.beta_rad_per_s,
+                min: 0.0,
+                max: 10.0,
+                value: p.beta_rad_per_s,
+                doc: "Gain β: how fast the gradient step pulls the orientation towards \
+                      accelerometer and magnetometer (the gyro error it removes). Small: \
+                      smooth, slow to correct drift; large: follows noise and linear \
+                      acceleration.",
+            },
+            flag_param(
+                "use_mag",
+                d.use_mag,
+                p.use_mag,
+                "1: the magnetometer corrects the heading (9D, MARG); 0: 6D (IMU), the \
+                 heading drifts.",
+            ),
+            max_dt_param(d.max_dt_secs, p.max_dt_secs),
+            flag_param(
+                "ignore_repeated_mag",
+                d.ignore_repeated_mag,
+                p.ignore_repeated_mag,
+                "1: while turning, a magnetometer reading identical to the previous one \
+                 (sample-and-hold) is not used again.",
+            ),
+        ]
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
+        match check_parameter(&self.parameters(), name, value)? {
+            "beta_rad_per_s" => self.params.beta_rad_per_s = value,
+            "use_mag" => self.params.use_mag = value >= 0.5,
+            "max_dt_secs" => self.params.max_dt_secs = value,
+            _ => self.params.ignore_repeated_mag = value >= 0.5,
+        }
+        Ok(())
+    }
+}

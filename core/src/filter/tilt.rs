@@ -1,0 +1,162 @@
+//! Accelerometer-only tilt: roll and pitch from the direction of the specific force, heading 0.
+//!
+//! At rest the accelerometer reads `f = body_from_earth · (0, 0, −g)` (up, NED). With intrinsic
+//! Z-Y-X angles and yaw 0 (NXP AN3461, "Tilt Sensing Using a Three-Axis Accelerometer", in the
+//! NED form):
+//!
+//! ```text
+//! pitch θ = atan2(f_x, √(f_y² + f_z²))
+//! roll  φ = atan2(−f_y, −f_z)
+//! earth_from_body = R_y(θ) · R_x(φ)
+//! ```
+//!
+//! Optionally the accelerometer vector is first low-pass filtered, `f̄ ← f̄ + α (f − f̄)` with
+//! `α = dt / (τ + dt)` (a first-order filter of time constant `τ`), which trades lag for
+//! noise. Linear acceleration is indistinguishable from tilt here: the estimate is only right
+//! for a body at rest or moving uniformly. The gyro and magnetometer are not read.
+//!
+//! Parameters ([`TiltParams`]) and state ([`TiltState`]) are apart; `α` is derived per sample.
+
+use super::common::{check_all, check_parameter, finite};
+use super::{
+    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    earth_from_body_from_tilt,
+};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Parameters of [`Tilt`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TiltParams {
+    /// Low-pass time constant `τ` of the accelerometer, seconds (0–60). 0 (default): every
+    /// reading gives the tilt directly (no lag, all the noise); larger values smooth the noise
+    /// and linear acceleration but lag by about `τ`.
+    pub tau_secs: f64,
+}
+
+impl Default for TiltParams {
+    fn default() -> Self {
+        Self { tau_secs: 0.0 }
+    }
+}
+
+/// The evolving state of [`Tilt`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TiltState {
+    /// The (filtered) accelerometer reading the tilt is computed from, m/s², body frame;
+    /// `None` before the first usable reading.
+    pub accel_m_per_s2: Option<Vector3<f64>>,
+    /// Orientation estimate, `earth_from_body`, NED (heading 0).
+    pub earth_from_body: UnitQuaternion<f64>,
+    /// What was done with the input so far.
+    pub stats: FilterStats,
+}
+
+/// Accelerometer-only roll/pitch (see the module docs).
+///
+/// A non-finite or zero accelerometer reading is ignored and counted (the last tilt is held);
+/// with `τ > 0` an unusable `dt_secs` restarts the low-pass at the new reading and is counted.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tilt {
+    params: TiltParams,
+    state: TiltState,
+}
+
+impl Tilt {
+    /// A filter with validated parameters.
+    pub fn new(params: TiltParams) -> Result<Self, FilterError> {
+        let f = Self {
+            params,
+            state: TiltState::default(),
+        };
+        check_all(&f.parameters())?;
+        Ok(f)
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &TiltParams {
+        &self.params
+    }
+
+    /// The state.
+    pub fn state(&self) -> &TiltState {
+        &self.state
+    }
+}
+
+impl OrientationFilter for Tilt {
+    fn reset(&mut self) {
+        self.state = TiltState::default();
+    }
+
+    fn update(
+        &mut self,
+        dt_secs: f64,
+        _gyro_rad_per_s: Vector3<f64>,
+        accel_m_per_s2: Option<Vector3<f64>>,
+        _mag_ut: Option<Vector3<f64>>,
+    ) {
+        let st = &mut self.state;
+        let Some(a) = accel_m_per_s2 else {
+            return;
+        };
+        if !(finite(&a) && a.norm() > 1e-12) {
+            st.stats.rejected_accel += 1;
+            return;
+        }
+        let filtered = match st.accel_m_per_s2 {
+            Some(prev) if self.params.tau_secs > 0.0 => {
+                if dt_secs.is_finite() && dt_secs > 0.0 {
+                    let alpha = dt_secs / (self.params.tau_secs + dt_secs);
+                    prev + alpha * (a - prev)
+                } else {
+                    st.stats.skipped_bad_dt += 1;
+                    a
+                }
+            }
+            _ => a,
+        };
+        if let Some(q) = earth_from_body_from_tilt(filtered) {
+            st.accel_m_per_s2 = Some(filtered);
+            st.earth_from_body = q;
+            st.stats.updates += 1;
+        }
+    }
+
+    fn earth_from_body(&self) -> UnitQuaternion<f64> {
+        self.state.earth_from_body
+    }
+
+    fn stats(&self) -> FilterStats {
+        self.state.stats
+    }
+
+    fn internals(&self) -> FilterInternals {
+        FilterInternals {
+            scalars: self
+                .state
+                .accel_m_per_s2
+                .map(|a| vec![("accel_norm_m_per_s2", a.norm())])
+                .unwrap_or_default(),
+            ..FilterInternals::default()
+        }
+    }
+
+    fn parameters(&self) -> Vec<ParamInfo> {
+        vec![ParamInfo {
+            name: "tau_secs",
+            unit: "s",
+            default: TiltParams::default().tau_secs,
+            min: 0.0,
+            max: 60.0,
+            value: self.params.tau_secs,
+            doc: "Low-pass time constant of the accelerometer. 0: the tilt of every reading \
+                  (no lag, all the noise); larger: smoother, lags by about this much.",
+        }]
+    }
+
+    fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
+        check_parameter(&self.parameters(), name, value)?;
+        self.params.tau_secs = value;
+        Ok(())
+    }
+}
