@@ -143,6 +143,37 @@ pub enum CliCommand {
         #[arg(long, default_value_t = crate::live::SEND_CAL_TIMEOUT_SECS)]
         timeout: f64,
     },
+    /// Fuse a recording's gyroscope, accelerometer and magnetometer into orientations: writes
+    /// CSV `Time (s),W,X,Y,Z`, one row per input sample, the quaternion earth_from_body
+    /// (Hamilton, scalar first) in the chosen earth frame. A filter that needs a sensor the
+    /// recording lacks is an error. --list describes every filter and its parameters.
+    #[command(group(
+        clap::ArgGroup::new("fuse_input").required(true).multiple(false).args(["file", "list"])
+    ))]
+    Fuse {
+        /// The recording (any supported format, optionally gzip-compressed).
+        file: Option<PathBuf>,
+        /// The filter (see --list; default: the best filter).
+        #[arg(long, value_name = "NAME")]
+        filter: Option<String>,
+        /// List the filters: names, labels, the sensors they need, parameters with units and
+        /// defaults.
+        #[arg(long)]
+        list: bool,
+        /// Earth frame of the output: ned (x north, y east, z down), enu (x east, y north,
+        /// z up) or nwu (x north, y west, z up).
+        #[arg(long, default_value = "ned", value_name = "ned|enu|nwu")]
+        frame: String,
+        /// Do not use the magnetometer (6D: the heading is free and drifts).
+        #[arg(long)]
+        no_mag: bool,
+        /// Offline mode: forward-backward smoothing over the whole recording.
+        #[arg(long)]
+        offline: bool,
+        /// Output CSV file (default or `-`: standard output; gzip if it ends in .gz).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+    },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
     #[command(allow_negative_numbers = true)]
     Simulate {
@@ -250,6 +281,23 @@ pub fn run(command: CliCommand) -> ExitCode {
             digits,
             out,
         } => simulate(seconds, seed, rate_hz, digits, &out),
+        CliCommand::Fuse {
+            file,
+            filter,
+            list,
+            frame,
+            no_mag,
+            offline,
+            out,
+        } => crate::cli_fuse::run(&crate::cli_fuse::FuseArgs {
+            file,
+            filter,
+            list,
+            frame,
+            no_mag,
+            offline,
+            out,
+        }),
         CliCommand::Ports { json } => crate::cli_live::ports(json),
         CliCommand::Record {
             port,

@@ -19,6 +19,8 @@ pub mod cli_calibrate;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli_convert;
 #[cfg(not(target_arch = "wasm32"))]
+pub mod cli_fuse;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli_live;
 pub mod convert;
 pub mod demo;
