@@ -36,7 +36,7 @@ use super::common::{
     unit, usable_dt,
 };
 use super::{
-    EarthFrame, FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -139,9 +139,16 @@ impl Madgwick {
 
     /// Set the orientation, `earth_from_body` in NED; marks the filter initialised.
     pub fn set_earth_from_body(&mut self, earth_from_body: UnitQuaternion<f64>) {
-        self.state.nwu_from_body = EarthFrame::Nwu.from_ned(earth_from_body);
+        self.state.nwu_from_body = turn_about_north(&earth_from_body);
         self.state.initialised = true;
     }
+}
+
+/// `ned_from_nwu ⊗ q` (and, the turn being its own inverse up to sign, `nwu_from_ned ⊗ q`):
+/// `ned_from_nwu` is 180° about north, the quaternion (0, 1, 0, 0).
+fn turn_about_north(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    UnitQuaternion::new_unchecked(Quaternion::new(-x, w, -z, y))
 }
 
 /// One step of Madgwick's filter on `q = nwu_from_body` (w, x, y, z): returns the new,
@@ -247,7 +254,7 @@ impl OrientationFilter for Madgwick {
         if !st.initialised {
             st.initialised = true;
             if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
-                st.nwu_from_body = EarthFrame::Nwu.from_ned(q0);
+                st.nwu_from_body = turn_about_north(&q0);
                 st.stats.updates += 1;
                 return;
             }
@@ -281,7 +288,7 @@ impl OrientationFilter for Madgwick {
     }
 
     fn earth_from_body(&self) -> UnitQuaternion<f64> {
-        EarthFrame::Nwu.to_ned(self.state.nwu_from_body)
+        turn_about_north(&self.state.nwu_from_body)
     }
 
     fn stats(&self) -> FilterStats {
@@ -340,5 +347,18 @@ impl OrientationFilter for Madgwick {
             _ => self.params.ignore_repeated_mag = value >= 0.5,
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::EarthFrame;
+
+    #[test]
+    fn the_turn_about_north_is_the_nwu_frame_change() {
+        let q = UnitQuaternion::from_euler_angles(0.3, -1.2, 2.2);
+        assert!(turn_about_north(&q).angle_to(&EarthFrame::Nwu.to_ned(q)) < 1e-12);
+        assert!(turn_about_north(&q).angle_to(&EarthFrame::Nwu.from_ned(q)) < 1e-12);
     }
 }

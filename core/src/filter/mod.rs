@@ -6,6 +6,12 @@
 //! estimation; [`initial_earth_from_body`] gives an orientation from one accelerometer (and
 //! magnetometer) reading, for initialisation or a still device.
 //!
+//! The family: [`Tilt`] (accelerometer only), [`GyroIntegration`] (gyro only), [`ECompass`]
+//! (accelerometer + magnetometer, NXP's 6DOF eCompass), [`Mahony`], [`Madgwick`] and [`Eskf`]
+//! (error-state Kalman filter with gyro-bias states), each by name in [`FILTERS`];
+//! [`remap`] has the 24 sensor-to-body axis remaps and [`run_filter_remapped`], which applies
+//! them and expresses the result in an [`EarthFrame`].
+//!
 //! Conventions as in the crate docs: Hamilton quaternions, `earth_from_body * v_body = v_earth`,
 //! NED (x north, y east, z down), accelerometer reads +1 g *up* at rest.
 

@@ -1,0 +1,148 @@
+//! Filter throughput: ns per sample (and samples per second) of every filter in the registry,
+//! 9D and 6D, on 100,000 simulated samples (100 Hz, noisy, with gyro bias and an earth field),
+//! plus Mahony and Madgwick called without dynamic dispatch.
+//!
+//! Run: `cargo bench -p imulab_core --bench filters`. Results are CPU time of the benchmarking
+//! thread (robust on a shared machine); criterion's "thrpt" is samples per second.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::measurement::{Measurement, ValueFormatter, WallTime};
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use imulab_core::filter::{FILTERS, Madgwick, Mahony, OrientationFilter, build_filter};
+use imulab_core::sim::{SimConfig, simulate};
+use nalgebra::{UnitQuaternion, Vector3};
+
+const SAMPLES: usize = 100_000;
+
+/// CPU time of the benchmarking thread (user + system, from `/proc/thread-self/stat`, 10 ms
+/// ticks), so that results on a shared, busy machine measure this code rather than the queue
+/// for a core. Falls back to zero where `/proc` is absent (then use the wall-time results).
+struct ThreadCpuTime {
+    wall: WallTime,
+}
+
+fn thread_cpu_ticks() -> u64 {
+    let Ok(stat) = std::fs::read_to_string("/proc/thread-self/stat") else {
+        return 0;
+    };
+    // Fields after the command name in parentheses: state is field 3; utime 14, stime 15.
+    let Some(after) = stat.rfind(')').map(|p| &stat[p + 1..]) else {
+        return 0;
+    };
+    let fields: Vec<&str> = after.split_ascii_whitespace().collect();
+    let get = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|f| f.parse::<u64>().ok())
+            .unwrap_or(0)
+    };
+    get(11) + get(12)
+}
+
+/// Linux's `USER_HZ` (clock ticks per second of /proc times).
+const TICKS_PER_SEC: u64 = 100;
+
+impl Measurement for ThreadCpuTime {
+    type Intermediate = u64;
+    type Value = Duration;
+    fn start(&self) -> u64 {
+        thread_cpu_ticks()
+    }
+    fn end(&self, start: u64) -> Duration {
+        let ticks = thread_cpu_ticks().saturating_sub(start);
+        Duration::from_nanos(ticks * (1_000_000_000 / TICKS_PER_SEC))
+    }
+    fn add(&self, a: &Duration, b: &Duration) -> Duration {
+        *a + *b
+    }
+    fn zero(&self) -> Duration {
+        Duration::ZERO
+    }
+    fn to_f64(&self, value: &Duration) -> f64 {
+        value.as_nanos() as f64
+    }
+    fn formatter(&self) -> &dyn ValueFormatter {
+        self.wall.formatter()
+    }
+}
+
+type Input = (
+    f64,
+    Vector3<f64>,
+    Option<Vector3<f64>>,
+    Option<Vector3<f64>>,
+);
+
+fn inputs() -> Vec<Input> {
+    let config = SimConfig {
+        duration_secs: SAMPLES as f64 / 100.0,
+        gyro_bias_rad_per_s: Vector3::new(0.01, -0.02, 0.015),
+        ..SimConfig::default()
+    };
+    let out = simulate(&config).expect("valid simulator config");
+    let mut prev = None;
+    out.samples
+        .iter()
+        .map(|s| {
+            let dt = prev.map_or(0.0, |t| s.time_secs - t);
+            prev = Some(s.time_secs);
+            (
+                dt,
+                s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
+                s.accel_m_per_s2,
+                s.mag_ut,
+            )
+        })
+        .collect()
+}
+
+fn run<F: OrientationFilter + ?Sized>(f: &mut F, inputs: &[Input]) -> UnitQuaternion<f64> {
+    f.reset();
+    for (dt, g, a, m) in inputs {
+        f.update(*dt, *g, *a, *m);
+    }
+    f.earth_from_body()
+}
+
+fn bench<M: Measurement>(c: &mut Criterion<M>) {
+    let inputs = inputs();
+    let mut group = c.benchmark_group("filters");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(3));
+    group.throughput(Throughput::Elements(inputs.len() as u64));
+    for spec in FILTERS {
+        let modes: &[bool] = if spec.needs.mag_optional {
+            &[true, false]
+        } else {
+            &[true]
+        };
+        for &use_mag in modes {
+            let label = match (spec.needs.mag_optional, use_mag) {
+                (true, true) => format!("{}_9d", spec.name),
+                (true, false) => format!("{}_6d", spec.name),
+                _ => spec.name.to_owned(),
+            };
+            let mut f = build_filter(spec.name, use_mag).expect("builds");
+            group.bench_function(label, |b| b.iter(|| run(&mut *f, black_box(&inputs))));
+        }
+    }
+    let mut mahony = Mahony::default();
+    group.bench_function("mahony_9d_static_dispatch", |b| {
+        b.iter(|| run(&mut mahony, black_box(&inputs)));
+    });
+    let mut madgwick = Madgwick::default();
+    group.bench_function("madgwick_9d_static_dispatch", |b| {
+        b.iter(|| run(&mut madgwick, black_box(&inputs)));
+    });
+    group.finish();
+}
+
+criterion_group! {
+    name = cpu_time;
+    config = Criterion::default().with_measurement(ThreadCpuTime { wall: WallTime });
+    targets = bench
+}
+criterion_main!(cpu_time);
