@@ -10,7 +10,9 @@ RMSE within 1 % of ahrs's.
 
 imulab runs through `core/examples/fuse_file.rs` (built here with cargo, release) with
 `--every-mag`: like ahrs it uses every magnetometer reading, also BROAD's repeated
-(sample-and-hold) ones. ahrs runs sample by sample (updateIMU / updateMARG) from the same
+(sample-and-hold) ones; Mahony in its published form (`reference_form = 1`: error at the
+previous orientation, plain m × ŵ field term, first-order step, as ahrs), or imulab's own with
+--mahony-imulab-form. ahrs runs sample by sample (updateIMU / updateMARG) from the same
 first orientation, converted into each ahrs filter's own earth frame: Madgwick works in
 North-West-Up (field along x), ahrs's Mahony in East-North-Up (field along y).
 
@@ -53,6 +55,9 @@ G = 9.80665
 MAHONY_KP = 1.0
 MAHONY_KI = 0.05
 MADGWICK_BETA = 0.041
+# imulab's Mahony runs in its published form (`reference_form`, as ahrs) unless
+# --mahony-imulab-form asks for imulab's own (heading-only field term, predict-then-correct).
+IMULAB_FORM = False
 
 
 def find_broad(arg):
@@ -134,6 +139,7 @@ def run_imulab(exe, imu_path, name, six_d, out):
         args.append("--no-mag")
     if name == "mahony":
         args += ["--set", f"kp_per_s={MAHONY_KP}", "--set", f"ki_per_s2={MAHONY_KI}"]
+        args += ["--set", f"reference_form={0 if IMULAB_FORM else 1}"]
     else:
         args += ["--set", f"beta_rad_per_s={MADGWICK_BETA}"]
     subprocess.run(args, check=True, stderr=subprocess.DEVNULL)
@@ -176,7 +182,12 @@ def main():
     ap.add_argument("--filter", choices=["mahony", "madgwick"], help="only this filter")
     ap.add_argument("--mode", choices=["9D", "6D"], help="only this mode")
     ap.add_argument("--out", help="also write the markdown table here")
+    ap.add_argument(
+        "--mahony-imulab-form", action="store_true", help="run imulab's Mahony in its own form, not the published one"
+    )
     args = ap.parse_args()
+    global IMULAB_FORM
+    IMULAB_FORM = args.mahony_imulab_form
     broad = find_broad(args.broad)
     if broad is None or not broad.is_dir():
         print("BROAD data not found (shared/data/broad): nothing to compare", file=sys.stderr)
@@ -208,7 +219,8 @@ def main():
                 )
     lines = [
         f"BROAD, {len(trials)} trials, imulab (fuse_file --every-mag) vs ahrs {ahrs.__version__}: "
-        f"Mahony k_P={MAHONY_KP} k_I={MAHONY_KI}, Madgwick β={MADGWICK_BETA}; total / heading / "
+        f"Mahony k_P={MAHONY_KP} k_I={MAHONY_KI} ({'imulab' if IMULAB_FORM else 'published'} form), "
+        f"Madgwick β={MADGWICK_BETA}; total / heading / "
         "inclination RMSE in degrees, 6D heading-aligned.",
         "",
         "| filter | mode | group | imulab total | ahrs total | imulab heading | ahrs heading | "

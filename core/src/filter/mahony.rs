@@ -70,6 +70,13 @@ pub struct MahonyParams {
     /// device may repeat quantised readings legitimately, so repeats are used when it is still.
     /// Default `true`.
     pub ignore_repeated_mag: bool,
+    /// Run the published form instead (Mahony et al. 2008 as in Madgwick's `MahonyAHRS` and
+    /// the `ahrs` Python package): the error evaluated at the previous orientation, the plain
+    /// magnetometer term `m × ŵ` (which also tilts, and corrects the heading at only
+    /// `k_p·cos²(dip)`), and a first-order step `q ← q + ½ q ⊗ (0, ω)·dt`, normalised. For
+    /// comparisons with other implementations at the same gains. Default `false` (imulab's
+    /// form, see the module docs).
+    pub reference_form: bool,
 }
 
 impl Default for MahonyParams {
@@ -80,6 +87,7 @@ impl Default for MahonyParams {
             max_dt_secs: 1.0,
             use_mag: true,
             ignore_repeated_mag: true,
+            reference_form: false,
         }
     }
 }
@@ -190,6 +198,46 @@ impl Mahony {
         -self.state.integral_rad_per_s
     }
 
+    /// One step of the published form (`reference_form`), with unit `a` and `m`: error at
+    /// the previous orientation, `e = a × â + m × ŵ` with `ŵ = q⁻¹·(|h_h|, 0, h_z)`, integral
+    /// and proportional feedback only with an accelerometer reading, first-order integration.
+    fn reference_step(
+        &mut self,
+        dt_secs: f64,
+        gyro_rad_per_s: Vector3<f64>,
+        a: Option<Vector3<f64>>,
+        m: Option<Vector3<f64>>,
+    ) {
+        let st = &mut self.state;
+        let q = st.earth_from_body;
+        let mut omega = gyro_rad_per_s;
+        if let Some(a) = a {
+            let up_est = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, -1.0));
+            let mut error = a.cross(&up_est);
+            if let Some(m) = m {
+                let h = q.transform_vector(&m);
+                let b = Vector3::new(h.x.hypot(h.y), 0.0, h.z);
+                let w_est = q.inverse_transform_vector(&b);
+                let n = w_est.norm();
+                if n > 0.0 {
+                    error += m.cross(&(w_est / n));
+                }
+            }
+            st.integral_rad_per_s += self.params.ki_per_s2 * dt_secs * error;
+            omega += self.params.kp_per_s * error + st.integral_rad_per_s;
+        }
+        let qv = q.into_inner();
+        let q_dot = qv * nalgebra::Quaternion::from_imag(omega) * 0.5;
+        let next = qv + q_dot * dt_secs;
+        let n = next.norm();
+        if n.is_finite() && n > 0.0 {
+            st.earth_from_body = UnitQuaternion::new_unchecked(next / n);
+            st.stats.updates += 1;
+        } else {
+            st.stats.skipped_non_finite += 1;
+        }
+    }
+
     /// Set the orientation (e.g. from a known start), keeping the bias estimate; marks the
     /// filter initialised.
     pub fn set_earth_from_body(&mut self, earth_from_body: UnitQuaternion<f64>) {
@@ -250,6 +298,10 @@ impl OrientationFilter for Mahony {
             return;
         }
 
+        if self.params.reference_form {
+            self.reference_step(dt_secs, gyro_rad_per_s, a, m);
+            return;
+        }
         // Predict with the gyro first, so that the error compares this sample's measurements with
         // the orientation at this sample's time (not the previous one: that would lag by one
         // sample's rotation, ≈ 0.3° at 0.6 rad/s and 100 Hz).
@@ -319,6 +371,17 @@ impl OrientationFilter for Mahony {
                 doc: "Integral gain: how fast the gyro bias is learnt; 0 disables bias \
                       estimation, large values oscillate.",
             },
+            ParamInfo {
+                name: "reference_form",
+                unit: "",
+                default: if d.reference_form { 1.0 } else { 0.0 },
+                min: 0.0,
+                max: 1.0,
+                value: if p.reference_form { 1.0 } else { 0.0 },
+                doc: "1: the published form (as MahonyAHRS and the ahrs package: error at the \
+                      previous orientation, plain m × ŵ field term, first-order step), for \
+                      comparisons; 0: imulab's form (heading-only field term, exact step).",
+            },
         ]
     }
 
@@ -339,6 +402,7 @@ impl OrientationFilter for Mahony {
         }
         match info.name {
             "kp_per_s" => self.params.kp_per_s = value,
+            "reference_form" => self.params.reference_form = value >= 0.5,
             _ => self.params.ki_per_s2 = value,
         }
         Ok(())
