@@ -15,7 +15,8 @@
 //!           R = (σ_a²/dt)·(1 + ((|a|/g − 1)/ε)²)·I       inflated under linear acceleration
 //! mag (9D)  h = q·m/|m| (NED), y = −atan2(h_y, h_x) (heading error), H = [(q⁻¹·ẑ_NED)ᵀ, 0]
 //!           R = σ_m²/dt / (h_x² + h_y²)                   a heading measurement: never tilts
-//! update    K = P Hᵀ (H P Hᵀ + R)⁻¹, δx = K y, P ← (I − K H) P (symmetrised)
+//! update    S = H P Hᵀ + R, K = P Hᵀ S⁻¹, d = √(yᵀ S⁻¹ y); beyond the gate γ: K ← K·γ/d
+//!           δx = K y, P ← (I − K H) P (I − K H)ᵀ + K R Kᵀ (Joseph form, symmetrised)
 //! inject    q ← q ⊗ exp(δθ), b ← b + δb, δx ← 0
 //! ```
 //!
@@ -24,8 +25,9 @@
 //! filters, the magnetometer enters only through the heading (the field's inclination is not
 //! assumed, and a distorted field cannot tilt the estimate); unlike NXP's there is no
 //! linear-acceleration or magnetic-disturbance state: linear acceleration is handled by
-//! inflating the accelerometer's noise with `| |a|/g − 1 |`, magnetic disturbances are not
-//! detected (imulab's own filter does that).
+//! inflating the accelerometer's noise with `| |a|/g − 1 |`, and both disturbances by the
+//! innovation gate (Huber weighting: an outlying measurement moves the estimate only as far
+//! as one at the gate would); they are not detected as such (imulab's own filter does that).
 //!
 //! Parameters ([`EskfParams`]), state ([`EskfState`]) and the derived per-sample noise
 //! variances are kept apart.
@@ -56,15 +58,17 @@ pub struct EskfParams {
     /// Default 1e-4.
     pub bias_walk_rad_per_s_sqrt_s: f64,
     /// Accelerometer direction noise density `σ_a`, rad/√Hz (> 0): how much a gravity reading
-    /// is trusted. Larger: slower, more robust tilt correction. Default 0.01.
+    /// is trusted. Larger: slower, more robust tilt correction. Default 0.05 (chosen on BROAD,
+    /// see `benches/fusion/`: 0.01 follows linear accelerations).
     pub accel_noise_rad_sqrt_s: f64,
     /// Linear-acceleration tolerance `ε`, fraction of g (> 0): the accelerometer's noise is
     /// multiplied by `1 + ((|a|/g − 1)/ε)²`, so readings far from 1 g barely count. Small:
-    /// strict (little correction during motion); large: accelerations tilt the estimate.
-    /// Default 0.05.
+    /// strict (little correction during motion, the gyro's errors then accumulate); large:
+    /// accelerations tilt the estimate. Default 1.0 (on BROAD's fast trials 0.05 left the
+    /// filter on the gyro alone for too long).
     pub accel_tolerance: f64,
     /// Magnetometer heading noise density `σ_m`, rad/√Hz (> 0) for a horizontal field (divided
-    /// by `cos(dip)`). Larger: slower, more robust heading correction. Default 0.02.
+    /// by `cos(dip)`). Larger: slower, more robust heading correction. Default 0.05.
     pub mag_noise_rad_sqrt_s: f64,
     /// Initial bias uncertainty, rad/s (≥ 0), used at the start and after `reset`. 0: the bias
     /// is assumed 0 and is learnt only through `σ_w`. Default 0.02 (≈ 1.1 °/s).
@@ -76,6 +80,12 @@ pub struct EskfParams {
     /// While the body turns, treat a magnetometer reading bit-identical to the previous one as
     /// no new reading (sample-and-hold). Default `true`.
     pub ignore_repeated_mag: bool,
+    /// Innovation gate `γ`, standard deviations (≥ 0): a measurement whose innovation is
+    /// further than `γ` (Mahalanobis distance) from the prediction is weighted down (Huber) so
+    /// that it moves the estimate no more than one at `γ` would, which bounds the effect of
+    /// linear accelerations and magnetic disturbances. 0 disables the gate (the plain Kalman
+    /// update). Default 3.
+    pub gate_sigmas: f64,
 }
 
 impl Default for EskfParams {
@@ -83,13 +93,14 @@ impl Default for EskfParams {
         Self {
             gyro_noise_rad_per_s_sqrt_hz: 0.005,
             bias_walk_rad_per_s_sqrt_s: 1e-4,
-            accel_noise_rad_sqrt_s: 0.01,
-            accel_tolerance: 0.05,
-            mag_noise_rad_sqrt_s: 0.02,
+            accel_noise_rad_sqrt_s: 0.05,
+            accel_tolerance: 1.0,
+            mag_noise_rad_sqrt_s: 0.05,
             initial_bias_sigma_rad_per_s: 0.02,
             use_mag: true,
             max_dt_secs: 1.0,
             ignore_repeated_mag: true,
+            gate_sigmas: 3.0,
         }
     }
 }
@@ -114,6 +125,8 @@ pub struct EskfState {
     pub last_mag_ut: Option<Vector3<f64>>,
     /// `| |a|/g − 1 |` of the last accelerometer reading (0 before one).
     pub accel_deviation: f64,
+    /// Mahalanobis distance of the last measurement's innovation, standard deviations.
+    pub last_innovation_sigmas: f64,
     /// What was done with the input so far.
     pub stats: FilterStats,
 }
@@ -135,6 +148,7 @@ impl EskfState {
             pending_dt_secs: 0.0,
             last_mag_ut: None,
             accel_deviation: 0.0,
+            last_innovation_sigmas: 0.0,
             stats: FilterStats::default(),
         }
     }
@@ -219,9 +233,19 @@ impl Eskf {
             st.stats.skipped_non_finite += 1;
             return;
         };
-        let k = pht * s_inv;
+        let mut k = pht * s_inv;
+        // Huber weighting: an innovation beyond `gate` standard deviations (Mahalanobis) moves
+        // the state only as far as one at the gate would; the covariance update (Joseph form,
+        // right for any gain) then shrinks less.
+        let gate = self.params.gate_sigmas;
+        let mahalanobis_sq = (innovation.transpose() * s_inv * innovation)[(0, 0)];
+        st.last_innovation_sigmas = mahalanobis_sq.max(0.0).sqrt();
+        if gate > 0.0 && mahalanobis_sq > gate * gate {
+            k *= gate / mahalanobis_sq.sqrt();
+        }
         let dx: Vector6<f64> = k * innovation;
-        let p_new = (Matrix6::identity() - k * h) * p;
+        let i_kh = Matrix6::identity() - k * h;
+        let p_new = i_kh * p * i_kh.transpose() + k * k.transpose() * noise_variance;
         let p_new = (p_new + p_new.transpose()) * 0.5;
         if !(dx.iter().all(|x| x.is_finite()) && p_new.iter().all(|x| x.is_finite())) {
             st.stats.skipped_non_finite += 1;
@@ -374,6 +398,7 @@ impl OrientationFilter for Eskf {
                 ("heading_sigma_rad", heading),
                 ("bias_sigma_rad_per_s", bias_sigma),
                 ("accel_deviation", self.state.accel_deviation),
+                ("innovation_sigmas", self.state.last_innovation_sigmas),
             ],
             ..FilterInternals::default()
         }
@@ -457,6 +482,18 @@ impl OrientationFilter for Eskf {
                 "1: while turning, a magnetometer reading identical to the previous one \
                  (sample-and-hold) is not used again.",
             ),
+            ParamInfo {
+                name: "gate_sigmas",
+                unit: "σ",
+                default: d.gate_sigmas,
+                min: 0.0,
+                max: 100.0,
+                value: p.gate_sigmas,
+                doc: "Innovation gate: a measurement further than this many standard \
+                      deviations from the prediction moves the estimate only as much as one at \
+                      the gate (robust to linear acceleration and magnetic disturbances); 0: \
+                      off.",
+            },
         ]
     }
 
@@ -472,6 +509,7 @@ impl OrientationFilter for Eskf {
             "initial_bias_sigma_rad_per_s" => p.initial_bias_sigma_rad_per_s = value,
             "use_mag" => p.use_mag = value >= 0.5,
             "max_dt_secs" => p.max_dt_secs = value,
+            "gate_sigmas" => p.gate_sigmas = value,
             _ => p.ignore_repeated_mag = value >= 0.5,
         }
         Ok(())

@@ -183,7 +183,8 @@ fn madgwick_step(
         if let Some(m) = m {
             // (45), (46): the field in the earth frame, its horizontal part put on x.
             let h = UnitQuaternion::new_unchecked(*q).transform_vector(&m);
-            let bx = h.x.hypot(h.y);
+            // Not hypot (several times slower); h is a unit vector.
+            let bx = (h.x * h.x + h.y * h.y).sqrt();
             let bz = h.z;
             // (29) and (32).
             let f4 = 2.0 * bx * (0.5 - y * y - z * z) + 2.0 * bz * (x * z - w * y) - m.x;

@@ -216,7 +216,7 @@ impl Mahony {
             let mut error = a.cross(&up_est);
             if let Some(m) = m {
                 let h = q.transform_vector(&m);
-                let b = Vector3::new(h.x.hypot(h.y), 0.0, h.z);
+                let b = Vector3::new((h.x * h.x + h.y * h.y).sqrt(), 0.0, h.z);
                 let w_est = q.inverse_transform_vector(&b);
                 let n = w_est.norm();
                 if n > 0.0 {
@@ -313,7 +313,8 @@ impl OrientationFilter for Mahony {
         }
         if let Some(m) = m {
             let h = q.transform_vector(&m);
-            let horizontal = h.x.hypot(h.y);
+            // Not hypot (several times slower); h is a unit vector.
+            let horizontal = (h.x * h.x + h.y * h.y).sqrt();
             // Near a magnetic pole the heading is undefined: no mag correction there.
             if horizontal >= MIN_HORIZONTAL_FIELD {
                 // Vertical (NED z) part of h × b with b = (|h_h|, 0, h_z), divided by |h_h|²:
