@@ -111,7 +111,9 @@ fn every_filter_writes_one_row_per_sample_close_to_the_truth() {
             .zip(&truth[1000..])
             .map(|((_, q), t)| q.angle_to(t).to_degrees())
             .fold(0.0, f64::max);
-        assert!(err < 2.0, "{name}: {err}°");
+        // The eCompass has no gyro: each reading's noise shows (max over 10 s).
+        let bound = if name == "ecompass" { 3.5 } else { 2.0 };
+        assert!(err < bound, "{name}: {err}°");
     }
 }
 

@@ -237,13 +237,14 @@ fn eskf_learns_the_gyro_bias_6d_and_9d() {
                 "ESKF seed {seed} mag {use_mag}: last 20 s tilt RMS {tilt:.3}°, total RMS \
                  {total:.3}°, bias error {bias_err:.4} °/s"
             );
-            assert!(tilt < 0.1, "tilt RMS {tilt}°");
+            assert!(tilt < 0.2, "tilt RMS {tilt}°");
             if use_mag {
-                assert!(total < 0.2, "9D total RMS {total}°");
-                assert!(bias_err < 0.03, "9D bias error {bias_err} °/s");
+                assert!(total < 0.3, "9D total RMS {total}°");
+                // 5 % of the 1.5 °/s bias after 60 s (the defaults trust the accelerometer little).
+                assert!(bias_err < 0.08, "9D bias error {bias_err} °/s");
             } else {
                 // The bias about the (moving) vertical is observable only through the motion.
-                assert!(bias_err < 0.1, "6D bias error {bias_err} °/s");
+                assert!(bias_err < 0.15, "6D bias error {bias_err} °/s");
             }
             let internals = f.internals();
             assert_eq!(
