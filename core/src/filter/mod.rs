@@ -6,22 +6,45 @@
 //! estimation; [`initial_earth_from_body`] gives an orientation from one accelerometer (and
 //! magnetometer) reading, for initialisation or a still device.
 //!
+//! The family: [`Tilt`] (accelerometer only), [`GyroIntegration`] (gyro only), [`ECompass`]
+//! (accelerometer + magnetometer, NXP's 6DOF eCompass), [`Mahony`], [`Madgwick`] and [`Eskf`]
+//! (error-state Kalman filter with gyro-bias states), each by name in [`FILTERS`];
+//! [`remap`] has the 24 sensor-to-body axis remaps and [`run_filter_remapped`], which applies
+//! them and expresses the result in an [`EarthFrame`]. [`Imulab`] is imulab's own filter
+//! (the default, [`DEFAULT_FILTER`]): tilt and gyro bias in a Kalman filter, rest detection,
+//! accelerometer and magnetometer disturbance rejection. [`offline::smooth`] runs a filter
+//! forward and backward over a whole recording; [`metrics`] scores an estimate against a
+//! reference orientation as BROAD does.
+//!
 //! Conventions as in the crate docs: Hamilton quaternions, `earth_from_body * v_body = v_earth`,
 //! NED (x north, y east, z down), accelerometer reads +1 g *up* at rest.
 
+mod common;
+mod ecompass;
+mod eskf;
 mod frame;
+mod gyro;
 mod imulab;
 mod init;
+mod madgwick;
 mod mahony;
 pub mod metrics;
 pub mod offline;
 mod registry;
+pub mod remap;
+mod tilt;
 
+pub use ecompass::{ECompass, ECompassParams, ECompassState};
+pub use eskf::{Eskf, EskfParams, EskfState};
 pub use frame::EarthFrame;
+pub use gyro::{GyroIntegration, GyroParams, GyroState};
 pub use imulab::{Imulab, ImulabCoefficients, ImulabParams, ImulabState, MagState};
 pub use init::{earth_from_body_from_tilt, initial_earth_from_body};
+pub use madgwick::{Madgwick, MadgwickParams, MadgwickState};
 pub use mahony::{Mahony, MahonyParams, MahonyState};
 pub use registry::{DEFAULT_FILTER, FILTERS, FilterSpec, SensorNeeds, build_filter, filter_spec};
+pub use remap::{AxisRemap, RemapError, SensorRemap, run_filter_remapped};
+pub use tilt::{Tilt, TiltParams, TiltState};
 
 use crate::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};

@@ -1,7 +1,11 @@
 //! The filter family by name: what `imulab fuse --list`, `--filter NAME` and the app's filter
 //! picker offer.
 
-use super::{FilterError, Imulab, ImulabParams, Mahony, MahonyParams, OrientationFilter};
+use super::{
+    ECompass, ECompassParams, Eskf, EskfParams, FilterError, GyroIntegration, GyroParams, Imulab,
+    ImulabParams, Madgwick, MadgwickParams, Mahony, MahonyParams, OrientationFilter, Tilt,
+    TiltParams,
+};
 
 /// Which sensors a filter reads.
 // Four independent yes/no facts; an enum of their combinations would read worse.
@@ -37,6 +41,19 @@ pub const DEFAULT_FILTER: &str = "imulab";
 
 /// Every filter, in the order they are listed.
 pub const FILTERS: &[FilterSpec] = &[
+    // best: imulab's own filter.
+    FilterSpec {
+        name: "imulab",
+        label: "imulab",
+        summary: "imulab's own filter: error-state Kalman tilt and gyro bias, rest detection, \
+              adaptive accelerometer weighting, magnetometer heading with disturbance rejection",
+        needs: SensorNeeds {
+            gyro: true,
+            accel: true,
+            mag_required: false,
+            mag_optional: true,
+        },
+    },
     FilterSpec {
         name: "mahony",
         label: "Mahony",
@@ -48,14 +65,65 @@ pub const FILTERS: &[FilterSpec] = &[
             mag_optional: true,
         },
     },
+    // family: Madgwick.
     FilterSpec {
-        name: "imulab",
-        label: "imulab",
-        summary: "imulab's own filter: error-state Kalman tilt and gyro bias, rest detection, \
-              adaptive accelerometer weighting, magnetometer heading with disturbance rejection",
+        name: "madgwick",
+        label: "Madgwick",
+        summary: "Madgwick's gradient-descent filter with gain β, IMU and MARG (Madgwick 2010/2011)",
         needs: SensorNeeds {
             gyro: true,
             accel: true,
+            mag_required: false,
+            mag_optional: true,
+        },
+    },
+    // family: error-state Kalman filter.
+    FilterSpec {
+        name: "eskf",
+        label: "Error-state Kalman",
+        summary: "Error-state Kalman filter with gyro-bias states, 6D/9D, heading-only magnetometer \
+                  (after NXP's accel+gyro(+mag) Kalman filters)",
+        needs: SensorNeeds {
+            gyro: true,
+            accel: true,
+            mag_required: false,
+            mag_optional: true,
+        },
+    },
+    // family: eCompass.
+    FilterSpec {
+        name: "ecompass",
+        label: "eCompass",
+        summary: "Tilt-compensated compass from accelerometer and magnetometer, no gyro, with the \
+                  inclination δ (NXP's 6DOF eCompass, AN4248)",
+        needs: SensorNeeds {
+            gyro: false,
+            accel: true,
+            mag_required: true,
+            mag_optional: false,
+        },
+    },
+    // family: accelerometer-only tilt.
+    FilterSpec {
+        name: "tilt",
+        label: "Accelerometer tilt",
+        summary: "Roll and pitch from the accelerometer alone, heading 0 (NXP AN3461)",
+        needs: SensorNeeds {
+            gyro: false,
+            accel: true,
+            mag_required: false,
+            mag_optional: false,
+        },
+    },
+    // family: gyro-only integration.
+    FilterSpec {
+        name: "gyro",
+        label: "Gyro integration",
+        summary: "Gyro-only integration from the first sample's accelerometer/magnetometer \
+                  orientation; drifts with the gyro bias",
+        needs: SensorNeeds {
+            gyro: true,
+            accel: false,
             mag_required: false,
             mag_optional: true,
         },
@@ -90,9 +158,29 @@ pub fn build_filter(
             use_mag,
             ..MahonyParams::default()
         })?),
+        // best: imulab's own filter.
         "imulab" => Box::new(Imulab::new(ImulabParams {
             use_mag,
             ..ImulabParams::default()
+        })?),
+        // family: Madgwick.
+        "madgwick" => Box::new(Madgwick::new(MadgwickParams {
+            use_mag,
+            ..MadgwickParams::default()
+        })?),
+        // family: error-state Kalman filter.
+        "eskf" => Box::new(Eskf::new(EskfParams {
+            use_mag,
+            ..EskfParams::default()
+        })?),
+        // family: eCompass (always uses the magnetometer).
+        "ecompass" => Box::new(ECompass::new(ECompassParams::default())?),
+        // family: accelerometer-only tilt.
+        "tilt" => Box::new(Tilt::new(TiltParams::default())?),
+        // family: gyro-only integration (the magnetometer only for the start heading).
+        "gyro" => Box::new(GyroIntegration::new(GyroParams {
+            use_mag,
+            ..GyroParams::default()
         })?),
         _ => {
             return Err(FilterError::UnknownFilter {
