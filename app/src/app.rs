@@ -215,6 +215,13 @@ impl ImulabApp {
         &self.settings
     }
 
+    /// Run these orientation filters (what the side panel's filter picker edits): applied to
+    /// the recording (recomputed progressively) and to the live stream (parameter edits keep
+    /// the filters' state) from the next frame; persisted with the settings.
+    pub fn set_filters(&mut self, choice: crate::orientation::FilterChoice) {
+        self.settings.filters = choice;
+    }
+
     /// The error shown in the banner, if any.
     pub fn error(&self) -> Option<&str> {
         self.error.as_deref()
@@ -288,10 +295,13 @@ impl ImulabApp {
             self.poll_model_pick();
             self.poll_saving();
             if let Some(session) = &mut self.session {
+                session.set_filters(&self.settings.filters);
                 session.step_orientation();
             }
             self.last_time_secs = ctx.input(|i| i.time);
             if let Some(live) = &mut self.live {
+                live.set_ximu3_earth_frame(self.settings.connect.ximu3_earth_frame);
+                live.set_filters(&self.settings.filters);
                 live.step(self.last_time_secs);
             }
             if let Some(snapshot) = &mut self.live_snapshot {
@@ -452,12 +462,20 @@ impl ImulabApp {
             } else {
                 self.recording_readouts()
             };
+            let filters_input = filters_input(
+                self.session.as_ref(),
+                self.live.as_ref(),
+                self.playback.time_secs,
+                self.settings.plot_window_secs,
+            );
+            let filters = &mut self.settings.filters;
             let panel = egui::Panel::left("readouts")
                 .resizable(true)
                 .default_size(self.settings.readouts_width)
                 .min_size(200.0)
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
+                        panels::filters::ui(ui, filters, &filters_input);
                         panels::readouts::ui(ui, &input);
                     });
                 });
@@ -502,6 +520,22 @@ impl ImulabApp {
             self.settings.right_width = panel.response.rect.width();
         }
 
+        let ghosts: Vec<glam::Quat> = match (&self.live, &self.session) {
+            (Some(live), _) => live.ghosts().iter().map(convert::quat_to_glam).collect(),
+            (None, Some(s)) => s
+                .ghosts_at(self.playback.time_secs)
+                .iter()
+                .map(|q| glam::Quat::from_xyzw(q.i, q.j, q.k, q.w))
+                .collect(),
+            (None, None) => Vec::new(),
+        };
+        self.device_view.set_ghosts(
+            ghosts
+                .into_iter()
+                .zip(crate::orientation::FILTER_COLOURS.iter().skip(1))
+                .map(|(q, c)| (q, *c))
+                .collect(),
+        );
         let empty = self.session.is_none() && self.loading.is_none() && self.live.is_none();
         egui::CentralPanel::default()
             .frame(egui::Frame::new())
@@ -1029,6 +1063,98 @@ impl ImulabApp {
 
     fn publish_status(&self) {
         self.bridge.publish(self.status());
+    }
+}
+
+/// What the filter panel shows: the recording's job at the playback position, or the live
+/// pipeline's latest state; the plots' window is `window_secs` wide.
+fn filters_input(
+    session: Option<&Session>,
+    live: Option<&crate::live::LiveSession>,
+    playback_time_secs: f64,
+    window_secs: f64,
+) -> panels::filters::FiltersInput {
+    use panels::filters::FiltersInput;
+    let window_secs = if window_secs.is_finite() {
+        window_secs.clamp(1.0, 600.0)
+    } else {
+        10.0
+    };
+    if let Some(live) = live {
+        let p = live.pipeline();
+        let bank = p.filters();
+        let trace = p.trace();
+        let latest = trace.back().map_or(0.0, |t| t.time_secs);
+        // Newest first until the window is full, then back in time order, relative to now.
+        let mut points: Vec<_> = trace
+            .iter()
+            .rev()
+            .take_while(|t| latest - t.time_secs <= window_secs)
+            .map(|t| crate::orientation::TracePoint {
+                time_secs: t.time_secs - latest,
+                ..*t
+            })
+            .collect();
+        points.reverse();
+        return FiltersInput {
+            parameters: bank.parameters(),
+            internals: bank.internals(),
+            current: trace.back().copied(),
+            trace: points,
+            now_secs: 0.0,
+            window: (-window_secs, 0.0),
+            notes: bank.notes().to_vec(),
+            progress: 1.0,
+            device_orientation: matches!(
+                p.shown_orientation(),
+                crate::live::ShownOrientation::Device(_)
+            ),
+        };
+    }
+    let Some(session) = session else {
+        let bank =
+            crate::orientation::FilterBank::new(&crate::orientation::FilterChoice::default());
+        return FiltersInput {
+            parameters: bank.parameters(),
+            internals: Vec::new(),
+            current: None,
+            trace: Vec::new(),
+            now_secs: 0.0,
+            window: (0.0, window_secs),
+            notes: Vec::new(),
+            progress: 1.0,
+            device_orientation: false,
+        };
+    };
+    let job = &session.orientation;
+    let bank = job.bank();
+    let all = job.trace();
+    let index = session.index_at(playback_time_secs);
+    let window_secs = window_secs.min(session.duration_secs.max(1.0));
+    let t0 = (playback_time_secs - 0.5 * window_secs).max(0.0);
+    let t1 = t0 + window_secs;
+    let start = session.start_secs;
+    let i0 = all.partition_point(|p| p.time_secs - start < t0);
+    let i1 = all.partition_point(|p| p.time_secs - start <= t1);
+    let trace = all
+        .get(i0..i1.max(i0))
+        .unwrap_or_default()
+        .iter()
+        .map(|p| crate::orientation::TracePoint {
+            time_secs: p.time_secs - start,
+            ..*p
+        })
+        .collect();
+    FiltersInput {
+        parameters: bank.parameters(),
+        internals: bank.internals(),
+        current: all.get(index).copied(),
+        trace,
+        now_secs: playback_time_secs,
+        window: (t0, t1),
+        notes: bank.notes().to_vec(),
+        progress: job.fraction(),
+        device_orientation: job.has_device_orientations(),
     }
 }
 

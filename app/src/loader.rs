@@ -170,6 +170,9 @@ impl ChunkedLoad {
 pub struct Parser {
     inner: StreamParser,
     sniffer: MetaSniffer,
+    /// Recordings of device orientations (the live recorder's, for orientation-only devices),
+    /// which core's parser refuses as not sensor data.
+    orientations: Box<crate::live::OrientationCsvReader>,
 }
 
 impl Parser {
@@ -178,12 +181,14 @@ impl Parser {
         Self {
             inner: StreamParser::new(ParseOptions::default()),
             sniffer: MetaSniffer::default(),
+            orientations: Box::default(),
         }
     }
 
     /// Feed the next chunk of the file.
     pub fn feed(&mut self, chunk: &[u8]) {
         self.sniffer.feed(chunk);
+        self.orientations.feed(chunk);
         self.inner.feed(chunk);
     }
 
@@ -195,7 +200,10 @@ impl Parser {
 
     /// Flush and assemble the recording; the error is one line for the user.
     pub fn finish(self) -> Result<Recording, String> {
-        self.inner.into_recording().map_err(|e| e.to_string())
+        match self.inner.into_recording() {
+            Ok(recording) => Ok(recording),
+            Err(e) => self.orientations.finish().ok_or_else(|| e.to_string()),
+        }
     }
 }
 

@@ -6,7 +6,7 @@ use imulab_core::formats::{ImuSample, Recording};
 use nalgebra::UnitQuaternion;
 
 use crate::convert;
-use crate::orientation::OrientationJob;
+use crate::orientation::{FilterChoice, OrientationJob};
 use crate::render::PointCloud;
 
 /// Samples run through the orientation filter per frame (a few ms in a release build; the
@@ -46,7 +46,12 @@ impl Session {
             .iter()
             .filter_map(|s| s.mag_ut.as_ref().map(convert::vec_to_glam))
             .collect();
-        let orientation = OrientationJob::new(samples);
+        let orientation = OrientationJob::configured(
+            samples,
+            &recording.orientations,
+            None,
+            &FilterChoice::default(),
+        );
         Self {
             name,
             recording,
@@ -66,9 +71,32 @@ impl Session {
     /// Use `calibration` (or none) for the magnetometer from now on: the orientation of every
     /// sample is recomputed progressively with the corrected readings.
     pub fn set_mag_calibration(&mut self, calibration: Option<MagCalibration>) {
-        self.orientation =
-            OrientationJob::with_mag_calibration(&self.recording.samples, calibration.clone());
+        self.orientation = OrientationJob::configured(
+            &self.recording.samples,
+            &self.recording.orientations,
+            calibration.clone(),
+            self.orientation.choice(),
+        );
         self.mag_calibration = calibration;
+    }
+
+    /// Run the filters of `choice` (recomputed progressively from the first sample when it
+    /// differs from the current one; a no-op otherwise).
+    pub fn set_filters(&mut self, choice: &FilterChoice) {
+        if self.orientation.choice() == choice {
+            return;
+        }
+        self.orientation = OrientationJob::configured(
+            &self.recording.samples,
+            &self.recording.orientations,
+            self.mag_calibration.clone(),
+            choice,
+        );
+    }
+
+    /// The ghost filters' orientations at playback time `time_secs`.
+    pub fn ghosts_at(&self, time_secs: f64) -> Vec<UnitQuaternion<f32>> {
+        self.orientation.ghosts_at(self.index_at(time_secs))
     }
 
     /// The samples.

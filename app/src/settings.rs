@@ -142,6 +142,8 @@ pub struct Settings {
     pub looping: bool,
     /// The Connect menu's last choices (baud, port, URL).
     pub connect: ConnectSettings,
+    /// The orientation filters (picker in the side panel): for playback and live.
+    pub filters: crate::orientation::FilterChoice,
 }
 
 /// The Connect menu's form: what the user last chose, persisted.
@@ -157,6 +159,27 @@ pub struct ConnectSettings {
     pub websocket_url: String,
     /// UDP port to listen on (native). Default 8082.
     pub udp_port: u16,
+    /// The earth frame an x-IMU3 reports its orientation in: the device's "AHRS axes
+    /// convention" setting, which is not in its data stream. Default NWU (the device's
+    /// default). Stored by name (`"ned"`, `"enu"`, `"nwu"`).
+    #[serde(with = "earth_frame_name")]
+    pub ximu3_earth_frame: imulab_core::filter::EarthFrame,
+}
+
+/// An [`imulab_core::filter::EarthFrame`] stored by its name; an unknown name reads as NWU.
+mod earth_frame_name {
+    use imulab_core::filter::EarthFrame;
+
+    // serde's `with` signature takes the field by reference.
+    #[allow(clippy::trivially_copy_pass_by_ref)]
+    pub fn serialize<S: serde::Serializer>(frame: &EarthFrame, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(frame.name())
+    }
+
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<EarthFrame, D::Error> {
+        let name = <String as serde::Deserialize>::deserialize(d)?;
+        Ok(EarthFrame::parse(&name).unwrap_or(EarthFrame::Nwu))
+    }
 }
 
 impl Default for ConnectSettings {
@@ -166,6 +189,7 @@ impl Default for ConnectSettings {
             serial_port: String::new(),
             websocket_url: "ws://127.0.0.1:8081".to_owned(),
             udp_port: 8082,
+            ximu3_earth_frame: imulab_core::filter::EarthFrame::Nwu,
         }
     }
 }
@@ -188,6 +212,7 @@ impl Default for Settings {
             playback_speed: 1.0,
             looping: true,
             connect: ConnectSettings::default(),
+            filters: crate::orientation::FilterChoice::default(),
         }
     }
 }

@@ -673,7 +673,7 @@ test('live: a WebSocket that cannot connect says so, and a bad URL is an error',
  */
 function fakeSerialInit(lines) {
   const enc = new TextEncoder();
-  const log = { requested: 0, opened: null, closed: false, written: 0, packets: [], badPackets: 0, echoes: 0 };
+  const log = { requested: 0, getPorts: 0, opens: 0, opened: null, closed: false, written: 0, packets: [], badPackets: 0, echoes: 0 };
   window.__fakeSerial = log;
   let controller = null;
   let timer = null;
@@ -714,6 +714,8 @@ function fakeSerialInit(lines) {
     getInfo: () => ({ usbVendorId: 0x16c0, usbProductId: 0x0483 }),
     async open(options) {
       log.opened = options;
+      log.opens++;
+      log.closed = false;
       let i = 0;
       this.readable = new ReadableStream({
         start(c) { controller = c; },
@@ -739,7 +741,7 @@ function fakeSerialInit(lines) {
     configurable: true,
     value: {
       requestPort: async () => { log.requested++; return port; },
-      getPorts: async () => [port],
+      getPorts: async () => { log.getPorts++; return [port]; },
       addEventListener() {},
       removeEventListener() {},
     },
@@ -791,10 +793,23 @@ test('live: Web Serial (mocked port): samples arrive, Send Cal reaches the devic
     return l.state.state === 'disconnected' ? l : null;
   }, 10000);
   const closed = await waitFor('the port to be closed', () => page.evaluate(() => window.__fakeSerial.closed), 5000);
-  await page.close();
   assert(gone.state.reason === 'device unplugged', `reason: ${gone.state.reason}`);
   assert(gone.samples >= live.samples, 'samples were lost');
   assert(closed, 'the port was not closed');
+
+  // Reconnect (the device plugged back in): the port granted before, from getPorts(), reopened
+  // without a new permission prompt (requestPort is not called again); samples carry on.
+  await page.evaluate(() => window.imulab.reconnect());
+  const back = await waitFor('the reconnect to stream again', async () => {
+    const l = await liveStatus(page);
+    return l.state.state === 'streaming' && l.samples > gone.samples + 50 ? l : null;
+  }, 10000);
+  const fake = await page.evaluate(() => { const f = window.__fakeSerial; return { requested: f.requested, getPorts: f.getPorts, opens: f.opens, opened: f.opened }; });
+  await page.close();
+  console.log(`e2e: reconnect: requestPort ${fake.requested}, getPorts ${fake.getPorts}, opens ${fake.opens}, samples ${gone.samples} -> ${back.samples}`);
+  assert(fake.requested === 1, `requestPort called ${fake.requested} times (a new prompt on reconnect)`);
+  assert(fake.getPorts >= 1 && fake.opens === 2, `getPorts ${fake.getPorts}, opens ${fake.opens}`);
+  assert(fake.opened && fake.opened.baudRate === 115200, `reopened with ${JSON.stringify(fake.opened)}`);
   assert(errors.length === 0, `errors: ${errors.join('; ')}`);
 });
 

@@ -348,6 +348,7 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
     set(&api, "setMode", &mode.into_js_value())?;
 
     // Live devices: connect(options) (see `request_from_js`), sendCal(), disconnect(),
+    // reconnect() (the last source again; Web Serial without a new permission prompt),
     // closeLive(). Results show in status().live (and status().last_error when opening fails).
     let b = bridge.clone();
     let connect =
@@ -360,6 +361,7 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
     for (name, action) in [
         ("sendCal", LiveAction::SendCal),
         ("disconnect", LiveAction::Disconnect),
+        ("reconnect", LiveAction::Reconnect),
         ("closeLive", LiveAction::Close),
     ] {
         let b = bridge.clone();

@@ -38,7 +38,10 @@ pub use pipeline::{
     DEVICE_ORIENTATION_HOLD_SECS, HISTORY_MAX_SAMPLES, LivePipeline, LiveSample,
     PARTIAL_LINE_MAX_BYTES, PipelineOptions, RESTART_DETECTION_AFTER_LINES, ShownOrientation,
 };
-pub use record::{MAX_RECORDED_SAMPLES, Recorder, recording_bytes};
+pub use record::{
+    MAX_RECORDED_SAMPLES, ORIENTATION_HEADER, OrientationCsvReader, Recorder,
+    orientation_recording_bytes, recording_bytes,
+};
 pub use sendcal::{
     DEFAULT_TIMEOUT_SECS as SEND_CAL_TIMEOUT_SECS, MAX_SENDS as SEND_CAL_MAX_SENDS,
     RESEND_AFTER_SECS as SEND_CAL_RESEND_AFTER_SECS, SendCal, SendCalOptions, SendCalState,
@@ -203,6 +206,19 @@ pub fn open_source(request: &SourceRequest) -> Result<Box<dyn LiveSource>, Strin
     match request {
         SourceRequest::Sim(config) => Ok(Box::new(SimDevice::new(config))),
         other => platform_sources::open(other),
+    }
+}
+
+/// Reopen a source after an unplug or a disconnect ([`LiveAction::Reconnect`]): like
+/// [`open_source`], except that Web Serial reuses the port the user granted before
+/// (`navigator.serial.getPorts()`), with no new permission prompt.
+///
+/// # Errors
+/// As [`open_source`].
+pub fn reopen_source(request: &SourceRequest) -> Result<Box<dyn LiveSource>, String> {
+    match request {
+        SourceRequest::Sim(config) => Ok(Box::new(SimDevice::new(config))),
+        other => platform_sources::reopen(other),
     }
 }
 

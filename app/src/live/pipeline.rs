@@ -1,6 +1,7 @@
 //! The live pipeline: bytes in any chunking → core's [`StreamParser`] (format auto-detected)
-//! → samples in a bounded history, fused orientation (core Mahony, the calibration in force
-//! applied to the magnetometer), the live calibration buffer (core [`LiveBuffer`]) and a
+//! → samples in a bounded history, fused orientation (the filters of the app's
+//! [`FilterChoice`], Mahony by default, the calibration in force applied to the magnetometer;
+//! the ghost filters' orientations and a bounded [`TracePoint`] history for the plots), the live calibration buffer (core [`LiveBuffer`]) and a
 //! bounded console of the lines the parser does not understand.
 //!
 //! # Which orientation is shown
@@ -13,6 +14,11 @@
 //!   calibration buffer and the recorder, and the fusion keeps running on them (not shown).
 //! - Orientation-only devices give no samples: the history stays empty and the orientation is
 //!   the device's alone.
+//! - x-IMU3 orientations are re-expressed in NED from the earth frame the device is set to
+//!   ([`PipelineOptions::ximu3_earth_frame`], the device's "AHRS axes convention", NWU by
+//!   default; it is not in the data stream, so the user says it in the Connect menu).
+//!   [`LivePipeline::new_orientations`] holds every device orientation of the latest feed (the
+//!   recorder keeps them).
 //!
 //! # Faults
 //! Partial lines wait for their end (the console keeps at most [`PARTIAL_LINE_MAX_BYTES`] of
@@ -24,12 +30,17 @@
 use std::collections::VecDeque;
 
 use imulab_core::calibration::{LiveBuffer, LiveOptions, MagCalibration};
-use imulab_core::filter::{Mahony, OrientationFilter as _};
+use imulab_core::filter::EarthFrame;
 use imulab_core::formats::{
     BaudDiagnosis, DeviceOrientation, FormatKind, ImuSample, OrientationSource, ParseOptions,
     StreamParser, diagnose_baud,
 };
 use nalgebra::{UnitQuaternion, Vector3};
+
+use crate::orientation::{FilterBank, FilterChoice, TracePoint};
+
+/// Points kept for the filter plots (differences, internal state): 60 s at 1 kHz.
+pub const TRACE_MAX_POINTS: usize = 60_000;
 
 /// Hard cap on the history, samples (10 minutes at 1 kHz).
 pub const HISTORY_MAX_SAMPLES: usize = 600_000;
@@ -92,6 +103,9 @@ pub struct PipelineOptions {
     pub apply_live_calibration: bool,
     /// The live calibration buffer's options. Default core's [`LiveOptions::default`].
     pub buffer: LiveOptions,
+    /// The earth frame an x-IMU3 reports its orientation in (its "AHRS axes convention"
+    /// setting). Default NWU, the device's default.
+    pub ximu3_earth_frame: EarthFrame,
 }
 
 impl Default for PipelineOptions {
@@ -103,6 +117,7 @@ impl Default for PipelineOptions {
             refit_every_mag_samples: 100,
             apply_live_calibration: true,
             buffer: LiveOptions::default(),
+            ximu3_earth_frame: EarthFrame::Nwu,
         }
     }
 }
@@ -139,8 +154,8 @@ pub struct LivePipeline {
     history: VecDeque<LiveSample>,
     console: VecDeque<ConsoleLine>,
     unknown_lines: u64,
-    filter: Mahony,
-    prev_time_secs: Option<f64>,
+    filters: FilterBank,
+    trace: VecDeque<TracePoint>,
     buffer: LiveBuffer,
     buffer_generation: u64,
     mag_since_refit: usize,
@@ -151,6 +166,8 @@ pub struct LivePipeline {
     /// The latest device orientation and the app time it arrived.
     device_orientation: Option<(DeviceOrientation, f64)>,
     orientations_total: u64,
+    /// Device orientations of the latest feed, in order.
+    new_orientations: Vec<DeviceOrientation>,
     /// App time of the latest feed, seconds.
     now_secs: f64,
     /// The latest raw bytes (baud diagnosis).
@@ -172,8 +189,8 @@ impl LivePipeline {
             history: VecDeque::new(),
             console: VecDeque::new(),
             unknown_lines: 0,
-            filter: Mahony::default(),
-            prev_time_secs: None,
+            filters: FilterBank::new(&FilterChoice::default()),
+            trace: VecDeque::new(),
             buffer,
             buffer_generation: 0,
             mag_since_refit: 0,
@@ -182,6 +199,7 @@ impl LivePipeline {
             arrivals: VecDeque::new(),
             device_orientation: None,
             orientations_total: 0,
+            new_orientations: Vec::new(),
             now_secs: 0.0,
             recent_bytes: VecDeque::with_capacity(BAUD_WINDOW_BYTES),
             bytes_since_understood: 0,
@@ -196,6 +214,7 @@ impl LivePipeline {
             self.now_secs = now_secs;
         }
         self.note_raw_bytes(bytes);
+        self.new_orientations.clear();
         let before = self.samples_total;
         let mut rest = bytes;
         while !rest.is_empty() {
@@ -253,9 +272,12 @@ impl LivePipeline {
 
     /// Move the parser's samples and device orientations into the pipeline.
     fn take_parsed(&mut self) {
-        for o in self.parser.take_orientations() {
+        for mut o in self.parser.take_orientations() {
             if o.earth_from_body.coords.iter().all(|c| c.is_finite()) {
+                o.earth_from_body =
+                    ximu3_in_ned(o.source, o.earth_from_body, self.options.ximu3_earth_frame);
                 self.device_orientation = Some((o, self.now_secs));
+                self.new_orientations.push(o);
                 self.orientations_total += 1;
             }
         }
@@ -295,29 +317,29 @@ impl LivePipeline {
     }
 
     fn push_sample(&mut self, sample: ImuSample) {
-        let dt_secs = self.prev_time_secs.map_or(0.0, |t| sample.time_secs - t);
-        if sample.time_secs.is_finite() {
-            self.prev_time_secs = Some(sample.time_secs);
-        }
         if let Some(m) = sample.mag_ut
             && self.buffer.push(m)
         {
             self.mag_since_refit += 1;
             self.buffer_generation = self.buffer_generation.wrapping_add(1);
         }
-        let mag_for_filter = match self.calibration_in_force() {
-            Some(cal) => sample.mag_ut.map(|m| cal.apply(&m)),
-            None => sample.mag_ut,
-        };
-        self.filter.update(
-            dt_secs,
-            sample.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-            sample.accel_m_per_s2,
-            mag_for_filter,
-        );
+        // As `calibration_in_force`, on the fields (the filters are borrowed mutably).
+        let cal = self.fixed_calibration.as_ref().or_else(|| {
+            if self.options.apply_live_calibration {
+                self.buffer.calibration()
+            } else {
+                None
+            }
+        });
+        self.filters.update(&sample, cal);
         let earth_from_body = self
             .fresh_device_orientation()
-            .map_or_else(|| self.filter.earth_from_body(), |o| o.earth_from_body);
+            .map_or_else(|| self.filters.primary(), |o| o.earth_from_body);
+        self.trace
+            .push_back(self.filters.trace_point(sample.time_secs, &earth_from_body));
+        while self.trace.len() > TRACE_MAX_POINTS {
+            self.trace.pop_front();
+        }
         self.history.push_back(LiveSample {
             sample,
             earth_from_body,
@@ -402,6 +424,23 @@ impl LivePipeline {
             .map(|s| s.earth_from_body)
             .or_else(|| self.device_orientation.map(|(o, _)| o.earth_from_body))
             .unwrap_or_else(UnitQuaternion::identity)
+    }
+
+    /// The device orientations of the latest [`Self::feed`], in order (NED, the x-IMU3 frame
+    /// setting applied).
+    pub fn new_orientations(&self) -> &[DeviceOrientation] {
+        &self.new_orientations
+    }
+
+    /// The earth frame x-IMU3 orientations are read in (see the module docs); applies to the
+    /// orientations that arrive from now on.
+    pub fn set_ximu3_earth_frame(&mut self, frame: EarthFrame) {
+        self.options.ximu3_earth_frame = frame;
+    }
+
+    /// The earth frame x-IMU3 orientations are read in.
+    pub fn ximu3_earth_frame(&self) -> EarthFrame {
+        self.options.ximu3_earth_frame
     }
 
     /// The latest device orientation if it arrived within [`DEVICE_ORIENTATION_HOLD_SECS`].
@@ -539,10 +578,61 @@ impl LivePipeline {
         })
     }
 
-    /// The filter's current gyro-bias estimate, rad/s, body frame.
+    /// The primary filter's current gyro-bias estimate, rad/s, body frame (zero when it has
+    /// none).
     pub fn gyro_bias_estimate_rad_per_s(&self) -> Vector3<f64> {
-        self.filter.gyro_bias_estimate_rad_per_s()
+        self.filters
+            .internals()
+            .first()
+            .and_then(|i| i.gyro_bias_rad_per_s)
+            .unwrap_or_else(Vector3::zeros)
     }
+
+    /// Run the filters of `choice`: a filter whose name and 6D/9D are unchanged keeps its
+    /// state and takes the new parameters in place (live editing); others start anew.
+    pub fn set_filters(&mut self, choice: &FilterChoice) {
+        if self.filters.slots() != choice.slots() {
+            self.filters.apply(choice);
+        }
+    }
+
+    /// The filters running (parameters, internals, notes).
+    pub fn filters(&self) -> &FilterBank {
+        &self.filters
+    }
+
+    /// The ghost filters' latest orientations (`earth_from_body` NED), none before a sample.
+    pub fn ghosts(&self) -> Vec<UnitQuaternion<f64>> {
+        if self.history.is_empty() {
+            return Vec::new();
+        }
+        self.filters.orientations().into_iter().skip(1).collect()
+    }
+
+    /// The plot points of the latest samples (at most [`TRACE_MAX_POINTS`]), oldest first.
+    pub fn trace(&self) -> &VecDeque<TracePoint> {
+        &self.trace
+    }
+}
+
+/// An orientation as core's parser gives it (`earth_from_body` NED, for x-IMU3 messages
+/// converted on the assumption that the device reports NWU) re-expressed for an x-IMU3 set to
+/// report in `frame`: `ned_from_frame · (nwu_from_ned · parsed)`. Other sources are unchanged.
+pub fn ximu3_in_ned(
+    source: OrientationSource,
+    parsed: UnitQuaternion<f64>,
+    frame: EarthFrame,
+) -> UnitQuaternion<f64> {
+    let ximu3 = matches!(
+        source,
+        OrientationSource::XImu3Quaternion
+            | OrientationSource::XImu3RotationMatrix
+            | OrientationSource::XImu3Euler
+    );
+    if !ximu3 || frame == EarthFrame::Nwu {
+        return parsed;
+    }
+    frame.to_ned(EarthFrame::Nwu.from_ned(parsed))
 }
 
 fn new_parser(assumed_rate_hz: Option<f64>) -> StreamParser {

@@ -1,10 +1,24 @@
 //! Recording live samples to the x-io CSV layout (core's writer), with the calibration in
 //! force noted in a `#` comment line before the header. Core's parser skips text before the
 //! header (with a warning), so the file replays through the normal loader.
+//!
+//! An orientation-only device (Adafruit AHRS `Quaternion:` lines, an x-IMU3 sending only `Q`
+//! messages) gives no samples: its recording is the device's orientations instead, as
+//! [`ORIENTATION_HEADER`] rows (`Time (s),W,X,Y,Z`: `earth_from_body` NED, scalar first, the
+//! layout of `imulab fuse` and of BROAD's truth files). The loader reads them back with
+//! [`OrientationCsvReader`] and replay shows them as the device sent them, not fused.
+//! (A stream with samples records the samples; its device orientations are not in the file.)
 
 use imulab_core::calibration::MagCalibration;
-use imulab_core::formats::ImuSample;
 use imulab_core::formats::write::{CsvWriteOptions, xio_csv_string};
+use imulab_core::formats::{
+    DeviceOrientation, FormatKind, HoldReport, ImuSample, OrientationSource, Recording, Sensors,
+    TimeSource, Timing, UnitsReport,
+};
+use nalgebra::{Quaternion, UnitQuaternion};
+
+/// The header of a recording of device orientations.
+pub const ORIENTATION_HEADER: &str = "Time (s),W,X,Y,Z";
 
 /// Most samples one recording keeps (≈ 17 minutes at 1 kHz, ≈ 100 MB); recording stops there
 /// and says so.
@@ -14,6 +28,7 @@ pub const MAX_RECORDED_SAMPLES: usize = 1_000_000;
 #[derive(Debug, Default)]
 pub struct Recorder {
     samples: Vec<ImuSample>,
+    orientations: Vec<DeviceOrientation>,
     full: bool,
 }
 
@@ -35,14 +50,38 @@ impl Recorder {
         true
     }
 
-    /// Samples recorded.
+    /// Add device orientations (bounded like the samples); returns `false` once full.
+    pub fn extend_orientations<'a>(
+        &mut self,
+        orientations: impl IntoIterator<Item = &'a DeviceOrientation>,
+    ) -> bool {
+        for o in orientations {
+            if self.orientations.len() >= MAX_RECORDED_SAMPLES {
+                self.full = true;
+                return false;
+            }
+            self.orientations.push(*o);
+        }
+        true
+    }
+
+    /// Samples recorded, or device orientations for an orientation-only device.
     pub fn len(&self) -> usize {
-        self.samples.len()
+        if self.samples.is_empty() {
+            self.orientations.len()
+        } else {
+            self.samples.len()
+        }
     }
 
     /// Whether nothing is recorded yet.
     pub fn is_empty(&self) -> bool {
-        self.samples.is_empty()
+        self.samples.is_empty() && self.orientations.is_empty()
+    }
+
+    /// The device orientations recorded.
+    pub fn orientations(&self) -> &[DeviceOrientation] {
+        &self.orientations
     }
 
     /// Whether the cap was reached.
@@ -55,9 +94,231 @@ impl Recorder {
         &self.samples
     }
 
-    /// The file's bytes (see [`recording_bytes`]).
+    /// The file's bytes: the samples (see [`recording_bytes`]), or for an orientation-only
+    /// device its orientations (see [`orientation_recording_bytes`]).
     pub fn to_bytes(&self, source: &str, calibration: Option<&MagCalibration>) -> Vec<u8> {
-        recording_bytes(&self.samples, source, calibration)
+        if self.samples.is_empty() && !self.orientations.is_empty() {
+            orientation_recording_bytes(&self.orientations, source)
+        } else {
+            recording_bytes(&self.samples, source, calibration)
+        }
+    }
+}
+
+/// A source name fit for a `#` note: no delimiters, colons or line ends (the note never looks
+/// like a header or a `Raw:` line).
+fn note_text(source: &str) -> String {
+    source
+        .chars()
+        .map(|c| {
+            if matches!(c, ',' | ';' | ':' | '\t' | '\n' | '\r') {
+                ' '
+            } else {
+                c
+            }
+        })
+        .collect()
+}
+
+/// The recording of an orientation-only device: one `#` note, [`ORIENTATION_HEADER`], then one
+/// row per orientation (time in seconds, `earth_from_body` NED scalar first, `w ≥ 0`;
+/// shortest round-trip decimals). Non-finite orientations are left out.
+pub fn orientation_recording_bytes(orientations: &[DeviceOrientation], source: &str) -> Vec<u8> {
+    use std::fmt::Write as _;
+    let mut out = format!(
+        "# imulab live recording from {}. Device orientations (earth_from_body NED \
+         scalar first) as the device sent them.\n{ORIENTATION_HEADER}\n",
+        note_text(source)
+    );
+    for o in orientations {
+        let q = imulab_core::rotation::canonical(&o.earth_from_body);
+        let q = q.quaternion();
+        if o.time_secs.is_finite() && q.coords.iter().all(|c| c.is_finite()) {
+            // Writing into a String cannot fail.
+            let _ = writeln!(out, "{},{},{},{},{}", o.time_secs, q.w, q.i, q.j, q.k);
+        }
+    }
+    out.into_bytes()
+}
+
+/// Reads a recording of device orientations ([`orientation_recording_bytes`]) incrementally,
+/// beside core's parser (which refuses quaternion files as not sensor data): it looks at the
+/// first line that is not a `#` note, and keeps reading only when that is
+/// [`ORIENTATION_HEADER`]; otherwise it stops at once and costs nothing more. At most
+/// [`MAX_RECORDED_SAMPLES`] rows; a row that does not read is skipped and counted.
+#[derive(Debug, Default)]
+pub struct OrientationCsvReader {
+    state: ReaderState,
+    line: Vec<u8>,
+    rows: Vec<(f64, UnitQuaternion<f64>)>,
+    bad_rows: u64,
+}
+
+#[derive(Debug, Default, PartialEq, Eq)]
+enum ReaderState {
+    /// Before the header.
+    #[default]
+    Looking,
+    /// After the header: reading rows.
+    Rows,
+    /// Not an orientation recording.
+    Off,
+}
+
+/// Longest line the reader keeps, bytes.
+const READER_MAX_LINE_BYTES: usize = 4096;
+
+impl OrientationCsvReader {
+    /// A reader before the first byte.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Feed the next chunk of the file (any chunking).
+    pub fn feed(&mut self, chunk: &[u8]) {
+        let mut rest = chunk;
+        while self.state != ReaderState::Off && !rest.is_empty() {
+            if let Some(i) = rest.iter().position(|b| *b == b'\n') {
+                self.push_bytes(&rest[..i]);
+                rest = &rest[i + 1..];
+                let line = std::mem::take(&mut self.line);
+                self.end_line(&line);
+            } else {
+                self.push_bytes(rest);
+                rest = &[];
+            }
+        }
+    }
+
+    fn push_bytes(&mut self, bytes: &[u8]) {
+        let room = READER_MAX_LINE_BYTES.saturating_sub(self.line.len());
+        self.line.extend_from_slice(&bytes[..room.min(bytes.len())]);
+    }
+
+    fn end_line(&mut self, line: &[u8]) {
+        let text = String::from_utf8_lossy(line);
+        let text = text.trim();
+        match self.state {
+            ReaderState::Looking => {
+                if text.is_empty() || text.starts_with('#') {
+                    return;
+                }
+                let header: Vec<&str> = text.split(',').map(str::trim).collect();
+                let want: Vec<&str> = ORIENTATION_HEADER.split(',').collect();
+                self.state = if header == want {
+                    ReaderState::Rows
+                } else {
+                    ReaderState::Off
+                };
+            }
+            ReaderState::Rows => {
+                if text.is_empty() || text.starts_with('#') {
+                    return;
+                }
+                if self.rows.len() >= MAX_RECORDED_SAMPLES {
+                    self.bad_rows += 1;
+                    return;
+                }
+                match parse_row(text) {
+                    Some(row) => self.rows.push(row),
+                    None => self.bad_rows += 1,
+                }
+            }
+            ReaderState::Off => {}
+        }
+    }
+
+    /// The recording, when the input was an orientation recording with at least one row: one
+    /// sample per orientation (its time, no sensor readings) and the orientations themselves,
+    /// which replay shows (see [`crate::orientation::OrientationJob`]). `None` otherwise.
+    pub fn finish(mut self) -> Option<Recording> {
+        if !self.line.is_empty() {
+            let line = std::mem::take(&mut self.line);
+            self.end_line(&line);
+        }
+        if self.state != ReaderState::Rows || self.rows.is_empty() {
+            return None;
+        }
+        Some(orientation_recording(&self.rows, self.bad_rows))
+    }
+}
+
+fn parse_row(text: &str) -> Option<(f64, UnitQuaternion<f64>)> {
+    let mut v = [0.0; 5];
+    let mut fields = text.split(',');
+    for x in &mut v {
+        *x = fields.next()?.trim().parse::<f64>().ok()?;
+    }
+    if fields.next().is_some() || v.iter().any(|x| !x.is_finite()) {
+        return None;
+    }
+    let q = Quaternion::new(v[1], v[2], v[3], v[4]);
+    let n = q.norm();
+    // A unit quaternion printed to any sensible precision.
+    if !(0.5..=1.5).contains(&n) {
+        return None;
+    }
+    Some((v[0], UnitQuaternion::from_quaternion(q)))
+}
+
+/// A [`Recording`] of device orientations: a sample (time only) per orientation.
+fn orientation_recording(rows: &[(f64, UnitQuaternion<f64>)], bad_rows: u64) -> Recording {
+    let samples: Vec<ImuSample> = rows
+        .iter()
+        .map(|(t, _)| ImuSample {
+            time_secs: *t,
+            gyro_rad_per_s: None,
+            accel_m_per_s2: None,
+            mag_ut: None,
+        })
+        .collect();
+    let orientations = rows
+        .iter()
+        .map(|(t, q)| DeviceOrientation {
+            time_secs: *t,
+            earth_from_body: *q,
+            source: OrientationSource::AdafruitQuaternion,
+        })
+        .collect();
+    let mut steps: Vec<f64> = rows
+        .windows(2)
+        .map(|w| w[1].0 - w[0].0)
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .collect();
+    steps.sort_by(f64::total_cmp);
+    let median_dt_secs = steps.get(steps.len() / 2).copied();
+    let mut warnings = vec![format!(
+        "a recording of device orientations ({} rows, earth_from_body NED): shown as the device \
+         sent them, not fused",
+        rows.len()
+    )];
+    if bad_rows > 0 {
+        warnings.push(format!(
+            "{bad_rows} rows that are not time,w,x,y,z were skipped"
+        ));
+    }
+    Recording {
+        format: FormatKind::GenericCsv,
+        samples,
+        orientations,
+        sensors: Sensors::default(),
+        units: UnitsReport::default(),
+        timing: Timing {
+            source: TimeSource::Timestamps,
+            rate_hz: median_dt_secs.map(|d| 1.0 / d),
+            median_dt_secs,
+            dt_jitter_secs: None,
+            gaps: 0,
+            largest_gap_secs: steps.last().copied(),
+            gap_time_secs: 0.0,
+            first_gaps: Vec::new(),
+            backwards_steps: 0,
+            repeated_times: 0,
+        },
+        sample_and_hold: HoldReport::default(),
+        warnings_total: warnings.len() as u64,
+        warnings,
+        compressed: false,
     }
 }
 
@@ -70,15 +331,7 @@ pub fn recording_bytes(
     calibration: Option<&MagCalibration>,
 ) -> Vec<u8> {
     let mut out = String::from("# imulab live recording from ");
-    // No delimiters, colons or line ends from the source name: the note never looks like a
-    // header or a `Raw:` line.
-    out.extend(source.chars().map(|c| {
-        if matches!(c, ',' | ';' | ':' | '\t' | '\n' | '\r') {
-            ' '
-        } else {
-            c
-        }
-    }));
+    out.push_str(&note_text(source));
     out.push_str(". Magnetometer columns are raw. ");
     out.push_str(&calibration_note(calibration));
     out.push('\n');

@@ -92,7 +92,7 @@ impl LiveSession {
             .clone()
             .ok_or_else(|| "this source cannot be reopened".to_owned())?;
         self.source.disconnect("reconnecting");
-        self.source = super::open_source(&request)?;
+        self.source = super::reopen_source(&request)?;
         self.note = Some(format!("Reconnected to {}.", request.describe()));
         Ok(())
     }
@@ -106,6 +106,23 @@ impl LiveSession {
         self.pipeline.set_fixed_calibration(calibration);
     }
 
+    /// The earth frame x-IMU3 orientations are read in (the Connect menu's setting; the app
+    /// passes it every frame, so a change applies at once).
+    pub fn set_ximu3_earth_frame(&mut self, frame: imulab_core::filter::EarthFrame) {
+        self.pipeline.set_ximu3_earth_frame(frame);
+    }
+
+    /// Run the filters of `choice` on the live samples (see
+    /// [`super::LivePipeline::set_filters`]: parameter edits keep the filters' state).
+    pub fn set_filters(&mut self, choice: &crate::orientation::FilterChoice) {
+        self.pipeline.set_filters(choice);
+    }
+
+    /// The ghost filters' latest orientations (`earth_from_body` NED).
+    pub fn ghosts(&self) -> Vec<UnitQuaternion<f64>> {
+        self.pipeline.ghosts()
+    }
+
     /// What this session opened, if known.
     pub fn request(&self) -> Option<&SourceRequest> {
         self.request.as_ref()
@@ -117,8 +134,9 @@ impl LiveSession {
         let bytes = self.source.poll(now_secs);
         let new = self.pipeline.feed(&bytes, now_secs);
         if let Some(rec) = &mut self.recorder
-            && new > 0
-            && !rec.extend(self.pipeline.newest(new).map(|s| &s.sample))
+            && (new > 0 || !self.pipeline.new_orientations().is_empty())
+            && !(rec.extend(self.pipeline.newest(new).map(|s| &s.sample))
+                && rec.extend_orientations(self.pipeline.new_orientations()))
         {
             self.note = Some(format!(
                 "Recording full ({} samples): later samples are not recorded. Stop and save it.",
@@ -156,7 +174,13 @@ impl LiveSession {
                 let rec = self.recorder.take()?;
                 self.recordings += 1;
                 let bytes = rec.to_bytes(&self.source.name(), self.pipeline.calibration_in_force());
-                self.note = Some(format!("Recorded {} samples.", rec.len()));
+                self.note = Some(
+                    if rec.samples().is_empty() && !rec.orientations().is_empty() {
+                        format!("Recorded {} device orientations.", rec.len())
+                    } else {
+                        format!("Recorded {} samples.", rec.len())
+                    },
+                );
                 return Some((format!("imulab-live-{}.csv", self.recordings), bytes));
             }
             LiveAction::ToggleConsole => self.show_console = !self.show_console,

@@ -36,6 +36,9 @@ pub const UDP_LABEL: &str = "Listen on UDP";
 pub const DEVICE_SENSORS_LABEL: &str = "This device's sensors";
 /// Label of the status bar's Send Cal button.
 pub const SEND_CAL_LABEL: &str = "Send Cal";
+/// Label of the Connect menu's x-IMU3 earth-frame choice.
+pub const XIMU3_FRAME_LABEL: &str = "x-IMU3 earth frame";
+
 /// Start of the status bar's Send Cal result (`Send Cal: confirmed by the device's echo`).
 pub const SEND_CAL_RESULT_PREFIX: &str = "Send Cal: ";
 
@@ -190,6 +193,21 @@ pub fn connect_menu(
         {
             connect(ui, SourceRequest::DeviceSensors);
         }
+        ui.separator();
+        ui.horizontal(|ui| {
+            ui.label(XIMU3_FRAME_LABEL).on_hover_text(
+                "The earth frame an x-IMU3 reports its orientation in: its \"AHRS axes \
+                 convention\" setting (NWU by default). It is not in the data stream; set it \
+                 here to match the device. Applies at once, also while connected.",
+            );
+            for frame in imulab_core::filter::EarthFrame::ALL {
+                ui.selectable_value(
+                    &mut form.ximu3_earth_frame,
+                    frame,
+                    frame.name().to_uppercase(),
+                );
+            }
+        });
         if live_connected {
             ui.separator();
             if ui.button(DISCONNECT_LABEL).clicked() {

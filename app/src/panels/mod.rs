@@ -2,6 +2,7 @@
 //! it is handed and asks the app for anything with side effects through an [`Action`].
 
 pub mod banner;
+pub mod filters;
 pub mod info;
 pub mod playback_bar;
 pub mod plots;

@@ -76,7 +76,12 @@ pub struct DeviceView {
     pub settings: DeviceViewSettings,
     /// The orbit camera (drag, scroll, double-click to reset).
     pub camera: OrbitCamera,
+    /// Ghost models (other filters' orientations): `earth_from_body` NED and an RGB colour.
+    ghosts: Vec<(Quat, [u8; 3])>,
 }
+
+/// Opacity of a ghost model.
+const GHOST_ALPHA: f32 = 0.35;
 
 /// Everything the paint callback needs for one frame (cheap to clone: matrices and Arcs).
 struct DeviceFrame {
@@ -86,6 +91,8 @@ struct DeviceFrame {
     model: Arc<Mesh>,
     model_generation: u64,
     overlay: Option<Arc<OverlayLines>>,
+    /// Ghost models: `world_from_body` and a premultiplied RGBA tint.
+    ghosts: Vec<(Mat4, glam::Vec4)>,
 }
 
 impl DeviceView {
@@ -100,7 +107,15 @@ impl DeviceView {
             overlay_cache: OverlayCache::default(),
             settings: DeviceViewSettings::default(),
             camera: Self::default_camera(),
+            ghosts: Vec::new(),
         }
+    }
+
+    /// Ghost models to draw beside the device from the next frame on: each an
+    /// `earth_from_body_ned` (non-finite ones are skipped) and an RGB colour; translucent, the
+    /// same model.
+    pub fn set_ghosts(&mut self, ghosts: Vec<(Quat, [u8; 3])>) {
+        self.ghosts = ghosts;
     }
 
     /// Replace the device model (the default is a procedural circuit board). The mesh is drawn
@@ -207,10 +222,32 @@ impl DeviceView {
                     model: Arc::clone(&self.model),
                     model_generation: self.model_generation,
                     overlay: overlay_lines,
+                    ghosts: self
+                        .ghosts
+                        .iter()
+                        .filter(|(g, _)| g.is_finite() && g.length_squared() > 1e-12)
+                        .map(|(g, [r, gr, b])| {
+                            let c = glam::Vec3::new(f32::from(*r), f32::from(*gr), f32::from(*b))
+                                / 255.0
+                                * GHOST_ALPHA;
+                            (Mat4::from_quat(g.normalize()), c.extend(GHOST_ALPHA))
+                        })
+                        .collect(),
                 };
                 painter.add(self.gpu.paint_callback(rect, frame));
             } else {
                 self.placeholder(&painter, rect, &clip_from_world, q);
+                for (g, [r, gr, b]) in &self.ghosts {
+                    if g.is_finite() && g.length_squared() > 1e-12 {
+                        outline(
+                            &painter,
+                            rect,
+                            &clip_from_world,
+                            g.normalize(),
+                            egui::Color32::from_rgb(*r, *gr, *b),
+                        );
+                    }
+                }
             }
             self.labels(&painter, rect, &clip_from_world, q);
             paint_overlay_2d(&painter, rect, &clip_from_world, overlay, self.gl.is_none());
@@ -311,6 +348,27 @@ impl DeviceView {
             egui::FontId::proportional(12.0),
             egui::Color32::from_gray(150),
         );
+    }
+}
+
+/// A board outline at `q` (the no-GL placeholder of a ghost model).
+fn outline(
+    painter: &egui::Painter,
+    rect: egui::Rect,
+    clip_from_world: &Mat4,
+    q: Quat,
+    color: egui::Color32,
+) {
+    let (hx, hy) = (0.5, 0.31);
+    let corners =
+        [(hx, hy), (hx, -hy), (-hx, -hy), (-hx, hy)].map(|(x, y)| q * Vec3::new(x, y, 0.0));
+    for k in 0..4 {
+        if let (Some(a), Some(b)) = (
+            to_screen(clip_from_world, corners[k], rect),
+            to_screen(clip_from_world, corners[(k + 1) % 4], rect),
+        ) {
+            painter.line_segment([a, b], egui::Stroke::new(1.5, color));
+        }
     }
 }
 
@@ -454,6 +512,16 @@ impl GpuResources for DeviceGpu {
                 gl::set_shadow_stage(gl, ShadowStage::Off);
             }
             p.draw(gl, lighting, &frame.world_from_body, true, model);
+            if !frame.ghosts.is_empty() {
+                // Ghosts after the opaque scene: blended, depth tested, not written.
+                gl::set_ghost_stage(gl, true);
+                for (world_from_body, tint) in &frame.ghosts {
+                    p.set_tint(gl, *tint);
+                    p.draw(gl, lighting, world_from_body, true, model);
+                }
+                p.set_tint(gl, glam::Vec4::ONE);
+                gl::set_ghost_stage(gl, false);
+            }
         }
         if frame.settings.show_axes {
             p.draw(gl, lighting, &frame.world_from_body, true, &self.axes);

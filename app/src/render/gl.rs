@@ -679,6 +679,22 @@ pub(crate) fn set_shadow_stage(gl: &glow::Context, stage: ShadowStage) {
     }
 }
 
+/// Translucent drawing for ghost models (`on`): blended with premultiplied alpha, depth tested
+/// but not written; `false` goes back to opaque drawing.
+pub(crate) fn set_ghost_stage(gl: &glow::Context, on: bool) {
+    // SAFETY: state changes only.
+    unsafe {
+        if on {
+            gl.depth_mask(false);
+            gl.enable(glow::BLEND);
+            gl.blend_func(glow::ONE, glow::ONE_MINUS_SRC_ALPHA);
+        } else {
+            gl.depth_mask(true);
+            gl.disable(glow::BLEND);
+        }
+    }
+}
+
 /// Restore the state egui's painter expects after [`begin_3d`]: depth test off, blending on
 /// (egui's premultiplied blend function), no VAO/program/array buffer bound, scissor back to
 /// the clip rectangle. (`egui_glow` also re-applies its own state after every callback; this

@@ -34,3 +34,8 @@ pub(super) fn open(request: &SourceRequest) -> Result<Box<dyn LiveSource>, Strin
         )),
     }
 }
+
+/// Reopen `request` for a reconnect (natively the same as opening it).
+pub(super) fn reopen(request: &SourceRequest) -> Result<Box<dyn LiveSource>, String> {
+    open(request)
+}

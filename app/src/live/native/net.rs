@@ -40,7 +40,8 @@ struct Shared {
     state: SourceState,
 }
 
-/// The bounded queue between a reader thread and [`LiveSource::poll`], with the source's state.
+/// The bounded queue between a reader thread and [`LiveSource::poll`], with the source's state
+/// and the thread's stop flag: shared by every native source (serial ports, WebSocket, UDP).
 #[derive(Clone, Debug)]
 pub(super) struct ByteQueue {
     shared: Arc<Mutex<Shared>>,
@@ -48,7 +49,7 @@ pub(super) struct ByteQueue {
 }
 
 impl ByteQueue {
-    fn new(state: SourceState) -> Self {
+    pub(super) fn new(state: SourceState) -> Self {
         Self {
             shared: Arc::new(Mutex::new(Shared {
                 bytes: VecDeque::new(),
@@ -66,7 +67,7 @@ impl ByteQueue {
     }
 
     /// Reader side: append what arrived (dropping what does not fit).
-    fn push(&self, data: &[u8]) {
+    pub(super) fn push(&self, data: &[u8]) {
         let mut s = self.lock();
         let room = QUEUE_MAX_BYTES.saturating_sub(s.bytes.len());
         let (kept, dropped) = data.split_at(data.len().min(room));
@@ -80,7 +81,7 @@ impl ByteQueue {
     }
 
     /// Reader side: the source is streaming (unless it was stopped meanwhile).
-    fn set_streaming(&self) {
+    pub(super) fn set_streaming(&self) {
         let mut s = self.lock();
         if matches!(s.state, SourceState::Connecting) {
             s.state = SourceState::Streaming;
@@ -88,31 +89,31 @@ impl ByteQueue {
     }
 
     /// Reader side: the connection ended for `reason` (the first reason wins).
-    fn set_disconnected(&self, reason: String) {
+    pub(super) fn set_disconnected(&self, reason: String) {
         let mut s = self.lock();
         if !matches!(s.state, SourceState::Disconnected(_)) {
             s.state = SourceState::Disconnected(reason);
         }
     }
 
-    fn stopped(&self) -> bool {
+    pub(super) fn stopped(&self) -> bool {
         self.stop.load(Ordering::Relaxed)
     }
 
     /// Source side: at most [`MAX_BYTES_PER_POLL`] bytes, oldest first. Bytes that arrived
     /// before the remote end closed are still handed over.
-    fn drain(&self) -> Vec<u8> {
+    pub(super) fn drain(&self) -> Vec<u8> {
         let mut s = self.lock();
         let n = s.bytes.len().min(MAX_BYTES_PER_POLL);
         s.bytes.drain(..n).collect()
     }
 
-    fn state(&self) -> SourceState {
+    pub(super) fn state(&self) -> SourceState {
         self.lock().state.clone()
     }
 
     /// Source side: stop the thread, forget queued bytes.
-    fn stop(&self, reason: &str) {
+    pub(super) fn stop(&self, reason: &str) {
         self.stop.store(true, Ordering::Relaxed);
         let mut s = self.lock();
         s.bytes.clear();
@@ -122,8 +123,7 @@ impl ByteQueue {
     }
 
     /// Bytes dropped because the queue was full.
-    #[cfg(test)]
-    fn dropped_bytes(&self) -> u64 {
+    pub(super) fn dropped_bytes(&self) -> u64 {
         self.lock().dropped_bytes
     }
 }

@@ -1,53 +1,34 @@
 //! A native serial port as a [`LiveSource`] (the `serialport` crate, no libudev).
 //!
 //! One thread owns the port: it writes what [`LiveSource::write`] queued (Send Cal), then
-//! reads with a short timeout ([`READ_TIMEOUT`]) into a bounded queue that
-//! [`LiveSource::poll`] drains, at most [`MAX_BYTES_PER_POLL`] per poll. Beyond
-//! [`QUEUE_MAX_BYTES`] (a UI that stopped polling) the oldest bytes are dropped, counted, and
-//! the source's name says so. A read error or end of file (unplug) ends the thread and makes
+//! reads with a short timeout ([`READ_TIMEOUT`]) into the bounded [`ByteQueue`] every native
+//! source uses, which [`LiveSource::poll`] drains, at most `MAX_BYTES_PER_POLL` per poll.
+//! Beyond its capacity (`net::QUEUE_MAX_BYTES`, a UI that stopped polling) the bytes that do not
+//! fit are dropped, counted, and the source's name says so. A read error or end of file (unplug) ends the thread and makes
 //! the state `Disconnected("device unplugged: <OS reason>")`; bytes that arrived before it
 //! are still handed out. [`LiveSource::disconnect`] stops the thread and waits for it (at
 //! most one read timeout), so the port is free to reopen at once.
 
-use std::collections::VecDeque;
 // Writing into a String cannot fail.
 use std::fmt::Write as _;
 use std::io::{Read as _, Write as _};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
-use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use super::super::{LiveSource, MAX_BYTES_PER_POLL, SourceState};
-
-/// Most bytes waiting for a poll (16 s of a 1 kHz `Raw:` stream); older ones are dropped.
-pub const QUEUE_MAX_BYTES: usize = 1024 * 1024;
+use super::super::{LiveSource, SourceState};
+use super::net::ByteQueue;
 
 /// How long one read waits for bytes: the latency of a queued write and of a disconnect.
 pub const READ_TIMEOUT: Duration = Duration::from_millis(10);
-
-/// What the reader thread and the source share.
-#[derive(Debug)]
-struct Shared {
-    queue: VecDeque<u8>,
-    dropped_bytes: u64,
-    state: SourceState,
-}
 
 /// A serial port being read on its own thread (see the module docs).
 pub struct SerialSource {
     port_name: String,
     baud: u32,
-    shared: Arc<Mutex<Shared>>,
-    stop: Arc<AtomicBool>,
+    queue: ByteQueue,
     writes: Sender<Vec<u8>>,
     thread: Option<JoinHandle<()>>,
-}
-
-fn lock(shared: &Mutex<Shared>) -> MutexGuard<'_, Shared> {
-    // The thread never panics while holding the lock; recover the data if it ever did.
-    shared.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
 impl SerialSource {
@@ -61,26 +42,19 @@ impl SerialSource {
             .timeout(READ_TIMEOUT)
             .open()
             .map_err(|e| open_error(port, &e))?;
-        let shared = Arc::new(Mutex::new(Shared {
-            queue: VecDeque::new(),
-            dropped_bytes: 0,
-            state: SourceState::Streaming,
-        }));
-        let stop = Arc::new(AtomicBool::new(false));
+        let queue = ByteQueue::new(SourceState::Streaming);
         let (writes, writes_rx) = mpsc::channel();
         let thread = {
-            let shared = Arc::clone(&shared);
-            let stop = Arc::clone(&stop);
+            let queue = queue.clone();
             std::thread::Builder::new()
                 .name(format!("serial {port}"))
-                .spawn(move || run(serial, &shared, &stop, &writes_rx))
+                .spawn(move || run(serial, &queue, &writes_rx))
                 .map_err(|e| format!("cannot start the reader thread for {port}: {e}"))?
         };
         Ok(Self {
             port_name: port.to_owned(),
             baud,
-            shared,
-            stop,
+            queue,
             writes,
             thread: Some(thread),
         })
@@ -88,11 +62,13 @@ impl SerialSource {
 
     /// Bytes dropped because nobody polled them in time.
     pub fn dropped_bytes(&self) -> u64 {
-        lock(&self.shared).dropped_bytes
+        self.queue.dropped_bytes()
     }
 
-    fn stop_thread(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
+    /// Stop the thread (the state becomes `Disconnected(reason)` unless it already is) and
+    /// wait for it: at most one read timeout, so the port is free to reopen at once.
+    fn stop_thread(&mut self, reason: &str) {
+        self.queue.stop(reason);
         if let Some(thread) = self.thread.take() {
             // The thread only ends on its own; a panic in it has nothing left to report.
             let _ = thread.join();
@@ -118,20 +94,10 @@ fn open_error(port: &str, e: &serialport::Error) -> String {
 }
 
 /// The reader/writer thread.
-fn run(
-    mut port: Box<dyn serialport::SerialPort>,
-    shared: &Mutex<Shared>,
-    stop: &AtomicBool,
-    writes: &Receiver<Vec<u8>>,
-) {
+fn run(mut port: Box<dyn serialport::SerialPort>, queue: &ByteQueue, writes: &Receiver<Vec<u8>>) {
     let mut buf = vec![0_u8; 64 * 1024];
-    let fail = |reason: String| {
-        let mut s = lock(shared);
-        if !matches!(s.state, SourceState::Disconnected(_)) {
-            s.state = SourceState::Disconnected(format!("device unplugged: {reason}"));
-        }
-    };
-    while !stop.load(Ordering::Relaxed) {
+    let fail = |reason: String| queue.set_disconnected(format!("device unplugged: {reason}"));
+    while !queue.stopped() {
         loop {
             match writes.try_recv() {
                 Ok(bytes) => {
@@ -150,15 +116,7 @@ fn run(
                 fail("the port closed (end of file)".to_owned());
                 return;
             }
-            Ok(n) => {
-                let mut s = lock(shared);
-                s.queue.extend(&buf[..n]);
-                let excess = s.queue.len().saturating_sub(QUEUE_MAX_BYTES);
-                if excess > 0 {
-                    s.queue.drain(..excess);
-                    s.dropped_bytes += excess as u64;
-                }
-            }
+            Ok(n) => queue.push(buf.get(..n).unwrap_or_default()),
             Err(e)
                 if matches!(
                     e.kind(),
@@ -185,23 +143,15 @@ impl LiveSource for SerialSource {
     }
 
     fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
-        let mut s = lock(&self.shared);
-        let n = s.queue.len().min(MAX_BYTES_PER_POLL);
-        s.queue.drain(..n).collect()
+        self.queue.drain()
     }
 
     fn state(&self) -> SourceState {
-        lock(&self.shared).state.clone()
+        self.queue.state()
     }
 
     fn disconnect(&mut self, reason: &str) {
-        {
-            let mut s = lock(&self.shared);
-            if !matches!(s.state, SourceState::Disconnected(_)) {
-                s.state = SourceState::Disconnected(reason.to_owned());
-            }
-        }
-        self.stop_thread();
+        self.stop_thread(reason);
     }
 
     fn write(&mut self, bytes: &[u8]) -> Result<(), String> {
@@ -216,7 +166,7 @@ impl LiveSource for SerialSource {
 
 impl Drop for SerialSource {
     fn drop(&mut self) {
-        self.stop_thread();
+        self.stop_thread("closed");
     }
 }
 

@@ -52,6 +52,15 @@ pub(super) fn open(request: &SourceRequest) -> Result<Box<dyn LiveSource>, Strin
     }
 }
 
+/// Reopen `request` for a reconnect: Web Serial takes the port granted before (no prompt); the
+/// rest open as new.
+pub(super) fn reopen(request: &SourceRequest) -> Result<Box<dyn LiveSource>, String> {
+    match request {
+        SourceRequest::WebSerial { baud } => Ok(Box::new(serial::WebSerialSource::reopen(*baud)?)),
+        other => open(other),
+    }
+}
+
 /// The bytes and state a browser source shares with its callbacks and tasks.
 #[derive(Debug)]
 struct Queue {

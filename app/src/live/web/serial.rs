@@ -2,6 +2,12 @@
 //! port picker), `port.open({baudRate})`, then an async read loop that pushes what the port
 //! delivers into the queue. [`LiveSource::write`] (Send Cal) goes through the port's writer.
 //!
+//! Reconnect ([`WebSerialSource::reopen`]) asks no new permission: the port the user granted
+//! last is remembered (with its USB vendor and product id), and `navigator.serial.getPorts()`
+//! (the ports this page may already use) gives it back, the same object or, after an unplug and
+//! replug, the granted port with the same USB ids. Only when none is there does reconnect say
+//! so (plug the device in); it never opens the picker by itself.
+//!
 //! Unplugging makes the pending read fail with a `NetworkError` (and fires the port's
 //! `disconnect` event): the source becomes `Disconnected("device unplugged")`. Disconnecting
 //! cancels the reader; the loop then releases the locks and closes the port.
@@ -27,6 +33,35 @@ struct SerialIo {
     on_disconnect: Option<Closure<dyn FnMut(JsValue)>>,
 }
 
+/// The port the user granted last and its USB ids (`getInfo()`), for reconnect.
+struct GrantedPort {
+    port: JsValue,
+    usb_ids: Option<(f64, f64)>,
+}
+
+thread_local! {
+    /// The browser's event loop is single-threaded: one remembered port per page.
+    static LAST_PORT: RefCell<Option<GrantedPort>> = const { RefCell::new(None) };
+}
+
+/// `(usbVendorId, usbProductId)` of a port, when it is a USB one.
+fn usb_ids(port: &JsValue) -> Option<(f64, f64)> {
+    let info = call(port, "getInfo", &[]).ok()?;
+    Some((
+        get(&info, "usbVendorId").as_f64()?,
+        get(&info, "usbProductId").as_f64()?,
+    ))
+}
+
+/// How a source finds its port.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Pick {
+    /// The browser's picker (`requestPort`): a new permission prompt.
+    Prompt,
+    /// A port already granted (`getPorts`), the one used last: no prompt.
+    Granted,
+}
+
 /// A Web Serial source.
 pub struct WebSerialSource {
     baud: u32,
@@ -44,6 +79,22 @@ impl WebSerialSource {
     /// # Errors
     /// The browser has no Web Serial.
     pub fn open(baud: u32) -> Result<Self, String> {
+        Self::start(baud, Pick::Prompt)
+    }
+
+    /// Reopen the port used last at `baud` without a permission prompt (see the module docs):
+    /// the source is `Connecting` until it is open, and `Disconnected` with a reason when the
+    /// granted port is not there (unplugged). Without a port used before, this is
+    /// [`Self::open`].
+    ///
+    /// # Errors
+    /// The browser has no Web Serial.
+    pub fn reopen(baud: u32) -> Result<Self, String> {
+        let known = LAST_PORT.with(|p| p.borrow().is_some());
+        Self::start(baud, if known { Pick::Granted } else { Pick::Prompt })
+    }
+
+    fn start(baud: u32, pick: Pick) -> Result<Self, String> {
         let serial = web_sys::window()
             .map(|w| get(&get(&w, "navigator"), "serial"))
             .filter(truthy)
@@ -56,7 +107,7 @@ impl WebSerialSource {
         let port = Rc::new(RefCell::new(SerialIo::default()));
         let (q, p) = (queue.clone(), port.clone());
         wasm_bindgen_futures::spawn_local(async move {
-            if let Err(reason) = run(&serial, baud, &q, &p).await {
+            if let Err(reason) = run(&serial, baud, pick, &q, &p).await {
                 q.set_disconnected(&reason);
             }
             close_port(&p).await;
@@ -69,19 +120,20 @@ impl WebSerialSource {
 async fn run(
     serial: &JsValue,
     baud: u32,
+    pick: Pick,
     queue: &SharedQueue,
     shared: &Rc<RefCell<SerialIo>>,
 ) -> Result<(), String> {
-    let port = call_async(serial, "requestPort", &[]).await.map_err(|e| {
-        match js_error_name(&e).as_str() {
-            "NotFoundError" => "no serial port was chosen".to_owned(),
-            "SecurityError" | "NotAllowedError" => format!(
-                "the browser did not allow a serial port: {} (click Connect again)",
-                js_error_text(&e)
-            ),
-            _ => format!("cannot choose a serial port: {}", js_error_text(&e)),
-        }
-    })?;
+    let port = match pick {
+        Pick::Prompt => request_port(serial).await?,
+        Pick::Granted => granted_port(serial).await?,
+    };
+    LAST_PORT.with(|p| {
+        *p.borrow_mut() = Some(GrantedPort {
+            usb_ids: usb_ids(&port),
+            port: port.clone(),
+        });
+    });
     if shared.borrow().stopped {
         return Ok(());
     }
@@ -131,6 +183,49 @@ async fn run(
             },
         }
     }
+}
+
+/// The browser's picker: the user grants a port.
+async fn request_port(serial: &JsValue) -> Result<JsValue, String> {
+    call_async(serial, "requestPort", &[])
+        .await
+        .map_err(|e| match js_error_name(&e).as_str() {
+            "NotFoundError" => "no serial port was chosen".to_owned(),
+            "SecurityError" | "NotAllowedError" => format!(
+                "the browser did not allow a serial port: {} (click Connect again)",
+                js_error_text(&e)
+            ),
+            _ => format!("cannot choose a serial port: {}", js_error_text(&e)),
+        })
+}
+
+/// The remembered port among the granted ones (`getPorts`): the same object, else one with
+/// the same USB ids (a replugged device is a new object); never a prompt.
+async fn granted_port(serial: &JsValue) -> Result<JsValue, String> {
+    let ports = call_async(serial, "getPorts", &[]).await.map_err(|e| {
+        format!(
+            "cannot list the granted serial ports: {}",
+            js_error_text(&e)
+        )
+    })?;
+    let ports: Vec<JsValue> = js_sys::Array::from(&ports).iter().collect();
+    let found = LAST_PORT.with(|last| {
+        let last = last.borrow();
+        let last = last.as_ref()?;
+        ports
+            .iter()
+            .find(|p| js_sys::Object::is(p, &last.port))
+            .or_else(|| {
+                last.usb_ids
+                    .and_then(|ids| ports.iter().find(|p| usb_ids(p) == Some(ids)))
+            })
+            .cloned()
+    });
+    found.ok_or_else(|| {
+        "the serial port used before is not there: plug the device in and click Reconnect \
+         (or Connect → Web Serial… to choose another port)"
+            .to_owned()
+    })
 }
 
 /// Read chunks until the stream ends (`Ok`, also after a cancel) or fails (`Err`).

@@ -1,0 +1,270 @@
+//! The filter picker (issue 6, app side): built from core's registry, live parameter editing,
+//! internal-state readouts, up to three filters at once (ghost models and the difference
+//! plot), the choice persisted, applied to playback and live. Truth: core's filters run
+//! directly over the same samples with the same parameters, and the simulator's orientation.
+
+use std::collections::HashMap;
+
+use eframe::App as _;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use imulab_app::ImulabApp;
+use imulab_app::bridge::{Bridge, Command};
+use imulab_app::live::LiveAction;
+use imulab_app::orientation::{FilterChoice, FilterSlot, MAX_FILTERS};
+use imulab_app::panels::filters::{
+    ADD_FILTER_LABEL, DIFF_PLOT_TITLE, FILTERS_HEADING, INTERNALS_PLOT_TITLE, REMOVE_FILTER_LABEL,
+};
+use imulab_core::filter::{FILTERS, build_filter, run_filter};
+use imulab_core::formats::{ImuSample, ParseOptions, parse_bytes};
+
+#[derive(Default)]
+struct MemoryStorage(HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_owned(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(1280.0, 900.0))
+        .build_ui_state(|ui, app: &mut ImulabApp| app.ui_contents(ui), app);
+    harness.run_steps(2);
+    harness
+}
+
+/// 20 s of the simulator (gyro bias, tumbling) as an x-io CSV recording, and its samples as
+/// the app will parse them.
+fn sim_recording() -> (Vec<u8>, Vec<ImuSample>) {
+    let out = imulab_core::sim::simulate(&imulab_core::sim::SimConfig {
+        duration_secs: 20.0,
+        ..imulab_core::sim::demo_config()
+    })
+    .expect("sim");
+    let bytes = imulab_app::live::recording_bytes(&out.samples, "sim", None);
+    let samples = parse_bytes(&bytes, &ParseOptions::default())
+        .expect("parse")
+        .samples;
+    (bytes, samples)
+}
+
+fn loaded() -> (Harness<'static, ImulabApp>, Vec<ImuSample>) {
+    let (bytes, samples) = sim_recording();
+    let app = ImulabApp::new_for_tests();
+    app.bridge().send(Command::LoadBytes {
+        name: "sim.csv".to_owned(),
+        bytes,
+    });
+    let mut h = harness(app);
+    settle(&mut h);
+    (h, samples)
+}
+
+/// Frames until the orientation job has finished.
+fn settle(h: &mut Harness<'static, ImulabApp>) {
+    for _ in 0..200 {
+        h.run_steps(1);
+        if h.state().session().is_some_and(|s| s.orientation.is_done()) {
+            h.run_steps(1);
+            return;
+        }
+    }
+    panic!("the orientation job did not finish");
+}
+
+/// Core's filter `name` with `params` run over `samples` directly.
+fn core_run(
+    name: &str,
+    params: &[(&str, f64)],
+    samples: &[ImuSample],
+) -> Vec<nalgebra::UnitQuaternion<f64>> {
+    let mut f = build_filter(name, true).expect("build");
+    for (p, v) in params {
+        f.set_parameter(p, *v).expect("parameter");
+    }
+    run_filter(f.as_mut(), samples)
+}
+
+#[test]
+fn the_picker_offers_every_registered_filter_with_its_parameters_and_state() {
+    let (mut h, _) = loaded();
+    h.get_by_label(FILTERS_HEADING);
+    let primary = FILTERS
+        .iter()
+        .find(|f| f.name == imulab_core::filter::DEFAULT_FILTER)
+        .expect("default in the registry");
+    // The combo box shows the primary's label; opened, it lists the whole registry.
+    h.get_all_by_label(primary.label)
+        .next()
+        .expect("the picker")
+        .click();
+    h.run_steps(2);
+    for f in FILTERS {
+        assert!(
+            h.query_all_by_label(f.label).count() >= 1,
+            "{} not offered",
+            f.label
+        );
+    }
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    // Every parameter of the primary filter is listed by name.
+    let params = build_filter(primary.name, true)
+        .expect("build")
+        .parameters();
+    for p in &params {
+        h.get_by_label(p.name);
+    }
+    // Its internal state: the default filter estimates a gyro bias.
+    assert!(h.query_all_by_label_contains("bias (").count() >= 1);
+    h.get_by_label(INTERNALS_PLOT_TITLE);
+}
+
+#[test]
+fn parameter_edits_and_ghost_filters_match_core_run_directly() {
+    let (mut h, samples) = loaded();
+    let name = imulab_core::filter::DEFAULT_FILTER;
+    let param = build_filter(name, true).expect("build").parameters()[0].clone();
+    let value = (param.default * 4.0 + 0.5).clamp(param.min, param.max);
+    assert!((value - param.default).abs() > 1e-9);
+
+    // A parameter edit: the recording is recomputed with it.
+    let mut slot = FilterSlot::named(name);
+    slot.set_param(param.name, Some(value));
+    h.state_mut().set_filters(FilterChoice {
+        slots: vec![slot.clone()],
+    });
+    settle(&mut h);
+    let edited = core_run(name, &[(param.name, value)], &samples);
+    let default = core_run(name, &[], &samples);
+    let session = h.state().session().expect("session");
+    let mut moved = 0.0_f64;
+    for i in (0..samples.len()).step_by(97) {
+        let shown = session.orientation.earth_from_body(i);
+        assert!(shown.angle_to(&edited[i]) < 1e-9, "sample {i}");
+        moved = moved.max(shown.angle_to(&default[i]));
+    }
+    assert!(moved > 1e-4, "the edit changed nothing ({moved} rad)");
+
+    // A ghost from the UI: the default filter again, beside the edited primary.
+    h.get_by_label(ADD_FILTER_LABEL).click();
+    h.run_steps(1);
+    assert_eq!(h.state().settings().filters.slots.len(), 2);
+    settle(&mut h);
+    h.get_by_label(DIFF_PLOT_TITLE);
+    let session = h.state().session().expect("session");
+    let ghost_name = &h.state().settings().filters.slots[1].name;
+    let ghost_truth = core_run(ghost_name, &[], &samples);
+    let mut worst_diff = 0.0_f64;
+    for i in (0..samples.len()).step_by(101) {
+        let ghosts = session.orientation.ghosts_at(i);
+        assert_eq!(ghosts.len(), 1);
+        let g = ghosts[0].cast::<f64>();
+        assert!(g.angle_to(&ghost_truth[i]) < 1e-5, "ghost at sample {i}");
+        // The difference plot's value: the angle between the two.
+        let diff = f64::from(session.orientation.trace()[i].diff_deg[0]);
+        let want = edited[i].angle_to(&ghost_truth[i]).to_degrees();
+        assert!((diff - want).abs() < 1e-3, "diff at {i}: {diff} vs {want}");
+        worst_diff = worst_diff.max(diff);
+    }
+    assert!(worst_diff > 0.0);
+
+    // Up to three, then the button is disabled; Remove takes a ghost away.
+    h.get_by_label(ADD_FILTER_LABEL).click();
+    h.run_steps(1);
+    h.get_by_label(ADD_FILTER_LABEL).click();
+    h.run_steps(1);
+    assert_eq!(h.state().settings().filters.slots.len(), MAX_FILTERS);
+    h.get_all_by_label(REMOVE_FILTER_LABEL)
+        .next()
+        .expect("a remove button")
+        .click();
+    h.run_steps(2);
+    assert_eq!(h.state().settings().filters.slots.len(), MAX_FILTERS - 1);
+}
+
+#[test]
+fn the_choice_persists_through_storage() {
+    let mut app = ImulabApp::from_parts(None, None, Bridge::default());
+    let mut slot = FilterSlot::named(imulab_core::filter::DEFAULT_FILTER);
+    slot.use_mag = false;
+    slot.set_param("kp_per_s", Some(2.5));
+    let choice = FilterChoice {
+        slots: vec![FilterSlot::default(), slot],
+    };
+    app.set_filters(choice.clone());
+    let mut storage = MemoryStorage::default();
+    app.save(&mut storage);
+    let restored = ImulabApp::from_parts(Some(&storage), None, Bridge::default());
+    assert_eq!(restored.settings().filters, choice);
+}
+
+#[test]
+fn live_filters_follow_the_choice_and_keep_state_on_parameter_edits() {
+    let mut h = harness(ImulabApp::new_for_tests());
+    h.state()
+        .bridge()
+        .send(Command::Live(LiveAction::ConnectSim(
+            imulab_app::live::SimDeviceConfig::default(),
+        )));
+    h.run_steps(1);
+    h.state_mut().set_filters(FilterChoice {
+        slots: vec![FilterSlot::default(), FilterSlot::default()],
+    });
+    // 20 s of app time (the harness steps 1/60 s a frame).
+    for _ in 0..20 {
+        h.run_steps(60);
+    }
+    let truth_err = |h: &Harness<'static, ImulabApp>| {
+        let live = h.state().live().expect("live");
+        let latest = live.pipeline().latest().expect("a sample");
+        let truth = live
+            .source()
+            .as_sim()
+            .expect("sim")
+            .truth_at(latest.sample.time_secs)
+            .expect("truth");
+        latest.earth_from_body.angle_to(&truth).to_degrees()
+    };
+    let live = h.state().live().expect("live");
+    assert!(live.pipeline().samples_total() > 1000);
+    let ghosts = live.ghosts();
+    assert_eq!(ghosts.len(), 1);
+    // The same filter twice: the ghost is the primary.
+    assert!(ghosts[0].angle_to(&live.earth_from_body()) < 1e-9);
+    assert!(truth_err(&h) < 5.0, "{}°", truth_err(&h));
+    let samples_before = live.pipeline().samples_total();
+
+    // Edit the ghost's parameter: it keeps its state (no re-initialisation jump), so it stays
+    // close to the primary and to the truth right after the edit.
+    let mut ghost = FilterSlot::default();
+    ghost.set_param("kp_per_s", Some(0.2));
+    h.state_mut().set_filters(FilterChoice {
+        slots: vec![FilterSlot::default(), ghost],
+    });
+    h.run_steps(6);
+    let live = h.state().live().expect("live");
+    assert!(live.pipeline().samples_total() > samples_before);
+    let params = &live.pipeline().filters().parameters()[1];
+    assert!(
+        params
+            .iter()
+            .any(|p| p.name == "kp_per_s" && (p.value - 0.2).abs() < 1e-12)
+    );
+    let g = live.ghosts()[0];
+    assert!(
+        g.angle_to(&live.earth_from_body()).to_degrees() < 5.0,
+        "ghost jumped after the edit"
+    );
+    assert!(truth_err(&h) < 5.0);
+    h.get_by_label(DIFF_PLOT_TITLE);
+}
