@@ -169,7 +169,9 @@ fn parameter_edits_and_ghost_filters_match_core_run_directly() {
         let ghosts = session.orientation.ghosts_at(i);
         assert_eq!(ghosts.len(), 1);
         let g = ghosts[0].cast::<f64>();
-        assert!(g.angle_to(&ghost_truth[i]) < 1e-5, "ghost at sample {i}");
+        // Stored in f32 for drawing: within 0.1° (the angle of nearly equal quaternions is
+        // ill-conditioned in their rounding).
+        assert!(g.angle_to(&ghost_truth[i]) < 2e-3, "ghost at sample {i}");
         // The difference plot's value: the angle between the two.
         let diff = f64::from(session.orientation.trace()[i].diff_deg[0]);
         let want = edited[i].angle_to(&ghost_truth[i]).to_degrees();
