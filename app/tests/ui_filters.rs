@@ -103,9 +103,7 @@ fn the_picker_offers_every_registered_filter_with_its_parameters_and_state() {
         .find(|f| f.name == imulab_core::filter::DEFAULT_FILTER)
         .expect("default in the registry");
     // The combo box shows the primary's label; opened, it lists the whole registry.
-    h.get_all_by_label(primary.label)
-        .next()
-        .expect("the picker")
+    h.get_by_label(imulab_app::panels::filters::PRIMARY_LABEL)
         .click();
     h.run_steps(2);
     for f in FILTERS {

@@ -21,6 +21,10 @@ use crate::orientation::{
 pub const FILTERS_HEADING: &str = "Filters";
 /// Label of the button that adds a ghost filter.
 pub const ADD_FILTER_LABEL: &str = "+ Compare";
+/// Label (accessible name) of the primary filter's picker.
+pub const PRIMARY_LABEL: &str = "Primary";
+/// Label (accessible name) of a ghost filter's picker.
+pub const GHOST_LABEL: &str = "Ghost";
 /// Label of a ghost's remove button.
 pub const REMOVE_FILTER_LABEL: &str = "Remove";
 /// Label of the button that puts a filter's parameters back to their defaults.
@@ -143,16 +147,19 @@ fn slot_ui(
     ui.horizontal(|ui| {
         let (rect, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
         ui.painter().rect_filled(rect, 2.0, colour(i));
-        ui.label(if i == 0 { "Primary" } else { "Ghost" });
         let before = slot.name.clone();
-        egui::ComboBox::from_id_salt(("filter_pick", i))
-            .selected_text(slot.label().to_owned())
-            .show_ui(ui, |ui| {
-                for (name, label, summary, _) in registered_filters() {
-                    ui.selectable_value(&mut slot.name, name.to_owned(), label)
-                        .on_hover_text(summary);
-                }
-            });
+        // Labelled: the picker's accessible name is its role.
+        egui::ComboBox::new(
+            ("filter_pick", i),
+            if i == 0 { PRIMARY_LABEL } else { GHOST_LABEL },
+        )
+        .selected_text(slot.label().to_owned())
+        .show_ui(ui, |ui| {
+            for (name, label, summary, _) in registered_filters() {
+                ui.selectable_value(&mut slot.name, name.to_owned(), label)
+                    .on_hover_text(summary);
+            }
+        });
         if slot.name != before {
             // Another filter: its own parameters start at their defaults.
             slot.params.clear();
@@ -358,7 +365,7 @@ fn internals_plot(ui: &mut egui::Ui, choice: &FilterChoice, input: &FiltersInput
     ui.horizontal(|ui| {
         ui.label(egui::RichText::new(INTERNALS_PLOT_TITLE).small().strong());
         if choice.slots.len() > 1 {
-            egui::ComboBox::from_id_salt("internals_of")
+            egui::ComboBox::new("internals_of", "filter")
                 .selected_text(format!(
                     "{}: {}",
                     which + 1,
