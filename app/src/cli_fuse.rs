@@ -157,17 +157,18 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
             spec.name
         );
     }
-    if args.offline {
-        return Err(
-            "--offline: the offline (forward-backward) smoother is not available yet in this \
-             build; run without --offline"
-                .to_owned(),
-        );
-    }
-    let mut f = filter::build_filter(spec.name, use_mag).map_err(|e| e.to_string())?;
-    let orientations =
-        filter::run_filter_remapped(&mut *f, &recording.samples, &SensorRemap::IDENTITY, frame);
-    let stats = f.stats();
+    let (orientations, stats) = if args.offline {
+        // Forward-backward over the whole recording (NED), then into the chosen frame.
+        let ned = filter::offline::smooth(spec.name, use_mag, &recording.samples)
+            .map_err(|e| e.to_string())?;
+        let orientations: Vec<_> = ned.into_iter().map(|q| frame.from_ned(q)).collect();
+        (orientations, filter::FilterStats::default())
+    } else {
+        let mut f = filter::build_filter(spec.name, use_mag).map_err(|e| e.to_string())?;
+        let orientations =
+            filter::run_filter_remapped(&mut *f, &recording.samples, &SensorRemap::IDENTITY, frame);
+        (orientations, f.stats())
+    };
     let csv = csv_text(&recording.samples, &orientations);
     let mode = if spec.needs.mag_required || (spec.needs.mag_optional && use_mag) {
         "magnetometer used"
@@ -175,10 +176,11 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         "no magnetometer"
     };
     let summary = format!(
-        "fused {} samples with {} ({mode}), earth frame {}; skipped: {} non-finite gyro, {} bad \
+        "fused {} samples with {}{} ({mode}), earth frame {}; skipped: {} non-finite gyro, {} bad \
          time steps; ignored: {} accelerometer, {} magnetometer readings",
         recording.samples.len(),
         spec.name,
+        if args.offline { " offline" } else { "" },
         frame.name().to_uppercase(),
         stats.skipped_non_finite,
         stats.skipped_bad_dt,

@@ -104,7 +104,7 @@ fn every_filter_writes_one_row_per_sample_close_to_the_truth() {
         }
     }
     // 9D filters: the whole orientation, NED by default.
-    for name in ["mahony", "madgwick", "eskf", "ecompass"] {
+    for name in ["imulab", "mahony", "madgwick", "eskf", "ecompass"] {
         let rows = stdout_rows(&fuse(&path, &["--filter", name]));
         let err = rows[1000..]
             .iter()
@@ -231,13 +231,34 @@ fn unknown_filters_offline_and_list() {
     for spec in FILTERS {
         assert!(err.contains(spec.name), "{err}");
     }
+    // The offline (forward-backward) mode: one row per sample, on the truth from the very
+    // first sample (no convergence at the start), in the chosen frame.
+    let (_, sim) = recording("misc.csv", |_| {});
     let out = fuse(&path, &["--offline"]);
-    assert!(!out.status.success());
-    assert!(
-        stderr(&out).contains("not available yet"),
-        "{}",
-        stderr(&out)
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("offline"), "{}", stderr(&out));
+    let rows = stdout_rows(&out);
+    assert_eq!(rows.len(), sim.samples.len());
+    let errs: Vec<f64> = rows
+        .iter()
+        .zip(&sim.truth.earth_from_body)
+        .map(|((_, q), t)| q.angle_to(t).to_degrees())
+        .collect();
+    let rms = (errs.iter().map(|e| e * e).sum::<f64>() / errs.len() as f64).sqrt();
+    let first = errs.iter().take(100).fold(0.0, |a: f64, b| a.max(*b));
+    println!(
+        "offline imulab: RMS error {rms:.3}° over the whole recording, max {first:.3}° in the first second"
     );
+    // A sanity bound (the smoother's accuracy is measured in core's filter_imulab tests and
+    // on BROAD): no start-up transient of tens of degrees, the whole run on the truth.
+    assert!(
+        rms < 3.0 && first < 10.0,
+        "offline: RMS {rms}°, first second {first}°"
+    );
+    let enu = stdout_rows(&fuse(&path, &["--offline", "--frame", "enu"]));
+    for ((_, a), (_, b)) in rows.iter().zip(&enu) {
+        assert!(EarthFrame::Enu.from_ned(*a).angle_to(b) < 1e-6);
+    }
 
     let out = imulab().args(["fuse", "--list"]).output().expect("runs");
     assert!(out.status.success(), "{}", stderr(&out));
