@@ -553,13 +553,15 @@ pub fn registered_filters() -> impl Iterator<Item = (&'static str, &'static str,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use imulab_core::filter::{Mahony, run_filter};
+    use imulab_core::filter::{DEFAULT_FILTER, build_filter, run_filter};
 
     #[test]
     fn progressive_steps_match_one_pass_of_the_core_filter() {
         let output = imulab_core::sim::simulate(&imulab_core::sim::demo_config()).expect("sim");
         let samples: Vec<ImuSample> = output.samples.iter().take(3000).copied().collect();
-        let expected = run_filter(&mut Mahony::default(), &samples);
+        // The job runs the default filter (9D) with its default parameters.
+        let mut filter = build_filter(DEFAULT_FILTER, true).expect("the default filter builds");
+        let expected = run_filter(&mut *filter, &samples);
         let mut job = OrientationJob::new(&samples);
         while !job.is_done() {
             job.step(&samples, 700);

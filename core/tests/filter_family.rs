@@ -436,7 +436,6 @@ fn gaps_and_bad_timestamps_are_skipped_not_fatal() {
     samples[300].time_secs = f64::NAN;
     samples[600].time_secs = samples[599].time_secs;
     samples.drain(1000..1200);
-    let mut diffs: Vec<(&str, f64)> = Vec::new();
     for spec in FILTERS {
         let mut f = build_filter(spec.name, true).expect("builds");
         let est = run_filter(&mut *f, &samples);
