@@ -280,7 +280,11 @@ fn internals_ui(
                 } else {
                     ui.visuals().weak_text_color()
                 };
-                ui.colored_label(c, egui::RichText::new(format!("● {name}")).small())
+                // A painted dot (the web build's only text font, Ubuntu-Light, has no U+25CF).
+                let size = ui.text_style_height(&egui::TextStyle::Small);
+                let (dot, _) = ui.allocate_exact_size(egui::vec2(size, size), egui::Sense::hover());
+                ui.painter().circle_filled(dot.center(), size * 0.3, c);
+                ui.colored_label(c, egui::RichText::new(name).small())
                     .on_hover_text(hint);
             }
         }

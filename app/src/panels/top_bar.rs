@@ -163,6 +163,6 @@ pub fn about_window(ctx: &egui::Context, open: &mut bool) {
             ui.label("earth_from_body maps body-frame vectors to the NED earth frame;");
             ui.label("Euler angles are ZYX (yaw, pitch, roll) in degrees.");
             ui.add_space(6.0);
-            ui.weak("Keys: Space play/pause · ←/→ step · Home/End jump");
+            ui.weak("Keys: Space play/pause · Left/Right step · Home/End jump");
         });
 }

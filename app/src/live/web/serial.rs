@@ -223,7 +223,7 @@ async fn granted_port(serial: &JsValue) -> Result<JsValue, String> {
     });
     found.ok_or_else(|| {
         "the serial port used before is not there: plug the device in and click Reconnect \
-         (or Connect → Web Serial… to choose another port)"
+         (or Connect, Web Serial… to choose another port)"
             .to_owned()
     })
 }
