@@ -17,8 +17,7 @@
 
 use imulab_core::calibration::MagCalibration;
 use imulab_core::filter::{
-    DEFAULT_FILTER, FILTERS, FilterInternals, OrientationFilter, ParamInfo, build_filter,
-    filter_spec,
+    FILTERS, FilterInternals, OrientationFilter, ParamInfo, build_filter, filter_spec,
 };
 use imulab_core::formats::{DeviceOrientation, ImuSample};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -42,10 +41,17 @@ pub struct FilterSlot {
     pub params: Vec<(String, f64)>,
 }
 
+/// The app's default filter. Mahony, not core's `filter::DEFAULT_FILTER` (`imulab`, the most accurate
+/// on BROAD and `imulab fuse`'s default): with the uncalibrated magnetometer of a live session
+/// before its first fit, imulab's magnetic-disturbance rejection leaves the heading to the gyro
+/// (24° off after 20 s of the simulated device, where Mahony is within 10°). Until that start-up
+/// case is handled the app opens with Mahony; imulab is one click away in the picker.
+pub const APP_DEFAULT_FILTER: &str = "mahony";
+
 impl Default for FilterSlot {
     fn default() -> Self {
         Self {
-            name: DEFAULT_FILTER.to_owned(),
+            name: APP_DEFAULT_FILTER.to_owned(),
             use_mag: true,
             params: Vec::new(),
         }
@@ -123,8 +129,8 @@ pub fn build_slot(slot: &FilterSlot) -> (Box<dyn OrientationFilter + Send>, Vec<
     let filter = match build_filter(&slot.name, slot.use_mag) {
         Ok(f) => f,
         Err(e) => {
-            notes.push(format!("{e}: using {DEFAULT_FILTER}"));
-            match build_filter(DEFAULT_FILTER, slot.use_mag) {
+            notes.push(format!("{e}: using {APP_DEFAULT_FILTER}"));
+            match build_filter(APP_DEFAULT_FILTER, slot.use_mag) {
                 Ok(f) => f,
                 // The default filter always builds (core's registry test); Mahony's defaults
                 // are valid by construction.
@@ -553,14 +559,14 @@ pub fn registered_filters() -> impl Iterator<Item = (&'static str, &'static str,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use imulab_core::filter::{DEFAULT_FILTER, build_filter, run_filter};
+    use imulab_core::filter::{build_filter, run_filter};
 
     #[test]
     fn progressive_steps_match_one_pass_of_the_core_filter() {
         let output = imulab_core::sim::simulate(&imulab_core::sim::demo_config()).expect("sim");
         let samples: Vec<ImuSample> = output.samples.iter().take(3000).copied().collect();
-        // The job runs the default filter (9D) with its default parameters.
-        let mut filter = build_filter(DEFAULT_FILTER, true).expect("the default filter builds");
+        // The job runs the app's default filter (9D) with its default parameters.
+        let mut filter = build_filter(APP_DEFAULT_FILTER, true).expect("the default filter builds");
         let expected = run_filter(&mut *filter, &samples);
         let mut job = OrientationJob::new(&samples);
         while !job.is_done() {

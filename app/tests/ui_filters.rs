@@ -100,7 +100,7 @@ fn the_picker_offers_every_registered_filter_with_its_parameters_and_state() {
     h.get_by_label(FILTERS_HEADING);
     let primary = FILTERS
         .iter()
-        .find(|f| f.name == imulab_core::filter::DEFAULT_FILTER)
+        .find(|f| f.name == imulab_app::orientation::APP_DEFAULT_FILTER)
         .expect("default in the registry");
     // The combo box shows the primary's label; opened, it lists the whole registry.
     h.get_by_label(imulab_app::panels::filters::PRIMARY_LABEL)
@@ -130,7 +130,7 @@ fn the_picker_offers_every_registered_filter_with_its_parameters_and_state() {
 #[test]
 fn parameter_edits_and_ghost_filters_match_core_run_directly() {
     let (mut h, samples) = loaded();
-    let name = imulab_core::filter::DEFAULT_FILTER;
+    let name = imulab_app::orientation::APP_DEFAULT_FILTER;
     let param = build_filter(name, true).expect("build").parameters()[0].clone();
     let value = (param.default * 4.0 + 0.5).clamp(param.min, param.max);
     assert!((value - param.default).abs() > 1e-9);
@@ -195,7 +195,7 @@ fn parameter_edits_and_ghost_filters_match_core_run_directly() {
 #[test]
 fn the_choice_persists_through_storage() {
     let mut app = ImulabApp::from_parts(None, None, Bridge::default());
-    let mut slot = FilterSlot::named(imulab_core::filter::DEFAULT_FILTER);
+    let mut slot = FilterSlot::named(imulab_app::orientation::APP_DEFAULT_FILTER);
     slot.use_mag = false;
     slot.set_param("kp_per_s", Some(2.5));
     let choice = FilterChoice {

@@ -110,7 +110,7 @@ pub fn ui(ui: &mut egui::Ui, choice: &mut FilterChoice, input: &FiltersInput) {
                         .map(|(name, ..)| name)
                         .find(|n| !used.contains(n))
                         .or_else(|| choice.slots.first().map(|s| s.name.as_str()))
-                        .unwrap_or(imulab_core::filter::DEFAULT_FILTER)
+                        .unwrap_or(crate::orientation::APP_DEFAULT_FILTER)
                         .to_owned();
                     choice.slots.push(FilterSlot::named(&next));
                 }
