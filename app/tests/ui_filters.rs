@@ -35,8 +35,10 @@ impl eframe::Storage for MemoryStorage {
 }
 
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
+    // Tall enough that three filters' parameter lists (imulab's is long) leave the "+ Compare"
+    // button on screen without scrolling the side panel.
     let mut harness = Harness::builder()
-        .with_size(egui::vec2(1280.0, 900.0))
+        .with_size(egui::vec2(1280.0, 1800.0))
         .build_ui_state(|ui, app: &mut ImulabApp| app.ui_contents(ui), app);
     harness.run_steps(2);
     harness
