@@ -41,12 +41,12 @@ pub struct FilterSlot {
     pub params: Vec<(String, f64)>,
 }
 
-/// The app's default filter. Mahony, not core's `filter::DEFAULT_FILTER` (`imulab`, the most accurate
-/// on BROAD and `imulab fuse`'s default): with the uncalibrated magnetometer of a live session
-/// before its first fit, imulab's magnetic-disturbance rejection leaves the heading to the gyro
-/// (24° off after 20 s of the simulated device, where Mahony is within 10°). Until that start-up
-/// case is handled the app opens with Mahony; imulab is one click away in the picker.
-pub const APP_DEFAULT_FILTER: &str = "mahony";
+/// The app's default filter: core's [`imulab_core::filter::DEFAULT_FILTER`] (`imulab`, the most
+/// accurate on BROAD and `imulab fuse`'s default). A live session starts with an uncalibrated
+/// magnetometer; when its first fit (or a refit that moves the correction) comes in, the bank
+/// tells the filters ([`calibration_moved`]) and imulab re-acquires the field at once instead of
+/// treating the corrected readings as a magnetic disturbance.
+pub const APP_DEFAULT_FILTER: &str = imulab_core::filter::DEFAULT_FILTER;
 
 impl Default for FilterSlot {
     fn default() -> Self {
@@ -228,7 +228,36 @@ pub struct FilterBank {
     slots: Vec<FilterSlot>,
     filters: Vec<Box<dyn OrientationFilter + Send>>,
     prev_time_secs: Option<f64>,
+    /// The magnetometer calibration the filters were last told about
+    /// ([`OrientationFilter::mag_calibration_changed`] when it moves: see [`calibration_moved`]).
+    mag_calibration: Option<MagCalibration>,
     notes: Vec<String>,
+}
+
+/// How far a corrected reading may move, as a fraction of the field strength, before a new
+/// calibration counts as a change for the filters (a live session refits every second; its small
+/// refinements must not restart what the filters learned about the field).
+pub const MAG_CALIBRATION_CHANGE_FRACTION: f64 = 0.02;
+
+/// Whether going from calibration `old` to `new` moves a corrected reading of the field's
+/// strength by more than [`MAG_CALIBRATION_CHANGE_FRACTION`] of it (a bound: the soft-iron
+/// change's Frobenius norm times the raw reading's length plus the moved hard iron), or one of
+/// them is missing and the other is not.
+pub fn calibration_moved(old: Option<&MagCalibration>, new: Option<&MagCalibration>) -> bool {
+    match (old, new) {
+        (None, None) => false,
+        (Some(a), Some(b)) => {
+            let field = b.field_strength.abs().max(f64::MIN_POSITIVE);
+            let raw_len = b.raw_field_strength.abs();
+            let bound = (b.soft_iron - a.soft_iron).norm() * raw_len
+                + (b.soft_iron * (b.hard_iron - a.hard_iron)).norm();
+            // Also a rescaled field (a known field strength asked for or dropped).
+            let rescaled = (b.field_strength - a.field_strength).abs();
+            let limit = MAG_CALIBRATION_CHANGE_FRACTION * field;
+            bound.is_nan() || rescaled.is_nan() || bound.max(rescaled) > limit
+        }
+        _ => true,
+    }
 }
 
 impl FilterBank {
@@ -238,6 +267,7 @@ impl FilterBank {
             slots: Vec::new(),
             filters: Vec::new(),
             prev_time_secs: None,
+            mag_calibration: None,
             notes: Vec::new(),
         };
         bank.apply(choice);
@@ -294,6 +324,12 @@ impl FilterBank {
         let dt_secs = self.prev_time_secs.map_or(0.0, |t| sample.time_secs - t);
         if sample.time_secs.is_finite() {
             self.prev_time_secs = Some(sample.time_secs);
+        }
+        if calibration_moved(self.mag_calibration.as_ref(), mag_calibration) {
+            self.mag_calibration = mag_calibration.cloned();
+            for f in &mut self.filters {
+                f.mag_calibration_changed();
+            }
         }
         let gyro = sample.gyro_rad_per_s.unwrap_or_else(Vector3::zeros);
         let mag = match mag_calibration {
@@ -575,6 +611,33 @@ mod tests {
         for (i, q) in expected.iter().enumerate() {
             assert!(job.earth_from_body(i).angle_to(q) < 1e-12, "sample {i}");
         }
+    }
+
+    #[test]
+    fn a_calibration_change_counts_when_it_moves_a_reading_by_more_than_two_percent() {
+        let a = MagCalibration {
+            hard_iron: Vector3::new(20.0, -12.0, 35.0),
+            ..MagCalibration::identity(50.0)
+        };
+        assert!(!calibration_moved(None, None));
+        assert!(calibration_moved(None, Some(&a)), "the first fit");
+        assert!(calibration_moved(Some(&a), None), "calibration dropped");
+        assert!(!calibration_moved(Some(&a), Some(&a)));
+        // A refit's refinement: the hard iron 0.5 µT away (1 % of 50 µT).
+        let mut b = a.clone();
+        b.hard_iron.x += 0.5;
+        assert!(!calibration_moved(Some(&a), Some(&b)));
+        // 1.5 µT away: 3 %.
+        b.hard_iron.x += 1.0;
+        assert!(calibration_moved(Some(&a), Some(&b)));
+        // A soft-iron change of 3 % on one axis.
+        let mut c = a.clone();
+        c.soft_iron[(0, 0)] = 1.03;
+        assert!(calibration_moved(Some(&a), Some(&c)));
+        // Not a number: counted as moved (the filters start over rather than trust it).
+        let mut d = a.clone();
+        d.hard_iron.y = f64::NAN;
+        assert!(calibration_moved(Some(&a), Some(&d)));
     }
 
     #[test]

@@ -199,7 +199,7 @@ fn the_choice_persists_through_storage() {
     let mut app = ImulabApp::from_parts(None, None, Bridge::default());
     let mut slot = FilterSlot::named(imulab_app::orientation::APP_DEFAULT_FILTER);
     slot.use_mag = false;
-    slot.set_param("kp_per_s", Some(2.5));
+    slot.set_param("tau_mag_secs", Some(4.0));
     let choice = FilterChoice {
         slots: vec![FilterSlot::default(), slot],
     };
@@ -249,7 +249,7 @@ fn live_filters_follow_the_choice_and_keep_state_on_parameter_edits() {
     // Edit the ghost's parameter: it keeps its state (no re-initialisation jump), so it stays
     // close to the primary and to the truth right after the edit.
     let mut ghost = FilterSlot::default();
-    ghost.set_param("kp_per_s", Some(0.2));
+    ghost.set_param("tau_mag_secs", Some(3.0));
     h.state_mut().set_filters(FilterChoice {
         slots: vec![FilterSlot::default(), ghost],
     });
@@ -260,7 +260,7 @@ fn live_filters_follow_the_choice_and_keep_state_on_parameter_edits() {
     assert!(
         params
             .iter()
-            .any(|p| p.name == "kp_per_s" && (p.value - 0.2).abs() < 1e-12)
+            .any(|p| p.name == "tau_mag_secs" && (p.value - 3.0).abs() < 1e-12)
     );
     let g = live.ghosts()[0];
     assert!(

@@ -272,3 +272,81 @@ fn offline_smoothing_removes_the_start_up_error() {
     assert_eq!(m.len(), out.samples.len());
     assert!(offline::smooth("nope", true, &out.samples).is_err());
 }
+
+/// A live session: the magnetometer is uncalibrated (hard and soft iron) for the first 15 s,
+/// then the first fit comes in and the readings are corrected. Told of the change
+/// (`mag_calibration_changed`), imulab re-acquires the field at once; not told, it takes the
+/// corrected field for a disturbance until `mag_new_field_secs` have passed.
+#[test]
+fn re_acquires_the_field_when_the_calibration_changes() {
+    let mut c = config(7);
+    c.hard_iron_ut = Vector3::new(20.0, -12.0, 35.0);
+    c.soft_iron = nalgebra::Matrix3::new(1.08, 0.04, -0.02, 0.04, 0.95, 0.03, -0.02, 0.03, 1.0);
+    let out = sim(&c);
+    let switch_secs = 15.0;
+    // The readings as the app gives them: raw before the fit, corrected after (the simulator's
+    // model: m_cal = soft_iron · (m_raw − hard_iron) is the true body field).
+    let given: Vec<ImuSample> = out
+        .samples
+        .iter()
+        .map(|s| {
+            let mut s = *s;
+            if s.time_secs >= switch_secs {
+                s.mag_ut = s.mag_ut.map(|m| c.soft_iron * (m - c.hard_iron_ut));
+            }
+            s
+        })
+        .collect();
+    let run = |tell: bool| {
+        let mut f = imulab(true);
+        let mut told = false;
+        let mut prev: Option<f64> = None;
+        let mut est = Vec::with_capacity(given.len());
+        for s in &given {
+            if tell && !told && s.time_secs >= switch_secs {
+                f.mag_calibration_changed();
+                told = true;
+            }
+            let dt = prev.map_or(0.0, |t| s.time_secs - t);
+            prev = Some(s.time_secs);
+            f.update(
+                dt,
+                s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
+                s.accel_m_per_s2,
+                s.mag_ut,
+            );
+            est.push(f.earth_from_body());
+        }
+        est
+    };
+    // Scored from 3 s after the fit to 10 s after it.
+    let window = |est: &[UnitQuaternion<f64>]| {
+        let end = given
+            .iter()
+            .position(|s| s.time_secs >= switch_secs + 10.0)
+            .unwrap_or(given.len());
+        let times: Vec<f64> = given[..end].iter().map(|s| s.time_secs).collect();
+        let truth = out
+            .truth
+            .earth_from_body
+            .get(..end)
+            .expect("truth per sample");
+        let reference = reference_from_truth(&times, truth, switch_secs + 3.0);
+        let e = metrics::broad_errors(&est[..end], &reference, false).expect("samples scored");
+        [e.total_rms_rad.to_degrees(), e.heading_rms_rad.to_degrees()]
+    };
+    let told = window(&run(true));
+    let not_told = window(&run(false));
+    println!(
+        "calibration change at {switch_secs} s: heading error 3–10 s after it {:.2}° told, \
+         {:.2}° not told",
+        told[1], not_told[1]
+    );
+    assert!(told[1] < 2.0, "heading {:.2}° after the fit", told[1]);
+    assert!(
+        told[1] < not_told[1],
+        "told {:.2}° vs not told {:.2}°",
+        told[1],
+        not_told[1]
+    );
+}

@@ -812,6 +812,16 @@ impl Imulab {
 }
 
 impl OrientationFilter for Imulab {
+    fn mag_calibration_changed(&mut self) {
+        // The reference norm and dip were of the old correction: re-acquire them (and the
+        // heading offset's fast start) from the next readings; the heading offset itself is
+        // the best guess until then.
+        self.state.mag = MagState {
+            heading_offset_rad: self.state.mag.heading_offset_rad,
+            ..MagState::default()
+        };
+    }
+
     fn reset(&mut self) {
         self.state = ImulabState::default();
     }

@@ -96,6 +96,12 @@ pub trait OrientationFilter {
             name: name.to_owned(),
         })
     }
+
+    /// The magnetometer's calibration changed: readings from now on are corrected differently
+    /// (a live session's first fit, or a refit). A filter that learns the field (its norm, dip
+    /// or heading reference) forgets it and re-acquires it from the next readings, as at the
+    /// start; the orientation and the gyro bias are kept. Default: nothing to forget.
+    fn mag_calibration_changed(&mut self) {}
 }
 
 /// A filter's internal state for display. Every field is optional: `None` means the filter has
