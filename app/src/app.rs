@@ -51,6 +51,7 @@ pub struct ImulabApp {
     session: Option<Session>,
     loading: Option<Loading>,
     model_pick: Option<Background>,
+    reference_pick: Option<Background>,
     saving: Option<Background>,
     model: Option<StoredModel>,
     device_view: DeviceView,
@@ -109,6 +110,7 @@ impl ImulabApp {
             session: None,
             loading: None,
             model_pick: None,
+            reference_pick: None,
             saving: None,
             model: None,
             device_view: DeviceView::new(gl.clone()),
@@ -278,8 +280,32 @@ impl ImulabApp {
             while !session.orientation.is_done() {
                 session.step_orientation();
             }
+            // The simulator's truth of the demo: the error plots with no file at all.
+            if let Some(rows) = crate::reference::demo_truth(session.samples()) {
+                match crate::reference::ReferenceTrack::new(
+                    crate::reference::DEMO_TRUTH_NAME,
+                    rows,
+                    session.samples(),
+                    crate::reference::FrameChoice::Fixed(imulab_core::filter::EarthFrame::Ned),
+                ) {
+                    Ok(track) => session.set_reference(Some(track)),
+                    Err(e) => log::warn!("demo truth: {e}"),
+                }
+            }
         }
         self.playback.playing = true;
+    }
+
+    /// Use `bytes` as the reference orientation of the loaded recording (BROAD's truth, an
+    /// orientation CSV; see [`crate::reference`]); a failure shows in the banner.
+    pub fn load_reference(&mut self, name: &str, bytes: &[u8]) {
+        let result = match &mut self.session {
+            Some(session) => session.load_reference(name, bytes),
+            None => Err("open a recording first: a reference is compared with one".to_owned()),
+        };
+        if let Err(e) = result {
+            self.show_error(format!("Could not use {name} as the reference: {e}"));
+        }
     }
 
     /// Draw the whole UI into `ui` (also used by the kittest UI tests, which have no `Frame`).
@@ -293,6 +319,7 @@ impl ImulabApp {
             self.handle_dropped_files(&ctx);
             self.step_loading();
             self.poll_model_pick();
+            self.poll_reference_pick();
             self.poll_saving();
             if let Some(session) = &mut self.session {
                 session.set_filters(&self.settings.filters);
@@ -441,6 +468,18 @@ impl ImulabApp {
                         self.settings.plots_height =
                             (height - handle.drag_delta().y).clamp(120.0, max_height);
                     }
+                    if let Some(track) = &session.reference {
+                        // A quarter of the panel above the signals (which take the rest).
+                        let h = (ui.available_height() * 0.25).max(50.0);
+                        panels::reference::error_plot(
+                            ui,
+                            track,
+                            self.playback.time_secs,
+                            session.duration_secs,
+                            h - ui.spacing().interact_size.y,
+                            actions,
+                        );
+                    }
                     panels::plots::ui(
                         ui,
                         session,
@@ -469,6 +508,10 @@ impl ImulabApp {
                 self.settings.plot_window_secs,
             );
             let filters = &mut self.settings.filters;
+            // While live the readouts show the live stream: no reference.
+            let session = self.session.as_ref().filter(|_| self.live.is_none());
+            let plot_in_side = !self.settings.show_plots;
+            let now_secs = self.playback.time_secs;
             let panel = egui::Panel::left("readouts")
                 .resizable(true)
                 .default_size(self.settings.readouts_width)
@@ -476,6 +519,19 @@ impl ImulabApp {
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
                         panels::filters::ui(ui, filters, &filters_input);
+                        let track = session.and_then(|s| s.reference.as_ref());
+                        panels::reference::section(ui, track, session.is_some(), actions);
+                        if plot_in_side && let (Some(s), Some(track)) = (session, track) {
+                            panels::reference::error_plot(
+                                ui,
+                                track,
+                                now_secs,
+                                s.duration_secs,
+                                90.0,
+                                actions,
+                            );
+                        }
+                        ui.separator();
                         panels::readouts::ui(ui, &input);
                     });
                 });
@@ -644,6 +700,34 @@ impl ImulabApp {
                 None => self.show_error("Nothing to save: open a recording or connect".to_owned()),
             },
             Action::Live(live) => self.apply_live_action(live, ctx),
+            Action::LoadReference => self.reference_pick = platform::pick_reference_file(ctx),
+            Action::ClearReference => {
+                if let Some(session) = &mut self.session {
+                    session.set_reference(None);
+                }
+            }
+            Action::SetReferenceFrame(choice) => {
+                if let Some(session) = &mut self.session
+                    && let Some(track) = &mut session.reference
+                {
+                    track.set_frame(*choice, &session.recording.samples);
+                    track.update(&session.orientation);
+                }
+            }
+        }
+    }
+
+    fn poll_reference_pick(&mut self) {
+        let Some(outcome) = self.reference_pick.as_ref().and_then(Background::poll) else {
+            return;
+        };
+        self.reference_pick = None;
+        match outcome {
+            Outcome::Bytes { name, bytes } => self.load_reference(&name, &bytes),
+            Outcome::Failed { message, .. } => {
+                self.show_error(format!("Could not load the reference: {message}"));
+            }
+            Outcome::Recording { .. } | Outcome::Reference { .. } | Outcome::Cancelled => {}
         }
     }
 
@@ -842,6 +926,7 @@ impl ImulabApp {
             match command {
                 Command::LoadBytes { name, bytes } => self.load_bytes(name, bytes),
                 Command::LoadModel { name, bytes } => self.apply_model(name, &bytes),
+                Command::LoadReference { name, bytes } => self.load_reference(&name, &bytes),
                 Command::SetPlaying { playing } => self.playback.playing = playing,
                 Command::Seek { time_secs } => self.playback.seek(time_secs, duration),
                 Command::SetSpeed { speed } => self.playback.set_speed(speed),
@@ -906,6 +991,11 @@ impl ImulabApp {
                 }
             }
             Outcome::Bytes { name, bytes } => self.load_bytes(name, bytes),
+            Outcome::Reference {
+                name,
+                rows,
+                recording,
+            } => self.handle_reference_file(name, rows, recording),
             Outcome::Failed { name, message } => {
                 let message = match name {
                     Some(name) => format!("Could not load {name}: {message}"),
@@ -919,6 +1009,47 @@ impl ImulabApp {
         }
     }
 
+    /// A dropped (or opened) orientation-only file: the reference of the loaded recording when
+    /// it has sensor data; else, if the file is a recording of device orientations, that
+    /// recording.
+    fn handle_reference_file(
+        &mut self,
+        name: String,
+        rows: Vec<imulab_core::formats::ReferenceSample>,
+        recording: Option<Box<imulab_core::formats::Recording>>,
+    ) {
+        let target = self.session.as_mut().filter(|s| {
+            s.samples()
+                .iter()
+                .any(|x| x.gyro_rad_per_s.is_some() || x.accel_m_per_s2.is_some())
+        });
+        let result = match target {
+            Some(session) => crate::reference::ReferenceTrack::new(
+                &name,
+                rows,
+                session.samples(),
+                crate::reference::FrameChoice::Auto,
+            )
+            .map(|track| session.set_reference(Some(track))),
+            None => {
+                Err("open its recording first, then load this file as its reference".to_owned())
+            }
+        };
+        match (result, recording) {
+            (Ok(()), _) => {
+                self.error = None;
+            }
+            (Err(_), Some(recording)) => self.handle_outcome(Outcome::Recording {
+                name,
+                recording,
+                session: None,
+            }),
+            (Err(e), None) => {
+                self.show_error(format!("{name} is a reference orientation: {e}"));
+            }
+        }
+    }
+
     fn poll_model_pick(&mut self) {
         let Some(outcome) = self.model_pick.as_ref().and_then(Background::poll) else {
             return;
@@ -929,7 +1060,7 @@ impl ImulabApp {
             Outcome::Failed { message, .. } => {
                 self.show_error(format!("Could not load the model: {message}"));
             }
-            Outcome::Recording { .. } | Outcome::Cancelled => {}
+            Outcome::Recording { .. } | Outcome::Reference { .. } | Outcome::Cancelled => {}
         }
     }
 
@@ -1058,6 +1189,11 @@ impl ImulabApp {
             cpu_ms_per_frame: self.cpu_ms_per_frame,
             mode: self.settings.mode.label().to_owned(),
             live: self.live.as_ref().map(crate::live::LiveSession::status),
+            reference: self
+                .session
+                .as_ref()
+                .and_then(|s| s.reference.as_ref())
+                .map(reference_status),
         }
     }
 
@@ -1158,6 +1294,31 @@ fn filters_input(
     }
 }
 
+/// The reference and its scores as the embedder sees them.
+fn reference_status(track: &crate::reference::ReferenceTrack) -> crate::bridge::ReferenceStatus {
+    crate::bridge::ReferenceStatus {
+        name: track.name.clone(),
+        rows: track.rows(),
+        samples: track.scored_samples(),
+        frame: track.frame().name().to_owned(),
+        rmse: track
+            .scores()
+            .iter()
+            .filter_map(|s| {
+                let e = s.errors?;
+                Some(crate::bridge::ReferenceRmse {
+                    filter: s.label.clone(),
+                    six_d: s.six_d,
+                    samples: e.samples,
+                    total_deg: e.total_rms_rad.to_degrees(),
+                    heading_deg: e.heading_rms_rad.to_degrees(),
+                    inclination_deg: e.inclination_rms_rad.to_degrees(),
+                })
+            })
+            .collect(),
+    }
+}
+
 /// While files are dragged over the window, say what dropping does.
 fn drop_overlay(ctx: &egui::Context) {
     let hovering = ctx.input(|i| i.raw.hovered_files.len());
@@ -1173,7 +1334,7 @@ fn drop_overlay(ctx: &egui::Context) {
     painter.text(
         rect.center(),
         egui::Align2::CENTER_CENTER,
-        "Drop to open the recording",
+        "Drop to open the recording (or a reference orientation for it)",
         egui::FontId::proportional(26.0),
         egui::Color32::WHITE,
     );

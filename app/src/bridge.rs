@@ -42,6 +42,40 @@ pub struct Status {
     pub mode: String,
     /// The live device session, when one is open (`None`: recordings only).
     pub live: Option<crate::live::LiveStatus>,
+    /// The reference orientation beside the recording and the filters' scores, if loaded.
+    pub reference: Option<ReferenceStatus>,
+}
+
+/// The reference orientation in the [`Status`].
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ReferenceStatus {
+    /// The reference's name (file name, or the demo's simulator truth).
+    pub name: String,
+    /// Rows of the reference file.
+    pub rows: usize,
+    /// Samples of the recording scored (with a reference, in the movement phase if marked).
+    pub samples: usize,
+    /// The earth frame its quaternions are taken in (`"ned"`, `"enu"`, `"nwu"`).
+    pub frame: String,
+    /// RMS errors per running filter, primary first.
+    pub rmse: Vec<ReferenceRmse>,
+}
+
+/// One filter's RMS errors against the reference (BROAD's metrics), degrees.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct ReferenceRmse {
+    /// The filter's label.
+    pub filter: String,
+    /// Scored as 6D (a constant heading offset removed).
+    pub six_d: bool,
+    /// Samples scored so far.
+    pub samples: usize,
+    /// RMS total error, degrees.
+    pub total_deg: f64,
+    /// RMS heading error, degrees.
+    pub heading_deg: f64,
+    /// RMS inclination error, degrees.
+    pub inclination_deg: f64,
 }
 
 /// A request from the embedder to the app, handled at the start of the next frame.
@@ -50,6 +84,14 @@ pub enum Command {
     /// Load a recording from bytes, as if the user had dropped a file with this name.
     LoadBytes {
         /// File name shown to the user (used only as a hint, never for format detection).
+        name: String,
+        /// The file's bytes (plain or gzip).
+        bytes: Vec<u8>,
+    },
+    /// Use a reference orientation file (BROAD's truth, an orientation CSV) beside the loaded
+    /// recording; a failure shows in [`Status::last_error`].
+    LoadReference {
+        /// File name shown.
         name: String,
         /// The file's bytes (plain or gzip).
         bytes: Vec<u8>,

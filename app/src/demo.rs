@@ -17,3 +17,15 @@ pub const DEMO_BYTES: &[u8] = include_bytes!("../../assets/demo.csv.gz");
 pub fn has_demo() -> bool {
     !DEMO_BYTES.is_empty()
 }
+
+/// The sample rate the demo was simulated at (`--rate-hz 50`), Hz.
+pub const DEMO_RATE_HZ: f64 = 50.0;
+
+/// The simulator configuration the demo asset was generated from (see the module docs): its
+/// truth is the demo's reference orientation ([`crate::reference::demo_truth`]).
+pub fn demo_sim_config() -> imulab_core::sim::SimConfig {
+    imulab_core::sim::SimConfig {
+        rate_hz: DEMO_RATE_HZ,
+        ..imulab_core::sim::demo_config()
+    }
+}

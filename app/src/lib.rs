@@ -31,6 +31,7 @@ pub mod orientation;
 pub mod panels;
 pub mod platform;
 pub mod playback;
+pub mod reference;
 pub mod render;
 pub mod session;
 pub mod session_file;

@@ -48,8 +48,46 @@ pub enum Outcome {
         /// What went wrong.
         message: String,
     },
+    /// An orientation-only file (quaternion columns, no sensor data): a reference for the
+    /// loaded recording ([`crate::reference`]), or, with none, a recording of device
+    /// orientations when it is one (the live recorder's layout).
+    Reference {
+        /// File name shown to the user.
+        name: String,
+        /// The rows as [`imulab_core::formats::parse_reference`] reads them.
+        rows: Vec<imulab_core::formats::ReferenceSample>,
+        /// The same file as a recording of device orientations, if it reads as one.
+        recording: Option<Box<Recording>>,
+    },
     /// The user closed the dialog without choosing a file.
     Cancelled,
+}
+
+/// The outcome of a parser that has been fed a whole file named `name`.
+pub fn finish_outcome(mut parser: Parser, name: String) -> Outcome {
+    let reference = parser.take_reference();
+    let session = parser.take_session();
+    match (parser.finish(), reference) {
+        (Ok(recording), Some(rows)) => Outcome::Reference {
+            name,
+            rows,
+            recording: Some(Box::new(recording)),
+        },
+        (Ok(recording), None) => Outcome::Recording {
+            name,
+            recording: Box::new(recording),
+            session: session.map(Box::new),
+        },
+        (Err(_), Some(rows)) => Outcome::Reference {
+            name,
+            rows,
+            recording: None,
+        },
+        (Err(message), None) => Outcome::Failed {
+            name: Some(name),
+            message,
+        },
+    }
 }
 
 #[derive(Default)]
@@ -139,20 +177,9 @@ impl ChunkedLoad {
         if self.offset < self.bytes.len() {
             return None;
         }
-        let mut parser = std::mem::take(&mut self.parser);
+        let parser = std::mem::take(&mut self.parser);
         let name = std::mem::take(&mut self.name);
-        let session = parser.take_session();
-        Some(match parser.finish() {
-            Ok(recording) => Outcome::Recording {
-                name,
-                recording: Box::new(recording),
-                session: session.map(Box::new),
-            },
-            Err(message) => Outcome::Failed {
-                name: Some(name),
-                message,
-            },
-        })
+        Some(finish_outcome(parser, name))
     }
 
     /// Run to completion in one go (small inputs such as the embedded demo).
@@ -173,7 +200,14 @@ pub struct Parser {
     /// Recordings of device orientations (the live recorder's, for orientation-only devices),
     /// which core's parser refuses as not sensor data.
     orientations: Box<crate::live::OrientationCsvReader>,
+    /// The raw bytes while the file may be orientation-only (a reference): dropped as soon as
+    /// core's parser recognises sensor data, or beyond [`MAX_REFERENCE_BYTES`].
+    kept: Option<Vec<u8>>,
 }
+
+/// Largest orientation-only file kept for reading as a reference (BROAD's longest truth file
+/// is about 4 MB uncompressed).
+pub const MAX_REFERENCE_BYTES: usize = 64 << 20;
 
 impl Parser {
     /// A parser detecting everything from the content.
@@ -182,6 +216,7 @@ impl Parser {
             inner: StreamParser::new(ParseOptions::default()),
             sniffer: MetaSniffer::default(),
             orientations: Box::default(),
+            kept: Some(Vec::new()),
         }
     }
 
@@ -190,6 +225,23 @@ impl Parser {
         self.sniffer.feed(chunk);
         self.orientations.feed(chunk);
         self.inner.feed(chunk);
+        if let Some(kept) = &mut self.kept {
+            if self.inner.format().is_some() || kept.len() + chunk.len() > MAX_REFERENCE_BYTES {
+                self.kept = None;
+            } else {
+                kept.extend_from_slice(chunk);
+            }
+        }
+    }
+
+    /// The file as reference rows, when core's parser did not find sensor data in it and
+    /// [`imulab_core::formats::parse_reference`] reads it (quaternion columns).
+    pub fn take_reference(&mut self) -> Option<Vec<imulab_core::formats::ReferenceSample>> {
+        let kept = self.kept.take()?;
+        if self.inner.format().is_some() {
+            return None;
+        }
+        imulab_core::formats::parse_reference(&kept).ok()
     }
 
     /// The session line of a session file, once the first line has been fed (see
@@ -210,5 +262,60 @@ impl Parser {
 impl Default for Parser {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orientation_only_files_come_out_as_references_and_recordings_do_not() {
+        let truth = b"Time (s),W,X,Y,Z,Movement\n0,1,0,0,0,0\n0.01,NaN,NaN,NaN,NaN,1\n\
+                      0.02,0.7071067811865476,0,0,0.7071067811865476,1\n";
+        let gz = imulab_core::formats::write::gzip(truth);
+        for bytes in [truth.to_vec(), gz] {
+            match ChunkedLoad::new("t.truth.csv.gz".to_owned(), bytes).run_to_end() {
+                Outcome::Reference {
+                    rows, recording, ..
+                } => {
+                    assert_eq!(rows.len(), 3);
+                    assert!(rows[1].earth_from_body.is_none());
+                    // Not the live recorder's layout (a Movement column): no recording.
+                    assert!(recording.is_none());
+                }
+                other => panic!("not a reference: {other:?}"),
+            }
+        }
+        // The live recorder's orientation recording: both.
+        let device = format!(
+            "{}\n0,1,0,0,0\n0.1,1,0,0,0\n",
+            crate::live::ORIENTATION_HEADER
+        );
+        assert!(matches!(
+            ChunkedLoad::new("o.csv".to_owned(), device.into_bytes()).run_to_end(),
+            Outcome::Reference {
+                recording: Some(_),
+                ..
+            }
+        ));
+        // Sensor data: a recording, fed in small chunks (the kept bytes are dropped early).
+        let out = imulab_core::sim::simulate(&imulab_core::sim::SimConfig {
+            duration_secs: 1.0,
+            ..imulab_core::sim::SimConfig::default()
+        })
+        .expect("sim");
+        let csv = imulab_core::formats::write::xio_csv_string(
+            &out.samples,
+            &imulab_core::formats::write::CsvWriteOptions::default(),
+        );
+        let mut load = ChunkedLoad::new("r.csv".to_owned(), csv.into_bytes());
+        let outcome = loop {
+            if let Some(o) = load.step(4096) {
+                break o;
+            }
+            assert!(load.parser.kept.as_ref().is_none_or(|k| k.len() <= 4096));
+        };
+        assert!(matches!(outcome, Outcome::Recording { .. }));
     }
 }

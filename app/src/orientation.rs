@@ -522,6 +522,21 @@ impl OrientationJob {
             .collect()
     }
 
+    /// Samples computed so far.
+    pub fn computed(&self) -> usize {
+        self.earth_from_body.len()
+    }
+
+    /// The shown orientation of every sample computed so far (NED, primary filter or device).
+    pub fn shown_orientations(&self) -> &[UnitQuaternion<f64>] {
+        &self.earth_from_body
+    }
+
+    /// Ghost `ghost`'s (0: the first ghost) `earth_from_body` at sample `index`, if computed.
+    pub fn ghost_at(&self, ghost: usize, index: usize) -> Option<UnitQuaternion<f32>> {
+        self.ghosts.get(ghost)?.get(index).copied()
+    }
+
     /// The plot points computed so far, one per sample.
     pub fn trace(&self) -> &[TracePoint] {
         &self.trace

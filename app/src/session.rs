@@ -31,6 +31,8 @@ pub struct Session {
     pub cloud: PointCloud,
     /// The magnetometer calibration the orientation is computed with (`None`: raw readings).
     pub mag_calibration: Option<MagCalibration>,
+    /// A reference orientation beside the recording and the filters' scores against it.
+    pub reference: Option<crate::reference::ReferenceTrack>,
 }
 
 impl Session {
@@ -65,6 +67,7 @@ impl Session {
                 ..PointCloud::default()
             },
             mag_calibration: None,
+            reference: None,
         }
     }
 
@@ -78,6 +81,9 @@ impl Session {
             self.orientation.choice(),
         );
         self.mag_calibration = calibration;
+        if let Some(r) = &mut self.reference {
+            r.reset();
+        }
     }
 
     /// Run the filters of `choice` (recomputed progressively from the first sample when it
@@ -92,6 +98,9 @@ impl Session {
             self.mag_calibration.clone(),
             choice,
         );
+        if let Some(r) = &mut self.reference {
+            r.reset();
+        }
     }
 
     /// The ghost filters' orientations at playback time `time_secs`.
@@ -109,6 +118,25 @@ impl Session {
         if !self.orientation.is_done() {
             self.orientation
                 .step(&self.recording.samples, FILTER_SAMPLES_PER_FRAME);
+        }
+        if let Some(r) = &mut self.reference {
+            r.update(&self.orientation);
+        }
+    }
+
+    /// Use `bytes` (a reference file: BROAD's truth, an orientation CSV) as the reference of
+    /// this recording; the error is one line for the user.
+    pub fn load_reference(&mut self, name: &str, bytes: &[u8]) -> Result<(), String> {
+        let track = crate::reference::ReferenceTrack::from_bytes(name, bytes, self.samples())?;
+        self.set_reference(Some(track));
+        Ok(())
+    }
+
+    /// Set (or drop) the reference; the scores start from the estimates computed so far.
+    pub fn set_reference(&mut self, reference: Option<crate::reference::ReferenceTrack>) {
+        self.reference = reference;
+        if let Some(r) = &mut self.reference {
+            r.update(&self.orientation);
         }
     }
 

@@ -13,7 +13,8 @@ use imulab_app::bridge::{Bridge, Command};
 use imulab_app::live::LiveAction;
 use imulab_app::orientation::{FilterChoice, FilterSlot, MAX_FILTERS};
 use imulab_app::panels::filters::{
-    ADD_FILTER_LABEL, DIFF_PLOT_TITLE, FILTERS_HEADING, INTERNALS_PLOT_TITLE, REMOVE_FILTER_LABEL,
+    ADD_FILTER_LABEL, DETAILS_LABEL, DIFF_PLOT_TITLE, FILTERS_HEADING, INTERNALS_PLOT_TITLE,
+    REMOVE_FILTER_LABEL,
 };
 use imulab_core::filter::{FILTERS, build_filter, run_filter};
 use imulab_core::formats::{ImuSample, ParseOptions, parse_bytes};
@@ -116,6 +117,14 @@ fn the_picker_offers_every_registered_filter_with_its_parameters_and_state() {
         );
     }
     h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    // The details (parameters, state) are collapsed by default, so that the readouts below stay
+    // in view; open the primary's.
+    assert!(h.query_all_by_label_contains("bias (").next().is_none());
+    h.get_all_by_label(DETAILS_LABEL)
+        .next()
+        .expect("details")
+        .click();
     h.run_steps(2);
     // Every parameter of the primary filter is listed by name.
     let params = build_filter(primary.name, true)

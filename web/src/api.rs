@@ -401,6 +401,21 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
     );
     set(&api, "loadBytes", &load.into_js_value())?;
 
+    // loadReference(name, bytes): a reference orientation beside the loaded recording;
+    // status().reference has its scores.
+    let b = bridge.clone();
+    let load_reference = Closure::<dyn Fn(JsValue, JsValue) -> Result<(), JsValue>>::new(
+        move |name: JsValue, bytes: JsValue| {
+            let name = name
+                .as_string()
+                .ok_or_else(|| type_error("loadReference(name, bytes): name must be a string"))?;
+            let bytes = bytes_from_js(&bytes)?;
+            send(&b, Command::LoadReference { name, bytes });
+            Ok(())
+        },
+    );
+    set(&api, "loadReference", &load_reference.into_js_value())?;
+
     let b = bridge.clone();
     let play = Closure::<dyn Fn()>::new(move || send(&b, Command::SetPlaying { playing: true }));
     set(&api, "play", &play.into_js_value())?;

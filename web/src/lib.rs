@@ -12,6 +12,9 @@
 //! `window.imulab`:
 //! - `status()` → the app's `bridge::Status` as a plain object (same field names),
 //! - `loadBytes(name, bytes)` → loads a recording (`Uint8Array` or `ArrayBuffer`) as if dropped,
+//! - `loadReference(name, bytes)` → a reference orientation (BROAD's truth, an orientation CSV)
+//!   beside the loaded recording; `status().reference` has `{name, rows, samples, frame, rmse:
+//!   [{filter, six_d, samples, total_deg, heading_deg, inclination_deg}]}`,
 //! - `play()`, `pause()`, `seek(seconds)`, `setSpeed(factor)` → playback commands,
 //! - `setMode(name)` → shows the mode `"Orientation"`, `"Calibrate"` or `"Learn"`,
 //! - `openFile()` → opens the file picker (must be called from a user gesture),

@@ -33,8 +33,10 @@ pub const DEFAULTS_LABEL: &str = "Defaults";
 pub const USE_MAG_LABEL: &str = "9D (magnetometer)";
 /// Title of the difference plot.
 pub const DIFF_PLOT_TITLE: &str = "Angle to the primary (°)";
-/// Title of the internal-state plot.
+/// Title of the internal-state plot (a collapsed section).
 pub const INTERNALS_PLOT_TITLE: &str = "Internal state";
+/// Label of each filter's collapsed section: summary, parameters, internal state.
+pub const DETAILS_LABEL: &str = "Details";
 
 /// Most points drawn per line.
 const MAX_PLOT_POINTS: usize = 400;
@@ -125,7 +127,11 @@ pub fn ui(ui: &mut egui::Ui, choice: &mut FilterChoice, input: &FiltersInput) {
             if choice.slots.len() > 1 {
                 diff_plot(ui, choice, input);
             }
-            internals_plot(ui, choice, input);
+            // Collapsed by default (the state persists): the readouts below stay in view.
+            egui::CollapsingHeader::new(egui::RichText::new(INTERNALS_PLOT_TITLE).small())
+                .id_salt("filters_internals_plot")
+                .default_open(false)
+                .show(ui, |ui| internals_plot(ui, choice, input));
         });
 }
 
@@ -148,6 +154,7 @@ fn slot_ui(
         let (rect, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
         ui.painter().rect_filled(rect, 2.0, colour(i));
         let before = slot.name.clone();
+        let summary = filter_spec(&slot.name).map_or("", |s| s.summary);
         // Labelled: the picker's accessible name is its role.
         egui::ComboBox::new(
             ("filter_pick", i),
@@ -159,7 +166,9 @@ fn slot_ui(
                 ui.selectable_value(&mut slot.name, name.to_owned(), label)
                     .on_hover_text(summary);
             }
-        });
+        })
+        .response
+        .on_hover_text(summary);
         if slot.name != before {
             // Another filter: its own parameters start at their defaults.
             slot.params.clear();
@@ -170,7 +179,6 @@ fn slot_ui(
     });
     let spec = filter_spec(&slot.name).ok();
     if let Some(spec) = spec {
-        ui.weak(spec.summary);
         if spec.needs.mag_required {
             ui.add_enabled(false, egui::Checkbox::new(&mut true, USE_MAG_LABEL))
                 .on_disabled_hover_text("This filter always uses the magnetometer");
@@ -179,13 +187,20 @@ fn slot_ui(
                 .on_hover_text("Use the magnetometer for heading (off: 6D, heading drifts)");
         }
     }
-    if !params.is_empty() {
-        egui::CollapsingHeader::new("Parameters")
-            .id_salt(("filter_params", i, slot.name.clone()))
-            .default_open(i == 0)
-            .show(ui, |ui| params_ui(ui, i, slot, params));
-    }
-    internals_ui(ui, internals, point);
+    // Collapsed by default (egui keeps the state, persisted with the settings): the filter
+    // panel stays short enough for the orientation readouts below it to be in view.
+    egui::CollapsingHeader::new(DETAILS_LABEL)
+        .id_salt(("filter_details", i))
+        .default_open(false)
+        .show(ui, |ui| {
+            if let Some(spec) = spec {
+                ui.weak(spec.summary);
+            }
+            if !params.is_empty() {
+                params_ui(ui, i, slot, params);
+            }
+            internals_ui(ui, internals, point);
+        });
     remove
 }
 
@@ -194,13 +209,30 @@ fn params_ui(ui: &mut egui::Ui, i: usize, slot: &mut FilterSlot, params: &[Param
         .num_columns(2)
         .show(ui, |ui| {
             for p in params {
+                let mut value = slot.param(p.name).unwrap_or(p.default);
+                if p.is_flag() {
+                    // A yes/no parameter: a checkbox named after it (1 = ticked).
+                    let mut on = value >= 0.5;
+                    let default = if p.default >= 0.5 { "on" } else { "off" };
+                    if ui
+                        .checkbox(&mut on, p.name)
+                        .on_hover_text(format!("{}\n\nDefault {default}.", p.doc))
+                        .changed()
+                    {
+                        let value: f64 = if on { 1.0 } else { 0.0 };
+                        let same = value.to_bits() == p.default.to_bits();
+                        slot.set_param(p.name, (!same).then_some(value));
+                    }
+                    ui.label("");
+                    ui.end_row();
+                    continue;
+                }
                 let unit = if p.unit.is_empty() {
                     String::new()
                 } else {
                     format!(" {}", p.unit)
                 };
                 ui.label(p.name).on_hover_text(p.doc);
-                let mut value = slot.param(p.name).unwrap_or(p.default);
                 let span = (p.max - p.min).abs();
                 let speed = if span.is_finite() && span > 0.0 {
                     (span / 1000.0).max(value.abs() / 200.0).min(span / 50.0)

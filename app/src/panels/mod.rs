@@ -8,6 +8,7 @@ pub mod playback_bar;
 pub mod plots;
 pub mod point_cloud;
 pub mod readouts;
+pub mod reference;
 pub mod scene;
 pub mod top_bar;
 
@@ -44,6 +45,12 @@ pub enum Action {
     SaveSession,
     /// A live-device request (connect, disconnect, record, console), see [`crate::live`].
     Live(crate::live::LiveAction),
+    /// Show the platform's file picker for a reference orientation file.
+    LoadReference,
+    /// Remove the reference orientation.
+    ClearReference,
+    /// Take the reference's quaternions in this earth frame.
+    SetReferenceFrame(crate::reference::FrameChoice),
 }
 
 /// Format seconds as `m:ss.s` for readouts.

@@ -109,18 +109,38 @@ pub fn load_path(path: PathBuf, ctx: &egui::Context) -> Option<Background> {
 
 /// "Open model…": pick an OBJ file; its bytes arrive as [`Outcome::Bytes`].
 pub fn pick_model_file(ctx: &egui::Context) -> Option<Background> {
+    pick_bytes(ctx, "Open a device model", "Wavefront OBJ", &["obj"])
+}
+
+/// "Load reference…": pick a reference orientation file (BROAD's truth, an orientation CSV);
+/// its bytes arrive as [`Outcome::Bytes`] (such files are a few MB: read whole).
+pub fn pick_reference_file(ctx: &egui::Context) -> Option<Background> {
+    pick_bytes(
+        ctx,
+        "Load a reference orientation",
+        "Orientation CSV",
+        RECORDING_EXTENSIONS,
+    )
+}
+
+fn pick_bytes(
+    ctx: &egui::Context,
+    title: &'static str,
+    filter: &'static str,
+    extensions: &'static [&'static str],
+) -> Option<Background> {
     let background = Background::default();
     let worker = background.clone();
     let ctx = ctx.clone();
-    spawn("imulab-model", move || {
+    spawn("imulab-pick", move || {
         if !file_chooser_available() {
             worker.finish(no_file_chooser());
             ctx.request_repaint();
             return;
         }
         let picked = rfd::FileDialog::new()
-            .set_title("Open a device model")
-            .add_filter("Wavefront OBJ", &["obj"])
+            .set_title(title)
+            .add_filter(filter, extensions)
             .add_filter("All files", &["*"])
             .pick_file();
         let outcome = match picked {
@@ -155,15 +175,11 @@ pub fn file_name(path: &Path) -> String {
 fn load_file(path: &Path, worker: &Background, ctx: &egui::Context) {
     let name = file_name(path);
     worker.report_progress(&name, 0.0);
-    let outcome = match read_and_parse_session(path, |fraction| {
+    let outcome = match read_into_parser(path, |fraction| {
         worker.report_progress(&name, fraction);
         ctx.request_repaint();
     }) {
-        Ok((recording, session)) => Outcome::Recording {
-            name: name.clone(),
-            recording: Box::new(recording),
-            session: session.map(Box::new),
-        },
+        Ok(parser) => crate::loader::finish_outcome(parser, name),
         Err(message) => Outcome::Failed {
             name: Some(name),
             message,
@@ -185,7 +201,7 @@ pub fn read_and_parse(
 #[allow(clippy::type_complexity)] // (recording, optional session or its error)
 pub fn read_and_parse_session(
     path: &Path,
-    mut progress: impl FnMut(f64),
+    progress: impl FnMut(f64),
 ) -> Result<
     (
         imulab_core::formats::Recording,
@@ -193,6 +209,13 @@ pub fn read_and_parse_session(
     ),
     String,
 > {
+    let mut parser = read_into_parser(path, progress)?;
+    let session = parser.take_session();
+    parser.finish().map(|recording| (recording, session))
+}
+
+/// Feed the file at `path` to a [`Parser`] in [`READ_CHUNK_BYTES`] chunks.
+fn read_into_parser(path: &Path, mut progress: impl FnMut(f64)) -> Result<Parser, String> {
     let mut file =
         std::fs::File::open(path).map_err(|e| format!("cannot open {}: {e}", path.display()))?;
     let total = file.metadata().map_or(0, |m| m.len());
@@ -212,8 +235,7 @@ pub fn read_and_parse_session(
             progress(read_total as f64 / total as f64);
         }
     }
-    let session = parser.take_session();
-    parser.finish().map(|recording| (recording, session))
+    Ok(parser)
 }
 
 /// "Save…": ask where to save `bytes` (suggesting `file_name`) and write them, on a

@@ -93,6 +93,16 @@ pub fn pick_model_file(ctx: &egui::Context) -> Option<Background> {
     Some(pick_bytes(ctx, "Open a device model", &["obj"]))
 }
 
+/// "Load reference…": pick a reference orientation file; its bytes arrive as
+/// [`Outcome::Bytes`].
+pub fn pick_reference_file(ctx: &egui::Context) -> Option<Background> {
+    Some(pick_bytes(
+        ctx,
+        "Load a reference orientation",
+        &["csv", "gz", "txt"],
+    ))
+}
+
 /// The last path component, for display.
 pub fn file_name(path: &Path) -> String {
     path.file_name().map_or_else(

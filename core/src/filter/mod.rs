@@ -134,6 +134,20 @@ pub struct ParamInfo {
     pub doc: &'static str,
 }
 
+impl ParamInfo {
+    /// Whether this is a yes/no parameter (values ≥ 0.5 mean yes), shown as a checkbox. Derived,
+    /// not declared: no unit, the range exactly 0 to 1 and the default 0 or 1 (what every
+    /// filter's flags look like; a continuous ratio in 0–1 would need a unit or another range
+    /// to stay a number).
+    #[allow(clippy::float_cmp)] // Exact: flags are built from the literals 0 and 1.
+    pub fn is_flag(&self) -> bool {
+        self.unit.is_empty()
+            && self.min == 0.0
+            && self.max == 1.0
+            && (self.default == 0.0 || self.default == 1.0)
+    }
+}
+
 /// Counters of what a filter did with its input.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct FilterStats {

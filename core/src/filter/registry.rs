@@ -208,4 +208,32 @@ mod tests {
             Err(FilterError::UnknownFilter { .. })
         ));
     }
+
+    #[test]
+    fn flags_are_the_yes_no_parameters_of_every_filter() {
+        let mut flags = Vec::new();
+        for f in FILTERS {
+            let mut filter = build_filter(f.name, true).expect("builds");
+            for p in filter.parameters() {
+                if p.is_flag() {
+                    flags.push(p.name);
+                    // A flag takes 0 and 1 and reports them back as set.
+                    for v in [1.0, 0.0, p.default] {
+                        filter.set_parameter(p.name, v).expect("0 and 1 accepted");
+                        let now = filter
+                            .parameters()
+                            .into_iter()
+                            .find(|q| q.name == p.name)
+                            .expect("still listed");
+                        assert!((now.value - v).abs() < 1e-12, "{}.{}", f.name, p.name);
+                    }
+                } else {
+                    // Not a flag: some value strictly between the ends of its range exists.
+                    assert!(p.max > p.min, "{}.{}", f.name, p.name);
+                }
+            }
+        }
+        assert!(flags.contains(&"reference_form"), "{flags:?}");
+        assert!(flags.len() >= 3, "{flags:?}");
+    }
 }

@@ -71,7 +71,7 @@ pub use analysis::{
 };
 pub use baud::{BaudDiagnosis, BaudVerdict, diagnose_baud};
 pub use orientation::{DeviceOrientation, OrientationSource};
-pub use reference::{ReferenceError, ReferenceSample, parse_reference};
+pub use reference::{ReferenceError, ReferenceSample, align_reference, parse_reference};
 pub use sample::{ImuSample, Sensors};
 pub use stream::StreamParser;
 pub use units::{AccelUnit, GyroUnit, MagUnit, TimeUnit, UnitNote, UnitSource, UnitsReport};

@@ -128,6 +128,89 @@ pub fn reference_from_truth(
         .collect()
 }
 
+/// The reference at each of `times_secs` (the recording's sample times, same clock): a row
+/// whose time matches (within 1 ns) is taken as it is, a time between two rows is slerped
+/// between them when both have an orientation and they are at most `max_gap_secs` apart (the
+/// movement flag then needs both), anything else (before the first row, after the last, in a
+/// gap) has no reference. Rows with a non-finite time are ignored; rows out of time order are
+/// sorted first. When no row has a finite time, row `k` is taken for sample `k` (the layout of
+/// BROAD's truth: one row per IMU sample). Output: one sample per time, `time_secs` set to it.
+pub fn align_reference(
+    reference: &[ReferenceSample],
+    times_secs: &[f64],
+    max_gap_secs: f64,
+) -> Vec<ReferenceSample> {
+    let none = |t: f64| ReferenceSample {
+        time_secs: t,
+        earth_from_body: None,
+        movement: false,
+    };
+    let mut rows: Vec<&ReferenceSample> = reference
+        .iter()
+        .filter(|r| r.time_secs.is_finite())
+        .collect();
+    if rows.is_empty() {
+        return times_secs
+            .iter()
+            .enumerate()
+            .map(|(k, &t)| {
+                reference
+                    .get(k)
+                    .map_or_else(|| none(t), |r| ReferenceSample { time_secs: t, ..*r })
+            })
+            .collect();
+    }
+    if rows.windows(2).any(|w| w[1].time_secs < w[0].time_secs) {
+        rows.sort_by(|a, b| a.time_secs.total_cmp(&b.time_secs));
+    }
+    times_secs
+        .iter()
+        .map(|&t| {
+            if !t.is_finite() {
+                return none(t);
+            }
+            let after = rows.partition_point(|r| r.time_secs <= t);
+            let tolerance = 1e-9 * t.abs().max(1.0);
+            let before = after.checked_sub(1).and_then(|i| rows.get(i));
+            let next = rows.get(after);
+            // An exact match (either side, within the tolerance).
+            for r in [before, next].into_iter().flatten() {
+                if (r.time_secs - t).abs() <= tolerance {
+                    return ReferenceSample {
+                        time_secs: t,
+                        ..**r
+                    };
+                }
+            }
+            let (Some(a), Some(b)) = (before, next) else {
+                return none(t);
+            };
+            let span = b.time_secs - a.time_secs;
+            let (Some(qa), Some(qb)) = (a.earth_from_body, b.earth_from_body) else {
+                return none(t);
+            };
+            // `!(span <= max)` also refuses a NaN `max_gap_secs`.
+            if !(span > 0.0 && span <= max_gap_secs) {
+                return none(t);
+            }
+            let frac = ((t - a.time_secs) / span).clamp(0.0, 1.0);
+            // The shorter way round (q and −q are the same rotation); equal rotations have no
+            // slerp axis: either end will do.
+            let qb = if qa.coords.dot(&qb.coords) < 0.0 {
+                UnitQuaternion::new_unchecked(-qb.into_inner())
+            } else {
+                qb
+            };
+            let q = qa.try_slerp(&qb, frac, 1e-12).unwrap_or(qa);
+            ReferenceSample {
+                time_secs: t,
+                earth_from_body: Some(q),
+                movement: a.movement && b.movement,
+            }
+        })
+        .collect()
+}
+
 /// Write reference samples as `Time (s),W,X,Y,Z,Movement` text (gaps as NaN), the format
 /// [`parse_reference`] reads.
 pub fn reference_csv_string(samples: &[ReferenceSample]) -> String {
@@ -175,5 +258,63 @@ mod tests {
         ));
         assert!(parse_reference(b"").is_err());
         assert!(parse_reference(&[0x1f, 0x8b, 0, 1]).is_err());
+    }
+
+    #[test]
+    fn aligns_by_time_with_slerp_and_by_row_without_times() {
+        use nalgebra::Vector3;
+        let quarter =
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_2);
+        let row = |t: f64, q: Option<UnitQuaternion<f64>>, movement: bool| ReferenceSample {
+            time_secs: t,
+            earth_from_body: q,
+            movement,
+        };
+        // A quarter turn about z in 1 s, a gap at 2 s, a row at 3 s; stored as −q (same rotation).
+        let neg = UnitQuaternion::new_unchecked(-quarter.into_inner());
+        let reference = [
+            row(0.0, Some(UnitQuaternion::identity()), true),
+            row(1.0, Some(neg), true),
+            row(2.0, None, true),
+            row(3.0, Some(quarter), false),
+        ];
+        let times = [-0.5, 0.0, 0.25, 1.0, 1.5, 2.5, 2.9, 3.0, 4.0, f64::NAN];
+        let a = align_reference(&reference, &times, 1.5);
+        assert_eq!(a.len(), times.len());
+        assert!(a[0].earth_from_body.is_none() && !a[0].movement);
+        assert!(a[1].earth_from_body.expect("t=0").angle() < 1e-12);
+        // A quarter of the quarter turn, about z, the short way round.
+        let q = a[2].earth_from_body.expect("t=0.25");
+        let expected =
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::FRAC_PI_8);
+        assert!(q.angle_to(&expected) < 1e-12, "{q:?}");
+        assert!(a[2].movement);
+        assert!(a[3].earth_from_body.expect("t=1").angle_to(&quarter) < 1e-12);
+        // Next to the gap row: no reference.
+        assert!(a[4].earth_from_body.is_none() && a[5].earth_from_body.is_none());
+        assert!(a[6].earth_from_body.is_none());
+        let last = a[7];
+        assert!(last.earth_from_body.is_some() && !last.movement);
+        assert!(a[8].earth_from_body.is_none() && a[9].earth_from_body.is_none());
+        assert!((a[2].time_secs - 0.25).abs() < 1e-15);
+        // Rows 1 s apart with a 0.5 s limit: only exact matches.
+        let strict = align_reference(&reference, &[0.25, 1.0], 0.5);
+        assert!(strict[0].earth_from_body.is_none() && strict[1].earth_from_body.is_some());
+        // No times in the file: row k for sample k.
+        let untimed: Vec<_> = reference
+            .iter()
+            .map(|r| row(f64::NAN, r.earth_from_body, r.movement))
+            .collect();
+        let b = align_reference(&untimed, &[10.0, 11.0, 12.0, 13.0, 14.0], 0.1);
+        assert!(b[1].earth_from_body.expect("row 1").angle_to(&quarter) < 1e-12);
+        assert!((b[1].time_secs - 11.0).abs() < 1e-15);
+        assert!(b[2].earth_from_body.is_none() && b[4].earth_from_body.is_none());
+        // Out of order: sorted first.
+        let shuffled = [reference[1], reference[0]];
+        let c = align_reference(&shuffled, &[0.5], 1.5);
+        assert!(
+            (c[0].earth_from_body.expect("t=0.5").angle() - std::f64::consts::FRAC_PI_4).abs()
+                < 1e-12
+        );
     }
 }

@@ -1,0 +1,228 @@
+//! The reference orientation (issue 6): the "Load reference…" button, what is loaded (frame,
+//! coverage, notes), the RMS error table (filter × total / heading / inclination, BROAD's
+//! metrics) and the error-over-time plot of every running filter (see
+//! [`crate::reference`]). The plot covers the whole recording, decimated once per refresh
+//! ([`crate::reference::PLOT_BUCKETS`] min/max pairs per line), so a frame only draws it.
+
+use egui_plot::{Line, Plot, PlotPoints, VLine};
+use imulab_core::filter::EarthFrame;
+
+use super::Action;
+use crate::orientation::FILTER_COLOURS;
+use crate::reference::{FrameChoice, ReferenceTrack};
+
+/// Heading of the section.
+pub const REFERENCE_HEADING: &str = "Reference";
+/// Label of the button that loads a reference file.
+pub const LOAD_REFERENCE_LABEL: &str = "Load reference…";
+/// Label of the button that removes the reference.
+pub const CLEAR_REFERENCE_LABEL: &str = "Clear";
+/// Label (accessible name) of the earth-frame picker.
+pub const FRAME_LABEL: &str = "earth frame";
+/// Title of the error plot.
+pub const ERROR_PLOT_TITLE: &str = "Error vs reference (°)";
+/// Names of the three error components, in the order of [`crate::reference::FilterScore::plot`].
+pub const COMPONENTS: [&str; 3] = ["total", "heading", "inclination"];
+/// Id salt of the RMSE table's grid.
+pub const RMSE_GRID: &str = "reference_rmse";
+
+fn colour(i: usize) -> egui::Color32 {
+    let [r, g, b] = FILTER_COLOURS.get(i).copied().unwrap_or([200, 200, 200]);
+    egui::Color32::from_rgb(r, g, b)
+}
+
+/// An RMS value in degrees as the table shows it.
+pub fn format_deg(rad: f64) -> String {
+    format!("{:.2}°", rad.to_degrees())
+}
+
+/// The section: load button, the reference's summary and the RMSE table.
+pub fn section(
+    ui: &mut egui::Ui,
+    track: Option<&ReferenceTrack>,
+    has_recording: bool,
+    actions: &mut Vec<Action>,
+) {
+    ui.horizontal(|ui| {
+        ui.label(egui::RichText::new(REFERENCE_HEADING).strong());
+        if ui
+            .add_enabled(has_recording, egui::Button::new(LOAD_REFERENCE_LABEL))
+            .on_hover_text(
+                "A true orientation beside the recording, to score the filters: BROAD's \
+                 .truth.csv(.gz), an orientation CSV (Time (s),W,X,Y,Z, as imulab fuse writes). \
+                 Dropping such a file on the window does the same.",
+            )
+            .on_disabled_hover_text("Open a recording first")
+            .clicked()
+        {
+            actions.push(Action::LoadReference);
+        }
+        if track.is_some() && ui.small_button(CLEAR_REFERENCE_LABEL).clicked() {
+            actions.push(Action::ClearReference);
+        }
+    });
+    let Some(track) = track else {
+        return;
+    };
+    ui.horizontal_wrapped(|ui| {
+        ui.weak(&track.name);
+        let (choice, detected) = track.frame_choice();
+        let text = |c: FrameChoice| match c {
+            FrameChoice::Auto => format!("auto ({})", detected.name().to_uppercase()),
+            FrameChoice::Fixed(f) => f.name().to_uppercase(),
+        };
+        let mut chosen = choice;
+        egui::ComboBox::new("reference_frame", FRAME_LABEL)
+            .selected_text(text(choice))
+            .show_ui(ui, |ui| {
+                ui.selectable_value(&mut chosen, FrameChoice::Auto, text(FrameChoice::Auto));
+                for f in EarthFrame::ALL {
+                    let c = FrameChoice::Fixed(f);
+                    ui.selectable_value(&mut chosen, c, text(c));
+                }
+            })
+            .response
+            .on_hover_text(
+                "The earth frame the reference's quaternions are in (BROAD: ENU; the \
+                 simulator and imulab fuse: NED). Auto: from the recording's gravity and field.",
+            );
+        if chosen != choice {
+            actions.push(Action::SetReferenceFrame(chosen));
+        }
+    });
+    for note in &track.notes {
+        ui.colored_label(egui::Color32::from_rgb(230, 160, 40), note);
+    }
+    rmse_table(ui, track);
+}
+
+fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack) {
+    let scope = if track.movement_known() {
+        "movement phase"
+    } else {
+        "whole recording"
+    };
+    ui.label(
+        egui::RichText::new(format!(
+            "RMS error, {scope} ({} samples)",
+            track.scored_samples()
+        ))
+        .small()
+        .weak(),
+    );
+    egui::Grid::new(RMSE_GRID)
+        .num_columns(4)
+        .spacing([10.0, 2.0])
+        .show(ui, |ui| {
+            ui.label("");
+            for c in COMPONENTS {
+                ui.label(egui::RichText::new(c).small().strong());
+            }
+            ui.end_row();
+            for (k, score) in track.scores().iter().enumerate() {
+                ui.horizontal(|ui| {
+                    let (rect, _) =
+                        ui.allocate_exact_size(egui::vec2(8.0, 8.0), egui::Sense::hover());
+                    ui.painter().rect_filled(rect, 2.0, colour(k));
+                    let label = if score.six_d {
+                        format!("{} 6D", score.label)
+                    } else {
+                        score.label.clone()
+                    };
+                    let r = ui.label(egui::RichText::new(label).small());
+                    if let Some(e) = score.errors {
+                        r.on_hover_text(if score.six_d {
+                            format!(
+                                "{} samples; 6D: a constant heading offset of {:.2}° removed",
+                                e.samples,
+                                e.heading_offset_rad.to_degrees()
+                            )
+                        } else {
+                            format!("{} samples; 9D: no alignment", e.samples)
+                        });
+                    }
+                });
+                match score.errors {
+                    Some(e) => {
+                        for v in [e.total_rms_rad, e.heading_rms_rad, e.inclination_rms_rad] {
+                            ui.label(egui::RichText::new(format_deg(v)).small().monospace());
+                        }
+                    }
+                    None => {
+                        for _ in 0..3 {
+                            ui.label(egui::RichText::new("–").small());
+                        }
+                    }
+                }
+                ui.end_row();
+            }
+        });
+}
+
+/// The error-over-time plot of every filter (one component at a time, picked above the plot),
+/// the whole recording on the x axis (seconds from its start), the playback position marked;
+/// a click seeks there.
+pub fn error_plot(
+    ui: &mut egui::Ui,
+    track: &ReferenceTrack,
+    now_secs: f64,
+    duration_secs: f64,
+    height: f32,
+    actions: &mut Vec<Action>,
+) {
+    let id = egui::Id::unique("reference_error_component");
+    let mut component: usize = ui.data_mut(|d| d.get_persisted(id)).unwrap_or(0).min(2);
+    ui.horizontal(|ui| {
+        ui.set_height(ui.spacing().interact_size.y);
+        ui.label(egui::RichText::new(ERROR_PLOT_TITLE).small().strong());
+        for (c, name) in COMPONENTS.iter().enumerate() {
+            ui.selectable_value(&mut component, c, egui::RichText::new(*name).small());
+        }
+        for (k, score) in track.scores().iter().enumerate() {
+            ui.label(egui::RichText::new(&score.label).small().color(colour(k)));
+        }
+    });
+    ui.data_mut(|d| d.insert_persisted(id, component));
+    let hi = track
+        .scores()
+        .iter()
+        .filter_map(|s| s.plot.get(component))
+        .flatten()
+        .map(|p| p[1])
+        .fold(1.0_f64, f64::max);
+    let response = Plot::new(ERROR_PLOT_TITLE)
+        .height(height.max(30.0))
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .allow_boxed_zoom(false)
+        .allow_double_click_reset(false)
+        .show_background(false)
+        .y_axis_min_width(36.0)
+        .show(ui, |plot_ui| {
+            plot_ui.set_plot_bounds_x(0.0..=duration_secs.max(1e-3));
+            plot_ui.set_plot_bounds_y(0.0..=hi * 1.1);
+            for (k, score) in track.scores().iter().enumerate() {
+                if let Some(points) = score.plot.get(component) {
+                    plot_ui.line(
+                        Line::new(score.label.clone(), PlotPoints::new(points.clone()))
+                            .color(colour(k))
+                            .width(1.0),
+                    );
+                }
+            }
+            plot_ui.vline(
+                VLine::new("now", now_secs)
+                    .color(egui::Color32::from_rgb(250, 200, 60))
+                    .width(1.0),
+            );
+            let clicked = plot_ui.response().clicked();
+            clicked
+                .then(|| plot_ui.pointer_coordinate())
+                .flatten()
+                .map(|p| p.x)
+        });
+    if let Some(x) = response.inner {
+        actions.push(Action::Seek(x.clamp(0.0, duration_secs.max(0.0))));
+    }
+}
