@@ -4,6 +4,8 @@
 //! filter run directly, core's `broad_errors`), the error plot, and the checkbox of a yes/no
 //! filter parameter.
 
+mod common;
+
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
@@ -230,5 +232,55 @@ fn the_reference_form_checkbox_toggles_the_parameter() {
     assert_eq!(
         h.state().settings().filters.slots[0].param("reference_form"),
         None
+    );
+}
+
+#[test]
+fn a_broad_trial_and_its_truth_file_score_as_core_scores_them() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let trial = data.join("broad/01_undisturbed_slow_rotation_A.csv.gz");
+    let truth_path = data.join("broad/01_undisturbed_slow_rotation_A.truth.csv.gz");
+    let (Ok(imu), Ok(truth_bytes)) = (std::fs::read(&trial), std::fs::read(&truth_path)) else {
+        println!("notice: BROAD trial 01 not found, skipping");
+        return;
+    };
+    let app = ImulabApp::new_for_tests();
+    app.bridge().send(Command::LoadBytes {
+        name: "01.csv.gz".to_owned(),
+        bytes: imu.clone(),
+    });
+    let mut h = harness(app);
+    settle(&mut h);
+    h.state().bridge().send(Command::LoadReference {
+        name: "01.truth.csv.gz".to_owned(),
+        bytes: truth_bytes.clone(),
+    });
+    h.run_steps(3);
+    let status = h.state().status();
+    assert_eq!(status.last_error, None);
+    let reference = status.reference.expect("loaded");
+    // BROAD's truth is ENU: detected from gravity and the field.
+    assert_eq!(reference.frame, "enu");
+    // Core: the filter over the samples, re-expressed in ENU, scored row k with row k.
+    let samples = parse_bytes(&imu, &ParseOptions::default())
+        .expect("parse")
+        .samples;
+    let rows = imulab_core::formats::parse_reference(&truth_bytes).expect("truth");
+    assert_eq!(rows.len(), samples.len());
+    let est: Vec<_> = core_run(APP_DEFAULT_FILTER, true, &samples)
+        .into_iter()
+        .map(|q| EarthFrame::Enu.from_ned(q))
+        .collect();
+    let want = broad_errors(&est, &rows, false).expect("scored");
+    let got = reference.rmse.first().expect("scored");
+    assert_eq!(got.samples, want.samples);
+    assert!((got.total_deg - want.total_rms_rad.to_degrees()).abs() < 1e-6);
+    assert!((got.heading_deg - want.heading_rms_rad.to_degrees()).abs() < 1e-6);
+    assert!((got.inclination_deg - want.inclination_rms_rad.to_degrees()).abs() < 1e-6);
+    println!(
+        "BROAD 01, {APP_DEFAULT_FILTER} 9D: total {:.2}°, heading {:.2}°, inclination {:.2}° over {} samples",
+        got.total_deg, got.heading_deg, got.inclination_deg, got.samples
     );
 }
