@@ -469,8 +469,8 @@ impl ImulabApp {
                             (height - handle.drag_delta().y).clamp(120.0, max_height);
                     }
                     if let Some(track) = &session.reference {
-                        // A quarter of the panel above the signals (which take the rest).
-                        let h = (ui.available_height() * 0.25).max(50.0);
+                        // 30 % of the panel above the signals (which take the rest).
+                        let h = (ui.available_height() * 0.3).max(60.0);
                         panels::reference::error_plot(
                             ui,
                             track,
@@ -520,7 +520,16 @@ impl ImulabApp {
                     egui::ScrollArea::vertical().show(ui, |ui| {
                         panels::filters::ui(ui, filters, &filters_input);
                         let track = session.and_then(|s| s.reference.as_ref());
-                        panels::reference::section(ui, track, session.is_some(), actions);
+                        let now: Vec<Option<f64>> = match (session, track) {
+                            (Some(s), Some(t)) => (0..t.scores().len())
+                                .map(|k| {
+                                    t.error_at(&s.orientation, k, s.index_at(now_secs))
+                                        .map(|e| e.total_rad)
+                                })
+                                .collect(),
+                            _ => Vec::new(),
+                        };
+                        panels::reference::section(ui, track, &now, session.is_some(), actions);
                         if plot_in_side && let (Some(s), Some(track)) = (session, track) {
                             panels::reference::error_plot(
                                 ui,

@@ -17,8 +17,6 @@ pub const REFERENCE_HEADING: &str = "Reference";
 pub const LOAD_REFERENCE_LABEL: &str = "Load reference…";
 /// Label of the button that removes the reference.
 pub const CLEAR_REFERENCE_LABEL: &str = "Clear";
-/// Label (accessible name) of the earth-frame picker.
-pub const FRAME_LABEL: &str = "earth frame";
 /// Title of the error plot.
 pub const ERROR_PLOT_TITLE: &str = "Error vs reference (°)";
 /// Names of the three error components, in the order of [`crate::reference::FilterScore::plot`].
@@ -37,9 +35,11 @@ pub fn format_deg(rad: f64) -> String {
 }
 
 /// The section: load button, the reference's summary and the RMSE table.
+/// `now`: each filter's total error at the playback position, radians (primary first).
 pub fn section(
     ui: &mut egui::Ui,
     track: Option<&ReferenceTrack>,
+    now: &[Option<f64>],
     has_recording: bool,
     actions: &mut Vec<Action>,
 ) {
@@ -64,15 +64,14 @@ pub fn section(
     let Some(track) = track else {
         return;
     };
-    ui.horizontal_wrapped(|ui| {
-        ui.weak(&track.name);
+    ui.horizontal(|ui| {
         let (choice, detected) = track.frame_choice();
         let text = |c: FrameChoice| match c {
             FrameChoice::Auto => format!("auto ({})", detected.name().to_uppercase()),
             FrameChoice::Fixed(f) => f.name().to_uppercase(),
         };
         let mut chosen = choice;
-        egui::ComboBox::new("reference_frame", FRAME_LABEL)
+        egui::ComboBox::new("reference_frame", "")
             .selected_text(text(choice))
             .show_ui(ui, |ui| {
                 ui.selectable_value(&mut chosen, FrameChoice::Auto, text(FrameChoice::Auto));
@@ -83,20 +82,24 @@ pub fn section(
             })
             .response
             .on_hover_text(
-                "The earth frame the reference's quaternions are in (BROAD: ENU; the \
+                "The reference's earth frame. The earth frame the reference's quaternions are in (BROAD: ENU; the \
                  simulator and imulab fuse: NED). Auto: from the recording's gravity and field.",
             );
         if chosen != choice {
             actions.push(Action::SetReferenceFrame(chosen));
         }
+        ui.add(egui::Label::new(egui::RichText::new(&track.name).weak()).truncate());
     });
     for note in &track.notes {
         ui.colored_label(egui::Color32::from_rgb(230, 160, 40), note);
     }
-    rmse_table(ui, track);
+    rmse_table(ui, track, now);
 }
 
-fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack) {
+/// Label of the table's column with the total error at the playback position.
+pub const NOW_COLUMN: &str = "now";
+
+fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack, now: &[Option<f64>]) {
     let scope = if track.movement_known() {
         "movement phase"
     } else {
@@ -111,13 +114,15 @@ fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack) {
         .weak(),
     );
     egui::Grid::new(RMSE_GRID)
-        .num_columns(4)
+        .num_columns(5)
         .spacing([10.0, 2.0])
         .show(ui, |ui| {
             ui.label("");
             for c in COMPONENTS {
                 ui.label(egui::RichText::new(c).small().strong());
             }
+            ui.label(egui::RichText::new(NOW_COLUMN).small().weak())
+                .on_hover_text("The total error at the playback position");
             ui.end_row();
             for (k, score) in track.scores().iter().enumerate() {
                 ui.horizontal(|ui| {
@@ -154,6 +159,12 @@ fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack) {
                         }
                     }
                 }
+                let current = now.get(k).copied().flatten();
+                ui.label(
+                    egui::RichText::new(current.map_or_else(|| "–".to_owned(), format_deg))
+                        .small()
+                        .weak(),
+                );
                 ui.end_row();
             }
         });
@@ -178,8 +189,19 @@ pub fn error_plot(
         for (c, name) in COMPONENTS.iter().enumerate() {
             ui.selectable_value(&mut component, c, egui::RichText::new(*name).small());
         }
+        // Each filter with its RMS error of the component shown (the table has all three).
         for (k, score) in track.scores().iter().enumerate() {
-            ui.label(egui::RichText::new(&score.label).small().color(colour(k)));
+            let rms = score.errors.map(|e| {
+                [e.total_rms_rad, e.heading_rms_rad, e.inclination_rms_rad]
+                    .get(component)
+                    .copied()
+                    .unwrap_or(f64::NAN)
+            });
+            let text = match rms {
+                Some(v) => format!("{} RMS {:.1}°", score.label, v.to_degrees()),
+                None => score.label.clone(),
+            };
+            ui.label(egui::RichText::new(text).small().color(colour(k)));
         }
     });
     ui.data_mut(|d| d.insert_persisted(id, component));
@@ -199,6 +221,7 @@ pub fn error_plot(
         .allow_double_click_reset(false)
         .show_background(false)
         .y_axis_min_width(36.0)
+        .grid_spacing(12.0..=300.0)
         .show(ui, |plot_ui| {
             plot_ui.set_plot_bounds_x(0.0..=duration_secs.max(1e-3));
             plot_ui.set_plot_bounds_y(0.0..=hi * 1.1);
