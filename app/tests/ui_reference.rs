@@ -75,7 +75,12 @@ fn the_demo_has_its_truth_and_the_table_agrees_with_core() {
         want.heading_rms_rad,
         want.inclination_rms_rad,
     ] {
-        h.get_by_label(&format_deg(v));
+        // Two columns may show the same figure (a filter near the truth: 0.05° and 0.05°).
+        assert!(
+            h.get_all_by_label(&format_deg(v)).next().is_some(),
+            "{} not in the table",
+            format_deg(v)
+        );
     }
     h.get_by_label(ERROR_PLOT_TITLE);
     h.get_by_label(LOAD_REFERENCE_LABEL);
@@ -197,11 +202,11 @@ fn a_reference_without_a_recording_or_of_garbage_is_an_error_not_a_panic() {
 #[test]
 fn the_reference_form_checkbox_toggles_the_parameter() {
     let mut h = harness(ImulabApp::new_for_tests());
+    // Mahony has the flag; the app's default may be another filter.
+    h.state_mut().set_filters(FilterChoice {
+        slots: vec![FilterSlot::named("mahony")],
+    });
     settle(&mut h);
-    assert_eq!(
-        APP_DEFAULT_FILTER, "mahony",
-        "this test toggles Mahony's flag"
-    );
     // Parameters are behind the collapsed details.
     assert!(h.query_by_label("reference_form").is_none());
     h.get_all_by_label(DETAILS_LABEL)
