@@ -9,11 +9,14 @@
 //! without magnetometer runs 6D with a warning.
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use imulab_core::filter::{
     self, DEFAULT_FILTER, EarthFrame, FILTERS, FilterError, FilterSpec, SensorRemap,
 };
+use imulab_core::formats::write::write_orientation_csv;
 use imulab_core::formats::{ImuSample, Sensors};
 use nalgebra::UnitQuaternion;
 
@@ -114,20 +117,90 @@ pub fn check_sensors(spec: &FilterSpec, sensors: Sensors, no_mag: bool) -> Resul
     Ok(())
 }
 
-/// The CSV text: header `Time (s),W,X,Y,Z`, one row per sample, quaternion scalar first with 9
-/// decimals.
-pub fn csv_text(samples: &[ImuSample], orientations: &[UnitQuaternion<f64>]) -> String {
-    let mut s = String::with_capacity(32 + samples.len() * 64);
-    s.push_str("Time (s),W,X,Y,Z\n");
-    for (sample, q) in samples.iter().zip(orientations) {
-        // nalgebra stores [i, j, k, w]: name the components, never index them.
-        let _ = writeln!(
-            s,
-            "{},{:.9},{:.9},{:.9},{:.9}",
-            sample.time_secs, q.w, q.i, q.j, q.k
+/// Stream the CSV (header `Time (s),W,X,Y,Z`, one row per sample, the time as the shortest
+/// decimal that reads back exactly, the quaternion scalar first with 9 decimals: each component
+/// within 5·10⁻¹⁰) into `writer`, formatted with [`imulab_core::formats::numfmt`] (the bytes
+/// `format!` would write, about ten times faster) a megabyte at a time.
+pub fn write_csv<W: std::io::Write>(
+    writer: &mut W,
+    samples: &[ImuSample],
+    orientations: &[UnitQuaternion<f64>],
+) -> std::io::Result<()> {
+    write_orientation_csv(writer, samples.iter().map(|s| s.time_secs), orientations)
+}
+
+/// Write the CSV to `out` (`None` or `-`: standard output; a `.gz` name: gzip-compressed).
+fn write_output(
+    out: Option<&Path>,
+    samples: &[ImuSample],
+    orientations: &[UnitQuaternion<f64>],
+) -> Result<(), String> {
+    let Some(path) = out.filter(|p| p.as_os_str() != "-") else {
+        let mut stdout = std::io::stdout().lock();
+        return match write_csv(&mut stdout, samples, orientations).and_then(|()| stdout.flush()) {
+            Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                Err(format!("cannot write to stdout: {e}"))
+            }
+            _ => Ok(()),
+        };
+    };
+    let cannot = |e: std::io::Error| format!("cannot write {}: {e}", path.display());
+    let file = std::fs::File::create(path).map_err(cannot)?;
+    let gz = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+    if gz {
+        let mut encoder = flate2::write::GzEncoder::new(
+            std::io::BufWriter::with_capacity(1 << 20, file),
+            flate2::Compression::default(),
         );
+        write_csv(&mut encoder, samples, orientations).map_err(cannot)?;
+        encoder.finish().and_then(|mut w| w.flush()).map_err(cannot)
+    } else {
+        // write_csv hands over megabyte chunks: no BufWriter needed.
+        let mut file = file;
+        write_csv(&mut file, samples, orientations).map_err(cannot)?;
+        file.flush().map_err(cannot)
     }
-    s
+}
+
+/// With `IMULAB_FUSE_TIMINGS` set, the stage times go to stderr (for
+/// `benches/fusion/fuse_vs_python.sh`).
+struct StageClock {
+    on: bool,
+    last: Instant,
+    stages: Vec<(&'static str, f64)>,
+}
+
+impl StageClock {
+    fn new() -> Self {
+        Self {
+            on: std::env::var_os("IMULAB_FUSE_TIMINGS").is_some(),
+            last: Instant::now(),
+            stages: Vec::new(),
+        }
+    }
+
+    fn lap(&mut self, stage: &'static str) {
+        if self.on {
+            let now = Instant::now();
+            self.stages
+                .push((stage, now.duration_since(self.last).as_secs_f64()));
+            self.last = now;
+        }
+    }
+
+    /// One JSON object, e.g. `{"read": 0.41, "filter": 0.30, "write": 0.05}`.
+    fn report(&self) {
+        if self.on {
+            let fields: Vec<String> = self
+                .stages
+                .iter()
+                .map(|(k, v)| format!("\"{k}\": {v:.4}"))
+                .collect();
+            eprintln!("{{{}}}", fields.join(", "));
+        }
+    }
 }
 
 /// Run `imulab fuse`.
@@ -142,6 +215,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         .ok_or_else(|| format!("unknown --frame `{}`: use ned, enu or nwu", args.frame))?;
     let name = args.filter.as_deref().unwrap_or(DEFAULT_FILTER);
     let spec = filter::filter_spec(name).map_err(|e| e.to_string())?;
+    let mut clock = StageClock::new();
     let recording = crate::platform::read_and_parse(file, |_| {})
         .map_err(|e| format!("{}: {e}", file.display()))?;
     if recording.samples.is_empty() {
@@ -149,6 +223,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
     }
     check_sensors(spec, recording.sensors, args.no_mag)
         .map_err(|e| format!("{}: {e}", file.display()))?;
+    clock.lap("read");
     let use_mag = !args.no_mag && recording.sensors.mag;
     if spec.needs.mag_optional && !args.no_mag && !recording.sensors.mag {
         eprintln!(
@@ -169,7 +244,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
             filter::run_filter_remapped(&mut *f, &recording.samples, &SensorRemap::IDENTITY, frame);
         (orientations, f.stats())
     };
-    let csv = csv_text(&recording.samples, &orientations);
+    clock.lap("filter");
     let mode = if spec.needs.mag_required || (spec.needs.mag_optional && use_mag) {
         "magnetometer used"
     } else {
@@ -187,22 +262,9 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         stats.rejected_accel,
         stats.rejected_mag
     );
-    match &args.out {
-        None => write_stdout(csv.trim_end())?,
-        Some(out) if out.as_os_str() == "-" => write_stdout(csv.trim_end())?,
-        Some(out) => {
-            let gz = out
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
-            let bytes = if gz {
-                imulab_core::formats::write::gzip(csv.as_bytes())
-            } else {
-                csv.into_bytes()
-            };
-            std::fs::write(out, &bytes)
-                .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-        }
-    }
+    write_output(args.out.as_deref(), &recording.samples, &orientations)?;
+    clock.lap("write");
     eprintln!("{summary}");
+    clock.report();
     Ok(())
 }

@@ -57,6 +57,7 @@ mod analysis;
 pub mod baud;
 mod header;
 mod number;
+pub mod numfmt;
 pub mod orientation;
 mod parser;
 pub mod reference;

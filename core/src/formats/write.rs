@@ -17,8 +17,9 @@
 //! ≤ 0.5·10^(1−n)), e.g. `Some(7)` for a compact embedded asset. Time is always written with the
 //! shortest round-trip decimal. Non-finite values are written as `NaN`, `inf`, `-inf`.
 
-use super::{ImuSample, Sensors};
+use super::{ImuSample, Sensors, numfmt};
 use crate::STANDARD_GRAVITY_M_PER_S2;
+use nalgebra::UnitQuaternion;
 use std::fmt::Write as _;
 use std::io::Write as _;
 
@@ -159,6 +160,51 @@ pub fn write_xio_csv<W: std::io::Write>(
     Ok(())
 }
 
+/// Header row of an orientation CSV (`imulab fuse`'s output), without the line end.
+pub const ORIENTATION_HEADER: &str = "Time (s),W,X,Y,Z";
+
+/// Decimals of the quaternion components in an orientation CSV: each is within 5·10⁻¹⁰ of
+/// the filter's `f64`, the written quaternion's norm within 10⁻⁹ of 1.
+pub const ORIENTATION_DECIMALS: usize = 9;
+
+/// Bytes formatted before each hand-over to the writer.
+const ORIENTATION_CHUNK_BYTES: usize = 1 << 20;
+
+/// Append one orientation row `time,w,x,y,z\n` to `out`: the time as the shortest decimal that
+/// parses back to it (`{}`), the Hamilton quaternion (scalar first) with
+/// [`ORIENTATION_DECIMALS`] decimals (`{:.9}`), byte for byte what `format!` writes (see
+/// [`super::numfmt`]).
+pub fn push_orientation_row(out: &mut Vec<u8>, time_secs: f64, q: &UnitQuaternion<f64>) {
+    numfmt::push_shortest(out, time_secs);
+    // nalgebra stores [i, j, k, w]: name the components, never index them.
+    for c in [q.w, q.i, q.j, q.k] {
+        out.push(b',');
+        numfmt::push_fixed(out, c, ORIENTATION_DECIMALS);
+    }
+    out.push(b'\n');
+}
+
+/// Stream an orientation CSV ([`ORIENTATION_HEADER`], then one [`push_orientation_row`] per
+/// pair of `times` and `orientations`, as many rows as the shorter of the two) into `writer`,
+/// in chunks of about a megabyte (no allocation per row).
+pub fn write_orientation_csv<W: std::io::Write>(
+    writer: &mut W,
+    times: impl IntoIterator<Item = f64>,
+    orientations: &[UnitQuaternion<f64>],
+) -> std::io::Result<()> {
+    let mut buf = Vec::with_capacity(ORIENTATION_CHUNK_BYTES + 256);
+    buf.extend_from_slice(ORIENTATION_HEADER.as_bytes());
+    buf.push(b'\n');
+    for (t, q) in times.into_iter().zip(orientations) {
+        push_orientation_row(&mut buf, t, q);
+        if buf.len() >= ORIENTATION_CHUNK_BYTES {
+            writer.write_all(&buf)?;
+            buf.clear();
+        }
+    }
+    writer.write_all(&buf)
+}
+
 /// Gzip-compress `bytes` (default compression level), e.g. to write a `.csv.gz`.
 pub fn gzip(bytes: &[u8]) -> Vec<u8> {
     let mut encoder = flate2::write::GzEncoder::new(
@@ -170,4 +216,33 @@ pub fn gzip(bytes: &[u8]) -> Vec<u8> {
         .write_all(bytes)
         .expect("gzip into a Vec<u8> cannot fail");
     encoder.finish().expect("gzip into a Vec<u8> cannot fail")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn orientation_csv_is_what_format_writes() {
+        let times: Vec<f64> = (0..3000).map(|k| f64::from(k) * 0.01 - 0.5).collect();
+        let qs: Vec<_> = times
+            .iter()
+            .map(|t| UnitQuaternion::from_scaled_axis(Vector3::new(*t, -0.3 * t, 1.7 * t.sin())))
+            .collect();
+        let mut expected = String::from("Time (s),W,X,Y,Z\n");
+        for (t, q) in times.iter().zip(&qs) {
+            let _ = writeln!(expected, "{t},{:.9},{:.9},{:.9},{:.9}", q.w, q.i, q.j, q.k);
+        }
+        let mut out = Vec::new();
+        write_orientation_csv(&mut out, times.iter().copied(), &qs).expect("into a Vec");
+        assert_eq!(String::from_utf8(out).expect("utf-8"), expected);
+        // The shorter input decides; an empty one gives the header only.
+        let mut out = Vec::new();
+        write_orientation_csv(&mut out, [0.0, 1.0], &qs).expect("into a Vec");
+        assert_eq!(String::from_utf8(out).expect("utf-8").lines().count(), 3);
+        let mut out = Vec::new();
+        write_orientation_csv(&mut out, [], &qs).expect("into a Vec");
+        assert_eq!(out, b"Time (s),W,X,Y,Z\n");
+    }
 }

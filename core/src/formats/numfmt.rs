@@ -1,0 +1,209 @@
+//! Fast decimal formatting of `f64` that gives exactly the bytes `std`'s `format!` gives.
+//!
+//! Writing a million-row orientation CSV with `format!("{:.9}")` costs ≈ 0.1 µs per number
+//! (std's exact-mode Grisu with Dragon fallback); these functions take the common cases with
+//! integer arithmetic and fall back to `std` for everything else, so the output never differs:
+//!
+//! - [`push_fixed`] (`{v:.d}`, `d ≤ 9`): `x = |v|·10^d` in `f64` is within half an ulp of the
+//!   exact product, so rounding `x` to the nearest integer is the correctly rounded result unless
+//!   `x` lies within that error of a half-integer (then std decides, including its
+//!   round-half-to-even of exact ties).
+//! - [`push_shortest`] (`{v}`, the shortest decimal that parses back to `v`): for
+//!   `0 ≤ v < 10^9`, the fewest decimals `d ≤ 9` with `n = round(v·10^d)` and `n / 10^d == v`.
+//!   That division of two exact `f64`s is one correctly rounded operation, the same rounding
+//!   `str::parse` applies to the decimal `n·10^−d`, so the test *is* the round trip; the smallest
+//!   such `d` has the fewest significant digits. Timestamps (`0.01`, `1234.56`) take this path.
+
+use std::fmt::Write as _;
+
+/// `10^d` for `d ≤ 9`, as `f64` and as integer.
+const POW10_F: [f64; 10] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
+const POW10_U: [u64; 10] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+    1_000_000_000,
+];
+
+/// Largest scaled magnitude taken by the fast paths (well below 2^53, so the integer and the
+/// fraction of `x` are exact).
+const MAX_SCALED: f64 = 1e15;
+
+/// Append the decimal digits of `n`.
+#[inline]
+fn push_u64(out: &mut Vec<u8>, mut n: u64) {
+    let mut buf = [0_u8; 20];
+    let mut i = buf.len();
+    loop {
+        i -= 1;
+        // `n % 10 < 10`: the cast cannot truncate.
+        buf[i] = b'0' + (n % 10) as u8;
+        n /= 10;
+        if n == 0 {
+            break;
+        }
+    }
+    out.extend_from_slice(&buf[i..]);
+}
+
+/// Append exactly `digits` decimal digits of `n < 10^digits` (leading zeros kept).
+#[inline]
+fn push_padded(out: &mut Vec<u8>, mut n: u64, digits: usize) {
+    let mut buf = [b'0'; 9];
+    let digits = digits.min(buf.len());
+    for slot in buf[..digits].iter_mut().rev() {
+        *slot = b'0' + (n % 10) as u8;
+        n /= 10;
+    }
+    out.extend_from_slice(&buf[..digits]);
+}
+
+/// Append `n / 10^d` as `int.frac` with `d` decimals (no point when `d == 0`).
+#[inline]
+fn push_scaled(out: &mut Vec<u8>, n: u64, d: usize) {
+    let scale = POW10_U[d];
+    push_u64(out, n / scale);
+    if d > 0 {
+        out.push(b'.');
+        push_padded(out, n % scale, d);
+    }
+}
+
+/// Append `v` with `decimals` digits after the point: the bytes of `format!("{v:.decimals$}")`.
+pub fn push_fixed(out: &mut Vec<u8>, v: f64, decimals: usize) {
+    if decimals < POW10_F.len() && v.is_finite() {
+        let x = v.abs() * POW10_F[decimals];
+        if x < MAX_SCALED {
+            let floor = x.floor();
+            let frac = x - floor;
+            // The product's rounding error is at most half an ulp of x (≤ x·2^−53); stay
+            // clear of the half-integer by twice that (and of exact ties).
+            let guard = x * 2.3e-16;
+            if (frac - 0.5).abs() > guard {
+                let n = if frac > 0.5 { floor + 1.0 } else { floor } as u64;
+                if v.is_sign_negative() {
+                    out.push(b'-');
+                }
+                push_scaled(out, n, decimals);
+                return;
+            }
+        }
+    }
+    push_std(out, format_args!("{v:.decimals$}"));
+}
+
+/// Append `v` as the shortest decimal that parses back to it: the bytes of `format!("{v}")`.
+pub fn push_shortest(out: &mut Vec<u8>, v: f64) {
+    // Positive zero and positive values below 10^9 (−0.0 prints as "-0": std).
+    if v.is_sign_positive() && v < 1e9 {
+        for (d, scale) in POW10_F.iter().enumerate() {
+            let n = (v * scale).round();
+            // Bit equality: both are positive (or +0), so this is `==` without the float lint.
+            if n < MAX_SCALED && (n / scale).to_bits() == v.to_bits() {
+                push_scaled(out, n as u64, d);
+                return;
+            }
+        }
+    }
+    push_std(out, format_args!("{v}"));
+}
+
+/// The fallback: std's formatting, appended.
+fn push_std(out: &mut Vec<u8>, args: std::fmt::Arguments<'_>) {
+    let mut s = String::new();
+    // Writing into a String cannot fail.
+    let _ = s.write_fmt(args);
+    out.extend_from_slice(s.as_bytes());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fixed(v: f64, d: usize) -> String {
+        let mut out = Vec::new();
+        push_fixed(&mut out, v, d);
+        String::from_utf8(out).expect("ascii")
+    }
+
+    fn shortest(v: f64) -> String {
+        let mut out = Vec::new();
+        push_shortest(&mut out, v);
+        String::from_utf8(out).expect("ascii")
+    }
+
+    /// A deterministic stream of f64 bit patterns and scaled values (xorshift).
+    fn values() -> Vec<f64> {
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut v = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            2.5,
+            0.125,
+            1e-10,
+            -1e-12,
+            0.999_999_999_5,
+            -0.999_999_999_5,
+            0.000_000_000_5,
+            1.0,
+            -1.0,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+            1e15,
+            1e9,
+            999_999_999.999_999_9,
+            0.1 + 0.2,
+            1.0 / 3.0,
+        ];
+        for _ in 0..10_000 {
+            let r = next();
+            // Uniform in [-1, 1] (quaternion components), times and arbitrary bit patterns.
+            let unit = (r >> 11) as f64 / (1_u64 << 53) as f64;
+            v.push(2.0 * unit - 1.0);
+            v.push(unit * 10f64.powi((r % 24) as i32 - 12));
+            v.push(f64::from_bits(next()));
+        }
+        for k in (0..2_000_000_u32).step_by(401) {
+            v.push(f64::from(k) / 100.0);
+            v.push(f64::from(k) * 0.01);
+            v.push(f64::from(k) * 0.001_25);
+            v.push(f64::from(k) / 256.0);
+            v.push(f64::from(k) * 0.1 + 0.05);
+        }
+        v
+    }
+
+    #[test]
+    fn fixed_is_byte_identical_to_std() {
+        for v in values() {
+            for d in [0, 1, 3, 6, 9, 10] {
+                assert_eq!(fixed(v, d), format!("{v:.d$}"), "{v:e} with {d} decimals");
+            }
+        }
+    }
+
+    #[test]
+    fn shortest_is_byte_identical_to_std() {
+        for v in values() {
+            assert_eq!(shortest(v), format!("{v}"), "{v:e}");
+        }
+    }
+}
