@@ -492,3 +492,76 @@ fn parameters_are_documented_and_checked() {
         );
     }
 }
+
+/// Heading error (earth frame, radians) of `est` against `truth`: the angle about the vertical
+/// of `est ⊗ truth⁻¹`.
+fn heading_error_rad(est: &UnitQuaternion<f64>, truth: &UnitQuaternion<f64>) -> f64 {
+    let e = est * truth.inverse();
+    2.0 * e.k.atan2(e.w)
+}
+
+/// 6D ESKF on a body that barely turns while it is shaken back and forth (BROAD's slow
+/// translation trials): nothing observes the heading, but it must only drift as the gyro's
+/// noise and the unknown vertical bias make it, not walk away. The drift is the largest
+/// change of the heading error after the first 2 s (6D has an arbitrary constant offset).
+fn eskf_6d_heading_drift_deg(max_heading_sigma_rad: f64, seed: u64, bias: Vector3<f64>) -> f64 {
+    use imulab_core::sim::LinearAccelEpisode;
+    let out = sim(&SimConfig {
+        duration_secs: 60.0,
+        seed,
+        gyro_bias_rad_per_s: bias,
+        initial_earth_from_body: quat_from_ypr(0.7, 0.2, -0.3),
+        motion: MotionConfig {
+            amplitude_rad_per_s: 0.05,
+            ..MotionConfig::default()
+        },
+        linear_accel_episodes: (0..5)
+            .map(|k| LinearAccelEpisode {
+                start_secs: 5.0 + 11.0 * f64::from(k),
+                duration_secs: 8.0,
+                amplitude_m_per_s2: 2.0,
+                frequency_hz: 0.5,
+                direction_ned: Vector3::new(1.0, 0.5 * f64::from(k % 2), 0.2),
+            })
+            .collect(),
+        ..SimConfig::default()
+    });
+    let mut f = Eskf::new(EskfParams {
+        use_mag: false,
+        max_heading_sigma_rad,
+        ..EskfParams::default()
+    })
+    .expect("valid");
+    let est = run_filter(&mut f, &out.samples);
+    let truth = &out.truth.earth_from_body;
+    let start = heading_error_rad(&est[200], &truth[200]);
+    let drift = (200..est.len())
+        .map(|k| {
+            let d = heading_error_rad(&est[k], &truth[k]) - start;
+            // Wrap to (−π, π].
+            d.sin().atan2(d.cos()).abs()
+        })
+        .fold(0.0, f64::max);
+    drift.to_degrees()
+}
+
+#[test]
+fn eskf_6d_heading_does_not_walk_away_while_translating() {
+    for seed in [1u64, 2] {
+        // A small bias (0.11, −0.06 °/s, BROAD's order), none of it about the vertical: with
+        // the unknown vertical bias of `moving_config` the drift would be the physics' (nothing
+        // observes it while the body barely turns).
+        let bias = Vector3::new(0.002, -0.001, 0.0);
+        let capped =
+            eskf_6d_heading_drift_deg(EskfParams::default().max_heading_sigma_rad, seed, bias);
+        let uncapped = eskf_6d_heading_drift_deg(10.0, seed, bias);
+        println!(
+            "ESKF 6D seed {seed}: heading drift over 58 s {capped:.2}° (heading covariance not \
+             capped: {uncapped:.2}°)"
+        );
+        // Measured: 0.72° and 1.10° (the uncapped filter of before: 4.0° and 7.7°).
+        assert!(capped < 2.0, "6D heading drift {capped}°");
+        // The scenario exercises the leak: without the cap the heading walks away.
+        assert!(uncapped > 3.0, "uncapped drift {uncapped}°");
+    }
+}

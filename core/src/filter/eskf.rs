@@ -41,6 +41,7 @@ use super::{
     initial_earth_from_body,
 };
 use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, UnitQuaternion, Vector3, Vector6};
+use std::ops::AddAssign as _;
 
 /// Smallest horizontal fraction of the unit field (`cos(dip)`) for which the magnetometer
 /// corrects the heading (as in [`super::Mahony`]).
@@ -86,6 +87,12 @@ pub struct EskfParams {
     /// linear accelerations and magnetic disturbances. 0 disables the gate (the plain Kalman
     /// update). Default 3.
     pub gate_sigmas: f64,
+    /// Largest heading standard deviation kept in the covariance in 6D, rad (> 0); in 9D the
+    /// larger of this and the initial 0.1 rad. Nothing observes the heading without the
+    /// magnetometer; left to grow, its variance leaks into the tilt and walks the vertical gyro
+    /// bias away (see `cap_heading_variance`). Default 0.03 (BROAD 6D, mean total RMSE: no cap
+    /// 42.1°, 0.3 → 26.7°, 0.1 → 12.9°, 0.03 → 7.9°, 0.01 → 8.4°); 10 switches the cap off.
+    pub max_heading_sigma_rad: f64,
 }
 
 impl Default for EskfParams {
@@ -101,6 +108,7 @@ impl Default for EskfParams {
             max_dt_secs: 1.0,
             ignore_repeated_mag: true,
             gate_sigmas: 3.0,
+            max_heading_sigma_rad: 0.03,
         }
     }
 }
@@ -173,6 +181,33 @@ impl Default for Eskf {
             state: EskfState::new(&params),
             params,
         }
+    }
+}
+
+/// Keep the heading variance (along `vertical`, the earth's vertical in body axes, unit) at most
+/// `max_sigma`² ([`EskfParams::max_heading_sigma_rad`]): `P ← T P Tᵀ` with
+/// `T = I + (s − 1)·v vᵀ` on the attitude block, which scales the heading's row and column by
+/// `s` (its correlations unchanged) and leaves every other direction alone.
+///
+/// Without the magnetometer (6D, or 9D without usable readings) nothing observes the heading,
+/// and its variance grows without bound — with an unknown bias about the vertical, as
+/// `σ_b²·t²`: radians after a minute. The covariance is linearised at the estimate, so a tilt
+/// error of ε lets a fraction ε of that huge variance leak into the tilt directions; each
+/// accelerometer update then "corrects" the leak through the strong heading–bias correlation and
+/// walks the vertical gyro bias (and with it the heading) away: 90° on BROAD's slow-translation
+/// trials (the body barely turns, so nothing pulls the bias back). Capped, the leak stays small;
+/// in 9D the cap (≥ the initial 0.1 rad) is far above what a magnetometer update needs to take
+/// over after a gap.
+fn cap_heading_variance(p: &mut Matrix6<f64>, vertical: &Vector3<f64>, max_sigma: f64) {
+    let paa = p.fixed_view::<3, 3>(0, 0);
+    let variance = (vertical.transpose() * paa * vertical)[(0, 0)];
+    let cap = max_sigma * max_sigma;
+    if variance > cap {
+        let s = (cap / variance).sqrt();
+        let mut t = Matrix6::identity();
+        t.fixed_view_mut::<3, 3>(0, 0)
+            .add_assign(vertical * vertical.transpose() * (s - 1.0));
+        *p = t * *p * t.transpose();
     }
 }
 
@@ -341,6 +376,15 @@ impl OrientationFilter for Eskf {
         p.fixed_view_mut::<3, 3>(0, 3).copy_from(&top);
         p.fixed_view_mut::<3, 3>(3, 0).copy_from(&top.transpose());
         p.fixed_view_mut::<3, 3>(3, 3).copy_from(&new_bb);
+        let vertical = st.earth_from_body.inverse_transform_vector(&Vector3::z());
+        // 6D: the chosen cap; 9D: the initial uncertainty (reached only while no usable
+        // magnetometer reading arrives, so BROAD's 9D results are those of the uncapped filter).
+        let max_heading_sigma = if params.use_mag {
+            INITIAL_ANGLE_SIGMA_RAD.max(params.max_heading_sigma_rad)
+        } else {
+            params.max_heading_sigma_rad
+        };
+        cap_heading_variance(&mut p, &vertical, max_heading_sigma);
         st.covariance = p;
 
         // Accelerometer: the direction of "up".
@@ -494,6 +538,18 @@ impl OrientationFilter for Eskf {
                       the gate (robust to linear acceleration and magnetic disturbances); 0: \
                       off.",
             },
+            ParamInfo {
+                name: "max_heading_sigma_rad",
+                unit: "rad",
+                default: d.max_heading_sigma_rad,
+                min: 1e-3,
+                max: 10.0,
+                value: p.max_heading_sigma_rad,
+                doc: "Largest heading uncertainty kept in 6D (9D: at least 0.1 rad): without \
+                      the magnetometer nothing observes the heading, and an unbounded \
+                      uncertainty leaks into the tilt and walks the gyro bias about the \
+                      vertical away; 10: no cap.",
+            },
         ]
     }
 
@@ -510,6 +566,7 @@ impl OrientationFilter for Eskf {
             "use_mag" => p.use_mag = value >= 0.5,
             "max_dt_secs" => p.max_dt_secs = value,
             "gate_sigmas" => p.gate_sigmas = value,
+            "max_heading_sigma_rad" => p.max_heading_sigma_rad = value,
             _ => p.ignore_repeated_mag = value >= 0.5,
         }
         Ok(())
