@@ -1,6 +1,7 @@
 //! Filter throughput: ns per sample (and samples per second) of every filter in the registry,
 //! 9D and 6D, on 100,000 simulated samples (100 Hz, noisy, with gyro bias and an earth field),
-//! plus Mahony and Madgwick called without dynamic dispatch.
+//! fed one sample at a time through `&mut dyn OrientationFilter` as the app does, plus
+//! Mahony, Madgwick and imulab called without dynamic dispatch.
 //!
 //! Run: `cargo bench -p imulab_core --bench filters`. Results are CPU time of the benchmarking
 //! thread (robust on a shared machine); criterion's "thrpt" is samples per second.
@@ -10,7 +11,9 @@ use std::time::Duration;
 
 use criterion::measurement::{Measurement, ValueFormatter, WallTime};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use imulab_core::filter::{FILTERS, Madgwick, Mahony, OrientationFilter, build_filter};
+use imulab_core::filter::{
+    FILTERS, Imulab, ImulabParams, Madgwick, Mahony, OrientationFilter, build_filter,
+};
 use imulab_core::sim::{SimConfig, simulate};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -136,6 +139,18 @@ fn bench<M: Measurement>(c: &mut Criterion<M>) {
     let mut madgwick = Madgwick::default();
     group.bench_function("madgwick_9d_static_dispatch", |b| {
         b.iter(|| run(&mut madgwick, black_box(&inputs)));
+    });
+    let mut imulab = Imulab::default();
+    group.bench_function("imulab_9d_static_dispatch", |b| {
+        b.iter(|| run(&mut imulab, black_box(&inputs)));
+    });
+    let mut imulab_6d = Imulab::new(ImulabParams {
+        use_mag: false,
+        ..ImulabParams::default()
+    })
+    .expect("the defaults are valid");
+    group.bench_function("imulab_6d_static_dispatch", |b| {
+        b.iter(|| run(&mut imulab_6d, black_box(&inputs)));
     });
     group.finish();
 }

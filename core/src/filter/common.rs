@@ -1,5 +1,8 @@
 //! Small pieces the filters of the family share: input screening (non-finite and zero vectors,
-//! unusable `dt_secs`), parameter tables, and the NED "up" direction.
+//! unusable `dt_secs`), parameter tables, the NED "up" direction, and the few elementary
+//! functions of the hot loops in a form that avoids `sin`/`cos`/`exp`/`atan2` calls where the
+//! argument is small (issue 6: those are software routines in WebAssembly and dominated the
+//! filters' cost there).
 //!
 //! Each filter keeps its own parameters and state; these helpers only avoid writing the same
 //! screening rules five times, so that every filter treats bad input alike: a non-finite gyro
@@ -8,7 +11,7 @@
 //! ≤ 0 or above the filter's maximum skips the sample.
 
 use super::{FilterError, FilterStats, ParamInfo};
-use nalgebra::Vector3;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// The unit vector of `v`, or `None` (counted in `rejected`) when `v` is non-finite or zero.
 /// `None` input is no reading and is not counted.
@@ -16,11 +19,99 @@ pub(crate) fn unit(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<Vector
     let v = v?;
     let n = v.norm();
     if n.is_finite() && n > 1e-12 {
-        Some(v / n)
+        // One division and three products instead of three divisions (equal to rounding).
+        Some(v * n.recip())
     } else {
         *rejected += 1;
         None
     }
+}
+
+/// Largest `(θ/2)²` for which [`exp_map`] uses its Taylor series (`|θ| ≤ 0.2` rad: 20 rad/s at
+/// 100 Hz); the first omitted terms are below `(θ/2)¹²/12! < 3e-21`, far under rounding.
+const EXP_MAP_SERIES_MAX_HALF_ANGLE_SQ: f64 = 0.01;
+
+/// The rotation by the rotation vector `v` (angle `|v|` rad about `v`): the unit quaternion
+/// `(cos(|v|/2), sin(|v|/2)·v/|v|)`, the exponential map, equal to nalgebra's
+/// `UnitQuaternion::from_scaled_axis` to rounding (identity for `v = 0`).
+///
+/// For the small angles of one filter step it is a Taylor series in `(|v|/2)²` (no square root,
+/// no `sin`/`cos`; evaluated in Estrin's scheme, which has a shorter dependency chain than
+/// Horner's), larger angles use `sin_cos`.
+pub(crate) fn exp_map(v: &Vector3<f64>) -> UnitQuaternion<f64> {
+    // cos h = Σ (−x)ⁿ/(2n)!, sin h/h = Σ (−x)ⁿ/(2n+1)! with h = |v|/2, x = h²; the vector part
+    // is sin h/|v| = ½·sin h/h.
+    let x = 0.25 * v.norm_squared();
+    let x2 = x * x;
+    // One series for every small angle: a tier boundary inside the usual range of step sizes
+    // costs branch mispredictions that outweigh the shorter series.
+    let (c, s) = if x <= EXP_MAP_SERIES_MAX_HALF_ANGLE_SQ {
+        let x4 = x2 * x2;
+        let c = (1.0 - 0.5 * x)
+            + x2 * (1.0 / 24.0 - x * (1.0 / 720.0))
+            + x4 * (1.0 / 40_320.0 - x * (1.0 / 3_628_800.0));
+        let s = (0.5 - x * (0.5 / 6.0))
+            + x2 * (0.5 / 120.0 - x * (0.5 / 5040.0))
+            + x4 * (0.5 / 362_880.0 - x * (0.5 / 39_916_800.0));
+        (c, s)
+    } else {
+        let h = x.sqrt();
+        let (sin, cos) = h.sin_cos();
+        (cos, 0.5 * sin / h)
+    };
+    UnitQuaternion::new_unchecked(Quaternion::new(c, s * v.x, s * v.y, s * v.z))
+}
+
+/// `1 − e^(−x)`, the gain of a first-order low-pass over a step `x = dt/τ` (≥ 0): a Taylor
+/// series for the usual small steps (`x ≤ 0.1`, e.g. τ = 0.5 s at ≥ 20 Hz; the first omitted
+/// term is below `x¹¹/11! < 3e-19`), `exp_m1` beyond (more accurate than `1 − exp(−x)` for
+/// small `x`).
+pub(crate) fn one_minus_exp_neg(x: f64) -> f64 {
+    if (0.0..=0.1).contains(&x) {
+        // Σ_{n=1}^{10} −(−x)ⁿ/n!, in Estrin's scheme (pairs of terms in x, then powers of x²).
+        let x2 = x * x;
+        let x4 = x2 * x2;
+        let p01 = 1.0 - x * (1.0 / 2.0);
+        let p23 = 1.0 / 6.0 - x * (1.0 / 24.0);
+        let p45 = 1.0 / 120.0 - x * (1.0 / 720.0);
+        let p67 = 1.0 / 5040.0 - x * (1.0 / 40_320.0);
+        let p89 = 1.0 / 362_880.0 - x * (1.0 / 3_628_800.0);
+        x * ((p01 + x2 * p23) + x4 * (p45 + x2 * p67 + x4 * p89))
+    } else {
+        -(-x).exp_m1()
+    }
+}
+
+/// The angle `a` wrapped to `[−π, π]` (as `atan2(sin a, cos a)`, without the three calls).
+pub(crate) fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a.abs() <= PI {
+        a
+    } else {
+        a - TAU * (a / TAU).round()
+    }
+}
+
+/// `1/√n` for a squared norm `n` near 1, as filters' quaternions have (within rounding after a
+/// step of the exponential map, within ≈ 1e-3 after a first-order step): with `e = n − 1`,
+/// `(1 + e)^(−½)` is its binomial series (terms up to `e⁵` for `|e| ≤ 1e-3`; the first omitted,
+/// `231/1024·e⁶`, is below `3e-19`), in Estrin's scheme: no square root or division on the
+/// filter's dependency chain. Otherwise `1/√n`.
+pub(crate) fn inv_sqrt(n: f64) -> f64 {
+    let e = n - 1.0;
+    if e.abs() <= 1e-3 {
+        let e2 = e * e;
+        (1.0 - 0.5 * e)
+            + e2 * (3.0 / 8.0 - e * (5.0 / 16.0))
+            + e2 * e2 * (35.0 / 128.0 - e * (63.0 / 256.0))
+    } else {
+        n.sqrt().recip()
+    }
+}
+
+/// `q / |q|` ([`inv_sqrt`] of `|q|²`).
+pub(crate) fn normalized(q: &Quaternion<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::new_unchecked(q * inv_sqrt(q.norm_squared()))
 }
 
 /// Whether every component of `v` is finite.
@@ -76,7 +167,7 @@ pub(crate) fn stale_mag(
 ) -> bool {
     let repeated = enabled
         && mag_ut.is_some()
-        && gyro_rad_per_s.norm() > REPEATED_MAG_MIN_RATE_RAD_PER_S
+        && gyro_rad_per_s.norm_squared() > REPEATED_MAG_MIN_RATE_RAD_PER_S.powi(2)
         && mag_ut.map(|m| m.map(f64::to_bits)) == last_mag_ut.map(|m| m.map(f64::to_bits));
     if mag_ut.is_some() {
         *last_mag_ut = mag_ut;
@@ -155,3 +246,65 @@ pub(crate) fn max_dt_param(default: f64, value: f64) -> ParamInfo {
 
 /// "Up" in NED: the direction the accelerometer reads at rest, `(0, 0, −1)`.
 pub(crate) const UP_NED: Vector3<f64> = Vector3::new(0.0, 0.0, -1.0);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exp_map_agrees_with_nalgebra_across_the_series_boundary() {
+        // Angles from 0 through the series' range (≤ 0.2 rad) into the sin_cos branch.
+        for k in 0..=400 {
+            let angle = f64::from(k) * 1e-3;
+            let axis = Vector3::new(0.3, -0.8, 0.52).normalize();
+            let v = axis * angle;
+            let ours = exp_map(&v);
+            let reference = UnitQuaternion::from_scaled_axis(v);
+            let d = (ours.into_inner() - reference.into_inner()).norm();
+            assert!(d < 4e-16, "angle {angle}: differs by {d:e}");
+            assert!((ours.norm() - 1.0).abs() < 4e-16);
+        }
+        assert_eq!(exp_map(&Vector3::zeros()), UnitQuaternion::identity());
+    }
+
+    #[test]
+    fn normalized_agrees_with_division_by_the_norm() {
+        // Relative deviations of |q|² from 1 from rounding size to far beyond the series' range.
+        for &e in &[
+            0.0_f64, 2e-16, -3e-12, 1e-8, -1e-6, 4e-4, -9.9e-4, 1.1e-3, -0.3, 2.5,
+        ] {
+            let q = Quaternion::new(0.3, -0.5, 0.7, 0.1);
+            let q = q * ((1.0 + e) / q.norm_squared()).sqrt();
+            let ours = normalized(&q);
+            let reference = q / q.norm();
+            let d = (ours.into_inner() - reference).norm();
+            assert!(d < 3e-16, "e = {e}: differs by {d:e}");
+        }
+    }
+
+    #[test]
+    fn one_minus_exp_neg_agrees_with_exp() {
+        // `−expm1(−x)` is the accurate value (`1 − exp(−x)` itself loses digits to
+        // cancellation): within a few ulp of it, across the series' range and beyond.
+        for k in 0..=1000 {
+            let x = f64::from(k) * 1e-4;
+            let truth = -(-x).exp_m1();
+            let d = (one_minus_exp_neg(x) - truth).abs();
+            assert!(d <= 4.0 * f64::EPSILON * truth, "x = {x}: differs by {d:e}");
+        }
+        assert!((one_minus_exp_neg(5.0) - (1.0 - (-5.0f64).exp())).abs() < 2e-16);
+    }
+
+    #[test]
+    fn wrap_angle_agrees_with_atan2_of_sin_and_cos() {
+        for k in -2000..=2000 {
+            let a = f64::from(k) * 0.01;
+            let d = (wrap_angle(a) - a.sin().atan2(a.cos())).abs();
+            // ±π are the same angle.
+            let d = d.min((d - std::f64::consts::TAU).abs());
+            assert!(d < 1e-14, "a = {a}: differs by {d:e}");
+            assert!(wrap_angle(a).abs() <= std::f64::consts::PI);
+        }
+        assert!(wrap_angle(f64::NAN).is_nan());
+    }
+}

@@ -61,16 +61,26 @@
 //! Parameters ([`ImulabParams`]), state ([`ImulabState`]) and derived coefficients
 //! ([`ImulabCoefficients`], recomputed when a parameter changes) are kept apart.
 //!
+//! # Cost
+//! A sample costs ≈ 150 ns natively and about the same in WebAssembly (`BENCHMARKS.md`,
+//! "Filter speed"). The covariance is updated blockwise and only in its upper triangle (it stays
+//! exactly symmetric, so no re-symmetrisation), the Kalman updates are the closed-form 2 × 2
+//! (accelerometer) and 3 × 3 (rest) ones on fixed-size arrays, the rest detector compares
+//! squared norms with squared thresholds, and the exponential maps, low-pass gains and
+//! normalisations are short series where their arguments are small (`sin`, `cos`, `exp` and
+//! `atan2` are software routines in WebAssembly); the two `atan2` of the magnetometer update
+//! (dip and heading) remain.
+//!
 //! Conventions as in the crate docs: NED, Hamilton quaternions, `earth_from_body`.
 
+use super::common::{
+    REPEATED_MAG_MIN_RATE_RAD_PER_S, exp_map, normalized, one_minus_exp_neg, wrap_angle,
+};
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
-use nalgebra::{Matrix2, Matrix3, Matrix6, SMatrix, UnitQuaternion, Vector2, Vector3};
-
-/// Angular rate above which a repeated magnetometer reading counts as stale, rad/s.
-const REPEATED_MAG_MIN_RATE_RAD_PER_S: f64 = 0.05;
+use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3};
 
 /// Smallest horizontal fraction of the unit field for a heading (dip ≤ ≈ 84°).
 const MIN_HORIZONTAL_FIELD: f64 = 0.1;
@@ -193,6 +203,10 @@ impl Default for ImulabParams {
 /// Coefficients derived from the parameters (squares), recomputed on every parameter change.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ImulabCoefficients {
+    /// `rest_gyro_th²`, rad²/s² (the rest detector compares squared norms).
+    pub rest_gyro_th_sq: f64,
+    /// `rest_accel_th²`, m²/s⁴.
+    pub rest_accel_th_sq: f64,
     /// `σ_g²`, rad²/s.
     pub gyro_var_rate: f64,
     /// `σ_b²`, rad²/s³.
@@ -210,6 +224,8 @@ pub struct ImulabCoefficients {
 impl ImulabCoefficients {
     fn from_params(p: &ImulabParams) -> Self {
         Self {
+            rest_gyro_th_sq: p.rest_gyro_th_rad_per_s.powi(2),
+            rest_accel_th_sq: p.rest_accel_th_m_per_s2.powi(2),
             gyro_var_rate: p.gyro_noise_rad_per_s_sqrt_hz.powi(2),
             bias_var_rate: p.bias_walk_rad_per_s_sqrt_s.powi(2),
             accel_var_density: p.accel_noise_rad_sqrt_s.powi(2),
@@ -314,10 +330,6 @@ impl Default for Imulab {
             state: ImulabState::default(),
         }
     }
-}
-
-fn wrap(a: f64) -> f64 {
-    a.sin().atan2(a.cos())
 }
 
 fn finite(v: &Vector3<f64>) -> bool {
@@ -628,42 +640,68 @@ impl Imulab {
         let c = self.coefficients;
         let st = &mut self.state;
         let w = gyro - st.bias_rad_per_s;
-        st.q6 *= UnitQuaternion::from_scaled_axis(w * dt);
-        let r = st.q6.to_rotation_matrix().into_inner();
-        // P = Φ P Φᵀ + Q with Φ = [[I, −R dt], [0, I]], blockwise.
+        st.q6 *= exp_map(&(w * dt));
+        // P = Φ P Φᵀ + Q with Φ = [[I, −M], [0, I]], M = R·dt, blockwise with
+        // P = [[A, B], [Bᵀ, C]]: B' = B − M·C, A' = A − B'·Mᵀ − M·Bᵀ + σ_g²·dt·I (which equals
+        // A − M·Bᵀ − B·Mᵀ + M·C·Mᵀ), C' = C + σ_b²·dt·I. Only the upper triangles of A' and C'
+        // are computed and mirrored: P stays exactly symmetric.
+        let m = st.q6.to_rotation_matrix().into_inner() * dt;
         let p = &mut st.covariance;
-        let a: Matrix3<f64> = p.fixed_view::<3, 3>(0, 0).into_owned();
-        let b: Matrix3<f64> = p.fixed_view::<3, 3>(0, 3).into_owned();
-        let cc: Matrix3<f64> = p.fixed_view::<3, 3>(3, 3).into_owned();
-        let rdt = r * dt;
-        let rc = rdt * cc;
-        let rbt = rdt * b.transpose();
-        let mut a2 = a - rbt - rbt.transpose() + rc * rdt.transpose();
-        let b2 = b - rc;
-        let mut c2 = cc;
+        let b = Matrix3::from_fn(|i, j| p[(i, j + 3)]);
+        let cc = Matrix3::from_fn(|i, j| p[(i + 3, j + 3)]);
+        let b2 = b - m * cc;
+        let (qg, qb) = (c.gyro_var_rate * dt, c.bias_var_rate * dt);
         for i in 0..3 {
-            a2[(i, i)] += c.gyro_var_rate * dt;
-            c2[(i, i)] += c.bias_var_rate * dt;
+            for j in i..3 {
+                let mut a = p[(i, j)];
+                for k in 0..3 {
+                    a -= b2[(i, k)] * m[(j, k)] + m[(i, k)] * b[(j, k)];
+                }
+                if i == j {
+                    a += qg;
+                    p[(i + 3, j + 3)] += qb;
+                }
+                p[(i, j)] = a;
+                p[(j, i)] = a;
+            }
+            for j in 0..3 {
+                p[(i, j + 3)] = b2[(i, j)];
+                p[(j + 3, i)] = b2[(i, j)];
+            }
         }
-        p.fixed_view_mut::<3, 3>(0, 0).copy_from(&a2);
-        p.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
-        p.fixed_view_mut::<3, 3>(3, 0).copy_from(&b2.transpose());
-        p.fixed_view_mut::<3, 3>(3, 3).copy_from(&c2);
     }
 
-    /// Apply an error-state correction `x̂ = [φ̂, δb̂]` and symmetrise `P`.
-    fn apply(&mut self, x: &SMatrix<f64, 6, 1>) {
+    /// Apply an error-state correction `x̂ = [φ̂, δb̂]`.
+    fn apply(&mut self, x: &[f64; 6]) {
         let st = &mut self.state;
-        let phi = Vector3::new(x[0], x[1], x[2]);
-        let correction = UnitQuaternion::from_scaled_axis(-phi);
-        st.q6 = correction * st.q6;
+        let correction = exp_map(&Vector3::new(-x[0], -x[1], -x[2]));
+        st.q6 = normalized((correction * st.q6).quaternion());
         st.accel_earth_lp_m_per_s2 = correction * st.accel_earth_lp_m_per_s2;
-        st.q6 = UnitQuaternion::new_normalize(st.q6.into_inner());
         let clip = self.params.bias_clip_rad_per_s;
-        st.bias_rad_per_s -= Vector3::new(x[3], x[4], x[5]);
-        st.bias_rad_per_s = st.bias_rad_per_s.map(|v| v.clamp(-clip, clip));
-        let p = &mut st.covariance;
-        *p = (*p + p.transpose()) * 0.5;
+        let b = &mut st.bias_rad_per_s;
+        for i in 0..3 {
+            b[i] = (b[i] - x[i + 3]).clamp(-clip, clip);
+        }
+    }
+
+    /// `P ← P − K·(P·Hᵀ)ᵀ` for a measurement of the states `H` selects (`N` of them, from
+    /// `first`), with the gain `K` (6 × N): the Kalman update of the covariance. `K·(P·Hᵀ)ᵀ`
+    /// is symmetric (`K = P·Hᵀ·S⁻¹`, `S` symmetric): its upper triangle is computed and
+    /// mirrored.
+    fn covariance_update<const N: usize>(&mut self, k: &[[f64; N]; 6], first: usize) {
+        let p = &mut self.state.covariance;
+        let ph: [[f64; N]; 6] = std::array::from_fn(|i| std::array::from_fn(|n| p[(i, first + n)]));
+        for i in 0..6 {
+            for j in i..6 {
+                let mut d = 0.0;
+                for n in 0..N {
+                    d += k[i][n] * ph[j][n];
+                }
+                let v = p[(i, j)] - d;
+                p[(i, j)] = v;
+                p[(j, i)] = v;
+            }
+        }
     }
 
     fn accel_update(&mut self, a: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64) {
@@ -676,17 +714,17 @@ impl Imulab {
             // A running mean over the first readings (fast initial convergence), then the
             // exponential low-pass.
             self.state.accel_readings += 1;
-            let k = (1.0 - (-dt / tau).exp()).max(1.0 / self.state.accel_readings as f64);
+            let k = one_minus_exp_neg(dt / tau).max(1.0 / self.state.accel_readings as f64);
             *lp += k * (a_earth - *lp);
         } else {
             *lp = a_earth;
         }
-        let lp_norm = lp.norm();
-        // Also false for NaN.
-        if lp_norm.partial_cmp(&1e-6) != Some(std::cmp::Ordering::Greater) {
+        let lp_norm_sq = lp.norm_squared();
+        // Also for NaN.
+        if lp_norm_sq.is_nan() || lp_norm_sq <= 1e-12 {
             return;
         }
-        let u = *lp / lp_norm;
+        let inv_lp_norm = lp_norm_sq.sqrt().recip();
         let dn = norm - crate::STANDARD_GRAVITY_M_PER_S2;
         let w2 = (gyro - self.state.bias_rad_per_s).norm_squared();
         let mut inflation = 1.0 + dn * dn * c.inv_norm_scale_sq + w2 * c.inv_rate_scale_sq;
@@ -695,25 +733,32 @@ impl Imulab {
         }
         self.state.accel_inflation = inflation;
         let r = c.accel_var_density / dt * inflation;
-        // Measurement z = (u_y, −u_x) = (φ_x, φ_y) + noise; H selects the first two states.
-        let z = Vector2::new(u.y, -u.x);
+        // Measurement z = (u_y, −u_x) = (φ_x, φ_y) + noise with u = lp/|lp|; H selects the
+        // first two states, S = P[0..2, 0..2] + r·I.
+        let z = [lp.y * inv_lp_norm, -lp.x * inv_lp_norm];
         let p = &self.state.covariance;
-        let s = Matrix2::new(p[(0, 0)] + r, p[(0, 1)], p[(1, 0)], p[(1, 1)] + r);
-        let Some(s_inv) = s.try_inverse() else {
+        let (s00, s01, s11) = (p[(0, 0)] + r, p[(0, 1)], p[(1, 1)] + r);
+        let det = s00 * s11 - s01 * s01;
+        // Zero or non-finite: no usable innovation covariance.
+        if det.is_nan() || det == 0.0 || det.is_infinite() {
             return;
-        };
-        let ph: SMatrix<f64, 6, 2> = p.fixed_view::<6, 2>(0, 0).into_owned();
-        let k = ph * s_inv;
-        let x = k * z;
-        let kh_p = k * ph.transpose();
-        self.state.covariance -= kh_p;
+        }
+        let inv_det = det.recip();
+        let (i00, i01, i11) = (s11 * inv_det, -s01 * inv_det, s00 * inv_det);
+        // K = P·Hᵀ·S⁻¹ (6 × 2) and x̂ = K·z.
+        let k: [[f64; 2]; 6] = std::array::from_fn(|i| {
+            let (p0, p1) = (p[(i, 0)], p[(i, 1)]);
+            [p0 * i00 + p1 * i01, p0 * i01 + p1 * i11]
+        });
+        let x: [f64; 6] = std::array::from_fn(|i| k[i][0] * z[0] + k[i][1] * z[1]);
+        self.covariance_update(&k, 0);
         self.apply(&x);
     }
 
     fn rest_bias_update(&mut self, gyro: &Vector3<f64>, dt: f64) {
         let r = self.coefficients.rest_var_density / dt;
         let p = &self.state.covariance;
-        let mut s: Matrix3<f64> = p.fixed_view::<3, 3>(3, 3).into_owned();
+        let mut s = Matrix3::from_fn(|i, j| p[(i + 3, j + 3)]);
         for i in 0..3 {
             s[(i, i)] += r;
         }
@@ -722,24 +767,27 @@ impl Imulab {
         };
         // Innovation: predicted δb minus measured (b_est − ω): z = b_est − ω.
         let z = self.state.bias_rad_per_s - gyro;
-        let ph: SMatrix<f64, 6, 3> = p.fixed_view::<6, 3>(0, 3).into_owned();
-        let k = ph * s_inv;
-        let x = k * z;
-        let kh_p = k * ph.transpose();
-        self.state.covariance -= kh_p;
+        // K = P·Hᵀ·S⁻¹ (6 × 3) and x̂ = K·z.
+        let k: [[f64; 3]; 6] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| (0..3).map(|n| p[(i, n + 3)] * s_inv[(n, j)]).sum::<f64>())
+        });
+        let x: [f64; 6] = std::array::from_fn(|i| (0..3).map(|n| k[i][n] * z[n]).sum::<f64>());
+        self.covariance_update(&k, 3);
         self.apply(&x);
     }
 
     fn rest_detect(&mut self, gyro: &Vector3<f64>, accel: Option<&Vector3<f64>>, dt: f64) {
         let p = self.params;
         let st = &mut self.state;
-        let k = 1.0 - (-dt / p.rest_filter_tau_secs).exp();
+        let c = &self.coefficients;
+        let k = one_minus_exp_neg(dt / p.rest_filter_tau_secs);
         st.gyro_lp_rad_per_s += k * (gyro - st.gyro_lp_rad_per_s);
-        let gyro_ok = (gyro - st.gyro_lp_rad_per_s).norm() < p.rest_gyro_th_rad_per_s
-            && (st.gyro_lp_rad_per_s - st.bias_rad_per_s).norm() < p.rest_gyro_th_rad_per_s;
+        // Squared norms against squared thresholds (no square roots).
+        let gyro_ok = (gyro - st.gyro_lp_rad_per_s).norm_squared() < c.rest_gyro_th_sq
+            && (st.gyro_lp_rad_per_s - st.bias_rad_per_s).norm_squared() < c.rest_gyro_th_sq;
         let accel_ok = accel.is_some_and(|a| {
             st.accel_lp_m_per_s2 += k * (a - st.accel_lp_m_per_s2);
-            (a - st.accel_lp_m_per_s2).norm() < p.rest_accel_th_m_per_s2
+            (a - st.accel_lp_m_per_s2).norm_squared() < c.rest_accel_th_sq
         });
         if gyro_ok && accel_ok {
             st.rest_secs += dt;
@@ -753,7 +801,8 @@ impl Imulab {
         let p = self.params;
         let norm = m.norm();
         let h = self.state.q6 * m;
-        let horizontal = h.x.hypot(h.y);
+        // Not hypot (several times slower); a field in µT cannot overflow.
+        let horizontal = (h.x * h.x + h.y * h.y).sqrt();
         let dip = h.z.atan2(horizontal);
         let ms = &mut self.state.mag;
         if ms.ref_norm_ut <= 0.0 {
@@ -807,7 +856,7 @@ impl Imulab {
             .max(2.0 / (ms.readings_used + 1) as f64)
             .min(1.0);
         ms.heading_offset_rad =
-            wrap(ms.heading_offset_rad + k * wrap(target - ms.heading_offset_rad));
+            wrap_angle(ms.heading_offset_rad + k * wrap_angle(target - ms.heading_offset_rad));
     }
 }
 
@@ -832,15 +881,15 @@ impl OrientationFilter for Imulab {
             return;
         }
         let a = accel_m_per_s2.filter(|a| {
-            let ok = finite(a) && a.norm() > 1e-6;
+            let ok = finite(a) && a.norm_squared() > 1e-12;
             if !ok {
                 st.stats.rejected_accel += 1;
             }
             ok
         });
         let repeated = self.params.ignore_repeated_mag
-            && gyro_rad_per_s.norm() > REPEATED_MAG_MIN_RATE_RAD_PER_S
             && mag_ut.is_some()
+            && gyro_rad_per_s.norm_squared() > REPEATED_MAG_MIN_RATE_RAD_PER_S.powi(2)
             && mag_ut.map(|m| m.map(f64::to_bits))
                 == st.mag.last_mag_ut.map(|m| m.map(f64::to_bits));
         if mag_ut.is_some() {
@@ -848,7 +897,7 @@ impl OrientationFilter for Imulab {
         }
         let m = if self.params.use_mag && !repeated {
             mag_ut.filter(|m| {
-                let ok = finite(m) && m.norm() > 1e-9;
+                let ok = finite(m) && m.norm_squared() > 1e-18;
                 if !ok {
                     st.stats.rejected_mag += 1;
                 }

@@ -32,8 +32,8 @@
 //! derived coefficients.
 
 use super::common::{
-    check_all, check_parameter, finite, flag_param, max_dt_param, skip_non_finite_gyro, stale_mag,
-    unit, usable_dt,
+    check_all, check_parameter, finite, flag_param, inv_sqrt, max_dt_param, skip_non_finite_gyro,
+    stale_mag, unit, usable_dt,
 };
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -151,8 +151,12 @@ fn turn_about_north(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::new(-x, w, -z, y))
 }
 
-/// One step of Madgwick's filter on `q = nwu_from_body` (w, x, y, z): returns the new,
-/// normalised quaternion and `|f|`. `a` and `m` are unit vectors (body frame).
+/// One step of Madgwick's filter on `q = nwu_from_body` (w, x, y, z): returns the new quaternion
+/// before normalisation, its squared norm, and `|f|`. `a` and `m` are unit vectors (body frame).
+///
+/// The step (33) is written as `q' = u − κ·s` with the gyro step `u = q + q̇_ω·dt` and
+/// `κ = β·dt/|s|` (`s = ∇f`), so that `|q'|² = |u|² − 2κ·(u·s) + (β·dt)²` is known as soon as
+/// `κ` is: the normalisation (13) then does not wait for the sum of `q'`'s squares.
 fn madgwick_step(
     q: &Quaternion<f64>,
     g: &Vector3<f64>,
@@ -160,62 +164,75 @@ fn madgwick_step(
     m: Option<Vector3<f64>>,
     beta: f64,
     dt: f64,
-) -> (Quaternion<f64>, f64) {
+) -> (Quaternion<f64>, f64, f64) {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
     // (12): q̇ = ½ q ⊗ (0, ω).
-    let mut dw = 0.5 * (-x * g.x - y * g.y - z * g.z);
-    let mut dx = 0.5 * (w * g.x + y * g.z - z * g.y);
-    let mut dy = 0.5 * (w * g.y - x * g.z + z * g.x);
-    let mut dz = 0.5 * (w * g.z + x * g.y - y * g.x);
+    let dw = 0.5 * (-x * g.x - y * g.y - z * g.z);
+    let dx = 0.5 * (w * g.x + y * g.z - z * g.y);
+    let dy = 0.5 * (w * g.y - x * g.z + z * g.x);
+    let dz = 0.5 * (w * g.z + x * g.y - y * g.x);
+    // (13): the Euler step of the gyro part.
+    let u = Quaternion::new(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt);
+    let mut q_next = u;
+    let mut norm_sq = u.norm_squared();
     let mut objective = 0.0;
     if let Some(a) = a {
-        // (25) and (26): the gravity objective and its Jacobian; s = Jᵀ f.
-        let f1 = 2.0 * (x * z - w * y) - a.x;
-        let f2 = 2.0 * (w * x + y * z) - a.y;
-        let f3 = 2.0 * (0.5 - x * x - y * y) - a.z;
-        let mut s = [
-            -2.0 * y * f1 + 2.0 * x * f2,
-            2.0 * z * f1 + 2.0 * w * f2 - 4.0 * x * f3,
-            -2.0 * w * f1 + 2.0 * z * f2 - 4.0 * y * f3,
-            2.0 * x * f1 + 2.0 * y * f2,
+        // (25) and (26): the gravity objective and its Jacobian; s = Jᵀ f. `v` is the earth's
+        // "up" in the body frame, q*·(0, 0, 1)·q, the third row of q's rotation matrix.
+        let v = [
+            2.0 * (x * z - w * y),
+            2.0 * (w * x + y * z),
+            2.0 * (0.5 - x * x - y * y),
         ];
+        let f1 = v[0] - a.x;
+        let f2 = v[1] - a.y;
+        let f3 = v[2] - a.z;
         let mut ff = f1 * f1 + f2 * f2 + f3 * f3;
+        // The gravity part of Jᵀ f is 2·G(f1, f2, f3) with
+        // G(a, b, c) = (−y·a + x·b, z·a + w·b − 2x·c, −w·a + z·b − 2y·c, x·a + y·b); the field's
+        // Jacobian (32) is 2b_z·G plus 2b_x·H (below), so both share one evaluation of G.
+        let (mut g1, mut g2, mut g3) = (2.0 * f1, 2.0 * f2, 2.0 * f3);
+        let mut hx = [0.0; 4];
         if let Some(m) = m {
-            // (45), (46): the field in the earth frame, its horizontal part put on x.
-            let h = UnitQuaternion::new_unchecked(*q).transform_vector(&m);
-            // Not hypot (several times slower); h is a unit vector.
-            let bx = (h.x * h.x + h.y * h.y).sqrt();
-            let bz = h.z;
-            // (29) and (32).
-            let f4 = 2.0 * bx * (0.5 - y * y - z * z) + 2.0 * bz * (x * z - w * y) - m.x;
-            let f5 = 2.0 * bx * (x * y - w * z) + 2.0 * bz * (w * x + y * z) - m.y;
-            let f6 = 2.0 * bx * (w * y + x * z) + 2.0 * bz * (0.5 - x * x - y * y) - m.z;
-            s[0] += -2.0 * bz * y * f4 + (-2.0 * bx * z + 2.0 * bz * x) * f5 + 2.0 * bx * y * f6;
-            s[1] += 2.0 * bz * z * f4
-                + (2.0 * bx * y + 2.0 * bz * w) * f5
-                + (2.0 * bx * z - 4.0 * bz * x) * f6;
-            s[2] += (-4.0 * bx * y - 2.0 * bz * w) * f4
-                + (2.0 * bx * x + 2.0 * bz * z) * f5
-                + (2.0 * bx * w - 4.0 * bz * y) * f6;
-            s[3] += (-4.0 * bx * z + 2.0 * bz * x) * f4
-                + (-2.0 * bx * w + 2.0 * bz * y) * f5
-                + 2.0 * bx * x * f6;
+            // (45), (46): the field in the earth frame, its horizontal part put on x. Only its
+            // vertical component is needed, h_z = v·m, and as h is a unit vector (q and m are),
+            // the horizontal norm is √(1 − h_z²) (clamped: rounding may take h_z² past 1).
+            let bz = v[0] * m.x + v[1] * m.y + v[2] * m.z;
+            let bx = (1.0 - bz * bz).max(0.0).sqrt();
+            let (bx2, bz2) = (2.0 * bx, 2.0 * bz);
+            // (29), with 2(xz − wy), 2(wx + yz), 2(½ − x² − y²) = v.
+            let f4 = bx2 * (0.5 - y * y - z * z) + bz * v[0] - m.x;
+            let f5 = bx2 * (x * y - w * z) + bz * v[1] - m.y;
+            let f6 = bx2 * (w * y + x * z) + bz * v[2] - m.z;
+            // (32): 2b_z·G(f4, f5, f6) + 2b_x·H(f4, f5, f6).
+            g1 += bz2 * f4;
+            g2 += bz2 * f5;
+            g3 += bz2 * f6;
+            hx = [
+                bx2 * (y * f6 - z * f5),
+                bx2 * (y * f5 + z * f6),
+                bx2 * (x * f5 + w * f6 - 2.0 * y * f4),
+                bx2 * (x * f6 - w * f5 - 2.0 * z * f4),
+            ];
             ff += f4 * f4 + f5 * f5 + f6 * f6;
         }
+        let s = [
+            -y * g1 + x * g2 + hx[0],
+            z * g1 + w * g2 - 2.0 * x * g3 + hx[1],
+            -w * g1 + z * g2 - 2.0 * y * g3 + hx[2],
+            x * g1 + y * g2 + hx[3],
+        ];
         let norm = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3]).sqrt();
         // (33): the normalised gradient step; none when the gradient vanishes.
         if norm > 0.0 && norm.is_finite() {
-            let k = beta / norm;
-            dw -= k * s[0];
-            dx -= k * s[1];
-            dy -= k * s[2];
-            dz -= k * s[3];
+            let kappa = beta * dt / norm;
+            let s = Quaternion::new(s[0], s[1], s[2], s[3]);
+            q_next = u - s * kappa;
+            norm_sq += kappa * (-2.0 * u.dot(&s)) + (beta * dt).powi(2);
             objective = ff.sqrt();
         }
     }
-    // (13): Euler step, then normalise.
-    let q = Quaternion::new(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt);
-    (q, objective)
+    (q_next, norm_sq, objective)
 }
 
 impl OrientationFilter for Madgwick {
@@ -270,7 +287,7 @@ impl OrientationFilter for Madgwick {
         };
         // The magnetometer term needs the accelerometer's (as in Madgwick's MARG update).
         let m = if a.is_some() { m } else { None };
-        let (q, objective) = madgwick_step(
+        let (q, norm_sq, objective) = madgwick_step(
             st.nwu_from_body.quaternion(),
             &gyro_rad_per_s,
             a,
@@ -278,9 +295,8 @@ impl OrientationFilter for Madgwick {
             self.params.beta_rad_per_s,
             dt_secs,
         );
-        let n = q.norm();
-        if n.is_finite() && n > 0.0 {
-            st.nwu_from_body = UnitQuaternion::new_unchecked(q / n);
+        if norm_sq.is_finite() && norm_sq > 0.0 {
+            st.nwu_from_body = UnitQuaternion::new_unchecked(q * inv_sqrt(norm_sq));
             st.objective_norm = objective;
             st.stats.updates += 1;
         } else {

@@ -32,6 +32,7 @@
 //! Parameters ([`MahonyParams`]) and state ([`MahonyState`]) are kept apart; the filter has no
 //! derived coefficients beyond the parameters themselves.
 
+use super::common::{exp_map, normalized, stale_mag, unit};
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
@@ -41,10 +42,6 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// Smallest horizontal fraction of the unit field (`cos(dip)`; dip ≤ ≈ 84°) for which the
 /// magnetometer corrects the heading.
 const MIN_HORIZONTAL_FIELD: f64 = 0.1;
-
-/// Angular rate above which a repeated magnetometer reading counts as stale, rad/s (≈ 3 °/s:
-/// a 50 ms old reading is then at most ≈ 0.15° off).
-const REPEATED_MAG_MIN_RATE_RAD_PER_S: f64 = 0.05;
 
 /// Parameters of [`Mahony`], each with unit and default.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -138,17 +135,6 @@ impl Default for MahonyState {
 pub struct Mahony {
     params: MahonyParams,
     state: MahonyState,
-}
-
-fn unit(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<Vector3<f64>> {
-    let v = v?;
-    let n = v.norm();
-    if n.is_finite() && n > 1e-12 {
-        Some(v / n)
-    } else {
-        *rejected += 1;
-        None
-    }
 }
 
 impl Mahony {
@@ -267,13 +253,14 @@ impl OrientationFilter for Mahony {
             return;
         }
         let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
-        let repeated = self.params.ignore_repeated_mag
-            && gyro_rad_per_s.norm() > REPEATED_MAG_MIN_RATE_RAD_PER_S
-            && mag_ut.is_some()
-            && mag_ut.map(|m| m.map(f64::to_bits)) == st.last_mag_ut.map(|m| m.map(f64::to_bits));
-        if mag_ut.is_some() {
-            st.last_mag_ut = mag_ut;
-        }
+        // A repeated reading is stale while turning faster than ≈ 3 °/s (a 50 ms old reading
+        // is then at most ≈ 0.15° off).
+        let repeated = stale_mag(
+            self.params.ignore_repeated_mag,
+            &gyro_rad_per_s,
+            mag_ut,
+            &mut st.last_mag_ut,
+        );
         let m = if self.params.use_mag && !repeated {
             unit(mag_ut, &mut st.stats.rejected_mag)
         } else {
@@ -305,11 +292,19 @@ impl OrientationFilter for Mahony {
         // Predict with the gyro first, so that the error compares this sample's measurements with
         // the orientation at this sample's time (not the previous one: that would lag by one
         // sample's rotation, ≈ 0.3° at 0.6 rad/s and 100 Hz).
-        let q = st.earth_from_body * UnitQuaternion::from_scaled_axis(gyro_rad_per_s * dt_secs);
+        let q = st.earth_from_body * exp_map(&(gyro_rad_per_s * dt_secs));
+        // The earth's z (down) in the body frame, q⁻¹·(0, 0, 1): the third row of the rotation
+        // matrix of q.
+        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+        let down_body = Vector3::new(
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        );
         let mut error = Vector3::zeros();
         if let Some(a) = a {
-            let up_est = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, -1.0));
-            error += a.cross(&up_est);
+            // a × â with the estimated up â = −down.
+            error += down_body.cross(&a);
         }
         if let Some(m) = m {
             let h = q.transform_vector(&m);
@@ -318,17 +313,17 @@ impl OrientationFilter for Mahony {
             // Near a magnetic pole the heading is undefined: no mag correction there.
             if horizontal >= MIN_HORIZONTAL_FIELD {
                 // Vertical (NED z) part of h × b with b = (|h_h|, 0, h_z), divided by |h_h|²:
-                // −sin(heading error), about the earth's vertical, expressed in the body frame.
-                let heading_error = Vector3::new(0.0, 0.0, -h.y / horizontal);
-                error += q.inverse_transform_vector(&heading_error);
+                // −sin(heading error), about the earth's vertical, expressed in the body frame
+                // (q⁻¹·(0, 0, s) = s·down).
+                error += down_body * (-h.y / horizontal);
             }
         }
         if self.params.ki_per_s2 > 0.0 {
             st.integral_rad_per_s += self.params.ki_per_s2 * dt_secs * error;
         }
         let correction = self.params.kp_per_s * error + st.integral_rad_per_s;
-        let q = q * UnitQuaternion::from_scaled_axis(correction * dt_secs);
-        st.earth_from_body = UnitQuaternion::new_normalize(q.into_inner());
+        let q = q * exp_map(&(correction * dt_secs));
+        st.earth_from_body = normalized(q.quaternion());
         st.stats.updates += 1;
     }
 
