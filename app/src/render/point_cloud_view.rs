@@ -693,6 +693,8 @@ struct PointGpu {
     shaft: Geometry,
     overlay: OverlayGpu,
     cache: SceneCache,
+    /// The scene key of the previous frame: a scene that changed since then is drawn directly.
+    last_key: Option<Vec<u32>>,
 }
 
 impl PointGpu {
@@ -781,6 +783,7 @@ impl GpuResources for PointGpu {
             shaft,
             overlay: OverlayGpu::default(),
             cache: SceneCache::new(),
+            last_key: None,
         })
     }
 
@@ -796,9 +799,14 @@ impl GpuResources for PointGpu {
             return;
         }
         // The static scene (everything but the current reading) is drawn once into the scene
-        // cache and copied every frame while it shows the same thing.
-        let cached = self.cache.usable(gl, self.version) && {
-            let key = scene_key(frame, info);
+        // cache and copied every frame while it shows the same thing. A scene that changed since
+        // the previous frame (a live stream adding readings, an orbit drag) is drawn directly:
+        // caching a picture that the next frame replaces costs an offscreen pass and a copy for
+        // nothing.
+        let key = scene_key(frame, info);
+        let steady = self.last_key.as_ref() == Some(&key);
+        self.last_key = Some(key.clone());
+        let cached = steady && self.cache.usable(gl, self.version) && {
             let mut cache = std::mem::replace(&mut self.cache, SceneCache::new());
             let ok = cache.update(gl, info, key, bg, || self.draw_static(gl, info, frame));
             self.cache = cache;
