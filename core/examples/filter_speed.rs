@@ -6,8 +6,11 @@
 //!
 //! ```text
 //! cargo run --release -p imulab_core --example filter_speed -- [--filter NAME]... [--chunk N]
-//!     [--runs R] [--no-accel] [--no-mag]
+//!     [--runs R] [--no-accel] [--no-mag] [--demo]
 //! ```
+//! `--demo`: the workload of the browser's `window.imulab.benchFilters()` instead (the
+//! simulator's demo recording, 50 Hz, its magnetometer corrected with the true calibration), for
+//! a like-for-like browser/native ratio.
 //! `NAME` is a registry name (`imulab`) or a mode (`imulab_6d`); `--chunk` samples per timed
 //! chunk (default 10,000), `--runs` chunks timed per filter (default 300). `--no-accel` and
 //! `--no-mag` drop those readings from the input (a filter's stages timed by difference: gyro
@@ -51,11 +54,28 @@ fn inputs() -> Vec<Input> {
         .collect()
 }
 
+/// The browser benchmark's input (`web/src/api.rs`, `bench_filters`).
+fn demo_inputs() -> Vec<Input> {
+    let out = simulate(&imulab_core::sim::demo_config()).expect("the demo config is valid");
+    let (hard, soft) = (out.truth.hard_iron_ut, out.truth.soft_iron);
+    out.samples
+        .windows(2)
+        .map(|w| {
+            (
+                w[1].time_secs - w[0].time_secs,
+                w[1].gyro_rad_per_s.unwrap_or_default(),
+                w[1].accel_m_per_s2,
+                w[1].mag_ut.map(|m| soft * (m - hard)),
+            )
+        })
+        .collect()
+}
+
 fn main() {
     let mut only = Vec::new();
     let mut chunk = 10_000_usize;
     let mut runs = 300_usize;
-    let (mut no_accel, mut no_mag) = (false, false);
+    let (mut no_accel, mut no_mag, mut demo) = (false, false, false);
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().unwrap_or_default();
@@ -65,13 +85,14 @@ fn main() {
             "--runs" => runs = value().parse().unwrap_or(runs).max(1),
             "--no-accel" => no_accel = true,
             "--no-mag" => no_mag = true,
+            "--demo" => demo = true,
             other => {
                 eprintln!("unknown argument {other}");
                 std::process::exit(2);
             }
         }
     }
-    let mut inputs = inputs();
+    let mut inputs = if demo { demo_inputs() } else { inputs() };
     for (_, _, a, m) in &mut inputs {
         if no_accel {
             *a = None;

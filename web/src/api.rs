@@ -199,6 +199,14 @@ fn bench_filters() -> Result<JsValue, JsValue> {
             filter.update(dt, g, a, m);
         }
         let error_deg = filter.earth_from_body().angle_to(&truth_last).to_degrees();
+        // Warm up: V8 runs new wasm code in its baseline compiler first and swaps in the
+        // optimised code when a background compile finishes (slow on 2 busy cores): without
+        // this the first filter timed was measured at 2–3× its speed.
+        for _ in 0..passes.div_ceil(2) {
+            for &(dt, g, a, m) in &inputs {
+                filter.update(dt, g, a, m);
+            }
+        }
         let t0 = now_ms();
         for _ in 0..passes {
             for &(dt, g, a, m) in &inputs {
