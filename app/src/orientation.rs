@@ -325,7 +325,10 @@ impl FilterBank {
         if sample.time_secs.is_finite() {
             self.prev_time_secs = Some(sample.time_secs);
         }
-        if calibration_moved(self.mag_calibration.as_ref(), mag_calibration) {
+        // The equality test first: the calibration in force rarely changes between samples.
+        if self.mag_calibration.as_ref() != mag_calibration
+            && calibration_moved(self.mag_calibration.as_ref(), mag_calibration)
+        {
             self.mag_calibration = mag_calibration.cloned();
             for f in &mut self.filters {
                 f.mag_calibration_changed();

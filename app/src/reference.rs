@@ -26,6 +26,7 @@ use imulab_core::formats::{ImuSample, ReferenceSample, align_reference, parse_re
 use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::orientation::{FilterSlot, OrientationJob};
+use crate::panels::plots::MinMax;
 
 /// Buckets of the error plot over the whole recording (a min/max pair each: peaks survive).
 pub const PLOT_BUCKETS: usize = 300;
@@ -410,9 +411,7 @@ fn plot_series(
         .chunks(per_bucket)
         .zip(reference.get(..n).unwrap_or_default().chunks(per_bucket))
     {
-        // (time, value) of the minimum and of the maximum, per component.
-        let mut lo = [(0.0, f64::INFINITY); 3];
-        let mut hi = [(0.0, f64::NEG_INFINITY); 3];
+        let mut buckets = [MinMax::default(); 3];
         for (q, r) in q_chunk.iter().zip(r_chunk) {
             let Some(q_ref) = r.earth_from_body else {
                 continue;
@@ -422,31 +421,16 @@ fn plot_series(
             }
             let a = error_angles(&(undo * error_quaternion(q, &q_ref)));
             let t = r.time_secs - start_secs;
-            for (c, v) in [a.total_rad, a.heading_rad, a.inclination_rad]
-                .into_iter()
-                .enumerate()
+            for (bucket, v) in
+                buckets
+                    .iter_mut()
+                    .zip([a.total_rad, a.heading_rad, a.inclination_rad])
             {
-                let v = v.to_degrees();
-                if v < lo[c].1 {
-                    lo[c] = (t, v);
-                }
-                if v > hi[c].1 {
-                    hi[c] = (t, v);
-                }
+                bucket.add([t, v.to_degrees()]);
             }
         }
-        for c in 0..3 {
-            if lo[c].1.is_finite() {
-                let (first, second) = if lo[c].0 <= hi[c].0 {
-                    (lo[c], hi[c])
-                } else {
-                    (hi[c], lo[c])
-                };
-                out[c].push([first.0, first.1]);
-                if second.0 > first.0 {
-                    out[c].push([second.0, second.1]);
-                }
-            }
+        for (bucket, series) in buckets.into_iter().zip(out.iter_mut()) {
+            bucket.emit(series);
         }
     }
     out

@@ -3,6 +3,8 @@
 //! normal loader. Truth: orientations built here from explicit rotation matrices, and the
 //! quaternions the test itself sends.
 
+mod common;
+
 use std::fmt::Write as _;
 
 use egui_kittest::Harness;
@@ -132,11 +134,7 @@ impl LiveSource for Scripted {
 }
 
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .build_ui_state(|ui, app: &mut ImulabApp| app.ui_contents(ui), app);
-    harness.run_steps(2);
-    harness
+    common::harness(app, egui::vec2(1280.0, 800.0))
 }
 
 #[test]

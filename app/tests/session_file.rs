@@ -1,6 +1,8 @@
 //! Session files: save what is shown (samples, calibration in force, playback position,
 //! settings), reopen it in a fresh app, and find it as it was.
 
+mod common;
+
 use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
 use imulab_app::bridge::Command;
@@ -11,11 +13,7 @@ use imulab_app::settings::Mode;
 use imulab_core::calibration::{CalibrateOptions, calibrate};
 
 fn harness(app: ImulabApp) -> egui_kittest::Harness<'static, ImulabApp> {
-    let mut h = egui_kittest::Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .build_ui_state(|ui, app: &mut ImulabApp| app.ui_contents(ui), app);
-    h.run_steps(2);
-    h
+    common::harness(app, egui::vec2(1280.0, 800.0))
 }
 
 /// Run frames until the loaded recording's orientation is computed.

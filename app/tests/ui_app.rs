@@ -10,11 +10,7 @@ use imulab_app::panels::playback_bar::{PAUSE_LABEL, PLAY_LABEL, POSITION_LABEL};
 use imulab_app::panels::readouts::{euler_zyx_deg, format_angle_deg, format_component};
 
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .build_ui_state(|ui, app: &mut ImulabApp| app.ui_contents(ui), app);
-    harness.run_steps(2);
-    harness
+    common::harness(app, egui::vec2(1280.0, 800.0))
 }
 
 /// The app with a generated 10 s, 100 Hz recording loaded through the bridge.

@@ -24,14 +24,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use std::fmt::Write as _;
 
 fn app_harness() -> Harness<'static, ImulabApp> {
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1400.0, 900.0))
-        .build_ui_state(
-            |ui, app: &mut ImulabApp| app.ui_contents(ui),
-            ImulabApp::new_for_tests(),
-        );
-    harness.run_steps(2);
-    harness
+    common::harness(ImulabApp::new_for_tests(), egui::vec2(1400.0, 900.0))
 }
 
 /// The app with the demo, paused, switched to Calibrate through the top bar.

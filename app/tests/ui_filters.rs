@@ -3,6 +3,8 @@
 //! plot), the choice persisted, applied to playback and live. Truth: core's filters run
 //! directly over the same samples with the same parameters, and the simulator's orientation.
 
+mod common;
+
 use std::collections::HashMap;
 
 use eframe::App as _;
@@ -38,11 +40,7 @@ impl eframe::Storage for MemoryStorage {
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
     // Tall enough that three filters' parameter lists (imulab's is long) leave the "+ Compare"
     // button on screen without scrolling the side panel.
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1280.0, 1800.0))
-        .build_ui_state(|ui, app: &mut ImulabApp| app.ui_contents(ui), app);
-    harness.run_steps(2);
-    harness
+    common::harness(app, egui::vec2(1280.0, 1800.0))
 }
 
 /// 20 s of the simulator (gyro bias, tumbling) as an x-io CSV recording, and its samples as
@@ -74,14 +72,7 @@ fn loaded() -> (Harness<'static, ImulabApp>, Vec<ImuSample>) {
 
 /// Frames until the orientation job has finished.
 fn settle(h: &mut Harness<'static, ImulabApp>) {
-    for _ in 0..200 {
-        h.run_steps(1);
-        if h.state().session().is_some_and(|s| s.orientation.is_done()) {
-            h.run_steps(1);
-            return;
-        }
-    }
-    panic!("the orientation job did not finish");
+    common::settle_orientation(h, 1);
 }
 
 /// Core's filter `name` with `params` run over `samples` directly.

@@ -2,6 +2,8 @@
 //! are typed into the widgets as a user would; readouts are checked against core's conversions
 //! (an independent computation of the same numbers), formatted the way the app formats them.
 
+mod common;
+
 use egui_kittest::Harness;
 use egui_kittest::kittest::{NodeT as _, Queryable as _};
 use imulab_app::ImulabApp;
@@ -11,14 +13,7 @@ use imulab_core::rotation::convert::Representations;
 use imulab_core::rotation::{EulerKind, EulerSequence, quat_from_euler};
 
 fn harness() -> Harness<'static, ImulabApp> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .build_ui_state(
-            |ui, app: &mut ImulabApp| app.ui_contents(ui),
-            ImulabApp::new_for_tests(),
-        );
-    h.run_steps(2);
-    h
+    common::harness(ImulabApp::new_for_tests(), egui::vec2(1280.0, 800.0))
 }
 
 /// The app in Learn mode (chosen with the top-bar button), on the given sub-tab.

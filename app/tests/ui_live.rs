@@ -3,6 +3,8 @@
 //! (Connect → Simulated device, status, Disconnect). Time is driven through the API (frames
 //! of 1/60 s), never slept.
 
+mod common;
+
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
@@ -280,11 +282,7 @@ fn recording_parses_back_to_the_same_samples() {
 }
 
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .build_ui_state(|ui, app: &mut ImulabApp| app.ui_contents(ui), app);
-    harness.run_steps(2);
-    harness
+    common::harness(app, egui::vec2(1280.0, 800.0))
 }
 
 #[test]

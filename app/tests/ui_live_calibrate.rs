@@ -2,6 +2,8 @@
 //! device's hard iron, and "Apply to orientation" puts that calibration in force on the live
 //! stream (what Send Cal sends).
 
+mod common;
+
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
@@ -11,14 +13,7 @@ use imulab_app::calibrate::APPLY_LABEL;
 use imulab_app::live::ui::{CONNECT_MENU_LABEL, SIM_DEVICE_LABEL};
 
 fn harness() -> Harness<'static, ImulabApp> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1400.0, 900.0))
-        .build_ui_state(
-            |ui, app: &mut ImulabApp| app.ui_contents(ui),
-            ImulabApp::new_for_tests(),
-        );
-    h.run_steps(2);
-    h
+    common::harness(ImulabApp::new_for_tests(), egui::vec2(1400.0, 900.0))
 }
 
 #[test]

@@ -20,23 +20,12 @@ use imulab_core::formats::{ImuSample, ParseOptions, parse_bytes};
 use nalgebra::UnitQuaternion;
 
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
-    let mut harness = Harness::builder()
-        .with_size(egui::vec2(1280.0, 1000.0))
-        .build_ui_state(|ui, app: &mut ImulabApp| app.ui_contents(ui), app);
-    harness.run_steps(2);
-    harness
+    common::harness(app, egui::vec2(1280.0, 1000.0))
 }
 
 /// Frames until the orientation job has finished.
 fn settle(h: &mut Harness<'static, ImulabApp>) {
-    for _ in 0..200 {
-        h.run_steps(1);
-        if h.state().session().is_some_and(|s| s.orientation.is_done()) {
-            h.run_steps(2);
-            return;
-        }
-    }
-    panic!("the orientation job did not finish");
+    common::settle_orientation(h, 2);
 }
 
 fn core_run(name: &str, use_mag: bool, samples: &[ImuSample]) -> Vec<UnitQuaternion<f64>> {

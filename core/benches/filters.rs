@@ -14,8 +14,8 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use imulab_core::filter::{
     FILTERS, Imulab, ImulabParams, Madgwick, Mahony, OrientationFilter, build_filter,
 };
-use imulab_core::sim::{SimConfig, simulate};
-use nalgebra::{UnitQuaternion, Vector3};
+use imulab_core::sim::workload::{FilterInput, speed_workload};
+use nalgebra::UnitQuaternion;
 
 const SAMPLES: usize = 100_000;
 
@@ -71,46 +71,18 @@ impl Measurement for ThreadCpuTime {
     }
 }
 
-type Input = (
-    f64,
-    Vector3<f64>,
-    Option<Vector3<f64>>,
-    Option<Vector3<f64>>,
-);
-
-fn inputs() -> Vec<Input> {
-    let config = SimConfig {
-        duration_secs: SAMPLES as f64 / 100.0,
-        gyro_bias_rad_per_s: Vector3::new(0.01, -0.02, 0.015),
-        ..SimConfig::default()
-    };
-    let out = simulate(&config).expect("valid simulator config");
-    let mut prev = None;
-    out.samples
-        .iter()
-        .map(|s| {
-            let dt = prev.map_or(0.0, |t| s.time_secs - t);
-            prev = Some(s.time_secs);
-            (
-                dt,
-                s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-                s.accel_m_per_s2,
-                s.mag_ut,
-            )
-        })
-        .collect()
-}
-
-fn run<F: OrientationFilter + ?Sized>(f: &mut F, inputs: &[Input]) -> UnitQuaternion<f64> {
+fn run<F: OrientationFilter + ?Sized>(f: &mut F, inputs: &[FilterInput]) -> UnitQuaternion<f64> {
     f.reset();
-    for (dt, g, a, m) in inputs {
-        f.update(*dt, *g, *a, *m);
+    for i in inputs {
+        f.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
     }
     f.earth_from_body()
 }
 
 fn bench<M: Measurement>(c: &mut Criterion<M>) {
-    let inputs = inputs();
+    let inputs = speed_workload(SAMPLES)
+        .expect("the benchmark's simulator config is valid")
+        .inputs;
     let mut group = c.benchmark_group("filters");
     group.sample_size(10);
     group.warm_up_time(Duration::from_millis(500));

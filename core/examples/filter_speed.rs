@@ -9,7 +9,7 @@
 //!     [--runs R] [--no-accel] [--no-mag] [--demo]
 //! ```
 //! `--demo`: the workload of the browser's `window.imulab.benchFilters()` instead (the
-//! simulator's demo recording, 50 Hz, its magnetometer corrected with the true calibration), for
+//! simulator's demo recording, 60 s at 100 Hz, its magnetometer corrected with the true calibration), for
 //! a like-for-like browser/native ratio.
 //! `NAME` is a registry name (`imulab`) or a mode (`imulab_6d`); `--chunk` samples per timed
 //! chunk (default 10,000), `--runs` chunks timed per filter (default 300). `--no-accel` and
@@ -17,59 +17,11 @@
 //! only is the prediction and input screening, + accelerometer its update, + magnetometer).
 
 use imulab_core::filter::{FILTERS, OrientationFilter, build_filter};
-use imulab_core::sim::{SimConfig, simulate};
-use nalgebra::Vector3;
+use imulab_core::sim::workload::{demo_workload, speed_workload};
 use std::hint::black_box;
 use std::time::Instant;
 
 const SAMPLES: usize = 100_000;
-
-type Input = (
-    f64,
-    Vector3<f64>,
-    Option<Vector3<f64>>,
-    Option<Vector3<f64>>,
-);
-
-fn inputs() -> Vec<Input> {
-    let config = SimConfig {
-        duration_secs: SAMPLES as f64 / 100.0,
-        gyro_bias_rad_per_s: Vector3::new(0.01, -0.02, 0.015),
-        ..SimConfig::default()
-    };
-    let out = simulate(&config).expect("the benchmark's simulator config is valid");
-    let mut prev = None;
-    out.samples
-        .iter()
-        .map(|s| {
-            let dt = prev.map_or(0.0, |t| s.time_secs - t);
-            prev = Some(s.time_secs);
-            (
-                dt,
-                s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-                s.accel_m_per_s2,
-                s.mag_ut,
-            )
-        })
-        .collect()
-}
-
-/// The browser benchmark's input (`web/src/api.rs`, `bench_filters`).
-fn demo_inputs() -> Vec<Input> {
-    let out = simulate(&imulab_core::sim::demo_config()).expect("the demo config is valid");
-    let (hard, soft) = (out.truth.hard_iron_ut, out.truth.soft_iron);
-    out.samples
-        .windows(2)
-        .map(|w| {
-            (
-                w[1].time_secs - w[0].time_secs,
-                w[1].gyro_rad_per_s.unwrap_or_default(),
-                w[1].accel_m_per_s2,
-                w[1].mag_ut.map(|m| soft * (m - hard)),
-            )
-        })
-        .collect()
-}
 
 fn main() {
     let mut only = Vec::new();
@@ -92,13 +44,20 @@ fn main() {
             }
         }
     }
-    let mut inputs = if demo { demo_inputs() } else { inputs() };
-    for (_, _, a, m) in &mut inputs {
+    let workload = if demo {
+        demo_workload()
+    } else {
+        speed_workload(SAMPLES)
+    };
+    let mut inputs = workload
+        .expect("the benchmark's simulator configs are valid")
+        .inputs;
+    for input in &mut inputs {
         if no_accel {
-            *a = None;
+            input.accel_m_per_s2 = None;
         }
         if no_mag {
-            *m = None;
+            input.mag_ut = None;
         }
     }
     let chunk = chunk.min(inputs.len());
@@ -119,8 +78,8 @@ fn main() {
             }
             let mut boxed = build_filter(spec.name, use_mag).expect("registry filters build");
             let filter: &mut dyn OrientationFilter = &mut *boxed;
-            for &(dt, g, a, m) in &inputs {
-                filter.update(dt, g, a, m);
+            for i in &inputs {
+                filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
             }
             let mut times = Vec::with_capacity(runs);
             let mut start = 0;
@@ -131,8 +90,8 @@ fn main() {
                 }
                 let part = black_box(&inputs[start..start + chunk]);
                 let t0 = Instant::now();
-                for &(dt, g, a, m) in part {
-                    filter.update(dt, g, a, m);
+                for i in part {
+                    filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
                 }
                 times.push(t0.elapsed().as_secs_f64() * 1e9 / chunk as f64);
                 black_box(filter.earth_from_body());

@@ -15,45 +15,18 @@
 #![allow(unsafe_code)]
 
 use imulab_core::filter::{FILTERS, OrientationFilter, build_filter};
-use imulab_core::sim::{SimConfig, simulate};
-use nalgebra::Vector3;
+use imulab_core::sim::workload::{FilterInput, speed_workload};
 use std::sync::OnceLock;
 
 /// Samples per pass, as in `core/benches/filters.rs`.
 const SAMPLES: usize = 100_000;
 
-type Input = (
-    f64,
-    Vector3<f64>,
-    Option<Vector3<f64>>,
-    Option<Vector3<f64>>,
-);
-
-fn inputs() -> &'static [Input] {
-    static INPUTS: OnceLock<Vec<Input>> = OnceLock::new();
+fn inputs() -> &'static [FilterInput] {
+    static INPUTS: OnceLock<Vec<FilterInput>> = OnceLock::new();
     INPUTS.get_or_init(|| {
-        let config = SimConfig {
-            duration_secs: SAMPLES as f64 / 100.0,
-            gyro_bias_rad_per_s: Vector3::new(0.01, -0.02, 0.015),
-            ..SimConfig::default()
-        };
-        let Ok(out) = simulate(&config) else {
-            return Vec::new();
-        };
-        let mut prev = None;
-        out.samples
-            .iter()
-            .map(|s| {
-                let dt = prev.map_or(0.0, |t| s.time_secs - t);
-                prev = Some(s.time_secs);
-                (
-                    dt,
-                    s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-                    s.accel_m_per_s2,
-                    s.mag_ut,
-                )
-            })
-            .collect()
+        speed_workload(SAMPLES)
+            .map(|w| w.inputs)
+            .unwrap_or_default()
     })
 }
 
@@ -109,8 +82,8 @@ pub extern "C" fn run(index: u32, use_mag: u32, passes: u32) -> f64 {
     let mut w = 0.0;
     for _ in 0..passes {
         filter.reset();
-        for &(dt, g, a, m) in inputs {
-            filter.update(dt, g, a, m);
+        for i in inputs {
+            filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
         }
         w += filter.earth_from_body().w;
     }

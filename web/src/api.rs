@@ -164,27 +164,11 @@ fn bench_filters() -> Result<JsValue, JsValue> {
     const MIN_SAMPLES: usize = 400_000;
 
     let js_err = |what: &str| JsValue::from(js_sys::Error::new(what));
-    let config = imulab_core::sim::demo_config();
-    let sim = imulab_core::sim::simulate(&config)
+    // The demo recording, its magnetometer calibrated by the simulator's true calibration: the
+    // workload `filter_speed --demo` times natively.
+    let workload = imulab_core::sim::workload::demo_workload()
         .map_err(|e| js_err(&format!("simulate failed: {e}")))?;
-    let samples = &sim.samples;
-    let Some(truth_last) = sim.truth.earth_from_body.last().copied() else {
-        return Err(js_err("the simulator gave no samples"));
-    };
-    // The demo's magnetometer has hard and soft iron; the filters get it calibrated with the
-    // simulator's true calibration (`m_cal = soft_iron · (m_raw − hard_iron)`).
-    let (hard, soft) = (sim.truth.hard_iron_ut, sim.truth.soft_iron);
-    let inputs: Vec<_> = samples
-        .windows(2)
-        .map(|w| {
-            (
-                w[1].time_secs - w[0].time_secs,
-                w[1].gyro_rad_per_s.unwrap_or_default(),
-                w[1].accel_m_per_s2,
-                w[1].mag_ut.map(|m| soft * (m - hard)),
-            )
-        })
-        .collect();
+    let (inputs, truth_last) = (workload.inputs, workload.truth_last);
     if inputs.is_empty() {
         return Err(js_err("the simulator gave too few samples"));
     }
@@ -195,22 +179,22 @@ fn bench_filters() -> Result<JsValue, JsValue> {
             continue;
         };
         // One untimed pass: initialisation and the final-error check.
-        for &(dt, g, a, m) in &inputs {
-            filter.update(dt, g, a, m);
+        for i in &inputs {
+            filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
         }
         let error_deg = filter.earth_from_body().angle_to(&truth_last).to_degrees();
         // Warm up: V8 runs new wasm code in its baseline compiler first and swaps in the
         // optimised code when a background compile finishes (slow on 2 busy cores): without
         // this the first filter timed was measured at 2–3× its speed.
         for _ in 0..passes.div_ceil(2) {
-            for &(dt, g, a, m) in &inputs {
-                filter.update(dt, g, a, m);
+            for i in &inputs {
+                filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
             }
         }
         let t0 = now_ms();
         for _ in 0..passes {
-            for &(dt, g, a, m) in &inputs {
-                filter.update(dt, g, a, m);
+            for i in &inputs {
+                filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
             }
         }
         let ms = (now_ms() - t0).max(0.001);

@@ -199,33 +199,46 @@ pub fn decimate(
     let per_bucket = slice.len().div_ceil(buckets);
     let mut out = Vec::with_capacity(2 * buckets);
     for chunk in slice.chunks(per_bucket) {
-        let mut min: Option<(usize, [f64; 2])> = None;
-        let mut max: Option<(usize, [f64; 2])> = None;
-        for (i, p) in chunk
-            .iter()
-            .enumerate()
-            .filter_map(|(i, s)| Some((i, point(s)?)))
-        {
-            if min.is_none_or(|(_, m)| p[1] < m[1]) {
-                min = Some((i, p));
-            }
-            if max.is_none_or(|(_, m)| p[1] > m[1]) {
-                max = Some((i, p));
-            }
-        }
-        match (min, max) {
-            (Some((i, a)), Some((j, _))) if i == j => out.push(a),
-            (Some((i, a)), Some((j, b))) => {
-                if i < j {
-                    out.extend([a, b]);
-                } else {
-                    out.extend([b, a]);
-                }
-            }
-            _ => {}
-        }
+        let mut bucket = MinMax::default();
+        chunk.iter().filter_map(point).for_each(|p| bucket.add(p));
+        bucket.emit(&mut out);
     }
     out
+}
+
+/// The minimum and the maximum of a run of `[time, value]` points (the first of equal values
+/// wins), emitted in time order: the decimation step of every plot, which keeps the extremes a
+/// line through all the points would show.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MinMax {
+    min: Option<[f64; 2]>,
+    max: Option<[f64; 2]>,
+}
+
+impl MinMax {
+    /// Take one point into the run (a NaN value is never an extreme).
+    pub fn add(&mut self, p: [f64; 2]) {
+        if p[1].is_nan() {
+            return;
+        }
+        if self.min.is_none_or(|m| p[1] < m[1]) {
+            self.min = Some(p);
+        }
+        if self.max.is_none_or(|m| p[1] > m[1]) {
+            self.max = Some(p);
+        }
+    }
+
+    /// Append the run's extremes to `out`, earlier first; one point when they coincide in time,
+    /// none for an empty run.
+    pub fn emit(self, out: &mut Vec<[f64; 2]>) {
+        match (self.min, self.max) {
+            (Some(a), Some(b)) if b[0] > a[0] => out.extend([a, b]),
+            (Some(a), Some(b)) if a[0] > b[0] => out.extend([b, a]),
+            (Some(a), _) | (None, Some(a)) => out.push(a),
+            (None, None) => {}
+        }
+    }
 }
 
 #[cfg(test)]

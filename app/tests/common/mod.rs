@@ -46,3 +46,35 @@ pub fn shared_data() -> Option<std::path::PathBuf> {
     }
     found
 }
+
+/// The app in a kittest harness of `size` points (logical), its first two frames run (the
+/// first lays out, the second draws with the layout known).
+pub fn harness(
+    app: imulab_app::ImulabApp,
+    size: egui::Vec2,
+) -> egui_kittest::Harness<'static, imulab_app::ImulabApp> {
+    let mut harness = egui_kittest::Harness::builder()
+        .with_size(size)
+        .build_ui_state(
+            |ui, app: &mut imulab_app::ImulabApp| app.ui_contents(ui),
+            app,
+        );
+    harness.run_steps(2);
+    harness
+}
+
+/// Run frames until the loaded recording's orientation job is done, then `extra` frames more;
+/// panics (failing the test) after 200 frames.
+pub fn settle_orientation(
+    h: &mut egui_kittest::Harness<'static, imulab_app::ImulabApp>,
+    extra: usize,
+) {
+    for _ in 0..200 {
+        h.run_steps(1);
+        if h.state().session().is_some_and(|s| s.orientation.is_done()) {
+            h.run_steps(extra);
+            return;
+        }
+    }
+    panic!("the orientation job did not finish");
+}

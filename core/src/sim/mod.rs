@@ -20,6 +20,7 @@
 mod config;
 mod motion;
 mod prng;
+pub mod workload;
 
 pub use config::{
     LinearAccelEpisode, MagDisturbance, MotionConfig, RestPeriod, SimConfig, demo_config,
