@@ -27,6 +27,20 @@ pub(crate) fn unit(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<Vector
     }
 }
 
+/// A finite, non-zero reading as it is, with its squared length (for callers whose use of the
+/// direction is scale-invariant and so skip [`unit`]'s normalisation); otherwise `None`,
+/// counted in `rejected`.
+pub(crate) fn usable(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<(Vector3<f64>, f64)> {
+    let v = v?;
+    let norm_sq = v.norm_squared();
+    if norm_sq.is_finite() && norm_sq > 1e-24 {
+        Some((v, norm_sq))
+    } else {
+        *rejected += 1;
+        None
+    }
+}
+
 /// Largest `(θ/2)²` for which [`exp_map`] uses its Taylor series (`|θ| ≤ 0.2` rad: 20 rad/s at
 /// 100 Hz); the first omitted terms are below `(θ/2)¹²/12! < 3e-21`, far under rounding.
 const EXP_MAP_SERIES_MAX_HALF_ANGLE_SQ: f64 = 0.01;
@@ -96,16 +110,52 @@ pub(crate) fn wrap_angle(a: f64) -> f64 {
 /// step of the exponential map, within ≈ 1e-3 after a first-order step): with `e = n − 1`,
 /// `(1 + e)^(−½)` is its binomial series (terms up to `e⁵` for `|e| ≤ 1e-3`; the first omitted,
 /// `231/1024·e⁶`, is below `3e-19`), in Estrin's scheme: no square root or division on the
-/// filter's dependency chain. Otherwise `1/√n`.
+/// filter's dependency chain. For `|e| ≤ 5e-6` (the usual case: a unit quaternion times a
+/// first-order step of ≈ 10⁻⁴ rad) two terms suffice (the first omitted, `5/16·e³`, is below
+/// `4e-17`) and shorten the chain further. Otherwise `1/√n`.
 pub(crate) fn inv_sqrt(n: f64) -> f64 {
     let e = n - 1.0;
-    if e.abs() <= 1e-3 {
+    if e.abs() <= 5e-6 {
+        (1.0 - 0.5 * e) + e * e * (3.0 / 8.0)
+    } else if e.abs() <= 1e-3 {
         let e2 = e * e;
         (1.0 - 0.5 * e)
             + e2 * (3.0 / 8.0 - e * (5.0 / 16.0))
             + e2 * e2 * (35.0 / 128.0 - e * (63.0 / 256.0))
     } else {
         n.sqrt().recip()
+    }
+}
+
+/// Largest relative mismatch `|v·r² − 1|` of a [`TrackedInvSqrt`]'s previous value for which
+/// one Newton step is taken instead of a square root and a division. The step leaves a
+/// relative error of about `(3/8)·mismatch²` (≤ 10⁻³ here).
+const TRACKED_INV_SQRT_MAX_MISMATCH: f64 = 0.05;
+
+/// `1/√v` of a quantity that changes little from one sample to the next (a field's horizontal
+/// strength, a gradient's length), by one Newton step `r ← r·(3 − v·r²)/2` from the previous
+/// sample's value: four multiplications instead of a square root and a division, which are the
+/// longest latencies in the filters' sample-to-sample dependency chain. Exact (√ and ÷) when
+/// the previous value is missing or too far off ([`TRACKED_INV_SQRT_MAX_MISMATCH`]); otherwise
+/// within a relative 10⁻³ — for a feedback gain, an error of that size only changes how fast the
+/// correction acts, by as much.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrackedInvSqrt {
+    /// The previous value, 0 when there is none.
+    pub value: f64,
+}
+
+impl TrackedInvSqrt {
+    /// `1/√v` for `v > 0` (finite), remembered for the next call.
+    pub(crate) fn next(&mut self, v: f64) -> f64 {
+        let r = self.value;
+        let t = v * r * r;
+        self.value = if (t - 1.0).abs() <= TRACKED_INV_SQRT_MAX_MISMATCH {
+            r * (1.5 - 0.5 * t)
+        } else {
+            v.sqrt().recip()
+        };
+        self.value
     }
 }
 
@@ -280,6 +330,40 @@ mod tests {
             let d = (ours.into_inner() - reference).norm();
             assert!(d < 3e-16, "e = {e}: differs by {d:e}");
         }
+    }
+
+    #[test]
+    fn normalized_is_exact_to_rounding_at_the_two_term_boundary() {
+        for &e in &[4.9e-6_f64, -4.9e-6, 5.1e-6, -5.1e-6] {
+            let q = Quaternion::new(0.3, -0.5, 0.7, 0.1);
+            let q = q * ((1.0 + e) / q.norm_squared()).sqrt();
+            let d = (normalized(&q).into_inner() - q / q.norm()).norm();
+            assert!(d < 3e-16, "e = {e}: differs by {d:e}");
+        }
+    }
+
+    #[test]
+    fn tracked_inv_sqrt_is_exact_at_first_and_within_its_bound_after() {
+        let mut r = TrackedInvSqrt::default();
+        // No previous value: exact.
+        assert!((r.next(400.0) - 0.05).abs() < 1e-17);
+        // A 4 % change (mismatch ≈ 4 %, inside the 5 % window): one Newton step, relative
+        // error ≤ (3/8)·mismatch² + higher order.
+        let v: f64 = 400.0 * 1.04;
+        let exact = v.sqrt().recip();
+        let got = r.next(v);
+        let mismatch: f64 = 0.04;
+        assert!(((got - exact) / exact).abs() <= 0.375 * mismatch.powi(2) * 1.1);
+        assert!((got - exact).abs() > 0.0, "took the Newton step");
+        // A 30 % jump: exact again.
+        let v: f64 = 300.0;
+        assert!((r.next(v) - v.sqrt().recip()).abs() < 1e-17);
+        // A slowly changing value converges quadratically: repeated calls on a constant.
+        let v: f64 = 300.0 * 1.03;
+        for _ in 0..3 {
+            r.next(v);
+        }
+        assert!(((r.next(v) - v.sqrt().recip()) / v.sqrt().recip()).abs() < 1e-15);
     }
 
     #[test]

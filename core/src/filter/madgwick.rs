@@ -84,9 +84,10 @@ pub struct MadgwickState {
     pub pending_dt_secs: f64,
     /// The last magnetometer reading given, µT (for `ignore_repeated_mag`).
     pub last_mag_ut: Option<Vector3<f64>>,
-    /// Norm of the last normalised gradient step's objective `|f|` (0 without a correction),
-    /// dimensionless: how far the measurements are from the model.
-    pub objective_norm: f64,
+    /// Squared norm of the last normalised gradient step's objective `|f|²` (0 without a
+    /// correction), dimensionless: how far the measurements are from the model (the internals
+    /// show its square root, `objective_norm`; the square root is taken only then).
+    pub objective_norm_sq: f64,
     /// What was done with the input so far.
     pub stats: FilterStats,
 }
@@ -98,7 +99,7 @@ impl Default for MadgwickState {
             initialised: false,
             pending_dt_secs: 0.0,
             last_mag_ut: None,
-            objective_norm: 0.0,
+            objective_norm_sq: 0.0,
             stats: FilterStats::default(),
         }
     }
@@ -175,7 +176,7 @@ fn madgwick_step(
     let u = Quaternion::new(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt);
     let mut q_next = u;
     let mut norm_sq = u.norm_squared();
-    let mut objective = 0.0;
+    let mut objective_sq = 0.0;
     if let Some(a) = a {
         // (25) and (26): the gravity objective and its Jacobian; s = Jᵀ f. `v` is the earth's
         // "up" in the body frame, q*·(0, 0, 1)·q, the third row of q's rotation matrix.
@@ -229,10 +230,10 @@ fn madgwick_step(
             let s = Quaternion::new(s[0], s[1], s[2], s[3]);
             q_next = u - s * kappa;
             norm_sq += kappa * (-2.0 * u.dot(&s)) + (beta * dt).powi(2);
-            objective = ff.sqrt();
+            objective_sq = ff;
         }
     }
-    (q_next, norm_sq, objective)
+    (q_next, norm_sq, objective_sq)
 }
 
 impl OrientationFilter for Madgwick {
@@ -287,7 +288,7 @@ impl OrientationFilter for Madgwick {
         };
         // The magnetometer term needs the accelerometer's (as in Madgwick's MARG update).
         let m = if a.is_some() { m } else { None };
-        let (q, norm_sq, objective) = madgwick_step(
+        let (q, norm_sq, objective_sq) = madgwick_step(
             st.nwu_from_body.quaternion(),
             &gyro_rad_per_s,
             a,
@@ -297,7 +298,7 @@ impl OrientationFilter for Madgwick {
         );
         if norm_sq.is_finite() && norm_sq > 0.0 {
             st.nwu_from_body = UnitQuaternion::new_unchecked(q * inv_sqrt(norm_sq));
-            st.objective_norm = objective;
+            st.objective_norm_sq = objective_sq;
             st.stats.updates += 1;
         } else {
             st.stats.skipped_non_finite += 1;
@@ -316,7 +317,7 @@ impl OrientationFilter for Madgwick {
         FilterInternals {
             scalars: vec![
                 ("beta_rad_per_s", self.params.beta_rad_per_s),
-                ("objective_norm", self.state.objective_norm),
+                ("objective_norm", self.state.objective_norm_sq.sqrt()),
             ],
             ..FilterInternals::default()
         }

@@ -32,7 +32,7 @@
 //! Parameters ([`MahonyParams`]) and state ([`MahonyState`]) are kept apart; the filter has no
 //! derived coefficients beyond the parameters themselves.
 
-use super::common::{exp_map, normalized, stale_mag, unit};
+use super::common::{TrackedInvSqrt, exp_map, inv_sqrt, normalized, stale_mag, unit, usable};
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
@@ -103,6 +103,8 @@ pub struct MahonyState {
     pub pending_dt_secs: f64,
     /// The last magnetometer reading given, µT (for `ignore_repeated_mag`).
     pub last_mag_ut: Option<Vector3<f64>>,
+    /// `1/|h_h|`, 1/µT: the inverse horizontal strength of the last reading used.
+    pub inv_horizontal_ut: TrackedInvSqrt,
     /// What was done with the input so far.
     pub stats: FilterStats,
 }
@@ -115,6 +117,7 @@ impl Default for MahonyState {
             initialised: false,
             pending_dt_secs: 0.0,
             last_mag_ut: None,
+            inv_horizontal_ut: TrackedInvSqrt::default(),
             stats: FilterStats::default(),
         }
     }
@@ -261,15 +264,18 @@ impl OrientationFilter for Mahony {
             mag_ut,
             &mut st.last_mag_ut,
         );
+        // The reading as measured, with its squared length: the heading correction below is
+        // invariant to the field's scale, so the hot path skips normalising it.
         let m = if self.params.use_mag && !repeated {
-            unit(mag_ut, &mut st.stats.rejected_mag)
+            usable(mag_ut, &mut st.stats.rejected_mag)
         } else {
             None
         };
+        let unit_m = || m.map(|(m, norm_sq)| m * inv_sqrt(norm_sq));
 
         if !st.initialised {
             st.initialised = true;
-            if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
+            if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, unit_m())) {
                 st.earth_from_body = q0;
                 st.stats.updates += 1;
                 return;
@@ -286,6 +292,7 @@ impl OrientationFilter for Mahony {
         }
 
         if self.params.reference_form {
+            let m = unit_m();
             self.reference_step(dt_secs, gyro_rad_per_s, a, m);
             return;
         }
@@ -306,24 +313,35 @@ impl OrientationFilter for Mahony {
             // a × â with the estimated up â = −down.
             error += down_body.cross(&a);
         }
-        if let Some(m) = m {
-            let h = q.transform_vector(&m);
-            // Not hypot (several times slower); h is a unit vector.
-            let horizontal = (h.x * h.x + h.y * h.y).sqrt();
+        if let Some((m, norm_sq)) = m {
+            // The horizontal (NED x, y) part of h = q·m, from the first two rows of q's
+            // rotation matrix (h_z is not needed).
+            let hx = (1.0 - 2.0 * (y * y + z * z)) * m.x
+                + 2.0 * (x * y - w * z) * m.y
+                + 2.0 * (x * z + w * y) * m.z;
+            let hy = 2.0 * (x * y + w * z) * m.x
+                + (1.0 - 2.0 * (x * x + z * z)) * m.y
+                + 2.0 * (y * z - w * x) * m.z;
+            let horizontal_sq = hx * hx + hy * hy;
             // Near a magnetic pole the heading is undefined: no mag correction there.
-            if horizontal >= MIN_HORIZONTAL_FIELD {
-                // Vertical (NED z) part of h × b with b = (|h_h|, 0, h_z), divided by |h_h|²:
-                // −sin(heading error), about the earth's vertical, expressed in the body frame
-                // (q⁻¹·(0, 0, s) = s·down).
-                error += down_body * (-h.y / horizontal);
+            if horizontal_sq >= MIN_HORIZONTAL_FIELD * MIN_HORIZONTAL_FIELD * norm_sq {
+                // Vertical (NED z) part of ĥ × b with b = (|ĥ_h|, 0, ĥ_z), divided by |ĥ_h|²
+                // (ĥ = h/|h|): −sin(heading error) = −h_y/|h_h|, about the earth's vertical,
+                // expressed in the body frame (q⁻¹·(0, 0, s) = s·down).
+                error += down_body * (-hy * st.inv_horizontal_ut.next(horizontal_sq));
             }
         }
         if self.params.ki_per_s2 > 0.0 {
             st.integral_rad_per_s += self.params.ki_per_s2 * dt_secs * error;
         }
         let correction = self.params.kp_per_s * error + st.integral_rad_per_s;
-        let q = q * exp_map(&(correction * dt_secs));
-        st.earth_from_body = normalized(q.quaternion());
+        // The correction's rotation (k_p·|e|·dt, ≈ 10⁻⁴ rad a sample at the defaults) by its
+        // first-order exponential (1, v/2), normalised: that turns by 2·atan(|v|/2), short of
+        // |v| by |v|³/12 (10⁻¹³ rad here; a large correction, as after a long gap, is merely
+        // applied a little slower).
+        let half = correction * (0.5 * dt_secs);
+        let q = q.quaternion() + q.quaternion() * nalgebra::Quaternion::from_imag(half);
+        st.earth_from_body = normalized(&q);
         st.stats.updates += 1;
     }
 

@@ -34,6 +34,7 @@ mod registry;
 pub mod remap;
 mod tilt;
 
+pub use common::TrackedInvSqrt;
 pub use ecompass::{ECompass, ECompassParams, ECompassState};
 pub use eskf::{Eskf, EskfParams, EskfState};
 pub use frame::EarthFrame;
