@@ -380,7 +380,9 @@ struct DeviceGpu {
     grid: Geometry,
     rose: Geometry,
     axes: Geometry,
-    model: Option<(u64, Geometry)>,
+    /// The uploaded model: its generation, geometry and whether it is closed (drawn with back
+    /// faces culled, about half the triangles a software rasteriser fills).
+    model: Option<(u64, Geometry, bool)>,
     /// The model's bounding box, whose flattened image is the shadow (12 triangles instead of
     /// the whole model a second time).
     shadow_box: Option<Geometry>,
@@ -439,16 +441,18 @@ impl GpuResources for DeviceGpu {
         if self
             .model
             .as_ref()
-            .is_none_or(|(g, _)| *g != frame.model_generation)
+            .is_none_or(|(g, _, _)| *g != frame.model_generation)
         {
-            if let Some((_, old)) = self.model.take() {
+            if let Some((_, old, _)) = self.model.take() {
                 old.destroy(gl);
             }
             if let Some(old) = self.shadow_box.take() {
                 old.destroy(gl);
             }
             match programs::upload_mesh(gl, &frame.model) {
-                Ok(g) => self.model = Some((frame.model_generation, g)),
+                Ok(g) => {
+                    self.model = Some((frame.model_generation, g, frame.model.is_closed()));
+                }
                 Err(e) => log::error!("device view: cannot upload the model: {e}"),
             }
             let finite = frame.model.positions.iter().filter(|p| p.is_finite());
@@ -485,7 +489,7 @@ impl GpuResources for DeviceGpu {
         if frame.settings.show_compass {
             p.draw(gl, lighting, &Mat4::IDENTITY, false, &self.rose);
         }
-        if let Some((_, model)) = &self.model {
+        if let Some((_, model, closed)) = &self.model {
             if frame.settings.shadow
                 && let Some(shadow_box) = &self.shadow_box
             {
@@ -511,6 +515,8 @@ impl GpuResources for DeviceGpu {
                 p.set_tint(gl, glam::Vec4::ONE);
                 gl::set_shadow_stage(gl, ShadowStage::Off);
             }
+            let reflected = frame.world_from_body.determinant() < 0.0;
+            gl::set_back_face_culling(gl, *closed, reflected);
             p.draw(gl, lighting, &frame.world_from_body, true, model);
             if !frame.ghosts.is_empty() {
                 // Ghosts after the opaque scene: blended, depth tested, not written.
@@ -522,6 +528,7 @@ impl GpuResources for DeviceGpu {
                 p.set_tint(gl, glam::Vec4::ONE);
                 gl::set_ghost_stage(gl, false);
             }
+            gl::set_back_face_culling(gl, false, false);
         }
         if frame.settings.show_axes {
             p.draw(gl, lighting, &frame.world_from_body, true, &self.axes);
@@ -540,7 +547,7 @@ impl GpuResources for DeviceGpu {
         if let Some(b) = self.shadow_box {
             b.destroy(gl);
         }
-        if let Some((_, m)) = self.model {
+        if let Some((_, m, _)) = self.model {
             m.destroy(gl);
         }
     }

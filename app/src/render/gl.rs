@@ -647,6 +647,23 @@ pub(crate) fn set_depth_test(gl: &glow::Context, on: bool) {
     }
 }
 
+/// Cull back faces (on) for a closed, consistently wound mesh ([`crate::render::mesh::Mesh::is_closed`]),
+/// or draw both sides (off, the state `begin_3d` leaves). `reflected`: the model matrix has a
+/// negative determinant, which turns counter-clockwise faces clockwise on screen.
+pub(crate) fn set_back_face_culling(gl: &glow::Context, on: bool, reflected: bool) {
+    // SAFETY: state change only.
+    unsafe {
+        if on {
+            gl.enable(glow::CULL_FACE);
+            gl.cull_face(glow::BACK);
+            gl.front_face(if reflected { glow::CW } else { glow::CCW });
+        } else {
+            gl.disable(glow::CULL_FACE);
+            gl.front_face(glow::CCW);
+        }
+    }
+}
+
 /// Stages of the planar shadow (see `DeviceGpu::paint`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum ShadowStage {

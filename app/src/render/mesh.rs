@@ -49,6 +49,46 @@ impl Mesh {
         self.indices.len() / 3
     }
 
+    /// Whether the mesh is closed and consistently wound: every edge between two vertex
+    /// *positions* is used as often from a to b as from b to a (a union of closed surfaces,
+    /// each with its triangles counter-clockwise seen from outside, as every shape built here
+    /// is; faces may have their own vertices for flat normals). Only such a mesh may be drawn
+    /// with back faces culled: each pixel it covers shows a front face. An open surface, a
+    /// file with mixed winding or degenerate indices gives `false`.
+    pub fn is_closed(&self) -> bool {
+        use std::collections::HashMap;
+        if self.indices.is_empty() || !self.indices.len().is_multiple_of(3) {
+            return false;
+        }
+        // Vertex index → id of its position (bit-exact: shared corners are computed alike).
+        let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
+        let mut position_id = Vec::with_capacity(self.positions.len());
+        for p in &self.positions {
+            let key = p.to_array().map(f32::to_bits);
+            let next = u32::try_from(ids.len()).unwrap_or(u32::MAX);
+            position_id.push(*ids.entry(key).or_insert(next));
+        }
+        // Balance of each undirected edge: +1 for a→b, −1 for b→a (a < b).
+        let mut balance: HashMap<(u32, u32), i64> = HashMap::new();
+        for tri in self.indices.chunks_exact(3) {
+            let Some(v) = tri
+                .iter()
+                .map(|&i| position_id.get(i as usize).copied())
+                .collect::<Option<Vec<u32>>>()
+            else {
+                return false;
+            };
+            for (a, b) in [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])] {
+                if a == b {
+                    continue; // a degenerate edge bounds nothing
+                }
+                let (key, sign) = if a < b { ((a, b), 1) } else { ((b, a), -1) };
+                *balance.entry(key).or_insert(0) += sign;
+            }
+        }
+        balance.values().all(|&b| b == 0)
+    }
+
     /// True if there is nothing to draw.
     pub fn is_empty(&self) -> bool {
         self.indices.len() < 3 || self.positions.is_empty()
@@ -274,16 +314,23 @@ impl Mesh {
         m
     }
 
-    /// A flat polygon (convex, counter-clockwise seen from `normal`'s side), one colour.
+    /// A flat polygon (convex, counter-clockwise seen from `normal`'s side), one colour, two
+    /// sided: the back is its own triangles, wound the other way with the normal reversed, so
+    /// that the polygon is a closed (zero-thickness) surface that back-face culling draws from
+    /// either side ([`Mesh::is_closed`]).
     fn flat_polygon(points: &[Vec3], normal: Vec3, color: Vec3) -> Mesh {
         let mut m = Mesh::default();
-        for &p in points {
-            m.positions.push(p);
-            m.normals.push(normal);
-            m.colors.push(color);
+        let n = points.len() as u32;
+        for side_normal in [normal, -normal] {
+            for &p in points {
+                m.positions.push(p);
+                m.normals.push(side_normal);
+                m.colors.push(color);
+            }
         }
-        for k in 1..points.len().saturating_sub(1) {
-            m.indices.extend_from_slice(&[0, k as u32, k as u32 + 1]);
+        for k in 1..n.saturating_sub(1) {
+            m.indices.extend_from_slice(&[0, k, k + 1]);
+            m.indices.extend_from_slice(&[n, n + k + 1, n + k]);
         }
         m
     }
@@ -520,6 +567,26 @@ mod tests {
             "long in x, flat in z: {ext}"
         );
         assert!(((lo + hi) * 0.5).length() < 1e-5);
+    }
+
+    #[test]
+    fn closed_meshes_are_told_from_open_and_mixed_ones() {
+        assert!(Mesh::circuit_board().is_closed(), "the default model");
+        let cube = Mesh::cuboid(Vec3::splat(-1.0), Vec3::splat(1.0), Vec3::ONE);
+        assert!(cube.is_closed());
+        // One face removed: open.
+        let mut open = cube.clone();
+        open.indices.truncate(open.indices.len() - 6);
+        assert!(!open.is_closed());
+        // One triangle flipped: mixed winding.
+        let mut mixed = cube.clone();
+        mixed.indices.swap(1, 2);
+        assert!(!mixed.is_closed());
+        // Reflected (the winding is kept counter-clockwise by `transform`): still closed.
+        let mut reflected = cube;
+        reflected.transform(Mat3::from_diagonal(Vec3::new(-1.0, 1.0, 1.0)), Vec3::ZERO);
+        assert!(reflected.is_closed());
+        assert!(!Mesh::default().is_closed());
     }
 
     #[test]
