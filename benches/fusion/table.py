@@ -36,7 +36,8 @@ def main():
                  "movement phase (BROAD's metrics; 6D with the constant heading offset removed). "
                  "Reference implementations run in the same benchmark run on the same files. "
                  "imulab's parameters: one set for all trials (its defaults, tuned on all 18 "
-                 "trials: the same data it is scored on).")
+                 "trials: the same data it is scored on; the 6D gyro-scale parameters tuned on "
+                 "nine trials and checked on the other nine, see \"6D gyro scale states\" below).")
     lines.append("")
     for dim in ["9d", "6d"]:
         lines.append(f"**{dim.upper()}, mean over the group** (total / heading / inclination; "

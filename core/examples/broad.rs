@@ -187,6 +187,15 @@ fn main() {
                     // run_filter's loop including the output Vec: an end-to-end rate, not a
                     // criterion figure.
                     m.insert("samples_per_sec".into(), json!(samples.len() as f64 / secs));
+                    // The filter's internal scalars at the end of the trial (e.g. the gyro
+                    // scale-error estimates), for diagnosis.
+                    let end: serde_json::Map<String, Value> = f
+                        .internals()
+                        .scalars
+                        .iter()
+                        .map(|(n, x)| ((*n).to_owned(), json!(x)))
+                        .collect();
+                    m.insert("internals_end".into(), Value::Object(end));
                 }
                 if let Some(d) = &args.dump {
                     dump(d, trial, name, dim, &enu);

@@ -29,6 +29,20 @@
 //!   earth-frame low-pass on, that inflation only made things worse, so its defaults switch it
 //!   off (scales of 100 m/s² and 1000 rad/s); the low-pass is what handles linear acceleration
 //!   (on BROAD's fast-translation trial the 6D error went from 16.7° to 1.7° with it).
+//! - **Gyro scale (6D)**: the gyro reads `(1 + k)·ω + b` with a small unknown scale-factor
+//!   error `k` per body axis; in 6D three more error states `δk = k_est − k` extend the state
+//!   (`gyro_scale_sigma_init > 0`; not in 9D, where the magnetometer bounds the heading). The
+//!   rate is corrected as `(ω_m − b)/(1 + k)` and the error propagates as
+//!   `φ̇ = −R·δb − R·diag(ω)·δk`, so `Φ` gains the block `−R·diag(ω)·dt`. The accelerometer
+//!   observes `δk` of an axis while the body turns about it with the axis horizontal (the tilt
+//!   error grows as `k·ω·t`); about the vertical it is unobservable, like the heading. Above
+//!   `gyro_scale_gate_rate_rad_per_s` the accelerometer update leaves the scale states alone (a
+//!   Schmidt "consider" update: zero gain for them, their cross-covariance still updated),
+//!   because fast rotation brings centripetal acceleration that the low-pass does not remove.
+//!   Measured on BROAD (`BENCHMARKS.md`): the estimates stay small (≤ 1 ‰ on most trials), and
+//!   the gain comes mostly from the covariance: an uncertain scale makes the attitude
+//!   uncertainty grow with the angle turned, so the accelerometer corrects more after fast
+//!   rotation (with the gate fully closed, i.e. never learning, the errors are the same to 1 %).
 //! - **Rest**: the body is at rest when, for `rest_min_secs`, the gyro and accelerometer stay
 //!   within `rest_gyro_th_rad_per_s` and `rest_accel_th_m_per_s2` of their own low-passed values
 //!   (time constant `rest_filter_tau_secs`), the rest criterion of VQF, and the low-passed,
@@ -51,18 +65,21 @@
 //!
 //! # Tuning and measured limits
 //! The defaults are one parameter set for every recording, tuned on all 18 BROAD trials (the
-//! same data `BENCHMARKS.md` scores; there is no held-out set). On BROAD the 6D error is almost
+//! same data `BENCHMARKS.md` scores), except the gyro-scale parameters (session 6), tuned on
+//! nine of them (01, 04, 08, 12, 15, 21, 26, 30, 34) and checked on the other nine. On BROAD the 6D error is almost
 //! all heading drift *in motion*: integrating the gyro with the bias from the initial rest
 //! (which equals the bias of the final rest) drifts ≈ 14° in heading over the two minutes of
 //! trial 01, which a least-squares fit against the optical truth attributes to gyro scale and
 //! misalignment errors of 0.3–0.5 %. No accelerometer-only filter sees that drift about the
 //! vertical, which is why imulab's 6D error equals VQF's there; in 9D the magnetometer bounds it.
+//! The scale states do not learn it either: on the rotation trials most of the turning is about
+//! the vertical, and even gyro data scaled by a known 1.003 moved their estimates by < 1 ‰.
 //!
 //! Parameters ([`ImulabParams`]), state ([`ImulabState`]) and derived coefficients
 //! ([`ImulabCoefficients`], recomputed when a parameter changes) are kept apart.
 //!
 //! # Cost
-//! A sample costs ≈ 150 ns natively and about the same in WebAssembly (`BENCHMARKS.md`,
+//! A sample costs ≈ 150 ns natively in 9D (6 error states) and about the same in WebAssembly (`BENCHMARKS.md`,
 //! "Filter speed"). The covariance is updated blockwise and only in its upper triangle (it stays
 //! exactly symmetric, so no re-symmetrisation), the Kalman updates are the closed-form 2 × 2
 //! (accelerometer) and 3 × 3 (rest) ones on fixed-size arrays, the rest detector compares
@@ -80,7 +97,10 @@ use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
-use nalgebra::{Matrix3, Matrix6, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, SMatrix, UnitQuaternion, Vector3};
+
+/// Error-state dimension with the gyro-scale states (`[φ, δb, δk]`).
+const DIM: usize = 9;
 
 /// Smallest horizontal fraction of the unit field for a heading (dip ≤ ≈ 84°).
 const MIN_HORIZONTAL_FIELD: f64 = 0.1;
@@ -104,6 +124,32 @@ pub struct ImulabParams {
     /// Largest bias estimate, rad/s per axis (> 0): the estimate is clipped to this. Default
     /// 2 °/s.
     pub bias_clip_rad_per_s: f64,
+    /// Initial uncertainty of the gyro's relative scale-factor error per body axis,
+    /// dimensionless (one sigma, ≥ 0; 0.001 = 1 ‰). With a value > 0 the 6D filter
+    /// (`use_mag` false) estimates the scale error `k` of each axis (the gyro reads
+    /// `(1 + k)·ω + b`) as three more error states, observable through the accelerometer while
+    /// the body turns about a horizontal axis; 0 switches the states off (the cheaper 6-state
+    /// filter). Not used in 9D: there the magnetometer bounds the heading drift a scale error
+    /// causes, and on BROAD the states made the 9D errors larger (0.71× → 0.75× VQF's mean).
+    /// Larger: learns faster, and more of the accelerometer's other errors. Read at
+    /// (re)initialisation. Default 0.002 (tuned on half of BROAD, see `BENCHMARKS.md`).
+    pub gyro_scale_sigma_init: f64,
+    /// Random walk of the gyro scale-factor error, 1/√s (≥ 0): how fast the true scale may
+    /// wander (it also keeps the estimate able to follow). Larger: follows faster, noisier.
+    /// Default 1e-5.
+    pub gyro_scale_walk_per_sqrt_s: f64,
+    /// Largest scale-error estimate per axis, dimensionless (> 0): the estimate is clipped to
+    /// this. Default 0.02 (2 %).
+    pub gyro_scale_clip: f64,
+    /// The scale states learn from an accelerometer update only while the bias-corrected
+    /// angular rate is below this, rad/s (> 0); above it the update still corrects tilt and
+    /// bias but leaves the scale estimate alone (a Schmidt "consider" update). Fast rotation
+    /// comes with centripetal acceleration (∝ ω², a sensor off the rotation axis) that the
+    /// accelerometer's low-pass does not average out and that the scale states would mistake
+    /// for a scale error. Larger: learns from faster motion too. Default 1 rad/s (≈ 57 °/s;
+    /// on BROAD without the gate the scale states made the 6D errors 26 % larger on half the
+    /// trials, with it 7 % smaller, see `BENCHMARKS.md`).
+    pub gyro_scale_gate_rate_rad_per_s: f64,
     /// Tilt-measurement noise density of the accelerometer, rad·√s (> 0). With the gyro noise
     /// it sets the tilt correction's time constant, ≈ `accel_noise / gyro_noise` seconds.
     /// Larger: slower, less disturbed by linear acceleration. Default 0.012.
@@ -178,6 +224,10 @@ impl Default for ImulabParams {
             bias_walk_rad_per_s_sqrt_s: 2e-5,
             bias_sigma_init_rad_per_s: 0.5 * deg,
             bias_clip_rad_per_s: 2.0 * deg,
+            gyro_scale_sigma_init: 0.002,
+            gyro_scale_walk_per_sqrt_s: 1e-5,
+            gyro_scale_clip: 0.02,
+            gyro_scale_gate_rate_rad_per_s: 1.0,
             accel_noise_rad_sqrt_s: 0.012,
             accel_lp_tau_secs: 3.0,
             accel_norm_scale_m_per_s2: 100.0,
@@ -219,6 +269,10 @@ pub struct ImulabCoefficients {
     pub inv_rate_scale_sq: f64,
     /// Rest bias-measurement variance density, rad²/s.
     pub rest_var_density: f64,
+    /// Scale random-walk variance rate, 1/s.
+    pub scale_var_rate: f64,
+    /// `gyro_scale_gate_rate²`, rad²/s².
+    pub scale_gate_rate_sq: f64,
 }
 
 impl ImulabCoefficients {
@@ -232,6 +286,8 @@ impl ImulabCoefficients {
             inv_norm_scale_sq: p.accel_norm_scale_m_per_s2.powi(-2),
             inv_rate_scale_sq: p.accel_rate_scale_rad_per_s.powi(-2),
             rest_var_density: p.rest_bias_noise_rad_per_s_sqrt_hz.powi(2),
+            scale_var_rate: p.gyro_scale_walk_per_sqrt_s.powi(2),
+            scale_gate_rate_sq: p.gyro_scale_gate_rate_rad_per_s.powi(2),
         }
     }
 }
@@ -266,8 +322,15 @@ pub struct ImulabState {
     pub q6: UnitQuaternion<f64>,
     /// Gyro-bias estimate, rad/s, body frame.
     pub bias_rad_per_s: Vector3<f64>,
-    /// Error covariance of `[φ (earth, rad), δb (body, rad/s)]`.
-    pub covariance: Matrix6<f64>,
+    /// Gyro scale-factor error estimate per body axis, dimensionless (the gyro reads
+    /// `(1 + k)·ω + b`; zero unless `gyro_scale_sigma_init > 0`).
+    pub gyro_scale_error: Vector3<f64>,
+    /// Whether the scale states are estimated (set at (re)initialisation from
+    /// `gyro_scale_sigma_init > 0`).
+    pub scale_states: bool,
+    /// Error covariance of `[φ (earth, rad), δb (body, rad/s), δk (body, 1)]`; the last three
+    /// rows and columns are used only with `scale_states`.
+    pub covariance: SMatrix<f64, DIM, DIM>,
     /// Whether the first usable sample has set the orientation.
     pub initialised: bool,
     /// Low-passed gyro, rad/s (rest detector).
@@ -297,7 +360,9 @@ impl Default for ImulabState {
         Self {
             q6: UnitQuaternion::identity(),
             bias_rad_per_s: Vector3::zeros(),
-            covariance: Matrix6::zeros(),
+            gyro_scale_error: Vector3::zeros(),
+            scale_states: false,
+            covariance: SMatrix::zeros(),
             initialised: false,
             gyro_lp_rad_per_s: Vector3::zeros(),
             accel_lp_m_per_s2: Vector3::zeros(),
@@ -366,6 +431,38 @@ const PARAM_TABLE: &[(&str, &str, f64, f64, &str)] = &[
         1e-6,
         1.0,
         "Largest bias estimate per axis.",
+    ),
+    (
+        "gyro_scale_sigma_init",
+        "",
+        0.0,
+        0.1,
+        "Initial uncertainty of the gyro's per-axis scale-factor error (0.001 = 1 ‰); > 0 \
+         estimates the scale errors as three more states in 6D (observable while the body turns \
+         about a horizontal axis), 0 switches them off; not used in 9D. Read at \
+         (re)initialisation.",
+    ),
+    (
+        "gyro_scale_walk_per_sqrt_s",
+        "1/√s",
+        0.0,
+        0.01,
+        "How fast the gyro scale-factor error may wander. Larger: follows faster, noisier.",
+    ),
+    (
+        "gyro_scale_clip",
+        "",
+        1e-6,
+        0.5,
+        "Largest scale-error estimate per axis.",
+    ),
+    (
+        "gyro_scale_gate_rate_rad_per_s",
+        "rad/s",
+        1e-6,
+        100.0,
+        "The scale states learn only while the angular rate is below this (fast rotation comes \
+         with centripetal acceleration). Larger: learns from faster motion too.",
     ),
     (
         "accel_noise_rad_sqrt_s",
@@ -516,6 +613,10 @@ impl Imulab {
             "bias_walk_rad_per_s_sqrt_s" => p.bias_walk_rad_per_s_sqrt_s,
             "bias_sigma_init_rad_per_s" => p.bias_sigma_init_rad_per_s,
             "bias_clip_rad_per_s" => p.bias_clip_rad_per_s,
+            "gyro_scale_sigma_init" => p.gyro_scale_sigma_init,
+            "gyro_scale_walk_per_sqrt_s" => p.gyro_scale_walk_per_sqrt_s,
+            "gyro_scale_clip" => p.gyro_scale_clip,
+            "gyro_scale_gate_rate_rad_per_s" => p.gyro_scale_gate_rate_rad_per_s,
             "accel_noise_rad_sqrt_s" => p.accel_noise_rad_sqrt_s,
             "accel_lp_tau_secs" => p.accel_lp_tau_secs,
             "accel_norm_scale_m_per_s2" => p.accel_norm_scale_m_per_s2,
@@ -541,6 +642,10 @@ impl Imulab {
             "bias_walk_rad_per_s_sqrt_s" => &mut p.bias_walk_rad_per_s_sqrt_s,
             "bias_sigma_init_rad_per_s" => &mut p.bias_sigma_init_rad_per_s,
             "bias_clip_rad_per_s" => &mut p.bias_clip_rad_per_s,
+            "gyro_scale_sigma_init" => &mut p.gyro_scale_sigma_init,
+            "gyro_scale_walk_per_sqrt_s" => &mut p.gyro_scale_walk_per_sqrt_s,
+            "gyro_scale_clip" => &mut p.gyro_scale_clip,
+            "gyro_scale_gate_rate_rad_per_s" => &mut p.gyro_scale_gate_rate_rad_per_s,
             "accel_noise_rad_sqrt_s" => &mut p.accel_noise_rad_sqrt_s,
             "accel_lp_tau_secs" => &mut p.accel_lp_tau_secs,
             "accel_norm_scale_m_per_s2" => &mut p.accel_norm_scale_m_per_s2,
@@ -599,11 +704,19 @@ impl Imulab {
         let st = &mut self.state;
         st.q6 = earth_from_body;
         st.bias_rad_per_s = bias_rad_per_s;
-        st.covariance = Matrix6::zeros();
+        st.covariance = SMatrix::zeros();
         let (t, b) = (tilt_sigma_rad.powi(2), bias_sigma_rad_per_s.powi(2));
+        // The scale states are a 6D feature (see `gyro_scale_sigma_init`).
+        let k = if self.params.use_mag {
+            0.0
+        } else {
+            self.params.gyro_scale_sigma_init.powi(2)
+        };
+        st.scale_states = k > 0.0;
         for i in 0..3 {
             st.covariance[(i, i)] = t;
             st.covariance[(i + 3, i + 3)] = b;
+            st.covariance[(i + 6, i + 6)] = k;
         }
         st.mag.heading_offset_rad = 0.0;
         st.initialised = true;
@@ -636,43 +749,110 @@ impl Imulab {
         true
     }
 
+    /// Set the gyro scale-factor error estimate (dimensionless, per body axis) and its
+    /// uncertainty (one sigma), e.g. to hand a forward pass's estimate to a backward pass. No
+    /// effect unless the scale states are on (`gyro_scale_sigma_init > 0` at initialisation).
+    pub fn set_gyro_scale_error(&mut self, scale_error: Vector3<f64>, sigma: f64) {
+        let st = &mut self.state;
+        if !st.scale_states {
+            return;
+        }
+        let clip = self.params.gyro_scale_clip;
+        st.gyro_scale_error = scale_error.map(|k| k.clamp(-clip, clip));
+        for i in 6..DIM {
+            for j in 0..DIM {
+                st.covariance[(i, j)] = 0.0;
+                st.covariance[(j, i)] = 0.0;
+            }
+            st.covariance[(i, i)] = sigma * sigma;
+        }
+    }
+
     fn predict(&mut self, gyro: &Vector3<f64>, dt: f64) {
+        let st = &mut self.state;
+        let mut w = gyro - st.bias_rad_per_s;
+        if st.scale_states {
+            // The gyro reads (1 + k)·ω + b.
+            w = w.component_div(&st.gyro_scale_error.add_scalar(1.0));
+        }
+        st.q6 *= exp_map(&(w * dt));
+        if st.scale_states {
+            self.propagate::<DIM>(&w, dt);
+        } else {
+            self.propagate::<6>(&w, dt);
+        }
+    }
+
+    /// Covariance propagation over the first `D` error states (6: `[φ, δb]`, 9: with `δk`).
+    ///
+    /// `φ̇ = R·(ω̂ − ω) = −R·δb − R·diag(ω̂)·δk`, so `Φ = [[I, −G], [0, I]]` with
+    /// `G = [R·dt, R·diag(ω̂)·dt]` (3 × (D − 3)). Blockwise with `P = [[A, B], [Bᵀ, C]]`:
+    /// `B' = B − G·C`, `A' = A − B'·Gᵀ − G·Bᵀ + σ_g²·dt·I` (which equals
+    /// `A − G·Bᵀ − B·Gᵀ + G·C·Gᵀ`), `C' = C + Q`. Only the upper triangles of A' and C' are computed and mirrored: P stays
+    /// exactly symmetric.
+    fn propagate<const D: usize>(&mut self, w: &Vector3<f64>, dt: f64) {
         let c = self.coefficients;
         let st = &mut self.state;
-        let w = gyro - st.bias_rad_per_s;
-        st.q6 *= exp_map(&(w * dt));
-        // P = Φ P Φᵀ + Q with Φ = [[I, −M], [0, I]], M = R·dt, blockwise with
-        // P = [[A, B], [Bᵀ, C]]: B' = B − M·C, A' = A − B'·Mᵀ − M·Bᵀ + σ_g²·dt·I (which equals
-        // A − M·Bᵀ − B·Mᵀ + M·C·Mᵀ), C' = C + σ_b²·dt·I. Only the upper triangles of A' and C'
-        // are computed and mirrored: P stays exactly symmetric.
-        let m = st.q6.to_rotation_matrix().into_inner() * dt;
+        let r = st.q6.to_rotation_matrix().into_inner() * dt;
+        let mut g = [[0.0; DIM]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                g[i][j] = r[(i, j)];
+                if D > 6 {
+                    g[i][j + 3] = r[(i, j)] * w[j];
+                }
+            }
+        }
         let p = &mut st.covariance;
-        let b = Matrix3::from_fn(|i, j| p[(i, j + 3)]);
-        let cc = Matrix3::from_fn(|i, j| p[(i + 3, j + 3)]);
-        let b2 = b - m * cc;
-        let (qg, qb) = (c.gyro_var_rate * dt, c.bias_var_rate * dt);
+        let n = D - 3;
+        let mut b = [[0.0; DIM]; 3];
+        let mut b2 = [[0.0; DIM]; 3];
+        for i in 0..3 {
+            for j in 0..n {
+                b[i][j] = p[(i, j + 3)];
+            }
+        }
+        for i in 0..3 {
+            for j in 0..n {
+                let mut v = b[i][j];
+                for k in 0..n {
+                    v -= g[i][k] * p[(k + 3, j + 3)];
+                }
+                b2[i][j] = v;
+            }
+        }
+        let (qg, qb, qk) = (
+            c.gyro_var_rate * dt,
+            c.bias_var_rate * dt,
+            c.scale_var_rate * dt,
+        );
         for i in 0..3 {
             for j in i..3 {
                 let mut a = p[(i, j)];
-                for k in 0..3 {
-                    a -= b2[(i, k)] * m[(j, k)] + m[(i, k)] * b[(j, k)];
+                for k in 0..n {
+                    a -= b2[i][k] * g[j][k] + g[i][k] * b[j][k];
                 }
                 if i == j {
                     a += qg;
-                    p[(i + 3, j + 3)] += qb;
                 }
                 p[(i, j)] = a;
                 p[(j, i)] = a;
             }
-            for j in 0..3 {
-                p[(i, j + 3)] = b2[(i, j)];
-                p[(j + 3, i)] = b2[(i, j)];
+            for j in 0..n {
+                p[(i, j + 3)] = b2[i][j];
+                p[(j + 3, i)] = b2[i][j];
             }
+        }
+        for i in 3..6 {
+            p[(i, i)] += qb;
+        }
+        for i in 6..D {
+            p[(i, i)] += qk;
         }
     }
 
-    /// Apply an error-state correction `x̂ = [φ̂, δb̂]`.
-    fn apply(&mut self, x: &[f64; 6]) {
+    /// Apply an error-state correction `x̂ = [φ̂, δb̂, δk̂]` (the first `D` states).
+    fn apply<const D: usize>(&mut self, x: &[f64; DIM]) {
         let st = &mut self.state;
         let correction = exp_map(&Vector3::new(-x[0], -x[1], -x[2]));
         st.q6 = normalized((correction * st.q6).quaternion());
@@ -682,17 +862,29 @@ impl Imulab {
         for i in 0..3 {
             b[i] = (b[i] - x[i + 3]).clamp(-clip, clip);
         }
+        if D > 6 {
+            let clip = self.params.gyro_scale_clip;
+            let k = &mut st.gyro_scale_error;
+            for i in 0..3 {
+                k[i] = (k[i] - x[i + 6]).clamp(-clip, clip);
+            }
+        }
     }
 
     /// `P ← P − K·(P·Hᵀ)ᵀ` for a measurement of the states `H` selects (`N` of them, from
-    /// `first`), with the gain `K` (6 × N): the Kalman update of the covariance. `K·(P·Hᵀ)ᵀ`
+    /// `first`), with the gain `K` (D × N): the Kalman update of the covariance. `K·(P·Hᵀ)ᵀ`
     /// is symmetric (`K = P·Hᵀ·S⁻¹`, `S` symmetric): its upper triangle is computed and
     /// mirrored.
-    fn covariance_update<const N: usize>(&mut self, k: &[[f64; N]; 6], first: usize) {
+    fn covariance_update<const N: usize, const D: usize>(
+        &mut self,
+        k: &[[f64; N]; DIM],
+        first: usize,
+    ) {
         let p = &mut self.state.covariance;
-        let ph: [[f64; N]; 6] = std::array::from_fn(|i| std::array::from_fn(|n| p[(i, first + n)]));
-        for i in 0..6 {
-            for j in i..6 {
+        let ph: [[f64; N]; DIM] =
+            std::array::from_fn(|i| std::array::from_fn(|n| p[(i, first + n)]));
+        for i in 0..D {
+            for j in i..D {
                 let mut d = 0.0;
                 for n in 0..N {
                     d += k[i][n] * ph[j][n];
@@ -736,6 +928,18 @@ impl Imulab {
         // Measurement z = (u_y, −u_x) = (φ_x, φ_y) + noise with u = lp/|lp|; H selects the
         // first two states, S = P[0..2, 0..2] + r·I.
         let z = [lp.y * inv_lp_norm, -lp.x * inv_lp_norm];
+        if self.state.scale_states {
+            let learn = w2 < c.scale_gate_rate_sq;
+            self.tilt_update::<DIM>(z, r, learn);
+        } else {
+            self.tilt_update::<6>(z, r, false);
+        }
+    }
+
+    /// The accelerometer's Kalman update of the first `D` states; with `learn_scale` false the
+    /// scale states (6..9) get a zero gain (a Schmidt "consider" update: their covariance with
+    /// the other states is still updated, their own block is not).
+    fn tilt_update<const D: usize>(&mut self, z: [f64; 2], r: f64, learn_scale: bool) {
         let p = &self.state.covariance;
         let (s00, s01, s11) = (p[(0, 0)] + r, p[(0, 1)], p[(1, 1)] + r);
         let det = s00 * s11 - s01 * s01;
@@ -745,17 +949,28 @@ impl Imulab {
         }
         let inv_det = det.recip();
         let (i00, i01, i11) = (s11 * inv_det, -s01 * inv_det, s00 * inv_det);
-        // K = P·Hᵀ·S⁻¹ (6 × 2) and x̂ = K·z.
-        let k: [[f64; 2]; 6] = std::array::from_fn(|i| {
+        // K = P·Hᵀ·S⁻¹ (D × 2) and x̂ = K·z.
+        let k: [[f64; 2]; DIM] = std::array::from_fn(|i| {
+            if i >= D || (i >= 6 && !learn_scale) {
+                return [0.0; 2];
+            }
             let (p0, p1) = (p[(i, 0)], p[(i, 1)]);
             [p0 * i00 + p1 * i01, p0 * i01 + p1 * i11]
         });
-        let x: [f64; 6] = std::array::from_fn(|i| k[i][0] * z[0] + k[i][1] * z[1]);
-        self.covariance_update(&k, 0);
-        self.apply(&x);
+        let x: [f64; DIM] = std::array::from_fn(|i| k[i][0] * z[0] + k[i][1] * z[1]);
+        self.covariance_update::<2, D>(&k, 0);
+        self.apply::<D>(&x);
     }
 
     fn rest_bias_update(&mut self, gyro: &Vector3<f64>, dt: f64) {
+        if self.state.scale_states {
+            self.rest_bias_update_n::<DIM>(gyro, dt);
+        } else {
+            self.rest_bias_update_n::<6>(gyro, dt);
+        }
+    }
+
+    fn rest_bias_update_n<const D: usize>(&mut self, gyro: &Vector3<f64>, dt: f64) {
         let r = self.coefficients.rest_var_density / dt;
         let p = &self.state.covariance;
         let mut s = Matrix3::from_fn(|i, j| p[(i + 3, j + 3)]);
@@ -765,15 +980,19 @@ impl Imulab {
         let Some(s_inv) = s.try_inverse() else {
             return;
         };
-        // Innovation: predicted δb minus measured (b_est − ω): z = b_est − ω.
+        // Innovation: predicted δb minus measured (b_est − ω): z = b_est − ω (at rest ω = 0,
+        // so the scale error does not enter).
         let z = self.state.bias_rad_per_s - gyro;
-        // K = P·Hᵀ·S⁻¹ (6 × 3) and x̂ = K·z.
-        let k: [[f64; 3]; 6] = std::array::from_fn(|i| {
+        // K = P·Hᵀ·S⁻¹ (D × 3) and x̂ = K·z.
+        let k: [[f64; 3]; DIM] = std::array::from_fn(|i| {
+            if i >= D {
+                return [0.0; 3];
+            }
             std::array::from_fn(|j| (0..3).map(|n| p[(i, n + 3)] * s_inv[(n, j)]).sum::<f64>())
         });
-        let x: [f64; 6] = std::array::from_fn(|i| (0..3).map(|n| k[i][n] * z[n]).sum::<f64>());
-        self.covariance_update(&k, 3);
-        self.apply(&x);
+        let x: [f64; DIM] = std::array::from_fn(|i| (0..3).map(|n| k[i][n] * z[n]).sum::<f64>());
+        self.covariance_update::<3, D>(&k, 3);
+        self.apply::<D>(&x);
     }
 
     fn rest_detect(&mut self, gyro: &Vector3<f64>, accel: Option<&Vector3<f64>>, dt: f64) {
@@ -983,6 +1202,9 @@ impl OrientationFilter for Imulab {
                     "bias_sigma_rad_per_s",
                     (p[(3, 3)] + p[(4, 4)] + p[(5, 5)]).max(0.0).sqrt(),
                 ),
+                ("gyro_scale_error_x", st.gyro_scale_error.x),
+                ("gyro_scale_error_y", st.gyro_scale_error.y),
+                ("gyro_scale_error_z", st.gyro_scale_error.z),
                 ("heading_offset_rad", st.mag.heading_offset_rad),
                 ("mag_ref_norm_ut", st.mag.ref_norm_ut),
                 ("mag_ref_dip_rad", st.mag.ref_dip_rad),

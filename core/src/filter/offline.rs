@@ -170,6 +170,13 @@ fn smooth_imulab(mut fwd: Imulab, samples: &[ImuSample]) -> Vec<UnitQuaternion<f
         HANDOVER_BIAS_SIGMA_RAD_PER_S,
     );
     bwd.set_mag_state(st.mag);
+    // The gyro scale error is the same backwards (the reversed gyro reads (1 + k)·(−ω) − b):
+    // hand it over with the forward pass's final uncertainty (6D only; a no-op otherwise).
+    let scale_sigma = (6..9)
+        .map(|i| st.covariance[(i, i)])
+        .fold(0.0, f64::max)
+        .sqrt();
+    bwd.set_gyro_scale_error(st.gyro_scale_error, scale_sigma);
     let mut out = vec![UnitQuaternion::identity(); samples.len()];
     let rev = reversed(samples);
     let mut prev: Option<f64> = None;

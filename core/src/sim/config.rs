@@ -114,7 +114,8 @@ impl Default for MotionConfig {
 /// (60 s at 100 Hz, no bias, no hard or soft iron); [`demo_config`] is the embedded demo.
 ///
 /// Sensor model, per sample `k` at time `t_k` (body frame; NED earth frame):
-/// - gyro: `ω_k + gyro_bias + n_g`, where `ω_k` is the true body angular velocity, constant over
+/// - gyro: `(I + gyro_scale_error)·ω_k + gyro_bias + n_g` (per-axis scale error, dimensionless
+///   relative), where `ω_k` is the true body angular velocity, constant over
 ///   `(t_{k−1}, t_k]` (so the truth is exactly `q_k = q_{k−1} ⊗ exp(ω_k·dt_k / 2)`);
 /// - accel: `body_from_earth_k · (0, 0, −gravity) + n_a` (the body only rotates, it does not
 ///   translate, so the specific force is gravity's reaction at every sample);
@@ -137,6 +138,10 @@ pub struct SimConfig {
     pub initial_earth_from_body: UnitQuaternion<f64>,
     /// Constant gyroscope bias, rad/s. Default zero.
     pub gyro_bias_rad_per_s: Vector3<f64>,
+    /// Relative gyroscope scale-factor error per body axis (dimensionless, finite, each > −1):
+    /// axis `i` reads `(1 + gyro_scale_error[i])·ω_i` (before bias and noise). Default zero;
+    /// 0.003 is a 0.3 % (3 ‰) scale error.
+    pub gyro_scale_error: Vector3<f64>,
     /// Gyroscope white-noise density, rad/s/√Hz (≥ 0). Default 2e-4 (≈ 0.011 °/s/√Hz).
     pub gyro_noise_density_rad_per_s_sqrt_hz: f64,
     /// Accelerometer white-noise density, m/s²/√Hz (≥ 0). Default 2e-3 (≈ 200 µg/√Hz).
@@ -180,6 +185,7 @@ impl Default for SimConfig {
             motion: MotionConfig::default(),
             initial_earth_from_body: UnitQuaternion::identity(),
             gyro_bias_rad_per_s: Vector3::zeros(),
+            gyro_scale_error: Vector3::zeros(),
             gyro_noise_density_rad_per_s_sqrt_hz: 2e-4,
             accel_noise_density_m_per_s2_sqrt_hz: 2e-3,
             gravity_m_per_s2: crate::STANDARD_GRAVITY_M_PER_S2,
@@ -270,6 +276,7 @@ pub fn demo_config() -> SimConfig {
             std::f64::consts::PI,
         ),
         gyro_bias_rad_per_s: Vector3::new(0.4, -0.6, 0.25) * (std::f64::consts::PI / 180.0),
+        gyro_scale_error: Vector3::zeros(),
         gyro_noise_density_rad_per_s_sqrt_hz: 0.015_f64.to_radians(),
         accel_noise_density_m_per_s2_sqrt_hz: 300e-6 * crate::STANDARD_GRAVITY_M_PER_S2,
         gravity_m_per_s2: crate::STANDARD_GRAVITY_M_PER_S2,

@@ -187,6 +187,10 @@ fn validate(c: &SimConfig) -> Result<usize, SimError> {
         check("initial_earth_from_body", x, true, "must be finite")?;
     }
     check_vec("gyro_bias_rad_per_s", &c.gyro_bias_rad_per_s)?;
+    check_vec("gyro_scale_error", &c.gyro_scale_error)?;
+    for &x in c.gyro_scale_error.iter() {
+        check("gyro_scale_error", x, x > -1.0, "must be > −1")?;
+    }
     for (name, v) in [
         (
             "gyro_noise_density_rad_per_s_sqrt_hz",
@@ -339,7 +343,10 @@ pub fn simulate(config: &SimConfig) -> Result<SimOutput, SimError> {
         q = UnitQuaternion::new_normalize(q.into_inner());
         let body_from_earth = q.inverse();
 
-        let gyro = w + config.gyro_bias_rad_per_s + noise(&mut gyro_rng, gyro_sigma);
+        let gyro = w
+            + w.component_mul(&config.gyro_scale_error)
+            + config.gyro_bias_rad_per_s
+            + noise(&mut gyro_rng, gyro_sigma);
         let linear: Vector3<f64> = config
             .linear_accel_episodes
             .iter()
