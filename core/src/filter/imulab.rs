@@ -437,7 +437,7 @@ const PARAM_TABLE: &[(&str, &str, f64, f64, &str)] = &[
         "",
         0.0,
         0.1,
-        "Initial uncertainty of the gyro's per-axis scale-factor error (0.001 = 1 ‰); > 0 \
+        "Initial uncertainty of the gyro's per-axis scale-factor error (0.001 = 0.1 %); > 0 \
          estimates the scale errors as three more states in 6D (observable while the body turns \
          about a horizontal axis), 0 switches them off; not used in 9D. Read at \
          (re)initialisation.",
