@@ -277,6 +277,13 @@ impl ImulabApp {
         self.loading = None;
         self.handle_outcome(outcome);
         if let Some(session) = &mut self.session {
+            // The demo plays calibrated: its magnetometer has the simulator's hard and soft
+            // iron, which raw would turn every filter's heading ≈ 15° off its truth. The
+            // calibration is the recording's own fit with the Calibrate mode's default options,
+            // exactly what Calibrate → Apply gives (and "Use raw readings" there takes it back).
+            if let Some(calibration) = default_fit(session) {
+                session.set_mag_calibration(Some(calibration));
+            }
             while !session.orientation.is_done() {
                 session.step_orientation();
             }
@@ -1390,4 +1397,23 @@ impl eframe::App for ImulabApp {
         self.learn.destroy();
         self.calibrate.destroy();
     }
+}
+
+/// The magnetometer calibration the Calibrate mode fits to `session` with its default options
+/// (`None` when the recording has no magnetometer or the fit fails).
+pub fn default_fit(session: &Session) -> Option<imulab_core::calibration::MagCalibration> {
+    use crate::calibrate::state::{FitInput, FitKey, FitOptions, MainFit};
+    let input = FitInput::from_session(session);
+    if input.mag.is_empty() {
+        return None;
+    }
+    let key = FitKey {
+        generation: input.generation,
+        options: FitOptions::default(),
+        exclusion_generation: 0,
+    };
+    MainFit::compute(&input, &[], key)
+        .result
+        .ok()
+        .map(|report| report.calibration)
 }

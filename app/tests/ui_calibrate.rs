@@ -110,6 +110,16 @@ fn calibrate_mode_shows_the_cores_numbers_near_the_simulators_truth() {
 #[test]
 fn apply_sets_the_sessions_calibration_and_use_raw_clears_it() {
     let mut h = app_in_calibrate();
+    // The demo plays calibrated with its own default fit (what Apply gives).
+    let session = h.state().session().expect("session");
+    let start = session
+        .mag_calibration
+        .clone()
+        .expect("the demo starts calibrated");
+    assert_eq!(start, core_report(session).calibration);
+    h.get_by_label("In force: this calibration.");
+    h.get_by_label(USE_RAW_LABEL).click();
+    h.run_steps(3);
     assert!(h.state().session().expect("s").mag_calibration.is_none());
     h.get_by_label("In force: raw readings (no calibration).");
     h.get_by_label(APPLY_LABEL).click();

@@ -13,6 +13,7 @@ use imulab_app::bridge::Command;
 use imulab_app::orientation::{APP_DEFAULT_FILTER, FilterChoice, FilterSlot};
 use imulab_app::panels::filters::DETAILS_LABEL;
 use imulab_app::panels::reference::{ERROR_PLOT_TITLE, LOAD_REFERENCE_LABEL, format_deg};
+use imulab_core::calibration::{CalibrateOptions, calibrate};
 use imulab_core::filter::metrics::broad_errors;
 use imulab_core::filter::{EarthFrame, build_filter, run_filter};
 use imulab_core::formats::reference::{reference_csv_string, reference_from_truth};
@@ -46,9 +47,32 @@ fn the_demo_has_its_truth_and_the_table_agrees_with_core() {
     assert_eq!(sim.samples.len(), samples.len());
     let times: Vec<f64> = samples.iter().map(|s| s.time_secs).collect();
     let truth = reference_from_truth(&times, &sim.truth.earth_from_body, f64::NEG_INFINITY);
-    let est = core_run(APP_DEFAULT_FILTER, true, &samples);
+    // The demo plays calibrated by its own fit (core's, default options).
+    let mag: Vec<_> = samples.iter().filter_map(|s| s.mag_ut).collect();
+    let accel: Option<Vec<_>> = samples.iter().map(|s| s.accel_m_per_s2).collect();
+    let opts = CalibrateOptions {
+        units_are_ut: true,
+        ..CalibrateOptions::default()
+    };
+    let cal = calibrate(&mag, accel.as_deref(), &opts)
+        .expect("the demo calibrates")
+        .calibration;
+    let calibrated: Vec<ImuSample> = samples
+        .iter()
+        .map(|s| ImuSample {
+            mag_ut: s.mag_ut.map(|m| cal.apply(&m)),
+            ..*s
+        })
+        .collect();
+    let est = core_run(APP_DEFAULT_FILTER, true, &calibrated);
     let want = broad_errors(&est, &truth, false).expect("scored");
     assert_eq!(want.samples, samples.len());
+    // Calibrated, the default filter follows the demo's truth closely (raw: 15° of heading).
+    assert!(
+        want.total_rms_rad.to_degrees() < 2.0,
+        "{}°",
+        want.total_rms_rad.to_degrees()
+    );
 
     let status = h.state().status();
     let reference = status.reference.expect("the demo's truth is loaded");
