@@ -382,6 +382,24 @@ fn info(file: &std::path::Path) -> Result<(), String> {
     write_stdout(&text)
 }
 
+/// After a command that read `file` succeeded: one line on stderr when reading it gave
+/// warnings (a truncated gzip, skipped rows, …), so that `fuse` and `calibrate` do not pass
+/// over them silently; `imulab info` lists them all.
+pub(crate) fn note_read_warnings(
+    file: &std::path::Path,
+    recording: &imulab_core::formats::Recording,
+) {
+    if let Some(first) = recording.warnings.first() {
+        eprintln!(
+            "imulab: warning: {}: {} warning(s) while reading it, the first: {}; `imulab info` \
+             lists them",
+            file.display(),
+            recording.warnings_total,
+            first.replace('\n', " ")
+        );
+    }
+}
+
 /// Print to stdout; a closed pipe (`imulab info f | head`) is not an error.
 pub(crate) fn write_stdout(text: &str) -> Result<(), String> {
     use std::io::Write as _;

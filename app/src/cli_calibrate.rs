@@ -376,11 +376,15 @@ pub fn run(args: &CalibrateArgs) -> Result<(), String> {
             bytes.len()
         );
     }
-    if args.json {
+    let written = if args.json {
         write_stdout(&with_newline(export::export(&report, ExportFormat::Json)))
     } else {
         write_stdout(summary(&report, &readings).as_bytes())
+    };
+    if written.is_ok() {
+        crate::cli::note_read_warnings(path, &recording);
     }
+    written
 }
 
 #[cfg(test)]

@@ -265,6 +265,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
     write_output(args.out.as_deref(), &recording.samples, &orientations)?;
     clock.lap("write");
     eprintln!("{summary}");
+    crate::cli::note_read_warnings(file, &recording);
     clock.report();
     Ok(())
 }

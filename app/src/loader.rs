@@ -174,7 +174,7 @@ impl ChunkedLoad {
         let end = (self.offset + max_bytes.max(1)).min(self.bytes.len());
         self.parser.feed(&self.bytes[self.offset..end]);
         self.offset = end;
-        if self.offset < self.bytes.len() {
+        if self.offset < self.bytes.len() && !self.parser.gave_up() {
             return None;
         }
         let parser = std::mem::take(&mut self.parser);
@@ -225,6 +225,9 @@ impl Parser {
         self.sniffer.feed(chunk);
         self.orientations.feed(chunk);
         self.inner.feed(chunk);
+        if self.gave_up() {
+            self.kept = None;
+        }
         if let Some(kept) = &mut self.kept {
             if self.inner.format().is_some() || kept.len() + chunk.len() > MAX_REFERENCE_BYTES {
                 self.kept = None;
@@ -232,6 +235,21 @@ impl Parser {
                 kept.extend_from_slice(chunk);
             }
         }
+    }
+
+    /// Whether the rest of the input cannot change the outcome: core's parser gave up on the
+    /// content (binary data, UTF-16 text, a line too long before any data), which no
+    /// orientation-only file is either. A file reader stops reading there.
+    pub fn gave_up(&self) -> bool {
+        use imulab_core::formats::ParseError;
+        matches!(
+            self.inner.detection_error(),
+            Some(
+                ParseError::Binary { .. }
+                    | ParseError::Utf16 { .. }
+                    | ParseError::LineTooLong { .. }
+            )
+        )
     }
 
     /// The file as reference rows, when core's parser did not find sensor data in it and

@@ -339,3 +339,99 @@ fn orientation_files_are_refused_clearly() {
         assert!(err.to_string().contains("orientation"), "{err}");
     }
 }
+
+/// Feed `bytes` in chunks of `chunk` bytes; the error, and whether detection gave up before
+/// the end (with the number of bytes fed when it did).
+fn feed_chunked(bytes: &[u8], chunk: usize) -> (Result<usize, ParseError>, Option<usize>) {
+    let mut p = StreamParser::new(ParseOptions::default());
+    let mut gave_up_at = None;
+    let mut fed = 0;
+    for c in bytes.chunks(chunk) {
+        p.feed(c);
+        fed += c.len();
+        if gave_up_at.is_none() && p.detection_error().is_some() {
+            gave_up_at = Some(fed);
+        }
+    }
+    (p.into_recording().map(|r| r.samples.len()), gave_up_at)
+}
+
+#[test]
+fn utf16_and_overlong_first_lines_fail_early_and_clearly_in_any_chunking() {
+    let text = rows(50);
+    let le: Vec<u8> = [0xFF, 0xFE]
+        .into_iter()
+        .chain(text.encode_utf16().flat_map(u16::to_le_bytes))
+        .collect();
+    let be: Vec<u8> = [0xFE, 0xFF]
+        .into_iter()
+        .chain(text.encode_utf16().flat_map(u16::to_be_bytes))
+        .collect();
+    let no_bom: Vec<u8> = text.encode_utf16().flat_map(u16::to_le_bytes).collect();
+    let mut long = vec![b'5'; 200_000];
+    long.push(b'\n');
+    long.extend_from_slice(text.as_bytes());
+    let zeros = vec![0_u8; 200_000];
+    let limit = imulab_core::formats::DEFAULT_MAX_LINE_BYTES;
+    for chunk in [1, 7, 4096, usize::MAX] {
+        for (bytes, expect) in [
+            (&le, "UTF-16 text (little-endian, byte-order mark FF FE)"),
+            (&be, "UTF-16 text (big-endian, byte-order mark FE FF)"),
+            (&no_bom, "UTF-16 text (no byte-order mark"),
+            (&long, "line 1 is longer than the 65536-byte line limit"),
+            (&zeros, "binary data (from line 1)"),
+        ] {
+            let (result, gave_up_at) = feed_chunked(bytes, chunk.min(bytes.len()));
+            let err = result.expect_err("not a recording");
+            assert!(err.to_string().contains(expect), "chunk {chunk}: {err}");
+            // Detection gave up at the first line (or at the line limit), not at the end.
+            let at = gave_up_at.expect("gave up");
+            assert!(
+                at <= limit + chunk.min(bytes.len()),
+                "chunk {chunk}: gave up after {at} bytes"
+            );
+        }
+    }
+    assert!(matches!(
+        parse(&long),
+        Err(ParseError::LineTooLong {
+            line: 1,
+            limit_bytes: 65536
+        })
+    ));
+    // After the data has started, an over-long line is skipped with a warning (not an error).
+    let mut inside = rows(5).into_bytes();
+    inside.extend(std::iter::repeat_n(b'5', 200_000));
+    inside.extend_from_slice(b"\n0.5,1,2,3,0,0,1,20,0,-40\n");
+    let rec = parse(&inside).expect("kept");
+    assert_eq!(rec.samples.len(), 6);
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 7: 200000 bytes")),
+        "{:?}",
+        rec.warnings
+    );
+}
+
+#[test]
+fn a_row_with_another_delimiter_is_named_as_such() {
+    let mut text = rows(3);
+    text.push_str("0.03;1;2;3;0;0;1;20;0;-40\n0.04\t1\t2\t3\t0\t0\t1\t20\t0\t-40\n");
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 3);
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.starts_with("line 5: not a data row, skipped: its fields are separated by ';' where the header's are by ','")),
+        "{:?}",
+        rec.warnings
+    );
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.starts_with("line 6:") && w.contains("separated by tabs")),
+        "{:?}",
+        rec.warnings
+    );
+}

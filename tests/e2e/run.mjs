@@ -436,6 +436,78 @@ test('a garbage file shows an error and the app keeps running', async () => {
   assert(before.samples === 0 || s.samples > 0, 'the previous recording was dropped');
 });
 
+/**
+ * The small cases of the malformed-file corpus (issue 7; the CLI runs the same ones and the big
+ * ones in app/tests/cli_malformed.rs): bytes built here, loaded through `loadBytes`.
+ */
+function malformedCorpus() {
+  const text = sphereCloudCsv(400);
+  const utf16 = (str, bigEndian, bom) => {
+    const out = [];
+    if (bom) out.push(...(bigEndian ? [0xfe, 0xff] : [0xff, 0xfe]));
+    for (let i = 0; i < str.length; i++) {
+      const u = str.charCodeAt(i);
+      out.push(...(bigEndian ? [u >> 8, u & 255] : [u & 255, u >> 8]));
+    }
+    return out;
+  };
+  const bytes = (str) => [...Buffer.from(str, 'utf8')];
+  const gz = [...zlib.gzipSync(Buffer.from(text, 'utf8'))];
+  const lines = text.split('\n');
+  const mixed = lines.map((l, i) => (i > 0 && i % 5 === 3 ? l.replaceAll(',', ';') : l)).join('\n');
+  return [
+    { name: 'empty.csv', bytes: [], error: ['empty input'] },
+    { name: 'binary.bin', bytes: [...garbage.subarray(0, 4096)], error: ['binary data'] },
+    { name: 'utf16le.csv', bytes: utf16(text, false, true), error: ['UTF-16', 'little-endian'] },
+    { name: 'utf16be.csv', bytes: utf16(text, true, true), error: ['UTF-16', 'big-endian'] },
+    { name: 'utf16-nobom.csv', bytes: utf16(text, false, false), error: ['UTF-16', 'no byte-order mark'] },
+    { name: 'header-only.csv', bytes: bytes(`${XIO_HEADER}\n`), error: ['no samples could be read'] },
+    { name: 'long-line.csv', bytes: bytes(`${'7'.repeat(65537)}\n${text}`), error: ['line 1 is longer than the 65536-byte line limit'] },
+    { name: 'truncated-header.csv.gz', bytes: gz.slice(0, 12), error: ['corrupt gzip data'] },
+    { name: 'utf8-bom.csv', bytes: [0xef, 0xbb, 0xbf, ...bytes(text)], samples: 400 },
+    { name: 'crlf.csv', bytes: bytes(text.replaceAll('\n', '\r\n')), samples: 400 },
+    { name: 'mixed.csv', bytes: bytes(mixed), samples: 320, warning: "separated by ';'" },
+    { name: 'truncated.csv.gz', bytes: gz.slice(0, Math.floor((gz.length * 2) / 3)), warning: 'gzip stream is truncated' },
+  ];
+}
+
+test('malformed files through loadBytes: a clear error or what was skipped, never a crash', async () => {
+  const { page, errors } = await openApp();
+  await waitForApp(page);
+  const seen = [];
+  for (const c of malformedCorpus()) {
+    await page.evaluate(([n, b]) => window.imulab.loadBytes(n, new Uint8Array(b)), [c.name, c.bytes]);
+    if (c.error) {
+      const s = await waitFor(`${c.name}: last_error`, async () => {
+        const st = await status(page);
+        return st.last_error && st.last_error.startsWith(`Could not load ${c.name}:`) ? st : null;
+      });
+      for (const f of c.error) assert(s.last_error.includes(f), `${c.name}: "${f}" not in "${s.last_error}"`);
+      assert(!s.last_error.includes('\n'), `${c.name}: more than one line`);
+      seen.push(`${c.name}: ${s.last_error}`);
+    } else {
+      const s = await waitFor(`${c.name} loaded`, async () => {
+        const st = await status(page);
+        return st.file_name === c.name && st.loading_progress == null && st.samples > 0 ? st : null;
+      });
+      if (c.samples) assert(s.samples === c.samples, `${c.name}: ${s.samples} samples, expected ${c.samples}`);
+      if (c.warning) {
+        assert(s.warnings.some((w) => w.includes(c.warning)), `${c.name}: "${c.warning}" not in ${JSON.stringify(s.warnings)}`);
+      }
+      seen.push(`${c.name}: ${s.samples} samples, ${s.warnings.length} warning(s)${c.warning ? ` (${s.warnings.find((w) => w.includes(c.warning))})` : ''}`);
+    }
+    const crashed = await page.evaluate(() => document.body.dataset.imulabState === 'crashed');
+    assert(!crashed, `the app crashed on ${c.name}`);
+  }
+  for (const line of seen) console.log(`e2e: malformed: ${line}`);
+  const a = await status(page);
+  await sleep(500);
+  const b = await status(page);
+  await page.close();
+  assert(b.frame_count > a.frame_count, 'the app stopped drawing');
+  assert(errors.length === 0, `errors: ${errors.join('; ')}`);
+});
+
 test('?data=URL loads a recording at start', async () => {
   const { page, errors } = await openApp(`?data=${recording.url.slice(1)}`);
   await waitForRecording(page, recording.name, recording.samples);

@@ -231,6 +231,9 @@ fn read_into_parser(path: &Path, mut progress: impl FnMut(f64)) -> Result<Parser
         }
         parser.feed(&chunk[..n]);
         read_total += n as u64;
+        if parser.gave_up() {
+            break;
+        }
         if total > 0 {
             progress(read_total as f64 / total as f64);
         }

@@ -553,8 +553,12 @@ pub fn fit_ellipsoid(points: &[Vector3<f64>]) -> Result<MagCalibration, CalibErr
         .inverse();
     let mut reduced = s11 - s12 * s22_inv * s12.transpose();
     reduced = (reduced + reduced.transpose()) * 0.5;
-    // Tiny ridge so that noise-free data (a singular reduced matrix) still factorises.
-    let ridge = 1e-13 * reduced.trace().abs().max(f64::MIN_POSITIVE);
+    // Tiny ridge so that noise-free data (a singular reduced matrix) still factorises. Scaled
+    // by S11 rather than by the reduced matrix: the reduction cancels, and its rounding grows
+    // with S11 (as (|centre|/radius)⁴ for a cloud away from the origin, which is not
+    // subtracted here); scaled by the reduced trace, a noise-free cloud 5 radii off the origin
+    // failed to factorise (core/tests/prop_calibration.rs).
+    let ridge = 1e-13 * s11.trace().abs().max(f64::MIN_POSITIVE);
     for i in 0..6 {
         reduced[(i, i)] += ridge;
     }

@@ -233,6 +233,27 @@ pub enum ParseError {
         /// The first problem met.
         reason: String,
     },
+    /// UTF-16 text (told by its byte-order mark, or by NUL bytes between ASCII characters):
+    /// recordings are read as ASCII / UTF-8.
+    #[error(
+        "the file is UTF-16 text ({encoding}); imulab reads ASCII or UTF-8 text: save it as UTF-8"
+    )]
+    Utf16 {
+        /// Byte order and how it was told, e.g. `little-endian, byte-order mark FF FE`.
+        encoding: &'static str,
+    },
+    /// A line longer than [`ParseOptions::max_line_bytes`] before any data: not a recording
+    /// (the parser gives up there rather than read on).
+    #[error(
+        "line {line} is longer than the {limit_bytes}-byte line limit before any data: not a \
+         line-based recording"
+    )]
+    LineTooLong {
+        /// The line (1-based).
+        line: u64,
+        /// The limit, bytes.
+        limit_bytes: usize,
+    },
     /// The gzip stream is corrupt before any data could be decompressed.
     #[error("corrupt gzip data: {message}")]
     Gzip {

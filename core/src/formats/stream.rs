@@ -57,6 +57,11 @@ impl LineSink {
         }
         if self.partial.len() + data.len() > self.max_line_bytes {
             self.overlong = Some((self.partial.len() + data.len()) as u64);
+            let room = self.max_line_bytes.saturating_sub(self.partial.len());
+            self.partial
+                .extend_from_slice(data.get(..room).unwrap_or_default());
+            self.parser
+                .overlong_started(&self.partial, self.max_line_bytes);
             self.partial = Vec::new();
         } else {
             self.partial.extend_from_slice(data);
@@ -72,6 +77,10 @@ impl LineSink {
         }
         if self.partial.is_empty() {
             if tail.len() > self.max_line_bytes {
+                self.parser.overlong_started(
+                    tail.get(..self.max_line_bytes).unwrap_or_default(),
+                    self.max_line_bytes,
+                );
                 self.parser
                     .overlong_line(tail.len() as u64, self.max_line_bytes);
             } else {
@@ -81,6 +90,8 @@ impl LineSink {
         }
         if self.partial.len() + tail.len() > self.max_line_bytes {
             let n = (self.partial.len() + tail.len()) as u64;
+            self.parser
+                .overlong_started(&self.partial, self.max_line_bytes);
             self.partial.clear();
             self.parser.overlong_line(n, self.max_line_bytes);
             return;
@@ -242,6 +253,17 @@ impl StreamParser {
             Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => s.parser.failed(),
             Input::Gzip(d) => d.get_ref().parser.failed(),
             Input::Poisoned => false,
+        }
+    }
+
+    /// Why format detection gave up, once it has: the error [`StreamParser::into_recording`]
+    /// will return. A file reader may stop reading at [`ParseError::Binary`],
+    /// [`ParseError::Utf16`] or [`ParseError::LineTooLong`] (nothing after it is read).
+    pub fn detection_error(&self) -> Option<&ParseError> {
+        match &self.input {
+            Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => s.parser.failure(),
+            Input::Gzip(d) => d.get_ref().parser.failure(),
+            Input::Poisoned => None,
         }
     }
 

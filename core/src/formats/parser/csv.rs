@@ -343,8 +343,22 @@ impl LineParser {
             } else {
                 Kind::TextLine
             };
-            self.warnings.push_with(kind, || {
-                format!("line {line_no}: not a data row, skipped: \"{text}\"")
+            // A row written with another delimiter than the header's (mixed delimiters).
+            let other = [b',', b';', b'\t']
+                .into_iter()
+                .filter(|&d| Delim::Byte(d) != delim)
+                .find(|&d| {
+                    let n = memchr::memchr_iter(d, line).count();
+                    n >= 1 && n + 1 >= state.header_fields
+                });
+            self.warnings.push_with(kind, || match other {
+                Some(d) => format!(
+                    "line {line_no}: not a data row, skipped: its fields are separated by {} \
+                     where the header's are by {}: \"{text}\"",
+                    delim_name(Delim::Byte(d)),
+                    delim_name(delim)
+                ),
+                None => format!("line {line_no}: not a data row, skipped: \"{text}\""),
             });
             return;
         }
@@ -550,5 +564,16 @@ impl LineParser {
                 .drain(..)
                 .map(|s| scale_sample(s, sc, synth, rate)),
         );
+    }
+}
+
+/// A delimiter as messages name it.
+fn delim_name(delim: Delim) -> &'static str {
+    match delim {
+        Delim::Byte(b',') => "','",
+        Delim::Byte(b';') => "';'",
+        Delim::Byte(b'\t') => "tabs",
+        Delim::Byte(_) => "another byte",
+        Delim::Whitespace => "spaces",
     }
 }

@@ -99,7 +99,27 @@ fn looks_binary(line: &[u8]) -> bool {
         .iter()
         .filter(|&&b| b == 0 || (b < 0x20 && b != b'\t') || b == 0x7f)
         .count();
-    control > 0 && (control * 20 > line.len() || memchr::memchr(0, line).is_some())
+    if control > 0 && (control * 20 > line.len() || memchr::memchr(0, line).is_some()) {
+        return true;
+    }
+    // Mostly bytes ≥ 0x80 that are not UTF-8: binary (a Latin-1 header with a `°` or `µ` has
+    // a few such bytes among ASCII and is still text).
+    let high = line.iter().filter(|&&b| b >= 0x80).count();
+    high * 4 > line.len() && std::str::from_utf8(line).is_err()
+}
+
+/// UTF-16 text without a byte-order mark: ASCII characters with a NUL byte between each two
+/// (the line split at the `0A` byte leaves a NUL at one end).
+fn looks_utf16(line: &[u8]) -> bool {
+    let line = line.strip_prefix(b"\0").unwrap_or(line);
+    let line = line.strip_suffix(b"\0").unwrap_or(line);
+    if line.len() < 7 {
+        return false;
+    }
+    let printable = |b: u8| b == b'\t' || b == b'\r' || (0x20..0x7f).contains(&b);
+    line.iter()
+        .enumerate()
+        .all(|(i, &b)| if i % 2 == 0 { printable(b) } else { b == 0 })
 }
 
 /// Units decided for a CSV (or fixed by a protocol): the factors to SI.
@@ -247,6 +267,14 @@ impl LineParser {
         self.format
     }
 
+    /// The error detection gave up with, if it has.
+    pub(crate) fn failure(&self) -> Option<&ParseError> {
+        match &self.mode {
+            Mode::Failed(e) => Some(e),
+            _ => None,
+        }
+    }
+
     /// Whether detection has given up (the parser ignores all further lines).
     pub(crate) fn failed(&self) -> bool {
         matches!(self.mode, Mode::Failed(_))
@@ -265,10 +293,44 @@ impl LineParser {
         }
     }
 
+    /// The line now arriving (`line_no + 1`) has gone past the line cap; `head` is its start.
+    /// Before the format is known there is no point reading on: detection fails here, as binary
+    /// data when the start looks binary, else as a line too long (the byte-level parser then
+    /// drops the rest of the input cheaply, and a file reader may stop).
+    pub(crate) fn overlong_started(&mut self, head: &[u8], cap: usize) {
+        if !matches!(self.mode, Mode::Detecting) {
+            return;
+        }
+        let line = self.line_no + 1;
+        self.mode = Mode::Failed(if looks_utf16(head) {
+            ParseError::Utf16 {
+                encoding: "no byte-order mark, NUL bytes between ASCII characters",
+            }
+        } else if looks_binary(head) {
+            ParseError::Binary { line }
+        } else {
+            ParseError::LineTooLong {
+                line,
+                limit_bytes: cap,
+            }
+        });
+    }
+
     /// One line without its line ending (a trailing `\r` is removed here). `last` is true for a
     /// final line that had no newline.
     pub(crate) fn line(&mut self, mut line: &[u8], truncated: bool) {
         self.line_no += 1;
+        if self.line_no == 1 && matches!(self.mode, Mode::Detecting) {
+            let encoding = match line {
+                [0xFF, 0xFE, ..] => Some("little-endian, byte-order mark FF FE"),
+                [0xFE, 0xFF, ..] => Some("big-endian, byte-order mark FE FF"),
+                _ => None,
+            };
+            if let Some(encoding) = encoding {
+                self.mode = Mode::Failed(ParseError::Utf16 { encoding });
+                return;
+            }
+        }
         if let Some(rest) = line.strip_suffix(b"\r") {
             line = rest;
         }
@@ -316,6 +378,12 @@ impl LineParser {
         // comments, whatever they contain.
         if trimmed.starts_with(b"# imulab ") {
             self.count_detect_line();
+            return;
+        }
+        if looks_utf16(trimmed) {
+            self.mode = Mode::Failed(ParseError::Utf16 {
+                encoding: "no byte-order mark, NUL bytes between ASCII characters",
+            });
             return;
         }
         if looks_binary(trimmed) {
