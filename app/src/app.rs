@@ -1228,24 +1228,13 @@ fn filters_input(
     if let Some(live) = live {
         let p = live.pipeline();
         let bank = p.filters();
-        let trace = p.trace();
-        let latest = trace.back().map_or(0.0, |t| t.time_secs);
-        // Newest first until the window is full, then back in time order, relative to now.
-        let mut points: Vec<_> = trace
-            .iter()
-            .rev()
-            .take_while(|t| latest - t.time_secs <= window_secs)
-            .map(|t| crate::orientation::TracePoint {
-                time_secs: t.time_secs - latest,
-                ..*t
-            })
-            .collect();
-        points.reverse();
         return FiltersInput {
             parameters: bank.parameters(),
             internals: bank.internals(),
-            current: trace.back().copied(),
-            trace: points,
+            current: p.trace().back().copied(),
+            // The last `window_secs`: full resolution, and the run's decimated overview where
+            // the window reaches further back (600 s at 1 kHz).
+            trace: p.plot_trace(window_secs),
             now_secs: 0.0,
             window: (-window_secs, 0.0),
             notes: bank.notes().to_vec(),

@@ -194,6 +194,30 @@ pub enum CliCommand {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Soak test (issue 7): the simulated device through a live session for MINUTES of
+    /// simulated time, sped up; memory and buffer lengths every simulated minute, exit 1 when a
+    /// check fails. Figures in RELIABILITY.md.
+    #[command(hide = true)]
+    Soak {
+        /// Simulated minutes.
+        #[arg(long, default_value_t = 60.0)]
+        minutes: f64,
+        /// The simulated device's rate, Hz (10-1000).
+        #[arg(long, default_value_t = 1000.0)]
+        rate_hz: f64,
+        /// Simulated time per frame, milliseconds (at most 500).
+        #[arg(long, default_value_t = 1000.0 / 60.0)]
+        frame_ms: f64,
+        /// Record from the start.
+        #[arg(long)]
+        record: bool,
+        /// Filters, primary first, comma-separated (default: the app's default filter).
+        #[arg(long, value_delimiter = ',')]
+        filters: Vec<String>,
+        /// The filter plots' window read every frame, seconds (1-600).
+        #[arg(long, default_value_t = 10.0)]
+        window: f64,
+    },
 }
 
 /// Parse the process arguments. `--help` and `--version` print and return `Err(success)`; a
@@ -298,6 +322,33 @@ pub fn run(command: CliCommand) -> ExitCode {
             offline,
             out,
         }),
+        CliCommand::Soak {
+            minutes,
+            rate_hz,
+            frame_ms,
+            record,
+            filters,
+            window,
+        } => {
+            let defaults = crate::live::soak::SoakOptions::default();
+            let options = crate::live::soak::SoakOptions {
+                minutes,
+                rate_hz,
+                frame_secs: frame_ms / 1000.0,
+                record,
+                filters: if filters.is_empty() {
+                    defaults.filters
+                } else {
+                    filters
+                },
+                window_secs: window,
+            };
+            if crate::live::soak::run_session(&options, &mut std::io::stdout()) {
+                Ok(())
+            } else {
+                Err("soak: a check failed (see above)".to_owned())
+            }
+        }
         CliCommand::Ports { json } => crate::cli_live::ports(json),
         CliCommand::Record {
             port,

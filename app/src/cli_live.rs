@@ -8,6 +8,9 @@
 //! file is usable, but it is not what was asked for. `send-cal` exits 0 only when the device's
 //! `Cal1:`/`Cal2:` echo confirms the packet.
 
+// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 

@@ -8,6 +8,9 @@
 //! (see [`MetaSniffer`]) and applies it once the recording is in. The magnetometer columns stay
 //! raw; the calibration is in the JSON (`m_cal = soft_iron · (m_raw − hard_iron)`, µT).
 
+// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 use imulab_core::calibration::{FitModel, MagCalibration};
 use imulab_core::formats::ImuSample;
 use imulab_core::formats::write::{CsvWriteOptions, xio_csv_string};

@@ -20,6 +20,9 @@ mod record;
 mod sendcal;
 mod session;
 mod sim;
+// Long runs: the decimated plot history and the soak's buffer report (issue 7).
+mod overview;
+pub mod soak;
 pub mod ui;
 
 // Platform sources: one module per target (serial ports, sockets natively; Web Serial,
@@ -49,6 +52,9 @@ pub use sendcal::{
 };
 pub use session::LiveSession;
 pub use sim::{SimDevice, SimDeviceConfig, SimEcho, SimProtocol};
+
+pub use overview::{DecimatedTrace, OVERVIEW_MAX_POINTS};
+pub use pipeline::TRACE_MAX_POINTS;
 
 /// Most bytes a source hands over in one poll (a frame): 256 KiB, about 4 s of a 1 kHz
 /// `Raw:` stream; a source keeps the rest for the next poll (or drops it, and says so).

@@ -27,6 +27,9 @@
 //! restarted, so a stream that becomes readable (the baud rate fixed) is picked up. The latest
 //! [`BAUD_WINDOW_BYTES`] raw bytes are kept for [`LivePipeline::baud_diagnosis`].
 
+// Bytes from any device reach this module: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 use std::collections::VecDeque;
 
 use imulab_core::calibration::{LiveBuffer, LiveOptions, MagCalibration};
@@ -37,9 +40,12 @@ use imulab_core::formats::{
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
+use super::overview::DecimatedTrace;
 use crate::orientation::{FilterBank, FilterChoice, TracePoint};
 
-/// Points kept for the filter plots (differences, internal state): 60 s at 1 kHz.
+/// Points kept at full resolution for the filter plots (differences, internal state): 60 s at
+/// 1 kHz (the default of [`PipelineOptions::trace_points`]; older points are in the decimated
+/// [`LivePipeline::overview`]).
 pub const TRACE_MAX_POINTS: usize = 60_000;
 
 /// Hard cap on the history, samples (10 minutes at 1 kHz).
@@ -94,6 +100,9 @@ pub struct PipelineOptions {
     pub history_secs: f64,
     /// Console lines kept. Default 500.
     pub console_lines: usize,
+    /// Full-resolution plot points kept (older ones are in the decimated overview), at least
+    /// 1. Default [`TRACE_MAX_POINTS`].
+    pub trace_points: usize,
     /// Refit the live calibration after this many new magnetometer readings (at most once per
     /// [`LivePipeline::feed`]). Default 100.
     pub refit_every_mag_samples: usize,
@@ -114,6 +123,7 @@ impl Default for PipelineOptions {
             assumed_rate_hz: None,
             history_secs: 600.0,
             console_lines: 500,
+            trace_points: TRACE_MAX_POINTS,
             refit_every_mag_samples: 100,
             apply_live_calibration: true,
             buffer: LiveOptions::default(),
@@ -156,6 +166,8 @@ pub struct LivePipeline {
     unknown_lines: u64,
     filters: FilterBank,
     trace: VecDeque<TracePoint>,
+    /// The whole run's plot points, decimated (bounded).
+    overview: DecimatedTrace,
     buffer: LiveBuffer,
     buffer_generation: u64,
     mag_since_refit: usize,
@@ -191,6 +203,7 @@ impl LivePipeline {
             unknown_lines: 0,
             filters: FilterBank::new(&FilterChoice::default()),
             trace: VecDeque::new(),
+            overview: DecimatedTrace::default(),
             buffer,
             buffer_generation: 0,
             mag_since_refit: 0,
@@ -218,22 +231,22 @@ impl LivePipeline {
         let before = self.samples_total;
         let mut rest = bytes;
         while !rest.is_empty() {
-            let (piece, complete) = match rest.iter().position(|b| *b == b'\n') {
-                Some(i) => (&rest[..=i], true),
-                None => (rest, false),
+            let (piece, after, complete) = match rest
+                .iter()
+                .position(|b| *b == b'\n')
+                .and_then(|i| rest.split_at_checked(i + 1))
+            {
+                Some((piece, after)) => (piece, after, true),
+                None => (rest, &[][..], false),
             };
-            rest = &rest[piece.len()..];
+            rest = after;
             let understood_before = self.parser.lines_understood();
             self.parser.feed(piece);
-            let body = if complete {
-                &piece[..piece.len() - 1]
-            } else {
-                piece
-            };
+            let body = piece.strip_suffix(b"\n").unwrap_or(piece);
             if self.partial.len() + body.len() > PARTIAL_LINE_MAX_BYTES {
                 let room = PARTIAL_LINE_MAX_BYTES.saturating_sub(self.partial.len());
                 self.partial
-                    .extend_from_slice(&body[..room.min(body.len())]);
+                    .extend_from_slice(body.get(..room).unwrap_or(body));
                 self.partial_overflow = true;
             } else {
                 self.partial.extend_from_slice(body);
@@ -262,8 +275,11 @@ impl LivePipeline {
     }
 
     fn note_raw_bytes(&mut self, bytes: &[u8]) {
-        let keep = bytes.len().min(BAUD_WINDOW_BYTES);
-        let tail = &bytes[bytes.len() - keep..];
+        let tail = bytes
+            .len()
+            .checked_sub(BAUD_WINDOW_BYTES)
+            .and_then(|start| bytes.get(start..))
+            .unwrap_or(bytes);
         while self.recent_bytes.len() + tail.len() > BAUD_WINDOW_BYTES {
             self.recent_bytes.pop_front();
         }
@@ -335,16 +351,25 @@ impl LivePipeline {
         let earth_from_body = self
             .fresh_device_orientation()
             .map_or_else(|| self.filters.primary(), |o| o.earth_from_body);
-        self.trace
-            .push_back(self.filters.trace_point(sample.time_secs, &earth_from_body));
-        while self.trace.len() > TRACE_MAX_POINTS {
+        let point = self.filters.trace_point(sample.time_secs, &earth_from_body);
+        self.overview.push(point);
+        self.trace.push_back(point);
+        while self.trace.len() > self.options.trace_points.max(1) {
             self.trace.pop_front();
+        }
+        let cap = self.history_cap();
+        let len = self.history.len();
+        if len == self.history.capacity() {
+            // Grow by doubling, but not past the cap (plus 1/32 for a measured rate that
+            // wobbles): `VecDeque`'s own doubling takes a 600,000-sample ring to 1,048,576
+            // slots, 142 MB at 1 kHz instead of 84 MB.
+            let most = (cap + cap / 32).max(len + 1);
+            self.history.reserve_exact(len.max(1024).min(most - len));
         }
         self.history.push_back(LiveSample {
             sample,
             earth_from_body,
         });
-        let cap = self.history_cap();
         while self.history.len() > cap {
             self.history.pop_front();
         }
@@ -384,6 +409,11 @@ impl LivePipeline {
         self.history
             .iter()
             .skip(self.history.len().saturating_sub(n))
+    }
+
+    /// The options the pipeline runs with.
+    pub fn options(&self) -> &PipelineOptions {
+        &self.options
     }
 
     /// The history cap now, samples.
@@ -609,9 +639,51 @@ impl LivePipeline {
         self.filters.orientations().into_iter().skip(1).collect()
     }
 
-    /// The plot points of the latest samples (at most [`TRACE_MAX_POINTS`]), oldest first.
+    /// The plot points of the latest samples (at most [`PipelineOptions::trace_points`]),
+    /// oldest first.
     pub fn trace(&self) -> &VecDeque<TracePoint> {
         &self.trace
+    }
+
+    /// The whole run's plot points, decimated (see [`DecimatedTrace`]).
+    pub fn overview(&self) -> &DecimatedTrace {
+        &self.overview
+    }
+
+    /// The plot points of the last `window_secs` of the stream, oldest first, their times
+    /// relative to the latest point (so `-window_secs..=0`): the full-resolution trace, and
+    /// before its start (a long window at a high rate) the decimated overview of the run.
+    pub fn plot_trace(&self, window_secs: f64) -> Vec<TracePoint> {
+        let Some(latest) = self.trace.back().map(|t| t.time_secs) else {
+            return Vec::new();
+        };
+        let relative = |t: &TracePoint| TracePoint {
+            time_secs: t.time_secs - latest,
+            ..*t
+        };
+        let in_window = |t: &&TracePoint| latest - t.time_secs <= window_secs;
+        let start = self.trace.front().map_or(latest, |t| t.time_secs);
+        // Newest first until the window is full, then back in time order.
+        let mut points: Vec<TracePoint> = self
+            .trace
+            .iter()
+            .rev()
+            .take_while(in_window)
+            .map(relative)
+            .collect();
+        if points.len() == self.trace.len() {
+            points.extend(
+                self.overview
+                    .points()
+                    .iter()
+                    .rev()
+                    .skip_while(|t| t.time_secs >= start)
+                    .take_while(in_window)
+                    .map(relative),
+            );
+        }
+        points.reverse();
+        points
     }
 }
 

@@ -27,6 +27,9 @@
 //!   cannot send, or when [`SendCalOptions::timeout_secs`] (default
 //!   [`DEFAULT_TIMEOUT_SECS`]) pass without a confirming echo. Never a silent success.
 
+// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 use imulab_core::calibration::MagCalibration;
 use imulab_core::calibration::packet::{
     self, CalEcho, MotionCalPacket, encode_motioncal_packet, parse_echo_line,
@@ -109,9 +112,13 @@ pub fn packet_from_parts(
     let r3 = |v: f64| round_to(v, 1e3);
     let r4 = |v: f64| round_to(v, 1e4);
     // Symmetric by construction: the packet carries the upper triangle only.
+    // `i, j < 3` (`from_fn` over 3 × 3 below).
     let s = |i: usize, j: usize| {
         let (a, b) = (i.min(j), i.max(j));
-        r4(soft_iron[a][b])
+        soft_iron
+            .get(a)
+            .and_then(|row| row.get(b))
+            .map_or(0.0, |v| r4(*v))
     };
     MotionCalPacket {
         accel_offset_m_s2: [0.0; 3],

@@ -41,6 +41,9 @@
 //! The magnetometer values of the packet are in µT for `MotionCal` and Adafruit's library; a
 //! calibration of raw counts is written as it is (the firmware must then apply it to counts).
 
+// Bytes from the device reach this module: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 use thiserror::Error;
 
 /// Length of the packet, bytes.
@@ -226,8 +229,8 @@ pub fn decode_motioncal_packet(bytes: &[u8]) -> Result<MotionCalPacket, PacketEr
         return Err(PacketError::BadCrc { stored, computed });
     }
     let mut floats = [0.0_f32; 16];
-    for (slot, chunk) in floats.iter_mut().zip(bytes[2..66].chunks_exact(4)) {
-        *slot = f32::from_le_bytes([chunk[0], chunk[1], chunk[2], chunk[3]]);
+    for (slot, chunk) in floats.iter_mut().zip(bytes[2..66].as_chunks::<4>().0) {
+        *slot = f32::from_le_bytes(*chunk);
     }
     Ok(MotionCalPacket::from_floats(&floats))
 }

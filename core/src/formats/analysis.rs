@@ -175,8 +175,8 @@ fn timing(samples: &[ImuSample], timestamps: bool, assumed_rate_hz: f64) -> Timi
     }
     // One pass over the samples (they are large; the steps are small): every step, in order.
     let steps: Vec<f64> = samples
-        .windows(2)
-        .map(|w| w[1].time_secs - w[0].time_secs)
+        .array_windows()
+        .map(|[a, b]| b.time_secs - a.time_secs)
         .collect();
     let mut positive: Vec<f64> = Vec::with_capacity(steps.len());
     for &dt in &steps {
@@ -207,14 +207,15 @@ fn timing(samples: &[ImuSample], timestamps: bool, assumed_rate_hz: f64) -> Timi
     }
     t.dt_jitter_secs = super::units::median(&mut positive).map(|m| 1.482_6 * m);
     let mut largest: f64 = 0.0;
-    for (i, &dt) in steps.iter().enumerate() {
+    // Step `i` follows sample `i`.
+    for (i, (&dt, sample)) in steps.iter().zip(samples).enumerate() {
         if dt > hi {
             t.gaps += 1;
             t.gap_time_secs += dt - median;
             if t.first_gaps.len() < MAX_LISTED_GAPS {
                 t.first_gaps.push(Gap {
                     after_sample: i,
-                    time_secs: samples[i].time_secs,
+                    time_secs: sample.time_secs,
                     dt_secs: dt,
                 });
             }
@@ -299,10 +300,10 @@ fn stats(
     for s in samples {
         let Some(v) = get(s) else { continue };
         count += 1;
-        for i in 0..3 {
-            min[i] = min[i].min(v[i]);
-            max[i] = max[i].max(v[i]);
-            sum[i] += v[i];
+        for (((lo, hi), total), x) in min.iter_mut().zip(&mut max).zip(&mut sum).zip(v.iter()) {
+            *lo = lo.min(*x);
+            *hi = hi.max(*x);
+            *total += x;
         }
         norm_sum += v.norm();
     }

@@ -311,14 +311,17 @@ pub fn simulate_wrong_baud(
     }
     let level_at = |time: u64| -> bool {
         let i = edges.partition_point(|(et, _)| *et <= time);
-        if i == 0 { true } else { edges[i - 1].1 }
+        // Before the first edge the line idles high.
+        i.checked_sub(1)
+            .and_then(|i| edges.get(i))
+            .is_none_or(|(_, level)| *level)
     };
     let mut out = Vec::new();
     let mut search_from = 0u64;
     loop {
         // Next falling edge at or after `search_from`.
         let i = edges.partition_point(|(et, _)| *et < search_from);
-        let Some(&(t0, _)) = edges[i..].iter().find(|(_, l)| !*l) else {
+        let Some(&(t0, _)) = edges.get(i..).and_then(|e| e.iter().find(|(_, l)| !*l)) else {
             break;
         };
         let sample = |k: u64| level_at(t0 + half + k * rx_bit);

@@ -35,12 +35,14 @@ pub(crate) struct Column {
 fn split_unit(cell: &str) -> (String, Option<String>) {
     let cell = cell.trim().trim_matches('"').trim_matches('\'').trim();
     for (open, close) in [('(', ')'), ('[', ']')] {
+        // `a` and `b` are the byte positions of ASCII brackets: char boundaries.
         if let Some(a) = cell.rfind(open)
-            && let Some(b) = cell[a..].find(close)
+            && let Some((before, rest)) = cell.split_at_checked(a)
+            && let Some(b) = rest.find(close)
+            && let (Some(unit), Some(after)) = (rest.get(1..b), rest.get(b + 1..))
         {
-            let unit = cell[a + 1..a + b].to_owned();
-            let name = format!("{}{}", &cell[..a], &cell[a + b + 1..]);
-            return (name.trim().to_owned(), Some(unit));
+            let name = format!("{before}{after}");
+            return (name.trim().to_owned(), Some(unit.to_owned()));
         }
     }
     (cell.to_owned(), None)
@@ -104,13 +106,13 @@ pub(crate) fn classify(cell: &str) -> Column {
         unit,
         name: display.clone(),
     };
-    if words.is_empty() {
+    let Some((first, rest)) = words.split_first() else {
         return column(Target::Ignore, unit);
-    }
+    };
     // Time: the first word is a time word ("Time (s)", "timestamp_ns", "t", "#timestamp [ns]").
-    if is_time_word(words[0]) {
+    if is_time_word(first) {
         if unit.is_none() {
-            unit = words[1..].iter().find_map(|w| unit_word(w));
+            unit = rest.iter().find_map(|w| unit_word(w));
         }
         if matches!(unit, None | Some(AnyUnit::Time(_))) {
             return column(Target::Time, unit);
@@ -140,9 +142,11 @@ pub(crate) fn classify(cell: &str) -> Column {
                 .find_map(|(_, w)| sensor_word(w));
             break;
         }
+        // Words are ASCII (split on everything else above).
         if w.len() >= 2
-            && let Some(a) = axis_of(&w[w.len() - 1..])
-            && let Some(s) = sensor_word(&w[..w.len() - 1])
+            && let Some((head, last)) = w.split_at_checked(w.len() - 1)
+            && let Some(a) = axis_of(last)
+            && let Some(s) = sensor_word(head)
         {
             axis = Some(a);
             sensor = Some(s);
@@ -150,7 +154,7 @@ pub(crate) fn classify(cell: &str) -> Column {
         }
         if w.len() >= 3
             && w.ends_with("axis")
-            && let Some(a) = axis_of(&w[..1])
+            && let Some(a) = w.get(..1).and_then(axis_of)
         {
             // "xaxis"
             axis = Some(a);

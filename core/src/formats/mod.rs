@@ -53,6 +53,9 @@
 //! # Ok::<(), imulab_core::formats::ParseError>(())
 //! ```
 
+// Every byte of every file reaches these modules: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 mod analysis;
 pub mod baud;
 mod header;

@@ -164,6 +164,12 @@ pub(crate) fn parse_field(field: &[u8]) -> Option<f64> {
     std::str::from_utf8(field).ok()?.parse::<f64>().ok()
 }
 
+/// The first `N` values of `v` as an array (`None` when it has fewer): for rows whose length
+/// was checked, without indexing (a parser never panics on any input).
+pub(crate) fn leading<const N: usize>(v: &[f64]) -> Option<[f64; N]> {
+    v.get(..N)?.try_into().ok()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -160,7 +160,7 @@ pub fn align_reference(
             })
             .collect();
     }
-    if rows.windows(2).any(|w| w[1].time_secs < w[0].time_secs) {
+    if rows.array_windows().any(|[a, b]| b.time_secs < a.time_secs) {
         rows.sort_by(|a, b| a.time_secs.total_cmp(&b.time_secs));
     }
     times_secs

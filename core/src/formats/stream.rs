@@ -38,9 +38,11 @@ impl LineSink {
     fn push_bytes(&mut self, mut data: &[u8]) {
         self.bytes_out += data.len() as u64;
         while !data.is_empty() {
-            if let Some(nl) = memchr::memchr(b'\n', data) {
-                let piece = &data[..nl];
-                data = &data[nl + 1..];
+            if let Some((piece, rest)) =
+                memchr::memchr(b'\n', data).and_then(|nl| data.split_at_checked(nl))
+            {
+                // `rest` starts with the newline.
+                data = rest.get(1..).unwrap_or_default();
                 self.end_line(piece);
             } else {
                 self.extend_partial(data);
@@ -156,9 +158,11 @@ impl StreamParser {
         self.bytes_in += chunk.len() as u64;
         let mut chunk = chunk;
         if let Input::Sniffing(head, _) = &mut self.input {
-            while head.len() < 2 && !chunk.is_empty() {
-                head.push(chunk[0]);
-                chunk = &chunk[1..];
+            while head.len() < 2
+                && let Some((&b, rest)) = chunk.split_first()
+            {
+                head.push(b);
+                chunk = rest;
             }
             if head.len() < 2 {
                 return;
@@ -167,7 +171,7 @@ impl StreamParser {
             else {
                 return;
             };
-            if head[..] == [0x1f, 0x8b] {
+            if *head == [0x1f, 0x8b] {
                 self.compressed = true;
                 self.input = Input::Gzip(Box::new(MultiGzDecoder::new(*sink)));
             } else {

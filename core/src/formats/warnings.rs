@@ -68,7 +68,10 @@ impl Warnings {
 
     /// Record a warning; the message is only built when it will be kept.
     pub(crate) fn push_with(&mut self, kind: Kind, message: impl FnOnce() -> String) {
-        let count = &mut self.counts[kind.index()];
+        // Every kind has a counter (`KINDS` of them); `get_mut` rather than indexing.
+        let Some(count) = self.counts.get_mut(kind.index()) else {
+            return;
+        };
         *count += 1;
         if *count <= self.cap_per_kind as u64 {
             self.kept.push(message());
@@ -82,7 +85,7 @@ impl Warnings {
 
     /// How many warnings of a kind were seen.
     pub(crate) fn count(&self, kind: Kind) -> u64 {
-        self.counts[kind.index()]
+        self.counts.get(kind.index()).copied().unwrap_or(0)
     }
 
     /// Total number of warnings seen (kept or not).
@@ -105,7 +108,7 @@ impl Warnings {
             Kind::Timing,
             Kind::Truncated,
         ] {
-            let n = self.counts[kind.index()];
+            let n = self.counts.get(kind.index()).copied().unwrap_or(0);
             if n > self.cap_per_kind as u64 {
                 out.push(format!(
                     "... and {} more {} warnings ({} in all; only the first {} are listed)",
@@ -122,13 +125,13 @@ impl Warnings {
 
 /// Show at most `max` characters of a (possibly binary) field, escaped.
 pub(crate) fn snippet(bytes: &[u8], max: usize) -> String {
-    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(max * 4)]);
+    let text = String::from_utf8_lossy(bytes.get(..max.saturating_mul(4)).unwrap_or(bytes));
     let mut s: String = text
         .chars()
         .take(max)
         .flat_map(char::escape_default)
         .collect();
-    if text.chars().count() > max || bytes.len() > max * 4 {
+    if text.chars().count() > max || bytes.len() > max.saturating_mul(4) {
         s.push('…');
     }
     s

@@ -102,8 +102,8 @@ fn push_vector(
 ) {
     for i in 0..3 {
         out.push(',');
-        if let Some(v) = v {
-            push_number(out, v[i] * scale, digits);
+        if let Some(x) = v.as_ref().and_then(|v| v.get(i)) {
+            push_number(out, x * scale, digits);
         }
     }
 }
@@ -206,12 +206,14 @@ pub fn write_orientation_csv<W: std::io::Write>(
 }
 
 /// Gzip-compress `bytes` (default compression level), e.g. to write a `.csv.gz`.
+// Writing into a Vec<u8> cannot fail (the only error source would be the sink): the two
+// `expect`s never fire, whatever the bytes.
+#[allow(clippy::expect_used)]
 pub fn gzip(bytes: &[u8]) -> Vec<u8> {
     let mut encoder = flate2::write::GzEncoder::new(
         Vec::with_capacity(bytes.len() / 3 + 64),
         flate2::Compression::default(),
     );
-    // Writing into a Vec<u8> cannot fail (the only error source would be the sink).
     encoder
         .write_all(bytes)
         .expect("gzip into a Vec<u8> cannot fail");

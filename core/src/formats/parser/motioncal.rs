@@ -8,6 +8,7 @@ use nalgebra::Vector3;
 
 use super::{Delim, LineParser, Mode, MotionCalState, parse_slow};
 use crate::STANDARD_GRAVITY_M_PER_S2;
+use crate::formats::number::leading;
 use crate::formats::orientation::{
     DeviceOrientation, OrientationSource, adafruit_orientation_deg_to_ned, ned_from_nwu_orientation,
 };
@@ -111,8 +112,8 @@ impl LineParser {
         let raw_at = memmem::find(trimmed, b"Raw:");
         let uni_at = memmem::find(trimmed, b"Uni:");
         let (is_raw, payload) = match (raw_at, uni_at) {
-            (Some(r), _) => (true, &trimmed[r + 4..]),
-            (None, Some(u)) => (false, &trimmed[u + 4..]),
+            (Some(r), _) => (true, trimmed.get(r + 4..).unwrap_or_default()),
+            (None, Some(u)) => (false, trimmed.get(u + 4..).unwrap_or_default()),
             (None, None) => {
                 // Cal1:/Cal2: echoes and any other log text.
                 if !(trimmed.starts_with(b"Cal1:") || trimmed.starts_with(b"Cal2:")) {
@@ -146,6 +147,10 @@ impl LineParser {
             return;
         }
         let v: Vec<f64> = values.into_iter().map(|x| x.unwrap_or(0.0)).collect();
+        // Nine fields, checked above.
+        let Some([a0, a1, a2, g0, g1, g2, m0, m1, m2]) = leading::<9>(&v) else {
+            return;
+        };
         if v.iter().any(|x| !x.is_finite()) {
             self.warnings.push_with(Kind::NonFinite, || {
                 format!("line {line_no}: {tag} line has NaN/inf; skipped")
@@ -154,17 +159,17 @@ impl LineParser {
         }
         let (accel, gyro, mag) = if is_raw {
             (
-                Vector3::new(v[0], v[1], v[2])
+                Vector3::new(a0, a1, a2)
                     * (STANDARD_GRAVITY_M_PER_S2 / MOTIONCAL_ACCEL_COUNTS_PER_G),
-                Vector3::new(v[3], v[4], v[5])
+                Vector3::new(g0, g1, g2)
                     * (std::f64::consts::PI / 180.0 / MOTIONCAL_GYRO_COUNTS_PER_DEG_S),
-                Vector3::new(v[6], v[7], v[8]) / MOTIONCAL_MAG_COUNTS_PER_UT,
+                Vector3::new(m0, m1, m2) / MOTIONCAL_MAG_COUNTS_PER_UT,
             )
         } else {
             (
-                Vector3::new(v[0], v[1], v[2]),
-                Vector3::new(v[3], v[4], v[5]),
-                Vector3::new(v[6], v[7], v[8]),
+                Vector3::new(a0, a1, a2),
+                Vector3::new(g0, g1, g2),
+                Vector3::new(m0, m1, m2),
             )
         };
         let rate = self.options.assumed_rate_hz();
@@ -242,14 +247,21 @@ impl LineParser {
                     self.understood += 1;
                     return;
                 }
+                // Three values, checked above.
+                let Some([roll, pitch, heading]) = leading::<3>(&v) else {
+                    return;
+                };
                 (
-                    adafruit_orientation_deg_to_ned(v[0], v[1], v[2]),
+                    adafruit_orientation_deg_to_ned(roll, pitch, heading),
                     OrientationSource::AdafruitOrientation,
                 )
             }
             OrientationTag::Quaternion(_) => {
-                let Ok((q, _norm)) =
-                    crate::rotation::convert::normalised_quat_from_wxyz([v[0], v[1], v[2], v[3]])
+                // Four values, checked above.
+                let Some(wxyz) = leading::<4>(&v) else {
+                    return;
+                };
+                let Ok((q, _norm)) = crate::rotation::convert::normalised_quat_from_wxyz(wxyz)
                 else {
                     self.warnings.push_with(Kind::BadNumber, || {
                         format!("line {line_no}: Quaternion: of zero length; skipped")

@@ -24,6 +24,7 @@ use nalgebra::Vector3;
 
 use super::{Delim, LineParser, Mode, parse_slow};
 use crate::STANDARD_GRAVITY_M_PER_S2;
+use crate::formats::number::leading;
 use crate::formats::orientation::{
     DeviceOrientation, OrientationSource, ned_from_nwu_orientation, ximu3_euler_deg_to_ned,
 };
@@ -198,18 +199,24 @@ impl LineParser {
             source,
         };
         match id {
+            // Each message's argument count was checked above; `leading` takes them without
+            // indexing.
             b'I' => {
+                let Some([gx, gy, gz, ax, ay, az]) = leading::<6>(&v) else {
+                    return;
+                };
                 let mag = state.pending_mag.take().map(|(_, m)| m);
                 self.out.push(ImuSample {
                     time_secs,
-                    gyro_rad_per_s: Some(Vector3::new(v[0], v[1], v[2]) * deg),
-                    accel_m_per_s2: Some(
-                        Vector3::new(v[3], v[4], v[5]) * STANDARD_GRAVITY_M_PER_S2,
-                    ),
+                    gyro_rad_per_s: Some(Vector3::new(gx, gy, gz) * deg),
+                    accel_m_per_s2: Some(Vector3::new(ax, ay, az) * STANDARD_GRAVITY_M_PER_S2),
                     mag_ut: mag,
                 });
             }
             b'M' => {
+                let Some([mx, my, mz]) = leading::<3>(&v) else {
+                    return;
+                };
                 if let Some((t, m)) = state.pending_mag.take() {
                     self.out.push(ImuSample {
                         time_secs: t,
@@ -218,12 +225,11 @@ impl LineParser {
                         mag_ut: Some(m),
                     });
                 }
-                state.pending_mag =
-                    Some((time_secs, Vector3::new(v[0], v[1], v[2]) * state.mag_scale));
+                state.pending_mag = Some((time_secs, Vector3::new(mx, my, mz) * state.mag_scale));
             }
             b'Q' | b'L' | b'E' => {
-                if let Ok((q, _)) =
-                    crate::rotation::convert::normalised_quat_from_wxyz([v[0], v[1], v[2], v[3]])
+                if let Some(wxyz) = leading::<4>(&v)
+                    && let Ok((q, _)) = crate::rotation::convert::normalised_quat_from_wxyz(wxyz)
                 {
                     self.orientations.push(orientation(
                         ned_from_nwu_orientation(&q),
@@ -232,7 +238,10 @@ impl LineParser {
                 }
             }
             b'R' => {
-                let m = [[v[0], v[1], v[2]], [v[3], v[4], v[5]], [v[6], v[7], v[8]]];
+                let Some([xx, xy, xz, yx, yy, yz, zx, zy, zz]) = leading::<9>(&v) else {
+                    return;
+                };
+                let m = [[xx, xy, xz], [yx, yy, yz], [zx, zy, zz]];
                 // Printed to 4 decimals: orthogonal to about 1e-4 only.
                 if let Ok(q) = crate::rotation::checked_quat_from_matrix(&m, 1e-2) {
                     self.orientations.push(orientation(
@@ -241,10 +250,14 @@ impl LineParser {
                     ));
                 }
             }
-            b'A' => self.orientations.push(orientation(
-                ximu3_euler_deg_to_ned(v[0], v[1], v[2]),
-                OrientationSource::XImu3Euler,
-            )),
+            b'A' => {
+                if let Some([roll, pitch, yaw]) = leading::<3>(&v) {
+                    self.orientations.push(orientation(
+                        ximu3_euler_deg_to_ned(roll, pitch, yaw),
+                        OrientationSource::XImu3Euler,
+                    ));
+                }
+            }
             // U, H, T, B, W: status and other sensors, read but not used.
             _ => {}
         }

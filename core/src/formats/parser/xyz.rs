@@ -67,10 +67,10 @@ impl LineParser {
             });
             return;
         }
-        for (i, v) in values.iter().enumerate() {
+        for (i, (v, field)) in values.iter().zip(&fields).enumerate() {
             match v {
                 None => {
-                    let text = snippet(fields[i], 30);
+                    let text = snippet(field, 30);
                     self.warnings.push_with(Kind::BadNumber, || {
                         format!(
                             "line {line_no}, column {}: not a number: \"{text}\"; row skipped",
@@ -89,11 +89,11 @@ impl LineParser {
             }
         }
         let scale = self.units.mag.as_ref().map_or(1.0, |n| n.scale_to_si);
-        let v = Vector3::new(
-            values[0].unwrap_or(0.0),
-            values[1].unwrap_or(0.0),
-            values[2].unwrap_or(0.0),
-        ) * scale;
+        // Three numbers, checked above.
+        let &[Some(x), Some(y), Some(z)] = values.as_slice() else {
+            return;
+        };
+        let v = Vector3::new(x, y, z) * scale;
         let t = state.index as f64 / self.options.assumed_rate_hz();
         state.index += 1;
         self.understood += 1;
