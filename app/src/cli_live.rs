@@ -240,7 +240,7 @@ pub fn send_cal(args: &SendCalArgs) -> Result<(), String> {
     let packet = live::packet_from_parts(
         [h.x, h.y, h.z],
         field,
-        std::array::from_fn(|i| std::array::from_fn(|j| s[(i, j)])),
+        std::array::from_fn(|i| std::array::from_fn(|j| s.get((i, j)).copied().unwrap_or(0.0))),
     );
     let request = SourceRequest::Serial {
         port: args.port.clone(),

@@ -71,7 +71,7 @@ fn three_simulated_minutes_stay_within_every_bound() {
         }),
         last_second: -1,
     };
-    let mut session = LiveSession::with_options(Box::new(source), options.clone());
+    let mut session = LiveSession::with_options(Box::new(source), &options);
     session.handle(&LiveAction::StartRecording);
     let truth_hard_iron = SimDeviceConfig::default().hard_iron_ut;
     let mut now = 0.0;

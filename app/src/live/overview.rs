@@ -37,7 +37,7 @@ impl Default for DecimatedTrace {
 impl DecimatedTrace {
     /// Add the run's next point (kept when its index is a multiple of the stride).
     pub fn push(&mut self, point: TracePoint) {
-        if self.seen % self.stride == 0 {
+        if self.seen.is_multiple_of(self.stride) {
             if self.points.len() >= OVERVIEW_MAX_POINTS {
                 // Keep the points whose index is a multiple of the doubled stride: the even
                 // positions, as every point kept has an index that is a multiple of the stride.
@@ -48,7 +48,7 @@ impl DecimatedTrace {
                 });
                 self.stride = self.stride.saturating_mul(2);
             }
-            if self.seen % self.stride == 0 {
+            if self.seen.is_multiple_of(self.stride) {
                 self.points.push(point);
             }
         }

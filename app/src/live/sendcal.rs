@@ -98,7 +98,9 @@ pub fn packet_for(calibration: &MagCalibration) -> MotionCalPacket {
             calibration.hard_iron.z,
         ],
         calibration.field_strength,
-        std::array::from_fn(|i| std::array::from_fn(|j| calibration.soft_iron[(i, j)])),
+        std::array::from_fn(|i| {
+            std::array::from_fn(|j| calibration.soft_iron.get((i, j)).copied().unwrap_or(0.0))
+        }),
     )
 }
 

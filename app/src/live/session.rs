@@ -40,15 +40,15 @@ pub struct LiveSession {
 impl LiveSession {
     /// A session on `source` with a pipeline whose assumed rate is the source's nominal rate.
     pub fn new(source: Box<dyn LiveSource>) -> Self {
-        Self::with_options(source, PipelineOptions::default())
+        Self::with_options(source, &PipelineOptions::default())
     }
 
     /// A session on `source` with these pipeline options (the assumed rate, when not set, is
     /// the source's nominal rate): shorter histories for tests and soak runs.
-    pub fn with_options(source: Box<dyn LiveSource>, options: PipelineOptions) -> Self {
+    pub fn with_options(source: Box<dyn LiveSource>, options: &PipelineOptions) -> Self {
         let pipeline = LivePipeline::new(PipelineOptions {
             assumed_rate_hz: options.assumed_rate_hz.or_else(|| source.nominal_rate_hz()),
-            ..options
+            ..options.clone()
         });
         let sim_edit = source
             .as_sim()

@@ -387,7 +387,7 @@ pub fn run_session(options: &SoakOptions, out: &mut dyn std::io::Write) -> bool 
     let mut verdict = Verdict::default();
     let mut session = LiveSession::with_options(
         Box::new(SimDevice::new(&device)),
-        PipelineOptions::default(),
+        &PipelineOptions::default(),
     );
     session.set_filters(&options.choice());
     if options.record {

@@ -36,6 +36,8 @@ const POW10_U: [u64; 10] = [
 const MAX_SCALED: f64 = 1e15;
 
 /// Append the decimal digits of `n`.
+// A u64 has at most 20 digits: `i` stays within the 20-byte buffer.
+#[allow(clippy::indexing_slicing)]
 #[inline]
 fn push_u64(out: &mut Vec<u8>, mut n: u64) {
     let mut buf = [0_u8; 20];
@@ -53,6 +55,8 @@ fn push_u64(out: &mut Vec<u8>, mut n: u64) {
 }
 
 /// Append exactly `digits` decimal digits of `n < 10^digits` (leading zeros kept).
+// `digits` is clamped to the buffer's length first.
+#[allow(clippy::indexing_slicing)]
 #[inline]
 fn push_padded(out: &mut Vec<u8>, mut n: u64, digits: usize) {
     let mut buf = [b'0'; 9];
@@ -67,7 +71,8 @@ fn push_padded(out: &mut Vec<u8>, mut n: u64, digits: usize) {
 /// Append `n / 10^d` as `int.frac` with `d` decimals (no point when `d == 0`).
 #[inline]
 fn push_scaled(out: &mut Vec<u8>, n: u64, d: usize) {
-    let scale = POW10_U[d];
+    // `d < 10` at every call (the decimals of `POW10_F`); 1 would print the digits unscaled.
+    let scale = POW10_U.get(d).copied().unwrap_or(1);
     push_u64(out, n / scale);
     if d > 0 {
         out.push(b'.');
@@ -77,8 +82,10 @@ fn push_scaled(out: &mut Vec<u8>, n: u64, d: usize) {
 
 /// Append `v` with `decimals` digits after the point: the bytes of `format!("{v:.decimals$}")`.
 pub fn push_fixed(out: &mut Vec<u8>, v: f64, decimals: usize) {
-    if decimals < POW10_F.len() && v.is_finite() {
-        let x = v.abs() * POW10_F[decimals];
+    if let Some(pow10) = POW10_F.get(decimals)
+        && v.is_finite()
+    {
+        let x = v.abs() * pow10;
         if x < MAX_SCALED {
             let floor = x.floor();
             let frac = x - floor;

@@ -48,6 +48,10 @@ impl LineParser {
         true
     }
 
+    // Indexing guarded by construction: `seen` has a place per value slot (`slot_of` gives
+    // 0..10, `IGNORE` is skipped), `slots` one per column, and the column indices come from
+    // `enumerate` over `columns`. No byte of the file picks an index.
+    #[allow(clippy::indexing_slicing)]
     pub(super) fn start_csv(&mut self, format: FormatKind, delim: Delim, columns: Vec<Column>) {
         let line = self.line_no;
         let mut slots = vec![IGNORE; columns.len()];
@@ -258,6 +262,12 @@ impl LineParser {
         })
     }
 
+    // The hot loop (millions of rows a second), indexing guarded by construction: `vals` has a
+    // place per value slot (`state.slots` holds only `slot_of` values 0..10 or `IGNORE`, which
+    // is skipped); `pos ≤ line.len()` (the start, or one past a delimiter found before the end)
+    // and `end` is a delimiter position or `line.len()`, so `line[pos..]`, `line[pos..end]` and
+    // `rest[n]` (after `n < rest.len()`) are in bounds.
+    #[allow(clippy::indexing_slicing)]
     pub(super) fn csv_row(&mut self, line: &[u8], truncated: bool) {
         let Mode::Csv(state) = &mut self.mode else {
             return;
@@ -471,8 +481,8 @@ impl LineParser {
         if state.has_time && state.units.time.is_none() {
             let mut steps: Vec<f64> = state
                 .raw
-                .windows(2)
-                .map(|w| w[1].time_secs - w[0].time_secs)
+                .array_windows()
+                .map(|[a, b]| b.time_secs - a.time_secs)
                 .filter(|d| *d > 0.0)
                 .collect();
             let (u, why) = units::infer_time(&mut steps);
