@@ -744,6 +744,9 @@ impl ImulabApp {
     /// Calibrate mode.
     fn take_live_snapshot(&mut self) {
         let Some(live) = &self.live else { return };
+        // The old snapshot goes first (it is replaced either way): at 1 kHz a snapshot of the
+        // 10-minute history is ≈ 190 MB, and two at once would double the peak.
+        self.live_snapshot = None;
         let samples: Vec<_> = live.pipeline().history().iter().map(|s| s.sample).collect();
         let name = format!("live snapshot ({} samples)", samples.len());
         // The recorder's CSV and core's parser: the same recording a saved live file gives,
