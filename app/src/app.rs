@@ -751,6 +751,9 @@ impl ImulabApp {
     /// Calibrate mode.
     fn take_live_snapshot(&mut self) {
         let Some(live) = &self.live else { return };
+        // The old snapshot goes first (it is replaced either way): at 1 kHz a snapshot of the
+        // 10-minute history is ≈ 190 MB, and two at once would double the peak.
+        self.live_snapshot = None;
         let samples: Vec<_> = live.pipeline().history().iter().map(|s| s.sample).collect();
         let name = format!("live snapshot ({} samples)", samples.len());
         // The recorder's CSV and core's parser: the same recording a saved live file gives,
@@ -1235,24 +1238,13 @@ fn filters_input(
     if let Some(live) = live {
         let p = live.pipeline();
         let bank = p.filters();
-        let trace = p.trace();
-        let latest = trace.back().map_or(0.0, |t| t.time_secs);
-        // Newest first until the window is full, then back in time order, relative to now.
-        let mut points: Vec<_> = trace
-            .iter()
-            .rev()
-            .take_while(|t| latest - t.time_secs <= window_secs)
-            .map(|t| crate::orientation::TracePoint {
-                time_secs: t.time_secs - latest,
-                ..*t
-            })
-            .collect();
-        points.reverse();
         return FiltersInput {
             parameters: bank.parameters(),
             internals: bank.internals(),
-            current: trace.back().copied(),
-            trace: points,
+            current: p.trace().back().copied(),
+            // The last `window_secs`: full resolution, and the run's decimated overview where
+            // the window reaches further back (600 s at 1 kHz).
+            trace: p.plot_trace(window_secs),
             now_secs: 0.0,
             window: (-window_secs, 0.0),
             notes: bank.notes().to_vec(),

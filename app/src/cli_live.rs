@@ -8,6 +8,9 @@
 //! file is usable, but it is not what was asked for. `send-cal` exits 0 only when the device's
 //! `Cal1:`/`Cal2:` echo confirms the packet.
 
+// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -237,7 +240,7 @@ pub fn send_cal(args: &SendCalArgs) -> Result<(), String> {
     let packet = live::packet_from_parts(
         [h.x, h.y, h.z],
         field,
-        std::array::from_fn(|i| std::array::from_fn(|j| s[(i, j)])),
+        std::array::from_fn(|i| std::array::from_fn(|j| s.get((i, j)).copied().unwrap_or(0.0))),
     );
     let request = SourceRequest::Serial {
         port: args.port.clone(),
