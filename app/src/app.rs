@@ -10,6 +10,7 @@ use eframe::glow;
 use nalgebra::UnitQuaternion;
 
 use crate::bridge::{Bridge, Command, Status};
+use crate::live::journal::{JournalFactory, JournalMeta, JournalStore, Pending};
 use crate::loader::{BYTES_PER_FRAME, Background, ChunkedLoad, Outcome};
 use crate::panels::{self, Action};
 use crate::playback::Playback;
@@ -30,6 +31,53 @@ struct LiveSnapshot {
     session: Session,
     /// App time it was taken, seconds.
     taken_at_secs: f64,
+}
+
+/// An unfinished journal of an earlier run: looking for it, offering it, restoring it.
+enum Restore {
+    /// The store is looking (the browser answers asynchronously).
+    Checking(Box<dyn JournalStore>),
+    /// The prompt is shown.
+    Offered(Box<dyn JournalStore>, JournalMeta),
+    /// Reading the journal's bytes.
+    Reading(Box<dyn JournalStore>, JournalMeta),
+    /// The bytes are being parsed as the recording `meta.restored_name()`.
+    Parsing(Box<dyn JournalStore>, JournalMeta),
+    /// Answered; what the status says.
+    Done(crate::bridge::RestoreStatus),
+}
+
+impl Restore {
+    fn status(&self) -> crate::bridge::RestoreStatus {
+        let (state, meta) = match self {
+            Self::Checking(_) => {
+                return crate::bridge::RestoreStatus {
+                    state: "checking".to_owned(),
+                    ..Default::default()
+                };
+            }
+            Self::Done(status) => return status.clone(),
+            Self::Offered(_, m) => ("offered", m),
+            Self::Reading(_, m) | Self::Parsing(_, m) => ("loading", m),
+        };
+        restore_status(state, meta, None)
+    }
+}
+
+fn restore_status(
+    state: &str,
+    meta: &JournalMeta,
+    message: Option<String>,
+) -> crate::bridge::RestoreStatus {
+    crate::bridge::RestoreStatus {
+        state: state.to_owned(),
+        source: meta.source.clone(),
+        samples: meta.samples,
+        duration_secs: meta.duration_secs(),
+        started_unix_ms: meta.started_unix_ms,
+        name: meta.restored_name(),
+        message,
+    }
 }
 
 enum Loading {
@@ -76,6 +124,12 @@ pub struct ImulabApp {
     applied_anti_aliasing: Option<bool>,
     transparent_panels: bool,
     software_renderer: bool,
+    /// Makes the live recordings' journal stores (`None`: recordings are not journaled).
+    journal_factory: Option<JournalFactory>,
+    /// An unfinished journal of an earlier run (see [`crate::live::journal`]).
+    restore: Option<Restore>,
+    /// The calibration last handed to the platform (the browser's panic download).
+    noted_calibration: Option<Option<crate::session_file::StoredCalibration>>,
 }
 
 impl ImulabApp {
@@ -89,7 +143,161 @@ impl ImulabApp {
     /// `window.imulab`).
     pub fn with_bridge(cc: &eframe::CreationContext<'_>, bridge: Bridge) -> Self {
         crate::platform::install_fonts(&cc.egui_ctx);
-        Self::from_parts(cc.storage, cc.gl.clone(), bridge)
+        let mut app = Self::from_parts(cc.storage, cc.gl.clone(), bridge);
+        app.set_journal_factory(Some(std::rc::Rc::new(crate::platform::journal_store)));
+        app
+    }
+
+    /// Journal live recordings through stores from `factory` (the app started by eframe uses
+    /// the platform's: a file natively, IndexedDB in the browser; tests pass their own), and
+    /// look for an unfinished journal of an earlier run to offer. `None`: no journal.
+    pub fn set_journal_factory(&mut self, factory: Option<JournalFactory>) {
+        self.restore = factory.as_ref().and_then(|f| f()).map(Restore::Checking);
+        self.journal_factory = factory;
+        self.step_restore();
+    }
+
+    /// Whether the restore prompt is shown.
+    pub fn restore_offered(&self) -> bool {
+        matches!(self.restore, Some(Restore::Offered(..)))
+    }
+
+    /// Answer the restore prompt: restore the journal as a recording, or discard it (ignored
+    /// when no prompt is shown).
+    pub fn answer_restore(&mut self, restore: bool) {
+        let Some(Restore::Offered(mut store, meta)) = self.restore.take() else {
+            return;
+        };
+        self.restore = Some(if restore {
+            store.start_load();
+            Restore::Reading(store, meta)
+        } else {
+            store.clear();
+            Restore::Done(restore_status("discarded", &meta, None))
+        });
+        self.step_restore();
+    }
+
+    /// Advance the restore check and load (each frame).
+    fn step_restore(&mut self) {
+        match self.restore.take() {
+            Some(Restore::Checking(mut store)) => {
+                self.restore = match store.pending() {
+                    Pending::Checking => Some(Restore::Checking(store)),
+                    Pending::None => None,
+                    Pending::Found(meta) => Some(Restore::Offered(store, meta)),
+                };
+            }
+            Some(Restore::Reading(mut store, meta)) => {
+                self.restore = Some(match store.poll_load() {
+                    None => Restore::Reading(store, meta),
+                    Some(Ok(bytes)) => {
+                        self.load_bytes(
+                            meta.restored_name(),
+                            crate::live::journal::journal_bytes(bytes),
+                        );
+                        Restore::Parsing(store, meta)
+                    }
+                    Some(Err(e)) => {
+                        self.show_error(format!("Could not restore the live recording: {e}"));
+                        Restore::Done(restore_status("failed", &meta, Some(e)))
+                    }
+                });
+            }
+            other => self.restore = other,
+        }
+    }
+
+    /// A load finished: if it was the restored journal's, re-apply its calibration and let
+    /// the store remove (or keep) the journal. `loaded`: whether it gave a recording.
+    fn finish_restore(&mut self, name: &str, loaded: Result<(), &str>) {
+        let Some(Restore::Parsing(mut store, meta)) = self.restore.take() else {
+            return;
+        };
+        if meta.restored_name() != name {
+            self.restore = Some(Restore::Parsing(store, meta));
+            return;
+        }
+        let status = match loaded {
+            Ok(()) => {
+                let mut problem = None;
+                if let Some(session) = &mut self.session {
+                    match meta.calibration.as_ref().map(|c| c.to_calibration()) {
+                        Some(Ok(c)) => session.set_mag_calibration(Some(c)),
+                        Some(Err(e)) => problem = Some(e),
+                        None => {}
+                    }
+                }
+                if let Some(e) = problem {
+                    self.show_error(format!(
+                        "The live recording was restored, its calibration was not: {e}"
+                    ));
+                }
+                // A recording started since then journals to the same store: leave it be.
+                let recording = self.live.as_ref().is_some_and(|l| l.recorder().is_some());
+                let kept = if recording {
+                    None
+                } else {
+                    store.keep_restored()
+                };
+                restore_status("restored", &meta, kept)
+            }
+            Err(e) => restore_status("failed", &meta, Some(e.to_owned())),
+        };
+        self.restore = Some(Restore::Done(status));
+    }
+
+    /// The restore prompt (a modal window) while a journal is offered; the answer, if given.
+    fn restore_prompt(&self, ctx: &egui::Context) -> Option<bool> {
+        use crate::live::journal::{DISCARD_LABEL, RESTORE_HEADING, RESTORE_LABEL};
+        let Some(Restore::Offered(_, meta)) = &self.restore else {
+            return None;
+        };
+        let mut answer = None;
+        let now = crate::platform::unix_time_ms();
+        egui::Modal::new(egui::Id::unique("restore_journal")).show(ctx, |ui| {
+            ui.set_max_width(460.0);
+            ui.heading(RESTORE_HEADING);
+            ui.label(
+                "imulab was closed (or stopped) while a live recording was running. What was                  recorded up to the last second was kept:",
+            );
+            ui.add_space(4.0);
+            for line in meta.describe(now) {
+                ui.label(line);
+            }
+            ui.add_space(4.0);
+            ui.label(
+                "Restore opens it as a recording (replay it with the playback bar, save it with                  Save session); Discard deletes it.",
+            );
+            ui.add_space(6.0);
+            ui.horizontal(|ui| {
+                if ui.button(RESTORE_LABEL).clicked() {
+                    answer = Some(true);
+                }
+                if ui.button(DISCARD_LABEL).clicked() {
+                    answer = Some(false);
+                }
+            });
+        });
+        answer
+    }
+
+    /// Hand the calibration in force to the platform when it changed (the browser's panic
+    /// overlay offers it for download with the journaled recording).
+    fn note_calibration(&mut self) {
+        let current = match &self.live {
+            Some(live) => live.pipeline().calibration_in_force(),
+            None => self
+                .session
+                .as_ref()
+                .and_then(|s| s.mag_calibration.as_ref()),
+        }
+        .map(crate::session_file::StoredCalibration::from);
+        if self.noted_calibration.as_ref() != Some(&current) {
+            let json = current.as_ref().and_then(|c| serde_json::to_string(c).ok());
+            crate::platform::note_calibration(json.as_deref());
+            self.noted_calibration = Some(current);
+        }
     }
 
     /// Create the app from its parts, without a creation context (tests: no storage, no GL).
@@ -133,6 +341,9 @@ impl ImulabApp {
             transparent_panels: false,
             software_renderer,
             settings,
+            journal_factory: None,
+            restore: None,
+            noted_calibration: None,
         };
         if let Some(s) = storage {
             if let Some(v) = crate::settings::get_json(s, DEVICE_VIEW_KEY) {
@@ -317,6 +528,7 @@ impl ImulabApp {
         if ctx.current_pass_index() == 0 {
             self.handle_commands(&ctx);
             self.handle_dropped_files(&ctx);
+            self.step_restore();
             self.step_loading();
             self.poll_model_pick();
             self.poll_reference_pick();
@@ -346,9 +558,17 @@ impl ImulabApp {
         for action in actions {
             self.apply_action(&action, &ctx);
         }
+        if let Some(answer) = self.restore_prompt(&ctx) {
+            self.answer_restore(answer);
+        }
+        self.note_calibration();
 
         self.publish_status();
         let busy = self.loading.is_some()
+            || matches!(
+                self.restore,
+                Some(Restore::Checking(_) | Restore::Reading(..))
+            )
             || self
                 .session
                 .as_ref()
@@ -920,6 +1140,28 @@ impl ImulabApp {
                 self.live = None;
                 self.live_snapshot = None;
             }
+            LiveAction::StartRecording => {
+                if let Some(live) = &mut self.live {
+                    live.handle(action);
+                    if let Some(store) = self.journal_factory.as_ref().and_then(|f| f()) {
+                        live.attach_journal(store);
+                    }
+                    // A new recording replaces the journal an unanswered prompt offered.
+                    if matches!(
+                        self.restore,
+                        Some(Restore::Checking(_) | Restore::Offered(..))
+                    ) {
+                        self.restore = match self.restore.take() {
+                            Some(Restore::Offered(_, meta)) => Some(Restore::Done(restore_status(
+                                "discarded",
+                                &meta,
+                                Some("replaced by a new recording".to_owned()),
+                            ))),
+                            _ => None,
+                        };
+                    }
+                }
+            }
             other => {
                 let save = self.live.as_mut().and_then(|l| l.handle(other));
                 if let Some((file_name, bytes)) = save {
@@ -951,6 +1193,7 @@ impl ImulabApp {
                     }
                 }
                 Command::Live(action) => self.apply_live_action(&action, ctx),
+                Command::Restore { restore } => self.answer_restore(restore),
             }
         }
     }
@@ -985,10 +1228,11 @@ impl ImulabApp {
                 session,
             } => {
                 self.generation += 1;
-                self.session = Some(Session::new(name, *recording, self.generation));
+                self.session = Some(Session::new(name.clone(), *recording, self.generation));
                 self.playback.seek(0.0, 0.0);
                 self.error = None;
                 self.last_error = None;
+                self.finish_restore(&name, Ok(()));
                 match session.map(|s| *s) {
                     Some(Ok(meta)) => self.apply_session_meta(meta),
                     Some(Err(message)) => {
@@ -1006,6 +1250,9 @@ impl ImulabApp {
                 recording,
             } => self.handle_reference_file(name, rows, recording),
             Outcome::Failed { name, message } => {
+                if let Some(name) = &name {
+                    self.finish_restore(name, Err(&message));
+                }
                 let message = match name {
                     Some(name) => format!("Could not load {name}: {message}"),
                     None => format!("Could not load the file: {message}"),
@@ -1203,6 +1450,7 @@ impl ImulabApp {
                 .as_ref()
                 .and_then(|s| s.reference.as_ref())
                 .map(reference_status),
+            restore: self.restore.as_ref().map(Restore::status),
         }
     }
 
@@ -1385,6 +1633,10 @@ impl eframe::App for ImulabApp {
     }
 
     fn on_exit(&mut self, _gl: Option<&glow::Context>) {
+        // A recording still running stays in its journal (offered on the next start).
+        if let Some(live) = &mut self.live {
+            live.flush_journal();
+        }
         self.device_view.destroy();
         self.cloud_view.destroy();
         self.learn.destroy();

@@ -44,6 +44,29 @@ pub struct Status {
     pub live: Option<crate::live::LiveStatus>,
     /// The reference orientation beside the recording and the filters' scores, if loaded.
     pub reference: Option<ReferenceStatus>,
+    /// An unfinished live-recording journal from an earlier run and what became of it (`None`:
+    /// there was none, or the platform keeps none). See [`crate::live::journal`].
+    pub restore: Option<RestoreStatus>,
+}
+
+/// The restore prompt in the [`Status`].
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct RestoreStatus {
+    /// `"checking"` (the store is looking), `"offered"` (the prompt is shown), `"loading"`,
+    /// `"restored"`, `"discarded"` or `"failed"` (see `message`).
+    pub state: String,
+    /// The journal's source.
+    pub source: String,
+    /// Samples (or device orientations) in the journal.
+    pub samples: usize,
+    /// Seconds between its first and last sample.
+    pub duration_secs: f64,
+    /// When the recording started, milliseconds since the Unix epoch.
+    pub started_unix_ms: f64,
+    /// The name the restored recording has (`"restored live recording (…)"`).
+    pub name: String,
+    /// Where the restored journal was kept (natively), or why restoring failed.
+    pub message: Option<String>,
 }
 
 /// The reference orientation in the [`Status`].
@@ -128,6 +151,12 @@ pub enum Command {
     /// [`crate::live::LiveAction::Connect`] (a failure to open shows in
     /// [`Status::last_error`]; later failures in `live.state`), `SendCal`, `Disconnect`, …
     Live(crate::live::LiveAction),
+    /// Answer the restore prompt: `true` restores the unfinished journal as a recording,
+    /// `false` discards it (ignored when no prompt is shown).
+    Restore {
+        /// Restore (`true`) or discard.
+        restore: bool,
+    },
 }
 
 #[derive(Default)]

@@ -909,6 +909,102 @@ test('live: the simulated device at 1 kHz keeps up (frame rate reported)', async
   assert(errors.length === 0, `errors: ${errors.join('; ')}`);
 });
 
+// Before the last test: it kills its page's app too.
+test('live: a recording survives a reload (restore prompt), and a panic offers it for download', async () => {
+  const RATE = 200;
+  const { page, errors } = await openApp();
+  await waitForApp(page);
+  const s0 = await status(page);
+  assert(s0.restore == null, `a journal before any recording: ${JSON.stringify(s0.restore)}`);
+  await page.evaluate((r) => window.imulab.connect({ kind: 'sim', rate_hz: r }), RATE);
+  await waitFor('the sim to stream', async () => {
+    const l = await liveStatus(page);
+    return l && l.samples > 50 ? l : null;
+  });
+  await page.evaluate(() => window.imulab.startRecording());
+  await waitFor('the journal to have samples', async () => {
+    const l = await liveStatus(page);
+    return l && l.journal_samples > 0 ? l : null;
+  });
+  await sleep(2500);
+  // What was recorded and what IndexedDB had committed right before the tab goes away.
+  const before = await page.evaluate(() => ({
+    live: window.imulab.status().live,
+    journal: window.imulabJournal.stats(),
+    now: performance.now(),
+  }));
+  assert(before.live.journal_error == null, `journal error: ${before.live.journal_error}`);
+  assert(before.journal.errors === 0, `IndexedDB errors: ${before.journal.lastError}`);
+  await page.reload({ waitUntil: 'load' });
+  await waitFor('window.imulab after the reload', () => page.evaluate(() => typeof window.imulab === 'object'), 30000);
+  await waitForApp(page);
+  const offered = await waitFor('the restore prompt (status().restore.state "offered")', async () => {
+    const r = (await status(page)).restore;
+    return r && r.state === 'offered' ? r : null;
+  });
+  fs.mkdirSync(OUT, { recursive: true });
+  await page.screenshot({ path: path.join(OUT, 'restore-prompt.png') });
+  const lostSecs = (before.live.recording_samples - offered.samples) / RATE;
+  metric('restore_recorded_before_reload', before.live.recording_samples, 'samples');
+  metric('restore_journaled_found', offered.samples, 'samples');
+  metric('restore_lost_secs', lostSecs.toFixed(3), `s at ${RATE} Hz (recorded at the last status() before the reload minus found after it; bound 1 s)`);
+  assert(offered.source.includes('Simulated device'), `source: ${offered.source}`);
+  assert(offered.samples >= before.journal.meta.samples, `found ${offered.samples} < committed ${before.journal.meta.samples}`);
+  assert(lostSecs <= 1.0, `lost ${lostSecs.toFixed(2)} s of the recording`);
+  assert(offered.duration_secs > 1.0, `duration ${offered.duration_secs}`);
+
+  await page.evaluate(() => window.imulab.restore());
+  const restored = await waitFor('the journal restored as the recording', async () => {
+    const s = await status(page);
+    return s.restore && s.restore.state === 'restored' && s.file_name === s.restore.name && s.loading_progress == null ? s : null;
+  });
+  assert(restored.samples === offered.samples, `restored ${restored.samples} samples, offered ${offered.samples}`);
+  assert(restored.samples >= before.journal.meta.samples, `restored ${restored.samples} < journaled ${before.journal.meta.samples}`);
+  assert(Math.abs(restored.duration_secs - offered.duration_secs) < 0.05, `duration ${restored.duration_secs} vs ${offered.duration_secs}`);
+  assert(restored.last_error == null, `last_error: ${restored.last_error}`);
+  assert(restored.warnings.length === 0, `warnings: ${restored.warnings.join('; ')}`);
+  await page.evaluate(() => window.imulabJournal.settled());
+  const left = await page.evaluate(() => window.imulabJournal.state());
+  assert(left === 'none', `journal state after restoring: ${left}`);
+  await page.evaluate(() => window.imulab.play());
+  await waitFor('the restored recording to play', async () => (await status(page)).playback_time_secs > 0.2);
+
+  // Record again, then panic: the overlay offers what was journaled, served by the JS shim.
+  await page.evaluate((r) => window.imulab.connect({ kind: 'sim', rate_hz: r }), RATE);
+  await page.evaluate(() => window.imulab.startRecording());
+  const journaled = await waitFor('the second journal', async () => {
+    const l = await liveStatus(page);
+    return l && l.journal_samples > RATE ? l.journal_samples : null;
+  });
+  const errorsBeforePanic = errors.slice();
+  await page.evaluate(() => {
+    try {
+      window.imulab._testPanic();
+    } catch (err) {
+      // Expected: the panic reaches JS as an exception.
+    }
+  });
+  const link = await waitFor('a download link in the error overlay', () => page.evaluate(() => {
+    const a = document.querySelector('#imulab-error a#imulab-download-recording');
+    return a ? { href: a.href, name: a.download, text: a.textContent } : null;
+  }), 10000);
+  const file = await page.evaluate(async (href) => (await (await fetch(href)).text()), link.href);
+  const rows = file.split('\n').filter((l) => /^[0-9]/.test(l)).length;
+  const cal = await page.evaluate(() => !!document.querySelector('#imulab-error a#imulab-download-calibration'));
+  await page.screenshot({ path: path.join(OUT, 'panic-download.png') });
+  metric('panic_download_rows', rows, `samples in the recording offered after the panic (${journaled} journaled before it; calibration link ${cal})`);
+  await page.evaluate(async () => {
+    window.imulabJournal.clear();
+    await window.imulabJournal.settled();
+  });
+  await page.close();
+  assert(link.name.endsWith('.csv'), `download name ${link.name}`);
+  assert(file.startsWith('# imulab live recording from Simulated device'), `file starts: ${file.slice(0, 80)}`);
+  assert(file.includes('\nTime (s),'), 'no x-io header in the download');
+  assert(rows >= journaled, `${rows} rows downloaded, ${journaled} journaled`);
+  assert(errorsBeforePanic.length === 0, `errors: ${errorsBeforePanic.join('; ')}`);
+});
+
 // Last: it kills the page's app.
 test('a panic shows the readable error overlay', async () => {
   const { page } = await openApp();

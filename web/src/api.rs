@@ -456,6 +456,8 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
         });
     set(&api, "connect", &connect.into_js_value())?;
     for (name, action) in [
+        ("startRecording", LiveAction::StartRecording),
+        ("stopRecording", LiveAction::StopRecording),
         ("sendCal", LiveAction::SendCal),
         ("disconnect", LiveAction::Disconnect),
         ("reconnect", LiveAction::Reconnect),
@@ -463,6 +465,14 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
     ] {
         let b = bridge.clone();
         let f = Closure::<dyn Fn()>::new(move || send(&b, Command::Live(action.clone())));
+        set(&api, name, &f.into_js_value())?;
+    }
+
+    // The restore prompt (status().restore): restore() opens the unfinished live recording of
+    // an earlier page as a recording, discardRestore() deletes it.
+    for (name, restore) in [("restore", true), ("discardRestore", false)] {
+        let b = bridge.clone();
+        let f = Closure::<dyn Fn()>::new(move || send(&b, Command::Restore { restore }));
         set(&api, name, &f.into_js_value())?;
     }
 

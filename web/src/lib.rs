@@ -17,6 +17,11 @@
 //!   [{filter, six_d, samples, total_deg, heading_deg, inclination_deg}]}`,
 //! - `play()`, `pause()`, `seek(seconds)`, `setSpeed(factor)` → playback commands,
 //! - `setMode(name)` → shows the mode `"Orientation"`, `"Calibrate"` or `"Learn"`,
+//! - `startRecording()`, `stopRecording()` → record the live source (stop downloads the CSV;
+//!   while it runs the recording is journaled to IndexedDB, `status().live.journal_samples`),
+//! - `restore()`, `discardRestore()` → answer the restore prompt for an unfinished recording of
+//!   an earlier page (`status().restore`: `{state, source, samples, duration_secs,
+//!   started_unix_ms, name, message}`),
 //! - `openFile()` → opens the file picker (must be called from a user gesture),
 //! - `benchParse(bytes)` → `{rows, bytes, iterations, median_ms, best_ms, rows_per_sec,
 //!   best_rows_per_sec}`: times `imulab_core::formats::parse_bytes` in the browser,

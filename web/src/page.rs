@@ -110,8 +110,29 @@ pub fn install_panic_hook() {
             "imulab stopped because of an internal error",
             &format!("{info}"),
         );
+        offer_journal_download();
         previous(info);
     }));
+}
+
+/// Ask the page's journal shim (`window.imulabJournal.offerDownload`, plain JS in index.html)
+/// to add download links for the journaled live recording and the last calibration to the
+/// error overlay: it reads IndexedDB itself, since the app's state may be unusable after a
+/// panic. Fallible, never panics.
+fn offer_journal_download() {
+    let Some(window) = web_sys::window() else {
+        return;
+    };
+    let Ok(shim) = js_sys::Reflect::get(&window, &"imulabJournal".into()) else {
+        return;
+    };
+    let Some(offer) = js_sys::Reflect::get(&shim, &"offerDownload".into())
+        .ok()
+        .and_then(|f| f.dyn_into::<js_sys::Function>().ok())
+    else {
+        return;
+    };
+    let _ = offer.call1(&shim, &JsValue::from_str(ERROR_ID));
 }
 
 /// `UNMASKED_RENDERER_WEBGL` of the `WEBGL_debug_renderer_info` extension.

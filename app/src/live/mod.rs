@@ -15,6 +15,7 @@
 //! clock here), so it runs the same natively and in the browser, and tests drive time
 //! themselves. Every queue is bounded: history, console, recorder, bytes per poll.
 
+pub mod journal;
 mod pipeline;
 mod record;
 mod sendcal;
@@ -39,8 +40,8 @@ pub use pipeline::{
     PARTIAL_LINE_MAX_BYTES, PipelineOptions, RESTART_DETECTION_AFTER_LINES, ShownOrientation,
 };
 pub use record::{
-    MAX_RECORDED_SAMPLES, ORIENTATION_HEADER, OrientationCsvReader, Recorder,
-    orientation_recording_bytes, recording_bytes,
+    MAX_RECORDED_SAMPLES, ORIENTATION_HEADER, OrientationCsvReader, Recorder, orientation_note,
+    orientation_recording_bytes, orientation_rows, recording_bytes, recording_note, xio_rows,
 };
 pub use sendcal::{
     DEFAULT_TIMEOUT_SECS as SEND_CAL_TIMEOUT_SECS, MAX_SENDS as SEND_CAL_MAX_SENDS,
@@ -272,6 +273,11 @@ pub struct LiveStatus {
     pub unknown_lines: u64,
     /// Whether a recording is running, and its length in samples.
     pub recording_samples: Option<usize>,
+    /// Samples of the running recording already written through to the journal (`None`: no
+    /// recording, or no journal on this platform; see [`journal`]).
+    pub journal_samples: Option<usize>,
+    /// Why the journal's last write failed, if it did.
+    pub journal_error: Option<String>,
     /// The latest Send Cal, if any: `{"state":"waiting"|"confirmed"|"not_confirmed",
     /// "reason":…, "sends":n, "hard_iron_ut":[…]}`.
     pub send_cal: Option<SendCalStatus>,

@@ -124,12 +124,27 @@ fn note_text(source: &str) -> String {
 /// row per orientation (time in seconds, `earth_from_body` NED scalar first, `w ≥ 0`;
 /// shortest round-trip decimals). Non-finite orientations are left out.
 pub fn orientation_recording_bytes(orientations: &[DeviceOrientation], source: &str) -> Vec<u8> {
-    use std::fmt::Write as _;
-    let mut out = format!(
+    let mut out = orientation_note(source);
+    out.push_str(ORIENTATION_HEADER);
+    out.push('\n');
+    out.push_str(&orientation_rows(orientations));
+    out.into_bytes()
+}
+
+/// The first line of a recording of device orientations (with its line end).
+pub fn orientation_note(source: &str) -> String {
+    format!(
         "# imulab live recording from {}. Device orientations (earth_from_body NED \
-         scalar first) as the device sent them.\n{ORIENTATION_HEADER}\n",
+         scalar first) as the device sent them.\n",
         note_text(source)
-    );
+    )
+}
+
+/// The rows of [`orientation_recording_bytes`] for `orientations` (each with its line end):
+/// what the journal appends as a recording of device orientations grows.
+pub fn orientation_rows(orientations: &[DeviceOrientation]) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::with_capacity(orientations.len() * 80);
     for o in orientations {
         let q = imulab_core::rotation::canonical(&o.earth_from_body);
         let q = q.quaternion();
@@ -138,7 +153,43 @@ pub fn orientation_recording_bytes(orientations: &[DeviceOrientation], source: &
             let _ = writeln!(out, "{},{},{},{},{}", o.time_secs, q.w, q.i, q.j, q.k);
         }
     }
-    out.into_bytes()
+    out
+}
+
+/// The x-io CSV rows of `samples` for the columns of `sensors` (each with its line end), byte
+/// for byte the rows core's writer ([`xio_csv_string`]) gives with the default options: the
+/// shortest round-trip decimal of each value in the file's unit (deg/s, g, µT), empty fields
+/// for a sensor a sample lacks. What the journal appends as a recording grows.
+pub fn xio_rows(samples: &[ImuSample], sensors: Sensors) -> String {
+    use std::fmt::Write as _;
+    fn push(out: &mut String, v: Option<nalgebra::Vector3<f64>>, scale: f64) {
+        for i in 0..3 {
+            out.push(',');
+            if let Some(v) = v {
+                // Writing into a String cannot fail.
+                let _ = write!(out, "{}", v[i] * scale);
+            }
+        }
+    }
+    let mut out = String::with_capacity(samples.len() * 120);
+    for s in samples {
+        let _ = write!(out, "{}", s.time_secs);
+        if sensors.gyro {
+            push(&mut out, s.gyro_rad_per_s, 180.0 / std::f64::consts::PI);
+        }
+        if sensors.accel {
+            push(
+                &mut out,
+                s.accel_m_per_s2,
+                1.0 / imulab_core::STANDARD_GRAVITY_M_PER_S2,
+            );
+        }
+        if sensors.mag {
+            push(&mut out, s.mag_ut, 1.0);
+        }
+        out.push('\n');
+    }
+    out
 }
 
 /// Reads a recording of device orientations ([`orientation_recording_bytes`]) incrementally,
@@ -330,13 +381,20 @@ pub fn recording_bytes(
     source: &str,
     calibration: Option<&MagCalibration>,
 ) -> Vec<u8> {
+    let mut out = recording_note(source, calibration);
+    out.push_str(&xio_csv_string(samples, &CsvWriteOptions::default()));
+    out.into_bytes()
+}
+
+/// The first line of [`recording_bytes`] (with its line end): the source and the calibration
+/// in force.
+pub fn recording_note(source: &str, calibration: Option<&MagCalibration>) -> String {
     let mut out = String::from("# imulab live recording from ");
     out.push_str(&note_text(source));
     out.push_str(". Magnetometer columns are raw. ");
     out.push_str(&calibration_note(calibration));
     out.push('\n');
-    out.push_str(&xio_csv_string(samples, &CsvWriteOptions::default()));
-    out.into_bytes()
+    out
 }
 
 /// The calibration in force as one line of text without commas or semicolons.

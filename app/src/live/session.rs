@@ -19,6 +19,8 @@ pub struct LiveSession {
     request: Option<SourceRequest>,
     pipeline: LivePipeline,
     recorder: Option<Recorder>,
+    /// The running recording's write-through journal (see [`super::journal`]).
+    journal: Option<super::journal::Journal>,
     /// The live calibration buffer's readings as a cloud (raw, µT).
     pub cloud: PointCloud,
     cloud_seen: Option<u64>,
@@ -52,6 +54,7 @@ impl LiveSession {
             request: None,
             pipeline,
             recorder: None,
+            journal: None,
             cloud: PointCloud::default(),
             cloud_seen: None,
             show_console: false,
@@ -143,6 +146,14 @@ impl LiveSession {
                 rec.len()
             ));
         }
+        if let (Some(rec), Some(journal)) = (&self.recorder, &mut self.journal) {
+            journal.step(
+                rec,
+                self.pipeline.calibration_in_force(),
+                now_secs,
+                crate::platform::unix_time_ms(),
+            );
+        }
         if let Some(send_cal) = &mut self.send_cal {
             send_cal.step(self.source.as_mut(), &self.pipeline, now_secs);
         }
@@ -168,10 +179,15 @@ impl LiveSession {
             LiveAction::Disconnect => self.source.disconnect("disconnected by the user"),
             LiveAction::StartRecording => {
                 self.recorder = Some(Recorder::new());
+                self.journal = None;
                 self.note = None;
             }
             LiveAction::StopRecording => {
                 let rec = self.recorder.take()?;
+                // Stopped and saved normally: no journal is left behind.
+                if let Some(journal) = self.journal.take() {
+                    journal.finish();
+                }
                 self.recordings += 1;
                 let bytes = rec.to_bytes(&self.source.name(), self.pipeline.calibration_in_force());
                 self.note = Some(
@@ -194,6 +210,36 @@ impl LiveSession {
             LiveAction::ConnectSim(_) | LiveAction::Connect(_) | LiveAction::Close => {}
         }
         None
+    }
+
+    /// Write the running recording through to `store` from now on (call right after
+    /// [`LiveAction::StartRecording`]; the app does, with its platform's store). Without a
+    /// running recording the store is dropped unused.
+    pub fn attach_journal(&mut self, store: Box<dyn super::journal::JournalStore>) {
+        if self.recorder.is_some() {
+            self.journal = Some(super::journal::Journal::new(
+                store,
+                &self.source.name(),
+                crate::platform::unix_time_ms(),
+            ));
+        }
+    }
+
+    /// Write everything recorded so far through to the journal now (the app calls it when it
+    /// exits; tests call it instead of waiting for the next flush).
+    pub fn flush_journal(&mut self) {
+        if let (Some(rec), Some(journal)) = (&self.recorder, &mut self.journal) {
+            journal.flush(
+                rec,
+                self.pipeline.calibration_in_force(),
+                crate::platform::unix_time_ms(),
+            );
+        }
+    }
+
+    /// The running recording's journal, if any.
+    pub fn journal(&self) -> Option<&super::journal::Journal> {
+        self.journal.as_ref()
     }
 
     /// Send the calibration in force (the fixed one if the app set one, else the live fit) as
@@ -311,6 +357,11 @@ impl LiveSession {
             fit_error_percent: cal.map(|c| c.fit_error_percent),
             unknown_lines: self.pipeline.unknown_lines(),
             recording_samples: self.recorder.as_ref().map(Recorder::len),
+            journal_samples: self.journal.as_ref().map(super::journal::Journal::written),
+            journal_error: self
+                .journal
+                .as_ref()
+                .and_then(|j| j.error().map(str::to_owned)),
             send_cal: self.send_cal.as_ref().map(SendCal::status),
             baud_hint: self.baud_hint(),
             orientation_source: match self.pipeline.shown_orientation() {

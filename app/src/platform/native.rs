@@ -277,6 +277,177 @@ pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option
     .map(|()| background)
 }
 
+/// Milliseconds since the Unix epoch (UTC), for the journal's times (0 if the clock is before
+/// 1970).
+pub fn unix_time_ms() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64() * 1000.0)
+}
+
+/// The calibration the app would hand to the browser's panic download; natively nothing to do
+/// (a panic ends the process; the journal file has the recording and its calibration).
+pub fn note_calibration(_json: Option<&str>) {}
+
+/// The directory live-recording journals go to: `$IMULAB_JOURNAL_DIR` if set, else
+/// `journal/` in eframe's data directory for the app (where it keeps its settings file:
+/// `~/.local/share/imulab/journal` on Linux, `~/Library/Application Support/imulab/journal`
+/// on macOS, `%APPDATA%\imulab\data\journal` on Windows).
+pub fn journal_dir() -> Option<PathBuf> {
+    match std::env::var_os("IMULAB_JOURNAL_DIR") {
+        Some(dir) if !dir.is_empty() => Some(PathBuf::from(dir)),
+        _ => eframe::storage_dir("imulab").map(|d| d.join("journal")),
+    }
+}
+
+/// The platform's journal store ([`FileJournal`] in [`journal_dir`]), `None` without a data
+/// directory.
+pub fn journal_store() -> Option<Box<dyn crate::live::journal::JournalStore>> {
+    journal_dir().map(|dir| Box::new(FileJournal::new(dir)) as Box<_>)
+}
+
+/// The native journal store: `live-journal.csv` (the recording's bytes, appended) and
+/// `live-journal.json` (its [`JournalMeta`](crate::live::journal::JournalMeta), replaced
+/// atomically through a temporary file and a rename) in one directory. Each append is one
+/// `write` to the file, which the OS has as soon as it returns: a crash or kill of imulab loses
+/// nothing written (a power cut may lose what the OS had not yet put on disk).
+pub struct FileJournal {
+    dir: PathBuf,
+    file: Option<std::fs::File>,
+    loaded: Option<Result<Vec<u8>, String>>,
+}
+
+/// Name of the journal's bytes in its directory.
+pub const JOURNAL_FILE: &str = "live-journal.csv";
+/// Name of the journal's meta in its directory.
+pub const JOURNAL_META_FILE: &str = "live-journal.json";
+
+impl FileJournal {
+    /// A store in `dir` (created on the first write).
+    pub fn new(dir: PathBuf) -> Self {
+        Self {
+            dir,
+            file: None,
+            loaded: None,
+        }
+    }
+
+    fn csv(&self) -> PathBuf {
+        self.dir.join(JOURNAL_FILE)
+    }
+
+    fn write_meta(&self, meta: &crate::live::journal::JournalMeta) -> Result<(), String> {
+        let tmp = self.dir.join(format!("{JOURNAL_META_FILE}.tmp"));
+        std::fs::write(&tmp, meta.to_json())
+            .and_then(|()| std::fs::rename(&tmp, self.dir.join(JOURNAL_META_FILE)))
+            .map_err(|e| format!("cannot write {}: {e}", tmp.display()))
+    }
+}
+
+impl crate::live::journal::JournalStore for FileJournal {
+    fn begin(
+        &mut self,
+        meta: &crate::live::journal::JournalMeta,
+        bytes: &[u8],
+    ) -> Result<(), String> {
+        use std::io::Write as _;
+        self.file = None;
+        std::fs::create_dir_all(&self.dir)
+            .map_err(|e| format!("cannot create {}: {e}", self.dir.display()))?;
+        let path = self.csv();
+        let mut file = std::fs::File::create(&path)
+            .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+        file.write_all(bytes)
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        self.write_meta(meta)?;
+        self.file = Some(file);
+        Ok(())
+    }
+
+    fn append(
+        &mut self,
+        meta: &crate::live::journal::JournalMeta,
+        bytes: &[u8],
+    ) -> Result<(), String> {
+        use std::io::Write as _;
+        let path = self.csv();
+        let Some(file) = &mut self.file else {
+            return Err(format!("{} is not open", path.display()));
+        };
+        if !bytes.is_empty() {
+            file.write_all(bytes)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        }
+        self.write_meta(meta)
+    }
+
+    fn clear(&mut self) {
+        self.file = None;
+        for name in [JOURNAL_FILE, JOURNAL_META_FILE] {
+            let _ = std::fs::remove_file(self.dir.join(name));
+        }
+    }
+
+    fn pending(&mut self) -> crate::live::journal::Pending {
+        use crate::live::journal::{JournalMeta, Pending};
+        let Ok(info) = std::fs::metadata(self.csv()) else {
+            return Pending::None;
+        };
+        let meta = std::fs::read_to_string(self.dir.join(JOURNAL_META_FILE))
+            .map_err(|e| e.to_string())
+            .and_then(|json| JournalMeta::from_json(&json));
+        Pending::Found(meta.unwrap_or_else(|e| {
+            log::warn!("live recording journal: {e}");
+            // The bytes without their note: say what is known.
+            let modified_ms = info
+                .modified()
+                .ok()
+                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                .map_or(f64::NAN, |d| d.as_secs_f64() * 1000.0);
+            let mut meta = JournalMeta::new("unknown source", modified_ms);
+            meta.bytes = info.len();
+            meta
+        }))
+    }
+
+    fn start_load(&mut self) {
+        let path = self.csv();
+        self.loaded =
+            Some(std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display())));
+    }
+
+    fn poll_load(&mut self) -> Option<Result<Vec<u8>, String>> {
+        self.loaded.take()
+    }
+
+    /// The restored journal is kept as a recording: moved to `imulab-restored-<start>.csv`
+    /// beside it.
+    fn keep_restored(&mut self) -> Option<String> {
+        use crate::live::journal::Pending;
+        let started = match self.pending() {
+            Pending::Found(meta) => meta.started_unix_ms,
+            Pending::None | Pending::Checking => return None,
+        };
+        let stamp: String = crate::live::journal::format_utc(started)
+            .chars()
+            .filter(char::is_ascii_digit)
+            .collect();
+        let target = self.dir.join(format!("imulab-restored-{stamp}.csv"));
+        self.file = None;
+        match std::fs::rename(self.csv(), &target) {
+            Ok(()) => {
+                let _ = std::fs::remove_file(self.dir.join(JOURNAL_META_FILE));
+                Some(target.display().to_string())
+            }
+            Err(e) => {
+                log::warn!("cannot keep the restored journal: {e}");
+                self.clear();
+                None
+            }
+        }
+    }
+}
+
 fn spawn(name: &str, work: impl FnOnce() + Send + 'static) -> Option<()> {
     match std::thread::Builder::new()
         .name(name.to_owned())

@@ -160,3 +160,149 @@ fn pick_bytes(ctx: &egui::Context, title: &str, extensions: &[&str]) -> Backgrou
     });
     background
 }
+
+/// Milliseconds since the Unix epoch (UTC), for the journal's times.
+pub fn unix_time_ms() -> f64 {
+    js_sys::Date::now()
+}
+
+/// The page's journal shim, `window.imulabJournal` (see `web/index.html`), if the page has it.
+fn journal_shim() -> Option<wasm_bindgen::JsValue> {
+    let window = web_sys::window()?;
+    js_sys::Reflect::get(&window, &"imulabJournal".into())
+        .ok()
+        .filter(wasm_bindgen::JsValue::is_object)
+}
+
+/// Call `shim[method](args…)`; its result, or the exception as text.
+fn shim_call(
+    shim: &wasm_bindgen::JsValue,
+    method: &str,
+    args: &[&wasm_bindgen::JsValue],
+) -> Result<wasm_bindgen::JsValue, String> {
+    use wasm_bindgen::JsCast as _;
+    let f = js_sys::Reflect::get(shim, &method.into())
+        .ok()
+        .and_then(|f| f.dyn_into::<js_sys::Function>().ok())
+        .ok_or_else(|| format!("the page's journal has no {method}()"))?;
+    let array = js_sys::Array::new();
+    for a in args {
+        array.push(a);
+    }
+    f.apply(shim, &array).map_err(|e| {
+        e.as_string()
+            .or_else(|| {
+                e.dyn_ref::<js_sys::Error>()
+                    .map(|e| String::from(e.to_string()))
+            })
+            .unwrap_or_else(|| format!("{method}() failed"))
+    })
+}
+
+/// Hand the calibration in force (JSON, `None`: none) to the page's journal shim, which offers
+/// it for download in the panic overlay.
+pub fn note_calibration(json: Option<&str>) {
+    if let Some(shim) = journal_shim() {
+        let value = json.map_or(wasm_bindgen::JsValue::NULL, wasm_bindgen::JsValue::from_str);
+        let _ = shim_call(&shim, "setCalibration", &[&value]);
+    }
+}
+
+/// The browser's journal store: IndexedDB through the page's shim. `None` when the page has
+/// no shim.
+pub fn journal_store() -> Option<Box<dyn crate::live::journal::JournalStore>> {
+    journal_shim().map(|shim| Box::new(ShimJournal { shim }) as Box<_>)
+}
+
+/// A [`crate::live::journal::JournalStore`] on `window.imulabJournal`: `begin(metaJson, bytes)`
+/// and `append(metaJson, bytes)` queue IndexedDB transactions (each chunk and its meta in one
+/// transaction), `clear()`, `state()` (`"checking"`, `"none"`, `"found"`, `"unavailable"`) and
+/// `pendingMeta()` for the journal of an earlier page, `load()`, `loadState()` and
+/// `takeLoaded()` to read its bytes.
+struct ShimJournal {
+    shim: wasm_bindgen::JsValue,
+}
+
+impl crate::live::journal::JournalStore for ShimJournal {
+    fn begin(
+        &mut self,
+        meta: &crate::live::journal::JournalMeta,
+        bytes: &[u8],
+    ) -> Result<(), String> {
+        let meta = wasm_bindgen::JsValue::from_str(&meta.to_json());
+        let bytes = js_sys::Uint8Array::from(bytes);
+        shim_call(&self.shim, "begin", &[&meta, &bytes]).map(|_| ())
+    }
+
+    fn append(
+        &mut self,
+        meta: &crate::live::journal::JournalMeta,
+        bytes: &[u8],
+    ) -> Result<(), String> {
+        let meta = wasm_bindgen::JsValue::from_str(&meta.to_json());
+        let bytes = js_sys::Uint8Array::from(bytes);
+        shim_call(&self.shim, "append", &[&meta, &bytes]).map(|_| ())
+    }
+
+    fn clear(&mut self) {
+        let _ = shim_call(&self.shim, "clear", &[]);
+    }
+
+    fn pending(&mut self) -> crate::live::journal::Pending {
+        use crate::live::journal::{JournalMeta, Pending};
+        let state = shim_call(&self.shim, "state", &[])
+            .ok()
+            .and_then(|s| s.as_string())
+            .unwrap_or_default();
+        match state.as_str() {
+            "checking" => Pending::Checking,
+            "found" => {
+                let json = shim_call(&self.shim, "pendingMeta", &[])
+                    .ok()
+                    .and_then(|s| s.as_string())
+                    .unwrap_or_default();
+                match JournalMeta::from_json(&json) {
+                    Ok(meta) => Pending::Found(meta),
+                    Err(e) => {
+                        log::warn!("live recording journal: {e}");
+                        let mut meta = JournalMeta::new("unknown source", f64::NAN);
+                        meta.kind = "samples".to_owned();
+                        Pending::Found(meta)
+                    }
+                }
+            }
+            _ => Pending::None,
+        }
+    }
+
+    fn start_load(&mut self) {
+        if let Err(e) = shim_call(&self.shim, "load", &[]) {
+            log::warn!("live recording journal: {e}");
+        }
+    }
+
+    fn poll_load(&mut self) -> Option<Result<Vec<u8>, String>> {
+        let state = shim_call(&self.shim, "loadState", &[])
+            .ok()
+            .and_then(|s| s.as_string())
+            .unwrap_or_else(|| "failed".to_owned());
+        match state.as_str() {
+            "loading" => None,
+            "ready" => Some(
+                shim_call(&self.shim, "takeLoaded", &[])
+                    .ok()
+                    .and_then(|v| {
+                        wasm_bindgen::JsCast::dyn_ref::<js_sys::Uint8Array>(&v)
+                            .map(js_sys::Uint8Array::to_vec)
+                    })
+                    .ok_or_else(|| "the journal's bytes could not be read".to_owned()),
+            ),
+            _ => Some(Err(shim_call(&self.shim, "loadError", &[])
+                .ok()
+                .and_then(|s| s.as_string())
+                .unwrap_or_else(|| {
+                    "the browser's storage could not be read".to_owned()
+                }))),
+        }
+    }
+}
