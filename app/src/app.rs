@@ -128,8 +128,10 @@ pub struct ImulabApp {
     journal_factory: Option<JournalFactory>,
     /// An unfinished journal of an earlier run (see [`crate::live::journal`]).
     restore: Option<Restore>,
-    /// The calibration last handed to the platform (the browser's panic download).
-    noted_calibration: Option<Option<crate::session_file::StoredCalibration>>,
+    /// The calibration last handed to the platform (the browser's panic download), once
+    /// `calibration_noted`.
+    noted_calibration: Option<crate::session_file::StoredCalibration>,
+    calibration_noted: bool,
 }
 
 impl ImulabApp {
@@ -149,7 +151,7 @@ impl ImulabApp {
     }
 
     /// Journal live recordings through stores from `factory` (the app started by eframe uses
-    /// the platform's: a file natively, IndexedDB in the browser; tests pass their own), and
+    /// the platform's: a file natively, `IndexedDB` in the browser; tests pass their own), and
     /// look for an unfinished journal of an earlier run to offer. `None`: no journal.
     pub fn set_journal_factory(&mut self, factory: Option<JournalFactory>) {
         self.restore = factory.as_ref().and_then(|f| f()).map(Restore::Checking);
@@ -185,7 +187,7 @@ impl ImulabApp {
                 self.restore = match store.pending() {
                     Pending::Checking => Some(Restore::Checking(store)),
                     Pending::None => None,
-                    Pending::Found(meta) => Some(Restore::Offered(store, meta)),
+                    Pending::Found(meta) => Some(Restore::Offered(store, *meta)),
                 };
             }
             Some(Restore::Reading(mut store, meta)) => {
@@ -222,7 +224,11 @@ impl ImulabApp {
             Ok(()) => {
                 let mut problem = None;
                 if let Some(session) = &mut self.session {
-                    match meta.calibration.as_ref().map(|c| c.to_calibration()) {
+                    match meta
+                        .calibration
+                        .as_ref()
+                        .map(crate::session_file::StoredCalibration::to_calibration)
+                    {
                         Some(Ok(c)) => session.set_mag_calibration(Some(c)),
                         Some(Err(e)) => problem = Some(e),
                         None => {}
@@ -293,10 +299,11 @@ impl ImulabApp {
                 .and_then(|s| s.mag_calibration.as_ref()),
         }
         .map(crate::session_file::StoredCalibration::from);
-        if self.noted_calibration.as_ref() != Some(&current) {
+        if !self.calibration_noted || self.noted_calibration != current {
             let json = current.as_ref().and_then(|c| serde_json::to_string(c).ok());
             crate::platform::note_calibration(json.as_deref());
-            self.noted_calibration = Some(current);
+            self.noted_calibration = current;
+            self.calibration_noted = true;
         }
     }
 
@@ -344,6 +351,7 @@ impl ImulabApp {
             journal_factory: None,
             restore: None,
             noted_calibration: None,
+            calibration_noted: false,
         };
         if let Some(s) = storage {
             if let Some(v) = crate::settings::get_json(s, DEVICE_VIEW_KEY) {

@@ -91,9 +91,15 @@ fn a_recording_cut_off_mid_way_is_offered_and_restored_with_its_samples_and_cali
         let journaled = live.journal_samples.expect("journal");
         assert!(live.journal_error.is_none(), "{:?}", live.journal_error);
         assert!(recorded > 100, "{recorded} samples recorded");
-        // At most one flush interval (0.5 s of app time, 50 samples at 100 Hz) not yet written.
+        println!(
+            "restore: {recorded} samples recorded, {journaled} journaled when the app was \
+             dropped: {:.2} s not yet written at 100 Hz",
+            (recorded - journaled) as f64 / 100.0
+        );
+        // At most one flush interval (0.25 s of app time, 25 samples at 100 Hz) and a frame not
+        // yet written.
         assert!(
-            journaled <= recorded && recorded - journaled <= 55,
+            journaled <= recorded && recorded - journaled <= 28,
             "{journaled} of {recorded} journaled"
         );
         assert!(dir.join(JOURNAL_FILE).is_file() && dir.join(JOURNAL_META_FILE).is_file());

@@ -949,7 +949,7 @@ test('live: a recording survives a reload (restore prompt), and a panic offers i
   metric('restore_journaled_found', offered.samples, 'samples');
   metric('restore_lost_secs', lostSecs.toFixed(3), `s at ${RATE} Hz (recorded at the last status() before the reload minus found after it; bound 1 s)`);
   assert(offered.source.includes('Simulated device'), `source: ${offered.source}`);
-  assert(offered.samples >= before.journal.meta.samples, `found ${offered.samples} < committed ${before.journal.meta.samples}`);
+  assert(offered.samples >= before.journal.committed_meta.samples, `found ${offered.samples} < committed ${before.journal.committed_meta.samples}`);
   assert(lostSecs <= 1.0, `lost ${lostSecs.toFixed(2)} s of the recording`);
   assert(offered.duration_secs > 1.0, `duration ${offered.duration_secs}`);
 
@@ -959,7 +959,7 @@ test('live: a recording survives a reload (restore prompt), and a panic offers i
     return s.restore && s.restore.state === 'restored' && s.file_name === s.restore.name && s.loading_progress == null ? s : null;
   });
   assert(restored.samples === offered.samples, `restored ${restored.samples} samples, offered ${offered.samples}`);
-  assert(restored.samples >= before.journal.meta.samples, `restored ${restored.samples} < journaled ${before.journal.meta.samples}`);
+  assert(restored.samples >= before.journal.committed_meta.samples, `restored ${restored.samples} < journaled ${before.journal.committed_meta.samples}`);
   assert(Math.abs(restored.duration_secs - offered.duration_secs) < 0.05, `duration ${restored.duration_secs} vs ${offered.duration_secs}`);
   assert(restored.last_error == null, `last_error: ${restored.last_error}`);
   assert(restored.warnings.length === 0, `warnings: ${restored.warnings.join('; ')}`);
@@ -976,6 +976,12 @@ test('live: a recording survives a reload (restore prompt), and a panic offers i
     const l = await liveStatus(page);
     return l && l.journal_samples > RATE ? l.journal_samples : null;
   });
+  // The live calibration, once accepted, is the calibration in force the app hands to the shim.
+  const fitted = await waitFor('the live calibration', async () => {
+    const l = await liveStatus(page);
+    return l && l.hard_iron_ut ? l : null;
+  }, 60000);
+  await sleep(200);
   const errorsBeforePanic = errors.slice();
   await page.evaluate(() => {
     try {
@@ -990,9 +996,13 @@ test('live: a recording survives a reload (restore prompt), and a panic offers i
   }), 10000);
   const file = await page.evaluate(async (href) => (await (await fetch(href)).text()), link.href);
   const rows = file.split('\n').filter((l) => /^[0-9]/.test(l)).length;
-  const cal = await page.evaluate(() => !!document.querySelector('#imulab-error a#imulab-download-calibration'));
+  const calHref = await page.evaluate(() => {
+    const a = document.querySelector('#imulab-error a#imulab-download-calibration');
+    return a ? a.href : null;
+  });
+  const cal = calHref ? JSON.parse(await page.evaluate(async (href) => (await (await fetch(href)).text()), calHref)) : null;
   await page.screenshot({ path: path.join(OUT, 'panic-download.png') });
-  metric('panic_download_rows', rows, `samples in the recording offered after the panic (${journaled} journaled before it; calibration link ${cal})`);
+  metric('panic_download_rows', rows, `samples in the recording offered after the panic (${journaled} journaled before it)`);
   await page.evaluate(async () => {
     window.imulabJournal.clear();
     await window.imulabJournal.settled();
@@ -1002,6 +1012,9 @@ test('live: a recording survives a reload (restore prompt), and a panic offers i
   assert(file.startsWith('# imulab live recording from Simulated device'), `file starts: ${file.slice(0, 80)}`);
   assert(file.includes('\nTime (s),'), 'no x-io header in the download');
   assert(rows >= journaled, `${rows} rows downloaded, ${journaled} journaled`);
+  assert(cal, 'no calibration download in the overlay');
+  const calErr = Math.max(...cal.hard_iron_ut.map((h, i) => Math.abs(h - fitted.hard_iron_ut[i])));
+  assert(calErr < 5, `downloaded hard iron ${cal.hard_iron_ut} vs live ${fitted.hard_iron_ut}`);
   assert(errorsBeforePanic.length === 0, `errors: ${errorsBeforePanic.join('; ')}`);
 });
 

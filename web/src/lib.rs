@@ -18,7 +18,7 @@
 //! - `play()`, `pause()`, `seek(seconds)`, `setSpeed(factor)` → playback commands,
 //! - `setMode(name)` → shows the mode `"Orientation"`, `"Calibrate"` or `"Learn"`,
 //! - `startRecording()`, `stopRecording()` → record the live source (stop downloads the CSV;
-//!   while it runs the recording is journaled to IndexedDB, `status().live.journal_samples`),
+//!   while it runs the recording is journaled to `IndexedDB`, `status().live.journal_samples`),
 //! - `restore()`, `discardRestore()` → answer the restore prompt for an unfinished recording of
 //!   an earlier page (`status().restore`: `{state, source, samples, duration_secs,
 //!   started_unix_ms, name, message}`),

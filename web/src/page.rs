@@ -117,7 +117,7 @@ pub fn install_panic_hook() {
 
 /// Ask the page's journal shim (`window.imulabJournal.offerDownload`, plain JS in index.html)
 /// to add download links for the journaled live recording and the last calibration to the
-/// error overlay: it reads IndexedDB itself, since the app's state may be unusable after a
+/// error overlay: it reads `IndexedDB` itself, since the app's state may be unusable after a
 /// panic. Fallible, never panics.
 fn offer_journal_download() {
     let Some(window) = web_sys::window() else {

@@ -12,7 +12,7 @@
 //!
 //! This module is the platform-independent logic; where the bytes go is a [`JournalStore`]:
 //! natively a file in the app's data directory (`crate::platform::journal_store`), in the
-//! browser IndexedDB through the page's small JS shim (`window.imulabJournal`, see
+//! browser `IndexedDB` through the page's small JS shim (`window.imulabJournal`, see
 //! `web/index.html`), in tests [`MemoryStore`].
 
 use std::cell::RefCell;
@@ -31,8 +31,8 @@ use crate::session_file::StoredCalibration;
 pub const JOURNAL_VERSION: u32 = 1;
 
 /// App time between two flushes of a running recording, seconds: the most a crash loses
-/// (plus, in the browser, the one IndexedDB transaction in flight).
-pub const FLUSH_INTERVAL_SECS: f64 = 0.5;
+/// (plus, in the browser, the one `IndexedDB` transaction in flight).
+pub const FLUSH_INTERVAL_SECS: f64 = 0.25;
 
 /// Label of the restore prompt's button that restores the journal.
 pub const RESTORE_LABEL: &str = "Restore";
@@ -159,7 +159,7 @@ impl JournalMeta {
 /// `2026-12-13 05:41:07 UTC` for milliseconds since the Unix epoch (`unknown time` when not
 /// finite or before 1970).
 pub fn format_utc(unix_ms: f64) -> String {
-    if !unix_ms.is_finite() || unix_ms < 0.0 || unix_ms > 1e15 {
+    if !unix_ms.is_finite() || !(0.0..=1e15).contains(&unix_ms) {
         return "unknown time".to_owned();
     }
     // In range (checked above): the cast is exact to the second.
@@ -207,12 +207,12 @@ fn format_ago(ms: f64) -> String {
 /// An unfinished journal left by an earlier run.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Pending {
-    /// The store is still looking (the browser's IndexedDB answers asynchronously).
+    /// The store is still looking (the browser's `IndexedDB` answers asynchronously).
     Checking,
     /// None.
     None,
     /// One, described by its meta.
-    Found(JournalMeta),
+    Found(Box<JournalMeta>),
 }
 
 /// Where a journal's bytes go (see the module docs). A store never blocks for long and never
@@ -369,35 +369,32 @@ impl Journal {
                 .is_empty()
                 .then(|| orientation_rows(orientations.get(self.written..).unwrap_or_default())),
         };
-        let result = match append {
-            Some(rows) => {
-                self.meta.bytes += rows.len() as u64;
-                self.store.append(&self.meta, rows.as_bytes())
+        let result = if let Some(rows) = append {
+            self.meta.bytes += rows.len() as u64;
+            self.store.append(&self.meta, rows.as_bytes())
+        } else {
+            let (layout, bytes) = if samples.is_empty() {
+                let mut text = orientation_note(&self.meta.source);
+                text.push_str(ORIENTATION_HEADER);
+                text.push('\n');
+                text.push_str(&orientation_rows(orientations));
+                (Layout::Orientations, text)
+            } else {
+                let columns = sensors_present(samples);
+                let mut text = recording_note(&self.meta.source, calibration);
+                text.push_str(&xio_header(columns));
+                text.push('\n');
+                text.push_str(&xio_rows(samples, columns));
+                (Layout::Samples(columns), text)
+            };
+            match layout {
+                Layout::Samples(_) => "samples",
+                Layout::Orientations => "orientations",
             }
-            None => {
-                let (layout, bytes) = if samples.is_empty() {
-                    let mut text = orientation_note(&self.meta.source);
-                    text.push_str(ORIENTATION_HEADER);
-                    text.push('\n');
-                    text.push_str(&orientation_rows(orientations));
-                    (Layout::Orientations, text)
-                } else {
-                    let columns = sensors_present(samples);
-                    let mut text = recording_note(&self.meta.source, calibration);
-                    text.push_str(&xio_header(columns));
-                    text.push('\n');
-                    text.push_str(&xio_rows(samples, columns));
-                    (Layout::Samples(columns), text)
-                };
-                self.meta.kind = match layout {
-                    Layout::Samples(_) => "samples",
-                    Layout::Orientations => "orientations",
-                }
-                .to_owned();
-                self.meta.bytes = bytes.len() as u64;
-                self.layout = Some(layout);
-                self.store.begin(&self.meta, bytes.as_bytes())
-            }
+            .clone_into(&mut self.meta.kind);
+            self.meta.bytes = bytes.len() as u64;
+            self.layout = Some(layout);
+            self.store.begin(&self.meta, bytes.as_bytes())
         };
         match result {
             Ok(()) => {
@@ -494,14 +491,14 @@ impl JournalStore for MemoryStore {
     fn pending(&mut self) -> Pending {
         let j = self.inner.borrow();
         match (&j.bytes, &j.meta) {
-            (Some(_), Some(meta)) => Pending::Found(meta.clone()),
+            (Some(_), Some(meta)) => Pending::Found(Box::new(meta.clone())),
             _ => Pending::None,
         }
     }
 
     fn start_load(&mut self) {
-        let mut j = self.inner.borrow_mut();
-        j.loaded = j.bytes.clone();
+        let j = &mut *self.inner.borrow_mut();
+        j.loaded.clone_from(&j.bytes);
     }
 
     fn poll_load(&mut self) -> Option<Result<Vec<u8>, String>> {

@@ -396,7 +396,7 @@ impl crate::live::journal::JournalStore for FileJournal {
         let meta = std::fs::read_to_string(self.dir.join(JOURNAL_META_FILE))
             .map_err(|e| e.to_string())
             .and_then(|json| JournalMeta::from_json(&json));
-        Pending::Found(meta.unwrap_or_else(|e| {
+        Pending::Found(Box::new(meta.unwrap_or_else(|e| {
             log::warn!("live recording journal: {e}");
             // The bytes without their note: say what is known.
             let modified_ms = info
@@ -407,7 +407,7 @@ impl crate::live::journal::JournalStore for FileJournal {
             let mut meta = JournalMeta::new("unknown source", modified_ms);
             meta.bytes = info.len();
             meta
-        }))
+        })))
     }
 
     fn start_load(&mut self) {

@@ -208,14 +208,14 @@ pub fn note_calibration(json: Option<&str>) {
     }
 }
 
-/// The browser's journal store: IndexedDB through the page's shim. `None` when the page has
+/// The browser's journal store: `IndexedDB` through the page's shim. `None` when the page has
 /// no shim.
 pub fn journal_store() -> Option<Box<dyn crate::live::journal::JournalStore>> {
     journal_shim().map(|shim| Box::new(ShimJournal { shim }) as Box<_>)
 }
 
 /// A [`crate::live::journal::JournalStore`] on `window.imulabJournal`: `begin(metaJson, bytes)`
-/// and `append(metaJson, bytes)` queue IndexedDB transactions (each chunk and its meta in one
+/// and `append(metaJson, bytes)` queue `IndexedDB` transactions (each chunk and its meta in one
 /// transaction), `clear()`, `state()` (`"checking"`, `"none"`, `"found"`, `"unavailable"`) and
 /// `pendingMeta()` for the journal of an earlier page, `load()`, `loadState()` and
 /// `takeLoaded()` to read its bytes.
@@ -262,12 +262,11 @@ impl crate::live::journal::JournalStore for ShimJournal {
                     .and_then(|s| s.as_string())
                     .unwrap_or_default();
                 match JournalMeta::from_json(&json) {
-                    Ok(meta) => Pending::Found(meta),
+                    Ok(meta) => Pending::Found(Box::new(meta)),
                     Err(e) => {
                         log::warn!("live recording journal: {e}");
-                        let mut meta = JournalMeta::new("unknown source", f64::NAN);
-                        meta.kind = "samples".to_owned();
-                        Pending::Found(meta)
+                        let meta = JournalMeta::new("unknown source", f64::NAN);
+                        Pending::Found(Box::new(meta))
                     }
                 }
             }
