@@ -914,7 +914,10 @@ test('live: a recording survives a reload (restore prompt), and a panic offers i
   const RATE = 200;
   const { page, errors } = await openApp();
   await waitForApp(page);
-  const s0 = await status(page);
+  const s0 = await waitFor('the journal check', async () => {
+    const s = await status(page);
+    return s.restore == null || s.restore.state !== 'checking' ? s : null;
+  });
   assert(s0.restore == null, `a journal before any recording: ${JSON.stringify(s0.restore)}`);
   await page.evaluate((r) => window.imulab.connect({ kind: 'sim', rate_hz: r }), RATE);
   await waitFor('the sim to stream', async () => {
@@ -946,6 +949,7 @@ test('live: a recording survives a reload (restore prompt), and a panic offers i
   await page.screenshot({ path: path.join(OUT, 'restore-prompt.png') });
   const lostSecs = (before.live.recording_samples - offered.samples) / RATE;
   metric('restore_recorded_before_reload', before.live.recording_samples, 'samples');
+  metric('restore_commit_age_ms', (before.now - before.journal.lastCommitMs).toFixed(0), `ms since IndexedDB last committed a chunk (${before.journal.writes} writes handed over, ${before.journal.committed} committed)`);
   metric('restore_journaled_found', offered.samples, 'samples');
   metric('restore_lost_secs', lostSecs.toFixed(3), `s at ${RATE} Hz (recorded at the last status() before the reload minus found after it; bound 1 s)`);
   assert(offered.source.includes('Simulated device'), `source: ${offered.source}`);
@@ -977,18 +981,20 @@ test('live: a recording survives a reload (restore prompt), and a panic offers i
     return l && l.journal_samples > RATE ? l.journal_samples : null;
   });
   // The live calibration, once accepted, is the calibration in force the app hands to the shim.
-  const fitted = await waitFor('the live calibration', async () => {
+  await waitFor('the live calibration', async () => {
     const l = await liveStatus(page);
     return l && l.hard_iron_ut ? l : null;
   }, 60000);
-  await sleep(200);
   const errorsBeforePanic = errors.slice();
-  await page.evaluate(() => {
+  // The status and the panic in one task: no frame (no refit) between them.
+  const fitted = await page.evaluate(() => {
+    const live = window.imulab.status().live;
     try {
       window.imulab._testPanic();
     } catch (err) {
       // Expected: the panic reaches JS as an exception.
     }
+    return live;
   });
   const link = await waitFor('a download link in the error overlay', () => page.evaluate(() => {
     const a = document.querySelector('#imulab-error a#imulab-download-recording');
