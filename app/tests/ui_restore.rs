@@ -97,7 +97,8 @@ fn a_recording_cut_off_mid_way_is_offered_and_restored_with_its_samples_and_cali
             (recorded - journaled) as f64 / 100.0
         );
         // At most one flush interval (0.25 s of app time, 25 samples at 100 Hz) and a frame not
-        // yet written.
+        // yet written (kittest's frames are long, so usually none; the loss bound at 60 frames
+        // a second is the last test's).
         assert!(
             journaled <= recorded && recorded - journaled <= 28,
             "{journaled} of {recorded} journaled"
@@ -257,5 +258,46 @@ fn a_torn_last_line_and_a_missing_note_still_restore() {
     assert_eq!(status.restore.expect("status").state, "restored");
     assert_eq!(status.samples, written);
     assert!(status.warnings.is_empty(), "{:?}", status.warnings);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_recording_dropped_at_60_frames_a_second_loses_at_most_one_flush_interval() {
+    use imulab_app::live::journal::FLUSH_INTERVAL_SECS;
+    let dir = temp_dir("loss");
+    let rate_hz = 200.0;
+    let mut worst = 0_usize;
+    // Cut off at several points between two flushes.
+    for frames in [180, 185, 190, 197] {
+        let mut session = LiveSession::connect_sim(&SimDeviceConfig {
+            rate_hz,
+            ..SimDeviceConfig::default()
+        });
+        session.handle(&LiveAction::StartRecording);
+        session.attach_journal(Box::new(FileJournal::new(dir.clone())));
+        let mut now = 0.0;
+        for _ in 0..frames {
+            now += 1.0 / 60.0;
+            session.step(now);
+        }
+        let recorded = session.recorder().expect("recorder").len();
+        drop(session); // no stop, no flush: a crash
+        let Pending::Found(meta) = FileJournal::new(dir.clone()).pending() else {
+            panic!("no journal after {frames} frames");
+        };
+        let on_disk = imulab_app::platform::read_and_parse(&dir.join(JOURNAL_FILE), |_| {})
+            .expect("the journal parses");
+        assert_eq!(on_disk.samples.len(), meta.samples);
+        let lost = recorded - meta.samples;
+        println!(
+            "restore: cut after {frames} frames: {recorded} recorded, {} journaled, {:.3} s lost",
+            meta.samples,
+            lost as f64 / rate_hz
+        );
+        worst = worst.max(lost);
+    }
+    // One flush interval plus one frame of samples.
+    let bound = ((FLUSH_INTERVAL_SECS + 1.0 / 60.0) * rate_hz).ceil() as usize;
+    assert!(worst <= bound, "lost up to {worst} samples (bound {bound})");
     let _ = std::fs::remove_dir_all(&dir);
 }

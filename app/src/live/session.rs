@@ -153,6 +153,13 @@ impl LiveSession {
                 now_secs,
                 crate::platform::unix_time_ms(),
             );
+            if let Some(e) = journal.error()
+                && self.note.is_none()
+            {
+                self.note = Some(format!(
+                    "The recording runs, but is not kept safe against a crash: {e}"
+                ));
+            }
         }
         if let Some(send_cal) = &mut self.send_cal {
             send_cal.step(self.source.as_mut(), &self.pipeline, now_secs);
