@@ -535,6 +535,15 @@ fn magneto(report: &CalibrationReport) -> String {
 pub fn import(format: ExportFormat, bytes: &[u8]) -> Result<ImportedCalibration, ExportError> {
     if format == ExportFormat::MotionCal {
         let p = decode_motioncal_packet(bytes)?;
+        // A packet may carry any bits (an f64 calibration beyond f32's range is written as
+        // infinity): refused here as the text formats refuse non-finite numbers.
+        let values = p.cal1_values().into_iter().chain(p.cal2_values());
+        if let Some(bad) = values.into_iter().find(|x| !x.is_finite()) {
+            return Err(ExportError::Malformed {
+                format: format.name(),
+                reason: format!("the packet holds a non-finite value ({bad})"),
+            });
+        }
         let v = |a: [f32; 3]| Vector3::new(f64::from(a[0]), f64::from(a[1]), f64::from(a[2]));
         return Ok(ImportedCalibration {
             hard_iron: v(p.mag_hard_iron_ut),

@@ -196,6 +196,16 @@ impl MagCalibration {
         // Back to determinant 1, then to |m_cal| = field.
         out.soft_iron = self.soft_iron / scale_now * (field / self.raw_field_strength);
         out.field_strength = field;
+        // A field so far from the fitted one that the scaled soft iron under- or overflows
+        // (found by fuzzing: 5e-324 gave an all-zero soft iron).
+        let largest = out.soft_iron.amax();
+        if !(largest.is_finite() && largest >= f64::MIN_POSITIVE) {
+            return Err(CalibError::InvalidOption {
+                name: "field_strength",
+                value: field,
+                expected: "a value whose ratio to the fitted field strength is within f64's range",
+            });
+        }
         Ok(out)
     }
 

@@ -497,7 +497,27 @@ struct Solved {
     cov: DMatrix<f64>,
 }
 
+/// The loss's threshold must be a finite positive number of robust standard deviations (a
+/// negative one gave negative weights; found by fuzzing).
+fn check_loss(loss: RobustLoss) -> Result<(), CalibError> {
+    let (name, value) = match loss {
+        RobustLoss::None => return Ok(()),
+        RobustLoss::Huber { k } => ("huber k", k),
+        RobustLoss::Tukey { c } => ("tukey c", c),
+    };
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(CalibError::InvalidOption {
+            name,
+            value,
+            expected: "a finite value > 0",
+        })
+    }
+}
+
 fn solve(problem: &Problem<'_>, p0: Vec<f64>, opts: &RobustOptions) -> Result<Solved, CalibError> {
+    check_loss(opts.loss)?;
     let np = problem.param_count();
     let n_mag = problem.mag.len();
     let n_res = n_mag * if problem.down.is_some() { 2 } else { 1 };
@@ -608,12 +628,22 @@ fn to_calibration(
     let mut den = 0.0;
     let mut radial = 0.0;
     for (m, wt) in mag.iter().zip(&solved.weights) {
+        // A reading weighted 0 has no share (0·∞ would make the sum NaN for a huge one).
+        if *wt <= 0.0 {
+            continue;
+        }
         let n2 = (w * (m - hard)).norm_squared();
         num += wt * (n2 - 1.0).powi(2);
         radial += wt * (n2.sqrt() - 1.0).powi(2);
         den += wt;
     }
     let fit_error = 100.0 * (num / den.max(1e-300)).sqrt() / 2.0;
+    if !(fit_error.is_finite() && radial.is_finite()) {
+        // Readings so far out that their squared residuals overflow (found by fuzzing).
+        return Err(CalibError::Numerical {
+            stage: "refinement fit error (residuals beyond the range of f64)",
+        });
+    }
     // dB/dW_param = −B/3 · tr(W⁻¹ ∂W).
     let winv = w.try_inverse().ok_or(CalibError::Numerical {
         stage: "soft-iron inverse",

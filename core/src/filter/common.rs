@@ -54,12 +54,36 @@ pub(crate) fn exp_map(v: &Vector3<f64>) -> UnitQuaternion<f64> {
             + x2 * (0.5 / 120.0 - x * (0.5 / 5040.0))
             + x4 * (0.5 / 362_880.0 - x * (0.5 / 39_916_800.0));
         (c, s)
-    } else {
+    } else if x.is_finite() {
         let h = x.sqrt();
         let (sin, cos) = h.sin_cos();
         (cos, 0.5 * sin / h)
+    } else {
+        return exp_map_huge(v);
     };
     UnitQuaternion::new_unchecked(Quaternion::new(c, s * v.x, s * v.y, s * v.z))
+}
+
+/// nalgebra's `UnitQuaternion::from_scaled_axis(v)` (bit for bit), except that a `v` whose
+/// `|v|²` overflows gives the finite unit quaternion of [`exp_map_huge`] instead of NaN.
+pub(crate) fn scaled_axis(v: Vector3<f64>) -> UnitQuaternion<f64> {
+    if v.norm_squared().is_finite() {
+        UnitQuaternion::from_scaled_axis(v)
+    } else {
+        exp_map_huge(&v)
+    }
+}
+
+/// [`exp_map`] where `|v|²` overflows (a gyro reading beyond 1e154 rad/s, found by fuzzing):
+/// the rotation about `v` by `|v|` computed without squaring `v`; no rotation if `v` itself is
+/// not finite. Always a finite unit quaternion.
+#[cold]
+fn exp_map_huge(v: &Vector3<f64>) -> UnitQuaternion<f64> {
+    if v.iter().all(|x| x.is_finite()) {
+        crate::rotation::quat_exp(v * 0.5)
+    } else {
+        UnitQuaternion::identity()
+    }
 }
 
 /// `1 − e^(−x)`, the gain of a first-order low-pass over a step `x = dt/τ` (≥ 0): a Taylor

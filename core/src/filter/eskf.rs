@@ -33,8 +33,8 @@
 //! variances are kept apart.
 
 use super::common::{
-    UP_NED, check_all, check_parameter, finite, flag_param, max_dt_param, skip_non_finite_gyro,
-    stale_mag, unit, usable_dt,
+    UP_NED, check_all, check_parameter, finite, flag_param, max_dt_param, scaled_axis,
+    skip_non_finite_gyro, stale_mag, unit, usable_dt,
 };
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -351,10 +351,13 @@ impl OrientationFilter for Eskf {
         // Predict.
         let omega = gyro_rad_per_s - st.gyro_bias_rad_per_s;
         let step = omega * dt_secs;
-        st.earth_from_body = UnitQuaternion::new_normalize(
-            (st.earth_from_body * UnitQuaternion::from_scaled_axis(step)).into_inner(),
-        );
-        let rot_t = Rotation3::from_scaled_axis(-step).into_inner();
+        st.earth_from_body =
+            UnitQuaternion::new_normalize((st.earth_from_body * scaled_axis(step)).into_inner());
+        let rot_t = if step.norm_squared().is_finite() {
+            Rotation3::from_scaled_axis(-step).into_inner()
+        } else {
+            scaled_axis(-step).to_rotation_matrix().into_inner()
+        };
         let p = st.covariance;
         // F P Fᵀ with F = [[A, −I·dt], [0, I]], by blocks (A = exp(−[ω dt]×)).
         let paa = p.fixed_view::<3, 3>(0, 0).into_owned();

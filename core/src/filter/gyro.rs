@@ -16,8 +16,8 @@
 //! coefficients.
 
 use super::common::{
-    check_all, check_parameter, finite, flag_param, max_dt_param, skip_non_finite_gyro, unit,
-    usable_dt,
+    check_all, check_parameter, finite, flag_param, max_dt_param, scaled_axis,
+    skip_non_finite_gyro, unit, usable_dt,
 };
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -147,7 +147,7 @@ impl OrientationFilter for GyroIntegration {
         ) else {
             return;
         };
-        let q = st.earth_from_body * UnitQuaternion::from_scaled_axis(gyro_rad_per_s * dt_secs);
+        let q = st.earth_from_body * scaled_axis(gyro_rad_per_s * dt_secs);
         st.earth_from_body = UnitQuaternion::new_normalize(q.into_inner());
         st.stats.updates += 1;
     }

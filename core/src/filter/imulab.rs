@@ -891,7 +891,8 @@ impl OrientationFilter for Imulab {
             return;
         }
         let a = accel_m_per_s2.filter(|a| {
-            let ok = finite(a) && a.norm_squared() > 1e-12;
+            // A finite squared norm: readings beyond 1e154 would overflow it (fuzzed).
+            let ok = finite(a) && a.norm_squared() > 1e-12 && a.norm_squared().is_finite();
             if !ok {
                 st.stats.rejected_accel += 1;
             }
@@ -907,7 +908,7 @@ impl OrientationFilter for Imulab {
         }
         let m = if self.params.use_mag && !repeated {
             mag_ut.filter(|m| {
-                let ok = finite(m) && m.norm_squared() > 1e-18;
+                let ok = finite(m) && m.norm_squared() > 1e-18 && m.norm_squared().is_finite();
                 if !ok {
                     st.stats.rejected_mag += 1;
                 }

@@ -77,8 +77,22 @@ pub fn angular_distance_rad(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) ->
 
 /// Quaternion exponential of the pure quaternion `(0, v)`: `(cos|v|, sin|v|·v/|v|)`.
 /// A rotation by angle `θ` about unit axis `n` is `exp(θ/2·n)`.
+/// Finite `v` of any length gives a finite unit quaternion (beyond `|v| ≈ 1.3e154` the squares
+/// in `|v|` would overflow, so the length is then taken after scaling by the largest component).
 pub fn quat_exp(v: Vector3<f64>) -> UnitQuaternion<f64> {
     let angle = v.norm();
+    if angle.is_infinite() && v.iter().all(|x| x.is_finite()) {
+        let largest = v.amax();
+        let u = v / largest;
+        let n = u.norm();
+        let (s, c) = (largest * n).min(f64::MAX).sin_cos();
+        return UnitQuaternion::new_normalize(Quaternion::new(
+            c,
+            s * u.x / n,
+            s * u.y / n,
+            s * u.z / n,
+        ));
+    }
     if angle < 1e-8 {
         // Taylor: sin(a)/a ≈ 1 − a²/6, cos(a) ≈ 1 − a²/2 (exact to rounding below 1e-8).
         let s = 1.0 - angle * angle / 6.0;

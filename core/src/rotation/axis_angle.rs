@@ -27,8 +27,15 @@ pub fn quat_from_axis_angle(
     if norm < 1e-12 {
         return Err(RotationError::ZeroAxis { norm });
     }
+    let unit = if norm.is_finite() {
+        axis / norm
+    } else {
+        // The squares overflowed (components beyond 1.3e154): scale by the largest first.
+        let scaled = axis / axis.amax();
+        scaled / scaled.norm()
+    };
     Ok(UnitQuaternion::from_axis_angle(
-        &Unit::new_unchecked(axis / norm),
+        &Unit::new_unchecked(unit),
         angle_rad,
     ))
 }

@@ -1,11 +1,13 @@
 //! Every representation of one rotation at once (what `imulab convert` prints and the Learn
-//! mode shows), serialisable to the JSON layout of issue 3.
+//! mode shows), serialisable to the JSON layout of issue 3, and the parsing of `imulab
+//! convert`'s input text ([`ConvertInput`], [`convert_input`]; degrees at that edge only).
 
 use super::{
-    EulerKind, EulerSequence, RotationError, axis_angle_from_quat, euler_from_quat,
-    matrix_from_quat, quat_to_wxyz, rotation_vector_from_quat,
+    EulerKind, EulerSequence, RotationError, axis_angle_from_quat, checked_quat_from_matrix,
+    euler_from_quat, matrix_from_quat, quat_from_axis_angle, quat_from_euler,
+    quat_from_rotation_vector, quat_to_wxyz, rotation_vector_from_quat,
 };
-use nalgebra::{Quaternion, UnitQuaternion};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use serde::ser::{Serialize, SerializeMap, Serializer};
 
 /// One value per Euler sequence, serialised as a JSON object keyed by the sequence name in the
@@ -116,4 +118,184 @@ pub fn normalised_quat_from_wxyz(
         return Err(RotationError::ZeroAxis { norm });
     }
     Ok((UnitQuaternion::new_unchecked(q / norm), norm))
+}
+
+/// A `--matrix` must be a rotation within this (largest entry of `|MᵀM − I|`, and `det ≈ 1`).
+pub const MATRIX_TOLERANCE: f64 = 1e-6;
+
+/// A `--quat` whose norm differs from 1 by more than this gets a warning (it is normalised).
+pub const QUAT_NORM_WARNING: f64 = 1e-6;
+
+/// The one input of `imulab convert`, as typed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConvertInput {
+    /// `W,X,Y,Z`, scalar first.
+    Quat(String),
+    /// `m11,…,m33`, `earth_from_body`, row-major.
+    Matrix(String),
+    /// `SEQ:A1,A2,A3` in degrees, intrinsic or extrinsic.
+    Euler {
+        /// The text after `--euler`.
+        text: String,
+        /// About the fixed axes (`--extrinsic`).
+        extrinsic: bool,
+    },
+    /// `X,Y,Z,DEG`.
+    AxisAngle(String),
+    /// `X,Y,Z` in radians.
+    RotationVector(String),
+}
+
+/// The result of [`convert_input`]: the rotation's representations and warnings for the user.
+#[derive(Clone, Debug)]
+pub struct Converted {
+    /// Every representation of the rotation.
+    pub representations: Representations,
+    /// Things the user should know (a quaternion that was not unit, …).
+    pub warnings: Vec<String>,
+}
+
+/// Why `imulab convert`'s input was refused. Each message is one line and names the option.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ConvertError {
+    /// Not the number of comma-separated fields the option takes.
+    #[error("{option} takes {expected} comma-separated numbers, got {got} in {text:?}")]
+    FieldCount {
+        /// The option (`"--quat"`, …).
+        option: &'static str,
+        /// Numbers it takes.
+        expected: usize,
+        /// Fields given.
+        got: usize,
+        /// The text as given.
+        text: String,
+    },
+    /// A field is not a number.
+    #[error("{option}: value {position} ({field:?}) is not a number")]
+    NotANumber {
+        /// The option.
+        option: &'static str,
+        /// 1-based position of the field.
+        position: usize,
+        /// The field (trimmed).
+        field: String,
+    },
+    /// A field is NaN or infinite.
+    #[error("{option}: value {position} ({field}) is not finite")]
+    NotFinite {
+        /// The option.
+        option: &'static str,
+        /// 1-based position of the field.
+        position: usize,
+        /// The field (trimmed).
+        field: String,
+    },
+    /// `--euler` without the `SEQ:` part.
+    #[error("--euler takes SEQ:A1,A2,A3 (e.g. ZYX:30,10,5), got {text:?}")]
+    EulerSyntax {
+        /// The text as given.
+        text: String,
+    },
+    /// An Euler sequence name that is not one of the 12.
+    #[error(
+        "--euler: unknown sequence {sequence:?}; use one of {}",
+        EulerSequence::ALL.map(EulerSequence::name).join(", ")
+    )]
+    UnknownSequence {
+        /// The name as given.
+        sequence: String,
+    },
+    /// The numbers do not describe a rotation (zero axis or quaternion, not a rotation matrix).
+    #[error("{option}: {source}")]
+    Rotation {
+        /// The option.
+        option: &'static str,
+        /// Why.
+        source: RotationError,
+    },
+}
+
+/// Parse `N` comma-separated finite numbers for option `option`.
+fn numbers<const N: usize>(option: &'static str, text: &str) -> Result<[f64; N], ConvertError> {
+    let fields: Vec<&str> = text.split(',').map(str::trim).collect();
+    if fields.len() != N {
+        return Err(ConvertError::FieldCount {
+            option,
+            expected: N,
+            got: fields.len(),
+            text: text.to_owned(),
+        });
+    }
+    let mut out = [0.0; N];
+    for (i, (slot, field)) in out.iter_mut().zip(&fields).enumerate() {
+        let value: f64 = field.parse().map_err(|_| ConvertError::NotANumber {
+            option,
+            position: i + 1,
+            field: (*field).to_owned(),
+        })?;
+        if !value.is_finite() {
+            return Err(ConvertError::NotFinite {
+                option,
+                position: i + 1,
+                field: (*field).to_owned(),
+            });
+        }
+        *slot = value;
+    }
+    Ok(out)
+}
+
+/// Turn `imulab convert`'s input into `earth_from_body` and all its representations. Never
+/// panics: any text gives a [`Converted`] or a [`ConvertError`].
+pub fn convert_input(input: &ConvertInput) -> Result<Converted, ConvertError> {
+    let rotation = |option| move |source| ConvertError::Rotation { option, source };
+    let mut warnings = Vec::new();
+    let q: UnitQuaternion<f64> = match input {
+        ConvertInput::Quat(text) => {
+            let wxyz = numbers::<4>("--quat", text)?;
+            let (q, norm) = normalised_quat_from_wxyz(wxyz).map_err(rotation("--quat"))?;
+            if (norm - 1.0).abs() > QUAT_NORM_WARNING {
+                warnings.push(format!(
+                    "the quaternion's norm is {norm}, not 1: it was normalised"
+                ));
+            }
+            q
+        }
+        ConvertInput::Matrix(text) => {
+            let m = numbers::<9>("--matrix", text)?;
+            let rows = [[m[0], m[1], m[2]], [m[3], m[4], m[5]], [m[6], m[7], m[8]]];
+            checked_quat_from_matrix(&rows, MATRIX_TOLERANCE).map_err(rotation("--matrix"))?
+        }
+        ConvertInput::Euler { text, extrinsic } => {
+            let (sequence, angles) = text
+                .split_once(':')
+                .ok_or_else(|| ConvertError::EulerSyntax { text: text.clone() })?;
+            let sequence: EulerSequence =
+                sequence
+                    .parse()
+                    .map_err(|_| ConvertError::UnknownSequence {
+                        sequence: sequence.to_owned(),
+                    })?;
+            let deg = numbers::<3>("--euler", angles)?;
+            let kind = if *extrinsic {
+                EulerKind::Extrinsic
+            } else {
+                EulerKind::Intrinsic
+            };
+            quat_from_euler(sequence, kind, deg.map(f64::to_radians))
+        }
+        ConvertInput::AxisAngle(text) => {
+            let [x, y, z, deg] = numbers::<4>("--axis-angle", text)?;
+            quat_from_axis_angle(Vector3::new(x, y, z), deg.to_radians())
+                .map_err(rotation("--axis-angle"))?
+        }
+        ConvertInput::RotationVector(text) => {
+            let [x, y, z] = numbers::<3>("--rotvec", text)?;
+            quat_from_rotation_vector(Vector3::new(x, y, z)).map_err(rotation("--rotvec"))?
+        }
+    };
+    Ok(Converted {
+        representations: Representations::from_quat(&q),
+        warnings,
+    })
 }

@@ -1,0 +1,5 @@
+//! cargo-fuzz target `packet`: runs [`imulab_fuzz_checks::packet::packet`], which says what it checks
+//! (the stable test `core/fuzz_checks/tests/replay.rs` runs the same check on the corpus).
+#![no_main]
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| imulab_fuzz_checks::packet::packet(data));

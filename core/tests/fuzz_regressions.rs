@@ -1,0 +1,175 @@
+//! The bugs the cargo-fuzz targets found (core/fuzz, RELIABILITY.md "Fuzzing"), each as a
+//! plain test of the fixed behaviour. The crashing inputs themselves are replayed by
+//! `core/fuzz_checks/tests/replay.rs` from `core/fuzz/regressions/<target>/`.
+
+use imulab_core::calibration::export::{ExportError, ExportFormat, import};
+use imulab_core::calibration::packet::{MotionCalPacket, encode_motioncal_packet};
+use imulab_core::calibration::{
+    CalibError, MagCalibration, RobustLoss, RobustOptions, fit_four, refine,
+};
+use imulab_core::filter::build_filter;
+use imulab_core::rotation::convert::{ConvertInput, convert_input};
+use imulab_core::rotation::{quat_exp, quat_from_axis_angle, quat_from_rotation_vector};
+use nalgebra::{UnitQuaternion, Vector3};
+
+fn assert_finite_unit(q: &UnitQuaternion<f64>, what: &str) {
+    let c = q.quaternion().coords;
+    assert!(
+        c.iter().all(|v| v.is_finite()) && (c.norm() - 1.0).abs() < 1e-12,
+        "{what}: {c:?}"
+    );
+}
+
+/// Points on a sphere of radius 50 about (10, −20, 5) (a Fibonacci lattice).
+fn sphere(n: usize) -> Vec<Vector3<f64>> {
+    (0..n)
+        .map(|i| {
+            let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let r = (1.0 - z * z).sqrt();
+            let phi = i as f64 * 2.399_963_229_728_653;
+            Vector3::new(10.0, -20.0, 5.0) + 50.0 * Vector3::new(r * phi.cos(), r * phi.sin(), z)
+        })
+        .collect()
+}
+
+#[test]
+fn huge_rotation_vectors_and_axes_give_unit_quaternions() {
+    // `imulab convert --rotvec 1,1e308,50` gave NaN: |v|² overflowed.
+    let q = quat_from_rotation_vector(Vector3::new(1.0, 1e308, 50.0)).expect("finite input");
+    assert_finite_unit(&q, "rotvec 1e308");
+    // The vector is y to within 1e-306: the rotation's axis is ±y (whatever the angle).
+    let im = q.imag();
+    if im.norm() > 1e-9 {
+        assert!((im.y.abs() / im.norm() - 1.0).abs() < 1e-12, "{im:?}");
+    }
+    let c = convert_input(&ConvertInput::RotationVector("+1,1e308,50".into())).expect("converts");
+    let w = c.representations.quaternion_wxyz;
+    assert!(w.iter().all(|v| v.is_finite()), "{w:?}");
+
+    // quat_exp of a pure quaternion beyond 1.3e154: the axis is kept.
+    let e = quat_exp(Vector3::new(1e200, 0.0, 0.0));
+    assert_finite_unit(&e, "quat_exp 1e200");
+    assert!(e.j.abs() < 1e-300 && e.k.abs() < 1e-300);
+
+    // An axis of 1e308 components is the same axis as (1, 1, 0): it was normalised to zero.
+    let big = quat_from_axis_angle(Vector3::new(1e308, 1e308, 0.0), 1.0).expect("finite");
+    let small = quat_from_axis_angle(Vector3::new(1.0, 1.0, 0.0), 1.0).expect("finite");
+    assert!(big.angle_to(&small) < 1e-12, "{big:?} vs {small:?}");
+}
+
+#[test]
+fn a_motioncal_packet_with_infinities_is_not_imported() {
+    // A calibration beyond f32's range exports as infinity; importing it back must refuse.
+    let packet = MotionCalPacket {
+        mag_hard_iron_ut: [f32::NEG_INFINITY, 0.0, 0.0],
+        ..MotionCalPacket::default()
+    };
+    let bytes = encode_motioncal_packet(&packet);
+    let e = import(ExportFormat::MotionCal, &bytes).expect_err("non-finite refused");
+    assert!(matches!(e, ExportError::Malformed { .. }), "{e}");
+    // The default packet still imports.
+    let ok = import(
+        ExportFormat::MotionCal,
+        &encode_motioncal_packet(&MotionCalPacket::default()),
+    )
+    .expect("default packet");
+    assert_eq!(ok.field_strength, Some(50.0));
+}
+
+#[test]
+fn refine_refuses_bad_loss_thresholds_and_never_returns_a_nan_fit_error() {
+    let points = sphere(200);
+    let initial = fit_four(&points).expect("sphere fits");
+    for loss in [
+        RobustLoss::Huber { k: -1.4e30 },
+        RobustLoss::Huber { k: 0.0 },
+        RobustLoss::Tukey { c: f64::NAN },
+        RobustLoss::Tukey { c: f64::INFINITY },
+    ] {
+        let opts = RobustOptions {
+            loss,
+            ..RobustOptions::default()
+        };
+        let e = refine(&points, &initial, &opts).expect_err("bad threshold");
+        assert!(
+            matches!(e, CalibError::InvalidOption { .. }),
+            "{loss:?}: {e}"
+        );
+    }
+    // One reading at 1e200 among the sphere: Tukey weighs it 0 and 0·∞ made the fit error NaN.
+    let mut spoilt = points.clone();
+    spoilt[7] = Vector3::new(1e200, 0.0, 0.0);
+    let opts = RobustOptions {
+        loss: RobustLoss::Tukey { c: 4.685 },
+        ..RobustOptions::default()
+    };
+    match refine(&spoilt, &initial, &opts) {
+        Ok(fit) => {
+            let c = &fit.calibration;
+            assert!(c.fit_error_percent.is_finite(), "{c:?}");
+            assert!(
+                (c.hard_iron - Vector3::new(10.0, -20.0, 5.0)).norm() < 1e-6,
+                "{c:?}"
+            );
+        }
+        Err(e) => assert!(matches!(e, CalibError::Numerical { .. }), "{e}"),
+    }
+}
+
+#[test]
+fn a_known_field_strength_out_of_range_is_refused() {
+    let cal = fit_four(&sphere(100)).expect("sphere fits");
+    // 5e-324 µT scaled the soft iron to exactly zero.
+    for field in [5e-324, 1e-310] {
+        let e = cal.with_field_strength(field).expect_err("tiny field");
+        assert!(
+            matches!(e, CalibError::InvalidOption { .. }),
+            "{field}: {e}"
+        );
+    }
+    let e = MagCalibration {
+        raw_field_strength: 1e-300,
+        ..cal.clone()
+    }
+    .with_field_strength(1e300)
+    .expect_err("overflowing scale");
+    assert!(matches!(e, CalibError::InvalidOption { .. }), "{e}");
+    let ok = cal.with_field_strength(50.0).expect("ordinary field");
+    assert!((ok.apply(&Vector3::new(60.0, -20.0, 5.0)).norm() - 50.0).abs() < 1e-9);
+}
+
+#[test]
+fn filters_stay_unit_with_gyro_and_readings_beyond_1e154() {
+    for name in ["imulab", "eskf", "gyro", "mahony", "madgwick"] {
+        for use_mag in [false, true] {
+            let mut f = build_filter(name, use_mag).expect("builds");
+            let (a, m) = (Vector3::new(0.1, 0.2, -9.8), Vector3::new(20.0, 1.0, 40.0));
+            f.update(0.0, Vector3::zeros(), Some(a), Some(m));
+            // A gyro of 5e219 rad/s: |ω·dt|² overflowed inside the exponential map (NaN).
+            f.update(0.01, Vector3::new(-5e219, -5e219, 3e-291), Some(a), None);
+            assert_finite_unit(&f.earth_from_body(), &format!("{name} huge gyro"));
+            // A magnetometer of 1e200 µT: its norm overflowed the field reference (NaN).
+            f.update(
+                0.01,
+                Vector3::zeros(),
+                Some(a),
+                Some(Vector3::new(1e200, 0.0, 1e200)),
+            );
+            f.update(
+                0.01,
+                Vector3::zeros(),
+                Some(Vector3::new(1e200, 0.0, 0.0)),
+                Some(m),
+            );
+            for _ in 0..50 {
+                f.update(0.01, Vector3::new(0.01, 0.0, 0.0), Some(a), Some(m));
+            }
+            assert_finite_unit(&f.earth_from_body(), &format!("{name} huge readings"));
+            let internals = f.internals();
+            assert!(
+                internals.scalars.iter().all(|(_, v)| !v.is_nan()),
+                "{name}: {internals:?}"
+            );
+        }
+    }
+}
