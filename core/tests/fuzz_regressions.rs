@@ -173,3 +173,29 @@ fn filters_stay_unit_with_gyro_and_readings_beyond_1e154() {
         }
     }
 }
+
+/// Found when the fuzz checks met the malformed-input work: a line over the length limit before
+/// any data is judged by its first `max_line_bytes` bytes (binary, or a line too long), and that
+/// judgement must not depend on where the input's chunks were cut (it took only the part before
+/// the last cut when the newline came in a later chunk).
+#[test]
+fn an_overlong_first_line_is_judged_alike_in_any_chunking() {
+    use imulab_core::formats::{ParseOptions, StreamParser, parse_bytes};
+    let options = ParseOptions {
+        max_line_bytes: 64,
+        ..ParseOptions::default()
+    };
+    // Ten text bytes, then binary ones, then a newline: 130 bytes on line 1.
+    let mut bytes = b"Time,ax,ay".to_vec();
+    bytes.extend((0..120_u8).map(|i| i.wrapping_mul(37) | 0x80));
+    bytes.push(b'\n');
+    let whole = format!("{:?}", parse_bytes(&bytes, &options).err());
+    for cut in [1, 10, 40, 63, 64, 65, 100, 130] {
+        let mut p = StreamParser::new(options.clone());
+        let (a, b) = bytes.split_at(cut);
+        p.feed(a);
+        p.feed(b);
+        let chunked = format!("{:?}", p.into_recording().err());
+        assert_eq!(chunked, whole, "cut at {cut}");
+    }
+}

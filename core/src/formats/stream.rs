@@ -92,6 +92,11 @@ impl LineSink {
         }
         if self.partial.len() + tail.len() > self.max_line_bytes {
             let n = (self.partial.len() + tail.len()) as u64;
+            // The line's first `max_line_bytes` bytes, however the input was chunked (the
+            // detection judges them).
+            let room = self.max_line_bytes.saturating_sub(self.partial.len());
+            self.partial
+                .extend_from_slice(tail.get(..room).unwrap_or_default());
             self.parser
                 .overlong_started(&self.partial, self.max_line_bytes);
             self.partial.clear();
