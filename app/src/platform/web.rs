@@ -6,9 +6,16 @@ use std::path::Path;
 
 use crate::loader::{Background, Outcome};
 
-/// Install the fonts: Ubuntu-Light for both families (its digits are tabular, so numbers still
-/// line up) and egui's icon font as the fallback. The native build uses egui's default fonts,
-/// which add Hack for monospace; leaving Hack out keeps 309 KB out of the `.wasm`.
+/// The web build's font: egui's Ubuntu-Light without its polytonic Greek (U+1F00–1FFF) and
+/// private-use glyphs, hinting and layout tables kept (`assets/fonts/README.md`): 304 KB
+/// instead of 362 KB of `.wasm`, every character of the UI and of Latin, Greek and Cyrillic
+/// file names still in it.
+const UBUNTU_LIGHT_SUBSET: &[u8] = include_bytes!("../../../assets/fonts/Ubuntu-Light-subset.ttf");
+
+/// Install the fonts: Ubuntu-Light (the subset above) for both families (its digits are
+/// tabular, so numbers still line up) and egui's icon font as the fallback. The native build
+/// uses egui's default fonts, which add Hack for monospace; leaving Hack out keeps 309 KB out of
+/// the `.wasm`.
 pub fn install_fonts(ctx: &egui::Context) {
     use std::sync::Arc;
 
@@ -17,7 +24,7 @@ pub fn install_fonts(ctx: &egui::Context) {
     let mut fonts = FontDefinitions::empty();
     fonts.font_data.insert(
         "Ubuntu-Light".to_owned(),
-        Arc::new(FontData::from_static(epaint_default_fonts::UBUNTU_LIGHT)),
+        Arc::new(FontData::from_static(UBUNTU_LIGHT_SUBSET)),
     );
     fonts.font_data.insert(
         "egui-icons".to_owned(),
