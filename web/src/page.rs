@@ -178,9 +178,11 @@ fn probe_software_webgl() -> bool {
 /// overrides the choice.
 ///
 /// The canvas is opaque (`alpha: false`: the app paints every pixel, and the compositor then
-/// need not blend the canvas over the page) and `desynchronized` (a low-latency canvas that
-/// skips a compositor copy where the browser supports it); `?alpha=1` and `?desync=0` turn
-/// those back to the browser defaults.
+/// need not blend the canvas over the page) and, on a GPU, `desynchronized` (a low-latency
+/// canvas that skips a compositor copy where the browser supports it). On a software rasteriser
+/// it is not: there the page is composited in software too, and a desynchronized canvas cost the
+/// renderer's main thread ~7 ms more a frame (16.8 against 9.9 ms, demo playing at 1280×800,
+/// `tests/e2e/fps_probe.mjs`), 27 fps against 36. `?alpha=1` and `?desync=0|1` override.
 pub fn prepare_webgl_context(canvas: &web_sys::HtmlCanvasElement) {
     let params = web_sys::window()
         .and_then(|w| w.location().search().ok())
@@ -196,7 +198,7 @@ pub fn prepare_webgl_context(canvas: &web_sys::HtmlCanvasElement) {
         None => !software_webgl(),
     };
     let alpha = flag("alpha", false);
-    let desynchronized = flag("desync", true);
+    let desynchronized = flag("desync", !software_webgl());
     let options = js_sys::Object::new();
     for (key, value) in [
         ("antialias", antialias),
