@@ -1654,17 +1654,12 @@ impl eframe::App for ImulabApp {
 /// The magnetometer calibration the Calibrate mode fits to `session` with its default options
 /// (`None` when the recording has no magnetometer or the fit fails).
 pub fn default_fit(session: &Session) -> Option<imulab_core::calibration::MagCalibration> {
-    use crate::calibrate::state::{FitInput, FitKey, FitOptions, MainFit};
+    use crate::calibrate::state::{FitInput, MainFit};
     let input = FitInput::from_session(session);
     if input.mag.is_empty() {
         return None;
     }
-    let key = FitKey {
-        generation: input.generation,
-        options: FitOptions::default(),
-        exclusion_generation: 0,
-    };
-    MainFit::compute(&input, &[], key)
+    MainFit::with_defaults(&input)
         .result
         .ok()
         .map(|report| report.calibration)

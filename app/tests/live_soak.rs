@@ -6,53 +6,29 @@
 //! to the simulator's truth, the live hard iron close to the true one, the plot's window covered
 //! to its start. Time is the simulated clock, never slept.
 
+mod common;
+
 use imulab_app::live::soak::quaternion_ok;
 use imulab_app::live::{
-    LiveAction, LiveSession, LiveSource, OVERVIEW_MAX_POINTS, PipelineOptions, SimDevice,
-    SimDeviceConfig, SourceState,
+    LiveAction, LiveSession, OVERVIEW_MAX_POINTS, PipelineOptions, SimDevice, SimDeviceConfig,
 };
 
 const RATE_HZ: f64 = 200.0;
 const FRAME_SECS: f64 = 0.1;
 const MINUTES: u32 = 3;
 
-/// The simulated device with a line it does not understand once a second.
-struct WithGarbage {
-    inner: SimDevice,
-    last_second: i64,
-}
-
-impl LiveSource for WithGarbage {
-    fn name(&self) -> String {
-        self.inner.name()
-    }
-
-    fn poll(&mut self, now_secs: f64) -> Vec<u8> {
-        let mut bytes = self.inner.poll(now_secs);
+/// The simulated device's bytes with a line it does not understand once a second.
+fn with_garbage() -> impl FnMut(Vec<u8>, f64) -> Vec<u8> {
+    let mut last_second = -1_i64;
+    move |mut bytes, now_secs| {
         let second = now_secs.floor() as i64;
-        if second != self.last_second {
-            self.last_second = second;
+        if second != last_second {
+            last_second = second;
             bytes.extend_from_slice(
                 format!("debug: tick {second} {}\n", "x".repeat(300)).as_bytes(),
             );
         }
         bytes
-    }
-
-    fn state(&self) -> SourceState {
-        self.inner.state()
-    }
-
-    fn disconnect(&mut self, reason: &str) {
-        self.inner.disconnect(reason);
-    }
-
-    fn nominal_rate_hz(&self) -> Option<f64> {
-        self.inner.nominal_rate_hz()
-    }
-
-    fn as_sim(&self) -> Option<&SimDevice> {
-        Some(&self.inner)
     }
 }
 
@@ -64,12 +40,13 @@ fn three_simulated_minutes_stay_within_every_bound() {
         console_lines: 50,
         ..PipelineOptions::default()
     };
-    let source = WithGarbage {
+    let source = common::TamperedSim {
         inner: SimDevice::new(&SimDeviceConfig {
             rate_hz: RATE_HZ,
             ..SimDeviceConfig::default()
         }),
-        last_second: -1,
+        name: None,
+        tamper: with_garbage(),
     };
     let mut session = LiveSession::with_options(Box::new(source), &options);
     session.handle(&LiveAction::StartRecording);

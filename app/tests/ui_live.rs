@@ -159,55 +159,35 @@ fn one_kilohertz_stream_stays_bounded() {
 
 /// The simulated device's bytes with garbage between lines, and re-chunked so that lines are
 /// split across polls.
-struct NoisyLine {
-    inner: SimDevice,
-    held: Vec<u8>,
-    polls: u64,
-}
-
-impl LiveSource for NoisyLine {
-    fn name(&self) -> String {
-        "noisy".to_owned()
-    }
-    fn poll(&mut self, now_secs: f64) -> Vec<u8> {
-        self.polls += 1;
-        let bytes = self.inner.poll(now_secs);
-        let mut out = std::mem::take(&mut self.held);
+fn noisy_lines() -> impl FnMut(Vec<u8>, f64) -> Vec<u8> {
+    let mut held = Vec::new();
+    let mut polls = 0_u64;
+    move |bytes, _now_secs| {
+        polls += 1;
+        let mut out = std::mem::take(&mut held);
         for (i, line) in bytes.split_inclusive(|b| *b == b'\n').enumerate() {
             out.extend_from_slice(line);
-            if i == 0 && self.polls.is_multiple_of(7) {
+            if i == 0 && polls.is_multiple_of(7) {
                 out.extend_from_slice(b"\xff\xfe\x00garbage\x07\n");
             }
-            if i == 0 && self.polls.is_multiple_of(11) {
+            if i == 0 && polls.is_multiple_of(11) {
                 out.extend_from_slice(b"Raw:1,2,3,oops\n");
             }
         }
         // Hold back a ragged tail: the next poll completes the line.
-        let keep = (self.polls as usize * 13) % 29;
+        let keep = (polls as usize * 13) % 29;
         let cut = out.len().saturating_sub(keep);
-        self.held = out.split_off(cut);
+        held = out.split_off(cut);
         out
-    }
-    fn state(&self) -> SourceState {
-        self.inner.state()
-    }
-    fn disconnect(&mut self, reason: &str) {
-        self.inner.disconnect(reason);
-    }
-    fn nominal_rate_hz(&self) -> Option<f64> {
-        self.inner.nominal_rate_hz()
-    }
-    fn as_sim(&self) -> Option<&SimDevice> {
-        Some(&self.inner)
     }
 }
 
 #[test]
 fn garbage_and_partial_lines_go_to_the_console_samples_still_parse() {
-    let mut session = LiveSession::new(Box::new(NoisyLine {
+    let mut session = LiveSession::new(Box::new(common::TamperedSim {
         inner: SimDevice::new(&SimDeviceConfig::default()),
-        held: Vec::new(),
-        polls: 0,
+        name: Some("noisy"),
+        tamper: noisy_lines(),
     }));
     run(&mut session, 0.0, 10.0);
     let p = session.pipeline();

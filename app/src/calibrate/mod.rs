@@ -257,11 +257,7 @@ impl CalibrateMode {
         if input.accel.is_none() && self.options.model == ModelSel::Fixed(FitModel::Joint) {
             self.options.model = ModelSel::Auto;
         }
-        let key = FitKey {
-            generation: input.generation,
-            options: self.options,
-            exclusion_generation: self.exclusions.generation,
-        };
+        let key = FitKey::new(input, self.options, self.exclusions.generation);
         if self.fit.as_ref().is_none_or(|f| f.key != key) {
             let fit = MainFit::compute(input, &self.exclusions.excluded, key);
             self.clouds.rebuild(input, Some(&fit), input.unit());

@@ -327,7 +327,25 @@ pub struct MainFit {
     pub exports: Vec<(ExportFormat, Vec<u8>)>,
 }
 
+impl FitKey {
+    /// The key of a fit of `input` with `options`, after the user's exclusions numbered
+    /// `exclusion_generation` (0: none yet).
+    pub fn new(input: &FitInput, options: FitOptions, exclusion_generation: u64) -> Self {
+        Self {
+            generation: input.generation,
+            options,
+            exclusion_generation,
+        }
+    }
+}
+
 impl MainFit {
+    /// The fit the Calibrate mode opens with: default options, no point excluded (what the
+    /// demo plays calibrated by, so the two always agree).
+    pub fn with_defaults(input: &FitInput) -> Self {
+        Self::compute(input, &[], FitKey::new(input, FitOptions::default(), 0))
+    }
+
     /// Run the fit on the input points not excluded by the user.
     pub fn compute(input: &FitInput, excluded: &[bool], key: FitKey) -> Self {
         let (kept, mag, accel) = input.kept(excluded);

@@ -230,15 +230,27 @@ struct ShimJournal {
     shim: wasm_bindgen::JsValue,
 }
 
+impl ShimJournal {
+    /// The shim's `begin` or `append`: the meta as JSON and the bytes, in one transaction.
+    fn write(
+        &self,
+        method: &str,
+        meta: &crate::live::journal::JournalMeta,
+        bytes: &[u8],
+    ) -> Result<(), String> {
+        let meta = wasm_bindgen::JsValue::from_str(&meta.to_json());
+        let bytes = js_sys::Uint8Array::from(bytes);
+        shim_call(&self.shim, method, &[&meta, &bytes]).map(|_| ())
+    }
+}
+
 impl crate::live::journal::JournalStore for ShimJournal {
     fn begin(
         &mut self,
         meta: &crate::live::journal::JournalMeta,
         bytes: &[u8],
     ) -> Result<(), String> {
-        let meta = wasm_bindgen::JsValue::from_str(&meta.to_json());
-        let bytes = js_sys::Uint8Array::from(bytes);
-        shim_call(&self.shim, "begin", &[&meta, &bytes]).map(|_| ())
+        self.write("begin", meta, bytes)
     }
 
     fn append(
@@ -246,9 +258,7 @@ impl crate::live::journal::JournalStore for ShimJournal {
         meta: &crate::live::journal::JournalMeta,
         bytes: &[u8],
     ) -> Result<(), String> {
-        let meta = wasm_bindgen::JsValue::from_str(&meta.to_json());
-        let bytes = js_sys::Uint8Array::from(bytes);
-        shim_call(&self.shim, "append", &[&meta, &bytes]).map(|_| ())
+        self.write("append", meta, bytes)
     }
 
     fn clear(&mut self) {

@@ -71,6 +71,9 @@ pub struct DeviceView {
     gpu: Gpu<DeviceGpu>,
     model: Arc<Mesh>,
     model_generation: u64,
+    /// Whether `model` is closed and consistently wound ([`Mesh::is_closed`]: its back faces
+    /// are then culled), found once when the model is set, not in the paint callback.
+    model_closed: bool,
     overlay_cache: OverlayCache,
     /// What is shown.
     pub settings: DeviceViewSettings,
@@ -90,6 +93,7 @@ struct DeviceFrame {
     settings: DeviceViewSettings,
     model: Arc<Mesh>,
     model_generation: u64,
+    model_closed: bool,
     overlay: Option<Arc<OverlayLines>>,
     /// Ghost models: `world_from_body` and a premultiplied RGBA tint.
     ghosts: Vec<(Mat4, glam::Vec4)>,
@@ -99,10 +103,12 @@ impl DeviceView {
     /// Create the view. `gl` is `None` where no OpenGL context exists (UI tests): the view then
     /// draws a placeholder.
     pub fn new(gl: Option<Arc<glow::Context>>) -> Self {
+        let model = Mesh::circuit_board();
         Self {
             gl,
             gpu: Gpu::new(),
-            model: Arc::new(Mesh::circuit_board()),
+            model_closed: model.is_closed(),
+            model: Arc::new(model),
             model_generation: 0,
             overlay_cache: OverlayCache::default(),
             settings: DeviceViewSettings::default(),
@@ -122,7 +128,9 @@ impl DeviceView {
     /// as given (body frame; [`Mesh::from_obj_bytes`] already centres and unit-scales); any
     /// inconsistency in its arrays is repaired, never a panic.
     pub fn set_model(&mut self, mesh: Mesh) {
-        self.model = Arc::new(mesh.repaired());
+        let mesh = mesh.repaired();
+        self.model_closed = mesh.is_closed();
+        self.model = Arc::new(mesh);
         self.model_generation += 1;
     }
 
@@ -221,6 +229,7 @@ impl DeviceView {
                     settings: self.settings,
                     model: Arc::clone(&self.model),
                     model_generation: self.model_generation,
+                    model_closed: self.model_closed,
                     overlay: overlay_lines,
                     ghosts: self
                         .ghosts
@@ -451,7 +460,7 @@ impl GpuResources for DeviceGpu {
             }
             match programs::upload_mesh(gl, &frame.model) {
                 Ok(g) => {
-                    self.model = Some((frame.model_generation, g, frame.model.is_closed()));
+                    self.model = Some((frame.model_generation, g, frame.model_closed));
                 }
                 Err(e) => log::error!("device view: cannot upload the model: {e}"),
             }

@@ -78,3 +78,34 @@ pub fn settle_orientation(
     }
     panic!("the orientation job did not finish");
 }
+
+/// The simulated device with its bytes changed on the way (garbage added, lines re-chunked):
+/// `tamper` gets each poll's bytes and the poll time and returns what the session receives;
+/// everything else is the device's own (its name too, unless `name` is given).
+pub struct TamperedSim<F> {
+    pub inner: imulab_app::live::SimDevice,
+    pub name: Option<&'static str>,
+    pub tamper: F,
+}
+
+impl<F: FnMut(Vec<u8>, f64) -> Vec<u8>> imulab_app::live::LiveSource for TamperedSim<F> {
+    fn name(&self) -> String {
+        self.name.map_or_else(|| self.inner.name(), str::to_owned)
+    }
+    fn poll(&mut self, now_secs: f64) -> Vec<u8> {
+        let bytes = self.inner.poll(now_secs);
+        (self.tamper)(bytes, now_secs)
+    }
+    fn state(&self) -> imulab_app::live::SourceState {
+        self.inner.state()
+    }
+    fn disconnect(&mut self, reason: &str) {
+        self.inner.disconnect(reason);
+    }
+    fn nominal_rate_hz(&self) -> Option<f64> {
+        self.inner.nominal_rate_hz()
+    }
+    fn as_sim(&self) -> Option<&imulab_app::live::SimDevice> {
+        Some(&self.inner)
+    }
+}

@@ -81,6 +81,41 @@ fn parser_warnings(warnings: &[String]) -> Vec<&String> {
 
 /// Promises checked on every recording: what `imulab info` prints can be computed, the
 /// and the device orientations are unit quaternions.
+/// What came out piece by piece (`samples`, `orientations` taken along the way, then what the
+/// final `rest` recording kept) must equal the `whole` parse: the samples always, the
+/// orientations where the whole parse kept them (an orientation-only stream is no recording —
+/// `NoSamples` — but its orientations do come out live). `how` names the piecewise parse in
+/// the message.
+fn assert_pieces_match_whole(
+    mut samples: Vec<ImuSample>,
+    mut orientations: Vec<DeviceOrientation>,
+    rest: Option<&Recording>,
+    whole: &Result<Recording, ParseError>,
+    how: &str,
+) {
+    if let Some(rec) = rest {
+        check_recording(rec);
+        samples.extend_from_slice(&rec.samples);
+        orientations.extend_from_slice(&rec.orientations);
+    }
+    let (want_samples, want_orientations) = match whole {
+        Ok(rec) => (rec.samples.as_slice(), rec.orientations.as_slice()),
+        Err(_) => (&[][..], &[][..]),
+    };
+    assert_eq!(
+        samples_key(&samples),
+        samples_key(want_samples),
+        "{how} samples differ from the whole parse"
+    );
+    if whole.is_ok() {
+        assert_eq!(
+            orientations_key(&orientations),
+            orientations_key(want_orientations),
+            "{how} orientations differ from the whole parse"
+        );
+    }
+}
+
 fn check_recording(rec: &Recording) {
     let _summary = rec.summary();
     let _ = rec.rate_hz();
@@ -205,30 +240,13 @@ pub fn stream_chunks(data: &[u8]) {
 
     if take {
         // Samples taken along the way plus those left in the recording: the whole parse's.
-        let (mut samples, mut orientations) = (taken_samples, taken_orientations);
-        if let Ok(rec) = &streamed {
-            check_recording(rec);
-            samples.extend_from_slice(&rec.samples);
-            orientations.extend_from_slice(&rec.orientations);
-        }
-        let (want_samples, want_orientations) = match &whole {
-            Ok(rec) => (rec.samples.as_slice(), rec.orientations.as_slice()),
-            Err(_) => (&[][..], &[][..]),
-        };
-        assert_eq!(
-            samples_key(&samples),
-            samples_key(want_samples),
-            "live (taken) samples differ from the whole-file parse"
+        assert_pieces_match_whole(
+            taken_samples,
+            taken_orientations,
+            streamed.as_ref().ok(),
+            &whole,
+            "live (taken)",
         );
-        // An orientation-only stream is no recording (NoSamples) but its orientations do
-        // come out live: compare them only where the whole parse kept them.
-        if whole.is_ok() {
-            assert_eq!(
-                orientations_key(&orientations),
-                orientations_key(want_orientations),
-                "live (taken) orientations differ from the whole-file parse"
-            );
-        }
         if let (Ok(a), Ok(b)) = (&streamed, &whole) {
             assert_eq!(
                 parser_warnings(&a.warnings),
@@ -381,25 +399,11 @@ pub fn line_protocol(data: &[u8]) {
         orientations.extend(new);
         samples.extend(parser.take_samples());
     }
-    if let Ok(rec) = parser.into_recording() {
-        check_recording(&rec);
-        samples.extend_from_slice(&rec.samples);
-        orientations.extend_from_slice(&rec.orientations);
-    }
-    let (want_samples, want_orientations) = match &whole {
-        Ok(rec) => (rec.samples.as_slice(), rec.orientations.as_slice()),
-        Err(_) => (&[][..], &[][..]),
-    };
-    assert_eq!(
-        samples_key(&samples),
-        samples_key(want_samples),
-        "line-by-line samples differ from the whole-text parse"
+    assert_pieces_match_whole(
+        samples,
+        orientations,
+        parser.into_recording().ok().as_ref(),
+        &whole,
+        "line-by-line",
     );
-    if whole.is_ok() {
-        assert_eq!(
-            orientations_key(&orientations),
-            orientations_key(want_orientations),
-            "line-by-line orientations differ from the whole-text parse"
-        );
-    }
 }
