@@ -199,3 +199,45 @@ fn an_overlong_first_line_is_judged_alike_in_any_chunking() {
         assert_eq!(chunked, whole, "cut at {cut}");
     }
 }
+
+#[test]
+fn a_corrupt_gzip_keeps_the_text_before_the_damage_in_any_chunking() {
+    // Fed whole, the decoder's error came before its buffered output reached the parser: a
+    // short corrupt file gave "corrupt deflate stream" and nothing, fed in small pieces the
+    // same bytes gave the text before the damage (found by `stream_chunks`).
+    use std::io::Write as _;
+
+    use imulab_core::formats::{ParseOptions, Recording, StreamParser, parse_bytes};
+    // Text, binary bytes on line 1 (the body of the fuzzer's input), and a text file.
+    let bodies: [&[u8]; 2] = [
+        b"ati\xff\xff\xff\x00\x00\x00\x80Hello\nRaw:105,?0.02",
+        b"Time (s),Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g)\n\
+          0.00,0.0100,-0.0200,1.0000\n0.01,0.0110,-0.0190,0.9990\n",
+    ];
+    for body in bodies {
+        let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+        enc.write_all(body).expect("in memory");
+        let gz = enc.finish().expect("in memory");
+        let options = ParseOptions::default();
+        let describe = |r: Result<Recording, _>| {
+            format!("{:?}", r.map(|rec| (rec.samples.len(), rec.warnings)))
+        };
+        // Every byte of the deflate data (after the 10-byte header, before the 8-byte trailer).
+        for at in 10..gz.len() - 8 {
+            let mut bytes = gz.clone();
+            bytes[at] ^= 0x5a;
+            let whole = describe(parse_bytes(&bytes, &options));
+            for chunk in [1, 3, 16] {
+                let mut p = StreamParser::new(options.clone());
+                for piece in bytes.chunks(chunk) {
+                    p.feed(piece);
+                }
+                assert_eq!(
+                    describe(p.into_recording()),
+                    whole,
+                    "corrupt at {at}, chunks of {chunk}"
+                );
+            }
+        }
+    }
+}

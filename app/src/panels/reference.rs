@@ -212,6 +212,13 @@ pub fn error_plot(
         .flatten()
         .map(|p| p[1])
         .fold(1.0_f64, f64::max);
+    // On a software rasteriser a min/max pair per 20 pixel columns, as the signal plots draw
+    // (each line segment's triangles have a fixed cost there); elsewhere all the stored pairs.
+    let pairs = if crate::render::software_rasteriser() {
+        (ui.available_width() as usize / 20).max(40)
+    } else {
+        usize::MAX
+    };
     let response = Plot::new(ERROR_PLOT_TITLE)
         .height(height.max(30.0))
         .allow_drag(false)
@@ -228,7 +235,7 @@ pub fn error_plot(
             for (k, score) in track.scores().iter().enumerate() {
                 if let Some(points) = score.plot.get(component) {
                     plot_ui.line(
-                        Line::new(score.label.clone(), PlotPoints::new(points.clone()))
+                        Line::new(score.label.clone(), PlotPoints::new(thinned(points, pairs)))
                             .color(colour(k))
                             .width(1.0),
                     );
@@ -247,5 +254,61 @@ pub fn error_plot(
         });
     if let Some(x) = response.inner {
         actions.push(Action::Seek(x.clamp(0.0, duration_secs.max(0.0))));
+    }
+}
+
+/// `points` (time order) as at most `pairs` min/max pairs: runs of consecutive points, each
+/// drawn as its lowest and highest point in time order, so the peaks stay.
+fn thinned(points: &[[f64; 2]], pairs: usize) -> Vec<[f64; 2]> {
+    if points.len() <= pairs.saturating_mul(2) {
+        return points.to_vec();
+    }
+    let run = points.len().div_ceil(pairs.max(1));
+    let mut out = Vec::with_capacity(2 * pairs);
+    for chunk in points.chunks(run) {
+        let lowest = chunk.iter().min_by(|a, b| a[1].total_cmp(&b[1]));
+        let highest = chunk.iter().max_by(|a, b| a[1].total_cmp(&b[1]));
+        if let (Some(&lo), Some(&hi)) = (lowest, highest) {
+            if lo[0] <= hi[0] {
+                out.extend([lo, hi]);
+            } else {
+                out.extend([hi, lo]);
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::thinned;
+
+    #[test]
+    fn thinning_keeps_every_peak_in_time_order() {
+        // 600 points of a sawtooth with one spike; 30 pairs asked.
+        let points: Vec<[f64; 2]> = (0..600)
+            .map(|i| {
+                let t = f64::from(i) * 0.1;
+                let y = if i == 417 {
+                    9.0
+                } else {
+                    f64::from(i % 40) * 0.01
+                };
+                [t, y]
+            })
+            .collect();
+        let thin = thinned(&points, 30);
+        assert!(thin.len() <= 60, "{} points", thin.len());
+        assert!(thin.windows(2).all(|w| w[0][0] <= w[1][0]), "time order");
+        let highest = thin.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
+        let lowest = thin.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+        assert!(
+            (highest - 9.0).abs() < 1e-12,
+            "the spike survives: {highest}"
+        );
+        assert!(lowest.abs() < 1e-12, "the troughs survive: {lowest}");
+        // Few points are drawn as they are.
+        assert_eq!(thinned(&points[..50], 30), points[..50].to_vec());
+        assert_eq!(thinned(&[], 30), Vec::<[f64; 2]>::new());
     }
 }

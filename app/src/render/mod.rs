@@ -384,11 +384,20 @@ fn to_screen(clip_from_world: &glam::Mat4, p: glam::Vec3, rect: egui::Rect) -> O
     .map(|v| egui::pos2(v.x, v.y))
 }
 
-/// A text label with a dark halo, readable over any 3D background.
+/// A text label with a dark halo, readable over any 3D background. The halo is five offset
+/// copies of the text; on a software rasteriser, where every glyph's two triangles have a fixed
+/// cost, one (a drop shadow): the labels of the two 3D views are then ~330 triangles instead of
+/// ~1,000 a frame.
 fn label(painter: &egui::Painter, pos: egui::Pos2, text: &str, size: f32, color: egui::Color32) {
+    const HALO: [(f32, f32); 5] = [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0), (1.0, 1.0)];
     let font = egui::FontId::proportional(size);
     let halo = egui::Color32::from_black_alpha(190);
-    for (dx, dy) in [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0), (1.0, 1.0)] {
+    let offsets = if software_rasteriser() {
+        &HALO[4..]
+    } else {
+        &HALO[..]
+    };
+    for &(dx, dy) in offsets {
         painter.text(
             pos + egui::vec2(dx, dy),
             egui::Align2::CENTER_CENTER,

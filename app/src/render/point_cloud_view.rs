@@ -481,12 +481,15 @@ impl PointCloudView {
                 }
             }
         }
+        let mut radius_label = None;
         if self.settings.show_sphere && s.count > 0 {
             let top = s.centre + UP_Z_DOWN * s.radius;
             if let Some(p) = to_screen(clip_from_world, top, rect) {
+                let at = p + egui::vec2(0.0, -11.0);
+                radius_label = Some(at);
                 label(
                     painter,
-                    p + egui::vec2(0.0, -11.0),
+                    at,
                     &format!("r = {:.1} µT", s.radius),
                     13.0,
                     egui::Color32::from_gray(210),
@@ -496,9 +499,18 @@ impl PointCloudView {
         if let Some(h) = highlight
             && let Some(p) = to_screen(clip_from_world, h, rect)
         {
+            // Above the point, or below it where the sphere's radius label is (both are about
+            // 80 points wide and 14 high, centred).
+            let above = p + egui::vec2(0.0, -16.0);
+            let clash = radius_label
+                .is_some_and(|r| (r.x - above.x).abs() < 90.0 && (r.y - above.y).abs() < 16.0);
             label(
                 painter,
-                p + egui::vec2(0.0, -16.0),
+                if clash {
+                    p + egui::vec2(0.0, 16.0)
+                } else {
+                    above
+                },
                 &format!("|B| = {:.1} µT", h.length()),
                 12.0,
                 egui::Color32::from_rgb(255, 225, 140),

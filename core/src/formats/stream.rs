@@ -211,6 +211,11 @@ impl StreamParser {
                     else {
                         return;
                     };
+                    // What the decoder inflated before the corrupt block may still sit in its
+                    // output buffer: a flush hands it to the sink first (then fails again,
+                    // which is known). Without it the text before the damage would depend on
+                    // how the bytes were chunked: fed whole, a short file lost all of it.
+                    let _ = dec.flush();
                     let sink =
                         std::mem::replace(dec.get_mut(), LineSink::new(ParseOptions::default()));
                     self.input = Input::GzipFailed(Box::new(sink), msg);
