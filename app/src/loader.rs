@@ -8,6 +8,9 @@
 //!   file dialog and reads + parses the file, a browser file picker callback) reports progress
 //!   and its [`Outcome`] through a shared slot the app polls each frame.
 
+// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 use std::sync::{Arc, Mutex, PoisonError};
 
 use imulab_core::formats::{ParseOptions, Recording, StreamParser};
@@ -171,9 +174,10 @@ impl ChunkedLoad {
 
     /// Feed up to `max_bytes` more; returns the outcome once everything has been fed.
     pub fn step(&mut self, max_bytes: usize) -> Option<Outcome> {
-        let end = (self.offset + max_bytes.max(1)).min(self.bytes.len());
-        self.parser.feed(&self.bytes[self.offset..end]);
-        self.offset = end;
+        let rest = self.bytes.get(self.offset..).unwrap_or_default();
+        let chunk = rest.get(..max_bytes.max(1)).unwrap_or(rest);
+        self.parser.feed(chunk);
+        self.offset += chunk.len();
         if self.offset < self.bytes.len() && !self.parser.gave_up() {
             return None;
         }

@@ -1,5 +1,8 @@
 //! `window.imulab`: the page's embedding and test API (see the crate docs).
 
+// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 use std::cell::RefCell;
 use std::sync::{Arc, OnceLock};
 
@@ -103,20 +106,23 @@ fn bench_refit() -> Result<JsValue, JsValue> {
         live.push(*m);
     }
     let mut times_ms = Vec::with_capacity(ITERATIONS);
-    for k in 0..ITERATIONS {
+    for m in stream.iter().cycle().take(ITERATIONS) {
         let t0 = now_ms();
-        live.push(stream[k % stream.len()]);
+        live.push(*m);
         let _ = live.refit();
         times_ms.push(now_ms() - t0);
     }
     // performance.now() is coarsened (0.1 ms or more in some browsers): also time the whole loop.
     let t0 = now_ms();
-    for k in 0..ITERATIONS {
-        live.push(stream[k % stream.len()]);
+    for m in stream.iter().cycle().take(ITERATIONS) {
+        live.push(*m);
         let _ = live.refit();
     }
     let mean_ms = (now_ms() - t0) / ITERATIONS as f64;
     times_ms.sort_by(f64::total_cmp);
+    // ITERATIONS (> 0) times were taken; NaN would only mean none.
+    let median_ms = times_ms.get(ITERATIONS / 2).copied().unwrap_or(f64::NAN);
+    let best_ms = times_ms.first().copied().unwrap_or(f64::NAN);
     let hard = live
         .calibration()
         .map(|c| c.hard_iron)
@@ -128,12 +134,8 @@ fn bench_refit() -> Result<JsValue, JsValue> {
         &JsValue::from_f64(live.points().len() as f64),
     )?;
     set(&out, "iterations", &JsValue::from_f64(ITERATIONS as f64))?;
-    set(
-        &out,
-        "median_ms",
-        &JsValue::from_f64(times_ms[ITERATIONS / 2]),
-    )?;
-    set(&out, "best_ms", &JsValue::from_f64(times_ms[0]))?;
+    set(&out, "median_ms", &JsValue::from_f64(median_ms))?;
+    set(&out, "best_ms", &JsValue::from_f64(best_ms))?;
     set(&out, "mean_ms", &JsValue::from_f64(mean_ms))?;
     let hard_js = js_sys::Array::new();
     for c in hard.iter() {
@@ -240,8 +242,12 @@ fn bench_parse(value: &JsValue) -> Result<JsValue, JsValue> {
         rows = recording.samples.len();
     }
     times_ms.sort_by(f64::total_cmp);
-    let median_ms = times_ms[times_ms.len() / 2];
-    let best_ms = times_ms[0];
+    // At least MIN_ITERATIONS (> 0) times were taken; NaN would only mean none.
+    let median_ms = times_ms
+        .get(times_ms.len() / 2)
+        .copied()
+        .unwrap_or(f64::NAN);
+    let best_ms = times_ms.first().copied().unwrap_or(f64::NAN);
     // performance.now() is coarsened (0.1 ms or more); guard against a zero duration.
     let per_sec = |ms: f64| rows as f64 / (ms.max(0.001) / 1000.0);
 

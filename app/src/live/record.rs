@@ -9,6 +9,9 @@
 //! [`OrientationCsvReader`] and replay shows them as the device sent them, not fused.
 //! (A stream with samples records the samples; its device orientations are not in the file.)
 
+// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+#![cfg_attr(not(test), warn(clippy::indexing_slicing))]
+
 use imulab_core::calibration::MagCalibration;
 use imulab_core::formats::write::{CsvWriteOptions, xio_csv_string};
 use imulab_core::formats::{
@@ -163,12 +166,15 @@ pub fn orientation_rows(orientations: &[DeviceOrientation]) -> String {
 pub fn xio_rows(samples: &[ImuSample], sensors: Sensors) -> String {
     use std::fmt::Write as _;
     fn push(out: &mut String, v: Option<nalgebra::Vector3<f64>>, scale: f64) {
-        for i in 0..3 {
-            out.push(',');
-            if let Some(v) = v {
-                // Writing into a String cannot fail.
-                let _ = write!(out, "{}", v[i] * scale);
+        match v {
+            Some(v) => {
+                for c in &v {
+                    out.push(',');
+                    // Writing into a String cannot fail.
+                    let _ = write!(out, "{}", c * scale);
+                }
             }
+            None => out.push_str(",,,"),
         }
     }
     let mut out = String::with_capacity(samples.len() * 120);
@@ -230,8 +236,9 @@ impl OrientationCsvReader {
         let mut rest = chunk;
         while self.state != ReaderState::Off && !rest.is_empty() {
             if let Some(i) = rest.iter().position(|b| *b == b'\n') {
-                self.push_bytes(&rest[..i]);
-                rest = &rest[i + 1..];
+                let (line, newline_and_after) = rest.split_at_checked(i).unwrap_or((rest, &[]));
+                self.push_bytes(line);
+                rest = newline_and_after.get(1..).unwrap_or_default();
                 let line = std::mem::take(&mut self.line);
                 self.end_line(&line);
             } else {
@@ -243,7 +250,8 @@ impl OrientationCsvReader {
 
     fn push_bytes(&mut self, bytes: &[u8]) {
         let room = READER_MAX_LINE_BYTES.saturating_sub(self.line.len());
-        self.line.extend_from_slice(&bytes[..room.min(bytes.len())]);
+        self.line
+            .extend_from_slice(bytes.get(..room).unwrap_or(bytes));
     }
 
     fn end_line(&mut self, line: &[u8]) {
@@ -332,8 +340,8 @@ fn orientation_recording(rows: &[(f64, UnitQuaternion<f64>)], bad_rows: u64) -> 
         })
         .collect();
     let mut steps: Vec<f64> = rows
-        .windows(2)
-        .map(|w| w[1].0 - w[0].0)
+        .array_windows()
+        .map(|[a, b]| b.0 - a.0)
         .filter(|d| d.is_finite() && *d > 0.0)
         .collect();
     steps.sort_by(f64::total_cmp);
@@ -412,15 +420,15 @@ pub fn calibration_note(calibration: Option<&MagCalibration>) -> String {
                 h.x,
                 h.y,
                 h.z,
-                s[(0, 0)],
-                s[(0, 1)],
-                s[(0, 2)],
-                s[(1, 0)],
-                s[(1, 1)],
-                s[(1, 2)],
-                s[(2, 0)],
-                s[(2, 1)],
-                s[(2, 2)],
+                s.m11,
+                s.m12,
+                s.m13,
+                s.m21,
+                s.m22,
+                s.m23,
+                s.m31,
+                s.m32,
+                s.m33,
                 c.fit_error_percent
             )
         }
