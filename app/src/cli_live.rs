@@ -241,7 +241,8 @@ pub fn send_cal(args: &SendCalArgs) -> Result<(), String> {
         [h.x, h.y, h.z],
         field,
         std::array::from_fn(|i| std::array::from_fn(|j| s.get((i, j)).copied().unwrap_or(0.0))),
-    );
+    )
+    .map_err(|reason| format!("{}: {reason}", path.display()))?;
     let request = SourceRequest::Serial {
         port: args.port.clone(),
         baud: args.baud,

@@ -87,6 +87,8 @@ struct DeviceLog {
     packets: Vec<[u8; 68]>,
     /// Garbage lines sent.
     garbage_lines: usize,
+    /// Every byte the program wrote to the port, packet or not.
+    received_bytes: usize,
 }
 
 struct FakeDevice {
@@ -197,7 +199,10 @@ fn device(mut port: TTYPort, config: &DeviceConfig, stop: &AtomicBool) -> Device
         }
         write_all(&mut port, chunk.as_bytes(), stop);
         match port.read(&mut buf) {
-            Ok(n) => received.extend_from_slice(&buf[..n]),
+            Ok(n) => {
+                received.extend_from_slice(&buf[..n]);
+                log.received_bytes += n;
+            }
             Err(e) if e.kind() == std::io::ErrorKind::TimedOut => {}
             Err(e) => panic!("device read: {e}"),
         }
@@ -423,6 +428,10 @@ fn calibration_json() -> &'static (PathBuf, serde_json::Value) {
 }
 
 fn send_cal(echo: Echo, timeout: &str) -> (Output, DeviceLog, Duration) {
+    send_cal_file(calibration_json().0.as_path(), echo, timeout)
+}
+
+fn send_cal_file(cal: &Path, echo: Echo, timeout: &str) -> (Output, DeviceLog, Duration) {
     let (lines, _) = raw_lines(400);
     let dev = FakeDevice::start(DeviceConfig {
         lines,
@@ -431,7 +440,6 @@ fn send_cal(echo: Echo, timeout: &str) -> (Output, DeviceLog, Duration) {
         echo,
         stale_echo_first: true,
     });
-    let (cal, _) = calibration_json();
     let start = Instant::now();
     let out = imulab(&[
         "send-cal",
@@ -517,6 +525,55 @@ fn send_cal_without_an_echo_times_out() {
     );
     assert_eq!(log.packets.len(), 1);
     assert!(took >= Duration::from_millis(800), "{took:?}");
+}
+
+/// A calibration whose value the packet's f32 cannot carry (`MotionCal` would store ±inf) is
+/// refused with one line naming the field, exit 1, and not one byte reaches the port; the
+/// same file with the value in range is sent and confirmed (so the refusal is the value's).
+#[test]
+fn send_cal_refuses_values_beyond_f32() {
+    let json = &calibration_json().1;
+    // JSON has no NaN (core's reader refuses `NaN` and `1e999` as not JSON): a soft-iron entry
+    // of -1e300 stands for it, finite as f64, -inf as f32.
+    for (field, value, want) in [
+        (
+            "hard_iron",
+            1e39,
+            "hard_iron[0] is 1e39, beyond the ±3.4028235e38",
+        ),
+        (
+            "soft_iron",
+            -1e300,
+            "soft_iron[1][2] is -1e300, beyond the ±3.4028235e38",
+        ),
+    ] {
+        let mut bad = json.clone();
+        if field == "hard_iron" {
+            bad["hard_iron"][0] = serde_json::json!(value);
+        } else {
+            bad["soft_iron"][1][2] = serde_json::json!(value);
+        }
+        let path = temp_path(&format!("cal-{field}-huge.json"));
+        std::fs::write(&path, serde_json::to_vec(&bad).expect("JSON")).expect("write");
+        let (out, log, _) = send_cal_file(&path, Echo::Correct, "2");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{stderr}");
+        assert_eq!(stderr.trim().lines().count(), 1, "{stderr}");
+        assert!(stderr.starts_with("imulab: error: "), "{stderr}");
+        assert!(stderr.contains(want), "{stderr}");
+        assert!(stderr.contains("nothing sent"), "{stderr}");
+        assert!(out.stdout.is_empty());
+        assert_eq!(log.received_bytes, 0, "bytes written to the port");
+        assert!(log.packets.is_empty());
+    }
+    // The control: the calibration as printed goes through and reaches the port.
+    let (out, log, _) = send_cal(Echo::Correct, "5");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(log.received_bytes, 68);
 }
 
 #[test]

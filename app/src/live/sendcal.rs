@@ -89,8 +89,13 @@ impl SendCalState {
 }
 
 /// The packet for a magnetometer calibration (µT), zero accelerometer and gyroscope offsets,
-/// each value rounded to the decimals of the sketches' echo (see the module docs).
-pub fn packet_for(calibration: &MagCalibration) -> MotionCalPacket {
+/// each value rounded to the decimals of the sketches' echo (see the module docs). Refused
+/// (the one-line reason names the field) when a value is NaN, infinite or beyond `f32`'s
+/// range, see [`packet_from_parts`].
+///
+/// # Errors
+/// A value that the packet's `f32` cannot carry.
+pub fn packet_for(calibration: &MagCalibration) -> Result<MotionCalPacket, String> {
     packet_from_parts(
         [
             calibration.hard_iron.x,
@@ -106,11 +111,27 @@ pub fn packet_for(calibration: &MagCalibration) -> MotionCalPacket {
 
 /// The packet for a hard iron (µT), field strength (µT) and soft-iron matrix (row-major; its
 /// upper triangle is sent), rounded as [`packet_for`].
+///
+/// # Errors
+/// A value that is NaN, infinite or beyond `f32`'s range (`|x| > f32::MAX`, which the
+/// packet's `f32` would carry as ±inf): `"hard_iron[0] is 1e39, beyond the ±3.4028235e38 of
+/// the MotionCal packet's f32: nothing sent"`, naming the field as `imulab calibrate --json`
+/// does (`hard_iron[i]`, `field_strength`, `soft_iron[i][j]`, any of the nine). Nothing is
+/// sent then: callers build the packet before they write anything.
 pub fn packet_from_parts(
     hard_iron_ut: [f64; 3],
     field_strength_ut: f64,
     soft_iron: [[f64; 3]; 3],
-) -> MotionCalPacket {
+) -> Result<MotionCalPacket, String> {
+    for (i, v) in hard_iron_ut.iter().enumerate() {
+        check_f32_range(&format!("hard_iron[{i}]"), *v)?;
+    }
+    check_f32_range("field_strength", field_strength_ut)?;
+    for (i, row) in soft_iron.iter().enumerate() {
+        for (j, v) in row.iter().enumerate() {
+            check_f32_range(&format!("soft_iron[{i}][{j}]"), *v)?;
+        }
+    }
     let r3 = |v: f64| round_to(v, 1e3);
     let r4 = |v: f64| round_to(v, 1e4);
     // Symmetric by construction: the packet carries the upper triangle only.
@@ -122,12 +143,43 @@ pub fn packet_from_parts(
             .and_then(|row| row.get(b))
             .map_or(0.0, |v| r4(*v))
     };
-    MotionCalPacket {
+    let packet = MotionCalPacket {
         accel_offset_m_s2: [0.0; 3],
         gyro_offset_rad_s: [0.0; 3],
         mag_hard_iron_ut: hard_iron_ut.map(r3),
         field_strength_ut: r3(field_strength_ut),
         soft_iron: std::array::from_fn(|i| std::array::from_fn(|j| s(i, j))),
+    };
+    // Rounding a value within f32's range stays within it (`as f32` rounds to nearest, so
+    // at most to ±f32::MAX); checked anyway, the packet must never carry ±inf.
+    if packet
+        .cal1_values()
+        .iter()
+        .chain(&packet.cal2_values())
+        .all(|v| v.is_finite())
+    {
+        Ok(packet)
+    } else {
+        Err("a value of the calibration became infinite as the packet's f32: nothing sent".into())
+    }
+}
+
+/// `Ok` when `v` is finite and `|v| ≤ f32::MAX`, else the one-line reason naming `field`.
+fn check_f32_range(field: &str, v: f64) -> Result<(), String> {
+    let max = f64::from(f32::MAX);
+    if v.is_nan() {
+        Err(format!(
+            "{field} is NaN, which the MotionCal packet cannot carry: nothing sent"
+        ))
+    } else if v.abs() > max {
+        Err(format!(
+            "{field} is {v:e}, beyond the ±{:e} of the MotionCal packet's f32 (it would be \
+             sent as {}inf): nothing sent",
+            f32::MAX,
+            if v < 0.0 { "-" } else { "" }
+        ))
+    } else {
+        Ok(())
     }
 }
 
@@ -450,10 +502,11 @@ mod tests {
             [0.0; 3],
             50.0,
             [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
-        );
+        )
+        .expect("in range");
         pipeline.feed(echo_text(&old, 0.0).as_bytes(), 0.0);
         let mut sc = SendCal::start(
-            packet_for(&calibration()),
+            packet_for(&calibration()).expect("in range"),
             &mut src,
             &pipeline,
             0.0,
@@ -478,8 +531,45 @@ mod tests {
     }
 
     #[test]
+    fn values_beyond_f32_are_refused_naming_the_field() {
+        let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let err = packet_from_parts([1e39, 0.0, 0.0], 50.0, identity).expect_err("1e39");
+        assert!(err.starts_with("hard_iron[0] is 1e39, beyond"), "{err}");
+        assert!(
+            err.contains("inf") && err.ends_with("nothing sent"),
+            "{err}"
+        );
+        let err = packet_from_parts([0.0, -1e39, 0.0], 50.0, identity).expect_err("-1e39");
+        assert!(
+            err.starts_with("hard_iron[1] is -1e39") && err.contains("-inf"),
+            "{err}"
+        );
+        let err = packet_from_parts([0.0; 3], f64::INFINITY, identity).expect_err("inf");
+        assert!(err.starts_with("field_strength is inf"), "{err}");
+        let mut soft = identity;
+        soft[2][1] = f64::NAN;
+        let err = packet_from_parts([0.0; 3], 50.0, soft).expect_err("NaN");
+        assert_eq!(
+            err,
+            "soft_iron[2][1] is NaN, which the MotionCal packet cannot carry: nothing sent"
+        );
+        // The edge: f32::MAX itself fits (and is sent as f32::MAX); the next f64 up beyond
+        // the half-ulp that `as f32` would round down is refused all the same.
+        let max = f64::from(f32::MAX);
+        let p = packet_from_parts([max, -max, 0.0], 50.0, identity).expect("fits");
+        assert_eq!(p.mag_hard_iron_ut[0].to_bits(), f32::MAX.to_bits());
+        assert_eq!(p.mag_hard_iron_ut[1].to_bits(), (-f32::MAX).to_bits());
+        assert!(packet_from_parts([max * (1.0 + 1e-15), 0.0, 0.0], 50.0, identity).is_err());
+        // The GUI's path, the calibration in force.
+        let mut cal = calibration();
+        cal.soft_iron[(0, 1)] = 4e38;
+        let err = packet_for(&cal).expect_err("4e38");
+        assert!(err.starts_with("soft_iron[0][1] is 4e38"), "{err}");
+    }
+
+    #[test]
     fn rounded_packet_is_confirmed_by_a_three_decimal_echo() {
-        let p = packet_for(&calibration());
+        let p = packet_for(&calibration()).expect("in range");
         // 1.23456 → 1.235: what a 3-decimal echo prints, so MotionCal's tolerance holds.
         assert!((p.mag_hard_iron_ut[0] - 1.235).abs() < 1e-6);
         assert!((p.soft_iron[1][2] + 0.02).abs() < 1e-6);

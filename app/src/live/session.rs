@@ -257,18 +257,23 @@ impl LiveSession {
 
     /// Send the calibration in force (the fixed one if the app set one, else the live fit) as
     /// `MotionCal`'s packet and wait for the echo (see [`super::SendCal`]); the result shows
-    /// in [`Self::send_cal`] and the status. Without a calibration yet it is "not confirmed"
-    /// with that reason, never a silent no-op.
+    /// in [`Self::send_cal`] and the status. Without a calibration yet, or with one the
+    /// packet's `f32` cannot carry (NaN, ±inf, `|x| > f32::MAX`), it is "not confirmed" with
+    /// that reason and nothing is written, never a silent no-op.
     pub fn send_cal(&mut self) {
         let now = self.last_now_secs;
         self.send_cal = Some(match self.pipeline.calibration_in_force() {
-            Some(cal) => SendCal::start(
-                super::packet_for(cal),
-                self.source.as_mut(),
-                &self.pipeline,
-                now,
-                SendCalOptions::default(),
-            ),
+            Some(cal) => match super::packet_for(cal) {
+                Ok(packet) => SendCal::start(
+                    packet,
+                    self.source.as_mut(),
+                    &self.pipeline,
+                    now,
+                    SendCalOptions::default(),
+                ),
+                // A value beyond the packet's f32: refused, nothing written.
+                Err(reason) => SendCal::failed(&reason, now),
+            },
             None => SendCal::failed(
                 "no calibration yet: tumble the device until the live fit is accepted",
                 now,
