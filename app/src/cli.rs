@@ -218,6 +218,21 @@ pub enum CliCommand {
         #[arg(long, default_value_t = 10.0)]
         window: f64,
     },
+    /// Journal test (issue 7): record the simulated device in real time through a live
+    /// session with the app's write-through journal on ($IMULAB_JOURNAL_DIR, else the app's
+    /// data directory), a frame every 1/60 s, printing one line per frame (`frame N wall_secs
+    /// T recorded N last_secs T journaled N`) so that a test can kill it (SIGKILL) and compare
+    /// what the journal kept. After SECONDS it flushes and exits, leaving the journal behind
+    /// as a crash would.
+    #[command(hide = true)]
+    JournalRecord {
+        /// Wall-clock seconds to record.
+        #[arg(long, default_value_t = 60.0)]
+        seconds: f64,
+        /// The simulated device's rate, Hz (10-1000).
+        #[arg(long, default_value_t = 200.0)]
+        rate_hz: f64,
+    },
 }
 
 /// Parse the process arguments. `--help` and `--version` print and return `Err(success)`; a
@@ -348,6 +363,9 @@ pub fn run(command: CliCommand) -> ExitCode {
             } else {
                 Err("soak: a check failed (see above)".to_owned())
             }
+        }
+        CliCommand::JournalRecord { seconds, rate_hz } => {
+            crate::cli_live::journal_record(seconds, rate_hz)
         }
         CliCommand::Ports { json } => crate::cli_live::ports(json),
         CliCommand::Record {
