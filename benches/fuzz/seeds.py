@@ -46,6 +46,16 @@ for i, (name, body) in enumerate(bodies.items()):
     put("stream_chunks", name, stream_input(0, sizes_list[i % 3], body))
 put("stream_chunks", "xio_gzip_live", stream_input(1 | 4, [3, 17, 1, 0, 9, 33, 2, 5], demo))
 put("stream_chunks", "motioncal_gzip_cut", stream_input(1 | 2, [5] * 8, bodies["motioncal"]))
+# UTF-16 with a byte-order mark is transcoded (LE and BE; code units and surrogate pairs split
+# by odd chunk sizes; an unpaired surrogate, a dangling odd byte; gzipped and taken live).
+utf16_text = demo.decode() .replace("\n", "\r\n", 2) + "# \u00b5T \U0001f9ed\n"
+utf16_le = b"\xff\xfe" + utf16_text.encode("utf-16-le")
+utf16_be = b"\xfe\xff" + utf16_text.encode("utf-16-be")
+lone = b"\xff\xfe" + "Time (s),x\n".encode("utf-16-le") + b"\x00\xd8" + "1,2\n".encode("utf-16-le") + b"\x00\xdc3"
+put("stream_chunks", "utf16_le_xio", stream_input(0, [1, 3, 2, 5, 7, 1, 0, 9], utf16_le))
+put("stream_chunks", "utf16_be_xio_live", stream_input(4, [3, 1, 2, 8, 0, 5, 1, 33], utf16_be))
+put("stream_chunks", "utf16_le_gzip", stream_input(1 | 4, [2, 9, 1, 4, 0, 17, 3, 6], utf16_le))
+put("stream_chunks", "utf16_unpaired", stream_input(16, [1, 2, 3, 1, 1, 2, 5, 1], lone))
 put("stream_chunks", "long_line_small_cap", stream_input(8 | 16 | 4, [13, 1, 50, 2, 0, 7, 90, 3], bodies["long_line"] * 2))
 
 # line_protocol: bytes the line builder decodes (head index, head byte, field count, fields…).

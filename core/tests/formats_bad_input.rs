@@ -358,15 +358,9 @@ fn feed_chunked(bytes: &[u8], chunk: usize) -> (Result<usize, ParseError>, Optio
 
 #[test]
 fn utf16_and_overlong_first_lines_fail_early_and_clearly_in_any_chunking() {
+    // UTF-16 with a byte-order mark is read (tests/formats_utf16.rs); without one it is
+    // refused at its first line.
     let text = rows(50);
-    let le: Vec<u8> = [0xFF, 0xFE]
-        .into_iter()
-        .chain(text.encode_utf16().flat_map(u16::to_le_bytes))
-        .collect();
-    let be: Vec<u8> = [0xFE, 0xFF]
-        .into_iter()
-        .chain(text.encode_utf16().flat_map(u16::to_be_bytes))
-        .collect();
     let no_bom: Vec<u8> = text.encode_utf16().flat_map(u16::to_le_bytes).collect();
     let mut long = vec![b'5'; 200_000];
     long.push(b'\n');
@@ -375,8 +369,6 @@ fn utf16_and_overlong_first_lines_fail_early_and_clearly_in_any_chunking() {
     let limit = imulab_core::formats::DEFAULT_MAX_LINE_BYTES;
     for chunk in [1, 7, 4096, usize::MAX] {
         for (bytes, expect) in [
-            (&le, "UTF-16 text (little-endian, byte-order mark FF FE)"),
-            (&be, "UTF-16 text (big-endian, byte-order mark FE FF)"),
             (&no_bom, "UTF-16 text (no byte-order mark"),
             (&long, "line 1 is longer than the 65536-byte line limit"),
             (&zeros, "binary data (from line 1)"),

@@ -236,13 +236,15 @@ pub enum ParseError {
         /// The first problem met.
         reason: String,
     },
-    /// UTF-16 text (told by its byte-order mark, or by NUL bytes between ASCII characters):
-    /// recordings are read as ASCII / UTF-8.
+    /// UTF-16 text without a byte-order mark (told by NUL bytes between ASCII characters):
+    /// recordings are read as ASCII / UTF-8, or as UTF-16 when it starts with its byte-order
+    /// mark (FF FE or FE FF, as Excel's "Unicode text" does), which is transcoded.
     #[error(
-        "the file is UTF-16 text ({encoding}); imulab reads ASCII or UTF-8 text: save it as UTF-8"
+        "the file is UTF-16 text ({encoding}); imulab reads ASCII or UTF-8 text, or UTF-16 with \
+         a byte-order mark: save it as UTF-8"
     )]
     Utf16 {
-        /// Byte order and how it was told, e.g. `little-endian, byte-order mark FF FE`.
+        /// How it was told: `no byte-order mark, NUL bytes between ASCII characters`.
         encoding: &'static str,
     },
     /// A line longer than [`ParseOptions::max_line_bytes`] before any data: not a recording

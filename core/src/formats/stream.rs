@@ -1,5 +1,6 @@
-//! The byte-level incremental parser: gzip detection and decoding, line splitting with a
-//! line-length cap, and hand-over of whole lines to the line parser.
+//! The byte-level incremental parser: gzip detection and decoding, UTF-16 (told by its
+//! byte-order mark) transcoded to UTF-8, line splitting with a line-length cap, and hand-over
+//! of whole lines to the line parser.
 
 use std::io::Write;
 
@@ -10,10 +11,42 @@ use super::parser::LineParser;
 use super::warnings::Kind;
 use super::{ImuSample, ParseError, ParseOptions, Recording};
 
+/// Decoded UTF-8 kept before it is split into lines, at most (bytes); then handed on.
+const DECODED_CHUNK_BYTES: usize = 64 * 1024;
+
+/// The text encoding of the (decompressed) input, told by its first two bytes.
+#[derive(Debug)]
+enum Decoding {
+    /// Fewer than two bytes seen yet (they are kept here).
+    Sniffing(Vec<u8>),
+    /// ASCII, UTF-8 or anything else: the bytes go to the line splitter as they are.
+    Bytes,
+    /// UTF-16 with a byte-order mark (FF FE little-endian, FE FF big-endian; the mark is
+    /// dropped), transcoded to UTF-8 as it arrives.
+    Utf16(Box<Utf16Decoder>),
+}
+
+/// An incremental UTF-16 → UTF-8 transcoder: a code unit or a surrogate pair split between
+/// two chunks waits for its other half, so any chunking gives the same text.
+#[derive(Debug)]
+struct Utf16Decoder {
+    big_endian: bool,
+    /// The first byte of a code unit whose second byte has not arrived.
+    odd: Option<u8>,
+    /// A high surrogate waiting for its low half.
+    high: Option<u16>,
+    /// The line being decoded: 1 + the line feeds decoded so far.
+    line: u64,
+    /// Decoded UTF-8 not yet handed to the line splitter.
+    out: Vec<u8>,
+}
+
 /// Splits bytes into lines and feeds them to the [`LineParser`]; the gzip decoder writes into
-/// it, plain input is written into it directly.
+/// it, plain input is written into it directly. UTF-16 input (with a byte-order mark) is
+/// transcoded to UTF-8 first.
 #[derive(Debug)]
 struct LineSink {
+    decoding: Decoding,
     parser: LineParser,
     /// The start of a line whose end has not arrived yet.
     partial: Vec<u8>,
@@ -27,6 +60,7 @@ impl LineSink {
     fn new(options: ParseOptions) -> Self {
         let max_line_bytes = options.max_line_bytes.max(64);
         Self {
+            decoding: Decoding::Sniffing(Vec::with_capacity(2)),
             parser: LineParser::new(options),
             partial: Vec::new(),
             overlong: None,
@@ -35,8 +69,150 @@ impl LineSink {
         }
     }
 
-    fn push_bytes(&mut self, mut data: &[u8]) {
+    /// The next (decompressed) bytes of the input.
+    fn push_bytes(&mut self, data: &[u8]) {
         self.bytes_out += data.len() as u64;
+        self.decode(data);
+    }
+
+    fn decode(&mut self, mut data: &[u8]) {
+        if data.is_empty() {
+            return;
+        }
+        if let Decoding::Sniffing(head) = &mut self.decoding {
+            while head.len() < 2
+                && let Some((&b, rest)) = data.split_first()
+            {
+                head.push(b);
+                data = rest;
+            }
+            match head.as_slice() {
+                [_] => return,
+                [0xFF, 0xFE] | [0xFE, 0xFF] => {
+                    let big_endian = head.first() == Some(&0xFE);
+                    self.decoding = Decoding::Utf16(Box::new(Utf16Decoder {
+                        big_endian,
+                        odd: None,
+                        high: None,
+                        line: 1,
+                        out: Vec::new(),
+                    }));
+                }
+                _ => {
+                    let head = std::mem::take(head);
+                    self.decoding = Decoding::Bytes;
+                    self.push_text(&head);
+                }
+            }
+        }
+        match std::mem::replace(&mut self.decoding, Decoding::Bytes) {
+            Decoding::Utf16(mut dec) => {
+                self.decode_utf16(&mut dec, data);
+                self.decoding = Decoding::Utf16(dec);
+            }
+            other => {
+                self.decoding = other;
+                self.push_text(data);
+            }
+        }
+    }
+
+    fn decode_utf16(&mut self, dec: &mut Utf16Decoder, mut data: &[u8]) {
+        if let Some(first) = dec.odd.take() {
+            let Some((&second, rest)) = data.split_first() else {
+                dec.odd = Some(first);
+                return;
+            };
+            self.utf16_unit(dec, [first, second]);
+            data = rest;
+        }
+        let (units, rest) = data.as_chunks::<2>();
+        for unit in units {
+            self.utf16_unit(dec, *unit);
+        }
+        dec.odd = rest.first().copied();
+        self.hand_on(dec);
+    }
+
+    /// One UTF-16 code unit (its two bytes in the file's order).
+    fn utf16_unit(&mut self, dec: &mut Utf16Decoder, bytes: [u8; 2]) {
+        let unit = if dec.big_endian {
+            u16::from_be_bytes(bytes)
+        } else {
+            u16::from_le_bytes(bytes)
+        };
+        if let Some(high) = dec.high.take() {
+            if (0xDC00..=0xDFFF).contains(&unit) {
+                let c = 0x1_0000 + ((u32::from(high) - 0xD800) << 10) + (u32::from(unit) - 0xDC00);
+                push_char(&mut dec.out, char::from_u32(c));
+                return;
+            }
+            self.unpaired_surrogate(dec, high);
+        }
+        match unit {
+            0xD800..=0xDBFF => dec.high = Some(unit),
+            0xDC00..=0xDFFF => self.unpaired_surrogate(dec, unit),
+            _ => {
+                push_char(&mut dec.out, char::from_u32(u32::from(unit)));
+                if unit == u16::from(b'\n') {
+                    dec.line += 1;
+                }
+            }
+        }
+        if dec.out.len() >= DECODED_CHUNK_BYTES {
+            self.hand_on(dec);
+        }
+    }
+
+    /// A surrogate without its other half: U+FFFD in the text and a warning naming the line.
+    fn unpaired_surrogate(&mut self, dec: &mut Utf16Decoder, unit: u16) {
+        // The lines before this one first, so the warnings come in the same order in any
+        // chunking.
+        self.hand_on(dec);
+        let line = dec.line;
+        self.parser.warnings.push_with(Kind::Encoding, || {
+            format!("line {line}: an unpaired UTF-16 surrogate ({unit:04X}), read as U+FFFD")
+        });
+        push_char(&mut dec.out, Some(char::REPLACEMENT_CHARACTER));
+    }
+
+    /// Hand the decoded text on to the line splitter.
+    fn hand_on(&mut self, dec: &mut Utf16Decoder) {
+        if !dec.out.is_empty() {
+            let out = std::mem::take(&mut dec.out);
+            self.push_text(&out);
+            dec.out = out;
+            dec.out.clear();
+        }
+    }
+
+    /// End of input: what the decoder still holds.
+    fn finish_decoding(&mut self) {
+        match std::mem::replace(&mut self.decoding, Decoding::Bytes) {
+            Decoding::Sniffing(head) => self.push_text(&head),
+            Decoding::Bytes => {}
+            Decoding::Utf16(mut dec) => {
+                if let Some(high) = dec.high.take() {
+                    self.unpaired_surrogate(&mut dec, high);
+                }
+                if dec.odd.take().is_some() {
+                    self.hand_on(&mut dec);
+                    let line = dec.line;
+                    self.parser.warnings.push_with(Kind::Encoding, || {
+                        format!(
+                            "line {line}: the UTF-16 text ends with half a character (an odd \
+                             number of bytes); read as U+FFFD"
+                        )
+                    });
+                    push_char(&mut dec.out, Some(char::REPLACEMENT_CHARACTER));
+                }
+                self.hand_on(&mut dec);
+            }
+        }
+    }
+
+    /// Text (UTF-8, or bytes as they came) to split into lines.
+    fn push_text(&mut self, mut data: &[u8]) {
         while !data.is_empty() {
             if let Some((piece, rest)) =
                 memchr::memchr(b'\n', data).and_then(|nl| data.split_at_checked(nl))
@@ -113,6 +289,7 @@ impl LineSink {
 
     /// End of input: the last line may lack its newline.
     fn flush_last(&mut self) {
+        self.finish_decoding();
         if let Some(n) = self.overlong.take() {
             self.parser.overlong_line(n, self.max_line_bytes);
         } else if !self.partial.is_empty() {
@@ -120,6 +297,13 @@ impl LineSink {
             self.parser.line(&line, true);
         }
     }
+}
+
+/// Append `c` (always `Some`: the callers give scalar values) as UTF-8.
+fn push_char(out: &mut Vec<u8>, c: Option<char>) {
+    let c = c.unwrap_or(char::REPLACEMENT_CHARACTER);
+    let mut buf = [0_u8; 4];
+    out.extend_from_slice(c.encode_utf8(&mut buf).as_bytes());
 }
 
 impl Write for LineSink {

@@ -25,9 +25,11 @@ pub(crate) enum Kind {
     Timing,
     /// The input ended early (truncated last line or gzip stream).
     Truncated,
+    /// Text that does not decode (an unpaired UTF-16 surrogate, an odd UTF-16 byte count).
+    Encoding,
 }
 
-const KINDS: usize = 10;
+const KINDS: usize = 11;
 
 impl Kind {
     fn index(self) -> usize {
@@ -45,6 +47,7 @@ impl Kind {
             Self::LongLine => "overlong line",
             Self::Timing => "timing",
             Self::Truncated => "truncated input",
+            Self::Encoding => "text encoding",
         }
     }
 }
@@ -107,6 +110,7 @@ impl Warnings {
             Kind::LongLine,
             Kind::Timing,
             Kind::Truncated,
+            Kind::Encoding,
         ] {
             let n = self.counts.get(kind.index()).copied().unwrap_or(0);
             if n > self.cap_per_kind as u64 {

@@ -320,17 +320,7 @@ impl LineParser {
     /// final line that had no newline.
     pub(crate) fn line(&mut self, mut line: &[u8], truncated: bool) {
         self.line_no += 1;
-        if self.line_no == 1 && matches!(self.mode, Mode::Detecting) {
-            let encoding = match line {
-                [0xFF, 0xFE, ..] => Some("little-endian, byte-order mark FF FE"),
-                [0xFE, 0xFF, ..] => Some("big-endian, byte-order mark FE FF"),
-                _ => None,
-            };
-            if let Some(encoding) = encoding {
-                self.mode = Mode::Failed(ParseError::Utf16 { encoding });
-                return;
-            }
-        }
+        // UTF-16 with a byte-order mark never gets here: the byte-level parser transcodes it.
         if let Some(rest) = line.strip_suffix(b"\r") {
             line = rest;
         }
