@@ -1,5 +1,6 @@
 //! The malformed-file corpus (issue 7) through the real `imulab` binary: `info`, `fuse` and
-//! `calibrate` on empty, binary, UTF-16 (with and without a byte-order mark), UTF-8 BOM, CRLF,
+//! `calibrate` on empty, binary, UTF-16 (with a byte-order mark: read, also gzipped, tab-delimited
+//! as Excel's "Unicode text", with an unpaired surrogate; without one: refused), UTF-8 BOM, CRLF,
 //! mixed delimiters, header-only, over-long lines, truncated gzip and a 2 GiB sparse file.
 //!
 //! Every case is generated here into a temporary directory (nothing big is committed; the 2 GiB
@@ -194,23 +195,13 @@ fn unusable_files_fail_with_one_line_naming_the_cause() {
     let mut long_first = vec![b'7'; MAX_LINE + 1];
     long_first.push(b'\n');
     long_first.extend_from_slice(text.as_bytes());
-    let cases: [(&str, Vec<u8>, &[&str]); 9] = [
+    let cases: [(&str, Vec<u8>, &[&str]); 7] = [
         ("empty.csv", Vec::new(), &["empty.csv", "empty input"]),
         ("binary.bin", garbage, &["binary data", "line 1"]),
         (
-            "utf16le.csv",
-            utf16(&text, false, true),
-            &["UTF-16", "little-endian", "FF FE", "save it as UTF-8"],
-        ),
-        (
-            "utf16be.csv",
-            utf16(&text, true, true),
-            &["UTF-16", "big-endian", "FE FF"],
-        ),
-        (
             "utf16le-nobom.csv",
             utf16(&text, false, false),
-            &["UTF-16", "no byte-order mark"],
+            &["UTF-16", "no byte-order mark", "save it as UTF-8"],
         ),
         (
             "header-only.csv",
@@ -258,7 +249,32 @@ fn damaged_but_readable_files_work_and_say_what_was_skipped() {
         long_inside.push_str(line);
         long_inside.push('\n');
     }
-    let cases: [(&str, Vec<u8>, Option<&str>); 6] = [
+    // Excel's "Unicode text": UTF-16 LE with its byte-order mark, tab-delimited, CRLF.
+    let excel = csv("\r\n").replace(',', "\t");
+    // A lone high surrogate in the middle of row 3 (line 4): that row is lost, and said so.
+    let mut lone: Vec<u16> = text.encode_utf16().collect();
+    let line4 = lone
+        .iter()
+        .enumerate()
+        .filter(|(_, u)| **u == u16::from(b'\n'))
+        .nth(2)
+        .map(|(i, _)| i + 3)
+        .expect("line 4");
+    lone.insert(line4, 0xD800);
+    let lone: Vec<u8> = [0xFF, 0xFE]
+        .into_iter()
+        .chain(lone.iter().flat_map(|u| u.to_le_bytes()))
+        .collect();
+    let cases: [(&str, Vec<u8>, Option<&str>); 11] = [
+        ("utf16le.csv", utf16(&text, false, true), None),
+        ("utf16be.csv", utf16(&text, true, true), None),
+        ("utf16le-excel.txt", utf16(&excel, false, true), None),
+        ("utf16be.csv.gz", gzip(&utf16(&text, true, true)), None),
+        (
+            "utf16le-unpaired-surrogate.csv",
+            lone,
+            Some("line 4: an unpaired UTF-16 surrogate (D800), read as U+FFFD"),
+        ),
         (
             "utf8-bom.csv",
             [&b"\xEF\xBB\xBF"[..], text.as_bytes()].concat(),
@@ -286,7 +302,7 @@ fn damaged_but_readable_files_work_and_say_what_was_skipped() {
     for (name, bytes, note) in cases {
         let path = write(name, &bytes);
         table.extend(check(name, &path, &Expect::Works { note }));
-        // The readable rows are all there (a BOM or CRLF loses none).
+        // The readable rows are all there (a BOM, CRLF or UTF-16 loses none).
         if note.is_none() {
             let out = run("info", &path);
             let json: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON");

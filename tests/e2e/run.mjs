@@ -458,8 +458,11 @@ function malformedCorpus() {
   return [
     { name: 'empty.csv', bytes: [], error: ['empty input'] },
     { name: 'binary.bin', bytes: [...garbage.subarray(0, 4096)], error: ['binary data'] },
-    { name: 'utf16le.csv', bytes: utf16(text, false, true), error: ['UTF-16', 'little-endian'] },
-    { name: 'utf16be.csv', bytes: utf16(text, true, true), error: ['UTF-16', 'big-endian'] },
+    // UTF-16 with a byte-order mark is read (core transcodes it); Excel's "Unicode text" is
+    // UTF-16 LE, tab-delimited, CRLF.
+    { name: 'utf16le.csv', bytes: utf16(text, false, true), samples: 400 },
+    { name: 'utf16be.csv', bytes: utf16(text, true, true), samples: 400 },
+    { name: 'utf16le-tabs.csv', bytes: utf16(text.replaceAll(',', '\t').replaceAll('\n', '\r\n'), false, true), samples: 400 },
     { name: 'utf16-nobom.csv', bytes: utf16(text, false, false), error: ['UTF-16', 'no byte-order mark'] },
     { name: 'header-only.csv', bytes: bytes(`${XIO_HEADER}\n`), error: ['no samples could be read'] },
     { name: 'long-line.csv', bytes: bytes(`${'7'.repeat(65537)}\n${text}`), error: ['line 1 is longer than the 65536-byte line limit'] },
