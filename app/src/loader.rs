@@ -242,8 +242,8 @@ impl Parser {
     }
 
     /// Whether the rest of the input cannot change the outcome: core's parser gave up on the
-    /// content (binary data, UTF-16 text, a line too long before any data), which no
-    /// orientation-only file is either. A file reader stops reading there.
+    /// content (binary data, UTF-16 text without a byte-order mark, a line too long before any
+    /// data), which no orientation-only file is either. A file reader stops reading there.
     pub fn gave_up(&self) -> bool {
         use imulab_core::formats::ParseError;
         matches!(

@@ -3,6 +3,8 @@
 //! # Conventions
 //! - Input is bytes (plain text or gzip, detected from the `1f 8b` magic), fed whole to
 //!   [`parse_bytes`] or in chunks of any size to a [`StreamParser`]; both give the same samples.
+//!   Text is ASCII / UTF-8, or UTF-16 told by its byte-order mark (FF FE, FE FF), which is
+//!   transcoded to UTF-8 first (UTF-16 without the mark is [`ParseError::Utf16`]).
 //! - The format is detected from the content: a header naming sensor columns (x-io's layout or
 //!   generic names), headerless `x,y,z` rows (a magnetometer dump), or `MotionCal` `Raw:`/`Uni:`
 //!   serial lines among other log text, x-IMU3 ASCII messages (`I,…`, `M,…`, `Q,…`), Adafruit
