@@ -441,7 +441,7 @@ pub struct SendCalStatus {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::live::PipelineOptions;
+    use crate::live::{PipelineOptions, SimDevice};
     use nalgebra::{Matrix3, Vector3};
 
     /// A source that records writes and hands back what the test queues.
@@ -565,6 +565,44 @@ mod tests {
         cal.soft_iron[(0, 1)] = 4e38;
         let err = packet_for(&cal).expect_err("4e38");
         assert!(err.starts_with("soft_iron[0][1] is 4e38"), "{err}");
+    }
+
+    #[test]
+    fn the_send_cal_button_refuses_it_and_the_device_gets_nothing() {
+        let mut session =
+            crate::live::LiveSession::connect_sim(&crate::live::SimDeviceConfig::default());
+        let mut cal = calibration();
+        cal.hard_iron.z = -1e39;
+        session.set_fixed_calibration(Some(cal));
+        let mut now = 0.0;
+        for _ in 0..30 {
+            now += 0.05;
+            session.step(now);
+        }
+        session.send_cal();
+        for _ in 0..60 {
+            now += 0.05;
+            session.step(now);
+        }
+        let state = session.send_cal_result().map(SendCal::state);
+        let Some(SendCalState::NotConfirmed(reason)) = state else {
+            panic!("{state:?}");
+        };
+        assert!(reason.starts_with("hard_iron[2] is -1e39"), "{reason}");
+        let sim = session.source().as_sim().expect("the simulated device");
+        assert_eq!(sim.packets_received(), 0);
+        assert!(sim.stored_calibration().is_none());
+        // In range, the same button sends it and the device stores it.
+        session.set_fixed_calibration(Some(calibration()));
+        session.send_cal();
+        for _ in 0..60 {
+            now += 0.05;
+            session.step(now);
+        }
+        assert_eq!(
+            session.source().as_sim().map(SimDevice::packets_received),
+            Some(1)
+        );
     }
 
     #[test]
