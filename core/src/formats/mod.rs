@@ -3,6 +3,8 @@
 //! # Conventions
 //! - Input is bytes (plain text or gzip, detected from the `1f 8b` magic), fed whole to
 //!   [`parse_bytes`] or in chunks of any size to a [`StreamParser`]; both give the same samples.
+//!   Text is ASCII / UTF-8, or UTF-16 told by its byte-order mark (FF FE, FE FF), which is
+//!   transcoded to UTF-8 first (UTF-16 without the mark is [`ParseError::Utf16`]).
 //! - The format is detected from the content: a header naming sensor columns (x-io's layout or
 //!   generic names), headerless `x,y,z` rows (a magnetometer dump), or `MotionCal` `Raw:`/`Uni:`
 //!   serial lines among other log text, x-IMU3 ASCII messages (`I,…`, `M,…`, `Q,…`), Adafruit
@@ -236,13 +238,15 @@ pub enum ParseError {
         /// The first problem met.
         reason: String,
     },
-    /// UTF-16 text (told by its byte-order mark, or by NUL bytes between ASCII characters):
-    /// recordings are read as ASCII / UTF-8.
+    /// UTF-16 text without a byte-order mark (told by NUL bytes between ASCII characters):
+    /// recordings are read as ASCII / UTF-8, or as UTF-16 when it starts with its byte-order
+    /// mark (FF FE or FE FF, as Excel's "Unicode text" does), which is transcoded.
     #[error(
-        "the file is UTF-16 text ({encoding}); imulab reads ASCII or UTF-8 text: save it as UTF-8"
+        "the file is UTF-16 text ({encoding}); imulab reads ASCII or UTF-8 text, or UTF-16 with \
+         a byte-order mark: save it as UTF-8"
     )]
     Utf16 {
-        /// Byte order and how it was told, e.g. `little-endian, byte-order mark FF FE`.
+        /// How it was told: `no byte-order mark, NUL bytes between ASCII characters`.
         encoding: &'static str,
     },
     /// A line longer than [`ParseOptions::max_line_bytes`] before any data: not a recording
