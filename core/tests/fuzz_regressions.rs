@@ -241,3 +241,32 @@ fn a_corrupt_gzip_keeps_the_text_before_the_damage_in_any_chunking() {
         }
     }
 }
+
+#[test]
+fn the_ecompass_inclination_stays_finite_when_its_low_pass_cancels_to_zero() {
+    // With dt = τ the low-pass weight is exactly ½: a reading (1, 0, 0) m/s² and then
+    // (−1, 0, 0) leave the filtered accelerometer at exactly zero; normalising it gave a NaN
+    // inclination (found by `filters`). No direction now means no update.
+    use imulab_core::filter::{ECompass, ECompassParams, OrientationFilter};
+    let mut f = ECompass::new(ECompassParams { tau_secs: 0.5 }).expect("valid parameters");
+    let mag = Some(Vector3::new(20.0, 0.0, 40.0));
+    f.update(
+        0.5,
+        Vector3::zeros(),
+        Some(Vector3::new(1.0, 0.0, 0.0)),
+        mag,
+    );
+    let before = f.earth_from_body();
+    f.update(
+        0.5,
+        Vector3::zeros(),
+        Some(Vector3::new(-1.0, 0.0, 0.0)),
+        mag,
+    );
+    for (name, value) in f.internals().scalars {
+        assert!(value.is_finite(), "{name} = {value}");
+    }
+    assert!(f.inclination_rad().is_none_or(f64::is_finite));
+    assert_finite_unit(&f.earth_from_body(), "after the cancelling reading");
+    assert_eq!(f.earth_from_body(), before, "no direction, no update");
+}

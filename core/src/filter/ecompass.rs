@@ -22,7 +22,7 @@
 //!
 //! Parameters ([`ECompassParams`]) and state ([`ECompassState`]) are apart.
 
-use super::common::{check_all, check_parameter, finite};
+use super::common::{check_all, check_parameter, finite, unit};
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     earth_from_body_from_tilt, initial_earth_from_body,
@@ -162,13 +162,17 @@ impl OrientationFilter for ECompass {
         let Some(a) = st.accel_m_per_s2 else {
             return;
         };
-        let q = match st.mag_ut {
-            Some(m) => {
-                let down = -a.normalize();
-                let m_unit = m.normalize();
+        // The low-passed readings can cancel to zero (a reading, then its opposite) even where
+        // each reading was usable: no direction then, and no update.
+        let mut rejected = 0;
+        let Some(down) = unit(Some(-a), &mut rejected) else {
+            return;
+        };
+        let q = match st.mag_ut.and_then(|m| unit(Some(m), &mut rejected)) {
+            Some(m_unit) => {
                 st.inclination_rad = Some(down.dot(&m_unit).clamp(-1.0, 1.0).asin());
                 if down.cross(&m_unit).norm() > 1e-6 {
-                    initial_earth_from_body(a, Some(m))
+                    initial_earth_from_body(a, Some(m_unit))
                 } else {
                     if new_mag.is_some() {
                         st.stats.rejected_mag += 1;
