@@ -32,8 +32,8 @@
 //! derived coefficients.
 
 use super::common::{
-    check_all, check_parameter, finite, flag_param, inv_sqrt, max_dt_param, skip_non_finite_gyro,
-    stale_mag, unit, usable_dt,
+    check_all, check_parameter, finite, flag_param, max_dt_param, skip_non_finite_gyro, stale_mag,
+    unit, usable_dt,
 };
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -152,12 +152,20 @@ fn turn_about_north(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::new(-x, w, -z, y))
 }
 
-/// One step of Madgwick's filter on `q = nwu_from_body` (w, x, y, z): returns the new quaternion
-/// before normalisation, its squared norm, and `|f|`. `a` and `m` are unit vectors (body frame).
+/// Largest `|ε|` of the final normalisation's series ([`normalise_step`]): the first term
+/// left out, `231/1024·ε⁶`, is below `3e-19` there (exact to rounding). `|ε| ≤ 2β·dt`
+/// (8.2·10⁻⁴ at the defaults and 100 Hz).
+const NORMALISATION_SERIES_MAX: f64 = 1e-3;
+
+/// One step of Madgwick's filter on `q = nwu_from_body` (w, x, y, z): the new orientation,
+/// normalised, and the squared objective `|f|²` (0 without a correction); `None` when the step
+/// is not finite. `a` and `m` are unit vectors (body frame).
 ///
 /// The step (33) is written as `q' = u − κ·s` with the gyro step `u = q + q̇_ω·dt` and
-/// `κ = β·dt/|s|` (`s = ∇f`), so that `|q'|² = |u|² − 2κ·(u·s) + (β·dt)²` is known as soon as
-/// `κ` is: the normalisation (13) then does not wait for the sum of `q'`'s squares.
+/// `κ = β·dt/|s|` (`s = ∇f`), so that `|q'|² = |u|² + (β·dt)² − 2κ·(u·s)` is known as soon as
+/// `κ` is: the normalisation (13) then does not wait for the sum of `q'`'s squares; see
+/// [`normalise_step`] for how it is split so that little of it waits for `κ`.
+#[inline]
 fn madgwick_step(
     q: &Quaternion<f64>,
     g: &Vector3<f64>,
@@ -165,7 +173,7 @@ fn madgwick_step(
     m: Option<Vector3<f64>>,
     beta: f64,
     dt: f64,
-) -> (Quaternion<f64>, f64, f64) {
+) -> Option<(Quaternion<f64>, f64)> {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
     // (12): q̇ = ½ q ⊗ (0, ω).
     let dw = 0.5 * (-x * g.x - y * g.y - z * g.z);
@@ -174,66 +182,96 @@ fn madgwick_step(
     let dz = 0.5 * (w * g.z + x * g.y - y * g.x);
     // (13): the Euler step of the gyro part.
     let u = Quaternion::new(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt);
-    let mut q_next = u;
-    let mut norm_sq = u.norm_squared();
-    let mut objective_sq = 0.0;
-    if let Some(a) = a {
-        // (25) and (26): the gravity objective and its Jacobian; s = Jᵀ f. `v` is the earth's
-        // "up" in the body frame, q*·(0, 0, 1)·q, the third row of q's rotation matrix.
-        let v = [
-            2.0 * (x * z - w * y),
-            2.0 * (w * x + y * z),
-            2.0 * (0.5 - x * x - y * y),
+    let step = beta * dt;
+    let n0 = u.norm_squared() + step * step;
+    let Some(a) = a else {
+        return normalise_step(&u, &u, 0.0, 0.0, u.norm_squared()).map(|q| (q, 0.0));
+    };
+    // (25) and (26): the gravity objective and its Jacobian; s = Jᵀ f. `v` is the earth's
+    // "up" in the body frame, q*·(0, 0, 1)·q, the third row of q's rotation matrix.
+    let v = [
+        2.0 * (x * z - w * y),
+        2.0 * (w * x + y * z),
+        2.0 * (0.5 - x * x - y * y),
+    ];
+    let f1 = v[0] - a.x;
+    let f2 = v[1] - a.y;
+    let f3 = v[2] - a.z;
+    let mut ff = f1 * f1 + f2 * f2 + f3 * f3;
+    // The gravity part of Jᵀ f is 2·G(f1, f2, f3) with
+    // G(a, b, c) = (−y·a + x·b, z·a + w·b − 2x·c, −w·a + z·b − 2y·c, x·a + y·b); the field's
+    // Jacobian (32) is 2b_z·G plus 2b_x·H (below), so both share one evaluation of G.
+    let (mut g1, mut g2, mut g3) = (2.0 * f1, 2.0 * f2, 2.0 * f3);
+    let mut hx = [0.0; 4];
+    if let Some(m) = m {
+        // (45), (46): the field in the earth frame, its horizontal part put on x. Only its
+        // vertical component is needed, h_z = v·m, and as h is a unit vector (q and m are),
+        // the horizontal norm is √(1 − h_z²) (clamped: rounding may take h_z² past 1).
+        let bz = v[0] * m.x + v[1] * m.y + v[2] * m.z;
+        let bx = (1.0 - bz * bz).max(0.0).sqrt();
+        let (bx2, bz2) = (2.0 * bx, 2.0 * bz);
+        // (29), with 2(xz − wy), 2(wx + yz), 2(½ − x² − y²) = v.
+        let f4 = bx2 * (0.5 - y * y - z * z) + bz * v[0] - m.x;
+        let f5 = bx2 * (x * y - w * z) + bz * v[1] - m.y;
+        let f6 = bx2 * (w * y + x * z) + bz * v[2] - m.z;
+        // (32): 2b_z·G(f4, f5, f6) + 2b_x·H(f4, f5, f6).
+        g1 += bz2 * f4;
+        g2 += bz2 * f5;
+        g3 += bz2 * f6;
+        hx = [
+            bx2 * (y * f6 - z * f5),
+            bx2 * (y * f5 + z * f6),
+            bx2 * (x * f5 + w * f6 - 2.0 * y * f4),
+            bx2 * (x * f6 - w * f5 - 2.0 * z * f4),
         ];
-        let f1 = v[0] - a.x;
-        let f2 = v[1] - a.y;
-        let f3 = v[2] - a.z;
-        let mut ff = f1 * f1 + f2 * f2 + f3 * f3;
-        // The gravity part of Jᵀ f is 2·G(f1, f2, f3) with
-        // G(a, b, c) = (−y·a + x·b, z·a + w·b − 2x·c, −w·a + z·b − 2y·c, x·a + y·b); the field's
-        // Jacobian (32) is 2b_z·G plus 2b_x·H (below), so both share one evaluation of G.
-        let (mut g1, mut g2, mut g3) = (2.0 * f1, 2.0 * f2, 2.0 * f3);
-        let mut hx = [0.0; 4];
-        if let Some(m) = m {
-            // (45), (46): the field in the earth frame, its horizontal part put on x. Only its
-            // vertical component is needed, h_z = v·m, and as h is a unit vector (q and m are),
-            // the horizontal norm is √(1 − h_z²) (clamped: rounding may take h_z² past 1).
-            let bz = v[0] * m.x + v[1] * m.y + v[2] * m.z;
-            let bx = (1.0 - bz * bz).max(0.0).sqrt();
-            let (bx2, bz2) = (2.0 * bx, 2.0 * bz);
-            // (29), with 2(xz − wy), 2(wx + yz), 2(½ − x² − y²) = v.
-            let f4 = bx2 * (0.5 - y * y - z * z) + bz * v[0] - m.x;
-            let f5 = bx2 * (x * y - w * z) + bz * v[1] - m.y;
-            let f6 = bx2 * (w * y + x * z) + bz * v[2] - m.z;
-            // (32): 2b_z·G(f4, f5, f6) + 2b_x·H(f4, f5, f6).
-            g1 += bz2 * f4;
-            g2 += bz2 * f5;
-            g3 += bz2 * f6;
-            hx = [
-                bx2 * (y * f6 - z * f5),
-                bx2 * (y * f5 + z * f6),
-                bx2 * (x * f5 + w * f6 - 2.0 * y * f4),
-                bx2 * (x * f6 - w * f5 - 2.0 * z * f4),
-            ];
-            ff += f4 * f4 + f5 * f5 + f6 * f6;
-        }
-        let s = [
-            -y * g1 + x * g2 + hx[0],
-            z * g1 + w * g2 - 2.0 * x * g3 + hx[1],
-            -w * g1 + z * g2 - 2.0 * y * g3 + hx[2],
-            x * g1 + y * g2 + hx[3],
-        ];
-        let norm = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3]).sqrt();
-        // (33): the normalised gradient step; none when the gradient vanishes.
-        if norm > 0.0 && norm.is_finite() {
-            let kappa = beta * dt / norm;
-            let s = Quaternion::new(s[0], s[1], s[2], s[3]);
-            q_next = u - s * kappa;
-            norm_sq += kappa * (-2.0 * u.dot(&s)) + (beta * dt).powi(2);
-            objective_sq = ff;
-        }
+        ff += f4 * f4 + f5 * f5 + f6 * f6;
     }
-    (q_next, norm_sq, objective_sq)
+    let s = Quaternion::new(
+        -y * g1 + x * g2 + hx[0],
+        z * g1 + w * g2 - 2.0 * x * g3 + hx[1],
+        -w * g1 + z * g2 - 2.0 * y * g3 + hx[2],
+        x * g1 + y * g2 + hx[3],
+    );
+    let norm = s.norm_squared().sqrt();
+    // (33): the normalised gradient step; none when the gradient vanishes.
+    if norm > 0.0 && norm.is_finite() {
+        let kappa = step / norm;
+        normalise_step(&u, &s, kappa, u.dot(&s), n0).map(|q| (q, ff))
+    } else {
+        normalise_step(&u, &u, 0.0, 0.0, u.norm_squared()).map(|q| (q, 0.0))
+    }
+}
+
+/// `(u − κ·s)/|u − κ·s|` given `p = u·s` and `n0 = |u|² + κ²|s|²` (known before `κ`, as the
+/// step `κ·|s| = β·dt` is): `|u − κ·s|² = n0·(1 + ε)` with `ε = −2κ·p/n0`, so the result is
+/// `(u − κ·s)·c0·(1 + ε)^(−½)` with `c0 = 1/√n0`, computed while the gradient still is, and the
+/// binomial series of `(1 + ε)^(−½)` to `ε⁵`, a polynomial in `κ` ([`NORMALISATION_SERIES_MAX`];
+/// beyond the series' range, `1/|u − κ·s|` directly). `None` when the result is not finite.
+#[inline]
+fn normalise_step(
+    u: &Quaternion<f64>,
+    s: &Quaternion<f64>,
+    kappa: f64,
+    p: f64,
+    n0: f64,
+) -> Option<Quaternion<f64>> {
+    let c0 = n0.sqrt().recip();
+    let t = -2.0 * p * c0 * c0;
+    let eps = kappa * t;
+    let q = u - s * kappa;
+    let c = if eps.abs() <= NORMALISATION_SERIES_MAX {
+        // c0·(1 + ε)^(−½) = c0·Σ b_k·ε^k as c0 + Σ d_k·κ^k, d_k = c0·b_k·t^k, in Estrin's
+        // scheme in κ: the coefficients do not wait for κ.
+        let t2 = t * t;
+        let (d1, d2) = (c0 * t * -0.5, c0 * t2 * (3.0 / 8.0));
+        let (d3, d4) = (d1 * t2 * (5.0 / 8.0), d2 * t2 * (35.0 / 48.0));
+        let d5 = d3 * t2 * (63.0 / 80.0);
+        let k2 = kappa * kappa;
+        (c0 + kappa * d1) + k2 * (d2 + kappa * d3) + (k2 * k2) * (d4 + kappa * d5)
+    } else {
+        q.norm_squared().sqrt().recip()
+    };
+    (c.is_finite() && c > 0.0).then(|| q * c)
 }
 
 impl OrientationFilter for Madgwick {
@@ -288,16 +326,15 @@ impl OrientationFilter for Madgwick {
         };
         // The magnetometer term needs the accelerometer's (as in Madgwick's MARG update).
         let m = if a.is_some() { m } else { None };
-        let (q, norm_sq, objective_sq) = madgwick_step(
+        if let Some((q, objective_sq)) = madgwick_step(
             st.nwu_from_body.quaternion(),
             &gyro_rad_per_s,
             a,
             m,
             self.params.beta_rad_per_s,
             dt_secs,
-        );
-        if norm_sq.is_finite() && norm_sq > 0.0 {
-            st.nwu_from_body = UnitQuaternion::new_unchecked(q * inv_sqrt(norm_sq));
+        ) {
+            st.nwu_from_body = UnitQuaternion::new_unchecked(q);
             st.objective_norm_sq = objective_sq;
             st.stats.updates += 1;
         } else {
