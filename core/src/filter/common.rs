@@ -15,6 +15,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// The unit vector of `v`, or `None` (counted in `rejected`) when `v` is non-finite or zero.
 /// `None` input is no reading and is not counted.
+#[inline]
 pub(crate) fn unit(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<Vector3<f64>> {
     let v = v?;
     let n = v.norm();
@@ -189,12 +190,14 @@ pub(crate) fn normalized(q: &Quaternion<f64>) -> UnitQuaternion<f64> {
 }
 
 /// Whether every component of `v` is finite.
+#[inline]
 pub(crate) fn finite(v: &Vector3<f64>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
 /// The time step to integrate over, or `None` (counted as `skipped_bad_dt`) when `dt_secs` is
 /// unusable. Time carried over from skipped samples (`pending_dt_secs`) is added and consumed.
+#[inline]
 pub(crate) fn usable_dt(
     dt_secs: f64,
     pending_dt_secs: &mut f64,
@@ -233,6 +236,7 @@ pub(crate) const REPEATED_MAG_MIN_RATE_RAD_PER_S: f64 = 0.05;
 
 /// Whether `mag_ut` repeats `last_mag_ut` bit for bit while the body turns (a stale
 /// sample-and-hold reading); updates `last_mag_ut`.
+#[inline]
 pub(crate) fn stale_mag(
     enabled: bool,
     gyro_rad_per_s: &Vector3<f64>,

@@ -161,10 +161,26 @@ const NORMALISATION_SERIES_MAX: f64 = 1e-3;
 /// normalised, and the squared objective `|f|²` (0 without a correction); `None` when the step
 /// is not finite. `a` and `m` are unit vectors (body frame).
 ///
-/// The step (33) is written as `q' = u − κ·s` with the gyro step `u = q + q̇_ω·dt` and
-/// `κ = β·dt/|s|` (`s = ∇f`), so that `|q'|² = |u|² + (β·dt)² − 2κ·(u·s)` is known as soon as
-/// `κ` is: the normalisation (13) then does not wait for the sum of `q'`'s squares; see
-/// [`normalise_step`] for how it is split so that little of it waits for `κ`.
+/// The gradient is not summed from the Jacobian's 24 entries: for a unit `q`, `∇f = Jᵀ f` is
+/// `2q ⊗ (σ, τ)` with
+///
+/// ```text
+/// τ = v × a + w × m,    σ = f_g·v + f_b·w − (f_3 + b_x·f_4 + b_z·f_6)
+/// ```
+///
+/// (`v = q*⊗(0,0,1)⊗q`, `w = q*⊗b⊗q` the modelled directions in the body frame). Why: along a
+/// tangent direction `q ⊗ (0, e)` the model `v(q)` moves by `2 v × e`, and along `q` itself
+/// by `2v` (it is quadratic in `q`), so `Jᵀ f` has the components `2 f·v` on `q` and
+/// `2 (f_g × v + f_b × w)` on the tangents, `f_g × v = v × a`, `f_b × w = w × m`; the
+/// published Jacobians (26), (32) differ from those of the homogeneous quadratic forms by
+/// `−2q` in each row that has a constant ½ (rows 3, 4 and 6, weighted 1, `b_x`, `b_z`),
+/// hence the last term of `σ`. With unit vectors `f_g·v = ½|f_g|²` and `f_b·w = 1 − w·m`;
+/// `w = b_x·r + b_z·v` (`r` the first row of q's rotation matrix) makes `σ` and `τ` linear
+/// in `b_x = √(1 − b_z²)`, so everything but a last multiply-add is formed while the square
+/// root is taken. Equal to the component sums to rounding (a test compares them).
+///
+/// The step (33) is then `q' = u − λ·q ⊗ (σ, τ)` with the gyro step `u = q ⊗ (1, ω·dt/2)`
+/// (12, 13) and `λ = β·dt/|(σ, τ)|`; its normalisation is [`normalise_step`].
 #[inline]
 fn madgwick_step(
     q: &Quaternion<f64>,
@@ -175,68 +191,64 @@ fn madgwick_step(
     dt: f64,
 ) -> Option<(Quaternion<f64>, f64)> {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    // (12): q̇ = ½ q ⊗ (0, ω).
-    let dw = 0.5 * (-x * g.x - y * g.y - z * g.z);
-    let dx = 0.5 * (w * g.x + y * g.z - z * g.y);
-    let dy = 0.5 * (w * g.y - x * g.z + z * g.x);
-    let dz = 0.5 * (w * g.z + x * g.y - y * g.x);
-    // (13): the Euler step of the gyro part.
-    let u = Quaternion::new(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt);
-    let step = beta * dt;
-    let n0 = u.norm_squared() + step * step;
+    // (12), (13): u = q + ½ q ⊗ (0, ω)·dt = q ⊗ (1, h), h = ω·dt/2.
+    let h = g * (0.5 * dt);
+    let u = Quaternion::new(
+        w - (x * h.x + y * h.y + z * h.z),
+        x + (w * h.x + y * h.z - z * h.y),
+        y + (w * h.y - x * h.z + z * h.x),
+        z + (w * h.z + x * h.y - y * h.x),
+    );
     let Some(a) = a else {
         return normalise_step(&u, &u, 0.0, 0.0, u.norm_squared()).map(|q| (q, 0.0));
     };
-    // (25) and (26): the gravity objective and its Jacobian; s = Jᵀ f. `v` is the earth's
-    // "up" in the body frame, q*·(0, 0, 1)·q, the third row of q's rotation matrix.
-    let v = [
+    // (25): v = 2(xz − wy), 2(wx + yz), 2(½ − x² − y²), the earth's "up" in the body frame
+    // (the third row of q's rotation matrix); f_g = v − a.
+    let v = Vector3::new(
         2.0 * (x * z - w * y),
         2.0 * (w * x + y * z),
         2.0 * (0.5 - x * x - y * y),
-    ];
-    let f1 = v[0] - a.x;
-    let f2 = v[1] - a.y;
-    let f3 = v[2] - a.z;
-    let mut ff = f1 * f1 + f2 * f2 + f3 * f3;
-    // The gravity part of Jᵀ f is 2·G(f1, f2, f3) with
-    // G(a, b, c) = (−y·a + x·b, z·a + w·b − 2x·c, −w·a + z·b − 2y·c, x·a + y·b); the field's
-    // Jacobian (32) is 2b_z·G plus 2b_x·H (below), so both share one evaluation of G.
-    let (mut g1, mut g2, mut g3) = (2.0 * f1, 2.0 * f2, 2.0 * f3);
-    let mut hx = [0.0; 4];
-    if let Some(m) = m {
-        // (45), (46): the field in the earth frame, its horizontal part put on x. Only its
-        // vertical component is needed, h_z = v·m, and as h is a unit vector (q and m are),
-        // the horizontal norm is √(1 − h_z²) (clamped: rounding may take h_z² past 1).
-        let bz = v[0] * m.x + v[1] * m.y + v[2] * m.z;
-        let bx = (1.0 - bz * bz).max(0.0).sqrt();
-        let (bx2, bz2) = (2.0 * bx, 2.0 * bz);
-        // (29), with 2(xz − wy), 2(wx + yz), 2(½ − x² − y²) = v.
-        let f4 = bx2 * (0.5 - y * y - z * z) + bz * v[0] - m.x;
-        let f5 = bx2 * (x * y - w * z) + bz * v[1] - m.y;
-        let f6 = bx2 * (w * y + x * z) + bz * v[2] - m.z;
-        // (32): 2b_z·G(f4, f5, f6) + 2b_x·H(f4, f5, f6).
-        g1 += bz2 * f4;
-        g2 += bz2 * f5;
-        g3 += bz2 * f6;
-        hx = [
-            bx2 * (y * f6 - z * f5),
-            bx2 * (y * f5 + z * f6),
-            bx2 * (x * f5 + w * f6 - 2.0 * y * f4),
-            bx2 * (x * f6 - w * f5 - 2.0 * z * f4),
-        ];
-        ff += f4 * f4 + f5 * f5 + f6 * f6;
-    }
-    let s = Quaternion::new(
-        -y * g1 + x * g2 + hx[0],
-        z * g1 + w * g2 - 2.0 * x * g3 + hx[1],
-        -w * g1 + z * g2 - 2.0 * y * g3 + hx[2],
-        x * g1 + y * g2 + hx[3],
     );
-    let norm = s.norm_squared().sqrt();
+    let f_g = v - a;
+    let ff_g = f_g.norm_squared();
+    let half_ff_g = 0.5 * ff_g;
+    let va = v.cross(&a);
+    let (sigma, tau, ff) = if let Some(m) = m {
+        // (45), (46): the field in the earth frame, its horizontal part put on x: b_z = h_z = v·m,
+        // and as h is a unit vector (q and m are), b_x = √(1 − b_z²) (clamped: rounding may
+        // take b_z² past 1).
+        let bz = v.dot(&m);
+        let bx_sq = (1.0 - bz * bz).max(0.0);
+        // The first row of q's rotation matrix, r: h_x = r·m, and w = b_x·r + b_z·v.
+        let r = Vector3::new(
+            2.0 * (0.5 - y * y - z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (w * y + x * z),
+        );
+        let hx_m = r.dot(&m);
+        // σ = σ0 + b_x·σ1 and τ = τ0 + b_x·τ1 (b_x² = 1 − b_z²); f_b·w = b_x² − b_x·h_x,
+        // f_3 + b_x·f_4 + b_z·f_6 with f_4 = b_x·r_x + b_z·v_x − m_x, f_6 = b_x·r_z + b_z·v_z − m_z.
+        let sigma0 = (half_ff_g - f_g.z) + bx_sq * (1.0 - r.x) - bz * (bz * v.z - m.z);
+        let sigma1 = (m.x - hx_m) - bz * (v.x + r.z);
+        let bx = bx_sq.sqrt();
+        // |f_b|² = 2(1 − w·m) = 2(b_x² − b_x·h_x) (≥ 0 but for rounding).
+        let ff_b = 2.0 * (bx_sq - bx * hx_m).max(0.0);
+        let w_body = r * bx + v * bz;
+        (sigma0 + bx * sigma1, va + w_body.cross(&m), ff_g + ff_b)
+    } else {
+        // 6D: f_g·v = ½|f_g|², and only row 3 has a constant.
+        (half_ff_g - f_g.z, va, ff_g)
+    };
+    let norm_sq = sigma * sigma + tau.norm_squared();
     // (33): the normalised gradient step; none when the gradient vanishes.
-    if norm > 0.0 && norm.is_finite() {
-        let kappa = step / norm;
-        normalise_step(&u, &s, kappa, u.dot(&s), n0).map(|q| (q, ff))
+    if norm_sq > 0.0 && norm_sq.is_finite() {
+        let step = beta * dt;
+        let lambda = step / norm_sq.sqrt();
+        // q ⊗ (σ, τ), whose norm is |(σ, τ)| (q a unit quaternion).
+        let d = q * Quaternion::from_parts(sigma, tau);
+        // u·d = (1, h)·(σ, τ) for a unit q.
+        let p = sigma + h.dot(&tau);
+        normalise_step(&u, &d, lambda, p, u.norm_squared() + step * step).map(|q| (q, ff))
     } else {
         normalise_step(&u, &u, 0.0, 0.0, u.norm_squared()).map(|q| (q, 0.0))
     }
