@@ -175,9 +175,11 @@ const NORMALISATION_SERIES_MAX: f64 = 1e-3;
 /// published Jacobians (26), (32) differ from those of the homogeneous quadratic forms by
 /// `−2q` in each row that has a constant ½ (rows 3, 4 and 6, weighted 1, `b_x`, `b_z`),
 /// hence the last term of `σ`. With unit vectors `f_g·v = ½|f_g|²` and `f_b·w = 1 − w·m`;
-/// `w = b_x·r + b_z·v` (`r` the first row of q's rotation matrix) makes `σ` and `τ` linear
-/// in `b_x = √(1 − b_z²)`, so everything but a last multiply-add is formed while the square
-/// root is taken. Equal to the component sums to rounding (a test compares them).
+/// with `w = b_x·r + b_z·v` (`r` the first row of q's rotation matrix) `σ` is linear in
+/// `b_x = √(1 − b_z²)`, so all of it but a last multiply-add is formed while the square root
+/// is taken. Equal to the component sums to rounding (a test compares them with the report's
+/// Jacobians). The dependency chain from one sample's `q` to the next is then
+/// `q → b_z → √ → σ → |(σ, τ)| → √, ÷ → q'`.
 ///
 /// The step (33) is then `q' = u − λ·q ⊗ (σ, τ)` with the gyro step `u = q ⊗ (1, ω·dt/2)`
 /// (12, 13) and `λ = β·dt/|(σ, τ)|`; its normalisation is [`normalise_step`].
@@ -226,8 +228,9 @@ fn madgwick_step(
             2.0 * (w * y + x * z),
         );
         let hx_m = r.dot(&m);
-        // σ = σ0 + b_x·σ1 and τ = τ0 + b_x·τ1 (b_x² = 1 − b_z²); f_b·w = b_x² − b_x·h_x,
+        // σ = σ0 + b_x·σ1 (b_x² = 1 − b_z²): f_b·w = b_x² − b_x·h_x, and
         // f_3 + b_x·f_4 + b_z·f_6 with f_4 = b_x·r_x + b_z·v_x − m_x, f_6 = b_x·r_z + b_z·v_z − m_z.
+        // τ from w itself (its form linear in b_x takes more operations and measured slower).
         let sigma0 = (half_ff_g - f_g.z) + bx_sq * (1.0 - r.x) - bz * (bz * v.z - m.z);
         let sigma1 = (m.x - hx_m) - bz * (v.x + r.z);
         let bx = bx_sq.sqrt();
@@ -427,5 +430,139 @@ mod tests {
         let q = UnitQuaternion::from_euler_angles(0.3, -1.2, 2.2);
         assert!(turn_about_north(&q).angle_to(&EarthFrame::Nwu.to_ned(q)) < 1e-12);
         assert!(turn_about_north(&q).angle_to(&EarthFrame::Nwu.from_ned(q)) < 1e-12);
+    }
+
+    /// Madgwick's step as the report writes it: f (25), (29), the Jacobians (26), (32) entry by
+    /// entry, ∇f = Jᵀ f, q + (q̇_ω − β·∇f/|∇f|)·dt divided by its norm.
+    fn textbook_step(
+        q: &Quaternion<f64>,
+        g: &Vector3<f64>,
+        a: &Vector3<f64>,
+        m: Option<&Vector3<f64>>,
+        beta: f64,
+        dt: f64,
+    ) -> Quaternion<f64> {
+        let (q1, q2, q3, q4) = (q.w, q.i, q.j, q.k);
+        let mut f = vec![
+            2.0 * (q2 * q4 - q1 * q3) - a.x,
+            2.0 * (q1 * q2 + q3 * q4) - a.y,
+            2.0 * (0.5 - q2 * q2 - q3 * q3) - a.z,
+        ];
+        let mut j = vec![
+            [-2.0 * q3, 2.0 * q4, -2.0 * q1, 2.0 * q2],
+            [2.0 * q2, 2.0 * q1, 2.0 * q4, 2.0 * q3],
+            [0.0, -4.0 * q2, -4.0 * q3, 0.0],
+        ];
+        if let Some(m) = m {
+            let h = q * Quaternion::from_imag(*m) * q.conjugate();
+            let (bx, bz) = ((h.i * h.i + h.j * h.j).sqrt(), h.k);
+            f.extend([
+                2.0 * bx * (0.5 - q3 * q3 - q4 * q4) + 2.0 * bz * (q2 * q4 - q1 * q3) - m.x,
+                2.0 * bx * (q2 * q3 - q1 * q4) + 2.0 * bz * (q1 * q2 + q3 * q4) - m.y,
+                2.0 * bx * (q1 * q3 + q2 * q4) + 2.0 * bz * (0.5 - q2 * q2 - q3 * q3) - m.z,
+            ]);
+            j.extend([
+                [
+                    -2.0 * bz * q3,
+                    2.0 * bz * q4,
+                    -4.0 * bx * q3 - 2.0 * bz * q1,
+                    -4.0 * bx * q4 + 2.0 * bz * q2,
+                ],
+                [
+                    -2.0 * bx * q4 + 2.0 * bz * q2,
+                    2.0 * bx * q3 + 2.0 * bz * q1,
+                    2.0 * bx * q2 + 2.0 * bz * q4,
+                    -2.0 * bx * q1 + 2.0 * bz * q3,
+                ],
+                [
+                    2.0 * bx * q3,
+                    2.0 * bx * q4 - 4.0 * bz * q2,
+                    2.0 * bx * q1 - 4.0 * bz * q3,
+                    2.0 * bx * q2,
+                ],
+            ]);
+        }
+        let mut s = [0.0; 4];
+        for (row, fi) in j.iter().zip(&f) {
+            for (sk, jk) in s.iter_mut().zip(row) {
+                *sk += jk * fi;
+            }
+        }
+        let s = Quaternion::new(s[0], s[1], s[2], s[3]);
+        let q_dot = q * Quaternion::from_imag(*g) * 0.5 - s * (beta / s.norm());
+        let next = q + q_dot * dt;
+        next / next.norm()
+    }
+
+    /// A small deterministic generator of values in [−1, 1) (xorshift64).
+    struct Values(u64);
+    impl Values {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+        fn vector(&mut self) -> Vector3<f64> {
+            Vector3::new(self.next(), self.next(), self.next())
+        }
+    }
+
+    #[test]
+    fn the_step_agrees_with_the_textbook_gradient_and_normalisation() {
+        let mut r = Values(0x9e37_79b9_7f4a_7c15);
+        // Measurements from far off the model down to 10⁻⁴ from it; β·dt inside the
+        // normalisation series' range (2β·dt < 10⁻³) and beyond it (2β·dt = 10⁻²).
+        let mut worst = 0.0_f64;
+        for &noise in &[1.0, 0.1, 1e-2, 1e-3, 1e-4] {
+            for &(beta, dt) in &[(0.041, 0.01), (0.5, 0.01), (0.041, 0.002)] {
+                for _ in 0..200 {
+                    let q = Quaternion::new(r.next(), r.next(), r.next(), r.next()).normalize();
+                    let gyro = r.vector() * 3.0;
+                    let rot = UnitQuaternion::new_unchecked(q);
+                    let up = rot.inverse_transform_vector(&Vector3::z());
+                    let field = rot.inverse_transform_vector(&Vector3::new(0.45, 0.0, 0.89));
+                    let a = (up + r.vector() * noise).normalize();
+                    let m = (field + r.vector() * noise).normalize();
+                    for m in [None, Some(m)] {
+                        let (ours, _) =
+                            madgwick_step(&q, &gyro, Some(a), m, beta, dt).expect("a finite step");
+                        let reference = textbook_step(&q, &gyro, &a, m.as_ref(), beta, dt);
+                        // Both form f from differences of unit vectors, so the gradient's
+                        // direction carries a rounding error ≈ 10⁻¹⁶/|f| in either; the step
+                        // β·dt turns it into a difference of the results.
+                        let d = (ours - reference).norm();
+                        worst = worst.max(d / (2e-15 + 1e-14 * beta * dt / noise));
+                        assert!((ours.norm() - 1.0).abs() < 1e-15, "|q| = {}", ours.norm());
+                    }
+                }
+            }
+        }
+        println!("largest difference from the textbook step, in units of its bound: {worst:.3}");
+        assert!(
+            worst < 1.0,
+            "differs by {worst:.3} times the rounding bound"
+        );
+    }
+
+    #[test]
+    fn the_normalisation_is_exact_to_rounding_at_its_series_boundary() {
+        let u = Quaternion::new(0.9, -0.3, 0.2, 0.25);
+        let s = Quaternion::new(0.1, 0.4, -0.7, 0.3);
+        let p = u.dot(&s);
+        // ε = −2κ·p/n0 just inside and just outside the series' range, both signs, with
+        // n0 = |u|² + κ²|s|² (κ found by fixed-point iteration).
+        for &eps in &[0.99e-3, -0.99e-3, 1.01e-3, -1.01e-3, 1e-6, 0.0] {
+            let mut kappa = 0.0;
+            for _ in 0..60 {
+                kappa = -eps * (u.norm_squared() + kappa * kappa * s.norm_squared()) / (2.0 * p);
+            }
+            let n0 = u.norm_squared() + kappa * kappa * s.norm_squared();
+            let ours = normalise_step(&u, &s, kappa, p, n0).expect("finite");
+            let q = u - s * kappa;
+            let reference = q / q.norm();
+            let d = (ours - reference).norm();
+            assert!(d < 3e-16, "ε = {eps}: differs by {d:e}");
+        }
     }
 }
