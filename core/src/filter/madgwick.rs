@@ -433,7 +433,7 @@ mod tests {
     }
 
     /// Madgwick's step as the report writes it: f (25), (29), the Jacobians (26), (32) entry by
-    /// entry, ∇f = Jᵀ f, q + (q̇_ω − β·∇f/|∇f|)·dt divided by its norm.
+    /// entry, `∇f = Jᵀ f`, `q + (q̇_ω − β·∇f/|∇f|)·dt` divided by its norm.
     fn textbook_step(
         q: &Quaternion<f64>,
         g: &Vector3<f64>,
