@@ -32,8 +32,8 @@
 //! derived coefficients.
 
 use super::common::{
-    check_all, check_parameter, finite, flag_param, inv_sqrt, max_dt_param, skip_non_finite_gyro,
-    stale_mag, unit, usable_dt,
+    check_all, check_parameter, finite, flag_param, max_dt_param, skip_non_finite_gyro, stale_mag,
+    unit, usable_dt,
 };
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -152,12 +152,38 @@ fn turn_about_north(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::new_unchecked(Quaternion::new(-x, w, -z, y))
 }
 
-/// One step of Madgwick's filter on `q = nwu_from_body` (w, x, y, z): returns the new quaternion
-/// before normalisation, its squared norm, and `|f|`. `a` and `m` are unit vectors (body frame).
+/// Largest `|ε|` of the final normalisation's series ([`normalise_step`]): the first term
+/// left out, `231/1024·ε⁶`, is below `3e-19` there (exact to rounding). `|ε| ≤ 2β·dt`
+/// (8.2·10⁻⁴ at the defaults and 100 Hz).
+const NORMALISATION_SERIES_MAX: f64 = 1e-3;
+
+/// One step of Madgwick's filter on `q = nwu_from_body` (w, x, y, z): the new orientation,
+/// normalised, and the squared objective `|f|²` (0 without a correction); `None` when the step
+/// is not finite. `a` and `m` are unit vectors (body frame).
 ///
-/// The step (33) is written as `q' = u − κ·s` with the gyro step `u = q + q̇_ω·dt` and
-/// `κ = β·dt/|s|` (`s = ∇f`), so that `|q'|² = |u|² − 2κ·(u·s) + (β·dt)²` is known as soon as
-/// `κ` is: the normalisation (13) then does not wait for the sum of `q'`'s squares.
+/// The gradient is not summed from the Jacobian's 24 entries: for a unit `q`, `∇f = Jᵀ f` is
+/// `2q ⊗ (σ, τ)` with
+///
+/// ```text
+/// τ = v × a + w × m,    σ = f_g·v + f_b·w − (f_3 + b_x·f_4 + b_z·f_6)
+/// ```
+///
+/// (`v = q*⊗(0,0,1)⊗q`, `w = q*⊗b⊗q` the modelled directions in the body frame). Why: along a
+/// tangent direction `q ⊗ (0, e)` the model `v(q)` moves by `2 v × e`, and along `q` itself
+/// by `2v` (it is quadratic in `q`), so `Jᵀ f` has the components `2 f·v` on `q` and
+/// `2 (f_g × v + f_b × w)` on the tangents, `f_g × v = v × a`, `f_b × w = w × m`; the
+/// published Jacobians (26), (32) differ from those of the homogeneous quadratic forms by
+/// `−2q` in each row that has a constant ½ (rows 3, 4 and 6, weighted 1, `b_x`, `b_z`),
+/// hence the last term of `σ`. With unit vectors `f_g·v = ½|f_g|²` and `f_b·w = 1 − w·m`;
+/// with `w = b_x·r + b_z·v` (`r` the first row of q's rotation matrix) `σ` is linear in
+/// `b_x = √(1 − b_z²)`, so all of it but a last multiply-add is formed while the square root
+/// is taken. Equal to the component sums to rounding (a test compares them with the report's
+/// Jacobians). The dependency chain from one sample's `q` to the next is then
+/// `q → b_z → √ → σ → |(σ, τ)| → √, ÷ → q'`.
+///
+/// The step (33) is then `q' = u − λ·q ⊗ (σ, τ)` with the gyro step `u = q ⊗ (1, ω·dt/2)`
+/// (12, 13) and `λ = β·dt/|(σ, τ)|`; its normalisation is [`normalise_step`].
+#[inline]
 fn madgwick_step(
     q: &Quaternion<f64>,
     g: &Vector3<f64>,
@@ -165,75 +191,102 @@ fn madgwick_step(
     m: Option<Vector3<f64>>,
     beta: f64,
     dt: f64,
-) -> (Quaternion<f64>, f64, f64) {
+) -> Option<(Quaternion<f64>, f64)> {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    // (12): q̇ = ½ q ⊗ (0, ω).
-    let dw = 0.5 * (-x * g.x - y * g.y - z * g.z);
-    let dx = 0.5 * (w * g.x + y * g.z - z * g.y);
-    let dy = 0.5 * (w * g.y - x * g.z + z * g.x);
-    let dz = 0.5 * (w * g.z + x * g.y - y * g.x);
-    // (13): the Euler step of the gyro part.
-    let u = Quaternion::new(w + dw * dt, x + dx * dt, y + dy * dt, z + dz * dt);
-    let mut q_next = u;
-    let mut norm_sq = u.norm_squared();
-    let mut objective_sq = 0.0;
-    if let Some(a) = a {
-        // (25) and (26): the gravity objective and its Jacobian; s = Jᵀ f. `v` is the earth's
-        // "up" in the body frame, q*·(0, 0, 1)·q, the third row of q's rotation matrix.
-        let v = [
-            2.0 * (x * z - w * y),
-            2.0 * (w * x + y * z),
-            2.0 * (0.5 - x * x - y * y),
-        ];
-        let f1 = v[0] - a.x;
-        let f2 = v[1] - a.y;
-        let f3 = v[2] - a.z;
-        let mut ff = f1 * f1 + f2 * f2 + f3 * f3;
-        // The gravity part of Jᵀ f is 2·G(f1, f2, f3) with
-        // G(a, b, c) = (−y·a + x·b, z·a + w·b − 2x·c, −w·a + z·b − 2y·c, x·a + y·b); the field's
-        // Jacobian (32) is 2b_z·G plus 2b_x·H (below), so both share one evaluation of G.
-        let (mut g1, mut g2, mut g3) = (2.0 * f1, 2.0 * f2, 2.0 * f3);
-        let mut hx = [0.0; 4];
-        if let Some(m) = m {
-            // (45), (46): the field in the earth frame, its horizontal part put on x. Only its
-            // vertical component is needed, h_z = v·m, and as h is a unit vector (q and m are),
-            // the horizontal norm is √(1 − h_z²) (clamped: rounding may take h_z² past 1).
-            let bz = v[0] * m.x + v[1] * m.y + v[2] * m.z;
-            let bx = (1.0 - bz * bz).max(0.0).sqrt();
-            let (bx2, bz2) = (2.0 * bx, 2.0 * bz);
-            // (29), with 2(xz − wy), 2(wx + yz), 2(½ − x² − y²) = v.
-            let f4 = bx2 * (0.5 - y * y - z * z) + bz * v[0] - m.x;
-            let f5 = bx2 * (x * y - w * z) + bz * v[1] - m.y;
-            let f6 = bx2 * (w * y + x * z) + bz * v[2] - m.z;
-            // (32): 2b_z·G(f4, f5, f6) + 2b_x·H(f4, f5, f6).
-            g1 += bz2 * f4;
-            g2 += bz2 * f5;
-            g3 += bz2 * f6;
-            hx = [
-                bx2 * (y * f6 - z * f5),
-                bx2 * (y * f5 + z * f6),
-                bx2 * (x * f5 + w * f6 - 2.0 * y * f4),
-                bx2 * (x * f6 - w * f5 - 2.0 * z * f4),
-            ];
-            ff += f4 * f4 + f5 * f5 + f6 * f6;
-        }
-        let s = [
-            -y * g1 + x * g2 + hx[0],
-            z * g1 + w * g2 - 2.0 * x * g3 + hx[1],
-            -w * g1 + z * g2 - 2.0 * y * g3 + hx[2],
-            x * g1 + y * g2 + hx[3],
-        ];
-        let norm = (s[0] * s[0] + s[1] * s[1] + s[2] * s[2] + s[3] * s[3]).sqrt();
-        // (33): the normalised gradient step; none when the gradient vanishes.
-        if norm > 0.0 && norm.is_finite() {
-            let kappa = beta * dt / norm;
-            let s = Quaternion::new(s[0], s[1], s[2], s[3]);
-            q_next = u - s * kappa;
-            norm_sq += kappa * (-2.0 * u.dot(&s)) + (beta * dt).powi(2);
-            objective_sq = ff;
-        }
+    // (12), (13): u = q + ½ q ⊗ (0, ω)·dt = q ⊗ (1, h), h = ω·dt/2.
+    let h = g * (0.5 * dt);
+    let u = Quaternion::new(
+        w - (x * h.x + y * h.y + z * h.z),
+        x + (w * h.x + y * h.z - z * h.y),
+        y + (w * h.y - x * h.z + z * h.x),
+        z + (w * h.z + x * h.y - y * h.x),
+    );
+    let Some(a) = a else {
+        return normalise_step(&u, &u, 0.0, 0.0, u.norm_squared()).map(|q| (q, 0.0));
+    };
+    // (25): v = 2(xz − wy), 2(wx + yz), 2(½ − x² − y²), the earth's "up" in the body frame
+    // (the third row of q's rotation matrix); f_g = v − a.
+    let v = Vector3::new(
+        2.0 * (x * z - w * y),
+        2.0 * (w * x + y * z),
+        2.0 * (0.5 - x * x - y * y),
+    );
+    let f_g = v - a;
+    let ff_g = f_g.norm_squared();
+    let half_ff_g = 0.5 * ff_g;
+    let va = v.cross(&a);
+    let (sigma, tau, ff) = if let Some(m) = m {
+        // (45), (46): the field in the earth frame, its horizontal part put on x: b_z = h_z = v·m,
+        // and as h is a unit vector (q and m are), b_x = √(1 − b_z²) (clamped: rounding may
+        // take b_z² past 1).
+        let bz = v.dot(&m);
+        let bx_sq = (1.0 - bz * bz).max(0.0);
+        // The first row of q's rotation matrix, r: h_x = r·m, and w = b_x·r + b_z·v.
+        let r = Vector3::new(
+            2.0 * (0.5 - y * y - z * z),
+            2.0 * (x * y - w * z),
+            2.0 * (w * y + x * z),
+        );
+        let hx_m = r.dot(&m);
+        // σ = σ0 + b_x·σ1 (b_x² = 1 − b_z²): f_b·w = b_x² − b_x·h_x, and
+        // f_3 + b_x·f_4 + b_z·f_6 with f_4 = b_x·r_x + b_z·v_x − m_x, f_6 = b_x·r_z + b_z·v_z − m_z.
+        // τ from w itself (its form linear in b_x takes more operations and measured slower).
+        let sigma0 = (half_ff_g - f_g.z) + bx_sq * (1.0 - r.x) - bz * (bz * v.z - m.z);
+        let sigma1 = (m.x - hx_m) - bz * (v.x + r.z);
+        let bx = bx_sq.sqrt();
+        // |f_b|² = 2(1 − w·m) = 2(b_x² − b_x·h_x) (≥ 0 but for rounding).
+        let ff_b = 2.0 * (bx_sq - bx * hx_m).max(0.0);
+        let w_body = r * bx + v * bz;
+        (sigma0 + bx * sigma1, va + w_body.cross(&m), ff_g + ff_b)
+    } else {
+        // 6D: f_g·v = ½|f_g|², and only row 3 has a constant.
+        (half_ff_g - f_g.z, va, ff_g)
+    };
+    let norm_sq = sigma * sigma + tau.norm_squared();
+    // (33): the normalised gradient step; none when the gradient vanishes.
+    if norm_sq > 0.0 && norm_sq.is_finite() {
+        let step = beta * dt;
+        let lambda = step / norm_sq.sqrt();
+        // q ⊗ (σ, τ), whose norm is |(σ, τ)| (q a unit quaternion).
+        let d = q * Quaternion::from_parts(sigma, tau);
+        // u·d = (1, h)·(σ, τ) for a unit q.
+        let p = sigma + h.dot(&tau);
+        normalise_step(&u, &d, lambda, p, u.norm_squared() + step * step).map(|q| (q, ff))
+    } else {
+        normalise_step(&u, &u, 0.0, 0.0, u.norm_squared()).map(|q| (q, 0.0))
     }
-    (q_next, norm_sq, objective_sq)
+}
+
+/// `(u − κ·s)/|u − κ·s|` given `p = u·s` and `n0 = |u|² + κ²|s|²` (known before `κ`, as the
+/// step `κ·|s| = β·dt` is): `|u − κ·s|² = n0·(1 + ε)` with `ε = −2κ·p/n0`, so the result is
+/// `(u − κ·s)·c0·(1 + ε)^(−½)` with `c0 = 1/√n0`, computed while the gradient still is, and the
+/// binomial series of `(1 + ε)^(−½)` to `ε⁵`, a polynomial in `κ` ([`NORMALISATION_SERIES_MAX`];
+/// beyond the series' range, `1/|u − κ·s|` directly). `None` when the result is not finite.
+#[inline]
+fn normalise_step(
+    u: &Quaternion<f64>,
+    s: &Quaternion<f64>,
+    kappa: f64,
+    p: f64,
+    n0: f64,
+) -> Option<Quaternion<f64>> {
+    let c0 = n0.sqrt().recip();
+    let t = -2.0 * p * c0 * c0;
+    let eps = kappa * t;
+    let q = u - s * kappa;
+    let c = if eps.abs() <= NORMALISATION_SERIES_MAX {
+        // c0·(1 + ε)^(−½) = c0·Σ b_k·ε^k as c0 + Σ d_k·κ^k, d_k = c0·b_k·t^k, in Estrin's
+        // scheme in κ: the coefficients do not wait for κ.
+        let t2 = t * t;
+        let (d1, d2) = (c0 * t * -0.5, c0 * t2 * (3.0 / 8.0));
+        let (d3, d4) = (d1 * t2 * (5.0 / 8.0), d2 * t2 * (35.0 / 48.0));
+        let d5 = d3 * t2 * (63.0 / 80.0);
+        let k2 = kappa * kappa;
+        (c0 + kappa * d1) + k2 * (d2 + kappa * d3) + (k2 * k2) * (d4 + kappa * d5)
+    } else {
+        q.norm_squared().sqrt().recip()
+    };
+    (c.is_finite() && c > 0.0).then(|| q * c)
 }
 
 impl OrientationFilter for Madgwick {
@@ -288,16 +341,15 @@ impl OrientationFilter for Madgwick {
         };
         // The magnetometer term needs the accelerometer's (as in Madgwick's MARG update).
         let m = if a.is_some() { m } else { None };
-        let (q, norm_sq, objective_sq) = madgwick_step(
+        if let Some((q, objective_sq)) = madgwick_step(
             st.nwu_from_body.quaternion(),
             &gyro_rad_per_s,
             a,
             m,
             self.params.beta_rad_per_s,
             dt_secs,
-        );
-        if norm_sq.is_finite() && norm_sq > 0.0 {
-            st.nwu_from_body = UnitQuaternion::new_unchecked(q * inv_sqrt(norm_sq));
+        ) {
+            st.nwu_from_body = UnitQuaternion::new_unchecked(q);
             st.objective_norm_sq = objective_sq;
             st.stats.updates += 1;
         } else {
@@ -378,5 +430,139 @@ mod tests {
         let q = UnitQuaternion::from_euler_angles(0.3, -1.2, 2.2);
         assert!(turn_about_north(&q).angle_to(&EarthFrame::Nwu.to_ned(q)) < 1e-12);
         assert!(turn_about_north(&q).angle_to(&EarthFrame::Nwu.from_ned(q)) < 1e-12);
+    }
+
+    /// Madgwick's step as the report writes it: f (25), (29), the Jacobians (26), (32) entry by
+    /// entry, `∇f = Jᵀ f`, `q + (q̇_ω − β·∇f/|∇f|)·dt` divided by its norm.
+    fn textbook_step(
+        q: &Quaternion<f64>,
+        g: &Vector3<f64>,
+        a: &Vector3<f64>,
+        m: Option<&Vector3<f64>>,
+        beta: f64,
+        dt: f64,
+    ) -> Quaternion<f64> {
+        let (q1, q2, q3, q4) = (q.w, q.i, q.j, q.k);
+        let mut f = vec![
+            2.0 * (q2 * q4 - q1 * q3) - a.x,
+            2.0 * (q1 * q2 + q3 * q4) - a.y,
+            2.0 * (0.5 - q2 * q2 - q3 * q3) - a.z,
+        ];
+        let mut j = vec![
+            [-2.0 * q3, 2.0 * q4, -2.0 * q1, 2.0 * q2],
+            [2.0 * q2, 2.0 * q1, 2.0 * q4, 2.0 * q3],
+            [0.0, -4.0 * q2, -4.0 * q3, 0.0],
+        ];
+        if let Some(m) = m {
+            let h = q * Quaternion::from_imag(*m) * q.conjugate();
+            let (bx, bz) = ((h.i * h.i + h.j * h.j).sqrt(), h.k);
+            f.extend([
+                2.0 * bx * (0.5 - q3 * q3 - q4 * q4) + 2.0 * bz * (q2 * q4 - q1 * q3) - m.x,
+                2.0 * bx * (q2 * q3 - q1 * q4) + 2.0 * bz * (q1 * q2 + q3 * q4) - m.y,
+                2.0 * bx * (q1 * q3 + q2 * q4) + 2.0 * bz * (0.5 - q2 * q2 - q3 * q3) - m.z,
+            ]);
+            j.extend([
+                [
+                    -2.0 * bz * q3,
+                    2.0 * bz * q4,
+                    -4.0 * bx * q3 - 2.0 * bz * q1,
+                    -4.0 * bx * q4 + 2.0 * bz * q2,
+                ],
+                [
+                    -2.0 * bx * q4 + 2.0 * bz * q2,
+                    2.0 * bx * q3 + 2.0 * bz * q1,
+                    2.0 * bx * q2 + 2.0 * bz * q4,
+                    -2.0 * bx * q1 + 2.0 * bz * q3,
+                ],
+                [
+                    2.0 * bx * q3,
+                    2.0 * bx * q4 - 4.0 * bz * q2,
+                    2.0 * bx * q1 - 4.0 * bz * q3,
+                    2.0 * bx * q2,
+                ],
+            ]);
+        }
+        let mut s = [0.0; 4];
+        for (row, fi) in j.iter().zip(&f) {
+            for (sk, jk) in s.iter_mut().zip(row) {
+                *sk += jk * fi;
+            }
+        }
+        let s = Quaternion::new(s[0], s[1], s[2], s[3]);
+        let q_dot = q * Quaternion::from_imag(*g) * 0.5 - s * (beta / s.norm());
+        let next = q + q_dot * dt;
+        next / next.norm()
+    }
+
+    /// A small deterministic generator of values in [−1, 1) (xorshift64).
+    struct Values(u64);
+    impl Values {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+        fn vector(&mut self) -> Vector3<f64> {
+            Vector3::new(self.next(), self.next(), self.next())
+        }
+    }
+
+    #[test]
+    fn the_step_agrees_with_the_textbook_gradient_and_normalisation() {
+        let mut r = Values(0x9e37_79b9_7f4a_7c15);
+        // Measurements from far off the model down to 10⁻⁴ from it; β·dt inside the
+        // normalisation series' range (2β·dt < 10⁻³) and beyond it (2β·dt = 10⁻²).
+        let mut worst = 0.0_f64;
+        for &noise in &[1.0, 0.1, 1e-2, 1e-3, 1e-4] {
+            for &(beta, dt) in &[(0.041, 0.01), (0.5, 0.01), (0.041, 0.002)] {
+                for _ in 0..200 {
+                    let q = Quaternion::new(r.next(), r.next(), r.next(), r.next()).normalize();
+                    let gyro = r.vector() * 3.0;
+                    let rot = UnitQuaternion::new_unchecked(q);
+                    let up = rot.inverse_transform_vector(&Vector3::z());
+                    let field = rot.inverse_transform_vector(&Vector3::new(0.45, 0.0, 0.89));
+                    let a = (up + r.vector() * noise).normalize();
+                    let m = (field + r.vector() * noise).normalize();
+                    for m in [None, Some(m)] {
+                        let (ours, _) =
+                            madgwick_step(&q, &gyro, Some(a), m, beta, dt).expect("a finite step");
+                        let reference = textbook_step(&q, &gyro, &a, m.as_ref(), beta, dt);
+                        // Both form f from differences of unit vectors, so the gradient's
+                        // direction carries a rounding error ≈ 10⁻¹⁶/|f| in either; the step
+                        // β·dt turns it into a difference of the results.
+                        let d = (ours - reference).norm();
+                        worst = worst.max(d / (2e-15 + 1e-14 * beta * dt / noise));
+                        assert!((ours.norm() - 1.0).abs() < 1e-15, "|q| = {}", ours.norm());
+                    }
+                }
+            }
+        }
+        println!("largest difference from the textbook step, in units of its bound: {worst:.3}");
+        assert!(
+            worst < 1.0,
+            "differs by {worst:.3} times the rounding bound"
+        );
+    }
+
+    #[test]
+    fn the_normalisation_is_exact_to_rounding_at_its_series_boundary() {
+        let u = Quaternion::new(0.9, -0.3, 0.2, 0.25);
+        let s = Quaternion::new(0.1, 0.4, -0.7, 0.3);
+        let p = u.dot(&s);
+        // ε = −2κ·p/n0 just inside and just outside the series' range, both signs, with
+        // n0 = |u|² + κ²|s|² (κ found by fixed-point iteration).
+        for &eps in &[0.99e-3, -0.99e-3, 1.01e-3, -1.01e-3, 1e-6, 0.0] {
+            let mut kappa = 0.0;
+            for _ in 0..60 {
+                kappa = -eps * (u.norm_squared() + kappa * kappa * s.norm_squared()) / (2.0 * p);
+            }
+            let n0 = u.norm_squared() + kappa * kappa * s.norm_squared();
+            let ours = normalise_step(&u, &s, kappa, p, n0).expect("finite");
+            let q = u - s * kappa;
+            let reference = q / q.norm();
+            let d = (ours - reference).norm();
+            assert!(d < 3e-16, "ε = {eps}: differs by {d:e}");
+        }
     }
 }
