@@ -31,7 +31,7 @@
 //!   (on BROAD's fast-translation trial the 6D error went from 16.7° to 1.7° with it).
 //! - **Gyro scale (6D)**: the gyro reads `(1 + k)·ω + b` with a small unknown scale-factor
 //!   error `k` per body axis; in 6D three more error states `δk = k_est − k` extend the state
-//!   (`gyro_scale_sigma_init > 0`; not in 9D, where the magnetometer bounds the heading). The
+//!   (`gyro_scale_sigma_init > 0`; not in 9D, which has its own heading scale state, below). The
 //!   rate is corrected as `(ω_m − b)/(1 + k)` and the error propagates as
 //!   `φ̇ = −R·δb − R·diag(ω)·δk`, so `Φ` gains the block `−R·diag(ω)·dt`. The accelerometer
 //!   observes `δk` of an axis while the body turns about it with the axis horizontal (the tilt
@@ -52,9 +52,25 @@
 //!   bias (including its vertical component, which the accelerometer cannot see) within seconds.
 //! - **Heading (9D)**: the 9D orientation is `rot_z(δ) ⊗ q6`, the 6D estimate turned about the
 //!   vertical by the heading offset `δ`. Each magnetometer reading, rotated into the 6D earth
-//!   frame, gives the offset that puts the field's horizontal part to north; `δ` follows it with
-//!   the time constant `tau_mag_secs` (weights `2/(n+1)` over the first readings: fast initial
-//!   convergence that forgets the earliest readings, taken while the tilt still converged).
+//!   frame, gives the offset that puts the field's horizontal part to north; `δ` follows it in
+//!   a two-state Kalman filter (below) whose steady-state gain at rest is `dt/tau_mag_secs`
+//!   (weights of at least `2/(n+1)` over the first readings: fast initial convergence that
+//!   forgets the earliest readings, taken while the tilt still converged). Its variance grows
+//!   with time, not with readings, so a magnetometer that repeats readings (sample-and-hold,
+//!   skipped) or whose readings are judged disturbed does not slow the correction per second
+//!   (while disturbed, the variance is held: the first readings after a disturbance are often
+//!   still disturbed, and a catch-up gain made BROAD's disturbed trials 1.6× worse).
+//! - **Heading scale (9D)**: the 6D heading drifts by a gyro scale-factor error times the
+//!   angle turned *about the vertical*, which no accelerometer sees (on BROAD's rotation trials
+//!   the 6D heading drift is `s·∫ω_up dt` to within 0.3–1 ° rms, with `s` of −0.3 … −0.5 %:
+//!   30° over trial 08). The 9D heading filter has the state `[δ, s]`:
+//!   `δ̇ = −s·ω_up` (`ω_up` the vertical component of the bias-corrected rate in the 6D earth
+//!   frame), `ṡ` a random walk (`gyro_scale_walk_per_sqrt_s`), `s` clipped to
+//!   `gyro_scale_clip`, prior `gyro_scale_sigma_init` (0 switches it off); the magnetometer's
+//!   heading observes `δ`, and `s` through their correlation. The process noise of `δ` is the
+//!   gyro noise density `σ_g`, the reading's noise density `tau_mag·σ_g`. So after fast
+//!   turning the heading follows the learnt drift instead of lagging it by `tau_mag` (trial 08:
+//!   9D 4.78° → 3.58°).
 //!   Keeping the magnetometer out of the tilt/bias filter keeps magnetic disturbances out of the
 //!   inclination (the decoupling of Madgwick's and VQF's filters).
 //! - **Magnetic disturbances**: the field's norm and dip angle are compared with a reference
@@ -129,17 +145,19 @@ pub struct ImulabParams {
     /// (`use_mag` false) estimates the scale error `k` of each axis (the gyro reads
     /// `(1 + k)·ω + b`) as three more error states, observable through the accelerometer while
     /// the body turns about a horizontal axis; 0 switches the states off (the cheaper 6-state
-    /// filter). Not used in 9D: there the magnetometer bounds the heading drift a scale error
-    /// causes, and on BROAD the states made the 9D errors larger (0.71× → 0.75× VQF's mean).
-    /// Larger: learns faster, and more of the accelerometer's other errors. Read at
-    /// (re)initialisation. Default 0.002 (tuned on half of BROAD, see `BENCHMARKS.md`).
+    /// filter). In 9D the three states are not used (on BROAD they made the 9D errors larger,
+    /// 0.71× → 0.75× VQF's mean); there this is the prior of the one heading scale state
+    /// (the scale error of the rotation about the vertical, observed by the magnetometer; 0
+    /// switches it off). Larger: learns faster, and more of the sensors' other errors. Read at
+    /// (re)initialisation (9D: at the first magnetometer reading). Default 0.002 (tuned on
+    /// half of BROAD in 6D and, separately, in 9D; see `BENCHMARKS.md`).
     pub gyro_scale_sigma_init: f64,
     /// Random walk of the gyro scale-factor error, 1/√s (≥ 0): how fast the true scale may
-    /// wander (it also keeps the estimate able to follow). Larger: follows faster, noisier.
-    /// Default 1e-5.
+    /// wander (it also keeps the estimate able to follow); also the 9D heading scale state's.
+    /// Larger: follows faster, noisier. Default 1e-5.
     pub gyro_scale_walk_per_sqrt_s: f64,
-    /// Largest scale-error estimate per axis, dimensionless (> 0): the estimate is clipped to
-    /// this. Default 0.02 (2 %).
+    /// Largest scale-error estimate per axis (and of the 9D heading scale state),
+    /// dimensionless (> 0): the estimate is clipped to this. Default 0.02 (2 %).
     pub gyro_scale_clip: f64,
     /// The scale states learn from an accelerometer update only while the bias-corrected
     /// angular rate is below this, rad/s (> 0); above it the update still corrects tilt and
@@ -299,6 +317,12 @@ pub struct MagState {
     pub heading_offset_rad: f64,
     /// Readings used so far for `δ` (for the running-mean start).
     pub readings_used: u64,
+    /// Scale error of the 6D heading about the vertical, dimensionless: the 6D heading drifts
+    /// by `heading_scale_error` times the angle turned about the vertical.
+    pub heading_scale_error: f64,
+    /// Covariance `[P_δδ (rad²), P_δs (rad), P_ss]` of `[heading_offset_rad,
+    /// heading_scale_error]` (set at the first reading).
+    pub heading_cov: [f64; 3],
     /// Reference field norm, µT (0 before the first reading).
     pub ref_norm_ut: f64,
     /// Reference dip angle, rad (positive down).
@@ -439,8 +463,8 @@ const PARAM_TABLE: &[(&str, &str, f64, f64, &str)] = &[
         0.1,
         "Initial uncertainty of the gyro's per-axis scale-factor error (0.001 = 0.1 %); > 0 \
          estimates the scale errors as three more states in 6D (observable while the body turns \
-         about a horizontal axis), 0 switches them off; not used in 9D. Read at \
-         (re)initialisation.",
+         about a horizontal axis) and, in 9D, the scale error of the turning about the vertical \
+         (observed by the magnetometer); 0 switches them off. Read at (re)initialisation.",
     ),
     (
         "gyro_scale_walk_per_sqrt_s",
@@ -1016,6 +1040,44 @@ impl Imulab {
         st.rest = st.rest_secs >= p.rest_min_secs;
     }
 
+    /// The 9D heading filter's prediction: `δ ← δ − s·ω_up·dt`, `P ← Φ·P·Φᵀ + Q` with
+    /// `Φ = [[1, −ω_up·dt], [0, 1]]`, `Q = diag(σ_g²·dt, σ_s²·dt)` (no `δ` noise while the
+    /// magnetometer is judged disturbed). `ω_up` is the vertical (NED z) component of the
+    /// bias-corrected rate in the 6D earth frame.
+    fn heading_predict(&mut self, gyro: &Vector3<f64>, dt: f64) {
+        let p = &self.params;
+        let st = &mut self.state;
+        // The third row of R(q6) (only the vertical component is needed).
+        let q = st.q6.quaternion();
+        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+        let row = Vector3::new(
+            2.0 * (x * z - w * y),
+            2.0 * (y * z + w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        );
+        let w_up = row.dot(&(gyro - st.bias_rad_per_s));
+        let ms = &mut st.mag;
+        let g = w_up * dt;
+        ms.heading_offset_rad = wrap_angle(ms.heading_offset_rad - ms.heading_scale_error * g);
+        let [pdd, pds, pss] = ms.heading_cov;
+        let qd = if ms.disturbed {
+            0.0
+        } else {
+            p.gyro_noise_rad_per_s_sqrt_hz.powi(2) * dt
+        };
+        // With a zero prior the state is off: no walk either.
+        let qs = if p.gyro_scale_sigma_init > 0.0 {
+            p.gyro_scale_walk_per_sqrt_s.powi(2) * dt
+        } else {
+            0.0
+        };
+        ms.heading_cov = [
+            pdd - 2.0 * g * pds + g * g * pss + qd,
+            pds - g * pss,
+            pss + qs,
+        ];
+    }
+
     fn mag_update(&mut self, m: Vector3<f64>, dt: f64) {
         let p = self.params;
         let norm = m.norm();
@@ -1069,13 +1131,23 @@ impl Imulab {
         // δ that puts the field's horizontal part to north: rot_z(δ)·h has y = 0, x > 0.
         let target = -h.y.atan2(h.x);
         ms.readings_used += 1;
+        // σ_δ = gyro noise density, σ_m = tau·σ_δ: the rest steady-state gain is dt/tau.
+        let sd = p.gyro_noise_rad_per_s_sqrt_hz;
+        let sm2 = (p.tau_mag_secs * sd).powi(2);
+        if ms.readings_used == 1 {
+            ms.heading_cov = [sm2 / p.tau_mag_secs, 0.0, p.gyro_scale_sigma_init.powi(2)];
+        }
+        let [pdd, pds, pss] = ms.heading_cov;
+        let s = pdd + sm2 / dt.max(1e-12);
+        let (kd, ks) = (pdd / s, pds / s);
+        ms.heading_cov = [pdd - kd * pdd, pds - kd * pds, pss - ks * pds];
         // Weights growing linearly over the first readings (2/(n+1)): a fast start that forgets
         // the earliest readings, taken while the tilt was still converging.
-        let k = (dt / p.tau_mag_secs)
-            .max(2.0 / (ms.readings_used + 1) as f64)
-            .min(1.0);
-        ms.heading_offset_rad =
-            wrap_angle(ms.heading_offset_rad + k * wrap_angle(target - ms.heading_offset_rad));
+        let k = kd.max(2.0 / (ms.readings_used + 1) as f64).min(1.0);
+        let innovation = wrap_angle(target - ms.heading_offset_rad);
+        ms.heading_offset_rad = wrap_angle(ms.heading_offset_rad + k * innovation);
+        let clip = p.gyro_scale_clip;
+        ms.heading_scale_error = (ms.heading_scale_error + ks * innovation).clamp(-clip, clip);
     }
 }
 
@@ -1083,9 +1155,10 @@ impl OrientationFilter for Imulab {
     fn mag_calibration_changed(&mut self) {
         // The reference norm and dip were of the old correction: re-acquire them (and the
         // heading offset's fast start) from the next readings; the heading offset itself is
-        // the best guess until then.
+        // the best guess until then, and the heading scale error is the gyro's.
         self.state.mag = MagState {
             heading_offset_rad: self.state.mag.heading_offset_rad,
+            heading_scale_error: self.state.mag.heading_scale_error,
             ..MagState::default()
         };
     }
@@ -1169,6 +1242,9 @@ impl OrientationFilter for Imulab {
         if let Some(a) = a {
             self.accel_update(&a, &gyro_rad_per_s, dt);
         }
+        if self.params.use_mag && self.state.mag.readings_used > 0 {
+            self.heading_predict(&gyro_rad_per_s, dt);
+        }
         if let Some(m) = m {
             self.mag_update(m, dt);
         }
@@ -1207,6 +1283,11 @@ impl OrientationFilter for Imulab {
                 ("gyro_scale_error_y", st.gyro_scale_error.y),
                 ("gyro_scale_error_z", st.gyro_scale_error.z),
                 ("heading_offset_rad", st.mag.heading_offset_rad),
+                ("heading_scale_error", st.mag.heading_scale_error),
+                (
+                    "heading_offset_sigma_rad",
+                    st.mag.heading_cov[0].max(0.0).sqrt(),
+                ),
                 ("mag_ref_norm_ut", st.mag.ref_norm_ut),
                 ("mag_ref_dip_rad", st.mag.ref_dip_rad),
             ],

@@ -1,0 +1,98 @@
+//! imulab's 9D heading scale state (`MagState::heading_scale_error`, prior
+//! `gyro_scale_sigma_init`) on simulated recordings with a known gyro scale error: fast turning
+//! with a gyro that reads every axis too high makes the 6D heading drift by the scale error
+//! times the angle turned about the vertical; the 9D filter learns that error from the
+//! magnetometer and its heading error falls, and without a scale error it learns nothing.
+
+use imulab_core::filter::{Imulab, ImulabParams, OrientationFilter, metrics, run_filter};
+use imulab_core::formats::reference::reference_from_truth;
+use imulab_core::rotation::quat_from_ypr;
+use imulab_core::sim::{MotionConfig, RestPeriod, SimConfig, SimOutput, simulate};
+use nalgebra::Vector3;
+
+/// The simulated gyro's scale error, the same on every axis (so the heading drift is exactly
+/// the scale error times the angle turned about the vertical): +5 ‰.
+const SCALE: f64 = 0.005;
+
+/// 180 s at 100 Hz, 5 s rest at the start, fast turning (up to 2 rad/s per axis, mostly
+/// steady rates, so the body keeps turning one way), default noise.
+fn config(seed: u64, scale: f64) -> SimConfig {
+    SimConfig {
+        duration_secs: 180.0,
+        seed,
+        gyro_scale_error: Vector3::repeat(scale),
+        initial_earth_from_body: quat_from_ypr(0.4, 0.1, -0.2),
+        motion: MotionConfig {
+            amplitude_rad_per_s: 2.0,
+            steady_fraction: 0.7,
+            rest_periods: vec![RestPeriod {
+                start_secs: 0.0,
+                duration_secs: 5.0,
+            }],
+            ..MotionConfig::default()
+        },
+        ..SimConfig::default()
+    }
+}
+
+/// The defaults (BROAD's gyro noise, prior 2 ‰) with the given prior of the heading scale
+/// state (0: off).
+fn params(sigma: f64) -> ImulabParams {
+    ImulabParams {
+        gyro_scale_sigma_init: sigma,
+        ..ImulabParams::default()
+    }
+}
+
+/// 9D total RMSE (degrees, no alignment) after the first rest, and the final estimate of the
+/// heading scale error.
+fn run(out: &SimOutput, params: ImulabParams) -> (f64, f64) {
+    let mut f = Imulab::new(params).expect("valid parameters");
+    let est = run_filter(&mut f, &out.samples);
+    let times: Vec<f64> = out.samples.iter().map(|s| s.time_secs).collect();
+    let reference = reference_from_truth(&times, &out.truth.earth_from_body, 5.0);
+    let e = metrics::broad_errors(&est, &reference, false).expect("samples scored");
+    (
+        e.total_rms_rad.to_degrees(),
+        f.state().mag.heading_scale_error,
+    )
+}
+
+#[test]
+fn heading_scale_state_learns_a_known_scale_error_from_the_magnetometer() {
+    for seed in [1, 2] {
+        let out = simulate(&config(seed, SCALE)).expect("valid config");
+        let (e_off, s_off) = run(&out, params(0.0));
+        let (e_on, s) = run(&out, ImulabParams::default());
+        eprintln!(
+            "seed {seed}: s = {:.2} ‰ (truth 5), 9D total {e_on:.3}° (state off {e_off:.3}°)",
+            s * 1e3
+        );
+        assert!(s_off.abs() < 1e-15, "state off: no estimate, {s_off}");
+        // The prior (2 ‰, tuned on BROAD) keeps the estimate cautious: measured s = 1.9–2.1 ‰
+        // and 0.76–0.80× the error without the state (seeds 1, 2).
+        assert!(s > 0.2 * SCALE && s < 1.5 * SCALE, "seed {seed}: s = {s}");
+        assert!(
+            e_on < 0.85 * e_off,
+            "seed {seed}: {e_on:.3}° vs {e_off:.3}°"
+        );
+    }
+}
+
+#[test]
+fn no_spurious_heading_scale_without_a_scale_error() {
+    for seed in [1, 2] {
+        let out = simulate(&config(seed, 0.0)).expect("valid config");
+        let (e_off, _) = run(&out, params(0.0));
+        let (e_on, s) = run(&out, ImulabParams::default());
+        eprintln!(
+            "seed {seed}: s = {:.3} ‰, {e_on:.3}° vs {e_off:.3}°",
+            s * 1e3
+        );
+        assert!(s.abs() < 1e-3, "seed {seed}: spurious scale {s}");
+        assert!(
+            e_on < 1.2 * e_off + 0.05,
+            "seed {seed}: {e_on:.3}° vs {e_off:.3}°"
+        );
+    }
+}
