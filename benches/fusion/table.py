@@ -37,7 +37,8 @@ def main():
                  "Reference implementations run in the same benchmark run on the same files. "
                  "imulab's parameters: one set for all trials (its defaults, tuned on all 18 "
                  "trials: the same data it is scored on; the 6D gyro-scale parameters tuned on "
-                 "nine trials and checked on the other nine, see \"6D gyro scale states\" below).")
+                 "nine trials and checked on the other nine, see \"6D gyro scale states\" below; "
+                 "the 9D heading scale state likewise, see \"9D undisturbed (session 7)\").")
     lines.append("")
     for dim in ["9d", "6d"]:
         lines.append(f"**{dim.upper()}, mean over the group** (total / heading / inclination; "

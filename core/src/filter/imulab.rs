@@ -1058,7 +1058,6 @@ impl Imulab {
         let w_up = row.dot(&(gyro - st.bias_rad_per_s));
         let ms = &mut st.mag;
         let g = w_up * dt;
-        ms.heading_offset_rad = wrap_angle(ms.heading_offset_rad - ms.heading_scale_error * g);
         let [pdd, pds, pss] = ms.heading_cov;
         let qd = if ms.disturbed {
             0.0
@@ -1071,11 +1070,17 @@ impl Imulab {
         } else {
             0.0
         };
-        ms.heading_cov = [
+        let cov = [
             pdd - 2.0 * g * pds + g * g * pss + qd,
             pds - g * pss,
             pss + qs,
         ];
+        let offset = ms.heading_offset_rad - ms.heading_scale_error * g;
+        // A rate beyond ≈ 1e154 rad/s overflows the covariance (fuzzed): no heading step then.
+        if offset.is_finite() && cov.iter().all(|v| v.is_finite()) {
+            ms.heading_offset_rad = wrap_angle(offset);
+            ms.heading_cov = cov;
+        }
     }
 
     fn mag_update(&mut self, m: Vector3<f64>, dt: f64) {
