@@ -4,7 +4,7 @@
 //! times the angle turned about the vertical; the 9D filter learns that error from the
 //! magnetometer and its heading error falls, and without a scale error it learns nothing.
 
-use imulab_core::filter::{Imulab, ImulabParams, OrientationFilter, metrics, run_filter};
+use imulab_core::filter::{Imulab, ImulabParams, metrics, run_filter};
 use imulab_core::formats::reference::reference_from_truth;
 use imulab_core::rotation::quat_from_ypr;
 use imulab_core::sim::{MotionConfig, RestPeriod, SimConfig, SimOutput, simulate};
