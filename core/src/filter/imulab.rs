@@ -59,7 +59,7 @@
 //!   with time, not with readings, so a magnetometer that repeats readings (sample-and-hold,
 //!   skipped) or whose readings are judged disturbed does not slow the correction per second
 //!   (while disturbed, the variance is held: the first readings after a disturbance are often
-//!   still disturbed, and a catch-up gain made BROAD's disturbed trials 1.6× worse).
+//!   still disturbed: a catch-up gain made BROAD's disturbed group 0.56 → 0.65× VQF's error).
 //! - **Heading scale (9D)**: the 6D heading drifts by a gyro scale-factor error times the
 //!   angle turned *about the vertical*, which no accelerometer sees (on BROAD's rotation trials
 //!   the 6D heading drift is `s·∫ω_up dt` to within 0.3–1 ° rms, with `s` of −0.3 … −0.5 %:
