@@ -270,3 +270,38 @@ fn the_ecompass_inclination_stays_finite_when_its_low_pass_cancels_to_zero() {
     assert_finite_unit(&f.earth_from_body(), "after the cancelling reading");
     assert_eq!(f.earth_from_body(), before, "no direction, no update");
 }
+
+#[test]
+fn imulab_at_rest_survives_a_vanishing_time_step() {
+    // At rest (here at once: `rest_min_secs` 0) the bias update's measurement variance is
+    // density / dt; with dt = 1e-316 s (or 1e-200) it overflowed and its 3 × 3 inverse was NaN,
+    // which went into the bias and the scale states (found by `filters`). Such a step is now no
+    // measurement.
+    let gyro = Vector3::new(0.01, -0.02, 0.3);
+    let accel = Some(Vector3::new(0.1, 0.2, -9.8));
+    let mag = Some(Vector3::new(20.0, 1.0, 40.0));
+    for use_mag in [false, true] {
+        for dt in [1.283_989_46e-316, 1e-300, 1e-200] {
+            let mut f = build_filter("imulab", use_mag).expect("registered");
+            f.set_parameter("rest_min_secs", 0.0).expect("in range");
+            f.update(0.01, gyro, accel, mag);
+            f.update(dt, gyro, accel, mag);
+            let internals = f.internals();
+            assert_eq!(internals.rest, Some(true), "at rest");
+            for (name, value) in &internals.scalars {
+                assert!(
+                    value.is_finite(),
+                    "dt {dt:e}, 9D {use_mag}: {name} = {value}"
+                );
+            }
+            assert!(
+                internals
+                    .gyro_bias_rad_per_s
+                    .is_some_and(|b| b.iter().all(|v| v.is_finite())),
+                "dt {dt:e}: bias {:?}",
+                internals.gyro_bias_rad_per_s
+            );
+            assert_finite_unit(&f.earth_from_body(), "after the tiny step");
+        }
+    }
+}

@@ -1001,7 +1001,9 @@ impl Imulab {
         for i in 0..3 {
             s[(i, i)] += r;
         }
-        let Some(s_inv) = s.try_inverse() else {
+        // A tiny `dt` makes `r` (and so `S`) overflow; its inverse is then not finite: no
+        // usable measurement (found by the `filters` fuzz target: `dt` 1e-316 s at rest).
+        let Some(s_inv) = s.try_inverse().filter(|m| m.iter().all(|v| v.is_finite())) else {
             return;
         };
         // Innovation: predicted δb minus measured (b_est − ω): z = b_est − ω (at rest ω = 0,
