@@ -10,6 +10,8 @@
 //! the last restored sample's. The restored samples are checked against an independent run of
 //! the same simulated device in this process (a simulated clock), sample for sample.
 
+mod common;
+
 use std::io::{BufRead as _, BufReader};
 use std::os::unix::process::ExitStatusExt as _;
 use std::path::{Path, PathBuf};
@@ -130,18 +132,6 @@ fn truth(samples: usize) -> Vec<ImuSample> {
     session.recorder().expect("recording").samples().to_vec()
 }
 
-fn same(a: &ImuSample, b: &ImuSample) -> bool {
-    let v = |x: Option<nalgebra::Vector3<f64>>, y: Option<nalgebra::Vector3<f64>>| match (x, y) {
-        (Some(x), Some(y)) => (x - y).norm() <= 1e-12 * (1.0 + y.norm()),
-        (None, None) => true,
-        _ => false,
-    };
-    (a.time_secs - b.time_secs).abs() < 1e-12
-        && v(a.gyro_rad_per_s, b.gyro_rad_per_s)
-        && v(a.accel_m_per_s2, b.accel_m_per_s2)
-        && v(a.mag_ut, b.mag_ut)
-}
-
 #[test]
 fn a_recording_survives_kill_9_losing_at_most_a_second() {
     // Three kills at different phases of the 0.25-s flush.
@@ -181,7 +171,10 @@ fn a_recording_survives_kill_9_losing_at_most_a_second() {
         let want = truth(restored.len());
         assert!(want.len() >= restored.len());
         for (i, (got, want)) in restored.iter().zip(&want).enumerate() {
-            assert!(same(got, want), "sample {i}: {got:?} vs {want:?}");
+            assert!(
+                common::same_sample(got, want),
+                "sample {i}: {got:?} vs {want:?}"
+            );
         }
         results.push(lost_secs);
         let _ = std::fs::remove_dir_all(&dir);

@@ -4,6 +4,8 @@
 //! force re-applied; Discard deletes it; a recording stopped normally leaves no journal. Time is
 //! driven through the API (kittest frames, `LiveSession::step`), never slept.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
 
@@ -43,18 +45,6 @@ fn app_with_journal(dir: &Path) -> ImulabApp {
     let mut app = ImulabApp::new_for_tests();
     app.set_journal_factory(Some(factory(dir)));
     app
-}
-
-fn close(a: &ImuSample, b: &ImuSample) -> bool {
-    let v = |x: Option<nalgebra::Vector3<f64>>, y: Option<nalgebra::Vector3<f64>>| match (x, y) {
-        (Some(x), Some(y)) => (x - y).norm() <= 1e-12 * (1.0 + y.norm()),
-        (None, None) => true,
-        _ => false,
-    };
-    (a.time_secs - b.time_secs).abs() < 1e-12
-        && v(a.gyro_rad_per_s, b.gyro_rad_per_s)
-        && v(a.accel_m_per_s2, b.accel_m_per_s2)
-        && v(a.mag_ut, b.mag_ut)
 }
 
 #[test]
@@ -144,7 +134,7 @@ fn a_recording_cut_off_mid_way_is_offered_and_restored_with_its_samples_and_cali
             .samples()
             .iter()
             .zip(&recorded)
-            .all(|(a, b)| close(a, b)),
+            .all(|(a, b)| common::same_sample(a, b)),
         "restored samples differ from the recorded ones"
     );
     // The calibration in force was re-applied.

@@ -109,3 +109,20 @@ impl<F: FnMut(Vec<u8>, f64) -> Vec<u8>> imulab_app::live::LiveSource for Tampere
         Some(&self.inner)
     }
 }
+
+/// Whether two samples are the same to rounding (times within 1e-12 s, each reading within a
+/// relative 1e-12, the same sensors present): a sample after a write and read back.
+pub fn same_sample(
+    a: &imulab_core::formats::ImuSample,
+    b: &imulab_core::formats::ImuSample,
+) -> bool {
+    let v = |x: Option<nalgebra::Vector3<f64>>, y: Option<nalgebra::Vector3<f64>>| match (x, y) {
+        (Some(x), Some(y)) => (x - y).norm() <= 1e-12 * (1.0 + y.norm()),
+        (None, None) => true,
+        _ => false,
+    };
+    (a.time_secs - b.time_secs).abs() < 1e-12
+        && v(a.gyro_rad_per_s, b.gyro_rad_per_s)
+        && v(a.accel_m_per_s2, b.accel_m_per_s2)
+        && v(a.mag_ut, b.mag_ut)
+}
