@@ -358,7 +358,8 @@ pub fn run(args: &CalibrateArgs) -> Result<(), String> {
     let report = run_calibration(&readings, model, args.field)
         .map_err(|e| format!("{}: {e}", path.display()))?;
     if let Some(format) = format {
-        let bytes = export::export(&report, format);
+        let bytes = export::export(&report, format)
+            .map_err(|e| format!("{}: {e}: nothing written", path.display()))?;
         let Some(out) = args.out.as_deref().filter(|p| *p != "-") else {
             let bytes = if format.is_binary() {
                 bytes
@@ -377,7 +378,9 @@ pub fn run(args: &CalibrateArgs) -> Result<(), String> {
         );
     }
     let written = if args.json {
-        write_stdout(&with_newline(export::export(&report, ExportFormat::Json)))
+        let json = export::export(&report, ExportFormat::Json)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        write_stdout(&with_newline(json))
     } else {
         write_stdout(summary(&report, &readings).as_bytes())
     };

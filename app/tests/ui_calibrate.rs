@@ -415,7 +415,7 @@ fn each_available_export_format_is_saved_with_the_exported_bytes() {
     let report = h.state().mode.report().expect("fit").clone();
     let mut saved = 0;
     for format in ExportFormat::ALL {
-        let expected = export(&report, format);
+        let expected = export(&report, format).expect("the demo's calibration exports");
         assert!(!expected.is_empty(), "{format:?}");
         if format == ExportFormat::MotionCal {
             assert_eq!(expected.len(), 68, "MotionCal's packet");

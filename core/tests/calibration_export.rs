@@ -2,7 +2,9 @@
 //! format's convention mapped to `m_cal = soft_iron · (m_raw − hard_iron)`), the `MotionCal`
 //! packet's extras, and `import` never panicking on any bytes.
 
-use imulab_core::calibration::export::{ExportExtras, ExportFormat, export, export_with, import};
+use imulab_core::calibration::export::{
+    ExportError, ExportExtras, ExportFormat, export, export_with, import,
+};
 use imulab_core::calibration::packet::decode_motioncal_packet;
 use imulab_core::calibration::{CalibrateOptions, CalibrationReport, calibrate};
 use imulab_core::sim::Prng;
@@ -39,7 +41,7 @@ fn every_format_round_trips_in_its_own_convention() {
         let r = report(units_are_ut, scale);
         let c = &r.calibration;
         for format in ExportFormat::ALL {
-            let bytes = export(&r, format);
+            let bytes = export(&r, format).expect("a finite calibration exports");
             assert_eq!(format.is_binary(), format == ExportFormat::MotionCal);
             let back = import(format, &bytes).unwrap_or_else(|e| panic!("{format}: {e}"));
             let (tol_h, tol_s) = match format {
@@ -68,7 +70,8 @@ fn every_format_round_trips_in_its_own_convention() {
             }
         }
         // MATLAB's A multiplies row vectors from the right: (m − b)·A = (S·(m − h))ᵀ.
-        let text = String::from_utf8(export(&r, ExportFormat::Matlab)).expect("UTF-8");
+        let text =
+            String::from_utf8(export(&r, ExportFormat::Matlab).expect("exports")).expect("UTF-8");
         let a_line = text
             .lines()
             .find(|l| l.starts_with("A = ["))
@@ -99,14 +102,15 @@ fn the_motioncal_packet_carries_the_given_offsets() {
         accel_offset_m_s2: Vector3::new(0.125, -0.25, 0.5),
         gyro_offset_rad_s: Vector3::new(0.01, -0.02, 0.03),
     };
-    let bytes = export_with(&r, ExportFormat::MotionCal, &extras);
+    let bytes = export_with(&r, ExportFormat::MotionCal, &extras).expect("within f32");
     let p = decode_motioncal_packet(&bytes).expect("valid packet");
     // 0.125, −0.25 and 0.5 are exact in f32.
     for (got, want) in p.accel_offset_m_s2.iter().zip([0.125, -0.25, 0.5]) {
         assert!((got - want).abs() < f32::EPSILON);
     }
     assert!((f64::from(p.gyro_offset_rad_s[2]) - 0.03).abs() < 1e-8);
-    let plain = decode_motioncal_packet(&export(&r, ExportFormat::MotionCal)).expect("valid");
+    let plain = decode_motioncal_packet(&export(&r, ExportFormat::MotionCal).expect("within f32"))
+        .expect("valid");
     assert!(plain.accel_offset_m_s2.iter().all(|v| *v == 0.0));
     // The packet's field strength is |m_cal|: soft iron of determinant 1 with the fitted B.
     assert!((f64::from(p.field_strength_ut) - r.calibration.field_strength).abs() < 1e-4);
@@ -117,7 +121,7 @@ fn import_never_panics_on_any_bytes() {
     let r = report(true, 1.0);
     let mut rng = Prng::new(9);
     for format in ExportFormat::ALL {
-        let good = export(&r, format);
+        let good = export(&r, format).expect("exports");
         // Every truncation.
         for n in 0..good.len() {
             let _ = import(format, &good[..n]);
@@ -137,7 +141,7 @@ fn import_never_panics_on_any_bytes() {
         for other in ExportFormat::ALL {
             if other != format {
                 assert!(
-                    import(format, &export(&r, other)).is_err(),
+                    import(format, &export(&r, other).expect("exports")).is_err(),
                     "{format} accepted {other}"
                 );
             }
@@ -155,4 +159,40 @@ fn import_never_panics_on_any_bytes() {
             assert!(import(format, junk).is_err(), "{format}: {junk:?}");
         }
     }
+}
+
+#[test]
+fn a_calibration_beyond_f32_has_no_motioncal_packet_but_its_text_exports() {
+    // (field, row-major index into hard iron (0..3), field strength (3), soft iron (4..13)).
+    for (field, at, value) in [
+        ("hard_iron[0]", 0, 1e39),
+        ("field_strength", 3, f64::INFINITY),
+        ("soft_iron[1][2]", 4 + 5, -1e300),
+        ("soft_iron[2][0]", 4 + 6, f64::NAN),
+    ] {
+        let mut r = report(true, 1.0);
+        let c = &mut r.calibration;
+        match at {
+            0..3 => c.hard_iron[at] = value,
+            3 => c.field_strength = value,
+            _ => c.soft_iron[((at - 4) / 3, (at - 4) % 3)] = value,
+        }
+        let e = export(&r, ExportFormat::MotionCal).expect_err("beyond f32");
+        assert!(
+            matches!(&e, ExportError::NotRepresentable { field: f, .. } if f == field),
+            "{field}: {e}"
+        );
+        assert!(e.to_string().starts_with(field), "{e}");
+        // The text formats carry any f64 (JSON writes a non-finite value as null).
+        for format in ExportFormat::ALL
+            .into_iter()
+            .filter(|f| *f != ExportFormat::MotionCal)
+        {
+            assert!(export(&r, format).is_ok_and(|b| !b.is_empty()), "{format}");
+        }
+    }
+    // f32::MAX itself is carried.
+    let mut r = report(true, 1.0);
+    r.calibration.hard_iron.y = f64::from(f32::MAX);
+    assert!(export(&r, ExportFormat::MotionCal).is_ok());
 }

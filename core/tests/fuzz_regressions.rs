@@ -59,7 +59,8 @@ fn huge_rotation_vectors_and_axes_give_unit_quaternions() {
 
 #[test]
 fn a_motioncal_packet_with_infinities_is_not_imported() {
-    // A calibration beyond f32's range exports as infinity; importing it back must refuse.
+    // A calibration beyond f32's range exported as infinity (export refuses it now:
+    // `calibration_export.rs`); a packet holding one must not import.
     let packet = MotionCalPacket {
         mag_hard_iron_ut: [f32::NEG_INFINITY, 0.0, 0.0],
         ..MotionCalPacket::default()

@@ -599,8 +599,11 @@ fn exports_ui(
     ui.horizontal_wrapped(|ui| {
         for format in ExportFormat::ALL {
             let bytes = fit.export_bytes(format);
+            let problem = fit
+                .export_problem(format)
+                .unwrap_or("this export produced no bytes");
             let hover = if bytes.is_empty() {
-                "this export produced no bytes".to_owned()
+                problem.to_owned()
             } else {
                 format!(
                     "Save {} ({} bytes): {}",
@@ -612,7 +615,7 @@ fn exports_ui(
             if ui
                 .add_enabled(!bytes.is_empty(), egui::Button::new(export_label(format)))
                 .on_hover_text(hover)
-                .on_disabled_hover_text("this export produced no bytes")
+                .on_disabled_hover_text(problem)
                 .clicked()
             {
                 actions.push(Action::SaveFile {

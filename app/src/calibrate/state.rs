@@ -323,8 +323,8 @@ pub struct MainFit {
     pub status: Vec<PointStatus>,
     /// RMS of the residuals of the used points (readings' units).
     pub rms: f64,
-    /// Every export format's bytes.
-    pub exports: Vec<(ExportFormat, Vec<u8>)>,
+    /// Every export format's bytes, or why the format cannot carry this calibration.
+    pub exports: Vec<(ExportFormat, Result<Vec<u8>, String>)>,
 }
 
 impl FitKey {
@@ -378,7 +378,7 @@ impl MainFit {
         let exports = match &result {
             Ok(report) => ExportFormat::ALL
                 .into_iter()
-                .map(|f| (f, exports::export(report, f)))
+                .map(|f| (f, exports::export(report, f).map_err(|e| e.to_string())))
                 .collect(),
             Err(_) => Vec::new(),
         };
@@ -402,7 +402,17 @@ impl MainFit {
         self.exports
             .iter()
             .find(|(f, _)| *f == format)
-            .map_or(&[][..], |(_, b)| b.as_slice())
+            .and_then(|(_, b)| b.as_ref().ok())
+            .map_or(&[][..], Vec::as_slice)
+    }
+
+    /// Why one export is unavailable (a value its format cannot carry), if it is.
+    pub fn export_problem(&self, format: ExportFormat) -> Option<&str> {
+        self.exports
+            .iter()
+            .find(|(f, _)| *f == format)
+            .and_then(|(_, b)| b.as_ref().err())
+            .map(String::as_str)
     }
 }
 

@@ -117,7 +117,18 @@ fn check_report(what: &str, report: &CalibrationReport, count: usize) {
     );
     // Every export can be written and read back with finite numbers.
     for format in ExportFormat::ALL {
-        let bytes = export(report, format);
+        let bytes = match export(report, format) {
+            Ok(bytes) => bytes,
+            Err(e) => {
+                // Only the MotionCal packet's f32 can refuse a finite calibration.
+                assert_eq!(
+                    format,
+                    ExportFormat::MotionCal,
+                    "{what}: {format:?} export: {e}"
+                );
+                continue;
+            }
+        };
         if let Ok(back) = import(format, &bytes) {
             assert!(
                 finite3(&back.hard_iron) && back.soft_iron.iter().all(|x| x.is_finite()),

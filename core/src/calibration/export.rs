@@ -199,6 +199,17 @@ pub enum ExportError {
         /// What is missing or wrong.
         reason: String,
     },
+    /// A value the format's numbers cannot carry: NaN, infinite, or beyond `f32`'s range
+    /// (`|x| > f32::MAX`) in the `MotionCal` packet, which would hold ±inf.
+    #[error("{field} is {value:e}, which the {format} export's numbers cannot carry")]
+    NotRepresentable {
+        /// The format's CLI name.
+        format: &'static str,
+        /// The field, as `imulab calibrate --json` names it (`hard_iron[0]`, `soft_iron[1][2]` …).
+        field: String,
+        /// Its value.
+        value: f64,
+    },
     /// The `MotionCal` packet is invalid.
     #[error("{source}")]
     Packet {
@@ -219,40 +230,82 @@ pub fn units_label(report: &CalibrationReport) -> &'static str {
 }
 
 /// Exports `report` in `format` with no extras (zero accelerometer and gyroscope offsets).
-pub fn export(report: &CalibrationReport, format: ExportFormat) -> Vec<u8> {
+///
+/// # Errors
+/// [`ExportError::NotRepresentable`] for the `MotionCal` packet of a calibration with a value
+/// its `f32` cannot carry (the text formats write every finite `f64`).
+pub fn export(report: &CalibrationReport, format: ExportFormat) -> Result<Vec<u8>, ExportError> {
     export_with(report, format, &ExportExtras::default())
 }
 
 /// Exports `report` in `format`; `extras` fill the `MotionCal` packet's offsets.
+///
+/// # Errors
+/// As [`export`].
 pub fn export_with(
     report: &CalibrationReport,
     format: ExportFormat,
     extras: &ExportExtras,
-) -> Vec<u8> {
-    match format {
+) -> Result<Vec<u8>, ExportError> {
+    Ok(match format {
         ExportFormat::Json => json(report).into_bytes(),
         ExportFormat::CHeader => c_header(report).into_bytes(),
         ExportFormat::MotionCal => {
-            encode_motioncal_packet(&motioncal_packet(report, extras)).to_vec()
+            encode_motioncal_packet(&motioncal_packet(report, extras)?).to_vec()
         }
         ExportFormat::Fusion => fusion(report).into_bytes(),
         ExportFormat::Matlab => matlab(report).into_bytes(),
         ExportFormat::Magneto => magneto(report).into_bytes(),
-    }
+    })
 }
 
 /// The `MotionCal` packet of a report (floats rounded to `f32`).
+///
+/// # Errors
+/// [`ExportError::NotRepresentable`] naming the first value (offsets, hard iron, field
+/// strength, soft iron, in the packet's order) that is NaN, infinite or beyond `±f32::MAX`:
+/// the packet would carry it as NaN or ±inf, which firmware takes as a calibration.
 #[allow(clippy::cast_possible_truncation)] // f64 → f32 is the packet's precision.
-pub fn motioncal_packet(report: &CalibrationReport, extras: &ExportExtras) -> MotionCalPacket {
+pub fn motioncal_packet(
+    report: &CalibrationReport,
+    extras: &ExportExtras,
+) -> Result<MotionCalPacket, ExportError> {
     let c = &report.calibration;
+    let max = f64::from(f32::MAX);
+    let check = |field: &dyn Fn() -> String, value: f64| {
+        if value.is_finite() && value.abs() <= max {
+            Ok(())
+        } else {
+            Err(ExportError::NotRepresentable {
+                format: ExportFormat::MotionCal.name(),
+                field: field(),
+                value,
+            })
+        }
+    };
+    for (name, v) in [
+        ("accel_offset", &extras.accel_offset_m_s2),
+        ("gyro_offset", &extras.gyro_offset_rad_s),
+        ("hard_iron", &c.hard_iron),
+    ] {
+        for (i, x) in v.iter().enumerate() {
+            check(&|| format!("{name}[{i}]"), *x)?;
+        }
+    }
+    check(&|| "field_strength".to_owned(), c.field_strength)?;
+    for i in 0..3 {
+        for j in 0..3 {
+            check(&|| format!("soft_iron[{i}][{j}]"), c.soft_iron[(i, j)])?;
+        }
+    }
     let v = |v: &Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
-    MotionCalPacket {
+    Ok(MotionCalPacket {
         accel_offset_m_s2: v(&extras.accel_offset_m_s2),
         gyro_offset_rad_s: v(&extras.gyro_offset_rad_s),
         mag_hard_iron_ut: v(&c.hard_iron),
         field_strength_ut: c.field_strength as f32,
         soft_iron: std::array::from_fn(|i| std::array::from_fn(|j| c.soft_iron[(i, j)] as f32)),
-    }
+    })
 }
 
 /// Shortest round-trip decimal of an `f64`, or `null` if not finite (JSON).
