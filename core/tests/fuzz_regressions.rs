@@ -306,3 +306,28 @@ fn imulab_at_rest_survives_a_vanishing_time_step() {
         }
     }
 }
+
+#[test]
+fn a_still_window_of_enormous_gyro_readings_gives_no_infinite_bias() {
+    // Equal readings of 8e307 rad/s are "still" (zero spread) and a window of two sums to a
+    // finite 1.6e308, but two such windows summed to ∞: the bias came out as ∞ (found by
+    // `calib_fits`). Such readings are not rates: their window is skipped like a non-finite
+    // one, and a recording of nothing else has no still window.
+    use imulab_core::calibration::gyro_bias_at_rest;
+    let rest = Vector3::new(0.01, -0.02, 0.005);
+    let huge = Vector3::new(0.01, -0.02, 8.0e307);
+    let mut readings = vec![huge; 40];
+    readings.extend(std::iter::repeat_n(rest, 40));
+    let bias = gyro_bias_at_rest(&readings, 2, 0.01).expect("the still, finite half");
+    assert_eq!(bias.samples_used, 40);
+    assert!((bias.bias_rad_per_s - rest).norm() < 1e-15, "{bias:?}");
+    assert!(matches!(
+        gyro_bias_at_rest(&[huge; 40], 2, 0.01),
+        Err(CalibError::TooFewPoints { .. })
+    ));
+    // Up to the bound the sums stay finite.
+    let big = Vector3::repeat(1e100);
+    let b = gyro_bias_at_rest(&[big; 40], 8, 1.0).expect("still");
+    assert!(b.bias_rad_per_s.iter().all(|v| v.is_finite()));
+    assert!(b.std_rad_per_s.iter().all(|v| v.is_finite()));
+}

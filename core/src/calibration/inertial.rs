@@ -61,9 +61,15 @@ pub struct GyroBias {
     pub samples_used: usize,
 }
 
+/// A gyro reading beyond this (rad/s, any axis) is not a rate: its window is skipped like one
+/// with a non-finite reading. Below it the sums of readings and their squares cannot overflow
+/// (a still window of 1e308 rad/s readings once summed to ∞, found by fuzzing).
+const MAX_GYRO_READING_RAD_PER_S: f64 = 1e100;
+
 /// Gyro bias at rest: splits the readings (rad/s) into windows of `window` samples, keeps the
 /// windows whose per-axis standard deviation is below `max_std_rad_per_s` (the board was
-/// still), and averages them. Non-finite readings spoil only their window.
+/// still), and averages them. Non-finite readings, and readings beyond 1e100 rad/s, spoil only
+/// their window.
 pub fn gyro_bias_at_rest(
     gyro_rad_per_s: &[Vector3<f64>],
     window: usize,
@@ -80,7 +86,10 @@ pub fn gyro_bias_at_rest(
     let mut sum2 = Vector3::zeros();
     let mut count = 0_usize;
     for chunk in gyro_rad_per_s.chunks_exact(window) {
-        if chunk.iter().any(|g| !g.iter().all(|v| v.is_finite())) {
+        if chunk
+            .iter()
+            .any(|g| !g.iter().all(|v| v.abs() <= MAX_GYRO_READING_RAD_PER_S))
+        {
             continue;
         }
         let n = chunk.len() as f64;
