@@ -153,6 +153,11 @@ def main():
     ap.add_argument("--no-ahrs", action="store_true", help="skip ahrs Mahony/Madgwick (slow, pure Python)")
     ap.add_argument("--score-csv", default=None, help="also score the Rust runner's quaternion CSVs in DIR")
     ap.add_argument("--trials", default=None, help="comma-separated trial name prefixes (default all)")
+    ap.add_argument("--reversed", action="store_true",
+                    help="run every method on each trial time-reversed (as imulab's broad runner "
+                         "--reversed: samples in reverse order, sample k carrying -gyro of k+1; "
+                         "repeated magnetometer readings kept, VQF's batch API takes no gaps) and "
+                         "score the estimates reversed back")
     args = ap.parse_args()
     if not args.data or not os.path.isdir(args.data):
         sys.exit("BROAD data not found (../shared/data/broad); pass --data DIR")
@@ -167,7 +172,14 @@ def main():
             continue
         ts, gyr, acc, mag, q_ref, movement = read_trial(p, p.replace(".csv.gz", ".truth.csv.gz"))
         entry = {"groups": meta.get(name, {}).get("groups", []), "results": {}}
-        for method, quats in run_methods(ts, gyr, acc, mag, not args.no_ahrs).items():
+        if args.reversed:
+            gyr_rev = np.ascontiguousarray(-np.vstack([gyr[1:], gyr[-1:]])[::-1])
+            methods = run_methods(ts, gyr_rev, np.ascontiguousarray(acc[::-1]),
+                                  np.ascontiguousarray(mag[::-1]), not args.no_ahrs)
+            methods = {m: {d: q[::-1] for d, q in quats.items()} for m, quats in methods.items()}
+        else:
+            methods = run_methods(ts, gyr, acc, mag, not args.no_ahrs)
+        for method, quats in methods.items():
             entry["results"][method] = {
                 d: score(q, q_ref, movement, d == "6d") for d, q in quats.items()}
         if args.score_csv:

@@ -4,13 +4,16 @@
 //! ```text
 //! cargo run --release -p imulab_core --example broad -- [--data DIR] [--out FILE.json]
 //!     [--filter NAME]... [--trials PREFIX,...] [--param NAME=VALUE]... [--dump DIR]
-//!     [--offline]
+//!     [--offline] [--reversed]
 //! ```
 //! `--param` sets a parameter of every filter that has it (for tuning one parameter set on all
 //! trials); `--dump DIR` writes each estimate as `DIR/<trial>.<filter>.<6d|9d>.csv`
 //! (`W,X,Y,Z`, ENU) for the Python cross-check; `--offline` also scores
 //! [`imulab_core::filter::offline::smooth`] of the filters named with `--filter` (default
-//! `imulab`), as `<name>-offline`. JSON goes to `--out` (or stdout), a summary to stderr.
+//! `imulab`), as `<name>-offline`; `--reversed` runs the online filters on each trial
+//! time-reversed ([`imulab_core::filter::offline::time_reversed`]) and scores the reversed
+//! estimates (a check on data the parameters were not tuned on). JSON goes to `--out` (or
+//! stdout), a summary to stderr.
 
 use imulab_core::filter::{EarthFrame, FILTERS, build_filter, metrics, offline, run_filter};
 use imulab_core::formats::{
@@ -37,6 +40,7 @@ struct Args {
     params: Vec<(String, f64)>,
     dump: Option<PathBuf>,
     offline: bool,
+    reversed: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
@@ -48,6 +52,7 @@ fn parse_args() -> Result<Args, String> {
         params: Vec::new(),
         dump: None,
         offline: false,
+        reversed: false,
     };
     let mut it = std::env::args().skip(1);
     while let Some(arg) = it.next() {
@@ -59,6 +64,7 @@ fn parse_args() -> Result<Args, String> {
             "--trials" => a.trials = val()?.split(',').map(str::to_owned).collect(),
             "--dump" => a.dump = Some(val()?.into()),
             "--offline" => a.offline = true,
+            "--reversed" => a.reversed = true,
             "--param" => {
                 let v = val()?;
                 let (n, x) = v.split_once('=').ok_or("--param NAME=VALUE")?;
@@ -180,7 +186,13 @@ fn main() {
                     let _ = f.set_parameter(p, *v);
                 }
                 let started = std::time::Instant::now();
-                let est = run_filter(f.as_mut(), &samples);
+                let est = if args.reversed {
+                    let mut est = run_filter(f.as_mut(), &offline::time_reversed(&samples));
+                    est.reverse();
+                    est
+                } else {
+                    run_filter(f.as_mut(), &samples)
+                };
                 let secs = started.elapsed().as_secs_f64();
                 let (enu, mut v) = score(&est, &truth, !use_mag);
                 if let Value::Object(m) = &mut v {

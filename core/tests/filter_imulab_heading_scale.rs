@@ -96,3 +96,38 @@ fn no_spurious_heading_scale_without_a_scale_error() {
         );
     }
 }
+
+/// The offline smoother's heading (`filter::offline`): the forward pass's heading offset lags
+/// the ramp the scale error drives; run backwards over the same 6D track the lag has the
+/// other sign, and the two-filter fusion of the offset takes part of it out (measured: heading
+/// 0.73× and 0.79× the online error, total 0.64× and 0.75×, seeds 1 and 2). Heading and total
+/// error against the simulator's truth, after the first rest.
+#[test]
+fn the_offline_heading_takes_the_lag_out_of_a_drifting_turn() {
+    use imulab_core::filter::offline;
+    for seed in [1, 2] {
+        let out = simulate(&config(seed, SCALE)).expect("valid config");
+        let times: Vec<f64> = out.samples.iter().map(|s| s.time_secs).collect();
+        let reference = reference_from_truth(&times, &out.truth.earth_from_body, 5.0);
+        let mut f = Imulab::new(ImulabParams::default()).expect("valid parameters");
+        let online = run_filter(&mut f, &out.samples);
+        let smoothed = offline::smooth("imulab", true, &out.samples).expect("smooths");
+        let e_on = metrics::broad_errors(&online, &reference, false).expect("scored");
+        let e_off = metrics::broad_errors(&smoothed, &reference, false).expect("scored");
+        let deg = f64::to_degrees;
+        eprintln!(
+            "seed {seed}: heading online {:.3}° offline {:.3}°, total {:.3}° / {:.3}°",
+            deg(e_on.heading_rms_rad),
+            deg(e_off.heading_rms_rad),
+            deg(e_on.total_rms_rad),
+            deg(e_off.total_rms_rad)
+        );
+        assert!(
+            e_off.heading_rms_rad < 0.85 * e_on.heading_rms_rad,
+            "seed {seed}: offline heading {:.3}° vs online {:.3}°",
+            deg(e_off.heading_rms_rad),
+            deg(e_on.heading_rms_rad)
+        );
+        assert!(e_off.total_rms_rad < 0.8 * e_on.total_rms_rad);
+    }
+}

@@ -12,7 +12,25 @@
 //!   filter's bias is `−b`. The estimates are fused by their tilt variances
 //!   (`w = 1/σ²` from each pass's covariance): a spherical interpolation from the forward to
 //!   the backward estimate at `w_b/(w_f + w_b)`. Near the start the converged backward pass
-//!   dominates, near the end the two agree.
+//!   dominates, near the end the two agree. That fusion gives the **tilt**; the result is then
+//!   turned about the vertical to the smoothed **heading**:
+//!   - 9D: the forward pass's 6D orientation turned by a smoothed heading offset `δ`. The
+//!     9D filter's heading is `rot_z(δ)·q6` with `δ` a two-state Kalman filter (`[δ, s]`,
+//!     `δ̇ = −s·ω_up`, see [`Imulab`]); the same filter runs a second time, backwards over the
+//!     forward pass's 6D track and the readings the forward pass used, and its prediction at
+//!     `k` (readings after `k` only) is fused with the forward pass's `δ` (readings up to `k`)
+//!     by their variances. Fusing the backward pass's own heading instead was measured worse
+//!     than the online filter on BROAD (9D 1.92° against 1.77° mean total RMSE): a time-reversed
+//!     run of imulab, or of VQF, holds a heading offset of several degrees through the movement
+//!     (VQF: 3.66° against 2.60° forward); over the forward 6D track the smoother gives 1.71°
+//!     (BENCHMARKS.md, "Offline heading (session 8)").
+//!   - 6D: the backward pass's heading only by as much as the forward pass is the less certain
+//!     one (`max(0, (σ_f² − σ_b²)/(σ_f² + σ_b²))` of the tilt variances: while its bias is
+//!     still unknown near the start), else the forward pass's. The time-reversed 6D pass is
+//!     the worse one on BROAD (3.19° against 2.43° forward; with the gyro scale states off
+//!     2.72° against 2.75°, so it is those states that do not carry over to reversed time),
+//!     and averaging the headings made the offline 6D result worse than the online one (2.61°);
+//!     with this rule it is 2.35°.
 //! - **other filters**: a fresh filter runs forward and another backward (they expose no
 //!   state to hand over); a 6D backward estimate is first turned about the vertical onto the
 //!   forward one (circular mean of the heading difference over the second half), then the two are
@@ -20,6 +38,7 @@
 //!
 //! Time steps of the backward pass are the forward ones in reverse order.
 
+use super::common::wrap_angle;
 use super::metrics::signed_heading_error;
 use super::{
     FilterError, Imulab, ImulabParams, OrientationFilter, build_filter, filter_spec, run_filter,
@@ -39,7 +58,12 @@ const HANDOVER_BIAS_SIGMA_RAD_PER_S: f64 = 0.002;
 /// is sample `k + 1`'s: so the reversed sample for `k` carries `−ω_{k+1}` (the last keeps its
 /// own). Without this shift the backward pass lags by one sample (≈ 1° at 300 °/s and
 /// 285 Hz). Repeated (sample-and-hold) magnetometer readings are dropped, see below.
-fn reversed(samples: &[ImuSample]) -> Vec<ImuSample> {
+///
+/// An online filter run on these samples, its output reversed, estimates the same orientations
+/// from the future instead of the past (the backward pass here; also a check of a filter's
+/// tuning on data it was not tuned on: `cargo run --release -p imulab_core --example broad --
+/// --reversed`).
+pub fn time_reversed(samples: &[ImuSample]) -> Vec<ImuSample> {
     let t_end = samples.last().map_or(0.0, |s| s.time_secs);
     (0..samples.len())
         .rev()
@@ -106,7 +130,7 @@ pub fn smooth_with_params(
     let mut bwd = build_filter(spec.name, use_mag)?;
     configure(bwd.as_mut())?;
     let f = run_filter(fwd.as_mut(), samples);
-    let mut b = run_filter(bwd.as_mut(), &reversed(samples));
+    let mut b = run_filter(bwd.as_mut(), &time_reversed(samples));
     b.reverse();
     let n = f.len();
     if !use_mag || spec.needs.mag_required {
@@ -144,22 +168,24 @@ fn tilt_var(f: &Imulab) -> f64 {
 
 fn smooth_imulab(mut fwd: Imulab, samples: &[ImuSample]) -> Vec<UnitQuaternion<f64>> {
     let mut bwd = fwd.clone();
+    let use_mag = fwd.params().use_mag;
     let mut f = Vec::with_capacity(samples.len());
     let mut f_var = Vec::with_capacity(samples.len());
+    let mut trace = Vec::with_capacity(if use_mag { samples.len() } else { 0 });
     let mut prev: Option<f64> = None;
     for s in samples {
         let dt = prev.map_or(0.0, |t| s.time_secs - t);
-        fwd.update(
-            dt,
-            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-            s.accel_m_per_s2,
-            s.mag_ut,
-        );
+        let gyro = s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros);
+        let used_before = fwd.state().mag.readings_used;
+        fwd.update(dt, gyro, s.accel_m_per_s2, s.mag_ut);
         if s.time_secs.is_finite() {
             prev = Some(s.time_secs);
         }
         f.push(fwd.earth_from_body());
         f_var.push(tilt_var(&fwd));
+        if use_mag {
+            trace.push(HeadingStep::of(&fwd, used_before, gyro, s.mag_ut, dt));
+        }
     }
     // Hand the converged state over to the backward pass.
     let st = fwd.state();
@@ -178,7 +204,14 @@ fn smooth_imulab(mut fwd: Imulab, samples: &[ImuSample]) -> Vec<UnitQuaternion<f
         .sqrt();
     bwd.set_gyro_scale_error(st.gyro_scale_error, scale_sigma);
     let mut out = vec![UnitQuaternion::identity(); samples.len()];
-    let rev = reversed(samples);
+    // 9D: the heading offset smoothed over the forward pass's own 6D track (see the module
+    // docs); 6D: none, the heading comes from the passes themselves.
+    let heading = if use_mag {
+        smooth_heading_offset(&trace, fwd.params())
+    } else {
+        Vec::new()
+    };
+    let rev = time_reversed(samples);
     let mut prev: Option<f64> = None;
     for (i, s) in rev.iter().enumerate() {
         let k = samples.len() - 1 - i;
@@ -196,7 +229,155 @@ fn smooth_imulab(mut fwd: Imulab, samples: &[ImuSample]) -> Vec<UnitQuaternion<f
         let qb = bwd.earth_from_body();
         let vb = tilt_var(&bwd);
         let w_b = vf / (vf + vb);
-        out[k] = qf.try_slerp(&qb, w_b, 1e-12).unwrap_or(qf);
+        let fused = qf.try_slerp(&qb, w_b, 1e-12).unwrap_or(qf);
+        let heading_from = if let (Some(&delta), Some(step)) = (heading.get(k), trace.get(k)) {
+            // qf = rot_z(δ_f)·q6: turned by δ − δ_f it is rot_z(δ)·q6.
+            let turn = wrap_angle(delta - step.delta_rad);
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * qf
+        } else {
+            // 6D: the backward pass's heading only by as much as the forward pass is the less
+            // certain one (its tilt variance the larger: while its bias is still unknown near
+            // the start); the forward pass's where the two are alike.
+            let w_h = ((vf - vb) / (vf + vb)).max(0.0);
+            qf.try_slerp(&qb, w_h, 1e-12).unwrap_or(qf)
+        };
+        out[k] = with_heading_of(&heading_from, &fused);
     }
     out
+}
+
+/// One step of the forward pass, as the heading smoother needs it.
+struct HeadingStep {
+    /// The forward pass's heading offset `δ` after the step and that estimate's variance (rad²).
+    delta_rad: f64,
+    delta_var: f64,
+    /// `ω_up·dt` of the step's heading prediction, rad.
+    turn_up_rad: f64,
+    dt_secs: f64,
+    /// The magnetometer was judged disturbed (no heading process noise then).
+    disturbed: bool,
+    /// The `δ` the step's reading called for, when the forward pass used one.
+    target_rad: Option<f64>,
+}
+
+impl HeadingStep {
+    fn of(
+        f: &Imulab,
+        used_before: u64,
+        gyro: Vector3<f64>,
+        mag_ut: Option<Vector3<f64>>,
+        dt_secs: f64,
+    ) -> Self {
+        let st = f.state();
+        let up = st.q6.inverse() * Vector3::z();
+        let target_rad = mag_ut
+            .filter(|_| st.mag.readings_used > used_before)
+            .map(|m| {
+                let h = st.q6 * m;
+                -h.y.atan2(h.x)
+            });
+        Self {
+            delta_rad: st.mag.heading_offset_rad,
+            delta_var: st.mag.heading_cov[0],
+            turn_up_rad: up.dot(&(gyro - st.bias_rad_per_s)) * dt_secs,
+            dt_secs,
+            disturbed: st.mag.disturbed,
+            target_rad,
+        }
+    }
+}
+
+/// The two-filter smoother of the 9D heading offset `δ` over the forward pass's 6D track:
+/// the forward pass's filtered `δ` (readings up to `k`) fused by variance with a second run of
+/// the same heading filter (`[δ, s]`, `δ̇ = −s·ω_up`, the forward pass's noise, gate and
+/// fast start) backwards over the readings after `k`.
+fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
+    let sd2 = p.gyro_noise_rad_per_s_sqrt_hz.powi(2);
+    let sm2 = (p.tau_mag_secs * p.gyro_noise_rad_per_s_sqrt_hz).powi(2);
+    let scale_on = p.gyro_scale_sigma_init > 0.0;
+    let clip = p.gyro_scale_clip;
+    let mut out: Vec<f64> = trace.iter().map(|s| s.delta_rad).collect();
+    // The backward filter's state: None until its first reading.
+    let mut state: Option<(f64, f64, [f64; 3], u64)> = None;
+    for k in (0..trace.len()).rev() {
+        let (Some(step), next) = (trace.get(k), trace.get(k + 1)) else {
+            continue;
+        };
+        // Predict from k + 1 back to k (the forward step k → k + 1 turned by next's ω_up·dt).
+        if let (Some((delta, scale, cov, _)), Some(n)) = (state.as_mut(), next) {
+            let g = -n.turn_up_rad;
+            let [pdd, pds, pss] = *cov;
+            let qd = if n.disturbed { 0.0 } else { sd2 * n.dt_secs };
+            let qs = if scale_on {
+                p.gyro_scale_walk_per_sqrt_s.powi(2) * n.dt_secs
+            } else {
+                0.0
+            };
+            let predicted = [
+                pdd - 2.0 * g * pds + g * g * pss + qd,
+                pds - g * pss,
+                pss + qs,
+            ];
+            let d = *delta - *scale * g;
+            if d.is_finite() && predicted.iter().all(|v| v.is_finite()) {
+                *delta = wrap_angle(d);
+                *cov = predicted;
+            }
+        }
+        // Fuse: the backward estimate here has seen the readings after k only.
+        if let (Some((delta_b, _, cov, _)), Some(o)) = (state.as_ref(), out.get_mut(k)) {
+            let (vf, vb) = (step.delta_var.max(1e-18), cov[0].max(1e-18));
+            let w = vf / (vf + vb);
+            if w.is_finite() {
+                *o = wrap_angle(*o + w * wrap_angle(*delta_b - *o));
+            }
+        }
+        // Then take reading k into the backward filter.
+        if let Some(z) = step.target_rad {
+            let dt = step.dt_secs.max(1e-12);
+            match state.as_mut() {
+                None => {
+                    state = Some((
+                        z,
+                        0.0,
+                        [sm2 / p.tau_mag_secs, 0.0, p.gyro_scale_sigma_init.powi(2)],
+                        1,
+                    ));
+                }
+                Some((delta, scale, cov, n)) => {
+                    *n += 1;
+                    let [pdd, pds, pss] = *cov;
+                    let s = pdd + sm2 / dt;
+                    let (kd, ks) = (pdd / s, pds / s);
+                    if kd.is_finite() && ks.is_finite() {
+                        *cov = [pdd - kd * pdd, pds - kd * pds, pss - ks * pds];
+                        let gain = kd.max(2.0 / (*n + 1) as f64).min(1.0);
+                        let innovation = wrap_angle(z - *delta);
+                        *delta = wrap_angle(*delta + gain * innovation);
+                        // The gyro reads (1 + s)·ω backwards as forwards.
+                        *scale = (*scale + ks * innovation).clamp(-clip, clip);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// `tilted` turned about the earth's vertical so that its heading is `heading_from`'s: the
+/// result differs from `heading_from` by a tilt only. With `e = heading_from · tilted⁻¹`
+/// split as `swing · twist` (twist about the vertical, swing about a horizontal axis), the
+/// result is `twist · tilted`, so `heading_from · result⁻¹ = swing`: BROAD's heading error
+/// between the two is exactly zero.
+fn with_heading_of(
+    heading_from: &UnitQuaternion<f64>,
+    tilted: &UnitQuaternion<f64>,
+) -> UnitQuaternion<f64> {
+    let e = heading_from * tilted.inverse();
+    let twist = nalgebra::Quaternion::new(e.w, 0.0, 0.0, e.k);
+    if twist.norm() < 1e-12 {
+        // Tilted by 180° from each other about a horizontal axis: no heading to take.
+        return *tilted;
+    }
+    UnitQuaternion::from_quaternion(twist) * tilted
 }
