@@ -421,6 +421,70 @@ impl Default for Imulab {
     }
 }
 
+// The 9D heading filter's steps on its covariance `[P_δδ, P_δs, P_ss]`, shared by the online
+// filter and the offline smoother's backward run of it (`filter::offline`).
+
+/// The prediction over a turn `g = ω_up·dt` (rad) about the vertical:
+/// `P ← Φ·P·Φᵀ + Q`, `Φ = [[1, −g], [0, 1]]`, `Q = diag(σ_g²·dt, σ_s²·dt)`, no `δ` noise while
+/// the magnetometer is judged disturbed; with a zero scale prior the `s` state is off (no walk).
+pub(super) fn heading_cov_predicted(
+    [pdd, pds, pss]: [f64; 3],
+    g: f64,
+    p: &ImulabParams,
+    dt: f64,
+    disturbed: bool,
+) -> [f64; 3] {
+    let qd = if disturbed {
+        0.0
+    } else {
+        p.gyro_noise_rad_per_s_sqrt_hz.powi(2) * dt
+    };
+    let qs = if p.gyro_scale_sigma_init > 0.0 {
+        p.gyro_scale_walk_per_sqrt_s.powi(2) * dt
+    } else {
+        0.0
+    };
+    [
+        pdd - 2.0 * g * pds + g * g * pss + qd,
+        pds - g * pss,
+        pss + qs,
+    ]
+}
+
+/// The reading's variance times `dt` (rad²·s): `σ_δ` = the gyro noise density, `σ_m = τ·σ_δ`,
+/// so that the steady-state gain at rest is `dt/τ`.
+fn heading_reading_var_secs(p: &ImulabParams) -> f64 {
+    (p.tau_mag_secs * p.gyro_noise_rad_per_s_sqrt_hz).powi(2)
+}
+
+/// The covariance at the first reading.
+pub(super) fn heading_cov_initial(p: &ImulabParams) -> [f64; 3] {
+    [
+        heading_reading_var_secs(p) / p.tau_mag_secs,
+        0.0,
+        p.gyro_scale_sigma_init.powi(2),
+    ]
+}
+
+/// A reading taken after a step of `dt` seconds: the updated covariance and the Kalman gains of
+/// `δ` and `s`.
+pub(super) fn heading_cov_measured(
+    [pdd, pds, pss]: [f64; 3],
+    p: &ImulabParams,
+    dt: f64,
+) -> ([f64; 3], f64, f64) {
+    let s = pdd + heading_reading_var_secs(p) / dt.max(1e-12);
+    let (kd, ks) = (pdd / s, pds / s);
+    ([pdd - kd * pdd, pds - kd * pds, pss - ks * pds], kd, ks)
+}
+
+/// The gain applied to `δ` for the `n`-th reading: the Kalman gain, or weights growing linearly
+/// over the first readings (2/(n+1)) where larger: a fast start that forgets the earliest
+/// readings, taken while the tilt was still converging.
+pub(super) fn heading_gain(kd: f64, n: u64) -> f64 {
+    kd.max(2.0 / (n + 1) as f64).min(1.0)
+}
+
 fn finite(v: &Vector3<f64>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
@@ -1060,23 +1124,7 @@ impl Imulab {
         let w_up = row.dot(&(gyro - st.bias_rad_per_s));
         let ms = &mut st.mag;
         let g = w_up * dt;
-        let [pdd, pds, pss] = ms.heading_cov;
-        let qd = if ms.disturbed {
-            0.0
-        } else {
-            p.gyro_noise_rad_per_s_sqrt_hz.powi(2) * dt
-        };
-        // With a zero prior the state is off: no walk either.
-        let qs = if p.gyro_scale_sigma_init > 0.0 {
-            p.gyro_scale_walk_per_sqrt_s.powi(2) * dt
-        } else {
-            0.0
-        };
-        let cov = [
-            pdd - 2.0 * g * pds + g * g * pss + qd,
-            pds - g * pss,
-            pss + qs,
-        ];
+        let cov = heading_cov_predicted(ms.heading_cov, g, p, dt, ms.disturbed);
         let offset = ms.heading_offset_rad - ms.heading_scale_error * g;
         // A rate beyond ≈ 1e154 rad/s overflows the covariance (fuzzed): no heading step then.
         if offset.is_finite() && cov.iter().all(|v| v.is_finite()) {
@@ -1138,19 +1186,12 @@ impl Imulab {
         // δ that puts the field's horizontal part to north: rot_z(δ)·h has y = 0, x > 0.
         let target = -h.y.atan2(h.x);
         ms.readings_used += 1;
-        // σ_δ = gyro noise density, σ_m = tau·σ_δ: the rest steady-state gain is dt/tau.
-        let sd = p.gyro_noise_rad_per_s_sqrt_hz;
-        let sm2 = (p.tau_mag_secs * sd).powi(2);
         if ms.readings_used == 1 {
-            ms.heading_cov = [sm2 / p.tau_mag_secs, 0.0, p.gyro_scale_sigma_init.powi(2)];
+            ms.heading_cov = heading_cov_initial(&p);
         }
-        let [pdd, pds, pss] = ms.heading_cov;
-        let s = pdd + sm2 / dt.max(1e-12);
-        let (kd, ks) = (pdd / s, pds / s);
-        ms.heading_cov = [pdd - kd * pdd, pds - kd * pds, pss - ks * pds];
-        // Weights growing linearly over the first readings (2/(n+1)): a fast start that forgets
-        // the earliest readings, taken while the tilt was still converging.
-        let k = kd.max(2.0 / (ms.readings_used + 1) as f64).min(1.0);
+        let (cov, kd, ks) = heading_cov_measured(ms.heading_cov, &p, dt);
+        ms.heading_cov = cov;
+        let k = heading_gain(kd, ms.readings_used);
         let innovation = wrap_angle(target - ms.heading_offset_rad);
         ms.heading_offset_rad = wrap_angle(ms.heading_offset_rad + k * innovation);
         let clip = p.gyro_scale_clip;

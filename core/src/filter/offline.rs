@@ -39,6 +39,9 @@
 //! Time steps of the backward pass are the forward ones in reverse order.
 
 use super::common::wrap_angle;
+use super::imulab::{
+    heading_cov_initial, heading_cov_measured, heading_cov_predicted, heading_gain,
+};
 use super::metrics::signed_heading_error;
 use super::{
     FilterError, Imulab, ImulabParams, OrientationFilter, build_filter, filter_spec, run_filter,
@@ -292,12 +295,9 @@ impl HeadingStep {
 /// the same heading filter (`[δ, s]`, `δ̇ = −s·ω_up`, the forward pass's noise, gate and
 /// fast start) backwards over the readings after `k`.
 fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
-    let sd2 = p.gyro_noise_rad_per_s_sqrt_hz.powi(2);
-    let sm2 = (p.tau_mag_secs * p.gyro_noise_rad_per_s_sqrt_hz).powi(2);
-    let scale_on = p.gyro_scale_sigma_init > 0.0;
     let clip = p.gyro_scale_clip;
     let mut out: Vec<f64> = trace.iter().map(|s| s.delta_rad).collect();
-    // The backward filter's state: None until its first reading.
+    // The backward filter's `δ`, `s`, covariance and readings taken: None until its first.
     let mut state: Option<(f64, f64, [f64; 3], u64)> = None;
     for k in (0..trace.len()).rev() {
         let (Some(step), next) = (trace.get(k), trace.get(k + 1)) else {
@@ -306,18 +306,7 @@ fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
         // Predict from k + 1 back to k (the forward step k → k + 1 turned by next's ω_up·dt).
         if let (Some((delta, scale, cov, _)), Some(n)) = (state.as_mut(), next) {
             let g = -n.turn_up_rad;
-            let [pdd, pds, pss] = *cov;
-            let qd = if n.disturbed { 0.0 } else { sd2 * n.dt_secs };
-            let qs = if scale_on {
-                p.gyro_scale_walk_per_sqrt_s.powi(2) * n.dt_secs
-            } else {
-                0.0
-            };
-            let predicted = [
-                pdd - 2.0 * g * pds + g * g * pss + qd,
-                pds - g * pss,
-                pss + qs,
-            ];
+            let predicted = heading_cov_predicted(*cov, g, p, n.dt_secs, n.disturbed);
             let d = *delta - *scale * g;
             if d.is_finite() && predicted.iter().all(|v| v.is_finite()) {
                 *delta = wrap_angle(d);
@@ -334,26 +323,15 @@ fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
         }
         // Then take reading k into the backward filter.
         if let Some(z) = step.target_rad {
-            let dt = step.dt_secs.max(1e-12);
             match state.as_mut() {
-                None => {
-                    state = Some((
-                        z,
-                        0.0,
-                        [sm2 / p.tau_mag_secs, 0.0, p.gyro_scale_sigma_init.powi(2)],
-                        1,
-                    ));
-                }
+                None => state = Some((z, 0.0, heading_cov_initial(p), 1)),
                 Some((delta, scale, cov, n)) => {
                     *n += 1;
-                    let [pdd, pds, pss] = *cov;
-                    let s = pdd + sm2 / dt;
-                    let (kd, ks) = (pdd / s, pds / s);
+                    let (measured, kd, ks) = heading_cov_measured(*cov, p, step.dt_secs);
                     if kd.is_finite() && ks.is_finite() {
-                        *cov = [pdd - kd * pdd, pds - kd * pds, pss - ks * pds];
-                        let gain = kd.max(2.0 / (*n + 1) as f64).min(1.0);
+                        *cov = measured;
                         let innovation = wrap_angle(z - *delta);
-                        *delta = wrap_angle(*delta + gain * innovation);
+                        *delta = wrap_angle(*delta + heading_gain(kd, *n) * innovation);
                         // The gyro reads (1 + s)·ω backwards as forwards.
                         *scale = (*scale + ks * innovation).clamp(-clip, clip);
                     }
