@@ -421,6 +421,23 @@ impl Default for Imulab {
     }
 }
 
+/// The vertical (NED z) component in the earth frame of `earth_from_body` of a body rate:
+/// the third row of `R(q)` (only it is needed) dotted with the rate. The heading filter's
+/// `ω_up`, here and in the offline smoother's record of the forward pass.
+pub(super) fn vertical_rate_rad_per_s(
+    earth_from_body: &UnitQuaternion<f64>,
+    rate_rad_per_s: &Vector3<f64>,
+) -> f64 {
+    let q = earth_from_body.quaternion();
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let row = Vector3::new(
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    );
+    row.dot(rate_rad_per_s)
+}
+
 // The 9D heading filter's steps on its covariance `[P_δδ, P_δs, P_ss]`, shared by the online
 // filter and the offline smoother's backward run of it (`filter::offline`).
 
@@ -1113,15 +1130,7 @@ impl Imulab {
     fn heading_predict(&mut self, gyro: &Vector3<f64>, dt: f64) {
         let p = &self.params;
         let st = &mut self.state;
-        // The third row of R(q6) (only the vertical component is needed).
-        let q = st.q6.quaternion();
-        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-        let row = Vector3::new(
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        );
-        let w_up = row.dot(&(gyro - st.bias_rad_per_s));
+        let w_up = vertical_rate_rad_per_s(&st.q6, &(gyro - st.bias_rad_per_s));
         let ms = &mut st.mag;
         let g = w_up * dt;
         let cov = heading_cov_predicted(ms.heading_cov, g, p, dt, ms.disturbed);

@@ -41,6 +41,7 @@
 use super::common::wrap_angle;
 use super::imulab::{
     heading_cov_initial, heading_cov_measured, heading_cov_predicted, heading_gain,
+    vertical_rate_rad_per_s,
 };
 use super::metrics::signed_heading_error;
 use super::{
@@ -272,7 +273,6 @@ impl HeadingStep {
         dt_secs: f64,
     ) -> Self {
         let st = f.state();
-        let up = st.q6.inverse() * Vector3::z();
         let target_rad = mag_ut
             .filter(|_| st.mag.readings_used > used_before)
             .map(|m| {
@@ -282,7 +282,7 @@ impl HeadingStep {
         Self {
             delta_rad: st.mag.heading_offset_rad,
             delta_var: st.mag.heading_cov[0],
-            turn_up_rad: up.dot(&(gyro - st.bias_rad_per_s)) * dt_secs,
+            turn_up_rad: vertical_rate_rad_per_s(&st.q6, &(gyro - st.bias_rad_per_s)) * dt_secs,
             dt_secs,
             disturbed: st.mag.disturbed,
             target_rad,
