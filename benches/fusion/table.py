@@ -36,13 +36,13 @@ def main():
                  "movement phase (BROAD's metrics; 6D with the constant heading offset removed). "
                  "Reference implementations run in the same benchmark run on the same files. "
                  "imulab's parameters: one set for all trials (its defaults, tuned on all 18 "
-                 "trials: the same data it is scored on; the 6D gyro-scale parameters tuned on "
-                 "nine trials and checked on the other nine, see \"6D gyro scale states\" below; "
-                 "the 9D heading scale state likewise, see \"9D undisturbed (session 7)\").")
+                 "trials: the same data it is scored on; the 9D heading scale state chosen on "
+                 "nine trials and checked on the other nine, see \"9D undisturbed (session 7)\"; "
+                 "the offline heading test likewise, see \"Session 9\" below).")
     lines.append("")
     for dim in ["9d", "6d"]:
         lines.append(f"**{dim.upper()}, mean over the group** (total / heading / inclination; "
-                     "× = total relative to `vqf`)")
+                     "× = total relative to `vqf`, for `imulab-offline` to `offlinevqf`)")
         lines.append("")
         lines.append("| method | undisturbed (11) | × | disturbed (7) | × | all (18) | × |")
         lines.append("|---|---|---:|---|---:|---|---:|")
@@ -57,7 +57,8 @@ def main():
                 tot = mean([res[t][m][dim]["total_deg"] for t in ts])
                 head = mean([res[t][m][dim]["heading_deg"] for t in ts])
                 inc = mean([res[t][m][dim]["inclination_deg"] for t in ts])
-                v = mean([res[t]["vqf"][dim]["total_deg"] for t in ts])
+                base = "offlinevqf" if m.endswith("-offline") else "vqf"
+                v = mean([res[t][base][dim]["total_deg"] for t in ts])
                 cells += [f"{tot:.3f} / {head:.3f} / {inc:.3f}", f"{tot / v:.2f}"]
             if any(cells):
                 lines.append(f"| `{m}` | " + " | ".join(cells) + " |")

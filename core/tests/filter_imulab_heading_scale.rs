@@ -1,5 +1,5 @@
 //! imulab's 9D heading scale state (`MagState::heading_scale_error`, prior
-//! `gyro_scale_sigma_init`) on simulated recordings with a known gyro scale error: fast turning
+//! `heading_scale_sigma_init`) on simulated recordings with a known gyro scale error: fast turning
 //! with a gyro that reads every axis too high makes the 6D heading drift by the scale error
 //! times the angle turned about the vertical; the 9D filter learns that error from the
 //! magnetometer and its heading error falls, and without a scale error it learns nothing.
@@ -39,7 +39,7 @@ fn config(seed: u64, scale: f64) -> SimConfig {
 /// state (0: off).
 fn params(sigma: f64) -> ImulabParams {
     ImulabParams {
-        gyro_scale_sigma_init: sigma,
+        heading_scale_sigma_init: sigma,
         ..ImulabParams::default()
     }
 }

@@ -1,8 +1,8 @@
 //! imulab's gyro scale-factor states (`gyro_scale_sigma_init`) on simulated recordings with a
 //! known per-axis gyro scale error (the simulator's `gyro_scale_error`): the 6D filter estimates
 //! it through the accelerometer, its 6D error falls, a scale-free gyro gives no spurious
-//! estimate, the rate gate holds the estimate, and 9D does not use the states; and the
-//! simulator applies the scale error as documented.
+//! estimate, the rate gate holds the estimate, the states are off by default and 9D never uses
+//! them; and the simulator applies the scale error as documented.
 
 use imulab_core::filter::{Imulab, ImulabParams, OrientationFilter, metrics, run_filter};
 use imulab_core::formats::reference::reference_from_truth;
@@ -118,24 +118,29 @@ fn no_spurious_scale_without_a_scale_error() {
 }
 
 #[test]
-fn defaults_use_the_states_in_6d_only_and_the_gate_holds_the_estimate() {
+fn the_states_are_off_by_default_and_the_gate_holds_the_estimate() {
     let out = simulate(&config(1, SCALE)).expect("valid config");
+    // Off by default, in 6D and 9D.
     let six = ImulabParams {
         use_mag: false,
         ..ImulabParams::default()
     };
-    let (e_default, k_default) = run(&out, six);
-    let (e_off, _) = run(
+    let mut f6 = Imulab::new(six).expect("defaults are valid");
+    let _ = run_filter(&mut f6, &out.samples);
+    assert!(!f6.state().scale_states);
+    assert_eq!(f6.state().gyro_scale_error, Vector3::zeros());
+    let (e_off, _) = run(&out, six);
+    // Switched on with BROAD's gyro noise and a 2 ‰ prior they learn slowly but in the right
+    // direction and do not make the error larger.
+    let (e_on, k_on) = run(
         &out,
         ImulabParams {
-            gyro_scale_sigma_init: 0.0,
+            gyro_scale_sigma_init: 0.002,
             ..six
         },
     );
-    // The defaults (σ 2 ‰, BROAD's gyro noise) learn slowly but in the right direction and
-    // do not make the error larger.
-    assert!(k_default.x > 0.0, "{k_default:?}");
-    assert!(e_default <= e_off, "{e_default:.3}° vs {e_off:.3}°");
+    assert!(k_on.x > 0.0, "{k_on:?}");
+    assert!(e_on <= e_off, "{e_on:.3}° vs {e_off:.3}°");
     // A closed gate: the states stay in the covariance, the accelerometer does not move the
     // estimate (only a rest update can, through the bias–scale correlation: measured 4.6e-5).
     let (_, k_gated) = run(
@@ -146,8 +151,12 @@ fn defaults_use_the_states_in_6d_only_and_the_gate_holds_the_estimate() {
         },
     );
     assert!(k_gated.amax() < 2e-4, "{k_gated:?}");
-    // 9D: not used.
-    let mut f9 = Imulab::new(ImulabParams::default()).expect("defaults are valid");
+    // 9D: never used, even when asked for.
+    let mut f9 = Imulab::new(ImulabParams {
+        gyro_scale_sigma_init: 0.002,
+        ..ImulabParams::default()
+    })
+    .expect("valid parameters");
     let _ = run_filter(&mut f9, &out.samples);
     assert!(!f9.state().scale_states);
     assert_eq!(f9.state().gyro_scale_error, Vector3::zeros());

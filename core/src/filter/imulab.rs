@@ -39,10 +39,14 @@
 //!   `gyro_scale_gate_rate_rad_per_s` the accelerometer update leaves the scale states alone (a
 //!   Schmidt "consider" update: zero gain for them, their cross-covariance still updated),
 //!   because fast rotation brings centripetal acceleration that the low-pass does not remove.
-//!   Measured on BROAD (`BENCHMARKS.md`): the estimates stay small (≤ 1 ‰ on most trials), and
-//!   the gain comes mostly from the covariance: an uncertain scale makes the attitude
-//!   uncertainty grow with the angle turned, so the accelerometer corrects more after fast
-//!   rotation (with the gate fully closed, i.e. never learning, the errors are the same to 1 %).
+//!   Off by default. Measured on BROAD (`BENCHMARKS.md`): the estimates stay small (≤ 1 ‰ on
+//!   most trials), and what changed the errors was the covariance: an uncertain scale
+//!   correlates the heading error with the tilt error, so each accelerometer update also turns
+//!   the heading. Forward in time that made the 6D error 0.89× VQF's; on the same recordings
+//!   played backwards 1.19× (VQF's unchanged), and with those heading corrections blocked
+//!   1.01× both ways: the accelerometer does not observe the heading, and the turns it gave
+//!   it were the luck of one time direction, so the states stay an option for gyros with a
+//!   known large scale error.
 //! - **Rest**: the body is at rest when, for `rest_min_secs`, the gyro and accelerometer stay
 //!   within `rest_gyro_th_rad_per_s` and `rest_accel_th_m_per_s2` of their own low-passed values
 //!   (time constant `rest_filter_tau_secs`), the rest criterion of VQF, and the low-passed,
@@ -66,7 +70,7 @@
 //!   30° over trial 08). The 9D heading filter has the state `[δ, s]`:
 //!   `δ̇ = −s·ω_up` (`ω_up` the vertical component of the bias-corrected rate in the 6D earth
 //!   frame), `ṡ` a random walk (`gyro_scale_walk_per_sqrt_s`), `s` clipped to
-//!   `gyro_scale_clip`, prior `gyro_scale_sigma_init` (0 switches it off); the magnetometer's
+//!   `gyro_scale_clip`, prior `heading_scale_sigma_init` (0 switches it off); the magnetometer's
 //!   heading observes `δ`, and `s` through their correlation. The process noise of `δ` is the
 //!   gyro noise density `σ_g`, the reading's noise density `tau_mag·σ_g`. So after fast
 //!   turning the heading follows the learnt drift instead of lagging it by `tau_mag` (trial 08:
@@ -77,12 +81,17 @@
 //!   (learnt from the first readings, then slowly updated while undisturbed); a reading off by
 //!   more than `mag_norm_th` (relative) or `mag_dip_th_rad` is disturbed and not used. A new,
 //!   steady field that persists for `mag_new_field_secs` becomes the reference (the sensor moved
-//!   to a different environment).
+//!   to a different environment). Optionally (`mag_heading_th_rad`, off by default, on in the
+//!   offline smoother) a reading whose heading disagrees with the estimate by more than a
+//!   threshold is disturbed too, until the disagreement has lasted `mag_recovery_secs`: it
+//!   catches a field turned with little change of norm or dip (x-io Fusion's magnetic
+//!   rejection is this test).
 //!
 //! # Tuning and measured limits
 //! The defaults are one parameter set for every recording, tuned on all 18 BROAD trials (the
-//! same data `BENCHMARKS.md` scores), except the gyro-scale parameters (session 6), tuned on
-//! nine of them (01, 04, 08, 12, 15, 21, 26, 30, 34) and checked on the other nine. On BROAD the 6D error is almost
+//! same data `BENCHMARKS.md` scores), except the heading scale prior, chosen on nine of them
+//! (01, 04, 08, 12, 15, 21, 26, 30, 34) and checked on the other nine and on all 18 played
+//! backwards (`BENCHMARKS.md`). On BROAD the 6D error is almost
 //! all heading drift *in motion*: integrating the gyro with the bias from the initial rest
 //! (which equals the bias of the final rest) drifts ≈ 14° in heading over the two minutes of
 //! trial 01, which a least-squares fit against the optical truth attributes to gyro scale and
@@ -145,12 +154,14 @@ pub struct ImulabParams {
     /// (`use_mag` false) estimates the scale error `k` of each axis (the gyro reads
     /// `(1 + k)·ω + b`) as three more error states, observable through the accelerometer while
     /// the body turns about a horizontal axis; 0 switches the states off (the cheaper 6-state
-    /// filter). In 9D the three states are not used (on BROAD they made the 9D errors larger,
-    /// 0.71× → 0.75× VQF's mean); there this is the prior of the one heading scale state
-    /// (the scale error of the rotation about the vertical, observed by the magnetometer; 0
-    /// switches it off). Larger: learns faster, and more of the sensors' other errors. Read at
-    /// (re)initialisation (9D: at the first magnetometer reading). Default 0.002 (tuned on
-    /// half of BROAD in 6D and, separately, in 9D; see `BENCHMARKS.md`).
+    /// filter). Not used in 9D (on BROAD they made the 9D errors larger, 0.71× → 0.75× VQF's
+    /// mean; 9D has its own heading scale state, `heading_scale_sigma_init`). Larger: learns
+    /// faster, and more of the sensors' other errors. Read at (re)initialisation. Default 0
+    /// (off): for a gyro with a known large scale error (percent, not per mille) set it to
+    /// about that error. On BROAD, 0.002 made the 6D error 0.89× VQF's forward in time but
+    /// 1.19× on the same recordings played backwards, where VQF's is unchanged: the gain came
+    /// from accelerometer updates moving the heading through the scale states' correlations,
+    /// which no accelerometer observes (`BENCHMARKS.md`, "6D scale states played backwards").
     pub gyro_scale_sigma_init: f64,
     /// Random walk of the gyro scale-factor error, 1/√s (≥ 0): how fast the true scale may
     /// wander (it also keeps the estimate able to follow); also the 9D heading scale state's.
@@ -168,6 +179,14 @@ pub struct ImulabParams {
     /// on BROAD without the gate the scale states made the 6D errors 26 % larger on half the
     /// trials, with it 7 % smaller, see `BENCHMARKS.md`).
     pub gyro_scale_gate_rate_rad_per_s: f64,
+    /// Prior (one sigma, dimensionless, ≥ 0) of the 9D heading filter's scale state `s`: the
+    /// gyro's scale-factor error of the turning about the vertical, observed by the
+    /// magnetometer's heading (it drifts the 6D heading by `s·∫ω_up dt`, which no
+    /// accelerometer sees). 0 switches the state off. Larger: learns the drift faster, and
+    /// more of the magnetometer's errors in motion. Read at the first magnetometer reading.
+    /// Default 0.002 (chosen on half of BROAD, checked on the other half, and better than off
+    /// on BROAD played backwards too; see `BENCHMARKS.md`).
+    pub heading_scale_sigma_init: f64,
     /// Tilt-measurement noise density of the accelerometer, rad·√s (> 0). With the gyro noise
     /// it sets the tilt correction's time constant, ≈ `accel_noise / gyro_noise` seconds.
     /// Larger: slower, less disturbed by linear acceleration. Default 0.012.
@@ -219,6 +238,23 @@ pub struct ImulabParams {
     /// Dip-angle deviation from the reference above which a reading is disturbed, rad (> 0).
     /// Default 10°.
     pub mag_dip_th_rad: f64,
+    /// Heading disagreement above which a reading is disturbed, rad (> 0; π: off): a reading
+    /// whose heading differs from the estimate's by more than this (or by more than 3σ of the
+    /// estimate's error, `MagState::heading_error_var_rad2`, when that is larger) is not used.
+    /// Catches fields that are off in direction but not in norm or dip (a magnet near the
+    /// sensor can turn the field with little change of norm), as x-io Fusion's magnetic
+    /// rejection does. Smaller: rejects more, and must recover more often. Default π (off):
+    /// online, 20° made BROAD's disturbed group worse (0.57× → 0.71× VQF's mean error: after
+    /// a disturbance it can reject good readings until `mag_recovery_secs` has passed); the
+    /// offline smoother uses 20° (`filter::offline::OFFLINE_MAG_HEADING_TH_RAD`), where the
+    /// other pass covers that time.
+    pub mag_heading_th_rad: f64,
+    /// Time after which a disagreement with the heading test ends the test, seconds (≥ 0):
+    /// when readings have failed it this long, the estimate (gyro-only meanwhile) is the
+    /// suspect, so readings are used again until one passes. Larger: rides out longer
+    /// disturbances, recovers later from a wrong heading. Default 10 (used only with the
+    /// heading test on).
+    pub mag_recovery_secs: f64,
     /// Time constant of the reference field's slow update while undisturbed, seconds (> 0).
     /// Default 20.
     pub mag_ref_tau_secs: f64,
@@ -242,10 +278,11 @@ impl Default for ImulabParams {
             bias_walk_rad_per_s_sqrt_s: 2e-5,
             bias_sigma_init_rad_per_s: 0.5 * deg,
             bias_clip_rad_per_s: 2.0 * deg,
-            gyro_scale_sigma_init: 0.002,
+            gyro_scale_sigma_init: 0.0,
             gyro_scale_walk_per_sqrt_s: 1e-5,
             gyro_scale_clip: 0.02,
             gyro_scale_gate_rate_rad_per_s: 1.0,
+            heading_scale_sigma_init: 0.002,
             accel_noise_rad_sqrt_s: 0.012,
             accel_lp_tau_secs: 3.0,
             accel_norm_scale_m_per_s2: 100.0,
@@ -260,6 +297,8 @@ impl Default for ImulabParams {
             tau_mag_secs: 10.0,
             mag_norm_th: 0.05,
             mag_dip_th_rad: 10.0 * deg,
+            mag_heading_th_rad: std::f64::consts::PI,
+            mag_recovery_secs: 10.0,
             mag_ref_tau_secs: 20.0,
             mag_new_field_secs: 20.0,
             max_dt_secs: 1.0,
@@ -323,6 +362,16 @@ pub struct MagState {
     /// Covariance `[P_δδ (rad²), P_δs (rad), P_ss]` of `[heading_offset_rad,
     /// heading_scale_error]` (set at the first reading).
     pub heading_cov: [f64; 3],
+    /// Variance of the error of `heading_offset_rad`, rad², given the gains actually applied
+    /// (Joseph form, `V ← (1 − k)²·V + k²·R` at a reading, `V ← V + σ_g²·dt + (ω_up·dt)²·P_ss`
+    /// at every step). `heading_cov[0]` sets the gain and is held while the magnetometer is
+    /// judged disturbed (a tuning choice); this one keeps growing then: the honest uncertainty
+    /// of the heading, for display and for the offline smoother's fusion of its two passes.
+    pub heading_error_var_rad2: f64,
+    /// The last reading that reached the heading test failed it (`mag_heading_th_rad`).
+    pub heading_rejected: bool,
+    /// Time since the heading test last passed, while it fails, seconds.
+    pub heading_rejected_secs: f64,
     /// Reference field norm, µT (0 before the first reading).
     pub ref_norm_ut: f64,
     /// Reference dip angle, rad (positive down).
@@ -456,7 +505,7 @@ pub(super) fn heading_cov_predicted(
     } else {
         p.gyro_noise_rad_per_s_sqrt_hz.powi(2) * dt
     };
-    let qs = if p.gyro_scale_sigma_init > 0.0 {
+    let qs = if p.heading_scale_sigma_init > 0.0 {
         p.gyro_scale_walk_per_sqrt_s.powi(2) * dt
     } else {
         0.0
@@ -479,7 +528,7 @@ pub(super) fn heading_cov_initial(p: &ImulabParams) -> [f64; 3] {
     [
         heading_reading_var_secs(p) / p.tau_mag_secs,
         0.0,
-        p.gyro_scale_sigma_init.powi(2),
+        p.heading_scale_sigma_init.powi(2),
     ]
 }
 
@@ -493,6 +542,26 @@ pub(super) fn heading_cov_measured(
     let s = pdd + heading_reading_var_secs(p) / dt.max(1e-12);
     let (kd, ks) = (pdd / s, pds / s);
     ([pdd - kd * pdd, pds - kd * pds, pss - ks * pds], kd, ks)
+}
+
+/// The error variance of `δ` (rad²) after a prediction over a turn `g = ω_up·dt` (rad): it
+/// grows with the gyro noise at every step, disturbed or not, and with the uncertainty of the
+/// scale state `P_ss` over the turn (the cross term with `δ` left out).
+pub(super) fn heading_error_var_predicted(
+    v: f64,
+    [_, _, pss]: [f64; 3],
+    g: f64,
+    p: &ImulabParams,
+    dt: f64,
+) -> f64 {
+    v + p.gyro_noise_rad_per_s_sqrt_hz.powi(2) * dt + g * g * pss
+}
+
+/// The error variance of `δ` (rad²) after a reading taken with the gain `k` after a step of
+/// `dt` seconds (Joseph form with the reading's variance).
+pub(super) fn heading_error_var_measured(v: f64, k: f64, p: &ImulabParams, dt: f64) -> f64 {
+    let r = heading_reading_var_secs(p) / dt.max(1e-12);
+    (1.0 - k).powi(2) * v + k * k * r
 }
 
 /// The gain applied to `δ` for the `n`-th reading: the Kalman gain, or weights growing linearly
@@ -542,10 +611,9 @@ const PARAM_TABLE: &[(&str, &str, f64, f64, &str)] = &[
         "",
         0.0,
         0.1,
-        "Initial uncertainty of the gyro's per-axis scale-factor error (0.001 = 0.1 %); > 0 \
-         estimates the scale errors as three more states in 6D (observable while the body turns \
-         about a horizontal axis) and, in 9D, the scale error of the turning about the vertical \
-         (observed by the magnetometer); 0 switches them off. Read at (re)initialisation.",
+        "6D: initial uncertainty of the gyro's per-axis scale-factor error (0.001 = 0.1 %); > 0 \
+         estimates the scale errors as three more states (observable while the body turns \
+         about a horizontal axis); 0 (default) switches them off. Read at (re)initialisation.",
     ),
     (
         "gyro_scale_walk_per_sqrt_s",
@@ -568,6 +636,15 @@ const PARAM_TABLE: &[(&str, &str, f64, f64, &str)] = &[
         100.0,
         "The scale states learn only while the angular rate is below this (fast rotation comes \
          with centripetal acceleration). Larger: learns from faster motion too.",
+    ),
+    (
+        "heading_scale_sigma_init",
+        "",
+        0.0,
+        0.1,
+        "9D: prior of the scale error of the turning about the vertical, observed by the \
+         magnetometer (0: off). Larger: learns the heading drift faster, and more of the \
+         magnetometer's errors in motion. Read at the first magnetometer reading.",
     ),
     (
         "accel_noise_rad_sqrt_s",
@@ -677,6 +754,22 @@ const PARAM_TABLE: &[(&str, &str, f64, f64, &str)] = &[
         "Deviation of the dip angle from the reference above which a reading is disturbed.",
     ),
     (
+        "mag_heading_th_rad",
+        "rad",
+        1e-3,
+        3.2,
+        "Heading disagreement with the estimate (or 3σ of its error, if larger) above which a \
+         reading is disturbed (π: off). Smaller: rejects more, recovers more often.",
+    ),
+    (
+        "mag_recovery_secs",
+        "s",
+        0.0,
+        1e4,
+        "Readings failing the heading test this long end it until one passes (the estimate is \
+         then the suspect). Larger: rides out longer disturbances, recovers later.",
+    ),
+    (
         "mag_ref_tau_secs",
         "s",
         1e-3,
@@ -722,6 +815,7 @@ impl Imulab {
             "gyro_scale_walk_per_sqrt_s" => p.gyro_scale_walk_per_sqrt_s,
             "gyro_scale_clip" => p.gyro_scale_clip,
             "gyro_scale_gate_rate_rad_per_s" => p.gyro_scale_gate_rate_rad_per_s,
+            "heading_scale_sigma_init" => p.heading_scale_sigma_init,
             "accel_noise_rad_sqrt_s" => p.accel_noise_rad_sqrt_s,
             "accel_lp_tau_secs" => p.accel_lp_tau_secs,
             "accel_norm_scale_m_per_s2" => p.accel_norm_scale_m_per_s2,
@@ -736,6 +830,8 @@ impl Imulab {
             "tau_mag_secs" => p.tau_mag_secs,
             "mag_norm_th" => p.mag_norm_th,
             "mag_dip_th_rad" => p.mag_dip_th_rad,
+            "mag_heading_th_rad" => p.mag_heading_th_rad,
+            "mag_recovery_secs" => p.mag_recovery_secs,
             "mag_ref_tau_secs" => p.mag_ref_tau_secs,
             _ => p.mag_new_field_secs,
         }
@@ -751,6 +847,7 @@ impl Imulab {
             "gyro_scale_walk_per_sqrt_s" => &mut p.gyro_scale_walk_per_sqrt_s,
             "gyro_scale_clip" => &mut p.gyro_scale_clip,
             "gyro_scale_gate_rate_rad_per_s" => &mut p.gyro_scale_gate_rate_rad_per_s,
+            "heading_scale_sigma_init" => &mut p.heading_scale_sigma_init,
             "accel_noise_rad_sqrt_s" => &mut p.accel_noise_rad_sqrt_s,
             "accel_lp_tau_secs" => &mut p.accel_lp_tau_secs,
             "accel_norm_scale_m_per_s2" => &mut p.accel_norm_scale_m_per_s2,
@@ -765,6 +862,8 @@ impl Imulab {
             "tau_mag_secs" => &mut p.tau_mag_secs,
             "mag_norm_th" => &mut p.mag_norm_th,
             "mag_dip_th_rad" => &mut p.mag_dip_th_rad,
+            "mag_heading_th_rad" => &mut p.mag_heading_th_rad,
+            "mag_recovery_secs" => &mut p.mag_recovery_secs,
             "mag_ref_tau_secs" => &mut p.mag_ref_tau_secs,
             "mag_new_field_secs" => &mut p.mag_new_field_secs,
             _ => return None,
@@ -1135,10 +1234,16 @@ impl Imulab {
         let g = w_up * dt;
         let cov = heading_cov_predicted(ms.heading_cov, g, p, dt, ms.disturbed);
         let offset = ms.heading_offset_rad - ms.heading_scale_error * g;
+        let error_var =
+            heading_error_var_predicted(ms.heading_error_var_rad2, ms.heading_cov, g, p, dt);
         // A rate beyond ≈ 1e154 rad/s overflows the covariance (fuzzed): no heading step then.
-        if offset.is_finite() && cov.iter().all(|v| v.is_finite()) {
+        if offset.is_finite() && cov.iter().all(|v| v.is_finite()) && error_var.is_finite() {
             ms.heading_offset_rad = wrap_angle(offset);
             ms.heading_cov = cov;
+            ms.heading_error_var_rad2 = error_var;
+        }
+        if ms.heading_rejected {
+            ms.heading_rejected_secs += dt;
         }
     }
 
@@ -1194,13 +1299,35 @@ impl Imulab {
         }
         // δ that puts the field's horizontal part to north: rot_z(δ)·h has y = 0, x > 0.
         let target = -h.y.atan2(h.x);
+        if ms.readings_used > 0 {
+            // The heading test: a reading that disagrees with the estimate by more than the
+            // threshold (or 3σ of the estimate's error, when that is larger) is disturbed,
+            // unless the disagreement has lasted `mag_recovery_secs` (then the estimate is
+            // the suspect: the test is suspended until a reading passes it).
+            let th = p
+                .mag_heading_th_rad
+                .max(3.0 * ms.heading_error_var_rad2.max(0.0).sqrt());
+            if wrap_angle(target - ms.heading_offset_rad).abs() > th {
+                ms.heading_rejected = true;
+                if ms.heading_rejected_secs < p.mag_recovery_secs {
+                    ms.disturbed = true;
+                    return;
+                }
+            } else {
+                ms.heading_rejected = false;
+                ms.heading_rejected_secs = 0.0;
+            }
+        }
         ms.readings_used += 1;
         if ms.readings_used == 1 {
             ms.heading_cov = heading_cov_initial(&p);
+            ms.heading_error_var_rad2 = ms.heading_cov[0];
         }
         let (cov, kd, ks) = heading_cov_measured(ms.heading_cov, &p, dt);
         ms.heading_cov = cov;
         let k = heading_gain(kd, ms.readings_used);
+        ms.heading_error_var_rad2 =
+            heading_error_var_measured(ms.heading_error_var_rad2, k, &p, dt);
         let innovation = wrap_angle(target - ms.heading_offset_rad);
         ms.heading_offset_rad = wrap_angle(ms.heading_offset_rad + k * innovation);
         let clip = p.gyro_scale_clip;
@@ -1343,7 +1470,7 @@ impl OrientationFilter for Imulab {
                 ("heading_scale_error", st.mag.heading_scale_error),
                 (
                     "heading_offset_sigma_rad",
-                    st.mag.heading_cov[0].max(0.0).sqrt(),
+                    st.mag.heading_error_var_rad2.max(0.0).sqrt(),
                 ),
                 ("mag_ref_norm_ut", st.mag.ref_norm_ut),
                 ("mag_ref_dip_rad", st.mag.ref_dip_rad),

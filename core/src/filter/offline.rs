@@ -23,14 +23,17 @@
 //!     than the online filter on BROAD (9D 1.92° against 1.77° mean total RMSE): a time-reversed
 //!     run of imulab, or of VQF, holds a heading offset of several degrees through the movement
 //!     (VQF: 3.66° against 2.60° forward); over the forward 6D track the smoother gives 1.71°
-//!     (BENCHMARKS.md, "Offline heading (session 8)").
+//!     (BENCHMARKS.md, "Offline heading (session 8)"). The variances fused are those of the
+//!     estimates' errors given the gains applied (`MagState::heading_error_var_rad2`, which
+//!     keeps growing while the magnetometer is disturbed), and the forward pass runs with the
+//!     heading test on ([`OFFLINE_MAG_HEADING_TH_RAD`]): 1.51° (session 9).
 //!   - 6D: the backward pass's heading only by as much as the forward pass is the less certain
 //!     one (`max(0, (σ_f² − σ_b²)/(σ_f² + σ_b²))` of the tilt variances: while its bias is
-//!     still unknown near the start), else the forward pass's. The time-reversed 6D pass is
-//!     the worse one on BROAD (3.19° against 2.43° forward; with the gyro scale states off
-//!     2.72° against 2.75°, so it is those states that do not carry over to reversed time),
-//!     and averaging the headings made the offline 6D result worse than the online one (2.61°);
-//!     with this rule it is 2.35°.
+//!     still unknown near the start), else the forward pass's. With the gyro scale states of
+//!     session 6 (since off by default) the time-reversed 6D pass was the worse one on BROAD
+//!     (3.19° against 2.43° forward) and averaging the headings made the offline 6D result
+//!     worse than the online one (2.61°); this rule gave 2.35°. Without those states the two
+//!     directions are alike (2.72° and 2.75°) and the rule gives 2.69° (online 2.75°).
 //! - **other filters**: a fresh filter runs forward and another backward (they expose no
 //!   state to hand over); a 6D backward estimate is first turned about the vertical onto the
 //!   forward one (circular mean of the heading difference over the second half), then the two are
@@ -40,8 +43,8 @@
 
 use super::common::wrap_angle;
 use super::imulab::{
-    heading_cov_initial, heading_cov_measured, heading_cov_predicted, heading_gain,
-    vertical_rate_rad_per_s,
+    heading_cov_initial, heading_cov_measured, heading_cov_predicted, heading_error_var_measured,
+    heading_error_var_predicted, heading_gain, vertical_rate_rad_per_s,
 };
 use super::metrics::signed_heading_error;
 use super::{
@@ -49,6 +52,19 @@ use super::{
 };
 use crate::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};
+
+/// The heading test the offline imulab runs with ([`ImulabParams::mag_heading_th_rad`] and
+/// [`ImulabParams::mag_recovery_secs`]; the online filter's default is off). A reading whose
+/// heading disagrees with the estimate by more than 20° is not used until the disagreement has
+/// lasted 10 s. Online that made BROAD's disturbed group worse (0.57× → 0.71× VQF's error:
+/// when the heading test rejects good readings after a disturbance, only the recovery time
+/// gets the filter back); offline the other pass covers that time, and (with the fusion by
+/// error variances) the smoothed 9D error on BROAD's disturbed group fell from 0.85× to 0.66×
+/// `offlineVQF`'s: 0.93× → 0.70× on the nine trials the values were chosen on, 0.78× → 0.62×
+/// on the other nine; the undisturbed trials are unchanged (`BENCHMARKS.md`, session 9).
+pub const OFFLINE_MAG_HEADING_TH_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
+/// See [`OFFLINE_MAG_HEADING_TH_RAD`], seconds.
+pub const OFFLINE_MAG_RECOVERY_SECS: f64 = 10.0;
 
 /// Uncertainties the backward imulab pass starts with (it continues a converged filter).
 const HANDOVER_TILT_SIGMA_RAD: f64 = 0.01;
@@ -124,6 +140,8 @@ pub fn smooth_with_params(
     if spec.name == "imulab" {
         let mut fwd = Imulab::new(ImulabParams {
             use_mag,
+            mag_heading_th_rad: OFFLINE_MAG_HEADING_TH_RAD,
+            mag_recovery_secs: OFFLINE_MAG_RECOVERY_SECS,
             ..ImulabParams::default()
         })?;
         configure(&mut fwd)?;
@@ -252,7 +270,8 @@ fn smooth_imulab(mut fwd: Imulab, samples: &[ImuSample]) -> Vec<UnitQuaternion<f
 
 /// One step of the forward pass, as the heading smoother needs it.
 struct HeadingStep {
-    /// The forward pass's heading offset `δ` after the step and that estimate's variance (rad²).
+    /// The forward pass's heading offset `δ` after the step and the variance of its error
+    /// (rad², `MagState::heading_error_var_rad2`).
     delta_rad: f64,
     delta_var: f64,
     /// `ω_up·dt` of the step's heading prediction, rad.
@@ -281,7 +300,7 @@ impl HeadingStep {
             });
         Self {
             delta_rad: st.mag.heading_offset_rad,
-            delta_var: st.mag.heading_cov[0],
+            delta_var: st.mag.heading_error_var_rad2,
             turn_up_rad: vertical_rate_rad_per_s(&st.q6, &(gyro - st.bias_rad_per_s)) * dt_secs,
             dt_secs,
             disturbed: st.mag.disturbed,
@@ -297,25 +316,28 @@ impl HeadingStep {
 fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
     let clip = p.gyro_scale_clip;
     let mut out: Vec<f64> = trace.iter().map(|s| s.delta_rad).collect();
-    // The backward filter's `δ`, `s`, covariance and readings taken: None until its first.
-    let mut state: Option<(f64, f64, [f64; 3], u64)> = None;
+    // The backward filter's `δ`, `s`, covariance, readings taken and error variance of `δ`:
+    // None until its first reading.
+    let mut state: Option<(f64, f64, [f64; 3], u64, f64)> = None;
     for k in (0..trace.len()).rev() {
         let (Some(step), next) = (trace.get(k), trace.get(k + 1)) else {
             continue;
         };
         // Predict from k + 1 back to k (the forward step k → k + 1 turned by next's ω_up·dt).
-        if let (Some((delta, scale, cov, _)), Some(n)) = (state.as_mut(), next) {
+        if let (Some((delta, scale, cov, _, var)), Some(n)) = (state.as_mut(), next) {
             let g = -n.turn_up_rad;
             let predicted = heading_cov_predicted(*cov, g, p, n.dt_secs, n.disturbed);
+            let v = heading_error_var_predicted(*var, *cov, g, p, n.dt_secs);
             let d = *delta - *scale * g;
-            if d.is_finite() && predicted.iter().all(|v| v.is_finite()) {
+            if d.is_finite() && predicted.iter().all(|v| v.is_finite()) && v.is_finite() {
                 *delta = wrap_angle(d);
                 *cov = predicted;
+                *var = v;
             }
         }
         // Fuse: the backward estimate here has seen the readings after k only.
-        if let (Some((delta_b, _, cov, _)), Some(o)) = (state.as_ref(), out.get_mut(k)) {
-            let (vf, vb) = (step.delta_var.max(1e-18), cov[0].max(1e-18));
+        if let (Some((delta_b, _, _, _, var)), Some(o)) = (state.as_ref(), out.get_mut(k)) {
+            let (vf, vb) = (step.delta_var.max(1e-18), var.max(1e-18));
             let w = vf / (vf + vb);
             if w.is_finite() {
                 *o = wrap_angle(*o + w * wrap_angle(*delta_b - *o));
@@ -324,14 +346,19 @@ fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
         // Then take reading k into the backward filter.
         if let Some(z) = step.target_rad {
             match state.as_mut() {
-                None => state = Some((z, 0.0, heading_cov_initial(p), 1)),
-                Some((delta, scale, cov, n)) => {
+                None => {
+                    let cov = heading_cov_initial(p);
+                    state = Some((z, 0.0, cov, 1, cov[0]));
+                }
+                Some((delta, scale, cov, n, var)) => {
                     *n += 1;
                     let (measured, kd, ks) = heading_cov_measured(*cov, p, step.dt_secs);
                     if kd.is_finite() && ks.is_finite() {
                         *cov = measured;
                         let innovation = wrap_angle(z - *delta);
-                        *delta = wrap_angle(*delta + heading_gain(kd, *n) * innovation);
+                        let gain = heading_gain(kd, *n);
+                        *var = heading_error_var_measured(*var, gain, p, step.dt_secs);
+                        *delta = wrap_angle(*delta + gain * innovation);
                         // The gyro reads (1 + s)·ω backwards as forwards.
                         *scale = (*scale + ks * innovation).clamp(-clip, clip);
                     }
