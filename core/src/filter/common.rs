@@ -131,6 +131,54 @@ pub(crate) fn wrap_angle(a: f64) -> f64 {
     }
 }
 
+/// `y.atan2(x)` in radians to within 5e-12 (the tests compare it with the library routine over
+/// every octant): the octant's ratio `t = min/max ∈ (0, 1]` reduced to `|u| ≤ tan(π/8)` (for
+/// `t > tan(π/8)`, `atan t = π/4 + atan((t − 1)/(t + 1))`), then `atan u = u·P(u²)` with `P` of
+/// degree 6, a weighted least-squares fit made for this function (Chebyshev nodes, weight
+/// `|u|`: the absolute error), evaluated in Estrin's scheme. One division, no table; about
+/// twice as fast as the library natively and more in WebAssembly, where `atan2` is a software
+/// routine. Zero, infinite and NaN arguments go to the library routine (its signed zeros and
+/// quadrants).
+pub(crate) fn atan2(y: f64, x: f64) -> f64 {
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+    const TAN_PI_8: f64 = 0.414_213_562_373_095_1;
+    const C: [f64; 7] = [
+        0.999_999_999_850_595_1,
+        -0.333_333_300_195_534_25,
+        0.199_997_873_695_067_5,
+        -0.142_796_677_843_803_5,
+        0.110_218_870_924_171_51,
+        -0.083_696_854_243_834_5,
+        0.045_525_580_543_317_79,
+    ];
+    let (ax, ay) = (x.abs(), y.abs());
+    let (n, d, swapped) = if ay > ax {
+        (ax, ay, true)
+    } else {
+        (ay, ax, false)
+    };
+    // Also for NaN.
+    if !(n > 0.0 && d < f64::INFINITY) {
+        return y.atan2(x);
+    }
+    let (u, base) = if n > TAN_PI_8 * d {
+        ((n - d) / (n + d), FRAC_PI_4)
+    } else {
+        (n / d, 0.0)
+    };
+    let s = u * u;
+    let s2 = s * s;
+    let p = (C[0] + C[1] * s) + s2 * ((C[2] + C[3] * s) + s2 * ((C[4] + C[5] * s) + s2 * C[6]));
+    let mut a = base + u * p;
+    if swapped {
+        a = FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = PI - a;
+    }
+    if y < 0.0 { -a } else { a }
+}
+
 /// `1/√n` for a squared norm `n` near 1, as filters' quaternions have (within rounding after a
 /// step of the exponential map, within ≈ 1e-3 after a first-order step): with `e = n − 1`,
 /// `(1 + e)^(−½)` is its binomial series (terms up to `e⁵` for `|e| ≤ 1e-3`; the first omitted,
@@ -328,6 +376,43 @@ pub(crate) const UP_NED: Vector3<f64> = Vector3::new(0.0, 0.0, -1.0);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn atan2_agrees_with_the_library_in_every_octant_and_at_the_edges() {
+        // Angles on a fine grid around the circle (through the octant and reduction
+        // boundaries), at radii from tiny to huge.
+        let mut worst = 0.0_f64;
+        for k in 0..=100_000 {
+            let angle = -std::f64::consts::PI + f64::from(k) * (std::f64::consts::TAU / 1e5);
+            for r in [1e-300, 1e-8, 1.0, 43.7, 1e12, 1e300] {
+                let (y, x) = (r * angle.sin(), r * angle.cos());
+                let (ours, lib) = (atan2(y, x), y.atan2(x));
+                worst = worst.max((ours - lib).abs());
+            }
+        }
+        assert!(worst < 5e-12, "worst difference {worst:e}");
+        // Exactly on the axes and diagonals, and the special values: the library's results.
+        let special = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for &y in &special {
+            for &x in &special {
+                let (ours, lib) = (atan2(y, x), y.atan2(x));
+                assert!(
+                    (ours.is_nan() && lib.is_nan())
+                        || (ours - lib).abs() < 5e-12
+                            && ours.is_sign_negative() == lib.is_sign_negative(),
+                    "atan2({y}, {x}) = {ours}, library {lib}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn exp_map_agrees_with_nalgebra_across_the_series_boundary() {

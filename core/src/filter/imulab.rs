@@ -104,19 +104,20 @@
 //! ([`ImulabCoefficients`], recomputed when a parameter changes) are kept apart.
 //!
 //! # Cost
-//! A sample costs ≈ 150 ns natively in 9D (6 error states) and about the same in WebAssembly (`BENCHMARKS.md`,
-//! "Filter speed"). The covariance is updated blockwise and only in its upper triangle (it stays
+//! A sample costs ≈ 150–190 ns natively in 9D (6 error states; the figure depends on the
+//! machine) and about the same in WebAssembly (`BENCHMARKS.md`, "Filter speed"). The covariance is updated blockwise and only in its upper triangle (it stays
 //! exactly symmetric, so no re-symmetrisation), the Kalman updates are the closed-form 2 × 2
 //! (accelerometer) and 3 × 3 (rest) ones on fixed-size arrays, the rest detector compares
 //! squared norms with squared thresholds, and the exponential maps, low-pass gains and
 //! normalisations are short series where their arguments are small (`sin`, `cos`, `exp` and
 //! `atan2` are software routines in WebAssembly); the two `atan2` of the magnetometer update
-//! (dip and heading) remain.
+//! (dip and heading) are a polynomial after octant reduction (`common::atan2`, within 5e-12
+//! rad of the library, twice as fast natively).
 //!
 //! Conventions as in the crate docs: NED, Hamilton quaternions, `earth_from_body`.
 
 use super::common::{
-    REPEATED_MAG_MIN_RATE_RAD_PER_S, exp_map, normalized, one_minus_exp_neg, wrap_angle,
+    REPEATED_MAG_MIN_RATE_RAD_PER_S, atan2, exp_map, normalized, one_minus_exp_neg, wrap_angle,
 };
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -532,15 +533,16 @@ pub(super) fn heading_cov_initial(p: &ImulabParams) -> [f64; 3] {
     ]
 }
 
-/// A reading taken after a step of `dt` seconds: the updated covariance and the Kalman gains of
-/// `δ` and `s`.
-pub(super) fn heading_cov_measured(
-    [pdd, pds, pss]: [f64; 3],
-    p: &ImulabParams,
-    dt: f64,
-) -> ([f64; 3], f64, f64) {
-    let s = pdd + heading_reading_var_secs(p) / dt.max(1e-12);
-    let (kd, ks) = (pdd / s, pds / s);
+/// The variance of a reading taken after a step of `dt` seconds, rad².
+pub(super) fn heading_reading_var(p: &ImulabParams, dt: f64) -> f64 {
+    heading_reading_var_secs(p) / dt.max(1e-12)
+}
+
+/// A reading of variance `r` ([`heading_reading_var`]): the updated covariance and the Kalman
+/// gains of `δ` and `s`.
+pub(super) fn heading_cov_measured([pdd, pds, pss]: [f64; 3], r: f64) -> ([f64; 3], f64, f64) {
+    let inv_s = (pdd + r).recip();
+    let (kd, ks) = (pdd * inv_s, pds * inv_s);
     ([pdd - kd * pdd, pds - kd * pds, pss - ks * pds], kd, ks)
 }
 
@@ -557,10 +559,9 @@ pub(super) fn heading_error_var_predicted(
     v + p.gyro_noise_rad_per_s_sqrt_hz.powi(2) * dt + g * g * pss
 }
 
-/// The error variance of `δ` (rad²) after a reading taken with the gain `k` after a step of
-/// `dt` seconds (Joseph form with the reading's variance).
-pub(super) fn heading_error_var_measured(v: f64, k: f64, p: &ImulabParams, dt: f64) -> f64 {
-    let r = heading_reading_var_secs(p) / dt.max(1e-12);
+/// The error variance of `δ` (rad²) after a reading of variance `r` taken with the gain `k`
+/// (Joseph form).
+pub(super) fn heading_error_var_measured(v: f64, k: f64, r: f64) -> f64 {
     (1.0 - k).powi(2) * v + k * k * r
 }
 
@@ -568,7 +569,13 @@ pub(super) fn heading_error_var_measured(v: f64, k: f64, p: &ImulabParams, dt: f
 /// over the first readings (2/(n+1)) where larger: a fast start that forgets the earliest
 /// readings, taken while the tilt was still converging.
 pub(super) fn heading_gain(kd: f64, n: u64) -> f64 {
-    kd.max(2.0 / (n + 1) as f64).min(1.0)
+    let m = (n + 1) as f64;
+    // kd ≥ 2/m without the division (past the first readings it always is).
+    if kd * m >= 2.0 {
+        kd.min(1.0)
+    } else {
+        (2.0 / m).min(1.0)
+    }
 }
 
 fn finite(v: &Vector3<f64>) -> bool {
@@ -1202,7 +1209,7 @@ impl Imulab {
     }
 
     fn rest_detect(&mut self, gyro: &Vector3<f64>, accel: Option<&Vector3<f64>>, dt: f64) {
-        let p = self.params;
+        let p = &self.params;
         let st = &mut self.state;
         let c = &self.coefficients;
         let k = one_minus_exp_neg(dt / p.rest_filter_tau_secs);
@@ -1248,12 +1255,12 @@ impl Imulab {
     }
 
     fn mag_update(&mut self, m: Vector3<f64>, dt: f64) {
-        let p = self.params;
+        let p = &self.params;
         let norm = m.norm();
         let h = self.state.q6 * m;
         // Not hypot (several times slower); a field in µT cannot overflow.
         let horizontal = (h.x * h.x + h.y * h.y).sqrt();
-        let dip = h.z.atan2(horizontal);
+        let dip = atan2(h.z, horizontal);
         let ms = &mut self.state.mag;
         if ms.ref_norm_ut <= 0.0 {
             ms.ref_norm_ut = norm;
@@ -1261,8 +1268,9 @@ impl Imulab {
             ms.candidate_norm_ut = norm;
             ms.candidate_dip_rad = dip;
         }
+        // |n/rn − 1| > th without the division (rn > 0).
         let off = |n: f64, d: f64, rn: f64, rd: f64| {
-            (n / rn - 1.0).abs() > p.mag_norm_th || (d - rd).abs() > p.mag_dip_th_rad
+            (n - rn).abs() > p.mag_norm_th * rn || (d - rd).abs() > p.mag_dip_th_rad
         };
         let disturbed = off(norm, dip, ms.ref_norm_ut, ms.ref_dip_rad);
         ms.disturbed = disturbed;
@@ -1298,16 +1306,16 @@ impl Imulab {
             return;
         }
         // δ that puts the field's horizontal part to north: rot_z(δ)·h has y = 0, x > 0.
-        let target = -h.y.atan2(h.x);
+        let target = -atan2(h.y, h.x);
         if ms.readings_used > 0 {
             // The heading test: a reading that disagrees with the estimate by more than the
             // threshold (or 3σ of the estimate's error, when that is larger) is disturbed,
             // unless the disagreement has lasted `mag_recovery_secs` (then the estimate is
             // the suspect: the test is suspended until a reading passes it).
-            let th = p
-                .mag_heading_th_rad
-                .max(3.0 * ms.heading_error_var_rad2.max(0.0).sqrt());
-            if wrap_angle(target - ms.heading_offset_rad).abs() > th {
+            let disagreement = wrap_angle(target - ms.heading_offset_rad);
+            if disagreement.abs() > p.mag_heading_th_rad
+                && disagreement * disagreement > 9.0 * ms.heading_error_var_rad2
+            {
                 ms.heading_rejected = true;
                 if ms.heading_rejected_secs < p.mag_recovery_secs {
                     ms.disturbed = true;
@@ -1320,14 +1328,14 @@ impl Imulab {
         }
         ms.readings_used += 1;
         if ms.readings_used == 1 {
-            ms.heading_cov = heading_cov_initial(&p);
+            ms.heading_cov = heading_cov_initial(p);
             ms.heading_error_var_rad2 = ms.heading_cov[0];
         }
-        let (cov, kd, ks) = heading_cov_measured(ms.heading_cov, &p, dt);
+        let r = heading_reading_var(p, dt);
+        let (cov, kd, ks) = heading_cov_measured(ms.heading_cov, r);
         ms.heading_cov = cov;
         let k = heading_gain(kd, ms.readings_used);
-        ms.heading_error_var_rad2 =
-            heading_error_var_measured(ms.heading_error_var_rad2, k, &p, dt);
+        ms.heading_error_var_rad2 = heading_error_var_measured(ms.heading_error_var_rad2, k, r);
         let innovation = wrap_angle(target - ms.heading_offset_rad);
         ms.heading_offset_rad = wrap_angle(ms.heading_offset_rad + k * innovation);
         let clip = p.gyro_scale_clip;

@@ -41,10 +41,10 @@
 //!
 //! Time steps of the backward pass are the forward ones in reverse order.
 
-use super::common::wrap_angle;
+use super::common::{atan2, wrap_angle};
 use super::imulab::{
     heading_cov_initial, heading_cov_measured, heading_cov_predicted, heading_error_var_measured,
-    heading_error_var_predicted, heading_gain, vertical_rate_rad_per_s,
+    heading_error_var_predicted, heading_gain, heading_reading_var, vertical_rate_rad_per_s,
 };
 use super::metrics::signed_heading_error;
 use super::{
@@ -296,7 +296,7 @@ impl HeadingStep {
             .filter(|_| st.mag.readings_used > used_before)
             .map(|m| {
                 let h = st.q6 * m;
-                -h.y.atan2(h.x)
+                -atan2(h.y, h.x)
             });
         Self {
             delta_rad: st.mag.heading_offset_rad,
@@ -352,12 +352,13 @@ fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
                 }
                 Some((delta, scale, cov, n, var)) => {
                     *n += 1;
-                    let (measured, kd, ks) = heading_cov_measured(*cov, p, step.dt_secs);
+                    let r = heading_reading_var(p, step.dt_secs);
+                    let (measured, kd, ks) = heading_cov_measured(*cov, r);
                     if kd.is_finite() && ks.is_finite() {
                         *cov = measured;
                         let innovation = wrap_angle(z - *delta);
                         let gain = heading_gain(kd, *n);
-                        *var = heading_error_var_measured(*var, gain, p, step.dt_secs);
+                        *var = heading_error_var_measured(*var, gain, r);
                         *delta = wrap_angle(*delta + gain * innovation);
                         // The gyro reads (1 + s)·ω backwards as forwards.
                         *scale = (*scale + ks * innovation).clamp(-clip, clip);
