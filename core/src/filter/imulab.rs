@@ -105,8 +105,9 @@
 //!
 //! # Cost
 //! A sample costs ≈ 150–190 ns natively in 9D (6 error states; the figure depends on the
-//! machine) and about the same in WebAssembly (`BENCHMARKS.md`, "Filter speed"). The covariance is updated blockwise and only in its upper triangle (it stays
-//! exactly symmetric, so no re-symmetrisation), the Kalman updates are the closed-form 2 × 2
+//! machine) and about the same in WebAssembly (`BENCHMARKS.md`, "Filter speed"). The
+//! covariance is updated blockwise and only in its upper triangle (it stays exactly
+//! symmetric, so no re-symmetrisation), the Kalman updates are the closed-form 2 × 2
 //! (accelerometer) and 3 × 3 (rest) ones on fixed-size arrays, the rest detector compares
 //! squared norms with squared thresholds, and the exponential maps, low-pass gains and
 //! normalisations are short series where their arguments are small (`sin`, `cos`, `exp` and
@@ -162,7 +163,8 @@ pub struct ImulabParams {
     /// about that error. On BROAD, 0.002 made the 6D error 0.89× VQF's forward in time but
     /// 1.19× on the same recordings played backwards, where VQF's is unchanged: the gain came
     /// from accelerometer updates moving the heading through the scale states' correlations,
-    /// which no accelerometer observes (`BENCHMARKS.md`, "6D scale states played backwards").
+    /// which no accelerometer observes (`BENCHMARKS.md`, "Session 9: the time-reversed check
+    /// explained").
     pub gyro_scale_sigma_init: f64,
     /// Random walk of the gyro scale-factor error, 1/√s (≥ 0): how fast the true scale may
     /// wander (it also keeps the estimate able to follow); also the 9D heading scale state's.
@@ -999,8 +1001,8 @@ impl Imulab {
     /// `φ̇ = R·(ω̂ − ω) = −R·δb − R·diag(ω̂)·δk`, so `Φ = [[I, −G], [0, I]]` with
     /// `G = [R·dt, R·diag(ω̂)·dt]` (3 × (D − 3)). Blockwise with `P = [[A, B], [Bᵀ, C]]`:
     /// `B' = B − G·C`, `A' = A − B'·Gᵀ − G·Bᵀ + σ_g²·dt·I` (which equals
-    /// `A − G·Bᵀ − B·Gᵀ + G·C·Gᵀ`), `C' = C + Q`. Only the upper triangles of A' and C' are computed and mirrored: P stays
-    /// exactly symmetric.
+    /// `A − G·Bᵀ − B·Gᵀ + G·C·Gᵀ`), `C' = C + Q`. Only the upper triangles of A' and C' are
+    /// computed and mirrored: P stays exactly symmetric.
     fn propagate<const D: usize>(&mut self, w: &Vector3<f64>, dt: f64) {
         let c = self.coefficients;
         let st = &mut self.state;
