@@ -206,29 +206,34 @@ pub(crate) fn inv_sqrt(n: f64) -> f64 {
 const TRACKED_INV_SQRT_MAX_MISMATCH: f64 = 0.05;
 
 /// `1/√v` of a quantity that changes little from one sample to the next (a field's horizontal
-/// strength, a gradient's length), by one Newton step `r ← r·(3 − v·r²)/2` from the previous
-/// sample's value: four multiplications instead of a square root and a division, which are the
-/// longest latencies in the filters' sample-to-sample dependency chain. Exact (√ and ÷) when
-/// the previous value is missing or too far off ([`TRACKED_INV_SQRT_MAX_MISMATCH`]); otherwise
-/// within a relative 10⁻³ — for a feedback gain, an error of that size only changes how fast the
-/// correction acts, by as much.
+/// strength), as a gain: the value tracked by one Newton step a sample, `r ← r·(3 − v·r²)/2`
+/// (four multiplications instead of a square root and a division, the longest latencies in the
+/// filters' sample-to-sample dependency chain), and the value *used* is the one before this
+/// sample's step, so that the gain does not wait for `v` at all. Exact (√ and ÷) when the
+/// tracked value is missing or too far off ([`TRACKED_INV_SQRT_MAX_MISMATCH`]); otherwise
+/// within a relative 2.5 % of `1/√v` (in steady turning, within the relative change of `v`
+/// over one sample) — for a feedback gain, an error of that size only changes how fast the
+/// correction acts, by as much (Mahony's BROAD totals moved by ≤ 0.32 % a trial, 0.01 % in the
+/// mean, when the used value became the previous one).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TrackedInvSqrt {
-    /// The previous value, 0 when there is none.
+    /// The tracked value, 0 when there is none.
     pub value: f64,
 }
 
 impl TrackedInvSqrt {
-    /// `1/√v` for `v > 0` (finite), remembered for the next call.
+    /// The gain `≈ 1/√v` for `v > 0` (finite): the tracked value when `v` is within the
+    /// mismatch of it (then refined for the next call), else `1/√v` exactly.
     pub(crate) fn next(&mut self, v: f64) -> f64 {
         let r = self.value;
         let t = v * r * r;
-        self.value = if (t - 1.0).abs() <= TRACKED_INV_SQRT_MAX_MISMATCH {
-            r * (1.5 - 0.5 * t)
+        if (t - 1.0).abs() <= TRACKED_INV_SQRT_MAX_MISMATCH {
+            self.value = r * (1.5 - 0.5 * t);
+            r
         } else {
-            v.sqrt().recip()
-        };
-        self.value
+            self.value = v.sqrt().recip();
+            self.value
+        }
     }
 }
 
@@ -458,22 +463,26 @@ mod tests {
     #[test]
     fn tracked_inv_sqrt_is_exact_at_first_and_within_its_bound_after() {
         let mut r = TrackedInvSqrt::default();
-        // No previous value: exact.
+        // No tracked value: exact.
         assert!((r.next(400.0) - 0.05).abs() < 1e-17);
-        // A 4 % change (mismatch ≈ 4 %, inside the 5 % window): one Newton step, relative
-        // error ≤ (3/8)·mismatch² + higher order.
+        // A 4 % change (mismatch ≈ 4 %, inside the 5 % window): the gain used is the tracked
+        // value, 1/√400 (off by √1.04 − 1 ≈ 2 %, within the documented 2.5 %); the tracked
+        // value takes one Newton step, relative error ≤ (3/8)·mismatch² + higher order.
         let v: f64 = 400.0 * 1.04;
         let exact = v.sqrt().recip();
-        let got = r.next(v);
+        let used = r.next(v);
+        assert!((used - 0.05).abs() < 1e-17, "{used}");
+        assert!(((used - exact) / exact).abs() <= 0.025);
         let mismatch: f64 = 0.04;
-        assert!(((got - exact) / exact).abs() <= 0.375 * mismatch.powi(2) * 1.1);
-        assert!((got - exact).abs() > 0.0, "took the Newton step");
+        assert!(((r.value - exact) / exact).abs() <= 0.375 * mismatch.powi(2) * 1.1);
+        assert!((r.value - exact).abs() > 0.0, "took the Newton step");
         // A 30 % jump: exact again.
         let v: f64 = 300.0;
         assert!((r.next(v) - v.sqrt().recip()).abs() < 1e-17);
-        // A slowly changing value converges quadratically: repeated calls on a constant.
+        // A slowly changing value converges quadratically: repeated calls on a constant (the
+        // value used lags the tracked one by a call: 1.5 %, 3e-4, 2e-7, 5e-14, then rounding).
         let v: f64 = 300.0 * 1.03;
-        for _ in 0..3 {
+        for _ in 0..4 {
             r.next(v);
         }
         assert!(((r.next(v) - v.sqrt().recip()) / v.sqrt().recip()).abs() < 1e-15);

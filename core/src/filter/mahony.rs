@@ -328,7 +328,8 @@ impl OrientationFilter for Mahony {
                 // Vertical (NED z) part of ĥ × b with b = (|ĥ_h|, 0, ĥ_z), divided by |ĥ_h|²
                 // (ĥ = h/|h|): −sin(heading error) = −h_y/|h_h|, about the earth's vertical,
                 // expressed in the body frame (q⁻¹·(0, 0, s) = s·down).
-                error += down_body * (-hy * st.inv_horizontal_ut.next(horizontal_sq));
+                let inv = st.inv_horizontal_ut.next(horizontal_sq);
+                error += down_body * (-hy * inv);
             }
         }
         if self.params.ki_per_s2 > 0.0 {
