@@ -5,7 +5,7 @@
 //! (`offline::OFFLINE_MAG_HEADING_TH_RAD`) and gains from it. Errors against the simulator's
 //! truth.
 
-use imulab_core::filter::{Imulab, ImulabParams, OrientationFilter, metrics, offline, run_filter};
+use imulab_core::filter::{Imulab, ImulabParams, metrics, offline, run_filter};
 use imulab_core::formats::ImuSample;
 use imulab_core::rotation::quat_from_ypr;
 use imulab_core::sim::{MagDisturbance, MotionConfig, RestPeriod, SimConfig, SimOutput, simulate};
@@ -73,31 +73,23 @@ fn with_test() -> ImulabParams {
     }
 }
 
-/// Run `f` over `samples`, calling `at(f)` just before the first sample at or after `at_secs`.
+/// Run `f` over `samples` with [`run_filter`], calling `at(f)` just before the first sample at
+/// or after `at_secs`. The second run starts one sample early: that sample, fed again with
+/// `dt_secs` 0, changes nothing, and gives the next its true time step.
 fn run_with_hook(
     f: &mut Imulab,
     samples: &[ImuSample],
     at_secs: f64,
     at: impl Fn(&mut Imulab),
 ) -> Vec<UnitQuaternion<f64>> {
-    let mut out = Vec::with_capacity(samples.len());
-    let mut prev: Option<f64> = None;
-    let mut hooked = false;
-    for s in samples {
-        if !hooked && s.time_secs >= at_secs {
-            at(f);
-            hooked = true;
-        }
-        let dt = prev.map_or(0.0, |t| s.time_secs - t);
-        f.update(
-            dt,
-            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-            s.accel_m_per_s2,
-            s.mag_ut,
-        );
-        prev = Some(s.time_secs);
-        out.push(f.earth_from_body());
-    }
+    let k = samples
+        .iter()
+        .position(|s| s.time_secs >= at_secs)
+        .unwrap_or(samples.len())
+        .max(1);
+    let mut out = run_filter(f, &samples[..k]);
+    at(f);
+    out.extend(run_filter(f, &samples[k - 1..]).into_iter().skip(1));
     out
 }
 
