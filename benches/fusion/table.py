@@ -38,7 +38,8 @@ def main():
                  "imulab's parameters: one set for all trials (its defaults, tuned on all 18 "
                  "trials: the same data it is scored on; the 9D heading scale state chosen on "
                  "nine trials and checked on the other nine, see \"9D undisturbed (session 7)\"; "
-                 "the offline heading test likewise, see \"Session 9\" below).")
+                 "the offline heading test likewise, see \"Session 9\" below, and the "
+                 "accelerometer's low-pass delay and noise, see \"Session 10\").")
     lines.append("")
     for dim in ["9d", "6d"]:
         lines.append(f"**{dim.upper()}, mean over the group** (total / heading / inclination; "

@@ -53,12 +53,17 @@ fn run(out: &SimOutput, params: ImulabParams) -> (f64, Vector3<f64>) {
 }
 
 /// A filter matched to the simulated sensor (its gyro noise near the simulator's, not BROAD's
-/// inflated default), with the scale states on and a wide initial uncertainty.
+/// inflated default), with the scale states on and a wide initial uncertainty, and the slower
+/// tilt correction the states need (`accel_noise_rad_sqrt_s` 0.012, the default before session
+/// 10: with the default 0.0005 the accelerometer corrects the tilt error a scale error builds up
+/// within a fraction of a second, before the states can read it — seed 1 found z at −0.2 ‰
+/// instead of +5 ‰).
 fn matched(sigma: f64) -> ImulabParams {
     ImulabParams {
         use_mag: false,
         gyro_noise_rad_per_s_sqrt_hz: 0.002,
         gyro_scale_sigma_init: sigma,
+        accel_noise_rad_sqrt_s: 0.012,
         ..ImulabParams::default()
     }
 }
@@ -78,7 +83,7 @@ fn scale_states_estimate_a_known_scale_error() {
             k.z * 1e3
         );
         assert_eq!(k_off, Vector3::zeros(), "states off: no estimate");
-        // Measured: x within 0.8 ‰, y within 0.2 ‰, z within 2.9 ‰ (z turns least about a
+        // Measured: x within 0.42 ‰, y within 0.97 ‰, z within 2.99 ‰ (z turns least about a
         // horizontal axis in this motion) over seeds 1–3.
         assert!(
             err.x.abs() < 1.5 && err.y.abs() < 1.0,
@@ -91,7 +96,7 @@ fn scale_states_estimate_a_known_scale_error() {
                 "seed {seed}: sign of axis {i}: {k:?}"
             );
         }
-        // Measured 0.31–0.65 of the error without the states.
+        // Measured 0.33–0.62 of the error without the states.
         assert!(
             e_on < 0.75 * e_off,
             "seed {seed}: {e_on:.3}° vs {e_off:.3}°"

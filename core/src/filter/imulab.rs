@@ -15,7 +15,8 @@
 //! - **Accelerometer**: the specific force rotated to the (6D) earth frame is gravity plus the
 //!   linear acceleration, and the linear acceleration averages out over a window (its integral,
 //!   the velocity, stays bounded): so the filter low-passes `R·a` *in the earth frame* (time
-//!   constant `accel_lp_tau_secs`; the central idea of VQF, Laidig & Seel 2023) and uses the
+//!   constant `accel_lp_tau_secs`, a second-order Butterworth filter as in VQF: its central
+//!   idea, Laidig & Seel 2023; [`EarthLowPass`]) and uses the
 //!   direction of the low-passed vector as its measurement of "up". The low-passed vector is
 //!   turned with every correction of the orientation, so it stays in the gyro-consistent frame.
 //!   Its unit direction `u` is "up" `(0, 0, −1)` plus `φ × up`, so `(u_y, −u_x) = (φ_x, φ_y)`
@@ -89,9 +90,9 @@
 //!
 //! # Tuning and measured limits
 //! The defaults are one parameter set for every recording, tuned on all 18 BROAD trials (the
-//! same data `BENCHMARKS.md` scores), except the heading scale prior, chosen on nine of them
-//! (01, 04, 08, 12, 15, 21, 26, 30, 34) and checked on the other nine and on all 18 played
-//! backwards (`BENCHMARKS.md`). On BROAD the 6D error is almost
+//! same data `BENCHMARKS.md` scores), except the heading scale prior and the accelerometer's
+//! low-pass delay and noise (session 10), chosen on nine of them (01, 04, 08, 12, 15, 21, 26,
+//! 30, 34) and checked on the other nine and on all 18 played backwards (`BENCHMARKS.md`). On BROAD the 6D error is almost
 //! all heading drift *in motion*: integrating the gyro with the bias from the initial rest
 //! (which equals the bias of the final rest) drifts ≈ 14° in heading over the two minutes of
 //! trial 01, which a least-squares fit against the optical truth attributes to gyro scale and
@@ -160,7 +161,9 @@ pub struct ImulabParams {
     /// mean; 9D has its own heading scale state, `heading_scale_sigma_init`). Larger: learns
     /// faster, and more of the sensors' other errors. Read at (re)initialisation. Default 0
     /// (off): for a gyro with a known large scale error (percent, not per mille) set it to
-    /// about that error. On BROAD, 0.002 made the 6D error 0.89× VQF's forward in time but
+    /// about that error, with a slower tilt correction than the default (`accel_noise_rad_sqrt_s`
+    /// ≈ 0.012: the default corrects the tilt error a scale error builds up before the states
+    /// can read it; the simulator test uses 0.012). On BROAD, 0.002 made the 6D error 0.89× VQF's forward in time but
     /// 1.19× on the same recordings played backwards, where VQF's is unchanged: the gain came
     /// from accelerometer updates moving the heading through the scale states' correlations,
     /// which no accelerometer observes (`BENCHMARKS.md`, "Session 9: the time-reversed check
@@ -190,16 +193,21 @@ pub struct ImulabParams {
     /// Default 0.002 (chosen on half of BROAD, checked on the other half, and better than off
     /// on BROAD played backwards too; see `BENCHMARKS.md`).
     pub heading_scale_sigma_init: f64,
-    /// Tilt-measurement noise density of the accelerometer, rad·√s (> 0). With the gyro noise
-    /// it sets the tilt correction's time constant, ≈ `accel_noise / gyro_noise` seconds.
-    /// Larger: slower, less disturbed by linear acceleration. Default 0.012.
+    /// Tilt-measurement noise density of the accelerometer's low-passed direction, rad·√s
+    /// (> 0). With the gyro noise it sets the tilt correction's time constant,
+    /// ≈ `accel_noise / gyro_noise` seconds. Larger: slower, less disturbed by linear
+    /// acceleration. Default 0.0005 (a time constant of ≈ 0.03 s: the low-pass does the
+    /// smoothing, and the update follows its direction almost fully, as VQF's correction does;
+    /// chosen on half of BROAD and checked on the other half and on BROAD played backwards,
+    /// `BENCHMARKS.md`, "Session 10"; 0.012 before, with a first-order low-pass of 3 s).
     pub accel_noise_rad_sqrt_s: f64,
-    /// Time constant of the earth-frame low-pass of the accelerometer, seconds (≥ 0; 0: off).
-    /// The specific force rotated to the earth frame is gravity plus the linear acceleration,
-    /// and the linear acceleration averages out over a window (its integral, the velocity, is
-    /// bounded), so the low-passed direction is a far better "up" during motion (the central
-    /// idea of VQF, Laidig & Seel 2023). Larger: more robust to linear acceleration, slower to
-    /// follow. Default 3.
+    /// Time constant (delay) of the earth-frame low-pass of the accelerometer, seconds (≥ 0;
+    /// 0: off). The specific force rotated to the earth frame is gravity plus the linear
+    /// acceleration, and the linear acceleration averages out over a window (its integral, the
+    /// velocity, is bounded), so the low-passed direction is a far better "up" during motion
+    /// (the central idea of VQF, Laidig & Seel 2023). The low-pass is a second-order
+    /// Butterworth filter whose delay at low frequencies is this time ([`EarthLowPass`]).
+    /// Larger: more robust to linear acceleration, slower to follow. Default 2.
     pub accel_lp_tau_secs: f64,
     /// Linear-acceleration scale, m/s² (> 0): a deviation `Δ|a|` of the accelerometer norm from
     /// gravity multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
@@ -286,8 +294,8 @@ impl Default for ImulabParams {
             gyro_scale_clip: 0.02,
             gyro_scale_gate_rate_rad_per_s: 1.0,
             heading_scale_sigma_init: 0.002,
-            accel_noise_rad_sqrt_s: 0.012,
-            accel_lp_tau_secs: 3.0,
+            accel_noise_rad_sqrt_s: 0.0005,
+            accel_lp_tau_secs: 2.0,
             accel_norm_scale_m_per_s2: 100.0,
             accel_rate_scale_rad_per_s: 1000.0,
             accel_rest_factor: 0.25,
@@ -413,10 +421,11 @@ pub struct ImulabState {
     pub gyro_lp_rad_per_s: Vector3<f64>,
     /// Low-passed accelerometer, m/s² (rest detector).
     pub accel_lp_m_per_s2: Vector3<f64>,
-    /// Earth-frame (6D) low-pass of the specific force, m/s² (zero before the first reading).
+    /// Earth-frame (6D) low-pass of the specific force, m/s² (zero before the first reading):
+    /// the output of `accel_lp`.
     pub accel_earth_lp_m_per_s2: Vector3<f64>,
-    /// Accelerometer readings averaged into the low-pass so far (for its running-mean start).
-    pub accel_readings: u64,
+    /// The earth-frame low-pass itself (its running-mean start and filter state).
+    pub accel_lp: EarthLowPass,
     /// How long the rest criterion has held, seconds.
     pub rest_secs: f64,
     /// Whether the body is judged at rest.
@@ -443,7 +452,7 @@ impl Default for ImulabState {
             gyro_lp_rad_per_s: Vector3::zeros(),
             accel_lp_m_per_s2: Vector3::zeros(),
             accel_earth_lp_m_per_s2: Vector3::zeros(),
-            accel_readings: 0,
+            accel_lp: EarthLowPass::default(),
             rest_secs: 0.0,
             rest: false,
             accel_inflation: 1.0,
@@ -660,17 +669,17 @@ const PARAM_TABLE: &[(&str, &str, f64, f64, &str)] = &[
         "rad·√s",
         1e-6,
         10.0,
-        "Tilt-measurement noise density of the accelerometer; with the gyro noise it sets the \
-         tilt time constant (≈ accel/gyro noise, s). Larger: slower, less disturbed by linear \
-         acceleration.",
+        "Tilt-measurement noise density of the accelerometer's low-passed direction; with the \
+         gyro noise it sets the tilt time constant (≈ accel/gyro noise, s). Larger: slower, \
+         less disturbed by linear acceleration.",
     ),
     (
         "accel_lp_tau_secs",
         "s",
         0.0,
         100.0,
-        "Time constant of the earth-frame low-pass of the accelerometer (0: off). Larger: more \
-         robust to linear acceleration, slower to follow.",
+        "Delay of the earth-frame low-pass of the accelerometer (second-order Butterworth; 0: \
+         off). Larger: more robust to linear acceleration, slower to follow.",
     ),
     (
         "accel_norm_scale_m_per_s2",
@@ -1069,7 +1078,7 @@ impl Imulab {
         let st = &mut self.state;
         let correction = exp_map(&Vector3::new(-x[0], -x[1], -x[2]));
         st.q6 = normalized((correction * st.q6).quaternion());
-        st.accel_earth_lp_m_per_s2 = correction * st.accel_earth_lp_m_per_s2;
+        st.accel_lp.rotate(&correction);
         let clip = self.params.bias_clip_rad_per_s;
         let b = &mut st.bias_rad_per_s;
         for i in 0..3 {
@@ -1114,16 +1123,12 @@ impl Imulab {
         let norm = a.norm();
         let a_earth = self.state.q6 * a;
         let tau = self.params.accel_lp_tau_secs;
-        let lp = &mut self.state.accel_earth_lp_m_per_s2;
-        if tau > 0.0 {
-            // A running mean over the first readings (fast initial convergence), then the
-            // exponential low-pass.
-            self.state.accel_readings += 1;
-            let k = one_minus_exp_neg(dt / tau).max(1.0 / self.state.accel_readings as f64);
-            *lp += k * (a_earth - *lp);
+        let lp = if tau > 0.0 {
+            self.state.accel_lp.update(&a_earth, tau, dt)
         } else {
-            *lp = a_earth;
-        }
+            a_earth
+        };
+        self.state.accel_earth_lp_m_per_s2 = lp;
         let lp_norm_sq = lp.norm_squared();
         // Also for NaN.
         if lp_norm_sq.is_nan() || lp_norm_sq <= 1e-12 {
@@ -1523,5 +1528,107 @@ impl OrientationFilter for Imulab {
         }
         self.coefficients = ImulabCoefficients::from_params(&self.params);
         Ok(())
+    }
+}
+
+/// The earth-frame low-pass of the specific force: a second-order Butterworth low-pass of
+/// each component (the filter VQF uses for this, Laidig & Seel 2023), discretised by the
+/// bilinear transform, after a running mean over the first `τ` seconds.
+///
+/// `τ` is the filter's delay at low frequencies (its group delay at 0 Hz): the cut-off is
+/// `ω_c = √2/τ` rad/s. Against the first-order low-pass of the same delay it attenuates a
+/// linear acceleration at `ω ≫ ω_c` by `(ω_c/ω)²` instead of `1/(ω·τ)` (on BROAD the
+/// inclination error fell from 0.82° to 0.78° mean with the same Kalman update; see
+/// `BENCHMARKS.md`, "Session 10"). The running mean gives a usable "up" from the first
+/// readings (fast initial convergence); after `τ` seconds the filter starts in its steady
+/// state for that mean. Every correction of the orientation turns the state too (`rotate`),
+/// so it stays in the gyro-consistent earth frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EarthLowPass {
+    /// `τ` and `dt` (seconds) the coefficients below are for (0 before the first reading).
+    tau_secs: f64,
+    dt_secs: f64,
+    /// `H(z) = b0·(1 + 2z⁻¹ + z⁻²)/(1 + a1·z⁻¹ + a2·z⁻²)`.
+    b0: f64,
+    a1: f64,
+    a2: f64,
+    /// State of the transposed direct form II, m/s² (earth frame).
+    s1: Vector3<f64>,
+    s2: Vector3<f64>,
+    /// Running mean of the readings before the filter starts, m/s², and its count and span.
+    mean: Vector3<f64>,
+    readings: u64,
+    mean_secs: f64,
+    running: bool,
+}
+
+impl EarthLowPass {
+    /// Whether the running mean has ended and the Butterworth filter runs.
+    pub fn running(&self) -> bool {
+        self.running
+    }
+
+    /// Filter one earth-frame reading `x` taken `dt_secs` after the previous one, with delay
+    /// `tau_secs` (> 0): the low-passed value.
+    #[inline]
+    pub fn update(&mut self, x: &Vector3<f64>, tau_secs: f64, dt_secs: f64) -> Vector3<f64> {
+        // Time steps from timestamps differ in their last bits: recompute only for a change
+        // that matters (a relative 1e-9 moves the coefficients by about as much).
+        // (`τ` is a parameter: any change of it counts.)
+        if (dt_secs - self.dt_secs).abs() > 1e-9 * dt_secs
+            || tau_secs.to_bits() != self.tau_secs.to_bits()
+        {
+            self.set_coefficients(tau_secs, dt_secs);
+        }
+        if !self.running {
+            self.readings += 1;
+            self.mean_secs += dt_secs;
+            self.mean += (x - self.mean) / self.readings as f64;
+            if self.mean_secs >= tau_secs {
+                // Steady state for a constant input c: y = c, s1 = c·(1 − b0), s2 = c·(b0 − a2).
+                self.s1 = self.mean * (1.0 - self.b0);
+                self.s2 = self.mean * (self.b0 - self.a2);
+                self.running = true;
+            }
+            return self.mean;
+        }
+        let y = x * self.b0 + self.s1;
+        self.s1 = x * (2.0 * self.b0) - y * self.a1 + self.s2;
+        self.s2 = x * self.b0 - y * self.a2;
+        y
+    }
+
+    /// Turn the filter's state (and its running mean) by `r`, as the frame it is in turns.
+    #[inline]
+    pub fn rotate(&mut self, r: &UnitQuaternion<f64>) {
+        if self.running {
+            let m = r.to_rotation_matrix();
+            self.s1 = m * self.s1;
+            self.s2 = m * self.s2;
+        } else {
+            self.mean = r * self.mean;
+        }
+    }
+
+    #[cold]
+    fn set_coefficients(&mut self, tau_secs: f64, dt_secs: f64) {
+        // The bilinear transform's prewarped cut-off: K = tan(ω_c·dt/2), for a cut-off below
+        // the Nyquist frequency (ω_c·dt/2 < π/2; capped at 1.5, where the filter all but
+        // passes its input, for a `τ` shorter than the time step).
+        let x = (0.5 * std::f64::consts::SQRT_2 / tau_secs * dt_secs).min(1.5);
+        let k = if x.abs() < 0.01 {
+            // tan's series to x⁷ (the next term, 62x⁹/2835, is below 2.2e-20 here).
+            let x2 = x * x;
+            x * (1.0 + x2 * (1.0 / 3.0 + x2 * (2.0 / 15.0 + x2 * (17.0 / 315.0))))
+        } else {
+            x.tan()
+        };
+        let k2 = k * k;
+        let norm = (1.0 + std::f64::consts::SQRT_2 * k + k2).recip();
+        self.b0 = k2 * norm;
+        self.a1 = 2.0 * (k2 - 1.0) * norm;
+        self.a2 = (1.0 - std::f64::consts::SQRT_2 * k + k2) * norm;
+        self.tau_secs = tau_secs;
+        self.dt_secs = dt_secs;
     }
 }

@@ -26,7 +26,11 @@
 //!     (BENCHMARKS.md, "Offline heading (session 8)"). The variances fused are those of the
 //!     estimates' errors given the gains applied (`MagState::heading_error_var_rad2`, which
 //!     keeps growing while the magnetometer is disturbed), and the forward pass runs with the
-//!     heading test on ([`OFFLINE_MAG_HEADING_TH_RAD`]): 1.51° (session 9).
+//!     heading test on ([`OFFLINE_MAG_HEADING_TH_RAD`]): 1.51° (session 9); 1.63° with the
+//!     online filter's accelerometer settings of session 10 (second-order low-pass, nearly
+//!     full correction), which the smoother shares: they made the smoother 0.53–0.58× the
+//!     online error on the simulator's drifting turns (0.64–0.75× before) and BROAD's online
+//!     filter better, the BROAD smoother slightly worse (`BENCHMARKS.md`, "Session 10").
 //!   - 6D: the backward pass's heading only by as much as the forward pass is the less certain
 //!     one (`max(0, (σ_f² − σ_b²)/(σ_f² + σ_b²))` of the tilt variances: while its bias is
 //!     still unknown near the start), else the forward pass's. With the gyro scale states of
