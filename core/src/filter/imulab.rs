@@ -89,16 +89,16 @@
 //!   rejection is this test).
 //!
 //! # Tuning and measured limits
-//! The defaults are one parameter set for every recording, tuned on all 18 BROAD trials (the
-//! same data `BENCHMARKS.md` scores), except the heading scale prior and the accelerometer's
-//! low-pass delay and noise (session 10), chosen on nine of them (01, 04, 08, 12, 15, 21, 26,
-//! 30, 34) and checked on the other nine and on all 18 played backwards (`BENCHMARKS.md`). On BROAD the 6D error is almost
-//! all heading drift *in motion*: integrating the gyro with the bias from the initial rest
-//! (which equals the bias of the final rest) drifts ≈ 14° in heading over the two minutes of
-//! trial 01, which a least-squares fit against the optical truth attributes to gyro scale and
-//! misalignment errors of 0.3–0.5 %. No accelerometer-only filter sees that drift about the
-//! vertical, which is why imulab's 6D error equals VQF's there; in 9D the magnetometer bounds it.
-//! The scale states do not learn it either: on the rotation trials most of the turning is about
+//! The defaults are one parameter set for every recording, tuned on all 18 BROAD trials (the same
+//! data `BENCHMARKS.md` scores), except the heading scale prior and the accelerometer's low-pass
+//! delay and noise (session 10), chosen on nine of them (01, 04, 08, 12, 15, 21, 26, 30, 34) and
+//! checked on the other nine and on all 18 played backwards (`BENCHMARKS.md`). On BROAD the 6D
+//! error is almost all heading drift *in motion*: integrating the gyro with the bias from the
+//! initial rest (which equals the bias of the final rest) drifts ≈ 14° in heading over the two
+//! minutes of trial 01, which a least-squares fit against the optical truth attributes to gyro
+//! scale and misalignment errors of 0.3–0.5 %. No accelerometer-only filter sees that drift about
+//! the vertical, which is why imulab's 6D error equals VQF's there; in 9D the magnetometer bounds
+//! it. The scale states do not learn it either: on the rotation trials most of the turning is about
 //! the vertical, and even gyro data scaled by a known 1.003 moved their estimates by < 1 ‰.
 //!
 //! Parameters ([`ImulabParams`]), state ([`ImulabState`]) and derived coefficients
@@ -152,22 +152,21 @@ pub struct ImulabParams {
     /// Largest bias estimate, rad/s per axis (> 0): the estimate is clipped to this. Default
     /// 2 °/s.
     pub bias_clip_rad_per_s: f64,
-    /// Initial uncertainty of the gyro's relative scale-factor error per body axis,
-    /// dimensionless (one sigma, ≥ 0; 0.001 = 1 ‰). With a value > 0 the 6D filter
-    /// (`use_mag` false) estimates the scale error `k` of each axis (the gyro reads
-    /// `(1 + k)·ω + b`) as three more error states, observable through the accelerometer while
-    /// the body turns about a horizontal axis; 0 switches the states off (the cheaper 6-state
-    /// filter). Not used in 9D (on BROAD they made the 9D errors larger, 0.71× → 0.75× VQF's
-    /// mean; 9D has its own heading scale state, `heading_scale_sigma_init`). Larger: learns
-    /// faster, and more of the sensors' other errors. Read at (re)initialisation. Default 0
-    /// (off): for a gyro with a known large scale error (percent, not per mille) set it to
-    /// about that error, with a slower tilt correction than the default (`accel_noise_rad_sqrt_s`
-    /// ≈ 0.012: the default corrects the tilt error a scale error builds up before the states
-    /// can read it; the simulator test uses 0.012). On BROAD, 0.002 made the 6D error 0.89× VQF's forward in time but
-    /// 1.19× on the same recordings played backwards, where VQF's is unchanged: the gain came
-    /// from accelerometer updates moving the heading through the scale states' correlations,
-    /// which no accelerometer observes (`BENCHMARKS.md`, "Session 9: the time-reversed check
-    /// explained").
+    /// Initial uncertainty of the gyro's relative scale-factor error per body axis, dimensionless
+    /// (one sigma, ≥ 0; 0.001 = 1 ‰). With a value > 0 the 6D filter (`use_mag` false) estimates
+    /// the scale error `k` of each axis (the gyro reads `(1 + k)·ω + b`) as three more error
+    /// states, observable through the accelerometer while the body turns about a horizontal axis; 0
+    /// switches the states off (the cheaper 6-state filter). Not used in 9D (on BROAD they made the
+    /// 9D errors larger, 0.71× → 0.75× VQF's mean; 9D has its own heading scale state,
+    /// `heading_scale_sigma_init`). Larger: learns faster, and more of the sensors' other errors.
+    /// Read at (re)initialisation. Default 0 (off): for a gyro with a known large scale error
+    /// (percent, not per mille) set it to about that error, with a slower tilt correction than the
+    /// default (`accel_noise_rad_sqrt_s` ≈ 0.012: the default corrects the tilt error a scale error
+    /// builds up before the states can read it; the simulator test uses 0.012). On BROAD, 0.002
+    /// made the 6D error 0.89× VQF's forward in time but 1.19× on the same recordings played
+    /// backwards, where VQF's is unchanged: the gain came from accelerometer updates moving the
+    /// heading through the scale states' correlations, which no accelerometer observes
+    /// (`BENCHMARKS.md`, "Session 9: the time-reversed check explained").
     pub gyro_scale_sigma_init: f64,
     /// Random walk of the gyro scale-factor error, 1/√s (≥ 0): how fast the true scale may
     /// wander (it also keeps the estimate able to follow); also the 9D heading scale state's.
@@ -421,10 +420,8 @@ pub struct ImulabState {
     pub gyro_lp_rad_per_s: Vector3<f64>,
     /// Low-passed accelerometer, m/s² (rest detector).
     pub accel_lp_m_per_s2: Vector3<f64>,
-    /// Earth-frame (6D) low-pass of the specific force, m/s² (zero before the first reading):
-    /// the output of `accel_lp`.
-    pub accel_earth_lp_m_per_s2: Vector3<f64>,
-    /// The earth-frame low-pass itself (its running-mean start and filter state).
+    /// Earth-frame (6D) low-pass of the specific force (its running-mean start and filter
+    /// state, m/s²).
     pub accel_lp: EarthLowPass,
     /// How long the rest criterion has held, seconds.
     pub rest_secs: f64,
@@ -451,7 +448,6 @@ impl Default for ImulabState {
             initialised: false,
             gyro_lp_rad_per_s: Vector3::zeros(),
             accel_lp_m_per_s2: Vector3::zeros(),
-            accel_earth_lp_m_per_s2: Vector3::zeros(),
             accel_lp: EarthLowPass::default(),
             rest_secs: 0.0,
             rest: false,
@@ -1128,7 +1124,6 @@ impl Imulab {
         } else {
             a_earth
         };
-        self.state.accel_earth_lp_m_per_s2 = lp;
         let lp_norm_sq = lp.norm_squared();
         // Also for NaN.
         if lp_norm_sq.is_nan() || lp_norm_sq <= 1e-12 {
@@ -1537,8 +1532,8 @@ impl OrientationFilter for Imulab {
 ///
 /// `τ` is the filter's delay at low frequencies (its group delay at 0 Hz): the cut-off is
 /// `ω_c = √2/τ` rad/s. Against the first-order low-pass of the same delay it attenuates a
-/// linear acceleration at `ω ≫ ω_c` by `(ω_c/ω)²` instead of `1/(ω·τ)` (on BROAD the
-/// inclination error fell from 0.82° to 0.78° mean with the same Kalman update; see
+/// linear acceleration at `ω ≫ ω_c` by `(ω_c/ω)²` instead of `1/(ω·τ)` (on BROAD, with a
+/// tilt correction that follows it, the inclination error fell from 0.82° to 0.78° mean; see
 /// `BENCHMARKS.md`, "Session 10"). The running mean gives a usable "up" from the first
 /// readings (fast initial convergence); after `τ` seconds the filter starts in its steady
 /// state for that mean. Every correction of the orientation turns the state too (`rotate`),
