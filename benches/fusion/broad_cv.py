@@ -35,6 +35,19 @@ from concurrent.futures import ThreadPoolExecutor
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
 START, END = "<!-- broad-cv:start -->", "<!-- broad-cv:end -->"
+
+
+def machine():
+    """The machine running the script, as the table names it: "2 cores, 24 GB" (memory rounded up, as `free -g`
+    + 1 in benches/scale/run.sh)."""
+    gb = None
+    try:
+        with open("/proc/meminfo") as f:
+            kb = next(int(line.split()[1]) for line in f if line.startswith("MemTotal:"))
+        gb = kb // (1024 * 1024) + 1
+    except (OSError, StopIteration, ValueError):
+        pass
+    return f"{os.cpu_count()} cores" + (f", {gb} GB" if gb else "")
 SECTION = "## BROAD, cross-validated"
 NEXT_SECTION = "## Sensor fusion on BROAD"
 
@@ -250,7 +263,7 @@ def main():
     ap.add_argument("--benchmarks", default=None, help="write the table into this Markdown file")
     ap.add_argument("--command", default="bash benches/fusion/cv.sh")
     ap.add_argument("--load", default=None, help="load average at the start (as run.sh records)")
-    ap.add_argument("--machine", default="2 cores, 24 GB")
+    ap.add_argument("--machine", default=machine(), help="the machine as the table names it")
     ap.add_argument("--started", type=float, default=None,
                     help="Unix time the whole run started (cv.sh: before the build)")
     a = ap.parse_args()

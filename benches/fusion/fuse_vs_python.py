@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""`imulab fuse` against the Python pipeline pandas → vqf.VQF.updateBatch → CSV (issue 6).
+"""`imulab fuse` against the Python pipeline pandas → vqf.VQF.updateBatch → CSV (target: imulab
+at least 3× faster, end to end).
 
 Driven by `benches/fusion/fuse_vs_python.sh`; the subcommands:
 
@@ -16,7 +17,9 @@ Driven by `benches/fusion/fuse_vs_python.sh`; the subcommands:
   bench IN.csv --imulab BIN ...      run every pipeline REPS times, interleaved, wall time of the
                                      whole process each (interpreter start and imports included
                                      for Python, as for imulab its start), median; check the
-                                     outputs; print the Markdown table (and --append it to a file).
+                                     outputs; print the Markdown table (and --append it to a file,
+                                     and with --benchmarks write it into BENCHMARKS.md between
+                                     <!-- fuse-vs-python:start --> and <!-- fuse-vs-python:end -->).
 
 The check: both outputs have one row per input sample and the same times; the angle between
 imulab's quaternion (NED) and VQF's (ENU, turned into NED) after the first minute has a median
@@ -24,8 +27,12 @@ imulab's quaternion (NED) and VQF's (ENU, turned into NED) after the first minut
 """
 
 import argparse
+import datetime
 import json
 import math
+import os
+import platform
+import re
 import resource
 import statistics
 import subprocess
@@ -49,6 +56,8 @@ GYRO = ["Gyroscope X (deg/s)", "Gyroscope Y (deg/s)", "Gyroscope Z (deg/s)"]
 ACCEL = ["Accelerometer X (g)", "Accelerometer Y (g)", "Accelerometer Z (g)"]
 MAG = ["Magnetometer X (uT)", "Magnetometer Y (uT)", "Magnetometer Z (uT)"]
 OUT_HEADER = ["Time (s)", "W", "X", "Y", "Z"]
+START, END = "<!-- fuse-vs-python:start -->", "<!-- fuse-vs-python:end -->"
+TARGET_RATIO = 3.0
 
 
 def prepare(raw, cal_path, out):
@@ -174,11 +183,17 @@ def bench(args):
     python_runs = [k for k in runs if k.startswith("Python")]
     py = min(statistics.median(times[k]) for k in python_runs)
     py_cpu = min(statistics.median(cpus[k]) for k in python_runs)
+    default = "imulab fuse (imulab, default)"
+    ratio, ratio_cpu = py / statistics.median(times[default]), py_cpu / statistics.median(cpus[default])
+    now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
+        f"`{args.command}` — {now}, {platform.machine()}, {os.cpu_count()} cores; "
+        f"load average before {args.load}.",
+        "",
         f"Input: {inp.name}, {rows} samples ({inp.stat().st_size / 1e6:.1f} MB); "
         f"{args.reps} runs each, interleaved; per run (process start to exit) the wall time and "
         f"the CPU time (user + system), median (min–max); the ratios against the faster Python "
-        f"writer. Load average before: {args.load}.",
+        f"writer.",
         "",
         "| pipeline | wall s, median (min–max) | Python ÷ this, wall | CPU s, median (min–max) | "
         "Python ÷ this, CPU | stages, wall (median s) |",
@@ -203,6 +218,10 @@ def bench(args):
         f"minute: median {agree['median_deg']:.2f}°, 95th percentile {agree['p95_deg']:.2f}° "
         f"(Mahony ↔ VQF: median {agree_mahony['median_deg']:.2f}°, 95th "
         f"{agree_mahony['p95_deg']:.2f}°); imulab's |q| − 1 ≤ {agree['norm_err']:.1e}.",
+        "",
+        f"Target (`imulab fuse` at least {TARGET_RATIO:.0f}× faster than the faster Python "
+        f"pipeline, wall time): **{'met' if ratio >= TARGET_RATIO else 'not met'}, "
+        f"{ratio:.2f}×** (CPU {ratio_cpu:.2f}×).",
     ]
     text = "\n".join(lines)
     print(text)
@@ -211,6 +230,19 @@ def bench(args):
             f.write(text + "\n\n")
     if agree["median_deg"] > 3.0:
         sys.exit(f"imulab and VQF disagree: median {agree['median_deg']:.2f}°")
+    if args.benchmarks:
+        write_block(args.benchmarks, text)
+
+
+def write_block(path, text):
+    """Replace the lines between START and END in the Markdown file `path` with `text`."""
+    doc = Path(path).read_text()
+    if START not in doc or END not in doc:
+        sys.exit(f"{path} has no {START} … {END} markers")
+    block = f"{START}\n{text}\n{END}"
+    doc = re.sub(re.escape(START) + ".*?" + re.escape(END), lambda _: block, doc, flags=re.S)
+    Path(path).write_text(doc)
+    print(f"wrote the table into {path}", file=sys.stderr)
 
 
 def main():
@@ -232,6 +264,9 @@ def main():
     a.add_argument("--load", default="unknown")
     a.add_argument("--savetxt", action="store_true", help="also time np.savetxt as the writer")
     a.add_argument("--append", help="append the table to this file")
+    a.add_argument("--benchmarks", help="write the table into this Markdown file, between its markers")
+    a.add_argument("--command", default="bash benches/fusion/fuse_vs_python.sh",
+                   help="the command named in the table")
     args = p.parse_args()
     if args.cmd == "prepare":
         prepare(args.raw, args.cal, args.out)

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """BROAD: the magnetic field seen through the optical truth, at rest vs in motion, and the
-magnetometer's lag behind the gyro (diagnosis of imulab's 9D heading error, session 7).
+magnetometer's lag behind the gyro (why imulab's magnetometer gate trusts readings taken in
+fast rotation less; BENCHMARKS.md, "How the filter defaults were chosen").
 
 For every trial (or --trials PREFIX,...):
   - the field rotated into the truth's ENU frame, h = R_truth * m, averaged over the rest

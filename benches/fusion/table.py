@@ -5,6 +5,7 @@ and write them into BENCHMARKS.md between `<!-- fusion:begin -->` and `<!-- fusi
 import argparse
 import datetime
 import json
+import os
 import platform
 import re
 
@@ -104,8 +105,8 @@ def main():
         lines.append("Throughput of `run_filter` in the runner (one core, release, median over the "
                      "trials, samples/s; the criterion bench is `core/benches/filters.rs`): "
                      + ", ".join(speeds) + "."
-                     + (f" Load average when the runner ran: {a.load} on 2 cores, so these "
-                        "are pessimistic." if a.load else ""))
+                     + (f" Load average when the runner ran: {a.load} on {os.cpu_count()} "
+                        "cores, so these are pessimistic." if a.load else ""))
         lines.append("")
     text = "\n".join(lines)
     print(text)
@@ -117,7 +118,7 @@ def main():
             doc = re.sub(r"<!-- fusion:begin -->.*?<!-- fusion:end -->", lambda _: block, doc,
                          flags=re.S)
         else:
-            doc = doc.rstrip() + "\n\n## Sensor fusion on BROAD (issue 6)\n" + block + "\n"
+            doc = doc.rstrip() + "\n\n## Orientation accuracy on BROAD, tuned (every filter)\n" + block + "\n"
         with open(a.benchmarks, "w") as f:
             f.write(doc)
 

@@ -6,7 +6,7 @@
 # The recordings are 100 s of `imulab simulate --digits 9` repeated with the time shifted (fast to make,
 # regular 100 Hz timestamps); they go to target/scale/ and are never committed.
 #
-# Usage: benches/scale/run.sh [SIZES...]   (default: 1000000 10000000)
+# Usage: bash benches/scale/run.sh [SIZES...]   (default: 1000000 10000000)
 #   IMULAB_BIN=path   use this binary instead of building target/release/imulab
 #   NO_WRITE=1        print the table only; otherwise it replaces the lines between
 #                     <!-- scale:start --> and <!-- scale:end --> in BENCHMARKS.md
@@ -99,7 +99,9 @@ for n in "${sizes[@]}"; do
     done
 done
 
-table="Command: \`benches/scale/run.sh ${sizes[*]}\` ($(date -u +%Y-%m-%d), $(git rev-parse --short HEAD))
+command="bash benches/scale/run.sh ${sizes[*]}"
+[[ -n "${GZ:-}" ]] && command="GZ=1 $command"
+table="Command: \`$command\` ($(date -u +%Y-%m-%d), $(git rev-parse --short HEAD))
 Machine: $(nproc) cores, $(free -g | awk '/Mem:/ {print $2+1}') GB, $(uname -sr); load average $load_start at the start (the cores are shared: wall times vary with it).
 
 | samples | file | command | wall (s) | M samples/s | max RSS (MB) |

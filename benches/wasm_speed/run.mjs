@@ -1,4 +1,4 @@
-// Filter throughput in WebAssembly under node (issue 6), timed here with performance.now()
+// Filter throughput in WebAssembly under node (target: within 2× of native), timed here with performance.now()
 // around core's exported `run` (core/examples/filter_speed_wasm.rs: the workload of
 // core/benches/filters.rs). Build first (release, wasm32):
 //   cargo build --release --target wasm32-unknown-unknown -p imulab_core --example filter_speed_wasm
