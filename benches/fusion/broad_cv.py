@@ -48,8 +48,11 @@ def machine():
     except (OSError, StopIteration, ValueError):
         pass
     return f"{os.cpu_count()} cores" + (f", {gb} GB" if gb else "")
-SECTION = "## BROAD, cross-validated"
-NEXT_SECTION = "## Sensor fusion on BROAD"
+
+
+# Where the table goes when BENCHMARKS.md has no markers yet: before the tuned BROAD section.
+SECTION = "### BROAD, cross-validated"
+NEXT_SECTION = "## Orientation accuracy on BROAD, tuned"
 
 # The targets the cross-validated figures are held against.
 TARGET_9D = 0.85       # 9D total ≤ 0.85× VQF: mean over all, undisturbed and disturbed

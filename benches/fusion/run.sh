@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # BROAD fusion benchmark: imulab's filters (Rust, release) and the reference implementations
 # (vqf.VQF default parameters, vqf.offlineVQF, ahrs Mahony/Madgwick default gains) on the same
-# 18 trials with the same metrics, then the table into BENCHMARKS.md's fusion section.
+# 18 trials with the same metrics, then the table into BENCHMARKS.md (between <!-- fusion:begin -->
+# and <!-- fusion:end -->: "Orientation accuracy on BROAD, tuned").
 #
 #   bash benches/fusion/run.sh            # from the project root; needs ../shared/data/broad
 #
