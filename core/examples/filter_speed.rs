@@ -1,4 +1,4 @@
-//! Filter throughput natively, by the method of `benches/wasm_speed/run.mjs` (issue 6): the
+//! Filter throughput natively, by the method of `benches/wasm_speed/run.mjs`: the
 //! workload of `core/benches/filters.rs` (100,000 simulated samples, 100 Hz), fed sample by
 //! sample through `&mut dyn OrientationFilter`, timed in short chunks whose fastest is reported
 //! (on a shared machine the fastest chunk is the one no other process interrupted), beside the

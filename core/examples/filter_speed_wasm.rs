@@ -1,4 +1,4 @@
-//! Filter throughput in WebAssembly, timed from JavaScript (issue 6): the same workload as
+//! Filter throughput in WebAssembly, timed from JavaScript: the same workload as
 //! `core/benches/filters.rs` (100,000 simulated samples, 100 Hz, gyro bias, earth field), each
 //! filter of the registry fed sample by sample through `&mut dyn OrientationFilter` as the app
 //! does. Built as a bare `cdylib` (no wasm-bindgen, no imports); `benches/wasm_speed/run.mjs`

@@ -30,8 +30,8 @@
 // The workspace denies `unsafe`; this crate forbids it outright (only the GL module of the app
 // may opt in, see the workspace Cargo.toml).
 #![forbid(unsafe_code)]
-// No panic on any input (issue 7): `unwrap` is linted workspace-wide; here also `expect` and
-// `panic!` outside tests, so each one left is an `#[allow]` with its reason beside it.
+// No panic on any input: `unwrap` is linted workspace-wide; here also `expect` and
+// `panic!` outside tests, so each one left is an `#[expect]` with its reason.
 #![cfg_attr(not(test), warn(clippy::expect_used, clippy::panic))]
 
 pub mod calibration;

@@ -1,4 +1,4 @@
-//! Calibration accuracy against synthetic truth (issue 4): known hard and soft iron, noise 0.5 %
+//! Calibration accuracy against synthetic truth: known hard and soft iron, noise 0.5 %
 //! and 2 % of B, coverage full sphere, hemisphere (never upside down) and tilt limited to ±20°
 //! and ±30° with any heading, at inclinations 30°, 60° and 67°, with the accelerometer present.
 //!
@@ -48,7 +48,8 @@ impl Coverage {
     }
 }
 
-struct Session {
+/// The readings of one calibration session: magnetometer and accelerometer, paired.
+struct CalibrationSession {
     raw: Vec<Vector3<f64>>,
     accel: Vec<Vector3<f64>>,
 }
@@ -61,7 +62,7 @@ fn session(
     noise_fraction: f64,
     count: usize,
     seed: u64,
-) -> Session {
+) -> CalibrationSession {
     let mut rng = Prng::new(seed);
     let incl = inclination_deg.to_radians();
     let b_ned = Vector3::new(incl.cos(), 0.0, incl.sin()) * FIELD_UT;
@@ -103,7 +104,7 @@ fn session(
         let g = body_from_earth * Vector3::new(0.0, 0.0, -GRAVITY);
         accel.push(g + Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.02);
     }
-    Session { raw, accel }
+    CalibrationSession { raw, accel }
 }
 
 struct Errors {

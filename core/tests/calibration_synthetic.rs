@@ -20,13 +20,14 @@ fn truth_soft() -> Matrix3<f64> {
     Matrix3::new(1.10, 0.06, -0.04, 0.06, 0.92, 0.05, -0.04, 0.05, 1.02)
 }
 
-struct Session {
+/// The readings of one calibration session: magnetometer and accelerometer, paired.
+struct CalibrationSession {
     raw: Vec<Vector3<f64>>,
     accel: Vec<Vector3<f64>>,
 }
 
 /// Full-sphere tumbling from the simulator.
-fn simulated_sphere(noise_fraction: f64, seed: u64) -> Session {
+fn simulated_sphere(noise_fraction: f64, seed: u64) -> CalibrationSession {
     let cfg = SimConfig {
         duration_secs: 120.0,
         rate_hz: 50.0,
@@ -46,7 +47,7 @@ fn simulated_sphere(noise_fraction: f64, seed: u64) -> Session {
             accel.push(a);
         }
     }
-    Session { raw, accel }
+    CalibrationSession { raw, accel }
 }
 
 /// Any heading, roll and pitch uniform within ±`tilt_deg` (board on a desk), NED earth frame.
@@ -56,7 +57,7 @@ fn limited_tilt(
     noise_fraction: f64,
     seed: u64,
     count: usize,
-) -> Session {
+) -> CalibrationSession {
     let mut rng = Prng::new(seed);
     let incl = inclination_deg.to_radians();
     let b_ned = Vector3::new(incl.cos(), 0.0, incl.sin()) * FIELD_UT;
@@ -77,7 +78,7 @@ fn limited_tilt(
         let an = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * 0.02;
         accel.push(g + an);
     }
-    Session { raw, accel }
+    CalibrationSession { raw, accel }
 }
 
 struct Errors {

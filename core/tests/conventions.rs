@@ -55,7 +55,8 @@ fn earth_from_body_maps_body_coordinates_to_earth_coordinates() {
 
 #[test]
 fn composition_order_q2_after_q1() {
-    // q = q2 ⊗ q1 applies q1 first (seed 10.2, point 5).
+    // q = q2 ⊗ q1 applies q1 first (NXP's Sensor Fusion Library user guide, section 10.2
+    // (quaternions), point 5).
     let q1 = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), FRAC_PI_2);
     let q2 = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2);
     let v = Vector3::x();

@@ -1,10 +1,11 @@
-//! Property tests (proptest) of the orientation conversions and the seed's invariants (sections
-//! 10.1–10.2): random rotations, random Euler triplets in all 12 sequences × intrinsic/extrinsic
-//! with middle angles drawn log-uniformly close to gimbal lock, axis-angle and rotation vectors.
+//! Property tests (proptest) of the orientation conversions and the invariants of NXP's Sensor
+//! Fusion Library user guide (sections 10.1–10.2): random rotations, random Euler triplets in all
+//! 12 sequences × intrinsic/extrinsic with middle angles drawn log-uniformly close to gimbal
+//! lock, axis-angle and rotation vectors.
 //!
 //! The deterministic sweeps in `rotation_euler.rs`, `rotation_algebra.rs` and `conventions.rs`
 //! check fixed grids; these check the same statements on random inputs that proptest shrinks to
-//! a minimal counterexample on failure. The seed is fixed (reproducible in CI); a failure is
+//! a minimal counterexample on failure. The PRNG seed is fixed (reproducible in CI); a failure is
 //! also recorded in `prop_rotation.proptest-regressions` next to this file, which proptest
 //! replays first on every later run.
 //!
@@ -127,8 +128,8 @@ fn triplet() -> impl Strategy<Value = Triplet> {
 proptest! {
     #![proptest_config(config(512))]
 
-    /// R orthonormal with det +1; q and −q the same rotation (seed Eqn. 16), bit for bit in the
-    /// matrix (each entry is a product of two components); matrix → quaternion (Shepperd)
+    /// R orthonormal with det +1; q and −q the same rotation (section 10.2, Eqn. 16), bit for bit
+    /// in the matrix (each entry is a product of two components); matrix → quaternion (Shepperd)
     /// recovers q up to sign at every angle, 180° included.
     #[test]
     fn matrix_is_a_rotation_and_round_trips(q in unit_quat()) {
@@ -147,7 +148,7 @@ proptest! {
         prop_assert!((quat_from_wxyz(quat_to_wxyz(&q)).coords - q.coords).amax() <= 2.0 * EPS);
     }
 
-    /// Rotating a vector three ways agrees (seed 10.2 point 4 `W = qVq*`, nalgebra, the
+    /// Rotating a vector three ways agrees (section 10.2, point 4: `W = qVq*`, nalgebra, the
     /// matrix), and `−q` rotates it the same way.
     #[test]
     fn vector_rotation_three_ways(q in unit_quat(), v in vector()) {
@@ -166,8 +167,8 @@ proptest! {
     }
 
     /// Composition: `a_from_c = a_from_b ⊗ b_from_c` maps c-coordinates to a-coordinates, its
-    /// matrix is the matrix product (seed 10.2 point 5: `q = q2·q1` applies q1 first), the seed's
-    /// Hamilton product (Eqn. 11) is nalgebra's, and `(pq)* = q*p*` (Eqn. 13).
+    /// matrix is the matrix product (section 10.2, point 5: `q = q2·q1` applies q1 first), the
+    /// user guide's Hamilton product (Eqn. 11) is nalgebra's, and `(pq)* = q*p*` (Eqn. 13).
     #[test]
     fn composition_matches_the_matrix_product(
         a_from_b in unit_quat(), b_from_c in unit_quat(), v_c in vector()
@@ -178,9 +179,9 @@ proptest! {
         let product = to_matrix3(&matrix_from_quat(&a_from_b))
             * to_matrix3(&matrix_from_quat(&b_from_c));
         prop_assert!(max_abs_diff(&to_matrix3(&matrix_from_quat(&a_from_c)), &product) <= 64.0 * EPS);
-        let seed = hamilton_product(quat_to_wxyz(&a_from_b), quat_to_wxyz(&b_from_c));
+        let by_formula = hamilton_product(quat_to_wxyz(&a_from_b), quat_to_wxyz(&b_from_c));
         let ours = quat_to_wxyz(&a_from_c);
-        for (s, o) in seed.iter().zip(ours) {
+        for (s, o) in by_formula.iter().zip(ours) {
             prop_assert!((s - o).abs() <= 8.0 * EPS);
         }
         // (pq)⁻¹ = q⁻¹p⁻¹: c_from_a.
@@ -244,8 +245,8 @@ proptest! {
         }
     }
 
-    /// Axis-angle and rotation vector round trips (seed 10.2 Eqn. 3, `q = cos(α/2) + u·sin(α/2)`),
-    /// exp/log.
+    /// Axis-angle and rotation vector round trips (section 10.2, Eqn. 3:
+    /// `q = cos(α/2) + u·sin(α/2)`), exp/log.
     #[test]
     fn axis_angle_and_rotation_vector_round_trip(
         axis in prop::array::uniform3(-1.0f64..1.0).prop_filter("axis not tiny", |a| {

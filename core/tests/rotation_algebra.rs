@@ -1,5 +1,5 @@
-//! The seed's quaternion and matrix equations (sections 10.1–10.2), each computed and checked
-//! against nalgebra or an independent construction.
+//! The quaternion and matrix equations of NXP's Sensor Fusion Library user guide (sections
+//! 10.1–10.2), each computed and checked against nalgebra or an independent construction.
 
 use imulab_core::rotation::frame::{
     c_rpy, c_ypr, frame_rotation_x, frame_rotation_y, frame_rotation_z, transpose,
@@ -161,7 +161,7 @@ fn matrix_quaternion_round_trips_at_all_angles() {
     println!("matrix → quaternion round trip ≤ {worst:e} rad (Shepperd)");
     assert!(worst < 1e-12);
 
-    // The seed's Eqn. 17 (divide by 4·q0) fails near 180°: show it, so the choice is justified.
+    // Section 10.2's Eqn. 17 (divide by 4·q0) fails near 180°: show it, so the choice is justified.
     let q = quat_from_axis_angle(Vector3::new(1.0, 2.0, 3.0), PI - 1e-9).expect("valid");
     let m = matrix_from_quat(&q);
     let q0 = 0.5 * (m[0][0] + m[1][1] + m[2][2] + 1.0).max(0.0).sqrt();
@@ -353,7 +353,7 @@ fn dot_and_cross_product_identities() {
 }
 
 #[test]
-fn seed_frame_matrices_are_transposes_of_the_active_ones() {
+fn nxp_frame_matrices_are_transposes_of_the_active_ones() {
     let (psi, theta, phi) = (0.7, -0.4, 2.1);
     // Eqn. 24 (C_RPY) is body_from_earth, Eqn. 25 its transpose, earth_from_body.
     let earth_from_body = matrix_from_quat(&quat_from_ypr(psi, theta, phi));
@@ -370,7 +370,7 @@ fn seed_frame_matrices_are_transposes_of_the_active_ones() {
             earth_from_body.as_flattened()
         ) < 1e-15
     );
-    // Eqn. 24 entry by entry, as printed in the seed.
+    // Eqn. 24 entry by entry, as printed in section 10.1.
     let (sps, cps) = psi.sin_cos();
     let (sth, cth) = theta.sin_cos();
     let (sph, cph) = phi.sin_cos();

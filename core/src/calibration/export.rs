@@ -375,7 +375,7 @@ fn jmat(m: &Matrix3<f64>) -> String {
     format!("[{}]", rows.join(","))
 }
 
-/// The `--json` object of issue 4 (plus `equation` and `reason`), one line.
+/// The `imulab calibrate --json` object (with `equation` and `reason`), one line.
 fn json(report: &CalibrationReport) -> String {
     let c = &report.calibration;
     let incl = report

@@ -41,7 +41,8 @@
 //! The magnetometer values of the packet are in µT for `MotionCal` and Adafruit's library; a
 //! calibration of raw counts is written as it is (the firmware must then apply it to counts).
 
-// Bytes from the device reach this module: no indexing (issue 7); tests may index.
+// Bytes from the device reach this module: no indexing, which could panic on a short or hostile
+// packet; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use thiserror::Error;

@@ -55,7 +55,8 @@
 //! # Ok::<(), imulab_core::formats::ParseError>(())
 //! ```
 
-// Every byte of every file reaches these modules: no indexing (issue 7); tests may index.
+// Every byte of every file reaches these modules: no indexing, which could panic on a hostile
+// file; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 mod analysis;

@@ -1,38 +1,39 @@
-//! Quaternion algebra as the seed text writes it (section 10.2), on plain `[w, x, y, z]` arrays,
-//! plus slerp, exp/log, angular distance and the sign conventions.
+//! Quaternion algebra as NXP's Sensor Fusion Library user guide, section 10.2 (quaternions),
+//! writes it, on plain `[w, x, y, z]` arrays, plus slerp, exp/log, angular distance and the sign
+//! conventions.
 //!
 //! nalgebra's `UnitQuaternion` does all of this internally; these functions spell out the
 //! equations (for teaching, and as an independent check of nalgebra in the tests).
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-/// Hamilton product `p·q` of scalar-first quaternions (seed Eqn. 11):
+/// Hamilton product `p·q` of scalar-first quaternions (the user guide's Eqn. 11):
 /// `pq = p0q0 − p⃗·q⃗ + p0·q⃗ + q0·p⃗ + p⃗ × q⃗`. For rotations, `q2·q1` applies `q1` first.
 pub fn hamilton_product(p: [f64; 4], q: [f64; 4]) -> [f64; 4] {
     super::ops::hamilton_product(p, q)
 }
 
-/// Conjugate `q* = q0 − i·q1 − j·q2 − k·q3` (seed Eqn. 12); `(pq)* = q*p*` (Eqn. 13),
+/// Conjugate `q* = q0 − i·q1 − j·q2 − k·q3` (Eqn. 12); `(pq)* = q*p*` (Eqn. 13),
 /// `q + q* = 2q0` (Eqn. 14).
 pub fn conjugate(q: [f64; 4]) -> [f64; 4] {
     [q[0], -q[1], -q[2], -q[3]]
 }
 
-/// Inverse `q⁻¹ = q*/|q|²`; for a unit quaternion `q⁻¹ = q*` (seed Eqn. 15). `None` for a zero
+/// Inverse `q⁻¹ = q*/|q|²`; for a unit quaternion `q⁻¹ = q*` (Eqn. 15). `None` for a zero
 /// or non-finite quaternion.
 pub fn inverse(q: [f64; 4]) -> Option<[f64; 4]> {
     let n2 = q.iter().map(|x| x * x).sum::<f64>();
     (n2 > 0.0 && n2.is_finite()).then(|| conjugate(q).map(|x| x / n2))
 }
 
-/// Rotate `v` by the unit quaternion `q` as `W = q·V·q*` with `V = (0, v)` (seed 10.2, point 4):
-/// two Hamilton products. Same result as `q * v` and as the matrix of `q` times `v`.
+/// Rotate `v` by the unit quaternion `q` as `W = q·V·q*` with `V = (0, v)` (section 10.2,
+/// point 4): two Hamilton products. Same result as `q * v` and as the matrix of `q` times `v`.
 pub fn rotate_vector_qvq(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
     super::ops::rotate_vector_qvq(q, v)
 }
 
-/// The canonical sign of a rotation quaternion: `q` and `−q` are the same rotation (seed
-/// Eqn. 16); the canonical one has `w ≥ 0` (for `w = 0`, the first non-zero of `x, y, z` is
+/// The canonical sign of a rotation quaternion: `q` and `−q` are the same rotation
+/// (Eqn. 16); the canonical one has `w ≥ 0` (for `w = 0`, the first non-zero of `x, y, z` is
 /// positive). Use it for display and comparison, **not** for time series: flipping the sign when
 /// `w` crosses 0 makes the components jump; use [`continuous_with`] there.
 pub fn canonical(q: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {

@@ -1,5 +1,5 @@
-//! Axis-angle and rotation vector, and the dot/cross-product identities of the seed
-//! (Eqns. 19–22).
+//! Axis-angle and rotation vector, and the dot/cross-product identities of NXP's Sensor Fusion
+//! Library user guide, section 10.2 (quaternions), Eqns. 19–22.
 
 use super::RotationError;
 use super::algebra::{canonical, quat_exp};
@@ -14,8 +14,8 @@ pub struct AxisAngle {
     pub angle_rad: f64,
 }
 
-/// `q = cos(α/2) + u·sin(α/2)` (seed 10.2 Eqn. 3) for a non-zero finite `axis` (normalised here)
-/// and finite `angle_rad`.
+/// `q = cos(α/2) + u·sin(α/2)` (section 10.2, Eqn. 3) for a non-zero finite `axis` (normalised
+/// here) and finite `angle_rad`.
 pub fn quat_from_axis_angle(
     axis: Vector3<f64>,
     angle_rad: f64,
@@ -76,10 +76,10 @@ pub fn quat_from_rotation_vector(v: Vector3<f64>) -> Result<UnitQuaternion<f64>,
     Ok(quat_exp(v * 0.5))
 }
 
-/// The rotation that turns direction `u` into direction `v` about `u × v` (seed Eqns. 19–22):
-/// `cos α = u·v/(|u||v|)`, `n = u × v/(|u||v| sin α)`, with `α = atan2(|u × v|, u·v)` for
-/// accuracy. For opposite directions any axis perpendicular to `u` is used. `None` if either is
-/// zero or not finite.
+/// The rotation that turns direction `u` into direction `v` about `u × v` (section 10.2,
+/// Eqns. 19–22): `cos α = u·v/(|u||v|)`, `n = u × v/(|u||v| sin α)`, with
+/// `α = atan2(|u × v|, u·v)` for accuracy. For opposite directions any axis perpendicular to `u`
+/// is used. `None` if either is zero or not finite.
 pub fn axis_angle_between(u: Vector3<f64>, v: Vector3<f64>) -> Option<AxisAngle> {
     let (nu, nv) = (u.norm(), v.norm());
     if !(nu.is_finite() && nv.is_finite() && nu > 0.0 && nv > 0.0) {

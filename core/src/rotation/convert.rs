@@ -1,6 +1,7 @@
 //! Every representation of one rotation at once (what `imulab convert` prints and the Learn
-//! mode shows), serialisable to the JSON layout of issue 3, and the parsing of `imulab
-//! convert`'s input text ([`ConvertInput`], [`convert_input`]; degrees at that edge only).
+//! mode shows), serialisable to the JSON object `imulab convert` prints, and the parsing of
+//! `imulab convert`'s input text ([`ConvertInput`], [`convert_input`]; degrees at that edge
+//! only).
 
 use super::{
     EulerKind, EulerSequence, RotationError, axis_angle_from_quat, checked_quat_from_matrix,
@@ -61,7 +62,8 @@ pub struct Representations {
     pub quaternion_wxyz: [f64; 4],
     /// Rotation matrix `earth_from_body`, row-major.
     pub earth_from_body: [[f64; 3]; 3],
-    /// Its transpose `body_from_earth` (the seed's frame-rotation matrix `C`).
+    /// Its transpose `body_from_earth` (the frame-rotation matrix `C` of NXP's Sensor Fusion
+    /// Library user guide, section 10.1 (Euler angles and rotation matrices)).
     pub body_from_earth: [[f64; 3]; 3],
     /// Axis and angle (degrees).
     pub axis_angle: AxisAngleDeg,

@@ -1,6 +1,7 @@
-//! The seed's frame rotations (section 10.1): `C` matrices map earth coordinates to body
-//! coordinates, `A_body = C·A_earth` (Eqn. 4) — they are *passive* (frame) rotations, the
-//! transposes of the active rotations used everywhere else in imulab.
+//! The frame rotations of NXP's Sensor Fusion Library user guide, section 10.1 (Euler angles and
+//! rotation matrices): `C` matrices map earth coordinates to body coordinates,
+//! `A_body = C·A_earth` (Eqn. 4) — they are *passive* (frame) rotations, the transposes of the
+//! active rotations used everywhere else in imulab.
 //!
 //! For intrinsic Z-Y-X angles (ψ yaw, θ pitch, Φ roll):
 //! `C_RPY = C_Φ·C_θ·C_ψ` (Eqn. 24) is `body_from_earth`, and its transpose

@@ -5,7 +5,8 @@ use nalgebra::{Quaternion, UnitQuaternion};
 /// The rotation matrix of `q`, row-major: `m[row][col]`, mapping the same way as `q`
 /// (`matrix_from_quat(earth_from_body)` is `earth_from_body` as a matrix).
 ///
-/// In terms of `q = [w, x, y, z]` (the seed's Eqn. 18, correctly typeset):
+/// In terms of `q = [w, x, y, z]` (NXP's Sensor Fusion Library user guide, section 10.2
+/// (quaternions), Eqn. 18, correctly typeset):
 /// ```text
 /// [ 1−2(y²+z²)   2(xy−wz)     2(xz+wy)   ]
 /// [ 2(xy+wz)     1−2(x²+z²)   2(yz−wx)   ]
@@ -35,11 +36,11 @@ pub fn matrix_from_quat(q: &UnitQuaternion<f64>) -> [[f64; 3]; 3] {
 /// The unit quaternion of a rotation matrix (row-major), robust at every angle.
 ///
 /// Shepperd's method: of `w, x, y, z` it first computes the largest in magnitude from the trace
-/// and the diagonal (never dividing by a small number, unlike the seed's Eqn. 17, which divides by
-/// `4·q0` and fails near 180°), then the others from the off-diagonal sums and differences. The
-/// result is normalised and has the canonical sign `w ≥ 0`. For a matrix that is not exactly a
-/// rotation the result is the rotation of its nearest-quaternion reading; check with a tolerance
-/// first where that matters. Non-finite entries give a non-finite quaternion.
+/// and the diagonal (never dividing by a small number, unlike Eqn. 17 of the same section, which
+/// divides by `4·q0` and fails near 180°), then the others from the off-diagonal sums and
+/// differences. The result is normalised and has the canonical sign `w ≥ 0`. For a matrix that is
+/// not exactly a rotation the result is the rotation of its nearest-quaternion reading; check
+/// with a tolerance first where that matters. Non-finite entries give a non-finite quaternion.
 pub fn quat_from_matrix(m: &[[f64; 3]; 3]) -> UnitQuaternion<f64> {
     let trace = m[0][0] + m[1][1] + m[2][2];
     let (w, x, y, z);

@@ -1,4 +1,4 @@
-//! Orientation representations (issue 3 grows this into the full set).
+//! Orientation representations and the conversions between them.
 //!
 //! Conventions (see the crate docs): Hamilton quaternions, scalar first `[w, x, y, z]` in every
 //! external form; rotations are named for what they map, `earth_from_body * v_body = v_earth`,
@@ -13,14 +13,16 @@
 //! - [`quat_from_euler`] / [`euler_from_quat`]: all 12 Euler sequences, intrinsic or extrinsic.
 //! - [`AxisAngle`], rotation vectors, [`quat_exp`] / [`quat_log`], [`slerp`],
 //!   [`angular_distance_rad`], [`canonical`] sign and [`unwrap_signs`] for time series.
-//! - [`frame`]: the seed's passive `C` matrices (`body_from_earth`) and their relation to the
-//!   active ones; [`ops`]: Table 26's operations with countable arithmetic;
+//! - [`frame`]: the passive `C` matrices of NXP's Sensor Fusion Library user guide
+//!   (`body_from_earth`) and their relation to the active ones; [`ops`]: the user guide's
+//!   Table 26 operations with countable arithmetic;
 //!   [`convert::Representations`]: everything at once, as `imulab convert` prints it.
 //!
 //! **Active vs passive.** imulab's rotations are active: `earth_from_body` turns the earth axes
 //! onto the body axes and maps a vector's body coordinates to its earth coordinates. A *frame*
-//! (passive) rotation matrix of the same motion, as in the seed's section 10.1
-//! (`A_body = C·A_earth`), is the transpose: `C = body_from_earth`.
+//! (passive) rotation matrix of the same motion, as in NXP's Sensor Fusion Library user guide,
+//! section 10.1 (Euler angles and rotation matrices) (`A_body = C·A_earth`), is the transpose:
+//! `C = body_from_earth`.
 //!
 //! **Composition.** `q = q2 ⊗ q1` applies `q1` first, then `q2` (both about the fixed frame);
 //! equivalently `a_from_c = a_from_b ⊗ b_from_c`.

@@ -1,10 +1,11 @@
-//! The basic operations of the seed's Table 26, written once over a generic scalar so that their
-//! floating-point operation counts can be *counted* (with [`Counted`]) rather than quoted.
+//! The basic operations of Table 26 in NXP's Sensor Fusion Library user guide, section 10.2
+//! (quaternions), written once over a generic scalar so that their floating-point operation
+//! counts can be *counted* (with [`Counted`]) rather than quoted.
 //!
 //! Counts of these implementations (multiplications + additions/subtractions; negations are
 //! free sign flips and not counted), checked in the tests:
 //!
-//! | operation | here | seed Table 26 |
+//! | operation | here | Table 26 |
 //! |---|---|---|
 //! | quaternion product (2 rotations) | 16 mul + 12 add = 28 | 28 |
 //! | matrix product (2 rotations) | 27 mul + 18 add = 45 | 45 |
@@ -12,8 +13,8 @@
 //! | `q·V·q*`, two full Hamilton products | 32 mul + 24 add = 56 | 52 |
 //! | `q·V·q*`, using `V₀ = 0` and `W₀ = 0` | 24 mul + 17 add = 41 | — |
 //!
-//! The seed's 52 is not reproduced by either way of counting: it equals the full 56 less the 4
-//! multiplications by `V₀ = 0` (with their additions still counted).
+//! The user guide's 52 is not reproduced by either way of counting: it equals the full 56 less
+//! the 4 multiplications by `V₀ = 0` (with their additions still counted).
 
 use std::ops::{Add, Mul, Neg, Sub};
 
@@ -32,7 +33,7 @@ impl Scalar for f64 {
     }
 }
 
-/// Hamilton product of scalar-first quaternions (seed Eqn. 11).
+/// Hamilton product of scalar-first quaternions (section 10.2, Eqn. 11).
 pub fn hamilton_product<T: Scalar>(p: [T; 4], q: [T; 4]) -> [T; 4] {
     let [p0, p1, p2, p3] = p;
     let [q0, q1, q2, q3] = q;
