@@ -10,9 +10,11 @@
 //! ```
 //! Natively the file builds too (as a shared library nobody loads); only its exports matter.
 
-// `#[unsafe(no_mangle)]` is the only way to export a function from a bare wasm module; the
-// exported functions themselves are safe Rust.
-#![allow(unsafe_code)]
+#![expect(
+    unsafe_code,
+    reason = "`#[unsafe(no_mangle)]` is the only way to export a function from a bare wasm \
+              module; the exported functions themselves are safe Rust"
+)]
 
 use imulab_core::filter::{FILTERS, OrientationFilter, build_filter};
 use imulab_core::sim::workload::{FilterInput, speed_workload};

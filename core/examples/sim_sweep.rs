@@ -239,7 +239,6 @@ fn main() {
             let ref_all = reference(&out, f64::NEG_INFINITY);
             let ref_settled = reference(&out, SETTLED_AFTER_SECS);
             let w = &out.truth.angular_velocity_rad_per_s;
-            #[allow(clippy::cast_precision_loss)] // sample counts, far below 2^52
             let mean_rate = w.iter().map(Vector3::norm).sum::<f64>() / w.len().max(1) as f64;
             let peak_rate = w.iter().map(Vector3::norm).fold(0.0, f64::max);
             let mut results = serde_json::Map::new();

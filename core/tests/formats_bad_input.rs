@@ -1,7 +1,9 @@
 //! Bad input: a clear error or warning naming line and column, what can be read is kept, memory
 //! stays bounded, and never a panic.
-// Test inputs are built with `push_str(&format!(..))` for readability.
-#![allow(clippy::format_push_string)]
+#![expect(
+    clippy::format_push_string,
+    reason = "test inputs are built with `push_str(&format!(..))` for readability"
+)]
 
 use std::io::Write;
 

@@ -1,6 +1,8 @@
 //! The incremental parser gives the same result whatever the chunk boundaries.
-// Test inputs are built with `push_str(&format!(..))` for readability.
-#![allow(clippy::format_push_string)]
+#![expect(
+    clippy::format_push_string,
+    reason = "test inputs are built with `push_str(&format!(..))` for readability"
+)]
 
 mod formats_support;
 

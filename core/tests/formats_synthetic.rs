@@ -1,6 +1,8 @@
 //! Every format variant on small synthetic inputs with known values.
-// Test inputs are built with `push_str(&format!(..))` for readability.
-#![allow(clippy::format_push_string)]
+#![expect(
+    clippy::format_push_string,
+    reason = "test inputs are built with `push_str(&format!(..))` for readability"
+)]
 
 use imulab_core::formats::{
     AccelUnit, FormatKind, GyroUnit, MagUnit, ParseOptions, TimeSource, UnitSource, parse_bytes,

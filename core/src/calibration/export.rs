@@ -265,7 +265,6 @@ pub fn export_with(
 /// [`ExportError::NotRepresentable`] naming the first value (offsets, hard iron, field
 /// strength, soft iron, in the packet's order) that is NaN, infinite or beyond `±f32::MAX`:
 /// the packet would carry it as NaN or ±inf, which firmware takes as a calibration.
-#[allow(clippy::cast_possible_truncation)] // f64 → f32 is the packet's precision.
 pub fn motioncal_packet(
     report: &CalibrationReport,
     extras: &ExportExtras,
@@ -298,6 +297,7 @@ pub fn motioncal_packet(
             check(&|| format!("soft_iron[{i}][{j}]"), c.soft_iron[(i, j)])?;
         }
     }
+    // f64 → f32 is the packet's precision (the values were checked to be within f32's range).
     let v = |v: &Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
     Ok(MotionCalPacket {
         accel_offset_m_s2: v(&extras.accel_offset_m_s2),
@@ -327,8 +327,8 @@ fn mnum(x: f64) -> String {
 }
 
 /// A C `float` literal: shortest round-trip decimal of the `f32`, always with `.` or an exponent.
-#[allow(clippy::cast_possible_truncation)] // The C arrays are float.
 fn cnum(x: f64) -> String {
+    // The C arrays are `float`.
     let f = x as f32;
     if f.is_finite() {
         format!("{f:?}f")

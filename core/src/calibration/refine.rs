@@ -197,7 +197,10 @@ const INCLINATION_GAIN_FLOOR: f64 = 0.05;
 /// Noise gain of the inclination residual `d̂·û − s` for isotropic raw noise,
 /// `g₂ = |W·(I − ûûᵀ)·d̂| / |u|` (floored at [`INCLINATION_GAIN_FLOOR`]` · g_radial`), and its
 /// gradient (zero where floored).
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the reading's intermediate terms, shared with the radial residual's computation"
+)]
 fn inclination_gain(
     shape: Shape,
     w: &Matrix3<f64>,

@@ -36,8 +36,10 @@ const POW10_U: [u64; 10] = [
 const MAX_SCALED: f64 = 1e15;
 
 /// Append the decimal digits of `n`.
-// A u64 has at most 20 digits: `i` stays within the 20-byte buffer.
-#[allow(clippy::indexing_slicing)]
+#[expect(
+    clippy::indexing_slicing,
+    reason = "a u64 has at most 20 digits: `i` stays within the 20-byte buffer"
+)]
 #[inline]
 fn push_u64(out: &mut Vec<u8>, mut n: u64) {
     let mut buf = [0_u8; 20];
@@ -55,8 +57,10 @@ fn push_u64(out: &mut Vec<u8>, mut n: u64) {
 }
 
 /// Append exactly `digits` decimal digits of `n < 10^digits` (leading zeros kept).
-// `digits` is clamped to the buffer's length first.
-#[allow(clippy::indexing_slicing)]
+#[expect(
+    clippy::indexing_slicing,
+    reason = "`digits` is clamped to the buffer's length first"
+)]
 #[inline]
 fn push_padded(out: &mut Vec<u8>, mut n: u64, digits: usize) {
     let mut buf = [b'0'; 9];

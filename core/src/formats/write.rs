@@ -206,9 +206,11 @@ pub fn write_orientation_csv<W: std::io::Write>(
 }
 
 /// Gzip-compress `bytes` (default compression level), e.g. to write a `.csv.gz`.
-// Writing into a Vec<u8> cannot fail (the only error source would be the sink): the two
-// `expect`s never fire, whatever the bytes.
-#[allow(clippy::expect_used)]
+#[expect(
+    clippy::expect_used,
+    reason = "writing into a Vec<u8> cannot fail (the only error source would be the sink): \
+              the two `expect`s never fire, whatever the bytes"
+)]
 pub fn gzip(bytes: &[u8]) -> Vec<u8> {
     let mut encoder = flate2::write::GzEncoder::new(
         Vec::with_capacity(bytes.len() / 3 + 64),

@@ -68,7 +68,6 @@ fn workload(out: &SimOutput, inputs: Vec<FilterInput>) -> Result<Workload, SimEr
 /// (smooth random rotation, noise, earth field, no hard or soft iron) with a gyro bias of
 /// (0.01, −0.02, 0.015) rad/s.
 pub fn speed_workload(samples: usize) -> Result<Workload, SimError> {
-    #[allow(clippy::cast_precision_loss)] // a sample count, far below 2^52
     let config = SimConfig {
         duration_secs: samples as f64 / 100.0,
         gyro_bias_rad_per_s: Vector3::new(0.01, -0.02, 0.015),
