@@ -51,7 +51,10 @@ impl LineParser {
     // Indexing guarded by construction: `seen` has a place per value slot (`slot_of` gives
     // 0..10, `IGNORE` is skipped), `slots` one per column, and the column indices come from
     // `enumerate` over `columns`. No byte of the file picks an index.
-    #[expect(clippy::indexing_slicing, reason = "every index is in bounds by construction")]
+    #[expect(
+        clippy::indexing_slicing,
+        reason = "every index is in bounds by construction"
+    )]
     pub(super) fn start_csv(&mut self, format: FormatKind, delim: Delim, columns: Vec<Column>) {
         let line = self.line_no;
         let mut slots = vec![IGNORE; columns.len()];
@@ -267,7 +270,10 @@ impl LineParser {
     // is skipped); `pos ≤ line.len()` (the start, or one past a delimiter found before the end)
     // and `end` is a delimiter position or `line.len()`, so `line[pos..]`, `line[pos..end]` and
     // `rest[n]` (after `n < rest.len()`) are in bounds.
-    #[expect(clippy::indexing_slicing, reason = "every index is in bounds by construction")]
+    #[expect(
+        clippy::indexing_slicing,
+        reason = "every index is in bounds by construction"
+    )]
     pub(super) fn csv_row(&mut self, line: &[u8], truncated: bool) {
         let Mode::Csv(state) = &mut self.mode else {
             return;
