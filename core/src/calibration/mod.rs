@@ -22,7 +22,7 @@
 //!   soft iron. The soft iron is normalised to determinant 1 and `B` is reported, as NXP does.
 //! - [`fit_ellipsoid`]: the ellipsoid-specific least-squares fit of Li & Griffiths (2004), as
 //!   Magneto (sailboatinstruments.blogspot.com) uses it, with Magneto's conventions.
-//! - [`refine`]: iteratively reweighted Levenberg–Marquardt on the radial residual
+//! - [`refine()`]: iteratively reweighted Levenberg–Marquardt on the radial residual
 //!   `|m_cal|/B − 1` with Huber or Tukey weights (disturbed samples are down-weighted), and the
 //!   parameter covariance from the Jacobian.
 //! - [`fit_joint`]: magnetometer + accelerometer fit that also asks the angle between gravity and

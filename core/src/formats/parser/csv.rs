@@ -201,7 +201,7 @@ impl LineParser {
         state.header_fields = state.names.len();
         state.scales = Self::scales_if_known(&state);
         if !has_time {
-            let rate = self.options.assumed_rate_hz();
+            let rate = self.options.assumed_rate_or_default_hz();
             self.warnings.push(
                 Kind::Timing,
                 format!("line {line}: no time column; times synthesised at an assumed {rate} Hz"),
@@ -479,7 +479,7 @@ impl LineParser {
                 sample,
                 sc,
                 !state.has_time,
-                self.options.assumed_rate_hz(),
+                self.options.assumed_rate_or_default_hz(),
             ));
         } else {
             state.raw.push(sample);
@@ -573,7 +573,7 @@ impl LineParser {
         });
         state.scales = Some(sc);
         let synth = !state.has_time;
-        let rate = self.options.assumed_rate_hz();
+        let rate = self.options.assumed_rate_or_default_hz();
         self.out.extend(
             state
                 .raw

@@ -500,7 +500,7 @@ impl LineParser {
                 self.units.accel.clone_from(&state.units.accel);
                 self.units.mag.clone_from(&state.units.mag);
                 if !state.has_time {
-                    let rate = self.options.assumed_rate_hz();
+                    let rate = self.options.assumed_rate_or_default_hz();
                     self.units.time = Some(
                         UnitNote::new("none", 1.0, UnitSource::Synthesised)
                             .with_note(format!("no time column; times synthesised at {rate} Hz")),
@@ -592,7 +592,7 @@ impl LineParser {
         if !sensors.mag {
             self.units.mag = None;
         }
-        let assumed_rate_hz = self.options.assumed_rate_hz();
+        let assumed_rate_hz = self.options.assumed_rate_or_default_hz();
         Ok(Parsed {
             format,
             samples: self.out,
@@ -636,7 +636,9 @@ fn field_at(line: &[u8], delim: Delim, col: usize) -> Option<&[u8]> {
 }
 
 impl ParseOptions {
-    pub(crate) fn assumed_rate_hz(&self) -> f64 {
+    /// [`ParseOptions::assumed_rate_hz`] if it is a finite rate > 0, else
+    /// [`super::DEFAULT_ASSUMED_RATE_HZ`].
+    pub(crate) fn assumed_rate_or_default_hz(&self) -> f64 {
         match self.assumed_rate_hz {
             Some(r) if r.is_finite() && r > 0.0 => r,
             _ => super::DEFAULT_ASSUMED_RATE_HZ,

@@ -65,7 +65,7 @@ impl LineParser {
             accel: true,
             mag: true,
         };
-        let rate = self.options.assumed_rate_hz();
+        let rate = self.options.assumed_rate_or_default_hz();
         self.units.time = Some(
             UnitNote::new("none", 1.0, UnitSource::Synthesised)
                 .with_note(format!("no timestamps; times synthesised at {rate} Hz")),
@@ -172,7 +172,7 @@ impl LineParser {
                 Vector3::new(m0, m1, m2),
             )
         };
-        let rate = self.options.assumed_rate_hz();
+        let rate = self.options.assumed_rate_or_default_hz();
         self.understood += 1;
         // Sensor lines outrank orientation lines in the reported format.
         self.format = Some(FormatKind::MotionCal);
@@ -217,7 +217,7 @@ impl LineParser {
     /// An Adafruit `Orientation:` or `Quaternion:` line (in the `MotionCal` line mode).
     fn adafruit_orientation_line(&mut self, line: &[u8], tag: OrientationTag, truncated: bool) {
         let line_no = self.line_no;
-        let rate = self.options.assumed_rate_hz();
+        let rate = self.options.assumed_rate_or_default_hz();
         let Mode::MotionCal(state) = &mut self.mode else {
             return;
         };

@@ -16,7 +16,7 @@ impl LineParser {
             accel: false,
             mag: true,
         };
-        let rate = self.options.assumed_rate_hz();
+        let rate = self.options.assumed_rate_or_default_hz();
         let line = self.line_no;
         if let Some(u) = self.options.mag_unit {
             self.units.mag = Some(UnitNote::new(u.label(), u.to_ut(), UnitSource::Options));
@@ -94,7 +94,7 @@ impl LineParser {
             return;
         };
         let v = Vector3::new(x, y, z) * scale;
-        let t = state.index as f64 / self.options.assumed_rate_hz();
+        let t = state.index as f64 / self.options.assumed_rate_or_default_hz();
         state.index += 1;
         self.understood += 1;
         self.out.push(ImuSample {
