@@ -541,9 +541,9 @@ pub fn cell_config(grade: &SensorGrade, cell: &str) -> Option<SimConfig> {
     cell_config_in_set(grade, cell, 0)
 }
 
-/// [`cell_config`] with the seeds of seed set `set`: set 0 is the benchmark's table; other sets
-/// draw other motions, noise and parts for the same grade and cell (a filter's parameters are
-/// chosen on set 1 and scored on set 0, so the table is never the data they were tuned on).
+/// [`cell_config`] with the PRNG seeds of seed set `set`: set 0 is the benchmark's table; other
+/// sets draw other motions, noise and parts for the same grade and cell (a filter's parameters
+/// are chosen on set 1 and scored on set 0, so the table is never the data they were tuned on).
 pub fn cell_config_in_set(grade: &SensorGrade, cell: &str, set: u64) -> Option<SimConfig> {
     let index = CELLS.iter().position(|c| *c == cell)?;
     let grade_index = GRADES

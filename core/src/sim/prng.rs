@@ -1,9 +1,9 @@
 //! A small, seedable, platform-independent pseudo-random number generator.
 //!
 //! `xoshiro256**` (Blackman & Vigna, 2018) seeded through `SplitMix64`, with Box–Muller normal
-//! deviates. The integer and uniform outputs depend only on the seed (the same bits on wasm32 and
-//! native); normal deviates go through `ln`, `sin` and `cos`, whose last bit may differ between
-//! platform maths libraries.
+//! deviates. The integer and uniform outputs depend only on the PRNG seed (the same bits on
+//! wasm32 and native); normal deviates go through `ln`, `sin` and `cos`, whose last bit may
+//! differ between platform maths libraries.
 
 /// One step of `SplitMix64`: advances `state` and returns the next 64-bit output.
 fn splitmix64(state: &mut u64) -> u64 {
