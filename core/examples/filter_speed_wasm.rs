@@ -1,4 +1,4 @@
-//! Filter throughput in WebAssembly, timed from JavaScript (issue 6): the same workload as
+//! Filter throughput in WebAssembly, timed from JavaScript: the same workload as
 //! `core/benches/filters.rs` (100,000 simulated samples, 100 Hz, gyro bias, earth field), each
 //! filter of the registry fed sample by sample through `&mut dyn OrientationFilter` as the app
 //! does. Built as a bare `cdylib` (no wasm-bindgen, no imports); `benches/wasm_speed/run.mjs`
@@ -10,9 +10,11 @@
 //! ```
 //! Natively the file builds too (as a shared library nobody loads); only its exports matter.
 
-// `#[unsafe(no_mangle)]` is the only way to export a function from a bare wasm module; the
-// exported functions themselves are safe Rust.
-#![allow(unsafe_code)]
+#![expect(
+    unsafe_code,
+    reason = "`#[unsafe(no_mangle)]` is the only way to export a function from a bare wasm \
+              module; the exported functions themselves are safe Rust"
+)]
 
 use imulab_core::filter::{FILTERS, OrientationFilter, build_filter};
 use imulab_core::sim::workload::{FilterInput, speed_workload};

@@ -51,7 +51,10 @@ impl LineParser {
     // Indexing guarded by construction: `seen` has a place per value slot (`slot_of` gives
     // 0..10, `IGNORE` is skipped), `slots` one per column, and the column indices come from
     // `enumerate` over `columns`. No byte of the file picks an index.
-    #[allow(clippy::indexing_slicing)]
+    #[expect(
+        clippy::indexing_slicing,
+        reason = "every index is in bounds by construction"
+    )]
     pub(super) fn start_csv(&mut self, format: FormatKind, delim: Delim, columns: Vec<Column>) {
         let line = self.line_no;
         let mut slots = vec![IGNORE; columns.len()];
@@ -198,7 +201,7 @@ impl LineParser {
         state.header_fields = state.names.len();
         state.scales = Self::scales_if_known(&state);
         if !has_time {
-            let rate = self.options.assumed_rate_hz();
+            let rate = self.options.assumed_rate_or_default_hz();
             self.warnings.push(
                 Kind::Timing,
                 format!("line {line}: no time column; times synthesised at an assumed {rate} Hz"),
@@ -267,7 +270,10 @@ impl LineParser {
     // is skipped); `pos ≤ line.len()` (the start, or one past a delimiter found before the end)
     // and `end` is a delimiter position or `line.len()`, so `line[pos..]`, `line[pos..end]` and
     // `rest[n]` (after `n < rest.len()`) are in bounds.
-    #[allow(clippy::indexing_slicing)]
+    #[expect(
+        clippy::indexing_slicing,
+        reason = "every index is in bounds by construction"
+    )]
     pub(super) fn csv_row(&mut self, line: &[u8], truncated: bool) {
         let Mode::Csv(state) = &mut self.mode else {
             return;
@@ -473,7 +479,7 @@ impl LineParser {
                 sample,
                 sc,
                 !state.has_time,
-                self.options.assumed_rate_hz(),
+                self.options.assumed_rate_or_default_hz(),
             ));
         } else {
             state.raw.push(sample);
@@ -567,7 +573,7 @@ impl LineParser {
         });
         state.scales = Some(sc);
         let synth = !state.has_time;
-        let rate = self.options.assumed_rate_hz();
+        let rate = self.options.assumed_rate_or_default_hz();
         self.out.extend(
             state
                 .raw
