@@ -18,16 +18,6 @@ pub mod bridge;
 pub mod calibrate;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_calibrate;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_convert;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_fuse;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_live;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_stream;
 pub mod convert;
 pub mod demo;
 pub mod learn;

@@ -79,7 +79,7 @@ fn fuse_whole(bytes: &[u8], filter_name: &str, frame: EarthFrame, offline: bool)
         filter::run_filter_remapped(&mut *f, &rec.samples, &SensorRemap::IDENTITY, frame)
     };
     let mut out = Vec::new();
-    imulab_app::cli_fuse::write_csv(&mut out, &rec.samples, &orientations).expect("into a Vec");
+    imulab_app::cli::fuse::write_csv(&mut out, &rec.samples, &orientations).expect("into a Vec");
     out
 }
 

@@ -6,6 +6,12 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+pub mod calibrate;
+pub mod convert;
+pub mod fuse;
+pub mod live;
+pub mod stream;
+
 /// imulab: IMU orientation and magnetometer calibration lab. Without a command it opens the
 /// desktop app.
 #[derive(Debug, Parser)]
@@ -285,7 +291,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             axis_angle,
             rotvec,
         } => {
-            use crate::cli_convert::ConvertInput;
+            use crate::cli::convert::ConvertInput;
             let input = quat
                 .map(ConvertInput::Quat)
                 .or(matrix.map(ConvertInput::Matrix))
@@ -305,7 +311,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             json,
             export,
             out,
-        } => crate::cli_calibrate::run(&crate::cli_calibrate::CalibrateArgs {
+        } => crate::cli::calibrate::run(&crate::cli::calibrate::CalibrateArgs {
             file,
             model,
             field,
@@ -328,7 +334,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             no_mag,
             offline,
             out,
-        } => crate::cli_fuse::run(&crate::cli_fuse::FuseArgs {
+        } => crate::cli::fuse::run(&crate::cli::fuse::FuseArgs {
             file,
             filter,
             list,
@@ -365,9 +371,9 @@ pub fn run(command: CliCommand) -> ExitCode {
             }
         }
         CliCommand::JournalRecord { seconds, rate_hz } => {
-            crate::cli_live::journal_record(seconds, rate_hz)
+            crate::cli::live::journal_record(seconds, rate_hz)
         }
-        CliCommand::Ports { json } => crate::cli_live::ports(json),
+        CliCommand::Ports { json } => crate::cli::live::ports(json),
         CliCommand::Record {
             port,
             baud,
@@ -375,7 +381,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             samples,
             rate_hz,
             out,
-        } => crate::cli_live::record(&crate::cli_live::RecordArgs {
+        } => crate::cli::live::record(&crate::cli::live::RecordArgs {
             port,
             baud,
             seconds,
@@ -388,7 +394,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             baud,
             calibration,
             timeout,
-        } => crate::cli_live::send_cal(&crate::cli_live::SendCalArgs {
+        } => crate::cli::live::send_cal(&crate::cli::live::SendCalArgs {
             port,
             baud,
             calibration,
@@ -434,8 +440,8 @@ pub fn run_gui(file: Option<PathBuf>) -> eframe::Result {
     )
 }
 
-fn convert(input: &crate::cli_convert::ConvertInput) -> Result<(), String> {
-    let converted = crate::cli_convert::convert(input)?;
+fn convert(input: &crate::cli::convert::ConvertInput) -> Result<(), String> {
+    let converted = crate::cli::convert::convert(input)?;
     for warning in &converted.warnings {
         eprintln!("imulab: warning: {warning}");
     }
@@ -448,7 +454,7 @@ fn convert(input: &crate::cli_convert::ConvertInput) -> Result<(), String> {
 /// analysis runs as they come), so memory stays bounded whatever its length.
 fn info(file: &std::path::Path) -> Result<(), String> {
     let cannot = |e: String| format!("{}: {e}", file.display());
-    let mut stream = crate::cli_stream::FileStream::open(file)?;
+    let mut stream = crate::cli::stream::FileStream::open(file)?;
     while !stream.at_end() {
         stream.next_samples()?;
     }

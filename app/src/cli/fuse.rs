@@ -3,7 +3,7 @@
 //! in the chosen earth frame, NED by default); `imulab fuse --list` describes the filters.
 //!
 //! The recording (any supported format, optionally gzip-compressed) is streamed
-//! ([`crate::cli_stream::FileStream`]): read a megabyte at a time, each sample filtered and its
+//! ([`crate::cli::stream::FileStream`]): read a megabyte at a time, each sample filtered and its
 //! row written as it is parsed ([`imulab_core::filter::StreamingRun`], the same orientations
 //! as [`imulab_core::filter::run_filter_remapped`] over the whole file), so memory stays
 //! bounded whatever the length. `--offline` needs every sample for its backward pass and keeps
@@ -26,7 +26,7 @@ use imulab_core::formats::{ImuSample, Recording, Sensors};
 use nalgebra::UnitQuaternion;
 
 use crate::cli::write_stdout;
-use crate::cli_stream::FileStream;
+use crate::cli::stream::FileStream;
 
 /// `imulab fuse`'s arguments.
 #[derive(Clone, Debug, Default, PartialEq)]
