@@ -25,8 +25,8 @@ use imulab_core::formats::write::{
 use imulab_core::formats::{ImuSample, Recording, Sensors};
 use nalgebra::UnitQuaternion;
 
-use crate::cli::write_stdout;
 use crate::cli::stream::FileStream;
+use crate::cli::write_stdout;
 
 /// `imulab fuse`'s arguments.
 #[derive(Clone, Debug, Default, PartialEq)]
