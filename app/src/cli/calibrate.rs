@@ -6,7 +6,7 @@
 //! 22–67 µT plausibility check is then off, and `--field` is in counts too).
 
 use std::fmt::Write as _;
-use std::io::{IsTerminal as _, Write as _};
+use std::io::IsTerminal as _;
 use std::path::{Path, PathBuf};
 
 use imulab_core::calibration::export::{self, ExportFormat};
@@ -16,6 +16,8 @@ use imulab_core::calibration::{
 };
 use imulab_core::formats::Recording;
 use nalgebra::Vector3;
+
+use super::common::{note_read_warnings, write_stdout_bytes};
 
 /// What `imulab calibrate` was asked to do.
 #[derive(Clone, Debug, PartialEq)]
@@ -304,16 +306,6 @@ pub fn summary(report: &CalibrationReport, readings: &Readings) -> String {
     s
 }
 
-fn write_stdout(bytes: &[u8]) -> Result<(), String> {
-    let mut out = std::io::stdout().lock();
-    match out.write_all(bytes).and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(format!("cannot write to stdout: {e}"))
-        }
-        _ => Ok(()),
-    }
-}
-
 fn with_newline(mut bytes: Vec<u8>) -> Vec<u8> {
     if bytes.last() != Some(&b'\n') {
         bytes.push(b'\n');
@@ -366,7 +358,7 @@ pub fn run(args: &CalibrateArgs) -> Result<(), String> {
             } else {
                 with_newline(bytes)
             };
-            return write_stdout(&bytes);
+            return write_stdout_bytes(&bytes);
         };
         std::fs::write(out, &bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
         eprintln!(
@@ -380,12 +372,12 @@ pub fn run(args: &CalibrateArgs) -> Result<(), String> {
     let written = if args.json {
         let json = export::export(&report, ExportFormat::Json)
             .map_err(|e| format!("{}: {e}", path.display()))?;
-        write_stdout(&with_newline(json))
+        write_stdout_bytes(&with_newline(json))
     } else {
-        write_stdout(summary(&report, &readings).as_bytes())
+        write_stdout_bytes(summary(&report, &readings).as_bytes())
     };
     if written.is_ok() {
-        crate::cli::note_read_warnings(path, &recording);
+        note_read_warnings(path, &recording);
     }
     written
 }

@@ -19,6 +19,17 @@ pub fn convert(input: &ConvertInput) -> Result<Converted, String> {
     imulab_core::rotation::convert::convert_input(input).map_err(|e| e.to_string())
 }
 
+/// `imulab convert`: the representations as one JSON line on stdout, warnings on stderr.
+pub fn run(input: &ConvertInput) -> Result<(), String> {
+    let converted = convert(input)?;
+    for warning in &converted.warnings {
+        eprintln!("imulab: warning: {warning}");
+    }
+    let json = serde_json::to_string(&converted.representations).map_err(|e| e.to_string())?;
+    println!("{json}");
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,7 @@
 //! in the chosen earth frame, NED by default); `imulab fuse --list` describes the filters.
 //!
 //! The recording (any supported format, optionally gzip-compressed) is streamed
-//! ([`crate::cli::stream::FileStream`]): read a megabyte at a time, each sample filtered and its
+//! ([`FileStream`]): read a megabyte at a time, each sample filtered and its
 //! row written as it is parsed ([`imulab_core::filter::StreamingRun`], the same orientations
 //! as [`imulab_core::filter::run_filter_remapped`] over the whole file), so memory stays
 //! bounded whatever the length. `--offline` needs every sample for its backward pass and keeps
@@ -25,8 +25,8 @@ use imulab_core::formats::write::{
 use imulab_core::formats::{ImuSample, Recording, Sensors};
 use nalgebra::UnitQuaternion;
 
-use crate::cli::stream::FileStream;
-use crate::cli::write_stdout;
+use super::common::{note_read_warnings, write_stdout};
+use super::stream::FileStream;
 
 /// `imulab fuse`'s arguments.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -451,7 +451,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         stats.rejected_mag
     );
     eprintln!("{summary}");
-    crate::cli::note_read_warnings(file, &recording);
+    note_read_warnings(file, &recording);
     clock.report();
     Ok(())
 }

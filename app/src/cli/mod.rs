@@ -6,11 +6,23 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+// One module per subcommand; they share `common` (standard output, read warnings, the serial
+// pipeline) and `stream` (a recording read a chunk at a time), never each other's code.
 pub mod calibrate;
+mod common;
 pub mod convert;
 pub mod fuse;
-pub mod live;
+mod info;
+mod journal_record;
+mod open;
+mod ports;
+pub mod record;
+pub mod send_cal;
+mod simulate;
+mod soak;
 pub mod stream;
+
+pub use open::run_gui;
 
 /// imulab: IMU orientation and magnetometer calibration lab. Without a command it opens the
 /// desktop app.
@@ -275,14 +287,8 @@ pub fn parse_args() -> Result<Cli, ExitCode> {
 /// Run a subcommand; returns the process exit code.
 pub fn run(command: CliCommand) -> ExitCode {
     let result = match command {
-        CliCommand::Info { file } => info(&file),
-        CliCommand::Open { file } => {
-            if file.is_file() {
-                run_gui(Some(file)).map_err(|e| e.to_string())
-            } else {
-                Err(format!("{}: no such file", file.display()))
-            }
-        }
+        CliCommand::Info { file } => info::run(&file),
+        CliCommand::Open { file } => open::run(file),
         CliCommand::Convert {
             quat,
             matrix,
@@ -291,7 +297,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             axis_angle,
             rotvec,
         } => {
-            use crate::cli::convert::ConvertInput;
+            use convert::ConvertInput;
             let input = quat
                 .map(ConvertInput::Quat)
                 .or(matrix.map(ConvertInput::Matrix))
@@ -302,7 +308,7 @@ pub fn run(command: CliCommand) -> ExitCode {
                 .ok_or_else(|| {
                     "give one of --quat, --matrix, --euler, --axis-angle, --rotvec".to_owned()
                 })
-                .and_then(|input| convert(&input))
+                .and_then(|input| convert::run(&input))
         }
         CliCommand::Calibrate {
             file,
@@ -311,7 +317,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             json,
             export,
             out,
-        } => crate::cli::calibrate::run(&crate::cli::calibrate::CalibrateArgs {
+        } => calibrate::run(&calibrate::CalibrateArgs {
             file,
             model,
             field,
@@ -325,7 +331,13 @@ pub fn run(command: CliCommand) -> ExitCode {
             rate_hz,
             digits,
             out,
-        } => simulate(seconds, seed, rate_hz, digits, &out),
+        } => simulate::run(&simulate::SimulateArgs {
+            seconds,
+            seed,
+            rate_hz,
+            digits,
+            out,
+        }),
         CliCommand::Fuse {
             file,
             filter,
@@ -334,7 +346,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             no_mag,
             offline,
             out,
-        } => crate::cli::fuse::run(&crate::cli::fuse::FuseArgs {
+        } => fuse::run(&fuse::FuseArgs {
             file,
             filter,
             list,
@@ -350,30 +362,16 @@ pub fn run(command: CliCommand) -> ExitCode {
             record,
             filters,
             window,
-        } => {
-            let defaults = crate::live::soak::SoakOptions::default();
-            let options = crate::live::soak::SoakOptions {
-                minutes,
-                rate_hz,
-                frame_secs: frame_ms / 1000.0,
-                record,
-                filters: if filters.is_empty() {
-                    defaults.filters
-                } else {
-                    filters
-                },
-                window_secs: window,
-            };
-            if crate::live::soak::run_session(&options, &mut std::io::stdout()) {
-                Ok(())
-            } else {
-                Err("soak: a check failed (see above)".to_owned())
-            }
-        }
-        CliCommand::JournalRecord { seconds, rate_hz } => {
-            crate::cli::live::journal_record(seconds, rate_hz)
-        }
-        CliCommand::Ports { json } => crate::cli::live::ports(json),
+        } => soak::run(soak::SoakArgs {
+            minutes,
+            rate_hz,
+            frame_ms,
+            record,
+            filters,
+            window_secs: window,
+        }),
+        CliCommand::JournalRecord { seconds, rate_hz } => journal_record::run(seconds, rate_hz),
+        CliCommand::Ports { json } => ports::run(json),
         CliCommand::Record {
             port,
             baud,
@@ -381,7 +379,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             samples,
             rate_hz,
             out,
-        } => crate::cli::live::record(&crate::cli::live::RecordArgs {
+        } => record::run(&record::RecordArgs {
             port,
             baud,
             seconds,
@@ -394,7 +392,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             baud,
             calibration,
             timeout,
-        } => crate::cli::live::send_cal(&crate::cli::live::SendCalArgs {
+        } => send_cal::run(&send_cal::SendCalArgs {
             port,
             baud,
             calibration,
@@ -409,142 +407,4 @@ pub fn run(command: CliCommand) -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-/// Run the desktop app (glow renderer with a depth buffer for the 3D views, window state
-/// persisted), optionally loading `file` at start.
-pub fn run_gui(file: Option<PathBuf>) -> eframe::Result {
-    let options = eframe::NativeOptions {
-        renderer: eframe::Renderer::Glow,
-        // The 3D views need a depth buffer.
-        depth_buffer: 24,
-        persist_window: true,
-        viewport: egui::ViewportBuilder::default()
-            .with_title("imulab")
-            .with_app_id("imulab")
-            .with_inner_size([1280.0, 800.0])
-            .with_min_inner_size([800.0, 500.0])
-            .with_drag_and_drop(true),
-        ..Default::default()
-    };
-    eframe::run_native(
-        "imulab",
-        options,
-        Box::new(move |cc| {
-            let mut app = crate::ImulabApp::new(cc);
-            if let Some(file) = file {
-                app.load_path(file, &cc.egui_ctx);
-            }
-            Ok(Box::new(app))
-        }),
-    )
-}
-
-fn convert(input: &crate::cli::convert::ConvertInput) -> Result<(), String> {
-    let converted = crate::cli::convert::convert(input)?;
-    for warning in &converted.warnings {
-        eprintln!("imulab: warning: {warning}");
-    }
-    let json = serde_json::to_string(&converted.representations).map_err(|e| e.to_string())?;
-    println!("{json}");
-    Ok(())
-}
-
-/// `imulab info`: the file is streamed (the samples are dropped as they are parsed, the
-/// analysis runs as they come), so memory stays bounded whatever its length.
-fn info(file: &std::path::Path) -> Result<(), String> {
-    let cannot = |e: String| format!("{}: {e}", file.display());
-    let mut stream = crate::cli::stream::FileStream::open(file)?;
-    while !stream.at_end() {
-        stream.next_samples()?;
-    }
-    let (_, summary) = stream.finish().map_err(cannot)?;
-    let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    write_stdout(&text)
-}
-
-/// After a command that read `file` succeeded: one line on stderr when reading it gave
-/// warnings (a truncated gzip, skipped rows, …), so that `fuse` and `calibrate` do not pass
-/// over them silently; `imulab info` lists them all.
-pub(crate) fn note_read_warnings(
-    file: &std::path::Path,
-    recording: &imulab_core::formats::Recording,
-) {
-    if let Some(first) = recording.warnings.first() {
-        eprintln!(
-            "imulab: warning: {}: {} warning(s) while reading it, the first: {}; `imulab info` \
-             lists them",
-            file.display(),
-            recording.warnings_total,
-            first.replace('\n', " ")
-        );
-    }
-}
-
-/// Print to stdout; a closed pipe (`imulab info f | head`) is not an error.
-pub(crate) fn write_stdout(text: &str) -> Result<(), String> {
-    use std::io::Write as _;
-    let mut out = std::io::stdout().lock();
-    match writeln!(out, "{text}").and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(format!("cannot write to stdout: {e}"))
-        }
-        _ => Ok(()),
-    }
-}
-
-/// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
-/// earth field with the known hard-iron offset and soft-iron matrix) with the given length,
-/// seed and rate, written as x-io CSV.
-fn simulate(
-    seconds: Option<f64>,
-    seed: Option<u64>,
-    rate_hz: Option<f64>,
-    digits: Option<usize>,
-    out: &std::path::Path,
-) -> Result<(), String> {
-    use imulab_core::formats::write;
-    let mut config = imulab_core::sim::demo_config();
-    if let Some(seconds) = seconds {
-        config.duration_secs = seconds;
-    }
-    if let Some(seed) = seed {
-        config.seed = seed;
-    }
-    if let Some(rate_hz) = rate_hz {
-        config.rate_hz = rate_hz;
-    }
-    if digits.is_some_and(|d| !(1..=17).contains(&d)) {
-        return Err(format!(
-            "--digits must be 1-17, got {}",
-            digits.unwrap_or(0)
-        ));
-    }
-    let output = imulab_core::sim::simulate(&config).map_err(|e| e.to_string())?;
-    let options = write::CsvWriteOptions {
-        significant_digits: digits,
-    };
-    let csv = write::xio_csv_string(&output.samples, &options);
-    if out.as_os_str() == "-" {
-        return write_stdout(csv.trim_end());
-    }
-    let gz = out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
-    let bytes = if gz {
-        write::gzip(csv.as_bytes())
-    } else {
-        csv.into_bytes()
-    };
-    std::fs::write(out, &bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-    eprintln!(
-        "wrote {} samples ({:.1} s at {} Hz, seed {}) to {} ({} bytes)",
-        output.samples.len(),
-        config.duration_secs,
-        config.rate_hz,
-        config.seed,
-        out.display(),
-        bytes.len()
-    );
-    Ok(())
 }

@@ -1,0 +1,59 @@
+//! What several subcommands share: writing to standard output, the note about a file's read
+//! warnings, and the live pipeline the serial subcommands read a device through.
+
+use std::io::Write as _;
+use std::time::Duration;
+
+use crate::live::{LivePipeline, PipelineOptions};
+
+/// Pause between polls of a serial device when nothing arrived.
+pub const IDLE_POLL: Duration = Duration::from_millis(2);
+
+/// After a command that read `file` succeeded: one line on stderr when reading it gave
+/// warnings (a truncated gzip, skipped rows, …), so that `fuse` and `calibrate` do not pass
+/// over them silently; `imulab info` lists them all.
+pub fn note_read_warnings(file: &std::path::Path, recording: &imulab_core::formats::Recording) {
+    if let Some(first) = recording.warnings.first() {
+        eprintln!(
+            "imulab: warning: {}: {} warning(s) while reading it, the first: {}; `imulab info` \
+             lists them",
+            file.display(),
+            recording.warnings_total,
+            first.replace('\n', " ")
+        );
+    }
+}
+
+/// Print `text` and a line end to stdout; a closed pipe (`imulab info f | head`) is not an
+/// error.
+pub fn write_stdout(text: &str) -> Result<(), String> {
+    let mut out = std::io::stdout().lock();
+    stdout_result(writeln!(out, "{text}").and_then(|()| out.flush()))
+}
+
+/// Write `bytes` to stdout as they are (an export, possibly binary); a closed pipe is not an
+/// error.
+pub fn write_stdout_bytes(bytes: &[u8]) -> Result<(), String> {
+    let mut out = std::io::stdout().lock();
+    stdout_result(out.write_all(bytes).and_then(|()| out.flush()))
+}
+
+/// A write to stdout as the commands report it.
+fn stdout_result(written: std::io::Result<()>) -> Result<(), String> {
+    match written {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(format!("cannot write to stdout: {e}"))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The pipeline the serial subcommands read a device through: no calibration applied (what
+/// they write keeps the magnetometer raw).
+pub fn serial_pipeline(rate_hz: Option<f64>) -> LivePipeline {
+    LivePipeline::new(PipelineOptions {
+        assumed_rate_hz: rate_hz,
+        apply_live_calibration: false,
+        ..PipelineOptions::default()
+    })
+}

@@ -1,0 +1,72 @@
+//! `imulab simulate`: a simulated recording with known truth, written as x-io CSV.
+
+use std::path::PathBuf;
+
+use super::common::write_stdout;
+
+/// `imulab simulate`'s arguments (`None`: the demo configuration's value).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimulateArgs {
+    /// Length of the recording, seconds.
+    pub seconds: Option<f64>,
+    /// PRNG seed; the same seed gives the same file.
+    pub seed: Option<u64>,
+    /// Sample rate, Hz.
+    pub rate_hz: Option<f64>,
+    /// Significant digits of the sensor values (1-17; `None`: the shortest exact decimal).
+    pub digits: Option<usize>,
+    /// Output file (`-`: standard output, uncompressed; `.gz`: gzip-compressed).
+    pub out: PathBuf,
+}
+
+/// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
+/// earth field with the known hard-iron offset and soft-iron matrix) with the given length,
+/// seed and rate, written as x-io CSV.
+pub fn run(args: &SimulateArgs) -> Result<(), String> {
+    use imulab_core::formats::write;
+    let out = args.out.as_path();
+    let mut config = imulab_core::sim::demo_config();
+    if let Some(seconds) = args.seconds {
+        config.duration_secs = seconds;
+    }
+    if let Some(seed) = args.seed {
+        config.seed = seed;
+    }
+    if let Some(rate_hz) = args.rate_hz {
+        config.rate_hz = rate_hz;
+    }
+    let digits = args.digits;
+    if digits.is_some_and(|d| !(1..=17).contains(&d)) {
+        return Err(format!(
+            "--digits must be 1-17, got {}",
+            digits.unwrap_or(0)
+        ));
+    }
+    let output = imulab_core::sim::simulate(&config).map_err(|e| e.to_string())?;
+    let options = write::CsvWriteOptions {
+        significant_digits: digits,
+    };
+    let csv = write::xio_csv_string(&output.samples, &options);
+    if out.as_os_str() == "-" {
+        return write_stdout(csv.trim_end());
+    }
+    let gz = out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+    let bytes = if gz {
+        write::gzip(csv.as_bytes())
+    } else {
+        csv.into_bytes()
+    };
+    std::fs::write(out, &bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    eprintln!(
+        "wrote {} samples ({:.1} s at {} Hz, seed {}) to {} ({} bytes)",
+        output.samples.len(),
+        config.duration_secs,
+        config.rate_hz,
+        config.seed,
+        out.display(),
+        bytes.len()
+    );
+    Ok(())
+}
