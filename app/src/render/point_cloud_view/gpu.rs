@@ -1,0 +1,263 @@
+//! The GL side of the point-cloud view: the programs and geometry, the static scene drawn once
+//! into the scene cache while it does not change, and the current reading drawn over it.
+
+use eframe::egui_glow::ShaderVersion;
+use eframe::glow;
+use glam::{Mat4, Quat, Vec3};
+
+use super::PointFrame;
+use crate::render::gl::{self, Geometry, SceneCache};
+use crate::render::mesh::Mesh;
+use crate::render::programs::{self, MeshProgram, PointProgram, PointStyle, srgb, srgb_encoded};
+use crate::render::{GpuResources, OverlayGpu};
+
+/// What the point cloud view's static picture depends on, as bits for [`SceneCache`]: the
+/// uploaded cloud, camera, style, settings, overlay and the viewport's size and scale.
+fn scene_key(frame: &PointFrame, info: &egui::PaintCallbackInfo) -> Vec<u32> {
+    let mut key = Vec::with_capacity(64);
+    let mut f = |v: f32| key.push(v.to_bits());
+    frame
+        .lighting
+        .clip_from_world
+        .to_cols_array()
+        .into_iter()
+        .for_each(&mut f);
+    for v in [
+        frame.lighting.eye,
+        frame.lighting.light_dir,
+        frame.style.center,
+        frame.style.color,
+    ] {
+        v.to_array().into_iter().for_each(&mut f);
+    }
+    let st = &frame.style;
+    for v in [
+        st.point_size_px,
+        st.mode,
+        st.radius,
+        st.depth_range.0,
+        st.depth_range.1,
+        frame.axis_length,
+        frame.stats.radius,
+        info.pixels_per_point,
+        frame.settings.point_size,
+    ] {
+        f(v);
+    }
+    let up = frame.upload.as_ref().map_or(u64::MAX, |u| u.id);
+    let (ov_a, ov_b) = frame
+        .overlay
+        .as_ref()
+        .map_or((u64::MAX, usize::MAX), |o| o.key);
+    let vp = info.viewport_in_pixels();
+    let settings = &frame.settings;
+    let flags = u32::from(st.round)
+        | u32::from(settings.show_sphere) << 1
+        | u32::from(settings.show_axes) << 2
+        | u32::from(settings.gradient_background) << 3
+        | u32::from(frame.upload.is_some()) << 4;
+    #[expect(clippy::cast_possible_truncation, reason = "hash-like key words")]
+    key.extend_from_slice(&[
+        flags,
+        up as u32,
+        (up >> 32) as u32,
+        ov_a as u32,
+        (ov_a >> 32) as u32,
+        ov_b as u32,
+        frame.stats.count as u32,
+        vp.width_px.cast_unsigned(),
+        vp.height_px.cast_unsigned(),
+    ]);
+    key
+}
+
+/// The GL side of the point-cloud view.
+pub(super) struct PointGpu {
+    version: ShaderVersion,
+    mesh_program: MeshProgram,
+    point_program: PointProgram,
+    background: Geometry,
+    points: Geometry,
+    uploaded: Option<u64>,
+    axes: Geometry,
+    circles: Geometry,
+    sphere: Geometry,
+    shaft: Geometry,
+    overlay: OverlayGpu,
+    cache: SceneCache,
+    /// The scene key of the previous frame: a scene that changed since then is drawn directly.
+    last_key: Option<Vec<u32>>,
+}
+
+impl PointGpu {
+    /// Everything but the current reading: background, reference sphere, axes, the points and
+    /// the overlay, with the 3D state of `begin_3d`.
+    fn draw_static(
+        &mut self,
+        gl: &glow::Context,
+        info: &egui::PaintCallbackInfo,
+        frame: &PointFrame,
+    ) {
+        let p = &self.mesh_program;
+        let lighting = &frame.lighting;
+        let s = frame.stats;
+        p.bind(gl, lighting);
+        if frame.settings.gradient_background {
+            p.draw_screen_quad(gl, lighting, &self.background);
+        }
+        if frame.settings.show_sphere && s.count > 0 {
+            let m = Mat4::from_translation(s.centre) * Mat4::from_scale(Vec3::splat(s.radius));
+            p.draw(gl, lighting, &m, false, &self.circles);
+        }
+        if frame.settings.show_axes {
+            p.draw(
+                gl,
+                lighting,
+                &Mat4::from_scale(Vec3::splat(frame.axis_length)),
+                true,
+                &self.axes,
+            );
+        }
+        if self.points.count() > 0 {
+            let style = PointStyle {
+                point_size_px: frame.style.point_size_px * info.pixels_per_point,
+                ..frame.style
+            };
+            self.point_program.draw(gl, &style, &self.points);
+        }
+        p.bind(gl, lighting);
+        self.overlay.draw(gl, p, lighting, frame.overlay.as_deref());
+    }
+}
+
+impl GpuResources for PointGpu {
+    type Frame = PointFrame;
+    const VIEW: &'static str = "point cloud view";
+
+    fn create(gl: &glow::Context) -> Result<Self, String> {
+        let version = ShaderVersion::get(gl);
+        let mesh_program = MeshProgram::new(gl, version)?;
+        let point_program = PointProgram::new(gl, version)?;
+        let background =
+            programs::upload_background(gl, srgb_encoded(0x26_2c35), srgb_encoded(0x0e_1014))?;
+        let points = PointProgram::geometry(gl)?;
+        let mut axes = Mesh::arrow_x(1.0, 0.006, srgb(0xe2_3d32));
+        axes.append(
+            &Mesh::arrow_x(1.0, 0.006, srgb(0x32_b84c))
+                .rotated(Quat::from_rotation_z(std::f32::consts::FRAC_PI_2)),
+        );
+        axes.append(
+            &Mesh::arrow_x(1.0, 0.006, srgb(0x2f_73e8))
+                .rotated(Quat::from_rotation_y(-std::f32::consts::FRAC_PI_2)),
+        );
+        axes.append(&Mesh::sphere(0.015, 8, 12, srgb(0xdd_dddd)));
+        let axes = programs::upload_mesh(gl, &axes)?;
+        let circles = programs::upload_lines(
+            gl,
+            &unit_circles(srgb_encoded(0x8f_99a6), srgb_encoded(0x5a_626d)),
+        )?;
+        // The current reading's marker is a few pixels across: 8×12 quads look round at that size
+        // and cost a third of a finer sphere's triangles (each has a fixed cost on a software
+        // rasteriser, where this is drawn every frame).
+        let sphere = programs::upload_mesh(gl, &Mesh::sphere(1.0, 8, 12, srgb(0xff_f2c0)))?;
+        let shaft =
+            programs::upload_mesh(gl, &Mesh::cylinder_x(0.0, 1.0, 1.0, 12, srgb(0xff_d35a)))?;
+        Ok(Self {
+            version,
+            mesh_program,
+            point_program,
+            background,
+            points,
+            uploaded: None,
+            axes,
+            circles,
+            sphere,
+            shaft,
+            overlay: OverlayGpu::default(),
+            cache: SceneCache::new(),
+            last_key: None,
+        })
+    }
+
+    fn paint(&mut self, gl: &glow::Context, info: &egui::PaintCallbackInfo, frame: &PointFrame) {
+        if let Some(up) = &frame.upload
+            && self.uploaded != Some(up.id)
+        {
+            self.points.upload(gl, &up.vertices, &[]);
+            self.uploaded = Some(up.id);
+        }
+        let bg = srgb_encoded(0x0e_1014);
+        if !gl::begin_3d(gl, info, self.version, bg) {
+            return;
+        }
+        // The static scene (everything but the current reading) is drawn once into the scene
+        // cache and copied every frame while it shows the same thing. A scene that changed since
+        // the previous frame (a live stream adding readings, an orbit drag) is drawn directly:
+        // caching a picture that the next frame replaces costs an offscreen pass and a copy for
+        // nothing.
+        let key = scene_key(frame, info);
+        let steady = self.last_key.as_ref() == Some(&key);
+        self.last_key = Some(key.clone());
+        let cached = steady && self.cache.usable(gl, self.version) && {
+            let mut cache = std::mem::replace(&mut self.cache, SceneCache::new());
+            let ok = cache.update(gl, info, key, bg, || self.draw_static(gl, info, frame));
+            self.cache = cache;
+            ok
+        };
+        if cached {
+            self.cache.blit(gl, info);
+        } else {
+            self.draw_static(gl, info, frame);
+        }
+        let p = &self.mesh_program;
+        let lighting = &frame.lighting;
+        let s = frame.stats;
+        p.bind(gl, lighting);
+        if let Some(h) = frame.highlight {
+            let len = h.length();
+            if len > 1e-6 {
+                let thickness = s.radius * 0.006;
+                let m = Mat4::from_quat(Quat::from_rotation_arc(Vec3::X, h / len))
+                    * Mat4::from_scale(Vec3::new(len, thickness, thickness));
+                p.draw(gl, lighting, &m, true, &self.shaft);
+            }
+            let m = Mat4::from_translation(h) * Mat4::from_scale(Vec3::splat(s.radius * 0.045));
+            p.draw(gl, lighting, &m, true, &self.sphere);
+        }
+        gl::end_3d(gl, info, self.version);
+    }
+
+    fn destroy(self, gl: &glow::Context) {
+        self.mesh_program.destroy(gl);
+        self.point_program.destroy(gl);
+        self.background.destroy(gl);
+        self.points.destroy(gl);
+        self.axes.destroy(gl);
+        self.circles.destroy(gl);
+        self.sphere.destroy(gl);
+        self.shaft.destroy(gl);
+        self.overlay.destroy(gl);
+        self.cache.destroy(gl);
+    }
+}
+
+/// Three unit great circles (xy bright — the horizontal one —, yz and zx dimmer) and two
+/// latitude circles at ±45°, as line segments.
+fn unit_circles(main: Vec3, dim: Vec3) -> Vec<(Vec3, Vec3, Vec3)> {
+    let segs = 120;
+    let mut out = Vec::new();
+    let mut circle = |f: &dyn Fn(f32) -> Vec3, color: Vec3| {
+        for k in 0..segs {
+            let a0 = k as f32 / segs as f32 * std::f32::consts::TAU;
+            let a1 = (k + 1) as f32 / segs as f32 * std::f32::consts::TAU;
+            out.push((f(a0), f(a1), color));
+        }
+    };
+    circle(&|a| Vec3::new(a.cos(), a.sin(), 0.0), main);
+    circle(&|a| Vec3::new(0.0, a.cos(), a.sin()), dim);
+    circle(&|a| Vec3::new(a.cos(), 0.0, a.sin()), dim);
+    let (s, c) = 45.0_f32.to_radians().sin_cos();
+    circle(&|a| Vec3::new(c * a.cos(), c * a.sin(), s), dim * 0.7);
+    circle(&|a| Vec3::new(c * a.cos(), c * a.sin(), -s), dim * 0.7);
+    out
+}

@@ -1,0 +1,195 @@
+//! The point-cloud view's 2D layer: axis and radius labels, the title and the colour legend,
+//! and the placeholder drawing when there is no GL.
+
+use glam::{Mat4, Vec3};
+
+use super::{PointCloudView, PointColorMode};
+use crate::render::camera::UP_Z_DOWN;
+use crate::render::{label, to_screen};
+
+impl PointCloudView {
+    pub(super) fn labels(
+        &self,
+        painter: &egui::Painter,
+        rect: egui::Rect,
+        clip_from_world: &Mat4,
+        axis_length: f32,
+        highlight: Option<Vec3>,
+    ) {
+        if !self.settings.show_labels {
+            return;
+        }
+        let s = self.stats;
+        if self.settings.show_axes {
+            for (text, dir, color) in [
+                ("x", Vec3::X, egui::Color32::from_rgb(255, 110, 100)),
+                ("y", Vec3::Y, egui::Color32::from_rgb(110, 230, 120)),
+                ("z", Vec3::Z, egui::Color32::from_rgb(120, 170, 255)),
+            ] {
+                if let Some(p) = to_screen(clip_from_world, dir * (axis_length * 1.08), rect) {
+                    label(painter, p, text, 16.0, color);
+                }
+            }
+        }
+        let mut radius_label = None;
+        if self.settings.show_sphere && s.count > 0 {
+            let top = s.centre + UP_Z_DOWN * s.radius;
+            if let Some(p) = to_screen(clip_from_world, top, rect) {
+                let at = p + egui::vec2(0.0, -11.0);
+                radius_label = Some(at);
+                label(
+                    painter,
+                    at,
+                    &format!("r = {:.1} µT", s.radius),
+                    13.0,
+                    egui::Color32::from_gray(210),
+                );
+            }
+        }
+        if let Some(h) = highlight
+            && let Some(p) = to_screen(clip_from_world, h, rect)
+        {
+            // Above the point, or below it where the sphere's radius label is (both are about
+            // 80 points wide and 14 high, centred).
+            let above = p + egui::vec2(0.0, -16.0);
+            let clash = radius_label
+                .is_some_and(|r| (r.x - above.x).abs() < 90.0 && (r.y - above.y).abs() < 16.0);
+            label(
+                painter,
+                if clash {
+                    p + egui::vec2(0.0, 16.0)
+                } else {
+                    above
+                },
+                &format!("|B| = {:.1} µT", h.length()),
+                12.0,
+                egui::Color32::from_rgb(255, 225, 140),
+            );
+        }
+        let title = if s.count == 0 {
+            "no magnetometer samples".to_owned()
+        } else {
+            let drawn = if self.gl.is_some() && self.drawn < s.count {
+                format!(" ({} drawn)", self.drawn)
+            } else {
+                String::new()
+            };
+            format!(
+                "{} points{drawn} · centre ({:.1}, {:.1}, {:.1}) µT",
+                s.count, s.centre.x, s.centre.y, s.centre.z
+            )
+        };
+        painter.text(
+            rect.left_top() + egui::vec2(8.0, 6.0),
+            egui::Align2::LEFT_TOP,
+            title,
+            egui::FontId::proportional(12.0),
+            egui::Color32::from_gray(200),
+        );
+        if s.count > 0 {
+            if self.has_scalars {
+                if let Some((lo, hi)) = &self.scalar_legend {
+                    legend(painter, rect, lo, hi, 0.1, 0.95);
+                }
+            } else {
+                let (lo, hi, t0, t1) = match self.settings.color_mode {
+                    PointColorMode::SampleIndex => ("first", "last", 0.15, 0.95),
+                    PointColorMode::RadiusError => ("inside", "outside", 0.05, 0.95),
+                    PointColorMode::Uniform => ("", "", 0.0, 0.0),
+                };
+                if !lo.is_empty() {
+                    legend(painter, rect, lo, hi, t0, t1);
+                }
+            }
+        }
+    }
+
+    pub(super) fn placeholder(
+        &self,
+        painter: &egui::Painter,
+        rect: egui::Rect,
+        clip_from_world: &Mat4,
+        highlight: Option<Vec3>,
+    ) {
+        painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(20, 23, 28));
+        let n = self.preview.len().max(2) - 1;
+        for (i, p) in self.preview.iter().enumerate() {
+            if let Some(s) = to_screen(clip_from_world, *p, rect) {
+                painter.circle_filled(s, 1.5, turbo(0.15 + 0.8 * i as f32 / n as f32));
+            }
+        }
+        if let Some(s) = highlight.and_then(|h| to_screen(clip_from_world, h, rect)) {
+            painter.circle_filled(s, 4.0, egui::Color32::WHITE);
+        }
+    }
+}
+
+/// A small colour bar under the title (top left) explaining the colour mode; below the title
+/// rather than beside it so that the two never overlap in a narrow view.
+fn legend(painter: &egui::Painter, rect: egui::Rect, lo: &str, hi: &str, t0: f32, t1: f32) {
+    let bar = egui::Rect::from_min_size(
+        rect.left_top() + egui::vec2(44.0, 27.0),
+        egui::vec2(100.0, 8.0),
+    );
+    let mut mesh = egui::Mesh::default();
+    let steps = 16;
+    for k in 0..=steps {
+        let f = k as f32 / steps as f32;
+        let c = turbo(t0 + (t1 - t0) * f);
+        let x = bar.left() + bar.width() * f;
+        mesh.colored_vertex(egui::pos2(x, bar.top()), c);
+        mesh.colored_vertex(egui::pos2(x, bar.bottom()), c);
+        if k > 0 {
+            let i = 2 * k;
+            mesh.add_triangle(i - 2, i - 1, i);
+            mesh.add_triangle(i - 1, i + 1, i);
+        }
+    }
+    painter.add(egui::Shape::mesh(mesh));
+    let font = egui::FontId::proportional(11.0);
+    let color = egui::Color32::from_gray(190);
+    painter.text(
+        bar.left_center() + egui::vec2(-4.0, 0.0),
+        egui::Align2::RIGHT_CENTER,
+        lo,
+        font.clone(),
+        color,
+    );
+    painter.text(
+        bar.right_center() + egui::vec2(4.0, 0.0),
+        egui::Align2::LEFT_CENTER,
+        hi,
+        font,
+        color,
+    );
+}
+
+/// The turbo colour map on the CPU (the same polynomial as the point shader), for the legend
+/// and the placeholder.
+fn turbo(x: f32) -> egui::Color32 {
+    let x = x.clamp(0.0, 1.0);
+    let v4 = [1.0, x, x * x, x * x * x];
+    let v2 = [x * x * x * x, x * x * x * x * x];
+    let dot4 = |k: [f32; 4]| v4.iter().zip(k).map(|(a, b)| a * b).sum::<f32>();
+    let dot2 = |k: [f32; 2]| v2[0] * k[0] + v2[1] * k[1];
+    let r =
+        dot4([0.135_721_38, 4.615_392_6, -42.660_32, 132.131_08]) + dot2([-152.942_39, 59.286_38]);
+    let g = dot4([0.091_402_61, 2.194_188_4, 4.842_966_6, -14.185_033])
+        + dot2([4.277_298_6, 2.829_566]);
+    let b = dot4([0.106_673_3, 12.641_946, -60.582_05, 110.362_77]) + dot2([-89.903_11, 27.348_25]);
+    let to8 = |c: f32| (c.clamp(0.0, 1.0) * 255.0).round() as u8;
+    egui::Color32::from_rgb(to8(r), to8(g), to8(b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::turbo;
+
+    #[test]
+    fn turbo_endpoints() {
+        let lo = turbo(0.2);
+        let hi = turbo(0.9);
+        assert!(lo.b() > lo.r(), "dark blue start");
+        assert!(hi.r() > hi.b(), "dark red end");
+    }
+}
