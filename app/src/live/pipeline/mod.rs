@@ -30,18 +30,25 @@
 // Bytes from any device reach this module: no indexing (issue 7); tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
+mod baud;
+mod console;
+mod device_orientation;
+mod plots;
+
 use std::collections::VecDeque;
 
 use imulab_core::calibration::{LiveBuffer, LiveOptions, MagCalibration};
 use imulab_core::filter::EarthFrame;
-use imulab_core::formats::{
-    BaudDiagnosis, DeviceOrientation, FormatKind, ImuSample, OrientationSource, ParseOptions,
-    StreamParser, diagnose_baud,
-};
+use imulab_core::formats::{DeviceOrientation, FormatKind, ImuSample, ParseOptions, StreamParser};
 use nalgebra::{UnitQuaternion, Vector3};
 
 use super::overview::DecimatedTrace;
 use crate::orientation::{FilterBank, FilterChoice, TracePoint};
+pub use baud::{BAUD_MIN_BYTES_WITHOUT_DATA, BAUD_WINDOW_BYTES};
+pub use console::{
+    CONSOLE_LINE_MAX_CHARS, ConsoleLine, PARTIAL_LINE_MAX_BYTES, RESTART_DETECTION_AFTER_LINES,
+};
+pub use device_orientation::{DEVICE_ORIENTATION_HOLD_SECS, ShownOrientation};
 
 /// Points kept at full resolution for the filter plots (differences, internal state): 60 s at
 /// 1 kHz (the default of [`PipelineOptions::trace_points`]; older points are in the decimated
@@ -50,41 +57,6 @@ pub const TRACE_MAX_POINTS: usize = 60_000;
 
 /// Hard cap on the history, samples (10 minutes at 1 kHz).
 pub const HISTORY_MAX_SAMPLES: usize = 600_000;
-
-/// Longest console line kept, characters (longer lines are cut with `…`).
-pub const CONSOLE_LINE_MAX_CHARS: usize = 160;
-
-/// Bytes of one line kept for the console while its end has not arrived (the parser has its
-/// own, larger cap).
-pub const PARTIAL_LINE_MAX_BYTES: usize = 1024;
-
-/// Lines the parser may see without recognising a format before it is restarted (its own
-/// detection gives up at 1000 lines; a live stream must not stay dead after a burst of
-/// garbage, e.g. a wrong baud rate that is then fixed). A parser that gave up early (a line it
-/// cannot read as any format) is restarted at once.
-pub const RESTART_DETECTION_AFTER_LINES: u64 = 900;
-
-/// Raw bytes kept for the baud-rate diagnosis.
-pub const BAUD_WINDOW_BYTES: usize = 2048;
-
-/// Bytes with no understood line among them before [`LivePipeline::baud_diagnosis`] says
-/// anything.
-pub const BAUD_MIN_BYTES_WITHOUT_DATA: u64 = 256;
-
-/// A device orientation is shown for this long after it arrived (app clock, seconds); then the
-/// fusion takes over again.
-pub const DEVICE_ORIENTATION_HOLD_SECS: f64 = 2.0;
-
-/// Where the shown orientation comes from.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ShownOrientation {
-    /// Nothing has arrived yet (identity is shown).
-    None,
-    /// Fused from the samples by the pipeline's filter.
-    Fused,
-    /// The device's own orientation, not fused.
-    Device(OrientationSource),
-}
 
 /// Window of the measured arrival rate, seconds.
 const RATE_WINDOW_SECS: f64 = 2.0;
@@ -140,15 +112,6 @@ pub struct LiveSample {
     /// Orientation after this sample, `earth_from_body` (NED): fused, or the device's own when
     /// it reports one (see the module docs).
     pub earth_from_body: UnitQuaternion<f64>,
-}
-
-/// A line the parser did not understand, for the serial console.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ConsoleLine {
-    /// Line number since connecting, 1-based.
-    pub line_no: u64,
-    /// The text, non-printable bytes escaped, at most [`CONSOLE_LINE_MAX_CHARS`] characters.
-    pub text: String,
 }
 
 /// The live pipeline (see the module docs). Never panics on any bytes.
@@ -242,15 +205,7 @@ impl LivePipeline {
             rest = after;
             let understood_before = self.parser.lines_understood();
             self.parser.feed(piece);
-            let body = piece.strip_suffix(b"\n").unwrap_or(piece);
-            if self.partial.len() + body.len() > PARTIAL_LINE_MAX_BYTES {
-                let room = PARTIAL_LINE_MAX_BYTES.saturating_sub(self.partial.len());
-                self.partial
-                    .extend_from_slice(body.get(..room).unwrap_or(body));
-                self.partial_overflow = true;
-            } else {
-                self.partial.extend_from_slice(body);
-            }
+            self.keep_partial_line(piece);
             let understood = complete && self.parser.lines_understood() > understood_before;
             if understood {
                 self.bytes_since_understood = 0;
@@ -274,61 +229,11 @@ impl LivePipeline {
         usize::try_from(self.samples_total - before).unwrap_or(usize::MAX)
     }
 
-    fn note_raw_bytes(&mut self, bytes: &[u8]) {
-        let tail = bytes
-            .len()
-            .checked_sub(BAUD_WINDOW_BYTES)
-            .and_then(|start| bytes.get(start..))
-            .unwrap_or(bytes);
-        while self.recent_bytes.len() + tail.len() > BAUD_WINDOW_BYTES {
-            self.recent_bytes.pop_front();
-        }
-        self.recent_bytes.extend(tail.iter().copied());
-    }
-
     /// Move the parser's samples and device orientations into the pipeline.
     fn take_parsed(&mut self) {
-        for mut o in self.parser.take_orientations() {
-            if o.earth_from_body.coords.iter().all(|c| c.is_finite()) {
-                o.earth_from_body =
-                    ximu3_in_ned(o.source, o.earth_from_body, self.options.ximu3_earth_frame);
-                self.device_orientation = Some((o, self.now_secs));
-                self.new_orientations.push(o);
-                self.orientations_total += 1;
-            }
-        }
+        self.take_device_orientations();
         for sample in self.parser.take_samples() {
             self.push_sample(sample);
-        }
-    }
-
-    fn end_line(&mut self, understood: bool) {
-        self.line_no += 1;
-        self.parser_lines += 1;
-        let line = std::mem::take(&mut self.partial);
-        let overflow = std::mem::replace(&mut self.partial_overflow, false);
-        if !line.trim_ascii().is_empty() && (overflow || !understood) {
-            self.unknown_lines += 1;
-            let mut text = escape_line(&line);
-            if overflow && !text.ends_with('…') {
-                text.push('…');
-            }
-            self.console.push_back(ConsoleLine {
-                line_no: self.line_no,
-                text,
-            });
-            while self.console.len() > self.options.console_lines.max(1) {
-                self.console.pop_front();
-            }
-        }
-        self.partial = line;
-        self.partial.clear();
-        if self.parser.format().is_none()
-            && (self.parser_lines >= RESTART_DETECTION_AFTER_LINES
-                || self.parser.detection_failed())
-        {
-            self.parser = new_parser(self.options.assumed_rate_hz);
-            self.parser_lines = 0;
         }
     }
 
@@ -456,83 +361,6 @@ impl LivePipeline {
             .unwrap_or_else(UnitQuaternion::identity)
     }
 
-    /// The device orientations of the latest [`Self::feed`], in order (NED, the x-IMU3 frame
-    /// setting applied).
-    pub fn new_orientations(&self) -> &[DeviceOrientation] {
-        &self.new_orientations
-    }
-
-    /// The earth frame x-IMU3 orientations are read in (see the module docs); applies to the
-    /// orientations that arrive from now on.
-    pub fn set_ximu3_earth_frame(&mut self, frame: EarthFrame) {
-        self.options.ximu3_earth_frame = frame;
-    }
-
-    /// The earth frame x-IMU3 orientations are read in.
-    pub fn ximu3_earth_frame(&self) -> EarthFrame {
-        self.options.ximu3_earth_frame
-    }
-
-    /// The latest device orientation if it arrived within [`DEVICE_ORIENTATION_HOLD_SECS`].
-    fn fresh_device_orientation(&self) -> Option<&DeviceOrientation> {
-        self.device_orientation
-            .as_ref()
-            .filter(|(_, at)| self.now_secs - at <= DEVICE_ORIENTATION_HOLD_SECS)
-            .map(|(o, _)| o)
-    }
-
-    /// Where the shown orientation comes from.
-    pub fn shown_orientation(&self) -> ShownOrientation {
-        if let Some(o) = self.fresh_device_orientation() {
-            ShownOrientation::Device(o.source)
-        } else if !self.history.is_empty() {
-            ShownOrientation::Fused
-        } else if let Some((o, _)) = &self.device_orientation {
-            ShownOrientation::Device(o.source)
-        } else {
-            ShownOrientation::None
-        }
-    }
-
-    /// The latest orientation the device reported itself, if any.
-    pub fn device_orientation(&self) -> Option<&DeviceOrientation> {
-        self.device_orientation.as_ref().map(|(o, _)| o)
-    }
-
-    /// Device orientations received since connecting.
-    pub fn device_orientations_total(&self) -> u64 {
-        self.orientations_total
-    }
-
-    /// Arrival rate of device orientations over the last seconds of the app's clock, Hz
-    /// (`None` until 0.5 s of it).
-    pub fn device_orientation_rate_hz(&self) -> Option<f64> {
-        let (t0, _, n0) = *self.arrivals.front()?;
-        let (t1, _, n1) = *self.arrivals.back()?;
-        let dt = t1 - t0;
-        (dt >= 0.5).then(|| (n1 - n0) as f64 / dt)
-    }
-
-    /// Whether the latest bytes look like a wrong baud rate, read at `current_baud` (when
-    /// known): core's [`diagnose_baud`] over the bytes received since the last line the parser
-    /// understood (at most [`BAUD_WINDOW_BYTES`]), once there are
-    /// [`BAUD_MIN_BYTES_WITHOUT_DATA`] of them; `None` when the stream reads fine.
-    pub fn baud_diagnosis(&self, current_baud: Option<u32>) -> Option<BaudDiagnosis> {
-        if self.bytes_since_understood < BAUD_MIN_BYTES_WITHOUT_DATA {
-            return None;
-        }
-        let n = usize::try_from(self.bytes_since_understood)
-            .unwrap_or(usize::MAX)
-            .min(self.recent_bytes.len());
-        let window: Vec<u8> = self
-            .recent_bytes
-            .iter()
-            .skip(self.recent_bytes.len() - n)
-            .copied()
-            .collect();
-        Some(diagnose_baud(&window, current_baud)).filter(BaudDiagnosis::is_mismatch)
-    }
-
     /// The latest magnetometer reading within the last 1000 samples, µT (raw).
     pub fn latest_mag_ut(&self) -> Option<Vector3<f64>> {
         self.history
@@ -558,21 +386,6 @@ impl LivePipeline {
     /// The detected format, once known.
     pub fn format(&self) -> Option<FormatKind> {
         self.parser.format()
-    }
-
-    /// The console (lines the parser did not understand), oldest first.
-    pub fn console(&self) -> &VecDeque<ConsoleLine> {
-        &self.console
-    }
-
-    /// All lines not understood since connecting (the console keeps the latest).
-    pub fn unknown_lines(&self) -> u64 {
-        self.unknown_lines
-    }
-
-    /// Empty the console (the count stays).
-    pub fn clear_console(&mut self) {
-        self.console.clear();
     }
 
     /// The live calibration buffer.
@@ -638,73 +451,6 @@ impl LivePipeline {
         }
         self.filters.orientations().into_iter().skip(1).collect()
     }
-
-    /// The plot points of the latest samples (at most [`PipelineOptions::trace_points`]),
-    /// oldest first.
-    pub fn trace(&self) -> &VecDeque<TracePoint> {
-        &self.trace
-    }
-
-    /// The whole run's plot points, decimated (see [`DecimatedTrace`]).
-    pub fn overview(&self) -> &DecimatedTrace {
-        &self.overview
-    }
-
-    /// The plot points of the last `window_secs` of the stream, oldest first, their times
-    /// relative to the latest point (so `-window_secs..=0`): the full-resolution trace, and
-    /// before its start (a long window at a high rate) the decimated overview of the run.
-    pub fn plot_trace(&self, window_secs: f64) -> Vec<TracePoint> {
-        let Some(latest) = self.trace.back().map(|t| t.time_secs) else {
-            return Vec::new();
-        };
-        let relative = |t: &TracePoint| TracePoint {
-            time_secs: t.time_secs - latest,
-            ..*t
-        };
-        let in_window = |t: &&TracePoint| latest - t.time_secs <= window_secs;
-        let start = self.trace.front().map_or(latest, |t| t.time_secs);
-        // Newest first until the window is full, then back in time order.
-        let mut points: Vec<TracePoint> = self
-            .trace
-            .iter()
-            .rev()
-            .take_while(in_window)
-            .map(relative)
-            .collect();
-        if points.len() == self.trace.len() {
-            points.extend(
-                self.overview
-                    .points()
-                    .iter()
-                    .rev()
-                    .skip_while(|t| t.time_secs >= start)
-                    .take_while(in_window)
-                    .map(relative),
-            );
-        }
-        points.reverse();
-        points
-    }
-}
-
-/// An orientation as core's parser gives it (`earth_from_body` NED, for x-IMU3 messages
-/// converted on the assumption that the device reports NWU) re-expressed for an x-IMU3 set to
-/// report in `frame`: `ned_from_frame · (nwu_from_ned · parsed)`. Other sources are unchanged.
-pub fn ximu3_in_ned(
-    source: OrientationSource,
-    parsed: UnitQuaternion<f64>,
-    frame: EarthFrame,
-) -> UnitQuaternion<f64> {
-    let ximu3 = matches!(
-        source,
-        OrientationSource::XImu3Quaternion
-            | OrientationSource::XImu3RotationMatrix
-            | OrientationSource::XImu3Euler
-    );
-    if !ximu3 || frame == EarthFrame::Nwu {
-        return parsed;
-    }
-    frame.to_ned(EarthFrame::Nwu.from_ned(parsed))
 }
 
 fn new_parser(assumed_rate_hz: Option<f64>) -> StreamParser {
@@ -718,26 +464,6 @@ fn new_parser(assumed_rate_hz: Option<f64>) -> StreamParser {
 #[cfg(test)]
 pub(crate) fn count_byte(bytes: &[u8], byte: u8) -> usize {
     bytes.iter().fold(0, |n, b| n + usize::from(*b == byte))
-}
-
-/// The line as console text: lossy UTF-8, control characters escaped, `\r` dropped, at most
-/// [`CONSOLE_LINE_MAX_CHARS`] characters.
-fn escape_line(line: &[u8]) -> String {
-    let line = line.strip_suffix(b"\r").unwrap_or(line);
-    let text = String::from_utf8_lossy(line);
-    let mut out = String::new();
-    for (chars, c) in text.chars().enumerate() {
-        if chars >= CONSOLE_LINE_MAX_CHARS {
-            out.push('…');
-            break;
-        }
-        if c.is_control() {
-            out.extend(c.escape_default());
-        } else {
-            out.push(c);
-        }
-    }
-    out
 }
 
 #[cfg(test)]
