@@ -22,6 +22,7 @@ pub mod convert;
 pub mod demo;
 pub mod learn;
 pub mod live;
+pub mod loaded_recording;
 pub mod loader;
 pub mod orientation;
 pub mod panels;
@@ -29,7 +30,6 @@ pub mod platform;
 pub mod playback;
 pub mod reference;
 pub mod render;
-pub mod session;
 pub mod session_file;
 pub mod settings;
 

@@ -14,7 +14,7 @@ use crate::render::PointCloud;
 pub const FILTER_SAMPLES_PER_FRAME: usize = 50_000;
 
 /// A loaded recording and its derived data.
-pub struct Session {
+pub struct LoadedRecording {
     /// File name shown to the user.
     pub name: String,
     /// The parsed recording.
@@ -39,7 +39,7 @@ pub struct Session {
     pub true_gyro_bias_rad_per_s: Option<[f64; 3]>,
 }
 
-impl Session {
+impl LoadedRecording {
     /// Wrap a freshly parsed recording; `generation` distinguishes its point cloud from the
     /// previous one.
     pub fn new(name: String, recording: Recording, generation: u64) -> Self {

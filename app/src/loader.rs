@@ -35,7 +35,7 @@ pub enum Outcome {
         recording: Box<Recording>,
         /// The session the file carried, if it is a session file (`Err`: it is one, but its
         /// session line could not be read; the samples loaded anyway).
-        session: Option<Box<Result<SessionMeta, String>>>,
+        saved_session: Option<Box<Result<SessionMeta, String>>>,
     },
     /// Raw bytes still to be handled by the app (a picked file in the browser, a model file).
     Bytes {
@@ -69,7 +69,7 @@ pub enum Outcome {
 /// The outcome of a parser that has been fed a whole file named `name`.
 pub fn finish_outcome(mut parser: Parser, name: String) -> Outcome {
     let reference = parser.take_reference();
-    let session = parser.take_session();
+    let saved_session = parser.take_session();
     match (parser.finish(), reference) {
         (Ok(recording), Some(rows)) => Outcome::Reference {
             name,
@@ -79,7 +79,7 @@ pub fn finish_outcome(mut parser: Parser, name: String) -> Outcome {
         (Ok(recording), None) => Outcome::Recording {
             name,
             recording: Box::new(recording),
-            session: session.map(Box::new),
+            saved_session: saved_session.map(Box::new),
         },
         (Err(_), Some(rows)) => Outcome::Reference {
             name,

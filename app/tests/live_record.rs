@@ -206,11 +206,11 @@ fn an_orientation_only_device_is_recorded_and_replays_as_sent() {
     assert_eq!(status.samples, n as usize);
     let rate = status.rate_hz.expect("rate");
     assert!((rate - 100.0).abs() < 1.0, "{rate} Hz");
-    let session = h.state().session().expect("a session");
-    assert!(session.orientation.has_device_orientations());
+    let loaded = h.state().recording().expect("a recording");
+    assert!(loaded.orientation.has_device_orientations());
     for i in [0_usize, 17, 50, 99] {
-        let t = session.time_of(i);
-        let shown = session.earth_from_body_at(t);
+        let t = loaded.time_of(i);
+        let shown = loaded.earth_from_body_at(t);
         let err = shown.angle_to(&ned[i]) / DEG;
         assert!(err < 0.02, "sample {i}: {err}°");
     }

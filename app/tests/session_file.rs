@@ -20,7 +20,9 @@ fn harness(app: ImulabApp) -> egui_kittest::Harness<'static, ImulabApp> {
 fn settle(h: &mut egui_kittest::Harness<'static, ImulabApp>) {
     for _ in 0..400 {
         h.run_steps(1);
-        if h.state().session().is_some_and(|s| s.orientation.is_done())
+        if h.state()
+            .recording()
+            .is_some_and(|s| s.orientation.is_done())
             && h.state().bridge().status().loading_progress.is_none()
         {
             return;
@@ -35,7 +37,7 @@ fn a_saved_session_reopens_with_its_calibration_position_and_settings() {
     app.load_demo();
     // The calibration core fits on the demo (known sim truth is checked elsewhere; here only
     // that the same calibration comes back).
-    let samples = app.session().expect("demo").samples().to_vec();
+    let samples = app.recording().expect("demo").samples().to_vec();
     let mag: Vec<_> = samples.iter().filter_map(|s| s.mag_ut).collect();
     let report = calibrate(&mag, None, &CalibrateOptions::default()).expect("fit");
     app.set_mag_calibration(Some(report.calibration.clone()));
@@ -66,19 +68,19 @@ fn a_saved_session_reopens_with_its_calibration_position_and_settings() {
     let mut h2 = harness(fresh);
     settle(&mut h2);
     let app2 = h2.state();
-    let session = app2.session().expect("the session's recording");
-    assert_eq!(session.samples().len(), samples.len());
+    let loaded = app2.recording().expect("the saved session's recording");
+    assert_eq!(loaded.samples().len(), samples.len());
     assert_eq!(
-        session.name,
+        loaded.name,
         imulab_app::demo::DEMO_NAME,
         "the recording's own name"
     );
-    for (a, b) in session.samples().iter().zip(&samples) {
+    for (a, b) in loaded.samples().iter().zip(&samples) {
         assert!((a.time_secs - b.time_secs).abs() < 1e-12);
         let (ma, mb) = (a.mag_ut.expect("mag"), b.mag_ut.expect("mag"));
         assert!((ma - mb).norm() < 1e-9, "raw magnetometer columns kept");
     }
-    let cal = session
+    let cal = loaded
         .mag_calibration
         .as_ref()
         .expect("the calibration in force");
@@ -147,8 +149,8 @@ fn a_plain_recording_is_not_a_session_and_a_broken_session_line_still_loads_the_
     app.load_bytes("broken.imulab.csv".to_owned(), csv.into_bytes());
     let mut h = harness(app);
     settle(&mut h);
-    let session = h.state().session().expect("samples loaded");
-    assert_eq!(session.samples().len(), 3);
+    let loaded = h.state().recording().expect("samples loaded");
+    assert_eq!(loaded.samples().len(), 3);
     let error = h.state().error().expect("a message about the session line");
     assert!(error.contains("session"), "{error}");
 }

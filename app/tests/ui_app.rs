@@ -206,8 +206,8 @@ fn a_large_recording_loads_over_several_frames_with_progress() {
     for _ in 0..10 {
         h.run_steps(1);
     }
-    let session = h.state().session().expect("loaded");
-    assert!(session.orientation.is_done());
+    let loaded = h.state().recording().expect("loaded");
+    assert!(loaded.orientation.is_done());
 }
 
 #[test]
@@ -222,7 +222,7 @@ fn the_app_opens_playing_the_embedded_demo() {
     assert_eq!(status.samples, 3000);
     assert!(status.playing);
     assert!(status.last_error.is_none(), "{:?}", status.last_error);
-    assert!(h.state().session().expect("demo").orientation.is_done());
+    assert!(h.state().recording().expect("demo").orientation.is_done());
     h.get_by_label(PAUSE_LABEL);
 }
 
@@ -250,8 +250,8 @@ fn a_magnetometer_only_dump_loads_and_says_orientation_is_unavailable() {
     let status = h.state().bridge().status();
     assert_eq!(status.samples, 300, "{status:?}");
     assert!(status.last_error.is_none(), "{:?}", status.last_error);
-    let session = h.state().session().expect("loaded");
-    assert_eq!(session.cloud.points_ut.len(), 300);
+    let loaded = h.state().recording().expect("loaded");
+    assert_eq!(loaded.cloud.points_ut.len(), 300);
     h.get_by_label("No gyroscope in this recording: orientation is not estimated.");
 }
 

@@ -16,8 +16,8 @@ use imulab_app::calibrate::{
     APPLY_LABEL, COPY_C_HEADER_LABEL, CalibrateContext, CalibrateMode, EXCLUDE_LABEL,
     LOAD_DEMO_LABEL, NO_MAG_MESSAGE, OUTLIER_SLIDER_LABEL, RESTORE_LABEL, USE_RAW_LABEL,
 };
+use imulab_app::loaded_recording::LoadedRecording;
 use imulab_app::panels::Action;
-use imulab_app::session::Session;
 use imulab_core::calibration::{CalibrateOptions, CalibrationReport, FitModel, calibrate};
 use imulab_core::formats::{ParseOptions, parse_bytes};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -30,7 +30,7 @@ fn app_harness() -> Harness<'static, ImulabApp> {
 /// The app with the demo, paused, switched to Calibrate through the top bar.
 fn app_in_calibrate() -> Harness<'static, ImulabApp> {
     let mut h = app_harness();
-    assert!(h.state().session().is_some(), "the demo is embedded");
+    assert!(h.state().recording().is_some(), "the demo is embedded");
     h.state()
         .bridge()
         .send(Command::SetPlaying { playing: false });
@@ -39,10 +39,10 @@ fn app_in_calibrate() -> Harness<'static, ImulabApp> {
     h
 }
 
-/// The magnetometer readings of a session and the accelerometer of the same samples (if every
+/// The magnetometer readings of a loaded recording and the accelerometer of the same samples (if every
 /// one has one), as the mode pairs them.
-fn readings(session: &Session) -> (Vec<Vector3<f64>>, Option<Vec<Vector3<f64>>>) {
-    let with_mag: Vec<_> = session
+fn readings(loaded: &LoadedRecording) -> (Vec<Vector3<f64>>, Option<Vec<Vector3<f64>>>) {
+    let with_mag: Vec<_> = loaded
         .samples()
         .iter()
         .filter(|s| s.mag_ut.is_some())
@@ -52,11 +52,11 @@ fn readings(session: &Session) -> (Vec<Vector3<f64>>, Option<Vec<Vector3<f64>>>)
     (mag, accel)
 }
 
-/// The core's fit of the session with default options.
-fn core_report(session: &Session) -> CalibrationReport {
-    let (mag, accel) = readings(session);
+/// The core's fit of the recording with default options.
+fn core_report(loaded: &LoadedRecording) -> CalibrationReport {
+    let (mag, accel) = readings(loaded);
     let opts = CalibrateOptions {
-        units_are_ut: session.recording.mag_is_scaled(),
+        units_are_ut: loaded.recording.mag_is_scaled(),
         ..CalibrateOptions::default()
     };
     calibrate(&mag, accel.as_deref(), &opts).expect("the demo calibrates")
@@ -65,10 +65,10 @@ fn core_report(session: &Session) -> CalibrationReport {
 #[test]
 fn calibrate_mode_shows_the_cores_numbers_near_the_simulators_truth() {
     let h = app_in_calibrate();
-    let session = h.state().session().expect("session");
-    let report = core_report(session);
+    let loaded = h.state().recording().expect("loaded");
+    let report = core_report(loaded);
     let cal = &report.calibration;
-    let n = readings(session).0.len();
+    let n = readings(loaded).0.len();
     // What is shown is the core's result on the same samples.
     h.get_by_label(&hard_iron_text(cal, "µT"));
     for row in 0..3 {
@@ -108,52 +108,52 @@ fn calibrate_mode_shows_the_cores_numbers_near_the_simulators_truth() {
 }
 
 #[test]
-fn apply_sets_the_sessions_calibration_and_use_raw_clears_it() {
+fn apply_sets_the_recordings_calibration_and_use_raw_clears_it() {
     let mut h = app_in_calibrate();
     // The demo plays calibrated with its own default fit (what Apply gives).
-    let session = h.state().session().expect("session");
-    let start = session
+    let loaded = h.state().recording().expect("loaded");
+    let start = loaded
         .mag_calibration
         .clone()
         .expect("the demo starts calibrated");
-    assert_eq!(start, core_report(session).calibration);
+    assert_eq!(start, core_report(loaded).calibration);
     h.get_by_label("In force: this calibration.");
     h.get_by_label(USE_RAW_LABEL).click();
     h.run_steps(3);
-    assert!(h.state().session().expect("s").mag_calibration.is_none());
+    assert!(h.state().recording().expect("s").mag_calibration.is_none());
     h.get_by_label("In force: raw readings (no calibration).");
     h.get_by_label(APPLY_LABEL).click();
     h.run_steps(3);
-    let session = h.state().session().expect("session");
-    let applied = session.mag_calibration.clone().expect("applied");
-    let report = core_report(session);
+    let loaded = h.state().recording().expect("loaded");
+    let applied = loaded.mag_calibration.clone().expect("applied");
+    let report = core_report(loaded);
     assert_eq!(applied, report.calibration);
     h.get_by_label("In force: this calibration.");
     h.get_by_label(USE_RAW_LABEL).click();
     h.run_steps(3);
-    assert!(h.state().session().expect("s").mag_calibration.is_none());
+    assert!(h.state().recording().expect("s").mag_calibration.is_none());
 }
 
-/// Calibrate mode on its own, with a session and an actions list the test can read.
+/// Calibrate mode on its own, with a loaded recording and an actions list the test can read.
 struct Direct {
     mode: CalibrateMode,
-    session: Option<Session>,
+    loaded: Option<LoadedRecording>,
     actions: Vec<Action>,
 }
 
-fn demo_session() -> Session {
+fn demo_recording() -> LoadedRecording {
     let recording = parse_bytes(imulab_app::demo::DEMO_BYTES, &ParseOptions::default())
         .expect("the demo parses");
-    Session::new("demo".to_owned(), recording, 1)
+    LoadedRecording::new("demo".to_owned(), recording, 1)
 }
 
-fn direct(session: Option<Session>) -> Harness<'static, Direct> {
+fn direct(loaded: Option<LoadedRecording>) -> Harness<'static, Direct> {
     let mut h = Harness::builder()
         .with_size(egui::vec2(1400.0, 900.0))
         .build_ui_state(
             |ui, d: &mut Direct| {
                 let mut ctx = CalibrateContext {
-                    session: d.session.as_ref(),
+                    recording: d.loaded.as_ref(),
                     playback_time_secs: 10.0,
                     earth_from_body: UnitQuaternion::identity(),
                     actions: &mut d.actions,
@@ -162,7 +162,7 @@ fn direct(session: Option<Session>) -> Harness<'static, Direct> {
             },
             Direct {
                 mode: CalibrateMode::new(None),
-                session,
+                loaded,
                 actions: Vec::new(),
             },
         );
@@ -172,7 +172,7 @@ fn direct(session: Option<Session>) -> Harness<'static, Direct> {
 
 #[test]
 fn every_export_button_saves_a_file_and_the_c_header_can_be_copied() {
-    let mut h = direct(Some(demo_session()));
+    let mut h = direct(Some(demo_recording()));
     let report = h.state().mode.report().expect("fitted").clone();
     h.get_by_label("JSON").click();
     h.run_steps(2);
@@ -215,7 +215,7 @@ fn every_export_button_saves_a_file_and_the_c_header_can_be_copied() {
 
 #[test]
 fn excluding_outliers_refits_with_fewer_samples_and_restore_brings_them_back() {
-    let mut h = direct(Some(demo_session()));
+    let mut h = direct(Some(demo_recording()));
     let used_before = h
         .state()
         .mode
@@ -274,7 +274,7 @@ fn count_gross(h: &Harness<'static, Direct>) -> usize {
 
 #[test]
 fn the_fits_are_compared_side_by_side_and_a_fixed_model_is_honoured() {
-    let mut h = direct(Some(demo_session()));
+    let mut h = direct(Some(demo_recording()));
     h.run_steps(8);
     let models = h.state().mode.compared_models();
     for m in [
@@ -292,8 +292,8 @@ fn the_fits_are_compared_side_by_side_and_a_fixed_model_is_honoured() {
     let report = h.state().mode.report().expect("fit");
     assert_eq!(report.calibration.model, FitModel::Four);
     // The 4-element fit cannot model the demo's soft iron: its fit error is higher.
-    let session = demo_session();
-    let auto = core_report(&session);
+    let loaded = demo_recording();
+    let auto = core_report(&loaded);
     assert!(report.calibration.fit_error_percent > auto.calibration.fit_error_percent);
 }
 
@@ -306,7 +306,7 @@ fn a_recording_without_magnetometer_shows_the_message_and_offers_the_demo() {
     });
     h.run_steps(4);
     assert_eq!(
-        h.state().session().map(|s| s.name.as_str()),
+        h.state().recording().map(|s| s.name.as_str()),
         Some("no_mag.csv")
     );
     h.get_by_label("Calibrate").click();
@@ -315,14 +315,14 @@ fn a_recording_without_magnetometer_shows_the_message_and_offers_the_demo() {
     h.get_by_label(LOAD_DEMO_LABEL).click();
     h.run_steps(6);
     assert_eq!(
-        h.state().session().map(|s| s.name.as_str()),
+        h.state().recording().map(|s| s.name.as_str()),
         Some(imulab_app::demo::DEMO_NAME)
     );
     h.get_by_label(APPLY_LABEL);
 }
 
 #[test]
-fn without_a_session_the_mode_says_so_and_offers_the_demo() {
+fn without_a_recording_the_mode_says_so_and_offers_the_demo() {
     let mut h = direct(None);
     h.get_by_label(LOAD_DEMO_LABEL).click();
     h.run_steps(2);
@@ -331,8 +331,8 @@ fn without_a_session_the_mode_says_so_and_offers_the_demo() {
 
 #[test]
 fn long_recordings_are_thinned_to_a_bounded_spatially_diverse_set() {
-    let session = demo_session();
-    let input = imulab_app::calibrate::state::FitInput::from_session_with_limit(&session, 500);
+    let loaded = demo_recording();
+    let input = imulab_app::calibrate::state::FitInput::from_recording_with_limit(&loaded, 500);
     assert!(input.thinned());
     assert!(
         input.mag.len() <= 500 && input.mag.len() > 300,
@@ -365,7 +365,7 @@ fn no_mag_csv() -> String {
 
 #[test]
 fn a_known_field_strength_scales_the_soft_iron() {
-    let mut h = direct(Some(demo_session()));
+    let mut h = direct(Some(demo_recording()));
     {
         let opts = h.state_mut().mode.options_mut();
         opts.known_field = true;
@@ -390,8 +390,8 @@ fn readings_in_a_plane_give_a_message_or_a_flagged_fit_never_a_panic() {
     h.run_steps(4);
     h.get_by_label("Calibrate").click();
     h.run_steps(10);
-    let session = h.state().session().expect("session");
-    let (mag, accel) = readings(session);
+    let loaded = h.state().recording().expect("loaded");
+    let (mag, accel) = readings(loaded);
     let result = calibrate(&mag, accel.as_deref(), &CalibrateOptions::default());
     println!(
         "{:?}",
@@ -411,7 +411,7 @@ fn readings_in_a_plane_give_a_message_or_a_flagged_fit_never_a_panic() {
 fn each_available_export_format_is_saved_with_the_exported_bytes() {
     use imulab_app::calibrate::export_label;
     use imulab_app::calibrate::exports::{ExportFormat, export};
-    let mut h = direct(Some(demo_session()));
+    let mut h = direct(Some(demo_recording()));
     let report = h.state().mode.report().expect("fit").clone();
     let mut saved = 0;
     for format in ExportFormat::ALL {
@@ -445,15 +445,15 @@ fn a_real_headerless_dump_in_counts_is_fitted_in_counts() {
         return;
     };
     let recording = parse_bytes(&bytes, &ParseOptions::default()).expect("parses");
-    let session = Session::new("icm.csv".to_owned(), recording, 7);
-    let scaled = session.recording.mag_is_scaled();
-    let (mag, accel) = readings(&session);
+    let loaded = LoadedRecording::new("icm.csv".to_owned(), recording, 7);
+    let scaled = loaded.recording.mag_is_scaled();
+    let (mag, accel) = readings(&loaded);
     let opts = CalibrateOptions {
         units_are_ut: scaled,
         ..CalibrateOptions::default()
     };
     let expected = calibrate(&mag, accel.as_deref(), &opts).expect("fits");
-    let h = direct(Some(session));
+    let h = direct(Some(loaded));
     let unit = if scaled { "µT" } else { "counts" };
     h.get_by_label(&hard_iron_text(&expected.calibration, unit));
     h.get_by_label(&field_text(&expected.calibration, unit));
@@ -474,14 +474,14 @@ fn too_few_or_absurd_readings_never_panic() {
             continue;
         };
         tried += 1;
-        let session = Session::new("tiny.csv".to_owned(), recording, 3);
-        let (mag, accel) = readings(&session);
+        let loaded = LoadedRecording::new("tiny.csv".to_owned(), recording, 3);
+        let (mag, accel) = readings(&loaded);
         let opts = CalibrateOptions {
-            units_are_ut: session.recording.mag_is_scaled(),
+            units_are_ut: loaded.recording.mag_is_scaled(),
             ..CalibrateOptions::default()
         };
         let expected = calibrate(&mag, accel.as_deref(), &opts);
-        let mut h = direct(Some(session));
+        let mut h = direct(Some(loaded));
         h.run_steps(8);
         match expected {
             Err(e) => {
@@ -490,7 +490,7 @@ fn too_few_or_absurd_readings_never_panic() {
             Ok(r) => {
                 let scaled = h
                     .state()
-                    .session
+                    .loaded
                     .as_ref()
                     .is_some_and(|s| s.recording.mag_is_scaled());
                 let unit = if scaled { "µT" } else { "counts" };
@@ -507,7 +507,7 @@ fn a_small_window_still_lays_out_without_panicking() {
         let mut h = Harness::builder().with_size(size).build_ui_state(
             |ui, d: &mut Direct| {
                 let mut ctx = CalibrateContext {
-                    session: d.session.as_ref(),
+                    recording: d.loaded.as_ref(),
                     playback_time_secs: 1e9,
                     earth_from_body: UnitQuaternion::identity(),
                     actions: &mut d.actions,
@@ -516,7 +516,7 @@ fn a_small_window_still_lays_out_without_panicking() {
             },
             Direct {
                 mode: CalibrateMode::new(None),
-                session: Some(demo_session()),
+                loaded: Some(demo_recording()),
                 actions: Vec::new(),
             },
         );

@@ -146,10 +146,10 @@ fn parameter_edits_and_ghost_filters_match_core_run_directly() {
     settle(&mut h);
     let edited = core_run(name, &[(param.name, value)], &samples);
     let default = core_run(name, &[], &samples);
-    let session = h.state().session().expect("session");
+    let loaded = h.state().recording().expect("loaded");
     let mut moved = 0.0_f64;
     for i in (0..samples.len()).step_by(97) {
-        let shown = session.orientation.earth_from_body(i);
+        let shown = loaded.orientation.earth_from_body(i);
         assert!(shown.angle_to(&edited[i]) < 1e-9, "sample {i}");
         moved = moved.max(shown.angle_to(&default[i]));
     }
@@ -161,19 +161,19 @@ fn parameter_edits_and_ghost_filters_match_core_run_directly() {
     assert_eq!(h.state().settings().filters.slots.len(), 2);
     settle(&mut h);
     h.get_by_label(DIFF_PLOT_TITLE);
-    let session = h.state().session().expect("session");
+    let loaded = h.state().recording().expect("loaded");
     let ghost_name = &h.state().settings().filters.slots[1].name;
     let ghost_truth = core_run(ghost_name, &[], &samples);
     let mut worst_diff = 0.0_f64;
     for i in (0..samples.len()).step_by(101) {
-        let ghosts = session.orientation.ghosts_at(i);
+        let ghosts = loaded.orientation.ghosts_at(i);
         assert_eq!(ghosts.len(), 1);
         let g = ghosts[0].cast::<f64>();
         // Stored in f32 for drawing: within 0.1° (the angle of nearly equal quaternions is
         // ill-conditioned in their rounding).
         assert!(g.angle_to(&ghost_truth[i]) < 2e-3, "ghost at sample {i}");
         // The difference plot's value: the angle between the two.
-        let diff = f64::from(session.orientation.trace()[i].diff_deg[0]);
+        let diff = f64::from(loaded.orientation.trace()[i].diff_deg[0]);
         let want = edited[i].angle_to(&ghost_truth[i]).to_degrees();
         assert!((diff - want).abs() < 1e-3, "diff at {i}: {diff} vs {want}");
         worst_diff = worst_diff.max(diff);
@@ -363,7 +363,7 @@ fn demo_bias_estimate_converges_to_the_simulators_true_bias() {
     app.load_demo();
     let mut h = harness(app);
     settle(&mut h);
-    let duration = h.state().session().expect("the demo").duration_secs;
+    let duration = h.state().recording().expect("the demo").duration_secs;
     // Paused at the end (playing on, it would loop back to the start).
     h.state()
         .bridge()

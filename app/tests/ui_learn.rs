@@ -310,7 +310,7 @@ fn euler_tab_can_follow_the_recording() {
         .bridge()
         .send(imulab_app::bridge::Command::Seek { time_secs: 20.0 });
     h.run_steps(3);
-    if h.state().session().is_none() {
+    if h.state().recording().is_none() {
         println!("notice: no embedded demo recording, skipping");
         return;
     }

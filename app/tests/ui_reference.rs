@@ -234,8 +234,8 @@ fn the_reference_form_checkbox_toggles_the_parameter() {
     settle(&mut h);
     let params = &h
         .state()
-        .session()
-        .expect("session")
+        .recording()
+        .expect("loaded")
         .orientation
         .bank()
         .parameters()[0];

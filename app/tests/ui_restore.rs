@@ -128,9 +128,9 @@ fn a_recording_cut_off_mid_way_is_offered_and_restored_with_its_samples_and_cali
     assert_eq!(restore.state, "restored");
     assert_eq!(status.file_name.as_deref(), Some(restore.name.as_str()));
     assert_eq!(status.samples, journaled);
-    let session = h.state().session().expect("the restored recording");
+    let loaded = h.state().recording().expect("the restored recording");
     assert!(
-        session
+        loaded
             .samples()
             .iter()
             .zip(&recorded)
@@ -138,7 +138,7 @@ fn a_recording_cut_off_mid_way_is_offered_and_restored_with_its_samples_and_cali
         "restored samples differ from the recorded ones"
     );
     // The calibration in force was re-applied.
-    let cal = session.mag_calibration.as_ref().expect("calibration");
+    let cal = loaded.mag_calibration.as_ref().expect("calibration");
     assert!((cal.hard_iron - calibration.hard_iron).norm() < 1e-12);
     // The journal is gone; its bytes are kept beside it as a recording.
     let kept = PathBuf::from(restore.message.expect("kept at"));

@@ -22,7 +22,7 @@ impl ImulabApp {
             Action::LoadDemo => self.load_demo(),
             Action::DismissError => self.error = None,
             Action::Seek(t) => {
-                let duration = self.session.as_ref().map_or(0.0, |s| s.duration_secs);
+                let duration = self.recording.as_ref().map_or(0.0, |s| s.duration_secs);
                 self.playback.seek(*t, duration);
             }
             Action::SetMagCalibration(cal) => {
@@ -31,10 +31,10 @@ impl ImulabApp {
                     // to the live orientation (and is what Send Cal sends).
                     live.set_fixed_calibration(cal.clone());
                     if let Some(snapshot) = &mut self.live_snapshot {
-                        snapshot.session.set_mag_calibration(cal.clone());
+                        snapshot.recording.set_mag_calibration(cal.clone());
                     }
-                } else if let Some(session) = &mut self.session {
-                    session.set_mag_calibration(cal.clone());
+                } else if let Some(recording) = &mut self.recording {
+                    recording.set_mag_calibration(cal.clone());
                 }
             }
             Action::TakeLiveSnapshot => self.take_live_snapshot(),
@@ -52,16 +52,16 @@ impl ImulabApp {
             Action::Live(live) => self.apply_live_action(live, ctx),
             Action::LoadReference => self.reference_pick = platform::pick_reference_file(ctx),
             Action::ClearReference => {
-                if let Some(session) = &mut self.session {
-                    session.set_reference(None);
+                if let Some(recording) = &mut self.recording {
+                    recording.set_reference(None);
                 }
             }
             Action::SetReferenceFrame(choice) => {
-                if let Some(session) = &mut self.session
-                    && let Some(track) = &mut session.reference
+                if let Some(loaded) = &mut self.recording
+                    && let Some(track) = &mut loaded.reference
                 {
-                    track.set_frame(*choice, &session.recording.samples);
-                    track.update(&session.orientation);
+                    track.set_frame(*choice, &loaded.recording.samples);
+                    track.update(&loaded.orientation);
                 }
             }
         }
@@ -71,11 +71,11 @@ impl ImulabApp {
         if ctx.egui_wants_keyboard_input() {
             return;
         }
-        let Some(session) = &self.session else {
+        let Some(recording) = &self.recording else {
             return;
         };
-        let duration = session.duration_secs;
-        let step_secs = session
+        let duration = recording.duration_secs;
+        let step_secs = recording
             .rate_hz
             .map_or(0.01, |r| 1.0 / r.max(1e-3))
             .max(1e-4);

@@ -10,7 +10,7 @@ use super::restore::Restore;
 impl ImulabApp {
     pub(super) fn handle_commands(&mut self, ctx: &egui::Context) {
         for command in self.bridge.take_commands() {
-            let duration = self.session.as_ref().map_or(0.0, |s| s.duration_secs);
+            let duration = self.recording.as_ref().map_or(0.0, |s| s.duration_secs);
             match command {
                 Command::LoadBytes { name, bytes } => self.load_bytes(name, bytes),
                 Command::LoadModel { name, bytes } => self.apply_model(name, &bytes),
@@ -38,7 +38,7 @@ impl ImulabApp {
     /// The status as the embedder sees it.
     pub fn status(&self) -> Status {
         let q = self.current_earth_from_body();
-        let (name, samples, rate_hz, duration_secs, warnings) = match &self.session {
+        let (name, samples, rate_hz, duration_secs, warnings) = match &self.recording {
             Some(s) => (
                 Some(s.name.clone()),
                 s.samples().len(),
@@ -68,7 +68,7 @@ impl ImulabApp {
             mode: self.settings.mode.label().to_owned(),
             live: self.live.as_ref().map(crate::live::LiveSession::status),
             reference: self
-                .session
+                .recording
                 .as_ref()
                 .and_then(|s| s.reference.as_ref())
                 .map(reference_status),

@@ -1,8 +1,8 @@
 //! What the filter panel draws from: the recording's filter job at the playback position, or
 //! the live pipeline's latest state.
 
+use crate::loaded_recording::LoadedRecording;
 use crate::panels;
-use crate::session::Session;
 
 use super::ImulabApp;
 
@@ -11,7 +11,7 @@ impl ImulabApp {
     /// trace and the true gyro bias where it is known (tests check the panel's input with it).
     pub fn filters_input(&self) -> panels::filters::FiltersInput {
         filters_input(
-            self.session.as_ref(),
+            self.recording.as_ref(),
             self.live.as_ref(),
             self.playback.time_secs,
             self.settings.plot_window_secs,
@@ -22,7 +22,7 @@ impl ImulabApp {
 /// What the filter panel shows: the recording's job at the playback position, or the live
 /// pipeline's latest state; the plots' window is `window_secs` wide.
 pub(super) fn filters_input(
-    session: Option<&Session>,
+    recording: Option<&LoadedRecording>,
     live: Option<&crate::live::LiveSession>,
     playback_time_secs: f64,
     window_secs: f64,
@@ -57,7 +57,7 @@ pub(super) fn filters_input(
                 .map(|sim| sim.gyro_bias_rad_per_s().into()),
         };
     }
-    let Some(session) = session else {
+    let Some(recording) = recording else {
         let bank =
             crate::orientation::FilterBank::new(&crate::orientation::FilterChoice::default());
         return FiltersInput {
@@ -73,14 +73,14 @@ pub(super) fn filters_input(
             true_gyro_bias_rad_per_s: None,
         };
     };
-    let job = &session.orientation;
+    let job = &recording.orientation;
     let bank = job.bank();
     let all = job.trace();
-    let index = session.index_at(playback_time_secs);
-    let window_secs = window_secs.min(session.duration_secs.max(1.0));
+    let index = recording.index_at(playback_time_secs);
+    let window_secs = window_secs.min(recording.duration_secs.max(1.0));
     let t0 = (playback_time_secs - 0.5 * window_secs).max(0.0);
     let t1 = t0 + window_secs;
-    let start = session.start_secs;
+    let start = recording.start_secs;
     let i0 = all.partition_point(|p| p.time_secs - start < t0);
     let i1 = all.partition_point(|p| p.time_secs - start <= t1);
     let trace = all
@@ -102,6 +102,6 @@ pub(super) fn filters_input(
         notes: bank.notes().to_vec(),
         progress: job.fraction(),
         device_orientation: job.has_device_orientations(),
-        true_gyro_bias_rad_per_s: session.true_gyro_bias_rad_per_s,
+        true_gyro_bias_rad_per_s: recording.true_gyro_bias_rad_per_s,
     }
 }

@@ -11,7 +11,7 @@ use super::filters_input::filters_input;
 
 impl ImulabApp {
     pub(super) fn layout(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
-        let file_name = self.session.as_ref().map(|s| s.name.clone());
+        let file_name = self.recording.as_ref().map(|s| s.name.clone());
         panels::top_bar::ui(
             ui,
             &mut self.settings,
@@ -26,7 +26,7 @@ impl ImulabApp {
                     .live
                     .as_ref()
                     .is_some_and(crate::live::LiveSession::is_connected),
-                can_save_session: self.session.is_some() || self.live.is_some(),
+                can_save_session: self.recording.is_some() || self.live.is_some(),
             },
             actions,
         );
@@ -35,7 +35,7 @@ impl ImulabApp {
         }
         self.loading_strip(ui);
 
-        let duration = self.session.as_ref().map(|s| s.duration_secs);
+        let duration = self.recording.as_ref().map(|s| s.duration_secs);
         egui::Panel::bottom("playback_bar")
             .exact_size(40.0)
             .show(ui, |ui| {
@@ -57,14 +57,14 @@ impl ImulabApp {
                     }
                     self.live_snapshot_strip(ui, actions);
                 }
-                let (session, time_secs) = match (&self.live, &self.live_snapshot) {
+                let (recording, time_secs) = match (&self.live, &self.live_snapshot) {
                     (Some(_), Some(snapshot)) => {
-                        (Some(&snapshot.session), snapshot.session.duration_secs)
+                        (Some(&snapshot.recording), snapshot.recording.duration_secs)
                     }
-                    _ => (self.session.as_ref(), self.playback.time_secs),
+                    _ => (self.recording.as_ref(), self.playback.time_secs),
                 };
                 let mut ctx = crate::calibrate::CalibrateContext {
-                    session,
+                    recording,
                     playback_time_secs: time_secs,
                     earth_from_body: self.current_earth_from_body(),
                     actions,
@@ -74,7 +74,7 @@ impl ImulabApp {
             Mode::Learn => {
                 let mut ctx = crate::learn::LearnContext {
                     recorded_earth_from_body: self
-                        .session
+                        .recording
                         .as_ref()
                         .map(|_| self.current_earth_from_body()),
                     actions,
@@ -92,7 +92,7 @@ impl ImulabApp {
         // While live, the live session overrides the device, readouts and cloud (no plots).
         if self.settings.show_plots
             && self.live.is_none()
-            && let Some(session) = &self.session
+            && let Some(recording) = &self.recording
         {
             // The panel's height is a persisted setting, changed by dragging its top edge
             // (egui sizes a bottom panel by its content, which here fills whatever it gets).
@@ -114,21 +114,21 @@ impl ImulabApp {
                         self.settings.plots_height =
                             (height - handle.drag_delta().y).clamp(120.0, max_height);
                     }
-                    if let Some(track) = &session.reference {
+                    if let Some(track) = &recording.reference {
                         // 30 % of the panel above the signals (which take the rest).
                         let h = (ui.available_height() * 0.3).max(60.0);
                         panels::reference::error_plot(
                             ui,
                             track,
                             self.playback.time_secs,
-                            session.duration_secs,
+                            recording.duration_secs,
                             h - ui.spacing().interact_size.y,
                             actions,
                         );
                     }
                     panels::plots::ui(
                         ui,
-                        session,
+                        recording,
                         self.playback.time_secs,
                         self.settings.plot_window_secs,
                         self.settings.plot_grid,
@@ -148,14 +148,14 @@ impl ImulabApp {
                 self.recording_readouts()
             };
             let filters_input = filters_input(
-                self.session.as_ref(),
+                self.recording.as_ref(),
                 self.live.as_ref(),
                 self.playback.time_secs,
                 self.settings.plot_window_secs,
             );
             let filters = &mut self.settings.filters;
             // While live the readouts show the live stream: no reference.
-            let session = self.session.as_ref().filter(|_| self.live.is_none());
+            let recording = self.recording.as_ref().filter(|_| self.live.is_none());
             let plot_in_side = !self.settings.show_plots;
             let now_secs = self.playback.time_secs;
             let panel = egui::Panel::left("readouts")
@@ -165,8 +165,8 @@ impl ImulabApp {
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
                         panels::filters::ui(ui, filters, &filters_input);
-                        let track = session.and_then(|s| s.reference.as_ref());
-                        let now: Vec<Option<f64>> = match (session, track) {
+                        let track = recording.and_then(|s| s.reference.as_ref());
+                        let now: Vec<Option<f64>> = match (recording, track) {
                             (Some(s), Some(t)) => (0..t.scores().len())
                                 .map(|k| {
                                     t.error_at(&s.orientation, k, s.index_at(now_secs))
@@ -175,8 +175,8 @@ impl ImulabApp {
                                 .collect(),
                             _ => Vec::new(),
                         };
-                        panels::reference::section(ui, track, &now, session.is_some(), actions);
-                        if plot_in_side && let (Some(s), Some(track)) = (session, track) {
+                        panels::reference::section(ui, track, &now, recording.is_some(), actions);
+                        if plot_in_side && let (Some(s), Some(track)) = (recording, track) {
                             panels::reference::error_plot(
                                 ui,
                                 track,
@@ -207,12 +207,12 @@ impl ImulabApp {
                             .default_size(info_height)
                             .show(ui, |ui| {
                                 egui::ScrollArea::vertical().show(ui, |ui| {
-                                    panels::info::ui(ui, self.session.as_ref());
+                                    panels::info::ui(ui, self.recording.as_ref());
                                 });
                             });
                     }
                     if self.settings.show_point_cloud {
-                        let (cloud, highlight) = match (&self.live, &self.session) {
+                        let (cloud, highlight) = match (&self.live, &self.recording) {
                             (Some(live), _) => (
                                 &live.cloud,
                                 live.mag_ut().as_ref().map(convert::vec_to_glam),
@@ -231,7 +231,7 @@ impl ImulabApp {
             self.settings.right_width = panel.response.rect.width();
         }
 
-        let ghosts: Vec<glam::Quat> = match (&self.live, &self.session) {
+        let ghosts: Vec<glam::Quat> = match (&self.live, &self.recording) {
             (Some(live), _) => live.ghosts().iter().map(convert::quat_to_glam).collect(),
             (None, Some(s)) => s
                 .ghosts_at(self.playback.time_secs)
@@ -247,7 +247,7 @@ impl ImulabApp {
                 .map(|(q, c)| (q, *c))
                 .collect(),
         );
-        let empty = self.session.is_none() && self.loading.is_none() && self.live.is_none();
+        let empty = self.recording.is_none() && self.loading.is_none() && self.live.is_none();
         egui::CentralPanel::default()
             .frame(egui::Frame::new())
             .show(ui, |ui| {
@@ -267,24 +267,24 @@ impl ImulabApp {
         panels::readouts::ReadoutInput {
             earth_from_body: self.current_earth_from_body(),
             sample_index: self
-                .session
+                .recording
                 .as_ref()
                 .map(|s| s.index_at(self.playback.time_secs)),
             has_gyro: self
-                .session
+                .recording
                 .as_ref()
                 .is_none_or(|s| s.orientation.has_gyro()),
             filter_fraction: self
-                .session
+                .recording
                 .as_ref()
                 .map_or(1.0, |s| s.orientation.fraction()),
-            sample: self.session.as_ref().and_then(|s| {
+            sample: self.recording.as_ref().and_then(|s| {
                 s.samples()
                     .get(s.index_at(self.playback.time_secs))
                     .copied()
             }),
             mag_ut: self
-                .session
+                .recording
                 .as_ref()
                 .and_then(|s| s.mag_at(self.playback.time_secs)),
         }

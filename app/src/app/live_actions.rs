@@ -1,8 +1,8 @@
 //! Live devices from the app's side: connect, close and the rest of the live actions, and the
 //! snapshot of live samples the Calibrate mode fits while live.
 
+use crate::loaded_recording::LoadedRecording;
 use crate::panels::Action;
-use crate::session::Session;
 use crate::settings::Mode;
 
 use super::ImulabApp;
@@ -13,13 +13,14 @@ pub const LIVE_SNAPSHOT_LABEL: &str = "Take a new snapshot";
 /// The live samples the Calibrate mode fits while live.
 pub(super) struct LiveSnapshot {
     /// The samples as a recording (raw magnetometer).
-    pub(super) session: Session,
+    pub(super) recording: LoadedRecording,
     /// App time it was taken, seconds.
     pub(super) taken_at_secs: f64,
 }
 
 impl ImulabApp {
-    /// Live devices: connect replaces the session, close drops it, the rest is the session's.
+    /// Live devices: connect replaces the live session, close drops it, the rest is the live
+    /// session's.
     pub(super) fn apply_live_action(
         &mut self,
         action: &crate::live::LiveAction,
@@ -95,7 +96,7 @@ impl ImulabApp {
                 self.generation += 1;
                 let taken_at_secs = self.last_time_secs;
                 self.live_snapshot = Some(LiveSnapshot {
-                    session: Session::new(name, recording, self.generation),
+                    recording: LoadedRecording::new(name, recording, self.generation),
                     taken_at_secs,
                 });
             }
@@ -119,7 +120,7 @@ impl ImulabApp {
                             "Calibrating a snapshot of {} live samples, taken {age:.0} s ago; \
                              \"Apply to orientation\" applies it to the live stream (and Send Cal \
                              sends it).",
-                            snapshot.session.samples().len()
+                            snapshot.recording.samples().len()
                         ));
                     }
                     None => {

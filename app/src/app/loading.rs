@@ -1,8 +1,8 @@
 //! Opening recordings: a file picked, dropped or at a path, bytes from the embedder, the
 //! embedded demo, a reference orientation beside the recording; the load's progress strip.
 
+use crate::loaded_recording::LoadedRecording;
 use crate::loader::{BYTES_PER_FRAME, Background, ChunkedLoad, Outcome};
-use crate::session::Session;
 use crate::{demo, platform};
 
 use super::ImulabApp;
@@ -35,8 +35,8 @@ impl ImulabApp {
         &mut self,
         calibration: Option<imulab_core::calibration::MagCalibration>,
     ) {
-        if let Some(session) = &mut self.session {
-            session.set_mag_calibration(calibration);
+        if let Some(recording) = &mut self.recording {
+            recording.set_mag_calibration(calibration);
         }
     }
 
@@ -49,29 +49,29 @@ impl ImulabApp {
             ChunkedLoad::new(demo::DEMO_NAME.to_owned(), demo::DEMO_BYTES.to_vec()).run_to_end();
         self.loading = None;
         self.handle_outcome(outcome);
-        if let Some(session) = &mut self.session {
+        if let Some(recording) = &mut self.recording {
             // The demo plays calibrated: its magnetometer has the simulator's hard and soft
             // iron, which raw would turn every filter's heading ≈ 15° off its truth. The
             // calibration is the recording's own fit with the Calibrate mode's default options,
             // exactly what Calibrate → Apply gives (and "Use raw readings" there takes it back).
-            if let Some(calibration) = default_fit(session) {
-                session.set_mag_calibration(Some(calibration));
+            if let Some(calibration) = default_fit(recording) {
+                recording.set_mag_calibration(Some(calibration));
             }
-            while !session.orientation.is_done() {
-                session.step_orientation();
+            while !recording.orientation.is_done() {
+                recording.step_orientation();
             }
             // The simulator's truth of the demo: the error plots with no file at all.
-            if let Some(rows) = crate::reference::demo_truth(session.samples()) {
+            if let Some(rows) = crate::reference::demo_truth(recording.samples()) {
                 // The samples are the simulator's (checked): its gyro bias is the truth too.
-                session.true_gyro_bias_rad_per_s =
+                recording.true_gyro_bias_rad_per_s =
                     Some(demo::demo_sim_config().gyro_bias_rad_per_s.into());
                 match crate::reference::ReferenceTrack::new(
                     crate::reference::DEMO_TRUTH_NAME,
                     rows,
-                    session.samples(),
+                    recording.samples(),
                     crate::reference::FrameChoice::Fixed(imulab_core::filter::EarthFrame::Ned),
                 ) {
-                    Ok(track) => session.set_reference(Some(track)),
+                    Ok(track) => recording.set_reference(Some(track)),
                     Err(e) => log::warn!("demo truth: {e}"),
                 }
             }
@@ -82,8 +82,8 @@ impl ImulabApp {
     /// Use `bytes` as the reference orientation of the loaded recording (BROAD's truth, an
     /// orientation CSV; see [`crate::reference`]); a failure shows in the banner.
     pub fn load_reference(&mut self, name: &str, bytes: &[u8]) {
-        let result = match &mut self.session {
-            Some(session) => session.load_reference(name, bytes),
+        let result = match &mut self.recording {
+            Some(recording) => recording.load_reference(name, bytes),
             None => Err("open a recording first: a reference is compared with one".to_owned()),
         };
         if let Err(e) = result {
@@ -154,15 +154,19 @@ impl ImulabApp {
             Outcome::Recording {
                 name,
                 recording,
-                session,
+                saved_session,
             } => {
                 self.generation += 1;
-                self.session = Some(Session::new(name.clone(), *recording, self.generation));
+                self.recording = Some(LoadedRecording::new(
+                    name.clone(),
+                    *recording,
+                    self.generation,
+                ));
                 self.playback.seek(0.0, 0.0);
                 self.error = None;
                 self.last_error = None;
                 self.finish_restore(&name, Ok(()));
-                match session.map(|s| *s) {
+                match saved_session.map(|s| *s) {
                     Some(Ok(meta)) => self.apply_session_meta(meta),
                     Some(Err(message)) => {
                         self.show_error(format!(
@@ -203,19 +207,19 @@ impl ImulabApp {
         rows: Vec<imulab_core::formats::ReferenceSample>,
         recording: Option<Box<imulab_core::formats::Recording>>,
     ) {
-        let target = self.session.as_mut().filter(|s| {
+        let target = self.recording.as_mut().filter(|s| {
             s.samples()
                 .iter()
                 .any(|x| x.gyro_rad_per_s.is_some() || x.accel_m_per_s2.is_some())
         });
         let result = match target {
-            Some(session) => crate::reference::ReferenceTrack::new(
+            Some(recording) => crate::reference::ReferenceTrack::new(
                 &name,
                 rows,
-                session.samples(),
+                recording.samples(),
                 crate::reference::FrameChoice::Auto,
             )
-            .map(|track| session.set_reference(Some(track))),
+            .map(|track| recording.set_reference(Some(track))),
             None => {
                 Err("open its recording first, then load this file as its reference".to_owned())
             }
@@ -227,7 +231,7 @@ impl ImulabApp {
             (Err(_), Some(recording)) => self.handle_outcome(Outcome::Recording {
                 name,
                 recording,
-                session: None,
+                saved_session: None,
             }),
             (Err(e), None) => {
                 self.show_error(format!("{name} is a reference orientation: {e}"));
@@ -236,11 +240,13 @@ impl ImulabApp {
     }
 }
 
-/// The magnetometer calibration the Calibrate mode fits to `session` with its default options
+/// The magnetometer calibration the Calibrate mode fits to `recording` with its default options
 /// (`None` when the recording has no magnetometer or the fit fails).
-pub fn default_fit(session: &Session) -> Option<imulab_core::calibration::MagCalibration> {
+pub fn default_fit(
+    recording: &LoadedRecording,
+) -> Option<imulab_core::calibration::MagCalibration> {
     use crate::calibrate::state::{FitInput, MainFit};
-    let input = FitInput::from_session(session);
+    let input = FitInput::from_recording(recording);
     if input.mag.is_empty() {
         return None;
     }

@@ -39,10 +39,10 @@ use nalgebra::UnitQuaternion;
 
 use crate::bridge::Bridge;
 use crate::live::journal::JournalFactory;
+use crate::loaded_recording::LoadedRecording;
 use crate::loader::Background;
 use crate::playback::Playback;
 use crate::render::{DeviceView, PointCloud, PointCloudView};
-use crate::session::Session;
 use crate::settings::{
     DEVICE_VIEW_KEY, MODEL_KEY, POINT_CLOUD_KEY, SETTINGS_KEY, Settings, StoredModel,
 };
@@ -62,7 +62,7 @@ pub struct ImulabApp {
     bridge: Bridge,
     settings: Settings,
     playback: Playback,
-    session: Option<Session>,
+    recording: Option<LoadedRecording>,
     loading: Option<Loading>,
     model_pick: Option<Background>,
     reference_pick: Option<Background>,
@@ -131,7 +131,7 @@ impl ImulabApp {
         let mut app = Self {
             bridge,
             playback,
-            session: None,
+            recording: None,
             loading: None,
             model_pick: None,
             reference_pick: None,
@@ -214,15 +214,15 @@ impl ImulabApp {
     }
 
     /// The loaded recording, if any.
-    pub fn session(&self) -> Option<&Session> {
-        self.session.as_ref()
+    pub fn recording(&self) -> Option<&LoadedRecording> {
+        self.recording.as_ref()
     }
 
     /// Samples in the live snapshot the Calibrate mode fits (while live).
     pub fn live_snapshot_samples(&self) -> Option<usize> {
         self.live_snapshot
             .as_ref()
-            .map(|s| s.session.samples().len())
+            .map(|s| s.recording.samples().len())
     }
 
     /// The Calibrate mode (its current fit, for tests and embedders).
@@ -264,7 +264,7 @@ impl ImulabApp {
 
     /// Orientation `earth_from_body` (NED) at the playback position (identity when empty).
     pub fn current_earth_from_body(&self) -> UnitQuaternion<f64> {
-        self.session
+        self.recording
             .as_ref()
             .map_or_else(UnitQuaternion::identity, |s| {
                 s.earth_from_body_at(self.playback.time_secs)
@@ -275,7 +275,7 @@ impl ImulabApp {
     pub fn ui_contents(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.apply_theme(&ctx);
-        let duration = self.session.as_ref().map(|s| s.duration_secs);
+        let duration = self.recording.as_ref().map(|s| s.duration_secs);
         // Once per frame, not per layout pass (egui may run a frame twice after a discard).
         if ctx.current_pass_index() == 0 {
             self.handle_commands(&ctx);
@@ -285,9 +285,9 @@ impl ImulabApp {
             self.poll_model_pick();
             self.poll_reference_pick();
             self.poll_saving();
-            if let Some(session) = &mut self.session {
-                session.set_filters(&self.settings.filters);
-                session.step_orientation();
+            if let Some(recording) = &mut self.recording {
+                recording.set_filters(&self.settings.filters);
+                recording.step_orientation();
             }
             self.last_time_secs = ctx.input(|i| i.time);
             if let Some(live) = &mut self.live {
@@ -296,14 +296,14 @@ impl ImulabApp {
                 live.step(self.last_time_secs);
             }
             if let Some(snapshot) = &mut self.live_snapshot {
-                snapshot.session.step_orientation();
+                snapshot.recording.step_orientation();
             }
             self.handle_keys(&ctx);
             let dt_secs = f64::from(ctx.input(|i| i.stable_dt).min(0.1));
             self.playback.advance(dt_secs, duration.unwrap_or(0.0));
             self.frame_count += 1;
         }
-        let duration = self.session.as_ref().map(|s| s.duration_secs);
+        let duration = self.recording.as_ref().map(|s| s.duration_secs);
 
         let mut actions = Vec::new();
         self.layout(ui, &mut actions);
@@ -319,7 +319,7 @@ impl ImulabApp {
         let busy = self.loading.is_some()
             || self.restore_busy()
             || self
-                .session
+                .recording
                 .as_ref()
                 .is_some_and(|s| !s.orientation.is_done());
         let live = self

@@ -127,13 +127,13 @@ impl ImulabApp {
         let status = match loaded {
             Ok(()) => {
                 let mut problem = None;
-                if let Some(session) = &mut self.session {
+                if let Some(recording) = &mut self.recording {
                     match meta
                         .calibration
                         .as_ref()
                         .map(crate::session_file::StoredCalibration::to_calibration)
                     {
-                        Some(Ok(c)) => session.set_mag_calibration(Some(c)),
+                        Some(Ok(c)) => recording.set_mag_calibration(Some(c)),
                         Some(Err(e)) => problem = Some(e),
                         None => {}
                     }
@@ -198,7 +198,7 @@ impl ImulabApp {
         let current = match &self.live {
             Some(live) => live.pipeline().calibration_in_force(),
             None => self
-                .session
+                .recording
                 .as_ref()
                 .and_then(|s| s.mag_calibration.as_ref()),
         }

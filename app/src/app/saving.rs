@@ -23,11 +23,11 @@ impl ImulabApp {
                 0.0,
             )
         } else {
-            let session = self.session.as_ref()?;
+            let recording = self.recording.as_ref()?;
             (
-                session.name.clone(),
-                session.samples().to_vec(),
-                session.mag_calibration.clone(),
+                recording.name.clone(),
+                recording.samples().to_vec(),
+                recording.mag_calibration.clone(),
                 self.playback.time_secs,
             )
         };
@@ -68,8 +68,8 @@ impl ImulabApp {
         self.settings.connect = connect;
         self.playback = self.settings.playback();
         let mut problem = None;
-        if let Some(session) = &mut self.session {
-            session.name = meta.recording_name;
+        if let Some(recording) = &mut self.recording {
+            recording.name = meta.recording_name;
             let calibration = match meta
                 .calibration
                 .as_ref()
@@ -82,8 +82,8 @@ impl ImulabApp {
                 }
                 None => None,
             };
-            session.set_mag_calibration(calibration);
-            let duration = session.duration_secs;
+            recording.set_mag_calibration(calibration);
+            let duration = recording.duration_secs;
             // Reopened where it was saved, paused there (Space plays on).
             self.playback.seek(meta.playback_time_secs, duration);
             self.playback.playing = false;

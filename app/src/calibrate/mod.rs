@@ -26,9 +26,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 use self::exports::ExportFormat;
 use self::state::{Comparison, FitInput, FitKey, FitOptions, MainFit, ModelSel, PointStatus};
 use crate::convert::{quat_to_glam, vec_to_glam};
+use crate::loaded_recording::LoadedRecording;
 use crate::panels::Action;
 use crate::render::{DeviceView, Overlay, PointCloudView};
-use crate::session::Session;
 
 /// Text of the button that applies the fit to the fused orientation.
 pub const APPLY_LABEL: &str = "Apply to orientation";
@@ -47,14 +47,14 @@ pub const LOAD_DEMO_LABEL: &str = "Load the demo recording";
 /// Shown when the recording has no magnetometer readings.
 pub const NO_MAG_MESSAGE: &str = "This recording has no magnetometer data: there is nothing to calibrate. Open a recording with magnetometer columns, or try the demo.";
 /// Shown when nothing is loaded.
-pub const NO_SESSION_MESSAGE: &str =
+pub const NO_RECORDING_MESSAGE: &str =
     "No recording loaded. Open one with magnetometer data, or try the demo.";
 
 /// What Calibrate mode gets from the app each frame.
 pub struct CalibrateContext<'a> {
     /// The loaded recording (its magnetometer and accelerometer samples, its current
     /// calibration in `mag_calibration`).
-    pub session: Option<&'a Session>,
+    pub recording: Option<&'a LoadedRecording>,
     /// Playback position, seconds from the start.
     pub playback_time_secs: f64,
     /// The fused orientation `earth_from_body` (NED) at the playback position.
@@ -160,14 +160,14 @@ impl CalibrateMode {
 
     /// Draw the mode into `ui` (everything below the top bar and above the playback bar).
     pub fn ui(&mut self, ui: &mut egui::Ui, ctx: &mut CalibrateContext<'_>) {
-        let Some(session) = ctx.session else {
+        let Some(recording) = ctx.recording else {
             self.input = None;
             self.fit = None;
             self.comparison = None;
-            empty_ui(ui, NO_SESSION_MESSAGE, ctx.actions, true);
+            empty_ui(ui, NO_RECORDING_MESSAGE, ctx.actions, true);
             return;
         };
-        self.sync(session);
+        self.sync(recording);
         let Some(input) = &self.input else {
             return;
         };
@@ -182,7 +182,7 @@ impl CalibrateMode {
         }
 
         let unit = input.unit();
-        let now_raw = session.mag_at(ctx.playback_time_secs);
+        let now_raw = recording.mag_at(ctx.playback_time_secs);
         let cal = self.fit.as_ref().and_then(MainFit::calibration).cloned();
         let now_cal = match (&cal, &now_raw) {
             (Some(c), Some(m)) => Some(c.apply(m)),
@@ -195,7 +195,7 @@ impl CalibrateMode {
             .min_size(260.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.left_ui(ui, session, ctx.actions, unit);
+                    self.left_ui(ui, recording, ctx.actions, unit);
                 });
             });
         egui::Panel::right("calibrate_right")
@@ -234,13 +234,13 @@ impl CalibrateMode {
     }
 
     /// Take the readings of a newly loaded recording; refit when the key changes.
-    fn sync(&mut self, session: &Session) {
+    fn sync(&mut self, recording: &LoadedRecording) {
         if self
             .input
             .as_ref()
-            .is_none_or(|i| i.generation != session.cloud.generation)
+            .is_none_or(|i| i.generation != recording.cloud.generation)
         {
-            let input = FitInput::from_session(session);
+            let input = FitInput::from_recording(recording);
             self.exclusions.excluded = vec![false; input.mag.len()];
             self.exclusions.generation = self.exclusions.generation.wrapping_add(1);
             self.input = Some(input);
@@ -269,7 +269,7 @@ impl CalibrateMode {
     fn left_ui(
         &mut self,
         ui: &mut egui::Ui,
-        session: &Session,
+        recording: &LoadedRecording,
         actions: &mut Vec<Action>,
         unit: &str,
     ) {
@@ -346,7 +346,7 @@ impl CalibrateMode {
         ui.separator();
         outliers_ui(ui, fit, &mut self.exclusions);
         ui.separator();
-        apply_ui(ui, session, report, actions);
+        apply_ui(ui, recording, report, actions);
         ui.separator();
         exports_ui(ui, fit, actions, &mut self.note);
     }
@@ -538,7 +538,7 @@ fn empty_ui(ui: &mut egui::Ui, message: &str, actions: &mut Vec<Action>, offer_o
 /// "Apply to orientation" / "Use raw", and which calibration is in force.
 fn apply_ui(
     ui: &mut egui::Ui,
-    session: &Session,
+    recording: &LoadedRecording,
     report: &CalibrationReport,
     actions: &mut Vec<Action>,
 ) {
@@ -553,7 +553,7 @@ fn apply_ui(
         }
         if ui
             .add_enabled(
-                session.mag_calibration.is_some(),
+                recording.mag_calibration.is_some(),
                 egui::Button::new(USE_RAW_LABEL),
             )
             .on_hover_text("Recompute the fused orientation with the raw readings")
@@ -563,7 +563,7 @@ fn apply_ui(
         }
     });
     let green = egui::Color32::from_rgb(90, 200, 110);
-    match &session.mag_calibration {
+    match &recording.mag_calibration {
         Some(c) if *c == report.calibration => {
             ui.colored_label(green, "In force: this calibration.");
         }

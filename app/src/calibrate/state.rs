@@ -9,7 +9,7 @@ use imulab_core::calibration::{
 use nalgebra::Vector3;
 
 use super::exports::{self, ExportFormat};
-use crate::session::Session;
+use crate::loaded_recording::LoadedRecording;
 
 /// At most this many readings go into a fit; longer recordings are thinned spatially (an even
 /// share of every occupied cell of a 24³ grid over the cloud), so dense clusters where the
@@ -113,9 +113,9 @@ impl FitOptions {
     }
 }
 
-/// The readings a fit uses, taken from a session once.
+/// The readings a fit uses, taken from a loaded recording once.
 pub struct FitInput {
-    /// The session's point-cloud generation they were taken from.
+    /// The recording's point-cloud generation they were taken from.
     pub generation: u64,
     /// Magnetometer readings in the recording.
     pub total_mag: usize,
@@ -155,15 +155,15 @@ impl FitInput {
         (kept, mag, accel)
     }
 
-    /// The magnetometer samples of `session` (paired with their accelerometer samples when all
+    /// The magnetometer samples of `recording` (paired with their accelerometer samples when all
     /// have one), thinned to [`MAX_FIT_POINTS`].
-    pub fn from_session(session: &Session) -> Self {
-        Self::from_session_with_limit(session, MAX_FIT_POINTS)
+    pub fn from_recording(recording: &LoadedRecording) -> Self {
+        Self::from_recording_with_limit(recording, MAX_FIT_POINTS)
     }
 
-    /// [`Self::from_session`] with another point limit (at least 1).
-    pub fn from_session_with_limit(session: &Session, max_points: usize) -> Self {
-        let samples = session.samples();
+    /// [`Self::from_recording`] with another point limit (at least 1).
+    pub fn from_recording_with_limit(loaded: &LoadedRecording, max_points: usize) -> Self {
+        let samples = loaded.samples();
         let mut sample_indices = Vec::new();
         let mut mag = Vec::new();
         for (i, s) in samples.iter().enumerate() {
@@ -186,12 +186,12 @@ impl FitInput {
             .map(|&i| samples.get(i).and_then(|s| s.accel_m_per_s2))
             .collect();
         Self {
-            generation: session.cloud.generation,
+            generation: loaded.cloud.generation,
             total_mag,
             sample_indices,
             mag,
             accel: accel.filter(|a| !a.is_empty()),
-            units_are_ut: session.recording.mag_is_scaled(),
+            units_are_ut: loaded.recording.mag_is_scaled(),
         }
     }
 
@@ -291,7 +291,7 @@ pub fn spatially_thin(points: &[Vector3<f64>], max_points: usize) -> Vec<usize> 
 /// What decides a fit's result: recompute when it changes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FitKey {
-    /// The session's point-cloud generation.
+    /// The recording's point-cloud generation.
     pub generation: u64,
     /// The options.
     pub options: FitOptions,

@@ -32,28 +32,33 @@ pub fn run(seconds: f64, rate_hz: f64) -> Result<(), String> {
         rate_hz,
         ..live::SimDeviceConfig::default()
     };
-    let mut session = live::LiveSession::connect_sim(&config);
-    session.handle(&live::LiveAction::StartRecording);
-    session.attach_journal(Box::new(crate::platform::FileJournal::new(dir.clone())));
+    let mut live_session = live::LiveSession::connect_sim(&config);
+    live_session.handle(&live::LiveAction::StartRecording);
+    live_session.attach_journal(Box::new(crate::platform::FileJournal::new(dir.clone())));
     write_stdout(&format!("journal {}", dir.display()))?;
     let start = Instant::now();
     let mut frame: u64 = 0;
     loop {
         let now = start.elapsed().as_secs_f64();
-        session.step(now);
+        live_session.step(now);
         frame += 1;
-        let (recorded, last_secs) = session.recorder().map_or((0, f64::NAN), |r| {
+        let (recorded, last_secs) = live_session.recorder().map_or((0, f64::NAN), |r| {
             (
                 r.len(),
                 r.samples().last().map_or(f64::NAN, |s| s.time_secs),
             )
         });
-        let journaled = session.journal().map_or(0, live::journal::Journal::written);
+        let journaled = live_session
+            .journal()
+            .map_or(0, live::journal::Journal::written);
         write_stdout(&format!(
             "frame {frame} wall_secs {now:.4} recorded {recorded} last_secs {last_secs:.4} \
              journaled {journaled}"
         ))?;
-        if let Some(e) = session.journal().and_then(live::journal::Journal::error) {
+        if let Some(e) = live_session
+            .journal()
+            .and_then(live::journal::Journal::error)
+        {
             return Err(format!("journal: {e}"));
         }
         if now >= seconds {
@@ -61,6 +66,6 @@ pub fn run(seconds: f64, rate_hz: f64) -> Result<(), String> {
         }
         std::thread::sleep(JOURNAL_FRAME);
     }
-    session.flush_journal();
+    live_session.flush_journal();
     Ok(())
 }

@@ -4,31 +4,31 @@ use std::fmt::Write as _;
 
 use imulab_core::formats::{FormatKind, UnitSource};
 
-use crate::session::Session;
+use crate::loaded_recording::LoadedRecording;
 
 /// Draw the info panel contents.
-pub fn ui(ui: &mut egui::Ui, session: Option<&Session>) {
+pub fn ui(ui: &mut egui::Ui, loaded: Option<&LoadedRecording>) {
     ui.strong("Recording");
-    let Some(session) = session else {
+    let Some(loaded) = loaded else {
         ui.weak("Nothing loaded.");
         return;
     };
-    let rec = &session.recording;
+    let rec = &loaded.recording;
     egui::Grid::new("info_grid")
         .num_columns(2)
         .spacing([12.0, 2.0])
         .show(ui, |ui| {
             let rows = [
-                ("File", session.name.clone()),
+                ("File", loaded.name.clone()),
                 ("Format", format_name(rec.format).to_owned()),
                 ("Samples", rec.samples.len().to_string()),
                 (
                     "Rate",
-                    session
+                    loaded
                         .rate_hz
                         .map_or_else(|| "unknown".to_owned(), |r| format!("{r:.2} Hz")),
                 ),
-                ("Duration", format!("{:.2} s", session.duration_secs)),
+                ("Duration", format!("{:.2} s", loaded.duration_secs)),
                 ("Sensors", sensors_text(rec.sensors)),
             ];
             for (name, value) in rows {

@@ -12,7 +12,7 @@ use imulab_core::formats::ImuSample;
 use nalgebra::Vector3;
 
 use super::Action;
-use crate::session::Session;
+use crate::loaded_recording::LoadedRecording;
 
 /// Axis colours x, y, z (red, green, blue as on the device model).
 const AXIS_COLORS: [egui::Color32; 3] = [
@@ -52,13 +52,13 @@ const CHANNELS: [Channel; 3] = [
 /// Draw the three plots for the window of `window_secs` around `time_secs`.
 pub fn ui(
     ui: &mut egui::Ui,
-    session: &Session,
+    recording: &LoadedRecording,
     time_secs: f64,
     window_secs: f64,
     grid: bool,
     actions: &mut Vec<Action>,
 ) {
-    let window_secs = window_secs.clamp(0.1, session.duration_secs.max(0.1));
+    let window_secs = window_secs.clamp(0.1, recording.duration_secs.max(0.1));
     let mut t0 = time_secs - 0.5 * window_secs;
     if t0 < 0.0 {
         t0 = 0.0;
@@ -67,7 +67,7 @@ pub fn ui(
     let present: Vec<&Channel> = CHANNELS
         .iter()
         .filter(|c| {
-            session
+            recording
                 .samples()
                 .iter()
                 .take(10_000)
@@ -112,8 +112,8 @@ pub fn ui(
         });
         let series: [Vec<[f64; 2]>; 3] = std::array::from_fn(|axis| {
             decimate(
-                session.samples(),
-                session.start_secs,
+                recording.samples(),
+                recording.start_secs,
                 (t0, t1),
                 buckets,
                 |s| (channel.read)(s).map(|v| v[axis]),

@@ -71,7 +71,10 @@ pub fn settle_orientation(
 ) {
     for _ in 0..200 {
         h.run_steps(1);
-        if h.state().session().is_some_and(|s| s.orientation.is_done()) {
+        if h.state()
+            .recording()
+            .is_some_and(|s| s.orientation.is_done())
+        {
             h.run_steps(extra);
             return;
         }
