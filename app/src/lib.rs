@@ -30,7 +30,7 @@ pub mod platform;
 pub mod playback;
 pub mod reference;
 pub mod render;
-pub mod session_file;
+pub mod saved_session;
 pub mod settings;
 
 pub use app::ImulabApp;

@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use imulab_core::formats::{ParseOptions, Recording, StreamParser};
 
-use crate::session_file::{MetaSniffer, SessionMeta};
+use crate::saved_session::{SavedSessionMeta, SavedSessionSniffer};
 
 /// Bytes fed to the parser per frame for in-memory loads: about 25,000 x-io rows, ~12 ms at the
 /// parser's ≥ 2 M rows/s, so the UI stays responsive even in the browser.
@@ -33,9 +33,9 @@ pub enum Outcome {
         name: String,
         /// The recording (boxed: it is large and outcomes move through shared slots).
         recording: Box<Recording>,
-        /// The session the file carried, if it is a session file (`Err`: it is one, but its
+        /// The saved session the file carried, if it is a session file (`Err`: it is one, but its
         /// session line could not be read; the samples loaded anyway).
-        saved_session: Option<Box<Result<SessionMeta, String>>>,
+        saved_session: Option<Box<Result<SavedSessionMeta, String>>>,
     },
     /// Raw bytes still to be handled by the app (a picked file in the browser, a model file).
     Bytes {
@@ -69,7 +69,7 @@ pub enum Outcome {
 /// The outcome of a parser that has been fed a whole file named `name`.
 pub fn finish_outcome(mut parser: Parser, name: String) -> Outcome {
     let reference = parser.take_reference();
-    let saved_session = parser.take_session();
+    let saved_session = parser.take_saved_session();
     match (parser.finish(), reference) {
         (Ok(recording), Some(rows)) => Outcome::Reference {
             name,
@@ -200,7 +200,7 @@ impl ChunkedLoad {
 /// detected from the content; input bytes are not kept beyond the current line).
 pub struct Parser {
     inner: StreamParser,
-    sniffer: MetaSniffer,
+    sniffer: SavedSessionSniffer,
     /// Recordings of device orientations (the live recorder's, for orientation-only devices),
     /// which core's parser refuses as not sensor data.
     orientations: Box<crate::live::OrientationCsvReader>,
@@ -218,7 +218,7 @@ impl Parser {
     pub fn new() -> Self {
         Self {
             inner: StreamParser::new(ParseOptions::default()),
-            sniffer: MetaSniffer::default(),
+            sniffer: SavedSessionSniffer::default(),
             orientations: Box::default(),
             kept: Some(Vec::new()),
         }
@@ -286,8 +286,8 @@ impl Parser {
     }
 
     /// The session line of a session file, once the first line has been fed (see
-    /// [`crate::session_file`]).
-    pub fn take_session(&mut self) -> Option<Result<SessionMeta, String>> {
+    /// [`crate::saved_session`]).
+    pub fn take_saved_session(&mut self) -> Option<Result<SavedSessionMeta, String>> {
         std::mem::take(&mut self.sniffer).finish()
     }
 

@@ -6,8 +6,8 @@ mod common;
 use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
 use imulab_app::bridge::Command;
-use imulab_app::session_file::{
-    MetaSniffer, SESSION_FILE_SUFFIX, SESSION_LINE_PREFIX, parse_meta_line,
+use imulab_app::saved_session::{
+    SAVED_SESSION_LINE_PREFIX, SAVED_SESSION_SUFFIX, SavedSessionSniffer, parse_saved_session_line,
 };
 use imulab_app::settings::Mode;
 use imulab_core::calibration::{CalibrateOptions, calibrate};
@@ -56,9 +56,9 @@ fn a_saved_session_reopens_with_its_calibration_position_and_settings() {
     assert!((saved_time - 7.25).abs() < 1e-9, "{saved_time}");
     // The top bar offers it.
     h.get_by_label(imulab_app::panels::top_bar::SAVE_SESSION_LABEL);
-    let (file_name, bytes) = h.state().session_file().expect("a session to save");
-    assert!(file_name.ends_with(SESSION_FILE_SUFFIX), "{file_name}");
-    assert!(bytes.starts_with(SESSION_LINE_PREFIX.as_bytes()));
+    let (file_name, bytes) = h.state().saved_session_file().expect("a session to save");
+    assert!(file_name.ends_with(SAVED_SESSION_SUFFIX), "{file_name}");
+    assert!(bytes.starts_with(SAVED_SESSION_LINE_PREFIX.as_bytes()));
     let saved_settings = h.state().settings().clone();
     assert_eq!(saved_settings.mode, Mode::Calibrate);
 
@@ -115,13 +115,13 @@ fn a_saved_session_reopens_with_its_calibration_position_and_settings() {
 
 #[test]
 fn a_plain_recording_is_not_a_session_and_a_broken_session_line_still_loads_the_samples() {
-    let mut sniffer = MetaSniffer::default();
+    let mut sniffer = SavedSessionSniffer::default();
     sniffer.feed(b"Time (s),Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)\n");
     assert!(sniffer.finish().is_none());
 
     // Fed a byte at a time, the line is still found (and its error named).
-    let text = format!("{SESSION_LINE_PREFIX}{{\"imulab_session\": 1, \"oops\"\n1,2,3\n");
-    let mut sniffer = MetaSniffer::default();
+    let text = format!("{SAVED_SESSION_LINE_PREFIX}{{\"imulab_session\": 1, \"oops\"\n1,2,3\n");
+    let mut sniffer = SavedSessionSniffer::default();
     for b in text.as_bytes() {
         sniffer.feed(std::slice::from_ref(b));
     }
@@ -132,16 +132,16 @@ fn a_plain_recording_is_not_a_session_and_a_broken_session_line_still_loads_the_
     assert!(err.contains("malformed"), "{err}");
 
     let newer = format!(
-        "{SESSION_LINE_PREFIX}{{\"imulab_session\": 99, \"recording_name\": \"x\", \
+        "{SAVED_SESSION_LINE_PREFIX}{{\"imulab_session\": 99, \"recording_name\": \"x\", \
          \"playback_time_secs\": 0, \"calibration\": null, \"settings\": {{}}}}"
     );
-    let err = parse_meta_line(newer.as_bytes()).expect_err("too new");
+    let err = parse_saved_session_line(newer.as_bytes()).expect_err("too new");
     assert!(err.contains("newer"), "{err}");
 
     // The app loads the samples of a file whose session line is broken, and says why the
     // rest did not load.
     let csv = format!(
-        "{SESSION_LINE_PREFIX}{{not json Raw: 1,2,3\n{}",
+        "{SAVED_SESSION_LINE_PREFIX}{{not json Raw: 1,2,3\n{}",
         "Time (s),Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)\n\
          0.00,10,20,30\n0.01,11,21,31\n0.02,12,22,32\n"
     );

@@ -43,7 +43,7 @@ impl ImulabApp {
                     self.saving = Some(bg);
                 }
             }
-            Action::SaveSession => match self.session_file() {
+            Action::SaveSession => match self.saved_session_file() {
                 Some((file_name, bytes)) => {
                     self.apply_action(&Action::SaveFile { file_name, bytes }, ctx);
                 }

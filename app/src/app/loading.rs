@@ -167,7 +167,7 @@ impl ImulabApp {
                 self.last_error = None;
                 self.finish_restore(&name, Ok(()));
                 match saved_session.map(|s| *s) {
-                    Some(Ok(meta)) => self.apply_session_meta(meta),
+                    Some(Ok(meta)) => self.apply_saved_session(meta),
                     Some(Err(message)) => {
                         self.show_error(format!(
                             "The samples loaded, the session did not: {message}"

@@ -96,7 +96,7 @@ pub struct ImulabApp {
     restore: Option<Restore>,
     /// The calibration last handed to the platform (the browser's panic download), once
     /// `calibration_noted`.
-    noted_calibration: Option<crate::session_file::StoredCalibration>,
+    noted_calibration: Option<crate::saved_session::StoredCalibration>,
     calibration_noted: bool,
 }
 

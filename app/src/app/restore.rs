@@ -131,7 +131,7 @@ impl ImulabApp {
                     match meta
                         .calibration
                         .as_ref()
-                        .map(crate::session_file::StoredCalibration::to_calibration)
+                        .map(crate::saved_session::StoredCalibration::to_calibration)
                     {
                         Some(Ok(c)) => recording.set_mag_calibration(Some(c)),
                         Some(Err(e)) => problem = Some(e),
@@ -202,7 +202,7 @@ impl ImulabApp {
                 .as_ref()
                 .and_then(|s| s.mag_calibration.as_ref()),
         }
-        .map(crate::session_file::StoredCalibration::from);
+        .map(crate::saved_session::StoredCalibration::from);
         if !self.calibration_noted || self.noted_calibration != current {
             let json = current.as_ref().and_then(|c| serde_json::to_string(c).ok());
             crate::platform::note_calibration(json.as_deref());

@@ -7,11 +7,11 @@ use super::ImulabApp;
 
 impl ImulabApp {
     /// The session file of what is shown: the live samples while live, else the recording
-    /// (see [`crate::session_file`]). `(suggested file name, bytes)`.
-    pub fn session_file(&self) -> Option<(String, Vec<u8>)> {
-        use crate::session_file::{
-            SESSION_FILE_SUFFIX, SESSION_FILE_VERSION, SessionMeta, StoredCalibration,
-            session_bytes,
+    /// (see [`crate::saved_session`]). `(suggested file name, bytes)`.
+    pub fn saved_session_file(&self) -> Option<(String, Vec<u8>)> {
+        use crate::saved_session::{
+            SAVED_SESSION_SUFFIX, SAVED_SESSION_VERSION, SavedSessionMeta, StoredCalibration,
+            saved_session_bytes,
         };
         let (name, samples, calibration, time_secs) = if let Some(live) = &self.live {
             let pipeline = live.pipeline();
@@ -31,8 +31,8 @@ impl ImulabApp {
                 self.playback.time_secs,
             )
         };
-        let meta = SessionMeta {
-            imulab_session: SESSION_FILE_VERSION,
+        let meta = SavedSessionMeta {
+            imulab_session: SAVED_SESSION_VERSION,
             recording_name: name.clone(),
             playback_time_secs: time_secs,
             calibration: calibration.as_ref().map(StoredCalibration::from),
@@ -56,13 +56,13 @@ impl ImulabApp {
             })
             .collect();
         Some((
-            format!("{stem}{SESSION_FILE_SUFFIX}"),
-            session_bytes(&samples, &meta),
+            format!("{stem}{SAVED_SESSION_SUFFIX}"),
+            saved_session_bytes(&samples, &meta),
         ))
     }
 
     /// Apply a session file's session line once its samples are loaded.
-    pub(super) fn apply_session_meta(&mut self, meta: crate::session_file::SessionMeta) {
+    pub(super) fn apply_saved_session(&mut self, meta: crate::saved_session::SavedSessionMeta) {
         let connect = self.settings.connect.clone();
         self.settings = meta.settings;
         self.settings.connect = connect;
@@ -73,7 +73,7 @@ impl ImulabApp {
             let calibration = match meta
                 .calibration
                 .as_ref()
-                .map(crate::session_file::StoredCalibration::to_calibration)
+                .map(crate::saved_session::StoredCalibration::to_calibration)
             {
                 Some(Ok(c)) => Some(c),
                 Some(Err(e)) => {

@@ -1,4 +1,4 @@
-//! Sessions survive: a running live recording is written through to a journal as it grows, so
+//! Live recordings survive: a running live recording is written through to a journal as it grows, so
 //! closing the window or the tab, a crash or an unplug loses at most the last flush interval;
 //! on the next start the app offers to restore it.
 //!
@@ -25,7 +25,7 @@ use imulab_core::formats::write::{sensors_present, xio_header};
 use super::record::{
     ORIENTATION_HEADER, Recorder, orientation_note, orientation_rows, recording_note, xio_rows,
 };
-use crate::session_file::StoredCalibration;
+use crate::saved_session::StoredCalibration;
 
 /// The version written in [`JournalMeta::imulab_journal`].
 pub const JOURNAL_VERSION: u32 = 1;

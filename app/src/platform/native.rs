@@ -194,24 +194,24 @@ pub fn read_and_parse(
     path: &Path,
     progress: impl FnMut(f64),
 ) -> Result<imulab_core::formats::Recording, String> {
-    read_and_parse_session(path, progress).map(|(recording, _)| recording)
+    read_and_parse_saved_session(path, progress).map(|(recording, _)| recording)
 }
 
 /// [`read_and_parse`], also returning the session line of a session file.
-#[allow(clippy::type_complexity)] // (recording, optional session or its error)
-pub fn read_and_parse_session(
+#[allow(clippy::type_complexity)] // (recording, optional saved session or its error)
+pub fn read_and_parse_saved_session(
     path: &Path,
     progress: impl FnMut(f64),
 ) -> Result<
     (
         imulab_core::formats::Recording,
-        Option<Result<crate::session_file::SessionMeta, String>>,
+        Option<Result<crate::saved_session::SavedSessionMeta, String>>,
     ),
     String,
 > {
     let mut parser = read_into_parser(path, progress)?;
-    let session = parser.take_session();
-    parser.finish().map(|recording| (recording, session))
+    let saved_session = parser.take_saved_session();
+    parser.finish().map(|recording| (recording, saved_session))
 }
 
 /// Feed the file at `path` to a [`Parser`] in [`READ_CHUNK_BYTES`] chunks.

@@ -1,12 +1,13 @@
-//! Session files: a recording saved with the calibration in force, the playback position and
-//! the settings, reopened as it was.
+//! Saved sessions (the file "Save session" writes): a recording saved with the calibration in
+//! force, the playback position and the settings, reopened as it was.
 //!
 //! The file is the x-io CSV layout of the samples (so any tool that reads imulab recordings
-//! reads it) preceded by one comment line, [`SESSION_LINE_PREFIX`] followed by the session's
-//! JSON on one line ([`SessionMeta`]). Core's parser skips `# imulab …` lines, so the samples
-//! load through the same path as any recording; the app's loader picks the JSON up on the way
-//! (see [`MetaSniffer`]) and applies it once the recording is in. The magnetometer columns stay
-//! raw; the calibration is in the JSON (`m_cal = soft_iron · (m_raw − hard_iron)`, µT).
+//! reads it) preceded by one comment line, [`SAVED_SESSION_LINE_PREFIX`] followed by the saved
+//! session's JSON on one line ([`SavedSessionMeta`]). Core's parser skips `# imulab …` lines, so
+//! the samples load through the same path as any recording; the app's loader picks the JSON up on
+//! the way (see [`SavedSessionSniffer`]) and applies it once the recording is in. The
+//! magnetometer columns stay raw; the calibration is in the JSON
+//! (`m_cal = soft_iron · (m_raw − hard_iron)`, µT).
 
 // Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
@@ -19,22 +20,22 @@ use nalgebra::{Matrix3, Vector3};
 use crate::settings::Settings;
 
 /// The first line of a session file starts with this, then the JSON.
-pub const SESSION_LINE_PREFIX: &str = "# imulab session ";
+pub const SAVED_SESSION_LINE_PREFIX: &str = "# imulab session ";
 
-/// The version written in [`SessionMeta::imulab_session`]; files of a newer version are
+/// The version written in [`SavedSessionMeta::imulab_session`]; files of a newer version are
 /// refused with a message (older versions are read).
-pub const SESSION_FILE_VERSION: u32 = 1;
+pub const SAVED_SESSION_VERSION: u32 = 1;
 
 /// Suggested file name suffix (it is a CSV file).
-pub const SESSION_FILE_SUFFIX: &str = ".imulab.csv";
+pub const SAVED_SESSION_SUFFIX: &str = ".imulab.csv";
 
 /// Longest session line read, bytes (settings and a calibration are a few kilobytes).
-const MAX_META_LINE_BYTES: usize = 256 * 1024;
+const MAX_SAVED_SESSION_LINE_BYTES: usize = 256 * 1024;
 
 /// What a session file records besides the samples.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SessionMeta {
-    /// File format version ([`SESSION_FILE_VERSION`]).
+pub struct SavedSessionMeta {
+    /// File format version ([`SAVED_SESSION_VERSION`]).
     pub imulab_session: u32,
     /// The recording's name when it was saved (shown instead of the session file's name).
     pub recording_name: String,
@@ -135,13 +136,13 @@ impl StoredCalibration {
 }
 
 /// The session file's bytes: the session line, then the x-io CSV of `samples`.
-pub fn session_bytes(samples: &[ImuSample], meta: &SessionMeta) -> Vec<u8> {
+pub fn saved_session_bytes(samples: &[ImuSample], meta: &SavedSessionMeta) -> Vec<u8> {
     // serde_json writes a struct without line breaks (strings escape theirs), so the JSON is
     // one line; it cannot fail for these plain types, but say so in the file if it ever did.
     let json = serde_json::to_string(meta)
         .unwrap_or_else(|e| format!("{{\"error\":\"cannot write the session: {e}\"}}"));
     let mut out = String::with_capacity(json.len() + 64 + samples.len() * 120);
-    out.push_str(SESSION_LINE_PREFIX);
+    out.push_str(SAVED_SESSION_LINE_PREFIX);
     out.push_str(&json);
     out.push('\n');
     out.push_str(&xio_csv_string(samples, &CsvWriteOptions::default()));
@@ -152,17 +153,17 @@ pub fn session_bytes(samples: &[ImuSample], meta: &SessionMeta) -> Vec<u8> {
 ///
 /// # Errors
 /// Not a session line, malformed JSON, or a version newer than this build reads.
-pub fn parse_meta_line(line: &[u8]) -> Result<SessionMeta, String> {
+pub fn parse_saved_session_line(line: &[u8]) -> Result<SavedSessionMeta, String> {
     let text = std::str::from_utf8(line).map_err(|_| "the session line is not UTF-8")?;
     let json = text
         .trim_end_matches(['\r', '\n'])
-        .strip_prefix(SESSION_LINE_PREFIX)
+        .strip_prefix(SAVED_SESSION_LINE_PREFIX)
         .ok_or("not a session line")?;
-    let meta: SessionMeta =
+    let meta: SavedSessionMeta =
         serde_json::from_str(json).map_err(|e| format!("the session line is malformed: {e}"))?;
-    if meta.imulab_session > SESSION_FILE_VERSION {
+    if meta.imulab_session > SAVED_SESSION_VERSION {
         return Err(format!(
-            "session file version {} is newer than this imulab reads ({SESSION_FILE_VERSION})",
+            "session file version {} is newer than this imulab reads ({SAVED_SESSION_VERSION})",
             meta.imulab_session
         ));
     }
@@ -172,13 +173,13 @@ pub fn parse_meta_line(line: &[u8]) -> Result<SessionMeta, String> {
 /// Watches the first bytes of a file as they stream past for a session line (the loader feeds
 /// it every chunk; it stops looking after the first line).
 #[derive(Debug, Default)]
-pub struct MetaSniffer {
+pub struct SavedSessionSniffer {
     first_line: Vec<u8>,
     done: bool,
-    result: Option<Box<Result<SessionMeta, String>>>,
+    result: Option<Box<Result<SavedSessionMeta, String>>>,
 }
 
-impl MetaSniffer {
+impl SavedSessionSniffer {
     /// Look at the next chunk of the file.
     pub fn feed(&mut self, chunk: &[u8]) {
         if self.done {
@@ -186,10 +187,10 @@ impl MetaSniffer {
         }
         let end = chunk.iter().position(|&b| b == b'\n');
         let take = end.unwrap_or(chunk.len());
-        let room = MAX_META_LINE_BYTES.saturating_sub(self.first_line.len());
+        let room = MAX_SAVED_SESSION_LINE_BYTES.saturating_sub(self.first_line.len());
         self.first_line
             .extend_from_slice(chunk.get(..take.min(room)).unwrap_or_default());
-        let prefix = SESSION_LINE_PREFIX.as_bytes();
+        let prefix = SAVED_SESSION_LINE_PREFIX.as_bytes();
         let n = self.first_line.len().min(prefix.len());
         if self.first_line.get(..n) != prefix.get(..n) {
             // Not a session file (a gzip file, a plain recording): stop looking.
@@ -197,13 +198,13 @@ impl MetaSniffer {
             self.first_line = Vec::new();
             return;
         }
-        if end.is_some() || self.first_line.len() >= MAX_META_LINE_BYTES {
+        if end.is_some() || self.first_line.len() >= MAX_SAVED_SESSION_LINE_BYTES {
             self.done = true;
             self.result = Some(Box::new(if end.is_some() {
-                parse_meta_line(&self.first_line)
+                parse_saved_session_line(&self.first_line)
             } else {
                 Err(format!(
-                    "the session line is longer than {MAX_META_LINE_BYTES} bytes"
+                    "the session line is longer than {MAX_SAVED_SESSION_LINE_BYTES} bytes"
                 ))
             }));
             self.first_line = Vec::new();
@@ -212,7 +213,7 @@ impl MetaSniffer {
 
     /// The session found, if the file starts with a session line (`Err`: it did, but the line
     /// could not be read; the samples still load).
-    pub fn finish(self) -> Option<Result<SessionMeta, String>> {
+    pub fn finish(self) -> Option<Result<SavedSessionMeta, String>> {
         self.result.map(|r| *r)
     }
 }
