@@ -87,7 +87,7 @@ fn typed_angles_drive_every_readout() {
         &h,
         &angles_text(*rep.euler_deg.extrinsic.get(EulerSequence::XYZ)),
     );
-    // Independent check of the core numbers the readouts show: C_RPY of the seed (Eqn. 24).
+    // Independent check of the core numbers the readouts show: C_RPY of NXP's guide (10.1 Eqn. 24).
     let c = imulab_core::rotation::frame::c_rpy(
         deg[0].to_radians(),
         deg[1].to_radians(),

@@ -1,6 +1,7 @@
 //! The Euler-angles tab: three angles in any of the 12 sequences, intrinsic or extrinsic, the
 //! device rotating with them, the intermediate frames and gimbal rings in the view, and every
-//! representation of the result (seed section 10.1 and 10.2).
+//! representation of the result, as NXP's Sensor Fusion Library user guide writes them (section
+//! 10.1, Euler angles and rotation matrices; section 10.2, quaternions).
 //!
 //! Meaning (core's [`imulab_core::rotation::quat_from_euler`]): intrinsic `(i, j, k)` with
 //! `(a, b, c)` is `earth_from_body = R_i(a)·R_j(b)·R_k(c)` (about the moving axes); extrinsic is
@@ -62,7 +63,7 @@ pub fn active_formula(sequence: EulerSequence, kind: EulerKind) -> String {
     }
 }
 
-/// The seed's frame-rotation matrix `C(angle)` about one axis (10.1 Eqns. 7, 17, 23).
+/// The frame-rotation matrix `C(angle)` about one axis (NXP's guide, 10.1 Eqns. 7, 17, 23).
 fn frame_rotation(axis: usize, angle_rad: f64) -> [[f64; 3]; 3] {
     match axis {
         0 => frame::frame_rotation_x(angle_rad),
@@ -71,7 +72,7 @@ fn frame_rotation(axis: usize, angle_rad: f64) -> [[f64; 3]; 3] {
     }
 }
 
-/// The seed's equation number of `C` about one axis (section 10.1).
+/// The equation number of `C` about one axis in NXP's guide, section 10.1.
 fn frame_equation(axis: usize) -> &'static str {
     match axis {
         0 => "Eqn. 23",
@@ -80,7 +81,7 @@ fn frame_equation(axis: usize) -> &'static str {
     }
 }
 
-/// `body_from_earth` as the product of the seed's elementary frame rotations `C`, and its
+/// `body_from_earth` as the product of the elementary frame rotations `C` (NXP's guide, 10.1), and its
 /// formula: intrinsic `C_k(c)·C_j(b)·C_i(a)`, extrinsic `C_i(a)·C_j(b)·C_k(c)` (the transpose
 /// of the active product, factor by factor).
 pub fn body_from_earth_by_frames(
@@ -281,8 +282,8 @@ fn build_overlay(
     }
 }
 
-/// Every representation of the orientation: q and −q, both matrices with the seed's equation
-/// numbers, axis-angle and rotation vector, and all 24 Euler triplets with gimbal-lock flags.
+/// Every representation of the orientation: q and −q, both matrices with their equation numbers
+/// in NXP's guide, axis-angle and rotation vector, and all 24 Euler triplets with gimbal-lock flags.
 pub fn readouts_ui(
     ui: &mut egui::Ui,
     rep: &Representations,
@@ -321,7 +322,8 @@ pub fn readouts_ui(
 
     section(ui, "earth_from_body (active rotation matrix)");
     ui.weak(format!(
-        "= {} · from q by 10.2 Eqn. 18 (corrected typesetting)",
+        "= {} · from q by 10.2 Eqn. 18 (the guide's printed table garbles some entries; this is the \
+         matrix it means)",
         active_formula(sequence, kind)
     ));
     if sequence == EulerSequence::ZYX && kind == EulerKind::Intrinsic {
@@ -340,7 +342,7 @@ pub fn readouts_ui(
         }
     }
     ui.weak(format!(
-        "= {formula} with the seed's C matrices ({})",
+        "= {formula} with the frame rotations C of 10.1 ({})",
         eqns.join(", ")
     ));
     if sequence == EulerSequence::ZYX && kind == EulerKind::Intrinsic {
@@ -354,7 +356,7 @@ pub fn readouts_ui(
         .map(|(a, b)| (a - b).abs())
         .fold(0.0_f64, f64::max);
     ui.weak(format!(
-        "The product of the seed's C matrices agrees to {diff:.1e} (angles as set)."
+        "The product of these C matrices agrees with the matrix above to {diff:.1e} (angles as set)."
     ));
 
     section(ui, "Axis-angle (10.2 Eqn. 3)");
@@ -437,10 +439,10 @@ mod tests {
     use super::*;
     use imulab_core::rotation::matrix_from_quat;
 
-    /// The product of the seed's frame rotations `C` (Eqns. 7, 17, 23) is the transpose of the
+    /// The product of the guide's frame rotations `C` (10.1 Eqns. 7, 17, 23) is the transpose of the
     /// active `earth_from_body` for every sequence and kind, over a grid of angles.
     #[test]
-    fn seed_frame_products_are_the_transposed_active_rotation() {
+    fn frame_rotation_products_are_the_transposed_active_rotation() {
         let grid = [-170.0_f64, -90.0, -33.0, 0.0, 45.0, 90.0, 120.0];
         for sequence in EulerSequence::ALL {
             for kind in [EulerKind::Intrinsic, EulerKind::Extrinsic] {
@@ -461,15 +463,16 @@ mod tests {
         }
     }
 
-    /// For intrinsic ZYX the product is the seed's `C_RPY` (Eqn. 24), and the formula says so.
+    /// For intrinsic ZYX the product is the guide's `C_RPY` (10.1 Eqn. 24), and the formula says
+    /// so.
     #[test]
     fn intrinsic_zyx_is_c_rpy() {
         let (psi, theta, phi) = (0.3, -0.7, 2.1);
         let (c, formula) =
             body_from_earth_by_frames(EulerSequence::ZYX, EulerKind::Intrinsic, [psi, theta, phi]);
         assert_eq!(formula, "C_x(c)·C_y(b)·C_z(a)");
-        let seed = frame::c_rpy(psi, theta, phi);
-        for (x, y) in c.iter().flatten().zip(seed.iter().flatten()) {
+        let c_rpy = frame::c_rpy(psi, theta, phi);
+        for (x, y) in c.iter().flatten().zip(c_rpy.iter().flatten()) {
             assert!((x - y).abs() < 1e-15);
         }
         assert_eq!(

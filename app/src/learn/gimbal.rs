@@ -174,7 +174,7 @@ impl GimbalTab {
         ui.weak(format!(
             "The quaternions differ by {step:.3}° — they move smoothly, with no special point. \
              The angles read back jump: at the singularity only a combination of a and c is \
-             defined, and the extraction has to choose (core sets c = 0 there)."
+             defined, and the extraction has to choose (imulab sets c = 0 there)."
         ));
     }
 }

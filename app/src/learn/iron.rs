@@ -1,4 +1,5 @@
-//! The hard- and soft-iron tab (seed section 11): true field directions on a sphere, deformed by
+//! The hard- and soft-iron tab (NXP's Sensor Fusion Library user guide, section 11, hard and soft
+//! iron magnetic compensation): true field directions on a sphere, deformed by
 //! a soft-iron matrix and shifted by a hard-iron offset into the ellipsoid the sensor sees, then
 //! fitted live by core's NXP 10-element fit ([`fit_ten`]), true against recovered.
 //!
@@ -241,7 +242,7 @@ impl IronTab {
     /// The sliders and true against recovered.
     pub fn side_ui(&mut self, ui: &mut egui::Ui) {
         ui.weak(
-            "Section 11: iron near the sensor shifts (hard iron h) and squeezes (soft iron) the \
+            "Iron near the sensor (section 11) shifts (hard iron h) and squeezes (soft iron) the \
              sphere of field directions into an ellipsoid. Sensor reads m = W·b + h.",
         );
         let p = &mut self.params;

@@ -1,6 +1,7 @@
-//! Learn mode: orientation maths for students and teachers (issue 3), following the theory text
-//! (sections 10.1 and 10.2: rotation matrices, Euler angles, quaternions; section 11: hard and
-//! soft iron). Every number shown comes from `imulab_core::rotation` / `calibration`; this module
+//! Learn mode: orientation maths for students and teachers, following NXP's Sensor Fusion
+//! Library user guide (section 10.1, Euler angles and rotation matrices; 10.2, quaternions; 11,
+//! hard and soft iron magnetic compensation): section and equation numbers in the texts are the
+//! guide's, and [`SOURCE_TEXT`] says so on screen. Every number shown comes from `imulab_core::rotation` / `calibration`; this module
 //! only lays them out and draws them.
 //!
 //! Sub-tabs, one file each: [`euler`] (angles in any of the 12 sequences and every readout),
@@ -39,6 +40,10 @@ pub struct LearnContext<'a> {
     pub actions: &'a mut Vec<Action>,
 }
 
+/// The source the tabs' section and equation numbers refer to, shown beside the tabs.
+pub const SOURCE_TEXT: &str = "Section and equation numbers: NXP's Sensor Fusion Library user guide \
+     (10.1 Euler angles and rotation matrices, 10.2 quaternions, 11 hard and soft iron)";
+
 /// Below this width (points) Learn mode stacks the views above the readouts instead of side by
 /// side.
 pub const NARROW_WIDTH: f32 = 860.0;
@@ -57,7 +62,7 @@ pub enum LearnTab {
     Interpolation,
     /// `W = qVq*` by quaternion and by matrix.
     Vector,
-    /// Hard and soft iron (section 11).
+    /// Hard and soft iron (NXP's guide, section 11).
     Iron,
 }
 
@@ -126,6 +131,7 @@ impl LearnMode {
                 for tab in LearnTab::ALL {
                     ui.selectable_value(&mut self.tab, tab, tab.label());
                 }
+                ui.weak(SOURCE_TEXT);
             });
         });
         self.euler.follow(ctx.recorded_earth_from_body);

@@ -1,7 +1,8 @@
 //! The "order matters" tab: two rotations, each given as axis and angle about the fixed earth
 //! axes or as yaw, pitch, roll, applied in both orders side by side. `q2·q1` (the Hamilton
 //! product `q2 ⊗ q1`) applies `q1` first (core's composition rule); `q1·q2` applies `q2` first.
-//! Products by the seed's Eqn. 11 (core's [`hamilton_product`]).
+//! Products by Eqn. 11 of NXP's Sensor Fusion Library user guide, section 10.2 (core's
+//! [`hamilton_product`]).
 
 use std::sync::Arc;
 

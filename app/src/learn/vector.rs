@@ -1,7 +1,8 @@
 //! The vector-rotation tab: a vector `V` with body-frame coordinates, rotated by the Euler tab's
-//! orientation `q = earth_from_body` into its earth-frame coordinates `W = q·V·q*` (seed 10.2,
-//! two Eqn. 11 products with `V = (0, v)`), and the same by the matrix (`W = R·V`), with the
-//! operation counts of the seed's Table 26 counted by core ([`ops::table26_counts`]).
+//! orientation `q = earth_from_body` into its earth-frame coordinates `W = q·V·q*` (NXP's Sensor
+//! Fusion Library user guide, section 10.2: two Eqn. 11 products with `V = (0, v)`), and the same
+//! by the matrix (`W = R·V`), with the guide's operation counts (its Table 26) beside those of
+//! imulab's own code ([`ops::table26_counts`]).
 
 use imulab_core::rotation::{
     axis_angle_between, axis_angle_from_quat, matrix_from_quat, ops, quat_to_wxyz,
@@ -105,7 +106,10 @@ impl VectorTab {
         }
 
         section(ui, "Operation counts (Table 26)");
-        ui.weak("Counted by running core's code on counting numbers, not copied.");
+        ui.weak(
+            "Counted by running imulab's rotation code on numbers that count every operation, \
+             beside the counts the guide gives.",
+        );
         let [qp, mp, mv, full, pure] = self.counts;
         let text = |c: ops::OpCount| format!("{} mul + {} add = {}", c.mul, c.add, c.total());
         egui::Grid::new("learn_ops_grid")
@@ -115,9 +119,9 @@ impl VectorTab {
             .show(ui, |ui| {
                 ui.label(egui::RichText::new("operation").strong());
                 ui.label(egui::RichText::new("counted").strong());
-                ui.label(egui::RichText::new("seed").strong());
+                ui.label(egui::RichText::new("NXP guide").strong());
                 ui.end_row();
-                for (name, c, seed) in [
+                for (name, c, guide) in [
                     ("quaternion × quaternion", qp, "28"),
                     ("matrix × matrix", mp, "45"),
                     ("matrix × vector (W = R·V)", mv, "15"),
@@ -126,12 +130,12 @@ impl VectorTab {
                 ] {
                     ui.label(name);
                     value_label(ui, &text(c));
-                    ui.label(seed);
+                    ui.label(guide);
                     ui.end_row();
                 }
             });
         ui.weak(
-            "The seed's 52 is the full 56 less the 4 multiplications by V0 = 0. To rotate many \
+            "The guide's 52 is the full 56 less the 4 multiplications by V0 = 0. To rotate many \
              vectors, build R once (from q, 10.2 Eqn. 18) and pay 15 per vector; to compose \
              rotations, quaternions are cheaper (28 vs 45) and need 4 numbers instead of 9.",
         );
