@@ -26,8 +26,10 @@ fn frames() -> Vec<Vec<u8>> {
     (1..=n).map(|k| sim.poll(k as f64 * FRAME_SECS)).collect()
 }
 
-// Counting a few hundred kilobytes once, outside the measurement: no crate for it.
-#[allow(clippy::naive_bytecount)]
+#[expect(
+    clippy::naive_bytecount,
+    reason = "counting a few hundred kilobytes once, outside the measurement: no crate for it"
+)]
 fn bench(c: &mut Criterion) {
     let frames = frames();
     let lines: usize = frames

@@ -181,10 +181,7 @@ impl InternalsPoint {
         {
             flags |= Self::HAS_BIAS;
             // Plotting precision.
-            #[allow(clippy::cast_possible_truncation)]
-            {
-                bias = [b.x as f32, b.y as f32, b.z as f32];
-            }
+            bias = [b.x as f32, b.y as f32, b.z as f32];
         }
         for (has, on, value) in [
             (Self::HAS_REST, Self::REST, i.rest),
@@ -371,10 +368,7 @@ impl FilterBank {
                 && let Some(d) = point.diff_deg.get_mut(i - 1)
             {
                 // Plotting precision.
-                #[allow(clippy::cast_possible_truncation)]
-                {
-                    *d = shown.angle_to(&f.earth_from_body()).to_degrees() as f32;
-                }
+                *d = shown.angle_to(&f.earth_from_body()).to_degrees() as f32;
             }
         }
         point

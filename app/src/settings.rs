@@ -107,8 +107,10 @@ impl Mode {
 }
 
 /// Which panels are shown and how the views behave.
-// Independent on/off switches of a settings form, not a state machine.
-#[allow(clippy::struct_excessive_bools)]
+#[expect(
+    clippy::struct_excessive_bools,
+    reason = "independent on/off switches of a settings form, not a state machine"
+)]
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct Settings {
@@ -170,8 +172,10 @@ pub struct ConnectSettings {
 mod earth_frame_name {
     use imulab_core::filter::EarthFrame;
 
-    // serde's `with` signature takes the field by reference.
-    #[allow(clippy::trivially_copy_pass_by_ref)]
+    #[expect(
+        clippy::trivially_copy_pass_by_ref,
+        reason = "serde's `with` signature takes the field by reference"
+    )]
     pub fn serialize<S: serde::Serializer>(frame: &EarthFrame, s: S) -> Result<S::Ok, S::Error> {
         s.serialize_str(frame.name())
     }

@@ -170,7 +170,10 @@ fn check(case: &str, path: &Path, expect: &Expect) -> Vec<String> {
 }
 
 /// Largest peak resident set of any child process waited for so far, bytes.
-#[allow(unsafe_code)]
+#[expect(
+    unsafe_code,
+    reason = "getrusage is a libc call; the block says why it is sound"
+)]
 fn children_peak_rss_bytes() -> u64 {
     // SAFETY: getrusage only writes into the zero-initialised struct we pass; RUSAGE_CHILDREN
     // is a valid `who`. No other memory is touched.

@@ -59,9 +59,7 @@ impl Clouds {
                 if *s != PointStatus::Used || !r.is_finite() {
                     -1.0
                 } else {
-                    #[allow(clippy::cast_possible_truncation)]
-                    let v = (r.abs() / scale).min(1.0) as f32;
-                    v
+                    (r.abs() / scale).min(1.0) as f32
                 }
             })
             .collect();
@@ -107,7 +105,6 @@ fn sphere_overlay(field: f64, generation: u64) -> Overlay {
         ..Overlay::default()
     };
     if field.is_finite() && field > 0.0 {
-        #[allow(clippy::cast_possible_truncation)]
         let r = field as f32;
         overlay.push_ellipsoid_wireframe(
             glam::Vec3::ZERO,

@@ -142,12 +142,10 @@ pub fn map_ui(
     let painter = ui.painter_at(rect);
     painter.rect_filled(rect, 2.0, egui::Color32::from_gray(25));
     let to_screen = |fx: f64, fy: f64| {
-        #[allow(clippy::cast_possible_truncation)]
-        let p = egui::pos2(
+        egui::pos2(
             rect.left() + (fx as f32) * rect.width(),
             rect.top() + (fy as f32) * rect.height(),
-        );
-        p
+        )
     };
     for region in 0..100 {
         let (lo, hi, sectors, first) = band(region);
@@ -281,7 +279,6 @@ pub fn thresholds_ui(ui: &mut egui::Ui, report: &CalibrationReport) {
         } else {
             0.0
         };
-        #[allow(clippy::cast_possible_truncation)]
         let bar = egui::ProgressBar::new(fill as f32)
             .fill(metric_color(m.value_percent, m.limit_percent))
             .text(metric_text(&m));

@@ -76,7 +76,6 @@ fn histogram(ui: &mut egui::Ui, bins: &[u32; HISTOGRAM_BINS], range: f64, unit: 
         if count == 0 {
             continue;
         }
-        #[allow(clippy::cast_precision_loss)]
         let h = (count as f32 / max as f32) * (rect.height() - 2.0);
         let x0 = rect.left() + k as f32 * w;
         let bar = egui::Rect::from_min_max(

@@ -26,7 +26,6 @@ pub fn fmt_sig(v: f64) -> String {
     if v == 0.0 {
         return "0".to_owned();
     }
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let digits = (1.0 - v.abs().log10().floor()).clamp(0.0, 9.0) as usize;
     format!("{v:.digits$}")
 }

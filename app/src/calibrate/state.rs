@@ -236,7 +236,6 @@ pub fn spatially_thin(points: &[Vector3<f64>], max_points: usize) -> Vec<usize> 
             } else {
                 0.0
             };
-            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
             let c = ((f * g as f64).floor().max(0.0) as usize).min(g - 1);
             id = id * g + c;
         }
@@ -563,7 +562,6 @@ fn summarise(
         sum += r * r;
         n += 1;
         let f = f64::midpoint(r / range, 1.0) * HISTOGRAM_BINS as f64;
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let bin = (f.floor().max(0.0) as usize).min(HISTOGRAM_BINS - 1);
         if let Some(h) = histogram.get_mut(bin) {
             *h += 1;

@@ -35,8 +35,10 @@ pub struct Cli {
 }
 
 /// The subcommands.
-// The doc comments below are clap's `--help` text: plain words, not Markdown.
-#[allow(clippy::doc_markdown)]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the doc comments below are clap's --help text: plain words, not Markdown"
+)]
 #[derive(Debug, Subcommand)]
 pub enum CliCommand {
     /// Print a JSON summary of a recording: format, samples, duration, rate, sensors, units,

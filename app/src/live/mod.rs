@@ -176,8 +176,10 @@ impl SourceRequest {
 
 /// Which kinds of [`SourceRequest`] this build can open (the Connect menu greys out the rest
 /// and says why).
-// Independent capabilities of a platform, not a state machine.
-#[allow(clippy::struct_excessive_bools)]
+#[expect(
+    clippy::struct_excessive_bools,
+    reason = "independent capabilities of a platform, not a state machine"
+)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Availability {
     /// Native serial ports.

@@ -439,10 +439,8 @@ impl LiveSource for SimDevice {
         let rate = self.config.rate_hz;
         let elapsed = (now_secs - start).max(0.0);
         // Samples due: sample k is sent once its time k/rate has come.
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let due = (elapsed * rate).floor() as u64 + 1;
         let mut backlog = due.saturating_sub(self.emitted);
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let max_backlog = (MAX_BACKLOG_SECS * rate) as u64;
         if backlog > max_backlog {
             // A stall: skip the wall time, not the samples (the stream just pauses).
@@ -451,7 +449,6 @@ impl LiveSource for SimDevice {
             self.skipped_secs += skip;
             backlog = max_backlog;
         }
-        #[allow(clippy::cast_possible_truncation)]
         let n = (backlog as usize).min(MAX_SAMPLES_PER_POLL);
         let mut samples = Vec::with_capacity(n);
         while samples.len() < n {

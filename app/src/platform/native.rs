@@ -198,7 +198,6 @@ pub fn read_and_parse(
 }
 
 /// [`read_and_parse`], also returning the session line of a session file.
-#[allow(clippy::type_complexity)] // (recording, optional saved session or its error)
 pub fn read_and_parse_saved_session(
     path: &Path,
     progress: impl FnMut(f64),

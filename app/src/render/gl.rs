@@ -9,7 +9,10 @@
 //! uploaded into the bound buffers (the counts are the uploaded lengths); vertex attribute
 //! pointers are offsets into the bound buffer, checked against its stride. Raw pointers are
 //! never formed here.
-#![allow(unsafe_code)]
+#![expect(
+    unsafe_code,
+    reason = "glow declares every OpenGL call `unsafe fn`; each block says why it is sound"
+)]
 
 use eframe::egui_glow::ShaderVersion;
 use eframe::glow::{self, HasContext as _};

@@ -1,5 +1,10 @@
 //! Helpers shared by the app's integration tests.
-#![allow(dead_code)] // Each test binary uses a different subset.
+// Each test binary uses a different subset, so in some of them a helper is unused and in others
+// none is: an `expect` would be unfulfilled there.
+#![allow(
+    dead_code,
+    reason = "each test binary uses a different subset of the helpers"
+)]
 
 use std::fmt::Write as _;
 

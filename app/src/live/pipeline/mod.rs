@@ -334,9 +334,7 @@ impl LivePipeline {
             600.0
         };
         // In range by the clamp; truncation is intended.
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let n = (rate * secs).clamp(100.0, HISTORY_MAX_SAMPLES as f64) as usize;
-        n
+        (rate * secs).clamp(100.0, HISTORY_MAX_SAMPLES as f64) as usize
     }
 
     /// The samples kept, oldest first.
