@@ -7,19 +7,20 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 // One module per subcommand; they share `common` (standard output, read warnings, the serial
-// pipeline) and `stream` (a recording read a chunk at a time), never each other's code.
+// pipeline) and `stream` (a recording read a chunk at a time), never each other's code
+// (tests/tests/architecture.rs checks it).
 pub mod calibrate;
 mod common;
 pub mod convert;
 pub mod fuse;
-mod info;
-mod journal_record;
-mod open;
-mod ports;
+pub mod info;
+pub mod journal_record;
+pub mod open;
+pub mod ports;
 pub mod record;
 pub mod send_cal;
-mod simulate;
-mod soak;
+pub mod simulate;
+pub mod soak;
 pub mod stream;
 
 pub use open::run_gui;
