@@ -1,4 +1,4 @@
-//! Soak (issue 7, "Long runs"): an hour of the simulated device at 1 kHz through the app's live
+//! Soak ("Long runs" in RELIABILITY.md): an hour of the simulated device at 1 kHz through the app's live
 //! pipeline, headless and sped up with a simulated clock. Every simulated minute it prints the
 //! process's memory (`VmRSS`/`VmHWM` from `/proc/self/status`), the length of every buffer that
 //! grows with the stream ([`imulab_app::live::soak::BufferSizes`]), the orientation's error

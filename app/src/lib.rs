@@ -9,8 +9,8 @@
 //! [`bridge::Bridge`] clone for `window.imulab`) or [`ImulabApp::from_parts`] /
 //! [`ImulabApp::new_for_tests`] (tests without a creation context).
 
-// No panic on any input (issue 7): `unwrap` is linted workspace-wide; here also `expect` and
-// `panic!` outside tests, so each one left is an `#[allow]` with its reason beside it.
+// No panic on any input: `unwrap` is linted workspace-wide; here also `expect` and `panic!`
+// outside tests.
 #![cfg_attr(not(test), warn(clippy::expect_used, clippy::panic))]
 
 pub mod app;

@@ -8,7 +8,7 @@
 //!   file dialog and reads + parses the file, a browser file picker callback) reports progress
 //!   and its [`Outcome`] through a shared slot the app polls each frame.
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use std::sync::{Arc, Mutex, PoisonError};

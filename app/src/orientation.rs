@@ -1,5 +1,5 @@
 //! Orientation of a whole recording, computed progressively so a large file never blocks a frame,
-//! and the filters behind it (issue 6): up to [`MAX_FILTERS`] filters of core's registry
+//! and the filters behind it: up to [`MAX_FILTERS`] filters of core's registry
 //! ([`imulab_core::filter::FILTERS`], built by name with
 //! [`imulab_core::filter::build_filter`]) run side by side on the same samples.
 //!

@@ -1,4 +1,4 @@
-//! A reference orientation beside the recording (issue 6): BROAD's truth file, an orientation
+//! A reference orientation beside the recording: BROAD's truth file, an orientation
 //! CSV (`Time (s),W,X,Y,Z`, as `imulab fuse` writes it) or the simulator's truth of the
 //! embedded demo, and every running filter scored against it as BROAD does
 //! ([`imulab_core::filter::metrics`]).

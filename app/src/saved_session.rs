@@ -9,7 +9,7 @@
 //! magnetometer columns stay raw; the calibration is in the JSON
 //! (`m_cal = soft_iron · (m_raw − hard_iron)`, µT).
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use imulab_core::calibration::{FitModel, MagCalibration};

@@ -73,7 +73,7 @@ pub enum Mode {
     /// Play a recording: the device, readouts, point cloud and plots.
     #[default]
     View,
-    /// The magnetometer calibration session.
+    /// Calibrate the magnetometer: fit hard and soft iron, apply, export, send to the device.
     Calibrate,
     /// Orientation maths for students and teachers.
     Learn,

@@ -1,5 +1,5 @@
-//! `imulab convert`: every input form against rotations known in closed form, the JSON layout of
-//! issue 3, and one-line errors with a non-zero exit.
+//! `imulab convert`: every input form against rotations known in closed form, the JSON layout
+//! (`Representations`), and one-line errors with a non-zero exit.
 
 use std::process::Command;
 

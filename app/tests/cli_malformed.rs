@@ -1,4 +1,4 @@
-//! The malformed-file corpus (issue 7) through the real `imulab` binary: `info`, `fuse` and
+//! The malformed-file corpus through the real `imulab` binary: `info`, `fuse` and
 //! `calibrate` on empty, binary, UTF-16 (with a byte-order mark: read, also gzipped, tab-delimited
 //! as Excel's "Unicode text", with an unpaired surrogate; without one: refused), UTF-8 BOM, CRLF,
 //! mixed delimiters, header-only, over-long lines, truncated gzip and a 2 GiB sparse file.

@@ -1,4 +1,4 @@
-//! Sessions survive a real `kill -9` (issue 7): a child `imulab journal-record` (the hidden
+//! Live recordings survive a real `kill -9`: a child `imulab journal-record` (the hidden
 //! subcommand: the simulated device through a live session recording with the native journal,
 //! a frame every 1/60 s on the wall clock, as the app runs it) is killed with SIGKILL in the
 //! middle of a recording; the restore path of the next start (the native store's `pending`,

@@ -1,4 +1,4 @@
-//! Issue 5 leftovers: the x-IMU3 earth-frame setting (the device's "AHRS axes convention" is
+//! Live recording details: the x-IMU3 earth-frame setting (the device's "AHRS axes convention" is
 //! not in its stream) and the recording of an orientation-only device, replayed through the
 //! normal loader. Truth: orientations built here from explicit rotation matrices, and the
 //! quaternions the test itself sends.

@@ -1,4 +1,4 @@
-//! A short soak (issue 7, "Long runs"; the hour-long one is `examples/soak.rs`, figures in
+//! A short soak ("Long runs"; the hour-long one is `examples/soak.rs`, figures in
 //! RELIABILITY.md): three simulated minutes of the simulated device, with a garbage line every
 //! second, through a live session with small bounds, so that every buffer reaches its bound
 //! and the checks see it stay there: history, full-resolution plot trace, decimated overview,

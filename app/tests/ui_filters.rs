@@ -1,4 +1,4 @@
-//! The filter picker (issue 6, app side): built from core's registry, live parameter editing,
+//! The filter picker (the app's side): built from core's registry, live parameter editing,
 //! internal-state readouts, up to three filters at once (ghost models and the difference
 //! plot), the choice persisted, applied to playback and live. Truth: core's filters run
 //! directly over the same samples with the same parameters, and the simulator's orientation.

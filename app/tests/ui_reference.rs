@@ -1,4 +1,4 @@
-//! A reference orientation beside the recording (issue 6): the demo's simulator truth with no
+//! A reference orientation beside the recording: the demo's simulator truth with no
 //! file, a reference file through `window.imulab`'s command (another earth frame, detected),
 //! the RMSE table and the status against core's metrics computed here independently (core's
 //! filter run directly, core's `broad_errors`), the error plot, and the checkbox of a yes/no

@@ -1,4 +1,4 @@
-//! Sessions survive (issue 7): a live recording written through to the native journal, the app
+//! Live recordings survive: a live recording written through to the native journal, the app
 //! "killed" mid-recording (dropped without stopping), a new app finds the journal, shows the
 //! restore prompt, and Restore loads the same samples as a recording, with the calibration in
 //! force re-applied; Discard deletes it; a recording stopped normally leaves no journal. Time is

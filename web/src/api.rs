@@ -1,6 +1,6 @@
 //! `window.imulab`: the page's embedding and test API (see the crate docs).
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use std::cell::RefCell;

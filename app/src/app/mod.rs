@@ -73,7 +73,7 @@ pub struct ImulabApp {
     empty_cloud: PointCloud,
     learn: crate::learn::LearnMode,
     calibrate: crate::calibrate::CalibrateMode,
-    /// The live device session (issue 5); while open the Orientation mode shows it.
+    /// The live device session; while open the Orientation mode shows it.
     live: Option<crate::live::LiveSession>,
     /// The live samples the Calibrate mode works on while live (a snapshot, retaken on request).
     live_snapshot: Option<LiveSnapshot>,

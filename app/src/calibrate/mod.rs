@@ -1,4 +1,4 @@
-//! Calibrate mode: the magnetometer calibration session (issue 4). Every number shown comes
+//! Calibrate mode: calibrating the magnetometer of a recording. Every number shown comes
 //! from `imulab_core::calibration`; the model everywhere is
 //! `m_cal = soft_iron · (m_raw − hard_iron)`.
 //!

@@ -1,4 +1,4 @@
-//! What the calibration session fits and what it found: the input points taken from the
+//! What the Calibrate mode fits and what it found: the input points taken from the
 //! recording (thinned to a bounded count), the options, the user's exclusions and the cached
 //! results. Everything is recomputed only when its [`FitKey`] changes, never per frame.
 

@@ -1,5 +1,5 @@
 //! `imulab calibrate`: magnetometer calibration of a recording or a headerless `x,y,z` dump,
-//! printed as a summary, as issue 4's JSON object, or exported in another convention.
+//! printed as a summary, as one JSON object, or exported in another convention.
 //!
 //! Model everywhere: `m_cal = soft_iron · (m_raw − hard_iron)`. Units are the recording's: µT
 //! for recordings with a known magnetometer unit, raw counts for headerless dumps (the
@@ -28,7 +28,7 @@ pub struct CalibrateArgs {
     pub model: String,
     /// Known field strength in the readings' units (µT, or counts for a raw dump).
     pub field: Option<f64>,
-    /// Print issue 4's JSON object instead of the summary.
+    /// Print the calibration as one JSON object (core's JSON export) instead of the summary.
     pub json: bool,
     /// Export format name (see [`ExportFormat::name`]).
     pub export: Option<String>,

@@ -3,7 +3,7 @@
 //! parsing of the input text lives in core (`rotation::convert::convert_input`, fuzzed there);
 //! this is the CLI's thin wrapper. Degrees at this edge only; core works in radians.
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 pub use imulab_core::rotation::convert::{

@@ -9,7 +9,7 @@ use crate::live;
 /// Time between two frames of [`run`], as the app's 60 frames a second.
 const JOURNAL_FRAME: Duration = Duration::from_micros(16_667);
 
-/// `imulab journal-record` (hidden, the kill test of issue 7): the simulated device at
+/// `imulab journal-record` (hidden, for the journal kill test): the simulated device at
 /// `rate_hz` through a [`live::LiveSession`] recording with the native journal
 /// ([`crate::platform::FileJournal`] in [`crate::platform::journal_dir`]) as the app runs it,
 /// one [`live::LiveSession::step`] a frame on a wall clock. Each frame prints

@@ -215,7 +215,7 @@ pub enum CliCommand {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Soak test (issue 7): the simulated device through a live session for MINUTES of
+    /// Soak test: the simulated device through a live session for MINUTES of
     /// simulated time, sped up; memory and buffer lengths every simulated minute, exit 1 when a
     /// check fails. Figures in RELIABILITY.md.
     #[command(hide = true)]
@@ -239,7 +239,7 @@ pub enum CliCommand {
         #[arg(long, default_value_t = 10.0)]
         window: f64,
     },
-    /// Journal test (issue 7): record the simulated device in real time through a live
+    /// Journal test: record the simulated device in real time through a live
     /// session with the app's write-through journal on ($IMULAB_JOURNAL_DIR, else the app's
     /// data directory), a frame every 1/60 s, printing one line per frame (`frame N wall_secs
     /// T recorded N last_secs T journaled N`) so that a test can kill it (SIGKILL) and compare

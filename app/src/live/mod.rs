@@ -1,6 +1,5 @@
-//! Live devices (issue 5, first slice): a transport-independent pipeline from bytes to
-//! samples, orientation, a live calibration and a serial console; a simulated device; and
-//! recording to the x-io CSV layout.
+//! Live devices: a transport-independent pipeline from bytes to samples, orientation, a live
+//! calibration and a serial console; a simulated device; and recording to the x-io CSV layout.
 //!
 //! ```text
 //! LiveSource::poll(now_secs)  →  bytes  →  LivePipeline::feed  →  StreamParser (core)
@@ -21,7 +20,7 @@ mod record;
 mod sendcal;
 mod session;
 mod sim;
-// Long runs: the decimated plot history and the soak's buffer report (issue 7).
+// Long runs: the decimated plot history and the soak's buffer report.
 mod overview;
 pub mod soak;
 pub mod ui;

@@ -6,7 +6,7 @@
 //! and the stride doubles, so an hour at 1 kHz is a point every 0.5–1 s. The plots thin what
 //! they draw to a few hundred points per line anyway, by the same kind of stride.
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use crate::orientation::TracePoint;

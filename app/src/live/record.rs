@@ -9,7 +9,7 @@
 //! [`OrientationCsvReader`] and replay shows them as the device sent them, not fused.
 //! (A stream with samples records the samples; its device orientations are not in the file.)
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use imulab_core::calibration::MagCalibration;

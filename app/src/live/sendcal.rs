@@ -27,7 +27,7 @@
 //!   cannot send, or when [`SendCalOptions::timeout_secs`] (default
 //!   [`DEFAULT_TIMEOUT_SECS`]) pass without a confirming echo. Never a silent success.
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use imulab_core::calibration::MagCalibration;

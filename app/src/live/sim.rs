@@ -8,7 +8,7 @@
 //! [`MAX_SAMPLES_PER_POLL`] per poll; after a stall of more than [`MAX_BACKLOG_SECS`] (a
 //! background tab) the device skips ahead in wall time rather than catching up in a burst.
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use std::collections::VecDeque;

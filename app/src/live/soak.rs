@@ -1,4 +1,4 @@
-//! Long runs (issue 7): what a live session holds in memory, and the checks a soak run makes
+//! Long runs: what a live session holds in memory, and the checks a soak run makes
 //! on it. `examples/soak.rs` (an hour of the simulated device at 1 kHz, headless and sped up)
 //! and `tests/live_soak.rs` (a few simulated minutes) drive a [`LiveSession`] with a simulated
 //! clock and read [`LiveSession::buffer_sizes`] every simulated minute.
@@ -6,7 +6,7 @@
 //! Every buffer that could grow with the length of a stream is listed in [`BufferSizes`] with
 //! its bound; [`BufferSizes::check`] says which one is over it.
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use super::{

@@ -1,4 +1,4 @@
-//! The filter picker (issue 6), at the top of the side panel: up to
+//! The filter picker, at the top of the side panel: up to
 //! [`crate::orientation::MAX_FILTERS`] filters from core's registry, each 6D or 9D with its
 //! parameters edited live; the internal state of each (gyro bias, rest, disturbance flags and
 //! the filter's own scalars); a plot of each ghost's angle to the primary and a plot of the

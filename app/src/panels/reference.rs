@@ -1,4 +1,4 @@
-//! The reference orientation (issue 6): the "Load reference…" button, what is loaded (frame,
+//! The reference orientation: the "Load reference…" button, what is loaded (frame,
 //! coverage, notes), the RMS error table (filter × total / heading / inclination, BROAD's
 //! metrics) and the error-over-time plot of every running filter (see
 //! [`crate::reference`]). The plot covers the whole recording, decimated once per refresh

@@ -1,6 +1,6 @@
 //! 3D rendering on the GPU through egui paint callbacks (glow on both targets).
 //!
-//! Owned by the render work of issue 2. Public surface the rest of the app relies on:
+//! The public surface the rest of the app relies on:
 //! [`DeviceView`], [`PointCloudView`], [`PointCloud`] and [`mesh::Mesh`].
 //! glam (f32) is used here only; inputs are converted from core's f64 at this boundary.
 //!

@@ -2,7 +2,7 @@
 //! on its own thread into a bounded queue that [`super::LiveSource::poll`] drains, so a slow
 //! frame never loses bytes and a blocked read never freezes the UI.
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 mod net;

@@ -27,7 +27,7 @@
 //! restarted, so a stream that becomes readable (the baud rate fixed) is picked up. The latest
 //! [`BAUD_WINDOW_BYTES`] raw bytes are kept for [`LivePipeline::baud_diagnosis`].
 
-// Bytes from any device reach this module: no indexing (issue 7); tests may index.
+// Bytes from any device reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 mod baud;
