@@ -1,6 +1,7 @@
 //! The dependency rule of ARCHITECTURE.md, checked: core ← app ← web, and `imulab_core` has no
 //! UI, windowing, browser or rendering crate in its dependency tree on any target, and uses no
-//! clock, filesystem or thread.
+//! clock, filesystem or thread; and the rooms of the app crate: the CLI is native-only, nothing
+//! but the binary reaches into it, and its subcommand modules do not import each other.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -159,5 +160,149 @@ fn unsafe_code_only_in_the_gl_module() {
             text.contains("#![forbid(unsafe_code)]"),
             "{crate_root} forbids unsafe"
         );
+    }
+}
+
+/// The source files of `dir` (recursively), each with its code lines: comment lines dropped,
+/// so that docs may name a module without depending on it.
+fn code_lines(dir: &Path) -> Vec<(PathBuf, Vec<String>)> {
+    let mut sources = Vec::new();
+    rust_sources(dir, &mut sources);
+    sources.sort();
+    sources
+        .into_iter()
+        .map(|path| {
+            let text = std::fs::read_to_string(&path).unwrap_or_default();
+            let lines = text
+                .lines()
+                .filter(|line| !line.trim_start().starts_with("//"))
+                .map(str::to_owned)
+                .collect();
+            (path, lines)
+        })
+        .collect()
+}
+
+/// The first path segment of `s` (`fuse` in `fuse::run(…)`; empty for `*`).
+fn first_segment(s: &str) -> &str {
+    s.trim_start()
+        .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .next()
+        .unwrap_or("")
+}
+
+/// The names `line` uses right after `prefix`: `crate::cli::fuse` gives `fuse`,
+/// `use super::{common, stream::FileStream}` gives `common` and `stream`.
+fn names_after<'a>(line: &'a str, prefix: &str) -> Vec<&'a str> {
+    let mut names = Vec::new();
+    for (at, _) in line.match_indices(prefix) {
+        let rest = &line[at + prefix.len()..];
+        match rest.strip_prefix('{') {
+            Some(group) => {
+                let group = group.split('}').next().unwrap_or("");
+                names.extend(group.split(',').map(first_segment));
+            }
+            None => names.push(first_segment(rest)),
+        }
+    }
+    names
+}
+
+fn app_src() -> PathBuf {
+    workspace_root().join("app").join("src")
+}
+
+#[test]
+fn the_cli_is_native_only() {
+    // Every `mod cli` is gated off the browser build: the CLI uses clap, files and threads.
+    let mut declarations = 0;
+    for (path, lines) in code_lines(&app_src()) {
+        for (k, line) in lines.iter().enumerate() {
+            let t = line.trim();
+            if t == "mod cli;" || t == "pub mod cli;" || t.starts_with("pub(crate) mod cli;") {
+                declarations += 1;
+                let gated = lines[..k]
+                    .iter()
+                    .rev()
+                    .take_while(|l| l.trim().starts_with("#["))
+                    .any(|l| l.contains("#[cfg(not(target_arch = \"wasm32\"))]"));
+                assert!(
+                    gated,
+                    "{}: `{t}` must be gated with #[cfg(not(target_arch = \"wasm32\"))]",
+                    path.display()
+                );
+            }
+        }
+    }
+    assert_eq!(declarations, 1, "the app declares its cli module once");
+}
+
+#[test]
+fn only_main_uses_the_cli() {
+    // The CLI sits on top of the app's rooms; nothing in them (least of all `app/`, the GUI's
+    // state) reaches back into it. `cli/` itself and the binary's `main.rs` may.
+    let src = app_src();
+    let cli_dir = src.join("cli");
+    let main = src.join("main.rs");
+    let mut checked_app_dir = false;
+    for (path, lines) in code_lines(&src) {
+        if path.starts_with(&cli_dir) || path == main {
+            continue;
+        }
+        checked_app_dir |= path.starts_with(src.join("app"));
+        let code = lines.join("\n");
+        for prefix in ["crate::", "imulab_app::", "super::"] {
+            assert!(
+                !names_after(&code, prefix).contains(&"cli"),
+                "{} uses `{prefix}cli`: only cli/ and main.rs may",
+                path.display()
+            );
+        }
+    }
+    assert!(checked_app_dir, "app/src/app/ is among the files checked");
+}
+
+/// The modules of `cli/` that every subcommand may use.
+const CLI_SHARED: &[&str] = &["common", "stream"];
+
+#[test]
+fn cli_subcommands_do_not_import_each_other() {
+    // cli/mod.rs has the clap definitions and dispatches; each subcommand module uses the
+    // shared modules (CLI_SHARED) and never another subcommand, nor mod.rs. The shared modules
+    // use no subcommand either.
+    let cli_dir = app_src().join("cli");
+    let files = code_lines(&cli_dir);
+    let modules: Vec<String> = files
+        .iter()
+        .filter_map(|(path, _)| path.file_stem()?.to_str().map(str::to_owned))
+        .filter(|name| name != "mod")
+        .collect();
+    assert!(
+        modules.len() > CLI_SHARED.len() + 5,
+        "cli/ has a module per subcommand: {modules:?}"
+    );
+    for shared in CLI_SHARED {
+        assert!(
+            modules.iter().any(|m| m == shared),
+            "cli/{shared}.rs exists"
+        );
+    }
+    for (path, lines) in &files {
+        let own = path.file_stem().and_then(|s| s.to_str()).unwrap_or("");
+        if own == "mod" {
+            continue;
+        }
+        let code = lines.join("\n");
+        for prefix in ["crate::cli::", "imulab_app::cli::", "super::"] {
+            for name in names_after(&code, prefix) {
+                // `super::*` (a test module of the file itself) names nothing.
+                let allowed = name.is_empty() || name == own || CLI_SHARED.contains(&name);
+                assert!(
+                    allowed,
+                    "cli/{own}.rs uses `{prefix}{name}`: a subcommand module uses only \
+                     {CLI_SHARED:?}, never another subcommand nor cli/mod.rs"
+                );
+            }
+        }
     }
 }
