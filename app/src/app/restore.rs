@@ -169,7 +169,8 @@ impl ImulabApp {
             ui.set_max_width(460.0);
             ui.heading(RESTORE_HEADING);
             ui.label(
-                "imulab was closed (or stopped) while a live recording was running. What was                  recorded up to the last second was kept:",
+                "imulab was closed (or stopped) while a live recording was running. What was \
+                 recorded up to the last second was kept:",
             );
             ui.add_space(4.0);
             for line in meta.describe(now) {
@@ -177,7 +178,8 @@ impl ImulabApp {
             }
             ui.add_space(4.0);
             ui.label(
-                "Restore opens it as a recording (replay it with the playback bar, save it with                  Save session); Discard deletes it.",
+                "Restore opens it as a recording (replay it with the playback bar, save it with \
+                 Save session); Discard deletes it.",
             );
             ui.add_space(6.0);
             ui.horizontal(|ui| {
