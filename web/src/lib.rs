@@ -4,7 +4,7 @@
 //! On load (`#[wasm_bindgen(start)]`) it
 //! - installs a panic hook that shows a readable error over the canvas (`#imulab-error`),
 //! - starts `eframe::WebRunner` (glow, 24-bit depth buffer) on `#imulab-canvas` with
-//!   [`imulab_app::ImulabApp`] connected through an [`imulab_app::bridge::Bridge`],
+//!   `imulab_app::ImulabApp` connected through an `imulab_app::bridge::Bridge`,
 //! - exposes `window.imulab` (see below),
 //! - listens to the hidden file picker `#imulab-file-input`,
 //! - fetches and loads the recording named by the `?data=URL` query parameter.

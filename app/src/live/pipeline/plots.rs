@@ -8,7 +8,8 @@ use super::LivePipeline;
 use crate::orientation::TracePoint;
 
 impl LivePipeline {
-    /// The plot points of the latest samples (at most [`PipelineOptions::trace_points`]),
+    /// The plot points of the latest samples (at most
+    /// [`PipelineOptions::trace_points`](super::PipelineOptions::trace_points)),
     /// oldest first.
     pub fn trace(&self) -> &VecDeque<TracePoint> {
         &self.trace
