@@ -9,8 +9,8 @@
 //! [`bridge::Bridge`] clone for `window.imulab`) or [`ImulabApp::from_parts`] /
 //! [`ImulabApp::new_for_tests`] (tests without a creation context).
 
-// No panic on any input (issue 7): `unwrap` is linted workspace-wide; here also `expect` and
-// `panic!` outside tests, so each one left is an `#[allow]` with its reason beside it.
+// No panic on any input: `unwrap` is linted workspace-wide; here also `expect` and `panic!`
+// outside tests.
 #![cfg_attr(not(test), warn(clippy::expect_used, clippy::panic))]
 
 pub mod app;
@@ -18,20 +18,11 @@ pub mod bridge;
 pub mod calibrate;
 #[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_calibrate;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_convert;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_fuse;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_live;
-#[cfg(not(target_arch = "wasm32"))]
-pub mod cli_stream;
 pub mod convert;
 pub mod demo;
 pub mod learn;
 pub mod live;
+pub mod loaded_recording;
 pub mod loader;
 pub mod orientation;
 pub mod panels;
@@ -39,8 +30,7 @@ pub mod platform;
 pub mod playback;
 pub mod reference;
 pub mod render;
-pub mod session;
-pub mod session_file;
+pub mod saved_session;
 pub mod settings;
 
 pub use app::ImulabApp;

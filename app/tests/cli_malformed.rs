@@ -1,4 +1,4 @@
-//! The malformed-file corpus (issue 7) through the real `imulab` binary: `info`, `fuse` and
+//! The malformed-file corpus through the real `imulab` binary: `info`, `fuse` and
 //! `calibrate` on empty, binary, UTF-16 (with a byte-order mark: read, also gzipped, tab-delimited
 //! as Excel's "Unicode text", with an unpaired surrogate; without one: refused), UTF-8 BOM, CRLF,
 //! mixed delimiters, header-only, over-long lines, truncated gzip and a 2 GiB sparse file.
@@ -170,7 +170,10 @@ fn check(case: &str, path: &Path, expect: &Expect) -> Vec<String> {
 }
 
 /// Largest peak resident set of any child process waited for so far, bytes.
-#[allow(unsafe_code)]
+#[expect(
+    unsafe_code,
+    reason = "getrusage is a libc call; the block says why it is sound"
+)]
 fn children_peak_rss_bytes() -> u64 {
     // SAFETY: getrusage only writes into the zero-initialised struct we pass; RUSAGE_CHILDREN
     // is a valid `who`. No other memory is touched.

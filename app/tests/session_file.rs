@@ -6,8 +6,8 @@ mod common;
 use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
 use imulab_app::bridge::Command;
-use imulab_app::session_file::{
-    MetaSniffer, SESSION_FILE_SUFFIX, SESSION_LINE_PREFIX, parse_meta_line,
+use imulab_app::saved_session::{
+    SAVED_SESSION_LINE_PREFIX, SAVED_SESSION_SUFFIX, SavedSessionSniffer, parse_saved_session_line,
 };
 use imulab_app::settings::Mode;
 use imulab_core::calibration::{CalibrateOptions, calibrate};
@@ -20,7 +20,9 @@ fn harness(app: ImulabApp) -> egui_kittest::Harness<'static, ImulabApp> {
 fn settle(h: &mut egui_kittest::Harness<'static, ImulabApp>) {
     for _ in 0..400 {
         h.run_steps(1);
-        if h.state().session().is_some_and(|s| s.orientation.is_done())
+        if h.state()
+            .recording()
+            .is_some_and(|s| s.orientation.is_done())
             && h.state().bridge().status().loading_progress.is_none()
         {
             return;
@@ -35,7 +37,7 @@ fn a_saved_session_reopens_with_its_calibration_position_and_settings() {
     app.load_demo();
     // The calibration core fits on the demo (known sim truth is checked elsewhere; here only
     // that the same calibration comes back).
-    let samples = app.session().expect("demo").samples().to_vec();
+    let samples = app.recording().expect("demo").samples().to_vec();
     let mag: Vec<_> = samples.iter().filter_map(|s| s.mag_ut).collect();
     let report = calibrate(&mag, None, &CalibrateOptions::default()).expect("fit");
     app.set_mag_calibration(Some(report.calibration.clone()));
@@ -54,9 +56,9 @@ fn a_saved_session_reopens_with_its_calibration_position_and_settings() {
     assert!((saved_time - 7.25).abs() < 1e-9, "{saved_time}");
     // The top bar offers it.
     h.get_by_label(imulab_app::panels::top_bar::SAVE_SESSION_LABEL);
-    let (file_name, bytes) = h.state().session_file().expect("a session to save");
-    assert!(file_name.ends_with(SESSION_FILE_SUFFIX), "{file_name}");
-    assert!(bytes.starts_with(SESSION_LINE_PREFIX.as_bytes()));
+    let (file_name, bytes) = h.state().saved_session_file().expect("a session to save");
+    assert!(file_name.ends_with(SAVED_SESSION_SUFFIX), "{file_name}");
+    assert!(bytes.starts_with(SAVED_SESSION_LINE_PREFIX.as_bytes()));
     let saved_settings = h.state().settings().clone();
     assert_eq!(saved_settings.mode, Mode::Calibrate);
 
@@ -66,19 +68,19 @@ fn a_saved_session_reopens_with_its_calibration_position_and_settings() {
     let mut h2 = harness(fresh);
     settle(&mut h2);
     let app2 = h2.state();
-    let session = app2.session().expect("the session's recording");
-    assert_eq!(session.samples().len(), samples.len());
+    let loaded = app2.recording().expect("the saved session's recording");
+    assert_eq!(loaded.samples().len(), samples.len());
     assert_eq!(
-        session.name,
+        loaded.name,
         imulab_app::demo::DEMO_NAME,
         "the recording's own name"
     );
-    for (a, b) in session.samples().iter().zip(&samples) {
+    for (a, b) in loaded.samples().iter().zip(&samples) {
         assert!((a.time_secs - b.time_secs).abs() < 1e-12);
         let (ma, mb) = (a.mag_ut.expect("mag"), b.mag_ut.expect("mag"));
         assert!((ma - mb).norm() < 1e-9, "raw magnetometer columns kept");
     }
-    let cal = session
+    let cal = loaded
         .mag_calibration
         .as_ref()
         .expect("the calibration in force");
@@ -113,13 +115,13 @@ fn a_saved_session_reopens_with_its_calibration_position_and_settings() {
 
 #[test]
 fn a_plain_recording_is_not_a_session_and_a_broken_session_line_still_loads_the_samples() {
-    let mut sniffer = MetaSniffer::default();
+    let mut sniffer = SavedSessionSniffer::default();
     sniffer.feed(b"Time (s),Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)\n");
     assert!(sniffer.finish().is_none());
 
     // Fed a byte at a time, the line is still found (and its error named).
-    let text = format!("{SESSION_LINE_PREFIX}{{\"imulab_session\": 1, \"oops\"\n1,2,3\n");
-    let mut sniffer = MetaSniffer::default();
+    let text = format!("{SAVED_SESSION_LINE_PREFIX}{{\"imulab_session\": 1, \"oops\"\n1,2,3\n");
+    let mut sniffer = SavedSessionSniffer::default();
     for b in text.as_bytes() {
         sniffer.feed(std::slice::from_ref(b));
     }
@@ -130,16 +132,16 @@ fn a_plain_recording_is_not_a_session_and_a_broken_session_line_still_loads_the_
     assert!(err.contains("malformed"), "{err}");
 
     let newer = format!(
-        "{SESSION_LINE_PREFIX}{{\"imulab_session\": 99, \"recording_name\": \"x\", \
+        "{SAVED_SESSION_LINE_PREFIX}{{\"imulab_session\": 99, \"recording_name\": \"x\", \
          \"playback_time_secs\": 0, \"calibration\": null, \"settings\": {{}}}}"
     );
-    let err = parse_meta_line(newer.as_bytes()).expect_err("too new");
+    let err = parse_saved_session_line(newer.as_bytes()).expect_err("too new");
     assert!(err.contains("newer"), "{err}");
 
     // The app loads the samples of a file whose session line is broken, and says why the
     // rest did not load.
     let csv = format!(
-        "{SESSION_LINE_PREFIX}{{not json Raw: 1,2,3\n{}",
+        "{SAVED_SESSION_LINE_PREFIX}{{not json Raw: 1,2,3\n{}",
         "Time (s),Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)\n\
          0.00,10,20,30\n0.01,11,21,31\n0.02,12,22,32\n"
     );
@@ -147,8 +149,8 @@ fn a_plain_recording_is_not_a_session_and_a_broken_session_line_still_loads_the_
     app.load_bytes("broken.imulab.csv".to_owned(), csv.into_bytes());
     let mut h = harness(app);
     settle(&mut h);
-    let session = h.state().session().expect("samples loaded");
-    assert_eq!(session.samples().len(), 3);
+    let loaded = h.state().recording().expect("samples loaded");
+    assert_eq!(loaded.samples().len(), 3);
     let error = h.state().error().expect("a message about the session line");
     assert!(error.contains("session"), "{error}");
 }

@@ -87,7 +87,7 @@ fn typed_angles_drive_every_readout() {
         &h,
         &angles_text(*rep.euler_deg.extrinsic.get(EulerSequence::XYZ)),
     );
-    // Independent check of the core numbers the readouts show: C_RPY of the seed (Eqn. 24).
+    // Independent check of the core numbers the readouts show: C_RPY of NXP's guide (10.1 Eqn. 24).
     let c = imulab_core::rotation::frame::c_rpy(
         deg[0].to_radians(),
         deg[1].to_radians(),
@@ -310,7 +310,7 @@ fn euler_tab_can_follow_the_recording() {
         .bridge()
         .send(imulab_app::bridge::Command::Seek { time_secs: 20.0 });
     h.run_steps(3);
-    if h.state().session().is_none() {
+    if h.state().recording().is_none() {
         println!("notice: no embedded demo recording, skipping");
         return;
     }

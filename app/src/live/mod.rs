@@ -1,6 +1,5 @@
-//! Live devices (issue 5, first slice): a transport-independent pipeline from bytes to
-//! samples, orientation, a live calibration and a serial console; a simulated device; and
-//! recording to the x-io CSV layout.
+//! Live devices: a transport-independent pipeline from bytes to samples, orientation, a live
+//! calibration and a serial console; a simulated device; and recording to the x-io CSV layout.
 //!
 //! ```text
 //! LiveSource::poll(now_secs)  →  bytes  →  LivePipeline::feed  →  StreamParser (core)
@@ -21,7 +20,7 @@ mod record;
 mod sendcal;
 mod session;
 mod sim;
-// Long runs: the decimated plot history and the soak's buffer report (issue 7).
+// Long runs: the decimated plot history and the soak's buffer report.
 mod overview;
 pub mod soak;
 pub mod ui;
@@ -176,8 +175,10 @@ impl SourceRequest {
 
 /// Which kinds of [`SourceRequest`] this build can open (the Connect menu greys out the rest
 /// and says why).
-// Independent capabilities of a platform, not a state machine.
-#[allow(clippy::struct_excessive_bools)]
+#[expect(
+    clippy::struct_excessive_bools,
+    reason = "independent capabilities of a platform, not a state machine"
+)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Availability {
     /// Native serial ports.

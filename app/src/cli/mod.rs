@@ -6,6 +6,25 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+// One module per subcommand; they share `common` (standard output, read warnings, the serial
+// pipeline) and `stream` (a recording read a chunk at a time), never each other's code
+// (tests/tests/architecture.rs checks it).
+pub mod calibrate;
+mod common;
+pub mod convert;
+pub mod fuse;
+pub mod info;
+pub mod journal_record;
+pub mod open;
+pub mod ports;
+pub mod record;
+pub mod send_cal;
+pub mod simulate;
+pub mod soak;
+pub mod stream;
+
+pub use open::run_gui;
+
 /// imulab: IMU orientation and magnetometer calibration lab. Without a command it opens the
 /// desktop app.
 #[derive(Debug, Parser)]
@@ -17,8 +36,10 @@ pub struct Cli {
 }
 
 /// The subcommands.
-// The doc comments below are clap's `--help` text: plain words, not Markdown.
-#[allow(clippy::doc_markdown)]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the doc comments below are clap's --help text: plain words, not Markdown"
+)]
 #[derive(Debug, Subcommand)]
 pub enum CliCommand {
     /// Print a JSON summary of a recording: format, samples, duration, rate, sensors, units,
@@ -194,7 +215,7 @@ pub enum CliCommand {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Soak test (issue 7): the simulated device through a live session for MINUTES of
+    /// Soak test: the simulated device through a live session for MINUTES of
     /// simulated time, sped up; memory and buffer lengths every simulated minute, exit 1 when a
     /// check fails. Figures in RELIABILITY.md.
     #[command(hide = true)]
@@ -218,7 +239,7 @@ pub enum CliCommand {
         #[arg(long, default_value_t = 10.0)]
         window: f64,
     },
-    /// Journal test (issue 7): record the simulated device in real time through a live
+    /// Journal test: record the simulated device in real time through a live
     /// session with the app's write-through journal on ($IMULAB_JOURNAL_DIR, else the app's
     /// data directory), a frame every 1/60 s, printing one line per frame (`frame N wall_secs
     /// T recorded N last_secs T journaled N`) so that a test can kill it (SIGKILL) and compare
@@ -269,14 +290,8 @@ pub fn parse_args() -> Result<Cli, ExitCode> {
 /// Run a subcommand; returns the process exit code.
 pub fn run(command: CliCommand) -> ExitCode {
     let result = match command {
-        CliCommand::Info { file } => info(&file),
-        CliCommand::Open { file } => {
-            if file.is_file() {
-                run_gui(Some(file)).map_err(|e| e.to_string())
-            } else {
-                Err(format!("{}: no such file", file.display()))
-            }
-        }
+        CliCommand::Info { file } => info::run(&file),
+        CliCommand::Open { file } => open::run(file),
         CliCommand::Convert {
             quat,
             matrix,
@@ -285,7 +300,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             axis_angle,
             rotvec,
         } => {
-            use crate::cli_convert::ConvertInput;
+            use convert::ConvertInput;
             let input = quat
                 .map(ConvertInput::Quat)
                 .or(matrix.map(ConvertInput::Matrix))
@@ -296,7 +311,7 @@ pub fn run(command: CliCommand) -> ExitCode {
                 .ok_or_else(|| {
                     "give one of --quat, --matrix, --euler, --axis-angle, --rotvec".to_owned()
                 })
-                .and_then(|input| convert(&input))
+                .and_then(|input| convert::run(&input))
         }
         CliCommand::Calibrate {
             file,
@@ -305,7 +320,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             json,
             export,
             out,
-        } => crate::cli_calibrate::run(&crate::cli_calibrate::CalibrateArgs {
+        } => calibrate::run(&calibrate::CalibrateArgs {
             file,
             model,
             field,
@@ -319,7 +334,13 @@ pub fn run(command: CliCommand) -> ExitCode {
             rate_hz,
             digits,
             out,
-        } => simulate(seconds, seed, rate_hz, digits, &out),
+        } => simulate::run(&simulate::SimulateArgs {
+            seconds,
+            seed,
+            rate_hz,
+            digits,
+            out,
+        }),
         CliCommand::Fuse {
             file,
             filter,
@@ -328,7 +349,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             no_mag,
             offline,
             out,
-        } => crate::cli_fuse::run(&crate::cli_fuse::FuseArgs {
+        } => fuse::run(&fuse::FuseArgs {
             file,
             filter,
             list,
@@ -344,30 +365,16 @@ pub fn run(command: CliCommand) -> ExitCode {
             record,
             filters,
             window,
-        } => {
-            let defaults = crate::live::soak::SoakOptions::default();
-            let options = crate::live::soak::SoakOptions {
-                minutes,
-                rate_hz,
-                frame_secs: frame_ms / 1000.0,
-                record,
-                filters: if filters.is_empty() {
-                    defaults.filters
-                } else {
-                    filters
-                },
-                window_secs: window,
-            };
-            if crate::live::soak::run_session(&options, &mut std::io::stdout()) {
-                Ok(())
-            } else {
-                Err("soak: a check failed (see above)".to_owned())
-            }
-        }
-        CliCommand::JournalRecord { seconds, rate_hz } => {
-            crate::cli_live::journal_record(seconds, rate_hz)
-        }
-        CliCommand::Ports { json } => crate::cli_live::ports(json),
+        } => soak::run(soak::SoakArgs {
+            minutes,
+            rate_hz,
+            frame_ms,
+            record,
+            filters,
+            window_secs: window,
+        }),
+        CliCommand::JournalRecord { seconds, rate_hz } => journal_record::run(seconds, rate_hz),
+        CliCommand::Ports { json } => ports::run(json),
         CliCommand::Record {
             port,
             baud,
@@ -375,7 +382,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             samples,
             rate_hz,
             out,
-        } => crate::cli_live::record(&crate::cli_live::RecordArgs {
+        } => record::run(&record::RecordArgs {
             port,
             baud,
             seconds,
@@ -388,7 +395,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             baud,
             calibration,
             timeout,
-        } => crate::cli_live::send_cal(&crate::cli_live::SendCalArgs {
+        } => send_cal::run(&send_cal::SendCalArgs {
             port,
             baud,
             calibration,
@@ -403,142 +410,4 @@ pub fn run(command: CliCommand) -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-/// Run the desktop app (glow renderer with a depth buffer for the 3D views, window state
-/// persisted), optionally loading `file` at start.
-pub fn run_gui(file: Option<PathBuf>) -> eframe::Result {
-    let options = eframe::NativeOptions {
-        renderer: eframe::Renderer::Glow,
-        // The 3D views need a depth buffer.
-        depth_buffer: 24,
-        persist_window: true,
-        viewport: egui::ViewportBuilder::default()
-            .with_title("imulab")
-            .with_app_id("imulab")
-            .with_inner_size([1280.0, 800.0])
-            .with_min_inner_size([800.0, 500.0])
-            .with_drag_and_drop(true),
-        ..Default::default()
-    };
-    eframe::run_native(
-        "imulab",
-        options,
-        Box::new(move |cc| {
-            let mut app = crate::ImulabApp::new(cc);
-            if let Some(file) = file {
-                app.load_path(file, &cc.egui_ctx);
-            }
-            Ok(Box::new(app))
-        }),
-    )
-}
-
-fn convert(input: &crate::cli_convert::ConvertInput) -> Result<(), String> {
-    let converted = crate::cli_convert::convert(input)?;
-    for warning in &converted.warnings {
-        eprintln!("imulab: warning: {warning}");
-    }
-    let json = serde_json::to_string(&converted.representations).map_err(|e| e.to_string())?;
-    println!("{json}");
-    Ok(())
-}
-
-/// `imulab info`: the file is streamed (the samples are dropped as they are parsed, the
-/// analysis runs as they come), so memory stays bounded whatever its length.
-fn info(file: &std::path::Path) -> Result<(), String> {
-    let cannot = |e: String| format!("{}: {e}", file.display());
-    let mut stream = crate::cli_stream::FileStream::open(file)?;
-    while !stream.at_end() {
-        stream.next_samples()?;
-    }
-    let (_, summary) = stream.finish().map_err(cannot)?;
-    let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?;
-    write_stdout(&text)
-}
-
-/// After a command that read `file` succeeded: one line on stderr when reading it gave
-/// warnings (a truncated gzip, skipped rows, …), so that `fuse` and `calibrate` do not pass
-/// over them silently; `imulab info` lists them all.
-pub(crate) fn note_read_warnings(
-    file: &std::path::Path,
-    recording: &imulab_core::formats::Recording,
-) {
-    if let Some(first) = recording.warnings.first() {
-        eprintln!(
-            "imulab: warning: {}: {} warning(s) while reading it, the first: {}; `imulab info` \
-             lists them",
-            file.display(),
-            recording.warnings_total,
-            first.replace('\n', " ")
-        );
-    }
-}
-
-/// Print to stdout; a closed pipe (`imulab info f | head`) is not an error.
-pub(crate) fn write_stdout(text: &str) -> Result<(), String> {
-    use std::io::Write as _;
-    let mut out = std::io::stdout().lock();
-    match writeln!(out, "{text}").and_then(|()| out.flush()) {
-        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
-            Err(format!("cannot write to stdout: {e}"))
-        }
-        _ => Ok(()),
-    }
-}
-
-/// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
-/// earth field with the known hard-iron offset and soft-iron matrix) with the given length,
-/// seed and rate, written as x-io CSV.
-fn simulate(
-    seconds: Option<f64>,
-    seed: Option<u64>,
-    rate_hz: Option<f64>,
-    digits: Option<usize>,
-    out: &std::path::Path,
-) -> Result<(), String> {
-    use imulab_core::formats::write;
-    let mut config = imulab_core::sim::demo_config();
-    if let Some(seconds) = seconds {
-        config.duration_secs = seconds;
-    }
-    if let Some(seed) = seed {
-        config.seed = seed;
-    }
-    if let Some(rate_hz) = rate_hz {
-        config.rate_hz = rate_hz;
-    }
-    if digits.is_some_and(|d| !(1..=17).contains(&d)) {
-        return Err(format!(
-            "--digits must be 1-17, got {}",
-            digits.unwrap_or(0)
-        ));
-    }
-    let output = imulab_core::sim::simulate(&config).map_err(|e| e.to_string())?;
-    let options = write::CsvWriteOptions {
-        significant_digits: digits,
-    };
-    let csv = write::xio_csv_string(&output.samples, &options);
-    if out.as_os_str() == "-" {
-        return write_stdout(csv.trim_end());
-    }
-    let gz = out
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
-    let bytes = if gz {
-        write::gzip(csv.as_bytes())
-    } else {
-        csv.into_bytes()
-    };
-    std::fs::write(out, &bytes).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-    eprintln!(
-        "wrote {} samples ({:.1} s at {} Hz, seed {}) to {} ({} bytes)",
-        output.samples.len(),
-        config.duration_secs,
-        config.rate_hz,
-        config.seed,
-        out.display(),
-        bytes.len()
-    );
-    Ok(())
 }

@@ -3,7 +3,7 @@
 //! parsing of the input text lives in core (`rotation::convert::convert_input`, fuzzed there);
 //! this is the CLI's thin wrapper. Degrees at this edge only; core works in radians.
 
-// Bytes from devices and files reach this module: no indexing (issue 7); tests may index.
+// Bytes from devices and files reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 pub use imulab_core::rotation::convert::{
@@ -17,6 +17,17 @@ use imulab_core::rotation::{EulerSequence, convert::Representations};
 /// one-line message the CLI prints.
 pub fn convert(input: &ConvertInput) -> Result<Converted, String> {
     imulab_core::rotation::convert::convert_input(input).map_err(|e| e.to_string())
+}
+
+/// `imulab convert`: the representations as one JSON line on stdout, warnings on stderr.
+pub fn run(input: &ConvertInput) -> Result<(), String> {
+    let converted = convert(input)?;
+    for warning in &converted.warnings {
+        eprintln!("imulab: warning: {warning}");
+    }
+    let json = serde_json::to_string(&converted.representations).map_err(|e| e.to_string())?;
+    println!("{json}");
+    Ok(())
 }
 
 #[cfg(test)]
