@@ -30,9 +30,9 @@ const CHROMIUM = process.env.IMULAB_CHROMIUM || '/usr/bin/chromium';
 const DATA = findData();
 const OUT = path.join(HERE, 'out');
 
-// Targets from issue 2.
+// The product's targets: the first frame within 3 s.
 const FIRST_FRAME_MAX_MS = 3000;
-// The frame-rate target (issue 2: >= 30 fps while playing the demo) is a benchmark, reported as a
+// The frame-rate target (>= 30 fps while playing the demo) is a benchmark, reported as a
 // metric and recorded in BENCHMARKS.md, not a pass/fail test (tests never time things: the CI
 // machine's load decides the number). The test only asserts that frames keep coming.
 const TARGET_FPS = 30;
@@ -52,7 +52,7 @@ const CHROMIUM_FLAGS = [
   '--use-angle=swiftshader',
   '--enable-unsafe-swiftshader',
   // WebGL still renders on SwiftShader; the page is composited in software instead of a second
-  // time through SwiftShader, which costs ~15-20 ms of CPU a frame at 1280x800 on this machine
+  // time through SwiftShader, which costs ~15-20 ms of CPU a frame at 1280x800 on a 2-core CI VM
   // (measured with tests/e2e/fps_probe.mjs: GPU-process CPU time per frame).
   '--disable-gpu-compositing',
 ];
@@ -437,7 +437,7 @@ test('a garbage file shows an error and the app keeps running', async () => {
 });
 
 /**
- * The small cases of the malformed-file corpus (issue 7; the CLI runs the same ones and the big
+ * The small cases of the malformed-file corpus (the CLI runs the same ones and the big
  * ones in app/tests/cli_malformed.rs): bytes built here, loaded through `loadBytes`.
  */
 function malformedCorpus() {
@@ -598,7 +598,7 @@ test('live calibration refit speed in the browser (benchRefit)', async () => {
   const r = await page.evaluate(() => window.imulab.benchRefit());
   await page.close();
   metric('browser_live_refit_ms', r.mean_ms.toFixed(3),
-    `mean of ${r.iterations} push + refit of a ${r.readings}-reading live buffer (median ${r.median_ms.toFixed(3)} ms, best ${r.best_ms.toFixed(3)} ms; issue 4 target <= 0.5 ms)`);
+    `mean of ${r.iterations} push + refit of a ${r.readings}-reading live buffer (median ${r.median_ms.toFixed(3)} ms, best ${r.best_ms.toFixed(3)} ms; target <= 0.5 ms)`);
   assert(r.readings >= 150, `the buffer holds only ${r.readings} readings`);
   // The demo's hard iron is known (core sim demo_config); the live fit must find it.
   const err = Math.hypot(...r.hard_iron_ut.map((v, i) => v - r.true_hard_iron_ut[i]));
@@ -622,7 +622,7 @@ test('filter speed in the browser (benchFilters)', async () => {
 });
 
 // ---------------------------------------------------------------------------------------------
-// Live devices (issue 5): a WebSocket server, a mocked Web Serial port, mocked DeviceMotion
+// Live devices: a WebSocket server, a mocked Web Serial port, mocked DeviceMotion
 // events, the simulated device at 1 kHz.
 
 // The embedded demo recording, from the simulator with known truth: core `sim::demo_config()`
