@@ -1,0 +1,312 @@
+//! The tilt and gyro-bias error-state Kalman filter of [`Imulab`] (6 states, 9 with the gyro
+//! scale states): the prediction, the accelerometer's and the rest updates, and the covariance
+//! steps they share.
+
+use super::{DIM, Imulab};
+use crate::filter::common::{exp_map, normalized, one_minus_exp_neg};
+use nalgebra::{Matrix3, SMatrix, Vector3};
+
+impl Imulab {
+    /// The attitude's prediction; returns `R·dt` (`R = earth_from_body` after the step) and the
+    /// corrected rate, rad/s.
+    pub(super) fn predict(&mut self, gyro: &Vector3<f64>, dt: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        let st = &mut self.state;
+        let mut w = gyro - st.bias_rad_per_s;
+        if st.gyro_error.states > 3 {
+            // The gyro reads ω + b + M·ω: ω ≈ ω_m − b − M·ω_m (the bias the attitude filter's,
+            // which its rest updates move between the gyro error steps).
+            let e = st.gyro_error.matrix_times(&[gyro.x, gyro.y, gyro.z]);
+            w -= Vector3::new(e[0], e[1], e[2]);
+        }
+        if st.scale_states {
+            // The gyro reads (1 + k)·ω + b.
+            w = w.component_div(&st.gyro_scale_error.add_scalar(1.0));
+        }
+        st.q6 *= exp_map(&(w * dt));
+        let r_dt = if st.scale_states {
+            self.propagate::<DIM>(&w, dt)
+        } else {
+            self.propagate::<6>(&w, dt)
+        };
+        (r_dt, w)
+    }
+
+    /// Covariance propagation over the first `D` error states (6: `[φ, δb]`, 9: with `δk`).
+    ///
+    /// `φ̇ = R·(ω̂ − ω) = −R·δb − R·diag(ω̂)·δk`, so `Φ = [[I, −G], [0, I]]` with
+    /// `G = [R·dt, R·diag(ω̂)·dt]` (3 × (D − 3)). Blockwise with `P = [[A, B], [Bᵀ, C]]`:
+    /// `B' = B − G·C`, `A' = A − B'·Gᵀ − G·Bᵀ + σ_g²·dt·I` (which equals
+    /// `A − G·Bᵀ − B·Gᵀ + G·C·Gᵀ`), `C' = C + Q`. Only the upper triangles of A' and C' are
+    /// computed and mirrored: P stays exactly symmetric.
+    pub(super) fn propagate<const D: usize>(&mut self, w: &Vector3<f64>, dt: f64) -> Matrix3<f64> {
+        let c = self.coefficients;
+        let st = &mut self.state;
+        let r = st.q6.to_rotation_matrix().into_inner() * dt;
+        let mut g = [[0.0; DIM]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                g[i][j] = r[(i, j)];
+                if D > 6 {
+                    g[i][j + 3] = r[(i, j)] * w[j];
+                }
+            }
+        }
+        let p = &mut st.covariance;
+        let n = D - 3;
+        let mut b = [[0.0; DIM]; 3];
+        let mut b2 = [[0.0; DIM]; 3];
+        for i in 0..3 {
+            for j in 0..n {
+                b[i][j] = p[(i, j + 3)];
+            }
+        }
+        for i in 0..3 {
+            for j in 0..n {
+                let mut v = b[i][j];
+                for k in 0..n {
+                    v -= g[i][k] * p[(k + 3, j + 3)];
+                }
+                b2[i][j] = v;
+            }
+        }
+        let (qg, qb, qk) = (
+            c.gyro_var_rate * dt,
+            c.bias_var_rate * dt,
+            c.scale_var_rate * dt,
+        );
+        for i in 0..3 {
+            for j in i..3 {
+                let mut a = p[(i, j)];
+                for k in 0..n {
+                    a -= b2[i][k] * g[j][k] + g[i][k] * b[j][k];
+                }
+                if i == j {
+                    a += qg;
+                }
+                p[(i, j)] = a;
+                p[(j, i)] = a;
+            }
+            for j in 0..n {
+                p[(i, j + 3)] = b2[i][j];
+                p[(j + 3, i)] = b2[i][j];
+            }
+        }
+        for i in 3..6 {
+            p[(i, i)] += qb;
+        }
+        for i in 6..D {
+            p[(i, i)] += qk;
+        }
+        r
+    }
+
+    /// Apply an error-state correction `x̂ = [φ̂, δb̂, δk̂]` (the first `D` states).
+    pub(super) fn apply<const D: usize>(&mut self, x: &[f64; DIM]) {
+        let st = &mut self.state;
+        let correction = exp_map(&Vector3::new(-x[0], -x[1], -x[2]));
+        st.q6 = normalized((correction * st.q6).quaternion());
+        st.accel_lp.rotate(&correction);
+        st.bias_lp.heading_corrections_rad += x[2];
+        let clip = self.params.bias_clip_rad_per_s;
+        let b = &mut st.bias_rad_per_s;
+        for i in 0..3 {
+            b[i] = (b[i] - x[i + 3]).clamp(-clip, clip);
+        }
+        if D > 6 {
+            let clip = self.params.gyro_scale_clip;
+            let k = &mut st.gyro_scale_error;
+            for i in 0..3 {
+                k[i] = (k[i] - x[i + 6]).clamp(-clip, clip);
+            }
+        }
+    }
+
+    /// `P ← P − K·(P·Hᵀ)ᵀ` for a measurement of the states `H` selects (`N` of them, from
+    /// `first`), with the gain `K` (D × N): the Kalman update of the covariance. `K·(P·Hᵀ)ᵀ`
+    /// is symmetric (`K = P·Hᵀ·S⁻¹`, `S` symmetric): its upper triangle is computed and
+    /// mirrored.
+    pub(super) fn covariance_update<const N: usize, const D: usize>(
+        &mut self,
+        k: &[[f64; N]; DIM],
+        first: usize,
+    ) {
+        let p = &mut self.state.covariance;
+        let ph: [[f64; N]; DIM] =
+            std::array::from_fn(|i| std::array::from_fn(|n| p[(i, first + n)]));
+        for i in 0..D {
+            // A row with zero gain (a "consider" state) takes its term from the other row:
+            // `(K·H·P)_ij` is `K_i·(P·Hᵀ)_j` for a gain row `i`, and `K_j·(P·Hᵀ)_i` otherwise.
+            let gain_row = k[i].iter().any(|&v| v != 0.0);
+            for j in i..D {
+                let (a, b) = if gain_row {
+                    (&k[i], &ph[j])
+                } else {
+                    (&k[j], &ph[i])
+                };
+                let mut d = 0.0;
+                for n in 0..N {
+                    d += a[n] * b[n];
+                }
+                let v = p[(i, j)] - d;
+                p[(i, j)] = v;
+                p[(j, i)] = v;
+            }
+        }
+    }
+
+    pub(super) fn accel_update(&mut self, a: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64) {
+        let c = self.coefficients;
+        let norm = a.norm();
+        let a_earth = self.state.q6 * a;
+        let tau = self.params.accel_lp_tau_secs;
+        let lp = if tau > 0.0 {
+            self.state.accel_lp.update(&a_earth, tau, dt)
+        } else {
+            a_earth
+        };
+        let lp_norm_sq = lp.norm_squared();
+        // Also for NaN.
+        if lp_norm_sq.is_nan() || lp_norm_sq <= 1e-12 {
+            return;
+        }
+        let inv_lp_norm = lp_norm_sq.sqrt().recip();
+        let dn = norm - crate::STANDARD_GRAVITY_M_PER_S2;
+        let w2 = (gyro - self.state.bias_rad_per_s).norm_squared();
+        let mut inflation = 1.0 + dn * dn * c.inv_norm_scale_sq + w2 * c.inv_rate_scale_sq;
+        if self.state.rest {
+            inflation *= self.params.accel_rest_factor;
+        }
+        self.state.accel_inflation = inflation;
+        let r = c.accel_var_density / dt * inflation;
+        // Measurement z = (u_y, −u_x) = (φ_x, φ_y) + noise with u = lp/|lp|; H selects the
+        // first two states, S = P[0..2, 0..2] + r·I.
+        let z = [lp.y * inv_lp_norm, -lp.x * inv_lp_norm];
+        let motion_bias = self.params.motion_bias_noise_rad_per_sqrt_s > 0.0;
+        let x = if self.state.scale_states {
+            let learn = w2 < c.scale_gate_rate_sq;
+            self.tilt_update::<DIM>(z, r, learn, !motion_bias)
+        } else {
+            self.tilt_update::<6>(z, r, false, !motion_bias)
+        };
+        if motion_bias && let Some(x) = x {
+            let lp = &mut self.state.bias_lp;
+            lp.pending_x[0] += x[0];
+            lp.pending_x[1] += x[1];
+        }
+    }
+
+    /// The accelerometer's Kalman update of the first `D` states; with `learn_scale` false the
+    /// scale states (6..9) get a zero gain (a Schmidt "consider" update: their covariance with
+    /// the other states is still updated, their own block is not).
+    pub(super) fn tilt_update<const D: usize>(
+        &mut self,
+        z: [f64; 2],
+        r: f64,
+        learn_scale: bool,
+        learn_bias: bool,
+    ) -> Option<[f64; 3]> {
+        let p = &self.state.covariance;
+        let (s00, s01, s11) = (p[(0, 0)] + r, p[(0, 1)], p[(1, 1)] + r);
+        let det = s00 * s11 - s01 * s01;
+        // Zero or non-finite: no usable innovation covariance.
+        if det.is_nan() || det == 0.0 || det.is_infinite() {
+            return None;
+        }
+        let inv_det = det.recip();
+        let (i00, i01, i11) = (s11 * inv_det, -s01 * inv_det, s00 * inv_det);
+        // K = P·Hᵀ·S⁻¹ (D × 2) and x̂ = K·z.
+        let k: [[f64; 2]; DIM] = std::array::from_fn(|i| {
+            if i >= D || (i >= 6 && !learn_scale) || ((3..6).contains(&i) && !learn_bias) {
+                return [0.0; 2];
+            }
+            let (p0, p1) = (p[(i, 0)], p[(i, 1)]);
+            [p0 * i00 + p1 * i01, p0 * i01 + p1 * i11]
+        });
+        let x: [f64; DIM] = std::array::from_fn(|i| k[i][0] * z[0] + k[i][1] * z[1]);
+        self.covariance_update::<2, D>(&k, 0);
+        self.apply::<D>(&x);
+        Some([x[0], x[1], x[2]])
+    }
+
+    pub(super) fn rest_bias_update(&mut self, gyro: &Vector3<f64>, dt: f64) {
+        if self.state.scale_states {
+            self.rest_bias_update_n::<DIM>(gyro, dt);
+        } else {
+            self.rest_bias_update_n::<6>(gyro, dt);
+        }
+    }
+
+    pub(super) fn rest_bias_update_n<const D: usize>(&mut self, gyro: &Vector3<f64>, dt: f64) {
+        let r = self.coefficients.rest_var_density / dt;
+        let p = &self.state.covariance;
+        let mut s = Matrix3::from_fn(|i, j| p[(i + 3, j + 3)]);
+        for i in 0..3 {
+            s[(i, i)] += r;
+        }
+        // A tiny `dt` makes `r` (and so `S`) overflow; its inverse is then not finite: no
+        // usable measurement (found by the `filters` fuzz target: `dt` 1e-316 s at rest).
+        let Some(s_inv) = s.try_inverse().filter(|m| m.iter().all(|v| v.is_finite())) else {
+            return;
+        };
+        // Innovation: predicted δb minus measured (b_est − ω): z = b_est − ω (at rest ω = 0,
+        // so the scale error does not enter).
+        let z = self.state.bias_rad_per_s - gyro;
+        // K = P·Hᵀ·S⁻¹ (D × 3) and x̂ = K·z.
+        let k: [[f64; 3]; DIM] = std::array::from_fn(|i| {
+            if i >= D {
+                return [0.0; 3];
+            }
+            std::array::from_fn(|j| (0..3).map(|n| p[(i, n + 3)] * s_inv[(n, j)]).sum::<f64>())
+        });
+        let x: [f64; DIM] = std::array::from_fn(|i| (0..3).map(|n| k[i][n] * z[n]).sum::<f64>());
+        self.covariance_update::<3, D>(&k, 3);
+        self.apply::<D>(&x);
+    }
+
+    pub(super) fn rest_detect(
+        &mut self,
+        gyro: &Vector3<f64>,
+        accel: Option<&Vector3<f64>>,
+        dt: f64,
+    ) {
+        let p = &self.params;
+        let st = &mut self.state;
+        let c = &self.coefficients;
+        let k = one_minus_exp_neg(dt / p.rest_filter_tau_secs);
+        st.gyro_lp_rad_per_s += k * (gyro - st.gyro_lp_rad_per_s);
+        // Squared norms against squared thresholds (no square roots).
+        let gyro_ok = (gyro - st.gyro_lp_rad_per_s).norm_squared() < c.rest_gyro_th_sq
+            && (st.gyro_lp_rad_per_s - st.bias_rad_per_s).norm_squared() < c.rest_gyro_th_sq;
+        let accel_ok = accel.is_some_and(|a| {
+            st.accel_lp_m_per_s2 += k * (a - st.accel_lp_m_per_s2);
+            (a - st.accel_lp_m_per_s2).norm_squared() < c.rest_accel_th_sq
+        });
+        if gyro_ok && accel_ok {
+            st.rest_secs += dt;
+        } else {
+            st.rest_secs = 0.0;
+        }
+        st.rest = st.rest_secs >= p.rest_min_secs;
+    }
+}
+
+/// The attitude filter's side of an update of the bias alone (the gyro error model's, gain
+/// `K_b` of its bias rows for the measurement rows `H_b` of the bias): every other state's
+/// correlation with the bias becomes `P_xb − P_xb·H_bᵀ·K_bᵀ` (a "consider" update of them).
+pub(super) fn consider_bias_update<const K: usize>(
+    p: &mut SMatrix<f64, DIM, DIM>,
+    dim: usize,
+    hb: &[[f64; 3]; K],
+    gain: &[[f64; K]; 3],
+) {
+    for i in (0..dim).filter(|i| !(3..6).contains(i)) {
+        let row = [p[(i, 3)], p[(i, 4)], p[(i, 5)]];
+        let ph: [f64; K] =
+            std::array::from_fn(|k| row[0] * hb[k][0] + row[1] * hb[k][1] + row[2] * hb[k][2]);
+        for j in 0..3 {
+            let v = row[j] - (0..K).map(|k| ph[k] * gain[j][k]).sum::<f64>();
+            p[(i, 3 + j)] = v;
+            p[(3 + j, i)] = v;
+        }
+    }
+}

@@ -1,0 +1,294 @@
+//! The gyro error model's measurements in motion ([`crate::filter::gyro_error`]): what the tilt
+//! and heading corrections say about the gyro's bias, scale and cross-axis errors, integrated
+//! over steps of `BIAS_STEP_SECS` and low-passed as the corrections are.
+
+use super::attitude::consider_bias_update;
+use super::lowpass::butterworth_coefficients;
+use super::{DIM, Imulab};
+use crate::filter::common::{one_minus_exp_neg, wrap_angle};
+use crate::filter::gyro_error::GYRO_ERROR_PARAMS;
+use nalgebra::{Matrix3, Vector3};
+
+/// Second-order low-pass channels of the gyro error's tilt measurement: the two horizontal
+/// rows of `R·Φ(ω̂)` (12 each) and the horizontal part of `R·ê`.
+const TILT_CHANNELS: usize = 2 * GYRO_ERROR_PARAMS + 2;
+
+/// The inputs of the gyro error measurements ([`super::gyro_error`]) over the current step and
+/// their low-passed values: `R·Φ(ω̂)` and `R·ê` (with `R = earth_from_body`, `ê` the gyro error
+/// estimate at the measured rate), their horizontal rows through the accelerometer's
+/// earth-frame low-pass (same delay) and the vertical row, with the heading target, through a
+/// first-order low-pass (`heading_bias_tau_secs`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BiasLowPass {
+    /// Coefficients of the second-order low-pass at the step (`b0, a1, a2` of
+    /// [`EarthLowPass`]'s form) and the `τ` and step they are for.
+    pub(super) b0: f64,
+    pub(super) a1: f64,
+    pub(super) a2: f64,
+    pub(super) coefficient_tau_secs: f64,
+    pub(super) coefficient_dt_secs: f64,
+    /// Time since the last step, seconds, and what was integrated over it: the tilt corrections
+    /// (earth x, y, rad) and the rows of `R·Φ(ω̂)·dt`.
+    pub(super) pending_secs: f64,
+    pub(super) pending_x: [f64; 2],
+    pub(super) rows: [[f64; GYRO_ERROR_PARAMS]; 3],
+    /// The heading drift the heading filter's scale state explained over the step
+    /// (`Σ s·ω_up·dt`), rad.
+    pub(super) scale_turn_rad: f64,
+    /// Second-order filter states of the tilt channels.
+    pub(super) tilt_s1: [f64; TILT_CHANNELS],
+    pub(super) tilt_s2: [f64; TILT_CHANNELS],
+    pub(super) tilt_running: bool,
+    /// The last heading offset target (drift only), rad, and whether it came after the last
+    /// step.
+    pub(super) target_rad: f64,
+    pub(super) target_fresh: bool,
+    /// First-order low-passes of the vertical row of `R·Φ(ω̂)`, of `(R·ê)_z`, of the heading
+    /// target and of the scale state's drift rate.
+    pub(super) up_lp: [f64; GYRO_ERROR_PARAMS],
+    pub(super) up_error_lp: f64,
+    pub(super) target_lp_rad: f64,
+    pub(super) scale_rate_lp_rad_per_s: f64,
+    pub(super) heading_running: bool,
+    /// Sum of the heading (earth z) components of the attitude corrections applied to the 6D
+    /// estimate, rad: they turn the heading target without being drift.
+    pub(super) heading_corrections_rad: f64,
+}
+
+impl Default for BiasLowPass {
+    fn default() -> Self {
+        Self {
+            b0: 0.0,
+            a1: 0.0,
+            a2: 0.0,
+            coefficient_tau_secs: 0.0,
+            coefficient_dt_secs: 0.0,
+            pending_secs: 0.0,
+            pending_x: [0.0; 2],
+            rows: [[0.0; GYRO_ERROR_PARAMS]; 3],
+            scale_turn_rad: 0.0,
+            tilt_s1: [0.0; TILT_CHANNELS],
+            tilt_s2: [0.0; TILT_CHANNELS],
+            tilt_running: false,
+            target_rad: 0.0,
+            target_fresh: false,
+            up_lp: [0.0; GYRO_ERROR_PARAMS],
+            up_error_lp: 0.0,
+            target_lp_rad: 0.0,
+            scale_rate_lp_rad_per_s: 0.0,
+            heading_running: false,
+            heading_corrections_rad: 0.0,
+        }
+    }
+}
+
+impl BiasLowPass {
+    /// One step of the second-order low-pass; `None` on the first call, which starts the
+    /// filter in its steady state for `x`.
+    fn tilt_step(&mut self, x: &[f64; TILT_CHANNELS]) -> Option<[f64; TILT_CHANNELS]> {
+        let (b0, a1, a2) = (self.b0, self.a1, self.a2);
+        if !self.tilt_running {
+            for ((s1, s2), &v) in self.tilt_s1.iter_mut().zip(&mut self.tilt_s2).zip(x) {
+                *s1 = v * (1.0 - b0);
+                *s2 = v * (b0 - a2);
+            }
+            self.tilt_running = true;
+            return None;
+        }
+        Some(std::array::from_fn(|i| {
+            let y = x[i] * b0 + self.tilt_s1[i];
+            self.tilt_s1[i] = x[i] * (2.0 * b0) - y * a1 + self.tilt_s2[i];
+            self.tilt_s2[i] = x[i] * b0 - y * a2;
+            y
+        }))
+    }
+
+    /// The second-order low-pass's coefficients for delay `tau_secs` at a step of `dt_secs`
+    /// (recomputed only when the step changes by more than 1 %: the response barely moves).
+    fn set_coefficients(&mut self, tau_secs: f64, dt_secs: f64) {
+        if tau_secs.to_bits() == self.coefficient_tau_secs.to_bits()
+            && (dt_secs - self.coefficient_dt_secs).abs() <= 0.01 * dt_secs
+        {
+            return;
+        }
+        (self.b0, self.a1, self.a2) = butterworth_coefficients(tau_secs, dt_secs);
+        self.coefficient_tau_secs = tau_secs;
+        self.coefficient_dt_secs = dt_secs;
+    }
+}
+
+/// The step of the gyro error model, seconds: its measurements are of quantities low-passed
+/// with a delay of seconds (`accel_lp_tau_secs`, `heading_bias_tau_secs`), so 2.5 updates a
+/// second, of the inputs integrated over each step, carry what every sample would, at a
+/// fraction of the cost (on BROAD the 6D error was 0.80× VQF's at 0.4 s, 0.94× at 0.2 s).
+pub(super) const BIAS_STEP_SECS: f64 = 0.4;
+
+impl Imulab {
+    /// One sample's share of the gyro error measurements: the earth-frame regressor rows
+    /// `R·Φ(ω̂)·dt` (see [`super::gyro_error`]; the vertical row only for the heading's
+    /// measurement), integrated over the step.
+    pub(super) fn gyro_error_sample(&mut self, r_dt: &Matrix3<f64>, w: &Vector3<f64>, dt: f64) {
+        let rows = if self.params.use_mag && self.params.heading_bias_noise_rad_per_sqrt_s > 0.0 {
+            3
+        } else {
+            2
+        };
+        let st = &mut self.state;
+        let matrix = st.gyro_error.states > 3;
+        let lp = &mut st.bias_lp;
+        for i in 0..rows {
+            let row = [r_dt[(i, 0)], r_dt[(i, 1)], r_dt[(i, 2)]];
+            let acc = &mut lp.rows[i];
+            for k in 0..3 {
+                acc[k] += row[k];
+            }
+            if matrix {
+                for j in 0..3 {
+                    for k in 0..3 {
+                        acc[3 + 3 * j + k] += w[j] * row[k];
+                    }
+                }
+            }
+        }
+        lp.pending_secs += dt;
+    }
+
+    /// The gyro error step: the motion measurement of the tilt corrections, the 9D heading
+    /// drift's, or the rest measurement, then the bias handed to the attitude filter.
+    ///
+    /// Motion: the tilt correction that follows the low-passed direction turns the orientation
+    /// by the low-passed drift, so `Σx/Δt = LP(R·e) − LP(R·ê)` (horizontal part) and
+    /// `Σx/Δt + LP(R·ê) = LP(R·Φ)·θ`. Heading (9D): the heading offset target drifts at
+    /// `−(R·(e − ê))_z − s·ω_up`, and its first-order low-passed rate gives
+    /// `LP(r₃·ê) − rate − LP(s·ω_up) = LP(r₃·Φ)·θ`.
+    #[inline(never)]
+    pub(super) fn gyro_error_step(&mut self) {
+        let p = self.params;
+        let rest = self.state.rest;
+        let st = &mut self.state;
+        let lp = &mut st.bias_lp;
+        let dt = std::mem::take(&mut lp.pending_secs);
+        let x = std::mem::take(&mut lp.pending_x);
+        let rows = std::mem::take(&mut lp.rows);
+        let scale_turn = std::mem::take(&mut lp.scale_turn_rad);
+        let target = lp.target_fresh.then_some(lp.target_rad);
+        lp.target_fresh = false;
+        if !(dt > 0.0 && dt.is_finite()) {
+            return;
+        }
+        let inv_dt = dt.recip();
+        let ge = &mut st.gyro_error;
+        // `R·ê` over the step: `θ̂` changed only at the last step, so it is the rows times `θ̂`.
+        let rate_error: [f64; 3] = std::array::from_fn(|i| {
+            rows[i]
+                .iter()
+                .zip(&ge.theta)
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+        });
+        ge.predict(
+            p.bias_walk_rad_per_s_sqrt_s.powi(2) * dt,
+            p.gyro_scale_walk_per_sqrt_s.powi(2) * dt,
+        );
+        let (bias_clip, matrix_clip) = (p.bias_clip_rad_per_s, p.gyro_matrix_clip);
+        // The tilt rows through the accelerometer's low-pass.
+        lp.set_coefficients(p.accel_lp_tau_secs, dt);
+        let mut input = [0.0; TILT_CHANNELS];
+        for i in 0..2 {
+            for k in 0..GYRO_ERROR_PARAMS {
+                input[i * GYRO_ERROR_PARAMS + k] = rows[i][k] * inv_dt;
+            }
+            input[2 * GYRO_ERROR_PARAMS + i] = rate_error[i] * inv_dt;
+        }
+        let tilt = lp.tilt_step(&input);
+        // The bias is the attitude filter's (its rest updates correct the attitude too, through
+        // their correlation): start from it.
+        let pbb = st.covariance.fixed_view::<3, 3>(3, 3).into_owned();
+        let bias = st.bias_rad_per_s;
+        ge.set_bias_with_covariance([bias.x, bias.y, bias.z], &pbb);
+        let theta = ge.theta;
+        let dot = |h: &[f64]| h.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>();
+        let mut tilt_gain = None;
+        let mut heading_gain = None;
+        if !rest
+            && let Some(y) = tilt
+            && p.motion_bias_noise_rad_per_sqrt_s > 0.0
+        {
+            let mut h = [[0.0; GYRO_ERROR_PARAMS]; 2];
+            let mut e = [0.0; 2];
+            for i in 0..2 {
+                h[i].copy_from_slice(&y[i * GYRO_ERROR_PARAMS..(i + 1) * GYRO_ERROR_PARAMS]);
+                e[i] = (x[i] * inv_dt + y[2 * GYRO_ERROR_PARAMS + i] - dot(&h[i]))
+                    .clamp(-bias_clip, bias_clip);
+            }
+            let r = p.motion_bias_noise_rad_per_sqrt_s.powi(2) * inv_dt;
+            tilt_gain = ge
+                .update::<2>(&h, &e, r, bias_clip, matrix_clip)
+                .map(|gain| {
+                    (
+                        [[h[0][0], h[0][1], h[0][2]], [h[1][0], h[1][1], h[1][2]]],
+                        gain,
+                    )
+                });
+        }
+        // The heading rows (9D) through a first-order low-pass, at a fresh reading; a step
+        // without one (disturbed, missing) starts the low-pass again at the next.
+        if let Some(t) = target.filter(|_| p.use_mag && p.heading_bias_noise_rad_per_sqrt_s > 0.0) {
+            let row: [f64; GYRO_ERROR_PARAMS] = std::array::from_fn(|k| rows[2][k] * inv_dt);
+            let re = rate_error[2] * inv_dt;
+            let scale_rate = scale_turn * inv_dt;
+            if lp.heading_running {
+                let tau = p.heading_bias_tau_secs;
+                let k = one_minus_exp_neg(dt / tau);
+                let diff = wrap_angle(t - lp.target_lp_rad);
+                let rate = diff / tau;
+                lp.target_lp_rad = wrap_angle(lp.target_lp_rad + k * diff);
+                for (l, v) in lp.up_lp.iter_mut().zip(row) {
+                    *l += k * (v - *l);
+                }
+                lp.up_error_lp += k * (re - lp.up_error_lp);
+                lp.scale_rate_lp_rad_per_s += k * (scale_rate - lp.scale_rate_lp_rad_per_s);
+                if !rest {
+                    // The bias only: the magnetometer's disturbances are the heading's largest
+                    // errors, and the scale about the vertical is the heading filter's own.
+                    let mut h = [[0.0; GYRO_ERROR_PARAMS]];
+                    h[0][..3].copy_from_slice(&lp.up_lp[..3]);
+                    let theta = ge.theta;
+                    let hd: f64 = h[0].iter().zip(&theta).map(|(a, b)| a * b).sum();
+                    let e = (lp.up_error_lp - rate - lp.scale_rate_lp_rad_per_s - hd)
+                        .clamp(-bias_clip, bias_clip);
+                    let r = p.heading_bias_noise_rad_per_sqrt_s.powi(2) * inv_dt;
+                    heading_gain = ge
+                        .update::<1>(&h, &[e], r, bias_clip, matrix_clip)
+                        .map(|gain| ([[h[0][0], h[0][1], h[0][2]]], gain));
+                }
+            } else {
+                lp.heading_running = true;
+                lp.target_lp_rad = t;
+                lp.up_lp = row;
+                lp.up_error_lp = re;
+                lp.scale_rate_lp_rad_per_s = scale_rate;
+            }
+        } else {
+            lp.heading_running = false;
+        }
+        // Back to the attitude filter: the bias and its covariance, and the attitude's
+        // correlation with the bias after the update of the bias alone (a "consider" update of
+        // the other states: `P_xb ← P_xb − P_xb·H_bᵀ·K_bᵀ`).
+        let b = ge.bias();
+        st.bias_rad_per_s = Vector3::new(b[0], b[1], b[2]);
+        let pb = ge.bias_covariance();
+        let dim = if st.scale_states { DIM } else { 6 };
+        if let Some((hb, gain)) = tilt_gain {
+            consider_bias_update(&mut st.covariance, dim, &hb, &gain);
+        }
+        if let Some((hb, gain)) = heading_gain {
+            consider_bias_update(&mut st.covariance, dim, &hb, &gain);
+        }
+        for (i, row) in pb.iter().enumerate() {
+            for (j, &v) in row.iter().enumerate() {
+                st.covariance[(3 + i, 3 + j)] = v;
+            }
+        }
+    }
+}

@@ -1,0 +1,236 @@
+//! The 9D heading of [`Imulab`]: the two-state Kalman filter of the heading offset and the
+//! heading scale error (its steps on the covariance are shared with the offline smoother,
+//! `filter::offline`), and the magnetometer update with its disturbance tests.
+
+use super::{Imulab, ImulabParams, MIN_HORIZONTAL_FIELD};
+use crate::filter::common::{atan2, wrap_angle};
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// The vertical (NED z) component in the earth frame of `earth_from_body` of a body rate:
+/// the third row of `R(q)` (only it is needed) dotted with the rate. The heading filter's
+/// `ω_up`, here and in the offline smoother's record of the forward pass.
+pub(in crate::filter) fn vertical_rate_rad_per_s(
+    earth_from_body: &UnitQuaternion<f64>,
+    rate_rad_per_s: &Vector3<f64>,
+) -> f64 {
+    let q = earth_from_body.quaternion();
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let row = Vector3::new(
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    );
+    row.dot(rate_rad_per_s)
+}
+
+// The 9D heading filter's steps on its covariance `[P_δδ, P_δs, P_ss]`, shared by the online
+// filter and the offline smoother's backward run of it (`filter::offline`).
+
+/// The prediction over a turn `g = ω_up·dt` (rad) about the vertical:
+/// `P ← Φ·P·Φᵀ + Q`, `Φ = [[1, −g], [0, 1]]`, `Q = diag(σ_g²·dt, σ_s²·dt)`, no `δ` noise while
+/// the magnetometer is judged disturbed; with a zero scale prior the `s` state is off (no walk).
+pub(in crate::filter) fn heading_cov_predicted(
+    [pdd, pds, pss]: [f64; 3],
+    g: f64,
+    p: &ImulabParams,
+    dt: f64,
+    disturbed: bool,
+) -> [f64; 3] {
+    let qd = if disturbed {
+        0.0
+    } else {
+        p.gyro_noise_rad_per_s_sqrt_hz.powi(2) * dt
+    };
+    let qs = if p.heading_scale_sigma_init > 0.0 {
+        p.gyro_scale_walk_per_sqrt_s.powi(2) * dt
+    } else {
+        0.0
+    };
+    [
+        pdd - 2.0 * g * pds + g * g * pss + qd,
+        pds - g * pss,
+        pss + qs,
+    ]
+}
+
+/// The reading's variance times `dt` (rad²·s): `σ_δ` = the gyro noise density, `σ_m = τ·σ_δ`,
+/// so that the steady-state gain at rest is `dt/τ`.
+fn heading_reading_var_secs(p: &ImulabParams) -> f64 {
+    (p.tau_mag_secs * p.gyro_noise_rad_per_s_sqrt_hz).powi(2)
+}
+
+/// The covariance at the first reading.
+pub(in crate::filter) fn heading_cov_initial(p: &ImulabParams) -> [f64; 3] {
+    [
+        heading_reading_var_secs(p) / p.tau_mag_secs,
+        0.0,
+        p.heading_scale_sigma_init.powi(2),
+    ]
+}
+
+/// The variance of a reading taken after a step of `dt` seconds, rad².
+pub(in crate::filter) fn heading_reading_var(p: &ImulabParams, dt: f64) -> f64 {
+    heading_reading_var_secs(p) / dt.max(1e-12)
+}
+
+/// A reading of variance `r` ([`heading_reading_var`]): the updated covariance and the Kalman
+/// gains of `δ` and `s`.
+pub(in crate::filter) fn heading_cov_measured(
+    [pdd, pds, pss]: [f64; 3],
+    r: f64,
+) -> ([f64; 3], f64, f64) {
+    let inv_s = (pdd + r).recip();
+    let (kd, ks) = (pdd * inv_s, pds * inv_s);
+    ([pdd - kd * pdd, pds - kd * pds, pss - ks * pds], kd, ks)
+}
+
+/// The error variance of `δ` (rad²) after a prediction over a turn `g = ω_up·dt` (rad): it
+/// grows with the gyro noise at every step, disturbed or not, and with the uncertainty of the
+/// scale state `P_ss` over the turn (the cross term with `δ` left out).
+pub(in crate::filter) fn heading_error_var_predicted(
+    v: f64,
+    [_, _, pss]: [f64; 3],
+    g: f64,
+    p: &ImulabParams,
+    dt: f64,
+) -> f64 {
+    v + p.gyro_noise_rad_per_s_sqrt_hz.powi(2) * dt + g * g * pss
+}
+
+/// The error variance of `δ` (rad²) after a reading of variance `r` taken with the gain `k`
+/// (Joseph form).
+pub(in crate::filter) fn heading_error_var_measured(v: f64, k: f64, r: f64) -> f64 {
+    (1.0 - k).powi(2) * v + k * k * r
+}
+
+/// The gain applied to `δ` for the `n`-th reading: the Kalman gain, or weights growing linearly
+/// over the first readings (2/(n+1)) where larger: a fast start that forgets the earliest
+/// readings, taken while the tilt was still converging.
+pub(in crate::filter) fn heading_gain(kd: f64, n: u64) -> f64 {
+    let m = (n + 1) as f64;
+    // kd ≥ 2/m without the division (past the first readings it always is).
+    if kd * m >= 2.0 {
+        kd.min(1.0)
+    } else {
+        (2.0 / m).min(1.0)
+    }
+}
+
+impl Imulab {
+    /// The 9D heading filter's prediction: `δ ← δ − s·ω_up·dt`, `P ← Φ·P·Φᵀ + Q` with
+    /// `Φ = [[1, −ω_up·dt], [0, 1]]`, `Q = diag(σ_g²·dt, σ_s²·dt)` (no `δ` noise while the
+    /// magnetometer is judged disturbed). `ω_up` is the vertical (NED z) component of the
+    /// bias-corrected rate in the 6D earth frame.
+    pub(super) fn heading_predict(&mut self, gyro: &Vector3<f64>, dt: f64) {
+        let p = &self.params;
+        let st = &mut self.state;
+        let w_up = vertical_rate_rad_per_s(&st.q6, &(gyro - st.bias_rad_per_s));
+        let ms = &mut st.mag;
+        let g = w_up * dt;
+        let cov = heading_cov_predicted(ms.heading_cov, g, p, dt, ms.disturbed);
+        let offset = ms.heading_offset_rad - ms.heading_scale_error * g;
+        st.bias_lp.scale_turn_rad += ms.heading_scale_error * g;
+        let error_var =
+            heading_error_var_predicted(ms.heading_error_var_rad2, ms.heading_cov, g, p, dt);
+        // A rate beyond ≈ 1e154 rad/s overflows the covariance (fuzzed): no heading step then.
+        if offset.is_finite() && cov.iter().all(|v| v.is_finite()) && error_var.is_finite() {
+            ms.heading_offset_rad = wrap_angle(offset);
+            ms.heading_cov = cov;
+            ms.heading_error_var_rad2 = error_var;
+        }
+        if ms.heading_rejected {
+            ms.heading_rejected_secs += dt;
+        }
+    }
+
+    pub(super) fn mag_update(&mut self, m: Vector3<f64>, dt: f64) {
+        let p = &self.params;
+        let norm = m.norm();
+        let h = self.state.q6 * m;
+        // Not hypot (several times slower); a field in µT cannot overflow.
+        let horizontal = (h.x * h.x + h.y * h.y).sqrt();
+        let dip = atan2(h.z, horizontal);
+        let ms = &mut self.state.mag;
+        if ms.ref_norm_ut <= 0.0 {
+            ms.ref_norm_ut = norm;
+            ms.ref_dip_rad = dip;
+            ms.candidate_norm_ut = norm;
+            ms.candidate_dip_rad = dip;
+        }
+        // |n/rn − 1| > th without the division (rn > 0).
+        let off = |n: f64, d: f64, rn: f64, rd: f64| {
+            (n - rn).abs() > p.mag_norm_th * rn || (d - rd).abs() > p.mag_dip_th_rad
+        };
+        let disturbed = off(norm, dip, ms.ref_norm_ut, ms.ref_dip_rad);
+        ms.disturbed = disturbed;
+        if disturbed {
+            // Track a candidate new field; adopt it when it stays steady long enough.
+            if off(norm, dip, ms.candidate_norm_ut, ms.candidate_dip_rad) {
+                ms.candidate_norm_ut = norm;
+                ms.candidate_dip_rad = dip;
+                ms.candidate_secs = 0.0;
+            } else {
+                let k = (dt / 1.0).min(1.0);
+                ms.candidate_norm_ut += k * (norm - ms.candidate_norm_ut);
+                ms.candidate_dip_rad += k * (dip - ms.candidate_dip_rad);
+                ms.candidate_secs += dt;
+            }
+            if ms.candidate_secs >= p.mag_new_field_secs {
+                ms.ref_norm_ut = ms.candidate_norm_ut;
+                ms.ref_dip_rad = ms.candidate_dip_rad;
+                ms.candidate_secs = 0.0;
+                ms.disturbed = false;
+            } else {
+                return;
+            }
+        } else {
+            let k = (dt / p.mag_ref_tau_secs).min(1.0);
+            ms.ref_norm_ut += k * (norm - ms.ref_norm_ut);
+            ms.ref_dip_rad += k * (dip - ms.ref_dip_rad);
+            ms.candidate_norm_ut = ms.ref_norm_ut;
+            ms.candidate_dip_rad = ms.ref_dip_rad;
+            ms.candidate_secs = 0.0;
+        }
+        if horizontal < MIN_HORIZONTAL_FIELD * norm {
+            return;
+        }
+        // δ that puts the field's horizontal part to north: rot_z(δ)·h has y = 0, x > 0.
+        let target = -atan2(h.y, h.x);
+        if ms.readings_used > 0 {
+            // The heading test: a reading that disagrees with the estimate by more than the
+            // threshold (or 3σ of the estimate's error, when that is larger) is disturbed,
+            // unless the disagreement has lasted `mag_recovery_secs` (then the estimate is
+            // the suspect: the test is suspended until a reading passes it).
+            let disagreement = wrap_angle(target - ms.heading_offset_rad);
+            if disagreement.abs() > p.mag_heading_th_rad
+                && disagreement * disagreement > 9.0 * ms.heading_error_var_rad2
+            {
+                ms.heading_rejected = true;
+                if ms.heading_rejected_secs < p.mag_recovery_secs {
+                    ms.disturbed = true;
+                    return;
+                }
+            } else {
+                ms.heading_rejected = false;
+                ms.heading_rejected_secs = 0.0;
+            }
+        }
+        ms.readings_used += 1;
+        let hb = &mut self.state.bias_lp;
+        hb.target_rad = wrap_angle(target - hb.heading_corrections_rad);
+        hb.target_fresh = true;
+        if ms.readings_used == 1 {
+            ms.heading_cov = heading_cov_initial(p);
+            ms.heading_error_var_rad2 = ms.heading_cov[0];
+        }
+        let r = heading_reading_var(p, dt);
+        let (cov, kd, ks) = heading_cov_measured(ms.heading_cov, r);
+        ms.heading_cov = cov;
+        let k = heading_gain(kd, ms.readings_used);
+        ms.heading_error_var_rad2 = heading_error_var_measured(ms.heading_error_var_rad2, k, r);
+        let innovation = wrap_angle(target - ms.heading_offset_rad);
+        ms.heading_offset_rad = wrap_angle(ms.heading_offset_rad + k * innovation);
+        let clip = p.gyro_scale_clip;
+        ms.heading_scale_error = (ms.heading_scale_error + ks * innovation).clamp(-clip, clip);
+    }
+}
