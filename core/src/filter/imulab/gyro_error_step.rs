@@ -13,11 +13,11 @@ use nalgebra::{Matrix3, Vector3};
 /// rows of `R·Φ(ω̂)` (12 each) and the horizontal part of `R·ê`.
 const TILT_CHANNELS: usize = 2 * GYRO_ERROR_PARAMS + 2;
 
-/// The inputs of the gyro error measurements ([`super::gyro_error`]) over the current step and
-/// their low-passed values: `R·Φ(ω̂)` and `R·ê` (with `R = earth_from_body`, `ê` the gyro error
-/// estimate at the measured rate), their horizontal rows through the accelerometer's
-/// earth-frame low-pass (same delay) and the vertical row, with the heading target, through a
-/// first-order low-pass (`heading_bias_tau_secs`).
+/// The inputs of the gyro error measurements ([`gyro_error`](crate::filter::gyro_error)) over
+/// the current step and their low-passed values: `R·Φ(ω̂)` and `R·ê` (with
+/// `R = earth_from_body`, `ê` the gyro error estimate at the measured rate), their horizontal
+/// rows through the accelerometer's earth-frame low-pass (same delay) and the vertical row,
+/// with the heading target, through a first-order low-pass (`heading_bias_tau_secs`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BiasLowPass {
     /// Coefficients of the second-order low-pass at the step (`b0, a1, a2` of
@@ -125,8 +125,8 @@ pub(super) const BIAS_STEP_SECS: f64 = 0.4;
 
 impl Imulab {
     /// One sample's share of the gyro error measurements: the earth-frame regressor rows
-    /// `R·Φ(ω̂)·dt` (see [`super::gyro_error`]; the vertical row only for the heading's
-    /// measurement), integrated over the step.
+    /// `R·Φ(ω̂)·dt` (see [`gyro_error`](crate::filter::gyro_error); the vertical row only for
+    /// the heading's measurement), integrated over the step.
     pub(super) fn gyro_error_sample(&mut self, r_dt: &Matrix3<f64>, w: &Vector3<f64>, dt: f64) {
         let rows = if self.params.use_mag && self.params.heading_bias_noise_rad_per_sqrt_s > 0.0 {
             3
