@@ -10,7 +10,7 @@
 //! accelerometer or magnetometer reading is ignored and counted, a `dt_secs` that is not finite,
 //! ≤ 0 or above the filter's maximum skips the sample.
 
-use super::{FilterError, FilterStats, ParamInfo};
+use super::FilterStats;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// The unit vector of `v`, or `None` (counted in `rejected`) when `v` is non-finite or zero.
@@ -210,7 +210,7 @@ const TRACKED_INV_SQRT_MAX_MISMATCH: f64 = 0.05;
 /// (four multiplications instead of a square root and a division, the longest latencies in the
 /// filters' sample-to-sample dependency chain), and the value *used* is the one before this
 /// sample's step, so that the gain does not wait for `v` at all. Exact (√ and ÷) when the
-/// tracked value is missing or too far off ([`TRACKED_INV_SQRT_MAX_MISMATCH`]); otherwise
+/// tracked value is missing or too far off (`TRACKED_INV_SQRT_MAX_MISMATCH`); otherwise
 /// within a relative 2.5 % of `1/√v` (in steady turning, within the relative change of `v`
 /// over one sample) — for a feedback gain, an error of that size only changes how fast the
 /// correction acts, by as much (Mahony's BROAD totals moved by ≤ 0.32 % a trial, 0.01 % in the
@@ -304,75 +304,6 @@ pub(crate) fn stale_mag(
         *last_mag_ut = mag_ut;
     }
     repeated
-}
-
-/// Look up `name` in `params` and check `value` against its range: the parameter's static name
-/// on success.
-pub(crate) fn check_parameter(
-    params: &[ParamInfo],
-    name: &str,
-    value: f64,
-) -> Result<&'static str, FilterError> {
-    let info =
-        params
-            .iter()
-            .find(|p| p.name == name)
-            .ok_or_else(|| FilterError::UnknownParameter {
-                name: name.to_owned(),
-            })?;
-    if !(value.is_finite() && value >= info.min && value <= info.max) {
-        return Err(FilterError::InvalidParameter {
-            name: info.name,
-            value,
-            reason: "outside the parameter's range",
-        });
-    }
-    Ok(info.name)
-}
-
-/// Check every parameter's current value against its range (for constructors).
-pub(crate) fn check_all(params: &[ParamInfo]) -> Result<(), FilterError> {
-    for p in params {
-        check_parameter(params, p.name, p.value)?;
-    }
-    Ok(())
-}
-
-/// The flag value of a boolean parameter shown as a number (0 or 1).
-pub(crate) fn flag(b: bool) -> f64 {
-    if b { 1.0 } else { 0.0 }
-}
-
-/// A boolean parameter's `ParamInfo` (range 0–1, values ≥ 0.5 mean yes).
-pub(crate) fn flag_param(
-    name: &'static str,
-    default: bool,
-    value: bool,
-    doc: &'static str,
-) -> ParamInfo {
-    ParamInfo {
-        name,
-        unit: "",
-        default: flag(default),
-        min: 0.0,
-        max: 1.0,
-        value: flag(value),
-        doc,
-    }
-}
-
-/// The `max_dt_secs` parameter every gyro-integrating filter has.
-pub(crate) fn max_dt_param(default: f64, value: f64) -> ParamInfo {
-    ParamInfo {
-        name: "max_dt_secs",
-        unit: "s",
-        default,
-        min: 1e-6,
-        max: 3600.0,
-        value,
-        doc: "Largest time step accepted: a sample after a longer gap is skipped and counted \
-              (the orientation is held across the gap).",
-    }
 }
 
 /// "Up" in NED: the direction the accelerometer reads at rest, `(0, 0, −1)`.

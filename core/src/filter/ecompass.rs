@@ -22,25 +22,23 @@
 //!
 //! Parameters ([`ECompassParams`]) and state ([`ECompassState`]) are apart.
 
-use super::common::{check_all, check_parameter, finite, unit};
+use super::common::{finite, unit};
+use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     earth_from_body_from_tilt, initial_earth_from_body,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// Parameters of [`ECompass`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ECompassParams {
-    /// Low-pass time constant `τ` of accelerometer and magnetometer, seconds (0–60). 0
-    /// (default): every reading gives the orientation directly; larger values smooth noise and
-    /// short disturbances but lag by about `τ`.
-    pub tau_secs: f64,
-}
-
-impl Default for ECompassParams {
-    fn default() -> Self {
-        Self { tau_secs: 0.0 }
+filter_params! {
+    /// Parameters of [`ECompass`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct ECompassParams {
+        /// Low-pass time constant `τ` of accelerometer and magnetometer. 0 (default): every
+        /// reading gives the orientation directly (no lag, all the noise); larger values smooth
+        /// noise and short disturbances but lag by about `τ`.
+        #[param(unit = "s", min = 0.0, max = 60.0)]
+        pub tau_secs: f64 = 0.0,
     }
 }
 
@@ -74,12 +72,11 @@ pub struct ECompass {
 impl ECompass {
     /// A filter with validated parameters.
     pub fn new(params: ECompassParams) -> Result<Self, FilterError> {
-        let f = Self {
+        params.check()?;
+        Ok(Self {
             params,
             state: ECompassState::default(),
-        };
-        check_all(&f.parameters())?;
-        Ok(f)
+        })
     }
 
     /// The parameters.
@@ -215,22 +212,10 @@ impl OrientationFilter for ECompass {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        vec![ParamInfo {
-            name: "tau_secs",
-            unit: "s",
-            default: ECompassParams::default().tau_secs,
-            min: 0.0,
-            max: 60.0,
-            value: self.params.tau_secs,
-            doc: "Low-pass time constant of accelerometer and magnetometer. 0: the orientation \
-                  of every reading (no lag, all the noise); larger: smoother, lags by about \
-                  this much.",
-        }]
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        check_parameter(&self.parameters(), name, value)?;
-        self.params.tau_secs = value;
-        Ok(())
+        self.params.set(name, value)
     }
 }

@@ -33,9 +33,9 @@
 //! variances are kept apart.
 
 use super::common::{
-    UP_NED, check_all, check_parameter, finite, flag_param, max_dt_param, scaled_axis,
-    skip_non_finite_gyro, stale_mag, unit, usable_dt,
+    UP_NED, finite, scaled_axis, skip_non_finite_gyro, stale_mag, unit, usable_dt,
 };
+use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
@@ -47,69 +47,69 @@ use std::ops::AddAssign as _;
 /// corrects the heading (as in [`super::Mahony`]).
 const MIN_HORIZONTAL_FIELD: f64 = 0.1;
 
-/// Parameters of [`Eskf`], each with unit and default.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EskfParams {
-    /// Gyro white-noise density `σ_g`, rad/s/√Hz (> 0): how fast the orientation uncertainty
-    /// grows between corrections. Larger: the accelerometer and magnetometer are trusted more
-    /// (faster, noisier); smaller: smoother, slower to correct. Default 0.005.
-    pub gyro_noise_rad_per_s_sqrt_hz: f64,
-    /// Gyro-bias random walk `σ_w`, rad/s/√s (≥ 0): how fast the bias may change. 0: a constant
-    /// bias (its uncertainty only shrinks); larger: tracks a drifting bias, noisier estimate.
-    /// Default 1e-4.
-    pub bias_walk_rad_per_s_sqrt_s: f64,
-    /// Accelerometer direction noise density `σ_a`, rad/√Hz (> 0): how much a gravity reading
-    /// is trusted. Larger: slower, more robust tilt correction. Default 0.05 (chosen on BROAD,
-    /// see `benches/fusion/`: 0.01 follows linear accelerations).
-    pub accel_noise_rad_sqrt_s: f64,
-    /// Linear-acceleration tolerance `ε`, fraction of g (> 0): the accelerometer's noise is
-    /// multiplied by `1 + ((|a|/g − 1)/ε)²`, so readings far from 1 g barely count. Small:
-    /// strict (little correction during motion, the gyro's errors then accumulate); large:
-    /// accelerations tilt the estimate. Default 1.0 (on BROAD's fast trials 0.05 left the
-    /// filter on the gyro alone for too long).
-    pub accel_tolerance: f64,
-    /// Magnetometer heading noise density `σ_m`, rad/√Hz (> 0) for a horizontal field (divided
-    /// by `cos(dip)`). Larger: slower, more robust heading correction. Default 0.05.
-    pub mag_noise_rad_sqrt_s: f64,
-    /// Initial bias uncertainty, rad/s (≥ 0), used at the start and after `reset`. 0: the bias
-    /// is assumed 0 and is learnt only through `σ_w`. Default 0.02 (≈ 1.1 °/s).
-    pub initial_bias_sigma_rad_per_s: f64,
-    /// Use the magnetometer (9D) when a reading is given; `false` gives 6D. Default `true`.
-    pub use_mag: bool,
-    /// Largest `dt_secs` accepted, seconds (> 0). Default 1.0.
-    pub max_dt_secs: f64,
-    /// While the body turns, treat a magnetometer reading bit-identical to the previous one as
-    /// no new reading (sample-and-hold). Default `true`.
-    pub ignore_repeated_mag: bool,
-    /// Innovation gate `γ`, standard deviations (≥ 0): a measurement whose innovation is
-    /// further than `γ` (Mahalanobis distance) from the prediction is weighted down (Huber) so
-    /// that it moves the estimate no more than one at `γ` would, which bounds the effect of
-    /// linear accelerations and magnetic disturbances. 0 disables the gate (the plain Kalman
-    /// update). Default 3.
-    pub gate_sigmas: f64,
-    /// Largest heading standard deviation kept in the covariance in 6D, rad (> 0); in 9D the
-    /// larger of this and the initial 0.1 rad. Nothing observes the heading without the
-    /// magnetometer; left to grow, its variance leaks into the tilt and walks the vertical gyro
-    /// bias away (see `cap_heading_variance`). Default 0.03 (BROAD 6D, mean total RMSE: no cap
-    /// 42.1°, 0.3 → 26.7°, 0.1 → 12.9°, 0.03 → 7.9°, 0.01 → 8.4°); 10 switches the cap off.
-    pub max_heading_sigma_rad: f64,
-}
-
-impl Default for EskfParams {
-    fn default() -> Self {
-        Self {
-            gyro_noise_rad_per_s_sqrt_hz: 0.005,
-            bias_walk_rad_per_s_sqrt_s: 1e-4,
-            accel_noise_rad_sqrt_s: 0.05,
-            accel_tolerance: 1.0,
-            mag_noise_rad_sqrt_s: 0.05,
-            initial_bias_sigma_rad_per_s: 0.02,
-            use_mag: true,
-            max_dt_secs: 1.0,
-            ignore_repeated_mag: true,
-            gate_sigmas: 3.0,
-            max_heading_sigma_rad: 0.03,
-        }
+filter_params! {
+    /// Parameters of [`Eskf`], each with unit and default.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct EskfParams {
+        /// Gyro white-noise density `σ_g`: how fast the orientation uncertainty grows between
+        /// corrections. Larger: the accelerometer and magnetometer are trusted more (faster,
+        /// noisier); smaller: smoother, slower to correct. Default 0.005.
+        #[param(unit = "rad/s/√Hz", min = 1e-6, max = 1.0)]
+        pub gyro_noise_rad_per_s_sqrt_hz: f64 = 0.005,
+        /// Gyro-bias random walk `σ_w`: how fast the bias may change. 0: a constant bias (its
+        /// uncertainty only shrinks); larger: tracks a drifting bias, noisier estimate.
+        /// Default 1e-4.
+        #[param(unit = "rad/s/√s", min = 0.0, max = 0.1)]
+        pub bias_walk_rad_per_s_sqrt_s: f64 = 1e-4,
+        /// Accelerometer direction noise density `σ_a`: how much a gravity reading is trusted.
+        /// Larger: slower, more robust tilt correction; smaller: faster, follows linear
+        /// acceleration. Default 0.05 (chosen on BROAD, see `benches/fusion/`: 0.01 follows
+        /// linear accelerations).
+        #[param(unit = "rad/√Hz", min = 1e-5, max = 10.0)]
+        pub accel_noise_rad_sqrt_s: f64 = 0.05,
+        /// Linear-acceleration tolerance `ε`, a fraction of g: the accelerometer's noise is
+        /// multiplied by `1 + ((|a|/g − 1)/ε)²`, so a reading whose norm is `ε` away from 1 g
+        /// counts half and readings further off barely count. Small: strict (little correction
+        /// during motion, the gyro's errors then accumulate); large: accelerations tilt the
+        /// estimate. Default 1.0 (on BROAD's fast trials 0.05 left the filter on the gyro alone
+        /// for too long).
+        #[param(unit = "g", min = 1e-3, max = 10.0)]
+        pub accel_tolerance: f64 = 1.0,
+        /// Magnetometer heading noise density `σ_m` for a horizontal field (divided by
+        /// `cos(dip)`). Larger: slower, more robust heading correction. Default 0.05.
+        #[param(unit = "rad/√Hz", min = 1e-5, max = 10.0)]
+        pub mag_noise_rad_sqrt_s: f64 = 0.05,
+        /// Initial gyro-bias uncertainty, used at the start and after `reset` (a change applies
+        /// at the next reset). 0: the bias is assumed 0 and is learnt only through `σ_w`;
+        /// larger: the bias is learnt faster at the start. Default 0.02 (≈ 1.1 °/s).
+        #[param(unit = "rad/s", min = 0.0, max = 1.0)]
+        pub initial_bias_sigma_rad_per_s: f64 = 0.02,
+        /// The magnetometer corrects the heading when a reading is given (9D); off: 6D, the
+        /// heading drifts. Default on.
+        #[param(flag)]
+        pub use_mag: bool = true,
+        #[param(max_dt)]
+        pub max_dt_secs: f64 = 1.0,
+        /// While the body turns, a magnetometer reading bit-identical to the previous one is
+        /// no new reading and is not used again (sample-and-hold magnetometers; as in
+        /// `MahonyParams`). Default on.
+        #[param(flag)]
+        pub ignore_repeated_mag: bool = true,
+        /// Innovation gate `γ`, in standard deviations: a measurement whose innovation is
+        /// further than `γ` (Mahalanobis distance) from the prediction is weighted down (Huber)
+        /// so that it moves the estimate no more than one at `γ` would, which bounds the effect
+        /// of linear accelerations and magnetic disturbances. 0 disables the gate (the plain
+        /// Kalman update). Default 3.
+        #[param(unit = "σ", min = 0.0, max = 100.0)]
+        pub gate_sigmas: f64 = 3.0,
+        /// Largest heading standard deviation kept in the covariance in 6D; in 9D the larger
+        /// of this and the initial 0.1 rad. Nothing observes the heading without the
+        /// magnetometer; left to grow, its variance leaks into the tilt and walks the vertical
+        /// gyro bias away (see `cap_heading_variance`). Default 0.03 (BROAD 6D, mean total
+        /// RMSE: no cap 42.1°, 0.3 → 26.7°, 0.1 → 12.9°, 0.03 → 7.9°, 0.01 → 8.4°); 10
+        /// switches the cap off.
+        #[param(unit = "rad", min = 1e-3, max = 10.0)]
+        pub max_heading_sigma_rad: f64 = 0.03,
     }
 }
 
@@ -218,12 +218,11 @@ fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
 impl Eskf {
     /// A filter with validated parameters.
     pub fn new(params: EskfParams) -> Result<Self, FilterError> {
-        let f = Self {
+        params.check()?;
+        Ok(Self {
             state: EskfState::new(&params),
             params,
-        };
-        check_all(&f.parameters())?;
-        Ok(f)
+        })
     }
 
     /// The parameters.
@@ -452,126 +451,10 @@ impl OrientationFilter for Eskf {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        let d = EskfParams::default();
-        let p = &self.params;
-        vec![
-            ParamInfo {
-                name: "gyro_noise_rad_per_s_sqrt_hz",
-                unit: "rad/s/√Hz",
-                default: d.gyro_noise_rad_per_s_sqrt_hz,
-                min: 1e-6,
-                max: 1.0,
-                value: p.gyro_noise_rad_per_s_sqrt_hz,
-                doc: "Gyro noise density: how fast the orientation uncertainty grows. Larger: \
-                      accelerometer and magnetometer trusted more (faster, noisier).",
-            },
-            ParamInfo {
-                name: "bias_walk_rad_per_s_sqrt_s",
-                unit: "rad/s/√s",
-                default: d.bias_walk_rad_per_s_sqrt_s,
-                min: 0.0,
-                max: 0.1,
-                value: p.bias_walk_rad_per_s_sqrt_s,
-                doc: "Gyro-bias random walk: how fast the bias may change. 0: constant bias; \
-                      larger: tracks drift, noisier bias estimate.",
-            },
-            ParamInfo {
-                name: "accel_noise_rad_sqrt_s",
-                unit: "rad/√Hz",
-                default: d.accel_noise_rad_sqrt_s,
-                min: 1e-5,
-                max: 10.0,
-                value: p.accel_noise_rad_sqrt_s,
-                doc: "Accelerometer direction noise density. Larger: slower, more robust tilt \
-                      correction; smaller: faster, follows linear acceleration.",
-            },
-            ParamInfo {
-                name: "accel_tolerance",
-                unit: "g",
-                default: d.accel_tolerance,
-                min: 1e-3,
-                max: 10.0,
-                value: p.accel_tolerance,
-                doc: "Linear-acceleration tolerance: readings whose norm is this fraction of g \
-                      away from 1 g count half; further ones barely at all.",
-            },
-            ParamInfo {
-                name: "mag_noise_rad_sqrt_s",
-                unit: "rad/√Hz",
-                default: d.mag_noise_rad_sqrt_s,
-                min: 1e-5,
-                max: 10.0,
-                value: p.mag_noise_rad_sqrt_s,
-                doc: "Magnetometer heading noise density. Larger: slower, more robust heading \
-                      correction.",
-            },
-            ParamInfo {
-                name: "initial_bias_sigma_rad_per_s",
-                unit: "rad/s",
-                default: d.initial_bias_sigma_rad_per_s,
-                min: 0.0,
-                max: 1.0,
-                value: p.initial_bias_sigma_rad_per_s,
-                doc: "Initial gyro-bias uncertainty (applies at the next reset). Larger: the \
-                      bias is learnt faster at the start.",
-            },
-            flag_param(
-                "use_mag",
-                d.use_mag,
-                p.use_mag,
-                "1: the magnetometer corrects the heading (9D); 0: 6D, the heading drifts.",
-            ),
-            max_dt_param(d.max_dt_secs, p.max_dt_secs),
-            flag_param(
-                "ignore_repeated_mag",
-                d.ignore_repeated_mag,
-                p.ignore_repeated_mag,
-                "1: while turning, a magnetometer reading identical to the previous one \
-                 (sample-and-hold) is not used again.",
-            ),
-            ParamInfo {
-                name: "gate_sigmas",
-                unit: "σ",
-                default: d.gate_sigmas,
-                min: 0.0,
-                max: 100.0,
-                value: p.gate_sigmas,
-                doc: "Innovation gate: a measurement further than this many standard \
-                      deviations from the prediction moves the estimate only as much as one at \
-                      the gate (robust to linear acceleration and magnetic disturbances); 0: \
-                      off.",
-            },
-            ParamInfo {
-                name: "max_heading_sigma_rad",
-                unit: "rad",
-                default: d.max_heading_sigma_rad,
-                min: 1e-3,
-                max: 10.0,
-                value: p.max_heading_sigma_rad,
-                doc: "Largest heading uncertainty kept in 6D (9D: at least 0.1 rad): without \
-                      the magnetometer nothing observes the heading, and an unbounded \
-                      uncertainty leaks into the tilt and walks the gyro bias about the \
-                      vertical away; 10: no cap.",
-            },
-        ]
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        let name = check_parameter(&self.parameters(), name, value)?;
-        let p = &mut self.params;
-        match name {
-            "gyro_noise_rad_per_s_sqrt_hz" => p.gyro_noise_rad_per_s_sqrt_hz = value,
-            "bias_walk_rad_per_s_sqrt_s" => p.bias_walk_rad_per_s_sqrt_s = value,
-            "accel_noise_rad_sqrt_s" => p.accel_noise_rad_sqrt_s = value,
-            "accel_tolerance" => p.accel_tolerance = value,
-            "mag_noise_rad_sqrt_s" => p.mag_noise_rad_sqrt_s = value,
-            "initial_bias_sigma_rad_per_s" => p.initial_bias_sigma_rad_per_s = value,
-            "use_mag" => p.use_mag = value >= 0.5,
-            "max_dt_secs" => p.max_dt_secs = value,
-            "gate_sigmas" => p.gate_sigmas = value,
-            "max_heading_sigma_rad" => p.max_heading_sigma_rad = value,
-            _ => p.ignore_repeated_mag = value >= 0.5,
-        }
-        Ok(())
+        self.params.set(name, value)
     }
 }

@@ -15,37 +15,28 @@
 //! Parameters ([`GyroParams`]) and state ([`GyroState`]) are apart; there are no derived
 //! coefficients.
 
-use super::common::{
-    check_all, check_parameter, finite, flag_param, max_dt_param, scaled_axis,
-    skip_non_finite_gyro, unit, usable_dt,
-};
+use super::common::{finite, scaled_axis, skip_non_finite_gyro, unit, usable_dt};
+use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// Parameters of [`GyroIntegration`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GyroParams {
-    /// Take the start orientation from the first sample's accelerometer (and magnetometer when
-    /// `use_mag`). Default `true`; `false` starts at identity (body axes = NED axes).
-    pub init_from_accel: bool,
-    /// Use the first magnetometer reading for the start heading. Default `true`; `false`
-    /// starts with heading 0.
-    pub use_mag: bool,
-    /// Largest `dt_secs` accepted, seconds (> 0); a sample after a longer gap is skipped and
-    /// counted, the orientation is held across the gap. Default 1.0.
-    pub max_dt_secs: f64,
-}
-
-impl Default for GyroParams {
-    fn default() -> Self {
-        Self {
-            init_from_accel: true,
-            use_mag: true,
-            max_dt_secs: 1.0,
-        }
+filter_params! {
+    /// Parameters of [`GyroIntegration`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct GyroParams {
+        /// Take the start orientation from the first sample's accelerometer tilt (and
+        /// magnetometer heading when `use_mag`); off: start at identity (body axes = NED axes).
+        /// Default on.
+        #[param(flag)]
+        pub init_from_accel: bool = true,
+        /// The first magnetometer reading sets the start heading; off: heading 0. Default on.
+        #[param(flag)]
+        pub use_mag: bool = true,
+        #[param(max_dt)]
+        pub max_dt_secs: f64 = 1.0,
     }
 }
 
@@ -76,12 +67,11 @@ pub struct GyroIntegration {
 impl GyroIntegration {
     /// A filter with validated parameters.
     pub fn new(params: GyroParams) -> Result<Self, FilterError> {
-        let f = Self {
+        params.check()?;
+        Ok(Self {
             params,
             state: GyroState::default(),
-        };
-        check_all(&f.parameters())?;
-        Ok(f)
+        })
     }
 
     /// The parameters.
@@ -165,32 +155,10 @@ impl OrientationFilter for GyroIntegration {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        let d = GyroParams::default();
-        let p = &self.params;
-        vec![
-            flag_param(
-                "init_from_accel",
-                d.init_from_accel,
-                p.init_from_accel,
-                "1: start from the first sample's accelerometer tilt (and magnetometer \
-                 heading); 0: start at identity.",
-            ),
-            flag_param(
-                "use_mag",
-                d.use_mag,
-                p.use_mag,
-                "1: the first magnetometer reading sets the start heading; 0: heading 0.",
-            ),
-            max_dt_param(d.max_dt_secs, p.max_dt_secs),
-        ]
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        match check_parameter(&self.parameters(), name, value)? {
-            "init_from_accel" => self.params.init_from_accel = value >= 0.5,
-            "use_mag" => self.params.use_mag = value >= 0.5,
-            _ => self.params.max_dt_secs = value,
-        }
-        Ok(())
+        self.params.set(name, value)
     }
 }

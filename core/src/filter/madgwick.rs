@@ -31,45 +31,36 @@
 //! Parameters ([`MadgwickParams`]) and state ([`MadgwickState`]) are kept apart; there are no
 //! derived coefficients.
 
-use super::common::{
-    check_all, check_parameter, finite, flag_param, max_dt_param, skip_non_finite_gyro, stale_mag,
-    unit, usable_dt,
-};
+use super::common::{finite, skip_non_finite_gyro, stale_mag, unit, usable_dt};
+use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
-/// Parameters of [`Madgwick`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MadgwickParams {
-    /// Gain `β`, rad/s (≥ 0): the rate at which the gradient step pulls the orientation
-    /// towards the accelerometer (and magnetometer), Madgwick's `√(3/4)·ω̃_β` for a gyro
-    /// error `ω̃_β`. Small: smooth, slow to correct drift and the start; large: follows noise
-    /// and linear acceleration. Default 0.041 (Madgwick's report's MARG value; it gives
-    /// 0.033 for the IMU case).
-    pub beta_rad_per_s: f64,
-    /// Use the magnetometer (9D, MARG) when a reading is given; `false` gives the 6D (IMU)
-    /// filter whose heading drifts freely. Default `true`.
-    pub use_mag: bool,
-    /// Largest `dt_secs` accepted, seconds (> 0); a sample after a longer gap is skipped and
-    /// counted. Default 1.0.
-    pub max_dt_secs: f64,
-    /// While the body turns, treat a magnetometer reading bit-identical to the previous one as
-    /// no new reading (sample-and-hold magnetometers; as [`super::MahonyParams`]).
-    /// Default `true`.
-    pub ignore_repeated_mag: bool,
-}
-
-impl Default for MadgwickParams {
-    fn default() -> Self {
-        Self {
-            beta_rad_per_s: 0.041,
-            use_mag: true,
-            max_dt_secs: 1.0,
-            ignore_repeated_mag: true,
-        }
+filter_params! {
+    /// Parameters of [`Madgwick`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct MadgwickParams {
+        /// Gain `β`: the rate at which the gradient step pulls the orientation towards the
+        /// accelerometer (and magnetometer), Madgwick's `√(3/4)·ω̃_β` for a gyro error `ω̃_β`
+        /// (the gyro error it removes). Small: smooth, slow to correct drift and the start;
+        /// large: follows noise and linear acceleration. Default 0.041 (Madgwick's report's
+        /// MARG value; it gives 0.033 for the IMU case).
+        #[param(unit = "rad/s", min = 0.0, max = 10.0)]
+        pub beta_rad_per_s: f64 = 0.041,
+        /// The magnetometer corrects the heading when a reading is given (9D, MARG); off: the
+        /// 6D (IMU) filter, whose heading drifts freely. Default on.
+        #[param(flag)]
+        pub use_mag: bool = true,
+        #[param(max_dt)]
+        pub max_dt_secs: f64 = 1.0,
+        /// While the body turns, a magnetometer reading bit-identical to the previous one is
+        /// no new reading and is not used again (sample-and-hold magnetometers; as in
+        /// `MahonyParams`). Default on.
+        #[param(flag)]
+        pub ignore_repeated_mag: bool = true,
     }
 }
 
@@ -120,12 +111,11 @@ pub struct Madgwick {
 impl Madgwick {
     /// A filter with validated parameters.
     pub fn new(params: MadgwickParams) -> Result<Self, FilterError> {
-        let f = Self {
+        params.check()?;
+        Ok(Self {
             params,
             state: MadgwickState::default(),
-        };
-        check_all(&f.parameters())?;
-        Ok(f)
+        })
     }
 
     /// The parameters.
@@ -376,47 +366,11 @@ impl OrientationFilter for Madgwick {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        let d = MadgwickParams::default();
-        let p = &self.params;
-        vec![
-            ParamInfo {
-                name: "beta_rad_per_s",
-                unit: "rad/s",
-                default: d.beta_rad_per_s,
-                min: 0.0,
-                max: 10.0,
-                value: p.beta_rad_per_s,
-                doc: "Gain β: how fast the gradient step pulls the orientation towards \
-                      accelerometer and magnetometer (the gyro error it removes). Small: \
-                      smooth, slow to correct drift; large: follows noise and linear \
-                      acceleration.",
-            },
-            flag_param(
-                "use_mag",
-                d.use_mag,
-                p.use_mag,
-                "1: the magnetometer corrects the heading (9D, MARG); 0: 6D (IMU), the \
-                 heading drifts.",
-            ),
-            max_dt_param(d.max_dt_secs, p.max_dt_secs),
-            flag_param(
-                "ignore_repeated_mag",
-                d.ignore_repeated_mag,
-                p.ignore_repeated_mag,
-                "1: while turning, a magnetometer reading identical to the previous one \
-                 (sample-and-hold) is not used again.",
-            ),
-        ]
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        match check_parameter(&self.parameters(), name, value)? {
-            "beta_rad_per_s" => self.params.beta_rad_per_s = value,
-            "use_mag" => self.params.use_mag = value >= 0.5,
-            "max_dt_secs" => self.params.max_dt_secs = value,
-            _ => self.params.ignore_repeated_mag = value >= 0.5,
-        }
-        Ok(())
+        self.params.set(name, value)
     }
 }
 

@@ -33,6 +33,7 @@
 //! derived coefficients beyond the parameters themselves.
 
 use super::common::{TrackedInvSqrt, exp_map, inv_sqrt, normalized, stale_mag, unit, usable};
+use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
@@ -43,49 +44,41 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// magnetometer corrects the heading.
 const MIN_HORIZONTAL_FIELD: f64 = 0.1;
 
-/// Parameters of [`Mahony`], each with unit and default.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MahonyParams {
-    /// Proportional gain `k_p`, 1/s (≥ 0): how fast the accelerometer (and magnetometer) pull the
-    /// orientation, roughly the inverse time constant of the correction. Small: smooth but slow
-    /// to correct gyro drift; large: follows the accelerometer's noise and any linear
-    /// acceleration. Default 1.0.
-    pub kp_per_s: f64,
-    /// Integral gain `k_i`, 1/s² (≥ 0): how fast the gyro bias is learnt. 0 disables bias
-    /// estimation; large values oscillate. Default 0.05 (bias time constant ≈ `k_p/k_i` = 20 s).
-    pub ki_per_s2: f64,
-    /// Largest `dt_secs` accepted, seconds (> 0); samples after a longer gap are skipped and
-    /// counted. Default 1.0.
-    pub max_dt_secs: f64,
-    /// Use the magnetometer for heading when a reading is given (9D); `false` gives a 6D filter
-    /// whose heading drifts freely. Default `true`.
-    pub use_mag: bool,
-    /// While the body turns (|gyro| > 0.05 rad/s), treat a magnetometer reading bit-identical to
-    /// the previous one as no new reading. Sample-and-hold sensors (x-io's example: a 20 Hz
-    /// magnetometer repeated in a 100 Hz stream) would otherwise compare a stale field with the
-    /// current orientation: with 20 Hz in 100 Hz at ≈ 0.8 rad/s that costs ≈ 1° of error. A still
-    /// device may repeat quantised readings legitimately, so repeats are used when it is still.
-    /// Default `true`.
-    pub ignore_repeated_mag: bool,
-    /// Run the published form instead (Mahony et al. 2008 as in Madgwick's `MahonyAHRS` and
-    /// the `ahrs` Python package): the error evaluated at the previous orientation, the plain
-    /// magnetometer term `m × ŵ` (which also tilts, and corrects the heading at only
-    /// `k_p·cos²(dip)`), and a first-order step `q ← q + ½ q ⊗ (0, ω)·dt`, normalised. For
-    /// comparisons with other implementations at the same gains. Default `false` (imulab's
-    /// form, see the module docs).
-    pub reference_form: bool,
-}
-
-impl Default for MahonyParams {
-    fn default() -> Self {
-        Self {
-            kp_per_s: 1.0,
-            ki_per_s2: 0.05,
-            max_dt_secs: 1.0,
-            use_mag: true,
-            ignore_repeated_mag: true,
-            reference_form: false,
-        }
+filter_params! {
+    /// Parameters of [`Mahony`], each with unit and default.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct MahonyParams {
+        /// Proportional gain `k_p`: how fast the accelerometer (and magnetometer) pull the
+        /// orientation, roughly the inverse time constant of the correction. Small: smooth but
+        /// slow to correct gyro drift; large: follows the accelerometer's noise and any linear
+        /// acceleration. Default 1.0.
+        #[param(unit = "1/s", min = 0.0, max = 100.0)]
+        pub kp_per_s: f64 = 1.0,
+        /// Integral gain `k_i`: how fast the gyro bias is learnt. 0 disables bias estimation;
+        /// large values oscillate. Default 0.05 (bias time constant ≈ `k_p/k_i` = 20 s).
+        #[param(unit = "1/s²", min = 0.0, max = 10.0)]
+        pub ki_per_s2: f64 = 0.05,
+        /// Largest `dt_secs` accepted, seconds (> 0); samples after a longer gap are skipped and
+        /// counted. Default 1.0.
+        pub max_dt_secs: f64 = 1.0,
+        /// Use the magnetometer for heading when a reading is given (9D); `false` gives a 6D
+        /// filter whose heading drifts freely. Default `true`.
+        pub use_mag: bool = true,
+        /// While the body turns (|gyro| > 0.05 rad/s), treat a magnetometer reading
+        /// bit-identical to the previous one as no new reading. Sample-and-hold sensors (x-io's
+        /// example: a 20 Hz magnetometer repeated in a 100 Hz stream) would otherwise compare a
+        /// stale field with the current orientation: with 20 Hz in 100 Hz at ≈ 0.8 rad/s that
+        /// costs ≈ 1° of error. A still device may repeat quantised readings legitimately, so
+        /// repeats are used when it is still. Default `true`.
+        pub ignore_repeated_mag: bool = true,
+        /// Run the published form instead (Mahony et al. 2008 as in Madgwick's `MahonyAHRS`
+        /// and the `ahrs` Python package): the error evaluated at the previous orientation, the
+        /// plain magnetometer term `m × ŵ` (which also tilts, and corrects the heading at only
+        /// `k_p·cos²(dip)`), and a first-order step `q ← q + ½ q ⊗ (0, ω)·dt`, normalised. For
+        /// comparisons with other implementations at the same gains. Default off (imulab's
+        /// form: the heading-only field term and the exact step, see the module docs).
+        #[param(flag)]
+        pub reference_form: bool = false,
     }
 }
 
@@ -362,64 +355,10 @@ impl OrientationFilter for Mahony {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        let d = MahonyParams::default();
-        let p = &self.params;
-        vec![
-            ParamInfo {
-                name: "kp_per_s",
-                unit: "1/s",
-                default: d.kp_per_s,
-                min: 0.0,
-                max: 100.0,
-                value: p.kp_per_s,
-                doc: "Proportional gain: how fast accelerometer and magnetometer pull the \
-                      orientation. Small: smooth, slow to correct drift; large: follows noise \
-                      and linear acceleration.",
-            },
-            ParamInfo {
-                name: "ki_per_s2",
-                unit: "1/s²",
-                default: d.ki_per_s2,
-                min: 0.0,
-                max: 10.0,
-                value: p.ki_per_s2,
-                doc: "Integral gain: how fast the gyro bias is learnt; 0 disables bias \
-                      estimation, large values oscillate.",
-            },
-            ParamInfo {
-                name: "reference_form",
-                unit: "",
-                default: if d.reference_form { 1.0 } else { 0.0 },
-                min: 0.0,
-                max: 1.0,
-                value: if p.reference_form { 1.0 } else { 0.0 },
-                doc: "1: the published form (as MahonyAHRS and the ahrs package: error at the \
-                      previous orientation, plain m × ŵ field term, first-order step), for \
-                      comparisons; 0: imulab's form (heading-only field term, exact step).",
-            },
-        ]
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        let info = self
-            .parameters()
-            .into_iter()
-            .find(|p| p.name == name)
-            .ok_or_else(|| FilterError::UnknownParameter {
-                name: name.to_owned(),
-            })?;
-        if !(value.is_finite() && value >= info.min && value <= info.max) {
-            return Err(FilterError::InvalidParameter {
-                name: info.name,
-                value,
-                reason: "outside the parameter's range",
-            });
-        }
-        match info.name {
-            "kp_per_s" => self.params.kp_per_s = value,
-            "reference_form" => self.params.reference_form = value >= 0.5,
-            _ => self.params.ki_per_s2 = value,
-        }
-        Ok(())
+        self.params.set(name, value)
     }
 }

@@ -31,6 +31,7 @@ mod madgwick;
 mod mahony;
 pub mod metrics;
 pub mod offline;
+mod params;
 mod registry;
 pub mod remap;
 mod tilt;

@@ -17,25 +17,23 @@
 //!
 //! Parameters ([`TiltParams`]) and state ([`TiltState`]) are apart; `α` is derived per sample.
 
-use super::common::{check_all, check_parameter, finite};
+use super::common::finite;
+use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     earth_from_body_from_tilt,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// Parameters of [`Tilt`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TiltParams {
-    /// Low-pass time constant `τ` of the accelerometer, seconds (0–60). 0 (default): every
-    /// reading gives the tilt directly (no lag, all the noise); larger values smooth the noise
-    /// and linear acceleration but lag by about `τ`.
-    pub tau_secs: f64,
-}
-
-impl Default for TiltParams {
-    fn default() -> Self {
-        Self { tau_secs: 0.0 }
+filter_params! {
+    /// Parameters of [`Tilt`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct TiltParams {
+        /// Low-pass time constant `τ` of the accelerometer. 0 (default): every reading gives
+        /// the tilt directly (no lag, all the noise); larger values smooth the noise and linear
+        /// acceleration but lag by about `τ`.
+        #[param(unit = "s", min = 0.0, max = 60.0)]
+        pub tau_secs: f64 = 0.0,
     }
 }
 
@@ -64,12 +62,11 @@ pub struct Tilt {
 impl Tilt {
     /// A filter with validated parameters.
     pub fn new(params: TiltParams) -> Result<Self, FilterError> {
-        let f = Self {
+        params.check()?;
+        Ok(Self {
             params,
             state: TiltState::default(),
-        };
-        check_all(&f.parameters())?;
-        Ok(f)
+        })
     }
 
     /// The parameters.
@@ -142,21 +139,10 @@ impl OrientationFilter for Tilt {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        vec![ParamInfo {
-            name: "tau_secs",
-            unit: "s",
-            default: TiltParams::default().tau_secs,
-            min: 0.0,
-            max: 60.0,
-            value: self.params.tau_secs,
-            doc: "Low-pass time constant of the accelerometer. 0: the tilt of every reading \
-                  (no lag, all the noise); larger: smoother, lags by about this much.",
-        }]
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        check_parameter(&self.parameters(), name, value)?;
-        self.params.tau_secs = value;
-        Ok(())
+        self.params.set(name, value)
     }
 }

@@ -160,7 +160,6 @@ use super::{
 };
 use gyro_error_step::BIAS_STEP_SECS;
 use nalgebra::{SMatrix, UnitQuaternion, Vector3};
-use params::PARAM_TABLE;
 
 /// Error-state dimension with the gyro-scale states (`[φ, δb, δk]`).
 const DIM: usize = 9;
@@ -190,9 +189,7 @@ impl Default for Imulab {
 impl Imulab {
     /// A filter with validated parameters.
     pub fn new(params: ImulabParams) -> Result<Self, FilterError> {
-        let mut f = Self::default();
-        f.params.use_mag = params.use_mag;
-        f.params.ignore_repeated_mag = params.ignore_repeated_mag;
+        // `max_dt_secs` is no parameter by name: any finite positive step bound will do.
         if !(params.max_dt_secs.is_finite() && params.max_dt_secs > 0.0) {
             return Err(FilterError::InvalidParameter {
                 name: "max_dt_secs",
@@ -200,11 +197,12 @@ impl Imulab {
                 reason: "must be finite and > 0",
             });
         }
-        f.params.max_dt_secs = params.max_dt_secs;
-        for &(name, ..) in PARAM_TABLE {
-            f.set_parameter(name, Self::get(&params, name))?;
-        }
-        Ok(f)
+        params.check()?;
+        Ok(Self {
+            params,
+            coefficients: ImulabCoefficients::from_params(&params),
+            state: ImulabState::default(),
+        })
     }
 
     /// The parameters.
@@ -504,38 +502,11 @@ impl OrientationFilter for Imulab {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        let d = ImulabParams::default();
-        PARAM_TABLE
-            .iter()
-            .map(|&(name, unit, min, max, doc)| ParamInfo {
-                name,
-                unit,
-                default: Self::get(&d, name),
-                min,
-                max,
-                value: Self::get(&self.params, name),
-                doc,
-            })
-            .collect()
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        let &(pname, _, min, max, _) =
-            PARAM_TABLE.iter().find(|p| p.0 == name).ok_or_else(|| {
-                FilterError::UnknownParameter {
-                    name: name.to_owned(),
-                }
-            })?;
-        if !(value.is_finite() && value >= min && value <= max) {
-            return Err(FilterError::InvalidParameter {
-                name: pname,
-                value,
-                reason: "outside the parameter's range",
-            });
-        }
-        if let Some(slot) = Self::slot(&mut self.params, pname) {
-            *slot = value;
-        }
+        self.params.set(name, value)?;
         self.coefficients = ImulabCoefficients::from_params(&self.params);
         Ok(())
     }

@@ -1,237 +1,232 @@
-//! The parameters of [`Imulab`], their table for access by name, and the coefficients derived
-//! from them.
+//! The parameters of [`Imulab`](super::Imulab), each declared once with its documentation,
+//! default, unit and range, and the coefficients derived from them.
 
-use super::Imulab;
+use crate::filter::params::filter_params;
 
-/// Parameters of [`Imulab`], each with unit and default (see [`ImulabParams::default`]).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ImulabParams {
-    /// Use the magnetometer for heading (9D). Default `true`.
-    pub use_mag: bool,
-    /// Gyro noise density for the attitude, rad/s/√Hz (> 0): how fast the attitude uncertainty
-    /// grows between corrections. It stands for everything the gyro gets wrong beyond the bias
-    /// (white noise, scale-factor and misalignment errors), so it is larger than a datasheet's
-    /// noise density. Larger: trusts the accelerometer more (faster, noisier tilt). Default
-    /// 0.016 (tuned on BROAD, all 18 trials, one value).
-    pub gyro_noise_rad_per_s_sqrt_hz: f64,
-    /// Bias random walk, rad/s/√s (≥ 0): how fast the true bias may wander. Larger: the bias
-    /// estimate follows changes faster but is noisier. Default 2e-5.
-    pub bias_walk_rad_per_s_sqrt_s: f64,
-    /// Initial bias uncertainty, rad/s (> 0, one sigma). Default 1 °/s: the bias left on a
-    /// consumer gyro after its start-up offset (the datasheets' zero-rate drift over a few
-    /// kelvin) reaches that; a narrower prior learns a large bias more slowly (a 1 °/s bias with
-    /// no rest: 0.03–0.07 °/s left after 60 s with 0.5 °/s, 0.02–0.04 with 1 °/s; BROAD and the
-    /// sweep's tuning set unchanged within 0.5 %).
-    pub bias_sigma_init_rad_per_s: f64,
-    /// Largest bias estimate, rad/s per axis (> 0): the estimate is clipped to this. Default
-    /// 2 °/s.
-    pub bias_clip_rad_per_s: f64,
-    /// Initial uncertainty of the gyro's relative scale-factor error per body axis, dimensionless
-    /// (one sigma, ≥ 0; 0.001 = 1 ‰). With a value > 0 the 6D filter (`use_mag` false) estimates
-    /// the scale error `k` of each axis (the gyro reads `(1 + k)·ω + b`) as three more error
-    /// states, observable through the accelerometer while the body turns about a horizontal axis; 0
-    /// switches the states off (the cheaper 6-state filter). Not used in 9D (on BROAD they made the
-    /// 9D errors larger, 0.71× → 0.75× VQF's mean; 9D has its own heading scale state,
-    /// `heading_scale_sigma_init`). Larger: learns faster, and more of the sensors' other errors.
-    /// Read at (re)initialisation. Default 0 (off): for a gyro with a known large scale error
-    /// (percent, not per mille) set it to about that error, with a slower tilt correction than the
-    /// default (`accel_noise_rad_sqrt_s` ≈ 0.012: the default corrects the tilt error a scale error
-    /// builds up before the states can read it; the simulator test uses 0.012). On BROAD, 0.002
-    /// made the 6D error 0.89× VQF's forward in time but 1.19× on the same recordings played
-    /// backwards, where VQF's is unchanged: the gain came from accelerometer updates moving the
-    /// heading through the scale states' correlations, which no accelerometer observes
-    /// (`BENCHMARKS.md`, "Session 9: the time-reversed check explained").
-    pub gyro_scale_sigma_init: f64,
-    /// Random walk of the gyro scale-factor error, 1/√s (≥ 0): how fast the true scale may
-    /// wander (it also keeps the estimate able to follow); also the 9D heading scale state's.
-    /// Larger: follows faster, noisier. Default 1e-5.
-    pub gyro_scale_walk_per_sqrt_s: f64,
-    /// Largest scale-error estimate per axis (and of the 9D heading scale state),
-    /// dimensionless (> 0): the estimate is clipped to this. Default 0.02 (2 %).
-    pub gyro_scale_clip: f64,
-    /// The scale states learn from an accelerometer update only while the bias-corrected
-    /// angular rate is below this, rad/s (> 0); above it the update still corrects tilt and
-    /// bias but leaves the scale estimate alone (a Schmidt "consider" update). Fast rotation
-    /// comes with centripetal acceleration (∝ ω², a sensor off the rotation axis) that the
-    /// accelerometer's low-pass does not average out and that the scale states would mistake
-    /// for a scale error. Larger: learns from faster motion too. Default 1 rad/s (≈ 57 °/s;
-    /// on BROAD without the gate the scale states made the 6D errors 26 % larger on half the
-    /// trials, with it 7 % smaller, see `BENCHMARKS.md`).
-    pub gyro_scale_gate_rate_rad_per_s: f64,
-    /// Prior (one sigma, dimensionless, ≥ 0) of the 9D heading filter's scale state `s`: the
-    /// gyro's scale-factor error of the turning about the vertical, observed by the
-    /// magnetometer's heading (it drifts the 6D heading by `s·∫ω_up dt`, which no
-    /// accelerometer sees). 0 switches the state off. Larger: learns the drift faster, and
-    /// more of the magnetometer's errors in motion. Read at the first magnetometer reading.
-    /// Default 0.002 (chosen on half of BROAD, checked on the other half, and better than off
-    /// on BROAD played backwards too; see `BENCHMARKS.md`).
-    pub heading_scale_sigma_init: f64,
-    /// Tilt-measurement noise density of the accelerometer's low-passed direction, rad·√s
-    /// (> 0). With the gyro noise it sets the tilt correction's time constant,
-    /// ≈ `accel_noise / gyro_noise` seconds. Larger: slower, less disturbed by linear
-    /// acceleration. Default 0.0005 (a time constant of ≈ 0.03 s: the low-pass does the
-    /// smoothing, and the update follows its direction almost fully, as VQF's correction does;
-    /// chosen on half of BROAD and checked on the other half and on BROAD played backwards,
-    /// `BENCHMARKS.md`, "Session 10"; 0.012 before, with a first-order low-pass of 3 s).
-    pub accel_noise_rad_sqrt_s: f64,
-    /// Noise density of the gyro-bias measurement the tilt correction gives in motion,
-    /// rad/√s (≥ 0; 0: off). The tilt correction that follows the earth-frame low-pass turns
-    /// the orientation at the rate of the low-passed tilt drift, and the drift is the bias error
-    /// seen through the rotation, `R·(b − b̂)`: so the correction rate plus the low-passed
-    /// `R·b̂` is a measurement of the low-passed `R` times the true bias (the motion bias
-    /// estimation of VQF, Laidig & Seel 2023; here of the gyro error model, bias and matrix).
-    /// Each axis is observed while it is horizontal; as the body turns, all three are.
-    /// Smaller: learns the bias faster in motion, and more of the linear acceleration. Default
-    /// 0.004 (from a wide prior the bias converges in seconds).
-    pub motion_bias_noise_rad_per_sqrt_s: f64,
-    /// Prior (one sigma, dimensionless, ≥ 0; 0: off) of the gyro's error matrix `M`, learnt
-    /// with the bias from the same measurements in motion: the gyro reads `ω + b + M·ω`, with
-    /// the scale-factor errors on `M`'s diagonal and the cross-axis sensitivities off it
-    /// (datasheets give ±1–3 % for both in consumer parts). Observable from the accelerometer
-    /// while the body turns about an axis away from the vertical; with steady rates a scale
-    /// error is a bias along the turn's axis, and the estimates share it. Larger: learns
-    /// faster, and more of the motion's other errors (the linear acceleration the low-pass
-    /// lets through). Read at (re)initialisation. Default 0.003 (on the sweep's tuning set the
-    /// 9D error fell to 0.86× the best other filter's geometric mean, from 0.94× without it;
-    /// BROAD's 6D to 0.80× VQF's from 1.07×). Needs `motion_bias_noise_rad_per_sqrt_s > 0`.
-    pub gyro_matrix_sigma_init: f64,
-    /// Largest entry of the gyro error matrix estimate, dimensionless (> 0): every entry is
-    /// clipped to this. It bounds what linear acceleration the low-pass lets through can teach
-    /// the matrix (on BROAD's translation and magnet trials, with no bound, cross-axis
-    /// estimates reached 2 % where the scale errors are 0.3–0.5 %). Default 0.01 (1 %).
-    pub gyro_matrix_clip: f64,
-    /// 9D: noise density of the gyro-bias measurement the magnetometer's heading gives, rad/√s
-    /// (≥ 0; 0: off). The heading that puts the field to north, relative to the 6D estimate,
-    /// drifts at the vertical part of `R·(b − b̂)`; its first-order low-passed rate (time
-    /// constant `heading_bias_tau_secs`) plus the low-passed vertical part of `R·b̂` measures
-    /// the low-passed third row of `R` times the true bias. It observes the component of the
-    /// bias about the vertical, which the accelerometer never sees. Smaller: learns it faster,
-    /// and more of the magnetometer's noise and undetected disturbances. Default 0 (off: on
-    /// BROAD it made the 9D error larger, 0.72× → 0.77× VQF's, the sweep's tuning set alike;
-    /// for motion mostly about the vertical, a turntable or a vehicle, try 0.004).
-    pub heading_bias_noise_rad_per_sqrt_s: f64,
-    /// 9D: time constant of the first-order low-pass of the heading drift used as a bias
-    /// measurement, seconds (> 0). Larger: less magnetometer noise, slower. Default 5.
-    pub heading_bias_tau_secs: f64,
-    /// Time constant (delay) of the earth-frame low-pass of the accelerometer, seconds (≥ 0;
-    /// 0: off). The specific force rotated to the earth frame is gravity plus the linear
-    /// acceleration, and the linear acceleration averages out over a window (its integral, the
-    /// velocity, is bounded), so the low-passed direction is a far better "up" during motion
-    /// (the central idea of VQF, Laidig & Seel 2023). The low-pass is a second-order
-    /// Butterworth filter whose delay at low frequencies is this time ([`EarthLowPass`]).
-    /// Larger: more robust to linear acceleration, slower to follow. Default 2.
-    pub accel_lp_tau_secs: f64,
-    /// Linear-acceleration scale, m/s² (> 0): a deviation `Δ|a|` of the accelerometer norm from
-    /// gravity multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
-    /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection by
-    /// the norm made BROAD's errors larger — 1 m/s² cost ≈ 0.35° mean total RMSE in 9D).
-    pub accel_norm_scale_m_per_s2: f64,
-    /// Rate scale, rad/s (> 0): the angular rate `|ω|` multiplies the accelerometer's variance
-    /// by `1 + (|ω|/scale)²` (fast rotation comes with centripetal and tangential
-    /// acceleration). Larger: less effect. Default 1000 rad/s (effectively off, for the same
-    /// reason as the norm scale).
-    pub accel_rate_scale_rad_per_s: f64,
-    /// Accelerometer variance multiplier at rest (≤ 1): at rest the accelerometer is pure
-    /// gravity. Default 0.25.
-    pub accel_rest_factor: f64,
-    /// Initial tilt uncertainty, rad (> 0, one sigma): after initialisation from one sample.
-    /// Default 0.1 rad (≈ 6°).
-    pub tilt_sigma_init_rad: f64,
-    /// Time constant of the low-pass filters of the rest detector, seconds (> 0). Default 0.5.
-    pub rest_filter_tau_secs: f64,
-    /// Rest threshold of the gyro's deviation from its low-pass, rad/s (> 0). Default 2 °/s.
-    pub rest_gyro_th_rad_per_s: f64,
-    /// Rest threshold of the accelerometer's deviation from its low-pass, m/s² (> 0).
-    /// Default 0.5.
-    pub rest_accel_th_m_per_s2: f64,
-    /// Time the thresholds must hold before rest is declared, seconds (≥ 0). Default 1.5.
-    pub rest_min_secs: f64,
-    /// Noise density of the gyro as a bias measurement at rest, rad/s/√Hz (> 0). Smaller: the
-    /// bias converges faster at rest. Default 0.003.
-    pub rest_bias_noise_rad_per_s_sqrt_hz: f64,
-    /// Heading time constant of the magnetometer correction, seconds (> 0). Larger: less
-    /// affected by magnetometer noise and short disturbances, slower to correct heading drift.
-    /// Default 10.
-    pub tau_mag_secs: f64,
-    /// Relative field-norm deviation from the reference above which a reading is disturbed
-    /// (> 0). Default 0.05 (tuned on BROAD: indoors the field varies from place to place, and
-    /// readings whose norm is off by more than 5 % also tend to point off north; 0.1 gave
-    /// ≈ 14 % larger 9D errors on the undisturbed trials, 0.04 ≈ 13 %: a sensitive choice).
-    pub mag_norm_th: f64,
-    /// Dip-angle deviation from the reference above which a reading is disturbed, rad (> 0).
-    /// Default 10°.
-    pub mag_dip_th_rad: f64,
-    /// Heading disagreement above which a reading is disturbed, rad (> 0; π: off): a reading
-    /// whose heading differs from the estimate's by more than this (or by more than 3σ of the
-    /// estimate's error, `MagState::heading_error_var_rad2`, when that is larger) is not used.
-    /// Catches fields that are off in direction but not in norm or dip (a magnet near the
-    /// sensor can turn the field with little change of norm), as x-io Fusion's magnetic
-    /// rejection does. Smaller: rejects more, and must recover more often. Default π (off):
-    /// online, 20° made BROAD's disturbed group worse (0.57× → 0.71× VQF's mean error: after
-    /// a disturbance it can reject good readings until `mag_recovery_secs` has passed); the
-    /// offline smoother uses 20° (`filter::offline::OFFLINE_MAG_HEADING_TH_RAD`), where the
-    /// other pass covers that time.
-    pub mag_heading_th_rad: f64,
-    /// Time after which a disagreement with the heading test ends the test, seconds (≥ 0):
-    /// when readings have failed it this long, the estimate (gyro-only meanwhile) is the
-    /// suspect, so readings are used again until one passes. Larger: rides out longer
-    /// disturbances, recovers later from a wrong heading. Default 10 (used only with the
-    /// heading test on).
-    pub mag_recovery_secs: f64,
-    /// Time constant of the reference field's slow update while undisturbed, seconds (> 0).
-    /// Default 20.
-    pub mag_ref_tau_secs: f64,
-    /// A steady new field (norm and dip within the thresholds of a fast-tracking candidate)
-    /// that persists this long while disturbed becomes the new reference, seconds (> 0).
-    /// Default 20.
-    pub mag_new_field_secs: f64,
-    /// Largest `dt_secs` accepted, seconds (> 0); longer gaps skip the sample. Default 1.0.
-    pub max_dt_secs: f64,
-    /// While turning, treat a magnetometer reading bit-identical to the previous one as no new
-    /// reading (sample-and-hold magnetometers). Default `true`.
-    pub ignore_repeated_mag: bool,
-}
+/// One degree, rad.
+const DEG: f64 = std::f64::consts::PI / 180.0;
 
-impl Default for ImulabParams {
-    fn default() -> Self {
-        let deg = std::f64::consts::PI / 180.0;
-        Self {
-            use_mag: true,
-            gyro_noise_rad_per_s_sqrt_hz: 0.016,
-            bias_walk_rad_per_s_sqrt_s: 2e-5,
-            bias_sigma_init_rad_per_s: deg,
-            bias_clip_rad_per_s: 2.0 * deg,
-            gyro_scale_sigma_init: 0.0,
-            gyro_scale_walk_per_sqrt_s: 1e-5,
-            gyro_scale_clip: 0.02,
-            gyro_scale_gate_rate_rad_per_s: 1.0,
-            heading_scale_sigma_init: 0.002,
-            accel_noise_rad_sqrt_s: 0.0005,
-            accel_lp_tau_secs: 2.0,
-            motion_bias_noise_rad_per_sqrt_s: 0.004,
-            gyro_matrix_sigma_init: 0.003,
-            gyro_matrix_clip: 0.01,
-            heading_bias_noise_rad_per_sqrt_s: 0.0,
-            heading_bias_tau_secs: 5.0,
-            accel_norm_scale_m_per_s2: 100.0,
-            accel_rate_scale_rad_per_s: 1000.0,
-            accel_rest_factor: 0.25,
-            tilt_sigma_init_rad: 0.1,
-            rest_filter_tau_secs: 0.5,
-            rest_gyro_th_rad_per_s: 2.0 * deg,
-            rest_accel_th_m_per_s2: 0.5,
-            rest_min_secs: 1.5,
-            rest_bias_noise_rad_per_s_sqrt_hz: 0.003,
-            tau_mag_secs: 10.0,
-            mag_norm_th: 0.05,
-            mag_dip_th_rad: 10.0 * deg,
-            mag_heading_th_rad: std::f64::consts::PI,
-            mag_recovery_secs: 10.0,
-            mag_ref_tau_secs: 20.0,
-            mag_new_field_secs: 20.0,
-            max_dt_secs: 1.0,
-            ignore_repeated_mag: true,
-        }
+filter_params! {
+    /// Parameters of [`Imulab`](super::Imulab), each with unit and default.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct ImulabParams {
+        /// Use the magnetometer for heading (9D). Default `true`.
+        pub use_mag: bool = true,
+        /// Gyro noise density for the attitude: how fast the attitude uncertainty grows between
+        /// corrections. It stands for everything the gyro gets wrong beyond the bias (white
+        /// noise, scale-factor and misalignment errors), so it is larger than a datasheet's
+        /// noise density. Larger: trusts the accelerometer more (faster, noisier tilt). Default
+        /// 0.016 (tuned on BROAD, all 18 trials, one value).
+        #[param(unit = "rad/s/√Hz", min = 1e-6, max = 1.0)]
+        pub gyro_noise_rad_per_s_sqrt_hz: f64 = 0.016,
+        /// Bias random walk: how fast the true gyro bias may wander. Larger: the bias estimate
+        /// follows changes faster but is noisier. Default 2e-5.
+        #[param(unit = "rad/s/√s", min = 0.0, max = 0.01)]
+        pub bias_walk_rad_per_s_sqrt_s: f64 = 2e-5,
+        /// Initial gyro-bias uncertainty (one sigma). Default 1 °/s: the bias left on a consumer
+        /// gyro after its start-up offset (the datasheets' zero-rate drift over a few kelvin)
+        /// reaches that; a narrower prior learns a large bias more slowly (a 1 °/s bias with no
+        /// rest: 0.03–0.07 °/s left after 60 s with 0.5 °/s, 0.02–0.04 with 1 °/s; BROAD and the
+        /// sweep's tuning set unchanged within 0.5 %).
+        #[param(unit = "rad/s", min = 1e-6, max = 1.0)]
+        pub bias_sigma_init_rad_per_s: f64 = DEG,
+        /// Largest bias estimate per axis: the estimate is clipped to this. Default 2 °/s.
+        #[param(unit = "rad/s", min = 1e-6, max = 1.0)]
+        pub bias_clip_rad_per_s: f64 = 2.0 * DEG,
+        /// 6D: initial uncertainty (one sigma) of the gyro's relative scale-factor error per
+        /// body axis (0.001 = 1 ‰). With a value > 0 the 6D filter (`use_mag` false) estimates
+        /// the scale error `k` of each axis (the gyro reads `(1 + k)·ω + b`) as three more error
+        /// states, observable through the accelerometer while the body turns about a horizontal
+        /// axis; 0 switches the states off (the cheaper 6-state filter). Not used in 9D (on
+        /// BROAD they made the 9D errors larger, 0.71× → 0.75× VQF's mean; 9D has its own
+        /// heading scale state, `heading_scale_sigma_init`). Larger: learns faster, and more of
+        /// the sensors' other errors. Read at (re)initialisation. Default 0 (off): for a gyro
+        /// with a known large scale error (percent, not per mille) set it to about that error,
+        /// with a slower tilt correction than the default (`accel_noise_rad_sqrt_s` ≈ 0.012:
+        /// the default corrects the tilt error a scale error builds up before the states can
+        /// read it; the simulator test uses 0.012). On BROAD, 0.002 made the 6D error 0.89×
+        /// VQF's forward in time but 1.19× on the same recordings played backwards, where VQF's
+        /// is unchanged: the gain came from accelerometer updates moving the heading through the
+        /// scale states' correlations, which no accelerometer observes (`BENCHMARKS.md`, the
+        /// time-reversed check).
+        #[param(unit = "", min = 0.0, max = 0.1)]
+        pub gyro_scale_sigma_init: f64 = 0.0,
+        /// Random walk of the gyro scale-factor error: how fast the true scale may wander (it
+        /// also keeps the estimate able to follow); also the 9D heading scale state's. Larger:
+        /// follows faster, noisier. Default 1e-5.
+        #[param(unit = "1/√s", min = 0.0, max = 0.01)]
+        pub gyro_scale_walk_per_sqrt_s: f64 = 1e-5,
+        /// Largest scale-error estimate per axis (and of the 9D heading scale state): the
+        /// estimate is clipped to this. Default 0.02 (2 %).
+        #[param(unit = "", min = 1e-6, max = 0.5)]
+        pub gyro_scale_clip: f64 = 0.02,
+        /// The scale states learn from an accelerometer update only while the bias-corrected
+        /// angular rate is below this; above it the update still corrects tilt and bias but
+        /// leaves the scale estimate alone (a Schmidt "consider" update). Fast rotation comes
+        /// with centripetal acceleration (∝ ω², a sensor off the rotation axis) that the
+        /// accelerometer's low-pass does not average out and that the scale states would mistake
+        /// for a scale error. Larger: learns from faster motion too. Default 1 rad/s (≈ 57 °/s;
+        /// on BROAD without the gate the scale states made the 6D errors 26 % larger on half the
+        /// trials, with it 7 % smaller, see `BENCHMARKS.md`).
+        #[param(unit = "rad/s", min = 1e-6, max = 100.0)]
+        pub gyro_scale_gate_rate_rad_per_s: f64 = 1.0,
+        /// 9D: prior (one sigma) of the heading filter's scale state `s`: the gyro's
+        /// scale-factor error of the turning about the vertical, observed by the magnetometer's
+        /// heading (it drifts the 6D heading by `s·∫ω_up dt`, which no accelerometer sees). 0
+        /// switches the state off. Larger: learns the drift faster, and more of the
+        /// magnetometer's errors in motion. Read at the first magnetometer reading. Default
+        /// 0.002 (chosen on half of BROAD, checked on the other half, and better than off on
+        /// BROAD played backwards too; see `BENCHMARKS.md`).
+        #[param(unit = "", min = 0.0, max = 0.1)]
+        pub heading_scale_sigma_init: f64 = 0.002,
+        /// Tilt-measurement noise density of the accelerometer's low-passed direction. With the
+        /// gyro noise it sets the tilt correction's time constant, ≈ `accel_noise / gyro_noise`
+        /// seconds. Larger: slower, less disturbed by linear acceleration. Default 0.0005 (a
+        /// time constant of ≈ 0.03 s: the low-pass does the smoothing, and the update follows
+        /// its direction almost fully, as VQF's correction does; chosen on half of BROAD and
+        /// checked on the other half and on BROAD played backwards, `BENCHMARKS.md`).
+        #[param(unit = "rad·√s", min = 1e-6, max = 10.0)]
+        pub accel_noise_rad_sqrt_s: f64 = 0.0005,
+        /// Noise density of the gyro-bias measurement the tilt correction gives in motion (0:
+        /// off). The tilt correction that follows the earth-frame low-pass turns the orientation
+        /// at the rate of the low-passed tilt drift, and the drift is the bias error seen
+        /// through the rotation, `R·(b − b̂)`: so the correction rate plus the low-passed `R·b̂`
+        /// is a measurement of the low-passed `R` times the true bias (the motion bias
+        /// estimation of VQF, Laidig & Seel 2023; here of the gyro error model, bias and
+        /// matrix). Each axis is observed while it is horizontal; as the body turns, all three
+        /// are. Smaller: learns the bias faster in motion, and more of the linear acceleration.
+        /// Default 0.004 (from a wide prior the bias converges in seconds).
+        #[param(unit = "rad/√s", min = 0.0, max = 10.0)]
+        pub motion_bias_noise_rad_per_sqrt_s: f64 = 0.004,
+        /// Prior (one sigma; 0: off, the bias only) of the gyro's error matrix `M`, learnt with
+        /// the bias from the same measurements in motion: the gyro reads `ω + b + M·ω`, with the
+        /// scale-factor errors on `M`'s diagonal and the cross-axis sensitivities off it
+        /// (datasheets give ±1–3 % for both in consumer parts; 0.01 = 1 %). Observable from the
+        /// accelerometer while the body turns about an axis away from the vertical; with steady
+        /// rates a scale error is a bias along the turn's axis, and the estimates share it.
+        /// Larger: learns faster, and more of the motion's other errors (the linear acceleration
+        /// the low-pass lets through). Read at (re)initialisation; needs
+        /// `motion_bias_noise_rad_per_sqrt_s > 0`. Default 0.003 (on the sweep's tuning set the
+        /// 9D error fell to 0.86× the best other filter's geometric mean, from 0.94× without
+        /// it; BROAD's 6D to 0.80× VQF's from 1.07×).
+        #[param(unit = "", min = 0.0, max = 0.2)]
+        pub gyro_matrix_sigma_init: f64 = 0.003,
+        /// Largest entry of the gyro error matrix estimate (scale and cross-axis errors): every
+        /// entry is clipped to this. It bounds what linear acceleration the low-pass lets
+        /// through can teach the matrix (on BROAD's translation and magnet trials, with no
+        /// bound, cross-axis estimates reached 2 % where the scale errors are 0.3–0.5 %).
+        /// Default 0.01 (1 %).
+        #[param(unit = "", min = 1e-6, max = 0.5)]
+        pub gyro_matrix_clip: f64 = 0.01,
+        /// 9D: noise density of the gyro-bias measurement the magnetometer's heading gives (0:
+        /// off). The heading that puts the field to north, relative to the 6D estimate, drifts
+        /// at the vertical part of `R·(b − b̂)`; its first-order low-passed rate (time constant
+        /// `heading_bias_tau_secs`) plus the low-passed vertical part of `R·b̂` measures the
+        /// low-passed third row of `R` times the true bias. It observes the component of the
+        /// bias about the vertical, which the accelerometer never sees. Smaller: learns it
+        /// faster, and more of the magnetometer's noise and undetected disturbances. Default 0
+        /// (off: on BROAD it made the 9D error larger, 0.72× → 0.77× VQF's, the sweep's tuning
+        /// set alike; for motion mostly about the vertical, a turntable or a vehicle, try
+        /// 0.004).
+        #[param(unit = "rad/√s", min = 0.0, max = 10.0)]
+        pub heading_bias_noise_rad_per_sqrt_s: f64 = 0.0,
+        /// 9D: time constant of the first-order low-pass of the heading drift used as a bias
+        /// measurement. Larger: less magnetometer noise, slower. Default 5.
+        #[param(unit = "s", min = 1e-3, max = 1000.0)]
+        pub heading_bias_tau_secs: f64 = 5.0,
+        /// Time constant (delay) of the earth-frame low-pass of the accelerometer (0: off). The
+        /// specific force rotated to the earth frame is gravity plus the linear acceleration,
+        /// and the linear acceleration averages out over a window (its integral, the velocity,
+        /// is bounded), so the low-passed direction is a far better "up" during motion (the
+        /// central idea of VQF, Laidig & Seel 2023). The low-pass is a second-order Butterworth
+        /// filter whose delay at low frequencies is this time (`EarthLowPass`). Larger: more
+        /// robust to linear acceleration, slower to follow. Default 2.
+        #[param(unit = "s", min = 0.0, max = 100.0)]
+        pub accel_lp_tau_secs: f64 = 2.0,
+        /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
+        /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
+        /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection
+        /// by the norm made BROAD's errors larger — 1 m/s² cost ≈ 0.35° mean total RMSE in
+        /// 9D).
+        #[param(unit = "m/s²", min = 1e-3, max = 100.0)]
+        pub accel_norm_scale_m_per_s2: f64 = 100.0,
+        /// Rate scale: the angular rate `|ω|` multiplies the accelerometer's variance by
+        /// `1 + (|ω|/scale)²` (fast rotation comes with centripetal and tangential
+        /// acceleration). Larger: less effect. Default 1000 rad/s (effectively off, for the same
+        /// reason as the norm scale).
+        #[param(unit = "rad/s", min = 1e-3, max = 1000.0)]
+        pub accel_rate_scale_rad_per_s: f64 = 1000.0,
+        /// Accelerometer variance multiplier at rest: at rest the accelerometer is pure
+        /// gravity. Default 0.25.
+        #[param(unit = "", min = 1e-3, max = 1.0)]
+        pub accel_rest_factor: f64 = 0.25,
+        /// Initial tilt uncertainty (one sigma) after initialisation from one sample. Default
+        /// 0.1 rad (≈ 6°).
+        #[param(unit = "rad", min = 1e-6, max = 3.2)]
+        pub tilt_sigma_init_rad: f64 = 0.1,
+        /// Time constant of the low-pass filters of the rest detector. Default 0.5.
+        #[param(unit = "s", min = 1e-3, max = 100.0)]
+        pub rest_filter_tau_secs: f64 = 0.5,
+        /// Rest threshold of the gyro's deviation from its low-pass (and of the low-passed,
+        /// bias-corrected rate). Larger: rest is found during slow motion too. Default 2 °/s.
+        #[param(unit = "rad/s", min = 1e-6, max = 10.0)]
+        pub rest_gyro_th_rad_per_s: f64 = 2.0 * DEG,
+        /// Rest threshold of the accelerometer's deviation from its low-pass. Default 0.5.
+        #[param(unit = "m/s²", min = 1e-6, max = 100.0)]
+        pub rest_accel_th_m_per_s2: f64 = 0.5,
+        /// Time the rest thresholds must hold before rest is declared. Default 1.5.
+        #[param(unit = "s", min = 0.0, max = 100.0)]
+        pub rest_min_secs: f64 = 1.5,
+        /// Noise density of the gyro as a bias measurement at rest. Smaller: the bias converges
+        /// faster at rest. Default 0.003.
+        #[param(unit = "rad/s/√Hz", min = 1e-6, max = 1.0)]
+        pub rest_bias_noise_rad_per_s_sqrt_hz: f64 = 0.003,
+        /// Heading time constant of the magnetometer correction. Larger: less affected by
+        /// magnetometer noise and short disturbances, slower to correct heading drift. Default
+        /// 10.
+        #[param(unit = "s", min = 1e-3, max = 1000.0)]
+        pub tau_mag_secs: f64 = 10.0,
+        /// Relative field-norm deviation from the reference above which a reading is disturbed.
+        /// Default 0.05 (tuned on BROAD: indoors the field varies from place to place, and
+        /// readings whose norm is off by more than 5 % also tend to point off north; 0.1 gave
+        /// ≈ 14 % larger 9D errors on the undisturbed trials, 0.04 ≈ 13 %: a sensitive choice).
+        #[param(unit = "", min = 1e-3, max = 10.0)]
+        pub mag_norm_th: f64 = 0.05,
+        /// Dip-angle deviation from the reference above which a reading is disturbed. Default
+        /// 10°.
+        #[param(unit = "rad", min = 1e-3, max = 3.2)]
+        pub mag_dip_th_rad: f64 = 10.0 * DEG,
+        /// Heading disagreement above which a reading is disturbed (π: off): a reading whose
+        /// heading differs from the estimate's by more than this (or by more than 3σ of the
+        /// estimate's error, `MagState::heading_error_var_rad2`, when that is larger) is not
+        /// used. Catches fields that are off in direction but not in norm or dip (a magnet near
+        /// the sensor can turn the field with little change of norm), as x-io Fusion's magnetic
+        /// rejection does. Smaller: rejects more, and must recover more often. Default π (off):
+        /// online, 20° made BROAD's disturbed group worse (0.57× → 0.71× VQF's mean error:
+        /// after a disturbance it can reject good readings until `mag_recovery_secs` has
+        /// passed); the offline smoother uses 20° (`filter::offline::OFFLINE_MAG_HEADING_TH_RAD`),
+        /// where the other pass covers that time.
+        #[param(unit = "rad", min = 1e-3, max = 3.2)]
+        pub mag_heading_th_rad: f64 = std::f64::consts::PI,
+        /// Time after which a disagreement with the heading test ends the test: when readings
+        /// have failed it this long, the estimate (gyro-only meanwhile) is the suspect, so
+        /// readings are used again until one passes. Larger: rides out longer disturbances,
+        /// recovers later from a wrong heading. Default 10 (used only with the heading test on).
+        #[param(unit = "s", min = 0.0, max = 1e4)]
+        pub mag_recovery_secs: f64 = 10.0,
+        /// Time constant of the reference field's slow update while undisturbed. Default 20.
+        #[param(unit = "s", min = 1e-3, max = 1e4)]
+        pub mag_ref_tau_secs: f64 = 20.0,
+        /// A steady new field (norm and dip within the thresholds of a fast-tracking candidate)
+        /// that persists this long while disturbed becomes the new reference. Default 20.
+        #[param(unit = "s", min = 1e-3, max = 1e4)]
+        pub mag_new_field_secs: f64 = 20.0,
+        /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
+        /// the sample. Default 1.0.
+        pub max_dt_secs: f64 = 1.0,
+        /// While turning, treat a magnetometer reading bit-identical to the previous one as no
+        /// new reading (sample-and-hold magnetometers). Default `true`.
+        pub ignore_repeated_mag: bool = true,
     }
 }
 
@@ -274,332 +269,5 @@ impl ImulabCoefficients {
             scale_var_rate: p.gyro_scale_walk_per_sqrt_s.powi(2),
             scale_gate_rate_sq: p.gyro_scale_gate_rate_rad_per_s.powi(2),
         }
-    }
-}
-
-/// `(name, unit, min, max, doc)` of every numeric parameter, in order.
-pub(super) const PARAM_TABLE: &[(&str, &str, f64, f64, &str)] = &[
-    (
-        "gyro_noise_rad_per_s_sqrt_hz",
-        "rad/s/√Hz",
-        1e-6,
-        1.0,
-        "Attitude noise of the gyro (noise plus scale and misalignment errors). Larger: trusts \
-         the accelerometer more, faster and noisier tilt.",
-    ),
-    (
-        "bias_walk_rad_per_s_sqrt_s",
-        "rad/s/√s",
-        0.0,
-        0.01,
-        "How fast the true gyro bias may wander. Larger: follows bias changes faster, noisier.",
-    ),
-    (
-        "bias_sigma_init_rad_per_s",
-        "rad/s",
-        1e-6,
-        1.0,
-        "Initial gyro-bias uncertainty (one sigma).",
-    ),
-    (
-        "bias_clip_rad_per_s",
-        "rad/s",
-        1e-6,
-        1.0,
-        "Largest bias estimate per axis.",
-    ),
-    (
-        "gyro_scale_sigma_init",
-        "",
-        0.0,
-        0.1,
-        "6D: initial uncertainty of the gyro's per-axis scale-factor error (0.001 = 0.1 %); > 0 \
-         estimates the scale errors as three more states (observable while the body turns \
-         about a horizontal axis); 0 (default) switches them off. Read at (re)initialisation.",
-    ),
-    (
-        "gyro_scale_walk_per_sqrt_s",
-        "1/√s",
-        0.0,
-        0.01,
-        "How fast the gyro scale-factor error may wander. Larger: follows faster, noisier.",
-    ),
-    (
-        "gyro_scale_clip",
-        "",
-        1e-6,
-        0.5,
-        "Largest scale-error estimate per axis.",
-    ),
-    (
-        "gyro_scale_gate_rate_rad_per_s",
-        "rad/s",
-        1e-6,
-        100.0,
-        "The scale states learn only while the angular rate is below this (fast rotation comes \
-         with centripetal acceleration). Larger: learns from faster motion too.",
-    ),
-    (
-        "heading_scale_sigma_init",
-        "",
-        0.0,
-        0.1,
-        "9D: prior of the scale error of the turning about the vertical, observed by the \
-         magnetometer (0: off). Larger: learns the heading drift faster, and more of the \
-         magnetometer's errors in motion. Read at the first magnetometer reading.",
-    ),
-    (
-        "accel_noise_rad_sqrt_s",
-        "rad·√s",
-        1e-6,
-        10.0,
-        "Tilt-measurement noise density of the accelerometer's low-passed direction; with the \
-         gyro noise it sets the tilt time constant (≈ accel/gyro noise, s). Larger: slower, \
-         less disturbed by linear acceleration.",
-    ),
-    (
-        "motion_bias_noise_rad_per_sqrt_s",
-        "rad/√s",
-        0.0,
-        10.0,
-        "Noise of the gyro-bias measurement the tilt correction gives in motion (0: off). \
-         Smaller: learns the bias faster while moving, and more of the linear acceleration.",
-    ),
-    (
-        "gyro_matrix_sigma_init",
-        "",
-        0.0,
-        0.2,
-        "Prior of the gyro's scale and cross-axis error matrix, learnt in motion with the bias \
-         (0.01 = 1 %; 0: bias only). Larger: learns faster, and more of the motion's other \
-         errors. Read at (re)initialisation.",
-    ),
-    (
-        "gyro_matrix_clip",
-        "",
-        1e-6,
-        0.5,
-        "Largest entry of the gyro error matrix estimate (scale and cross-axis errors).",
-    ),
-    (
-        "heading_bias_noise_rad_per_sqrt_s",
-        "rad/√s",
-        0.0,
-        10.0,
-        "9D: noise of the gyro-bias measurement the magnetometer's heading drift gives (the \
-         bias about the vertical; 0: off). Smaller: learns it faster, and more of the \
-         magnetometer's errors.",
-    ),
-    (
-        "heading_bias_tau_secs",
-        "s",
-        1e-3,
-        1000.0,
-        "9D: time constant of the low-pass of the heading drift used as a bias measurement.",
-    ),
-    (
-        "accel_lp_tau_secs",
-        "s",
-        0.0,
-        100.0,
-        "Delay of the earth-frame low-pass of the accelerometer (second-order Butterworth; 0: \
-         off). Larger: more robust to linear acceleration, slower to follow.",
-    ),
-    (
-        "accel_norm_scale_m_per_s2",
-        "m/s²",
-        1e-3,
-        100.0,
-        "A deviation of |a| from g multiplies the accelerometer variance by 1 + (Δ/scale)². \
-         Smaller: rejects linear acceleration more.",
-    ),
-    (
-        "accel_rate_scale_rad_per_s",
-        "rad/s",
-        1e-3,
-        1000.0,
-        "The angular rate multiplies the accelerometer variance by 1 + (|ω|/scale)². Larger: \
-         less effect.",
-    ),
-    (
-        "accel_rest_factor",
-        "",
-        1e-3,
-        1.0,
-        "Accelerometer variance multiplier at rest.",
-    ),
-    (
-        "tilt_sigma_init_rad",
-        "rad",
-        1e-6,
-        3.2,
-        "Initial tilt uncertainty after initialisation from one sample.",
-    ),
-    (
-        "rest_filter_tau_secs",
-        "s",
-        1e-3,
-        100.0,
-        "Time constant of the rest detector's low-pass filters.",
-    ),
-    (
-        "rest_gyro_th_rad_per_s",
-        "rad/s",
-        1e-6,
-        10.0,
-        "Rest threshold of the gyro's deviation from its low-pass. Larger: rest is found \
-         during slow motion too.",
-    ),
-    (
-        "rest_accel_th_m_per_s2",
-        "m/s²",
-        1e-6,
-        100.0,
-        "Rest threshold of the accelerometer's deviation from its low-pass.",
-    ),
-    (
-        "rest_min_secs",
-        "s",
-        0.0,
-        100.0,
-        "Time the rest thresholds must hold before rest is declared.",
-    ),
-    (
-        "rest_bias_noise_rad_per_s_sqrt_hz",
-        "rad/s/√Hz",
-        1e-6,
-        1.0,
-        "Noise of the gyro as a bias measurement at rest. Smaller: faster bias convergence at \
-         rest.",
-    ),
-    (
-        "tau_mag_secs",
-        "s",
-        1e-3,
-        1000.0,
-        "Time constant of the magnetometer heading correction. Larger: smoother, slower to \
-         correct drift.",
-    ),
-    (
-        "mag_norm_th",
-        "",
-        1e-3,
-        10.0,
-        "Relative deviation of the field norm from the reference above which a reading is \
-         disturbed.",
-    ),
-    (
-        "mag_dip_th_rad",
-        "rad",
-        1e-3,
-        3.2,
-        "Deviation of the dip angle from the reference above which a reading is disturbed.",
-    ),
-    (
-        "mag_heading_th_rad",
-        "rad",
-        1e-3,
-        3.2,
-        "Heading disagreement with the estimate (or 3σ of its error, if larger) above which a \
-         reading is disturbed (π: off). Smaller: rejects more, recovers more often.",
-    ),
-    (
-        "mag_recovery_secs",
-        "s",
-        0.0,
-        1e4,
-        "Readings failing the heading test this long end it until one passes (the estimate is \
-         then the suspect). Larger: rides out longer disturbances, recovers later.",
-    ),
-    (
-        "mag_ref_tau_secs",
-        "s",
-        1e-3,
-        1e4,
-        "Time constant of the reference field's slow update while undisturbed.",
-    ),
-    (
-        "mag_new_field_secs",
-        "s",
-        1e-3,
-        1e4,
-        "A steady new field persisting this long while disturbed becomes the reference.",
-    ),
-];
-
-impl Imulab {
-    pub(super) fn get(p: &ImulabParams, name: &str) -> f64 {
-        match name {
-            "gyro_noise_rad_per_s_sqrt_hz" => p.gyro_noise_rad_per_s_sqrt_hz,
-            "bias_walk_rad_per_s_sqrt_s" => p.bias_walk_rad_per_s_sqrt_s,
-            "bias_sigma_init_rad_per_s" => p.bias_sigma_init_rad_per_s,
-            "bias_clip_rad_per_s" => p.bias_clip_rad_per_s,
-            "gyro_scale_sigma_init" => p.gyro_scale_sigma_init,
-            "gyro_scale_walk_per_sqrt_s" => p.gyro_scale_walk_per_sqrt_s,
-            "gyro_scale_clip" => p.gyro_scale_clip,
-            "gyro_scale_gate_rate_rad_per_s" => p.gyro_scale_gate_rate_rad_per_s,
-            "heading_scale_sigma_init" => p.heading_scale_sigma_init,
-            "accel_noise_rad_sqrt_s" => p.accel_noise_rad_sqrt_s,
-            "accel_lp_tau_secs" => p.accel_lp_tau_secs,
-            "motion_bias_noise_rad_per_sqrt_s" => p.motion_bias_noise_rad_per_sqrt_s,
-            "heading_bias_noise_rad_per_sqrt_s" => p.heading_bias_noise_rad_per_sqrt_s,
-            "gyro_matrix_sigma_init" => p.gyro_matrix_sigma_init,
-            "gyro_matrix_clip" => p.gyro_matrix_clip,
-            "heading_bias_tau_secs" => p.heading_bias_tau_secs,
-            "accel_norm_scale_m_per_s2" => p.accel_norm_scale_m_per_s2,
-            "accel_rate_scale_rad_per_s" => p.accel_rate_scale_rad_per_s,
-            "accel_rest_factor" => p.accel_rest_factor,
-            "tilt_sigma_init_rad" => p.tilt_sigma_init_rad,
-            "rest_filter_tau_secs" => p.rest_filter_tau_secs,
-            "rest_gyro_th_rad_per_s" => p.rest_gyro_th_rad_per_s,
-            "rest_accel_th_m_per_s2" => p.rest_accel_th_m_per_s2,
-            "rest_min_secs" => p.rest_min_secs,
-            "rest_bias_noise_rad_per_s_sqrt_hz" => p.rest_bias_noise_rad_per_s_sqrt_hz,
-            "tau_mag_secs" => p.tau_mag_secs,
-            "mag_norm_th" => p.mag_norm_th,
-            "mag_dip_th_rad" => p.mag_dip_th_rad,
-            "mag_heading_th_rad" => p.mag_heading_th_rad,
-            "mag_recovery_secs" => p.mag_recovery_secs,
-            "mag_ref_tau_secs" => p.mag_ref_tau_secs,
-            _ => p.mag_new_field_secs,
-        }
-    }
-
-    pub(super) fn slot<'a>(p: &'a mut ImulabParams, name: &str) -> Option<&'a mut f64> {
-        Some(match name {
-            "gyro_noise_rad_per_s_sqrt_hz" => &mut p.gyro_noise_rad_per_s_sqrt_hz,
-            "bias_walk_rad_per_s_sqrt_s" => &mut p.bias_walk_rad_per_s_sqrt_s,
-            "bias_sigma_init_rad_per_s" => &mut p.bias_sigma_init_rad_per_s,
-            "bias_clip_rad_per_s" => &mut p.bias_clip_rad_per_s,
-            "gyro_scale_sigma_init" => &mut p.gyro_scale_sigma_init,
-            "gyro_scale_walk_per_sqrt_s" => &mut p.gyro_scale_walk_per_sqrt_s,
-            "gyro_scale_clip" => &mut p.gyro_scale_clip,
-            "gyro_scale_gate_rate_rad_per_s" => &mut p.gyro_scale_gate_rate_rad_per_s,
-            "heading_scale_sigma_init" => &mut p.heading_scale_sigma_init,
-            "accel_noise_rad_sqrt_s" => &mut p.accel_noise_rad_sqrt_s,
-            "accel_lp_tau_secs" => &mut p.accel_lp_tau_secs,
-            "motion_bias_noise_rad_per_sqrt_s" => &mut p.motion_bias_noise_rad_per_sqrt_s,
-            "heading_bias_noise_rad_per_sqrt_s" => &mut p.heading_bias_noise_rad_per_sqrt_s,
-            "gyro_matrix_sigma_init" => &mut p.gyro_matrix_sigma_init,
-            "gyro_matrix_clip" => &mut p.gyro_matrix_clip,
-            "heading_bias_tau_secs" => &mut p.heading_bias_tau_secs,
-            "accel_norm_scale_m_per_s2" => &mut p.accel_norm_scale_m_per_s2,
-            "accel_rate_scale_rad_per_s" => &mut p.accel_rate_scale_rad_per_s,
-            "accel_rest_factor" => &mut p.accel_rest_factor,
-            "tilt_sigma_init_rad" => &mut p.tilt_sigma_init_rad,
-            "rest_filter_tau_secs" => &mut p.rest_filter_tau_secs,
-            "rest_gyro_th_rad_per_s" => &mut p.rest_gyro_th_rad_per_s,
-            "rest_accel_th_m_per_s2" => &mut p.rest_accel_th_m_per_s2,
-            "rest_min_secs" => &mut p.rest_min_secs,
-            "rest_bias_noise_rad_per_s_sqrt_hz" => &mut p.rest_bias_noise_rad_per_s_sqrt_hz,
-            "tau_mag_secs" => &mut p.tau_mag_secs,
-            "mag_norm_th" => &mut p.mag_norm_th,
-            "mag_dip_th_rad" => &mut p.mag_dip_th_rad,
-            "mag_heading_th_rad" => &mut p.mag_heading_th_rad,
-            "mag_recovery_secs" => &mut p.mag_recovery_secs,
-            "mag_ref_tau_secs" => &mut p.mag_ref_tau_secs,
-            "mag_new_field_secs" => &mut p.mag_new_field_secs,
-            _ => return None,
-        })
     }
 }
