@@ -1,14 +1,15 @@
-//! Small pieces the filters of the family share: input screening (non-finite and zero vectors,
-//! unusable `dt_secs`), parameter tables, the NED "up" direction, and the few elementary
+//! Small pieces the filters of the family share: the start of every gyro-integrating filter's
+//! update ([`begin_update`]), input screening (non-finite and zero vectors, stale
+//! sample-and-hold magnetometer readings), the NED "up" direction, and the few elementary
 //! functions of the hot loops in a form that avoids `sin`/`cos`/`exp`/`atan2` calls where the
-//! argument is small (issue 6: those are software routines in WebAssembly and dominated the
-//! filters' cost there).
+//! argument is small (those are software routines in WebAssembly and dominated the filters'
+//! cost there).
 //!
 //! Each filter keeps its own parameters and state; these helpers only avoid writing the same
-//! screening rules five times, so that every filter treats bad input alike: a non-finite gyro
-//! skips the sample (its time is carried to the next good one), a non-finite or zero
-//! accelerometer or magnetometer reading is ignored and counted, a `dt_secs` that is not finite,
-//! ≤ 0 or above the filter's maximum skips the sample.
+//! rules five times, so that every filter treats bad input alike: a non-finite gyro skips the
+//! sample (its time is carried to the next good one), a non-finite or zero accelerometer or
+//! magnetometer reading is ignored and counted, a `dt_secs` that is not finite, ≤ 0 or above
+//! the filter's maximum skips the sample.
 
 use super::FilterStats;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -29,7 +30,7 @@ pub(crate) fn unit(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<Vector
 }
 
 /// A finite, non-zero reading as it is, with its squared length (for callers whose use of the
-/// direction is scale-invariant and so skip [`unit`]'s normalisation); otherwise `None`,
+/// direction is scale-invariant and so skip [`unit()`]'s normalisation); otherwise `None`,
 /// counted in `rejected`.
 pub(crate) fn usable(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<(Vector3<f64>, f64)> {
     let v = v?;
@@ -248,15 +249,77 @@ pub(crate) fn finite(v: &Vector3<f64>) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-/// The time step to integrate over, or `None` (counted as `skipped_bad_dt`) when `dt_secs` is
-/// unusable. Time carried over from skipped samples (`pending_dt_secs`) is added and consumed.
+/// What the shared start of the update ([`begin_update`]) keeps in a gyro-integrating filter:
+/// whether it has its first orientation, the time carried from skipped samples and its
+/// counters, and its largest time step. [`gyro_bookkeeping!`] implements it for a filter
+/// whose state has `initialised`, `pending_dt_secs` and `stats` and whose parameters have
+/// `max_dt_secs`, as every one has.
+pub(crate) trait GyroBookkeeping {
+    /// Whether the first usable sample has set the orientation.
+    fn initialised(&self) -> bool;
+    /// The time of skipped samples carried to the next good one, seconds, and the counters.
+    fn carried_and_stats(&mut self) -> (&mut f64, &mut FilterStats);
+    /// The largest time step accepted, seconds.
+    fn max_dt_secs(&self) -> f64;
+}
+
+/// Implement [`GyroBookkeeping`] for a filter with `state.initialised`,
+/// `state.pending_dt_secs`, `state.stats` and `params.max_dt_secs`.
+macro_rules! gyro_bookkeeping {
+    ($filter:ty) => {
+        impl $crate::filter::common::GyroBookkeeping for $filter {
+            fn initialised(&self) -> bool {
+                self.state.initialised
+            }
+            fn carried_and_stats(&mut self) -> (&mut f64, &mut $crate::filter::FilterStats) {
+                (&mut self.state.pending_dt_secs, &mut self.state.stats)
+            }
+            fn max_dt_secs(&self) -> f64 {
+                self.params.max_dt_secs
+            }
+        }
+    };
+}
+pub(crate) use gyro_bookkeeping;
+
+/// The start of every gyro-integrating filter's `update`, the same for each of them; the time
+/// step to integrate over and the readings to use, or `None` when the sample ends here:
+///
+/// 1. A gyro reading with a non-finite component skips the sample, counted as
+///    `skipped_non_finite`; its `dt_secs`, when usable and once the filter runs, is carried to
+///    the next good sample (which integrates over both intervals).
+/// 2. `screen` takes the accelerometer and magnetometer readings the filter will use, counting
+///    those it rejects (after the gyro's check: a skipped sample is counted once). What counts
+///    as usable is each filter's own choice.
+/// 3. Before the first orientation `start` may set it from those readings: `true` ends the
+///    sample there, counted as an update; `false` goes on with this sample.
+/// 4. The step is `dt_secs` plus the carried time, unless `dt_secs` is not finite or ≤ 0, or
+///    the step is longer than `max_dt_secs`: then the sample is skipped, counted as
+///    `skipped_bad_dt` (the carried time is dropped with a long step).
 #[inline]
-pub(crate) fn usable_dt(
+pub(crate) fn begin_update<F: GyroBookkeeping, R>(
+    filter: &mut F,
     dt_secs: f64,
-    pending_dt_secs: &mut f64,
-    max_dt_secs: f64,
-    stats: &mut FilterStats,
-) -> Option<f64> {
+    gyro_rad_per_s: &Vector3<f64>,
+    screen: impl FnOnce(&mut F) -> R,
+    start: impl FnOnce(&mut F, &R) -> bool,
+) -> Option<(f64, R)> {
+    if !finite(gyro_rad_per_s) {
+        let initialised = filter.initialised();
+        let (pending_dt_secs, stats) = filter.carried_and_stats();
+        stats.skipped_non_finite += 1;
+        if dt_secs.is_finite() && dt_secs > 0.0 && initialised {
+            *pending_dt_secs += dt_secs;
+        }
+        return None;
+    }
+    let readings = screen(filter);
+    if !filter.initialised() && start(filter, &readings) {
+        filter.carried_and_stats().1.updates += 1;
+        return None;
+    }
+    let max_dt_secs = filter.max_dt_secs();
+    let (pending_dt_secs, stats) = filter.carried_and_stats();
     if !(dt_secs.is_finite() && dt_secs > 0.0) {
         stats.skipped_bad_dt += 1;
         return None;
@@ -266,21 +329,29 @@ pub(crate) fn usable_dt(
         stats.skipped_bad_dt += 1;
         return None;
     }
-    Some(dt_secs)
+    Some((dt_secs, readings))
 }
 
-/// A sample whose gyro is not finite: count it and carry its `dt_secs` (when usable and the
-/// filter is running) to the next good sample.
-pub(crate) fn skip_non_finite_gyro(
-    dt_secs: f64,
-    initialised: bool,
-    pending_dt_secs: &mut f64,
+/// The screening of [`begin_update`] that Madgwick's filter and the ESKF share: the
+/// accelerometer and magnetometer readings as unit vectors ([`unit()`]), the magnetometer's only
+/// when it is used and not a stale repeat ([`stale_mag`]).
+#[inline]
+pub(crate) fn unit_readings(
+    accel_m_per_s2: Option<Vector3<f64>>,
+    mag_ut: Option<Vector3<f64>>,
+    gyro_rad_per_s: &Vector3<f64>,
+    (use_mag, ignore_repeated_mag): (bool, bool),
+    last_mag_ut: &mut Option<Vector3<f64>>,
     stats: &mut FilterStats,
-) {
-    stats.skipped_non_finite += 1;
-    if dt_secs.is_finite() && dt_secs > 0.0 && initialised {
-        *pending_dt_secs += dt_secs;
-    }
+) -> (Option<Vector3<f64>>, Option<Vector3<f64>>) {
+    let a = unit(accel_m_per_s2, &mut stats.rejected_accel);
+    let stale = stale_mag(ignore_repeated_mag, gyro_rad_per_s, mag_ut, last_mag_ut);
+    let m = if use_mag && !stale {
+        unit(mag_ut, &mut stats.rejected_mag)
+    } else {
+        None
+    };
+    (a, m)
 }
 
 /// Angular rate above which a repeated magnetometer reading counts as stale, rad/s (≈ 3 °/s),
@@ -296,13 +367,13 @@ pub(crate) fn stale_mag(
     mag_ut: Option<Vector3<f64>>,
     last_mag_ut: &mut Option<Vector3<f64>>,
 ) -> bool {
+    let Some(m) = mag_ut else {
+        return false;
+    };
     let repeated = enabled
-        && mag_ut.is_some()
         && gyro_rad_per_s.norm_squared() > REPEATED_MAG_MIN_RATE_RAD_PER_S.powi(2)
-        && mag_ut.map(|m| m.map(f64::to_bits)) == last_mag_ut.map(|m| m.map(f64::to_bits));
-    if mag_ut.is_some() {
-        *last_mag_ut = mag_ut;
-    }
+        && last_mag_ut.is_some_and(|last| last.map(f64::to_bits) == m.map(f64::to_bits));
+    *last_mag_ut = Some(m);
     repeated
 }
 

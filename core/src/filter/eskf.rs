@@ -32,9 +32,7 @@
 //! Parameters ([`EskfParams`]), state ([`EskfState`]) and the derived per-sample noise
 //! variances are kept apart.
 
-use super::common::{
-    UP_NED, finite, scaled_axis, skip_non_finite_gyro, stale_mag, unit, usable_dt,
-};
+use super::common::{UP_NED, begin_update, gyro_bookkeeping, scaled_axis, unit_readings};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -294,6 +292,8 @@ impl Eskf {
     }
 }
 
+gyro_bookkeeping!(Eskf);
+
 impl OrientationFilter for Eskf {
     fn reset(&mut self) {
         self.state = EskfState::new(&self.params);
@@ -306,46 +306,35 @@ impl OrientationFilter for Eskf {
         accel_m_per_s2: Option<Vector3<f64>>,
         mag_ut: Option<Vector3<f64>>,
     ) {
-        let params = self.params;
-        let st = &mut self.state;
-        if !finite(&gyro_rad_per_s) {
-            skip_non_finite_gyro(
-                dt_secs,
-                st.initialised,
-                &mut st.pending_dt_secs,
-                &mut st.stats,
-            );
-            return;
-        }
-        let accel_norm = accel_m_per_s2.map_or(0.0, |a| a.norm());
-        let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
-        let stale = stale_mag(
-            params.ignore_repeated_mag,
-            &gyro_rad_per_s,
-            mag_ut,
-            &mut st.last_mag_ut,
-        );
-        let m = if params.use_mag && !stale {
-            unit(mag_ut, &mut st.stats.rejected_mag)
-        } else {
-            None
-        };
-        if !st.initialised {
-            st.initialised = true;
-            if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
-                st.earth_from_body = q0;
-                st.stats.updates += 1;
-                return;
-            }
-        }
-        let Some(dt_secs) = usable_dt(
+        let Some((dt_secs, (accel_norm, a, m))) = begin_update(
+            self,
             dt_secs,
-            &mut st.pending_dt_secs,
-            params.max_dt_secs,
-            &mut st.stats,
+            &gyro_rad_per_s,
+            |f| {
+                let st = &mut f.state;
+                // The norm before the reading is normalised (the same square root).
+                let accel_norm = accel_m_per_s2.map_or(0.0, |a| a.norm());
+                let (a, m) = unit_readings(
+                    accel_m_per_s2,
+                    mag_ut,
+                    &gyro_rad_per_s,
+                    (f.params.use_mag, f.params.ignore_repeated_mag),
+                    &mut st.last_mag_ut,
+                    &mut st.stats,
+                );
+                (accel_norm, a, m)
+            },
+            |f, &(_, a, m)| {
+                f.state.initialised = true;
+                a.and_then(|a| initial_earth_from_body(a, m))
+                    .map(|q0| f.state.earth_from_body = q0)
+                    .is_some()
+            },
         ) else {
             return;
         };
+        let params = self.params;
+        let st = &mut self.state;
 
         // Predict.
         let omega = gyro_rad_per_s - st.gyro_bias_rad_per_s;

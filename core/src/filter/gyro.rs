@@ -15,7 +15,7 @@
 //! Parameters ([`GyroParams`]) and state ([`GyroState`]) are apart; there are no derived
 //! coefficients.
 
-use super::common::{finite, scaled_axis, skip_non_finite_gyro, unit, usable_dt};
+use super::common::{begin_update, gyro_bookkeeping, scaled_axis, unit};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -91,6 +91,8 @@ impl GyroIntegration {
     }
 }
 
+gyro_bookkeeping!(GyroIntegration);
+
 impl OrientationFilter for GyroIntegration {
     fn reset(&mut self) {
         self.state = GyroState::default();
@@ -103,40 +105,33 @@ impl OrientationFilter for GyroIntegration {
         accel_m_per_s2: Option<Vector3<f64>>,
         mag_ut: Option<Vector3<f64>>,
     ) {
-        let st = &mut self.state;
-        if !finite(&gyro_rad_per_s) {
-            skip_non_finite_gyro(
-                dt_secs,
-                st.initialised,
-                &mut st.pending_dt_secs,
-                &mut st.stats,
-            );
-            return;
-        }
-        if !st.initialised {
-            st.initialised = true;
-            st.stats.updates += 1;
-            if self.params.init_from_accel {
-                let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
-                let m = if self.params.use_mag {
-                    unit(mag_ut, &mut st.stats.rejected_mag)
-                } else {
-                    None
-                };
-                if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
-                    st.earth_from_body = q0;
-                }
-            }
-            return;
-        }
-        let Some(dt_secs) = usable_dt(
+        // The accelerometer and magnetometer are read (and screened) only for the start.
+        let Some((dt_secs, ())) = begin_update(
+            self,
             dt_secs,
-            &mut st.pending_dt_secs,
-            self.params.max_dt_secs,
-            &mut st.stats,
+            &gyro_rad_per_s,
+            |_| (),
+            |f, ()| {
+                let st = &mut f.state;
+                st.initialised = true;
+                if f.params.init_from_accel {
+                    let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
+                    let m = if f.params.use_mag {
+                        unit(mag_ut, &mut st.stats.rejected_mag)
+                    } else {
+                        None
+                    };
+                    if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
+                        st.earth_from_body = q0;
+                    }
+                }
+                // The first sample only sets the start, with or without a usable reading.
+                true
+            },
         ) else {
             return;
         };
+        let st = &mut self.state;
         let q = st.earth_from_body * scaled_axis(gyro_rad_per_s * dt_secs);
         st.earth_from_body = UnitQuaternion::new_normalize(q.into_inner());
         st.stats.updates += 1;

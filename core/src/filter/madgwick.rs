@@ -31,7 +31,7 @@
 //! Parameters ([`MadgwickParams`]) and state ([`MadgwickState`]) are kept apart; there are no
 //! derived coefficients.
 
-use super::common::{finite, skip_non_finite_gyro, stale_mag, unit, usable_dt};
+use super::common::{begin_update, gyro_bookkeeping, unit_readings};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -279,6 +279,8 @@ fn normalise_step(
     (c.is_finite() && c > 0.0).then(|| q * c)
 }
 
+gyro_bookkeeping!(Madgwick);
+
 impl OrientationFilter for Madgwick {
     fn reset(&mut self) {
         self.state = MadgwickState::default();
@@ -291,44 +293,31 @@ impl OrientationFilter for Madgwick {
         accel_m_per_s2: Option<Vector3<f64>>,
         mag_ut: Option<Vector3<f64>>,
     ) {
-        let st = &mut self.state;
-        if !finite(&gyro_rad_per_s) {
-            skip_non_finite_gyro(
-                dt_secs,
-                st.initialised,
-                &mut st.pending_dt_secs,
-                &mut st.stats,
-            );
-            return;
-        }
-        let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
-        let stale = stale_mag(
-            self.params.ignore_repeated_mag,
-            &gyro_rad_per_s,
-            mag_ut,
-            &mut st.last_mag_ut,
-        );
-        let m = if self.params.use_mag && !stale {
-            unit(mag_ut, &mut st.stats.rejected_mag)
-        } else {
-            None
-        };
-        if !st.initialised {
-            st.initialised = true;
-            if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
-                st.nwu_from_body = turn_about_north(&q0);
-                st.stats.updates += 1;
-                return;
-            }
-        }
-        let Some(dt_secs) = usable_dt(
+        let Some((dt_secs, (a, m))) = begin_update(
+            self,
             dt_secs,
-            &mut st.pending_dt_secs,
-            self.params.max_dt_secs,
-            &mut st.stats,
+            &gyro_rad_per_s,
+            |f| {
+                let st = &mut f.state;
+                unit_readings(
+                    accel_m_per_s2,
+                    mag_ut,
+                    &gyro_rad_per_s,
+                    (f.params.use_mag, f.params.ignore_repeated_mag),
+                    &mut st.last_mag_ut,
+                    &mut st.stats,
+                )
+            },
+            |f, &(a, m)| {
+                f.state.initialised = true;
+                a.and_then(|a| initial_earth_from_body(a, m))
+                    .map(|q0| f.state.nwu_from_body = turn_about_north(&q0))
+                    .is_some()
+            },
         ) else {
             return;
         };
+        let st = &mut self.state;
         // The magnetometer term needs the accelerometer's (as in Madgwick's MARG update).
         let m = if a.is_some() { m } else { None };
         if let Some((q, objective_sq)) = madgwick_step(

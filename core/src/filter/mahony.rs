@@ -32,7 +32,10 @@
 //! Parameters ([`MahonyParams`]) and state ([`MahonyState`]) are kept apart; the filter has no
 //! derived coefficients beyond the parameters themselves.
 
-use super::common::{TrackedInvSqrt, exp_map, inv_sqrt, normalized, stale_mag, unit, usable};
+use super::common::{
+    TrackedInvSqrt, begin_update, exp_map, gyro_bookkeeping, inv_sqrt, normalized, stale_mag, unit,
+    usable,
+};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -228,6 +231,13 @@ impl Mahony {
     }
 }
 
+gyro_bookkeeping!(Mahony);
+
+/// The unit vector of a reading kept with its squared length ([`usable`]).
+fn unit_mag(m: Option<(Vector3<f64>, f64)>) -> Option<Vector3<f64>> {
+    m.map(|(m, norm_sq)| m * inv_sqrt(norm_sq))
+}
+
 impl OrientationFilter for Mahony {
     fn reset(&mut self) {
         self.state = MahonyState::default();
@@ -240,55 +250,44 @@ impl OrientationFilter for Mahony {
         accel_m_per_s2: Option<Vector3<f64>>,
         mag_ut: Option<Vector3<f64>>,
     ) {
-        let st = &mut self.state;
-        if !gyro_rad_per_s.iter().all(|x| x.is_finite()) {
-            st.stats.skipped_non_finite += 1;
-            if dt_secs.is_finite() && dt_secs > 0.0 && st.initialised {
-                st.pending_dt_secs += dt_secs;
-            }
-            return;
-        }
-        let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
-        // A repeated reading is stale while turning faster than ≈ 3 °/s (a 50 ms old reading
-        // is then at most ≈ 0.15° off).
-        let repeated = stale_mag(
-            self.params.ignore_repeated_mag,
+        let Some((dt_secs, (a, m))) = begin_update(
+            self,
+            dt_secs,
             &gyro_rad_per_s,
-            mag_ut,
-            &mut st.last_mag_ut,
-        );
-        // The reading as measured, with its squared length: the heading correction below is
-        // invariant to the field's scale, so the hot path skips normalising it.
-        let m = if self.params.use_mag && !repeated {
-            usable(mag_ut, &mut st.stats.rejected_mag)
-        } else {
-            None
+            |f| {
+                let st = &mut f.state;
+                let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
+                // A repeated reading is stale while turning faster than ≈ 3 °/s (a 50 ms old
+                // reading is then at most ≈ 0.15° off).
+                let repeated = stale_mag(
+                    f.params.ignore_repeated_mag,
+                    &gyro_rad_per_s,
+                    mag_ut,
+                    &mut st.last_mag_ut,
+                );
+                // The reading as measured, with its squared length: the heading correction
+                // below is invariant to the field's scale, so the hot path skips normalising it.
+                let m = if f.params.use_mag && !repeated {
+                    usable(mag_ut, &mut st.stats.rejected_mag)
+                } else {
+                    None
+                };
+                (a, m)
+            },
+            |f, &(a, m)| {
+                f.state.initialised = true;
+                a.and_then(|a| initial_earth_from_body(a, unit_mag(m)))
+                    .map(|q0| f.state.earth_from_body = q0)
+                    .is_some()
+            },
+        ) else {
+            return;
         };
-        let unit_m = || m.map(|(m, norm_sq)| m * inv_sqrt(norm_sq));
-
-        if !st.initialised {
-            st.initialised = true;
-            if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, unit_m())) {
-                st.earth_from_body = q0;
-                st.stats.updates += 1;
-                return;
-            }
-        }
-        if !(dt_secs.is_finite() && dt_secs > 0.0) {
-            st.stats.skipped_bad_dt += 1;
-            return;
-        }
-        let dt_secs = dt_secs + std::mem::take(&mut st.pending_dt_secs);
-        if dt_secs > self.params.max_dt_secs {
-            st.stats.skipped_bad_dt += 1;
-            return;
-        }
-
         if self.params.reference_form {
-            let m = unit_m();
-            self.reference_step(dt_secs, gyro_rad_per_s, a, m);
+            self.reference_step(dt_secs, gyro_rad_per_s, a, unit_mag(m));
             return;
         }
+        let st = &mut self.state;
         // Predict with the gyro first, so that the error compares this sample's measurements with
         // the orientation at this sample's time (not the previous one: that would lag by one
         // sample's rotation, ≈ 0.3° at 0.6 rad/s and 100 Hz).

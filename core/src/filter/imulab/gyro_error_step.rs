@@ -21,7 +21,7 @@ const TILT_CHANNELS: usize = 2 * GYRO_ERROR_PARAMS + 2;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BiasLowPass {
     /// Coefficients of the second-order low-pass at the step (`b0, a1, a2` of
-    /// [`EarthLowPass`]'s form) and the `τ` and step they are for.
+    /// [`EarthLowPass`](super::EarthLowPass)'s form) and the `τ` and step they are for.
     pub(super) b0: f64,
     pub(super) a1: f64,
     pub(super) a2: f64,

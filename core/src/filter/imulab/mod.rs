@@ -152,7 +152,7 @@ pub use lowpass::EarthLowPass;
 pub use params::{ImulabCoefficients, ImulabParams};
 pub use state::{ImulabState, MagState};
 
-use super::common::REPEATED_MAG_MIN_RATE_RAD_PER_S;
+use super::common::{begin_update, finite, gyro_bookkeeping, stale_mag};
 use super::gyro_error::{GYRO_ERROR_PARAMS, GyroErrorEstimate};
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -336,9 +336,7 @@ impl Imulab {
     }
 }
 
-fn finite(v: &Vector3<f64>) -> bool {
-    v.iter().all(|x| x.is_finite())
-}
+gyro_bookkeeping!(Imulab);
 
 impl OrientationFilter for Imulab {
     fn mag_calibration_changed(&mut self) {
@@ -364,66 +362,60 @@ impl OrientationFilter for Imulab {
         accel_m_per_s2: Option<Vector3<f64>>,
         mag_ut: Option<Vector3<f64>>,
     ) {
-        let st = &mut self.state;
-        if !finite(&gyro_rad_per_s) {
-            st.stats.skipped_non_finite += 1;
-            if dt_secs.is_finite() && dt_secs > 0.0 && st.initialised {
-                st.pending_dt_secs += dt_secs;
-            }
-            return;
-        }
-        let a = accel_m_per_s2.filter(|a| {
-            // A finite squared norm: readings beyond 1e154 would overflow it (fuzzed).
-            let ok = finite(a) && a.norm_squared() > 1e-12 && a.norm_squared().is_finite();
-            if !ok {
-                st.stats.rejected_accel += 1;
-            }
-            ok
-        });
-        let repeated = self.params.ignore_repeated_mag
-            && mag_ut.is_some()
-            && gyro_rad_per_s.norm_squared() > REPEATED_MAG_MIN_RATE_RAD_PER_S.powi(2)
-            && mag_ut.map(|m| m.map(f64::to_bits))
-                == st.mag.last_mag_ut.map(|m| m.map(f64::to_bits));
-        if mag_ut.is_some() {
-            st.mag.last_mag_ut = mag_ut;
-        }
-        let m = if self.params.use_mag && !repeated {
-            mag_ut.filter(|m| {
-                let ok = finite(m) && m.norm_squared() > 1e-18 && m.norm_squared().is_finite();
-                if !ok {
-                    st.stats.rejected_mag += 1;
+        let Some((dt, (a, m))) = begin_update(
+            self,
+            dt_secs,
+            &gyro_rad_per_s,
+            |f| {
+                let st = &mut f.state;
+                // The readings as measured (the updates normalise them where they need to),
+                // with finite squared norms: readings beyond 1e154 would overflow them (fuzzed).
+                let a = accel_m_per_s2.filter(|a| {
+                    let ok = finite(a) && a.norm_squared() > 1e-12 && a.norm_squared().is_finite();
+                    if !ok {
+                        st.stats.rejected_accel += 1;
+                    }
+                    ok
+                });
+                let repeated = stale_mag(
+                    f.params.ignore_repeated_mag,
+                    &gyro_rad_per_s,
+                    mag_ut,
+                    &mut st.mag.last_mag_ut,
+                );
+                let m = if f.params.use_mag && !repeated {
+                    mag_ut.filter(|m| {
+                        let ok =
+                            finite(m) && m.norm_squared() > 1e-18 && m.norm_squared().is_finite();
+                        if !ok {
+                            st.stats.rejected_mag += 1;
+                        }
+                        ok
+                    })
+                } else {
+                    None
+                };
+                (a, m)
+            },
+            |f, &(a, m)| {
+                if let Some(a) = a
+                    && f.initialise(&a, m)
+                {
+                    return true;
                 }
-                ok
-            })
-        } else {
-            None
+                // No usable accelerometer yet: start at identity and integrate the gyro.
+                let p = f.params;
+                f.set_state(
+                    UnitQuaternion::identity(),
+                    Vector3::zeros(),
+                    1.0,
+                    p.bias_sigma_init_rad_per_s,
+                );
+                false
+            },
+        ) else {
+            return;
         };
-        if !st.initialised {
-            if let Some(a) = a
-                && self.initialise(&a, m)
-            {
-                self.state.stats.updates += 1;
-                return;
-            }
-            // No accelerometer yet: start at identity and integrate the gyro.
-            let p = self.params;
-            self.set_state(
-                UnitQuaternion::identity(),
-                Vector3::zeros(),
-                1.0,
-                p.bias_sigma_init_rad_per_s,
-            );
-        }
-        if !(dt_secs.is_finite() && dt_secs > 0.0) {
-            self.state.stats.skipped_bad_dt += 1;
-            return;
-        }
-        let dt = dt_secs + std::mem::take(&mut self.state.pending_dt_secs);
-        if dt > self.params.max_dt_secs {
-            self.state.stats.skipped_bad_dt += 1;
-            return;
-        }
         let gyro_model = self.params.motion_bias_noise_rad_per_sqrt_s > 0.0;
         let (r_dt, w) = self.predict(&gyro_rad_per_s, dt);
         self.rest_detect(&gyro_rad_per_s, a.as_ref(), dt);
