@@ -43,6 +43,45 @@ pub(crate) fn usable(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<(Vec
     }
 }
 
+/// A finite reading longer than 1e-12 as it is, or `None` (counted in `rejected`) when it is
+/// not; `None` input is no reading and is not counted. The screening of the filters without a
+/// gyro, which use the readings' directions only after filtering them.
+#[inline]
+pub(crate) fn nonzero(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<Vector3<f64>> {
+    let v = v?;
+    if finite(&v) && v.norm() > 1e-12 {
+        Some(v)
+    } else {
+        *rejected += 1;
+        None
+    }
+}
+
+/// The first-order low-pass of the filters without a gyro: `prev + α (v − prev)` with
+/// `α = dt/(τ + dt)`, or `v` when there is no previous value or no smoothing (`τ` = 0);
+/// `bad_dt` is set when smoothing was asked for but `dt_secs` is unusable (the low-pass then
+/// starts again at `v`).
+#[inline]
+pub(crate) fn low_pass(
+    prev: Option<Vector3<f64>>,
+    v: Vector3<f64>,
+    tau_secs: f64,
+    dt_secs: f64,
+    bad_dt: &mut bool,
+) -> Vector3<f64> {
+    match prev {
+        Some(prev) if tau_secs > 0.0 => {
+            if dt_secs.is_finite() && dt_secs > 0.0 {
+                prev + dt_secs / (tau_secs + dt_secs) * (v - prev)
+            } else {
+                *bad_dt = true;
+                v
+            }
+        }
+        _ => v,
+    }
+}
+
 /// Largest `(θ/2)²` for which [`exp_map`] uses its Taylor series (`|θ| ≤ 0.2` rad: 20 rad/s at
 /// 100 Hz); the first omitted terms are below `(θ/2)¹²/12! < 3e-21`, far under rounding.
 const EXP_MAP_SERIES_MAX_HALF_ANGLE_SQ: f64 = 0.01;
@@ -376,6 +415,24 @@ pub(crate) fn stale_mag(
     *last_mag_ut = Some(m);
     repeated
 }
+
+/// The earth's z axis (NED: down) in the body frame of `earth_from_body`, `q⁻¹·(0, 0, 1)`: the
+/// third row of q's rotation matrix, from the quaternion's components directly.
+#[inline]
+pub(crate) fn earth_z_in_body(earth_from_body: &UnitQuaternion<f64>) -> Vector3<f64> {
+    let q = earth_from_body.quaternion();
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    Vector3::new(
+        2.0 * (x * z - w * y),
+        2.0 * (y * z + w * x),
+        1.0 - 2.0 * (x * x + y * y),
+    )
+}
+
+/// Smallest horizontal fraction of the unit field (`cos(dip)`, dip ≤ ≈ 84°) for which a filter
+/// takes a heading from the magnetometer: nearer a magnetic pole the horizontal part is mostly
+/// noise and the heading is left to the gyro.
+pub(crate) const MIN_HORIZONTAL_FIELD: f64 = 0.1;
 
 /// "Up" in NED: the direction the accelerometer reads at rest, `(0, 0, −1)`.
 pub(crate) const UP_NED: Vector3<f64> = Vector3::new(0.0, 0.0, -1.0);

@@ -22,7 +22,7 @@
 //!
 //! Parameters ([`ECompassParams`]) and state ([`ECompassState`]) are apart.
 
-use super::common::{finite, unit};
+use super::common::{low_pass, nonzero, unit};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -95,38 +95,6 @@ impl ECompass {
     }
 }
 
-/// `prev + α (v − prev)`, or `v` when there is no previous value or no smoothing; `bad_dt` is
-/// counted when smoothing was asked for but `dt_secs` is unusable.
-fn low_pass(
-    prev: Option<Vector3<f64>>,
-    v: Vector3<f64>,
-    tau_secs: f64,
-    dt_secs: f64,
-    bad_dt: &mut bool,
-) -> Vector3<f64> {
-    match prev {
-        Some(prev) if tau_secs > 0.0 => {
-            if dt_secs.is_finite() && dt_secs > 0.0 {
-                prev + dt_secs / (tau_secs + dt_secs) * (v - prev)
-            } else {
-                *bad_dt = true;
-                v
-            }
-        }
-        _ => v,
-    }
-}
-
-fn usable(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<Vector3<f64>> {
-    let v = v?;
-    if finite(&v) && v.norm() > 1e-12 {
-        Some(v)
-    } else {
-        *rejected += 1;
-        None
-    }
-}
-
 impl OrientationFilter for ECompass {
     fn reset(&mut self) {
         self.state = ECompassState::default();
@@ -142,8 +110,8 @@ impl OrientationFilter for ECompass {
         let st = &mut self.state;
         let tau = self.params.tau_secs;
         let mut bad_dt = false;
-        let a = usable(accel_m_per_s2, &mut st.stats.rejected_accel);
-        let new_mag = usable(mag_ut, &mut st.stats.rejected_mag);
+        let a = nonzero(accel_m_per_s2, &mut st.stats.rejected_accel);
+        let new_mag = nonzero(mag_ut, &mut st.stats.rejected_mag);
         if a.is_none() && new_mag.is_none() {
             return;
         }

@@ -32,7 +32,9 @@
 //! Parameters ([`EskfParams`]), state ([`EskfState`]) and the derived per-sample noise
 //! variances are kept apart.
 
-use super::common::{UP_NED, begin_update, gyro_bookkeeping, scaled_axis, unit_readings};
+use super::common::{
+    MIN_HORIZONTAL_FIELD, UP_NED, begin_update, gyro_bookkeeping, scaled_axis, unit_readings,
+};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -40,10 +42,6 @@ use super::{
 };
 use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, UnitQuaternion, Vector3, Vector6};
 use std::ops::AddAssign as _;
-
-/// Smallest horizontal fraction of the unit field (`cos(dip)`) for which the magnetometer
-/// corrects the heading (as in [`super::Mahony`]).
-const MIN_HORIZONTAL_FIELD: f64 = 0.1;
 
 filter_params! {
     /// Parameters of [`Eskf`], each with unit and default.

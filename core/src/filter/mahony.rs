@@ -33,8 +33,8 @@
 //! derived coefficients beyond the parameters themselves.
 
 use super::common::{
-    TrackedInvSqrt, begin_update, exp_map, gyro_bookkeeping, inv_sqrt, normalized, stale_mag, unit,
-    usable,
+    MIN_HORIZONTAL_FIELD, TrackedInvSqrt, begin_update, earth_z_in_body, exp_map, gyro_bookkeeping,
+    inv_sqrt, normalized, stale_mag, unit, usable,
 };
 use super::params::filter_params;
 use super::{
@@ -42,10 +42,6 @@ use super::{
     initial_earth_from_body,
 };
 use nalgebra::{UnitQuaternion, Vector3};
-
-/// Smallest horizontal fraction of the unit field (`cos(dip)`; dip ≤ ≈ 84°) for which the
-/// magnetometer corrects the heading.
-const MIN_HORIZONTAL_FIELD: f64 = 0.1;
 
 filter_params! {
     /// Parameters of [`Mahony`], each with unit and default.
@@ -292,14 +288,9 @@ impl OrientationFilter for Mahony {
         // the orientation at this sample's time (not the previous one: that would lag by one
         // sample's rotation, ≈ 0.3° at 0.6 rad/s and 100 Hz).
         let q = st.earth_from_body * exp_map(&(gyro_rad_per_s * dt_secs));
-        // The earth's z (down) in the body frame, q⁻¹·(0, 0, 1): the third row of the rotation
-        // matrix of q.
+        // The earth's z (down) in the body frame, q⁻¹·(0, 0, 1).
+        let down_body = earth_z_in_body(&q);
         let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-        let down_body = Vector3::new(
-            2.0 * (x * z - w * y),
-            2.0 * (y * z + w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        );
         let mut error = Vector3::zeros();
         if let Some(a) = a {
             // a × â with the estimated up â = −down.

@@ -219,20 +219,35 @@ pub fn run_filter<F: OrientationFilter + ?Sized>(
     filter: &mut F,
     samples: &[ImuSample],
 ) -> Vec<UnitQuaternion<f64>> {
-    let mut out = Vec::with_capacity(samples.len());
-    let mut prev_time: Option<f64> = None;
-    for s in samples {
-        let dt_secs = prev_time.map_or(0.0, |t| s.time_secs - t);
-        filter.update(
-            dt_secs,
-            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-            s.accel_m_per_s2,
-            s.mag_ut,
-        );
-        if s.time_secs.is_finite() {
-            prev_time = Some(s.time_secs);
-        }
-        out.push(filter.earth_from_body());
+    let mut prev_time_secs = None;
+    samples
+        .iter()
+        .map(|s| {
+            feed_sample(filter, s, &mut prev_time_secs);
+            filter.earth_from_body()
+        })
+        .collect()
+}
+
+/// Feed one sample of a recording to `filter`, the way every run over a recording does: a
+/// missing gyro reading is zero rate, and `dt_secs` is the time since `prev_time_secs` (the
+/// last finite sample time, `None` before the first: 0), which moves on to this sample's time
+/// when it is finite. Returns the `dt_secs` fed.
+#[inline]
+pub(crate) fn feed_sample<F: OrientationFilter + ?Sized>(
+    filter: &mut F,
+    sample: &ImuSample,
+    prev_time_secs: &mut Option<f64>,
+) -> f64 {
+    let dt_secs = prev_time_secs.map_or(0.0, |t| sample.time_secs - t);
+    filter.update(
+        dt_secs,
+        sample.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
+        sample.accel_m_per_s2,
+        sample.mag_ut,
+    );
+    if sample.time_secs.is_finite() {
+        *prev_time_secs = Some(sample.time_secs);
     }
-    out
+    dt_secs
 }

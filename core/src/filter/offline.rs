@@ -52,7 +52,8 @@ use super::imulab::heading::{
 };
 use super::metrics::signed_heading_error;
 use super::{
-    FilterError, Imulab, ImulabParams, OrientationFilter, build_filter, filter_spec, run_filter,
+    FilterError, Imulab, ImulabParams, OrientationFilter, build_filter, feed_sample, filter_spec,
+    run_filter,
 };
 use crate::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -205,13 +206,9 @@ fn smooth_imulab(mut fwd: Imulab, samples: &[ImuSample]) -> Vec<UnitQuaternion<f
     let mut trace = Vec::with_capacity(if use_mag { samples.len() } else { 0 });
     let mut prev: Option<f64> = None;
     for s in samples {
-        let dt = prev.map_or(0.0, |t| s.time_secs - t);
-        let gyro = s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros);
         let used_before = fwd.state().mag.readings_used;
-        fwd.update(dt, gyro, s.accel_m_per_s2, s.mag_ut);
-        if s.time_secs.is_finite() {
-            prev = Some(s.time_secs);
-        }
+        let dt = feed_sample(&mut fwd, s, &mut prev);
+        let gyro = s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros);
         f.push(fwd.earth_from_body());
         f_var.push(tilt_var(&fwd));
         if use_mag {
@@ -250,16 +247,7 @@ fn smooth_imulab(mut fwd: Imulab, samples: &[ImuSample]) -> Vec<UnitQuaternion<f
         let Some(s) = reversed_at(samples, k, t_end) else {
             continue;
         };
-        let dt = prev.map_or(0.0, |t| s.time_secs - t);
-        bwd.update(
-            dt,
-            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-            s.accel_m_per_s2,
-            s.mag_ut,
-        );
-        if s.time_secs.is_finite() {
-            prev = Some(s.time_secs);
-        }
+        feed_sample(&mut bwd, &s, &mut prev);
         let (Some(&qf), Some(&vf)) = (f.get(k), f_var.get(k)) else {
             continue;
         };

@@ -22,6 +22,14 @@ pub struct SensorNeeds {
     pub mag_optional: bool,
 }
 
+/// What the gyro + accelerometer fusion filters read: both always, the magnetometer in 9D.
+const FUSION: SensorNeeds = SensorNeeds {
+    gyro: true,
+    accel: true,
+    mag_required: false,
+    mag_optional: true,
+};
+
 /// One entry of the family.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct FilterSpec {
@@ -48,35 +56,20 @@ pub const FILTERS: &[FilterSpec] = &[
         summary: "imulab's own filter: error-state Kalman tilt, the gyro's bias, scale and \
               cross-axis errors learnt in motion and at rest, magnetometer heading with \
               disturbance rejection",
-        needs: SensorNeeds {
-            gyro: true,
-            accel: true,
-            mag_required: false,
-            mag_optional: true,
-        },
+        needs: FUSION,
     },
     FilterSpec {
         name: "mahony",
         label: "Mahony",
         summary: "Mahony's explicit complementary filter with gyro-bias integral (Mahony et al. 2008)",
-        needs: SensorNeeds {
-            gyro: true,
-            accel: true,
-            mag_required: false,
-            mag_optional: true,
-        },
+        needs: FUSION,
     },
     // family: Madgwick.
     FilterSpec {
         name: "madgwick",
         label: "Madgwick",
         summary: "Madgwick's gradient-descent filter with gain β, IMU and MARG (Madgwick 2010/2011)",
-        needs: SensorNeeds {
-            gyro: true,
-            accel: true,
-            mag_required: false,
-            mag_optional: true,
-        },
+        needs: FUSION,
     },
     // family: error-state Kalman filter.
     FilterSpec {
@@ -84,12 +77,7 @@ pub const FILTERS: &[FilterSpec] = &[
         label: "Error-state Kalman",
         summary: "Error-state Kalman filter with gyro-bias states, 6D/9D, heading-only magnetometer \
                   (after NXP's accel+gyro(+mag) Kalman filters)",
-        needs: SensorNeeds {
-            gyro: true,
-            accel: true,
-            mag_required: false,
-            mag_optional: true,
-        },
+        needs: FUSION,
     },
     // family: eCompass.
     FilterSpec {

@@ -11,7 +11,7 @@
 //! gyro's (e.g. the MPU-9250's AK8963: `body = (+y, +x, −z)` of the magnetometer), hence a
 //! [`SensorRemap`] with one remap per sensor.
 
-use super::{EarthFrame, OrientationFilter};
+use super::{EarthFrame, OrientationFilter, feed_sample};
 use crate::formats::ImuSample;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use thiserror::Error;
@@ -310,16 +310,7 @@ impl StreamingRun {
         } else {
             self.remap.apply(sample)
         };
-        let dt_secs = self.prev_time.map_or(0.0, |t| s.time_secs - t);
-        filter.update(
-            dt_secs,
-            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-            s.accel_m_per_s2,
-            s.mag_ut,
-        );
-        if s.time_secs.is_finite() {
-            self.prev_time = Some(s.time_secs);
-        }
+        feed_sample(filter, &s, &mut self.prev_time);
         self.frame_from_ned * filter.earth_from_body()
     }
 }

@@ -17,7 +17,7 @@
 //!
 //! Parameters ([`TiltParams`]) and state ([`TiltState`]) are apart; `α` is derived per sample.
 
-use super::common::finite;
+use super::common::{low_pass, nonzero};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -93,25 +93,20 @@ impl OrientationFilter for Tilt {
         _mag_ut: Option<Vector3<f64>>,
     ) {
         let st = &mut self.state;
-        let Some(a) = accel_m_per_s2 else {
+        let Some(a) = nonzero(accel_m_per_s2, &mut st.stats.rejected_accel) else {
             return;
         };
-        if !(finite(&a) && a.norm() > 1e-12) {
-            st.stats.rejected_accel += 1;
-            return;
+        let mut bad_dt = false;
+        let filtered = low_pass(
+            st.accel_m_per_s2,
+            a,
+            self.params.tau_secs,
+            dt_secs,
+            &mut bad_dt,
+        );
+        if bad_dt {
+            st.stats.skipped_bad_dt += 1;
         }
-        let filtered = match st.accel_m_per_s2 {
-            Some(prev) if self.params.tau_secs > 0.0 => {
-                if dt_secs.is_finite() && dt_secs > 0.0 {
-                    let alpha = dt_secs / (self.params.tau_secs + dt_secs);
-                    prev + alpha * (a - prev)
-                } else {
-                    st.stats.skipped_bad_dt += 1;
-                    a
-                }
-            }
-            _ => a,
-        };
         if let Some(q) = earth_from_body_from_tilt(filtered) {
             st.accel_m_per_s2 = Some(filtered);
             st.earth_from_body = q;

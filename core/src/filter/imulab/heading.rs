@@ -2,8 +2,8 @@
 //! heading scale error (its steps on the covariance are shared with the offline smoother,
 //! `filter::offline`), and the magnetometer update with its disturbance tests.
 
-use super::{Imulab, ImulabParams, MIN_HORIZONTAL_FIELD};
-use crate::filter::common::{atan2, wrap_angle};
+use super::{Imulab, ImulabParams};
+use crate::filter::common::{MIN_HORIZONTAL_FIELD, atan2, earth_z_in_body, wrap_angle};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The vertical (NED z) component in the earth frame of `earth_from_body` of a body rate:
@@ -13,14 +13,7 @@ pub(in crate::filter) fn vertical_rate_rad_per_s(
     earth_from_body: &UnitQuaternion<f64>,
     rate_rad_per_s: &Vector3<f64>,
 ) -> f64 {
-    let q = earth_from_body.quaternion();
-    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-    let row = Vector3::new(
-        2.0 * (x * z - w * y),
-        2.0 * (y * z + w * x),
-        1.0 - 2.0 * (x * x + y * y),
-    );
-    row.dot(rate_rad_per_s)
+    earth_z_in_body(earth_from_body).dot(rate_rad_per_s)
 }
 
 // The 9D heading filter's steps on its covariance `[P_δδ, P_δs, P_ss]`, shared by the online

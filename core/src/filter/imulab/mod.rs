@@ -164,9 +164,6 @@ use nalgebra::{SMatrix, UnitQuaternion, Vector3};
 /// Error-state dimension with the gyro-scale states (`[φ, δb, δk]`).
 const DIM: usize = 9;
 
-/// Smallest horizontal fraction of the unit field for a heading (dip ≤ ≈ 84°).
-const MIN_HORIZONTAL_FIELD: f64 = 0.1;
-
 /// imulab's filter (see the module docs).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Imulab {
