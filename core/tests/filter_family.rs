@@ -559,7 +559,7 @@ fn eskf_6d_heading_does_not_walk_away_while_translating() {
             "ESKF 6D seed {seed}: heading drift over 58 s {capped:.2}° (heading covariance not \
              capped: {uncapped:.2}°)"
         );
-        // Measured: 0.72° and 1.10° (the uncapped filter of before: 4.0° and 7.7°).
+        // Measured: 0.72° and 1.10° (with the cap off: 4.0° and 7.7°).
         assert!(capped < 2.0, "6D heading drift {capped}°");
         // The scenario exercises the leak: without the cap the heading walks away.
         assert!(uncapped > 3.0, "uncapped drift {uncapped}°");

@@ -112,8 +112,9 @@ fn no_spurious_heading_scale_without_a_scale_error() {
 /// The offline smoother's heading (`filter::offline`): the forward pass's heading offset lags
 /// the ramp the scale error drives; run backwards over the same 6D track the lag has the
 /// other sign, and the two-filter fusion of the offset takes part of it out (measured: heading
-/// 0.57× and 0.60× the online error, total 0.53× and 0.58×, seeds 1 and 2; before session 10's
-/// accelerometer low-pass 0.73× and 0.79×, 0.64× and 0.75×, of online errors 1.4–1.6× larger).
+/// 0.57× and 0.60× the online error, total 0.53× and 0.58×, seeds 1 and 2; with a first-order
+/// accelerometer low-pass instead of the second-order one 0.73× and 0.79×, 0.64× and 0.75×, of
+/// online errors 1.4–1.6× larger).
 /// Heading and total error against the simulator's truth, after the first rest.
 #[test]
 fn the_offline_heading_takes_the_lag_out_of_a_drifting_turn() {

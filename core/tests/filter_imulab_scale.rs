@@ -54,10 +54,10 @@ fn run(out: &SimOutput, params: &ImulabParams) -> (f64, Vector3<f64>) {
 
 /// A filter matched to the simulated sensor (its gyro noise near the simulator's, not BROAD's
 /// inflated default), with the scale states on and a wide initial uncertainty, and the slower
-/// tilt correction the states need (`accel_noise_rad_sqrt_s` 0.012, the default before session
-/// 10: with the default 0.0005 the accelerometer corrects the tilt error a scale error builds up
-/// within a fraction of a second, before the states can read it — seed 1 found z at −0.2 ‰
-/// instead of +5 ‰).
+/// tilt correction the states need (`accel_noise_rad_sqrt_s` 0.012 rather than the default
+/// 0.0005, with which the accelerometer corrects the tilt error a scale error builds up within a
+/// fraction of a second, before the states can read it — seed 1 found z at −0.2 ‰ instead of
+/// +5 ‰).
 fn matched(sigma: f64) -> ImulabParams {
     ImulabParams {
         use_mag: false,

@@ -1,4 +1,4 @@
-//! Orientation filters (issue 6 grows this into the full family).
+//! Orientation filters.
 //!
 //! Every filter implements [`OrientationFilter`]: it is fed one sample at a time (gyro in rad/s,
 //! accelerometer specific force in m/s², magnetometer in µT, all in the body frame) and reports
@@ -150,7 +150,10 @@ impl ParamInfo {
     /// not declared: no unit, the range exactly 0 to 1 and the default 0 or 1 (what every
     /// filter's flags look like; a continuous ratio in 0–1 would need a unit or another range
     /// to stay a number).
-    #[allow(clippy::float_cmp)] // Exact: flags are built from the literals 0 and 1.
+    #[expect(
+        clippy::float_cmp,
+        reason = "exact: flags are built from the literals 0 and 1"
+    )]
     pub fn is_flag(&self) -> bool {
         self.unit.is_empty()
             && self.min == 0.0

@@ -19,25 +19,24 @@
 //!     `δ̇ = −s·ω_up`, see [`Imulab`]); the same filter runs a second time, backwards over the
 //!     forward pass's 6D track and the readings the forward pass used, and its prediction at
 //!     `k` (readings after `k` only) is fused with the forward pass's `δ` (readings up to `k`)
-//!     by their variances. Fusing the backward pass's own heading instead was measured worse
-//!     than the online filter on BROAD (9D 1.92° against 1.77° mean total RMSE): a time-reversed
+//!     by their variances. The backward pass's own heading is not fused instead: a time-reversed
 //!     run of imulab, or of VQF, holds a heading offset of several degrees through the movement
-//!     (VQF: 3.66° against 2.60° forward); over the forward 6D track the smoother gives 1.71°
-//!     (BENCHMARKS.md, "Offline heading (session 8)"). The variances fused are those of the
-//!     estimates' errors given the gains applied (`MagState::heading_error_var_rad2`, which
-//!     keeps growing while the magnetometer is disturbed), and the forward pass runs with the
-//!     heading test on ([`OFFLINE_MAG_HEADING_TH_RAD`]): 1.51° (session 9); 1.63° with the
-//!     online filter's accelerometer settings of session 10 (second-order low-pass, nearly
-//!     full correction), which the smoother shares: they made the smoother 0.53–0.58× the
-//!     online error on the simulator's drifting turns (0.64–0.75× before) and BROAD's online
-//!     filter better, the BROAD smoother slightly worse (`BENCHMARKS.md`, "Session 10").
+//!     (on BROAD imulab's 9D error played backwards is 3.32° mean total RMSE, forward 1.86°),
+//!     which the heading filter's backward run over the forward 6D track does not. The
+//!     variances fused are those of the estimates' errors given the gains applied
+//!     (`MagState::heading_error_var_rad2`, which keeps growing while the magnetometer is
+//!     disturbed), and the forward pass runs with the heading test on
+//!     ([`OFFLINE_MAG_HEADING_TH_RAD`]). On BROAD the smoothed 9D error is 1.82° (online 1.86°);
+//!     on the simulator's drifting turns, where the heading offset lags the drift, 0.53–0.58×
+//!     the online error (`core/tests/filter_imulab_heading_scale.rs`).
 //!   - 6D: the backward pass's heading only by as much as the forward pass is the less certain
 //!     one (`max(0, (σ_f² − σ_b²)/(σ_f² + σ_b²))` of the tilt variances: while its bias is
-//!     still unknown near the start), else the forward pass's. With the gyro scale states of
-//!     session 6 (since off by default) the time-reversed 6D pass was the worse one on BROAD
-//!     (3.19° against 2.43° forward) and averaging the headings made the offline 6D result
-//!     worse than the online one (2.61°); this rule gave 2.35°. Without those states the two
-//!     directions are alike (2.72° and 2.75°) and the rule gives 2.69° (online 2.75°).
+//!     still unknown near the start), else the forward pass's. The backward pass's heading is no
+//!     better on its own (on BROAD the time-reversed 6D error is 2.30°, forward 2.17°), and where
+//!     it is the worse one, as with the gyro scale states on (their heading corrections depend
+//!     on the time direction, see `ImulabParams::gyro_scale_sigma_init`), averaging the
+//!     headings would make the result worse than the forward pass's. On BROAD the smoothed 6D
+//!     error is 2.14° (online 2.17°).
 //! - **other filters**: a fresh filter runs forward and another backward (they expose no
 //!   state to hand over); a 6D backward estimate is first turned about the vertical onto the
 //!   forward one (circular mean of the heading difference over the second half), then the two are
@@ -64,9 +63,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// lasted 10 s. Online that made BROAD's disturbed group worse (0.57× → 0.71× VQF's error:
 /// when the heading test rejects good readings after a disturbance, only the recovery time
 /// gets the filter back); offline the other pass covers that time, and (with the fusion by
-/// error variances) the smoothed 9D error on BROAD's disturbed group fell from 0.85× to 0.66×
-/// `offlineVQF`'s: 0.93× → 0.70× on the nine trials the values were chosen on, 0.78× → 0.62×
-/// on the other nine; the undisturbed trials are unchanged (`BENCHMARKS.md`, session 9).
+/// error variances) the smoothed 9D error on BROAD's disturbed group is 0.66× `offlineVQF`'s
+/// with the test, 0.85× without (0.70× against 0.93× on the nine trials the values were chosen
+/// on, 0.62× against 0.78× on the other nine), the undisturbed trials alike (`BENCHMARKS.md`).
 pub const OFFLINE_MAG_HEADING_TH_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
 /// See [`OFFLINE_MAG_HEADING_TH_RAD`], seconds.
 pub const OFFLINE_MAG_RECOVERY_SECS: f64 = 10.0;

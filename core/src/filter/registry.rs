@@ -8,8 +8,10 @@ use super::{
 };
 
 /// Which sensors a filter reads.
-// Four independent yes/no facts; an enum of their combinations would read worse.
-#[allow(clippy::struct_excessive_bools)]
+#[expect(
+    clippy::struct_excessive_bools,
+    reason = "four independent yes/no facts; an enum of their combinations would read worse"
+)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SensorNeeds {
     /// Needs the gyroscope.

@@ -34,8 +34,8 @@ pub(super) fn butterworth_coefficients(tau_secs: f64, dt_secs: f64) -> (f64, f64
 /// `τ` is the filter's delay at low frequencies (its group delay at 0 Hz): the cut-off is
 /// `ω_c = √2/τ` rad/s. Against the first-order low-pass of the same delay it attenuates a
 /// linear acceleration at `ω ≫ ω_c` by `(ω_c/ω)²` instead of `1/(ω·τ)` (on BROAD, with a
-/// tilt correction that follows it, the inclination error fell from 0.82° to 0.78° mean; see
-/// `BENCHMARKS.md`, "Session 10"). The running mean gives a usable "up" from the first
+/// tilt correction that follows it, a mean inclination error of 0.78° against 0.82°; see
+/// `BENCHMARKS.md`). The running mean gives a usable "up" from the first
 /// readings (fast initial convergence); after `τ` seconds the filter starts in its steady
 /// state for that mean. Every correction of the orientation turns the state too (`rotate`),
 /// so it stays in the gyro-consistent earth frame.

@@ -30,7 +30,7 @@
 //!   `σ² = σ_a²·(1 + (Δ|a|/accel_norm_scale)² + (|ω|/rate_scale)²)`. Measured on BROAD, with the
 //!   earth-frame low-pass on, that inflation only made things worse, so its defaults switch it
 //!   off (scales of 100 m/s² and 1000 rad/s); the low-pass is what handles linear acceleration
-//!   (on BROAD's fast-translation trial the 6D error went from 16.7° to 1.7° with it).
+//!   (on BROAD's fast-translation trial the 6D error is 1.7° with it, 16.7° without).
 //! - **Gyro scale (6D)**: the gyro reads `(1 + k)·ω + b` with a small unknown scale-factor
 //!   error `k` per body axis; in 6D three more error states `δk = k_est − k` extend the state
 //!   (`gyro_scale_sigma_init > 0`; not in 9D, which has its own heading scale state, below). The
