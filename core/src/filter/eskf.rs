@@ -32,9 +32,8 @@
 //! Parameters ([`EskfParams`]), state ([`EskfState`]) and the derived per-sample noise
 //! variances are kept apart.
 
-use super::common::{
-    MIN_HORIZONTAL_FIELD, UP_NED, begin_update, gyro_bookkeeping, scaled_axis, unit_readings,
-};
+use super::common::{MIN_HORIZONTAL_FIELD, UP_NED, begin_update, gyro_bookkeeping, unit_readings};
+use super::fast_math::scaled_axis;
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,

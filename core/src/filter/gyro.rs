@@ -15,7 +15,8 @@
 //! Parameters ([`GyroParams`]) and state ([`GyroState`]) are apart; there are no derived
 //! coefficients.
 
-use super::common::{begin_update, gyro_bookkeeping, scaled_axis, unit};
+use super::common::{begin_update, gyro_bookkeeping, unit};
+use super::fast_math::scaled_axis;
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,

@@ -33,9 +33,9 @@
 //! derived coefficients beyond the parameters themselves.
 
 use super::common::{
-    MIN_HORIZONTAL_FIELD, TrackedInvSqrt, begin_update, earth_z_in_body, exp_map, gyro_bookkeeping,
-    inv_sqrt, normalized, stale_mag, unit, usable,
+    MIN_HORIZONTAL_FIELD, begin_update, earth_z_in_body, gyro_bookkeeping, stale_mag, unit, usable,
 };
+use super::fast_math::{TrackedInvSqrt, exp_map, inv_sqrt, normalized};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,

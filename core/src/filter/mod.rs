@@ -22,6 +22,7 @@
 mod common;
 mod ecompass;
 mod eskf;
+mod fast_math;
 mod frame;
 mod gyro;
 pub mod gyro_error;
@@ -36,9 +37,9 @@ mod registry;
 pub mod remap;
 mod tilt;
 
-pub use common::TrackedInvSqrt;
 pub use ecompass::{ECompass, ECompassParams, ECompassState};
 pub use eskf::{Eskf, EskfParams, EskfState};
+pub use fast_math::TrackedInvSqrt;
 pub use frame::EarthFrame;
 pub use gyro::{GyroIntegration, GyroParams, GyroState};
 pub use imulab::{

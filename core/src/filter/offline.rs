@@ -44,7 +44,7 @@
 //!
 //! Time steps of the backward pass are the forward ones in reverse order.
 
-use super::common::{atan2, wrap_angle};
+use super::fast_math::{atan2, wrap_angle};
 use super::imulab::heading::{
     heading_cov_initial, heading_cov_measured, heading_cov_predicted, heading_error_var_measured,
     heading_error_var_predicted, heading_gain, heading_reading_var, vertical_rate_rad_per_s,

@@ -3,7 +3,7 @@
 //! steps they share.
 
 use super::{DIM, Imulab};
-use crate::filter::common::{exp_map, normalized, one_minus_exp_neg};
+use crate::filter::fast_math::{exp_map, normalized, one_minus_exp_neg};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
 impl Imulab {

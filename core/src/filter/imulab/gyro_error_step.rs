@@ -5,7 +5,7 @@
 use super::attitude::consider_bias_update;
 use super::lowpass::butterworth_coefficients;
 use super::{DIM, Imulab};
-use crate::filter::common::{one_minus_exp_neg, wrap_angle};
+use crate::filter::fast_math::{one_minus_exp_neg, wrap_angle};
 use crate::filter::gyro_error::GYRO_ERROR_PARAMS;
 use nalgebra::{Matrix3, Vector3};
 

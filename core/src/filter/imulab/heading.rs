@@ -3,7 +3,8 @@
 //! `filter::offline`), and the magnetometer update with its disturbance tests.
 
 use super::{Imulab, ImulabParams};
-use crate::filter::common::{MIN_HORIZONTAL_FIELD, atan2, earth_z_in_body, wrap_angle};
+use crate::filter::common::{MIN_HORIZONTAL_FIELD, earth_z_in_body};
+use crate::filter::fast_math::{atan2, wrap_angle};
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// The vertical (NED z) component in the earth frame of `earth_from_body` of a body rate:
