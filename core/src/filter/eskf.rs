@@ -34,7 +34,7 @@
 
 use super::common::{MIN_HORIZONTAL_FIELD, UP_NED, begin_update, gyro_bookkeeping, unit_readings};
 use super::fast_math::scaled_axis;
-use super::params::filter_params;
+use super::params::{filter_params, repeated_mag_doc};
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
@@ -85,9 +85,7 @@ filter_params! {
         pub use_mag: bool = true,
         #[param(max_dt)]
         pub max_dt_secs: f64 = 1.0,
-        /// While the body turns, a magnetometer reading bit-identical to the previous one is
-        /// no new reading and is not used again (sample-and-hold magnetometers; as in
-        /// `MahonyParams`). Default on.
+        #[doc = repeated_mag_doc!()]
         #[param(flag)]
         pub ignore_repeated_mag: bool = true,
         /// Innovation gate `γ`, in standard deviations: a measurement whose innovation is

@@ -32,7 +32,7 @@
 //! derived coefficients.
 
 use super::common::{begin_update, gyro_bookkeeping, unit_readings};
-use super::params::filter_params;
+use super::params::{filter_params, repeated_mag_doc};
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
@@ -56,9 +56,7 @@ filter_params! {
         pub use_mag: bool = true,
         #[param(max_dt)]
         pub max_dt_secs: f64 = 1.0,
-        /// While the body turns, a magnetometer reading bit-identical to the previous one is
-        /// no new reading and is not used again (sample-and-hold magnetometers; as in
-        /// `MahonyParams`). Default on.
+        #[doc = repeated_mag_doc!()]
         #[param(flag)]
         pub ignore_repeated_mag: bool = true,
     }

@@ -36,7 +36,7 @@ use super::common::{
     MIN_HORIZONTAL_FIELD, begin_update, earth_z_in_body, gyro_bookkeeping, stale_mag, unit, usable,
 };
 use super::fast_math::{TrackedInvSqrt, exp_map, inv_sqrt, normalized};
-use super::params::filter_params;
+use super::params::{filter_params, repeated_mag_doc};
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
@@ -63,12 +63,7 @@ filter_params! {
         /// Use the magnetometer for heading when a reading is given (9D); `false` gives a 6D
         /// filter whose heading drifts freely. Default `true`.
         pub use_mag: bool = true,
-        /// While the body turns (|gyro| > 0.05 rad/s), treat a magnetometer reading
-        /// bit-identical to the previous one as no new reading. Sample-and-hold sensors (x-io's
-        /// example: a 20 Hz magnetometer repeated in a 100 Hz stream) would otherwise compare a
-        /// stale field with the current orientation: with 20 Hz in 100 Hz at ≈ 0.8 rad/s that
-        /// costs ≈ 1° of error. A still device may repeat quantised readings legitimately, so
-        /// repeats are used when it is still. Default `true`.
+        #[doc = repeated_mag_doc!()]
         pub ignore_repeated_mag: bool = true,
         /// Run the published form instead (Mahony et al. 2008 as in Madgwick's `MahonyAHRS`
         /// and the `ahrs` Python package): the error evaluated at the previous orientation, the

@@ -19,6 +19,9 @@
 //! - `#[param(max_dt)] pub max_dt_secs: f64 = 1.0`: the largest time step, with the unit, range
 //!   and documentation every filter that has it as a parameter shares;
 //! - no `#[param]`: a plain field, set when the filter is built and checked by its constructor.
+//!
+//! A field's documentation is its doc comment, or `#[doc = …]` with a macro for a text every
+//! filter shares (`repeated_mag_doc!()`).
 
 use super::{FilterError, ParamInfo};
 
@@ -40,7 +43,7 @@ macro_rules! filter_params {
         $(#[$meta:meta])*
         pub struct $name:ident {
             $(
-                $(#[doc = $doc:literal])*
+                $(#[doc = $doc:expr])*
                 $(#[param $kind:tt])?
                 pub $field:ident: $ty:ty = $default:expr
             ),* $(,)?
@@ -74,7 +77,7 @@ macro_rules! filter_params {
                 [$(
                     $crate::filter::params::filter_params!(
                         @info stringify!($field), defaults.$field, self.$field,
-                        [$($doc)*], [$($kind)?]
+                        [$($doc),*], [$($kind)?]
                     )
                 ),*]
                 .into_iter()
@@ -129,10 +132,10 @@ macro_rules! filter_params {
         }
     };
 
-    (@info $name:expr, $default:expr, $value:expr, [$($doc:literal)*], []) => {
+    (@info $name:expr, $default:expr, $value:expr, [$($doc:expr),*], []) => {
         None
     };
-    (@info $name:expr, $default:expr, $value:expr, [$($doc:literal)*], [(flag)]) => {
+    (@info $name:expr, $default:expr, $value:expr, [$($doc:expr),*], [(flag)]) => {
         Some($crate::filter::params::flag_param(
             $name,
             $default,
@@ -140,10 +143,10 @@ macro_rules! filter_params {
             concat!($($doc),*).trim_start(),
         ))
     };
-    (@info $name:expr, $default:expr, $value:expr, [$($doc:literal)*], [(max_dt)]) => {
+    (@info $name:expr, $default:expr, $value:expr, [$($doc:expr),*], [(max_dt)]) => {
         Some($crate::filter::params::max_dt_param($default, $value))
     };
-    (@info $name:expr, $default:expr, $value:expr, [$($doc:literal)*],
+    (@info $name:expr, $default:expr, $value:expr, [$($doc:expr),*],
         [(unit = $unit:literal, min = $min:literal, max = $max:literal)]) => {
         Some($crate::filter::ParamInfo {
             name: $name,
@@ -222,6 +225,19 @@ macro_rules! max_dt_doc {
     };
 }
 pub(crate) use max_dt_doc;
+
+/// What `ignore_repeated_mag` does, in every filter that has it.
+macro_rules! repeated_mag_doc {
+    () => {
+        "While the body turns (|gyro| > 0.05 rad/s), a magnetometer reading bit-identical to \
+         the previous one is no new reading. Sample-and-hold sensors (x-io's example: a 20 Hz \
+         magnetometer repeated in a 100 Hz stream) would otherwise compare a stale field with \
+         the current orientation: with 20 Hz in 100 Hz at ≈ 0.8 rad/s that costs ≈ 1° of \
+         error. A still device may repeat quantised readings legitimately, so repeats are used \
+         when it is still. Default on."
+    };
+}
+pub(crate) use repeated_mag_doc;
 
 /// The range of every filter's `max_dt_secs` parameter, seconds (the macro's `@doc_tail`
 /// writes the same figures).

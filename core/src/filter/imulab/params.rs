@@ -1,7 +1,7 @@
 //! The parameters of [`Imulab`](super::Imulab), each declared once with its documentation,
 //! default, unit and range, and the coefficients derived from them.
 
-use crate::filter::params::filter_params;
+use crate::filter::params::{filter_params, repeated_mag_doc};
 
 /// One degree, rad.
 const DEG: f64 = std::f64::consts::PI / 180.0;
@@ -224,8 +224,7 @@ filter_params! {
         /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
         /// the sample. Default 1.0.
         pub max_dt_secs: f64 = 1.0,
-        /// While turning, treat a magnetometer reading bit-identical to the previous one as no
-        /// new reading (sample-and-hold magnetometers). Default `true`.
+        #[doc = repeated_mag_doc!()]
         pub ignore_repeated_mag: bool = true,
     }
 }
