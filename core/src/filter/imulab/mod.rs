@@ -135,7 +135,7 @@
 //! squared norms with squared thresholds, and the exponential maps, low-pass gains and
 //! normalisations are short series where their arguments are small (`sin`, `cos`, `exp` and
 //! `atan2` are software routines in WebAssembly); the two `atan2` of the magnetometer update
-//! (dip and heading) are a polynomial after octant reduction (`common::atan2`, within 5e-12
+//! (dip and heading) are a polynomial after octant reduction (`fast_math::atan2`, within 5e-12
 //! rad of the library, twice as fast natively).
 //!
 //! Conventions as in the crate docs: NED, Hamilton quaternions, `earth_from_body`.
