@@ -22,25 +22,23 @@
 //!
 //! Parameters ([`ECompassParams`]) and state ([`ECompassState`]) are apart.
 
-use super::common::{check_all, check_parameter, finite, unit};
+use super::common::{low_pass, nonzero, unit};
+use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     earth_from_body_from_tilt, initial_earth_from_body,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// Parameters of [`ECompass`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ECompassParams {
-    /// Low-pass time constant `τ` of accelerometer and magnetometer, seconds (0–60). 0
-    /// (default): every reading gives the orientation directly; larger values smooth noise and
-    /// short disturbances but lag by about `τ`.
-    pub tau_secs: f64,
-}
-
-impl Default for ECompassParams {
-    fn default() -> Self {
-        Self { tau_secs: 0.0 }
+filter_params! {
+    /// Parameters of [`ECompass`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct ECompassParams {
+        /// Low-pass time constant `τ` of accelerometer and magnetometer. 0 (default): every
+        /// reading gives the orientation directly (no lag, all the noise); larger values smooth
+        /// noise and short disturbances but lag by about `τ`.
+        #[param(unit = "s", min = 0.0, max = 60.0)]
+        pub tau_secs: f64 = 0.0,
     }
 }
 
@@ -74,12 +72,11 @@ pub struct ECompass {
 impl ECompass {
     /// A filter with validated parameters.
     pub fn new(params: ECompassParams) -> Result<Self, FilterError> {
-        let f = Self {
+        params.check()?;
+        Ok(Self {
             params,
             state: ECompassState::default(),
-        };
-        check_all(&f.parameters())?;
-        Ok(f)
+        })
     }
 
     /// The parameters.
@@ -98,38 +95,6 @@ impl ECompass {
     }
 }
 
-/// `prev + α (v − prev)`, or `v` when there is no previous value or no smoothing; `bad_dt` is
-/// counted when smoothing was asked for but `dt_secs` is unusable.
-fn low_pass(
-    prev: Option<Vector3<f64>>,
-    v: Vector3<f64>,
-    tau_secs: f64,
-    dt_secs: f64,
-    bad_dt: &mut bool,
-) -> Vector3<f64> {
-    match prev {
-        Some(prev) if tau_secs > 0.0 => {
-            if dt_secs.is_finite() && dt_secs > 0.0 {
-                prev + dt_secs / (tau_secs + dt_secs) * (v - prev)
-            } else {
-                *bad_dt = true;
-                v
-            }
-        }
-        _ => v,
-    }
-}
-
-fn usable(v: Option<Vector3<f64>>, rejected: &mut u64) -> Option<Vector3<f64>> {
-    let v = v?;
-    if finite(&v) && v.norm() > 1e-12 {
-        Some(v)
-    } else {
-        *rejected += 1;
-        None
-    }
-}
-
 impl OrientationFilter for ECompass {
     fn reset(&mut self) {
         self.state = ECompassState::default();
@@ -145,8 +110,8 @@ impl OrientationFilter for ECompass {
         let st = &mut self.state;
         let tau = self.params.tau_secs;
         let mut bad_dt = false;
-        let a = usable(accel_m_per_s2, &mut st.stats.rejected_accel);
-        let new_mag = usable(mag_ut, &mut st.stats.rejected_mag);
+        let a = nonzero(accel_m_per_s2, &mut st.stats.rejected_accel);
+        let new_mag = nonzero(mag_ut, &mut st.stats.rejected_mag);
         if a.is_none() && new_mag.is_none() {
             return;
         }
@@ -215,22 +180,10 @@ impl OrientationFilter for ECompass {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        vec![ParamInfo {
-            name: "tau_secs",
-            unit: "s",
-            default: ECompassParams::default().tau_secs,
-            min: 0.0,
-            max: 60.0,
-            value: self.params.tau_secs,
-            doc: "Low-pass time constant of accelerometer and magnetometer. 0: the orientation \
-                  of every reading (no lag, all the noise); larger: smoother, lags by about \
-                  this much.",
-        }]
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        check_parameter(&self.parameters(), name, value)?;
-        self.params.tau_secs = value;
-        Ok(())
+        self.params.set(name, value)
     }
 }

@@ -15,37 +15,29 @@
 //! Parameters ([`GyroParams`]) and state ([`GyroState`]) are apart; there are no derived
 //! coefficients.
 
-use super::common::{
-    check_all, check_parameter, finite, flag_param, max_dt_param, scaled_axis,
-    skip_non_finite_gyro, unit, usable_dt,
-};
+use super::common::{begin_update, gyro_bookkeeping, unit};
+use super::fast_math::scaled_axis;
+use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// Parameters of [`GyroIntegration`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GyroParams {
-    /// Take the start orientation from the first sample's accelerometer (and magnetometer when
-    /// `use_mag`). Default `true`; `false` starts at identity (body axes = NED axes).
-    pub init_from_accel: bool,
-    /// Use the first magnetometer reading for the start heading. Default `true`; `false`
-    /// starts with heading 0.
-    pub use_mag: bool,
-    /// Largest `dt_secs` accepted, seconds (> 0); a sample after a longer gap is skipped and
-    /// counted, the orientation is held across the gap. Default 1.0.
-    pub max_dt_secs: f64,
-}
-
-impl Default for GyroParams {
-    fn default() -> Self {
-        Self {
-            init_from_accel: true,
-            use_mag: true,
-            max_dt_secs: 1.0,
-        }
+filter_params! {
+    /// Parameters of [`GyroIntegration`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct GyroParams {
+        /// Take the start orientation from the first sample's accelerometer tilt (and
+        /// magnetometer heading when `use_mag`); off: start at identity (body axes = NED axes).
+        /// Default on.
+        #[param(flag)]
+        pub init_from_accel: bool = true,
+        /// The first magnetometer reading sets the start heading; off: heading 0. Default on.
+        #[param(flag)]
+        pub use_mag: bool = true,
+        #[param(max_dt)]
+        pub max_dt_secs: f64 = 1.0,
     }
 }
 
@@ -76,12 +68,11 @@ pub struct GyroIntegration {
 impl GyroIntegration {
     /// A filter with validated parameters.
     pub fn new(params: GyroParams) -> Result<Self, FilterError> {
-        let f = Self {
+        params.check()?;
+        Ok(Self {
             params,
             state: GyroState::default(),
-        };
-        check_all(&f.parameters())?;
-        Ok(f)
+        })
     }
 
     /// The parameters.
@@ -101,6 +92,8 @@ impl GyroIntegration {
     }
 }
 
+gyro_bookkeeping!(GyroIntegration);
+
 impl OrientationFilter for GyroIntegration {
     fn reset(&mut self) {
         self.state = GyroState::default();
@@ -113,40 +106,33 @@ impl OrientationFilter for GyroIntegration {
         accel_m_per_s2: Option<Vector3<f64>>,
         mag_ut: Option<Vector3<f64>>,
     ) {
-        let st = &mut self.state;
-        if !finite(&gyro_rad_per_s) {
-            skip_non_finite_gyro(
-                dt_secs,
-                st.initialised,
-                &mut st.pending_dt_secs,
-                &mut st.stats,
-            );
-            return;
-        }
-        if !st.initialised {
-            st.initialised = true;
-            st.stats.updates += 1;
-            if self.params.init_from_accel {
-                let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
-                let m = if self.params.use_mag {
-                    unit(mag_ut, &mut st.stats.rejected_mag)
-                } else {
-                    None
-                };
-                if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
-                    st.earth_from_body = q0;
-                }
-            }
-            return;
-        }
-        let Some(dt_secs) = usable_dt(
+        // The accelerometer and magnetometer are read (and screened) only for the start.
+        let Some((dt_secs, ())) = begin_update(
+            self,
             dt_secs,
-            &mut st.pending_dt_secs,
-            self.params.max_dt_secs,
-            &mut st.stats,
+            &gyro_rad_per_s,
+            |_| (),
+            |f, ()| {
+                let st = &mut f.state;
+                st.initialised = true;
+                if f.params.init_from_accel {
+                    let a = unit(accel_m_per_s2, &mut st.stats.rejected_accel);
+                    let m = if f.params.use_mag {
+                        unit(mag_ut, &mut st.stats.rejected_mag)
+                    } else {
+                        None
+                    };
+                    if let Some(q0) = a.and_then(|a| initial_earth_from_body(a, m)) {
+                        st.earth_from_body = q0;
+                    }
+                }
+                // The first sample only sets the start, with or without a usable reading.
+                true
+            },
         ) else {
             return;
         };
+        let st = &mut self.state;
         let q = st.earth_from_body * scaled_axis(gyro_rad_per_s * dt_secs);
         st.earth_from_body = UnitQuaternion::new_normalize(q.into_inner());
         st.stats.updates += 1;
@@ -165,32 +151,10 @@ impl OrientationFilter for GyroIntegration {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        let d = GyroParams::default();
-        let p = &self.params;
-        vec![
-            flag_param(
-                "init_from_accel",
-                d.init_from_accel,
-                p.init_from_accel,
-                "1: start from the first sample's accelerometer tilt (and magnetometer \
-                 heading); 0: start at identity.",
-            ),
-            flag_param(
-                "use_mag",
-                d.use_mag,
-                p.use_mag,
-                "1: the first magnetometer reading sets the start heading; 0: heading 0.",
-            ),
-            max_dt_param(d.max_dt_secs, p.max_dt_secs),
-        ]
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        match check_parameter(&self.parameters(), name, value)? {
-            "init_from_accel" => self.params.init_from_accel = value >= 0.5,
-            "use_mag" => self.params.use_mag = value >= 0.5,
-            _ => self.params.max_dt_secs = value,
-        }
-        Ok(())
+        self.params.set(name, value)
     }
 }

@@ -1,4 +1,4 @@
-//! Orientation filters (issue 6 grows this into the full family).
+//! Orientation filters.
 //!
 //! Every filter implements [`OrientationFilter`]: it is fed one sample at a time (gyro in rad/s,
 //! accelerometer specific force in m/s², magnetometer in µT, all in the body frame) and reports
@@ -22,6 +22,7 @@
 mod common;
 mod ecompass;
 mod eskf;
+mod fast_math;
 mod frame;
 mod gyro;
 pub mod gyro_error;
@@ -31,13 +32,14 @@ mod madgwick;
 mod mahony;
 pub mod metrics;
 pub mod offline;
+mod params;
 mod registry;
 pub mod remap;
 mod tilt;
 
-pub use common::TrackedInvSqrt;
 pub use ecompass::{ECompass, ECompassParams, ECompassState};
 pub use eskf::{Eskf, EskfParams, EskfState};
+pub use fast_math::TrackedInvSqrt;
 pub use frame::EarthFrame;
 pub use gyro::{GyroIntegration, GyroParams, GyroState};
 pub use imulab::{
@@ -149,7 +151,10 @@ impl ParamInfo {
     /// not declared: no unit, the range exactly 0 to 1 and the default 0 or 1 (what every
     /// filter's flags look like; a continuous ratio in 0–1 would need a unit or another range
     /// to stay a number).
-    #[allow(clippy::float_cmp)] // Exact: flags are built from the literals 0 and 1.
+    #[expect(
+        clippy::float_cmp,
+        reason = "exact: flags are built from the literals 0 and 1"
+    )]
     pub fn is_flag(&self) -> bool {
         self.unit.is_empty()
             && self.min == 0.0
@@ -218,20 +223,35 @@ pub fn run_filter<F: OrientationFilter + ?Sized>(
     filter: &mut F,
     samples: &[ImuSample],
 ) -> Vec<UnitQuaternion<f64>> {
-    let mut out = Vec::with_capacity(samples.len());
-    let mut prev_time: Option<f64> = None;
-    for s in samples {
-        let dt_secs = prev_time.map_or(0.0, |t| s.time_secs - t);
-        filter.update(
-            dt_secs,
-            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-            s.accel_m_per_s2,
-            s.mag_ut,
-        );
-        if s.time_secs.is_finite() {
-            prev_time = Some(s.time_secs);
-        }
-        out.push(filter.earth_from_body());
+    let mut prev_time_secs = None;
+    samples
+        .iter()
+        .map(|s| {
+            feed_sample(filter, s, &mut prev_time_secs);
+            filter.earth_from_body()
+        })
+        .collect()
+}
+
+/// Feed one sample of a recording to `filter`, the way every run over a recording does: a
+/// missing gyro reading is zero rate, and `dt_secs` is the time since `prev_time_secs` (the
+/// last finite sample time, `None` before the first: 0), which moves on to this sample's time
+/// when it is finite. Returns the `dt_secs` fed.
+#[inline]
+pub(crate) fn feed_sample<F: OrientationFilter + ?Sized>(
+    filter: &mut F,
+    sample: &ImuSample,
+    prev_time_secs: &mut Option<f64>,
+) -> f64 {
+    let dt_secs = prev_time_secs.map_or(0.0, |t| sample.time_secs - t);
+    filter.update(
+        dt_secs,
+        sample.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
+        sample.accel_m_per_s2,
+        sample.mag_ut,
+    );
+    if sample.time_secs.is_finite() {
+        *prev_time_secs = Some(sample.time_secs);
     }
-    out
+    dt_secs
 }

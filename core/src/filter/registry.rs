@@ -8,8 +8,10 @@ use super::{
 };
 
 /// Which sensors a filter reads.
-// Four independent yes/no facts; an enum of their combinations would read worse.
-#[allow(clippy::struct_excessive_bools)]
+#[expect(
+    clippy::struct_excessive_bools,
+    reason = "four independent yes/no facts; an enum of their combinations would read worse"
+)]
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SensorNeeds {
     /// Needs the gyroscope.
@@ -21,6 +23,14 @@ pub struct SensorNeeds {
     /// Can use the magnetometer (9D) when asked to.
     pub mag_optional: bool,
 }
+
+/// What the gyro + accelerometer fusion filters read: both always, the magnetometer in 9D.
+const FUSION: SensorNeeds = SensorNeeds {
+    gyro: true,
+    accel: true,
+    mag_required: false,
+    mag_optional: true,
+};
 
 /// One entry of the family.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -48,35 +58,20 @@ pub const FILTERS: &[FilterSpec] = &[
         summary: "imulab's own filter: error-state Kalman tilt, the gyro's bias, scale and \
               cross-axis errors learnt in motion and at rest, magnetometer heading with \
               disturbance rejection",
-        needs: SensorNeeds {
-            gyro: true,
-            accel: true,
-            mag_required: false,
-            mag_optional: true,
-        },
+        needs: FUSION,
     },
     FilterSpec {
         name: "mahony",
         label: "Mahony",
         summary: "Mahony's explicit complementary filter with gyro-bias integral (Mahony et al. 2008)",
-        needs: SensorNeeds {
-            gyro: true,
-            accel: true,
-            mag_required: false,
-            mag_optional: true,
-        },
+        needs: FUSION,
     },
     // family: Madgwick.
     FilterSpec {
         name: "madgwick",
         label: "Madgwick",
         summary: "Madgwick's gradient-descent filter with gain β, IMU and MARG (Madgwick 2010/2011)",
-        needs: SensorNeeds {
-            gyro: true,
-            accel: true,
-            mag_required: false,
-            mag_optional: true,
-        },
+        needs: FUSION,
     },
     // family: error-state Kalman filter.
     FilterSpec {
@@ -84,12 +79,7 @@ pub const FILTERS: &[FilterSpec] = &[
         label: "Error-state Kalman",
         summary: "Error-state Kalman filter with gyro-bias states, 6D/9D, heading-only magnetometer \
                   (after NXP's accel+gyro(+mag) Kalman filters)",
-        needs: SensorNeeds {
-            gyro: true,
-            accel: true,
-            mag_required: false,
-            mag_optional: true,
-        },
+        needs: FUSION,
     },
     // family: eCompass.
     FilterSpec {

@@ -17,25 +17,23 @@
 //!
 //! Parameters ([`TiltParams`]) and state ([`TiltState`]) are apart; `α` is derived per sample.
 
-use super::common::{check_all, check_parameter, finite};
+use super::common::{low_pass, nonzero};
+use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     earth_from_body_from_tilt,
 };
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// Parameters of [`Tilt`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct TiltParams {
-    /// Low-pass time constant `τ` of the accelerometer, seconds (0–60). 0 (default): every
-    /// reading gives the tilt directly (no lag, all the noise); larger values smooth the noise
-    /// and linear acceleration but lag by about `τ`.
-    pub tau_secs: f64,
-}
-
-impl Default for TiltParams {
-    fn default() -> Self {
-        Self { tau_secs: 0.0 }
+filter_params! {
+    /// Parameters of [`Tilt`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct TiltParams {
+        /// Low-pass time constant `τ` of the accelerometer. 0 (default): every reading gives
+        /// the tilt directly (no lag, all the noise); larger values smooth the noise and linear
+        /// acceleration but lag by about `τ`.
+        #[param(unit = "s", min = 0.0, max = 60.0)]
+        pub tau_secs: f64 = 0.0,
     }
 }
 
@@ -64,12 +62,11 @@ pub struct Tilt {
 impl Tilt {
     /// A filter with validated parameters.
     pub fn new(params: TiltParams) -> Result<Self, FilterError> {
-        let f = Self {
+        params.check()?;
+        Ok(Self {
             params,
             state: TiltState::default(),
-        };
-        check_all(&f.parameters())?;
-        Ok(f)
+        })
     }
 
     /// The parameters.
@@ -96,25 +93,20 @@ impl OrientationFilter for Tilt {
         _mag_ut: Option<Vector3<f64>>,
     ) {
         let st = &mut self.state;
-        let Some(a) = accel_m_per_s2 else {
+        let Some(a) = nonzero(accel_m_per_s2, &mut st.stats.rejected_accel) else {
             return;
         };
-        if !(finite(&a) && a.norm() > 1e-12) {
-            st.stats.rejected_accel += 1;
-            return;
+        let mut bad_dt = false;
+        let filtered = low_pass(
+            st.accel_m_per_s2,
+            a,
+            self.params.tau_secs,
+            dt_secs,
+            &mut bad_dt,
+        );
+        if bad_dt {
+            st.stats.skipped_bad_dt += 1;
         }
-        let filtered = match st.accel_m_per_s2 {
-            Some(prev) if self.params.tau_secs > 0.0 => {
-                if dt_secs.is_finite() && dt_secs > 0.0 {
-                    let alpha = dt_secs / (self.params.tau_secs + dt_secs);
-                    prev + alpha * (a - prev)
-                } else {
-                    st.stats.skipped_bad_dt += 1;
-                    a
-                }
-            }
-            _ => a,
-        };
         if let Some(q) = earth_from_body_from_tilt(filtered) {
             st.accel_m_per_s2 = Some(filtered);
             st.earth_from_body = q;
@@ -142,21 +134,10 @@ impl OrientationFilter for Tilt {
     }
 
     fn parameters(&self) -> Vec<ParamInfo> {
-        vec![ParamInfo {
-            name: "tau_secs",
-            unit: "s",
-            default: TiltParams::default().tau_secs,
-            min: 0.0,
-            max: 60.0,
-            value: self.params.tau_secs,
-            doc: "Low-pass time constant of the accelerometer. 0: the tilt of every reading \
-                  (no lag, all the noise); larger: smoother, lags by about this much.",
-        }]
+        self.params.parameters()
     }
 
     fn set_parameter(&mut self, name: &str, value: f64) -> Result<(), FilterError> {
-        check_parameter(&self.parameters(), name, value)?;
-        self.params.tau_secs = value;
-        Ok(())
+        self.params.set(name, value)
     }
 }
