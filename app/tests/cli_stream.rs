@@ -69,10 +69,14 @@ fn fuse_whole(bytes: &[u8], filter_name: &str, frame: EarthFrame, offline: bool)
     let rec = parse_bytes(bytes, &ParseOptions::default()).expect("parses");
     let use_mag = rec.sensors.mag;
     let orientations: Vec<_> = if offline {
-        filter::offline::smooth(filter_name, use_mag, &rec.samples)
-            .expect("smooths")
-            .into_iter()
-            .map(|q| frame.from_ned(q))
+        // The whole recording held compactly, as `--offline` holds it.
+        let mut compact = filter::CompactRecording::new();
+        rec.samples.iter().for_each(|s| compact.push(s));
+        let mut ned = filter::CompactOrientations::new(rec.samples.len());
+        filter::offline::smooth_into(filter_name, use_mag, &compact, &[], &mut ned)
+            .expect("smooths");
+        (0..rec.samples.len())
+            .map(|k| frame.from_ned(filter::OrientationStore::orientation(&ned, k)))
             .collect()
     } else {
         let mut f = filter::build_filter(filter_name, use_mag).expect("filter");

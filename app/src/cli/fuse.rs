@@ -7,9 +7,10 @@
 //! row written as it is parsed ([`imulab_core::filter::StreamingRun`], the same orientations
 //! as [`imulab_core::filter::run_filter_remapped`] over the whole file), so memory stays
 //! bounded whatever the length. `--offline` needs every sample for its backward pass and keeps
-//! them. One output row per input sample. A filter that needs a sensor the recording lacks is
-//! an error, found before anything is written; a 9D-capable filter on a recording without
-//! magnetometer runs 6D with a warning.
+//! them compactly ([`imulab_core::filter::CompactRecording`]: readings in `f32`, 61 bytes a
+//! sample with the result). One output row per input sample. A filter that needs a sensor the
+//! recording lacks is an error, found before anything is written; a 9D-capable filter on a
+//! recording without magnetometer runs 6D with a warning.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -397,23 +398,30 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
     };
     let (count, stats, recording) = if args.offline {
         // Forward-backward over the whole recording (NED), then into the chosen frame: every
-        // sample is needed for the backward pass.
-        let mut samples = Vec::new();
+        // sample is needed for the backward pass, held compactly (61 bytes a sample with the
+        // result, see `filter::compact`).
+        let mut samples = filter::CompactRecording::new();
         let recording = source.for_each_chunk(|chunk| {
-            samples.extend_from_slice(chunk);
+            chunk.iter().for_each(|s| samples.push(s));
             Ok(())
         })?;
         clock.lap("read");
-        let ned =
-            filter::offline::smooth(spec.name, use_mag, &samples).map_err(|e| e.to_string())?;
+        let n = filter::SampleSource::len(&samples);
+        let mut ned = filter::CompactOrientations::new(n);
+        filter::offline::smooth_into(spec.name, use_mag, &samples, &[], &mut ned)
+            .map_err(|e| e.to_string())?;
         clock.lap("filter");
         let mut out = CsvOut::create(args.out.as_deref())?;
-        for (s, q) in samples.iter().zip(ned) {
-            out.row(s.time_secs, &frame.from_ned(q))?;
+        for k in 0..n {
+            let Some(t) = samples.time_secs(k) else { break };
+            out.row(
+                t,
+                &frame.from_ned(filter::OrientationStore::orientation(&ned, k)),
+            )?;
         }
         out.finish()?;
         clock.lap("write");
-        (samples.len(), filter::FilterStats::default(), recording)
+        (n, filter::FilterStats::default(), recording)
     } else {
         let mut f = filter::build_filter(spec.name, use_mag).map_err(|e| e.to_string())?;
         let mut run = filter::StreamingRun::new(&SensorRemap::IDENTITY, frame);

@@ -20,6 +20,7 @@
 //! NED (x north, y east, z down), accelerometer reads +1 g *up* at rest.
 
 mod common;
+pub mod compact;
 mod ecompass;
 mod eskf;
 mod fast_math;
@@ -37,6 +38,10 @@ mod registry;
 pub mod remap;
 mod tilt;
 
+pub use compact::{
+    COMPACT_ORIENTATION_BYTES, COMPACT_SAMPLE_BYTES, CompactOrientations, CompactRecording,
+    OrientationStore, SampleSource,
+};
 pub use ecompass::{ECompass, ECompassParams, ECompassState};
 pub use eskf::{Eskf, EskfParams, EskfState};
 pub use fast_math::TrackedInvSqrt;

@@ -44,6 +44,7 @@
 //!
 //! Time steps of the backward pass are the forward ones in reverse order.
 
+use super::compact::{OrientationStore, SampleSource};
 use super::fast_math::{atan2, wrap_angle};
 use super::imulab::heading::{
     heading_cov_initial, heading_cov_measured, heading_cov_predicted, heading_error_var_measured,
@@ -52,7 +53,6 @@ use super::imulab::heading::{
 use super::metrics::signed_heading_error;
 use super::{
     FilterError, Imulab, ImulabParams, OrientationFilter, build_filter, feed_sample, filter_spec,
-    run_filter,
 };
 use crate::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -96,17 +96,16 @@ pub fn time_reversed(samples: &[ImuSample]) -> Vec<ImuSample> {
 }
 
 /// Sample `k` of [`time_reversed`] (`t_end`: the last sample's time), computed where it is
-/// needed so that the smoother does not hold a reversed copy of the recording (104 bytes a
-/// sample).
-fn reversed_at(samples: &[ImuSample], k: usize, t_end: f64) -> Option<ImuSample> {
-    let s = samples.get(k)?;
-    let next = samples.get(k + 1).unwrap_or(s);
+/// needed so that the smoother does not hold a reversed copy of the recording.
+fn reversed_at<S: SampleSource + ?Sized>(samples: &S, k: usize, t_end: f64) -> Option<ImuSample> {
+    let s = samples.sample(k)?;
+    let next = samples.sample(k + 1).unwrap_or(s);
     // A sample-and-hold magnetometer repeats each reading after it was taken; backwards
     // the first sample of such a run would be its *last* one, a stale reading. Show
     // each reading only where it first appeared.
     let repeat = k > 0
         && samples
-            .get(k - 1)
+            .sample(k - 1)
             .and_then(|p| p.mag_ut)
             .map(|m| m.map(f64::to_bits))
             == s.mag_ut.map(|m| m.map(f64::to_bits));
@@ -114,8 +113,17 @@ fn reversed_at(samples: &[ImuSample], k: usize, t_end: f64) -> Option<ImuSample>
         time_secs: t_end - s.time_secs,
         gyro_rad_per_s: next.gyro_rad_per_s.map(|w| -w),
         mag_ut: if repeat { None } else { s.mag_ut },
-        ..*s
+        ..s
     })
+}
+
+/// The last sample's time (0 for none): the mirror time of [`reversed_at`].
+fn end_time<S: SampleSource + ?Sized>(samples: &S) -> f64 {
+    samples
+        .len()
+        .checked_sub(1)
+        .and_then(|k| samples.sample(k))
+        .map_or(0.0, |s| s.time_secs)
 }
 
 /// Smooth a whole recording with the filter called `name` and its default parameters
@@ -136,6 +144,32 @@ pub fn smooth_with_params(
     samples: &[ImuSample],
     params: &[(String, f64)],
 ) -> Result<Vec<UnitQuaternion<f64>>, FilterError> {
+    let mut out = vec![UnitQuaternion::identity(); samples.len()];
+    smooth_into(name, use_mag, samples, params, out.as_mut_slice())?;
+    Ok(out)
+}
+
+/// [`smooth_with_params`] reading the recording from any [`SampleSource`] and writing the
+/// orientation of sample `k` to `out`'s slot `k` (it must hold `samples.len()`): with a
+/// [`CompactRecording`](super::CompactRecording) and
+/// [`CompactOrientations`](super::CompactOrientations) a recording takes 61 bytes a sample. Over
+/// a slice and a `Vec` the result is [`smooth_with_params`]'s, bit for bit.
+///
+/// Beyond the recording and `out`, the smoother holds a copy of the forward filter every
+/// [`SEGMENT`] samples and one segment's forward estimates: it runs the forward pass once to
+/// its end (the backward pass starts from its final state), then again segment by segment,
+/// from the last, just ahead of the backward pass.
+pub fn smooth_into<S, O>(
+    name: &str,
+    use_mag: bool,
+    samples: &S,
+    params: &[(String, f64)],
+    out: &mut O,
+) -> Result<(), FilterError>
+where
+    S: SampleSource + ?Sized,
+    O: OrientationStore + ?Sized,
+{
     let spec = filter_spec(name)?;
     let configure = |f: &mut dyn OrientationFilter| -> Result<(), FilterError> {
         for (p, v) in params {
@@ -154,68 +188,122 @@ pub fn smooth_with_params(
             ..ImulabParams::default()
         })?;
         configure(&mut fwd)?;
-        return Ok(smooth_imulab(fwd, samples));
+        smooth_imulab(fwd, samples, out);
+        return Ok(());
     }
-    let mut fwd = build_filter(spec.name, use_mag)?;
-    configure(fwd.as_mut())?;
-    let mut bwd = build_filter(spec.name, use_mag)?;
-    configure(bwd.as_mut())?;
-    let f = run_filter(fwd.as_mut(), samples);
-    let mut b = run_filter(bwd.as_mut(), &time_reversed(samples));
-    b.reverse();
-    let n = f.len();
-    if !use_mag || spec.needs.mag_required {
-        // Align the backward heading to the forward one over the second half.
-        let (s, c) = f[n / 2..]
-            .iter()
-            .zip(&b[n / 2..])
-            .fold((0.0, 0.0), |(s, c), (qf, qb)| {
-                let psi = signed_heading_error(&(qf * qb.inverse()));
-                (s + psi.sin(), c + psi.cos())
-            });
-        let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f64::atan2(s, c));
-        for q in &mut b {
-            *q = turn * *q;
+    let fresh = || -> Result<Box<dyn OrientationFilter>, FilterError> {
+        let mut f = build_filter(spec.name, use_mag)?;
+        configure(f.as_mut())?;
+        Ok(f)
+    };
+    // The backward estimates first, into `out`; then the forward pass blends into them.
+    let mut bwd = fresh()?;
+    let n = samples.len();
+    let t_end = end_time(samples);
+    let mut prev: Option<f64> = None;
+    for k in (0..n).rev() {
+        if let Some(s) = reversed_at(samples, k, t_end) {
+            feed_sample(bwd.as_mut(), &s, &mut prev);
+            out.set_orientation(k, bwd.earth_from_body());
         }
     }
-    Ok(f.iter()
-        .zip(&b)
-        .enumerate()
-        .map(|(k, (qf, qb))| {
-            let w_b = if n > 1 {
-                1.0 - k as f64 / (n - 1) as f64
-            } else {
-                0.0
-            };
-            qf.try_slerp(qb, w_b, 1e-12).unwrap_or(*qf)
-        })
-        .collect())
+    let turn = if !use_mag || spec.needs.mag_required {
+        // Align the backward heading to the forward one over the second half.
+        let mut f = fresh()?;
+        let (mut sin, mut cos) = (0.0, 0.0);
+        let mut prev: Option<f64> = None;
+        for k in 0..n {
+            let Some(s) = samples.sample(k) else { continue };
+            feed_sample(f.as_mut(), &s, &mut prev);
+            if k >= n / 2 {
+                let qb = out.orientation(k);
+                let psi = signed_heading_error(&(f.earth_from_body() * qb.inverse()));
+                sin += psi.sin();
+                cos += psi.cos();
+            }
+        }
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), f64::atan2(sin, cos))
+    } else {
+        UnitQuaternion::identity()
+    };
+    let mut f = fresh()?;
+    let mut prev: Option<f64> = None;
+    for k in 0..n {
+        let Some(s) = samples.sample(k) else { continue };
+        feed_sample(f.as_mut(), &s, &mut prev);
+        let (qf, qb) = (f.earth_from_body(), turn * out.orientation(k));
+        let w_b = if n > 1 {
+            1.0 - k as f64 / (n - 1) as f64
+        } else {
+            0.0
+        };
+        out.set_orientation(k, qf.try_slerp(&qb, w_b, 1e-12).unwrap_or(qf));
+    }
+    Ok(())
 }
+
+/// Samples between two copies of the forward filter kept by [`smooth_into`].
+pub const SEGMENT: usize = 4096;
 
 fn tilt_var(f: &Imulab) -> f64 {
     let p = &f.state().covariance;
     (p[(0, 0)] + p[(1, 1)]).max(1e-18)
 }
 
-fn smooth_imulab(mut fwd: Imulab, samples: &[ImuSample]) -> Vec<UnitQuaternion<f64>> {
-    let mut bwd = fwd.clone();
-    let use_mag = fwd.params().use_mag;
-    let mut f = Vec::with_capacity(samples.len());
-    let mut f_var = Vec::with_capacity(samples.len());
-    let mut trace = Vec::with_capacity(if use_mag { samples.len() } else { 0 });
-    let mut prev: Option<f64> = None;
-    for s in samples {
-        let used_before = fwd.state().mag.readings_used;
-        let dt = feed_sample(&mut fwd, s, &mut prev);
+/// The forward imulab pass with its clock: a copy of it restarts the pass anywhere.
+#[derive(Clone)]
+struct ForwardRun {
+    filter: Imulab,
+    prev: Option<f64>,
+}
+
+/// One forward step's result, as the fusion with the backward pass needs it.
+struct ForwardStep {
+    earth_from_body: UnitQuaternion<f64>,
+    tilt_var: f64,
+    heading: Option<HeadingStep>,
+}
+
+impl ForwardRun {
+    fn step(&mut self, s: &ImuSample) -> ForwardStep {
+        let used_before = self.filter.state().mag.readings_used;
         let gyro = s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros);
-        f.push(fwd.earth_from_body());
-        f_var.push(tilt_var(&fwd));
-        if use_mag {
-            trace.push(HeadingStep::of(&fwd, used_before, gyro, s.mag_ut, dt));
+        let dt = feed_sample(&mut self.filter, s, &mut self.prev);
+        let f = &self.filter;
+        ForwardStep {
+            earth_from_body: f.earth_from_body(),
+            tilt_var: tilt_var(f),
+            heading: f
+                .params()
+                .use_mag
+                .then(|| HeadingStep::of(f, used_before, gyro, s.mag_ut, dt)),
+        }
+    }
+}
+
+fn smooth_imulab<S, O>(fwd: Imulab, samples: &S, out: &mut O)
+where
+    S: SampleSource + ?Sized,
+    O: OrientationStore + ?Sized,
+{
+    let mut bwd = fwd.clone();
+    let n = samples.len();
+    // The forward pass to its end, keeping a copy of it at the start of every segment.
+    let mut run = ForwardRun {
+        filter: fwd,
+        prev: None,
+    };
+    let mut checkpoints = Vec::with_capacity(n.div_ceil(SEGMENT));
+    for k in 0..n {
+        if k % SEGMENT == 0 {
+            checkpoints.push(run.clone());
+        }
+        if let Some(s) = samples.sample(k) {
+            run.step(&s);
         }
     }
     // Hand the converged state over to the backward pass.
-    let st = fwd.state();
+    let st = run.filter.state();
     bwd.set_state(
         st.q6,
         -st.bias_rad_per_s,
@@ -233,46 +321,50 @@ fn smooth_imulab(mut fwd: Imulab, samples: &[ImuSample]) -> Vec<UnitQuaternion<f
     bwd.set_gyro_scale_error(st.gyro_scale_error, scale_sigma);
     // 9D: the heading offset smoothed over the forward pass's own 6D track (see the module
     // docs); 6D: none, the heading comes from the passes themselves.
-    let heading = if use_mag {
-        smooth_heading_offset(&trace, fwd.params())
-    } else {
-        Vec::new()
-    };
-    // The backward pass reads the reversed samples where it needs them and writes its result
-    // over the forward estimate it has just used (`f[k]` is read at `k` only): no copies.
-    let t_end = samples.last().map_or(0.0, |s| s.time_secs);
+    let mut heading = HeadingSmoother::new(run.filter.params());
+    drop(run);
+    // Segment by segment from the last: the forward pass again from its copy, then the
+    // backward pass over the same samples, fused per sample.
+    let t_end = end_time(samples);
     let mut prev: Option<f64> = None;
-    for k in (0..samples.len()).rev() {
-        let Some(s) = reversed_at(samples, k, t_end) else {
-            continue;
-        };
-        feed_sample(&mut bwd, &s, &mut prev);
-        let (Some(&qf), Some(&vf)) = (f.get(k), f_var.get(k)) else {
-            continue;
-        };
-        let qb = bwd.earth_from_body();
-        let vb = tilt_var(&bwd);
-        let w_b = vf / (vf + vb);
-        let fused = qf.try_slerp(&qb, w_b, 1e-12).unwrap_or(qf);
-        let heading_from = if let (Some(&delta), Some(step)) = (heading.get(k), trace.get(k)) {
-            // qf = rot_z(δ_f)·q6: turned by δ − δ_f it is rot_z(δ)·q6.
-            let turn = wrap_angle(delta - step.delta_rad);
-            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * qf
-        } else {
-            // 6D: the backward pass's heading only by as much as the forward pass is the less
-            // certain one (its tilt variance the larger: while its bias is still unknown near
-            // the start); the forward pass's where the two are alike.
-            let w_h = ((vf - vb) / (vf + vb)).max(0.0);
-            qf.try_slerp(&qb, w_h, 1e-12).unwrap_or(qf)
-        };
-        if let Some(out) = f.get_mut(k) {
-            *out = with_heading_of(&heading_from, &fused);
+    let mut forward: Vec<ForwardStep> = Vec::with_capacity(SEGMENT.min(n));
+    while let Some(mut run) = checkpoints.pop() {
+        let start = checkpoints.len() * SEGMENT;
+        let end = n.min(start + SEGMENT);
+        forward.clear();
+        forward.extend((start..end).filter_map(|k| samples.sample(k).map(|s| run.step(&s))));
+        for k in (start..end).rev() {
+            let Some(s) = reversed_at(samples, k, t_end) else {
+                continue;
+            };
+            feed_sample(&mut bwd, &s, &mut prev);
+            let Some(fs) = forward.get(k - start) else {
+                continue;
+            };
+            let (qf, vf) = (fs.earth_from_body, fs.tilt_var);
+            let qb = bwd.earth_from_body();
+            let vb = tilt_var(&bwd);
+            let w_b = vf / (vf + vb);
+            let fused = qf.try_slerp(&qb, w_b, 1e-12).unwrap_or(qf);
+            let heading_from = if let Some(hs) = &fs.heading {
+                // qf = rot_z(δ_f)·q6: turned by δ − δ_f it is rot_z(δ)·q6.
+                let delta = heading.step(hs);
+                let turn = wrap_angle(delta - hs.delta_rad);
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), turn) * qf
+            } else {
+                // 6D: the backward pass's heading only by as much as the forward pass is the
+                // less certain one (its tilt variance the larger: while its bias is still
+                // unknown near the start); the forward pass's where the two are alike.
+                let w_h = ((vf - vb) / (vf + vb)).max(0.0);
+                qf.try_slerp(&qb, w_h, 1e-12).unwrap_or(qf)
+            };
+            out.set_orientation(k, with_heading_of(&heading_from, &fused));
         }
     }
-    f
 }
 
 /// One step of the forward pass, as the heading smoother needs it.
+#[derive(Clone, Copy)]
 struct HeadingStep {
     /// The forward pass's heading offset `δ` after the step and the variance of its error
     /// (rad², `MagState::heading_error_var_rad2`).
@@ -316,19 +408,33 @@ impl HeadingStep {
 /// The two-filter smoother of the 9D heading offset `δ` over the forward pass's 6D track:
 /// the forward pass's filtered `δ` (readings up to `k`) fused by variance with a second run of
 /// the same heading filter (`[δ, s]`, `δ̇ = −s·ω_up`, the forward pass's noise, gate and
-/// fast start) backwards over the readings after `k`.
-fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
-    let clip = p.gyro_scale_clip;
-    let mut out: Vec<f64> = trace.iter().map(|s| s.delta_rad).collect();
-    // The backward filter's `δ`, `s`, covariance, readings taken and error variance of `δ`:
-    // None until its first reading.
-    let mut state: Option<(f64, f64, [f64; 3], u64, f64)> = None;
-    for k in (0..trace.len()).rev() {
-        let (Some(step), next) = (trace.get(k), trace.get(k + 1)) else {
-            continue;
-        };
+/// fast start) backwards over the readings after `k`. Fed the forward steps from the last to
+/// the first ([`HeadingSmoother::step`]).
+struct HeadingSmoother {
+    params: ImulabParams,
+    /// The backward filter's `δ`, `s`, covariance, readings taken and error variance of `δ`:
+    /// None until its first reading.
+    state: Option<(f64, f64, [f64; 3], u64, f64)>,
+    /// The step after the one to come (`k + 1`): its turn and time step predict back to `k`.
+    next: Option<HeadingStep>,
+}
+
+impl HeadingSmoother {
+    fn new(params: &ImulabParams) -> Self {
+        Self {
+            params: *params,
+            state: None,
+            next: None,
+        }
+    }
+
+    /// Take forward step `k` (after step `k + 1`): the smoothed `δ` at `k`.
+    fn step(&mut self, step: &HeadingStep) -> f64 {
+        let p = &self.params;
+        let clip = p.gyro_scale_clip;
+        let mut out = step.delta_rad;
         // Predict from k + 1 back to k (the forward step k → k + 1 turned by next's ω_up·dt).
-        if let (Some((delta, scale, cov, _, var)), Some(n)) = (state.as_mut(), next) {
+        if let (Some((delta, scale, cov, _, var)), Some(n)) = (self.state.as_mut(), &self.next) {
             let g = -n.turn_up_rad;
             let predicted = heading_cov_predicted(*cov, g, p, n.dt_secs, n.disturbed);
             let v = heading_error_var_predicted(*var, *cov, g, p, n.dt_secs);
@@ -340,19 +446,19 @@ fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
             }
         }
         // Fuse: the backward estimate here has seen the readings after k only.
-        if let (Some((delta_b, _, _, _, var)), Some(o)) = (state.as_ref(), out.get_mut(k)) {
+        if let Some((delta_b, _, _, _, var)) = self.state.as_ref() {
             let (vf, vb) = (step.delta_var.max(1e-18), var.max(1e-18));
             let w = vf / (vf + vb);
             if w.is_finite() {
-                *o = wrap_angle(*o + w * wrap_angle(*delta_b - *o));
+                out = wrap_angle(out + w * wrap_angle(*delta_b - out));
             }
         }
         // Then take reading k into the backward filter.
         if let Some(z) = step.target_rad {
-            match state.as_mut() {
+            match self.state.as_mut() {
                 None => {
                     let cov = heading_cov_initial(p);
-                    state = Some((z, 0.0, cov, 1, cov[0]));
+                    self.state = Some((z, 0.0, cov, 1, cov[0]));
                 }
                 Some((delta, scale, cov, n, var)) => {
                     *n += 1;
@@ -370,8 +476,9 @@ fn smooth_heading_offset(trace: &[HeadingStep], p: &ImulabParams) -> Vec<f64> {
                 }
             }
         }
+        self.next = Some(*step);
+        out
     }
-    out
 }
 
 /// `tilted` turned about the earth's vertical so that its heading is `heading_from`'s: the
