@@ -71,7 +71,9 @@ fn fuse_whole(bytes: &[u8], filter_name: &str, frame: EarthFrame, offline: bool)
     let orientations: Vec<_> = if offline {
         // The whole recording held compactly, as `--offline` holds it.
         let mut compact = filter::CompactRecording::new();
-        rec.samples.iter().for_each(|s| compact.push(s));
+        for s in &rec.samples {
+            compact.push(s);
+        }
         let mut ned = filter::CompactOrientations::new(rec.samples.len());
         filter::offline::smooth_into(filter_name, use_mag, &compact, &[], &mut ned)
             .expect("smooths");

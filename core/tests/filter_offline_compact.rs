@@ -20,7 +20,9 @@ fn largest_difference_rad(name: &str, use_mag: bool, seed: u64) -> f64 {
     .expect("simulates");
     let exact = offline::smooth(name, use_mag, &out.samples).expect("smooths");
     let mut compact = CompactRecording::new();
-    out.samples.iter().for_each(|s| compact.push(s));
+    for s in &out.samples {
+        compact.push(s);
+    }
     let mut result = CompactOrientations::new(out.samples.len());
     offline::smooth_into(name, use_mag, &compact, &[], &mut result).expect("smooths");
     exact
@@ -40,7 +42,6 @@ fn compact_smoothing_agrees_with_the_exact_one_to_a_ten_thousandth_of_a_degree()
     }
 }
 
-#[test]
-fn a_compactly_held_sample_and_its_result_fit_in_64_bytes() {
-    assert!(COMPACT_SAMPLE_BYTES + COMPACT_ORIENTATION_BYTES <= 64);
-}
+/// A compactly held sample and its result fit in the 64 bytes `imulab fuse --offline` may
+/// spend on each (checked when the crate compiles).
+const _: () = assert!(COMPACT_SAMPLE_BYTES + COMPACT_ORIENTATION_BYTES <= 64);

@@ -402,7 +402,9 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         // result, see `filter::compact`).
         let mut samples = filter::CompactRecording::new();
         let recording = source.for_each_chunk(|chunk| {
-            chunk.iter().for_each(|s| samples.push(s));
+            for s in chunk {
+                samples.push(s);
+            }
             Ok(())
         })?;
         clock.lap("read");

@@ -229,8 +229,10 @@ mod tests {
         ImuSample {
             time_secs: 1000.0 + t,
             gyro_rad_per_s: Some(Vector3::new(t.sin(), -0.25, 1e-3)),
-            accel_m_per_s2: (k % 3 != 0).then(|| Vector3::new(0.1, 0.2, -9.81)),
-            mag_ut: (k % 5 == 0).then(|| Vector3::new(20.0, f64::NAN, 1e300)),
+            accel_m_per_s2: (!k.is_multiple_of(3)).then(|| Vector3::new(0.1, 0.2, -9.81)),
+            mag_ut: k
+                .is_multiple_of(5)
+                .then(|| Vector3::new(20.0, f64::NAN, 1e300)),
         }
     }
 
@@ -257,7 +259,10 @@ mod tests {
             assert_eq!(got.mag_ut.is_some(), want.mag_ut.is_some());
             if let Some(m) = got.mag_ut {
                 // NaN stays NaN, beyond f32's range becomes inf: both skipped by the filters.
-                assert!(m.y.is_nan() && m.z.is_infinite() && m.x == 20.0, "{m}");
+                assert!(
+                    m.y.is_nan() && m.z.is_infinite() && m.x.to_bits() == 20.0f64.to_bits(),
+                    "{m}"
+                );
             }
         }
     }

@@ -322,7 +322,6 @@ where
     // 9D: the heading offset smoothed over the forward pass's own 6D track (see the module
     // docs); 6D: none, the heading comes from the passes themselves.
     let mut heading = HeadingSmoother::new(run.filter.params());
-    drop(run);
     // Segment by segment from the last: the forward pass again from its copy, then the
     // backward pass over the same samples, fused per sample.
     let t_end = end_time(samples);
