@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Wording check over every tracked Rust and Markdown file: the code and the docs describe the
 # product as it is, so they name no work session or issue number, cite NXP's Sensor Fusion
-# user guide by title and section rather than as "the seed", and state measurements as facts of
-# a run rather than of "this machine". Prints each hit as FILE:LINE:TEXT and exits 1 if any.
+# user guide by title and section rather than by a nickname, and state measurements as facts of
+# a run rather than of the computer they ran on. Prints each hit as FILE:LINE:TEXT and exits 1 if any.
 #
 #   bash scripts/check_wording.sh            # from anywhere in the project
 #
 # Patterns are case-insensitive extended regular expressions. A random-number seed is fine
-# ("PRNG seed", "seed set 0", `--seed 7`); fuzzing seeds are fine too ("the seeds" does not match:
+# ("PRNG seed", "seed set 0", `--seed 7`); fuzzing seeds are fine too (the plural does not match:
 # the pattern ends at a word boundary).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,7 +16,7 @@ patterns=(
     '\bsessions? [0-9]'
     '\bissues? [0-9]'
     '\(issue'
-    '\bthe seed\b'
+    '\bthe +seed\b'
     "\\bseed's"
     '\bthis 2-core machine'
     '\bthis machine\b'
