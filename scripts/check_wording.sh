@@ -18,6 +18,7 @@ patterns=(
     '\(issue'
     '\bthe +seed\b'
     "\\bseed's"
+    '\bseed +(eqn|equation|section|chapter|figure|table)'
     '\bthis 2-core machine'
     '\bthis machine\b'
 )

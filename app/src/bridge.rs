@@ -24,7 +24,8 @@ pub struct Status {
     /// Playback speed factor (1.0 = real time).
     pub playback_speed: f64,
     /// Current orientation `earth_from_body` (NED), Hamilton, scalar first `[w, x, y, z]`, with
-    /// the canonical sign `w ≥ 0` (seed Eqn. 16: `−q` is the same rotation).
+    /// the canonical sign `w ≥ 0` (NXP Sensor Fusion user guide, section 10.2, Eqn. 16: `−q` is the
+    /// same rotation).
     pub quaternion_wxyz: [f64; 4],
     /// Fraction of a file being loaded, `None` when nothing is loading.
     pub loading_progress: Option<f64>,

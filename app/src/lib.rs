@@ -31,6 +31,7 @@ pub mod playback;
 pub mod reference;
 pub mod render;
 pub mod saved_session;
+pub mod screen;
 pub mod settings;
 
 pub use app::ImulabApp;

@@ -61,7 +61,7 @@ pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
     }
     ui.add_space(8.0);
 
-    // q and −q are the same rotation (seed Eqn. 16): show the canonical one, w ≥ 0.
+    // q and −q are the same rotation (NXP Sensor Fusion user guide, section 10.2, Eqn. 16): show the canonical one, w ≥ 0.
     let q = &imulab_core::rotation::canonical(&input.earth_from_body);
     let (yaw, pitch, roll) = euler_zyx_deg(q);
     section(ui, "Euler ZYX (degrees)");
