@@ -15,9 +15,9 @@ use common::ThreadCpuTime;
 use criterion::measurement::{Measurement, WallTime};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use imulab_core::filter::{
-    FILTERS, Imulab, ImulabParams, Madgwick, Mahony, OrientationFilter, build_filter,
+    Imulab, ImulabParams, Madgwick, Mahony, OrientationFilter, build_filter,
 };
-use imulab_core::sim::workload::{FilterInput, speed_workload};
+use imulab_core::sim::workload::{FilterInput, speed_workload, timed_variants};
 use nalgebra::UnitQuaternion;
 
 const SAMPLES: usize = 100_000;
@@ -39,21 +39,9 @@ fn bench<M: Measurement>(c: &mut Criterion<M>) {
     group.warm_up_time(Duration::from_millis(500));
     group.measurement_time(Duration::from_secs(3));
     group.throughput(Throughput::Elements(inputs.len() as u64));
-    for spec in FILTERS {
-        let modes: &[bool] = if spec.needs.mag_optional {
-            &[true, false]
-        } else {
-            &[true]
-        };
-        for &use_mag in modes {
-            let label = match (spec.needs.mag_optional, use_mag) {
-                (true, true) => format!("{}_9d", spec.name),
-                (true, false) => format!("{}_6d", spec.name),
-                _ => spec.name.to_owned(),
-            };
-            let mut f = build_filter(spec.name, use_mag).expect("builds");
-            group.bench_function(label, |b| b.iter(|| run(&mut *f, black_box(&inputs))));
-        }
+    for v in timed_variants() {
+        let mut f = build_filter(v.name, v.use_mag).expect("builds");
+        group.bench_function(v.label, |b| b.iter(|| run(&mut *f, black_box(&inputs))));
     }
     let mut mahony = Mahony::default();
     group.bench_function("mahony_9d_static_dispatch", |b| {

@@ -16,8 +16,8 @@
 //! `--no-mag` drop those readings from the input (a filter's stages timed by difference: gyro
 //! only is the prediction and input screening, + accelerometer its update, + magnetometer).
 
-use imulab_core::filter::{FILTERS, OrientationFilter, build_filter};
-use imulab_core::sim::workload::{demo_workload, speed_workload};
+use imulab_core::filter::{OrientationFilter, build_filter};
+use imulab_core::sim::workload::{demo_workload, speed_workload, timed_variants};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -61,50 +61,39 @@ fn main() {
         }
     }
     let chunk = chunk.min(inputs.len());
-    for spec in FILTERS {
-        let modes: &[bool] = if spec.needs.mag_optional {
-            &[true, false]
-        } else {
-            &[true]
-        };
-        for &use_mag in modes {
-            let label = match (spec.needs.mag_optional, use_mag) {
-                (true, true) => format!("{}_9d", spec.name),
-                (true, false) => format!("{}_6d", spec.name),
-                _ => spec.name.to_owned(),
-            };
-            if !only.is_empty() && !only.iter().any(|o| *o == spec.name || *o == label) {
-                continue;
+    for v in timed_variants() {
+        let label = v.label.as_str();
+        if !only.is_empty() && !only.iter().any(|o| *o == v.name || *o == label) {
+            continue;
+        }
+        let mut boxed = build_filter(v.name, v.use_mag).expect("registry filters build");
+        let filter: &mut dyn OrientationFilter = &mut *boxed;
+        for i in &inputs {
+            filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
+        }
+        let mut times = Vec::with_capacity(runs);
+        let mut start = 0;
+        for _ in 0..runs {
+            if start + chunk > inputs.len() {
+                start = 0;
+                filter.reset();
             }
-            let mut boxed = build_filter(spec.name, use_mag).expect("registry filters build");
-            let filter: &mut dyn OrientationFilter = &mut *boxed;
-            for i in &inputs {
+            let part = black_box(&inputs[start..start + chunk]);
+            let t0 = Instant::now();
+            for i in part {
                 filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
             }
-            let mut times = Vec::with_capacity(runs);
-            let mut start = 0;
-            for _ in 0..runs {
-                if start + chunk > inputs.len() {
-                    start = 0;
-                    filter.reset();
-                }
-                let part = black_box(&inputs[start..start + chunk]);
-                let t0 = Instant::now();
-                for i in part {
-                    filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);
-                }
-                times.push(t0.elapsed().as_secs_f64() * 1e9 / chunk as f64);
-                black_box(filter.earth_from_body());
-                start += chunk;
-            }
-            times.sort_by(f64::total_cmp);
-            let best = times[0];
-            let median = times[times.len() / 2];
-            println!(
-                "{label:12} best {best:7.1} ns/sample {:6.2} M/s   median {median:7.1} ns/sample {:6.2} M/s",
-                1e3 / best,
-                1e3 / median
-            );
+            times.push(t0.elapsed().as_secs_f64() * 1e9 / chunk as f64);
+            black_box(filter.earth_from_body());
+            start += chunk;
         }
+        times.sort_by(f64::total_cmp);
+        let best = times[0];
+        let median = times[times.len() / 2];
+        println!(
+            "{label:12} best {best:7.1} ns/sample {:6.2} M/s   median {median:7.1} ns/sample {:6.2} M/s",
+            1e3 / best,
+            1e3 / median
+        );
     }
 }

@@ -120,6 +120,22 @@ macro_rules! gyro_bookkeeping {
 }
 pub(crate) use gyro_bookkeeping;
 
+/// The two `OrientationFilter` readouts of a filter whose state keeps its orientation as
+/// `state.earth_from_body` (NED) and its counters as `state.stats`; invoked inside the trait's
+/// `impl` block.
+macro_rules! state_readout {
+    () => {
+        fn earth_from_body(&self) -> nalgebra::UnitQuaternion<f64> {
+            self.state.earth_from_body
+        }
+
+        fn stats(&self) -> $crate::filter::FilterStats {
+            self.state.stats
+        }
+    };
+}
+pub(crate) use state_readout;
+
 /// The start of every gyro-integrating filter's `update`, the same for each of them; the time
 /// step to integrate over and the readings to use, or `None` when the sample ends here:
 ///

@@ -22,7 +22,7 @@
 //!
 //! Parameters ([`ECompassParams`]) and state ([`ECompassState`]) are apart.
 
-use super::common::{low_pass, nonzero, unit};
+use super::common::{low_pass, nonzero, state_readout, unit};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -153,13 +153,7 @@ impl OrientationFilter for ECompass {
         }
     }
 
-    fn earth_from_body(&self) -> UnitQuaternion<f64> {
-        self.state.earth_from_body
-    }
-
-    fn stats(&self) -> FilterStats {
-        self.state.stats
-    }
+    state_readout!();
 
     fn internals(&self) -> FilterInternals {
         let st = &self.state;

@@ -32,7 +32,9 @@
 //! Parameters ([`EskfParams`]), state ([`EskfState`]) and the derived per-sample noise
 //! variances are kept apart.
 
-use super::common::{MIN_HORIZONTAL_FIELD, UP_NED, begin_update, gyro_bookkeeping, unit_readings};
+use super::common::{
+    MIN_HORIZONTAL_FIELD, UP_NED, begin_update, gyro_bookkeeping, state_readout, unit_readings,
+};
 use super::fast_math::scaled_axis;
 use super::params::{filter_params, repeated_mag_doc};
 use super::{
@@ -408,13 +410,7 @@ impl OrientationFilter for Eskf {
         self.state.stats.updates += 1;
     }
 
-    fn earth_from_body(&self) -> UnitQuaternion<f64> {
-        self.state.earth_from_body
-    }
-
-    fn stats(&self) -> FilterStats {
-        self.state.stats
-    }
+    state_readout!();
 
     fn internals(&self) -> FilterInternals {
         let (heading, tilt) = self.heading_tilt_sigma_rad();

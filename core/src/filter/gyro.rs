@@ -15,7 +15,7 @@
 //! Parameters ([`GyroParams`]) and state ([`GyroState`]) are apart; there are no derived
 //! coefficients.
 
-use super::common::{begin_update, gyro_bookkeeping, unit};
+use super::common::{begin_update, gyro_bookkeeping, state_readout, unit};
 use super::fast_math::scaled_axis;
 use super::params::filter_params;
 use super::{
@@ -138,13 +138,7 @@ impl OrientationFilter for GyroIntegration {
         st.stats.updates += 1;
     }
 
-    fn earth_from_body(&self) -> UnitQuaternion<f64> {
-        self.state.earth_from_body
-    }
-
-    fn stats(&self) -> FilterStats {
-        self.state.stats
-    }
+    state_readout!();
 
     fn internals(&self) -> FilterInternals {
         FilterInternals::default()

@@ -33,7 +33,8 @@
 //! derived coefficients beyond the parameters themselves.
 
 use super::common::{
-    MIN_HORIZONTAL_FIELD, begin_update, earth_z_in_body, gyro_bookkeeping, stale_mag, unit, usable,
+    MIN_HORIZONTAL_FIELD, begin_update, earth_z_in_body, gyro_bookkeeping, stale_mag,
+    state_readout, unit, usable,
 };
 use super::fast_math::{TrackedInvSqrt, exp_map, inv_sqrt, normalized};
 use super::params::{filter_params, repeated_mag_doc};
@@ -324,13 +325,7 @@ impl OrientationFilter for Mahony {
         st.stats.updates += 1;
     }
 
-    fn earth_from_body(&self) -> UnitQuaternion<f64> {
-        self.state.earth_from_body
-    }
-
-    fn stats(&self) -> FilterStats {
-        self.state.stats
-    }
+    state_readout!();
 
     fn internals(&self) -> FilterInternals {
         FilterInternals {

@@ -17,7 +17,7 @@
 //!
 //! Parameters ([`TiltParams`]) and state ([`TiltState`]) are apart; `α` is derived per sample.
 
-use super::common::{low_pass, nonzero};
+use super::common::{low_pass, nonzero, state_readout};
 use super::params::filter_params;
 use super::{
     FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
@@ -114,13 +114,7 @@ impl OrientationFilter for Tilt {
         }
     }
 
-    fn earth_from_body(&self) -> UnitQuaternion<f64> {
-        self.state.earth_from_body
-    }
-
-    fn stats(&self) -> FilterStats {
-        self.state.stats
-    }
+    state_readout!();
 
     fn internals(&self) -> FilterInternals {
         FilterInternals {

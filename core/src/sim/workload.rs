@@ -121,3 +121,41 @@ mod tests {
         );
     }
 }
+
+/// One filter configuration the speed benchmarks time: a registered filter, with or without
+/// the magnetometer.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TimedVariant {
+    /// The filter's registry name.
+    pub name: &'static str,
+    /// Whether it is built to use the magnetometer.
+    pub use_mag: bool,
+    /// The figure's label: `NAME_9d` and `NAME_6d` for a filter whose magnetometer is
+    /// optional, `NAME` for the others.
+    pub label: String,
+}
+
+/// Every registered filter as the speed benchmarks time it: 9D and 6D where the magnetometer
+/// is optional, once otherwise, in registry order.
+#[must_use]
+pub fn timed_variants() -> Vec<TimedVariant> {
+    let mut out = Vec::new();
+    for spec in crate::filter::FILTERS {
+        if spec.needs.mag_optional {
+            for (use_mag, suffix) in [(true, "9d"), (false, "6d")] {
+                out.push(TimedVariant {
+                    name: spec.name,
+                    use_mag,
+                    label: format!("{}_{suffix}", spec.name),
+                });
+            }
+        } else {
+            out.push(TimedVariant {
+                name: spec.name,
+                use_mag: true,
+                label: spec.name.to_owned(),
+            });
+        }
+    }
+    out
+}
