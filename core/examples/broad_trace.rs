@@ -12,7 +12,9 @@
 //! deg/s), `w` (|gyro|, deg/s), `mnorm` (µT), `mdip` (dip in the 6D frame, deg), `anorm`
 //! (m/s²), `tilt_sig`/`head_sig` (deg), `bias_sig` (deg/s).
 
-use imulab_core::filter::{EarthFrame, Imulab, ImulabParams, OrientationFilter, metrics};
+use imulab_core::filter::{
+    EarthFrame, Imulab, ImulabParams, OrientationFilter, feed_sample, metrics,
+};
 use imulab_core::formats::{ParseOptions, parse_bytes, parse_reference};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::path::PathBuf;
@@ -88,10 +90,8 @@ fn main() {
     );
     let mut prev: Option<f64> = None;
     for (i, s) in rec.samples.iter().enumerate() {
-        let dt = prev.map_or(0.0, |t| s.time_secs - t);
-        prev = Some(s.time_secs);
+        feed_sample(&mut f, s, &mut prev);
         let g = s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros);
-        f.update(dt, g, s.accel_m_per_s2, s.mag_ut);
         if i % every != 0 {
             continue;
         }

@@ -24,7 +24,7 @@
 
 #[path = "common/mod.rs"]
 mod common;
-use imulab_core::filter::{FILTERS, OrientationFilter, build_filter, metrics};
+use imulab_core::filter::{FILTERS, OrientationFilter, build_filter, feed_sample, metrics};
 use imulab_core::formats::{ImuSample, ReferenceSample};
 use imulab_core::sim::grades::{CELLS, CLEAN, GRADES, SensorGrade, cell_config_in_set};
 use imulab_core::sim::{SimOutput, simulate};
@@ -116,14 +116,7 @@ fn run(
     let mut at_check = None;
     let mut check_index = samples.len().saturating_sub(1);
     for (k, s) in samples.iter().enumerate() {
-        let dt = prev.map_or(0.0, |t| s.time_secs - t);
-        filter.update(
-            dt,
-            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-            s.accel_m_per_s2,
-            s.mag_ut,
-        );
-        prev = Some(s.time_secs);
+        feed_sample(&mut *filter, s, &mut prev);
         out.push(filter.earth_from_body());
         if at_check.is_none() && s.time_secs >= check_secs {
             at_check = filter.internals().gyro_bias_rad_per_s;

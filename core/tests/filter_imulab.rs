@@ -4,7 +4,8 @@
 //! Errors are BROAD's metrics ([`imulab_core::filter::metrics`]) against the simulator's truth.
 
 use imulab_core::filter::{
-    Imulab, ImulabParams, Mahony, OrientationFilter, build_filter, metrics, offline, run_filter,
+    Imulab, ImulabParams, Mahony, OrientationFilter, build_filter, feed_sample, metrics, offline,
+    run_filter,
 };
 use imulab_core::formats::ImuSample;
 use imulab_core::formats::reference::reference_from_truth;
@@ -76,14 +77,7 @@ fn run_with_internals(
     let mut internals = Vec::new();
     let mut prev: Option<f64> = None;
     for s in samples {
-        let dt = prev.map_or(0.0, |t| s.time_secs - t);
-        f.update(
-            dt,
-            s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-            s.accel_m_per_s2,
-            s.mag_ut,
-        );
-        prev = Some(s.time_secs);
+        feed_sample(f, s, &mut prev);
         qs.push(f.earth_from_body());
         internals.push(f.internals());
     }
@@ -318,14 +312,7 @@ fn re_acquires_the_field_when_the_calibration_changes() {
                 f.mag_calibration_changed();
                 told = true;
             }
-            let dt = prev.map_or(0.0, |t| s.time_secs - t);
-            prev = Some(s.time_secs);
-            f.update(
-                dt,
-                s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros),
-                s.accel_m_per_s2,
-                s.mag_ut,
-            );
+            feed_sample(&mut f, s, &mut prev);
             est.push(f.earth_from_body());
         }
         est

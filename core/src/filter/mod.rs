@@ -243,7 +243,7 @@ pub fn run_filter<F: OrientationFilter + ?Sized>(
 /// last finite sample time, `None` before the first: 0), which moves on to this sample's time
 /// when it is finite. Returns the `dt_secs` fed.
 #[inline]
-pub(crate) fn feed_sample<F: OrientationFilter + ?Sized>(
+pub fn feed_sample<F: OrientationFilter + ?Sized>(
     filter: &mut F,
     sample: &ImuSample,
     prev_time_secs: &mut Option<f64>,

@@ -248,53 +248,20 @@ fn handle(mut stream: TcpStream, config: &Config) -> std::io::Result<()> {
         );
     }
     let resolved = resolve(&config.mounts, target);
-    let status = match &resolved {
-        Resolved::File(path) => {
-            if let Ok(body) = std::fs::read(path) {
-                respond(&mut stream, "200 OK", mime_type(path), &body, head_only)?;
-                "200"
-            } else {
-                respond(
-                    &mut stream,
-                    "404 Not Found",
-                    "text/plain",
-                    b"not found\n",
-                    head_only,
-                )?;
-                "404"
-            }
-        }
-        Resolved::NotFound => {
-            respond(
-                &mut stream,
-                "404 Not Found",
-                "text/plain",
-                b"not found\n",
-                head_only,
-            )?;
-            "404"
-        }
-        Resolved::Forbidden => {
-            respond(
-                &mut stream,
-                "403 Forbidden",
-                "text/plain",
-                b"forbidden\n",
-                head_only,
-            )?;
-            "403"
-        }
-        Resolved::BadRequest => {
-            respond(
-                &mut stream,
-                "400 Bad Request",
-                "text/plain",
-                b"bad request\n",
-                head_only,
-            )?;
-            "400"
-        }
+    // A file that vanished between resolving and reading is not found, like a missing one.
+    let file = match &resolved {
+        Resolved::File(path) => std::fs::read(path).ok().map(|body| (path, body)),
+        _ => None,
     };
+    let (status, line, mime, body): (&str, &str, &str, &[u8]) = match (&resolved, &file) {
+        (_, Some((path, body))) => ("200", "200 OK", mime_type(path), body),
+        (Resolved::File(_) | Resolved::NotFound, None) => {
+            ("404", "404 Not Found", "text/plain", b"not found\n")
+        }
+        (Resolved::Forbidden, None) => ("403", "403 Forbidden", "text/plain", b"forbidden\n"),
+        (Resolved::BadRequest, None) => ("400", "400 Bad Request", "text/plain", b"bad request\n"),
+    };
+    respond(&mut stream, line, mime, body, head_only)?;
     if !config.quiet {
         eprintln!("imulab-serve: {status} {method} {target}");
     }
