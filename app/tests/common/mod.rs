@@ -1,7 +1,8 @@
 //! Helpers shared by the app's integration tests.
 // Each test binary uses a different subset, so in some of them a helper is unused and in others
-// none is: an `expect` would be unfulfilled there.
+// none is: an `expect` would be unfulfilled there, so this one opt-out is an `allow`.
 #![allow(
+    clippy::allow_attributes,
     dead_code,
     reason = "each test binary uses a different subset of the helpers"
 )]
