@@ -37,6 +37,7 @@
 pub mod calibration;
 pub mod filter;
 pub mod formats;
+pub mod geomag;
 pub mod rotation;
 pub mod sim;
 

@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 pub mod calibrate;
 mod common;
 pub mod convert;
+pub mod field;
 pub mod fuse;
 pub mod info;
 pub mod journal_record;
@@ -195,6 +196,23 @@ pub enum CliCommand {
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
     },
+    /// The Earth's magnetic field at a place and date from the World Magnetic Model
+    /// (WMM2025): total, horizontal, north, east and down components (µT), inclination and
+    /// declination (°), each with the model's uncertainty.
+    #[command(allow_negative_numbers = true)]
+    Field {
+        /// The place: LAT,LON[,ALT_M] in degrees north and east and metres above the WGS-84
+        /// ellipsoid (GPS height; 0 if left out), e.g. 52.52,13.405,34.
+        #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
+        location: String,
+        /// The date, YYYY-MM-DD (default: today, UTC).
+        #[arg(long, value_name = "YYYY-MM-DD")]
+        date: Option<String>,
+        /// Print one JSON object (keys total_ut, horizontal_ut, north_ut, east_ut, down_ut,
+        /// inclination_deg, declination_deg, model, date, uncertainty, …).
+        #[arg(long)]
+        json: bool,
+    },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
     #[command(allow_negative_numbers = true)]
     Simulate {
@@ -327,6 +345,15 @@ pub fn run(command: CliCommand) -> ExitCode {
             json,
             export,
             out,
+        }),
+        CliCommand::Field {
+            location,
+            date,
+            json,
+        } => field::run(&field::FieldArgs {
+            location,
+            date,
+            json,
         }),
         CliCommand::Simulate {
             seconds,
