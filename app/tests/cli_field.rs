@@ -49,7 +49,11 @@ fn the_json_has_every_documented_key_and_noaas_test_value() {
         ("east_ut", 0.1459),
         ("down_ut", 54.7915),
     ] {
-        assert!((num(key) - want).abs() < 0.000_06, "{key} {} ≠ {want}", num(key));
+        assert!(
+            (num(key) - want).abs() < 0.000_06,
+            "{key} {} ≠ {want}",
+            num(key)
+        );
     }
     assert!((num("inclination_deg") - 83.21).abs() < 0.006);
     assert!((num("declination_deg") - 1.28).abs() < 0.006);
@@ -73,9 +77,18 @@ fn places_and_dates_the_model_does_not_cover_are_refused_with_the_reason() {
         (&["--location", "95,0"][..], "off the globe"),
         (&["--location", "10,400"][..], "off the globe"),
         (&["--location", "10"][..], "LAT,LON"),
-        (&["--location", "10,0,2000000"][..], "outside the model's range"),
-        (&["--location", "10,0", "--date", "2041-01-01"][..], "too far outside"),
-        (&["--location", "10,0", "--date", "2026-02-30"][..], "YYYY-MM-DD"),
+        (
+            &["--location", "10,0,2000000"][..],
+            "outside the model's range",
+        ),
+        (
+            &["--location", "10,0", "--date", "2041-01-01"][..],
+            "too far outside",
+        ),
+        (
+            &["--location", "10,0", "--date", "2026-02-30"][..],
+            "YYYY-MM-DD",
+        ),
     ] {
         let out = field(args);
         let err = String::from_utf8_lossy(&out.stderr);

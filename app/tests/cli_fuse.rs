@@ -142,6 +142,89 @@ fn frames_are_the_ned_result_re_expressed() {
 }
 
 #[test]
+fn a_declination_turns_every_heading_from_magnetic_to_true_north() {
+    let (path, _) = recording("declination.csv", |_| {});
+    let magnetic = stdout_rows(&fuse(&path, &["--filter", "mahony"]));
+    // Magnetic north 10° east of true north: true = R_down(10°) · magnetic, in every frame.
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 10_f64.to_radians());
+    for frame in [EarthFrame::Ned, EarthFrame::Enu] {
+        let out = fuse(
+            &path,
+            &[
+                "--filter",
+                "mahony",
+                "--declination",
+                "10",
+                "--frame",
+                frame.name(),
+            ],
+        );
+        assert!(stderr(&out).contains("true north"), "{}", stderr(&out));
+        let rows = stdout_rows(&out);
+        assert_eq!(rows.len(), magnetic.len());
+        for ((_, q), (_, m)) in rows.iter().zip(&magnetic).step_by(40) {
+            assert!(q.angle_to(&frame.from_ned(turn * m)) < 1e-7, "{frame:?}");
+        }
+    }
+    // `auto`: the World Magnetic Model's declination there (Berlin, 2026-06-01: about +5°).
+    let field = imulab()
+        .args([
+            "field",
+            "--location",
+            "52.52,13.405",
+            "--date",
+            "2026-06-01",
+            "--json",
+        ])
+        .output()
+        .expect("runs");
+    let field: serde_json::Value = serde_json::from_slice(&field.stdout).expect("JSON");
+    let d = field["declination_deg"].as_f64().expect("declination");
+    let out = fuse(
+        &path,
+        &[
+            "--filter",
+            "mahony",
+            "--declination",
+            "auto",
+            "--location",
+            "52.52,13.405",
+            "--date",
+            "2026-06-01",
+        ],
+    );
+    assert!(stderr(&out).contains("WMM2025"), "{}", stderr(&out));
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), d.to_radians());
+    for ((_, q), (_, m)) in stdout_rows(&out).iter().zip(&magnetic).step_by(40) {
+        assert!(q.angle_to(&(turn * m)) < 1e-7);
+    }
+    assert!(stderr(&fuse(&path, &["--filter", "mahony"])).contains("magnetic north"));
+}
+
+#[test]
+fn a_declination_without_what_it_needs_is_refused() {
+    let (path, _) = recording("declination-bad.csv", |_| {});
+    for (args, needle) in [
+        (
+            &["--no-mag", "--declination", "5"][..],
+            "without the magnetometer",
+        ),
+        (&["--declination", "auto"][..], "needs --location"),
+        (&["--location", "52,13"][..], "are for --declination auto"),
+        (&["--declination", "east"][..], "give degrees"),
+        (
+            &["--declination", "auto", "--location", "99,0"][..],
+            "off the globe",
+        ),
+    ] {
+        let out = fuse(&path, args);
+        assert!(!out.status.success(), "{args:?}");
+        assert!(out.stdout.is_empty(), "{args:?} wrote rows");
+        assert!(stderr(&out).contains(needle), "{args:?}: {}", stderr(&out));
+    }
+}
+
+#[test]
 fn no_mag_gives_six_d_and_out_writes_a_file() {
     let (path, sim) = recording("nomag.csv", |_| {});
     let out_path = temp_path("nomag-out.csv");

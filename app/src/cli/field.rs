@@ -2,7 +2,7 @@
 
 use imulab_core::geomag::{self, ModelField};
 
-use super::common::write_stdout;
+use super::common::{today_utc, write_stdout};
 
 /// `imulab field`'s arguments.
 #[derive(Clone, Debug, PartialEq)]
@@ -23,7 +23,7 @@ pub fn run(args: &FieldArgs) -> Result<(), String> {
             text.trim().to_owned(),
             geomag::parse_date(text).map_err(|_| format!("--date {text:?} is not YYYY-MM-DD"))?,
         ),
-        None => today(),
+        None => today_utc(),
     };
     let field = geomag::wmm2025(&location, year).map_err(|e| e.to_string())?;
     if let Some(warning) = field.date_warning() {
@@ -35,18 +35,6 @@ pub fn run(args: &FieldArgs) -> Result<(), String> {
         text(&field, &location, &date)
     };
     write_stdout(&text)
-}
-
-/// Today's date (UTC) as `YYYY-MM-DD` and decimal year.
-fn today() -> (String, f64) {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let days = i64::try_from(secs / 86_400).unwrap_or(0);
-    let (y, m, d) = geomag::civil_from_unix_days(days);
-    // A date the conversion gave always exists.
-    let year = geomag::decimal_year(y, m, d).unwrap_or(f64::from(y));
-    (format!("{y:04}-{m:02}-{d:02}"), year)
 }
 
 fn json(f: &ModelField, l: &geomag::Location, date: &str) -> String {

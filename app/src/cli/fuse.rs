@@ -24,9 +24,10 @@ use imulab_core::formats::write::{
     ORIENTATION_HEADER, push_orientation_row, write_orientation_csv,
 };
 use imulab_core::formats::{ImuSample, Recording, Sensors};
+use imulab_core::geomag;
 use nalgebra::UnitQuaternion;
 
-use super::common::{note_read_warnings, write_stdout};
+use super::common::{note_read_warnings, today_utc, write_stdout};
 use super::stream::FileStream;
 
 /// `imulab fuse`'s arguments.
@@ -44,6 +45,12 @@ pub struct FuseArgs {
     pub no_mag: bool,
     /// Offline (forward–backward) smoothing over the whole file.
     pub offline: bool,
+    /// `--declination`: degrees east, or `auto` (the World Magnetic Model's at `location`).
+    pub declination: Option<String>,
+    /// `--location LAT,LON[,ALT_M]` for `--declination auto`.
+    pub location: Option<String>,
+    /// `--date YYYY-MM-DD` for `--declination auto` (`None`: today, UTC).
+    pub date: Option<String>,
     /// The CSV file to write (`None` or `-`: standard output; `.gz`: gzip-compressed).
     pub out: Option<PathBuf>,
 }
@@ -340,6 +347,52 @@ fn same_file(input: &Path, out: Option<&Path>) -> bool {
     }
 }
 
+/// The declination `--declination` asks for, radians east (`None`: headings stay magnetic),
+/// with how it was found, for the summary.
+fn declination(args: &FuseArgs) -> Result<Option<(f64, String)>, String> {
+    let Some(value) = args.declination.as_deref() else {
+        if args.location.is_some() || args.date.is_some() {
+            return Err("--location and --date are for --declination auto".to_owned());
+        }
+        return Ok(None);
+    };
+    if value.trim().eq_ignore_ascii_case("auto") {
+        let Some(text) = args.location.as_deref() else {
+            return Err("--declination auto needs --location LAT,LON[,ALT_M]".to_owned());
+        };
+        let location = geomag::parse_location(text).map_err(|e| format!("--location: {e}"))?;
+        let (date, year) = match args.date.as_deref() {
+            Some(d) => (
+                d.trim().to_owned(),
+                geomag::parse_date(d).map_err(|_| format!("--date {d:?} is not YYYY-MM-DD"))?,
+            ),
+            None => today_utc(),
+        };
+        let field = geomag::wmm2025(&location, year).map_err(|e| e.to_string())?;
+        if let Some(warning) = field.date_warning() {
+            eprintln!("imulab: warning: {warning}");
+        }
+        let d = field.declination_rad();
+        let how = format!(
+            "{:+.2}° ± {:.2}° from {} at {text} on {date}",
+            d.to_degrees(),
+            field.uncertainty.declination_rad.to_degrees(),
+            geomag::MODEL_NAME
+        );
+        return Ok(Some((d, how)));
+    }
+    if args.location.is_some() || args.date.is_some() {
+        return Err("--location and --date are for --declination auto, not a number".to_owned());
+    }
+    let deg = value
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|d| d.is_finite() && d.abs() <= 180.0)
+        .ok_or_else(|| format!("--declination {value:?}: give degrees (−180 to 180) or auto"))?;
+    Ok(Some((deg.to_radians(), format!("{deg:+.2}° as given"))))
+}
+
 /// Run `imulab fuse`.
 pub fn run(args: &FuseArgs) -> Result<(), String> {
     if args.list {
@@ -352,6 +405,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         .ok_or_else(|| format!("unknown --frame `{}`: use ned, enu or nwu", args.frame))?;
     let name = args.filter.as_deref().unwrap_or(DEFAULT_FILTER);
     let spec = filter::filter_spec(name).map_err(|e| e.to_string())?;
+    let declination = declination(args)?;
     if same_file(file, args.out.as_deref()) {
         return Err(format!(
             "{}: --out is the recording itself; write the orientations to another file",
@@ -383,6 +437,18 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
     check_sensors(spec, sensors, args.no_mag).map_err(|e| format!("{}: {e}", file.display()))?;
     clock.lap("read");
     let use_mag = !args.no_mag && sensors.mag;
+    let heads_north = spec.needs.mag_required || (spec.needs.mag_optional && use_mag);
+    if declination.is_some() && !heads_north {
+        return Err(format!(
+            "--declination turns a magnetic heading to true north, but `{}` runs without the \
+             magnetometer here: its heading points nowhere in particular",
+            spec.name
+        ));
+    }
+    // Magnetic NED to true NED, then into the chosen frame.
+    let true_from_magnetic = geomag::true_from_magnetic(declination.as_ref().map_or(0.0, |d| d.0));
+    let to_output =
+        |ned_from_body: UnitQuaternion<f64>| frame.from_ned(true_from_magnetic * ned_from_body);
     if spec.needs.mag_optional && !args.no_mag && !sensors.mag {
         eprintln!(
             "imulab: warning: {} has no magnetometer: `{}` runs 6D (heading drifts)",
@@ -418,7 +484,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
             let Some(t) = samples.time_secs(k) else { break };
             out.row(
                 t,
-                &frame.from_ned(filter::OrientationStore::orientation(&ned, k)),
+                &to_output(filter::OrientationStore::orientation(&ned, k)),
             )?;
         }
         out.finish()?;
@@ -426,14 +492,14 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         (n, filter::FilterStats::default(), recording)
     } else {
         let mut f = filter::build_filter(spec.name, use_mag).map_err(|e| e.to_string())?;
-        let mut run = filter::StreamingRun::new(&SensorRemap::IDENTITY, frame);
+        let mut run = filter::StreamingRun::new(&SensorRemap::IDENTITY, EarthFrame::Ned);
         let mut out = CsvOut::create(args.out.as_deref())?;
         let mut count = 0usize;
         let recording = source.for_each_chunk(|chunk| {
             clock.lap("read");
             for s in chunk {
                 let q = run.update(&mut *f, s);
-                out.row(s.time_secs, &q)?;
+                out.row(s.time_secs, &to_output(q))?;
             }
             count += chunk.len();
             clock.lap("filter");
@@ -443,13 +509,18 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         clock.lap("write");
         (count, f.stats(), recording)
     };
-    let mode = if spec.needs.mag_required || (spec.needs.mag_optional && use_mag) {
+    let mode = if heads_north {
         "magnetometer used"
     } else {
         "no magnetometer"
     };
+    let north = match &declination {
+        Some((_, how)) => format!("true north (declination {how})"),
+        None if heads_north => "magnetic north".to_owned(),
+        None => "no north (6D)".to_owned(),
+    };
     let summary = format!(
-        "fused {} samples with {}{} ({mode}), earth frame {}; skipped: {} non-finite gyro, {} bad \
+        "fused {} samples with {}{} ({mode}), earth frame {}, heading from {north}; skipped: {} non-finite gyro, {} bad \
          time steps; ignored: {} accelerometer, {} magnetometer readings",
         count,
         spec.name,

@@ -192,6 +192,16 @@ pub enum CliCommand {
         /// Offline mode: forward-backward smoothing over the whole recording.
         #[arg(long)]
         offline: bool,
+        /// Turn the heading from magnetic to true north: the declination in degrees (east
+        /// positive), or `auto` for the World Magnetic Model's at --location and --date.
+        #[arg(long, value_name = "DEG|auto", allow_hyphen_values = true)]
+        declination: Option<String>,
+        /// Where the recording was made, for --declination auto: LAT,LON[,ALT_M].
+        #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
+        location: Option<String>,
+        /// When the recording was made, for --declination auto (default: today, UTC).
+        #[arg(long, value_name = "YYYY-MM-DD")]
+        date: Option<String>,
         /// Output CSV file (default or `-`: standard output; gzip if it ends in .gz).
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
@@ -375,6 +385,9 @@ pub fn run(command: CliCommand) -> ExitCode {
             frame,
             no_mag,
             offline,
+            declination,
+            location,
+            date,
             out,
         } => fuse::run(&fuse::FuseArgs {
             file,
@@ -383,6 +396,9 @@ pub fn run(command: CliCommand) -> ExitCode {
             frame,
             no_mag,
             offline,
+            declination,
+            location,
+            date,
             out,
         }),
         CliCommand::Soak {

@@ -275,6 +275,14 @@ pub fn parse_date(text: &str) -> Result<f64, GeomagError> {
     decimal_year(year, month, day)
 }
 
+/// The rotation from a magnetic NED frame (x towards magnetic north) to the true NED frame
+/// (x towards geographic north): a turn of `declination_rad` about down. So
+/// `true_from_magnetic(d) * magnetic_ned_from_body` is `true_ned_from_body`, whose heading is
+/// the magnetic heading plus the declination.
+pub fn true_from_magnetic(declination_rad: f64) -> nalgebra::UnitQuaternion<f64> {
+    nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), declination_rad)
+}
+
 /// The calendar date (proleptic Gregorian, UTC) `days` days after 1970-01-01, by the
 /// era-based conversion of Howard Hinnant's "chrono-Compatible Low-Level Date Algorithms":
 /// `(year, month, day)`.
@@ -468,6 +476,16 @@ mod tests {
         assert!(parse_date("2026-12-24").is_ok());
         assert!(parse_date("2026-12").is_err());
         assert!(parse_date("yesterday").is_err());
+    }
+
+    #[test]
+    fn true_north_is_magnetic_north_turned_by_the_declination() {
+        // Magnetic north lies 10° east of true north: a body pointing to magnetic north heads
+        // 10° true.
+        let q = true_from_magnetic(10_f64.to_radians());
+        let nose = q * Vector3::x();
+        assert!((nose.y.atan2(nose.x).to_degrees() - 10.0).abs() < 1e-12);
+        assert!(nose.z.abs() < 1e-15);
     }
 
     #[test]
