@@ -22,10 +22,12 @@ fn files(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
-fn replay(kind: &str) -> usize {
-    let mut count = 0;
+/// Replay every input of `kind` (`corpus` or `regressions`); the number replayed per target.
+fn replay(kind: &str) -> Vec<(&'static str, usize)> {
+    let mut counts = Vec::new();
     let mut failures = Vec::new();
     for (target, check) in imulab_fuzz_checks::TARGETS {
+        let mut count = 0;
         for path in files(&fuzz_dir().join(kind).join(target)) {
             let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
             if std::panic::catch_unwind(|| check(&bytes)).is_err() {
@@ -33,24 +35,39 @@ fn replay(kind: &str) -> usize {
             }
             count += 1;
         }
+        counts.push((*target, count));
     }
     assert!(failures.is_empty(), "failing {kind} inputs: {failures:#?}");
-    count
+    counts
 }
 
 #[test]
 fn every_corpus_input_passes_its_check() {
-    let n = replay("corpus");
-    // The corpus is committed: an empty one means the path is wrong.
-    assert!(
-        n >= imulab_fuzz_checks::TARGETS.len(),
-        "only {n} corpus inputs"
-    );
+    // The corpus is committed and minimised (278 to 1,424 inputs a target when last
+    // minimised): a target with few means a wrong path or a lost corpus.
+    for (target, n) in replay("corpus") {
+        assert!(n >= 100, "only {n} corpus inputs replayed for {target}");
+    }
 }
+
+/// Every input that once crashed a target, by target: the finds RELIABILITY.md lists. Adding
+/// a regression input means adding it here too, so a lost or misplaced file fails the test.
+const REGRESSIONS: [(&str, usize); 6] = [
+    ("stream_chunks", 2),
+    ("line_protocol", 0),
+    ("packet", 0),
+    ("convert_input", 1),
+    ("calib_fits", 5),
+    ("filters", 4),
+];
 
 #[test]
 fn every_regression_input_passes_its_check() {
-    replay("regressions");
+    let mut replayed = replay("regressions");
+    replayed.sort_unstable();
+    let mut expected = REGRESSIONS.to_vec();
+    expected.sort_unstable();
+    assert_eq!(replayed, expected, "regression inputs replayed per target");
 }
 
 #[test]
