@@ -103,11 +103,13 @@ fn learns_the_bias_at_rest_and_in_motion_and_tracks_the_truth() {
              {:.3}°; bias error {bias_err:.4} °/s",
             e9[0], e9[1], e9[2], e6[0], e6[2]
         );
-        assert!(e9[0] < 0.8, "9D total {}", e9[0]);
-        assert!(e9[2] < 0.4, "9D inclination {}", e9[2]);
-        assert!(e6[2] < 0.4, "6D inclination {}", e6[2]);
-        assert!(e6[0] < 1.5, "6D total {}", e6[0]);
-        assert!(bias_err < 0.05, "bias error {bias_err} °/s");
+        // Measured (seeds 1, 2): 9D total 0.137–0.154°, inclination 0.029–0.033° (9D and 6D),
+        // 6D total 0.053–0.062°, bias error 0.0096–0.0106 °/s; the bounds are 2.4–3× those.
+        assert!(e9[0] < 0.4, "9D total {}", e9[0]);
+        assert!(e9[2] < 0.1, "9D inclination {}", e9[2]);
+        assert!(e6[2] < 0.1, "6D inclination {}", e6[2]);
+        assert!(e6[0] < 0.15, "6D total {}", e6[0]);
+        assert!(bias_err < 0.025, "bias error {bias_err} °/s");
         // Rest found in the rests (after rest_min_secs), not in motion.
         let rest_at = |t: f64| internals[(t * 100.0) as usize].rest == Some(true);
         assert!(rest_at(3.5) && rest_at(33.0), "rest not detected");
@@ -162,7 +164,8 @@ fn rejects_a_magnetic_disturbance_with_known_timing() {
     );
     assert!(detected > 0.95, "detected {detected}");
     assert!(outside_flagged < 50, "{outside_flagged} false alarms");
-    assert!(e[1] < 1.0, "heading {}", e[1]);
+    // Measured: heading 0.140° (Mahony 29.9°).
+    assert!(e[1] < 0.35, "heading {}", e[1]);
     assert!(e[1] < 0.25 * em[1], "imulab {} vs Mahony {}", e[1], em[1]);
 }
 
@@ -198,7 +201,8 @@ fn keeps_the_inclination_through_linear_acceleration() {
         "linear acceleration: imulab 6D inclination {:.3}°, Mahony {:.3}°",
         e[2], em[2]
     );
-    assert!(e[2] < 0.6, "inclination {}", e[2]);
+    // Measured: 6D inclination 0.192° (Mahony 0.693°).
+    assert!(e[2] < 0.45, "inclination {}", e[2]);
     assert!(e[2] < 0.5 * em[2], "imulab {} vs Mahony {}", e[2], em[2]);
 }
 
@@ -340,7 +344,8 @@ fn re_acquires_the_field_when_the_calibration_changes() {
          {:.2}° not told",
         told[1], not_told[1]
     );
-    assert!(told[1] < 2.0, "heading {:.2}° after the fit", told[1]);
+    // Measured 0.05° told against 19.8° not told.
+    assert!(told[1] < 0.15, "heading {:.2}° after the fit", told[1]);
     assert!(
         told[1] < not_told[1],
         "told {:.2}° vs not told {:.2}°",

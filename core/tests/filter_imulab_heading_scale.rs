@@ -1,8 +1,9 @@
 //! imulab's 9D heading scale state (`MagState::heading_scale_error`, prior
 //! `heading_scale_sigma_init`) on simulated recordings with a known gyro scale error: fast turning
 //! with a gyro that reads every axis too high makes the 6D heading drift by the scale error
-//! times the angle turned about the vertical; the 9D filter learns that error from the
-//! magnetometer and its heading error falls, and without a scale error it learns nothing.
+//! times the angle turned about the vertical; the 9D filter learns part of that error (under
+//! half) from the magnetometer and its heading error falls, and without a scale error it learns
+//! nothing.
 
 use imulab_core::filter::{Imulab, ImulabParams, metrics, run_filter};
 use imulab_core::formats::reference::reference_from_truth;
@@ -65,7 +66,7 @@ fn run(out: &SimOutput, params: &ImulabParams) -> (f64, f64) {
 }
 
 #[test]
-fn heading_scale_state_learns_a_known_scale_error_from_the_magnetometer() {
+fn heading_scale_state_learns_under_half_of_a_known_scale_error_and_cuts_the_drift() {
     for seed in [1, 2] {
         let out = simulate(&config(seed, SCALE)).expect("valid config");
         let (e_off, s_off) = run(&out, &params(0.0));
@@ -78,13 +79,16 @@ fn heading_scale_state_learns_a_known_scale_error_from_the_magnetometer() {
             s * 1e3
         );
         assert!(s_off.abs() < 1e-15, "state off: no estimate, {s_off}");
-        // The prior (2 ‰, tuned on BROAD) keeps the estimate cautious: measured s = 1.9–2.1 ‰
-        // and 0.76–0.80× the error without the state (seeds 1, 2).
-        assert!(s > 0.2 * SCALE && s < 1.5 * SCALE, "seed {seed}: s = {s}");
+        // The estimate is biased low: measured s = 1.91–2.02 ‰ of the true 5 ‰ (0.38–0.40×)
+        // at the default prior (2 ‰), and no more than 2.28–2.42 ‰ with priors of 5, 10 and
+        // 20 ‰: it is not the prior that holds it back (why it is low is not yet known). What
+        // it learns still cuts the error: 0.65–0.71× the error with the state off.
         assert!(
-            e_on < 0.85 * e_off,
-            "seed {seed}: {e_on:.3}° vs {e_off:.3}°"
+            s > 0.3 * SCALE && s < 0.5 * SCALE,
+            "seed {seed}: s = {:.2} ‰ of 5 ‰",
+            s * 1e3
         );
+        assert!(e_on < 0.8 * e_off, "seed {seed}: {e_on:.3}° vs {e_off:.3}°");
     }
 }
 

@@ -113,7 +113,8 @@ fn the_heading_test_rejects_a_turned_field_the_norm_and_dip_tests_cannot_see() {
         );
         // Off, the estimate follows the turned field (τ 10 s: ≈ 16° after 8 s).
         assert!(e_off > 5.0, "seed {seed}: {e_off}");
-        assert!(e_on < 1.5, "seed {seed}: {e_on}");
+        // Measured on: 0.08° and 0.02° (seeds 1, 2), off 10.3° and 10.4°.
+        assert!(e_on < 0.25, "seed {seed}: {e_on}");
         assert!(e_on < 0.2 * e_off, "seed {seed}: {e_on} vs {e_off}");
     }
 }
@@ -157,7 +158,8 @@ fn the_offline_smoother_uses_the_heading_test() {
             heading_rms_deg(&without, &out, 15.0, 40.0),
         );
         println!("seed {seed}: offline heading RMS 15–40 s {e:.2}° (test off {e_without:.2}°)");
-        assert!(e < 1.0, "seed {seed}: {e}");
+        // Measured 0.04° and 0.02° (seeds 4, 5), 8.2° without the test.
+        assert!(e < 0.12, "seed {seed}: {e}");
         assert!(e < 0.25 * e_without, "seed {seed}: {e} vs {e_without}");
     }
 }
