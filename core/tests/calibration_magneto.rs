@@ -8,19 +8,16 @@ use imulab_core::calibration::{
 use nalgebra::{Matrix3, Vector3};
 use std::path::PathBuf;
 
-/// `../shared/data/magcal` relative to the project root, found by walking up from this crate
-/// (works from the main checkout and from worktrees).
-fn data_dir() -> PathBuf {
-    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    here.ancestors()
-        .map(|a| a.join("shared/data/magcal"))
-        .find(|p| p.is_dir())
-        .unwrap_or_else(|| here.join("../../shared/data/magcal"))
+mod shared_data;
+
+/// A file of `../shared/data/magcal` (see `shared_data` for what happens when it is absent).
+fn data_file(name: &str) -> Option<PathBuf> {
+    shared_data::data_path(&format!("magcal/{name}"))
 }
 
 /// Parses headerless `x,y,z` lines (counts).
 fn read_xyz(name: &str) -> Option<Vec<Vector3<f64>>> {
-    let text = std::fs::read_to_string(data_dir().join(name)).ok()?;
+    let text = std::fs::read_to_string(data_file(name)?).ok()?;
     let mut out = Vec::new();
     for line in text.lines() {
         let v: Vec<f64> = line
@@ -36,7 +33,7 @@ fn read_xyz(name: &str) -> Option<Vec<Vector3<f64>>> {
 
 /// Magneto 1.4's output in `jremington_cal_mag_1.lis` (Hm = 369.4, 2σ rejection).
 fn magneto_answer() -> Option<(Vector3<f64>, Matrix3<f64>)> {
-    let text = std::fs::read_to_string(data_dir().join("jremington_cal_mag_1.lis")).ok()?;
+    let text = std::fs::read_to_string(data_file("jremington_cal_mag_1.lis")?).ok()?;
     let lines: Vec<&str> = text.lines().collect();
     let nums = |l: &str| -> Vec<f64> {
         l.split_whitespace()
@@ -63,7 +60,6 @@ fn ellipsoid_fit_reproduces_magneto_on_jremington_icm20948() {
         read_xyz("jremington_icm_20948_cal_mag.csv"),
         magneto_answer(),
     ) else {
-        println!("NOTICE: ../shared/data/magcal not found; Magneto comparison skipped");
         return;
     };
     assert_eq!(raw.len(), 300);

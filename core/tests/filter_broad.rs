@@ -10,11 +10,11 @@ use imulab_core::formats::{
 };
 use std::path::PathBuf;
 
+mod shared_data;
+
+/// `../shared/data/broad` (see `shared_data` for what happens when it is absent).
 fn broad_dir() -> Option<PathBuf> {
-    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    here.ancestors()
-        .map(|a| a.join("shared/data/broad"))
-        .find(|p| p.is_dir())
+    shared_data::data_path("broad")
 }
 
 /// Samples and truth of a trial, cut to the rest before the movement plus `movement_secs`.
@@ -58,7 +58,6 @@ fn score(est_ned: &[nalgebra::UnitQuaternion<f64>], truth: &[ReferenceSample], s
 #[test]
 fn imulab_on_two_broad_trials_stays_under_recorded_bounds() {
     let Some(dir) = broad_dir() else {
-        println!("NOTICE: ../shared/data/broad not found; skipping the BROAD accuracy test");
         return;
     };
     // (trial, bound 9D, bound 6D, bound offline 9D), degrees: the values measured on these

@@ -11,12 +11,11 @@ use nalgebra::{UnitQuaternion, Vector3};
 use std::io::Read;
 use std::path::PathBuf;
 
-/// `../shared/data/broad` relative to the project root, found by walking up from this crate.
+mod shared_data;
+
+/// `../shared/data/broad` (see `shared_data` for what happens when it is absent).
 fn broad_dir() -> Option<PathBuf> {
-    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    here.ancestors()
-        .map(|a| a.join("shared/data/broad"))
-        .find(|p| p.is_dir())
+    shared_data::data_path("broad")
 }
 
 fn read_gz(path: &PathBuf) -> String {
@@ -98,7 +97,6 @@ fn score(est_ned: &[UnitQuaternion<f64>], truth: &[(Option<UnitQuaternion<f64>>,
 #[test]
 fn mahony_on_broad_undisturbed_trials() {
     let Some(dir) = broad_dir() else {
-        println!("NOTICE: ../shared/data/broad not found; skipping the real-data filter test");
         return;
     };
     for trial in [

@@ -38,20 +38,18 @@ pub fn garbage() -> Vec<u8> {
 /// `shared/data`, so git worktrees nested deeper find it too), if present; tests skip with a
 /// notice when it is absent.
 pub fn shared_data() -> Option<std::path::PathBuf> {
-    let manifest = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let found = manifest
-        .ancestors()
-        .skip(2)
-        .map(|dir| dir.join("shared/data"))
-        .find(|dir| dir.is_dir());
-    if found.is_none() {
-        println!(
-            "notice: no shared/data next to the workspace ({}/../../shared/data), skipping",
-            manifest.display()
-        );
-    }
-    found
+    shared_data::data_dir()
 }
+
+/// A file or directory under `../shared/data`, `None` when absent (a failure when
+/// `IMULAB_REQUIRE_DATA=1`, else a skip noted for `scripts/test.sh`'s summary).
+pub fn shared_data_path(rel: &str) -> Option<std::path::PathBuf> {
+    shared_data::data_path(rel)
+}
+
+/// The one implementation of the data-test rules, shared with core's tests.
+#[path = "../../../core/tests/shared_data/mod.rs"]
+mod shared_data;
 
 /// The app in a kittest harness of `size` points (logical), its first two frames run (the
 /// first lays out, the second draws with the layout known).
