@@ -1,8 +1,10 @@
 //! imulab's filter on real recordings with optical ground truth (BROAD, `../shared/data/broad/`,
 //! see its README): the BROAD metrics of the online filter (6D and 9D) and of the offline
 //! smoother on a shortened section of two trials (the first 60 s of movement, to stay fast in
-//! debug builds), against bounds recorded from the release benchmark (`benches/fusion/run.sh`)
-//! with a margin. Skips with a notice when the data is absent.
+//! debug builds), against VQF's errors on the same samples (`filter_broad_vqf.json`, written by
+//! `benches/fusion/broad_section_vqf.py` with the `vqf` package: an independent filter, not
+//! imulab's own earlier output). Skips (or fails with `IMULAB_REQUIRE_DATA=1`) when the data is
+//! absent.
 
 use imulab_core::filter::{EarthFrame, build_filter, metrics, offline, run_filter};
 use imulab_core::formats::{
@@ -56,23 +58,33 @@ fn score(est_ned: &[nalgebra::UnitQuaternion<f64>], truth: &[ReferenceSample], s
 }
 
 #[test]
-fn imulab_on_two_broad_trials_stays_under_recorded_bounds() {
+fn imulab_on_two_broad_sections_against_vqf_on_the_same_samples() {
     let Some(dir) = broad_dir() else {
         return;
     };
-    // (trial, bound 9D, bound 6D, bound offline 9D), degrees: the values measured on these
-    // shortened sections (printed below: 0.79, 0.59, 0.66 and 1.54, 1.66, 2.24) plus ≈ 30 %
-    // margin.
-    for (trial, b9, b6, b_off) in [
+    let vqf: serde_json::Value =
+        serde_json::from_str(include_str!("filter_broad_vqf.json")).expect("the VQF figures");
+    // Allowed ratios to VQF (9D, 6D, offline 9D against offlineVQF). Measured: on trial 14's
+    // first minute imulab is 1.14×, 1.18× and 1.50× VQF (an undisturbed section where VQF is
+    // better; over all 18 whole trials imulab is 0.68× in 9D, BENCHMARKS.md); on trial 32, with
+    // a magnet on the board, 0.18×, 1.03× and 0.97×.
+    for (trial, k9, k6, k_off) in [
         (
             "14_undisturbed_slow_translation_with_breaks_B",
-            1.05,
-            0.75,
-            0.85,
+            1.25,
+            1.3,
+            1.65,
         ),
-        ("32_disturbed_attached_magnet_1cm", 2.0, 2.2, 2.9),
+        ("32_disturbed_attached_magnet_1cm", 0.3, 1.15, 1.1),
     ] {
         let (samples, truth) = load(&dir, trial, 60.0);
+        let reference = &vqf["trials"][trial];
+        let figure = |key: &str| reference[key].as_f64().expect("a VQF figure");
+        assert_eq!(
+            reference["samples"].as_u64(),
+            Some(samples.len() as u64),
+            "{trial}: VQF was scored on another section"
+        );
         let est9 = run_filter(
             build_filter("imulab", true).expect("builds").as_mut(),
             &samples,
@@ -87,14 +99,20 @@ fn imulab_on_two_broad_trials_stays_under_recorded_bounds() {
             score(&est6, &truth, true),
             score(&off, &truth, false),
         );
-        println!(
-            "{trial} (first 60 s of movement): 9D {e9:.3}°, 6D {e6:.3}°, offline 9D {e_off:.3}°"
+        let (v9, v6, v_off) = (
+            figure("vqf_9d_total_deg"),
+            figure("vqf_6d_total_deg"),
+            figure("offlinevqf_9d_total_deg"),
         );
-        assert!(e9 < b9, "{trial}: 9D total RMSE {e9}° ≥ {b9}°");
-        assert!(e6 < b6, "{trial}: 6D total RMSE {e6}° ≥ {b6}°");
+        println!(
+            "{trial} (first 60 s of movement): 9D {e9:.3}° (VQF {v9:.3}°), 6D {e6:.3}° \
+             ({v6:.3}°), offline 9D {e_off:.3}° (offlineVQF {v_off:.3}°)"
+        );
+        assert!(e9 < k9 * v9, "{trial}: 9D {e9:.3}° ≥ {k9} × VQF {v9:.3}°");
+        assert!(e6 < k6 * v6, "{trial}: 6D {e6:.3}° ≥ {k6} × VQF {v6:.3}°");
         assert!(
-            e_off < b_off,
-            "{trial}: offline 9D total RMSE {e_off}° ≥ {b_off}°"
+            e_off < k_off * v_off,
+            "{trial}: offline 9D {e_off:.3}° ≥ {k_off} × offlineVQF {v_off:.3}°"
         );
     }
 }
