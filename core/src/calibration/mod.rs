@@ -56,6 +56,7 @@
 mod algebraic;
 mod auto;
 pub mod export;
+pub mod imu;
 mod inertial;
 mod live;
 pub mod packet;

@@ -1,0 +1,524 @@
+//! Calibration of the whole IMU without equipment: the multi-position method of D. Tedaldi,
+//! A. Pretto and E. Menegatti, "A Robust and Easy to Implement Method for IMU Calibration
+//! without External Equipments" (ICRA 2014).
+//!
+//! The user holds the board still in nine or more attitudes and turns it by hand between them.
+//! Still intervals are found from the accelerometer's variance; the accelerometer is calibrated
+//! so that every still reading has the norm of gravity; the gyroscope so that integrating it
+//! between two still intervals turns the first interval's gravity direction into the second's.
+//!
+//! **Models** (raw readings in, calibrated out, both in SI units):
+//! - accelerometer `a_cal = T_a · K_a · (a_raw − b_a)`, `K_a = diag(s_x, s_y, s_z)` the scale,
+//!   `T_a = [[1, −α_yz, α_zy], [0, 1, −α_zx], [0, 0, 1]]` the non-orthogonality of its axes.
+//!   Norms see no rotation, so the calibrated frame is fixed by convention: its z is the
+//!   accelerometer's z axis, its y lies in the plane of the accelerometer's y and z axes. Nine
+//!   parameters, observed when the still attitudes point gravity in enough directions.
+//! - gyroscope `ω_cal = T_g · K_g · (ω_raw − b_g)`, `K_g` the scale, `T_g = [[1, −γ_yz, γ_zy],
+//!   [γ_xz, 1, −γ_zx], [−γ_xy, γ_yx, 1]]` its axes' misalignment with the calibrated
+//!   accelerometer frame (six angles, small). The bias `b_g` is the mean rate over the still
+//!   intervals; the nine others are observed by the turns, each axis's scale only as far as the
+//!   board turns about it (reported per axis in [`ImuCalibration::turned_rad`]).
+//!
+//! The matrices are reported as their products `accel_matrix = T_a·K_a` and
+//! `gyro_matrix = T_g·K_g`, with standard deviations from the fits' covariance.
+
+mod lm;
+
+use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
+use thiserror::Error;
+
+use crate::formats::ImuSample;
+
+/// Options of [`calibrate_imu`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuCalibOptions {
+    /// Gravity's magnitude where the recording was made, m/s².
+    pub gravity_m_per_s2: f64,
+    /// Length of the initial rest whose accelerometer variance sets the still threshold, s.
+    pub initial_rest_secs: f64,
+    /// Window of the running variance, s.
+    pub window_secs: f64,
+    /// A window is still when its accelerometer variance is below this multiple of the
+    /// initial rest's (Tedaldi et al. find the fit best for multiples of a few).
+    pub threshold_factor: f64,
+    /// Shortest still interval used, s.
+    pub min_still_secs: f64,
+    /// Fewest still attitudes accepted (nine parameters a sensor: nine at least).
+    pub min_poses: usize,
+    /// Least angle turned about each axis over the whole session, rad: below it that axis's
+    /// gyro scale is refused as unobserved.
+    pub min_turn_rad: f64,
+}
+
+impl Default for ImuCalibOptions {
+    fn default() -> Self {
+        Self {
+            gravity_m_per_s2: crate::STANDARD_GRAVITY_M_PER_S2,
+            initial_rest_secs: 2.0,
+            window_secs: 0.5,
+            threshold_factor: 6.0,
+            min_still_secs: 1.0,
+            min_poses: 9,
+            min_turn_rad: std::f64::consts::PI,
+        }
+    }
+}
+
+/// Why an IMU calibration could not be made.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ImuCalibError {
+    /// The recording lacks a sensor the method needs.
+    #[error("the recording has no {sensor} readings")]
+    MissingSensor {
+        /// `"gyroscope"` or `"accelerometer"`.
+        sensor: &'static str,
+    },
+    /// The recording does not start with the rest the still threshold is learnt from.
+    #[error(
+        "the recording must start with {needed_secs} s held still (the threshold for \"still\" is \
+         learnt from it)"
+    )]
+    NoInitialRest {
+        /// The rest needed, s.
+        needed_secs: f64,
+    },
+    /// Too few still attitudes.
+    #[error(
+        "{found} still attitudes found, at least {needed} are needed: hold the board still in more attitudes"
+    )]
+    TooFewPoses {
+        /// Still intervals found.
+        found: usize,
+        /// Still intervals needed.
+        needed: usize,
+    },
+    /// The board was not turned enough about an axis to observe its gyro scale.
+    #[error(
+        "the board turned only {turned_deg:.0}° about its {axis} axis (at least {needed_deg:.0}° \
+         needed): turn it about {axis} too"
+    )]
+    Unobserved {
+        /// `"x"`, `"y"` or `"z"`.
+        axis: &'static str,
+        /// Angle turned about it, degrees.
+        turned_deg: f64,
+        /// Angle needed, degrees.
+        needed_deg: f64,
+    },
+    /// An option is out of range.
+    #[error("option {name} = {value} is out of range")]
+    InvalidOption {
+        /// The option.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The least-squares fit did not produce finite parameters.
+    #[error("the {sensor} fit did not converge")]
+    NotConverged {
+        /// `"accelerometer"` or `"gyroscope"`.
+        sensor: &'static str,
+    },
+}
+
+/// A still interval: sample indices `start..end`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StillInterval {
+    /// First sample.
+    pub start: usize,
+    /// One past the last sample.
+    pub end: usize,
+}
+
+/// The calibration of both inertial sensors.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImuCalibration {
+    /// Gyroscope bias `b_g`, rad/s.
+    pub gyro_bias_rad_per_s: Vector3<f64>,
+    /// Its standard deviation, rad/s.
+    pub gyro_bias_sigma_rad_per_s: Vector3<f64>,
+    /// `T_g·K_g`.
+    pub gyro_matrix: Matrix3<f64>,
+    /// Standard deviations of the gyro scale factors `s_x, s_y, s_z` (dimensionless).
+    pub gyro_scale_sigma: Vector3<f64>,
+    /// Standard deviations of the gyro misalignments `γ_yz, γ_zy, γ_xz, γ_zx, γ_xy, γ_yx`, rad.
+    pub gyro_misalignment_sigma_rad: [f64; 6],
+    /// Accelerometer bias `b_a`, m/s².
+    pub accel_bias_m_per_s2: Vector3<f64>,
+    /// Its standard deviation, m/s².
+    pub accel_bias_sigma_m_per_s2: Vector3<f64>,
+    /// `T_a·K_a`.
+    pub accel_matrix: Matrix3<f64>,
+    /// Standard deviations of the accelerometer scale factors (dimensionless).
+    pub accel_scale_sigma: Vector3<f64>,
+    /// The still intervals used.
+    pub still_intervals: Vec<StillInterval>,
+    /// Angle turned about each calibrated body axis over the session, rad (what observes the
+    /// gyro scales).
+    pub turned_rad: Vector3<f64>,
+    /// RMS of `1 − |a_cal|/g` over the still intervals (dimensionless).
+    pub accel_rms_residual: f64,
+    /// RMS angle between each still interval's measured gravity direction and the one the
+    /// calibrated gyro predicts from the interval before, rad.
+    pub gyro_rms_residual_rad: f64,
+}
+
+impl ImuCalibration {
+    /// A sample with both inertial readings calibrated (the magnetometer as it was).
+    #[must_use]
+    pub fn apply(&self, s: &ImuSample) -> ImuSample {
+        ImuSample {
+            gyro_rad_per_s: s
+                .gyro_rad_per_s
+                .map(|w| self.gyro_matrix * (w - self.gyro_bias_rad_per_s)),
+            accel_m_per_s2: s
+                .accel_m_per_s2
+                .map(|a| self.accel_matrix * (a - self.accel_bias_m_per_s2)),
+            ..*s
+        }
+    }
+}
+
+/// The still intervals of `samples`: windows whose accelerometer variance (the norm of the
+/// per-axis variances) stays below `threshold_factor` times that of the initial rest, at least
+/// `min_still_secs` long, each trimmed by half a window at both ends.
+pub fn still_intervals(
+    samples: &[ImuSample],
+    options: &ImuCalibOptions,
+) -> Result<Vec<StillInterval>, ImuCalibError> {
+    check_options(options)?;
+    let accel: Vec<Vector3<f64>> = samples
+        .iter()
+        .map(|s| {
+            s.accel_m_per_s2
+                .unwrap_or_else(|| Vector3::repeat(f64::NAN))
+        })
+        .collect();
+    if !accel.iter().any(|a| a.iter().all(|v| v.is_finite())) {
+        return Err(ImuCalibError::MissingSensor {
+            sensor: "accelerometer",
+        });
+    }
+    let rate_hz = rate_hz(samples).ok_or(ImuCalibError::NoInitialRest {
+        needed_secs: options.initial_rest_secs,
+    })?;
+    let half = ((options.window_secs * rate_hz / 2.0).round() as usize).max(1);
+    let init = (options.initial_rest_secs * rate_hz).round() as usize;
+    if init < 2 * half + 2 || init > samples.len() {
+        return Err(ImuCalibError::NoInitialRest {
+            needed_secs: options.initial_rest_secs,
+        });
+    }
+    let variance = |from: usize, to: usize| -> f64 {
+        let n = (to - from) as f64;
+        let mean = accel[from..to].iter().sum::<Vector3<f64>>() / n;
+        let var = accel[from..to]
+            .iter()
+            .map(|a| (a - mean).component_mul(&(a - mean)))
+            .sum::<Vector3<f64>>()
+            / n;
+        var.norm()
+    };
+    let threshold = options.threshold_factor * variance(0, init).max(1e-12);
+    if !threshold.is_finite() {
+        return Err(ImuCalibError::NoInitialRest {
+            needed_secs: options.initial_rest_secs,
+        });
+    }
+    let still: Vec<bool> = (0..samples.len())
+        .map(|k| {
+            let (from, to) = (k.saturating_sub(half), (k + half + 1).min(samples.len()));
+            let v = variance(from, to);
+            v.is_finite() && v < threshold
+        })
+        .collect();
+    let min_len = (options.min_still_secs * rate_hz).round() as usize;
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < still.len() {
+        if !still[k] {
+            k += 1;
+            continue;
+        }
+        let start = k;
+        while k < still.len() && still[k] {
+            k += 1;
+        }
+        let (s, e) = (start + half, k.saturating_sub(half));
+        if e > s && e - s >= min_len {
+            out.push(StillInterval { start: s, end: e });
+        }
+    }
+    Ok(out)
+}
+
+/// Calibrate gyroscope and accelerometer from a guided session (see the module docs): the
+/// recording starts with [`ImuCalibOptions::initial_rest_secs`] held still, then alternates
+/// still attitudes and hand turns.
+pub fn calibrate_imu(
+    samples: &[ImuSample],
+    options: &ImuCalibOptions,
+) -> Result<ImuCalibration, ImuCalibError> {
+    if !samples.iter().any(|s| s.gyro_rad_per_s.is_some()) {
+        return Err(ImuCalibError::MissingSensor {
+            sensor: "gyroscope",
+        });
+    }
+    let intervals = still_intervals(samples, options)?;
+    if intervals.len() < options.min_poses {
+        return Err(ImuCalibError::TooFewPoses {
+            found: intervals.len(),
+            needed: options.min_poses,
+        });
+    }
+    let mean = |iv: &StillInterval, read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| {
+        let v: Vec<Vector3<f64>> = samples[iv.start..iv.end]
+            .iter()
+            .filter_map(read)
+            .filter(|v| v.iter().all(|x| x.is_finite()))
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<Vector3<f64>>() / v.len() as f64)
+    };
+    let accel_means: Vec<Vector3<f64>> = intervals
+        .iter()
+        .map(|iv| mean(iv, &|s| s.accel_m_per_s2))
+        .collect::<Option<_>>()
+        .ok_or(ImuCalibError::MissingSensor {
+            sensor: "accelerometer",
+        })?;
+
+    // The accelerometer: every still mean has the norm of gravity.
+    let g = options.gravity_m_per_s2;
+    let typical = {
+        let mut norms: Vec<f64> = accel_means.iter().map(Vector3::norm).collect();
+        norms.sort_by(f64::total_cmp);
+        norms[norms.len() / 2]
+    };
+    let p0 = DVector::from_vec(vec![
+        0.0,
+        0.0,
+        0.0,
+        g / typical,
+        g / typical,
+        g / typical,
+        0.0,
+        0.0,
+        0.0,
+    ]);
+    let accel_residuals = |p: &DVector<f64>| {
+        let (m, b) = accel_model(p);
+        DVector::from_iterator(
+            accel_means.len(),
+            accel_means
+                .iter()
+                .map(|a| 1.0 - (m * (a - b)).norm_squared() / (g * g)),
+        )
+    };
+    let accel_fit = lm::solve(p0, &accel_residuals, 200).ok_or(ImuCalibError::NotConverged {
+        sensor: "accelerometer",
+    })?;
+    if !accel_fit.params.iter().all(|v| v.is_finite()) {
+        return Err(ImuCalibError::NotConverged {
+            sensor: "accelerometer",
+        });
+    }
+    let accel_sigma = lm::sigmas(&accel_fit);
+    let (accel_matrix, accel_bias) = accel_model(&accel_fit.params);
+    let up: Vec<Vector3<f64>> = accel_means
+        .iter()
+        .map(|a| (accel_matrix * (a - accel_bias)).normalize())
+        .collect();
+
+    // The gyro bias: the mean rate while still.
+    let rest: Vec<Vector3<f64>> = intervals
+        .iter()
+        .flat_map(|iv| samples[iv.start..iv.end].iter())
+        .filter_map(|s| s.gyro_rad_per_s)
+        .filter(|w| w.iter().all(|x| x.is_finite()))
+        .collect();
+    if rest.len() < 2 {
+        return Err(ImuCalibError::MissingSensor {
+            sensor: "gyroscope",
+        });
+    }
+    let n = rest.len() as f64;
+    let gyro_bias = rest.iter().sum::<Vector3<f64>>() / n;
+    let gyro_std = (rest
+        .iter()
+        .map(|w| (w - gyro_bias).component_mul(&(w - gyro_bias)))
+        .sum::<Vector3<f64>>()
+        / (n - 1.0))
+        .map(f64::sqrt);
+    // The samples are not independent over a still interval only if the noise is coloured;
+    // for white noise the mean's deviation is σ/√n.
+    let gyro_bias_sigma = gyro_std / n.sqrt();
+
+    // The gyro: integrated from one still interval to the next it turns the gravity direction
+    // of the first into that of the second (`u_k = Rᵀ·u_{k−1}`, R the turn of the body).
+    // The bias may wander over a session (a consumer gyro's bias instability): each turn is
+    // integrated with the bias interpolated in time between the still intervals either side.
+    let interval_bias: Vec<Vector3<f64>> = intervals
+        .iter()
+        .map(|iv| mean(iv, &|s| s.gyro_rad_per_s).unwrap_or(gyro_bias))
+        .collect();
+    let segments: Vec<(usize, usize)> = intervals
+        .windows(2)
+        .map(|w| (w[0].end.saturating_sub(1), w[1].start))
+        .collect();
+    let segment_bias: Vec<(Vector3<f64>, Vector3<f64>)> =
+        interval_bias.windows(2).map(|b| (b[0], b[1])).collect();
+    let gyro_residuals = |p: &DVector<f64>| {
+        let m = gyro_model(p);
+        let mut r = Vec::with_capacity(3 * segments.len());
+        for (k, &(from, to)) in segments.iter().enumerate() {
+            let turn = integrate(samples, from, to, &m, segment_bias[k]);
+            let predicted = turn.inverse_transform_vector(&up[k]);
+            let d = up[k + 1] - predicted;
+            r.extend_from_slice(&[d.x, d.y, d.z]);
+        }
+        DVector::from_vec(r)
+    };
+    let q0 = DVector::from_vec(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
+    let gyro_fit = lm::solve(q0, &gyro_residuals, 100).ok_or(ImuCalibError::NotConverged {
+        sensor: "gyroscope",
+    })?;
+    if !gyro_fit.params.iter().all(|v| v.is_finite()) {
+        return Err(ImuCalibError::NotConverged {
+            sensor: "gyroscope",
+        });
+    }
+    let gyro_sigma = lm::sigmas(&gyro_fit);
+    let gyro_matrix = gyro_model(&gyro_fit.params);
+
+    // What the turns observed: the angle turned about each calibrated axis.
+    let mut turned = Vector3::zeros();
+    for &(from, to) in &segments {
+        for k in from..to.min(samples.len().saturating_sub(1)) {
+            let (Some(w0), Some(w1)) = (samples[k].gyro_rad_per_s, samples[k + 1].gyro_rad_per_s)
+            else {
+                continue;
+            };
+            let dt = samples[k + 1].time_secs - samples[k].time_secs;
+            if dt.is_finite() && dt > 0.0 {
+                let w = gyro_matrix * (0.5 * (w0 + w1) - gyro_bias);
+                turned += w.abs() * dt;
+            }
+        }
+    }
+    for (axis, name) in ["x", "y", "z"].into_iter().enumerate() {
+        // NaN (no turn integrated) is unobserved too.
+        if turned[axis].is_nan() || turned[axis] < options.min_turn_rad {
+            return Err(ImuCalibError::Unobserved {
+                axis: name,
+                turned_deg: turned[axis].to_degrees(),
+                needed_deg: options.min_turn_rad.to_degrees(),
+            });
+        }
+    }
+    let rms =
+        |v: &DVector<f64>, per: usize| (v.norm_squared() / (v.len() / per).max(1) as f64).sqrt();
+    Ok(ImuCalibration {
+        gyro_bias_rad_per_s: gyro_bias,
+        gyro_bias_sigma_rad_per_s: gyro_bias_sigma,
+        gyro_matrix,
+        gyro_scale_sigma: Vector3::new(gyro_sigma[6], gyro_sigma[7], gyro_sigma[8]),
+        gyro_misalignment_sigma_rad: [
+            gyro_sigma[0],
+            gyro_sigma[1],
+            gyro_sigma[2],
+            gyro_sigma[3],
+            gyro_sigma[4],
+            gyro_sigma[5],
+        ],
+        accel_bias_m_per_s2: accel_bias,
+        accel_bias_sigma_m_per_s2: Vector3::new(accel_sigma[6], accel_sigma[7], accel_sigma[8]),
+        accel_matrix,
+        accel_scale_sigma: Vector3::new(accel_sigma[3], accel_sigma[4], accel_sigma[5]),
+        still_intervals: intervals,
+        turned_rad: turned,
+        // |a_cal|²/g² = 1 − r, so 1 − |a_cal|/g ≈ r/2.
+        accel_rms_residual: 0.5 * rms(&accel_fit.residuals, 1),
+        gyro_rms_residual_rad: rms(&gyro_fit.residuals, 3),
+    })
+}
+
+/// `T_a·K_a` and `b_a` from `[α_yz, α_zy, α_zx, s_x, s_y, s_z, b_x, b_y, b_z]`.
+fn accel_model(p: &DVector<f64>) -> (Matrix3<f64>, Vector3<f64>) {
+    let t = Matrix3::new(1.0, -p[0], p[1], 0.0, 1.0, -p[2], 0.0, 0.0, 1.0);
+    let k = Matrix3::from_diagonal(&Vector3::new(p[3], p[4], p[5]));
+    (t * k, Vector3::new(p[6], p[7], p[8]))
+}
+
+/// `T_g·K_g` from `[γ_yz, γ_zy, γ_xz, γ_zx, γ_xy, γ_yx, s_x, s_y, s_z]`.
+fn gyro_model(p: &DVector<f64>) -> Matrix3<f64> {
+    let t = Matrix3::new(1.0, -p[0], p[1], p[2], 1.0, -p[3], -p[4], p[5], 1.0);
+    t * Matrix3::from_diagonal(&Vector3::new(p[6], p[7], p[8]))
+}
+
+/// The body's turn from sample `from` to sample `to` (`body_from_from ← body_to`), integrating
+/// the calibrated rate with the mean of consecutive readings over each step.
+fn integrate(
+    samples: &[ImuSample],
+    from: usize,
+    to: usize,
+    matrix: &Matrix3<f64>,
+    (bias_from, bias_to): (Vector3<f64>, Vector3<f64>),
+) -> UnitQuaternion<f64> {
+    let mut q = UnitQuaternion::identity();
+    let end = to.min(samples.len().saturating_sub(1));
+    let (t0, t1) = (
+        samples.get(from).map_or(0.0, |s| s.time_secs),
+        samples.get(end).map_or(0.0, |s| s.time_secs),
+    );
+    let span = t1 - t0;
+    for k in from..end {
+        let f = if span > 0.0 {
+            ((samples[k].time_secs - t0) / span).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let bias = &(bias_from + (bias_to - bias_from) * f);
+        let (Some(w0), Some(w1)) = (samples[k].gyro_rad_per_s, samples[k + 1].gyro_rad_per_s)
+        else {
+            continue;
+        };
+        let dt = samples[k + 1].time_secs - samples[k].time_secs;
+        if !(dt.is_finite() && dt > 0.0) {
+            continue;
+        }
+        let w = matrix * (0.5 * (w0 + w1) - bias);
+        q *= UnitQuaternion::from_scaled_axis(w * dt);
+    }
+    q
+}
+
+/// The median sample rate, Hz.
+fn rate_hz(samples: &[ImuSample]) -> Option<f64> {
+    let mut dts: Vec<f64> = samples
+        .windows(2)
+        .map(|w| w[1].time_secs - w[0].time_secs)
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .collect();
+    if dts.is_empty() {
+        return None;
+    }
+    dts.sort_by(f64::total_cmp);
+    let dt = dts[dts.len() / 2];
+    (dt > 0.0).then(|| 1.0 / dt)
+}
+
+fn check_options(o: &ImuCalibOptions) -> Result<(), ImuCalibError> {
+    let checks = [
+        ("gravity_m_per_s2", o.gravity_m_per_s2, 0.0),
+        ("initial_rest_secs", o.initial_rest_secs, 0.0),
+        ("window_secs", o.window_secs, 0.0),
+        ("threshold_factor", o.threshold_factor, 1.0),
+        ("min_still_secs", o.min_still_secs, 0.0),
+    ];
+    for (name, value, above) in checks {
+        if !(value.is_finite() && value > above) {
+            return Err(ImuCalibError::InvalidOption { name, value });
+        }
+    }
+    Ok(())
+}
