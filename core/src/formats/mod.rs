@@ -139,7 +139,24 @@ pub struct ParseOptions {
     pub max_line_bytes: usize,
     /// Warnings of each kind kept in full (default [`DEFAULT_MAX_WARNINGS_PER_KIND`]).
     pub max_warnings_per_kind: usize,
+    /// A live stream (a serial port, a socket), which a reader may join at any line and must
+    /// show without delay (default `false`, a file). Live, a CSV header without units infers
+    /// them from the first [`LIVE_INFER_ROWS`] rows instead of 4096; headerless rows of 9 or
+    /// 10 numbers (the header printed before the reader connected) are read in x-io's column
+    /// order, `[time,] gyroscope x y z, accelerometer x y z, magnetometer x y z`, units from
+    /// their magnitudes; and a stream is taken for an `x,y,z` magnetometer dump only after
+    /// [`LIVE_XYZ_ROWS`] rows of three numbers in a row (one such line, a row cut where the
+    /// reader joined, is not enough).
+    pub live: bool,
 }
+
+/// Rows a live CSV without units in its header waits for before its units are inferred
+/// (2 s at 100 Hz); see [`ParseOptions::live`].
+pub const LIVE_INFER_ROWS: usize = 200;
+
+/// Consecutive rows of three numbers that make a live stream an `x,y,z` dump; see
+/// [`ParseOptions::live`].
+pub const LIVE_XYZ_ROWS: usize = 5;
 
 impl Default for ParseOptions {
     fn default() -> Self {
@@ -151,6 +168,7 @@ impl Default for ParseOptions {
             assumed_rate_hz: None,
             max_line_bytes: DEFAULT_MAX_LINE_BYTES,
             max_warnings_per_kind: DEFAULT_MAX_WARNINGS_PER_KIND,
+            live: false,
         }
     }
 }

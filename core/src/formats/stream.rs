@@ -474,6 +474,33 @@ impl StreamParser {
         }
     }
 
+    /// Whether the samples carry the stream's own times: `Some(true)` with a time column or
+    /// x-IMU3 timestamps, `Some(false)` when their times are synthesised at the assumed rate
+    /// (`Raw:` lines, a CSV without a time column, `x,y,z` dumps); `None` before the format is
+    /// known. A live caller may then time the samples by their arrival instead.
+    pub fn has_timestamps(&self) -> Option<bool> {
+        match &self.input {
+            Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => {
+                s.parser.has_timestamps()
+            }
+            Input::Gzip(d) => d.get_ref().parser.has_timestamps(),
+            Input::Poisoned => None,
+        }
+    }
+
+    /// Whether the stream's `Raw:` lines were found to be calibrated values with decimals
+    /// (m/s², °/s, µT, as Adafruit_AHRS's `calibrated_orientation` prints them) and are read as
+    /// such, not as MotionCal's counts (the recording's warnings say so too).
+    pub fn raw_lines_are_si(&self) -> bool {
+        match &self.input {
+            Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => {
+                s.parser.raw_lines_are_si()
+            }
+            Input::Gzip(d) => d.get_ref().parser.raw_lines_are_si(),
+            Input::Poisoned => false,
+        }
+    }
+
     /// Lines seen so far (of the decompressed text).
     pub fn lines_seen(&self) -> u64 {
         match &self.input {

@@ -483,7 +483,12 @@ impl LineParser {
             ));
         } else {
             state.raw.push(sample);
-            if state.raw.len() >= INFER_ROWS {
+            let infer_rows = if self.options.live {
+                crate::formats::LIVE_INFER_ROWS
+            } else {
+                INFER_ROWS
+            };
+            if state.raw.len() >= infer_rows {
                 self.resolve_units();
             }
         }

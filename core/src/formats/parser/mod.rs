@@ -181,6 +181,9 @@ struct MotionCalState {
     quaternion_seen: bool,
     /// Orientations emitted (their clock when there are no sensor lines).
     orientation_index: u64,
+    /// Whether the `Raw:` lines are calibrated SI values (decided at the first one, see
+    /// `motioncal::raw_line_is_si`); `None` before it.
+    raw_si: Option<bool>,
 }
 
 #[derive(Debug)]
@@ -215,6 +218,9 @@ pub(crate) struct LineParser {
     nonblank_lines: u64,
     /// Samples already handed out by [`LineParser::take`].
     taken: u64,
+    /// Live: rows of three numbers held while it is not yet clear that the stream is an
+    /// `x,y,z` dump ([`super::LIVE_XYZ_ROWS`]).
+    xyz_candidates: Vec<Vec<u8>>,
     /// Whether the samples handed out still count in the analysis ([`Self::running`]).
     pub(crate) analyse_taken: bool,
     /// The analysis of the samples handed out, when [`Self::analyse_taken`].
@@ -254,6 +260,7 @@ impl LineParser {
             binary_lines: 0,
             nonblank_lines: 0,
             taken: 0,
+            xyz_candidates: Vec::new(),
             analyse_taken: false,
             running: super::analysis::Running::default(),
         }
@@ -278,6 +285,21 @@ impl LineParser {
     /// The format, once detected.
     pub(crate) fn format(&self) -> Option<FormatKind> {
         self.format
+    }
+
+    /// See [`super::StreamParser::raw_lines_are_si`].
+    pub(crate) fn raw_lines_are_si(&self) -> bool {
+        matches!(&self.mode, Mode::MotionCal(state) if state.raw_si == Some(true))
+    }
+
+    /// See [`super::StreamParser::has_timestamps`].
+    pub(crate) fn has_timestamps(&self) -> Option<bool> {
+        match &self.mode {
+            Mode::Csv(state) => Some(state.has_time),
+            Mode::MotionCal(_) | Mode::MagXyz(_) => Some(false),
+            Mode::XImu3(_) => Some(true),
+            Mode::Detecting | Mode::Failed(_) => None,
+        }
     }
 
     /// The error detection gave up with, if it has.
@@ -419,10 +441,27 @@ impl LineParser {
         let delim = detect_delim(trimmed);
         let fields = split_fields(trimmed, delim);
         let numeric = fields.iter().all(|f| parse_slow(f, delim).is_some());
+        if !(numeric && fields.len() == 3) {
+            // Not another row of three numbers: those held were not an x,y,z dump.
+            self.xyz_candidates.clear();
+        }
         if numeric {
-            if fields.len() == 3 {
+            if fields.len() == 3 && self.options.live {
+                self.xyz_candidates.push(trimmed.to_vec());
+                if self.xyz_candidates.len() < super::LIVE_XYZ_ROWS {
+                    self.count_detect_line();
+                    return;
+                }
+                self.start_xyz(delim);
+                for row in std::mem::take(&mut self.xyz_candidates) {
+                    self.xyz_line(&row, false);
+                }
+            } else if fields.len() == 3 {
                 self.start_xyz(delim);
                 self.xyz_line(trimmed, truncated);
+            } else if self.options.live && matches!(fields.len(), 9 | 10) {
+                self.start_headerless_live_csv(delim, fields.len());
+                self.csv_row(trimmed, truncated);
             } else {
                 self.mode = Mode::Failed(ParseError::UnknownFormat {
                     line: self.line_no,
@@ -449,6 +488,34 @@ impl LineParser {
             self.first_skipped = Some((self.line_no, snippet(trimmed, 60)));
         }
         self.count_detect_line();
+    }
+
+    /// A live stream of headerless rows of 9 or 10 numbers: read in x-io's column order with
+    /// a header of common names and no units (inferred from the magnitudes); see
+    /// [`ParseOptions::live`].
+    fn start_headerless_live_csv(&mut self, delim: Delim, fields: usize) {
+        const NAMES: [&str; 10] = ["t", "gx", "gy", "gz", "ax", "ay", "az", "mx", "my", "mz"];
+        let names = NAMES
+            .get(NAMES.len().saturating_sub(fields)..)
+            .unwrap_or(&NAMES);
+        let joint = match delim {
+            Delim::Byte(b) => char::from(b).to_string(),
+            Delim::Whitespace => " ".to_owned(),
+        };
+        let header = names.join(&joint);
+        let line = self.line_no;
+        if self.try_header(header.as_bytes(), delim) {
+            // The made-up header is not a line of the stream.
+            self.understood = self.understood.saturating_sub(1);
+            self.warnings.push(
+                Kind::Format,
+                format!(
+                    "line {line}: rows of {fields} numbers without a header: read in x-io's \
+                     column order ({}), units from their magnitudes",
+                    names.join(", ")
+                ),
+            );
+        }
     }
 
     fn note_skipped_text(&mut self) {

@@ -56,6 +56,19 @@ const MOTIONCAL_ACCEL_COUNTS_PER_G: f64 = 8192.0;
 const MOTIONCAL_GYRO_COUNTS_PER_DEG_S: f64 = 16.0;
 const MOTIONCAL_MAG_COUNTS_PER_UT: f64 = 10.0;
 
+/// Largest accelerometer magnitude of a `Raw:` line read as calibrated SI values (m/s²): in
+/// MotionCal's counts a board at rest reads about 8192, in m/s² about 9.8; 200 m/s² (20 g)
+/// separates them with room for motion.
+const SI_RAW_MAX_ACCEL: f64 = 200.0;
+
+/// Whether the first `Raw:` line of a stream is calibrated SI values rather than MotionCal's
+/// integer counts: Adafruit_AHRS's `examples/calibrated_orientation` labels its line `Raw: `
+/// but prints the calibrated readings with 4 decimals, in m/s², °/s and µT. Told by a number
+/// with a decimal point and an accelerometer magnitude no count could have at rest.
+fn raw_line_is_si(fields: &[&[u8]], accel: Vector3<f64>) -> bool {
+    fields.iter().any(|f| f.contains(&b'.')) && accel.norm() < SI_RAW_MAX_ACCEL
+}
+
 impl LineParser {
     pub(super) fn start_motioncal(&mut self, format: FormatKind) {
         self.note_skipped_text();
@@ -157,7 +170,42 @@ impl LineParser {
             });
             return;
         }
-        let (accel, gyro, mag) = if is_raw {
+        if is_raw && state.raw_si.is_none() {
+            let si = raw_line_is_si(&fields, Vector3::new(a0, a1, a2));
+            state.raw_si = Some(si);
+            if si {
+                self.warnings.push(
+                    Kind::Format,
+                    format!(
+                        "line {line_no}: these Raw: lines are calibrated values with decimals \
+                         (as Adafruit_AHRS's calibrated_orientation prints them), not MotionCal's \
+                         integer counts: read as m/s^2, deg/s and uT"
+                    ),
+                );
+                self.units.accel = Some(UnitNote::new(
+                    "m/s^2 (Raw: with decimals)",
+                    1.0,
+                    UnitSource::Protocol,
+                ));
+                self.units.gyro = Some(UnitNote::new(
+                    "deg/s (Raw: with decimals)",
+                    std::f64::consts::PI / 180.0,
+                    UnitSource::Protocol,
+                ));
+                self.units.mag = Some(UnitNote::new(
+                    "uT (Raw: with decimals)",
+                    1.0,
+                    UnitSource::Protocol,
+                ));
+            }
+        }
+        let (accel, gyro, mag) = if is_raw && state.raw_si == Some(true) {
+            (
+                Vector3::new(a0, a1, a2),
+                Vector3::new(g0, g1, g2) * (std::f64::consts::PI / 180.0),
+                Vector3::new(m0, m1, m2),
+            )
+        } else if is_raw {
             (
                 Vector3::new(a0, a1, a2)
                     * (STANDARD_GRAVITY_M_PER_S2 / MOTIONCAL_ACCEL_COUNTS_PER_G),
@@ -248,11 +296,12 @@ impl LineParser {
                     return;
                 }
                 // Three values, checked above.
-                let Some([roll, pitch, heading]) = leading::<3>(&v) else {
+                // Printed in this order: heading, pitch, roll.
+                let Some([heading, pitch, roll]) = leading::<3>(&v) else {
                     return;
                 };
                 (
-                    adafruit_orientation_deg_to_ned(roll, pitch, heading),
+                    adafruit_orientation_deg_to_ned(heading, pitch, roll),
                     OrientationSource::AdafruitOrientation,
                 )
             }
