@@ -15,7 +15,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use imulab_core::formats::{ParseOptions, Recording, StreamParser};
 
-use crate::saved_session::{SavedSessionMeta, SavedSessionSniffer};
+use crate::saved_session::{SavedSessionSniffer, Sidecar};
 
 /// Bytes fed to the parser per frame for in-memory loads: about 25,000 x-io rows, ~12 ms at the
 /// parser's ≥ 2 M rows/s, so the UI stays responsive even in the browser.
@@ -33,9 +33,10 @@ pub enum Outcome {
         name: String,
         /// The recording (boxed: it is large and outcomes move through shared slots).
         recording: Box<Recording>,
-        /// The saved session the file carried, if it is a session file (`Err`: it is one, but its
-        /// session line could not be read; the samples loaded anyway).
-        saved_session: Option<Box<Result<SavedSessionMeta, String>>>,
+        /// The file's sidecar (read from beside it natively, see [`with_sidecar_beside`]), or
+        /// an older session file's session line (`Err`: there is one, but it could not be
+        /// read; the samples loaded anyway).
+        sidecar: Option<Box<Result<Sidecar, String>>>,
     },
     /// Raw bytes still to be handled by the app (a picked file in the browser, a model file).
     Bytes {
@@ -64,6 +65,13 @@ pub enum Outcome {
     },
     /// The user closed the dialog without choosing a file.
     Cancelled,
+    /// A save went through; `message` says where the file went, for the user.
+    Saved {
+        /// The file's name.
+        name: String,
+        /// Where it went (`saved to /home/me/x.csv, its sidecar x.csv.json beside it`).
+        message: String,
+    },
 }
 
 /// The outcome of a parser that has been fed a whole file named `name`.
@@ -76,11 +84,16 @@ pub fn finish_outcome(mut parser: Parser, name: String) -> Outcome {
             rows,
             recording: Some(Box::new(recording)),
         },
-        (Ok(recording), None) => Outcome::Recording {
-            name,
-            recording: Box::new(recording),
-            saved_session: saved_session.map(Box::new),
-        },
+        (Ok(recording), None) => {
+            let samples = recording.samples.len();
+            Outcome::Recording {
+                sidecar: saved_session.map(|session| {
+                    Box::new(session.map(|meta| Sidecar::for_session(&name, samples, meta)))
+                }),
+                name,
+                recording: Box::new(recording),
+            }
+        }
         (Err(_), Some(rows)) => Outcome::Reference {
             name,
             rows,
@@ -285,9 +298,11 @@ impl Parser {
         imulab_core::formats::parse_reference(&kept).ok()
     }
 
-    /// The session line of a session file, once the first line has been fed (see
+    /// The session line of an older session file, once the first line has been fed (see
     /// [`crate::saved_session`]).
-    pub fn take_saved_session(&mut self) -> Option<Result<SavedSessionMeta, String>> {
+    pub fn take_saved_session(
+        &mut self,
+    ) -> Option<Result<crate::saved_session::SavedSessionMeta, String>> {
         std::mem::take(&mut self.sniffer).finish()
     }
 
@@ -320,6 +335,68 @@ impl Parser {
 impl Default for Parser {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+/// `outcome` with the sidecar beside `path` ([`crate::saved_session::sidecar_name`]) when it is
+/// a recording without one and the sidecar exists: natively, opening `tumble.csv` reads
+/// `tumble.csv.json` too. A sidecar that cannot be read comes as `Err` (the samples load). An
+/// orientation-only file whose sidecar says it is a recording of device orientations becomes
+/// that recording (see [`with_sidecar`]).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn with_sidecar_beside(outcome: Outcome, path: &std::path::Path) -> Outcome {
+    let wants_one = matches!(
+        &outcome,
+        Outcome::Recording { sidecar: None, .. }
+            | Outcome::Reference {
+                recording: Some(_),
+                ..
+            }
+    );
+    let Some(name) = path.file_name().filter(|_| wants_one) else {
+        return outcome;
+    };
+    let beside = path.with_file_name(crate::saved_session::sidecar_name(&name.to_string_lossy()));
+    if !beside.is_file() {
+        return outcome;
+    }
+    let sidecar = std::fs::read(&beside)
+        .map_err(|e| format!("cannot read {}: {e}", beside.display()))
+        .and_then(|bytes| Sidecar::from_json(&bytes));
+    with_sidecar(outcome, sidecar)
+}
+
+/// `outcome` with `sidecar`, the one that goes with it: given to a recording that has none; an
+/// orientation-only file (a reference, or a recording of device orientations, see
+/// [`Outcome::Reference`]) whose sidecar's kind is
+/// [`SIDECAR_KIND_ORIENTATIONS`](crate::saved_session::SIDECAR_KIND_ORIENTATIONS) is that
+/// recording. Otherwise `outcome` unchanged.
+pub fn with_sidecar(outcome: Outcome, sidecar: Result<Sidecar, String>) -> Outcome {
+    match outcome {
+        Outcome::Recording {
+            name,
+            recording,
+            sidecar: None,
+        } => Outcome::Recording {
+            name,
+            recording,
+            sidecar: Some(Box::new(sidecar)),
+        },
+        Outcome::Reference {
+            name,
+            recording: Some(recording),
+            ..
+        } if sidecar
+            .as_ref()
+            .is_ok_and(|s| s.kind == crate::saved_session::SIDECAR_KIND_ORIENTATIONS) =>
+        {
+            Outcome::Recording {
+                name,
+                recording,
+                sidecar: Some(Box::new(sidecar)),
+            }
+        }
+        other => other,
     }
 }
 

@@ -1,12 +1,18 @@
-//! Saved sessions (the file "Save session" writes): a recording saved with the calibration in
-//! force, the playback position and the settings, reopened as it was.
+//! Saved sessions (the file "Save session" writes) and the sidecar JSON beside every CSV file
+//! imulab writes.
 //!
-//! The file is the x-io CSV layout of the samples (so any tool that reads imulab recordings
-//! reads it) preceded by one comment line, [`SAVED_SESSION_LINE_PREFIX`] followed by the saved
-//! session's JSON on one line ([`SavedSessionMeta`]). Core's parser skips `# imulab …` lines, so
-//! the samples load through the same path as any recording; the app's loader picks the JSON up on
-//! the way (see [`SavedSessionSniffer`]) and applies it once the recording is in. The
-//! magnetometer columns stay raw; the calibration is in the JSON
+//! **The sidecar.** imulab's CSV files (a live recording, `imulab record`'s file, a saved
+//! session) are plain x-io CSV: the header on line 1, one sample a row, so pandas, numpy and
+//! x-io's tools read them as they are. What imulab knows beside the samples (the source, the
+//! magnetometer calibration in force, a saved session's playback position and settings) goes
+//! into `FILE.csv.json` beside `FILE.csv` ([`Sidecar`], [`sidecar_name`]). The app reads it back
+//! when it opens the CSV: natively from beside the file; in the browser when both files are
+//! opened or dropped together. Without its sidecar the CSV still opens, raw.
+//!
+//! **Saved sessions.** The CSV is the samples; the sidecar's `session` is [`SavedSessionMeta`].
+//! Older session files carried the JSON in a first line [`SAVED_SESSION_LINE_PREFIX`]`{json}`;
+//! they still open (core's parser skips `# imulab …` lines and [`SavedSessionSniffer`] picks the
+//! JSON up). The magnetometer columns stay raw; the calibration is in the JSON
 //! (`m_cal = soft_iron · (m_raw − hard_iron)`, µT).
 
 // Bytes from devices and files reach this module: no indexing; tests may index.
@@ -19,7 +25,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::settings::Settings;
 
-/// The first line of a session file starts with this, then the JSON.
+/// The first line of an older session file started with this, then the JSON (still read).
 pub const SAVED_SESSION_LINE_PREFIX: &str = "# imulab session ";
 
 /// The version written in [`SavedSessionMeta::imulab_session`]; files of a newer version are
@@ -135,21 +141,13 @@ impl StoredCalibration {
     }
 }
 
-/// The session file's bytes: the session line, then the x-io CSV of `samples`.
-pub fn saved_session_bytes(samples: &[ImuSample], meta: &SavedSessionMeta) -> Vec<u8> {
-    // serde_json writes a struct without line breaks (strings escape theirs), so the JSON is
-    // one line; it cannot fail for these plain types, but say so in the file if it ever did.
-    let json = serde_json::to_string(meta)
-        .unwrap_or_else(|e| format!("{{\"error\":\"cannot write the session: {e}\"}}"));
-    let mut out = String::with_capacity(json.len() + 64 + samples.len() * 120);
-    out.push_str(SAVED_SESSION_LINE_PREFIX);
-    out.push_str(&json);
-    out.push('\n');
-    out.push_str(&xio_csv_string(samples, &CsvWriteOptions::default()));
-    out.into_bytes()
+/// The session file's bytes: the x-io CSV of `samples` (its sidecar, [`Sidecar::session`],
+/// carries `meta`).
+pub fn saved_session_bytes(samples: &[ImuSample]) -> Vec<u8> {
+    xio_csv_string(samples, &CsvWriteOptions::default()).into_bytes()
 }
 
-/// Read a session line (without its line end).
+/// Read an older session file's session line (without its line end).
 ///
 /// # Errors
 /// Not a session line, malformed JSON, or a version newer than this build reads.
@@ -170,8 +168,8 @@ pub fn parse_saved_session_line(line: &[u8]) -> Result<SavedSessionMeta, String>
     Ok(meta)
 }
 
-/// Watches the first bytes of a file as they stream past for a session line (the loader feeds
-/// it every chunk; it stops looking after the first line).
+/// Watches the first bytes of a file as they stream past for an older session file's session
+/// line (the loader feeds it every chunk; it stops looking after the first line).
 #[derive(Debug, Default)]
 pub struct SavedSessionSniffer {
     first_line: Vec<u8>,
@@ -215,5 +213,165 @@ impl SavedSessionSniffer {
     /// could not be read; the samples still load).
     pub fn finish(self) -> Option<Result<SavedSessionMeta, String>> {
         self.result.map(|r| *r)
+    }
+}
+
+/// The version written in [`Sidecar::imulab_sidecar`]; sidecars of a newer version are refused
+/// with a message (older versions are read).
+pub const SIDECAR_VERSION: u32 = 1;
+
+/// [`Sidecar::kind`] of a live recording of samples (the app's Record, `imulab record`).
+pub const SIDECAR_KIND_RECORDING: &str = "live recording";
+/// [`Sidecar::kind`] of a live recording of device orientations (`Time (s),W,X,Y,Z` rows).
+pub const SIDECAR_KIND_ORIENTATIONS: &str = "device orientations";
+/// [`Sidecar::kind`] of a saved session.
+pub const SIDECAR_KIND_SESSION: &str = "session";
+
+/// Largest sidecar read, bytes (settings and a calibration are a few kilobytes).
+pub const MAX_SIDECAR_BYTES: usize = MAX_SAVED_SESSION_LINE_BYTES;
+
+/// The sidecar of `csv_name`: the same name with `.json` added (`tumble.csv` →
+/// `tumble.csv.json`), so it never clashes with a calibration saved as `tumble.json`.
+pub fn sidecar_name(csv_name: &str) -> String {
+    format!("{csv_name}.json")
+}
+
+/// `FILE.csv.json`, the JSON beside a CSV file imulab wrote (see the module docs). Every field
+/// but the first two may be missing in a file (older or hand-written sidecars).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Sidecar {
+    /// Format version ([`SIDECAR_VERSION`]); its presence is what makes a JSON file a sidecar.
+    pub imulab_sidecar: u32,
+    /// What the CSV holds: [`SIDECAR_KIND_RECORDING`], [`SIDECAR_KIND_ORIENTATIONS`] or
+    /// [`SIDECAR_KIND_SESSION`].
+    pub kind: String,
+    /// The CSV file's name when it was written.
+    #[serde(default)]
+    pub file: String,
+    /// The imulab version that wrote it.
+    #[serde(default)]
+    pub written_by: String,
+    /// Where the samples came from (the live source, e.g. `Serial /dev/ttyACM0 at 115200 baud`).
+    #[serde(default)]
+    pub source: Option<String>,
+    /// The live protocol the samples arrived in (`MotionCal Raw:/Uni:`, `x-IMU3 ASCII`, …).
+    #[serde(default)]
+    pub format: Option<String>,
+    /// The sample rate, Hz: measured from the arrival times for lines without timestamps
+    /// (`Raw:` lines), which the time column then follows.
+    #[serde(default)]
+    pub rate_hz: Option<f64>,
+    /// Samples (or device orientations) in the CSV.
+    #[serde(default)]
+    pub samples: usize,
+    /// What the CSV's magnetometer columns are: always `"raw"` (the calibration below is not
+    /// applied to them).
+    #[serde(default)]
+    pub magnetometer_columns: String,
+    /// The magnetometer calibration in force when the file was written (`None`: raw readings);
+    /// `m_cal = soft_iron · (m_raw − hard_iron)`, µT. Opening the CSV re-applies it.
+    #[serde(default)]
+    pub calibration: Option<StoredCalibration>,
+    /// A saved session's position and settings (kind [`SIDECAR_KIND_SESSION`]).
+    #[serde(default)]
+    pub session: Option<SavedSessionMeta>,
+}
+
+impl Sidecar {
+    /// A sidecar of `kind` for the CSV `file` (no source, calibration or session yet).
+    pub fn new(kind: &str, file: &str) -> Self {
+        Self {
+            imulab_sidecar: SIDECAR_VERSION,
+            kind: kind.to_owned(),
+            file: file.to_owned(),
+            written_by: concat!("imulab ", env!("CARGO_PKG_VERSION")).to_owned(),
+            source: None,
+            format: None,
+            rate_hz: None,
+            samples: 0,
+            magnetometer_columns: "raw".to_owned(),
+            calibration: None,
+            session: None,
+        }
+    }
+
+    /// A saved session's sidecar.
+    pub fn for_session(file: &str, samples: usize, meta: SavedSessionMeta) -> Self {
+        let mut sidecar = Self::new(SIDECAR_KIND_SESSION, file);
+        sidecar.samples = samples;
+        sidecar.source = Some(meta.recording_name.clone());
+        sidecar.calibration.clone_from(&meta.calibration);
+        sidecar.session = Some(meta);
+        sidecar
+    }
+
+    /// The sidecar as pretty-printed JSON (with a final line end).
+    pub fn to_json(&self) -> String {
+        // Plain data: serde_json cannot fail on it; say so in the file if it ever did.
+        let mut json = serde_json::to_string_pretty(self)
+            .unwrap_or_else(|e| format!("{{\"error\": \"cannot write the sidecar: {e}\"}}"));
+        json.push('\n');
+        json
+    }
+
+    /// Read a sidecar.
+    ///
+    /// # Errors
+    /// Not JSON, not a sidecar (no `imulab_sidecar`), too large, or a version newer than this
+    /// build reads.
+    pub fn from_json(bytes: &[u8]) -> Result<Self, String> {
+        if bytes.len() > MAX_SIDECAR_BYTES {
+            return Err(format!(
+                "the sidecar is larger than {MAX_SIDECAR_BYTES} bytes"
+            ));
+        }
+        let sidecar: Self =
+            serde_json::from_slice(bytes).map_err(|e| format!("not an imulab sidecar: {e}"))?;
+        if sidecar.imulab_sidecar > SIDECAR_VERSION {
+            return Err(format!(
+                "sidecar version {} is newer than this imulab reads ({SIDECAR_VERSION})",
+                sidecar.imulab_sidecar
+            ));
+        }
+        if let Some(session) = &sidecar.session
+            && session.imulab_session > SAVED_SESSION_VERSION
+        {
+            return Err(format!(
+                "session version {} is newer than this imulab reads ({SAVED_SESSION_VERSION})",
+                session.imulab_session
+            ));
+        }
+        Ok(sidecar)
+    }
+
+    /// Whether a file named `name` with these first bytes is meant as a sidecar: a `.json` name
+    /// and a JSON object.
+    pub fn looks_like(name: &str, bytes: &[u8]) -> bool {
+        name.to_ascii_lowercase().ends_with(".json")
+            && bytes
+                .iter()
+                .find(|b| !b.is_ascii_whitespace())
+                .is_some_and(|b| *b == b'{')
+    }
+}
+
+/// A CSV file and its sidecar, saved together (the sidecar as [`sidecar_name`] of the name the
+/// CSV is saved under).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CsvWithSidecar {
+    /// Suggested file name of the CSV.
+    pub file_name: String,
+    /// The CSV's bytes.
+    pub csv: Vec<u8>,
+    /// The sidecar ([`Sidecar::file`] is set to the name the CSV is saved under).
+    pub sidecar: Sidecar,
+}
+
+impl CsvWithSidecar {
+    /// The sidecar's JSON for the CSV saved as `saved_as` (a file name).
+    pub fn sidecar_json(&self, saved_as: &str) -> String {
+        let mut sidecar = self.sidecar.clone();
+        saved_as.clone_into(&mut sidecar.file);
+        sidecar.to_json()
     }
 }

@@ -18,6 +18,9 @@ use std::time::{Duration, Instant};
 use imulab_core::STANDARD_GRAVITY_M_PER_S2;
 use serialport::{SerialPort as _, TTYPort};
 
+#[path = "common/strict_csv.rs"]
+mod strict_csv;
+
 /// Held while a pty pair's descriptors are not yet close-on-exec and while a child is
 /// spawned: a child that inherited another test's master would keep that pty alive after the
 /// fake device closes it (no hang-up, no "device unplugged").
@@ -259,19 +262,30 @@ fn raw_lines(n: usize) -> (Vec<String>, Vec<[i32; 9]>) {
     (lines, counts)
 }
 
-/// The rows of an x-io CSV file (after its `#` note and header), as numbers.
+/// The header and rows of a recording, read as a plain CSV by a reader that knows nothing of
+/// imulab (line 1 the header, every row the header's columns, numbers); and its sidecar
+/// `FILE.csv.json`, which must describe it.
 fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let text = std::fs::read_to_string(path).expect("recording");
-    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
-    let header: Vec<String> = lines
-        .next()
-        .expect("header")
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|f| f.parse().expect("number")).collect())
-        .collect();
+    let bytes = std::fs::read(path).expect("recording");
+    let (header, rows) = strict_csv::check_numeric_csv(&bytes);
+    let name = path.file_name().expect("name").to_string_lossy();
+    let sidecar_path = path.with_file_name(format!("{name}.json"));
+    let sidecar: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&sidecar_path).expect("the sidecar beside it"))
+            .expect("the sidecar is JSON");
+    assert_eq!(sidecar["imulab_sidecar"], 1, "{sidecar}");
+    assert_eq!(sidecar["kind"], "live recording", "{sidecar}");
+    assert_eq!(sidecar["file"], name.as_ref(), "{sidecar}");
+    assert_eq!(sidecar["samples"], rows.len(), "{sidecar}");
+    assert_eq!(sidecar["magnetometer_columns"], "raw", "{sidecar}");
+    assert_eq!(sidecar["format"], "MotionCal Raw:/Uni:", "{sidecar}");
+    assert!(
+        sidecar["source"]
+            .as_str()
+            .is_some_and(|s| s.contains("Serial")),
+        "{sidecar}"
+    );
+    assert!(sidecar["calibration"].is_null(), "{sidecar}");
     (header, rows)
 }
 
@@ -304,7 +318,7 @@ fn check_rows_against_counts(header: &[String], rows: &[Vec<f64>], counts: &[[i3
                 "row {i} mag {k}"
             );
         }
-        // Raw: lines carry no time: the assumed 100 Hz.
+        // Raw: lines carry no time: the 100 Hz of --rate-hz.
         assert!((row[0] - i as f64 / 100.0).abs() < 1e-9, "row {i} time");
     }
 }
@@ -349,6 +363,8 @@ fn record_converts_units_and_reports_garbage() {
         "115200",
         "--samples",
         "200",
+        "--rate-hz",
+        "100",
         "--out",
         out_path.to_str().expect("utf-8"),
     ]);
@@ -382,6 +398,8 @@ fn record_stops_cleanly_when_the_device_goes_away() {
         &dev.path,
         "--seconds",
         "30",
+        "--rate-hz",
+        "100",
         "--out",
         out_path.to_str().expect("utf-8"),
     ]);

@@ -300,3 +300,91 @@ fn partial_garbage_and_very_long_lines_stay_bounded() {
     assert!(p.console().len() <= 50);
     assert_eq!(p.unknown_lines(), 1 + 20);
 }
+
+/// `Raw:` lines carry no time: the pipeline times them at the rate they arrive at, measured
+/// over seconds, so a board printing at 50 or 200 Hz (delivered in USB-sized bursts, read once
+/// a frame) is integrated over its real sample period, not the 100 Hz MotionCal assumes.
+#[test]
+fn raw_lines_are_timed_at_the_rate_they_arrive_at() {
+    for (rate_hz, burst) in [(50.0, 4_u64), (200.0, 16)] {
+        let mut p = LivePipeline::new(PipelineOptions::default());
+        // Turning at 90 °/s about z: 1440 counts of 1/16 °/s.
+        let line = "Raw:0,0,8192,0,0,1440,200,0,-450\n";
+        let mut printed = 0_u64;
+        let mut sent = 0_u64;
+        for frame in 0..(8 * 60) {
+            let now = f64::from(frame) / 60.0;
+            printed = printed.max((now * rate_hz) as u64);
+            // The port hands over whole bursts.
+            let upto = printed / burst * burst;
+            let chunk = line.repeat(usize::try_from(upto - sent).expect("small"));
+            sent = upto;
+            p.feed(chunk.as_bytes(), now);
+        }
+        let timing = p.timing_rate_hz().expect("untimed lines");
+        assert!(
+            (timing / rate_hz - 1.0).abs() < 0.03,
+            "{rate_hz} Hz: timed at {timing}"
+        );
+        // The last second of samples is spaced at the board's period.
+        let last: Vec<f64> = p
+            .history()
+            .iter()
+            .rev()
+            .take(rate_hz as usize)
+            .map(|s| s.sample.time_secs)
+            .collect();
+        let dt = (last[0] - last[last.len() - 1]) / (last.len() - 1) as f64;
+        assert!((dt * rate_hz - 1.0).abs() < 0.03, "{rate_hz} Hz: dt {dt}");
+    }
+    // A rate fixed by the caller (the simulator's, `record --rate-hz`) is kept.
+    let mut p = LivePipeline::new(PipelineOptions {
+        assumed_rate_hz: Some(100.0),
+        ..PipelineOptions::default()
+    });
+    for frame in 0..120 {
+        p.feed(b"Raw:0,0,8192,0,0,0,200,0,-450\n", f64::from(frame) / 60.0);
+    }
+    assert_eq!(p.timing_rate_hz(), Some(100.0));
+    let h = p.history();
+    assert!((h[1].sample.time_secs - h[0].sample.time_secs - 0.01).abs() < 1e-12);
+}
+
+/// The board's `Cal1:`/`Cal2:` echo is what confirms Send Cal: the console shows it as used,
+/// and it is not counted among the lines not understood; Adafruit_AHRS's
+/// `calibrated_orientation` `Raw:` lines (decimals, SI) are read as SI and the console says so.
+#[test]
+fn the_console_marks_the_echo_used_and_notes_si_raw_lines() {
+    use imulab_app::live::{RAW_SI_NOTE, USED_SEND_CAL_ECHO};
+    let mut p = LivePipeline::new(PipelineOptions::default());
+    p.feed(
+        b"Raw:8192,0,-8192,16,-32,160,100,-250,400\n\
+          Cal1:0.000,0.000,0.000,0.000,0.000,0.000,12.500,-8.250,25.000,49.000\n\
+          Cal2:1.0625,0.0313,-0.0313,0.0313,0.9375,0.0469,-0.0313,0.0469,1.0156\n\
+          hello\n",
+        0.0,
+    );
+    let used: Vec<Option<&str>> = p.console().iter().map(|l| l.used).collect();
+    assert_eq!(
+        used,
+        [Some(USED_SEND_CAL_ECHO), Some(USED_SEND_CAL_ECHO), None]
+    );
+    assert_eq!(p.unknown_lines(), 1);
+
+    let mut p = LivePipeline::new(PipelineOptions::default());
+    p.feed(
+        b"Raw: 0.1234, -0.2500, 9.7801, 1.5000, -2.0000, 10.0000, 21.3000, -4.7000, -38.2500\r\n\
+          Orientation: 181.25 -0.50 1.75\r\n\
+          Raw: 0.1234, -0.2500, 9.7801, 1.5000, -2.0000, 10.0000, 21.3000, -4.7000, -38.2500\r\n",
+        0.0,
+    );
+    assert!(p.raw_lines_are_si());
+    assert!(p.console().iter().any(|l| l.text == RAW_SI_NOTE));
+    let a = p
+        .latest()
+        .expect("a sample")
+        .sample
+        .accel_m_per_s2
+        .expect("accel");
+    assert!((a.z - 9.7801).abs() < 1e-12, "{a}");
+}

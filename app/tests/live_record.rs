@@ -177,16 +177,16 @@ fn an_orientation_only_device_is_recorded_and_replays_as_sent() {
         session.recorder().map(imulab_app::live::Recorder::len),
         Some(n as usize)
     );
-    let (name, bytes) = session
+    let files = session
         .handle(&LiveAction::StopRecording)
         .expect("a file to save");
+    assert_eq!(
+        files.sidecar.kind,
+        imulab_app::saved_session::SIDECAR_KIND_ORIENTATIONS
+    );
+    let (name, bytes) = (files.file_name.clone(), files.csv.clone());
     let text = String::from_utf8(bytes.clone()).expect("utf-8");
     let mut lines = text.lines();
-    assert!(
-        lines
-            .next()
-            .is_some_and(|l| l.starts_with("# imulab live recording"))
-    );
     assert_eq!(lines.next(), Some(ORIENTATION_HEADER));
     assert_eq!(lines.count(), n as usize);
     assert!(
@@ -196,8 +196,14 @@ fn an_orientation_only_device_is_recorded_and_replays_as_sent() {
             .is_some_and(|s| s.contains("device orientations"))
     );
 
-    // Replay through the normal loader: the device's orientations, as sent.
+    // Replay through the normal loader, with its sidecar (opened together, as in the
+    // browser): the device's orientations, as sent. Without the sidecar the same rows beside a
+    // recording would be taken as its reference orientation.
     let app = ImulabApp::new_for_tests();
+    app.bridge().send(Command::LoadBytes {
+        name: imulab_app::saved_session::sidecar_name(&name),
+        bytes: files.sidecar.to_json().into_bytes(),
+    });
     app.bridge().send(Command::LoadBytes { name, bytes });
     let mut h = harness(app);
     h.run_steps(4);

@@ -7,7 +7,8 @@ use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
 use imulab_app::bridge::Command;
 use imulab_app::saved_session::{
-    SAVED_SESSION_LINE_PREFIX, SAVED_SESSION_SUFFIX, SavedSessionSniffer, parse_saved_session_line,
+    SAVED_SESSION_LINE_PREFIX, SAVED_SESSION_SUFFIX, SIDECAR_KIND_SESSION, SavedSessionSniffer,
+    Sidecar, parse_saved_session_line, sidecar_name,
 };
 use imulab_app::settings::Mode;
 use imulab_core::calibration::{CalibrateOptions, calibrate};
@@ -56,61 +57,82 @@ fn a_saved_session_reopens_with_its_calibration_position_and_settings() {
     assert!((saved_time - 7.25).abs() < 1e-9, "{saved_time}");
     // The top bar offers it.
     h.get_by_label(imulab_app::panels::top_bar::SAVE_SESSION_LABEL);
-    let (file_name, bytes) = h.state().saved_session_file().expect("a session to save");
+    let files = h.state().saved_session_file().expect("a session to save");
+    let file_name = files.file_name.clone();
     assert!(file_name.ends_with(SAVED_SESSION_SUFFIX), "{file_name}");
-    assert!(bytes.starts_with(SAVED_SESSION_LINE_PREFIX.as_bytes()));
+    // A plain CSV, the header on line 1; the session is in the sidecar.
+    assert!(files.csv.starts_with(b"Time (s),"));
+    let sidecar_json = files.sidecar_json(&file_name);
+    let sidecar = Sidecar::from_json(sidecar_json.as_bytes()).expect("sidecar");
+    assert_eq!(sidecar.kind, SIDECAR_KIND_SESSION);
+    assert_eq!(sidecar.samples, samples.len());
     let saved_settings = h.state().settings().clone();
     assert_eq!(saved_settings.mode, Mode::Calibrate);
 
-    // A fresh app opens the file as if it was dropped on the window.
-    let mut fresh = ImulabApp::new_for_tests();
-    fresh.load_bytes(file_name.clone(), bytes);
-    let mut h2 = harness(fresh);
-    settle(&mut h2);
-    let app2 = h2.state();
-    let loaded = app2.recording().expect("the saved session's recording");
-    assert_eq!(loaded.samples().len(), samples.len());
-    assert_eq!(
-        loaded.name,
-        imulab_app::demo::DEMO_NAME,
-        "the recording's own name"
+    // A fresh app opens the two files as if they were dropped on the window together (the
+    // sidecar first here: it waits for its recording). Then the same session in the older
+    // form, the JSON on a first `# imulab session` line, which still opens.
+    let meta = sidecar.session.clone().expect("the session");
+    let old_form = format!(
+        "{SAVED_SESSION_LINE_PREFIX}{}\n{}",
+        serde_json::to_string(&meta).expect("json"),
+        String::from_utf8_lossy(&files.csv)
     );
-    for (a, b) in loaded.samples().iter().zip(&samples) {
-        assert!((a.time_secs - b.time_secs).abs() < 1e-12);
-        let (ma, mb) = (a.mag_ut.expect("mag"), b.mag_ut.expect("mag"));
-        assert!((ma - mb).norm() < 1e-9, "raw magnetometer columns kept");
+    for old in [false, true] {
+        let mut fresh = ImulabApp::new_for_tests();
+        if old {
+            fresh.load_bytes(file_name.clone(), old_form.clone().into_bytes());
+        } else {
+            fresh.load_bytes(sidecar_name(&file_name), sidecar_json.clone().into_bytes());
+            fresh.load_bytes(file_name.clone(), files.csv.clone());
+        }
+        let mut h2 = harness(fresh);
+        settle(&mut h2);
+        let app2 = h2.state();
+        let loaded = app2.recording().expect("the saved session's recording");
+        assert_eq!(loaded.samples().len(), samples.len());
+        assert_eq!(
+            loaded.name,
+            imulab_app::demo::DEMO_NAME,
+            "the recording's own name"
+        );
+        for (a, b) in loaded.samples().iter().zip(&samples) {
+            assert!((a.time_secs - b.time_secs).abs() < 1e-12);
+            let (ma, mb) = (a.mag_ut.expect("mag"), b.mag_ut.expect("mag"));
+            assert!((ma - mb).norm() < 1e-9, "raw magnetometer columns kept");
+        }
+        let cal = loaded
+            .mag_calibration
+            .as_ref()
+            .expect("the calibration in force");
+        let want = &report.calibration;
+        assert_eq!(cal.model, want.model);
+        assert!((cal.hard_iron - want.hard_iron).norm() < 1e-12);
+        assert!((cal.soft_iron - want.soft_iron).norm() < 1e-12);
+        assert!((cal.field_strength - want.field_strength).abs() < 1e-12);
+        assert!(
+            (app2.playback().time_secs - saved_time).abs() < 1e-9,
+            "{} {}",
+            app2.playback().time_secs,
+            app2.playback().playing
+        );
+        assert!((app2.playback().speed - 2.5).abs() < 1e-12);
+        assert_eq!(app2.settings().mode, Mode::Calibrate);
+        // The same settings (panel widths follow the layout's content, the speed is checked above).
+        let comparable = |s: &imulab_app::settings::Settings| imulab_app::settings::Settings {
+            readouts_width: 0.0,
+            right_width: 0.0,
+            plots_height: 0.0,
+            playback_speed: 0.0,
+            ..s.clone()
+        };
+        assert_eq!(comparable(app2.settings()), comparable(&saved_settings));
+        assert!(app2.error().is_none(), "{:?}", app2.error());
+        // The orientation was recomputed with the calibration: the same as the saving app's.
+        let q1 = h.state().current_earth_from_body();
+        let q2 = app2.current_earth_from_body();
+        assert!(q1.angle_to(&q2) < 1e-9, "{}", q1.angle_to(&q2));
     }
-    let cal = loaded
-        .mag_calibration
-        .as_ref()
-        .expect("the calibration in force");
-    let want = &report.calibration;
-    assert_eq!(cal.model, want.model);
-    assert!((cal.hard_iron - want.hard_iron).norm() < 1e-12);
-    assert!((cal.soft_iron - want.soft_iron).norm() < 1e-12);
-    assert!((cal.field_strength - want.field_strength).abs() < 1e-12);
-    assert!(
-        (app2.playback().time_secs - saved_time).abs() < 1e-9,
-        "{} {}",
-        app2.playback().time_secs,
-        app2.playback().playing
-    );
-    assert!((app2.playback().speed - 2.5).abs() < 1e-12);
-    assert_eq!(app2.settings().mode, Mode::Calibrate);
-    // The same settings (panel widths follow the layout's content, the speed is checked above).
-    let comparable = |s: &imulab_app::settings::Settings| imulab_app::settings::Settings {
-        readouts_width: 0.0,
-        right_width: 0.0,
-        plots_height: 0.0,
-        playback_speed: 0.0,
-        ..s.clone()
-    };
-    assert_eq!(comparable(app2.settings()), comparable(&saved_settings));
-    assert!(app2.error().is_none(), "{:?}", app2.error());
-    // The orientation was recomputed with the calibration: the same as the saving app's.
-    let q1 = h.state().current_earth_from_body();
-    let q2 = app2.current_earth_from_body();
-    assert!(q1.angle_to(&q2) < 1e-9, "{}", q1.angle_to(&q2));
 }
 
 #[test]

@@ -211,9 +211,10 @@ fn recording_parses_back_to_the_same_samples() {
     assert!(session.handle(&LiveAction::StartRecording).is_none());
     let now = run(&mut session, now, 5.0);
     let recorded = session.recorder().expect("recording").len();
-    let (name, bytes) = session
+    let files = session
         .handle(&LiveAction::StopRecording)
         .expect("a file to save");
+    let name = files.file_name.clone();
     assert!(
         name.starts_with("imulab-live-") && name.rsplit('.').next() == Some("csv"),
         "{name}"
@@ -225,12 +226,18 @@ fn recording_parses_back_to_the_same_samples() {
         .newest(recorded)
         .map(|s| s.sample)
         .collect();
+    // Line 1 is the header (any CSV reader takes the file as it is); the calibration in
+    // force is in the sidecar.
+    let bytes = files.csv.clone();
     let text = String::from_utf8_lossy(&bytes);
     let first = text.lines().next().unwrap_or_default();
-    assert!(
-        first.starts_with('#') && first.contains("hard_iron_ut"),
-        "{first}"
-    );
+    assert!(first.starts_with("Time (s),Gyroscope X (deg/s)"), "{first}");
+    let calibration = files
+        .sidecar
+        .calibration
+        .clone()
+        .expect("the live fit, in force");
+    let sidecar_json = files.sidecar_json(&name);
     let back = parse_bytes(&bytes, &ParseOptions::default()).expect("parses back");
     assert_eq!(back.samples.len(), recorded);
     for (a, b) in back.samples.iter().zip(&expected) {
@@ -248,10 +255,17 @@ fn recording_parses_back_to_the_same_samples() {
     run(&mut session, now, 1.0);
     assert!(session.recorder().is_none());
 
-    // Replay: the file loads through the app's normal loader.
+    // Replay: the file loads through the app's normal loader, its sidecar opened with it
+    // (as the browser hands over two files opened together) restores the calibration.
     let app = ImulabApp::new_for_tests();
-    app.bridge()
-        .send(imulab_app::bridge::Command::LoadBytes { name, bytes });
+    app.bridge().send(imulab_app::bridge::Command::LoadBytes {
+        name: name.clone(),
+        bytes,
+    });
+    app.bridge().send(imulab_app::bridge::Command::LoadBytes {
+        name: imulab_app::saved_session::sidecar_name(&name),
+        bytes: sidecar_json.into_bytes(),
+    });
     let mut h = harness(app);
     h.run_steps(4);
     let status = h.state().bridge().status();
@@ -259,6 +273,14 @@ fn recording_parses_back_to_the_same_samples() {
     assert_eq!(status.samples, recorded);
     let rate = status.rate_hz.expect("rate");
     assert!((rate - 100.0).abs() < 0.5, "{rate}");
+    let applied = h
+        .state()
+        .recording()
+        .and_then(|r| r.mag_calibration.clone())
+        .expect("the sidecar's calibration applied");
+    assert!(
+        (applied.hard_iron - calibration.to_calibration().expect("cal").hard_iron).norm() < 1e-12
+    );
 }
 
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {

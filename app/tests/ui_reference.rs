@@ -109,7 +109,7 @@ fn sim_recording() -> (Vec<u8>, Vec<ImuSample>, Vec<UnitQuaternion<f64>>) {
         ..imulab_core::sim::demo_config()
     })
     .expect("sim");
-    let bytes = imulab_app::live::recording_bytes(&out.samples, "sim", None);
+    let bytes = imulab_app::live::recording_bytes(&out.samples);
     let samples = parse_bytes(&bytes, &ParseOptions::default())
         .expect("parse")
         .samples;

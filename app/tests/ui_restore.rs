@@ -183,9 +183,10 @@ fn discard_deletes_the_journal_and_a_normal_stop_leaves_none() {
     let written = session.journal().expect("journal").written();
     assert!(written > 100, "{written}");
     assert!(dir.join(JOURNAL_FILE).is_file());
-    let (_, bytes) = session
+    let bytes = session
         .handle(&LiveAction::StopRecording)
-        .expect("a file to save");
+        .expect("a file to save")
+        .csv;
     assert!(!dir.join(JOURNAL_FILE).exists() && !dir.join(JOURNAL_META_FILE).exists());
     assert!(matches!(
         FileJournal::new(dir.clone()).pending(),

@@ -1090,8 +1090,7 @@ test('live: a recording survives a reload (restore prompt), and a panic offers i
   });
   await page.close();
   assert(link.name.endsWith('.csv'), `download name ${link.name}`);
-  assert(file.startsWith('# imulab live recording from Simulated device'), `file starts: ${file.slice(0, 80)}`);
-  assert(file.includes('\nTime (s),'), 'no x-io header in the download');
+  assert(file.startsWith('Time (s),'), `the download's line 1 is not the x-io header: ${file.slice(0, 80)}`);
   assert(rows >= journaled, `${rows} rows downloaded, ${journaled} journaled`);
   assert(cal, 'no calibration download in the overlay');
   const calErr = Math.max(...cal.hard_iron_ut.map((h, i) => Math.abs(h - fitted.hard_iron_ut[i])));
@@ -1122,6 +1121,70 @@ test('a panic shows the readable error overlay', async () => {
   assert(overlay.text.includes('deliberate test panic'), `overlay text: ${overlay.text}`);
   assert(/reload/i.test(overlay.text), 'the overlay has no hint to reload');
   assert(overlay.state === 'crashed', 'body[data-imulab-state] is not "crashed"');
+});
+
+// A recording made by `imulab record` opens in pandas as it is: line 1 the header, numbers in
+// every column, the sidecar FILE.csv.json beside it. A fake serial device on a pseudo-terminal
+// (Python's pty) streams Raw: lines. Without pandas (or off unix) it says so and passes.
+test('files: pandas.read_csv reads a recording made by imulab record, and its sidecar', async () => {
+  let hasPandas = process.platform !== 'win32';
+  try {
+    execFileSync('python3', ['-c', 'import pandas'], { stdio: 'ignore' });
+  } catch {
+    hasPandas = false;
+  }
+  if (!hasPandas) {
+    console.log('e2e: notice: python3 with pandas is not available: the pandas check of a recording is skipped');
+    return;
+  }
+  const out = path.join(tmp, 'pandas-record.csv');
+  const cli = process.env.IMULAB_CLI
+    ? [process.env.IMULAB_CLI]
+    : ['cargo', 'run', '-q', '--release', '-p', 'imulab_app', '--bin', 'imulab', '--'];
+  const script = `
+import json, os, pty, subprocess, sys, time, tty
+import pandas as pd
+out, cmd = sys.argv[1], sys.argv[2:]
+master, slave = pty.openpty()
+tty.setraw(slave)
+os.set_blocking(master, False)
+proc = subprocess.Popen(cmd + ['record', '--port', os.ttyname(slave), '--samples', '300', '--out', out],
+                        stderr=subprocess.PIPE, text=True)
+i = 0
+deadline = time.time() + 600
+while proc.poll() is None and time.time() < deadline:
+    chunk = ''.join('Raw:%d,%d,-8192,16,-32,%d,100,-250,%d\\n' % (8192 + k % 5, k % 7, 160 + k % 3, 400 - k % 11)
+                    for k in range(i, i + 10))
+    try:
+        os.write(master, chunk.encode())
+    except (BlockingIOError, OSError):
+        pass
+    i += 10
+    time.sleep(0.1)
+if proc.poll() is None:
+    proc.kill()
+err = proc.communicate()[1]
+df = pd.read_csv(out)
+print(json.dumps({
+    'code': proc.returncode, 'stderr': err[-400:], 'columns': list(df.columns), 'rows': len(df),
+    'numeric': all(str(t).startswith(('float', 'int')) for t in df.dtypes),
+    'first_mag_x': float(df['Magnetometer X (uT)'].iloc[0]),
+    'sidecar': json.load(open(out + '.json')),
+}))
+`;
+  const result = JSON.parse(execFileSync('python3', ['-c', script, out, ...cli], {
+    cwd: REPO, encoding: 'utf8', timeout: 900000, stdio: ['ignore', 'pipe', 'inherit'],
+  }));
+  assert(result.code === 0, `imulab record exited ${result.code}: ${result.stderr}`);
+  const want = ['Time (s)', 'Gyroscope X (deg/s)', 'Gyroscope Y (deg/s)', 'Gyroscope Z (deg/s)',
+    'Accelerometer X (g)', 'Accelerometer Y (g)', 'Accelerometer Z (g)',
+    'Magnetometer X (uT)', 'Magnetometer Y (uT)', 'Magnetometer Z (uT)'];
+  assert(JSON.stringify(result.columns) === JSON.stringify(want), `pandas columns ${JSON.stringify(result.columns)}`);
+  assert(result.rows === 300, `pandas read ${result.rows} rows`);
+  assert(result.numeric, 'a column pandas did not read as numbers');
+  assert(Math.abs(result.first_mag_x - 10) < 1e-9, `magnetometer x ${result.first_mag_x} µT, want 10 (100 counts)`);
+  assert(result.sidecar.kind === 'live recording' && result.sidecar.samples === 300, `sidecar ${JSON.stringify(result.sidecar)}`);
+  metric('pandas_record_rows', result.rows, 'rows pandas.read_csv read from an imulab record file');
 });
 
 // ---------------------------------------------------------------------------------------------

@@ -33,22 +33,28 @@ pub fn listen_file_input(bridge: &Bridge) {
     let bridge = bridge.clone();
     let target = input.clone();
     let on_change = Closure::<dyn Fn(web_sys::Event)>::new(move |_event: web_sys::Event| {
-        let Some(file) = target.files().and_then(|files| files.get(0)) else {
+        let Some(list) = target.files() else {
             return;
         };
+        // Every file chosen (a recording and its sidecar `FILE.csv.json` opened together).
+        let files: Vec<web_sys::File> = (0..list.length()).filter_map(|i| list.get(i)).collect();
         // Let the same file be chosen again later.
         target.set_value("");
-        let bridge = bridge.clone();
-        wasm_bindgen_futures::spawn_local(async move {
-            let name = file.name();
-            match JsFuture::from(file.array_buffer()).await {
-                Ok(buffer) => api::load_bytes(&bridge, name, Uint8Array::new(&buffer).to_vec()),
-                Err(err) => page::show_notice(&format!(
-                    "Could not read {name}: {}",
-                    page::js_to_string(&err)
-                )),
-            }
-        });
+        for file in files {
+            let bridge = bridge.clone();
+            wasm_bindgen_futures::spawn_local(async move {
+                let name = file.name();
+                match JsFuture::from(file.array_buffer()).await {
+                    Ok(buffer) => {
+                        api::load_bytes(&bridge, name, Uint8Array::new(&buffer).to_vec());
+                    }
+                    Err(err) => page::show_notice(&format!(
+                        "Could not read {name}: {}",
+                        page::js_to_string(&err)
+                    )),
+                }
+            });
+        }
     });
     if let Err(err) =
         input.add_event_listener_with_callback("change", on_change.as_ref().unchecked_ref())

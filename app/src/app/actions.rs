@@ -44,9 +44,7 @@ impl ImulabApp {
                 }
             }
             Action::SaveSession => match self.saved_session_file() {
-                Some((file_name, bytes)) => {
-                    self.apply_action(&Action::SaveFile { file_name, bytes }, ctx);
-                }
+                Some(files) => self.save_with_sidecar(files, ctx),
                 None => self.show_error("Nothing to save: open a recording or connect".to_owned()),
             },
             Action::Live(live) => self.apply_live_action(live, ctx),

@@ -69,8 +69,8 @@ impl ImulabApp {
             }
             other => {
                 let save = self.live.as_mut().and_then(|l| l.handle(other));
-                if let Some((file_name, bytes)) = save {
-                    self.apply_action(&Action::SaveFile { file_name, bytes }, ctx);
+                if let Some(files) = save {
+                    self.save_with_sidecar(files, ctx);
                 }
             }
         }
@@ -87,7 +87,7 @@ impl ImulabApp {
         let name = format!("live snapshot ({} samples)", samples.len());
         // The recorder's CSV and core's parser: the same recording a saved live file gives,
         // with its rate and sensor analysis (a few ms per 10,000 samples; on request only).
-        let bytes = crate::live::recording_bytes(&samples, &live.source().name(), None);
+        let bytes = crate::live::recording_bytes(&samples);
         match imulab_core::formats::parse_bytes(
             &bytes,
             &imulab_core::formats::ParseOptions::default(),

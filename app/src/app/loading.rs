@@ -3,6 +3,7 @@
 
 use crate::loaded_recording::LoadedRecording;
 use crate::loader::{BYTES_PER_FRAME, Background, ChunkedLoad, Outcome};
+use crate::saved_session::Sidecar;
 use crate::{demo, platform};
 
 use super::ImulabApp;
@@ -15,6 +16,16 @@ pub(super) enum Loading {
     Background(Background),
 }
 
+/// A sidecar (`FILE.csv.json`) opened or dropped on its own, as the browser hands over the
+/// files opened together one by one: it waits for the recording it goes with.
+#[derive(Default)]
+pub(super) struct SidecarSlot {
+    /// Read: applied to the recording loading now, else the next one loaded.
+    pending: Option<Sidecar>,
+    /// A dropped sidecar being read (the browser reads dropped files asynchronously).
+    reading: Option<Background>,
+}
+
 impl ImulabApp {
     /// Start loading the recording at `path` (read and parsed in the background natively; a no-op
     /// in the browser, which has no paths).
@@ -24,9 +35,43 @@ impl ImulabApp {
         }
     }
 
-    /// Start loading `bytes` as a recording named `name` (parsed a chunk per frame).
+    /// Start loading `bytes` as a recording named `name` (parsed a chunk per frame). A sidecar
+    /// (`FILE.csv.json`, see [`crate::saved_session::Sidecar`]) is kept for the recording it goes
+    /// with instead: the one loading, else the one loaded, else the next one.
     pub fn load_bytes(&mut self, name: String, bytes: Vec<u8>) {
+        if Sidecar::looks_like(&name, &bytes) {
+            self.use_sidecar(&name, Sidecar::from_json(&bytes));
+            return;
+        }
         self.loading = Some(Loading::Chunked(ChunkedLoad::new(name, bytes)));
+    }
+
+    /// Give the next recording loaded `sidecar` (what it is, when its bytes cannot say: a
+    /// restored journal of device orientations).
+    pub(super) fn sidecar_for_next_load(&mut self, sidecar: Sidecar) {
+        self.sidecar.pending = Some(sidecar);
+    }
+
+    /// A sidecar opened on its own: applied to the loaded recording when it is the one the
+    /// sidecar names and no other is loading; else kept for the next recording loaded (the
+    /// browser hands files opened together over one by one, in any order).
+    fn use_sidecar(&mut self, name: &str, sidecar: Result<Sidecar, String>) {
+        match sidecar {
+            Err(e) => self.show_error(format!("Could not use {name}: {e}")),
+            Ok(sidecar) => {
+                let csv_name = name.strip_suffix(".json").unwrap_or(name);
+                let its_recording = self
+                    .recording
+                    .as_ref()
+                    .is_some_and(|r| r.name == sidecar.file || r.name == csv_name);
+                if self.loading.is_none() && its_recording {
+                    self.sidecar.pending = None;
+                    self.apply_sidecar(sidecar);
+                } else {
+                    self.sidecar.pending = Some(sidecar);
+                }
+            }
+        }
     }
 
     /// Use this magnetometer calibration for the loaded recording's orientation (`None`: raw
@@ -123,21 +168,57 @@ impl ImulabApp {
             Outcome::Failed { message, .. } => {
                 self.show_error(format!("Could not load the reference: {message}"));
             }
-            Outcome::Recording { .. } | Outcome::Reference { .. } | Outcome::Cancelled => {}
+            Outcome::Recording { .. }
+            | Outcome::Reference { .. }
+            | Outcome::Cancelled
+            | Outcome::Saved { .. } => {}
         }
     }
 
     pub(super) fn handle_dropped_files(&mut self, ctx: &egui::Context) {
         let dropped = ctx.input(|i| i.raw.dropped_files.clone());
+        let is_json = |f: &egui::DroppedFileHandle| {
+            f.path()
+                .to_string_lossy()
+                .to_ascii_lowercase()
+                .ends_with(".json")
+        };
+        let (sidecars, recordings): (Vec<_>, Vec<_>) = dropped.into_iter().partition(is_json);
         // One recording at a time: the last dropped file wins.
-        if let Some(file) = dropped.into_iter().last()
+        if let Some(file) = recordings.into_iter().last()
             && let Some(bg) = platform::load_dropped(file, ctx)
         {
             self.loading = Some(Loading::Background(bg));
         }
+        // A sidecar dropped with it (or alone) goes with it.
+        if let Some(file) = sidecars.into_iter().last() {
+            #[cfg(not(target_arch = "wasm32"))]
+            {
+                let name = platform::file_name(file.path());
+                self.use_sidecar(&name, file.bytes().and_then(|b| Sidecar::from_json(&b)));
+            }
+            // The browser reads dropped files asynchronously: as bytes, polled below.
+            #[cfg(target_arch = "wasm32")]
+            {
+                self.sidecar.reading = platform::load_dropped(file, ctx);
+            }
+        }
     }
 
     pub(super) fn step_loading(&mut self) {
+        if let Some(outcome) = self.sidecar.reading.as_ref().and_then(Background::poll) {
+            self.sidecar.reading = None;
+            match outcome {
+                Outcome::Bytes { name, bytes } => {
+                    self.use_sidecar(&name, Sidecar::from_json(&bytes));
+                }
+                Outcome::Failed { name, message } => self.show_error(format!(
+                    "Could not read {}: {message}",
+                    name.as_deref().unwrap_or("the sidecar")
+                )),
+                _ => {}
+            }
+        }
         let outcome = match self.loading.as_mut() {
             None => return,
             Some(Loading::Chunked(load)) => load.step(BYTES_PER_FRAME),
@@ -150,11 +231,22 @@ impl ImulabApp {
     }
 
     fn handle_outcome(&mut self, outcome: Outcome) {
+        // A sidecar opened with the file (the browser hands them over one by one) goes with
+        // it: it may make an orientation-only file the recording of device orientations it is.
+        let outcome = match (self.sidecar.pending.take(), outcome) {
+            (Some(sidecar), o @ (Outcome::Recording { .. } | Outcome::Reference { .. })) => {
+                crate::loader::with_sidecar(o, Ok(sidecar))
+            }
+            (pending, o) => {
+                self.sidecar.pending = pending;
+                o
+            }
+        };
         match outcome {
             Outcome::Recording {
                 name,
                 recording,
-                saved_session,
+                sidecar,
             } => {
                 self.generation += 1;
                 self.recording = Some(LoadedRecording::new(
@@ -166,11 +258,12 @@ impl ImulabApp {
                 self.error = None;
                 self.last_error = None;
                 self.finish_restore(&name, Ok(()));
-                match saved_session.map(|s| *s) {
-                    Some(Ok(meta)) => self.apply_saved_session(meta),
+                match sidecar.map(|s| *s) {
+                    Some(Ok(sidecar)) => self.apply_sidecar(sidecar),
                     Some(Err(message)) => {
                         self.show_error(format!(
-                            "The samples loaded, the session did not: {message}"
+                            "The samples loaded, their sidecar (calibration, saved session) did \
+                             not: {message}"
                         ));
                     }
                     None => {}
@@ -194,7 +287,7 @@ impl ImulabApp {
                 self.error = Some(message.clone());
                 self.last_error = Some(message);
             }
-            Outcome::Cancelled => {}
+            Outcome::Cancelled | Outcome::Saved { .. } => {}
         }
     }
 
@@ -231,7 +324,7 @@ impl ImulabApp {
             (Err(_), Some(recording)) => self.handle_outcome(Outcome::Recording {
                 name,
                 recording,
-                saved_session: None,
+                sidecar: None,
             }),
             (Err(e), None) => {
                 self.show_error(format!("{name} is a reference orientation: {e}"));

@@ -98,6 +98,13 @@ impl ImulabApp {
                 self.restore = Some(match store.poll_load() {
                     None => Restore::Reading(store, meta),
                     Some(Ok(bytes)) => {
+                        // Rows `Time (s),W,X,Y,Z` alone could be a reference: say what they are.
+                        if meta.kind == "orientations" {
+                            self.sidecar_for_next_load(crate::saved_session::Sidecar::new(
+                                crate::saved_session::SIDECAR_KIND_ORIENTATIONS,
+                                &meta.restored_name(),
+                            ));
+                        }
                         self.load_bytes(
                             meta.restored_name(),
                             crate::live::journal::journal_bytes(bytes),

@@ -7,11 +7,11 @@ use super::ImulabApp;
 
 impl ImulabApp {
     /// The session file of what is shown: the live samples while live, else the recording
-    /// (see [`crate::saved_session`]). `(suggested file name, bytes)`.
-    pub fn saved_session_file(&self) -> Option<(String, Vec<u8>)> {
+    /// (see [`crate::saved_session`]): the CSV and its sidecar.
+    pub fn saved_session_file(&self) -> Option<crate::saved_session::CsvWithSidecar> {
         use crate::saved_session::{
-            SAVED_SESSION_SUFFIX, SAVED_SESSION_VERSION, SavedSessionMeta, StoredCalibration,
-            saved_session_bytes,
+            CsvWithSidecar, SAVED_SESSION_SUFFIX, SAVED_SESSION_VERSION, SavedSessionMeta, Sidecar,
+            StoredCalibration, saved_session_bytes,
         };
         let (name, samples, calibration, time_secs) = if let Some(live) = &self.live {
             let pipeline = live.pipeline();
@@ -55,13 +55,52 @@ impl ImulabApp {
                 }
             })
             .collect();
-        Some((
-            format!("{stem}{SAVED_SESSION_SUFFIX}"),
-            saved_session_bytes(&samples, &meta),
-        ))
+        let file_name = format!("{stem}{SAVED_SESSION_SUFFIX}");
+        Some(CsvWithSidecar {
+            sidecar: Sidecar::for_session(&file_name, samples.len(), meta),
+            csv: saved_session_bytes(&samples),
+            file_name,
+        })
     }
 
-    /// Apply a session file's session line once its samples are loaded.
+    /// Where the last save went (`name: saved to PATH, …`), once one succeeded.
+    pub fn last_saved(&self) -> Option<&str> {
+        self.last_saved.as_deref()
+    }
+
+    /// Save a CSV and its sidecar (a saved session, a live recording): a dialog natively, two
+    /// downloads in the browser; the outcome says where they went.
+    pub(super) fn save_with_sidecar(
+        &mut self,
+        files: crate::saved_session::CsvWithSidecar,
+        ctx: &egui::Context,
+    ) {
+        if let Some(bg) = crate::platform::save_with_sidecar(ctx, files) {
+            self.saving = Some(bg);
+        }
+    }
+
+    /// Apply a recording's sidecar once its samples are loaded: a saved session's position and
+    /// settings, or the calibration in force of a live recording.
+    pub(super) fn apply_sidecar(&mut self, sidecar: crate::saved_session::Sidecar) {
+        if let Some(meta) = sidecar.session {
+            self.apply_saved_session(meta);
+            return;
+        }
+        let calibration = sidecar
+            .calibration
+            .as_ref()
+            .map(crate::saved_session::StoredCalibration::to_calibration);
+        match (calibration, &mut self.recording) {
+            (Some(Ok(c)), Some(recording)) => recording.set_mag_calibration(Some(c)),
+            (Some(Err(e)), _) => {
+                self.show_error(format!("The sidecar's calibration was not applied: {e}"));
+            }
+            _ => {}
+        }
+    }
+
+    /// Apply a saved session once its samples are loaded.
     pub(super) fn apply_saved_session(&mut self, meta: crate::saved_session::SavedSessionMeta) {
         let connect = self.settings.connect.clone();
         self.settings = meta.settings;
@@ -98,11 +137,26 @@ impl ImulabApp {
             return;
         };
         self.saving = None;
-        if let Outcome::Failed { name, message } = outcome {
-            self.show_error(format!(
-                "Could not save {}: {message}",
-                name.as_deref().unwrap_or("the file")
-            ));
+        match outcome {
+            Outcome::Failed { name, message } => {
+                let message = format!(
+                    "Could not save {}: {message}",
+                    name.as_deref().unwrap_or("the file")
+                );
+                if let Some(live) = &mut self.live {
+                    live.set_note(message.clone());
+                }
+                self.show_error(message);
+            }
+            Outcome::Saved { name, message } => {
+                log::info!("{name}: {message}");
+                // The live panel says where a recording went.
+                if let Some(live) = &mut self.live {
+                    live.set_note(format!("{name}: {message}"));
+                }
+                self.last_saved = Some(format!("{name}: {message}"));
+            }
+            _ => {}
         }
     }
 }

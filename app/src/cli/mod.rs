@@ -121,9 +121,10 @@ pub enum CliCommand {
         json: bool,
     },
     /// Record a serial device (MotionCal Raw:/Uni:, CSV, x-IMU3 … lines, auto-detected) to
-    /// an x-io CSV file (seconds, deg/s, g, µT; magnetometer raw). Lines that cannot be parsed
-    /// are counted and quoted on stderr. Exits 1 (after writing what arrived) when the device
-    /// goes away or stays silent for 10 s before the requested length.
+    /// an x-io CSV file (header on line 1; seconds, deg/s, g, µT; magnetometer raw) and its
+    /// sidecar OUT.json (source, format, rate). Lines that cannot be parsed are counted and
+    /// quoted on stderr. Exits 1 (after writing what arrived) when the device goes away or stays
+    /// silent for 10 s before the requested length.
     #[command(group(
         clap::ArgGroup::new("length").required(true).multiple(false).args(["seconds", "samples"])
     ))]
@@ -140,7 +141,8 @@ pub enum CliCommand {
         /// Stop after this many samples.
         #[arg(long)]
         samples: Option<usize>,
-        /// Sample rate assumed for lines without timestamps (MotionCal Raw:), Hz (default 100).
+        /// Sample rate of lines without timestamps (MotionCal Raw:), Hz (default: measured from
+        /// their arrival).
         #[arg(long)]
         rate_hz: Option<f64>,
         /// The x-io CSV file to write.
@@ -149,7 +151,8 @@ pub enum CliCommand {
     },
     /// Send a calibration to a device as MotionCal's 68-byte packet (Adafruit_Sensor_Calibration
     /// and PJRC sketches) and wait for its Cal1:/Cal2: echo. Values are rounded to the echo's
-    /// decimals (3, soft iron 4); the packet is resent up to 3 times, 1 s apart. Exits 0 only
+    /// decimals (3, soft iron 4); the packet is resent every 1 s until the echo confirms it or
+    /// the timeout passes (at most 3 sends to a device that echoes other values). Exits 0 only
     /// when the echo matches within MotionCal's tolerance, 1 with the cause otherwise.
     SendCal {
         /// The serial port (see imulab ports).

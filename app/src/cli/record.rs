@@ -12,8 +12,6 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use imulab_core::formats::FormatKind;
-
 use super::common::{IDLE_POLL, serial_pipeline};
 use crate::live::{self, MAX_RECORDED_SAMPLES, Recorder, SourceRequest, SourceState};
 
@@ -38,18 +36,6 @@ pub struct RecordArgs {
     pub rate_hz: Option<f64>,
     /// The x-io CSV file to write.
     pub out: PathBuf,
-}
-
-fn format_name(format: Option<FormatKind>) -> &'static str {
-    match format {
-        Some(FormatKind::MotionCal) => "MotionCal Raw:/Uni:",
-        Some(FormatKind::XioCsv) => "x-io CSV",
-        Some(FormatKind::GenericCsv) => "CSV",
-        Some(FormatKind::MagXyz) => "x,y,z",
-        Some(FormatKind::XImu3Ascii) => "x-IMU3 ASCII",
-        Some(FormatKind::AdafruitAhrs) => "Adafruit AHRS (orientation only)",
-        None => "no format detected",
-    }
 }
 
 /// `imulab record`.
@@ -94,7 +80,7 @@ pub fn run(args: &RecordArgs) -> Result<(), String> {
             .map_or(usize::MAX, |n| n.saturating_sub(recorder.len()));
         recorder.extend(pipeline.newest(new).take(want).map(|s| &s.sample));
         for line in pipeline.console() {
-            if line.line_no > seen_line {
+            if line.line_no > seen_line && line.used.is_none() {
                 seen_line = line.line_no;
                 if examples.len() < UNPARSED_EXAMPLES {
                     examples.push((line.line_no, line.text.clone()));
@@ -126,16 +112,27 @@ pub fn run(args: &RecordArgs) -> Result<(), String> {
     };
     let secs = start.elapsed().as_secs_f64();
     source.disconnect("recording finished");
-    let bytes = recorder.to_bytes(&source.name(), None);
-    std::fs::write(&args.out, &bytes)
-        .map_err(|e| format!("cannot write {}: {e}", args.out.display()))?;
+    let file_name = crate::platform::file_name(&args.out);
+    let sidecar = recorder.sidecar(&file_name, &source.name(), None, &pipeline);
+    let files = crate::saved_session::CsvWithSidecar {
+        file_name,
+        csv: recorder.to_bytes(),
+        sidecar,
+    };
+    let bytes = files.csv.len();
+    if let crate::loader::Outcome::Failed { message, .. } =
+        crate::platform::write_with_sidecar(&args.out, &files)
+    {
+        return Err(format!("cannot write {message}"));
+    }
     eprintln!(
-        "recorded {} samples in {secs:.1} s from {} ({}) to {} ({} bytes)",
+        "recorded {} samples in {secs:.1} s from {} ({}) to {} ({bytes} bytes; source and \
+         calibration in {})",
         recorder.len(),
         args.port,
-        format_name(pipeline.format()),
+        live::format_label(pipeline.format()),
         args.out.display(),
-        bytes.len()
+        crate::saved_session::sidecar_name(&files.file_name),
     );
     let unparsed = pipeline.unknown_lines();
     if unparsed > 0 {

@@ -3,12 +3,12 @@
 //! on the next start the app offers to restore it.
 //!
 //! The journal's bytes are exactly the file the recorder saves ([`Recorder::to_bytes`]): the
-//! `# imulab live recording …` note with the calibration in force when the journal began, the
-//! x-io CSV header, then rows appended every [`FLUSH_INTERVAL_SECS`] of app time (or a
-//! recording of device orientations, [`super::ORIENTATION_HEADER`] rows). So a journal replays
-//! through the normal loader like any recording. Beside the bytes a store keeps a small
-//! [`JournalMeta`] (source, start time, samples, duration, the latest calibration in force),
-//! written together with each append, which the restore prompt shows and restore re-applies.
+//! x-io CSV header on line 1, then rows appended every [`FLUSH_INTERVAL_SECS`] of app time (or
+//! a recording of device orientations, [`super::ORIENTATION_HEADER`] rows). So a journal
+//! replays through the normal loader like any recording, and opens in any CSV reader. Beside
+//! the bytes a store keeps a small [`JournalMeta`] (source, start time, samples, duration, the
+//! latest calibration in force), written together with each append, which the restore prompt
+//! shows and restore re-applies (the recording's sidecar's role).
 //!
 //! This module is the platform-independent logic; where the bytes go is a [`JournalStore`]:
 //! natively a file in the app's data directory (`crate::platform::journal_store`), in the
@@ -22,9 +22,7 @@ use imulab_core::calibration::MagCalibration;
 use imulab_core::formats::Sensors;
 use imulab_core::formats::write::{sensors_present, xio_header};
 
-use super::record::{
-    ORIENTATION_HEADER, Recorder, orientation_note, orientation_rows, recording_note, xio_rows,
-};
+use super::record::{ORIENTATION_HEADER, Recorder, orientation_rows, xio_rows};
 use crate::saved_session::StoredCalibration;
 
 /// The version written in [`JournalMeta::imulab_journal`].
@@ -374,15 +372,13 @@ impl Journal {
             self.store.append(&self.meta, rows.as_bytes())
         } else {
             let (layout, bytes) = if samples.is_empty() {
-                let mut text = orientation_note(&self.meta.source);
-                text.push_str(ORIENTATION_HEADER);
+                let mut text = ORIENTATION_HEADER.to_owned();
                 text.push('\n');
                 text.push_str(&orientation_rows(orientations));
                 (Layout::Orientations, text)
             } else {
                 let columns = sensors_present(samples);
-                let mut text = recording_note(&self.meta.source, calibration);
-                text.push_str(&xio_header(columns));
+                let mut text = xio_header(columns);
                 text.push('\n');
                 text.push_str(&xio_rows(samples, columns));
                 (Layout::Samples(columns), text)
@@ -553,7 +549,7 @@ mod tests {
     fn the_journal_is_byte_for_byte_the_saved_recording_in_any_chunking() {
         let samples = sim_samples(3.0);
         let cal = MagCalibration::identity(49.0);
-        let whole = recording_bytes(&samples, "Simulated device", Some(&cal));
+        let whole = recording_bytes(&samples);
         for chunk in [1, 7, 100, samples.len()] {
             let (store, journal) = journal_in_chunks(&samples, chunk, Some(&cal));
             let inner = store.inner.borrow();
@@ -632,7 +628,7 @@ mod tests {
         let header = |store: &MemoryStore| {
             String::from_utf8_lossy(store.inner.borrow().bytes.as_deref().expect("b"))
                 .lines()
-                .nth(1)
+                .next()
                 .map(str::to_owned)
                 .expect("header")
         };
@@ -644,7 +640,7 @@ mod tests {
         rec.extend(&samples[30..60]);
         journal.flush(&rec, None, 0.0);
         let bytes = store.inner.borrow().bytes.clone().expect("b");
-        assert_eq!(bytes, recording_bytes(&all, "src", None));
+        assert_eq!(bytes, recording_bytes(&all));
         let back = parse_bytes(&bytes, &ParseOptions::default()).expect("parse");
         assert_eq!(back.samples.len(), 60);
         assert!(back.samples[59].mag_ut.is_some() && back.samples[0].mag_ut.is_none());
@@ -667,10 +663,7 @@ mod tests {
         rec.extend_orientations(&orientations[20..]);
         journal.flush(&rec, None, 0.0);
         let inner = store.inner.borrow();
-        assert_eq!(
-            inner.bytes.as_deref(),
-            Some(rec.to_bytes("AHRS", None).as_slice())
-        );
+        assert_eq!(inner.bytes.as_deref(), Some(rec.to_bytes().as_slice()));
         assert_eq!(inner.meta.as_ref().expect("m").kind, "orientations");
         let mut reader = crate::live::OrientationCsvReader::new();
         reader.feed(inner.bytes.as_deref().expect("b"));
@@ -696,7 +689,7 @@ mod tests {
         assert_eq!(journal.error(), None);
         assert_eq!(
             store.inner.borrow().bytes.as_deref(),
-            Some(recording_bytes(&samples[..30], "src", None).as_slice())
+            Some(recording_bytes(&samples[..30]).as_slice())
         );
     }
 

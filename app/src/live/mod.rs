@@ -7,7 +7,7 @@
 //!       WebSocket, …)                          ├→ samples → bounded history (ring)
 //!                                              ├→ Mahony (core), calibration in force on mag
 //!                                              ├→ LiveBuffer (core), refit every N mag samples
-//!                                              └→ Recorder (bounded) → x-io CSV → SaveFile
+//!                                              └→ Recorder (bounded) → x-io CSV + sidecar JSON → saved
 //! ```
 //!
 //! Everything is driven from the frame loop with the time the app passes in (no threads, no
@@ -39,11 +39,12 @@ use web as platform_sources;
 pub use pipeline::{
     BAUD_MIN_BYTES_WITHOUT_DATA, BAUD_WINDOW_BYTES, CONSOLE_LINE_MAX_CHARS, ConsoleLine,
     DEVICE_ORIENTATION_HOLD_SECS, HISTORY_MAX_SAMPLES, LivePipeline, LiveSample,
-    PARTIAL_LINE_MAX_BYTES, PipelineOptions, RESTART_DETECTION_AFTER_LINES, ShownOrientation,
+    PARTIAL_LINE_MAX_BYTES, PipelineOptions, RAW_SI_NOTE, RESTART_DETECTION_AFTER_LINES,
+    ShownOrientation, USED_SEND_CAL_ECHO,
 };
 pub use record::{
-    MAX_RECORDED_SAMPLES, ORIENTATION_HEADER, OrientationCsvReader, Recorder, orientation_note,
-    orientation_recording_bytes, orientation_rows, recording_bytes, recording_note, xio_rows,
+    MAX_RECORDED_SAMPLES, ORIENTATION_HEADER, OrientationCsvReader, Recorder, format_label,
+    orientation_recording_bytes, orientation_rows, recording_bytes, xio_rows,
 };
 pub use sendcal::{
     DEFAULT_TIMEOUT_SECS as SEND_CAL_TIMEOUT_SECS, MAX_SENDS as SEND_CAL_MAX_SENDS,

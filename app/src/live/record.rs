@@ -1,6 +1,8 @@
-//! Recording live samples to the x-io CSV layout (core's writer), with the calibration in
-//! force noted in a `#` comment line before the header. Core's parser skips text before the
-//! header (with a warning), so the file replays through the normal loader.
+//! Recording live samples to the x-io CSV layout (core's writer): the header on line 1, so any
+//! CSV reader takes the file as it is. The source and the calibration in force go to the
+//! sidecar JSON beside it ([`Recorder::sidecar`], see [`crate::saved_session::Sidecar`]), which
+//! the app reads back when it opens the file. Older recordings began with a
+//! `# imulab live recording …` comment line; core's parser skips it, so they still open.
 //!
 //! An orientation-only device (Adafruit AHRS `Quaternion:` lines, an x-IMU3 sending only `Q`
 //! messages) gives no samples: its recording is the device's orientations instead, as
@@ -13,6 +15,10 @@
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
 
 use imulab_core::calibration::MagCalibration;
+
+use crate::saved_session::{
+    SIDECAR_KIND_ORIENTATIONS, SIDECAR_KIND_RECORDING, Sidecar, StoredCalibration,
+};
 use imulab_core::formats::write::{CsvWriteOptions, xio_csv_string};
 use imulab_core::formats::{
     DeviceOrientation, FormatKind, HoldReport, ImuSample, OrientationSource, Recording, Sensors,
@@ -99,48 +105,65 @@ impl Recorder {
 
     /// The file's bytes: the samples (see [`recording_bytes`]), or for an orientation-only
     /// device its orientations (see [`orientation_recording_bytes`]).
-    pub fn to_bytes(&self, source: &str, calibration: Option<&MagCalibration>) -> Vec<u8> {
-        if self.samples.is_empty() && !self.orientations.is_empty() {
-            orientation_recording_bytes(&self.orientations, source)
+    pub fn to_bytes(&self) -> Vec<u8> {
+        if self.records_orientations() {
+            orientation_recording_bytes(&self.orientations)
         } else {
-            recording_bytes(&self.samples, source, calibration)
+            recording_bytes(&self.samples)
         }
+    }
+
+    /// Whether the file is the device's orientations (an orientation-only device).
+    fn records_orientations(&self) -> bool {
+        self.samples.is_empty() && !self.orientations.is_empty()
+    }
+
+    /// The sidecar of the file [`Self::to_bytes`] gives, saved as `file`: the source, the
+    /// magnetometer calibration in force (the file's magnetometer columns stay raw), and the
+    /// protocol and timing rate of `pipeline`.
+    pub fn sidecar(
+        &self,
+        file: &str,
+        source: &str,
+        calibration: Option<&MagCalibration>,
+        pipeline: &super::LivePipeline,
+    ) -> Sidecar {
+        let kind = if self.records_orientations() {
+            SIDECAR_KIND_ORIENTATIONS
+        } else {
+            SIDECAR_KIND_RECORDING
+        };
+        let mut sidecar = Sidecar::new(kind, file);
+        sidecar.source = Some(source.to_owned());
+        sidecar.format = Some(format_label(pipeline.format()).to_owned());
+        sidecar.rate_hz = pipeline.timing_rate_hz();
+        sidecar.samples = self.len();
+        sidecar.calibration = calibration.map(StoredCalibration::from);
+        sidecar
     }
 }
 
-/// A source name fit for a `#` note: no delimiters, colons or line ends (the note never looks
-/// like a header or a `Raw:` line).
-fn note_text(source: &str) -> String {
-    source
-        .chars()
-        .map(|c| {
-            if matches!(c, ',' | ';' | ':' | '\t' | '\n' | '\r') {
-                ' '
-            } else {
-                c
-            }
-        })
-        .collect()
+/// The live protocol's name as a recording's sidecar and `imulab record` state it.
+pub fn format_label(format: Option<FormatKind>) -> &'static str {
+    match format {
+        Some(FormatKind::MotionCal) => "MotionCal Raw:/Uni:",
+        Some(FormatKind::XioCsv) => "x-io CSV",
+        Some(FormatKind::GenericCsv) => "CSV",
+        Some(FormatKind::MagXyz) => "x,y,z",
+        Some(FormatKind::XImu3Ascii) => "x-IMU3 ASCII",
+        Some(FormatKind::AdafruitAhrs) => "Adafruit AHRS (orientation only)",
+        None => "no format detected",
+    }
 }
 
-/// The recording of an orientation-only device: one `#` note, [`ORIENTATION_HEADER`], then one
-/// row per orientation (time in seconds, `earth_from_body` NED scalar first, `w ≥ 0`;
-/// shortest round-trip decimals). Non-finite orientations are left out.
-pub fn orientation_recording_bytes(orientations: &[DeviceOrientation], source: &str) -> Vec<u8> {
-    let mut out = orientation_note(source);
-    out.push_str(ORIENTATION_HEADER);
+/// The recording of an orientation-only device: [`ORIENTATION_HEADER`], then one row per
+/// orientation (time in seconds, `earth_from_body` NED scalar first, `w ≥ 0`; shortest
+/// round-trip decimals). Non-finite orientations are left out.
+pub fn orientation_recording_bytes(orientations: &[DeviceOrientation]) -> Vec<u8> {
+    let mut out = String::from(ORIENTATION_HEADER);
     out.push('\n');
     out.push_str(&orientation_rows(orientations));
     out.into_bytes()
-}
-
-/// The first line of a recording of device orientations (with its line end).
-pub fn orientation_note(source: &str) -> String {
-    format!(
-        "# imulab live recording from {}. Device orientations (earth_from_body NED \
-         scalar first) as the device sent them.\n",
-        note_text(source)
-    )
 }
 
 /// The rows of [`orientation_recording_bytes`] for `orientations` (each with its line end):
@@ -381,58 +404,10 @@ fn orientation_recording(rows: &[(f64, UnitQuaternion<f64>)], bad_rows: u64) -> 
     }
 }
 
-/// The x-io CSV text of `samples` (shortest round-trip decimals), preceded by one comment line
-/// naming the source and the magnetometer calibration in force (the file's magnetometer
-/// columns stay raw: `m_cal = soft_iron · (m_raw − hard_iron)`, µT).
-pub fn recording_bytes(
-    samples: &[ImuSample],
-    source: &str,
-    calibration: Option<&MagCalibration>,
-) -> Vec<u8> {
-    let mut out = recording_note(source, calibration);
-    out.push_str(&xio_csv_string(samples, &CsvWriteOptions::default()));
-    out.into_bytes()
-}
-
-/// The first line of [`recording_bytes`] (with its line end): the source and the calibration
-/// in force.
-pub fn recording_note(source: &str, calibration: Option<&MagCalibration>) -> String {
-    let mut out = String::from("# imulab live recording from ");
-    out.push_str(&note_text(source));
-    out.push_str(". Magnetometer columns are raw. ");
-    out.push_str(&calibration_note(calibration));
-    out.push('\n');
-    out
-}
-
-/// The calibration in force as one line of text without commas or semicolons.
-pub fn calibration_note(calibration: Option<&MagCalibration>) -> String {
-    match calibration {
-        None => "Calibration in force: none.".to_owned(),
-        Some(c) => {
-            let h = c.hard_iron;
-            let s = c.soft_iron;
-            format!(
-                "Calibration in force (m_cal = soft_iron (m_raw - hard_iron)): model {} \
-                 hard_iron_ut [{:.4} {:.4} {:.4}] soft_iron [[{:.6} {:.6} {:.6}] [{:.6} {:.6} \
-                 {:.6}] [{:.6} {:.6} {:.6}]] fit_error_percent {:.3}.",
-                c.model.as_str(),
-                h.x,
-                h.y,
-                h.z,
-                s.m11,
-                s.m12,
-                s.m13,
-                s.m21,
-                s.m22,
-                s.m23,
-                s.m31,
-                s.m32,
-                s.m33,
-                c.fit_error_percent
-            )
-        }
-    }
+/// The x-io CSV text of `samples` (shortest round-trip decimals), the header on line 1; the
+/// magnetometer columns are raw (the calibration in force goes to the sidecar).
+pub fn recording_bytes(samples: &[ImuSample]) -> Vec<u8> {
+    xio_csv_string(samples, &CsvWriteOptions::default()).into_bytes()
 }
 
 #[cfg(test)]
@@ -451,13 +426,26 @@ mod tests {
         let mut rec = Recorder::new();
         assert!(rec.extend(&out.samples));
         let cal = MagCalibration::identity(49.0);
-        let bytes = rec.to_bytes("Simulated device (100 Hz, MotionCal Raw:)", Some(&cal));
+        let bytes = rec.to_bytes();
         let text = String::from_utf8_lossy(&bytes);
-        assert!(text.starts_with("# imulab live recording"), "{text:.200}");
         assert!(
-            text.lines()
-                .next()
-                .is_some_and(|l| l.contains("hard_iron_ut"))
+            text.starts_with("Time (s),Gyroscope X (deg/s)"),
+            "{text:.200}"
+        );
+        let pipeline = crate::live::LivePipeline::new(crate::live::PipelineOptions::default());
+        let sidecar = rec.sidecar(
+            "r.csv",
+            "Simulated device (100 Hz, MotionCal Raw:)",
+            Some(&cal),
+            &pipeline,
+        );
+        let back_sidecar = Sidecar::from_json(sidecar.to_json().as_bytes()).expect("sidecar");
+        assert_eq!(back_sidecar, sidecar);
+        assert_eq!(back_sidecar.kind, SIDECAR_KIND_RECORDING);
+        assert_eq!(back_sidecar.samples, out.samples.len());
+        assert_eq!(
+            back_sidecar.calibration,
+            Some(StoredCalibration::from(&cal))
         );
         let back = parse_bytes(&bytes, &ParseOptions::default()).expect("parse");
         assert_eq!(back.format, FormatKind::XioCsv);

@@ -16,10 +16,12 @@
 //!
 //! ## Confirmation
 //! - Only echo lines that arrive after a send count (a sketch prints its old calibration
-//!   periodically). The packet is resent every [`RESEND_AFTER_SECS`] while not confirmed, at
-//!   most [`MAX_SENDS`] times in all: a board that resets when the port opens (DTR) misses
-//!   the first, and a sketch whose periodic echo of the old calibration arrives first gets
-//!   another chance.
+//!   periodically). The packet is resent every [`RESEND_AFTER_SECS`] while not confirmed,
+//!   through the whole timeout: a board that resets when the port opens (DTR) misses the
+//!   first sends, however long it takes to boot. A device that echoes other values is sent
+//!   the packet at most [`MAX_SENDS`] times (a sketch whose periodic echo of the old
+//!   calibration arrives first gets another chance), then the mismatch is the answer.
+//! - An x-IMU3 reads no `MotionCal` packet: nothing is sent to it, and the reason says so.
 //! - [`SendCalState::Confirmed`] as soon as a `Cal1:` and a `Cal2:` seen since the latest send
 //!   match the packet within `MotionCal`'s tolerance.
 //! - [`SendCalState::NotConfirmed`] when, after the last send, a complete `Cal1:`/`Cal2:` pair
@@ -44,8 +46,13 @@ pub const DEFAULT_TIMEOUT_SECS: f64 = 5.0;
 /// seconds.
 pub const RESEND_AFTER_SECS: f64 = 1.0;
 
-/// Most times the packet is sent in one Send Cal.
+/// Most times the packet is sent to a device that echoes other values.
 pub const MAX_SENDS: u32 = 3;
+
+/// Why Send Cal sends nothing to an x-IMU3.
+pub const XIMU3_NO_PACKET: &str = "an x-IMU3 does not read MotionCal's calibration packet (it \
+    has no Cal1:/Cal2: echo): nothing sent; set its magnetometer calibration with x-io's x-IMU3 \
+    software";
 
 /// Options of a [`SendCal`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -236,7 +243,14 @@ impl SendCal {
             state: SendCalState::Waiting,
             finished_secs: None,
         };
-        this.send(source, pipeline, now_secs);
+        if pipeline.format() == Some(imulab_core::formats::FormatKind::XImu3Ascii) {
+            this.finish(
+                SendCalState::NotConfirmed(XIMU3_NO_PACKET.to_owned()),
+                now_secs,
+            );
+        } else {
+            this.send(source, pipeline, now_secs);
+        }
         this
     }
 
@@ -328,6 +342,9 @@ impl SendCal {
         let elapsed = now_secs - self.started_secs;
         if elapsed.is_nan() || elapsed > self.timeout_secs() {
             let reason = match &self.mismatch {
+                None if pipeline.format() == Some(imulab_core::formats::FormatKind::XImu3Ascii) => {
+                    XIMU3_NO_PACKET.replace("nothing sent", "the packet was ignored")
+                }
                 Some(m) => format!(
                     "no matching Cal1:/Cal2: echo within {:.1} s ({m})",
                     self.timeout_secs()
@@ -343,7 +360,7 @@ impl SendCal {
             self.finish(SendCalState::NotConfirmed(reason), now_secs);
             return;
         }
-        if self.sends < MAX_SENDS
+        if (self.mismatch.is_none() || self.sends < MAX_SENDS)
             && now_secs - self.last_send_secs >= RESEND_AFTER_SECS
             && elapsed + RESEND_AFTER_SECS * 0.25 < self.timeout_secs()
         {
@@ -631,7 +648,8 @@ mod tests {
             panic!("{:?}", sc.state());
         };
         assert!(reason.contains("no Cal1:/Cal2: echo"), "{reason}");
-        assert_eq!(src.written.len(), MAX_SENDS as usize);
+        // Silence: resent every second through the 5 s timeout (at 0, 1, 2, 3 and 4 s).
+        assert_eq!(src.written.len(), 5);
         let t = sc.elapsed_secs().expect("finished");
         assert!(
             (DEFAULT_TIMEOUT_SECS..DEFAULT_TIMEOUT_SECS + 0.1).contains(&t),

@@ -184,10 +184,11 @@ impl LiveSession {
         }
     }
 
-    /// Handle a UI request; returns a file to save `(name, bytes)` when a recording stops.
+    /// Handle a UI request; returns the file to save (the CSV and its sidecar) when a recording
+    /// stops.
     /// [`LiveAction::ConnectSim`] and [`LiveAction::Close`] are the app's (they replace or drop
     /// the session) and are ignored here.
-    pub fn handle(&mut self, action: &LiveAction) -> Option<(String, Vec<u8>)> {
+    pub fn handle(&mut self, action: &LiveAction) -> Option<crate::saved_session::CsvWithSidecar> {
         match action {
             LiveAction::Disconnect => self.source.disconnect("disconnected by the user"),
             LiveAction::StartRecording => {
@@ -202,7 +203,13 @@ impl LiveSession {
                     journal.finish();
                 }
                 self.recordings += 1;
-                let bytes = rec.to_bytes(&self.source.name(), self.pipeline.calibration_in_force());
+                let file_name = format!("imulab-live-{}.csv", self.recordings);
+                let sidecar = rec.sidecar(
+                    &file_name,
+                    &self.source.name(),
+                    self.pipeline.calibration_in_force(),
+                    &self.pipeline,
+                );
                 self.note = Some(
                     if rec.samples().is_empty() && !rec.orientations().is_empty() {
                         format!("Recorded {} device orientations.", rec.len())
@@ -210,7 +217,11 @@ impl LiveSession {
                         format!("Recorded {} samples.", rec.len())
                     },
                 );
-                return Some((format!("imulab-live-{}.csv", self.recordings), bytes));
+                return Some(crate::saved_session::CsvWithSidecar {
+                    file_name,
+                    csv: rec.to_bytes(),
+                    sidecar,
+                });
             }
             LiveAction::ToggleConsole => self.show_console = !self.show_console,
             LiveAction::ClearConsole => self.pipeline.clear_console(),
@@ -248,6 +259,11 @@ impl LiveSession {
                 crate::platform::unix_time_ms(),
             );
         }
+    }
+
+    /// Show `note` in the live panel (where a saved recording went, or why it failed).
+    pub fn set_note(&mut self, note: String) {
+        self.note = Some(note);
     }
 
     /// The running recording's journal, if any.
@@ -343,6 +359,9 @@ impl LiveSession {
             .measured_rate_hz()
             .map_or_else(|| "– Hz".to_owned(), |r| format!("{r:.0} Hz"));
         let format = match self.pipeline.format() {
+            Some(FormatKind::MotionCal) if self.pipeline.raw_lines_are_si() => {
+                "MotionCal (Raw: with decimals: read as m/s², °/s, µT)"
+            }
             Some(FormatKind::MotionCal) => "MotionCal",
             Some(FormatKind::XioCsv) => "x-io CSV",
             Some(FormatKind::GenericCsv) => "CSV",
@@ -351,8 +370,13 @@ impl LiveSession {
             Some(FormatKind::AdafruitAhrs) => "Adafruit AHRS (orientation only)",
             None => "detecting format",
         };
+        // Lines without timestamps are timed at this rate (measured, unless fixed).
+        let timing = self
+            .pipeline
+            .timing_rate_hz()
+            .map_or_else(String::new, |r| format!(" · timed at {r:.0} Hz"));
         format!(
-            "{} · {} · {rate} · {} samples · {format}",
+            "{} · {} · {rate} · {} samples · {format}{timing}",
             self.source.name(),
             self.source.state().label(),
             self.pipeline.samples_total()

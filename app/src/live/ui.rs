@@ -41,6 +41,9 @@ pub const SEND_CAL_LABEL: &str = "Send Cal";
 /// Label of the Connect menu's x-IMU3 earth-frame choice.
 pub const XIMU3_FRAME_LABEL: &str = "x-IMU3 earth frame";
 
+/// Label of the Connect menu entry that opens the "Connect your board" window.
+pub const CONNECT_HELP_LABEL: &str = "Connect your board…";
+
 /// Start of the status bar's Send Cal result (`Send Cal: confirmed by the device's echo`).
 pub const SEND_CAL_RESULT_PREFIX: &str = "Send Cal: ";
 
@@ -71,18 +74,22 @@ pub fn connect_menu(
         ui.separator();
         ui.horizontal(|ui| {
             ui.label("Baud");
-            egui::ComboBox::from_id_salt("connect_baud")
-                .selected_text(form.baud.to_string())
-                .show_ui(ui, |ui| {
-                    for baud in BAUD_RATES {
-                        ui.selectable_value(&mut form.baud, baud, baud.to_string());
-                    }
-                });
+            // The value once: typed or dragged here, or picked from the list beside it.
             ui.add(
                 egui::DragValue::new(&mut form.baud)
                     .range(300..=4_000_000)
                     .speed(100.0),
             );
+            egui::ComboBox::from_id_salt("connect_baud")
+                .selected_text("")
+                .width(24.0)
+                .show_ui(ui, |ui| {
+                    for baud in BAUD_RATES {
+                        ui.selectable_value(&mut form.baud, baud, baud.to_string());
+                    }
+                })
+                .response
+                .on_hover_text("Common baud rates");
         });
         if available.web_serial || !available.serial {
             let button = ui.add_enabled(available.web_serial, egui::Button::new(WEB_SERIAL_LABEL));
@@ -217,7 +224,73 @@ pub fn connect_menu(
                 ui.close();
             }
         }
+        ui.separator();
+        if ui
+            .button(CONNECT_HELP_LABEL)
+            .on_hover_text("The line formats a board must print, and what works unchanged")
+            .clicked()
+        {
+            ui.ctx()
+                .data_mut(|d| d.insert_temp(connect_help_id(), true));
+            ui.close();
+        }
     });
+    connect_help_window(ui.ctx());
+}
+
+fn connect_help_id() -> egui::Id {
+    egui::Id::unique("connect_your_board_window")
+}
+
+/// The "Connect your board" window (opened from the Connect menu): the essentials of
+/// `docs/connect.md`, the full page in the repository.
+fn connect_help_window(ctx: &egui::Context) {
+    let mut open = ctx.data(|d| d.get_temp::<bool>(connect_help_id()).unwrap_or(false));
+    if !open {
+        return;
+    }
+    egui::Window::new("Connect your board")
+        .open(&mut open)
+        .default_width(460.0)
+        .vscroll(true)
+        .show(ctx, |ui| {
+            ui.label(
+                "imulab reads lines of text (serial at 115200 baud by default, WebSocket, UDP) \
+                 and detects the protocol from them. Simplest for a board of your own: one \
+                 MotionCal Raw: line per sample, nine integers (accelerometer 1/8192 g, \
+                 gyroscope 1/16 °/s, magnetometer 0.1 µT):",
+            );
+            for line in [
+                "Raw:8192,0,-8192,16,-32,160,100,-250,400",
+                "Uni:9.61,0.00,0.00,0.0175,0.0000,0.0000,10.05,0.00,0.00   (m/s², rad/s, µT)",
+                "Orientation: 180.00, 0.00, 0.00   (heading, pitch, roll, degrees)",
+                "Quaternion: 1.0000, 0.0000, 0.0000, 0.0000",
+                "I,1002500,1.0000,2.0000,3.0000,0.1000,0.2000,0.9000   (x-IMU3 ASCII)",
+                "Time (s),Gyroscope X (deg/s),…,Magnetometer Z (uT)   (a CSV header)",
+            ] {
+                ui.label(egui::RichText::new(line).monospace());
+            }
+            ui.label(
+                "Lines without timestamps are timed at the rate they arrive at (measured over \
+                 a few seconds). Raw: lines with decimals, as Adafruit_AHRS's \
+                 calibrated_orientation prints them, are read as m/s², °/s and µT.",
+            );
+            ui.label(
+                "Work unchanged: Adafruit_AHRS calibration.ino (with \
+                 Adafruit_Sensor_Calibration), PJRC NXPMotionSense CalibrateSensors, the \
+                 Adafruit_AHRS fusion examples (orientation only), x-io x-IMU3 in ASCII mode. \
+                 firmware/arduino/imulab_raw/imulab_raw.ino is a minimal sketch.",
+            );
+            ui.label(
+                "Send Cal writes MotionCal's 68-byte packet; the board confirms it by printing \
+                 Cal1: (10 numbers, 3 decimals) and Cal2: (9 numbers, 4 decimals).",
+            );
+            ui.weak(
+                "The full page, with the packet's bytes and troubleshooting: docs/connect.md \
+                 in imulab's repository.",
+            );
+        });
+    ctx.data_mut(|d| d.insert_temp(connect_help_id(), open));
 }
 
 impl LiveSession {
@@ -327,8 +400,9 @@ impl LiveSession {
                         if ui
                             .button(RECORD_LABEL)
                             .on_hover_text(
-                                "Record the live samples; Stop saves them as x-io CSV with the \
-                                 calibration in force noted (open the file to replay it)",
+                                "Record the live samples; Stop saves them as x-io CSV (header on \
+                                 line 1) and a sidecar FILE.csv.json with the source and the \
+                                 calibration in force (open the CSV to replay it)",
                             )
                             .clicked()
                         {
@@ -339,7 +413,9 @@ impl LiveSession {
                 let console = format!("{CONSOLE_LABEL} ({})", self.pipeline().unknown_lines());
                 if ui
                     .selectable_label(self.show_console, console)
-                    .on_hover_text("Lines the parser did not understand")
+                    .on_hover_text(
+                        "Lines the parser did not understand (and the Send Cal echo, marked used)",
+                    )
                     .clicked()
                 {
                     actions.push(Action::Live(LiveAction::ToggleConsole));
@@ -386,6 +462,10 @@ impl LiveSession {
     }
 
     fn sim_settings(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        ui.label(
+            "The simulated device moves by itself (a scripted tumble through every direction): \
+             there is nothing to turn by hand. Motion sets how fast it turns.",
+        );
         let c = &mut self.sim_edit;
         egui::Grid::new("sim_settings")
             .num_columns(2)
@@ -476,7 +556,8 @@ impl LiveSession {
                 ui.horizontal(|ui| {
                     ui.strong("Serial console");
                     ui.weak(format!(
-                        "lines the parser did not understand · {} in all, the last {} kept",
+                        "lines not used as data (the Send Cal echo marked used) · {} not \
+                         understood in all, the last {} lines kept",
                         self.pipeline().unknown_lines(),
                         self.pipeline().console().len()
                     ));
@@ -491,10 +572,13 @@ impl LiveSession {
                     .auto_shrink([false, false])
                     .show_rows(ui, row_height, console.len(), |ui, rows| {
                         for line in console.iter().skip(rows.start).take(rows.len()) {
-                            ui.label(
-                                egui::RichText::new(format!("{:>6}  {}", line.line_no, line.text))
-                                    .monospace(),
-                            );
+                            let text = match line.used {
+                                Some(why) => {
+                                    format!("{:>6}  {}   (used: {why})", line.line_no, line.text)
+                                }
+                                None => format!("{:>6}  {}", line.line_no, line.text),
+                            };
+                            ui.label(egui::RichText::new(text).monospace());
                         }
                     });
             });

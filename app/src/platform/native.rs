@@ -179,7 +179,9 @@ fn load_file(path: &Path, worker: &Background, ctx: &egui::Context) {
         worker.report_progress(&name, fraction);
         ctx.request_repaint();
     }) {
-        Ok(parser) => crate::loader::finish_outcome(parser, name),
+        Ok(parser) => {
+            crate::loader::with_sidecar_beside(crate::loader::finish_outcome(parser, name), path)
+        }
         Err(message) => Outcome::Failed {
             name: Some(name),
             message,
@@ -277,6 +279,66 @@ pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option
         ctx.request_repaint();
     })
     .map(|()| background)
+}
+
+/// "Save…" of a CSV file imulab wrote (a live recording, a saved session): ask where, then
+/// write the CSV there and its sidecar beside it
+/// ([`sidecar_name`](crate::saved_session::sidecar_name)), on a background thread. The handle
+/// reports [`Outcome::Saved`] with both paths, or [`Outcome::Failed`].
+pub fn save_with_sidecar(
+    ctx: &egui::Context,
+    files: crate::saved_session::CsvWithSidecar,
+) -> Option<Background> {
+    let background = Background::default();
+    let worker = background.clone();
+    let ctx = ctx.clone();
+    spawn("imulab-save", move || {
+        let name = files.file_name.clone();
+        let outcome = if file_chooser_available() {
+            rfd::FileDialog::new()
+                .set_title("Save")
+                .set_file_name(&name)
+                .save_file()
+                .map_or(Outcome::Cancelled, |path| write_with_sidecar(&path, &files))
+        } else {
+            Outcome::Failed {
+                name: Some(name),
+                message: "no file chooser is available on this desktop (it needs \
+                          xdg-desktop-portal on the session D-Bus); `imulab record` writes a \
+                          recording from the command line"
+                    .to_owned(),
+            }
+        };
+        worker.finish(outcome);
+        ctx.request_repaint();
+    })
+    .map(|()| background)
+}
+
+/// Write `files` to `path` and its sidecar beside it.
+pub fn write_with_sidecar(path: &Path, files: &crate::saved_session::CsvWithSidecar) -> Outcome {
+    let saved_as = file_name(path);
+    let beside = path.with_file_name(crate::saved_session::sidecar_name(&saved_as));
+    let written = std::fs::write(path, &files.csv)
+        .map_err(|e| format!("{}: {e}", path.display()))
+        .and_then(|()| {
+            std::fs::write(&beside, files.sidecar_json(&saved_as))
+                .map_err(|e| format!("{} (the CSV was saved): {e}", beside.display()))
+        });
+    match written {
+        Ok(()) => Outcome::Saved {
+            name: saved_as,
+            message: format!(
+                "saved to {}, its sidecar {} beside it",
+                path.display(),
+                file_name(&beside)
+            ),
+        },
+        Err(message) => Outcome::Failed {
+            name: Some(saved_as),
+            message,
+        },
+    }
 }
 
 /// Milliseconds since the Unix epoch (UTC), for the journal's times (0 if the clock is before

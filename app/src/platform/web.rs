@@ -131,6 +131,33 @@ pub fn save_file(_ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Optio
     None
 }
 
+/// "Save…" of a CSV file imulab wrote (a live recording, a saved session): two downloads, the
+/// CSV and its sidecar ([`sidecar_name`](crate::saved_session::sidecar_name)); a browser saves
+/// one file per download. The handle reports [`Outcome::Saved`] or [`Outcome::Failed`] at once.
+pub fn save_with_sidecar(
+    _ctx: &egui::Context,
+    files: crate::saved_session::CsvWithSidecar,
+) -> Option<Background> {
+    let name = files.file_name.clone();
+    let sidecar = crate::saved_session::sidecar_name(&name);
+    let background = Background::default();
+    background.finish(
+        match download(&name, &files.csv)
+            .and_then(|()| download(&sidecar, files.sidecar_json(&name).as_bytes()))
+        {
+            Ok(()) => Outcome::Saved {
+                message: format!("downloaded {name} and its sidecar {sidecar}"),
+                name,
+            },
+            Err(e) => Outcome::Failed {
+                name: Some(name),
+                message: format!("the download failed: {e:?}"),
+            },
+        },
+    );
+    Some(background)
+}
+
 fn download(file_name: &str, bytes: &[u8]) -> Result<(), wasm_bindgen::JsValue> {
     use wasm_bindgen::JsCast as _;
     let window = web_sys::window().ok_or("no window")?;

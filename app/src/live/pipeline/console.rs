@@ -1,5 +1,7 @@
-//! The serial console: the lines the parser did not use, escaped and bounded, and the parser
-//! restarted when it found no format in a stream (a wrong baud rate that is then fixed).
+//! The serial console: the lines the parser did not use as data, escaped and bounded (the
+//! device's `Cal1:`/`Cal2:` echo among them, marked as used: it is what confirms Send Cal),
+//! and the parser restarted when it found no format in a stream (a wrong baud rate that is
+//! then fixed).
 
 // Bytes from any device reach this module: no indexing; tests may index.
 #![cfg_attr(not(test), warn(clippy::indexing_slicing))]
@@ -21,13 +23,19 @@ pub const PARTIAL_LINE_MAX_BYTES: usize = 1024;
 /// cannot read as any format) is restarted at once.
 pub const RESTART_DETECTION_AFTER_LINES: u64 = 900;
 
-/// A line the parser did not understand, for the serial console.
+/// What the console says of a `Cal1:`/`Cal2:` line: Send Cal reads it as the device's echo.
+pub const USED_SEND_CAL_ECHO: &str = "Send Cal echo";
+
+/// A line the parser did not use as data, for the serial console.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ConsoleLine {
     /// Line number since connecting, 1-based.
     pub line_no: u64,
     /// The text, non-printable bytes escaped, at most [`CONSOLE_LINE_MAX_CHARS`] characters.
     pub text: String,
+    /// What used the line, when something did ([`USED_SEND_CAL_ECHO`]); `None`: not
+    /// understood.
+    pub used: Option<&'static str>,
 }
 
 impl LivePipeline {
@@ -51,18 +59,22 @@ impl LivePipeline {
         let line = std::mem::take(&mut self.partial);
         let overflow = std::mem::replace(&mut self.partial_overflow, false);
         if !line.trim_ascii().is_empty() && (overflow || !understood) {
-            self.unknown_lines += 1;
+            let trimmed = line.trim_ascii();
+            let used = (!overflow
+                && (trimmed.starts_with(b"Cal1:") || trimmed.starts_with(b"Cal2:")))
+            .then_some(USED_SEND_CAL_ECHO);
+            if used.is_none() {
+                self.unknown_lines += 1;
+            }
             let mut text = escape_line(&line);
             if overflow && !text.ends_with('…') {
                 text.push('…');
             }
-            self.console.push_back(ConsoleLine {
+            self.push_console(ConsoleLine {
                 line_no: self.line_no,
                 text,
+                used,
             });
-            while self.console.len() > self.options.console_lines.max(1) {
-                self.console.pop_front();
-            }
         }
         self.partial = line;
         self.partial.clear();
@@ -75,7 +87,16 @@ impl LivePipeline {
         }
     }
 
-    /// The console (lines the parser did not understand), oldest first.
+    /// Add a line to the console, dropping the oldest beyond its length.
+    pub(super) fn push_console(&mut self, line: ConsoleLine) {
+        self.console.push_back(line);
+        while self.console.len() > self.options.console_lines.max(1) {
+            self.console.pop_front();
+        }
+    }
+
+    /// The console (lines the parser did not use as data, see [`ConsoleLine::used`]), oldest
+    /// first.
     pub fn console(&self) -> &VecDeque<ConsoleLine> {
         &self.console
     }

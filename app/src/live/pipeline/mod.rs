@@ -1,11 +1,20 @@
 //! The live pipeline: bytes in any chunking → core's [`StreamParser`] (format auto-detected)
 //! → samples in a bounded history, fused orientation (the filters of the app's
-//! [`FilterChoice`], Mahony by default, the calibration in force applied to the magnetometer;
-//! the ghost filters' orientations and a bounded [`TracePoint`] history for the plots), the live calibration buffer (core [`LiveBuffer`]) and a
-//! bounded console of the lines the parser does not understand.
+//! [`FilterChoice`], imulab's own filter by default, the calibration in force applied to the
+//! magnetometer; the ghost filters' orientations and a bounded [`TracePoint`] history for the
+//! plots), the live calibration buffer (core [`LiveBuffer`]) and a bounded console of the
+//! lines the parser does not use (and of the protocol's lines it used that a user wants to
+//! see, such as the `Cal1:`/`Cal2:` echo, marked as used).
+//!
+//! # Timing
+//! Samples without timestamps (`Raw:` lines, a CSV without a time column) are timed at the
+//! rate they arrive at, measured robustly over seconds (`pipeline/rate.rs`), unless a
+//! rate is fixed ([`PipelineOptions::assumed_rate_hz`]: the simulator's, `imulab record
+//! --rate-hz`).
 //!
 //! # Which orientation is shown
-//! - Sensor streams (`MotionCal`, CSV, x-IMU3 `I`/`M` only): the Mahony fusion of the samples.
+//! - Sensor streams (`MotionCal`, CSV, x-IMU3 `I`/`M` only): the fusion of the samples by the
+//!   primary filter of the [`FilterChoice`].
 //! - Devices that report their own orientation (x-IMU3 `Q`/`R`/`A`/`L`/`E`, Adafruit
 //!   `Orientation:`/`Quaternion:` lines; core's [`DeviceOrientation`], `earth_from_body` NED):
 //!   **the device's orientation wins**, shown as it is, never fused. It is used while one has
@@ -34,6 +43,7 @@ mod baud;
 mod console;
 mod device_orientation;
 mod plots;
+mod rate;
 
 use std::collections::VecDeque;
 
@@ -47,6 +57,7 @@ use crate::orientation::{FilterBank, FilterChoice, TracePoint};
 pub use baud::{BAUD_MIN_BYTES_WITHOUT_DATA, BAUD_WINDOW_BYTES};
 pub use console::{
     CONSOLE_LINE_MAX_CHARS, ConsoleLine, PARTIAL_LINE_MAX_BYTES, RESTART_DETECTION_AFTER_LINES,
+    USED_SEND_CAL_ECHO,
 };
 pub use device_orientation::{DEVICE_ORIENTATION_HOLD_SECS, ShownOrientation};
 
@@ -58,14 +69,20 @@ pub const TRACE_MAX_POINTS: usize = 60_000;
 /// Hard cap on the history, samples (10 minutes at 1 kHz).
 pub const HISTORY_MAX_SAMPLES: usize = 600_000;
 
+/// The console line that says `Raw:` lines are read as calibrated SI values.
+pub const RAW_SI_NOTE: &str = "These Raw: lines have decimals, as Adafruit_AHRS's \
+    calibrated_orientation prints them: read as calibrated m/s², °/s and µT, not as MotionCal's \
+    integer counts.";
+
 /// Window of the measured arrival rate, seconds.
 const RATE_WINDOW_SECS: f64 = 2.0;
 
 /// Options of a [`LivePipeline`], each with its unit and default.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PipelineOptions {
-    /// Rate assumed for protocols without timestamps (`MotionCal` lines), Hz. Default `None`
-    /// (the parser's default, 100 Hz).
+    /// Rate of the samples of protocols without timestamps (`MotionCal` lines, a CSV without
+    /// a time column), Hz: they are timed at it. Default `None`: measured from their arrival
+    /// (the median of seconds-long windows, see `pipeline/rate.rs`; 100 Hz until measured).
     pub assumed_rate_hz: Option<f64>,
     /// History length, seconds of the stream (measured rate, else the assumed rate, else
     /// 100 Hz), capped at [`HISTORY_MAX_SAMPLES`]. Default 600 (10 minutes).
@@ -138,6 +155,8 @@ pub struct LivePipeline {
     samples_total: u64,
     /// `(now_secs, samples_total, orientations_total)` over the last [`RATE_WINDOW_SECS`].
     arrivals: VecDeque<(f64, u64, u64)>,
+    /// Times samples without timestamps by their arrival rate.
+    clock: rate::ArrivalClock,
     /// The latest device orientation and the app time it arrived.
     device_orientation: Option<(DeviceOrientation, f64)>,
     orientations_total: u64,
@@ -149,6 +168,8 @@ pub struct LivePipeline {
     recent_bytes: VecDeque<u8>,
     /// Bytes since the last line the parser understood.
     bytes_since_understood: u64,
+    /// The console said that the `Raw:` lines are read as calibrated SI values.
+    raw_si_noted: bool,
 }
 
 impl LivePipeline {
@@ -173,12 +194,14 @@ impl LivePipeline {
             fixed_calibration: None,
             samples_total: 0,
             arrivals: VecDeque::new(),
+            clock: rate::ArrivalClock::default(),
             device_orientation: None,
             orientations_total: 0,
             new_orientations: Vec::new(),
             now_secs: 0.0,
             recent_bytes: VecDeque::with_capacity(BAUD_WINDOW_BYTES),
             bytes_since_understood: 0,
+            raw_si_noted: false,
             options,
         }
     }
@@ -216,6 +239,7 @@ impl LivePipeline {
                 // Taken line by line, so samples and device orientations keep their order.
                 self.take_parsed();
                 self.end_line(understood);
+                self.note_raw_si();
             }
         }
         self.take_parsed();
@@ -229,6 +253,25 @@ impl LivePipeline {
         usize::try_from(self.samples_total - before).unwrap_or(usize::MAX)
     }
 
+    /// Say once in the console that the `Raw:` lines are read as calibrated SI values.
+    fn note_raw_si(&mut self) {
+        if self.raw_si_noted || !self.parser.raw_lines_are_si() {
+            return;
+        }
+        self.raw_si_noted = true;
+        self.push_console(ConsoleLine {
+            line_no: self.line_no,
+            text: RAW_SI_NOTE.to_owned(),
+            used: Some("imulab"),
+        });
+    }
+
+    /// Whether the `Raw:` lines are read as calibrated SI values (m/s², °/s, µT) rather than
+    /// MotionCal's counts (see core's [`StreamParser::raw_lines_are_si`]).
+    pub fn raw_lines_are_si(&self) -> bool {
+        self.parser.raw_lines_are_si()
+    }
+
     /// Move the parser's samples and device orientations into the pipeline.
     fn take_parsed(&mut self) {
         self.take_device_orientations();
@@ -237,7 +280,12 @@ impl LivePipeline {
         }
     }
 
-    fn push_sample(&mut self, sample: ImuSample) {
+    fn push_sample(&mut self, mut sample: ImuSample) {
+        if self.options.assumed_rate_hz.is_none() && self.parser.has_timestamps() == Some(false) {
+            sample.time_secs = self
+                .clock
+                .next_time_secs(imulab_core::formats::DEFAULT_ASSUMED_RATE_HZ);
+        }
         if let Some(m) = sample.mag_ut
             && self.buffer.push(m)
         {
@@ -293,6 +341,7 @@ impl LivePipeline {
         if !now_secs.is_finite() {
             return;
         }
+        self.clock.note(now_secs, self.samples_total);
         self.arrivals
             .push_back((now_secs, self.samples_total, self.orientations_total));
         while self
@@ -381,6 +430,21 @@ impl LivePipeline {
         (dt >= 0.5).then(|| (n1 - n0) as f64 / dt)
     }
 
+    /// The rate samples without timestamps are timed at, Hz: the fixed
+    /// [`PipelineOptions::assumed_rate_hz`], else the rate measured from their arrival
+    /// (`pipeline/rate.rs`), else 100 Hz. `None` for a stream with its own timestamps.
+    pub fn timing_rate_hz(&self) -> Option<f64> {
+        if self.parser.has_timestamps() != Some(false) {
+            return None;
+        }
+        Some(
+            self.options
+                .assumed_rate_hz
+                .or_else(|| self.clock.rate_hz())
+                .unwrap_or(imulab_core::formats::DEFAULT_ASSUMED_RATE_HZ),
+        )
+    }
+
     /// The detected format, once known.
     pub fn format(&self) -> Option<FormatKind> {
         self.parser.format()
@@ -454,6 +518,7 @@ impl LivePipeline {
 fn new_parser(assumed_rate_hz: Option<f64>) -> StreamParser {
     StreamParser::new(ParseOptions {
         assumed_rate_hz,
+        live: true,
         ..ParseOptions::default()
     })
 }
