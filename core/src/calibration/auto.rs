@@ -216,11 +216,11 @@ pub fn calibrate(
             cap = FitModel::Four;
             let _ = write!(
                 reason,
-                " Gaps above 60 %: only the 4-element fit is trustworthy."
+                " Sphere-fit gaps above 60 %: only the 4-element fit is trustworthy."
             );
         } else if gaps > 35.0 && cap == FitModel::Ten {
             cap = FitModel::Seven;
-            let _ = write!(reason, " Gaps above 35 %: at most 7 elements.");
+            let _ = write!(reason, " Sphere-fit gaps above 35 %: at most 7 elements.");
         }
         let e4 = four_cal.fit_error_percent;
         let mut choice = FitModel::Four;
@@ -255,7 +255,7 @@ pub fn calibrate(
         }
         let _ = write!(
             reason,
-            " Chose {} elements/model '{}' (fit error {best_e:.2} %; simpler models are kept unless a richer one lowers the fit error by 10 % or more).",
+            " Chose {} elements/model '{}' (algebraic fit error {best_e:.2} % before refinement; simpler models are kept unless a richer one lowers it by 10 % or more).",
             choice.parameter_count(),
             choice.as_str()
         );
@@ -269,7 +269,7 @@ pub fn calibrate(
         ModelChoice::Auto => {
             let _ = write!(
                 reason,
-                "{n} readings (NXP needs 40/100/150 for 4/7/10 elements); coverage gaps {gaps:.0} %."
+                "{n} readings (NXP needs 40/100/150 for 4/7/10 elements); before choosing, the 4-element sphere fit leaves {gaps:.1} % of the sphere as gaps (the chosen fit's own gaps are reported with it)."
             );
             if n < NXP_MIN_COUNTS[0] {
                 warnings.push(format!(
@@ -406,7 +406,7 @@ pub fn calibrate(
     }
     if cov.gaps_percent > 15.0 {
         warnings.push(format!(
-            "coverage gaps {:.0} % (MotionCal wants < 15 %): rotate through the missing orientations",
+            "coverage gaps {:.1} % (MotionCal wants < 15 %): rotate through the missing orientations",
             cov.gaps_percent
         ));
     }
