@@ -246,15 +246,21 @@ pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option
     let background = Background::default();
     let worker = background.clone();
     let ctx = ctx.clone();
+    let name = file_name.to_owned();
     let file_name = file_name.to_owned();
-    spawn("imulab-save", move || {
+    let started = spawn("imulab-save", move || {
         if !file_chooser_available() {
+            let message = "no file chooser is available on this desktop (it needs \
+                           xdg-desktop-portal on the session D-Bus); `imulab calibrate FILE \
+                           --export FORMAT --out PATH` writes the same files"
+                .to_owned();
+            super::report_save(super::SaveReport::Failed {
+                name: file_name.clone(),
+                message: message.clone(),
+            });
             worker.finish(Outcome::Failed {
                 name: Some(file_name),
-                message: "no file chooser is available on this desktop (it needs \
-                          xdg-desktop-portal on the session D-Bus); `imulab calibrate FILE \
-                          --export FORMAT --out PATH` writes the same files"
-                    .to_owned(),
+                message,
             });
             ctx.request_repaint();
             return;
@@ -265,18 +271,40 @@ pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option
             .save_file();
         let outcome = match picked {
             Some(path) => match std::fs::write(&path, &bytes) {
-                Ok(()) => Outcome::Cancelled,
-                Err(e) => Outcome::Failed {
-                    name: Some(file_name),
-                    message: format!("{}: {e}", path.display()),
-                },
+                Ok(()) => {
+                    super::report_save(super::SaveReport::Written {
+                        name: file_name,
+                        path: path.display().to_string(),
+                    });
+                    Outcome::Cancelled
+                }
+                Err(e) => {
+                    let message = format!("{}: {e}", path.display());
+                    super::report_save(super::SaveReport::Failed {
+                        name: file_name.clone(),
+                        message: message.clone(),
+                    });
+                    Outcome::Failed {
+                        name: Some(file_name),
+                        message,
+                    }
+                }
             },
-            None => Outcome::Cancelled,
+            None => {
+                super::report_save(super::SaveReport::Cancelled { name: file_name });
+                Outcome::Cancelled
+            }
         };
         worker.finish(outcome);
         ctx.request_repaint();
-    })
-    .map(|()| background)
+    });
+    if started.is_none() {
+        super::report_save(super::SaveReport::Failed {
+            name,
+            message: "the save could not start (no thread)".to_owned(),
+        });
+    }
+    started.map(|()| background)
 }
 
 /// Milliseconds since the Unix epoch (UTC), for the journal's times (0 if the clock is before

@@ -125,8 +125,17 @@ pub fn file_name(path: &Path) -> String {
     reason = "same signature as the native version, which moves the bytes to a thread"
 )]
 pub fn save_file(_ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option<Background> {
-    if let Err(e) = download(file_name, &bytes) {
-        log::error!("cannot download {file_name}: {e:?}");
+    match download(file_name, &bytes) {
+        Ok(()) => super::report_save(super::SaveReport::Downloaded {
+            name: file_name.to_owned(),
+        }),
+        Err(e) => {
+            log::error!("cannot download {file_name}: {e:?}");
+            super::report_save(super::SaveReport::Failed {
+                name: file_name.to_owned(),
+                message: format!("the browser refused the download ({e:?})"),
+            });
+        }
     }
     None
 }
