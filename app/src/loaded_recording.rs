@@ -48,6 +48,7 @@ impl LoadedRecording {
         let end_secs = samples.last().map_or(0.0, |s| s.time_secs);
         let duration_secs = (end_secs - start_secs).max(0.0);
         let rate_hz = recording.rate_hz();
+        let mag_is_scaled = recording.mag_is_scaled();
         let points_ut = samples
             .iter()
             .filter_map(|s| s.mag_ut.as_ref().map(convert::vec_to_glam))
@@ -68,6 +69,7 @@ impl LoadedRecording {
             cloud: PointCloud {
                 points_ut,
                 generation,
+                counts: !mag_is_scaled,
                 ..PointCloud::default()
             },
             mag_calibration: None,

@@ -12,8 +12,9 @@ pub fn ui(
     ui.horizontal(|ui| {
         ui.strong("Magnetometer");
         ui.weak(format!(
-            "{} samples · µT · body frame",
-            cloud.points_ut.len()
+            "{} samples · {} · body frame",
+            cloud.points_ut.len(),
+            cloud.unit()
         ));
     });
     view.ui(ui, cloud, highlight_ut);

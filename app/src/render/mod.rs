@@ -70,9 +70,17 @@ pub struct PointCloud {
     pub scalar_legend: Option<(String, String)>,
     /// Increment whenever `points_ut` or `scalars` change.
     pub generation: u64,
+    /// The points are raw counts of unknown scale, not µT (a headerless dump): the view's
+    /// labels say "counts" then.
+    pub counts: bool,
 }
 
 impl PointCloud {
+    /// The unit of the points for labels: `"µT"` or `"counts"`.
+    pub fn unit(&self) -> &'static str {
+        if self.counts { "counts" } else { "µT" }
+    }
+
     /// Replace the points (dropping any scalars) and bump the generation.
     pub fn set_points(&mut self, points_ut: Vec<glam::Vec3>) {
         self.points_ut = points_ut;

@@ -15,6 +15,7 @@ impl PointCloudView {
         clip_from_world: &Mat4,
         axis_length: f32,
         highlight: Option<Vec3>,
+        unit: &str,
     ) {
         if !self.settings.show_labels {
             return;
@@ -40,7 +41,7 @@ impl PointCloudView {
                 label(
                     painter,
                     at,
-                    &format!("r = {:.1} µT", s.radius),
+                    &format!("r = {:.1} {unit}", s.radius),
                     13.0,
                     egui::Color32::from_gray(210),
                 );
@@ -61,7 +62,7 @@ impl PointCloudView {
                 } else {
                     above
                 },
-                &format!("|B| = {:.1} µT", h.length()),
+                &format!("|B| = {:.1} {unit}", h.length()),
                 12.0,
                 egui::Color32::from_rgb(255, 225, 140),
             );
@@ -75,7 +76,7 @@ impl PointCloudView {
                 String::new()
             };
             format!(
-                "{} points{drawn} · centre ({:.1}, {:.1}, {:.1}) µT",
+                "{} points{drawn} · centre ({:.1}, {:.1}, {:.1}) {unit}",
                 s.count, s.centre.x, s.centre.y, s.centre.z
             )
         };

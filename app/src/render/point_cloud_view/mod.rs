@@ -384,7 +384,14 @@ impl PointCloudView {
             } else {
                 self.placeholder(&painter, rect, &clip_from_world, highlight);
             }
-            self.labels(&painter, rect, &clip_from_world, axis_length, highlight);
+            self.labels(
+                &painter,
+                rect,
+                &clip_from_world,
+                axis_length,
+                highlight,
+                cloud.unit(),
+            );
             paint_overlay_2d(&painter, rect, &clip_from_world, overlay, self.gl.is_none());
             hint(
                 &painter,
