@@ -13,8 +13,9 @@ use imulab_app::calibrate::numbers::{
 };
 use imulab_app::calibrate::state::ModelSel;
 use imulab_app::calibrate::{
-    APPLY_LABEL, COPY_C_HEADER_LABEL, CalibrateContext, CalibrateMode, EXCLUDE_LABEL,
-    LOAD_DEMO_LABEL, NO_MAG_MESSAGE, OUTLIER_SLIDER_LABEL, RESTORE_LABEL, USE_RAW_LABEL,
+    APPLY_LABEL, COPY_C_HEADER_LABEL, CalibrateContext, CalibrateMode, CalibrateSource,
+    EXCLUDE_LABEL, LOAD_DEMO_LABEL, NO_MAG_MESSAGE, OUTLIER_SLIDER_LABEL, RESTORE_LABEL,
+    USE_RAW_LABEL,
 };
 use imulab_app::loaded_recording::LoadedRecording;
 use imulab_app::panels::Action;
@@ -75,8 +76,8 @@ fn calibrate_mode_shows_the_cores_numbers_near_the_simulators_truth() {
         h.get_by_label(&soft_iron_row_text(cal, row));
     }
     h.get_by_label(&field_text(cal, "µT"));
-    h.get_by_label(&fit_error_text(cal));
-    h.get_by_label(&samples_used_text(cal, n));
+    h.get_by_label(&fit_error_text(cal.fit_error_percent));
+    h.get_by_label(&samples_used_text(cal.samples_used, n));
     h.get_by_label("m_cal = soft_iron · (m_raw − hard_iron)");
     // And it is near the simulator's truth.
     let truth = imulab_core::sim::demo_config();
@@ -156,6 +157,7 @@ fn direct(loaded: Option<LoadedRecording>) -> Harness<'static, Direct> {
                     recording: d.loaded.as_ref(),
                     playback_time_secs: 10.0,
                     earth_from_body: UnitQuaternion::identity(),
+                    source: CalibrateSource::Recording,
                     actions: &mut d.actions,
                 };
                 d.mode.ui(ui, &mut ctx);
@@ -369,7 +371,7 @@ fn a_known_field_strength_scales_the_soft_iron() {
     {
         let opts = h.state_mut().mode.options_mut();
         opts.known_field = true;
-        opts.field_strength = 49.0;
+        opts.field_strength = Some(49.0);
     }
     h.run_steps(3);
     let cal = h.state().mode.report().expect("fit").calibration.clone();
@@ -510,6 +512,7 @@ fn a_small_window_still_lays_out_without_panicking() {
                     recording: d.loaded.as_ref(),
                     playback_time_secs: 1e9,
                     earth_from_body: UnitQuaternion::identity(),
+                    source: CalibrateSource::Recording,
                     actions: &mut d.actions,
                 };
                 d.mode.ui(ui, &mut ctx);

@@ -31,6 +31,24 @@ fn calibrate_mode_fits_the_live_samples_and_applies_to_the_live_stream() {
     });
     h.run_steps(10);
     h.get_by_label_contains("Calibrating a snapshot of");
+    // The simulator is not turned by hand: the guidance says it moves by itself, with no
+    // "turn the device" pose, and the Send Cal verdict follows the figures shown.
+    assert!(h.query_by_label("Where to turn next").is_none());
+    h.get_by_label("What is missing");
+    assert!(h.query_by_label_contains("side points along").is_none());
+    let figures = h
+        .state()
+        .calibrate_mode()
+        .figures()
+        .expect("figures")
+        .clone();
+    if figures.coverage.region_counts.iter().any(|c| *c < 3) {
+        h.get_by_label_contains("turns by itself");
+    }
+    h.get_by_label_contains(&imulab_app::calibrate::numbers::gaps_text(
+        figures.coverage.gaps_percent,
+    ));
+    h.get_by_label(imulab_app::calibrate::coverage::send_cal_verdict(&figures));
     let truth = h
         .state()
         .live()

@@ -67,6 +67,7 @@ impl ImulabApp {
                     recording,
                     playback_time_secs: time_secs,
                     earth_from_body: self.current_earth_from_body(),
+                    source: crate::calibrate::CalibrateSource::of_live(self.live.as_ref()),
                     actions,
                 };
                 self.calibrate.ui(ui, &mut ctx);

@@ -6,13 +6,12 @@
 //! `sin(latitude)` (`z` up) down, with the two polar caps stretched a little so they can be
 //! seen.
 
-use imulab_core::calibration::{
-    CalibrationReport, Coverage, SEND_CAL_ENABLE, SendCalThresholds, sphere_region,
-};
+use imulab_core::calibration::{Coverage, SEND_CAL_ENABLE, SendCalThresholds, sphere_region};
 use nalgebra::{UnitQuaternion, Vector3};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 
+use super::numbers::{Figures, fit_error_text, fmt_percent};
 use crate::render::Overlay;
 
 /// Latitudes (radians) of `MotionCal`'s region band edges.
@@ -223,28 +222,29 @@ pub struct Metric {
     pub limit_percent: f64,
 }
 
-/// The four Send Cal metrics of a report.
-pub fn metrics(report: &CalibrationReport) -> [Metric; 4] {
+/// The four Send Cal metrics of a fit's figures.
+pub fn metrics(figures: &Figures) -> [Metric; 4] {
     let t: SendCalThresholds = SEND_CAL_ENABLE;
+    let c = &figures.coverage;
     [
         Metric {
             name: "gaps",
-            value_percent: report.coverage.gaps_percent,
+            value_percent: c.gaps_percent,
             limit_percent: t.gaps_percent,
         },
         Metric {
             name: "variance",
-            value_percent: report.coverage.variance_percent,
+            value_percent: c.variance_percent,
             limit_percent: t.variance_percent,
         },
         Metric {
             name: "wobble",
-            value_percent: report.coverage.wobble_percent,
+            value_percent: c.wobble_percent,
             limit_percent: t.wobble_percent,
         },
         Metric {
             name: "fit error",
-            value_percent: report.calibration.fit_error_percent,
+            value_percent: figures.fit_error_percent,
             limit_percent: t.fit_error_percent,
         },
     ]
@@ -261,17 +261,36 @@ pub fn metric_color(value: f64, limit: f64) -> egui::Color32 {
     }
 }
 
-/// Text of a metric row, e.g. `"gaps 12.3 % (< 15 %)"`.
+/// Text of a metric row, e.g. `"gaps 12.3 % (< 15 %)"`: each metric through the one formatter
+/// of its figure (the same text as everywhere else).
 pub fn metric_text(m: &Metric) -> String {
-    format!(
-        "{} {:.1} % (< {} %)",
-        m.name, m.value_percent, m.limit_percent
-    )
+    let value = if m.name == "fit error" {
+        fit_error_text(m.value_percent)
+    } else {
+        format!("{} {}", m.name, fmt_percent(m.value_percent))
+    };
+    format!("{value} (< {} %)", m.limit_percent)
 }
 
+/// The Send Cal verdict, from the same figures as the bars above it.
+pub fn send_cal_verdict(figures: &Figures) -> &'static str {
+    if figures.send_cal_ready {
+        SEND_CAL_READY_TEXT
+    } else {
+        SEND_CAL_NOT_READY_TEXT
+    }
+}
+
+/// The verdict when all four metrics are below their limits.
+pub const SEND_CAL_READY_TEXT: &str =
+    "MotionCal would enable Send Cal: all four below their limits.";
+/// The verdict otherwise.
+pub const SEND_CAL_NOT_READY_TEXT: &str =
+    "Not yet at MotionCal's Send Cal thresholds (every bar must be green).";
+
 /// Progress bars of the four metrics and whether Send Cal would be enabled.
-pub fn thresholds_ui(ui: &mut egui::Ui, report: &CalibrationReport) {
-    for m in metrics(report) {
+pub fn thresholds_ui(ui: &mut egui::Ui, figures: &Figures) {
+    for m in metrics(figures) {
         let fill = if m.value_percent.is_finite() && m.value_percent > 0.0 {
             (m.limit_percent / m.value_percent).min(1.0)
         } else if m.value_percent == 0.0 {
@@ -284,20 +303,12 @@ pub fn thresholds_ui(ui: &mut egui::Ui, report: &CalibrationReport) {
             .text(metric_text(&m));
         ui.add(bar);
     }
-    let ready = report
-        .coverage
-        .send_cal_ready(report.calibration.fit_error_percent);
-    if ready {
-        ui.colored_label(
-            metric_color(0.0, 1.0),
-            "MotionCal would enable Send Cal: all four below their limits.",
-        );
+    let color = if figures.send_cal_ready {
+        metric_color(0.0, 1.0)
     } else {
-        ui.colored_label(
-            metric_color(f64::NAN, 1.0),
-            "Not yet at MotionCal's Send Cal thresholds.",
-        );
-    }
+        metric_color(f64::NAN, 1.0)
+    };
+    ui.colored_label(color, send_cal_verdict(figures));
 }
 
 /// What the user should do next.
@@ -382,33 +393,64 @@ pub fn direction_words(v: &Vector3<f64>) -> String {
         .join(" / ")
 }
 
-/// The guidance in words.
-pub fn guidance_text(g: &Guidance) -> String {
+/// What the guidance may ask of the user, from what the data and the source can do.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Turning {
+    /// The device's orientation is known (an accelerometer): say how to turn it, with the
+    /// device view.
+    WithPose,
+    /// Magnetometer only: no orientation, so the regions in words and on the map only.
+    MagOnly,
+    /// The simulated device: it turns by itself.
+    Simulator,
+}
+
+/// The guidance in words (`figures`: the fit's figures, for the gap verdict).
+pub fn guidance_text(g: &Guidance, figures: &Figures, turning: Turning) -> String {
     if g.sparse_regions.is_empty() {
         return "Every region has at least 3 readings: coverage is complete.".to_owned();
     }
-    let mut text = format!(
-        "{} of 100 regions have fewer than 3 readings",
-        g.sparse_regions.len()
-    );
-    match g.missing_mostly {
-        Some(d) => {
-            let _ = write!(text, ", mostly toward {}.", direction_words(&d));
-        }
-        None => text.push_str(", spread over several directions (see the map)."),
-    }
-    if let Some(t) = g.target_body {
-        let _ = write!(
-            text,
-            " Next: turn the device so that its {} side points along the earth's field \
-             (north and down){}.",
-            direction_words(&t),
-            if g.angle_rad.is_finite() {
-                format!(", about {:.0}° from now", g.angle_rad.to_degrees())
-            } else {
-                String::new()
+    let empty = figures.empty_regions();
+    let thin = figures.thin_regions();
+    let where_ = match g.missing_mostly {
+        Some(d) => format!("mostly toward {}", direction_words(&d)),
+        None => "spread over several directions (see the map)".to_owned(),
+    };
+    let limit = SEND_CAL_ENABLE.gaps_percent;
+    let mut text = if figures.coverage.gaps_percent < limit {
+        format!(
+            "The gaps are below MotionCal's {limit} % limit. Still {empty} of the 100 regions \
+             have no reading and {thin} only one or two ({where_}); filling them steadies the \
+             fit but is not needed for Send Cal."
+        )
+    } else {
+        format!("{empty} of the 100 regions have no reading and {thin} only one or two, {where_}.")
+    };
+    match turning {
+        Turning::Simulator => text.push_str(
+            " The simulated device turns by itself: the map fills as it moves; take a new \
+             snapshot to fit the newer samples.",
+        ),
+        Turning::MagOnly => text.push_str(
+            " The field must still be seen from the dark cells' directions in the sensor's own \
+             frame: turn the sensor slowly through the orientations it has not been in (this \
+             recording has no accelerometer, so no device pose is shown).",
+        ),
+        Turning::WithPose => {
+            if let Some(t) = g.target_body {
+                let _ = write!(
+                    text,
+                    " Next: turn the device so that its {} side points along the earth's field \
+                     (north and down){}.",
+                    direction_words(&t),
+                    if g.angle_rad.is_finite() {
+                        format!(", about {:.0}° from now", g.angle_rad.to_degrees())
+                    } else {
+                        String::new()
+                    }
+                );
             }
-        );
+        }
     }
     text
 }
@@ -490,11 +532,33 @@ mod tests {
         let t = g.target_body.expect("target");
         assert!(t.z < 0.0 && t.x > 0.5, "nearest empty region to +x: {t}");
         assert!(g.angle_rad < 0.6, "{}", g.angle_rad);
+        let figures = Figures {
+            model: imulab_core::calibration::FitModel::Ten,
+            given: 500,
+            excluded: 0,
+            samples_used: 500,
+            in_colour: 500,
+            fit_error_percent: 1.0,
+            coverage: coverage.clone(),
+            residual_rms: 0.1,
+            field_b: 50.0,
+            inclination: None,
+            send_cal_ready: false,
+        };
+        let text = guidance_text(&g, &figures, Turning::WithPose);
+        assert!(text.contains("mostly toward −z"), "{text}");
         assert!(
-            guidance_text(&g).contains("mostly toward −z"),
-            "{}",
-            guidance_text(&g)
+            text.contains("50 of the 100 regions have no reading"),
+            "{text}"
         );
+        assert!(text.contains("turn the device"), "{text}");
+        let text = guidance_text(&g, &figures, Turning::MagOnly);
+        assert!(
+            !text.contains("side points"),
+            "no pose without orientation: {text}"
+        );
+        let text = guidance_text(&g, &figures, Turning::Simulator);
+        assert!(text.contains("turns by itself"), "{text}");
         let full = Coverage {
             region_counts: [5; 100],
             ..coverage

@@ -2,9 +2,11 @@
 //! from `imulab_core::calibration`; the model everywhere is
 //! `m_cal = soft_iron · (m_raw − hard_iron)`.
 //!
-//! Layout: options, the numbers, Apply and the exports on the left; the coverage map, the Send
-//! Cal metrics and where to turn the device next on the right; the raw and corrected clouds in
-//! the centre with the side-by-side fits below them.
+//! Layout, by [`ScreenClass`]: on a desktop, Apply, the exports, the options and the numbers
+//! on the left; the coverage map, the Send Cal metrics and where to turn the device next on the
+//! right; the raw and corrected clouds in the centre with the side-by-side fits below them. On
+//! a tablet the two side columns become one; on a phone one column with tabs (Fit, Clouds,
+//! Coverage, Export).
 //!
 //! Work per frame is bounded: the fit runs once per recording / option / exclusion change
 //! ([`state::FitKey`]) on at most [`state::MAX_FIT_POINTS`] readings, and the comparison fits
@@ -23,12 +25,16 @@ use eframe::glow;
 use imulab_core::calibration::{CalibrationReport, FitModel};
 use nalgebra::{UnitQuaternion, Vector3};
 
+use self::coverage::Turning;
 use self::exports::ExportFormat;
+use self::numbers::Figures;
 use self::state::{Comparison, FitInput, FitKey, FitOptions, MainFit, ModelSel, PointStatus};
 use crate::convert::{quat_to_glam, vec_to_glam};
 use crate::loaded_recording::LoadedRecording;
 use crate::panels::Action;
+use crate::platform::SaveReport;
 use crate::render::{DeviceView, Overlay, PointCloudView};
+use crate::screen::{MIN_TOUCH_TARGET, ScreenClass};
 
 /// Text of the button that applies the fit to the fused orientation.
 pub const APPLY_LABEL: &str = "Apply to orientation";
@@ -50,6 +56,23 @@ pub const NO_MAG_MESSAGE: &str = "This recording has no magnetometer data: there
 pub const NO_RECORDING_MESSAGE: &str =
     "No recording loaded. Open one with magnetometer data, or try the demo.";
 
+/// Heading of the comparison table.
+pub const FITS_HEADING: &str = "The fits side by side";
+/// Caption of the raw cloud.
+const RAW_CLOUD_CAPTION: &str = "raw, with the fitted ellipsoid";
+/// Caption of the corrected cloud.
+const CORRECTED_CLOUD_CAPTION: &str = "corrected, with the ideal sphere";
+/// Below this width (points) the fits are listed one under another instead of in a grid.
+const COMPACT_TABLE_WIDTH: f32 = 600.0;
+
+/// The reading and pose at the playback position, and what the guidance may ask.
+struct Now {
+    raw: Option<Vector3<f64>>,
+    cal: Option<Vector3<f64>>,
+    earth_from_body: UnitQuaternion<f64>,
+    turning: Turning,
+}
+
 /// What Calibrate mode gets from the app each frame.
 pub struct CalibrateContext<'a> {
     /// The loaded recording (its magnetometer and accelerometer samples, its current
@@ -59,9 +82,80 @@ pub struct CalibrateContext<'a> {
     pub playback_time_secs: f64,
     /// The fused orientation `earth_from_body` (NED) at the playback position.
     pub earth_from_body: UnitQuaternion<f64>,
+    /// Where the readings come from: the guidance asks only what the source can do (the
+    /// simulator turns by itself).
+    pub source: CalibrateSource,
     /// Requests to the app: [`Action::SetMagCalibration`] applies a calibration to the fused
     /// orientation, [`Action::SaveFile`] downloads / saves an export.
     pub actions: &'a mut Vec<Action>,
+}
+
+/// Where the Calibrate mode's readings come from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CalibrateSource {
+    /// A loaded recording.
+    #[default]
+    Recording,
+    /// A snapshot of a live device's samples (a board the user turns by hand).
+    LiveDevice,
+    /// A snapshot of the simulated device's samples (it turns by itself).
+    Simulator,
+}
+
+impl CalibrateSource {
+    /// The source while `live` is connected (a recording when it is `None`).
+    pub fn of_live(live: Option<&crate::live::LiveSession>) -> Self {
+        match live {
+            None => Self::Recording,
+            Some(l) if l.source().as_sim().is_some() => Self::Simulator,
+            Some(_) => Self::LiveDevice,
+        }
+    }
+}
+
+/// The phone layout's tabs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+enum PhoneTab {
+    #[default]
+    Fit,
+    Clouds,
+    Coverage,
+    Export,
+}
+
+impl PhoneTab {
+    const ALL: [Self; 4] = [Self::Fit, Self::Clouds, Self::Coverage, Self::Export];
+
+    fn label(self) -> &'static str {
+        match self {
+            Self::Fit => "Fit",
+            Self::Clouds => "Clouds",
+            Self::Coverage => "Coverage",
+            Self::Export => "Export",
+        }
+    }
+}
+
+/// What the Export section says until the next action.
+#[derive(Clone, Debug, PartialEq, Eq)]
+enum ExportNote {
+    /// The C header went to the clipboard.
+    Copied,
+    /// `name` was handed to the app to save; the platform's report numbered above `after`
+    /// says where it went.
+    Saving { name: String, after: u64 },
+}
+
+/// The words for what became of a save (shown beside the Export buttons).
+pub fn save_report_text(report: &SaveReport) -> String {
+    match report {
+        SaveReport::Written { name, path } => format!("Saved {name} to {path}"),
+        SaveReport::Downloaded { name } => {
+            format!("Downloaded as {name} (see the browser's downloads)")
+        }
+        SaveReport::Cancelled { name } => format!("{name} not saved: the dialog was closed"),
+        SaveReport::Failed { name, message } => format!("Could not save {name}: {message}"),
+    }
 }
 
 /// The user's exclusions.
@@ -103,7 +197,8 @@ pub struct CalibrateMode {
     clouds: cloud::Clouds,
     layout: CloudLayout,
     device_overlay: Overlay,
-    note: Option<String>,
+    note: Option<ExportNote>,
+    phone_tab: PhoneTab,
 }
 
 impl CalibrateMode {
@@ -127,6 +222,7 @@ impl CalibrateMode {
             layout: CloudLayout::SideBySide,
             device_overlay: Overlay::default(),
             note: None,
+            phone_tab: PhoneTab::default(),
         }
     }
 
@@ -158,6 +254,11 @@ impl CalibrateMode {
         &mut self.options
     }
 
+    /// The current fit's figures (tests and embedders; `None` before a fit or if it failed).
+    pub fn figures(&self) -> Option<&Figures> {
+        self.fit.as_ref().and_then(|f| f.figures.as_ref())
+    }
+
     /// Draw the mode into `ui` (everything below the top bar and above the playback bar).
     pub fn ui(&mut self, ui: &mut egui::Ui, ctx: &mut CalibrateContext<'_>) {
         let Some(recording) = ctx.recording else {
@@ -180,7 +281,11 @@ impl CalibrateMode {
         {
             ui.ctx().request_repaint();
         }
-
+        let turning = match ctx.source {
+            CalibrateSource::Simulator => Turning::Simulator,
+            _ if input.accel.is_none() => Turning::MagOnly,
+            _ => Turning::WithPose,
+        };
         let unit = input.unit();
         let now_raw = recording.mag_at(ctx.playback_time_secs);
         let cal = self.fit.as_ref().and_then(MainFit::calibration).cloned();
@@ -188,48 +293,140 @@ impl CalibrateMode {
             (Some(c), Some(m)) => Some(c.apply(m)),
             _ => None,
         };
-
-        egui::Panel::left("calibrate_left")
-            .resizable(true)
-            .default_size(340.0)
-            .min_size(260.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.left_ui(ui, recording, ctx.actions, unit);
-                });
-            });
-        egui::Panel::right("calibrate_right")
-            .resizable(true)
-            .default_size(360.0)
-            .min_size(240.0)
-            .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.right_ui(ui, &ctx.earth_from_body, now_cal);
-                });
-            });
-        egui::CentralPanel::default().show(ui, |ui| {
-            let table_height = if self.comparison.is_some() {
-                (ui.available_height() * 0.38).clamp(150.0, 260.0)
-            } else {
-                0.0
-            };
-            let cloud_height = (ui.available_height() - table_height).max(120.0);
-            ui.allocate_ui(egui::vec2(ui.available_width(), cloud_height), |ui| {
-                self.clouds_ui(ui, now_raw, now_cal, unit);
-            });
-            if let Some(comparison) = &self.comparison {
-                ui.separator();
-                ui.strong("The fits side by side");
-                if let Some(r) = self.fit.as_ref().and_then(|f| f.result.as_ref().ok()) {
-                    ui.label(format!("Chosen: {}", r.reason));
-                }
-                let chosen = cal.as_ref().map(|c| c.model);
-                egui::ScrollArea::both()
-                    .id_salt("calibrate_fits_scroll")
+        let now = Now {
+            raw: now_raw,
+            cal: now_cal,
+            earth_from_body: ctx.earth_from_body,
+            turning,
+        };
+        match ScreenClass::of(ui.ctx()) {
+            ScreenClass::Phone => self.phone_ui(ui, recording, ctx.actions, unit, &now),
+            ScreenClass::Tablet => {
+                egui::Panel::left("calibrate_side")
+                    .resizable(true)
+                    .default_size(320.0)
+                    .size_range(260.0..=(ui.available_width() * 0.5).max(260.0))
                     .show(ui, |ui| {
-                        fits::table_ui(ui, comparison, chosen, unit);
+                        egui::ScrollArea::vertical().show(ui, |ui| {
+                            self.left_ui(ui, recording, ctx.actions, unit);
+                            ui.separator();
+                            self.right_ui(ui, &now);
+                        });
                     });
+                egui::CentralPanel::default().show(ui, |ui| self.centre_ui(ui, unit, &now));
             }
+            ScreenClass::Desktop => {
+                egui::Panel::left("calibrate_left")
+                    .resizable(true)
+                    .default_size(320.0)
+                    .min_size(260.0)
+                    .show(ui, |ui| {
+                        egui::ScrollArea::vertical().show(ui, |ui| {
+                            self.left_ui(ui, recording, ctx.actions, unit);
+                        });
+                    });
+                egui::Panel::right("calibrate_right")
+                    .resizable(true)
+                    .default_size(320.0)
+                    .min_size(240.0)
+                    .show(ui, |ui| {
+                        egui::ScrollArea::vertical().show(ui, |ui| {
+                            self.right_ui(ui, &now);
+                        });
+                    });
+                egui::CentralPanel::default().show(ui, |ui| self.centre_ui(ui, unit, &now));
+            }
+        }
+    }
+
+    /// The clouds filling the top of the central area, the fits side by side below them.
+    fn centre_ui(&mut self, ui: &mut egui::Ui, unit: &str, now: &Now) {
+        let table_height = if self.comparison.is_some() {
+            (ui.available_height() * 0.38).clamp(150.0, 260.0)
+        } else {
+            0.0
+        };
+        let cloud_height = (ui.available_height() - table_height).max(120.0);
+        ui.allocate_ui(egui::vec2(ui.available_width(), cloud_height), |ui| {
+            self.clouds_ui(ui, now, unit, false);
+        });
+        ui.separator();
+        egui::ScrollArea::both()
+            .id_salt("calibrate_fits_scroll")
+            .show(ui, |ui| {
+                let compact = ui.available_width() < COMPACT_TABLE_WIDTH;
+                self.fits_ui(ui, unit, compact);
+            });
+    }
+
+    /// "The fits side by side": the chosen fit's reason and the table.
+    fn fits_ui(&self, ui: &mut egui::Ui, unit: &str, compact: bool) {
+        let Some(comparison) = &self.comparison else {
+            return;
+        };
+        ui.strong(FITS_HEADING);
+        if let Some(r) = self.report() {
+            ui.add(egui::Label::new(format!("Chosen: {}", r.reason)).wrap());
+        }
+        let chosen = self
+            .fit
+            .as_ref()
+            .and_then(MainFit::calibration)
+            .map(|c| c.model);
+        fits::table_ui(ui, comparison, chosen, unit, compact);
+    }
+
+    /// One column with a row of tabs (a phone).
+    fn phone_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        recording: &LoadedRecording,
+        actions: &mut Vec<Action>,
+        unit: &str,
+        now: &Now,
+    ) {
+        egui::Panel::top("calibrate_phone_tabs").show(ui, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                for tab in PhoneTab::ALL {
+                    let selected = self.phone_tab == tab;
+                    if ui
+                        .add(
+                            egui::Button::selectable(selected, tab.label())
+                                .min_size(egui::vec2(MIN_TOUCH_TARGET * 1.5, MIN_TOUCH_TARGET)),
+                        )
+                        .clicked()
+                    {
+                        self.phone_tab = tab;
+                    }
+                }
+            });
+        });
+        egui::CentralPanel::default().show(ui, |ui| {
+            egui::ScrollArea::vertical()
+                .id_salt(("calibrate_phone", self.phone_tab))
+                .auto_shrink(false)
+                .show(ui, |ui| {
+                    ui.spacing_mut().interact_size.y = MIN_TOUCH_TARGET;
+                    match self.phone_tab {
+                        PhoneTab::Fit => {
+                            self.summary_ui(ui);
+                            self.fit_ui(ui, unit);
+                            ui.separator();
+                            self.fits_ui(ui, unit, true);
+                        }
+                        PhoneTab::Clouds => {
+                            let height = (ui.available_width() * 1.1).clamp(220.0, 420.0);
+                            ui.allocate_ui(egui::vec2(ui.available_width(), height), |ui| {
+                                self.clouds_ui(ui, now, unit, true);
+                            });
+                        }
+                        PhoneTab::Coverage => self.right_ui(ui, now),
+                        PhoneTab::Export => {
+                            self.summary_ui(ui);
+                            self.actions_ui(ui, recording, actions);
+                        }
+                    }
+                });
         });
     }
 
@@ -261,11 +458,15 @@ impl CalibrateMode {
         if self.fit.as_ref().is_none_or(|f| f.key != key) {
             let fit = MainFit::compute(input, &self.exclusions.excluded, key);
             self.clouds.rebuild(input, Some(&fit), input.unit());
+            // A new fit is a new action: an export note about the old one is stale.
+            self.note = None;
             self.comparison = Some(Comparison::new(input, &fit));
             self.fit = Some(fit);
         }
     }
 
+    /// The desktop's left column: what is fitted, Apply and the exports (at the top, where
+    /// they are seen), then the options and the numbers.
     fn left_ui(
         &mut self,
         ui: &mut egui::Ui,
@@ -273,6 +474,14 @@ impl CalibrateMode {
         actions: &mut Vec<Action>,
         unit: &str,
     ) {
+        self.summary_ui(ui);
+        self.actions_ui(ui, recording, actions);
+        ui.separator();
+        self.fit_ui(ui, unit);
+    }
+
+    /// The heading and how many readings are fitted.
+    fn summary_ui(&self, ui: &mut egui::Ui) {
         let Some(input) = &self.input else {
             return;
         };
@@ -289,7 +498,33 @@ impl CalibrateMode {
         if input.accel.is_none() {
             ui.weak("No accelerometer paired with every reading: no joint fit, no inclination.");
         }
+    }
+
+    /// Apply / Use raw and the exports, with what became of the last export.
+    fn actions_ui(
+        &mut self,
+        ui: &mut egui::Ui,
+        recording: &LoadedRecording,
+        actions: &mut Vec<Action>,
+    ) {
+        let Some(fit) = &self.fit else {
+            return;
+        };
+        let Ok(report) = &fit.result else {
+            return;
+        };
+        if apply_ui(ui, recording, report, actions) {
+            self.note = None;
+        }
         ui.separator();
+        exports_ui(ui, fit, actions, &mut self.note);
+    }
+
+    /// The options, the numbers and the outlier controls.
+    fn fit_ui(&mut self, ui: &mut egui::Ui, unit: &str) {
+        let Some(input) = &self.input else {
+            return;
+        };
         let has_accel = input.accel.is_some();
         egui::ComboBox::from_label("model")
             .selected_text(self.options.model.label())
@@ -301,24 +536,41 @@ impl CalibrateMode {
                     });
                 }
             });
-        ui.horizontal(|ui| {
-            ui.checkbox(&mut self.options.known_field, "known field strength");
+        let fitted_b = self.figures().map(|f| f.field_b);
+        ui.horizontal_wrapped(|ui| {
+            let was_known = self.options.known_field;
+            ui.checkbox(&mut self.options.known_field, "known field strength")
+                .on_hover_text(format!(
+                    "Scale the soft iron so that |m_cal| equals this value, in {unit}; it starts \
+                     at the fitted B"
+                ));
+            if self.options.known_field && !was_known && self.options.field_strength.is_none() {
+                // The fitted B, in the readings' own unit, is a value that makes sense for
+                // µT and counts alike (a fixed 50 would not for counts).
+                self.options.field_strength = fitted_b
+                    .filter(|b| b.is_finite() && *b > 0.0)
+                    .map(|b| (b * 100.0).round() / 100.0);
+            }
             let mut field = self
                 .field_being_dragged
-                .unwrap_or(self.options.field_strength);
+                .or(self.options.field_strength)
+                .or(fitted_b)
+                .filter(|b| b.is_finite())
+                .unwrap_or(1.0);
+            let speed = (field.abs() * 0.002).max(0.01);
             let response = ui.add_enabled(
                 self.options.known_field,
                 egui::DragValue::new(&mut field)
                     .range(0.001..=1e6)
-                    .speed(0.1)
+                    .speed(speed)
+                    .max_decimals(2)
                     .suffix(format!(" {unit}")),
             );
             // Refit when the drag ends, not on every step of it (a fit takes ~0.1 s).
             if response.dragged() {
                 self.field_being_dragged = Some(field);
-            } else {
-                self.options.field_strength = field;
-                self.field_being_dragged = None;
+            } else if self.field_being_dragged.take().is_some() || response.changed() {
+                self.options.field_strength = Some(field);
             }
         });
         ui.checkbox(&mut self.options.robust, "robust refinement (Huber)")
@@ -339,42 +591,54 @@ impl CalibrateMode {
                 return;
             }
         };
-        numbers::numbers_ui(ui, report, unit, input.mag.len(), self.exclusions.count());
+        if let Some(figures) = &fit.figures {
+            numbers::numbers_ui(ui, report, figures, unit);
+        }
         ui.collapsing("why this model", |ui| {
             ui.label(&report.reason);
         });
         ui.separator();
         outliers_ui(ui, fit, &mut self.exclusions);
-        ui.separator();
-        apply_ui(ui, recording, report, actions);
-        ui.separator();
-        exports_ui(ui, fit, actions, &mut self.note);
     }
 
-    fn right_ui(
-        &mut self,
-        ui: &mut egui::Ui,
-        earth_from_body: &UnitQuaternion<f64>,
-        now_cal: Option<Vector3<f64>>,
-    ) {
+    /// The coverage map, the Send Cal thresholds and what to do next.
+    fn right_ui(&mut self, ui: &mut egui::Ui, now: &Now) {
         ui.strong("Coverage (MotionCal's 100 regions)");
-        let Some(report) = self.fit.as_ref().and_then(|f| f.result.as_ref().ok()) else {
+        let Some(figures) = self.figures().cloned() else {
             ui.weak("No fit yet.");
             return;
         };
-        let g = coverage::guidance(&report.coverage, now_cal);
-        coverage::map_ui(ui, &report.coverage, now_cal, g.target_region);
-        ui.weak(
-            "Calibrated field direction in the body frame. Dark red: empty, orange: 1, \
-             yellow: 2, green: 3+ readings. White dot: now; ringed: next target.",
+        let g = coverage::guidance(&figures.coverage, now.cal);
+        let target = (now.turning == Turning::WithPose)
+            .then_some(g.target_region)
+            .flatten();
+        coverage::map_ui(ui, &figures.coverage, now.cal, target);
+        ui.add(
+            egui::Label::new(
+                egui::RichText::new(
+                    "Calibrated field direction in the sensor's frame. Dark red: no reading, \
+                     orange: 1, yellow: 2, green: 3 or more. White dot: now; ringed: next \
+                     target.",
+                )
+                .weak(),
+            )
+            .wrap(),
         );
         ui.add_space(4.0);
         ui.strong("Send Cal thresholds");
-        coverage::thresholds_ui(ui, report);
+        coverage::thresholds_ui(ui, &figures);
         ui.add_space(4.0);
-        ui.strong("Where to turn next");
-        ui.label(coverage::guidance_text(&g));
-        let overlay = coverage::device_overlay(earth_from_body, now_cal, g.target_body);
+        ui.strong(match now.turning {
+            Turning::WithPose => "Where to turn next",
+            Turning::MagOnly | Turning::Simulator => "What is missing",
+        });
+        ui.add(egui::Label::new(coverage::guidance_text(&g, &figures, now.turning)).wrap());
+        if now.turning != Turning::WithPose {
+            // No device pose: magnetometer-only data have no orientation, and the simulator
+            // is not turned by hand.
+            return;
+        }
+        let overlay = coverage::device_overlay(&now.earth_from_body, now.cal, g.target_body);
         if overlay.lines != self.device_overlay.lines
             || overlay.labels != self.device_overlay.labels
         {
@@ -388,22 +652,17 @@ impl CalibrateMode {
         ui.allocate_ui(egui::vec2(ui.available_width(), height), |ui| {
             self.device_view.ui_with_overlay(
                 ui,
-                quat_to_glam(earth_from_body),
+                quat_to_glam(&now.earth_from_body),
                 &self.device_overlay,
             );
         });
         ui.weak("Orientation at the playback position; blue: the field, orange: turn it onto the field.");
     }
 
-    fn clouds_ui(
-        &mut self,
-        ui: &mut egui::Ui,
-        now_raw: Option<Vector3<f64>>,
-        now_cal: Option<Vector3<f64>>,
-        unit: &str,
-    ) {
-        ui.horizontal(|ui| {
-            ui.selectable_value(&mut self.layout, CloudLayout::SideBySide, "side by side");
+    /// The clouds (`stacked`: one above the other instead of side by side, for a phone).
+    fn clouds_ui(&mut self, ui: &mut egui::Ui, now: &Now, unit: &str, stacked: bool) {
+        ui.horizontal_wrapped(|ui| {
+            ui.selectable_value(&mut self.layout, CloudLayout::SideBySide, "both");
             ui.selectable_value(&mut self.layout, CloudLayout::Raw, "raw");
             ui.selectable_value(&mut self.layout, CloudLayout::Corrected, "corrected");
             ui.weak(format!(
@@ -411,20 +670,42 @@ impl CalibrateMode {
                 numbers::fmt_num(self.clouds.scale, 2)
             ));
         });
-        let raw_highlight = now_raw.as_ref().map(vec_to_glam);
-        let cal_highlight = now_cal.as_ref().map(vec_to_glam);
+        let raw_highlight = now.raw.as_ref().map(vec_to_glam);
+        let cal_highlight = now.cal.as_ref().map(vec_to_glam);
         match self.layout {
+            CloudLayout::SideBySide if stacked => {
+                let h = ((ui.available_height() - 40.0) / 2.0).max(100.0);
+                let w = ui.available_width();
+                ui.label(RAW_CLOUD_CAPTION);
+                ui.allocate_ui(egui::vec2(w, h), |ui| {
+                    self.raw_view.ui_with_overlay(
+                        ui,
+                        &self.clouds.raw,
+                        raw_highlight,
+                        &self.clouds.raw_overlay,
+                    );
+                });
+                ui.label(CORRECTED_CLOUD_CAPTION);
+                ui.allocate_ui(egui::vec2(w, h), |ui| {
+                    self.corrected_view.ui_with_overlay(
+                        ui,
+                        &self.clouds.corrected,
+                        cal_highlight,
+                        &self.clouds.corrected_overlay,
+                    );
+                });
+            }
             CloudLayout::SideBySide => {
                 ui.columns(2, |cols| {
                     if let [left, right] = cols {
-                        left.label("raw, with the fitted ellipsoid");
+                        left.label(RAW_CLOUD_CAPTION);
                         self.raw_view.ui_with_overlay(
                             left,
                             &self.clouds.raw,
                             raw_highlight,
                             &self.clouds.raw_overlay,
                         );
-                        right.label("corrected, with the ideal sphere");
+                        right.label(CORRECTED_CLOUD_CAPTION);
                         self.corrected_view.ui_with_overlay(
                             right,
                             &self.clouds.corrected,
@@ -535,21 +816,24 @@ fn empty_ui(ui: &mut egui::Ui, message: &str, actions: &mut Vec<Action>, offer_o
     });
 }
 
-/// "Apply to orientation" / "Use raw", and which calibration is in force.
+/// "Apply to orientation" / "Use raw", and which calibration is in force; `true` when one
+/// was clicked.
 fn apply_ui(
     ui: &mut egui::Ui,
     recording: &LoadedRecording,
     report: &CalibrationReport,
     actions: &mut Vec<Action>,
-) {
+) -> bool {
+    let mut clicked = false;
     ui.strong("Orientation");
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         if ui
             .button(APPLY_LABEL)
             .on_hover_text("Recompute the fused orientation with these corrected readings")
             .clicked()
         {
             actions.push(Action::SetMagCalibration(Some(report.calibration.clone())));
+            clicked = true;
         }
         if ui
             .add_enabled(
@@ -560,6 +844,7 @@ fn apply_ui(
             .clicked()
         {
             actions.push(Action::SetMagCalibration(None));
+            clicked = true;
         }
     });
     let green = egui::Color32::from_rgb(90, 200, 110);
@@ -573,7 +858,7 @@ fn apply_ui(
                 format!(
                     "In force: an earlier calibration ({}, B = {}).",
                     state::model_label(c.model),
-                    numbers::fmt_num(c.raw_field_strength, 2)
+                    numbers::fmt_field(c.raw_field_strength)
                 ),
             );
         }
@@ -581,6 +866,7 @@ fn apply_ui(
             ui.label("In force: raw readings (no calibration).");
         }
     }
+    clicked
 }
 
 /// The button label of an export format (core's menu label).
@@ -588,12 +874,13 @@ pub fn export_label(format: ExportFormat) -> &'static str {
     format.label()
 }
 
-/// A button per export format and "Copy C header".
+/// A button per export format and "Copy C header", and beside them what became of the last
+/// one.
 fn exports_ui(
     ui: &mut egui::Ui,
     fit: &MainFit,
     actions: &mut Vec<Action>,
-    note: &mut Option<String>,
+    note: &mut Option<ExportNote>,
 ) {
     ui.strong("Export");
     ui.horizontal_wrapped(|ui| {
@@ -618,23 +905,47 @@ fn exports_ui(
                 .on_disabled_hover_text(problem)
                 .clicked()
             {
+                *note = Some(ExportNote::Saving {
+                    name: format.file_name().to_owned(),
+                    after: crate::platform::last_save().0,
+                });
                 actions.push(Action::SaveFile {
                     file_name: format.file_name().to_owned(),
                     bytes: bytes.to_vec(),
                 });
             }
         }
+        let header = fit.export_bytes(ExportFormat::CHeader);
+        if ui
+            .add_enabled(!header.is_empty(), egui::Button::new(COPY_C_HEADER_LABEL))
+            .clicked()
+        {
+            ui.ctx()
+                .copy_text(String::from_utf8_lossy(header).into_owned());
+            *note = Some(ExportNote::Copied);
+        }
     });
-    let header = fit.export_bytes(ExportFormat::CHeader);
-    if ui
-        .add_enabled(!header.is_empty(), egui::Button::new(COPY_C_HEADER_LABEL))
-        .clicked()
-    {
-        ui.ctx()
-            .copy_text(String::from_utf8_lossy(header).into_owned());
-        *note = Some("C header copied to the clipboard.".to_owned());
-    }
-    if let Some(n) = note {
-        ui.weak(n.as_str());
-    }
+    let text = match note {
+        None => return,
+        Some(ExportNote::Copied) => COPIED_TEXT.to_owned(),
+        Some(ExportNote::Saving { name, after }) => match crate::platform::last_save() {
+            (n, Some(report)) if n > *after => save_report_text(&report),
+            _ => {
+                // The native dialog is open (or the save has not run yet): keep asking.
+                ui.ctx()
+                    .request_repaint_after(std::time::Duration::from_millis(200));
+                format!("Saving {name}…")
+            }
+        },
+    };
+    let failed = text.starts_with("Could not");
+    let color = if failed {
+        egui::Color32::from_rgb(230, 80, 70)
+    } else {
+        ui.visuals().text_color()
+    };
+    ui.add(egui::Label::new(egui::RichText::new(text).color(color)).wrap());
 }
+
+/// Shown after "Copy C header".
+pub const COPIED_TEXT: &str = "C header copied to the clipboard.";

@@ -1,11 +1,17 @@
-//! The calibration in numbers, each with its unit, next to the model's equation. The text
-//! functions are public so the UI tests can find exactly what is shown.
+//! The calibration in numbers, each with its unit, next to the model's equation.
+//!
+//! Every figure of a fit (fit error, gaps, variance, wobble, residual RMS, field strength,
+//! inclination, readings used) is computed once, when the fit finishes, into [`Figures`], and
+//! every panel shows it through the one formatter of that figure below, so the same figure reads
+//! the same everywhere. The text functions are public so the UI tests can find exactly what is
+//! shown.
 
-use imulab_core::calibration::{CalibrationReport, FieldCheck, MagCalibration};
+use imulab_core::calibration::{
+    CalibrationReport, Coverage, FieldCheck, FitModel, Inclination, MagCalibration,
+};
 use nalgebra::Vector3;
 
 use super::state::model_label;
-
 /// The model, stated wherever its numbers appear.
 pub const EQUATION: &str = "m_cal = soft_iron · (m_raw − hard_iron)";
 
@@ -40,6 +46,104 @@ pub fn fmt_vec(v: &Vector3<f64>, digits: usize) -> String {
     )
 }
 
+/// Every figure of one fit, computed once when the fit finishes.
+///
+/// Which readings: the fit is run on the readings given to it minus the ones the user
+/// excluded; the core then drops non-finite readings and gross outliers (what is left is
+/// [`Self::samples_used`], the count the exports carry, over which the NXP fit error is
+/// weighted) and the robust refinement weighs some below 0.5 (drawn grey). The coverage figures
+/// and the residual RMS are over the readings that remain, [`Self::in_colour`] of them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Figures {
+    /// The model fitted.
+    pub model: FitModel,
+    /// Readings given to the fit (after thinning, before the user's exclusions).
+    pub given: usize,
+    /// Readings the user excluded.
+    pub excluded: usize,
+    /// Readings the fit used (after non-finite readings and gross outliers were dropped).
+    pub samples_used: usize,
+    /// Of those, the readings the robust refinement kept (weight ≥ 0.5): the coverage figures
+    /// and the residual RMS are over these.
+    pub in_colour: usize,
+    /// NXP's fit error, percent.
+    pub fit_error_percent: f64,
+    /// `MotionCal`'s coverage metrics and region counts.
+    pub coverage: Coverage,
+    /// RMS of `|m_cal| − field_strength`, readings' units.
+    pub residual_rms: f64,
+    /// The fitted field strength `B` (determinant-1 soft iron), readings' units.
+    pub field_b: f64,
+    /// Inclination against the accelerometer, if there is one.
+    pub inclination: Option<Inclination>,
+    /// Whether `MotionCal` would enable Send Cal (all four metrics below its limits).
+    pub send_cal_ready: bool,
+}
+
+impl Figures {
+    /// The figures of a core report, with the residual RMS over its used readings and the
+    /// counts of readings given and excluded.
+    pub fn of(
+        report: &CalibrationReport,
+        residual_rms: f64,
+        given: usize,
+        excluded: usize,
+    ) -> Self {
+        let cal = &report.calibration;
+        Self {
+            model: cal.model,
+            given,
+            excluded,
+            samples_used: cal.samples_used,
+            in_colour: report.coverage.count,
+            fit_error_percent: cal.fit_error_percent,
+            coverage: report.coverage.clone(),
+            residual_rms,
+            field_b: cal.raw_field_strength,
+            inclination: report.inclination,
+            send_cal_ready: report.coverage.send_cal_ready(cal.fit_error_percent),
+        }
+    }
+
+    /// Regions with no reading.
+    pub fn empty_regions(&self) -> usize {
+        self.coverage
+            .region_counts
+            .iter()
+            .filter(|c| **c == 0)
+            .count()
+    }
+
+    /// Regions with one or two readings.
+    pub fn thin_regions(&self) -> usize {
+        self.coverage
+            .region_counts
+            .iter()
+            .filter(|c| (1..3).contains(*c))
+            .count()
+    }
+}
+
+/// A coverage metric (gaps, variance, wobble), one decimal: `"12.3 %"`.
+pub fn fmt_percent(v: f64) -> String {
+    format!("{} %", fmt_num(v, 1))
+}
+
+/// NXP's fit error, two decimals: `"1.94 %"`.
+pub fn fmt_fit_error(v: f64) -> String {
+    format!("{} %", fmt_num(v, 2))
+}
+
+/// A field strength or hard-iron component, two decimals.
+pub fn fmt_field(v: f64) -> String {
+    fmt_num(v, 2)
+}
+
+/// A residual RMS, three decimals.
+pub fn fmt_rms(v: f64) -> String {
+    fmt_num(v, 3)
+}
+
 /// `"hard_iron = (x, y, z) µT"`.
 pub fn hard_iron_text(cal: &MagCalibration, unit: &str) -> String {
     format!("hard_iron = {} {unit}", fmt_vec(&cal.hard_iron, 2))
@@ -59,39 +163,54 @@ pub fn soft_iron_row_text(cal: &MagCalibration, row: usize) -> String {
 
 /// `"B = 48.65 µT"`: the fitted field strength (determinant-1 soft iron).
 pub fn field_text(cal: &MagCalibration, unit: &str) -> String {
-    format!("B = {} {unit}", fmt_num(cal.raw_field_strength, 2))
+    format!("B = {} {unit}", fmt_field(cal.raw_field_strength))
 }
 
 /// `"fit error 0.61 %"` (NXP's definition).
-pub fn fit_error_text(cal: &MagCalibration) -> String {
-    format!("fit error {} %", fmt_num(cal.fit_error_percent, 2))
+pub fn fit_error_text(fit_error_percent: f64) -> String {
+    format!("fit error {}", fmt_fit_error(fit_error_percent))
+}
+
+/// `"gaps 12.3 %"` (`MotionCal`'s gap metric).
+pub fn gaps_text(gaps_percent: f64) -> String {
+    format!("gaps {}", fmt_percent(gaps_percent))
+}
+
+/// `"variance 1.2 %"`.
+pub fn variance_text(variance_percent: f64) -> String {
+    format!("variance {}", fmt_percent(variance_percent))
+}
+
+/// `"wobble 0.8 %"`.
+pub fn wobble_text(wobble_percent: f64) -> String {
+    format!("wobble {}", fmt_percent(wobble_percent))
+}
+
+/// `"residual RMS 0.512 µT"`.
+pub fn rms_text(rms: f64, unit: &str) -> String {
+    format!("residual RMS {} {unit}", fmt_rms(rms))
 }
 
 /// `"samples used 2990 of 3000"`.
-pub fn samples_used_text(cal: &MagCalibration, input_count: usize) -> String {
-    format!("samples used {} of {input_count}", cal.samples_used)
+pub fn samples_used_text(samples_used: usize, given: usize) -> String {
+    format!("samples used {samples_used} of {given}")
 }
 
 /// `"inclination 67.0° ± 0.3°"`.
 pub fn inclination_text(report: &CalibrationReport) -> Option<String> {
-    report.inclination.map(|i| {
-        format!(
-            "inclination {}° ± {}°",
-            fmt_num(i.mean_rad.to_degrees(), 1),
-            fmt_num(i.std_rad.to_degrees(), 1)
-        )
-    })
+    report.inclination.as_ref().map(inclination_value_text)
 }
 
-/// Draw the numbers of `report` (`input_count`: readings given to the fit, `excluded`: how
-/// many of them the user excluded).
-pub fn numbers_ui(
-    ui: &mut egui::Ui,
-    report: &CalibrationReport,
-    unit: &str,
-    input_count: usize,
-    excluded: usize,
-) {
+fn inclination_value_text(i: &Inclination) -> String {
+    format!(
+        "inclination {}° ± {}°",
+        fmt_num(i.mean_rad.to_degrees(), 1),
+        fmt_num(i.std_rad.to_degrees(), 1)
+    )
+}
+
+/// Draw the numbers of `report` (`figures`: its figures).
+pub fn numbers_ui(ui: &mut egui::Ui, report: &CalibrationReport, figures: &Figures, unit: &str) {
     let cal = &report.calibration;
     ui.label(egui::RichText::new(EQUATION).monospace().strong());
     ui.label(format!("model: {}", model_label(cal.model)));
@@ -110,7 +229,7 @@ pub fn numbers_ui(
     ui.label(if scaled {
         format!(
             "soft_iron (scaled so |m_cal| = {} {unit}):",
-            fmt_num(cal.field_strength, 2)
+            fmt_field(cal.field_strength)
         )
     } else {
         "soft_iron (determinant 1):".to_owned()
@@ -121,9 +240,8 @@ pub fn numbers_ui(
     ui.label(field_text(cal, unit));
     if let Some(u) = &report.uncertainty {
         ui.weak(format!(
-            "  ± {} {unit} (1σ); weighted residual RMS {} {unit}",
-            fmt_sig(u.field_strength_sigma),
-            fmt_num(u.residual_rms, 3)
+            "  ± {} {unit} (1σ)",
+            fmt_sig(u.field_strength_sigma)
         ));
     }
     match report.field_check {
@@ -152,23 +270,26 @@ pub fn numbers_ui(
             ui.weak("units unknown (counts): no plausibility check");
         }
     }
-    match inclination_text(report) {
-        Some(t) => {
-            ui.label(t);
+    match &figures.inclination {
+        Some(i) => {
+            ui.label(inclination_value_text(i));
         }
         None => {
             ui.weak("inclination: needs accelerometer data");
         }
     }
-    ui.label(fit_error_text(cal));
-    ui.label(samples_used_text(cal, input_count));
-    let rejected = report.rejected.len();
-    if rejected > 0 || excluded > 0 {
-        ui.weak(format!(
-            "  {excluded} excluded by you; {rejected} not used by the fit (NaN, gross \
-             outliers, robust weight < 0.5; grey in the clouds)"
-        ));
-    }
+    ui.label(fit_error_text(figures.fit_error_percent));
+    ui.label(rms_text(figures.residual_rms, unit));
+    ui.label(samples_used_text(figures.samples_used, figures.given));
+    let dropped = figures.given - figures.excluded.min(figures.given);
+    let dropped = dropped.saturating_sub(figures.samples_used);
+    let grey = figures.samples_used.saturating_sub(figures.in_colour);
+    ui.weak(format!(
+        "  {} excluded by you, {dropped} dropped (not finite or gross outliers), {grey} weighted \
+         below 0.5 by the robust refinement (grey in the clouds). Coverage and residual RMS: \
+         over the {} readings in colour.",
+        figures.excluded, figures.in_colour
+    ));
     for w in &report.warnings {
         ui.colored_label(
             egui::Color32::from_rgb(230, 170, 60),

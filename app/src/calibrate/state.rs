@@ -9,6 +9,7 @@ use imulab_core::calibration::{
 use nalgebra::Vector3;
 
 use super::exports::{self, ExportFormat};
+use super::numbers::Figures;
 use crate::loaded_recording::LoadedRecording;
 
 /// At most this many readings go into a fit; longer recordings are thinned spatially (an even
@@ -83,8 +84,10 @@ pub struct FitOptions {
     pub model: ModelSel,
     /// Scale the soft iron so that `|m_cal|` equals [`Self::field_strength`].
     pub known_field: bool,
-    /// The known field strength, in the readings' units (µT for scaled recordings).
-    pub field_strength: f64,
+    /// The known field strength, in the readings' units (µT for scaled recordings, counts for
+    /// raw dumps); `None` until the user gives one (the box then offers the fitted `B`, which
+    /// makes sense in either unit).
+    pub field_strength: Option<f64>,
     /// Robust (Huber) refinement after the algebraic fit.
     pub robust: bool,
 }
@@ -94,7 +97,7 @@ impl Default for FitOptions {
         Self {
             model: ModelSel::Auto,
             known_field: false,
-            field_strength: 50.0,
+            field_strength: None,
             robust: true,
         }
     }
@@ -105,7 +108,7 @@ impl FitOptions {
     pub fn core(&self, units_are_ut: bool, model: ModelChoice) -> CalibrateOptions {
         CalibrateOptions {
             model,
-            field_strength: self.known_field.then_some(self.field_strength),
+            field_strength: self.field_strength.filter(|_| self.known_field),
             robust: self.robust.then(RobustOptions::default),
             units_are_ut,
             ..CalibrateOptions::default()
@@ -322,6 +325,8 @@ pub struct MainFit {
     pub status: Vec<PointStatus>,
     /// RMS of the residuals of the used points (readings' units).
     pub rms: f64,
+    /// Every figure of the fit, computed once here (`None` if it failed).
+    pub figures: Option<Figures>,
     /// Every export format's bytes, or why the format cannot carry this calibration.
     pub exports: Vec<(ExportFormat, Result<Vec<u8>, String>)>,
 }
@@ -381,12 +386,18 @@ impl MainFit {
                 .collect(),
             Err(_) => Vec::new(),
         };
+        let excluded = excluded.iter().filter(|e| **e).count();
+        let figures = result
+            .as_ref()
+            .ok()
+            .map(|r| Figures::of(r, rms, input.mag.len(), excluded));
         Self {
             key,
             result,
             residuals,
             status,
             rms,
+            figures,
             exports,
         }
     }
@@ -448,8 +459,8 @@ pub struct Candidate {
 pub struct CandidateSummary {
     /// The calibration.
     pub calibration: MagCalibration,
-    /// RMS of `|m_cal| − field_strength` over the used points (readings' units).
-    pub rms: f64,
+    /// Its figures (the main fit's own, for the main fit's model).
+    pub figures: Figures,
     /// Counts of the used points' residuals in [`HISTOGRAM_BINS`] equal bins over
     /// `±range` (values beyond go to the end bins).
     pub histogram: [u32; HISTOGRAM_BINS],
@@ -490,17 +501,23 @@ impl Comparison {
         } else {
             1.0
         };
-        let reused = main.result.as_ref().ok().map(|report| {
+        let reused = main.figures.as_ref().and_then(|figures| {
+            let report = main.result.as_ref().ok()?;
             let used = main
                 .residuals
                 .iter()
                 .zip(&main.status)
                 .filter(|(_, s)| **s == PointStatus::Used)
                 .map(|(r, _)| *r);
-            Candidate {
+            Some(Candidate {
                 model: report.calibration.model,
-                result: Ok(summarise(report.calibration.clone(), used, range)),
-            }
+                result: Ok(summarise(
+                    report.calibration.clone(),
+                    figures.clone(),
+                    used,
+                    range,
+                )),
+            })
         });
         Self {
             key: main.key,
@@ -528,6 +545,7 @@ impl Comparison {
             .options
             .core(input.units_are_ut, ModelChoice::Fixed(model));
         let range = self.range;
+        let excluded_count = input.mag.len() - mag.len();
         let result = calibrate(&mag, accel.as_deref(), &opts)
             .map(|report| {
                 let residuals = residuals_of(&report.calibration, &mag);
@@ -537,12 +555,14 @@ impl Comparison {
                         *u = false;
                     }
                 }
+                let rms = rms_where(&residuals, |i| used.get(i) == Some(&true));
+                let figures = Figures::of(&report, rms, input.mag.len(), excluded_count);
                 let used = residuals
                     .iter()
                     .zip(&used)
                     .filter(|(_, u)| **u)
                     .map(|(r, _)| *r);
-                summarise(report.calibration, used, range)
+                summarise(report.calibration, figures, used, range)
             })
             .map_err(|e| e.to_string());
         self.done.push(Candidate { model, result });
@@ -550,31 +570,24 @@ impl Comparison {
     }
 }
 
-/// RMS and histogram over `±range` of the residuals of the used points.
+/// The histogram over `±range` of the residuals of the used points, with the fit's figures.
 fn summarise(
     calibration: MagCalibration,
+    figures: Figures,
     used_residuals: impl Iterator<Item = f64>,
     range: f64,
 ) -> CandidateSummary {
-    let (mut sum, mut n) = (0.0, 0_usize);
     let mut histogram = [0_u32; HISTOGRAM_BINS];
     for r in used_residuals.filter(|r| r.is_finite()) {
-        sum += r * r;
-        n += 1;
         let f = f64::midpoint(r / range, 1.0) * HISTOGRAM_BINS as f64;
         let bin = (f.floor().max(0.0) as usize).min(HISTOGRAM_BINS - 1);
         if let Some(h) = histogram.get_mut(bin) {
             *h += 1;
         }
     }
-    let rms = if n == 0 {
-        f64::NAN
-    } else {
-        (sum / n as f64).sqrt()
-    };
     CandidateSummary {
         calibration,
-        rms,
+        figures,
         histogram,
         range,
     }
