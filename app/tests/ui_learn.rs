@@ -347,3 +347,42 @@ fn every_tab_draws_in_a_narrow_window() {
     }
     assert_eq!(h.state().settings().mode, imulab_app::settings::Mode::Learn);
 }
+
+#[test]
+fn on_a_phone_the_tabs_and_the_source_wrap_within_the_screen() {
+    use imulab_app::learn::{LearnContext, LearnMode, LearnTab, SOURCE_TEXT};
+    let width = 390.0;
+    // The sliders beside the typed values have no accessible name of their own (the typed
+    // value carries it, and tests find the value by it), which the check would flag.
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(width, 844.0))
+        .with_accessibility_check(false)
+        .build_ui_state(
+            |ui, mode: &mut LearnMode| {
+                let mut actions = Vec::new();
+                let mut ctx = LearnContext {
+                    recorded_earth_from_body: None,
+                    actions: &mut actions,
+                };
+                mode.ui(ui, &mut ctx);
+            },
+            LearnMode::new(None),
+        );
+    h.run_steps(2);
+    for tab in LearnTab::ALL {
+        let button = h.get_by_label(tab.label());
+        let r = button.rect();
+        assert!(
+            r.height() >= imulab_app::screen::MIN_TOUCH_TARGET && r.right() <= width,
+            "{tab:?}: a tap target on the screen: {r:?}"
+        );
+        button.click();
+        h.run_steps(2);
+        assert_eq!(h.state().tab(), tab);
+        let source = h.get_by_label(SOURCE_TEXT).rect();
+        assert!(
+            source.left() >= 0.0 && source.right() <= width,
+            "the source note wraps within the screen: {source:?}"
+        );
+    }
+}

@@ -242,8 +242,9 @@ impl IronTab {
     /// The sliders and true against recovered.
     pub fn side_ui(&mut self, ui: &mut egui::Ui) {
         ui.weak(
-            "Iron near the sensor (section 11) shifts (hard iron h) and squeezes (soft iron) the \
-             sphere of field directions into an ellipsoid. Sensor reads m = W·b + h.",
+            "Iron near the sensor shifts (hard iron h) and squeezes (soft iron) the sphere of \
+             field directions into an ellipsoid (NXP's Sensor Fusion Library user guide, section \
+             11, hard and soft iron magnetic compensation). Sensor reads m = W·b + h.",
         );
         let p = &mut self.params;
         section(ui, "Hard iron h (µT)");

@@ -28,6 +28,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::panels::Action;
 use crate::render::{DeviceView, Overlay};
+use crate::screen::{MIN_TOUCH_TARGET, ScreenClass};
 
 pub use crate::panels::readouts::{format_angle_deg, format_component};
 
@@ -43,10 +44,6 @@ pub struct LearnContext<'a> {
 /// The source the tabs' section and equation numbers refer to, shown beside the tabs.
 pub const SOURCE_TEXT: &str = "Section and equation numbers: NXP's Sensor Fusion Library user guide \
      (10.1 Euler angles and rotation matrices, 10.2 quaternions, 11 hard and soft iron)";
-
-/// Below this width (points) Learn mode stacks the views above the readouts instead of side by
-/// side.
-pub const NARROW_WIDTH: f32 = 860.0;
 
 /// The sub-tabs of Learn mode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -126,20 +123,30 @@ impl LearnMode {
 
     /// Draw the mode into `ui` (everything below the top bar and above the playback bar).
     pub fn ui(&mut self, ui: &mut egui::Ui, ctx: &mut LearnContext<'_>) {
+        let phone = ScreenClass::of(ui.ctx()).is_phone();
         egui::Panel::top("learn_tabs").show(ui, |ui| {
             ui.horizontal_wrapped(|ui| {
                 for tab in LearnTab::ALL {
-                    ui.selectable_value(&mut self.tab, tab, tab.label());
+                    let mut button = egui::Button::selectable(self.tab == tab, tab.label());
+                    if phone {
+                        button = button.min_size(egui::vec2(0.0, MIN_TOUCH_TARGET));
+                    }
+                    if ui.add(button).clicked() {
+                        self.tab = tab;
+                    }
                 }
-                ui.weak(SOURCE_TEXT);
             });
+            // On its own line, wrapped: beside the tabs it ran off a narrow screen.
+            ui.add(egui::Label::new(egui::RichText::new(SOURCE_TEXT).weak()).wrap());
         });
         self.euler.follow(ctx.recorded_earth_from_body);
 
         let width = ui.available_width();
-        if width < NARROW_WIDTH {
-            // Narrow (a phone, a small window): the views on top, the readouts below them at
-            // full width.
+        if phone {
+            ui.spacing_mut().interact_size.y = MIN_TOUCH_TARGET;
+        }
+        if phone {
+            // A phone: the views on top, the readouts below them at full width.
             let height = (ui.available_height() * 0.45).clamp(160.0, 420.0);
             egui::Panel::top("learn_views_narrow")
                 .exact_size(height)

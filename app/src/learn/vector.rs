@@ -105,9 +105,9 @@ impl VectorTab {
             ui.weak("V is zero: no direction to rotate.");
         }
 
-        section(ui, "Operation counts (Table 26)");
+        section(ui, "Operation counts (the guide's section 10.2, Table 26)");
         ui.weak(
-            "Counted by running imulab's rotation code on numbers that count every operation, \
+            "Counted by running this app's rotation code on numbers that count every operation, \
              beside the counts the guide gives.",
         );
         let [qp, mp, mv, full, pure] = self.counts;
