@@ -48,6 +48,10 @@ pub struct Status {
     /// An unfinished live-recording journal from an earlier run and what became of it (`None`:
     /// there was none, or the platform keeps none). See [`crate::live::journal`].
     pub restore: Option<RestoreStatus>,
+    /// The latest notice shown to the user above the playback bar: where a saved file went
+    /// (`Saved to /path/file.csv` natively, `Downloaded as file.csv` in the browser) or why it
+    /// was not saved (`Could not save …`); `None` before the first.
+    pub last_message: Option<String>,
 }
 
 /// The restore prompt in the [`Status`].

@@ -62,6 +62,14 @@ pub enum Outcome {
         /// The same file as a recording of device orientations, if it reads as one.
         recording: Option<Box<Recording>>,
     },
+    /// A file was saved: natively to `path`; in the browser handed over as a download named
+    /// `name` (`path` is `None`: the browser decides where it goes).
+    Saved {
+        /// The file's name.
+        name: String,
+        /// Where it was written (natively).
+        path: Option<String>,
+    },
     /// The user closed the dialog without choosing a file.
     Cancelled,
 }

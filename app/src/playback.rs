@@ -2,6 +2,10 @@
 //!
 //! Times are seconds from the first sample of the recording (`time_secs` of the recording minus
 //! its start), so a recording whose clock starts at 1234.5 s still plays from 0.
+//!
+//! While a live source is shown it replaces the recording in the playback bar and the
+//! Recording panel ([`LiveShown`]); the recording holds still meanwhile and comes back where it
+//! was when live mode is left.
 
 /// Where playback is and how it advances.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -15,6 +19,74 @@ pub struct Playback {
     pub speed: f64,
     /// Jump back to the start at the end instead of stopping.
     pub looping: bool,
+    /// The live source shown instead of the recording (not persisted): while set, playback
+    /// holds still and the bar shows the source.
+    #[serde(skip)]
+    pub live: Option<LiveShown>,
+    /// The latest notice for the user, shown above the bar for [`Notice::SHOWN_SECS`] (not
+    /// persisted): where a saved file went, or why it was not saved.
+    #[serde(skip)]
+    pub notice: Option<Notice>,
+}
+
+/// A short message above the playback bar: where a saved file went, or why it failed.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Notice {
+    /// The message (`Saved to /home/me/imulab-live-1.csv`, `Downloaded as imulab-live-1.csv`).
+    pub text: String,
+    /// Whether it reports a failure (drawn in the error colour).
+    pub failed: bool,
+    /// The app's clock (egui's input time, seconds) when it was posted.
+    pub posted_at_secs: f64,
+}
+
+impl Notice {
+    /// Seconds a notice stays on screen.
+    pub const SHOWN_SECS: f64 = 8.0;
+}
+
+/// A live source as the panels that show it instead of the recording see it: the playback
+/// bar and the Recording panel. The app refreshes it every frame while live.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LiveShown {
+    /// The source's name (`Simulated device (100 Hz, MotionCal Raw:)`).
+    pub source: String,
+    /// Whether bytes are flowing (connecting or streaming); `false` once disconnected.
+    pub connected: bool,
+    /// Where the source is (`streaming`, `disconnected: device unplugged`).
+    pub state: String,
+    /// Samples received since connecting.
+    pub samples: u64,
+    /// Measured arrival rate, Hz.
+    pub rate_hz: Option<f64>,
+    /// The detected line format (`None` while detecting).
+    pub format: Option<imulab_core::formats::FormatKind>,
+    /// Samples of the running recording (`None`: not recording).
+    pub recording_samples: Option<usize>,
+    /// Orientations the device reported itself since connecting.
+    pub device_orientations: u64,
+}
+
+impl LiveShown {
+    /// The id under which the app leaves it in egui's memory for the Recording panel.
+    pub fn id() -> egui::Id {
+        egui::Id::unique("imulab_live_shown")
+    }
+
+    /// The live source shown this frame, if any (what the app left in `ctx`'s memory).
+    pub fn load(ctx: &egui::Context) -> Option<Self> {
+        ctx.data(|d| d.get_temp::<Self>(Self::id()))
+    }
+
+    /// Leave `shown` (or nothing) in `ctx`'s memory for this and the next frames.
+    pub fn store(ctx: &egui::Context, shown: Option<&Self>) {
+        ctx.data_mut(|d| match shown {
+            Some(s) => {
+                d.insert_temp(Self::id(), s.clone());
+            }
+            None => d.remove::<Self>(Self::id()),
+        });
+    }
 }
 
 impl Default for Playback {
@@ -24,6 +96,8 @@ impl Default for Playback {
             playing: true,
             speed: 1.0,
             looping: true,
+            live: None,
+            notice: None,
         }
     }
 }
@@ -34,9 +108,9 @@ impl Playback {
     /// Fastest speed the UI offers.
     pub const MAX_SPEED: f64 = 10.0;
 
-    /// Advance by `dt_secs` of wall-clock time in a recording lasting `duration_secs`.
+    /// Advance by `dt_secs` of wall-clock time in a recording lasting `duration_secs`; holds still while a live source is shown.
     pub fn advance(&mut self, dt_secs: f64, duration_secs: f64) {
-        if !self.playing || !dt_secs.is_finite() || dt_secs <= 0.0 {
+        if !self.playing || self.live.is_some() || !dt_secs.is_finite() || dt_secs <= 0.0 {
             return;
         }
         if duration_secs <= 0.0 {

@@ -67,8 +67,14 @@ mod tests {
 
     #[test]
     fn the_boundaries_belong_to_the_wider_class() {
-        assert_eq!(ScreenClass::from_width(PHONE_MAX_WIDTH), ScreenClass::Tablet);
-        assert_eq!(ScreenClass::from_width(TABLET_MAX_WIDTH), ScreenClass::Desktop);
+        assert_eq!(
+            ScreenClass::from_width(PHONE_MAX_WIDTH),
+            ScreenClass::Tablet
+        );
+        assert_eq!(
+            ScreenClass::from_width(TABLET_MAX_WIDTH),
+            ScreenClass::Desktop
+        );
         assert_eq!(ScreenClass::from_width(f32::NAN), ScreenClass::Desktop);
     }
 }

@@ -33,6 +33,7 @@ impl ImulabApp {
                 Command::Restore { restore } => self.answer_restore(restore),
             }
         }
+        self.refresh_live_shown(ctx);
     }
 
     /// The status as the embedder sees it.
@@ -73,6 +74,7 @@ impl ImulabApp {
                 .and_then(|s| s.reference.as_ref())
                 .map(reference_status),
             restore: self.restore.as_ref().map(Restore::status),
+            last_message: self.playback.notice.as_ref().map(|n| n.text.clone()),
         }
     }
 

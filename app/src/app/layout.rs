@@ -11,7 +11,10 @@ use super::filters_input::filters_input;
 
 impl ImulabApp {
     pub(super) fn layout(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
-        let file_name = self.recording.as_ref().map(|s| s.name.clone());
+        let file_name = self.live.as_ref().map_or_else(
+            || self.recording.as_ref().map(|s| s.name.clone()),
+            |live| Some(format!("live: {}", live.source().name())),
+        );
         panels::top_bar::ui(
             ui,
             &mut self.settings,

@@ -1,9 +1,13 @@
-//! Live devices from the app's side: connect, close and the rest of the live actions, and the
-//! snapshot of live samples the Calibrate mode fits while live.
+//! Live devices from the app's side: connect, close and the rest of the live actions, the
+//! snapshot of live samples the Calibrate mode fits while live, and what the playback bar and
+//! the Recording panel show of the live source.
+//!
+//! Connecting keeps the mode the user is in: the Orientation mode shows the live stream, the
+//! Calibrate mode a snapshot of it, the Learn mode stays as it is.
 
 use crate::loaded_recording::LoadedRecording;
 use crate::panels::Action;
-use crate::settings::Mode;
+use crate::playback::LiveShown;
 
 use super::ImulabApp;
 
@@ -36,7 +40,6 @@ impl ImulabApp {
                 }
                 self.live = Some(live);
                 self.live_snapshot = None;
-                self.settings.mode = Mode::View;
             }
             LiveAction::Connect(request) => match LiveSession::open(request) {
                 Ok(mut live) => {
@@ -45,7 +48,6 @@ impl ImulabApp {
                     }
                     self.live = Some(live);
                     self.live_snapshot = None;
-                    self.settings.mode = Mode::View;
                 }
                 Err(reason) => {
                     self.show_error(format!(
@@ -74,6 +76,27 @@ impl ImulabApp {
                 }
             }
         }
+        self.refresh_live_shown(ctx);
+    }
+
+    /// Tell the playback bar and the Recording panel which live source replaces the recording
+    /// (none: the recording is back). Once a frame and after every live action.
+    pub(super) fn refresh_live_shown(&mut self, ctx: &egui::Context) {
+        let shown = self.live.as_ref().map(|live| {
+            let pipeline = live.pipeline();
+            LiveShown {
+                source: live.source().name(),
+                connected: live.is_connected(),
+                state: live.source().state().label(),
+                samples: pipeline.samples_total(),
+                rate_hz: pipeline.measured_rate_hz(),
+                format: pipeline.format(),
+                recording_samples: live.recorder().map(crate::live::Recorder::len),
+                device_orientations: pipeline.device_orientations_total(),
+            }
+        });
+        LiveShown::store(ctx, shown.as_ref());
+        self.playback.live = shown;
     }
 
     /// Take the live samples (the pipeline's history, raw magnetometer) as a recording for the

@@ -123,7 +123,10 @@ impl ImulabApp {
             Outcome::Failed { message, .. } => {
                 self.show_error(format!("Could not load the reference: {message}"));
             }
-            Outcome::Recording { .. } | Outcome::Reference { .. } | Outcome::Cancelled => {}
+            Outcome::Recording { .. }
+            | Outcome::Reference { .. }
+            | Outcome::Saved { .. }
+            | Outcome::Cancelled => {}
         }
     }
 
@@ -194,7 +197,7 @@ impl ImulabApp {
                 self.error = Some(message.clone());
                 self.last_error = Some(message);
             }
-            Outcome::Cancelled => {}
+            Outcome::Saved { .. } | Outcome::Cancelled => {}
         }
     }
 

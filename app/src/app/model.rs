@@ -18,7 +18,10 @@ impl ImulabApp {
             Outcome::Failed { message, .. } => {
                 self.show_error(format!("Could not load the model: {message}"));
             }
-            Outcome::Recording { .. } | Outcome::Reference { .. } | Outcome::Cancelled => {}
+            Outcome::Recording { .. }
+            | Outcome::Reference { .. }
+            | Outcome::Saved { .. }
+            | Outcome::Cancelled => {}
         }
     }
 

@@ -1,4 +1,6 @@
-//! Saving what is shown as a session file, reopening one, and the outcome of a save dialog.
+//! Saving what is shown as a session file, reopening one, and the outcome of every save (a
+//! session, a live recording, an export): where the file went, or why it was not saved, said
+//! above the playback bar and kept as the status's `last_message`.
 
 use crate::loader::{Background, Outcome};
 use crate::settings::Settings;
@@ -98,11 +100,102 @@ impl ImulabApp {
             return;
         };
         self.saving = None;
-        if let Outcome::Failed { name, message } = outcome {
-            self.show_error(format!(
-                "Could not save {}: {message}",
-                name.as_deref().unwrap_or("the file")
-            ));
-        }
+        let (text, failed) = match outcome {
+            Outcome::Saved {
+                path: Some(path), ..
+            } => (format!("Saved to {path}"), false),
+            Outcome::Saved { name, path: None } => (format!("Downloaded as {name}"), false),
+            Outcome::Failed { name, message } => {
+                let text = format!(
+                    "Could not save {}: {message}",
+                    name.as_deref().unwrap_or("the file")
+                );
+                self.show_error(text.clone());
+                (text, true)
+            }
+            // A closed save dialog: nothing was saved, and the user knows.
+            _ => return,
+        };
+        self.post_notice(text, failed);
+    }
+
+    /// Show `text` above the playback bar for a few seconds; it stays the status's
+    /// `last_message` until the next one.
+    pub(super) fn post_notice(&mut self, text: String, failed: bool) {
+        log::info!("{text}");
+        self.playback.notice = Some(crate::playback::Notice {
+            text,
+            failed,
+            posted_at_secs: self.last_time_secs,
+        });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::Harness;
+    use egui_kittest::kittest::Queryable as _;
+
+    use super::ImulabApp;
+    use crate::loader::{Background, Outcome};
+    use crate::playback::Notice;
+
+    /// The app with a save that has just ended in `outcome`, a frame later.
+    fn saved(outcome: Outcome) -> Harness<'static, ImulabApp> {
+        let mut h = Harness::builder()
+            .with_size(egui::vec2(1366.0, 768.0))
+            .build_ui_state(
+                |ui, app: &mut ImulabApp| app.ui_contents(ui),
+                ImulabApp::new_for_tests(),
+            );
+        h.run_steps(2);
+        let background = Background::default();
+        background.finish(outcome);
+        h.state_mut().saving = Some(background);
+        h.run_steps(2);
+        h
+    }
+
+    #[test]
+    fn a_save_says_on_screen_and_in_the_status_where_the_file_went() {
+        let mut h = saved(Outcome::Saved {
+            name: "demo.imulab.csv".to_owned(),
+            path: Some("/home/me/demo.imulab.csv".to_owned()),
+        });
+        let text = "Saved to /home/me/demo.imulab.csv";
+        h.get_by_label(text);
+        let status = h.state().status();
+        assert_eq!(status.last_message.as_deref(), Some(text));
+        assert!(status.last_error.is_none());
+        // Gone from the screen after a few seconds (frames of 0.25 s); the status keeps it.
+        let frames = (Notice::SHOWN_SECS / 0.25).ceil() as usize + 2;
+        h.run_steps(frames);
+        assert!(h.query_by_label(text).is_none());
+        assert_eq!(h.state().status().last_message.as_deref(), Some(text));
+    }
+
+    #[test]
+    fn a_download_says_its_name() {
+        let h = saved(Outcome::Saved {
+            name: "imulab-live-1.csv".to_owned(),
+            path: None,
+        });
+        h.get_by_label("Downloaded as imulab-live-1.csv");
+    }
+
+    #[test]
+    fn a_failed_save_says_why_and_a_closed_dialog_says_nothing() {
+        let h = saved(Outcome::Failed {
+            name: Some("cal.json".to_owned()),
+            message: "/ro/cal.json: read-only file system".to_owned(),
+        });
+        let text = "Could not save cal.json: /ro/cal.json: read-only file system";
+        let status = h.state().status();
+        assert_eq!(status.last_message.as_deref(), Some(text));
+        assert_eq!(status.last_error.as_deref(), Some(text));
+        assert!(h.query_all_by_label(text).count() >= 1);
+
+        let h = saved(Outcome::Cancelled);
+        assert!(h.state().status().last_message.is_none());
     }
 }

@@ -9,9 +9,10 @@
 //! no change to this file. The panel edits the [`FilterChoice`] it is given (the app persists
 //! it and applies it to playback and live).
 
-use egui_plot::{HLine, Line, LineStyle, Plot, PlotPoints, VLine};
+use egui_plot::{HLine, LineStyle, Plot, VLine};
 use imulab_core::filter::{FilterInternals, ParamInfo, filter_spec};
 
+use super::plots;
 use crate::orientation::{
     FILTER_COLOURS, FilterChoice, FilterSlot, InternalsPoint, MAX_FILTERS, TracePoint,
     registered_filters,
@@ -289,7 +290,6 @@ fn internals_ui(
                     "bias ({:+.3}, {:+.3}, {:+.3}) °/s",
                     b[0], b[1], b[2]
                 ))
-                .small()
                 .monospace(),
             )
             .on_hover_text("The filter's gyro-bias estimate, body frame");
@@ -321,11 +321,10 @@ fn internals_ui(
                     ui.visuals().weak_text_color()
                 };
                 // A painted dot (the web build's only text font, Ubuntu-Light, has no U+25CF).
-                let size = ui.text_style_height(&egui::TextStyle::Small);
+                let size = ui.text_style_height(&egui::TextStyle::Body);
                 let (dot, _) = ui.allocate_exact_size(egui::vec2(size, size), egui::Sense::hover());
                 ui.painter().circle_filled(dot.center(), size * 0.3, c);
-                ui.colored_label(c, egui::RichText::new(name).small())
-                    .on_hover_text(hint);
+                ui.colored_label(c, name).on_hover_text(hint);
             }
         }
     });
@@ -334,11 +333,7 @@ fn internals_ui(
     {
         ui.horizontal_wrapped(|ui| {
             for (name, value) in &i.scalars {
-                ui.label(
-                    egui::RichText::new(format!("{name} {value:.4}"))
-                        .small()
-                        .weak(),
-                );
+                ui.label(egui::RichText::new(format!("{name} {value:.4}")).weak());
             }
         });
     }
@@ -350,7 +345,9 @@ fn thin(trace: &[TracePoint]) -> impl Iterator<Item = &TracePoint> {
     trace.iter().step_by(stride)
 }
 
-fn small_plot(title: &str, height: f32) -> Plot<'_> {
+/// A plot of the panel: `unit` on its y axis and in the hover readout, time in seconds on its
+/// x axis, fixed to the window the caller sets (the panel scrolls under the wheel).
+fn small_plot<'a>(title: &'a str, unit: &'a str, height: f32) -> Plot<'a> {
     Plot::new(title)
         .height(height)
         .allow_drag(false)
@@ -359,8 +356,24 @@ fn small_plot(title: &str, height: f32) -> Plot<'_> {
         .allow_boxed_zoom(false)
         .allow_double_click_reset(false)
         .show_background(false)
-        .y_axis_min_width(36.0)
-        .grid_spacing(16.0..=300.0)
+        .y_axis_label(unit)
+        .y_axis_min_width(40.0)
+        .grid_spacing(14.0..=300.0)
+        .label_formatter(move |pos| {
+            Some(match pos {
+                egui_plot::HoverPosition::NearDataPoint {
+                    plot_name,
+                    position,
+                    ..
+                } => format!(
+                    "{plot_name}: {:.3} {unit}\nt = {:.2} s",
+                    position.y, position.x
+                ),
+                egui_plot::HoverPosition::Elsewhere { position } => {
+                    format!("t = {:.2} s", position.x)
+                }
+            })
+        })
 }
 
 fn diff_plot(ui: &mut egui::Ui, choice: &FilterChoice, input: &FiltersInput) {
@@ -381,16 +394,12 @@ fn diff_plot(ui: &mut egui::Ui, choice: &FilterChoice, input: &FiltersInput) {
         .iter()
         .flat_map(|(_, p)| p.iter().map(|q| q[1]))
         .fold(1.0_f64, f64::max);
-    small_plot(DIFF_PLOT_TITLE, 90.0).show(ui, |plot_ui| {
+    small_plot(DIFF_PLOT_TITLE, "°", 90.0).show(ui, |plot_ui| {
         plot_ui.set_plot_bounds_x(t0..=t1);
         plot_ui.set_plot_bounds_y(0.0..=hi * 1.1);
         for (k, points) in lines {
             let name = choice.slots.get(k).map_or("", FilterSlot::label).to_owned();
-            plot_ui.line(
-                Line::new(name, PlotPoints::new(points))
-                    .color(colour(k))
-                    .width(1.0),
-            );
+            plot_ui.line(plots::line(name, points, colour(k)));
         }
         plot_ui.vline(
             VLine::new("now", input.now_secs)
@@ -492,7 +501,7 @@ fn internals_plot(ui: &mut egui::Ui, choice: &FilterChoice, input: &FiltersInput
             "gyro bias (°/s)"
         };
         ui.label(egui::RichText::new(caption).small().weak());
-        small_plot("internals_bias", 80.0).show(ui, |plot_ui| {
+        small_plot("internals_bias", "°/s", 80.0).show(ui, |plot_ui| {
             plot_ui.set_plot_bounds_x(t0..=t1);
             plot_ui.set_plot_bounds_y(lo * 1.1..=hi * 1.1);
             if let Some(truth) = truth {
@@ -506,7 +515,7 @@ fn internals_plot(ui: &mut egui::Ui, choice: &FilterChoice, input: &FiltersInput
                 }
             }
             for ((name, c), points) in axes.into_iter().zip(series) {
-                plot_ui.line(Line::new(name, PlotPoints::new(points)).color(c).width(1.0));
+                plot_ui.line(plots::line(name, points, c));
             }
             plot_ui.vline(VLine::new("now", input.now_secs).width(1.0));
         });
@@ -524,21 +533,31 @@ fn internals_plot(ui: &mut egui::Ui, choice: &FilterChoice, input: &FiltersInput
             .weak(),
         );
         let n = flags.len();
-        small_plot("internals_flags", 20.0 + 14.0 * n as f32).show(ui, |plot_ui| {
-            plot_ui.set_plot_bounds_x(t0..=t1);
-            plot_ui.set_plot_bounds_y(-0.2..=n as f64);
-            for (row, (name, has_bit, on_bit, c)) in flags.into_iter().enumerate() {
-                let base = (n - 1 - row) as f64;
-                let points: Vec<[f64; 2]> = thin(&input.trace)
-                    .filter_map(|p| {
-                        let i = p.internals.get(which)?;
-                        let v = i.flag(has_bit, on_bit)?;
-                        Some([p.time_secs, base + if v { 0.7 } else { 0.0 }])
-                    })
-                    .collect();
-                plot_ui.line(Line::new(name, PlotPoints::new(points)).color(c).width(1.0));
-            }
-            plot_ui.vline(VLine::new("now", input.now_secs).width(1.0));
-        });
+        small_plot("internals_flags", "", 20.0 + 14.0 * n as f32)
+            .show_axes([true, false])
+            .label_formatter(|pos| match pos {
+                egui_plot::HoverPosition::NearDataPoint {
+                    plot_name,
+                    position,
+                    ..
+                } => Some(format!("{plot_name}\nt = {:.2} s", position.x)),
+                egui_plot::HoverPosition::Elsewhere { .. } => None,
+            })
+            .show(ui, |plot_ui| {
+                plot_ui.set_plot_bounds_x(t0..=t1);
+                plot_ui.set_plot_bounds_y(-0.2..=n as f64);
+                for (row, (name, has_bit, on_bit, c)) in flags.into_iter().enumerate() {
+                    let base = (n - 1 - row) as f64;
+                    let points: Vec<[f64; 2]> = thin(&input.trace)
+                        .filter_map(|p| {
+                            let i = p.internals.get(which)?;
+                            let v = i.flag(has_bit, on_bit)?;
+                            Some([p.time_secs, base + if v { 0.7 } else { 0.0 }])
+                        })
+                        .collect();
+                    plot_ui.line(plots::line(name, points, c));
+                }
+                plot_ui.vline(VLine::new("now", input.now_secs).width(1.0));
+            });
     }
 }

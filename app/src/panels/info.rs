@@ -1,13 +1,23 @@
-//! Recording details and the warnings from loading it.
+//! Recording details and the warnings from loading it; while a live source is shown, the
+//! source instead (the recording comes back when live mode is left).
 
 use std::fmt::Write as _;
 
 use imulab_core::formats::{FormatKind, UnitSource};
 
 use crate::loaded_recording::LoadedRecording;
+use crate::playback::LiveShown;
 
-/// Draw the info panel contents.
+/// Heading of the panel while a live source is shown.
+pub const LIVE_SOURCE_HEADING: &str = "Live source";
+
+/// Draw the info panel contents: the live source the app left in memory
+/// ([`LiveShown::store`]) if there is one, else `loaded`.
 pub fn ui(ui: &mut egui::Ui, loaded: Option<&LoadedRecording>) {
+    if let Some(live) = LiveShown::load(ui.ctx()) {
+        live_ui(ui, &live);
+        return;
+    }
     ui.strong("Recording");
     let Some(loaded) = loaded else {
         ui.weak("Nothing loaded.");
@@ -82,15 +92,68 @@ pub fn ui(ui: &mut egui::Ui, loaded: Option<&LoadedRecording>) {
     if rec.warnings.is_empty() {
         ui.weak("No warnings.");
     } else {
+        // In the panel's own scroll area: a second one inside it would take the wheel.
         ui.strong(format!("Warnings ({})", rec.warnings_total));
-        egui::ScrollArea::vertical()
-            .id_salt("warnings")
-            .max_height(160.0)
-            .show(ui, |ui| {
-                for w in &rec.warnings {
-                    ui.label(egui::RichText::new(format!("• {w}")).small());
-                }
-            });
+        for w in &rec.warnings {
+            ui.label(format!("• {w}"));
+        }
+    }
+}
+
+/// The live source: what it is, what arrives and how fast, the recording state.
+fn live_ui(ui: &mut egui::Ui, live: &LiveShown) {
+    ui.strong(LIVE_SOURCE_HEADING);
+    egui::Grid::new("live_info_grid")
+        .num_columns(2)
+        .spacing([12.0, 2.0])
+        .show(ui, |ui| {
+            let mut rows = vec![
+                ("Source", live.source.clone()),
+                ("State", live.state.clone()),
+                (
+                    "Format",
+                    live.format.map_or("detecting…", format_name).to_owned(),
+                ),
+                ("Samples received", live.samples.to_string()),
+                (
+                    "Rate",
+                    live.rate_hz
+                        .map_or_else(|| "measuring…".to_owned(), |r| format!("{r:.1} Hz")),
+                ),
+                (
+                    "Recording",
+                    live.recording_samples
+                        .map_or_else(|| "no".to_owned(), |n| format!("{n} samples")),
+                ),
+            ];
+            if live.device_orientations > 0 {
+                rows.push(("Device orientations", live.device_orientations.to_string()));
+            }
+            rows.push(("Units", live_units(live.format).to_owned()));
+            for (name, value) in rows {
+                ui.weak(name);
+                ui.add(egui::Label::new(value).wrap());
+                ui.end_row();
+            }
+        });
+    ui.add_space(6.0);
+    ui.weak("The loaded recording is back when you close live mode.");
+}
+
+/// The units a live line format carries (the parser turns them into SI inside).
+fn live_units(format: Option<FormatKind>) -> &'static str {
+    match format {
+        Some(FormatKind::MotionCal) => {
+            "fixed by the protocol: Raw: in 1/16 °/s, 1/8192 g, 0.1 µT; Uni: rad/s, m/s², µT"
+        }
+        Some(FormatKind::XImu3Ascii) => {
+            "fixed by the protocol: °/s, g; magnetometer in a.u. (1 ≈ the field at calibration)"
+        }
+        Some(FormatKind::AdafruitAhrs) => "orientation only",
+        Some(FormatKind::XioCsv | FormatKind::GenericCsv | FormatKind::MagXyz) => {
+            "from the header, or inferred from magnitudes"
+        }
+        None => "once the format is known",
     }
 }
 

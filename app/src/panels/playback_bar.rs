@@ -1,7 +1,9 @@
-//! The bottom playback bar: play/pause, scrub slider with time readout, speed, loop.
+//! The bottom playback bar: play/pause, scrub slider with time readout, speed, loop; while a
+//! live source is shown, what the source is doing instead (the recording holds still behind
+//! it); and a short notice, for a few seconds, of where a saved file went.
 
 use super::format_time;
-use crate::playback::Playback;
+use crate::playback::{LiveShown, Notice, Playback};
 
 /// Label of the play button (paused state).
 pub const PLAY_LABEL: &str = "Play";
@@ -12,8 +14,23 @@ pub const POSITION_LABEL: &str = "Position";
 /// Accessible label of the speed slider.
 pub const SPEED_LABEL: &str = "Speed";
 
-/// Draw the playback controls for a recording of `duration_secs` (`None`: nothing loaded).
+/// First word of the bar while a live source is shown.
+pub const LIVE_BAR_LABEL: &str = "LIVE";
+/// The bar's word for a live source whose bytes flow.
+pub const LIVE_STREAMING: &str = "live, streaming";
+/// The bar's word for a live source that is disconnected (its samples stay shown).
+pub const LIVE_STOPPED: &str = "live, stopped";
+
+/// Draw the playback controls for a recording of `duration_secs` (`None`: nothing loaded), or
+/// the live source that replaces it.
 pub fn ui(ui: &mut egui::Ui, playback: &mut Playback, duration_secs: Option<f64>) {
+    if let Some(notice) = &playback.notice {
+        notice_ui(ui, notice);
+    }
+    if let Some(live) = &playback.live {
+        live_ui(ui, live);
+        return;
+    }
     let enabled = duration_secs.is_some();
     let duration_secs = duration_secs.unwrap_or(0.0);
     ui.add_enabled_ui(enabled, |ui| {
@@ -70,6 +87,76 @@ pub fn ui(ui: &mut egui::Ui, playback: &mut Playback, duration_secs: Option<f64>
             ui.separator();
             speed_ui(ui, playback);
         });
+    });
+}
+
+/// Id of the notice's area (above the bar, over whatever is there).
+pub const NOTICE_AREA: &str = "playback_notice";
+
+/// The notice, for [`Notice::SHOWN_SECS`] after it was posted: a line just above the bar, over
+/// the panels (it takes no room from them).
+fn notice_ui(ui: &egui::Ui, notice: &Notice) {
+    let now = ui.input(|i| i.time);
+    let age = now - notice.posted_at_secs;
+    if !(0.0..Notice::SHOWN_SECS).contains(&age) {
+        return;
+    }
+    // Gone on time even when nothing else repaints.
+    ui.ctx()
+        .request_repaint_after_secs((Notice::SHOWN_SECS - age) as f32);
+    let bar = ui.max_rect();
+    egui::Area::new(egui::Id::unique(NOTICE_AREA))
+        .order(egui::Order::Foreground)
+        .interactable(false)
+        .pivot(egui::Align2::LEFT_BOTTOM)
+        .fixed_pos(bar.left_top() + egui::vec2(8.0, -6.0))
+        .show(ui.ctx(), |ui| {
+            egui::Frame::popup(ui.style()).show(ui, |ui| {
+                ui.set_max_width((bar.width() - 32.0).max(120.0));
+                let text = egui::RichText::new(&notice.text);
+                if notice.failed {
+                    ui.colored_label(ui.visuals().error_fg_color, text);
+                } else {
+                    ui.label(text);
+                }
+            });
+        });
+}
+
+/// The bar while live: what the source does, its rate and samples, and the recording state.
+fn live_ui(ui: &mut egui::Ui, live: &LiveShown) {
+    ui.horizontal_centered(|ui| {
+        let red = egui::Color32::from_rgb(220, 60, 60);
+        let (colour, word) = if live.connected {
+            (red, LIVE_STREAMING)
+        } else {
+            (ui.visuals().weak_text_color(), LIVE_STOPPED)
+        };
+        ui.colored_label(colour, egui::RichText::new(LIVE_BAR_LABEL).strong());
+        ui.label(word).on_hover_text(&live.state);
+        ui.separator();
+        let rate = live
+            .rate_hz
+            .map_or_else(|| "– Hz".to_owned(), |r| format!("{r:.0} Hz"));
+        ui.label(egui::RichText::new(format!("{} samples · {rate}", live.samples)).monospace());
+        ui.separator();
+        match live.recording_samples {
+            Some(n) => {
+                ui.colored_label(red, format!("REC {n} samples"));
+            }
+            None => {
+                ui.weak("not recording");
+            }
+        }
+        ui.separator();
+        ui.add(
+            egui::Label::new(egui::RichText::new(if live.connected {
+                "The recording is paused behind the live source (Close live shows it again)."
+            } else {
+                "Disconnected: Reconnect, or Close live to show the recording again."
+            }))
+            .truncate(),
+        );
     });
 }
 

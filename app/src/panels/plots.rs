@@ -1,13 +1,22 @@
-//! Time-series plots of the raw signals (gyro, accel, mag) around the playback position.
+//! Time-series plots of the raw signals (gyro, accel, mag) and the time axis every stacked plot
+//! shares.
+//!
+//! The signal plots and the error-vs-reference plot above them share one time axis
+//! ([`TimeAxis`], egui_plot's linked x axis): by default a window of the plot-window setting
+//! around the playback position, which follows playback; dragging pans it, Ctrl + wheel (or a
+//! pinch) zooms it, Shift + wheel scrolls it, and a double click makes it follow playback
+//! again. A click seeks there. Each plot has its unit on its y axis (the magnetometer's is µT
+//! only when the recording's readings are µT, else counts) and a hover readout.
 //!
 //! Only the visible window is drawn, decimated to at most one point per five pixel columns
 //! (a min/max pair per ten columns, so peaks survive), in 1-point lines (egui's cheapest
-//! stroke): each line segment is several triangles,
-//! and on a software rasteriser the triangle count of three plots of three lines is a large
-//! part of a frame; a vertical line marks the playback position and a click
-//! seeks there.
+//! stroke): each line segment is several triangles, and on a software rasteriser the triangle
+//! count of three plots of three lines is a large part of a frame. egui_plot would merge points
+//! less than a pixel apart into a filled band, drawn as trapezoids between columns: with a
+//! min/max pair that falls within one pixel that band replaced the whole line and drew wedges,
+//! so bands are off.
 
-use egui_plot::{Line, Plot, PlotPoints, VLine};
+use egui_plot::{HoverPosition, Line, Plot, PlotPoints, PlotResponse, PlotUi, VLine};
 use imulab_core::formats::ImuSample;
 use nalgebra::Vector3;
 
@@ -21,22 +30,30 @@ const AXIS_COLORS: [egui::Color32; 3] = [
     egui::Color32::from_rgb(90, 150, 245),
 ];
 
+/// Colour of the playback-position line in every time plot.
+pub const NOW_COLOUR: egui::Color32 = egui::Color32::from_rgb(250, 200, 60);
+
+/// Label of the time axis (under the lowest plot).
+pub const TIME_AXIS_LABEL: &str = "time (s)";
+
+/// How the stacked plots' time axis is moved, for their hover texts.
+pub const TIME_AXIS_HINT: &str = "Click: seek there · drag: pan · Ctrl + wheel or pinch: zoom · \
+                                  Shift + wheel: scroll · double click: follow playback again";
+
 /// One plotted sensor: title, unit and how to read it from a sample in display units.
 struct Channel {
     title: &'static str,
-    unit: &'static str,
     read: fn(&ImuSample) -> Option<Vector3<f64>>,
 }
 
+/// Gyroscope, accelerometer, magnetometer, in the order of [`channel_units`].
 const CHANNELS: [Channel; 3] = [
     Channel {
         title: "Gyroscope",
-        unit: "deg/s",
         read: |s| s.gyro_rad_per_s.map(|v| v.map(f64::to_degrees)),
     },
     Channel {
         title: "Accelerometer",
-        unit: "g",
         read: |s| {
             s.accel_m_per_s2
                 .map(|v| v / imulab_core::STANDARD_GRAVITY_M_PER_S2)
@@ -44,10 +61,265 @@ const CHANNELS: [Channel; 3] = [
     },
     Channel {
         title: "Magnetometer",
-        unit: "µT",
         read: |s| s.mag_ut,
     },
 ];
+
+/// The unit each plotted sensor is drawn in: gyroscope, accelerometer, magnetometer. The
+/// magnetometer's readings are µT only when the recording's unit is known; otherwise they are
+/// the file's own numbers (counts).
+pub fn channel_units(recording: &LoadedRecording) -> [&'static str; 3] {
+    let mag = if recording.recording.mag_is_scaled() {
+        "µT"
+    } else {
+        "counts"
+    };
+    ["deg/s", "g", mag]
+}
+
+/// The time window of the stacked plots, shared by all of them through egui's memory: follows
+/// the playback position until the user zooms or pans, and again after a double click.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct TimeView {
+    /// Whether the window follows the playback position.
+    follow: bool,
+    /// The x range shown, seconds from the recording's start.
+    range: (f64, f64),
+    /// The window length while following, seconds.
+    window_secs: f64,
+    /// The duration of the recording the view was made for (another one: follow again).
+    duration_secs: f64,
+    /// The frame the signal plots last drew in (the error plot joins their axis while they are
+    /// shown, and shows the whole recording on its own otherwise).
+    signals_frame: u64,
+}
+
+/// The time axis the stacked plots share this frame. Make one with [`TimeAxis::signals`] (the
+/// signal plots) or [`TimeAxis::joining`] (a plot drawn above them), configure each plot with
+/// [`TimeAxis::plot`], call [`TimeAxis::bounds`] inside it and [`TimeAxis::after`] after it.
+pub struct TimeAxis {
+    view: TimeView,
+    time_secs: f64,
+    /// Whether this plot is linked with the signal plots (else: the whole recording, fixed).
+    linked: bool,
+}
+
+fn time_view_id() -> egui::Id {
+    egui::Id::unique("imulab_time_axis")
+}
+
+/// The window of `window_secs` around `time_secs` (starting at 0 near the start).
+fn following(time_secs: f64, window_secs: f64) -> (f64, f64) {
+    let t0 = (time_secs - 0.5 * window_secs).max(0.0);
+    (t0, t0 + window_secs)
+}
+
+impl TimeAxis {
+    /// The signal plots' axis: a window of `window_secs` around `time_secs` in a recording of
+    /// `duration_secs`, or where the user zoomed or panned it.
+    pub fn signals(
+        ctx: &egui::Context,
+        time_secs: f64,
+        window_secs: f64,
+        duration_secs: f64,
+    ) -> Self {
+        let window_secs = window_secs.clamp(0.1, duration_secs.max(0.1));
+        let mut view = ctx
+            .data(|d| d.get_temp::<TimeView>(time_view_id()))
+            .unwrap_or(TimeView {
+                follow: true,
+                range: (0.0, window_secs),
+                window_secs,
+                duration_secs,
+                signals_frame: 0,
+            });
+        if view.duration_secs.to_bits() != duration_secs.to_bits()
+            || view.window_secs.to_bits() != window_secs.to_bits()
+        {
+            view.follow = true;
+        }
+        view.window_secs = window_secs;
+        view.duration_secs = duration_secs;
+        view.signals_frame = ctx.cumulative_frame_nr();
+        if view.follow {
+            view.range = following(time_secs, window_secs);
+        }
+        Self {
+            view,
+            time_secs,
+            linked: true,
+        }
+    }
+
+    /// The axis of a plot drawn above the signal plots (the error vs reference): theirs while
+    /// they are shown, else the whole recording (`duration_secs`), fixed.
+    pub fn joining(ctx: &egui::Context, time_secs: f64, duration_secs: f64) -> Self {
+        let frame = ctx.cumulative_frame_nr();
+        match ctx.data(|d| d.get_temp::<TimeView>(time_view_id())) {
+            Some(mut view)
+                if frame.saturating_sub(view.signals_frame) <= 1
+                    && view.duration_secs.to_bits() == duration_secs.to_bits() =>
+            {
+                if view.follow {
+                    view.range = following(time_secs, view.window_secs);
+                }
+                Self {
+                    view,
+                    time_secs,
+                    linked: true,
+                }
+            }
+            _ => Self {
+                view: TimeView {
+                    follow: true,
+                    range: (0.0, duration_secs.max(1e-3)),
+                    window_secs: duration_secs,
+                    duration_secs,
+                    signals_frame: 0,
+                },
+                time_secs,
+                linked: false,
+            },
+        }
+    }
+
+    /// Whether this plot shares the signal plots' axis (else it shows the whole recording).
+    pub fn linked(&self) -> bool {
+        self.linked
+    }
+
+    /// The x range to draw this frame, seconds from the recording's start.
+    pub fn range(&self) -> (f64, f64) {
+        self.view.range
+    }
+
+    /// A plot on this axis: linked x axis and cursor, pan and zoom on x only (the app sets each
+    /// plot's y range from its data), a hover readout in `unit`, no background.
+    pub fn plot<'a>(&self, id: &'a str, unit: &'a str) -> Plot<'a> {
+        let link = egui::Id::unique("imulab_time_link");
+        let plot = Plot::new(id)
+            .allow_boxed_zoom(false)
+            .allow_double_click_reset(false)
+            .show_background(false)
+            .y_axis_label(unit)
+            .y_axis_min_width(40.0)
+            // Grid lines and ticks at least 14 points apart (egui_plot's default is 8): a tick
+            // every ~15 px of a plot's height.
+            .grid_spacing(14.0..=300.0)
+            .label_formatter(move |pos| Some(hover_text(pos, unit)));
+        if self.linked {
+            plot.link_axis(link, [true, false])
+                .link_cursor(link, [true, false])
+                .allow_drag([true, false])
+                .allow_zoom([true, false])
+                .allow_scroll([true, false])
+        } else {
+            plot.allow_drag(false).allow_zoom(false).allow_scroll(false)
+        }
+    }
+
+    /// Inside the plot: its x range while following (a zoomed or panned range comes from the
+    /// link group), and the playback position's line.
+    pub fn bounds(&self, plot_ui: &mut PlotUi<'_>) {
+        if self.view.follow {
+            let (t0, t1) = self.view.range;
+            plot_ui.set_plot_bounds_x(t0..=t1);
+        }
+        plot_ui.vline(
+            VLine::new("now", self.time_secs)
+                .color(NOW_COLOUR)
+                .width(1.5),
+        );
+    }
+
+    /// After the plot: a zoom or pan stops following, a double click follows again; a click
+    /// is a seek to the time under the pointer (returned, clamped to the recording).
+    pub fn after<R>(&mut self, ctx: &egui::Context, response: &PlotResponse<R>) -> Option<f64> {
+        let seek = response
+            .response
+            .clicked()
+            .then(|| response.response.interact_pointer_pos())
+            .flatten()
+            .map(|p| {
+                response
+                    .transform
+                    .value_from_position(p)
+                    .x
+                    .clamp(0.0, self.view.duration_secs.max(0.0))
+            });
+        if !self.linked {
+            return seek;
+        }
+        let bounds = response.transform.bounds();
+        let shown = (bounds.min()[0], bounds.max()[0]);
+        if response.response.double_clicked() {
+            self.view.follow = true;
+            self.view.range = following(self.time_secs, self.view.window_secs);
+        } else {
+            let (t0, t1) = self.view.range;
+            let tolerance = 1e-9 * (t1 - t0).abs().max(1e-9);
+            let moved = (shown.0 - t0).abs() > tolerance || (shown.1 - t1).abs() > tolerance;
+            if moved && shown.0.is_finite() && shown.1.is_finite() && shown.1 > shown.0 {
+                self.view.follow = false;
+                self.view.range = shown;
+            }
+        }
+        ctx.data_mut(|d| d.insert_temp(time_view_id(), self.view));
+        seek
+    }
+}
+
+/// The hover readout: the nearest line's value and time, or the pointer's.
+fn hover_text(pos: &HoverPosition<'_>, unit: &str) -> String {
+    match pos {
+        HoverPosition::NearDataPoint {
+            plot_name,
+            position,
+            ..
+        } => format!(
+            "{plot_name}: {:.3} {unit}\nt = {:.2} s",
+            position.y, position.x
+        ),
+        HoverPosition::Elsewhere { position } => {
+            format!("{:.3} {unit}\nt = {:.2} s", position.y, position.x)
+        }
+    }
+}
+
+/// A 1-point line of `points` (bands off, see the module's docs).
+pub fn line(
+    name: impl Into<String>,
+    points: Vec<[f64; 2]>,
+    colour: egui::Color32,
+) -> Line<'static> {
+    Line::new(name, PlotPoints::new(points))
+        .color(colour)
+        .width(1.0)
+        .allow_band(false)
+}
+
+/// The title of a plot over its top-left corner, with coloured names after it (the lines'):
+/// painted, it takes no height from the plot.
+pub fn paint_title(
+    ui: &egui::Ui,
+    plot_rect: egui::Rect,
+    title: &str,
+    names: &[(&str, egui::Color32)],
+) {
+    let font = egui::TextStyle::Small.resolve(ui.style());
+    let painter = ui.painter().with_clip_rect(plot_rect);
+    let mut job = egui::text::LayoutJob::default();
+    let strong = ui.visuals().strong_text_color();
+    job.append(title, 0.0, egui::TextFormat::simple(font.clone(), strong));
+    for (name, colour) in names {
+        job.append(name, 8.0, egui::TextFormat::simple(font.clone(), *colour));
+    }
+    let galley = painter.layout_job(job);
+    let at = plot_rect.left_top() + egui::vec2(4.0, 2.0);
+    let backdrop = egui::Rect::from_min_size(at, galley.size()).expand(2.0);
+    painter.rect_filled(backdrop, 2.0, ui.visuals().panel_fill.gamma_multiply(0.85));
+    painter.galley(at, galley, strong);
+}
 
 /// Draw the three plots for the window of `window_secs` around `time_secs`.
 pub fn ui(
@@ -58,15 +330,11 @@ pub fn ui(
     grid: bool,
     actions: &mut Vec<Action>,
 ) {
-    let window_secs = window_secs.clamp(0.1, recording.duration_secs.max(0.1));
-    let mut t0 = time_secs - 0.5 * window_secs;
-    if t0 < 0.0 {
-        t0 = 0.0;
-    }
-    let t1 = t0 + window_secs;
-    let present: Vec<&Channel> = CHANNELS
+    let units = channel_units(recording);
+    let present: Vec<(&Channel, &str)> = CHANNELS
         .iter()
-        .filter(|c| {
+        .zip(units)
+        .filter(|(c, _)| {
             recording
                 .samples()
                 .iter()
@@ -78,13 +346,14 @@ pub fn ui(
         ui.weak("This recording has no signals to plot.");
         return;
     }
+    let mut axis = TimeAxis::signals(ui.ctx(), time_secs, window_secs, recording.duration_secs);
+    let (t0, t1) = axis.range();
     let spacing = ui.spacing().item_spacing.y;
-    // Each row: a header line, then the plot; the last plot also has the time axis. The sum
-    // must stay below the panel's height, or a resizable panel grows frame after frame.
-    let header_height = ui.spacing().interact_size.y + spacing;
+    // The plots share the height; the last also has the time axis and its label. The sum must
+    // stay below the panel's height, or a resizable panel grows frame after frame.
+    let axis_height = 2.0 * ui.text_style_height(&egui::TextStyle::Small) + 6.0;
     let count = present.len();
-    let height =
-        ((ui.available_height() - 12.0 - 4.0) / count as f32 - header_height - spacing).max(30.0);
+    let height = ((ui.available_height() - axis_height - 4.0) / count as f32 - spacing).max(30.0);
     // A min/max pair per 10 pixel columns (per 20 on a software rasteriser, where each line
     // segment's triangles have a fixed cost: the nine lines are then ~2,300 triangles instead of
     // ~4,600, ~3 ms of a SwiftShader frame at 1280×800).
@@ -94,29 +363,15 @@ pub fn ui(
         10
     };
     let buckets = (ui.available_width() as usize / columns).clamp(40, 1000);
-    let link = egui::Id::unique("signal_plots");
-    for (row, channel) in present.into_iter().enumerate() {
+    for (row, (channel, unit)) in present.into_iter().enumerate() {
         let last = row + 1 == count;
-        ui.horizontal(|ui| {
-            ui.set_height(ui.spacing().interact_size.y);
-            ui.label(egui::RichText::new(channel.title).small().strong());
-            ui.label(egui::RichText::new(channel.unit).small().weak());
-            for (axis, name) in ["x", "y", "z"].into_iter().enumerate() {
-                ui.label(
-                    egui::RichText::new(name)
-                        .small()
-                        .strong()
-                        .color(AXIS_COLORS[axis]),
-                );
-            }
-        });
-        let series: [Vec<[f64; 2]>; 3] = std::array::from_fn(|axis| {
+        let series: [Vec<[f64; 2]>; 3] = std::array::from_fn(|k| {
             decimate(
                 recording.samples(),
                 recording.start_secs,
                 (t0, t1),
                 buckets,
-                |s| (channel.read)(s).map(|v| v[axis]),
+                |s| (channel.read)(s).map(|v| v[k]),
             )
         });
         let (mut lo, mut hi) = series
@@ -128,45 +383,32 @@ pub fn ui(
         if !lo.is_finite() || !hi.is_finite() {
             (lo, hi) = (-1.0, 1.0);
         }
+        // Room above the data for the painted title.
         let margin = ((hi - lo) * 0.08).max(1e-3);
-        let response = Plot::new(channel.title)
-            .height(if last { height + 12.0 } else { height })
+        let top = hi + (hi - lo).max(1e-3) * 0.25;
+        let mut plot = axis
+            .plot(channel.title, unit)
+            .height(if last { height + axis_height } else { height })
             .show_axes([last, true])
-            .link_cursor(link, [true, false])
-            .allow_drag(false)
-            .allow_zoom(false)
-            .allow_scroll(false)
-            .allow_boxed_zoom(false)
-            .allow_double_click_reset(false)
-            .y_axis_min_width(44.0)
-            // The panel is filled already: a second fill under each plot only costs fill rate.
-            .show_background(false)
-            .show_grid(grid)
-            // Grid lines at least 16 points apart (egui_plot's default is 8).
-            .grid_spacing(16.0..=300.0)
-            .show(ui, |plot_ui| {
-                plot_ui.set_plot_bounds_x(t0..=t1);
-                plot_ui.set_plot_bounds_y((lo - margin)..=(hi + margin));
-                for (axis, points) in series.into_iter().enumerate() {
-                    let name = ["x", "y", "z"][axis];
-                    plot_ui.line(
-                        Line::new(name, PlotPoints::new(points))
-                            .color(AXIS_COLORS[axis])
-                            .width(1.0),
-                    );
-                }
-                plot_ui.vline(
-                    VLine::new("now", time_secs)
-                        .color(egui::Color32::from_rgb(250, 200, 60))
-                        .width(1.5),
-                );
-                let clicked = plot_ui.response().clicked();
-                clicked
-                    .then(|| plot_ui.pointer_coordinate())
-                    .flatten()
-                    .map(|p| p.x)
-            });
-        if let Some(x) = response.inner {
+            .show_grid(grid);
+        if last {
+            plot = plot.x_axis_label(TIME_AXIS_LABEL);
+        }
+        let response = plot.show(ui, |plot_ui| {
+            plot_ui.set_plot_bounds_y((lo - margin)..=top);
+            for (k, points) in series.into_iter().enumerate() {
+                plot_ui.line(line(["x", "y", "z"][k], points, AXIS_COLORS[k]));
+            }
+            axis.bounds(plot_ui);
+        });
+        let names = [
+            ("x", AXIS_COLORS[0]),
+            ("y", AXIS_COLORS[1]),
+            ("z", AXIS_COLORS[2]),
+        ];
+        let title = format!("{} ({unit})", channel.title);
+        paint_title(ui, response.response.rect, &title, &names);
+        if let Some(x) = axis.after(ui.ctx(), &response) {
             actions.push(Action::Seek(x));
         }
     }
@@ -197,10 +439,17 @@ pub fn decimate(
         return slice.iter().filter_map(point).collect();
     }
     let per_bucket = slice.len().div_ceil(buckets);
+    // Zoomed far out on a long recording: every `stride`-th sample, at most 256 a bucket, so a
+    // frame's work stays bounded (a spike of a sample or two may then show only zoomed in).
+    let stride = (per_bucket / 256).max(1);
     let mut out = Vec::with_capacity(2 * buckets);
     for chunk in slice.chunks(per_bucket) {
         let mut bucket = MinMax::default();
-        chunk.iter().filter_map(point).for_each(|p| bucket.add(p));
+        chunk
+            .iter()
+            .step_by(stride)
+            .filter_map(point)
+            .for_each(|p| bucket.add(p));
         bucket.emit(&mut out);
     }
     out

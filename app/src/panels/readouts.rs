@@ -116,7 +116,7 @@ pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
             .map(|a| a / imulab_core::STANDARD_GRAVITY_M_PER_S2);
         egui::Grid::new("sensor_grid")
             .num_columns(4)
-            .spacing([8.0, 2.0])
+            .spacing([6.0, 2.0])
             .show(ui, |ui| {
                 for (name, value, unit) in [
                     ("gyro", gyro, "°/s"),
@@ -126,7 +126,7 @@ pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
                     let Some(v) = value else { continue };
                     ui.weak(name);
                     for c in v.iter() {
-                        ui.label(egui::RichText::new(format!("{c:+.2}")).monospace().small());
+                        ui.label(egui::RichText::new(format!("{c:+.2}")).monospace());
                     }
                     ui.weak(unit);
                     ui.end_row();

@@ -1,13 +1,14 @@
 //! The reference orientation: the "Load reference…" button, what is loaded (frame,
 //! coverage, notes), the RMS error table (filter × total / heading / inclination, BROAD's
 //! metrics) and the error-over-time plot of every running filter (see
-//! [`crate::reference`]). The plot covers the whole recording, decimated once per refresh
-//! ([`crate::reference::PLOT_BUCKETS`] min/max pairs per line), so a frame only draws it.
+//! [`crate::reference`]). The plot's data cover the whole recording, decimated once per refresh
+//! ([`crate::reference::PLOT_BUCKETS`] min/max pairs per line), so a frame only draws the part
+//! in view.
 
-use egui_plot::{Line, Plot, PlotPoints, VLine};
 use imulab_core::filter::EarthFrame;
 
 use super::Action;
+use super::plots::{self, MinMax, TIME_AXIS_HINT, TimeAxis};
 use crate::orientation::FILTER_COLOURS;
 use crate::reference::{FrameChoice, ReferenceTrack};
 
@@ -96,9 +97,16 @@ pub fn section(
     rmse_table(ui, track, now);
 }
 
-/// Label of the table's column with the total error at the playback position.
+/// Label of the table's row with the total error at the playback position.
 pub const NOW_COLUMN: &str = "now";
 
+/// Width of a filter's column in the RMSE table, points: "12.34°" in the monospace font, so
+/// that three filters and the row names fit the side panel at its default width.
+const RMSE_COLUMN_WIDTH: f32 = 50.0;
+
+/// The RMS errors, one column per filter (its colour and name on top, the name cut to the
+/// column with the whole on hover) and one row per component, then the total error now: three
+/// compared filters fit the side panel at its default width.
 fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack, now: &[Option<f64>]) {
     let scope = if track.movement_known() {
         "movement phase"
@@ -110,69 +118,80 @@ fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack, now: &[Option<f64>]) {
             "RMS error, {scope} ({} samples)",
             track.scored_samples()
         ))
-        .small()
         .weak(),
     );
+    let scores = track.scores();
+    let row_height = ui.text_style_height(&egui::TextStyle::Body);
     egui::Grid::new(RMSE_GRID)
-        .num_columns(5)
-        .spacing([10.0, 2.0])
+        .num_columns(1 + scores.len())
+        .spacing([6.0, 2.0])
+        .striped(true)
         .show(ui, |ui| {
             ui.label("");
-            for c in COMPONENTS {
-                ui.label(egui::RichText::new(c).small().strong());
+            for (k, score) in scores.iter().enumerate() {
+                let label = if score.six_d {
+                    format!("{} 6D", score.label)
+                } else {
+                    score.label.clone()
+                };
+                let hover = match score.errors {
+                    Some(e) if score.six_d => format!(
+                        "{label}: {} samples; 6D: a constant heading offset of {:.2}° removed",
+                        e.samples,
+                        e.heading_offset_rad.to_degrees()
+                    ),
+                    Some(e) => format!("{label}: {} samples; 9D: no alignment", e.samples),
+                    None => label.clone(),
+                };
+                ui.allocate_ui_with_layout(
+                    egui::vec2(RMSE_COLUMN_WIDTH, row_height),
+                    egui::Layout::left_to_right(egui::Align::Center),
+                    |ui| {
+                        let (rect, _) =
+                            ui.allocate_exact_size(egui::vec2(8.0, 8.0), egui::Sense::hover());
+                        ui.painter().rect_filled(rect, 2.0, colour(k));
+                        ui.spacing_mut().item_spacing.x = 3.0;
+                        ui.add(egui::Label::new(egui::RichText::new(label).strong()).truncate())
+                            .on_hover_text(hover);
+                    },
+                );
             }
-            ui.label(egui::RichText::new(NOW_COLUMN).small().weak())
-                .on_hover_text("The total error at the playback position");
             ui.end_row();
-            for (k, score) in track.scores().iter().enumerate() {
-                ui.horizontal(|ui| {
-                    let (rect, _) =
-                        ui.allocate_exact_size(egui::vec2(8.0, 8.0), egui::Sense::hover());
-                    ui.painter().rect_filled(rect, 2.0, colour(k));
-                    let label = if score.six_d {
-                        format!("{} 6D", score.label)
-                    } else {
-                        score.label.clone()
-                    };
-                    let r = ui.label(egui::RichText::new(label).small());
-                    if let Some(e) = score.errors {
-                        r.on_hover_text(if score.six_d {
-                            format!(
-                                "{} samples; 6D: a constant heading offset of {:.2}° removed",
-                                e.samples,
-                                e.heading_offset_rad.to_degrees()
-                            )
-                        } else {
-                            format!("{} samples; 9D: no alignment", e.samples)
-                        });
-                    }
-                });
-                match score.errors {
-                    Some(e) => {
-                        for v in [e.total_rms_rad, e.heading_rms_rad, e.inclination_rms_rad] {
-                            ui.label(egui::RichText::new(format_deg(v)).small().monospace());
-                        }
-                    }
-                    None => {
-                        for _ in 0..3 {
-                            ui.label(egui::RichText::new("–").small());
-                        }
-                    }
+            for (c, (name, full)) in ["total", "heading", "incl."]
+                .into_iter()
+                .zip(COMPONENTS)
+                .enumerate()
+            {
+                ui.label(name).on_hover_text(full);
+                for score in scores {
+                    let value = score
+                        .errors
+                        .map(|e| [e.total_rms_rad, e.heading_rms_rad, e.inclination_rms_rad][c]);
+                    ui.label(
+                        egui::RichText::new(value.map_or_else(|| "–".to_owned(), format_deg))
+                            .monospace(),
+                    );
                 }
+                ui.end_row();
+            }
+            ui.label(egui::RichText::new(NOW_COLUMN).weak())
+                .on_hover_text("The total error at the playback position");
+            for k in 0..scores.len() {
                 let current = now.get(k).copied().flatten();
                 ui.label(
                     egui::RichText::new(current.map_or_else(|| "–".to_owned(), format_deg))
-                        .small()
+                        .monospace()
                         .weak(),
                 );
-                ui.end_row();
             }
+            ui.end_row();
         });
 }
 
 /// The error-over-time plot of every filter (one component at a time, picked above the plot),
-/// the whole recording on the x axis (seconds from its start), the playback position marked;
-/// a click seeks there.
+/// in degrees. Above the signal plots it shares their time axis (the window around the
+/// playback position, zoomed and panned with them, see [`TimeAxis`]); on its own it shows the
+/// whole recording. The playback position is marked; a click seeks there.
 pub fn error_plot(
     ui: &mut egui::Ui,
     track: &ReferenceTrack,
@@ -183,11 +202,17 @@ pub fn error_plot(
 ) {
     let id = egui::Id::unique("reference_error_component");
     let mut component: usize = ui.data_mut(|d| d.get_persisted(id)).unwrap_or(0).min(2);
+    let mut axis = TimeAxis::joining(ui.ctx(), now_secs, duration_secs);
     ui.horizontal(|ui| {
         ui.set_height(ui.spacing().interact_size.y);
-        ui.label(egui::RichText::new(ERROR_PLOT_TITLE).small().strong());
+        ui.label(egui::RichText::new(ERROR_PLOT_TITLE).strong())
+            .on_hover_text(if axis.linked() {
+                TIME_AXIS_HINT
+            } else {
+                "The whole recording; a click seeks there"
+            });
         for (c, name) in COMPONENTS.iter().enumerate() {
-            ui.selectable_value(&mut component, c, egui::RichText::new(*name).small());
+            ui.selectable_value(&mut component, c, *name);
         }
         // Each filter with its RMS error of the component shown (the table has all three).
         for (k, score) in track.scores().iter().enumerate() {
@@ -201,60 +226,58 @@ pub fn error_plot(
                 Some(v) => format!("{} RMS {:.1}°", score.label, v.to_degrees()),
                 None => score.label.clone(),
             };
-            ui.label(egui::RichText::new(text).small().color(colour(k)));
+            ui.colored_label(colour(k), text);
         }
     });
     ui.data_mut(|d| d.insert_persisted(id, component));
-    let hi = track
+    let (t0, t1) = axis.range();
+    // On a software rasteriser a min/max pair per 20 pixel columns, as the signal plots draw
+    // (each line segment's triangles have a fixed cost there); elsewhere one per 4 columns.
+    let columns = if crate::render::software_rasteriser() {
+        20
+    } else {
+        4
+    };
+    let pairs = (ui.available_width() as usize / columns).max(40);
+    let lines: Vec<Vec<[f64; 2]>> = track
         .scores()
         .iter()
-        .filter_map(|s| s.plot.get(component))
+        .map(|score| {
+            score
+                .plot
+                .get(component)
+                .map(|points| thinned(in_window(points, t0, t1), pairs))
+                .unwrap_or_default()
+        })
+        .collect();
+    let hi = lines
+        .iter()
         .flatten()
         .map(|p| p[1])
+        .filter(|v| v.is_finite())
         .fold(1.0_f64, f64::max);
-    // On a software rasteriser a min/max pair per 20 pixel columns, as the signal plots draw
-    // (each line segment's triangles have a fixed cost there); elsewhere all the stored pairs.
-    let pairs = if crate::render::software_rasteriser() {
-        (ui.available_width() as usize / 20).max(40)
-    } else {
-        usize::MAX
-    };
-    let response = Plot::new(ERROR_PLOT_TITLE)
-        .height(height.max(30.0))
-        .allow_drag(false)
-        .allow_zoom(false)
-        .allow_scroll(false)
-        .allow_boxed_zoom(false)
-        .allow_double_click_reset(false)
-        .show_background(false)
-        .y_axis_min_width(36.0)
-        .grid_spacing(12.0..=300.0)
+    let response = axis
+        .plot(ERROR_PLOT_TITLE, "°")
+        .height(height.max(48.0))
+        .show_axes([!axis.linked(), true])
         .show(ui, |plot_ui| {
-            plot_ui.set_plot_bounds_x(0.0..=duration_secs.max(1e-3));
-            plot_ui.set_plot_bounds_y(0.0..=hi * 1.1);
-            for (k, score) in track.scores().iter().enumerate() {
-                if let Some(points) = score.plot.get(component) {
-                    plot_ui.line(
-                        Line::new(score.label.clone(), PlotPoints::new(thinned(points, pairs)))
-                            .color(colour(k))
-                            .width(1.0),
-                    );
-                }
+            plot_ui.set_plot_bounds_y(0.0..=hi * 1.15);
+            for (k, (score, points)) in track.scores().iter().zip(lines).enumerate() {
+                plot_ui.line(plots::line(score.label.clone(), points, colour(k)));
             }
-            plot_ui.vline(
-                VLine::new("now", now_secs)
-                    .color(egui::Color32::from_rgb(250, 200, 60))
-                    .width(1.0),
-            );
-            let clicked = plot_ui.response().clicked();
-            clicked
-                .then(|| plot_ui.pointer_coordinate())
-                .flatten()
-                .map(|p| p.x)
+            axis.bounds(plot_ui);
         });
-    if let Some(x) = response.inner {
-        actions.push(Action::Seek(x.clamp(0.0, duration_secs.max(0.0))));
+    if let Some(x) = axis.after(ui.ctx(), &response) {
+        actions.push(Action::Seek(x));
     }
+}
+
+/// The points of `points` (time order) within `t0..=t1`, and one either side so the line
+/// reaches the plot's edges.
+fn in_window(points: &[[f64; 2]], t0: f64, t1: f64) -> &[[f64; 2]] {
+    let i0 = points.partition_point(|p| p[0] < t0).saturating_sub(1);
+    let i1 = (points.partition_point(|p| p[0] <= t1) + 1).min(points.len());
+    points.get(i0..i1).unwrap_or_default()
 }
 
 /// `points` (time order) as at most `pairs` min/max pairs: runs of consecutive points, each
@@ -266,15 +289,9 @@ fn thinned(points: &[[f64; 2]], pairs: usize) -> Vec<[f64; 2]> {
     let run = points.len().div_ceil(pairs.max(1));
     let mut out = Vec::with_capacity(2 * pairs);
     for chunk in points.chunks(run) {
-        let lowest = chunk.iter().min_by(|a, b| a[1].total_cmp(&b[1]));
-        let highest = chunk.iter().max_by(|a, b| a[1].total_cmp(&b[1]));
-        if let (Some(&lo), Some(&hi)) = (lowest, highest) {
-            if lo[0] <= hi[0] {
-                out.extend([lo, hi]);
-            } else {
-                out.extend([hi, lo]);
-            }
-        }
+        let mut bucket = MinMax::default();
+        chunk.iter().for_each(|p| bucket.add(*p));
+        bucket.emit(&mut out);
     }
     out
 }

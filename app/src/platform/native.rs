@@ -241,7 +241,8 @@ fn read_into_parser(path: &Path, mut progress: impl FnMut(f64)) -> Result<Parser
 }
 
 /// "Save…": ask where to save `bytes` (suggesting `file_name`) and write them, on a
-/// background thread. The handle reports [`Outcome::Failed`] if that went wrong.
+/// background thread. The handle reports where the file went ([`Outcome::Saved`]) or why it
+/// was not saved ([`Outcome::Failed`]).
 pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option<Background> {
     let background = Background::default();
     let worker = background.clone();
@@ -265,7 +266,10 @@ pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option
             .save_file();
         let outcome = match picked {
             Some(path) => match std::fs::write(&path, &bytes) {
-                Ok(()) => Outcome::Cancelled,
+                Ok(()) => Outcome::Saved {
+                    name: file_name,
+                    path: Some(path.display().to_string()),
+                },
                 Err(e) => Outcome::Failed {
                     name: Some(file_name),
                     message: format!("{}: {e}", path.display()),

@@ -119,16 +119,28 @@ pub fn file_name(path: &Path) -> String {
 }
 
 /// "Save…": download `bytes` as `file_name` (a Blob URL clicked through a temporary link).
-/// Nothing to poll: returns `None`; a failure is logged.
+/// The handle is finished already: [`Outcome::Saved`] (no path: the browser decides where
+/// downloads go) or [`Outcome::Failed`].
 #[expect(
     clippy::needless_pass_by_value,
     reason = "same signature as the native version, which moves the bytes to a thread"
 )]
 pub fn save_file(_ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option<Background> {
-    if let Err(e) = download(file_name, &bytes) {
-        log::error!("cannot download {file_name}: {e:?}");
-    }
-    None
+    let background = Background::default();
+    background.finish(match download(file_name, &bytes) {
+        Ok(()) => Outcome::Saved {
+            name: file_name.to_owned(),
+            path: None,
+        },
+        Err(e) => {
+            log::error!("cannot download {file_name}: {e:?}");
+            Outcome::Failed {
+                name: Some(file_name.to_owned()),
+                message: format!("the browser refused the download ({e:?})"),
+            }
+        }
+    });
+    Some(background)
 }
 
 fn download(file_name: &str, bytes: &[u8]) -> Result<(), wasm_bindgen::JsValue> {
