@@ -243,7 +243,8 @@ fn read_into_parser(path: &Path, mut progress: impl FnMut(f64)) -> Result<Parser
 }
 
 /// "Save…": ask where to save `bytes` (suggesting `file_name`) and write them, on a
-/// background thread. The handle reports [`Outcome::Failed`] if that went wrong.
+/// background thread. The handle reports where the file went ([`Outcome::Saved`]) or why it
+/// was not saved ([`Outcome::Failed`]).
 pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option<Background> {
     let background = Background::default();
     let worker = background.clone();
@@ -274,11 +275,15 @@ pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option
         let outcome = match picked {
             Some(path) => match std::fs::write(&path, &bytes) {
                 Ok(()) => {
+                    let shown = path.display().to_string();
                     super::report_save(super::SaveReport::Written {
-                        name: file_name,
-                        path: path.display().to_string(),
+                        name: file_name.clone(),
+                        path: shown.clone(),
                     });
-                    Outcome::Cancelled
+                    Outcome::Saved {
+                        name: file_name,
+                        message: format!("saved to {shown}"),
+                    }
                 }
                 Err(e) => {
                     let message = format!("{}: {e}", path.display());

@@ -119,25 +119,39 @@ pub fn file_name(path: &Path) -> String {
 }
 
 /// "Save…": download `bytes` as `file_name` (a Blob URL clicked through a temporary link).
-/// Nothing to poll: returns `None`; a failure is logged.
+/// The handle is finished already: [`Outcome::Saved`] (no path: the browser decides where
+/// downloads go) or [`Outcome::Failed`].
 #[expect(
     clippy::needless_pass_by_value,
     reason = "same signature as the native version, which moves the bytes to a thread"
 )]
 pub fn save_file(_ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option<Background> {
-    match download(file_name, &bytes) {
-        Ok(()) => super::report_save(super::SaveReport::Downloaded {
-            name: file_name.to_owned(),
-        }),
+    let outcome = match download(file_name, &bytes) {
+        Ok(()) => {
+            super::report_save(super::SaveReport::Downloaded {
+                name: file_name.to_owned(),
+            });
+            Outcome::Saved {
+                name: file_name.to_owned(),
+                message: format!("downloaded as {file_name}"),
+            }
+        }
         Err(e) => {
             log::error!("cannot download {file_name}: {e:?}");
+            let message = format!("the browser refused the download ({e:?})");
             super::report_save(super::SaveReport::Failed {
                 name: file_name.to_owned(),
-                message: format!("the browser refused the download ({e:?})"),
+                message: message.clone(),
             });
+            Outcome::Failed {
+                name: Some(file_name.to_owned()),
+                message,
+            }
         }
-    }
-    None
+    };
+    let background = Background::default();
+    background.finish(outcome);
+    Some(background)
 }
 
 /// "Save…" of a CSV file imulab wrote (a live recording, a saved session): two downloads, the
