@@ -348,7 +348,7 @@ fn thin(trace: &[TracePoint]) -> impl Iterator<Item = &TracePoint> {
 /// A plot of the panel: `unit` on its y axis and in the hover readout, time in seconds on its
 /// x axis, fixed to the window the caller sets (the panel scrolls under the wheel).
 fn small_plot<'a>(title: &'a str, unit: &'a str, height: f32) -> Plot<'a> {
-    Plot::new(title)
+    plots::value_axis(Plot::new(title), unit)
         .height(height)
         .allow_drag(false)
         .allow_zoom(false)
@@ -356,9 +356,6 @@ fn small_plot<'a>(title: &'a str, unit: &'a str, height: f32) -> Plot<'a> {
         .allow_boxed_zoom(false)
         .allow_double_click_reset(false)
         .show_background(false)
-        .y_axis_label(unit)
-        .y_axis_min_width(40.0)
-        .grid_spacing(14.0..=300.0)
         .label_formatter(move |pos| {
             Some(match pos {
                 egui_plot::HoverPosition::NearDataPoint {

@@ -14,12 +14,10 @@ pub const POSITION_LABEL: &str = "Position";
 /// Accessible label of the speed slider.
 pub const SPEED_LABEL: &str = "Speed";
 
-/// First word of the bar while a live source is shown.
-pub const LIVE_BAR_LABEL: &str = "LIVE";
-/// The bar's word for a live source whose bytes flow.
-pub const LIVE_STREAMING: &str = "live, streaming";
-/// The bar's word for a live source that is disconnected (its samples stay shown).
-pub const LIVE_STOPPED: &str = "live, stopped";
+/// The bar's first words while a live source whose bytes flow is shown.
+pub const LIVE_STREAMING: &str = "LIVE · streaming";
+/// The bar's first words while a disconnected live source is shown (its samples stay).
+pub const LIVE_STOPPED: &str = "LIVE · stopped";
 
 /// Draw the playback controls for a recording of `duration_secs` (`None`: nothing loaded), or
 /// the live source that replaces it.
@@ -132,8 +130,8 @@ fn live_ui(ui: &mut egui::Ui, live: &LiveShown) {
         } else {
             (ui.visuals().weak_text_color(), LIVE_STOPPED)
         };
-        ui.colored_label(colour, egui::RichText::new(LIVE_BAR_LABEL).strong());
-        ui.label(word).on_hover_text(&live.state);
+        ui.colored_label(colour, egui::RichText::new(word).strong())
+            .on_hover_text(&live.state);
         ui.separator();
         let rate = live
             .rate_hz

@@ -2,7 +2,7 @@
 //! shares.
 //!
 //! The signal plots and the error-vs-reference plot above them share one time axis
-//! ([`TimeAxis`], egui_plot's linked x axis): by default a window of the plot-window setting
+//! ([`TimeAxis`], `egui_plot`'s linked x axis): by default a window of the plot-window setting
 //! around the playback position, which follows playback; dragging pans it, Ctrl + wheel (or a
 //! pinch) zooms it, Shift + wheel scrolls it, and a double click makes it follow playback
 //! again. A click seeks there. Each plot has its unit on its y axis (the magnetometer's is µT
@@ -11,7 +11,7 @@
 //! Only the visible window is drawn, decimated to at most one point per five pixel columns
 //! (a min/max pair per ten columns, so peaks survive), in 1-point lines (egui's cheapest
 //! stroke): each line segment is several triangles, and on a software rasteriser the triangle
-//! count of three plots of three lines is a large part of a frame. egui_plot would merge points
+//! count of three plots of three lines is a large part of a frame. `egui_plot` would merge points
 //! less than a pixel apart into a filled band, drawn as trapezoids between columns: with a
 //! min/max pair that falls within one pixel that band replaced the whole line and drew wedges,
 //! so bands are off.
@@ -197,15 +197,10 @@ impl TimeAxis {
     /// plot's y range from its data), a hover readout in `unit`, no background.
     pub fn plot<'a>(&self, id: &'a str, unit: &'a str) -> Plot<'a> {
         let link = egui::Id::unique("imulab_time_link");
-        let plot = Plot::new(id)
+        let plot = value_axis(Plot::new(id), unit)
             .allow_boxed_zoom(false)
             .allow_double_click_reset(false)
             .show_background(false)
-            .y_axis_label(unit)
-            .y_axis_min_width(40.0)
-            // Grid lines and ticks at least 14 points apart (egui_plot's default is 8): a tick
-            // every ~15 px of a plot's height.
-            .grid_spacing(14.0..=300.0)
             .label_formatter(move |pos| Some(hover_text(pos, unit)));
         if self.linked {
             plot.link_axis(link, [true, false])
@@ -267,6 +262,66 @@ impl TimeAxis {
         ctx.data_mut(|d| d.insert_temp(time_view_id(), self.view));
         seek
     }
+}
+
+/// Smallest distance between two labelled ticks of a value axis, points.
+const TICK_SPACING: f32 = 18.0;
+
+/// `plot`'s value (y) axis: `unit` as its label, a labelled tick every [`TICK_SPACING`] points
+/// or more at 1, 2 or 5 × 10ⁿ (`egui_plot`'s own ticks are powers of ten only, which left a plot
+/// of a few dozen points with one labelled tick).
+pub fn value_axis<'a>(plot: Plot<'a>, unit: &'a str) -> Plot<'a> {
+    plot.custom_y_axes(vec![
+        egui_plot::AxisHints::new_y()
+            .label(unit)
+            .formatter(|mark, _| tick_text(mark.value, mark.step_size))
+            .label_spacing(TICK_SPACING - 1.0..=TICK_SPACING + 6.0),
+    ])
+    .y_grid_spacer(ticks_1_2_5)
+    .y_axis_min_width(40.0)
+    .grid_spacing(TICK_SPACING..=300.0)
+}
+
+/// A tick's value with as many decimals as its step needs (0.5 shows as 0.5, 20 as 20).
+pub fn tick_text(value: f64, step: f64) -> String {
+    let decimals = if step > 0.0 && step.is_finite() {
+        (-step.log10().floor()).clamp(0.0, 9.0) as usize
+    } else {
+        0
+    };
+    // Avoid "-0".
+    let value = if value.abs() < 0.5 * step { 0.0 } else { value };
+    format!("{value:.decimals$}")
+}
+
+/// Ticks at the smallest step of 1, 2 or 5 × 10ⁿ that is at least the grid's minimum spacing.
+#[expect(
+    clippy::needless_pass_by_value,
+    reason = "the signature egui_plot's grid spacers have"
+)]
+pub fn ticks_1_2_5(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    let (lo, hi) = input.bounds;
+    let base = input.base_step_size.abs();
+    if !(base.is_finite() && base > 0.0 && lo.is_finite() && hi.is_finite()) {
+        return Vec::new();
+    }
+    let decade = 10_f64.powf(base.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * decade)
+        .find(|s| *s >= base)
+        .unwrap_or(10.0 * decade);
+    let first = (lo.min(hi) / step).ceil();
+    let last = (lo.max(hi) / step).floor();
+    if !(last - first).is_finite() || last - first > 200.0 {
+        return Vec::new();
+    }
+    (first as i64..=last as i64)
+        .map(|i| egui_plot::GridMark {
+            value: i as f64 * step,
+            step_size: step,
+        })
+        .collect()
 }
 
 /// The hover readout: the nearest line's value and time, or the pointer's.
@@ -533,6 +588,21 @@ mod tests {
         let peak = pts.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
         assert!((peak - 50.0).abs() < 1e-12);
         assert!(pts.windows(2).all(|w| w[0][0] <= w[1][0]), "time order");
+    }
+
+    #[test]
+    fn value_ticks_are_1_2_5_steps_with_the_decimals_they_need() {
+        let ticks = super::ticks_1_2_5(egui_plot::GridInput {
+            bounds: (-0.07, 1.2),
+            base_step_size: 0.3,
+        });
+        let values: Vec<String> = ticks
+            .iter()
+            .map(|m| super::tick_text(m.value, m.step_size))
+            .collect();
+        assert_eq!(values, ["0.0", "0.5", "1.0"]);
+        assert_eq!(super::tick_text(-1e-17, 20.0), "0");
+        assert_eq!(super::tick_text(40.0, 20.0), "40");
     }
 
     #[test]

@@ -100,9 +100,12 @@ pub fn section(
 /// Label of the table's row with the total error at the playback position.
 pub const NOW_COLUMN: &str = "now";
 
-/// Width of a filter's column in the RMSE table, points: "12.34°" in the monospace font, so
+/// Narrowest column of a filter in the RMSE table, points: "12.34°" in the monospace font, so
 /// that three filters and the row names fit the side panel at its default width.
-const RMSE_COLUMN_WIDTH: f32 = 50.0;
+const RMSE_COLUMN_WIDTH: f32 = 46.0;
+
+/// Width of the RMSE table's row names, points ("heading").
+const RMSE_ROW_NAME_WIDTH: f32 = 56.0;
 
 /// The RMS errors, one column per filter (its colour and name on top, the name cut to the
 /// column with the whole on hover) and one row per component, then the total error now: three
@@ -122,9 +125,13 @@ fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack, now: &[Option<f64>]) {
     );
     let scores = track.scores();
     let row_height = ui.text_style_height(&egui::TextStyle::Body);
+    // Fewer filters: wider columns, so their names show whole.
+    let column_width = ((ui.available_width() - RMSE_ROW_NAME_WIDTH) / scores.len().max(1) as f32
+        - 4.0)
+        .clamp(RMSE_COLUMN_WIDTH, 120.0);
     egui::Grid::new(RMSE_GRID)
         .num_columns(1 + scores.len())
-        .spacing([6.0, 2.0])
+        .spacing([4.0, 2.0])
         .striped(true)
         .show(ui, |ui| {
             ui.label("");
@@ -144,7 +151,7 @@ fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack, now: &[Option<f64>]) {
                     None => label.clone(),
                 };
                 ui.allocate_ui_with_layout(
-                    egui::vec2(RMSE_COLUMN_WIDTH, row_height),
+                    egui::vec2(column_width, row_height),
                     egui::Layout::left_to_right(egui::Align::Center),
                     |ui| {
                         let (rect, _) =
@@ -290,7 +297,9 @@ fn thinned(points: &[[f64; 2]], pairs: usize) -> Vec<[f64; 2]> {
     let mut out = Vec::with_capacity(2 * pairs);
     for chunk in points.chunks(run) {
         let mut bucket = MinMax::default();
-        chunk.iter().for_each(|p| bucket.add(*p));
+        for p in chunk {
+            bucket.add(*p);
+        }
         bucket.emit(&mut out);
     }
     out
