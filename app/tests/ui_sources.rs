@@ -31,7 +31,11 @@ fn connect_sim(h: &mut Harness<'static, ImulabApp>) {
     h.run_steps(2);
     h.get_by_label(SIM_DEVICE_LABEL).click();
     h.run_steps(60);
-    assert!(h.state().live().is_some_and(imulab_app::live::LiveSession::is_connected));
+    assert!(
+        h.state()
+            .live()
+            .is_some_and(imulab_app::live::LiveSession::is_connected)
+    );
 }
 
 /// Whether any widget's label contains `text`.

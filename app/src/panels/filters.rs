@@ -356,21 +356,7 @@ fn small_plot<'a>(title: &'a str, unit: &'a str, height: f32) -> Plot<'a> {
         .allow_boxed_zoom(false)
         .allow_double_click_reset(false)
         .show_background(false)
-        .label_formatter(move |pos| {
-            Some(match pos {
-                egui_plot::HoverPosition::NearDataPoint {
-                    plot_name,
-                    position,
-                    ..
-                } => format!(
-                    "{plot_name}: {:.3} {unit}\nt = {:.2} s",
-                    position.y, position.x
-                ),
-                egui_plot::HoverPosition::Elsewhere { position } => {
-                    format!("t = {:.2} s", position.x)
-                }
-            })
-        })
+        .label_formatter(move |pos| Some(plots::hover_text(pos, unit)))
 }
 
 fn diff_plot(ui: &mut egui::Ui, choice: &FilterChoice, input: &FiltersInput) {

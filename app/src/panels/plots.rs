@@ -325,7 +325,7 @@ pub fn ticks_1_2_5(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
 }
 
 /// The hover readout: the nearest line's value and time, or the pointer's.
-fn hover_text(pos: &HoverPosition<'_>, unit: &str) -> String {
+pub fn hover_text(pos: &HoverPosition<'_>, unit: &str) -> String {
     match pos {
         HoverPosition::NearDataPoint {
             plot_name,
