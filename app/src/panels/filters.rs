@@ -348,7 +348,7 @@ fn thin(trace: &[TracePoint]) -> impl Iterator<Item = &TracePoint> {
 /// A plot of the panel: `unit` on its y axis and in the hover readout, time in seconds on its
 /// x axis, fixed to the window the caller sets (the panel scrolls under the wheel).
 fn small_plot<'a>(title: &'a str, unit: &'a str, height: f32) -> Plot<'a> {
-    Plot::new(title)
+    plots::value_axis(Plot::new(title), unit)
         .height(height)
         .allow_drag(false)
         .allow_zoom(false)
@@ -356,24 +356,7 @@ fn small_plot<'a>(title: &'a str, unit: &'a str, height: f32) -> Plot<'a> {
         .allow_boxed_zoom(false)
         .allow_double_click_reset(false)
         .show_background(false)
-        .y_axis_label(unit)
-        .y_axis_min_width(40.0)
-        .grid_spacing(14.0..=300.0)
-        .label_formatter(move |pos| {
-            Some(match pos {
-                egui_plot::HoverPosition::NearDataPoint {
-                    plot_name,
-                    position,
-                    ..
-                } => format!(
-                    "{plot_name}: {:.3} {unit}\nt = {:.2} s",
-                    position.y, position.x
-                ),
-                egui_plot::HoverPosition::Elsewhere { position } => {
-                    format!("t = {:.2} s", position.x)
-                }
-            })
-        })
+        .label_formatter(move |pos| Some(plots::hover_text(pos, unit)))
 }
 
 fn diff_plot(ui: &mut egui::Ui, choice: &FilterChoice, input: &FiltersInput) {
