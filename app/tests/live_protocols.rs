@@ -303,7 +303,7 @@ fn partial_garbage_and_very_long_lines_stay_bounded() {
 
 /// `Raw:` lines carry no time: the pipeline times them at the rate they arrive at, measured
 /// over seconds, so a board printing at 50 or 200 Hz (delivered in USB-sized bursts, read once
-/// a frame) is integrated over its real sample period, not the 100 Hz MotionCal assumes.
+/// a frame) is integrated over its real sample period, not the 100 Hz `MotionCal` assumes.
 #[test]
 fn raw_lines_are_timed_at_the_rate_they_arrive_at() {
     for (rate_hz, burst) in [(50.0, 4_u64), (200.0, 16)] {
@@ -351,7 +351,7 @@ fn raw_lines_are_timed_at_the_rate_they_arrive_at() {
 }
 
 /// The board's `Cal1:`/`Cal2:` echo is what confirms Send Cal: the console shows it as used,
-/// and it is not counted among the lines not understood; Adafruit_AHRS's
+/// and it is not counted among the lines not understood; `Adafruit_AHRS`'s
 /// `calibrated_orientation` `Raw:` lines (decimals, SI) are read as SI and the console says so.
 #[test]
 fn the_console_marks_the_echo_used_and_notes_si_raw_lines() {

@@ -26,6 +26,15 @@ use imulab_core::formats::{ParseOptions, parse_bytes};
 use nalgebra::UnitQuaternion;
 use std::fmt::Write as _;
 
+/// The texts painted in `shape` (and the shapes it groups).
+fn painted(shape: &egui::Shape, out: &mut Vec<String>) {
+    match shape {
+        egui::Shape::Text(t) => out.push(t.galley.text().to_owned()),
+        egui::Shape::Vec(v) => v.iter().for_each(|s| painted(s, out)),
+        _ => {}
+    }
+}
+
 /// Every text on screen: accessible labels and values, and every painted text.
 fn screen_texts<State>(h: &Harness<'_, State>) -> Vec<String> {
     let mut texts: Vec<String> = h
@@ -36,13 +45,6 @@ fn screen_texts<State>(h: &Harness<'_, State>) -> Vec<String> {
         })
         .flatten()
         .collect();
-    fn painted(shape: &egui::Shape, out: &mut Vec<String>) {
-        match shape {
-            egui::Shape::Text(t) => out.push(t.galley.text().to_owned()),
-            egui::Shape::Vec(v) => v.iter().for_each(|s| painted(s, out)),
-            _ => {}
-        }
-    }
     for clipped in &h.output().shapes {
         painted(&clipped.shape, &mut texts);
     }
@@ -304,8 +306,7 @@ fn the_simulator_is_said_to_turn_by_itself() {
 fn rect_of<State>(h: &Harness<'_, State>, label: &str) -> egui::Rect {
     h.get_all_by_label(label)
         .next()
-        .map(|n| n.rect())
-        .unwrap_or_else(|| panic!("{label} on screen"))
+        .map_or_else(|| panic!("{label} on screen"), |n| n.rect())
 }
 
 #[test]

@@ -1,9 +1,11 @@
-//! What a live reader joining a stream at any line needs from the parser: Adafruit_AHRS's
+//! What a live reader joining a stream at any line needs from the parser: `Adafruit_AHRS`'s
 //! `calibrated_orientation` lines (labelled `Raw:` but calibrated m/s², °/s, µT with 4
 //! decimals, in that sketch's exact print format) read as SI; a CSV header without units that
 //! shows samples within seconds; headerless rows (the header printed before the reader joined);
 //! a stray line of three numbers that does not lock the stream as an `x,y,z` dump; and which
 //! formats carry their own timestamps.
+
+use std::fmt::Write as _;
 
 use imulab_core::STANDARD_GRAVITY_M_PER_S2;
 use imulab_core::formats::{
@@ -181,9 +183,10 @@ fn one_line_of_three_numbers_does_not_lock_a_live_stream() {
     // A real x,y,z dump is still one, once LIVE_XYZ_ROWS rows of three numbers have come,
     // and none of them is lost.
     let mut p = live();
-    let dump: String = (0..LIVE_XYZ_ROWS + 3)
-        .map(|i| format!("{}.5,-20,40\n", i))
-        .collect();
+    let mut dump = String::new();
+    for i in 0..LIVE_XYZ_ROWS + 3 {
+        writeln!(dump, "{i}.5,-20,40").expect("write to a String");
+    }
     let samples = feed_lines(&mut p, &dump);
     assert_eq!(p.format(), Some(FormatKind::MagXyz));
     assert_eq!(samples.len(), LIVE_XYZ_ROWS + 3);

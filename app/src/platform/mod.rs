@@ -53,8 +53,5 @@ pub(crate) fn report_save(report: SaveReport) {
 
 /// The number of saves reported so far and the last report.
 pub fn last_save() -> (u64, Option<SaveReport>) {
-    LAST_SAVE
-        .lock()
-        .map(|last| last.clone())
-        .unwrap_or((0, None))
+    LAST_SAVE.lock().map_or((0, None), |last| last.clone())
 }

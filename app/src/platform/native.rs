@@ -272,8 +272,8 @@ pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option
             .set_title("Save")
             .set_file_name(&file_name)
             .save_file();
-        let outcome = match picked {
-            Some(path) => match std::fs::write(&path, &bytes) {
+        let outcome = if let Some(path) = picked {
+            match std::fs::write(&path, &bytes) {
                 Ok(()) => {
                     let shown = path.display().to_string();
                     super::report_save(super::SaveReport::Written {
@@ -296,11 +296,10 @@ pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option
                         message,
                     }
                 }
-            },
-            None => {
-                super::report_save(super::SaveReport::Cancelled { name: file_name });
-                Outcome::Cancelled
             }
+        } else {
+            super::report_save(super::SaveReport::Cancelled { name: file_name });
+            Outcome::Cancelled
         };
         worker.finish(outcome);
         ctx.request_repaint();

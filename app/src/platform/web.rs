@@ -157,6 +157,10 @@ pub fn save_file(_ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Optio
 /// "Save…" of a CSV file imulab wrote (a live recording, a saved session): two downloads, the
 /// CSV and its sidecar ([`sidecar_name`](crate::saved_session::sidecar_name)); a browser saves
 /// one file per download. The handle reports [`Outcome::Saved`] or [`Outcome::Failed`] at once.
+#[expect(
+    clippy::needless_pass_by_value,
+    reason = "same signature as the native version, which moves the files to a thread"
+)]
 pub fn save_with_sidecar(
     _ctx: &egui::Context,
     files: crate::saved_session::CsvWithSidecar,

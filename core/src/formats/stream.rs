@@ -489,8 +489,8 @@ impl StreamParser {
     }
 
     /// Whether the stream's `Raw:` lines were found to be calibrated values with decimals
-    /// (m/s², °/s, µT, as Adafruit_AHRS's `calibrated_orientation` prints them) and are read as
-    /// such, not as MotionCal's counts (the recording's warnings say so too).
+    /// (m/s², °/s, µT, as `Adafruit_AHRS`'s `calibrated_orientation` prints them) and are read as
+    /// such, not as `MotionCal`'s counts (the recording's warnings say so too).
     pub fn raw_lines_are_si(&self) -> bool {
         match &self.input {
             Input::Sniffing(_, s) | Input::Plain(s) | Input::GzipFailed(s, _) => {

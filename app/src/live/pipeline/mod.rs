@@ -267,7 +267,7 @@ impl LivePipeline {
     }
 
     /// Whether the `Raw:` lines are read as calibrated SI values (m/s², °/s, µT) rather than
-    /// MotionCal's counts (see core's [`StreamParser::raw_lines_are_si`]).
+    /// `MotionCal`'s counts (see core's [`StreamParser::raw_lines_are_si`]).
     pub fn raw_lines_are_si(&self) -> bool {
         self.parser.raw_lines_are_si()
     }

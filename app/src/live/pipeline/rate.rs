@@ -128,7 +128,7 @@ mod tests {
         // Before a second of arrivals: no estimate, the fallback times the samples.
         let mut clock = clock_for(50.0, 1, 0.5);
         assert_eq!(clock.rate_hz(), None);
-        assert_eq!(clock.next_time_secs(100.0), 0.0);
+        assert!(clock.next_time_secs(100.0).abs() < 1e-12);
         assert!((clock.next_time_secs(100.0) - 0.01).abs() < 1e-12);
     }
 }

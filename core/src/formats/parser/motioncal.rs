@@ -57,12 +57,12 @@ const MOTIONCAL_GYRO_COUNTS_PER_DEG_S: f64 = 16.0;
 const MOTIONCAL_MAG_COUNTS_PER_UT: f64 = 10.0;
 
 /// Largest accelerometer magnitude of a `Raw:` line read as calibrated SI values (m/s²): in
-/// MotionCal's counts a board at rest reads about 8192, in m/s² about 9.8; 200 m/s² (20 g)
+/// `MotionCal`'s counts a board at rest reads about 8192, in m/s² about 9.8; 200 m/s² (20 g)
 /// separates them with room for motion.
 const SI_RAW_MAX_ACCEL: f64 = 200.0;
 
-/// Whether the first `Raw:` line of a stream is calibrated SI values rather than MotionCal's
-/// integer counts: Adafruit_AHRS's `examples/calibrated_orientation` labels its line `Raw: `
+/// Whether the first `Raw:` line of a stream is calibrated SI values rather than `MotionCal`'s
+/// integer counts: `Adafruit_AHRS`'s `examples/calibrated_orientation` labels its line `Raw: `
 /// but prints the calibrated readings with 4 decimals, in m/s², °/s and µT. Told by a number
 /// with a decimal point and an accelerometer magnitude no count could have at rest.
 fn raw_line_is_si(fields: &[&[u8]], accel: Vector3<f64>) -> bool {
