@@ -199,7 +199,7 @@ pub enum CliCommand {
         /// positive), or `auto` for the World Magnetic Model's at --location and --date.
         #[arg(long, value_name = "DEG|auto", allow_hyphen_values = true)]
         declination: Option<String>,
-        /// Where the recording was made, for --declination auto: LAT,LON[,ALT_M].
+        /// Where the recording was made, for --declination auto: LAT,LON or LAT,LON,ALT_M.
         #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
         location: Option<String>,
         /// When the recording was made, for --declination auto (default: today, UTC).
@@ -214,7 +214,7 @@ pub enum CliCommand {
     /// declination (°), each with the model's uncertainty.
     #[command(allow_negative_numbers = true)]
     Field {
-        /// The place: LAT,LON[,ALT_M] in degrees north and east and metres above the WGS-84
+        /// The place: LAT,LON or LAT,LON,ALT_M, in degrees north and east and metres above the WGS-84
         /// ellipsoid (GPS height; 0 if left out), e.g. 52.52,13.405,34.
         #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
         location: String,

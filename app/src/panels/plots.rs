@@ -267,7 +267,7 @@ impl TimeAxis {
 /// Smallest distance between two labelled ticks of a value axis, points.
 const TICK_SPACING: f32 = 18.0;
 
-/// `plot`'s value (y) axis: `unit` as its label, a labelled tick every [`TICK_SPACING`] points
+/// `plot`'s value (y) axis: `unit` as its label, a labelled tick every `TICK_SPACING` points
 /// or more at 1, 2 or 5 × 10ⁿ (`egui_plot`'s own ticks are powers of ten only, which left a plot
 /// of a few dozen points with one labelled tick).
 pub fn value_axis<'a>(plot: Plot<'a>, unit: &'a str) -> Plot<'a> {
