@@ -1138,9 +1138,14 @@ test('files: pandas.read_csv reads a recording made by imulab record, and its si
     return;
   }
   const out = path.join(tmp, 'pandas-record.csv');
+  // The binary `cargo test` has just built (debug) when it is there: building a release one
+  // here would take minutes inside the test's deadline on a 2-core CI machine.
+  const debugCli = path.join(process.env.CARGO_TARGET_DIR || path.join(REPO, 'target'), 'debug', 'imulab');
   const cli = process.env.IMULAB_CLI
     ? [process.env.IMULAB_CLI]
-    : ['cargo', 'run', '-q', '--release', '-p', 'imulab_app', '--bin', 'imulab', '--'];
+    : fs.existsSync(debugCli)
+      ? [debugCli]
+      : ['cargo', 'run', '-q', '-p', 'imulab_app', '--bin', 'imulab', '--'];
   const script = `
 import json, os, pty, subprocess, sys, time, tty
 import pandas as pd
