@@ -71,3 +71,24 @@ pub fn today_utc() -> (String, f64) {
     let year = geomag::decimal_year(y, m, d).unwrap_or(f64::from(y));
     (format!("{y:04}-{m:02}-{d:02}"), year)
 }
+
+/// The World Magnetic Model's field at `location` on `date` (`YYYY-MM-DD`; `None`: today, UTC),
+/// with the date as text; a date outside the model's years is warned about on stderr.
+pub fn model_field(
+    location: &imulab_core::geomag::Location,
+    date: Option<&str>,
+) -> Result<(imulab_core::geomag::ModelField, String), String> {
+    use imulab_core::geomag;
+    let (date, year) = match date {
+        Some(d) => (
+            d.trim().to_owned(),
+            geomag::parse_date(d).map_err(|_| format!("--date {d:?} is not YYYY-MM-DD"))?,
+        ),
+        None => today_utc(),
+    };
+    let field = geomag::wmm2025(location, year).map_err(|e| e.to_string())?;
+    if let Some(warning) = field.date_warning() {
+        eprintln!("imulab: warning: {warning}");
+    }
+    Ok((field, date))
+}

@@ -2,7 +2,7 @@
 
 use imulab_core::geomag::{self, ModelField};
 
-use super::common::{today_utc, write_stdout};
+use super::common::{model_field, write_stdout};
 
 /// `imulab field`'s arguments.
 #[derive(Clone, Debug, PartialEq)]
@@ -18,17 +18,7 @@ pub struct FieldArgs {
 /// Print the field, its inclination and declination with the model's uncertainty.
 pub fn run(args: &FieldArgs) -> Result<(), String> {
     let location = geomag::parse_location(&args.location).map_err(|e| e.to_string())?;
-    let (date, year) = match &args.date {
-        Some(text) => (
-            text.trim().to_owned(),
-            geomag::parse_date(text).map_err(|_| format!("--date {text:?} is not YYYY-MM-DD"))?,
-        ),
-        None => today_utc(),
-    };
-    let field = geomag::wmm2025(&location, year).map_err(|e| e.to_string())?;
-    if let Some(warning) = field.date_warning() {
-        eprintln!("imulab: warning: {warning}");
-    }
+    let (field, date) = model_field(&location, args.date.as_deref())?;
     let text = if args.json {
         json(&field, &location, &date)
     } else {

@@ -27,7 +27,7 @@ use imulab_core::formats::{ImuSample, Recording, Sensors};
 use imulab_core::geomag;
 use nalgebra::UnitQuaternion;
 
-use super::common::{note_read_warnings, today_utc, write_stdout};
+use super::common::{model_field, note_read_warnings, write_stdout};
 use super::stream::FileStream;
 
 /// `imulab fuse`'s arguments.
@@ -361,17 +361,7 @@ fn declination(args: &FuseArgs) -> Result<Option<(f64, String)>, String> {
             return Err("--declination auto needs --location LAT,LON[,ALT_M]".to_owned());
         };
         let location = geomag::parse_location(text).map_err(|e| format!("--location: {e}"))?;
-        let (date, year) = match args.date.as_deref() {
-            Some(d) => (
-                d.trim().to_owned(),
-                geomag::parse_date(d).map_err(|_| format!("--date {d:?} is not YYYY-MM-DD"))?,
-            ),
-            None => today_utc(),
-        };
-        let field = geomag::wmm2025(&location, year).map_err(|e| e.to_string())?;
-        if let Some(warning) = field.date_warning() {
-            eprintln!("imulab: warning: {warning}");
-        }
+        let (field, date) = model_field(&location, args.date.as_deref())?;
         let d = field.declination_rad();
         let how = format!(
             "{:+.2}° ± {:.2}° from {} at {text} on {date}",
