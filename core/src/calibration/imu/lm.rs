@@ -13,7 +13,8 @@ pub struct Solution {
     pub residuals: DVector<f64>,
 }
 
-/// Minimise `|residuals(p)|²` from `p0`; `None` when the residuals are not finite at the start.
+/// Minimise `|residuals(p)|²` from `p0`; `None` when the residuals are not finite at the start
+/// or the parameters it ends with are not.
 pub fn solve(
     p0: DVector<f64>,
     residuals: &dyn Fn(&DVector<f64>) -> DVector<f64>,
@@ -55,7 +56,7 @@ pub fn solve(
                 improved = true;
                 jac = jacobian(residuals, &p, &r);
                 if converged {
-                    return Some(finish(p, &jac, r));
+                    return finish(p, &jac, r);
                 }
                 break;
             }
@@ -65,15 +66,15 @@ pub fn solve(
             break;
         }
     }
-    Some(finish(p, &jac, r))
+    finish(p, &jac, r)
 }
 
-fn finish(params: DVector<f64>, jac: &DMatrix<f64>, residuals: DVector<f64>) -> Solution {
-    Solution {
+fn finish(params: DVector<f64>, jac: &DMatrix<f64>, residuals: DVector<f64>) -> Option<Solution> {
+    params.iter().all(|v| v.is_finite()).then(|| Solution {
         jtj: jac.transpose() * jac,
         params,
         residuals,
-    }
+    })
 }
 
 /// Central differences, step `1e-6·(1 + |p_j|)`.

@@ -317,11 +317,6 @@ pub fn calibrate_imu(
     let accel_fit = lm::solve(p0, &accel_residuals, 200).ok_or(ImuCalibError::NotConverged {
         sensor: "accelerometer",
     })?;
-    if !accel_fit.params.iter().all(|v| v.is_finite()) {
-        return Err(ImuCalibError::NotConverged {
-            sensor: "accelerometer",
-        });
-    }
     let accel_sigma = lm::sigmas(&accel_fit);
     let (accel_matrix, accel_bias) = accel_model(&accel_fit.params);
     let up: Vec<Vector3<f64>> = accel_means
@@ -382,27 +377,14 @@ pub fn calibrate_imu(
     let gyro_fit = lm::solve(q0, &gyro_residuals, 100).ok_or(ImuCalibError::NotConverged {
         sensor: "gyroscope",
     })?;
-    if !gyro_fit.params.iter().all(|v| v.is_finite()) {
-        return Err(ImuCalibError::NotConverged {
-            sensor: "gyroscope",
-        });
-    }
     let gyro_sigma = lm::sigmas(&gyro_fit);
     let gyro_matrix = gyro_model(&gyro_fit.params);
 
     // What the turns observed: the angle turned about each calibrated axis.
     let mut turned = Vector3::zeros();
-    for &(from, to) in &segments {
-        for k in from..to.min(samples.len().saturating_sub(1)) {
-            let (Some(w0), Some(w1)) = (samples[k].gyro_rad_per_s, samples[k + 1].gyro_rad_per_s)
-            else {
-                continue;
-            };
-            let dt = samples[k + 1].time_secs - samples[k].time_secs;
-            if dt.is_finite() && dt > 0.0 {
-                let w = gyro_matrix * (0.5 * (w0 + w1) - gyro_bias);
-                turned += w.abs() * dt;
-            }
+    for (k, &(from, to)) in segments.iter().enumerate() {
+        for (w, dt) in steps(samples, from, to, &gyro_matrix, segment_bias[k]) {
+            turned += w.abs() * dt;
         }
     }
     for (axis, name) in ["x", "y", "z"].into_iter().enumerate() {
@@ -455,41 +437,47 @@ fn gyro_model(p: &DVector<f64>) -> Matrix3<f64> {
     t * Matrix3::from_diagonal(&Vector3::new(p[6], p[7], p[8]))
 }
 
-/// The body's turn from sample `from` to sample `to` (`body_from_from ← body_to`), integrating
-/// the calibrated rate with the mean of consecutive readings over each step.
+/// The body's turn from sample `from` to sample `to` (`body_from_from ← body_to`), the
+/// product of [`steps`].
 fn integrate(
     samples: &[ImuSample],
     from: usize,
     to: usize,
     matrix: &Matrix3<f64>,
-    (bias_from, bias_to): (Vector3<f64>, Vector3<f64>),
+    bias: (Vector3<f64>, Vector3<f64>),
 ) -> UnitQuaternion<f64> {
-    let mut q = UnitQuaternion::identity();
+    steps(samples, from, to, matrix, bias).fold(UnitQuaternion::identity(), |q, (w, dt)| {
+        q * UnitQuaternion::from_scaled_axis(w * dt)
+    })
+}
+
+/// The calibrated rate and time step of each step from sample `from` to sample `to`: the mean
+/// of consecutive readings, less the bias interpolated in time from `bias_from` to `bias_to`;
+/// steps without both readings or with an unusable time step are left out.
+fn steps<'a>(
+    samples: &'a [ImuSample],
+    from: usize,
+    to: usize,
+    matrix: &'a Matrix3<f64>,
+    (bias_from, bias_to): (Vector3<f64>, Vector3<f64>),
+) -> impl Iterator<Item = (Vector3<f64>, f64)> + 'a {
     let end = to.min(samples.len().saturating_sub(1));
-    let (t0, t1) = (
-        samples.get(from).map_or(0.0, |s| s.time_secs),
-        samples.get(end).map_or(0.0, |s| s.time_secs),
-    );
-    let span = t1 - t0;
-    for k in from..end {
+    let t0 = samples.get(from).map_or(0.0, |s| s.time_secs);
+    let span = samples.get(end).map_or(0.0, |s| s.time_secs) - t0;
+    (from..end).filter_map(move |k| {
+        let (w0, w1) = (samples[k].gyro_rad_per_s?, samples[k + 1].gyro_rad_per_s?);
+        let dt = samples[k + 1].time_secs - samples[k].time_secs;
+        if !(dt.is_finite() && dt > 0.0) {
+            return None;
+        }
         let f = if span > 0.0 {
             ((samples[k].time_secs - t0) / span).clamp(0.0, 1.0)
         } else {
             0.0
         };
-        let bias = &(bias_from + (bias_to - bias_from) * f);
-        let (Some(w0), Some(w1)) = (samples[k].gyro_rad_per_s, samples[k + 1].gyro_rad_per_s)
-        else {
-            continue;
-        };
-        let dt = samples[k + 1].time_secs - samples[k].time_secs;
-        if !(dt.is_finite() && dt > 0.0) {
-            continue;
-        }
-        let w = matrix * (0.5 * (w0 + w1) - bias);
-        q *= UnitQuaternion::from_scaled_axis(w * dt);
-    }
-    q
+        let bias = bias_from + (bias_to - bias_from) * f;
+        Some((matrix * (0.5 * (w0 + w1) - bias), dt))
+    })
 }
 
 /// The median sample rate, Hz.
