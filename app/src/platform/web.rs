@@ -7,10 +7,23 @@ use std::path::Path;
 use crate::loader::{Background, Outcome};
 
 /// The web build's font: egui's Ubuntu-Light without its polytonic Greek (U+1F00–1FFF) and
-/// private-use glyphs, hinting and layout tables kept (`assets/fonts/README.md`): 304 KB
-/// instead of 362 KB of `.wasm`, every character of the UI and of Latin, Greek and Cyrillic
-/// file names still in it.
-const UBUNTU_LIGHT_SUBSET: &[u8] = include_bytes!("../../../assets/fonts/Ubuntu-Light-subset.ttf");
+/// private-use glyphs, hinting and layout tables kept (`assets/fonts/README.md`), every
+/// character of the UI and of Latin, Greek and Cyrillic file names still in it. Stored gzipped
+/// (149 KB instead of 304 KB of `.wasm`) and inflated once at start-up, in a few milliseconds:
+/// the gzip decoder is in the `.wasm` anyway, for `.csv.gz` recordings.
+const UBUNTU_LIGHT_SUBSET_GZ: &[u8] =
+    include_bytes!("../../../assets/fonts/Ubuntu-Light-subset.ttf.gz");
+
+/// The font above, inflated. `None` only if the bytes built in were not gzip (a test checks
+/// that they are).
+pub(crate) fn ubuntu_light_subset() -> Option<Vec<u8>> {
+    use std::io::Read;
+    let mut ttf = Vec::new();
+    flate2::read::GzDecoder::new(UBUNTU_LIGHT_SUBSET_GZ)
+        .read_to_end(&mut ttf)
+        .ok()?;
+    Some(ttf)
+}
 
 /// Install the fonts: Ubuntu-Light (the subset above) for both families (its digits are
 /// tabular, so numbers still line up) and egui's icon font as the fallback. The native build
@@ -22,10 +35,17 @@ pub fn install_fonts(ctx: &egui::Context) {
     use egui::{FontData, FontDefinitions, FontFamily, FontTweak};
 
     let mut fonts = FontDefinitions::empty();
-    fonts.font_data.insert(
-        "Ubuntu-Light".to_owned(),
-        Arc::new(FontData::from_static(UBUNTU_LIGHT_SUBSET)),
-    );
+    let mut family_fonts = Vec::new();
+    if let Some(ubuntu_light) = ubuntu_light_subset() {
+        fonts.font_data.insert(
+            "Ubuntu-Light".to_owned(),
+            Arc::new(FontData::from_owned(ubuntu_light)),
+        );
+        family_fonts.push("Ubuntu-Light".to_owned());
+    } else {
+        log::error!("the built-in font did not inflate; only the icon font is installed");
+    }
+    family_fonts.push("egui-icons".to_owned());
     fonts.font_data.insert(
         "egui-icons".to_owned(),
         Arc::new(
@@ -36,10 +56,7 @@ pub fn install_fonts(ctx: &egui::Context) {
         ),
     );
     for family in [FontFamily::Proportional, FontFamily::Monospace] {
-        fonts.families.insert(
-            family,
-            vec!["Ubuntu-Light".to_owned(), "egui-icons".to_owned()],
-        );
+        fonts.families.insert(family, family_fonts.clone());
     }
     ctx.set_fonts(fonts);
 }

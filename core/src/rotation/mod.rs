@@ -71,7 +71,7 @@ pub enum RotationError {
     },
     /// A matrix that is not a rotation within the tolerance.
     #[error(
-        "not a rotation matrix: max |MᵀM − I| = {orthogonality_error:.3e}, det = {determinant:.6} (tolerance {tolerance:e})"
+        "not a rotation matrix: max |transpose(M)·M − I| = {orthogonality_error:.3e}, det = {determinant:.6} (tolerance {tolerance:e})"
     )]
     NotARotation {
         /// Largest entry of `|MᵀM − I|`.

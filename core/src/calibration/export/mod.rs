@@ -143,7 +143,7 @@ impl ExportFormat {
                 "m_cal = soft_iron · (m_raw − hard_iron) (Adafruit_Sensor_Calibration::calibrate)"
             }
             Self::Fusion => "m_c = S·(m − h)",
-            Self::Matlab => "C = (D − b)·A (row vectors; A = soft_ironᵀ)",
+            Self::Matlab => "C = (D − b)·A (row vectors; A = soft_iron transposed)",
             Self::Magneto => "Hcalc = Ainv·(H − B)",
         }
     }
