@@ -4,6 +4,8 @@
 //! of 1/60 s), never slept.
 
 mod common;
+#[path = "common/strict_csv.rs"]
+mod strict_csv;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
@@ -232,6 +234,22 @@ fn recording_parses_back_to_the_same_samples() {
     let text = String::from_utf8_lossy(&bytes);
     let first = text.lines().next().unwrap_or_default();
     assert!(first.starts_with("Time (s),Gyroscope X (deg/s)"), "{first}");
+    // A CSV reader that knows nothing of imulab reads it: every row the header's columns, all
+    // numbers; the sidecar is JSON with the fields the docs list.
+    let (header, rows) = strict_csv::check_numeric_csv(&bytes);
+    assert_eq!(header.len(), 10);
+    assert_eq!(rows.len(), recorded);
+    let json: serde_json::Value =
+        serde_json::from_str(&files.sidecar_json(&name)).expect("the sidecar is JSON");
+    assert_eq!(json["kind"], "live recording");
+    assert_eq!(json["samples"], recorded);
+    assert_eq!(json["magnetometer_columns"], "raw");
+    assert!(json["calibration"]["hard_iron_ut"].is_array(), "{json}");
+    assert!(
+        json["source"]
+            .as_str()
+            .is_some_and(|s| s.starts_with("Simulated device"))
+    );
     let calibration = files
         .sidecar
         .calibration
@@ -459,4 +477,20 @@ fn send_cal_with_a_corrupted_echo_is_not_confirmed() {
         "{SEND_CAL_RESULT_PREFIX}{}",
         send_cal.state.label()
     ));
+}
+
+#[test]
+fn the_connect_menu_opens_the_connect_your_board_window() {
+    use imulab_app::live::ui::CONNECT_HELP_LABEL;
+    let mut h = harness(ImulabApp::new_for_tests());
+    h.get_by_label(CONNECT_MENU_LABEL).click();
+    h.run_steps(2);
+    // The baud rate is in its value box alone: the list of common rates beside it has no
+    // text of its own.
+    assert_eq!(h.query_all_by_label("115200").count(), 0);
+    h.get_by_label(CONNECT_HELP_LABEL).click();
+    h.run_steps(3);
+    h.get_by_label("Connect your board");
+    h.get_by_label_contains("Raw:8192,0,-8192,16,-32,160,100,-250,400");
+    h.get_by_label_contains("docs/connect.md");
 }
