@@ -1,6 +1,6 @@
 //! Quality numbers against independent definitions: NXP's fit error recomputed from the
 //! residuals for every model, the reported standard deviations of hard iron, soft iron and
-//! field strength against Monte-Carlo scatter, the coverage metrics against MotionCal's
+//! field strength against Monte-Carlo scatter, the coverage metrics against `MotionCal`'s
 //! published algorithm on fixed clouds, the field plausibility range.
 
 use imulab_core::calibration::{
@@ -91,7 +91,10 @@ fn every_models_fit_error_matches_nxps_definition() {
     ];
     for (name, cal) in fits {
         let expected = fit_error_from_definition(&cal, &pts);
-        println!("{name}: {:.6} % (definition {expected:.6} %)", cal.fit_error_percent);
+        println!(
+            "{name}: {:.6} % (definition {expected:.6} %)",
+            cal.fit_error_percent
+        );
         assert!(
             (cal.fit_error_percent - expected).abs() < 1e-9 * expected,
             "{name}: reported {} %, definition {expected} %",
@@ -196,7 +199,11 @@ fn coverage_matches_motioncals_algorithm_on_fixed_clouds() {
         let c = coverage(&points);
         let name = &cloud.name;
         assert_eq!(c.count, points.len(), "{name}");
-        assert_eq!(c.region_counts.to_vec(), cloud.region_counts, "{name}: regions");
+        assert_eq!(
+            c.region_counts.to_vec(),
+            cloud.region_counts,
+            "{name}: regions"
+        );
         for (what, ours, theirs) in [
             ("gaps", c.gaps_percent, cloud.gaps_percent),
             ("variance", c.variance_percent, cloud.variance_percent),

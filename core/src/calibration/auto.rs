@@ -86,12 +86,13 @@ pub const JOINT_FIT_ERROR_RATIO: f64 = 1.5;
 /// Percentage points added to the allowance of [`JOINT_FIT_ERROR_RATIO`].
 pub const JOINT_FIT_ERROR_SLACK: f64 = 0.5;
 
+/// The upper median, by selection (linear time; the same value a sort would give).
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// The whole calibration: clean the readings, fit, choose, refine, rescale, assess.

@@ -129,6 +129,9 @@ fn check_finite(points: &[Vector3<f64>]) -> Result<(), CalibError> {
 /// model's shape (4: sphere, 7: diagonal, 10/ellipsoid/joint: full symmetric soft iron).
 /// Returns `m_cal = soft_iron · (m_raw − hard_iron)` with a determinant-1 soft iron and the
 /// fitted `B` (rescale with [`MagCalibration::with_field_strength`] for a known field).
+///
+/// Above 8,192 readings the iterations use 4,096 evenly spaced ones (every k-th) and the
+/// uncertainty is theirs; the weights, outliers and fit error still cover every reading.
 pub fn refine(
     points: &[Vector3<f64>],
     initial: &MagCalibration,
@@ -184,7 +187,8 @@ pub fn refine(
 /// (or are down-weighted by the robust loss). Accelerometer units do not matter.
 ///
 /// Starts from both the 10-element and the 4-element fit and keeps the better solution; returns
-/// `m_cal = soft_iron · (m_raw − hard_iron)` with `soft_iron` of determinant 1.
+/// `m_cal = soft_iron · (m_raw − hard_iron)` with `soft_iron` of determinant 1. Large inputs are
+/// iterated on a subset as in [`refine`].
 pub fn fit_joint(
     mag: &[Vector3<f64>],
     accel: &[Vector3<f64>],

@@ -10,16 +10,24 @@ use crate::calibration::algebraic::sqrtm_spd;
 use crate::calibration::{CalibError, FitModel, MagCalibration};
 use nalgebra::{DMatrix, DVector, Vector3};
 
+/// The median (the mean of the two middle values for an even count), by selection rather than
+/// a sort: the same value in linear time, which matters at 100,000 readings re-weighted every
+/// iteration.
 fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
+    let n = v.len();
+    if n == 0 {
         return 0.0;
     }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
+    let (below, &mut upper, _) = v.select_nth_unstable_by(n / 2, f64::total_cmp);
     if n % 2 == 1 {
-        v[n / 2]
+        upper
     } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
+        let lower = below
+            .iter()
+            .copied()
+            .max_by(f64::total_cmp)
+            .unwrap_or(upper);
+        0.5 * (lower + upper)
     }
 }
 
@@ -84,6 +92,15 @@ fn check_loss(loss: RobustLoss) -> Result<(), CalibError> {
     }
 }
 
+/// Above twice this many readings the iterations run on this many evenly spaced ones (every
+/// k-th, so the subset covers the whole recording and every direction it visited), and the
+/// robust weights of all readings are then computed at that solution. Each iteration costs a
+/// pass over the readings it uses; on 100,000 readings that made `imulab calibrate` take a
+/// third of a second. The reported uncertainty is that of the readings iterated on: 4,096
+/// readings pin a calibration down to a few hundredths of the noise, far below the systematic
+/// errors of a hand-held session.
+pub(super) const REFINED_READINGS_MAX: usize = 4096;
+
 /// Minimises the problem's weighted cost from `p0`.
 pub(super) fn solve(
     problem: &Problem<'_>,
@@ -91,27 +108,79 @@ pub(super) fn solve(
     opts: &RobustOptions,
 ) -> Result<Solved, CalibError> {
     check_loss(opts.loss)?;
+    let n_mag = problem.mag.len();
+    if opts.max_iterations == 0 || n_mag <= 2 * REFINED_READINGS_MAX {
+        return iterate(problem, p0, opts);
+    }
+    let stride = n_mag.div_ceil(REFINED_READINGS_MAX);
+    let mag: Vec<Vector3<f64>> = problem.mag.iter().step_by(stride).copied().collect();
+    let down: Option<Vec<Vector3<f64>>> = problem
+        .down
+        .map(|d| d.iter().step_by(stride).copied().collect());
+    let subset = Problem {
+        shape: problem.shape,
+        mag: &mag,
+        down: down.as_deref(),
+        sampson: problem.sampson,
+    };
+    let mut solved = iterate(&subset, p0, opts)?;
+    let n_res = n_mag * if problem.down.is_some() { 2 } else { 1 };
+    solved.weights = vec![1.0; n_res];
+    if is_reweighted(problem, opts) {
+        weights_at(problem, opts, &solved.p, &mut solved.weights);
+    }
+    Ok(solved)
+}
+
+/// Whether the weights change from iteration to iteration: a robust loss, or the joint fit's
+/// two residual groups weighted by their robust variances.
+fn is_reweighted(problem: &Problem<'_>, opts: &RobustOptions) -> bool {
+    opts.loss != RobustLoss::None || problem.down.is_some()
+}
+
+/// Robust weights of every residual at `p` (radial, then inclination).
+fn weights_at(problem: &Problem<'_>, opts: &RobustOptions, p: &[f64], weights: &mut [f64]) {
+    let n_mag = problem.mag.len();
+    let r = problem.residuals(p);
+    let joint = weights.len() > n_mag;
+    robust_weights(opts.loss, &r[..n_mag], &mut weights[..n_mag], joint);
+    if joint {
+        robust_weights(opts.loss, &r[n_mag..], &mut weights[n_mag..], joint);
+        let f = opts.inclination_weight * opts.inclination_weight;
+        weights[n_mag..].iter_mut().for_each(|w| *w *= f);
+    }
+}
+
+/// The parameter covariance `σ²·(JᵀWJ)⁻¹` with `σ² = cost / (Σw − p)`.
+fn covariance(jtj: &DMatrix<f64>, cost: f64, weights: &[f64]) -> DMatrix<f64> {
+    let np = jtj.nrows();
+    let wsum: f64 = weights.iter().sum();
+    let dof = (wsum - np as f64).max(1.0);
+    jtj.clone()
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(np, np, f64::INFINITY))
+        * (cost / dof)
+}
+
+/// Iteratively reweighted Levenberg–Marquardt from `p0`, at most `opts.max_iterations` steps,
+/// until no step lowers the cost or a step is below 1e-12 of the largest parameter.
+fn iterate(
+    problem: &Problem<'_>,
+    p0: Vec<f64>,
+    opts: &RobustOptions,
+) -> Result<Solved, CalibError> {
     let np = problem.param_count();
     let n_mag = problem.mag.len();
     let n_res = n_mag * if problem.down.is_some() { 2 } else { 1 };
+    let reweighted = is_reweighted(problem, opts);
     let mut p = p0;
     let mut weights = vec![1.0; n_res];
     let mut mu = 1e-3;
     let mut iterations = 0;
-    let update_weights = |p: &[f64], weights: &mut [f64]| {
-        let r = problem.residuals(p);
-        let norm = n_res > n_mag;
-        robust_weights(opts.loss, &r[..n_mag], &mut weights[..n_mag], norm);
-        if norm {
-            robust_weights(opts.loss, &r[n_mag..], &mut weights[n_mag..], norm);
-            let f = opts.inclination_weight * opts.inclination_weight;
-            weights[n_mag..].iter_mut().for_each(|w| *w *= f);
-        }
-    };
     for it in 0..opts.max_iterations {
         iterations = it + 1;
-        if it > 0 && (opts.loss != RobustLoss::None || n_res > n_mag) {
-            update_weights(&p, &mut weights);
+        if it > 0 && reweighted {
+            weights_at(problem, opts, &p, &mut weights);
         }
         let (jtj, jtr, cost) = problem.normal(&p, &weights);
         if !cost.is_finite() {
@@ -148,14 +217,7 @@ pub(super) fn solve(
         }
     }
     let (jtj, _, cost) = problem.normal(&p, &weights);
-    let wsum: f64 = weights.iter().sum();
-    let dof = (wsum - np as f64).max(1.0);
-    let sigma2 = cost / dof;
-    let cov = jtj
-        .clone()
-        .try_inverse()
-        .unwrap_or_else(|| DMatrix::from_element(np, np, f64::INFINITY))
-        * sigma2;
+    let cov = covariance(&jtj, cost, &weights);
     if p.iter().any(|v| !v.is_finite()) {
         return Err(CalibError::Numerical {
             stage: "refinement (parameters not finite)",
