@@ -5,8 +5,6 @@
 
 mod common;
 
-use std::collections::HashMap;
-
 use eframe::App as _;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
@@ -19,23 +17,8 @@ use imulab_app::panels::filters::{
     INTERNALS_PLOT_TITLE, REMOVE_FILTER_LABEL, TRUE_BIAS_CAPTION,
 };
 use imulab_core::filter::{FILTERS, build_filter, run_filter};
-use imulab_core::formats::{ImuSample, ParseOptions, parse_bytes};
+use imulab_core::formats::ImuSample;
 
-#[derive(Default)]
-struct MemoryStorage(HashMap<String, String>);
-
-impl eframe::Storage for MemoryStorage {
-    fn get_string(&self, key: &str) -> Option<String> {
-        self.0.get(key).cloned()
-    }
-    fn set_string(&mut self, key: &str, value: String) {
-        self.0.insert(key.to_owned(), value);
-    }
-    fn remove_string(&mut self, key: &str) {
-        self.0.remove(key);
-    }
-    fn flush(&mut self) {}
-}
 
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
     // Tall enough that three filters' parameter lists (imulab's is long) leave the "+ Compare"
@@ -46,15 +29,10 @@ fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
 /// 20 s of the simulator (gyro bias, tumbling) as an x-io CSV recording, and its samples as
 /// the app will parse them.
 fn sim_recording() -> (Vec<u8>, Vec<ImuSample>) {
-    let out = imulab_core::sim::simulate(&imulab_core::sim::SimConfig {
+    let (bytes, samples, _) = common::sim_recording(&imulab_core::sim::SimConfig {
         duration_secs: 20.0,
         ..imulab_core::sim::demo_config()
-    })
-    .expect("sim");
-    let bytes = imulab_app::live::recording_bytes(&out.samples);
-    let samples = parse_bytes(&bytes, &ParseOptions::default())
-        .expect("parse")
-        .samples;
+    });
     (bytes, samples)
 }
 
@@ -204,7 +182,7 @@ fn the_choice_persists_through_storage() {
         slots: vec![FilterSlot::default(), slot],
     };
     app.set_filters(choice.clone());
-    let mut storage = MemoryStorage::default();
+    let mut storage = common::MemoryStorage::default();
     app.save(&mut storage);
     let restored = ImulabApp::from_parts(Some(&storage), None, Bridge::default());
     assert_eq!(restored.settings().filters, choice);

@@ -1,26 +1,12 @@
 //! Settings and the user's model persist through eframe storage.
 
-use std::collections::HashMap;
+mod common;
 
+use common::MemoryStorage;
 use eframe::App as _;
 use imulab_app::ImulabApp;
 use imulab_app::bridge::Bridge;
 
-#[derive(Default)]
-struct MemoryStorage(HashMap<String, String>);
-
-impl eframe::Storage for MemoryStorage {
-    fn get_string(&self, key: &str) -> Option<String> {
-        self.0.get(key).cloned()
-    }
-    fn set_string(&mut self, key: &str, value: String) {
-        self.0.insert(key.to_owned(), value);
-    }
-    fn remove_string(&mut self, key: &str) {
-        self.0.remove(key);
-    }
-    fn flush(&mut self) {}
-}
 
 #[test]
 fn settings_survive_a_restart() {

@@ -101,18 +101,13 @@ fn the_demo_has_its_truth_and_the_table_agrees_with_core() {
 
 /// 20 s of the simulator as an x-io CSV recording, its samples as parsed, and the truth.
 fn sim_recording() -> (Vec<u8>, Vec<ImuSample>, Vec<UnitQuaternion<f64>>) {
-    let out = imulab_core::sim::simulate(&imulab_core::sim::SimConfig {
+    let (bytes, samples, out) = common::sim_recording(&imulab_core::sim::SimConfig {
         duration_secs: 20.0,
         // No hard iron: 9D filters then find north and the heading is meaningful.
         hard_iron_ut: nalgebra::Vector3::zeros(),
         soft_iron: nalgebra::Matrix3::identity(),
         ..imulab_core::sim::demo_config()
-    })
-    .expect("sim");
-    let bytes = imulab_app::live::recording_bytes(&out.samples);
-    let samples = parse_bytes(&bytes, &ParseOptions::default())
-        .expect("parse")
-        .samples;
+    });
     (bytes, samples, out.truth.earth_from_body)
 }
 

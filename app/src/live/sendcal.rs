@@ -230,19 +230,7 @@ impl SendCal {
         now_secs: f64,
         options: SendCalOptions,
     ) -> Self {
-        let mut this = Self {
-            bytes: encode_motioncal_packet(&packet),
-            packet,
-            options,
-            started_secs: now_secs,
-            last_send_secs: now_secs,
-            sends: 0,
-            seen_line_no: 0,
-            echo: CalEcho::default(),
-            mismatch: None,
-            state: SendCalState::Waiting,
-            finished_secs: None,
-        };
+        let mut this = Self::waiting(packet, options, now_secs);
         if pipeline.format() == Some(imulab_core::formats::FormatKind::XImu3Ascii) {
             this.finish(
                 SendCalState::NotConfirmed(XIMU3_NO_PACKET.to_owned()),
@@ -256,19 +244,29 @@ impl SendCal {
 
     /// A Send Cal that could not start (e.g. no calibration yet), for the status.
     pub fn failed(reason: &str, now_secs: f64) -> Self {
-        let packet = MotionCalPacket::default();
+        let mut this = Self::waiting(
+            MotionCalPacket::default(),
+            SendCalOptions::default(),
+            now_secs,
+        );
+        this.finish(SendCalState::NotConfirmed(reason.to_owned()), now_secs);
+        this
+    }
+
+    /// Nothing sent yet, waiting from `now_secs`.
+    fn waiting(packet: MotionCalPacket, options: SendCalOptions, now_secs: f64) -> Self {
         Self {
             bytes: encode_motioncal_packet(&packet),
             packet,
-            options: SendCalOptions::default(),
+            options,
             started_secs: now_secs,
             last_send_secs: now_secs,
             sends: 0,
             seen_line_no: 0,
             echo: CalEcho::default(),
             mismatch: None,
-            state: SendCalState::NotConfirmed(reason.to_owned()),
-            finished_secs: Some(now_secs),
+            state: SendCalState::Waiting,
+            finished_secs: None,
         }
     }
 

@@ -133,3 +133,41 @@ pub fn same_sample(
         && v(a.accel_m_per_s2, b.accel_m_per_s2)
         && v(a.mag_ut, b.mag_ut)
 }
+
+/// eframe storage in memory, as the app's settings see it natively and in the browser.
+#[derive(Default)]
+pub struct MemoryStorage(pub std::collections::HashMap<String, String>);
+
+impl eframe::Storage for MemoryStorage {
+    fn get_string(&self, key: &str) -> Option<String> {
+        self.0.get(key).cloned()
+    }
+    fn set_string(&mut self, key: &str, value: String) {
+        self.0.insert(key.to_owned(), value);
+    }
+    fn remove_string(&mut self, key: &str) {
+        self.0.remove(key);
+    }
+    fn flush(&mut self) {}
+}
+
+/// `config` simulated as the x-io CSV recording the app's Record writes, and its samples as
+/// the app parses them back.
+pub fn sim_recording(
+    config: &imulab_core::sim::SimConfig,
+) -> (
+    Vec<u8>,
+    Vec<imulab_core::formats::ImuSample>,
+    imulab_core::sim::SimOutput,
+) {
+    let out = imulab_core::sim::simulate(config).expect("sim");
+    let bytes = imulab_app::live::recording_bytes(&out.samples);
+    let samples = imulab_core::formats::parse_bytes(
+        &bytes,
+        &imulab_core::formats::ParseOptions::default(),
+    )
+    .expect("parse")
+    .samples;
+    (bytes, samples, out)
+}
+
