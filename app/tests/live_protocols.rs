@@ -4,11 +4,13 @@
 //! recovery once the rate is right, partial and very long lines. Time is driven through the
 //! API, never slept.
 
+mod common;
+
 use std::fmt::Write as _;
 
 use imulab_app::live::{
-    DEVICE_ORIENTATION_HOLD_SECS, LivePipeline, LiveSession, LiveSource, PARTIAL_LINE_MAX_BYTES,
-    PipelineOptions, ShownOrientation, SourceState,
+    DEVICE_ORIENTATION_HOLD_SECS, LivePipeline, LiveSession, PARTIAL_LINE_MAX_BYTES,
+    PipelineOptions, ShownOrientation,
 };
 use imulab_core::formats::baud::simulate_wrong_baud;
 use imulab_core::formats::{FormatKind, OrientationSource};
@@ -195,28 +197,6 @@ fn raw_lines(n: usize) -> Vec<u8> {
     out
 }
 
-/// A serial device whose bytes the test sets (a port at the wrong rate, then the right one).
-struct Scripted {
-    queue: Vec<Vec<u8>>,
-}
-
-impl LiveSource for Scripted {
-    fn name(&self) -> String {
-        "scripted serial".to_owned()
-    }
-    fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
-        if self.queue.is_empty() {
-            Vec::new()
-        } else {
-            self.queue.remove(0)
-        }
-    }
-    fn state(&self) -> SourceState {
-        SourceState::Streaming
-    }
-    fn disconnect(&mut self, _reason: &str) {}
-}
-
 #[test]
 fn wrong_baud_rate_is_diagnosed_and_the_stream_recovers_when_fixed() {
     // A 9600-baud sketch read at 115200: what the port really receives.
@@ -260,9 +240,10 @@ fn wrong_baud_rate_is_diagnosed_and_the_stream_recovers_when_fixed() {
 
     // Through a session (a source handed in directly: its rate is unknown) into the status.
     let wrong = simulate_wrong_baud(&text, 9_600, 115_200, 500, true);
-    let mut session = LiveSession::new(Box::new(Scripted {
-        queue: wrong.chunks(512).map(<[u8]>::to_vec).collect(),
-    }));
+    let mut session = LiveSession::new(Box::new(common::ScriptedSource::new(
+        "scripted serial",
+        wrong.chunks(512).map(<[u8]>::to_vec).collect(),
+    )));
     for k in 1..=40 {
         session.step(f64::from(k) / 60.0);
     }

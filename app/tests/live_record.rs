@@ -12,8 +12,7 @@ use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
 use imulab_app::bridge::Command;
 use imulab_app::live::{
-    LiveAction, LivePipeline, LiveSession, LiveSource, ORIENTATION_HEADER, PipelineOptions,
-    SourceState,
+    LiveAction, LivePipeline, LiveSession, ORIENTATION_HEADER, PipelineOptions,
 };
 use imulab_core::filter::EarthFrame;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
@@ -111,28 +110,6 @@ fn ximu3_orientations_follow_the_earth_frame_setting() {
     assert!(p.earth_from_body().angle_to(last) / DEG < 0.01);
 }
 
-/// A source that hands out prepared chunks, one per poll.
-struct Scripted {
-    queue: Vec<Vec<u8>>,
-}
-
-impl LiveSource for Scripted {
-    fn name(&self) -> String {
-        "scripted AHRS".to_owned()
-    }
-    fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
-        if self.queue.is_empty() {
-            Vec::new()
-        } else {
-            self.queue.remove(0)
-        }
-    }
-    fn state(&self) -> SourceState {
-        SourceState::Streaming
-    }
-    fn disconnect(&mut self, _reason: &str) {}
-}
-
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
     common::harness(app, egui::vec2(1280.0, 800.0))
 }
@@ -167,7 +144,10 @@ fn an_orientation_only_device_is_recorded_and_replays_as_sent() {
             s.into_bytes()
         })
         .collect();
-    let mut session = LiveSession::new(Box::new(Scripted { queue: chunks }));
+    let mut session = LiveSession::new(Box::new(common::ScriptedSource::new(
+        "scripted AHRS",
+        chunks,
+    )));
     session.handle(&LiveAction::StartRecording);
     for k in 1..=20 {
         session.step(f64::from(k) * 0.1);

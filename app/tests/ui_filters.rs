@@ -19,7 +19,6 @@ use imulab_app::panels::filters::{
 use imulab_core::filter::{FILTERS, build_filter, run_filter};
 use imulab_core::formats::ImuSample;
 
-
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
     // Tall enough that three filters' parameter lists (imulab's is long) leave the "+ Compare"
     // button on screen without scrolling the side panel.

@@ -7,7 +7,6 @@ use eframe::App as _;
 use imulab_app::ImulabApp;
 use imulab_app::bridge::Bridge;
 
-
 #[test]
 fn settings_survive_a_restart() {
     let mut storage = MemoryStorage::default();

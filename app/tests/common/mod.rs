@@ -162,12 +162,40 @@ pub fn sim_recording(
 ) {
     let out = imulab_core::sim::simulate(config).expect("sim");
     let bytes = imulab_app::live::recording_bytes(&out.samples);
-    let samples = imulab_core::formats::parse_bytes(
-        &bytes,
-        &imulab_core::formats::ParseOptions::default(),
-    )
-    .expect("parse")
-    .samples;
+    let samples =
+        imulab_core::formats::parse_bytes(&bytes, &imulab_core::formats::ParseOptions::default())
+            .expect("parse")
+            .samples;
     (bytes, samples, out)
 }
 
+/// A live source that hands out prepared chunks, one a poll, and streams for ever.
+pub struct ScriptedSource {
+    /// What [`imulab_app::live::LiveSource::name`] says.
+    pub name: &'static str,
+    /// The chunks still to hand out, first first.
+    pub chunks: std::collections::VecDeque<Vec<u8>>,
+}
+
+impl ScriptedSource {
+    /// A source named `name` that will hand out `chunks` in order.
+    pub fn new(name: &'static str, chunks: Vec<Vec<u8>>) -> Self {
+        Self {
+            name,
+            chunks: chunks.into(),
+        }
+    }
+}
+
+impl imulab_app::live::LiveSource for ScriptedSource {
+    fn name(&self) -> String {
+        self.name.to_owned()
+    }
+    fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
+        self.chunks.pop_front().unwrap_or_default()
+    }
+    fn state(&self) -> imulab_app::live::SourceState {
+        imulab_app::live::SourceState::Streaming
+    }
+    fn disconnect(&mut self, _reason: &str) {}
+}
