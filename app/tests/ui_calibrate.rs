@@ -439,11 +439,7 @@ fn each_available_export_format_is_saved_with_the_exported_bytes() {
 
 #[test]
 fn a_real_headerless_dump_in_counts_is_fitted_in_counts() {
-    let Some(data) = common::shared_data() else {
-        return;
-    };
-    let Ok(bytes) = std::fs::read(data.join("magcal/jremington_icm_20948_cal_mag.csv")) else {
-        println!("notice: jremington_icm_20948_cal_mag.csv absent, skipping");
+    let Some(bytes) = common::shared_data_read("magcal/jremington_icm_20948_cal_mag.csv") else {
         return;
     };
     let recording = parse_bytes(&bytes, &ParseOptions::default()).expect("parses");

@@ -250,13 +250,10 @@ fn the_reference_form_checkbox_toggles_the_parameter() {
 
 #[test]
 fn a_broad_trial_and_its_truth_file_score_as_core_scores_them() {
-    let Some(data) = common::shared_data() else {
-        return;
-    };
-    let trial = data.join("broad/01_undisturbed_slow_rotation_A.csv.gz");
-    let truth_path = data.join("broad/01_undisturbed_slow_rotation_A.truth.csv.gz");
-    let (Ok(imu), Ok(truth_bytes)) = (std::fs::read(&trial), std::fs::read(&truth_path)) else {
-        println!("notice: BROAD trial 01 not found, skipping");
+    let (Some(imu), Some(truth_bytes)) = (
+        common::shared_data_read("broad/01_undisturbed_slow_rotation_A.csv.gz"),
+        common::shared_data_read("broad/01_undisturbed_slow_rotation_A.truth.csv.gz"),
+    ) else {
         return;
     };
     let app = ImulabApp::new_for_tests();

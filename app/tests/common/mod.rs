@@ -47,6 +47,12 @@ pub fn shared_data_path(rel: &str) -> Option<std::path::PathBuf> {
     shared_data::data_path(rel)
 }
 
+/// The bytes of a file under `../shared/data`, `None` when absent or unreadable (a failure when
+/// `IMULAB_REQUIRE_DATA=1`, else a skip noted for `scripts/test.sh`'s summary).
+pub fn shared_data_read(rel: &str) -> Option<Vec<u8>> {
+    shared_data::read(rel)
+}
+
 /// The one implementation of the data-test rules, shared with core's tests.
 #[path = "../../../core/tests/shared_data/mod.rs"]
 mod shared_data;
