@@ -102,6 +102,32 @@ pub struct ReferenceRmse {
     pub inclination_deg: f64,
 }
 
+/// Where the frame's layout went wrong, as `window.imulab.layoutReport()` returns it: made only
+/// when asked for ([`Bridge::request_layout_report`]), after the frame it was asked in.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct LayoutReport {
+    /// The frame the report describes (compare with [`Status::frame_count`]).
+    pub frame: u64,
+    /// The window's content rectangle, points `[left, top, right, bottom]`.
+    pub window: [f32; 4],
+    /// The screen class the layout was made for: `"phone"`, `"tablet"` or `"desktop"`.
+    pub screen: String,
+    /// The top-level panels drawn (the app's own, by name).
+    pub panels: Vec<LayoutItem>,
+    /// What is wrong: a panel outside the window or over another, text outside the window or
+    /// cut off at the side of what holds it. Empty when the layout is sound.
+    pub problems: Vec<LayoutItem>,
+}
+
+/// One rectangle of a [`LayoutReport`].
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct LayoutItem {
+    /// What it is (a panel's name, or the problem with the text it shows).
+    pub what: String,
+    /// Its rectangle, points `[left, top, right, bottom]`.
+    pub rect: [f32; 4],
+}
+
 /// A request from the embedder to the app, handled at the start of the next frame.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Command {
@@ -164,6 +190,8 @@ pub enum Command {
 struct Shared {
     status: Status,
     inbox: Vec<Command>,
+    layout_requested: bool,
+    layout: Option<LayoutReport>,
 }
 
 /// Shared handle between the app and its embedder.
@@ -191,6 +219,26 @@ impl Bridge {
     /// App side: publish the current status.
     pub fn publish(&self, status: Status) {
         self.lock().status = status;
+    }
+
+    /// Ask for a [`LayoutReport`] of the next frame (the app makes none unless asked).
+    pub fn request_layout_report(&self) {
+        self.lock().layout_requested = true;
+    }
+
+    /// The last [`LayoutReport`] made, if any was asked for.
+    pub fn layout_report(&self) -> Option<LayoutReport> {
+        self.lock().layout.clone()
+    }
+
+    /// App side: whether a layout report is wanted (clears the request).
+    pub fn take_layout_request(&self) -> bool {
+        std::mem::take(&mut self.lock().layout_requested)
+    }
+
+    /// App side: publish a layout report.
+    pub fn publish_layout_report(&self, report: LayoutReport) {
+        self.lock().layout = Some(report);
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Shared> {

@@ -466,6 +466,21 @@ pub fn install(bridge: &Bridge) -> Result<(), JsValue> {
         set(&api, name, &f.into_js_value())?;
     }
 
+    // layoutReport(): the last layout report (null before the first), asking for one of the
+    // next frame: call it, wait a frame or two, call it again (its `frame` says which).
+    let b = bridge.clone();
+    let layout = Closure::<dyn Fn() -> Result<JsValue, JsValue>>::new(move || {
+        b.request_layout_report();
+        request_repaint();
+        match b.layout_report() {
+            Some(report) => serde_json::to_string(&report)
+                .map_err(|e| JsValue::from(js_sys::Error::new(&format!("layoutReport: {e}"))))
+                .and_then(|json| js_sys::JSON::parse(&json)),
+            None => Ok(JsValue::NULL),
+        }
+    });
+    set(&api, "layoutReport", &layout.into_js_value())?;
+
     let open = Closure::<dyn Fn() -> bool>::new(crate::loading::open_file_picker);
     set(&api, "openFile", &open.into_js_value())?;
 

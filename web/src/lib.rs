@@ -22,6 +22,8 @@
 //! - `restore()`, `discardRestore()` → answer the restore prompt for an unfinished recording of
 //!   an earlier page (`status().restore`: `{state, source, samples, duration_secs,
 //!   started_unix_ms, name, message}`),
+//! - `layoutReport()` → the last `bridge::LayoutReport` (`{frame, window, screen, panels,
+//!   problems: [{what, rect}]}`, `null` before the first) and asks for one of the next frame,
 //! - `openFile()` → opens the file picker (must be called from a user gesture),
 //! - `benchParse(bytes)` → `{rows, bytes, iterations, median_ms, best_ms, rows_per_sec,
 //!   best_rows_per_sec}`: times `imulab_core::formats::parse_bytes` in the browser,

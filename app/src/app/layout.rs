@@ -1,18 +1,107 @@
 //! The layout of a frame: the top bar, banner and strips, the playback bar, the live bars, and
 //! the mode in the centre (the Orientation mode's panels here; the Calibrate and Learn modes lay
 //! out their own).
+//!
+//! The Orientation mode follows the [`ScreenClass`]: on a desktop the readouts on the left, the
+//! point cloud and the recording's info on the right, the plots below and the 3D view in the
+//! centre; on a tablet one side column (the info folded into it) and the cloud below the 3D view;
+//! on a phone one column, a row of tabs choosing what fills it.
 
 use crate::panels::{self, Action};
+use crate::screen::ScreenClass;
 use crate::settings::Mode;
 use crate::{convert, demo};
 
 use super::ImulabApp;
 use super::filters_input::filters_input;
 
+/// What fills the Orientation mode's one column on a phone.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PhoneTab {
+    /// The 3D device view.
+    #[default]
+    View,
+    /// The orientation readouts.
+    Readouts,
+    /// The filters and the reference.
+    Filters,
+    /// The signal plots.
+    Plots,
+    /// The magnetometer point cloud.
+    Cloud,
+    /// The recording's info.
+    Info,
+}
+
+impl PhoneTab {
+    /// Every tab, in the order of the tab row.
+    pub const ALL: [Self; 6] = [
+        Self::View,
+        Self::Readouts,
+        Self::Filters,
+        Self::Plots,
+        Self::Cloud,
+        Self::Info,
+    ];
+
+    /// The tab's label.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::View => "3D view",
+            Self::Readouts => "Readouts",
+            Self::Filters => "Filters",
+            Self::Plots => "Plots",
+            Self::Cloud => "Cloud",
+            Self::Info => "Info",
+        }
+    }
+}
+
+/// The share of the left column the filters and the reference may take before they scroll, so
+/// that the orientation readout below them stays in view however many filters are compared.
+const FILTERS_SHARE: f32 = 0.55;
+
+/// The most of the window's width a side panel may take (a persisted width from a wider window
+/// is clamped to it, and content wider than it is cut rather than pushing the panel wider).
+const SIDE_SHARE: f32 = 0.3;
+
+/// The strip a panel took from `before`, the room left in a `Ui` before it was drawn, given the
+/// room left after it.
+fn taken(before: egui::Rect, after: egui::Rect) -> Option<egui::Rect> {
+    let mut r = before;
+    if after.min.y > before.min.y + 0.5 {
+        r.max.y = after.min.y;
+    } else if after.max.y < before.max.y - 0.5 {
+        r.min.y = after.max.y;
+    } else if after.min.x > before.min.x + 0.5 {
+        r.max.x = after.min.x;
+    } else if after.max.x < before.max.x - 0.5 {
+        r.min.x = after.max.x;
+    } else {
+        return None;
+    }
+    Some(r)
+}
+
 impl ImulabApp {
+    /// Draw `add` into `ui` and note the strip it took as the panel `name` (layout report).
+    fn noted(
+        &mut self,
+        ui: &mut egui::Ui,
+        name: &'static str,
+        add: impl FnOnce(&mut Self, &mut egui::Ui),
+    ) {
+        let before = ui.available_rect_before_wrap();
+        add(self, ui);
+        if let Some(rect) = taken(before, ui.available_rect_before_wrap()) {
+            self.panel_rects.push((name, rect));
+        }
+    }
+
     pub(super) fn layout(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        self.panel_rects.clear();
         let file_name = self.recording.as_ref().map(|s| s.name.clone());
-        panels::top_bar::ui(
+        let top_bar = panels::top_bar::ui(
             ui,
             &mut self.settings,
             &mut self.device_view,
@@ -30,22 +119,35 @@ impl ImulabApp {
             },
             actions,
         );
+        self.panel_rects.push(("top_bar", top_bar));
         if let Some(message) = &self.error {
-            panels::banner::ui(ui, message, actions);
+            let rect = panels::banner::ui(ui, message, actions);
+            self.panel_rects.push(("error_banner", rect));
         }
-        self.loading_strip(ui);
+        self.noted(ui, "loading", |app, ui| app.loading_strip(ui));
 
         let duration = self.recording.as_ref().map(|s| s.duration_secs);
-        egui::Panel::bottom("playback_bar")
-            .exact_size(40.0)
+        // Room for one row of controls, taller where they are tap targets.
+        let bar_height = (ui.spacing().interact_size.y + 16.0).max(40.0);
+        let bar = egui::Panel::bottom("playback_bar")
+            .exact_size(bar_height)
             .show(ui, |ui| {
                 panels::playback_bar::ui(ui, &mut self.playback, duration);
             });
-        if let Some(live) = &mut self.live {
-            live.status_bar(ui, actions);
-            if live.show_console {
-                live.console_panel(ui, actions);
-            }
+        self.panel_rects.push(("playback_bar", bar.response.rect));
+        if self.live.is_some() {
+            self.noted(ui, "live_status", |app, ui| {
+                if let Some(live) = &mut app.live {
+                    live.status_bar(ui, actions);
+                }
+            });
+            self.noted(ui, "live_console", |app, ui| {
+                if let Some(live) = &mut app.live
+                    && live.show_console
+                {
+                    live.console_panel(ui, actions);
+                }
+            });
         }
 
         match self.settings.mode {
@@ -55,7 +157,9 @@ impl ImulabApp {
                     if self.live_snapshot.is_none() {
                         self.take_live_snapshot();
                     }
-                    self.live_snapshot_strip(ui, actions);
+                    self.noted(ui, "live_snapshot_strip", |app, ui| {
+                        app.live_snapshot_strip(ui, actions);
+                    });
                 }
                 let (recording, time_secs) = match (&self.live, &self.live_snapshot) {
                     (Some(_), Some(snapshot)) => {
@@ -63,6 +167,8 @@ impl ImulabApp {
                     }
                     _ => (self.recording.as_ref(), self.playback.time_secs),
                 };
+                self.panel_rects
+                    .push(("calibrate", ui.available_rect_before_wrap()));
                 let mut ctx = crate::calibrate::CalibrateContext {
                     recording,
                     playback_time_secs: time_secs,
@@ -72,6 +178,8 @@ impl ImulabApp {
                 self.calibrate.ui(ui, &mut ctx);
             }
             Mode::Learn => {
+                self.panel_rects
+                    .push(("learn", ui.available_rect_before_wrap()));
                 let mut ctx = crate::learn::LearnContext {
                     recorded_earth_from_body: self
                         .recording
@@ -87,150 +195,270 @@ impl ImulabApp {
         drop_overlay(ui.ctx());
     }
 
-    /// The View mode: plots, readouts, the point cloud and info, the device in the centre.
+    /// The Orientation mode, laid out for the screen.
     fn view_mode(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
-        // While live, the live session overrides the device, readouts and cloud (no plots).
-        if self.settings.show_plots
-            && self.live.is_none()
-            && let Some(recording) = &self.recording
-        {
-            // The panel's height is a persisted setting, changed by dragging its top edge
-            // (egui sizes a bottom panel by its content, which here fills whatever it gets).
-            let max_height = (ui.available_height() - 200.0).max(120.0);
-            let height = self.settings.plots_height.clamp(120.0, max_height);
-            egui::Panel::bottom("plots")
-                .resizable(false)
-                .exact_size(height)
-                .show(ui, |ui| {
-                    let handle = ui.allocate_rect(
-                        egui::Rect::from_min_size(
-                            ui.max_rect().min - egui::vec2(0.0, 6.0),
-                            egui::vec2(ui.max_rect().width(), 8.0),
-                        ),
-                        egui::Sense::drag(),
-                    );
-                    let handle = handle.on_hover_cursor(egui::CursorIcon::ResizeVertical);
-                    if handle.dragged() {
-                        self.settings.plots_height =
-                            (height - handle.drag_delta().y).clamp(120.0, max_height);
-                    }
-                    if let Some(track) = &recording.reference {
-                        // 30 % of the panel above the signals (which take the rest).
-                        let h = (ui.available_height() * 0.3).max(60.0);
-                        panels::reference::error_plot(
-                            ui,
-                            track,
-                            self.playback.time_secs,
-                            recording.duration_secs,
-                            h - ui.spacing().interact_size.y,
-                            actions,
-                        );
-                    }
-                    panels::plots::ui(
-                        ui,
-                        recording,
-                        self.playback.time_secs,
-                        self.settings.plot_window_secs,
-                        self.settings.plot_grid,
-                        actions,
-                    );
-                });
+        self.set_ghosts();
+        let screen = ScreenClass::of(ui.ctx());
+        if screen.is_phone() {
+            self.phone_view_mode(ui, actions);
+            return;
         }
-
-        let q = self.live.as_ref().map_or_else(
-            || self.current_earth_from_body(),
-            crate::live::LiveSession::earth_from_body,
-        );
-        if self.settings.show_readouts {
-            let input = if let Some(live) = &self.live {
-                live.readout_input()
-            } else {
-                self.recording_readouts()
-            };
-            let filters_input = filters_input(
-                self.recording.as_ref(),
-                self.live.as_ref(),
-                self.playback.time_secs,
-                self.settings.plot_window_secs,
-            );
-            let filters = &mut self.settings.filters;
-            // While live the readouts show the live stream: no reference.
-            let recording = self.recording.as_ref().filter(|_| self.live.is_none());
-            let plot_in_side = !self.settings.show_plots;
-            let now_secs = self.playback.time_secs;
+        if self.has_plots() && self.settings.show_plots {
+            self.plots_panel(ui, actions);
+        }
+        let width = ui.available_width();
+        let tablet = screen == ScreenClass::Tablet;
+        // A tablet has one side column, which may take more of the width.
+        let share = if tablet { 1.4 * SIDE_SHARE } else { SIDE_SHARE };
+        let side_max = (width * share).max(230.0);
+        if self.settings.show_readouts || (tablet && self.settings.show_info) {
+            // On a tablet the info joins this column (the cloud goes below the 3D view).
+            let with_info = tablet && self.settings.show_info;
             let panel = egui::Panel::left("readouts")
                 .resizable(true)
-                .default_size(self.settings.readouts_width)
-                .min_size(200.0)
-                .show(ui, |ui| {
-                    egui::ScrollArea::vertical().show(ui, |ui| {
-                        panels::filters::ui(ui, filters, &filters_input);
-                        let track = recording.and_then(|s| s.reference.as_ref());
-                        let now: Vec<Option<f64>> = match (recording, track) {
-                            (Some(s), Some(t)) => (0..t.scores().len())
-                                .map(|k| {
-                                    t.error_at(&s.orientation, k, s.index_at(now_secs))
-                                        .map(|e| e.total_rad)
-                                })
-                                .collect(),
-                            _ => Vec::new(),
-                        };
-                        panels::reference::section(ui, track, &now, recording.is_some(), actions);
-                        if plot_in_side && let (Some(s), Some(track)) = (recording, track) {
-                            panels::reference::error_plot(
-                                ui,
-                                track,
-                                now_secs,
-                                s.duration_secs,
-                                90.0,
-                                actions,
-                            );
-                        }
-                        ui.separator();
-                        panels::readouts::ui(ui, &input);
-                    });
-                });
+                .default_size(self.settings.readouts_width.clamp(200.0, side_max))
+                .size_range(200.0..=side_max)
+                .show(ui, |ui| self.left_column(ui, with_info, actions));
             self.settings.readouts_width = panel.response.rect.width();
+            self.panel_rects.push(("readouts", panel.response.rect));
         }
-
-        if self.settings.show_point_cloud || self.settings.show_info {
+        if !tablet && (self.settings.show_point_cloud || self.settings.show_info) {
             let panel = egui::Panel::right("side_right")
                 .resizable(true)
-                .default_size(self.settings.right_width)
-                .min_size(220.0)
+                .default_size(self.settings.right_width.clamp(220.0, side_max))
+                .size_range(220.0..=side_max)
                 .show(ui, |ui| {
                     if self.settings.show_info {
                         // A third of the side at most by default: the cloud above needs room.
                         let info_height = (ui.available_height() * 0.35).clamp(120.0, 250.0);
-                        egui::Panel::bottom("info")
+                        let info = egui::Panel::bottom("info")
                             .resizable(true)
                             .default_size(info_height)
+                            .size_range(80.0..=(ui.available_height() - 120.0).max(80.0))
                             .show(ui, |ui| {
                                 egui::ScrollArea::vertical().show(ui, |ui| {
                                     panels::info::ui(ui, self.recording.as_ref());
                                 });
                             });
+                        self.panel_rects.push(("info", info.response.rect));
                     }
                     if self.settings.show_point_cloud {
-                        let (cloud, highlight) = match (&self.live, &self.recording) {
-                            (Some(live), _) => (
-                                &live.cloud,
-                                live.mag_ut().as_ref().map(convert::vec_to_glam),
-                            ),
-                            (None, Some(s)) => (
-                                &s.cloud,
-                                s.mag_at(self.playback.time_secs)
-                                    .as_ref()
-                                    .map(convert::vec_to_glam),
-                            ),
-                            (None, None) => (&self.empty_cloud, None),
-                        };
-                        panels::point_cloud::ui(ui, &mut self.cloud_view, cloud, highlight);
+                        self.cloud(ui);
                     }
                 });
             self.settings.right_width = panel.response.rect.width();
+            self.panel_rects.push(("side_right", panel.response.rect));
         }
+        let central = egui::CentralPanel::default()
+            .frame(egui::Frame::new())
+            .show(ui, |ui| {
+                if tablet && self.settings.show_point_cloud {
+                    let height = (ui.available_height() * 0.45).max(120.0);
+                    let cloud = egui::Panel::bottom("cloud_below")
+                        .exact_size(height)
+                        .show(ui, |ui| self.cloud(ui));
+                    self.panel_rects.push(("cloud_below", cloud.response.rect));
+                }
+                self.scene(ui, actions);
+            });
+        self.panel_rects.push(("central", central.response.rect));
+    }
 
+    /// The Orientation mode on a phone: a row of tabs, and what the tab shows below it.
+    fn phone_view_mode(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        let tabs = egui::Panel::top("phone_tabs").show(ui, |ui| {
+            ui.horizontal_wrapped(|ui| {
+                for tab in PhoneTab::ALL {
+                    ui.selectable_value(&mut self.phone_tab, tab, tab.label());
+                }
+            });
+        });
+        self.panel_rects.push(("phone_tabs", tabs.response.rect));
+        let frame = if self.phone_tab == PhoneTab::View {
+            egui::Frame::new()
+        } else {
+            egui::Frame::central_panel(ui.style())
+        };
+        let central = egui::CentralPanel::default().frame(frame).show(ui, |ui| {
+            match self.phone_tab {
+                PhoneTab::View => self.scene(ui, actions),
+                PhoneTab::Readouts => {
+                    egui::ScrollArea::vertical()
+                        .auto_shrink(false)
+                        .show(ui, |ui| self.readouts(ui));
+                }
+                PhoneTab::Filters => {
+                    egui::ScrollArea::vertical()
+                        .auto_shrink(false)
+                        // The error against the reference is in the Plots tab.
+                        .show(ui, |ui| self.filters_and_reference(ui, false, actions));
+                }
+                PhoneTab::Plots if self.has_plots() => self.plots(ui, actions),
+                PhoneTab::Plots => {
+                    ui.weak("Plots show a loaded recording (not the live stream).");
+                }
+                PhoneTab::Cloud => self.cloud(ui),
+                PhoneTab::Info => {
+                    egui::ScrollArea::vertical()
+                        .auto_shrink(false)
+                        .show(ui, |ui| panels::info::ui(ui, self.recording.as_ref()));
+                }
+            }
+        });
+        self.panel_rects.push(("central", central.response.rect));
+    }
+
+    /// Whether there are signal plots to draw (a recording, not the live stream).
+    fn has_plots(&self) -> bool {
+        self.live.is_none() && self.recording.is_some()
+    }
+
+    /// The plots along the bottom, as high as the persisted setting (dragged at its top edge).
+    fn plots_panel(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        // egui sizes a bottom panel by its content, which here fills whatever it gets: the
+        // height is the app's own setting, changed by dragging the panel's top edge.
+        let max_height = (ui.available_height() - 200.0).max(120.0);
+        let height = self.settings.plots_height.clamp(120.0, max_height);
+        let panel = egui::Panel::bottom("plots")
+            .resizable(false)
+            .exact_size(height)
+            .show(ui, |ui| {
+                let handle = ui.allocate_rect(
+                    egui::Rect::from_min_size(
+                        ui.max_rect().min - egui::vec2(0.0, 6.0),
+                        egui::vec2(ui.max_rect().width(), 8.0),
+                    ),
+                    egui::Sense::drag(),
+                );
+                let handle = handle.on_hover_cursor(egui::CursorIcon::ResizeVertical);
+                if handle.dragged() {
+                    self.settings.plots_height =
+                        (height - handle.drag_delta().y).clamp(120.0, max_height);
+                }
+                self.plots(ui, actions);
+            });
+        self.panel_rects.push(("plots", panel.response.rect));
+    }
+
+    /// The error against the reference (if there is one) above the signal plots.
+    fn plots(&self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        let Some(recording) = self.recording.as_ref().filter(|_| self.live.is_none()) else {
+            return;
+        };
+        if let Some(track) = &recording.reference {
+            // 30 % of the panel above the signals (which take the rest).
+            let h = (ui.available_height() * 0.3).max(60.0);
+            panels::reference::error_plot(
+                ui,
+                track,
+                self.playback.time_secs,
+                recording.duration_secs,
+                h - ui.spacing().interact_size.y,
+                actions,
+            );
+        }
+        panels::plots::ui(
+            ui,
+            recording,
+            self.playback.time_secs,
+            self.settings.plot_window_secs,
+            self.settings.plot_grid,
+            actions,
+        );
+    }
+
+    /// The left column: the filters and the reference above (scrolling on their own once they
+    /// take more than [`FILTERS_SHARE`] of it), the readouts below, and on a tablet the info.
+    fn left_column(&mut self, ui: &mut egui::Ui, with_info: bool, actions: &mut Vec<Action>) {
+        if self.settings.show_readouts {
+            let share = (ui.available_height() * FILTERS_SHARE).max(120.0);
+            egui::ScrollArea::vertical()
+                .id_salt("filters_scroll")
+                .max_height(share)
+                .show(ui, |ui| {
+                    self.filters_and_reference(ui, !self.settings.show_plots, actions);
+                });
+            ui.separator();
+        }
+        egui::ScrollArea::vertical()
+            .id_salt("readouts_scroll")
+            .show(ui, |ui| {
+                if self.settings.show_readouts {
+                    self.readouts(ui);
+                }
+                if with_info {
+                    ui.separator();
+                    egui::CollapsingHeader::new("Recording info")
+                        .default_open(!self.settings.show_readouts)
+                        .show(ui, |ui| panels::info::ui(ui, self.recording.as_ref()));
+                }
+            });
+    }
+
+    /// The filter picker and the reference with its scores (and its error plot when the plots
+    /// are not shown).
+    fn filters_and_reference(
+        &mut self,
+        ui: &mut egui::Ui,
+        with_error_plot: bool,
+        actions: &mut Vec<Action>,
+    ) {
+        let filters_input = filters_input(
+            self.recording.as_ref(),
+            self.live.as_ref(),
+            self.playback.time_secs,
+            self.settings.plot_window_secs,
+        );
+        panels::filters::ui(ui, &mut self.settings.filters, &filters_input);
+        // While live the readouts show the live stream: no reference.
+        let recording = self.recording.as_ref().filter(|_| self.live.is_none());
+        let now_secs = self.playback.time_secs;
+        let track = recording.and_then(|s| s.reference.as_ref());
+        let now: Vec<Option<f64>> = match (recording, track) {
+            (Some(s), Some(t)) => (0..t.scores().len())
+                .map(|k| {
+                    t.error_at(&s.orientation, k, s.index_at(now_secs))
+                        .map(|e| e.total_rad)
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
+        panels::reference::section(ui, track, &now, recording.is_some(), actions);
+        if with_error_plot && let (Some(s), Some(track)) = (recording, track) {
+            panels::reference::error_plot(ui, track, now_secs, s.duration_secs, 90.0, actions);
+        }
+    }
+
+    /// The orientation readouts, of the live stream while live.
+    fn readouts(&self, ui: &mut egui::Ui) {
+        let input = if let Some(live) = &self.live {
+            live.readout_input()
+        } else {
+            self.recording_readouts()
+        };
+        panels::readouts::ui(ui, &input);
+    }
+
+    /// The magnetometer cloud of the live stream or the recording.
+    fn cloud(&mut self, ui: &mut egui::Ui) {
+        let (cloud, highlight) = match (&self.live, &self.recording) {
+            (Some(live), _) => (
+                &live.cloud,
+                live.mag_ut().as_ref().map(convert::vec_to_glam),
+            ),
+            (None, Some(s)) => (
+                &s.cloud,
+                s.mag_at(self.playback.time_secs)
+                    .as_ref()
+                    .map(convert::vec_to_glam),
+            ),
+            (None, None) => (&self.empty_cloud, None),
+        };
+        panels::point_cloud::ui(ui, &mut self.cloud_view, cloud, highlight);
+    }
+
+    /// The other filters' orientations, drawn faintly beside the device.
+    fn set_ghosts(&mut self) {
         let ghosts: Vec<glam::Quat> = match (&self.live, &self.recording) {
             (Some(live), _) => live.ghosts().iter().map(convert::quat_to_glam).collect(),
             (None, Some(s)) => s
@@ -247,19 +475,23 @@ impl ImulabApp {
                 .map(|(q, c)| (q, *c))
                 .collect(),
         );
+    }
+
+    /// The 3D device view (with the empty-state card when nothing is loaded).
+    fn scene(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        let q = self.live.as_ref().map_or_else(
+            || self.current_earth_from_body(),
+            crate::live::LiveSession::earth_from_body,
+        );
         let empty = self.recording.is_none() && self.loading.is_none() && self.live.is_none();
-        egui::CentralPanel::default()
-            .frame(egui::Frame::new())
-            .show(ui, |ui| {
-                panels::scene::ui(
-                    ui,
-                    &mut self.device_view,
-                    convert::quat_to_glam(&q),
-                    empty,
-                    demo::has_demo(),
-                    actions,
-                );
-            });
+        panels::scene::ui(
+            ui,
+            &mut self.device_view,
+            convert::quat_to_glam(&q),
+            empty,
+            demo::has_demo(),
+            actions,
+        );
     }
 
     /// What the readouts show for the loaded recording at the playback position.

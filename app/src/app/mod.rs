@@ -18,13 +18,15 @@
 //! | `restore.rs` | an unfinished journal offered and restored; the calibration noted for the platform |
 //! | `live_actions.rs` | live connect, close and recording; the Calibrate mode's live snapshot |
 //! | `model.rs` | the user's device model |
-//! | `theme.rs` | dark or light, feathering, panel fills |
+//! | `theme.rs` | dark or light, feathering, panel fills, text sizes, touch spacing |
+//! | `layout_check.rs` | the layout report: panels and text outside the window or cut |
 //! | `filters_input.rs` | what the filter panel draws from |
 
 mod actions;
 mod commands;
 mod filters_input;
 mod layout;
+mod layout_check;
 mod live_actions;
 mod loading;
 mod model;
@@ -47,6 +49,7 @@ use crate::settings::{
     DEVICE_VIEW_KEY, MODEL_KEY, POINT_CLOUD_KEY, SETTINGS_KEY, Settings, StoredModel,
 };
 
+pub use layout::PhoneTab;
 pub use live_actions::LIVE_SNAPSHOT_LABEL;
 use live_actions::LiveSnapshot;
 use loading::Loading;
@@ -88,6 +91,12 @@ pub struct ImulabApp {
     continuous_repaint: bool,
     applied_dark_mode: Option<bool>,
     applied_anti_aliasing: Option<bool>,
+    /// The screen class the spacing was last set for (see `theme.rs`).
+    applied_screen: Option<crate::screen::ScreenClass>,
+    /// The Orientation mode's section shown below the 3D view on a phone.
+    phone_tab: layout::PhoneTab,
+    /// The top-level panels drawn this frame, for the layout report.
+    panel_rects: Vec<(&'static str, egui::Rect)>,
     transparent_panels: bool,
     software_renderer: bool,
     /// Makes the live recordings' journal stores (`None`: recordings are not journaled).
@@ -154,6 +163,9 @@ impl ImulabApp {
             continuous_repaint: true,
             applied_dark_mode: None,
             applied_anti_aliasing: None,
+            applied_screen: None,
+            phone_tab: layout::PhoneTab::default(),
+            panel_rects: Vec::new(),
             transparent_panels: false,
             software_renderer,
             settings,
@@ -316,6 +328,7 @@ impl ImulabApp {
         self.note_calibration();
 
         self.publish_status();
+        self.publish_layout_report(&ctx);
         let busy = self.loading.is_some()
             || self.restore_busy()
             || self

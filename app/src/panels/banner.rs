@@ -2,8 +2,8 @@
 
 use super::Action;
 
-/// Draw `message` in a red strip with a dismiss button.
-pub fn ui(ui: &mut egui::Ui, message: &str, actions: &mut Vec<Action>) {
+/// Draw `message` in a red strip with a dismiss button; returns the strip's rectangle.
+pub fn ui(ui: &mut egui::Ui, message: &str, actions: &mut Vec<Action>) -> egui::Rect {
     let fill = if ui.visuals().dark_mode {
         egui::Color32::from_rgb(110, 30, 30)
     } else {
@@ -15,13 +15,17 @@ pub fn ui(ui: &mut egui::Ui, message: &str, actions: &mut Vec<Action>) {
     egui::Panel::top("error_banner")
         .frame(frame)
         .show(ui, |ui| {
-            ui.horizontal(|ui| {
-                ui.label(egui::RichText::new(message).strong());
-                ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                    if ui.button("Dismiss").clicked() {
-                        actions.push(Action::DismissError);
-                    }
+            // The button first, at the right, so that a long message wraps beside it instead of
+            // pushing it out of a narrow window.
+            ui.with_layout(egui::Layout::right_to_left(egui::Align::Min), |ui| {
+                if ui.button("Dismiss").clicked() {
+                    actions.push(Action::DismissError);
+                }
+                ui.with_layout(egui::Layout::left_to_right(egui::Align::Min), |ui| {
+                    ui.add(egui::Label::new(egui::RichText::new(message).strong()).wrap());
                 });
             });
-        });
+        })
+        .response
+        .rect
 }

@@ -20,14 +20,16 @@ pub fn ui(
 }
 
 fn empty_state(ui: &mut egui::Ui, rect: egui::Rect, has_demo: bool, actions: &mut Vec<Action>) {
+    // As wide as the view allows, up to 380 points of text (a phone is narrower than that).
+    let width = (rect.width() - 48.0).clamp(160.0, 380.0);
     egui::Area::new(egui::Id::unique("empty_state"))
-        .fixed_pos(rect.center() - egui::vec2(190.0, 70.0))
+        .fixed_pos(rect.center() - egui::vec2(width / 2.0 + 16.0, 70.0))
         .order(egui::Order::Middle)
         .show(ui.ctx(), |ui| {
             egui::Frame::popup(ui.style())
                 .inner_margin(egui::Margin::same(16))
                 .show(ui, |ui| {
-                    ui.set_width(380.0);
+                    ui.set_width(width);
                     ui.vertical_centered(|ui| {
                         ui.heading("No recording loaded");
                         ui.add_space(4.0);
@@ -39,7 +41,7 @@ fn empty_state(ui: &mut egui::Ui, rect: egui::Rect, has_demo: bool, actions: &mu
                             ui.weak("(This build has no embedded demo recording.)");
                         }
                         ui.add_space(8.0);
-                        ui.horizontal(|ui| {
+                        ui.horizontal_wrapped(|ui| {
                             if ui.button("Open a recording…").clicked() {
                                 actions.push(Action::OpenRecording);
                             }

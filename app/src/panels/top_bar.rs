@@ -2,7 +2,11 @@
 
 use super::Action;
 use crate::render::{DeviceView, PointCloudView};
+use crate::screen::ScreenClass;
 use crate::settings::Settings;
+
+/// Label of the phone's one menu button, which holds everything but the mode selector.
+pub const MENU_LABEL: &str = "Menu";
 
 /// Label of the button that saves the session.
 pub const SAVE_SESSION_LABEL: &str = "Save session";
@@ -21,7 +25,8 @@ pub struct TopBarInfo<'a> {
     pub can_save_session: bool,
 }
 
-/// Draw the top bar.
+/// Draw the top bar. On a phone it holds the mode selector and one [`MENU_LABEL`] button with
+/// everything else (the same entries, by the same labels, as the wider bar).
 pub fn ui(
     ui: &mut egui::Ui,
     settings: &mut Settings,
@@ -30,120 +35,168 @@ pub fn ui(
     show_about: &mut bool,
     info: &TopBarInfo<'_>,
     actions: &mut Vec<Action>,
-) {
-    egui::Panel::top("top_bar").show(ui, |ui| {
-        egui::MenuBar::new().ui(ui, |ui| {
-            ui.label(egui::RichText::new("imulab").strong().size(16.0));
-            ui.separator();
-            for mode in crate::settings::Mode::ALL {
-                ui.selectable_value(&mut settings.mode, mode, mode.label())
-                    .on_hover_text(mode.tooltip());
-            }
-            ui.separator();
-            if ui
-                .button("Open…")
-                .on_hover_text("Open a recording (x-io CSV, CSV with a header, MotionCal log, x,y,z magnetometer dump, or any of them .gz). You can also drop a file on the window.")
-                .clicked()
-            {
-                actions.push(Action::OpenRecording);
-            }
-            if ui
-                .add_enabled(info.can_save_session, egui::Button::new(SAVE_SESSION_LABEL))
-                .on_hover_text(
-                    "Save the samples with the calibration in force, the playback position and \
-                     the settings in one file (x-io CSV with a session line); open it to carry on",
-                )
-                .clicked()
-            {
-                actions.push(Action::SaveSession);
-            }
-            if ui
-                .add_enabled(info.has_demo, egui::Button::new("Demo"))
-                .on_hover_text("Play the embedded simulated recording")
-                .clicked()
-            {
-                actions.push(Action::LoadDemo);
-            }
-            crate::live::ui::connect_menu(ui, &mut settings.connect, info.live_connected, actions);
-            ui.menu_button("Model", |ui| {
-                if ui.button("Open model… (OBJ)").clicked() {
-                    actions.push(Action::OpenModel);
-                    ui.close();
+) -> egui::Rect {
+    let screen = ScreenClass::of(ui.ctx());
+    egui::Panel::top("top_bar")
+        .show(ui, |ui| {
+            egui::MenuBar::new().ui(ui, |ui| {
+                if screen == ScreenClass::Desktop {
+                    ui.label(egui::RichText::new("imulab").strong().size(16.0));
+                    ui.separator();
                 }
-                if ui
-                    .add_enabled(
-                        info.model_name.is_some(),
-                        egui::Button::new("Use the circuit board"),
-                    )
-                    .clicked()
-                {
-                    actions.push(Action::ResetModel);
-                    ui.close();
+                for mode in crate::settings::Mode::ALL {
+                    ui.selectable_value(&mut settings.mode, mode, mode.label())
+                        .on_hover_text(mode.tooltip());
                 }
                 ui.separator();
-                ui.weak(format!(
-                    "Current: {}",
-                    info.model_name.unwrap_or("circuit board (built in)")
-                ));
-            });
-            ui.menu_button("View", |ui| {
-                ui.checkbox(&mut settings.show_readouts, "Orientation readouts");
-                ui.checkbox(&mut settings.show_point_cloud, "Magnetometer cloud");
-                ui.checkbox(&mut settings.show_info, "Recording info");
-                ui.checkbox(&mut settings.show_plots, "Signal plots");
-                ui.separator();
-                ui.menu_button("3D device view", |ui| device_view.settings_ui(ui));
-                ui.menu_button("Point cloud view", |ui| cloud_view.settings_ui(ui));
-            });
-            ui.menu_button("Settings", |ui| {
-                ui.horizontal(|ui| {
-                    ui.label("Theme");
-                    ui.selectable_value(&mut settings.dark_mode, true, "Dark");
-                    ui.selectable_value(&mut settings.dark_mode, false, "Light");
-                });
-                ui.checkbox(&mut settings.plot_grid, "Plot grid lines");
-                ui.horizontal(|ui| {
-                    use crate::settings::AntiAliasing;
-                    ui.label("Anti-aliasing")
-                        .on_hover_text("Smooth edges on lines and shapes. Auto: on, except on software rendering (no GPU), where it costs a third of the frame rate");
-                    for (value, name) in [
-                        (AntiAliasing::Auto, "Auto"),
-                        (AntiAliasing::On, "On"),
-                        (AntiAliasing::Off, "Off"),
-                    ] {
-                        ui.selectable_value(&mut settings.ui_anti_aliasing, value, name);
-                    }
-                });
-                ui.horizontal(|ui| {
-                    ui.label("Plot window");
-                    ui.add(
-                        egui::DragValue::new(&mut settings.plot_window_secs)
-                            .range(0.5..=600.0)
-                            .speed(0.5)
-                            .suffix(" s"),
+                let mut entries = |ui: &mut egui::Ui| {
+                    menu_entries(
+                        ui,
+                        settings,
+                        device_view,
+                        cloud_view,
+                        show_about,
+                        info,
+                        actions,
                     );
-                });
-                ui.separator();
-                if ui.button("Reset layout and settings").clicked() {
-                    *settings = Settings::default();
-                    ui.ctx().memory_mut(|m| *m = egui::Memory::default());
-                    ui.close();
-                }
-                ui.separator();
-                if ui.button("About imulab").clicked() {
-                    *show_about = true;
-                    ui.close();
-                }
-            });
-            ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                if let Some(name) = info.file_name {
-                    ui.label(egui::RichText::new(name).monospace());
-                    ui.weak("Recording:");
+                };
+                if screen.is_phone() {
+                    ui.menu_button(MENU_LABEL, entries);
                 } else {
-                    ui.weak("No recording");
+                    entries(ui);
+                    file_name(ui, info.file_name);
                 }
             });
+        })
+        .response
+        .rect
+}
+
+/// The name of the recording at the right end of the bar, shortened to the room left.
+fn file_name(ui: &mut egui::Ui, name: Option<&str>) {
+    let room = ui.available_width();
+    if room < 140.0 {
+        return;
+    }
+    ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+        if let Some(name) = name {
+            let height = ui.available_height();
+            ui.allocate_ui_with_layout(
+                egui::vec2(room - 90.0, height),
+                egui::Layout::right_to_left(egui::Align::Center),
+                |ui| ui.add(egui::Label::new(egui::RichText::new(name).monospace()).truncate()),
+            );
+            ui.weak("Recording:");
+        } else {
+            ui.weak("No recording");
+        }
+    });
+}
+
+/// Open…, Save session, Demo, and the Connect, Model, View and Settings menus.
+fn menu_entries(
+    ui: &mut egui::Ui,
+    settings: &mut Settings,
+    device_view: &mut DeviceView,
+    cloud_view: &mut PointCloudView,
+    show_about: &mut bool,
+    info: &TopBarInfo<'_>,
+    actions: &mut Vec<Action>,
+) {
+    if ui
+        .button("Open…")
+        .on_hover_text("Open a recording (x-io CSV, CSV with a header, MotionCal log, x,y,z magnetometer dump, or any of them .gz). You can also drop a file on the window.")
+        .clicked()
+    {
+        actions.push(Action::OpenRecording);
+    }
+    if ui
+        .add_enabled(info.can_save_session, egui::Button::new(SAVE_SESSION_LABEL))
+        .on_hover_text(
+            "Save the samples with the calibration in force, the playback position and \
+             the settings in one file (x-io CSV with a session line); open it to carry on",
+        )
+        .clicked()
+    {
+        actions.push(Action::SaveSession);
+    }
+    if ui
+        .add_enabled(info.has_demo, egui::Button::new("Demo"))
+        .on_hover_text("Play the embedded simulated recording")
+        .clicked()
+    {
+        actions.push(Action::LoadDemo);
+    }
+    crate::live::ui::connect_menu(ui, &mut settings.connect, info.live_connected, actions);
+    ui.menu_button("Model", |ui| {
+        if ui.button("Open model… (OBJ)").clicked() {
+            actions.push(Action::OpenModel);
+            ui.close();
+        }
+        if ui
+            .add_enabled(
+                info.model_name.is_some(),
+                egui::Button::new("Use the circuit board"),
+            )
+            .clicked()
+        {
+            actions.push(Action::ResetModel);
+            ui.close();
+        }
+        ui.separator();
+        ui.weak(format!(
+            "Current: {}",
+            info.model_name.unwrap_or("circuit board (built in)")
+        ));
+    });
+    ui.menu_button("View", |ui| {
+        ui.checkbox(&mut settings.show_readouts, "Orientation readouts");
+        ui.checkbox(&mut settings.show_point_cloud, "Magnetometer cloud");
+        ui.checkbox(&mut settings.show_info, "Recording info");
+        ui.checkbox(&mut settings.show_plots, "Signal plots");
+        ui.separator();
+        ui.menu_button("3D device view", |ui| device_view.settings_ui(ui));
+        ui.menu_button("Point cloud view", |ui| cloud_view.settings_ui(ui));
+    });
+    ui.menu_button("Settings", |ui| {
+        ui.horizontal(|ui| {
+            ui.label("Theme");
+            ui.selectable_value(&mut settings.dark_mode, true, "Dark");
+            ui.selectable_value(&mut settings.dark_mode, false, "Light");
         });
+        ui.checkbox(&mut settings.plot_grid, "Plot grid lines");
+        ui.horizontal(|ui| {
+            use crate::settings::AntiAliasing;
+            ui.label("Anti-aliasing")
+                .on_hover_text("Smooth edges on lines and shapes. Auto: on, except on software rendering (no GPU), where it costs a third of the frame rate");
+            for (value, name) in [
+                (AntiAliasing::Auto, "Auto"),
+                (AntiAliasing::On, "On"),
+                (AntiAliasing::Off, "Off"),
+            ] {
+                ui.selectable_value(&mut settings.ui_anti_aliasing, value, name);
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("Plot window");
+            ui.add(
+                egui::DragValue::new(&mut settings.plot_window_secs)
+                    .range(0.5..=600.0)
+                    .speed(0.5)
+                    .suffix(" s"),
+            );
+        });
+        ui.separator();
+        if ui.button("Reset layout and settings").clicked() {
+            *settings = Settings::default();
+            ui.ctx().memory_mut(|m| *m = egui::Memory::default());
+            ui.close();
+        }
+        ui.separator();
+        if ui.button("About imulab").clicked() {
+            *show_about = true;
+            ui.close();
+        }
     });
 }
 

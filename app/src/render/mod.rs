@@ -347,8 +347,9 @@ fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
-/// Orbit (drag), zoom (scroll or pinch) and reset (double-click) a camera from a view's
-/// response. Returns `true` if the user reset the view.
+/// Orbit (drag, or one finger), zoom (scroll, a trackpad's pinch, or two fingers) and reset
+/// (double-click or double tap) a camera from a view's response. Returns `true` if the user
+/// reset the view.
 fn camera_input(
     ui: &egui::Ui,
     response: &egui::Response,
@@ -359,13 +360,22 @@ fn camera_input(
     if response.double_clicked() {
         return true;
     }
+    // Two fingers that began on the view pinch-zoom it. egui also moves the pointer with the
+    // first finger; that drag must not orbit the view while the user pinches.
+    let pinch = ui
+        .input(egui::InputState::multi_touch)
+        .filter(|touch| response.rect.contains(touch.start_pos));
+    if let Some(touch) = pinch {
+        camera.zoom(touch.zoom_delta, min_distance, max_distance);
+        return false;
+    }
     if response.dragged() {
         let d = response.drag_delta();
         camera.orbit(glam::Vec2::new(d.x, d.y));
     }
     if response.hovered() {
-        let (scroll, pinch) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
-        let factor = (scroll * 0.0025).exp() * pinch;
+        let (scroll, zoom) = ui.input(|i| (i.smooth_scroll_delta.y, i.zoom_delta()));
+        let factor = (scroll * 0.0025).exp() * zoom;
         if (factor - 1.0).abs() > 1e-6 {
             camera.zoom(factor, min_distance, max_distance);
         }
@@ -415,7 +425,7 @@ fn hint(painter: &egui::Painter, rect: egui::Rect, text: &str) {
         rect.left_bottom() + egui::vec2(8.0, -6.0),
         egui::Align2::LEFT_BOTTOM,
         text,
-        egui::FontId::proportional(11.0),
+        egui::FontId::proportional(12.0),
         egui::Color32::from_white_alpha(90),
     );
 }

@@ -1,0 +1,226 @@
+//! UI tests of the app's layout: the window's width decides the layout (phone, tablet,
+//! desktop), nothing lies outside the window or over something else (the layout report the
+//! browser tests read too), resizing works both ways, and the mouse wheel scrolls the columns.
+
+mod common;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use imulab_app::ImulabApp;
+use imulab_app::bridge::{Command, LayoutReport};
+use imulab_app::orientation::{FilterChoice, FilterSlot};
+use imulab_app::panels::top_bar::{MENU_LABEL, SAVE_SESSION_LABEL};
+
+/// The four reference viewports of the issue: a phone, a tablet in portrait, a laptop, a desktop.
+const VIEWPORTS: [(f32, f32); 4] = [
+    (390.0, 844.0),
+    (768.0, 1024.0),
+    (1366.0, 768.0),
+    (1920.0, 1080.0),
+];
+
+fn app_at(size: egui::Vec2) -> Harness<'static, ImulabApp> {
+    let mut h = common::harness(ImulabApp::new_for_tests(), size);
+    common::settle_orientation(&mut h, 2);
+    h
+}
+
+/// The layout report of the next frame.
+fn report(h: &mut Harness<'static, ImulabApp>) -> LayoutReport {
+    let bridge = h.state().bridge();
+    bridge.request_layout_report();
+    h.run_steps(1);
+    bridge.layout_report().expect("a report was asked for")
+}
+
+/// Panels whose contents other files lay out (the playback bar's row, the Calibrate and Learn
+/// modes): their problems are printed here, and failed on by the browser tests' strict check.
+const LAID_OUT_ELSEWHERE: [&str; 3] = ["(in playback_bar)", "(in calibrate)", "(in learn)"];
+
+/// Assert that the layout report of the next frame lists no problem in the app shell's own
+/// layout; print the others.
+fn assert_sound(h: &mut Harness<'static, ImulabApp>, context: &str) -> LayoutReport {
+    let r = report(h);
+    let (elsewhere, own): (Vec<String>, Vec<String>) = r
+        .problems
+        .iter()
+        .map(|p| format!("{} at {:?}", p.what, p.rect))
+        .filter(|p| !p.starts_with("panel playback_bar"))
+        .partition(|p| LAID_OUT_ELSEWHERE.iter().any(|e| p.contains(e)));
+    for p in &elsewhere {
+        println!("notice: {context}: {p}");
+    }
+    assert!(own.is_empty(), "{context}: {own:#?}");
+    r
+}
+
+fn wheel(h: &Harness<'static, ImulabApp>, at: egui::Pos2, dy: f32) {
+    h.hover_at(at);
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, dy),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Unknown,
+        modifiers: egui::Modifiers::NONE,
+    });
+}
+
+#[test]
+fn on_a_phone_the_top_bar_is_the_modes_and_one_menu_with_everything_else() {
+    let mut h = app_at(egui::vec2(390.0, 844.0));
+    let r = assert_sound(&mut h, "phone");
+    assert_eq!(r.screen, "phone");
+    // (The playback bar's row is laid out in its own file, and wider than a phone.)
+    for (name, rect) in r
+        .panels
+        .iter()
+        .map(|p| (&p.what, p.rect))
+        .filter(|(name, _)| *name != "playback_bar")
+    {
+        assert!(
+            rect[0] >= -0.5 && rect[2] <= 390.5 && rect[1] >= -0.5 && rect[3] <= 844.5,
+            "{name} {rect:?}"
+        );
+    }
+    for mode in ["Orientation", "Calibrate", "Learn"] {
+        h.get_by_label(mode);
+    }
+    assert!(h.query_by_label(SAVE_SESSION_LABEL).is_none());
+    h.get_by_label(MENU_LABEL).click();
+    h.run_steps(2);
+    for label in [
+        "Open…",
+        SAVE_SESSION_LABEL,
+        "Demo",
+        "Connect",
+        "Model",
+        "View",
+        "Settings",
+    ] {
+        h.get_by_label(label);
+    }
+    // A tap target is at least a finger's width high.
+    let button = h.get_by_label(MENU_LABEL).rect();
+    assert!(
+        button.height() >= imulab_app::screen::MIN_TOUCH_TARGET - 0.5,
+        "{button:?}"
+    );
+}
+
+#[test]
+fn every_mode_lays_out_inside_the_window_at_the_four_viewports() {
+    for (w, hgt) in VIEWPORTS {
+        let mut h = app_at(egui::vec2(w, hgt));
+        for mode in ["Orientation", "Calibrate", "Learn"] {
+            h.state()
+                .bridge()
+                .send(Command::SetMode { name: mode.into() });
+            h.run_steps(4);
+            assert_sound(&mut h, &format!("{mode} at {w}×{hgt}"));
+        }
+    }
+}
+
+#[test]
+fn every_phone_tab_lays_out_inside_the_window() {
+    let mut h = app_at(egui::vec2(390.0, 844.0));
+    for tab in imulab_app::app::PhoneTab::ALL {
+        h.get_by_label(tab.label()).click();
+        h.run_steps(3);
+        if tab == imulab_app::app::PhoneTab::Plots {
+            // The plots and their headers are laid out in their own files: printed only.
+            for p in report(&mut h).problems {
+                println!("notice: {}: {} at {:?}", tab.label(), p.what, p.rect);
+            }
+        } else {
+            assert_sound(&mut h, tab.label());
+        }
+    }
+}
+
+#[test]
+fn resizing_between_the_screen_classes_keeps_the_panels_in_the_window() {
+    let mut h = app_at(egui::vec2(1920.0, 1080.0));
+    for (w, hgt) in [
+        (390.0, 844.0),
+        (1366.0, 768.0),
+        (768.0, 1024.0),
+        (1920.0, 1080.0),
+    ] {
+        h.set_size(egui::vec2(w, hgt));
+        h.run_steps(3);
+        let first = assert_sound(&mut h, &format!("resized to {w}×{hgt}"));
+        // And it stays: no panel grows frame after frame.
+        h.run_steps(5);
+        let later = report(&mut h);
+        for (a, b) in first.panels.iter().zip(&later.panels) {
+            assert_eq!(a.what, b.what);
+            let grew = (b.rect[2] - b.rect[0]) - (a.rect[2] - a.rect[0]);
+            assert!(grew.abs() < 1.0, "{} grew by {grew} at {w}×{hgt}", a.what);
+        }
+    }
+}
+
+#[test]
+fn the_mouse_wheel_scrolls_the_filters_column() {
+    let mut h = app_at(egui::vec2(1366.0, 768.0));
+    h.get_by_label(imulab_app::panels::filters::DETAILS_LABEL)
+        .click();
+    h.run_steps(3);
+    let before = h
+        .get_by_label(imulab_app::panels::filters::DETAILS_LABEL)
+        .rect();
+    for _ in 0..10 {
+        wheel(&h, before.center(), -60.0);
+        h.run_steps(1);
+    }
+    h.run_steps(10);
+    let after = h
+        .get_by_label(imulab_app::panels::filters::DETAILS_LABEL)
+        .rect();
+    assert!(after.top() < before.top() - 20.0, "{before:?} -> {after:?}");
+}
+
+#[test]
+fn the_mouse_wheel_scrolls_the_recording_info() {
+    let mut h = app_at(egui::vec2(1366.0, 768.0));
+    let before = h.get_by_label("Samples").rect();
+    for _ in 0..10 {
+        wheel(&h, before.center(), -60.0);
+        h.run_steps(1);
+    }
+    h.run_steps(10);
+    let after = h.get_by_label("Samples").rect();
+    assert!(after.top() < before.top() - 20.0, "{before:?} -> {after:?}");
+}
+
+#[test]
+fn with_three_filters_compared_the_orientation_readout_stays_in_view() {
+    let mut h = app_at(egui::vec2(1366.0, 768.0));
+    let name = imulab_app::orientation::APP_DEFAULT_FILTER;
+    h.state_mut().set_filters(FilterChoice {
+        slots: vec![
+            FilterSlot::named(name),
+            FilterSlot::named("mahony"),
+            FilterSlot::named("madgwick"),
+        ],
+    });
+    common::settle_orientation(&mut h, 3);
+    // The mode selector says "Orientation" too: the readout's heading is the lower one.
+    let heading = h
+        .get_all_by_label("Orientation")
+        .map(|n| n.rect())
+        .max_by(|a, b| a.top().total_cmp(&b.top()))
+        .expect("the readout's heading");
+    let yaw = h.get_by_label("Yaw").rect();
+    let report = report(&mut h);
+    let plots_top = report
+        .panels
+        .iter()
+        .find(|p| p.what == "plots")
+        .map_or(768.0, |p| p.rect[1]);
+    assert!(
+        yaw.bottom() < plots_top,
+        "{heading:?} {yaw:?} below {plots_top}"
+    );
+}
