@@ -622,6 +622,70 @@ test('filter speed in the browser (benchFilters)', async () => {
 });
 
 // ---------------------------------------------------------------------------------------------
+// Layouts: every mode at a phone, a tablet, a laptop and a desktop viewport. The app's layout
+// report (window.imulab.layoutReport(): panels outside the window or over each other, text
+// outside the window, cut at the side of its panel or over other text) must list no problem;
+// the screenshots are the docs' pictures (docs/screens/MODE-WxH.png, referenced in README).
+
+const LAYOUT_VIEWPORTS = [[390, 844], [768, 1024], [1366, 768], [1920, 1080]];
+const LAYOUT_MODES = ['Orientation', 'Calibrate', 'Learn'];
+const SCREENS = path.join(REPO, 'docs', 'screens');
+const layoutPages = new Map();
+
+/**
+ * The page for a viewport (one per viewport, shared by its modes; opened again if a failed test
+ * closed it), the demo paused at 20 s.
+ */
+async function layoutPage(width, height) {
+  const key = `${width}x${height}`;
+  if (!layoutPages.has(key) || layoutPages.get(key).page.isClosed()) {
+    const app = await openApp();
+    await app.page.setViewportSize({ width, height });
+    await waitForApp(app.page);
+    await waitFor('the demo', async () => (await status(app.page)).samples > 0, 30000);
+    await app.page.evaluate(() => { window.imulab.pause(); window.imulab.seek(20); });
+    layoutPages.set(key, app);
+  }
+  return layoutPages.get(key);
+}
+
+/** A layout report of a frame drawn after this call. */
+async function freshLayoutReport(page) {
+  const after = (await status(page)).frame_count;
+  await page.evaluate(() => window.imulab.layoutReport());
+  return waitFor('a layout report', async () => {
+    const r = await page.evaluate(() => window.imulab.layoutReport());
+    return r && r.frame > after ? r : null;
+  }, 20000);
+}
+
+for (const [width, height] of LAYOUT_VIEWPORTS) {
+  for (const mode of LAYOUT_MODES) {
+    test(`layout: ${mode} at ${width}x${height}, nothing outside the window or cut (screenshot)`, async () => {
+      const { page, errors } = await layoutPage(width, height);
+      await page.evaluate((m) => window.imulab.setMode(m), mode);
+      await waitFor(`the ${mode} mode`, async () => (await status(page)).mode === mode, 10000);
+      // Let the mode settle: fits finish, panels take their sizes.
+      await sleep(2500);
+      const report = await freshLayoutReport(page);
+      fs.mkdirSync(SCREENS, { recursive: true });
+      const file = path.join(SCREENS, `${mode}-${width}x${height}.png`);
+      await page.screenshot({ path: file });
+      metric(`screen_${mode}_${width}x${height}_png_bytes`, fs.statSync(file).size);
+      if (mode === LAYOUT_MODES[LAYOUT_MODES.length - 1]) {
+        await page.close();
+        layoutPages.delete(`${width}x${height}`);
+      }
+      assert(report.window[2] === width && report.window[3] === height,
+        `the report's window ${report.window} is not the viewport ${width}x${height}`);
+      const problems = report.problems.map((p) => `${p.what} at [${p.rect.map((v) => v.toFixed(0))}]`);
+      assert(problems.length === 0, `${problems.length} layout problems:\n${problems.join('\n')}`);
+      assert(errors.length === 0, `page errors: ${errors.join('; ')}`);
+    });
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
 // Live devices: a WebSocket server, a mocked Web Serial port, mocked DeviceMotion
 // events, the simulated device at 1 kHz.
 
