@@ -4,6 +4,8 @@
 //! of 1/60 s), never slept.
 
 mod common;
+#[path = "common/strict_csv.rs"]
+mod strict_csv;
 
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
@@ -211,9 +213,10 @@ fn recording_parses_back_to_the_same_samples() {
     assert!(session.handle(&LiveAction::StartRecording).is_none());
     let now = run(&mut session, now, 5.0);
     let recorded = session.recorder().expect("recording").len();
-    let (name, bytes) = session
+    let files = session
         .handle(&LiveAction::StopRecording)
         .expect("a file to save");
+    let name = files.file_name.clone();
     assert!(
         name.starts_with("imulab-live-") && name.rsplit('.').next() == Some("csv"),
         "{name}"
@@ -225,12 +228,34 @@ fn recording_parses_back_to_the_same_samples() {
         .newest(recorded)
         .map(|s| s.sample)
         .collect();
+    // Line 1 is the header (any CSV reader takes the file as it is); the calibration in
+    // force is in the sidecar.
+    let bytes = files.csv.clone();
     let text = String::from_utf8_lossy(&bytes);
     let first = text.lines().next().unwrap_or_default();
+    assert!(first.starts_with("Time (s),Gyroscope X (deg/s)"), "{first}");
+    // A CSV reader that knows nothing of imulab reads it: every row the header's columns, all
+    // numbers; the sidecar is JSON with the fields the docs list.
+    let (header, rows) = strict_csv::check_numeric_csv(&bytes);
+    assert_eq!(header.len(), 10);
+    assert_eq!(rows.len(), recorded);
+    let json: serde_json::Value =
+        serde_json::from_str(&files.sidecar_json(&name)).expect("the sidecar is JSON");
+    assert_eq!(json["kind"], "live recording");
+    assert_eq!(json["samples"], recorded);
+    assert_eq!(json["magnetometer_columns"], "raw");
+    assert!(json["calibration"]["hard_iron_ut"].is_array(), "{json}");
     assert!(
-        first.starts_with('#') && first.contains("hard_iron_ut"),
-        "{first}"
+        json["source"]
+            .as_str()
+            .is_some_and(|s| s.starts_with("Simulated device"))
     );
+    let calibration = files
+        .sidecar
+        .calibration
+        .clone()
+        .expect("the live fit, in force");
+    let sidecar_json = files.sidecar_json(&name);
     let back = parse_bytes(&bytes, &ParseOptions::default()).expect("parses back");
     assert_eq!(back.samples.len(), recorded);
     for (a, b) in back.samples.iter().zip(&expected) {
@@ -248,10 +273,17 @@ fn recording_parses_back_to_the_same_samples() {
     run(&mut session, now, 1.0);
     assert!(session.recorder().is_none());
 
-    // Replay: the file loads through the app's normal loader.
+    // Replay: the file loads through the app's normal loader, its sidecar opened with it
+    // (as the browser hands over two files opened together) restores the calibration.
     let app = ImulabApp::new_for_tests();
-    app.bridge()
-        .send(imulab_app::bridge::Command::LoadBytes { name, bytes });
+    app.bridge().send(imulab_app::bridge::Command::LoadBytes {
+        name: name.clone(),
+        bytes,
+    });
+    app.bridge().send(imulab_app::bridge::Command::LoadBytes {
+        name: imulab_app::saved_session::sidecar_name(&name),
+        bytes: sidecar_json.into_bytes(),
+    });
     let mut h = harness(app);
     h.run_steps(4);
     let status = h.state().bridge().status();
@@ -259,6 +291,14 @@ fn recording_parses_back_to_the_same_samples() {
     assert_eq!(status.samples, recorded);
     let rate = status.rate_hz.expect("rate");
     assert!((rate - 100.0).abs() < 0.5, "{rate}");
+    let applied = h
+        .state()
+        .recording()
+        .and_then(|r| r.mag_calibration.clone())
+        .expect("the sidecar's calibration applied");
+    assert!(
+        (applied.hard_iron - calibration.to_calibration().expect("cal").hard_iron).norm() < 1e-12
+    );
 }
 
 fn harness(app: ImulabApp) -> Harness<'static, ImulabApp> {
@@ -437,4 +477,20 @@ fn send_cal_with_a_corrupted_echo_is_not_confirmed() {
         "{SEND_CAL_RESULT_PREFIX}{}",
         send_cal.state.label()
     ));
+}
+
+#[test]
+fn the_connect_menu_opens_the_connect_your_board_window() {
+    use imulab_app::live::ui::CONNECT_HELP_LABEL;
+    let mut h = harness(ImulabApp::new_for_tests());
+    h.get_by_label(CONNECT_MENU_LABEL).click();
+    h.run_steps(2);
+    // The baud rate is in its value box alone: the list of common rates beside it has no
+    // text of its own.
+    assert_eq!(h.query_all_by_label("115200").count(), 0);
+    h.get_by_label(CONNECT_HELP_LABEL).click();
+    h.run_steps(3);
+    h.get_by_label("Connect your board");
+    h.get_by_label_contains("Raw:8192,0,-8192,16,-32,160,100,-250,400");
+    h.get_by_label_contains("docs/connect.md");
 }

@@ -100,7 +100,10 @@ impl ImulabApp {
 
     pub(super) fn layout(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
         self.panel_rects.clear();
-        let file_name = self.recording.as_ref().map(|s| s.name.clone());
+        let file_name = self.live.as_ref().map_or_else(
+            || self.recording.as_ref().map(|s| s.name.clone()),
+            |live| Some(format!("live: {}", live.source().name())),
+        );
         let top_bar = panels::top_bar::ui(
             ui,
             &mut self.settings,
@@ -173,6 +176,7 @@ impl ImulabApp {
                     recording,
                     playback_time_secs: time_secs,
                     earth_from_body: self.current_earth_from_body(),
+                    source: crate::calibrate::CalibrateSource::of_live(self.live.as_ref()),
                     actions,
                 };
                 self.calibrate.ui(ui, &mut ctx);

@@ -57,3 +57,38 @@ pub fn serial_pipeline(rate_hz: Option<f64>) -> LivePipeline {
         ..PipelineOptions::default()
     })
 }
+
+/// Today's date (UTC, from the system clock) as `YYYY-MM-DD` and as a decimal year, for the
+/// World Magnetic Model's default date.
+pub fn today_utc() -> (String, f64) {
+    use imulab_core::geomag;
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let days = i64::try_from(secs / 86_400).unwrap_or(0);
+    let (y, m, d) = geomag::civil_from_unix_days(days);
+    // A date the conversion gave always exists.
+    let year = geomag::decimal_year(y, m, d).unwrap_or(f64::from(y));
+    (format!("{y:04}-{m:02}-{d:02}"), year)
+}
+
+/// The World Magnetic Model's field at `location` on `date` (`YYYY-MM-DD`; `None`: today, UTC),
+/// with the date as text; a date outside the model's years is warned about on stderr.
+pub fn model_field(
+    location: &imulab_core::geomag::Location,
+    date: Option<&str>,
+) -> Result<(imulab_core::geomag::ModelField, String), String> {
+    use imulab_core::geomag;
+    let (date, year) = match date {
+        Some(d) => (
+            d.trim().to_owned(),
+            geomag::parse_date(d).map_err(|_| format!("--date {d:?} is not YYYY-MM-DD"))?,
+        ),
+        None => today_utc(),
+    };
+    let field = geomag::wmm2025(location, year).map_err(|e| e.to_string())?;
+    if let Some(warning) = field.date_warning() {
+        eprintln!("imulab: warning: {warning}");
+    }
+    Ok((field, date))
+}

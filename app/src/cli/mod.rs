@@ -12,6 +12,7 @@ use clap::{Parser, Subcommand};
 pub mod calibrate;
 mod common;
 pub mod convert;
+pub mod field;
 pub mod fuse;
 pub mod info;
 pub mod journal_record;
@@ -121,9 +122,10 @@ pub enum CliCommand {
         json: bool,
     },
     /// Record a serial device (MotionCal Raw:/Uni:, CSV, x-IMU3 … lines, auto-detected) to
-    /// an x-io CSV file (seconds, deg/s, g, µT; magnetometer raw). Lines that cannot be parsed
-    /// are counted and quoted on stderr. Exits 1 (after writing what arrived) when the device
-    /// goes away or stays silent for 10 s before the requested length.
+    /// an x-io CSV file (header on line 1; seconds, deg/s, g, µT; magnetometer raw) and its
+    /// sidecar OUT.json (source, format, rate). Lines that cannot be parsed are counted and
+    /// quoted on stderr. Exits 1 (after writing what arrived) when the device goes away or stays
+    /// silent for 10 s before the requested length.
     #[command(group(
         clap::ArgGroup::new("length").required(true).multiple(false).args(["seconds", "samples"])
     ))]
@@ -140,7 +142,8 @@ pub enum CliCommand {
         /// Stop after this many samples.
         #[arg(long)]
         samples: Option<usize>,
-        /// Sample rate assumed for lines without timestamps (MotionCal Raw:), Hz (default 100).
+        /// Sample rate of lines without timestamps (MotionCal Raw:), Hz (default: measured from
+        /// their arrival).
         #[arg(long)]
         rate_hz: Option<f64>,
         /// The x-io CSV file to write.
@@ -149,7 +152,8 @@ pub enum CliCommand {
     },
     /// Send a calibration to a device as MotionCal's 68-byte packet (Adafruit_Sensor_Calibration
     /// and PJRC sketches) and wait for its Cal1:/Cal2: echo. Values are rounded to the echo's
-    /// decimals (3, soft iron 4); the packet is resent up to 3 times, 1 s apart. Exits 0 only
+    /// decimals (3, soft iron 4); the packet is resent every 1 s until the echo confirms it or
+    /// the timeout passes (at most 3 sends to a device that echoes other values). Exits 0 only
     /// when the echo matches within MotionCal's tolerance, 1 with the cause otherwise.
     SendCal {
         /// The serial port (see imulab ports).
@@ -191,9 +195,36 @@ pub enum CliCommand {
         /// Offline mode: forward-backward smoothing over the whole recording.
         #[arg(long)]
         offline: bool,
+        /// Turn the heading from magnetic to true north: the declination in degrees (east
+        /// positive), or `auto` for the World Magnetic Model's at --location and --date.
+        #[arg(long, value_name = "DEG|auto", allow_hyphen_values = true)]
+        declination: Option<String>,
+        /// Where the recording was made, for --declination auto: LAT,LON or LAT,LON,ALT_M.
+        #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
+        location: Option<String>,
+        /// When the recording was made, for --declination auto (default: today, UTC).
+        #[arg(long, value_name = "YYYY-MM-DD")]
+        date: Option<String>,
         /// Output CSV file (default or `-`: standard output; gzip if it ends in .gz).
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
+    },
+    /// The Earth's magnetic field at a place and date from the World Magnetic Model
+    /// (WMM2025): total, horizontal, north, east and down components (µT), inclination and
+    /// declination (°), each with the model's uncertainty.
+    #[command(allow_negative_numbers = true)]
+    Field {
+        /// The place: LAT,LON or LAT,LON,ALT_M, in degrees north and east and metres above the WGS-84
+        /// ellipsoid (GPS height; 0 if left out), e.g. 52.52,13.405,34.
+        #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
+        location: String,
+        /// The date, YYYY-MM-DD (default: today, UTC).
+        #[arg(long, value_name = "YYYY-MM-DD")]
+        date: Option<String>,
+        /// Print one JSON object (keys total_ut, horizontal_ut, north_ut, east_ut, down_ut,
+        /// inclination_deg, declination_deg, model, date, uncertainty, …).
+        #[arg(long)]
+        json: bool,
     },
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
     #[command(allow_negative_numbers = true)]
@@ -328,6 +359,15 @@ pub fn run(command: CliCommand) -> ExitCode {
             export,
             out,
         }),
+        CliCommand::Field {
+            location,
+            date,
+            json,
+        } => field::run(&field::FieldArgs {
+            location,
+            date,
+            json,
+        }),
         CliCommand::Simulate {
             seconds,
             seed,
@@ -348,6 +388,9 @@ pub fn run(command: CliCommand) -> ExitCode {
             frame,
             no_mag,
             offline,
+            declination,
+            location,
+            date,
             out,
         } => fuse::run(&fuse::FuseArgs {
             file,
@@ -356,6 +399,9 @@ pub fn run(command: CliCommand) -> ExitCode {
             frame,
             no_mag,
             offline,
+            declination,
+            location,
+            date,
             out,
         }),
         CliCommand::Soak {

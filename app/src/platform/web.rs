@@ -7,10 +7,23 @@ use std::path::Path;
 use crate::loader::{Background, Outcome};
 
 /// The web build's font: egui's Ubuntu-Light without its polytonic Greek (U+1F00–1FFF) and
-/// private-use glyphs, hinting and layout tables kept (`assets/fonts/README.md`): 304 KB
-/// instead of 362 KB of `.wasm`, every character of the UI and of Latin, Greek and Cyrillic
-/// file names still in it.
-const UBUNTU_LIGHT_SUBSET: &[u8] = include_bytes!("../../../assets/fonts/Ubuntu-Light-subset.ttf");
+/// private-use glyphs, hinting and layout tables kept (`assets/fonts/README.md`), every
+/// character of the UI and of Latin, Greek and Cyrillic file names still in it. Stored gzipped
+/// (149 KB instead of 304 KB of `.wasm`) and inflated once at start-up, in a few milliseconds:
+/// the gzip decoder is in the `.wasm` anyway, for `.csv.gz` recordings.
+const UBUNTU_LIGHT_SUBSET_GZ: &[u8] =
+    include_bytes!("../../../assets/fonts/Ubuntu-Light-subset.ttf.gz");
+
+/// The font above, inflated. `None` only if the bytes built in were not gzip (a test checks
+/// that they are).
+pub(crate) fn ubuntu_light_subset() -> Option<Vec<u8>> {
+    use std::io::Read;
+    let mut ttf = Vec::new();
+    flate2::read::GzDecoder::new(UBUNTU_LIGHT_SUBSET_GZ)
+        .read_to_end(&mut ttf)
+        .ok()?;
+    Some(ttf)
+}
 
 /// Install the fonts: Ubuntu-Light (the subset above) for both families (its digits are
 /// tabular, so numbers still line up) and egui's icon font as the fallback. The native build
@@ -22,10 +35,17 @@ pub fn install_fonts(ctx: &egui::Context) {
     use egui::{FontData, FontDefinitions, FontFamily, FontTweak};
 
     let mut fonts = FontDefinitions::empty();
-    fonts.font_data.insert(
-        "Ubuntu-Light".to_owned(),
-        Arc::new(FontData::from_static(UBUNTU_LIGHT_SUBSET)),
-    );
+    let mut family_fonts = Vec::new();
+    if let Some(ubuntu_light) = ubuntu_light_subset() {
+        fonts.font_data.insert(
+            "Ubuntu-Light".to_owned(),
+            Arc::new(FontData::from_owned(ubuntu_light)),
+        );
+        family_fonts.push("Ubuntu-Light".to_owned());
+    } else {
+        log::error!("the built-in font did not inflate; only the icon font is installed");
+    }
+    family_fonts.push("egui-icons".to_owned());
     fonts.font_data.insert(
         "egui-icons".to_owned(),
         Arc::new(
@@ -36,10 +56,7 @@ pub fn install_fonts(ctx: &egui::Context) {
         ),
     );
     for family in [FontFamily::Proportional, FontFamily::Monospace] {
-        fonts.families.insert(
-            family,
-            vec!["Ubuntu-Light".to_owned(), "egui-icons".to_owned()],
-        );
+        fonts.families.insert(family, family_fonts.clone());
     }
     ctx.set_fonts(fonts);
 }
@@ -119,16 +136,70 @@ pub fn file_name(path: &Path) -> String {
 }
 
 /// "Save…": download `bytes` as `file_name` (a Blob URL clicked through a temporary link).
-/// Nothing to poll: returns `None`; a failure is logged.
+/// The handle is finished already: [`Outcome::Saved`] (no path: the browser decides where
+/// downloads go) or [`Outcome::Failed`].
 #[expect(
     clippy::needless_pass_by_value,
     reason = "same signature as the native version, which moves the bytes to a thread"
 )]
 pub fn save_file(_ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option<Background> {
-    if let Err(e) = download(file_name, &bytes) {
-        log::error!("cannot download {file_name}: {e:?}");
-    }
-    None
+    let outcome = match download(file_name, &bytes) {
+        Ok(()) => {
+            super::report_save(super::SaveReport::Downloaded {
+                name: file_name.to_owned(),
+            });
+            Outcome::Saved {
+                name: file_name.to_owned(),
+                message: format!("downloaded as {file_name}"),
+            }
+        }
+        Err(e) => {
+            log::error!("cannot download {file_name}: {e:?}");
+            let message = format!("the browser refused the download ({e:?})");
+            super::report_save(super::SaveReport::Failed {
+                name: file_name.to_owned(),
+                message: message.clone(),
+            });
+            Outcome::Failed {
+                name: Some(file_name.to_owned()),
+                message,
+            }
+        }
+    };
+    let background = Background::default();
+    background.finish(outcome);
+    Some(background)
+}
+
+/// "Save…" of a CSV file imulab wrote (a live recording, a saved session): two downloads, the
+/// CSV and its sidecar ([`sidecar_name`](crate::saved_session::sidecar_name)); a browser saves
+/// one file per download. The handle reports [`Outcome::Saved`] or [`Outcome::Failed`] at once.
+#[expect(
+    clippy::needless_pass_by_value,
+    reason = "same signature as the native version, which moves the files to a thread"
+)]
+pub fn save_with_sidecar(
+    _ctx: &egui::Context,
+    files: crate::saved_session::CsvWithSidecar,
+) -> Option<Background> {
+    let name = files.file_name.clone();
+    let sidecar = crate::saved_session::sidecar_name(&name);
+    let background = Background::default();
+    background.finish(
+        match download(&name, &files.csv)
+            .and_then(|()| download(&sidecar, files.sidecar_json(&name).as_bytes()))
+        {
+            Ok(()) => Outcome::Saved {
+                message: format!("downloaded {name} and its sidecar {sidecar}"),
+                name,
+            },
+            Err(e) => Outcome::Failed {
+                name: Some(name),
+                message: format!("the download failed: {e:?}"),
+            },
+        },
+    );
+    Some(background)
 }
 
 fn download(file_name: &str, bytes: &[u8]) -> Result<(), wasm_bindgen::JsValue> {
