@@ -33,24 +33,15 @@ fn report(h: &mut Harness<'static, ImulabApp>) -> LayoutReport {
     bridge.layout_report().expect("a report was asked for")
 }
 
-/// Panels whose contents other files lay out (the playback bar's row, the Calibrate and Learn
-/// modes): their problems are printed here, and failed on by the browser tests' strict check.
-const LAID_OUT_ELSEWHERE: [&str; 3] = ["(in playback_bar)", "(in calibrate)", "(in learn)"];
-
-/// Assert that the layout report of the next frame lists no problem in the app shell's own
-/// layout; print the others.
+/// Assert that the layout report of the next frame lists no problem.
 fn assert_sound(h: &mut Harness<'static, ImulabApp>, context: &str) -> LayoutReport {
     let r = report(h);
-    let (elsewhere, own): (Vec<String>, Vec<String>) = r
+    let problems: Vec<String> = r
         .problems
         .iter()
         .map(|p| format!("{} at {:?}", p.what, p.rect))
-        .filter(|p| !p.starts_with("panel playback_bar"))
-        .partition(|p| LAID_OUT_ELSEWHERE.iter().any(|e| p.contains(e)));
-    for p in &elsewhere {
-        println!("notice: {context}: {p}");
-    }
-    assert!(own.is_empty(), "{context}: {own:#?}");
+        .collect();
+    assert!(problems.is_empty(), "{context}: {problems:#?}");
     r
 }
 
@@ -70,13 +61,7 @@ fn on_a_phone_the_top_bar_is_the_modes_and_one_menu_with_everything_else() {
     let mut h = app_at(egui::vec2(390.0, 844.0));
     let r = assert_sound(&mut h, "phone");
     assert_eq!(r.screen, "phone");
-    // (The playback bar's row is laid out in its own file, and wider than a phone.)
-    for (name, rect) in r
-        .panels
-        .iter()
-        .map(|p| (&p.what, p.rect))
-        .filter(|(name, _)| *name != "playback_bar")
-    {
+    for (name, rect) in r.panels.iter().map(|p| (&p.what, p.rect)) {
         assert!(
             rect[0] >= -0.5 && rect[2] <= 390.5 && rect[1] >= -0.5 && rect[3] <= 844.5,
             "{name} {rect:?}"
@@ -127,14 +112,51 @@ fn every_phone_tab_lays_out_inside_the_window() {
     for tab in imulab_app::app::PhoneTab::ALL {
         h.get_by_label(tab.label()).click();
         h.run_steps(3);
-        if tab == imulab_app::app::PhoneTab::Plots {
-            // The plots and their headers are laid out in their own files: printed only.
-            for p in report(&mut h).problems {
-                println!("notice: {}: {} at {:?}", tab.label(), p.what, p.rect);
-            }
-        } else {
-            assert_sound(&mut h, tab.label());
-        }
+        assert_sound(&mut h, tab.label());
+    }
+}
+
+#[test]
+fn the_plots_panel_gives_every_plot_a_readable_height() {
+    use imulab_app::panels::plots::MIN_PLOT_HEIGHT;
+    // The demo has a reference: its error plot above the three signal plots.
+    for (w, hgt) in [(768.0, 1024.0), (1366.0, 768.0), (1920.0, 1080.0)] {
+        let mut h = app_at(egui::vec2(w, hgt));
+        let r = assert_sound(&mut h, &format!("plots at {w}×{hgt}"));
+        let plots = r
+            .panels
+            .iter()
+            .find(|p| p.what == "plots")
+            .unwrap_or_else(|| panic!("no plots panel at {w}×{hgt}"));
+        let height = plots.rect[3] - plots.rect[1];
+        assert!(
+            height >= 4.0 * MIN_PLOT_HEIGHT,
+            "plots panel {height} high at {w}×{hgt}"
+        );
+    }
+}
+
+#[test]
+fn on_a_phone_the_playback_bar_fits_the_window_in_two_rows() {
+    let mut h = app_at(egui::vec2(390.0, 844.0));
+    let r = assert_sound(&mut h, "phone");
+    let bar = r
+        .panels
+        .iter()
+        .find(|p| p.what == "playback_bar")
+        .expect("the playback bar");
+    assert!(bar.rect[2] <= 390.5, "{:?}", bar.rect);
+    for label in [
+        "Start",
+        imulab_app::panels::playback_bar::POSITION_LABEL,
+        imulab_app::panels::playback_bar::SPEED_LABEL,
+    ] {
+        let rect = h.get_by_label(label).rect();
+        assert!(
+            rect.right() <= 390.5 && rect.top() >= bar.rect[1] - 0.5,
+            "{label} at {rect:?}, bar {:?}",
+            bar.rect
+        );
     }
 }
 

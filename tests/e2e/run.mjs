@@ -22,6 +22,7 @@ import { fileURLToPath } from 'node:url';
 import zlib from 'node:zlib';
 import { chromium } from 'playwright-core';
 import { decodePng, pixelStats } from './png.mjs';
+import { paletted } from './png_palette.mjs';
 
 const HERE = path.dirname(fileURLToPath(import.meta.url));
 const REPO = path.resolve(HERE, '..', '..');
@@ -624,10 +625,12 @@ test('filter speed in the browser (benchFilters)', async () => {
 // ---------------------------------------------------------------------------------------------
 // Layouts: every mode at a phone, a tablet, a laptop and a desktop viewport. The app's layout
 // report (window.imulab.layoutReport(): panels outside the window or over each other, text
-// outside the window, cut at the side of its panel or over other text) must list no problem;
-// the screenshots are the docs' pictures (docs/screens/MODE-WxH.png, referenced in README).
+// outside the window, cut at the side of its panel or over other text) must list no problem.
+// Every screenshot goes to out/screens; those of the phone and the laptop are the docs'
+// pictures too (docs/screens/MODE-WxH.png, referenced in README), paletted to keep them small.
 
 const LAYOUT_VIEWPORTS = [[390, 844], [768, 1024], [1366, 768], [1920, 1080]];
+const DOCS_VIEWPORTS = ['390x844', '1366x768'];
 const LAYOUT_MODES = ['Orientation', 'Calibrate', 'Learn'];
 const SCREENS = path.join(REPO, 'docs', 'screens');
 const layoutPages = new Map();
@@ -668,10 +671,16 @@ for (const [width, height] of LAYOUT_VIEWPORTS) {
       // Let the mode settle: fits finish, panels take their sizes.
       await sleep(2500);
       const report = await freshLayoutReport(page);
-      fs.mkdirSync(SCREENS, { recursive: true });
-      const file = path.join(SCREENS, `${mode}-${width}x${height}.png`);
-      await page.screenshot({ path: file });
-      metric(`screen_${mode}_${width}x${height}_png_bytes`, fs.statSync(file).size);
+      const name = `${mode}-${width}x${height}.png`;
+      const shot = await page.screenshot();
+      fs.mkdirSync(path.join(OUT, 'screens'), { recursive: true });
+      fs.writeFileSync(path.join(OUT, 'screens', name), shot);
+      if (DOCS_VIEWPORTS.includes(`${width}x${height}`)) {
+        const small = paletted(shot);
+        fs.mkdirSync(SCREENS, { recursive: true });
+        fs.writeFileSync(path.join(SCREENS, name), small);
+        metric(`screen_${mode}_${width}x${height}_png_bytes`, small.length);
+      }
       if (mode === LAYOUT_MODES[LAYOUT_MODES.length - 1]) {
         await page.close();
         layoutPages.delete(`${width}x${height}`);

@@ -130,8 +130,8 @@ impl ImulabApp {
         self.noted(ui, "loading", |app, ui| app.loading_strip(ui));
 
         let duration = self.recording.as_ref().map(|s| s.duration_secs);
-        // Room for one row of controls, taller where they are tap targets.
-        let bar_height = (ui.spacing().interact_size.y + 16.0).max(40.0);
+        // Room for its rows of controls, taller where they are tap targets.
+        let bar_height = panels::playback_bar::height(ui);
         let bar = egui::Panel::bottom("playback_bar")
             .exact_size(bar_height)
             .show(ui, |ui| {
@@ -322,7 +322,10 @@ impl ImulabApp {
         // egui sizes a bottom panel by its content, which here fills whatever it gets: the
         // height is the app's own setting, changed by dragging the panel's top edge.
         let max_height = (ui.available_height() - 200.0).max(120.0);
-        let height = self.settings.plots_height.clamp(120.0, max_height);
+        // Never lower than each plot needs to be read (a persisted or default height from a
+        // recording with fewer plots may be less).
+        let min_height = self.plots_min_height(ui).min(max_height);
+        let height = self.settings.plots_height.clamp(min_height, max_height);
         let panel = egui::Panel::bottom("plots")
             .resizable(false)
             .exact_size(height)
@@ -337,11 +340,29 @@ impl ImulabApp {
                 let handle = handle.on_hover_cursor(egui::CursorIcon::ResizeVertical);
                 if handle.dragged() {
                     self.settings.plots_height =
-                        (height - handle.drag_delta().y).clamp(120.0, max_height);
+                        (height - handle.drag_delta().y).clamp(min_height, max_height);
                 }
                 self.plots(ui, actions);
             });
         self.panel_rects.push(("plots", panel.response.rect));
+    }
+
+    /// The plots' panel height below which a plot is too low to read: each signal plot and
+    /// the error plot (with its header) at least [`panels::plots::MIN_PLOT_HEIGHT`], plus the
+    /// time axis.
+    fn plots_min_height(&self, ui: &egui::Ui) -> f32 {
+        let Some(recording) = &self.recording else {
+            return 120.0;
+        };
+        let signals = panels::plots::plot_count(recording) as f32;
+        let error = if recording.reference.is_some() {
+            panels::plots::MIN_PLOT_HEIGHT + ui.spacing().interact_size.y
+        } else {
+            0.0
+        };
+        let axis = 2.0 * ui.text_style_height(&egui::TextStyle::Small) + 16.0;
+        (signals * (panels::plots::MIN_PLOT_HEIGHT + ui.spacing().item_spacing.y) + error + axis)
+            .max(120.0)
     }
 
     /// The error against the reference (if there is one) above the signal plots.
@@ -350,14 +371,16 @@ impl ImulabApp {
             return;
         };
         if let Some(track) = &recording.reference {
-            // 30 % of the panel above the signals (which take the rest).
-            let h = (ui.available_height() * 0.3).max(60.0);
+            // One plot's share of the panel (the signals below take the rest), with its header.
+            let plots = panels::plots::plot_count(recording).max(1) as f32 + 1.0;
+            let h = (ui.available_height() / plots)
+                .max(panels::plots::MIN_PLOT_HEIGHT + ui.spacing().interact_size.y);
             panels::reference::error_plot(
                 ui,
                 track,
                 self.playback.time_secs,
                 recording.duration_secs,
-                h - ui.spacing().interact_size.y,
+                h,
                 actions,
             );
         }
@@ -429,7 +452,8 @@ impl ImulabApp {
         };
         panels::reference::section(ui, track, &now, recording.is_some(), actions);
         if with_error_plot && let (Some(s), Some(track)) = (recording, track) {
-            panels::reference::error_plot(ui, track, now_secs, s.duration_secs, 90.0, actions);
+            let height = 90.0 + ui.spacing().interact_size.y;
+            panels::reference::error_plot(ui, track, now_secs, s.duration_secs, height, actions);
         }
     }
 
@@ -523,6 +547,10 @@ impl ImulabApp {
                 .recording
                 .as_ref()
                 .and_then(|s| s.mag_at(self.playback.time_secs)),
+            mag_unit: self
+                .recording
+                .as_ref()
+                .map_or("µT", |s| panels::plots::channel_units(s)[2]),
         }
     }
 }

@@ -349,6 +349,8 @@ impl LiveSession {
             filter_fraction: 1.0,
             sample: latest.map(|s| s.sample),
             mag_ut: self.mag_ut(),
+            // Every live protocol's magnetometer is in µT (or scaled to it).
+            mag_unit: "µT",
         }
     }
 

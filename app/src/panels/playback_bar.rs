@@ -31,61 +31,114 @@ pub fn ui(ui: &mut egui::Ui, playback: &mut Playback, duration_secs: Option<f64>
     }
     let enabled = duration_secs.is_some();
     let duration_secs = duration_secs.unwrap_or(0.0);
+    if two_rows(ui.ctx()) {
+        ui.add_enabled_ui(enabled, |ui| {
+            ui.vertical(|ui| {
+                ui.horizontal(|ui| {
+                    buttons_ui(ui, playback, duration_secs);
+                    time_ui(ui, playback, duration_secs);
+                });
+                ui.horizontal(|ui| {
+                    // The speed control's own width (slider, value, label) beside the scrub.
+                    position_ui(ui, playback, duration_secs, PHONE_SPEED_WIDTH);
+                    speed_ui(ui, playback);
+                });
+            });
+        });
+        return;
+    }
     ui.add_enabled_ui(enabled, |ui| {
         ui.horizontal_centered(|ui| {
-            if ui
-                .button("Start")
-                .on_hover_text("Back to the start (Home)")
-                .clicked()
-            {
-                playback.seek(0.0, duration_secs);
-            }
-            let label = if playback.playing {
-                PAUSE_LABEL
-            } else {
-                PLAY_LABEL
-            };
-            if ui
-                .add(egui::Button::new(label).min_size(egui::vec2(64.0, 0.0)))
-                .on_hover_text("Play / pause (Space)")
-                .clicked()
-            {
-                playback.toggle(duration_secs);
-            }
-            ui.toggle_value(&mut playback.looping, "Loop")
-                .on_hover_text("Start again at the end");
+            buttons_ui(ui, playback, duration_secs);
             ui.separator();
-
-            // Fixed room for the position label, the time readout and the speed control;
-            // the scrub slider takes the rest.
-            let reserved = 450.0;
-            let label_id = ui
-                .label(egui::RichText::new(POSITION_LABEL).small().weak())
-                .id;
-            ui.spacing_mut().slider_width = (ui.available_width() - reserved).max(60.0);
-            let mut t = playback.time_secs;
-            let slider = ui
-                .add(
-                    egui::Slider::new(&mut t, 0.0..=duration_secs.max(1e-6))
-                        .show_value(false)
-                        .smart_aim(false),
-                )
-                .labelled_by(label_id);
-            if slider.changed() {
-                playback.seek(t, duration_secs);
-            }
-            ui.label(
-                egui::RichText::new(format!(
-                    "{} / {}",
-                    format_time(playback.time_secs),
-                    format_time(duration_secs)
-                ))
-                .monospace(),
-            );
+            // Fixed room for the time readout and the speed control; the scrub slider takes
+            // the rest.
+            position_ui(ui, playback, duration_secs, 450.0);
+            time_ui(ui, playback, duration_secs);
             ui.separator();
             speed_ui(ui, playback);
         });
     });
+}
+
+/// The speed slider's width, points (narrower on a phone, where the scrub shares its row).
+const SPEED_SLIDER_WIDTH: f32 = 110.0;
+const PHONE_SPEED_SLIDER_WIDTH: f32 = 70.0;
+
+/// The room the speed control takes on a phone (its slider, value and label), points.
+const PHONE_SPEED_WIDTH: f32 = PHONE_SPEED_SLIDER_WIDTH + 110.0;
+
+/// Whether the bar is two rows (the buttons and time above the scrub and speed): on a phone,
+/// where one row of them is about 700 points wide.
+fn two_rows(ctx: &egui::Context) -> bool {
+    crate::screen::ScreenClass::of(ctx).is_phone()
+}
+
+/// The height the bar needs (its rows of controls and the panel's margins), points.
+pub fn height(ui: &egui::Ui) -> f32 {
+    let row = ui.spacing().interact_size.y;
+    let rows = if two_rows(ui.ctx()) {
+        2.0 * row + ui.spacing().item_spacing.y
+    } else {
+        row
+    };
+    (rows + 16.0).max(40.0)
+}
+
+/// Start, play/pause and loop.
+fn buttons_ui(ui: &mut egui::Ui, playback: &mut Playback, duration_secs: f64) {
+    if ui
+        .button("Start")
+        .on_hover_text("Back to the start (Home)")
+        .clicked()
+    {
+        playback.seek(0.0, duration_secs);
+    }
+    let label = if playback.playing {
+        PAUSE_LABEL
+    } else {
+        PLAY_LABEL
+    };
+    if ui
+        .add(egui::Button::new(label).min_size(egui::vec2(64.0, 0.0)))
+        .on_hover_text("Play / pause (Space)")
+        .clicked()
+    {
+        playback.toggle(duration_secs);
+    }
+    ui.toggle_value(&mut playback.looping, "Loop")
+        .on_hover_text("Start again at the end");
+}
+
+/// The position label and the scrub slider, which takes the row's width less `reserved`.
+fn position_ui(ui: &mut egui::Ui, playback: &mut Playback, duration_secs: f64, reserved: f32) {
+    let label_id = ui
+        .label(egui::RichText::new(POSITION_LABEL).small().weak())
+        .id;
+    ui.spacing_mut().slider_width = (ui.available_width() - reserved).max(60.0);
+    let mut t = playback.time_secs;
+    let slider = ui
+        .add(
+            egui::Slider::new(&mut t, 0.0..=duration_secs.max(1e-6))
+                .show_value(false)
+                .smart_aim(false),
+        )
+        .labelled_by(label_id);
+    if slider.changed() {
+        playback.seek(t, duration_secs);
+    }
+}
+
+/// The time readout, position / duration.
+fn time_ui(ui: &mut egui::Ui, playback: &Playback, duration_secs: f64) {
+    ui.label(
+        egui::RichText::new(format!(
+            "{} / {}",
+            format_time(playback.time_secs),
+            format_time(duration_secs)
+        ))
+        .monospace(),
+    );
 }
 
 /// Id of the notice's area (above the bar, over whatever is there).
@@ -123,7 +176,10 @@ fn notice_ui(ui: &egui::Ui, notice: &Notice) {
 
 /// The bar while live: what the source does, its rate and samples, and the recording state.
 fn live_ui(ui: &mut egui::Ui, live: &LiveShown) {
-    ui.horizontal_centered(|ui| {
+    // On a phone the words wrap onto the bar's second row.
+    let layout =
+        egui::Layout::left_to_right(egui::Align::Center).with_main_wrap(two_rows(ui.ctx()));
+    ui.with_layout(layout, |ui| {
         let red = egui::Color32::from_rgb(220, 60, 60);
         let (colour, word) = if live.connected {
             (red, LIVE_STREAMING)
@@ -159,7 +215,11 @@ fn live_ui(ui: &mut egui::Ui, live: &LiveShown) {
 }
 
 fn speed_ui(ui: &mut egui::Ui, playback: &mut Playback) {
-    ui.spacing_mut().slider_width = 110.0;
+    ui.spacing_mut().slider_width = if two_rows(ui.ctx()) {
+        PHONE_SPEED_SLIDER_WIDTH
+    } else {
+        SPEED_SLIDER_WIDTH
+    };
     let mut speed = playback.speed;
     let response = ui
         .add(

@@ -376,6 +376,29 @@ pub fn paint_title(
     painter.galley(at, galley, strong);
 }
 
+/// The lowest a plot is drawn (points): room for a few labelled ticks of 12-point text.
+pub const MIN_PLOT_HEIGHT: f32 = 90.0;
+
+/// The sensors the recording has, each with its unit.
+fn present_channels(recording: &LoadedRecording) -> Vec<(&'static Channel, &'static str)> {
+    CHANNELS
+        .iter()
+        .zip(channel_units(recording))
+        .filter(|(c, _)| {
+            recording
+                .samples()
+                .iter()
+                .take(10_000)
+                .any(|s| (c.read)(s).is_some())
+        })
+        .collect()
+}
+
+/// How many signal plots [`ui`] draws for the recording (one per sensor it has).
+pub fn plot_count(recording: &LoadedRecording) -> usize {
+    present_channels(recording).len()
+}
+
 /// Draw the three plots for the window of `window_secs` around `time_secs`.
 pub fn ui(
     ui: &mut egui::Ui,
@@ -385,18 +408,7 @@ pub fn ui(
     grid: bool,
     actions: &mut Vec<Action>,
 ) {
-    let units = channel_units(recording);
-    let present: Vec<(&Channel, &str)> = CHANNELS
-        .iter()
-        .zip(units)
-        .filter(|(c, _)| {
-            recording
-                .samples()
-                .iter()
-                .take(10_000)
-                .any(|s| (c.read)(s).is_some())
-        })
-        .collect();
+    let present = present_channels(recording);
     if present.is_empty() {
         ui.weak("This recording has no signals to plot.");
         return;
@@ -408,7 +420,8 @@ pub fn ui(
     // stay below the panel's height, or a resizable panel grows frame after frame.
     let axis_height = 2.0 * ui.text_style_height(&egui::TextStyle::Small) + 6.0;
     let count = present.len();
-    let height = ((ui.available_height() - axis_height - 4.0) / count as f32 - spacing).max(30.0);
+    let height =
+        ((ui.available_height() - axis_height - 4.0) / count as f32 - spacing).max(MIN_PLOT_HEIGHT);
     // A min/max pair per 10 pixel columns (per 20 on a software rasteriser, where each line
     // segment's triangles have a fixed cost: the nine lines are then ~2,300 triangles instead of
     // ~4,600, ~3 ms of a SwiftShader frame at 1280×800).

@@ -38,8 +38,12 @@ pub struct ReadoutInput {
     pub filter_fraction: f64,
     /// The sample at the playback position (for the raw readings).
     pub sample: Option<ImuSample>,
-    /// The latest magnetometer reading at or before the playback position, µT.
+    /// The latest magnetometer reading at or before the playback position, µT (or counts, as
+    /// [`Self::mag_unit`] says).
     pub mag_ut: Option<Vector3<f64>>,
+    /// The unit of the magnetometer reading: `"µT"`, or `"counts"` for a recording of unscaled
+    /// counts (as its plots and point cloud say).
+    pub mag_unit: &'static str,
 }
 
 /// Draw the readouts (the contents of the left side panel).
@@ -121,7 +125,7 @@ pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
                 for (name, value, unit) in [
                     ("gyro", gyro, "°/s"),
                     ("accel", accel, "g"),
-                    ("mag", input.mag_ut, "µT"),
+                    ("mag", input.mag_ut, input.mag_unit),
                 ] {
                     let Some(v) = value else { continue };
                     ui.weak(name);
@@ -173,6 +177,7 @@ mod tests {
             filter_fraction: 1.0,
             sample: None,
             mag_ut: None,
+            mag_unit: "µT",
         };
         let h = egui_kittest::Harness::new_ui(|ui| super::ui(ui, &input));
         assert_eq!(h.query_all_by_label("+0.5000").count(), 2, "w and y of −q");
@@ -189,5 +194,34 @@ mod tests {
         assert_eq!(format_component(-0.000_01), "+0.0000");
         assert_eq!(format_component(-0.5), "-0.5000");
         assert_eq!(format_angle_deg(12.346), "+12.35°");
+    }
+
+    #[test]
+    fn the_magnetometer_reading_is_in_the_recording_s_unit() {
+        let mag = Vector3::new(-69.0, 85.0, -129.5);
+        let sample = ImuSample {
+            time_secs: 0.0,
+            gyro_rad_per_s: None,
+            accel_m_per_s2: None,
+            mag_ut: Some(mag),
+        };
+        for unit in ["counts", "µT"] {
+            let input = ReadoutInput {
+                earth_from_body: UnitQuaternion::identity(),
+                sample_index: Some(0),
+                has_gyro: true,
+                filter_fraction: 1.0,
+                sample: Some(sample),
+                mag_ut: Some(mag),
+                mag_unit: unit,
+            };
+            let h = egui_kittest::Harness::new_ui(|ui| super::ui(ui, &input));
+            h.get_by_label(unit);
+            let other = if unit == "µT" { "counts" } else { "µT" };
+            assert!(
+                h.query_by_label(other).is_none(),
+                "{unit}: {other} shown too"
+            );
+        }
     }
 }

@@ -198,7 +198,8 @@ fn rmse_table(ui: &mut egui::Ui, track: &ReferenceTrack, now: &[Option<f64>]) {
 /// The error-over-time plot of every filter (one component at a time, picked above the plot),
 /// in degrees. Above the signal plots it shares their time axis (the window around the
 /// playback position, zoomed and panned with them, see [`TimeAxis`]); on its own it shows the
-/// whole recording. The playback position is marked; a click seeks there.
+/// whole recording. The playback position is marked; a click seeks there. `height` is the
+/// header's and the plot's together.
 pub fn error_plot(
     ui: &mut egui::Ui,
     track: &ReferenceTrack,
@@ -210,8 +211,10 @@ pub fn error_plot(
     let id = egui::Id::unique("reference_error_component");
     let mut component: usize = ui.data_mut(|d| d.get_persisted(id)).unwrap_or(0).min(2);
     let mut axis = TimeAxis::joining(ui.ctx(), now_secs, duration_secs);
-    ui.horizontal(|ui| {
-        ui.set_height(ui.spacing().interact_size.y);
+    // The title, the component and each filter's RMS wrap onto more rows where the panel is
+    // narrow (a phone); the plot takes what the rows leave of `height`.
+    let header = ui.horizontal_wrapped(|ui| {
+        ui.set_min_height(ui.spacing().interact_size.y);
         ui.label(egui::RichText::new(ERROR_PLOT_TITLE).strong())
             .on_hover_text(if axis.linked() {
                 TIME_AXIS_HINT
@@ -236,6 +239,7 @@ pub fn error_plot(
             ui.colored_label(colour(k), text);
         }
     });
+    let height = height - header.response.rect.height() - ui.spacing().item_spacing.y;
     ui.data_mut(|d| d.insert_persisted(id, component));
     let (t0, t1) = axis.range();
     // On a software rasteriser a min/max pair per 20 pixel columns, as the signal plots draw
