@@ -361,7 +361,12 @@ impl ImulabApp {
             0.0
         };
         let axis = 2.0 * ui.text_style_height(&egui::TextStyle::Small) + 16.0;
-        (signals * (panels::plots::MIN_PLOT_HEIGHT + ui.spacing().item_spacing.y) + error + axis)
+        // The panel's frame, the error plot's header row and the spacing around the plots.
+        let margins = 32.0;
+        (signals * (panels::plots::MIN_PLOT_HEIGHT + ui.spacing().item_spacing.y)
+            + error
+            + axis
+            + margins)
             .max(120.0)
     }
 
