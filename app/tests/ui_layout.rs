@@ -151,12 +151,14 @@ fn on_a_phone_the_playback_bar_fits_the_window_in_two_rows() {
         imulab_app::panels::playback_bar::POSITION_LABEL,
         imulab_app::panels::playback_bar::SPEED_LABEL,
     ] {
-        let rect = h.get_by_label(label).rect();
-        assert!(
-            rect.right() <= 390.5 && rect.top() >= bar.rect[1] - 0.5,
-            "{label} at {rect:?}, bar {:?}",
-            bar.rect
-        );
+        // (The speed is a slider and its value box, both by that label.)
+        for rect in h.get_all_by_label(label).map(|n| n.rect()) {
+            assert!(
+                rect.right() <= 390.5 && rect.top() >= bar.rect[1] - 0.5,
+                "{label} at {rect:?}, bar {:?}",
+                bar.rect
+            );
+        }
     }
 }
 
