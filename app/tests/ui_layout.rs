@@ -118,9 +118,11 @@ fn every_phone_tab_lays_out_inside_the_window() {
 
 #[test]
 fn the_plots_panel_gives_every_plot_a_readable_height() {
-    use imulab_app::panels::plots::MIN_PLOT_HEIGHT;
-    // The demo has a reference: its error plot above the three signal plots.
+    use imulab_app::panels::plots::{COMPACT_PLOT_HEIGHT, MIN_PLOT_HEIGHT};
+    // The demo has a reference: its error plot above the three signal plots, each at least a
+    // tenth of the window's height (between the compact and the full minimum).
     for (w, hgt) in [(768.0, 1024.0), (1366.0, 768.0), (1920.0, 1080.0)] {
+        let plot: f32 = (0.1_f32 * hgt).clamp(COMPACT_PLOT_HEIGHT, MIN_PLOT_HEIGHT);
         let mut h = app_at(egui::vec2(w, hgt));
         let r = assert_sound(&mut h, &format!("plots at {w}×{hgt}"));
         let plots = r
@@ -130,7 +132,7 @@ fn the_plots_panel_gives_every_plot_a_readable_height() {
             .unwrap_or_else(|| panic!("no plots panel at {w}×{hgt}"));
         let height = plots.rect[3] - plots.rect[1];
         assert!(
-            height >= 4.0 * MIN_PLOT_HEIGHT,
+            height >= 4.0 * plot,
             "plots panel {height} high at {w}×{hgt}"
         );
     }

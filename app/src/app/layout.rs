@@ -348,26 +348,23 @@ impl ImulabApp {
     }
 
     /// The plots' panel height below which a plot is too low to read: each signal plot and
-    /// the error plot (with its header) at least [`panels::plots::MIN_PLOT_HEIGHT`], plus the
+    /// the error plot (with its header) at least [`panels::plots::min_plot_height`], plus the
     /// time axis.
     fn plots_min_height(&self, ui: &egui::Ui) -> f32 {
         let Some(recording) = &self.recording else {
             return 120.0;
         };
+        let plot = panels::plots::min_plot_height(ui.ctx());
         let signals = panels::plots::plot_count(recording) as f32;
         let error = if recording.reference.is_some() {
-            panels::plots::MIN_PLOT_HEIGHT + ui.spacing().interact_size.y
+            plot + ui.spacing().interact_size.y
         } else {
             0.0
         };
         let axis = 2.0 * ui.text_style_height(&egui::TextStyle::Small) + 16.0;
         // The panel's frame, the error plot's header row and the spacing around the plots.
         let margins = 32.0;
-        (signals * (panels::plots::MIN_PLOT_HEIGHT + ui.spacing().item_spacing.y)
-            + error
-            + axis
-            + margins)
-            .max(120.0)
+        (signals * (plot + ui.spacing().item_spacing.y) + error + axis + margins).max(120.0)
     }
 
     /// The error against the reference (if there is one) above the signal plots.
@@ -379,7 +376,7 @@ impl ImulabApp {
             // One plot's share of the panel (the signals below take the rest), with its header.
             let plots = panels::plots::plot_count(recording).max(1) as f32 + 1.0;
             let h = (ui.available_height() / plots)
-                .max(panels::plots::MIN_PLOT_HEIGHT + ui.spacing().interact_size.y);
+                .max(panels::plots::min_plot_height(ui.ctx()) + ui.spacing().interact_size.y);
             panels::reference::error_plot(
                 ui,
                 track,

@@ -376,8 +376,20 @@ pub fn paint_title(
     painter.galley(at, galley, strong);
 }
 
-/// The lowest a plot is drawn (points): room for a few labelled ticks of 12-point text.
+/// The lowest a plot is drawn in a tall window (points): room for several labelled ticks of
+/// 12-point text.
 pub const MIN_PLOT_HEIGHT: f32 = 90.0;
+
+/// The lowest a plot is drawn in a short window (points): three labelled ticks of 12-point
+/// text. Four plots at [`MIN_PLOT_HEIGHT`] would take over half of a 768-point laptop screen
+/// and leave the 3D view and the point cloud a strip.
+pub const COMPACT_PLOT_HEIGHT: f32 = 60.0;
+
+/// The lowest a plot is drawn in this window: a tenth of the window's height, between
+/// [`COMPACT_PLOT_HEIGHT`] and [`MIN_PLOT_HEIGHT`].
+pub fn min_plot_height(ctx: &egui::Context) -> f32 {
+    (0.1 * ctx.content_rect().height()).clamp(COMPACT_PLOT_HEIGHT, MIN_PLOT_HEIGHT)
+}
 
 /// The sensors the recording has, each with its unit.
 fn present_channels(recording: &LoadedRecording) -> Vec<(&'static Channel, &'static str)> {
@@ -420,8 +432,8 @@ pub fn ui(
     // stay below the panel's height, or a resizable panel grows frame after frame.
     let axis_height = 2.0 * ui.text_style_height(&egui::TextStyle::Small) + 6.0;
     let count = present.len();
-    let height =
-        ((ui.available_height() - axis_height - 4.0) / count as f32 - spacing).max(MIN_PLOT_HEIGHT);
+    let height = ((ui.available_height() - axis_height - 4.0) / count as f32 - spacing)
+        .max(min_plot_height(ui.ctx()));
     // A min/max pair per 10 pixel columns (per 20 on a software rasteriser, where each line
     // segment's triangles have a fixed cost: the nine lines are then ~2,300 triangles instead of
     // ~4,600, ~3 ms of a SwiftShader frame at 1280×800).
