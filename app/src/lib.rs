@@ -20,6 +20,7 @@ pub mod calibrate;
 pub mod cli;
 pub mod convert;
 pub mod demo;
+pub mod field;
 pub mod learn;
 pub mod live;
 pub mod loaded_recording;

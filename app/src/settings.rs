@@ -146,6 +146,8 @@ pub struct Settings {
     pub connect: ConnectSettings,
     /// The orientation filters (picker in the side panel): for playback and live.
     pub filters: crate::orientation::FilterChoice,
+    /// The Local field: the user's place as typed and the heading reference (magnetic / true).
+    pub field: crate::field::FieldSettings,
 }
 
 /// The Connect menu's form: what the user last chose, persisted.
@@ -217,6 +219,7 @@ impl Default for Settings {
             looping: true,
             connect: ConnectSettings::default(),
             filters: crate::orientation::FilterChoice::default(),
+            field: crate::field::FieldSettings::default(),
         }
     }
 }

@@ -66,6 +66,8 @@ impl ImulabApp {
                     }
                     _ => (self.recording.as_ref(), self.playback.time_secs),
                 };
+                self.calibrate
+                    .set_local_field(self.settings.field.local_field().ok());
                 let mut ctx = crate::calibrate::CalibrateContext {
                     recording,
                     playback_time_secs: time_secs,
@@ -76,6 +78,8 @@ impl ImulabApp {
                 self.calibrate.ui(ui, &mut ctx);
             }
             Mode::Learn => {
+                self.learn
+                    .set_local_field(self.settings.field.local_field().ok());
                 let mut ctx = crate::learn::LearnContext {
                     recorded_earth_from_body: self
                         .recording
@@ -158,6 +162,7 @@ impl ImulabApp {
                 self.settings.plot_window_secs,
             );
             let filters = &mut self.settings.filters;
+            let (field, field_panel) = (&mut self.settings.field, &mut self.field_panel);
             // While live the readouts show the live stream: no reference.
             let recording = self.recording.as_ref().filter(|_| self.live.is_none());
             let plot_in_side = !self.settings.show_plots;
@@ -169,6 +174,7 @@ impl ImulabApp {
                 .show(ui, |ui| {
                     egui::ScrollArea::vertical().show(ui, |ui| {
                         panels::filters::ui(ui, filters, &filters_input);
+                        crate::field::panel::ui(ui, field, field_panel);
                         let track = recording.and_then(|s| s.reference.as_ref());
                         let now: Vec<Option<f64>> = match (recording, track) {
                             (Some(s), Some(t)) => (0..t.scores().len())
@@ -191,7 +197,7 @@ impl ImulabApp {
                             );
                         }
                         ui.separator();
-                        panels::readouts::ui(ui, &input);
+                        panels::readouts::ui_with_heading(ui, &input, &field.heading());
                     });
                 });
             self.settings.readouts_width = panel.response.rect.width();

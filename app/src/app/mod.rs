@@ -77,6 +77,8 @@ pub struct ImulabApp {
     empty_cloud: PointCloud,
     learn: crate::learn::LearnMode,
     calibrate: crate::calibrate::CalibrateMode,
+    /// The Local field section's state between frames (the place is in the settings).
+    field_panel: crate::field::panel::FieldPanel,
     /// The live device session; while open the Orientation mode shows it.
     live: Option<crate::live::LiveSession>,
     /// The live samples the Calibrate mode works on while live (a snapshot, retaken on request).
@@ -147,6 +149,7 @@ impl ImulabApp {
             cloud_view: PointCloudView::new(gl.clone()),
             learn: crate::learn::LearnMode::new(gl.clone()),
             calibrate: crate::calibrate::CalibrateMode::new(gl),
+            field_panel: crate::field::panel::FieldPanel::default(),
             live: None,
             live_snapshot: None,
             last_time_secs: 0.0,

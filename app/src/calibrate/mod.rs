@@ -16,6 +16,7 @@ pub mod cloud;
 pub mod coverage;
 pub mod exports;
 pub mod fits;
+pub mod local_field;
 pub mod numbers;
 pub mod state;
 
@@ -199,6 +200,8 @@ pub struct CalibrateMode {
     device_overlay: Overlay,
     note: Option<ExportNote>,
     phone_tab: PhoneTab,
+    /// The model's field at the user's place, if one is set (see [`local_field`]).
+    local: Option<crate::field::LocalField>,
 }
 
 impl CalibrateMode {
@@ -223,7 +226,14 @@ impl CalibrateMode {
             device_overlay: Overlay::default(),
             note: None,
             phone_tab: PhoneTab::default(),
+            local: None,
         }
+    }
+
+    /// The model's field at the user's place (`None`: no place set): the known field's
+    /// default and the check of the fit against it.
+    pub fn set_local_field(&mut self, local: Option<crate::field::LocalField>) {
+        self.local = local;
     }
 
     /// The current fit's report (tests and embedders; `None` before a fit or if it failed).
@@ -542,18 +552,23 @@ impl CalibrateMode {
             ui.checkbox(&mut self.options.known_field, "known field strength")
                 .on_hover_text(format!(
                     "Scale the soft iron so that |m_cal| equals this value, in {unit}; it starts \
-                     at the fitted B"
+                     at the expected field where a location is set (readings in µT), else at \
+                     the fitted B"
                 ));
             if self.options.known_field && !was_known && self.options.field_strength.is_none() {
                 // The fitted B, in the readings' own unit, is a value that makes sense for
                 // µT and counts alike (a fixed 50 would not for counts).
-                self.options.field_strength = fitted_b
-                    .filter(|b| b.is_finite() && *b > 0.0)
-                    .map(|b| (b * 100.0).round() / 100.0);
+                self.options.field_strength =
+                    local_field::default_field_strength(self.local.as_ref(), unit).or_else(|| {
+                        fitted_b
+                            .filter(|b| b.is_finite() && *b > 0.0)
+                            .map(|b| (b * 100.0).round() / 100.0)
+                    });
             }
             let mut field = self
                 .field_being_dragged
                 .or(self.options.field_strength)
+                .or_else(|| local_field::default_field_strength(self.local.as_ref(), unit))
                 .or(fitted_b)
                 .filter(|b| b.is_finite())
                 .unwrap_or(1.0);
@@ -573,6 +588,12 @@ impl CalibrateMode {
                 self.options.field_strength = Some(field);
             }
         });
+        local_field::known_field_source_ui(
+            ui,
+            self.local.as_ref(),
+            unit,
+            self.options.field_strength,
+        );
         ui.checkbox(&mut self.options.robust, "robust refinement (Huber)")
             .on_hover_text("Down-weights disturbed readings; off keeps the algebraic fit.");
         ui.separator();
@@ -593,6 +614,7 @@ impl CalibrateMode {
         };
         if let Some(figures) = &fit.figures {
             numbers::numbers_ui(ui, report, figures, unit);
+            local_field::check_ui(ui, self.local.as_ref(), report, figures, unit);
         }
         ui.collapsing("why this model", |ui| {
             ui.label(&report.reason);

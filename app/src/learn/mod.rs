@@ -14,6 +14,7 @@
 //! ([`KeyedOverlay`]).
 
 pub mod euler;
+pub mod field;
 pub mod gimbal;
 pub mod iron;
 pub mod order;
@@ -61,17 +62,20 @@ pub enum LearnTab {
     Vector,
     /// Hard and soft iron (NXP's guide, section 11).
     Iron,
+    /// The Earth's field where the user is (the World Magnetic Model).
+    Field,
 }
 
 impl LearnTab {
     /// Every tab, in tab-bar order.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 7] = [
         Self::Euler,
         Self::Gimbal,
         Self::Order,
         Self::Interpolation,
         Self::Vector,
         Self::Iron,
+        Self::Field,
     ];
 
     /// The text on its tab button.
@@ -83,6 +87,7 @@ impl LearnTab {
             Self::Interpolation => "Interpolation",
             Self::Vector => "Vector rotation",
             Self::Iron => "Hard & soft iron",
+            Self::Field => "Earth's field",
         }
     }
 }
@@ -97,6 +102,9 @@ pub struct LearnMode {
     slerp: slerp::SlerpTab,
     vector: vector::VectorTab,
     iron: iron::IronTab,
+    field: field::FieldTab,
+    /// The model's field at the user's place, if one is set.
+    local: Option<crate::field::LocalField>,
     /// The device view of the Euler, gimbal-lock and vector tabs.
     device: DeviceView,
 }
@@ -112,8 +120,16 @@ impl LearnMode {
             slerp: slerp::SlerpTab::new(gl.clone()),
             vector: vector::VectorTab::default(),
             iron: iron::IronTab::new(gl.clone()),
+            field: field::FieldTab::default(),
+            local: None,
             device: DeviceView::new(gl),
         }
+    }
+
+    /// The model's field at the user's place (`None`: no place set), for the Earth's-field
+    /// lesson.
+    pub fn set_local_field(&mut self, local: Option<crate::field::LocalField>) {
+        self.local = local;
     }
 
     /// The tab shown.
@@ -182,6 +198,11 @@ impl LearnMode {
             LearnTab::Interpolation => self.slerp.side_ui(ui),
             LearnTab::Vector => self.vector.side_ui(ui, &mut self.euler, recorded),
             LearnTab::Iron => self.iron.side_ui(ui),
+            LearnTab::Field => {
+                if self.field.side_ui(ui, self.local.as_ref()) {
+                    self.tab = LearnTab::Iron;
+                }
+            }
         }
     }
 
@@ -195,6 +216,7 @@ impl LearnMode {
                 self.vector.central_ui(ui, &mut self.device, &q);
             }
             LearnTab::Iron => self.iron.central_ui(ui),
+            LearnTab::Field => self.field.central_ui(ui, self.local.as_ref()),
         }
     }
 

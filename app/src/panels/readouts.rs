@@ -42,10 +42,24 @@ pub struct ReadoutInput {
     pub mag_ut: Option<Vector3<f64>>,
 }
 
-/// Draw the readouts (the contents of the left side panel).
+/// Draw the readouts (the contents of the left side panel), heading from magnetic north.
 pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
+    ui_with_heading(ui, input, &crate::field::Heading::magnetic());
+}
+
+/// Label of the yaw readout: `"Yaw (magnetic)"` or `"Yaw (true)"`.
+pub fn yaw_label(heading: &crate::field::Heading) -> String {
+    format!("Yaw ({})", heading.label())
+}
+
+/// Draw the readouts with the heading from `heading`'s north: the orientation shown (Euler
+/// angles, matrix, quaternion) is `true_ned_from_body` when a declination applies.
+pub fn ui_with_heading(ui: &mut egui::Ui, input: &ReadoutInput, heading: &crate::field::Heading) {
     ui.heading("Orientation");
-    ui.weak("earth_from_body · earth frame NED");
+    ui.weak(format!(
+        "earth_from_body · earth frame NED, x to {} north",
+        heading.label()
+    ));
     if !input.has_gyro && input.sample_index.is_some() {
         ui.colored_label(
             ui.visuals().warn_fg_color,
@@ -62,14 +76,15 @@ pub fn ui(ui: &mut egui::Ui, input: &ReadoutInput) {
     ui.add_space(8.0);
 
     // q and −q are the same rotation (NXP Sensor Fusion user guide, section 10.2, Eqn. 16): show the canonical one, w ≥ 0.
-    let q = &imulab_core::rotation::canonical(&input.earth_from_body);
+    let q = &imulab_core::rotation::canonical(&heading.apply(&input.earth_from_body));
     let (yaw, pitch, roll) = euler_zyx_deg(q);
     section(ui, "Euler ZYX (degrees)");
     egui::Grid::new("euler_grid")
         .num_columns(2)
         .spacing([16.0, 4.0])
         .show(ui, |ui| {
-            for (name, value) in [("Yaw", yaw), ("Pitch", pitch), ("Roll", roll)] {
+            let yaw_name = yaw_label(heading);
+            for (name, value) in [(yaw_name.as_str(), yaw), ("Pitch", pitch), ("Roll", roll)] {
                 ui.label(name);
                 value_label(ui, &format_angle_deg(value));
                 ui.end_row();

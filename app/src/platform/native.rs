@@ -381,6 +381,30 @@ pub fn unix_time_ms() -> f64 {
         .map_or(0.0, |d| d.as_secs_f64() * 1000.0)
 }
 
+/// Today's date (UTC) from the system clock, `(year, month, day)` (1970-01-01 if the clock is
+/// before 1970).
+pub fn today_utc() -> (i32, u32, u32) {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    imulab_core::geomag::civil_from_unix_days(i64::try_from(secs / 86_400).unwrap_or(0))
+}
+
+/// Whether the platform can locate the device: natively the place is typed.
+pub fn geolocation_supported() -> bool {
+    false
+}
+
+/// Ask for the device's position: natively there is no position service to ask.
+pub fn request_geolocation(_ctx: &egui::Context) -> Result<(), String> {
+    Err("no position service natively: type the latitude and longitude".to_owned())
+}
+
+/// The answer to the last [`request_geolocation`], once: natively never one.
+pub fn take_geolocation() -> Option<Result<crate::field::GeoFix, String>> {
+    None
+}
+
 /// The calibration the app would hand to the browser's panic download; natively nothing to do
 /// (a panic ends the process; the journal file has the recording and its calibration).
 pub fn note_calibration(_json: Option<&str>) {}

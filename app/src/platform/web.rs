@@ -244,6 +244,97 @@ pub fn unix_time_ms() -> f64 {
     js_sys::Date::now()
 }
 
+/// Today's date (UTC) from the browser's clock (`js_sys::Date`), `(year, month, day)`.
+pub fn today_utc() -> (i32, u32, u32) {
+    let now = js_sys::Date::new_0();
+    (
+        i32::try_from(now.get_utc_full_year()).unwrap_or(1970),
+        now.get_utc_month() + 1,
+        now.get_utc_date(),
+    )
+}
+
+thread_local! {
+    /// The Geolocation API's answer, until the panel takes it.
+    static GEOLOCATION: std::cell::RefCell<Option<Result<crate::field::GeoFix, String>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+/// `navigator.geolocation`, if the browser has it.
+fn geolocation() -> Option<wasm_bindgen::JsValue> {
+    let window = web_sys::window()?;
+    let navigator = js_sys::Reflect::get(&window, &"navigator".into()).ok()?;
+    js_sys::Reflect::get(&navigator, &"geolocation".into())
+        .ok()
+        .filter(wasm_bindgen::JsValue::is_object)
+}
+
+/// Whether the browser has the Geolocation API (the page must be served over HTTPS or from
+/// localhost for it to answer).
+pub fn geolocation_supported() -> bool {
+    geolocation().is_some()
+}
+
+/// Ask `navigator.geolocation.getCurrentPosition` once (the browser asks the user's
+/// permission); the answer arrives through [`take_geolocation`]. Only ever called when the
+/// user presses the panel's button.
+pub fn request_geolocation(ctx: &egui::Context) -> Result<(), String> {
+    use wasm_bindgen::JsCast as _;
+    use wasm_bindgen::JsValue;
+    use wasm_bindgen::closure::Closure;
+    let geo = geolocation().ok_or_else(|| "this browser has no Geolocation API".to_owned())?;
+    let get_position = js_sys::Reflect::get(&geo, &"getCurrentPosition".into())
+        .ok()
+        .and_then(|f| f.dyn_into::<js_sys::Function>().ok())
+        .ok_or_else(|| "this browser has no getCurrentPosition()".to_owned())?;
+    let number = |obj: &JsValue, key: &str| {
+        js_sys::Reflect::get(obj, &key.into())
+            .ok()
+            .and_then(|v| v.as_f64())
+            .filter(|v| v.is_finite())
+    };
+    let (ctx_ok, ctx_err) = (ctx.clone(), ctx.clone());
+    let on_position = Closure::once_into_js(move |position: JsValue| {
+        let coords = js_sys::Reflect::get(&position, &"coords".into()).unwrap_or_default();
+        let result = match (number(&coords, "latitude"), number(&coords, "longitude")) {
+            (Some(latitude_deg), Some(longitude_deg)) => Ok(crate::field::GeoFix {
+                latitude_deg,
+                longitude_deg,
+                // The W3C API's altitude is above the WGS-84 ellipsoid, as the model wants.
+                altitude_m: number(&coords, "altitude"),
+            }),
+            _ => Err("the browser gave no coordinates".to_owned()),
+        };
+        GEOLOCATION.with(|g| *g.borrow_mut() = Some(result));
+        ctx_ok.request_repaint();
+    });
+    let on_error = Closure::once_into_js(move |error: JsValue| {
+        let message = js_sys::Reflect::get(&error, &"message".into())
+            .ok()
+            .and_then(|m| m.as_string())
+            .filter(|m| !m.is_empty())
+            .unwrap_or_else(|| "the browser refused".to_owned());
+        GEOLOCATION.with(|g| *g.borrow_mut() = Some(Err(message)));
+        ctx_err.request_repaint();
+    });
+    let options = js_sys::Object::new();
+    let _ = js_sys::Reflect::set(&options, &"timeout".into(), &JsValue::from_f64(30_000.0));
+    let _ = js_sys::Reflect::set(
+        &options,
+        &"maximumAge".into(),
+        &JsValue::from_f64(600_000.0),
+    );
+    get_position
+        .call3(&geo, &on_position, &on_error, &options)
+        .map(|_| ())
+        .map_err(|_| "getCurrentPosition() failed".to_owned())
+}
+
+/// The answer to the last [`request_geolocation`], once.
+pub fn take_geolocation() -> Option<Result<crate::field::GeoFix, String>> {
+    GEOLOCATION.with(|g| g.borrow_mut().take())
+}
+
 /// The page's journal shim, `window.imulabJournal` (see `web/index.html`), if the page has it.
 fn journal_shim() -> Option<wasm_bindgen::JsValue> {
     let window = web_sys::window()?;
