@@ -111,11 +111,11 @@ fn bad_places_and_dates_say_why() {
     assert!(h.query_by_label_contains("is not a number").is_some());
     type_into(&mut h, LATITUDE_LABEL, "10");
     type_into(&mut h, DATE_LABEL, "2041-03-01");
-    let refused = h
-        .query_by_label_contains("too far outside WMM2025's years")
-        .expect("a date beyond the model is refused");
-    let text = refused.accesskit_node().label().unwrap_or_default();
-    assert!(text.contains("2025") && text.contains("2030"), "{text}");
+    assert!(
+        h.query_by_label_contains("too far outside WMM2025's years (2025 to 2030)")
+            .is_some(),
+        "a date beyond the model is refused, and the model's years said"
+    );
     type_into(&mut h, DATE_LABEL, "2031-03-01");
     assert!(
         h.query_by_label_contains("extrapolated").is_some(),

@@ -14,7 +14,7 @@ pub const LESSON_HEADING: &str = "The Earth's field where you are";
 /// The place picker's entry for the user's own place.
 pub const YOUR_PLACE_LABEL: &str = "your location";
 /// The button that goes on to the hard- and soft-iron lesson.
-pub const TO_IRON_LABEL: &str = "On to hard & soft iron →";
+pub const TO_IRON_LABEL: &str = "On to hard & soft iron";
 
 /// A few cities across latitudes and both hemispheres: (name, latitude °N, longitude °E).
 pub const CITIES: [(&str, f64, f64); 6] = [
