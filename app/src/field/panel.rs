@@ -148,31 +148,40 @@ pub fn ui(ui: &mut egui::Ui, settings: &mut FieldSettings, state: &mut FieldPane
         });
 }
 
-/// The model's values at the place, with the model's stated uncertainty (1σ).
-fn field_ui(ui: &mut egui::Ui, local: &LocalField) {
-    let f = &local.field;
-    let u = &f.uncertainty;
-    egui::Grid::new("local_field_values")
+/// A two-column grid of names and monospace values.
+pub fn values_grid(ui: &mut egui::Ui, id: &str, rows: &[(&str, String)]) {
+    egui::Grid::new(id)
         .num_columns(2)
-        .spacing([8.0, 2.0])
+        .spacing([12.0, 2.0])
         .show(ui, |ui| {
-            for (name, value) in [
-                ("total field", ut_text(f.total_ut(), u.total_ut)),
-                ("horizontal", ut_text(f.horizontal_ut(), u.horizontal_ut)),
-                (
-                    "inclination",
-                    deg_text(f.inclination_rad(), u.inclination_rad),
-                ),
-                (
-                    "declination",
-                    declination_text(f.declination_rad(), u.declination_rad),
-                ),
-            ] {
-                ui.label(name);
+            for (name, value) in rows {
+                ui.label(*name);
                 ui.label(egui::RichText::new(value).monospace());
                 ui.end_row();
             }
         });
+}
+
+/// The model's values at the place, with the model's stated uncertainty (1σ).
+fn field_ui(ui: &mut egui::Ui, local: &LocalField) {
+    let f = &local.field;
+    let u = &f.uncertainty;
+    values_grid(
+        ui,
+        "local_field_values",
+        &[
+            ("total field", ut_text(f.total_ut(), u.total_ut)),
+            ("horizontal", ut_text(f.horizontal_ut(), u.horizontal_ut)),
+            (
+                "inclination",
+                deg_text(f.inclination_rad(), u.inclination_rad),
+            ),
+            (
+                "declination",
+                declination_text(f.declination_rad(), u.declination_rad),
+            ),
+        ],
+    );
     ui.add(egui::Label::new(egui::RichText::new(local.source_text()).weak()).wrap())
         .on_hover_text(format!(
             "{}: ± is the model's stated uncertainty (one standard deviation, its technical \

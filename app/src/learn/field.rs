@@ -7,7 +7,7 @@
 use imulab_core::geomag::{self, Location};
 
 use crate::field::LocalField;
-use crate::field::panel::{declination_text, deg_text, ut_text};
+use crate::field::panel::{declination_text, deg_text, ut_text, values_grid};
 
 /// Heading of the lesson.
 pub const LESSON_HEADING: &str = "The Earth's field where you are";
@@ -88,30 +88,25 @@ impl FieldTab {
         let f = &shown.field;
         let u = &f.uncertainty;
         ui.label(egui::RichText::new(format!("{name}: {}", shown.source_text())).weak());
-        egui::Grid::new("learn_field_values")
-            .num_columns(2)
-            .spacing([12.0, 2.0])
-            .show(ui, |ui| {
-                for (label, text) in [
-                    ("north", ut_text(f.north_ut(), u.north_ut)),
-                    ("east", ut_text(f.east_ut(), u.east_ut)),
-                    ("down", ut_text(f.down_ut(), u.down_ut)),
-                    ("horizontal H", ut_text(f.horizontal_ut(), u.horizontal_ut)),
-                    ("total |B|", ut_text(f.total_ut(), u.total_ut)),
-                    (
-                        "inclination I",
-                        deg_text(f.inclination_rad(), u.inclination_rad),
-                    ),
-                    (
-                        "declination D",
-                        declination_text(f.declination_rad(), u.declination_rad),
-                    ),
-                ] {
-                    ui.label(label);
-                    ui.label(egui::RichText::new(text).monospace());
-                    ui.end_row();
-                }
-            });
+        values_grid(
+            ui,
+            "learn_field_values",
+            &[
+                ("north", ut_text(f.north_ut(), u.north_ut)),
+                ("east", ut_text(f.east_ut(), u.east_ut)),
+                ("down", ut_text(f.down_ut(), u.down_ut)),
+                ("horizontal H", ut_text(f.horizontal_ut(), u.horizontal_ut)),
+                ("total |B|", ut_text(f.total_ut(), u.total_ut)),
+                (
+                    "inclination I",
+                    deg_text(f.inclination_rad(), u.inclination_rad),
+                ),
+                (
+                    "declination D",
+                    declination_text(f.declination_rad(), u.declination_rad),
+                ),
+            ],
+        );
         ui.add_space(6.0);
         for text in [
             "The field is a vector B = (north, east, down) in the local NED frame. Its \
