@@ -172,6 +172,8 @@ impl ImulabApp {
                 };
                 self.panel_rects
                     .push(("calibrate", ui.available_rect_before_wrap()));
+                self.calibrate
+                    .set_local_field(self.settings.field.local_field().ok());
                 let mut ctx = crate::calibrate::CalibrateContext {
                     recording,
                     playback_time_secs: time_secs,
@@ -184,6 +186,8 @@ impl ImulabApp {
             Mode::Learn => {
                 self.panel_rects
                     .push(("learn", ui.available_rect_before_wrap()));
+                self.learn
+                    .set_local_field(self.settings.field.local_field().ok());
                 let mut ctx = crate::learn::LearnContext {
                     recorded_earth_from_body: self
                         .recording
@@ -460,13 +464,15 @@ impl ImulabApp {
     }
 
     /// The orientation readouts, of the live stream while live.
-    fn readouts(&self, ui: &mut egui::Ui) {
+    /// The local field (which north the heading is from) and the orientation readouts.
+    fn readouts(&mut self, ui: &mut egui::Ui) {
+        crate::field::panel::ui(ui, &mut self.settings.field, &mut self.field_panel);
         let input = if let Some(live) = &self.live {
             live.readout_input()
         } else {
             self.recording_readouts()
         };
-        panels::readouts::ui(ui, &input);
+        panels::readouts::ui_with_heading(ui, &input, &self.settings.field.heading());
     }
 
     /// The magnetometer cloud of the live stream or the recording.
