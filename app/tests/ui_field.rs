@@ -27,6 +27,9 @@ fn harness() -> Harness<'static, ImulabApp> {
         .bridge()
         .send(Command::SetPlaying { playing: false });
     h.run_steps(2);
+    // The section starts closed.
+    h.get_by_label(imulab_app::field::SECTION_HEADING).click();
+    h.run_steps(2);
     h
 }
 

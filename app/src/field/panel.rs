@@ -91,8 +91,10 @@ pub fn ui(ui: &mut egui::Ui, settings: &mut FieldSettings, state: &mut FieldPane
             Err(message) => state.locate_error = Some(message),
         }
     }
+    // Closed at first: open, its inputs would push the orientation readouts below a laptop
+    // screen's fold.
     egui::CollapsingHeader::new(egui::RichText::new(SECTION_HEADING).strong())
-        .default_open(true)
+        .default_open(false)
         .show(ui, |ui| {
             let today = super::today_text();
             egui::Grid::new("local_field_inputs")
