@@ -6,35 +6,21 @@
 use imulab_core::calibration::imu::{ImuCalibError, ImuCalibOptions, calibrate_imu};
 use imulab_core::formats::ImuSample;
 use imulab_core::sim::grades::grade;
-use imulab_core::sim::{MotionConfig, RestPeriod, SimConfig, SimOutput, simulate};
+use imulab_core::sim::{GuidedSession, SimConfig, SimOutput, simulate};
 use nalgebra::{Matrix3, Vector3};
 
 /// A guided session: `rest_secs` still at the start, then `poses` × (a hand turn of 2.5 s, a
 /// still attitude of 4.5 s), 100 Hz.
 fn session(seed: u64, poses: usize, rest_secs: f64) -> (SimOutput, SimConfig) {
-    let mut rests = vec![RestPeriod {
-        start_secs: 0.0,
-        duration_secs: rest_secs,
-    }];
-    let mut t = rest_secs;
-    for _ in 0..poses {
-        t += 2.5;
-        rests.push(RestPeriod {
-            start_secs: t,
-            duration_secs: 4.5,
-        });
-        t += 4.5;
-    }
-    let base = SimConfig {
-        duration_secs: t,
-        seed,
-        motion: MotionConfig {
-            amplitude_rad_per_s: 1.6,
-            rest_periods: rests,
-            ..MotionConfig::default()
-        },
-        ..SimConfig::default()
+    let guided = GuidedSession {
+        poses,
+        initial_rest_secs: rest_secs,
+        ..GuidedSession::default()
     };
+    let base = guided.config(SimConfig {
+        seed,
+        ..SimConfig::default()
+    });
     let config = grade("mpu6050").expect("a known grade").apply(base);
     (simulate(&config).expect("valid config"), config)
 }

@@ -23,6 +23,7 @@
 
 mod config;
 pub mod grades;
+mod guided;
 mod motion;
 mod prng;
 pub mod workload;
@@ -30,6 +31,7 @@ pub mod workload;
 pub use config::{
     LinearAccelEpisode, MagDisturbance, MotionConfig, RestPeriod, SimConfig, demo_config,
 };
+pub use guided::GuidedSession;
 pub use prng::Prng;
 
 use crate::formats::ImuSample;

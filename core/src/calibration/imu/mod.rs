@@ -22,6 +22,7 @@
 //! The matrices are reported as their products `accel_matrix = T_a·K_a` and
 //! `gyro_matrix = T_g·K_g`, with standard deviations from the fits' covariance.
 
+pub mod export;
 mod lm;
 
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
@@ -124,6 +125,8 @@ pub enum ImuCalibError {
 /// A still interval: sample indices `start..end`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct StillInterval {
+    /// The recording it is in (0 for a single recording).
+    pub recording: usize,
     /// First sample.
     pub start: usize,
     /// One past the last sample.
@@ -151,6 +154,9 @@ pub struct ImuCalibration {
     pub accel_matrix: Matrix3<f64>,
     /// Standard deviations of the accelerometer scale factors (dimensionless).
     pub accel_scale_sigma: Vector3<f64>,
+    /// Standard deviations of the accelerometer's non-orthogonality angles `α_yz, α_zy, α_zx`,
+    /// rad.
+    pub accel_misalignment_sigma_rad: [f64; 3],
     /// The still intervals used.
     pub still_intervals: Vec<StillInterval>,
     /// Angle turned about each calibrated body axis over the session, rad (what observes the
@@ -161,10 +167,60 @@ pub struct ImuCalibration {
     /// RMS angle between each still interval's measured gravity direction and the one the
     /// calibrated gyro predicts from the interval before, rad.
     pub gyro_rms_residual_rad: f64,
+    /// The sensors' noise, from the still intervals.
+    pub noise: NoiseEstimate,
+}
+
+/// The sensors' noise as the still intervals show it (what Kalibr's `imu.yaml` asks for).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NoiseEstimate {
+    /// Gyro white-noise density, rad/s/√Hz.
+    pub gyro_noise_density_rad_per_s_sqrt_hz: f64,
+    /// Accelerometer white-noise density, m/s²/√Hz.
+    pub accel_noise_density_m_per_s2_sqrt_hz: f64,
+    /// Gyro bias random walk, rad/s/√s (rad/s²/√Hz), from the drift of the still intervals'
+    /// mean rates; NaN with fewer than two still intervals in a recording.
+    pub gyro_bias_walk_rad_per_s_sqrt_s: f64,
+    /// The first recording's median sample rate, Hz.
+    pub rate_hz: f64,
 }
 
 impl ImuCalibration {
+    /// What is applied to the readings: the biases and matrices.
+    #[must_use]
+    pub fn correction(&self) -> ImuCorrection {
+        ImuCorrection {
+            gyro_bias_rad_per_s: self.gyro_bias_rad_per_s,
+            gyro_matrix: self.gyro_matrix,
+            accel_bias_m_per_s2: self.accel_bias_m_per_s2,
+            accel_matrix: self.accel_matrix,
+        }
+    }
+
     /// A sample with both inertial readings calibrated (the magnetometer as it was).
+    #[must_use]
+    pub fn apply(&self, s: &ImuSample) -> ImuSample {
+        self.correction().apply(s)
+    }
+}
+
+/// The part of an [`ImuCalibration`] applied to readings, as an exported calibration file
+/// carries it ([`export::parse_json`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImuCorrection {
+    /// Gyroscope bias `b_g`, rad/s.
+    pub gyro_bias_rad_per_s: Vector3<f64>,
+    /// `T_g·K_g`.
+    pub gyro_matrix: Matrix3<f64>,
+    /// Accelerometer bias `b_a`, m/s².
+    pub accel_bias_m_per_s2: Vector3<f64>,
+    /// `T_a·K_a`.
+    pub accel_matrix: Matrix3<f64>,
+}
+
+impl ImuCorrection {
+    /// A sample with both inertial readings calibrated (the magnetometer as it was):
+    /// `ω_cal = T_g·K_g·(ω_raw − b_g)`, `a_cal = T_a·K_a·(a_raw − b_a)`.
     #[must_use]
     pub fn apply(&self, s: &ImuSample) -> ImuSample {
         ImuSample {
@@ -246,7 +302,11 @@ pub fn still_intervals(
         }
         let (s, e) = (start + half, k.saturating_sub(half));
         if e > s && e - s >= min_len {
-            out.push(StillInterval { start: s, end: e });
+            out.push(StillInterval {
+                recording: 0,
+                start: s,
+                end: e,
+            });
         }
     }
     Ok(out)
@@ -259,24 +319,48 @@ pub fn calibrate_imu(
     samples: &[ImuSample],
     options: &ImuCalibOptions,
 ) -> Result<ImuCalibration, ImuCalibError> {
-    if !samples.iter().any(|s| s.gyro_rad_per_s.is_some()) {
+    calibrate_imu_recordings(&[samples], options)
+}
+
+/// Calibrate gyroscope and accelerometer from one or several guided sessions of the same IMU,
+/// each as [`calibrate_imu`] takes it. One fit over all of them: the accelerometer over every
+/// still attitude, the gyro over every turn between two still attitudes of the same recording
+/// (nothing is known of the turn between two recordings). Still intervals are numbered by
+/// recording ([`StillInterval::recording`]).
+pub fn calibrate_imu_recordings(
+    recordings: &[&[ImuSample]],
+    options: &ImuCalibOptions,
+) -> Result<ImuCalibration, ImuCalibError> {
+    if !recordings
+        .iter()
+        .flat_map(|r| r.iter())
+        .any(|s| s.gyro_rad_per_s.is_some())
+    {
         return Err(ImuCalibError::MissingSensor {
             sensor: "gyroscope",
         });
     }
-    let intervals = still_intervals(samples, options)?;
+    let mut intervals = Vec::new();
+    for (index, samples) in recordings.iter().enumerate() {
+        intervals.extend(
+            still_intervals(samples, options)?
+                .into_iter()
+                .map(|iv| StillInterval {
+                    recording: index,
+                    ..iv
+                }),
+        );
+    }
     if intervals.len() < options.min_poses {
         return Err(ImuCalibError::TooFewPoses {
             found: intervals.len(),
             needed: options.min_poses,
         });
     }
+    let part = |iv: &StillInterval| &recordings[iv.recording][iv.start..iv.end];
+    let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
     let mean = |iv: &StillInterval, read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| {
-        let v: Vec<Vector3<f64>> = samples[iv.start..iv.end]
-            .iter()
-            .filter_map(read)
-            .filter(|v| v.iter().all(|x| x.is_finite()))
-            .collect();
+        let v: Vec<Vector3<f64>> = part(iv).iter().filter_map(read).filter(finite).collect();
         (!v.is_empty()).then(|| v.iter().sum::<Vector3<f64>>() / v.len() as f64)
     };
     let accel_means: Vec<Vector3<f64>> = intervals
@@ -327,9 +411,9 @@ pub fn calibrate_imu(
     // The gyro bias: the mean rate while still.
     let rest: Vec<Vector3<f64>> = intervals
         .iter()
-        .flat_map(|iv| samples[iv.start..iv.end].iter())
+        .flat_map(|iv| part(iv).iter())
         .filter_map(|s| s.gyro_rad_per_s)
-        .filter(|w| w.iter().all(|x| x.is_finite()))
+        .filter(finite)
         .collect();
     if rest.len() < 2 {
         return Err(ImuCalibError::MissingSensor {
@@ -356,17 +440,29 @@ pub fn calibrate_imu(
         .iter()
         .map(|iv| mean(iv, &|s| s.gyro_rad_per_s).unwrap_or(gyro_bias))
         .collect();
-    let segments: Vec<(usize, usize)> = intervals
-        .windows(2)
-        .map(|w| (w[0].end.saturating_sub(1), w[1].start))
+    // (recording, from sample, to sample, index of the interval before the turn)
+    let segments: Vec<(usize, usize, usize, usize)> = (1..intervals.len())
+        .filter(|&k| intervals[k].recording == intervals[k - 1].recording)
+        .map(|k| {
+            let (a, b) = (&intervals[k - 1], &intervals[k]);
+            (a.recording, a.end.saturating_sub(1), b.start, k - 1)
+        })
         .collect();
-    let segment_bias: Vec<(Vector3<f64>, Vector3<f64>)> =
-        interval_bias.windows(2).map(|b| (b[0], b[1])).collect();
+    let segment_steps = |m: &Matrix3<f64>, &(rec, from, to, k): &(usize, usize, usize, usize)| {
+        let samples: &[ImuSample] = recordings[rec];
+        let bias = (interval_bias[k], interval_bias[k + 1]);
+        steps(samples, from, to, m, bias).collect::<Vec<_>>()
+    };
     let gyro_residuals = |p: &DVector<f64>| {
         let m = gyro_model(p);
         let mut r = Vec::with_capacity(3 * segments.len());
-        for (k, &(from, to)) in segments.iter().enumerate() {
-            let turn = integrate(samples, from, to, &m, segment_bias[k]);
+        for seg in &segments {
+            let turn = segment_steps(&m, seg)
+                .into_iter()
+                .fold(UnitQuaternion::identity(), |q, (w, dt)| {
+                    q * UnitQuaternion::from_scaled_axis(w * dt)
+                });
+            let k = seg.3;
             let predicted = turn.inverse_transform_vector(&up[k]);
             let d = up[k + 1] - predicted;
             r.extend_from_slice(&[d.x, d.y, d.z]);
@@ -382,8 +478,8 @@ pub fn calibrate_imu(
 
     // What the turns observed: the angle turned about each calibrated axis.
     let mut turned = Vector3::zeros();
-    for (k, &(from, to)) in segments.iter().enumerate() {
-        for (w, dt) in steps(samples, from, to, &gyro_matrix, segment_bias[k]) {
+    for seg in &segments {
+        for (w, dt) in segment_steps(&gyro_matrix, seg) {
             turned += w.abs() * dt;
         }
     }
@@ -397,6 +493,7 @@ pub fn calibrate_imu(
             });
         }
     }
+    let noise = noise_estimate(recordings, &intervals, &interval_bias);
     let rms =
         |v: &DVector<f64>, per: usize| (v.norm_squared() / (v.len() / per).max(1) as f64).sqrt();
     Ok(ImuCalibration {
@@ -416,12 +513,85 @@ pub fn calibrate_imu(
         accel_bias_sigma_m_per_s2: Vector3::new(accel_sigma[6], accel_sigma[7], accel_sigma[8]),
         accel_matrix,
         accel_scale_sigma: Vector3::new(accel_sigma[3], accel_sigma[4], accel_sigma[5]),
+        accel_misalignment_sigma_rad: [accel_sigma[0], accel_sigma[1], accel_sigma[2]],
         still_intervals: intervals,
         turned_rad: turned,
         // |a_cal|²/g² = 1 − r, so 1 − |a_cal|/g ≈ r/2.
         accel_rms_residual: 0.5 * rms(&accel_fit.residuals, 1),
         gyro_rms_residual_rad: rms(&gyro_fit.residuals, 3),
+        noise,
     })
+}
+
+/// The white-noise densities from the spread of the readings about each still interval's
+/// mean, and the gyro bias's random walk from how the still intervals' mean rates wander.
+fn noise_estimate(
+    recordings: &[&[ImuSample]],
+    intervals: &[StillInterval],
+    interval_bias: &[Vector3<f64>],
+) -> NoiseEstimate {
+    let rates: Vec<f64> = recordings
+        .iter()
+        .map(|r| rate_hz(r).unwrap_or(f64::NAN))
+        .collect();
+    // Σ (x − mean)²·dt per axis over every still sample: N² = σ²·dt for white noise.
+    let density = |read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| {
+        let (mut sum, mut count) = (0.0, 0usize);
+        for iv in intervals {
+            let v: Vec<Vector3<f64>> = recordings[iv.recording][iv.start..iv.end]
+                .iter()
+                .filter_map(read)
+                .filter(|v| v.iter().all(|x| x.is_finite()))
+                .collect();
+            if v.len() < 2 {
+                continue;
+            }
+            let m = v.iter().sum::<Vector3<f64>>() / v.len() as f64;
+            let dt = 1.0 / rates[iv.recording];
+            sum += v.iter().map(|x| (x - m).norm_squared()).sum::<f64>() * dt * v.len() as f64
+                / (v.len() - 1) as f64;
+            count += 3 * v.len();
+        }
+        (count > 0)
+            .then(|| (sum / count as f64).sqrt())
+            .unwrap_or(f64::NAN)
+    };
+    let gyro = density(&|s| s.gyro_rad_per_s);
+    let accel = density(&|s| s.accel_m_per_s2);
+    // Consecutive intervals' mean rates differ by the walk over the time between them
+    // (variance walk²·Δt per axis) and by the means' own noise (N²/length each).
+    let (mut walk2, mut pairs) = (0.0, 0usize);
+    for k in 1..intervals.len() {
+        let (a, b) = (&intervals[k - 1], &intervals[k]);
+        if a.recording != b.recording {
+            continue;
+        }
+        let s = recordings[a.recording];
+        let centre = |iv: &StillInterval| {
+            0.5 * (s[iv.start].time_secs + s[iv.end.saturating_sub(1)].time_secs)
+        };
+        let length = |iv: &StillInterval| {
+            (s[iv.end.saturating_sub(1)].time_secs - s[iv.start].time_secs).max(1e-9)
+        };
+        let dt = centre(b) - centre(a);
+        if !(dt.is_finite() && dt > 0.0) {
+            continue;
+        }
+        let d2 = (interval_bias[k] - interval_bias[k - 1]).norm_squared() / 3.0;
+        let own = gyro * gyro * (1.0 / length(a) + 1.0 / length(b));
+        walk2 += (d2 - own).max(0.0) / dt;
+        pairs += 1;
+    }
+    NoiseEstimate {
+        gyro_noise_density_rad_per_s_sqrt_hz: gyro,
+        accel_noise_density_m_per_s2_sqrt_hz: accel,
+        gyro_bias_walk_rad_per_s_sqrt_s: if pairs > 0 {
+            (walk2 / pairs as f64).sqrt()
+        } else {
+            f64::NAN
+        },
+        rate_hz: rates.first().copied().unwrap_or(f64::NAN),
+    }
 }
 
 /// `T_a·K_a` and `b_a` from `[α_yz, α_zy, α_zx, s_x, s_y, s_z, b_x, b_y, b_z]`.
@@ -435,20 +605,6 @@ fn accel_model(p: &DVector<f64>) -> (Matrix3<f64>, Vector3<f64>) {
 fn gyro_model(p: &DVector<f64>) -> Matrix3<f64> {
     let t = Matrix3::new(1.0, -p[0], p[1], p[2], 1.0, -p[3], -p[4], p[5], 1.0);
     t * Matrix3::from_diagonal(&Vector3::new(p[6], p[7], p[8]))
-}
-
-/// The body's turn from sample `from` to sample `to` (`body_from_from ← body_to`), the
-/// product of [`steps`].
-fn integrate(
-    samples: &[ImuSample],
-    from: usize,
-    to: usize,
-    matrix: &Matrix3<f64>,
-    bias: (Vector3<f64>, Vector3<f64>),
-) -> UnitQuaternion<f64> {
-    steps(samples, from, to, matrix, bias).fold(UnitQuaternion::identity(), |q, (w, dt)| {
-        q * UnitQuaternion::from_scaled_axis(w * dt)
-    })
 }
 
 /// The calibrated rate and time step of each step from sample `from` to sample `to`: the mean
