@@ -7,7 +7,10 @@ use imulab_core::calibration::imu::{ImuCalibError, ImuCalibOptions, calibrate_im
 use imulab_core::formats::ImuSample;
 use imulab_core::sim::grades::grade;
 use imulab_core::sim::{GuidedSession, SimConfig, SimOutput, simulate};
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
+
+#[path = "imu_cal_truth/mod.rs"]
+mod truth;
 
 /// A guided session: `rest_secs` still at the start, then `poses` × (a hand turn of 2.5 s, a
 /// still attitude of 4.5 s), 100 Hz.
@@ -25,11 +28,6 @@ fn session(seed: u64, poses: usize, rest_secs: f64) -> (SimOutput, SimConfig) {
     (simulate(&config).expect("valid config"), config)
 }
 
-/// The sensitivity matrix the simulator applies: `I + diag(scale) + cross`.
-fn sensitivity(scale: &Vector3<f64>, cross: &Matrix3<f64>) -> Matrix3<f64> {
-    Matrix3::identity() + Matrix3::from_diagonal(scale) + cross
-}
-
 #[test]
 fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
     for seed in [1, 2, 3] {
@@ -37,39 +35,6 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
         let (out, config) = session(seed, 16, 3.0);
         let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default())
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        let g = config.gravity_m_per_s2;
-
-        // The accelerometer: bias in the raw frame; the matrix up to a rotation (norms do not
-        // see one), so compared through `MᵀM`.
-        let s_a = sensitivity(&config.accel_scale_error, &config.accel_cross_axis);
-        let inv_a = s_a.try_inverse().expect("invertible");
-        let bias_err_mg = (cal.accel_bias_m_per_s2 - config.accel_bias_m_per_s2).amax() / g * 1e3;
-        let gram_est = cal.accel_matrix.transpose() * cal.accel_matrix;
-        let gram_true = inv_a.transpose() * inv_a;
-        let scale_err = (0..3)
-            .map(|i| (gram_est[(i, i)].sqrt() / gram_true[(i, i)].sqrt() - 1.0).abs())
-            .fold(0.0, f64::max);
-
-        // The gyro, in the calibrated accelerometer frame: truth `R·S_g⁻¹` with `R` the
-        // rotation between the body's axes and that frame, the rotation part of `M_a·S_a`
-        // (`U·Vᵀ` of its singular value decomposition; the rest is the accelerometer's own
-        // scale error, which the gyro does not share).
-        let svd = (cal.accel_matrix * s_a).svd(true, true);
-        let rotation = svd.u.expect("U") * svd.v_t.expect("Vᵀ");
-        let s_g = sensitivity(&config.gyro_scale_error, &config.gyro_cross_axis);
-        let truth_g = rotation * s_g.try_inverse().expect("invertible");
-        let gyro_scale_err = (0..3)
-            .map(|i| (cal.gyro_matrix[(i, i)] / truth_g[(i, i)] - 1.0).abs())
-            .fold(0.0, f64::max);
-        let misalign_err_deg = (0..3)
-            .flat_map(|i| (0..3).filter(move |&j| j != i).map(move |j| (i, j)))
-            .map(|(i, j)| {
-                (cal.gyro_matrix[(i, j)] / cal.gyro_matrix[(j, j)]
-                    - truth_g[(i, j)] / truth_g[(j, j)])
-                    .abs()
-                    .to_degrees()
-            })
-            .fold(0.0, f64::max);
         // The bias wanders (the part's bias instability): the truth is its mean over the
         // still samples, which is what a constant bias can be.
         let still: Vec<usize> = cal
@@ -82,7 +47,14 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
             .map(|&k| out.truth.gyro_bias_series_rad_per_s[k])
             .sum::<Vector3<f64>>()
             / still.len() as f64;
-        let gyro_bias_err = (cal.gyro_bias_rad_per_s - true_bias).amax().to_degrees();
+        let e = truth::errors(&cal.correction(), &config, &true_bias);
+        let (bias_err_mg, scale_err, gyro_scale_err, misalign_err_deg, gyro_bias_err) = (
+            e.accel_bias_mg,
+            e.accel_scale,
+            e.gyro_scale,
+            e.misalignment_deg,
+            e.gyro_bias_deg_per_s,
+        );
         println!(
             "seed {seed}: {} attitudes; accel bias {bias_err_mg:.3} mg, scale {:.4} %; gyro \
              scale {:.4} % (σ {:.4} %), misalignment {misalign_err_deg:.4}°, bias \

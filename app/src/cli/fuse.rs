@@ -24,6 +24,8 @@ use imulab_core::formats::write::{
     ORIENTATION_HEADER, push_orientation_row, write_orientation_csv,
 };
 use imulab_core::formats::{ImuSample, Recording, Sensors};
+use imulab_core::calibration::imu::ImuCorrection;
+use imulab_core::calibration::imu::export as imu_export;
 use imulab_core::geomag;
 use nalgebra::UnitQuaternion;
 
@@ -51,8 +53,18 @@ pub struct FuseArgs {
     pub location: Option<String>,
     /// `--date YYYY-MM-DD` for `--declination auto` (`None`: today, UTC).
     pub date: Option<String>,
+    /// `--imu-cal CAL.json`: an `imulab calibrate-imu` calibration applied to the gyroscope and
+    /// accelerometer before fusion.
+    pub imu_cal: Option<PathBuf>,
     /// The CSV file to write (`None` or `-`: standard output; `.gz`: gzip-compressed).
     pub out: Option<PathBuf>,
+}
+
+/// The IMU calibration of `--imu-cal`, read from `imulab calibrate-imu`'s JSON.
+fn imu_correction(path: &Path) -> Result<ImuCorrection, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("--imu-cal {}: {e}", path.display()))?;
+    imu_export::parse_json(&text).map_err(|e| format!("--imu-cal {}: {e}", path.display()))
 }
 
 /// Which sensors a filter reads, as words (`"gyro, accel, mag optional"`).
@@ -396,6 +408,9 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
     let name = args.filter.as_deref().unwrap_or(DEFAULT_FILTER);
     let spec = filter::filter_spec(name).map_err(|e| e.to_string())?;
     let declination = declination(args)?;
+    let imu_cal = args.imu_cal.as_deref().map(imu_correction).transpose()?;
+    // Every sample as the filter gets it: calibrated when a calibration is given.
+    let calibrated = |s: &ImuSample| imu_cal.as_ref().map_or(*s, |c| c.apply(s));
     if same_file(file, args.out.as_deref()) {
         return Err(format!(
             "{}: --out is the recording itself; write the orientations to another file",
@@ -459,7 +474,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         let mut samples = filter::CompactRecording::new();
         let recording = source.for_each_chunk(|chunk| {
             for s in chunk {
-                samples.push(s);
+                samples.push(&calibrated(s));
             }
             Ok(())
         })?;
@@ -488,7 +503,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         let recording = source.for_each_chunk(|chunk| {
             clock.lap("read");
             for s in chunk {
-                let q = run.update(&mut *f, s);
+                let q = run.update(&mut *f, &calibrated(s));
                 out.row(s.time_secs, &to_output(q))?;
             }
             count += chunk.len();
@@ -522,6 +537,12 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         stats.rejected_mag
     );
     eprintln!("{summary}");
+    if let Some(path) = &args.imu_cal {
+        eprintln!(
+            "gyroscope and accelerometer calibrated with {} before fusion",
+            path.display()
+        );
+    }
     note_read_warnings(file, &recording);
     clock.report();
     Ok(())

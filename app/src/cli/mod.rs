@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand};
 // pipeline) and `stream` (a recording read a chunk at a time), never each other's code
 // (tests/tests/architecture.rs checks it).
 pub mod calibrate;
+pub mod calibrate_imu;
 mod common;
 pub mod convert;
 pub mod field;
@@ -115,6 +116,29 @@ pub enum CliCommand {
         #[arg(long, value_name = "FILE", requires = "export")]
         out: Option<PathBuf>,
     },
+    /// Calibrate the gyroscope and accelerometer from one or several guided sessions of the
+    /// same IMU (start 2 s still, then hold it still in 9 or more attitudes, turning it by hand
+    /// about every axis between them): w_cal = T_g·K_g·(w_raw − b_g),
+    /// a_cal = T_a·K_a·(a_raw − b_a). Prints a summary (bias, scale, misalignment with their
+    /// standard deviations, the angle turned about each axis), the JSON object with --json, or
+    /// an export with --export. Too few still attitudes or an axis not turned is an error
+    /// with the reason.
+    CalibrateImu {
+        /// The recordings (any supported format, optionally gzip-compressed).
+        #[arg(required = true, num_args = 1..)]
+        files: Vec<PathBuf>,
+        /// Print one JSON object (gyro_bias_rad_per_s, gyro_matrix, accel_bias_g,
+        /// accel_matrix, their standard deviations, the model) instead of the summary.
+        #[arg(long)]
+        json: bool,
+        /// Export format: json, c-header or kalibr (Kalibr's imu.yaml). Written to --out, or to
+        /// stdout.
+        #[arg(long, value_name = "FORMAT")]
+        export: Option<String>,
+        /// The export's output file (`-` for stdout).
+        #[arg(long, value_name = "FILE", requires = "export")]
+        out: Option<PathBuf>,
+    },
     /// List the serial ports (path and, for USB, VID:PID, product and manufacturer).
     Ports {
         /// Print a JSON array of {"path", "description"} instead.
@@ -205,6 +229,10 @@ pub enum CliCommand {
         /// When the recording was made, for --declination auto (default: today, UTC).
         #[arg(long, value_name = "YYYY-MM-DD")]
         date: Option<String>,
+        /// Apply an IMU calibration to the gyroscope and accelerometer before fusion: the JSON
+        /// of imulab calibrate-imu --json (or --export json).
+        #[arg(long, value_name = "CAL.json")]
+        imu_cal: Option<PathBuf>,
         /// Output CSV file (default or `-`: standard output; gzip if it ends in .gz).
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
@@ -242,6 +270,14 @@ pub enum CliCommand {
         /// decimal that round-trips exactly.
         #[arg(long)]
         digits: Option<usize>,
+        /// A guided IMU calibration session instead of the demo's motion: 3 s still, then
+        /// POSES times a 2.5 s hand turn and a 4.5 s still attitude (for calibrate-imu).
+        #[arg(long, value_name = "POSES")]
+        guided_imu: Option<usize>,
+        /// A sensor grade's errors drawn with the seed instead of the demo's (mpu6050,
+        /// mpu9250, icm20948, lsm9ds1, bmi270, bno055, industrial).
+        #[arg(long, value_name = "NAME")]
+        grade: Option<String>,
         /// Output file (`-` for standard output, uncompressed).
         #[arg(long)]
         out: PathBuf,
@@ -359,6 +395,17 @@ pub fn run(command: CliCommand) -> ExitCode {
             export,
             out,
         }),
+        CliCommand::CalibrateImu {
+            files,
+            json,
+            export,
+            out,
+        } => calibrate_imu::run(&calibrate_imu::CalibrateImuArgs {
+            files,
+            json,
+            export,
+            out,
+        }),
         CliCommand::Field {
             location,
             date,
@@ -373,12 +420,16 @@ pub fn run(command: CliCommand) -> ExitCode {
             seed,
             rate_hz,
             digits,
+            guided_imu,
+            grade,
             out,
         } => simulate::run(&simulate::SimulateArgs {
             seconds,
             seed,
             rate_hz,
             digits,
+            guided_imu,
+            grade,
             out,
         }),
         CliCommand::Fuse {
@@ -391,6 +442,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             declination,
             location,
             date,
+            imu_cal,
             out,
         } => fuse::run(&fuse::FuseArgs {
             file,
@@ -402,6 +454,7 @@ pub fn run(command: CliCommand) -> ExitCode {
             declination,
             location,
             date,
+            imu_cal,
             out,
         }),
         CliCommand::Soak {

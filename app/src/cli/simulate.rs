@@ -15,26 +15,20 @@ pub struct SimulateArgs {
     pub rate_hz: Option<f64>,
     /// Significant digits of the sensor values (1-17; `None`: the shortest exact decimal).
     pub digits: Option<usize>,
+    /// A guided IMU calibration session with this many still attitudes
+    /// ([`imulab_core::sim::GuidedSession`]) instead of the demo's motion.
+    pub guided_imu: Option<usize>,
+    /// A sensor grade's errors ([`imulab_core::sim::grades`]) instead of the demo's.
+    pub grade: Option<String>,
     /// Output file (`-`: standard output, uncompressed; `.gz`: gzip-compressed).
     pub out: PathBuf,
 }
 
-/// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
-/// earth field with the known hard-iron offset and soft-iron matrix) with the given length,
-/// seed and rate, written as x-io CSV.
-pub fn run(args: &SimulateArgs) -> Result<(), String> {
-    use imulab_core::formats::write;
-    let out = args.out.as_path();
-    let mut config = imulab_core::sim::demo_config();
-    if let Some(seconds) = args.seconds {
-        config.duration_secs = seconds;
-    }
-    if let Some(seed) = args.seed {
-        config.seed = seed;
-    }
-    if let Some(rate_hz) = args.rate_hz {
-        config.rate_hz = rate_hz;
-    }
+/// The configuration `imulab simulate` runs: the demo's, with the length, seed and rate asked
+/// for, then the guided session's motion and the grade's errors (drawn with the seed).
+pub fn config(args: &SimulateArgs) -> Result<imulab_core::sim::SimConfig, String> {
+    use imulab_core::sim::{GuidedSession, grades};
+    let config = config(args)?;
     let digits = args.digits;
     if digits.is_some_and(|d| !(1..=17).contains(&d)) {
         return Err(format!(

@@ -1,0 +1,211 @@
+//! `imulab calibrate-imu`: the gyroscope and accelerometer calibration of one or several
+//! guided sessions of the same IMU (the multi-position method of
+//! [`imulab_core::calibration::imu`]), printed as a summary, as imulab's JSON, or exported
+//! (JSON, C header, Kalibr's `imu.yaml`).
+//!
+//! Models: `ω_cal = T_g·K_g·(ω_raw − b_g)`, `a_cal = T_a·K_a·(a_raw − b_a)`; docs in
+//! docs/imu_calibration.md. A session with too few still attitudes, or not turned about an
+//! axis, is refused with the reason.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use imulab_core::calibration::imu::export::{self, ImuExportFormat};
+use imulab_core::calibration::imu::{ImuCalibOptions, ImuCalibration, calibrate_imu_recordings};
+use imulab_core::formats::Recording;
+
+use super::common::{note_read_warnings, write_stdout};
+
+/// What `imulab calibrate-imu` was asked to do.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CalibrateImuArgs {
+    /// The recordings (all of the same IMU).
+    pub files: Vec<PathBuf>,
+    /// Print imulab's JSON instead of the summary.
+    pub json: bool,
+    /// Export format name (see [`ImuExportFormat::name`]).
+    pub export: Option<String>,
+    /// Where the export goes (default or `-`: standard output).
+    pub out: Option<PathBuf>,
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// The plain-text summary: biases, scales and misalignments with their standard deviations,
+/// the angle turned about each axis and the least-turned one.
+pub fn summary(cal: &ImuCalibration, recordings: usize, options: &ImuCalibOptions) -> String {
+    let mut s = String::new();
+    let g = imulab_core::STANDARD_GRAVITY_M_PER_S2;
+    let _ = writeln!(
+        s,
+        "IMU calibration from {recordings} recording(s), {} still poses",
+        cal.still_intervals.len()
+    );
+    let _ = writeln!(
+        s,
+        "model: gyro w_cal = T_g*K_g*(w_raw - b_g); accel a_cal = T_a*K_a*(a_raw - b_a)"
+    );
+    let _ = writeln!(s, "gyroscope");
+    let b = cal.gyro_bias_rad_per_s.map(f64::to_degrees);
+    let bs = cal.gyro_bias_sigma_rad_per_s.map(f64::to_degrees);
+    for i in 0..3 {
+        let _ = writeln!(
+            s,
+            "  {} bias {:+.4} °/s (σ {:.4}), scale {:.5} (σ {:.3} %)",
+            AXES[i],
+            b[i],
+            bs[i],
+            cal.gyro_matrix[(i, i)],
+            cal.gyro_scale_sigma[i] * 100.0
+        );
+    }
+    // T_g's entries below the diagonal and above it, with the σ of the angle each is.
+    let gs = &cal.gyro_misalignment_sigma_rad;
+    let gyro_angles = [
+        ((0, 1), gs[0]),
+        ((0, 2), gs[1]),
+        ((1, 0), gs[2]),
+        ((1, 2), gs[3]),
+        ((2, 0), gs[4]),
+        ((2, 1), gs[5]),
+    ];
+    let _ = write!(s, "  misalignment (T_g off-diagonal, °):");
+    for ((i, j), sigma) in gyro_angles {
+        let angle = (cal.gyro_matrix[(i, j)] / cal.gyro_matrix[(j, j)]).to_degrees();
+        let _ = write!(
+            s,
+            " {}{} {angle:+.3} (σ {:.3})",
+            AXES[i],
+            AXES[j],
+            sigma.to_degrees()
+        );
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(s, "accelerometer");
+    for i in 0..3 {
+        let _ = writeln!(
+            s,
+            "  {} bias {:+.3} mg (σ {:.3}), scale {:.5} (σ {:.3} %)",
+            AXES[i],
+            cal.accel_bias_m_per_s2[i] / g * 1e3,
+            cal.accel_bias_sigma_m_per_s2[i] / g * 1e3,
+            cal.accel_matrix[(i, i)],
+            cal.accel_scale_sigma[i] * 100.0
+        );
+    }
+    let a = &cal.accel_misalignment_sigma_rad;
+    let _ = write!(s, "  non-orthogonality (T_a above the diagonal, °):");
+    for ((i, j), sigma) in [((0, 1), a[0]), ((0, 2), a[1]), ((1, 2), a[2])] {
+        let angle = (cal.accel_matrix[(i, j)] / cal.accel_matrix[(j, j)]).to_degrees();
+        let _ = write!(
+            s,
+            " {}{} {angle:+.3} (σ {:.3})",
+            AXES[i],
+            AXES[j],
+            sigma.to_degrees()
+        );
+    }
+    let _ = writeln!(s);
+    let turned = cal.turned_rad.map(f64::to_degrees);
+    let least = (0..3)
+        .min_by(|&i, &j| turned[i].total_cmp(&turned[j]))
+        .unwrap_or(0);
+    let needed = options.min_turn_rad.to_degrees();
+    let _ = writeln!(
+        s,
+        "turned about x {:.0}°, y {:.0}°, z {:.0}° (each needs at least {needed:.0}°)",
+        turned.x, turned.y, turned.z
+    );
+    // Below three times the minimum the axis's scale is the least certain.
+    let verdict = if turned[least] < 3.0 * needed {
+        "under-excited: turn about it more for a surer scale"
+    } else {
+        "every axis well turned"
+    };
+    let _ = writeln!(
+        s,
+        "least turned: {} ({:.0}°), {verdict}",
+        AXES[least], turned[least]
+    );
+    let _ = writeln!(
+        s,
+        "residuals: accel |a|/g {:.4} % RMS, gyro gravity direction {:.3}° RMS",
+        cal.accel_rms_residual * 100.0,
+        cal.gyro_rms_residual_rad.to_degrees()
+    );
+    let n = &cal.noise;
+    let _ = writeln!(
+        s,
+        "noise: gyro {:.4} °/s/√Hz, accel {:.0} µg/√Hz, gyro bias walk {:.2e} rad/s/√s",
+        n.gyro_noise_density_rad_per_s_sqrt_hz.to_degrees(),
+        n.accel_noise_density_m_per_s2_sqrt_hz / g * 1e6,
+        n.gyro_bias_walk_rad_per_s_sqrt_s
+    );
+    s
+}
+
+/// Run `imulab calibrate-imu`.
+pub fn run(args: &CalibrateImuArgs) -> Result<(), String> {
+    if args.files.is_empty() {
+        return Err("give at least one recording of a guided session".to_owned());
+    }
+    let format = args
+        .export
+        .as_deref()
+        .map(|name| {
+            ImuExportFormat::from_name(name).ok_or_else(|| {
+                format!(
+                    "unknown --export {name:?}: use one of {}",
+                    ImuExportFormat::ALL.map(ImuExportFormat::name).join(", ")
+                )
+            })
+        })
+        .transpose()?;
+    if args.out.is_some() && format.is_none() {
+        return Err("--out needs --export FORMAT".to_owned());
+    }
+    let export_to_stdout = format.is_some() && args.out.as_deref().is_none_or(|p| p == "-");
+    if export_to_stdout && args.json {
+        return Err("--json and --export both write to stdout: give --out FILE".to_owned());
+    }
+    let recordings: Vec<(&Path, Recording)> = args
+        .files
+        .iter()
+        .map(|path| {
+            crate::platform::read_and_parse(path, |_| {})
+                .map(|r| (path.as_path(), r))
+                .map_err(|e| format!("{}: {e}", path.display()))
+        })
+        .collect::<Result<_, _>>()?;
+    let options = ImuCalibOptions::default();
+    let slices: Vec<&[imulab_core::formats::ImuSample]> =
+        recordings.iter().map(|(_, r)| r.samples.as_slice()).collect();
+    let names: Vec<String> = args.files.iter().map(|p| p.display().to_string()).collect();
+    let cal = calibrate_imu_recordings(&slices, &options)
+        .map_err(|e| format!("{}: {e}", names.join(", ")))?;
+    if let Some(format) = format {
+        let text = export::export(&cal, format);
+        match args.out.as_deref().filter(|p| *p != "-") {
+            None => write_stdout(text.trim_end())?,
+            Some(out) => {
+                std::fs::write(out, text.as_bytes())
+                    .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+                eprintln!(
+                    "wrote the {} export to {} ({} bytes)",
+                    format.name(),
+                    out.display(),
+                    text.len()
+                );
+            }
+        }
+    }
+    if args.json {
+        write_stdout(export::json(&cal).trim_end())?;
+    } else if !export_to_stdout {
+        write_stdout(summary(&cal, recordings.len(), &options).trim_end())?;
+    }
+    for (path, recording) in &recordings {
+        note_read_warnings(path, recording);
+    }
+    Ok(())
+}
