@@ -106,28 +106,56 @@ fn a_simulated_guided_session_is_calibrated_to_its_truth_with_every_key() {
     for key in ["gyro_matrix", "accel_matrix"] {
         let rows = v[key].as_array().expect("rows");
         assert_eq!(rows.len(), 3);
-        assert!(rows.iter().all(|r| r.as_array().is_some_and(|r| r.len() == 3)));
+        assert!(
+            rows.iter()
+                .all(|r| r.as_array().is_some_and(|r| r.len() == 3))
+        );
     }
-    assert!(v["gyro_model"].as_str().is_some_and(|m| m.contains("T_g * K_g")));
-    assert!(v["accel_model"].as_str().is_some_and(|m| m.contains("T_a * K_a")));
+    assert!(
+        v["gyro_model"]
+            .as_str()
+            .is_some_and(|m| m.contains("T_g * K_g"))
+    );
+    assert!(
+        v["accel_model"]
+            .as_str()
+            .is_some_and(|m| m.contains("T_a * K_a"))
+    );
     assert_eq!(v["still_poses"], 17);
     assert_eq!(v["recordings"], 1);
     // The noise the grade has: 0.005 °/s/√Hz and 400 µg/√Hz, to a tenth.
-    let gyro_density = v["gyro_noise_density_rad_per_s_sqrt_hz"].as_f64().expect("f64");
-    assert!((gyro_density.to_degrees() / 0.005 - 1.0).abs() < 0.1, "{gyro_density}");
+    let gyro_density = v["gyro_noise_density_rad_per_s_sqrt_hz"]
+        .as_f64()
+        .expect("f64");
+    assert!(
+        (gyro_density.to_degrees() / 0.005 - 1.0).abs() < 0.1,
+        "{gyro_density}"
+    );
     let accel_density = v["accel_noise_density_g_sqrt_hz"].as_f64().expect("f64");
-    assert!((accel_density / 400e-6 - 1.0).abs() < 0.1, "{accel_density}");
+    assert!(
+        (accel_density / 400e-6 - 1.0).abs() < 0.1,
+        "{accel_density}"
+    );
 
     // The summary names what it found and the least turned axis.
     let text = ok(&calibrate(&[&file], &[]));
-    for part in ["17 still poses", "gyroscope", "accelerometer", "misalignment", "least turned:"] {
+    for part in [
+        "17 still poses",
+        "gyroscope",
+        "accelerometer",
+        "misalignment",
+        "least turned:",
+    ] {
         assert!(text.contains(part), "{part}: {text}");
     }
 
     // The exports: the JSON export is the --json object; the same bytes twice.
     let export = |format: &str, name: &str| {
         let out = temp_path(name);
-        ok(&calibrate(&[&file], &["--export", format, "--out", out.to_str().expect("path")]));
+        ok(&calibrate(
+            &[&file],
+            &["--export", format, "--out", out.to_str().expect("path")],
+        ));
         std::fs::read_to_string(out).expect("written")
     };
     assert_eq!(export("json", "cal.json"), json);
@@ -136,11 +164,16 @@ fn a_simulated_guided_session_is_calibrated_to_its_truth_with_every_key() {
     let cal = parse_json(&json).expect("reads");
     for (name, first) in [
         ("imulab_gyro_bias_rad_per_s[3]", cal.gyro_bias_rad_per_s.x),
-        ("imulab_accel_bias_g[3]", cal.accel_bias_m_per_s2.x / 9.806_65),
+        (
+            "imulab_accel_bias_g[3]",
+            cal.accel_bias_m_per_s2.x / 9.806_65,
+        ),
         ("imulab_gyro_matrix[3][3]", cal.gyro_matrix[(0, 0)]),
         ("imulab_accel_matrix[3][3]", cal.accel_matrix[(0, 0)]),
     ] {
-        let at = header.find(name).unwrap_or_else(|| panic!("{name}: {header}"));
+        let at = header
+            .find(name)
+            .unwrap_or_else(|| panic!("{name}: {header}"));
         let rest = &header[at..];
         let number: String = rest[rest.find("{ ").expect("{") + 2..]
             .trim_start_matches(['{', ' ', '\n'])
@@ -148,7 +181,10 @@ fn a_simulated_guided_session_is_calibrated_to_its_truth_with_every_key() {
             .take_while(|c| *c != 'f')
             .collect();
         let value: f64 = number.parse().expect("a float");
-        assert!((value - first).abs() <= 1e-6 * first.abs().max(1e-3), "{name} {value} {first}");
+        assert!(
+            (value - first).abs() <= 1e-6 * first.abs().max(1e-3),
+            "{name} {value} {first}"
+        );
     }
     let yaml = export("kalibr", "imu.yaml");
     assert_eq!(yaml, export("kalibr", "imu2.yaml"));
@@ -165,10 +201,15 @@ fn a_simulated_guided_session_is_calibrated_to_its_truth_with_every_key() {
         "gyroscope_random_walk",
         "update_rate",
     ] {
-        let value: f64 = keys[key].parse().unwrap_or_else(|_| panic!("{key}: {yaml}"));
+        let value: f64 = keys[key]
+            .parse()
+            .unwrap_or_else(|_| panic!("{key}: {yaml}"));
         assert!(value.is_finite() && value > 0.0, "{key} {value}");
-        // YAML 1.1 (PyYAML) reads a float only with a point and a signed exponent.
-        assert!(keys[key].contains('.') && keys[key].contains(['+', '-']), "{key}");
+        // YAML 1.1 (`PyYAML`) reads a float only with a point and a signed exponent.
+        assert!(
+            keys[key].contains('.') && keys[key].contains(['+', '-']),
+            "{key}"
+        );
     }
     assert_eq!(keys["rostopic"], "/imu0");
     assert!((keys["update_rate"].parse::<f64>().expect("f64") - 100.0).abs() < 1e-6);
@@ -219,7 +260,11 @@ fn turned_about_x_and_y(poses: usize) -> Vec<ImuSample> {
             let phase = since % (turn + hold) / turn;
             // 60° or −80° about x or y, alternately, with a smooth rate.
             let angle = if pose % 2 == 0 { 60f64 } else { -80f64 }.to_radians();
-            let axis = if pose % 4 < 2 { Vector3::x() } else { Vector3::y() };
+            let axis = if pose % 4 < 2 {
+                Vector3::x()
+            } else {
+                Vector3::y()
+            };
             axis * angle / turn * (1.0 - (std::f64::consts::TAU * phase).cos())
         } else {
             Vector3::zeros()
@@ -255,7 +300,10 @@ fn too_few_attitudes_and_an_axis_not_turned_are_refused_with_the_reason() {
     let out = calibrate(&[&file], &["--json"]);
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("about its z axis") && err.contains("turn it about z too"), "{err}");
+    assert!(
+        err.contains("about its z axis") && err.contains("turn it about z too"),
+        "{err}"
+    );
     assert!(out.stdout.is_empty());
 
     let out = calibrate(&[&few], &["--export", "yaml"]);

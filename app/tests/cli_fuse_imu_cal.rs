@@ -118,7 +118,10 @@ fn a_learnt_imu_calibration_makes_fusion_closer_to_the_truth() {
         "scale error {:?}; mean 6D error raw {raw:.3}°, calibrated {calibrated:.3}°",
         config.gyro_scale_error
     );
-    assert!(calibrated < 0.5 * raw, "raw {raw}°, calibrated {calibrated}°");
+    assert!(
+        calibrated < 0.5 * raw,
+        "raw {raw}°, calibrated {calibrated}°"
+    );
 
     // A file that is not a calibration is refused with the reason, nothing fused.
     let out = imulab()

@@ -178,8 +178,10 @@ pub fn run(args: &CalibrateImuArgs) -> Result<(), String> {
         })
         .collect::<Result<_, _>>()?;
     let options = ImuCalibOptions::default();
-    let slices: Vec<&[imulab_core::formats::ImuSample]> =
-        recordings.iter().map(|(_, r)| r.samples.as_slice()).collect();
+    let slices: Vec<&[imulab_core::formats::ImuSample]> = recordings
+        .iter()
+        .map(|(_, r)| r.samples.as_slice())
+        .collect();
     let names: Vec<String> = args.files.iter().map(|p| p.display().to_string()).collect();
     let cal = calibrate_imu_recordings(&slices, &options)
         .map_err(|e| format!("{}: {e}", names.join(", ")))?;

@@ -17,6 +17,8 @@ use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use imulab_core::calibration::imu::ImuCorrection;
+use imulab_core::calibration::imu::export as imu_export;
 use imulab_core::filter::{
     self, DEFAULT_FILTER, EarthFrame, FILTERS, FilterError, FilterSpec, SensorRemap,
 };
@@ -24,8 +26,6 @@ use imulab_core::formats::write::{
     ORIENTATION_HEADER, push_orientation_row, write_orientation_csv,
 };
 use imulab_core::formats::{ImuSample, Recording, Sensors};
-use imulab_core::calibration::imu::ImuCorrection;
-use imulab_core::calibration::imu::export as imu_export;
 use imulab_core::geomag;
 use nalgebra::UnitQuaternion;
 
@@ -62,8 +62,8 @@ pub struct FuseArgs {
 
 /// The IMU calibration of `--imu-cal`, read from `imulab calibrate-imu`'s JSON.
 fn imu_correction(path: &Path) -> Result<ImuCorrection, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("--imu-cal {}: {e}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("--imu-cal {}: {e}", path.display()))?;
     imu_export::parse_json(&text).map_err(|e| format!("--imu-cal {}: {e}", path.display()))
 }
 

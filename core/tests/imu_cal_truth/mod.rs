@@ -26,11 +26,7 @@ pub fn sensitivity(scale: &Vector3<f64>, cross: &Matrix3<f64>) -> Matrix3<f64> {
 }
 
 /// `cal` against the errors `config` simulated, the gyro bias against `true_gyro_bias`.
-pub fn errors(
-    cal: &ImuCorrection,
-    config: &SimConfig,
-    true_gyro_bias: &Vector3<f64>,
-) -> CalErrors {
+pub fn errors(cal: &ImuCorrection, config: &SimConfig, true_gyro_bias: &Vector3<f64>) -> CalErrors {
     let g = config.gravity_m_per_s2;
     // The accelerometer: bias in the raw frame; the matrix up to a rotation (norms do not see
     // one), so compared through `MᵀM`.
@@ -67,6 +63,8 @@ pub fn errors(
         accel_scale,
         gyro_scale,
         misalignment_deg,
-        gyro_bias_deg_per_s: (cal.gyro_bias_rad_per_s - true_gyro_bias).amax().to_degrees(),
+        gyro_bias_deg_per_s: (cal.gyro_bias_rad_per_s - true_gyro_bias)
+            .amax()
+            .to_degrees(),
     }
 }

@@ -305,7 +305,7 @@ pub fn c_header(cal: &ImuCalibration) -> String {
     s
 }
 
-/// A YAML float that YAML 1.1 readers (PyYAML, which Kalibr uses) read as a number: a
+/// A YAML float that YAML 1.1 readers (`PyYAML`, which Kalibr uses) read as a number: a
 /// mantissa with a point and a signed exponent; `.nan` when not finite.
 fn yaml_float(x: f64) -> String {
     if !x.is_finite() {
