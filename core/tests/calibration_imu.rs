@@ -147,3 +147,38 @@ fn too_few_attitudes_and_no_initial_rest_are_refused_with_the_reason() {
     ));
     assert!(calibrate_imu(&[], &ImuCalibOptions::default()).is_err());
 }
+
+#[test]
+fn the_json_export_reads_back_as_the_correction_and_every_export_is_stable() {
+    use imulab_core::calibration::imu::calibrate_imu_recordings;
+    use imulab_core::calibration::imu::export::{ImuExportFormat, export, parse_json};
+    let (out, _) = session(7, 12, 3.0);
+    let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default()).expect("calibrates");
+    let read = parse_json(&export(&cal, ImuExportFormat::Json)).expect("reads back");
+    let c = cal.correction();
+    assert!((read.gyro_matrix - c.gyro_matrix).amax() < 1e-15);
+    assert!((read.gyro_bias_rad_per_s - c.gyro_bias_rad_per_s).amax() < 1e-15);
+    assert!((read.accel_bias_m_per_s2 - c.accel_bias_m_per_s2).amax() < 1e-12);
+    assert!((read.accel_matrix - c.accel_matrix).amax() < 1e-15);
+    for format in ImuExportFormat::ALL {
+        assert_eq!(export(&cal, format), export(&cal, format), "{format:?}");
+        assert_eq!(ImuExportFormat::from_name(format.name()), Some(format));
+    }
+    // The same recording twice is one fit over both: twice the still attitudes, the same
+    // calibration to the fit's precision.
+    let twice =
+        calibrate_imu_recordings(&[&out.samples, &out.samples], &ImuCalibOptions::default())
+            .expect("calibrates");
+    assert_eq!(twice.still_intervals.len(), 2 * cal.still_intervals.len());
+    assert_eq!(twice.still_intervals.last().map(|iv| iv.recording), Some(1));
+    assert!((twice.gyro_matrix - cal.gyro_matrix).amax() < 1e-6);
+    assert!((twice.turned_rad - 2.0 * cal.turned_rad).amax() < 1e-6);
+    // Not a calibration: refused with the reason.
+    assert!(parse_json("{\"hard_iron\": [1, 2, 3]}").is_err());
+    let singular = export(&cal, ImuExportFormat::Json).replacen(
+        "\"gyro_matrix\": [",
+        "\"gyro_matrix\": [[0, 0, 0], [0, 0, 0], [0, 0, 0]], \"x\": [",
+        1,
+    );
+    assert!(parse_json(&singular).is_err());
+}
