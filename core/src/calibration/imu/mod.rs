@@ -552,9 +552,11 @@ fn noise_estimate(
                 / (v.len() - 1) as f64;
             count += 3 * v.len();
         }
-        (count > 0)
-            .then(|| (sum / count as f64).sqrt())
-            .unwrap_or(f64::NAN)
+        if count > 0 {
+            (sum / count as f64).sqrt()
+        } else {
+            f64::NAN
+        }
     };
     let gyro = density(&|s| s.gyro_rad_per_s);
     let accel = density(&|s| s.accel_m_per_s2);
