@@ -1,6 +1,7 @@
 //! `imulab calibrate-imu` end to end: guided sessions written by `imulab simulate
 //! --guided-imu` (an MPU-6050's errors), the calibration against the simulator's truth, the
-//! JSON's keys, the exports, several recordings in one fit, and the refusals.
+//! JSON's keys, the exports, several recordings in one fit, and the refusals; and `imulab fuse
+//! --imu-cal`, the calibration applied before fusion.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -10,7 +11,7 @@ use imulab_core::calibration::imu::export::parse_json;
 use imulab_core::formats::ImuSample;
 use imulab_core::formats::write::{CsvWriteOptions, xio_csv_string};
 use imulab_core::sim::SimConfig;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 #[path = "../../core/tests/imu_cal_truth/mod.rs"]
 mod truth;
@@ -34,26 +35,41 @@ fn ok(out: &Output) -> String {
     String::from_utf8(out.stdout.clone()).expect("UTF-8")
 }
 
-/// `imulab simulate --guided-imu POSES --grade mpu6050 --seed SEED` into `name`, and the
-/// configuration it simulated.
-fn guided(name: &str, poses: usize, seed: u64) -> (PathBuf, SimConfig) {
-    let path = temp_path(name);
-    ok(&imulab()
-        .args(["simulate", "--guided-imu", &poses.to_string()])
-        .args(["--grade", "mpu6050", "--seed", &seed.to_string(), "--out"])
-        .arg(&path)
-        .output()
-        .expect("runs"));
-    let args = SimulateArgs {
-        seconds: None,
+/// An MPU-6050 simulated with `seed` into `name`: a guided session of `poses` attitudes, or
+/// `seconds` of the demo's motion.
+fn mpu6050(name: &str, seed: u64, poses: Option<usize>, seconds: Option<f64>) -> SimulateArgs {
+    SimulateArgs {
+        seconds,
         seed: Some(seed),
         rate_hz: None,
         digits: None,
-        guided_imu: Some(poses),
+        guided_imu: poses,
         grade: Some("mpu6050".to_owned()),
-        out: path.clone(),
-    };
-    (path, config(&args).expect("valid"))
+        out: temp_path(name),
+    }
+}
+
+/// `imulab simulate` with `args`, and the configuration it simulated.
+fn simulated(args: &SimulateArgs) -> SimConfig {
+    let mut command = imulab();
+    command.args(["simulate", "--seed", &args.seed.expect("seed").to_string()]);
+    if let Some(grade) = &args.grade {
+        command.args(["--grade", grade]);
+    }
+    if let Some(poses) = args.guided_imu {
+        command.args(["--guided-imu", &poses.to_string()]);
+    }
+    if let Some(seconds) = args.seconds {
+        command.args(["--seconds", &seconds.to_string()]);
+    }
+    ok(&command.arg("--out").arg(&args.out).output().expect("runs"));
+    config(args).expect("valid")
+}
+
+/// A guided session of `poses` attitudes of the MPU-6050 drawn with `seed`.
+fn guided(name: &str, poses: usize, seed: u64) -> (PathBuf, SimConfig) {
+    let args = mpu6050(name, seed, Some(poses), None);
+    (args.out.clone(), simulated(&args))
 }
 
 fn calibrate(files: &[&Path], extra: &[&str]) -> Output {
@@ -309,4 +325,87 @@ fn too_few_attitudes_and_an_axis_not_turned_are_refused_with_the_reason() {
     let out = calibrate(&[&few], &["--export", "yaml"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("json, c-header, kalibr"));
+}
+
+/// The orientations `imulab fuse --no-mag` writes, with `extra` arguments.
+fn fuse(file: &Path, extra: &[&str]) -> Vec<UnitQuaternion<f64>> {
+    let csv = ok(&imulab()
+        .arg("fuse")
+        .arg(file)
+        .arg("--no-mag")
+        .args(extra)
+        .output()
+        .expect("runs"));
+    csv.lines()
+        .skip(1)
+        .map(|line| {
+            let v: Vec<f64> = line
+                .split(',')
+                .map(|x| x.parse().expect("number"))
+                .collect();
+            UnitQuaternion::from_quaternion(Quaternion::new(v[1], v[2], v[3], v[4]))
+        })
+        .collect()
+}
+
+/// Mean angle between the estimate and the truth, degrees, the heading a 6D filter cannot
+/// know taken from the first sample.
+fn mean_error_deg(est: &[UnitQuaternion<f64>], truth: &[UnitQuaternion<f64>]) -> f64 {
+    assert_eq!(est.len(), truth.len());
+    let offset = est[0] * truth[0].inverse();
+    let sum: f64 = est
+        .iter()
+        .zip(truth)
+        .map(|(e, t)| e.angle_to(&(offset * t)).to_degrees())
+        .sum();
+    sum / est.len() as f64
+}
+
+#[test]
+fn a_learnt_imu_calibration_makes_fusion_closer_to_the_truth() {
+    // The same part (its errors are drawn from the seed) in a guided session and in a
+    // minute of the demo's hand-held motion.
+    let session = mpu6050("fuse_session.csv", 5, Some(16), None);
+    let moving = mpu6050("moving.csv", 5, None, Some(60.0));
+    simulated(&session);
+    let config = simulated(&moving);
+    let cal = temp_path("fuse_cal.json");
+    ok(&imulab()
+        .arg("calibrate-imu")
+        .arg(&session.out)
+        .args(["--export", "json", "--out"])
+        .arg(&cal)
+        .output()
+        .expect("runs"));
+
+    let truth = imulab_core::sim::simulate(&config)
+        .expect("simulates")
+        .truth
+        .earth_from_body;
+    let raw = mean_error_deg(&fuse(&moving.out, &[]), &truth);
+    let calibrated = mean_error_deg(
+        &fuse(&moving.out, &["--imu-cal", cal.to_str().expect("path")]),
+        &truth,
+    );
+    println!(
+        "scale error {:?}; mean 6D error raw {raw:.3}°, calibrated {calibrated:.3}°",
+        config.gyro_scale_error
+    );
+    assert!(
+        calibrated < 0.5 * raw,
+        "raw {raw}°, calibrated {calibrated}°"
+    );
+
+    // A file that is not a calibration is refused with the reason, nothing fused.
+    let out = imulab()
+        .arg("fuse")
+        .arg(&moving.out)
+        .arg("--imu-cal")
+        .arg(&moving.out)
+        .output()
+        .expect("runs");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("not an imulab IMU calibration"), "{err}");
+    assert!(out.stdout.is_empty());
 }

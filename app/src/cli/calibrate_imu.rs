@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use imulab_core::calibration::imu::export::{self, ImuExportFormat};
 use imulab_core::calibration::imu::{ImuCalibOptions, ImuCalibration, calibrate_imu_recordings};
 use imulab_core::formats::Recording;
+use nalgebra::Matrix3;
 
 use super::common::{note_read_warnings, write_stdout};
 
@@ -69,18 +70,12 @@ pub fn summary(cal: &ImuCalibration, recordings: usize, options: &ImuCalibOption
         ((2, 0), gs[4]),
         ((2, 1), gs[5]),
     ];
-    let _ = write!(s, "  misalignment (T_g off-diagonal, °):");
-    for ((i, j), sigma) in gyro_angles {
-        let angle = (cal.gyro_matrix[(i, j)] / cal.gyro_matrix[(j, j)]).to_degrees();
-        let _ = write!(
-            s,
-            " {}{} {angle:+.3} (σ {:.3})",
-            AXES[i],
-            AXES[j],
-            sigma.to_degrees()
-        );
-    }
-    let _ = writeln!(s);
+    angles(
+        &mut s,
+        "misalignment (T_g off-diagonal, °)",
+        &cal.gyro_matrix,
+        &gyro_angles,
+    );
     let _ = writeln!(s, "accelerometer");
     for i in 0..3 {
         let _ = writeln!(
@@ -94,18 +89,12 @@ pub fn summary(cal: &ImuCalibration, recordings: usize, options: &ImuCalibOption
         );
     }
     let a = &cal.accel_misalignment_sigma_rad;
-    let _ = write!(s, "  non-orthogonality (T_a above the diagonal, °):");
-    for ((i, j), sigma) in [((0, 1), a[0]), ((0, 2), a[1]), ((1, 2), a[2])] {
-        let angle = (cal.accel_matrix[(i, j)] / cal.accel_matrix[(j, j)]).to_degrees();
-        let _ = write!(
-            s,
-            " {}{} {angle:+.3} (σ {:.3})",
-            AXES[i],
-            AXES[j],
-            sigma.to_degrees()
-        );
-    }
-    let _ = writeln!(s);
+    angles(
+        &mut s,
+        "non-orthogonality (T_a above the diagonal, °)",
+        &cal.accel_matrix,
+        &[((0, 1), a[0]), ((0, 2), a[1]), ((1, 2), a[2])],
+    );
     let turned = cal.turned_rad.map(f64::to_degrees);
     let least = (0..3)
         .min_by(|&i, &j| turned[i].total_cmp(&turned[j]))
@@ -142,6 +131,23 @@ pub fn summary(cal: &ImuCalibration, recordings: usize, options: &ImuCalibOption
         n.gyro_bias_walk_rad_per_s_sqrt_s
     );
     s
+}
+
+/// One line of a matrix's angles: `T_ij = (T·K)_ij / (T·K)_jj` for each `(i, j)`, in degrees
+/// with the standard deviation of each.
+fn angles(s: &mut String, label: &str, matrix: &Matrix3<f64>, at: &[((usize, usize), f64)]) {
+    let _ = write!(s, "  {label}:");
+    for &((i, j), sigma) in at {
+        let angle = (matrix[(i, j)] / matrix[(j, j)]).to_degrees();
+        let _ = write!(
+            s,
+            " {}{} {angle:+.3} (σ {:.3})",
+            AXES[i],
+            AXES[j],
+            sigma.to_degrees()
+        );
+    }
+    let _ = writeln!(s);
 }
 
 /// Run `imulab calibrate-imu`.
