@@ -28,6 +28,45 @@ pub struct SimulateArgs {
 /// for, then the guided session's motion and the grade's errors (drawn with the seed).
 pub fn config(args: &SimulateArgs) -> Result<imulab_core::sim::SimConfig, String> {
     use imulab_core::sim::{GuidedSession, grades};
+    let mut config = imulab_core::sim::demo_config();
+    if let Some(seconds) = args.seconds {
+        config.duration_secs = seconds;
+    }
+    if let Some(seed) = args.seed {
+        config.seed = seed;
+    }
+    if let Some(rate_hz) = args.rate_hz {
+        config.rate_hz = rate_hz;
+    }
+    if let Some(poses) = args.guided_imu {
+        if args.seconds.is_some() {
+            return Err("--guided-imu sets the length itself: leave out --seconds".to_owned());
+        }
+        if poses == 0 {
+            return Err("--guided-imu needs at least one attitude".to_owned());
+        }
+        config = GuidedSession {
+            poses,
+            ..GuidedSession::default()
+        }
+        .config(config);
+    }
+    if let Some(name) = &args.grade {
+        let grade = grades::grade(name).ok_or_else(|| {
+            let names: Vec<&str> = grades::GRADES.iter().map(|g| g.name).collect();
+            format!("unknown --grade {name:?}: use one of {}", names.join(", "))
+        })?;
+        config = grade.apply(config);
+    }
+    Ok(config)
+}
+
+/// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
+/// earth field with the known hard-iron offset and soft-iron matrix) with the given length,
+/// seed and rate, written as x-io CSV.
+pub fn run(args: &SimulateArgs) -> Result<(), String> {
+    use imulab_core::formats::write;
+    let out = args.out.as_path();
     let config = config(args)?;
     let digits = args.digits;
     if digits.is_some_and(|d| !(1..=17).contains(&d)) {
