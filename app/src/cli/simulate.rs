@@ -24,8 +24,9 @@ pub struct SimulateArgs {
     pub out: PathBuf,
 }
 
-/// The configuration `imulab simulate` runs: the demo's, with the length, seed and rate asked
-/// for, then the guided session's motion and the grade's errors (drawn with the seed).
+/// The configuration `imulab simulate` runs: the demo's (with `guided_imu`, the simulator's
+/// default sensor moving as a guided session), with the length, seed and rate asked for, then
+/// the grade's errors (drawn with the seed).
 pub fn config(args: &SimulateArgs) -> Result<imulab_core::sim::SimConfig, String> {
     use imulab_core::sim::{GuidedSession, grades};
     let mut config = imulab_core::sim::demo_config();
@@ -45,11 +46,17 @@ pub fn config(args: &SimulateArgs) -> Result<imulab_core::sim::SimConfig, String
         if poses == 0 {
             return Err("--guided-imu needs at least one attitude".to_owned());
         }
+        // The session on the simulator's default (error-free, mildly noisy) sensor rather than
+        // the demo's, so that --grade alone decides the errors; the seed and rate as asked.
         config = GuidedSession {
             poses,
             ..GuidedSession::default()
         }
-        .config(config);
+        .config(imulab_core::sim::SimConfig {
+            seed: config.seed,
+            rate_hz: config.rate_hz,
+            ..imulab_core::sim::SimConfig::default()
+        });
     }
     if let Some(name) = &args.grade {
         let grade = grades::grade(name).ok_or_else(|| {

@@ -534,7 +534,8 @@ fn noise_estimate(
         .iter()
         .map(|r| rate_hz(r).unwrap_or(f64::NAN))
         .collect();
-    // Σ (x − mean)²·dt per axis over every still sample: N² = σ²·dt for white noise.
+    // From consecutive differences (variance 2σ² for white noise), which the slow motion at
+    // the edges of a still interval, where the turns fade in and out, hardly adds to; N² = σ²·dt.
     let density = |read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| {
         let (mut sum, mut count) = (0.0, 0usize);
         for iv in intervals {
@@ -543,14 +544,11 @@ fn noise_estimate(
                 .filter_map(read)
                 .filter(|v| v.iter().all(|x| x.is_finite()))
                 .collect();
-            if v.len() < 2 {
-                continue;
-            }
-            let m = v.iter().sum::<Vector3<f64>>() / v.len() as f64;
             let dt = 1.0 / rates[iv.recording];
-            sum += v.iter().map(|x| (x - m).norm_squared()).sum::<f64>() * dt * v.len() as f64
-                / (v.len() - 1) as f64;
-            count += 3 * v.len();
+            for w in v.windows(2) {
+                sum += 0.5 * (w[1] - w[0]).norm_squared() * dt;
+                count += 3;
+            }
         }
         if count > 0 {
             (sum / count as f64).sqrt()
