@@ -275,7 +275,12 @@ fn turned_about_x_and_y(poses: usize) -> Vec<ImuSample> {
             let pose = (since / (turn + hold)) as usize;
             let phase = since % (turn + hold) / turn;
             // 60° or −80° about x or y, alternately, with a smooth rate.
-            let angle = if pose % 2 == 0 { 60f64 } else { -80f64 }.to_radians();
+            let angle = if pose.is_multiple_of(2) {
+                60f64
+            } else {
+                -80f64
+            }
+            .to_radians();
             let axis = if pose % 4 < 2 {
                 Vector3::x()
             } else {

@@ -4,7 +4,7 @@
 //! (JSON, C header, Kalibr's `imu.yaml`).
 //!
 //! Models: `ω_cal = T_g·K_g·(ω_raw − b_g)`, `a_cal = T_a·K_a·(a_raw − b_a)`; docs in
-//! docs/imu_calibration.md. A session with too few still attitudes, or not turned about an
+//! `docs/imu_calibration.md`. A session with too few still attitudes, or not turned about an
 //! axis, is refused with the reason.
 
 use std::fmt::Write as _;
@@ -77,11 +77,10 @@ pub fn summary(cal: &ImuCalibration, recordings: usize, options: &ImuCalibOption
         &gyro_angles,
     );
     let _ = writeln!(s, "accelerometer");
-    for i in 0..3 {
+    for (i, axis) in AXES.iter().enumerate() {
         let _ = writeln!(
             s,
-            "  {} bias {:+.3} mg (σ {:.3}), scale {:.5} (σ {:.3} %)",
-            AXES[i],
+            "  {axis} bias {:+.3} mg (σ {:.3}), scale {:.5} (σ {:.3} %)",
             cal.accel_bias_m_per_s2[i] / g * 1e3,
             cal.accel_bias_sigma_m_per_s2[i] / g * 1e3,
             cal.accel_matrix[(i, i)],
