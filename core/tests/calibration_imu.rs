@@ -6,42 +6,26 @@
 use imulab_core::calibration::imu::{ImuCalibError, ImuCalibOptions, calibrate_imu};
 use imulab_core::formats::ImuSample;
 use imulab_core::sim::grades::grade;
-use imulab_core::sim::{MotionConfig, RestPeriod, SimConfig, SimOutput, simulate};
-use nalgebra::{Matrix3, Vector3};
+use imulab_core::sim::{GuidedSession, SimConfig, SimOutput, simulate};
+use nalgebra::Vector3;
+
+#[path = "imu_cal_truth/mod.rs"]
+mod truth;
 
 /// A guided session: `rest_secs` still at the start, then `poses` × (a hand turn of 2.5 s, a
 /// still attitude of 4.5 s), 100 Hz.
 fn session(seed: u64, poses: usize, rest_secs: f64) -> (SimOutput, SimConfig) {
-    let mut rests = vec![RestPeriod {
-        start_secs: 0.0,
-        duration_secs: rest_secs,
-    }];
-    let mut t = rest_secs;
-    for _ in 0..poses {
-        t += 2.5;
-        rests.push(RestPeriod {
-            start_secs: t,
-            duration_secs: 4.5,
-        });
-        t += 4.5;
-    }
-    let base = SimConfig {
-        duration_secs: t,
-        seed,
-        motion: MotionConfig {
-            amplitude_rad_per_s: 1.6,
-            rest_periods: rests,
-            ..MotionConfig::default()
-        },
-        ..SimConfig::default()
+    let guided = GuidedSession {
+        poses,
+        initial_rest_secs: rest_secs,
+        ..GuidedSession::default()
     };
+    let base = guided.config(SimConfig {
+        seed,
+        ..SimConfig::default()
+    });
     let config = grade("mpu6050").expect("a known grade").apply(base);
     (simulate(&config).expect("valid config"), config)
-}
-
-/// The sensitivity matrix the simulator applies: `I + diag(scale) + cross`.
-fn sensitivity(scale: &Vector3<f64>, cross: &Matrix3<f64>) -> Matrix3<f64> {
-    Matrix3::identity() + Matrix3::from_diagonal(scale) + cross
 }
 
 #[test]
@@ -51,39 +35,6 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
         let (out, config) = session(seed, 16, 3.0);
         let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default())
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        let g = config.gravity_m_per_s2;
-
-        // The accelerometer: bias in the raw frame; the matrix up to a rotation (norms do not
-        // see one), so compared through `MᵀM`.
-        let s_a = sensitivity(&config.accel_scale_error, &config.accel_cross_axis);
-        let inv_a = s_a.try_inverse().expect("invertible");
-        let bias_err_mg = (cal.accel_bias_m_per_s2 - config.accel_bias_m_per_s2).amax() / g * 1e3;
-        let gram_est = cal.accel_matrix.transpose() * cal.accel_matrix;
-        let gram_true = inv_a.transpose() * inv_a;
-        let scale_err = (0..3)
-            .map(|i| (gram_est[(i, i)].sqrt() / gram_true[(i, i)].sqrt() - 1.0).abs())
-            .fold(0.0, f64::max);
-
-        // The gyro, in the calibrated accelerometer frame: truth `R·S_g⁻¹` with `R` the
-        // rotation between the body's axes and that frame, the rotation part of `M_a·S_a`
-        // (`U·Vᵀ` of its singular value decomposition; the rest is the accelerometer's own
-        // scale error, which the gyro does not share).
-        let svd = (cal.accel_matrix * s_a).svd(true, true);
-        let rotation = svd.u.expect("U") * svd.v_t.expect("Vᵀ");
-        let s_g = sensitivity(&config.gyro_scale_error, &config.gyro_cross_axis);
-        let truth_g = rotation * s_g.try_inverse().expect("invertible");
-        let gyro_scale_err = (0..3)
-            .map(|i| (cal.gyro_matrix[(i, i)] / truth_g[(i, i)] - 1.0).abs())
-            .fold(0.0, f64::max);
-        let misalign_err_deg = (0..3)
-            .flat_map(|i| (0..3).filter(move |&j| j != i).map(move |j| (i, j)))
-            .map(|(i, j)| {
-                (cal.gyro_matrix[(i, j)] / cal.gyro_matrix[(j, j)]
-                    - truth_g[(i, j)] / truth_g[(j, j)])
-                    .abs()
-                    .to_degrees()
-            })
-            .fold(0.0, f64::max);
         // The bias wanders (the part's bias instability): the truth is its mean over the
         // still samples, which is what a constant bias can be.
         let still: Vec<usize> = cal
@@ -96,7 +47,14 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
             .map(|&k| out.truth.gyro_bias_series_rad_per_s[k])
             .sum::<Vector3<f64>>()
             / still.len() as f64;
-        let gyro_bias_err = (cal.gyro_bias_rad_per_s - true_bias).amax().to_degrees();
+        let e = truth::errors(&cal.correction(), &config, &true_bias);
+        let (bias_err_mg, scale_err, gyro_scale_err, misalign_err_deg, gyro_bias_err) = (
+            e.accel_bias_mg,
+            e.accel_scale,
+            e.gyro_scale,
+            e.misalignment_deg,
+            e.gyro_bias_deg_per_s,
+        );
         println!(
             "seed {seed}: {} attitudes; accel bias {bias_err_mg:.3} mg, scale {:.4} %; gyro \
              scale {:.4} % (σ {:.4} %), misalignment {misalign_err_deg:.4}°, bias \
@@ -188,4 +146,39 @@ fn too_few_attitudes_and_no_initial_rest_are_refused_with_the_reason() {
         Err(ImuCalibError::MissingSensor { .. })
     ));
     assert!(calibrate_imu(&[], &ImuCalibOptions::default()).is_err());
+}
+
+#[test]
+fn the_json_export_reads_back_as_the_correction_and_every_export_is_stable() {
+    use imulab_core::calibration::imu::calibrate_imu_recordings;
+    use imulab_core::calibration::imu::export::{ImuExportFormat, export, parse_json};
+    let (out, _) = session(7, 12, 3.0);
+    let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default()).expect("calibrates");
+    let read = parse_json(&export(&cal, ImuExportFormat::Json)).expect("reads back");
+    let c = cal.correction();
+    assert!((read.gyro_matrix - c.gyro_matrix).amax() < 1e-15);
+    assert!((read.gyro_bias_rad_per_s - c.gyro_bias_rad_per_s).amax() < 1e-15);
+    assert!((read.accel_bias_m_per_s2 - c.accel_bias_m_per_s2).amax() < 1e-12);
+    assert!((read.accel_matrix - c.accel_matrix).amax() < 1e-15);
+    for format in ImuExportFormat::ALL {
+        assert_eq!(export(&cal, format), export(&cal, format), "{format:?}");
+        assert_eq!(ImuExportFormat::from_name(format.name()), Some(format));
+    }
+    // The same recording twice is one fit over both: twice the still attitudes, the same
+    // calibration to the fit's precision.
+    let twice =
+        calibrate_imu_recordings(&[&out.samples, &out.samples], &ImuCalibOptions::default())
+            .expect("calibrates");
+    assert_eq!(twice.still_intervals.len(), 2 * cal.still_intervals.len());
+    assert_eq!(twice.still_intervals.last().map(|iv| iv.recording), Some(1));
+    assert!((twice.gyro_matrix - cal.gyro_matrix).amax() < 1e-6);
+    assert!((twice.turned_rad - 2.0 * cal.turned_rad).amax() < 1e-6);
+    // Not a calibration: refused with the reason.
+    assert!(parse_json("{\"hard_iron\": [1, 2, 3]}").is_err());
+    let singular = export(&cal, ImuExportFormat::Json).replacen(
+        "\"gyro_matrix\": [",
+        "\"gyro_matrix\": [[0, 0, 0], [0, 0, 0], [0, 0, 0]], \"x\": [",
+        1,
+    );
+    assert!(parse_json(&singular).is_err());
 }

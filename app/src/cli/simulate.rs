@@ -15,16 +15,20 @@ pub struct SimulateArgs {
     pub rate_hz: Option<f64>,
     /// Significant digits of the sensor values (1-17; `None`: the shortest exact decimal).
     pub digits: Option<usize>,
+    /// A guided IMU calibration session with this many still attitudes
+    /// ([`imulab_core::sim::GuidedSession`]) instead of the demo's motion.
+    pub guided_imu: Option<usize>,
+    /// A sensor grade's errors ([`imulab_core::sim::grades`]) instead of the demo's.
+    pub grade: Option<String>,
     /// Output file (`-`: standard output, uncompressed; `.gz`: gzip-compressed).
     pub out: PathBuf,
 }
 
-/// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
-/// earth field with the known hard-iron offset and soft-iron matrix) with the given length,
-/// seed and rate, written as x-io CSV.
-pub fn run(args: &SimulateArgs) -> Result<(), String> {
-    use imulab_core::formats::write;
-    let out = args.out.as_path();
+/// The configuration `imulab simulate` runs: the demo's (with `guided_imu`, the simulator's
+/// default sensor moving as a guided session), with the length, seed and rate asked for, then
+/// the grade's errors (drawn with the seed).
+pub fn config(args: &SimulateArgs) -> Result<imulab_core::sim::SimConfig, String> {
+    use imulab_core::sim::{GuidedSession, grades};
     let mut config = imulab_core::sim::demo_config();
     if let Some(seconds) = args.seconds {
         config.duration_secs = seconds;
@@ -35,6 +39,42 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
     if let Some(rate_hz) = args.rate_hz {
         config.rate_hz = rate_hz;
     }
+    if let Some(poses) = args.guided_imu {
+        if args.seconds.is_some() {
+            return Err("--guided-imu sets the length itself: leave out --seconds".to_owned());
+        }
+        if poses == 0 {
+            return Err("--guided-imu needs at least one attitude".to_owned());
+        }
+        // The session on the simulator's default (error-free, mildly noisy) sensor rather than
+        // the demo's, so that --grade alone decides the errors; the seed and rate as asked.
+        config = GuidedSession {
+            poses,
+            ..GuidedSession::default()
+        }
+        .config(imulab_core::sim::SimConfig {
+            seed: config.seed,
+            rate_hz: config.rate_hz,
+            ..imulab_core::sim::SimConfig::default()
+        });
+    }
+    if let Some(name) = &args.grade {
+        let grade = grades::grade(name).ok_or_else(|| {
+            let names: Vec<&str> = grades::GRADES.iter().map(|g| g.name).collect();
+            format!("unknown --grade {name:?}: use one of {}", names.join(", "))
+        })?;
+        config = grade.apply(config);
+    }
+    Ok(config)
+}
+
+/// The demo configuration (smooth random rotation with rests, gyro bias and noise, gravity, an
+/// earth field with the known hard-iron offset and soft-iron matrix) with the given length,
+/// seed and rate, written as x-io CSV.
+pub fn run(args: &SimulateArgs) -> Result<(), String> {
+    use imulab_core::formats::write;
+    let out = args.out.as_path();
+    let config = config(args)?;
     let digits = args.digits;
     if digits.is_some_and(|d| !(1..=17).contains(&d)) {
         return Err(format!(
