@@ -368,7 +368,7 @@ fn mean_error_deg(est: &[UnitQuaternion<f64>], truth: &[UnitQuaternion<f64>]) ->
 
 #[test]
 fn a_learnt_imu_calibration_makes_fusion_closer_to_the_truth() {
-    // The same part (its errors are drawn from the seed) in a guided session and in a
+    // The same part (its errors are drawn from the random seed) in a guided session and in a
     // minute of the demo's hand-held motion.
     let session = mpu6050("fuse_session.csv", 5, Some(16), None);
     let moving = mpu6050("moving.csv", 5, None, Some(60.0));

@@ -274,7 +274,7 @@ pub enum CliCommand {
         /// POSES times a 2.5 s hand turn and a 4.5 s still attitude (for calibrate-imu).
         #[arg(long, value_name = "POSES")]
         guided_imu: Option<usize>,
-        /// A sensor grade's errors drawn with the seed instead of the demo's (mpu6050,
+        /// A sensor grade's errors drawn from the random seed instead of the demo's (mpu6050,
         /// mpu9250, icm20948, lsm9ds1, bmi270, bno055, industrial).
         #[arg(long, value_name = "NAME")]
         grade: Option<String>,

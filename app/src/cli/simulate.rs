@@ -26,7 +26,7 @@ pub struct SimulateArgs {
 
 /// The configuration `imulab simulate` runs: the demo's (with `guided_imu`, the simulator's
 /// default sensor moving as a guided session), with the length, seed and rate asked for, then
-/// the grade's errors (drawn with the seed).
+/// the grade's errors (drawn from the random seed).
 pub fn config(args: &SimulateArgs) -> Result<imulab_core::sim::SimConfig, String> {
     use imulab_core::sim::{GuidedSession, grades};
     let mut config = imulab_core::sim::demo_config();
@@ -47,7 +47,7 @@ pub fn config(args: &SimulateArgs) -> Result<imulab_core::sim::SimConfig, String
             return Err("--guided-imu needs at least one attitude".to_owned());
         }
         // The session on the simulator's default (error-free, mildly noisy) sensor rather than
-        // the demo's, so that --grade alone decides the errors; the seed and rate as asked.
+        // the demo's, so that --grade alone decides the errors; the random seed and rate as asked.
         config = GuidedSession {
             poses,
             ..GuidedSession::default()
