@@ -17,7 +17,7 @@ use imulab_core::calibration::{
 use imulab_core::formats::Recording;
 use nalgebra::Vector3;
 
-use super::common::{note_read_warnings, write_stdout_bytes};
+use super::common::{export_choice, note_read_warnings, write_stdout_bytes};
 
 /// What `imulab calibrate` was asked to do.
 #[derive(Clone, Debug, PartialEq)]
@@ -316,25 +316,13 @@ fn with_newline(mut bytes: Vec<u8>) -> Vec<u8> {
 /// `imulab calibrate`.
 pub fn run(args: &CalibrateArgs) -> Result<(), String> {
     let model = parse_model(&args.model)?;
-    let format = args
-        .export
-        .as_deref()
-        .map(|name| {
-            ExportFormat::from_name(name).ok_or_else(|| {
-                format!(
-                    "unknown --export {name:?}: use one of {}",
-                    ExportFormat::ALL.map(ExportFormat::name).join(", ")
-                )
-            })
-        })
-        .transpose()?;
-    if args.out.is_some() && format.is_none() {
-        return Err("--out needs --export FORMAT".to_owned());
-    }
-    let export_to_stdout = format.is_some() && args.out.as_deref().is_none_or(|p| p == "-");
-    if export_to_stdout && args.json {
-        return Err("--json and --export both write to stdout: give --out FILE".to_owned());
-    }
+    let (format, export_to_stdout) = export_choice(
+        args.export.as_deref(),
+        args.out.as_deref(),
+        args.json,
+        ExportFormat::from_name,
+        &ExportFormat::ALL.map(ExportFormat::name),
+    )?;
     if export_to_stdout
         && format.is_some_and(ExportFormat::is_binary)
         && std::io::stdout().is_terminal()

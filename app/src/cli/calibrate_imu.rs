@@ -15,7 +15,7 @@ use imulab_core::calibration::imu::{ImuCalibOptions, ImuCalibration, calibrate_i
 use imulab_core::formats::Recording;
 use nalgebra::Matrix3;
 
-use super::common::{note_read_warnings, write_stdout};
+use super::common::{export_choice, note_read_warnings, write_stdout};
 
 /// What `imulab calibrate-imu` was asked to do.
 #[derive(Clone, Debug, PartialEq)]
@@ -154,25 +154,13 @@ pub fn run(args: &CalibrateImuArgs) -> Result<(), String> {
     if args.files.is_empty() {
         return Err("give at least one recording of a guided session".to_owned());
     }
-    let format = args
-        .export
-        .as_deref()
-        .map(|name| {
-            ImuExportFormat::from_name(name).ok_or_else(|| {
-                format!(
-                    "unknown --export {name:?}: use one of {}",
-                    ImuExportFormat::ALL.map(ImuExportFormat::name).join(", ")
-                )
-            })
-        })
-        .transpose()?;
-    if args.out.is_some() && format.is_none() {
-        return Err("--out needs --export FORMAT".to_owned());
-    }
-    let export_to_stdout = format.is_some() && args.out.as_deref().is_none_or(|p| p == "-");
-    if export_to_stdout && args.json {
-        return Err("--json and --export both write to stdout: give --out FILE".to_owned());
-    }
+    let (format, export_to_stdout) = export_choice(
+        args.export.as_deref(),
+        args.out.as_deref(),
+        args.json,
+        ImuExportFormat::from_name,
+        &ImuExportFormat::ALL.map(ImuExportFormat::name),
+    )?;
     let recordings: Vec<(&Path, Recording)> = args
         .files
         .iter()

@@ -92,3 +92,31 @@ pub fn model_field(
     }
     Ok((field, date))
 }
+
+/// The export a calibrating command was asked for by `--export NAME`, `--out PATH` and
+/// `--json`: the format (`from_name` reads a name, `names` lists them for the error) and
+/// whether it goes to standard output (no `--out`, or `--out -`). Refuses `--out` without
+/// `--export`, and `--json` with an export to standard output (both would write there).
+pub fn export_choice<F>(
+    export: Option<&str>,
+    out: Option<&std::path::Path>,
+    json: bool,
+    from_name: impl Fn(&str) -> Option<F>,
+    names: &[&str],
+) -> Result<(Option<F>, bool), String> {
+    let format = export
+        .map(|name| {
+            from_name(name).ok_or_else(|| {
+                format!("unknown --export {name:?}: use one of {}", names.join(", "))
+            })
+        })
+        .transpose()?;
+    if out.is_some() && format.is_none() {
+        return Err("--out needs --export FORMAT".to_owned());
+    }
+    let to_stdout = format.is_some() && out.is_none_or(|p| p.as_os_str() == "-");
+    if to_stdout && json {
+        return Err("--json and --export both write to stdout: give --out FILE".to_owned());
+    }
+    Ok((format, to_stdout))
+}
