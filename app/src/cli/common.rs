@@ -61,14 +61,9 @@ pub fn serial_pipeline(rate_hz: Option<f64>) -> LivePipeline {
 /// Today's date (UTC, from the system clock) as `YYYY-MM-DD` and as a decimal year, for the
 /// World Magnetic Model's default date.
 pub fn today_utc() -> (String, f64) {
-    use imulab_core::geomag;
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let days = i64::try_from(secs / 86_400).unwrap_or(0);
-    let (y, m, d) = geomag::civil_from_unix_days(days);
+    let (y, m, d) = crate::platform::today_utc();
     // A date the conversion gave always exists.
-    let year = geomag::decimal_year(y, m, d).unwrap_or(f64::from(y));
+    let year = imulab_core::geomag::decimal_year(y, m, d).unwrap_or(f64::from(y));
     (format!("{y:04}-{m:02}-{d:02}"), year)
 }
 
