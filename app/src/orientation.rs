@@ -48,6 +48,15 @@ pub struct FilterSlot {
 /// treating the corrected readings as a magnetic disturbance.
 pub const APP_DEFAULT_FILTER: &str = imulab_core::filter::DEFAULT_FILTER;
 
+impl FilterSlot {
+    /// Whether this filter reads the magnetometer (in 9D, or always, as the eCompass does), so
+    /// that its heading is referenced to magnetic north.
+    pub fn reads_mag(&self) -> bool {
+        imulab_core::filter::filter_spec(&self.name)
+            .is_ok_and(|spec| spec.needs.mag_required || (spec.needs.mag_optional && self.use_mag))
+    }
+}
+
 impl Default for FilterSlot {
     fn default() -> Self {
         Self {

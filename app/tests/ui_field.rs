@@ -22,7 +22,7 @@ const DATE: &str = "2026-06-01";
 /// Tall enough that the side column shows the filters, the local field and the readouts without
 /// scrolling.
 fn harness() -> Harness<'static, ImulabApp> {
-    let mut h = common::harness(ImulabApp::new_for_tests(), egui::vec2(1400.0, 1600.0));
+    let mut h = common::harness(ImulabApp::new_for_tests(), egui::vec2(1400.0, 2400.0));
     h.state()
         .bridge()
         .send(Command::SetPlaying { playing: false });

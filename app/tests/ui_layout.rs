@@ -238,7 +238,7 @@ fn with_three_filters_compared_the_orientation_readout_stays_in_view() {
         .map(|n| n.rect())
         .max_by(|a, b| a.top().total_cmp(&b.top()))
         .expect("the readout's heading");
-    let yaw = h.get_by_label("Yaw").rect();
+    let yaw = h.get_by_label_contains("Yaw (").rect();
     let report = report(&mut h);
     let plots_top = report
         .panels

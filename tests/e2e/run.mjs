@@ -626,11 +626,11 @@ test('filter speed in the browser (benchFilters)', async () => {
 // Layouts: every mode at a phone, a tablet, a laptop and a desktop viewport. The app's layout
 // report (window.imulab.layoutReport(): panels outside the window or over each other, text
 // outside the window, cut at the side of its panel or over other text) must list no problem.
-// Every screenshot goes to out/screens; those of the phone and the laptop are the docs'
-// pictures too (docs/screens/MODE-WxH.png, referenced in README), paletted to keep them small.
+// Every screenshot goes to out/screens and, paletted to keep it small, to the docs' pictures
+// (docs/screens/MODE-WxH.png, referenced in README).
 
 const LAYOUT_VIEWPORTS = [[390, 844], [768, 1024], [1366, 768], [1920, 1080]];
-const DOCS_VIEWPORTS = ['390x844', '1366x768'];
+const DOCS_VIEWPORTS = ['390x844', '768x1024', '1366x768', '1920x1080'];
 const LAYOUT_MODES = ['Orientation', 'Calibrate', 'Learn'];
 const SCREENS = path.join(REPO, 'docs', 'screens');
 const layoutPages = new Map();

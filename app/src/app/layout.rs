@@ -464,15 +464,17 @@ impl ImulabApp {
     }
 
     /// The orientation readouts, of the live stream while live.
-    /// The local field (which north the heading is from) and the orientation readouts.
+    /// The orientation readouts, then the local field (which north their heading is from),
+    /// below them so that it never pushes the readouts out of view.
     fn readouts(&mut self, ui: &mut egui::Ui) {
-        crate::field::panel::ui(ui, &mut self.settings.field, &mut self.field_panel);
         let input = if let Some(live) = &self.live {
             live.readout_input()
         } else {
             self.recording_readouts()
         };
         panels::readouts::ui_with_heading(ui, &input, &self.settings.field.heading());
+        ui.separator();
+        crate::field::panel::ui(ui, &mut self.settings.field, &mut self.field_panel);
     }
 
     /// The magnetometer cloud of the live stream or the recording.
@@ -559,6 +561,15 @@ impl ImulabApp {
                 .recording
                 .as_ref()
                 .map_or("µT", |s| panels::plots::channel_units(s)[2]),
+            heading_from_mag: self.recording.as_ref().is_some_and(|s| {
+                s.mag_at(self.playback.time_secs).is_some()
+                    && self
+                        .settings
+                        .filters
+                        .slots()
+                        .first()
+                        .is_some_and(crate::orientation::FilterSlot::reads_mag)
+            }),
         }
     }
 }

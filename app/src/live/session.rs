@@ -351,6 +351,7 @@ impl LiveSession {
             mag_ut: self.mag_ut(),
             // Every live protocol's magnetometer is in µT (or scaled to it).
             mag_unit: "µT",
+            heading_from_mag: self.mag_ut().is_some(),
         }
     }
 

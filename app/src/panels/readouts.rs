@@ -44,6 +44,10 @@ pub struct ReadoutInput {
     /// The unit of the magnetometer reading: `"µT"`, or `"counts"` for a recording of unscaled
     /// counts (as its plots and point cloud say).
     pub mag_unit: &'static str,
+    /// Whether the shown estimate's heading comes from a magnetometer. Without one (a 6D
+    /// filter, or no magnetometer readings) the yaw is relative to where the estimate began,
+    /// neither magnetic nor true north, and no declination is applied to it.
+    pub heading_from_mag: bool,
 }
 
 /// Draw the readouts (the contents of the left side panel), heading from magnetic north.
@@ -56,14 +60,27 @@ pub fn yaw_label(heading: &crate::field::Heading) -> String {
     format!("Yaw ({})", heading.label())
 }
 
+/// Label of the yaw readout of an estimate without a magnetometer.
+pub const RELATIVE_YAW_LABEL: &str = "Yaw (relative: no magnetometer)";
+
 /// Draw the readouts with the heading from `heading`'s north: the orientation shown (Euler
 /// angles, matrix, quaternion) is `true_ned_from_body` when a declination applies.
 pub fn ui_with_heading(ui: &mut egui::Ui, input: &ReadoutInput, heading: &crate::field::Heading) {
+    let magnetic = crate::field::Heading::magnetic();
+    let heading = if input.heading_from_mag {
+        heading
+    } else {
+        &magnetic
+    };
     ui.heading("Orientation");
-    ui.weak(format!(
-        "earth_from_body · earth frame NED, x to {} north",
-        heading.label()
-    ));
+    ui.weak(if input.heading_from_mag {
+        format!(
+            "earth_from_body · earth frame NED, x to {} north",
+            heading.label()
+        )
+    } else {
+        "earth_from_body · earth frame NED, x to the starting heading (no magnetometer)".to_owned()
+    });
     if !input.has_gyro && input.sample_index.is_some() {
         ui.colored_label(
             ui.visuals().warn_fg_color,
@@ -87,7 +104,11 @@ pub fn ui_with_heading(ui: &mut egui::Ui, input: &ReadoutInput, heading: &crate:
         .num_columns(2)
         .spacing([16.0, 4.0])
         .show(ui, |ui| {
-            let yaw_name = yaw_label(heading);
+            let yaw_name = if input.heading_from_mag {
+                yaw_label(heading)
+            } else {
+                RELATIVE_YAW_LABEL.to_owned()
+            };
             for (name, value) in [(yaw_name.as_str(), yaw), ("Pitch", pitch), ("Roll", roll)] {
                 ui.label(name);
                 value_label(ui, &format_angle_deg(value));
@@ -193,6 +214,7 @@ mod tests {
             sample: None,
             mag_ut: None,
             mag_unit: "µT",
+            heading_from_mag: true,
         };
         let h = egui_kittest::Harness::new_ui(|ui| super::ui(ui, &input));
         assert_eq!(h.query_all_by_label("+0.5000").count(), 2, "w and y of −q");
@@ -202,6 +224,32 @@ mod tests {
         for v in m.matrix().iter() {
             assert!(h.query_all_by_label(&format_component(*v)).count() >= 1);
         }
+    }
+
+    #[test]
+    fn without_a_magnetometer_the_yaw_is_relative_and_no_declination_turns_it() {
+        let q = UnitQuaternion::from_euler_angles(0.1, -0.2, 0.7);
+        let input = ReadoutInput {
+            earth_from_body: q,
+            sample_index: None,
+            has_gyro: true,
+            filter_fraction: 1.0,
+            sample: None,
+            mag_ut: None,
+            mag_unit: "µT",
+            heading_from_mag: false,
+        };
+        // A true-north setting with a 20° declination is ignored: the yaw has no north.
+        let heading = crate::field::Heading {
+            declination_rad: Some(20_f64.to_radians()),
+            note: None,
+        };
+        let h = egui_kittest::Harness::new_ui(|ui| super::ui_with_heading(ui, &input, &heading));
+        h.get_by_label(RELATIVE_YAW_LABEL);
+        assert!(h.query_by_label("Yaw (true)").is_none());
+        assert!(h.query_by_label("Yaw (magnetic)").is_none());
+        let yaw = euler_zyx_deg(&imulab_core::rotation::canonical(&q)).0;
+        h.get_by_label(&format_angle_deg(yaw));
     }
 
     #[test]
@@ -229,6 +277,7 @@ mod tests {
                 sample: Some(sample),
                 mag_ut: Some(mag),
                 mag_unit: unit,
+                heading_from_mag: true,
             };
             let h = egui_kittest::Harness::new_ui(|ui| super::ui(ui, &input));
             h.get_by_label(unit);
