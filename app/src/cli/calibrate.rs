@@ -20,19 +20,31 @@ use nalgebra::Vector3;
 use super::common::{export_choice, note_read_warnings, write_stdout_bytes};
 
 /// What `imulab calibrate` was asked to do.
-#[derive(Clone, Debug, PartialEq)]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the field docs are clap's --help text: plain words, not Markdown"
+)]
+#[derive(Clone, Debug, clap::Args, PartialEq)]
 pub struct CalibrateArgs {
-    /// The recording or `x,y,z` dump.
+    /// The recording (any supported format, optionally gzip-compressed) or x,y,z dump.
     pub file: PathBuf,
-    /// `auto`, `4`, `7`, `10`, `ellipsoid` or `joint`.
+    /// The fit: auto, 4, 7, 10 (NXP, robustly refined), ellipsoid (Magneto's procedure:
+    /// 2σ |m| rejection, Li–Griffiths fit, no refinement) or joint (with the accelerometer).
+    #[arg(long, default_value = "auto")]
     pub model: String,
-    /// Known field strength in the readings' units (µT, or counts for a raw dump).
+    /// Known field strength (Magneto's Hm), in the readings' units (µT, or counts for a
+    /// raw dump): the soft iron is scaled so that |m_cal| equals it.
+    #[arg(long, value_name = "UT")]
     pub field: Option<f64>,
-    /// Print the calibration as one JSON object (core's JSON export) instead of the summary.
+    /// Print one JSON object instead of the summary.
+    #[arg(long)]
     pub json: bool,
-    /// Export format name (see [`ExportFormat::name`]).
+    /// Export format: json, c-header, motioncal (68-byte binary packet), fusion, matlab,
+    /// magneto. Written to --out, or to stdout (binary only if stdout is not a terminal).
+    #[arg(long, value_name = "FORMAT")]
     pub export: Option<String>,
-    /// Where the export goes (default: standard output).
+    /// The export's output file (`-` for stdout).
+    #[arg(long, value_name = "FILE", requires = "export")]
     pub out: Option<PathBuf>,
 }
 

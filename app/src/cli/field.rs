@@ -5,13 +5,22 @@ use imulab_core::geomag::{self, ModelField};
 use super::common::{model_field, write_stdout};
 
 /// `imulab field`'s arguments.
-#[derive(Clone, Debug, PartialEq)]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the field docs are clap's --help text: plain words, not Markdown"
+)]
+#[derive(Clone, Debug, clap::Args, PartialEq)]
 pub struct FieldArgs {
-    /// `LAT,LON[,ALT_M]`.
+    /// The place: LAT,LON or LAT,LON,ALT_M, in degrees north and east and metres above the WGS-84
+    /// ellipsoid (GPS height; 0 if left out), e.g. 52.52,13.405,34.
+    #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
     pub location: String,
-    /// `YYYY-MM-DD`; `None`: today (UTC).
+    /// The date, YYYY-MM-DD (default: today, UTC).
+    #[arg(long, value_name = "YYYY-MM-DD")]
     pub date: Option<String>,
-    /// Print a JSON object instead of text.
+    /// Print one JSON object (keys total_ut, horizontal_ut, north_ut, east_ut, down_ut,
+    /// inclination_deg, declination_deg, model, date, uncertainty, …).
+    #[arg(long)]
     pub json: bool,
 }
 

@@ -33,30 +33,47 @@ use super::common::{model_field, note_read_warnings, write_stdout};
 use super::stream::FileStream;
 
 /// `imulab fuse`'s arguments.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the field docs are clap's --help text: plain words, not Markdown"
+)]
+#[derive(Clone, Debug, clap::Args, Default, PartialEq)]
 pub struct FuseArgs {
-    /// The recording (required unless `list`).
+    /// The recording (any supported format, optionally gzip-compressed).
     pub file: Option<PathBuf>,
-    /// The filter's name (default [`DEFAULT_FILTER`]).
+    /// The filter (see --list; default: the best filter).
+    #[arg(long, value_name = "NAME")]
     pub filter: Option<String>,
-    /// Describe the filters instead of fusing.
+    /// List the filters: names, labels, the sensors they need, parameters with units and
+    /// defaults.
+    #[arg(long)]
     pub list: bool,
-    /// Output earth frame: `ned`, `enu` or `nwu`.
+    /// Earth frame of the output: ned (x north, y east, z down), enu (x east, y north,
+    /// z up) or nwu (x north, y west, z up).
+    #[arg(long, default_value = "ned", value_name = "ned|enu|nwu")]
     pub frame: String,
-    /// Run 6D: do not use the magnetometer.
+    /// Do not use the magnetometer (6D: the heading is free and drifts).
+    #[arg(long)]
     pub no_mag: bool,
-    /// Offline (forward–backward) smoothing over the whole file.
+    /// Offline mode: forward-backward smoothing over the whole recording.
+    #[arg(long)]
     pub offline: bool,
-    /// `--declination`: degrees east, or `auto` (the World Magnetic Model's at `location`).
+    /// Turn the heading from magnetic to true north: the declination in degrees (east
+    /// positive), or `auto` for the World Magnetic Model's at --location and --date.
+    #[arg(long, value_name = "DEG|auto", allow_hyphen_values = true)]
     pub declination: Option<String>,
-    /// `--location LAT,LON[,ALT_M]` for `--declination auto`.
+    /// Where the recording was made, for --declination auto: LAT,LON or LAT,LON,ALT_M.
+    #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
     pub location: Option<String>,
-    /// `--date YYYY-MM-DD` for `--declination auto` (`None`: today, UTC).
+    /// When the recording was made, for --declination auto (default: today, UTC).
+    #[arg(long, value_name = "YYYY-MM-DD")]
     pub date: Option<String>,
-    /// `--imu-cal CAL.json`: an `imulab calibrate-imu` calibration applied to the gyroscope and
-    /// accelerometer before fusion.
+    /// Apply an IMU calibration to the gyroscope and accelerometer before fusion: the JSON
+    /// of imulab calibrate-imu --json (or --export json).
+    #[arg(long, value_name = "CAL.json")]
     pub imu_cal: Option<PathBuf>,
-    /// The CSV file to write (`None` or `-`: standard output; `.gz`: gzip-compressed).
+    /// Output CSV file (default or `-`: standard output; gzip if it ends in .gz).
+    #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
 }
 

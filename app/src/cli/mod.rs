@@ -94,28 +94,7 @@ pub enum CliCommand {
     /// uncertainty, warnings), the JSON object with --json, or an export with --export.
     /// Units are the file's: µT, or raw counts for a headerless dump.
     #[command(allow_negative_numbers = true)]
-    Calibrate {
-        /// The recording (any supported format, optionally gzip-compressed) or x,y,z dump.
-        file: PathBuf,
-        /// The fit: auto, 4, 7, 10 (NXP, robustly refined), ellipsoid (Magneto's procedure:
-        /// 2σ |m| rejection, Li–Griffiths fit, no refinement) or joint (with the accelerometer).
-        #[arg(long, default_value = "auto")]
-        model: String,
-        /// Known field strength (Magneto's Hm), in the readings' units (µT, or counts for a
-        /// raw dump): the soft iron is scaled so that |m_cal| equals it.
-        #[arg(long, value_name = "UT")]
-        field: Option<f64>,
-        /// Print one JSON object instead of the summary.
-        #[arg(long)]
-        json: bool,
-        /// Export format: json, c-header, motioncal (68-byte binary packet), fusion, matlab,
-        /// magneto. Written to --out, or to stdout (binary only if stdout is not a terminal).
-        #[arg(long, value_name = "FORMAT")]
-        export: Option<String>,
-        /// The export's output file (`-` for stdout).
-        #[arg(long, value_name = "FILE", requires = "export")]
-        out: Option<PathBuf>,
-    },
+    Calibrate(calibrate::CalibrateArgs),
     /// Calibrate the gyroscope and accelerometer from one or several guided sessions of the
     /// same IMU (start 2 s still, then hold it still in 9 or more attitudes, turning it by hand
     /// about every axis between them): w_cal = T_g·K_g·(w_raw − b_g),
@@ -153,45 +132,13 @@ pub enum CliCommand {
     #[command(group(
         clap::ArgGroup::new("length").required(true).multiple(false).args(["seconds", "samples"])
     ))]
-    Record {
-        /// The serial port: /dev/ttyACM0, /dev/cu.usbmodem1234, COM3 (see imulab ports).
-        #[arg(long)]
-        port: String,
-        /// Baud rate, bits per second.
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
-        /// Stop after this many seconds.
-        #[arg(long)]
-        seconds: Option<f64>,
-        /// Stop after this many samples.
-        #[arg(long)]
-        samples: Option<usize>,
-        /// Sample rate of lines without timestamps (MotionCal Raw:), Hz (default: measured from
-        /// their arrival).
-        #[arg(long)]
-        rate_hz: Option<f64>,
-        /// The x-io CSV file to write.
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Record(record::RecordArgs),
     /// Send a calibration to a device as MotionCal's 68-byte packet (Adafruit_Sensor_Calibration
     /// and PJRC sketches) and wait for its Cal1:/Cal2: echo. Values are rounded to the echo's
     /// decimals (3, soft iron 4); the packet is resent every 1 s until the echo confirms it or
     /// the timeout passes (at most 3 sends to a device that echoes other values). Exits 0 only
     /// when the echo matches within MotionCal's tolerance, 1 with the cause otherwise.
-    SendCal {
-        /// The serial port (see imulab ports).
-        #[arg(long)]
-        port: String,
-        /// Baud rate, bits per second.
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
-        /// The calibration, as `imulab calibrate --json` prints it (µT).
-        calibration: PathBuf,
-        /// Seconds to wait for the echo.
-        #[arg(long, default_value_t = crate::live::SEND_CAL_TIMEOUT_SECS)]
-        timeout: f64,
-    },
+    SendCal(send_cal::SendCalArgs),
     /// Fuse a recording's gyroscope, accelerometer and magnetometer into orientations: writes
     /// CSV `Time (s),W,X,Y,Z`, one row per input sample, the quaternion earth_from_body
     /// (Hamilton, scalar first) in the chosen earth frame. A filter that needs a sensor the
@@ -199,113 +146,20 @@ pub enum CliCommand {
     #[command(group(
         clap::ArgGroup::new("fuse_input").required(true).multiple(false).args(["file", "list"])
     ))]
-    Fuse {
-        /// The recording (any supported format, optionally gzip-compressed).
-        file: Option<PathBuf>,
-        /// The filter (see --list; default: the best filter).
-        #[arg(long, value_name = "NAME")]
-        filter: Option<String>,
-        /// List the filters: names, labels, the sensors they need, parameters with units and
-        /// defaults.
-        #[arg(long)]
-        list: bool,
-        /// Earth frame of the output: ned (x north, y east, z down), enu (x east, y north,
-        /// z up) or nwu (x north, y west, z up).
-        #[arg(long, default_value = "ned", value_name = "ned|enu|nwu")]
-        frame: String,
-        /// Do not use the magnetometer (6D: the heading is free and drifts).
-        #[arg(long)]
-        no_mag: bool,
-        /// Offline mode: forward-backward smoothing over the whole recording.
-        #[arg(long)]
-        offline: bool,
-        /// Turn the heading from magnetic to true north: the declination in degrees (east
-        /// positive), or `auto` for the World Magnetic Model's at --location and --date.
-        #[arg(long, value_name = "DEG|auto", allow_hyphen_values = true)]
-        declination: Option<String>,
-        /// Where the recording was made, for --declination auto: LAT,LON or LAT,LON,ALT_M.
-        #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
-        location: Option<String>,
-        /// When the recording was made, for --declination auto (default: today, UTC).
-        #[arg(long, value_name = "YYYY-MM-DD")]
-        date: Option<String>,
-        /// Apply an IMU calibration to the gyroscope and accelerometer before fusion: the JSON
-        /// of imulab calibrate-imu --json (or --export json).
-        #[arg(long, value_name = "CAL.json")]
-        imu_cal: Option<PathBuf>,
-        /// Output CSV file (default or `-`: standard output; gzip if it ends in .gz).
-        #[arg(long, value_name = "FILE")]
-        out: Option<PathBuf>,
-    },
+    Fuse(fuse::FuseArgs),
     /// The Earth's magnetic field at a place and date from the World Magnetic Model
     /// (WMM2025): total, horizontal, north, east and down components (µT), inclination and
     /// declination (°), each with the model's uncertainty.
     #[command(allow_negative_numbers = true)]
-    Field {
-        /// The place: LAT,LON or LAT,LON,ALT_M, in degrees north and east and metres above the WGS-84
-        /// ellipsoid (GPS height; 0 if left out), e.g. 52.52,13.405,34.
-        #[arg(long, value_name = "LAT,LON[,ALT_M]", allow_hyphen_values = true)]
-        location: String,
-        /// The date, YYYY-MM-DD (default: today, UTC).
-        #[arg(long, value_name = "YYYY-MM-DD")]
-        date: Option<String>,
-        /// Print one JSON object (keys total_ut, horizontal_ut, north_ut, east_ut, down_ut,
-        /// inclination_deg, declination_deg, model, date, uncertainty, …).
-        #[arg(long)]
-        json: bool,
-    },
+    Field(field::FieldArgs),
     /// Generate a simulated recording with known truth (x-io CSV; gzip if OUT ends in .gz).
     #[command(allow_negative_numbers = true)]
-    Simulate {
-        /// Length of the recording, seconds (default: the demo configuration's 60 s).
-        #[arg(long)]
-        seconds: Option<f64>,
-        /// Random seed; the same seed gives the same file (default: the demo configuration's).
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Sample rate, Hz (default: the demo configuration's 100 Hz).
-        #[arg(long)]
-        rate_hz: Option<f64>,
-        /// Significant digits of the sensor values (1-17; smaller files). Default: the shortest
-        /// decimal that round-trips exactly.
-        #[arg(long)]
-        digits: Option<usize>,
-        /// A guided IMU calibration session instead of the demo's motion: 3 s still, then
-        /// POSES times a 2.5 s hand turn and a 4.5 s still attitude (for calibrate-imu).
-        #[arg(long, value_name = "POSES")]
-        guided_imu: Option<usize>,
-        /// A sensor grade's errors drawn from the random seed instead of the demo's (mpu6050,
-        /// mpu9250, icm20948, lsm9ds1, bmi270, bno055, industrial).
-        #[arg(long, value_name = "NAME")]
-        grade: Option<String>,
-        /// Output file (`-` for standard output, uncompressed).
-        #[arg(long)]
-        out: PathBuf,
-    },
+    Simulate(simulate::SimulateArgs),
     /// Soak test: the simulated device through a live session for MINUTES of
     /// simulated time, sped up; memory and buffer lengths every simulated minute, exit 1 when a
     /// check fails. Figures in RELIABILITY.md.
     #[command(hide = true)]
-    Soak {
-        /// Simulated minutes.
-        #[arg(long, default_value_t = 60.0)]
-        minutes: f64,
-        /// The simulated device's rate, Hz (10-1000).
-        #[arg(long, default_value_t = 1000.0)]
-        rate_hz: f64,
-        /// Simulated time per frame, milliseconds (at most 500).
-        #[arg(long, default_value_t = 1000.0 / 60.0)]
-        frame_ms: f64,
-        /// Record from the start.
-        #[arg(long)]
-        record: bool,
-        /// Filters, primary first, comma-separated (default: the app's default filter).
-        #[arg(long, value_delimiter = ',')]
-        filters: Vec<String>,
-        /// The filter plots' window read every frame, seconds (1-600).
-        #[arg(long, default_value_t = 10.0)]
-        window: f64,
-    },
+    Soak(soak::SoakArgs),
     /// Journal test: record the simulated device in real time through a live
     /// session with the app's write-through journal on ($IMULAB_JOURNAL_DIR, else the app's
     /// data directory), a frame every 1/60 s, printing one line per frame (`frame N wall_secs
@@ -380,21 +234,7 @@ pub fn run(command: CliCommand) -> ExitCode {
                 })
                 .and_then(|input| convert::run(&input))
         }
-        CliCommand::Calibrate {
-            file,
-            model,
-            field,
-            json,
-            export,
-            out,
-        } => calibrate::run(&calibrate::CalibrateArgs {
-            file,
-            model,
-            field,
-            json,
-            export,
-            out,
-        }),
+        CliCommand::Calibrate(args) => calibrate::run(&args),
         CliCommand::CalibrateImu {
             files,
             json,
@@ -406,100 +246,14 @@ pub fn run(command: CliCommand) -> ExitCode {
             export,
             out,
         }),
-        CliCommand::Field {
-            location,
-            date,
-            json,
-        } => field::run(&field::FieldArgs {
-            location,
-            date,
-            json,
-        }),
-        CliCommand::Simulate {
-            seconds,
-            seed,
-            rate_hz,
-            digits,
-            guided_imu,
-            grade,
-            out,
-        } => simulate::run(&simulate::SimulateArgs {
-            seconds,
-            seed,
-            rate_hz,
-            digits,
-            guided_imu,
-            grade,
-            out,
-        }),
-        CliCommand::Fuse {
-            file,
-            filter,
-            list,
-            frame,
-            no_mag,
-            offline,
-            declination,
-            location,
-            date,
-            imu_cal,
-            out,
-        } => fuse::run(&fuse::FuseArgs {
-            file,
-            filter,
-            list,
-            frame,
-            no_mag,
-            offline,
-            declination,
-            location,
-            date,
-            imu_cal,
-            out,
-        }),
-        CliCommand::Soak {
-            minutes,
-            rate_hz,
-            frame_ms,
-            record,
-            filters,
-            window,
-        } => soak::run(soak::SoakArgs {
-            minutes,
-            rate_hz,
-            frame_ms,
-            record,
-            filters,
-            window_secs: window,
-        }),
+        CliCommand::Field(args) => field::run(&args),
+        CliCommand::Simulate(args) => simulate::run(&args),
+        CliCommand::Fuse(args) => fuse::run(&args),
+        CliCommand::Soak(args) => soak::run(args),
         CliCommand::JournalRecord { seconds, rate_hz } => journal_record::run(seconds, rate_hz),
         CliCommand::Ports { json } => ports::run(json),
-        CliCommand::Record {
-            port,
-            baud,
-            seconds,
-            samples,
-            rate_hz,
-            out,
-        } => record::run(&record::RecordArgs {
-            port,
-            baud,
-            seconds,
-            samples,
-            rate_hz,
-            out,
-        }),
-        CliCommand::SendCal {
-            port,
-            baud,
-            calibration,
-            timeout,
-        } => send_cal::run(&send_cal::SendCalArgs {
-            port,
-            baud,
-            calibration,
-            timeout_secs: timeout,
-        }),
+        CliCommand::Record(args) => record::run(&args),
+        CliCommand::SendCal(args) => send_cal::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

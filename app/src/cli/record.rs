@@ -22,19 +22,30 @@ pub const NO_DATA_TIMEOUT_SECS: f64 = 10.0;
 const UNPARSED_EXAMPLES: usize = 3;
 
 /// `imulab record`'s arguments.
-#[derive(Clone, Debug, PartialEq)]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the field docs are clap's --help text: plain words, not Markdown"
+)]
+#[derive(Clone, Debug, clap::Args, PartialEq)]
 pub struct RecordArgs {
-    /// Port path or name.
+    /// The serial port: /dev/ttyACM0, /dev/cu.usbmodem1234, COM3 (see imulab ports).
+    #[arg(long)]
     pub port: String,
-    /// Bits per second.
+    /// Baud rate, bits per second.
+    #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
-    /// Stop after this long, seconds.
+    /// Stop after this many seconds.
+    #[arg(long)]
     pub seconds: Option<f64>,
     /// Stop after this many samples.
+    #[arg(long)]
     pub samples: Option<usize>,
-    /// Rate assumed for lines without timestamps (`MotionCal` `Raw:`), Hz.
+    /// Sample rate of lines without timestamps (MotionCal Raw:), Hz (default: measured from
+    /// their arrival).
+    #[arg(long)]
     pub rate_hz: Option<f64>,
     /// The x-io CSV file to write.
+    #[arg(long)]
     pub out: PathBuf,
 }
 

@@ -14,15 +14,18 @@ use super::common::{IDLE_POLL, serial_pipeline, write_stdout};
 use crate::live::{self, SendCal, SendCalOptions, SendCalState, SourceRequest};
 
 /// `imulab send-cal`'s arguments.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, clap::Args, PartialEq)]
 pub struct SendCalArgs {
-    /// Port path or name.
+    /// The serial port (see imulab ports).
+    #[arg(long)]
     pub port: String,
-    /// Bits per second.
+    /// Baud rate, bits per second.
+    #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
-    /// The calibration, as `imulab calibrate --json` prints it.
+    /// The calibration, as `imulab calibrate --json` prints it (µT).
     pub calibration: PathBuf,
     /// Seconds to wait for the echo.
+    #[arg(long = "timeout", value_name = "TIMEOUT", default_value_t = crate::live::SEND_CAL_TIMEOUT_SECS)]
     pub timeout_secs: f64,
 }
 

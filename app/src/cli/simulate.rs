@@ -5,22 +5,31 @@ use std::path::PathBuf;
 use super::common::write_stdout;
 
 /// `imulab simulate`'s arguments (`None`: the demo configuration's value).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, clap::Args, PartialEq)]
 pub struct SimulateArgs {
-    /// Length of the recording, seconds.
+    /// Length of the recording, seconds (default: the demo configuration's 60 s).
+    #[arg(long)]
     pub seconds: Option<f64>,
-    /// PRNG seed; the same seed gives the same file.
+    /// Random seed; the same seed gives the same file (default: the demo configuration's).
+    #[arg(long)]
     pub seed: Option<u64>,
-    /// Sample rate, Hz.
+    /// Sample rate, Hz (default: the demo configuration's 100 Hz).
+    #[arg(long)]
     pub rate_hz: Option<f64>,
-    /// Significant digits of the sensor values (1-17; `None`: the shortest exact decimal).
+    /// Significant digits of the sensor values (1-17; smaller files). Default: the shortest
+    /// decimal that round-trips exactly.
+    #[arg(long)]
     pub digits: Option<usize>,
-    /// A guided IMU calibration session with this many still attitudes
-    /// ([`imulab_core::sim::GuidedSession`]) instead of the demo's motion.
+    /// A guided IMU calibration session instead of the demo's motion: 3 s still, then
+    /// POSES times a 2.5 s hand turn and a 4.5 s still attitude (for calibrate-imu).
+    #[arg(long, value_name = "POSES")]
     pub guided_imu: Option<usize>,
-    /// A sensor grade's errors ([`imulab_core::sim::grades`]) instead of the demo's.
+    /// A sensor grade's errors drawn from the random seed instead of the demo's (mpu6050,
+    /// mpu9250, icm20948, lsm9ds1, bmi270, bno055, industrial).
+    #[arg(long, value_name = "NAME")]
     pub grade: Option<String>,
-    /// Output file (`-`: standard output, uncompressed; `.gz`: gzip-compressed).
+    /// Output file (`-` for standard output, uncompressed).
+    #[arg(long)]
     pub out: PathBuf,
 }
 

@@ -5,19 +5,25 @@
 use crate::live::soak::{SoakOptions, run_session};
 
 /// `imulab soak`'s arguments.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, clap::Args, PartialEq)]
 pub struct SoakArgs {
     /// Simulated minutes.
+    #[arg(long, default_value_t = 60.0)]
     pub minutes: f64,
-    /// The simulated device's rate, Hz.
+    /// The simulated device's rate, Hz (10-1000).
+    #[arg(long, default_value_t = 1000.0)]
     pub rate_hz: f64,
-    /// Simulated time per frame, milliseconds.
+    /// Simulated time per frame, milliseconds (at most 500).
+    #[arg(long, default_value_t = 1000.0 / 60.0)]
     pub frame_ms: f64,
     /// Record from the start.
+    #[arg(long)]
     pub record: bool,
-    /// Filters, primary first (empty: the app's default filter).
+    /// Filters, primary first, comma-separated (default: the app's default filter).
+    #[arg(long, value_delimiter = ',')]
     pub filters: Vec<String>,
-    /// The filter plots' window read every frame, seconds.
+    /// The filter plots' window read every frame, seconds (1-600).
+    #[arg(long = "window", value_name = "WINDOW", default_value_t = 10.0)]
     pub window_secs: f64,
 }
 
