@@ -122,6 +122,22 @@ pub trait LiveSource {
     }
 }
 
+/// The `poll` and `state` of a [`LiveSource`] whose bytes arrive through a `queue` field (filled
+/// by the platform's reader thread or callbacks) that has `drain()` and `state()`; invoked
+/// inside the trait's `impl` block, so that each queue-backed source writes only what differs.
+macro_rules! queued_poll_and_state {
+    () => {
+        fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
+            self.queue.drain()
+        }
+
+        fn state(&self) -> $crate::live::SourceState {
+            self.queue.state()
+        }
+    };
+}
+pub(crate) use queued_poll_and_state;
+
 /// Serial baud rates offered in the Connect menu, bits per second (any other can be typed).
 pub const BAUD_RATES: [u32; 9] = [
     9_600, 19_200, 38_400, 57_600, 115_200, 230_400, 460_800, 921_600, 1_000_000,

@@ -355,13 +355,7 @@ impl LiveSource for WebSocketSource {
         format!("WebSocket {}", self.url)
     }
 
-    fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
-        self.queue.drain()
-    }
-
-    fn state(&self) -> SourceState {
-        self.queue.state()
-    }
+    crate::live::queued_poll_and_state!();
 
     fn disconnect(&mut self, reason: &str) {
         self.queue.stop(reason);
@@ -451,13 +445,7 @@ impl LiveSource for UdpSource {
         format!("UDP port {}", self.port)
     }
 
-    fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
-        self.queue.drain()
-    }
-
-    fn state(&self) -> SourceState {
-        self.queue.state()
-    }
+    crate::live::queued_poll_and_state!();
 
     fn disconnect(&mut self, reason: &str) {
         self.queue.stop(reason);

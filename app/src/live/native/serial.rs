@@ -142,13 +142,7 @@ impl LiveSource for SerialSource {
         name
     }
 
-    fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
-        self.queue.drain()
-    }
-
-    fn state(&self) -> SourceState {
-        self.queue.state()
-    }
+    crate::live::queued_poll_and_state!();
 
     fn disconnect(&mut self, reason: &str) {
         self.stop_thread(reason);

@@ -263,13 +263,7 @@ impl LiveSource for WebSerialSource {
         format!("Web Serial ({} baud)", self.baud)
     }
 
-    fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
-        self.queue.drain()
-    }
-
-    fn state(&self) -> SourceState {
-        self.queue.state()
-    }
+    crate::live::queued_poll_and_state!();
 
     fn disconnect(&mut self, reason: &str) {
         self.queue.close(reason);

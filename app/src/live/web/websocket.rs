@@ -94,13 +94,7 @@ impl LiveSource for WebSocketSource {
         format!("WebSocket {}", self.url)
     }
 
-    fn poll(&mut self, _now_secs: f64) -> Vec<u8> {
-        self.queue.drain()
-    }
-
-    fn state(&self) -> SourceState {
-        self.queue.state()
-    }
+    crate::live::queued_poll_and_state!();
 
     fn disconnect(&mut self, reason: &str) {
         if !self.queue.is_disconnected() {
