@@ -45,20 +45,24 @@ fn temp_path(name: &str) -> PathBuf {
     dir.join(name)
 }
 
-/// CRC-16/MODBUS written from the polynomial (reflected 0xA001, init 0xFFFF).
+/// CRC-16/MODBUS (reflected polynomial 0xA001, init 0xFFFF) computed a byte at a time from a
+/// 256-entry table: a different algorithm from core's bit-at-a-time loop, so that the two
+/// agreeing is evidence.
 fn crc16(bytes: &[u8]) -> u16 {
-    let mut crc = 0xFFFF_u16;
-    for &b in bytes {
-        crc ^= u16::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 == 1 {
-                (crc >> 1) ^ 0xA001
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    crc
+    let table: Vec<u16> = (0..=255_u16)
+        .map(|i| {
+            (0..8).fold(i, |c, _| {
+                if c & 1 == 1 {
+                    (c >> 1) ^ 0xA001
+                } else {
+                    c >> 1
+                }
+            })
+        })
+        .collect();
+    bytes.iter().fold(0xFFFF_u16, |crc, &b| {
+        (crc >> 8) ^ table[usize::from((crc ^ u16::from(b)) & 0xFF)]
+    })
 }
 
 /// What the fake device answers to a valid packet.

@@ -149,25 +149,32 @@ fn demo_recording() -> LoadedRecording {
 }
 
 fn direct(loaded: Option<LoadedRecording>) -> Harness<'static, Direct> {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1400.0, 900.0))
-        .build_ui_state(
-            |ui, d: &mut Direct| {
-                let mut ctx = CalibrateContext {
-                    recording: d.loaded.as_ref(),
-                    playback_time_secs: 10.0,
-                    earth_from_body: UnitQuaternion::identity(),
-                    source: CalibrateSource::Recording,
-                    actions: &mut d.actions,
-                };
-                d.mode.ui(ui, &mut ctx);
-            },
-            Direct {
-                mode: CalibrateMode::new(None),
-                loaded,
-                actions: Vec::new(),
-            },
-        );
+    direct_sized(loaded, egui::vec2(1400.0, 900.0), 10.0)
+}
+
+/// The Calibrate mode alone in a window of `size`, playing at `playback_time_secs`.
+fn direct_sized(
+    loaded: Option<LoadedRecording>,
+    size: egui::Vec2,
+    playback_time_secs: f64,
+) -> Harness<'static, Direct> {
+    let mut h = Harness::builder().with_size(size).build_ui_state(
+        move |ui, d: &mut Direct| {
+            let mut ctx = CalibrateContext {
+                recording: d.loaded.as_ref(),
+                playback_time_secs,
+                earth_from_body: UnitQuaternion::identity(),
+                source: CalibrateSource::Recording,
+                actions: &mut d.actions,
+            };
+            d.mode.ui(ui, &mut ctx);
+        },
+        Direct {
+            mode: CalibrateMode::new(None),
+            loaded,
+            actions: Vec::new(),
+        },
+    );
     h.run_steps(8);
     h
 }
@@ -502,24 +509,7 @@ fn too_few_or_absurd_readings_never_panic() {
 #[test]
 fn a_small_window_still_lays_out_without_panicking() {
     for size in [egui::vec2(640.0, 400.0), egui::vec2(320.0, 240.0)] {
-        let mut h = Harness::builder().with_size(size).build_ui_state(
-            |ui, d: &mut Direct| {
-                let mut ctx = CalibrateContext {
-                    recording: d.loaded.as_ref(),
-                    playback_time_secs: 1e9,
-                    earth_from_body: UnitQuaternion::identity(),
-                    source: CalibrateSource::Recording,
-                    actions: &mut d.actions,
-                };
-                d.mode.ui(ui, &mut ctx);
-            },
-            Direct {
-                mode: CalibrateMode::new(None),
-                loaded: Some(demo_recording()),
-                actions: Vec::new(),
-            },
-        );
-        h.run_steps(8);
+        let h = direct_sized(Some(demo_recording()), size, 1e9);
         assert!(h.state().mode.report().is_some());
     }
 }

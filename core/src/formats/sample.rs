@@ -13,6 +13,20 @@ pub struct ImuSample {
     pub mag_ut: Option<Vector3<f64>>,
 }
 
+impl ImuSample {
+    /// A sample with a magnetometer reading only (a magnetometer dump, or a magnetometer
+    /// message that arrives on its own).
+    #[must_use]
+    pub const fn mag_only(time_secs: f64, mag_ut: Vector3<f64>) -> Self {
+        Self {
+            time_secs,
+            gyro_rad_per_s: None,
+            accel_m_per_s2: None,
+            mag_ut: Some(mag_ut),
+        }
+    }
+}
+
 /// Which sensors a recording or stream carries.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct Sensors {

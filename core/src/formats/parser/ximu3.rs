@@ -218,12 +218,7 @@ impl LineParser {
                     return;
                 };
                 if let Some((t, m)) = state.pending_mag.take() {
-                    self.out.push(ImuSample {
-                        time_secs: t,
-                        gyro_rad_per_s: None,
-                        accel_m_per_s2: None,
-                        mag_ut: Some(m),
-                    });
+                    self.out.push(ImuSample::mag_only(t, m));
                 }
                 state.pending_mag = Some((time_secs, Vector3::new(mx, my, mz) * state.mag_scale));
             }
@@ -269,12 +264,7 @@ impl LineParser {
             return;
         };
         if let Some((t, m)) = state.pending_mag.take() {
-            self.out.push(ImuSample {
-                time_secs: t,
-                gyro_rad_per_s: None,
-                accel_m_per_s2: None,
-                mag_ut: Some(m),
-            });
+            self.out.push(ImuSample::mag_only(t, m));
         }
         let (n, t) = (state.messages, state.text_messages);
         self.warnings.push(

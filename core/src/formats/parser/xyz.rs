@@ -97,11 +97,6 @@ impl LineParser {
         let t = state.index as f64 / self.options.assumed_rate_or_default_hz();
         state.index += 1;
         self.understood += 1;
-        self.out.push(ImuSample {
-            time_secs: t,
-            gyro_rad_per_s: None,
-            accel_m_per_s2: None,
-            mag_ut: Some(v),
-        });
+        self.out.push(ImuSample::mag_only(t, v));
     }
 }
