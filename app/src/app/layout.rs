@@ -104,13 +104,12 @@ impl ImulabApp {
             || self.recording.as_ref().map(|s| s.name.clone()),
             |live| Some(format!("live: {}", live.source().name())),
         );
-        let top_bar = panels::top_bar::ui(
-            ui,
-            &mut self.settings,
-            &mut self.device_view,
-            &mut self.cloud_view,
-            &mut self.show_about,
-            &panels::top_bar::TopBarInfo {
+        let bar = panels::top_bar::TopBar {
+            settings: &mut self.settings,
+            device_view: &mut self.device_view,
+            cloud_view: &mut self.cloud_view,
+            show_about: &mut self.show_about,
+            info: panels::top_bar::TopBarInfo {
                 file_name: file_name.as_deref(),
                 model_name: self.model.as_ref().map(|m| m.name.as_str()),
                 has_demo: demo::has_demo(),
@@ -121,7 +120,8 @@ impl ImulabApp {
                 can_save_session: self.recording.is_some() || self.live.is_some(),
             },
             actions,
-        );
+        };
+        let top_bar = panels::top_bar::ui(ui, bar);
         self.panel_rects.push(("top_bar", top_bar));
         if let Some(message) = &self.error {
             let rect = panels::banner::ui(ui, message, actions);

@@ -25,17 +25,26 @@ pub struct TopBarInfo<'a> {
     pub can_save_session: bool,
 }
 
+/// What the top bar's entries change: the settings, the two 3D views' own settings, the
+/// About window, and the actions the app carries out after the frame.
+pub struct TopBar<'a> {
+    /// The app's settings (mode, panels shown, theme, …).
+    pub settings: &'a mut Settings,
+    /// The device view (its settings menu).
+    pub device_view: &'a mut DeviceView,
+    /// The point cloud view (its settings menu).
+    pub cloud_view: &'a mut PointCloudView,
+    /// Whether the About window is open.
+    pub show_about: &'a mut bool,
+    /// What the bar shows.
+    pub info: TopBarInfo<'a>,
+    /// Where the buttons' actions go.
+    pub actions: &'a mut Vec<Action>,
+}
+
 /// Draw the top bar. On a phone it holds the mode selector and one [`MENU_LABEL`] button with
 /// everything else (the same entries, by the same labels, as the wider bar).
-pub fn ui(
-    ui: &mut egui::Ui,
-    settings: &mut Settings,
-    device_view: &mut DeviceView,
-    cloud_view: &mut PointCloudView,
-    show_about: &mut bool,
-    info: &TopBarInfo<'_>,
-    actions: &mut Vec<Action>,
-) -> egui::Rect {
+pub fn ui(ui: &mut egui::Ui, mut bar: TopBar<'_>) -> egui::Rect {
     let screen = ScreenClass::of(ui.ctx());
     egui::Panel::top("top_bar")
         .show(ui, |ui| {
@@ -45,26 +54,15 @@ pub fn ui(
                     ui.separator();
                 }
                 for mode in crate::settings::Mode::ALL {
-                    ui.selectable_value(&mut settings.mode, mode, mode.label())
+                    ui.selectable_value(&mut bar.settings.mode, mode, mode.label())
                         .on_hover_text(mode.tooltip());
                 }
                 ui.separator();
-                let mut entries = |ui: &mut egui::Ui| {
-                    menu_entries(
-                        ui,
-                        settings,
-                        device_view,
-                        cloud_view,
-                        show_about,
-                        info,
-                        actions,
-                    );
-                };
                 if screen.is_phone() {
-                    ui.menu_button(MENU_LABEL, entries);
+                    ui.menu_button(MENU_LABEL, |ui| menu_entries(ui, &mut bar));
                 } else {
-                    entries(ui);
-                    file_name(ui, info.file_name);
+                    menu_entries(ui, &mut bar);
+                    file_name(ui, bar.info.file_name);
                 }
             });
         })
@@ -94,15 +92,15 @@ fn file_name(ui: &mut egui::Ui, name: Option<&str>) {
 }
 
 /// Open…, Save session, Demo, and the Connect, Model, View and Settings menus.
-fn menu_entries(
-    ui: &mut egui::Ui,
-    settings: &mut Settings,
-    device_view: &mut DeviceView,
-    cloud_view: &mut PointCloudView,
-    show_about: &mut bool,
-    info: &TopBarInfo<'_>,
-    actions: &mut Vec<Action>,
-) {
+fn menu_entries(ui: &mut egui::Ui, bar: &mut TopBar<'_>) {
+    let TopBar {
+        settings,
+        device_view,
+        cloud_view,
+        show_about,
+        info,
+        actions,
+    } = bar;
     if ui
         .button("Open…")
         .on_hover_text("Open a recording (x-io CSV, CSV with a header, MotionCal log, x,y,z magnetometer dump, or any of them .gz). You can also drop a file on the window.")
@@ -188,13 +186,13 @@ fn menu_entries(
         });
         ui.separator();
         if ui.button("Reset layout and settings").clicked() {
-            *settings = Settings::default();
+            **settings = Settings::default();
             ui.ctx().memory_mut(|m| *m = egui::Memory::default());
             ui.close();
         }
         ui.separator();
         if ui.button("About imulab").clicked() {
-            *show_about = true;
+            **show_about = true;
             ui.close();
         }
     });
