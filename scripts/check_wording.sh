@@ -13,8 +13,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 patterns=(
-    '\bsessions? [0-9]'
-    '\bissues? [0-9]'
+    '(\b|_)sessions?[ _][0-9]'
+    '(\b|_)issues?[ _][0-9]'
     '\(issue'
     '\bthe +seed\b'
     "\\bseed's"

@@ -2,6 +2,8 @@
 //! simulated recording, every export read back through core's `import`, and one-line errors.
 
 mod common;
+#[path = "../../core/tests/shared_data/magneto.rs"]
+mod magneto;
 
 use imulab_core::calibration::export::{ExportFormat, import};
 use nalgebra::{Matrix3, Vector3};
@@ -43,26 +45,7 @@ fn mat3(v: &serde_json::Value) -> Matrix3<f64> {
 /// Magneto 1.4's `B` and `Ainv` from its `.lis` output.
 fn magneto_answer(lis: &Path) -> (Vector3<f64>, Matrix3<f64>) {
     let text = std::fs::read_to_string(lis).expect("readable .lis");
-    let lines: Vec<&str> = text.lines().collect();
-    let nums = |l: &str| -> Vec<f64> {
-        l.split_whitespace()
-            .filter_map(|s| s.parse::<f64>().ok())
-            .collect()
-    };
-    let bi = lines
-        .iter()
-        .position(|l| l.contains("Combined bias vector B"))
-        .expect("B in .lis");
-    let b = nums(lines[bi + 1]);
-    let ai = lines
-        .iter()
-        .position(|l| l.contains("Correction matrix Ainv"))
-        .expect("Ainv in .lis");
-    let rows: Vec<Vec<f64>> = (1..=3).map(|k| nums(lines[ai + k])).collect();
-    (
-        Vector3::new(b[0], b[1], b[2]),
-        Matrix3::from_fn(|i, j| rows[i][j]),
-    )
+    magneto::parse_lis(&text).expect("B and Ainv in the .lis")
 }
 
 #[test]

@@ -70,7 +70,7 @@ fn every_input_form_gives_the_same_rotation() {
 }
 
 #[test]
-fn the_json_has_every_representation_of_issue_3() {
+fn the_json_has_every_representation() {
     let json = convert(&["--euler", "ZYX:30,-20,10"]);
     for key in [
         "quaternion_wxyz",

@@ -8,6 +8,8 @@ use imulab_core::calibration::{
 use nalgebra::{Matrix3, Vector3};
 use std::path::PathBuf;
 
+#[path = "shared_data/magneto.rs"]
+mod magneto;
 mod shared_data;
 
 /// A file of `../shared/data/magcal` (see `shared_data` for what happens when it is absent).
@@ -34,24 +36,7 @@ fn read_xyz(name: &str) -> Option<Vec<Vector3<f64>>> {
 /// Magneto 1.4's output in `jremington_cal_mag_1.lis` (Hm = 369.4, 2σ rejection).
 fn magneto_answer() -> Option<(Vector3<f64>, Matrix3<f64>)> {
     let text = std::fs::read_to_string(data_file("jremington_cal_mag_1.lis")?).ok()?;
-    let lines: Vec<&str> = text.lines().collect();
-    let nums = |l: &str| -> Vec<f64> {
-        l.split_whitespace()
-            .filter_map(|s| s.parse::<f64>().ok())
-            .collect()
-    };
-    let bi = lines
-        .iter()
-        .position(|l| l.contains("Combined bias vector B"))?;
-    let b = nums(lines[bi + 1]);
-    let ai = lines
-        .iter()
-        .position(|l| l.contains("Correction matrix Ainv"))?;
-    let rows: Vec<Vec<f64>> = (1..=3).map(|k| nums(lines[ai + k])).collect();
-    Some((
-        Vector3::new(b[0], b[1], b[2]),
-        Matrix3::from_fn(|i, j| rows[i][j]),
-    ))
+    Some(magneto::parse_lis(&text).expect("B and Ainv in the .lis"))
 }
 
 #[test]
