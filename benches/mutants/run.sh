@@ -6,6 +6,8 @@
 #
 #   bash benches/mutants/run.sh AREA [extra cargo-mutants options]
 #     AREA: rotation | calibration | formats | filter | geomag | diff (mutants in `git diff main`)
+#   bash benches/mutants/run.sh rotation --shard 0/8 --sharding round-robin
+#     a sample: every 8th mutant (shards 1/8 … 7/8 on later runs complete the area)
 #
 # Installs cargo-mutants (pinned) into target/tools if it is not on PATH. Results go to
 # target/mutants/AREA/mutants.out/ (caught.txt, missed.txt, timeout.txt, unviable.txt); the last
@@ -28,23 +30,49 @@ fi
 
 OUT="$ROOT/target/mutants/$AREA"
 mkdir -p "$OUT"
-args=(--package imulab_core --output "$OUT" --timeout-multiplier 3 --jobs 1 --test-workspace false)
+args=(--package imulab_core --output "$OUT" --timeout-multiplier 3 --test-workspace false)
+# Each area is tested by the tests written for it (the library's unit tests and the area's
+# integration tests), not the whole suite: a mutant must be caught where its code is tested,
+# and on two cores the whole suite per mutant would take days.
+tests=(--lib)
+add_tests() { for t in "$@"; do tests+=(--test "$t"); done; }
 case "$AREA" in
-    rotation) args+=(--file 'core/src/rotation/**') ;;
-    calibration) args+=(--file 'core/src/calibration/**') ;;
-    formats) args+=(--file 'core/src/formats/**') ;;
-    filter) args+=(--file 'core/src/filter/**') ;;
+    rotation)
+        args+=(--file 'core/src/rotation/**')
+        add_tests rotation_algebra rotation_convert rotation_euler prop_rotation conventions
+        ;;
+    calibration)
+        args+=(--file 'core/src/calibration/**')
+        add_tests calibration_accuracy calibration_degenerate calibration_export calibration_imu \
+            calibration_large calibration_live calibration_magneto calibration_quality \
+            calibration_synthetic prop_calibration
+        ;;
+    formats)
+        args+=(--file 'core/src/formats/**')
+        add_tests formats_bad_input formats_baud formats_live_protocols formats_live_streams \
+            formats_real formats_stream formats_synthetic formats_utf16 fuzz_regressions
+        ;;
+    filter)
+        args+=(--file 'core/src/filter/**')
+        add_tests filter_earth_low_pass filter_family filter_imulab filter_imulab_convergence \
+            filter_imulab_heading_scale filter_imulab_heading_test filter_imulab_scale \
+            filter_mahony filter_offline_compact filter_real_data filter_sim_sweep
+        ;;
     # The coefficient table is data: its literals are checked by the test values, not mutated.
-    geomag) args+=(--file 'core/src/geomag/mod.rs') ;;
+    geomag)
+        args+=(--file 'core/src/geomag/mod.rs')
+        add_tests geomag_wmm
+        ;;
     diff)
         git diff main > "$OUT/diff.patch"
         args+=(--in-diff "$OUT/diff.patch")
+        tests=()
         ;;
     *) echo "mutants: unknown area $AREA" >&2; exit 2 ;;
 esac
 
 status=0
-cargo mutants "${args[@]}" "$@" || status=$?
+cargo mutants "${args[@]}" "$@" -- "${tests[@]}" || status=$?
 # cargo-mutants exits 2 when mutants were missed, 3 on timeouts: the counts below say which.
 dir="$OUT/mutants.out"
 count() { [[ -f "$dir/$1.txt" ]] && grep -c . "$dir/$1.txt" || echo 0; }
