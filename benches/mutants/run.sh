@@ -31,21 +31,22 @@ fi
 OUT="$ROOT/target/mutants/$AREA"
 mkdir -p "$OUT"
 args=(--package imulab_core --output "$OUT" --timeout-multiplier 3 --test-workspace false)
-# Each area is tested by the tests written for it (the library's unit tests and the area's
-# integration tests), not the whole suite: a mutant must be caught where its code is tested,
+# Each area is tested by the tests written for it (the library's unit tests, the area's
+# integration tests and the fuzz regressions), not the whole suite: a mutant must be caught where its code is tested,
 # and on two cores the whole suite per mutant would take days.
 tests=(--lib)
 add_tests() { for t in "$@"; do tests+=(--test "$t"); done; }
 case "$AREA" in
     rotation)
         args+=(--file 'core/src/rotation/**')
-        add_tests rotation_algebra rotation_convert rotation_euler prop_rotation conventions
+        add_tests rotation_algebra rotation_convert rotation_euler prop_rotation conventions \
+            fuzz_regressions
         ;;
     calibration)
         args+=(--file 'core/src/calibration/**')
         add_tests calibration_accuracy calibration_degenerate calibration_export calibration_imu \
             calibration_large calibration_live calibration_magneto calibration_quality \
-            calibration_synthetic prop_calibration
+            calibration_synthetic prop_calibration fuzz_regressions
         ;;
     formats)
         args+=(--file 'core/src/formats/**')
@@ -56,7 +57,7 @@ case "$AREA" in
         args+=(--file 'core/src/filter/**')
         add_tests filter_earth_low_pass filter_family filter_imulab filter_imulab_convergence \
             filter_imulab_heading_scale filter_imulab_heading_test filter_imulab_scale \
-            filter_mahony filter_offline_compact filter_real_data filter_sim_sweep
+            filter_mahony filter_offline_compact filter_real_data filter_sim_sweep fuzz_regressions
         ;;
     # The coefficient table is data: its literals are checked by the test values, not mutated.
     geomag)
