@@ -259,6 +259,26 @@ fn exp_and_log_are_inverse() {
 }
 
 #[test]
+fn exp_of_a_vector_too_long_to_square_keeps_its_axis() {
+    // |v| ≈ 1.3e201: v·v overflows, so the length is taken after scaling; the angle (|v| modulo
+    // 2π) depends on the last bits of |v|, the axis must not.
+    for v in [
+        Vector3::new(3e200, -4e200, 12e200),
+        Vector3::new(-1e300, 2e300, 2e300),
+        Vector3::new(0.0, 5e160, -1e155),
+    ] {
+        let q = quat_exp(v);
+        assert!((q.coords.norm() - 1.0).abs() < 1e-15, "{v:?}: {q:?}");
+        let imag = q.imag();
+        if imag.norm() > 1e-6 {
+            let axis = v / v.amax();
+            let cross = imag.normalize().cross(&axis.normalize()).norm();
+            assert!(cross < 1e-14, "{v:?}: the axis turned by {cross}");
+        }
+    }
+}
+
+#[test]
 fn slerp_is_constant_rate_on_the_short_arc() {
     let mut r = Lcg(6);
     for _ in 0..200 {
