@@ -95,14 +95,9 @@ pub fn quat_exp(v: Vector3<f64>) -> UnitQuaternion<f64> {
         ));
     }
     if angle < 1e-8 {
-        // Taylor: sin(a)/a ≈ 1 − a²/6, cos(a) ≈ 1 − a²/2 (exact to rounding below 1e-8).
-        let s = 1.0 - angle * angle / 6.0;
-        UnitQuaternion::new_normalize(Quaternion::new(
-            1.0 - angle * angle / 2.0,
-            s * v.x,
-            s * v.y,
-            s * v.z,
-        ))
+        // Below 1e-8, cos(a) = 1 − a²/2 and sin(a)/a = 1 − a²/6 both round to 1: the Taylor
+        // terms are under half an ulp of 1, and `sin(a)/a` would only lose accuracy.
+        UnitQuaternion::new_normalize(Quaternion::new(1.0, v.x, v.y, v.z))
     } else {
         let (s, c) = angle.sin_cos();
         let k = s / angle;
