@@ -300,6 +300,18 @@ fn slerp_is_constant_rate_on_the_short_arc() {
                 < 1e-12
         );
     }
+    // Ends closer than the linear fallback's threshold: still constant rate (to 1e-15 of the
+    // 4e-7 rad between them).
+    let a = quat_from_ypr(0.1, 0.2, 0.3);
+    let b = a * quat_exp(Vector3::new(1e-7, -1e-7, 1.4e-7));
+    let total = angular_distance_rad(&a, &b);
+    for t in [0.25, 0.5, 0.75] {
+        let s = slerp(&a, &b, t);
+        assert!(
+            (angular_distance_rad(&a, &s) - t * total).abs() < 1e-15,
+            "t = {t}"
+        );
+    }
     // Nearly identical ends: no NaN.
     let a = quat_from_ypr(0.1, 0.2, 0.3);
     let b = a * quat_exp(Vector3::new(1e-12, 0.0, 0.0));

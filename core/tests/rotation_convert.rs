@@ -175,3 +175,47 @@ fn euler_interpolation_is_not_slerp() {
     );
     assert!(worst_rate_deviation > 1f64.to_radians());
 }
+
+#[test]
+fn convert_input_reads_every_option_and_names_the_bad_field() {
+    use imulab_core::rotation::convert::{ConvertError, ConvertInput, convert_input};
+    let quat_of = |input: ConvertInput| {
+        let r = convert_input(&input).expect("valid input").representations;
+        r.quaternion_wxyz
+    };
+    // 90° about z, every way it can be typed.
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let want = [s, 0.0, 0.0, s];
+    for input in [
+        ConvertInput::Quat("0.7071067811865476, 0, 0, 0.7071067811865476".into()),
+        ConvertInput::Matrix("0,-1,0, 1,0,0, 0,0,1".into()),
+        ConvertInput::Euler {
+            text: "ZYX:90,0,0".into(),
+            extrinsic: false,
+        },
+        ConvertInput::AxisAngle("0,0,2,90".into()),
+        ConvertInput::RotationVector(format!("0,0,{FRAC_PI_2}")),
+    ] {
+        let got = quat_of(input.clone());
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() < 1e-12, "{input:?}: {got:?}");
+        }
+    }
+    // The position named in an error is the field's, 1-based.
+    assert_eq!(
+        convert_input(&ConvertInput::Quat("1, 0, x, 0".into())).unwrap_err(),
+        ConvertError::NotANumber {
+            option: "--quat",
+            position: 3,
+            field: "x".into(),
+        }
+    );
+    assert_eq!(
+        convert_input(&ConvertInput::RotationVector("0, inf, 0".into())).unwrap_err(),
+        ConvertError::NotFinite {
+            option: "--rotvec",
+            position: 2,
+            field: "inf".into(),
+        }
+    );
+}

@@ -205,6 +205,27 @@ fn gimbal_lock_is_flagged_with_third_angle_zero() {
 }
 
 #[test]
+fn the_gimbal_lock_meter_reads_the_middle_angles_distance() {
+    // Away from lock the meter reads how far the middle angle is from it, in every sequence
+    // and kind: 10° from lock reads 10°, 60° from lock reads 60°.
+    for seq in EulerSequence::ALL {
+        for kind in KINDS {
+            for away_deg in [10.0_f64, 60.0] {
+                let away = away_deg.to_radians();
+                let b = if seq.is_proper() {
+                    PI - away
+                } else {
+                    away - FRAC_PI_2
+                };
+                let e = euler_from_quat(&quat_from_euler(seq, kind, [0.3, b, -0.2]), seq, kind);
+                let d = e.gimbal_lock_distance_rad();
+                assert!((d - away).abs() < 1e-9, "{seq} {kind:?} {away_deg}°: {d}");
+            }
+        }
+    }
+}
+
+#[test]
 fn names_parse() {
     for seq in EulerSequence::ALL {
         assert_eq!(seq.name().parse::<EulerSequence>(), Ok(seq));
