@@ -169,6 +169,11 @@ fn euler_interpolation_is_not_slerp() {
             worst_rate_deviation.max((angular_distance_rad(&a, &e) - t * total).abs());
     }
     assert!(angular_distance_rad(&lerp_euler(seq, kind, from, to, 1.0), &b) < 1e-15);
+    // Each angle goes linearly from its start: a quarter of the way from (0.3, −0.2, 0.5) to
+    // (1.1, 0.6, −0.3) is (0.5, 0, 0.3).
+    let quarter = lerp_euler(seq, kind, [0.3, -0.2, 0.5], [1.1, 0.6, -0.3], 0.25);
+    let want = quat_from_euler(seq, kind, [0.5, 0.0, 0.3]);
+    assert!(angular_distance_rad(&quarter, &want) < 1e-15);
     println!(
         "Euler lerp deviates from constant rate by up to {:.2}°",
         worst_rate_deviation.to_degrees()
