@@ -189,6 +189,9 @@ fn checked_matrix_rejects_non_rotations() {
     let mut noisy = good;
     noisy[0][1] += 1e-9;
     assert!(checked_quat_from_matrix(&noisy, 1e-6).is_ok());
+    // The bound is inclusive: an exact rotation passes even a zero tolerance.
+    let quarter_turn_z = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+    assert!(checked_quat_from_matrix(&quarter_turn_z, 0.0).is_ok());
     let scaled = good.map(|row| row.map(|x| 1.01 * x));
     assert!(matches!(
         checked_quat_from_matrix(&scaled, 1e-6),
