@@ -118,6 +118,9 @@ pub struct LayoutReport {
     pub screen: String,
     /// The top-level panels drawn (the app's own, by name).
     pub panels: Vec<LayoutItem>,
+    /// The labels painted into the 3D views (their header lines, the labels anchored in 3D),
+    /// by what they say: checked like the widgets' text.
+    pub labels: Vec<LayoutItem>,
     /// What is wrong: a panel outside the window or over another, text outside the window or
     /// cut off at the side of what holds it. Empty when the layout is sound.
     pub problems: Vec<LayoutItem>,

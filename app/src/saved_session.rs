@@ -325,8 +325,11 @@ impl Sidecar {
                 "the sidecar is larger than {MAX_SIDECAR_BYTES} bytes"
             ));
         }
+        // Through `from_str`, as the session line is read: with one reader type serde builds
+        // one copy of the calibration's deserialiser (in the .wasm too), not one per reader.
+        let text = std::str::from_utf8(bytes).map_err(|_| "not an imulab sidecar: not UTF-8")?;
         let sidecar: Self =
-            serde_json::from_slice(bytes).map_err(|e| format!("not an imulab sidecar: {e}"))?;
+            serde_json::from_str(text).map_err(|e| format!("not an imulab sidecar: {e}"))?;
         if sidecar.imulab_sidecar > SIDECAR_VERSION {
             return Err(format!(
                 "sidecar version {} is newer than this imulab reads ({SIDECAR_VERSION})",

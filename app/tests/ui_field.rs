@@ -239,3 +239,32 @@ fn the_learn_lesson_draws_the_field_at_the_users_place() {
         "on to the hard- and soft-iron lesson"
     );
 }
+
+#[test]
+fn with_true_north_the_3d_view_and_the_readout_show_the_same_yaw() {
+    let mut h = harness();
+    common::settle_orientation(&mut h, 2);
+    set_place(&mut h, "52.52", "13.405");
+    h.get_by_label(NORTH_LABEL).click();
+    h.run_steps(2);
+    h.get_by_label("true north (local declination)").click();
+    h.run_steps(3);
+    let decl = core_field(52.52, 13.405).declination_rad().to_degrees();
+    let magnetic = magnetic_yaw(&h);
+    let shown = imulab_core::rotation::canonical(&h.state().shown_earth_from_body());
+    let view_yaw = imulab_app::panels::readouts::euler_zyx_deg(&shown).0;
+    let wrap = |d: f64| (d + 540.0).rem_euclid(360.0) - 180.0;
+    assert!(
+        wrap(view_yaw - magnetic - decl).abs() < 1e-6,
+        "the 3D view is turned by the declination: {view_yaw} vs {magnetic} + {decl}"
+    );
+    assert!(
+        h.query_by_label(&imulab_app::learn::format_angle_deg(view_yaw))
+            .is_some(),
+        "the readout shows the 3D view's yaw {view_yaw:.2}"
+    );
+    // And the field was evaluated when its inputs changed, not every frame.
+    let before = h.state().field_evaluations();
+    h.run_steps(20);
+    assert_eq!(h.state().field_evaluations(), before);
+}

@@ -250,3 +250,96 @@ fn with_three_filters_compared_the_orientation_readout_stays_in_view() {
         "{heading:?} {yaw:?} below {plots_top}"
     );
 }
+
+/// Whether two report rectangles share more than a sliver.
+fn rects_overlap(a: [f32; 4], b: [f32; 4]) -> bool {
+    let w = a[2].min(b[2]) - a[0].max(b[0]);
+    let h = a[3].min(b[3]) - a[1].max(b[1]);
+    w > 1.5 && h > 1.5
+}
+
+/// The labels the magnetometer cloud painted (its header first), checked: none over another,
+/// and none over the header. Returns the labels.
+fn cloud_labels(r: &LayoutReport, context: &str) -> Vec<(String, [f32; 4])> {
+    let labels: Vec<(String, [f32; 4])> = r
+        .labels
+        .iter()
+        .map(|l| (l.what.clone(), l.rect))
+        .collect();
+    assert!(
+        labels.iter().any(|(says, _)| says.contains(" points")),
+        "{context}: the cloud's header is noted: {labels:?}"
+    );
+    for (k, (a, ra)) in labels.iter().enumerate() {
+        for (b, rb) in labels.iter().skip(k + 1) {
+            assert!(
+                !rects_overlap(*ra, *rb),
+                "{context}: {a:?} at {ra:?} over {b:?} at {rb:?}"
+            );
+        }
+    }
+    labels
+}
+
+#[test]
+fn the_clouds_labels_keep_off_its_header_and_inside_it_at_laptop_and_phone_size() {
+    // A laptop: the cloud is a small view in the right column, too small for the labels
+    // anchored in 3D.
+    let mut h = app_at(egui::vec2(1366.0, 768.0));
+    let r = assert_sound(&mut h, "Orientation at 1366×768");
+    let labels = cloud_labels(&r, "Orientation at 1366×768");
+    let side = r
+        .panels
+        .iter()
+        .find(|p| p.what == "side_right")
+        .expect("the right column");
+    for (says, rect) in &labels {
+        assert!(
+            rect[0] >= side.rect[0] && rect[2] <= side.rect[2],
+            "{says:?} at {rect:?} outside the right column {:?}",
+            side.rect
+        );
+    }
+    // A phone: the cloud fills the Cloud tab, with room for the radius and |B| labels.
+    let mut h = app_at(egui::vec2(390.0, 844.0));
+    h.get_by_label("Cloud").click();
+    h.run_steps(3);
+    let r = assert_sound(&mut h, "phone, Cloud tab");
+    let labels = cloud_labels(&r, "phone, Cloud tab");
+    assert!(
+        labels.iter().any(|(says, _)| says.starts_with("r = ")),
+        "the radius label where there is room: {labels:?}"
+    );
+    // The Calibrate mode's two clouds at a laptop's size: both headers and radius labels.
+    let mut h = app_at(egui::vec2(1366.0, 768.0));
+    h.state().bridge().send(Command::SetMode {
+        name: "Calibrate".into(),
+    });
+    h.run_steps(4);
+    let r = assert_sound(&mut h, "Calibrate at 1366×768");
+    let labels = cloud_labels(&r, "Calibrate at 1366×768");
+    assert!(
+        labels.iter().filter(|(s, _)| s.starts_with("r = ")).count() >= 2,
+        "{labels:?}"
+    );
+}
+
+#[test]
+fn at_laptop_size_the_euler_angles_are_above_the_plots() {
+    let mut h = app_at(egui::vec2(1366.0, 768.0));
+    let r = report(&mut h);
+    let plots_top = r
+        .panels
+        .iter()
+        .find(|p| p.what == "plots")
+        .map_or(768.0, |p| p.rect[1]);
+    for label in ["Pitch", "Roll"] {
+        let rect = h.get_by_label(label).rect();
+        assert!(
+            rect.bottom() < plots_top,
+            "{label} at {rect:?}, the plots from {plots_top}"
+        );
+    }
+    let yaw = h.get_by_label_contains("Yaw (").rect();
+    assert!(yaw.bottom() < plots_top, "{yaw:?} below {plots_top}");
+}

@@ -11,6 +11,7 @@ use crate::panels::{self, Action};
 use crate::screen::ScreenClass;
 use crate::settings::Mode;
 use crate::{convert, demo};
+use nalgebra::UnitQuaternion;
 
 use super::ImulabApp;
 use super::filters_input::filters_input;
@@ -61,6 +62,14 @@ impl PhoneTab {
 /// that the orientation readout below them stays in view however many filters are compared.
 const FILTERS_SHARE: f32 = 0.55;
 
+/// The height (points) the readouts below the filters keep in a short left column (a laptop's
+/// with the plots below it): their heading, the frame's line and the three Euler angles, so the
+/// filters scroll sooner rather than push the pitch and roll below the fold.
+const READOUTS_ROOM: f32 = 190.0;
+
+/// The least height (points) of the filters above the readouts: the picker and its first rows.
+const FILTERS_MIN: f32 = 100.0;
+
 /// The most of the window's width a side panel may take (a persisted width from a wider window
 /// is clamped to it, and content wider than it is cut rather than pushing the panel wider).
 const SIDE_SHARE: f32 = 0.3;
@@ -100,6 +109,8 @@ impl ImulabApp {
 
     pub(super) fn layout(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
         self.panel_rects.clear();
+        self.field_cache
+            .refresh(&self.settings.field, ui.input(|i| i.time));
         let file_name = self.live.as_ref().map_or_else(
             || self.recording.as_ref().map(|s| s.name.clone()),
             |live| Some(format!("live: {}", live.source().name())),
@@ -173,7 +184,7 @@ impl ImulabApp {
                 self.panel_rects
                     .push(("calibrate", ui.available_rect_before_wrap()));
                 self.calibrate
-                    .set_local_field(self.settings.field.local_field().ok());
+                    .set_local_field(self.field_cache.local_field().ok().cloned());
                 let mut ctx = crate::calibrate::CalibrateContext {
                     recording,
                     playback_time_secs: time_secs,
@@ -187,7 +198,7 @@ impl ImulabApp {
                 self.panel_rects
                     .push(("learn", ui.available_rect_before_wrap()));
                 self.learn
-                    .set_local_field(self.settings.field.local_field().ok());
+                    .set_local_field(self.field_cache.local_field().ok().cloned());
                 let mut ctx = crate::learn::LearnContext {
                     recorded_earth_from_body: self
                         .recording
@@ -401,10 +412,14 @@ impl ImulabApp {
     }
 
     /// The left column: the filters and the reference above (scrolling on their own once they
-    /// take more than [`FILTERS_SHARE`] of it), the readouts below, and on a tablet the info.
+    /// take more than [`FILTERS_SHARE`] of it, or leave the readouts less than
+    /// [`READOUTS_ROOM`]), the readouts below, and on a tablet the info.
     fn left_column(&mut self, ui: &mut egui::Ui, with_info: bool, actions: &mut Vec<Action>) {
         if self.settings.show_readouts {
-            let share = (ui.available_height() * FILTERS_SHARE).max(120.0);
+            let height = ui.available_height();
+            let share = (height * FILTERS_SHARE)
+                .min(height - READOUTS_ROOM)
+                .max(FILTERS_MIN);
             egui::ScrollArea::vertical()
                 .id_salt("filters_scroll")
                 .max_height(share)
@@ -467,14 +482,15 @@ impl ImulabApp {
     /// The orientation readouts, then the local field (which north their heading is from),
     /// below them so that it never pushes the readouts out of view.
     fn readouts(&mut self, ui: &mut egui::Ui) {
-        let input = if let Some(live) = &self.live {
-            live.readout_input()
-        } else {
-            self.recording_readouts()
-        };
-        panels::readouts::ui_with_heading(ui, &input, &self.settings.field.heading());
+        let input = self.readout_input();
+        panels::readouts::ui_with_heading(ui, &input, self.field_cache.heading());
         ui.separator();
-        crate::field::panel::ui(ui, &mut self.settings.field, &mut self.field_panel);
+        crate::field::panel::ui(
+            ui,
+            &mut self.settings.field,
+            &mut self.field_panel,
+            &mut self.field_cache,
+        );
     }
 
     /// The magnetometer cloud of the live stream or the recording.
@@ -506,11 +522,13 @@ impl ImulabApp {
                 .collect(),
             (None, None) => Vec::new(),
         };
+        // In the same earth frame as the device (see `scene`).
+        let turn = convert::quat_to_glam(&self.shown_heading().apply(&UnitQuaternion::identity()));
         self.device_view.set_ghosts(
             ghosts
                 .into_iter()
                 .zip(crate::orientation::FILTER_COLOURS.iter().skip(1))
-                .map(|(q, c)| (q, *c))
+                .map(|(q, c)| (turn * q, *c))
                 .collect(),
         );
     }
@@ -521,6 +539,9 @@ impl ImulabApp {
             || self.current_earth_from_body(),
             crate::live::LiveSession::earth_from_body,
         );
+        // In the readouts' earth frame: turned to true north when they are (one rule for both).
+        let q = self.shown_heading().apply(&q);
+        self.shown_earth_from_body = q;
         let empty = self.recording.is_none() && self.loading.is_none() && self.live.is_none();
         panels::scene::ui(
             ui,
@@ -530,6 +551,23 @@ impl ImulabApp {
             demo::has_demo(),
             actions,
         );
+    }
+
+    /// What the readouts show: the live stream's while live, else the recording's.
+    fn readout_input(&self) -> panels::readouts::ReadoutInput {
+        if let Some(live) = &self.live {
+            live.readout_input()
+        } else {
+            self.recording_readouts()
+        }
+    }
+
+    /// The heading the readouts and the 3D view show the orientation in: the setting's (true
+    /// north with a declination) for an estimate whose heading comes from a magnetometer.
+    fn shown_heading(&self) -> crate::field::Heading {
+        self.field_cache
+            .heading()
+            .for_estimate(self.readout_input().heading_from_mag)
     }
 
     /// What the readouts show for the loaded recording at the playback position.

@@ -2,9 +2,10 @@
 //! panels of the frame, and what is laid out wrong: a panel outside the window or over
 //! another, text outside the window, cut off at the side of what holds it, or over other text.
 //!
-//! Made from what egui painted this frame (every text shape with its clip rectangle) and the
-//! rectangles the app's layout noted for its panels, so it needs no help from the panels; made
-//! only when asked for, as it walks every shape.
+//! Made from what egui painted this frame (every text shape with its clip rectangle), the
+//! rectangles the app's layout noted for its panels and the labels the 3D views noted
+//! (`crate::render::painted`), so it needs no help from the panels; made only when asked for,
+//! as it walks every shape.
 
 use crate::bridge::{LayoutItem, LayoutReport};
 use crate::screen::ScreenClass;
@@ -41,8 +42,9 @@ pub(super) fn layout_report(
 ) -> LayoutReport {
     let window = ctx.content_rect();
     let mut problems = Vec::new();
+    let painted = crate::render::painted::this_pass(ctx);
     panel_problems(window, panels, &mut problems);
-    text_problems(ctx, window, panels, &mut problems);
+    text_problems(ctx, window, panels, &painted, &mut problems);
     problems.truncate(MAX_PROBLEMS);
     LayoutReport {
         frame,
@@ -56,6 +58,10 @@ pub(super) fn layout_report(
         panels: panels
             .iter()
             .map(|(name, rect)| item((*name).to_owned(), *rect))
+            .collect(),
+        labels: painted
+            .into_iter()
+            .map(|t| item(t.says, t.rect))
             .collect(),
         problems,
     }
@@ -109,6 +115,9 @@ struct Text {
     rect: egui::Rect,
     clip: egui::Rect,
     layer: egui::LayerId,
+    /// The view a label painted into a view (not a widget's) belongs to: reaching beyond it at
+    /// any side is a cut.
+    view: Option<egui::Rect>,
 }
 
 /// The smallest of `panels` holding `clip`'s centre (`"window"` if none does): where a text is.
@@ -124,6 +133,7 @@ fn text_problems(
     ctx: &egui::Context,
     window: egui::Rect,
     panels: &[(&'static str, egui::Rect)],
+    painted: &[crate::render::painted::PaintedText],
     problems: &mut Vec<LayoutItem>,
 ) {
     let (layers, canvases) = ctx.viewport(|v| {
@@ -172,12 +182,21 @@ fn text_problems(
                             rect,
                             clip: shape.clip_rect,
                             layer: *layer,
+                            view: None,
                         });
                     }
                 }
             }
         }
     });
+    // The views' own labels, which the walk above leaves out with the rest of their drawing.
+    texts.extend(painted.iter().map(|p| Text {
+        says: p.says.clone(),
+        rect: p.rect,
+        clip: p.clip,
+        layer: p.layer,
+        view: Some(p.view),
+    }));
     for t in &texts {
         let panel = panel_of(panels, t.clip);
         if let Some(side) = outside(t, window) {
@@ -234,16 +253,22 @@ fn outside(t: &Text, window: egui::Rect) -> Option<&'static str> {
 }
 
 /// The side at which `t` is shown in part, cut by what clips it (a panel too narrow for it).
-/// Only sideways: above and below, a scroll area shows its content in part by design.
+/// Only sideways for widgets: above and below, a scroll area shows its content in part by
+/// design; a label painted into a view is cut at any side.
 fn cut(t: &Text) -> Option<&'static str> {
     let shown = t.rect.intersect(t.clip);
     if !shown.is_positive() {
         return None;
     }
-    if t.rect.max.x > t.clip.max.x + SLACK {
+    let view = t.view.unwrap_or(t.clip);
+    if t.rect.max.x > t.clip.max.x.min(view.max.x) + SLACK {
         Some("right")
-    } else if t.rect.min.x < t.clip.min.x - SLACK {
+    } else if t.rect.min.x < t.clip.min.x.max(view.min.x) - SLACK {
         Some("left")
+    } else if t.view.is_some() && t.rect.max.y > view.max.y + SLACK {
+        Some("bottom")
+    } else if t.view.is_some() && t.rect.min.y < view.min.y - SLACK {
+        Some("top")
     } else {
         None
     }
@@ -295,6 +320,7 @@ mod tests {
             rect: r,
             clip,
             layer: egui::LayerId::background(),
+            view: None,
         };
         // Beyond the right edge, clipped only by the window: off the screen.
         let off = text(rect(380.0, 5.0, 440.0, 20.0), window);
@@ -312,5 +338,11 @@ mod tests {
             rect(0.0, 30.0, 250.0, 760.0),
         );
         assert_eq!(cut(&wide), Some("right"));
+        // A view's label over its top edge is cut; a widget's (scrolled) is not.
+        let view = rect(300.0, 100.0, 400.0, 300.0);
+        let mut over_top = text(rect(320.0, 95.0, 380.0, 110.0), view);
+        assert_eq!(cut(&over_top), None);
+        over_top.view = Some(view);
+        assert_eq!(cut(&over_top), Some("top"));
     }
 }

@@ -82,6 +82,11 @@ pub struct ImulabApp {
     calibrate: crate::calibrate::CalibrateMode,
     /// The Local field section's state between frames (the place is in the settings).
     field_panel: crate::field::panel::FieldPanel,
+    /// The local field and heading of the field settings, evaluated when they change.
+    field_cache: crate::field::LocalFieldCache,
+    /// The orientation the 3D view shows, `earth_from_body` in the heading's earth frame (true
+    /// north when the heading is true): what the readouts show too.
+    shown_earth_from_body: UnitQuaternion<f64>,
     /// The live device session; while open the Orientation mode shows it.
     live: Option<crate::live::LiveSession>,
     /// The live samples the Calibrate mode works on while live (a snapshot, retaken on request).
@@ -159,6 +164,8 @@ impl ImulabApp {
             learn: crate::learn::LearnMode::new(gl.clone()),
             calibrate: crate::calibrate::CalibrateMode::new(gl),
             field_panel: crate::field::panel::FieldPanel::default(),
+            field_cache: crate::field::LocalFieldCache::default(),
+            shown_earth_from_body: UnitQuaternion::identity(),
             live: None,
             live_snapshot: None,
             last_time_secs: 0.0,
@@ -281,6 +288,17 @@ impl ImulabApp {
     /// The user's device model's name (`None`: the built-in circuit board).
     pub fn model_name(&self) -> Option<&str> {
         self.model.as_ref().map(|m| m.name.as_str())
+    }
+
+    /// How many times the local field has been evaluated (the model run on the typed place).
+    pub fn field_evaluations(&self) -> u64 {
+        self.field_cache.evaluations()
+    }
+
+    /// The orientation the Orientation mode's 3D view showed last frame: `earth_from_body`
+    /// with the heading's declination applied, as in the readouts.
+    pub fn shown_earth_from_body(&self) -> UnitQuaternion<f64> {
+        self.shown_earth_from_body
     }
 
     /// Orientation `earth_from_body` (NED) at the playback position (identity when empty).

@@ -211,9 +211,14 @@ impl FieldSettings {
 
     /// The heading reference the readouts use now.
     pub fn heading(&self) -> Heading {
+        self.heading_with(&self.local_field())
+    }
+
+    /// [`Self::heading`] with the local field given (as [`Self::local_field`] gives it).
+    pub fn heading_with(&self, local: &Result<LocalField, FieldProblem>) -> Heading {
         match self.north {
             North::Magnetic => Heading::magnetic(),
-            North::LocalDeclination => match self.local_field() {
+            North::LocalDeclination => match local {
                 Ok(local) => Heading {
                     declination_rad: Some(local.field.declination_rad()),
                     note: Some(format!(
@@ -249,6 +254,88 @@ impl FieldSettings {
     }
 }
 
+/// How often (seconds of the UI's clock) [`LocalFieldCache`] reads the date again: the field
+/// of "today" changes at midnight, not between frames.
+const TODAY_RECHECK_SECS: f64 = 60.0;
+
+/// The local field and heading of the last [`FieldSettings`] seen, so that the Calibrate and
+/// Learn modes and the readouts, which each want them every frame, share one evaluation: the
+/// typed text parsed, the date read and the model run again only when an input changes (or
+/// the date does, read again every [`TODAY_RECHECK_SECS`]).
+#[derive(Debug)]
+pub struct LocalFieldCache {
+    /// The settings and the date (`YYYY-MM-DD`) the values are for.
+    key: Option<(FieldSettings, String)>,
+    /// Today's date and when it was read (the UI's clock, seconds).
+    today: Option<(String, f64)>,
+    field: Result<LocalField, FieldProblem>,
+    heading: Heading,
+    evaluations: u64,
+}
+
+impl Default for LocalFieldCache {
+    fn default() -> Self {
+        Self {
+            key: None,
+            today: None,
+            field: Err(FieldProblem::NoLocation),
+            heading: Heading::magnetic(),
+            evaluations: 0,
+        }
+    }
+}
+
+impl LocalFieldCache {
+    /// Bring the values up to date with `settings` at `now_secs` (the UI's clock), reading the
+    /// platform's date when it is due.
+    pub fn refresh(&mut self, settings: &FieldSettings, now_secs: f64) {
+        let due = self
+            .today
+            .as_ref()
+            .is_none_or(|(_, at)| (now_secs - at).abs() >= TODAY_RECHECK_SECS);
+        if due {
+            self.today = Some((today_text(), now_secs));
+        }
+        let today = self.today.as_ref().map_or("", |(t, _)| t.as_str()).to_owned();
+        self.refresh_on(settings, &today);
+    }
+
+    /// [`Self::refresh`] with today's date given (`YYYY-MM-DD`).
+    pub fn refresh_on(&mut self, settings: &FieldSettings, today: &str) {
+        let fresh = self
+            .key
+            .as_ref()
+            .is_some_and(|(s, t)| s == settings && t == today);
+        if fresh {
+            return;
+        }
+        self.field = settings.local_field_on(today);
+        self.heading = settings.heading_with(&self.field);
+        self.key = Some((settings.clone(), today.to_owned()));
+        self.evaluations += 1;
+    }
+
+    /// The model's field at the place and date of the last refresh.
+    pub fn local_field(&self) -> Result<&LocalField, &FieldProblem> {
+        self.field.as_ref()
+    }
+
+    /// The heading reference of the last refresh.
+    pub fn heading(&self) -> &Heading {
+        &self.heading
+    }
+
+    /// The date "today" stood for at the last refresh (`YYYY-MM-DD`).
+    pub fn today(&self) -> &str {
+        self.key.as_ref().map_or("", |(_, t)| t.as_str())
+    }
+
+    /// How many times the field has been evaluated.
+    pub fn evaluations(&self) -> u64 {
+        self.evaluations
+    }
+}
+
 /// Today's date (UTC) from the platform's clock, `YYYY-MM-DD`.
 pub fn today_text() -> String {
     let (y, m, d) = crate::platform::today_utc();
@@ -276,6 +363,17 @@ impl Heading {
             "true"
         } else {
             "magnetic"
+        }
+    }
+
+    /// The heading of an estimate: this one when its heading comes from a magnetometer
+    /// (`heading_from_mag`), else magnetic (a 6D estimate's yaw is relative to where it
+    /// started; no declination turns it into a true heading).
+    pub fn for_estimate(&self, heading_from_mag: bool) -> Self {
+        if heading_from_mag {
+            self.clone()
+        } else {
+            Self::magnetic()
         }
     }
 
@@ -366,5 +464,41 @@ mod tests {
         assert!((yaw.to_degrees() - 40.0).abs() < 1e-9);
         assert_eq!(h.label(), "true");
         assert_eq!(Heading::magnetic().label(), "magnetic");
+    }
+
+    #[test]
+    fn the_cache_evaluates_only_when_an_input_changes() {
+        let mut cache = LocalFieldCache::default();
+        let mut s = at("52.52", "13.405");
+        s.north = North::LocalDeclination;
+        for _ in 0..10 {
+            cache.refresh_on(&s, "2026-06-01");
+        }
+        assert_eq!(cache.evaluations(), 1);
+        assert_eq!(
+            cache.local_field().cloned(),
+            s.local_field_on("2026-06-01").as_ref().cloned()
+        );
+        assert_eq!(cache.heading(), &s.heading_with(&s.local_field_on("2026-06-01")));
+        assert!(cache.heading().declination_rad.is_some());
+        // A changed place, date, heading reference or day: evaluated again, once.
+        s.latitude_deg = "48.1".to_owned();
+        cache.refresh_on(&s, "2026-06-01");
+        cache.refresh_on(&s, "2026-06-01");
+        assert_eq!(cache.evaluations(), 2);
+        assert!((cache.local_field().expect("field").location.latitude_rad.to_degrees() - 48.1).abs() < 1e-9);
+        s.north = North::Magnetic;
+        cache.refresh_on(&s, "2026-06-01");
+        assert_eq!(cache.evaluations(), 3);
+        assert_eq!(cache.heading(), &Heading::magnetic());
+        cache.refresh_on(&s, "2026-06-02");
+        assert_eq!(cache.evaluations(), 4);
+        assert_eq!(cache.today(), "2026-06-02");
+        // The clock's date is read once, not each frame.
+        let mut clocked = LocalFieldCache::default();
+        for frame in 0..100 {
+            clocked.refresh(&s, f64::from(frame) / 60.0);
+        }
+        assert_eq!(clocked.evaluations(), 1);
     }
 }

@@ -3,7 +3,7 @@
 
 use imulab_core::geomag;
 
-use super::{FieldSettings, LocalField, North};
+use super::{FieldSettings, LocalField, LocalFieldCache, North};
 
 /// Heading of the section.
 pub const SECTION_HEADING: &str = "Local field";
@@ -75,8 +75,13 @@ fn text_row(ui: &mut egui::Ui, label: &str, text: &mut String, hint: &str) {
     ui.end_row();
 }
 
-/// Draw the section.
-pub fn ui(ui: &mut egui::Ui, settings: &mut FieldSettings, state: &mut FieldPanel) {
+/// Draw the section, with the values from `cache` (refreshed after the inputs).
+pub fn ui(
+    ui: &mut egui::Ui,
+    settings: &mut FieldSettings,
+    state: &mut FieldPanel,
+    cache: &mut LocalFieldCache,
+) {
     if let Some(result) = crate::platform::take_geolocation() {
         state.locating = false;
         match result {
@@ -96,7 +101,7 @@ pub fn ui(ui: &mut egui::Ui, settings: &mut FieldSettings, state: &mut FieldPane
     egui::CollapsingHeader::new(egui::RichText::new(SECTION_HEADING).strong())
         .default_open(false)
         .show(ui, |ui| {
-            let today = super::today_text();
+            let today = cache.today().to_owned();
             egui::Grid::new("local_field_inputs")
                 .num_columns(2)
                 .spacing([8.0, 4.0])
@@ -139,14 +144,15 @@ pub fn ui(ui: &mut egui::Ui, settings: &mut FieldSettings, state: &mut FieldPane
                     ui.colored_label(error_colour(ui), format!("Location not available: {e}"));
                 }
             }
-            match settings.local_field_on(&today) {
-                Ok(local) => field_ui(ui, &local),
+            cache.refresh(settings, ui.input(|i| i.time));
+            match cache.local_field() {
+                Ok(local) => field_ui(ui, local),
                 Err(problem) => {
                     ui.colored_label(error_colour(ui), problem.to_string());
                 }
             }
             ui.add_space(4.0);
-            north_ui(ui, settings);
+            north_ui(ui, settings, cache);
         });
 }
 
@@ -198,7 +204,7 @@ fn field_ui(ui: &mut egui::Ui, local: &LocalField) {
 }
 
 /// The heading reference: magnetic, true from the local declination, true from a typed one.
-fn north_ui(ui: &mut egui::Ui, settings: &mut FieldSettings) {
+fn north_ui(ui: &mut egui::Ui, settings: &mut FieldSettings, cache: &mut LocalFieldCache) {
     egui::ComboBox::from_label(NORTH_LABEL)
         .selected_text(settings.north.label())
         .show_ui(ui, |ui| {
@@ -218,7 +224,8 @@ fn north_ui(ui: &mut egui::Ui, settings: &mut FieldSettings) {
                 );
             });
     }
-    let heading = settings.heading();
+    cache.refresh(settings, ui.input(|i| i.time));
+    let heading = cache.heading();
     if let Some(note) = &heading.note {
         let text = egui::RichText::new(note);
         if heading.declination_rad.is_some() {

@@ -55,7 +55,7 @@ pub fn connect_menu(
     live_connected: bool,
     actions: &mut Vec<Action>,
 ) {
-    ui.menu_button(CONNECT_MENU_LABEL, |ui| {
+    crate::panels::menu(ui, CONNECT_MENU_LABEL, &mut |ui| {
         let available = super::availability();
         let mut connect = |ui: &mut egui::Ui, request: SourceRequest| {
             actions.push(Action::Live(LiveAction::Connect(request)));

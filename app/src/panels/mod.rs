@@ -53,6 +53,19 @@ pub enum Action {
     SetReferenceFrame(crate::reference::FrameChoice),
 }
 
+/// A menu button that shows `add` when open (a submenu inside a menu). Through `dyn` on
+/// purpose: egui's menu and popup code is generic over the contents, so each call site with its
+/// own closure would build its own copy of it (about 3 KB of .wasm each); this way they share
+/// one.
+pub fn menu(ui: &mut egui::Ui, label: &str, add: &mut dyn FnMut(&mut egui::Ui)) -> egui::Response {
+    ui.menu_button(label, |ui| add(ui)).response
+}
+
+/// `response`'s right-click menu showing `add`; through `dyn` like [`menu`].
+pub fn context_menu(response: &egui::Response, add: &mut dyn FnMut(&mut egui::Ui)) {
+    response.context_menu(|ui| add(ui));
+}
+
 /// Format seconds as `m:ss.s` for readouts.
 pub fn format_time(secs: f64) -> String {
     let secs = secs.max(0.0);

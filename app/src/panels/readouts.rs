@@ -66,12 +66,7 @@ pub const RELATIVE_YAW_LABEL: &str = "Yaw (relative: no magnetometer)";
 /// Draw the readouts with the heading from `heading`'s north: the orientation shown (Euler
 /// angles, matrix, quaternion) is `true_ned_from_body` when a declination applies.
 pub fn ui_with_heading(ui: &mut egui::Ui, input: &ReadoutInput, heading: &crate::field::Heading) {
-    let magnetic = crate::field::Heading::magnetic();
-    let heading = if input.heading_from_mag {
-        heading
-    } else {
-        &magnetic
-    };
+    let heading = &heading.for_estimate(input.heading_from_mag);
     ui.heading("Orientation");
     ui.weak(if input.heading_from_mag {
         format!(

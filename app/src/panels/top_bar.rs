@@ -61,7 +61,7 @@ pub fn ui(
                     );
                 };
                 if screen.is_phone() {
-                    ui.menu_button(MENU_LABEL, entries);
+                    super::menu(ui, MENU_LABEL, &mut entries);
                 } else {
                     entries(ui);
                     file_name(ui, info.file_name);
@@ -128,7 +128,7 @@ fn menu_entries(
         actions.push(Action::LoadDemo);
     }
     crate::live::ui::connect_menu(ui, &mut settings.connect, info.live_connected, actions);
-    ui.menu_button("Model", |ui| {
+    super::menu(ui, "Model", &mut |ui| {
         if ui.button("Open model… (OBJ)").clicked() {
             actions.push(Action::OpenModel);
             ui.close();
@@ -149,16 +149,16 @@ fn menu_entries(
             info.model_name.unwrap_or("circuit board (built in)")
         ));
     });
-    ui.menu_button("View", |ui| {
+    super::menu(ui, "View", &mut |ui| {
         ui.checkbox(&mut settings.show_readouts, "Orientation readouts");
         ui.checkbox(&mut settings.show_point_cloud, "Magnetometer cloud");
         ui.checkbox(&mut settings.show_info, "Recording info");
         ui.checkbox(&mut settings.show_plots, "Signal plots");
         ui.separator();
-        ui.menu_button("3D device view", |ui| device_view.settings_ui(ui));
-        ui.menu_button("Point cloud view", |ui| cloud_view.settings_ui(ui));
+        super::menu(ui, "3D device view", &mut |ui| device_view.settings_ui(ui));
+        super::menu(ui, "Point cloud view", &mut |ui| cloud_view.settings_ui(ui));
     });
-    ui.menu_button("Settings", |ui| {
+    super::menu(ui, "Settings", &mut |ui| {
         ui.horizontal(|ui| {
             ui.label("Theme");
             ui.selectable_value(&mut settings.dark_mode, true, "Dark");

@@ -266,7 +266,7 @@ impl DeviceView {
                 "drag: orbit · scroll: zoom · double-click: reset · right-click: options",
             );
         }
-        response.context_menu(|ui| self.settings_ui(ui));
+        crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response
     }
 

@@ -44,6 +44,7 @@ pub mod camera;
 mod device_view;
 mod gl;
 pub mod mesh;
+pub mod painted;
 mod point_cloud_view;
 mod programs;
 
@@ -427,15 +428,24 @@ fn label(painter: &egui::Painter, pos: egui::Pos2, text: &str, size: f32, color:
     painter.text(pos, egui::Align2::CENTER_CENTER, text, font, color);
 }
 
-/// A short hint in the bottom-left corner of a view.
-fn hint(painter: &egui::Painter, rect: egui::Rect, text: &str) {
-    painter.text(
-        rect.left_bottom() + egui::vec2(8.0, -6.0),
-        egui::Align2::LEFT_BOTTOM,
-        text,
-        egui::FontId::proportional(12.0),
-        egui::Color32::from_white_alpha(90),
-    );
+/// A short hint in the bottom-left corner of a view: as many of its ` · `-separated parts as
+/// fit in the view's width (a hint cut at the view's edge reads as a fault). Returns where it
+/// went, so that labels can keep clear of it.
+fn hint(painter: &egui::Painter, rect: egui::Rect, text: &str) -> Option<egui::Rect> {
+    let colour = egui::Color32::from_white_alpha(90);
+    let room = rect.width() - 16.0;
+    let mut shown = text;
+    loop {
+        let galley =
+            painter.layout_no_wrap(shown.to_owned(), egui::FontId::proportional(12.0), colour);
+        if galley.size().x <= room {
+            let at = rect.left_bottom() + egui::vec2(8.0, -6.0 - galley.size().y);
+            let placed = egui::Rect::from_min_size(at, galley.size());
+            painter.galley(at, galley, colour);
+            return Some(placed);
+        }
+        shown = &shown[..shown.rfind(" · ")?];
+    }
 }
 
 /// An overlay's line segments as the GPU takes them, shared with the paint callbacks.

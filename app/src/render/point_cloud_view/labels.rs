@@ -3,44 +3,110 @@
 
 use glam::{Mat4, Vec3};
 
-use super::{PointCloudView, PointColorMode};
+use super::{PointCloudView, PointColorMode, axis_length};
 use crate::render::camera::UP_Z_DOWN;
+use crate::render::painted::note;
 use crate::render::{label, to_screen};
 
+/// A view lower or narrower than this (points) has no room for the labels anchored in 3D: the
+/// sphere fills it, and they would cover the cloud and the header.
+const MIN_LABELLED_SIZE: egui::Vec2 = egui::vec2(200.0, 180.0);
+
+/// Clear space kept around a label placed in the view (points).
+const LABEL_MARGIN: f32 = 2.0;
+
+/// What the view's fixed texts (header, legend, hint) and the labels placed so far cover: a
+/// 3D-anchored label goes only where it is whole inside the view and clear of all of them.
+struct Placer<'a> {
+    painter: &'a egui::Painter,
+    view: egui::Rect,
+    room: egui::Rect,
+    taken: Vec<egui::Rect>,
+}
+
+impl Placer<'_> {
+    /// Paint `text` centred on the first of `at` where it fits; `false` if none does.
+    fn place(&mut self, at: &[egui::Pos2], text: &str, size: f32, color: egui::Color32) -> bool {
+        let extent = self
+            .painter
+            .layout_no_wrap(text.to_owned(), egui::FontId::proportional(size), color)
+            .size();
+        for p in at {
+            let r = egui::Rect::from_center_size(*p, extent);
+            let clear = self.room.contains_rect(r)
+                && !self
+                    .taken
+                    .iter()
+                    .any(|t| t.expand(LABEL_MARGIN).intersects(r));
+            if clear {
+                label(self.painter, *p, text, size, color);
+                note(self.painter, self.view, text, r);
+                self.taken.push(r);
+                return true;
+            }
+        }
+        false
+    }
+}
+
 impl PointCloudView {
+    /// The view's texts: the header line and the colour legend (top left), then the labels
+    /// anchored in 3D (radius at the sphere's top, |B| at the current reading, the axes) where
+    /// they are whole inside the view and clear of the header, the legend and `hint` (the
+    /// bottom hint's rectangle); none of those in a view too small to hold them.
     pub(super) fn labels(
         &self,
         painter: &egui::Painter,
         rect: egui::Rect,
         clip_from_world: &Mat4,
-        axis_length: f32,
         highlight: Option<Vec3>,
         unit: &str,
+        hint: Option<egui::Rect>,
     ) {
         if !self.settings.show_labels {
             return;
         }
         let s = self.stats;
-        if self.settings.show_axes {
-            for (text, dir, color) in [
-                ("x", Vec3::X, egui::Color32::from_rgb(255, 110, 100)),
-                ("y", Vec3::Y, egui::Color32::from_rgb(110, 230, 120)),
-                ("z", Vec3::Z, egui::Color32::from_rgb(120, 170, 255)),
-            ] {
-                if let Some(p) = to_screen(clip_from_world, dir * (axis_length * 1.08), rect) {
-                    label(painter, p, text, 16.0, color);
-                }
-            }
+        let mut taken: Vec<egui::Rect> = hint.into_iter().collect();
+        let header = self.header_text(unit);
+        let header_rect = painter.text(
+            rect.left_top() + egui::vec2(8.0, 6.0),
+            egui::Align2::LEFT_TOP,
+            &header,
+            egui::FontId::proportional(12.0),
+            egui::Color32::from_gray(200),
+        );
+        note(painter, rect, &header, header_rect);
+        taken.push(header_rect);
+        if s.count > 0 {
+            let legend_rect = if self.has_scalars {
+                self.scalar_legend
+                    .as_ref()
+                    .map(|(lo, hi)| legend(painter, rect, lo, hi, 0.1, 0.95))
+            } else {
+                let (lo, hi, t0, t1) = match self.settings.color_mode {
+                    PointColorMode::SampleIndex => ("first", "last", 0.15, 0.95),
+                    PointColorMode::RadiusError => ("inside", "outside", 0.05, 0.95),
+                    PointColorMode::Uniform => ("", "", 0.0, 0.0),
+                };
+                (!lo.is_empty()).then(|| legend(painter, rect, lo, hi, t0, t1))
+            };
+            taken.extend(legend_rect);
         }
-        let mut radius_label = None;
+        if rect.width() < MIN_LABELLED_SIZE.x || rect.height() < MIN_LABELLED_SIZE.y {
+            return;
+        }
+        let mut placer = Placer {
+            painter,
+            view: rect,
+            room: rect.shrink(LABEL_MARGIN),
+            taken,
+        };
         if self.settings.show_sphere && s.count > 0 {
             let top = s.centre + UP_Z_DOWN * s.radius;
             if let Some(p) = to_screen(clip_from_world, top, rect) {
-                let at = p + egui::vec2(0.0, -11.0);
-                radius_label = Some(at);
-                label(
-                    painter,
-                    at,
+                placer.place(
+                    &[p + egui::vec2(0.0, -11.0), p + egui::vec2(0.0, 11.0)],
                     &format!("r = {:.1} {unit}", s.radius),
                     13.0,
                     egui::Color32::from_gray(210),
@@ -50,59 +116,43 @@ impl PointCloudView {
         if let Some(h) = highlight
             && let Some(p) = to_screen(clip_from_world, h, rect)
         {
-            // Above the point, or below it where the sphere's radius label is (both are about
-            // 80 points wide and 14 high, centred).
-            let above = p + egui::vec2(0.0, -16.0);
-            let clash = radius_label
-                .is_some_and(|r| (r.x - above.x).abs() < 90.0 && (r.y - above.y).abs() < 16.0);
-            label(
-                painter,
-                if clash {
-                    p + egui::vec2(0.0, 16.0)
-                } else {
-                    above
-                },
+            // Above the point, else below it (where the radius label is above, say).
+            placer.place(
+                &[p + egui::vec2(0.0, -16.0), p + egui::vec2(0.0, 16.0)],
                 &format!("|B| = {:.1} {unit}", h.length()),
                 12.0,
                 egui::Color32::from_rgb(255, 225, 140),
             );
         }
-        let title = if s.count == 0 {
-            "no magnetometer samples".to_owned()
-        } else {
-            let drawn = if self.gl.is_some() && self.drawn < s.count {
-                format!(" ({} drawn)", self.drawn)
-            } else {
-                String::new()
-            };
-            format!(
-                "{} points{drawn} · centre ({:.1}, {:.1}, {:.1}) {unit}",
-                s.count, s.centre.x, s.centre.y, s.centre.z
-            )
-        };
-        painter.text(
-            rect.left_top() + egui::vec2(8.0, 6.0),
-            egui::Align2::LEFT_TOP,
-            title,
-            egui::FontId::proportional(12.0),
-            egui::Color32::from_gray(200),
-        );
-        if s.count > 0 {
-            if self.has_scalars {
-                if let Some((lo, hi)) = &self.scalar_legend {
-                    legend(painter, rect, lo, hi, 0.1, 0.95);
-                }
-            } else {
-                let (lo, hi, t0, t1) = match self.settings.color_mode {
-                    PointColorMode::SampleIndex => ("first", "last", 0.15, 0.95),
-                    PointColorMode::RadiusError => ("inside", "outside", 0.05, 0.95),
-                    PointColorMode::Uniform => ("", "", 0.0, 0.0),
-                };
-                if !lo.is_empty() {
-                    legend(painter, rect, lo, hi, t0, t1);
+        if self.settings.show_axes {
+            let axis_length = axis_length(s.radius);
+            for (text, dir, color) in [
+                ("x", Vec3::X, egui::Color32::from_rgb(255, 110, 100)),
+                ("y", Vec3::Y, egui::Color32::from_rgb(110, 230, 120)),
+                ("z", Vec3::Z, egui::Color32::from_rgb(120, 170, 255)),
+            ] {
+                if let Some(p) = to_screen(clip_from_world, dir * (axis_length * 1.08), rect) {
+                    placer.place(&[p], text, 16.0, color);
                 }
             }
         }
+    }
+
+    /// The header line: how many points (and drawn), and the centre.
+    fn header_text(&self, unit: &str) -> String {
+        let s = self.stats;
+        if s.count == 0 {
+            return "no magnetometer samples".to_owned();
+        }
+        let drawn = if self.gl.is_some() && self.drawn < s.count {
+            format!(" ({} drawn)", self.drawn)
+        } else {
+            String::new()
+        };
+        format!(
+            "{} points{drawn} · centre ({:.1}, {:.1}, {:.1}) {unit}",
+            s.count, s.centre.x, s.centre.y, s.centre.z
+        )
     }
 
     pub(super) fn placeholder(
@@ -126,8 +176,15 @@ impl PointCloudView {
 }
 
 /// A small colour bar under the title (top left) explaining the colour mode; below the title
-/// rather than beside it so that the two never overlap in a narrow view.
-fn legend(painter: &egui::Painter, rect: egui::Rect, lo: &str, hi: &str, t0: f32, t1: f32) {
+/// rather than beside it so that the two never overlap in a narrow view. Returns what it covers.
+fn legend(
+    painter: &egui::Painter,
+    rect: egui::Rect,
+    lo: &str,
+    hi: &str,
+    t0: f32,
+    t1: f32,
+) -> egui::Rect {
     let bar = egui::Rect::from_min_size(
         rect.left_top() + egui::vec2(44.0, 27.0),
         egui::vec2(100.0, 8.0),
@@ -149,20 +206,21 @@ fn legend(painter: &egui::Painter, rect: egui::Rect, lo: &str, hi: &str, t0: f32
     painter.add(egui::Shape::mesh(mesh));
     let font = egui::FontId::proportional(11.0);
     let color = egui::Color32::from_gray(190);
-    painter.text(
+    let lo_rect = painter.text(
         bar.left_center() + egui::vec2(-4.0, 0.0),
         egui::Align2::RIGHT_CENTER,
         lo,
         font.clone(),
         color,
     );
-    painter.text(
+    let hi_rect = painter.text(
         bar.right_center() + egui::vec2(4.0, 0.0),
         egui::Align2::LEFT_CENTER,
         hi,
         font,
         color,
     );
+    bar.union(lo_rect).union(hi_rect)
 }
 
 /// The turbo colour map on the CPU (the same polynomial as the point shader), for the legend

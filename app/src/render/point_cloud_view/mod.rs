@@ -342,7 +342,7 @@ impl PointCloudView {
             self.auto_fit = false;
         }
         let highlight = highlight.filter(|h| h.is_finite());
-        let axis_length = r * 1.35;
+        let axis_length = axis_length(r);
         let scene_radius = r * 1.8 + self.stats.centre.length();
         let clip_from_world = self
             .camera
@@ -384,24 +384,29 @@ impl PointCloudView {
             } else {
                 self.placeholder(&painter, rect, &clip_from_world, highlight);
             }
-            self.labels(
-                &painter,
-                rect,
-                &clip_from_world,
-                axis_length,
-                highlight,
-                cloud.unit(),
-            );
-            paint_overlay_2d(&painter, rect, &clip_from_world, overlay, self.gl.is_none());
-            hint(
+            let hint_rect = hint(
                 &painter,
                 rect,
                 "drag: orbit · scroll: zoom · double-click: reset · right-click: options",
             );
+            self.labels(
+                &painter,
+                rect,
+                &clip_from_world,
+                highlight,
+                cloud.unit(),
+                hint_rect,
+            );
+            paint_overlay_2d(&painter, rect, &clip_from_world, overlay, self.gl.is_none());
         }
-        response.context_menu(|ui| self.settings_ui(ui));
+        crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response
     }
+}
+
+/// How long the drawn axes are for a sphere of radius `r`.
+fn axis_length(r: f32) -> f32 {
+    r * 1.35
 }
 
 #[cfg(test)]
