@@ -68,28 +68,32 @@ impl PointCloudView {
         }
         let s = self.stats;
         let mut taken: Vec<egui::Rect> = hint.into_iter().collect();
+        // Wrapped to the view's width: in a narrow view the centre goes to a second line.
         let header = self.header_text(unit);
-        let header_rect = painter.text(
-            rect.left_top() + egui::vec2(8.0, 6.0),
-            egui::Align2::LEFT_TOP,
-            &header,
+        let colour = egui::Color32::from_gray(200);
+        let galley = painter.layout(
+            header.clone(),
             egui::FontId::proportional(12.0),
-            egui::Color32::from_gray(200),
+            colour,
+            (rect.width() - 16.0).max(40.0),
         );
+        let at = rect.left_top() + egui::vec2(8.0, 6.0);
+        let header_rect = egui::Rect::from_min_size(at, galley.size());
+        painter.galley(at, galley, colour);
         note(painter, rect, &header, header_rect);
         taken.push(header_rect);
         if s.count > 0 {
             let legend_rect = if self.has_scalars {
                 self.scalar_legend
                     .as_ref()
-                    .map(|(lo, hi)| legend(painter, rect, lo, hi, 0.1, 0.95))
+                    .map(|(lo, hi)| legend(painter, rect, header_rect.bottom(), lo, hi, 0.1, 0.95))
             } else {
                 let (lo, hi, t0, t1) = match self.settings.color_mode {
                     PointColorMode::SampleIndex => ("first", "last", 0.15, 0.95),
                     PointColorMode::RadiusError => ("inside", "outside", 0.05, 0.95),
                     PointColorMode::Uniform => ("", "", 0.0, 0.0),
                 };
-                (!lo.is_empty()).then(|| legend(painter, rect, lo, hi, t0, t1))
+                (!lo.is_empty()).then(|| legend(painter, rect, header_rect.bottom(), lo, hi, t0, t1))
             };
             taken.extend(legend_rect);
         }
@@ -175,18 +179,20 @@ impl PointCloudView {
     }
 }
 
-/// A small colour bar under the title (top left) explaining the colour mode; below the title
-/// rather than beside it so that the two never overlap in a narrow view. Returns what it covers.
+/// A small colour bar under the title (top left; the title ends at `below`) explaining the
+/// colour mode; below the title rather than beside it so that the two never overlap in a
+/// narrow view. Returns what it covers.
 fn legend(
     painter: &egui::Painter,
     rect: egui::Rect,
+    below: f32,
     lo: &str,
     hi: &str,
     t0: f32,
     t1: f32,
 ) -> egui::Rect {
     let bar = egui::Rect::from_min_size(
-        rect.left_top() + egui::vec2(44.0, 27.0),
+        egui::pos2(rect.left() + 44.0, below + 7.0),
         egui::vec2(100.0, 8.0),
     );
     let mut mesh = egui::Mesh::default();
