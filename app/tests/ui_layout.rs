@@ -261,11 +261,8 @@ fn rects_overlap(a: [f32; 4], b: [f32; 4]) -> bool {
 /// The labels the magnetometer cloud painted (its header first), checked: none over another,
 /// and none over the header. Returns the labels.
 fn cloud_labels(r: &LayoutReport, context: &str) -> Vec<(String, [f32; 4])> {
-    let labels: Vec<(String, [f32; 4])> = r
-        .labels
-        .iter()
-        .map(|l| (l.what.clone(), l.rect))
-        .collect();
+    let labels: Vec<(String, [f32; 4])> =
+        r.labels.iter().map(|l| (l.what.clone(), l.rect)).collect();
     assert!(
         labels.iter().any(|(says, _)| says.contains(" points")),
         "{context}: the cloud's header is noted: {labels:?}"

@@ -59,10 +59,7 @@ pub(super) fn layout_report(
             .iter()
             .map(|(name, rect)| item((*name).to_owned(), *rect))
             .collect(),
-        labels: painted
-            .into_iter()
-            .map(|t| item(t.says, t.rect))
-            .collect(),
+        labels: painted.into_iter().map(|t| item(t.says, t.rect)).collect(),
         problems,
     }
 }

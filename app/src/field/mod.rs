@@ -296,7 +296,11 @@ impl LocalFieldCache {
         if due {
             self.today = Some((today_text(), now_secs));
         }
-        let today = self.today.as_ref().map_or("", |(t, _)| t.as_str()).to_owned();
+        let today = self
+            .today
+            .as_ref()
+            .map_or("", |(t, _)| t.as_str())
+            .to_owned();
         self.refresh_on(settings, &today);
     }
 
@@ -369,6 +373,7 @@ impl Heading {
     /// The heading of an estimate: this one when its heading comes from a magnetometer
     /// (`heading_from_mag`), else magnetic (a 6D estimate's yaw is relative to where it
     /// started; no declination turns it into a true heading).
+    #[must_use]
     pub fn for_estimate(&self, heading_from_mag: bool) -> Self {
         if heading_from_mag {
             self.clone()
@@ -479,14 +484,27 @@ mod tests {
             cache.local_field().cloned(),
             s.local_field_on("2026-06-01").as_ref().cloned()
         );
-        assert_eq!(cache.heading(), &s.heading_with(&s.local_field_on("2026-06-01")));
+        assert_eq!(
+            cache.heading(),
+            &s.heading_with(&s.local_field_on("2026-06-01"))
+        );
         assert!(cache.heading().declination_rad.is_some());
         // A changed place, date, heading reference or day: evaluated again, once.
         s.latitude_deg = "48.1".to_owned();
         cache.refresh_on(&s, "2026-06-01");
         cache.refresh_on(&s, "2026-06-01");
         assert_eq!(cache.evaluations(), 2);
-        assert!((cache.local_field().expect("field").location.latitude_rad.to_degrees() - 48.1).abs() < 1e-9);
+        assert!(
+            (cache
+                .local_field()
+                .expect("field")
+                .location
+                .latitude_rad
+                .to_degrees()
+                - 48.1)
+                .abs()
+                < 1e-9
+        );
         s.north = North::Magnetic;
         cache.refresh_on(&s, "2026-06-01");
         assert_eq!(cache.evaluations(), 3);

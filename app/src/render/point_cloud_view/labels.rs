@@ -93,7 +93,8 @@ impl PointCloudView {
                     PointColorMode::RadiusError => ("inside", "outside", 0.05, 0.95),
                     PointColorMode::Uniform => ("", "", 0.0, 0.0),
                 };
-                (!lo.is_empty()).then(|| legend(painter, rect, header_rect.bottom(), lo, hi, t0, t1))
+                (!lo.is_empty())
+                    .then(|| legend(painter, rect, header_rect.bottom(), lo, hi, t0, t1))
             };
             taken.extend(legend_rect);
         }
