@@ -45,6 +45,14 @@ fn assert_sound(h: &mut Harness<'static, ImulabApp>, context: &str) -> LayoutRep
     r
 }
 
+/// The top of the plots panel in `r` (the window's bottom at 768 points without one).
+fn plots_top(r: &LayoutReport) -> f32 {
+    r.panels
+        .iter()
+        .find(|p| p.what == "plots")
+        .map_or(768.0, |p| p.rect[1])
+}
+
 fn wheel(h: &Harness<'static, ImulabApp>, at: egui::Pos2, dy: f32) {
     h.hover_at(at);
     h.event(egui::Event::MouseWheel {
@@ -239,12 +247,7 @@ fn with_three_filters_compared_the_orientation_readout_stays_in_view() {
         .max_by(|a, b| a.top().total_cmp(&b.top()))
         .expect("the readout's heading");
     let yaw = h.get_by_label_contains("Yaw (").rect();
-    let report = report(&mut h);
-    let plots_top = report
-        .panels
-        .iter()
-        .find(|p| p.what == "plots")
-        .map_or(768.0, |p| p.rect[1]);
+    let plots_top = plots_top(&report(&mut h));
     assert!(
         yaw.bottom() < plots_top,
         "{heading:?} {yaw:?} below {plots_top}"
@@ -324,12 +327,7 @@ fn the_clouds_labels_keep_off_its_header_and_inside_it_at_laptop_and_phone_size(
 #[test]
 fn at_laptop_size_the_euler_angles_are_above_the_plots() {
     let mut h = app_at(egui::vec2(1366.0, 768.0));
-    let r = report(&mut h);
-    let plots_top = r
-        .panels
-        .iter()
-        .find(|p| p.what == "plots")
-        .map_or(768.0, |p| p.rect[1]);
+    let plots_top = plots_top(&report(&mut h));
     for label in ["Pitch", "Roll"] {
         let rect = h.get_by_label(label).rect();
         assert!(
