@@ -466,7 +466,21 @@ fn table_26_operation_counts_are_counted() {
     assert_eq!((matrix_vec.mul, matrix_vec.add), (9, 6)); // Table 26: 15
     assert_eq!((qvq_full.mul, qvq_full.add), (32, 24)); // Table 26 says 52
     assert_eq!((qvq_pure.mul, qvq_pure.add), (24, 17));
-    // The counted functions compute the right thing too.
-    let q = quat_to_wxyz(&quat_from_ypr(0.2, 0.3, 0.4));
-    let _ = ops::hamilton_product(q, q);
+    // What is counted computes the right thing: on counted values the operations give
+    // nalgebra's product and rotation to rounding.
+    let (qa, qb) = (quat_from_ypr(0.2, 0.3, 0.4), quat_from_ypr(-1.1, 0.5, 2.0));
+    let v = nalgebra::Vector3::new(0.3, -1.2, 2.5);
+    let cell = std::cell::Cell::new(ops::OpCount::default());
+    let c = |x: f64| ops::Counted::new(x, &cell);
+    let product = ops::hamilton_product(quat_to_wxyz(&qa).map(c), quat_to_wxyz(&qb).map(c));
+    for (got, want) in product.iter().zip(quat_to_wxyz(&(qa * qb))) {
+        assert!((got.value - want).abs() < 1e-15);
+    }
+    let rotated = qb * v;
+    for turn in [ops::rotate_vector_qvq, ops::rotate_vector_qvq_pure] {
+        let got = turn(quat_to_wxyz(&qb).map(c), [v.x, v.y, v.z].map(c));
+        for (g, w) in got.iter().zip(rotated.iter()) {
+            assert!((g.value - w).abs() < 1e-14);
+        }
+    }
 }

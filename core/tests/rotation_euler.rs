@@ -226,6 +226,15 @@ fn the_gimbal_lock_meter_reads_the_middle_angles_distance() {
 }
 
 #[test]
+fn the_yaw_pitch_roll_meter_reads_the_pitchs_distance_from_lock() {
+    for (pitch_deg, want_deg) in [(80.0_f64, 10.0_f64), (-30.0, 60.0), (0.0, 90.0)] {
+        let q = quat_from_ypr(0.7, pitch_deg.to_radians(), -0.4);
+        let d = ypr_from_quat(&q).gimbal_lock_distance_rad().to_degrees();
+        assert!((d - want_deg).abs() < 1e-9, "pitch {pitch_deg}°: {d}°");
+    }
+}
+
+#[test]
 fn names_parse() {
     for seq in EulerSequence::ALL {
         assert_eq!(seq.name().parse::<EulerSequence>(), Ok(seq));
