@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::{ImuCalibration, ImuCorrection};
+use super::{ImuCalibMethod, ImuCalibration, ImuCorrection};
 use crate::STANDARD_GRAVITY_M_PER_S2;
 
 /// The gyroscope's model, as the files state it.
@@ -67,6 +67,17 @@ pub fn export(cal: &ImuCalibration, format: ImuExportFormat) -> String {
 #[derive(Serialize)]
 struct Document<'a> {
     model: &'a str,
+    /// `"recording"` for the recording method; absent for a guided session.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    method: Option<&'a str>,
+    /// `false` when the accelerometer part is the identity, not estimated; absent when it was.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    accel_estimated: Option<bool>,
+    /// The recording method's windows (passed the norm checks) and those its robust fit kept.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    windows: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    windows_used: Option<usize>,
     gyro_model: &'a str,
     accel_model: &'a str,
     gyro_bias_rad_per_s: [f64; 3],
@@ -102,6 +113,19 @@ struct Correction {
     accel_matrix: [[f64; 3]; 3],
 }
 
+/// The method's one-line description, as the files state it.
+fn model_text(method: ImuCalibMethod) -> &'static str {
+    match method {
+        ImuCalibMethod::Guided => {
+            "imulab multi-position IMU calibration (Tedaldi, Pretto and Menegatti, ICRA 2014)"
+        }
+        ImuCalibMethod::Recording { .. } => {
+            "imulab gyroscope calibration from a 9D recording (gravity and magnetic-field \
+             directions); accelerometer not estimated (identity)"
+        }
+    }
+}
+
 fn arr(v: &Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
@@ -121,8 +145,19 @@ pub fn json(cal: &ImuCalibration) -> String {
         .map(|iv| iv.recording + 1)
         .max()
         .unwrap_or(0);
+    let (windows, windows_used) = match cal.method {
+        ImuCalibMethod::Recording {
+            windows,
+            windows_used,
+        } => (Some(windows), Some(windows_used)),
+        ImuCalibMethod::Guided => (None, None),
+    };
     let doc = Document {
-        model: "imulab multi-position IMU calibration (Tedaldi, Pretto and Menegatti, ICRA 2014)",
+        model: model_text(cal.method),
+        method: windows.map(|_| cal.method.name()),
+        accel_estimated: (!cal.method.accel_estimated()).then_some(false),
+        windows,
+        windows_used,
         gyro_model: GYRO_MODEL,
         accel_model: ACCEL_MODEL,
         gyro_bias_rad_per_s: arr(&cal.gyro_bias_rad_per_s),
@@ -260,7 +295,18 @@ fn c_matrix(s: &mut String, name: &str, m: &Matrix3<f64>) {
 #[must_use]
 pub fn c_header(cal: &ImuCalibration) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "/* imulab IMU calibration (multi-position method).");
+    match cal.method {
+        ImuCalibMethod::Guided => {
+            let _ = writeln!(s, "/* imulab IMU calibration (multi-position method).");
+        }
+        ImuCalibMethod::Recording { .. } => {
+            let _ = writeln!(
+                s,
+                "/* imulab IMU calibration (recording method: gyroscope only; the accelerometer\n \
+                 * part is the identity, not estimated)."
+            );
+        }
+    }
     let _ = writeln!(s, " *");
     let _ = writeln!(
         s,
@@ -335,11 +381,19 @@ pub fn kalibr_yaml(cal: &ImuCalibration) -> String {
     let ratio = n.gyro_bias_walk_rad_per_s_sqrt_s / n.gyro_noise_density_rad_per_s_sqrt_hz;
     let accel_walk = n.accel_noise_density_m_per_s2_sqrt_hz * ratio;
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "# imulab IMU calibration: Kalibr's IMU configuration, noise from {} still poses.",
-        cal.still_intervals.len()
-    );
+    if cal.method.accel_estimated() {
+        let _ = writeln!(
+            s,
+            "# imulab IMU calibration: Kalibr's IMU configuration, noise from {} still poses.",
+            cal.still_intervals.len()
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "# imulab IMU calibration (recording method): no still poses, so no noise figures \
+             (.nan); the accelerometer intrinsics are the identity, not estimated."
+        );
+    }
     let _ = writeln!(
         s,
         "# Kalibr's documentation advises inflating these figures for real motion."

@@ -24,6 +24,7 @@
 
 pub mod export;
 mod lm;
+pub mod recording;
 
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use thiserror::Error;
@@ -133,9 +134,43 @@ pub struct StillInterval {
     pub end: usize,
 }
 
+/// Which method made an [`ImuCalibration`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImuCalibMethod {
+    /// The guided multi-position session ([`calibrate_imu`]): gyroscope and accelerometer.
+    Guided,
+    /// Any 9D recording ([`recording::calibrate_gyro_from_recordings`]): the gyroscope only;
+    /// the accelerometer part is the identity, not estimated.
+    Recording {
+        /// Windows that passed the norm checks.
+        windows: usize,
+        /// Of those, the windows the robust fit kept (weight above one half).
+        windows_used: usize,
+    },
+}
+
+impl ImuCalibMethod {
+    /// `"guided"` or `"recording"`.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Guided => "guided",
+            Self::Recording { .. } => "recording",
+        }
+    }
+
+    /// Whether the accelerometer part was estimated.
+    #[must_use]
+    pub fn accel_estimated(self) -> bool {
+        matches!(self, Self::Guided)
+    }
+}
+
 /// The calibration of both inertial sensors.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImuCalibration {
+    /// The method that made it.
+    pub method: ImuCalibMethod,
     /// Gyroscope bias `b_g`, rad/s.
     pub gyro_bias_rad_per_s: Vector3<f64>,
     /// Its standard deviation, rad/s.
@@ -497,6 +532,7 @@ pub fn calibrate_imu_recordings(
     let rms =
         |v: &DVector<f64>, per: usize| (v.norm_squared() / (v.len() / per).max(1) as f64).sqrt();
     Ok(ImuCalibration {
+        method: ImuCalibMethod::Guided,
         gyro_bias_rad_per_s: gyro_bias,
         gyro_bias_sigma_rad_per_s: gyro_bias_sigma,
         gyro_matrix,

@@ -1,0 +1,514 @@
+//! Gyroscope calibration from any 9D recording, no guided session: the gyro bias, per-axis
+//! scale and cross-axis terms that make the integrated gyro reproduce how the body-frame
+//! gravity and magnetic-field directions turn.
+//!
+//! The recording is cut into disjoint windows ([`RecordingCalibOptions::window_secs`]). At each
+//! window's two ends the accelerometer (normalised: the gravity direction `u`) and the
+//! magnetometer (hard- and soft-iron corrected by an ellipsoid fit over the recording, divided
+//! by the field's median strength: `m`) are averaged over a short span. Both are fixed in the
+//! earth frame, so the body's turn over the window, `R = ∏ exp(ω_cal·dt)` with
+//! `ω_cal = M·(ω_raw − b)`, must carry them into each other: `u₁ = Rᵀ·u₀`, `m₁ = Rᵀ·m₀`. The
+//! twelve-plus parameters — `M = T_g·K_g` (nine entries) and one bias `b` per recording (a
+//! bias changes between power-ons) — are fitted by Gauss–Newton over every window with the
+//! Jacobian integrated along the window (first order in the turn's perturbation), each
+//! sensor's residual weighted by its robust scale, and each window by a Cauchy weight, so
+//! windows with linear acceleration or a magnetic disturbance count for little. Windows whose
+//! accelerometer or field norm is far from the recording's median are left out before the fit.
+//!
+//! The uncertainties are the fit's covariance `(JᵀWJ)⁻¹` times its reduced χ². The accelerometer
+//! is not calibrated by this method; its own errors (scale, non-orthogonality) bend the gravity
+//! directions and so bias the gyro estimate.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, UnitQuaternion, Vector3};
+use thiserror::Error;
+
+use super::{ImuCalibMethod, ImuCalibration, NoiseEstimate};
+use crate::calibration::{fit_four, fit_ten};
+use crate::formats::ImuSample;
+
+/// Options of [`calibrate_gyro_from_recordings`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RecordingCalibOptions {
+    /// Length of each window the gyro is integrated over, s.
+    pub window_secs: f64,
+    /// Span the accelerometer and magnetometer are averaged over at a window's ends, s.
+    pub endpoint_secs: f64,
+    /// A window end is left out when its accelerometer norm differs from the recording's median
+    /// norm by more than this fraction (linear acceleration).
+    pub accel_norm_tolerance: f64,
+    /// Likewise for the corrected field's norm (a magnetic disturbance).
+    pub mag_norm_tolerance: f64,
+    /// Fewest windows accepted.
+    pub min_windows: usize,
+    /// Least angle turned about each axis over the windows used, rad: below it that axis's
+    /// scale is refused as unobserved.
+    pub min_turn_rad: f64,
+    /// Cauchy scale of a window's whitened squared residual (four degrees of freedom).
+    pub robust_scale: f64,
+    /// Gauss–Newton iterations at most.
+    pub max_iterations: usize,
+}
+
+impl Default for RecordingCalibOptions {
+    fn default() -> Self {
+        Self {
+            window_secs: 2.0,
+            endpoint_secs: 0.05,
+            accel_norm_tolerance: 0.05,
+            mag_norm_tolerance: 0.05,
+            min_windows: 30,
+            min_turn_rad: 4.0 * std::f64::consts::PI,
+            robust_scale: 16.0,
+            max_iterations: 30,
+        }
+    }
+}
+
+/// Why a recording calibration could not be made.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RecordingCalibError {
+    /// A sensor the method needs is missing from every recording.
+    #[error(
+        "the recording has no {sensor} readings (the recording method needs gyroscope, accelerometer and magnetometer)"
+    )]
+    MissingSensor {
+        /// `"gyroscope"`, `"accelerometer"` or `"magnetometer"`.
+        sensor: &'static str,
+    },
+    /// Too few windows passed the checks.
+    #[error(
+        "{found} usable windows of {window_secs} s, at least {needed} are needed: record longer, with the board turning"
+    )]
+    TooFewWindows {
+        /// Windows used.
+        found: usize,
+        /// Windows needed.
+        needed: usize,
+        /// Their length, s.
+        window_secs: f64,
+    },
+    /// The board did not turn enough about an axis.
+    #[error(
+        "the board turned only {turned_deg:.0}° about its {axis} axis in the usable windows (at \
+         least {needed_deg:.0}° needed): its gyro scale is not observed"
+    )]
+    Unobserved {
+        /// `"x"`, `"y"` or `"z"`.
+        axis: &'static str,
+        /// Angle turned, degrees.
+        turned_deg: f64,
+        /// Angle needed, degrees.
+        needed_deg: f64,
+    },
+    /// An option is out of range.
+    #[error("option {name} = {value} is out of range")]
+    InvalidOption {
+        /// The option.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The fit did not give finite parameters.
+    #[error("the gyroscope fit did not converge")]
+    NotConverged,
+}
+
+/// One window: its recording, steps `start..end` (sample `k` to `k + 1`), and the directions at
+/// its ends.
+struct Window {
+    recording: usize,
+    start: usize,
+    end: usize,
+    u0: Vector3<f64>,
+    u1: Vector3<f64>,
+    m0: Vector3<f64>,
+    m1: Vector3<f64>,
+}
+
+/// What one pass over the windows gives.
+struct Pass {
+    /// Per window: gravity residual, field residual, their Jacobians (3 × parameters).
+    residuals: Vec<(Vector3<f64>, Vector3<f64>)>,
+    jacobians: Vec<(Matrix3xX<f64>, Matrix3xX<f64>)>,
+    /// Per window, the angle turned about each calibrated axis.
+    turned: Vec<Vector3<f64>>,
+}
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// The gyro calibration of one or several 9D recordings of the same IMU (see the module docs).
+/// Returned as an [`ImuCalibration`] with [`ImuCalibMethod::Recording`]: the accelerometer part
+/// is the identity with NaN standard deviations (not estimated), the still intervals empty.
+pub fn calibrate_gyro_from_recordings(
+    recordings: &[&[ImuSample]],
+    options: &RecordingCalibOptions,
+) -> Result<ImuCalibration, RecordingCalibError> {
+    check_options(options)?;
+    let all = || recordings.iter().flat_map(|r| r.iter());
+    for (sensor, present) in [
+        ("gyroscope", all().any(|s| s.gyro_rad_per_s.is_some())),
+        ("accelerometer", all().any(|s| s.accel_m_per_s2.is_some())),
+        ("magnetometer", all().any(|s| s.mag_ut.is_some())),
+    ] {
+        if !present {
+            return Err(RecordingCalibError::MissingSensor { sensor });
+        }
+    }
+    let mut windows = Vec::new();
+    let mut rate = f64::NAN;
+    for (index, samples) in recordings.iter().enumerate() {
+        let Some(r) = super::rate_hz(samples) else {
+            continue;
+        };
+        if rate.is_nan() {
+            rate = r;
+        }
+        windows.extend(recording_windows(index, samples, r, options));
+    }
+    let needed = options.min_windows.max(4);
+    if windows.len() < needed {
+        return Err(RecordingCalibError::TooFewWindows {
+            found: windows.len(),
+            needed,
+            window_secs: options.window_secs,
+        });
+    }
+    let n_rec = recordings.len();
+    let n = 9 + 3 * n_rec;
+    // Parameters: M row-major, then each recording's bias.
+    let mut p = DVector::zeros(n);
+    for i in 0..3 {
+        p[4 * i] = 1.0;
+    }
+    let mut weights = vec![1.0; windows.len()];
+    let mut hessian = DMatrix::zeros(n, n);
+    let mut chi2_factor = 1.0;
+    let mut pass = evaluate(recordings, &windows, &p);
+    for iteration in 0..options.max_iterations {
+        let scales = robust_scales(&pass.residuals);
+        for (w, (rg, rm)) in weights.iter_mut().zip(&pass.residuals) {
+            let c = rg.norm_squared() / scales.0 + rm.norm_squared() / scales.1;
+            *w = 1.0 / (1.0 + c / options.robust_scale);
+        }
+        let (h, g, wc) = normal_equations(&pass, &weights, scales, n_rec);
+        hessian = h;
+        let dof = (4 * windows.len()).saturating_sub(n).max(1) as f64;
+        chi2_factor = wc / dof;
+        let mut damped = hessian.clone();
+        for i in 0..n {
+            damped[(i, i)] += 1e-9 * hessian[(i, i)].abs().max(1e-12);
+        }
+        let Some(step) = damped.lu().solve(&(-&g)) else {
+            return Err(RecordingCalibError::NotConverged);
+        };
+        if !step.iter().all(|v| v.is_finite()) {
+            return Err(RecordingCalibError::NotConverged);
+        }
+        p += &step;
+        pass = evaluate(recordings, &windows, &p);
+        if iteration >= 2 && step.norm() < 1e-10 {
+            break;
+        }
+    }
+    if !p.iter().all(|v| v.is_finite()) {
+        return Err(RecordingCalibError::NotConverged);
+    }
+    // The angle turned about each axis in the windows that count.
+    let turned = pass
+        .turned
+        .iter()
+        .zip(&weights)
+        .filter(|&(_, &w)| w > 0.5)
+        .fold(Vector3::zeros(), |acc, (t, _)| acc + t);
+    for (axis, name) in AXES.into_iter().enumerate() {
+        if turned[axis].is_nan() || turned[axis] < options.min_turn_rad {
+            return Err(RecordingCalibError::Unobserved {
+                axis: name,
+                turned_deg: turned[axis].to_degrees(),
+                needed_deg: options.min_turn_rad.to_degrees(),
+            });
+        }
+    }
+    let covariance = hessian
+        .clone()
+        .try_inverse()
+        .map(|c| c * chi2_factor.max(f64::MIN_POSITIVE))
+        .ok_or(RecordingCalibError::NotConverged)?;
+    let sigma = |i: usize| covariance[(i, i)].max(0.0).sqrt();
+    let gyro_matrix = Matrix3::from_fn(|i, j| p[3 * i + j]);
+    // The reported bias: the recordings' biases weighted by their windows, with the variance
+    // of that combination.
+    let counts: Vec<f64> = (0..n_rec)
+        .map(|r| windows.iter().filter(|w| w.recording == r).count() as f64)
+        .collect();
+    let total: f64 = counts.iter().sum();
+    let mut bias = Vector3::zeros();
+    let mut bias_sigma = Vector3::zeros();
+    for axis in 0..3 {
+        let mut var = 0.0;
+        for (a, ca) in counts.iter().enumerate() {
+            bias[axis] += ca / total * p[9 + 3 * a + axis];
+            for (b, cb) in counts.iter().enumerate() {
+                var += ca * cb / (total * total) * covariance[(9 + 3 * a + axis, 9 + 3 * b + axis)];
+            }
+        }
+        bias_sigma[axis] = var.max(0.0).sqrt();
+    }
+    // γ angles as the guided fit orders them: entries (0,1), (0,2), (1,0), (1,2), (2,0), (2,1),
+    // each divided by its column's scale.
+    let off = [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)];
+    let misalignment = off.map(|(i, j)| sigma(3 * i + j) / gyro_matrix[(j, j)].abs());
+    let kept: Vec<usize> = (0..windows.len()).filter(|&k| weights[k] > 0.5).collect();
+    let rms = (kept
+        .iter()
+        .map(|&k| pass.residuals[k].0.norm_squared())
+        .sum::<f64>()
+        / kept.len().max(1) as f64)
+        .sqrt();
+    Ok(ImuCalibration {
+        method: ImuCalibMethod::Recording {
+            windows: windows.len(),
+            windows_used: kept.len(),
+        },
+        gyro_bias_rad_per_s: bias,
+        gyro_bias_sigma_rad_per_s: bias_sigma,
+        gyro_matrix,
+        gyro_scale_sigma: Vector3::new(sigma(0), sigma(4), sigma(8)),
+        gyro_misalignment_sigma_rad: misalignment,
+        accel_bias_m_per_s2: Vector3::zeros(),
+        accel_bias_sigma_m_per_s2: Vector3::repeat(f64::NAN),
+        accel_matrix: Matrix3::identity(),
+        accel_scale_sigma: Vector3::repeat(f64::NAN),
+        accel_misalignment_sigma_rad: [f64::NAN; 3],
+        still_intervals: Vec::new(),
+        turned_rad: turned,
+        accel_rms_residual: f64::NAN,
+        gyro_rms_residual_rad: rms,
+        noise: NoiseEstimate {
+            gyro_noise_density_rad_per_s_sqrt_hz: f64::NAN,
+            accel_noise_density_m_per_s2_sqrt_hz: f64::NAN,
+            gyro_bias_walk_rad_per_s_sqrt_s: f64::NAN,
+            rate_hz: rate,
+        },
+    })
+}
+
+/// The windows of one recording whose ends pass the norm checks.
+fn recording_windows(
+    recording: usize,
+    samples: &[ImuSample],
+    rate_hz: f64,
+    options: &RecordingCalibOptions,
+) -> Vec<Window> {
+    let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
+    let mags: Vec<Vector3<f64>> = samples
+        .iter()
+        .filter_map(|s| s.mag_ut)
+        .filter(finite)
+        .collect();
+    // At most a few thousand points for the ellipsoid: evenly spread over the recording.
+    let stride = (mags.len() / 4000).max(1);
+    let points: Vec<Vector3<f64>> = mags.iter().step_by(stride).copied().collect();
+    let Some(mag_cal) = fit_ten(&points)
+        .ok()
+        .filter(|c| c.fit_error_percent.is_finite() && c.fit_error_percent < 5.0)
+        .or_else(|| fit_four(&points).ok())
+    else {
+        return Vec::new();
+    };
+    let median = |mut v: Vec<f64>| -> f64 {
+        if v.is_empty() {
+            return f64::NAN;
+        }
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let g_ref = median(
+        samples
+            .iter()
+            .filter_map(|s| s.accel_m_per_s2)
+            .filter(finite)
+            .map(|a| a.norm())
+            .collect(),
+    );
+    let b_ref = median(mags.iter().map(|m| mag_cal.apply(m).norm()).collect());
+    if !(g_ref > 0.0 && b_ref > 0.0) {
+        return Vec::new();
+    }
+    let half = (options.endpoint_secs * rate_hz / 2.0).round() as usize;
+    let length = ((options.window_secs * rate_hz).round() as usize).max(1);
+    let mean_at = |k: usize, read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| {
+        let (from, to) = (k.saturating_sub(half), (k + half + 1).min(samples.len()));
+        let v: Vec<Vector3<f64>> = samples[from..to]
+            .iter()
+            .filter_map(read)
+            .filter(finite)
+            .collect();
+        (!v.is_empty()).then(|| v.iter().sum::<Vector3<f64>>() / v.len() as f64)
+    };
+    let end_at = |k: usize| -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let a = mean_at(k, &|s| s.accel_m_per_s2)?;
+        let m = mag_cal.apply(&mean_at(k, &|s| s.mag_ut)?) / b_ref;
+        let ok = (a.norm() / g_ref - 1.0).abs() <= options.accel_norm_tolerance
+            && (m.norm() - 1.0).abs() <= options.mag_norm_tolerance;
+        ok.then(|| (a.normalize(), m))
+    };
+    let max_dt = 3.0 / rate_hz;
+    let mut out = Vec::new();
+    let mut start = half;
+    while start + length + half < samples.len() {
+        let end = start + length;
+        let steps_ok = (start..end).all(|k| {
+            let dt = samples[k + 1].time_secs - samples[k].time_secs;
+            dt.is_finite()
+                && dt > 0.0
+                && dt <= max_dt
+                && samples[k].gyro_rad_per_s.is_some_and(|w| finite(&w))
+                && samples[k + 1].gyro_rad_per_s.is_some_and(|w| finite(&w))
+        });
+        if steps_ok && let (Some((u0, m0)), Some((u1, m1))) = (end_at(start), end_at(end)) {
+            out.push(Window {
+                recording,
+                start,
+                end,
+                u0,
+                u1,
+                m0,
+                m1,
+            });
+        }
+        // The next window's first end span does not overlap this one's last: disjoint data.
+        start = end + 2 * half + 1;
+    }
+    out
+}
+
+/// Residuals and Jacobians of every window at parameters `p`.
+///
+/// Over a window `R = E₁·E₂·…·E_N`, `E_k = exp(ω_k·dt_k)`. Perturbing step `k`'s rate by `δω_k`
+/// turns `R` into `R·exp(Q_Nᵀ·Q_k·δω_k·dt_k)` with `Q_k = E₁…E_k`, so the turn's error in the
+/// end frame is `δθ = Q_Nᵀ·Σ Q_k·δω_k·dt_k`, and `δω_k = δM·(ω_raw − b) − M·δb` is linear in
+/// the parameters. `Rᵀ·u₀` moves by `[Rᵀu₀]×·δθ`, so the residual `u₁ − Rᵀu₀` by minus that.
+fn evaluate(recordings: &[&[ImuSample]], windows: &[Window], p: &DVector<f64>) -> Pass {
+    let n = p.len();
+    let m = Matrix3::from_fn(|i, j| p[3 * i + j]);
+    let mut pass = Pass {
+        residuals: Vec::with_capacity(windows.len()),
+        jacobians: Vec::with_capacity(windows.len()),
+        turned: Vec::with_capacity(windows.len()),
+    };
+    for w in windows {
+        let samples = recordings[w.recording];
+        let b = Vector3::new(
+            p[9 + 3 * w.recording],
+            p[10 + 3 * w.recording],
+            p[11 + 3 * w.recording],
+        );
+        let mut q = UnitQuaternion::identity();
+        let mut a_sum = Matrix3::zeros();
+        let mut b_sum = [Matrix3::zeros(); 3];
+        let mut turned = Vector3::zeros();
+        for k in w.start..w.end {
+            // Checked finite when the window was made.
+            let (Some(w0), Some(w1)) = (samples[k].gyro_rad_per_s, samples[k + 1].gyro_rad_per_s)
+            else {
+                continue;
+            };
+            let dt = samples[k + 1].time_secs - samples[k].time_secs;
+            let v = 0.5 * (w0 + w1) - b;
+            let omega = m * v;
+            turned += omega.abs() * dt;
+            q *= UnitQuaternion::from_scaled_axis(omega * dt);
+            let qm = *q.to_rotation_matrix().matrix();
+            a_sum += qm * dt;
+            for (j, bj) in b_sum.iter_mut().enumerate() {
+                *bj += qm * (v[j] * dt);
+            }
+        }
+        let rt = q.to_rotation_matrix().matrix().transpose();
+        // dθ/dp, 3 × n.
+        let mut dtheta = Matrix3xX::zeros(n);
+        for i in 0..3 {
+            for (j, bj) in b_sum.iter().enumerate() {
+                let col = rt * bj.column(i);
+                dtheta.fixed_view_mut::<3, 1>(0, 3 * i + j).copy_from(&col);
+            }
+        }
+        let db = -(rt * a_sum * m);
+        dtheta
+            .fixed_view_mut::<3, 3>(0, 9 + 3 * w.recording)
+            .copy_from(&db);
+        let pu = rt * w.u0;
+        let pm = rt * w.m0;
+        let jg = -(pu.cross_matrix()) * &dtheta;
+        let jm = -(pm.cross_matrix()) * &dtheta;
+        pass.residuals.push((w.u1 - pu, w.m1 - pm));
+        pass.jacobians.push((jg, jm));
+        pass.turned.push(turned);
+    }
+    pass
+}
+
+/// Each sensor's per-component residual variance, robustly: the median squared residual over
+/// that of a χ² with two degrees of freedom (a direction's error lies in the plane across it).
+fn robust_scales(residuals: &[(Vector3<f64>, Vector3<f64>)]) -> (f64, f64) {
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(1.0)
+    };
+    let chi2_2_median = 2.0 * std::f64::consts::LN_2;
+    let g = median(residuals.iter().map(|r| r.0.norm_squared()).collect()) / chi2_2_median;
+    let m = median(residuals.iter().map(|r| r.1.norm_squared()).collect()) / chi2_2_median;
+    (g.max(1e-18), m.max(1e-18))
+}
+
+/// `JᵀWJ`, `JᵀWr` and `Σ w·c` (the weighted whitened squared residuals); a recording without
+/// windows has its bias held at zero.
+fn normal_equations(
+    pass: &Pass,
+    weights: &[f64],
+    (sg, sm): (f64, f64),
+    recordings: usize,
+) -> (DMatrix<f64>, DVector<f64>, f64) {
+    let n = 9 + 3 * recordings;
+    let mut h = DMatrix::zeros(n, n);
+    let mut g = DVector::zeros(n);
+    let mut wc = 0.0;
+    for ((jac, res), &w) in pass.jacobians.iter().zip(&pass.residuals).zip(weights) {
+        for (j, r, s) in [(&jac.0, &res.0, sg), (&jac.1, &res.1, sm)] {
+            let f = w / s;
+            h += j.transpose() * j * f;
+            g += j.transpose() * r * f;
+            wc += f * r.norm_squared();
+        }
+    }
+    for i in 0..n {
+        if h[(i, i)] == 0.0 {
+            h[(i, i)] = 1.0;
+        }
+    }
+    (h, g, wc)
+}
+
+fn check_options(o: &RecordingCalibOptions) -> Result<(), RecordingCalibError> {
+    let checks = [
+        ("window_secs", o.window_secs, 0.0),
+        ("endpoint_secs", o.endpoint_secs, -f64::MIN_POSITIVE),
+        ("accel_norm_tolerance", o.accel_norm_tolerance, 0.0),
+        ("mag_norm_tolerance", o.mag_norm_tolerance, 0.0),
+        ("min_turn_rad", o.min_turn_rad, -f64::MIN_POSITIVE),
+        ("robust_scale", o.robust_scale, 0.0),
+    ];
+    for (name, value, above) in checks {
+        if !(value.is_finite() && value > above) {
+            return Err(RecordingCalibError::InvalidOption { name, value });
+        }
+    }
+    if o.max_iterations == 0 {
+        return Err(RecordingCalibError::InvalidOption {
+            name: "max_iterations",
+            value: 0.0,
+        });
+    }
+    Ok(())
+}

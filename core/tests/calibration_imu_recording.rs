@@ -1,0 +1,260 @@
+//! The recording method of the gyro calibration (`calibration::imu::recording`): gyro bias,
+//! scale and cross-axis terms from how gravity and the magnetic field turn in the body frame
+//! over any 9D recording, on simulated hand-held motion of a part with a consumer gyro's errors
+//! (MPU-6050 grade: scale ±3 %, cross-axis ±2 %, bias 0.8 °/s), against the simulator's truth;
+//! its standard deviations against a Monte-Carlo over PRNG seeds; and its refusals.
+
+use imulab_core::calibration::imu::ImuCalibMethod;
+use imulab_core::calibration::imu::recording::{
+    RecordingCalibError, RecordingCalibOptions, calibrate_gyro_from_recordings,
+};
+use imulab_core::formats::ImuSample;
+use imulab_core::sim::grades::grade;
+use imulab_core::sim::{SimConfig, simulate};
+use nalgebra::{Matrix3, UnitQuaternion, Vector3};
+
+/// Three minutes of continuous motion at 100 Hz, the MPU-6050 grade's gyro errors and noise,
+/// an accelerometer without scale or axis errors (the method does not calibrate it, and its
+/// errors would bend the gravity directions) and a hard-iron offset.
+fn recording(seed: u64) -> (Vec<ImuSample>, SimConfig) {
+    let (samples, config, _) = recording_with_bias(seed);
+    (samples, config)
+}
+
+/// [`recording`] and the gyro bias's mean over it (the bias walks).
+fn recording_with_bias(seed: u64) -> (Vec<ImuSample>, SimConfig, Vector3<f64>) {
+    let base = SimConfig {
+        seed,
+        duration_secs: 180.0,
+        hard_iron_ut: Vector3::new(12.0, -7.0, 20.0),
+        ..SimConfig::default()
+    };
+    let config = SimConfig {
+        accel_scale_error: Vector3::zeros(),
+        accel_cross_axis: Matrix3::zeros(),
+        accel_bias_m_per_s2: Vector3::zeros(),
+        ..grade("mpu6050").expect("a known grade").apply(base)
+    };
+    let out = simulate(&config).expect("valid config");
+    let series = &out.truth.gyro_bias_series_rad_per_s;
+    let bias = series.iter().sum::<Vector3<f64>>() / series.len().max(1) as f64;
+    (out.samples, config, bias)
+}
+
+/// `M_true = S⁻¹`, `S` the simulator's gyro sensitivity `I + diag(scale) + cross`.
+fn true_matrix(config: &SimConfig) -> Matrix3<f64> {
+    (Matrix3::identity()
+        + Matrix3::from_diagonal(&config.gyro_scale_error)
+        + config.gyro_cross_axis)
+        .try_inverse()
+        .expect("invertible")
+}
+
+struct Errors {
+    scale: Vector3<f64>,
+    misalignment_deg: f64,
+    bias_deg_per_s: f64,
+}
+
+fn errors(
+    cal: &imulab_core::calibration::imu::ImuCalibration,
+    config: &SimConfig,
+    true_bias: &Vector3<f64>,
+) -> Errors {
+    let truth = true_matrix(config);
+    let scale = Vector3::from_fn(|i, _| cal.gyro_matrix[(i, i)] / truth[(i, i)] - 1.0);
+    let misalignment_deg = (0..3)
+        .flat_map(|i| (0..3).filter(move |&j| j != i).map(move |j| (i, j)))
+        .map(|(i, j)| {
+            (cal.gyro_matrix[(i, j)] / cal.gyro_matrix[(j, j)] - truth[(i, j)] / truth[(j, j)])
+                .abs()
+                .to_degrees()
+        })
+        .fold(0.0, f64::max);
+    Errors {
+        scale,
+        misalignment_deg,
+        bias_deg_per_s: (cal.gyro_bias_rad_per_s - true_bias).amax().to_degrees(),
+    }
+}
+
+#[test]
+fn three_minutes_of_motion_recover_a_consumer_gyros_scale_and_bias() {
+    for seed in [1, 2, 3] {
+        let (samples, config, bias) = recording_with_bias(seed);
+        let cal = calibrate_gyro_from_recordings(&[&samples], &RecordingCalibOptions::default())
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert!(matches!(cal.method, ImuCalibMethod::Recording { .. }));
+        let e = errors(&cal, &config, &bias);
+        println!(
+            "seed {seed}: scale errors {:+.4} {:+.4} {:+.4} % (σ {:.4} {:.4} {:.4} %), \
+             misalignment {:.4}°, bias {:.4} °/s (σ {:.4}); windows {:?}; true scale errors {:?}",
+            e.scale.x * 100.0,
+            e.scale.y * 100.0,
+            e.scale.z * 100.0,
+            cal.gyro_scale_sigma.x * 100.0,
+            cal.gyro_scale_sigma.y * 100.0,
+            cal.gyro_scale_sigma.z * 100.0,
+            e.misalignment_deg,
+            e.bias_deg_per_s,
+            cal.gyro_bias_sigma_rad_per_s.amax().to_degrees(),
+            cal.method,
+            config.gyro_scale_error.as_slice(),
+        );
+        // Measured on seeds 1–3: scale within 0.19 %, misalignment 0.14°, bias 0.12 °/s (the
+        // Monte-Carlo's RMS: 0.075 % and 0.031 °/s); asserted with margin below 2×.
+        assert!(e.scale.amax() < 0.003, "seed {seed}: scale {:?}", e.scale);
+        assert!(e.misalignment_deg < 0.3, "seed {seed}");
+        assert!(e.bias_deg_per_s < 0.2, "seed {seed}");
+        assert!(cal.accel_matrix == Matrix3::identity() && cal.accel_scale_sigma.x.is_nan());
+    }
+}
+
+/// Body-frame readings of a board turned only about its x and y axes (z never turns): rate
+/// `(1.2·sin 0.3t, 0.9·cos 0.2t, 0)` rad/s, 100 Hz, no noise.
+fn turning_without_z(secs: f64) -> Vec<ImuSample> {
+    let field_ned = Vector3::new(20.0, 0.0, 45.0);
+    let gravity_up = Vector3::new(0.0, 0.0, -9.81);
+    let mut q = UnitQuaternion::identity();
+    let dt = 0.01;
+    (0..(secs / dt) as usize)
+        .map(|k| {
+            let t = k as f64 * dt;
+            let w = Vector3::new(1.2 * (0.3 * t).sin(), 0.9 * (0.2 * t).cos(), 0.0);
+            let s = ImuSample {
+                time_secs: t,
+                gyro_rad_per_s: Some(w),
+                accel_m_per_s2: Some(q.inverse_transform_vector(&gravity_up)),
+                mag_ut: Some(q.inverse_transform_vector(&field_ned)),
+            };
+            q *= UnitQuaternion::from_scaled_axis(w * dt);
+            s
+        })
+        .collect()
+}
+
+#[test]
+fn a_recording_that_never_turns_about_z_is_refused_naming_z() {
+    let samples = turning_without_z(120.0);
+    let result = calibrate_gyro_from_recordings(&[&samples], &RecordingCalibOptions::default());
+    match result {
+        Err(RecordingCalibError::Unobserved {
+            axis, turned_deg, ..
+        }) => {
+            assert_eq!(axis, "z");
+            assert!(turned_deg < 1.0, "{turned_deg}");
+        }
+        other => panic!("expected z unobserved, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_6d_recording_or_a_short_one_is_refused() {
+    let (samples, _) = recording(4);
+    let six_d: Vec<ImuSample> = samples
+        .iter()
+        .map(|s| ImuSample { mag_ut: None, ..*s })
+        .collect();
+    assert_eq!(
+        calibrate_gyro_from_recordings(&[&six_d], &RecordingCalibOptions::default()),
+        Err(RecordingCalibError::MissingSensor {
+            sensor: "magnetometer"
+        })
+    );
+    let short = &samples[..1000];
+    assert!(matches!(
+        calibrate_gyro_from_recordings(&[short], &RecordingCalibOptions::default()),
+        Err(RecordingCalibError::TooFewWindows { needed: 30, .. })
+    ));
+}
+
+#[test]
+fn odd_input_gives_errors_not_panics() {
+    let options = RecordingCalibOptions::default();
+    assert!(calibrate_gyro_from_recordings(&[], &options).is_err());
+    assert!(calibrate_gyro_from_recordings(&[&[]], &options).is_err());
+    let (samples, _) = recording(5);
+    let mut bad: Vec<ImuSample> = samples[..3000].to_vec();
+    for (k, s) in bad.iter_mut().enumerate() {
+        if k % 7 == 0 {
+            s.gyro_rad_per_s = Some(Vector3::repeat(f64::NAN));
+        }
+        if k % 11 == 0 {
+            s.time_secs = f64::NAN;
+        }
+        if k % 13 == 0 {
+            s.mag_ut = None;
+        }
+    }
+    let _ = calibrate_gyro_from_recordings(&[&bad], &options);
+    let still = vec![
+        ImuSample {
+            time_secs: 0.0,
+            gyro_rad_per_s: Some(Vector3::zeros()),
+            accel_m_per_s2: Some(Vector3::new(0.0, 0.0, 9.81)),
+            mag_ut: Some(Vector3::new(20.0, 0.0, 40.0)),
+        };
+        5000
+    ];
+    let still: Vec<ImuSample> = still
+        .iter()
+        .enumerate()
+        .map(|(k, s)| ImuSample {
+            time_secs: k as f64 * 0.01,
+            ..*s
+        })
+        .collect();
+    assert!(calibrate_gyro_from_recordings(&[&still], &options).is_err());
+    let bad_options = RecordingCalibOptions {
+        window_secs: f64::NAN,
+        ..options
+    };
+    assert!(matches!(
+        calibrate_gyro_from_recordings(&[&samples], &bad_options),
+        Err(RecordingCalibError::InvalidOption {
+            name: "window_secs",
+            ..
+        })
+    ));
+}
+
+/// Thirty PRNG seeds not used to choose the options (the window length was chosen on seeds
+/// 100–129): the RMS of the scale and bias errors, pooled over the axes, against the RMS of
+/// the σ the fit reports.
+#[test]
+fn the_reported_sigma_matches_a_monte_carlo_over_seeds() {
+    let options = RecordingCalibOptions::default();
+    let (mut err2, mut sig2, mut berr2, mut bsig2, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for seed in 200..230 {
+        let (samples, config, bias) = recording_with_bias(seed);
+        let cal = calibrate_gyro_from_recordings(&[&samples], &options)
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let e = errors(&cal, &config, &bias);
+        err2 += e.scale.norm_squared();
+        sig2 += cal.gyro_scale_sigma.norm_squared();
+        berr2 += (cal.gyro_bias_rad_per_s - bias).norm_squared();
+        bsig2 += cal.gyro_bias_sigma_rad_per_s.norm_squared();
+        n += 3.0;
+    }
+    let (scale_rms, scale_sigma) = ((err2 / n).sqrt(), (sig2 / n).sqrt());
+    let (bias_rms, bias_sigma) = ((berr2 / n).sqrt(), (bsig2 / n).sqrt());
+    println!(
+        "Monte-Carlo, 30 seeds: scale error RMS {:.4} %, σ {:.4} % (ratio {:.2}); bias error RMS \
+         {:.4} °/s, σ {:.4} °/s (ratio {:.2})",
+        scale_rms * 100.0,
+        scale_sigma * 100.0,
+        scale_rms / scale_sigma,
+        bias_rms.to_degrees(),
+        bias_sigma.to_degrees(),
+        bias_rms / bias_sigma
+    );
+    for (what, ratio) in [
+        ("scale", scale_rms / scale_sigma),
+        ("bias", bias_rms / bias_sigma),
+    ] {
+        assert!(
+            (0.7..=1.3).contains(&ratio),
+            "{what}: Monte-Carlo RMS / reported σ = {ratio:.2}"
+        );
+    }
+}
