@@ -11,8 +11,13 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use imulab_core::calibration::imu::export::{self, ImuExportFormat};
-use imulab_core::calibration::imu::{ImuCalibOptions, ImuCalibration, calibrate_imu_recordings};
-use imulab_core::formats::Recording;
+use imulab_core::calibration::imu::recording::{
+    RecordingCalibOptions, calibrate_gyro_from_recordings,
+};
+use imulab_core::calibration::imu::{
+    ImuCalibError, ImuCalibMethod, ImuCalibOptions, ImuCalibration, calibrate_imu_recordings,
+};
+use imulab_core::formats::{ImuSample, Recording};
 use nalgebra::Matrix3;
 
 use super::common::{export_choice, note_read_warnings, write_stdout};
@@ -28,6 +33,114 @@ pub struct CalibrateImuArgs {
     pub export: Option<String>,
     /// Where the export goes (default or `-`: standard output).
     pub out: Option<PathBuf>,
+    /// `guided`, `recording`, or `None`: chosen by what the data is.
+    pub method: Option<String>,
+}
+
+/// The method `--method` names, `None` for the default choice.
+fn parse_method(name: Option<&str>) -> Result<Option<&'static str>, String> {
+    match name.map(|n| n.trim().to_ascii_lowercase()) {
+        None => Ok(None),
+        Some(n) if n == "guided" => Ok(Some("guided")),
+        Some(n) if n == "recording" => Ok(Some("recording")),
+        Some(n) => Err(format!("unknown --method `{n}`: use guided or recording")),
+    }
+}
+
+/// The calibration by `method`, or by what the data is: a guided session when its still
+/// attitudes are found, else any 9D recording. Returns it with the line that says which method
+/// made it and why.
+fn calibrate(
+    slices: &[&[ImuSample]],
+    method: Option<&str>,
+    options: &ImuCalibOptions,
+) -> Result<(ImuCalibration, String), String> {
+    let recording = || {
+        calibrate_gyro_from_recordings(slices, &RecordingCalibOptions::default())
+            .map_err(|e| e.to_string())
+    };
+    match method {
+        Some("guided") => calibrate_imu_recordings(slices, options)
+            .map(|c| (c, "method: guided (asked for)".to_owned()))
+            .map_err(|e| e.to_string()),
+        Some(_) => recording().map(|c| (c, "method: recording (asked for)".to_owned())),
+        None => match calibrate_imu_recordings(slices, options) {
+            Ok(c) => Ok((
+                c,
+                "method: guided (the data is a guided session)".to_owned(),
+            )),
+            // Not a guided session: no initial rest or too few still attitudes.
+            Err(
+                guided @ (ImuCalibError::NoInitialRest { .. } | ImuCalibError::TooFewPoses { .. }),
+            ) => recording()
+                .map(|c| {
+                    (
+                        c,
+                        format!(
+                            "method: recording (not a guided session: {guided}); the \
+                             accelerometer is not estimated"
+                        ),
+                    )
+                })
+                .map_err(|e| format!("{e} (and not a guided session: {guided})")),
+            Err(e) => Err(e.to_string()),
+        },
+    }
+}
+
+/// The plain-text summary of a recording-method calibration: the gyro's bias, scales and
+/// cross-axis terms with their standard deviations, the windows and the angle turned.
+fn recording_summary(cal: &ImuCalibration, recordings: usize) -> String {
+    let mut s = String::new();
+    let (windows, used) = match cal.method {
+        ImuCalibMethod::Recording {
+            windows,
+            windows_used,
+        } => (windows, windows_used),
+        ImuCalibMethod::Guided => (0, 0),
+    };
+    let _ = writeln!(
+        s,
+        "gyroscope calibration from {recordings} recording(s): {used} of {windows} windows kept"
+    );
+    let _ = writeln!(
+        s,
+        "model: gyro w_cal = T_g*K_g*(w_raw - b_g), from the gravity and magnetic-field directions"
+    );
+    let b = cal.gyro_bias_rad_per_s.map(f64::to_degrees);
+    let bs = cal.gyro_bias_sigma_rad_per_s.map(f64::to_degrees);
+    for i in 0..3 {
+        let _ = writeln!(
+            s,
+            "  {} bias {:+.4} °/s (σ {:.4}), scale {:.5} (σ {:.3} %)",
+            AXES[i],
+            b[i],
+            bs[i],
+            cal.gyro_matrix[(i, i)],
+            cal.gyro_scale_sigma[i] * 100.0
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  cross-axis (off-diagonal / column's scale, °):{}",
+        gyro_angle_text(cal)
+    );
+    let _ = writeln!(
+        s,
+        "accelerometer: not estimated (identity) by the recording method"
+    );
+    let t = cal.turned_rad.map(f64::to_degrees);
+    let _ = writeln!(
+        s,
+        "turned about x {:.0}°, y {:.0}°, z {:.0}° in the kept windows",
+        t.x, t.y, t.z
+    );
+    let _ = writeln!(
+        s,
+        "residual: gravity direction {:.3}° RMS",
+        cal.gyro_rms_residual_rad.to_degrees()
+    );
+    s
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
@@ -60,21 +173,11 @@ pub fn summary(cal: &ImuCalibration, recordings: usize, options: &ImuCalibOption
             cal.gyro_scale_sigma[i] * 100.0
         );
     }
-    // T_g's entries below the diagonal and above it, with the σ of the angle each is.
-    let gs = &cal.gyro_misalignment_sigma_rad;
-    let gyro_angles = [
-        ((0, 1), gs[0]),
-        ((0, 2), gs[1]),
-        ((1, 0), gs[2]),
-        ((1, 2), gs[3]),
-        ((2, 0), gs[4]),
-        ((2, 1), gs[5]),
-    ];
     angles(
         &mut s,
         "misalignment (T_g off-diagonal, °)",
         &cal.gyro_matrix,
-        &gyro_angles,
+        &gyro_angles(cal),
     );
     let _ = writeln!(s, "accelerometer");
     for (i, axis) in AXES.iter().enumerate() {
@@ -132,6 +235,26 @@ pub fn summary(cal: &ImuCalibration, recordings: usize, options: &ImuCalibOption
     s
 }
 
+/// T_g's entries above the diagonal and below it, with the σ of the angle each is.
+fn gyro_angles(cal: &ImuCalibration) -> [((usize, usize), f64); 6] {
+    let gs = &cal.gyro_misalignment_sigma_rad;
+    [
+        ((0, 1), gs[0]),
+        ((0, 2), gs[1]),
+        ((1, 0), gs[2]),
+        ((1, 2), gs[3]),
+        ((2, 0), gs[4]),
+        ((2, 1), gs[5]),
+    ]
+}
+
+/// The gyro's angles as [`angles`] writes them, without the label.
+fn gyro_angle_text(cal: &ImuCalibration) -> String {
+    let mut s = String::new();
+    angles(&mut s, "", &cal.gyro_matrix, &gyro_angles(cal));
+    s.trim_start_matches("  :").trim_end().to_owned()
+}
+
 /// One line of a matrix's angles: `T_ij = (T·K)_ij / (T·K)_jj` for each `(i, j)`, in degrees
 /// with the standard deviation of each.
 fn angles(s: &mut String, label: &str, matrix: &Matrix3<f64>, at: &[((usize, usize), f64)]) {
@@ -152,7 +275,9 @@ fn angles(s: &mut String, label: &str, matrix: &Matrix3<f64>, at: &[((usize, usi
 /// Run `imulab calibrate-imu`.
 pub fn run(args: &CalibrateImuArgs) -> Result<(), String> {
     if args.files.is_empty() {
-        return Err("give at least one recording of a guided session".to_owned());
+        return Err(
+            "give at least one recording (a guided session or any 9D recording)".to_owned(),
+        );
     }
     let (format, export_to_stdout) = export_choice(
         args.export.as_deref(),
@@ -170,14 +295,16 @@ pub fn run(args: &CalibrateImuArgs) -> Result<(), String> {
                 .map_err(|e| format!("{}: {e}", path.display()))
         })
         .collect::<Result<_, _>>()?;
+    let method = parse_method(args.method.as_deref())?;
     let options = ImuCalibOptions::default();
-    let slices: Vec<&[imulab_core::formats::ImuSample]> = recordings
+    let slices: Vec<&[ImuSample]> = recordings
         .iter()
         .map(|(_, r)| r.samples.as_slice())
         .collect();
     let names: Vec<String> = args.files.iter().map(|p| p.display().to_string()).collect();
-    let cal = calibrate_imu_recordings(&slices, &options)
-        .map_err(|e| format!("{}: {e}", names.join(", ")))?;
+    let (cal, which) =
+        calibrate(&slices, method, &options).map_err(|e| format!("{}: {e}", names.join(", ")))?;
+    eprintln!("imulab: {which}");
     if let Some(format) = format {
         let text = export::export(&cal, format);
         match args.out.as_deref().filter(|p| *p != "-") {
@@ -197,7 +324,12 @@ pub fn run(args: &CalibrateImuArgs) -> Result<(), String> {
     if args.json {
         write_stdout(export::json(&cal).trim_end())?;
     } else if !export_to_stdout {
-        write_stdout(summary(&cal, recordings.len(), &options).trim_end())?;
+        let text = if cal.method.accel_estimated() {
+            summary(&cal, recordings.len(), &options)
+        } else {
+            recording_summary(&cal, recordings.len())
+        };
+        write_stdout(text.trim_end())?;
     }
     for (path, recording) in &recordings {
         note_read_warnings(path, recording);

@@ -122,7 +122,8 @@ pub enum CliCommand {
     /// a_cal = T_a·K_a·(a_raw − b_a). Prints a summary (bias, scale, misalignment with their
     /// standard deviations, the angle turned about each axis), the JSON object with --json, or
     /// an export with --export. Too few still attitudes or an axis not turned is an error
-    /// with the reason.
+    /// with the reason. A recording that is not a guided session (any 9D recording) calibrates
+    /// the gyroscope alone (--method recording).
     CalibrateImu {
         /// The recordings (any supported format, optionally gzip-compressed).
         #[arg(required = true, num_args = 1..)]
@@ -138,6 +139,12 @@ pub enum CliCommand {
         /// The export's output file (`-` for stdout).
         #[arg(long, value_name = "FILE", requires = "export")]
         out: Option<PathBuf>,
+        /// guided (a multi-position session: gyroscope and accelerometer) or recording (any 9D
+        /// recording: the gyroscope from how gravity and the magnetic field turn, the
+        /// accelerometer not estimated). Default: guided when the data is a guided session,
+        /// else recording; the summary says which.
+        #[arg(long, value_name = "METHOD")]
+        method: Option<String>,
     },
     /// List the serial ports (path and, for USB, VID:PID, product and manufacturer).
     Ports {
@@ -400,11 +407,13 @@ pub fn run(command: CliCommand) -> ExitCode {
             json,
             export,
             out,
+            method,
         } => calibrate_imu::run(&calibrate_imu::CalibrateImuArgs {
             files,
             json,
             export,
             out,
+            method,
         }),
         CliCommand::Field {
             location,
