@@ -415,3 +415,35 @@ fn a_learnt_imu_calibration_makes_fusion_closer_to_the_truth() {
     assert!(err.contains("not an imulab IMU calibration"), "{err}");
     assert!(out.stdout.is_empty());
 }
+
+#[test]
+fn a_recording_that_is_not_a_guided_session_calibrates_the_gyro_from_its_motion() {
+    // Three minutes of the demo's motion of an MPU-6050 (its errors drawn from the seed).
+    let moving = mpu6050("recording_method.csv", 7, None, Some(180.0));
+    let config = simulated(&moving);
+    let out = calibrate(&[&moving.out], &["--json"]);
+    let json = ok(&out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("method: recording (not a guided session"), "{err}");
+    let doc: serde_json::Value = serde_json::from_str(&json).expect("JSON");
+    assert_eq!(doc["method"], "recording");
+    assert_eq!(doc["accel_estimated"], false);
+    let cal = parse_json(&json).expect("reads back");
+    assert_eq!(cal.accel_matrix, nalgebra::Matrix3::identity());
+    let s_g = truth::sensitivity(&config.gyro_scale_error, &config.gyro_cross_axis);
+    let truth_g = s_g.try_inverse().expect("invertible");
+    let scale_err = (0..3)
+        .map(|i| (cal.gyro_matrix[(i, i)] / truth_g[(i, i)] - 1.0).abs())
+        .fold(0.0, f64::max);
+    println!("recording method: largest gyro scale error {:.3} %", scale_err * 100.0);
+    // The accelerometer's own errors (±3 % scale, ±2 % cross-axis, not calibrated by this
+    // method) bend the gravity directions. Measured: see the print.
+    assert!(scale_err < 0.01, "{scale_err}");
+
+    // The summary names the method and says the accelerometer is not estimated.
+    let text = ok(&calibrate(&[&moving.out], &["--method", "recording"]));
+    assert!(text.contains("accelerometer: not estimated"), "{text}");
+    let out = calibrate(&[&moving.out], &["--method", "sideways"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("use guided or recording"));
+}

@@ -96,15 +96,17 @@ def table(rows, stab, meta):
              "6D imulab raw | 6D imulab + cal | 6D VQF raw | 6D VQF + cal | imulab + cal ÷ VQF raw |")
     L.append("|---|---|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        own = " / ".join(f"{(s - 1) * 100:+.3f} ± {e * 100:.3f}" for s, e in zip(r["own_scale"], r["own_sigma"]))
-        L.append(f"| {r['trial']} | {own} | {(r['cv_scale'][2] - 1) * 100:+.3f} | {r['imulab_raw']:.3f} | "
+        own = (" / ".join(f"{(s - 1) * 100:+.2f} ± {e * 100:.2f}" for s, e in zip(r["own_scale"], r["own_sigma"]))
+               if not r["own_refused"] else "refused: an axis not turned enough")
+        L.append(f"| {r['trial'][:2]} | {own} | {(r['cv_scale'][2] - 1) * 100:+.3f} | {r['imulab_raw']:.3f} | "
                  f"{r['imulab_cal']:.3f} | {r['vqf_raw']:.3f} | {r['vqf_cal']:.3f} | {r['imulab_cal'] / r['vqf_raw']:.2f} |")
     mean = lambda k: float(np.mean([r[k] for r in rows]))  # noqa: E731
     L.append(f"| **mean (18)** | | | {mean('imulab_raw'):.3f} | {mean('imulab_cal'):.3f} | "
              f"{mean('vqf_raw'):.3f} | {mean('vqf_cal'):.3f} | **{mean('imulab_cal') / mean('vqf_raw'):.2f}** |")
     L.append("")
-    L.append("Scale stability over the 18 own-data estimates (weighted mean ± its σ; spread = standard "
-             "deviation of the 18; χ²/dof about the weighted mean):")
+    n_own = sum(1 for r in rows if not r["own_refused"])
+    L.append(f"Scale stability over the {n_own} own-data estimates (weighted mean ± its σ; spread = standard "
+             "deviation of them; χ²/dof about the weighted mean):")
     L.append("")
     L.append("| axis | weighted mean − 1 (%) | spread (%) | median σ of one trial (%) | χ²/dof |")
     L.append("|---|---:|---:|---:|---:|")
@@ -135,7 +137,11 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         own = {}
         for p, name in zip(paths, names):
-            own[name] = calibrate(args.imulab, [p], os.path.join(tmp, f"own_{name}.json"))
+            try:
+                own[name] = calibrate(args.imulab, [p], os.path.join(tmp, f"own_{name}.json"))
+            except RuntimeError as e:
+                # Refused (an axis not turned enough in the usable windows): the reason is shown.
+                own[name] = {"refused": str(e).split(": ")[-2] if ": " in str(e) else str(e)}
         for i, (p, name) in enumerate(zip(paths, names)):
             others = [q for j, q in enumerate(paths) if j != i]
             cal_path = os.path.join(tmp, f"cv_{name}.json")
@@ -149,21 +155,21 @@ def main():
             v_cal = score(vqf_6d(ts, g2, a2, mag))
             m = np.array(cal["gyro_matrix"])
             o = own[name]
-            om = np.array(o["gyro_matrix"])
+            om = np.array(o["gyro_matrix"]) if "gyro_matrix" in o else np.full((3, 3), np.nan)
             rows.append({
                 "trial": name, "imulab_raw": raw, "imulab_cal": with_cal, "vqf_raw": v_raw, "vqf_cal": v_cal,
                 "cv_scale": [float(m[k, k]) for k in range(3)],
                 "own_scale": [float(om[k, k]) for k in range(3)],
-                "own_sigma": [float(x) for x in o["gyro_scale_sigma"]],
-                "own_bias_deg_per_s": [float(np.degrees(x)) for x in o["gyro_bias_rad_per_s"]],
+                "own_sigma": [float(x) for x in o.get("gyro_scale_sigma", [np.nan] * 3)],
+                "own_refused": o.get("refused"),
                 "cv_matrix": m.tolist(),
             })
             print(f"{name}: 6D imulab raw {raw:.3f}, +cal {with_cal:.3f}, VQF raw {v_raw:.3f}, +cal {v_cal:.3f}; "
                   f"held-out scale {[round((s - 1) * 100, 3) for s in rows[-1]['cv_scale']]} %", file=sys.stderr)
     stab = []
     for k in range(3):
-        vals = [r["own_scale"][k] for r in rows]
-        sig = [r["own_sigma"][k] for r in rows]
+        vals = [r["own_scale"][k] for r in rows if not r["own_refused"]]
+        sig = [r["own_sigma"][k] for r in rows if not r["own_refused"]]
         mean, mean_sigma, chi2 = consistency(vals, sig)
         stab.append({"mean": mean - 1.0, "mean_sigma": mean_sigma, "spread": float(np.std(vals, ddof=1)),
                      "median_sigma": float(np.median(sig)), "chi2": chi2})

@@ -16,6 +16,7 @@ use imulab_core::calibration::imu::recording::{
 };
 use imulab_core::calibration::imu::{
     ImuCalibError, ImuCalibMethod, ImuCalibOptions, ImuCalibration, calibrate_imu_recordings,
+    still_intervals,
 };
 use imulab_core::formats::{ImuSample, Recording};
 use nalgebra::Matrix3;
@@ -69,6 +70,13 @@ fn calibrate(
                 c,
                 "method: guided (the data is a guided session)".to_owned(),
             )),
+            // A guided session with too few attitudes is still mostly held still: its error
+            // is the one to give, not the other method's.
+            Err(guided @ ImuCalibError::TooFewPoses { .. })
+                if still_fraction(slices, options) > GUIDED_STILL_FRACTION =>
+            {
+                Err(guided.to_string())
+            }
             // Not a guided session: no initial rest or too few still attitudes.
             Err(
                 guided @ (ImuCalibError::NoInitialRest { .. } | ImuCalibError::TooFewPoses { .. }),
@@ -86,6 +94,22 @@ fn calibrate(
             Err(e) => Err(e.to_string()),
         },
     }
+}
+
+/// A guided session holds the board still most of the time (4.5 s of every 7 in the
+/// simulator's); hand-held motion seldom a third of it.
+const GUIDED_STILL_FRACTION: f64 = 0.4;
+
+/// The fraction of the samples in still intervals, over all recordings (0 where none is found).
+fn still_fraction(slices: &[&[ImuSample]], options: &ImuCalibOptions) -> f64 {
+    let total: usize = slices.iter().map(|s| s.len()).sum();
+    let still: usize = slices
+        .iter()
+        .filter_map(|s| still_intervals(s, options).ok())
+        .flatten()
+        .map(|iv| iv.end - iv.start)
+        .sum();
+    still as f64 / total.max(1) as f64
 }
 
 /// The plain-text summary of a recording-method calibration: the gyro's bias, scales and

@@ -23,7 +23,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use super::{ImuCalibMethod, ImuCalibration, NoiseEstimate};
-use crate::calibration::{fit_four, fit_ten};
+use crate::calibration::{MagCalibration, fit_four, fit_ten};
 use crate::formats::ImuSample;
 
 /// Options of [`calibrate_gyro_from_recordings`].
@@ -204,9 +204,26 @@ pub fn calibrate_gyro_from_recordings(
         if !step.iter().all(|v| v.is_finite()) {
             return Err(RecordingCalibError::NotConverged);
         }
-        p += &step;
-        pass = evaluate(recordings, &windows, &p);
-        if iteration >= 2 && step.norm() < 1e-10 {
+        // The Cauchy cost at fixed scales must fall: else the step is halved (the turn is far
+        // from linear in the parameters when the start is far from the answer).
+        let cost_now = robust_cost(&pass, scales, options.robust_scale);
+        let mut step = step;
+        let mut accepted = None;
+        for _ in 0..12 {
+            let candidate = &p + &step;
+            let trial = evaluate(recordings, &windows, &candidate);
+            if robust_cost(&trial, scales, options.robust_scale) <= cost_now {
+                accepted = Some((candidate, trial));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((candidate, trial)) = accepted else {
+            break;
+        };
+        p = candidate;
+        pass = trial;
+        if iteration >= 2 && step.norm() < 1e-8 {
             break;
         }
     }
@@ -309,20 +326,26 @@ fn recording_windows(
     // At most a few thousand points for the ellipsoid: evenly spread over the recording.
     let stride = (mags.len() / 4000).max(1);
     let points: Vec<Vector3<f64>> = mags.iter().step_by(stride).copied().collect();
-    let Some(mag_cal) = fit_ten(&points)
-        .ok()
-        .filter(|c| c.fit_error_percent.is_finite() && c.fit_error_percent < 5.0)
-        .or_else(|| fit_four(&points).ok())
-    else {
+    // The correction whose corrected norms spread least (relative median absolute deviation):
+    // the ellipsoid where the motion covers the sphere, the sphere or none where it does not.
+    let spread = |cal: &MagCalibration| {
+        let norms: Vec<f64> = points.iter().map(|m| cal.apply(m).norm()).collect();
+        let mid = median_of(norms.clone());
+        median_of(norms.iter().map(|n| (n - mid).abs()).collect()) / mid
+    };
+    let raw_strength = median_of(points.iter().map(Vector3::norm).collect());
+    let Some(mag_cal) = [
+        fit_ten(&points).ok(),
+        fit_four(&points).ok(),
+        Some(MagCalibration::identity(raw_strength)),
+    ]
+    .into_iter()
+    .flatten()
+    .filter(|c| spread(c).is_finite())
+    .min_by(|a, b| spread(a).total_cmp(&spread(b))) else {
         return Vec::new();
     };
-    let median = |mut v: Vec<f64>| -> f64 {
-        if v.is_empty() {
-            return f64::NAN;
-        }
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
+    let median = median_of;
     let g_ref = median(
         samples
             .iter()
@@ -354,33 +377,70 @@ fn recording_windows(
         ok.then(|| (a.normalize(), m))
     };
     let max_dt = 3.0 / rate_hz;
-    let mut out = Vec::new();
-    let mut start = half;
-    while start + length + half < samples.len() {
-        let end = start + length;
-        let steps_ok = (start..end).all(|k| {
+    let steps_ok = |from: usize, to: usize| {
+        (from..to).all(|k| {
             let dt = samples[k + 1].time_secs - samples[k].time_secs;
             dt.is_finite()
                 && dt > 0.0
                 && dt <= max_dt
                 && samples[k].gyro_rad_per_s.is_some_and(|w| finite(&w))
                 && samples[k + 1].gyro_rad_per_s.is_some_and(|w| finite(&w))
+        })
+    };
+    // Candidate ends every 50 ms that pass the norm checks; each window runs from one to the
+    // first one at least `length` later (at most three times that), and the next window
+    // starts after it, so no two windows share an end's data.
+    let stride = ((0.05 * rate_hz).round() as usize).max(1);
+    let ends: Vec<(usize, Vector3<f64>, Vector3<f64>)> = (half..samples.len().saturating_sub(half))
+        .step_by(stride)
+        .filter_map(|k| end_at(k).map(|(u, m)| (k, u, m)))
+        .collect();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < ends.len() {
+        let (start, u0, m0) = ends[i];
+        let found = ends[i + 1..]
+            .iter()
+            .position(|e| e.0 >= start + length)
+            .map(|j| i + 1 + j)
+            .filter(|&j| ends[j].0 <= start + 3 * length && steps_ok(start, ends[j].0));
+        let Some(j) = found else {
+            i += 1;
+            continue;
+        };
+        let (end, u1, m1) = ends[j];
+        out.push(Window {
+            recording,
+            start,
+            end,
+            u0,
+            u1,
+            m0,
+            m1,
         });
-        if steps_ok && let (Some((u0, m0)), Some((u1, m1))) = (end_at(start), end_at(end)) {
-            out.push(Window {
-                recording,
-                start,
-                end,
-                u0,
-                u1,
-                m0,
-                m1,
-            });
+        i = j + 1;
+        while i < ends.len() && ends[i].0 <= end + 2 * half {
+            i += 1;
         }
-        // The next window's first end span does not overlap this one's last: disjoint data.
-        start = end + 2 * half + 1;
     }
     out
+}
+
+/// `Σ k·ln(1 + c/k)` over the windows, `c` a window's whitened squared residual.
+fn robust_cost(pass: &Pass, (sg, sm): (f64, f64), k: f64) -> f64 {
+    pass.residuals
+        .iter()
+        .map(|(rg, rm)| k * (1.0 + (rg.norm_squared() / sg + rm.norm_squared() / sm) / k).ln())
+        .sum()
+}
+
+/// The median, NaN for none.
+fn median_of(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
 
 /// Residuals and Jacobians of every window at parameters `p`.
