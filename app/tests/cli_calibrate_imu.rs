@@ -424,7 +424,10 @@ fn a_recording_that_is_not_a_guided_session_calibrates_the_gyro_from_its_motion(
     let out = calibrate(&[&moving.out], &["--json"]);
     let json = ok(&out);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("method: recording (not a guided session"), "{err}");
+    assert!(
+        err.contains("method: recording (not a guided session"),
+        "{err}"
+    );
     let doc: serde_json::Value = serde_json::from_str(&json).expect("JSON");
     assert_eq!(doc["method"], "recording");
     assert_eq!(doc["accel_estimated"], false);
@@ -435,7 +438,10 @@ fn a_recording_that_is_not_a_guided_session_calibrates_the_gyro_from_its_motion(
     let scale_err = (0..3)
         .map(|i| (cal.gyro_matrix[(i, i)] / truth_g[(i, i)] - 1.0).abs())
         .fold(0.0, f64::max);
-    println!("recording method: largest gyro scale error {:.3} %", scale_err * 100.0);
+    println!(
+        "recording method: largest gyro scale error {:.3} %",
+        scale_err * 100.0
+    );
     // The accelerometer's own errors (±3 % scale, ±2 % cross-axis, not calibrated by this
     // method) bend the gravity directions. Measured: see the print.
     assert!(scale_err < 0.01, "{scale_err}");
