@@ -101,8 +101,9 @@ fn three_minutes_of_motion_recover_a_consumer_gyros_scale_and_bias() {
             cal.method,
             config.gyro_scale_error.as_slice(),
         );
-        // Measured on seeds 1–3: scale within 0.19 %, misalignment 0.14°, bias 0.12 °/s (the
-        // Monte-Carlo's RMS: 0.075 % and 0.031 °/s); asserted with margin below 2×.
+        // Measured on seeds 1–3: scale within 0.165 %, misalignment 0.13°, bias 0.052 °/s (the
+        // Monte-Carlo's RMS: 0.065 % and 0.028 °/s); asserted at about 2× (bias 4×: a walking
+        // bias's mean is what a constant one can be, and the walk differs by seed).
         assert!(e.scale.amax() < 0.003, "seed {seed}: scale {:?}", e.scale);
         assert!(e.misalignment_deg < 0.3, "seed {seed}");
         assert!(e.bias_deg_per_s < 0.2, "seed {seed}");

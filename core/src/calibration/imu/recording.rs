@@ -2,9 +2,11 @@
 //! scale and cross-axis terms that make the integrated gyro reproduce how the body-frame
 //! gravity and magnetic-field directions turn.
 //!
-//! The recording is cut into disjoint windows ([`RecordingCalibOptions::window_secs`]). At each
+//! The recording is cut into windows between ends that pass the norm checks, at least
+//! [`RecordingCalibOptions::window_secs`] long, no two sharing an end's data. At each
 //! window's two ends the accelerometer (normalised: the gravity direction `u`) and the
-//! magnetometer (hard- and soft-iron corrected by an ellipsoid fit over the recording, divided
+//! magnetometer (corrected by the ellipsoid, sphere or no fit over the recording, whichever
+//! leaves its norms the least spread, and divided
 //! by the field's median strength: `m`) are averaged over a short span. Both are fixed in the
 //! earth frame, so the body's turn over the window, `R = ∏ exp(ω_cal·dt)` with
 //! `ω_cal = M·(ω_raw − b)`, must carry them into each other: `u₁ = Rᵀ·u₀`, `m₁ = Rᵀ·m₀`. The
@@ -29,7 +31,7 @@ use crate::formats::ImuSample;
 /// Options of [`calibrate_gyro_from_recordings`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RecordingCalibOptions {
-    /// Length of each window the gyro is integrated over, s.
+    /// Shortest window the gyro is integrated over, s (the longest is three times this).
     pub window_secs: f64,
     /// Span the accelerometer and magnetometer are averaged over at a window's ends, s.
     pub endpoint_secs: f64,
