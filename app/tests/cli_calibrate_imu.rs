@@ -443,8 +443,8 @@ fn a_recording_that_is_not_a_guided_session_calibrates_the_gyro_from_its_motion(
         scale_err * 100.0
     );
     // The accelerometer's own errors (±3 % scale, ±2 % cross-axis, not calibrated by this
-    // method) bend the gravity directions. Measured: see the print.
-    assert!(scale_err < 0.01, "{scale_err}");
+    // method) bend the gravity directions. Measured: 0.258 %.
+    assert!(scale_err < 0.006, "{scale_err}");
 
     // The summary names the method and says the accelerometer is not estimated.
     let text = ok(&calibrate(&[&moving.out], &["--method", "recording"]));
