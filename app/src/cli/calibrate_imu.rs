@@ -131,19 +131,7 @@ fn recording_summary(cal: &ImuCalibration, recordings: usize) -> String {
         s,
         "model: gyro w_cal = T_g*K_g*(w_raw - b_g), from the gravity and magnetic-field directions"
     );
-    let b = cal.gyro_bias_rad_per_s.map(f64::to_degrees);
-    let bs = cal.gyro_bias_sigma_rad_per_s.map(f64::to_degrees);
-    for i in 0..3 {
-        let _ = writeln!(
-            s,
-            "  {} bias {:+.4} °/s (σ {:.4}), scale {:.5} (σ {:.3} %)",
-            AXES[i],
-            b[i],
-            bs[i],
-            cal.gyro_matrix[(i, i)],
-            cal.gyro_scale_sigma[i] * 100.0
-        );
-    }
+    gyro_axis_lines(&mut s, cal);
     let _ = writeln!(
         s,
         "  cross-axis (off-diagonal / column's scale, °):{}",
@@ -184,19 +172,7 @@ pub fn summary(cal: &ImuCalibration, recordings: usize, options: &ImuCalibOption
         "model: gyro w_cal = T_g*K_g*(w_raw - b_g); accel a_cal = T_a*K_a*(a_raw - b_a)"
     );
     let _ = writeln!(s, "gyroscope");
-    let b = cal.gyro_bias_rad_per_s.map(f64::to_degrees);
-    let bs = cal.gyro_bias_sigma_rad_per_s.map(f64::to_degrees);
-    for i in 0..3 {
-        let _ = writeln!(
-            s,
-            "  {} bias {:+.4} °/s (σ {:.4}), scale {:.5} (σ {:.3} %)",
-            AXES[i],
-            b[i],
-            bs[i],
-            cal.gyro_matrix[(i, i)],
-            cal.gyro_scale_sigma[i] * 100.0
-        );
-    }
+    gyro_axis_lines(&mut s, cal);
     angles(
         &mut s,
         "misalignment (T_g off-diagonal, °)",
@@ -259,7 +235,24 @@ pub fn summary(cal: &ImuCalibration, recordings: usize, options: &ImuCalibOption
     s
 }
 
-/// T_g's entries above the diagonal and below it, with the σ of the angle each is.
+/// One line per gyro axis: its bias and scale with their standard deviations.
+fn gyro_axis_lines(s: &mut String, cal: &ImuCalibration) {
+    let b = cal.gyro_bias_rad_per_s.map(f64::to_degrees);
+    let bs = cal.gyro_bias_sigma_rad_per_s.map(f64::to_degrees);
+    for i in 0..3 {
+        let _ = writeln!(
+            s,
+            "  {} bias {:+.4} °/s (σ {:.4}), scale {:.5} (σ {:.3} %)",
+            AXES[i],
+            b[i],
+            bs[i],
+            cal.gyro_matrix[(i, i)],
+            cal.gyro_scale_sigma[i] * 100.0
+        );
+    }
+}
+
+/// `T_g`'s entries above the diagonal and below it, with the σ of the angle each is.
 fn gyro_angles(cal: &ImuCalibration) -> [((usize, usize), f64); 6] {
     let gs = &cal.gyro_misalignment_sigma_rad;
     [
