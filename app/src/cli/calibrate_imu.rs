@@ -24,17 +24,31 @@ use nalgebra::Matrix3;
 use super::common::{export_choice, note_read_warnings, write_stdout};
 
 /// What `imulab calibrate-imu` was asked to do.
-#[derive(Clone, Debug, PartialEq)]
+#[expect(
+    clippy::doc_markdown,
+    reason = "the field docs are clap's --help text: plain words, not Markdown"
+)]
+#[derive(Clone, Debug, clap::Args, PartialEq)]
 pub struct CalibrateImuArgs {
-    /// The recordings (all of the same IMU).
+    /// The recordings (any supported format, optionally gzip-compressed).
+    #[arg(required = true, num_args = 1..)]
     pub files: Vec<PathBuf>,
-    /// Print imulab's JSON instead of the summary.
+    /// Print one JSON object (gyro_bias_rad_per_s, gyro_matrix, accel_bias_g,
+    /// accel_matrix, their standard deviations, the model) instead of the summary.
+    #[arg(long)]
     pub json: bool,
-    /// Export format name (see [`ImuExportFormat::name`]).
+    /// Export format: json, c-header or kalibr (Kalibr's imu.yaml). Written to --out, or to
+    /// stdout.
+    #[arg(long, value_name = "FORMAT")]
     pub export: Option<String>,
-    /// Where the export goes (default or `-`: standard output).
+    /// The export's output file (`-` for stdout).
+    #[arg(long, value_name = "FILE", requires = "export")]
     pub out: Option<PathBuf>,
-    /// `guided`, `recording`, or `None`: chosen by what the data is.
+    /// guided (a multi-position session: gyroscope and accelerometer) or recording (any 9D
+    /// recording: the gyroscope from how gravity and the magnetic field turn, the
+    /// accelerometer not estimated). Default: guided when the data is a guided session,
+    /// else recording; the summary says which.
+    #[arg(long, value_name = "METHOD")]
     pub method: Option<String>,
 }
 

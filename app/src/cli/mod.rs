@@ -103,28 +103,7 @@ pub enum CliCommand {
     /// an export with --export. Too few still attitudes or an axis not turned is an error
     /// with the reason. A recording that is not a guided session (any 9D recording) calibrates
     /// the gyroscope alone (--method recording).
-    CalibrateImu {
-        /// The recordings (any supported format, optionally gzip-compressed).
-        #[arg(required = true, num_args = 1..)]
-        files: Vec<PathBuf>,
-        /// Print one JSON object (gyro_bias_rad_per_s, gyro_matrix, accel_bias_g,
-        /// accel_matrix, their standard deviations, the model) instead of the summary.
-        #[arg(long)]
-        json: bool,
-        /// Export format: json, c-header or kalibr (Kalibr's imu.yaml). Written to --out, or to
-        /// stdout.
-        #[arg(long, value_name = "FORMAT")]
-        export: Option<String>,
-        /// The export's output file (`-` for stdout).
-        #[arg(long, value_name = "FILE", requires = "export")]
-        out: Option<PathBuf>,
-        /// guided (a multi-position session: gyroscope and accelerometer) or recording (any 9D
-        /// recording: the gyroscope from how gravity and the magnetic field turn, the
-        /// accelerometer not estimated). Default: guided when the data is a guided session,
-        /// else recording; the summary says which.
-        #[arg(long, value_name = "METHOD")]
-        method: Option<String>,
-    },
+    CalibrateImu(calibrate_imu::CalibrateImuArgs),
     /// List the serial ports (path and, for USB, VID:PID, product and manufacturer).
     Ports {
         /// Print a JSON array of {"path", "description"} instead.
@@ -242,19 +221,7 @@ pub fn run(command: CliCommand) -> ExitCode {
                 .and_then(|input| convert::run(&input))
         }
         CliCommand::Calibrate(args) => calibrate::run(&args),
-        CliCommand::CalibrateImu {
-            files,
-            json,
-            export,
-            out,
-            method,
-        } => calibrate_imu::run(&calibrate_imu::CalibrateImuArgs {
-            files,
-            json,
-            export,
-            out,
-            method,
-        }),
+        CliCommand::CalibrateImu(args) => calibrate_imu::run(&args),
         CliCommand::Field(args) => field::run(&args),
         CliCommand::Simulate(args) => simulate::run(&args),
         CliCommand::Fuse(args) => fuse::run(&args),
