@@ -2,6 +2,7 @@
 //! sample (computed progressively) and the magnetometer point cloud.
 
 use imulab_core::calibration::MagCalibration;
+use imulab_core::calibration::imu::ImuCorrection;
 use imulab_core::formats::{ImuSample, Recording};
 use nalgebra::UnitQuaternion;
 
@@ -31,6 +32,9 @@ pub struct LoadedRecording {
     pub cloud: PointCloud,
     /// The magnetometer calibration the orientation is computed with (`None`: raw readings).
     pub mag_calibration: Option<MagCalibration>,
+    /// The gyro and accelerometer calibration the orientation is computed with (`None`: raw
+    /// readings; the Calibrate mode's guided page sets it).
+    pub imu_correction: Option<ImuCorrection>,
     /// A reference orientation beside the recording and the filters' scores against it.
     pub reference: Option<crate::reference::ReferenceTrack>,
     /// The recording's true gyro bias, body frame, rad/s, when it is known (the embedded demo,
@@ -73,6 +77,7 @@ impl LoadedRecording {
                 ..PointCloud::default()
             },
             mag_calibration: None,
+            imu_correction: None,
             reference: None,
             true_gyro_bias_rad_per_s: None,
         }
@@ -86,7 +91,8 @@ impl LoadedRecording {
             &self.recording.orientations,
             calibration.clone(),
             self.orientation.choice(),
-        );
+        )
+        .with_imu_correction(self.imu_correction);
         self.mag_calibration = calibration;
         if let Some(r) = &mut self.reference {
             r.reset();
@@ -104,7 +110,24 @@ impl LoadedRecording {
             &self.recording.orientations,
             self.mag_calibration.clone(),
             choice,
-        );
+        )
+        .with_imu_correction(self.imu_correction);
+        if let Some(r) = &mut self.reference {
+            r.reset();
+        }
+    }
+
+    /// Use `correction` (or none) for the gyro and accelerometer from now on: the orientation
+    /// of every sample is recomputed progressively with the calibrated readings.
+    pub fn set_imu_correction(&mut self, correction: Option<ImuCorrection>) {
+        self.imu_correction = correction;
+        self.orientation = OrientationJob::configured(
+            &self.recording.samples,
+            &self.recording.orientations,
+            self.mag_calibration.clone(),
+            self.orientation.choice(),
+        )
+        .with_imu_correction(correction);
         if let Some(r) = &mut self.reference {
             r.reset();
         }

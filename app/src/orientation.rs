@@ -16,6 +16,7 @@
 //! [`TracePoint`] (differences and internal state) for the plots.
 
 use imulab_core::calibration::MagCalibration;
+use imulab_core::calibration::imu::ImuCorrection;
 use imulab_core::filter::{
     FILTERS, FilterInternals, OrientationFilter, ParamInfo, build_filter, filter_spec,
 };
@@ -237,6 +238,9 @@ pub struct FilterBank {
     /// The magnetometer calibration the filters were last told about
     /// ([`OrientationFilter::mag_calibration_changed`] when it moves: see [`calibration_moved`]).
     mag_calibration: Option<MagCalibration>,
+    /// The gyro and accelerometer calibration applied to every sample before the filters see
+    /// it (as `imulab fuse --imu-cal` does).
+    imu_correction: Option<ImuCorrection>,
     notes: Vec<String>,
 }
 
@@ -274,6 +278,7 @@ impl FilterBank {
             filters: Vec::new(),
             prev_time_secs: None,
             mag_calibration: None,
+            imu_correction: None,
             notes: Vec::new(),
         };
         bank.apply(choice);
@@ -327,6 +332,14 @@ impl FilterBank {
     /// Feed one sample (the magnetometer corrected by `mag_calibration` first); `dt_secs` is
     /// the difference of consecutive finite timestamps, as [`imulab_core::filter::run_filter`].
     pub fn update(&mut self, sample: &ImuSample, mag_calibration: Option<&MagCalibration>) {
+        let corrected;
+        let sample = match &self.imu_correction {
+            Some(c) => {
+                corrected = c.apply(sample);
+                &corrected
+            }
+            None => sample,
+        };
         let dt_secs = self.prev_time_secs.map_or(0.0, |t| sample.time_secs - t);
         if sample.time_secs.is_finite() {
             self.prev_time_secs = Some(sample.time_secs);
@@ -348,6 +361,16 @@ impl FilterBank {
         for f in &mut self.filters {
             f.update(dt_secs, gyro, sample.accel_m_per_s2, mag);
         }
+    }
+
+    /// Calibrate the gyro and accelerometer of every sample from now on (`None`: raw).
+    pub fn set_imu_correction(&mut self, correction: Option<ImuCorrection>) {
+        self.imu_correction = correction;
+    }
+
+    /// The gyro and accelerometer calibration applied to the samples, if any.
+    pub fn imu_correction(&self) -> Option<&ImuCorrection> {
+        self.imu_correction.as_ref()
     }
 
     /// The primary filter's `earth_from_body` (NED).
@@ -475,6 +498,18 @@ impl OrientationJob {
                 .iter()
                 .any(|s| s.gyro_rad_per_s.is_some() || s.accel_m_per_s2.is_some()),
         }
+    }
+
+    /// The job with every sample's gyro and accelerometer calibrated by `correction` first.
+    #[must_use]
+    pub fn with_imu_correction(mut self, correction: Option<ImuCorrection>) -> Self {
+        self.bank.set_imu_correction(correction);
+        self
+    }
+
+    /// The gyro and accelerometer calibration the job applies, if any.
+    pub fn imu_correction(&self) -> Option<&ImuCorrection> {
+        self.bank.imu_correction()
     }
 
     /// Process up to `budget` more filter updates (shared by the filters running: with three,

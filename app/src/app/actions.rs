@@ -37,6 +37,16 @@ impl ImulabApp {
                     recording.set_mag_calibration(cal.clone());
                 }
             }
+            Action::SetImuCorrection(correction) => {
+                if let Some(live) = &mut self.live {
+                    live.set_imu_correction(*correction);
+                    if let Some(snapshot) = &mut self.live_snapshot {
+                        snapshot.recording.set_imu_correction(*correction);
+                    }
+                } else if let Some(recording) = &mut self.recording {
+                    recording.set_imu_correction(*correction);
+                }
+            }
             Action::TakeLiveSnapshot => self.take_live_snapshot(),
             Action::SaveFile { file_name, bytes } => {
                 if let Some(bg) = platform::save_file(ctx, file_name, bytes.clone()) {

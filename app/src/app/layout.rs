@@ -156,6 +156,16 @@ impl ImulabApp {
         match self.settings.mode {
             Mode::View => self.view_mode(ui, actions),
             Mode::Calibrate => {
+                let pages = egui::Panel::top("calibrate_pages").show(ui, |ui| {
+                    crate::guided::page_switch_ui(ui, &mut self.guided.active);
+                });
+                self.panel_rects
+                    .push(("calibrate_pages", pages.response.rect));
+                if self.guided.active {
+                    self.guided_page(ui, actions);
+                    self.finish_layout(ui);
+                    return;
+                }
                 if self.live.is_some() {
                     if self.live_snapshot.is_none() {
                         self.take_live_snapshot();
@@ -199,8 +209,46 @@ impl ImulabApp {
             }
         }
 
+        self.finish_layout(ui);
+    }
+
+    /// The windows above every mode.
+    fn finish_layout(&mut self, ui: &egui::Ui) {
         panels::top_bar::about_window(ui.ctx(), &mut self.show_about);
         drop_overlay(ui.ctx());
+    }
+
+    /// The Calibrate mode's guided gyro and accelerometer page, on the live samples as they
+    /// arrive or on the loaded recording up to the playback position.
+    fn guided_page(&mut self, ui: &mut egui::Ui, actions: &mut Vec<Action>) {
+        use crate::guided::{GuidedContext, GuidedInput};
+        self.panel_rects
+            .push(("calibrate", ui.available_rect_before_wrap()));
+        let earth_from_body = match &self.live {
+            Some(live) => live.earth_from_body(),
+            None => self.current_earth_from_body(),
+        };
+        let (input, in_force) = match (&self.live, &self.recording) {
+            (Some(live), _) => (GuidedInput::Live(live.pipeline()), live.imu_correction()),
+            (None, Some(r)) => {
+                let end = (r.index_at(self.playback.time_secs) + 1).min(r.samples().len());
+                (
+                    GuidedInput::Recording(r.samples().get(..end).unwrap_or_default()),
+                    r.imu_correction.as_ref(),
+                )
+            }
+            (None, None) => (GuidedInput::Nothing, None),
+        };
+        let mut ctx = GuidedContext {
+            input,
+            earth_from_body,
+            device_view: &mut self.device_view,
+            in_force,
+            source: crate::calibrate::CalibrateSource::of_live(self.live.as_ref()),
+            sim: self.live.as_ref().and_then(|l| l.source().as_sim()),
+            actions,
+        };
+        self.guided.ui(ui, &mut ctx);
     }
 
     /// The Orientation mode, laid out for the screen.

@@ -80,6 +80,8 @@ pub struct ImulabApp {
     empty_cloud: PointCloud,
     learn: crate::learn::LearnMode,
     calibrate: crate::calibrate::CalibrateMode,
+    /// The Calibrate mode's guided gyro and accelerometer page.
+    guided: crate::guided::GuidedMode,
     /// The Local field section's state between frames (the place is in the settings).
     field_panel: crate::field::panel::FieldPanel,
     /// The live device session; while open the Orientation mode shows it.
@@ -158,6 +160,7 @@ impl ImulabApp {
             cloud_view: PointCloudView::new(gl.clone()),
             learn: crate::learn::LearnMode::new(gl.clone()),
             calibrate: crate::calibrate::CalibrateMode::new(gl),
+            guided: crate::guided::GuidedMode::default(),
             field_panel: crate::field::panel::FieldPanel::default(),
             live: None,
             live_snapshot: None,
@@ -249,6 +252,11 @@ impl ImulabApp {
     /// The Calibrate mode (its current fit, for tests and embedders).
     pub fn calibrate_mode(&self) -> &crate::calibrate::CalibrateMode {
         &self.calibrate
+    }
+
+    /// The Calibrate mode's guided gyro and accelerometer page (its progress and fit).
+    pub fn guided_mode(&self) -> &crate::guided::GuidedMode {
+        &self.guided
     }
 
     /// The live device session, if one is open.

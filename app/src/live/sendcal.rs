@@ -116,6 +116,25 @@ pub fn packet_for(calibration: &MagCalibration) -> Result<MotionCalPacket, Strin
     )
 }
 
+/// `packet` with the accelerometer and gyroscope offsets of `imu` (its biases `b_a`, m/s², and
+/// `b_g`, rad/s: the packet's model `accel − accel_offset`, `gyro − gyro_offset` has no room for
+/// the scales and misalignments), rounded to the 3 decimals the sketches echo them with so that
+/// the echo can confirm them; zero offsets without one.
+pub fn with_imu_offsets(
+    packet: MotionCalPacket,
+    imu: Option<&imulab_core::calibration::imu::ImuCorrection>,
+) -> MotionCalPacket {
+    let Some(imu) = imu else {
+        return packet;
+    };
+    let offsets = |v: &nalgebra::Vector3<f64>| std::array::from_fn(|i| round_to(v[i], 1e3));
+    MotionCalPacket {
+        accel_offset_m_s2: offsets(&imu.accel_bias_m_per_s2),
+        gyro_offset_rad_s: offsets(&imu.gyro_bias_rad_per_s),
+        ..packet
+    }
+}
+
 /// The packet for a hard iron (µT), field strength (µT) and soft-iron matrix (row-major; its
 /// upper triangle is sent), rounded as [`packet_for`].
 ///

@@ -106,6 +106,20 @@ impl LiveSession {
         Ok(())
     }
 
+    /// Calibrate the gyro and accelerometer the live orientation uses (`None`: raw); Send Cal
+    /// sends its biases.
+    pub fn set_imu_correction(
+        &mut self,
+        correction: Option<imulab_core::calibration::imu::ImuCorrection>,
+    ) {
+        self.pipeline.set_imu_correction(correction);
+    }
+
+    /// The gyro and accelerometer calibration the live orientation uses, if any.
+    pub fn imu_correction(&self) -> Option<&imulab_core::calibration::imu::ImuCorrection> {
+        self.pipeline.filters().imu_correction()
+    }
+
     /// Use this calibration for the live orientation (and Send Cal) instead of the live fit;
     /// `None` goes back to the live fit.
     pub fn set_fixed_calibration(
@@ -278,10 +292,11 @@ impl LiveSession {
     /// that reason and nothing is written, never a silent no-op.
     pub fn send_cal(&mut self) {
         let now = self.last_now_secs;
+        let imu = self.imu_correction().copied();
         self.send_cal = Some(match self.pipeline.calibration_in_force() {
             Some(cal) => match super::packet_for(cal) {
                 Ok(packet) => SendCal::start(
-                    packet,
+                    super::sendcal::with_imu_offsets(packet, imu.as_ref()),
                     self.source.as_mut(),
                     &self.pipeline,
                     now,

@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use imulab_core::STANDARD_GRAVITY_M_PER_S2;
 use imulab_core::formats::ImuSample;
 use imulab_core::formats::write::{CsvWriteOptions, xio_csv_string};
-use imulab_core::sim::{MotionConfig, SimConfig, simulate};
+use imulab_core::sim::{GuidedSession, MotionConfig, SimConfig, grades, simulate};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use imulab_core::calibration::packet::{
@@ -105,7 +105,15 @@ pub struct SimDeviceConfig {
     pub seed: u64,
     /// Answer to a calibration packet. Default [`SimEcho::Correct`].
     pub echo: SimEcho,
+    /// Play a guided IMU calibration session (core's [`GuidedSession`]: a rest, then sixteen
+    /// still attitudes with turns between them, about 2 minutes) on a consumer IMU's gyro and
+    /// accelerometer errors ([`GUIDED_GRADE`]'s, drawn from `seed`), then tumble on with the
+    /// same sensor. Default `false`.
+    pub guided_imu: bool,
 }
+
+/// The sensor grade a guided session is played on (core's `sim::grades`).
+pub const GUIDED_GRADE: &str = "mpu6050";
 
 impl Default for SimDeviceConfig {
     fn default() -> Self {
@@ -119,6 +127,7 @@ impl Default for SimDeviceConfig {
             motion_amplitude_rad_per_s: 1.0,
             seed: 1,
             echo: SimEcho::Correct,
+            guided_imu: false,
         }
     }
 }
@@ -145,6 +154,7 @@ impl SimDeviceConfig {
             motion_amplitude_rad_per_s: fin(self.motion_amplitude_rad_per_s, 1.0).clamp(0.0, 10.0),
             seed: self.seed,
             echo: self.echo,
+            guided_imu: self.guided_imu,
         }
     }
 
@@ -179,6 +189,8 @@ pub struct SimDevice {
     packets_received: u32,
     /// Text the device prints before its next samples (the echo).
     out_text: Vec<u8>,
+    /// The guided session's configuration (its sensor errors are the device's from then on).
+    guided: Option<SimConfig>,
 }
 
 impl SimDevice {
@@ -201,7 +213,31 @@ impl SimDevice {
             stored: None,
             packets_received: 0,
             out_text: Vec::new(),
+            guided: None,
         }
+    }
+
+    /// The configuration of the guided session the device plays (see
+    /// [`SimDeviceConfig::guided_imu`]): its sensor errors are the truth a calibration is
+    /// compared with.
+    pub fn guided_session(&self) -> Option<&SimConfig> {
+        self.guided.as_ref()
+    }
+
+    /// The whole guided session into `pending`, once.
+    fn play_guided(&mut self) {
+        let c = &self.config;
+        let base = GuidedSession::default().config(SimConfig {
+            rate_hz: c.rate_hz,
+            seed: c.seed,
+            initial_earth_from_body: self.last_truth,
+            hard_iron_ut: c.hard_iron_ut,
+            soft_iron: c.soft_iron(),
+            ..SimConfig::default()
+        });
+        let config = grades::grade(GUIDED_GRADE).map_or(base.clone(), |g| g.apply(base));
+        self.push_simulated(&config);
+        self.guided = Some(config);
     }
 
     /// The calibration the device stored from the latest valid packet (Send Cal), if any. The
@@ -339,7 +375,29 @@ impl SimDevice {
             gyro_bias_rad_per_s: c.gyro_bias_rad_per_s,
             ..defaults
         };
-        match simulate(&block) {
+        let block = match &self.guided {
+            // The same sensor after its guided session.
+            Some(g) => SimConfig {
+                gyro_bias_walk_rad_per_s_sqrt_s: g.gyro_bias_walk_rad_per_s_sqrt_s,
+                gyro_noise_density_rad_per_s_sqrt_hz: g.gyro_noise_density_rad_per_s_sqrt_hz,
+                gyro_scale_error: g.gyro_scale_error,
+                gyro_cross_axis: g.gyro_cross_axis,
+                gyro_bias_rad_per_s: g.gyro_bias_rad_per_s,
+                accel_noise_density_m_per_s2_sqrt_hz: g.accel_noise_density_m_per_s2_sqrt_hz,
+                accel_bias_m_per_s2: g.accel_bias_m_per_s2,
+                accel_scale_error: g.accel_scale_error,
+                accel_cross_axis: g.accel_cross_axis,
+                ..block
+            },
+            None => block,
+        };
+        self.push_simulated(&block);
+    }
+
+    /// Simulate `config` into `pending`, from the previous block's last orientation.
+    fn push_simulated(&mut self, config: &SimConfig) {
+        let c = &self.config;
+        match simulate(config) {
             Ok(out) => {
                 let skip = usize::from(self.blocks > 0);
                 let base = self.emitted + self.pending.len() as u64;
@@ -453,7 +511,11 @@ impl LiveSource for SimDevice {
         let mut samples = Vec::with_capacity(n);
         while samples.len() < n {
             if self.pending.is_empty() {
-                self.next_block();
+                if self.config.guided_imu && self.guided.is_none() {
+                    self.play_guided();
+                } else {
+                    self.next_block();
+                }
                 if self.pending.is_empty() {
                     break;
                 }

@@ -30,6 +30,9 @@ pub enum Action {
     /// Use this magnetometer calibration (`None`: raw readings) for the fused orientation of
     /// the loaded recording.
     SetMagCalibration(Option<imulab_core::calibration::MagCalibration>),
+    /// Use this gyro and accelerometer calibration (`None`: raw readings) for the fused
+    /// orientation, of the loaded recording or of the live stream.
+    SetImuCorrection(Option<imulab_core::calibration::imu::ImuCorrection>),
     /// Save `bytes` as a file the user chooses (native: a save dialog; browser: a download
     /// named `file_name`).
     SaveFile {

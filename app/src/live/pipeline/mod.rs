@@ -483,6 +483,15 @@ impl LivePipeline {
         })
     }
 
+    /// Calibrate the gyro and accelerometer the filters see (`None`: raw readings); the
+    /// history keeps the raw samples.
+    pub fn set_imu_correction(
+        &mut self,
+        correction: Option<imulab_core::calibration::imu::ImuCorrection>,
+    ) {
+        self.filters.set_imu_correction(correction);
+    }
+
     /// The primary filter's current gyro-bias estimate, rad/s, body frame (zero when it has
     /// none).
     pub fn gyro_bias_estimate_rad_per_s(&self) -> Vector3<f64> {

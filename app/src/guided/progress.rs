@@ -1,0 +1,259 @@
+//! Where a guided IMU session stands, from core's still detection
+//! ([`imulab_core::calibration::imu::still_intervals`]) on the samples so far: the poses held
+//! (with how long), whether the board is still now, the angle turned about each gyro axis
+//! between the poses, and the next attitude to take. No UI here.
+
+use imulab_core::calibration::imu::{self, ImuCalibOptions};
+use imulab_core::formats::ImuSample;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Poses the session asks for (core needs [`ImuCalibOptions::min_poses`]; more make the fit
+/// surer), the first rest included.
+pub const POSES_GOAL: usize = 12;
+
+/// How long each pose is asked to be held, s (core uses any still interval of at least
+/// [`ImuCalibOptions::min_still_secs`]; a longer hold averages the noise down).
+pub const HOLD_SECS: f64 = 3.0;
+
+/// A target attitude is taken when a pose's up direction is within this of the target's, rad.
+const TAKEN_WITHIN_RAD: f64 = 0.5;
+
+/// The attitudes asked for, as the body axis that points up: each face up in turn (so that
+/// the turns between them go about every axis), then the diagonals between them.
+const TARGETS_UP: [[f64; 3]; POSES_GOAL] = [
+    [0.0, 0.0, 1.0],
+    [1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 0.0, -1.0],
+    [-1.0, 0.0, 0.0],
+    [0.0, -1.0, 0.0],
+    [1.0, 0.0, 1.0],
+    [0.0, 1.0, 1.0],
+    [-1.0, 0.0, 1.0],
+    [0.0, -1.0, 1.0],
+    [1.0, 1.0, 0.0],
+    [-1.0, 1.0, 0.0],
+];
+
+/// What the user is asked to do now.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Prompt {
+    /// No samples with both gyroscope and accelerometer yet.
+    NoSamples,
+    /// The first rest (the still threshold is learnt from it), held this long so far, s.
+    FirstRest(f64),
+    /// Still in a pose, held this long so far, s.
+    Hold(f64),
+    /// Moving: turning to the next pose.
+    Turn,
+}
+
+/// One pose: a still interval of the session.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Held for, s.
+    pub held_secs: f64,
+    /// The body axis pointing up (the mean accelerometer reading's direction).
+    pub up_body: Vector3<f64>,
+    /// Still going on (the board is held in it now).
+    pub ongoing: bool,
+}
+
+/// The session's progress (see the module docs).
+#[derive(Clone, Debug, Default)]
+pub struct GuidedProgress {
+    poses: Vec<Pose>,
+    prompt: Option<Prompt>,
+    turned_rad: Vector3<f64>,
+    /// Samples analysed at the last update.
+    analysed: usize,
+    problem: Option<String>,
+}
+
+impl GuidedProgress {
+    /// Look at `samples` (the session from its start) again, when at least a tenth of a second
+    /// of them is new or they were cut back (a new session, playback moved back). Returns
+    /// whether anything was recomputed.
+    pub fn update(&mut self, samples: &[ImuSample], options: &ImuCalibOptions) -> bool {
+        let n = samples.len();
+        let rate_hz = rate_hz(samples);
+        let step = (rate_hz * 0.1).clamp(1.0, 100.0) as usize;
+        if n >= self.analysed && n < self.analysed + step && self.prompt.is_some() {
+            return false;
+        }
+        *self = Self {
+            analysed: n,
+            ..Self::default()
+        };
+        let usable = |s: &ImuSample| s.gyro_rad_per_s.is_some() && s.accel_m_per_s2.is_some();
+        if !samples.iter().any(usable) {
+            self.prompt = Some(Prompt::NoSamples);
+            return true;
+        }
+        let span = samples.last().map_or(0.0, |s| s.time_secs)
+            - samples.first().map_or(0.0, |s| s.time_secs);
+        if span < options.initial_rest_secs {
+            self.prompt = Some(Prompt::FirstRest(span.max(0.0)));
+            return true;
+        }
+        // Short still intervals too, so that a pose shows from its first moment; poses
+        // shorter than core's minimum are only counted while they last.
+        let all = match imu::still_intervals(
+            samples,
+            &ImuCalibOptions {
+                min_still_secs: 1e-3,
+                ..*options
+            },
+        ) {
+            Ok(all) => all,
+            Err(e) => {
+                self.problem = Some(e.to_string());
+                self.prompt = Some(Prompt::Turn);
+                return true;
+            }
+        };
+        let half = ((options.window_secs * rate_hz / 2.0).round() as usize).max(1);
+        let time = |k: usize| samples.get(k).map_or(0.0, |s| s.time_secs);
+        let mut pose_ranges = Vec::new();
+        for (i, iv) in all.iter().enumerate() {
+            let held_secs = time(iv.end.saturating_sub(1)) - time(iv.start);
+            let ongoing = i + 1 == all.len() && iv.end + half + 2 >= n;
+            if held_secs < options.min_still_secs && !ongoing {
+                continue;
+            }
+            let mean = samples
+                .get(iv.start..iv.end)
+                .unwrap_or_default()
+                .iter()
+                .filter_map(|s| s.accel_m_per_s2)
+                .sum::<Vector3<f64>>();
+            self.poses.push(Pose {
+                held_secs,
+                up_body: mean.try_normalize(1e-9).unwrap_or_else(Vector3::z),
+                ongoing,
+            });
+            pose_ranges.push((iv.start, iv.end));
+        }
+        self.prompt = Some(match self.poses.last() {
+            Some(p) if p.ongoing && self.poses.len() == 1 => Prompt::FirstRest(p.held_secs),
+            Some(p) if p.ongoing => Prompt::Hold(p.held_secs),
+            _ => Prompt::Turn,
+        });
+        // The turns: the gyro less the first rest's mean rate, integrated outside the poses.
+        let Some(&(first_start, first_end)) = pose_ranges.first() else {
+            return true;
+        };
+        let part = samples.get(first_start..first_end).unwrap_or_default();
+        let rates: Vec<Vector3<f64>> = part.iter().filter_map(|s| s.gyro_rad_per_s).collect();
+        let bias = rates.iter().sum::<Vector3<f64>>() / rates.len().max(1) as f64;
+        let mut next = 1;
+        for k in first_end..n.saturating_sub(1) {
+            while next < pose_ranges.len() && pose_ranges[next].1 <= k {
+                next += 1;
+            }
+            if pose_ranges
+                .get(next)
+                .is_some_and(|&(s, e)| (s..e).contains(&k))
+            {
+                continue;
+            }
+            let (Some(a), Some(b)) = (samples.get(k), samples.get(k + 1)) else {
+                continue;
+            };
+            let dt = b.time_secs - a.time_secs;
+            if let (Some(w), true) = (a.gyro_rad_per_s, dt.is_finite() && dt > 0.0 && dt < 1.0) {
+                self.turned_rad += (w - bias).abs() * dt;
+            }
+        }
+        true
+    }
+
+    /// What the user is asked to do now (`None` before the first update).
+    pub fn prompt(&self) -> Option<Prompt> {
+        self.prompt
+    }
+
+    /// The poses so far, the first rest first.
+    pub fn poses(&self) -> &[Pose] {
+        &self.poses
+    }
+
+    /// Poses whose hold is over or long enough.
+    pub fn completed(&self) -> usize {
+        self.poses
+            .iter()
+            .filter(|p| !p.ongoing || p.held_secs >= HOLD_SECS)
+            .count()
+    }
+
+    /// Angle turned about each body axis between the poses so far, rad.
+    pub fn turned_rad(&self) -> Vector3<f64> {
+        self.turned_rad
+    }
+
+    /// Why the still detection could not run (core's words), if it could not.
+    pub fn problem(&self) -> Option<&str> {
+        self.problem.as_deref()
+    }
+
+    /// The least-turned axis (0, 1, 2 for x, y, z) when it is below `needed_rad`.
+    pub fn missing_axis(&self, needed_rad: f64) -> Option<usize> {
+        let t = self.turned_rad;
+        (0..3)
+            .filter(|&i| t[i] < needed_rad)
+            .min_by(|&i, &j| t[i].total_cmp(&t[j]))
+    }
+
+    /// Index into the target list of the first attitude no pose has taken yet.
+    pub fn next_target(&self) -> Option<usize> {
+        (0..POSES_GOAL).find(|&i| {
+            let up = target_up(i);
+            !self
+                .poses
+                .iter()
+                .any(|p| p.up_body.angle(&up) < TAKEN_WITHIN_RAD)
+        })
+    }
+}
+
+/// The body axis that points up in target attitude `i` (unit).
+pub fn target_up(i: usize) -> Vector3<f64> {
+    let [x, y, z] = TARGETS_UP[i % POSES_GOAL];
+    Vector3::new(x, y, z).normalize()
+}
+
+/// The attitude (`earth_from_body`, NED) that points target `i`'s axis up, reached from
+/// `earth_from_body` by the smallest turn.
+pub fn target_attitude(i: usize, earth_from_body: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    let up_earth = -Vector3::z();
+    let axis_now = earth_from_body * target_up(i);
+    // Opposite directions: half a turn about north.
+    let turn = UnitQuaternion::rotation_between(&axis_now, &up_earth).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
+    turn * earth_from_body
+}
+
+/// The samples' rate from their first and last times, Hz (100 when it cannot be told).
+fn rate_hz(samples: &[ImuSample]) -> f64 {
+    let (Some(a), Some(b)) = (samples.first(), samples.last()) else {
+        return 100.0;
+    };
+    let r = (samples.len() - 1) as f64 / (b.time_secs - a.time_secs);
+    if r.is_finite() && r > 0.0 { r } else { 100.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn target_attitudes_point_their_axis_up() {
+        let now = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.0);
+        for i in 0..POSES_GOAL {
+            let q = target_attitude(i, &now);
+            let up = q * target_up(i);
+            assert!((up - (-Vector3::z())).norm() < 1e-9, "target {i}: {up:?}");
+        }
+    }
+}

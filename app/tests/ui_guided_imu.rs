@@ -1,0 +1,325 @@
+//! The Calibrate mode's guided gyro and accelerometer page: the simulated device plays a
+//! guided session through it (prompts, a bar per pose, the turns per axis), the fit reaches
+//! the simulator's truth as closely as core's own fit does, Apply puts it in force on the
+//! orientation and Send Cal carries its biases; a loaded `imulab simulate --guided-imu`
+//! recording works as it plays; a session without a turn about one axis names it; the export
+//! says where the file went; the page lays out at phone, tablet and laptop sizes.
+
+mod common;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable as _;
+use imulab_app::ImulabApp;
+use imulab_app::bridge::Command;
+use imulab_app::guided::progress::{HOLD_SECS, Prompt};
+use imulab_app::guided::{APPLY_IMU_LABEL, GUIDED_PAGE_LABEL, PLAY_SIM_LABEL, SIM_NOTE};
+use imulab_core::calibration::imu::{ImuCalibration, StillInterval};
+use imulab_core::sim::{GuidedSession, SimConfig, grades};
+use nalgebra::{UnitQuaternion, Vector3};
+
+#[path = "../../core/tests/imu_cal_truth/mod.rs"]
+mod truth;
+
+/// The app at `size`, a quarter of a second of app time a frame, on the guided page.
+fn guided_page(size: egui::Vec2) -> Harness<'static, ImulabApp> {
+    let mut h = Harness::builder()
+        .with_size(size)
+        .with_step_dt(0.25)
+        .build_ui_state(
+            |ui, app: &mut ImulabApp| app.ui_contents(ui),
+            ImulabApp::new_for_tests(),
+        );
+    h.run_steps(2);
+    h.state().bridge().send(Command::SetMode {
+        name: "Calibrate".to_owned(),
+    });
+    h.run_steps(2);
+    h.get_by_label(GUIDED_PAGE_LABEL).click();
+    h.run_steps(2);
+    h
+}
+
+/// The gyro bias's mean over the still intervals (the bias wanders; a constant bias can be its
+/// mean), from the simulator's truth of `config`.
+fn still_bias(config: &SimConfig, intervals: &[StillInterval]) -> Vector3<f64> {
+    let out = imulab_core::sim::simulate(config).expect("sim");
+    let still: Vec<usize> = intervals.iter().flat_map(|iv| iv.start..iv.end).collect();
+    still
+        .iter()
+        .map(|&k| out.truth.gyro_bias_series_rad_per_s[k])
+        .sum::<Vector3<f64>>()
+        / still.len() as f64
+}
+
+/// The fit against the truth, within the bounds core's own test reaches on the same grade.
+fn assert_near_truth(cal: &ImuCalibration, config: &SimConfig, context: &str) {
+    let bias = still_bias(config, &cal.still_intervals);
+    let e = truth::errors(&cal.correction(), config, &bias);
+    println!("{context}: {} poses, {e:?}", cal.still_intervals.len());
+    assert!(e.accel_bias_mg < 1.0, "{context}: {e:?}");
+    assert!(e.accel_scale < 5e-4, "{context}: {e:?}");
+    assert!(e.gyro_bias_deg_per_s < 0.01, "{context}: {e:?}");
+    assert!(e.gyro_scale < 2e-3, "{context}: {e:?}");
+    assert!(e.misalignment_deg < 0.12, "{context}: {e:?}");
+}
+
+#[test]
+fn the_simulated_device_plays_a_guided_session_and_the_fit_reaches_its_truth() {
+    let mut h = guided_page(egui::vec2(1400.0, 900.0));
+    h.get_by_label(PLAY_SIM_LABEL).click();
+    h.run_steps(2);
+    // The simulator cannot be turned by hand, and the page says so.
+    h.get_by_label(SIM_NOTE);
+    let (mut held, mut turned, mut most_poses) = (false, false, 0);
+    let mut hold_grew = false;
+    let mut last_hold = 0.0;
+    // The session lasts 115 s; 4 frames a second.
+    for _ in 0..480 {
+        h.run_steps(1);
+        let progress = h.state().guided_mode().progress();
+        match progress.prompt() {
+            Some(Prompt::Hold(secs)) => {
+                held = true;
+                if secs > last_hold && secs < HOLD_SECS {
+                    hold_grew = true;
+                    // The ongoing pose's bar shows its seconds.
+                    let n = progress.poses().len();
+                    h.get_by_label_contains(&format!("{n} · {secs:.1} s"));
+                }
+                last_hold = secs;
+            }
+            Some(Prompt::Turn) => {
+                turned = true;
+                last_hold = 0.0;
+            }
+            _ => {}
+        }
+        most_poses = most_poses.max(progress.completed());
+    }
+    assert!(held && turned && hold_grew, "held {held}, turned {turned}");
+    assert_eq!(most_poses, 17, "the rest and 16 attitudes");
+    h.get_by_label_contains("17 poses in");
+    h.get_by_label("Every axis is turned enough for its scale.");
+    let cal = h
+        .state()
+        .guided_mode()
+        .calibration()
+        .expect("a fit")
+        .clone();
+    let config = h
+        .state()
+        .live()
+        .expect("live")
+        .source()
+        .as_sim()
+        .expect("sim")
+        .guided_session()
+        .expect("a guided session")
+        .clone();
+    assert_near_truth(&cal, &config, "simulated device");
+
+    // Apply: the live orientation uses the calibrated gyro and accelerometer.
+    h.get_by_label(APPLY_IMU_LABEL).click();
+    h.run_steps(2);
+    h.get_by_label("The orientation uses this calibration.");
+    let live = h.state().live().expect("live");
+    assert_eq!(live.imu_correction(), Some(&cal.correction()));
+    // Send Cal carries the biases with the magnetometer calibration.
+    if live.pipeline().calibration_in_force().is_some() {
+        h.state()
+            .bridge()
+            .send(Command::Live(imulab_app::live::LiveAction::SendCal));
+        h.run_steps(4);
+        let sim = h
+            .state()
+            .live()
+            .expect("live")
+            .source()
+            .as_sim()
+            .expect("sim");
+        let stored = sim.stored_calibration().expect("a packet arrived");
+        for i in 0..3 {
+            let sent = f64::from(stored.gyro_offset_rad_s[i]);
+            assert!(
+                (sent - cal.gyro_bias_rad_per_s[i]).abs() <= 5e-4 + 1e-7,
+                "{i}"
+            );
+            let sent = f64::from(stored.accel_offset_m_s2[i]);
+            assert!(
+                (sent - cal.accel_bias_m_per_s2[i]).abs() <= 5e-4 + 1e-7,
+                "{i}"
+            );
+        }
+    }
+}
+
+/// What `imulab simulate --guided-imu 16 --grade mpu6050 --seed SEED` simulates.
+fn guided_config(seed: u64) -> SimConfig {
+    let base = GuidedSession::default().config(SimConfig {
+        seed,
+        ..SimConfig::default()
+    });
+    grades::grade("mpu6050").expect("grade").apply(base)
+}
+
+#[test]
+fn a_loaded_guided_recording_plays_through_the_page_and_the_orientation_uses_the_fit() {
+    let config = guided_config(3);
+    let (bytes, _, out) = common::sim_recording(&config);
+    let mut h = guided_page(egui::vec2(1366.0, 768.0));
+    h.state().bridge().send(Command::LoadBytes {
+        name: "guided.csv".to_owned(),
+        bytes,
+    });
+    h.run_steps(4);
+    // Halfway: part of the poses in, no fit yet ... then played to the end.
+    h.state().bridge().send(Command::Seek { time_secs: 30.0 });
+    h.run_steps(3);
+    let halfway = h.state().guided_mode().progress().completed();
+    assert!((3..9).contains(&halfway), "{halfway} poses at 30 s");
+    assert!(h.state().guided_mode().calibration().is_none());
+    h.state().bridge().send(Command::Seek { time_secs: 200.0 });
+    h.run_steps(3);
+    let cal = h
+        .state()
+        .guided_mode()
+        .calibration()
+        .expect("a fit at the end")
+        .clone();
+    assert_near_truth(&cal, &config, "loaded recording");
+
+    // The raw orientation, then the calibrated one, against the truth.
+    let error = |h: &mut Harness<'static, ImulabApp>| {
+        common::settle_orientation(h, 1);
+        let r = h.state().recording().expect("recording");
+        let n = r.samples().len();
+        (0..n)
+            .step_by(10)
+            .map(|k| {
+                let shown: UnitQuaternion<f64> = r.orientation.earth_from_body(k);
+                shown.angle_to(&out.truth.earth_from_body[k]).to_degrees()
+            })
+            .sum::<f64>()
+            / (n / 10) as f64
+    };
+    let raw = error(&mut h);
+    h.get_by_label(APPLY_IMU_LABEL).click();
+    h.run_steps(2);
+    let r = h.state().recording().expect("recording");
+    assert_eq!(r.imu_correction, Some(cal.correction()));
+    assert_eq!(r.orientation.imu_correction(), Some(&cal.correction()));
+    let calibrated = error(&mut h);
+    println!("mean orientation error: raw {raw:.3}°, calibrated {calibrated:.3}°");
+    assert!(calibrated < raw, "raw {raw}°, calibrated {calibrated}°");
+
+    // An export says where the file went (or why it could not go).
+    if std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_some() {
+        println!("notice: a session bus is reachable, skipping the save");
+        return;
+    }
+    h.get_by_label("JSON").click();
+    let mut shown = false;
+    for _ in 0..200 {
+        h.run_steps(1);
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        if let (_, Some(report)) = imulab_app::platform::last_save() {
+            let text = imulab_app::calibrate::save_report_text(&report);
+            if text.contains("imu_calibration.json") && h.query_by_label(&text).is_some() {
+                shown = true;
+                break;
+            }
+        }
+    }
+    assert!(shown, "the save's outcome is shown beside the buttons");
+}
+
+/// A recording at 100 Hz: 3 s still flat, then `turns` (axis, angle in degrees) each over 2 s
+/// followed by 4 s still, the accelerometer reading gravity, the gyro the turns.
+fn turns_csv(turns: &[(Vector3<f64>, f64)]) -> String {
+    let mut s = String::from(
+        "Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),\
+         Accelerometer X (g),Accelerometer Y (g),Accelerometer Z (g)\n",
+    );
+    let rate = 100.0;
+    let mut q = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let mut k = 0usize;
+    let mut row = |s: &mut String, q: &UnitQuaternion<f64>, w_deg: Vector3<f64>| {
+        let up = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, -1.0));
+        // A little noise, so that "still" has a variance to learn from.
+        let n = |i: usize| ((k * 7 + i * 13) % 17) as f64 / 17.0 - 0.5;
+        s.push_str(&format!(
+            "{:.3},{:.4},{:.4},{:.4},{:.5},{:.5},{:.5}\n",
+            k as f64 / rate,
+            w_deg.x + 0.02 * n(0),
+            w_deg.y + 0.02 * n(1),
+            w_deg.z + 0.02 * n(2),
+            up.x + 1e-3 * n(3),
+            up.y + 1e-3 * n(4),
+            up.z + 1e-3 * n(5),
+        ));
+        k += 1;
+    };
+    for _ in 0..300 {
+        row(&mut s, &q, Vector3::zeros());
+    }
+    for (axis, angle_deg) in turns {
+        let w = axis * (angle_deg / 2.0);
+        for _ in 0..200 {
+            q *= UnitQuaternion::from_scaled_axis(w.map(f64::to_radians) / rate);
+            row(&mut s, &q, w);
+        }
+        for _ in 0..400 {
+            row(&mut s, &q, Vector3::zeros());
+        }
+    }
+    s
+}
+
+#[test]
+fn a_session_without_a_turn_about_z_says_that_turn_is_missing() {
+    let (x, y) = (Vector3::x(), Vector3::y());
+    let turns: Vec<(Vector3<f64>, f64)> = [(x, 90.0), (y, 90.0), (x, -90.0), (y, -90.0)]
+        .into_iter()
+        .cycle()
+        .take(10)
+        .collect();
+    let mut h = guided_page(egui::vec2(1366.0, 768.0));
+    h.state().bridge().send(Command::LoadBytes {
+        name: "no_yaw.csv".to_owned(),
+        bytes: turns_csv(&turns).into_bytes(),
+    });
+    h.run_steps(4);
+    h.state().bridge().send(Command::Seek { time_secs: 200.0 });
+    h.run_steps(3);
+    let progress = h.state().guided_mode().progress();
+    assert_eq!(progress.completed(), 11);
+    let turned = progress.turned_rad().map(f64::to_degrees);
+    assert!(
+        turned.x > 400.0 && turned.y > 400.0 && turned.z < 20.0,
+        "{turned:?}"
+    );
+    h.get_by_label_contains("Missing: a turn about z");
+    // Core refuses the gyro scale of an unturned axis, with the reason.
+    let e = h.state().guided_mode().fit_error().expect("refused");
+    assert!(e.contains("z axis"), "{e}");
+}
+
+#[test]
+fn the_page_lays_out_at_phone_tablet_and_laptop_sizes() {
+    for size in [(390.0, 844.0), (768.0, 1024.0), (1366.0, 768.0)] {
+        let mut h = guided_page(egui::vec2(size.0, size.1));
+        h.get_by_label(PLAY_SIM_LABEL).click();
+        h.run_steps(60);
+        h.get_by_label(SIM_NOTE);
+        let bridge = h.state().bridge();
+        bridge.request_layout_report();
+        h.run_steps(1);
+        let report = bridge.layout_report().expect("a report");
+        let problems: Vec<String> = report
+            .problems
+            .iter()
+            .map(|p| format!("{} at {:?}", p.what, p.rect))
+            .collect();
+        assert!(problems.is_empty(), "{size:?}: {problems:#?}");
+    }
+}
