@@ -39,6 +39,36 @@ fn guided_page(size: egui::Vec2) -> Harness<'static, ImulabApp> {
     h
 }
 
+/// Load `bytes` as `name` and wait until it is the recording shown (loading runs in the
+/// background), its playback paused at `time_secs`.
+fn load_at(h: &mut Harness<'static, ImulabApp>, name: &str, bytes: Vec<u8>, time_secs: f64) {
+    h.state().bridge().send(Command::LoadBytes {
+        name: name.to_owned(),
+        bytes,
+    });
+    for _ in 0..400 {
+        h.run_steps(1);
+        if h.state().recording().is_some_and(|r| r.name == name) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(
+        h.state().recording().is_some_and(|r| r.name == name),
+        "{name} loaded"
+    );
+    seek(h, time_secs);
+}
+
+/// Pause playback at `time_secs`.
+fn seek(h: &mut Harness<'static, ImulabApp>, time_secs: f64) {
+    h.state()
+        .bridge()
+        .send(Command::SetPlaying { playing: false });
+    h.state().bridge().send(Command::Seek { time_secs });
+    h.run_steps(3);
+}
+
 /// The gyro bias's mean over the still intervals (the bias wanders; a constant bias can be its
 /// mean), from the simulator's truth of `config`.
 fn still_bias(config: &SimConfig, intervals: &[StillInterval]) -> Vector3<f64> {
@@ -167,19 +197,17 @@ fn a_loaded_guided_recording_plays_through_the_page_and_the_orientation_uses_the
     let config = guided_config(3);
     let (bytes, _, out) = common::sim_recording(&config);
     let mut h = guided_page(egui::vec2(1366.0, 768.0));
-    h.state().bridge().send(Command::LoadBytes {
-        name: "guided.csv".to_owned(),
-        bytes,
-    });
-    h.run_steps(4);
-    // Halfway: part of the poses in, no fit yet ... then played to the end.
-    h.state().bridge().send(Command::Seek { time_secs: 30.0 });
-    h.run_steps(3);
-    let halfway = h.state().guided_mode().progress().completed();
-    assert!((3..9).contains(&halfway), "{halfway} poses at 30 s");
+    // At 30 s: the rest and four attitudes, the fifth held for 3.5 s; no fit yet.
+    load_at(&mut h, "guided.csv", bytes, 30.0);
+    let progress = h.state().guided_mode().progress();
+    assert_eq!(progress.completed(), 4, "poses done at 30 s");
+    assert_eq!(progress.poses().len(), 5, "poses at 30 s");
+    assert!(matches!(progress.prompt(), Some(Prompt::Hold(_))));
     assert!(h.state().guided_mode().calibration().is_none());
-    h.state().bridge().send(Command::Seek { time_secs: 200.0 });
-    h.run_steps(3);
+    h.get_by_label_contains("4 poses in");
+    h.get_by_label("The fit runs once 9 poses are in.");
+    // Played to the end.
+    seek(&mut h, 200.0);
     let cal = h
         .state()
         .guided_mode()
@@ -224,7 +252,8 @@ fn a_loaded_guided_recording_plays_through_the_page_and_the_orientation_uses_the
         std::thread::sleep(std::time::Duration::from_millis(5));
         if let (_, Some(report)) = imulab_app::platform::last_save() {
             let text = imulab_app::calibrate::save_report_text(&report);
-            if text.contains("imu_calibration.json") && h.query_by_label(&text).is_some() {
+            if text.contains("imu_calibration.json") && h.query_all_by_label(&text).next().is_some()
+            {
                 shown = true;
                 break;
             }
@@ -278,24 +307,20 @@ fn turns_csv(turns: &[(Vector3<f64>, f64)]) -> String {
 #[test]
 fn a_session_without_a_turn_about_z_says_that_turn_is_missing() {
     let (x, y) = (Vector3::x(), Vector3::y());
-    let turns: Vec<(Vector3<f64>, f64)> = [(x, 90.0), (y, 90.0), (x, -90.0), (y, -90.0)]
+    // Each turn about an axis that is level then (a turn about the vertical changes nothing
+    // the accelerometer sees, so it would not separate two poses).
+    let turns: Vec<(Vector3<f64>, f64)> = [(x, 90.0), (x, -90.0), (y, 90.0), (y, -90.0)]
         .into_iter()
         .cycle()
         .take(10)
         .collect();
     let mut h = guided_page(egui::vec2(1366.0, 768.0));
-    h.state().bridge().send(Command::LoadBytes {
-        name: "no_yaw.csv".to_owned(),
-        bytes: turns_csv(&turns).into_bytes(),
-    });
-    h.run_steps(4);
-    h.state().bridge().send(Command::Seek { time_secs: 200.0 });
-    h.run_steps(3);
+    load_at(&mut h, "no_yaw.csv", turns_csv(&turns).into_bytes(), 200.0);
     let progress = h.state().guided_mode().progress();
     assert_eq!(progress.completed(), 11);
     let turned = progress.turned_rad().map(f64::to_degrees);
     assert!(
-        turned.x > 400.0 && turned.y > 400.0 && turned.z < 20.0,
+        turned.x > 300.0 && turned.y > 300.0 && turned.z < 20.0,
         "{turned:?}"
     );
     h.get_by_label_contains("Missing: a turn about z");
@@ -306,11 +331,12 @@ fn a_session_without_a_turn_about_z_says_that_turn_is_missing() {
 
 #[test]
 fn the_page_lays_out_at_phone_tablet_and_laptop_sizes() {
+    let (bytes, _, _) = common::sim_recording(&guided_config(4));
     for size in [(390.0, 844.0), (768.0, 1024.0), (1366.0, 768.0)] {
         let mut h = guided_page(egui::vec2(size.0, size.1));
-        h.get_by_label(PLAY_SIM_LABEL).click();
-        h.run_steps(60);
-        h.get_by_label(SIM_NOTE);
+        load_at(&mut h, "guided.csv", bytes.clone(), 200.0);
+        assert!(h.state().guided_mode().calibration().is_some(), "{size:?}");
+        h.run_steps(2);
         let bridge = h.state().bridge();
         bridge.request_layout_report();
         h.run_steps(1);
@@ -321,5 +347,6 @@ fn the_page_lays_out_at_phone_tablet_and_laptop_sizes() {
             .map(|p| format!("{} at {:?}", p.what, p.rect))
             .collect();
         assert!(problems.is_empty(), "{size:?}: {problems:#?}");
+        h.get_by_label(APPLY_IMU_LABEL);
     }
 }

@@ -90,6 +90,8 @@ pub struct GuidedMode {
     fit: Option<(Result<ImuCalibration, ImuCalibError>, usize)>,
     /// The export handed to the app: its file name and the platform's save count then.
     saving: Option<(String, u64)>,
+    /// The last frame's samples were live ones (a change of source starts a new session).
+    was_live: bool,
 }
 
 impl GuidedMode {
@@ -126,6 +128,11 @@ impl GuidedMode {
 
     /// Take the new samples and update the progress and the fit.
     fn sync(&mut self, input: &GuidedInput<'_>) {
+        let live = matches!(input, GuidedInput::Live(_));
+        if live != self.was_live {
+            self.restart(0);
+            self.was_live = live;
+        }
         let samples: &[ImuSample] = match input {
             GuidedInput::Live(pipeline) => {
                 let total = pipeline.samples_total();
@@ -231,7 +238,8 @@ impl GuidedMode {
                         .is_none() =>
             {
                 (
-                    "All poses in: the fit is below. More poses make it surer.".to_owned(),
+                    "All poses in: the fit is below the prompt. More poses make it surer."
+                        .to_owned(),
                     Some(DONE_COLOUR),
                 )
             }
@@ -272,6 +280,12 @@ impl GuidedMode {
 
     /// The poses, the turns, and the fit with what to do with it.
     fn steps_ui(&mut self, ui: &mut egui::Ui, ctx: &mut GuidedContext<'_>) {
+        // Once there is a fit it comes first: it is what the session is for.
+        let fitted = self.calibration().is_some();
+        if fitted {
+            ui.separator();
+            result::result_ui(ui, self, ctx);
+        }
         ui.separator();
         ui.strong("Poses");
         let poses = self.progress.poses();
@@ -286,7 +300,7 @@ impl GuidedMode {
                             (p.held_secs / HOLD_SECS) as f32,
                             format!("{} · {:.1} s", i + 1, p.held_secs),
                         ),
-                        Some(p) => (1.0, format!("{} · done", i + 1)),
+                        Some(_) => (1.0, format!("{} · done", i + 1)),
                         None => (0.0, format!("{}", i + 1)),
                     };
                     ui.add(
@@ -315,8 +329,10 @@ impl GuidedMode {
         if ui.button(RESTART_LABEL).clicked() {
             self.restart(live_seen);
         }
-        ui.separator();
-        result::result_ui(ui, self, ctx);
+        if !fitted {
+            ui.separator();
+            result::result_ui(ui, self, ctx);
+        }
     }
 
     /// The angle turned about each gyro axis against what its scale needs, and the turn that
