@@ -128,7 +128,7 @@ fn the_simulated_device_plays_a_guided_session_and_the_fit_reaches_its_truth() {
     }
     assert!(held && turned && hold_grew, "held {held}, turned {turned}");
     assert_eq!(most_poses, 17, "the rest and 16 attitudes");
-    h.get_by_label_contains("17 poses in");
+    h.get_by_label_contains("Poses done: 17");
     h.get_by_label("Every axis is turned enough for its scale.");
     let cal = h
         .state()
@@ -204,7 +204,7 @@ fn a_loaded_guided_recording_plays_through_the_page_and_the_orientation_uses_the
     assert_eq!(progress.poses().len(), 5, "poses at 30 s");
     assert!(matches!(progress.prompt(), Some(Prompt::Hold(_))));
     assert!(h.state().guided_mode().calibration().is_none());
-    h.get_by_label_contains("4 poses in");
+    h.get_by_label_contains("Poses done: 4");
     h.get_by_label("The fit runs once 9 poses are in.");
     // Played to the end.
     seek(&mut h, 200.0);

@@ -238,8 +238,7 @@ impl GuidedMode {
                         .is_none() =>
             {
                 (
-                    "All poses in: the fit is below the prompt. More poses make it surer."
-                        .to_owned(),
+                    "All poses in: the fit is below. More poses make it surer.".to_owned(),
                     Some(DONE_COLOUR),
                 )
             }
@@ -314,7 +313,7 @@ impl GuidedMode {
                 }
             });
         ui.label(format!(
-            "{} poses in ({} asked for, {} at least for a fit)",
+            "Poses done: {} ({} asked for, {} at least for a fit)",
             self.progress.completed(),
             POSES_GOAL,
             self.options.min_poses

@@ -29,7 +29,7 @@ fn export_names(format: ImuExportFormat) -> (&'static str, &'static str) {
 
 /// The fit (or why there is none yet) and what to do with it.
 pub(super) fn result_ui(ui: &mut egui::Ui, mode: &mut GuidedMode, ctx: &mut GuidedContext<'_>) {
-    ui.strong("Calibration");
+    ui.strong("Calibration (each value ± its 1σ)");
     if let Some(e) = mode.fit_error() {
         ui.colored_label(ERROR_COLOUR, e);
     }
@@ -100,7 +100,7 @@ fn figures_ui(ui: &mut egui::Ui, cal: &ImuCalibration) {
     let mut lines = Vec::new();
     for i in 0..3 {
         lines.push(format!(
-            "gyro {}: bias {:+.3} ± {:.3} °/s, scale {:.4} ± {:.4}",
+            "gyro {}  bias {:+.3}±{:.3} °/s  scale {:.4}±{:.4}",
             AXES[i],
             cal.gyro_bias_rad_per_s[i].to_degrees(),
             cal.gyro_bias_sigma_rad_per_s[i].to_degrees(),
@@ -118,7 +118,7 @@ fn figures_ui(ui: &mut egui::Ui, cal: &ImuCalibration) {
     ));
     for i in 0..3 {
         lines.push(format!(
-            "accel {}: bias {:+.2} ± {:.2} mg, scale {:.4} ± {:.4}",
+            "accel {} bias {:+.2}±{:.2} mg  scale {:.4}±{:.4}",
             AXES[i],
             cal.accel_bias_m_per_s2[i] / g * 1e3,
             cal.accel_bias_sigma_m_per_s2[i] / g * 1e3,
@@ -154,7 +154,7 @@ fn angles(
     for (&(i, j), sigma) in at.iter().zip(sigma_rad) {
         let _ = write!(
             s,
-            " {}{} {:+.3} ± {:.3}",
+            " {}{} {:+.3}±{:.3}",
             AXES[i],
             AXES[j],
             (m[(i, j)] / m[(j, j)]).to_degrees(),

@@ -673,4 +673,28 @@ mod tests {
             "{t}"
         );
     }
+
+    #[test]
+    fn the_imu_biases_go_in_the_packets_offsets_rounded_as_echoed() {
+        use imulab_core::calibration::imu::ImuCorrection;
+        use nalgebra::{Matrix3, Vector3};
+        let packet = packet_from_parts(
+            [1.0, 2.0, 3.0],
+            50.0,
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        )
+        .expect("packet");
+        assert_eq!(with_imu_offsets(packet, None), packet);
+        let imu = ImuCorrection {
+            gyro_bias_rad_per_s: Vector3::new(0.013_96, -0.0004, 0.002_26),
+            gyro_matrix: Matrix3::identity() * 1.01,
+            accel_bias_m_per_s2: Vector3::new(0.027_4, -0.1, 0.0),
+            accel_matrix: Matrix3::identity(),
+        };
+        let p = with_imu_offsets(packet, Some(&imu));
+        assert_eq!(p.gyro_offset_rad_s, [0.014, -0.0, 0.002]);
+        assert_eq!(p.accel_offset_m_s2, [0.027, -0.1, 0.0]);
+        assert_eq!(p.mag_hard_iron_ut, packet.mag_hard_iron_ut);
+        assert_eq!(p.soft_iron, packet.soft_iron);
+    }
 }

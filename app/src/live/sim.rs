@@ -613,4 +613,27 @@ mod tests {
             prev = Some((t, q));
         }
     }
+
+    #[test]
+    fn a_guided_session_plays_first_then_the_same_sensor_tumbles_on() {
+        let mut sim = SimDevice::new(&SimDeviceConfig {
+            guided_imu: true,
+            protocol: SimProtocol::XioCsv,
+            ..SimDeviceConfig::default()
+        });
+        assert!(sim.guided_session().is_none());
+        sim.poll(0.0);
+        let session = sim.guided_session().expect("the session").clone();
+        // It starts with the rest "still" is learnt from.
+        let rest = &session.motion.rest_periods[0];
+        assert!(rest.start_secs.abs() < 1e-12 && rest.duration_secs >= 2.0);
+        for frame in 1..=1300 {
+            sim.poll(f64::from(frame) * 0.1);
+        }
+        // Past the session's 115 s: blocks again, with the session's sensor errors.
+        assert!(sim.emitted() > 12_000, "{}", sim.emitted());
+        assert!(sim.blocks > 1);
+        assert_eq!(sim.guided_session(), Some(&session));
+        assert!(session.gyro_scale_error.norm() > 0.0);
+    }
 }
