@@ -7,6 +7,8 @@
 
 mod common;
 
+use std::fmt::Write as _;
+
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
@@ -276,8 +278,9 @@ fn turns_csv(turns: &[(Vector3<f64>, f64)]) -> String {
         let up = q.inverse_transform_vector(&Vector3::new(0.0, 0.0, -1.0));
         // A little noise, so that "still" has a variance to learn from.
         let n = |i: usize| ((k * 7 + i * 13) % 17) as f64 / 17.0 - 0.5;
-        s.push_str(&format!(
-            "{:.3},{:.4},{:.4},{:.4},{:.5},{:.5},{:.5}\n",
+        writeln!(
+            s,
+            "{:.3},{:.4},{:.4},{:.4},{:.5},{:.5},{:.5}",
             k as f64 / rate,
             w_deg.x + 0.02 * n(0),
             w_deg.y + 0.02 * n(1),
@@ -285,7 +288,8 @@ fn turns_csv(turns: &[(Vector3<f64>, f64)]) -> String {
             up.x + 1e-3 * n(3),
             up.y + 1e-3 * n(4),
             up.z + 1e-3 * n(5),
-        ));
+        )
+        .expect("write");
         k += 1;
     };
     for _ in 0..300 {

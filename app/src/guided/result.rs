@@ -98,10 +98,9 @@ pub(super) fn result_ui(ui: &mut egui::Ui, mode: &mut GuidedMode, ctx: &mut Guid
 fn figures_ui(ui: &mut egui::Ui, cal: &ImuCalibration) {
     let g = STANDARD_GRAVITY_M_PER_S2;
     let mut lines = Vec::new();
-    for i in 0..3 {
+    for (i, axis) in AXES.iter().enumerate() {
         lines.push(format!(
-            "gyro {}  bias {:+.3}±{:.3} °/s  scale {:.4}±{:.4}",
-            AXES[i],
+            "gyro {axis}  bias {:+.3}±{:.3} °/s  scale {:.4}±{:.4}",
             cal.gyro_bias_rad_per_s[i].to_degrees(),
             cal.gyro_bias_sigma_rad_per_s[i].to_degrees(),
             cal.gyro_matrix[(i, i)],
@@ -116,10 +115,9 @@ fn figures_ui(ui: &mut egui::Ui, cal: &ImuCalibration) {
         &at,
         &cal.gyro_misalignment_sigma_rad,
     ));
-    for i in 0..3 {
+    for (i, axis) in AXES.iter().enumerate() {
         lines.push(format!(
-            "accel {} bias {:+.2}±{:.2} mg  scale {:.4}±{:.4}",
-            AXES[i],
+            "accel {axis} bias {:+.2}±{:.2} mg  scale {:.4}±{:.4}",
             cal.accel_bias_m_per_s2[i] / g * 1e3,
             cal.accel_bias_sigma_m_per_s2[i] / g * 1e3,
             cal.accel_matrix[(i, i)],

@@ -692,9 +692,17 @@ mod tests {
             accel_matrix: Matrix3::identity(),
         };
         let p = with_imu_offsets(packet, Some(&imu));
-        assert_eq!(p.gyro_offset_rad_s, [0.014, -0.0, 0.002]);
-        assert_eq!(p.accel_offset_m_s2, [0.027, -0.1, 0.0]);
-        assert_eq!(p.mag_hard_iron_ut, packet.mag_hard_iron_ut);
-        assert_eq!(p.soft_iron, packet.soft_iron);
+        let near = |a: [f32; 3], b: [f32; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-7);
+        assert!(near(p.gyro_offset_rad_s, [0.014, 0.0, 0.002]), "{p:?}");
+        assert!(near(p.accel_offset_m_s2, [0.027, -0.1, 0.0]), "{p:?}");
+        // The magnetometer's part as it was.
+        assert_eq!(
+            MotionCalPacket {
+                accel_offset_m_s2: packet.accel_offset_m_s2,
+                gyro_offset_rad_s: packet.gyro_offset_rad_s,
+                ..p
+            },
+            packet
+        );
     }
 }
