@@ -10,8 +10,35 @@
 /// File name shown for the demo.
 pub const DEMO_NAME: &str = "demo.csv.gz";
 
-/// The demo recording's bytes (gzip x-io CSV); empty when no demo is embedded.
+/// The demo recording's bytes (gzip x-io CSV); empty when no demo is embedded. The browser
+/// build does not embed them (see [`bytes`]).
 pub const DEMO_BYTES: &[u8] = include_bytes!("../../assets/demo.csv.gz");
+
+/// The demo recording as the app loads it: natively the embedded asset, in the browser the same
+/// CSV made by the simulator at start-up ([`simulated_csv`]), which parses to the same samples;
+/// the 98 KB asset would take the `.wasm` over its budget.
+pub fn bytes() -> Vec<u8> {
+    crate::platform::demo_bytes()
+}
+
+/// The demo's x-io CSV made with the asset's command (what `assets/demo.csv.gz` holds
+/// unzipped; a test checks that they are the same bytes). Empty if the simulator refuses.
+pub fn simulated_csv() -> Vec<u8> {
+    let config = imulab_core::sim::SimConfig {
+        duration_secs: 60.0,
+        seed: 2026,
+        ..demo_sim_config()
+    };
+    imulab_core::sim::simulate(&config).map_or_else(
+        |_| Vec::new(),
+        |out| {
+            let options = imulab_core::formats::write::CsvWriteOptions {
+                significant_digits: Some(5),
+            };
+            imulab_core::formats::write::xio_csv_string(&out.samples, &options).into_bytes()
+        },
+    )
+}
 
 /// Whether a demo recording is embedded.
 pub fn has_demo() -> bool {
@@ -27,5 +54,15 @@ pub fn demo_sim_config() -> imulab_core::sim::SimConfig {
     imulab_core::sim::SimConfig {
         rate_hz: DEMO_RATE_HZ,
         ..imulab_core::sim::demo_config()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_simulated_demo_is_the_embedded_asset() {
+        let csv = super::simulated_csv();
+        assert!(!csv.is_empty());
+        assert_eq!(imulab_core::formats::write::gzip(&csv), super::DEMO_BYTES);
     }
 }

@@ -477,7 +477,7 @@ mod tests {
     fn the_demo_truth_matches_the_embedded_demo() {
         let outcome = crate::loader::ChunkedLoad::new(
             crate::demo::DEMO_NAME.to_owned(),
-            crate::demo::DEMO_BYTES.to_vec(),
+            crate::demo::bytes(),
         )
         .run_to_end();
         let crate::loader::Outcome::Recording { recording, .. } = outcome else {

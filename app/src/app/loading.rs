@@ -90,8 +90,7 @@ impl ImulabApp {
         if !demo::has_demo() {
             return;
         }
-        let outcome =
-            ChunkedLoad::new(demo::DEMO_NAME.to_owned(), demo::DEMO_BYTES.to_vec()).run_to_end();
+        let outcome = ChunkedLoad::new(demo::DEMO_NAME.to_owned(), demo::bytes()).run_to_end();
         self.loading = None;
         self.handle_outcome(outcome);
         if let Some(recording) = &mut self.recording {

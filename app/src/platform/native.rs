@@ -603,3 +603,8 @@ mod file_chooser_tests {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// The demo recording's bytes (see [`crate::demo::bytes`]).
+pub fn demo_bytes() -> Vec<u8> {
+    crate::demo::DEMO_BYTES.to_vec()
+}

@@ -484,3 +484,8 @@ impl crate::live::journal::JournalStore for ShimJournal {
         }
     }
 }
+
+/// The demo recording's bytes (see [`crate::demo::bytes`]).
+pub fn demo_bytes() -> Vec<u8> {
+    crate::demo::simulated_csv()
+}
