@@ -581,6 +581,11 @@ fn spawn(name: &str, work: impl FnOnce() + Send + 'static) -> Option<()> {
     }
 }
 
+/// The demo recording's bytes (see [`crate::demo::bytes`]).
+pub fn demo_bytes() -> Vec<u8> {
+    crate::demo::DEMO_BYTES.to_vec()
+}
+
 #[cfg(test)]
 mod file_chooser_tests {
     use super::session_bus_reachable;
@@ -602,9 +607,4 @@ mod file_chooser_tests {
         assert!(session_bus_reachable(None, Some(dir.as_os_str())));
         let _ = std::fs::remove_dir_all(&dir);
     }
-}
-
-/// The demo recording's bytes (see [`crate::demo::bytes`]).
-pub fn demo_bytes() -> Vec<u8> {
-    crate::demo::DEMO_BYTES.to_vec()
 }
