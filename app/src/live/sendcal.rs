@@ -116,6 +116,25 @@ pub fn packet_for(calibration: &MagCalibration) -> Result<MotionCalPacket, Strin
     )
 }
 
+/// `packet` with the accelerometer and gyroscope offsets of `imu` (its biases `b_a`, m/s², and
+/// `b_g`, rad/s: the packet's model `accel − accel_offset`, `gyro − gyro_offset` has no room for
+/// the scales and misalignments), rounded to the 3 decimals the sketches echo them with so that
+/// the echo can confirm them; zero offsets without one.
+pub fn with_imu_offsets(
+    packet: MotionCalPacket,
+    imu: Option<&imulab_core::calibration::imu::ImuCorrection>,
+) -> MotionCalPacket {
+    let Some(imu) = imu else {
+        return packet;
+    };
+    let offsets = |v: &nalgebra::Vector3<f64>| std::array::from_fn(|i| round_to(v[i], 1e3));
+    MotionCalPacket {
+        accel_offset_m_s2: offsets(&imu.accel_bias_m_per_s2),
+        gyro_offset_rad_s: offsets(&imu.gyro_bias_rad_per_s),
+        ..packet
+    }
+}
+
 /// The packet for a hard iron (µT), field strength (µT) and soft-iron matrix (row-major; its
 /// upper triangle is sent), rounded as [`packet_for`].
 ///
@@ -652,6 +671,38 @@ mod tests {
         assert!(
             (DEFAULT_TIMEOUT_SECS..DEFAULT_TIMEOUT_SECS + 0.1).contains(&t),
             "{t}"
+        );
+    }
+
+    #[test]
+    fn the_imu_biases_go_in_the_packets_offsets_rounded_as_echoed() {
+        use imulab_core::calibration::imu::ImuCorrection;
+        use nalgebra::{Matrix3, Vector3};
+        let packet = packet_from_parts(
+            [1.0, 2.0, 3.0],
+            50.0,
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        )
+        .expect("packet");
+        assert_eq!(with_imu_offsets(packet, None), packet);
+        let imu = ImuCorrection {
+            gyro_bias_rad_per_s: Vector3::new(0.013_96, -0.0004, 0.002_26),
+            gyro_matrix: Matrix3::identity() * 1.01,
+            accel_bias_m_per_s2: Vector3::new(0.027_4, -0.1, 0.0),
+            accel_matrix: Matrix3::identity(),
+        };
+        let p = with_imu_offsets(packet, Some(&imu));
+        let near = |a: [f32; 3], b: [f32; 3]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-7);
+        assert!(near(p.gyro_offset_rad_s, [0.014, 0.0, 0.002]), "{p:?}");
+        assert!(near(p.accel_offset_m_s2, [0.027, -0.1, 0.0]), "{p:?}");
+        // The magnetometer's part as it was.
+        assert_eq!(
+            MotionCalPacket {
+                accel_offset_m_s2: packet.accel_offset_m_s2,
+                gyro_offset_rad_s: packet.gyro_offset_rad_s,
+                ..p
+            },
+            packet
         );
     }
 }

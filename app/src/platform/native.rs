@@ -581,6 +581,11 @@ fn spawn(name: &str, work: impl FnOnce() + Send + 'static) -> Option<()> {
     }
 }
 
+/// The demo recording's bytes (see [`crate::demo::bytes`]).
+pub fn demo_bytes() -> Vec<u8> {
+    crate::demo::DEMO_BYTES.to_vec()
+}
+
 #[cfg(test)]
 mod file_chooser_tests {
     use super::session_bus_reachable;
