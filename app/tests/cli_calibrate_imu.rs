@@ -418,7 +418,7 @@ fn a_learnt_imu_calibration_makes_fusion_closer_to_the_truth() {
 
 #[test]
 fn a_recording_that_is_not_a_guided_session_calibrates_the_gyro_from_its_motion() {
-    // Three minutes of the demo's motion of an MPU-6050 (its errors drawn from the seed).
+    // Three minutes of the demo's motion of an MPU-6050 (its errors drawn from the random seed).
     let moving = mpu6050("recording_method.csv", 7, None, Some(180.0));
     let config = simulated(&moving);
     let out = calibrate(&[&moving.out], &["--json"]);

@@ -338,3 +338,23 @@ fn at_laptop_size_the_euler_angles_are_above_the_plots() {
     let yaw = h.get_by_label_contains("Yaw (").rect();
     assert!(yaw.bottom() < plots_top, "{yaw:?} below {plots_top}");
 }
+
+#[test]
+fn with_the_simulated_device_connected_every_mode_lays_out_inside_the_window() {
+    for (w, hgt) in VIEWPORTS {
+        let mut h = app_at(egui::vec2(w, hgt));
+        h.state()
+            .bridge()
+            .send(Command::Live(imulab_app::live::LiveAction::ConnectSim(
+                imulab_app::live::SimDeviceConfig::default(),
+            )));
+        h.run_steps(6);
+        for mode in ["Orientation", "Calibrate", "Learn"] {
+            h.state()
+                .bridge()
+                .send(Command::SetMode { name: mode.into() });
+            h.run_steps(4);
+            assert_sound(&mut h, &format!("live, {mode} at {w}×{hgt}"));
+        }
+    }
+}

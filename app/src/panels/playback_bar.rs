@@ -176,32 +176,24 @@ fn notice_ui(ui: &egui::Ui, notice: &Notice) {
 
 /// The bar while live: what the source does, its rate and samples, and the recording state.
 fn live_ui(ui: &mut egui::Ui, live: &LiveShown) {
-    // On a phone the words wrap onto the bar's second row.
-    let layout =
-        egui::Layout::left_to_right(egui::Align::Center).with_main_wrap(two_rows(ui.ctx()));
-    ui.with_layout(layout, |ui| {
-        let red = egui::Color32::from_rgb(220, 60, 60);
-        let (colour, word) = if live.connected {
-            (red, LIVE_STREAMING)
-        } else {
-            (ui.visuals().weak_text_color(), LIVE_STOPPED)
-        };
-        ui.colored_label(colour, egui::RichText::new(word).strong())
-            .on_hover_text(&live.state);
+    if two_rows(ui.ctx()) {
+        // On a phone: the state and the samples, then the recording, each on its own row
+        // (separators in a wrapping row would take the bar's whole height).
+        ui.vertical(|ui| {
+            ui.horizontal(|ui| {
+                state_ui(ui, live);
+                samples_ui(ui, live);
+            });
+            ui.horizontal(|ui| recording_ui(ui, live));
+        });
+        return;
+    }
+    ui.horizontal_centered(|ui| {
+        state_ui(ui, live);
         ui.separator();
-        let rate = live
-            .rate_hz
-            .map_or_else(|| "– Hz".to_owned(), |r| format!("{r:.0} Hz"));
-        ui.label(egui::RichText::new(format!("{} samples · {rate}", live.samples)).monospace());
+        samples_ui(ui, live);
         ui.separator();
-        match live.recording_samples {
-            Some(n) => {
-                ui.colored_label(red, format!("REC {n} samples"));
-            }
-            None => {
-                ui.weak("not recording");
-            }
-        }
+        recording_ui(ui, live);
         ui.separator();
         ui.add(
             egui::Label::new(egui::RichText::new(if live.connected {
@@ -213,6 +205,40 @@ fn live_ui(ui: &mut egui::Ui, live: &LiveShown) {
         );
     });
 }
+
+/// Red [`LIVE_STREAMING`] while the bytes flow, grey [`LIVE_STOPPED`] after a disconnect.
+fn state_ui(ui: &mut egui::Ui, live: &LiveShown) {
+    let (colour, word) = if live.connected {
+        (LIVE_RED, LIVE_STREAMING)
+    } else {
+        (ui.visuals().weak_text_color(), LIVE_STOPPED)
+    };
+    ui.colored_label(colour, egui::RichText::new(word).strong())
+        .on_hover_text(&live.state);
+}
+
+/// The samples received and their rate.
+fn samples_ui(ui: &mut egui::Ui, live: &LiveShown) {
+    let rate = live
+        .rate_hz
+        .map_or_else(|| "– Hz".to_owned(), |r| format!("{r:.0} Hz"));
+    ui.label(egui::RichText::new(format!("{} samples · {rate}", live.samples)).monospace());
+}
+
+/// Whether the live samples are being recorded, and how many so far.
+fn recording_ui(ui: &mut egui::Ui, live: &LiveShown) {
+    match live.recording_samples {
+        Some(n) => {
+            ui.colored_label(LIVE_RED, format!("REC {n} samples"));
+        }
+        None => {
+            ui.weak("not recording");
+        }
+    }
+}
+
+/// The red of the live state and of a running recording.
+const LIVE_RED: egui::Color32 = egui::Color32::from_rgb(220, 60, 60);
 
 fn speed_ui(ui: &mut egui::Ui, playback: &mut Playback) {
     ui.spacing_mut().slider_width = if two_rows(ui.ctx()) {
