@@ -261,8 +261,8 @@ fn rects_overlap(a: [f32; 4], b: [f32; 4]) -> bool {
     w > 1.5 && h > 1.5
 }
 
-/// The labels the magnetometer cloud painted (its header first), checked: none over another,
-/// and none over the header. Returns the labels.
+/// The labels the 3D views painted (the cloud's header among them), checked: none over
+/// another, and none over the header. Returns the labels.
 fn cloud_labels(r: &LayoutReport, context: &str) -> Vec<(String, [f32; 4])> {
     let labels: Vec<(String, [f32; 4])> =
         r.labels.iter().map(|l| (l.what.clone(), l.rect)).collect();
@@ -293,7 +293,9 @@ fn the_clouds_labels_keep_off_its_header_and_inside_it_at_laptop_and_phone_size(
         .iter()
         .find(|p| p.what == "side_right")
         .expect("the right column");
-    for (says, rect) in &labels {
+    // (The device view's labels, left of it, are noted too: those of the column are the
+    // cloud's.)
+    for (says, rect) in labels.iter().filter(|(_, r)| r[2] > side.rect[0]) {
         assert!(
             rect[0] >= side.rect[0] && rect[2] <= side.rect[2],
             "{says:?} at {rect:?} outside the right column {:?}",

@@ -261,7 +261,7 @@ const TODAY_RECHECK_SECS: f64 = 60.0;
 /// The local field and heading of the last [`FieldSettings`] seen, so that the Calibrate and
 /// Learn modes and the readouts, which each want them every frame, share one evaluation: the
 /// typed text parsed, the date read and the model run again only when an input changes (or
-/// the date does, read again every [`TODAY_RECHECK_SECS`]).
+/// the date does, read again every minute).
 #[derive(Debug)]
 pub struct LocalFieldCache {
     /// The settings and the date (`YYYY-MM-DD`) the values are for.

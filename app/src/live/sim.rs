@@ -107,7 +107,7 @@ pub struct SimDeviceConfig {
     pub echo: SimEcho,
     /// Play a guided IMU calibration session (core's [`GuidedSession`]: a rest, then sixteen
     /// still attitudes with turns between them, about 2 minutes) on a consumer IMU's gyro and
-    /// accelerometer errors ([`GUIDED_GRADE`]'s, drawn from `seed`), then tumble on with the
+    /// accelerometer errors (an MPU-6050's, drawn from `seed`), then tumble on with the
     /// same sensor. Default `false`.
     pub guided_imu: bool,
 }

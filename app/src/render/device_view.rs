@@ -13,9 +13,10 @@ use glam::{Mat4, Quat, Vec3};
 use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
 use super::gl::{self, Geometry, ShadowStage};
 use super::mesh::Mesh;
+use super::painted::Placer;
 use super::programs::{self, Lighting, MeshProgram, srgb, srgb_encoded};
 use super::{
-    Gpu, GpuResources, Overlay, OverlayCache, OverlayGpu, OverlayLines, camera_input, hint, label,
+    Gpu, GpuResources, Overlay, OverlayCache, OverlayGpu, OverlayLines, camera_input, hint,
     paint_overlay_2d, to_screen,
 };
 
@@ -258,19 +259,28 @@ impl DeviceView {
                     }
                 }
             }
-            self.labels(&painter, rect, &clip_from_world, q);
-            paint_overlay_2d(&painter, rect, &clip_from_world, overlay, self.gl.is_none());
-            hint(
+            // The hint first, so that the labels keep off it.
+            let hint_rect = hint(
                 &painter,
                 rect,
                 "drag: orbit · scroll: zoom · double-click: reset · right-click: options",
+            );
+            let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
+            self.labels(&mut placer, rect, &clip_from_world, q);
+            paint_overlay_2d(
+                &painter,
+                &mut placer,
+                rect,
+                &clip_from_world,
+                overlay,
+                self.gl.is_none(),
             );
         }
         crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response
     }
 
-    fn labels(&self, painter: &egui::Painter, rect: egui::Rect, clip_from_world: &Mat4, q: Quat) {
+    fn labels(&self, placer: &mut Placer<'_>, rect: egui::Rect, clip_from_world: &Mat4, q: Quat) {
         if !self.settings.show_labels {
             return;
         }
@@ -283,7 +293,7 @@ impl DeviceView {
             ] {
                 let p = dir * LABEL_RADIUS + Vec3::Z * FLOOR_Z;
                 if let Some(s) = to_screen(clip_from_world, p, rect) {
-                    label(painter, s, text, 17.0, color);
+                    placer.place_near(s, text, 17.0, color);
                 }
             }
         }
@@ -295,7 +305,7 @@ impl DeviceView {
             ] {
                 let p = q * (dir * (AXIS_LENGTH + 0.1));
                 if let Some(s) = to_screen(clip_from_world, p, rect) {
-                    label(painter, s, text, 18.0, color);
+                    placer.place_near(s, text, 18.0, color);
                 }
             }
         }

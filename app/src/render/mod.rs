@@ -529,6 +529,7 @@ impl OverlayGpu {
 /// Draw an overlay's labels (and, without GL, its lines) with egui's painter.
 fn paint_overlay_2d(
     painter: &egui::Painter,
+    placer: &mut painted::Placer<'_>,
     rect: egui::Rect,
     clip_from_world: &glam::Mat4,
     overlay: &Overlay,
@@ -546,7 +547,7 @@ fn paint_overlay_2d(
     }
     for l in &overlay.labels {
         if let Some(p) = to_screen(clip_from_world, l.at, rect) {
-            label(painter, p, &l.text, 13.0, l.color);
+            placer.place_near(p, &l.text, 13.0, l.color);
         }
     }
 }

@@ -62,3 +62,100 @@ pub fn this_pass(ctx: &egui::Context) -> Vec<PaintedText> {
             .unwrap_or_default()
     })
 }
+
+/// Clear space kept around a label placed in a view (points).
+pub const LABEL_MARGIN: f32 = 2.0;
+
+/// Places a view's labels: each goes only where it is whole inside the view and clear of the
+/// view's fixed texts (header, legend, hint) and of the labels placed before it, and is noted
+/// for the layout report.
+pub struct Placer<'a> {
+    painter: &'a egui::Painter,
+    view: egui::Rect,
+    room: egui::Rect,
+    taken: Vec<egui::Rect>,
+}
+
+impl<'a> Placer<'a> {
+    /// A placer for the view `view`, with `taken` already covered.
+    pub fn new(painter: &'a egui::Painter, view: egui::Rect, taken: Vec<egui::Rect>) -> Self {
+        Self {
+            painter,
+            view,
+            room: view.shrink(LABEL_MARGIN),
+            taken,
+        }
+    }
+
+    /// Mark `rect` as covered.
+    pub fn take(&mut self, rect: egui::Rect) {
+        self.taken.push(rect);
+    }
+
+    /// Paint `text` centred on the first of `at` where it fits; `false` if none does.
+    pub fn place(
+        &mut self,
+        at: &[egui::Pos2],
+        text: &str,
+        size: f32,
+        color: egui::Color32,
+    ) -> bool {
+        let extent = self
+            .painter
+            .layout_no_wrap(text.to_owned(), egui::FontId::proportional(size), color)
+            .size();
+        for p in at {
+            let r = egui::Rect::from_center_size(*p, extent);
+            let clear = self.room.contains_rect(r)
+                && !self
+                    .taken
+                    .iter()
+                    .any(|t| t.expand(LABEL_MARGIN).intersects(r));
+            if clear {
+                super::label(self.painter, *p, text, size, color);
+                note(self.painter, self.view, text, r);
+                self.taken.push(r);
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Paint `text` at its 3D anchor's screen point `p`, or as near as it fits: moved inside
+    /// the view when it would be cut at an edge, else a line above or below; left out when
+    /// none of those is clear (a label over another reads as neither).
+    pub fn place_near(
+        &mut self,
+        p: egui::Pos2,
+        text: &str,
+        size: f32,
+        color: egui::Color32,
+    ) -> bool {
+        let extent = self
+            .painter
+            .layout_no_wrap(text.to_owned(), egui::FontId::proportional(size), color)
+            .size();
+        let half = extent / 2.0;
+        let inside = if self.room.width() > extent.x && self.room.height() > extent.y {
+            egui::pos2(
+                p.x.clamp(self.room.left() + half.x, self.room.right() - half.x),
+                p.y.clamp(self.room.top() + half.y, self.room.bottom() - half.y),
+            )
+        } else {
+            p
+        };
+        let line = egui::vec2(0.0, extent.y + LABEL_MARGIN);
+        self.place(
+            &[
+                inside,
+                inside - line,
+                inside + line,
+                inside - 2.0 * line,
+                inside + 2.0 * line,
+            ],
+            text,
+            size,
+            color,
+        )
+    }
+}

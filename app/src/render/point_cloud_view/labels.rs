@@ -5,49 +5,12 @@ use glam::{Mat4, Vec3};
 
 use super::{PointCloudView, PointColorMode, axis_length};
 use crate::render::camera::UP_Z_DOWN;
-use crate::render::painted::note;
-use crate::render::{label, to_screen};
+use crate::render::painted::{Placer, note};
+use crate::render::to_screen;
 
 /// A view lower or narrower than this (points) has no room for the labels anchored in 3D: the
 /// sphere fills it, and they would cover the cloud and the header.
 const MIN_LABELLED_SIZE: egui::Vec2 = egui::vec2(200.0, 180.0);
-
-/// Clear space kept around a label placed in the view (points).
-const LABEL_MARGIN: f32 = 2.0;
-
-/// What the view's fixed texts (header, legend, hint) and the labels placed so far cover: a
-/// 3D-anchored label goes only where it is whole inside the view and clear of all of them.
-struct Placer<'a> {
-    painter: &'a egui::Painter,
-    view: egui::Rect,
-    room: egui::Rect,
-    taken: Vec<egui::Rect>,
-}
-
-impl Placer<'_> {
-    /// Paint `text` centred on the first of `at` where it fits; `false` if none does.
-    fn place(&mut self, at: &[egui::Pos2], text: &str, size: f32, color: egui::Color32) -> bool {
-        let extent = self
-            .painter
-            .layout_no_wrap(text.to_owned(), egui::FontId::proportional(size), color)
-            .size();
-        for p in at {
-            let r = egui::Rect::from_center_size(*p, extent);
-            let clear = self.room.contains_rect(r)
-                && !self
-                    .taken
-                    .iter()
-                    .any(|t| t.expand(LABEL_MARGIN).intersects(r));
-            if clear {
-                label(self.painter, *p, text, size, color);
-                note(self.painter, self.view, text, r);
-                self.taken.push(r);
-                return true;
-            }
-        }
-        false
-    }
-}
 
 impl PointCloudView {
     /// The view's texts: the header line and the colour legend (top left), then the labels
@@ -101,12 +64,7 @@ impl PointCloudView {
         if rect.width() < MIN_LABELLED_SIZE.x || rect.height() < MIN_LABELLED_SIZE.y {
             return;
         }
-        let mut placer = Placer {
-            painter,
-            view: rect,
-            room: rect.shrink(LABEL_MARGIN),
-            taken,
-        };
+        let mut placer = Placer::new(painter, rect, taken);
         if self.settings.show_sphere && s.count > 0 {
             let top = s.centre + UP_Z_DOWN * s.radius;
             if let Some(p) = to_screen(clip_from_world, top, rect) {

@@ -397,7 +397,19 @@ impl PointCloudView {
                 cloud.unit(),
                 hint_rect,
             );
-            paint_overlay_2d(&painter, rect, &clip_from_world, overlay, self.gl.is_none());
+            let mut placer = crate::render::painted::Placer::new(
+                &painter,
+                rect,
+                hint_rect.into_iter().collect(),
+            );
+            paint_overlay_2d(
+                &painter,
+                &mut placer,
+                rect,
+                &clip_from_world,
+                overlay,
+                self.gl.is_none(),
+            );
         }
         crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response
