@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Wording check over every tracked Rust and Markdown file: the code and the docs describe the
+# Wording check over every tracked Rust and Markdown file (and no merge conflict markers left
+# in them): the code and the docs describe the
 # product as it is, so they name no work session or issue number, cite NXP's Sensor Fusion
 # user guide by title and section rather than by a nickname, and state measurements as facts of
 # a run rather than of the computer they ran on. Prints each hit as FILE:LINE:TEXT and exits 1 if any.
@@ -21,6 +22,8 @@ patterns=(
     '\bseed +(eqn|equation|section|chapter|figure|table)'
     '\bthis 2-core machine'
     '\bthis machine\b'
+    # A merge's conflict markers left in a file.
+    '^(<<<<<<<|>>>>>>>) '
 )
 args=()
 for p in "${patterns[@]}"; do args+=(-e "$p"); done
