@@ -254,8 +254,9 @@ pub fn save_file(ctx: &egui::Context, file_name: &str, bytes: Vec<u8>) -> Option
     let started = spawn("imulab-save", move || {
         if !file_chooser_available() {
             let message = "no file chooser is available on this desktop (it needs \
-                           xdg-desktop-portal on the session D-Bus); `imulab calibrate FILE \
-                           --export FORMAT --out PATH` writes the same files"
+                           xdg-desktop-portal on the session D-Bus); the command line writes \
+                           the same files (`imulab calibrate` and `imulab calibrate-imu` with \
+                           `--export FORMAT --out PATH`, `imulab record --out PATH`)"
                 .to_owned();
             super::report_save(super::SaveReport::Failed {
                 name: file_name.clone(),
