@@ -25,7 +25,7 @@
 use super::common::{low_pass, nonzero, state_readout, unit};
 use super::params::filter_params;
 use super::{
-    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    FilterError, FilterInput, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     earth_from_body_from_tilt, initial_earth_from_body,
 };
 use nalgebra::{UnitQuaternion, Vector3};
@@ -100,13 +100,13 @@ impl OrientationFilter for ECompass {
         self.state = ECompassState::default();
     }
 
-    fn update(
-        &mut self,
-        dt_secs: f64,
-        _gyro_rad_per_s: Vector3<f64>,
-        accel_m_per_s2: Option<Vector3<f64>>,
-        mag_ut: Option<Vector3<f64>>,
-    ) {
+    fn feed(&mut self, input: &FilterInput) {
+        let FilterInput {
+            dt_secs,
+            accel_m_per_s2,
+            mag_ut,
+            ..
+        } = *input;
         let st = &mut self.state;
         let tau = self.params.tau_secs;
         let mut bad_dt = false;

@@ -38,7 +38,7 @@ use super::common::{
 use super::fast_math::scaled_axis;
 use super::params::{filter_params, repeated_mag_doc};
 use super::{
-    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    FilterError, FilterInput, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
 use nalgebra::{Matrix3, Matrix6, Rotation3, SMatrix, UnitQuaternion, Vector3, Vector6};
@@ -296,13 +296,13 @@ impl OrientationFilter for Eskf {
         self.state = EskfState::new(&self.params);
     }
 
-    fn update(
-        &mut self,
-        dt_secs: f64,
-        gyro_rad_per_s: Vector3<f64>,
-        accel_m_per_s2: Option<Vector3<f64>>,
-        mag_ut: Option<Vector3<f64>>,
-    ) {
+    fn feed(&mut self, input: &FilterInput) {
+        let FilterInput {
+            dt_secs,
+            gyro_rad_per_s,
+            accel_m_per_s2,
+            mag_ut,
+        } = *input;
         let Some((dt_secs, (accel_norm, a, m))) = begin_update(
             self,
             dt_secs,

@@ -19,10 +19,10 @@ use super::common::{begin_update, gyro_bookkeeping, state_readout, unit};
 use super::fast_math::scaled_axis;
 use super::params::filter_params;
 use super::{
-    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    FilterError, FilterInput, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::UnitQuaternion;
 
 filter_params! {
     /// Parameters of [`GyroIntegration`].
@@ -99,13 +99,13 @@ impl OrientationFilter for GyroIntegration {
         self.state = GyroState::default();
     }
 
-    fn update(
-        &mut self,
-        dt_secs: f64,
-        gyro_rad_per_s: Vector3<f64>,
-        accel_m_per_s2: Option<Vector3<f64>>,
-        mag_ut: Option<Vector3<f64>>,
-    ) {
+    fn feed(&mut self, input: &FilterInput) {
+        let FilterInput {
+            dt_secs,
+            gyro_rad_per_s,
+            accel_m_per_s2,
+            mag_ut,
+        } = *input;
         // The accelerometer and magnetometer are read (and screened) only for the start.
         let Some((dt_secs, ())) = begin_update(
             self,

@@ -39,7 +39,7 @@ use super::common::{
 use super::fast_math::{TrackedInvSqrt, exp_map, inv_sqrt, normalized};
 use super::params::{filter_params, repeated_mag_doc};
 use super::{
-    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    FilterError, FilterInput, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
 use nalgebra::{UnitQuaternion, Vector3};
@@ -235,13 +235,13 @@ impl OrientationFilter for Mahony {
         self.state = MahonyState::default();
     }
 
-    fn update(
-        &mut self,
-        dt_secs: f64,
-        gyro_rad_per_s: Vector3<f64>,
-        accel_m_per_s2: Option<Vector3<f64>>,
-        mag_ut: Option<Vector3<f64>>,
-    ) {
+    fn feed(&mut self, input: &FilterInput) {
+        let FilterInput {
+            dt_secs,
+            gyro_rad_per_s,
+            accel_m_per_s2,
+            mag_ut,
+        } = *input;
         let Some((dt_secs, (a, m))) = begin_update(
             self,
             dt_secs,

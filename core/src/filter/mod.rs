@@ -61,23 +61,49 @@ use crate::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};
 use thiserror::Error;
 
+/// One sample as a filter takes it, body frame: the time since the previous sample, the
+/// angular rate, and the accelerometer and magnetometer readings (`None` when the sensor has no
+/// new reading).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterInput {
+    /// Time since the previous sample, seconds.
+    pub dt_secs: f64,
+    /// Angular rate, rad/s.
+    pub gyro_rad_per_s: Vector3<f64>,
+    /// Specific force, m/s².
+    pub accel_m_per_s2: Option<Vector3<f64>>,
+    /// Magnetic field, µT.
+    pub mag_ut: Option<Vector3<f64>>,
+}
+
 /// A sensor-fusion orientation filter.
 pub trait OrientationFilter {
     /// Forget all state: the next update initialises again.
     fn reset(&mut self);
 
-    /// Feed one sample. `dt_secs` is the time since the previous sample, seconds;
-    /// `gyro_rad_per_s` the angular rate (rad/s), `accel_m_per_s2` the specific force (m/s²) and
-    /// `mag_ut` the magnetic field (µT), all in the body frame, `None` when the sensor has no
-    /// new reading. Non-finite values and unusable `dt_secs` are skipped (and counted), never a
-    /// panic.
+    /// Feed one sample (see [`FilterInput`]). Non-finite values and unusable `dt_secs` are
+    /// skipped (and counted), never a panic.
+    fn feed(&mut self, input: &FilterInput);
+
+    /// [`Self::feed`] with the sample's parts: `dt_secs` is the time since the previous
+    /// sample, seconds; `gyro_rad_per_s` the angular rate (rad/s), `accel_m_per_s2` the
+    /// specific force (m/s²) and `mag_ut` the magnetic field (µT), all in the body frame,
+    /// `None` when the sensor has no new reading.
+    #[inline]
     fn update(
         &mut self,
         dt_secs: f64,
         gyro_rad_per_s: Vector3<f64>,
         accel_m_per_s2: Option<Vector3<f64>>,
         mag_ut: Option<Vector3<f64>>,
-    );
+    ) {
+        self.feed(&FilterInput {
+            dt_secs,
+            gyro_rad_per_s,
+            accel_m_per_s2,
+            mag_ut,
+        });
+    }
 
     /// The current orientation estimate, `earth_from_body`, earth frame NED.
     fn earth_from_body(&self) -> UnitQuaternion<f64>;

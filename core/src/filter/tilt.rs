@@ -20,7 +20,7 @@
 use super::common::{low_pass, nonzero, state_readout};
 use super::params::filter_params;
 use super::{
-    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    FilterError, FilterInput, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     earth_from_body_from_tilt,
 };
 use nalgebra::{UnitQuaternion, Vector3};
@@ -85,13 +85,12 @@ impl OrientationFilter for Tilt {
         self.state = TiltState::default();
     }
 
-    fn update(
-        &mut self,
-        dt_secs: f64,
-        _gyro_rad_per_s: Vector3<f64>,
-        accel_m_per_s2: Option<Vector3<f64>>,
-        _mag_ut: Option<Vector3<f64>>,
-    ) {
+    fn feed(&mut self, input: &FilterInput) {
+        let FilterInput {
+            dt_secs,
+            accel_m_per_s2,
+            ..
+        } = *input;
         let st = &mut self.state;
         let Some(a) = nonzero(accel_m_per_s2, &mut st.stats.rejected_accel) else {
             return;

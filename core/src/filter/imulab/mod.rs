@@ -155,7 +155,7 @@ pub use state::{ImulabState, MagState};
 use super::common::{begin_update, finite, gyro_bookkeeping, stale_mag};
 use super::gyro_error::{GYRO_ERROR_PARAMS, GyroErrorEstimate};
 use super::{
-    FilterError, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
+    FilterError, FilterInput, FilterInternals, FilterStats, OrientationFilter, ParamInfo,
     initial_earth_from_body,
 };
 use gyro_error_step::BIAS_STEP_SECS;
@@ -352,13 +352,13 @@ impl OrientationFilter for Imulab {
         self.state = ImulabState::default();
     }
 
-    fn update(
-        &mut self,
-        dt_secs: f64,
-        gyro_rad_per_s: Vector3<f64>,
-        accel_m_per_s2: Option<Vector3<f64>>,
-        mag_ut: Option<Vector3<f64>>,
-    ) {
+    fn feed(&mut self, input: &FilterInput) {
+        let FilterInput {
+            dt_secs,
+            gyro_rad_per_s,
+            accel_m_per_s2,
+            mag_ut,
+        } = *input;
         let Some((dt, (a, m))) = begin_update(
             self,
             dt_secs,
