@@ -158,7 +158,7 @@ impl Imulab {
         let c = self.coefficients;
         let norm = a.norm();
         let a_earth = self.state.q6 * a;
-        let tau = self.params.accel_lp_tau_secs;
+        let tau = self.accel_lp_tau_now(dt);
         let lp = if tau > 0.0 {
             self.state.accel_lp.update(&a_earth, tau, dt)
         } else {

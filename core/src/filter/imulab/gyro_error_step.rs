@@ -192,7 +192,7 @@ impl Imulab {
         );
         let (bias_clip, matrix_clip) = (p.bias_clip_rad_per_s, p.gyro_matrix_clip);
         // The tilt rows through the accelerometer's low-pass.
-        lp.set_coefficients(p.accel_lp_tau_secs, dt);
+        lp.set_coefficients(st.accel_lp_tau_now_secs, dt);
         let mut input = [0.0; TILT_CHANNELS];
         for i in 0..2 {
             for k in 0..GYRO_ERROR_PARAMS {
@@ -221,7 +221,9 @@ impl Imulab {
                 e[i] = (x[i] * inv_dt + y[2 * GYRO_ERROR_PARAMS + i] - dot(&h[i]))
                     .clamp(-bias_clip, bias_clip);
             }
-            let r = p.motion_bias_noise_rad_per_sqrt_s.powi(2) * inv_dt;
+            let ramp =
+                (p.accel_lp_tau_secs / st.accel_lp_tau_now_secs).powf(p.accel_lp_ramp_noise_power);
+            let r = p.motion_bias_noise_rad_per_sqrt_s.powi(2) * inv_dt * ramp;
             tilt_gain = ge
                 .update::<2>(&h, &e, r, bias_clip, matrix_clip)
                 .map(|gain| {

@@ -262,6 +262,7 @@ impl Imulab {
             bias_sigma_rad_per_s,
         );
         st.bias_lp = BiasLowPass::default();
+        st.since_cold_start_secs = f64::INFINITY;
         st.initialised = true;
     }
 
@@ -307,6 +308,7 @@ impl Imulab {
         // A large heading uncertainty too (the 6D heading is arbitrary anyway).
         self.state.covariance[(2, 2)] = p.tilt_sigma_init_rad.powi(2);
         self.state.accel_lp_m_per_s2 = *a;
+        self.state.since_cold_start_secs = 0.0;
         if let Some(m) = m {
             self.mag_update(m, 0.0);
         }
@@ -330,6 +332,23 @@ impl Imulab {
             }
             st.covariance[(i, i)] = sigma * sigma;
         }
+    }
+}
+
+impl Imulab {
+    /// The earth-frame low-pass's delay for the sample `dt` seconds long: `accel_lp_tau_secs`,
+    /// shortened in proportion to the time since a cold start over the first
+    /// `accel_lp_ramp_secs` (at least a tenth of it).
+    fn accel_lp_tau_now(&mut self, dt: f64) -> f64 {
+        let p = &self.params;
+        let st = &mut self.state;
+        let mut tau = p.accel_lp_tau_secs;
+        if p.accel_lp_ramp_secs > 0.0 && st.since_cold_start_secs < p.accel_lp_ramp_secs {
+            st.since_cold_start_secs += dt;
+            tau *= (st.since_cold_start_secs / p.accel_lp_ramp_secs).clamp(0.1, 1.0);
+        }
+        st.accel_lp_tau_now_secs = tau;
+        tau
     }
 }
 
@@ -417,6 +436,10 @@ impl OrientationFilter for Imulab {
         let (r_dt, w) = self.predict(&gyro_rad_per_s, dt);
         self.rest_detect(&gyro_rad_per_s, a.as_ref(), dt);
         if self.state.rest {
+            if self.params.accel_lp_ramp_pause < -0.5 {
+                // At rest the bias is measured directly: the ramp has done its work.
+                self.state.since_cold_start_secs = f64::INFINITY;
+            }
             self.rest_bias_update(&gyro_rad_per_s, dt);
         }
         if let Some(a) = a {
@@ -428,7 +451,11 @@ impl OrientationFilter for Imulab {
         if let Some(m) = m {
             self.mag_update(m, dt);
         }
-        if gyro_model && self.state.accel_lp.running() {
+        // During the low-pass's start-up ramp its delay changes from sample to sample, which the
+        // gyro error model's matching low-pass does not follow: it learns from the ramp's end.
+        let ramping = self.params.accel_lp_ramp_pause > 0.5
+            && self.state.since_cold_start_secs < self.params.accel_lp_ramp_secs;
+        if gyro_model && self.state.accel_lp.running() && !ramping {
             self.gyro_error_sample(&r_dt, &w, dt);
             if self.state.bias_lp.pending_secs >= BIAS_STEP_SECS {
                 self.gyro_error_step();

@@ -143,6 +143,21 @@ filter_params! {
         /// robust to linear acceleration, slower to follow. Default 2.
         #[param(unit = "s", min = 0.0, max = 100.0)]
         pub accel_lp_tau_secs: f64 = 2.0,
+        /// Start-up ramp of the earth-frame low-pass (0: off): after a cold start its delay
+        /// grows in proportion to the time, from a tenth of `accel_lp_tau_secs` to all of it
+        /// over this time. Early on the bias is still unknown and its drift through the delay
+        /// is the tilt's largest error. Default 0.
+        #[param(unit = "s", min = 0.0, max = 1000.0)]
+        pub accel_lp_ramp_secs: f64 = 0.0,
+        /// The ramp's variants: 1 pauses the gyro error model's motion updates during the ramp;
+        /// −1 ends the ramp at the first rest (the bias is then measured directly); 0 neither.
+        #[param(unit = "", min = -1.0, max = 1.0)]
+        pub accel_lp_ramp_pause: f64 = 0.0,
+        /// During the ramp the motion bias measurement's variance is multiplied by
+        /// `(accel_lp_tau_secs/τ_now)^power`: a shorter low-pass lets more linear acceleration
+        /// into the tilt correction the gyro error model learns from.
+        #[param(unit = "", min = 0.0, max = 10.0)]
+        pub accel_lp_ramp_noise_power: f64 = 0.0,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
         /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
         /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection

@@ -84,6 +84,12 @@ pub struct ImulabState {
     pub accel_inflation: f64,
     /// Time of skipped samples carried to the next good one, seconds.
     pub pending_dt_secs: f64,
+    /// Time since the cold start (initialisation from an accelerometer reading), seconds;
+    /// infinite after a state handed over (`set_state`): the low-pass's start-up ramp.
+    pub since_cold_start_secs: f64,
+    /// The earth-frame low-pass's delay in force, seconds (`accel_lp_tau_secs`, shorter
+    /// during the start-up ramp).
+    pub accel_lp_tau_now_secs: f64,
     /// Magnetometer part.
     pub mag: MagState,
     /// What was done with the input so far.
@@ -108,6 +114,8 @@ impl Default for ImulabState {
             rest: false,
             accel_inflation: 1.0,
             pending_dt_secs: 0.0,
+            since_cold_start_secs: f64::INFINITY,
+            accel_lp_tau_now_secs: 0.0,
             mag: MagState::default(),
             stats: FilterStats::default(),
         }
