@@ -343,7 +343,11 @@ impl Imulab {
         let p = &self.params;
         let st = &mut self.state;
         let mut tau = p.accel_lp_tau_secs;
-        if p.accel_lp_ramp_secs > 0.0 && st.since_cold_start_secs < p.accel_lp_ramp_secs {
+        // The running mean that starts the low-pass keeps the full delay (its own fast start).
+        if p.accel_lp_ramp_secs > 0.0
+            && st.since_cold_start_secs < p.accel_lp_ramp_secs
+            && (st.accel_lp.running() || p.accel_lp_ramp_after_mean < 0.5)
+        {
             st.since_cold_start_secs += dt;
             tau *= (st.since_cold_start_secs / p.accel_lp_ramp_secs).clamp(0.1, 1.0);
         }

@@ -158,6 +158,10 @@ filter_params! {
         /// into the tilt correction the gyro error model learns from.
         #[param(unit = "", min = 0.0, max = 10.0)]
         pub accel_lp_ramp_noise_power: f64 = 0.0,
+        /// 1: the low-pass's running-mean start keeps the full delay and the ramp shortens the
+        /// delay only once the filter runs; 0: the ramp from the cold start.
+        #[param(unit = "", min = 0.0, max = 1.0)]
+        pub accel_lp_ramp_after_mean: f64 = 0.0,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
         /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
         /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection
