@@ -309,6 +309,7 @@ impl Imulab {
         self.state.covariance[(2, 2)] = p.tilt_sigma_init_rad.powi(2);
         self.state.accel_lp_m_per_s2 = *a;
         self.state.since_cold_start_secs = 0.0;
+        self.state.rest_since_cold_start = false;
         if let Some(m) = m {
             self.mag_update(m, 0.0);
         }
@@ -344,12 +345,16 @@ impl Imulab {
         let st = &mut self.state;
         let mut tau = p.accel_lp_tau_secs;
         // The running mean that starts the low-pass keeps the full delay (its own fast start).
-        if p.accel_lp_ramp_secs > 0.0
-            && st.since_cold_start_secs < p.accel_lp_ramp_secs
+        // The clock runs until both the ramp and the hold of the learning have ended.
+        if st.since_cold_start_secs < p.accel_lp_ramp_secs.max(p.accel_lp_ramp_hold_secs)
             && (st.accel_lp.running() || p.accel_lp_ramp_after_mean < 0.5)
         {
             st.since_cold_start_secs += dt;
-            tau *= (st.since_cold_start_secs / p.accel_lp_ramp_secs).clamp(0.1, 1.0);
+            let held = p.accel_lp_ramp_hold_delay > 0.5
+                && st.since_cold_start_secs < p.accel_lp_ramp_hold_secs;
+            if p.accel_lp_ramp_secs > 0.0 && !held {
+                tau *= (st.since_cold_start_secs / p.accel_lp_ramp_secs).clamp(0.1, 1.0);
+            }
         }
         st.accel_lp_tau_now_secs = tau;
         tau
@@ -440,6 +445,7 @@ impl OrientationFilter for Imulab {
         let (r_dt, w) = self.predict(&gyro_rad_per_s, dt);
         self.rest_detect(&gyro_rad_per_s, a.as_ref(), dt);
         if self.state.rest {
+            self.state.rest_since_cold_start = true;
             if self.params.accel_lp_ramp_pause < -0.5 {
                 // At rest the bias is measured directly: the ramp has done its work.
                 self.state.since_cold_start_secs = f64::INFINITY;
@@ -457,8 +463,11 @@ impl OrientationFilter for Imulab {
         }
         // During the low-pass's start-up ramp its delay changes from sample to sample, which the
         // gyro error model's matching low-pass does not follow: it learns from the ramp's end.
-        let ramping = self.params.accel_lp_ramp_pause > 0.5
-            && self.state.since_cold_start_secs < self.params.accel_lp_ramp_secs;
+        let ramping = (self.params.accel_lp_ramp_pause > 0.5
+            && self.state.since_cold_start_secs < self.params.accel_lp_ramp_secs)
+            || (self.state.since_cold_start_secs < self.params.accel_lp_ramp_hold_secs
+                && !(self.params.accel_lp_ramp_hold_rest > 0.5
+                    && self.state.rest_since_cold_start));
         if gyro_model && self.state.accel_lp.running() && !ramping {
             self.gyro_error_sample(&r_dt, &w, dt);
             if self.state.bias_lp.pending_secs >= BIAS_STEP_SECS {

@@ -145,23 +145,52 @@ filter_params! {
         pub accel_lp_tau_secs: f64 = 2.0,
         /// Start-up ramp of the earth-frame low-pass (0: off): after a cold start its delay
         /// grows in proportion to the time, from a tenth of `accel_lp_tau_secs` to all of it
-        /// over this time. Early on the bias is still unknown and its drift through the delay
-        /// is the tilt's largest error. Default 0.
+        /// over this time (the running-mean start keeping the full delay for
+        /// `accel_lp_ramp_hold_secs`, below). Early on the bias is still unknown and its drift
+        /// through the delay is the tilt's largest error: over the first 10 s of the
+        /// simulator sweep's cells the 9D error was 1.75° against the plain ESKF's 1.53°, and
+        /// after 10 s 1.00° against 1.50°. Default 10 (with the defaults below: on the sweep's
+        /// seed set 0, never tuned on, 9D 0.863× → 0.810× the best other filter; BROAD
+        /// cross-validated unchanged; `BENCHMARKS.md`).
         #[param(unit = "s", min = 0.0, max = 1000.0)]
-        pub accel_lp_ramp_secs: f64 = 0.0,
+        pub accel_lp_ramp_secs: f64 = 10.0,
         /// The ramp's variants: 1 pauses the gyro error model's motion updates during the ramp;
         /// −1 ends the ramp at the first rest (the bias is then measured directly); 0 neither.
+        /// Default 0 (both variants kept less of the sweep's gain).
         #[param(unit = "", min = -1.0, max = 1.0)]
         pub accel_lp_ramp_pause: f64 = 0.0,
         /// During the ramp the motion bias measurement's variance is multiplied by
         /// `(accel_lp_tau_secs/τ_now)^power`: a shorter low-pass lets more linear acceleration
-        /// into the tilt correction the gyro error model learns from.
+        /// into the tilt correction the gyro error model learns from, and the model's own
+        /// low-pass assumes a steady delay. Default 2 (0: the ramp alone made the sweep's 6D
+        /// error 0.68× VQF's, from 0.57×).
         #[param(unit = "", min = 0.0, max = 10.0)]
-        pub accel_lp_ramp_noise_power: f64 = 0.0,
-        /// 1: the low-pass's running-mean start keeps the full delay and the ramp shortens the
-        /// delay only once the filter runs; 0: the ramp from the cold start.
+        pub accel_lp_ramp_noise_power: f64 = 2.0,
+        /// 1: the ramp's clock starts only when the running mean has ended (the ramp then starts
+        /// again from a tenth of the delay); 0: it runs from the cold start. Default 0.
         #[param(unit = "", min = 0.0, max = 1.0)]
         pub accel_lp_ramp_after_mean: f64 = 0.0,
+        /// For this long after a cold start the gyro error model does not learn in motion
+        /// (0: no hold), so the rest detector (`rest_min_secs`) has its chance first: a body
+        /// that starts at rest has its bias measured directly. Default 2: with the ramp's
+        /// delay held too (`accel_lp_ramp_hold_delay`) the first 2 s are exactly those without
+        /// the ramp (the running mean over the full delay, then the gyro error model from the
+        /// same sample). Without the hold the ramp's short running mean let the model learn
+        /// from the first second, before the rest was found, and BROAD's figures moved (9D
+        /// 0.717 → 0.739 × VQF): the model's 0.4 s steps then fall on another grid, and a
+        /// start 0.2 s later without any ramp moves them as much.
+        #[param(unit = "s", min = 0.0, max = 100.0)]
+        pub accel_lp_ramp_hold_secs: f64 = 2.0,
+        /// 1: the low-pass keeps its full delay (its running-mean start) during
+        /// `accel_lp_ramp_hold_secs` too, and the ramp's shorter delay applies after it; 0: the
+        /// hold is of the gyro error model's learning only. Default 1.
+        #[param(unit = "", min = 0.0, max = 1.0)]
+        pub accel_lp_ramp_hold_delay: f64 = 1.0,
+        /// 1: the first rest ends `accel_lp_ramp_hold_secs` early (the bias is then measured
+        /// directly); 0: the hold lasts its time. Default 0 (1 with a 3 s hold: BROAD 9D 0.755×
+        /// VQF, sweep set 0 0.828×).
+        #[param(unit = "", min = 0.0, max = 1.0)]
+        pub accel_lp_ramp_hold_rest: f64 = 0.0,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
         /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
         /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection
