@@ -258,20 +258,21 @@ fn offline_smoothing_removes_the_start_up_error() {
         e_off[0], e_on[0], first_off[0], first_on[0]
     );
     assert_eq!(smoothed.len(), out.samples.len());
+    // The start-up ramp of the earth-frame low-pass (`accel_lp_ramp_secs`) removes most of the
+    // online filter's start-up error itself, so the smoother's whole run and start are now
+    // about the online filter's, and both are well below what they were without the ramp.
+    // (Measured: offline total 0.284° against online 0.280°, first 15 s 0.560° against
+    // 0.536°; without the ramp 0.391° against 0.626° and 0.706° against 1.063°. What is left
+    // of the smoother's start is the heading of the forward pass's 6D track while its bias was
+    // still unknown.)
     assert!(
-        e_off[0] < e_on[0],
+        e_off[0] < 1.05 * e_on[0] && e_off[0] < 0.35,
         "offline {} online {}",
         e_off[0],
         e_on[0]
     );
-    // The start-up error shrinks: the smoothed first 15 s are well below the online filter's
-    // first 15 s. (Measured: 0.97° against 1.67°, while the smoothed whole is 0.56° against
-    // the online 1.01°. The online filter learns the bias in motion, so both its start and its
-    // whole run are far better than when it learnt it from the accelerometer's correlations
-    // alone, 1.37° and 1.36°; what is left of the smoother's start is the heading of the
-    // forward pass's 6D track while its bias was still unknown.)
     assert!(
-        first_off[0] < 0.7 * first_on[0],
+        first_off[0] < 0.65 && first_off[0] < 1.1 * first_on[0],
         "start {} online start {}",
         first_off[0],
         first_on[0]

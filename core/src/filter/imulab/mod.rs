@@ -31,6 +31,15 @@
 //!   earth-frame low-pass on, that inflation only made things worse, so its defaults switch it
 //!   off (scales of 100 m/s² and 1000 rad/s); the low-pass is what handles linear acceleration
 //!   (on BROAD's fast-translation trial the 6D error is 1.7° with it, 16.7° without).
+//! - **Start-up ramp**: after a cold start the bias is unknown, and its drift through a 2 s
+//!   delay is the early tilt's largest error; so once the running mean over the first
+//!   `accel_lp_ramp_hold_secs` has ended the low-pass's delay is shortened, growing in
+//!   proportion to the time since the cold start to all of `accel_lp_tau_secs` at
+//!   `accel_lp_ramp_secs` (from 0.4 s at 2 s to 2 s at 10 s with the defaults), and the motion
+//!   bias measurement's variance is multiplied by `(τ/τ_now)²` meanwhile (the gyro error model's
+//!   low-pass assumes a steady delay, and a short one lets more linear acceleration through).
+//!   The first 2 s are those without the ramp, so a body that starts at rest has its bias
+//!   measured by the rest detector first.
 //! - **Gyro scale (6D)**: the gyro reads `(1 + k)·ω + b` with a small unknown scale-factor
 //!   error `k` per body axis; in 6D three more error states `δk = k_est − k` extend the state
 //!   (`gyro_scale_sigma_init > 0`; not in 9D, which has its own heading scale state, below). The
@@ -309,7 +318,6 @@ impl Imulab {
         self.state.covariance[(2, 2)] = p.tilt_sigma_init_rad.powi(2);
         self.state.accel_lp_m_per_s2 = *a;
         self.state.since_cold_start_secs = 0.0;
-        self.state.rest_since_cold_start = false;
         if let Some(m) = m {
             self.mag_update(m, 0.0);
         }
@@ -445,7 +453,6 @@ impl OrientationFilter for Imulab {
         let (r_dt, w) = self.predict(&gyro_rad_per_s, dt);
         self.rest_detect(&gyro_rad_per_s, a.as_ref(), dt);
         if self.state.rest {
-            self.state.rest_since_cold_start = true;
             if self.params.accel_lp_ramp_pause < -0.5 {
                 // At rest the bias is measured directly: the ramp has done its work.
                 self.state.since_cold_start_secs = f64::INFINITY;
@@ -462,12 +469,12 @@ impl OrientationFilter for Imulab {
             self.mag_update(m, dt);
         }
         // During the low-pass's start-up ramp its delay changes from sample to sample, which the
-        // gyro error model's matching low-pass does not follow: it learns from the ramp's end.
+        // gyro error model's matching low-pass does not follow (`accel_lp_ramp_pause`: it learns
+        // from the ramp's end); and over the first `accel_lp_ramp_hold_secs` it does not learn
+        // at all, so the rest detector has its chance first.
         let ramping = (self.params.accel_lp_ramp_pause > 0.5
             && self.state.since_cold_start_secs < self.params.accel_lp_ramp_secs)
-            || (self.state.since_cold_start_secs < self.params.accel_lp_ramp_hold_secs
-                && !(self.params.accel_lp_ramp_hold_rest > 0.5
-                    && self.state.rest_since_cold_start));
+            || self.state.since_cold_start_secs < self.params.accel_lp_ramp_hold_secs;
         if gyro_model && self.state.accel_lp.running() && !ramping {
             self.gyro_error_sample(&r_dt, &w, dt);
             if self.state.bias_lp.pending_secs >= BIAS_STEP_SECS {

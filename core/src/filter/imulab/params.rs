@@ -186,11 +186,6 @@ filter_params! {
         /// hold is of the gyro error model's learning only. Default 1.
         #[param(unit = "", min = 0.0, max = 1.0)]
         pub accel_lp_ramp_hold_delay: f64 = 1.0,
-        /// 1: the first rest ends `accel_lp_ramp_hold_secs` early (the bias is then measured
-        /// directly); 0: the hold lasts its time. Default 0 (1 with a 3 s hold: BROAD 9D 0.755×
-        /// VQF, sweep set 0 0.828×).
-        #[param(unit = "", min = 0.0, max = 1.0)]
-        pub accel_lp_ramp_hold_rest: f64 = 0.0,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
         /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
         /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection

@@ -90,9 +90,6 @@ pub struct ImulabState {
     /// The earth-frame low-pass's delay in force, seconds (`accel_lp_tau_secs`, shorter
     /// during the start-up ramp).
     pub accel_lp_tau_now_secs: f64,
-    /// A rest has been found since the cold start (it ends the hold of the gyro error model's
-    /// learning in motion, `accel_lp_ramp_hold_rest`).
-    pub rest_since_cold_start: bool,
     /// Magnetometer part.
     pub mag: MagState,
     /// What was done with the input so far.
@@ -119,7 +116,6 @@ impl Default for ImulabState {
             pending_dt_secs: 0.0,
             since_cold_start_secs: f64::INFINITY,
             accel_lp_tau_now_secs: 0.0,
-            rest_since_cold_start: false,
             mag: MagState::default(),
             stats: FilterStats::default(),
         }
