@@ -528,13 +528,12 @@ impl OverlayGpu {
 
 /// Draw an overlay's labels (and, without GL, its lines) with egui's painter.
 fn paint_overlay_2d(
-    painter: &egui::Painter,
     placer: &mut painted::Placer<'_>,
-    rect: egui::Rect,
     clip_from_world: &glam::Mat4,
     overlay: &Overlay,
     with_lines: bool,
 ) {
+    let (painter, rect) = (placer.painter(), placer.view());
     if with_lines {
         for l in &overlay.lines {
             if let (Some(a), Some(b)) = (

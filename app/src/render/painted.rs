@@ -87,6 +87,23 @@ impl<'a> Placer<'a> {
         }
     }
 
+    /// The painter the labels go to.
+    pub fn painter(&self) -> &'a egui::Painter {
+        self.painter
+    }
+
+    /// The view the labels are placed in.
+    pub fn view(&self) -> egui::Rect {
+        self.view
+    }
+
+    /// The size `text` takes at `size` points.
+    fn extent(&self, text: &str, size: f32, color: egui::Color32) -> egui::Vec2 {
+        self.painter
+            .layout_no_wrap(text.to_owned(), egui::FontId::proportional(size), color)
+            .size()
+    }
+
     /// Mark `rect` as covered.
     pub fn take(&mut self, rect: egui::Rect) {
         self.taken.push(rect);
@@ -100,10 +117,7 @@ impl<'a> Placer<'a> {
         size: f32,
         color: egui::Color32,
     ) -> bool {
-        let extent = self
-            .painter
-            .layout_no_wrap(text.to_owned(), egui::FontId::proportional(size), color)
-            .size();
+        let extent = self.extent(text, size, color);
         for p in at {
             let r = egui::Rect::from_center_size(*p, extent);
             let clear = self.room.contains_rect(r)
@@ -131,10 +145,7 @@ impl<'a> Placer<'a> {
         size: f32,
         color: egui::Color32,
     ) -> bool {
-        let extent = self
-            .painter
-            .layout_no_wrap(text.to_owned(), egui::FontId::proportional(size), color)
-            .size();
+        let extent = self.extent(text, size, color);
         let half = extent / 2.0;
         let inside = if self.room.width() > extent.x && self.room.height() > extent.y {
             egui::pos2(

@@ -100,12 +100,7 @@ impl OrientationFilter for GyroIntegration {
     }
 
     fn feed(&mut self, input: &FilterInput) {
-        let FilterInput {
-            dt_secs,
-            gyro_rad_per_s,
-            accel_m_per_s2,
-            mag_ut,
-        } = *input;
+        let (dt_secs, gyro_rad_per_s, accel_m_per_s2, mag_ut) = input.parts();
         // The accelerometer and magnetometer are read (and screened) only for the start.
         let Some((dt_secs, ())) = begin_update(
             self,

@@ -236,12 +236,7 @@ impl OrientationFilter for Mahony {
     }
 
     fn feed(&mut self, input: &FilterInput) {
-        let FilterInput {
-            dt_secs,
-            gyro_rad_per_s,
-            accel_m_per_s2,
-            mag_ut,
-        } = *input;
+        let (dt_secs, gyro_rad_per_s, accel_m_per_s2, mag_ut) = input.parts();
         let Some((dt_secs, (a, m))) = begin_update(
             self,
             dt_secs,

@@ -76,6 +76,28 @@ pub struct FilterInput {
     pub mag_ut: Option<Vector3<f64>>,
 }
 
+/// A [`FilterInput`] as its four parts, `(dt_secs, gyro_rad_per_s, accel_m_per_s2, mag_ut)`.
+pub type FilterInputParts = (
+    f64,
+    Vector3<f64>,
+    Option<Vector3<f64>>,
+    Option<Vector3<f64>>,
+);
+
+impl FilterInput {
+    /// The four parts, for a filter that names them as local variables.
+    #[inline]
+    #[must_use]
+    pub fn parts(&self) -> FilterInputParts {
+        (
+            self.dt_secs,
+            self.gyro_rad_per_s,
+            self.accel_m_per_s2,
+            self.mag_ut,
+        )
+    }
+}
+
 /// A sensor-fusion orientation filter.
 pub trait OrientationFilter {
     /// Forget all state: the next update initialises again.

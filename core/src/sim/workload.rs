@@ -8,19 +8,9 @@ use super::{SimConfig, SimError, SimOutput, demo_config, simulate};
 use crate::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};
 
-/// One call of `OrientationFilter::update`: the interval since the previous sample and the
-/// readings (SI units, body frame).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FilterInput {
-    /// Time since the previous sample, seconds (0 for the first).
-    pub dt_secs: f64,
-    /// Angular velocity, rad/s (zero where the sample has none).
-    pub gyro_rad_per_s: Vector3<f64>,
-    /// Specific force, m/s².
-    pub accel_m_per_s2: Option<Vector3<f64>>,
-    /// Magnetic field, µT.
-    pub mag_ut: Option<Vector3<f64>>,
-}
+/// One call of `OrientationFilter::feed` (the first sample's `dt_secs` is 0, and a sample
+/// without a gyro reading has a zero rate).
+pub use crate::filter::FilterInput;
 
 /// A workload: the inputs and the true orientation after the last of them.
 #[derive(Clone, Debug)]

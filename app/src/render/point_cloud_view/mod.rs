@@ -16,6 +16,7 @@ use eframe::glow;
 use glam::Vec3;
 
 use super::camera::{OrbitCamera, UP_Z_DOWN, camera_light_direction};
+use super::painted::Placer;
 use super::programs::{Lighting, PointStyle};
 use super::{
     Gpu, Overlay, OverlayCache, OverlayLines, PointCloud, camera_input, hint, paint_overlay_2d,
@@ -397,19 +398,8 @@ impl PointCloudView {
                 cloud.unit(),
                 hint_rect,
             );
-            let mut placer = crate::render::painted::Placer::new(
-                &painter,
-                rect,
-                hint_rect.into_iter().collect(),
-            );
-            paint_overlay_2d(
-                &painter,
-                &mut placer,
-                rect,
-                &clip_from_world,
-                overlay,
-                self.gl.is_none(),
-            );
+            let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
+            paint_overlay_2d(&mut placer, &clip_from_world, overlay, self.gl.is_none());
         }
         crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response
