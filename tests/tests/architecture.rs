@@ -306,3 +306,25 @@ fn cli_subcommands_do_not_import_each_other() {
         }
     }
 }
+
+/// Most lines a source file of a crate's `src/` may have: a file that grows past it holds
+/// several concerns and is split (the tests, under `tests/`, are not counted).
+const MAX_SOURCE_LINES: usize = 800;
+
+#[test]
+fn no_source_file_is_longer_than_800_lines() {
+    let root = workspace_root();
+    let mut files = Vec::new();
+    for dir in ["core/src", "app/src", "web/src"] {
+        rust_sources(&root.join(dir), &mut files);
+    }
+    assert!(files.len() > 50, "found {} sources", files.len());
+    let long: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let lines = std::fs::read_to_string(f).ok()?.lines().count();
+            (lines > MAX_SOURCE_LINES).then(|| format!("{} ({lines} lines)", f.display()))
+        })
+        .collect();
+    assert!(long.is_empty(), "over {MAX_SOURCE_LINES} lines: {long:?}");
+}

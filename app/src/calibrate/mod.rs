@@ -13,6 +13,7 @@
 //! run one per frame after it.
 
 pub mod cloud;
+mod controls;
 pub mod coverage;
 pub mod exports;
 pub mod fits;
@@ -26,14 +27,15 @@ use eframe::glow;
 use imulab_core::calibration::{CalibrationReport, FitModel};
 use nalgebra::{UnitQuaternion, Vector3};
 
+use self::controls::{apply_ui, outliers_ui};
 use self::coverage::Turning;
-use self::exports::ExportFormat;
+pub use self::exports::{COPIED_TEXT, COPY_C_HEADER_LABEL, export_label, save_report_text};
+use self::exports::{ExportNote, exports_ui};
 use self::numbers::Figures;
-use self::state::{Comparison, FitInput, FitKey, FitOptions, MainFit, ModelSel, PointStatus};
+use self::state::{Comparison, FitInput, FitKey, FitOptions, MainFit, ModelSel};
 use crate::convert::{quat_to_glam, vec_to_glam};
 use crate::loaded_recording::LoadedRecording;
 use crate::panels::Action;
-use crate::platform::SaveReport;
 use crate::render::{DeviceView, Overlay, PointCloudView};
 use crate::screen::{MIN_TOUCH_TARGET, ScreenClass};
 
@@ -41,8 +43,6 @@ use crate::screen::{MIN_TOUCH_TARGET, ScreenClass};
 pub const APPLY_LABEL: &str = "Apply to orientation";
 /// Text of the button that goes back to raw magnetometer readings.
 pub const USE_RAW_LABEL: &str = "Use raw";
-/// Text of the button that copies the C header.
-pub const COPY_C_HEADER_LABEL: &str = "Copy C header";
 /// Text of the button that excludes points with large residuals.
 pub const EXCLUDE_LABEL: &str = "Exclude outliers";
 /// Label of the slider of the exclusion threshold (times the residual RMS).
@@ -134,28 +134,6 @@ impl PhoneTab {
             Self::Coverage => "Coverage",
             Self::Export => "Export",
         }
-    }
-}
-
-/// What the Export section says until the next action.
-#[derive(Clone, Debug, PartialEq, Eq)]
-enum ExportNote {
-    /// The C header went to the clipboard.
-    Copied,
-    /// `name` was handed to the app to save; the platform's report numbered above `after`
-    /// says where it went.
-    Saving { name: String, after: u64 },
-}
-
-/// The words for what became of a save (shown beside the Export buttons).
-pub fn save_report_text(report: &SaveReport) -> String {
-    match report {
-        SaveReport::Written { name, path } => format!("Saved {name} to {path}"),
-        SaveReport::Downloaded { name } => {
-            format!("Downloaded as {name} (see the browser's downloads)")
-        }
-        SaveReport::Cancelled { name } => format!("{name} not saved: the dialog was closed"),
-        SaveReport::Failed { name, message } => format!("Could not save {name}: {message}"),
     }
 }
 
@@ -764,59 +742,6 @@ impl CalibrateMode {
     }
 }
 
-/// The outlier controls: exclude readings with large residuals, restore them.
-fn outliers_ui(ui: &mut egui::Ui, fit: &MainFit, ex: &mut Exclusions) {
-    ui.strong("Outliers");
-    ui.add(
-        egui::Slider::new(&mut ex.k_sigma, 1.0..=8.0)
-            .text(OUTLIER_SLIDER_LABEL)
-            .fixed_decimals(1),
-    );
-    let threshold = ex.k_sigma * fit.rms;
-    let would = fit
-        .residuals
-        .iter()
-        .zip(&fit.status)
-        .filter(|(r, s)| **s == PointStatus::Used && r.abs() > threshold)
-        .count();
-    ui.horizontal(|ui| {
-        if ui
-            .add_enabled(would > 0, egui::Button::new(EXCLUDE_LABEL))
-            .on_hover_text(format!(
-                "Exclude the {would} used readings with |residual| > {:.1} × RMS and refit",
-                ex.k_sigma
-            ))
-            .clicked()
-        {
-            for (i, (r, s)) in fit.residuals.iter().zip(&fit.status).enumerate() {
-                if *s == PointStatus::Used
-                    && r.abs() > threshold
-                    && let Some(e) = ex.excluded.get_mut(i)
-                {
-                    *e = true;
-                }
-            }
-            ex.generation = ex.generation.wrapping_add(1);
-        }
-        let excluded = ex.count();
-        if ui
-            .add_enabled(excluded > 0, egui::Button::new(RESTORE_LABEL))
-            .on_hover_text(format!(
-                "Put the {excluded} excluded readings back and refit"
-            ))
-            .clicked()
-        {
-            ex.excluded.iter_mut().for_each(|e| *e = false);
-            ex.generation = ex.generation.wrapping_add(1);
-        }
-    });
-    ui.weak(format!(
-        "{would} would be excluded (|residual| > {} ); {} excluded now.",
-        numbers::fmt_num(threshold, 2),
-        ex.count()
-    ));
-}
-
 /// The message card when there is nothing to calibrate.
 fn empty_ui(ui: &mut egui::Ui, message: &str, actions: &mut Vec<Action>, offer_open: bool) {
     egui::CentralPanel::default().show(ui, |ui| {
@@ -837,137 +762,3 @@ fn empty_ui(ui: &mut egui::Ui, message: &str, actions: &mut Vec<Action>, offer_o
         });
     });
 }
-
-/// "Apply to orientation" / "Use raw", and which calibration is in force; `true` when one
-/// was clicked.
-fn apply_ui(
-    ui: &mut egui::Ui,
-    recording: &LoadedRecording,
-    report: &CalibrationReport,
-    actions: &mut Vec<Action>,
-) -> bool {
-    let mut clicked = false;
-    ui.strong("Orientation");
-    ui.horizontal_wrapped(|ui| {
-        if ui
-            .button(APPLY_LABEL)
-            .on_hover_text("Recompute the fused orientation with these corrected readings")
-            .clicked()
-        {
-            actions.push(Action::SetMagCalibration(Some(report.calibration.clone())));
-            clicked = true;
-        }
-        if ui
-            .add_enabled(
-                recording.mag_calibration.is_some(),
-                egui::Button::new(USE_RAW_LABEL),
-            )
-            .on_hover_text("Recompute the fused orientation with the raw readings")
-            .clicked()
-        {
-            actions.push(Action::SetMagCalibration(None));
-            clicked = true;
-        }
-    });
-    let green = egui::Color32::from_rgb(90, 200, 110);
-    match &recording.mag_calibration {
-        Some(c) if *c == report.calibration => {
-            ui.colored_label(green, "In force: this calibration.");
-        }
-        Some(c) => {
-            ui.colored_label(
-                egui::Color32::from_rgb(230, 170, 60),
-                format!(
-                    "In force: an earlier calibration ({}, B = {}).",
-                    state::model_label(c.model),
-                    numbers::fmt_field(c.raw_field_strength)
-                ),
-            );
-        }
-        None => {
-            ui.label("In force: raw readings (no calibration).");
-        }
-    }
-    clicked
-}
-
-/// The button label of an export format (core's menu label).
-pub fn export_label(format: ExportFormat) -> &'static str {
-    format.label()
-}
-
-/// A button per export format and "Copy C header", and beside them what became of the last
-/// one.
-fn exports_ui(
-    ui: &mut egui::Ui,
-    fit: &MainFit,
-    actions: &mut Vec<Action>,
-    note: &mut Option<ExportNote>,
-) {
-    ui.strong("Export");
-    ui.horizontal_wrapped(|ui| {
-        for format in ExportFormat::ALL {
-            let bytes = fit.export_bytes(format);
-            let problem = fit
-                .export_problem(format)
-                .unwrap_or("this export produced no bytes");
-            let hover = if bytes.is_empty() {
-                problem.to_owned()
-            } else {
-                format!(
-                    "Save {} ({} bytes): {}",
-                    format.file_name(),
-                    bytes.len(),
-                    format.equation()
-                )
-            };
-            if ui
-                .add_enabled(!bytes.is_empty(), egui::Button::new(export_label(format)))
-                .on_hover_text(hover)
-                .on_disabled_hover_text(problem)
-                .clicked()
-            {
-                *note = Some(ExportNote::Saving {
-                    name: format.file_name().to_owned(),
-                    after: crate::platform::last_save().0,
-                });
-                actions.push(Action::SaveFile {
-                    file_name: format.file_name().to_owned(),
-                    bytes: bytes.to_vec(),
-                });
-            }
-        }
-        let header = fit.export_bytes(ExportFormat::CHeader);
-        if ui
-            .add_enabled(!header.is_empty(), egui::Button::new(COPY_C_HEADER_LABEL))
-            .clicked()
-        {
-            ui.ctx()
-                .copy_text(String::from_utf8_lossy(header).into_owned());
-            *note = Some(ExportNote::Copied);
-        }
-    });
-    let text = match note {
-        None => return,
-        Some(ExportNote::Copied) => COPIED_TEXT.to_owned(),
-        Some(ExportNote::Saving { name, after }) => match crate::platform::last_save() {
-            (n, Some(report)) if n > *after => save_report_text(&report),
-            _ => {
-                // The native dialog is open (or the save has not run yet): keep asking.
-                ui.ctx()
-                    .request_repaint_after(std::time::Duration::from_millis(200));
-                format!("Saving {name}…")
-            }
-        },
-    };
-    let failed = text.starts_with("Could not");
-    let color = if failed {
-        egui::Color32::from_rgb(230, 80, 70)
-    } else {
-        ui.visuals().text_color()
-    };
-    ui.add(egui::Label::new(egui::RichText::new(text).color(color)).wrap());
-}
-
-/// Shown after "Copy C header".
-pub const COPIED_TEXT: &str = "C header copied to the clipboard.";
