@@ -15,22 +15,21 @@ const MIN_LABELLED_SIZE: egui::Vec2 = egui::vec2(200.0, 180.0);
 impl PointCloudView {
     /// The view's texts: the header line and the colour legend (top left), then the labels
     /// anchored in 3D (radius at the sphere's top, |B| at the current reading, the axes) where
-    /// they are whole inside the view and clear of the header, the legend and `hint` (the
-    /// bottom hint's rectangle); none of those in a view too small to hold them.
+    /// they are whole inside the view and clear of the header, the legend and what `placer`
+    /// already holds (the bottom hint); none of those in a view too small to hold them. The
+    /// header and legend stay taken in `placer` for the overlay's labels after them.
     pub(super) fn labels(
         &self,
-        painter: &egui::Painter,
-        rect: egui::Rect,
+        placer: &mut Placer<'_>,
         clip_from_world: &Mat4,
         highlight: Option<Vec3>,
         unit: &str,
-        hint: Option<egui::Rect>,
     ) {
         if !self.settings.show_labels {
             return;
         }
+        let (painter, rect) = (placer.painter(), placer.view());
         let s = self.stats;
-        let mut taken: Vec<egui::Rect> = hint.into_iter().collect();
         // Wrapped to the view's width: in a narrow view the centre goes to a second line.
         let header = self.header_text(unit);
         let colour = egui::Color32::from_gray(200);
@@ -44,7 +43,7 @@ impl PointCloudView {
         let header_rect = egui::Rect::from_min_size(at, galley.size());
         painter.galley(at, galley, colour);
         note(painter, rect, &header, header_rect);
-        taken.push(header_rect);
+        placer.take(header_rect);
         if s.count > 0 {
             let legend_rect = if self.has_scalars {
                 self.scalar_legend
@@ -59,12 +58,13 @@ impl PointCloudView {
                 (!lo.is_empty())
                     .then(|| legend(painter, rect, header_rect.bottom(), lo, hi, t0, t1))
             };
-            taken.extend(legend_rect);
+            if let Some(r) = legend_rect {
+                placer.take(r);
+            }
         }
         if rect.width() < MIN_LABELLED_SIZE.x || rect.height() < MIN_LABELLED_SIZE.y {
             return;
         }
-        let mut placer = Placer::new(painter, rect, taken);
         if self.settings.show_sphere && s.count > 0 {
             let top = s.centre + UP_Z_DOWN * s.radius;
             if let Some(p) = to_screen(clip_from_world, top, rect) {

@@ -390,15 +390,8 @@ impl PointCloudView {
                 rect,
                 "drag: orbit · scroll: zoom · double-click: reset · right-click: options",
             );
-            self.labels(
-                &painter,
-                rect,
-                &clip_from_world,
-                highlight,
-                cloud.unit(),
-                hint_rect,
-            );
             let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
+            self.labels(&mut placer, &clip_from_world, highlight, cloud.unit());
             paint_overlay_2d(&mut placer, &clip_from_world, overlay, self.gl.is_none());
         }
         crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
