@@ -39,7 +39,10 @@
 //!   bias measurement's variance is multiplied by `(τ/τ_now)²` meanwhile (the gyro error model's
 //!   low-pass assumes a steady delay, and a short one lets more linear acceleration through).
 //!   The first 2 s are those without the ramp, so a body that starts at rest has its bias
-//!   measured by the rest detector first.
+//!   measured by the rest detector first. The ramp also follows how settled the bias is: the
+//!   delay is never shorter than the one through which the bias's horizontal uncertainty
+//!   `σ_h` drifts the tilt by `accel_lp_ramp_bias_lag_rad`, so once a rest (or the motion)
+//!   has pinned the bias the full delay is back, whatever the clock says.
 //! - **Gyro scale (6D)**: the gyro reads `(1 + k)·ω + b` with a small unknown scale-factor
 //!   error `k` per body axis; in 6D three more error states `δk = k_est − k` extend the state
 //!   (`gyro_scale_sigma_init > 0`; not in 9D, which has its own heading scale state, below). The
@@ -361,7 +364,16 @@ impl Imulab {
             let held = p.accel_lp_ramp_hold_delay > 0.5
                 && st.since_cold_start_secs < p.accel_lp_ramp_hold_secs;
             if p.accel_lp_ramp_secs > 0.0 && !held {
-                tau *= (st.since_cold_start_secs / p.accel_lp_ramp_secs).clamp(0.1, 1.0);
+                let mut k = st.since_cold_start_secs / p.accel_lp_ramp_secs;
+                if p.accel_lp_ramp_bias_lag_rad > 0.0 {
+                    // The bias's horizontal uncertainty, `σ_h² = tr_xy(R·P_bb·Rᵀ)`.
+                    let r = st.q6.to_rotation_matrix();
+                    let pbb = st.covariance.fixed_view::<3, 3>(3, 3);
+                    let pe = r.matrix() * pbb * r.matrix().transpose();
+                    let sigma_h = (pe[(0, 0)] + pe[(1, 1)]).max(0.0).sqrt();
+                    k = k.max(p.accel_lp_ramp_bias_lag_rad / (sigma_h * p.accel_lp_tau_secs));
+                }
+                tau *= k.clamp(0.1, 1.0);
             }
         }
         st.accel_lp_tau_now_secs = tau;

@@ -186,6 +186,17 @@ filter_params! {
         /// hold is of the gyro error model's learning only. Default 1.
         #[param(unit = "", min = 0.0, max = 1.0)]
         pub accel_lp_ramp_hold_delay: f64 = 1.0,
+        /// The ramp driven by how settled the gyro-bias estimate is, too (0: the clock alone):
+        /// the delay is at least `lag/(σ_h·accel_lp_tau_secs)` of the full one, `σ_h` the
+        /// attitude filter's uncertainty of the bias's horizontal (earth-frame) part, so the
+        /// drift an unknown bias makes through the delay tilts the estimate by about `lag` at
+        /// most, and the ramp ends once the bias is known (a rest measures it directly); the
+        /// clock's ramp stays the shortest delay. Default 0.005 rad (≈ 0.3°; chosen on the
+        /// sweep's seed set 1 among 0.002–0.03: on seed set 0, never tuned on, 9D ≤ VQF in 64
+        /// cells of 77 against 60 with the clock alone, the best other filter unchanged;
+        /// BROAD unchanged).
+        #[param(unit = "rad", min = 0.0, max = 1.0)]
+        pub accel_lp_ramp_bias_lag_rad: f64 = 0.005,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
         /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
         /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection
