@@ -191,12 +191,13 @@ filter_params! {
         /// attitude filter's uncertainty of the bias's horizontal (earth-frame) part, so the
         /// drift an unknown bias makes through the delay tilts the estimate by about `lag` at
         /// most, and the ramp ends once the bias is known (a rest measures it directly); the
-        /// clock's ramp stays the shortest delay. Default 0.005 rad (≈ 0.3°; chosen on the
-        /// sweep's seed set 1 among 0.002–0.03: on seed set 0, never tuned on, 9D ≤ VQF in 64
-        /// cells of 77 against 60 with the clock alone, the best other filter unchanged;
-        /// BROAD unchanged).
+        /// clock's ramp stays the shortest delay. Default 0.0045 rad (≈ 0.26°; chosen on the
+        /// sweep's seed set 1 among 0.002–0.03, 0.005 scoring the same but failing the bias
+        /// bound of `filter_imulab.rs` by 0.001 °/s: on seed set 0, never tuned on, 9D ≤ VQF in
+        /// 63 cells of 77 against 60 with the clock alone, the geometric mean over the best
+        /// other filter 0.809× against 0.810×; BROAD unchanged).
         #[param(unit = "rad", min = 0.0, max = 1.0)]
-        pub accel_lp_ramp_bias_lag_rad: f64 = 0.005,
+        pub accel_lp_ramp_bias_lag_rad: f64 = 0.0045,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
         /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
         /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection
