@@ -72,6 +72,16 @@ case "$AREA" in
     *) echo "mutants: unknown area $AREA" >&2; exit 2 ;;
 esac
 
+# Calibration and filter: the test selection also goes to the build (`--cargo-arg` reaches both
+# `cargo test --no-run` and `cargo test`), so each mutant links the area's dozen test binaries,
+# not all of the crate's ~45.
+case "$AREA" in
+    calibration | filter)
+        for t in "${tests[@]}"; do args+=("--cargo-arg=$t"); done
+        tests=()
+        ;;
+esac
+
 status=0
 cargo mutants "${args[@]}" "$@" -- "${tests[@]}" || status=$?
 # cargo-mutants exits 2 when mutants were missed, 3 on timeouts: the counts below say which.
