@@ -86,7 +86,8 @@ status=0
 cargo mutants "${args[@]}" "$@" -- "${tests[@]}" || status=$?
 # cargo-mutants exits 2 when mutants were missed, 3 on timeouts: the counts below say which.
 dir="$OUT/mutants.out"
-count() { [[ -f "$dir/$1.txt" ]] && grep -c . "$dir/$1.txt" || echo 0; }
+# `grep -c` prints 0 and fails on an empty file: one number either way.
+count() { local n=0; [[ -f "$dir/$1.txt" ]] && n=$(grep -c . "$dir/$1.txt" || true); echo "${n:-0}"; }
 caught=$(count caught); missed=$(count missed); timeout=$(count timeout); unviable=$(count unviable)
 viable=$((caught + missed + timeout))
 echo "mutants $AREA: caught $caught, missed $missed, timeout $timeout, unviable $unviable"

@@ -6,7 +6,7 @@ use imulab_core::calibration::export::{
     ExportError, ExportExtras, ExportFormat, export, export_with, import,
 };
 use imulab_core::calibration::packet::decode_motioncal_packet;
-use imulab_core::calibration::{CalibrateOptions, CalibrationReport, calibrate};
+use imulab_core::calibration::{CalibrateOptions, CalibrationReport, FitModel, calibrate};
 use imulab_core::sim::Prng;
 use nalgebra::{Matrix3, Vector3};
 
@@ -195,4 +195,29 @@ fn a_calibration_beyond_f32_has_no_motioncal_packet_but_its_text_exports() {
     let mut r = report(true, 1.0);
     r.calibration.hard_iron.y = f64::from(f32::MAX);
     assert!(export(&r, ExportFormat::MotionCal).is_ok());
+}
+
+#[test]
+fn models_are_named_as_the_cli_and_the_json_spell_them() {
+    // The names `imulab calibrate --model` takes and the JSON's "model" key holds (written out
+    // here, not taken from the code): a blank or misspelt name would not read back as the model.
+    let names = [
+        (FitModel::Four, "4"),
+        (FitModel::Seven, "7"),
+        (FitModel::Ten, "10"),
+        (FitModel::Ellipsoid, "ellipsoid"),
+        (FitModel::Joint, "joint"),
+    ];
+    for (model, name) in names {
+        assert_eq!(model.as_str(), name, "{model:?}");
+    }
+    let r = report(true, 1.0);
+    let bytes = export(&r, ExportFormat::Json).expect("exports");
+    let doc: serde_json::Value = serde_json::from_slice(&bytes).expect("the export is JSON");
+    let expected = names
+        .iter()
+        .find(|(m, _)| *m == r.calibration.model)
+        .map(|(_, n)| *n)
+        .expect("a named model");
+    assert_eq!(doc["model"], expected);
 }

@@ -2,7 +2,8 @@
 //! capacity, spreads over the sphere, and its refits converge to the known calibration; after
 //! the hard iron changes (new mounting) ageing lets the new calibration replace the old one.
 
-use imulab_core::calibration::{LiveBuffer, LiveOptions, coverage};
+use imulab_core::calibration::{LiveBuffer, LiveOptions, coverage, fit_ten};
+use imulab_core::sim::Prng;
 use imulab_core::sim::{SimConfig, simulate};
 use nalgebra::{Matrix3, Vector3};
 
@@ -75,4 +76,79 @@ fn live_buffer_converges_and_follows_a_change() {
     let err2 = (cal2.hard_iron - hard2).norm();
     println!("after the change: hard-iron error {err2:.3} µT");
     assert!(err2 < 0.3, "hard iron error after change {err2}");
+}
+
+/// `n` readings on a sphere of radius 50 around (10, −20, 30) with isotropic noise `noise`.
+fn sphere(seed: u64, n: usize, noise: f64) -> Vec<Vector3<f64>> {
+    let mut rng = Prng::new(seed);
+    (0..n)
+        .map(|_| {
+            let d = Vector3::new(rng.normal(), rng.normal(), rng.normal()).normalize();
+            let e = Vector3::new(rng.normal(), rng.normal(), rng.normal()) * noise;
+            d * 50.0 + Vector3::new(10.0, -20.0, 30.0) + e
+        })
+        .collect()
+}
+
+/// A buffer holding a clean fit (accepted) and then worse readings: returns it with the
+/// accepted fit error `e0`, the worse fit's `e1` and the pushes since the clean fit.
+fn buffer_with_a_worse_fit_pending(half_life: u64) -> (LiveBuffer, f64, f64, u64) {
+    let mut buf = LiveBuffer::new(LiveOptions {
+        min_spacing_fraction: 0.001,
+        fit_error_half_life: half_life,
+        ..LiveOptions::default()
+    });
+    for m in sphere(21, 200, 0.05) {
+        buf.push(m);
+    }
+    assert_eq!(buf.refit().ok(), Some(true), "the first fit is accepted");
+    let e0 = buf.calibration().expect("calibrated").fit_error_percent;
+    let noisy = sphere(22, 100, 1.5);
+    for m in &noisy {
+        buf.push(*m);
+    }
+    // Both fits are 10-element (≥ 150 readings), so only the fit errors decide.
+    let e1 = fit_ten(buf.points()).expect("fit").fit_error_percent;
+    assert!(
+        e1 > 4.0 * e0,
+        "the noisy readings make a worse fit: {e1} vs {e0}"
+    );
+    (buf, e0, e1, noisy.len() as u64)
+}
+
+#[test]
+fn a_worse_fit_replaces_the_current_one_once_the_aged_error_exceeds_it() {
+    // NXP-style ageing: the current fit error e0 doubles every `half_life` pushes, so a worse
+    // fit e1 is accepted once e0·2^(age/half_life) > e1, i.e. after half_life·log2(e1/e0) pushes.
+    let half_life = 100;
+    let (mut buf, e0, e1, mut age) = buffer_with_a_worse_fit_pending(half_life);
+    let threshold = half_life as f64 * (e1 / e0).log2();
+    println!("e0 {e0:.4} %, e1 {e1:.4} %, accepted after {threshold:.1} pushes");
+    // Pushing a stored reading again only refreshes it: the readings, hence e1, stay.
+    let again = buf.points()[0];
+    while (age as f64) < threshold - 1.0 {
+        buf.push(again);
+        age += 1;
+    }
+    assert_eq!(buf.refit().ok(), Some(false), "kept at age {age}");
+    assert_eq!(buf.calibration().expect("calibrated").fit_error_percent, e0);
+    while (age as f64) < threshold + 1.0 {
+        buf.push(again);
+        age += 1;
+    }
+    assert_eq!(buf.refit().ok(), Some(true), "replaced at age {age}");
+    assert_eq!(buf.calibration().expect("calibrated").fit_error_percent, e1);
+}
+
+#[test]
+fn without_ageing_a_worse_fit_never_replaces_the_current_one() {
+    // `fit_error_half_life: 0` means no ageing: however long ago the current fit was made, a
+    // worse one is refused.
+    let (mut buf, e0, _, _) = buffer_with_a_worse_fit_pending(0);
+    let again = buf.points()[0];
+    for _ in 0..100_000 {
+        buf.push(again);
+    }
+    assert_eq!(buf.refit().ok(), Some(false));
+    assert_eq!(buf.calibration().expect("calibrated").fit_error_percent, e0);
 }

@@ -342,3 +342,106 @@ impl Problem<'_> {
         (jtj, jtr, cost)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{Shape, inclination_gain, radial_gain};
+    use nalgebra::{Matrix3, Vector3};
+
+    /// `W` from the parameter layout of `Uncertainty::covariance` (`w`; `w_xx, w_yy, w_zz`;
+    /// `w_xx, w_xy, w_xz, w_yy, w_yz, w_zz`), written out independently of `w_from`.
+    fn w_of(shape: Shape, p: &[f64]) -> Matrix3<f64> {
+        match shape {
+            Shape::Sphere => Matrix3::from_diagonal_element(p[3]),
+            Shape::Diagonal => Matrix3::from_diagonal(&Vector3::new(p[3], p[4], p[5])),
+            Shape::Full => Matrix3::new(p[3], p[4], p[5], p[4], p[6], p[7], p[5], p[7], p[8]),
+        }
+    }
+
+    /// The two noise gains by their definitions in the module docs: `|W·û|` and
+    /// `|W·(I − ûûᵀ)·d̂| / |u|`, with `u = W·(m − h)`.
+    fn gains_by_definition(
+        shape: Shape,
+        p: &[f64],
+        m: &Vector3<f64>,
+        down: &Vector3<f64>,
+    ) -> [f64; 2] {
+        let w = w_of(shape, p);
+        let u = w * (m - Vector3::new(p[0], p[1], p[2]));
+        let uh = u.normalize();
+        let projector = Matrix3::identity() - uh * uh.transpose();
+        [(w * uh).norm(), (w * projector * down).norm() / u.norm()]
+    }
+
+    #[test]
+    fn noise_gains_and_their_gradients_match_the_definitions() {
+        // One reading about 50 raw units from the hard iron, W of order 1/50 (|u| ≈ 1), and a
+        // down vector 50° from the field (far from the inclination gain's floor).
+        let m = Vector3::new(38.0, -41.0, 52.0);
+        let down = Vector3::new(0.3, -0.2, -0.93).normalize();
+        let cases = [
+            (Shape::Sphere, vec![5.0, -3.0, 2.0, 0.0205]),
+            (Shape::Diagonal, vec![5.0, -3.0, 2.0, 0.021, 0.019, 0.0202]),
+            (
+                Shape::Full,
+                vec![
+                    5.0, -3.0, 2.0, 0.021, 0.0011, -0.0015, 0.019, 0.0008, 0.0202,
+                ],
+            ),
+        ];
+        for (shape, p) in cases {
+            let np = p.len();
+            let w = w_of(shape, &p);
+            let d = m - Vector3::new(p[0], p[1], p[2]);
+            let u = w * d;
+            let (n, uh) = (u.norm(), u.normalize());
+            let (mut grad_radial, mut grad_incl, mut tmp) =
+                (vec![0.0; np], vec![0.0; np], vec![0.0; np]);
+            let g_radial = radial_gain(shape, &w, &d, &uh, n, &mut grad_radial, &mut tmp);
+            let g_incl = inclination_gain(
+                shape,
+                &w,
+                &d,
+                &uh,
+                n,
+                &down,
+                g_radial,
+                Some((&mut grad_incl, &mut tmp)),
+            );
+            let grad = [grad_radial, grad_incl];
+            let want = gains_by_definition(shape, &p, &m, &down);
+            for (k, got) in [g_radial, g_incl].into_iter().enumerate() {
+                assert!(
+                    (got - want[k]).abs() < 1e-12 * want[k],
+                    "{k}: {got} vs {}",
+                    want[k]
+                );
+            }
+            // Central differences of the definitions: steps of 1e-4 raw units for the hard
+            // iron and 1e-8 for the W entries (relative steps ~1e-6; truncation error ~1e-12).
+            for k in 0..np {
+                let step = if k < 3 { 1e-4 } else { 1e-8 };
+                let (mut plus, mut minus) = (p.clone(), p.clone());
+                plus[k] += step;
+                minus[k] -= step;
+                let (gp, gm) = (
+                    gains_by_definition(shape, &plus, &m, &down),
+                    gains_by_definition(shape, &minus, &m, &down),
+                );
+                for g in 0..2 {
+                    let numeric = (gp[g] - gm[g]) / (2.0 * step);
+                    let scale = if k < 3 {
+                        want[g] / 50.0
+                    } else {
+                        want[g] / 0.02
+                    };
+                    assert!(
+                        (grad[g][k] - numeric).abs() < 1e-6 * scale,
+                        "gain {g}, parameter {k}: {} vs {numeric}",
+                        grad[g][k]
+                    );
+                }
+            }
+        }
+    }
+}
