@@ -55,7 +55,7 @@ case "$AREA" in
         ;;
     filter)
         args+=(--file 'core/src/filter/**')
-        add_tests filter_earth_low_pass filter_family filter_imulab filter_imulab_convergence \
+        add_tests filter_earth_low_pass filter_family filter_gyro_error filter_imulab filter_imulab_convergence \
             filter_imulab_heading_scale filter_imulab_heading_test filter_imulab_scale \
             filter_mahony filter_offline_compact filter_real_data filter_sim_sweep fuzz_regressions
         ;;

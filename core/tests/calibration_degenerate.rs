@@ -3,11 +3,11 @@
 //! outliers are dropped by the pipeline.
 
 use imulab_core::calibration::{
-    CalibError, CalibrateOptions, FitModel, MagCalibration, RobustOptions, calibrate,
+    CalibError, CalibrateOptions, FitModel, MagCalibration, RobustLoss, RobustOptions, calibrate,
     calibrate_accel, coverage, fit_ellipsoid, fit_four, fit_joint, fit_seven, fit_ten,
     gyro_bias_at_rest, inclination, refine,
 };
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 type Fit = fn(&[Vector3<f64>]) -> Result<MagCalibration, CalibError>;
 const FITS: [(&str, Fit); 4] = [
@@ -62,6 +62,29 @@ fn too_few_points() {
         })
     ));
     assert!(fit_ten(&s[..10]).is_ok());
+    // The refinement needs one reading more than its parameters (hard iron and the soft iron's
+    // free entries) so that the residual variance has a degree of freedom: 5 for the sphere
+    // (4-element), 10 for the full soft iron; exactly that many is enough.
+    let plain = RobustOptions {
+        loss: RobustLoss::None,
+        ..RobustOptions::default()
+    };
+    for (init, needed) in [
+        (fit_four(&s).expect("fit"), 5),
+        (fit_ten(&s).expect("fit"), 10),
+    ] {
+        assert!(
+            matches!(
+                refine(&s[..needed - 1], &init, &plain),
+                Err(CalibError::TooFewPoints { needed: n, got, .. }) if n == needed && got == needed - 1
+            ),
+            "{:?} with {} readings",
+            init.model,
+            needed - 1
+        );
+        let r = refine(&s[..needed], &init, &plain).expect("enough readings");
+        assert!((r.calibration.hard_iron - Vector3::new(10.0, -20.0, 30.0)).norm() < 1e-6);
+    }
 }
 
 #[test]
@@ -261,4 +284,26 @@ fn accel_and_gyro_helpers_recover_truth() {
     let b = gyro_bias_at_rest(&gyro, 20, 0.01).expect("still windows");
     assert!((b.bias_rad_per_s - bias).norm() < 1e-12);
     assert_eq!(b.samples_used, 200);
+}
+
+#[test]
+fn a_tumbling_accelerometer_gets_its_cross_axis_terms() {
+    // Readings in every direction (all 100 regions): the full 10-element model, which recovers
+    // a symmetric scale-and-cross-axis matrix; a per-axis (7-element) fit would leave the
+    // off-diagonal terms, 0.5–1 %, at zero.
+    let offset = Vector3::new(0.12, -0.08, 0.2);
+    let matrix = Matrix3::new(
+        1.02, 0.01, -0.005, //
+        0.01, 0.97, 0.008, //
+        -0.005, 0.008, 1.01,
+    );
+    let inverse = matrix.try_inverse().expect("invertible");
+    let raw: Vec<_> = sphere(500)
+        .iter()
+        .map(|p| inverse * ((p - Vector3::new(10.0, -20.0, 30.0)) / 50.0 * 9.806_65) + offset)
+        .collect();
+    let cal = calibrate_accel(&raw, 9.806_65).expect("accel");
+    assert_eq!(cal.fit.model, FitModel::Ten);
+    assert!((cal.offset - offset).norm() < 1e-6, "{:?}", cal.offset);
+    assert!((cal.matrix - matrix).amax() < 1e-6, "{:?}", cal.matrix);
 }

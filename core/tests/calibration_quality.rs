@@ -226,3 +226,39 @@ fn field_strength_plausibility() {
     assert_eq!(check_field_strength_ut(490.0), FieldCheck::TooStrong);
     assert_eq!(check_field_strength_ut(f64::NAN), FieldCheck::Invalid);
 }
+
+#[test]
+fn the_refinement_uses_every_reading_up_to_8192_and_converges_in_few_iterations() {
+    // Up to 8,192 readings every one is used, so the reported σ falls as 1/√N: 6,000 readings
+    // pin the hard iron √2 times better than 3,000 from the same distribution (the estimate of
+    // σ itself scatters by about 1 %). Levenberg–Marquardt from the algebraic 10-element fit,
+    // already near the minimum, converges quadratically: a handful of iterations, not the 50
+    // allowed.
+    let opts = RobustOptions {
+        loss: RobustLoss::None,
+        ..RobustOptions::default()
+    };
+    let sigma = |n: usize| {
+        let pts = noisy_ellipsoid(40 + n as u64, n, 1.0);
+        let r = refine(&pts, &fit_ten(&pts).expect("fit"), &opts).expect("refine");
+        println!(
+            "{n} readings: hard-iron σ {:?}, {} iterations",
+            r.uncertainty.hard_iron_sigma.as_slice(),
+            r.iterations
+        );
+        assert!(
+            r.iterations <= 10,
+            "{n} readings: {} iterations",
+            r.iterations
+        );
+        r.uncertainty.hard_iron_sigma
+    };
+    let ratio = sigma(3000).component_div(&sigma(6000));
+    for k in 0..3 {
+        assert!(
+            (ratio[k] / 2_f64.sqrt() - 1.0).abs() < 0.08,
+            "axis {k}: σ(3000)/σ(6000) = {}",
+            ratio[k]
+        );
+    }
+}

@@ -565,3 +565,69 @@ fn eskf_6d_heading_does_not_walk_away_while_translating() {
         assert!(uncapped > 3.0, "uncapped drift {uncapped}°");
     }
 }
+
+#[test]
+fn every_sample_of_a_clean_recording_is_counted_as_used() {
+    // `FilterStats::updates` counts the samples used, the first (initialising) one included: on
+    // a recording without gaps or bad readings that is every sample.
+    let out = sim(&SimConfig {
+        duration_secs: 5.0,
+        ..moving_config(9, BIAS)
+    });
+    for spec in FILTERS {
+        let mut f = build_filter(spec.name, true).expect("builds");
+        run_filter(&mut *f, &out.samples);
+        let stats = f.stats();
+        assert_eq!(
+            stats.updates,
+            out.samples.len() as u64,
+            "{}: {stats:?}",
+            spec.name
+        );
+    }
+}
+
+#[test]
+fn imulab_learns_the_fields_dip_at_every_heading() {
+    // A still, level body in a 50 µT field dipping 60°, facing north, east, south or west: the
+    // dip imulab learns as its reference is the field's, whatever the heading, and no reading
+    // is judged disturbed.
+    let dip = 60_f64.to_radians();
+    for heading_deg in [0.0, 90.0, 180.0, 270.0] {
+        let yaw = f64::to_radians(heading_deg);
+        let samples: Vec<ImuSample> = (0..1000)
+            .map(|k| {
+                // Body frame of a level body at heading `yaw`: Rz(yaw)ᵀ·(B·cos dip, 0, B·sin dip)
+                // (NED), with a 0.01 µT alternation so that no reading repeats the last.
+                let wobble = if k % 2 == 0 { 0.01 } else { -0.01 };
+                let mag = Vector3::new(yaw.cos(), -yaw.sin(), 0.0) * (50.0 * dip.cos())
+                    + Vector3::new(wobble, 0.0, 50.0 * dip.sin());
+                ImuSample {
+                    time_secs: f64::from(k) * 0.01,
+                    gyro_rad_per_s: Some(Vector3::zeros()),
+                    accel_m_per_s2: Some(Vector3::new(0.0, 0.0, -9.806_65)),
+                    mag_ut: Some(mag),
+                }
+            })
+            .collect();
+        let mut f = build_filter("imulab", true).expect("builds");
+        run_filter(&mut *f, &samples);
+        let internals = f.internals();
+        let learnt = internals
+            .scalars
+            .iter()
+            .find(|(name, _)| *name == "mag_ref_dip_rad")
+            .map(|(_, v)| v.to_degrees())
+            .expect("imulab reports its reference dip");
+        println!("heading {heading_deg}°: reference dip {learnt:.4}°");
+        assert!(
+            (learnt - 60.0).abs() < 0.05,
+            "heading {heading_deg}°: dip {learnt}°"
+        );
+        assert_eq!(
+            internals.mag_disturbed,
+            Some(false),
+            "heading {heading_deg}°"
+        );
+    }
+}

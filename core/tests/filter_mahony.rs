@@ -4,7 +4,7 @@ use imulab_core::filter::{
     FilterStats, Mahony, MahonyParams, OrientationFilter, initial_earth_from_body, run_filter,
 };
 use imulab_core::formats::ImuSample;
-use imulab_core::rotation::quat_from_ypr;
+use imulab_core::rotation::{quat_from_ypr, ypr_from_quat};
 use imulab_core::sim::{RestPeriod, SimConfig, SimOutput, demo_config, simulate};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -340,4 +340,53 @@ fn repeated_mag_is_used_when_still() {
     let last = total_error_deg(est.last().expect("samples"), &truth);
     println!("still, noise-free repeated mag, 0.57 °/s yaw bias: error after 60 s {last:.3}°");
     assert!(last < 0.2);
+}
+
+/// A still, level body whose magnetometer reading turns by `turn_rad` about the vertical
+/// after 1 s (as if the body had yawed by `turn_rad` without the gyro seeing it), in a field of
+/// 50 µT dipping `dip_rad` below the horizontal; 100 Hz for `secs` seconds.
+fn still_body_with_a_turned_field(dip_rad: f64, turn_rad: f64, secs: f64) -> Vec<ImuSample> {
+    let field = |yaw: f64| {
+        // Body frame of a level body at heading `yaw`: Rz(yaw)ᵀ·(B·cos dip, 0, B·sin dip) (NED).
+        Vector3::new(yaw.cos(), -yaw.sin(), 0.0) * (50.0 * dip_rad.cos())
+            + Vector3::z() * (50.0 * dip_rad.sin())
+    };
+    let count = (secs * 100.0) as usize;
+    (0..count)
+        .map(|k| {
+            let time_secs = k as f64 * 0.01;
+            ImuSample {
+                time_secs,
+                gyro_rad_per_s: Some(Vector3::zeros()),
+                accel_m_per_s2: Some(Vector3::new(0.0, 0.0, -9.806_65)),
+                mag_ut: Some(field(if time_secs < 1.0 { 0.0 } else { turn_rad })),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn heading_follows_the_field_down_to_a_tenth_of_it_horizontal() {
+    // The heading correction is skipped only where the horizontal field is under a tenth of
+    // the field (within 5.7° of a magnetic pole): at a dip of 80° (17 % horizontal, high
+    // Arctic) it still pulls the heading to the field's; at 86° (7 %) it leaves it alone.
+    let turn = 30_f64.to_radians();
+    for (dip_deg, expected_yaw_deg) in [(80.0, 30.0), (86.0, 0.0)] {
+        let samples = still_body_with_a_turned_field(f64::to_radians(dip_deg), turn, 60.0);
+        let mut f = Mahony::new(MahonyParams {
+            // A synthetic field is exactly constant; real readings repeat only when stale.
+            ignore_repeated_mag: false,
+            ..MahonyParams::default()
+        })
+        .expect("valid parameters");
+        let est = run_filter(&mut f, &samples);
+        let yaw_deg = ypr_from_quat(est.last().expect("samples"))
+            .yaw_rad
+            .to_degrees();
+        println!("dip {dip_deg}°: heading {yaw_deg:.3}° (field's {expected_yaw_deg}°)");
+        assert!(
+            (yaw_deg - expected_yaw_deg).abs() < 0.5,
+            "dip {dip_deg}°: heading {yaw_deg}°, expected {expected_yaw_deg}°"
+        );
+    }
 }
