@@ -131,13 +131,27 @@ fn a_worse_fit_replaces_the_current_one_once_the_aged_error_exceeds_it() {
         age += 1;
     }
     assert_eq!(buf.refit().ok(), Some(false), "kept at age {age}");
-    assert_eq!(buf.calibration().expect("calibrated").fit_error_percent, e0);
+    // The same fit, bit for bit.
+    assert_eq!(
+        buf.calibration()
+            .expect("calibrated")
+            .fit_error_percent
+            .to_bits(),
+        e0.to_bits()
+    );
     while (age as f64) < threshold + 1.0 {
         buf.push(again);
         age += 1;
     }
     assert_eq!(buf.refit().ok(), Some(true), "replaced at age {age}");
-    assert_eq!(buf.calibration().expect("calibrated").fit_error_percent, e1);
+    // The same fit, bit for bit.
+    assert_eq!(
+        buf.calibration()
+            .expect("calibrated")
+            .fit_error_percent
+            .to_bits(),
+        e1.to_bits()
+    );
 }
 
 #[test]
@@ -150,5 +164,12 @@ fn without_ageing_a_worse_fit_never_replaces_the_current_one() {
         buf.push(again);
     }
     assert_eq!(buf.refit().ok(), Some(false));
-    assert_eq!(buf.calibration().expect("calibrated").fit_error_percent, e0);
+    // The same fit, bit for bit.
+    assert_eq!(
+        buf.calibration()
+            .expect("calibrated")
+            .fit_error_percent
+            .to_bits(),
+        e0.to_bits()
+    );
 }
