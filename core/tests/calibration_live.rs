@@ -116,42 +116,37 @@ fn buffer_with_a_worse_fit_pending(half_life: u64) -> (LiveBuffer, f64, f64, u64
     (buf, e0, e1, noisy.len() as u64)
 }
 
+/// The accepted calibration's fit error is `expected`, bit for bit (the same fit).
+fn assert_fit_error(buf: &LiveBuffer, expected: f64) {
+    let got = buf.calibration().expect("calibrated").fit_error_percent;
+    assert_eq!(got.to_bits(), expected.to_bits(), "{got} vs {expected}");
+}
+
+/// Pushes `m` until `age` reaches `until`; returns the new age.
+fn push_until(buf: &mut LiveBuffer, m: Vector3<f64>, mut age: u64, until: f64) -> u64 {
+    while (age as f64) < until {
+        buf.push(m);
+        age += 1;
+    }
+    age
+}
+
 #[test]
 fn a_worse_fit_replaces_the_current_one_once_the_aged_error_exceeds_it() {
     // NXP-style ageing: the current fit error e0 doubles every `half_life` pushes, so a worse
     // fit e1 is accepted once e0·2^(age/half_life) > e1, i.e. after half_life·log2(e1/e0) pushes.
     let half_life = 100;
-    let (mut buf, e0, e1, mut age) = buffer_with_a_worse_fit_pending(half_life);
+    let (mut buf, e0, e1, age) = buffer_with_a_worse_fit_pending(half_life);
     let threshold = half_life as f64 * (e1 / e0).log2();
     println!("e0 {e0:.4} %, e1 {e1:.4} %, accepted after {threshold:.1} pushes");
     // Pushing a stored reading again only refreshes it: the readings, hence e1, stay.
     let again = buf.points()[0];
-    while (age as f64) < threshold - 1.0 {
-        buf.push(again);
-        age += 1;
-    }
+    let age = push_until(&mut buf, again, age, threshold - 1.0);
     assert_eq!(buf.refit().ok(), Some(false), "kept at age {age}");
-    // The same fit, bit for bit.
-    assert_eq!(
-        buf.calibration()
-            .expect("calibrated")
-            .fit_error_percent
-            .to_bits(),
-        e0.to_bits()
-    );
-    while (age as f64) < threshold + 1.0 {
-        buf.push(again);
-        age += 1;
-    }
+    assert_fit_error(&buf, e0);
+    let age = push_until(&mut buf, again, age, threshold + 1.0);
     assert_eq!(buf.refit().ok(), Some(true), "replaced at age {age}");
-    // The same fit, bit for bit.
-    assert_eq!(
-        buf.calibration()
-            .expect("calibrated")
-            .fit_error_percent
-            .to_bits(),
-        e1.to_bits()
-    );
+    assert_fit_error(&buf, e1);
 }
 
 #[test]
@@ -164,12 +159,5 @@ fn without_ageing_a_worse_fit_never_replaces_the_current_one() {
         buf.push(again);
     }
     assert_eq!(buf.refit().ok(), Some(false));
-    // The same fit, bit for bit.
-    assert_eq!(
-        buf.calibration()
-            .expect("calibrated")
-            .fit_error_percent
-            .to_bits(),
-        e0.to_bits()
-    );
+    assert_fit_error(&buf, e0);
 }
