@@ -390,3 +390,27 @@ fn heading_follows_the_field_down_to_a_tenth_of_it_horizontal() {
         );
     }
 }
+
+#[test]
+fn the_published_form_follows_a_field_turned_a_quarter_turn() {
+    // The published form's reference direction b = (√(h_x² + h_y²), 0, h_z) is the field's
+    // horizontal and vertical parts in the earth frame: it pulls the heading to the field's from
+    // any start, here a field turned 90° (the horizontal field along the estimate's y axis).
+    let turn = 90_f64.to_radians();
+    let samples = still_body_with_a_turned_field(60_f64.to_radians(), turn, 60.0);
+    let mut f = Mahony::new(MahonyParams {
+        reference_form: true,
+        ignore_repeated_mag: false,
+        // No gyro bias to learn: without the integral the heading settles within 60 s
+        // (time constant 1/(k_p·cos²(dip)) = 4 s).
+        ki_per_s2: 0.0,
+        ..MahonyParams::default()
+    })
+    .expect("valid parameters");
+    let est = run_filter(&mut f, &samples);
+    let yaw_deg = ypr_from_quat(est.last().expect("samples"))
+        .yaw_rad
+        .to_degrees();
+    println!("published form: heading {yaw_deg:.3}° (field's 90°)");
+    assert!((yaw_deg - 90.0).abs() < 0.5, "heading {yaw_deg}°");
+}

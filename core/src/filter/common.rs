@@ -256,6 +256,31 @@ pub(crate) const UP_NED: Vector3<f64> = Vector3::new(0.0, 0.0, -1.0);
 mod tests {
     use super::*;
 
+    #[test]
+    fn low_pass_steps_by_dt_over_tau_plus_dt() {
+        // α = dt/(τ + dt): from 0 towards 1 with τ = 0.49 s and dt = 0.01 s, a fiftieth of the
+        // way; with τ = 0 the new value at once; with an unusable dt the new value, flagged.
+        let mut bad = false;
+        let step = low_pass(
+            Some(Vector3::zeros()),
+            Vector3::repeat(1.0),
+            0.49,
+            0.01,
+            &mut bad,
+        );
+        assert!((step - Vector3::repeat(0.02)).amax() < 1e-15, "{step:?}");
+        assert!(!bad);
+        let v = Vector3::new(1.0, -2.0, 3.0);
+        assert_eq!(low_pass(Some(Vector3::zeros()), v, 0.0, 0.01, &mut bad), v);
+        assert_eq!(low_pass(None, v, 0.49, 0.01, &mut bad), v);
+        assert!(!bad);
+        assert_eq!(
+            low_pass(Some(Vector3::zeros()), v, 0.49, f64::NAN, &mut bad),
+            v
+        );
+        assert!(bad);
+    }
+
     /// The least a filter needs for [`begin_update`].
     #[derive(Default)]
     struct Book {
