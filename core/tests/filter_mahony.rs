@@ -414,3 +414,29 @@ fn the_published_form_follows_a_field_turned_a_quarter_turn() {
     println!("published form: heading {yaw_deg:.3}° (field's 90°)");
     assert!((yaw_deg - 90.0).abs() < 0.5, "heading {yaw_deg}°");
 }
+
+#[test]
+fn the_published_form_cancels_a_gyro_bias_with_its_integral() {
+    // ω = ω_gyro + k_p·e + ∫k_i·e: the integral converges to −bias and the tilt error to zero
+    // (the slow root of s² + k_p·s + k_i, 19 s at the defaults; 120 s is six of them). A still,
+    // level body whose gyro reads a bias about x and y (z is not observable without the
+    // magnetometer).
+    let bias = Vector3::new(0.01, -0.02, 0.0);
+    let samples: Vec<ImuSample> = (0..12_000)
+        .map(|k| ImuSample {
+            time_secs: f64::from(k) * 0.01,
+            gyro_rad_per_s: Some(bias),
+            accel_m_per_s2: Some(Vector3::new(0.0, 0.0, -9.806_65)),
+            mag_ut: None,
+        })
+        .collect();
+    let mut f = Mahony::new(MahonyParams {
+        reference_form: true,
+        ..MahonyParams::default()
+    })
+    .expect("valid parameters");
+    let est = run_filter(&mut f, &samples);
+    let error = tilt_error_deg(est.last().expect("samples"), &UnitQuaternion::identity());
+    println!("published form: tilt error {error:.4}° after 120 s");
+    assert!(error < 0.1, "tilt error {error}°");
+}
