@@ -365,6 +365,21 @@ fn still_body_with_a_turned_field(dip_rad: f64, turn_rad: f64, secs: f64) -> Vec
         .collect()
 }
 
+/// The heading (degrees) after 60 s of [`still_body_with_a_turned_field`].
+fn final_heading_deg(params: MahonyParams, dip_rad: f64, turn_rad: f64) -> f64 {
+    let samples = still_body_with_a_turned_field(dip_rad, turn_rad, 60.0);
+    let mut f = Mahony::new(MahonyParams {
+        // A synthetic field is exactly constant; real readings repeat only when stale.
+        ignore_repeated_mag: false,
+        ..params
+    })
+    .expect("valid parameters");
+    let est = run_filter(&mut f, &samples);
+    ypr_from_quat(est.last().expect("samples"))
+        .yaw_rad
+        .to_degrees()
+}
+
 #[test]
 fn heading_follows_the_field_down_to_a_tenth_of_it_horizontal() {
     // The heading correction is skipped only where the horizontal field is under a tenth of
@@ -372,17 +387,7 @@ fn heading_follows_the_field_down_to_a_tenth_of_it_horizontal() {
     // Arctic) it still pulls the heading to the field's; at 86° (7 %) it leaves it alone.
     let turn = 30_f64.to_radians();
     for (dip_deg, expected_yaw_deg) in [(80.0, 30.0), (86.0, 0.0)] {
-        let samples = still_body_with_a_turned_field(f64::to_radians(dip_deg), turn, 60.0);
-        let mut f = Mahony::new(MahonyParams {
-            // A synthetic field is exactly constant; real readings repeat only when stale.
-            ignore_repeated_mag: false,
-            ..MahonyParams::default()
-        })
-        .expect("valid parameters");
-        let est = run_filter(&mut f, &samples);
-        let yaw_deg = ypr_from_quat(est.last().expect("samples"))
-            .yaw_rad
-            .to_degrees();
+        let yaw_deg = final_heading_deg(MahonyParams::default(), f64::to_radians(dip_deg), turn);
         println!("dip {dip_deg}°: heading {yaw_deg:.3}° (field's {expected_yaw_deg}°)");
         assert!(
             (yaw_deg - expected_yaw_deg).abs() < 0.5,
@@ -396,21 +401,14 @@ fn the_published_form_follows_a_field_turned_a_quarter_turn() {
     // The published form's reference direction b = (√(h_x² + h_y²), 0, h_z) is the field's
     // horizontal and vertical parts in the earth frame: it pulls the heading to the field's from
     // any start, here a field turned 90° (the horizontal field along the estimate's y axis).
-    let turn = 90_f64.to_radians();
-    let samples = still_body_with_a_turned_field(60_f64.to_radians(), turn, 60.0);
-    let mut f = Mahony::new(MahonyParams {
+    let params = MahonyParams {
         reference_form: true,
-        ignore_repeated_mag: false,
         // No gyro bias to learn: without the integral the heading settles within 60 s
         // (time constant 1/(k_p·cos²(dip)) = 4 s).
         ki_per_s2: 0.0,
         ..MahonyParams::default()
-    })
-    .expect("valid parameters");
-    let est = run_filter(&mut f, &samples);
-    let yaw_deg = ypr_from_quat(est.last().expect("samples"))
-        .yaw_rad
-        .to_degrees();
+    };
+    let yaw_deg = final_heading_deg(params, 60_f64.to_radians(), 90_f64.to_radians());
     println!("published form: heading {yaw_deg:.3}° (field's 90°)");
     assert!((yaw_deg - 90.0).abs() < 0.5, "heading {yaw_deg}°");
 }
