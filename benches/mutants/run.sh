@@ -55,7 +55,7 @@ case "$AREA" in
         ;;
     filter)
         args+=(--file 'core/src/filter/**')
-        add_tests filter_earth_low_pass filter_family filter_imulab filter_imulab_convergence \
+        add_tests filter_earth_low_pass filter_family filter_gyro_error filter_imulab filter_imulab_convergence \
             filter_imulab_heading_scale filter_imulab_heading_test filter_imulab_scale \
             filter_mahony filter_offline_compact filter_real_data filter_sim_sweep fuzz_regressions
         ;;
@@ -72,11 +72,22 @@ case "$AREA" in
     *) echo "mutants: unknown area $AREA" >&2; exit 2 ;;
 esac
 
+# Calibration and filter: the test selection also goes to the build (`--cargo-arg` reaches both
+# `cargo test --no-run` and `cargo test`), so each mutant links the area's dozen test binaries,
+# not all of the crate's ~45.
+case "$AREA" in
+    calibration | filter)
+        for t in "${tests[@]}"; do args+=("--cargo-arg=$t"); done
+        tests=()
+        ;;
+esac
+
 status=0
 cargo mutants "${args[@]}" "$@" -- "${tests[@]}" || status=$?
 # cargo-mutants exits 2 when mutants were missed, 3 on timeouts: the counts below say which.
 dir="$OUT/mutants.out"
-count() { [[ -f "$dir/$1.txt" ]] && grep -c . "$dir/$1.txt" || echo 0; }
+# `grep -c` prints 0 and fails on an empty file: one number either way.
+count() { local n=0; [[ -f "$dir/$1.txt" ]] && n=$(grep -c . "$dir/$1.txt" || true); echo "${n:-0}"; }
 caught=$(count caught); missed=$(count missed); timeout=$(count timeout); unviable=$(count unviable)
 viable=$((caught + missed + timeout))
 echo "mutants $AREA: caught $caught, missed $missed, timeout $timeout, unviable $unviable"
