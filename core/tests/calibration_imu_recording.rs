@@ -6,7 +6,7 @@
 
 use imulab_core::calibration::imu::ImuCalibMethod;
 use imulab_core::calibration::imu::recording::{
-    RecordingCalibError, RecordingCalibOptions, calibrate_gyro_from_recordings,
+    GyroAxisFit, RecordingCalibError, RecordingCalibOptions, calibrate_gyro_from_recordings,
 };
 use imulab_core::formats::ImuSample;
 use imulab_core::sim::grades::grade;
@@ -23,18 +23,29 @@ fn recording(seed: u64) -> (Vec<ImuSample>, SimConfig) {
 
 /// [`recording`] and the gyro bias's mean over it (the bias walks).
 fn recording_with_bias(seed: u64) -> (Vec<ImuSample>, SimConfig, Vector3<f64>) {
+    simulated(&part(seed))
+}
+
+/// The MPU-6050 grade's gyro errors drawn with `seed`, an accelerometer without scale or axis
+/// errors, a hard-iron offset, three minutes moved with the same `seed`.
+fn part(seed: u64) -> SimConfig {
     let base = SimConfig {
         seed,
         duration_secs: 180.0,
         hard_iron_ut: Vector3::new(12.0, -7.0, 20.0),
         ..SimConfig::default()
     };
-    let config = SimConfig {
+    SimConfig {
         accel_scale_error: Vector3::zeros(),
         accel_cross_axis: Matrix3::zeros(),
         accel_bias_m_per_s2: Vector3::zeros(),
         ..grade("mpu6050").expect("a known grade").apply(base)
-    };
+    }
+}
+
+/// A recording of `config` and the gyro bias's mean over it.
+fn simulated(config: &SimConfig) -> (Vec<ImuSample>, SimConfig, Vector3<f64>) {
+    let config = config.clone();
     let out = simulate(&config).expect("valid config");
     let series = &out.truth.gyro_bias_series_rad_per_s;
     let bias = series.iter().sum::<Vector3<f64>>() / series.len().max(1) as f64;
@@ -78,11 +89,36 @@ fn errors(
     }
 }
 
+/// The nine-entry fit (scales and cross-axis terms).
+const FULL: RecordingCalibOptions = RecordingCalibOptions {
+    cross_axis: true,
+    window_secs: 2.0,
+    endpoint_secs: 0.05,
+    accel_norm_tolerance: 0.05,
+    mag_norm_tolerance: 0.05,
+    min_windows: 30,
+    min_turn_rad: 4.0 * std::f64::consts::PI,
+    robust_scale: 16.0,
+    max_iterations: 30,
+    max_scale_sigma: 0.01,
+};
+
+#[test]
+fn the_full_constant_is_the_default_with_cross_axis() {
+    assert_eq!(
+        FULL,
+        RecordingCalibOptions {
+            cross_axis: true,
+            ..RecordingCalibOptions::default()
+        }
+    );
+}
+
 #[test]
 fn three_minutes_of_motion_recover_a_consumer_gyros_scale_and_bias() {
     for seed in [1, 2, 3] {
         let (samples, config, bias) = recording_with_bias(seed);
-        let cal = calibrate_gyro_from_recordings(&[&samples], &RecordingCalibOptions::default())
+        let cal = calibrate_gyro_from_recordings(&[&samples], &FULL)
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         assert!(matches!(cal.method, ImuCalibMethod::Recording { .. }));
         let e = errors(&cal, &config, &bias);
@@ -137,7 +173,7 @@ fn turning_without_z(secs: f64) -> Vec<ImuSample> {
 #[test]
 fn a_recording_that_never_turns_about_z_is_refused_naming_z() {
     let samples = turning_without_z(120.0);
-    let result = calibrate_gyro_from_recordings(&[&samples], &RecordingCalibOptions::default());
+    let result = calibrate_gyro_from_recordings(&[&samples], &FULL);
     match result {
         Err(RecordingCalibError::Unobserved {
             axis, turned_deg, ..
@@ -224,7 +260,7 @@ fn odd_input_gives_errors_not_panics() {
 /// the σ the fit reports.
 #[test]
 fn the_reported_sigma_matches_a_monte_carlo_over_seeds() {
-    let options = RecordingCalibOptions::default();
+    let options = FULL;
     let (mut err2, mut sig2, mut berr2, mut bsig2, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
     for seed in 200..230 {
         let (samples, config, bias) = recording_with_bias(seed);
@@ -258,4 +294,155 @@ fn the_reported_sigma_matches_a_monte_carlo_over_seeds() {
             "{what}: Monte-Carlo RMS / reported σ = {ratio:.2}"
         );
     }
+}
+
+/// The scales mode (the default): a part without cross-axis errors, so that the diagonal model
+/// is the whole truth; thirty PRNG seeds (300–329), the RMS of the scale and bias errors
+/// against the RMS of the σ the fit reports.
+#[test]
+fn the_scales_modes_sigma_matches_a_monte_carlo_over_seeds() {
+    let options = RecordingCalibOptions::default();
+    let (mut err2, mut sig2, mut berr2, mut bsig2, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for seed in 300..330 {
+        let config = SimConfig {
+            gyro_cross_axis: Matrix3::zeros(),
+            ..part(seed)
+        };
+        let (samples, config, bias) = simulated(&config);
+        let cal = calibrate_gyro_from_recordings(&[&samples], &options)
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let ImuCalibMethod::Recording {
+            cross_axis, axes, ..
+        } = cal.method
+        else {
+            panic!("seed {seed}: not the recording method");
+        };
+        assert!(
+            !cross_axis && axes.iter().all(|a| a.fitted()),
+            "seed {seed}: {axes:?}"
+        );
+        assert!(cal.gyro_misalignment_sigma_rad.iter().all(|s| s.is_nan()));
+        let off_diagonal = (0..3)
+            .flat_map(|i| (0..3).filter(move |&j| j != i).map(move |j| (i, j)))
+            .all(|(i, j)| cal.gyro_matrix[(i, j)] == 0.0);
+        assert!(off_diagonal, "seed {seed}: {}", cal.gyro_matrix);
+        let e = errors(&cal, &config, &bias);
+        err2 += e.scale.norm_squared();
+        sig2 += cal.gyro_scale_sigma.norm_squared();
+        berr2 += (cal.gyro_bias_rad_per_s - bias).norm_squared();
+        bsig2 += cal.gyro_bias_sigma_rad_per_s.norm_squared();
+        n += 3.0;
+    }
+    let (scale_rms, scale_sigma) = ((err2 / n).sqrt(), (sig2 / n).sqrt());
+    let (bias_rms, bias_sigma) = ((berr2 / n).sqrt(), (bsig2 / n).sqrt());
+    println!(
+        "Monte-Carlo, scales mode, 30 seeds: scale error RMS {:.4} %, σ {:.4} % (ratio {:.2}); \
+         bias error RMS {:.4} °/s, σ {:.4} °/s (ratio {:.2})",
+        scale_rms * 100.0,
+        scale_sigma * 100.0,
+        scale_rms / scale_sigma,
+        bias_rms.to_degrees(),
+        bias_sigma.to_degrees(),
+        bias_rms / bias_sigma
+    );
+    for (what, ratio) in [
+        ("scale", scale_rms / scale_sigma),
+        ("bias", bias_rms / bias_sigma),
+    ] {
+        assert!(
+            (0.7..=1.3).contains(&ratio),
+            "{what}: Monte-Carlo RMS / reported σ = {ratio:.2}"
+        );
+    }
+}
+
+#[test]
+fn the_scales_mode_holds_an_unturned_axis_at_one_and_says_why() {
+    let samples = turning_without_z(120.0);
+    let cal = calibrate_gyro_from_recordings(&[&samples], &RecordingCalibOptions::default())
+        .expect("x and y are observed");
+    let ImuCalibMethod::Recording { axes, .. } = cal.method else {
+        panic!("not the recording method");
+    };
+    assert!(axes[0].fitted() && axes[1].fitted(), "{axes:?}");
+    assert!(
+        matches!(axes[2], GyroAxisFit::NotTurned { turned_deg, .. } if turned_deg < 1.0),
+        "{:?}",
+        axes[2]
+    );
+    assert!(axes[2].to_string().starts_with("held at 1: turned only 0°"));
+    assert_eq!(cal.gyro_matrix[(2, 2)], 1.0);
+    assert!(cal.gyro_scale_sigma.z.is_nan());
+    // Noise-free readings of a perfect gyro.
+    for axis in 0..2 {
+        assert!(
+            (cal.gyro_matrix[(axis, axis)] - 1.0).abs() < 1e-3,
+            "{}",
+            cal.gyro_matrix
+        );
+    }
+}
+
+/// Three recordings of one part (its errors drawn with seed 7, moved with seeds 7, 8, 9) agree
+/// within their σ; a fourth of a part whose z scale differs by 3 % does not, and the pooled z
+/// scale is held at 1 with the recordings' χ²/dof in the reason.
+#[test]
+fn recordings_that_disagree_beyond_their_sigma_hold_the_axis() {
+    let same = part(7);
+    let runs: Vec<Vec<ImuSample>> = [7, 8, 9]
+        .map(|seed| {
+            simulated(&SimConfig {
+                seed,
+                ..same.clone()
+            })
+            .0
+        })
+        .into();
+    let slices: Vec<&[ImuSample]> = runs.iter().map(Vec::as_slice).collect();
+    let options = RecordingCalibOptions::default();
+    let cal = calibrate_gyro_from_recordings(&slices, &options).expect("three recordings");
+    let ImuCalibMethod::Recording {
+        axes,
+        recordings_chi2_per_dof,
+        ..
+    } = cal.method
+    else {
+        panic!("not the recording method");
+    };
+    println!("one part, three recordings: χ²/dof {recordings_chi2_per_dof:?}, {axes:?}");
+    assert!(axes.iter().all(|a| a.fitted()), "{axes:?}");
+    // Two degrees of freedom: χ²/dof above 4.6 has a 1 % chance per axis; the cross-axis terms
+    // the mode leaves out bias every recording alike.
+    assert!(
+        recordings_chi2_per_dof.iter().all(|c| *c < 4.6),
+        "{recordings_chi2_per_dof:?}"
+    );
+    let mut changed = SimConfig {
+        seed: 10,
+        ..same.clone()
+    };
+    changed.gyro_scale_error.z += 0.03;
+    let other = simulated(&changed).0;
+    let mut slices = slices;
+    slices.push(&other);
+    let cal = calibrate_gyro_from_recordings(&slices, &options).expect("four recordings");
+    let ImuCalibMethod::Recording {
+        axes,
+        recordings_chi2_per_dof,
+        ..
+    } = cal.method
+    else {
+        panic!("not the recording method");
+    };
+    println!("a changed part added: χ²/dof {recordings_chi2_per_dof:?}, {axes:?}");
+    assert!(
+        recordings_chi2_per_dof[2] > 20.0,
+        "{recordings_chi2_per_dof:?}"
+    );
+    match axes[2] {
+        GyroAxisFit::Uncertain { chi2_per_dof, .. } => assert!(chi2_per_dof > 20.0),
+        other => panic!("z should be held, got {other:?}"),
+    }
+    assert!(axes[2].to_string().contains("the recordings disagree"));
+    assert_eq!(cal.gyro_matrix[(2, 2)], 1.0);
 }

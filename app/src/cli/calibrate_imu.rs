@@ -50,6 +50,10 @@ pub struct CalibrateImuArgs {
     /// else recording; the summary says which.
     #[arg(long, value_name = "METHOD")]
     pub method: Option<String>,
+    /// Recording method: fit the gyro's cross-axis terms too. By default only each axis's
+    /// scale (and the bias) is fitted, an axis not turned enough or too uncertain held at 1.
+    #[arg(long)]
+    pub cross_axis: bool,
 }
 
 /// The method `--method` names, `None` for the default choice.
@@ -69,11 +73,14 @@ fn calibrate(
     slices: &[&[ImuSample]],
     method: Option<&str>,
     options: &ImuCalibOptions,
+    cross_axis: bool,
 ) -> Result<(ImuCalibration, String), String> {
-    let recording = || {
-        calibrate_gyro_from_recordings(slices, &RecordingCalibOptions::default())
-            .map_err(|e| e.to_string())
+    let recording_options = RecordingCalibOptions {
+        cross_axis,
+        ..RecordingCalibOptions::default()
     };
+    let recording =
+        || calibrate_gyro_from_recordings(slices, &recording_options).map_err(|e| e.to_string());
     match method {
         Some("guided") => calibrate_imu_recordings(slices, options)
             .map(|c| (c, "method: guided (asked for)".to_owned()))
@@ -130,27 +137,46 @@ fn still_fraction(slices: &[&[ImuSample]], options: &ImuCalibOptions) -> f64 {
 /// cross-axis terms with their standard deviations, the windows and the angle turned.
 fn recording_summary(cal: &ImuCalibration, recordings: usize) -> String {
     let mut s = String::new();
-    let (windows, used) = match cal.method {
-        ImuCalibMethod::Recording {
-            windows,
-            windows_used,
-        } => (windows, windows_used),
-        ImuCalibMethod::Guided => (0, 0),
+    let ImuCalibMethod::Recording {
+        windows,
+        windows_used,
+        cross_axis,
+        axes,
+        recordings_chi2_per_dof,
+    } = cal.method
+    else {
+        return summary(cal, recordings, &ImuCalibOptions::default());
     };
     let _ = writeln!(
         s,
-        "gyroscope calibration from {recordings} recording(s): {used} of {windows} windows kept"
+        "gyroscope calibration from {recordings} recording(s): {windows_used} of {windows} \
+         windows kept"
     );
     let _ = writeln!(
         s,
         "model: gyro w_cal = T_g*K_g*(w_raw - b_g), from the gravity and magnetic-field directions"
     );
     gyro_axis_lines(&mut s, cal);
-    let _ = writeln!(
-        s,
-        "  cross-axis (off-diagonal / column's scale, °):{}",
-        gyro_angle_text(cal)
-    );
+    for ((axis, fit), chi2) in AXES.iter().zip(axes).zip(recordings_chi2_per_dof) {
+        let agreement = if chi2.is_finite() {
+            format!("; recordings' own estimates χ²/dof {chi2:.1}")
+        } else {
+            String::new()
+        };
+        let _ = writeln!(s, "  {axis} scale: {fit}{agreement}");
+    }
+    if cross_axis {
+        let _ = writeln!(
+            s,
+            "  cross-axis (off-diagonal / column's scale, °):{}",
+            gyro_angle_text(cal)
+        );
+    } else {
+        let _ = writeln!(
+            s,
+            "  cross-axis: not fitted (identity; --cross-axis fits them)"
+        );
+    }
     let _ = writeln!(
         s,
         "accelerometer: not estimated (identity) by the recording method"
@@ -333,8 +359,8 @@ pub fn run(args: &CalibrateImuArgs) -> Result<(), String> {
         .map(|(_, r)| r.samples.as_slice())
         .collect();
     let names: Vec<String> = args.files.iter().map(|p| p.display().to_string()).collect();
-    let (cal, which) =
-        calibrate(&slices, method, &options).map_err(|e| format!("{}: {e}", names.join(", ")))?;
+    let (cal, which) = calibrate(&slices, method, &options, args.cross_axis)
+        .map_err(|e| format!("{}: {e}", names.join(", ")))?;
     eprintln!("imulab: {which}");
     if let Some(format) = format {
         let text = export::export(&cal, format);

@@ -78,6 +78,14 @@ struct Document<'a> {
     windows: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     windows_used: Option<usize>,
+    /// The recording method: whether the cross-axis terms were fitted, each axis's scale
+    /// fitted or held at 1 with the reason, and the χ²/dof of the recordings' own estimates.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gyro_cross_axis_fitted: Option<bool>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gyro_axes: Option<[String; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    gyro_scale_recordings_chi2_per_dof: Option<[f64; 3]>,
     gyro_model: &'a str,
     accel_model: &'a str,
     gyro_bias_rad_per_s: [f64; 3],
@@ -145,12 +153,27 @@ pub fn json(cal: &ImuCalibration) -> String {
         .map(|iv| iv.recording + 1)
         .max()
         .unwrap_or(0);
-    let (windows, windows_used) = match cal.method {
+    let (windows, windows_used, recording) = match cal.method {
         ImuCalibMethod::Recording {
             windows,
             windows_used,
-        } => (Some(windows), Some(windows_used)),
-        ImuCalibMethod::Guided => (None, None),
+            cross_axis,
+            axes,
+            recordings_chi2_per_dof,
+        } => (
+            Some(windows),
+            Some(windows_used),
+            Some((
+                cross_axis,
+                axes.map(|a| a.to_string()),
+                recordings_chi2_per_dof,
+            )),
+        ),
+        ImuCalibMethod::Guided => (None, None, None),
+    };
+    let (gyro_cross_axis_fitted, gyro_axes, gyro_scale_recordings_chi2_per_dof) = match recording {
+        Some((c, a, x)) => (Some(c), Some(a), Some(x)),
+        None => (None, None, None),
     };
     let doc = Document {
         model: model_text(cal.method),
@@ -158,6 +181,9 @@ pub fn json(cal: &ImuCalibration) -> String {
         accel_estimated: (!cal.method.accel_estimated()).then_some(false),
         windows,
         windows_used,
+        gyro_cross_axis_fitted,
+        gyro_axes,
+        gyro_scale_recordings_chi2_per_dof,
         gyro_model: GYRO_MODEL,
         accel_model: ACCEL_MODEL,
         gyro_bias_rad_per_s: arr(&cal.gyro_bias_rad_per_s),

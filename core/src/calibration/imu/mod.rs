@@ -135,7 +135,7 @@ pub struct StillInterval {
 }
 
 /// Which method made an [`ImuCalibration`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ImuCalibMethod {
     /// The guided multi-position session ([`calibrate_imu`]): gyroscope and accelerometer.
     Guided,
@@ -146,6 +146,14 @@ pub enum ImuCalibMethod {
         windows: usize,
         /// Of those, the windows the robust fit kept (weight above one half).
         windows_used: usize,
+        /// Whether the cross-axis terms were fitted (else `gyro_matrix` is diagonal).
+        cross_axis: bool,
+        /// Per gyro axis: its scale fitted, or held at 1 and why.
+        axes: [recording::GyroAxisFit; 3],
+        /// Per gyro axis, with several recordings: χ²/dof of the recordings' own scale
+        /// estimates about their weighted mean (≈ 1 when they agree within their σ; NaN with
+        /// fewer than two recordings that observe the axis).
+        recordings_chi2_per_dof: [f64; 3],
     },
 }
 

@@ -49,6 +49,14 @@ pub struct RecordingCalibOptions {
     pub robust_scale: f64,
     /// Gauss–Newton iterations at most.
     pub max_iterations: usize,
+    /// Fit the gyro's six cross-axis terms too (all nine entries of `M`). Off: only the
+    /// per-axis scales, the terms a hand-held recording observes most surely, and an
+    /// under-turned axis is held at 1 rather than refused.
+    pub cross_axis: bool,
+    /// Without [`Self::cross_axis`]: an axis's scale whose σ is above this (dimensionless) is
+    /// held at 1. A consumer gyro's scale error is up to ±3 % (the MPU-6050's datasheet), so an
+    /// estimate less certain than a third of that is held rather than applied.
+    pub max_scale_sigma: f64,
 }
 
 impl Default for RecordingCalibOptions {
@@ -62,6 +70,8 @@ impl Default for RecordingCalibOptions {
             min_turn_rad: 4.0 * std::f64::consts::PI,
             robust_scale: 16.0,
             max_iterations: 30,
+            cross_axis: false,
+            max_scale_sigma: 0.01,
         }
     }
 }
@@ -117,6 +127,7 @@ pub enum RecordingCalibError {
 
 /// One window: its recording, steps `start..end` (sample `k` to `k + 1`), and the directions at
 /// its ends.
+#[derive(Clone)]
 struct Window {
     recording: usize,
     start: usize,
@@ -136,11 +147,103 @@ struct Pass {
     turned: Vec<Vector3<f64>>,
 }
 
+/// How one gyro axis's scale came out of [`calibrate_gyro_from_recordings`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GyroAxisFit {
+    /// Fitted.
+    Fitted,
+    /// Held at 1: the board did not turn enough about the axis in the usable windows.
+    NotTurned {
+        /// Angle turned about it, degrees.
+        turned_deg: f64,
+        /// Angle needed, degrees.
+        needed_deg: f64,
+    },
+    /// Held at 1: the fitted scale's σ (with several recordings, times the square root of
+    /// their χ²/dof where that is above 1) is above
+    /// [`RecordingCalibOptions::max_scale_sigma`].
+    Uncertain {
+        /// The scale's σ when fitted (dimensionless).
+        sigma: f64,
+        /// The most accepted.
+        max_sigma: f64,
+        /// χ²/dof of the recordings' own estimates (NaN with fewer than two).
+        chi2_per_dof: f64,
+    },
+}
+
+impl GyroAxisFit {
+    /// Whether the axis's scale was fitted.
+    #[must_use]
+    pub fn fitted(self) -> bool {
+        matches!(self, Self::Fitted)
+    }
+}
+
+impl std::fmt::Display for GyroAxisFit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::Fitted => write!(f, "fitted"),
+            Self::NotTurned {
+                turned_deg,
+                needed_deg,
+            } => write!(
+                f,
+                "held at 1: turned only {turned_deg:.0}° about it in the usable windows (at least \
+                 {needed_deg:.0}° needed)"
+            ),
+            Self::Uncertain {
+                sigma,
+                max_sigma,
+                chi2_per_dof,
+            } => {
+                write!(
+                    f,
+                    "held at 1: its σ {:.2} % is above {:.2} %",
+                    sigma * 100.0,
+                    max_sigma * 100.0
+                )?;
+                if chi2_per_dof > 1.0 {
+                    write!(
+                        f,
+                        " (the recordings disagree: χ²/dof {chi2_per_dof:.1} of their own estimates)"
+                    )?;
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
 const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// A converged fit over some windows.
+struct Fit {
+    p: DVector<f64>,
+    covariance: DMatrix<f64>,
+    weights: Vec<f64>,
+    pass: Pass,
+    /// Angle turned about each axis in the windows the robust fit kept, rad.
+    turned: Vector3<f64>,
+}
+
+impl Fit {
+    fn sigma(&self, i: usize) -> f64 {
+        self.covariance[(i, i)].max(0.0).sqrt()
+    }
+}
 
 /// The gyro calibration of one or several 9D recordings of the same IMU (see the module docs).
 /// Returned as an [`ImuCalibration`] with [`ImuCalibMethod::Recording`]: the accelerometer part
 /// is the identity with NaN standard deviations (not estimated), the still intervals empty.
+///
+/// Without [`RecordingCalibOptions::cross_axis`] only what the recordings observe is fitted:
+/// each axis's scale (the diagonal of `gyro_matrix`) where the board turned enough about it and
+/// the estimate's σ is within [`RecordingCalibOptions::max_scale_sigma`], each recording's
+/// bias; the rest is held at the identity, with the reason in
+/// [`ImuCalibMethod::Recording`]'s `axes`. With several recordings each is also fitted alone:
+/// where their estimates disagree beyond their σ (χ²/dof above 1), the pooled σ is widened by
+/// the square root of the χ²/dof before that check.
 pub fn calibrate_gyro_from_recordings(
     recordings: &[&[ImuSample]],
     options: &RecordingCalibOptions,
@@ -176,84 +279,44 @@ pub fn calibrate_gyro_from_recordings(
         });
     }
     let n_rec = recordings.len();
-    let n = 9 + 3 * n_rec;
-    // Parameters: M row-major, then each recording's bias.
-    let mut p = DVector::zeros(n);
-    for i in 0..3 {
-        p[4 * i] = 1.0;
-    }
-    let mut weights = vec![1.0; windows.len()];
-    let mut hessian = DMatrix::zeros(n, n);
-    let mut chi2_factor = 1.0;
-    let mut pass = evaluate(recordings, &windows, &p);
-    for iteration in 0..options.max_iterations {
-        let scales = robust_scales(&pass.residuals);
-        for (w, (rg, rm)) in weights.iter_mut().zip(&pass.residuals) {
-            let c = rg.norm_squared() / scales.0 + rm.norm_squared() / scales.1;
-            *w = 1.0 / (1.0 + c / options.robust_scale);
+    let (mut fit, mut axes) = fit_observed(recordings, &windows, [None; 3], options)?;
+    let mut chi2 = [f64::NAN; 3];
+    if !options.cross_axis {
+        if n_rec > 1 {
+            chi2 = recordings_chi2(recordings, &windows, needed, options);
         }
-        let (h, g, wc) = normal_equations(&pass, &weights, scales, n_rec);
-        hessian = h;
-        let dof = (4 * windows.len()).saturating_sub(n).max(1) as f64;
-        chi2_factor = wc / dof;
-        let mut damped = hessian.clone();
-        for i in 0..n {
-            damped[(i, i)] += 1e-9 * hessian[(i, i)].abs().max(1e-12);
-        }
-        let Some(step) = damped.lu().solve(&(-&g)) else {
-            return Err(RecordingCalibError::NotConverged);
-        };
-        if !step.iter().all(|v| v.is_finite()) {
-            return Err(RecordingCalibError::NotConverged);
-        }
-        // The Cauchy cost at fixed scales must fall: else the step is halved (the turn is far
-        // from linear in the parameters when the start is far from the answer).
-        let cost_now = robust_cost(&pass, scales, options.robust_scale);
-        let mut step = step;
-        let mut accepted = None;
-        for _ in 0..12 {
-            let candidate = &p + &step;
-            let trial = evaluate(recordings, &windows, &candidate);
-            if robust_cost(&trial, scales, options.robust_scale) <= cost_now {
-                accepted = Some((candidate, trial));
-                break;
+        let mut held = axes.map(|a| (!a.fitted()).then_some(a));
+        let mut changed = false;
+        for axis in 0..3 {
+            if held[axis].is_some() {
+                continue;
             }
-            step *= 0.5;
+            let sigma = fit.sigma(4 * axis) * chi2[axis].max(1.0).sqrt();
+            if !(sigma <= options.max_scale_sigma) {
+                held[axis] = Some(GyroAxisFit::Uncertain {
+                    sigma,
+                    max_sigma: options.max_scale_sigma,
+                    chi2_per_dof: chi2[axis],
+                });
+                changed = true;
+            }
         }
-        let Some((candidate, trial)) = accepted else {
-            break;
-        };
-        p = candidate;
-        pass = trial;
-        if iteration >= 2 && step.norm() < 1e-8 {
-            break;
-        }
-    }
-    if !p.iter().all(|v| v.is_finite()) {
-        return Err(RecordingCalibError::NotConverged);
-    }
-    // The angle turned about each axis in the windows that count.
-    let turned = pass
-        .turned
-        .iter()
-        .zip(&weights)
-        .filter(|&(_, &w)| w > 0.5)
-        .fold(Vector3::zeros(), |acc, (t, _)| acc + t);
-    for (axis, name) in AXES.into_iter().enumerate() {
-        if turned[axis].is_nan() || turned[axis] < options.min_turn_rad {
-            return Err(RecordingCalibError::Unobserved {
-                axis: name,
-                turned_deg: turned[axis].to_degrees(),
-                needed_deg: options.min_turn_rad.to_degrees(),
-            });
+        if changed {
+            (fit, axes) = fit_observed(recordings, &windows, held, options)?;
         }
     }
-    let covariance = hessian
-        .clone()
-        .try_inverse()
-        .map(|c| c * chi2_factor.max(f64::MIN_POSITIVE))
-        .ok_or(RecordingCalibError::NotConverged)?;
-    let sigma = |i: usize| covariance[(i, i)].max(0.0).sqrt();
+    if !axes.iter().any(|a| a.fitted()) {
+        let least = (0..3)
+            .min_by(|&i, &j| fit.turned[i].total_cmp(&fit.turned[j]))
+            .unwrap_or(0);
+        return Err(RecordingCalibError::Unobserved {
+            axis: AXES[least],
+            turned_deg: fit.turned[least].to_degrees(),
+            needed_deg: options.min_turn_rad.to_degrees(),
+        });
+    }
+    let p = &fit.p;
+    let covariance = &fit.covariance;
     let gyro_matrix = Matrix3::from_fn(|i, j| p[3 * i + j]);
     // The reported bias: the recordings' biases weighted by their windows, with the variance
     // of that combination.
@@ -274,13 +337,27 @@ pub fn calibrate_gyro_from_recordings(
         bias_sigma[axis] = var.max(0.0).sqrt();
     }
     // γ angles as the guided fit orders them: entries (0,1), (0,2), (1,0), (1,2), (2,0), (2,1),
-    // each divided by its column's scale.
+    // each divided by its column's scale; NaN where not fitted.
     let off = [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)];
-    let misalignment = off.map(|(i, j)| sigma(3 * i + j) / gyro_matrix[(j, j)].abs());
+    let misalignment = off.map(|(i, j)| {
+        if options.cross_axis {
+            fit.sigma(3 * i + j) / gyro_matrix[(j, j)].abs()
+        } else {
+            f64::NAN
+        }
+    });
+    let scale_sigma = Vector3::from_fn(|i, _| {
+        if axes[i].fitted() {
+            fit.sigma(4 * i) * chi2[i].max(1.0).sqrt()
+        } else {
+            f64::NAN
+        }
+    });
+    let weights = &fit.weights;
     let kept: Vec<usize> = (0..windows.len()).filter(|&k| weights[k] > 0.5).collect();
     let rms = (kept
         .iter()
-        .map(|&k| pass.residuals[k].0.norm_squared())
+        .map(|&k| fit.pass.residuals[k].0.norm_squared())
         .sum::<f64>()
         / kept.len().max(1) as f64)
         .sqrt();
@@ -288,11 +365,14 @@ pub fn calibrate_gyro_from_recordings(
         method: ImuCalibMethod::Recording {
             windows: windows.len(),
             windows_used: kept.len(),
+            cross_axis: options.cross_axis,
+            axes,
+            recordings_chi2_per_dof: chi2,
         },
         gyro_bias_rad_per_s: bias,
         gyro_bias_sigma_rad_per_s: bias_sigma,
         gyro_matrix,
-        gyro_scale_sigma: Vector3::new(sigma(0), sigma(4), sigma(8)),
+        gyro_scale_sigma: scale_sigma,
         gyro_misalignment_sigma_rad: misalignment,
         accel_bias_m_per_s2: Vector3::zeros(),
         accel_bias_sigma_m_per_s2: Vector3::repeat(f64::NAN),
@@ -300,7 +380,7 @@ pub fn calibrate_gyro_from_recordings(
         accel_scale_sigma: Vector3::repeat(f64::NAN),
         accel_misalignment_sigma_rad: [f64::NAN; 3],
         still_intervals: Vec::new(),
-        turned_rad: turned,
+        turned_rad: fit.turned,
         accel_rms_residual: f64::NAN,
         gyro_rms_residual_rad: rms,
         noise: NoiseEstimate {
@@ -309,6 +389,189 @@ pub fn calibrate_gyro_from_recordings(
             gyro_bias_walk_rad_per_s_sqrt_s: f64::NAN,
             rate_hz: rate,
         },
+    })
+}
+
+/// Per axis, χ²/dof of the recordings' own scale estimates (each recording fitted alone, where
+/// it has enough windows and observes the axis) about their weighted mean; NaN with fewer
+/// than two.
+fn recordings_chi2(
+    recordings: &[&[ImuSample]],
+    windows: &[Window],
+    needed: usize,
+    options: &RecordingCalibOptions,
+) -> [f64; 3] {
+    let mut estimates: [Vec<(f64, f64)>; 3] = Default::default();
+    for (r, samples) in recordings.iter().enumerate() {
+        let own: Vec<Window> = windows
+            .iter()
+            .filter(|w| w.recording == r)
+            .map(|w| Window {
+                recording: 0,
+                ..w.clone()
+            })
+            .collect();
+        if own.len() < needed {
+            continue;
+        }
+        let Ok((fit, axes)) = fit_observed(&[samples], &own, [None; 3], options) else {
+            continue;
+        };
+        for (axis, list) in estimates.iter_mut().enumerate() {
+            let sigma = fit.sigma(4 * axis);
+            if axes[axis].fitted() && sigma > 0.0 && sigma.is_finite() {
+                list.push((fit.p[4 * axis], sigma));
+            }
+        }
+    }
+    estimates.map(|list| {
+        if list.len() < 2 {
+            return f64::NAN;
+        }
+        let w: f64 = list.iter().map(|(_, s)| s.powi(-2)).sum();
+        let mean = list.iter().map(|(v, s)| v / (s * s)).sum::<f64>() / w;
+        list.iter()
+            .map(|(v, s)| ((v - mean) / s).powi(2))
+            .sum::<f64>()
+            / (list.len() - 1) as f64
+    })
+}
+
+/// The fit over `windows` with the axes in `held` held at 1, and every further axis whose
+/// scale the kept windows do not turn enough held too (refitted without it); with
+/// [`RecordingCalibOptions::cross_axis`] an under-turned axis is refused instead.
+fn fit_observed(
+    recordings: &[&[ImuSample]],
+    windows: &[Window],
+    mut held: [Option<GyroAxisFit>; 3],
+    options: &RecordingCalibOptions,
+) -> Result<(Fit, [GyroAxisFit; 3]), RecordingCalibError> {
+    loop {
+        let n = 9 + 3 * recordings.len();
+        let free: Vec<bool> = (0..n)
+            .map(|i| {
+                if i >= 9 {
+                    true
+                } else if i % 4 == 0 {
+                    held[i / 4].is_none()
+                } else {
+                    options.cross_axis
+                }
+            })
+            .collect();
+        let fit = fit_windows(recordings, windows, &free, options)?;
+        let mut changed = false;
+        for (axis, name) in AXES.into_iter().enumerate() {
+            let turned = fit.turned[axis];
+            if held[axis].is_some() || turned >= options.min_turn_rad {
+                continue;
+            }
+            // NaN (no turn integrated) is unobserved too.
+            let (turned_deg, needed_deg) = (turned.to_degrees(), options.min_turn_rad.to_degrees());
+            if options.cross_axis {
+                return Err(RecordingCalibError::Unobserved {
+                    axis: name,
+                    turned_deg,
+                    needed_deg,
+                });
+            }
+            held[axis] = Some(GyroAxisFit::NotTurned {
+                turned_deg,
+                needed_deg,
+            });
+            changed = true;
+        }
+        if !changed || held.iter().all(Option::is_some) {
+            return Ok((fit, held.map(|h| h.unwrap_or(GyroAxisFit::Fitted))));
+        }
+    }
+}
+
+/// Gauss–Newton with a Cauchy weight per window over the `free` parameters (`M` row-major,
+/// then each recording's bias); the others stay at the identity's values.
+fn fit_windows(
+    recordings: &[&[ImuSample]],
+    windows: &[Window],
+    free: &[bool],
+    options: &RecordingCalibOptions,
+) -> Result<Fit, RecordingCalibError> {
+    let n = free.len();
+    let mut p = DVector::zeros(n);
+    for i in 0..3 {
+        p[4 * i] = 1.0;
+    }
+    let n_free = free.iter().filter(|&&f| f).count();
+    let mut weights = vec![1.0; windows.len()];
+    let mut hessian = DMatrix::zeros(n, n);
+    let mut chi2_factor = 1.0;
+    let mut pass = evaluate(recordings, windows, &p);
+    for iteration in 0..options.max_iterations {
+        let scales = robust_scales(&pass.residuals);
+        for (w, (rg, rm)) in weights.iter_mut().zip(&pass.residuals) {
+            let c = rg.norm_squared() / scales.0 + rm.norm_squared() / scales.1;
+            *w = 1.0 / (1.0 + c / options.robust_scale);
+        }
+        let (h, g, wc) = normal_equations(&pass, &weights, scales, free);
+        hessian = h;
+        let dof = (4 * windows.len()).saturating_sub(n_free).max(1) as f64;
+        chi2_factor = wc / dof;
+        let mut damped = hessian.clone();
+        for i in 0..n {
+            damped[(i, i)] += 1e-9 * hessian[(i, i)].abs().max(1e-12);
+        }
+        let Some(step) = damped.lu().solve(&(-&g)) else {
+            return Err(RecordingCalibError::NotConverged);
+        };
+        if !step.iter().all(|v| v.is_finite()) {
+            return Err(RecordingCalibError::NotConverged);
+        }
+        // The Cauchy cost at fixed scales must fall: else the step is halved (the turn is far
+        // from linear in the parameters when the start is far from the answer).
+        let cost_now = robust_cost(&pass, scales, options.robust_scale);
+        let mut step = step;
+        let mut accepted = None;
+        for _ in 0..12 {
+            let candidate = &p + &step;
+            let trial = evaluate(recordings, windows, &candidate);
+            if robust_cost(&trial, scales, options.robust_scale) <= cost_now {
+                accepted = Some((candidate, trial));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((candidate, trial)) = accepted else {
+            break;
+        };
+        p = candidate;
+        pass = trial;
+        if iteration >= 2 && step.norm() < 1e-8 {
+            break;
+        }
+    }
+    if !p.iter().all(|v| v.is_finite()) {
+        return Err(RecordingCalibError::NotConverged);
+    }
+    let turned = pass
+        .turned
+        .iter()
+        .zip(&weights)
+        .filter(|&(_, &w)| w > 0.5)
+        .fold(Vector3::zeros(), |acc, (t, _)| acc + t);
+    let mut covariance = hessian
+        .try_inverse()
+        .map(|c| c * chi2_factor.max(f64::MIN_POSITIVE))
+        .ok_or(RecordingCalibError::NotConverged)?;
+    for (i, &f) in free.iter().enumerate() {
+        if !f {
+            covariance[(i, i)] = 0.0;
+        }
+    }
+    Ok(Fit {
+        p,
+        covariance,
+        weights,
+        pass,
+        turned,
     })
 }
 
@@ -524,15 +787,16 @@ fn robust_scales(residuals: &[(Vector3<f64>, Vector3<f64>)]) -> (f64, f64) {
     (g.max(1e-18), m.max(1e-18))
 }
 
-/// `JᵀWJ`, `JᵀWr` and `Σ w·c` (the weighted whitened squared residuals); a recording without
-/// windows has its bias held at zero.
+/// `JᵀWJ`, `JᵀWr` and `Σ w·c` (the weighted whitened squared residuals) over the `free`
+/// parameters: a held one, or a recording's bias without windows, has a unit row in `JᵀWJ` and
+/// a zero in `JᵀWr`, so its step is zero.
 fn normal_equations(
     pass: &Pass,
     weights: &[f64],
     (sg, sm): (f64, f64),
-    recordings: usize,
+    free: &[bool],
 ) -> (DMatrix<f64>, DVector<f64>, f64) {
-    let n = 9 + 3 * recordings;
+    let n = free.len();
     let mut h = DMatrix::zeros(n, n);
     let mut g = DVector::zeros(n);
     let mut wc = 0.0;
@@ -544,7 +808,12 @@ fn normal_equations(
             wc += f * r.norm_squared();
         }
     }
-    for i in 0..n {
+    for (i, &f) in free.iter().enumerate() {
+        if !f {
+            h.row_mut(i).fill(0.0);
+            h.column_mut(i).fill(0.0);
+            g[i] = 0.0;
+        }
         if h[(i, i)] == 0.0 {
             h[(i, i)] = 1.0;
         }
@@ -560,6 +829,7 @@ fn check_options(o: &RecordingCalibOptions) -> Result<(), RecordingCalibError> {
         ("mag_norm_tolerance", o.mag_norm_tolerance, 0.0),
         ("min_turn_rad", o.min_turn_rad, -f64::MIN_POSITIVE),
         ("robust_scale", o.robust_scale, 0.0),
+        ("max_scale_sigma", o.max_scale_sigma, 0.0),
     ];
     for (name, value, above) in checks {
         if !(value.is_finite() && value > above) {
