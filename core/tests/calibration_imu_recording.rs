@@ -384,8 +384,9 @@ fn the_scales_mode_holds_an_unturned_axis_at_one_and_says_why() {
 }
 
 /// Three recordings of one part (its errors drawn with seed 7, moved with seeds 7, 8, 9) agree
-/// within their σ; a fourth of a part whose z scale differs by 3 % does not, and the pooled z
-/// scale is held at 1 with the recordings' χ²/dof in the reason.
+/// within their σ; a fourth of a part whose z scale differs by 3 % does not: the recordings'
+/// χ²/dof says so, the pooled z scale's σ is widened by its square root, and where that is
+/// above `max_scale_sigma` the axis is held at 1 with the χ²/dof in the reason.
 #[test]
 fn recordings_that_disagree_beyond_their_sigma_hold_the_axis() {
     let same = part(7);
@@ -434,11 +435,28 @@ fn recordings_that_disagree_beyond_their_sigma_hold_the_axis() {
     else {
         panic!("not the recording method");
     };
-    println!("a changed part added: χ²/dof {recordings_chi2_per_dof:?}, {axes:?}");
+    println!(
+        "a changed part added: χ²/dof {recordings_chi2_per_dof:?}, {axes:?}, scale σ {:?}",
+        cal.gyro_scale_sigma.as_slice()
+    );
     assert!(
         recordings_chi2_per_dof[2] > 20.0,
         "{recordings_chi2_per_dof:?}"
     );
+    let widened = cal.gyro_scale_sigma.z / cal.gyro_scale_sigma.y;
+    assert!(
+        widened > 0.5 * recordings_chi2_per_dof[2].sqrt(),
+        "σ z / σ y = {widened}"
+    );
+    let strict = RecordingCalibOptions {
+        max_scale_sigma: 0.5 * cal.gyro_scale_sigma.z,
+        ..options
+    };
+    let cal = calibrate_gyro_from_recordings(&slices, &strict).expect("four recordings");
+    let ImuCalibMethod::Recording { axes, .. } = cal.method else {
+        panic!("not the recording method");
+    };
+    assert!(axes[0].fitted() && axes[1].fitted(), "{axes:?}");
     match axes[2] {
         GyroAxisFit::Uncertain { chi2_per_dof, .. } => assert!(chi2_per_dof > 20.0),
         other => panic!("z should be held, got {other:?}"),

@@ -10,14 +10,23 @@
 //! by the field's median strength: `m`) are averaged over a short span. Both are fixed in the
 //! earth frame, so the body's turn over the window, `R = ∏ exp(ω_cal·dt)` with
 //! `ω_cal = M·(ω_raw − b)`, must carry them into each other: `u₁ = Rᵀ·u₀`, `m₁ = Rᵀ·m₀`. The
-//! twelve-plus parameters — `M = T_g·K_g` (nine entries) and one bias `b` per recording (a
-//! bias changes between power-ons) — are fitted by Gauss–Newton over every window with the
+//! parameters — `M = T_g·K_g` and one bias `b` per recording (a bias changes between
+//! power-ons) — are fitted by Gauss–Newton over every window with the
 //! Jacobian integrated along the window (first order in the turn's perturbation), each
 //! sensor's residual weighted by its robust scale, and each window by a Cauchy weight, so
 //! windows with linear acceleration or a magnetic disturbance count for little. Windows whose
 //! accelerometer or field norm is far from the recording's median are left out before the fit.
 //!
-//! The uncertainties are the fit's covariance `(JᵀWJ)⁻¹` times its reduced χ². The accelerometer
+//! By default only the diagonal of `M` (each axis's scale) is fitted, each axis only where
+//! the windows observe it (turned enough, σ small enough), the rest held at the identity with
+//! the reason reported ([`GyroAxisFit`]): on real hand-held recordings the cross-axis terms
+//! and the less-turned axes' scales are bent by what the model leaves out (the accelerometer's
+//! errors, centripetal accelerations, a field not uniform over the room) and disagree between
+//! recordings far beyond their σ. [`RecordingCalibOptions::cross_axis`] fits all nine entries.
+//!
+//! The uncertainties are the fit's covariance `(JᵀWJ)⁻¹` times its reduced χ²; with several
+//! recordings, times the square root of the χ²/dof of the recordings' own estimates where it is
+//! above 1 (the Birge ratio). The accelerometer
 //! is not calibrated by this method; its own errors (scale, non-orthogonality) bend the gravity
 //! directions and so bias the gyro estimate.
 
