@@ -431,8 +431,20 @@ fn a_recording_that_is_not_a_guided_session_calibrates_the_gyro_from_its_motion(
     let doc: serde_json::Value = serde_json::from_str(&json).expect("JSON");
     assert_eq!(doc["method"], "recording");
     assert_eq!(doc["accel_estimated"], false);
+    // By default the per-axis scales only, each with its reason.
+    assert_eq!(doc["gyro_cross_axis_fitted"], false);
+    assert!(
+        (0..3).all(|i| doc["gyro_axes"][i] == "fitted"),
+        "{}",
+        doc["gyro_axes"]
+    );
     let cal = parse_json(&json).expect("reads back");
     assert_eq!(cal.accel_matrix, nalgebra::Matrix3::identity());
+    assert!(cal.gyro_matrix[(0, 1)].abs() < f64::EPSILON);
+    // The part has ±2 % cross-axis errors, which only `--cross-axis` fits: its scales are
+    // checked against the truth with it.
+    let json = ok(&calibrate(&[&moving.out], &["--json", "--cross-axis"]));
+    let cal = parse_json(&json).expect("reads back");
     let s_g = truth::sensitivity(&config.gyro_scale_error, &config.gyro_cross_axis);
     let truth_g = s_g.try_inverse().expect("invertible");
     let scale_err = (0..3)
@@ -449,6 +461,7 @@ fn a_recording_that_is_not_a_guided_session_calibrates_the_gyro_from_its_motion(
     // The summary names the method and says the accelerometer is not estimated.
     let text = ok(&calibrate(&[&moving.out], &["--method", "recording"]));
     assert!(text.contains("accelerometer: not estimated"), "{text}");
+    assert!(text.contains("z scale: fitted"), "{text}");
     let out = calibrate(&[&moving.out], &["--method", "sideways"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("use guided or recording"));

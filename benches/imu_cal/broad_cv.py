@@ -165,8 +165,8 @@ def main():
                 own[name] = calibrate(args.imulab, [p], os.path.join(tmp, f"own_{name}.json"))
             except RuntimeError as e:
                 # Refused (no axis observed, too few windows): the reason is shown.
-                reason = str(e).split(": ", 2)[-1]
-                own[name] = {"refused": reason.split(" (at least")[0].split(": its")[0]}
+                own[name] = {"refused": "no axis both turned 720° and within σ 1 %" if "no gyro axis" in str(e)
+                             else str(e).split(": ")[-1]}
         for i, (p, name) in enumerate(zip(paths, names)):
             others = [q for j, q in enumerate(paths) if j != i]
             cal_path = os.path.join(tmp, f"cv_{name}.json")

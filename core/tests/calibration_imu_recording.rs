@@ -371,7 +371,7 @@ fn the_scales_mode_holds_an_unturned_axis_at_one_and_says_why() {
         axes[2]
     );
     assert!(axes[2].to_string().starts_with("held at 1: turned only 0°"));
-    assert_eq!(cal.gyro_matrix[(2, 2)], 1.0);
+    assert!((cal.gyro_matrix[(2, 2)] - 1.0).abs() < f64::EPSILON);
     assert!(cal.gyro_scale_sigma.z.is_nan());
     // Noise-free readings of a perfect gyro.
     for axis in 0..2 {
@@ -462,5 +462,5 @@ fn recordings_that_disagree_beyond_their_sigma_hold_the_axis() {
         other => panic!("z should be held, got {other:?}"),
     }
     assert!(axes[2].to_string().contains("the recordings disagree"));
-    assert_eq!(cal.gyro_matrix[(2, 2)], 1.0);
+    assert!((cal.gyro_matrix[(2, 2)] - 1.0).abs() < f64::EPSILON);
 }

@@ -121,6 +121,16 @@ pub enum RecordingCalibError {
         /// Angle needed, degrees.
         needed_deg: f64,
     },
+    /// Every axis's scale was held (not turned enough, or too uncertain).
+    #[error("no gyro axis is observed: x {x}; y {y}; z {z}")]
+    NoAxisObserved {
+        /// Why x was held.
+        x: GyroAxisFit,
+        /// Why y was held.
+        y: GyroAxisFit,
+        /// Why z was held.
+        z: GyroAxisFit,
+    },
     /// An option is out of range.
     #[error("option {name} = {value} is out of range")]
     InvalidOption {
@@ -301,7 +311,7 @@ pub fn calibrate_gyro_from_recordings(
                 continue;
             }
             let sigma = fit.sigma(4 * axis) * chi2[axis].max(1.0).sqrt();
-            if !(sigma <= options.max_scale_sigma) {
+            if sigma.is_nan() || sigma > options.max_scale_sigma {
                 held[axis] = Some(GyroAxisFit::Uncertain {
                     sigma,
                     max_sigma: options.max_scale_sigma,
@@ -315,14 +325,8 @@ pub fn calibrate_gyro_from_recordings(
         }
     }
     if !axes.iter().any(|a| a.fitted()) {
-        let least = (0..3)
-            .min_by(|&i, &j| fit.turned[i].total_cmp(&fit.turned[j]))
-            .unwrap_or(0);
-        return Err(RecordingCalibError::Unobserved {
-            axis: AXES[least],
-            turned_deg: fit.turned[least].to_degrees(),
-            needed_deg: options.min_turn_rad.to_degrees(),
-        });
+        let [x, y, z] = axes;
+        return Err(RecordingCalibError::NoAxisObserved { x, y, z });
     }
     let p = &fit.p;
     let covariance = &fit.covariance;
