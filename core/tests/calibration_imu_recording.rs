@@ -92,6 +92,7 @@ fn errors(
 /// The nine-entry fit (scales and cross-axis terms).
 const FULL: RecordingCalibOptions = RecordingCalibOptions {
     cross_axis: true,
+    max_disagreement_z: 2.33,
     window_secs: 2.0,
     endpoint_secs: 0.05,
     accel_norm_tolerance: 0.05,
@@ -385,8 +386,9 @@ fn the_scales_mode_holds_an_unturned_axis_at_one_and_says_why() {
 
 /// Three recordings of one part (its errors drawn with seed 7, moved with seeds 7, 8, 9) agree
 /// within their σ; a fourth of a part whose z scale differs by 3 % does not: the recordings'
-/// χ²/dof says so, the pooled z scale's σ is widened by its square root, and where that is
-/// above `max_scale_sigma` the axis is held at 1 with the χ²/dof in the reason.
+/// χ²/dof says so and the z scale is held at 1 for it; with that check off, the pooled z
+/// scale's σ is widened by the square root of the χ²/dof, and where that is above
+/// `max_scale_sigma` the axis is held at 1 with the χ²/dof in the reason.
 #[test]
 fn recordings_that_disagree_beyond_their_sigma_hold_the_axis() {
     let same = part(7);
@@ -426,6 +428,25 @@ fn recordings_that_disagree_beyond_their_sigma_hold_the_axis() {
     let other = simulated(&changed).0;
     let mut slices = slices;
     slices.push(&other);
+    let held = calibrate_gyro_from_recordings(&slices, &options).expect("four recordings");
+    let ImuCalibMethod::Recording { axes, .. } = held.method else {
+        panic!("not the recording method");
+    };
+    assert!(
+        matches!(axes[2], GyroAxisFit::Disagree { chi2_per_dof, dof: 3 } if chi2_per_dof > 20.0),
+        "{:?}",
+        axes[2]
+    );
+    assert!(
+        axes[2]
+            .to_string()
+            .contains("the recordings disagree beyond their σ")
+    );
+    assert!((held.gyro_matrix[(2, 2)] - 1.0).abs() < f64::EPSILON);
+    let options = RecordingCalibOptions {
+        max_disagreement_z: f64::INFINITY,
+        ..options
+    };
     let cal = calibrate_gyro_from_recordings(&slices, &options).expect("four recordings");
     let ImuCalibMethod::Recording {
         axes,

@@ -30,12 +30,16 @@
 //! is not calibrated by this method; its own errors (scale, non-orthogonality) bend the gravity
 //! directions and so bias the gyro estimate.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use thiserror::Error;
 
 use super::{ImuCalibMethod, ImuCalibration, NoiseEstimate};
-use crate::calibration::{MagCalibration, fit_four, fit_ten};
 use crate::formats::ImuSample;
+
+mod windows;
+use windows::{
+    Pass, Window, evaluate, normal_equations, recording_windows, robust_cost, robust_scales,
+};
 
 /// Options of [`calibrate_gyro_from_recordings`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,6 +70,12 @@ pub struct RecordingCalibOptions {
     /// held at 1. A consumer gyro's scale error is up to ±3 % (the MPU-6050's datasheet), so an
     /// estimate less certain than a third of that is held rather than applied.
     pub max_scale_sigma: f64,
+    /// Without [`Self::cross_axis`], with several recordings: an axis whose recordings' own
+    /// scale estimates disagree beyond their σ — χ² about their weighted mean above this many
+    /// standard deviations of its distribution (Wilson–Hilferty's normal approximation) — is
+    /// held at 1. 2.33 is the one-sided 1 % level, chosen before looking at any recording;
+    /// infinity never holds.
+    pub max_disagreement_z: f64,
 }
 
 impl Default for RecordingCalibOptions {
@@ -81,6 +91,7 @@ impl Default for RecordingCalibOptions {
             max_iterations: 30,
             cross_axis: false,
             max_scale_sigma: 0.01,
+            max_disagreement_z: 2.33,
         }
     }
 }
@@ -144,28 +155,6 @@ pub enum RecordingCalibError {
     NotConverged,
 }
 
-/// One window: its recording, steps `start..end` (sample `k` to `k + 1`), and the directions at
-/// its ends.
-#[derive(Clone)]
-struct Window {
-    recording: usize,
-    start: usize,
-    end: usize,
-    u0: Vector3<f64>,
-    u1: Vector3<f64>,
-    m0: Vector3<f64>,
-    m1: Vector3<f64>,
-}
-
-/// What one pass over the windows gives.
-struct Pass {
-    /// Per window: gravity residual, field residual, their Jacobians (3 × parameters).
-    residuals: Vec<(Vector3<f64>, Vector3<f64>)>,
-    jacobians: Vec<(Matrix3xX<f64>, Matrix3xX<f64>)>,
-    /// Per window, the angle turned about each calibrated axis.
-    turned: Vec<Vector3<f64>>,
-}
-
 /// How one gyro axis's scale came out of [`calibrate_gyro_from_recordings`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GyroAxisFit {
@@ -177,6 +166,14 @@ pub enum GyroAxisFit {
         turned_deg: f64,
         /// Angle needed, degrees.
         needed_deg: f64,
+    },
+    /// Held at 1: the recordings' own estimates disagree beyond their σ (see
+    /// [`RecordingCalibOptions::max_disagreement_z`]).
+    Disagree {
+        /// χ²/dof of their estimates about the weighted mean.
+        chi2_per_dof: f64,
+        /// Its degrees of freedom (recordings observing the axis, less one).
+        dof: usize,
     },
     /// Held at 1: the fitted scale's σ (with several recordings, times the square root of
     /// their χ²/dof where that is above 1) is above
@@ -210,6 +207,11 @@ impl std::fmt::Display for GyroAxisFit {
                 f,
                 "held at 1: turned only {turned_deg:.0}° about it in the usable windows (at least \
                  {needed_deg:.0}° needed)"
+            ),
+            Self::Disagree { chi2_per_dof, dof } => write!(
+                f,
+                "held at 1: the recordings disagree beyond their σ (χ²/dof {chi2_per_dof:.1} over \
+                 {dof} degrees of freedom)"
             ),
             Self::Uncertain {
                 sigma,
@@ -300,14 +302,25 @@ pub fn calibrate_gyro_from_recordings(
     let n_rec = recordings.len();
     let (mut fit, mut axes) = fit_observed(recordings, &windows, [None; 3], options)?;
     let mut chi2 = [f64::NAN; 3];
+    let mut dofs = [0; 3];
     if !options.cross_axis {
         if n_rec > 1 {
-            chi2 = recordings_chi2(recordings, &windows, needed, options);
+            let (c, dof) = recordings_chi2(recordings, &windows, needed, options);
+            chi2 = c;
+            dofs = dof;
         }
         let mut held = axes.map(|a| (!a.fitted()).then_some(a));
         let mut changed = false;
         for axis in 0..3 {
             if held[axis].is_some() {
+                continue;
+            }
+            if dofs[axis] > 0 && chi2_z(chi2[axis], dofs[axis]) > options.max_disagreement_z {
+                held[axis] = Some(GyroAxisFit::Disagree {
+                    chi2_per_dof: chi2[axis],
+                    dof: dofs[axis],
+                });
+                changed = true;
                 continue;
             }
             let sigma = fit.sigma(4 * axis) * chi2[axis].max(1.0).sqrt();
@@ -407,13 +420,13 @@ pub fn calibrate_gyro_from_recordings(
 
 /// Per axis, χ²/dof of the recordings' own scale estimates (each recording fitted alone, where
 /// it has enough windows and observes the axis) about their weighted mean; NaN with fewer
-/// than two.
+/// than two; and its degrees of freedom.
 fn recordings_chi2(
     recordings: &[&[ImuSample]],
     windows: &[Window],
     needed: usize,
     options: &RecordingCalibOptions,
-) -> [f64; 3] {
+) -> ([f64; 3], [usize; 3]) {
     let mut estimates: [Vec<(f64, f64)>; 3] = Default::default();
     for (r, samples) in recordings.iter().enumerate() {
         let own: Vec<Window> = windows
@@ -437,7 +450,8 @@ fn recordings_chi2(
             }
         }
     }
-    estimates.map(|list| {
+    let dofs = [0, 1, 2].map(|a| estimates[a].len().saturating_sub(1));
+    let chi2 = estimates.map(|list| {
         if list.len() < 2 {
             return f64::NAN;
         }
@@ -447,7 +461,15 @@ fn recordings_chi2(
             .map(|(v, s)| ((v - mean) / s).powi(2))
             .sum::<f64>()
             / (list.len() - 1) as f64
-    })
+    });
+    (chi2, dofs)
+}
+
+/// How many standard deviations `chi2_per_dof` over `dof` degrees of freedom lies above its
+/// mean: Wilson and Hilferty's cube-root transform of χ² to a standard normal.
+fn chi2_z(chi2_per_dof: f64, dof: usize) -> f64 {
+    let v = 2.0 / (9.0 * dof as f64);
+    (chi2_per_dof.cbrt() - (1.0 - v)) / v.sqrt()
 }
 
 /// The fit over `windows` with the axes in `held` held at 1, and every further axis whose
@@ -588,252 +610,6 @@ fn fit_windows(
     })
 }
 
-/// The windows of one recording whose ends pass the norm checks.
-fn recording_windows(
-    recording: usize,
-    samples: &[ImuSample],
-    rate_hz: f64,
-    options: &RecordingCalibOptions,
-) -> Vec<Window> {
-    let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
-    let mags: Vec<Vector3<f64>> = samples
-        .iter()
-        .filter_map(|s| s.mag_ut)
-        .filter(finite)
-        .collect();
-    // At most a few thousand points for the ellipsoid: evenly spread over the recording.
-    let stride = (mags.len() / 4000).max(1);
-    let points: Vec<Vector3<f64>> = mags.iter().step_by(stride).copied().collect();
-    // The correction whose corrected norms spread least (relative median absolute deviation):
-    // the ellipsoid where the motion covers the sphere, the sphere or none where it does not.
-    let spread = |cal: &MagCalibration| {
-        let norms: Vec<f64> = points.iter().map(|m| cal.apply(m).norm()).collect();
-        let mid = median_of(norms.clone());
-        median_of(norms.iter().map(|n| (n - mid).abs()).collect()) / mid
-    };
-    let raw_strength = median_of(points.iter().map(Vector3::norm).collect());
-    let Some(mag_cal) = [
-        fit_ten(&points).ok(),
-        fit_four(&points).ok(),
-        Some(MagCalibration::identity(raw_strength)),
-    ]
-    .into_iter()
-    .flatten()
-    .filter(|c| spread(c).is_finite())
-    .min_by(|a, b| spread(a).total_cmp(&spread(b))) else {
-        return Vec::new();
-    };
-    let median = median_of;
-    let g_ref = median(
-        samples
-            .iter()
-            .filter_map(|s| s.accel_m_per_s2)
-            .filter(finite)
-            .map(|a| a.norm())
-            .collect(),
-    );
-    let b_ref = median(mags.iter().map(|m| mag_cal.apply(m).norm()).collect());
-    if !(g_ref > 0.0 && b_ref > 0.0) {
-        return Vec::new();
-    }
-    let half = (options.endpoint_secs * rate_hz / 2.0).round() as usize;
-    let length = ((options.window_secs * rate_hz).round() as usize).max(1);
-    let mean_at = |k: usize, read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| {
-        let (from, to) = (k.saturating_sub(half), (k + half + 1).min(samples.len()));
-        let v: Vec<Vector3<f64>> = samples[from..to]
-            .iter()
-            .filter_map(read)
-            .filter(finite)
-            .collect();
-        (!v.is_empty()).then(|| v.iter().sum::<Vector3<f64>>() / v.len() as f64)
-    };
-    let end_at = |k: usize| -> Option<(Vector3<f64>, Vector3<f64>)> {
-        let a = mean_at(k, &|s| s.accel_m_per_s2)?;
-        let m = mag_cal.apply(&mean_at(k, &|s| s.mag_ut)?) / b_ref;
-        let ok = (a.norm() / g_ref - 1.0).abs() <= options.accel_norm_tolerance
-            && (m.norm() - 1.0).abs() <= options.mag_norm_tolerance;
-        ok.then(|| (a.normalize(), m))
-    };
-    let max_dt = 3.0 / rate_hz;
-    let steps_ok = |from: usize, to: usize| {
-        (from..to).all(|k| {
-            let dt = samples[k + 1].time_secs - samples[k].time_secs;
-            dt.is_finite()
-                && dt > 0.0
-                && dt <= max_dt
-                && samples[k].gyro_rad_per_s.is_some_and(|w| finite(&w))
-                && samples[k + 1].gyro_rad_per_s.is_some_and(|w| finite(&w))
-        })
-    };
-    // Candidate ends every 50 ms that pass the norm checks; each window runs from one to the
-    // first one at least `length` later (at most three times that), and the next window
-    // starts after it, so no two windows share an end's data.
-    let stride = ((0.05 * rate_hz).round() as usize).max(1);
-    let ends: Vec<(usize, Vector3<f64>, Vector3<f64>)> = (half..samples.len().saturating_sub(half))
-        .step_by(stride)
-        .filter_map(|k| end_at(k).map(|(u, m)| (k, u, m)))
-        .collect();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < ends.len() {
-        let (start, u0, m0) = ends[i];
-        let found = ends[i + 1..]
-            .iter()
-            .position(|e| e.0 >= start + length)
-            .map(|j| i + 1 + j)
-            .filter(|&j| ends[j].0 <= start + 3 * length && steps_ok(start, ends[j].0));
-        let Some(j) = found else {
-            i += 1;
-            continue;
-        };
-        let (end, u1, m1) = ends[j];
-        out.push(Window {
-            recording,
-            start,
-            end,
-            u0,
-            u1,
-            m0,
-            m1,
-        });
-        i = j + 1;
-        while i < ends.len() && ends[i].0 <= end + 2 * half {
-            i += 1;
-        }
-    }
-    out
-}
-
-/// `Σ k·ln(1 + c/k)` over the windows, `c` a window's whitened squared residual.
-fn robust_cost(pass: &Pass, (sg, sm): (f64, f64), k: f64) -> f64 {
-    pass.residuals
-        .iter()
-        .map(|(rg, rm)| k * (1.0 + (rg.norm_squared() / sg + rm.norm_squared() / sm) / k).ln())
-        .sum()
-}
-
-/// The median, NaN for none.
-fn median_of(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// Residuals and Jacobians of every window at parameters `p`.
-///
-/// Over a window `R = E₁·E₂·…·E_N`, `E_k = exp(ω_k·dt_k)`. Perturbing step `k`'s rate by `δω_k`
-/// turns `R` into `R·exp(Q_Nᵀ·Q_k·δω_k·dt_k)` with `Q_k = E₁…E_k`, so the turn's error in the
-/// end frame is `δθ = Q_Nᵀ·Σ Q_k·δω_k·dt_k`, and `δω_k = δM·(ω_raw − b) − M·δb` is linear in
-/// the parameters. `Rᵀ·u₀` moves by `[Rᵀu₀]×·δθ`, so the residual `u₁ − Rᵀu₀` by minus that.
-fn evaluate(recordings: &[&[ImuSample]], windows: &[Window], p: &DVector<f64>) -> Pass {
-    let n = p.len();
-    let m = Matrix3::from_fn(|i, j| p[3 * i + j]);
-    let mut pass = Pass {
-        residuals: Vec::with_capacity(windows.len()),
-        jacobians: Vec::with_capacity(windows.len()),
-        turned: Vec::with_capacity(windows.len()),
-    };
-    for w in windows {
-        let samples = recordings[w.recording];
-        let b = Vector3::new(
-            p[9 + 3 * w.recording],
-            p[10 + 3 * w.recording],
-            p[11 + 3 * w.recording],
-        );
-        let mut q = UnitQuaternion::identity();
-        let mut a_sum = Matrix3::zeros();
-        let mut b_sum = [Matrix3::zeros(); 3];
-        let mut turned = Vector3::zeros();
-        for k in w.start..w.end {
-            // Checked finite when the window was made.
-            let (Some(w0), Some(w1)) = (samples[k].gyro_rad_per_s, samples[k + 1].gyro_rad_per_s)
-            else {
-                continue;
-            };
-            let dt = samples[k + 1].time_secs - samples[k].time_secs;
-            let v = 0.5 * (w0 + w1) - b;
-            let omega = m * v;
-            turned += omega.abs() * dt;
-            q *= UnitQuaternion::from_scaled_axis(omega * dt);
-            let qm = *q.to_rotation_matrix().matrix();
-            a_sum += qm * dt;
-            for (j, bj) in b_sum.iter_mut().enumerate() {
-                *bj += qm * (v[j] * dt);
-            }
-        }
-        let rt = q.to_rotation_matrix().matrix().transpose();
-        // dθ/dp, 3 × n.
-        let mut dtheta = Matrix3xX::zeros(n);
-        for i in 0..3 {
-            for (j, bj) in b_sum.iter().enumerate() {
-                let col = rt * bj.column(i);
-                dtheta.fixed_view_mut::<3, 1>(0, 3 * i + j).copy_from(&col);
-            }
-        }
-        let db = -(rt * a_sum * m);
-        dtheta
-            .fixed_view_mut::<3, 3>(0, 9 + 3 * w.recording)
-            .copy_from(&db);
-        let pu = rt * w.u0;
-        let pm = rt * w.m0;
-        let jg = -(pu.cross_matrix()) * &dtheta;
-        let jm = -(pm.cross_matrix()) * &dtheta;
-        pass.residuals.push((w.u1 - pu, w.m1 - pm));
-        pass.jacobians.push((jg, jm));
-        pass.turned.push(turned);
-    }
-    pass
-}
-
-/// Each sensor's per-component residual variance, robustly: the median squared residual over
-/// that of a χ² with two degrees of freedom (a direction's error lies in the plane across it).
-fn robust_scales(residuals: &[(Vector3<f64>, Vector3<f64>)]) -> (f64, f64) {
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(1.0)
-    };
-    let chi2_2_median = 2.0 * std::f64::consts::LN_2;
-    let g = median(residuals.iter().map(|r| r.0.norm_squared()).collect()) / chi2_2_median;
-    let m = median(residuals.iter().map(|r| r.1.norm_squared()).collect()) / chi2_2_median;
-    (g.max(1e-18), m.max(1e-18))
-}
-
-/// `JᵀWJ`, `JᵀWr` and `Σ w·c` (the weighted whitened squared residuals) over the `free`
-/// parameters: a held one, or a recording's bias without windows, has a unit row in `JᵀWJ` and
-/// a zero in `JᵀWr`, so its step is zero.
-fn normal_equations(
-    pass: &Pass,
-    weights: &[f64],
-    (sg, sm): (f64, f64),
-    free: &[bool],
-) -> (DMatrix<f64>, DVector<f64>, f64) {
-    let n = free.len();
-    let mut h = DMatrix::zeros(n, n);
-    let mut g = DVector::zeros(n);
-    let mut wc = 0.0;
-    for ((jac, res), &w) in pass.jacobians.iter().zip(&pass.residuals).zip(weights) {
-        for (j, r, s) in [(&jac.0, &res.0, sg), (&jac.1, &res.1, sm)] {
-            let f = w / s;
-            h += j.transpose() * j * f;
-            g += j.transpose() * r * f;
-            wc += f * r.norm_squared();
-        }
-    }
-    for (i, &f) in free.iter().enumerate() {
-        if !f {
-            h.row_mut(i).fill(0.0);
-            h.column_mut(i).fill(0.0);
-            g[i] = 0.0;
-        }
-        if h[(i, i)] == 0.0 {
-            h[(i, i)] = 1.0;
-        }
-    }
-    (h, g, wc)
-}
-
 fn check_options(o: &RecordingCalibOptions) -> Result<(), RecordingCalibError> {
     let checks = [
         ("window_secs", o.window_secs, 0.0),
@@ -848,6 +624,12 @@ fn check_options(o: &RecordingCalibOptions) -> Result<(), RecordingCalibError> {
         if !(value.is_finite() && value > above) {
             return Err(RecordingCalibError::InvalidOption { name, value });
         }
+    }
+    if o.max_disagreement_z.is_nan() {
+        return Err(RecordingCalibError::InvalidOption {
+            name: "max_disagreement_z",
+            value: o.max_disagreement_z,
+        });
     }
     if o.max_iterations == 0 {
         return Err(RecordingCalibError::InvalidOption {
