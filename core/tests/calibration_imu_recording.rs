@@ -90,36 +90,18 @@ fn errors(
 }
 
 /// The nine-entry fit (scales and cross-axis terms).
-const FULL: RecordingCalibOptions = RecordingCalibOptions {
-    cross_axis: true,
-    max_disagreement_z: 2.33,
-    window_secs: 2.0,
-    endpoint_secs: 0.05,
-    accel_norm_tolerance: 0.05,
-    mag_norm_tolerance: 0.05,
-    min_windows: 30,
-    min_turn_rad: 4.0 * std::f64::consts::PI,
-    robust_scale: 16.0,
-    max_iterations: 30,
-    max_scale_sigma: 0.01,
-};
-
-#[test]
-fn the_full_constant_is_the_default_with_cross_axis() {
-    assert_eq!(
-        FULL,
-        RecordingCalibOptions {
-            cross_axis: true,
-            ..RecordingCalibOptions::default()
-        }
-    );
+fn full() -> RecordingCalibOptions {
+    RecordingCalibOptions {
+        cross_axis: true,
+        ..RecordingCalibOptions::default()
+    }
 }
 
 #[test]
 fn three_minutes_of_motion_recover_a_consumer_gyros_scale_and_bias() {
     for seed in [1, 2, 3] {
         let (samples, config, bias) = recording_with_bias(seed);
-        let cal = calibrate_gyro_from_recordings(&[&samples], &FULL)
+        let cal = calibrate_gyro_from_recordings(&[&samples], &full())
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         assert!(matches!(cal.method, ImuCalibMethod::Recording { .. }));
         let e = errors(&cal, &config, &bias);
@@ -174,7 +156,7 @@ fn turning_without_z(secs: f64) -> Vec<ImuSample> {
 #[test]
 fn a_recording_that_never_turns_about_z_is_refused_naming_z() {
     let samples = turning_without_z(120.0);
-    let result = calibrate_gyro_from_recordings(&[&samples], &FULL);
+    let result = calibrate_gyro_from_recordings(&[&samples], &full());
     match result {
         Err(RecordingCalibError::Unobserved {
             axis, turned_deg, ..
@@ -256,17 +238,22 @@ fn odd_input_gives_errors_not_panics() {
     ));
 }
 
-/// Thirty PRNG seeds not used to choose the options (the window length was chosen on seeds
-/// 100–129): the RMS of the scale and bias errors, pooled over the axes, against the RMS of
-/// the σ the fit reports.
-#[test]
-fn the_reported_sigma_matches_a_monte_carlo_over_seeds() {
-    let options = FULL;
+/// The Monte-Carlo over `seeds`: each seed's part from `config_of`, calibrated with
+/// `options` and checked by `check`; the RMS of the scale and bias errors, pooled over the
+/// axes, against the RMS of the σ the fit reports, each ratio asserted within 0.7–1.3.
+fn assert_sigma_matches_monte_carlo(
+    label: &str,
+    seeds: std::ops::Range<u64>,
+    config_of: impl Fn(u64) -> SimConfig,
+    options: &RecordingCalibOptions,
+    check: impl Fn(u64, &imulab_core::calibration::imu::ImuCalibration),
+) {
     let (mut err2, mut sig2, mut berr2, mut bsig2, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for seed in 200..230 {
-        let (samples, config, bias) = recording_with_bias(seed);
-        let cal = calibrate_gyro_from_recordings(&[&samples], &options)
+    for seed in seeds {
+        let (samples, config, bias) = simulated(&config_of(seed));
+        let cal = calibrate_gyro_from_recordings(&[&samples], options)
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        check(seed, &cal);
         let e = errors(&cal, &config, &bias);
         err2 += e.scale.norm_squared();
         sig2 += cal.gyro_scale_sigma.norm_squared();
@@ -277,7 +264,7 @@ fn the_reported_sigma_matches_a_monte_carlo_over_seeds() {
     let (scale_rms, scale_sigma) = ((err2 / n).sqrt(), (sig2 / n).sqrt());
     let (bias_rms, bias_sigma) = ((berr2 / n).sqrt(), (bsig2 / n).sqrt());
     println!(
-        "Monte-Carlo, 30 seeds: scale error RMS {:.4} %, σ {:.4} % (ratio {:.2}); bias error RMS \
+        "Monte-Carlo, {label}: scale error RMS {:.4} %, σ {:.4} % (ratio {:.2}); bias error RMS \
          {:.4} °/s, σ {:.4} °/s (ratio {:.2})",
         scale_rms * 100.0,
         scale_sigma * 100.0,
@@ -292,26 +279,27 @@ fn the_reported_sigma_matches_a_monte_carlo_over_seeds() {
     ] {
         assert!(
             (0.7..=1.3).contains(&ratio),
-            "{what}: Monte-Carlo RMS / reported σ = {ratio:.2}"
+            "{label}, {what}: Monte-Carlo RMS / reported σ = {ratio:.2}"
         );
     }
 }
 
+/// Thirty PRNG seeds not used to choose the options (the window length was chosen on seeds
+/// 100–129), the nine-entry fit.
+#[test]
+fn the_reported_sigma_matches_a_monte_carlo_over_seeds() {
+    assert_sigma_matches_monte_carlo("30 seeds", 200..230, part, &full(), |_, _| {});
+}
+
 /// The scales mode (the default): a part without cross-axis errors, so that the diagonal model
-/// is the whole truth; thirty PRNG seeds (300–329), the RMS of the scale and bias errors
-/// against the RMS of the σ the fit reports.
+/// is the whole truth; thirty PRNG seeds (300–329).
 #[test]
 fn the_scales_modes_sigma_matches_a_monte_carlo_over_seeds() {
-    let options = RecordingCalibOptions::default();
-    let (mut err2, mut sig2, mut berr2, mut bsig2, mut n) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for seed in 300..330 {
-        let config = SimConfig {
-            gyro_cross_axis: Matrix3::zeros(),
-            ..part(seed)
-        };
-        let (samples, config, bias) = simulated(&config);
-        let cal = calibrate_gyro_from_recordings(&[&samples], &options)
-            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+    let config_of = |seed| SimConfig {
+        gyro_cross_axis: Matrix3::zeros(),
+        ..part(seed)
+    };
+    let check = |seed: u64, cal: &imulab_core::calibration::imu::ImuCalibration| {
         let ImuCalibMethod::Recording {
             cross_axis, axes, ..
         } = cal.method
@@ -327,34 +315,15 @@ fn the_scales_modes_sigma_matches_a_monte_carlo_over_seeds() {
             .flat_map(|i| (0..3).filter(move |&j| j != i).map(move |j| (i, j)))
             .all(|(i, j)| cal.gyro_matrix[(i, j)] == 0.0);
         assert!(off_diagonal, "seed {seed}: {}", cal.gyro_matrix);
-        let e = errors(&cal, &config, &bias);
-        err2 += e.scale.norm_squared();
-        sig2 += cal.gyro_scale_sigma.norm_squared();
-        berr2 += (cal.gyro_bias_rad_per_s - bias).norm_squared();
-        bsig2 += cal.gyro_bias_sigma_rad_per_s.norm_squared();
-        n += 3.0;
-    }
-    let (scale_rms, scale_sigma) = ((err2 / n).sqrt(), (sig2 / n).sqrt());
-    let (bias_rms, bias_sigma) = ((berr2 / n).sqrt(), (bsig2 / n).sqrt());
-    println!(
-        "Monte-Carlo, scales mode, 30 seeds: scale error RMS {:.4} %, σ {:.4} % (ratio {:.2}); \
-         bias error RMS {:.4} °/s, σ {:.4} °/s (ratio {:.2})",
-        scale_rms * 100.0,
-        scale_sigma * 100.0,
-        scale_rms / scale_sigma,
-        bias_rms.to_degrees(),
-        bias_sigma.to_degrees(),
-        bias_rms / bias_sigma
+    };
+    let options = RecordingCalibOptions::default();
+    assert_sigma_matches_monte_carlo(
+        "scales mode, 30 seeds",
+        300..330,
+        config_of,
+        &options,
+        check,
     );
-    for (what, ratio) in [
-        ("scale", scale_rms / scale_sigma),
-        ("bias", bias_rms / bias_sigma),
-    ] {
-        assert!(
-            (0.7..=1.3).contains(&ratio),
-            "{what}: Monte-Carlo RMS / reported σ = {ratio:.2}"
-        );
-    }
 }
 
 #[test]
@@ -384,6 +353,21 @@ fn the_scales_mode_holds_an_unturned_axis_at_one_and_says_why() {
     }
 }
 
+/// The recording method's per-axis report and the recordings' χ²/dof.
+fn axes_and_chi2(
+    cal: &imulab_core::calibration::imu::ImuCalibration,
+) -> ([GyroAxisFit; 3], [f64; 3]) {
+    let ImuCalibMethod::Recording {
+        axes,
+        recordings_chi2_per_dof,
+        ..
+    } = cal.method
+    else {
+        panic!("not the recording method");
+    };
+    (axes, recordings_chi2_per_dof)
+}
+
 /// Three recordings of one part (its errors drawn with seed 7, moved with seeds 7, 8, 9) agree
 /// within their σ; a fourth of a part whose z scale differs by 3 % does not: the recordings'
 /// χ²/dof says so and the z scale is held at 1 for it; with that check off, the pooled z
@@ -404,14 +388,7 @@ fn recordings_that_disagree_beyond_their_sigma_hold_the_axis() {
     let slices: Vec<&[ImuSample]> = runs.iter().map(Vec::as_slice).collect();
     let options = RecordingCalibOptions::default();
     let cal = calibrate_gyro_from_recordings(&slices, &options).expect("three recordings");
-    let ImuCalibMethod::Recording {
-        axes,
-        recordings_chi2_per_dof,
-        ..
-    } = cal.method
-    else {
-        panic!("not the recording method");
-    };
+    let (axes, recordings_chi2_per_dof) = axes_and_chi2(&cal);
     println!("one part, three recordings: χ²/dof {recordings_chi2_per_dof:?}, {axes:?}");
     assert!(axes.iter().all(|a| a.fitted()), "{axes:?}");
     // Two degrees of freedom: χ²/dof above 4.6 has a 1 % chance per axis; the cross-axis terms
@@ -448,14 +425,7 @@ fn recordings_that_disagree_beyond_their_sigma_hold_the_axis() {
         ..options
     };
     let cal = calibrate_gyro_from_recordings(&slices, &options).expect("four recordings");
-    let ImuCalibMethod::Recording {
-        axes,
-        recordings_chi2_per_dof,
-        ..
-    } = cal.method
-    else {
-        panic!("not the recording method");
-    };
+    let (axes, recordings_chi2_per_dof) = axes_and_chi2(&cal);
     println!(
         "a changed part added: χ²/dof {recordings_chi2_per_dof:?}, {axes:?}, scale σ {:?}",
         cal.gyro_scale_sigma.as_slice()
