@@ -10,23 +10,36 @@
 //! by the field's median strength: `m`) are averaged over a short span. Both are fixed in the
 //! earth frame, so the body's turn over the window, `R = ∏ exp(ω_cal·dt)` with
 //! `ω_cal = M·(ω_raw − b)`, must carry them into each other: `u₁ = Rᵀ·u₀`, `m₁ = Rᵀ·m₀`. The
-//! twelve-plus parameters — `M = T_g·K_g` (nine entries) and one bias `b` per recording (a
-//! bias changes between power-ons) — are fitted by Gauss–Newton over every window with the
+//! parameters — `M = T_g·K_g` and one bias `b` per recording (a bias changes between
+//! power-ons) — are fitted by Gauss–Newton over every window with the
 //! Jacobian integrated along the window (first order in the turn's perturbation), each
 //! sensor's residual weighted by its robust scale, and each window by a Cauchy weight, so
 //! windows with linear acceleration or a magnetic disturbance count for little. Windows whose
 //! accelerometer or field norm is far from the recording's median are left out before the fit.
 //!
-//! The uncertainties are the fit's covariance `(JᵀWJ)⁻¹` times its reduced χ². The accelerometer
+//! By default only the diagonal of `M` (each axis's scale) is fitted, each axis only where
+//! the windows observe it (turned enough, σ small enough), the rest held at the identity with
+//! the reason reported ([`GyroAxisFit`]): on real hand-held recordings the cross-axis terms
+//! and the less-turned axes' scales are bent by what the model leaves out (the accelerometer's
+//! errors, centripetal accelerations, a field not uniform over the room) and disagree between
+//! recordings far beyond their σ. [`RecordingCalibOptions::cross_axis`] fits all nine entries.
+//!
+//! The uncertainties are the fit's covariance `(JᵀWJ)⁻¹` times its reduced χ²; with several
+//! recordings, times the square root of the χ²/dof of the recordings' own estimates where it is
+//! above 1 (the Birge ratio). The accelerometer
 //! is not calibrated by this method; its own errors (scale, non-orthogonality) bend the gravity
 //! directions and so bias the gyro estimate.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use thiserror::Error;
 
 use super::{ImuCalibMethod, ImuCalibration, NoiseEstimate};
-use crate::calibration::{MagCalibration, fit_four, fit_ten};
 use crate::formats::ImuSample;
+
+mod windows;
+use windows::{
+    Pass, Window, evaluate, normal_equations, recording_windows, robust_cost, robust_scales,
+};
 
 /// Options of [`calibrate_gyro_from_recordings`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,6 +62,20 @@ pub struct RecordingCalibOptions {
     pub robust_scale: f64,
     /// Gauss–Newton iterations at most.
     pub max_iterations: usize,
+    /// Fit the gyro's six cross-axis terms too (all nine entries of `M`). Off: only the
+    /// per-axis scales, the terms a hand-held recording observes most surely, and an
+    /// under-turned axis is held at 1 rather than refused.
+    pub cross_axis: bool,
+    /// Without [`Self::cross_axis`]: an axis's scale whose σ is above this (dimensionless) is
+    /// held at 1. A consumer gyro's scale error is up to ±3 % (the MPU-6050's datasheet), so an
+    /// estimate less certain than a third of that is held rather than applied.
+    pub max_scale_sigma: f64,
+    /// Without [`Self::cross_axis`], with several recordings: an axis whose recordings' own
+    /// scale estimates disagree beyond their σ — χ² about their weighted mean above this many
+    /// standard deviations of its distribution (Wilson–Hilferty's normal approximation) — is
+    /// held at 1. 2.33 is the one-sided 1 % level, chosen before looking at any recording;
+    /// infinity never holds.
+    pub max_disagreement_z: f64,
 }
 
 impl Default for RecordingCalibOptions {
@@ -62,6 +89,9 @@ impl Default for RecordingCalibOptions {
             min_turn_rad: 4.0 * std::f64::consts::PI,
             robust_scale: 16.0,
             max_iterations: 30,
+            cross_axis: false,
+            max_scale_sigma: 0.01,
+            max_disagreement_z: 2.33,
         }
     }
 }
@@ -102,6 +132,16 @@ pub enum RecordingCalibError {
         /// Angle needed, degrees.
         needed_deg: f64,
     },
+    /// Every axis's scale was held (not turned enough, or too uncertain).
+    #[error("no gyro axis is observed: x {x}; y {y}; z {z}")]
+    NoAxisObserved {
+        /// Why x was held.
+        x: GyroAxisFit,
+        /// Why y was held.
+        y: GyroAxisFit,
+        /// Why z was held.
+        z: GyroAxisFit,
+    },
     /// An option is out of range.
     #[error("option {name} = {value} is out of range")]
     InvalidOption {
@@ -115,32 +155,116 @@ pub enum RecordingCalibError {
     NotConverged,
 }
 
-/// One window: its recording, steps `start..end` (sample `k` to `k + 1`), and the directions at
-/// its ends.
-struct Window {
-    recording: usize,
-    start: usize,
-    end: usize,
-    u0: Vector3<f64>,
-    u1: Vector3<f64>,
-    m0: Vector3<f64>,
-    m1: Vector3<f64>,
+/// How one gyro axis's scale came out of [`calibrate_gyro_from_recordings`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GyroAxisFit {
+    /// Fitted.
+    Fitted,
+    /// Held at 1: the board did not turn enough about the axis in the usable windows.
+    NotTurned {
+        /// Angle turned about it, degrees.
+        turned_deg: f64,
+        /// Angle needed, degrees.
+        needed_deg: f64,
+    },
+    /// Held at 1: the recordings' own estimates disagree beyond their σ (see
+    /// [`RecordingCalibOptions::max_disagreement_z`]).
+    Disagree {
+        /// χ²/dof of their estimates about the weighted mean.
+        chi2_per_dof: f64,
+        /// Its degrees of freedom (recordings observing the axis, less one).
+        dof: usize,
+    },
+    /// Held at 1: the fitted scale's σ (with several recordings, times the square root of
+    /// their χ²/dof where that is above 1) is above
+    /// [`RecordingCalibOptions::max_scale_sigma`].
+    Uncertain {
+        /// The scale's σ when fitted (dimensionless).
+        sigma: f64,
+        /// The most accepted.
+        max_sigma: f64,
+        /// χ²/dof of the recordings' own estimates (NaN with fewer than two).
+        chi2_per_dof: f64,
+    },
 }
 
-/// What one pass over the windows gives.
-struct Pass {
-    /// Per window: gravity residual, field residual, their Jacobians (3 × parameters).
-    residuals: Vec<(Vector3<f64>, Vector3<f64>)>,
-    jacobians: Vec<(Matrix3xX<f64>, Matrix3xX<f64>)>,
-    /// Per window, the angle turned about each calibrated axis.
-    turned: Vec<Vector3<f64>>,
+impl GyroAxisFit {
+    /// Whether the axis's scale was fitted.
+    #[must_use]
+    pub fn fitted(self) -> bool {
+        matches!(self, Self::Fitted)
+    }
+}
+
+impl std::fmt::Display for GyroAxisFit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::Fitted => write!(f, "fitted"),
+            Self::NotTurned {
+                turned_deg,
+                needed_deg,
+            } => write!(
+                f,
+                "held at 1: turned only {turned_deg:.0}° about it in the usable windows (at least \
+                 {needed_deg:.0}° needed)"
+            ),
+            Self::Disagree { chi2_per_dof, dof } => write!(
+                f,
+                "held at 1: the recordings disagree beyond their σ (χ²/dof {chi2_per_dof:.1} over \
+                 {dof} degrees of freedom)"
+            ),
+            Self::Uncertain {
+                sigma,
+                max_sigma,
+                chi2_per_dof,
+            } => {
+                write!(
+                    f,
+                    "held at 1: its σ {:.2} % is above {:.2} %",
+                    sigma * 100.0,
+                    max_sigma * 100.0
+                )?;
+                if chi2_per_dof > 1.0 {
+                    write!(
+                        f,
+                        " (the recordings disagree: χ²/dof {chi2_per_dof:.1} of their own estimates)"
+                    )?;
+                }
+                Ok(())
+            }
+        }
+    }
 }
 
 const AXES: [&str; 3] = ["x", "y", "z"];
 
+/// A converged fit over some windows.
+struct Fit {
+    p: DVector<f64>,
+    covariance: DMatrix<f64>,
+    weights: Vec<f64>,
+    pass: Pass,
+    /// Angle turned about each axis in the windows the robust fit kept, rad.
+    turned: Vector3<f64>,
+}
+
+impl Fit {
+    fn sigma(&self, i: usize) -> f64 {
+        self.covariance[(i, i)].max(0.0).sqrt()
+    }
+}
+
 /// The gyro calibration of one or several 9D recordings of the same IMU (see the module docs).
 /// Returned as an [`ImuCalibration`] with [`ImuCalibMethod::Recording`]: the accelerometer part
 /// is the identity with NaN standard deviations (not estimated), the still intervals empty.
+///
+/// Without [`RecordingCalibOptions::cross_axis`] only what the recordings observe is fitted:
+/// each axis's scale (the diagonal of `gyro_matrix`) where the board turned enough about it and
+/// the estimate's σ is within [`RecordingCalibOptions::max_scale_sigma`], each recording's
+/// bias; the rest is held at the identity, with the reason in
+/// [`ImuCalibMethod::Recording`]'s `axes`. With several recordings each is also fitted alone:
+/// where their estimates disagree beyond their σ (χ²/dof above 1), the pooled σ is widened by
+/// the square root of the χ²/dof before that check.
 pub fn calibrate_gyro_from_recordings(
     recordings: &[&[ImuSample]],
     options: &RecordingCalibOptions,
@@ -176,84 +300,49 @@ pub fn calibrate_gyro_from_recordings(
         });
     }
     let n_rec = recordings.len();
-    let n = 9 + 3 * n_rec;
-    // Parameters: M row-major, then each recording's bias.
-    let mut p = DVector::zeros(n);
-    for i in 0..3 {
-        p[4 * i] = 1.0;
-    }
-    let mut weights = vec![1.0; windows.len()];
-    let mut hessian = DMatrix::zeros(n, n);
-    let mut chi2_factor = 1.0;
-    let mut pass = evaluate(recordings, &windows, &p);
-    for iteration in 0..options.max_iterations {
-        let scales = robust_scales(&pass.residuals);
-        for (w, (rg, rm)) in weights.iter_mut().zip(&pass.residuals) {
-            let c = rg.norm_squared() / scales.0 + rm.norm_squared() / scales.1;
-            *w = 1.0 / (1.0 + c / options.robust_scale);
+    let (mut fit, mut axes) = fit_observed(recordings, &windows, [None; 3], options)?;
+    let mut chi2 = [f64::NAN; 3];
+    let mut dofs = [0; 3];
+    if !options.cross_axis {
+        if n_rec > 1 {
+            let (c, dof) = recordings_chi2(recordings, &windows, needed, options);
+            chi2 = c;
+            dofs = dof;
         }
-        let (h, g, wc) = normal_equations(&pass, &weights, scales, n_rec);
-        hessian = h;
-        let dof = (4 * windows.len()).saturating_sub(n).max(1) as f64;
-        chi2_factor = wc / dof;
-        let mut damped = hessian.clone();
-        for i in 0..n {
-            damped[(i, i)] += 1e-9 * hessian[(i, i)].abs().max(1e-12);
-        }
-        let Some(step) = damped.lu().solve(&(-&g)) else {
-            return Err(RecordingCalibError::NotConverged);
-        };
-        if !step.iter().all(|v| v.is_finite()) {
-            return Err(RecordingCalibError::NotConverged);
-        }
-        // The Cauchy cost at fixed scales must fall: else the step is halved (the turn is far
-        // from linear in the parameters when the start is far from the answer).
-        let cost_now = robust_cost(&pass, scales, options.robust_scale);
-        let mut step = step;
-        let mut accepted = None;
-        for _ in 0..12 {
-            let candidate = &p + &step;
-            let trial = evaluate(recordings, &windows, &candidate);
-            if robust_cost(&trial, scales, options.robust_scale) <= cost_now {
-                accepted = Some((candidate, trial));
-                break;
+        let mut held = axes.map(|a| (!a.fitted()).then_some(a));
+        let mut changed = false;
+        for axis in 0..3 {
+            if held[axis].is_some() {
+                continue;
             }
-            step *= 0.5;
+            if dofs[axis] > 0 && chi2_z(chi2[axis], dofs[axis]) > options.max_disagreement_z {
+                held[axis] = Some(GyroAxisFit::Disagree {
+                    chi2_per_dof: chi2[axis],
+                    dof: dofs[axis],
+                });
+                changed = true;
+                continue;
+            }
+            let sigma = fit.sigma(4 * axis) * chi2[axis].max(1.0).sqrt();
+            if sigma.is_nan() || sigma > options.max_scale_sigma {
+                held[axis] = Some(GyroAxisFit::Uncertain {
+                    sigma,
+                    max_sigma: options.max_scale_sigma,
+                    chi2_per_dof: chi2[axis],
+                });
+                changed = true;
+            }
         }
-        let Some((candidate, trial)) = accepted else {
-            break;
-        };
-        p = candidate;
-        pass = trial;
-        if iteration >= 2 && step.norm() < 1e-8 {
-            break;
-        }
-    }
-    if !p.iter().all(|v| v.is_finite()) {
-        return Err(RecordingCalibError::NotConverged);
-    }
-    // The angle turned about each axis in the windows that count.
-    let turned = pass
-        .turned
-        .iter()
-        .zip(&weights)
-        .filter(|&(_, &w)| w > 0.5)
-        .fold(Vector3::zeros(), |acc, (t, _)| acc + t);
-    for (axis, name) in AXES.into_iter().enumerate() {
-        if turned[axis].is_nan() || turned[axis] < options.min_turn_rad {
-            return Err(RecordingCalibError::Unobserved {
-                axis: name,
-                turned_deg: turned[axis].to_degrees(),
-                needed_deg: options.min_turn_rad.to_degrees(),
-            });
+        if changed {
+            (fit, axes) = fit_observed(recordings, &windows, held, options)?;
         }
     }
-    let covariance = hessian
-        .clone()
-        .try_inverse()
-        .map(|c| c * chi2_factor.max(f64::MIN_POSITIVE))
-        .ok_or(RecordingCalibError::NotConverged)?;
-    let sigma = |i: usize| covariance[(i, i)].max(0.0).sqrt();
+    if !axes.iter().any(|a| a.fitted()) {
+        let [x, y, z] = axes;
+        return Err(RecordingCalibError::NoAxisObserved { x, y, z });
+    }
+    let p = &fit.p;
+    let covariance = &fit.covariance;
     let gyro_matrix = Matrix3::from_fn(|i, j| p[3 * i + j]);
     // The reported bias: the recordings' biases weighted by their windows, with the variance
     // of that combination.
@@ -274,13 +363,27 @@ pub fn calibrate_gyro_from_recordings(
         bias_sigma[axis] = var.max(0.0).sqrt();
     }
     // γ angles as the guided fit orders them: entries (0,1), (0,2), (1,0), (1,2), (2,0), (2,1),
-    // each divided by its column's scale.
+    // each divided by its column's scale; NaN where not fitted.
     let off = [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)];
-    let misalignment = off.map(|(i, j)| sigma(3 * i + j) / gyro_matrix[(j, j)].abs());
+    let misalignment = off.map(|(i, j)| {
+        if options.cross_axis {
+            fit.sigma(3 * i + j) / gyro_matrix[(j, j)].abs()
+        } else {
+            f64::NAN
+        }
+    });
+    let scale_sigma = Vector3::from_fn(|i, _| {
+        if axes[i].fitted() {
+            fit.sigma(4 * i) * chi2[i].max(1.0).sqrt()
+        } else {
+            f64::NAN
+        }
+    });
+    let weights = &fit.weights;
     let kept: Vec<usize> = (0..windows.len()).filter(|&k| weights[k] > 0.5).collect();
     let rms = (kept
         .iter()
-        .map(|&k| pass.residuals[k].0.norm_squared())
+        .map(|&k| fit.pass.residuals[k].0.norm_squared())
         .sum::<f64>()
         / kept.len().max(1) as f64)
         .sqrt();
@@ -288,11 +391,14 @@ pub fn calibrate_gyro_from_recordings(
         method: ImuCalibMethod::Recording {
             windows: windows.len(),
             windows_used: kept.len(),
+            cross_axis: options.cross_axis,
+            axes,
+            recordings_chi2_per_dof: chi2,
         },
         gyro_bias_rad_per_s: bias,
         gyro_bias_sigma_rad_per_s: bias_sigma,
         gyro_matrix,
-        gyro_scale_sigma: Vector3::new(sigma(0), sigma(4), sigma(8)),
+        gyro_scale_sigma: scale_sigma,
         gyro_misalignment_sigma_rad: misalignment,
         accel_bias_m_per_s2: Vector3::zeros(),
         accel_bias_sigma_m_per_s2: Vector3::repeat(f64::NAN),
@@ -300,7 +406,7 @@ pub fn calibrate_gyro_from_recordings(
         accel_scale_sigma: Vector3::repeat(f64::NAN),
         accel_misalignment_sigma_rad: [f64::NAN; 3],
         still_intervals: Vec::new(),
-        turned_rad: turned,
+        turned_rad: fit.turned,
         accel_rms_residual: f64::NAN,
         gyro_rms_residual_rad: rms,
         noise: NoiseEstimate {
@@ -312,244 +418,196 @@ pub fn calibrate_gyro_from_recordings(
     })
 }
 
-/// The windows of one recording whose ends pass the norm checks.
-fn recording_windows(
-    recording: usize,
-    samples: &[ImuSample],
-    rate_hz: f64,
+/// Per axis, χ²/dof of the recordings' own scale estimates (each recording fitted alone, where
+/// it has enough windows and observes the axis) about their weighted mean; NaN with fewer
+/// than two; and its degrees of freedom.
+fn recordings_chi2(
+    recordings: &[&[ImuSample]],
+    windows: &[Window],
+    needed: usize,
     options: &RecordingCalibOptions,
-) -> Vec<Window> {
-    let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
-    let mags: Vec<Vector3<f64>> = samples
-        .iter()
-        .filter_map(|s| s.mag_ut)
-        .filter(finite)
-        .collect();
-    // At most a few thousand points for the ellipsoid: evenly spread over the recording.
-    let stride = (mags.len() / 4000).max(1);
-    let points: Vec<Vector3<f64>> = mags.iter().step_by(stride).copied().collect();
-    // The correction whose corrected norms spread least (relative median absolute deviation):
-    // the ellipsoid where the motion covers the sphere, the sphere or none where it does not.
-    let spread = |cal: &MagCalibration| {
-        let norms: Vec<f64> = points.iter().map(|m| cal.apply(m).norm()).collect();
-        let mid = median_of(norms.clone());
-        median_of(norms.iter().map(|n| (n - mid).abs()).collect()) / mid
-    };
-    let raw_strength = median_of(points.iter().map(Vector3::norm).collect());
-    let Some(mag_cal) = [
-        fit_ten(&points).ok(),
-        fit_four(&points).ok(),
-        Some(MagCalibration::identity(raw_strength)),
-    ]
-    .into_iter()
-    .flatten()
-    .filter(|c| spread(c).is_finite())
-    .min_by(|a, b| spread(a).total_cmp(&spread(b))) else {
-        return Vec::new();
-    };
-    let median = median_of;
-    let g_ref = median(
-        samples
+) -> ([f64; 3], [usize; 3]) {
+    let mut estimates: [Vec<(f64, f64)>; 3] = Default::default();
+    for (r, samples) in recordings.iter().enumerate() {
+        let own: Vec<Window> = windows
             .iter()
-            .filter_map(|s| s.accel_m_per_s2)
-            .filter(finite)
-            .map(|a| a.norm())
-            .collect(),
-    );
-    let b_ref = median(mags.iter().map(|m| mag_cal.apply(m).norm()).collect());
-    if !(g_ref > 0.0 && b_ref > 0.0) {
-        return Vec::new();
-    }
-    let half = (options.endpoint_secs * rate_hz / 2.0).round() as usize;
-    let length = ((options.window_secs * rate_hz).round() as usize).max(1);
-    let mean_at = |k: usize, read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| {
-        let (from, to) = (k.saturating_sub(half), (k + half + 1).min(samples.len()));
-        let v: Vec<Vector3<f64>> = samples[from..to]
-            .iter()
-            .filter_map(read)
-            .filter(finite)
+            .filter(|w| w.recording == r)
+            .map(|w| Window {
+                recording: 0,
+                ..w.clone()
+            })
             .collect();
-        (!v.is_empty()).then(|| v.iter().sum::<Vector3<f64>>() / v.len() as f64)
-    };
-    let end_at = |k: usize| -> Option<(Vector3<f64>, Vector3<f64>)> {
-        let a = mean_at(k, &|s| s.accel_m_per_s2)?;
-        let m = mag_cal.apply(&mean_at(k, &|s| s.mag_ut)?) / b_ref;
-        let ok = (a.norm() / g_ref - 1.0).abs() <= options.accel_norm_tolerance
-            && (m.norm() - 1.0).abs() <= options.mag_norm_tolerance;
-        ok.then(|| (a.normalize(), m))
-    };
-    let max_dt = 3.0 / rate_hz;
-    let steps_ok = |from: usize, to: usize| {
-        (from..to).all(|k| {
-            let dt = samples[k + 1].time_secs - samples[k].time_secs;
-            dt.is_finite()
-                && dt > 0.0
-                && dt <= max_dt
-                && samples[k].gyro_rad_per_s.is_some_and(|w| finite(&w))
-                && samples[k + 1].gyro_rad_per_s.is_some_and(|w| finite(&w))
-        })
-    };
-    // Candidate ends every 50 ms that pass the norm checks; each window runs from one to the
-    // first one at least `length` later (at most three times that), and the next window
-    // starts after it, so no two windows share an end's data.
-    let stride = ((0.05 * rate_hz).round() as usize).max(1);
-    let ends: Vec<(usize, Vector3<f64>, Vector3<f64>)> = (half..samples.len().saturating_sub(half))
-        .step_by(stride)
-        .filter_map(|k| end_at(k).map(|(u, m)| (k, u, m)))
-        .collect();
-    let mut out = Vec::new();
-    let mut i = 0;
-    while i < ends.len() {
-        let (start, u0, m0) = ends[i];
-        let found = ends[i + 1..]
-            .iter()
-            .position(|e| e.0 >= start + length)
-            .map(|j| i + 1 + j)
-            .filter(|&j| ends[j].0 <= start + 3 * length && steps_ok(start, ends[j].0));
-        let Some(j) = found else {
-            i += 1;
+        if own.len() < needed {
+            continue;
+        }
+        let Ok((fit, axes)) = fit_observed(&[samples], &own, [None; 3], options) else {
             continue;
         };
-        let (end, u1, m1) = ends[j];
-        out.push(Window {
-            recording,
-            start,
-            end,
-            u0,
-            u1,
-            m0,
-            m1,
-        });
-        i = j + 1;
-        while i < ends.len() && ends[i].0 <= end + 2 * half {
-            i += 1;
+        for (axis, list) in estimates.iter_mut().enumerate() {
+            let sigma = fit.sigma(4 * axis);
+            if axes[axis].fitted() && sigma > 0.0 && sigma.is_finite() {
+                list.push((fit.p[4 * axis], sigma));
+            }
         }
     }
-    out
+    let dofs = [0, 1, 2].map(|a| estimates[a].len().saturating_sub(1));
+    let chi2 = estimates.map(|list| {
+        if list.len() < 2 {
+            return f64::NAN;
+        }
+        let w: f64 = list.iter().map(|(_, s)| s.powi(-2)).sum();
+        let mean = list.iter().map(|(v, s)| v / (s * s)).sum::<f64>() / w;
+        list.iter()
+            .map(|(v, s)| ((v - mean) / s).powi(2))
+            .sum::<f64>()
+            / (list.len() - 1) as f64
+    });
+    (chi2, dofs)
 }
 
-/// `Σ k·ln(1 + c/k)` over the windows, `c` a window's whitened squared residual.
-fn robust_cost(pass: &Pass, (sg, sm): (f64, f64), k: f64) -> f64 {
-    pass.residuals
-        .iter()
-        .map(|(rg, rm)| k * (1.0 + (rg.norm_squared() / sg + rm.norm_squared() / sm) / k).ln())
-        .sum()
+/// How many standard deviations `chi2_per_dof` over `dof` degrees of freedom lies above its
+/// mean: Wilson and Hilferty's cube-root transform of χ² to a standard normal.
+fn chi2_z(chi2_per_dof: f64, dof: usize) -> f64 {
+    let v = 2.0 / (9.0 * dof as f64);
+    (chi2_per_dof.cbrt() - (1.0 - v)) / v.sqrt()
 }
 
-/// The median, NaN for none.
-fn median_of(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-/// Residuals and Jacobians of every window at parameters `p`.
-///
-/// Over a window `R = E₁·E₂·…·E_N`, `E_k = exp(ω_k·dt_k)`. Perturbing step `k`'s rate by `δω_k`
-/// turns `R` into `R·exp(Q_Nᵀ·Q_k·δω_k·dt_k)` with `Q_k = E₁…E_k`, so the turn's error in the
-/// end frame is `δθ = Q_Nᵀ·Σ Q_k·δω_k·dt_k`, and `δω_k = δM·(ω_raw − b) − M·δb` is linear in
-/// the parameters. `Rᵀ·u₀` moves by `[Rᵀu₀]×·δθ`, so the residual `u₁ − Rᵀu₀` by minus that.
-fn evaluate(recordings: &[&[ImuSample]], windows: &[Window], p: &DVector<f64>) -> Pass {
-    let n = p.len();
-    let m = Matrix3::from_fn(|i, j| p[3 * i + j]);
-    let mut pass = Pass {
-        residuals: Vec::with_capacity(windows.len()),
-        jacobians: Vec::with_capacity(windows.len()),
-        turned: Vec::with_capacity(windows.len()),
-    };
-    for w in windows {
-        let samples = recordings[w.recording];
-        let b = Vector3::new(
-            p[9 + 3 * w.recording],
-            p[10 + 3 * w.recording],
-            p[11 + 3 * w.recording],
-        );
-        let mut q = UnitQuaternion::identity();
-        let mut a_sum = Matrix3::zeros();
-        let mut b_sum = [Matrix3::zeros(); 3];
-        let mut turned = Vector3::zeros();
-        for k in w.start..w.end {
-            // Checked finite when the window was made.
-            let (Some(w0), Some(w1)) = (samples[k].gyro_rad_per_s, samples[k + 1].gyro_rad_per_s)
-            else {
+/// The fit over `windows` with the axes in `held` held at 1, and every further axis whose
+/// scale the kept windows do not turn enough held too (refitted without it); with
+/// [`RecordingCalibOptions::cross_axis`] an under-turned axis is refused instead.
+fn fit_observed(
+    recordings: &[&[ImuSample]],
+    windows: &[Window],
+    mut held: [Option<GyroAxisFit>; 3],
+    options: &RecordingCalibOptions,
+) -> Result<(Fit, [GyroAxisFit; 3]), RecordingCalibError> {
+    loop {
+        let n = 9 + 3 * recordings.len();
+        let free: Vec<bool> = (0..n)
+            .map(|i| {
+                if i >= 9 {
+                    true
+                } else if i % 4 == 0 {
+                    held[i / 4].is_none()
+                } else {
+                    options.cross_axis
+                }
+            })
+            .collect();
+        let fit = fit_windows(recordings, windows, &free, options)?;
+        let mut changed = false;
+        for (axis, name) in AXES.into_iter().enumerate() {
+            let turned = fit.turned[axis];
+            if held[axis].is_some() || turned >= options.min_turn_rad {
                 continue;
-            };
-            let dt = samples[k + 1].time_secs - samples[k].time_secs;
-            let v = 0.5 * (w0 + w1) - b;
-            let omega = m * v;
-            turned += omega.abs() * dt;
-            q *= UnitQuaternion::from_scaled_axis(omega * dt);
-            let qm = *q.to_rotation_matrix().matrix();
-            a_sum += qm * dt;
-            for (j, bj) in b_sum.iter_mut().enumerate() {
-                *bj += qm * (v[j] * dt);
             }
-        }
-        let rt = q.to_rotation_matrix().matrix().transpose();
-        // dθ/dp, 3 × n.
-        let mut dtheta = Matrix3xX::zeros(n);
-        for i in 0..3 {
-            for (j, bj) in b_sum.iter().enumerate() {
-                let col = rt * bj.column(i);
-                dtheta.fixed_view_mut::<3, 1>(0, 3 * i + j).copy_from(&col);
+            // NaN (no turn integrated) is unobserved too.
+            let (turned_deg, needed_deg) = (turned.to_degrees(), options.min_turn_rad.to_degrees());
+            if options.cross_axis {
+                return Err(RecordingCalibError::Unobserved {
+                    axis: name,
+                    turned_deg,
+                    needed_deg,
+                });
             }
+            held[axis] = Some(GyroAxisFit::NotTurned {
+                turned_deg,
+                needed_deg,
+            });
+            changed = true;
         }
-        let db = -(rt * a_sum * m);
-        dtheta
-            .fixed_view_mut::<3, 3>(0, 9 + 3 * w.recording)
-            .copy_from(&db);
-        let pu = rt * w.u0;
-        let pm = rt * w.m0;
-        let jg = -(pu.cross_matrix()) * &dtheta;
-        let jm = -(pm.cross_matrix()) * &dtheta;
-        pass.residuals.push((w.u1 - pu, w.m1 - pm));
-        pass.jacobians.push((jg, jm));
-        pass.turned.push(turned);
+        if !changed || held.iter().all(Option::is_some) {
+            return Ok((fit, held.map(|h| h.unwrap_or(GyroAxisFit::Fitted))));
+        }
     }
-    pass
 }
 
-/// Each sensor's per-component residual variance, robustly: the median squared residual over
-/// that of a χ² with two degrees of freedom (a direction's error lies in the plane across it).
-fn robust_scales(residuals: &[(Vector3<f64>, Vector3<f64>)]) -> (f64, f64) {
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(1.0)
-    };
-    let chi2_2_median = 2.0 * std::f64::consts::LN_2;
-    let g = median(residuals.iter().map(|r| r.0.norm_squared()).collect()) / chi2_2_median;
-    let m = median(residuals.iter().map(|r| r.1.norm_squared()).collect()) / chi2_2_median;
-    (g.max(1e-18), m.max(1e-18))
-}
-
-/// `JᵀWJ`, `JᵀWr` and `Σ w·c` (the weighted whitened squared residuals); a recording without
-/// windows has its bias held at zero.
-fn normal_equations(
-    pass: &Pass,
-    weights: &[f64],
-    (sg, sm): (f64, f64),
-    recordings: usize,
-) -> (DMatrix<f64>, DVector<f64>, f64) {
-    let n = 9 + 3 * recordings;
-    let mut h = DMatrix::zeros(n, n);
-    let mut g = DVector::zeros(n);
-    let mut wc = 0.0;
-    for ((jac, res), &w) in pass.jacobians.iter().zip(&pass.residuals).zip(weights) {
-        for (j, r, s) in [(&jac.0, &res.0, sg), (&jac.1, &res.1, sm)] {
-            let f = w / s;
-            h += j.transpose() * j * f;
-            g += j.transpose() * r * f;
-            wc += f * r.norm_squared();
+/// Gauss–Newton with a Cauchy weight per window over the `free` parameters (`M` row-major,
+/// then each recording's bias); the others stay at the identity's values.
+fn fit_windows(
+    recordings: &[&[ImuSample]],
+    windows: &[Window],
+    free: &[bool],
+    options: &RecordingCalibOptions,
+) -> Result<Fit, RecordingCalibError> {
+    let n = free.len();
+    let mut p = DVector::zeros(n);
+    for i in 0..3 {
+        p[4 * i] = 1.0;
+    }
+    let n_free = free.iter().filter(|&&f| f).count();
+    let mut weights = vec![1.0; windows.len()];
+    let mut hessian = DMatrix::zeros(n, n);
+    let mut chi2_factor = 1.0;
+    let mut pass = evaluate(recordings, windows, &p);
+    for iteration in 0..options.max_iterations {
+        let scales = robust_scales(&pass.residuals);
+        for (w, (rg, rm)) in weights.iter_mut().zip(&pass.residuals) {
+            let c = rg.norm_squared() / scales.0 + rm.norm_squared() / scales.1;
+            *w = 1.0 / (1.0 + c / options.robust_scale);
+        }
+        let (h, g, wc) = normal_equations(&pass, &weights, scales, free);
+        hessian = h;
+        let dof = (4 * windows.len()).saturating_sub(n_free).max(1) as f64;
+        chi2_factor = wc / dof;
+        let mut damped = hessian.clone();
+        for i in 0..n {
+            damped[(i, i)] += 1e-9 * hessian[(i, i)].abs().max(1e-12);
+        }
+        let Some(step) = damped.lu().solve(&(-&g)) else {
+            return Err(RecordingCalibError::NotConverged);
+        };
+        if !step.iter().all(|v| v.is_finite()) {
+            return Err(RecordingCalibError::NotConverged);
+        }
+        // The Cauchy cost at fixed scales must fall: else the step is halved (the turn is far
+        // from linear in the parameters when the start is far from the answer).
+        let cost_now = robust_cost(&pass, scales, options.robust_scale);
+        let mut step = step;
+        let mut accepted = None;
+        for _ in 0..12 {
+            let candidate = &p + &step;
+            let trial = evaluate(recordings, windows, &candidate);
+            if robust_cost(&trial, scales, options.robust_scale) <= cost_now {
+                accepted = Some((candidate, trial));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((candidate, trial)) = accepted else {
+            break;
+        };
+        p = candidate;
+        pass = trial;
+        if iteration >= 2 && step.norm() < 1e-8 {
+            break;
         }
     }
-    for i in 0..n {
-        if h[(i, i)] == 0.0 {
-            h[(i, i)] = 1.0;
+    if !p.iter().all(|v| v.is_finite()) {
+        return Err(RecordingCalibError::NotConverged);
+    }
+    let turned = pass
+        .turned
+        .iter()
+        .zip(&weights)
+        .filter(|&(_, &w)| w > 0.5)
+        .fold(Vector3::zeros(), |acc, (t, _)| acc + t);
+    let mut covariance = hessian
+        .try_inverse()
+        .map(|c| c * chi2_factor.max(f64::MIN_POSITIVE))
+        .ok_or(RecordingCalibError::NotConverged)?;
+    for (i, &f) in free.iter().enumerate() {
+        if !f {
+            covariance[(i, i)] = 0.0;
         }
     }
-    (h, g, wc)
+    Ok(Fit {
+        p,
+        covariance,
+        weights,
+        pass,
+        turned,
+    })
 }
 
 fn check_options(o: &RecordingCalibOptions) -> Result<(), RecordingCalibError> {
@@ -560,11 +618,18 @@ fn check_options(o: &RecordingCalibOptions) -> Result<(), RecordingCalibError> {
         ("mag_norm_tolerance", o.mag_norm_tolerance, 0.0),
         ("min_turn_rad", o.min_turn_rad, -f64::MIN_POSITIVE),
         ("robust_scale", o.robust_scale, 0.0),
+        ("max_scale_sigma", o.max_scale_sigma, 0.0),
     ];
     for (name, value, above) in checks {
         if !(value.is_finite() && value > above) {
             return Err(RecordingCalibError::InvalidOption { name, value });
         }
+    }
+    if o.max_disagreement_z.is_nan() {
+        return Err(RecordingCalibError::InvalidOption {
+            name: "max_disagreement_z",
+            value: o.max_disagreement_z,
+        });
     }
     if o.max_iterations == 0 {
         return Err(RecordingCalibError::InvalidOption {
