@@ -271,21 +271,28 @@ impl ImuCorrection {
 }
 
 /// The still intervals of `samples`: windows whose accelerometer variance (the norm of the
-/// per-axis variances) stays below `threshold_factor` times that of the initial rest, at least
-/// `min_still_secs` long, each trimmed by half a window at both ends.
+/// per-axis variances) stays below `threshold_factor` times that of the initial rest, and whose
+/// gyro variance does likewise where there is a gyro, at least `min_still_secs` long, each
+/// trimmed by half a window at both ends.
+///
+/// The gyro's test is what keeps a slow turn out: turning at a few degrees a second hardly
+/// changes the accelerometer's reading within a window, but it changes the rate far beyond the
+/// gyro's noise, and a turn inside a "still" interval is a turn the fit never integrates.
 pub fn still_intervals(
     samples: &[ImuSample],
     options: &ImuCalibOptions,
 ) -> Result<Vec<StillInterval>, ImuCalibError> {
     check_options(options)?;
-    let accel: Vec<Vector3<f64>> = samples
-        .iter()
-        .map(|s| {
-            s.accel_m_per_s2
-                .unwrap_or_else(|| Vector3::repeat(f64::NAN))
-        })
-        .collect();
-    if !accel.iter().any(|a| a.iter().all(|v| v.is_finite())) {
+    let series = |read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| -> Vec<Vector3<f64>> {
+        samples
+            .iter()
+            .map(|s| read(s).unwrap_or_else(|| Vector3::repeat(f64::NAN)))
+            .collect()
+    };
+    let accel = series(&|s| s.accel_m_per_s2);
+    let gyro = series(&|s| s.gyro_rad_per_s);
+    let any_finite = |v: &[Vector3<f64>]| v.iter().any(|a| a.iter().all(|x| x.is_finite()));
+    if !any_finite(&accel) {
         return Err(ImuCalibError::MissingSensor {
             sensor: "accelerometer",
         });
@@ -300,27 +307,38 @@ pub fn still_intervals(
             needed_secs: options.initial_rest_secs,
         });
     }
-    let variance = |from: usize, to: usize| -> f64 {
+    let variance = |v: &[Vector3<f64>], from: usize, to: usize| -> f64 {
         let n = (to - from) as f64;
-        let mean = accel[from..to].iter().sum::<Vector3<f64>>() / n;
-        let var = accel[from..to]
+        let mean = v[from..to].iter().sum::<Vector3<f64>>() / n;
+        let var = v[from..to]
             .iter()
             .map(|a| (a - mean).component_mul(&(a - mean)))
             .sum::<Vector3<f64>>()
             / n;
         var.norm()
     };
-    let threshold = options.threshold_factor * variance(0, init).max(1e-12);
-    if !threshold.is_finite() {
+    let accel_threshold = options.threshold_factor * variance(&accel, 0, init).max(1e-12);
+    if !accel_threshold.is_finite() {
         return Err(ImuCalibError::NoInitialRest {
             needed_secs: options.initial_rest_secs,
         });
     }
+    // A gyro quantised so coarsely that it reads one value at rest still flickers by a step
+    // when still later: the floor, (1e-4 rad/s)², is far below any turn by hand.
+    let gyro_threshold = {
+        let v = variance(&gyro, 0, init);
+        (any_finite(&gyro) && v.is_finite()).then(|| options.threshold_factor * v.max(1e-8))
+    };
     let still: Vec<bool> = (0..samples.len())
         .map(|k| {
             let (from, to) = (k.saturating_sub(half), (k + half + 1).min(samples.len()));
-            let v = variance(from, to);
-            v.is_finite() && v < threshold
+            let a = variance(&accel, from, to);
+            let gyro_still = gyro_threshold.is_none_or(|limit| {
+                let g = variance(&gyro, from, to);
+                // A window without gyro readings leaves the accelerometer to decide.
+                g.is_nan() || g < limit
+            });
+            a.is_finite() && a < accel_threshold && gyro_still
         })
         .collect();
     let min_len = (options.min_still_secs * rate_hz).round() as usize;
@@ -436,12 +454,13 @@ pub fn calibrate_imu_recordings(
     let accel_fit = lm::solve(p0, &accel_residuals, 200).ok_or(ImuCalibError::NotConverged {
         sensor: "accelerometer",
     })?;
-    let accel_sigma = lm::sigmas(&accel_fit);
-    let (accel_matrix, accel_bias) = accel_model(&accel_fit.params);
-    let up: Vec<Vector3<f64>> = accel_means
-        .iter()
-        .map(|a| (accel_matrix * (a - accel_bias)).normalize())
-        .collect();
+    let up_of = |p: &DVector<f64>| -> Vec<Vector3<f64>> {
+        let (m, b) = accel_model(p);
+        accel_means
+            .iter()
+            .map(|a| (m * (a - b)).normalize())
+            .collect()
+    };
 
     // The gyro bias: the mean rate while still.
     let rest: Vec<Vector3<f64>> = intervals
@@ -469,12 +488,15 @@ pub fn calibrate_imu_recordings(
 
     // The gyro: integrated from one still interval to the next it turns the gravity direction
     // of the first into that of the second (`u_k = Rᵀ·u_{k−1}`, R the turn of the body).
-    // The bias may wander over a session (a consumer gyro's bias instability): each turn is
-    // integrated with the bias interpolated in time between the still intervals either side.
-    let interval_bias: Vec<Vector3<f64>> = intervals
+    // The bias may drift over a session (a consumer gyro's warm-up): each turn is integrated
+    // with the bias of a straight line in time fitted to the still intervals' mean rates of its
+    // recording. A line rather than each interval's own mean, because the rate noise of a few
+    // seconds' mean, integrated over a turn, is a large part of the gyro fit's error.
+    let interval_mean: Vec<Vector3<f64>> = intervals
         .iter()
         .map(|iv| mean(iv, &|s| s.gyro_rad_per_s).unwrap_or(gyro_bias))
         .collect();
+    let interval_bias = bias_trend(recordings, &intervals, &interval_mean);
     // (recording, from sample, to sample, index of the interval before the turn)
     let segments: Vec<(usize, usize, usize, usize)> = (1..intervals.len())
         .filter(|&k| intervals[k].recording == intervals[k - 1].recording)
@@ -488,11 +510,10 @@ pub fn calibrate_imu_recordings(
         let bias = (interval_bias[k], interval_bias[k + 1]);
         steps(samples, from, to, m, bias).collect::<Vec<_>>()
     };
-    let gyro_residuals = |p: &DVector<f64>| {
-        let m = gyro_model(p);
+    let turn_residuals = |m: &Matrix3<f64>, up: &[Vector3<f64>]| {
         let mut r = Vec::with_capacity(3 * segments.len());
         for seg in &segments {
-            let turn = segment_steps(&m, seg)
+            let turn = segment_steps(m, seg)
                 .into_iter()
                 .fold(UnitQuaternion::identity(), |q, (w, dt)| {
                     q * UnitQuaternion::from_scaled_axis(w * dt)
@@ -504,12 +525,52 @@ pub fn calibrate_imu_recordings(
         }
         DVector::from_vec(r)
     };
+    let up = up_of(&accel_fit.params);
+    let gyro_residuals = |p: &DVector<f64>| turn_residuals(&gyro_model(p), &up);
     let q0 = DVector::from_vec(vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0]);
     let gyro_fit = lm::solve(q0, &gyro_residuals, 100).ok_or(ImuCalibError::NotConverged {
         sensor: "gyroscope",
     })?;
-    let gyro_sigma = lm::sigmas(&gyro_fit);
-    let gyro_matrix = gyro_model(&gyro_fit.params);
+
+    // Both sensors at once. Alone, the accelerometer sees only norms, and its noise in them is
+    // what limits it (a few tenths of a milli-g in each still mean); that error bends the
+    // gravity directions the gyro is fitted to, and the gyro's scale takes it up. The turns see
+    // the directions too: fitted together, every residual constrains all eighteen parameters.
+    // Each set of residuals is weighted by its own noise, as the separate fits measured it.
+    // (The RMS, not corrected for the degrees of freedom: so that one recording given twice is
+    // weighted as once, and fitted alike.)
+    let noise_of = |fit: &lm::Solution| {
+        (fit.residuals.norm_squared() / fit.residuals.len().max(1) as f64)
+            .sqrt()
+            .max(1e-12)
+    };
+    let (accel_weight, gyro_weight) = (1.0 / noise_of(&accel_fit), 1.0 / noise_of(&gyro_fit));
+    let split = |p: &DVector<f64>| (p.rows(0, 9).into_owned(), p.rows(9, 9).into_owned());
+    let joint_residuals = |p: &DVector<f64>| {
+        let (pa, pg) = split(p);
+        let a = accel_residuals(&pa) * accel_weight;
+        let g = turn_residuals(&gyro_model(&pg), &up_of(&pa)) * gyro_weight;
+        DVector::from_iterator(a.len() + g.len(), a.iter().chain(g.iter()).copied())
+    };
+    let start = DVector::from_iterator(
+        18,
+        accel_fit
+            .params
+            .iter()
+            .chain(gyro_fit.params.iter())
+            .copied(),
+    );
+    let joint = lm::solve(start, &joint_residuals, 100).ok_or(ImuCalibError::NotConverged {
+        sensor: "gyroscope",
+    })?;
+    let sigma = lm::sigmas(&joint);
+    let (accel_params, gyro_params) = split(&joint.params);
+    let (accel_matrix, accel_bias) = accel_model(&accel_params);
+    let gyro_matrix = gyro_model(&gyro_params);
+    let accel_sigma = sigma.rows(0, 9).into_owned();
+    let gyro_sigma = sigma.rows(9, 9).into_owned();
+    let accel_residual = accel_residuals(&accel_params);
+    let gyro_residual = turn_residuals(&gyro_matrix, &up_of(&accel_params));
 
     // What the turns observed: the angle turned about each calibrated axis.
     let mut turned = Vector3::zeros();
@@ -528,7 +589,7 @@ pub fn calibrate_imu_recordings(
             });
         }
     }
-    let noise = noise_estimate(recordings, &intervals, &interval_bias);
+    let noise = noise_estimate(recordings, &intervals, &interval_mean);
     let rms =
         |v: &DVector<f64>, per: usize| (v.norm_squared() / (v.len() / per).max(1) as f64).sqrt();
     Ok(ImuCalibration {
@@ -553,10 +614,55 @@ pub fn calibrate_imu_recordings(
         still_intervals: intervals,
         turned_rad: turned,
         // |a_cal|²/g² = 1 − r, so 1 − |a_cal|/g ≈ r/2.
-        accel_rms_residual: 0.5 * rms(&accel_fit.residuals, 1),
-        gyro_rms_residual_rad: rms(&gyro_fit.residuals, 3),
+        accel_rms_residual: 0.5 * rms(&accel_residual, 1),
+        gyro_rms_residual_rad: rms(&gyro_residual, 3),
         noise,
     })
+}
+
+/// Each still interval's bias on the straight line in time fitted, per recording, to the
+/// intervals' mean rates weighted by their lengths (the interval's own mean where a recording
+/// has a single interval or no spread in time).
+fn bias_trend(
+    recordings: &[&[ImuSample]],
+    intervals: &[StillInterval],
+    interval_mean: &[Vector3<f64>],
+) -> Vec<Vector3<f64>> {
+    let centre = |iv: &StillInterval| {
+        let s = recordings[iv.recording];
+        0.5 * (s[iv.start].time_secs + s[iv.end.saturating_sub(1)].time_secs)
+    };
+    let fits: Vec<Option<(f64, Vector3<f64>, Vector3<f64>)>> = (0..recordings.len())
+        .map(|rec| {
+            let mine: Vec<(f64, f64, Vector3<f64>)> = intervals
+                .iter()
+                .zip(interval_mean)
+                .filter(|(iv, _)| iv.recording == rec)
+                .map(|(iv, m)| ((iv.end - iv.start) as f64, centre(iv), *m))
+                .collect();
+            let w: f64 = mine.iter().map(|x| x.0).sum();
+            let t_mean = mine.iter().map(|x| x.0 * x.1).sum::<f64>() / w;
+            let m_mean = mine.iter().map(|x| x.2 * x.0).sum::<Vector3<f64>>() / w;
+            let stt: f64 = mine.iter().map(|x| x.0 * (x.1 - t_mean).powi(2)).sum();
+            let stm: Vector3<f64> = mine
+                .iter()
+                .map(|x| (x.2 - m_mean) * (x.0 * (x.1 - t_mean)))
+                .sum();
+            (mine.len() >= 2
+                && stt.is_finite()
+                && stt > 0.0
+                && m_mean.iter().all(|v| v.is_finite()))
+            .then(|| (t_mean, m_mean, stm / stt))
+        })
+        .collect();
+    intervals
+        .iter()
+        .zip(interval_mean)
+        .map(|(iv, own)| match fits[iv.recording] {
+            Some((t_mean, m_mean, slope)) => m_mean + slope * (centre(iv) - t_mean),
+            None => *own,
+        })
+        .collect()
 }
 
 /// The white-noise densities from the spread of the readings about each still interval's
