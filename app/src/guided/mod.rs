@@ -302,11 +302,7 @@ impl GuidedMode {
                         Some(_) => (1.0, format!("{} · done", i + 1)),
                         None => (0.0, format!("{}", i + 1)),
                     };
-                    ui.add(
-                        egui::ProgressBar::new(fraction)
-                            .desired_width(96.0)
-                            .text(text),
-                    );
+                    ui.add(bar(fraction).desired_width(96.0).text(text));
                     if (i + 1) % columns == 0 {
                         ui.end_row();
                     }
@@ -344,13 +340,11 @@ impl GuidedMode {
             .map_or_else(|| self.progress.turned_rad(), |c| c.turned_rad);
         for (i, axis) in AXES.iter().enumerate() {
             let t = turned[i];
-            ui.add(
-                egui::ProgressBar::new((t / needed).clamp(0.0, 1.0) as f32).text(format!(
-                    "{axis}: {:.0}° of {:.0}°",
-                    t.to_degrees(),
-                    needed.to_degrees()
-                )),
-            );
+            ui.add(bar((t / needed).clamp(0.0, 1.0) as f32).text(format!(
+                "{axis}: {:.0}° of {:.0}°",
+                t.to_degrees(),
+                needed.to_degrees()
+            )));
         }
         let text = match self.progress.missing_axis(needed) {
             Some(i) => format!("Missing: a turn about {}: {}", AXES[i], TURN_HINTS[i]),
@@ -362,6 +356,17 @@ impl GuidedMode {
 
 /// The axes' names.
 const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// A progress bar whose empty state is the bare track: egui fills at least a circle of the
+/// bar's height, which on an empty bar reads as a dot.
+fn bar(fraction: f32) -> egui::ProgressBar {
+    let bar = egui::ProgressBar::new(fraction);
+    if fraction > 0.0 {
+        bar
+    } else {
+        bar.fill(egui::Color32::TRANSPARENT)
+    }
+}
 
 /// How to turn about each body axis.
 const TURN_HINTS: [&str; 3] = [

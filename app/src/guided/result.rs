@@ -3,8 +3,6 @@
 //! as `imulab fuse --imu-cal` does), the exports (imulab's JSON, a C header, Kalibr's
 //! `imu.yaml`) through the platform's save with where the file went, and what Send Cal carries.
 
-use std::fmt::Write as _;
-
 use imulab_core::STANDARD_GRAVITY_M_PER_S2;
 use imulab_core::calibration::imu::ImuCalibration;
 use imulab_core::calibration::imu::export::{self, ImuExportFormat};
@@ -109,14 +107,10 @@ fn figures_ui(ui: &mut egui::Ui, cal: &ImuCalibration) {
     }
     // T_g's off-diagonal angles in core's parameter order (γ_yz, γ_zy, γ_xz, γ_zx, γ_xy, γ_yx).
     let at = [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)];
-    lines.push(angles(
-        "gyro misalignment",
-        &cal.gyro_matrix,
-        &at,
-        &cal.gyro_misalignment_sigma_rad,
-    ));
+    let gyro_angles = angles(&cal.gyro_matrix, &at, &cal.gyro_misalignment_sigma_rad);
+    let mut accel_lines = Vec::new();
     for (i, axis) in AXES.iter().enumerate() {
-        lines.push(format!(
+        accel_lines.push(format!(
             "accel {axis} bias {:+.2}±{:.2} mg  scale {:.4}±{:.4}",
             cal.accel_bias_m_per_s2[i] / g * 1e3,
             cal.accel_bias_sigma_m_per_s2[i] / g * 1e3,
@@ -125,39 +119,53 @@ fn figures_ui(ui: &mut egui::Ui, cal: &ImuCalibration) {
         ));
     }
     let at = [(0, 1), (0, 2), (1, 2)];
-    lines.push(angles(
-        "accel non-orthogonality",
-        &cal.accel_matrix,
-        &at,
-        &cal.accel_misalignment_sigma_rad,
-    ));
-    lines.push(format!(
+    let accel_angles = angles(&cal.accel_matrix, &at, &cal.accel_misalignment_sigma_rad);
+    let residuals = format!(
         "residuals: |a|/g {:.3} %, gravity direction {:.3}°",
         cal.accel_rms_residual * 100.0,
         cal.gyro_rms_residual_rad.to_degrees()
-    ));
-    for line in lines {
-        ui.add(egui::Label::new(egui::RichText::new(line).monospace()).wrap());
+    );
+    let line = |ui: &mut egui::Ui, text: &str| {
+        ui.add(egui::Label::new(egui::RichText::new(text).monospace()).wrap());
+    };
+    for l in &lines {
+        line(ui, l);
     }
+    angles_ui(ui, "gyro misalignment (°):", &gyro_angles);
+    for l in &accel_lines {
+        line(ui, l);
+    }
+    angles_ui(ui, "accel non-orthogonality (°):", &accel_angles);
+    line(ui, &residuals);
 }
 
-/// `label: xy +0.012 ± 0.004°, …`: each angle `M_ij / M_jj` in degrees with its σ.
-fn angles(
-    label: &str,
-    m: &nalgebra::Matrix3<f64>,
-    at: &[(usize, usize)],
-    sigma_rad: &[f64],
-) -> String {
-    let mut s = format!("{label} (°):");
-    for (&(i, j), sigma) in at.iter().zip(sigma_rad) {
-        let _ = write!(
-            s,
-            " {}{} {:+.3}±{:.3}",
-            AXES[i],
-            AXES[j],
-            (m[(i, j)] / m[(j, j)]).to_degrees(),
-            sigma.to_degrees()
-        );
-    }
-    s
+/// `label` and its angles on as many rows as the width needs, each angle whole on its row
+/// (a single wrapped string would break inside a figure and its σ).
+fn angles_ui(ui: &mut egui::Ui, label: &str, angles: &[String]) {
+    ui.horizontal_wrapped(|ui| {
+        let mono = |text: &str| {
+            egui::Label::new(egui::RichText::new(text).monospace())
+                .wrap_mode(egui::TextWrapMode::Extend)
+        };
+        ui.add(mono(label));
+        for angle in angles {
+            ui.add(mono(angle));
+        }
+    });
+}
+
+/// `xy +0.012±0.004`, …: each angle `M_ij / M_jj` in degrees with its σ.
+fn angles(m: &nalgebra::Matrix3<f64>, at: &[(usize, usize)], sigma_rad: &[f64]) -> Vec<String> {
+    at.iter()
+        .zip(sigma_rad)
+        .map(|(&(i, j), sigma)| {
+            format!(
+                "{}{} {:+.3}±{:.3}",
+                AXES[i],
+                AXES[j],
+                (m[(i, j)] / m[(j, j)]).to_degrees(),
+                sigma.to_degrees()
+            )
+        })
+        .collect()
 }

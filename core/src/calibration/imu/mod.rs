@@ -3,9 +3,12 @@
 //! without External Equipments" (ICRA 2014).
 //!
 //! The user holds the board still in nine or more attitudes and turns it by hand between them.
-//! Still intervals are found from the accelerometer's variance; the accelerometer is calibrated
-//! so that every still reading has the norm of gravity; the gyroscope so that integrating it
-//! between two still intervals turns the first interval's gravity direction into the second's.
+//! Still intervals are found from the accelerometer's variance (and the gyro's, which a slow
+//! turn cannot pass); the accelerometer is calibrated so that every still reading has the norm
+//! of gravity; the gyroscope so that integrating it between two still intervals turns the first
+//! interval's gravity direction into the second's. Each is fitted alone first, as Tedaldi et
+//! al. do, then both together, since the turns see the gravity directions that the norms
+//! alone leave to the accelerometer's noise.
 //!
 //! **Models** (raw readings in, calibrated out, both in SI units):
 //! - accelerometer `a_cal = T_a · K_a · (a_raw − b_a)`, `K_a = diag(s_x, s_y, s_z)` the scale,
