@@ -79,8 +79,8 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
         // Measured over seeds 101–108: accel bias 0.04–0.79 mg, gyro bias at most 0.0016 °/s,
         // misalignment 0.007–0.045°; accel scale 0.018–0.085 %, gyro scale 0.006–0.098 %.
         // The targets are 1 mg, 0.01 °/s, 0.05°, 0.05 % and 0.05 %. The scales' largest errors
-        // come from sessions whose attitudes leave gravity in few directions: what is left is
-        // the accelerometer's noise in the still means, which no fit of one session removes.
+        // come from the accelerometer's noise in the still means, which no fit of one session
+        // removes (on seeds 1–16 with it off, the gyro scale comes within 0.043 %).
         assert!(
             bias_err_mg < 1.0,
             "seed {seed}: accel bias {bias_err_mg} mg"
@@ -97,7 +97,7 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
         assert!(misalign_err_deg < 0.05, "seed {seed}: {misalign_err_deg}°");
         gyro_scale_errs.push(gyro_scale_err);
     }
-    // The typical session meets the gyro scale target: the median over the seeds, measured
+    // The typical session meets the gyro scale target: the median over seeds 101–108, measured
     // 0.024 %.
     gyro_scale_errs.sort_by(f64::total_cmp);
     let median = 0.5 * (gyro_scale_errs[3] + gyro_scale_errs[4]);
