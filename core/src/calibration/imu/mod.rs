@@ -623,6 +623,9 @@ pub fn calibrate_imu_recordings(
     })
 }
 
+/// A bias line: the mean time, the mean rate there and the slope.
+type BiasLine = (f64, Vector3<f64>, Vector3<f64>);
+
 /// Each still interval's bias on the straight line in time fitted, per recording, to the
 /// intervals' mean rates weighted by their lengths (the interval's own mean where a recording
 /// has a single interval or no spread in time).
@@ -635,7 +638,7 @@ fn bias_trend(
         let s = recordings[iv.recording];
         0.5 * (s[iv.start].time_secs + s[iv.end.saturating_sub(1)].time_secs)
     };
-    let fits: Vec<Option<(f64, Vector3<f64>, Vector3<f64>)>> = (0..recordings.len())
+    let fits: Vec<Option<BiasLine>> = (0..recordings.len())
         .map(|rec| {
             let mine: Vec<(f64, f64, Vector3<f64>)> = intervals
                 .iter()
