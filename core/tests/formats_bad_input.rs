@@ -429,3 +429,35 @@ fn a_row_with_another_delimiter_is_named_as_such() {
         rec.warnings
     );
 }
+
+#[test]
+fn detection_gives_up_at_its_line_limit_naming_binary_input_as_such() {
+    // Lines of control bytes (no NUL, so not UTF-16 either) never settle a format: after
+    // 1000 lines detection stops, and input that is mostly such lines is called binary, at
+    // its first line.
+    let binary = b"\x01\x02\x03\x04\x05\n".repeat(1200);
+    assert_eq!(parse(&binary).err(), Some(ParseError::Binary { line: 1 }));
+    // One line in four binary: text in an unknown format, not binary.
+    let mut mixed = Vec::new();
+    for _ in 0..300 {
+        mixed.extend_from_slice(b"hello there\nsome log text\nmore text\n\x01\x02\x03\x04\x05\n");
+    }
+    assert!(
+        matches!(parse(&mixed), Err(ParseError::UnknownFormat { .. })),
+        "{:?}",
+        parse(&mixed).err()
+    );
+}
+
+#[test]
+fn a_sensor_column_empty_in_every_row_is_not_a_sensor() {
+    let mut text = String::from(HEADER);
+    for i in 0..20 {
+        text.push_str(&format!("{},,,,0,0,1,20,0,-40\n", f64::from(i) * 0.01));
+    }
+    let rec = parse(text.as_bytes()).expect("accelerometer and magnetometer rows");
+    assert_eq!(rec.samples.len(), 20);
+    assert!(rec.samples.iter().all(|s| s.gyro_rad_per_s.is_none()));
+    assert!(!rec.sensors.gyro && rec.sensors.accel && rec.sensors.mag);
+    assert!(rec.units.gyro.is_none());
+}

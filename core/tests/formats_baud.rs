@@ -1,7 +1,9 @@
 //! Wrong baud rate diagnosis against an exact simulation of a UART reading real `Raw:` lines at
 //! another rate (`simulate_wrong_baud`: an ideal 8N1 line re-sampled by an ideal receiver).
 
-use imulab_core::formats::baud::{COMMON_BAUD_RATES, simulate_wrong_baud};
+use imulab_core::formats::baud::{
+    ASCII_TRANSITION_PROBABILITY, COMMON_BAUD_RATES, simulate_wrong_baud,
+};
 use imulab_core::formats::{BaudVerdict, diagnose_baud};
 
 /// `Raw:` lines as the Adafruit calibration sketch prints them (accel counts of 1/8192 g near
@@ -136,4 +138,43 @@ fn any_bytes_and_unknown_port_rate_never_panic() {
     }
     assert!(simulate_wrong_baud(b"abc", 0, 9_600, 0, true).is_empty());
     assert!(COMMON_BAUD_RATES.windows(2).all(|w| w[0] < w[1]));
+}
+
+#[test]
+fn a_framing_error_reads_as_nul_only_when_asked() {
+    // 0x01 sent at 9600, read at 19200: a device bit is two port bits. The receiver samples
+    // at 0.5, 1.5, …, 9.5 port bits after the falling edge, i.e. device bits start, start,
+    // d0, d0, d1, d1, d2, d2, d3 and (the stop sample) d3. Data bits 1 and 2 read d0 = 1:
+    // 0x06; the stop sample reads d3 = 0: a framing error.
+    assert_eq!(
+        simulate_wrong_baud(&[0x01], 9_600, 19_200, 0, false),
+        [0x06]
+    );
+    assert_eq!(simulate_wrong_baud(&[0x01], 9_600, 19_200, 0, true), [0x00]);
+}
+
+#[test]
+fn a_slower_device_needs_fewer_level_changes_than_three_quarters_of_text() {
+    // 0x55 frames (samples 0,1,0,1,…) change level at all 8 sample boundaries, runs of one
+    // sample, so no device bit spans several port bits; 0x80 frames (start and d0–d6 low,
+    // d7 high) change once. 17 of the first and 53 of the second: 17·8 + 53 = 189 changes in
+    // 70·8 intervals, 0.3375 per interval, exactly 0.75·P_T: not below it, not slower.
+    let mut window = vec![0x55_u8; 17];
+    window.extend([0x80_u8; 53]);
+    let d = diagnose_baud(&window, Some(115_200));
+    assert_eq!(
+        d.transitions_per_bit.to_bits(),
+        (0.75 * ASCII_TRANSITION_PROBABILITY).to_bits()
+    );
+    assert_eq!(d.verdict, BaudVerdict::DeviceFaster, "{d:?}");
+    // One more 0x80 frame: 190 changes in 71·8 intervals, 0.3345 < 0.3375: a device bit of
+    // P_T / 0.3345 ≈ 1.345 port bits, 115200 / 1.345 ≈ 85 600 baud.
+    window.push(0x80);
+    let d = diagnose_baud(&window, Some(115_200));
+    assert_eq!(d.verdict, BaudVerdict::DeviceSlower, "{d:?}");
+    let estimate = d.estimated_device_baud.expect("an estimate");
+    assert!(
+        (estimate - 115_200.0 * 190.0 / (568.0 * 0.45)).abs() < 1e-6,
+        "{estimate}"
+    );
 }

@@ -333,3 +333,32 @@ fn orientation_only_files_say_so_and_bad_lines_never_panic() {
     let (_, o, _, _) = stream(b"Q,1,1,0,0,0\nQ,2,0,0,0,0\nR,3,9,9,9,9,9,9,9,9,9\n", 7);
     assert_eq!(o.len(), 1);
 }
+
+#[test]
+fn the_recording_notes_how_many_orientation_lines_it_read() {
+    // Per update: a Raw: line, an Orientation: line and a Quaternion: line of the same state.
+    // All 40 orientation lines are read; the first Orientation: and the 20 Quaternion: lines
+    // give the 21 device orientations.
+    let mut text = String::new();
+    for i in 0..20 {
+        let _ = write!(text, "Raw:{i},0,8192,0,0,0,200,0,-450\n");
+        text.push_str("Orientation: 180.00, 0.00, 0.00\n");
+        text.push_str("Quaternion: 1.0000, 0.0000, 0.0000, 0.0000\n");
+    }
+    let rec = parse_bytes(text.as_bytes(), &ParseOptions::default()).expect("parses");
+    assert_eq!(rec.orientations.len(), 21);
+    let note = "40 Orientation:/Quaternion: lines; 21 device orientations";
+    assert!(
+        rec.warnings.iter().any(|w| w.contains(note)),
+        "{:?}",
+        rec.warnings
+    );
+    // Without orientation lines, no such note.
+    let raw_only = "Raw:1,0,8192,0,0,0,200,0,-450\nRaw:2,0,8192,0,0,0,200,0,-450\n";
+    let rec = parse_bytes(raw_only.as_bytes(), &ParseOptions::default()).expect("parses");
+    assert!(
+        !rec.warnings.iter().any(|w| w.contains("Orientation:")),
+        "{:?}",
+        rec.warnings
+    );
+}

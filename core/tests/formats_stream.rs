@@ -8,7 +8,7 @@ mod formats_support;
 
 use std::io::Write;
 
-use imulab_core::formats::{ParseOptions, Recording, StreamParser, parse_bytes};
+use imulab_core::formats::{ParseOptions, Recording, Sensors, StreamParser, parse_bytes};
 
 fn streamed(bytes: &[u8], chunk: usize) -> Recording {
     let mut p = StreamParser::new(ParseOptions::default());
@@ -108,4 +108,34 @@ fn format_is_known_as_soon_as_the_header_arrives() {
     assert_eq!(p.format(), Some(imulab_core::formats::FormatKind::XioCsv));
     assert_eq!(p.take_samples().len(), 1);
     assert_eq!(p.lines_seen(), 2);
+}
+
+#[test]
+fn sensors_settle_once_each_sensor_of_the_header_has_shown() {
+    const HEADER: &str = "Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),\
+                          Magnetometer X (uT),Magnetometer Y (uT),Magnetometer Z (uT)\n";
+    let gyro_and_mag = Sensors {
+        gyro: true,
+        accel: false,
+        mag: true,
+    };
+    let mut p = StreamParser::new(ParseOptions::default());
+    p.analyse_taken_samples();
+    p.feed(HEADER.as_bytes());
+    assert_eq!(p.settled_sensors(), None, "no sample yet");
+    p.feed(b"0,1,2,3,20,0,-40\n0.01,1,2,3,20,0,-40\n");
+    let _ = p.take_samples();
+    // The header has no accelerometer: it need not show.
+    assert_eq!(p.settled_sensors(), Some(gyro_and_mag));
+    assert_eq!(p.into_recording().expect("parses").sensors, gyro_and_mag);
+
+    // A gyroscope column that stays empty keeps the sensors unsettled.
+    let mut p = StreamParser::new(ParseOptions::default());
+    p.analyse_taken_samples();
+    p.feed(HEADER.as_bytes());
+    for i in 0..50 {
+        p.feed(format!("{},,,,20,0,-40\n", f64::from(i) * 0.01).as_bytes());
+        let _ = p.take_samples();
+    }
+    assert_eq!(p.settled_sensors(), None);
 }

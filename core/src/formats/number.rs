@@ -289,4 +289,32 @@ mod tests {
         assert_eq!(parse_prefix(b"-2;"), Some((-2.0, 2)));
         assert_eq!(parse_prefix(b"abc"), None);
     }
+
+    #[test]
+    fn prefix_takes_signed_exponents() {
+        // Loggers print `1.5e+03` as often as `1.5e03`: both stay on the fast path.
+        assert_eq!(parse_prefix(b"1.5e+3,"), Some((1500.0, 6)));
+        assert_eq!(parse_prefix(b"-2.5E-2 "), Some((-0.025, 7)));
+        assert_eq!(parse_prefix(b"7e+0"), Some((7.0, 4)));
+    }
+
+    #[test]
+    fn the_word_test_accepts_exactly_eight_ascii_digits() {
+        let digits = *b"20261224";
+        assert!(is_8digits(u64::from_le_bytes(digits)));
+        assert_eq!(parse_8digits(u64::from_le_bytes(digits)), 20_261_224);
+        for pos in 0..8 {
+            for b in 0..=u8::MAX {
+                let mut word = digits;
+                if let Some(slot) = word.get_mut(pos) {
+                    *slot = b;
+                }
+                assert_eq!(
+                    is_8digits(u64::from_le_bytes(word)),
+                    b.is_ascii_digit(),
+                    "byte {b:#04x} at {pos}"
+                );
+            }
+        }
+    }
 }

@@ -86,43 +86,59 @@ fn push_scaled(out: &mut Vec<u8>, n: u64, d: usize) {
 
 /// Append `v` with `decimals` digits after the point: the bytes of `format!("{v:.decimals$}")`.
 pub fn push_fixed(out: &mut Vec<u8>, v: f64, decimals: usize) {
-    if let Some(pow10) = POW10_F.get(decimals)
-        && v.is_finite()
-    {
-        let x = v.abs() * pow10;
-        if x < MAX_SCALED {
-            let floor = x.floor();
-            let frac = x - floor;
-            // The product's rounding error is at most half an ulp of x (≤ x·2^−53); stay
-            // clear of the half-integer by twice that (and of exact ties).
-            let guard = x * 2.3e-16;
-            if (frac - 0.5).abs() > guard {
-                let n = if frac > 0.5 { floor + 1.0 } else { floor } as u64;
-                if v.is_sign_negative() {
-                    out.push(b'-');
-                }
-                push_scaled(out, n, decimals);
-                return;
-            }
+    if let Some(n) = fixed_scaled(v, decimals) {
+        if v.is_sign_negative() {
+            out.push(b'-');
         }
+        push_scaled(out, n, decimals);
+        return;
     }
     push_std(out, format_args!("{v:.decimals$}"));
 }
 
+/// The fast path of [`push_fixed`]: `|v|·10^decimals` rounded to the nearest integer, or
+/// `None` when `std` must decide.
+fn fixed_scaled(v: f64, decimals: usize) -> Option<u64> {
+    let pow10 = POW10_F.get(decimals)?;
+    if !v.is_finite() {
+        return None;
+    }
+    let x = v.abs() * pow10;
+    if x < MAX_SCALED {
+        let floor = x.floor();
+        let frac = x - floor;
+        // The product's rounding error is at most half an ulp of x (≤ x·2^−53); stay
+        // clear of the half-integer by twice that (and of exact ties).
+        let guard = x * 2.3e-16;
+        if (frac - 0.5).abs() > guard {
+            return Some(if frac > 0.5 { floor + 1.0 } else { floor } as u64);
+        }
+    }
+    None
+}
+
 /// Append `v` as the shortest decimal that parses back to it: the bytes of `format!("{v}")`.
 pub fn push_shortest(out: &mut Vec<u8>, v: f64) {
+    match shortest_scaled(v) {
+        Some((n, d)) => push_scaled(out, n, d),
+        None => push_std(out, format_args!("{v}")),
+    }
+}
+
+/// The fast path of [`push_shortest`]: `v` as `n / 10^d` with the fewest decimals `d`, or
+/// `None` when `std` must decide.
+fn shortest_scaled(v: f64) -> Option<(u64, usize)> {
     // Positive zero and positive values below 10^9 (−0.0 prints as "-0": std).
     if v.is_sign_positive() && v < 1e9 {
         for (d, scale) in POW10_F.iter().enumerate() {
             let n = (v * scale).round();
             // Bit equality: both are positive (or +0), so this is `==` without the float lint.
             if n < MAX_SCALED && (n / scale).to_bits() == v.to_bits() {
-                push_scaled(out, n as u64, d);
-                return;
+                return Some((n as u64, d));
             }
         }
     }
-    push_std(out, format_args!("{v}"));
+    None
 }
 
 /// The fallback: std's formatting, appended.
@@ -209,6 +225,27 @@ mod tests {
                 assert_eq!(fixed(v, d), format!("{v:.d$}"), "{v:e} with {d} decimals");
             }
         }
+    }
+
+    #[test]
+    fn common_values_take_the_fast_paths() {
+        // What the orientation CSV writes: quaternion components to 9 decimals, timestamps.
+        assert_eq!(fixed_scaled(0.25, 3), Some(250));
+        assert_eq!(fixed_scaled(-0.707_106_781_2, 9), Some(707_106_781));
+        assert_eq!(fixed_scaled(0.999_999_999_7, 9), Some(1_000_000_000));
+        assert_eq!(shortest_scaled(0.01), Some((1, 2)));
+        assert_eq!(shortest_scaled(1234.56), Some((123_456, 2)));
+        assert_eq!(shortest_scaled(42.0), Some((42, 0)));
+        assert_eq!(shortest_scaled(0.0), Some((0, 0)));
+        // Every timestamp of a 100 Hz clock up to 1000 s.
+        assert!((0..100_000_u32).all(|k| shortest_scaled(f64::from(k) / 100.0).is_some()));
+        // `std` decides exact ties, what is out of range and negative zero.
+        assert_eq!(fixed_scaled(0.125, 2), None);
+        assert_eq!(fixed_scaled(1e300, 2), None);
+        assert_eq!(fixed_scaled(f64::NAN, 2), None);
+        assert_eq!(fixed_scaled(0.5, 10), None);
+        assert_eq!(shortest_scaled(-0.0), None);
+        assert_eq!(shortest_scaled(1e9), None);
     }
 
     #[test]

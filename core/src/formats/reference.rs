@@ -237,6 +237,39 @@ mod tests {
     use super::*;
 
     #[test]
+    fn aligned_samples_carry_the_recording_times() {
+        let q = UnitQuaternion::identity();
+        let row = |t| ReferenceSample {
+            time_secs: t,
+            earth_from_body: Some(q),
+            movement: true,
+        };
+        // A row within the 1 ns match tolerance is taken, at the sample's own time.
+        let t = 1.0 + 5e-10;
+        let got = align_reference(&[row(0.0), row(1.0)], &[t], 0.1);
+        let [s] = got.as_slice() else {
+            panic!("{got:?}")
+        };
+        assert_eq!(s.time_secs.to_bits(), t.to_bits());
+        assert!(s.earth_from_body == Some(q) && s.movement);
+        // Rows without times: row k for sample k, at the sample's time.
+        let got = align_reference(&[row(f64::NAN), row(f64::NAN)], &[0.5, 0.75], 0.1);
+        let times: Vec<f64> = got.iter().map(|s| s.time_secs).collect();
+        assert_eq!(times, [0.5, 0.75]);
+    }
+
+    #[test]
+    fn truth_rows_from_the_movement_start_on_are_in_the_movement_phase() {
+        let q = UnitQuaternion::identity();
+        let r = reference_from_truth(&[0.0, 1.0, 2.0, 3.0], &[q; 4], 2.0);
+        let movement: Vec<bool> = r.iter().map(|s| s.movement).collect();
+        assert_eq!(movement, [false, false, true, true]);
+        assert!(r.iter().all(|s| s.earth_from_body == Some(q)));
+        let times: Vec<f64> = r.iter().map(|s| s.time_secs).collect();
+        assert_eq!(times, [0.0, 1.0, 2.0, 3.0]);
+    }
+
+    #[test]
     fn parses_broad_rows_gaps_and_round_trips() {
         let text = b"Time (s),W,X,Y,Z,Movement\n0,1,0,0,0,0\n0.0035,NaN,NaN,NaN,NaN,1\n\
                      0.007,0.7071067811865476,0,0,0.7071067811865476,1\nbroken\n";

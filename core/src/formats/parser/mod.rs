@@ -42,6 +42,8 @@ enum Delim {
     Whitespace,
 }
 
+/// The most frequent of comma, semicolon and tab (whitespace when there is none); a tie goes
+/// to the comma, then the semicolon.
 fn detect_delim(line: &[u8]) -> Delim {
     let count = |b: u8| memchr::memchr_iter(b, line).count();
     let (c, s, t) = (count(b','), count(b';'), count(b'\t'));
@@ -710,5 +712,22 @@ impl ParseOptions {
             Some(r) if r.is_finite() && r > 0.0 => r,
             _ => super::DEFAULT_ASSUMED_RATE_HZ,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_most_frequent_delimiter_wins_and_ties_go_to_comma_then_semicolon() {
+        assert_eq!(detect_delim(b"1 2  3"), Delim::Whitespace);
+        assert_eq!(detect_delim(b"1,2,3;4\t5"), Delim::Byte(b','));
+        assert_eq!(detect_delim(b"1;2;3,4\t5"), Delim::Byte(b';'));
+        assert_eq!(detect_delim(b"1\t2\t3,4;5"), Delim::Byte(b'\t'));
+        assert_eq!(detect_delim(b"1,2\t3"), Delim::Byte(b','));
+        assert_eq!(detect_delim(b"1,2;3"), Delim::Byte(b','));
+        assert_eq!(detect_delim(b"1;2\t3"), Delim::Byte(b';'));
+        assert_eq!(detect_delim(b"1,2;3\t4"), Delim::Byte(b','));
     }
 }
