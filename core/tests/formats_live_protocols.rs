@@ -341,7 +341,7 @@ fn the_recording_notes_how_many_orientation_lines_it_read() {
     // give the 21 device orientations.
     let mut text = String::new();
     for i in 0..20 {
-        let _ = write!(text, "Raw:{i},0,8192,0,0,0,200,0,-450\n");
+        let _ = writeln!(text, "Raw:{i},0,8192,0,0,0,200,0,-450");
         text.push_str("Orientation: 180.00, 0.00, 0.00\n");
         text.push_str("Quaternion: 1.0000, 0.0000, 0.0000, 0.0000\n");
     }

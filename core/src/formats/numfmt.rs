@@ -231,7 +231,10 @@ mod tests {
     fn common_values_take_the_fast_paths() {
         // What the orientation CSV writes: quaternion components to 9 decimals, timestamps.
         assert_eq!(fixed_scaled(0.25, 3), Some(250));
-        assert_eq!(fixed_scaled(-0.707_106_781_2, 9), Some(707_106_781));
+        assert_eq!(
+            fixed_scaled(-std::f64::consts::FRAC_1_SQRT_2, 9),
+            Some(707_106_781)
+        );
         assert_eq!(fixed_scaled(0.999_999_999_7, 9), Some(1_000_000_000));
         assert_eq!(shortest_scaled(0.01), Some((1, 2)));
         assert_eq!(shortest_scaled(1234.56), Some((123_456, 2)));

@@ -376,7 +376,8 @@ pub(crate) fn infer_mag(norms: &mut [f64]) -> (MagUnit, String) {
     }
 }
 
-/// Infer a time column's unit from the median step of its raw values.
+/// Infer a time column's unit from the median step of its raw values: below 0.5 seconds,
+/// then milliseconds from 0.5, microseconds from 200, nanoseconds from 200 000.
 pub(crate) fn infer_time(steps: &mut [f64]) -> (TimeUnit, String) {
     let Some(dt) = median(steps) else {
         return (
@@ -401,4 +402,27 @@ pub(crate) fn infer_time(steps: &mut [f64]) -> (TimeUnit, String) {
             unit.label()
         ),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_time_unit_follows_the_median_step_each_range_holding_its_lower_bound() {
+        // A step of exactly 0.5 is half a millisecond (2 kHz), not half a second.
+        for (step, unit) in [
+            (0.01, TimeUnit::Secs),
+            (0.499, TimeUnit::Secs),
+            (0.5, TimeUnit::Millis),
+            (10.0, TimeUnit::Millis),
+            (200.0, TimeUnit::Micros),
+            (5_000.0, TimeUnit::Micros),
+            (200_000.0, TimeUnit::Nanos),
+        ] {
+            let mut steps = vec![step; 5];
+            assert_eq!(infer_time(&mut steps).0, unit, "step {step}");
+        }
+        assert_eq!(infer_time(&mut []).0, TimeUnit::Secs);
+    }
 }

@@ -86,11 +86,6 @@ impl Warnings {
         self.push_with(kind, || message);
     }
 
-    /// How many warnings of a kind were seen.
-    pub(crate) fn count(&self, kind: Kind) -> u64 {
-        self.counts.get(kind.index()).copied().unwrap_or(0)
-    }
-
     /// Total number of warnings seen (kept or not).
     pub(crate) fn total(&self) -> u64 {
         self.counts.iter().sum()
@@ -139,4 +134,21 @@ pub(crate) fn snippet(bytes: &[u8], max: usize) -> String {
         s.push('…');
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_snippet_longer_than_its_cap_is_cut_with_an_ellipsis() {
+        assert_eq!(snippet(b"abc", 3), "abc");
+        assert_eq!(snippet(b"ab", 3), "ab");
+        assert_eq!(snippet(b"abcdef", 3), "abc\u{2026}");
+        assert_eq!(
+            snippet("µµµµ".as_bytes(), 3),
+            "\\u{b5}\\u{b5}\\u{b5}\u{2026}"
+        );
+        assert_eq!(snippet(b"a\x01", 3), "a\\u{1}");
+    }
 }

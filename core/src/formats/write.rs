@@ -249,4 +249,60 @@ mod tests {
         write_orientation_csv(&mut out, [], &qs).expect("into a Vec");
         assert_eq!(out, b"Time (s),W,X,Y,Z\n");
     }
+
+    #[test]
+    fn numbers_keep_the_significant_digits_asked_for() {
+        let written = |v: f64, digits: Option<usize>| {
+            let mut out = String::new();
+            push_number(&mut out, v, digits);
+            out
+        };
+        assert_eq!(written(123.456, Some(4)), "123.5");
+        assert_eq!(written(-0.012_345, Some(3)), "-0.0123");
+        assert_eq!(written(98_765.4, Some(3)), "98765");
+        assert_eq!(written(9.81, Some(1)), "10");
+        assert_eq!(written(0.0, Some(3)), "0");
+        assert_eq!(written(0.1, None), "0.1");
+    }
+
+    /// A sink that keeps the length of each write.
+    #[derive(Default)]
+    struct Writes(Vec<usize>);
+
+    impl std::io::Write for Writes {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            self.0.push(buf.len());
+            Ok(buf.len())
+        }
+
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn orientation_csv_goes_out_in_megabyte_chunks() {
+        let q = UnitQuaternion::from_scaled_axis(Vector3::new(0.1, -0.2, 0.3));
+        let mut row = Vec::new();
+        push_orientation_row(&mut row, 0.01, &q);
+        // Small files: one write.
+        let mut sink = Writes::default();
+        write_orientation_csv(&mut sink, [0.01; 100], &[q; 100]).expect("writes");
+        assert_eq!(sink.0, [ORIENTATION_HEADER.len() + 1 + 100 * row.len()]);
+        // Past a megabyte: chunks of at least 1 MiB, less than a row over it.
+        let rows = 3 * ORIENTATION_CHUNK_BYTES / row.len();
+        let mut sink = Writes::default();
+        write_orientation_csv(&mut sink, vec![0.01; rows], &vec![q; rows]).expect("writes");
+        let (last, full) = sink.0.split_last().expect("writes");
+        assert_eq!(full.len(), 2, "{:?}", sink.0);
+        assert!(
+            full.iter().all(
+                |&n| (ORIENTATION_CHUNK_BYTES..ORIENTATION_CHUNK_BYTES + row.len()).contains(&n)
+            )
+        );
+        assert_eq!(
+            full.iter().sum::<usize>() + last,
+            ORIENTATION_HEADER.len() + 1 + rows * row.len()
+        );
+    }
 }

@@ -229,7 +229,6 @@ pub(crate) fn assemble(parsed: Parsed, compressed: bool) -> (Recording, Totals) 
         }
     }
     let warnings_total = warnings.total();
-    let _ = warnings.count(Kind::Units);
     let recording = Recording {
         format,
         samples,

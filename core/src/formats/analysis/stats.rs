@@ -100,3 +100,26 @@ pub(super) fn stats(
     }
     counter.finish()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sensors_statistics_are_its_min_max_and_means() {
+        let mut c = StatsCounter::default();
+        c.add(Some(Vector3::new(1.0, -2.0, 2.0)));
+        c.add(None);
+        c.add(Some(Vector3::new(3.0, -6.0, 6.0)));
+        let s = c.finish().expect("two readings");
+        assert_eq!(s.count, 2);
+        // Small integers and their halves: exact in f64.
+        let bits = |v: [f64; 3]| v.map(f64::to_bits);
+        assert_eq!(bits(s.min), bits([1.0, -6.0, 2.0]));
+        assert_eq!(bits(s.max), bits([3.0, -2.0, 6.0]));
+        assert_eq!(bits(s.mean), bits([2.0, -4.0, 4.0]));
+        // Norms 3 and 9.
+        assert!((s.mean_norm - 6.0).abs() < 1e-12, "{}", s.mean_norm);
+        assert!(StatsCounter::default().finish().is_none());
+    }
+}

@@ -394,6 +394,23 @@ mod tests {
     }
 
     #[test]
+    fn the_histogram_stays_exact_up_to_its_cap() {
+        let mut h = StepHistogram::default();
+        for k in 0..(1_u32 << 16) {
+            h.add(1e-3 + f64::from(k) * 1e-9);
+        }
+        assert_eq!((h.shift, h.bins.len()), (0, MAX_STEP_BINS));
+        // One distinct step past the cap coarsens it to at most half.
+        h.add(2e-3);
+        assert!(
+            h.shift > 0 && h.bins.len() <= MAX_STEP_BINS / 2,
+            "{}",
+            h.shift
+        );
+        assert_eq!(h.total, (1 << 16) + 1);
+    }
+
+    #[test]
     fn distinct_steps_coarsen_the_histogram_and_stay_close() {
         // Every step different (a free-running clock read with noise): the bins are merged.
         let mut t = 0.0;
