@@ -20,12 +20,13 @@ echo "load average at the start: $(cut -d' ' -f1-3 /proc/loadavg)"
 dump_ms=()
 for file in "$DIR/mag100k.txt" "$DIR/sim100k.csv"; do
     for _ in 1 2 3 4 5; do
-        start=$(date +%s%N)
-        /usr/bin/time -f "%U + %S s CPU" \
-            "$BIN" calibrate "$file" > /dev/null 2> "$DIR/err.txt" || { cat "$DIR/err.txt" >&2; exit 1; }
-        end=$(date +%s%N)
-        ms=$(( (end - start) / 1000000 ))
-        echo "$(basename "$file"): $ms ms wall, $(tail -1 "$DIR/err.txt")"
+        # bash's own `time` (no extra process in the measurement): wall, user and sys seconds.
+        TIMEFORMAT='%3R %3U %3S'
+        timing=$( { time "$BIN" calibrate "$file" > /dev/null 2> "$DIR/err.txt"; } 2>&1 ) \
+            || { cat "$DIR/err.txt" >&2; exit 1; }
+        read -r wall user sys <<< "$timing"
+        ms=$(awk -v w="$wall" 'BEGIN { printf "%d", w * 1000 + 0.5 }')
+        echo "$(basename "$file"): $ms ms wall, $user + $sys s CPU"
         if [ "$file" = "$DIR/mag100k.txt" ]; then dump_ms+=("$ms"); fi
     done
 done

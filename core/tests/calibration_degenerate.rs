@@ -307,3 +307,69 @@ fn a_tumbling_accelerometer_gets_its_cross_axis_terms() {
     assert!((cal.offset - offset).norm() < 1e-6, "{:?}", cal.offset);
     assert!((cal.matrix - matrix).amax() < 1e-6, "{:?}", cal.matrix);
 }
+
+/// `MotionCal`'s `sphere_region` as its `quality.c` writes it: latitude
+/// `π/2 − atan2(√(x² + y²), z)` against 1.37046 and 0.74776 rad, longitude `atan2(y, x) + π`.
+fn motioncal_sphere_region(v: &Vector3<f64>) -> usize {
+    use std::f64::consts::PI;
+    let longitude = v.y.atan2(v.x) + PI;
+    // `hypot` for √(x² + y²), so that the oracle also holds where the squares overflow.
+    let latitude = PI / 2.0 - v.x.hypot(v.y).atan2(v.z);
+    let sector = |count: f64, max: f64| (longitude * (count / (2.0 * PI))).floor().clamp(0.0, max);
+    if latitude > 1.370_46 {
+        0
+    } else if latitude < -1.370_46 {
+        99
+    } else if !(-0.747_76..=0.747_76).contains(&latitude) {
+        let r = sector(15.0, 14.0) as usize;
+        if latitude > 0.0 { r + 1 } else { r + 84 }
+    } else {
+        let r = sector(34.0, 33.0) as usize;
+        if latitude >= 0.0 { r + 16 } else { r + 50 }
+    }
+}
+
+#[test]
+fn regions_agree_with_motioncals_latitude_form_on_a_fixed_cloud() {
+    use imulab_core::calibration::sphere_region;
+    // A fixed cloud of directions of all lengths (xorshift), plus points just either side of
+    // each zone boundary.
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1_u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let mut points: Vec<Vector3<f64>> = (0..200_000)
+        .map(|_| Vector3::new(next(), next(), next()) * 10_f64.powf(3.0 * next()))
+        .enumerate()
+        // Some of every magnitude whose squares overflow or underflow.
+        .map(|(i, p)| match i % 10 {
+            0 => p * 1e200,
+            1 => p * 1e-200,
+            _ => p,
+        })
+        .collect();
+    for latitude in [1.370_46_f64, 0.747_76, 0.0, -0.747_76, -1.370_46] {
+        for offset in [-1e-6, 1e-6] {
+            let l = latitude + offset;
+            for k in 0..50 {
+                let lon = f64::from(k) * 0.1257;
+                points.push(Vector3::new(
+                    l.cos() * lon.cos(),
+                    l.cos() * lon.sin(),
+                    l.sin(),
+                ));
+            }
+        }
+    }
+    let mut counts = [0_usize; 100];
+    for p in &points {
+        let r = sphere_region(p);
+        assert_eq!(r, motioncal_sphere_region(p), "{p:?}");
+        counts[r] += 1;
+    }
+    assert!(counts.iter().all(|&c| c > 0), "every region is hit");
+    assert_eq!(sphere_region(&Vector3::zeros()), 0);
+}

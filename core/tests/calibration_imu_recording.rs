@@ -238,7 +238,7 @@ fn odd_input_gives_errors_not_panics() {
     ));
 }
 
-/// The Monte-Carlo over `seeds`: each seed's part from `config_of`, calibrated with
+/// The Monte-Carlo over `seeds`: the part of each PRNG seed from `config_of`, calibrated with
 /// `options` and checked by `check`; the RMS of the scale and bias errors, pooled over the
 /// axes, against the RMS of the σ the fit reports, each ratio asserted within 0.7–1.3.
 fn assert_sigma_matches_monte_carlo(

@@ -86,8 +86,9 @@ pub fn readings(recording: &Recording) -> Readings {
         .mag
         .as_ref()
         .is_some_and(|h| h.sample_and_hold);
-    let mut mag = Vec::new();
-    let mut accel = Vec::new();
+    // Sized once: growing by doubling would fault in and copy each buffer's pages again.
+    let mut mag = Vec::with_capacity(recording.samples.len());
+    let mut accel = Vec::with_capacity(recording.samples.len());
     let mut all_have_accel = true;
     let mut held_skipped = 0;
     let mut previous: Option<Vector3<f64>> = None;

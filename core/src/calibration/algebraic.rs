@@ -41,11 +41,14 @@ fn prepare(
     model: &'static str,
     needed: usize,
 ) -> Result<Prepared, CalibError> {
-    if let Some(index) = points
-        .iter()
-        .position(|p| !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()))
-    {
-        return Err(CalibError::NonFinite { index });
+    // The finiteness check and the pre-scale (so that 1e300 readings do not overflow the
+    // mean) in one pass over the readings.
+    let mut largest = 0.0_f64;
+    for (index, p) in points.iter().enumerate() {
+        if !(p.x.is_finite() && p.y.is_finite() && p.z.is_finite()) {
+            return Err(CalibError::NonFinite { index });
+        }
+        largest = largest.max(p.amax());
     }
     if points.len() < needed {
         return Err(CalibError::TooFewPoints {
@@ -54,11 +57,7 @@ fn prepare(
             got: points.len(),
         });
     }
-    // Mean with a pre-scale so that 1e300 readings do not overflow.
-    let pre = points
-        .iter()
-        .fold(0.0_f64, |m, p| m.max(p.amax()))
-        .max(f64::MIN_POSITIVE);
+    let pre = largest.max(f64::MIN_POSITIVE);
     let n = points.len() as f64;
     let mut mean = Vector3::zeros();
     for p in points {

@@ -1,11 +1,12 @@
 //! The calibration pipeline with automatic model choice.
 
 use super::quality::{
-    Coverage, FieldCheck, Inclination, check_field_strength_ut, coverage, inclination,
+    Coverage, FieldCheck, Inclination, check_field_strength_ut, coverage_of, inclination,
 };
 use super::refine::{RobustOptions, Uncertainty, fit_joint, refine};
 use super::{CalibError, FitModel, MagCalibration, fit_ellipsoid, fit_four, fit_seven, fit_ten};
 use nalgebra::Vector3;
+use std::borrow::Cow;
 use std::fmt::Write as _;
 
 /// Which model [`calibrate`] fits.
@@ -153,11 +154,17 @@ pub fn calibrate(
     }
     // Gross outliers.
     if idx.len() >= 4 && opts.gross_outlier_factor.is_finite() && opts.gross_outlier_factor > 0.0 {
-        let med = Vector3::from_fn(|k, _| {
-            median(&mut idx.iter().map(|&i| mag[i][k]).collect::<Vec<_>>())
-        });
+        // One scratch buffer for the four medians: on 100,000 readings every fresh buffer is
+        // 800 kB of pages to fault in.
+        let mut scratch: Vec<f64> = Vec::with_capacity(idx.len());
+        let mut median_of = |values: &mut dyn Iterator<Item = f64>| {
+            scratch.clear();
+            scratch.extend(values);
+            median(&mut scratch)
+        };
+        let med = Vector3::from_fn(|k, _| median_of(&mut idx.iter().map(|&i| mag[i][k])));
         let dist: Vec<f64> = idx.iter().map(|&i| (mag[i] - med).norm()).collect();
-        let md = median(&mut dist.clone());
+        let md = median_of(&mut dist.iter().copied());
         if md > 0.0 {
             let before = idx.len();
             let mut kept = Vec::with_capacity(before);
@@ -178,8 +185,20 @@ pub fn calibrate(
             }
         }
     }
-    let pts: Vec<Vector3<f64>> = idx.iter().map(|&i| mag[i]).collect();
-    let acc: Option<Vec<Vector3<f64>>> = accel.map(|a| idx.iter().map(|&i| a[i]).collect());
+    // The readings kept; borrowed when every reading is (no copy of a long recording).
+    let all_kept = idx.len() == mag.len();
+    let pts: Cow<'_, [Vector3<f64>]> = if all_kept {
+        Cow::Borrowed(mag)
+    } else {
+        Cow::Owned(idx.iter().map(|&i| mag[i]).collect())
+    };
+    let acc: Option<Cow<'_, [Vector3<f64>]>> = accel.map(|a| {
+        if all_kept {
+            Cow::Borrowed(a)
+        } else {
+            Cow::Owned(idx.iter().map(|&i| a[i]).collect())
+        }
+    });
     let n = pts.len();
 
     let four = fit_four(&pts);
@@ -188,7 +207,7 @@ pub fn calibrate(
         Ok(c) => c.clone(),
         Err(e) => return Err(e.clone()),
     };
-    let gaps = coverage(&four_cal.apply_all(&pts)).gaps_percent;
+    let gaps = coverage_of(pts.iter().map(|p| four_cal.apply(p)), pts.len()).gaps_percent;
     let seven = fit_seven(&pts);
     let ten = fit_ten(&pts);
     let ellipsoid = fit_ellipsoid(&pts);
@@ -383,13 +402,12 @@ pub fn calibrate(
     if let Some(f) = opts.field_strength {
         cal = cal.with_field_strength(f)?;
     }
-    let used: Vec<Vector3<f64>> = pts
+    let used = pts
         .iter()
         .zip(&weights)
         .filter(|(_, w)| **w >= 0.5)
-        .map(|(p, _)| cal.apply(p))
-        .collect();
-    let cov = coverage(&used);
+        .map(|(p, _)| cal.apply(p));
+    let cov = coverage_of(used, pts.len());
     let incl = acc.as_deref().and_then(|a| inclination(&cal, &pts, a).ok());
     let field_check = opts
         .units_are_ut

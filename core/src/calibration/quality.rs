@@ -14,12 +14,37 @@ use std::f64::consts::PI;
 /// above 78.52° latitude (`z` up), 1–15 the northern temperate zone (42.84°–78.52°, 15 sectors
 /// of longitude), 16–49 the northern tropic zone (34 sectors), 50–83 the southern tropic zone,
 /// 84–98 the southern temperate zone and 99 the southern cap. Longitude is
-/// `atan2(y, x) + π`. Units do not matter (only the direction is used); the zero vector and
-/// non-finite input go to region 0 or wherever the comparisons send NaN, without panicking.
+/// `atan2(y, x) + π`. Units do not matter (only the direction is used); the zero vector goes to
+/// region 0 and non-finite input wherever the comparisons send NaN, without panicking.
+///
+/// `MotionCal` compares the latitude `π/2 − atan2(√(x² + y²), z)` with 1.37046 and 0.74776 rad;
+/// the same zones are `z/|v|` against the sines of those latitudes (0.98 and 0.68, the
+/// equal-area boundaries), which costs a square root instead of a second `atan2`. The two
+/// forms differ only for a direction within rounding of a zone boundary.
 pub fn sphere_region(v: &Vector3<f64>) -> usize {
-    let longitude = v.y.atan2(v.x) + PI;
-    let latitude = PI / 2.0 - v.x.hypot(v.y).atan2(v.z);
+    /// sin(1.37046 rad), the polar caps' boundary.
+    const SIN_CAP: f64 = 0.979_999_704_592_766_4;
+    /// sin(0.74776 rad), the boundary between the temperate and tropic zones.
+    const SIN_TEMPERATE: f64 = 0.679_998_068_233_077_3;
+    let mut norm = v.norm();
+    let rescaled;
+    let v = if norm > 1e-150 && norm < 1e150 {
+        v
+    } else {
+        // Squares that overflow or underflow: the direction of the vector over its largest
+        // component.
+        let largest = v.amax();
+        if largest == 0.0 {
+            return 0;
+        }
+        rescaled = v / largest;
+        norm = rescaled.norm();
+        &rescaled
+    };
+    // z/|v| against the sines, multiplied out: z against |v|·sin.
+    let (cap, temperate) = (SIN_CAP * norm, SIN_TEMPERATE * norm);
     let sector = |count: f64, max: usize| -> usize {
+        let longitude = v.y.atan2(v.x) + PI;
         let r = (longitude * (count / (2.0 * PI))).floor();
         if r.is_nan() || r < 0.0 {
             0
@@ -27,16 +52,16 @@ pub fn sphere_region(v: &Vector3<f64>) -> usize {
             (r as usize).min(max)
         }
     };
-    if latitude > 1.370_46 {
+    if v.z > cap {
         0
-    } else if latitude < -1.370_46 {
+    } else if v.z < -cap {
         99
-    } else if !(-0.747_76..=0.747_76).contains(&latitude) {
+    } else if !(-temperate..=temperate).contains(&v.z) {
         let r = sector(15.0, 14);
-        if latitude > 0.0 { r + 1 } else { r + 84 }
+        if v.z > 0.0 { r + 1 } else { r + 84 }
     } else {
         let r = sector(34.0, 33);
-        if latitude >= 0.0 { r + 16 } else { r + 50 }
+        if v.z >= 0.0 { r + 16 } else { r + 50 }
     }
 }
 
@@ -132,14 +157,20 @@ impl Coverage {
 
 /// Coverage metrics of *calibrated* readings `m_cal` (any units; non-finite readings skipped).
 pub fn coverage(calibrated: &[Vector3<f64>]) -> Coverage {
+    coverage_of(calibrated.iter().copied(), calibrated.len())
+}
+
+/// [`coverage`] of readings calibrated as they are read, so that no buffer of them is made
+/// (`capacity`: how many there are at most).
+pub(crate) fn coverage_of(
+    calibrated: impl Iterator<Item = Vector3<f64>>,
+    capacity: usize,
+) -> Coverage {
     let mut counts = [0_u32; 100];
     let mut sums = [Vector3::<f64>::zeros(); 100];
-    let mut mags = Vec::with_capacity(calibrated.len());
-    for v in calibrated
-        .iter()
-        .filter(|v| v.iter().all(|c| c.is_finite()))
-    {
-        let r = sphere_region(v);
+    let mut mags = Vec::with_capacity(capacity);
+    for v in calibrated.filter(|v| v.iter().all(|c| c.is_finite())) {
+        let r = sphere_region(&v);
         counts[r] += 1;
         sums[r] += v;
         mags.push(v.norm());
