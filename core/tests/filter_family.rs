@@ -631,3 +631,64 @@ fn imulab_learns_the_fields_dip_at_every_heading() {
         );
     }
 }
+
+#[test]
+fn eskf_gate_scales_an_outliers_step_by_gamma_over_its_distance() {
+    // The Huber gate as documented: an innovation `m` standard deviations away (m > γ) moves
+    // the state `γ/m` as far as the plain Kalman update would. Two filters, gated (the default
+    // γ = 3) and not (γ = 0), with a magnetometer trusted ten times more than by default (so
+    // that a wrong reading is many σ away), see 5 s of an exact still, level body facing north
+    // in a field dipping 60°, then one magnetometer reading turned 60° in heading.
+    let g = imulab_core::STANDARD_GRAVITY_M_PER_S2;
+    let accel = Vector3::new(0.0, 0.0, -g);
+    let dip = 60_f64.to_radians();
+    let field = |heading: f64| {
+        // The body faces north; a field turned by `heading` about down, in the body frame.
+        Vector3::new(
+            50.0 * dip.cos() * heading.cos(),
+            -50.0 * dip.cos() * heading.sin(),
+            50.0 * dip.sin(),
+        )
+    };
+    let trusted = EskfParams {
+        mag_noise_rad_sqrt_s: 0.005,
+        ..EskfParams::default()
+    };
+    let mut gated = Eskf::new(trusted).expect("valid");
+    let mut plain = Eskf::new(EskfParams {
+        gate_sigmas: 0.0,
+        ..trusted
+    })
+    .expect("valid");
+    for _ in 0..500 {
+        for f in [&mut gated, &mut plain] {
+            f.update(0.01, Vector3::zeros(), Some(accel), Some(field(0.0)));
+        }
+    }
+    assert_eq!(
+        gated.state(),
+        plain.state(),
+        "no innovation reached the gate"
+    );
+    let before = gated.earth_from_body();
+    for f in [&mut gated, &mut plain] {
+        f.update(
+            0.01,
+            Vector3::zeros(),
+            Some(accel),
+            Some(field(60_f64.to_radians())),
+        );
+    }
+    let m = gated.state().last_innovation_sigmas;
+    println!("the turned reading is {m:.2} σ away");
+    assert!(m > 10.0, "the turned reading is {m} σ away");
+    let step_gated = gated.earth_from_body().angle_to(&before);
+    let step_plain = plain.earth_from_body().angle_to(&before);
+    assert!(step_plain > 0.0);
+    let ratio = step_gated / step_plain;
+    assert!(
+        (ratio - 3.0 / m).abs() < 1e-6 * (3.0 / m),
+        "gated step {step_gated} rad, plain {step_plain} rad: ratio {ratio}, γ/m {}",
+        3.0 / m
+    );
+}

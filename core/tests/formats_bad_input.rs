@@ -461,3 +461,51 @@ fn a_sensor_column_empty_in_every_row_is_not_a_sensor() {
     assert!(!rec.sensors.gyro && rec.sensors.accel && rec.sensors.mag);
     assert!(rec.units.gyro.is_none());
 }
+
+#[test]
+fn a_sensor_with_two_of_three_columns_is_dropped_alone() {
+    // Two accelerometer axes: the accelerometer is ignored with a warning, and the
+    // magnetometer's columns after it are still read (and the time before it).
+    let mut text = String::from("t,ax,ay,mx,my,mz\n");
+    for i in 0..20 {
+        text.push_str(&format!("{},0.1,0.2,21,-5,-40\n", f64::from(i) * 0.01));
+    }
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 20);
+    assert!(rec.sensors.mag && !rec.sensors.accel && !rec.sensors.gyro);
+    assert!(rec.samples.iter().all(|s| s.accel_m_per_s2.is_none()));
+    assert_eq!(
+        rec.samples[3].mag_ut.map(|m| [m.x, m.y, m.z]),
+        Some([21.0, -5.0, -40.0])
+    );
+    assert!((rec.samples[3].time_secs - 0.03).abs() < 1e-12);
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("only 2 of the 3 accelerometer axes")),
+        "{:?}",
+        rec.warnings
+    );
+}
+
+#[test]
+fn a_row_whose_only_number_is_not_finite_is_not_a_data_row() {
+    // Line 4's one number is NaN: once it is taken as missing, nothing numeric is left, so the
+    // line is reported as not a data row (not as a row without a time).
+    let mut text = rows(2);
+    text.push_str(",NaN,,,,,,,,\n");
+    let rec = parse(text.as_bytes()).expect("parses");
+    assert_eq!(rec.samples.len(), 2);
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("line 4") && w.contains("not a data row")),
+        "{:?}",
+        rec.warnings
+    );
+    assert!(
+        !rec.warnings.iter().any(|w| w.contains("no valid time")),
+        "{:?}",
+        rec.warnings
+    );
+}

@@ -362,3 +362,18 @@ fn the_recording_notes_how_many_orientation_lines_it_read() {
         rec.warnings
     );
 }
+
+#[test]
+fn serial_accessory_messages_count_as_data_messages_read() {
+    // The 13 data messages of the hand-written stream, and an `S` (serial accessory) message:
+    // read, not used, counted; `N` and `F` are the 2 notification/error messages.
+    let text = format!("{XIMU3}S,1061000,accessory text\n");
+    let rec = parse_bytes(text.as_bytes(), &ParseOptions::default()).expect("parses");
+    assert!(
+        rec.warnings
+            .iter()
+            .any(|w| w.contains("14 x-IMU3 data messages read; 2 notification/error messages")),
+        "{:?}",
+        rec.warnings
+    );
+}

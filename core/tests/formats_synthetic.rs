@@ -508,3 +508,53 @@ fn summary_json_has_the_documented_keys() {
     assert!(json["stats"]["accel_m_per_s2"]["mean"].is_array());
     assert!(json["stats"]["mag_ut"]["min"].is_array());
 }
+
+#[test]
+fn a_header_unit_stands_when_another_sensor_unit_is_inferred() {
+    // The gyroscope's unit is in the header, the accelerometer's is not. The rates (0.2 ± 0.05
+    // about x, still) are what inference would read as deg/s noise: the header's rad/s stands.
+    let mut text = String::from("t,ax,ay,az,gyro_x[rad/s],gyro_y[rad/s],gyro_z[rad/s]\n");
+    for i in 0..300 {
+        let n = f64::from((i * 7919) % 13) / 13.0 - 0.5;
+        text.push_str(&format!(
+            "{},0.01,0.02,0.99,{},{},{}\n",
+            f64::from(i) * 0.01,
+            0.2 + 0.1 * n,
+            -0.1,
+            0.05 * n
+        ));
+    }
+    let rec = parse(&text);
+    let gyro = rec.units.gyro.as_ref().expect("gyro unit");
+    assert_eq!(
+        (gyro.source_unit.as_str(), gyro.determined_by),
+        ("rad/s", UnitSource::Header)
+    );
+    assert!((rec.samples[0].gyro_rad_per_s.expect("gyro").y + 0.1).abs() < 1e-12);
+    let accel = rec.units.accel.as_ref().expect("accel unit");
+    assert_eq!(
+        (accel.source_unit.as_str(), accel.determined_by),
+        ("g", UnitSource::Inferred)
+    );
+}
+
+#[test]
+fn motioncal_raw_units_are_the_protocols_counts() {
+    // MotionCal's `Raw:` line: accelerometer 8192 counts per g, gyroscope 16 counts per deg/s,
+    // magnetometer 10 counts per µT (its `imuread.h`); the recording states each factor to SI.
+    let rec = parse("Raw:8192,0,0,16,0,0,10,0,0\r\nRaw:0,8192,0,0,16,0,0,10,0\r\n");
+    assert_eq!(rec.format, FormatKind::MotionCal);
+    let factor = |u: &Option<imulab_core::formats::UnitNote>| {
+        let u = u.as_ref().expect("unit");
+        assert_eq!(u.determined_by, UnitSource::Protocol);
+        u.scale_to_si
+    };
+    assert!(close(factor(&rec.units.accel), G0 / 8192.0));
+    assert!(close(factor(&rec.units.gyro), DEG / 16.0));
+    assert!(close(factor(&rec.units.mag), 0.1));
+    // The samples agree with the stated factors.
+    let s = rec.samples[0];
+    assert!(close(s.accel_m_per_s2.expect("a").x, 8192.0 * G0 / 8192.0));
+    assert!(close(s.gyro_rad_per_s.expect("g").x, 16.0 * DEG / 16.0));
+    assert!(close(s.mag_ut.expect("m").x, 10.0 * 0.1));
+}
