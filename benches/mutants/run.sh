@@ -45,6 +45,7 @@ case "$AREA" in
     calibration)
         args+=(--file 'core/src/calibration/**')
         add_tests calibration_accuracy calibration_degenerate calibration_export calibration_imu \
+            calibration_imu_recording \
             calibration_large calibration_live calibration_magneto calibration_quality \
             calibration_synthetic prop_calibration fuzz_regressions
         ;;
