@@ -201,3 +201,35 @@ fn the_json_export_reads_back_as_the_correction_and_every_export_is_stable() {
     );
     assert!(parse_json(&singular).is_err());
 }
+
+#[test]
+fn the_noise_densities_and_the_bias_walk_are_estimated_from_the_still_intervals() {
+    // What the Kalibr export writes: white-noise densities from consecutive differences in the
+    // still intervals, the gyro bias walk from how the still intervals' mean rates differ
+    // (after their own noise), against the simulator's MPU-6050 grade.
+    for seed in [101, 102] {
+        let (out, config) = session(seed, 16, 3.0);
+        let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default()).expect("calibrates");
+        let n = &cal.noise;
+        let gyro =
+            n.gyro_noise_density_rad_per_s_sqrt_hz / config.gyro_noise_density_rad_per_s_sqrt_hz;
+        let accel =
+            n.accel_noise_density_m_per_s2_sqrt_hz / config.accel_noise_density_m_per_s2_sqrt_hz;
+        let walk = n.gyro_bias_walk_rad_per_s_sqrt_s / config.gyro_bias_walk_rad_per_s_sqrt_s;
+        println!(
+            "seed {seed}: estimate / truth: gyro noise {gyro:.3}, accel noise {accel:.3}, gyro \
+             bias walk {walk:.3}; rate {} Hz",
+            n.rate_hz
+        );
+        // Measured on seeds 101 and 102: noise densities within 0.7 % of the truth; the bias
+        // walk 1.9× and 2.3× the truth (two minutes hold only about 16 differences of still
+        // means, and what the means' own noise leaves is an upper estimate).
+        assert!((gyro - 1.0).abs() < 0.02, "seed {seed}: gyro noise ×{gyro}");
+        assert!(
+            (accel - 1.0).abs() < 0.02,
+            "seed {seed}: accel noise ×{accel}"
+        );
+        assert!(walk > 1.0 && walk < 4.0, "seed {seed}: bias walk ×{walk}");
+        assert!((n.rate_hz - 100.0).abs() < 1e-6);
+    }
+}

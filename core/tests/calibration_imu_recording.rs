@@ -455,3 +455,44 @@ fn recordings_that_disagree_beyond_their_sigma_hold_the_axis() {
     assert!(axes[2].to_string().contains("the recordings disagree"));
     assert!((cal.gyro_matrix[(2, 2)] - 1.0).abs() < f64::EPSILON);
 }
+
+#[test]
+fn no_window_is_integrated_across_a_gap_in_the_time_stamps() {
+    // A 60 ms gap (6 samples dropped) every second: more than the 3 sample periods a window
+    // may step over, so no 2 s window is usable and the calibration is refused; with one
+    // sample dropped a second (a 20 ms step) every window may still be used.
+    let (samples, config, bias) = recording_with_bias(1);
+    let dropping = |n: usize| -> Vec<ImuSample> {
+        samples
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| i % 100 >= n)
+            .map(|(_, s)| *s)
+            .collect()
+    };
+    let gaps = calibrate_gyro_from_recordings(&[&dropping(6)], &full());
+    assert!(
+        matches!(
+            gaps,
+            Err(RecordingCalibError::TooFewWindows { found: 0, .. })
+        ),
+        "{gaps:?}"
+    );
+    let cal = calibrate_gyro_from_recordings(&[&dropping(1)], &full()).expect("calibrates");
+    let e = errors(&cal, &config, &bias);
+    // Bounds as for the whole recording (measured there within 0.165 % and 0.052 °/s).
+    assert!(e.scale.amax() < 0.003, "scale {:?}", e.scale);
+    assert!(e.bias_deg_per_s < 0.2, "bias {}", e.bias_deg_per_s);
+}
+
+#[test]
+fn the_methods_are_named_as_the_json_spells_them() {
+    use imulab_core::calibration::imu::ImuCalibMethod;
+    assert_eq!(ImuCalibMethod::Guided.name(), "guided");
+    assert!(ImuCalibMethod::Guided.accel_estimated());
+    let (samples, _) = recording(2);
+    let cal = calibrate_gyro_from_recordings(&[&samples], &RecordingCalibOptions::default())
+        .expect("calibrates");
+    assert_eq!(cal.method.name(), "recording");
+    assert!(!cal.method.accel_estimated());
+}
