@@ -326,9 +326,10 @@ fn inference_tells_g_from_m_per_s2_and_deg_from_rad_and_gauss_from_ut() {
     ));
 }
 
-#[test]
-fn a_still_device_tells_deg_per_s_noise_from_rad_per_s() {
-    let mut text = String::from("t,ax,ay,az,gx,gy,gz\n");
+/// 3 s of a still device at 100 Hz under `header`: the accelerometer at 1 g (in g), the gyro
+/// `(0.2 ± 0.05, −0.1, ±0.025)`, what inference reads as deg/s noise.
+fn still_rows(header: &str) -> String {
+    let mut text = format!("{header}\n");
     for i in 0..300 {
         let n = f64::from((i * 7919) % 13) / 13.0 - 0.5;
         text.push_str(&format!(
@@ -339,7 +340,12 @@ fn a_still_device_tells_deg_per_s_noise_from_rad_per_s() {
             0.05 * n
         ));
     }
-    let rec = parse(&text);
+    text
+}
+
+#[test]
+fn a_still_device_tells_deg_per_s_noise_from_rad_per_s() {
+    let rec = parse(&still_rows("t,ax,ay,az,gx,gy,gz"));
     assert_eq!(rec.units.gyro.as_ref().expect("g").source_unit, "deg/s");
 }
 
@@ -513,18 +519,9 @@ fn summary_json_has_the_documented_keys() {
 fn a_header_unit_stands_when_another_sensor_unit_is_inferred() {
     // The gyroscope's unit is in the header, the accelerometer's is not. The rates (0.2 ± 0.05
     // about x, still) are what inference would read as deg/s noise: the header's rad/s stands.
-    let mut text = String::from("t,ax,ay,az,gyro_x[rad/s],gyro_y[rad/s],gyro_z[rad/s]\n");
-    for i in 0..300 {
-        let n = f64::from((i * 7919) % 13) / 13.0 - 0.5;
-        text.push_str(&format!(
-            "{},0.01,0.02,0.99,{},{},{}\n",
-            f64::from(i) * 0.01,
-            0.2 + 0.1 * n,
-            -0.1,
-            0.05 * n
-        ));
-    }
-    let rec = parse(&text);
+    let rec = parse(&still_rows(
+        "t,ax,ay,az,gyro_x[rad/s],gyro_y[rad/s],gyro_z[rad/s]",
+    ));
     let gyro = rec.units.gyro.as_ref().expect("gyro unit");
     assert_eq!(
         (gyro.source_unit.as_str(), gyro.determined_by),
