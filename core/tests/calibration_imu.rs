@@ -30,8 +30,9 @@ fn session(seed: u64, poses: usize, rest_secs: f64) -> (SimOutput, SimConfig) {
 
 #[test]
 fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
-    // The estimator's design (the gyro's part in finding still intervals, the joint fit, the
-    // bias line) was chosen on PRNG seeds 1–16; these seeds took no part in it.
+    // The estimator's design (the gyro's part in finding still intervals, the joint fit with
+    // each attitude's gravity direction as an unknown, the bias interpolated between the
+    // still means) was chosen on PRNG seeds 1–16; these seeds took no part in it.
     let seeds = 101..=108;
     let mut gyro_scale_errs = Vec::new();
     for seed in seeds {
@@ -76,32 +77,33 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
             17,
             "seed {seed}: still attitudes"
         );
-        // Measured over seeds 101–108: accel bias 0.04–0.79 mg, gyro bias at most 0.0016 °/s,
-        // misalignment 0.007–0.045°; accel scale 0.018–0.085 %, gyro scale 0.006–0.098 %.
-        // The targets are 1 mg, 0.01 °/s, 0.05°, 0.05 % and 0.05 %. The scales' largest errors
-        // come from the accelerometer's noise in the still means, which no fit of one session
-        // removes (on seeds 1–16 with it off, the gyro scale comes within 0.043 %).
+        // Measured over seeds 101–108: accel scale at most 0.053 %, gyro scale at most 0.064 %
+        // (the targets are 0.05 % each; over seeds 101–124 at most 0.068 % and 0.070 %, on the
+        // session whose poses observe them worst, where the fit's own σ is 0.03–0.05 %).
+        // The remaining error is the still means' and the turns' white noise as the fit's σ
+        // describes it (RMS error over seeds 101–124 and the three axes: accel 0.020 % against
+        // σ 0.019 %, gyro 0.022 % against σ 0.021 %).
         assert!(
             bias_err_mg < 1.0,
             "seed {seed}: accel bias {bias_err_mg} mg"
         );
-        assert!(scale_err < 2e-3, "seed {seed}: accel scale {scale_err}");
+        assert!(scale_err < 6e-4, "seed {seed}: accel scale {scale_err}");
         assert!(
             gyro_bias_err < 0.005,
             "seed {seed}: gyro bias {gyro_bias_err} °/s"
         );
         assert!(
-            gyro_scale_err < 2e-3,
+            gyro_scale_err < 7e-4,
             "seed {seed}: gyro scale {gyro_scale_err}"
         );
         assert!(misalign_err_deg < 0.05, "seed {seed}: {misalign_err_deg}°");
         gyro_scale_errs.push(gyro_scale_err);
     }
     // The typical session meets the gyro scale target: the median over seeds 101–108, measured
-    // 0.024 %.
+    // 0.028 %.
     gyro_scale_errs.sort_by(f64::total_cmp);
     let median = 0.5 * (gyro_scale_errs[3] + gyro_scale_errs[4]);
-    assert!(median < 5e-4, "median gyro scale error {median}");
+    assert!(median < 4e-4, "median gyro scale error {median}");
 }
 
 #[test]
@@ -109,21 +111,29 @@ fn calibrated_readings_have_gravitys_norm_at_rest() {
     let (out, config) = session(4, 12, 3.0);
     let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default()).expect("calibrates");
     let g = config.gravity_m_per_s2;
-    // Over each still interval (a single reading's noise is about 3 mg at this density, a
-    // still mean's about 0.15 mg). Every attitude whose raw norm is off by more than the bound
-    // is brought within it; one the raw sensor happens to read within the noise of g is only
-    // kept within the bound (the fit weighs the norms against the turns, and need not bring
-    // every norm closer than such a lucky reading).
+    // Over each still interval (a single reading's noise is about 4 mg at this density, a
+    // still mean's about 0.2 mg), within four standard deviations of the mean's noise: the fit
+    // estimates each attitude's gravity direction with the parameters, so it does not bend
+    // the nine parameters to make thirteen noisy norms exact. Every attitude whose raw norm is
+    // off by more than the bound is brought within it; one the raw sensor happens to read
+    // within the noise of g is only kept within the bound.
     let (mut off, mut brought) = (0, 0);
     for iv in &cal.still_intervals {
         let part = &out.samples[iv.start..iv.end];
+        let bound = 4.0
+            * config.accel_noise_density_m_per_s2_sqrt_hz
+            * (config.rate_hz / part.len() as f64).sqrt()
+            / g;
         let mean = |f: &dyn Fn(&ImuSample) -> Vector3<f64>| {
             part.iter().map(f).sum::<Vector3<f64>>() / part.len() as f64
         };
         let cal_norm = mean(&|s| cal.apply(s).accel_m_per_s2.expect("accel")).norm();
         let raw_norm = mean(&|s| s.accel_m_per_s2.expect("accel")).norm();
-        assert!((cal_norm / g - 1.0).abs() < 3e-4, "{cal_norm}");
-        if (raw_norm / g - 1.0).abs() > 3e-4 {
+        assert!(
+            (cal_norm / g - 1.0).abs() < bound,
+            "{cal_norm} (bound {bound})"
+        );
+        if (raw_norm / g - 1.0).abs() > bound {
             off += 1;
             if (raw_norm / g - 1.0).abs() > (cal_norm / g - 1.0).abs() {
                 brought += 1;

@@ -1,58 +1,9 @@
-//! The guided fit's helpers on the still intervals: the gyro bias line the turns are
-//! integrated with, and the sensors' noise.
+//! The guided fit's helper on the still intervals: the sensors' noise.
 
 use nalgebra::Vector3;
 
 use super::{NoiseEstimate, StillInterval, rate_hz};
 use crate::formats::ImuSample;
-
-/// A bias line: the mean time, the mean rate there and the slope.
-type BiasLine = (f64, Vector3<f64>, Vector3<f64>);
-
-/// Each still interval's bias on the straight line in time fitted, per recording, to the
-/// intervals' mean rates weighted by their lengths (the interval's own mean where a recording
-/// has a single interval or no spread in time).
-pub(super) fn bias_trend(
-    recordings: &[&[ImuSample]],
-    intervals: &[StillInterval],
-    interval_mean: &[Vector3<f64>],
-) -> Vec<Vector3<f64>> {
-    let centre = |iv: &StillInterval| {
-        let s = recordings[iv.recording];
-        0.5 * (s[iv.start].time_secs + s[iv.end.saturating_sub(1)].time_secs)
-    };
-    let fits: Vec<Option<BiasLine>> = (0..recordings.len())
-        .map(|rec| {
-            let mine: Vec<(f64, f64, Vector3<f64>)> = intervals
-                .iter()
-                .zip(interval_mean)
-                .filter(|(iv, _)| iv.recording == rec)
-                .map(|(iv, m)| ((iv.end - iv.start) as f64, centre(iv), *m))
-                .collect();
-            let w: f64 = mine.iter().map(|x| x.0).sum();
-            let t_mean = mine.iter().map(|x| x.0 * x.1).sum::<f64>() / w;
-            let m_mean = mine.iter().map(|x| x.2 * x.0).sum::<Vector3<f64>>() / w;
-            let stt: f64 = mine.iter().map(|x| x.0 * (x.1 - t_mean).powi(2)).sum();
-            let stm: Vector3<f64> = mine
-                .iter()
-                .map(|x| (x.2 - m_mean) * (x.0 * (x.1 - t_mean)))
-                .sum();
-            (mine.len() >= 2
-                && stt.is_finite()
-                && stt > 0.0
-                && m_mean.iter().all(|v| v.is_finite()))
-            .then(|| (t_mean, m_mean, stm / stt))
-        })
-        .collect();
-    intervals
-        .iter()
-        .zip(interval_mean)
-        .map(|(iv, own)| match fits[iv.recording] {
-            Some((t_mean, m_mean, slope)) => m_mean + slope * (centre(iv) - t_mean),
-            None => *own,
-        })
-        .collect()
-}
 
 /// The white-noise densities from the spread of the readings about each still interval's
 /// mean, and the gyro bias's random walk from how the still intervals' mean rates wander.

@@ -27,6 +27,7 @@
 
 pub mod export;
 mod guided;
+mod joint;
 mod lm;
 pub mod recording;
 
@@ -34,7 +35,7 @@ use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use crate::formats::ImuSample;
-use guided::{bias_trend, noise_estimate};
+use guided::noise_estimate;
 
 /// Options of [`calibrate_imu`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -501,15 +502,16 @@ pub fn calibrate_imu_recordings(
 
     // The gyro: integrated from one still interval to the next it turns the gravity direction
     // of the first into that of the second (`u_k = Rᵀ·u_{k−1}`, R the turn of the body).
-    // The bias may drift over a session (a consumer gyro's warm-up): each turn is integrated
-    // with the bias of a straight line in time fitted to the still intervals' mean rates of its
-    // recording. A line rather than each interval's own mean, because the rate noise of a few
-    // seconds' mean, integrated over a turn, is a large part of the gyro fit's error.
+    // The bias wanders over a session (bias instability, a consumer gyro's warm-up): each turn
+    // is integrated with the bias interpolated in time between the mean rates of the still
+    // intervals either side. A straight line fitted to all the intervals' means has less white
+    // noise but cannot follow the walk, and on the simulator that error is the larger one; the
+    // means' own noise is part of each turn's weight in the joint fit.
     let interval_mean: Vec<Vector3<f64>> = intervals
         .iter()
         .map(|iv| mean(iv, &|s| s.gyro_rad_per_s).unwrap_or(gyro_bias))
         .collect();
-    let interval_bias = bias_trend(recordings, &intervals, &interval_mean);
+    let noise = noise_estimate(recordings, &intervals, &interval_mean);
     // (recording, from sample, to sample, index of the interval before the turn)
     let segments: Vec<(usize, usize, usize, usize)> = (1..intervals.len())
         .filter(|&k| intervals[k].recording == intervals[k - 1].recording)
@@ -520,20 +522,26 @@ pub fn calibrate_imu_recordings(
         .collect();
     let segment_steps = |m: &Matrix3<f64>, &(rec, from, to, k): &(usize, usize, usize, usize)| {
         let samples: &[ImuSample] = recordings[rec];
-        let bias = (interval_bias[k], interval_bias[k + 1]);
+        let bias = (interval_mean[k], interval_mean[k + 1]);
         steps(samples, from, to, m, bias).collect::<Vec<_>>()
+    };
+    let integrate = |m: &Matrix3<f64>| -> Vec<UnitQuaternion<f64>> {
+        segments
+            .iter()
+            .map(|seg| {
+                segment_steps(m, seg)
+                    .into_iter()
+                    .fold(UnitQuaternion::identity(), |q, (w, dt)| {
+                        q * UnitQuaternion::from_scaled_axis(w * dt)
+                    })
+            })
+            .collect()
     };
     let turn_residuals = |m: &Matrix3<f64>, up: &[Vector3<f64>]| {
         let mut r = Vec::with_capacity(3 * segments.len());
-        for seg in &segments {
-            let turn = segment_steps(m, seg)
-                .into_iter()
-                .fold(UnitQuaternion::identity(), |q, (w, dt)| {
-                    q * UnitQuaternion::from_scaled_axis(w * dt)
-                });
+        for (turn, seg) in integrate(m).iter().zip(&segments) {
             let k = seg.3;
-            let predicted = turn.inverse_transform_vector(&up[k]);
-            let d = up[k + 1] - predicted;
+            let d = up[k + 1] - turn.inverse_transform_vector(&up[k]);
             r.extend_from_slice(&[d.x, d.y, d.z]);
         }
         DVector::from_vec(r)
@@ -545,37 +553,51 @@ pub fn calibrate_imu_recordings(
         sensor: "gyroscope",
     })?;
 
-    // Both sensors at once. Alone, the accelerometer sees only norms, and its noise in them is
-    // what limits it (a few tenths of a milli-g in each still mean); that error bends the
-    // gravity directions the gyro is fitted to, and the gyro's scale takes it up. The turns see
-    // the directions too: fitted together, every residual constrains all eighteen parameters.
-    // Each set of residuals is weighted by its own noise, as the separate fits measured it.
-    // (The RMS, not corrected for the degrees of freedom: so that one recording given twice is
-    // weighted as once, and fitted alike.)
-    let noise_of = |fit: &lm::Solution| {
-        (fit.residuals.norm_squared() / fit.residuals.len().max(1) as f64)
-            .sqrt()
-            .max(1e-12)
+    // Both sensors at once, each still attitude's gravity direction an unknown of its own
+    // (`joint`): every still mean is weighted by its own noise (the white-noise density over
+    // its length), every turn by the gyro's angle random walk over it and by the noise of the
+    // two mean rates its bias is interpolated between.
+    let accel_mean_sigma: Vec<f64> = intervals
+        .iter()
+        .map(|iv| {
+            let n = part(iv)
+                .iter()
+                .filter_map(|s| s.accel_m_per_s2)
+                .filter(finite)
+                .count() as f64;
+            let rate = rate_hz(recordings[iv.recording]).unwrap_or(f64::NAN);
+            (noise.accel_noise_density_m_per_s2_sqrt_hz * (rate / n).sqrt()).max(1e-9 * g)
+        })
+        .collect();
+    let turn_sigma: Vec<(usize, f64)> = segments
+        .iter()
+        .map(|&(rec, from, to, k)| {
+            let s = recordings[rec];
+            let time = |i: usize| s[i.min(s.len() - 1)].time_secs;
+            let length = |iv: &StillInterval| (time(iv.end - 1) - time(iv.start)).max(1e-3);
+            let span = (time(to) - time(from)).max(0.0);
+            let density = noise.gyro_noise_density_rad_per_s_sqrt_hz;
+            // The bias error at either end, `N/√T_end`, integrates to half the span each.
+            let ends = 1.0 / length(&intervals[k]) + 1.0 / length(&intervals[k + 1]);
+            let variance = density * density * (span + 0.25 * span * span * ends);
+            (k, variance.sqrt().max(1e-9))
+        })
+        .collect();
+    let problem = joint::JointProblem {
+        accel_means: &accel_means,
+        accel_mean_sigma: &accel_mean_sigma,
+        gravity_m_per_s2: g,
+        turns: &turn_sigma,
+        integrate: &integrate,
+        accel_model,
+        gyro_model,
     };
-    let (accel_weight, gyro_weight) = (1.0 / noise_of(&accel_fit), 1.0 / noise_of(&gyro_fit));
+    let joint = joint::fit(&problem, &accel_fit.params, &gyro_fit.params).ok_or(
+        ImuCalibError::NotConverged {
+            sensor: "gyroscope",
+        },
+    )?;
     let split = |p: &DVector<f64>| (p.rows(0, 9).into_owned(), p.rows(9, 9).into_owned());
-    let joint_residuals = |p: &DVector<f64>| {
-        let (pa, pg) = split(p);
-        let a = accel_residuals(&pa) * accel_weight;
-        let g = turn_residuals(&gyro_model(&pg), &up_of(&pa)) * gyro_weight;
-        DVector::from_iterator(a.len() + g.len(), a.iter().chain(g.iter()).copied())
-    };
-    let start = DVector::from_iterator(
-        18,
-        accel_fit
-            .params
-            .iter()
-            .chain(gyro_fit.params.iter())
-            .copied(),
-    );
-    let joint = lm::solve(start, &joint_residuals, 100).ok_or(ImuCalibError::NotConverged {
-        sensor: "gyroscope",
-    })?;
     let sigma = lm::sigmas(&joint);
     let (accel_params, gyro_params) = split(&joint.params);
     let (accel_matrix, accel_bias) = accel_model(&accel_params);
@@ -602,7 +624,6 @@ pub fn calibrate_imu_recordings(
             });
         }
     }
-    let noise = noise_estimate(recordings, &intervals, &interval_mean);
     let rms =
         |v: &DVector<f64>, per: usize| (v.norm_squared() / (v.len() / per).max(1) as f64).sqrt();
     Ok(ImuCalibration {
