@@ -7,8 +7,9 @@
 //! turn cannot pass); the accelerometer is calibrated so that every still reading has the norm
 //! of gravity; the gyroscope so that integrating it between two still intervals turns the first
 //! interval's gravity direction into the second's. Each is fitted alone first, as Tedaldi et
-//! al. do, then both together, since the turns see the gravity directions that the norms
-//! alone leave to the accelerometer's noise.
+//! al. do, then both together with each still attitude's gravity direction estimated
+//! alongside: a still mean's norm is what the accelerometer's parameters see, its direction
+//! what the turns are compared with, and both carry its noise.
 //!
 //! **Models** (raw readings in, calibrated out, both in SI units):
 //! - accelerometer `a_cal = T_a · K_a · (a_raw − b_a)`, `K_a = diag(s_x, s_y, s_z)` the scale,
