@@ -2,7 +2,8 @@
 //! heading scale error (its steps on the covariance are shared with the offline smoother,
 //! `filter::offline`), and the magnetometer update with its disturbance tests.
 
-use super::{Imulab, ImulabParams};
+use super::hard_iron::FitGates;
+use super::{Imulab, ImulabParams, MagState};
 use crate::filter::common::{MIN_HORIZONTAL_FIELD, earth_z_in_body};
 use crate::filter::fast_math::{atan2, wrap_angle};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -110,6 +111,23 @@ pub(in crate::filter) fn heading_gain(kd: f64, n: u64) -> f64 {
     }
 }
 
+/// A disturbed reading (`raw`, µT, before any hard-iron correction) for the hard-iron fit
+/// (`super::hard_iron`; the older ones forgotten in time, not per reading, so one reading that
+/// passes the tests by chance does not lose them); whether it gave a new offset (the reading itself is then left out: it was judged with the old one).
+fn hard_iron_found(
+    ms: &mut MagState,
+    p: &ImulabParams,
+    raw: &Vector3<f64>,
+    dt: f64,
+) -> bool {
+    ms.hard_iron.add(raw, dt, p.mag_hard_iron_tau_secs);
+    ms.hard_iron.try_fit(&FitGates {
+        ref_norm_ut: ms.ref_norm_ut,
+        norm_th: p.mag_norm_th,
+        max_sigma_ut: p.mag_hard_iron_sigma_ut,
+    })
+}
+
 impl Imulab {
     /// The 9D heading filter's prediction: `δ ← δ − s·ω_up·dt`, `P ← Φ·P·Φᵀ + Q` with
     /// `Φ = [[1, −ω_up·dt], [0, 1]]`, `Q = diag(σ_g²·dt, σ_s²·dt)` (no `δ` noise while the
@@ -137,8 +155,9 @@ impl Imulab {
         }
     }
 
-    pub(super) fn mag_update(&mut self, m: Vector3<f64>, dt: f64) {
+    pub(super) fn mag_update(&mut self, raw: Vector3<f64>, dt: f64) {
         let p = &self.params;
+        let m = raw - self.state.mag.hard_iron.offset_ut;
         let norm = m.norm();
         let h = self.state.q6 * m;
         // Not hypot (several times slower); a field in µT cannot overflow.
@@ -157,6 +176,9 @@ impl Imulab {
         };
         let disturbed = off(norm, dip, ms.ref_norm_ut, ms.ref_dip_rad);
         ms.disturbed = disturbed;
+        if disturbed && p.mag_hard_iron_tau_secs > 0.0 && hard_iron_found(ms, p, &raw, dt) {
+            return;
+        }
         if disturbed {
             // Track a candidate new field; adopt it when it stays steady long enough.
             if off(norm, dip, ms.candidate_norm_ut, ms.candidate_dip_rad) {
@@ -178,6 +200,9 @@ impl Imulab {
                 return;
             }
         } else {
+            if p.mag_hard_iron_tau_secs > 0.0 {
+                ms.hard_iron.passed(dt, p.mag_hard_iron_tau_secs);
+            }
             let k = (dt / p.mag_ref_tau_secs).min(1.0);
             ms.ref_norm_ut += k * (norm - ms.ref_norm_ut);
             ms.ref_dip_rad += k * (dip - ms.ref_dip_rad);

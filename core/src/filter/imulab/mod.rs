@@ -154,12 +154,14 @@
 
 mod attitude;
 mod gyro_error_step;
+mod hard_iron;
 pub(super) mod heading;
 mod lowpass;
 mod params;
 mod state;
 
 pub use gyro_error_step::BiasLowPass;
+pub use hard_iron::HardIron;
 pub use lowpass::EarthLowPass;
 pub use params::{ImulabCoefficients, ImulabParams};
 pub use state::{ImulabState, MagState};

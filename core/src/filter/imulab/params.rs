@@ -276,6 +276,19 @@ filter_params! {
         /// that persists this long while disturbed becomes the new reference. Default 20.
         #[param(unit = "s", min = 1e-3, max = 1e4)]
         pub mag_new_field_secs: f64 = 20.0,
+        /// Time constant over which disturbed readings are gathered for the hard-iron fit (0:
+        /// off): a magnet or magnetised part fastened to the device adds a field fixed in the
+        /// body frame, and while the body turns the disturbed readings then lie on a sphere of
+        /// the reference norm about that offset; a well-determined fit (`mag_hard_iron_sigma_ut`,
+        /// the radius within `mag_norm_th`, the readings within half of it of the sphere)
+        /// becomes the offset the readings are corrected by. Readings the tests accept are
+        /// never changed by it; a recording without such a part is unchanged. Default 10.
+        #[param(unit = "s", min = 0.0, max = 1e4)]
+        pub mag_hard_iron_tau_secs: f64 = 10.0,
+        /// Largest uncertainty (one sigma per axis) of a fitted hard-iron offset for it to be
+        /// used. Smaller: needs more rotation before the offset is found. Default 0.3.
+        #[param(unit = "µT", min = 1e-3, max = 100.0)]
+        pub mag_hard_iron_sigma_ut: f64 = 0.3,
         /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
         /// the sample. Default 1.0.
         pub max_dt_secs: f64 = 1.0,

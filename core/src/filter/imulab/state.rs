@@ -1,6 +1,7 @@
 //! The evolving state of [`Imulab`](super::Imulab): the attitude filter's, the
 //! magnetometer's and the gyro error model's.
 
+use super::hard_iron::HardIron;
 use super::{BiasLowPass, DIM, EarthLowPass};
 use crate::filter::FilterStats;
 use crate::filter::gyro_error::GyroErrorEstimate;
@@ -43,6 +44,8 @@ pub struct MagState {
     pub disturbed: bool,
     /// The last reading given, µT (for `ignore_repeated_mag`).
     pub last_mag_ut: Option<Vector3<f64>>,
+    /// A hard-iron offset found while disturbed, and the readings gathered for its fit.
+    pub hard_iron: HardIron,
 }
 
 /// The evolving state of [`Imulab`](super::Imulab).
