@@ -161,7 +161,6 @@ mod params;
 mod state;
 
 pub use gyro_error_step::BiasLowPass;
-pub use hard_iron::HardIron;
 pub use lowpass::EarthLowPass;
 pub use params::{ImulabCoefficients, ImulabParams};
 pub use state::{ImulabState, MagState};

@@ -282,9 +282,9 @@ filter_params! {
         /// the reference norm about that offset; a well-determined fit (`mag_hard_iron_sigma_ut`,
         /// the radius within `mag_norm_th`, the readings within half of it of the sphere)
         /// becomes the offset the readings are corrected by. Readings the tests accept are
-        /// never changed by it; a recording without such a part is unchanged. Default 10.
+        /// never changed by it; a recording without such a part is unchanged. Default 2.
         #[param(unit = "s", min = 0.0, max = 1e4)]
-        pub mag_hard_iron_tau_secs: f64 = 10.0,
+        pub mag_hard_iron_tau_secs: f64 = 2.0,
         /// Largest uncertainty (one sigma per axis) of a fitted hard-iron offset for it to be
         /// used. Smaller: needs more rotation before the offset is found. Default 0.3.
         #[param(unit = "µT", min = 1e-3, max = 100.0)]

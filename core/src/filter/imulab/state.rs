@@ -45,7 +45,7 @@ pub struct MagState {
     /// The last reading given, µT (for `ignore_repeated_mag`).
     pub last_mag_ut: Option<Vector3<f64>>,
     /// A hard-iron offset found while disturbed, and the readings gathered for its fit.
-    pub hard_iron: HardIron,
+    pub(crate) hard_iron: HardIron,
 }
 
 /// The evolving state of [`Imulab`](super::Imulab).
