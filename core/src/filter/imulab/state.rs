@@ -48,6 +48,14 @@ pub struct MagState {
     pub(crate) hard_iron: HardIron,
 }
 
+impl MagState {
+    /// The hard-iron offset the readings are corrected by, µT (body frame): zero until a fit
+    /// of disturbed readings has found one (`mag_hard_iron_tau_secs`).
+    pub fn hard_iron_offset_ut(&self) -> Vector3<f64> {
+        self.hard_iron.offset_ut
+    }
+}
+
 /// The evolving state of [`Imulab`](super::Imulab).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImulabState {
