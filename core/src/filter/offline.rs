@@ -390,7 +390,7 @@ impl HeadingStep {
         let target_rad = mag_ut
             .filter(|_| st.mag.readings_used > used_before)
             .map(|m| {
-                let h = st.q6 * m;
+                let h = st.q6 * st.mag.corrected_ut(&m);
                 -atan2(h.y, h.x)
             });
         Self {

@@ -157,7 +157,7 @@ impl Imulab {
 
     pub(super) fn mag_update(&mut self, raw: Vector3<f64>, dt: f64) {
         let p = &self.params;
-        let m = raw - self.state.mag.hard_iron.offset_ut;
+        let m = self.state.mag.corrected_ut(&raw);
         let norm = m.norm();
         let h = self.state.q6 * m;
         // Not hypot (several times slower); a field in µT cannot overflow.

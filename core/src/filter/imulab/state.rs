@@ -54,6 +54,11 @@ impl MagState {
     pub fn hard_iron_offset_ut(&self) -> Vector3<f64> {
         self.hard_iron.offset_ut
     }
+
+    /// A reading as the heading uses it, µT: corrected by the hard-iron offset.
+    pub fn corrected_ut(&self, mag_ut: &Vector3<f64>) -> Vector3<f64> {
+        mag_ut - self.hard_iron.offset_ut
+    }
 }
 
 /// The evolving state of [`Imulab`](super::Imulab).
