@@ -29,6 +29,10 @@ pub struct HardIron {
     weight_sq: f64,
     /// `Σ w` over every reading, disturbed or not.
     weight_all: f64,
+    /// Time since the last disturbed reading, seconds.
+    idle_secs: f64,
+    /// Undisturbed readings since the last disturbed one.
+    idle_readings: f64,
     /// Time since the last fit was tried, seconds.
     since_fit_secs: f64,
     /// Time over which readings were gathered since the last reset, seconds.
@@ -88,15 +92,20 @@ impl HardIron {
         self.gathered_secs += dt;
     }
 
-    /// A reading judged undisturbed, `dt` seconds after the previous one: the gathered ones are
-    /// forgotten as by [`Self::add`], and it counts among all readings.
-    pub fn passed(&mut self, dt: f64, tau_secs: f64) {
-        self.forget(dt, tau_secs);
+    /// A reading judged undisturbed, `dt` seconds after the previous one: it counts among all
+    /// readings, and the forgetting it brings is applied at the next disturbed one (so an
+    /// undisturbed reading costs two additions).
+    pub fn passed(&mut self, dt: f64) {
+        self.idle_secs += dt;
+        self.idle_readings += 1.0;
     }
 
-    /// Forget the sums by `exp(−dt/τ)` and count one more reading among all; the factor.
-    fn forget(&mut self, dt: f64, tau_secs: f64) -> f64 {
-        let f = (-dt / tau_secs).exp();
+    /// Forget the sums by `exp(−t/τ)` over the time `t` since the last disturbed reading, and
+    /// count the undisturbed readings of that time among all (each forgotten by the mean factor
+    /// over it) and this one.
+    fn forget(&mut self, dt: f64, tau_secs: f64) {
+        let x = (self.idle_secs + dt) / tau_secs;
+        let f = (-x).exp();
         for i in 0..4 {
             for j in i..4 {
                 self.ata[i][j] *= f;
@@ -106,8 +115,10 @@ impl HardIron {
         self.yty *= f;
         self.weight *= f;
         self.weight_sq *= f * f;
-        self.weight_all = f * self.weight_all + 1.0;
-        f
+        let mean = if x > 1e-9 { (1.0 - f) / x } else { 1.0 };
+        self.weight_all = f * self.weight_all + self.idle_readings * mean + 1.0;
+        self.idle_secs = 0.0;
+        self.idle_readings = 0.0;
     }
 
     /// Try a fit (at most every [`FIT_EVERY_SECS`]); a centre that passes the gates and differs

@@ -201,7 +201,7 @@ impl Imulab {
             }
         } else {
             if p.mag_hard_iron_tau_secs > 0.0 {
-                ms.hard_iron.passed(dt, p.mag_hard_iron_tau_secs);
+                ms.hard_iron.passed(dt);
             }
             let k = (dt / p.mag_ref_tau_secs).min(1.0);
             ms.ref_norm_ut += k * (norm - ms.ref_norm_ut);
