@@ -85,7 +85,11 @@ fn a_magnet_fastened_to_the_device_is_found() {
         let out = simulate(&config(seed)).expect("valid config");
         let given = with_magnet(&out);
         let on = errors(&run(&mut filter(None), &given), &out, ATTACH_SECS + 15.0);
-        let off = errors(&run(&mut filter(Some(0.0)), &given), &out, ATTACH_SECS + 15.0);
+        let off = errors(
+            &run(&mut filter(Some(0.0)), &given),
+            &out,
+            ATTACH_SECS + 15.0,
+        );
         let mut f = filter(None);
         run(&mut f, &given);
         let found = f.state().mag.hard_iron_offset_ut();

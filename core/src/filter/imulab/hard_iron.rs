@@ -4,10 +4,11 @@
 //! every reading disturbed for as long as the part stays, and the heading is the gyro's alone
 //! (on BROAD's attached-magnet trials for 50 s). But as the body turns, the readings lie on a
 //! sphere of the earth field's norm about `h`: a fit of that sphere to the readings judged
-//! disturbed finds `h`, and readings corrected by it are the earth field again. It is the
-//! background hard-iron calibration of NXP's Sensor Fusion Library (user guide, section 9.8,
-//! Magnetic Interference), restricted to a change of the offset while disturbed, so that
-//! readings the tests accept are never changed by it.
+//! disturbed finds `h`, and readings corrected by it are the earth field again. It is a
+//! hard-iron calibration (NXP's 4-element fit, as `calibration::algebraic::fit_four`, its
+//! normal equations summed as the readings come and forgotten in time) run only on readings
+//! judged disturbed, so that readings the tests
+//! accept are never changed by it.
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
@@ -155,7 +156,7 @@ impl HardIron {
         let x = chol.solve(&aty);
         let h = Vector3::new(x[0], x[1], x[2]);
         let r2 = x[3] + h.norm_squared();
-        if !(r2 > 0.0) {
+        if !r2.is_finite() || r2 <= 0.0 {
             return None;
         }
         let r = r2.sqrt();
@@ -178,4 +179,3 @@ impl HardIron {
         (sigma_ut <= g.max_sigma_ut).then_some(h)
     }
 }
-

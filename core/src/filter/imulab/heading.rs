@@ -113,13 +113,9 @@ pub(in crate::filter) fn heading_gain(kd: f64, n: u64) -> f64 {
 
 /// A disturbed reading (`raw`, µT, before any hard-iron correction) for the hard-iron fit
 /// (`super::hard_iron`; the older ones forgotten in time, not per reading, so one reading that
-/// passes the tests by chance does not lose them); whether it gave a new offset (the reading itself is then left out: it was judged with the old one).
-fn hard_iron_found(
-    ms: &mut MagState,
-    p: &ImulabParams,
-    raw: &Vector3<f64>,
-    dt: f64,
-) -> bool {
+/// passes the tests by chance does not lose them); whether it gave a new offset (the reading
+/// itself is then left out: it was judged with the old one).
+fn hard_iron_found(ms: &mut MagState, p: &ImulabParams, raw: &Vector3<f64>, dt: f64) -> bool {
     ms.hard_iron.add(raw, dt, p.mag_hard_iron_tau_secs);
     ms.hard_iron.try_fit(&FitGates {
         ref_norm_ut: ms.ref_norm_ut,

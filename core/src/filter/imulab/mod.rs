@@ -116,7 +116,15 @@
 //!   (learnt from the first readings, then slowly updated while undisturbed); a reading off by
 //!   more than `mag_norm_th` (relative) or `mag_dip_th_rad` is disturbed and not used. A new,
 //!   steady field that persists for `mag_new_field_secs` becomes the reference (the sensor moved
-//!   to a different environment). Optionally (`mag_heading_th_rad`, off by default, on in the
+//!   to a different environment). A magnet or magnetised part fastened to the device instead
+//!   adds a field fixed in the *body* frame, a hard-iron offset `h`: every reading is then
+//!   disturbed for as long as it stays, but as the body turns the readings lie on a sphere of
+//!   the reference norm about `h`. So the disturbed readings (forgotten with the time constant
+//!   `mag_hard_iron_tau_secs`) are fitted with a sphere, and a well-determined fit of that
+//!   radius, with the readings close to it and most recent readings disturbed, becomes the
+//!   offset every reading is corrected by (a hard-iron calibration that runs only while the
+//!   readings are disturbed: readings the tests accept are never changed by it, and a field
+//!   fixed in the earth frame, a magnet nearby, is no such sphere). Optionally (`mag_heading_th_rad`, off by default, on in the
 //!   offline smoother) a reading whose heading disagrees with the estimate by more than a
 //!   threshold is disturbed too, until the disagreement has lasted `mag_recovery_secs`: it
 //!   catches a field turned with little change of norm or dip (x-io Fusion's magnetic

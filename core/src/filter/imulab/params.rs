@@ -282,11 +282,17 @@ filter_params! {
         /// the reference norm about that offset; a well-determined fit (`mag_hard_iron_sigma_ut`,
         /// the radius within `mag_norm_th`, the readings within half of it of the sphere)
         /// becomes the offset the readings are corrected by. Readings the tests accept are
-        /// never changed by it; a recording without such a part is unchanged. Default 2.
+        /// never changed by it; a recording without such a part is unchanged. Shorter: finds
+        /// the offset sooner after the part is fastened, from fewer readings. Default 2 (chosen
+        /// on half of BROAD among 1–10 s, its one attached-magnet trial: the other half's mean
+        /// 9D error 1.70° → 1.65° forward and 2.88° → 2.46° played backwards; only the
+        /// attached-magnet trials change; the simulator sweep unchanged; `BENCHMARKS.md`).
         #[param(unit = "s", min = 0.0, max = 1e4)]
         pub mag_hard_iron_tau_secs: f64 = 2.0,
         /// Largest uncertainty (one sigma per axis) of a fitted hard-iron offset for it to be
-        /// used. Smaller: needs more rotation before the offset is found. Default 0.3.
+        /// used. Smaller: needs more rotation before the offset is found; larger: found sooner,
+        /// and less exactly (1 µT made BROAD's half the default was chosen on worse). Default
+        /// 0.3.
         #[param(unit = "µT", min = 1e-3, max = 100.0)]
         pub mag_hard_iron_sigma_ut: f64 = 0.3,
         /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
