@@ -130,10 +130,17 @@ impl HardIron {
             return false;
         }
         self.since_fit_secs = 0.0;
-        let Some(h) = self.fit(g) else {
+        let Some(mut h) = self.fit(g) else {
             return false;
         };
-        if (h - self.offset_ut).norm() <= g.norm_th * g.ref_norm_ut {
+        let tol = g.norm_th * g.ref_norm_ut;
+        if h.norm() <= tol {
+            // Within the tolerance of none: the part was taken off (the readings' own
+            // calibration is the better estimate of no offset than a fit of readings in motion,
+            // which read the field a few percent off).
+            h = Vector3::zeros();
+        }
+        if (h - self.offset_ut).norm() <= tol {
             return false;
         }
         self.offset_ut = h;
