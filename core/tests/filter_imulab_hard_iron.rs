@@ -127,3 +127,40 @@ fn a_magnet_nearby_changes_nothing() {
     let off = run(&mut filter(Some(0.0)), &out.samples);
     assert_eq!(on, off);
 }
+
+/// The magnet fastened at 30 s and taken off at 60 s: the offset found goes back to none
+/// (a fit within the norm tolerance of none is none), and the heading holds after it.
+#[test]
+fn a_magnet_taken_off_leaves_no_offset() {
+    let out = simulate(&config(7)).expect("valid config");
+    let given: Vec<ImuSample> = with_magnet(&out)
+        .into_iter()
+        .zip(&out.samples)
+        .map(|(s, clean)| if s.time_secs >= 60.0 { *clean } else { s })
+        .collect();
+    let mut f = filter(None);
+    let mut prev: Option<f64> = None;
+    let mut found_while_on = Vector3::zeros();
+    let mut est = Vec::with_capacity(given.len());
+    for s in &given {
+        feed_sample(&mut f, s, &mut prev);
+        est.push(f.earth_from_body());
+        if s.time_secs < 60.0 {
+            found_while_on = f.state().mag.hard_iron_offset_ut();
+        }
+    }
+    let after = errors(&est, &out, 75.0);
+    println!(
+        "found {found_while_on:.2?} µT while on, {:.2?} µT at the end; 9D heading from 75 s \
+         {:.2}°",
+        f.state().mag.hard_iron_offset_ut(),
+        after[1]
+    );
+    assert!((found_while_on - MAGNET_UT).norm() < 1.0);
+    assert_eq!(f.state().mag.hard_iron_offset_ut(), Vector3::zeros());
+    assert!(
+        after[1] < 1.0,
+        "heading {:.2}° after the magnet is off",
+        after[1]
+    );
+}
