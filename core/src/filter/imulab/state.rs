@@ -1,6 +1,7 @@
 //! The evolving state of [`Imulab`](super::Imulab): the attitude filter's, the
 //! magnetometer's and the gyro error model's.
 
+use super::hard_iron::HardIron;
 use super::{BiasLowPass, DIM, EarthLowPass};
 use crate::filter::FilterStats;
 use crate::filter::gyro_error::GyroErrorEstimate;
@@ -43,6 +44,21 @@ pub struct MagState {
     pub disturbed: bool,
     /// The last reading given, µT (for `ignore_repeated_mag`).
     pub last_mag_ut: Option<Vector3<f64>>,
+    /// A hard-iron offset found while disturbed, and the readings gathered for its fit.
+    pub(crate) hard_iron: HardIron,
+}
+
+impl MagState {
+    /// The hard-iron offset the readings are corrected by, µT (body frame): zero until a fit
+    /// of disturbed readings has found one (`mag_hard_iron_tau_secs`).
+    pub fn hard_iron_offset_ut(&self) -> Vector3<f64> {
+        self.hard_iron.offset_ut
+    }
+
+    /// A reading as the heading uses it, µT: corrected by the hard-iron offset.
+    pub fn corrected_ut(&self, mag_ut: &Vector3<f64>) -> Vector3<f64> {
+        mag_ut - self.hard_iron.offset_ut
+    }
 }
 
 /// The evolving state of [`Imulab`](super::Imulab).
