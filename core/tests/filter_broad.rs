@@ -66,8 +66,9 @@ fn imulab_on_two_broad_sections_against_vqf_on_the_same_samples() {
         serde_json::from_str(include_str!("filter_broad_vqf.json")).expect("the VQF figures");
     // Allowed ratios to VQF (9D, 6D, offline 9D against offlineVQF). Measured: on trial 14's
     // first minute imulab is 1.14×, 1.18× and 1.50× VQF (an undisturbed section where VQF is
-    // better; over all 18 whole trials imulab is 0.68× in 9D, BENCHMARKS.md); on trial 32, with
-    // a magnet on the board, 0.18×, 1.03× and 0.97×.
+    // better; over all 18 whole trials, BENCHMARKS.md); on trial 32, with a magnet on the
+    // board, 0.16×, 1.03× and 0.84× (the magnet's hard-iron offset is fitted while the norm and
+    // dip tests call its readings disturbed).
     for (trial, k9, k6, k_off) in [
         (
             "14_undisturbed_slow_translation_with_breaks_B",
@@ -75,7 +76,7 @@ fn imulab_on_two_broad_sections_against_vqf_on_the_same_samples() {
             1.3,
             1.65,
         ),
-        ("32_disturbed_attached_magnet_1cm", 0.3, 1.15, 1.1),
+        ("32_disturbed_attached_magnet_1cm", 0.25, 1.15, 1.0),
     ] {
         let (samples, truth) = load(&dir, trial, 60.0);
         let reference = &vqf["trials"][trial];
