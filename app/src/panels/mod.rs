@@ -72,9 +72,15 @@ pub fn context_menu(response: &egui::Response, add: &mut dyn FnMut(&mut egui::Ui
 /// Format seconds as `m:ss.s` for readouts.
 pub fn format_time(secs: f64) -> String {
     let secs = secs.max(0.0);
-    let minutes = (secs / 60.0).floor();
-    let rest = secs - minutes * 60.0;
-    format!("{minutes:.0}:{rest:04.1}")
+    let mut minutes = (secs / 60.0).floor();
+    let mut rest = format!("{:04.1}", secs - minutes * 60.0);
+    // 59.96 s and up round to "60.0": that is the next minute (the demo's 59.98 s is "1:00.0",
+    // not "0:60.0").
+    if rest.starts_with("60") {
+        minutes += 1.0;
+        rest = "00.0".to_owned();
+    }
+    format!("{minutes:.0}:{rest}")
 }
 
 #[cfg(test)]
@@ -84,5 +90,8 @@ mod tests {
         assert_eq!(super::format_time(0.0), "0:00.0");
         assert_eq!(super::format_time(65.25), "1:05.2");
         assert_eq!(super::format_time(-1.0), "0:00.0");
+        assert_eq!(super::format_time(59.98), "1:00.0");
+        assert_eq!(super::format_time(119.96), "2:00.0");
+        assert_eq!(super::format_time(59.94), "0:59.9");
     }
 }

@@ -101,7 +101,9 @@ impl PointCloudView {
         }
     }
 
-    /// The header line: how many points (and drawn), and the centre.
+    /// The header line: how many points (and drawn), and the centre of their bounding box, where
+    /// the grey sphere is centred. Said to be the box's: beside a fit (Calibrate) the fitted
+    /// centre, the hard iron, differs from it wherever the coverage is uneven.
     fn header_text(&self, unit: &str) -> String {
         let s = self.stats;
         if s.count == 0 {
@@ -113,7 +115,7 @@ impl PointCloudView {
             String::new()
         };
         format!(
-            "{} points{drawn} · centre ({:.1}, {:.1}, {:.1}) {unit}",
+            "{} points{drawn} · box centre ({:.1}, {:.1}, {:.1}) {unit}",
             s.count, s.centre.x, s.centre.y, s.centre.z
         )
     }
