@@ -51,6 +51,13 @@ impl ScreenClass {
     pub fn is_phone(self) -> bool {
         self == Self::Phone
     }
+
+    /// Whether the screen is tapped with a finger (a phone or a tablet), so that every tap
+    /// target is at least [`MIN_TOUCH_TARGET`] high.
+    #[must_use]
+    pub fn is_touch(self) -> bool {
+        self != Self::Desktop
+    }
 }
 
 #[cfg(test)]
@@ -76,5 +83,12 @@ mod tests {
             ScreenClass::Desktop
         );
         assert_eq!(ScreenClass::from_width(f32::NAN), ScreenClass::Desktop);
+    }
+
+    #[test]
+    fn phones_and_tablets_are_tapped() {
+        assert!(ScreenClass::Phone.is_touch());
+        assert!(ScreenClass::Tablet.is_touch());
+        assert!(!ScreenClass::Desktop.is_touch());
     }
 }

@@ -209,11 +209,14 @@ impl ImulabApp {
                     .push(("learn", ui.available_rect_before_wrap()));
                 self.learn
                     .set_local_field(self.field_cache.local_field().ok().cloned());
+                // In the readouts' earth frame (true north when they are), so that following
+                // the recording shows the yaw the Orientation mode's readouts show.
+                let recorded = self
+                    .recording
+                    .as_ref()
+                    .map(|_| self.shown_heading().apply(&self.current_earth_from_body()));
                 let mut ctx = crate::learn::LearnContext {
-                    recorded_earth_from_body: self
-                        .recording
-                        .as_ref()
-                        .map(|_| self.current_earth_from_body()),
+                    recorded_earth_from_body: recorded,
                     actions,
                 };
                 self.learn.ui(ui, &mut ctx);

@@ -55,24 +55,28 @@ impl ImulabApp {
     }
 }
 
-/// egui's spacing, with every tap target at least [`MIN_TOUCH_TARGET`] tall on a phone (buttons,
-/// checkboxes, sliders and menu entries take their height from `interact_size`).
+/// egui's spacing, with every tap target at least [`MIN_TOUCH_TARGET`] tall on a phone and a
+/// tablet (buttons, checkboxes, sliders and menu entries take their height from
+/// `interact_size`). A tablet keeps the desktop's padding and spacing across: its wider layouts
+/// have the room they need sideways, and only the height is a finger's.
 fn touch_spacing(spacing: &mut egui::style::Spacing, screen: ScreenClass) {
     let default = egui::style::Spacing::default();
+    spacing.interact_size = default.interact_size;
+    spacing.button_padding = default.button_padding;
+    spacing.item_spacing = default.item_spacing;
+    spacing.icon_width = default.icon_width;
+    spacing.icon_width_inner = default.icon_width_inner;
+    spacing.scroll = default.scroll;
+    if screen.is_touch() {
+        spacing.interact_size.y = MIN_TOUCH_TARGET;
+        spacing.icon_width = 20.0;
+        spacing.icon_width_inner = 12.0;
+    }
     if screen.is_phone() {
         spacing.interact_size = egui::vec2(MIN_TOUCH_TARGET, MIN_TOUCH_TARGET);
         spacing.button_padding = egui::vec2(10.0, 8.0);
         spacing.item_spacing = egui::vec2(8.0, 6.0);
-        spacing.icon_width = 20.0;
-        spacing.icon_width_inner = 12.0;
         spacing.scroll = egui::style::ScrollStyle::solid();
-    } else {
-        spacing.interact_size = default.interact_size;
-        spacing.button_padding = default.button_padding;
-        spacing.item_spacing = default.item_spacing;
-        spacing.icon_width = default.icon_width;
-        spacing.icon_width_inner = default.icon_width_inner;
-        spacing.scroll = default.scroll;
     }
 }
 

@@ -127,7 +127,8 @@ impl FieldTab {
         ui.button(TO_IRON_LABEL).clicked()
     }
 
-    /// The pictures: from above (declination) and from the side (inclination).
+    /// The pictures: from above (declination) and from the side (inclination), side by side
+    /// or one above the other, drawn to one scale so that H has the same length in both.
     pub fn central_ui(&self, ui: &mut egui::Ui, local: Option<&LocalField>) {
         let Some((name, shown)) = self.shown(local) else {
             return;
@@ -145,38 +146,88 @@ impl FieldTab {
         } else {
             egui::Layout::top_down(egui::Align::Center)
         };
+        let declination_deg = f.declination_rad().to_degrees();
+        let inclination_deg = f.inclination_rad().to_degrees();
+        let above_caption = format!(
+            "declination D = {declination_deg:+.2}° (magnetic north is {} of true north)",
+            if declination_deg >= 0.0 {
+                "east"
+            } else {
+                "west"
+            }
+        );
+        let side_caption = format!(
+            "inclination I = {inclination_deg:+.2}° ({} the horizontal)",
+            if inclination_deg >= 0.0 {
+                "below"
+            } else {
+                "above"
+            }
+        );
         ui.with_layout(layout, |ui| {
             let (top, _) = ui.allocate_exact_size(each, egui::Sense::hover());
-            from_above(
-                ui,
-                top,
-                f.north_ut(),
-                f.east_ut(),
-                f.declination_rad(),
-                &name,
-            );
             let (side, _) = ui.allocate_exact_size(each, egui::Sense::hover());
-            from_the_side(
-                ui,
-                side,
-                f.horizontal_ut(),
-                f.down_ut(),
-                f.inclination_rad(),
-            );
+            let above = framed(ui, top, &format!("{name}, from above"), &above_caption);
+            let beside = framed(ui, side, "from the side, looking west", &side_caption);
+            // One scale for both: the larger of the two fits where the smaller does.
+            let s = scale(above).min(scale(beside));
+            from_above(ui, above, s, f.north_ut(), f.east_ut());
+            from_the_side(ui, beside, s, f.horizontal_ut(), f.down_ut());
         });
     }
 }
 
-/// Points per µT so that the strongest field on Earth (~67 µT) fills `rect`'s half-size.
-fn scale(rect: egui::Rect) -> f32 {
-    0.42 * rect.width().min(rect.height()) / 67.0
+/// Room (points) an arrow's label takes beyond the arrow's tip: its offset and half a line.
+const LABEL_ROOM: f32 = 24.0;
+
+/// Points per µT so that the strongest field on Earth (~67 µT) and the labels at its arrows'
+/// tips fit into `area` either way from its centre.
+fn scale(area: egui::Rect) -> f32 {
+    ((0.5 * area.width().min(area.height()) - LABEL_ROOM) / 67.0).max(0.05)
 }
 
-fn arrow(ui: &egui::Ui, from: egui::Pos2, vec: egui::Vec2, colour: egui::Color32, text: &str) {
+/// Paint a picture's `title` at the top of `rect` and its `caption` at the bottom, each
+/// wrapped to the width, and return the room between them for the drawing.
+fn framed(ui: &egui::Ui, rect: egui::Rect, title: &str, caption: &str) -> egui::Rect {
+    let colour = ui.visuals().text_color();
     let painter = ui.painter();
-    painter.arrow(from, vec, egui::Stroke::new(2.5, colour));
-    painter.text(
-        from + vec + vec.normalized() * 14.0,
+    let wrap = (rect.width() - 16.0).max(40.0);
+    let title = painter.layout(
+        title.to_owned(),
+        egui::FontId::proportional(14.0),
+        colour,
+        wrap,
+    );
+    let caption = painter.layout(
+        caption.to_owned(),
+        egui::FontId::proportional(13.0),
+        colour,
+        wrap,
+    );
+    let title_at = rect.left_top() + egui::vec2(8.0, 8.0);
+    let caption_at = egui::pos2(
+        rect.center().x - caption.size().x / 2.0,
+        rect.bottom() - 10.0 - caption.size().y,
+    );
+    let room = egui::Rect::from_min_max(
+        egui::pos2(rect.left(), title_at.y + title.size().y + 4.0),
+        egui::pos2(rect.right(), caption_at.y - 4.0),
+    );
+    painter.galley(title_at, title, colour);
+    painter.galley(caption_at, caption, colour);
+    room
+}
+
+/// An arrow from `from` along `vec`, labelled `text` just beyond its tip.
+fn arrow(ui: &egui::Ui, from: egui::Pos2, vec: egui::Vec2, colour: egui::Color32, text: &str) {
+    ui.painter()
+        .arrow(from, vec, egui::Stroke::new(2.5, colour));
+    label(ui, from + vec + vec.normalized() * 14.0, text, colour);
+}
+
+fn label(ui: &egui::Ui, at: egui::Pos2, text: &str, colour: egui::Color32) {
+    ui.painter().text(
+        at,
         egui::Align2::CENTER_CENTER,
         text,
         egui::FontId::proportional(13.0),
@@ -184,65 +235,25 @@ fn arrow(ui: &egui::Ui, from: egui::Pos2, vec: egui::Vec2, colour: egui::Color32
     );
 }
 
-/// North up, east right: true north, the horizontal field and the declination between them.
-fn from_above(
-    ui: &egui::Ui,
-    rect: egui::Rect,
-    north_ut: f64,
-    east_ut: f64,
-    declination_rad: f64,
-    name: &str,
-) {
-    let s = scale(rect);
-    let c = rect.center();
-    let text_colour = ui.visuals().text_color();
+/// North up, east right, `s` points per µT: true north, the horizontal field and the
+/// declination between them.
+fn from_above(ui: &egui::Ui, area: egui::Rect, s: f32, north_ut: f64, east_ut: f64) {
+    let c = area.center();
     let weak = ui.visuals().weak_text_color();
-    let painter = ui.painter();
-    painter.circle_stroke(c, 67.0 * s, egui::Stroke::new(1.0, weak));
-    painter.text(
-        rect.left_top() + egui::vec2(8.0, 8.0),
-        egui::Align2::LEFT_TOP,
-        format!("{name}, from above"),
-        egui::FontId::proportional(14.0),
-        text_colour,
-    );
+    ui.painter()
+        .circle_stroke(c, 67.0 * s, egui::Stroke::new(1.0, weak));
     arrow(ui, c, egui::vec2(0.0, -67.0 * s), weak, "true N");
     arrow(ui, c, egui::vec2(67.0 * s, 0.0), weak, "E");
     let h = egui::vec2(east_ut as f32, -(north_ut as f32)) * s;
     arrow(ui, c, h, egui::Color32::from_rgb(80, 160, 255), "H");
-    painter.text(
-        rect.center_bottom() - egui::vec2(0.0, 10.0),
-        egui::Align2::CENTER_BOTTOM,
-        format!(
-            "declination D = {:+.2}° (magnetic north is {} of true north)",
-            declination_rad.to_degrees(),
-            if declination_rad >= 0.0 {
-                "east"
-            } else {
-                "west"
-            }
-        ),
-        egui::FontId::proportional(13.0),
-        text_colour,
-    );
 }
 
-/// Horizontal to the right (towards magnetic north), down downwards: the field vector, its
-/// components and the inclination.
-fn from_the_side(ui: &egui::Ui, rect: egui::Rect, horizontal_ut: f64, down_ut: f64, incl: f64) {
-    let s = scale(rect);
-    let c = rect.center() - egui::vec2(rect.width() * 0.2, 0.0);
-    let text_colour = ui.visuals().text_color();
+/// Horizontal to the right (towards magnetic north), down downwards, `s` points per µT: the
+/// field vector and its components.
+fn from_the_side(ui: &egui::Ui, area: egui::Rect, s: f32, horizontal_ut: f64, down_ut: f64) {
+    let c = area.center() - egui::vec2(area.width() * 0.2, 0.0);
     let weak = ui.visuals().weak_text_color();
-    let painter = ui.painter();
-    painter.text(
-        rect.left_top() + egui::vec2(8.0, 8.0),
-        egui::Align2::LEFT_TOP,
-        "from the side, looking west",
-        egui::FontId::proportional(14.0),
-        text_colour,
-    );
-    painter.line_segment(
+    ui.painter().line_segment(
         [
             c - egui::vec2(20.0, 0.0),
             c + egui::vec2(80.0 * s + 20.0, 0.0),
@@ -251,18 +262,18 @@ fn from_the_side(ui: &egui::Ui, rect: egui::Rect, horizontal_ut: f64, down_ut: f
     );
     let h = egui::vec2(horizontal_ut as f32 * s, 0.0);
     let d = egui::vec2(0.0, down_ut as f32 * s);
+    let down = egui::Color32::from_rgb(90, 200, 110);
     arrow(ui, c, h, egui::Color32::from_rgb(80, 160, 255), "H");
-    arrow(ui, c + h, d, egui::Color32::from_rgb(90, 200, 110), "down");
-    arrow(ui, c, h + d, egui::Color32::from_rgb(230, 80, 70), "B");
-    painter.text(
-        rect.center_bottom() - egui::vec2(0.0, 10.0),
-        egui::Align2::CENTER_BOTTOM,
-        format!(
-            "inclination I = {:+.2}° ({} the horizontal)",
-            incl.to_degrees(),
-            if incl >= 0.0 { "below" } else { "above" }
-        ),
+    // B and its down part end at the same point: B's label goes beyond the tip, the down
+    // part's beside the middle of its arrow, on the side away from B.
+    ui.painter()
+        .arrow(c + h, d, egui::Stroke::new(2.5, down));
+    ui.painter().text(
+        c + h + d * 0.5 + egui::vec2(8.0, 0.0),
+        egui::Align2::LEFT_CENTER,
+        "down",
         egui::FontId::proportional(13.0),
-        text_colour,
+        down,
     );
+    arrow(ui, c, h + d, egui::Color32::from_rgb(230, 80, 70), "B");
 }
