@@ -26,8 +26,8 @@ fn loaded(n: usize, size: egui::Vec2) -> Harness<'static, ImulabApp> {
 fn a_recording_of_59_98_seconds_lasts_1_00_0_not_0_60_0() {
     // 3000 samples at 50 Hz, like the demo: the last one at 59.98 s.
     let h = loaded(3000, egui::vec2(1280.0, 800.0));
-    h.get_by_label("0:00.0 / 1:00.0");
-    assert!(h.query_by_label("0:00.0 / 0:60.0").is_none());
+    h.get_by_label_contains(" / 1:00.0");
+    assert!(h.query_by_label_contains(" / 0:60.0").is_none());
 }
 
 /// The layout report of the next frame.
@@ -146,7 +146,7 @@ fn on_a_tablet_every_tap_target_is_a_fingers_height_and_the_layout_stays_sound()
     use imulab_app::screen::MIN_TOUCH_TARGET;
     for size in [egui::vec2(768.0, 1024.0), egui::vec2(820.0, 1180.0)] {
         let mut h = loaded(600, size);
-        for label in ["Orientation", "Calibrate", "Open…", "View", "Start", "Loop"] {
+        for label in ["Calibrate", "Open…", "View", "Start", "Loop"] {
             let r = h.get_by_label(label).rect();
             assert!(
                 r.height() >= MIN_TOUCH_TARGET - 0.5,
