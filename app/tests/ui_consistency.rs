@@ -58,7 +58,10 @@ fn the_clouds_centre_is_said_to_be_the_box_centre_not_the_fitted_one() {
         h.run_steps(4);
         let labels: Vec<String> = report(&mut h).labels.into_iter().map(|l| l.what).collect();
         let headers: Vec<&String> = labels.iter().filter(|t| t.contains(" points")).collect();
-        assert!(!headers.is_empty(), "{mode}: no cloud header in {labels:#?}");
+        assert!(
+            !headers.is_empty(),
+            "{mode}: no cloud header in {labels:#?}"
+        );
         for t in headers {
             assert!(t.contains("box centre ("), "{mode}: {t:?}");
         }
@@ -75,11 +78,9 @@ fn the_field_lessons_pictures_keep_their_texts_apart_and_inside_the_window() {
         egui::vec2(1280.0, 800.0),
     ] {
         let mut h = loaded(600, size);
-        h.state()
-            .bridge()
-            .send(Command::SetMode {
-                name: "Learn".into(),
-            });
+        h.state().bridge().send(Command::SetMode {
+            name: "Learn".into(),
+        });
         h.run_steps(2);
         h.get_by_label(imulab_app::learn::LearnTab::Field.label())
             .click();
@@ -122,7 +123,10 @@ fn following_the_recording_in_learn_shows_the_readouts_true_heading() {
     assert!(h.query_by_label("Yaw (true)").is_some());
     let shown = h.state().shown_earth_from_body();
     let magnetic = h.state().current_earth_from_body();
-    assert!(shown.angle_to(&magnetic) > 0.3, "the declination turns the view");
+    assert!(
+        shown.angle_to(&magnetic) > 0.3,
+        "the declination turns the view"
+    );
 
     h.get_by_label("Learn").click();
     h.run_steps(2);

@@ -266,8 +266,7 @@ fn from_the_side(ui: &egui::Ui, area: egui::Rect, s: f32, horizontal_ut: f64, do
     arrow(ui, c, h, egui::Color32::from_rgb(80, 160, 255), "H");
     // B and its down part end at the same point: B's label goes beyond the tip, the down
     // part's beside the middle of its arrow, on the side away from B.
-    ui.painter()
-        .arrow(c + h, d, egui::Stroke::new(2.5, down));
+    ui.painter().arrow(c + h, d, egui::Stroke::new(2.5, down));
     ui.painter().text(
         c + h + d * 0.5 + egui::vec2(8.0, 0.0),
         egui::Align2::LEFT_CENTER,
