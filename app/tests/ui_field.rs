@@ -35,14 +35,7 @@ fn harness() -> Harness<'static, ImulabApp> {
 
 /// Type `text` into the field labelled `label`, replacing what was there.
 fn type_into(h: &mut Harness<'static, ImulabApp>, label: &str, text: &str) {
-    h.get_by_label(label).focus();
-    h.run_steps(1);
-    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
-    h.run_steps(1);
-    h.get_by_label(label).type_text(text);
-    h.run_steps(1);
-    h.key_press(egui::Key::Enter);
-    h.run_steps(2);
+    common::replace_text(h, label, text);
 }
 
 fn set_place(h: &mut Harness<'static, ImulabApp>, lat: &str, lon: &str) {

@@ -73,6 +73,24 @@ pub fn harness(
     harness
 }
 
+/// Type `text` into the field labelled `label` as a user would, replacing what was there (select
+/// all, type, Enter).
+pub fn replace_text(
+    h: &mut egui_kittest::Harness<'static, imulab_app::ImulabApp>,
+    label: &str,
+    text: &str,
+) {
+    use egui_kittest::kittest::Queryable as _;
+    h.get_by_label(label).focus();
+    h.run_steps(1);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.run_steps(1);
+    h.get_by_label(label).type_text(text);
+    h.run_steps(1);
+    h.key_press(egui::Key::Enter);
+    h.run_steps(2);
+}
+
 /// Run frames until the loaded recording's orientation job is done, then `extra` frames more;
 /// panics (failing the test) after 200 frames.
 pub fn settle_orientation(
