@@ -31,7 +31,7 @@ impl Clouds {
     /// Rebuild from the input and a fit (`None`: raw points only, no scalars).
     pub fn rebuild(&mut self, input: &FitInput, fit: Option<&MainFit>, unit: &str) {
         let raw: Vec<glam::Vec3> = input.mag.iter().map(vec_to_glam).collect();
-        // The views label centre, radius and |B| in the readings' own unit.
+        // The views label centre, radius and |m| in the readings' own unit.
         self.raw.counts = !input.units_are_ut;
         self.corrected.counts = !input.units_are_ut;
         let generation = self.raw_overlay.generation.wrapping_add(1);

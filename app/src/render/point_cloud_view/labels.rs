@@ -14,7 +14,7 @@ const MIN_LABELLED_SIZE: egui::Vec2 = egui::vec2(200.0, 180.0);
 
 impl PointCloudView {
     /// The view's texts: the header line and the colour legend (top left), then the labels
-    /// anchored in 3D (radius at the sphere's top, |B| at the current reading, the axes) where
+    /// anchored in 3D (radius at the sphere's top, the current reading's norm |m|, the axes) where
     /// they are whole inside the view and clear of the header, the legend and what `placer`
     /// already holds (the bottom hint); none of those in a view too small to hold them. The
     /// header and legend stay taken in `placer` for the overlay's labels after them.
@@ -82,7 +82,7 @@ impl PointCloudView {
             // Above the point, else below it (where the radius label is above, say).
             placer.place(
                 &[p + egui::vec2(0.0, -16.0), p + egui::vec2(0.0, 16.0)],
-                &format!("|B| = {:.1} {unit}", h.length()),
+                &format!("|m| = {:.1} {unit}", h.length()),
                 12.0,
                 egui::Color32::from_rgb(255, 225, 140),
             );
