@@ -307,6 +307,15 @@ fn validate(c: &SimConfig) -> Result<usize, SimError> {
 
 /// Simulate a recording. Deterministic in `config` (seed included); never panics.
 pub fn simulate(config: &SimConfig) -> Result<SimOutput, SimError> {
+    simulate_moving(config, None)
+}
+
+/// [`simulate`] with the body's angular velocity (rad/s, a function of time) given instead of
+/// drawn from `config.motion` (whose rest periods and random sinusoids are then unused).
+pub(crate) fn simulate_moving(
+    config: &SimConfig,
+    angular_velocity: Option<&dyn Fn(f64) -> Vector3<f64>>,
+) -> Result<SimOutput, SimError> {
     let n = validate(config)?;
     let determinant = config.soft_iron.determinant();
     let soft_iron_inv = if determinant.is_finite() && determinant.abs() > 1e-12 {
@@ -326,6 +335,10 @@ pub fn simulate(config: &SimConfig) -> Result<SimOutput, SimError> {
     let mut bias_walk_rng = Prng::stream(config.seed, 6);
 
     let motion = Motion::new(&config.motion, &mut motion_rng);
+    let rate_at = |t_secs: f64| match angular_velocity {
+        Some(f) => f(t_secs),
+        None => motion.angular_velocity(t_secs),
+    };
     let period_secs = 1.0 / config.rate_hz;
     let jitter_secs = config.timestamp_jitter_secs.min(0.45 * period_secs);
     let gyro_sigma = config.gyro_noise_density_rad_per_s_sqrt_hz * config.rate_hz.sqrt();
@@ -371,9 +384,9 @@ pub fn simulate(config: &SimConfig) -> Result<SimOutput, SimError> {
             k as f64 * period_secs + u * jitter_secs
         };
         let w = if k == 0 {
-            motion.angular_velocity(0.0)
+            rate_at(0.0)
         } else {
-            let w = motion.angular_velocity(0.5 * (prev_t + t));
+            let w = rate_at(0.5 * (prev_t + t));
             q *= UnitQuaternion::from_scaled_axis(w * (t - prev_t));
             w
         };

@@ -30,6 +30,7 @@ pub mod export;
 mod guided;
 mod joint;
 mod lm;
+pub mod plan;
 pub mod recording;
 
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};

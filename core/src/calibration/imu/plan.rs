@@ -1,0 +1,102 @@
+//! The guided session's pose plan: the attitudes the user is asked to hold, in order, and how
+//! long. The app walks the user through it; the simulator's planned session
+//! ([`crate::sim::GuidedSession::planned`]) follows it as a hand would.
+//!
+//! **Why these attitudes.** Each face up in turn, then the diagonals between them. Gravity
+//! along ±x, ±y, ±z observes each accelerometer axis's bias apart from its scale (a bias
+//! shifts the two opposite readings the same way, a scale error opposite ways); the diagonals
+//! add the pairs of axes the non-orthogonality angles couple. Reached by the smallest turn,
+//! consecutive faces are a quarter turn apart about a horizontal axis, and the six faces go
+//! about every body axis: over the twelve poses (one pass, no hand error) each axis turns
+//! 450°–540° about itself, every degree of it with gravity off that axis (a turn about the
+//! vertical is not seen by the accelerometer and calibrates no gyro scale). The planned
+//! session's yaw, as a hand adds it, brings each axis past 720°. The poses' scatter (the mean
+//! of `u·uᵀ` over the twelve up directions `u`, trace 1) has eigenvalues 0.361, 0.333 and
+//! 0.306: near the isotropic 1/3, where a random set of poses leaves its smallest one at
+//! 0.15–0.25.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Poses in the plan, the first rest included (core needs
+/// [`super::ImuCalibOptions::min_poses`]; more make the fit surer).
+pub const POSES: usize = 12;
+
+/// How long each pose is asked to be held, s (core uses any still interval of at least
+/// [`super::ImuCalibOptions::min_still_secs`]; a longer hold averages the noise down). With
+/// the plan's eleven turns and a first rest of 3 s, a session of about two minutes.
+pub const HOLD_SECS: f64 = 3.0;
+
+/// The attitudes asked for, as the body axis that points up (not normalised).
+pub const TARGETS_UP: [[f64; 3]; POSES] = [
+    [0.0, 0.0, 1.0],
+    [1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 0.0, -1.0],
+    [-1.0, 0.0, 0.0],
+    [0.0, -1.0, 0.0],
+    [1.0, 0.0, 1.0],
+    [0.0, 1.0, 1.0],
+    [-1.0, 0.0, 1.0],
+    [0.0, -1.0, 1.0],
+    [1.0, 1.0, 0.0],
+    [-1.0, 1.0, 0.0],
+];
+
+/// The body axis that points up in target attitude `i` (unit; the plan repeats past
+/// [`POSES`]).
+#[must_use]
+pub fn target_up(i: usize) -> Vector3<f64> {
+    let [x, y, z] = TARGETS_UP[i % POSES];
+    Vector3::new(x, y, z).normalize()
+}
+
+/// The attitude (`earth_from_body`, NED) that points target `i`'s axis up, reached from
+/// `earth_from_body` by the smallest turn.
+#[must_use]
+pub fn target_attitude(i: usize, earth_from_body: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
+    let up_earth = -Vector3::z();
+    let axis_now = earth_from_body * target_up(i);
+    // Opposite directions: half a turn about north.
+    let turn = UnitQuaternion::rotation_between(&axis_now, &up_earth).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
+    turn * earth_from_body
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix3;
+
+    #[test]
+    fn target_attitudes_point_their_axis_up() {
+        let now = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.0);
+        for i in 0..POSES {
+            let q = target_attitude(i, &now);
+            let up = q * target_up(i);
+            assert!((up - (-Vector3::z())).norm() < 1e-9, "target {i}: {up:?}");
+        }
+    }
+
+    #[test]
+    fn the_plans_poses_scatter_gravity_evenly_and_turn_every_axis() {
+        let scatter = (0..POSES)
+            .map(|i| target_up(i) * target_up(i).transpose())
+            .sum::<Matrix3<f64>>()
+            / POSES as f64;
+        let mut eig: Vec<f64> = scatter.symmetric_eigenvalues().iter().copied().collect();
+        eig.sort_by(f64::total_cmp);
+        println!("scatter eigenvalues {eig:?}");
+        assert!(eig[0] > 0.3, "{eig:?}");
+        // One pass by the smallest turns from the first target, about each body axis.
+        let mut q = target_attitude(0, &UnitQuaternion::identity());
+        let mut turned = Vector3::zeros();
+        for i in 1..POSES {
+            let next = target_attitude(i, &q);
+            turned += (q.inverse() * next).scaled_axis().abs();
+            q = next;
+        }
+        println!("turned {:?}°", turned.map(f64::to_degrees));
+        assert!(turned.min() > 300f64.to_radians(), "{turned:?}");
+    }
+}
