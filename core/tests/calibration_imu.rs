@@ -107,6 +107,58 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
 }
 
 #[test]
+fn a_two_minute_planned_session_meets_the_targets() {
+    // The session the app asks for: the pose plan (each face up, then the diagonals), each
+    // reached by the smallest turn and missed as a hand misses it, held 8 s: 118.5 s. The
+    // hold was chosen on PRNG seeds 1–16; these seeds took no part in it.
+    let guided = GuidedSession::planned();
+    assert!(guided.duration_secs() <= 120.0);
+    for seed in 101..=108 {
+        let base = guided.config(SimConfig {
+            seed,
+            ..SimConfig::default()
+        });
+        let config = grade("mpu6050").expect("a known grade").apply(base);
+        let out = guided.simulate(&config).expect("valid config");
+        let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default())
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert_eq!(
+            cal.still_intervals.len(),
+            12,
+            "seed {seed}: still attitudes"
+        );
+        let still: Vec<usize> = cal
+            .still_intervals
+            .iter()
+            .flat_map(|iv| iv.start..iv.end)
+            .collect();
+        let true_bias = still
+            .iter()
+            .map(|&k| out.truth.gyro_bias_series_rad_per_s[k])
+            .sum::<Vector3<f64>>()
+            / still.len() as f64;
+        let e = truth::errors(&cal.correction(), &config, &true_bias);
+        println!(
+            "seed {seed}: accel bias {:.3} mg, scale {:.4} %; gyro scale {:.4} % (σ {:.4} %), \
+             misalignment {:.4}°, bias {:.4} °/s",
+            e.accel_bias_mg,
+            e.accel_scale * 100.0,
+            e.gyro_scale * 100.0,
+            cal.gyro_scale_sigma.amax() * 100.0,
+            e.misalignment_deg,
+            e.gyro_bias_deg_per_s,
+        );
+        // The targets. Measured over seeds 101–124: accel bias at most 0.22 mg, scale
+        // 0.025 %; gyro scale 0.043 %, misalignment 0.040°, bias 0.0014 °/s.
+        assert!(e.accel_bias_mg < 1.0, "seed {seed}: {e:?}");
+        assert!(e.accel_scale < 5e-4, "seed {seed}: {e:?}");
+        assert!(e.gyro_scale < 5e-4, "seed {seed}: {e:?}");
+        assert!(e.misalignment_deg < 0.05, "seed {seed}: {e:?}");
+        assert!(e.gyro_bias_deg_per_s < 0.01, "seed {seed}: {e:?}");
+    }
+}
+
+#[test]
 fn calibrated_readings_have_gravitys_norm_at_rest() {
     let (out, config) = session(4, 12, 3.0);
     let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default()).expect("calibrates");

@@ -3,37 +3,19 @@
 //! (with how long), whether the board is still now, the angle turned about each gyro axis
 //! between the poses, and the next attitude to take. No UI here.
 
-use imulab_core::calibration::imu::{self, ImuCalibOptions};
+pub use imulab_core::calibration::imu::plan::{target_attitude, target_up};
+use imulab_core::calibration::imu::{self, ImuCalibOptions, plan};
 use imulab_core::formats::ImuSample;
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
-/// Poses the session asks for (core needs [`ImuCalibOptions::min_poses`]; more make the fit
-/// surer), the first rest included.
-pub const POSES_GOAL: usize = 12;
+/// Poses the session asks for, the first rest included: core's pose plan.
+pub const POSES_GOAL: usize = plan::POSES;
 
-/// How long each pose is asked to be held, s (core uses any still interval of at least
-/// [`ImuCalibOptions::min_still_secs`]; a longer hold averages the noise down).
-pub const HOLD_SECS: f64 = 3.0;
+/// How long each pose is asked to be held, s: core's pose plan (its docs say why).
+pub const HOLD_SECS: f64 = plan::HOLD_SECS;
 
 /// A target attitude is taken when a pose's up direction is within this of the target's, rad.
 const TAKEN_WITHIN_RAD: f64 = 0.5;
-
-/// The attitudes asked for, as the body axis that points up: each face up in turn (so that
-/// the turns between them go about every axis), then the diagonals between them.
-const TARGETS_UP: [[f64; 3]; POSES_GOAL] = [
-    [0.0, 0.0, 1.0],
-    [1.0, 0.0, 0.0],
-    [0.0, 1.0, 0.0],
-    [0.0, 0.0, -1.0],
-    [-1.0, 0.0, 0.0],
-    [0.0, -1.0, 0.0],
-    [1.0, 0.0, 1.0],
-    [0.0, 1.0, 1.0],
-    [-1.0, 0.0, 1.0],
-    [0.0, -1.0, 1.0],
-    [1.0, 1.0, 0.0],
-    [-1.0, 1.0, 0.0],
-];
 
 /// What the user is asked to do now.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -216,24 +198,6 @@ impl GuidedProgress {
     }
 }
 
-/// The body axis that points up in target attitude `i` (unit).
-pub fn target_up(i: usize) -> Vector3<f64> {
-    let [x, y, z] = TARGETS_UP[i % POSES_GOAL];
-    Vector3::new(x, y, z).normalize()
-}
-
-/// The attitude (`earth_from_body`, NED) that points target `i`'s axis up, reached from
-/// `earth_from_body` by the smallest turn.
-pub fn target_attitude(i: usize, earth_from_body: &UnitQuaternion<f64>) -> UnitQuaternion<f64> {
-    let up_earth = -Vector3::z();
-    let axis_now = earth_from_body * target_up(i);
-    // Opposite directions: half a turn about north.
-    let turn = UnitQuaternion::rotation_between(&axis_now, &up_earth).unwrap_or_else(|| {
-        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
-    });
-    turn * earth_from_body
-}
-
 /// The samples' rate from their first and last times, Hz (100 when it cannot be told).
 fn rate_hz(samples: &[ImuSample]) -> f64 {
     let (Some(a), Some(b)) = (samples.first(), samples.last()) else {
@@ -241,19 +205,4 @@ fn rate_hz(samples: &[ImuSample]) -> f64 {
     };
     let r = (samples.len() - 1) as f64 / (b.time_secs - a.time_secs);
     if r.is_finite() && r > 0.0 { r } else { 100.0 }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn target_attitudes_point_their_axis_up() {
-        let now = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.0);
-        for i in 0..POSES_GOAL {
-            let q = target_attitude(i, &now);
-            let up = q * target_up(i);
-            assert!((up - (-Vector3::z())).norm() < 1e-9, "target {i}: {up:?}");
-        }
-    }
 }

@@ -7,13 +7,23 @@
 //! shifts the two opposite readings the same way, a scale error opposite ways); the diagonals
 //! add the pairs of axes the non-orthogonality angles couple. Reached by the smallest turn,
 //! consecutive faces are a quarter turn apart about a horizontal axis, and the six faces go
-//! about every body axis: over the twelve poses (one pass, no hand error) each axis turns
-//! 450°–540° about itself, every degree of it with gravity off that axis (a turn about the
-//! vertical is not seen by the accelerometer and calibrates no gyro scale). The planned
-//! session's yaw, as a hand adds it, brings each axis past 720°. The poses' scatter (the mean
-//! of `u·uᵀ` over the twelve up directions `u`, trace 1) has eigenvalues 0.361, 0.333 and
-//! 0.306: near the isotropic 1/3, where a random set of poses leaves its smallest one at
-//! 0.15–0.25.
+//! about every body axis, each degree of it with gravity off that axis (a turn about the
+//! vertical is not seen by the accelerometer and calibrates no gyro scale): over one pass
+//! without a hand's errors the x, y and z axes turn 327°, 353° and 507°. On the simulator's
+//! planned session ([`crate::sim::GuidedSession::planned`], a hand's misses and yaw added) the
+//! fit's `turned_rad` is 290°–700° per axis. The poses' scatter (the mean of `u·uᵀ` over the
+//! twelve up directions `u`, trace 1) is isotropic: its eigenvalues are all 1/3, the most its
+//! smallest can be, where a random set of poses leaves the smallest well below it.
+//!
+//! **Why the hold.** A first rest of 3 s, then eleven turns of 2.5 s each followed by a hold
+//! of [`HOLD_SECS`]: a session of two minutes (118.5 s). The hold was chosen on the simulator's
+//! planned session (MPU-6050 grade, PRNG seeds 1–16) among two-minute sessions of 12 poses
+//! held 7.8 s, 16 of 5 s, 20 of 3.5 s and 24 of 2.5 s (the plan repeated), and 12 of 3 s
+//! (63.5 s). The largest accelerometer and gyro scale errors on those seeds: 0.027 % and
+//! 0.030 % (12 poses), 0.025 % and 0.029 % (16), 0.034 % and 0.030 % (20), 0.032 % and
+//! 0.035 % (24), 0.044 % and 0.061 % (12 of 3 s). Twelve poses tie with sixteen and need no
+//! repeated targets (the app takes each target once), so twelve, the hold rounded to 8 s
+//! (0.033 % and 0.037 % on seeds 1–16).
 
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -22,9 +32,9 @@ use nalgebra::{UnitQuaternion, Vector3};
 pub const POSES: usize = 12;
 
 /// How long each pose is asked to be held, s (core uses any still interval of at least
-/// [`super::ImuCalibOptions::min_still_secs`]; a longer hold averages the noise down). With
-/// the plan's eleven turns and a first rest of 3 s, a session of about two minutes.
-pub const HOLD_SECS: f64 = 3.0;
+/// [`super::ImuCalibOptions::min_still_secs`]; a longer hold averages the still means' noise
+/// down). With the plan's eleven turns and a first rest of 3 s, a session of two minutes.
+pub const HOLD_SECS: f64 = 8.0;
 
 /// The attitudes asked for, as the body axis that points up (not normalised).
 pub const TARGETS_UP: [[f64; 3]; POSES] = [
