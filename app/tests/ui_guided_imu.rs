@@ -265,7 +265,8 @@ fn a_loaded_guided_recording_plays_through_the_page_and_the_orientation_uses_the
 }
 
 /// A recording at 100 Hz: 3 s still flat, then `turns` (axis, angle in degrees) each over 2 s
-/// followed by 4 s still, the accelerometer reading gravity, the gyro the turns.
+/// followed by a second more still than the hold the page asks for, the accelerometer reading
+/// gravity, the gyro the turns.
 fn turns_csv(turns: &[(Vector3<f64>, f64)]) -> String {
     let mut s = String::from(
         "Time (s),Gyroscope X (deg/s),Gyroscope Y (deg/s),Gyroscope Z (deg/s),\
@@ -301,7 +302,7 @@ fn turns_csv(turns: &[(Vector3<f64>, f64)]) -> String {
             q *= UnitQuaternion::from_scaled_axis(w.map(f64::to_radians) / rate);
             row(&mut s, &q, w);
         }
-        for _ in 0..400 {
+        for _ in 0..((HOLD_SECS + 1.0) * rate) as usize {
             row(&mut s, &q, Vector3::zeros());
         }
     }
