@@ -3,7 +3,9 @@
 //! scale ±3 %, cross-axis ±2 %, gyro bias 0.8 °/s, accelerometer bias 2.8 mg, its noise
 //! densities), against the simulator's truth.
 
-use imulab_core::calibration::imu::{ImuCalibError, ImuCalibOptions, calibrate_imu};
+use imulab_core::calibration::imu::{
+    ImuCalibError, ImuCalibOptions, ImuCalibration, calibrate_imu,
+};
 use imulab_core::formats::ImuSample;
 use imulab_core::sim::grades::grade;
 use imulab_core::sim::{GuidedSession, SimConfig, SimOutput, simulate};
@@ -28,6 +30,26 @@ fn session(seed: u64, poses: usize, rest_secs: f64) -> (SimOutput, SimConfig) {
     (simulate(&config).expect("valid config"), config)
 }
 
+/// `cal` against the simulator's truth. The bias wanders (the part's bias instability): its
+/// truth is its mean over the still samples, which is what a constant bias can be.
+fn errors_against_truth(
+    cal: &ImuCalibration,
+    out: &SimOutput,
+    config: &SimConfig,
+) -> truth::CalErrors {
+    let still: Vec<usize> = cal
+        .still_intervals
+        .iter()
+        .flat_map(|iv| iv.start..iv.end)
+        .collect();
+    let true_bias = still
+        .iter()
+        .map(|&k| out.truth.gyro_bias_series_rad_per_s[k])
+        .sum::<Vector3<f64>>()
+        / still.len() as f64;
+    truth::errors(&cal.correction(), config, &true_bias)
+}
+
 #[test]
 fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
     // The estimator's design (the gyro's part in finding still intervals, the joint fit with
@@ -40,19 +62,7 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
         let (out, config) = session(seed, 16, 3.0);
         let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default())
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        // The bias wanders (the part's bias instability): the truth is its mean over the
-        // still samples, which is what a constant bias can be.
-        let still: Vec<usize> = cal
-            .still_intervals
-            .iter()
-            .flat_map(|iv| iv.start..iv.end)
-            .collect();
-        let true_bias = still
-            .iter()
-            .map(|&k| out.truth.gyro_bias_series_rad_per_s[k])
-            .sum::<Vector3<f64>>()
-            / still.len() as f64;
-        let e = truth::errors(&cal.correction(), &config, &true_bias);
+        let e = errors_against_truth(&cal, &out, &config);
         let (bias_err_mg, scale_err, gyro_scale_err, misalign_err_deg, gyro_bias_err) = (
             e.accel_bias_mg,
             e.accel_scale,
@@ -127,17 +137,7 @@ fn a_two_minute_planned_session_meets_the_targets() {
             12,
             "seed {seed}: still attitudes"
         );
-        let still: Vec<usize> = cal
-            .still_intervals
-            .iter()
-            .flat_map(|iv| iv.start..iv.end)
-            .collect();
-        let true_bias = still
-            .iter()
-            .map(|&k| out.truth.gyro_bias_series_rad_per_s[k])
-            .sum::<Vector3<f64>>()
-            / still.len() as f64;
-        let e = truth::errors(&cal.correction(), &config, &true_bias);
+        let e = errors_against_truth(&cal, &out, &config);
         println!(
             "seed {seed}: accel bias {:.3} mg, scale {:.4} %; gyro scale {:.4} % (σ {:.4} %), \
              misalignment {:.4}°, bias {:.4} °/s",
