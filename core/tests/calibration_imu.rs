@@ -3,7 +3,9 @@
 //! scale ±3 %, cross-axis ±2 %, gyro bias 0.8 °/s, accelerometer bias 2.8 mg, its noise
 //! densities), against the simulator's truth.
 
-use imulab_core::calibration::imu::{ImuCalibError, ImuCalibOptions, calibrate_imu};
+use imulab_core::calibration::imu::{
+    ImuCalibError, ImuCalibOptions, ImuCalibration, calibrate_imu,
+};
 use imulab_core::formats::ImuSample;
 use imulab_core::sim::grades::grade;
 use imulab_core::sim::{GuidedSession, SimConfig, SimOutput, simulate};
@@ -28,6 +30,26 @@ fn session(seed: u64, poses: usize, rest_secs: f64) -> (SimOutput, SimConfig) {
     (simulate(&config).expect("valid config"), config)
 }
 
+/// `cal` against the simulator's truth. The bias wanders (the part's bias instability): its
+/// truth is its mean over the still samples, which is what a constant bias can be.
+fn errors_against_truth(
+    cal: &ImuCalibration,
+    out: &SimOutput,
+    config: &SimConfig,
+) -> truth::CalErrors {
+    let still: Vec<usize> = cal
+        .still_intervals
+        .iter()
+        .flat_map(|iv| iv.start..iv.end)
+        .collect();
+    let true_bias = still
+        .iter()
+        .map(|&k| out.truth.gyro_bias_series_rad_per_s[k])
+        .sum::<Vector3<f64>>()
+        / still.len() as f64;
+    truth::errors(&cal.correction(), config, &true_bias)
+}
+
 #[test]
 fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
     // The estimator's design (the gyro's part in finding still intervals, the joint fit with
@@ -40,19 +62,7 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
         let (out, config) = session(seed, 16, 3.0);
         let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default())
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        // The bias wanders (the part's bias instability): the truth is its mean over the
-        // still samples, which is what a constant bias can be.
-        let still: Vec<usize> = cal
-            .still_intervals
-            .iter()
-            .flat_map(|iv| iv.start..iv.end)
-            .collect();
-        let true_bias = still
-            .iter()
-            .map(|&k| out.truth.gyro_bias_series_rad_per_s[k])
-            .sum::<Vector3<f64>>()
-            / still.len() as f64;
-        let e = truth::errors(&cal.correction(), &config, &true_bias);
+        let e = errors_against_truth(&cal, &out, &config);
         let (bias_err_mg, scale_err, gyro_scale_err, misalign_err_deg, gyro_bias_err) = (
             e.accel_bias_mg,
             e.accel_scale,
@@ -104,6 +114,48 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
     gyro_scale_errs.sort_by(f64::total_cmp);
     let median = 0.5 * (gyro_scale_errs[3] + gyro_scale_errs[4]);
     assert!(median < 4e-4, "median gyro scale error {median}");
+}
+
+#[test]
+fn a_two_minute_planned_session_meets_the_targets() {
+    // The session the app asks for: the pose plan (each face up, then the diagonals), each
+    // reached by the smallest turn and missed as a hand misses it, held 8 s: 118.5 s. The
+    // hold was chosen on PRNG seeds 1–16; these seeds took no part in it.
+    let guided = GuidedSession::planned();
+    assert!(guided.duration_secs() <= 120.0);
+    for seed in 101..=108 {
+        let base = guided.config(SimConfig {
+            seed,
+            ..SimConfig::default()
+        });
+        let config = grade("mpu6050").expect("a known grade").apply(base);
+        let out = guided.simulate(&config).expect("valid config");
+        let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default())
+            .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert_eq!(
+            cal.still_intervals.len(),
+            12,
+            "seed {seed}: still attitudes"
+        );
+        let e = errors_against_truth(&cal, &out, &config);
+        println!(
+            "seed {seed}: accel bias {:.3} mg, scale {:.4} %; gyro scale {:.4} % (σ {:.4} %), \
+             misalignment {:.4}°, bias {:.4} °/s",
+            e.accel_bias_mg,
+            e.accel_scale * 100.0,
+            e.gyro_scale * 100.0,
+            cal.gyro_scale_sigma.amax() * 100.0,
+            e.misalignment_deg,
+            e.gyro_bias_deg_per_s,
+        );
+        // The targets. Measured over seeds 101–124: accel bias at most 0.22 mg, scale
+        // 0.025 %; gyro scale 0.043 %, misalignment 0.040°, bias 0.0014 °/s.
+        assert!(e.accel_bias_mg < 1.0, "seed {seed}: {e:?}");
+        assert!(e.accel_scale < 5e-4, "seed {seed}: {e:?}");
+        assert!(e.gyro_scale < 5e-4, "seed {seed}: {e:?}");
+        assert!(e.misalignment_deg < 0.05, "seed {seed}: {e:?}");
+        assert!(e.gyro_bias_deg_per_s < 0.01, "seed {seed}: {e:?}");
+    }
 }
 
 #[test]
