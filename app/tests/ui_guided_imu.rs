@@ -13,7 +13,7 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable as _;
 use imulab_app::ImulabApp;
 use imulab_app::bridge::Command;
-use imulab_app::guided::progress::{HOLD_SECS, Prompt};
+use imulab_app::guided::progress::{HOLD_SECS, POSES_GOAL, Prompt};
 use imulab_app::guided::{APPLY_IMU_LABEL, GUIDED_PAGE_LABEL, PLAY_SIM_LABEL, SIM_NOTE};
 use imulab_core::calibration::imu::{ImuCalibration, StillInterval};
 use imulab_core::sim::{GuidedSession, SimConfig, grades};
@@ -105,8 +105,8 @@ fn the_simulated_device_plays_a_guided_session_and_the_fit_reaches_its_truth() {
     let (mut held, mut turned, mut most_poses) = (false, false, 0);
     let mut hold_grew = false;
     let mut last_hold = 0.0;
-    // The session lasts 115 s; 4 frames a second.
-    for _ in 0..480 {
+    // The planned session lasts 118.5 s; 4 frames a second.
+    for _ in 0..500 {
         h.run_steps(1);
         let progress = h.state().guided_mode().progress();
         match progress.prompt() {
@@ -129,8 +129,9 @@ fn the_simulated_device_plays_a_guided_session_and_the_fit_reaches_its_truth() {
         most_poses = most_poses.max(progress.completed());
     }
     assert!(held && turned && hold_grew, "held {held}, turned {turned}");
-    assert_eq!(most_poses, 17, "the rest and 16 attitudes");
-    h.get_by_label_contains("Poses done: 17");
+    // The page's plan: the rest is its first attitude, then the other eleven.
+    assert_eq!(most_poses, POSES_GOAL, "the rest and 11 attitudes");
+    h.get_by_label_contains(&format!("Poses done: {POSES_GOAL}"));
     h.get_by_label("Every axis is turned enough for its scale.");
     let cal = h
         .state()

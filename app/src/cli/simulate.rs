@@ -21,7 +21,8 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub digits: Option<usize>,
     /// A guided IMU calibration session instead of the demo's motion: 3 s still, then
-    /// POSES times a 2.5 s hand turn and a 4.5 s still attitude (for calibrate-imu).
+    /// POSES times a 2.5 s hand turn to a random attitude and 4.5 s still there (for
+    /// calibrate-imu).
     #[arg(long, value_name = "POSES")]
     pub guided_imu: Option<usize>,
     /// A sensor grade's errors drawn from the random seed instead of the demo's (mpu6050,

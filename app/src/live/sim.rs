@@ -17,7 +17,9 @@ use std::fmt::Write as _;
 use imulab_core::STANDARD_GRAVITY_M_PER_S2;
 use imulab_core::formats::ImuSample;
 use imulab_core::formats::write::{CsvWriteOptions, xio_csv_string};
-use imulab_core::sim::{GuidedSession, MotionConfig, SimConfig, grades, simulate};
+use imulab_core::sim::{
+    GuidedSession, MotionConfig, SimConfig, SimError, SimOutput, grades, simulate,
+};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 use imulab_core::calibration::packet::{
@@ -105,8 +107,9 @@ pub struct SimDeviceConfig {
     pub seed: u64,
     /// Answer to a calibration packet. Default [`SimEcho::Correct`].
     pub echo: SimEcho,
-    /// Play a guided IMU calibration session (core's [`GuidedSession`]: a rest, then sixteen
-    /// still attitudes with turns between them, about 2 minutes) on a consumer IMU's gyro and
+    /// Play a guided IMU calibration session (core's [`GuidedSession::planned`]: a rest, then
+    /// the guided page's planned attitudes, each held as long as the page asks, with hand turns
+    /// between them, about 2 minutes) on a consumer IMU's gyro and
     /// accelerometer errors (an MPU-6050's, drawn from `seed`), then tumble on with the
     /// same sensor. Default `false`.
     pub guided_imu: bool,
@@ -227,7 +230,8 @@ impl SimDevice {
     /// The whole guided session into `pending`, once.
     fn play_guided(&mut self) {
         let c = &self.config;
-        let base = GuidedSession::default().config(SimConfig {
+        let session = GuidedSession::planned();
+        let base = session.config(SimConfig {
             rate_hz: c.rate_hz,
             seed: c.seed,
             initial_earth_from_body: self.last_truth,
@@ -236,7 +240,7 @@ impl SimDevice {
             ..SimConfig::default()
         });
         let config = grades::grade(GUIDED_GRADE).map_or(base.clone(), |g| g.apply(base));
-        self.push_simulated(&config);
+        self.push_output(session.simulate(&config));
         self.guided = Some(config);
     }
 
@@ -396,8 +400,13 @@ impl SimDevice {
 
     /// Simulate `config` into `pending`, from the previous block's last orientation.
     fn push_simulated(&mut self, config: &SimConfig) {
+        self.push_output(simulate(config));
+    }
+
+    /// A simulated block into `pending`, or the simulator's refusal as the device's error.
+    fn push_output(&mut self, output: Result<SimOutput, SimError>) {
         let c = &self.config;
-        match simulate(config) {
+        match output {
             Ok(out) => {
                 let skip = usize::from(self.blocks > 0);
                 let base = self.emitted + self.pending.len() as u64;
@@ -630,7 +639,7 @@ mod tests {
         for frame in 1..=1300 {
             sim.poll(f64::from(frame) * 0.1);
         }
-        // Past the session's 115 s: blocks again, with the session's sensor errors.
+        // Past the session's 118.5 s: blocks again, with the session's sensor errors.
         assert!(sim.emitted() > 12_000, "{}", sim.emitted());
         assert!(sim.blocks > 1);
         assert_eq!(sim.guided_session(), Some(&session));
