@@ -71,15 +71,11 @@ pub fn context_menu(response: &egui::Response, add: &mut dyn FnMut(&mut egui::Ui
 
 /// Format seconds as `m:ss.s` for readouts.
 pub fn format_time(secs: f64) -> String {
-    let secs = secs.max(0.0);
-    let minutes = (secs / 60.0).floor();
-    let rest = format!("{:04.1}", secs - minutes * 60.0);
-    // 59.96 s and up round to "60.0": that is the next minute (the demo's 59.98 s is "1:00.0",
-    // not "0:60.0").
-    if rest.starts_with("60") {
-        return format!("{:.0}:00.0", minutes + 1.0);
-    }
-    format!("{minutes:.0}:{rest}")
+    // Rounded to the tenth shown before it is split, so that 59.98 s is "1:00.0", not "0:60.0".
+    let tenths = (secs.max(0.0) * 10.0).round_ties_even();
+    let minutes = (tenths / 600.0).floor();
+    let rest = (tenths - minutes * 600.0) / 10.0;
+    format!("{minutes:.0}:{rest:04.1}")
 }
 
 #[cfg(test)]
