@@ -467,6 +467,7 @@ impl OrientationFilter for Imulab {
         };
         let gyro_model = self.params.motion_bias_noise_rad_per_sqrt_s > 0.0;
         let (r_dt, w) = self.predict(&gyro_rad_per_s, dt);
+        let q_predicted = self.state.q6;
         self.rest_detect(&gyro_rad_per_s, a.as_ref(), dt);
         if self.state.rest {
             if self.params.accel_lp_ramp_pause < -0.5 {
@@ -479,6 +480,7 @@ impl OrientationFilter for Imulab {
             self.accel_update(&a, &gyro_rad_per_s, dt);
         }
         if self.params.use_mag && self.state.mag.readings_used > 0 {
+            self.heading_follow_correction(&q_predicted);
             self.heading_predict(&gyro_rad_per_s, dt);
         }
         if let Some(m) = m {

@@ -295,6 +295,25 @@ filter_params! {
         /// 0.3.
         #[param(unit = "µT", min = 1e-3, max = 100.0)]
         pub mag_hard_iron_sigma_ut: f64 = 0.3,
+        /// 9D: share of each tilt correction of the 6D estimate carried over to the heading
+        /// offset (0: off). The heading offset is a mean of the headings that put the field's
+        /// horizontal part to north, each computed with the tilt of its time; a tilt error `φ`
+        /// (earth frame) moves that heading by `φ_⊥·tan(dip)`, `φ_⊥` its component along the
+        /// field's horizontal direction, and that error persists in the offset for
+        /// `tau_mag_secs` after the accelerometer has corrected the tilt. With 1 the offset
+        /// is moved by what the correction changes in the heading of the last accepted
+        /// reading, as if the readings it averages had been taken with the corrected tilt.
+        #[param(unit = "", min = 0.0, max = 1.0)]
+        pub heading_tilt_transfer: f64 = 0.0,
+        /// 9D: share of each correction of the 6D estimate about the vertical carried over to
+        /// the heading offset (0: off): the accelerometer's and the rest's updates turn the 6D
+        /// heading through its correlation with the bias, which the magnetometer's heading
+        /// would follow only over `tau_mag_secs`; with 1 the 9D heading is left where it was.
+        #[param(unit = "", min = 0.0, max = 1.0)]
+        pub heading_turn_transfer: f64 = 0.0,
+        /// Experimental gate of the transfers.
+        #[param(unit = "", min = 0.0, max = 2.0)]
+        pub heading_transfer_gate: f64 = 0.0,
         /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
         /// the sample. Default 1.0.
         pub max_dt_secs: f64 = 1.0,
