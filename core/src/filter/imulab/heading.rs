@@ -151,39 +151,26 @@ impl Imulab {
         }
     }
 
-    /// Carry a correction of the 6D estimate (`before` its orientation before the sample's
-    /// accelerometer and rest updates) over to the heading offset (`heading_tilt_transfer`,
-    /// `heading_turn_transfer`): the correction `c = q6·before⁻¹` turns a reading's field `h`
-    /// (6D earth frame) by `θ × h` (`θ` its rotation vector), so the heading that puts `h` to
-    /// north moves by `−θ_z + h_z·(θ_x·h_x + θ_y·h_y)/(h_x² + h_y²)`.
-    pub(super) fn heading_follow_correction(&mut self, before: &UnitQuaternion<f64>) {
-        let p = &self.params;
-        let (tilt, turn) = (p.heading_tilt_transfer, p.heading_turn_transfer);
-        if tilt == 0.0 && turn == 0.0 {
+    /// Carry a share (`heading_turn_transfer`) of the sample's correction of the 6D estimate
+    /// about the vertical over to the heading offset (`before`: the 6D orientation before the
+    /// accelerometer's and the rest's updates). The correction `c = q6·before⁻¹`, `θ` its small
+    /// rotation vector (earth frame), turns every field reading rotated into the 6D frame by
+    /// `θ_z` about the vertical, so the offset that puts it to north by `−θ_z`; with all of it
+    /// carried over the 9D heading `rot_z(δ)·q6` does not move.
+    pub(super) fn heading_follow_turn(&mut self, before: &UnitQuaternion<f64>) {
+        let share = self.params.heading_turn_transfer;
+        if share == 0.0 {
             return;
         }
-        let st = &self.state;
-        let gate = p.heading_transfer_gate;
-        let active = if gate < 0.5 {
-            true
-        } else if gate < 1.5 {
-            st.since_cold_start_secs < p.accel_lp_ramp_secs
-        } else {
-            st.since_cold_start_secs < p.accel_lp_ramp_hold_secs
-                || st.accel_lp_tau_now_secs < p.accel_lp_tau_secs
-        };
-        let tilt = if active { tilt } else { 0.0 };
         let (a, b) = (self.state.q6.quaternion(), before.quaternion());
-        // The vector part of `a ⊗ b⁻¹` (unit quaternions), doubled: the small rotation vector.
+        // The z part of `a ⊗ b⁻¹` (unit quaternions), doubled: `θ_z` for a small rotation.
         let w = a.w * b.w + a.i * b.i + a.j * b.j + a.k * b.k;
-        let va = Vector3::new(a.i, a.j, a.k);
-        let vb = Vector3::new(b.i, b.j, b.k);
-        let theta = (va * b.w - vb * a.w - va.cross(&vb)) * (2.0 * w.signum());
+        let z = a.k * b.w - b.k * a.w - (a.i * b.j - a.j * b.i);
+        let turn = 2.0 * z * w.signum();
         let ms = &mut self.state.mag;
-        let [sx, sy] = ms.tilt_slope;
-        let d = tilt * (sx * theta.x + sy * theta.y) - turn * theta.z;
-        if d.is_finite() {
-            ms.heading_offset_rad = wrap_angle(ms.heading_offset_rad + d);
+        let offset = ms.heading_offset_rad - share * turn;
+        if offset.is_finite() {
+            ms.heading_offset_rad = wrap_angle(offset);
         }
     }
 
@@ -267,8 +254,6 @@ impl Imulab {
             }
         }
         ms.readings_used += 1;
-        let inv_h2 = (horizontal * horizontal).recip();
-        ms.tilt_slope = [h.z * h.x * inv_h2, h.z * h.y * inv_h2];
         let hb = &mut self.state.bias_lp;
         hb.target_rad = wrap_angle(target - hb.heading_corrections_rad);
         hb.target_fresh = true;

@@ -480,7 +480,7 @@ impl OrientationFilter for Imulab {
             self.accel_update(&a, &gyro_rad_per_s, dt);
         }
         if self.params.use_mag && self.state.mag.readings_used > 0 {
-            self.heading_follow_correction(&q_predicted);
+            self.heading_follow_turn(&q_predicted);
             self.heading_predict(&gyro_rad_per_s, dt);
         }
         if let Some(m) = m {

@@ -295,25 +295,20 @@ filter_params! {
         /// 0.3.
         #[param(unit = "µT", min = 1e-3, max = 100.0)]
         pub mag_hard_iron_sigma_ut: f64 = 0.3,
-        /// 9D: share of each tilt correction of the 6D estimate carried over to the heading
-        /// offset (0: off). The heading offset is a mean of the headings that put the field's
-        /// horizontal part to north, each computed with the tilt of its time; a tilt error `φ`
-        /// (earth frame) moves that heading by `φ_⊥·tan(dip)`, `φ_⊥` its component along the
-        /// field's horizontal direction, and that error persists in the offset for
-        /// `tau_mag_secs` after the accelerometer has corrected the tilt. With 1 the offset
-        /// is moved by what the correction changes in the heading of the last accepted
-        /// reading, as if the readings it averages had been taken with the corrected tilt.
+        /// 9D: share of each correction of the 6D estimate about the vertical that the heading
+        /// offset takes over (0: none). The accelerometer's and the rest's updates turn the 6D
+        /// heading through its correlations with the tilt and the bias; the 9D heading
+        /// `rot_z(δ)·q6` turned with it, and the magnetometer brought it back over
+        /// `tau_mag_secs` (on the sweep's industrial shaky cells most of the 9D heading error
+        /// of the first 10 s). With 1 only the magnetometer turns the 9D heading; but part of
+        /// those corrections is right (a bias error the accelerometer sees drifts the heading of
+        /// a tilted body too), and on BROAD 9D the full share costs 0.005 forward and 0.007
+        /// reversed. Default 0.5 (chosen on the sweep's seed set 1 between 0.5 and 1: 9D 0.836
+        /// → 0.831 / 0.832 × the best other filter; on seed set 0, never tuned on, 0.809 →
+        /// 0.804 ×, 45 → 47 wins; BROAD 9D 0.688 → 0.690 forward, 0.776 → 0.779 reversed, 6D
+        /// unchanged).
         #[param(unit = "", min = 0.0, max = 1.0)]
-        pub heading_tilt_transfer: f64 = 0.0,
-        /// 9D: share of each correction of the 6D estimate about the vertical carried over to
-        /// the heading offset (0: off): the accelerometer's and the rest's updates turn the 6D
-        /// heading through its correlation with the bias, which the magnetometer's heading
-        /// would follow only over `tau_mag_secs`; with 1 the 9D heading is left where it was.
-        #[param(unit = "", min = 0.0, max = 1.0)]
-        pub heading_turn_transfer: f64 = 0.0,
-        /// Experimental gate of the transfers.
-        #[param(unit = "", min = 0.0, max = 2.0)]
-        pub heading_transfer_gate: f64 = 0.0,
+        pub heading_turn_transfer: f64 = 0.5,
         /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
         /// the sample. Default 1.0.
         pub max_dt_secs: f64 = 1.0,

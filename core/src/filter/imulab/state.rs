@@ -40,10 +40,6 @@ pub struct MagState {
     pub candidate_dip_rad: f64,
     /// How long the candidate has been steady while disturbed, seconds.
     pub candidate_secs: f64,
-    /// `h_z·(h_x, h_y)/(h_x² + h_y²)` of the last accepted reading `h` in the 6D earth frame:
-    /// how a tilt correction moves the heading that puts it to north
-    /// (`heading_tilt_transfer`).
-    pub tilt_slope: [f64; 2],
     /// Whether the last reading was judged disturbed.
     pub disturbed: bool,
     /// The last reading given, µT (for `ignore_repeated_mag`).
