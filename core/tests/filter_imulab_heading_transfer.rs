@@ -69,7 +69,10 @@ fn accelerometer_turns_of_the_6d_heading_reach_the_9d_heading_less() {
             "industrial.{cell_name}: 9D heading 2–10 s {on_early:.3}° (share 0: {off_early:.3}°), \
              whole run {on_all:.3}° ({off_all:.3}°)"
         );
-        assert!(on_early < bound_deg, "{cell_name}: {on_early:.3}° from 2 to 10 s");
+        assert!(
+            on_early < bound_deg,
+            "{cell_name}: {on_early:.3}° from 2 to 10 s"
+        );
         assert!(
             on_early < 0.8 * off_early,
             "{cell_name}: {on_early:.3}° against {off_early:.3}° without the transfer"

@@ -1,6 +1,7 @@
 //! The 9D heading of [`Imulab`]: the two-state Kalman filter of the heading offset and the
 //! heading scale error (its steps on the covariance are shared with the offline smoother,
-//! `filter::offline`), and the magnetometer update with its disturbance tests.
+//! `filter::offline`), the magnetometer update with its disturbance tests, and the share of the
+//! 6D estimate's corrections about the vertical the heading offset takes over.
 
 use super::hard_iron::FitGates;
 use super::{Imulab, ImulabParams, MagState};
@@ -151,24 +152,17 @@ impl Imulab {
         }
     }
 
-    /// Carry a share (`heading_turn_transfer`) of the sample's correction of the 6D estimate
-    /// about the vertical over to the heading offset (`before`: the 6D orientation before the
-    /// accelerometer's and the rest's updates). The correction `c = q6·before⁻¹`, `θ` its small
-    /// rotation vector (earth frame), turns every field reading rotated into the 6D frame by
-    /// `θ_z` about the vertical, so the offset that puts it to north by `−θ_z`; with all of it
-    /// carried over the 9D heading `rot_z(δ)·q6` does not move.
-    pub(super) fn heading_follow_turn(&mut self, before: &UnitQuaternion<f64>) {
+    /// Carry a share (`heading_turn_transfer`) of the sample's corrections of the 6D estimate
+    /// about the vertical over to the heading offset (`turned_before_rad`: the sum of those
+    /// corrections before the sample's accelerometer and rest updates). A correction that
+    /// turns the 6D estimate by `−x_z` about the vertical turns every field reading rotated
+    /// into the 6D frame by `x_z` less, so the offset that puts it to north by `+x_z`; with all
+    /// of it carried over the 9D heading `rot_z(δ)·q6` does not move.
+    pub(super) fn heading_follow_turn(&mut self, turned_before_rad: f64) {
         let share = self.params.heading_turn_transfer;
-        if share == 0.0 {
-            return;
-        }
-        let (a, b) = (self.state.q6.quaternion(), before.quaternion());
-        // The z part of `a ⊗ b⁻¹` (unit quaternions), doubled: `θ_z` for a small rotation.
-        let w = a.w * b.w + a.i * b.i + a.j * b.j + a.k * b.k;
-        let z = a.k * b.w - b.k * a.w - (a.i * b.j - a.j * b.i);
-        let turn = 2.0 * z * w.signum();
+        let turn = self.state.bias_lp.heading_corrections_rad - turned_before_rad;
         let ms = &mut self.state.mag;
-        let offset = ms.heading_offset_rad - share * turn;
+        let offset = ms.heading_offset_rad + share * turn;
         if offset.is_finite() {
             ms.heading_offset_rad = wrap_angle(offset);
         }

@@ -99,6 +99,22 @@
 //!   skipped) or whose readings are judged disturbed does not slow the correction per second
 //!   (while disturbed, the variance is held: the first readings after a disturbance are often
 //!   still disturbed: a catch-up gain made BROAD's disturbed group 0.56 → 0.65× VQF's error).
+//!   The accelerometer's and the rest's updates also turn `q6` about the vertical (through
+//!   the heading's correlations with the tilt and the bias in `P`, wide after a cold start),
+//!   and `rot_z(δ) ⊗ q6` would turn with them until the magnetometer brought it back over
+//!   `tau_mag_secs`; so `δ` takes over a share `heading_turn_transfer` (0.5) of each such
+//!   correction. Not all of it: a bias error the accelerometer sees drifts a tilted body's
+//!   heading too, and part of those corrections is right (BROAD's 9D error is lower with half
+//!   than with all).
+//!   What the 9D heading error is made of, measured on the simulator sweep's cells (the
+//!   readings replaced by counterfactual ones): the magnetometer's noise almost nothing; the
+//!   tilt error `φ` of `q6` along the field's horizontal direction, which moves the heading
+//!   that puts the field to north by `φ·tan(dip)` (2.4× at 67°), most of it (on the industrial
+//!   grade's shaky cell with rests and its 50 Hz cell the heading RMS is 0.26°, 0.04° with that
+//!   part taken out; most of it in the first 10 s, the tilt of the low-pass's running-mean
+//!   start); the rest the lag of `δ` behind the 6D heading's drift. Carrying the tilt corrections over to `δ` as well (the readings it
+//!   averages re-referenced to the corrected tilt) lost on the consumer grades, where the
+//!   corrections fix tilt errors newer than the readings.
 //! - **Heading scale (9D)**: the 6D heading drifts by a gyro scale-factor error times the
 //!   angle turned *about the vertical*, which no accelerometer sees (on BROAD's rotation trials
 //!   the 6D heading drift is `s·∫ω_up dt` to within 0.3–1 ° rms, with `s` of −0.3 … −0.5 %:
@@ -467,7 +483,7 @@ impl OrientationFilter for Imulab {
         };
         let gyro_model = self.params.motion_bias_noise_rad_per_sqrt_s > 0.0;
         let (r_dt, w) = self.predict(&gyro_rad_per_s, dt);
-        let q_predicted = self.state.q6;
+        let turned_before_rad = self.state.bias_lp.heading_corrections_rad;
         self.rest_detect(&gyro_rad_per_s, a.as_ref(), dt);
         if self.state.rest {
             if self.params.accel_lp_ramp_pause < -0.5 {
@@ -480,7 +496,7 @@ impl OrientationFilter for Imulab {
             self.accel_update(&a, &gyro_rad_per_s, dt);
         }
         if self.params.use_mag && self.state.mag.readings_used > 0 {
-            self.heading_follow_turn(&q_predicted);
+            self.heading_follow_turn(turned_before_rad);
             self.heading_predict(&gyro_rad_per_s, dt);
         }
         if let Some(m) = m {
