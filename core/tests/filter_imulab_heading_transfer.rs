@@ -1,7 +1,8 @@
-//! imulab's heading offset takes over part of the accelerometer's and the rest's corrections of
-//! the 6D estimate about the vertical (`heading_turn_transfer`): without it those corrections
-//! (through the heading's correlations with the tilt and the bias, wide after a cold start)
-//! turned the 9D heading, which the magnetometer brought back only over `tau_mag_secs`. Checked
+//! During the start-up after a cold start imulab's heading offset takes over the accelerometer's
+//! and the rest's corrections of the 6D estimate about the vertical (`heading_turn_transfer`):
+//! without it those corrections (through the heading's correlations with the tilt and the bias,
+//! wide after a cold start) turned the 9D heading, which the magnetometer brought back only
+//! over `tau_mag_secs`. Checked
 //! on the simulator sweep's cells (seed set 0) against the simulator's truth, BROAD's metrics.
 
 use imulab_core::filter::{Imulab, ImulabParams, OrientationFilter, feed_sample, metrics};
@@ -45,14 +46,15 @@ fn heading_deg(est: &[UnitQuaternion<f64>], out: &SimOutput, from_secs: f64, to_
 
 /// Hand-held motion without rests and with a sample-and-hold magnetometer, industrial grade:
 /// between the end of the low-pass's running-mean start (2 s) and 10 s the accelerometer's
-/// heading corrections are the 9D heading's largest error; with the default share they cost
-/// a third less (seed set 0: shaky-norest 0.78° → 0.52°, maghold 1.08° → 0.77°), and the whole
-/// run's heading error is no larger. The 6D estimate is the same to the bit.
+/// heading corrections are the 9D heading's largest error; with the default share taken over
+/// they cost less than half as much (seed set 0: shaky-norest 0.78° → 0.34°, maghold 1.08° →
+/// 0.65°), and the whole run's heading error is no larger. The 6D estimate is the same to the
+/// bit.
 #[test]
 fn accelerometer_turns_of_the_6d_heading_reach_the_9d_heading_less() {
     let default_share = ImulabParams::default().heading_turn_transfer;
     assert!(default_share > 0.0);
-    for (cell_name, bound_deg) in [("shaky-norest", 0.6), ("maghold", 0.9)] {
+    for (cell_name, bound_deg) in [("shaky-norest", 0.45), ("maghold", 0.8)] {
         let out = cell("industrial", cell_name);
         let (on9, on6) = run(&out, default_share);
         let (off9, off6) = run(&out, 0.0);
@@ -74,7 +76,7 @@ fn accelerometer_turns_of_the_6d_heading_reach_the_9d_heading_less() {
             "{cell_name}: {on_early:.3}° from 2 to 10 s"
         );
         assert!(
-            on_early < 0.8 * off_early,
+            on_early < 0.7 * off_early,
             "{cell_name}: {on_early:.3}° against {off_early:.3}° without the transfer"
         );
         assert!(
@@ -82,4 +84,34 @@ fn accelerometer_turns_of_the_6d_heading_reach_the_9d_heading_less() {
             "{cell_name}: whole run {on_all:.3}° against {off_all:.3}°"
         );
     }
+}
+
+/// After the start-up the corrections about the vertical are left to turn the 9D heading: a
+/// filter whose state was handed over (no cold start, as in the offline smoother's backward
+/// pass) gives the same estimates whatever the share.
+#[test]
+fn no_transfer_after_the_start_up() {
+    let out = cell("industrial", "shaky-norest");
+    let handed_over = |share: f64| {
+        let params = ImulabParams {
+            heading_turn_transfer: share,
+            ..ImulabParams::default()
+        };
+        let mut f = Imulab::new(params).expect("valid parameters");
+        f.set_state(
+            out.truth.earth_from_body[0],
+            nalgebra::Vector3::zeros(),
+            0.01,
+            0.01,
+        );
+        let mut prev: Option<f64> = None;
+        out.samples
+            .iter()
+            .map(|s| {
+                feed_sample(&mut f, s, &mut prev);
+                f.earth_from_body()
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(handed_over(1.0), handed_over(0.0));
 }

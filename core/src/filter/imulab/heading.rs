@@ -152,17 +152,25 @@ impl Imulab {
         }
     }
 
-    /// Carry a share (`heading_turn_transfer`) of the sample's corrections of the 6D estimate
-    /// about the vertical over to the heading offset (`turned_before_rad`: the sum of those
-    /// corrections before the sample's accelerometer and rest updates). A correction that
-    /// turns the 6D estimate by `−x_z` about the vertical turns every field reading rotated
-    /// into the 6D frame by `x_z` less, so the offset that puts it to north by `+x_z`; with all
-    /// of it carried over the 9D heading `rot_z(δ)·q6` does not move.
+    /// Over the start-up after a cold start (while its clock runs, the longer of
+    /// `accel_lp_ramp_secs` and `accel_lp_ramp_hold_secs`), carry a share
+    /// (`heading_turn_transfer`) of the sample's corrections of the 6D estimate about the
+    /// vertical over to the heading offset (`turned_before_rad`: the sum of those corrections
+    /// before the sample's accelerometer and rest updates). A correction that turns the 6D
+    /// estimate by `−x_z` about the vertical turns every field reading rotated into the 6D
+    /// frame by `x_z` less, so the offset that puts it to north by `+x_z`; with all of it
+    /// carried over the 9D heading `rot_z(δ)·q6` does not move.
     pub(super) fn heading_follow_turn(&mut self, turned_before_rad: f64) {
-        let share = self.params.heading_turn_transfer;
-        let turn = self.state.bias_lp.heading_corrections_rad - turned_before_rad;
-        let ms = &mut self.state.mag;
-        let offset = ms.heading_offset_rad + share * turn;
+        let p = &self.params;
+        let st = &mut self.state;
+        if p.heading_turn_transfer == 0.0
+            || st.since_cold_start_secs >= p.accel_lp_ramp_secs.max(p.accel_lp_ramp_hold_secs)
+        {
+            return;
+        }
+        let turn = st.bias_lp.heading_corrections_rad - turned_before_rad;
+        let ms = &mut st.mag;
+        let offset = ms.heading_offset_rad + p.heading_turn_transfer * turn;
         if offset.is_finite() {
             ms.heading_offset_rad = wrap_angle(offset);
         }

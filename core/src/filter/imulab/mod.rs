@@ -102,10 +102,10 @@
 //!   The accelerometer's and the rest's updates also turn `q6` about the vertical (through
 //!   the heading's correlations with the tilt and the bias in `P`, wide after a cold start),
 //!   and `rot_z(δ) ⊗ q6` would turn with them until the magnetometer brought it back over
-//!   `tau_mag_secs`; so `δ` takes over a share `heading_turn_transfer` (0.5) of each such
-//!   correction. Not all of it: a bias error the accelerometer sees drifts a tilted body's
-//!   heading too, and part of those corrections is right (BROAD's 9D error is lower with half
-//!   than with all).
+//!   `tau_mag_secs`; so during the start-up (the clock of the low-pass's ramp) `δ` takes them
+//!   over (`heading_turn_transfer`) and the 9D heading is left to the magnetometer. Not after
+//!   it: then a bias error the accelerometer sees drifts a tilted body's heading too, part of
+//!   those corrections is right, and BROAD's 9D error is lower without the transfer.
 //!   What the 9D heading error is made of, measured on the simulator sweep's cells (the
 //!   readings replaced by counterfactual ones): the magnetometer's noise almost nothing; the
 //!   tilt error `φ` of `q6` along the field's horizontal direction, which moves the heading

@@ -296,19 +296,21 @@ filter_params! {
         #[param(unit = "µT", min = 1e-3, max = 100.0)]
         pub mag_hard_iron_sigma_ut: f64 = 0.3,
         /// 9D: share of each correction of the 6D estimate about the vertical that the heading
-        /// offset takes over (0: none). The accelerometer's and the rest's updates turn the 6D
-        /// heading through its correlations with the tilt and the bias; the 9D heading
-        /// `rot_z(δ)·q6` turned with it, and the magnetometer brought it back over
-        /// `tau_mag_secs` (on the sweep's industrial shaky cells most of the 9D heading error
-        /// of the first 10 s). With 1 only the magnetometer turns the 9D heading; but part of
-        /// those corrections is right (a bias error the accelerometer sees drifts the heading of
-        /// a tilted body too), and on BROAD 9D the full share costs 0.005 forward and 0.007
-        /// reversed. Default 0.5 (chosen on the sweep's seed set 1 between 0.5 and 1: 9D 0.836
-        /// → 0.831 / 0.832 × the best other filter; on seed set 0, never tuned on, 0.809 →
-        /// 0.804 ×, 45 → 47 wins; BROAD 9D 0.688 → 0.690 forward, 0.776 → 0.779 reversed, 6D
-        /// unchanged).
+        /// offset takes over during the start-up after a cold start (the clock of the
+        /// low-pass's start-up ramp: `accel_lp_ramp_secs`, at least `accel_lp_ramp_hold_secs`;
+        /// 0: none). The accelerometer's and the rest's updates turn the 6D heading through its
+        /// correlations with the tilt and the bias, wide after a cold start; the 9D heading
+        /// `rot_z(δ)·q6` turned with it, and the magnetometer brought it back only over
+        /// `tau_mag_secs` (on the sweep's industrial shaky cells without rests or with a
+        /// sample-and-hold magnetometer, most of the 9D heading error between 2 and 10 s). After
+        /// the start-up those corrections are partly right (a bias error the accelerometer sees
+        /// drifts a tilted body's heading too) and none is taken over: a share of 0.5 or 1 kept
+        /// after it too made BROAD's 9D error 0.688 → 0.690 / 0.693 × VQF's forward and
+        /// 0.776 → 0.779 / 0.783 × reversed, with the sweep the same within 0.002. Default 1
+        /// (seed set 1: 9D 0.836 → 0.832 × the best other filter; seed set 0, never tuned on,
+        /// 0.809 → 0.802 ×, 45 → 48 cells won; BROAD unchanged in 9D and 6D, both directions).
         #[param(unit = "", min = 0.0, max = 1.0)]
-        pub heading_turn_transfer: f64 = 0.5,
+        pub heading_turn_transfer: f64 = 1.0,
         /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
         /// the sample. Default 1.0.
         pub max_dt_secs: f64 = 1.0,
