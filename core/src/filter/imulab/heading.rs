@@ -160,11 +160,12 @@ impl Imulab {
     /// estimate by `−x_z` about the vertical turns every field reading rotated into the 6D
     /// frame by `x_z` less, so the offset that puts it to north by `+x_z`; with all of it
     /// carried over the 9D heading `rot_z(δ)·q6` does not move.
+    #[inline]
     pub(super) fn heading_follow_turn(&mut self, turned_before_rad: f64) {
         let p = &self.params;
         let st = &mut self.state;
-        if p.heading_turn_transfer == 0.0
-            || st.since_cold_start_secs >= p.accel_lp_ramp_secs.max(p.accel_lp_ramp_hold_secs)
+        if st.since_cold_start_secs >= self.coefficients.start_up_secs
+            || p.heading_turn_transfer == 0.0
         {
             return;
         }

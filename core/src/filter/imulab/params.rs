@@ -342,6 +342,9 @@ pub struct ImulabCoefficients {
     pub scale_var_rate: f64,
     /// `gyro_scale_gate_rate²`, rad²/s².
     pub scale_gate_rate_sq: f64,
+    /// The start-up's length after a cold start (the clock of the low-pass's ramp, the longer
+    /// of `accel_lp_ramp_secs` and `accel_lp_ramp_hold_secs`), seconds.
+    pub start_up_secs: f64,
 }
 
 impl ImulabCoefficients {
@@ -357,6 +360,7 @@ impl ImulabCoefficients {
             rest_var_density: p.rest_bias_noise_rad_per_s_sqrt_hz.powi(2),
             scale_var_rate: p.gyro_scale_walk_per_sqrt_s.powi(2),
             scale_gate_rate_sq: p.gyro_scale_gate_rate_rad_per_s.powi(2),
+            start_up_secs: p.accel_lp_ramp_secs.max(p.accel_lp_ramp_hold_secs),
         }
     }
 }
