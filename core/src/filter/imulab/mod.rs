@@ -112,9 +112,10 @@
 //!   that puts the field to north by `φ·tan(dip)` (2.4× at 67°), most of it (on the industrial
 //!   grade's shaky cell with rests and its 50 Hz cell the heading RMS is 0.26°, 0.04° with that
 //!   part taken out; most of it in the first 10 s, the tilt of the low-pass's running-mean
-//!   start); the rest the lag of `δ` behind the 6D heading's drift. Carrying the tilt corrections over to `δ` as well (the readings it
-//!   averages re-referenced to the corrected tilt) lost on the consumer grades, where the
-//!   corrections fix tilt errors newer than the readings.
+//!   start); the rest the lag of `δ` behind the 6D heading's drift. Carrying the tilt
+//!   corrections over to `δ` as well (the readings it averages re-referenced to the corrected
+//!   tilt) lost on the consumer grades, where the corrections fix tilt errors newer than the
+//!   readings.
 //! - **Heading scale (9D)**: the 6D heading drifts by a gyro scale-factor error times the
 //!   angle turned *about the vertical*, which no accelerometer sees (on BROAD's rotation trials
 //!   the 6D heading drift is `s·∫ω_up dt` to within 0.3–1 ° rms, with `s` of −0.3 … −0.5 %:
