@@ -108,6 +108,16 @@ impl GyroErrorEstimate {
         std::array::from_fn(|i| std::array::from_fn(|j| self.covariance[i][j]))
     }
 
+    /// The predicted variance `h·P·hᵀ` of a measurement `y = h·θ` (its part from the
+    /// parameters' uncertainty, without the measurement noise).
+    pub fn predicted_variance(&self, h: &[f64; GYRO_ERROR_PARAMS]) -> f64 {
+        let n = self.states.min(GYRO_ERROR_PARAMS);
+        let p = &self.covariance;
+        (0..n)
+            .map(|i| h[i] * (0..n).map(|j| p[i][j] * h[j]).sum::<f64>())
+            .sum()
+    }
+
     /// Random-walk prediction: the bias variances grow by `bias_var`, the matrix variances by
     /// `matrix_var`.
     pub fn predict(&mut self, bias_var: f64, matrix_var: f64) {

@@ -53,6 +53,9 @@ pub struct BiasLowPass {
     /// Sum of the heading (earth z) components of the attitude corrections applied to the 6D
     /// estimate, rad: they turn the heading target without being drift.
     pub(super) heading_corrections_rad: f64,
+    /// The motion measurement's noise variance estimated from its innovations (rad²/s², per
+    /// axis; see `motion_bias_adapt_secs`), 0 until the first step.
+    pub(super) motion_noise_var: f64,
 }
 
 impl Default for BiasLowPass {
@@ -78,6 +81,7 @@ impl Default for BiasLowPass {
             scale_rate_lp_rad_per_s: 0.0,
             heading_running: false,
             heading_corrections_rad: 0.0,
+            motion_noise_var: 0.0,
         }
     }
 }
@@ -223,7 +227,8 @@ impl Imulab {
             }
             let ramp =
                 (p.accel_lp_tau_secs / st.accel_lp_tau_now_secs).powf(p.accel_lp_ramp_noise_power);
-            let r = p.motion_bias_noise_rad_per_sqrt_s.powi(2) * inv_dt * ramp;
+            let r_model = p.motion_bias_noise_rad_per_sqrt_s.powi(2) * inv_dt * ramp;
+            let r = adapted_motion_noise(&mut lp.motion_noise_var, ge, &h, &e, r_model, dt, &p);
             tilt_gain = ge
                 .update::<2>(&h, &e, r, bias_clip, matrix_clip)
                 .map(|gain| {
@@ -293,4 +298,32 @@ impl Imulab {
             }
         }
     }
+}
+
+/// The motion measurement's noise variance, rad²/s²: the model's `r_model`, or where larger
+/// the variance its innovations show (with `motion_bias_adapt_secs > 0`). The innovations'
+/// expected power is `h·P·hᵀ + r` per axis, so `e² − h·P·hᵀ`, averaged over
+/// `motion_bias_adapt_secs`, estimates `r` (an innovation-based adaptive measurement noise,
+/// Mehra 1972; Sage & Husa 1969): what the gyro's noise, scale errors and the linear
+/// acceleration the low-pass lets through put into the corrections on this recording, where
+/// `motion_bias_noise_rad_per_sqrt_s` is one value for every part and motion.
+fn adapted_motion_noise(
+    estimate_var: &mut f64,
+    ge: &crate::filter::gyro_error::GyroErrorEstimate,
+    h: &[[f64; GYRO_ERROR_PARAMS]; 2],
+    e: &[f64; 2],
+    r_model: f64,
+    dt: f64,
+    p: &super::ImulabParams,
+) -> f64 {
+    if p.motion_bias_adapt_secs <= 0.0 {
+        return r_model;
+    }
+    let excess = 0.5
+        * (e[0] * e[0] + e[1] * e[1] - ge.predicted_variance(&h[0]) - ge.predicted_variance(&h[1]));
+    if excess.is_finite() {
+        *estimate_var +=
+            one_minus_exp_neg(dt / p.motion_bias_adapt_secs) * (excess - *estimate_var);
+    }
+    (*estimate_var * p.motion_bias_adapt_gain).max(r_model * p.motion_bias_adapt_floor)
 }

@@ -98,6 +98,20 @@ filter_params! {
         /// Default 0.004 (from a wide prior the bias converges in seconds).
         #[param(unit = "rad/√s", min = 0.0, max = 10.0)]
         pub motion_bias_noise_rad_per_sqrt_s: f64 = 0.004,
+        /// Time constant of the estimate of the motion measurement's noise from its innovations
+        /// (0: off, the noise is `motion_bias_noise_rad_per_sqrt_s` alone). The innovations'
+        /// power beyond what the gyro error model's uncertainty explains, averaged over this
+        /// time, is the noise the recording shows (gyro noise, scale errors, the linear
+        /// acceleration the low-pass lets through); where it is larger than the model's the
+        /// measurement is trusted less.
+        #[param(unit = "s", min = 0.0, max = 1e4)]
+        pub motion_bias_adapt_secs: f64 = 0.0,
+        /// Factor on the noise estimated from the innovations (`motion_bias_adapt_secs`).
+        #[param(unit = "", min = 0.0, max = 100.0)]
+        pub motion_bias_adapt_gain: f64 = 1.0,
+        /// The adapted noise's floor, a fraction of the model's (1: it only ever grows).
+        #[param(unit = "", min = 0.0, max = 1.0)]
+        pub motion_bias_adapt_floor: f64 = 1.0,
         /// Prior (one sigma; 0: off, the bias only) of the gyro's error matrix `M`, learnt with
         /// the bias from the same measurements in motion: the gyro reads `ω + b + M·ω`, with the
         /// scale-factor errors on `M`'s diagonal and the cross-axis sensitivities off it
