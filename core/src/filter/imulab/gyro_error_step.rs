@@ -53,9 +53,8 @@ pub struct BiasLowPass {
     /// Sum of the heading (earth z) components of the attitude corrections applied to the 6D
     /// estimate, rad: they turn the heading target without being drift.
     pub(super) heading_corrections_rad: f64,
-    /// The motion measurement's noise variance estimated from its innovations (rad²/s², per
-    /// axis; see `motion_bias_adapt_secs`), 0 until the first step.
-    pub(super) motion_noise_var: f64,
+    /// The motion measurement's noise estimated from its innovations.
+    pub(super) motion_noise: MotionNoise,
 }
 
 impl Default for BiasLowPass {
@@ -81,7 +80,7 @@ impl Default for BiasLowPass {
             scale_rate_lp_rad_per_s: 0.0,
             heading_running: false,
             heading_corrections_rad: 0.0,
-            motion_noise_var: 0.0,
+            motion_noise: MotionNoise::default(),
         }
     }
 }
@@ -228,7 +227,7 @@ impl Imulab {
             let ramp =
                 (p.accel_lp_tau_secs / st.accel_lp_tau_now_secs).powf(p.accel_lp_ramp_noise_power);
             let r_model = p.motion_bias_noise_rad_per_sqrt_s.powi(2) * inv_dt * ramp;
-            let r = adapted_motion_noise(&mut lp.motion_noise_var, ge, &h, &e, r_model, dt, &p);
+            let r = lp.motion_noise.variance(ge, &h, &e, r_model, dt, &p);
             tilt_gain = ge
                 .update::<2>(&h, &e, r, bias_clip, matrix_clip)
                 .map(|gain| {
@@ -300,30 +299,42 @@ impl Imulab {
     }
 }
 
-/// The motion measurement's noise variance, rad²/s²: the model's `r_model`, or where larger
-/// the variance its innovations show (with `motion_bias_adapt_secs > 0`). The innovations'
-/// expected power is `h·P·hᵀ + r` per axis, so `e² − h·P·hᵀ`, averaged over
-/// `motion_bias_adapt_secs`, estimates `r` (an innovation-based adaptive measurement noise,
-/// Mehra 1972; Sage & Husa 1969): what the gyro's noise, scale errors and the linear
+/// The motion measurement's noise variance estimated from its innovations
+/// (`motion_bias_adapt_secs`): the innovations' expected power is `h·P·hᵀ + r` per axis, so
+/// `e² − h·P·hᵀ`, averaged, estimates `r` (an innovation-based adaptive measurement noise,
+/// Mehra 1972; Sage & Husa 1969): what the gyro's noise, its scale errors and the linear
 /// acceleration the low-pass lets through put into the corrections on this recording, where
 /// `motion_bias_noise_rad_per_sqrt_s` is one value for every part and motion.
-fn adapted_motion_noise(
-    estimate_var: &mut f64,
-    ge: &crate::filter::gyro_error::GyroErrorEstimate,
-    h: &[[f64; GYRO_ERROR_PARAMS]; 2],
-    e: &[f64; 2],
-    r_model: f64,
-    dt: f64,
-    p: &super::ImulabParams,
-) -> f64 {
-    if p.motion_bias_adapt_secs <= 0.0 {
-        return r_model;
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct MotionNoise {
+    /// The estimate, rad²/s² per axis.
+    var: f64,
+}
+
+impl MotionNoise {
+    /// The variance to use, rad²/s²: the model's `r_model`, or where larger the estimate
+    /// (times `motion_bias_adapt_gain`), updated with this step's innovations `e` first.
+    fn variance(
+        &mut self,
+        ge: &crate::filter::gyro_error::GyroErrorEstimate,
+        h: &[[f64; GYRO_ERROR_PARAMS]; 2],
+        e: &[f64; 2],
+        r_model: f64,
+        dt: f64,
+        p: &super::ImulabParams,
+    ) -> f64 {
+        if p.motion_bias_adapt_secs <= 0.0 {
+            return r_model;
+        }
+        let explained = ge.predicted_variance(&h[0]) + ge.predicted_variance(&h[1]);
+        let excess = 0.5 * (e[0] * e[0] + e[1] * e[1] - explained);
+        // A first-order low-pass from 0: the model's noise until the innovations have shown
+        // more for a while (a running mean over the first steps instead, which carries the
+        // start-up transient of the corrections for `motion_bias_adapt_secs`, made seed set 1
+        // of the sweep worse, 0.847× the best other filter against 0.834× at 20 s).
+        if excess.is_finite() {
+            self.var += one_minus_exp_neg(dt / p.motion_bias_adapt_secs) * (excess - self.var);
+        }
+        (self.var * p.motion_bias_adapt_gain).max(r_model * p.motion_bias_adapt_floor)
     }
-    let excess = 0.5
-        * (e[0] * e[0] + e[1] * e[1] - ge.predicted_variance(&h[0]) - ge.predicted_variance(&h[1]));
-    if excess.is_finite() {
-        *estimate_var +=
-            one_minus_exp_neg(dt / p.motion_bias_adapt_secs) * (excess - *estimate_var);
-    }
-    (*estimate_var * p.motion_bias_adapt_gain).max(r_model * p.motion_bias_adapt_floor)
 }
