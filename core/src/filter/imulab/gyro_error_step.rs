@@ -338,3 +338,72 @@ impl MotionNoise {
         (self.var * p.motion_bias_adapt_gain).max(r_model * p.motion_bias_adapt_floor)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::gyro_error::GyroErrorEstimate;
+    use crate::filter::imulab::ImulabParams;
+
+    /// Bias rows only, one axis each (the matrix columns zero).
+    fn rows() -> [[f64; GYRO_ERROR_PARAMS]; 2] {
+        let mut h = [[0.0; GYRO_ERROR_PARAMS]; 2];
+        h[0][0] = 1.0;
+        h[1][1] = 1.0;
+        h
+    }
+
+    #[test]
+    fn motion_noise_is_the_models_when_off() {
+        let ge = GyroErrorEstimate::new(0.01, 0.0);
+        let mut n = MotionNoise::default();
+        let p = ImulabParams::default();
+        assert_eq!(p.motion_bias_adapt_secs, 0.0);
+        assert_eq!(n.variance(&ge, &rows(), &[1.0, -1.0], 4e-5, 0.4, &p), 4e-5);
+        assert_eq!(n, MotionNoise::default());
+    }
+
+    #[test]
+    fn motion_noise_follows_the_innovations_beyond_the_prediction() {
+        // P = (0.01 rad/s)² per bias axis: h·P·hᵀ = 1e-4 on each row.
+        let ge = GyroErrorEstimate::new(0.01, 0.0);
+        let p = ImulabParams {
+            motion_bias_adapt_secs: 20.0,
+            ..ImulabParams::default()
+        };
+        let r_model = 4e-5;
+        // Innovations the prediction explains (e² = h·P·hᵀ): the model's noise stays.
+        let mut n = MotionNoise::default();
+        for _ in 0..500 {
+            let r = n.variance(&ge, &rows(), &[0.01, 0.01], r_model, 0.4, &p);
+            assert_eq!(r, r_model);
+        }
+        // Innovations of power 1e-4 + 1e-3 per axis: the estimate approaches the excess, 1e-3,
+        // with the time constant (500 steps of 0.4 s: 10 time constants).
+        let e = (1.1e-3_f64).sqrt();
+        let mut r = 0.0;
+        for _ in 0..500 {
+            r = n.variance(&ge, &rows(), &[e, -e], r_model, 0.4, &p);
+        }
+        assert!((r - 1e-3).abs() < 1e-7, "{r}");
+        // The gain scales it.
+        let half = ImulabParams {
+            motion_bias_adapt_gain: 0.5,
+            ..p
+        };
+        let r = n.variance(&ge, &rows(), &[e, -e], r_model, 0.4, &half);
+        assert!((r - 5e-4).abs() < 1e-7, "{r}");
+    }
+
+    #[test]
+    fn predicted_variance_is_h_p_h() {
+        let mut ge = GyroErrorEstimate::new(0.02, 0.003);
+        ge.covariance[0][4] = 1e-6;
+        ge.covariance[4][0] = 1e-6;
+        let mut h = [0.0; GYRO_ERROR_PARAMS];
+        h[0] = 0.5;
+        h[4] = 2.0;
+        let expected = 0.25 * 4e-4 + 4.0 * 9e-6 + 2.0 * 0.5 * 2.0 * 1e-6;
+        assert!((ge.predicted_variance(&h) - expected).abs() < 1e-15);
+    }
+}
