@@ -358,8 +358,9 @@ mod tests {
         let ge = GyroErrorEstimate::new(0.01, 0.0);
         let mut n = MotionNoise::default();
         let p = ImulabParams::default();
-        assert_eq!(p.motion_bias_adapt_secs, 0.0);
-        assert_eq!(n.variance(&ge, &rows(), &[1.0, -1.0], 4e-5, 0.4, &p), 4e-5);
+        assert_eq!(p.motion_bias_adapt_secs.to_bits(), 0.0_f64.to_bits());
+        let r = n.variance(&ge, &rows(), &[1.0, -1.0], 4e-5, 0.4, &p);
+        assert_eq!(r.to_bits(), 4e-5_f64.to_bits());
         assert_eq!(n, MotionNoise::default());
     }
 
@@ -376,7 +377,7 @@ mod tests {
         let mut n = MotionNoise::default();
         for _ in 0..500 {
             let r = n.variance(&ge, &rows(), &[0.01, 0.01], r_model, 0.4, &p);
-            assert_eq!(r, r_model);
+            assert_eq!(r.to_bits(), r_model.to_bits());
         }
         // Innovations of power 1e-4 + 1e-3 per axis: the estimate approaches the excess, 1e-3,
         // with the time constant (500 steps of 0.4 s: 10 time constants).
