@@ -104,8 +104,8 @@ filter_params! {
         /// time, is the noise the recording shows (gyro noise, scale errors, the linear
         /// acceleration the low-pass lets through); where it is larger than the model's the
         /// measurement is trusted less. Default 0 (off): on the simulator sweep the
-        /// innovations are what the model expects (their normalised power is ≈ 2 in every
-        /// grade), so 10–60 s move its seed sets 1 and 0 by 0.002 at most; on BROAD 20 s
+        /// innovations are what the model expects (their normalised power averages about 2 in
+        /// the shaky cells looked at), so 10–60 s move its seed sets 1 and 0 by 0.002 at most; on BROAD 20 s
         /// gives 9D 0.686× VQF forward and 0.880× reversed (0.717×, 0.908× off) but 6D
         /// 0.814× forward (0.793×), which a smaller gain (`motion_bias_adapt_gain` 0.5) keeps
         /// at 0.799× only by a choice made on BROAD itself.
