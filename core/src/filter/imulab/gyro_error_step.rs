@@ -53,6 +53,8 @@ pub struct BiasLowPass {
     /// Sum of the heading (earth z) components of the attitude corrections applied to the 6D
     /// estimate, rad: they turn the heading target without being drift.
     pub(super) heading_corrections_rad: f64,
+    /// The motion measurement's noise estimated from its innovations.
+    pub(super) motion_noise: MotionNoise,
 }
 
 impl Default for BiasLowPass {
@@ -78,6 +80,7 @@ impl Default for BiasLowPass {
             scale_rate_lp_rad_per_s: 0.0,
             heading_running: false,
             heading_corrections_rad: 0.0,
+            motion_noise: MotionNoise::default(),
         }
     }
 }
@@ -223,7 +226,8 @@ impl Imulab {
             }
             let ramp =
                 (p.accel_lp_tau_secs / st.accel_lp_tau_now_secs).powf(p.accel_lp_ramp_noise_power);
-            let r = p.motion_bias_noise_rad_per_sqrt_s.powi(2) * inv_dt * ramp;
+            let r_model = p.motion_bias_noise_rad_per_sqrt_s.powi(2) * inv_dt * ramp;
+            let r = lp.motion_noise.variance(ge, &h, &e, r_model, dt, &p);
             tilt_gain = ge
                 .update::<2>(&h, &e, r, bias_clip, matrix_clip)
                 .map(|gain| {
@@ -292,5 +296,115 @@ impl Imulab {
                 st.covariance[(3 + i, 3 + j)] = v;
             }
         }
+    }
+}
+
+/// The motion measurement's noise variance estimated from its innovations
+/// (`motion_bias_adapt_secs`): the innovations' expected power is `h·P·hᵀ + r` per axis, so
+/// `e² − h·P·hᵀ`, averaged, estimates `r` (an innovation-based adaptive measurement noise,
+/// Mehra 1972; Sage & Husa 1969): what the gyro's noise, its scale errors and the linear
+/// acceleration the low-pass lets through put into the corrections on this recording, where
+/// `motion_bias_noise_rad_per_sqrt_s` is one value for every part and motion.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct MotionNoise {
+    /// The estimate, rad²/s² per axis.
+    var: f64,
+}
+
+impl MotionNoise {
+    /// The variance to use, rad²/s²: the model's `r_model`, or where larger the estimate
+    /// (times `motion_bias_adapt_gain`), updated with this step's innovations `e` first.
+    fn variance(
+        &mut self,
+        ge: &crate::filter::gyro_error::GyroErrorEstimate,
+        h: &[[f64; GYRO_ERROR_PARAMS]; 2],
+        e: &[f64; 2],
+        r_model: f64,
+        dt: f64,
+        p: &super::ImulabParams,
+    ) -> f64 {
+        if p.motion_bias_adapt_secs <= 0.0 {
+            return r_model;
+        }
+        let explained = ge.predicted_variance(&h[0]) + ge.predicted_variance(&h[1]);
+        let excess = 0.5 * (e[0] * e[0] + e[1] * e[1] - explained);
+        // A first-order low-pass from 0: the model's noise until the innovations have shown
+        // more for a while (a running mean over the first steps instead, which carries the
+        // start-up transient of the corrections for `motion_bias_adapt_secs`, made seed set 1
+        // of the sweep worse, 0.847× the best other filter against 0.834× at 20 s).
+        if excess.is_finite() {
+            self.var += one_minus_exp_neg(dt / p.motion_bias_adapt_secs) * (excess - self.var);
+        }
+        (self.var * p.motion_bias_adapt_gain).max(r_model * p.motion_bias_adapt_floor)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::gyro_error::GyroErrorEstimate;
+    use crate::filter::imulab::ImulabParams;
+
+    /// Bias rows only, one axis each (the matrix columns zero).
+    fn rows() -> [[f64; GYRO_ERROR_PARAMS]; 2] {
+        let mut h = [[0.0; GYRO_ERROR_PARAMS]; 2];
+        h[0][0] = 1.0;
+        h[1][1] = 1.0;
+        h
+    }
+
+    #[test]
+    fn motion_noise_is_the_models_when_off() {
+        let ge = GyroErrorEstimate::new(0.01, 0.0);
+        let mut n = MotionNoise::default();
+        let p = ImulabParams::default();
+        assert_eq!(p.motion_bias_adapt_secs.to_bits(), 0.0_f64.to_bits());
+        let r = n.variance(&ge, &rows(), &[1.0, -1.0], 4e-5, 0.4, &p);
+        assert_eq!(r.to_bits(), 4e-5_f64.to_bits());
+        assert_eq!(n, MotionNoise::default());
+    }
+
+    #[test]
+    fn motion_noise_follows_the_innovations_beyond_the_prediction() {
+        // P = (0.01 rad/s)² per bias axis: h·P·hᵀ = 1e-4 on each row.
+        let ge = GyroErrorEstimate::new(0.01, 0.0);
+        let p = ImulabParams {
+            motion_bias_adapt_secs: 20.0,
+            ..ImulabParams::default()
+        };
+        let r_model = 4e-5;
+        // Innovations the prediction explains (e² = h·P·hᵀ): the model's noise stays.
+        let mut n = MotionNoise::default();
+        for _ in 0..500 {
+            let r = n.variance(&ge, &rows(), &[0.01, 0.01], r_model, 0.4, &p);
+            assert_eq!(r.to_bits(), r_model.to_bits());
+        }
+        // Innovations of power 1e-4 + 1e-3 per axis: the estimate approaches the excess, 1e-3,
+        // with the time constant (500 steps of 0.4 s: 10 time constants).
+        let e = (1.1e-3_f64).sqrt();
+        let mut r = 0.0;
+        for _ in 0..500 {
+            r = n.variance(&ge, &rows(), &[e, -e], r_model, 0.4, &p);
+        }
+        assert!((r - 1e-3).abs() < 1e-7, "{r}");
+        // The gain scales it.
+        let half = ImulabParams {
+            motion_bias_adapt_gain: 0.5,
+            ..p
+        };
+        let r = n.variance(&ge, &rows(), &[e, -e], r_model, 0.4, &half);
+        assert!((r - 5e-4).abs() < 1e-7, "{r}");
+    }
+
+    #[test]
+    fn predicted_variance_is_h_p_h() {
+        let mut ge = GyroErrorEstimate::new(0.02, 0.003);
+        ge.covariance[0][4] = 1e-6;
+        ge.covariance[4][0] = 1e-6;
+        let mut h = [0.0; GYRO_ERROR_PARAMS];
+        h[0] = 0.5;
+        h[4] = 2.0;
+        let expected = 0.25 * 4e-4 + 4.0 * 9e-6 + 2.0 * 0.5 * 2.0 * 1e-6;
+        assert!((ge.predicted_variance(&h) - expected).abs() < 1e-15);
     }
 }
