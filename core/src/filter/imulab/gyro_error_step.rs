@@ -357,8 +357,10 @@ mod tests {
     fn motion_noise_is_the_models_when_off() {
         let ge = GyroErrorEstimate::new(0.01, 0.0);
         let mut n = MotionNoise::default();
-        let p = ImulabParams::default();
-        assert_eq!(p.motion_bias_adapt_secs.to_bits(), 0.0_f64.to_bits());
+        let p = ImulabParams {
+            motion_bias_adapt_secs: 0.0,
+            ..ImulabParams::default()
+        };
         let r = n.variance(&ge, &rows(), &[1.0, -1.0], 4e-5, 0.4, &p);
         assert_eq!(r.to_bits(), 4e-5_f64.to_bits());
         assert_eq!(n, MotionNoise::default());
@@ -370,6 +372,7 @@ mod tests {
         let ge = GyroErrorEstimate::new(0.01, 0.0);
         let p = ImulabParams {
             motion_bias_adapt_secs: 20.0,
+            motion_bias_adapt_gain: 1.0,
             ..ImulabParams::default()
         };
         let r_model = 4e-5;

@@ -81,10 +81,11 @@
 //!   teaches a wide prior cross-axis errors up to any bound, while on its rotation trials the
 //!   scale estimates come out at the sensor's −0.3 … −0.5 %. A 9D variant reads the bias about
 //!   the vertical from the magnetometer's heading drift (`heading_bias_noise_rad_per_sqrt_s`,
-//!   off by default). Optionally (`motion_bias_adapt_secs`, off by default) the motion
-//!   measurement's noise is estimated from its innovations (their power beyond `h·P·hᵀ`, the
-//!   innovation-based adaptive noise of Mehra and of Sage & Husa) and used where it is larger
-//!   than `motion_bias_noise_rad_per_sqrt_s`.
+//!   off by default). The motion measurement's noise is estimated from its innovations
+//!   (their power beyond `h·P·hᵀ`, averaged over `motion_bias_adapt_secs`: the
+//!   innovation-based adaptive noise of Mehra and of Sage & Husa) and used, times
+//!   `motion_bias_adapt_gain`, where it is larger than `motion_bias_noise_rad_per_sqrt_s`:
+//!   a recording whose corrections carry linear acceleration teaches the model less of it.
 //! - **Rest**: the body is at rest when, for `rest_min_secs`, the gyro and accelerometer stay
 //!   within `rest_gyro_th_rad_per_s` and `rest_accel_th_m_per_s2` of their own low-passed values
 //!   (time constant `rest_filter_tau_secs`), the rest criterion of VQF, and the low-passed,
