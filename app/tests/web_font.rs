@@ -89,7 +89,21 @@ fn the_web_fonts_draw_every_character_of_the_ui() {
     let mut fonts = Fonts::new(TextOptions::default(), definitions);
     let font = FontId::proportional(14.0);
 
-    let chars = characters_in_code();
+    let mut chars = characters_in_code();
+    // The filters' parameter documentation is drawn too (the filters panel's tooltips), from
+    // doc comments the scan above skips.
+    for spec in imulab_core::filter::FILTERS {
+        let filter = imulab_core::filter::build_filter(
+            spec.name,
+            spec.needs.mag_required || spec.needs.mag_optional,
+        )
+        .expect("every registered filter builds");
+        for p in filter.parameters() {
+            let doc = imulab_app::panels::filters::doc_on_screen(p.doc);
+            chars.extend(doc.chars().filter(|c| !c.is_ascii()));
+            chars.extend(p.unit.chars().filter(|c| !c.is_ascii()));
+        }
+    }
     // The code has its µ, °, arrows and Greek letters; an empty set would mean the scan broke.
     assert!(chars.contains(&'µ') && chars.contains(&'°'), "{chars:?}");
     let missing: String = chars

@@ -213,6 +213,27 @@ fn slot_ui(
     remove
 }
 
+/// A parameter's documentation as its tooltip shows it. The docs are written for the source
+/// (`0.71× → 0.75×`, `b̂`, `∝ ω²`, `q ⊗ p`); the few signs of them that the web build's font
+/// has no glyph for are written out, so a tooltip never shows an empty box
+/// (`app/tests/web_font.rs` checks every parameter of every filter).
+pub fn doc_on_screen(doc: &str) -> String {
+    let mut out = String::with_capacity(doc.len());
+    for c in doc.chars() {
+        match c {
+            '\u{2192}' => out.push_str("to"),
+            '\u{2190}' => out.push_str("<-"),
+            '\u{221d}' => out.push('~'),
+            '\u{2297}' => out.push('*'),
+            // Combining hat and tilde (an estimate, `b̂`): after their letter.
+            '\u{302}' => out.push('^'),
+            '\u{303}' => out.push('~'),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
 fn params_ui(ui: &mut egui::Ui, i: usize, slot: &mut FilterSlot, params: &[ParamInfo]) {
     egui::Grid::new(("filter_param_grid", i))
         .num_columns(2)
@@ -225,7 +246,7 @@ fn params_ui(ui: &mut egui::Ui, i: usize, slot: &mut FilterSlot, params: &[Param
                     let default = if p.default >= 0.5 { "on" } else { "off" };
                     if ui
                         .checkbox(&mut on, p.name)
-                        .on_hover_text(format!("{}\n\nDefault {default}.", p.doc))
+                        .on_hover_text(format!("{}\n\nDefault {default}.", doc_on_screen(p.doc)))
                         .changed()
                     {
                         let value: f64 = if on { 1.0 } else { 0.0 };
@@ -241,7 +262,7 @@ fn params_ui(ui: &mut egui::Ui, i: usize, slot: &mut FilterSlot, params: &[Param
                 } else {
                     format!(" {}", p.unit)
                 };
-                ui.label(p.name).on_hover_text(p.doc);
+                ui.label(p.name).on_hover_text(doc_on_screen(p.doc));
                 let span = (p.max - p.min).abs();
                 let speed = if span.is_finite() && span > 0.0 {
                     (span / 1000.0).max(value.abs() / 200.0).min(span / 50.0)
@@ -258,7 +279,10 @@ fn params_ui(ui: &mut egui::Ui, i: usize, slot: &mut FilterSlot, params: &[Param
                     )
                     .on_hover_text(format!(
                         "{}\n\nDefault {}{unit}, range {} to {}{unit}.",
-                        p.doc, p.default, p.min, p.max
+                        doc_on_screen(p.doc),
+                        p.default,
+                        p.min,
+                        p.max
                     ));
                 if response.changed() {
                     let same = value.to_bits() == p.default.to_bits();
