@@ -223,11 +223,11 @@ pub fn doc_on_screen(doc: &str) -> String {
         match c {
             '\u{2192}' => out.push_str("to"),
             '\u{2190}' => out.push_str("<-"),
-            '\u{221d}' => out.push('~'),
             '\u{2297}' => out.push('*'),
-            // Combining hat and tilde (an estimate, `b̂`): after their letter.
+            // Proportional to; the combining tilde (after its letter).
+            '\u{221d}' | '\u{303}' => out.push('~'),
+            // The combining hat of an estimate (`b̂`), after its letter.
             '\u{302}' => out.push('^'),
-            '\u{303}' => out.push('~'),
             c => out.push(c),
         }
     }
