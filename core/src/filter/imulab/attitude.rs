@@ -6,6 +6,15 @@ use super::{DIM, Imulab};
 use crate::filter::fast_math::{exp_map, normalized, one_minus_exp_neg};
 use nalgebra::{Matrix3, SMatrix, Vector3};
 
+/// `1/g²`, s⁴/m² (the linear-acceleration power as a tilt variance).
+const INV_G_SQ: f64 = 1.0 / (crate::STANDARD_GRAVITY_M_PER_S2 * crate::STANDARD_GRAVITY_M_PER_S2);
+/// Time constant of the spike clip's running mean square, seconds: long against a tap (a few
+/// milliseconds), short against the start of a sustained acceleration.
+const ACCEL_DEVIATION_TAU_SECS: f64 = 1.0;
+/// Smallest rms the spike clip scales its bound by, m/s²: at rest the deviation is the
+/// accelerometer's noise, and a bound of a few times that would clip the start of any motion.
+const ACCEL_DEVIATION_FLOOR_M_PER_S2: f64 = 1.0;
+
 impl Imulab {
     /// The attitude's prediction; returns `R·dt` (`R = earth_from_body` after the step) and the
     /// corrected rate, rad/s.
@@ -157,17 +166,32 @@ impl Imulab {
     pub(super) fn accel_update(&mut self, a: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64) {
         let c = self.coefficients;
         let norm = a.norm();
-        let a_earth = self.state.q6 * a;
+        let mut a_earth = self.state.q6 * a;
         let tau = self.accel_lp_tau_now(dt);
+        if self.params.accel_spike_clip_sigmas > 0.0 && self.state.accel_lp.running() {
+            a_earth = self.clip_spike(a_earth, dt);
+        }
         let lp = if tau > 0.0 {
             self.state.accel_lp.update(&a_earth, tau, dt)
         } else {
             a_earth
         };
+        self.state.accel_lp_out_m_per_s2 = lp;
         let lp_norm_sq = lp.norm_squared();
         // Also for NaN.
         if lp_norm_sq.is_nan() || lp_norm_sq <= 1e-12 {
             return;
+        }
+        let mut var_density = c.accel_var_density;
+        if self.params.accel_noise_linacc_secs > 0.0 && tau > 0.0 {
+            // The horizontal linear acceleration the low-pass removes, and its power.
+            let h = a_earth - lp;
+            let st = &mut self.state;
+            let k = one_minus_exp_neg(dt / tau);
+            st.accel_linacc_power_m2_per_s4 +=
+                k * (h.x * h.x + h.y * h.y - st.accel_linacc_power_m2_per_s4);
+            var_density +=
+                self.params.accel_noise_linacc_secs * st.accel_linacc_power_m2_per_s4 * INV_G_SQ;
         }
         let inv_lp_norm = lp_norm_sq.sqrt().recip();
         let dn = norm - crate::STANDARD_GRAVITY_M_PER_S2;
@@ -177,7 +201,7 @@ impl Imulab {
             inflation *= self.params.accel_rest_factor;
         }
         self.state.accel_inflation = inflation;
-        let r = c.accel_var_density / dt * inflation;
+        let r = var_density / dt * inflation;
         // Measurement z = (u_y, −u_x) = (φ_x, φ_y) + noise with u = lp/|lp|; H selects the
         // first two states, S = P[0..2, 0..2] + r·I.
         let z = [lp.y * inv_lp_norm, -lp.x * inv_lp_norm];
@@ -193,6 +217,30 @@ impl Imulab {
             lp.pending_x[0] += x[0];
             lp.pending_x[1] += x[1];
         }
+    }
+
+    /// The spike clip (`accel_spike_clip_sigmas`): the earth-frame specific force pulled in to
+    /// `c·max(rms, ACCEL_DEVIATION_FLOOR_M_PER_S2)` of the low-pass's last output, the rms
+    /// that of the clipped deviations (winsorised, so a spike does not widen its own bound).
+    fn clip_spike(&mut self, a_earth: Vector3<f64>, dt: f64) -> Vector3<f64> {
+        let st = &mut self.state;
+        let d = a_earth - st.accel_lp_out_m_per_s2;
+        let d2 = d.norm_squared();
+        if !st.accel_deviation_sq_m2_per_s4.is_finite() {
+            st.accel_deviation_sq_m2_per_s4 = d2;
+            return a_earth;
+        }
+        let floor = ACCEL_DEVIATION_FLOOR_M_PER_S2 * ACCEL_DEVIATION_FLOOR_M_PER_S2;
+        let lim2 = self.params.accel_spike_clip_sigmas.powi(2)
+            * st.accel_deviation_sq_m2_per_s4.max(floor);
+        let (out, d2) = if d2 > lim2 {
+            (st.accel_lp_out_m_per_s2 + d * (lim2 / d2).sqrt(), lim2)
+        } else {
+            (a_earth, d2)
+        };
+        let k = one_minus_exp_neg(dt / ACCEL_DEVIATION_TAU_SECS);
+        st.accel_deviation_sq_m2_per_s4 += k * (d2 - st.accel_deviation_sq_m2_per_s4);
+        out
     }
 
     /// The accelerometer's Kalman update of the first `D` states; with `learn_scale` false the

@@ -198,6 +198,23 @@ filter_params! {
         /// other filter 0.809× against 0.810×; BROAD unchanged).
         #[param(unit = "rad", min = 0.0, max = 1.0)]
         pub accel_lp_ramp_bias_lag_rad: f64 = 0.0045,
+        /// Spike clip of the accelerometer before the earth-frame low-pass (0: off): a reading
+        /// whose earth-frame specific force deviates from the low-pass's last output by more
+        /// than this many times the deviation's running rms (winsorised: the clipped deviation
+        /// updates it, time constant `ACCEL_DEVIATION_TAU_SECS`) is pulled in to that
+        /// distance, so a tap (a spike of tens of m/s² over a few milliseconds) cannot push
+        /// the low-pass, while a sustained acceleration raises the rms within a fraction of a
+        /// second and passes. Default 0.
+        #[param(unit = "", min = 0.0, max = 1000.0)]
+        pub accel_spike_clip_sigmas: f64 = 0.0,
+        /// Tilt-measurement noise that follows the measured linear acceleration (0: off): the
+        /// variance density of the low-passed direction becomes
+        /// `σ_a² + k·P/g²` with `P` the low-passed power (delay `accel_lp_tau_secs`) of the
+        /// horizontal earth-frame specific force's deviation from its low-pass, the linear
+        /// acceleration whose leak through the low-pass tilts the estimate; `k` is this time.
+        /// Larger: slower tilt correction under linear acceleration. Default 0.
+        #[param(unit = "s", min = 0.0, max = 1000.0)]
+        pub accel_noise_linacc_secs: f64 = 0.0,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
         /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
         /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection

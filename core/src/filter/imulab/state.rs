@@ -106,6 +106,14 @@ pub struct ImulabState {
     /// The earth-frame low-pass's delay in force, seconds (`accel_lp_tau_secs`, shorter
     /// during the start-up ramp).
     pub accel_lp_tau_now_secs: f64,
+    /// The earth-frame low-pass's last output, m/s² (the reference of the spike clip).
+    pub accel_lp_out_m_per_s2: Vector3<f64>,
+    /// Winsorised mean square of the earth-frame specific force's deviation from that
+    /// output, m²/s⁴ (the spike clip's scale).
+    pub accel_deviation_sq_m2_per_s4: f64,
+    /// Low-passed power of the horizontal earth-frame specific force's deviation from the
+    /// low-passed one (the linear acceleration the low-pass is removing), m²/s⁴.
+    pub accel_linacc_power_m2_per_s4: f64,
     /// Magnetometer part.
     pub mag: MagState,
     /// What was done with the input so far.
@@ -132,6 +140,9 @@ impl Default for ImulabState {
             pending_dt_secs: 0.0,
             since_cold_start_secs: f64::INFINITY,
             accel_lp_tau_now_secs: 0.0,
+            accel_lp_out_m_per_s2: Vector3::zeros(),
+            accel_deviation_sq_m2_per_s4: f64::INFINITY,
+            accel_linacc_power_m2_per_s4: 0.0,
             mag: MagState::default(),
             stats: FilterStats::default(),
         }
