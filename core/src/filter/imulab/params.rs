@@ -204,9 +204,13 @@ filter_params! {
         /// updates it, time constant `ACCEL_DEVIATION_TAU_SECS`) is pulled in to that
         /// distance, so a tap (a spike of tens of m/s² over a few milliseconds) cannot push
         /// the low-pass, while a sustained acceleration raises the rms within a fraction of a
-        /// second and passes. Default 0.
+        /// second and passes (the bound is at least this many times 1 m/s²). Larger: clips
+        /// less. Default 4 (chosen on half of BROAD among 3, 4, 5, 8, where it changes next to
+        /// nothing; on the other half the tapping trial's inclination 0.615° → 0.547°, 0.587°
+        /// → 0.560° played backwards, `vqf` 0.607° / 0.585°; the sweep's cells without taps
+        /// within 1 % in the linear-acceleration cells, the others unchanged).
         #[param(unit = "", min = 0.0, max = 1000.0)]
-        pub accel_spike_clip_sigmas: f64 = 0.0,
+        pub accel_spike_clip_sigmas: f64 = 4.0,
         /// Tilt-measurement noise that follows the measured linear acceleration (0: off): the
         /// variance density of the low-passed direction becomes
         /// `σ_a² + k·P/g²` with `P` the low-passed power (delay `accel_lp_tau_secs`) of the
