@@ -31,6 +31,17 @@
 //!   earth-frame low-pass on, that inflation only made things worse, so its defaults switch it
 //!   off (scales of 100 m/s² and 1000 rad/s); the low-pass is what handles linear acceleration
 //!   (on BROAD's fast-translation trial the 6D error is 1.7° with it, 16.7° without).
+//! - **Spikes**: a tap on the board is a spike of tens of m/s² over a few milliseconds, whose
+//!   integral the low-pass would spread over seconds of tilt (on BROAD's tapping trial, up to
+//!   100 m/s²). So before the low-pass, a reading whose earth-frame specific force deviates
+//!   from the low-pass's last output by more than `accel_spike_clip_sigmas` times the running
+//!   rms of those deviations (winsorised: a clipped deviation counts at the bound; and the
+//!   bound at least that many times 1 m/s²) is pulled in to that distance; sustained linear
+//!   acceleration raises the rms within a fraction of a second and passes. Optionally
+//!   (`accel_noise_linacc_secs`, off: on the sweep it slowed the correction in fast motion,
+//!   where a consumer accelerometer's bias turning with the body looks the same) the tilt
+//!   measurement's noise density grows with the measured power of the horizontal linear
+//!   acceleration, `σ_a² + k·P/g²`.
 //! - **Start-up ramp**: after a cold start the bias is unknown, and its drift through a 2 s
 //!   delay is the early tilt's largest error; so once the running mean over the first
 //!   `accel_lp_ramp_hold_secs` has ended the low-pass's delay is shortened, growing in
