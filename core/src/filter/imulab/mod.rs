@@ -38,10 +38,11 @@
 //!   rms of those deviations (winsorised: a clipped deviation counts at the bound; and the
 //!   bound at least that many times 1 m/s²) is pulled in to that distance; sustained linear
 //!   acceleration raises the rms within a fraction of a second and passes. Optionally
-//!   (`accel_noise_linacc_secs`, off: on the sweep it slowed the correction in fast motion,
-//!   where a consumer accelerometer's bias turning with the body looks the same) the tilt
-//!   measurement's noise density grows with the measured power of the horizontal linear
-//!   acceleration, `σ_a² + k·P/g²`.
+//!   (`accel_noise_linacc_secs`, off) the tilt measurement's noise density grows with the
+//!   measured power of the horizontal linear acceleration, `σ_a² + k·P/g²`: it slows the
+//!   correction, which halves the hand motion's leak in the industrial grade's shaky cells but
+//!   lets the gyro's errors drift the tilt everywhere else (at 0.3 s the sweep's seed set 0
+//!   went from 0.81× to 0.94× the best other filter, BROAD's 9D from 0.68× to 0.83× VQF's).
 //! - **Start-up ramp**: after a cold start the bias is unknown, and its drift through a 2 s
 //!   delay is the early tilt's largest error; so once the running mean over the first
 //!   `accel_lp_ramp_hold_secs` has ended the low-pass's delay is shortened, growing in

@@ -216,7 +216,9 @@ filter_params! {
         /// `σ_a² + k·P/g²` with `P` the low-passed power (delay `accel_lp_tau_secs`) of the
         /// horizontal earth-frame specific force's deviation from its low-pass, the linear
         /// acceleration whose leak through the low-pass tilts the estimate; `k` is this time.
-        /// Larger: slower tilt correction under linear acceleration. Default 0.
+        /// Larger: slower tilt correction under linear acceleration. Default 0 (off: at 0.3 s
+        /// the sweep's seed set 0 went 0.808 → 0.937× the best other filter, 45 → 25 cells
+        /// won, and BROAD's 9D 0.683 → 0.832× VQF's; the gyro's errors then drift the tilt).
         #[param(unit = "s", min = 0.0, max = 1000.0)]
         pub accel_noise_linacc_secs: f64 = 0.0,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
