@@ -231,15 +231,19 @@ impl Imulab {
             return a_earth;
         }
         let floor = ACCEL_DEVIATION_FLOOR_M_PER_S2 * ACCEL_DEVIATION_FLOOR_M_PER_S2;
-        let lim2 = self.params.accel_spike_clip_sigmas.powi(2)
-            * st.accel_deviation_sq_m2_per_s4.max(floor);
+        let lim2 = self.coefficients.spike_clip_sq * st.accel_deviation_sq_m2_per_s4.max(floor);
         let (out, d2) = if d2 > lim2 {
             (st.accel_lp_out_m_per_s2 + d * (lim2 / d2).sqrt(), lim2)
         } else {
             (a_earth, d2)
         };
-        let k = one_minus_exp_neg(dt / ACCEL_DEVIATION_TAU_SECS);
-        st.accel_deviation_sq_m2_per_s4 += k * (d2 - st.accel_deviation_sq_m2_per_s4);
+        // The mean square's gain, recomputed only when the step changes.
+        if dt.to_bits() != st.accel_deviation_dt_secs.to_bits() {
+            st.accel_deviation_dt_secs = dt;
+            st.accel_deviation_gain = one_minus_exp_neg(dt / ACCEL_DEVIATION_TAU_SECS);
+        }
+        st.accel_deviation_sq_m2_per_s4 +=
+            st.accel_deviation_gain * (d2 - st.accel_deviation_sq_m2_per_s4);
         out
     }
 

@@ -373,6 +373,8 @@ pub struct ImulabCoefficients {
     pub scale_var_rate: f64,
     /// `gyro_scale_gate_rate²`, rad²/s².
     pub scale_gate_rate_sq: f64,
+    /// `accel_spike_clip_sigmas²`.
+    pub spike_clip_sq: f64,
 }
 
 impl ImulabCoefficients {
@@ -388,6 +390,7 @@ impl ImulabCoefficients {
             rest_var_density: p.rest_bias_noise_rad_per_s_sqrt_hz.powi(2),
             scale_var_rate: p.gyro_scale_walk_per_sqrt_s.powi(2),
             scale_gate_rate_sq: p.gyro_scale_gate_rate_rad_per_s.powi(2),
+            spike_clip_sq: p.accel_spike_clip_sigmas.powi(2),
         }
     }
 }

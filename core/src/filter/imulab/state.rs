@@ -111,6 +111,9 @@ pub struct ImulabState {
     /// Winsorised mean square of the earth-frame specific force's deviation from that
     /// output, m²/s⁴ (the spike clip's scale).
     pub accel_deviation_sq_m2_per_s4: f64,
+    /// The step (seconds) the mean square's gain below is for, and the gain.
+    pub accel_deviation_dt_secs: f64,
+    pub accel_deviation_gain: f64,
     /// Low-passed power of the horizontal earth-frame specific force's deviation from the
     /// low-passed one (the linear acceleration the low-pass is removing), m²/s⁴.
     pub accel_linacc_power_m2_per_s4: f64,
@@ -142,6 +145,8 @@ impl Default for ImulabState {
             accel_lp_tau_now_secs: 0.0,
             accel_lp_out_m_per_s2: Vector3::zeros(),
             accel_deviation_sq_m2_per_s4: f64::INFINITY,
+            accel_deviation_dt_secs: 0.0,
+            accel_deviation_gain: 0.0,
             accel_linacc_power_m2_per_s4: 0.0,
             mag: MagState::default(),
             stats: FilterStats::default(),
