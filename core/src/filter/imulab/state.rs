@@ -111,8 +111,9 @@ pub struct ImulabState {
     /// Winsorised mean square of the earth-frame specific force's deviation from that
     /// output, m²/s⁴ (the spike clip's scale).
     pub accel_deviation_sq_m2_per_s4: f64,
-    /// The step (seconds) the mean square's gain below is for, and the gain.
+    /// The step (seconds) the mean square's gain is for.
     pub accel_deviation_dt_secs: f64,
+    /// The mean square's gain at that step, `1 − exp(−dt/τ)`.
     pub accel_deviation_gain: f64,
     /// Low-passed power of the horizontal earth-frame specific force's deviation from the
     /// low-passed one (the linear acceleration the low-pass is removing), m²/s⁴.
