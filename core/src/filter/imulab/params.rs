@@ -222,6 +222,29 @@ filter_params! {
         /// other filter 0.809× against 0.810×; BROAD unchanged).
         #[param(unit = "rad", min = 0.0, max = 1.0)]
         pub accel_lp_ramp_bias_lag_rad: f64 = 0.0045,
+        /// Spike clip of the accelerometer before the earth-frame low-pass (0: off): a reading
+        /// whose earth-frame specific force deviates from the low-pass's last output by more
+        /// than this many times the deviation's running rms (winsorised: the clipped deviation
+        /// updates it, time constant `ACCEL_DEVIATION_TAU_SECS`) is pulled in to that
+        /// distance, so a tap (a spike of tens of m/s² over a few milliseconds) cannot push
+        /// the low-pass, while a sustained acceleration raises the rms within a fraction of a
+        /// second and passes (the bound is at least this many times 1 m/s²). Larger: clips
+        /// less. Default 4 (chosen on half of BROAD among 3, 4, 5, 8, where it changes next to
+        /// nothing; on the other half the tapping trial's inclination 0.615° → 0.547°, 0.587°
+        /// → 0.560° played backwards, `vqf` 0.607° / 0.585°; the sweep's cells without taps
+        /// within 1 % in the linear-acceleration cells, the others unchanged).
+        #[param(unit = "", min = 0.0, max = 1000.0)]
+        pub accel_spike_clip_sigmas: f64 = 4.0,
+        /// Tilt-measurement noise that follows the measured linear acceleration (0: off): the
+        /// variance density of the low-passed direction becomes
+        /// `σ_a² + k·P/g²` with `P` the low-passed power (delay `accel_lp_tau_secs`) of the
+        /// horizontal earth-frame specific force's deviation from its low-pass, the linear
+        /// acceleration whose leak through the low-pass tilts the estimate; `k` is this time.
+        /// Larger: slower tilt correction under linear acceleration. Default 0 (off: at 0.3 s
+        /// the sweep's seed set 0 went 0.808 → 0.937× the best other filter, 45 → 25 cells
+        /// won, and BROAD's 9D 0.683 → 0.832× VQF's; the gyro's errors then drift the tilt).
+        #[param(unit = "s", min = 0.0, max = 1000.0)]
+        pub accel_noise_linacc_secs: f64 = 0.0,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
         /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
         /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection
@@ -350,6 +373,8 @@ pub struct ImulabCoefficients {
     pub scale_var_rate: f64,
     /// `gyro_scale_gate_rate²`, rad²/s².
     pub scale_gate_rate_sq: f64,
+    /// `accel_spike_clip_sigmas²`.
+    pub spike_clip_sq: f64,
 }
 
 impl ImulabCoefficients {
@@ -365,6 +390,7 @@ impl ImulabCoefficients {
             rest_var_density: p.rest_bias_noise_rad_per_s_sqrt_hz.powi(2),
             scale_var_rate: p.gyro_scale_walk_per_sqrt_s.powi(2),
             scale_gate_rate_sq: p.gyro_scale_gate_rate_rad_per_s.powi(2),
+            spike_clip_sq: p.accel_spike_clip_sigmas.powi(2),
         }
     }
 }
