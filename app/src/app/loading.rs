@@ -95,7 +95,8 @@ impl ImulabApp {
         self.handle_outcome(outcome);
         if let Some(recording) = &mut self.recording {
             // The demo plays calibrated: its magnetometer has the simulator's hard and soft
-            // iron, which raw would turn every filter's heading ≈ 15° off its truth. The
+            // iron, which raw would turn every filter's heading far off its truth (calibrated,
+            // the default filter stays within 2°: `app/tests/ui_reference.rs`). The
             // calibration is the recording's own fit with the Calibrate mode's default options,
             // exactly what Calibrate → Apply gives (and "Use raw readings" there takes it back).
             if let Some(calibration) = default_fit(recording) {

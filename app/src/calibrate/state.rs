@@ -16,11 +16,12 @@ use crate::loaded_recording::LoadedRecording;
 /// share of every occupied cell of a 24³ grid over the cloud), so dense clusters where the
 /// device rested do not outweigh sparse directions.
 ///
-/// The bound is set by the robust refinement, which costs about 18 µs a reading natively in a
-/// release build (the joint fit about 39 µs; `core/src/calibration/RESULTS.md`: 11.9 ms and
-/// 25.1 ms for 650 readings), more in the browser, and runs on the UI thread: 3,000 readings
-/// keep one fit near 0.1 s natively. `MotionCal` fits 650; more readings than this add little
-/// accuracy (the noise averages as 1/√n) but would freeze the page for seconds.
+/// The bound is set by the robust refinement and the joint fit, whose cost grows with the
+/// readings and which run on the UI thread (650 readings natively in a release build: 5.1 ms
+/// and, in the joint fit's worst case of 50 iterations, 54.7 ms; BENCHMARKS.md "Magnetometer
+/// calibration: accuracy and fit speed"), more in the browser: 3,000 readings keep one fit
+/// within a few tenths of a second natively. `MotionCal` fits 650; more readings than this add
+/// little accuracy (the noise averages as 1/√n) but would freeze the page for seconds.
 pub const MAX_FIT_POINTS: usize = 3_000;
 
 /// Grid cells per axis used by [`spatially_thin`].

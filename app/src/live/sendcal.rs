@@ -7,7 +7,10 @@
 //! The GUI sends the calibration in force ([`LivePipeline::calibration_in_force`]): a fixed
 //! one when the app set one, else the live fit, once the live buffer has accepted one (µT,
 //! as the pipeline's samples). The CLI sends the one in a `calibrate --json` file. The
-//! accelerometer and gyroscope offsets are zero (as `MotionCal` sends them). Each value is
+//! accelerometer and gyroscope offsets are the biases of the gyro and accelerometer
+//! calibration the app has applied ([`with_imu_offsets`]; the packet has no room for its
+//! scales and misalignments), else zero (as `MotionCal` sends them); the CLI sends zero
+//! (`docs/connect.md`, "The calibration packet (Send Cal)"). Each value is
 //! rounded to the decimals the usual sketches print in their echo (3 for `Cal1:`, 4 for the
 //! soft iron in `Cal2:`; at most 0.0005 µT and 0.00005, far below the sensor noise): the
 //! firmware then echoes exactly what it stored, and `MotionCal`'s tolerance
@@ -95,10 +98,11 @@ impl SendCalState {
     }
 }
 
-/// The packet for a magnetometer calibration (µT), zero accelerometer and gyroscope offsets,
-/// each value rounded to the decimals of the sketches' echo (see the module docs). Refused
-/// (the one-line reason names the field) when a value is NaN, infinite or beyond `f32`'s
-/// range, see [`packet_from_parts`].
+/// The packet for a magnetometer calibration (µT), zero accelerometer and gyroscope offsets
+/// (the GUI then puts its applied biases in with [`with_imu_offsets`]), each value rounded to
+/// the decimals of the sketches' echo (see the module docs). Refused (the one-line reason
+/// names the field) when a value is NaN, infinite or beyond `f32`'s range, see
+/// [`packet_from_parts`].
 ///
 /// # Errors
 /// A value that the packet's `f32` cannot carry.

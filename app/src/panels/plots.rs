@@ -436,7 +436,7 @@ pub fn ui(
         .max(min_plot_height(ui.ctx()));
     // A min/max pair per 10 pixel columns (per 20 on a software rasteriser, where each line
     // segment's triangles have a fixed cost: the nine lines are then ~2,300 triangles instead of
-    // ~4,600, ~3 ms of a SwiftShader frame at 1280×800).
+    // ~4,600; BENCHMARKS.md "Where a frame goes on software WebGL").
     let columns = if crate::render::software_rasteriser() {
         20
     } else {

@@ -189,10 +189,11 @@ impl Default for Eskf {
 /// `σ_b²·t²`: radians after a minute. The covariance is linearised at the estimate, so a tilt
 /// error of ε lets a fraction ε of that huge variance leak into the tilt directions; each
 /// accelerometer update then "corrects" the leak through the strong heading–bias correlation and
-/// walks the vertical gyro bias (and with it the heading) away: 90° on BROAD's slow-translation
-/// trials (the body barely turns, so nothing pulls the bias back). Capped, the leak stays small;
-/// in 9D the cap (≥ the initial 0.1 rad) is far above what a magnetometer update needs to take
-/// over after a gap.
+/// walks the vertical gyro bias (and with it the heading) away, most on BROAD's slow-translation
+/// trials (the body barely turns, so nothing pulls the bias back; BROAD's 6D mean uncapped:
+/// BENCHMARKS.md "How the filter defaults were chosen", the ESKF's row). Capped, the leak stays
+/// small; in 9D the cap (≥ the initial 0.1 rad) is far above what a magnetometer update needs
+/// to take over after a gap.
 fn cap_heading_variance(p: &mut Matrix6<f64>, vertical: &Vector3<f64>, max_sigma: f64) {
     let paa = p.fixed_view::<3, 3>(0, 0);
     let variance = (vertical.transpose() * paa * vertical)[(0, 0)];

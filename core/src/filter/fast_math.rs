@@ -178,8 +178,8 @@ const TRACKED_INV_SQRT_MAX_MISMATCH: f64 = 0.05;
 /// tracked value is missing or too far off (`TRACKED_INV_SQRT_MAX_MISMATCH`); otherwise
 /// within a relative 2.5 % of `1/√v` (in steady turning, within the relative change of `v`
 /// over one sample) — for a feedback gain, an error of that size only changes how fast the
-/// correction acts, by as much (Mahony's BROAD totals moved by ≤ 0.32 % a trial, 0.01 % in the
-/// mean, when the used value became the previous one).
+/// correction acts, by as much (Mahony's BROAD totals hardly moved when the used value became
+/// the previous one).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct TrackedInvSqrt {
     /// The tracked value, 0 when there is none.

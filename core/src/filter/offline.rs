@@ -21,22 +21,26 @@
 //!     `k` (readings after `k` only) is fused with the forward pass's `δ` (readings up to `k`)
 //!     by their variances. The backward pass's own heading is not fused instead: a time-reversed
 //!     run of imulab, or of VQF, holds a heading offset of several degrees through the movement
-//!     (on BROAD imulab's 9D error played backwards is 3.32° mean total RMSE, forward 1.86°),
+//!     (on BROAD every online filter is worse on the trials played backwards: BENCHMARKS.md,
+//!     "What cannot be had on BROAD", and the time-reversed table of "BROAD, cross-validated"),
 //!     which the heading filter's backward run over the forward 6D track does not. The
 //!     variances fused are those of the estimates' errors given the gains applied
 //!     (`MagState::heading_error_var_rad2`, which keeps growing while the magnetometer is
 //!     disturbed), and the forward pass runs with the heading test on
-//!     ([`OFFLINE_MAG_HEADING_TH_RAD`]). On BROAD the smoothed 9D error is 1.82° (online 1.86°);
-//!     on the simulator's drifting turns, where the heading offset lags the drift, 0.53–0.58×
-//!     the online error (`core/tests/filter_imulab_heading_scale.rs`).
+//!     ([`OFFLINE_MAG_HEADING_TH_RAD`]). On BROAD's 18 trials the smoothed 9D error is below
+//!     the online one (BENCHMARKS.md, "Orientation accuracy on BROAD, tuned", `imulab-offline`
+//!     against `imulab`); on the simulator's drifting turns, where the heading offset lags the
+//!     drift, 0.53–0.58× the online error (measured by, and below 0.8× in,
+//!     `core/tests/filter_imulab_heading_scale.rs`).
 //!   - 6D: the backward pass's heading only by as much as the forward pass is the less certain
 //!     one (`max(0, (σ_f² − σ_b²)/(σ_f² + σ_b²))` of the tilt variances: while its bias is
 //!     still unknown near the start), else the forward pass's. The backward pass's heading is no
-//!     better on its own (on BROAD the time-reversed 6D error is 2.30°, forward 2.17°), and where
-//!     it is the worse one, as with the gyro scale states on (their heading corrections depend
-//!     on the time direction, see `ImulabParams::gyro_scale_sigma_init`), averaging the
-//!     headings would make the result worse than the forward pass's. On BROAD the smoothed 6D
-//!     error is 2.14° (online 2.17°).
+//!     better on its own (on BROAD the time-reversed 6D error is larger than the forward one:
+//!     BENCHMARKS.md, "What cannot be had on BROAD"), and where it is the worse one, as with
+//!     the gyro scale states on (their heading corrections depend on the time direction, see
+//!     `ImulabParams::gyro_scale_sigma_init`), averaging the headings would make the result
+//!     worse than the forward pass's. On BROAD's 18 trials the smoothed 6D error is just below
+//!     the online one (BENCHMARKS.md, "Orientation accuracy on BROAD, tuned").
 //! - **other filters**: a fresh filter runs forward and another backward (they expose no
 //!   state to hand over); a 6D backward estimate is first turned about the vertical onto the
 //!   forward one (circular mean of the heading difference over the second half), then the two are
@@ -60,12 +64,13 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// The heading test the offline imulab runs with ([`ImulabParams::mag_heading_th_rad`] and
 /// [`ImulabParams::mag_recovery_secs`]; the online filter's default is off). A reading whose
 /// heading disagrees with the estimate by more than 20° is not used until the disagreement has
-/// lasted 10 s. Online that made BROAD's disturbed group worse (0.57× → 0.71× VQF's error:
-/// when the heading test rejects good readings after a disturbance, only the recovery time
-/// gets the filter back); offline the other pass covers that time, and (with the fusion by
-/// error variances) the smoothed 9D error on BROAD's disturbed group is 0.66× `offlineVQF`'s
-/// with the test, 0.85× without (0.70× against 0.93× on the nine trials the values were chosen
-/// on, 0.62× against 0.78× on the other nine), the undisturbed trials alike (`BENCHMARKS.md`).
+/// lasted 10 s. Online that made BROAD's disturbed group worse (9D 0.565 → 0.811× `vqf`,
+/// BENCHMARKS.md "Tried and rejected": when the heading test rejects good readings after a
+/// disturbance, only the recovery time gets the filter back); offline the other pass covers
+/// that time, and (with the fusion by error variances) the smoothed 9D error over
+/// `offlinevqf`'s on BROAD's disturbed trials is, with the test, 0.699× on half A (where the
+/// values were chosen) and 0.616× on half B, without it 0.902× and 0.818× (BENCHMARKS.md "How
+/// the filter defaults were chosen").
 pub const OFFLINE_MAG_HEADING_TH_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
 /// See [`OFFLINE_MAG_HEADING_TH_RAD`], seconds.
 pub const OFFLINE_MAG_RECOVERY_SECS: f64 = 10.0;

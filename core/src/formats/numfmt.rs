@@ -1,8 +1,10 @@
 //! Fast decimal formatting of `f64` that gives exactly the bytes `std`'s `format!` gives.
 //!
-//! Writing a million-row orientation CSV with `format!("{:.9}")` costs ≈ 0.1 µs per number
-//! (std's exact-mode Grisu with Dragon fallback); these functions take the common cases with
-//! integer arithmetic and fall back to `std` for everything else, so the output never differs:
+//! Writing a million-row orientation CSV with `format!("{:.9}")` is a large share of `imulab
+//! fuse`'s time (std's exact-mode Grisu with Dragon fallback; the write stage's time:
+//! BENCHMARKS.md "`imulab fuse` end to end, against a Python pipeline"); these functions take
+//! the common cases with integer arithmetic and fall back to `std` for everything else, so
+//! the output never differs:
 //!
 //! - [`push_fixed`] (`{v:.d}`, `d ≤ 9`): `x = |v|·10^d` in `f64` is within half an ulp of the
 //!   exact product, so rounding `x` to the nearest integer is the correctly rounded result unless

@@ -21,10 +21,11 @@ pub(super) const DRAW_BUDGET_GPU: DrawBudget = DrawBudget {
     cell_fraction: 0.04,
 };
 
-/// On a software rasteriser (`SwiftShader`, llvmpipe), where every drawn point costs about
-/// 1.7 µs: thin above 3,000 points, cells of 0.065 r (≈ 3,000 on a sphere, still touching at
-/// the cloud view's usual 300 px). Measured: the cloud view's cost per frame in headless
-/// Chromium drops from ~8 ms to ~3 ms on the demo (BENCHMARKS.md).
+/// On a software rasteriser (`SwiftShader`, llvmpipe), where every drawn primitive has a fixed
+/// cost whatever its size (BENCHMARKS.md, "Where a frame goes on software WebGL"): thin above
+/// 3,000 points, cells of 0.065 r (≈ 3,000 on a sphere, still touching at the cloud view's
+/// usual 300 px). The frame rate with a 50,000-point cloud: BENCHMARKS.md, "First frame and
+/// frame rate" (e2e metric `fps_cloud_50k`).
 pub(super) const DRAW_BUDGET_SOFTWARE: DrawBudget = DrawBudget {
     max_points: 3000,
     cell_fraction: 0.065,

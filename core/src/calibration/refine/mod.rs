@@ -13,8 +13,9 @@
 //! for `a_i`, differentiated exactly. Without it the minimum moves by O(σ²) toward soft irons
 //! that shrink the calibrated noise along the covered directions, which partial coverage
 //! amplifies into large errors: on recordings tilted within ±20° at 67° inclination with noise
-//! 2 % of B (600 readings) the joint fit's hard-iron error is ≈ 1 % of B with it and ≈ 10 %
-//! without, the plain refinement's ≈ 15 % and ≈ 280 % (see `RESULTS.md`).
+//! 2 % of B the joint fit's hard-iron error is 0.56 % of B with it and 9.7 % without (3,000
+//! readings), the plain refinement's 15 % and 278 % (600 readings; `RESULTS.md`, "Why the
+//! residuals are Sampson-weighted").
 
 mod problem;
 mod solve;

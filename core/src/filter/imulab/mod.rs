@@ -30,7 +30,9 @@
 //!   `σ² = σ_a²·(1 + (Δ|a|/accel_norm_scale)² + (|ω|/rate_scale)²)`. Measured on BROAD, with the
 //!   earth-frame low-pass on, that inflation only made things worse, so its defaults switch it
 //!   off (scales of 100 m/s² and 1000 rad/s); the low-pass is what handles linear acceleration
-//!   (on BROAD's fast-translation trial the 6D error is 1.7° with it, 16.7° without).
+//!   (on BROAD's fast-translation trials imulab's 6D error stays near VQF's, while those of
+//!   the filters without such a low-pass, `eskf`, `madgwick` and `mahony`, are many times
+//!   larger: `BENCHMARKS.md` "Orientation accuracy on BROAD, tuned", per trial).
 //! - **Start-up ramp**: after a cold start the bias is unknown, and its drift through a 2 s
 //!   delay is the early tilt's largest error; so once the running mean over the first
 //!   `accel_lp_ramp_hold_secs` has ended the low-pass's delay is shortened, growing in
@@ -53,14 +55,14 @@
 //!   `gyro_scale_gate_rate_rad_per_s` the accelerometer update leaves the scale states alone (a
 //!   Schmidt "consider" update: zero gain for them, their cross-covariance still updated),
 //!   because fast rotation brings centripetal acceleration that the low-pass does not remove.
-//!   Off by default. Measured on BROAD (`BENCHMARKS.md`): the estimates stay small (≤ 1 ‰ on
-//!   most trials), and what changed the errors was the covariance: an uncertain scale
-//!   correlates the heading error with the tilt error, so each accelerometer update also turns
-//!   the heading. Forward in time that made the 6D error 0.89× VQF's; on the same recordings
-//!   played backwards 1.19× (VQF's unchanged), and with those heading corrections blocked
-//!   1.01× both ways: the accelerometer does not observe the heading, and the turns it gave
-//!   it were the luck of one time direction, so the states stay an option for gyros with a
-//!   known large scale error.
+//!   Off by default. Measured on BROAD (`BENCHMARKS.md` "Tried and rejected", row "6D gyro
+//!   scale states"): the estimates stay small, and what changed the errors was the covariance:
+//!   an uncertain scale correlates the heading error with the tilt error, so each
+//!   accelerometer update also turns the heading. Forward in time that made the 6D error
+//!   0.891× VQF's; on the same recordings played backwards 1.185× (VQF's unchanged), and with
+//!   those heading corrections blocked 1.011× and 1.013×: the accelerometer does not observe
+//!   the heading, and the turns it gave it were the luck of one time direction, so the states
+//!   stay an option for gyros with a known large scale error.
 //! - **Gyro error in motion** ([`super::gyro_error`]): the gyro reads `ω + b + M·ω`, with the
 //!   bias `b` and a matrix `M` of scale-factor (diagonal) and cross-axis (off-diagonal)
 //!   errors; all twelve are the state of their own Kalman filter. The tilt correction that
@@ -98,18 +100,20 @@
 //!   with time, not with readings, so a magnetometer that repeats readings (sample-and-hold,
 //!   skipped) or whose readings are judged disturbed does not slow the correction per second
 //!   (while disturbed, the variance is held: the first readings after a disturbance are often
-//!   still disturbed: a catch-up gain made BROAD's disturbed group 0.56 → 0.65× VQF's error).
+//!   still disturbed, and a catch-up gain made BROAD's disturbed group worse).
 //! - **Heading scale (9D)**: the 6D heading drifts by a gyro scale-factor error times the
 //!   angle turned *about the vertical*, which no accelerometer sees (on BROAD's rotation trials
-//!   the 6D heading drift is `s·∫ω_up dt` to within 0.3–1 ° rms, with `s` of −0.3 … −0.5 %:
-//!   30° over trial 08). The 9D heading filter has the state `[δ, s]`:
+//!   the 6D heading drift is `s·∫ω_up dt`, with `s` of −0.3 … −0.5 %, within 1.1° rms of trial
+//!   08's drift: `BENCHMARKS.md` "How the filter defaults were chosen"). The 9D heading filter
+//!   has the state `[δ, s]`:
 //!   `δ̇ = −s·ω_up` (`ω_up` the vertical component of the bias-corrected rate in the 6D earth
 //!   frame), `ṡ` a random walk (`gyro_scale_walk_per_sqrt_s`), `s` clipped to
 //!   `gyro_scale_clip`, prior `heading_scale_sigma_init` (0 switches it off); the magnetometer's
 //!   heading observes `δ`, and `s` through their correlation. The process noise of `δ` is the
 //!   gyro noise density `σ_g`, the reading's noise density `tau_mag·σ_g`. So after fast
-//!   turning the heading follows the learnt drift instead of lagging it by `tau_mag` (trial 08:
-//!   9D 4.78° → 3.58°).
+//!   turning the heading follows the learnt drift instead of lagging it by `tau_mag` (the
+//!   held-out figure: `BENCHMARKS.md` "How the filter defaults were chosen",
+//!   `heading_scale_sigma_init`'s row).
 //!   Keeping the magnetometer out of the tilt/bias filter keeps magnetic disturbances out of the
 //!   inclination (the decoupling of Madgwick's and VQF's filters).
 //! - **Magnetic disturbances**: the field's norm and dip angle are compared with a reference
@@ -124,11 +128,11 @@
 //!   radius, with the readings close to it and most recent readings disturbed, becomes the
 //!   offset every reading is corrected by (a hard-iron calibration that runs only while the
 //!   readings are disturbed: readings the tests accept are never changed by it, and a field
-//!   fixed in the earth frame, a magnet nearby, is no such sphere). Optionally (`mag_heading_th_rad`, off by default, on in the
-//!   offline smoother) a reading whose heading disagrees with the estimate by more than a
-//!   threshold is disturbed too, until the disagreement has lasted `mag_recovery_secs`: it
-//!   catches a field turned with little change of norm or dip (x-io Fusion's magnetic
-//!   rejection is this test).
+//!   fixed in the earth frame, a magnet nearby, is no such sphere). Optionally
+//!   (`mag_heading_th_rad`, off by default, on in the offline smoother) a reading whose
+//!   heading disagrees with the estimate by more than a threshold is disturbed too, until the
+//!   disagreement has lasted `mag_recovery_secs`: it catches a field turned with little change
+//!   of norm or dip (x-io Fusion's magnetic rejection is this test).
 //!
 //! # Tuning and measured limits
 //! The defaults are one parameter set for every recording. The gyro error model's (motion

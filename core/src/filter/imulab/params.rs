@@ -26,8 +26,9 @@ filter_params! {
         /// Initial gyro-bias uncertainty (one sigma). Default 1 °/s: the bias left on a consumer
         /// gyro after its start-up offset (the datasheets' zero-rate drift over a few kelvin)
         /// reaches that; a narrower prior learns a large bias more slowly (a 1 °/s bias with no
-        /// rest: 0.03–0.07 °/s left after 60 s with 0.5 °/s, 0.02–0.04 with 1 °/s; BROAD and the
-        /// sweep's tuning set unchanged within 0.5 %).
+        /// rest: 0.002–0.027 °/s left after 60 s with 1 °/s, bound 0.05 °/s in
+        /// `core/tests/filter_imulab_convergence.rs`; 0.062 °/s with 0.5 °/s, BENCHMARKS.md
+        /// "Tried and rejected").
         #[param(unit = "rad/s", min = 1e-6, max = 1.0)]
         pub bias_sigma_init_rad_per_s: f64 = DEG,
         /// Largest bias estimate per axis: the estimate is clipped to this. Default 2 °/s.
@@ -38,17 +39,17 @@ filter_params! {
         /// the scale error `k` of each axis (the gyro reads `(1 + k)·ω + b`) as three more error
         /// states, observable through the accelerometer while the body turns about a horizontal
         /// axis; 0 switches the states off (the cheaper 6-state filter). Not used in 9D (on
-        /// BROAD they made the 9D errors larger, 0.71× → 0.75× VQF's mean; 9D has its own
-        /// heading scale state, `heading_scale_sigma_init`). Larger: learns faster, and more of
+        /// BROAD they made the 9D errors larger; 9D has its own heading scale state,
+        /// `heading_scale_sigma_init`). Larger: learns faster, and more of
         /// the sensors' other errors. Read at (re)initialisation. Default 0 (off): for a gyro
         /// with a known large scale error (percent, not per mille) set it to about that error,
         /// with a slower tilt correction than the default (`accel_noise_rad_sqrt_s` ≈ 0.012:
         /// the default corrects the tilt error a scale error builds up before the states can
-        /// read it; the simulator test uses 0.012). On BROAD, 0.002 made the 6D error 0.89×
-        /// VQF's forward in time but 1.19× on the same recordings played backwards, where VQF's
-        /// is unchanged: the gain came from accelerometer updates moving the heading through the
-        /// scale states' correlations, which no accelerometer observes (`BENCHMARKS.md`, the
-        /// time-reversed check).
+        /// read it; the simulator test uses 0.012). On BROAD, 0.002 made the 6D error 0.891×
+        /// VQF's forward in time but 1.185× on the same recordings played backwards (off: 1.008×,
+        /// 1.007×): the gain came from accelerometer updates moving the heading through the
+        /// scale states' correlations, which no accelerometer observes (BENCHMARKS.md "Tried
+        /// and rejected", row "6D gyro scale states").
         #[param(unit = "", min = 0.0, max = 0.1)]
         pub gyro_scale_sigma_init: f64 = 0.0,
         /// Random walk of the gyro scale-factor error: how fast the true scale may wander (it
@@ -65,9 +66,10 @@ filter_params! {
         /// leaves the scale estimate alone (a Schmidt "consider" update). Fast rotation comes
         /// with centripetal acceleration (∝ ω², a sensor off the rotation axis) that the
         /// accelerometer's low-pass does not average out and that the scale states would mistake
-        /// for a scale error. Larger: learns from faster motion too. Default 1 rad/s (≈ 57 °/s;
-        /// on BROAD without the gate the scale states made the 6D errors 26 % larger on half the
-        /// trials, with it 7 % smaller, see `BENCHMARKS.md`).
+        /// for a scale error. Larger: learns from faster motion too. Default 1 rad/s (≈ 57 °/s).
+        /// Used only with the scale states on (`gyro_scale_sigma_init` > 0, off by default; their
+        /// BROAD figures with this gate: BENCHMARKS.md "Tried and rejected", row "6D gyro scale
+        /// states").
         #[param(unit = "rad/s", min = 1e-6, max = 100.0)]
         pub gyro_scale_gate_rate_rad_per_s: f64 = 1.0,
         /// 9D: prior (one sigma) of the heading filter's scale state `s`: the gyro's
@@ -106,15 +108,17 @@ filter_params! {
         /// rates a scale error is a bias along the turn's axis, and the estimates share it.
         /// Larger: learns faster, and more of the motion's other errors (the linear acceleration
         /// the low-pass lets through). Read at (re)initialisation; needs
-        /// `motion_bias_noise_rad_per_sqrt_s > 0`. Default 0.003 (on the sweep's tuning set the
-        /// 9D error fell to 0.86× the best other filter's geometric mean, from 0.94× without
-        /// it; BROAD's 6D to 0.80× VQF's from 1.07×).
+        /// `motion_bias_noise_rad_per_sqrt_s > 0`. Default 0.003, chosen on the sweep's tuning
+        /// set (BENCHMARKS.md "How the filter defaults were chosen", the gyro error model's
+        /// row; off, BROAD's 6D error is 1.010× VQF's forward against 0.793×, "Tried and
+        /// rejected").
         #[param(unit = "", min = 0.0, max = 0.2)]
         pub gyro_matrix_sigma_init: f64 = 0.003,
         /// Largest entry of the gyro error matrix estimate (scale and cross-axis errors): every
         /// entry is clipped to this. It bounds what linear acceleration the low-pass lets
         /// through can teach the matrix (on BROAD's translation and magnet trials, with no
-        /// bound, cross-axis estimates reached 2 % where the scale errors are 0.3–0.5 %).
+        /// bound, the cross-axis estimates grew far beyond the gyro's scale errors, which are
+        /// −0.3 … −0.5 % about the vertical there).
         /// Default 0.01 (1 %).
         #[param(unit = "", min = 1e-6, max = 0.5)]
         pub gyro_matrix_clip: f64 = 0.01,
@@ -125,9 +129,8 @@ filter_params! {
         /// low-passed third row of `R` times the true bias. It observes the component of the
         /// bias about the vertical, which the accelerometer never sees. Smaller: learns it
         /// faster, and more of the magnetometer's noise and undetected disturbances. Default 0
-        /// (off: on BROAD it made the 9D error larger, 0.72× → 0.77× VQF's, the sweep's tuning
-        /// set alike; for motion mostly about the vertical, a turntable or a vehicle, try
-        /// 0.004).
+        /// (off: on BROAD it made the 9D error larger, the sweep's tuning set alike; for motion
+        /// mostly about the vertical, a turntable or a vehicle, try 0.004).
         #[param(unit = "rad/√s", min = 0.0, max = 10.0)]
         pub heading_bias_noise_rad_per_sqrt_s: f64 = 0.0,
         /// 9D: time constant of the first-order low-pass of the heading drift used as a bias
@@ -149,9 +152,10 @@ filter_params! {
         /// `accel_lp_ramp_hold_secs`, below). Early on the bias is still unknown and its drift
         /// through the delay is the tilt's largest error: over the first 10 s of the
         /// simulator sweep's cells the 9D error was 1.75° against the plain ESKF's 1.53°, and
-        /// after 10 s 1.00° against 1.50°. Default 10 (with the defaults below: on the sweep's
-        /// seed set 0, never tuned on, 9D 0.863× → 0.810× the best other filter; BROAD
-        /// cross-validated unchanged; `BENCHMARKS.md`).
+        /// after 10 s 1.00° against 1.50° (BENCHMARKS.md, "Where the sweep's losses come
+        /// from"). Default 10 (with the defaults below: on the sweep's seed set 0, never tuned
+        /// on, 9D 0.863× → 0.809× the best other filter; BROAD cross-validated within the
+        /// grid's spread; BENCHMARKS.md "How the filter defaults were chosen").
         #[param(unit = "s", min = 0.0, max = 1000.0)]
         pub accel_lp_ramp_secs: f64 = 10.0,
         /// The ramp's variants: 1 pauses the gyro error model's motion updates during the ramp;
@@ -162,8 +166,9 @@ filter_params! {
         /// During the ramp the motion bias measurement's variance is multiplied by
         /// `(accel_lp_tau_secs/τ_now)^power`: a shorter low-pass lets more linear acceleration
         /// into the tilt correction the gyro error model learns from, and the model's own
-        /// low-pass assumes a steady delay. Default 2 (0: the ramp alone made the sweep's 6D
-        /// error 0.68× VQF's, from 0.57×).
+        /// low-pass assumes a steady delay. Default 2 (0: the 10 s ramp alone made the 6D error
+        /// on the sweep's seed set 1 0.66× VQF's, against 0.569× with no ramp; BENCHMARKS.md
+        /// "Tried and rejected").
         #[param(unit = "", min = 0.0, max = 10.0)]
         pub accel_lp_ramp_noise_power: f64 = 2.0,
         /// 1: the ramp's clock starts only when the running mean has ended (the ramp then starts
@@ -193,16 +198,14 @@ filter_params! {
         /// most, and the ramp ends once the bias is known (a rest measures it directly); the
         /// clock's ramp stays the shortest delay. Default 0.0045 rad (≈ 0.26°; chosen on the
         /// sweep's seed set 1 among 0.002–0.03, 0.005 scoring the same but failing the bias
-        /// bound of `filter_imulab.rs` by 0.001 °/s: on seed set 0, never tuned on, 9D ≤ VQF in
-        /// 63 cells of 77 against 60 with the clock alone, the geometric mean over the best
-        /// other filter 0.809× against 0.810×; BROAD unchanged).
+        /// bound of `filter_imulab.rs` by 0.001 °/s; the held-out figures of the whole ramp are
+        /// in BENCHMARKS.md "How the filter defaults were chosen", the start-up ramp's row).
         #[param(unit = "rad", min = 0.0, max = 1.0)]
         pub accel_lp_ramp_bias_lag_rad: f64 = 0.0045,
         /// Linear-acceleration scale: a deviation `Δ|a|` of the accelerometer norm from gravity
         /// multiplies the accelerometer's variance by `1 + (Δ|a|/scale)²`. Smaller: rejects
         /// more. Default 100 (effectively off: with the earth-frame low-pass on, any rejection
-        /// by the norm made BROAD's errors larger — 1 m/s² cost ≈ 0.35° mean total RMSE in
-        /// 9D).
+        /// by the norm made BROAD's errors larger).
         #[param(unit = "m/s²", min = 1e-3, max = 100.0)]
         pub accel_norm_scale_m_per_s2: f64 = 100.0,
         /// Rate scale: the angular rate `|ω|` multiplies the accelerometer's variance by
@@ -242,9 +245,10 @@ filter_params! {
         #[param(unit = "s", min = 1e-3, max = 1000.0)]
         pub tau_mag_secs: f64 = 10.0,
         /// Relative field-norm deviation from the reference above which a reading is disturbed.
-        /// Default 0.05 (tuned on BROAD: indoors the field varies from place to place, and
-        /// readings whose norm is off by more than 5 % also tend to point off north; 0.1 gave
-        /// ≈ 14 % larger 9D errors on the undisturbed trials, 0.04 ≈ 13 %: a sensitive choice).
+        /// Default 0.05 (tuned on BROAD, all 18 trials, none held out: indoors the field varies
+        /// from place to place, and readings whose norm is off by more than 5 % also tend to
+        /// point off north; 0.1 and 0.04 both gave clearly larger 9D errors on the undisturbed
+        /// trials: a sensitive choice).
         #[param(unit = "", min = 1e-3, max = 10.0)]
         pub mag_norm_th: f64 = 0.05,
         /// Dip-angle deviation from the reference above which a reading is disturbed. Default
@@ -257,10 +261,10 @@ filter_params! {
         /// used. Catches fields that are off in direction but not in norm or dip (a magnet near
         /// the sensor can turn the field with little change of norm), as x-io Fusion's magnetic
         /// rejection does. Smaller: rejects more, and must recover more often. Default π (off):
-        /// online, 20° made BROAD's disturbed group worse (0.57× → 0.71× VQF's mean error:
-        /// after a disturbance it can reject good readings until `mag_recovery_secs` has
-        /// passed); the offline smoother uses 20° (`filter::offline::OFFLINE_MAG_HEADING_TH_RAD`),
-        /// where the other pass covers that time.
+        /// online, 20° made BROAD's disturbed group worse (9D 0.565 → 0.811× `vqf`, BENCHMARKS.md
+        /// "Tried and rejected": after a disturbance it can reject good readings until
+        /// `mag_recovery_secs` has passed); the offline smoother uses 20°
+        /// (`filter::offline::OFFLINE_MAG_HEADING_TH_RAD`), where the other pass covers that time.
         #[param(unit = "rad", min = 1e-3, max = 3.2)]
         pub mag_heading_th_rad: f64 = std::f64::consts::PI,
         /// Time after which a disagreement with the heading test ends the test: when readings
@@ -285,8 +289,9 @@ filter_params! {
         /// never changed by it; a recording without such a part is unchanged. Shorter: finds
         /// the offset sooner after the part is fastened, from fewer readings. Default 2 (chosen
         /// on half of BROAD among 1–10 s, its one attached-magnet trial: the other half's mean
-        /// 9D error 1.70° → 1.65° forward and 2.88° → 2.46° played backwards; only the
-        /// attached-magnet trials change; the simulator sweep unchanged; `BENCHMARKS.md`).
+        /// 9D error 1.696° → 1.646° forward and 2.877° → 2.460° played backwards; only the
+        /// attached-magnet trials change; the simulator sweep unchanged; BENCHMARKS.md "How the
+        /// filter defaults were chosen").
         #[param(unit = "s", min = 0.0, max = 1e4)]
         pub mag_hard_iron_tau_secs: f64 = 2.0,
         /// Largest uncertainty (one sigma per axis) of a fitted hard-iron offset for it to be
