@@ -44,7 +44,7 @@ async fn run(bridge: Bridge) {
         // is created with `depth: true` by `page::prepare_webgl_context`.)
         depth_buffer: 24,
         // egui's dithering step costs a few operations per shaded pixel, which on a software
-        // rasteriser (every pixel shaded on the CPU) is 1–2 ms a frame at 1280×800; banding
+        // rasteriser (every pixel shaded on the CPU) adds up over a 1280×800 frame; banding
         // matters little next to that.
         dithering: !page::software_webgl(),
         ..Default::default()

@@ -174,15 +174,16 @@ fn probe_software_webgl() -> bool {
 
 /// Create the canvas's WebGL2 context before eframe does (eframe's `getContext("webgl2")` then
 /// returns this one), to choose its attributes: a depth buffer for the 3D views, and MSAA only
-/// on a GPU — on a software rasteriser 4× MSAA halves the frame rate. `?antialias=0|1`
+/// on a GPU — on a software rasteriser 4× MSAA costs much of the frame rate. `?antialias=0|1`
 /// overrides the choice.
 ///
 /// The canvas is opaque (`alpha: false`: the app paints every pixel, and the compositor then
 /// need not blend the canvas over the page) and, on a GPU, `desynchronized` (a low-latency
 /// canvas that skips a compositor copy where the browser supports it). On a software rasteriser
 /// it is not: there the page is composited in software too, and a desynchronized canvas cost the
-/// renderer's main thread ~7 ms more a frame (16.8 against 9.9 ms, demo playing at 1280×800,
-/// `tests/e2e/fps_probe.mjs`), 27 fps against 36. `?alpha=1` and `?desync=0|1` override.
+/// renderer ~7 ms more a frame (demo at 1280×800, 27.0 fps against 35.2;
+/// `tests/e2e/fps_probe.mjs`, BENCHMARKS.md "Where a frame goes on software WebGL"). `?alpha=1`
+/// and `?desync=0|1` override.
 pub fn prepare_webgl_context(canvas: &web_sys::HtmlCanvasElement) {
     let params = web_sys::window()
         .and_then(|w| w.location().search().ok())

@@ -104,7 +104,8 @@ impl ImulabApp {
     pub(super) fn take_live_snapshot(&mut self) {
         let Some(live) = &self.live else { return };
         // The old snapshot goes first (it is replaced either way): at 1 kHz a snapshot of the
-        // 10-minute history is ≈ 190 MB, and two at once would double the peak.
+        // 10-minute history, as a recording with its orientation job and cloud, is ≈ 140 MB
+        // (RELIABILITY.md, "Soak"), and two at once would double the peak.
         self.live_snapshot = None;
         let samples: Vec<_> = live.pipeline().history().iter().map(|s| s.sample).collect();
         let name = format!("live snapshot ({} samples)", samples.len());

@@ -315,7 +315,7 @@ impl LivePipeline {
         if len == self.history.capacity() {
             // Grow by doubling, but not past the cap (plus 1/32 for a measured rate that
             // wobbles): `VecDeque`'s own doubling takes a 600,000-sample ring to 1,048,576
-            // slots, 142 MB at 1 kHz instead of 84 MB.
+            // slots, 142 MB at 1 kHz instead of 82 MB (RELIABILITY.md, "Soak").
             let most = (cap + cap / 32).max(len + 1);
             self.history.reserve_exact(len.max(1024).min(most - len));
         }
