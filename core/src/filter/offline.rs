@@ -30,7 +30,7 @@
 //!     ([`OFFLINE_MAG_HEADING_TH_RAD`]). On BROAD's 18 trials the smoothed 9D error is below
 //!     the online one (BENCHMARKS.md, "Orientation accuracy on BROAD, tuned", `imulab-offline`
 //!     against `imulab`); on the simulator's drifting turns, where the heading offset lags the
-//!     drift, 0.53–0.58× the online error (measured by, and below 0.8× in,
+//!     drift, 0.28–0.43× the online error (seeds 1 and 2; measured by, and below 0.8× in,
 //!     `core/tests/filter_imulab_heading_scale.rs`).
 //!   - 6D: the backward pass's heading only by as much as the forward pass is the less certain
 //!     one (`max(0, (σ_f² − σ_b²)/(σ_f² + σ_b²))` of the tilt variances: while its bias is
