@@ -186,8 +186,8 @@ fn bench_filters() -> Result<JsValue, JsValue> {
         }
         let error_deg = filter.earth_from_body().angle_to(&truth_last).to_degrees();
         // Warm up: V8 runs new wasm code in its baseline compiler first and swaps in the
-        // optimised code when a background compile finishes (slow when the cores are busy): without
-        // this the first filter timed was measured far slower than its steady speed.
+        // optimised code when a background compile finishes (slow when the cores are busy):
+        // without this the first filter timed was measured far slower than its steady speed.
         for _ in 0..passes.div_ceil(2) {
             for i in &inputs {
                 filter.update(i.dt_secs, i.gyro_rad_per_s, i.accel_m_per_s2, i.mag_ut);

@@ -1,7 +1,7 @@
 //! Fast decimal formatting of `f64` that gives exactly the bytes `std`'s `format!` gives.
 //!
-//! Writing a million-row orientation CSV with `format!("{:.9}")` is a large share of `imulab
-//! fuse`'s time (std's exact-mode Grisu with Dragon fallback; the write stage's time:
+//! Writing a million-row orientation CSV with `format!("{:.9}")` is a large share of
+//! `imulab fuse`'s time (std's exact-mode Grisu with Dragon fallback; the write stage's time:
 //! BENCHMARKS.md "`imulab fuse` end to end, against a Python pipeline"); these functions take
 //! the common cases with integer arithmetic and fall back to `std` for everything else, so
 //! the output never differs:
