@@ -99,7 +99,7 @@ impl SendCalState {
 }
 
 /// The packet for a magnetometer calibration (µT), zero accelerometer and gyroscope offsets
-/// (the GUI then puts its applied biases in with [`with_imu_offsets`]), each value rounded to
+/// (the GUI then puts its applied biases in with `with_imu_offsets`), each value rounded to
 /// the decimals of the sketches' echo (see the module docs). Refused (the one-line reason
 /// names the field) when a value is NaN, infinite or beyond `f32`'s range, see
 /// [`packet_from_parts`].
