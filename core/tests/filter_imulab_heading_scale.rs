@@ -40,7 +40,7 @@ fn config(seed: u64, scale: f64) -> SimConfig {
 /// state (0: off), and without the bias measurements in motion: with the steady rates of this
 /// motion a scale error `s` turns the body exactly as a bias `s·ω` would (a body turning at a
 /// constant body rate turns about a fixed earth axis), so with them on the bias estimate takes
-/// the drift (the defaults: 9D 0.59° against 0.67° with the scale state off, and `s` ≈ 0.3 ‰);
+/// the drift (with the defaults the scale state's share is small);
 /// off, the scale state has it all, which is the mechanism tested here.
 fn params(sigma: f64) -> ImulabParams {
     ImulabParams {
@@ -115,10 +115,8 @@ fn no_spurious_heading_scale_without_a_scale_error() {
 
 /// The offline smoother's heading (`filter::offline`): the forward pass's heading offset lags
 /// the ramp the scale error drives; run backwards over the same 6D track the lag has the
-/// other sign, and the two-filter fusion of the offset takes part of it out (measured: heading
-/// 0.57× and 0.60× the online error, total 0.53× and 0.58×, seeds 1 and 2; with a first-order
-/// accelerometer low-pass instead of the second-order one 0.73× and 0.79×, 0.64× and 0.75×, of
-/// online errors 1.4–1.6× larger).
+/// other sign, and the two-filter fusion of the offset takes part of it out (the test prints
+/// both errors per seed; the bounds below leave room for the filter's changes).
 /// Heading and total error against the simulator's truth, after the first rest.
 #[test]
 fn the_offline_heading_takes_the_lag_out_of_a_drifting_turn() {

@@ -123,7 +123,7 @@ impl BiasLowPass {
 /// The step of the gyro error model, seconds: its measurements are of quantities low-passed
 /// with a delay of seconds (`accel_lp_tau_secs`, `heading_bias_tau_secs`), so 2.5 updates a
 /// second, of the inputs integrated over each step, carry what every sample would, at a
-/// fraction of the cost (on BROAD the 6D error was 0.80× VQF's at 0.4 s, 0.94× at 0.2 s).
+/// fraction of the cost (a 0.2 s step was worse on BROAD's 6D, not better).
 pub(super) const BIAS_STEP_SECS: f64 = 0.4;
 
 impl Imulab {
@@ -331,7 +331,7 @@ impl MotionNoise {
         // A first-order low-pass from 0: the model's noise until the innovations have shown
         // more for a while (a running mean over the first steps instead, which carries the
         // start-up transient of the corrections for `motion_bias_adapt_secs`, made seed set 1
-        // of the sweep worse, 0.847× the best other filter against 0.834× at 20 s).
+        // of the sweep worse).
         if excess.is_finite() {
             self.var += one_minus_exp_neg(dt / p.motion_bias_adapt_secs) * (excess - self.var);
         }

@@ -121,7 +121,7 @@ filter_params! {
         pub motion_bias_adapt_gain: f64 = 0.5,
         /// The adapted noise's floor, a fraction of the model's. Default 1: the noise only ever
         /// grows (a floor of 0.25 or 0.1, trusting quiet recordings more, made the sweep's
-        /// seed set 1 worse, 0.838× and 0.880× the best other filter against 0.834× at 20 s).
+        /// seed set 1 worse).
         #[param(unit = "", min = 0.0, max = 1.0)]
         pub motion_bias_adapt_floor: f64 = 1.0,
         /// Prior (one sigma; 0: off, the bias only) of the gyro's error matrix `M`, learnt with
