@@ -30,7 +30,21 @@
 //!   `σ² = σ_a²·(1 + (Δ|a|/accel_norm_scale)² + (|ω|/rate_scale)²)`. Measured on BROAD, with the
 //!   earth-frame low-pass on, that inflation only made things worse, so its defaults switch it
 //!   off (scales of 100 m/s² and 1000 rad/s); the low-pass is what handles linear acceleration
-//!   (on BROAD's fast-translation trial the 6D error is 1.7° with it, 16.7° without).
+//!   (on BROAD's fast-translation trials imulab's 6D error stays near VQF's, while those of
+//!   the filters without such a low-pass, `eskf`, `madgwick` and `mahony`, are many times
+//!   larger: `BENCHMARKS.md` "Orientation accuracy on BROAD, tuned", per trial).
+//! - **Spikes**: a tap on the board is a spike of tens of m/s² over a few milliseconds, whose
+//!   integral the low-pass would spread over seconds of tilt (on BROAD's tapping trial, up to
+//!   100 m/s²). So before the low-pass, a reading whose earth-frame specific force deviates
+//!   from the low-pass's last output by more than `accel_spike_clip_sigmas` times the running
+//!   rms of those deviations (winsorised: a clipped deviation counts at the bound; and the
+//!   bound at least that many times 1 m/s²) is pulled in to that distance; sustained linear
+//!   acceleration raises the rms within a fraction of a second and passes. Optionally
+//!   (`accel_noise_linacc_secs`, off) the tilt measurement's noise density grows with the
+//!   measured power of the horizontal linear acceleration, `σ_a² + k·P/g²`: it slows the
+//!   correction, which halves the hand motion's leak in the industrial grade's shaky cells but
+//!   lets the gyro's errors drift the tilt everywhere else (at 0.3 s the sweep's seed set 0
+//!   went from 0.81× to 0.94× the best other filter, BROAD's 9D from 0.68× to 0.83× VQF's).
 //! - **Start-up ramp**: after a cold start the bias is unknown, and its drift through a 2 s
 //!   delay is the early tilt's largest error; so once the running mean over the first
 //!   `accel_lp_ramp_hold_secs` has ended the low-pass's delay is shortened, growing in
@@ -53,14 +67,14 @@
 //!   `gyro_scale_gate_rate_rad_per_s` the accelerometer update leaves the scale states alone (a
 //!   Schmidt "consider" update: zero gain for them, their cross-covariance still updated),
 //!   because fast rotation brings centripetal acceleration that the low-pass does not remove.
-//!   Off by default. Measured on BROAD (`BENCHMARKS.md`): the estimates stay small (≤ 1 ‰ on
-//!   most trials), and what changed the errors was the covariance: an uncertain scale
-//!   correlates the heading error with the tilt error, so each accelerometer update also turns
-//!   the heading. Forward in time that made the 6D error 0.89× VQF's; on the same recordings
-//!   played backwards 1.19× (VQF's unchanged), and with those heading corrections blocked
-//!   1.01× both ways: the accelerometer does not observe the heading, and the turns it gave
-//!   it were the luck of one time direction, so the states stay an option for gyros with a
-//!   known large scale error.
+//!   Off by default. Measured on BROAD (`BENCHMARKS.md` "Tried and rejected", row "6D gyro
+//!   scale states"): the estimates stay small, and what changed the errors was the covariance:
+//!   an uncertain scale correlates the heading error with the tilt error, so each
+//!   accelerometer update also turns the heading. Forward in time that made the 6D error
+//!   0.891× VQF's; on the same recordings played backwards 1.185× (VQF's unchanged), and with
+//!   those heading corrections blocked 1.011× and 1.013×: the accelerometer does not observe
+//!   the heading, and the turns it gave it were the luck of one time direction, so the states
+//!   stay an option for gyros with a known large scale error.
 //! - **Gyro error in motion** ([`super::gyro_error`]): the gyro reads `ω + b + M·ω`, with the
 //!   bias `b` and a matrix `M` of scale-factor (diagonal) and cross-axis (off-diagonal)
 //!   errors; all twelve are the state of their own Kalman filter. The tilt correction that
@@ -81,7 +95,11 @@
 //!   teaches a wide prior cross-axis errors up to any bound, while on its rotation trials the
 //!   scale estimates come out at the sensor's −0.3 … −0.5 %. A 9D variant reads the bias about
 //!   the vertical from the magnetometer's heading drift (`heading_bias_noise_rad_per_sqrt_s`,
-//!   off by default).
+//!   off by default). The motion measurement's noise is estimated from its innovations
+//!   (their power beyond `h·P·hᵀ`, averaged over `motion_bias_adapt_secs`: the
+//!   innovation-based adaptive noise of Mehra and of Sage & Husa) and used, times
+//!   `motion_bias_adapt_gain`, where it is larger than `motion_bias_noise_rad_per_sqrt_s`:
+//!   a recording whose corrections carry linear acceleration teaches the model less of it.
 //! - **Rest**: the body is at rest when, for `rest_min_secs`, the gyro and accelerometer stay
 //!   within `rest_gyro_th_rad_per_s` and `rest_accel_th_m_per_s2` of their own low-passed values
 //!   (time constant `rest_filter_tau_secs`), the rest criterion of VQF, and the low-passed,
@@ -98,7 +116,7 @@
 //!   with time, not with readings, so a magnetometer that repeats readings (sample-and-hold,
 //!   skipped) or whose readings are judged disturbed does not slow the correction per second
 //!   (while disturbed, the variance is held: the first readings after a disturbance are often
-//!   still disturbed: a catch-up gain made BROAD's disturbed group 0.56 → 0.65× VQF's error).
+//!   still disturbed, and a catch-up gain made BROAD's disturbed group worse).
 //!   The accelerometer's and the rest's updates also turn `q6` about the vertical (through
 //!   the heading's correlations with the tilt and the bias in `P`, wide after a cold start),
 //!   and `rot_z(δ) ⊗ q6` would turn with them until the magnetometer brought it back over
@@ -110,23 +128,24 @@
 //!   readings replaced by counterfactual ones): the magnetometer's noise almost nothing; the
 //!   tilt error `φ` of `q6` along the field's horizontal direction, which moves the heading
 //!   that puts the field to north by `φ·tan(dip)` (2.4× at 67°), most of it (on the industrial
-//!   grade's shaky cell with rests and its 50 Hz cell the heading RMS is 0.26°, 0.04° with that
-//!   part taken out; most of it in the first 10 s, the tilt of the low-pass's running-mean
-//!   start); the rest the lag of `δ` behind the 6D heading's drift. Carrying the tilt
-//!   corrections over to `δ` as well (the readings it averages re-referenced to the corrected
-//!   tilt) lost on the consumer grades, where the corrections fix tilt errors newer than the
-//!   readings.
+//!   grade's shaky cell with rests and its 50 Hz cell nearly all, most in the first 10 s: the
+//!   tilt of the low-pass's running-mean start); the rest the lag of `δ` behind the 6D
+//!   heading's drift. Carrying the tilt corrections over to `δ` as well (the readings it
+//!   averages re-referenced to the corrected tilt) lost on the consumer grades, where the
+//!   corrections fix tilt errors newer than the readings.
 //! - **Heading scale (9D)**: the 6D heading drifts by a gyro scale-factor error times the
 //!   angle turned *about the vertical*, which no accelerometer sees (on BROAD's rotation trials
-//!   the 6D heading drift is `s·∫ω_up dt` to within 0.3–1 ° rms, with `s` of −0.3 … −0.5 %:
-//!   30° over trial 08). The 9D heading filter has the state `[δ, s]`:
+//!   the 6D heading drift is `s·∫ω_up dt`, with `s` of −0.3 … −0.5 %, within 1.1° rms of trial
+//!   08's drift: `BENCHMARKS.md` "How the filter defaults were chosen"). The 9D heading filter
+//!   has the state `[δ, s]`:
 //!   `δ̇ = −s·ω_up` (`ω_up` the vertical component of the bias-corrected rate in the 6D earth
 //!   frame), `ṡ` a random walk (`gyro_scale_walk_per_sqrt_s`), `s` clipped to
 //!   `gyro_scale_clip`, prior `heading_scale_sigma_init` (0 switches it off); the magnetometer's
 //!   heading observes `δ`, and `s` through their correlation. The process noise of `δ` is the
 //!   gyro noise density `σ_g`, the reading's noise density `tau_mag·σ_g`. So after fast
-//!   turning the heading follows the learnt drift instead of lagging it by `tau_mag` (trial 08:
-//!   9D 4.78° → 3.58°).
+//!   turning the heading follows the learnt drift instead of lagging it by `tau_mag` (the
+//!   held-out figure: `BENCHMARKS.md` "How the filter defaults were chosen",
+//!   `heading_scale_sigma_init`'s row).
 //!   Keeping the magnetometer out of the tilt/bias filter keeps magnetic disturbances out of the
 //!   inclination (the decoupling of Madgwick's and VQF's filters).
 //! - **Magnetic disturbances**: the field's norm and dip angle are compared with a reference
@@ -141,11 +160,11 @@
 //!   radius, with the readings close to it and most recent readings disturbed, becomes the
 //!   offset every reading is corrected by (a hard-iron calibration that runs only while the
 //!   readings are disturbed: readings the tests accept are never changed by it, and a field
-//!   fixed in the earth frame, a magnet nearby, is no such sphere). Optionally (`mag_heading_th_rad`, off by default, on in the
-//!   offline smoother) a reading whose heading disagrees with the estimate by more than a
-//!   threshold is disturbed too, until the disagreement has lasted `mag_recovery_secs`: it
-//!   catches a field turned with little change of norm or dip (x-io Fusion's magnetic
-//!   rejection is this test).
+//!   fixed in the earth frame, a magnet nearby, is no such sphere). Optionally
+//!   (`mag_heading_th_rad`, off by default, on in the offline smoother) a reading whose
+//!   heading disagrees with the estimate by more than a threshold is disturbed too, until the
+//!   disagreement has lasted `mag_recovery_secs`: it catches a field turned with little change
+//!   of norm or dip (x-io Fusion's magnetic rejection is this test).
 //!
 //! # Tuning and measured limits
 //! The defaults are one parameter set for every recording. The gyro error model's (motion
