@@ -47,9 +47,9 @@ fn heading_deg(est: &[UnitQuaternion<f64>], out: &SimOutput, from_secs: f64, to_
 /// Hand-held motion without rests and with a sample-and-hold magnetometer, industrial grade:
 /// between the end of the low-pass's running-mean start (2 s) and 10 s the accelerometer's
 /// heading corrections are the 9D heading's largest error; with the default share taken over
-/// they cost less than half as much (seed set 0: shaky-norest 0.78° → 0.34°, maghold 1.08° →
-/// 0.65°), and the whole run's heading error is no larger. The 6D estimate is the same to the
-/// bit.
+/// that window's heading error is below the bound and 0.7 of the one without (the test prints
+/// both, and the whole run's), and the whole run's is no larger. The 6D estimate is the same to
+/// the bit.
 #[test]
 fn accelerometer_turns_of_the_6d_heading_reach_the_9d_heading_less() {
     let default_share = ImulabParams::default().heading_turn_transfer;
