@@ -357,10 +357,10 @@ filter_params! {
         /// sample-and-hold magnetometer, most of the 9D heading error between 2 and 10 s). After
         /// the start-up those corrections are partly right (a bias error the accelerometer sees
         /// drifts a tilted body's heading too) and none is taken over: a share of 0.5 or 1 kept
-        /// after it too made BROAD's 9D error 0.688 → 0.690 / 0.693 × VQF's forward and
-        /// 0.776 → 0.779 / 0.783 × reversed, with the sweep the same within 0.002. Default 1
-        /// (seed set 1: 9D 0.836 → 0.832 × the best other filter; seed set 0, never tuned on,
-        /// 0.809 → 0.802 ×, 45 → 48 cells won; BROAD unchanged in 9D and 6D, both directions).
+        /// after it as well made BROAD's 9D error 0.002–0.007 × VQF's larger, in both time
+        /// directions, with the sweep the same within 0.002. Default 1 (seed set 1: 9D 0.834 →
+        /// 0.831 × the best other filter; seed set 0, never tuned on, 0.808 → 0.802 ×, 45 → 48
+        /// cells won; BROAD unchanged in 9D and 6D, both directions).
         #[param(unit = "", min = 0.0, max = 1.0)]
         pub heading_turn_transfer: f64 = 1.0,
         /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
