@@ -49,8 +49,8 @@ const MIN_GATHER_SECS: f64 = 2.0;
 /// The smallest share of the recent readings (forgotten as the fit's) that must have been
 /// judged disturbed: a part fastened to the device disturbs nearly every reading, while the
 /// field read in fast motion, a few percent off the field at rest, fails the tests only at
-/// times (on BROAD's undisturbed trials a fit of those readings alone finds offsets of 1–7 µT
-/// that are not there).
+/// times (on BROAD's undisturbed trials a fit of those readings alone finds offsets that are
+/// not there: `BENCHMARKS.md`, the rejected hard-iron variants).
 const MIN_DISTURBED_SHARE: f64 = 0.9;
 
 /// What a fit must satisfy to replace the offset.
