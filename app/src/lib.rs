@@ -21,6 +21,7 @@ pub mod cli;
 pub mod convert;
 pub mod demo;
 pub mod field;
+pub mod format;
 pub mod guided;
 pub mod learn;
 pub mod live;

@@ -71,12 +71,12 @@ fn typing_a_place_shows_the_models_field_with_its_uncertainty() {
         format!("{:.2} µT ± {:.2}", f.total_ut(), u.total_ut),
         format!("{:.2} µT ± {:.2}", f.horizontal_ut(), u.horizontal_ut),
         format!(
-            "{:.2}° ± {:.2}",
+            "{:.1}° ± {:.1}°",
             f.inclination_rad().to_degrees(),
             u.inclination_rad.to_degrees()
         ),
         format!(
-            "{:.2}° {} ± {:.2}",
+            "{:.1}° {} ± {:.1}°",
             d.abs(),
             if d >= 0.0 { "east" } else { "west" },
             u.declination_rad.to_degrees()

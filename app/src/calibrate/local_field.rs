@@ -9,6 +9,7 @@ use imulab_core::calibration::CalibrationReport;
 use super::numbers::{Figures, fmt_num};
 use crate::field::LocalField;
 use crate::field::panel::{deg_text, ut_text};
+use crate::format::{field_angle_text, signed_field_angle_text};
 
 /// Heading of the check.
 pub const CHECK_HEADING: &str = "Against the local field";
@@ -151,19 +152,18 @@ pub fn check_ui(
     }
     match &figures.inclination {
         Some(i) => {
-            let diff = (i.mean_rad - f.inclination_rad()).to_degrees();
+            let diff = signed_field_angle_text(i.mean_rad - f.inclination_rad());
             let expected = deg_text(f.inclination_rad(), f.uncertainty.inclination_rad);
+            let measured = field_angle_text(i.mean_rad);
             verdict_label(
                 ui,
                 inclination_verdict(i.mean_rad, local),
                 format!(
-                    "inclination {}°: agrees with the expected {expected} ({diff:+.1}°)",
-                    fmt_num(i.mean_rad.to_degrees(), 1)
+                    "inclination {measured}: agrees with the expected {expected} ({diff})"
                 ),
                 format!(
-                    "inclination {}° differs from the expected {expected} by {diff:+.1}°: \
-                     magnetic interference, a wrong calibration, or another place",
-                    fmt_num(i.mean_rad.to_degrees(), 1)
+                    "inclination {measured} differs from the expected {expected} by {diff}: \
+                     magnetic interference, a wrong calibration, or another place"
                 ),
             );
         }

@@ -203,9 +203,8 @@ pub fn inclination_text(report: &CalibrationReport) -> Option<String> {
 
 fn inclination_value_text(i: &Inclination) -> String {
     format!(
-        "inclination {}° ± {}°",
-        fmt_num(i.mean_rad.to_degrees(), 1),
-        fmt_num(i.std_rad.to_degrees(), 1)
+        "inclination {}",
+        crate::format::field_angle_pm_text(i.mean_rad, i.std_rad)
     )
 }
 

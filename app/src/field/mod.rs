@@ -222,8 +222,8 @@ impl FieldSettings {
                 Ok(local) => Heading {
                     declination_rad: Some(local.field.declination_rad()),
                     note: Some(format!(
-                        "declination {:+.2}° from {}",
-                        local.field.declination_rad().to_degrees(),
+                        "declination {} from {}",
+                        crate::format::signed_field_angle_text(local.field.declination_rad()),
                         local.source_text()
                     )),
                 },

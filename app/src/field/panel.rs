@@ -39,23 +39,20 @@ pub fn ut_text(value: f64, sigma: f64) -> String {
     format!("{value:.2} µT ± {sigma:.2}")
 }
 
-/// Text of an angle with its uncertainty: `"67.20° ± 0.21"`.
+/// Text of a field angle with its uncertainty: `"67.2° ± 0.2°"` (one rule for the field's
+/// angles, [`crate::format::field_angle_text`]).
 pub fn deg_text(value_rad: f64, sigma_rad: f64) -> String {
-    format!(
-        "{:.2}° ± {:.2}",
-        value_rad.to_degrees(),
-        sigma_rad.to_degrees()
-    )
+    crate::format::field_angle_pm_text(value_rad, sigma_rad)
 }
 
-/// Text of a declination with its side: `"5.12° east ± 0.39"`.
+/// Text of a declination with its side: `"5.1° east ± 0.4°"`.
 pub fn declination_text(value_rad: f64, sigma_rad: f64) -> String {
-    let d = value_rad.to_degrees();
+    use crate::format::field_angle_text;
     format!(
-        "{:.2}° {} ± {:.2}",
-        d.abs(),
-        if d >= 0.0 { "east" } else { "west" },
-        sigma_rad.to_degrees()
+        "{} {} ± {}",
+        field_angle_text(value_rad.abs()),
+        if value_rad >= 0.0 { "east" } else { "west" },
+        field_angle_text(sigma_rad)
     )
 }
 

@@ -146,19 +146,21 @@ impl FieldTab {
         } else {
             egui::Layout::top_down(egui::Align::Center)
         };
-        let declination_deg = f.declination_rad().to_degrees();
-        let inclination_deg = f.inclination_rad().to_degrees();
+        use crate::format::signed_field_angle_text;
+        let (declination_rad, inclination_rad) = (f.declination_rad(), f.inclination_rad());
         let above_caption = format!(
-            "declination D = {declination_deg:+.2}° (magnetic north is {} of true north)",
-            if declination_deg >= 0.0 {
+            "declination D = {} (magnetic north is {} of true north)",
+            signed_field_angle_text(declination_rad),
+            if declination_rad >= 0.0 {
                 "east"
             } else {
                 "west"
             }
         );
         let side_caption = format!(
-            "inclination I = {inclination_deg:+.2}° ({} the horizontal)",
-            if inclination_deg >= 0.0 {
+            "inclination I = {} ({} the horizontal)",
+            signed_field_angle_text(inclination_rad),
+            if inclination_rad >= 0.0 {
                 "below"
             } else {
                 "above"

@@ -251,8 +251,8 @@ fn speed_ui(ui: &mut egui::Ui, playback: &mut Playback) {
         .add(
             egui::Slider::new(&mut speed, Playback::MIN_SPEED..=Playback::MAX_SPEED)
                 .logarithmic(true)
-                .max_decimals(2)
-                .suffix("×")
+                .custom_formatter(|v, _| crate::format::speed_text(v))
+                .custom_parser(crate::format::parse_speed)
                 .text(SPEED_LABEL),
         )
         .on_hover_text("Playback speed, 0.1× to 10× (double-click: 1×)");
