@@ -1,6 +1,7 @@
 //! The layout report the embedder asks for (`window.imulab.layoutReport()`): the top-level
 //! panels of the frame, and what is laid out wrong: a panel outside the window or over
-//! another, text outside the window, cut off at the side of what holds it, or over other text.
+//! another, text outside the window, cut off at the side of what holds it, or over other text,
+//! a 3D view's header or legend under the view's drawing.
 //!
 //! Made from what egui painted this frame (every text shape with its clip rectangle), the
 //! rectangles the app's layout noted for its panels and the labels the 3D views noted
@@ -45,6 +46,11 @@ pub(super) fn layout_report(
     let painted = crate::render::painted::this_pass(ctx);
     panel_problems(window, panels, &mut problems);
     text_problems(ctx, window, panels, &painted, &mut problems);
+    drawing_problems(
+        &painted,
+        &crate::render::painted::drawings_this_pass(ctx),
+        &mut problems,
+    );
     problems.truncate(MAX_PROBLEMS);
     LayoutReport {
         frame,
@@ -100,6 +106,25 @@ fn panel_problems(
                 problems.push(item(
                     format!("panels {name} and {other} overlap"),
                     rect.intersect(*other_rect),
+                ));
+            }
+        }
+    }
+}
+
+/// A view's header or legend under the scene the view drew (a label anchored in 3D is over
+/// the scene on purpose).
+fn drawing_problems(
+    painted: &[crate::render::painted::PaintedText],
+    drawings: &[egui::Rect],
+    problems: &mut Vec<LayoutItem>,
+) {
+    for t in painted.iter().filter(|t| t.fixed) {
+        for d in drawings.iter().filter(|d| t.view.contains_rect(**d)) {
+            if overlap(t.rect, *d) {
+                problems.push(item(
+                    format!("text {:?} under its view's drawing", t.says),
+                    t.rect.intersect(*d),
                 ));
             }
         }

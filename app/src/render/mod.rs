@@ -530,22 +530,24 @@ impl OverlayGpu {
 fn paint_overlay_2d(
     placer: &mut painted::Placer<'_>,
     clip_from_world: &glam::Mat4,
+    scene: egui::Rect,
     overlay: &Overlay,
     with_lines: bool,
 ) {
-    let (painter, rect) = (placer.painter(), placer.view());
     if with_lines {
+        // Clipped to the scene like the GL drawing they stand in for.
+        let painter = placer.painter().with_clip_rect(scene);
         for l in &overlay.lines {
             if let (Some(a), Some(b)) = (
-                to_screen(clip_from_world, l.a, rect),
-                to_screen(clip_from_world, l.b, rect),
+                to_screen(clip_from_world, l.a, scene),
+                to_screen(clip_from_world, l.b, scene),
             ) {
                 painter.line_segment([a, b], egui::Stroke::new(1.0, l.color));
             }
         }
     }
     for l in &overlay.labels {
-        if let Some(p) = to_screen(clip_from_world, l.at, rect) {
+        if let Some(p) = to_screen(clip_from_world, l.at, scene) {
             placer.place_near(p, &l.text, 13.0, l.color);
         }
     }

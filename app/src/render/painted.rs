@@ -4,7 +4,8 @@
 //! inside its canvas, where a label cut at the edge can be part of the drawing (an axis
 //! label turned out of view). The labels a view places on purpose (its header line, the
 //! radius and field labels) are noted here as they are painted, so that the report checks
-//! them like widget text: outside the window, cut by the canvas, over other text.
+//! them like widget text: outside the window, cut by the canvas, over other text; and where a
+//! view drew its scene, so that the report finds its header or legend under the drawing.
 
 /// One painted label: what it says, where its glyphs are, what clips it.
 #[derive(Clone, Debug, PartialEq)]
@@ -19,6 +20,9 @@ pub struct PaintedText {
     pub view: egui::Rect,
     /// The layer it is painted on.
     pub layer: egui::LayerId,
+    /// A fixed text of its view (the header, the colour legend), which the view's scene must
+    /// leave clear: a label anchored in 3D is drawn over the scene on purpose.
+    pub fixed: bool,
 }
 
 /// The labels of one pass.
@@ -26,6 +30,8 @@ pub struct PaintedText {
 struct Noted {
     pass: u64,
     texts: Vec<PaintedText>,
+    /// Where the views drew their scenes.
+    drawings: Vec<egui::Rect>,
 }
 
 fn id() -> egui::Id {
@@ -34,31 +40,62 @@ fn id() -> egui::Id {
 
 /// Note a label painted with `painter` over `rect` into the view `view`.
 pub fn note(painter: &egui::Painter, view: egui::Rect, says: &str, rect: egui::Rect) {
-    let pass = painter.ctx().cumulative_pass_nr();
+    note_text(painter, view, says, rect, false);
+}
+
+/// [`note`] for a fixed text of the view (its header, its legend): the layout report finds it
+/// wrong when the view's scene is drawn under it.
+pub fn note_fixed(painter: &egui::Painter, view: egui::Rect, says: &str, rect: egui::Rect) {
+    note_text(painter, view, says, rect, true);
+}
+
+/// Note that a view drew its scene (points, lines, meshes) into `rect`.
+pub fn note_drawing(ctx: &egui::Context, rect: egui::Rect) {
+    with_noted(ctx, |noted| noted.drawings.push(rect));
+}
+
+fn note_text(painter: &egui::Painter, view: egui::Rect, says: &str, rect: egui::Rect, fixed: bool) {
     let text = PaintedText {
         says: says.chars().take(40).collect(),
         rect,
         clip: painter.clip_rect(),
         view,
         layer: painter.layer_id(),
+        fixed,
     };
-    painter.ctx().data_mut(|d| {
+    with_noted(painter.ctx(), |noted| noted.texts.push(text));
+}
+
+/// `add` applied to this pass's notes (last pass's cleared first).
+fn with_noted(ctx: &egui::Context, add: impl FnOnce(&mut Noted)) {
+    let pass = ctx.cumulative_pass_nr();
+    ctx.data_mut(|d| {
         let noted = d.get_temp_mut_or_default::<Noted>(id());
         if noted.pass != pass {
-            noted.pass = pass;
-            noted.texts.clear();
+            *noted = Noted {
+                pass,
+                ..Noted::default()
+            };
         }
-        noted.texts.push(text);
+        add(noted);
     });
 }
 
 /// The labels noted in the pass being laid out.
 pub fn this_pass(ctx: &egui::Context) -> Vec<PaintedText> {
+    this_pass_notes(ctx).texts
+}
+
+/// Where the views drew their scenes in the pass being laid out.
+pub fn drawings_this_pass(ctx: &egui::Context) -> Vec<egui::Rect> {
+    this_pass_notes(ctx).drawings
+}
+
+fn this_pass_notes(ctx: &egui::Context) -> Noted {
     let pass = ctx.cumulative_pass_nr();
     ctx.data(|d| {
         d.get_temp::<Noted>(id())
             .filter(|n| n.pass == pass)
-            .map(|n| n.texts)
             .unwrap_or_default()
     })
 }

@@ -5,7 +5,7 @@ use glam::{Mat4, Vec3};
 
 use super::{PointCloudView, PointColorMode, axis_length};
 use crate::render::camera::UP_Z_DOWN;
-use crate::render::painted::{Placer, note};
+use crate::render::painted::{Placer, note_fixed};
 use crate::render::to_screen;
 
 /// A view lower or narrower than this (points) has no room for the labels anchored in 3D: the
@@ -13,22 +13,14 @@ use crate::render::to_screen;
 const MIN_LABELLED_SIZE: egui::Vec2 = egui::vec2(200.0, 180.0);
 
 impl PointCloudView {
-    /// The view's texts: the header line and the colour legend (top left), then the labels
-    /// anchored in 3D (radius at the sphere's top, the current reading's norm |m|, the axes) where
-    /// they are whole inside the view and clear of the header, the legend and what `placer`
-    /// already holds (the bottom hint); none of those in a view too small to hold them. The
-    /// header and legend stay taken in `placer` for the overlay's labels after them.
-    pub(super) fn labels(
-        &self,
-        placer: &mut Placer<'_>,
-        clip_from_world: &Mat4,
-        highlight: Option<Vec3>,
-        unit: &str,
-    ) {
-        if !self.settings.show_labels {
-            return;
-        }
+    /// The view's fixed texts, the header line and the colour legend (top left), taken in
+    /// `placer` for the labels after them; returns how far down they reach (the view's top when
+    /// the labels are off), where the scene is drawn below.
+    pub(super) fn fixed_texts(&self, placer: &mut Placer<'_>, unit: &str) -> f32 {
         let (painter, rect) = (placer.painter(), placer.view());
+        if !self.settings.show_labels {
+            return rect.top();
+        }
         let s = self.stats;
         // Wrapped to the view's width: in a narrow view the centre goes to a second line.
         let header = self.header_text(unit);
@@ -42,8 +34,9 @@ impl PointCloudView {
         let at = rect.left_top() + egui::vec2(8.0, 6.0);
         let header_rect = egui::Rect::from_min_size(at, galley.size());
         painter.galley(at, galley, colour);
-        note(painter, rect, &header, header_rect);
+        note_fixed(painter, rect, &header, header_rect);
         placer.take(header_rect);
+        let mut bottom = header_rect.bottom();
         if s.count > 0 {
             let legend_rect = if self.has_scalars {
                 self.scalar_legend
@@ -60,14 +53,34 @@ impl PointCloudView {
             };
             if let Some(r) = legend_rect {
                 placer.take(r);
+                bottom = bottom.max(r.bottom());
             }
         }
+        bottom
+    }
+
+    /// The labels anchored in 3D (radius at the sphere's top, the current reading's norm |m|,
+    /// the axes) where they are whole inside the view and clear of what `placer` already holds
+    /// (the header, the legend, the bottom hint); none in a view too small to hold them.
+    pub(super) fn labels(
+        &self,
+        placer: &mut Placer<'_>,
+        clip_from_world: &Mat4,
+        scene: egui::Rect,
+        highlight: Option<Vec3>,
+        unit: &str,
+    ) {
+        let rect = placer.view();
+        if !self.settings.show_labels {
+            return;
+        }
+        let s = self.stats;
         if rect.width() < MIN_LABELLED_SIZE.x || rect.height() < MIN_LABELLED_SIZE.y {
             return;
         }
         if self.settings.show_sphere && s.count > 0 {
             let top = s.centre + UP_Z_DOWN * s.radius;
-            if let Some(p) = to_screen(clip_from_world, top, rect) {
+            if let Some(p) = to_screen(clip_from_world, top, scene) {
                 placer.place(
                     &[p + egui::vec2(0.0, -11.0), p + egui::vec2(0.0, 11.0)],
                     &format!("r = {:.1} {unit}", s.radius),
@@ -77,7 +90,7 @@ impl PointCloudView {
             }
         }
         if let Some(h) = highlight
-            && let Some(p) = to_screen(clip_from_world, h, rect)
+            && let Some(p) = to_screen(clip_from_world, h, scene)
         {
             // Above the point, else below it (where the radius label is above, say).
             placer.place(
@@ -94,7 +107,7 @@ impl PointCloudView {
                 ("y", Vec3::Y, egui::Color32::from_rgb(110, 230, 120)),
                 ("z", Vec3::Z, egui::Color32::from_rgb(120, 170, 255)),
             ] {
-                if let Some(p) = to_screen(clip_from_world, dir * (axis_length * 1.08), rect) {
+                if let Some(p) = to_screen(clip_from_world, dir * (axis_length * 1.08), scene) {
                     placer.place(&[p], text, 16.0, color);
                 }
             }
@@ -120,23 +133,31 @@ impl PointCloudView {
         )
     }
 
+    /// The cloud drawn without GL (a thinned preview) into `scene`.
     pub(super) fn placeholder(
         &self,
-        painter: &egui::Painter,
-        rect: egui::Rect,
+        scene: egui::Rect,
         clip_from_world: &Mat4,
         highlight: Option<Vec3>,
-    ) {
-        painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(20, 23, 28));
+    ) -> Vec<egui::Shape> {
         let n = self.preview.len().max(2) - 1;
-        for (i, p) in self.preview.iter().enumerate() {
-            if let Some(s) = to_screen(clip_from_world, *p, rect) {
-                painter.circle_filled(s, 1.5, turbo(0.15 + 0.8 * i as f32 / n as f32));
-            }
+        let mut shapes: Vec<egui::Shape> = self
+            .preview
+            .iter()
+            .enumerate()
+            .filter_map(|(i, p)| {
+                let s = to_screen(clip_from_world, *p, scene)?;
+                Some(egui::Shape::circle_filled(
+                    s,
+                    1.5,
+                    turbo(0.15 + 0.8 * i as f32 / n as f32),
+                ))
+            })
+            .collect();
+        if let Some(s) = highlight.and_then(|h| to_screen(clip_from_world, h, scene)) {
+            shapes.push(egui::Shape::circle_filled(s, 4.0, egui::Color32::WHITE));
         }
-        if let Some(s) = highlight.and_then(|h| to_screen(clip_from_world, h, rect)) {
-            painter.circle_filled(s, 4.0, egui::Color32::WHITE);
-        }
+        shapes
     }
 }
 
@@ -171,7 +192,7 @@ fn legend(
         }
     }
     painter.add(egui::Shape::mesh(mesh));
-    let font = egui::FontId::proportional(11.0);
+    let font = egui::FontId::proportional(12.0);
     let color = egui::Color32::from_gray(190);
     let lo_rect = painter.text(
         bar.left_center() + egui::vec2(-4.0, 0.0),
@@ -187,6 +208,8 @@ fn legend(
         font,
         color,
     );
+    note_fixed(painter, rect, lo, lo_rect);
+    note_fixed(painter, rect, hi, hi_rect);
     bar.union(lo_rect).union(hi_rect)
 }
 

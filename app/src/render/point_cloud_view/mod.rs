@@ -345,12 +345,26 @@ impl PointCloudView {
         let highlight = highlight.filter(|h| h.is_finite());
         let axis_length = axis_length(r);
         let scene_radius = r * 1.8 + self.stats.centre.length();
-        let clip_from_world = self
-            .camera
-            .clip_from_world(rect.width() / rect.height(), scene_radius);
 
         if ui.is_rect_visible(rect) {
             let painter = ui.painter_at(rect);
+            // The view's background, then a place for the scene, which is drawn once the fixed
+            // texts above it have said how much room they take: below them, so that the points
+            // and the sphere never run over the header or the legend.
+            painter.rect_filled(rect, 0.0, BACKGROUND);
+            let scene_slot = painter.add(egui::Shape::Noop);
+            let hint_rect = hint(
+                &painter,
+                rect,
+                "drag: orbit · scroll: zoom · double-click: reset · right-click: options",
+            );
+            let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
+            let texts_bottom = self.fixed_texts(&mut placer, cloud.unit());
+            let scene = scene_rect(rect, texts_bottom);
+            let clip_from_world = self
+                .camera
+                .clip_from_world(scene.width() / scene.height(), scene_radius);
+            let scene_painter = painter.with_clip_rect(scene);
             if self.gl.is_some() {
                 let eye_to_centre = (self.camera.eye() - self.stats.centre).length();
                 let frame = PointFrame {
@@ -381,22 +395,39 @@ impl PointCloudView {
                     settings: self.settings,
                     overlay: overlay_lines,
                 };
-                painter.add(self.gpu.paint_callback(rect, frame));
+                scene_painter.set(scene_slot, self.gpu.paint_callback(scene, frame));
             } else {
-                self.placeholder(&painter, rect, &clip_from_world, highlight);
+                let shapes = self.placeholder(scene, &clip_from_world, highlight);
+                scene_painter.set(scene_slot, egui::Shape::Vec(shapes));
             }
-            let hint_rect = hint(
-                &painter,
-                rect,
-                "drag: orbit · scroll: zoom · double-click: reset · right-click: options",
+            crate::render::painted::note_drawing(ui.ctx(), scene);
+            self.labels(&mut placer, &clip_from_world, scene, highlight, cloud.unit());
+            paint_overlay_2d(
+                &mut placer,
+                &clip_from_world,
+                scene,
+                overlay,
+                self.gl.is_none(),
             );
-            let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
-            self.labels(&mut placer, &clip_from_world, highlight, cloud.unit());
-            paint_overlay_2d(&mut placer, &clip_from_world, overlay, self.gl.is_none());
         }
         crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response
     }
+}
+
+/// The view's background (the colour the GL scene clears to, `0x0e1014`).
+const BACKGROUND: egui::Color32 = egui::Color32::from_rgb(0x0e, 0x10, 0x14);
+
+/// Room between the fixed texts and the scene below them (points).
+const SCENE_GAP: f32 = 4.0;
+
+/// Where the scene is drawn in the view `rect` whose fixed texts reach down to `texts_bottom`:
+/// below them, at any size (at least a point high, for the camera's aspect ratio).
+fn scene_rect(rect: egui::Rect, texts_bottom: f32) -> egui::Rect {
+    let top = (texts_bottom + SCENE_GAP)
+        .min(rect.bottom() - 1.0)
+        .max(rect.top());
+    egui::Rect::from_min_max(egui::pos2(rect.left(), top), rect.max)
 }
 
 /// How long the drawn axes are for a sphere of radius `r`.
