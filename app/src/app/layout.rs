@@ -17,7 +17,7 @@ use super::ImulabApp;
 use super::filters_input::filters_input;
 
 /// What fills the Orientation mode's one column on a phone.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum PhoneTab {
     /// The 3D device view.
     #[default]
@@ -353,12 +353,12 @@ impl ImulabApp {
             match self.phone_tab {
                 PhoneTab::View => self.scene(ui, actions),
                 PhoneTab::Readouts => {
-                    egui::ScrollArea::vertical()
+                    panels::page_scroll(ui, ("phone", PhoneTab::Readouts))
                         .auto_shrink(false)
                         .show(ui, |ui| self.readouts(ui));
                 }
                 PhoneTab::Filters => {
-                    egui::ScrollArea::vertical()
+                    panels::page_scroll(ui, ("phone", PhoneTab::Filters))
                         .auto_shrink(false)
                         // The error against the reference is in the Plots tab.
                         .show(ui, |ui| self.filters_and_reference(ui, false, actions));
@@ -369,7 +369,7 @@ impl ImulabApp {
                 }
                 PhoneTab::Cloud => self.cloud(ui),
                 PhoneTab::Info => {
-                    egui::ScrollArea::vertical()
+                    panels::page_scroll(ui, ("phone", PhoneTab::Info))
                         .auto_shrink(false)
                         .show(ui, |ui| panels::info::ui(ui, self.recording.as_ref()));
                 }

@@ -295,7 +295,7 @@ impl CalibrateMode {
                     .default_size(320.0)
                     .size_range(260.0..=(ui.available_width() * 0.5).max(260.0))
                     .show(ui, |ui| {
-                        egui::ScrollArea::vertical().show(ui, |ui| {
+                        crate::panels::page_scroll(ui, "calibrate_side").show(ui, |ui| {
                             self.left_ui(ui, recording, ctx.actions, unit);
                             ui.separator();
                             self.right_ui(ui, &now);
@@ -309,7 +309,7 @@ impl CalibrateMode {
                     .default_size(320.0)
                     .min_size(260.0)
                     .show(ui, |ui| {
-                        egui::ScrollArea::vertical().show(ui, |ui| {
+                        crate::panels::page_scroll(ui, "calibrate_left").show(ui, |ui| {
                             self.left_ui(ui, recording, ctx.actions, unit);
                         });
                     });
@@ -318,7 +318,7 @@ impl CalibrateMode {
                     .default_size(320.0)
                     .min_size(240.0)
                     .show(ui, |ui| {
-                        egui::ScrollArea::vertical().show(ui, |ui| {
+                        crate::panels::page_scroll(ui, "calibrate_right").show(ui, |ui| {
                             self.right_ui(ui, &now);
                         });
                     });
@@ -390,8 +390,7 @@ impl CalibrateMode {
             });
         });
         egui::CentralPanel::default().show(ui, |ui| {
-            egui::ScrollArea::vertical()
-                .id_salt(("calibrate_phone", self.phone_tab))
+            crate::panels::page_scroll(ui, ("calibrate_phone", self.phone_tab))
                 .auto_shrink(false)
                 .show(ui, |ui| {
                     ui.spacing_mut().interact_size.y = MIN_TOUCH_TARGET;

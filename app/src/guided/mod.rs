@@ -181,7 +181,7 @@ impl GuidedMode {
         let q = crate::convert::quat_to_glam(&ctx.earth_from_body);
         if ScreenClass::of(ui.ctx()).is_phone() {
             egui::CentralPanel::default().show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
+                crate::panels::page_scroll(ui, "guided_phone").show(ui, |ui| {
                     self.prompt_ui(ui, ctx);
                     let height = (ui.available_width() * 0.7).clamp(180.0, 300.0);
                     ui.allocate_ui(egui::vec2(ui.available_width(), height), |ui| {
@@ -198,7 +198,7 @@ impl GuidedMode {
             .default_size(width)
             .size_range(260.0..=(ui.available_width() * 0.6).max(260.0))
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
+                crate::panels::page_scroll(ui, "guided_side").show(ui, |ui| {
                     self.prompt_ui(ui, ctx);
                     self.steps_ui(ui, ctx);
                 });

@@ -168,8 +168,7 @@ impl LearnMode {
                 .exact_size(height)
                 .show(ui, |ui| self.central_ui(ui));
             egui::CentralPanel::default().show(ui, |ui| {
-                egui::ScrollArea::vertical()
-                    .id_salt(("learn_scroll_narrow", self.tab))
+                crate::panels::page_scroll(ui, ("learn_scroll_narrow", self.tab))
                     .auto_shrink(false)
                     .show(ui, |ui| self.side_ui(ui, ctx));
             });
@@ -181,8 +180,7 @@ impl LearnMode {
             .default_size(400.0_f32.min(side_max))
             .size_range(220.0..=side_max)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical()
-                    .id_salt(("learn_scroll", self.tab))
+                crate::panels::page_scroll(ui, ("learn_scroll", self.tab))
                     .auto_shrink(false)
                     .show(ui, |ui| self.side_ui(ui, ctx));
             });
@@ -390,6 +388,19 @@ pub fn number_input(
     range: std::ops::RangeInclusive<f64>,
     suffix: &str,
 ) -> bool {
+    number_input_with(ui, label, value, range, suffix, None)
+}
+
+/// [`number_input`] with the typed value always at `fixed_decimals` (`None`: as many as the
+/// value needs, up to three).
+fn number_input_with(
+    ui: &mut egui::Ui,
+    label: &str,
+    value: &mut f64,
+    range: std::ops::RangeInclusive<f64>,
+    suffix: &str,
+    fixed_decimals: Option<usize>,
+) -> bool {
     let mut changed = false;
     ui.horizontal(|ui| {
         let label_id = ui.add_sized([96.0, 18.0], egui::Label::new(label)).id;
@@ -403,15 +414,15 @@ pub fn number_input(
                 .show_value(false)
                 .clamping(egui::SliderClamping::Never),
         );
-        let d = ui
-            .add(
-                egui::DragValue::new(&mut v)
-                    .speed(span / 400.0)
-                    .range(typed_range(&range))
-                    .max_decimals(3)
-                    .suffix(suffix),
-            )
-            .labelled_by(label_id);
+        let drag = egui::DragValue::new(&mut v)
+            .speed(span / 400.0)
+            .range(typed_range(&range))
+            .suffix(suffix);
+        let drag = match fixed_decimals {
+            Some(n) => drag.fixed_decimals(n),
+            None => drag.max_decimals(3),
+        };
+        let d = ui.add(drag).labelled_by(label_id);
         if (s.changed() || d.changed()) && v.is_finite() && v.to_bits() != value.to_bits() {
             *value = v;
             changed = true;
@@ -437,7 +448,8 @@ fn typed_range(range: &std::ops::RangeInclusive<f64>) -> std::ops::RangeInclusiv
     lo..=hi
 }
 
-/// [`number_input`] for an angle stored in radians and shown in degrees (`range_deg`).
+/// [`number_input`] for an angle stored in radians and shown in degrees (`range_deg`), with the
+/// two decimals of the angles read back beside it ([`angles_text`], the readouts' rule).
 pub fn angle_input(
     ui: &mut egui::Ui,
     label: &str,
@@ -445,7 +457,7 @@ pub fn angle_input(
     range_deg: std::ops::RangeInclusive<f64>,
 ) -> bool {
     let mut deg = angle_rad.to_degrees();
-    let changed = number_input(ui, label, &mut deg, range_deg, "°");
+    let changed = number_input_with(ui, label, &mut deg, range_deg, "°", Some(2));
     if changed {
         *angle_rad = deg.to_radians();
     }

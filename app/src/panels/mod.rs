@@ -69,6 +69,29 @@ pub fn context_menu(response: &egui::Response, add: &mut dyn FnMut(&mut egui::Ui
     response.context_menu(|ui| add(ui));
 }
 
+/// A vertical scroll area for a page's content (`salt`: which page) that opens at its top.
+///
+/// egui keeps a scroll area's offset by its id for as long as the app runs, so a page opened
+/// again (a phone's Gyro & accel page, a Learn tab) would open where it was left, and a page
+/// whose scroll area got another page's id (two phone tabs in the same central panel) where
+/// that one was left. Every page scroll area has its own id here, and is put back at its top
+/// whenever it was not shown in the pass before.
+pub fn page_scroll(ui: &egui::Ui, salt: impl std::hash::Hash + std::fmt::Debug) -> egui::ScrollArea {
+    let key = ui.make_persistent_id(("page_scroll_shown", &salt));
+    let pass = ui.ctx().cumulative_pass_nr();
+    let shown_before = ui.ctx().data_mut(|d| {
+        let last = d.get_temp::<u64>(key);
+        d.insert_temp(key, pass);
+        last.is_some_and(|last| last + 1 >= pass)
+    });
+    let area = egui::ScrollArea::vertical().id_salt(("page_scroll", salt));
+    if shown_before {
+        area
+    } else {
+        area.vertical_scroll_offset(0.0)
+    }
+}
+
 /// Format seconds as `m:ss.s` for readouts.
 pub fn format_time(secs: f64) -> String {
     // Rounded to the tenth shown before it is split, so that 59.98 s is "1:00.0", not "0:60.0".
