@@ -276,7 +276,8 @@ fn build_overlay(
         o.push_arrow(origin, tip, AXIS_ANGLE_COLOR);
         o.push_label(
             tip * 1.1,
-            format!("α = {:.1}°", aa.angle_rad.to_degrees()),
+            // As the Axis-angle grid beside the view writes it.
+            format!("α = {}", format_angle_deg(aa.angle_rad.to_degrees())),
             AXIS_ANGLE_COLOR,
         );
     }

@@ -11,6 +11,7 @@ use imulab_core::rotation::{
 
 use super::euler::{EulerTab, axis_name};
 use super::{angles_text, quat_text, section, value_label};
+use crate::panels::readouts::format_angle_deg;
 
 /// The status text at gimbal lock (what the UI test looks for).
 pub const LOCKED_TEXT: &str = "Gimbal lock: LOCKED";
@@ -78,7 +79,10 @@ impl GimbalTab {
         ));
         value_label(
             ui,
-            &format!("middle angle now: {:+.3}°", e.angles_rad[1].to_degrees()),
+            &format!(
+                "middle angle now: {}",
+                format_angle_deg(e.angles_rad[1].to_degrees())
+            ),
         );
 
         section(ui, "Guided demonstration");
@@ -156,7 +160,8 @@ impl GimbalTab {
                 ui.end_row();
                 for (m, q) in crossing.iter().zip(&qs) {
                     let back = euler_from_quat(q, sequence, kind);
-                    ui.label(format!("{:+.1}°", m.to_degrees()));
+                    // As the angles read back beside it are written.
+                    ui.label(format_angle_deg(m.to_degrees()));
                     ui.label(
                         egui::RichText::new(angles_text(back.to_degrees()))
                             .monospace()

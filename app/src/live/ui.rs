@@ -357,10 +357,12 @@ impl LiveSession {
                     ui.colored_label(egui::Color32::from_rgb(230, 160, 40), hint);
                 }
                 if let Some(cal) = self.pipeline().live_calibration() {
-                    let h = cal.hard_iron;
+                    // Through the Calibrate mode's formatters, so the two read alike.
+                    use crate::calibrate::numbers::{fmt_fit_error, fmt_vec};
                     ui.weak(format!(
-                        "· hard iron ({:.1}, {:.1}, {:.1}) µT · fit error {:.1} %",
-                        h.x, h.y, h.z, cal.fit_error_percent
+                        "· hard iron {} µT · fit error {}",
+                        fmt_vec(&cal.hard_iron, 2),
+                        fmt_fit_error(cal.fit_error_percent)
                     ));
                 } else {
                     ui.weak(format!(

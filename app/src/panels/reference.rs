@@ -30,7 +30,7 @@ fn colour(i: usize) -> egui::Color32 {
     egui::Color32::from_rgb(r, g, b)
 }
 
-/// An RMS value in degrees as the table shows it.
+/// An RMS value in degrees as the table and the error plot's header show it.
 pub fn format_deg(rad: f64) -> String {
     format!("{:.2}°", rad.to_degrees())
 }
@@ -233,7 +233,8 @@ pub fn error_plot(
                     .unwrap_or(f64::NAN)
             });
             let text = match rms {
-                Some(v) => format!("{} RMS {:.1}°", score.label, v.to_degrees()),
+                // The table's formatter: the same RMS reads the same in both places.
+                Some(v) => format!("{} RMS {}", score.label, format_deg(v)),
                 None => score.label.clone(),
             };
             ui.colored_label(colour(k), text);
