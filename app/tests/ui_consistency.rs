@@ -1,7 +1,10 @@
 //! UI tests of what a user reads off the screen: numbers that two places show agree, and
 //! readouts say what they are (the playback time of a one-minute recording, the cloud's mean
 //! beside the fitted hard iron, the Learn mode's recorded orientation in the readouts' north,
-//! the field lesson's labels clear of each other on a phone).
+//! the field lesson's labels clear of each other on a phone, the playback speed at every size,
+//! the field's angles in the three modes that show them, the error plot's RMS against the
+//! table's, the gimbal lesson's angles), that the small cloud view never draws over its legend
+//! and that a page opens at its top.
 
 mod common;
 
@@ -159,5 +162,298 @@ fn on_a_tablet_every_tap_target_is_a_fingers_height_and_the_layout_stays_sound()
             let problems = problems(&mut h);
             assert!(problems.is_empty(), "{mode} at {size:?}: {problems:#?}");
         }
+    }
+}
+
+/// The three reference sizes: a phone, a tablet and a laptop.
+const SIZES: [egui::Vec2; 3] = [
+    egui::vec2(390.0, 844.0),
+    egui::vec2(820.0, 1180.0),
+    egui::vec2(1280.0, 800.0),
+];
+
+/// Every text the last frame painted (widgets' and views'), with where it is.
+fn painted_texts(h: &Harness<'static, ImulabApp>) -> Vec<(String, egui::Rect)> {
+    fn walk(shape: &egui::Shape, out: &mut Vec<(String, egui::Rect)>) {
+        match shape {
+            egui::Shape::Vec(shapes) => shapes.iter().for_each(|s| walk(s, out)),
+            egui::Shape::Text(t) => out.push((t.galley.text().to_owned(), t.visual_bounding_rect())),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for clipped in &h.output().shapes {
+        walk(&clipped.shape, &mut out);
+    }
+    out
+}
+
+/// The demo at `size`, paused.
+fn demo(size: egui::Vec2) -> Harness<'static, ImulabApp> {
+    let mut h = common::harness(ImulabApp::new_for_tests(), size);
+    h.state()
+        .bridge()
+        .send(Command::SetPlaying { playing: false });
+    h.run_steps(2);
+    h
+}
+
+#[test]
+fn the_playback_speed_reads_1_00_at_every_size() {
+    // egui's slider picks its decimals from its width: "1.0×" on a phone, "1.00×" elsewhere.
+    for size in SIZES {
+        let h = demo(size);
+        let texts: Vec<String> = painted_texts(&h).into_iter().map(|(t, _)| t).collect();
+        assert!(
+            texts.iter().any(|t| t == "1.00×"),
+            "{size:?}: no 1.00× in {texts:?}"
+        );
+        assert!(!texts.iter().any(|t| t == "1.0×"), "{size:?}");
+    }
+}
+
+/// The numbers of degrees written with more than one decimal in `text` (`"66.55°"`), but for
+/// a latitude or longitude (`"52.5200° N"`).
+fn angles_with_two_decimals(text: &str) -> Vec<String> {
+    let mut found = Vec::new();
+    for (end, _) in text.match_indices('°') {
+        let after = &text[end + '°'.len_utf8()..];
+        if ["N", "S", "E,", "W,", "E ", "W "]
+            .iter()
+            .any(|side| after.starts_with(&format!(" {side}")))
+        {
+            continue;
+        }
+        let number: String = text[..end]
+            .chars()
+            .rev()
+            .take_while(|c| c.is_ascii_digit() || *c == '.')
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect();
+        if number.split_once('.').is_some_and(|(_, d)| d.len() > 1) {
+            found.push(format!("{number}°"));
+        }
+    }
+    found
+}
+
+#[test]
+fn the_fields_angles_read_the_same_in_the_field_section_calibrate_and_learn() {
+    use imulab_app::field::{DATE_LABEL, LATITUDE_LABEL, LONGITUDE_LABEL, SECTION_HEADING};
+    use imulab_core::geomag::{self, Location};
+    // Berlin on a fixed date: the model's inclination (about 68°) and declination (about 5°).
+    let location = Location::from_degrees(52.52, 13.405, 0.0).expect("a place");
+    let date = geomag::parse_date("2026-06-01").expect("a date");
+    let f = geomag::wmm2025(&location, date).expect("in range");
+    // One decimal, the rule for the field's angles (`imulab_app::format::field_angle_text`).
+    let expected_inclination = format!("{:.1}°", f.inclination_rad().to_degrees());
+    // Tall enough that the side columns show everything without scrolling.
+    let mut h = demo(egui::vec2(1400.0, 2400.0));
+    h.get_by_label(SECTION_HEADING).click();
+    h.run_steps(2);
+    type_into(&mut h, LATITUDE_LABEL, "52.52");
+    type_into(&mut h, LONGITUDE_LABEL, "13.405");
+    type_into(&mut h, DATE_LABEL, "2026-06-01");
+    h.run_steps(2);
+    let mut seen = Vec::new();
+    for (mode, tab) in [
+        ("Orientation", None),
+        ("Calibrate", None),
+        ("Learn", Some(imulab_app::learn::LearnTab::Field.label())),
+    ] {
+        h.state()
+            .bridge()
+            .send(Command::SetMode { name: mode.into() });
+        h.run_steps(10);
+        if let Some(tab) = tab {
+            h.get_by_label(tab).click();
+            h.run_steps(3);
+        }
+        let texts: Vec<String> = painted_texts(&h).into_iter().map(|(t, _)| t).collect();
+        let field_texts: Vec<&String> = texts
+            .iter()
+            .filter(|t| {
+                let t = t.to_lowercase();
+                t.contains("inclination") || t.contains("declination") || t.contains(" ± ")
+            })
+            .collect();
+        for t in &field_texts {
+            let two = angles_with_two_decimals(t);
+            assert!(two.is_empty(), "{mode}: {t:?} has {two:?}");
+        }
+        let shows_expected = texts.iter().any(|t| t.contains(&expected_inclination));
+        assert!(
+            shows_expected,
+            "{mode}: the expected inclination {expected_inclination} in {field_texts:#?}"
+        );
+        seen.push(mode);
+    }
+    assert_eq!(seen.len(), 3);
+}
+
+/// Where the last frame painted the cloud's points (small circles), as much of each as shows.
+fn small_circles(h: &Harness<'static, ImulabApp>) -> Vec<egui::Rect> {
+    fn walk(shape: &egui::Shape, clip: egui::Rect, out: &mut Vec<egui::Rect>) {
+        match shape {
+            egui::Shape::Vec(shapes) => shapes.iter().for_each(|s| walk(s, clip, out)),
+            egui::Shape::Circle(c) if c.radius <= 5.0 => {
+                let r = egui::Rect::from_center_size(c.center, egui::Vec2::splat(2.0 * c.radius))
+                    .intersect(clip);
+                if r.is_positive() {
+                    out.push(r);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for clipped in &h.output().shapes {
+        walk(&clipped.shape, clipped.clip_rect, &mut out);
+    }
+    out
+}
+
+#[test]
+fn the_small_clouds_points_never_cover_its_header_or_legend() {
+    for size in SIZES {
+        let mut h = demo(size);
+        if size.x < imulab_app::screen::PHONE_MAX_WIDTH {
+            h.get_by_label("Cloud").click();
+            h.run_steps(3);
+        }
+        let texts = painted_texts(&h);
+        let fixed: Vec<&(String, egui::Rect)> = texts
+            .iter()
+            .filter(|(t, _)| t == "first" || t == "last" || t.contains(" points · box centre"))
+            .collect();
+        assert!(
+            fixed.iter().any(|(t, _)| t == "last"),
+            "{size:?}: the legend is shown"
+        );
+        let points = small_circles(&h);
+        assert!(points.len() > 100, "{size:?}: the cloud is drawn ({})", points.len());
+        for (t, r) in &fixed {
+            let under: Vec<&egui::Rect> = points.iter().filter(|p| p.intersects(*r)).collect();
+            assert!(under.is_empty(), "{size:?}: {t:?} at {r:?} under {under:?}");
+        }
+        let problems = problems(&mut h);
+        assert!(problems.is_empty(), "{size:?}: {problems:#?}");
+    }
+}
+
+/// The panel `name` of the layout report's.
+fn panel(h: &mut Harness<'static, ImulabApp>, name: &str) -> egui::Rect {
+    let p = report(h)
+        .panels
+        .into_iter()
+        .find(|p| p.what == name)
+        .unwrap_or_else(|| panic!("no panel {name}"));
+    egui::Rect::from_min_max(egui::pos2(p.rect[0], p.rect[1]), egui::pos2(p.rect[2], p.rect[3]))
+}
+
+#[test]
+fn on_a_phone_the_gyro_and_accel_page_opens_at_its_top_however_it_was_left() {
+    use imulab_app::guided::{GUIDED_PAGE_LABEL, MAG_PAGE_LABEL};
+    let mut h = demo(egui::vec2(390.0, 844.0));
+    h.get_by_label("Calibrate").click();
+    h.run_steps(3);
+    h.get_by_label(GUIDED_PAGE_LABEL).click();
+    h.run_steps(4);
+    // The page's first text where it opens the first time.
+    let page = |h: &mut Harness<'static, ImulabApp>| {
+        let top = panel(h, "calibrate_pages").bottom();
+        let bottom = panel(h, "playback_bar").top();
+        (top, bottom)
+    };
+    let (top, bottom) = page(&mut h);
+    let (first, first_top) = painted_texts(&h)
+        .into_iter()
+        .filter(|(_, r)| r.top() > top && r.bottom() < bottom)
+        .min_by(|a, b| a.1.top().total_cmp(&b.1.top()))
+        .expect("the page shows text");
+    let top_of = |h: &Harness<'static, ImulabApp>| {
+        painted_texts(h)
+            .into_iter()
+            .find(|(t, _)| *t == first)
+            .map_or(f32::INFINITY, |(_, r)| r.top())
+    };
+    // Scrolled down, then away to the magnetometer page and the Orientation mode, and back.
+    h.event(egui::Event::PointerMoved(egui::pos2(195.0, (top + bottom) / 2.0)));
+    for _ in 0..10 {
+        h.event(egui::Event::MouseWheel {
+            unit: egui::MouseWheelUnit::Point,
+            delta: egui::vec2(0.0, -200.0),
+            modifiers: egui::Modifiers::NONE,
+            phase: egui::TouchPhase::Move,
+            source: egui::MouseWheelSource::Wheel,
+        });
+        h.run_steps(1);
+    }
+    h.run_steps(4);
+    let scrolled = top_of(&h);
+    assert!(
+        scrolled > first_top.top() + 20.0 || scrolled < first_top.top() - 20.0,
+        "the test scrolled the page ({first:?} at {first_top:?}, then {scrolled})"
+    );
+    h.get_by_label(MAG_PAGE_LABEL).click();
+    h.run_steps(3);
+    h.get_by_label("Orientation").click();
+    h.run_steps(3);
+    h.get_by_label("Calibrate").click();
+    h.run_steps(3);
+    h.get_by_label(GUIDED_PAGE_LABEL).click();
+    h.run_steps(4);
+    let again = top_of(&h);
+    assert!(
+        (again - first_top.top()).abs() < 1.0,
+        "{first:?} opened at {again}, first at {first_top:?}"
+    );
+}
+
+#[test]
+fn the_error_plots_rms_is_the_tables_figure() {
+    // The table said "0.19°" and the plot's header "imulab RMS 0.2°".
+    let mut h = demo(egui::vec2(1400.0, 2400.0));
+    h.run_steps(4);
+    let status = h.state().status();
+    let reference = status.reference.expect("the demo's truth is loaded");
+    let total = reference.rmse.first().expect("the primary is scored").total_deg;
+    let figure = imulab_app::panels::reference::format_deg(total.to_radians());
+    let texts: Vec<String> = painted_texts(&h).into_iter().map(|(t, _)| t).collect();
+    assert!(texts.contains(&figure), "the table's {figure} in {texts:?}");
+    let header = texts
+        .iter()
+        .find(|t| t.contains(" RMS "))
+        .expect("the error plot's header");
+    assert!(header.ends_with(&format!(" RMS {figure}")), "{header:?} vs {figure}");
+}
+
+#[test]
+fn the_learn_pages_angles_read_as_the_angles_read_back() {
+    // The middle angle was "+90.000°" beside the typed "90°", and the crossing's "b set"
+    // "+89.9°" beside the angles read back at "+89.90°".
+    let mut h = demo(egui::vec2(1400.0, 2400.0));
+    h.state().bridge().send(Command::SetMode {
+        name: "Learn".into(),
+    });
+    h.run_steps(2);
+    // The view's α label as the Axis-angle grid beside it ("α = 35.8°" beside "+35.80°").
+    let texts: Vec<String> = painted_texts(&h).into_iter().map(|(t, _)| t).collect();
+    let alpha = texts
+        .iter()
+        .find_map(|t| t.strip_prefix("α = "))
+        .expect("the view's α label");
+    assert!(texts.iter().any(|t| t == alpha), "{alpha:?} in the grid: {texts:#?}");
+    h.get_by_label(imulab_app::learn::LearnTab::Gimbal.label())
+        .click();
+    h.run_steps(3);
+    h.get_by_label("Go to the singularity").click();
+    h.run_steps(3);
+    let texts: Vec<String> = painted_texts(&h).into_iter().map(|(t, _)| t).collect();
+    // The typed value is painted apart from its unit.
+    for want in ["middle angle now: +90.00°", "90.00", "+89.90°", "+90.10°"] {
+        assert!(texts.iter().any(|t| t == want), "{want:?} in {texts:#?}");
     }
 }
