@@ -11,11 +11,7 @@ pub fn speed_text(speed: f64) -> String {
 
 /// The speed typed into the speed slider's value, with or without the `×`.
 pub fn parse_speed(text: &str) -> Option<f64> {
-    text.trim()
-        .trim_end_matches(['×', 'x'])
-        .trim()
-        .parse()
-        .ok()
+    text.trim().trim_end_matches(['×', 'x']).trim().parse().ok()
 }
 
 /// An angle of the Earth's field (inclination, declination) in degrees, one decimal, as

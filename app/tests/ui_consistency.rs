@@ -177,7 +177,9 @@ fn painted_texts(h: &Harness<'static, ImulabApp>) -> Vec<(String, egui::Rect)> {
     fn walk(shape: &egui::Shape, out: &mut Vec<(String, egui::Rect)>) {
         match shape {
             egui::Shape::Vec(shapes) => shapes.iter().for_each(|s| walk(s, out)),
-            egui::Shape::Text(t) => out.push((t.galley.text().to_owned(), t.visual_bounding_rect())),
+            egui::Shape::Text(t) => {
+                out.push((t.galley.text().to_owned(), t.visual_bounding_rect()))
+            }
             _ => {}
         }
     }
@@ -333,7 +335,11 @@ fn the_small_clouds_points_never_cover_its_header_or_legend() {
             "{size:?}: the legend is shown"
         );
         let points = small_circles(&h);
-        assert!(points.len() > 100, "{size:?}: the cloud is drawn ({})", points.len());
+        assert!(
+            points.len() > 100,
+            "{size:?}: the cloud is drawn ({})",
+            points.len()
+        );
         for (t, r) in &fixed {
             let under: Vec<&egui::Rect> = points.iter().filter(|p| p.intersects(*r)).collect();
             assert!(under.is_empty(), "{size:?}: {t:?} at {r:?} under {under:?}");
@@ -350,7 +356,10 @@ fn panel(h: &mut Harness<'static, ImulabApp>, name: &str) -> egui::Rect {
         .into_iter()
         .find(|p| p.what == name)
         .unwrap_or_else(|| panic!("no panel {name}"));
-    egui::Rect::from_min_max(egui::pos2(p.rect[0], p.rect[1]), egui::pos2(p.rect[2], p.rect[3]))
+    egui::Rect::from_min_max(
+        egui::pos2(p.rect[0], p.rect[1]),
+        egui::pos2(p.rect[2], p.rect[3]),
+    )
 }
 
 #[test]
@@ -380,7 +389,10 @@ fn on_a_phone_the_gyro_and_accel_page_opens_at_its_top_however_it_was_left() {
             .map_or(f32::INFINITY, |(_, r)| r.top())
     };
     // Scrolled down, then away to the magnetometer page and the Orientation mode, and back.
-    h.event(egui::Event::PointerMoved(egui::pos2(195.0, (top + bottom) / 2.0)));
+    h.event(egui::Event::PointerMoved(egui::pos2(
+        195.0,
+        (top + bottom) / 2.0,
+    )));
     for _ in 0..10 {
         h.event(egui::Event::MouseWheel {
             unit: egui::MouseWheelUnit::Point,
@@ -419,7 +431,11 @@ fn the_error_plots_rms_is_the_tables_figure() {
     h.run_steps(4);
     let status = h.state().status();
     let reference = status.reference.expect("the demo's truth is loaded");
-    let total = reference.rmse.first().expect("the primary is scored").total_deg;
+    let total = reference
+        .rmse
+        .first()
+        .expect("the primary is scored")
+        .total_deg;
     let figure = imulab_app::panels::reference::format_deg(total.to_radians());
     let texts: Vec<String> = painted_texts(&h).into_iter().map(|(t, _)| t).collect();
     assert!(texts.contains(&figure), "the table's {figure} in {texts:?}");
@@ -427,7 +443,10 @@ fn the_error_plots_rms_is_the_tables_figure() {
         .iter()
         .find(|t| t.contains(" RMS "))
         .expect("the error plot's header");
-    assert!(header.ends_with(&format!(" RMS {figure}")), "{header:?} vs {figure}");
+    assert!(
+        header.ends_with(&format!(" RMS {figure}")),
+        "{header:?} vs {figure}"
+    );
 }
 
 #[test]
@@ -445,7 +464,10 @@ fn the_learn_pages_angles_read_as_the_angles_read_back() {
         .iter()
         .find_map(|t| t.strip_prefix("α = "))
         .expect("the view's α label");
-    assert!(texts.iter().any(|t| t == alpha), "{alpha:?} in the grid: {texts:#?}");
+    assert!(
+        texts.iter().any(|t| t == alpha),
+        "{alpha:?} in the grid: {texts:#?}"
+    );
     h.get_by_label(imulab_app::learn::LearnTab::Gimbal.label())
         .click();
     h.run_steps(3);
@@ -456,4 +478,21 @@ fn the_learn_pages_angles_read_as_the_angles_read_back() {
     for want in ["middle angle now: +90.00°", "90.00", "+89.90°", "+90.10°"] {
         assert!(texts.iter().any(|t| t == want), "{want:?} in {texts:#?}");
     }
+}
+
+#[test]
+fn on_a_phone_the_widest_speed_leaves_the_speed_label_inside_the_window() {
+    // Two decimals at every size make the value wider than a phone's "1.0×" was.
+    let mut h = demo(egui::vec2(390.0, 844.0));
+    h.state().bridge().send(Command::SetSpeed { speed: 10.0 });
+    h.run_steps(3);
+    let texts = painted_texts(&h);
+    assert!(texts.iter().any(|(t, _)| t == "10.00×"), "{texts:?}");
+    let (_, label) = texts
+        .iter()
+        .find(|(t, _)| t == imulab_app::panels::playback_bar::SPEED_LABEL)
+        .expect("the speed label");
+    assert!(label.right() <= 390.0 - 4.0, "{label:?}");
+    let problems = problems(&mut h);
+    assert!(problems.is_empty(), "{problems:#?}");
 }

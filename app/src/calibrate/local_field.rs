@@ -158,9 +158,7 @@ pub fn check_ui(
             verdict_label(
                 ui,
                 inclination_verdict(i.mean_rad, local),
-                format!(
-                    "inclination {measured}: agrees with the expected {expected} ({diff})"
-                ),
+                format!("inclination {measured}: agrees with the expected {expected} ({diff})"),
                 format!(
                     "inclination {measured} differs from the expected {expected} by {diff}: \
                      magnetic interference, a wrong calibration, or another place"

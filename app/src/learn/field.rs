@@ -8,6 +8,7 @@ use imulab_core::geomag::{self, Location};
 
 use crate::field::LocalField;
 use crate::field::panel::{declination_text, deg_text, ut_text, values_grid};
+use crate::format::signed_field_angle_text;
 
 /// Heading of the lesson.
 pub const LESSON_HEADING: &str = "The Earth's field where you are";
@@ -146,7 +147,6 @@ impl FieldTab {
         } else {
             egui::Layout::top_down(egui::Align::Center)
         };
-        use crate::format::signed_field_angle_text;
         let (declination_rad, inclination_rad) = (f.declination_rad(), f.inclination_rad());
         let above_caption = format!(
             "declination D = {} (magnetic north is {} of true north)",

@@ -76,7 +76,10 @@ pub fn context_menu(response: &egui::Response, add: &mut dyn FnMut(&mut egui::Ui
 /// whose scroll area got another page's id (two phone tabs in the same central panel) where
 /// that one was left. Every page scroll area has its own id here, and is put back at its top
 /// whenever it was not shown in the pass before.
-pub fn page_scroll(ui: &egui::Ui, salt: impl std::hash::Hash + std::fmt::Debug) -> egui::ScrollArea {
+pub fn page_scroll(
+    ui: &egui::Ui,
+    salt: impl std::hash::Hash + std::fmt::Debug,
+) -> egui::ScrollArea {
     let key = ui.make_persistent_id(("page_scroll_shown", &salt));
     let pass = ui.ctx().cumulative_pass_nr();
     let shown_before = ui.ctx().data_mut(|d| {

@@ -65,8 +65,9 @@ pub fn ui(ui: &mut egui::Ui, playback: &mut Playback, duration_secs: Option<f64>
 const SPEED_SLIDER_WIDTH: f32 = 110.0;
 const PHONE_SPEED_SLIDER_WIDTH: f32 = 70.0;
 
-/// The room the speed control takes on a phone (its slider, value and label), points.
-const PHONE_SPEED_WIDTH: f32 = PHONE_SPEED_SLIDER_WIDTH + 110.0;
+/// The room the speed control takes on a phone (its slider, value and label), points: room for
+/// the widest value, "10.00×".
+const PHONE_SPEED_WIDTH: f32 = PHONE_SPEED_SLIDER_WIDTH + 126.0;
 
 /// Whether the bar is two rows (the buttons and time above the scrub and speed): on a phone,
 /// where one row of them is about 700 points wide.

@@ -267,7 +267,13 @@ impl DeviceView {
             );
             let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
             self.labels(&mut placer, rect, &clip_from_world, q);
-            paint_overlay_2d(&mut placer, &clip_from_world, rect, overlay, self.gl.is_none());
+            paint_overlay_2d(
+                &mut placer,
+                &clip_from_world,
+                rect,
+                overlay,
+                self.gl.is_none(),
+            );
         }
         crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response

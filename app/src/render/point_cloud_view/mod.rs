@@ -401,7 +401,13 @@ impl PointCloudView {
                 scene_painter.set(scene_slot, egui::Shape::Vec(shapes));
             }
             crate::render::painted::note_drawing(ui.ctx(), scene);
-            self.labels(&mut placer, &clip_from_world, scene, highlight, cloud.unit());
+            self.labels(
+                &mut placer,
+                &clip_from_world,
+                scene,
+                highlight,
+                cloud.unit(),
+            );
             paint_overlay_2d(
                 &mut placer,
                 &clip_from_world,
