@@ -178,7 +178,7 @@ fn painted_texts(h: &Harness<'static, ImulabApp>) -> Vec<(String, egui::Rect)> {
         match shape {
             egui::Shape::Vec(shapes) => shapes.iter().for_each(|s| walk(s, out)),
             egui::Shape::Text(t) => {
-                out.push((t.galley.text().to_owned(), t.visual_bounding_rect()))
+                out.push((t.galley.text().to_owned(), t.visual_bounding_rect()));
             }
             _ => {}
         }
@@ -391,7 +391,7 @@ fn on_a_phone_the_gyro_and_accel_page_opens_at_its_top_however_it_was_left() {
     // Scrolled down, then away to the magnetometer page and the Orientation mode, and back.
     h.event(egui::Event::PointerMoved(egui::pos2(
         195.0,
-        (top + bottom) / 2.0,
+        f32::midpoint(top, bottom),
     )));
     for _ in 0..10 {
         h.event(egui::Event::MouseWheel {
