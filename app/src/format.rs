@@ -19,22 +19,25 @@ pub fn parse_speed(text: &str) -> Option<f64> {
 /// Magnetic Model, whose own uncertainty is a few tenths of a degree, so a second decimal
 /// would be noise): `"66.6°"`, or `—` if not finite.
 pub fn field_angle_text(rad: f64) -> String {
-    let deg = rad.to_degrees();
-    if deg.is_finite() {
-        // Rounded before the sign is written, so that −0.04° reads "0.0°", not "-0.0°".
-        format!("{:.1}°", zero_if_rounds_to_zero(deg))
-    } else {
-        "—".to_owned()
-    }
+    field_angle(rad, false)
 }
 
 /// [`field_angle_text`] with its sign: `"+66.6°"`.
 pub fn signed_field_angle_text(rad: f64) -> String {
+    field_angle(rad, true)
+}
+
+fn field_angle(rad: f64, signed: bool) -> String {
     let deg = rad.to_degrees();
-    if deg.is_finite() {
-        format!("{:+.1}°", zero_if_rounds_to_zero(deg))
+    if !deg.is_finite() {
+        return "—".to_owned();
+    }
+    // Rounded before the sign is written, so that −0.04° reads "0.0°", not "-0.0°".
+    let deg = if deg.abs() < 0.05 { 0.0 } else { deg };
+    if signed {
+        format!("{deg:+.1}°")
     } else {
-        "—".to_owned()
+        format!("{deg:.1}°")
     }
 }
 
@@ -45,11 +48,6 @@ pub fn field_angle_pm_text(rad: f64, sigma_rad: f64) -> String {
         field_angle_text(rad),
         field_angle_text(sigma_rad)
     )
-}
-
-/// `0.0` for a value one decimal shows as zero (`-0.04` would read "-0.0").
-fn zero_if_rounds_to_zero(v: f64) -> f64 {
-    if v.abs() < 0.05 { 0.0 } else { v }
 }
 
 #[cfg(test)]
