@@ -496,3 +496,40 @@ fn on_a_phone_the_widest_speed_leaves_the_speed_label_inside_the_window() {
     let problems = problems(&mut h);
     assert!(problems.is_empty(), "{problems:#?}");
 }
+
+/// How many cloud points (small circles) the last frame drew, and how many of them with their
+/// centre outside what clips them: cut off at the view's side.
+fn circles_cut_off(h: &Harness<'static, ImulabApp>) -> (usize, usize) {
+    fn walk(shape: &egui::Shape, clip: egui::Rect, all: &mut usize, cut: &mut usize) {
+        match shape {
+            egui::Shape::Vec(shapes) => shapes.iter().for_each(|s| walk(s, clip, all, cut)),
+            // Not what a scrolled-away panel holds (nothing of it shows).
+            egui::Shape::Circle(c) if c.radius <= 5.0 && clip.is_positive() => {
+                *all += 1;
+                if !clip.contains(c.center) {
+                    *cut += 1;
+                }
+            }
+            _ => {}
+        }
+    }
+    let (mut all, mut cut) = (0, 0);
+    for clipped in &h.output().shapes {
+        walk(&clipped.shape, clipped.clip_rect, &mut all, &mut cut);
+    }
+    (all, cut)
+}
+
+#[test]
+fn on_a_tablet_calibrates_two_narrow_clouds_show_their_whole_sphere() {
+    // Side by side on a tablet the clouds are twice as high as wide: fitted to the height only,
+    // the sphere ran off both sides.
+    let mut h = demo(egui::vec2(820.0, 1180.0));
+    h.state().bridge().send(Command::SetMode {
+        name: "Calibrate".into(),
+    });
+    h.run_steps(10);
+    let (all, cut) = circles_cut_off(&h);
+    assert!(all > 1000, "both clouds are drawn ({all} points)");
+    assert_eq!(cut, 0, "{cut} of {all} points off the views' sides");
+}

@@ -86,6 +86,21 @@ impl OrbitCamera {
         glam::camera::rh::proj::opengl::perspective(fov, aspect, near, far)
     }
 
+    /// This camera with its vertical field of view widened for a viewport narrower than it is
+    /// high (`aspect < 1`), so that it sees as far across as a square viewport would up and
+    /// down: a scene fitted to the height then fits the width too.
+    #[must_use]
+    pub fn fitting_width(self, aspect: f32) -> Self {
+        if !(aspect.is_finite() && aspect > 1e-3 && aspect < 1.0) {
+            return self;
+        }
+        let half = (self.fov_y_rad * 0.5).tan() / aspect;
+        Self {
+            fov_y_rad: 2.0 * half.atan(),
+            ..self
+        }
+    }
+
     /// `clip_from_view * view_from_world`.
     pub fn clip_from_world(&self, aspect: f32, scene_radius: f32) -> Mat4 {
         self.clip_from_view(aspect, scene_radius) * self.view_from_world()
@@ -155,6 +170,16 @@ mod tests {
 
     const MIN: Vec2 = Vec2::new(10.0, 20.0);
     const SIZE: Vec2 = Vec2::new(400.0, 300.0);
+
+    #[test]
+    fn a_narrow_viewport_sees_across_what_a_square_one_sees_up_and_down() {
+        let camera = OrbitCamera::default();
+        assert_eq!(camera.fitting_width(1.5), camera);
+        assert_eq!(camera.fitting_width(f32::NAN), camera);
+        let narrow = camera.fitting_width(0.5);
+        let half_tan = |c: OrbitCamera| (c.fov_y_rad * 0.5).tan();
+        assert!((half_tan(narrow) * 0.5 - half_tan(camera)).abs() < 1e-6);
+    }
 
     fn project(cam: &OrbitCamera, p: Vec3) -> Vec2 {
         let m = cam.clip_from_world(SIZE.x / SIZE.y, 2.0);

@@ -361,9 +361,12 @@ impl PointCloudView {
             let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
             let texts_bottom = self.fixed_texts(&mut placer, cloud.unit());
             let scene = scene_rect(rect, texts_bottom);
+            // A narrow view (a tablet's two clouds side by side) sees the whole sphere across.
+            let aspect = scene.width() / scene.height();
             let clip_from_world = self
                 .camera
-                .clip_from_world(scene.width() / scene.height(), scene_radius);
+                .fitting_width(aspect)
+                .clip_from_world(aspect, scene_radius);
             let scene_painter = painter.with_clip_rect(scene);
             if self.gl.is_some() {
                 let eye_to_centre = (self.camera.eye() - self.stats.centre).length();
