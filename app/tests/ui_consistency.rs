@@ -172,21 +172,47 @@ const SIZES: [egui::Vec2; 3] = [
     egui::vec2(1280.0, 800.0),
 ];
 
-/// Every text the last frame painted (widgets' and views'), with where it is.
-fn painted_texts(h: &Harness<'static, ImulabApp>) -> Vec<(String, egui::Rect)> {
-    fn walk(shape: &egui::Shape, out: &mut Vec<(String, egui::Rect)>) {
-        match shape {
-            egui::Shape::Vec(shapes) => shapes.iter().for_each(|s| walk(s, out)),
-            egui::Shape::Text(t) => {
-                out.push((t.galley.text().to_owned(), t.visual_bounding_rect()));
-            }
-            _ => {}
+/// Every shape the last frame painted (those in a list one by one), with what clips it.
+fn each_shape(h: &Harness<'static, ImulabApp>, mut visit: impl FnMut(&egui::Shape, egui::Rect)) {
+    fn walk(
+        shape: &egui::Shape,
+        clip: egui::Rect,
+        visit: &mut dyn FnMut(&egui::Shape, egui::Rect),
+    ) {
+        if let egui::Shape::Vec(shapes) = shape {
+            shapes.iter().for_each(|s| walk(s, clip, visit));
+        } else {
+            visit(shape, clip);
         }
     }
-    let mut out = Vec::new();
     for clipped in &h.output().shapes {
-        walk(&clipped.shape, &mut out);
+        walk(&clipped.shape, clipped.clip_rect, &mut visit);
     }
+}
+
+/// Every text the last frame painted (widgets' and views'), with where it is.
+fn painted_texts(h: &Harness<'static, ImulabApp>) -> Vec<(String, egui::Rect)> {
+    let mut out = Vec::new();
+    each_shape(h, |shape, _| {
+        if let egui::Shape::Text(t) = shape {
+            out.push((t.galley.text().to_owned(), t.visual_bounding_rect()));
+        }
+    });
+    out
+}
+
+/// The cloud points (small circles) the last frame painted where something of them shows
+/// (not those of a scrolled-away panel), with what clips each.
+fn small_circles(h: &Harness<'static, ImulabApp>) -> Vec<(egui::Pos2, f32, egui::Rect)> {
+    let mut out = Vec::new();
+    each_shape(h, |shape, clip| {
+        if let egui::Shape::Circle(c) = shape
+            && c.radius <= 5.0
+            && clip.is_positive()
+        {
+            out.push((c.center, c.radius, clip));
+        }
+    });
     out
 }
 
@@ -197,6 +223,16 @@ fn demo(size: egui::Vec2) -> Harness<'static, ImulabApp> {
         .bridge()
         .send(Command::SetPlaying { playing: false });
     h.run_steps(2);
+    h
+}
+
+/// The demo at `size`, paused, in the mode `mode`.
+fn demo_in(size: egui::Vec2, mode: &str) -> Harness<'static, ImulabApp> {
+    let mut h = demo(size);
+    h.state()
+        .bridge()
+        .send(Command::SetMode { name: mode.into() });
+    h.run_steps(10);
     h
 }
 
@@ -295,28 +331,6 @@ fn the_fields_angles_read_the_same_in_the_field_section_calibrate_and_learn() {
     assert_eq!(seen.len(), 3);
 }
 
-/// Where the last frame painted the cloud's points (small circles), as much of each as shows.
-fn small_circles(h: &Harness<'static, ImulabApp>) -> Vec<egui::Rect> {
-    fn walk(shape: &egui::Shape, clip: egui::Rect, out: &mut Vec<egui::Rect>) {
-        match shape {
-            egui::Shape::Vec(shapes) => shapes.iter().for_each(|s| walk(s, clip, out)),
-            egui::Shape::Circle(c) if c.radius <= 5.0 => {
-                let r = egui::Rect::from_center_size(c.center, egui::Vec2::splat(2.0 * c.radius))
-                    .intersect(clip);
-                if r.is_positive() {
-                    out.push(r);
-                }
-            }
-            _ => {}
-        }
-    }
-    let mut out = Vec::new();
-    for clipped in &h.output().shapes {
-        walk(&clipped.shape, clipped.clip_rect, &mut out);
-    }
-    out
-}
-
 #[test]
 fn the_small_clouds_points_never_cover_its_header_or_legend() {
     for size in SIZES {
@@ -334,7 +348,13 @@ fn the_small_clouds_points_never_cover_its_header_or_legend() {
             fixed.iter().any(|(t, _)| t == "last"),
             "{size:?}: the legend is shown"
         );
-        let points = small_circles(&h);
+        let points: Vec<egui::Rect> = small_circles(&h)
+            .into_iter()
+            .map(|(c, r, clip)| {
+                egui::Rect::from_center_size(c, egui::Vec2::splat(2.0 * r)).intersect(clip)
+            })
+            .filter(|r| r.is_positive())
+            .collect();
         assert!(
             points.len() > 100,
             "{size:?}: the cloud is drawn ({})",
@@ -453,11 +473,7 @@ fn the_error_plots_rms_is_the_tables_figure() {
 fn the_learn_pages_angles_read_as_the_angles_read_back() {
     // The middle angle was "+90.000°" beside the typed "90°", and the crossing's "b set"
     // "+89.9°" beside the angles read back at "+89.90°".
-    let mut h = demo(egui::vec2(1400.0, 2400.0));
-    h.state().bridge().send(Command::SetMode {
-        name: "Learn".into(),
-    });
-    h.run_steps(2);
+    let mut h = demo_in(egui::vec2(1400.0, 2400.0), "Learn");
     // The view's α label as the Axis-angle grid beside it ("α = 35.8°" beside "+35.80°").
     let texts: Vec<String> = painted_texts(&h).into_iter().map(|(t, _)| t).collect();
     let alpha = texts
@@ -497,39 +513,17 @@ fn on_a_phone_the_widest_speed_leaves_the_speed_label_inside_the_window() {
     assert!(problems.is_empty(), "{problems:#?}");
 }
 
-/// How many cloud points (small circles) the last frame drew, and how many of them with their
-/// centre outside what clips them: cut off at the view's side.
-fn circles_cut_off(h: &Harness<'static, ImulabApp>) -> (usize, usize) {
-    fn walk(shape: &egui::Shape, clip: egui::Rect, all: &mut usize, cut: &mut usize) {
-        match shape {
-            egui::Shape::Vec(shapes) => shapes.iter().for_each(|s| walk(s, clip, all, cut)),
-            // Not what a scrolled-away panel holds (nothing of it shows).
-            egui::Shape::Circle(c) if c.radius <= 5.0 && clip.is_positive() => {
-                *all += 1;
-                if !clip.contains(c.center) {
-                    *cut += 1;
-                }
-            }
-            _ => {}
-        }
-    }
-    let (mut all, mut cut) = (0, 0);
-    for clipped in &h.output().shapes {
-        walk(&clipped.shape, clipped.clip_rect, &mut all, &mut cut);
-    }
-    (all, cut)
-}
-
 #[test]
 fn on_a_tablet_calibrates_two_narrow_clouds_show_their_whole_sphere() {
     // Side by side on a tablet the clouds are twice as high as wide: fitted to the height only,
     // the sphere ran off both sides.
-    let mut h = demo(egui::vec2(820.0, 1180.0));
-    h.state().bridge().send(Command::SetMode {
-        name: "Calibrate".into(),
-    });
-    h.run_steps(10);
-    let (all, cut) = circles_cut_off(&h);
+    let h = demo_in(egui::vec2(820.0, 1180.0), "Calibrate");
+    let points = small_circles(&h);
+    let all = points.len();
+    let cut = points
+        .iter()
+        .filter(|(c, _, clip)| !clip.contains(*c))
+        .count();
     assert!(all > 1000, "both clouds are drawn ({all} points)");
     assert_eq!(cut, 0, "{cut} of {all} points off the views' sides");
 }
