@@ -180,7 +180,9 @@ fn each_shape(h: &Harness<'static, ImulabApp>, mut visit: impl FnMut(&egui::Shap
         visit: &mut dyn FnMut(&egui::Shape, egui::Rect),
     ) {
         if let egui::Shape::Vec(shapes) = shape {
-            shapes.iter().for_each(|s| walk(s, clip, visit));
+            for s in shapes {
+                walk(s, clip, visit);
+            }
         } else {
             visit(shape, clip);
         }
@@ -353,7 +355,7 @@ fn the_small_clouds_points_never_cover_its_header_or_legend() {
             .map(|(c, r, clip)| {
                 egui::Rect::from_center_size(c, egui::Vec2::splat(2.0 * r)).intersect(clip)
             })
-            .filter(|r| r.is_positive())
+            .filter(egui::Rect::is_positive)
             .collect();
         assert!(
             points.len() > 100,
