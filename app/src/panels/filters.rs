@@ -246,7 +246,9 @@ fn params_ui(ui: &mut egui::Ui, i: usize, slot: &mut FilterSlot, params: &[Param
                     let default = if p.default >= 0.5 { "on" } else { "off" };
                     if ui
                         .checkbox(&mut on, p.name)
-                        .on_hover_text(format!("{}\n\nDefault {default}.", doc_on_screen(p.doc)))
+                        .on_hover_ui(|ui| {
+                            ui.label(format!("{}\n\nDefault {default}.", doc_on_screen(p.doc)));
+                        })
                         .changed()
                     {
                         let value: f64 = if on { 1.0 } else { 0.0 };
@@ -262,7 +264,9 @@ fn params_ui(ui: &mut egui::Ui, i: usize, slot: &mut FilterSlot, params: &[Param
                 } else {
                     format!(" {}", p.unit)
                 };
-                ui.label(p.name).on_hover_text(doc_on_screen(p.doc));
+                ui.label(p.name).on_hover_ui(|ui| {
+                    ui.label(doc_on_screen(p.doc));
+                });
                 let span = (p.max - p.min).abs();
                 let speed = if span.is_finite() && span > 0.0 {
                     (span / 1000.0).max(value.abs() / 200.0).min(span / 50.0)
@@ -277,13 +281,16 @@ fn params_ui(ui: &mut egui::Ui, i: usize, slot: &mut FilterSlot, params: &[Param
                             .max_decimals(6)
                             .suffix(unit.clone()),
                     )
-                    .on_hover_text(format!(
-                        "{}\n\nDefault {}{unit}, range {} to {}{unit}.",
-                        doc_on_screen(p.doc),
-                        p.default,
-                        p.min,
-                        p.max
-                    ));
+                    // Built only while hovered: the tooltip's text is not needed every frame.
+                    .on_hover_ui(|ui| {
+                        ui.label(format!(
+                            "{}\n\nDefault {}{unit}, range {} to {}{unit}.",
+                            doc_on_screen(p.doc),
+                            p.default,
+                            p.min,
+                            p.max
+                        ));
+                    });
                 if response.changed() {
                     let same = value.to_bits() == p.default.to_bits();
                     slot.set_param(p.name, (!same).then_some(value));
