@@ -2,6 +2,11 @@
 //! sensor errors are drawn from a consumer part's datasheet (MPU-6050: gyro and accelerometer
 //! scale ±3 %, cross-axis ±2 %, gyro bias 0.8 °/s, accelerometer bias 2.8 mg, its noise
 //! densities), against the simulator's truth.
+//!
+//! Each test prints what it measures per PRNG seed:
+//! `cargo test --release -p imulab_core --test calibration_imu -- --nocapture`. The figures
+//! quoted over seeds 101–124 (more sessions than the tests run) come from
+//! `cargo run --release -p imulab_core --example imu_cal_plan -- --seeds 101-124 --per-seed`.
 
 use imulab_core::calibration::imu::{
     ImuCalibError, ImuCalibOptions, ImuCalibration, calibrate_imu,
@@ -87,12 +92,13 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
             17,
             "seed {seed}: still attitudes"
         );
-        // Measured over seeds 101–108: accel scale at most 0.053 %, gyro scale at most 0.064 %
-        // (the targets are 0.05 % each; over seeds 101–124 at most 0.068 % and 0.070 %, on the
-        // session whose poses observe them worst, where the fit's own σ is 0.03–0.05 %).
-        // The remaining error is the still means' and the turns' white noise as the fit's σ
-        // describes it (RMS error over seeds 101–124 and the three axes: accel 0.020 % against
-        // σ 0.019 %, gyro 0.022 % against σ 0.021 %).
+        // Measured over seeds 101–108 (printed above): accel scale at most 0.053 %, gyro scale
+        // at most 0.064 % (the targets are 0.05 % each; over seeds 101–124 at most 0.068 % and
+        // 0.070 %, on the sessions whose poses observe them worst, 101 and 109, where the fit's
+        // own largest σ is 0.05–0.06 %). The remaining error is the still means' and the turns'
+        // white noise as the fit's σ describes it (RMS error over seeds 101–124 and the three
+        // axes: accel 0.020 % against an RMS σ of 0.019 %, gyro 0.022 % against 0.021 %). The
+        // figures over seeds 101–124: the example named in this file's docs.
         assert!(
             bias_err_mg < 1.0,
             "seed {seed}: accel bias {bias_err_mg} mg"
@@ -113,6 +119,7 @@ fn a_two_minute_guided_session_recovers_a_consumer_imus_errors() {
     // 0.028 %.
     gyro_scale_errs.sort_by(f64::total_cmp);
     let median = 0.5 * (gyro_scale_errs[3] + gyro_scale_errs[4]);
+    println!("median gyro scale error {:.3} %", median * 100.0);
     assert!(median < 4e-4, "median gyro scale error {median}");
 }
 
@@ -148,8 +155,9 @@ fn a_two_minute_planned_session_meets_the_targets() {
             e.misalignment_deg,
             e.gyro_bias_deg_per_s,
         );
-        // The targets. Measured over seeds 101–124: accel bias at most 0.22 mg, scale
-        // 0.025 %; gyro scale 0.043 %, misalignment 0.040°, bias 0.0014 °/s.
+        // The targets. Measured over seeds 101–124 (the example named in this file's docs):
+        // accel bias at most 0.22 mg, scale 0.024 %; gyro scale 0.043 %, misalignment 0.040°,
+        // bias 0.0014 °/s.
         assert!(e.accel_bias_mg < 1.0, "seed {seed}: {e:?}");
         assert!(e.accel_scale < 5e-4, "seed {seed}: {e:?}");
         assert!(e.gyro_scale < 5e-4, "seed {seed}: {e:?}");
@@ -170,6 +178,7 @@ fn calibrated_readings_have_gravitys_norm_at_rest() {
     // off by more than the bound is brought within it; one the raw sensor happens to read
     // within the noise of g is only kept within the bound.
     let (mut off, mut brought) = (0, 0);
+    let (mut off_lo, mut off_hi) = (f64::INFINITY, 0.0_f64);
     for iv in &cal.still_intervals {
         let part = &out.samples[iv.start..iv.end];
         let bound = 4.0
@@ -187,11 +196,19 @@ fn calibrated_readings_have_gravitys_norm_at_rest() {
         );
         if (raw_norm / g - 1.0).abs() > bound {
             off += 1;
+            off_lo = off_lo.min((raw_norm / g - 1.0).abs());
+            off_hi = off_hi.max((raw_norm / g - 1.0).abs());
             if (raw_norm / g - 1.0).abs() > (cal_norm / g - 1.0).abs() {
                 brought += 1;
             }
         }
     }
+    println!(
+        "{off} of the {} attitudes off raw by {:.1}–{:.1} %",
+        cal.still_intervals.len(),
+        off_lo * 100.0,
+        off_hi * 100.0
+    );
     // Measured: 11 of the 13 attitudes are off raw by 0.4–2.2 %.
     assert!(off >= 10, "{off} attitudes off raw");
     assert_eq!(brought, off);
@@ -283,7 +300,7 @@ fn the_noise_densities_and_the_bias_walk_are_estimated_from_the_still_intervals(
              bias walk {walk:.3}; rate {} Hz",
             n.rate_hz
         );
-        // Measured on seeds 101 and 102: noise densities within 0.7 % of the truth; the bias
+        // Measured on seeds 101 and 102 (printed above): noise densities within 0.7 % of the truth; the bias
         // walk 1.9× and 2.3× the truth (two minutes hold only about 16 differences of still
         // means, and what the means' own noise leaves is an upper estimate).
         assert!((gyro - 1.0).abs() < 0.02, "seed {seed}: gyro noise ×{gyro}");

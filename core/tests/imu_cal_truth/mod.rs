@@ -25,31 +25,53 @@ pub fn sensitivity(scale: &Vector3<f64>, cross: &Matrix3<f64>) -> Matrix3<f64> {
     Matrix3::identity() + Matrix3::from_diagonal(scale) + cross
 }
 
-/// `cal` against the errors `config` simulated, the gyro bias against `true_gyro_bias`.
-pub fn errors(cal: &ImuCorrection, config: &SimConfig, true_gyro_bias: &Vector3<f64>) -> CalErrors {
-    let g = config.gravity_m_per_s2;
-    // The accelerometer: bias in the raw frame; the matrix up to a rotation (norms do not see
-    // one), so compared through `MᵀM`.
-    let s_a = sensitivity(&config.accel_scale_error, &config.accel_cross_axis);
-    let inv_a = s_a.try_inverse().expect("invertible");
-    let accel_bias_mg = (cal.accel_bias_m_per_s2 - config.accel_bias_m_per_s2).amax() / g * 1e3;
-    let gram_est = cal.accel_matrix.transpose() * cal.accel_matrix;
-    let gram_true = inv_a.transpose() * inv_a;
-    let accel_scale = (0..3)
-        .map(|i| (gram_est[(i, i)].sqrt() / gram_true[(i, i)].sqrt() - 1.0).abs())
-        .fold(0.0, f64::max);
+/// Each axis's relative scale error, the accelerometer's and the gyro's (what [`errors`] takes
+/// the largest of).
+#[derive(Clone, Copy, Debug)]
+pub struct AxisScaleErrors {
+    /// The accelerometer's, per axis (relative).
+    pub accel: Vector3<f64>,
+    /// The gyro's, per axis (relative).
+    pub gyro: Vector3<f64>,
+}
 
-    // The gyro, in the calibrated accelerometer frame: truth `R·S_g⁻¹` with `R` the rotation
-    // between the body's axes and that frame, the rotation part of `M_a·S_a` (`U·Vᵀ` of its
-    // singular value decomposition; the rest is the accelerometer's own scale error, which the
-    // gyro does not share).
+/// The gyro's truth in the calibrated accelerometer frame: `R·S_g⁻¹` with `R` the rotation
+/// between the body's axes and that frame, the rotation part of `M_a·S_a` (`U·Vᵀ` of its
+/// singular value decomposition; the rest is the accelerometer's own scale error, which the
+/// gyro does not share).
+fn gyro_truth(cal: &ImuCorrection, config: &SimConfig) -> Matrix3<f64> {
+    let s_a = sensitivity(&config.accel_scale_error, &config.accel_cross_axis);
     let svd = (cal.accel_matrix * s_a).svd(true, true);
     let rotation = svd.u.expect("U") * svd.v_t.expect("Vᵀ");
     let s_g = sensitivity(&config.gyro_scale_error, &config.gyro_cross_axis);
-    let truth_g = rotation * s_g.try_inverse().expect("invertible");
-    let gyro_scale = (0..3)
-        .map(|i| (cal.gyro_matrix[(i, i)] / truth_g[(i, i)] - 1.0).abs())
-        .fold(0.0, f64::max);
+    rotation * s_g.try_inverse().expect("invertible")
+}
+
+/// `cal`'s scale errors per axis against the errors `config` simulated. The accelerometer's
+/// matrix is known only up to a rotation (norms do not see one), so it is compared through
+/// `MᵀM`; the gyro's diagonal against [`gyro_truth`].
+pub fn scale_errors(cal: &ImuCorrection, config: &SimConfig) -> AxisScaleErrors {
+    let s_a = sensitivity(&config.accel_scale_error, &config.accel_cross_axis);
+    let inv_a = s_a.try_inverse().expect("invertible");
+    let gram_est = cal.accel_matrix.transpose() * cal.accel_matrix;
+    let gram_true = inv_a.transpose() * inv_a;
+    let truth_g = gyro_truth(cal, config);
+    AxisScaleErrors {
+        accel: Vector3::from_fn(|i, _| {
+            (gram_est[(i, i)].sqrt() / gram_true[(i, i)].sqrt() - 1.0).abs()
+        }),
+        gyro: Vector3::from_fn(|i, _| (cal.gyro_matrix[(i, i)] / truth_g[(i, i)] - 1.0).abs()),
+    }
+}
+
+/// `cal` against the errors `config` simulated, the gyro bias against `true_gyro_bias`.
+pub fn errors(cal: &ImuCorrection, config: &SimConfig, true_gyro_bias: &Vector3<f64>) -> CalErrors {
+    let g = config.gravity_m_per_s2;
+    // The accelerometer: bias in the raw frame; the matrix as `scale_errors` compares it.
+    let accel_bias_mg = (cal.accel_bias_m_per_s2 - config.accel_bias_m_per_s2).amax() / g * 1e3;
+    let scales = scale_errors(cal, config);
+    // The gyro, in the calibrated accelerometer frame.
+    let truth_g = gyro_truth(cal, config);
     let misalignment_deg = (0..3)
         .flat_map(|i| (0..3).filter(move |&j| j != i).map(move |j| (i, j)))
         .map(|(i, j)| {
@@ -60,8 +82,8 @@ pub fn errors(cal: &ImuCorrection, config: &SimConfig, true_gyro_bias: &Vector3<
         .fold(0.0, f64::max);
     CalErrors {
         accel_bias_mg,
-        accel_scale,
-        gyro_scale,
+        accel_scale: scales.accel.max(),
+        gyro_scale: scales.gyro.max(),
         misalignment_deg,
         gyro_bias_deg_per_s: (cal.gyro_bias_rad_per_s - true_gyro_bias)
             .amax()

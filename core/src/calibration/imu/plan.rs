@@ -11,7 +11,8 @@
 //! vertical is not seen by the accelerometer and calibrates no gyro scale): over one pass
 //! without a hand's errors the x, y and z axes turn 327°, 353° and 507°. On the simulator's
 //! planned session ([`crate::sim::GuidedSession::planned`], a hand's misses and yaw added) the
-//! fit's `turned_rad` is 290°–700° per axis. The poses' scatter (the mean of `u·uᵀ` over the
+//! fit's `turned_rad` is 291°–655° per axis on PRNG seeds 1–16 (293°–702° on 101–124). The
+//! poses' scatter (the mean of `u·uᵀ` over the
 //! twelve up directions `u`, trace 1) is isotropic: its eigenvalues are all 1/3, the most its
 //! smallest can be, where a random set of poses leaves the smallest well below it.
 //!
@@ -19,11 +20,17 @@
 //! of [`HOLD_SECS`]: a session of two minutes (118.5 s). The hold was chosen on the simulator's
 //! planned session (MPU-6050 grade, PRNG seeds 1–16) among two-minute sessions of 12 poses
 //! held 7.8 s, 16 of 5 s, 20 of 3.5 s and 24 of 2.5 s (the plan repeated), and 12 of 3 s
-//! (63.5 s). The largest accelerometer and gyro scale errors on those seeds: 0.027 % and
+//! (63.5 s). The largest accelerometer and gyro scale errors on those seeds: 0.026 % and
 //! 0.030 % (12 poses), 0.025 % and 0.029 % (16), 0.034 % and 0.030 % (20), 0.032 % and
 //! 0.035 % (24), 0.044 % and 0.061 % (12 of 3 s). Twelve poses tie with sixteen and need no
 //! repeated targets (the app takes each target once), so twelve, the hold rounded to 8 s
 //! (0.033 % and 0.037 % on seeds 1–16).
+//!
+//! These figures, the turns included, come from
+//! `cargo run --release -p imulab_core --example imu_cal_plan` (`core/examples/imu_cal_plan.rs`;
+//! `-- --seeds 101-124` for the seeds the tests hold out, `--per-seed` for each session); the
+//! scatter's eigenvalues and the one pass's turns are also printed by this module's test
+//! `cargo test -p imulab_core --lib calibration::imu::plan -- --nocapture`.
 
 use nalgebra::{UnitQuaternion, Vector3};
 
