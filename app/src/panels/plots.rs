@@ -324,7 +324,9 @@ pub fn ticks_1_2_5(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
         .collect()
 }
 
-/// The hover readout: the nearest line's value and time, or the pointer's.
+/// The hover readout: the nearest line's value and time; away from every line the time alone
+/// (the pointer's height is no reading, and written like one it would disagree with the line
+/// under it).
 pub fn hover_text(pos: &HoverPosition<'_>, unit: &str) -> String {
     match pos {
         HoverPosition::NearDataPoint {
@@ -335,9 +337,7 @@ pub fn hover_text(pos: &HoverPosition<'_>, unit: &str) -> String {
             "{plot_name}: {:.3} {unit}\nt = {:.2} s",
             position.y, position.x
         ),
-        HoverPosition::Elsewhere { position } => {
-            format!("{:.3} {unit}\nt = {:.2} s", position.y, position.x)
-        }
+        HoverPosition::Elsewhere { position } => format!("t = {:.2} s", position.x),
     }
 }
 
@@ -572,6 +572,27 @@ impl MinMax {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn hover_away_from_the_lines_gives_the_time_alone() {
+        use egui_plot::PlotPoint;
+        let away = super::hover_text(
+            &super::HoverPosition::Elsewhere {
+                position: PlotPoint::new(11.456, 0.671),
+            },
+            "°",
+        );
+        assert_eq!(away, "t = 11.46 s");
+        let near = super::hover_text(
+            &super::HoverPosition::NearDataPoint {
+                plot_name: "imulab",
+                position: PlotPoint::new(11.456, 0.35),
+                index: 0,
+            },
+            "°",
+        );
+        assert_eq!(near, "imulab: 0.350 °\nt = 11.46 s");
+    }
+
     use super::decimate;
     use imulab_core::formats::ImuSample;
     use nalgebra::Vector3;
