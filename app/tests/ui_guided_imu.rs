@@ -2,7 +2,8 @@
 //! guided session through it (prompts, a bar per pose, the turns per axis), the fit reaches
 //! the simulator's truth as closely as core's own fit does, Apply puts it in force on the
 //! orientation and Send Cal carries its biases; a loaded `imulab simulate --guided-imu`
-//! recording works as it plays; a session without a turn about one axis names it; the export
+//! recording works as it plays; a session without a turn about one axis names it, and an axis
+//! turned past what it needs says it has enough and how much it turned; the export
 //! says where the file went; the page lays out at phone, tablet and laptop sizes.
 
 mod common;
@@ -10,7 +11,7 @@ mod common;
 use std::fmt::Write as _;
 
 use egui_kittest::Harness;
-use egui_kittest::kittest::Queryable as _;
+use egui_kittest::kittest::{NodeT as _, Queryable as _};
 use imulab_app::ImulabApp;
 use imulab_app::bridge::Command;
 use imulab_app::guided::progress::{HOLD_SECS, POSES_GOAL, Prompt};
@@ -333,6 +334,59 @@ fn a_session_without_a_turn_about_z_says_that_turn_is_missing() {
     // Core refuses the gyro scale of an unturned axis, with the reason.
     let e = h.state().guided_mode().fit_error().expect("refused");
     assert!(e.contains("z axis"), "{e}");
+}
+
+/// The degrees in `text` after `after` (e.g. 391 in "x: enough, 391° turned" after ", ").
+fn degrees_after(text: &str, after: &str) -> f64 {
+    let rest = &text[text.find(after).map_or(0, |i| i + after.len())..];
+    let number: String = rest
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || *c == '.')
+        .collect();
+    number.parse().unwrap_or(f64::NAN)
+}
+
+#[test]
+fn an_axis_turned_past_what_it_needs_says_it_has_enough_and_how_much_it_turned() {
+    // The bar of an axis turned past what its scale needs read "x: 540° of 180°".
+    let (x, y) = (Vector3::x(), Vector3::y());
+    // Six turns of 90° about x, four about y, none about z.
+    let turns: Vec<(Vector3<f64>, f64)> = [(x, 90.0), (x, -90.0), (y, 90.0), (y, -90.0)]
+        .into_iter()
+        .cycle()
+        .take(10)
+        .collect();
+    let mut h = guided_page(egui::vec2(1366.0, 768.0));
+    load_at(&mut h, "no_yaw.csv", turns_csv(&turns).into_bytes(), 200.0);
+    let needed = h.state().guided_mode().options().min_turn_rad.to_degrees();
+    assert!((needed - 180.0).abs() < 1e-9, "{needed}");
+    // The one label that starts with `prefix` ("Missing: a turn about z: …" holds "z: " too).
+    let label = |h: &Harness<'static, ImulabApp>, prefix: &str| {
+        let found: Vec<String> = h
+            .query_all_by_label_contains(prefix)
+            .filter_map(|n| n.accesskit_node().label())
+            .filter(|t| t.starts_with(prefix))
+            .collect();
+        assert_eq!(found.len(), 1, "{prefix:?}: {found:?}");
+        found[0].clone()
+    };
+    for (axis, truth_deg) in [("x", 540.0), ("y", 360.0)] {
+        let text = label(&h, &format!("{axis}: enough, "));
+        let turned = degrees_after(&text, ", ");
+        assert!((turned - truth_deg).abs() < 5.0, "{text:?}");
+        assert!(text.ends_with("° turned (180° needed)"), "{text:?}");
+    }
+    // The axis not turned still counts up to what it needs.
+    let z = label(&h, "z: ");
+    assert!(degrees_after(&z, "z: ") < 20.0, "{z:?}");
+    assert!(z.ends_with("° of 180°"), "{z:?}");
+    // No bar counts past its end, and the line under the bars agrees with them.
+    assert!(
+        h.query_all_by_label_contains("° of ")
+            .filter_map(|n| n.accesskit_node().label())
+            .all(|t| degrees_after(&t, ": ") < needed),
+    );
+    h.get_by_label_contains("Missing: a turn about z");
 }
 
 #[test]

@@ -21,7 +21,7 @@ use imulab_core::calibration::imu::{
     ImuCalibError, ImuCalibOptions, ImuCalibration, ImuCorrection, calibrate_imu,
 };
 use imulab_core::formats::ImuSample;
-use nalgebra::UnitQuaternion;
+use nalgebra::{UnitQuaternion, Vector3};
 
 use self::progress::{GuidedProgress, HOLD_SECS, POSES_GOAL, Prompt};
 use crate::calibrate::CalibrateSource;
@@ -230,18 +230,10 @@ impl GuidedMode {
                 format!("Hold still: pose {n}, {h:.1} of {HOLD_SECS:.0} s"),
                 Some(HOLD_COLOUR),
             ),
-            Some(_)
-                if n >= POSES_GOAL
-                    && self
-                        .progress
-                        .missing_axis(self.options.min_turn_rad)
-                        .is_none() =>
-            {
-                (
-                    "All poses in: the fit is below. More poses make it surer.".to_owned(),
-                    Some(DONE_COLOUR),
-                )
-            }
+            Some(_) if n >= POSES_GOAL && self.missing_axis().is_none() => (
+                "All poses in: the fit is below. More poses make it surer.".to_owned(),
+                Some(DONE_COLOUR),
+            ),
             Some(Prompt::FirstRest(_) | Prompt::Hold(_)) => (
                 format!("Pose {n} done: now turn to the next pose"),
                 Some(TURN_COLOUR),
@@ -330,23 +322,32 @@ impl GuidedMode {
         }
     }
 
+    /// The angle turned about each gyro axis that the page shows, rad: the fit's (about the
+    /// calibrated axes) once there is one, else the session's so far.
+    pub fn turned_rad(&self) -> Vector3<f64> {
+        self.calibration()
+            .map_or_else(|| self.progress.turned_rad(), |c| c.turned_rad)
+    }
+
+    /// The least-turned axis (0, 1, 2 for x, y, z) of [`Self::turned_rad`] when it has less
+    /// than its scale needs: the bars, the prompt and the "Missing" line judge the same angles.
+    pub fn missing_axis(&self) -> Option<usize> {
+        progress::missing_axis(&self.turned_rad(), self.options.min_turn_rad)
+    }
+
     /// The angle turned about each gyro axis against what its scale needs, and the turn that
     /// is missing.
     fn turns_ui(&self, ui: &mut egui::Ui) {
         ui.strong("Turns about each axis");
         let needed = self.options.min_turn_rad;
-        let turned = self
-            .calibration()
-            .map_or_else(|| self.progress.turned_rad(), |c| c.turned_rad);
+        let turned = self.turned_rad();
         for (i, axis) in AXES.iter().enumerate() {
             let t = turned[i];
-            ui.add(bar((t / needed).clamp(0.0, 1.0) as f32).text(format!(
-                "{axis}: {:.0}° of {:.0}°",
-                t.to_degrees(),
-                needed.to_degrees()
-            )));
+            ui.add(
+                bar((t / needed).clamp(0.0, 1.0) as f32).text(progress::turn_text(axis, t, needed)),
+            );
         }
-        let text = match self.progress.missing_axis(needed) {
+        let text = match self.missing_axis() {
             Some(i) => format!("Missing: a turn about {}: {}", AXES[i], TURN_HINTS[i]),
             None => "Every axis is turned enough for its scale.".to_owned(),
         };

@@ -178,14 +178,6 @@ impl GuidedProgress {
         self.problem.as_deref()
     }
 
-    /// The least-turned axis (0, 1, 2 for x, y, z) when it is below `needed_rad`.
-    pub fn missing_axis(&self, needed_rad: f64) -> Option<usize> {
-        let t = self.turned_rad;
-        (0..3)
-            .filter(|&i| t[i] < needed_rad)
-            .min_by(|&i, &j| t[i].total_cmp(&t[j]))
-    }
-
     /// Index into the target list of the first attitude no pose has taken yet.
     pub fn next_target(&self) -> Option<usize> {
         (0..POSES_GOAL).find(|&i| {
@@ -195,6 +187,25 @@ impl GuidedProgress {
                 .iter()
                 .any(|p| p.up_body.angle(&up) < TAKEN_WITHIN_RAD)
         })
+    }
+}
+
+/// The least-turned axis of `turned_rad` (0, 1, 2 for x, y, z) when it is below `needed_rad`.
+pub fn missing_axis(turned_rad: &Vector3<f64>, needed_rad: f64) -> Option<usize> {
+    (0..3)
+        .filter(|&i| turned_rad[i] < needed_rad)
+        .min_by(|&i, &j| turned_rad[i].total_cmp(&turned_rad[j]))
+}
+
+/// How one axis's turn reads beside its bar: the angle so far of the angle its scale needs
+/// (`"x: 120° of 180°"`) until it has that, then that it has enough and how much it turned
+/// (`"x: enough, 391° turned (180° needed)"`), not a count past its end.
+pub fn turn_text(axis: &str, turned_rad: f64, needed_rad: f64) -> String {
+    let (turned, needed) = (turned_rad.to_degrees(), needed_rad.to_degrees());
+    if turned_rad >= needed_rad {
+        format!("{axis}: enough, {turned:.0}° turned ({needed:.0}° needed)")
+    } else {
+        format!("{axis}: {turned:.0}° of {needed:.0}°")
     }
 }
 
