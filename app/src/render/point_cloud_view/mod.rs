@@ -348,11 +348,15 @@ impl PointCloudView {
 
         if ui.is_rect_visible(rect) {
             let painter = ui.painter_at(rect);
-            // The view's background, then a place for the scene, which is drawn once the fixed
-            // texts above it have said how much room they take: below them, so that the points
-            // and the sphere never run over the header or the legend.
-            painter.rect_filled(rect, 0.0, BACKGROUND);
+            // A place for the scene, which is drawn once the fixed texts above it have said how
+            // much room they take: below them, so that the points and the sphere never run over
+            // the header or the legend. The background is painted once per pixel: the scene
+            // clears its own part, and the strip above it (filled after the scene, so that egui
+            // draws it in one batch with the texts) is the rest: egui filling the whole view
+            // under the scene as well slowed the Calibrate mode on a software rasteriser
+            // (BENCHMARKS.md, "Where a frame goes on software WebGL").
             let scene_slot = painter.add(egui::Shape::Noop);
+            let strip_slot = painter.add(egui::Shape::Noop);
             let hint_rect = hint(
                 &painter,
                 rect,
@@ -361,6 +365,10 @@ impl PointCloudView {
             let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
             let texts_bottom = self.fixed_texts(&mut placer, cloud.unit());
             let scene = scene_rect(rect, texts_bottom);
+            // A point into the scene: no seam where the two meet between pixels.
+            let strip =
+                egui::Rect::from_min_max(rect.min, egui::pos2(rect.right(), scene.top() + 1.0));
+            painter.set(strip_slot, egui::Shape::rect_filled(strip, 0.0, BACKGROUND));
             // A narrow view (a tablet's two clouds side by side) sees the whole sphere across.
             let aspect = scene.width() / scene.height();
             let clip_from_world = self
@@ -400,7 +408,8 @@ impl PointCloudView {
                 };
                 scene_painter.set(scene_slot, self.gpu.paint_callback(scene, frame));
             } else {
-                let shapes = self.placeholder(scene, &clip_from_world, highlight);
+                let mut shapes = vec![egui::Shape::rect_filled(scene, 0.0, BACKGROUND)];
+                shapes.extend(self.placeholder(scene, &clip_from_world, highlight));
                 scene_painter.set(scene_slot, egui::Shape::Vec(shapes));
             }
             crate::render::painted::note_drawing(ui.ctx(), scene);
