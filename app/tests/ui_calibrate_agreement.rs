@@ -255,11 +255,11 @@ fn a_counts_dump_is_counts_everywhere_and_gets_no_device_pose() {
             .any(|t| t.contains("centre (") && t.ends_with(" counts")),
         "cloud centre in counts: {texts:#?}"
     );
+    // The clouds' spheres are the fit's, with its field strength in counts.
+    let sphere = format!("B = {} counts", fmt_field(f.field_b));
     assert!(
-        texts
-            .iter()
-            .any(|t| t.starts_with("r = ") && t.ends_with(" counts")),
-        "cloud radius in counts"
+        texts.contains(&sphere),
+        "cloud sphere {sphere:?} in {texts:#?}"
     );
     // The known-field box offers the fitted B in counts, not 50.
     let field = format!("{} counts", fmt_field(f.field_b));

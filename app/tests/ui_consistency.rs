@@ -3,8 +3,8 @@
 //! beside the fitted hard iron, the Learn mode's recorded orientation in the readouts' north,
 //! the field lesson's labels clear of each other on a phone, the playback speed at every size,
 //! the field's angles in the three modes that show them, the error plot's RMS against the
-//! table's, the gimbal lesson's angles), that the small cloud view never draws over its legend
-//! and that a page opens at its top.
+//! table's, the gimbal lesson's angles, the clouds' spheres' field strength against Calibrate's),
+//! that the small cloud view never draws over its legend and that a page opens at its top.
 
 mod common;
 
@@ -513,6 +513,66 @@ fn on_a_phone_the_widest_speed_leaves_the_speed_label_inside_the_window() {
     assert!(label.right() <= 390.0 - 4.0, "{label:?}");
     let problems = problems(&mut h);
     assert!(problems.is_empty(), "{problems:#?}");
+}
+
+/// The reference spheres' labels painted into the cloud views this frame (those that give a
+/// radius or a field strength).
+fn sphere_labels(h: &mut Harness<'static, ImulabApp>) -> Vec<String> {
+    report(h)
+        .labels
+        .into_iter()
+        .map(|l| l.what)
+        .filter(|t| {
+            ["B = ", "|m_cal| = ", "r = ", "mean distance"]
+                .iter()
+                .any(|p| t.starts_with(p))
+        })
+        .collect()
+}
+
+#[test]
+fn the_clouds_spheres_give_the_fits_field_strength_as_calibrate_does_or_say_they_are_none() {
+    // The clouds labelled their sphere "r = 48.5 µT" (the points' mean distance from the box
+    // centre) beside Calibrate's "B = 48.66 µT" (the fitted field strength).
+    // Tall enough that the Orientation mode's small cloud has room for its labels.
+    let mut h = demo_in(egui::vec2(1400.0, 2400.0), "Calibrate");
+    let b = h
+        .state()
+        .calibrate_mode()
+        .figures()
+        .expect("the demo is fitted")
+        .field_b;
+    let fitted = format!("B = {} µT", imulab_app::calibrate::numbers::fmt_field(b));
+    // The Calibrate panel says it, and both clouds (raw and corrected) say the same.
+    h.get_by_label(&fitted);
+    assert_eq!(sphere_labels(&mut h), [fitted.clone(), fitted.clone()]);
+
+    // With raw readings in force the Orientation cloud's sphere is no fit, and says what it is.
+    h.get_by_label(imulab_app::calibrate::USE_RAW_LABEL).click();
+    h.run_steps(2);
+    h.state().bridge().send(Command::SetMode {
+        name: "Orientation".into(),
+    });
+    h.run_steps(4);
+    let labels = sphere_labels(&mut h);
+    assert_eq!(labels.len(), 1, "{labels:?}");
+    assert!(
+        labels[0].starts_with("mean distance from box centre "),
+        "{labels:?}"
+    );
+
+    // With the fit in force it is the fit's sphere, and reads as Calibrate's.
+    h.state().bridge().send(Command::SetMode {
+        name: "Calibrate".into(),
+    });
+    h.run_steps(4);
+    h.get_by_label(imulab_app::calibrate::APPLY_LABEL).click();
+    h.run_steps(2);
+    h.state().bridge().send(Command::SetMode {
+        name: "Orientation".into(),
+    });
+    h.run_steps(4);
+    assert_eq!(sphere_labels(&mut h), [fitted]);
 }
 
 #[test]

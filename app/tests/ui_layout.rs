@@ -302,17 +302,19 @@ fn the_clouds_labels_keep_off_its_header_and_inside_it_at_laptop_and_phone_size(
             side.rect
         );
     }
-    // A phone: the cloud fills the Cloud tab, with room for the radius and |B| labels.
+    // A phone: the cloud fills the Cloud tab, with room for the sphere's and |m|'s labels.
     let mut h = app_at(egui::vec2(390.0, 844.0));
     h.get_by_label("Cloud").click();
     h.run_steps(3);
     let r = assert_sound(&mut h, "phone, Cloud tab");
     let labels = cloud_labels(&r, "phone, Cloud tab");
     assert!(
-        labels.iter().any(|(says, _)| says.starts_with("r = ")),
-        "the radius label where there is room: {labels:?}"
+        labels.iter().any(|(says, _)| says.starts_with("B = ")
+            || says.starts_with("mean distance from box centre ")),
+        "the sphere's label where there is room: {labels:?}"
     );
-    // The Calibrate mode's two clouds at a laptop's size: both headers and radius labels.
+    // The Calibrate mode's two clouds at a laptop's size: both headers and the fit's sphere
+    // labels.
     let mut h = app_at(egui::vec2(1366.0, 768.0));
     h.state().bridge().send(Command::SetMode {
         name: "Calibrate".into(),
@@ -321,7 +323,7 @@ fn the_clouds_labels_keep_off_its_header_and_inside_it_at_laptop_and_phone_size(
     let r = assert_sound(&mut h, "Calibrate at 1366×768");
     let labels = cloud_labels(&r, "Calibrate at 1366×768");
     assert!(
-        labels.iter().filter(|(s, _)| s.starts_with("r = ")).count() >= 2,
+        labels.iter().filter(|(s, _)| s.starts_with("B = ")).count() >= 2,
         "{labels:?}"
     );
 }

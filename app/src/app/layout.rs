@@ -8,9 +8,11 @@
 //! on a phone one column, a row of tabs choosing what fills it.
 
 use crate::panels::{self, Action};
+use crate::render::PointCloud;
 use crate::screen::ScreenClass;
 use crate::settings::Mode;
 use crate::{convert, demo};
+use imulab_core::calibration::MagCalibration;
 use nalgebra::UnitQuaternion;
 
 use super::ImulabApp;
@@ -546,6 +548,16 @@ impl ImulabApp {
 
     /// The magnetometer cloud of the live stream or the recording.
     fn cloud(&mut self, ui: &mut egui::Ui) {
+        // The raw cloud's reference sphere is the calibration in force's, labelled as the
+        // Calibrate mode writes its field strength (without one, the view says what it drew).
+        let guide = |cal: Option<&MagCalibration>, cloud: &PointCloud| {
+            cal.map(|c| crate::calibrate::cloud::raw_guide(c, cloud.unit()))
+        };
+        if let Some(live) = &mut self.live {
+            live.cloud.guide = guide(live.pipeline().calibration_in_force(), &live.cloud);
+        } else if let Some(s) = &mut self.recording {
+            s.cloud.guide = guide(s.mag_calibration.as_ref(), &s.cloud);
+        }
         let (cloud, highlight) = match (&self.live, &self.recording) {
             (Some(live), _) => (
                 &live.cloud,

@@ -4,9 +4,10 @@
 use imulab_core::calibration::MagCalibration;
 use nalgebra::Vector3;
 
+use super::numbers;
 use super::state::{FitInput, MainFit, PointStatus};
 use crate::convert::vec_to_glam;
-use crate::render::{Overlay, PointCloud};
+use crate::render::{GuideSphere, Overlay, PointCloud};
 
 /// The two clouds and their overlays, rebuilt only when the fit changes.
 #[derive(Default)]
@@ -39,8 +40,10 @@ impl Clouds {
         let (Some(fit), Some(cal)) = (fit, cal) else {
             self.raw.set_points(raw);
             self.raw.scalar_legend = None;
+            self.raw.guide = None;
             self.corrected.set_points(Vec::new());
             self.corrected.scalar_legend = None;
+            self.corrected.guide = None;
             self.raw_overlay = Overlay {
                 generation,
                 ..Overlay::default()
@@ -76,8 +79,26 @@ impl Clouds {
         self.raw.scalar_legend.clone_from(&legend);
         self.corrected.set_points_with_scalars(corrected, scalars);
         self.corrected.scalar_legend = legend;
+        // The reference spheres are the fit's, labelled as the numbers beside them say it.
+        self.raw.guide = Some(raw_guide(cal, unit));
+        self.corrected.guide = Some(GuideSphere {
+            centre: glam::Vec3::ZERO,
+            radius: cal.field_strength as f32,
+            label: numbers::calibrated_field_text(cal, unit),
+        });
         self.raw_overlay = ellipsoid_overlay(cal, generation);
         self.corrected_overlay = sphere_overlay(cal.field_strength, generation);
+    }
+}
+
+/// The sphere `cal` puts raw readings on: at the hard iron, of the fitted field strength `B`
+/// (the fitted ellipsoid's semi-axes multiply to `B³`: its soft iron of determinant 1 maps it
+/// onto that sphere), labelled `"B = 48.66 µT"` as the Calibrate mode's numbers write it.
+pub fn raw_guide(cal: &MagCalibration, unit: &str) -> GuideSphere {
+    GuideSphere {
+        centre: vec_to_glam(&cal.hard_iron),
+        radius: cal.raw_field_strength as f32,
+        label: numbers::field_text(cal, unit),
     }
 }
 

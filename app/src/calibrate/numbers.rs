@@ -166,6 +166,22 @@ pub fn field_text(cal: &MagCalibration, unit: &str) -> String {
     format!("B = {} {unit}", fmt_field(cal.raw_field_strength))
 }
 
+/// What the calibrated readings' field strength reads as: `"|m_cal| = 50.00 µT"` where the
+/// soft iron is scaled to a known field (as the soft-iron line says it), else [`field_text`].
+pub fn calibrated_field_text(cal: &MagCalibration, unit: &str) -> String {
+    if soft_iron_is_scaled(cal) {
+        format!("|m_cal| = {} {unit}", fmt_field(cal.field_strength))
+    } else {
+        field_text(cal, unit)
+    }
+}
+
+/// The soft iron is scaled so that `|m_cal|` is a field strength other than the fitted `B`.
+fn soft_iron_is_scaled(cal: &MagCalibration) -> bool {
+    (cal.field_strength - cal.raw_field_strength).abs()
+        > 1e-9 * cal.raw_field_strength.abs().max(1.0)
+}
+
 /// `"fit error 0.61 %"` (NXP's definition).
 pub fn fit_error_text(fit_error_percent: f64) -> String {
     format!("fit error {}", fmt_fit_error(fit_error_percent))
@@ -223,9 +239,7 @@ pub fn numbers_ui(ui: &mut egui::Ui, report: &CalibrationReport, figures: &Figur
             fmt_sig(h.z)
         ));
     }
-    let scaled = (cal.field_strength - cal.raw_field_strength).abs()
-        > 1e-9 * cal.raw_field_strength.abs().max(1.0);
-    ui.label(if scaled {
+    ui.label(if soft_iron_is_scaled(cal) {
         format!(
             "soft_iron (scaled so |m_cal| = {} {unit}):",
             fmt_field(cal.field_strength)
@@ -299,6 +313,27 @@ pub fn numbers_ui(ui: &mut egui::Ui, report: &CalibrationReport, figures: &Figur
 
 #[cfg(test)]
 mod tests {
+    use imulab_core::calibration::MagCalibration;
+
+    #[test]
+    fn the_calibrated_field_reads_as_the_soft_iron_line_says_it() {
+        // Fitted B = 48.66; the soft iron scaled to a known 50 µT, or not.
+        let fitted = MagCalibration {
+            raw_field_strength: 48.66,
+            ..MagCalibration::identity(48.66)
+        };
+        assert_eq!(super::calibrated_field_text(&fitted, "µT"), "B = 48.66 µT");
+        let scaled = MagCalibration {
+            field_strength: 50.0,
+            ..fitted.clone()
+        };
+        assert_eq!(
+            super::calibrated_field_text(&scaled, "µT"),
+            "|m_cal| = 50.00 µT"
+        );
+        assert_eq!(super::field_text(&scaled, "µT"), "B = 48.66 µT");
+    }
+
     #[test]
     fn significant_digits() {
         assert_eq!(super::fmt_sig(0.000_412_3), "0.00041");

@@ -74,6 +74,23 @@ pub struct PointCloud {
     /// The points are raw counts of unknown scale, not µT (a headerless dump): the view's
     /// labels say "counts" then.
     pub counts: bool,
+    /// The sphere a calibration puts the points on, when one is known (a fit, or the
+    /// calibration in force): the view's reference sphere is drawn there and labelled with its
+    /// text. Without one the sphere is the points' mean distance from their bounding box's
+    /// centre, and its label says so (it is not a field strength).
+    pub guide: Option<GuideSphere>,
+}
+
+/// Where a calibration puts a cloud's points (see [`PointCloud::guide`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GuideSphere {
+    /// The centre in the points' frame and unit (the hard iron for raw readings, the origin for
+    /// calibrated ones).
+    pub centre: glam::Vec3,
+    /// The radius, the points' unit (the field strength).
+    pub radius: f32,
+    /// Its label, written as the panel that states the figure writes it (`"B = 48.66 µT"`).
+    pub label: String,
 }
 
 impl PointCloud {

@@ -27,6 +27,7 @@ fn scene_key(frame: &PointFrame, info: &egui::PaintCallbackInfo) -> Vec<u32> {
         frame.lighting.light_dir,
         frame.style.center,
         frame.style.color,
+        frame.sphere.0,
     ] {
         v.to_array().into_iter().for_each(&mut f);
     }
@@ -39,6 +40,7 @@ fn scene_key(frame: &PointFrame, info: &egui::PaintCallbackInfo) -> Vec<u32> {
         st.depth_range.1,
         frame.axis_length,
         frame.stats.radius,
+        frame.sphere.1,
         info.pixels_per_point,
         frame.settings.point_size,
     ] {
@@ -106,7 +108,8 @@ impl PointGpu {
             p.draw_screen_quad(gl, lighting, &self.background);
         }
         if frame.settings.show_sphere && s.count > 0 {
-            let m = Mat4::from_translation(s.centre) * Mat4::from_scale(Vec3::splat(s.radius));
+            let (centre, radius) = frame.sphere;
+            let m = Mat4::from_translation(centre) * Mat4::from_scale(Vec3::splat(radius));
             p.draw(gl, lighting, &m, false, &self.circles);
         }
         if frame.settings.show_axes {

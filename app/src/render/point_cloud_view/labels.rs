@@ -59,15 +59,17 @@ impl PointCloudView {
         bottom
     }
 
-    /// The labels anchored in 3D (radius at the sphere's top, the current reading's norm |m|,
-    /// the axes) where they are whole inside the view and clear of what `placer` already holds
-    /// (the header, the legend, the bottom hint); none in a view too small to hold them.
+    /// The labels anchored in 3D (`sphere`'s label at its top: centre, radius and text; the
+    /// current reading's norm |m|, the axes) where they are whole inside the view and clear of
+    /// what `placer` already holds (the header, the legend, the bottom hint); none in a view too
+    /// small to hold them.
     pub(super) fn labels(
         &self,
         placer: &mut Placer<'_>,
         clip_from_world: &Mat4,
         scene: egui::Rect,
         highlight: Option<Vec3>,
+        sphere: ((Vec3, f32), &str),
         unit: &str,
     ) {
         let rect = placer.view();
@@ -79,11 +81,12 @@ impl PointCloudView {
             return;
         }
         if self.settings.show_sphere && s.count > 0 {
-            let top = s.centre + UP_Z_DOWN * s.radius;
+            let ((centre, radius), text) = sphere;
+            let top = centre + UP_Z_DOWN * radius;
             if let Some(p) = to_screen(clip_from_world, top, scene) {
                 placer.place(
                     &[p + egui::vec2(0.0, -11.0), p + egui::vec2(0.0, 11.0)],
-                    &format!("r = {:.1} {unit}", s.radius),
+                    text,
                     13.0,
                     egui::Color32::from_gray(210),
                 );

@@ -1,6 +1,8 @@
 //! The magnetometer point-cloud view: tens of thousands of samples as `GL_POINTS`, coloured on
-//! the GPU, with the sensor axes at the origin and a reference sphere (three great circles at
-//! the cloud's mean radius) for scale.
+//! the GPU, with the sensor axes at the origin and a reference sphere (three great circles) for
+//! scale: where a calibration is known ([`PointCloud::guide`]) the sphere it puts the points
+//! on, labelled as the panel that states its field strength writes it; else the points' mean
+//! distance from their bounding box's centre, labelled as that.
 //!
 //! World frame: the sensor (body) frame in µT, drawn with -z up like the device view. The
 //! vertex buffer is rebuilt only when [`PointCloud::generation`] (or the point count) changes;
@@ -65,7 +67,8 @@ pub struct PointCloudSettings {
     pub color_mode: PointColorMode,
     /// Round points (discard outside a disc) instead of squares.
     pub round_points: bool,
-    /// The reference sphere (three great circles) at the mean radius.
+    /// The reference sphere (three great circles): the calibration's, else at the points' mean
+    /// distance from their box centre.
     pub show_sphere: bool,
     /// Sensor axes at the origin.
     pub show_axes: bool,
@@ -169,6 +172,8 @@ struct PointFrame {
     style: PointStyle,
     upload: Option<Arc<PointUpload>>,
     stats: CloudStats,
+    /// The reference sphere, centre and radius.
+    sphere: (Vec3, f32),
     axis_length: f32,
     highlight: Option<Vec3>,
     settings: PointCloudSettings,
@@ -343,6 +348,7 @@ impl PointCloudView {
             self.auto_fit = false;
         }
         let highlight = highlight.filter(|h| h.is_finite());
+        let (sphere, sphere_label) = self.sphere(cloud);
         let axis_length = axis_length(r);
         let scene_radius = r * 1.8 + self.stats.centre.length();
 
@@ -393,14 +399,16 @@ impl PointCloudView {
                         } else {
                             self.settings.color_mode.shader_value()
                         },
-                        center: self.stats.centre,
-                        radius: r,
+                        // "Distance from sphere": from the one drawn.
+                        center: sphere.0,
+                        radius: sphere.1,
                         color: Vec3::new(0.35, 0.8, 1.0),
                         depth_range: (eye_to_centre - r, eye_to_centre + r),
                         round: self.settings.round_points,
                     },
                     upload: self.upload.clone(),
                     stats: self.stats,
+                    sphere,
                     axis_length,
                     highlight,
                     settings: self.settings,
@@ -418,6 +426,7 @@ impl PointCloudView {
                 &clip_from_world,
                 scene,
                 highlight,
+                (sphere, &sphere_label),
                 cloud.unit(),
             );
             paint_overlay_2d(
@@ -431,6 +440,30 @@ impl PointCloudView {
         crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response
     }
+}
+
+impl PointCloudView {
+    /// The reference sphere of `cloud` (centre and radius) and its label: its calibration's
+    /// where one is known (and finite), else the points' mean distance from their box centre,
+    /// said to be that so that it is not read as the field strength a fit finds.
+    fn sphere(&self, cloud: &PointCloud) -> ((Vec3, f32), String) {
+        match cloud
+            .guide
+            .as_ref()
+            .filter(|g| g.centre.is_finite() && g.radius.is_finite() && g.radius > 0.0)
+        {
+            Some(g) => ((g.centre, g.radius), g.label.clone()),
+            None => (
+                (self.stats.centre, self.stats.radius),
+                mean_distance_text(self.stats.radius, cloud.unit()),
+            ),
+        }
+    }
+}
+
+/// `"mean distance from box centre 48.5 µT"`.
+fn mean_distance_text(radius: f32, unit: &str) -> String {
+    format!("mean distance from box centre {radius:.1} {unit}")
 }
 
 /// The view's background (the colour the GL scene clears to, `0x0e1014`).
