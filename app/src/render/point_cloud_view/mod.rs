@@ -1,6 +1,8 @@
 //! The magnetometer point-cloud view: tens of thousands of samples as `GL_POINTS`, coloured on
-//! the GPU, with the sensor axes at the origin and a reference sphere (three great circles at
-//! the cloud's mean radius) for scale.
+//! the GPU, with the sensor axes at the origin and a reference sphere (three great circles) for
+//! scale: where a calibration is known ([`PointCloud::guide`]) the sphere it puts the points
+//! on, labelled as the panel that states its field strength writes it; else the points' mean
+//! distance from their bounding box's centre, labelled as that.
 //!
 //! World frame: the sensor (body) frame in µT, drawn with -z up like the device view. The
 //! vertex buffer is rebuilt only when [`PointCloud::generation`] (or the point count) changes;
@@ -65,7 +67,8 @@ pub struct PointCloudSettings {
     pub color_mode: PointColorMode,
     /// Round points (discard outside a disc) instead of squares.
     pub round_points: bool,
-    /// The reference sphere (three great circles) at the mean radius.
+    /// The reference sphere (three great circles): the calibration's, else at the points' mean
+    /// distance from their box centre.
     pub show_sphere: bool,
     /// Sensor axes at the origin.
     pub show_axes: bool,
@@ -169,6 +172,8 @@ struct PointFrame {
     style: PointStyle,
     upload: Option<Arc<PointUpload>>,
     stats: CloudStats,
+    /// The reference sphere, centre and radius.
+    sphere: (Vec3, f32),
     axis_length: f32,
     highlight: Option<Vec3>,
     settings: PointCloudSettings,
@@ -343,16 +348,21 @@ impl PointCloudView {
             self.auto_fit = false;
         }
         let highlight = highlight.filter(|h| h.is_finite());
+        let (sphere, sphere_label) = self.sphere(cloud);
         let axis_length = axis_length(r);
         let scene_radius = r * 1.8 + self.stats.centre.length();
 
         if ui.is_rect_visible(rect) {
             let painter = ui.painter_at(rect);
-            // The view's background, then a place for the scene, which is drawn once the fixed
-            // texts above it have said how much room they take: below them, so that the points
-            // and the sphere never run over the header or the legend.
-            painter.rect_filled(rect, 0.0, BACKGROUND);
+            // A place for the scene, which is drawn once the fixed texts above it have said how
+            // much room they take: below them, so that the points and the sphere never run over
+            // the header or the legend. The background is painted once per pixel: the scene
+            // clears its own part, and the strip above it (filled after the scene, so that egui
+            // draws it in one batch with the texts) is the rest: egui filling the whole view
+            // under the scene as well slowed the Calibrate mode on a software rasteriser
+            // (BENCHMARKS.md, "Where a frame goes on software WebGL").
             let scene_slot = painter.add(egui::Shape::Noop);
+            let strip_slot = painter.add(egui::Shape::Noop);
             let hint_rect = hint(
                 &painter,
                 rect,
@@ -361,6 +371,10 @@ impl PointCloudView {
             let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
             let texts_bottom = self.fixed_texts(&mut placer, cloud.unit());
             let scene = scene_rect(rect, texts_bottom);
+            // A point into the scene: no seam where the two meet between pixels.
+            let strip =
+                egui::Rect::from_min_max(rect.min, egui::pos2(rect.right(), scene.top() + 1.0));
+            painter.set(strip_slot, egui::Shape::rect_filled(strip, 0.0, BACKGROUND));
             // A narrow view (a tablet's two clouds side by side) sees the whole sphere across.
             let aspect = scene.width() / scene.height();
             let clip_from_world = self
@@ -385,14 +399,16 @@ impl PointCloudView {
                         } else {
                             self.settings.color_mode.shader_value()
                         },
-                        center: self.stats.centre,
-                        radius: r,
+                        // "Distance from sphere": from the one drawn.
+                        center: sphere.0,
+                        radius: sphere.1,
                         color: Vec3::new(0.35, 0.8, 1.0),
                         depth_range: (eye_to_centre - r, eye_to_centre + r),
                         round: self.settings.round_points,
                     },
                     upload: self.upload.clone(),
                     stats: self.stats,
+                    sphere,
                     axis_length,
                     highlight,
                     settings: self.settings,
@@ -400,7 +416,8 @@ impl PointCloudView {
                 };
                 scene_painter.set(scene_slot, self.gpu.paint_callback(scene, frame));
             } else {
-                let shapes = self.placeholder(scene, &clip_from_world, highlight);
+                let mut shapes = vec![egui::Shape::rect_filled(scene, 0.0, BACKGROUND)];
+                shapes.extend(self.placeholder(scene, &clip_from_world, highlight));
                 scene_painter.set(scene_slot, egui::Shape::Vec(shapes));
             }
             crate::render::painted::note_drawing(ui.ctx(), scene);
@@ -409,6 +426,7 @@ impl PointCloudView {
                 &clip_from_world,
                 scene,
                 highlight,
+                (sphere, &sphere_label),
                 cloud.unit(),
             );
             paint_overlay_2d(
@@ -422,6 +440,30 @@ impl PointCloudView {
         crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response
     }
+}
+
+impl PointCloudView {
+    /// The reference sphere of `cloud` (centre and radius) and its label: its calibration's
+    /// where one is known (and finite), else the points' mean distance from their box centre,
+    /// said to be that so that it is not read as the field strength a fit finds.
+    fn sphere(&self, cloud: &PointCloud) -> ((Vec3, f32), String) {
+        match cloud
+            .guide
+            .as_ref()
+            .filter(|g| g.centre.is_finite() && g.radius.is_finite() && g.radius > 0.0)
+        {
+            Some(g) => ((g.centre, g.radius), g.label.clone()),
+            None => (
+                (self.stats.centre, self.stats.radius),
+                mean_distance_text(self.stats.radius, cloud.unit()),
+            ),
+        }
+    }
+}
+
+/// `"mean distance from box centre 48.5 µT"`.
+fn mean_distance_text(radius: f32, unit: &str) -> String {
+    format!("mean distance from box centre {radius:.1} {unit}")
 }
 
 /// The view's background (the colour the GL scene clears to, `0x0e1014`).
