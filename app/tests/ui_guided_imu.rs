@@ -311,11 +311,11 @@ fn turns_csv(turns: &[(Vector3<f64>, f64)]) -> String {
     s
 }
 
-#[test]
-fn a_session_without_a_turn_about_z_says_that_turn_is_missing() {
+/// The guided page after a session of ten turns of 90° about x and y in turn (six about x,
+/// four about y) and none about z, each about an axis that is level then (a turn about the
+/// vertical changes nothing the accelerometer sees, so it would not separate two poses).
+fn no_yaw_session() -> Harness<'static, ImulabApp> {
     let (x, y) = (Vector3::x(), Vector3::y());
-    // Each turn about an axis that is level then (a turn about the vertical changes nothing
-    // the accelerometer sees, so it would not separate two poses).
     let turns: Vec<(Vector3<f64>, f64)> = [(x, 90.0), (x, -90.0), (y, 90.0), (y, -90.0)]
         .into_iter()
         .cycle()
@@ -323,6 +323,12 @@ fn a_session_without_a_turn_about_z_says_that_turn_is_missing() {
         .collect();
     let mut h = guided_page(egui::vec2(1366.0, 768.0));
     load_at(&mut h, "no_yaw.csv", turns_csv(&turns).into_bytes(), 200.0);
+    h
+}
+
+#[test]
+fn a_session_without_a_turn_about_z_says_that_turn_is_missing() {
+    let mut h = no_yaw_session();
     let progress = h.state().guided_mode().progress();
     assert_eq!(progress.completed(), 11);
     let turned = progress.turned_rad().map(f64::to_degrees);
@@ -349,15 +355,7 @@ fn degrees_after(text: &str, after: &str) -> f64 {
 #[test]
 fn an_axis_turned_past_what_it_needs_says_it_has_enough_and_how_much_it_turned() {
     // The bar of an axis turned past what its scale needs read "x: 540° of 180°".
-    let (x, y) = (Vector3::x(), Vector3::y());
-    // Six turns of 90° about x, four about y, none about z.
-    let turns: Vec<(Vector3<f64>, f64)> = [(x, 90.0), (x, -90.0), (y, 90.0), (y, -90.0)]
-        .into_iter()
-        .cycle()
-        .take(10)
-        .collect();
-    let mut h = guided_page(egui::vec2(1366.0, 768.0));
-    load_at(&mut h, "no_yaw.csv", turns_csv(&turns).into_bytes(), 200.0);
+    let mut h = no_yaw_session();
     let needed = h.state().guided_mode().options().min_turn_rad.to_degrees();
     assert!((needed - 180.0).abs() < 1e-9, "{needed}");
     // The one label that starts with `prefix` ("Missing: a turn about z: …" holds "z: " too).
