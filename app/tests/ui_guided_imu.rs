@@ -328,7 +328,7 @@ fn no_yaw_session() -> Harness<'static, ImulabApp> {
 
 #[test]
 fn a_session_without_a_turn_about_z_says_that_turn_is_missing() {
-    let mut h = no_yaw_session();
+    let h = no_yaw_session();
     let progress = h.state().guided_mode().progress();
     assert_eq!(progress.completed(), 11);
     let turned = progress.turned_rad().map(f64::to_degrees);
@@ -355,7 +355,7 @@ fn degrees_after(text: &str, after: &str) -> f64 {
 #[test]
 fn an_axis_turned_past_what_it_needs_says_it_has_enough_and_how_much_it_turned() {
     // The bar of an axis turned past what its scale needs read "x: 540° of 180°".
-    let mut h = no_yaw_session();
+    let h = no_yaw_session();
     let needed = h.state().guided_mode().options().min_turn_rad.to_degrees();
     assert!((needed - 180.0).abs() < 1e-9, "{needed}");
     // The one label that starts with `prefix` ("Missing: a turn about z: …" holds "z: " too).
