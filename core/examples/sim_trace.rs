@@ -1,11 +1,13 @@
 //! Where in time a filter's error lies on one cell of the sensor-grade sweep, for diagnosis:
 //! per time bin, the RMS of the error rotation's north, east and down components (degrees; a
 //! tilt error about north moves a 9D heading that puts the field to north by `tan(dip)` times
-//! it) and of the gyro-bias estimate's error (°/s), for each filter named.
+//! it) and of the gyro-bias estimate's error (°/s), for each filter named. With `--bias-up`
+//! the bias column is the error's vertical part in the earth frame (`(R·(b̂ − b))_down`, signed
+//! mean per bin: the part that drifts the heading and that no accelerometer sees).
 //!
 //! ```text
 //! cargo run --release -p imulab_core --example sim_trace -- GRADE CELL [--seed-set N] [--6d]
-//!     [--filter NAME[:PARAM=VALUE;PARAM=VALUE...]]...
+//!     [--bias-up] [--filter NAME[:PARAM=VALUE;PARAM=VALUE...]]...
 //! ```
 //! e.g. `-- industrial shaky-norest --filter imulab --filter eskf`. The error is
 //! `q_est ⊗ q_true⁻¹` as a rotation vector in the NED earth frame (9D against the truth
@@ -25,12 +27,13 @@ struct Args {
     cell: String,
     seed_set: u64,
     use_mag: bool,
+    bias_up: bool,
     filters: Vec<String>,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let usage = "usage: sim_trace GRADE CELL [--seed-set N] [--6d] [--filter NAME[:P=V;...]]...";
+    let usage = "usage: sim_trace GRADE CELL [--seed-set N] [--6d] [--bias-up] [--filter NAME[:P=V;...]]...";
     let grade = it.next().ok_or(usage)?;
     let cell = it.next().ok_or(usage)?;
     let mut a = Args {
@@ -38,6 +41,7 @@ fn parse_args() -> Result<Args, String> {
         cell,
         seed_set: 0,
         use_mag: true,
+        bias_up: false,
         filters: Vec::new(),
     };
     while let Some(arg) = it.next() {
@@ -49,6 +53,7 @@ fn parse_args() -> Result<Args, String> {
                     .ok_or("--seed-set needs a number")?;
             }
             "--6d" => a.use_mag = false,
+            "--bias-up" => a.bias_up = true,
             "--filter" => a.filters.push(it.next().ok_or("--filter needs a name")?),
             _ => return Err(format!("unknown argument {arg}\n{usage}")),
         }
@@ -59,7 +64,8 @@ fn parse_args() -> Result<Args, String> {
     Ok(a)
 }
 
-/// Per sample: time (s), error rotation vector N, E, D (deg), bias error (°/s; NaN without one).
+/// Per sample: time (s), error rotation vector N, E, D (deg), bias error (°/s; its norm, or its
+/// earth-frame down component with `--bias-up`; NaN without an estimate).
 type Row = (f64, [f64; 3], f64);
 
 fn trace(a: &Args, spec: &str, out: &imulab_core::sim::SimOutput) -> Result<Vec<Row>, String> {
@@ -80,10 +86,10 @@ fn trace(a: &Args, spec: &str, out: &imulab_core::sim::SimOutput) -> Result<Vec<
     for (s, (q, true_bias)) in out.samples.iter().zip(truth) {
         feed_sample(&mut *f, s, &mut prev);
         let e = metrics::error_quaternion(&f.earth_from_body(), q).scaled_axis();
-        let bias_error = f
-            .internals()
-            .gyro_bias_rad_per_s
-            .map_or(f64::NAN, |b| (b - true_bias).norm().to_degrees());
+        let bias_error = f.internals().gyro_bias_rad_per_s.map_or(f64::NAN, |b| {
+            let e = b - true_bias;
+            if a.bias_up { (q * e).z } else { e.norm() }.to_degrees()
+        });
         rows.push((
             s.time_secs,
             [e.x.to_degrees(), e.y.to_degrees(), e.z.to_degrees()],
@@ -129,15 +135,20 @@ fn main() {
     }
     println!(
         "{}.{} (seed set {}, {}): RMS per bin of the error's north / east / down components (°) \
-         and of the bias estimate's error (°/s)",
+         and of the bias estimate's error (°/s{})",
         a.grade,
         a.cell,
         a.seed_set,
-        if a.use_mag { "9D" } else { "6D" }
+        if a.use_mag { "9D" } else { "6D" },
+        if a.bias_up {
+            ": mean of its earth-frame down component"
+        } else {
+            ""
+        }
     );
     print!("{:>11}", "t (s)");
     for spec in &a.filters {
-        print!(" | {spec:>31}");
+        print!(" | {spec:>32}");
     }
     println!();
     for w in BINS.windows(2) {
@@ -148,12 +159,17 @@ fn main() {
             let rms = |f: &dyn Fn(&Row) -> f64| {
                 (bin.iter().map(|r| f(r).powi(2)).sum::<f64>() / n).sqrt()
             };
+            let b = if a.bias_up {
+                bin.iter().map(|r| r.2).sum::<f64>() / n
+            } else {
+                rms(&|r| r.2)
+            };
             print!(
-                " | N {:5.2} E {:5.2} D {:5.2} b {:5.3}",
+                " | N {:5.2} E {:5.2} D {:5.2} b {:6.3}",
                 rms(&|r| r.1[0]),
                 rms(&|r| r.1[1]),
                 rms(&|r| r.1[2]),
-                rms(&|r| r.2)
+                b
             );
         }
         println!();

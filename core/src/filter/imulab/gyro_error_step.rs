@@ -28,7 +28,8 @@ pub struct BiasLowPass {
     pub(super) coefficient_tau_secs: f64,
     pub(super) coefficient_dt_secs: f64,
     /// Time since the last step, seconds, and what was integrated over it: the tilt corrections
-    /// (earth x, y, rad) and the rows of `R·Φ(ω̂)·dt`.
+    /// (earth x, y, rad; the accelerometer's, and in 9D the magnetometer's tilt evidence when on) and
+    /// the rows of `R·Φ(ω̂)·dt`.
     pub(super) pending_secs: f64,
     pub(super) pending_x: [f64; 2],
     pub(super) rows: [[f64; GYRO_ERROR_PARAMS]; 3],
@@ -161,7 +162,8 @@ impl Imulab {
     ///
     /// Motion: the tilt correction that follows the low-passed direction turns the orientation
     /// by the low-passed drift, so `Σx/Δt = LP(R·e) − LP(R·ê)` (horizontal part) and
-    /// `Σx/Δt + LP(R·ê) = LP(R·Φ)·θ`. Heading (9D): the heading offset target drifts at
+    /// `Σx/Δt + LP(R·ê) = LP(R·Φ)·θ` (in 9D `Σx` holds the magnetometer's tilt evidence too when
+    /// `mag_tilt_drift_tau_secs` is on). Heading (9D): the heading offset target drifts at
     /// `−(R·(e − ê))_z − s·ω_up`, and its first-order low-passed rate gives
     /// `LP(r₃·ê) − rate − LP(s·ω_up) = LP(r₃·Φ)·θ`.
     #[inline(never)]

@@ -150,6 +150,9 @@ impl Imulab {
         if ms.heading_rejected {
             ms.heading_rejected_secs += dt;
         }
+        if !ms.disturbed {
+            ms.since_used_secs += dt;
+        }
     }
 
     /// Over the start-up after a cold start (while its clock runs, the longer of
@@ -271,7 +274,83 @@ impl Imulab {
         ms.heading_error_var_rad2 = heading_error_var_measured(ms.heading_error_var_rad2, k, r);
         let innovation = wrap_angle(target - ms.heading_offset_rad);
         ms.heading_offset_rad = wrap_angle(ms.heading_offset_rad + k * innovation);
+        let span_secs = std::mem::take(&mut ms.since_used_secs);
+        if p.mag_tilt_drift_tau_secs > 0.0 {
+            // The tilt evidence for the gyro error model (`mag_tilt_drift_tau_secs`):
+            // `(Δt/τ)·sin(dip)·cos(dip)·ν` about the field's horizontal direction `n`, here
+            // `(Δt/τ)·ν·h_z·(h_x, h_y)/|h|²` (earth x, y of the 6D frame), as a correction
+            // the accelerometer's update would have made.
+            let w =
+                (span_secs / p.mag_tilt_drift_tau_secs).min(1.0) * innovation * h.z / (norm * norm);
+            let lp = &mut self.state.bias_lp;
+            lp.pending_x[0] += w * h.x;
+            lp.pending_x[1] += w * h.y;
+        }
         let clip = p.gyro_scale_clip;
         ms.heading_scale_error = (ms.heading_scale_error + ks * innovation).clamp(-clip, clip);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A board level and facing north (truth: identity) whose 6D estimate is tilted by `phi`
+    /// about `axis` (earth frame), the heading offset right, a reading of the field
+    /// `(cos dip, 0, sin dip)·B` 1 s after the last one used: the tilt evidence it leaves for
+    /// the gyro error model (earth x, y, rad).
+    fn evidence(params: &ImulabParams, axis: Vector3<f64>, phi: f64, dip: f64) -> [f64; 2] {
+        let mut f = Imulab::new(*params).unwrap();
+        let tilt = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(axis), phi);
+        f.set_state(tilt, Vector3::zeros(), 0.01, 0.01);
+        let field = Vector3::new(dip.cos(), 0.0, dip.sin()) * 50.0;
+        let ms = &mut f.state.mag;
+        ms.ref_norm_ut = 50.0;
+        ms.ref_dip_rad = dip;
+        ms.readings_used = 1;
+        ms.heading_cov = heading_cov_initial(&f.params);
+        ms.since_used_secs = 1.0;
+        f.mag_update(field, 0.01);
+        f.state.bias_lp.pending_x
+    }
+
+    #[test]
+    fn tilt_evidence_is_the_correction_of_the_tilt_about_the_fields_horizontal_direction() {
+        let tau = 5.0;
+        let p = ImulabParams {
+            mag_tilt_drift_tau_secs: tau,
+            ..ImulabParams::default()
+        };
+        for dip in [
+            30_f64.to_radians(),
+            60_f64.to_radians(),
+            -50_f64.to_radians(),
+        ] {
+            for phi in [0.01, -0.02] {
+                // About north (the field's horizontal direction): the heading innovation is
+                // tan(dip)·φ and the evidence (1/τ)·sin·cos·tan(dip)·φ = sin²(dip)·φ/τ along
+                // north, the sign of the correction that removes the error (`apply` subtracts).
+                let x = evidence(&p, Vector3::x(), phi, dip);
+                let expected = dip.sin().powi(2) * phi / tau;
+                assert!(
+                    (x[0] - expected).abs() < 0.03 * expected.abs(),
+                    "{x:?} {expected}"
+                );
+                // The field's horizontal direction in the tilted frame is off north by
+                // −φ·tan(dip): the evidence is along it.
+                let along = -phi * dip.tan() * x[0];
+                assert!((x[1] - along).abs() < 0.05 * along.abs(), "{x:?} {along}");
+                // About east the field's heading does not move: no evidence.
+                let x = evidence(&p, Vector3::y(), phi, dip);
+                assert!(x[0].abs() < 1e-3 * expected.abs() && x[1].abs() < 1e-3 * expected.abs());
+                // Off at τ = 0.
+                let off = ImulabParams {
+                    mag_tilt_drift_tau_secs: 0.0,
+                    ..p
+                };
+                let x = evidence(&off, Vector3::x(), phi, dip);
+                assert!(x.iter().all(|v| v.to_bits() == 0), "{x:?}");
+            }
+        }
     }
 }

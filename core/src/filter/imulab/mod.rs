@@ -146,6 +146,18 @@
 //!   turning the heading follows the learnt drift instead of lagging it by `tau_mag` (the
 //!   held-out figure: `BENCHMARKS.md` "How the filter defaults were chosen",
 //!   `heading_scale_sigma_init`'s row).
+//! - **The magnetometer's tilt evidence (9D, off by default)**: a tilt error `φ_n` of `q6`
+//!   about the field's horizontal direction `n` moves the heading that puts the field to north
+//!   by `tan(dip)·φ_n`, so the heading innovation `ν` carries it (with the 9D heading's own
+//!   error). The smallest rotation that carries the reading's field onto the reference
+//!   direction (an equal prior on the tilt and the heading error) has the tilt part
+//!   `sin(dip)·cos(dip)·ν` about `n`. With `mag_tilt_drift_tau_secs` > 0 the gyro error model
+//!   counts `(Δt/τ)` times it as one more tilt correction of its step; the attitude itself is
+//!   not turned (turning it changed the errors only through what the gyro error model then
+//!   learnt from the accelerometer's counter-corrections: with the turn counted as a
+//!   correction both signs equalled the defaults). Off, because a steady heading drift about
+//!   the vertical makes a steady innovation that it reads as a tilt drift, a loop that one
+//!   held-out sweep cell runs away on (`BENCHMARKS.md` "Tried and rejected").
 //!   Keeping the magnetometer out of the tilt/bias filter keeps magnetic disturbances out of the
 //!   inclination (the decoupling of Madgwick's and VQF's filters).
 //! - **Magnetic disturbances**: the field's norm and dip angle are compared with a reference

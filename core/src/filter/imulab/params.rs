@@ -363,6 +363,25 @@ filter_params! {
         /// cells won; BROAD unchanged in 9D and 6D, both directions).
         #[param(unit = "", min = 0.0, max = 1.0)]
         pub heading_turn_transfer: f64 = 1.0,
+        /// 9D: time constant with which the gyro error model takes the magnetometer's
+        /// evidence of a tilt error, seconds; 0 switches it off. A tilt error `φ_n` about the
+        /// field's horizontal direction moves the heading that puts the field to north by
+        /// `tan(dip)·φ_n`, so the heading innovation `ν` carries it (with the 9D heading's own
+        /// error); the smallest rotation that carries the reading's field onto the reference
+        /// direction has the tilt part `sin(dip)·cos(dip)·ν` about that direction. The
+        /// attitude is not turned by it (the magnetometer stays out of the inclination), but
+        /// the gyro error model counts `(Δt/τ)·sin(dip)·cos(dip)·ν` (`Δt` the time since the
+        /// last reading used) as one more tilt correction: it sees the tilt drift a bias error
+        /// makes without the accelerometer low-pass's delay. Default 0 (off): at 5 s the
+        /// sweep's seed set 1 went from 0.831 to 0.819 × the best other filter and the
+        /// held-out seed set 0 from 0.802 to 0.788 ×, but on set 0's industrial sample-and-hold
+        /// cell it closes a loop (a heading drift about the vertical lags the heading offset,
+        /// the steady innovation reads as a tilt drift, the bias learnt from it drifts the
+        /// heading more): 1.05 → 1.67 × VQF, 3.6 × at 3 s; and on BROAD what it changes comes
+        /// from fast rotation, where the magnetometer lags the gyro (`BENCHMARKS.md` "Tried and
+        /// rejected", row "the magnetometer's tilt evidence").
+        #[param(unit = "s", min = 0.0, max = 1000.0)]
+        pub mag_tilt_drift_tau_secs: f64 = 0.0,
         /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
         /// the sample. Default 1.0.
         pub max_dt_secs: f64 = 1.0,

@@ -42,6 +42,9 @@ pub struct MagState {
     pub candidate_secs: f64,
     /// Whether the last reading was judged disturbed.
     pub disturbed: bool,
+    /// Time since the last reading the heading used, while undisturbed, seconds (the span the
+    /// reading's tilt evidence, `mag_tilt_drift_tau_secs`, stands for).
+    pub since_used_secs: f64,
     /// The last reading given, µT (for `ignore_repeated_mag`).
     pub last_mag_ut: Option<Vector3<f64>>,
     /// A hard-iron offset found while disturbed, and the readings gathered for its fit.
