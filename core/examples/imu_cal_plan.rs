@@ -21,17 +21,20 @@
 //! on how many sessions every target is met (accelerometer bias 1 mg and scale 0.05 %, gyro
 //! bias 0.01 °/s, scale 0.05 % and misalignment 0.05°), the range of each session's largest
 //! gyro scale σ and of the fit's `turned_rad` over the seeds and axes. Then the turn about
-//! each body axis over one pass of the plan without a hand's errors. `--per-seed` also prints
+//! each body axis over one pass of the plan without a hand's errors, as the fit counts it
+//! (`calibration::imu::observed_turns` on `plan::ideal_pass`). `--per-seed` also prints
 //! each session's largest accelerometer / gyro scale errors and largest scale σ. The RMS σ
 //! printed is the root mean square of the fit's per-axis σ.
 
 #[path = "../tests/imu_cal_truth/mod.rs"]
 mod truth;
 
-use imulab_core::calibration::imu::{ImuCalibOptions, ImuCalibration, calibrate_imu, plan};
+use imulab_core::calibration::imu::{
+    ImuCalibOptions, ImuCalibration, calibrate_imu, observed_turns, plan,
+};
 use imulab_core::sim::grades::grade;
 use imulab_core::sim::{GuidedSession, SimConfig, SimOutput};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
 /// The targets: accelerometer bias (mg), accelerometer scale, gyro bias (°/s), gyro scale
 /// (relative), gyro misalignment (degrees).
@@ -269,17 +272,12 @@ fn report(layout: &Layout, scored: &[Scored], failed: &[String], per_seed: bool)
     }
 }
 
-/// The angle turned about each body axis over one pass of the plan, each target reached by
-/// the smallest turn from the last, without a hand's errors, rad.
+/// The angle turned about each body axis over one pass of the plan as the fit counts it
+/// (`calibration::imu::observed_turns`), each target reached by the smallest turn from the
+/// last, without a hand's errors or sensor errors, rad.
 fn one_pass_turn_rad() -> Vector3<f64> {
-    let mut q = plan::target_attitude(0, &UnitQuaternion::identity());
-    let mut turned = Vector3::zeros();
-    for i in 1..plan::POSES {
-        let next = plan::target_attitude(i, &q);
-        turned += (q.inverse() * next).scaled_axis().abs();
-        q = next;
-    }
-    turned
+    let (samples, intervals) = plan::ideal_pass();
+    observed_turns(&samples, &intervals).between_still_rad
 }
 
 /// `--seeds A-B` and `--per-seed`.

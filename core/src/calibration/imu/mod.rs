@@ -21,7 +21,9 @@
 //!   [γ_xz, 1, −γ_zx], [−γ_xy, γ_yx, 1]]` its axes' misalignment with the calibrated
 //!   accelerometer frame (six angles, small). The bias `b_g` is the mean rate over the still
 //!   intervals; the nine others are observed by the turns, each axis's scale only as far as the
-//!   board turns about it (reported per axis in [`ImuCalibration::turned_rad`]).
+//!   board turns about it with gravity off it ([`observed_turns`], reported per axis in
+//!   [`ImuCalibration::turned_rad`]; an axis turned less than
+//!   [`ImuCalibOptions::min_turn_rad`] is refused before the fit).
 //!
 //! The matrices are reported as their products `accel_matrix = T_a·K_a` and
 //! `gyro_matrix = T_g·K_g`, with standard deviations from the fits' covariance.
@@ -32,6 +34,9 @@ mod joint;
 mod lm;
 pub mod plan;
 pub mod recording;
+mod turns;
+
+pub use turns::{ObservedTurns, check_turns, observed_turns};
 
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 use thiserror::Error;
@@ -55,8 +60,9 @@ pub struct ImuCalibOptions {
     pub min_still_secs: f64,
     /// Fewest still attitudes accepted (nine parameters a sensor: nine at least).
     pub min_poses: usize,
-    /// Least angle turned about each axis over the whole session, rad: below it that axis's
-    /// gyro scale is refused as unobserved.
+    /// Least angle turned about each axis over the whole session, as [`observed_turns`] counts
+    /// it (between still attitudes, with gravity off the axis), rad: below it that axis's gyro
+    /// scale is refused as unobserved.
     pub min_turn_rad: f64,
 }
 
@@ -102,15 +108,16 @@ pub enum ImuCalibError {
         /// Still intervals needed.
         needed: usize,
     },
-    /// The board was not turned enough about an axis to observe its gyro scale.
+    /// The board was not turned enough about an axis to observe its gyro scale
+    /// ([`observed_turns`]: between still attitudes, with gravity off the axis).
     #[error(
-        "the board turned only {turned_deg:.0}° about its {axis} axis (at least {needed_deg:.0}° \
-         needed): turn it about {axis} too"
+        "the board turned only {turned_deg:.0}° about its {axis} axis between still attitudes \
+         (at least {needed_deg:.0}° needed): turn it about {axis} too, with {axis} level"
     )]
     Unobserved {
         /// `"x"`, `"y"` or `"z"`.
         axis: &'static str,
-        /// Angle turned about it, degrees.
+        /// Angle turned about it as [`observed_turns`] counts it, degrees.
         turned_deg: f64,
         /// Angle needed, degrees.
         needed_deg: f64,
@@ -210,8 +217,8 @@ pub struct ImuCalibration {
     pub accel_misalignment_sigma_rad: [f64; 3],
     /// The still intervals used.
     pub still_intervals: Vec<StillInterval>,
-    /// Angle turned about each calibrated body axis over the session, rad (what observes the
-    /// gyro scales).
+    /// Angle turned about each gyro axis over the session as [`observed_turns`] counts it
+    /// (between still attitudes, with gravity off the axis: what observes the gyro scales), rad.
     pub turned_rad: Vector3<f64>,
     /// RMS of `1 − |a_cal|/g` over the still intervals (dimensionless).
     pub accel_rms_residual: f64,
@@ -289,7 +296,7 @@ impl ImuCorrection {
 /// The still intervals of `samples`: windows whose accelerometer variance (the norm of the
 /// per-axis variances) stays below `threshold_factor` times that of the initial rest, and whose
 /// gyro variance does likewise where there is a gyro, at least `min_still_secs` long, each
-/// trimmed by half a window at both ends.
+/// trimmed by half a window at both ends. These are the still attitudes the fit uses.
 ///
 /// The gyro's test is what keeps a slow turn out: turning at a few degrees a second hardly
 /// changes the accelerometer's reading within a window, but it changes the rate far beyond the
@@ -298,6 +305,30 @@ pub fn still_intervals(
     samples: &[ImuSample],
     options: &ImuCalibOptions,
 ) -> Result<Vec<StillInterval>, ImuCalibError> {
+    Ok(still_runs(samples, options)?
+        .into_iter()
+        .filter(|run| run.long_enough)
+        .map(|run| run.interval)
+        .collect())
+}
+
+/// A run of still samples found by [`still_runs`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StillRun {
+    /// The run, trimmed by half a window at both ends.
+    pub interval: StillInterval,
+    /// At least [`ImuCalibOptions::min_still_secs`] long: one of [`still_intervals`].
+    pub long_enough: bool,
+}
+
+/// Every still run of `samples` however short, in order, each with whether it is long enough
+/// to be one of [`still_intervals`] (which are exactly the long enough ones): for a guided page
+/// that shows a pose from its first moment and counts the turns as the fit will, from one
+/// pass of the still detection.
+pub fn still_runs(
+    samples: &[ImuSample],
+    options: &ImuCalibOptions,
+) -> Result<Vec<StillRun>, ImuCalibError> {
     check_options(options)?;
     let series = |read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| -> Vec<Vector3<f64>> {
         samples
@@ -370,11 +401,14 @@ pub fn still_intervals(
             k += 1;
         }
         let (s, e) = (start + half, k.saturating_sub(half));
-        if e > s && e - s >= min_len {
-            out.push(StillInterval {
-                recording: 0,
-                start: s,
-                end: e,
+        if e > s {
+            out.push(StillRun {
+                interval: StillInterval {
+                    recording: 0,
+                    start: s,
+                    end: e,
+                },
+                long_enough: e - s >= min_len,
             });
         }
     }
@@ -439,6 +473,25 @@ pub fn calibrate_imu_recordings(
         .ok_or(ImuCalibError::MissingSensor {
             sensor: "accelerometer",
         })?;
+
+    // What the turns observe of each gyro scale, known before any fit: an axis turned too
+    // little is refused here, as a guided page that shows the same measure says it will be.
+    let turned: Vector3<f64> = recordings
+        .iter()
+        .enumerate()
+        .map(|(index, samples)| {
+            let own: Vec<StillInterval> = intervals
+                .iter()
+                .filter(|iv| iv.recording == index)
+                .map(|iv| StillInterval {
+                    recording: 0,
+                    ..*iv
+                })
+                .collect();
+            observed_turns(samples, &own).between_still_rad
+        })
+        .sum();
+    check_turns(&turned, options)?;
 
     // The accelerometer: every still mean has the norm of gravity.
     let g = options.gravity_m_per_s2;
@@ -609,23 +662,6 @@ pub fn calibrate_imu_recordings(
     let accel_residual = accel_residuals(&accel_params);
     let gyro_residual = turn_residuals(&gyro_matrix, &up_of(&accel_params));
 
-    // What the turns observed: the angle turned about each calibrated axis.
-    let mut turned = Vector3::zeros();
-    for seg in &segments {
-        for (w, dt) in segment_steps(&gyro_matrix, seg) {
-            turned += w.abs() * dt;
-        }
-    }
-    for (axis, name) in ["x", "y", "z"].into_iter().enumerate() {
-        // NaN (no turn integrated) is unobserved too.
-        if turned[axis].is_nan() || turned[axis] < options.min_turn_rad {
-            return Err(ImuCalibError::Unobserved {
-                axis: name,
-                turned_deg: turned[axis].to_degrees(),
-                needed_deg: options.min_turn_rad.to_degrees(),
-            });
-        }
-    }
     let rms =
         |v: &DVector<f64>, per: usize| (v.norm_squared() / (v.len() / per).max(1) as f64).sqrt();
     Ok(ImuCalibration {

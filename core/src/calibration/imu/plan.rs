@@ -9,10 +9,11 @@
 //! consecutive faces are a quarter turn apart about a horizontal axis, and the six faces go
 //! about every body axis, each degree of it with gravity off that axis (a turn about the
 //! vertical is not seen by the accelerometer and calibrates no gyro scale): over one pass
-//! without a hand's errors the x, y and z axes turn 327°, 353° and 507°. On the simulator's
-//! planned session ([`crate::sim::GuidedSession::planned`], a hand's misses and yaw added) the
-//! fit's `turned_rad` is 291°–655° per axis on PRNG seeds 1–16 (293°–702° on 101–124). The
-//! poses' scatter (the mean of `u·uᵀ` over the
+//! without a hand's errors ([`ideal_pass`]) the x, y and z axes turn 282°, 334° and 430° as the
+//! fit counts a turn ([`super::observed_turns`]: as far as it carries gravity about the axis).
+//! On the simulator's planned session ([`crate::sim::GuidedSession::planned`], a hand's misses
+//! and yaw added) the fit's `turned_rad` is 235°–534° per axis on PRNG seeds 1–16 (233°–599° on
+//! 101–124), above the 180° each axis needs. The poses' scatter (the mean of `u·uᵀ` over the
 //! twelve up directions `u`, trace 1) is isotropic: its eigenvalues are all 1/3, the most its
 //! smallest can be, where a random set of poses leaves the smallest well below it.
 //!
@@ -33,6 +34,9 @@
 //! `cargo test -p imulab_core --lib calibration::imu::plan -- --nocapture`.
 
 use nalgebra::{UnitQuaternion, Vector3};
+
+use super::StillInterval;
+use crate::formats::ImuSample;
 
 /// Poses in the plan, the first rest included (core needs
 /// [`super::ImuCalibOptions::min_poses`]; more make the fit surer).
@@ -80,6 +84,50 @@ pub fn target_attitude(i: usize, earth_from_body: &UnitQuaternion<f64>) -> UnitQ
     turn * earth_from_body
 }
 
+/// One pass of the plan as an ideal session at 100 Hz: error-free gyro and accelerometer
+/// readings, a second still in each target attitude, each reached from the last by its
+/// smallest turn over 2.5 s (the rate a raised cosine), and the still intervals by
+/// construction: what the turn figures in these docs are counted on.
+#[must_use]
+pub fn ideal_pass() -> (Vec<ImuSample>, Vec<StillInterval>) {
+    let rate_hz = 100.0;
+    let (hold, turn) = (100usize, 250usize);
+    let mut q = target_attitude(0, &UnitQuaternion::identity());
+    let (mut samples, mut intervals) = (Vec::new(), Vec::new());
+    let push = |samples: &mut Vec<ImuSample>, q: &UnitQuaternion<f64>, w: Vector3<f64>| {
+        let up_body = q.inverse_transform_vector(&-Vector3::z());
+        samples.push(ImuSample {
+            time_secs: samples.len() as f64 / rate_hz,
+            gyro_rad_per_s: Some(w),
+            accel_m_per_s2: Some(up_body * crate::STANDARD_GRAVITY_M_PER_S2),
+            mag_ut: None,
+        });
+    };
+    for i in 0..POSES {
+        if i > 0 {
+            let next = target_attitude(i, &q);
+            let phi = (q.inverse() * next).scaled_axis();
+            for k in 0..turn {
+                let s = (k as f64 + 0.5) / turn as f64;
+                let w = phi * rate_hz / turn as f64 * (1.0 - (std::f64::consts::TAU * s).cos());
+                q *= UnitQuaternion::from_scaled_axis(w / rate_hz);
+                push(&mut samples, &q, w);
+            }
+            q = next;
+        }
+        let start = samples.len();
+        for _ in 0..hold {
+            push(&mut samples, &q, Vector3::zeros());
+        }
+        intervals.push(StillInterval {
+            recording: 0,
+            start,
+            end: samples.len(),
+        });
+    }
+    (samples, intervals)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -105,15 +153,11 @@ mod tests {
         eig.sort_by(f64::total_cmp);
         println!("scatter eigenvalues {eig:?}");
         assert!(eig[0] > 0.3, "{eig:?}");
-        // One pass by the smallest turns from the first target, about each body axis.
-        let mut q = target_attitude(0, &UnitQuaternion::identity());
-        let mut turned = Vector3::zeros();
-        for i in 1..POSES {
-            let next = target_attitude(i, &q);
-            turned += (q.inverse() * next).scaled_axis().abs();
-            q = next;
-        }
+        // One pass by the smallest turns from the first target, about each body axis, as the
+        // fit counts it.
+        let (samples, intervals) = ideal_pass();
+        let turned = super::super::observed_turns(&samples, &intervals).between_still_rad;
         println!("turned {:?}°", turned.map(f64::to_degrees));
-        assert!(turned.min() > 300f64.to_radians(), "{turned:?}");
+        assert!(turned.min() > 270f64.to_radians(), "{turned:?}");
     }
 }
