@@ -3,8 +3,10 @@
 //! the simulator's truth as closely as core's own fit does, Apply puts it in force on the
 //! orientation and Send Cal carries its biases; a loaded `imulab simulate --guided-imu`
 //! recording works as it plays; a session without a turn about one axis names it, and an axis
-//! turned past what it needs says it has enough and how much it turned; the export
-//! says where the file went; the page lays out at phone, tablet and laptop sizes.
+//! turned past what it needs says it has enough and how much it turned; the turn bars, the
+//! "Missing" line, the prompt and the fit's refusal of an axis count the same turns at every
+//! moment of a session; the export says where the file went; the page lays out at phone,
+//! tablet and laptop sizes.
 
 mod common;
 
@@ -17,11 +19,16 @@ use imulab_app::bridge::Command;
 use imulab_app::guided::progress::{HOLD_SECS, POSES_GOAL, Prompt};
 use imulab_app::guided::{APPLY_IMU_LABEL, GUIDED_PAGE_LABEL, PLAY_SIM_LABEL, SIM_NOTE};
 use imulab_core::calibration::imu::{ImuCalibration, StillInterval};
+use imulab_core::formats::ImuSample;
+use imulab_core::formats::write::{CsvWriteOptions, xio_csv_string};
 use imulab_core::sim::{GuidedSession, SimConfig, grades};
 use nalgebra::{UnitQuaternion, Vector3};
 
 #[path = "../../core/tests/imu_cal_truth/mod.rs"]
 mod truth;
+
+#[path = "../../core/tests/imu_turn_sessions/mod.rs"]
+mod sessions;
 
 /// The app at `size`, a quarter of a second of app time a frame, on the guided page.
 fn guided_page(size: egui::Vec2) -> Harness<'static, ImulabApp> {
@@ -390,21 +397,173 @@ fn an_axis_turned_past_what_it_needs_says_it_has_enough_and_how_much_it_turned()
 #[test]
 fn the_page_lays_out_at_phone_tablet_and_laptop_sizes() {
     let (bytes, _, _) = common::sim_recording(&guided_config(4));
+    // A refused session with a turn going on: the longest prompt, bar text and refusal.
+    let mut no_z = sessions::plan_by_x_and_y_turns(HOLD_SECS + 1.0);
+    no_z.extend([
+        sessions::Step::Turn(Vector3::z(), 200.0, 3.0),
+        sessions::Step::Hold(0.6),
+    ]);
+    let no_z = sessions::session(&no_z, &sessions::GyroErrors::consumer());
+    let no_z = xio_csv_string(&no_z, &CsvWriteOptions::default()).into_bytes();
     for size in [(390.0, 844.0), (768.0, 1024.0), (1366.0, 768.0)] {
+        let laid_out = |h: &mut Harness<'static, ImulabApp>, what: &str| {
+            h.run_steps(2);
+            let bridge = h.state().bridge();
+            bridge.request_layout_report();
+            h.run_steps(1);
+            let report = bridge.layout_report().expect("a report");
+            let problems: Vec<String> = report
+                .problems
+                .iter()
+                .map(|p| format!("{} at {:?}", p.what, p.rect))
+                .collect();
+            assert!(problems.is_empty(), "{what} at {size:?}: {problems:#?}");
+        };
         let mut h = guided_page(egui::vec2(size.0, size.1));
         load_at(&mut h, "guided.csv", bytes.clone(), 200.0);
         assert!(h.state().guided_mode().calibration().is_some(), "{size:?}");
-        h.run_steps(2);
-        let bridge = h.state().bridge();
-        bridge.request_layout_report();
-        h.run_steps(1);
-        let report = bridge.layout_report().expect("a report");
-        let problems: Vec<String> = report
-            .problems
-            .iter()
-            .map(|p| format!("{} at {:?}", p.what, p.rect))
-            .collect();
-        assert!(problems.is_empty(), "{size:?}: {problems:#?}");
+        laid_out(&mut h, "a fit");
         h.get_by_label(APPLY_IMU_LABEL);
+        let mut h = guided_page(egui::vec2(size.0, size.1));
+        load_at(&mut h, "no_z.csv", no_z.clone(), 200.0);
+        assert!(h.state().guided_mode().fit_error().is_some(), "{size:?}");
+        laid_out(&mut h, "a refusal");
+        h.get_by_label_contains("Now turn about z");
     }
+}
+
+/// The labels of the page's three turn bars, x, y and z ("x: 120° of 180°", "x: enough, …").
+fn turn_bars(h: &Harness<'static, ImulabApp>) -> [String; 3] {
+    ["x: ", "y: ", "z: "].map(|prefix| {
+        let found: Vec<String> = h
+            .query_all_by_label_contains(prefix)
+            .filter_map(|n| n.accesskit_node().label())
+            .filter(|t| t.starts_with(prefix) && t.contains("° "))
+            .collect();
+        assert_eq!(found.len(), 1, "{prefix:?}: {found:?}");
+        found[0].clone()
+    })
+}
+
+/// The angle a turn bar shows as turned, degrees ("z: enough, 540° turned …" or "z: 40° of …").
+fn bar_degrees(text: &str) -> f64 {
+    degrees_after(text, if text.contains("enough") { ", " } else { ": " })
+}
+
+/// Play `samples` through the page a second at a time; at every step the turn bars, the
+/// "Missing" line and the fit's refusal of an axis must agree: a refused axis's bar shows the
+/// angle the refusal quotes and does not say it has enough, and an axis whose bar has enough
+/// is never the one refused. Returns the page at the end.
+fn play_checking_turns(name: &str, samples: &[ImuSample]) -> Harness<'static, ImulabApp> {
+    let csv = xio_csv_string(samples, &CsvWriteOptions::default());
+    let end = samples.last().map_or(0.0, |s| s.time_secs);
+    // Tall enough for the whole side column (the refusal under the bars) without scrolling.
+    let mut h = guided_page(egui::vec2(1366.0, 1600.0));
+    load_at(&mut h, name, csv.into_bytes(), 1.0);
+    let mut refusals = 0;
+    let mut t = 1.0;
+    while t < end + 1.0 {
+        seek(&mut h, t);
+        let bars = turn_bars(&h);
+        let enough = bars.clone().map(|b| b.contains("enough"));
+        let missing = |axis: &str| {
+            h.query_all_by_label_contains(&format!("Missing: a turn about {axis}"))
+                .next()
+                .is_some()
+        };
+        let mode = h.state().guided_mode();
+        if enough.iter().all(|&e| e) {
+            assert!(!missing(""), "{t} s: {bars:?} and a turn missing");
+            // The fit follows at once, not at the next pose.
+            if mode.progress().completed() >= mode.options().min_poses {
+                assert!(
+                    mode.calibration().is_some(),
+                    "{t} s: {bars:?}, {:?}",
+                    mode.fit_error()
+                );
+            }
+        }
+        if let Some(e) = mode.fit_error()
+            && let Some(i) = ["x", "y", "z"]
+                .iter()
+                .position(|a| e.contains(&format!("about its {a} axis")))
+        {
+            refusals += 1;
+            // Both whole degrees as written: the same figure.
+            let quoted = degrees_after(&e, "turned only ");
+            assert!(
+                (quoted - bar_degrees(&bars[i])).abs() < 0.5,
+                "{t} s: {e:?} beside {bars:?}"
+            );
+            assert!(!enough[i], "{t} s: {e:?} beside {bars:?}");
+            let axis = ["x", "y", "z"][i];
+            assert!(
+                missing(&format!("{axis}:")),
+                "{t} s: {e:?}, {axis} not missing"
+            );
+            // The refusal is on the page too, not only in the state.
+            h.get_by_label(&e);
+        }
+        t += 1.0;
+    }
+    println!("{name}: {refusals} seconds with a refused axis");
+    h
+}
+
+#[test]
+fn the_turn_bars_and_the_fits_refusal_count_the_same_turns_as_the_session_plays() {
+    let errors = sessions::GyroErrors::consumer();
+    let z = Vector3::z();
+    // Every attitude of the plan reached by turns about x and y, held a second more than the
+    // page asks; then, the z turn missing, 200° about z (level in the last attitude) with the
+    // board put down only for 0.6 s as the recording ends: that turn is not between two still
+    // attitudes yet, so the fit does not count it, and neither may the bar.
+    let mut steps = sessions::plan_by_x_and_y_turns(HOLD_SECS + 1.0);
+    steps.extend([
+        sessions::Step::Turn(z, 200.0, 3.0),
+        sessions::Step::Hold(0.6),
+    ]);
+    let h = play_checking_turns("no_z_yet.csv", &sessions::session(&steps, &errors));
+    let progress = h.state().guided_mode().progress();
+    assert_eq!(progress.completed(), POSES_GOAL);
+    let e = h.state().guided_mode().fit_error().expect("z refused");
+    assert!(e.contains("about its z axis"), "{e}");
+    let [_, _, z_bar] = turn_bars(&h);
+    // The turn going on shows beside the bar as what it adds once the board is held still:
+    // the gyro reads its scale (1.03) times the 200° turned.
+    let pending = degrees_after(&z_bar, "+");
+    assert!(bar_degrees(&z_bar) < 2.0, "{z_bar:?}");
+    assert!((pending - 206.0).abs() < 2.0, "{z_bar:?}");
+    assert!(z_bar.ends_with("° when held still"), "{z_bar:?}");
+    // Every target is taken, so the prompt says which turn is missing.
+    h.get_by_label_contains("Now turn about z: stand it on an edge");
+    h.get_by_label_contains("Missing: a turn about z: stand it on an edge");
+    // The refusal is what the page says of the fit, not that it waits for poses.
+    assert!(h.query_by_label_contains("The fit runs once").is_none());
+
+    // The same attitudes with the turns about a level z put in, in several attitudes: the bars
+    // fill, and the fit, refused while z is short, is made as soon as z has enough.
+    let mut steps = sessions::plan_by_x_and_y_turns(HOLD_SECS + 1.0);
+    for axis in [Vector3::x(), Vector3::y()] {
+        for (axis, angle_deg) in [(axis, 90.0), (z, 120.0), (z, -60.0)] {
+            steps.extend([
+                sessions::Step::Turn(axis, angle_deg, 2.0),
+                sessions::Step::Hold(HOLD_SECS + 1.0),
+            ]);
+        }
+    }
+    let h = play_checking_turns("z_at_last.csv", &sessions::session(&steps, &errors));
+    let bars = turn_bars(&h);
+    assert!(bars.iter().all(|b| b.contains("enough")), "{bars:?}");
+    h.get_by_label("Every axis is turned enough for its scale.");
+    let cal = h.state().guided_mode().calibration().expect("a fit");
+    assert!((cal.gyro_matrix[(2, 2)] * errors.scale.z - 1.0).abs() < 2e-3);
+    // The fit was made when the last pose had been held long enough, with the turns the bars
+    // show (the last still mean, a little longer now, moves its turn's bias a little).
+    let shown = h.state().guided_mode().progress().turned_rad();
+    assert!(
+        (cal.turned_rad - shown).amax() < 1e-3,
+        "{:?} {shown:?}",
+        cal.turned_rad
+    );
 }

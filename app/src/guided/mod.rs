@@ -6,10 +6,12 @@
 //! The steps: hold the board still to start (core learns "still" from it), then turn it to
 //! the attitude the 3D view outlines and hold it there, again and again. Core's still
 //! detection drives the "hold still" / "now turn" prompt and a bar per pose; the angle turned
-//! about each gyro axis shows which turn is missing. With enough poses the fit runs (again at
-//! each new pose); its result is applied to the fused orientation, exported, and its biases
-//! go with Send Cal (`result.rs`). The simulated device cannot be turned by hand: it plays a
-//! guided session by itself, and the page says so.
+//! about each gyro axis, counted as the fit counts it (core's `observed_turns`), shows which
+//! turn is missing, and the fit refuses an axis on those very angles. With enough poses the fit
+//! runs (again at each new pose, and as soon as a missing turn is in); its result is applied
+//! to the fused orientation, exported, and its biases go with Send Cal (`result.rs`). The
+//! simulated device cannot be turned by hand: it plays a guided session by itself, and the
+//! page says so.
 //!
 //! Layout, by [`ScreenClass`]: on a desktop or tablet the steps in a side column and the 3D view
 //! in the centre; on a phone one scrolling column with the 3D view under the prompt.
@@ -18,7 +20,7 @@ pub mod progress;
 mod result;
 
 use imulab_core::calibration::imu::{
-    ImuCalibError, ImuCalibOptions, ImuCalibration, ImuCorrection, calibrate_imu,
+    ImuCalibError, ImuCalibOptions, ImuCalibration, ImuCorrection, calibrate_imu, check_turns,
 };
 use imulab_core::formats::ImuSample;
 use nalgebra::{UnitQuaternion, Vector3};
@@ -154,11 +156,24 @@ impl GuidedMode {
         }
         let completed = self.progress.completed();
         let fitted = self.fit.as_ref().map_or(0, |(_, n)| *n);
-        if completed >= self.options.min_poses && completed != fitted {
-            self.fit = Some((calibrate_imu(samples, &self.options), completed));
-        } else if completed < fitted {
+        if completed < fitted {
             // The playback went back before the poses of the fit.
             self.fit = None;
+        }
+        if completed < self.options.min_poses {
+            return;
+        }
+        // The fit refuses an axis turned too little on the angles the bars show (the same
+        // still intervals of the same samples, the same core function): checked here at every
+        // update, the refusal and its figures follow the bars, and the fit runs again as soon
+        // as the missing turn is in instead of at the next pose.
+        if let Err(e) = check_turns(&self.progress.turned_rad(), &self.options) {
+            self.fit = Some((Err(e), completed));
+            return;
+        }
+        let refused = matches!(self.fit, Some((Err(ImuCalibError::Unobserved { .. }), _)));
+        if completed != fitted || refused {
+            self.fit = Some((calibrate_imu(samples, &self.options), completed));
         }
     }
 
@@ -215,6 +230,7 @@ impl GuidedMode {
     fn prompt_ui(&self, ui: &mut egui::Ui, ctx: &mut GuidedContext<'_>) {
         let needed = self.options.initial_rest_secs;
         let n = self.progress.poses().len();
+        let missing = self.missing_axis();
         let (text, colour) = match self.progress.prompt() {
             None | Some(Prompt::NoSamples) => (
                 "Connect a board with a gyroscope and an accelerometer, play a recording of a \
@@ -230,10 +246,21 @@ impl GuidedMode {
                 format!("Hold still: pose {n}, {h:.1} of {HOLD_SECS:.0} s"),
                 Some(HOLD_COLOUR),
             ),
-            Some(_) if n >= POSES_GOAL && self.missing_axis().is_none() => (
+            Some(_) if n >= POSES_GOAL && missing.is_none() => (
                 "All poses in: the fit is below. More poses make it surer.".to_owned(),
                 Some(DONE_COLOUR),
             ),
+            // Every target taken but a turn still missing: no outline to turn to, so say which.
+            Some(_) if self.progress.next_target().is_none() && missing.is_some() => {
+                let i = missing.unwrap_or(2);
+                (
+                    format!(
+                        "Now turn about {}: {}, then hold still",
+                        AXES[i], TURN_HINTS[i]
+                    ),
+                    Some(TURN_COLOUR),
+                )
+            }
             Some(Prompt::FirstRest(_) | Prompt::Hold(_)) => (
                 format!("Pose {n} done: now turn to the next pose"),
                 Some(TURN_COLOUR),
@@ -322,15 +349,16 @@ impl GuidedMode {
         }
     }
 
-    /// The angle turned about each gyro axis that the page shows, rad: the fit's (about the
-    /// calibrated axes) once there is one, else the session's so far.
+    /// The angle turned about each gyro axis that the page shows, rad: the session's so far
+    /// between its poses, counted as the fit counts it (a fit's own `turned_rad` is the same
+    /// measure when it ran).
     pub fn turned_rad(&self) -> Vector3<f64> {
-        self.calibration()
-            .map_or_else(|| self.progress.turned_rad(), |c| c.turned_rad)
+        self.progress.turned_rad()
     }
 
     /// The least-turned axis (0, 1, 2 for x, y, z) of [`Self::turned_rad`] when it has less
-    /// than its scale needs: the bars, the prompt and the "Missing" line judge the same angles.
+    /// than its scale needs: the bars, the prompt, the "Missing" line and the fit's refusal
+    /// judge the same angles.
     pub fn missing_axis(&self) -> Option<usize> {
         progress::missing_axis(&self.turned_rad(), self.options.min_turn_rad)
     }
@@ -340,12 +368,11 @@ impl GuidedMode {
     fn turns_ui(&self, ui: &mut egui::Ui) {
         ui.strong("Turns about each axis");
         let needed = self.options.min_turn_rad;
-        let turned = self.turned_rad();
+        let (turned, turning) = (self.turned_rad(), self.progress.turning_rad());
         for (i, axis) in AXES.iter().enumerate() {
             let t = turned[i];
-            ui.add(
-                bar((t / needed).clamp(0.0, 1.0) as f32).text(progress::turn_text(axis, t, needed)),
-            );
+            let text = progress::turn_text(axis, t, turning[i], needed);
+            ui.add(bar((t / needed).clamp(0.0, 1.0) as f32).text(text));
         }
         let text = match self.missing_axis() {
             Some(i) => format!("Missing: a turn about {}: {}", AXES[i], TURN_HINTS[i]),
@@ -369,11 +396,12 @@ fn bar(fraction: f32) -> egui::ProgressBar {
     }
 }
 
-/// How to turn about each body axis.
+/// How to turn about each body axis: with the axis level, as the fit counts a turn (a spin
+/// about the vertical, flat on a table, moves gravity nowhere and counts nothing).
 const TURN_HINTS: [&str; 3] = [
     "roll it over its long side",
     "tip it nose up or down",
-    "spin it flat on the table",
+    "stand it on an edge and turn it like a wheel",
 ];
 
 const HOLD_COLOUR: egui::Color32 = egui::Color32::from_rgb(90, 200, 110);

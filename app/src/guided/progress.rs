@@ -1,10 +1,12 @@
 //! Where a guided IMU session stands, from core's still detection
-//! ([`imulab_core::calibration::imu::still_intervals`]) on the samples so far: the poses held
+//! ([`imulab_core::calibration::imu::still_runs`]) on the samples so far: the poses held
 //! (with how long), whether the board is still now, the angle turned about each gyro axis
-//! between the poses, and the next attitude to take. No UI here.
+//! between the poses as core's fit counts it ([`imulab_core::calibration::imu::observed_turns`],
+//! the measure that decides whether the fit refuses an axis) and in the turn going on now, and
+//! the next attitude to take. No UI here.
 
 pub use imulab_core::calibration::imu::plan::{target_attitude, target_up};
-use imulab_core::calibration::imu::{self, ImuCalibOptions, plan};
+use imulab_core::calibration::imu::{self, ImuCalibOptions, ObservedTurns, plan};
 use imulab_core::formats::ImuSample;
 use nalgebra::Vector3;
 
@@ -46,7 +48,7 @@ pub struct Pose {
 pub struct GuidedProgress {
     poses: Vec<Pose>,
     prompt: Option<Prompt>,
-    turned_rad: Vector3<f64>,
+    turns: ObservedTurns,
     /// Samples analysed at the last update.
     analysed: usize,
     problem: Option<String>,
@@ -78,16 +80,10 @@ impl GuidedProgress {
             self.prompt = Some(Prompt::FirstRest(span.max(0.0)));
             return true;
         }
-        // Short still intervals too, so that a pose shows from its first moment; poses
-        // shorter than core's minimum are only counted while they last.
-        let all = match imu::still_intervals(
-            samples,
-            &ImuCalibOptions {
-                min_still_secs: 1e-3,
-                ..*options
-            },
-        ) {
-            Ok(all) => all,
+        // Every still run however short, so that a pose shows from its first moment; the runs
+        // too short for the fit are shown only while they last.
+        let runs = match imu::still_runs(samples, options) {
+            Ok(runs) => runs,
             Err(e) => {
                 self.problem = Some(e.to_string());
                 self.prompt = Some(Prompt::Turn);
@@ -96,11 +92,10 @@ impl GuidedProgress {
         };
         let half = ((options.window_secs * rate_hz / 2.0).round() as usize).max(1);
         let time = |k: usize| samples.get(k).map_or(0.0, |s| s.time_secs);
-        let mut pose_ranges = Vec::new();
-        for (i, iv) in all.iter().enumerate() {
-            let held_secs = time(iv.end.saturating_sub(1)) - time(iv.start);
-            let ongoing = i + 1 == all.len() && iv.end + half + 2 >= n;
-            if held_secs < options.min_still_secs && !ongoing {
+        for (i, run) in runs.iter().enumerate() {
+            let iv = run.interval;
+            let ongoing = i + 1 == runs.len() && iv.end + half + 2 >= n;
+            if !run.long_enough && !ongoing {
                 continue;
             }
             let mean = samples
@@ -110,43 +105,23 @@ impl GuidedProgress {
                 .filter_map(|s| s.accel_m_per_s2)
                 .sum::<Vector3<f64>>();
             self.poses.push(Pose {
-                held_secs,
+                held_secs: time(iv.end.saturating_sub(1)) - time(iv.start),
                 up_body: mean.try_normalize(1e-9).unwrap_or_else(Vector3::z),
                 ongoing,
             });
-            pose_ranges.push((iv.start, iv.end));
         }
         self.prompt = Some(match self.poses.last() {
             Some(p) if p.ongoing && self.poses.len() == 1 => Prompt::FirstRest(p.held_secs),
             Some(p) if p.ongoing => Prompt::Hold(p.held_secs),
             _ => Prompt::Turn,
         });
-        // The turns: the gyro less the first rest's mean rate, integrated outside the poses.
-        let Some(&(first_start, first_end)) = pose_ranges.first() else {
-            return true;
-        };
-        let part = samples.get(first_start..first_end).unwrap_or_default();
-        let rates: Vec<Vector3<f64>> = part.iter().filter_map(|s| s.gyro_rad_per_s).collect();
-        let bias = rates.iter().sum::<Vector3<f64>>() / rates.len().max(1) as f64;
-        let mut next = 1;
-        for k in first_end..n.saturating_sub(1) {
-            while next < pose_ranges.len() && pose_ranges[next].1 <= k {
-                next += 1;
-            }
-            if pose_ranges
-                .get(next)
-                .is_some_and(|&(s, e)| (s..e).contains(&k))
-            {
-                continue;
-            }
-            let (Some(a), Some(b)) = (samples.get(k), samples.get(k + 1)) else {
-                continue;
-            };
-            let dt = b.time_secs - a.time_secs;
-            if let (Some(w), true) = (a.gyro_rad_per_s, dt.is_finite() && dt > 0.0 && dt < 1.0) {
-                self.turned_rad += (w - bias).abs() * dt;
-            }
-        }
+        // The turns as the fit counts them: between the still intervals it uses.
+        let used: Vec<_> = runs
+            .iter()
+            .filter(|r| r.long_enough)
+            .map(|r| r.interval)
+            .collect();
+        self.turns = imu::observed_turns(samples, &used);
         true
     }
 
@@ -168,9 +143,17 @@ impl GuidedProgress {
             .count()
     }
 
-    /// Angle turned about each body axis between the poses so far, rad.
+    /// Angle turned about each gyro axis between the poses so far as core's fit counts it
+    /// ([`ObservedTurns::between_still_rad`]), rad: what the fit's refusal of an axis
+    /// ([`imu::check_turns`]) is decided on.
     pub fn turned_rad(&self) -> Vector3<f64> {
-        self.turned_rad
+        self.turns.between_still_rad
+    }
+
+    /// Angle turned about each gyro axis since the last pose the fit uses, as it will count
+    /// once the board is held still ([`ObservedTurns::since_last_still_rad`]), rad.
+    pub fn turning_rad(&self) -> Vector3<f64> {
+        self.turns.since_last_still_rad
     }
 
     /// Why the still detection could not run (core's words), if it could not.
@@ -198,12 +181,18 @@ pub fn missing_axis(turned_rad: &Vector3<f64>, needed_rad: f64) -> Option<usize>
 }
 
 /// How one axis's turn reads beside its bar: the angle so far of the angle its scale needs
-/// (`"x: 120° of 180°"`) until it has that, then that it has enough and how much it turned
-/// (`"x: enough, 391° turned (180° needed)"`), not a count past its end.
-pub fn turn_text(axis: &str, turned_rad: f64, needed_rad: f64) -> String {
+/// (`"x: 120° of 180°"`), with what the turn going on now adds once the board is held still
+/// (`"x: 120° of 180°, +75° when held still"`), until it has that; then that it has enough and
+/// how much it turned (`"x: enough, 391° turned (180° needed)"`), not a count past its end.
+/// `turned_rad` and `turning_rad` are [`GuidedProgress::turned_rad`] and
+/// [`GuidedProgress::turning_rad`].
+pub fn turn_text(axis: &str, turned_rad: f64, turning_rad: f64, needed_rad: f64) -> String {
     let (turned, needed) = (turned_rad.to_degrees(), needed_rad.to_degrees());
+    let turning = turning_rad.to_degrees();
     if turned_rad >= needed_rad {
         format!("{axis}: enough, {turned:.0}° turned ({needed:.0}° needed)")
+    } else if turning >= 1.0 {
+        format!("{axis}: {turned:.0}° of {needed:.0}°, +{turning:.0}° when held still")
     } else {
         format!("{axis}: {turned:.0}° of {needed:.0}°")
     }

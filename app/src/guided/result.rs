@@ -28,14 +28,18 @@ fn export_names(format: ImuExportFormat) -> (&'static str, &'static str) {
 /// The fit (or why there is none yet) and what to do with it.
 pub(super) fn result_ui(ui: &mut egui::Ui, mode: &mut GuidedMode, ctx: &mut GuidedContext<'_>) {
     ui.strong("Calibration (each value ± its 1σ)");
-    if let Some(e) = mode.fit_error() {
+    let error = mode.fit_error();
+    if let Some(e) = &error {
         ui.colored_label(ERROR_COLOUR, e);
     }
     let Some(cal) = mode.calibration().cloned() else {
-        ui.label(format!(
-            "The fit runs once {} poses are in.",
-            mode.options.min_poses
-        ));
+        // A refusal says what is missing; "runs once 9 poses are in" beside it would not be so.
+        if error.is_none() {
+            ui.label(format!(
+                "The fit runs once {} poses are in.",
+                mode.options.min_poses
+            ));
+        }
         return;
     };
     figures_ui(ui, &cal);
