@@ -402,7 +402,8 @@ def main():
     for s in ["cv_motion", "cv_recording"]:
         sm = summary[s]
         fw = schemes[s]["forward"]
-        inc_bad = [name for name, ts in grows[:-3] if agg(fw, ts, "inc9d")[2] > 1.0]
+        inc_bad = [f"{name} ({agg(fw, ts, 'inc9d')[2]:.3f}×)" for name, ts in grows[:-3]
+                   if agg(fw, ts, "inc9d")[2] > 1.0]
         d9 = abs(sm["reversed_9d"][2] - sm["forward_9d"][2])
         d6 = abs(sm["reversed_6d"][2] - sm["forward_6d"][2])
         checks = [

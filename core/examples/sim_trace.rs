@@ -3,11 +3,14 @@
 //! tilt error about north moves a 9D heading that puts the field to north by `tan(dip)` times
 //! it) and of the gyro-bias estimate's error (°/s), for each filter named. With `--bias-up`
 //! the bias column is the error's vertical part in the earth frame (`(R·(b̂ − b))_down`, signed
-//! mean per bin: the part that drifts the heading and that no accelerometer sees).
+//! mean per bin: the part that drifts the heading and that no accelerometer sees). With
+//! `--clean-accel` the cell is simulated with the accelerometer's bias, scale and cross-axis
+//! errors set to zero (a counterfactual: how much of the error they make). The last line is
+//! each filter's total RMS error over the whole run.
 //!
 //! ```text
 //! cargo run --release -p imulab_core --example sim_trace -- GRADE CELL [--seed-set N] [--6d]
-//!     [--bias-up] [--filter NAME[:PARAM=VALUE;PARAM=VALUE...]]...
+//!     [--bias-up] [--clean-accel] [--filter NAME[:PARAM=VALUE;PARAM=VALUE...]]...
 //! ```
 //! e.g. `-- industrial shaky-norest --filter imulab --filter eskf`. The error is
 //! `q_est ⊗ q_true⁻¹` as a rotation vector in the NED earth frame (9D against the truth
@@ -16,6 +19,7 @@
 use imulab_core::filter::{build_filter, feed_sample, metrics};
 use imulab_core::sim::grades::{GRADES, cell_config_in_set};
 use imulab_core::sim::simulate;
+use nalgebra::{Matrix3, Vector3};
 
 /// The time bins' edges, seconds.
 const BINS: [f64; 13] = [
@@ -28,12 +32,13 @@ struct Args {
     seed_set: u64,
     use_mag: bool,
     bias_up: bool,
+    clean_accel: bool,
     filters: Vec<String>,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let usage = "usage: sim_trace GRADE CELL [--seed-set N] [--6d] [--bias-up] [--filter NAME[:P=V;...]]...";
+    let usage = "usage: sim_trace GRADE CELL [--seed-set N] [--6d] [--bias-up] [--clean-accel] [--filter NAME[:P=V;...]]...";
     let grade = it.next().ok_or(usage)?;
     let cell = it.next().ok_or(usage)?;
     let mut a = Args {
@@ -42,6 +47,7 @@ fn parse_args() -> Result<Args, String> {
         seed_set: 0,
         use_mag: true,
         bias_up: false,
+        clean_accel: false,
         filters: Vec::new(),
     };
     while let Some(arg) = it.next() {
@@ -54,6 +60,7 @@ fn parse_args() -> Result<Args, String> {
             }
             "--6d" => a.use_mag = false,
             "--bias-up" => a.bias_up = true,
+            "--clean-accel" => a.clean_accel = true,
             "--filter" => a.filters.push(it.next().ok_or("--filter needs a name")?),
             _ => return Err(format!("unknown argument {arg}\n{usage}")),
         }
@@ -112,10 +119,15 @@ fn main() {
         eprintln!("unknown grade {} (known: {})", a.grade, names.join(", "));
         std::process::exit(2);
     };
-    let Some(config) = cell_config_in_set(grade, &a.cell, a.seed_set) else {
+    let Some(mut config) = cell_config_in_set(grade, &a.cell, a.seed_set) else {
         eprintln!("unknown cell {}", a.cell);
         std::process::exit(2);
     };
+    if a.clean_accel {
+        config.accel_bias_m_per_s2 = Vector3::zeros();
+        config.accel_scale_error = Vector3::zeros();
+        config.accel_cross_axis = Matrix3::zeros();
+    }
     let out = match simulate(&config) {
         Ok(o) => o,
         Err(e) => {
@@ -174,4 +186,14 @@ fn main() {
         }
         println!();
     }
+    print!("{:>11}", "whole run");
+    for t in &traces {
+        let n = t.len().max(1) as f64;
+        let sq: f64 = t
+            .iter()
+            .map(|r| r.1.iter().map(|v| v * v).sum::<f64>())
+            .sum();
+        print!(" | total {:6.2}°{:18}", (sq / n).sqrt(), "");
+    }
+    println!();
 }

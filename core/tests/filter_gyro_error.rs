@@ -11,7 +11,7 @@ const N: usize = GYRO_ERROR_PARAMS;
 /// A full estimate with a dense, well-conditioned covariance `A·Aᵀ/N + 10⁻⁶·I` and a non-zero
 /// state, from the PRNG.
 fn estimate(rng: &mut Prng) -> GyroErrorEstimate {
-    let mut est = GyroErrorEstimate::new(0.01, 0.01);
+    let mut est = GyroErrorEstimate::new(0.01, 0.01).with_accel_bias(0.01, 1.0);
     assert_eq!(est.states, N);
     let a = DMatrix::from_fn(N, N, |_, _| rng.normal() * 1e-2);
     let p = &a * a.transpose() / N as f64 + DMatrix::identity(N, N) * 1e-6;

@@ -9,9 +9,19 @@
 //! and the magnetometer's heading see, through the same low-passes as those corrections, and
 //! the gyro itself at rest. With the matrix off (`matrix_sigma` 0) only the three bias states
 //! are estimated (a measurement's matrix columns are then ignored).
+//!
+//! Three more parameters, the accelerometer's bias `β` (m/s², body frame;
+//! [`GyroErrorEstimate::with_accel_bias`]), share the model: a bias moves the accelerometer's
+//! "up" by `(R·β)_h/g`, and as the body turns the tilt corrections follow the change of `R`
+//! times `β`, in the same measurements as the gyro's drift (their columns `ΔR/g` over a step).
+//! The gyro's errors and `β` are told apart only by how the drift depends on the attitude, so
+//! they are estimated together, with their correlations.
 
-/// Number of parameters: bias (3) and error matrix (9).
-pub const GYRO_ERROR_PARAMS: usize = 12;
+/// Number of parameters: bias (3), error matrix (9) and the accelerometer's bias (3).
+pub const GYRO_ERROR_PARAMS: usize = 15;
+
+/// Index of the first accelerometer-bias parameter.
+pub const ACCEL_BIAS_FIRST: usize = 12;
 
 /// The state of the gyro error estimate: parameters and their covariance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,8 +30,14 @@ pub struct GyroErrorEstimate {
     pub theta: [f64; GYRO_ERROR_PARAMS],
     /// Covariance of `theta` (rad²/s² for the bias block, dimensionless for `M`).
     pub covariance: [[f64; GYRO_ERROR_PARAMS]; GYRO_ERROR_PARAMS],
-    /// Parameters estimated: 3 (bias) or 12 (bias and matrix).
+    /// Parameters estimated: 3 (bias), 12 (bias and matrix) or 15 (with the accelerometer's
+    /// bias).
     pub states: usize,
+    /// Whether the matrix is estimated (with the accelerometer's bias on, `states` is 15 either
+    /// way).
+    pub matrix_on: bool,
+    /// Bound of the accelerometer-bias estimate, m/s².
+    pub accel_clip: f64,
 }
 
 impl Default for GyroErrorEstimate {
@@ -51,7 +67,27 @@ impl GyroErrorEstimate {
             theta: [0.0; GYRO_ERROR_PARAMS],
             covariance,
             states,
+            matrix_on: matrix_sigma > 0.0,
+            accel_clip: 0.0,
         }
+    }
+
+    /// The same with the accelerometer's bias estimated too (prior sigma, m/s², and bound).
+    #[must_use]
+    pub fn with_accel_bias(mut self, sigma: f64, clip: f64) -> Self {
+        if sigma > 0.0 {
+            self.states = GYRO_ERROR_PARAMS;
+            for i in ACCEL_BIAS_FIRST..GYRO_ERROR_PARAMS {
+                self.covariance[i][i] = sigma * sigma;
+            }
+            self.accel_clip = clip;
+        }
+        self
+    }
+
+    /// The accelerometer-bias estimate, m/s² (zero when not estimated).
+    pub fn accel_bias(&self) -> [f64; 3] {
+        std::array::from_fn(|i| self.theta[ACCEL_BIAS_FIRST + i])
     }
 
     /// The bias estimate, rad/s.
@@ -120,9 +156,15 @@ impl GyroErrorEstimate {
 
     /// Random-walk prediction: the bias variances grow by `bias_var`, the matrix variances by
     /// `matrix_var`.
-    pub fn predict(&mut self, bias_var: f64, matrix_var: f64) {
+    pub fn predict(&mut self, bias_var: f64, matrix_var: f64, accel_var: f64) {
         for i in 0..self.states {
-            self.covariance[i][i] += if i < 3 { bias_var } else { matrix_var };
+            self.covariance[i][i] += if i < 3 {
+                bias_var
+            } else if i < ACCEL_BIAS_FIRST {
+                if self.matrix_on { matrix_var } else { 0.0 }
+            } else {
+                accel_var
+            };
         }
     }
 
@@ -196,7 +238,13 @@ impl GyroErrorEstimate {
             }
         }
         for (i, (t, st)) in self.theta.iter_mut().zip(step).enumerate().take(n) {
-            let clip = if i < 3 { bias_clip } else { matrix_clip };
+            let clip = if i < 3 {
+                bias_clip
+            } else if i < ACCEL_BIAS_FIRST {
+                matrix_clip
+            } else {
+                self.accel_clip
+            };
             *t = (*t + st).clamp(-clip, clip);
         }
         Some([gain[0], gain[1], gain[2]])

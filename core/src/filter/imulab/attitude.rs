@@ -21,7 +21,7 @@ impl Imulab {
     pub(super) fn predict(&mut self, gyro: &Vector3<f64>, dt: f64) -> (Matrix3<f64>, Vector3<f64>) {
         let st = &mut self.state;
         let mut w = gyro - st.bias_rad_per_s;
-        if st.gyro_error.states > 3 {
+        if st.gyro_error.matrix_on {
             // The gyro reads ω + b + M·ω: ω ≈ ω_m − b − M·ω_m (the bias the attitude filter's,
             // which its rest updates move between the gyro error steps).
             let e = st.gyro_error.matrix_times(&[gyro.x, gyro.y, gyro.z]);
@@ -165,6 +165,9 @@ impl Imulab {
 
     pub(super) fn accel_update(&mut self, a: &Vector3<f64>, gyro: &Vector3<f64>, dt: f64) {
         let c = self.coefficients;
+        let ab = self.state.gyro_error.accel_bias();
+        let corrected = a - Vector3::new(ab[0], ab[1], ab[2]);
+        let a = &corrected;
         let norm = a.norm();
         let mut a_earth = self.state.q6 * a;
         let tau = self.accel_lp_tau_now(dt);

@@ -6,7 +6,7 @@ use super::attitude::consider_bias_update;
 use super::lowpass::butterworth_coefficients;
 use super::{DIM, Imulab};
 use crate::filter::fast_math::{one_minus_exp_neg, wrap_angle};
-use crate::filter::gyro_error::GYRO_ERROR_PARAMS;
+use crate::filter::gyro_error::{ACCEL_BIAS_FIRST, GYRO_ERROR_PARAMS};
 use nalgebra::{Matrix3, Vector3};
 
 /// Second-order low-pass channels of the gyro error's tilt measurement: the two horizontal
@@ -54,6 +54,10 @@ pub struct BiasLowPass {
     /// Sum of the heading (earth z) components of the attitude corrections applied to the 6D
     /// estimate, rad: they turn the heading target without being drift.
     pub(super) heading_corrections_rad: f64,
+    /// `R` at the start of the current step (for the accelerometer-bias rows).
+    pub(super) r_step_start: Matrix3<f64>,
+    /// The largest squared rate over the current step, rad²/s².
+    pub(super) step_rate_sq: f64,
     /// The motion measurement's noise estimated from its innovations.
     pub(super) motion_noise: MotionNoise,
 }
@@ -81,6 +85,8 @@ impl Default for BiasLowPass {
             scale_rate_lp_rad_per_s: 0.0,
             heading_running: false,
             heading_corrections_rad: 0.0,
+            r_step_start: Matrix3::identity(),
+            step_rate_sq: 0.0,
             motion_noise: MotionNoise::default(),
         }
     }
@@ -138,8 +144,13 @@ impl Imulab {
             2
         };
         let st = &mut self.state;
-        let matrix = st.gyro_error.states > 3;
+        let matrix = st.gyro_error.matrix_on;
         let lp = &mut st.bias_lp;
+        if lp.pending_secs == 0.0 {
+            lp.r_step_start = *r_dt / dt;
+            lp.step_rate_sq = 0.0;
+        }
+        lp.step_rate_sq = lp.step_rate_sq.max(w.norm_squared());
         for i in 0..rows {
             let row = [r_dt[(i, 0)], r_dt[(i, 1)], r_dt[(i, 2)]];
             let acc = &mut lp.rows[i];
@@ -174,7 +185,22 @@ impl Imulab {
         let lp = &mut st.bias_lp;
         let dt = std::mem::take(&mut lp.pending_secs);
         let x = std::mem::take(&mut lp.pending_x);
-        let rows = std::mem::take(&mut lp.rows);
+        let mut rows = std::mem::take(&mut lp.rows);
+        // The accelerometer's bias β: the measured "up" is off by (R·β)_h/g, so the tilt the
+        // correction follows, (u_y, −u_x), moves by ([ΔR]₁·β, −[ΔR]₀·β)/g over the step (ΔR
+        // the change of R = earth_from_body over it). Not in fast steps, where a sensor off the
+        // rotation axis feels a centripetal force fixed in the body like a bias (the rows stay
+        // zero: the step tells nothing about β).
+        let slow = lp.step_rate_sq < self.coefficients.scale_gate_rate_sq;
+        if st.gyro_error.states == GYRO_ERROR_PARAMS && slow {
+            let r_now = st.q6.to_rotation_matrix().into_inner();
+            let d = r_now - lp.r_step_start;
+            let g = crate::STANDARD_GRAVITY_M_PER_S2;
+            for k in 0..3 {
+                rows[0][ACCEL_BIAS_FIRST + k] = d[(1, k)] / g;
+                rows[1][ACCEL_BIAS_FIRST + k] = -d[(0, k)] / g;
+            }
+        }
         let scale_turn = std::mem::take(&mut lp.scale_turn_rad);
         let target = lp.target_fresh.then_some(lp.target_rad);
         lp.target_fresh = false;
@@ -194,6 +220,7 @@ impl Imulab {
         ge.predict(
             p.bias_walk_rad_per_s_sqrt_s.powi(2) * dt,
             p.gyro_scale_walk_per_sqrt_s.powi(2) * dt,
+            p.accel_bias_walk_m_per_s2_sqrt_s.powi(2) * dt,
         );
         let (bias_clip, matrix_clip) = (p.bias_clip_rad_per_s, p.gyro_matrix_clip);
         // The tilt rows through the accelerometer's low-pass.

@@ -100,6 +100,19 @@
 //!   innovation-based adaptive noise of Mehra and of Sage & Husa) and used, times
 //!   `motion_bias_adapt_gain`, where it is larger than `motion_bias_noise_rad_per_sqrt_s`:
 //!   a recording whose corrections carry linear acceleration teaches the model less of it.
+//!   The model also estimates the **accelerometer's bias** `β` (`accel_bias_sigma_init_m_per_s2`):
+//!   it moves the low-passed "up" by `(R·β)_h/g`, a tilt error that turns with the body, so
+//!   over a step the tilt the correction follows moves by `(ΔR·β)/g` (rows `y` and `−x`), three
+//!   more columns of the same measurement; the estimate is subtracted from every reading
+//!   before the low-pass. The gyro tells this apart from a drift only through the attitude's
+//!   changes (about a fixed "up" it is a matrix error's form), so its prior is small, and
+//!   steps faster than `gyro_scale_gate_rate_rad_per_s` leave it alone (a sensor off the
+//!   rotation axis feels, while turning steadily, a centripetal force fixed in the body).
+//!   Why it matters: with the accelerometer's bias, scale and cross-axis errors taken out of
+//!   the simulator (`sim_trace --clean-accel`), the 9D error on seven cells each of the
+//!   BNO055, ICM-20948 and MPU-9250 grades falls from 0.88–2.98° to 0.30–1.68° (the ESKF's,
+//!   whose magnetometer also corrects the tilt, from 0.86–3.39° to 0.38–2.50°); the estimate
+//!   takes a part of that (`BENCHMARKS.md` "How the filter defaults were chosen").
 //! - **Rest**: the body is at rest when, for `rest_min_secs`, the gyro and accelerometer stay
 //!   within `rest_gyro_th_rad_per_s` and `rest_accel_th_m_per_s2` of their own low-passed values
 //!   (time constant `rest_filter_tau_secs`), the rest criterion of VQF, and the low-passed,
@@ -325,7 +338,11 @@ impl Imulab {
         }
         st.mag.heading_offset_rad = 0.0;
         st.gyro_error =
-            GyroErrorEstimate::new(bias_sigma_rad_per_s, self.params.gyro_matrix_sigma_init);
+            GyroErrorEstimate::new(bias_sigma_rad_per_s, self.params.gyro_matrix_sigma_init)
+                .with_accel_bias(
+                    self.params.accel_bias_sigma_init_m_per_s2,
+                    self.params.accel_bias_clip_m_per_s2,
+                );
         st.gyro_error.set_bias(
             [bias_rad_per_s.x, bias_rad_per_s.y, bias_rad_per_s.z],
             bias_sigma_rad_per_s,
@@ -591,6 +608,9 @@ impl OrientationFilter for Imulab {
                         .map(|&i| st.gyro_error.theta[i].abs())
                         .fold(0.0, f64::max),
                 ),
+                ("accel_bias_x_m_per_s2", st.gyro_error.accel_bias()[0]),
+                ("accel_bias_y_m_per_s2", st.gyro_error.accel_bias()[1]),
+                ("accel_bias_z_m_per_s2", st.gyro_error.accel_bias()[2]),
                 ("heading_offset_rad", st.mag.heading_offset_rad),
                 ("heading_scale_error", st.mag.heading_scale_error),
                 (

@@ -67,9 +67,10 @@ filter_params! {
         /// with centripetal acceleration (∝ ω², a sensor off the rotation axis) that the
         /// accelerometer's low-pass does not average out and that the scale states would mistake
         /// for a scale error. Larger: learns from faster motion too. Default 1 rad/s (≈ 57 °/s).
-        /// Used only with the scale states on (`gyro_scale_sigma_init` > 0, off by default; their
+        /// Used with the scale states on (`gyro_scale_sigma_init` > 0, off by default; their
         /// BROAD figures with this gate: BENCHMARKS.md "Tried and rejected", row "6D gyro scale
-        /// states").
+        /// states"), and as the gate of the accelerometer-bias estimate
+        /// (`accel_bias_sigma_init_m_per_s2`: its steps with a faster rate teach it nothing).
         #[param(unit = "rad/s", min = 1e-6, max = 100.0)]
         pub gyro_scale_gate_rate_rad_per_s: f64 = 1.0,
         /// 9D: prior (one sigma) of the heading filter's scale state `s`: the gyro's
@@ -382,6 +383,29 @@ filter_params! {
         /// rejected", row "the magnetometer's tilt evidence").
         #[param(unit = "s", min = 0.0, max = 1000.0)]
         pub mag_tilt_drift_tau_secs: f64 = 0.0,
+        /// Prior (one sigma, per body axis) of the accelerometer's bias, which the gyro error
+        /// model estimates with the gyro's errors; 0 switches it off. A bias `β` moves the
+        /// measured "up" by `(R·β)_h/g`, a tilt error that turns with the body: as the body
+        /// turns, the tilt the correction follows moves by the change of `R` times `β`, which
+        /// the gyro tells apart from a drift only with the attitude changing (about a fixed
+        /// "up" it looks like an error of the gyro's matrix), so the prior is small. Learnt
+        /// only in steps below `gyro_scale_gate_rate_rad_per_s`: the centripetal acceleration
+        /// of a sensor off the rotation axis is, while it turns steadily, a force fixed in the
+        /// body like a bias. Read at (re)initialisation. Default 0.03 m/s² (3 mg), chosen on
+        /// the simulator sweep's seed set 1 among 0.01 / 0.02 / 0.03 / 0.05 / 0.1 / 0.3
+        /// (0.825 / 0.819 / 0.816 / 0.816 / 0.826 / 0.887 × the best other filter, off
+        /// 0.831; the smaller of the tie); held out: `BENCHMARKS.md` "How the filter defaults
+        /// were chosen".
+        #[param(unit = "m/s²", min = 0.0, max = 10.0)]
+        pub accel_bias_sigma_init_m_per_s2: f64 = 0.03,
+        /// Largest accelerometer-bias estimate per axis, m/s² (the datasheets' zero-g offsets
+        /// of consumer parts reach 80 mg). Default 1.
+        #[param(unit = "m/s²", min = 1e-6, max = 10.0)]
+        pub accel_bias_clip_m_per_s2: f64 = 1.0,
+        /// Random walk of the accelerometer's bias (its drift with temperature). Larger:
+        /// follows a drifting bias, and learns more of the linear acceleration. Default 0.
+        #[param(unit = "m/s²/√s", min = 0.0, max = 1.0)]
+        pub accel_bias_walk_m_per_s2_sqrt_s: f64 = 0.0,
         /// Largest `dt_secs` accepted, seconds (> 0, checked by `Imulab::new`); longer gaps skip
         /// the sample. Default 1.0.
         pub max_dt_secs: f64 = 1.0,
