@@ -20,7 +20,10 @@
 //! against the fit's mean σ, the largest accelerometer bias, gyro bias and misalignment errors,
 //! on how many sessions every target is met (accelerometer bias 1 mg and scale 0.05 %, gyro
 //! bias 0.01 °/s, scale 0.05 % and misalignment 0.05°), the range of each session's largest
-//! gyro scale σ and of the fit's `turned_rad` over the seeds and axes. Then the turn about
+//! gyro scale σ and of the fit's `turned_rad` over the seeds and axes, and the range of each
+//! session's largest σ of a parameter the fit writes, as a share of the reading it corrects
+//! (what `ImuCalibOptions::max_sigma` bounds: the scales, the angles in rad, the accelerometer
+//! bias over g; sessions it refuses are printed as not calibrated). Then the turn about
 //! each body axis over one pass of the plan without a hand's errors, as the fit counts it
 //! (`calibration::imu::observed_turns` on `plan::ideal_pass`). `--per-seed` also prints
 //! each session's largest accelerometer / gyro scale errors and largest scale σ. The RMS σ
@@ -105,6 +108,21 @@ struct Scored {
     accel_scale_sigma: Vector3<f64>,
     gyro_scale_sigma: Vector3<f64>,
     turned_rad: Vector3<f64>,
+    /// The largest σ of a parameter the fit writes, as a share of the reading it corrects.
+    largest_sigma: f64,
+}
+
+/// The largest σ of the scales, the angles (rad) and the accelerometer bias over g: what
+/// `ImuCalibOptions::max_sigma` bounds.
+fn largest_sigma(cal: &ImuCalibration, g: f64) -> f64 {
+    cal.gyro_scale_sigma
+        .iter()
+        .chain(&cal.gyro_misalignment_sigma_rad)
+        .chain(cal.accel_scale_sigma.iter())
+        .chain(&cal.accel_misalignment_sigma_rad)
+        .copied()
+        .chain(cal.accel_bias_sigma_m_per_s2.iter().map(|b| b / g))
+        .fold(0.0, f64::max)
 }
 
 /// The gyro bias's truth: its mean over the still samples the fit used.
@@ -128,8 +146,8 @@ fn run(session: &GuidedSession, seed: u64) -> Result<Scored, String> {
         .ok_or("the MPU-6050 grade is missing")?
         .apply(base);
     let out = session.simulate(&config).map_err(|e| e.to_string())?;
-    let cal = calibrate_imu(&out.samples, &ImuCalibOptions::default())
-        .map_err(|e| format!("seed {seed}: {e}"))?;
+    let options = ImuCalibOptions::default();
+    let cal = calibrate_imu(&out.samples, &options).map_err(|e| format!("seed {seed}: {e}"))?;
     let correction = cal.correction();
     Ok(Scored {
         seed,
@@ -138,6 +156,7 @@ fn run(session: &GuidedSession, seed: u64) -> Result<Scored, String> {
         accel_scale_sigma: cal.accel_scale_sigma,
         gyro_scale_sigma: cal.gyro_scale_sigma,
         turned_rad: cal.turned_rad,
+        largest_sigma: largest_sigma(&cal, options.gravity_m_per_s2),
     })
 }
 
@@ -250,6 +269,12 @@ fn report(layout: &Layout, scored: &[Scored], failed: &[String], per_seed: bool)
         pct(sig_hi),
         turn_lo.to_degrees(),
         turn_hi.to_degrees(),
+    );
+    let (ps_lo, ps_hi) = range(scored.iter().map(|s| s.largest_sigma));
+    println!(
+        "  largest σ of a parameter the fit writes {:.3}–{:.3} % of a reading",
+        pct(ps_lo),
+        pct(ps_hi)
     );
     if per_seed {
         let line: Vec<String> = scored

@@ -19,6 +19,9 @@ use nalgebra::Vector3;
 #[path = "imu_cal_truth/mod.rs"]
 mod truth;
 
+#[path = "imu_turn_sessions/mod.rs"]
+mod sessions;
+
 /// A guided session: `rest_secs` still at the start, then `poses` × (a hand turn of 2.5 s, a
 /// still attitude of 4.5 s), 100 Hz.
 fn session(seed: u64, poses: usize, rest_secs: f64) -> (SimOutput, SimConfig) {
@@ -166,6 +169,56 @@ fn a_two_minute_planned_session_meets_the_targets() {
     }
 }
 
+/// The largest σ of the parameters the fit writes, as a share of the reading each corrects
+/// (the scales, the angles in rad, the accelerometer bias over g): what
+/// `ImuCalibOptions::max_sigma` bounds.
+fn largest_sigma(cal: &ImuCalibration, g: f64) -> f64 {
+    cal.gyro_scale_sigma
+        .iter()
+        .chain(&cal.gyro_misalignment_sigma_rad)
+        .chain(cal.accel_scale_sigma.iter())
+        .chain(&cal.accel_misalignment_sigma_rad)
+        .copied()
+        .chain(cal.accel_bias_sigma_m_per_s2.iter().map(|b| b / g))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_planned_session_is_determined_far_within_the_bound_and_meets_the_targets() {
+    // The fit refuses a session that leaves a parameter it writes less sure than max_sigma
+    // (1 %); the session the app asks for must never be refused for it, on the seeds the plan
+    // was chosen on and on the held-out ones, and what it returns is what it returned before
+    // the check (the check refuses, it changes no value): every target met.
+    let options = ImuCalibOptions::default();
+    let guided = GuidedSession::planned();
+    let mut most: f64 = 0.0;
+    for seed in (1..=16).chain(101..=124) {
+        let base = guided.config(SimConfig {
+            seed,
+            ..SimConfig::default()
+        });
+        let config = grade("mpu6050").expect("a known grade").apply(base);
+        let out = guided.simulate(&config).expect("valid config");
+        let cal =
+            calibrate_imu(&out.samples, &options).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        let sigma = largest_sigma(&cal, options.gravity_m_per_s2);
+        most = most.max(sigma);
+        let e = errors_against_truth(&cal, &out, &config);
+        assert!(e.accel_bias_mg < 1.0, "seed {seed}: {e:?}");
+        assert!(e.accel_scale < 5e-4, "seed {seed}: {e:?}");
+        assert!(e.gyro_scale < 5e-4, "seed {seed}: {e:?}");
+        assert!(e.misalignment_deg < 0.05, "seed {seed}: {e:?}");
+        assert!(e.gyro_bias_deg_per_s < 0.01, "seed {seed}: {e:?}");
+    }
+    println!(
+        "planned sessions, seeds 1–16 and 101–124: largest σ {:.3} % of a reading",
+        most * 100.0
+    );
+    // Measured: 0.038 % (the example in this file's docs prints it per layout), 26 times
+    // below the bound; a tenfold margin is asserted.
+    assert!(most < options.max_sigma / 10.0, "{most}");
+}
+
 #[test]
 fn calibrated_readings_have_gravitys_norm_at_rest() {
     let (out, config) = session(4, 12, 3.0);
@@ -244,6 +297,56 @@ fn too_few_attitudes_and_no_initial_rest_are_refused_with_the_reason() {
         Err(ImuCalibError::MissingSensor { .. })
     ));
     assert!(calibrate_imu(&[], &ImuCalibOptions::default()).is_err());
+}
+
+#[test]
+fn a_session_on_the_six_faces_alone_is_refused_for_the_accelerometers_angles() {
+    use sessions::Step;
+    let options = ImuCalibOptions::default();
+    let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+    // From flat, a quarter turn about x, z and y in turn, four times: gravity along each body
+    // axis both ways, twice each, and never between two axes. The norms then see each axis's
+    // scale and bias but not the angles between the axes (their part in a norm is second order).
+    let cycle = [(x, -90.0), (z, 90.0), (y, 90.0)];
+    let mut faces = Vec::new();
+    for _ in 0..4 {
+        for (axis, deg) in cycle {
+            faces.extend([Step::Turn(axis, deg, 2.0), Step::Hold(3.0)]);
+        }
+    }
+    let errors = sessions::GyroErrors::consumer();
+    let result = calibrate_imu(&sessions::session(&faces, &errors), &options);
+    println!("the six faces alone: {result:?}");
+    match &result {
+        Err(ImuCalibError::AccelAxisUndetermined {
+            sigma_pct,
+            max_sigma_pct,
+            ..
+        }) => {
+            // Measured: ±48 % (the y axis).
+            assert!(*sigma_pct > 10.0 * max_sigma_pct, "{result:?}");
+            let text = result.as_ref().expect_err("refused").to_string();
+            assert!(text.contains("tilted halfway between"), "{text}");
+        }
+        other => panic!("{other:?}"),
+    }
+    // Tilted between the faces as well, as the refusal asks: determined.
+    let mut tilted = faces;
+    for (axis, deg) in [
+        (x, 45.0),
+        (y, 45.0),
+        (x, 90.0),
+        (y, 90.0),
+        (z, 45.0),
+        (x, 45.0),
+    ] {
+        tilted.extend([Step::Turn(axis, deg, 2.0), Step::Hold(3.0)]);
+    }
+    let cal = calibrate_imu(&sessions::session(&tilted, &errors), &options).expect("fitted");
+    let sigma = largest_sigma(&cal, options.gravity_m_per_s2);
+    println!("and tilted between them: largest σ {:.3} %", sigma * 100.0);
+    // Measured: 0.089 % (3 s holds, six tilted attitudes), a tenth of the bound.
+    assert!(sigma < options.max_sigma / 5.0, "{sigma}");
 }
 
 #[test]

@@ -2,12 +2,14 @@
 //! (`calibration::imu::observed_turns`) and the guided fit's refusal of an axis turned too
 //! little, on sessions built turn by turn with known turns and gyro errors
 //! (`imu_turn_sessions`): a turn counts as far as it carries gravity about the axis, only from
-//! one still attitude to the next, with the gyro's bias taken out; and the fit refuses exactly
-//! the axes that measure leaves short, with its figures.
+//! one still attitude to the next, with the gyro's bias taken out; the fit refuses exactly
+//! the axes that measure leaves short, with its figures; and an axis turned enough whose turns
+//! leave it undetermined (one turn about it, or a second that repeats the first's pair of
+//! attitudes) is refused with what to do, which then determines it.
 
 use imulab_core::calibration::imu::{
-    ImuCalibError, ImuCalibOptions, ObservedTurns, calibrate_imu, observed_turns, plan,
-    still_intervals,
+    ImuCalibError, ImuCalibOptions, ImuCalibration, ObservedTurns, calibrate_imu, observed_turns,
+    plan, still_intervals,
 };
 use imulab_core::formats::ImuSample;
 use imulab_core::sim::{GuidedSession, SimConfig, grades};
@@ -188,4 +190,85 @@ fn the_planned_sessions_turns_are_what_the_fit_reports_and_every_axis_has_enough
     let (samples, intervals) = plan::ideal_pass();
     let ideal = observed_turns(&samples, &intervals).between_still_rad;
     assert!(ideal.min() > 1.5 * options.min_turn_rad, "{ideal:?}");
+}
+
+/// The largest σ of the z gyro's scale and of its direction's two angles (rad).
+fn z_sigma(cal: &ImuCalibration) -> f64 {
+    let angles = &cal.gyro_misalignment_sigma_rad;
+    cal.gyro_scale_sigma.z.max(angles[1]).max(angles[3])
+}
+
+#[test]
+fn an_axis_turned_enough_but_not_determined_is_refused_with_what_to_do_which_determines_it() {
+    let g = GyroErrors::consumer();
+    let options = ImuCalibOptions::default();
+    let z = Vector3::z();
+    let hold = Step::Hold(4.0);
+    // Every attitude of the plan by x and y turns, then turns about a level z.
+    let with = |turns: &[f64]| {
+        let mut steps = sessions::plan_by_x_and_y_turns(4.0);
+        for &deg in turns {
+            steps.extend([Step::Turn(z, deg, 3.0), hold]);
+        }
+        steps
+    };
+    // One turn carries one gravity direction into another, and so does a whole family of
+    // turns about other axes: 206° counted, past the 180° needed, and z's scale and direction
+    // are left free. So is a turn back the way it came, and a half turn after a half turn
+    // (between the same two opposite sides).
+    for (turns, what) in [
+        (&[200.0][..], "one turn of 200°"),
+        (&[200.0, -200.0][..], "200° and back"),
+        (&[180.0, 180.0][..], "two half turns"),
+    ] {
+        let samples = sessions::session(&with(turns), &g);
+        let (between, _) = turns_deg(&samples);
+        let result = calibrate_imu(&samples, &options);
+        println!("{what}: turned {between:.0?}°: {result:?}");
+        assert!(
+            between.z > options.min_turn_rad.to_degrees(),
+            "{what}: {between:?}"
+        );
+        match result {
+            Err(ImuCalibError::GyroAxisUndetermined {
+                axis,
+                scale_sigma_pct,
+                axis_sigma_deg,
+                max_sigma_pct,
+            }) => {
+                assert_eq!(axis, "z", "{what}");
+                assert!((max_sigma_pct - options.max_sigma * 100.0).abs() < 1e-12);
+                // Far above the bound, not at its edge: 16–25 % and 18–30° measured.
+                assert!(
+                    scale_sigma_pct > 10.0 * max_sigma_pct,
+                    "{what}: {scale_sigma_pct}"
+                );
+                assert!(axis_sigma_deg > 10.0, "{what}: {axis_sigma_deg}");
+            }
+            other => panic!("{what}: {other:?}"),
+        }
+    }
+    // The refusal says what to do, and doing it determines z: a quarter turn on from where the
+    // board is, either way.
+    let refusal = calibrate_imu(&sessions::session(&with(&[200.0]), &g), &options)
+        .expect_err("refused")
+        .to_string();
+    assert!(
+        refusal.contains("turn the board about z again from another attitude, a quarter turn"),
+        "{refusal}"
+    );
+    for turns in [[200.0, 90.0], [200.0, -90.0]] {
+        let samples = sessions::session(&with(&turns), &g);
+        let cal = calibrate_imu(&samples, &options).expect("fitted");
+        let z_scale_error = cal.gyro_matrix[(2, 2)] * g.scale.z - 1.0;
+        println!(
+            "200° then {}°: z scale error {:.4} %, z σ {:.4} %",
+            turns[1],
+            z_scale_error * 100.0,
+            z_sigma(&cal) * 100.0
+        );
+        // Measured: errors 0.001 % and 0.009 %, σ 0.064 % and 0.057 %.
+        assert!(z_scale_error.abs() < 1e-3, "{turns:?}: {z_scale_error}");
+        assert!(z_sigma(&cal) < options.max_sigma / 10.0, "{turns:?}");
+    }
 }

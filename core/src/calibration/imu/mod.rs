@@ -26,16 +26,23 @@
 //!   [`ImuCalibOptions::min_turn_rad`] is refused before the fit).
 //!
 //! The matrices are reported as their products `accel_matrix = T_a·K_a` and
-//! `gyro_matrix = T_g·K_g`, with standard deviations from the fits' covariance.
+//! `gyro_matrix = T_g·K_g`, with standard deviations from the fits' covariance. A fit that
+//! leaves a parameter it writes less sure than [`ImuCalibOptions::max_sigma`] is refused,
+//! naming the axis and what to do ([`ImuCalibError::GyroAxisUndetermined`],
+//! [`ImuCalibError::AccelAxisUndetermined`]): turned enough, an axis can still be undetermined
+//! (one turn about it, or turns that retrace one another, fix only two of its three unknowns).
 
+mod determined;
 pub mod export;
 mod guided;
 mod joint;
 mod lm;
 pub mod plan;
 pub mod recording;
+mod still;
 mod turns;
 
+pub use still::{StillRun, still_intervals, still_runs};
 pub use turns::{ObservedTurns, check_turns, observed_turns};
 
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
@@ -64,6 +71,21 @@ pub struct ImuCalibOptions {
     /// it (between still attitudes, with gravity off the axis), rad: below it that axis's gyro
     /// scale is refused as unobserved.
     pub min_turn_rad: f64,
+    /// The largest standard deviation accepted for a parameter the fit writes, as a share of
+    /// the reading it corrects (dimensionless): a scale factor's σ; an angle's, rad (the share
+    /// of another axis's reading it mixes in); the accelerometer bias's over
+    /// [`Self::gravity_m_per_s2`]. Above it the session has not determined that axis and the
+    /// fit is refused ([`ImuCalibError::GyroAxisUndetermined`],
+    /// [`ImuCalibError::AccelAxisUndetermined`]). 1 %: a third of a consumer part's ±3 % scale
+    /// tolerance (the MPU-6050's datasheet), as the recording method's
+    /// [`recording::RecordingCalibOptions::max_scale_sigma`]. On the simulator (MPU-6050
+    /// grade, PRNG seeds 1–16 and 101–124, `core/examples/imu_cal_plan.rs`) the largest σ of
+    /// any such parameter is 0.038 % on the planned session the app asks for, 0.059 % on the
+    /// random one and 0.064 % on any layout the plan was chosen among: fifteen times below the
+    /// bound at least.
+    /// The gyro bias is not checked: it is the mean of the still readings, whose σ is their
+    /// scatter over `√n` whatever the attitudes.
+    pub max_sigma: f64,
 }
 
 impl Default for ImuCalibOptions {
@@ -76,6 +98,7 @@ impl Default for ImuCalibOptions {
             min_still_secs: 1.0,
             min_poses: 9,
             min_turn_rad: std::f64::consts::PI,
+            max_sigma: 0.01,
         }
     }
 }
@@ -121,6 +144,49 @@ pub enum ImuCalibError {
         turned_deg: f64,
         /// Angle needed, degrees.
         needed_deg: f64,
+    },
+    /// The turns did not determine a gyro axis: its scale or its direction (its column of
+    /// `T_g·K_g`) has a σ above [`ImuCalibOptions::max_sigma`]. A turn from one still attitude
+    /// to the next is seen only as it carries the first's gravity direction into the second's,
+    /// and a whole family of turns does that (about any axis in the plane midway between the
+    /// two directions): turns about an axis fix two of its three unknowns, and only a turn about
+    /// it between another pair of attitudes fixes the third. A turn back the way it came, or a
+    /// half turn after a half turn (between opposite sides), repeats the first turn's pair.
+    #[error(
+        "the {axis} gyro's scale and axis are not determined (scale ±{scale_sigma_pct:.1} %, axis \
+         ±{axis_sigma_deg:.1}°; at most ±{max_sigma_pct:.0} % and ±{:.1}° accepted): turn the \
+         board about {axis} again from another attitude, a quarter turn from where it is with \
+         {axis} level, then hold it still",
+        (.max_sigma_pct / 100.0).to_degrees()
+    )]
+    GyroAxisUndetermined {
+        /// `"x"`, `"y"` or `"z"`.
+        axis: &'static str,
+        /// The scale's σ, %.
+        scale_sigma_pct: f64,
+        /// The larger σ of the two angles of the axis's direction (its column of `T_g·K_g`),
+        /// degrees.
+        axis_sigma_deg: f64,
+        /// [`ImuCalibOptions::max_sigma`], %.
+        max_sigma_pct: f64,
+    },
+    /// The still attitudes did not determine an accelerometer axis: its scale, its bias (over
+    /// g) or an angle of its non-orthogonality has a σ above [`ImuCalibOptions::max_sigma`].
+    /// The norms tell an axis's scale from its bias only where gravity points along it both
+    /// ways, and see an angle between two axes only where gravity has a part along both at
+    /// once: a session on the six faces alone leaves the angles free.
+    #[error(
+        "the accelerometer's {axis} axis is not determined (±{sigma_pct:.1} % of a reading; at \
+         most ±{max_sigma_pct:.0} % accepted): hold the board still in more attitudes, {axis} up \
+         and {axis} down, and tilted halfway between {axis} and the other axes"
+    )]
+    AccelAxisUndetermined {
+        /// `"x"`, `"y"` or `"z"`.
+        axis: &'static str,
+        /// The largest σ of its scale, its bias over g and its angles, % of a reading.
+        sigma_pct: f64,
+        /// [`ImuCalibOptions::max_sigma`], %.
+        max_sigma_pct: f64,
     },
     /// An option is out of range.
     #[error("option {name} = {value} is out of range")]
@@ -291,128 +357,6 @@ impl ImuCorrection {
             ..*s
         }
     }
-}
-
-/// The still intervals of `samples`: windows whose accelerometer variance (the norm of the
-/// per-axis variances) stays below `threshold_factor` times that of the initial rest, and whose
-/// gyro variance does likewise where there is a gyro, at least `min_still_secs` long, each
-/// trimmed by half a window at both ends. These are the still attitudes the fit uses.
-///
-/// The gyro's test is what keeps a slow turn out: turning at a few degrees a second hardly
-/// changes the accelerometer's reading within a window, but it changes the rate far beyond the
-/// gyro's noise, and a turn inside a "still" interval is a turn the fit never integrates.
-pub fn still_intervals(
-    samples: &[ImuSample],
-    options: &ImuCalibOptions,
-) -> Result<Vec<StillInterval>, ImuCalibError> {
-    Ok(still_runs(samples, options)?
-        .into_iter()
-        .filter(|run| run.long_enough)
-        .map(|run| run.interval)
-        .collect())
-}
-
-/// A run of still samples found by [`still_runs`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct StillRun {
-    /// The run, trimmed by half a window at both ends.
-    pub interval: StillInterval,
-    /// At least [`ImuCalibOptions::min_still_secs`] long: one of [`still_intervals`].
-    pub long_enough: bool,
-}
-
-/// Every still run of `samples` however short, in order, each with whether it is long enough
-/// to be one of [`still_intervals`] (which are exactly the long enough ones): for a guided page
-/// that shows a pose from its first moment and counts the turns as the fit will, from one
-/// pass of the still detection.
-pub fn still_runs(
-    samples: &[ImuSample],
-    options: &ImuCalibOptions,
-) -> Result<Vec<StillRun>, ImuCalibError> {
-    check_options(options)?;
-    let series = |read: &dyn Fn(&ImuSample) -> Option<Vector3<f64>>| -> Vec<Vector3<f64>> {
-        samples
-            .iter()
-            .map(|s| read(s).unwrap_or_else(|| Vector3::repeat(f64::NAN)))
-            .collect()
-    };
-    let accel = series(&|s| s.accel_m_per_s2);
-    let gyro = series(&|s| s.gyro_rad_per_s);
-    let any_finite = |v: &[Vector3<f64>]| v.iter().any(|a| a.iter().all(|x| x.is_finite()));
-    if !any_finite(&accel) {
-        return Err(ImuCalibError::MissingSensor {
-            sensor: "accelerometer",
-        });
-    }
-    let rate_hz = rate_hz(samples).ok_or(ImuCalibError::NoInitialRest {
-        needed_secs: options.initial_rest_secs,
-    })?;
-    let half = ((options.window_secs * rate_hz / 2.0).round() as usize).max(1);
-    let init = (options.initial_rest_secs * rate_hz).round() as usize;
-    if init < 2 * half + 2 || init > samples.len() {
-        return Err(ImuCalibError::NoInitialRest {
-            needed_secs: options.initial_rest_secs,
-        });
-    }
-    let variance = |v: &[Vector3<f64>], from: usize, to: usize| -> f64 {
-        let n = (to - from) as f64;
-        let mean = v[from..to].iter().sum::<Vector3<f64>>() / n;
-        let var = v[from..to]
-            .iter()
-            .map(|a| (a - mean).component_mul(&(a - mean)))
-            .sum::<Vector3<f64>>()
-            / n;
-        var.norm()
-    };
-    let accel_threshold = options.threshold_factor * variance(&accel, 0, init).max(1e-12);
-    if !accel_threshold.is_finite() {
-        return Err(ImuCalibError::NoInitialRest {
-            needed_secs: options.initial_rest_secs,
-        });
-    }
-    // A gyro quantised so coarsely that it reads one value at rest still flickers by a step
-    // when still later: the floor, (1e-4 rad/s)², is far below any turn by hand.
-    let gyro_threshold = {
-        let v = variance(&gyro, 0, init);
-        (any_finite(&gyro) && v.is_finite()).then(|| options.threshold_factor * v.max(1e-8))
-    };
-    let still: Vec<bool> = (0..samples.len())
-        .map(|k| {
-            let (from, to) = (k.saturating_sub(half), (k + half + 1).min(samples.len()));
-            let a = variance(&accel, from, to);
-            let gyro_still = gyro_threshold.is_none_or(|limit| {
-                let g = variance(&gyro, from, to);
-                // A window without gyro readings leaves the accelerometer to decide.
-                g.is_nan() || g < limit
-            });
-            a.is_finite() && a < accel_threshold && gyro_still
-        })
-        .collect();
-    let min_len = (options.min_still_secs * rate_hz).round() as usize;
-    let mut out = Vec::new();
-    let mut k = 0;
-    while k < still.len() {
-        if !still[k] {
-            k += 1;
-            continue;
-        }
-        let start = k;
-        while k < still.len() && still[k] {
-            k += 1;
-        }
-        let (s, e) = (start + half, k.saturating_sub(half));
-        if e > s {
-            out.push(StillRun {
-                interval: StillInterval {
-                    recording: 0,
-                    start: s,
-                    end: e,
-                },
-                long_enough: e - s >= min_len,
-            });
-        }
-    }
-    Ok(out)
 }
 
 /// Calibrate gyroscope and accelerometer from a guided session (see the module docs): the
@@ -659,6 +603,7 @@ pub fn calibrate_imu_recordings(
     let gyro_matrix = gyro_model(&gyro_params);
     let accel_sigma = sigma.rows(0, 9).into_owned();
     let gyro_sigma = sigma.rows(9, 9).into_owned();
+    determined::check(&accel_sigma, &gyro_sigma, options)?;
     let accel_residual = accel_residuals(&accel_params);
     let gyro_residual = turn_residuals(&gyro_matrix, &up_of(&accel_params));
 
@@ -756,6 +701,7 @@ fn check_options(o: &ImuCalibOptions) -> Result<(), ImuCalibError> {
         ("window_secs", o.window_secs, 0.0),
         ("threshold_factor", o.threshold_factor, 1.0),
         ("min_still_secs", o.min_still_secs, 0.0),
+        ("max_sigma", o.max_sigma, 0.0),
     ];
     for (name, value, above) in checks {
         if !(value.is_finite() && value > above) {
