@@ -5,8 +5,10 @@
 //! recording works as it plays; a session without a turn about one axis names it, and an axis
 //! turned past what it needs says it has enough and how much it turned; the turn bars, the
 //! "Missing" line, the prompt and the fit's refusal of an axis count the same turns at every
-//! moment of a session; the export says where the file went; the page lays out at phone,
-//! tablet and laptop sizes.
+//! moment of a session; an axis turned enough that the fit finds undetermined is refused, and
+//! its bar, the "Missing" line and the prompt ask for the turn the refusal asks for, which then
+//! makes the fit; the export says where the file went; the page lays out at phone, tablet and
+//! laptop sizes, every turn bar's text inside its bar.
 
 mod common;
 
@@ -405,6 +407,22 @@ fn the_page_lays_out_at_phone_tablet_and_laptop_sizes() {
     ]);
     let no_z = sessions::session(&no_z, &sessions::GyroErrors::consumer());
     let no_z = xio_csv_string(&no_z, &CsvWriteOptions::default()).into_bytes();
+    // Turned enough about z in one turn, held: z undetermined, the longest bar text.
+    let mut one_z = sessions::plan_by_x_and_y_turns(HOLD_SECS + 1.0);
+    one_z.extend([
+        sessions::Step::Turn(Vector3::z(), 200.0, 3.0),
+        sessions::Step::Hold(HOLD_SECS + 1.0),
+    ]);
+    // And the turn it asks for going on: the bar's text while it turns.
+    let mut turning = one_z.clone();
+    turning.extend([
+        sessions::Step::Turn(Vector3::z(), 90.0, 2.0),
+        sessions::Step::Hold(0.6),
+    ]);
+    let turning = sessions::session(&turning, &sessions::GyroErrors::consumer());
+    let turning = xio_csv_string(&turning, &CsvWriteOptions::default()).into_bytes();
+    let one_z = sessions::session(&one_z, &sessions::GyroErrors::consumer());
+    let one_z = xio_csv_string(&one_z, &CsvWriteOptions::default()).into_bytes();
     for size in [(390.0, 844.0), (768.0, 1024.0), (1366.0, 768.0)] {
         let laid_out = |h: &mut Harness<'static, ImulabApp>, what: &str| {
             h.run_steps(2);
@@ -429,6 +447,50 @@ fn the_page_lays_out_at_phone_tablet_and_laptop_sizes() {
         assert!(h.state().guided_mode().fit_error().is_some(), "{size:?}");
         laid_out(&mut h, "a refusal");
         h.get_by_label_contains("Now turn about z");
+        assert_bar_texts_fit(&h, &format!("a refusal at {size:?}"));
+        let mut h = guided_page(egui::vec2(size.0, size.1));
+        load_at(&mut h, "one_z.csv", one_z.clone(), 200.0);
+        let e = h.state().guided_mode().fit_error().expect("refused");
+        assert!(
+            e.contains("z gyro's scale and axis are not determined"),
+            "{e}"
+        );
+        laid_out(&mut h, "an undetermined axis");
+        h.get_by_label_contains("Now turn about z again");
+        assert_bar_texts_fit(&h, &format!("an undetermined axis at {size:?}"));
+        let mut h = guided_page(egui::vec2(size.0, size.1));
+        load_at(&mut h, "turning.csv", turning.clone(), 200.0);
+        laid_out(&mut h, "the turn it asks for");
+        h.get_by_label_contains("z: 206°, turning again: +93° when held still");
+        assert_bar_texts_fit(&h, &format!("the turn it asks for at {size:?}"));
+    }
+}
+
+/// Every turn bar's text fits inside its bar (egui clips a progress bar's text to the bar
+/// rather than wrap it): measured with the font the bar lays it out in.
+fn assert_bar_texts_fit(h: &Harness<'static, ImulabApp>, context: &str) {
+    let spacing = h.ctx.global_style().spacing.item_spacing.x;
+    let font = egui::TextStyle::Button.resolve(&h.ctx.global_style());
+    for prefix in ["x: ", "y: ", "z: "] {
+        for node in h.query_all_by_label_contains(prefix) {
+            let Some(text) = node.accesskit_node().label() else {
+                continue;
+            };
+            if !(text.starts_with(prefix) && text.contains('°')) {
+                continue;
+            }
+            let width = h.ctx.fonts_mut(|f| {
+                f.layout_no_wrap(text.clone(), font.clone(), egui::Color32::WHITE)
+                    .size()
+                    .x
+            });
+            let room = node.rect().width() - spacing;
+            println!("{context}: {text:?} {width:.0} px in {room:.0} px");
+            assert!(
+                width <= room,
+                "{context}: {text:?} is {width} px in {room} px"
+            );
+        }
     }
 }
 
@@ -438,7 +500,7 @@ fn turn_bars(h: &Harness<'static, ImulabApp>) -> [String; 3] {
         let found: Vec<String> = h
             .query_all_by_label_contains(prefix)
             .filter_map(|n| n.accesskit_node().label())
-            .filter(|t| t.starts_with(prefix) && t.contains("° "))
+            .filter(|t| t.starts_with(prefix) && t.contains('°'))
             .collect();
         assert_eq!(found.len(), 1, "{prefix:?}: {found:?}");
         found[0].clone()
@@ -451,16 +513,18 @@ fn bar_degrees(text: &str) -> f64 {
 }
 
 /// Play `samples` through the page a second at a time; at every step the turn bars, the
-/// "Missing" line and the fit's refusal of an axis must agree: a refused axis's bar shows the
-/// angle the refusal quotes and does not say it has enough, and an axis whose bar has enough
-/// is never the one refused. Returns the page at the end.
+/// "Missing" line, the prompt and the fit's refusal of an axis must agree: a refused axis's bar
+/// shows the angle the refusal quotes and does not say it has enough, an axis whose bar has
+/// enough is never the one refused, an axis turned enough that the fit finds undetermined has
+/// a bar and a "Missing" line that ask for the turn the refusal asks for, and no prompt says
+/// the fit is below beside a refusal. Returns the page at the end.
 fn play_checking_turns(name: &str, samples: &[ImuSample]) -> Harness<'static, ImulabApp> {
     let csv = xio_csv_string(samples, &CsvWriteOptions::default());
     let end = samples.last().map_or(0.0, |s| s.time_secs);
     // Tall enough for the whole side column (the refusal under the bars) without scrolling.
     let mut h = guided_page(egui::vec2(1366.0, 1600.0));
     load_at(&mut h, name, csv.into_bytes(), 1.0);
-    let mut refusals = 0;
+    let (mut refusals, mut undetermined) = (0, 0);
     let mut t = 1.0;
     while t < end + 1.0 {
         seek(&mut h, t);
@@ -504,9 +568,41 @@ fn play_checking_turns(name: &str, samples: &[ImuSample]) -> Harness<'static, Im
             // The refusal is on the page too, not only in the state.
             h.get_by_label(&e);
         }
+        if let Some(e) = mode.fit_error()
+            && let Some(i) = ["x", "y", "z"]
+                .iter()
+                .position(|a| e.contains(&format!("the {a} gyro's scale and axis are not")))
+        {
+            undetermined += 1;
+            let axis = ["x", "y", "z"][i];
+            // Turned enough, so not that; the bar and the "Missing" line ask for what the
+            // refusal asks for, in its words.
+            assert!(!enough[i], "{t} s: {e:?} beside {bars:?}");
+            let again = format!("about {axis} again from another attitude");
+            assert!(e.contains(&again), "{e}");
+            assert!(
+                bars[i].contains("turn again from another attitude")
+                    || bars[i].contains("turning again"),
+                "{t} s: {e:?} beside {bars:?}"
+            );
+            h.get_by_label_contains(&format!("Missing: another turn about {axis}, from another"));
+            assert!(!missing(""), "{t} s: {e:?} and a turn missing");
+            h.get_by_label(&e);
+        }
+        if mode.fit_error().is_some() {
+            assert!(
+                h.query_by_label_contains("All poses in: the fit is below")
+                    .is_none(),
+                "{t} s: {:?} beside 'the fit is below'",
+                mode.fit_error()
+            );
+            assert!(h.query_by_label(APPLY_IMU_LABEL).is_none(), "{t} s");
+        }
         t += 1.0;
     }
-    println!("{name}: {refusals} seconds with a refused axis");
+    println!(
+        "{name}: {refusals} seconds with an axis turned too little, {undetermined} with one undetermined"
+    );
     h
 }
 
@@ -566,4 +662,69 @@ fn the_turn_bars_and_the_fits_refusal_count_the_same_turns_as_the_session_plays(
         "{:?} {shown:?}",
         cal.turned_rad
     );
+}
+
+#[test]
+fn an_axis_turned_enough_but_not_determined_is_refused_and_every_panel_asks_for_the_same_turn() {
+    let errors = sessions::GyroErrors::consumer();
+    let z = Vector3::z();
+    // Every attitude of the plan reached by turns about x and y, then one turn of 200° about a
+    // level z, held: z counts 206°, past the 180° it needs, but one turn carries one gravity
+    // direction into another, as a whole family of turns about other axes would, and leaves
+    // z's scale and direction free. The page offered that fit to apply and export ("z: enough").
+    let mut steps = sessions::plan_by_x_and_y_turns(HOLD_SECS + 1.0);
+    steps.extend([
+        sessions::Step::Turn(z, 200.0, 3.0),
+        sessions::Step::Hold(HOLD_SECS + 1.0),
+    ]);
+    let h = play_checking_turns("one_z_turn.csv", &sessions::session(&steps, &errors));
+    let mode = h.state().guided_mode();
+    assert_eq!(mode.progress().completed(), POSES_GOAL + 1);
+    assert!(mode.calibration().is_none(), "{:?}", mode.calibration());
+    let e = mode.fit_error().expect("z refused");
+    println!("{e}");
+    assert!(
+        e.contains("the z gyro's scale and axis are not determined"),
+        "{e}"
+    );
+    let [x_bar, y_bar, z_bar] = turn_bars(&h);
+    assert!(
+        x_bar.contains("enough") && y_bar.contains("enough"),
+        "{x_bar} {y_bar}"
+    );
+    let z_deg = degrees_after(&z_bar, "z: ");
+    assert!((z_deg - 206.0).abs() < 2.0, "{z_bar:?}");
+    assert_eq!(
+        z_bar,
+        format!("z: {z_deg:.0}°, turn again from another attitude")
+    );
+    h.get_by_label_contains("Missing: another turn about z, from another attitude");
+    // Every target is taken: the prompt asks for that turn, and no panel says the fit is in.
+    h.get_by_label_contains("Now turn about z again, from another attitude");
+    assert!(h.query_by_label_contains("All poses in").is_none());
+    assert!(
+        h.query_by_label_contains("Every axis is turned enough")
+            .is_none()
+    );
+    assert!(h.query_by_label(APPLY_IMU_LABEL).is_none());
+
+    // Doing what all of them ask, a quarter turn on about z, then held: the fit is made, its z
+    // scale near the truth, and every panel says so.
+    steps.extend([
+        sessions::Step::Turn(z, 90.0, 2.0),
+        sessions::Step::Hold(HOLD_SECS + 1.0),
+    ]);
+    let h = play_checking_turns("z_again.csv", &sessions::session(&steps, &errors));
+    let bars = turn_bars(&h);
+    assert!(bars.iter().all(|b| b.contains("enough")), "{bars:?}");
+    h.get_by_label("Every axis is turned enough for its scale.");
+    h.get_by_label_contains("All poses in: the fit is below");
+    let cal = h.state().guided_mode().calibration().expect("a fit");
+    let z_scale_error = cal.gyro_matrix[(2, 2)] * errors.scale.z - 1.0;
+    println!(
+        "after a quarter turn more: z scale error {:.4} %",
+        z_scale_error * 100.0
+    );
+    assert!(z_scale_error.abs() < 2e-3, "{z_scale_error}");
+    h.get_by_label(APPLY_IMU_LABEL);
 }

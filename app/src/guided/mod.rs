@@ -7,11 +7,14 @@
 //! the attitude the 3D view outlines and hold it there, again and again. Core's still
 //! detection drives the "hold still" / "now turn" prompt and a bar per pose; the angle turned
 //! about each gyro axis, counted as the fit counts it (core's `observed_turns`), shows which
-//! turn is missing, and the fit refuses an axis on those very angles. With enough poses the fit
-//! runs (again at each new pose, and as soon as a missing turn is in); its result is applied
-//! to the fused orientation, exported, and its biases go with Send Cal (`result.rs`). The
-//! simulated device cannot be turned by hand: it plays a guided session by itself, and the
-//! page says so.
+//! turn is missing, and the fit refuses an axis on those very angles. An axis turned enough
+//! that the fit still finds undetermined (core's `GyroAxisUndetermined`: one turn about it fixes
+//! two of its three unknowns) has its bar, the "Missing" line and the prompt ask for the turn
+//! the refusal asks for ([`Missing`]). With enough poses the fit runs (again at each new pose,
+//! as soon as a missing turn is in, and once held after the turn a refusal asked for); its
+//! result is applied to the fused orientation, exported, and its biases go with Send Cal
+//! (`result.rs`). The simulated device cannot be turned by hand: it plays a guided session by
+//! itself, and the page says so.
 //!
 //! Layout, by [`ScreenClass`]: on a desktop or tablet the steps in a side column and the 3D view
 //! in the centre; on a phone one scrolling column with the 3D view under the prompt.
@@ -88,8 +91,8 @@ pub struct GuidedMode {
     live_samples: Vec<ImuSample>,
     /// The pipeline's sample count when they were last taken.
     live_seen: u64,
-    /// The latest fit and the completed poses it was made from.
-    fit: Option<(Result<ImuCalibration, ImuCalibError>, usize)>,
+    /// The latest fit, with the completed poses and the still intervals it was made from.
+    fit: Option<(Result<ImuCalibration, ImuCalibError>, usize, usize)>,
     /// The export handed to the app: its file name and the platform's save count then.
     saving: Option<(String, u64)>,
     /// The last frame's samples were live ones (a change of source starts a new session).
@@ -104,14 +107,14 @@ impl GuidedMode {
 
     /// The latest fit, if one succeeded.
     pub fn calibration(&self) -> Option<&ImuCalibration> {
-        self.fit.as_ref().and_then(|(r, _)| r.as_ref().ok())
+        self.fit.as_ref().and_then(|(r, _, _)| r.as_ref().ok())
     }
 
     /// Why the latest fit failed (core's words), if it did.
     pub fn fit_error(&self) -> Option<String> {
         self.fit
             .as_ref()
-            .and_then(|(r, _)| r.as_ref().err().map(ToString::to_string))
+            .and_then(|(r, _, _)| r.as_ref().err().map(ToString::to_string))
     }
 
     /// The fit's options.
@@ -155,7 +158,8 @@ impl GuidedMode {
             return;
         }
         let completed = self.progress.completed();
-        let fitted = self.fit.as_ref().map_or(0, |(_, n)| *n);
+        let intervals = self.progress.fit_intervals();
+        let fitted = self.fit.as_ref().map_or(0, |(_, n, _)| *n);
         if completed < fitted {
             // The playback went back before the poses of the fit.
             self.fit = None;
@@ -168,12 +172,38 @@ impl GuidedMode {
         // update, the refusal and its figures follow the bars, and the fit runs again as soon
         // as the missing turn is in instead of at the next pose.
         if let Err(e) = check_turns(&self.progress.turned_rad(), &self.options) {
-            self.fit = Some((Err(e), completed));
+            self.fit = Some((Err(e), completed, intervals));
             return;
         }
-        let refused = matches!(self.fit, Some((Err(ImuCalibError::Unobserved { .. }), _)));
-        if completed != fitted || refused {
-            self.fit = Some((calibrate_imu(samples, &self.options), completed));
+        // A fit refused for what the turns or poses left undetermined runs again as soon as
+        // the board is held still after a new turn (one more still interval for it), not at
+        // the next pose's full hold: the turn it asked for is in by then.
+        let again = match &self.fit {
+            None | Some((Err(ImuCalibError::Unobserved { .. }), _, _)) => true,
+            Some((Err(_), n, k)) => *n != completed || *k != intervals,
+            Some((Ok(_), n, _)) => *n != completed,
+        };
+        if again {
+            self.fit = Some((calibrate_imu(samples, &self.options), completed, intervals));
+        }
+    }
+
+    /// What the session lacks, as every panel of the page says it (the turn bars, the
+    /// "Missing" line, the prompt) in the words of the fit's refusal: an axis turned too
+    /// little by the bars' count, or else what the fit found undetermined.
+    pub fn missing(&self) -> Option<Missing> {
+        if let Some(i) = self.missing_axis() {
+            return Some(Missing::Turn(i));
+        }
+        let index = |axis: &str| AXES.iter().position(|a| *a == axis);
+        match self.fit.as_ref().map(|(r, _, _)| r) {
+            Some(Err(ImuCalibError::GyroAxisUndetermined { axis, .. })) => {
+                index(axis).map(Missing::TurnAgain)
+            }
+            Some(Err(ImuCalibError::AccelAxisUndetermined { axis, .. })) => {
+                index(axis).map(Missing::Attitudes)
+            }
+            _ => None,
         }
     }
 
@@ -230,7 +260,7 @@ impl GuidedMode {
     fn prompt_ui(&self, ui: &mut egui::Ui, ctx: &mut GuidedContext<'_>) {
         let needed = self.options.initial_rest_secs;
         let n = self.progress.poses().len();
-        let missing = self.missing_axis();
+        let missing = self.missing();
         let (text, colour) = match self.progress.prompt() {
             None | Some(Prompt::NoSamples) => (
                 "Connect a board with a gyroscope and an accelerometer, play a recording of a \
@@ -246,21 +276,21 @@ impl GuidedMode {
                 format!("Hold still: pose {n}, {h:.1} of {HOLD_SECS:.0} s"),
                 Some(HOLD_COLOUR),
             ),
-            Some(_) if n >= POSES_GOAL && missing.is_none() => (
+            Some(_) if n >= POSES_GOAL && missing.is_none() && self.fit_error().is_none() => (
                 "All poses in: the fit is below. More poses make it surer.".to_owned(),
                 Some(DONE_COLOUR),
             ),
-            // Every target taken but a turn still missing: no outline to turn to, so say which.
-            Some(_) if self.progress.next_target().is_none() && missing.is_some() => {
-                let i = missing.unwrap_or(2);
-                (
-                    format!(
-                        "Now turn about {}: {}, then hold still",
-                        AXES[i], TURN_HINTS[i]
-                    ),
-                    Some(TURN_COLOUR),
-                )
-            }
+            // Every target taken but something still missing: no outline to turn to, so say
+            // what.
+            Some(_) if self.progress.next_target().is_none() && missing.is_some() => (
+                missing.map(missing_prompt).unwrap_or_default(),
+                Some(TURN_COLOUR),
+            ),
+            // A refusal that asks for nothing the page can name (a fit that did not converge).
+            Some(_) if n >= POSES_GOAL && missing.is_none() => (
+                "All poses in, but the fit refuses them: why is below.".to_owned(),
+                Some(TURN_COLOUR),
+            ),
             Some(Prompt::FirstRest(_) | Prompt::Hold(_)) => (
                 format!("Pose {n} done: now turn to the next pose"),
                 Some(TURN_COLOUR),
@@ -369,13 +399,31 @@ impl GuidedMode {
         ui.strong("Turns about each axis");
         let needed = self.options.min_turn_rad;
         let (turned, turning) = (self.turned_rad(), self.progress.turning_rad());
+        let missing = self.missing();
         for (i, axis) in AXES.iter().enumerate() {
             let t = turned[i];
-            let text = progress::turn_text(axis, t, turning[i], needed);
-            ui.add(bar((t / needed).clamp(0.0, 1.0) as f32).text(text));
+            let fraction = (t / needed).clamp(0.0, 1.0) as f32;
+            // Turned enough but undetermined: not "enough", and not the colour of done.
+            if missing == Some(Missing::TurnAgain(i)) {
+                let text = progress::undetermined_turn_text(axis, t, turning[i]);
+                ui.add(bar(fraction).fill(UNDETERMINED_FILL).text(text));
+            } else {
+                let text = progress::turn_text(axis, t, turning[i], needed);
+                ui.add(bar(fraction).text(text));
+            }
         }
-        let text = match self.missing_axis() {
-            Some(i) => format!("Missing: a turn about {}: {}", AXES[i], TURN_HINTS[i]),
+        let text = match missing {
+            Some(Missing::Turn(i)) => {
+                format!("Missing: a turn about {}: {}", AXES[i], TURN_HINTS[i])
+            }
+            Some(Missing::TurnAgain(i)) => format!(
+                "Missing: another turn about {}, from another attitude: {}",
+                AXES[i],
+                again_hint(i)
+            ),
+            Some(Missing::Attitudes(i)) => {
+                format!("Missing: more still attitudes: {}", attitudes_hint(i))
+            }
             None => "Every axis is turned enough for its scale.".to_owned(),
         };
         ui.add(egui::Label::new(text).wrap());
@@ -384,6 +432,50 @@ impl GuidedMode {
 
 /// The axes' names.
 const AXES: [&str; 3] = ["x", "y", "z"];
+
+/// What a guided session lacks for a fit ([`GuidedMode::missing`]); each names an axis (0, 1,
+/// 2 for x, y, z).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Missing {
+    /// A turn about this gyro axis: the bars count less than its scale needs (core's
+    /// `ImuCalibError::Unobserved`).
+    Turn(usize),
+    /// Another turn about this gyro axis, from another attitude: turned enough, but the turns
+    /// left its scale and direction undetermined (core's `GyroAxisUndetermined`).
+    TurnAgain(usize),
+    /// More still attitudes for this accelerometer axis (core's `AccelAxisUndetermined`).
+    Attitudes(usize),
+}
+
+/// What the prompt asks for once every target is taken and `missing` is still missing.
+fn missing_prompt(missing: Missing) -> String {
+    match missing {
+        Missing::Turn(i) => format!(
+            "Now turn about {}: {}, then hold still",
+            AXES[i], TURN_HINTS[i]
+        ),
+        Missing::TurnAgain(i) => format!(
+            "Now turn about {} again, from another attitude: {}, then hold still",
+            AXES[i],
+            again_hint(i)
+        ),
+        Missing::Attitudes(i) => {
+            format!("Now hold it still in more attitudes: {}", attitudes_hint(i))
+        }
+    }
+}
+
+/// The turn core's refusal of an undetermined gyro axis asks for (`GyroAxisUndetermined`).
+fn again_hint(i: usize) -> String {
+    format!("a quarter turn from where it is, {} level", AXES[i])
+}
+
+/// The attitudes core's refusal of an undetermined accelerometer axis asks for
+/// (`AccelAxisUndetermined`).
+fn attitudes_hint(i: usize) -> String {
+    let a = AXES[i];
+    format!("{a} up and {a} down, and tilted halfway between {a} and the other axes")
+}
 
 /// A progress bar whose empty state is the bare track: egui fills at least a circle of the
 /// bar's height, which on an empty bar reads as a dot.
@@ -408,6 +500,9 @@ const HOLD_COLOUR: egui::Color32 = egui::Color32::from_rgb(90, 200, 110);
 const TURN_COLOUR: egui::Color32 = egui::Color32::from_rgb(230, 170, 60);
 const DONE_COLOUR: egui::Color32 = egui::Color32::from_rgb(90, 170, 255);
 const ERROR_COLOUR: egui::Color32 = egui::Color32::from_rgb(230, 80, 70);
+/// The fill of a turn bar whose axis is turned enough but undetermined: the turn prompt's amber,
+/// dark enough for the bar's light text.
+const UNDETERMINED_FILL: egui::Color32 = egui::Color32::from_rgb(165, 105, 25);
 
 /// The Calibrate mode's page switch (magnetometer / gyro and accelerometer).
 pub fn page_switch_ui(ui: &mut egui::Ui, guided: &mut bool) {

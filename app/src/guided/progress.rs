@@ -49,6 +49,8 @@ pub struct GuidedProgress {
     poses: Vec<Pose>,
     prompt: Option<Prompt>,
     turns: ObservedTurns,
+    /// Still intervals the fit uses (the still runs long enough).
+    fit_intervals: usize,
     /// Samples analysed at the last update.
     analysed: usize,
     problem: Option<String>,
@@ -122,6 +124,7 @@ impl GuidedProgress {
             .map(|r| r.interval)
             .collect();
         self.turns = imu::observed_turns(samples, &used);
+        self.fit_intervals = used.len();
         true
     }
 
@@ -154,6 +157,12 @@ impl GuidedProgress {
     /// once the board is held still ([`ObservedTurns::since_last_still_rad`]), rad.
     pub fn turning_rad(&self) -> Vector3<f64> {
         self.turns.since_last_still_rad
+    }
+
+    /// How many still intervals the fit uses: the poses so far held at least core's
+    /// [`ImuCalibOptions::min_still_secs`], the one going on included once it is.
+    pub fn fit_intervals(&self) -> usize {
+        self.fit_intervals
     }
 
     /// Why the still detection could not run (core's words), if it could not.
@@ -195,6 +204,20 @@ pub fn turn_text(axis: &str, turned_rad: f64, turning_rad: f64, needed_rad: f64)
         format!("{axis}: {turned:.0}° of {needed:.0}°, +{turning:.0}° when held still")
     } else {
         format!("{axis}: {turned:.0}° of {needed:.0}°")
+    }
+}
+
+/// How the bar of an axis reads when it is turned enough but the fit found it undetermined
+/// (core's [`imu::ImuCalibError::GyroAxisUndetermined`]), in the words of the fit's refusal:
+/// `"z: 206°, turn again from another attitude"`; once that turn is going on, what it adds
+/// when the board is held still (`"z: 206°, turning again: +90° when held still"`), after
+/// which the fit runs again.
+pub fn undetermined_turn_text(axis: &str, turned_rad: f64, turning_rad: f64) -> String {
+    let (turned, turning) = (turned_rad.to_degrees(), turning_rad.to_degrees());
+    if turning >= 1.0 {
+        format!("{axis}: {turned:.0}°, turning again: +{turning:.0}° when held still")
+    } else {
+        format!("{axis}: {turned:.0}°, turn again from another attitude")
     }
 }
 
