@@ -4,8 +4,13 @@
 //! whose exponent satisfies `|e| ≤ 22` is exactly `m as f64` multiplied or divided by the exactly
 //! representable `10^|e|`, with one IEEE rounding — which is the correctly rounded result, the
 //! same value `std` returns (`std` uses this path itself before Eisel–Lemire). Everything else
-//! (more than 19 digits, large exponents, `inf`, `NaN`, stray characters) falls back to
+//! (a mantissa above 2^53, large exponents, `inf`, `NaN`, stray characters) falls back to
 //! `str::parse::<f64>` on the same bytes, so results never differ from `std`.
+//!
+//! Digits are read 8 bytes at a time: one word tells how many of its bytes are digits and
+//! gives their value with three multiplications (SWAR), so a field such as `-0.000729468546`
+//! takes three words instead of a loop over 13 digits, and the byte that ends each run of
+//! digits (`.`, `e`, the delimiter) comes out of the same word.
 
 /// Exact powers of ten representable in an `f64` (10^0 ..= 10^22).
 const POW10: [f64; 23] = [
@@ -16,70 +21,163 @@ const POW10: [f64; 23] = [
 /// Largest mantissa for which `m as f64` is exact.
 const MAX_EXACT_MANTISSA: u64 = 1 << 53;
 
-/// Are all 8 bytes of a little-endian word ASCII digits?
+/// The high bit of every byte of a word.
+const HIGH_BITS: u64 = 0x8080_8080_8080_8080;
+
+/// Eight ASCII `'0'`s as a little-endian word.
+const ZEROS: u64 = 0x3030_3030_3030_3030;
+
+/// `10^n` for `n ≤ 8`: the scale of a run of `n` digits appended to the mantissa.
+const POW10_U: [u64; 9] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
+
+/// How many of the bytes of a little-endian word, from its first (lowest) byte on, are ASCII
+/// digits before the first byte that is not one (0..=8).
+///
+/// Per byte, `b + 0x46` has its high bit set for `b` in `0x3A..=0xB9` and `b − 0x30` for `b`
+/// in `0x00..=0x2F` or `0xB0..=0xFF`: together exactly the non-digits. Carries and borrows run
+/// only towards higher bytes, and a digit byte makes neither, so the lowest flagged byte is the
+/// first non-digit whatever follows it.
 #[inline]
-fn is_8digits(v: u64) -> bool {
+fn leading_digits(v: u64) -> u32 {
     let a = v.wrapping_add(0x4646_4646_4646_4646);
-    let b = v.wrapping_sub(0x3030_3030_3030_3030);
-    (a | b) & 0x8080_8080_8080_8080 == 0
+    let b = v.wrapping_sub(ZEROS);
+    ((a | b) & HIGH_BITS).trailing_zeros() / 8
 }
 
-/// The value of 8 ASCII digits read as a little-endian word (SWAR: three multiplications).
+/// The value of 8 decimal digits (byte values 0–9, not ASCII) in a little-endian word, the
+/// first byte the most significant digit (SWAR: three multiplications).
 #[inline]
-fn parse_8digits(v: u64) -> u64 {
+fn combine_8digits(v: u64) -> u64 {
     const MASK: u64 = 0x0000_00FF_0000_00FF;
     const MUL1: u64 = 0x000F_4240_0000_0064; // 100 + (1_000_000 << 32)
     const MUL2: u64 = 0x0000_2710_0000_0001; // 1 + (10_000 << 32)
-    let v = v.wrapping_sub(0x3030_3030_3030_3030);
     let v = v.wrapping_mul(10).wrapping_add(v >> 8);
     let v1 = (v & MASK).wrapping_mul(MUL1);
     let v2 = ((v >> 16) & MASK).wrapping_mul(MUL2);
     u64::from(v1.wrapping_add(v2).wrapping_shr(32) as u32)
 }
 
-/// Accumulate a run of digits from `i` into `mantissa`; returns the index after the run, or
-/// `None` when the mantissa would need more than 19 significant digits.
+/// The value of 8 ASCII digits read as a little-endian word, the first byte the most
+/// significant digit.
+#[cfg(test)]
+fn parse_8digits(v: u64) -> u64 {
+    combine_8digits(v.wrapping_sub(ZEROS))
+}
+
+/// The value of the first `n` bytes of `v` (ASCII digits, `1 ≤ n ≤ 8`). Less `'0'` they are
+/// the digits' values (the subtraction borrows only towards higher bytes, and digits do not
+/// borrow); shifted to the top of the word, the zero bytes below are leading zeros.
 #[inline]
-fn scan_digits(bytes: &[u8], mut i: usize, mantissa: &mut u64, digits: &mut u32) -> Option<usize> {
-    while let Some(chunk) = bytes.get(i..i + 8) {
-        let mut word = [0u8; 8];
-        word.copy_from_slice(chunk);
-        let v = u64::from_le_bytes(word);
-        if !is_8digits(v) {
-            break;
-        }
-        let value = parse_8digits(v);
-        if *mantissa != 0 || value != 0 {
-            // Counts leading zeros of the block too: conservative, never overflows.
-            *digits += 8;
-            if *digits > 19 {
-                return None;
+fn parse_leading(v: u64, n: u32) -> u64 {
+    combine_8digits(v.wrapping_sub(ZEROS) << (8 * (8 - n)))
+}
+
+/// The 8 bytes of `bytes` from `i` as a little-endian word; past the end of `bytes` the word
+/// holds zero bytes (not digits, so a run of digits stops at the end). Near the end of a slice
+/// of at least 8 bytes the last 8 are loaded and shifted down: no byte-by-byte copy.
+#[inline]
+fn load_word(bytes: &[u8], i: usize) -> u64 {
+    if let Some(chunk) = bytes.get(i..i + 8) {
+        return word_of(chunk);
+    }
+    let len = bytes.len();
+    if let Some(last) = len.checked_sub(8).and_then(|s| bytes.get(s..)) {
+        // `i + 8 > len`: the bytes from `i` are the top `len − i` of the last word.
+        let past = (i + 8 - len).min(8) as u32;
+        return word_of(last).checked_shr(8 * past).unwrap_or(0);
+    }
+    let mut word = [0_u8; 8];
+    for (slot, &b) in word.iter_mut().zip(bytes.get(i..).unwrap_or_default()) {
+        *slot = b;
+    }
+    u64::from_le_bytes(word)
+}
+
+/// The first 8 bytes of `chunk` (which has at least 8) as a little-endian word.
+#[inline]
+fn word_of(chunk: &[u8]) -> u64 {
+    let mut word = [0_u8; 8];
+    if let Some(head) = chunk.get(..8) {
+        word.copy_from_slice(head);
+    }
+    u64::from_le_bytes(word)
+}
+
+/// The bytes that may not directly follow a number on the fast path: ASCII letters and
+/// digits, `.` and `_` (a table: one load instead of four range tests a field).
+const CONTINUES_NUMBER: [bool; 256] = {
+    let mut table = [false; 256];
+    let mut b: u8 = 0;
+    loop {
+        if b.is_ascii_alphanumeric() || b == b'.' || b == b'_' {
+            #[expect(
+                clippy::indexing_slicing,
+                reason = "a u8 indexes a 256-entry table; evaluated at compile time"
+            )]
+            {
+                table[b as usize] = true;
             }
         }
-        *mantissa = *mantissa * 100_000_000 + value;
-        i += 8;
-    }
-    while let Some(&b) = bytes.get(i) {
-        let d = b.wrapping_sub(b'0');
-        if d > 9 {
-            break;
+        if b == u8::MAX {
+            break table;
         }
-        if *mantissa != 0 || d != 0 {
-            *digits += 1;
-            if *digits > 19 {
-                return None;
-            }
-            *mantissa = *mantissa * 10 + u64::from(d);
-        }
-        i += 1;
+        b += 1;
     }
-    Some(i)
+};
+
+/// Largest mantissa that may take 8 more digits without overflowing a `u64`.
+const MAX_BEFORE_8_DIGITS: u64 = (u64::MAX - 99_999_999) / 100_000_000;
+
+/// Accumulate a run of digits from `i` into `mantissa`, up to 8 at a time. Returns the index
+/// after the run and the byte there (0 at the end of `bytes`), or `None` when more digits
+/// could overflow the mantissa (it already holds 12 significant digits or so: the caller then
+/// falls back to the exact parser, as for any mantissa above 2^53). Leading zeros leave the
+/// mantissa at 0, so any number of them is taken.
+#[expect(
+    clippy::inline_always,
+    reason = "inlined into each caller's loop (the per-field call overhead was a fifth of \
+              parsing a field; measured with callgrind on `imulab fuse`)"
+)]
+#[inline(always)]
+fn scan_digits(bytes: &[u8], mut i: usize, mantissa: &mut u64) -> Option<(usize, u8)> {
+    loop {
+        let v = load_word(bytes, i);
+        let n = leading_digits(v);
+        if n == 0 {
+            // The run's end: its byte is the lowest of the word (`v as u8` keeps it).
+            return Some((i, v as u8));
+        }
+        if *mantissa > MAX_BEFORE_8_DIGITS {
+            return None;
+        }
+        *mantissa = *mantissa * POW10_U.get(n as usize)? + parse_leading(v, n);
+        i += n as usize;
+        if n < 8 {
+            // `n < 8`: the byte after the run is in this word.
+            return Some((i, (v >> (8 * n)) as u8));
+        }
+    }
 }
 
 /// Parse a number at the start of `bytes`. Returns the value and how many bytes it used, or
 /// `None` when the fast path does not apply (the caller then isolates the field and calls
 /// [`parse_field`]). The number ends at the first byte that cannot continue it.
-#[inline]
+#[expect(
+    clippy::inline_always,
+    reason = "inlined into the CSV row loop: without it the call, its register saves and the \
+              result through memory cost about 40 instructions a field (callgrind)"
+)]
+#[inline(always)]
 pub(crate) fn parse_prefix(bytes: &[u8]) -> Option<(f64, usize)> {
     let (negative, start) = match bytes.first() {
         Some(b'-') => (true, 1),
@@ -87,20 +185,19 @@ pub(crate) fn parse_prefix(bytes: &[u8]) -> Option<(f64, usize)> {
         _ => (false, 0),
     };
     let mut mantissa: u64 = 0;
-    let mut digits = 0u32; // significant digits accumulated (leading zeros skipped)
-    let mut i = scan_digits(bytes, start, &mut mantissa, &mut digits)?;
+    let (mut i, mut next) = scan_digits(bytes, start, &mut mantissa)?;
     let mut any_digit = i > start;
     let mut exp10: i32 = 0;
-    if bytes.get(i) == Some(&b'.') {
+    if next == b'.' {
         let frac_start = i + 1;
-        i = scan_digits(bytes, frac_start, &mut mantissa, &mut digits)?;
+        (i, next) = scan_digits(bytes, frac_start, &mut mantissa)?;
         any_digit |= i > frac_start;
         exp10 = -i32::try_from(i - frac_start).ok()?;
     }
     if !any_digit {
         return None;
     }
-    if let Some(&(b'e' | b'E')) = bytes.get(i) {
+    if next | 0x20 == b'e' {
         i += 1;
         let mut exp_negative = false;
         match bytes.get(i) {
@@ -128,12 +225,12 @@ pub(crate) fn parse_prefix(bytes: &[u8]) -> Option<(f64, usize)> {
             return None;
         }
         exp10 += if exp_negative { -e } else { e };
+        next = bytes.get(i).copied().unwrap_or(0);
     }
     // A number must not run straight into letters or another dot ("1.2.3", "1x", "1e5e"):
-    // leave those to the general path, which reports them.
-    if let Some(&b) = bytes.get(i)
-        && (b.is_ascii_alphanumeric() || b == b'.' || b == b'_')
-    {
+    // leave those to the general path, which reports them. (A zero byte, the end of `bytes`
+    // included, ends it.)
+    if CONTINUES_NUMBER.get(usize::from(next)) != Some(&false) {
         return None;
     }
     if mantissa > MAX_EXACT_MANTISSA {
@@ -291,6 +388,30 @@ mod tests {
     }
 
     #[test]
+    fn a_number_ends_at_any_byte_that_cannot_continue_it() {
+        for b in 0..=u8::MAX {
+            let continues = b.is_ascii_alphanumeric() || b == b'.' || b == b'_';
+            assert_eq!(CONTINUES_NUMBER.get(usize::from(b)), Some(&continues));
+            for text in [&b"12.5"[..], b"-0.000729468546", b"7", b"3e2", b"123456789"] {
+                let mut field = text.to_vec();
+                field.push(b);
+                let got = parse_prefix(&field);
+                let std_value = |t: &[u8]| std::str::from_utf8(t).ok()?.parse::<f64>().ok();
+                if continues {
+                    // Either left to the general path, or the byte is part of the number
+                    // ("7." and "12.55"), which is then the whole field, as std reads it.
+                    if let Some((v, n)) = got {
+                        assert_eq!((Some(v), n), (std_value(&field), field.len()), "{field:?}");
+                    }
+                } else {
+                    let expected = std_value(text).map(|v| (v, text.len()));
+                    assert_eq!(got, expected, "{field:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn prefix_takes_signed_exponents() {
         // Loggers print `1.5e+03` as often as `1.5e03`: both stay on the fast path.
         assert_eq!(parse_prefix(b"1.5e+3,"), Some((1500.0, 6)));
@@ -299,22 +420,63 @@ mod tests {
     }
 
     #[test]
-    fn the_word_test_accepts_exactly_eight_ascii_digits() {
+    fn the_word_test_finds_the_first_non_digit() {
         let digits = *b"20261224";
-        assert!(is_8digits(u64::from_le_bytes(digits)));
+        assert_eq!(leading_digits(u64::from_le_bytes(digits)), 8);
         assert_eq!(parse_8digits(u64::from_le_bytes(digits)), 20_261_224);
+        // Every byte at every place, with every byte after it: carries and borrows out of a
+        // non-digit must not hide it, whatever follows.
         for pos in 0..8 {
             for b in 0..=u8::MAX {
-                let mut word = digits;
-                if let Some(slot) = word.get_mut(pos) {
-                    *slot = b;
+                for next in 0..=u8::MAX {
+                    let mut word = digits;
+                    if let Some(slot) = word.get_mut(pos) {
+                        *slot = b;
+                    }
+                    if let Some(slot) = word.get_mut(pos + 1) {
+                        *slot = next;
+                    }
+                    let expected = if !b.is_ascii_digit() {
+                        pos
+                    } else if pos + 1 < 8 && !next.is_ascii_digit() {
+                        pos + 1
+                    } else {
+                        8
+                    };
+                    assert_eq!(
+                        leading_digits(u64::from_le_bytes(word)) as usize,
+                        expected,
+                        "bytes {b:#04x} {next:#04x} at {pos}"
+                    );
                 }
-                assert_eq!(
-                    is_8digits(u64::from_le_bytes(word)),
-                    b.is_ascii_digit(),
-                    "byte {b:#04x} at {pos}"
-                );
             }
         }
+    }
+
+    #[test]
+    fn a_run_of_leading_digits_has_its_value() {
+        // "12345678" cut after n digits and followed by a delimiter and junk.
+        for n in 1..=8_u32 {
+            let mut word = *b"12345678";
+            for slot in word.iter_mut().skip(n as usize) {
+                *slot = b',';
+            }
+            let v = u64::from_le_bytes(word);
+            assert_eq!(leading_digits(v), n);
+            let expected: u64 = "12345678"
+                .get(..n as usize)
+                .and_then(|s| s.parse().ok())
+                .unwrap_or(u64::MAX);
+            assert_eq!(parse_leading(v, n), expected, "{n} digits");
+        }
+        assert_eq!(load_word(b"12", 0), u64::from_le_bytes(*b"12\0\0\0\0\0\0"));
+        assert_eq!(load_word(b"12", 5), 0);
+        // Near the end of a longer slice: the last word shifted down, zeros above.
+        let ten = b"0123456789";
+        assert_eq!(load_word(ten, 2), u64::from_le_bytes(*b"23456789"));
+        assert_eq!(load_word(ten, 5), u64::from_le_bytes(*b"56789\0\0\0"));
+        assert_eq!(load_word(ten, 9), u64::from_le_bytes(*b"9\0\0\0\0\0\0\0"));
+        assert_eq!(load_word(ten, 10), 0);
+        assert_eq!(load_word(ten, 99), 0);
     }
 }

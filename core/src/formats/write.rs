@@ -175,9 +175,26 @@ const ORIENTATION_CHUNK_BYTES: usize = 1 << 20;
 /// [`ORIENTATION_DECIMALS`] decimals (`{:.9}`), byte for byte what `format!` writes (see
 /// [`super::numfmt`]).
 pub fn push_orientation_row(out: &mut Vec<u8>, time_secs: f64, q: &UnitQuaternion<f64>) {
-    numfmt::push_shortest(out, time_secs);
     // nalgebra stores [i, j, k, w]: name the components, never index them.
-    for c in [q.w, q.i, q.j, q.k] {
+    let components = [q.w, q.i, q.j, q.k];
+    // The whole row on the stack and one copy out (the common case: about a quarter of the
+    // instructions of a copy per number); any number `std` must format sends the row to the
+    // number-by-number path, which gives the same bytes.
+    let mut line = numfmt::Line::new();
+    let fast = (|| {
+        line.shortest(time_secs)?;
+        for c in components {
+            line.byte(b',')?;
+            line.fixed(c, ORIENTATION_DECIMALS)?;
+        }
+        line.byte(b'\n')
+    })();
+    if fast.is_some() {
+        out.extend_from_slice(line.as_bytes());
+        return;
+    }
+    numfmt::push_shortest(out, time_secs);
+    for c in components {
         out.push(b',');
         numfmt::push_fixed(out, c, ORIENTATION_DECIMALS);
     }
@@ -248,6 +265,54 @@ mod tests {
         let mut out = Vec::new();
         write_orientation_csv(&mut out, [], &qs).expect("into a Vec");
         assert_eq!(out, b"Time (s),W,X,Y,Z\n");
+    }
+
+    #[test]
+    fn orientation_rows_std_must_format_are_still_what_format_writes() {
+        // Times and components off the fast paths (negative, huge, not finite, −0) next to
+        // ones on it: each row is written whole by one path or the other, the same bytes.
+        let times = [
+            0.01,
+            -0.0,
+            -2.5,
+            1e300,
+            123_456_789.125,
+            f64::NAN,
+            5e-324,
+            42.0,
+        ];
+        let components = [
+            0.5,
+            -0.0,
+            f64::NAN,
+            f64::INFINITY,
+            -1.0,
+            1e-10,
+            0.999_999_999_5,
+            -0.000_000_000_5,
+            123_456.789,
+        ];
+        let mut out = Vec::new();
+        let mut expected = String::new();
+        for (k, t) in times.into_iter().enumerate() {
+            for (j, w) in components.into_iter().enumerate() {
+                let (x, y, z) = (
+                    components
+                        .get((j + k) % components.len())
+                        .copied()
+                        .unwrap_or(0.0),
+                    -0.25,
+                    components
+                        .get((j * 7 + 3) % components.len())
+                        .copied()
+                        .unwrap_or(0.0),
+                );
+                let q = UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(w, x, y, z));
+                push_orientation_row(&mut out, t, &q);
+                let _ = writeln!(expected, "{t},{w:.9},{x:.9},{y:.9},{z:.9}");
+            }
+        }
+        assert_eq!(String::from_utf8(out).expect("utf-8"), expected);
     }
 
     #[test]
