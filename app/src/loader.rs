@@ -246,6 +246,11 @@ impl Parser {
         parser
     }
 
+    /// See [`StreamParser::skip_statistics`].
+    pub fn skip_statistics(&mut self) {
+        self.inner.skip_statistics();
+    }
+
     /// The samples completed so far, moved out.
     pub fn take_samples(&mut self) -> Vec<imulab_core::formats::ImuSample> {
         self.inner.take_samples()

@@ -8,7 +8,9 @@ mod formats_support;
 
 use std::io::Write;
 
-use imulab_core::formats::{ParseOptions, Recording, Sensors, StreamParser, parse_bytes};
+use imulab_core::formats::{
+    ParseOptions, Recording, SensorStats, Sensors, StreamParser, parse_bytes,
+};
 
 fn streamed(bytes: &[u8], chunk: usize) -> Recording {
     let mut p = StreamParser::new(ParseOptions::default());
@@ -138,4 +140,38 @@ fn sensors_settle_once_each_sensor_of_the_header_has_shown() {
         let _ = p.take_samples();
     }
     assert_eq!(p.settled_sensors(), None);
+}
+
+#[test]
+fn skipping_the_statistics_changes_nothing_else() {
+    // `imulab fuse` streams without the summary's per-sensor statistics: the samples, the
+    // recording's analysis and every other part of the summary must be those of the full one.
+    for input in inputs() {
+        let run = |skip: bool| {
+            let mut p = StreamParser::new(ParseOptions::default());
+            p.analyse_taken_samples();
+            if skip {
+                p.skip_statistics();
+            }
+            let mut samples = Vec::new();
+            for c in input.chunks(97) {
+                p.feed(c);
+                samples.extend(p.take_samples());
+            }
+            let (recording, summary) = p.into_summary().expect("parses");
+            (samples, recording, summary)
+        };
+        let (samples, recording, mut summary) = run(false);
+        let (samples_skip, recording_skip, summary_skip) = run(true);
+        assert_eq!(samples_skip, samples);
+        assert_eq!(summary_skip.stats, SensorStats::default());
+        assert!(summary.samples == 0 || summary.stats != SensorStats::default());
+        summary.stats = SensorStats::default();
+        assert_eq!(summary_skip, summary);
+        assert_eq!(recording_skip.samples, recording.samples);
+        assert_eq!(recording_skip.sensors, recording.sensors);
+        assert_eq!(recording_skip.timing, recording.timing);
+        assert_eq!(recording_skip.sample_and_hold, recording.sample_and_hold);
+        assert_eq!(recording_skip.warnings, recording.warnings);
+    }
 }

@@ -435,7 +435,9 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
         ));
     }
     let mut clock = StageClock::new();
-    let stream = FileStream::open(file)?;
+    // The summary of the file (with its per-sensor statistics) is `imulab info`'s: here only
+    // the samples and the warnings are used.
+    let stream = FileStream::open(file)?.without_statistics();
     let mut pending = Vec::new();
     let (sensors, stream, ended) = match look_ahead(stream, &mut pending, file)? {
         Lookahead::Settled(sensors, stream) => (sensors, Some(stream), None),
@@ -449,7 +451,7 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
             let (recording, _) = stream
                 .finish()
                 .map_err(|e| format!("{}: {e}", file.display()))?;
-            let stream = FileStream::open(file)?;
+            let stream = FileStream::open(file)?.without_statistics();
             (recording.sensors, Some(stream), None)
         }
     };
@@ -467,10 +469,12 @@ pub fn run(args: &FuseArgs) -> Result<(), String> {
             spec.name
         ));
     }
-    // Magnetic NED to true NED, then into the chosen frame.
+    // Magnetic NED to true NED, then into the chosen frame (`EarthFrame::from_ned`, with the
+    // frame's rotation built once instead of from its matrix for every row).
     let true_from_magnetic = geomag::true_from_magnetic(declination.as_ref().map_or(0.0, |d| d.0));
+    let frame_from_ned = frame.frame_from_ned();
     let to_output =
-        |ned_from_body: UnitQuaternion<f64>| frame.from_ned(true_from_magnetic * ned_from_body);
+        |ned_from_body: UnitQuaternion<f64>| frame_from_ned * (true_from_magnetic * ned_from_body);
     if spec.needs.mag_optional && !args.no_mag && !sensors.mag {
         eprintln!(
             "imulab: warning: {} has no magnetometer: `{}` runs 6D (heading drifts)",

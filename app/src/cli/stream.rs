@@ -36,6 +36,15 @@ impl FileStream {
         })
     }
 
+    /// The same stream without the summary's per-sensor statistics
+    /// ([`imulab_core::formats::StreamParser::skip_statistics`]): for a command that never
+    /// prints the summary of [`FileStream::finish`].
+    #[must_use]
+    pub fn without_statistics(mut self) -> Self {
+        self.parser.skip_statistics();
+        self
+    }
+
     /// Whether the whole file has been read (or the parser gave up on it: nothing after that
     /// point can change the outcome).
     pub fn at_end(&self) -> bool {

@@ -527,6 +527,17 @@ impl StreamParser {
         }
     }
 
+    /// Do not gather the per-sensor statistics of the summary (minimum, maximum and mean of
+    /// each axis): [`StreamParser::into_summary`] then reports none, everything else (the
+    /// recording, its timing, sample-and-hold analysis and warnings) is unchanged. For a caller
+    /// that streams a file for its samples and never shows the summary (`imulab fuse`): the
+    /// statistics are about a third of the analysis of a taken sample.
+    pub fn skip_statistics(&mut self) {
+        if let Some(sink) = self.sink_mut() {
+            sink.parser.skip_statistics();
+        }
+    }
+
     /// With [`StreamParser::analyse_taken_samples`]: the sensors the recording will report
     /// ([`Recording::sensors`]) once no later sample can change them (every sensor of the
     /// format's header or protocol showed in a sample taken so far); `None` until then. A

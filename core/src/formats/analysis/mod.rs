@@ -62,6 +62,8 @@ pub(crate) struct Running {
     bounded: Option<Box<BoundedSteps>>,
     hold: [HoldCounter; 3],
     stats: [StatsCounter; 3],
+    /// The per-sensor statistics are not gathered ([`Running::skip_statistics`]).
+    no_stats: bool,
     seen: Sensors,
 }
 
@@ -95,13 +97,21 @@ impl Running {
         g.add(s.gyro_rad_per_s);
         a.add(s.accel_m_per_s2);
         m.add(s.mag_ut);
-        let [g, a, m] = &mut self.stats;
-        g.add(s.gyro_rad_per_s);
-        a.add(s.accel_m_per_s2);
-        m.add(s.mag_ut);
+        if !self.no_stats {
+            let [g, a, m] = &mut self.stats;
+            g.add(s.gyro_rad_per_s);
+            a.add(s.accel_m_per_s2);
+            m.add(s.mag_ut);
+        }
         self.seen.gyro |= s.gyro_rad_per_s.is_some();
         self.seen.accel |= s.accel_m_per_s2.is_some();
         self.seen.mag |= s.mag_ut.is_some();
+    }
+
+    /// Stop gathering the per-sensor statistics (minimum, maximum, mean: the summary's alone,
+    /// about a third of the cost of a sample here); the totals then have none.
+    pub(crate) fn skip_statistics(&mut self) {
+        self.no_stats = true;
     }
 
     /// The steps so far into the bounded analysis; the times are dropped.
@@ -164,7 +174,11 @@ impl Running {
         Totals {
             samples: self.count,
             duration_secs: self.duration_secs(),
-            stats: [g.finish(), a.finish(), m.finish()],
+            stats: if self.no_stats {
+                [None; 3]
+            } else {
+                [g.finish(), a.finish(), m.finish()]
+            },
         }
     }
 }

@@ -269,6 +269,11 @@ impl LineParser {
     }
 
     /// Move out the samples ready so far (live streams).
+    /// See [`super::StreamParser::skip_statistics`].
+    pub(crate) fn skip_statistics(&mut self) {
+        self.running.skip_statistics();
+    }
+
     pub(crate) fn take(&mut self) -> Vec<ImuSample> {
         self.taken += self.out.len() as u64;
         if self.analyse_taken {
