@@ -219,3 +219,20 @@ fn fuse_refuses_to_overwrite_its_input() {
         common::xio_csv(100, 100.0, 10.0).into_bytes()
     );
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_write_error_ends_the_command_while_the_file_is_still_being_read() {
+    // Rows go out while the reading thread is still parsing the file (several chunks ahead):
+    // a failed write must end the command with its error, the reader stopped, not hang.
+    let (path, _) = files().swap_remove(0);
+    let out = imulab()
+        .args(["fuse", "--out", "/dev/full"])
+        .arg(&path)
+        .output()
+        .expect("runs");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{stderr}");
+    assert!(stderr.contains("cannot write /dev/full"), "{stderr}");
+    assert!(!stderr.contains("fused "), "{stderr}");
+}

@@ -6,7 +6,8 @@
 //! ([`FileStream`]): read a megabyte at a time, each sample filtered and its
 //! row written as it is parsed ([`imulab_core::filter::StreamingRun`], the same orientations
 //! as [`imulab_core::filter::run_filter_remapped`] over the whole file), so memory stays
-//! bounded whatever the length. `--offline` needs every sample for its backward pass and keeps
+//! bounded whatever the length; the reading and parsing run on a second thread, a few
+//! megabytes ahead of the filter. `--offline` needs every sample for its backward pass and keeps
 //! them compactly ([`imulab_core::filter::CompactRecording`]: readings in `f32`, 61 bytes a
 //! sample with the result). One output row per input sample. A filter that needs a sensor the
 //! recording lacks is an error, found before anything is written; a 9D-capable filter on a
@@ -289,7 +290,9 @@ impl CsvOut {
 }
 
 /// With `IMULAB_FUSE_TIMINGS` set, the stage times go to stderr (for
-/// `benches/fusion/fuse_vs_python.sh`).
+/// `benches/fusion/fuse_vs_python.sh`). The file is read on a thread of its own while the
+/// samples are filtered (see [`Source::for_each_chunk`]): "read" is then the time the filter
+/// waited for parsed samples, not the time spent reading.
 struct StageClock {
     on: bool,
     last: Instant,
@@ -581,21 +584,32 @@ struct Source<'a> {
 impl Source<'_> {
     /// Hand every sample to `each`, a chunk at a time; the finished recording (for its
     /// warnings).
+    ///
+    /// The rest of the file is read and parsed on a second thread while this one runs `each`
+    /// (filters and writes): the two halves of the work overlap, each on a core of its own
+    /// when two are free. The chunks come in file order through a channel of
+    /// [`CHUNKS_AHEAD`], so memory stays bounded; an error stops the stream where it happened,
+    /// as reading on this thread would, and an error of `each` stops the reader.
     fn for_each_chunk(
         &mut self,
         mut each: impl FnMut(&[ImuSample]) -> Result<(), String>,
     ) -> Result<Recording, String> {
         each(&std::mem::take(&mut self.pending))?;
-        if let Some(mut stream) = self.stream.take()
+        if let Some(stream) = self.stream.take()
             && self.ended.is_none()
         {
-            while !stream.at_end() {
-                let samples = stream.next_samples()?;
-                each(&samples)?;
-            }
-            let (recording, _) = stream
-                .finish()
-                .map_err(|e| format!("{}: {e}", self.file.display()))?;
+            let file = self.file;
+            let recording = std::thread::scope(|scope| {
+                let (chunks, received) = std::sync::mpsc::sync_channel(CHUNKS_AHEAD);
+                let reader = scope.spawn(move || read_ahead(stream, &chunks, file));
+                // Ends when the reader is done (its sender dropped), at the end or an error.
+                for samples in &received {
+                    each(&samples?)?;
+                }
+                reader
+                    .join()
+                    .map_err(|_| format!("{}: the reading thread failed", file.display()))?
+            })?;
             self.ended = Some(recording);
         }
         let mut recording = self
@@ -605,4 +619,29 @@ impl Source<'_> {
         each(&std::mem::take(&mut recording.samples))?;
         Ok(recording)
     }
+}
+
+/// Parsed chunks (about a megabyte of the file each) waiting for the filter at most: the
+/// reading thread waits beyond that.
+const CHUNKS_AHEAD: usize = 2;
+
+/// The reading thread of [`Source::for_each_chunk`]: every chunk of `stream` into `chunks`,
+/// then the finished recording. A read error is sent (the filter stops there) and ends the
+/// reading; so does a filter that stopped listening (its own error is the one reported).
+fn read_ahead(
+    mut stream: FileStream,
+    chunks: &std::sync::mpsc::SyncSender<Result<Vec<ImuSample>, String>>,
+    file: &Path,
+) -> Result<Recording, String> {
+    while !stream.at_end() {
+        let samples = stream.next_samples();
+        let failed = samples.is_err();
+        if chunks.send(samples).is_err() || failed {
+            return Err(format!("{}: reading stopped", file.display()));
+        }
+    }
+    let (recording, _) = stream
+        .finish()
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    Ok(recording)
 }
