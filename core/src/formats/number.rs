@@ -27,18 +27,8 @@ const HIGH_BITS: u64 = 0x8080_8080_8080_8080;
 /// Eight ASCII `'0'`s as a little-endian word.
 const ZEROS: u64 = 0x3030_3030_3030_3030;
 
-/// `10^n` for `n ≤ 8`: the scale of a run of `n` digits appended to the mantissa.
-const POW10_U: [u64; 9] = [
-    1,
-    10,
-    100,
-    1_000,
-    10_000,
-    100_000,
-    1_000_000,
-    10_000_000,
-    100_000_000,
-];
+// `10^n` (`n ≤ 8` here): the scale of a run of `n` digits appended to the mantissa.
+use super::numfmt::POW10_U;
 
 /// How many of the bytes of a little-endian word, from its first (lowest) byte on, are ASCII
 /// digits before the first byte that is not one (0..=8).

@@ -24,7 +24,7 @@ use std::fmt::Write as _;
 
 /// `10^d` for `d ≤ 9`, as `f64` and as integer.
 const POW10_F: [f64; 10] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9];
-const POW10_U: [u64; 10] = [
+pub(super) const POW10_U: [u64; 10] = [
     1,
     10,
     100,
