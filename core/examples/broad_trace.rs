@@ -3,17 +3,21 @@
 //!
 //! ```text
 //! cargo run --release -p imulab_core --example broad_trace -- TRIAL_PREFIX [--every N]
-//!     [--no-mag] [--param NAME=VALUE]... > trace.csv
+//!     [--no-mag] [--reversed] [--param NAME=VALUE]... > trace.csv
 //! ```
 //! Columns: `t` (s), `mov` (movement phase), `tot`/`head`/`incl` (deg; `head` signed, 9D or 6D
 //! as run, no offset removed), `head6` (signed heading error of the 6D part `q6`, deg),
 //! `maghead` (signed heading error of the magnetometer's instantaneous heading, i.e. of
 //! `rot_z(target)·q6`, deg), `rest`, `magdist`, `hoff` (heading offset, deg), `bx..bz` (bias,
 //! deg/s), `w` (|gyro|, deg/s), `mnorm` (µT), `mdip` (dip in the 6D frame, deg), `anorm`
-//! (m/s²), `tilt_sig`/`head_sig` (deg), `bias_sig` (deg/s).
+//! (m/s²), `tilt_sig`/`head_sig` (deg), `bias_sig` (deg/s), `mxx,myy,mzz` (the gyro error
+//! model's scale errors, %), `abx..abz` (its accelerometer-bias estimate, m/s²), `adev` (the spike clip's rms deviation
+//! of the specific force from its low-pass, m/s²). With
+//! `--reversed` the trial is played backwards (as `broad --reversed` scores it) and `t` runs
+//! from its end.
 
 use imulab_core::filter::{
-    EarthFrame, Imulab, ImulabParams, OrientationFilter, feed_sample, metrics,
+    EarthFrame, Imulab, ImulabParams, OrientationFilter, feed_sample, metrics, offline,
 };
 use imulab_core::formats::{ParseOptions, parse_bytes, parse_reference};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -22,16 +26,20 @@ use std::path::PathBuf;
 fn main() {
     let mut args = std::env::args().skip(1);
     let Some(prefix) = args.next() else {
-        eprintln!("usage: broad_trace TRIAL_PREFIX [--every N] [--no-mag] [--param N=V]...");
+        eprintln!(
+            "usage: broad_trace TRIAL_PREFIX [--every N] [--no-mag] [--reversed] [--param N=V]..."
+        );
         std::process::exit(2);
     };
     let mut every = 10usize;
     let mut use_mag = true;
+    let mut reversed = false;
     let mut params = Vec::new();
     while let Some(a) = args.next() {
         match a.as_str() {
             "--every" => every = args.next().and_then(|v| v.parse().ok()).unwrap_or(10),
             "--no-mag" => use_mag = false,
+            "--reversed" => reversed = true,
             "--param" => {
                 let v = args.next().unwrap_or_default();
                 if let Some((n, x)) = v.split_once('=') {
@@ -86,16 +94,23 @@ fn main() {
     let deg = 180.0 / std::f64::consts::PI;
     println!(
         "t,mov,tot,head,incl,head6,maghead,rest,magdist,hoff,bx,by,bz,w,mnorm,mdip,anorm,\
-         tilt_sig,head_sig,bias_sig"
+         tilt_sig,head_sig,bias_sig,mxx,myy,mzz,abx,aby,abz,adev"
     );
+    let samples = if reversed {
+        offline::time_reversed(&rec.samples)
+    } else {
+        rec.samples.clone()
+    };
+    let n = samples.len();
     let mut prev: Option<f64> = None;
-    for (i, s) in rec.samples.iter().enumerate() {
+    for (i, s) in samples.iter().enumerate() {
         feed_sample(&mut f, s, &mut prev);
         let g = s.gyro_rad_per_s.unwrap_or_else(Vector3::zeros);
         if i % every != 0 {
             continue;
         }
-        let Some(r) = truth.get(i) else { break };
+        let k = if reversed { n - 1 - i } else { i };
+        let Some(r) = truth.get(k) else { break };
         let Some(q_ref) = r.earth_from_body else {
             continue;
         };
@@ -116,9 +131,10 @@ fn main() {
             (m.norm(), h.z.atan2(hor) * deg, mh * deg)
         });
         let p = &st.covariance;
+        let ab = st.gyro_error.accel_bias();
         println!(
             "{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{:.5},{:.5},{:.5},{:.3},{:.3},\
-             {:.3},{:.4},{:.4},{:.4},{:.5}",
+             {:.3},{:.4},{:.4},{:.4},{:.5},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
             s.time_secs,
             u8::from(r.movement),
             a.total_rad * deg,
@@ -139,6 +155,13 @@ fn main() {
             (p[(0, 0)] + p[(1, 1)]).max(0.0).sqrt() * deg,
             p[(2, 2)].max(0.0).sqrt() * deg,
             (p[(3, 3)] + p[(4, 4)] + p[(5, 5)]).max(0.0).sqrt() * deg,
+            st.gyro_error.theta[3] * 100.0,
+            st.gyro_error.theta[7] * 100.0,
+            st.gyro_error.theta[11] * 100.0,
+            ab[0],
+            ab[1],
+            ab[2],
+            st.accel_deviation_sq_m2_per_s4.sqrt(),
         );
     }
 }

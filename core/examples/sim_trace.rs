@@ -5,12 +5,14 @@
 //! the bias column is the error's vertical part in the earth frame (`(R·(b̂ − b))_down`, signed
 //! mean per bin: the part that drifts the heading and that no accelerometer sees). With
 //! `--clean-accel` the cell is simulated with the accelerometer's bias, scale and cross-axis
-//! errors set to zero (a counterfactual: how much of the error they make). The last line is
+//! errors set to zero (a counterfactual: how much of the error they make; `--clean-accel-matrix`
+//! zeroes only the scale and cross-axis errors, `--clean-accel-cross` only the cross-axis
+//! ones). The last line is
 //! each filter's total RMS error over the whole run.
 //!
 //! ```text
 //! cargo run --release -p imulab_core --example sim_trace -- GRADE CELL [--seed-set N] [--6d]
-//!     [--bias-up] [--clean-accel] [--filter NAME[:PARAM=VALUE;PARAM=VALUE...]]...
+//!     [--bias-up] [--clean-accel | --clean-accel-matrix | --clean-accel-cross] [--filter NAME[:PARAM=VALUE;PARAM=VALUE...]]...
 //! ```
 //! e.g. `-- industrial shaky-norest --filter imulab --filter eskf`. The error is
 //! `q_est ⊗ q_true⁻¹` as a rotation vector in the NED earth frame (9D against the truth
@@ -26,19 +28,27 @@ const BINS: [f64; 13] = [
     0.0, 1.0, 2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0, 45.0, 60.0, 90.0,
 ];
 
+/// Which of the accelerometer's errors the counterfactual sets to zero.
+#[derive(Default)]
+struct CleanAccel {
+    bias: bool,
+    scale: bool,
+    cross: bool,
+}
+
 struct Args {
     grade: String,
     cell: String,
     seed_set: u64,
     use_mag: bool,
     bias_up: bool,
-    clean_accel: bool,
+    clean: CleanAccel,
     filters: Vec<String>,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut it = std::env::args().skip(1);
-    let usage = "usage: sim_trace GRADE CELL [--seed-set N] [--6d] [--bias-up] [--clean-accel] [--filter NAME[:P=V;...]]...";
+    let usage = "usage: sim_trace GRADE CELL [--seed-set N] [--6d] [--bias-up] [--clean-accel | --clean-accel-matrix | --clean-accel-cross] [--filter NAME[:P=V;...]]...";
     let grade = it.next().ok_or(usage)?;
     let cell = it.next().ok_or(usage)?;
     let mut a = Args {
@@ -47,7 +57,7 @@ fn parse_args() -> Result<Args, String> {
         seed_set: 0,
         use_mag: true,
         bias_up: false,
-        clean_accel: false,
+        clean: CleanAccel::default(),
         filters: Vec::new(),
     };
     while let Some(arg) = it.next() {
@@ -60,7 +70,15 @@ fn parse_args() -> Result<Args, String> {
             }
             "--6d" => a.use_mag = false,
             "--bias-up" => a.bias_up = true,
-            "--clean-accel" => a.clean_accel = true,
+            "--clean-accel" => {
+                a.clean = CleanAccel {
+                    bias: true,
+                    scale: true,
+                    cross: true,
+                }
+            }
+            "--clean-accel-matrix" => (a.clean.scale, a.clean.cross) = (true, true),
+            "--clean-accel-cross" => a.clean.cross = true,
             "--filter" => a.filters.push(it.next().ok_or("--filter needs a name")?),
             _ => return Err(format!("unknown argument {arg}\n{usage}")),
         }
@@ -123,9 +141,13 @@ fn main() {
         eprintln!("unknown cell {}", a.cell);
         std::process::exit(2);
     };
-    if a.clean_accel {
+    if a.clean.bias {
         config.accel_bias_m_per_s2 = Vector3::zeros();
+    }
+    if a.clean.scale {
         config.accel_scale_error = Vector3::zeros();
+    }
+    if a.clean.cross {
         config.accel_cross_axis = Matrix3::zeros();
     }
     let out = match simulate(&config) {

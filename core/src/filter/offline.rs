@@ -65,7 +65,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 /// [`ImulabParams::mag_recovery_secs`]; the online filter's default is off). A reading whose
 /// heading disagrees with the estimate by more than 20° is not used until the disagreement has
 /// lasted 10 s. Online that made BROAD's disturbed group worse (9D 0.565 → 0.811× `vqf`,
-/// BENCHMARKS.md "Tried and rejected": when the heading test rejects good readings after a
+/// `docs/filter_rejected.md`: when the heading test rejects good readings after a
 /// disturbance, only the recovery time gets the filter back); offline the other pass covers
 /// that time, and (with the fusion by error variances) the smoothed 9D error over
 /// `offlinevqf`'s on BROAD's disturbed trials is, with the test, 0.699× on half A (where the

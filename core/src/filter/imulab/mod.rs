@@ -67,7 +67,7 @@
 //!   `gyro_scale_gate_rate_rad_per_s` the accelerometer update leaves the scale states alone (a
 //!   Schmidt "consider" update: zero gain for them, their cross-covariance still updated),
 //!   because fast rotation brings centripetal acceleration that the low-pass does not remove.
-//!   Off by default. Measured on BROAD (`BENCHMARKS.md` "Tried and rejected", row "6D gyro
+//!   Off by default. Measured on BROAD (`docs/filter_rejected.md`, row "6D gyro
 //!   scale states"): the estimates stay small, and what changed the errors was the covariance:
 //!   an uncertain scale correlates the heading error with the tilt error, so each
 //!   accelerometer update also turns the heading. Forward in time that made the 6D error
@@ -170,7 +170,7 @@
 //!   learnt from the accelerometer's counter-corrections: with the turn counted as a
 //!   correction both signs equalled the defaults). Off, because a steady heading drift about
 //!   the vertical makes a steady innovation that it reads as a tilt drift, a loop that one
-//!   held-out sweep cell runs away on (`BENCHMARKS.md` "Tried and rejected").
+//!   held-out sweep cell runs away on (`docs/filter_rejected.md`).
 //!   Keeping the magnetometer out of the tilt/bias filter keeps magnetic disturbances out of the
 //!   inclination (the decoupling of Madgwick's and VQF's filters).
 //! - **Magnetic disturbances**: the field's norm and dip angle are compared with a reference

@@ -27,8 +27,8 @@ filter_params! {
         /// gyro after its start-up offset (the datasheets' zero-rate drift over a few kelvin)
         /// reaches that; a narrower prior learns a large bias more slowly (a 1 °/s bias with no
         /// rest: 0.002–0.027 °/s left after 60 s with 1 °/s, bound 0.05 °/s in
-        /// `core/tests/filter_imulab_convergence.rs`; 0.062 °/s with 0.5 °/s, BENCHMARKS.md
-        /// "Tried and rejected").
+        /// `core/tests/filter_imulab_convergence.rs`; 0.062 °/s with 0.5 °/s,
+        /// `docs/filter_rejected.md`).
         #[param(unit = "rad/s", min = 1e-6, max = 1.0)]
         pub bias_sigma_init_rad_per_s: f64 = DEG,
         /// Largest bias estimate per axis: the estimate is clipped to this. Default 2 °/s.
@@ -68,7 +68,7 @@ filter_params! {
         /// accelerometer's low-pass does not average out and that the scale states would mistake
         /// for a scale error. Larger: learns from faster motion too. Default 1 rad/s (≈ 57 °/s).
         /// Used with the scale states on (`gyro_scale_sigma_init` > 0, off by default; their
-        /// BROAD figures with this gate: BENCHMARKS.md "Tried and rejected", row "6D gyro scale
+        /// BROAD figures with this gate: `docs/filter_rejected.md`, row "6D gyro scale
         /// states"), and as the gate of the accelerometer-bias estimate
         /// (`accel_bias_sigma_init_m_per_s2`: its steps with a faster rate teach it nothing).
         #[param(unit = "rad/s", min = 1e-6, max = 100.0)]
@@ -192,8 +192,8 @@ filter_params! {
         /// `(accel_lp_tau_secs/τ_now)^power`: a shorter low-pass lets more linear acceleration
         /// into the tilt correction the gyro error model learns from, and the model's own
         /// low-pass assumes a steady delay. Default 2 (0: the 10 s ramp alone made the 6D error
-        /// on the sweep's seed set 1 0.66× VQF's, against 0.569× with no ramp; BENCHMARKS.md
-        /// "Tried and rejected").
+        /// on the sweep's seed set 1 0.66× VQF's, against 0.569× with no ramp;
+        /// `docs/filter_rejected.md`).
         #[param(unit = "", min = 0.0, max = 10.0)]
         pub accel_lp_ramp_noise_power: f64 = 2.0,
         /// 1: the ramp's clock starts only when the running mean has ended (the ramp then starts
@@ -309,8 +309,8 @@ filter_params! {
         /// used. Catches fields that are off in direction but not in norm or dip (a magnet near
         /// the sensor can turn the field with little change of norm), as x-io Fusion's magnetic
         /// rejection does. Smaller: rejects more, and must recover more often. Default π (off):
-        /// online, 20° made BROAD's disturbed group worse (9D 0.565 → 0.811× `vqf`, BENCHMARKS.md
-        /// "Tried and rejected": after a disturbance it can reject good readings until
+        /// online, 20° made BROAD's disturbed group worse (9D 0.565 → 0.811× `vqf`,
+        /// `docs/filter_rejected.md`: after a disturbance it can reject good readings until
         /// `mag_recovery_secs` has passed); the offline smoother uses 20°
         /// (`filter::offline::OFFLINE_MAG_HEADING_TH_RAD`), where the other pass covers that time.
         #[param(unit = "rad", min = 1e-3, max = 3.2)]
