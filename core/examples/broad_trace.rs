@@ -12,7 +12,7 @@
 //! deg/s), `w` (|gyro|, deg/s), `mnorm` (µT), `mdip` (dip in the 6D frame, deg), `anorm`
 //! (m/s²), `tilt_sig`/`head_sig` (deg), `bias_sig` (deg/s), `mxx,myy,mzz` (the gyro error
 //! model's scale errors, %), `abx..abz` (its accelerometer-bias estimate, m/s²), `adev` (the spike clip's rms deviation
-//! of the specific force from its low-pass, m/s²). With
+//! of the specific force from its low-pass, m/s²), `hi` (the hard-iron offset in force, µT). With
 //! `--reversed` the trial is played backwards (as `broad --reversed` scores it) and `t` runs
 //! from its end.
 
@@ -94,7 +94,7 @@ fn main() {
     let deg = 180.0 / std::f64::consts::PI;
     println!(
         "t,mov,tot,head,incl,head6,maghead,rest,magdist,hoff,bx,by,bz,w,mnorm,mdip,anorm,\
-         tilt_sig,head_sig,bias_sig,mxx,myy,mzz,abx,aby,abz,adev"
+         tilt_sig,head_sig,bias_sig,mxx,myy,mzz,abx,aby,abz,adev,hi"
     );
     let samples = if reversed {
         offline::time_reversed(&rec.samples)
@@ -134,7 +134,7 @@ fn main() {
         let ab = st.gyro_error.accel_bias();
         println!(
             "{:.4},{},{:.4},{:.4},{:.4},{:.4},{:.4},{},{},{:.4},{:.5},{:.5},{:.5},{:.3},{:.3},\
-             {:.3},{:.4},{:.4},{:.4},{:.5},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4}",
+             {:.3},{:.4},{:.4},{:.4},{:.5},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.3}",
             s.time_secs,
             u8::from(r.movement),
             a.total_rad * deg,
@@ -162,6 +162,7 @@ fn main() {
             ab[1],
             ab[2],
             st.accel_deviation_sq_m2_per_s4.sqrt(),
+            st.mag.hard_iron_offset_ut().norm(),
         );
     }
 }

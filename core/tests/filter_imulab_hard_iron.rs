@@ -128,8 +128,10 @@ fn a_magnet_nearby_changes_nothing() {
     assert_eq!(on, off);
 }
 
-/// The magnet fastened at 30 s and taken off at 60 s: the offset found goes back to none
-/// (a fit within the norm tolerance of none is none), and the heading holds after it.
+/// The magnet fastened at 30 s and taken off at 60 s: the offset found goes back to none, and
+/// the heading holds after it (while the offset is still in force, a corrected reading that
+/// passes the tests by chance, its raw value passing too, is not used: the heading is within
+/// 0.3° from 75 s, where using such readings left 0.56°).
 #[test]
 fn a_magnet_taken_off_leaves_no_offset() {
     let out = simulate(&config(7)).expect("valid config");
@@ -159,7 +161,57 @@ fn a_magnet_taken_off_leaves_no_offset() {
     assert!((found_while_on - MAGNET_UT).norm() < 1.0);
     assert_eq!(f.state().mag.hard_iron_offset_ut(), Vector3::zeros());
     assert!(
-        after[1] < 1.0,
+        after[1] < 0.3,
+        "heading {:.2}° after the magnet is off",
+        after[1]
+    );
+}
+
+/// The magnet fastened at 30 s and taken off at 65 s while the device lies still (60–90 s): at
+/// rest every reading is one point of the sphere, so no fit can tell the offset is gone; the
+/// raw readings, which pass the disturbance tests, do. The offset is dropped within 2.5 s and the
+/// heading is the magnetometer's again.
+#[test]
+fn a_magnet_taken_off_at_rest_leaves_no_offset() {
+    let mut c = config(9);
+    c.motion.rest_periods.push(RestPeriod {
+        start_secs: 60.0,
+        duration_secs: 30.0,
+    });
+    let out = simulate(&c).expect("valid config");
+    let off_secs = 65.0;
+    let given: Vec<ImuSample> = with_magnet(&out)
+        .into_iter()
+        .zip(&out.samples)
+        .map(|(s, clean)| if s.time_secs >= off_secs { *clean } else { s })
+        .collect();
+    let mut f = filter(None);
+    let mut prev: Option<f64> = None;
+    let mut found_while_on = Vector3::zeros();
+    let mut dropped_at = None;
+    let mut est = Vec::with_capacity(given.len());
+    for s in &given {
+        feed_sample(&mut f, s, &mut prev);
+        est.push(f.earth_from_body());
+        let offset = f.state().mag.hard_iron_offset_ut();
+        if s.time_secs < off_secs {
+            found_while_on = offset;
+        } else if dropped_at.is_none() && offset == Vector3::zeros() {
+            dropped_at = Some(s.time_secs);
+        }
+    }
+    let after = errors(&est, &out, off_secs + 5.0);
+    println!(
+        "found {found_while_on:.2?} µT while on, dropped at {dropped_at:?} s; 9D heading from \
+         {} s {:.2}°",
+        off_secs + 5.0,
+        after[1]
+    );
+    assert!((found_while_on - MAGNET_UT).norm() < 1.0);
+    let dropped_at = dropped_at.expect("the offset is dropped");
+    assert!(dropped_at < off_secs + 2.5, "dropped at {dropped_at} s");
+    assert!(
+        after[1] < 0.3,
         "heading {:.2}° after the magnet is off",
         after[1]
     );

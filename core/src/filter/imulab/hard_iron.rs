@@ -7,8 +7,10 @@
 //! disturbed finds `h`, and readings corrected by it are the earth field again. It is a
 //! hard-iron calibration (NXP's 4-element fit, as `calibration::algebraic::fit_four`, its
 //! normal equations summed as the readings come and forgotten in time) run only on readings
-//! judged disturbed, so that readings the tests
-//! accept are never changed by it.
+//! judged disturbed, so that readings the tests accept are never changed by it. When the part
+//! is taken off, the fit of the readings in motion finds no offset; at rest no fit can, so the
+//! raw readings are tested too while an offset is in force, and passing for
+//! `TAKEN_OFF_SECS` while the corrected ones fail drops it.
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
@@ -38,7 +40,16 @@ pub struct HardIron {
     since_fit_secs: f64,
     /// Time over which readings were gathered since the last reset, seconds.
     gathered_secs: f64,
+    /// How long the raw readings (the offset not subtracted) have passed the disturbance tests
+    /// while the corrected ones failed them, seconds.
+    raw_agrees_secs: f64,
 }
+
+/// How long the raw readings must pass the disturbance tests, while the corrected ones fail
+/// them, before the offset is dropped (the part was taken off), seconds: the readings of a part
+/// still fastened pass them only in passing, on the circle of attitudes where the sphere about
+/// the offset crosses the field's.
+const TAKEN_OFF_SECS: f64 = 2.0;
 
 /// How often a fit is tried while disturbed, seconds.
 const FIT_EVERY_SECS: f64 = 0.25;
@@ -120,6 +131,24 @@ impl HardIron {
         self.weight_all = f * self.weight_all + self.idle_readings * mean + 1.0;
         self.idle_secs = 0.0;
         self.idle_readings = 0.0;
+    }
+
+    /// A reading with the offset in force (`dt` seconds after the last): whether its raw value
+    /// passed the tests while the corrected one failed them. After [`TAKEN_OFF_SECS`] of such
+    /// readings the part was taken off: the offset is dropped (at rest no fit can tell, as every
+    /// reading is the same point of the sphere), and `true` returned.
+    pub fn raw_passed(&mut self, passed: bool, dt: f64) -> bool {
+        if !passed || self.offset_ut == Vector3::zeros() {
+            self.raw_agrees_secs = 0.0;
+            return false;
+        }
+        self.raw_agrees_secs += dt;
+        if self.raw_agrees_secs < TAKEN_OFF_SECS {
+            return false;
+        }
+        self.offset_ut = Vector3::zeros();
+        self.restart();
+        true
     }
 
     /// Try a fit (at most every [`FIT_EVERY_SECS`]); a centre that passes the gates and differs

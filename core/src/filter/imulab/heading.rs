@@ -182,12 +182,15 @@ impl Imulab {
 
     pub(super) fn mag_update(&mut self, raw: Vector3<f64>, dt: f64) {
         let p = &self.params;
-        let m = self.state.mag.corrected_ut(&raw);
-        let norm = m.norm();
-        let h = self.state.q6 * m;
-        // Not hypot (several times slower); a field in µT cannot overflow.
-        let horizontal = (h.x * h.x + h.y * h.y).sqrt();
-        let dip = atan2(h.z, horizontal);
+        let q6 = self.state.q6;
+        // Norm, earth-frame field and dip of a reading.
+        let field = |m: Vector3<f64>| {
+            let h = q6 * m;
+            // Not hypot (several times slower); a field in µT cannot overflow.
+            let horizontal = (h.x * h.x + h.y * h.y).sqrt();
+            (m.norm(), h, horizontal, atan2(h.z, horizontal))
+        };
+        let (mut norm, mut h, mut horizontal, mut dip) = field(self.state.mag.corrected_ut(&raw));
         let ms = &mut self.state.mag;
         if ms.ref_norm_ut <= 0.0 {
             ms.ref_norm_ut = norm;
@@ -199,7 +202,22 @@ impl Imulab {
         let off = |n: f64, d: f64, rn: f64, rd: f64| {
             (n - rn).abs() > p.mag_norm_th * rn || (d - rd).abs() > p.mag_dip_th_rad
         };
-        let disturbed = off(norm, dip, ms.ref_norm_ut, ms.ref_dip_rad);
+        let mut disturbed = off(norm, dip, ms.ref_norm_ut, ms.ref_dip_rad);
+        if ms.hard_iron.offset_ut != Vector3::zeros() {
+            // With an offset in force the raw reading is tested too: if it passes while the
+            // corrected one fails for long enough, the part was taken off; if both pass (the
+            // two differ by the offset, so one passes by chance), the reading is not used.
+            let r = field(raw);
+            let raw_passes = !off(r.0, r.3, ms.ref_norm_ut, ms.ref_dip_rad);
+            if !disturbed && raw_passes {
+                ms.disturbed = true;
+                return;
+            }
+            if ms.hard_iron.raw_passed(disturbed && raw_passes, dt) {
+                (norm, h, horizontal, dip) = r;
+                disturbed = false;
+            }
+        }
         ms.disturbed = disturbed;
         if disturbed && p.mag_hard_iron_tau_secs > 0.0 && hard_iron_found(ms, p, &raw, dt) {
             return;
