@@ -22,8 +22,9 @@
 //! bias 0.01 °/s, scale 0.05 % and misalignment 0.05°), the range of each session's largest
 //! gyro scale σ and of the fit's `turned_rad` over the seeds and axes, and the range of each
 //! session's largest σ of a parameter the fit writes, as a share of the reading it corrects
-//! (what `ImuCalibOptions::max_sigma` bounds: the scales, the angles in rad, the accelerometer
-//! bias over g; sessions it refuses are printed as not calibrated). Then the turn about
+//! (`ImuCalibration::largest_sigma`, what `ImuCalibOptions::max_sigma` bounds: the scales, the
+//! angles in rad, the accelerometer bias over g; sessions it refuses are printed as not
+//! calibrated). Then the turn about
 //! each body axis over one pass of the plan without a hand's errors, as the fit counts it
 //! (`calibration::imu::observed_turns` on `plan::ideal_pass`). `--per-seed` also prints
 //! each session's largest accelerometer / gyro scale errors and largest scale σ. The RMS σ
@@ -112,19 +113,6 @@ struct Scored {
     largest_sigma: f64,
 }
 
-/// The largest σ of the scales, the angles (rad) and the accelerometer bias over g: what
-/// `ImuCalibOptions::max_sigma` bounds.
-fn largest_sigma(cal: &ImuCalibration, g: f64) -> f64 {
-    cal.gyro_scale_sigma
-        .iter()
-        .chain(&cal.gyro_misalignment_sigma_rad)
-        .chain(cal.accel_scale_sigma.iter())
-        .chain(&cal.accel_misalignment_sigma_rad)
-        .copied()
-        .chain(cal.accel_bias_sigma_m_per_s2.iter().map(|b| b / g))
-        .fold(0.0, f64::max)
-}
-
 /// The gyro bias's truth: its mean over the still samples the fit used.
 fn still_mean_bias(cal: &ImuCalibration, out: &SimOutput) -> Vector3<f64> {
     let (sum, n) = cal
@@ -156,7 +144,7 @@ fn run(session: &GuidedSession, seed: u64) -> Result<Scored, String> {
         accel_scale_sigma: cal.accel_scale_sigma,
         gyro_scale_sigma: cal.gyro_scale_sigma,
         turned_rad: cal.turned_rad,
-        largest_sigma: largest_sigma(&cal, options.gravity_m_per_s2),
+        largest_sigma: cal.largest_sigma(options.gravity_m_per_s2),
     })
 }
 

@@ -169,20 +169,6 @@ fn a_two_minute_planned_session_meets_the_targets() {
     }
 }
 
-/// The largest σ of the parameters the fit writes, as a share of the reading each corrects
-/// (the scales, the angles in rad, the accelerometer bias over g): what
-/// `ImuCalibOptions::max_sigma` bounds.
-fn largest_sigma(cal: &ImuCalibration, g: f64) -> f64 {
-    cal.gyro_scale_sigma
-        .iter()
-        .chain(&cal.gyro_misalignment_sigma_rad)
-        .chain(cal.accel_scale_sigma.iter())
-        .chain(&cal.accel_misalignment_sigma_rad)
-        .copied()
-        .chain(cal.accel_bias_sigma_m_per_s2.iter().map(|b| b / g))
-        .fold(0.0, f64::max)
-}
-
 #[test]
 fn the_planned_session_is_determined_far_within_the_bound_and_meets_the_targets() {
     // The fit refuses a session that leaves a parameter it writes less sure than max_sigma
@@ -201,7 +187,7 @@ fn the_planned_session_is_determined_far_within_the_bound_and_meets_the_targets(
         let out = guided.simulate(&config).expect("valid config");
         let cal =
             calibrate_imu(&out.samples, &options).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        let sigma = largest_sigma(&cal, options.gravity_m_per_s2);
+        let sigma = cal.largest_sigma(options.gravity_m_per_s2);
         most = most.max(sigma);
         let e = errors_against_truth(&cal, &out, &config);
         assert!(e.accel_bias_mg < 1.0, "seed {seed}: {e:?}");
@@ -343,7 +329,7 @@ fn a_session_on_the_six_faces_alone_is_refused_for_the_accelerometers_angles() {
         tilted.extend([Step::Turn(axis, deg, 2.0), Step::Hold(3.0)]);
     }
     let cal = calibrate_imu(&sessions::session(&tilted, &errors), &options).expect("fitted");
-    let sigma = largest_sigma(&cal, options.gravity_m_per_s2);
+    let sigma = cal.largest_sigma(options.gravity_m_per_s2);
     println!("and tilted between them: largest σ {:.3} %", sigma * 100.0);
     // Measured: 0.089 % (3 s holds, six tilted attitudes), a tenth of the bound.
     assert!(sigma < options.max_sigma / 5.0, "{sigma}");

@@ -8,8 +8,8 @@
 //! attitudes) is refused with what to do, which then determines it.
 
 use imulab_core::calibration::imu::{
-    ImuCalibError, ImuCalibOptions, ImuCalibration, ObservedTurns, calibrate_imu, observed_turns,
-    plan, still_intervals,
+    ImuCalibError, ImuCalibOptions, ObservedTurns, calibrate_imu, observed_turns, plan,
+    still_intervals,
 };
 use imulab_core::formats::ImuSample;
 use imulab_core::sim::{GuidedSession, SimConfig, grades};
@@ -192,12 +192,6 @@ fn the_planned_sessions_turns_are_what_the_fit_reports_and_every_axis_has_enough
     assert!(ideal.min() > 1.5 * options.min_turn_rad, "{ideal:?}");
 }
 
-/// The largest σ of the z gyro's scale and of its direction's two angles (rad).
-fn z_sigma(cal: &ImuCalibration) -> f64 {
-    let angles = &cal.gyro_misalignment_sigma_rad;
-    cal.gyro_scale_sigma.z.max(angles[1]).max(angles[3])
-}
-
 #[test]
 fn an_axis_turned_enough_but_not_determined_is_refused_with_what_to_do_which_determines_it() {
     let g = GyroErrors::consumer();
@@ -265,10 +259,13 @@ fn an_axis_turned_enough_but_not_determined_is_refused_with_what_to_do_which_det
             "200° then {}°: z scale error {:.4} %, z σ {:.4} %",
             turns[1],
             z_scale_error * 100.0,
-            z_sigma(&cal) * 100.0
+            cal.gyro_axis_sigma().z * 100.0
         );
         // Measured: errors 0.001 % and 0.009 %, σ 0.064 % and 0.057 %.
         assert!(z_scale_error.abs() < 1e-3, "{turns:?}: {z_scale_error}");
-        assert!(z_sigma(&cal) < options.max_sigma / 10.0, "{turns:?}");
+        assert!(
+            cal.gyro_axis_sigma().z < options.max_sigma / 10.0,
+            "{turns:?}"
+        );
     }
 }

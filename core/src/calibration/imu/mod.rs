@@ -74,8 +74,10 @@ pub struct ImuCalibOptions {
     /// The largest standard deviation accepted for a parameter the fit writes, as a share of
     /// the reading it corrects (dimensionless): a scale factor's σ; an angle's, rad (the share
     /// of another axis's reading it mixes in); the accelerometer bias's over
-    /// [`Self::gravity_m_per_s2`]. Above it the session has not determined that axis and the
-    /// fit is refused ([`ImuCalibError::GyroAxisUndetermined`],
+    /// [`Self::gravity_m_per_s2`] (per axis [`ImuCalibration::accel_axis_sigma`] and
+    /// [`ImuCalibration::gyro_axis_sigma`], all of them [`ImuCalibration::largest_sigma`]).
+    /// Above it the session has not determined that axis and the fit is refused
+    /// ([`ImuCalibError::GyroAxisUndetermined`],
     /// [`ImuCalibError::AccelAxisUndetermined`]). 1 %: a third of a consumer part's ±3 % scale
     /// tolerance (the MPU-6050's datasheet), as the recording method's
     /// [`recording::RecordingCalibOptions::max_scale_sigma`]. On the simulator (MPU-6050
@@ -603,13 +605,12 @@ pub fn calibrate_imu_recordings(
     let gyro_matrix = gyro_model(&gyro_params);
     let accel_sigma = sigma.rows(0, 9).into_owned();
     let gyro_sigma = sigma.rows(9, 9).into_owned();
-    determined::check(&accel_sigma, &gyro_sigma, options)?;
     let accel_residual = accel_residuals(&accel_params);
     let gyro_residual = turn_residuals(&gyro_matrix, &up_of(&accel_params));
 
     let rms =
         |v: &DVector<f64>, per: usize| (v.norm_squared() / (v.len() / per).max(1) as f64).sqrt();
-    Ok(ImuCalibration {
+    let cal = ImuCalibration {
         method: ImuCalibMethod::Guided,
         gyro_bias_rad_per_s: gyro_bias,
         gyro_bias_sigma_rad_per_s: gyro_bias_sigma,
@@ -634,7 +635,9 @@ pub fn calibrate_imu_recordings(
         accel_rms_residual: 0.5 * rms(&accel_residual, 1),
         gyro_rms_residual_rad: rms(&gyro_residual, 3),
         noise,
-    })
+    };
+    determined::check(&cal, options)?;
+    Ok(cal)
 }
 
 /// `T_a·K_a` and `b_a` from `[α_yz, α_zy, α_zx, s_x, s_y, s_z, b_x, b_y, b_z]`.
