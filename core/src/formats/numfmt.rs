@@ -109,13 +109,39 @@ impl Line {
         Some(())
     }
 
+    /// `v` as the shortest decimal that parses back to it, the bytes of `format!("{v}")`;
+    /// `None` (and the line unchanged in what counts) when `std` must decide.
+    #[inline]
+    pub(crate) fn shortest(&mut self, v: f64) -> Option<()> {
+        let (n, d) = shortest_scaled(v)?;
+        let scale = *POW10_U.get(d)?;
+        // The integer part is `v`'s (`0 ≤ v < 10^9`: the cast truncates) when `n` splits into it
+        // and fewer than `10^d` below, which the subtraction checks: no division by a `10^d`
+        // known only at run time.
+        let int = (v as i64) as u64;
+        let (int, frac) = match n.checked_sub(int * scale) {
+            Some(frac) if frac < scale => (int, frac),
+            _ => (n / scale, n % scale),
+        };
+        let start = self.len;
+        let done = self.scaled(int, frac, d);
+        if done.is_none() {
+            self.len = start;
+        }
+        done
+    }
+}
+
+// The writers that are always inlined, in a block of their own so that one attribute covers
+// exactly them.
+#[expect(
+    clippy::inline_always,
+    reason = "inlined into the row formatter, where the decimals are a constant and the \
+              divisions by powers of ten become multiplications (callgrind: a third fewer \
+              instructions a row)"
+)]
+impl Line {
     /// The decimal digits of `n < 10^16` (no leading zeros; `0` for zero).
-    #[expect(
-        clippy::inline_always,
-        reason = "inlined into the row formatter, where the decimals are a constant and the \
-                  divisions by powers of ten become multiplications (callgrind: a third fewer \
-                  instructions a row)"
-    )]
     #[inline(always)]
     fn int(&mut self, n: u64) -> Option<()> {
         if n < 10 {
@@ -143,12 +169,6 @@ impl Line {
     }
 
     /// Exactly `d` digits of `n < 10^d` (`1 ≤ d ≤ 9`, leading zeros kept).
-    #[expect(
-        clippy::inline_always,
-        reason = "inlined into the row formatter, where the decimals are a constant and the \
-                  divisions by powers of ten become multiplications (callgrind: a third fewer \
-                  instructions a row)"
-    )]
     #[inline(always)]
     fn padded(&mut self, n: u64, d: usize) -> Option<()> {
         if d == 9 {
@@ -162,12 +182,6 @@ impl Line {
     }
 
     /// `int.frac` with `d ≤ 9` decimals (`frac < 10^d`; no point when `d == 0`).
-    #[expect(
-        clippy::inline_always,
-        reason = "inlined into the row formatter, where the decimals are a constant and the \
-                  divisions by powers of ten become multiplications (callgrind: a third fewer \
-                  instructions a row)"
-    )]
     #[inline(always)]
     fn scaled(&mut self, int: u64, frac: u64, d: usize) -> Option<()> {
         self.int(int)?;
@@ -181,12 +195,6 @@ impl Line {
     /// `v` with `decimals` digits after the point, the bytes of `format!("{v:.decimals$}")`;
     /// `None` (and the line unchanged in what counts) when `std` must decide. Inlined, so a
     /// constant `decimals` makes the divisions by `10^decimals` multiplications.
-    #[expect(
-        clippy::inline_always,
-        reason = "inlined into the row formatter, where the decimals are a constant and the \
-                  divisions by powers of ten become multiplications (callgrind: a third fewer \
-                  instructions a row)"
-    )]
     #[inline(always)]
     pub(crate) fn fixed(&mut self, v: f64, decimals: usize) -> Option<()> {
         let n = fixed_scaled(v, decimals)?;
@@ -197,28 +205,6 @@ impl Line {
         *self.buf.get_mut(self.len)? = b'-';
         self.len += usize::from(v.is_sign_negative());
         let done = self.scaled(n / scale, n % scale, decimals);
-        if done.is_none() {
-            self.len = start;
-        }
-        done
-    }
-
-    /// `v` as the shortest decimal that parses back to it, the bytes of `format!("{v}")`;
-    /// `None` (and the line unchanged in what counts) when `std` must decide.
-    #[inline]
-    pub(crate) fn shortest(&mut self, v: f64) -> Option<()> {
-        let (n, d) = shortest_scaled(v)?;
-        let scale = *POW10_U.get(d)?;
-        // The integer part is `v`'s (`0 ≤ v < 10^9`: the cast truncates) when `n` splits into it
-        // and fewer than `10^d` below, which the subtraction checks: no division by a `10^d`
-        // known only at run time.
-        let int = (v as i64) as u64;
-        let (int, frac) = match n.checked_sub(int * scale) {
-            Some(frac) if frac < scale => (int, frac),
-            _ => (n / scale, n % scale),
-        };
-        let start = self.len;
-        let done = self.scaled(int, frac, d);
         if done.is_none() {
             self.len = start;
         }
