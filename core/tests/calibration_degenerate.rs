@@ -188,10 +188,22 @@ fn odd_options_and_helpers() {
         };
         assert!(calibrate(&s, None, &o).is_err());
     }
-    assert!(matches!(
-        calibrate(&s, Some(&s[..10]), &CalibrateOptions::default()),
-        Err(CalibError::LengthMismatch { .. })
-    ));
+    // Every fit that pairs each magnetometer reading with an accelerometer reading refuses
+    // unpaired ones, with both lengths.
+    let unpaired = Err(CalibError::LengthMismatch {
+        what: "magnetometer and accelerometer readings",
+        left: 300,
+        right: 10,
+    });
+    assert_eq!(
+        calibrate(&s, Some(&s[..10]), &CalibrateOptions::default()).map(|_| ()),
+        unpaired
+    );
+    assert_eq!(
+        fit_joint(&s, &s[..10], &RobustOptions::default()).map(|_| ()),
+        unpaired
+    );
+    assert_eq!(inclination(&c, &s, &s[..10]).map(|_| ()), unpaired);
     let o = CalibrateOptions {
         model: imulab_core::calibration::ModelChoice::Fixed(FitModel::Joint),
         ..CalibrateOptions::default()

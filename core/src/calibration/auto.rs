@@ -4,7 +4,9 @@ use super::quality::{
     Coverage, FieldCheck, Inclination, check_field_strength_ut, coverage_of, inclination,
 };
 use super::refine::{RobustOptions, Uncertainty, fit_joint, refine};
-use super::{CalibError, FitModel, MagCalibration, fit_ellipsoid, fit_four, fit_seven, fit_ten};
+use super::{
+    CalibError, FitModel, MagCalibration, check_paired, fit_ellipsoid, fit_four, fit_seven, fit_ten,
+};
 use nalgebra::Vector3;
 use std::borrow::Cow;
 use std::fmt::Write as _;
@@ -116,14 +118,8 @@ pub fn calibrate(
     accel: Option<&[Vector3<f64>]>,
     opts: &CalibrateOptions,
 ) -> Result<CalibrationReport, CalibError> {
-    if let Some(a) = accel
-        && a.len() != mag.len()
-    {
-        return Err(CalibError::LengthMismatch {
-            what: "magnetometer and accelerometer readings",
-            left: mag.len(),
-            right: a.len(),
-        });
+    if let Some(a) = accel {
+        check_paired(mag, a)?;
     }
     if let Some(f) = opts.field_strength
         && !(f.is_finite() && f > 0.0)

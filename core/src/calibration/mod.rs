@@ -288,3 +288,17 @@ pub enum CalibError {
         right: usize,
     },
 }
+
+/// [`CalibError::LengthMismatch`] unless every magnetometer reading has its accelerometer
+/// reading (the fits that use both pair them by index).
+fn check_paired(mag: &[Vector3<f64>], accel: &[Vector3<f64>]) -> Result<(), CalibError> {
+    if mag.len() == accel.len() {
+        Ok(())
+    } else {
+        Err(CalibError::LengthMismatch {
+            what: "magnetometer and accelerometer readings",
+            left: mag.len(),
+            right: accel.len(),
+        })
+    }
+}

@@ -6,7 +6,7 @@
 //! `quality_wobble_error`), computed, as there, on the *calibrated* readings; the Send Cal
 //! thresholds are those of its `gui.cpp` (`MyFrame::OnTimer`).
 
-use super::{CalibError, MagCalibration};
+use super::{CalibError, MagCalibration, check_paired};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -270,13 +270,7 @@ pub fn inclination(
     mag: &[Vector3<f64>],
     accel: &[Vector3<f64>],
 ) -> Result<Inclination, CalibError> {
-    if mag.len() != accel.len() {
-        return Err(CalibError::LengthMismatch {
-            what: "magnetometer and accelerometer readings",
-            left: mag.len(),
-            right: accel.len(),
-        });
-    }
+    check_paired(mag, accel)?;
     let mut angles = Vec::with_capacity(mag.len());
     for (m, a) in mag.iter().zip(accel) {
         let u = cal.apply(m);

@@ -20,7 +20,7 @@
 mod problem;
 mod solve;
 
-use super::{CalibError, FitModel, MagCalibration, fit_four, fit_ten};
+use super::{CalibError, FitModel, MagCalibration, check_paired, fit_four, fit_ten};
 use nalgebra::{DMatrix, Vector3};
 use problem::{Problem, Shape, params_from};
 use solve::{Solved, solve, to_calibration};
@@ -195,13 +195,7 @@ pub fn fit_joint(
     accel: &[Vector3<f64>],
     opts: &RobustOptions,
 ) -> Result<JointFit, CalibError> {
-    if mag.len() != accel.len() {
-        return Err(CalibError::LengthMismatch {
-            what: "magnetometer and accelerometer readings",
-            left: mag.len(),
-            right: accel.len(),
-        });
-    }
+    check_paired(mag, accel)?;
     check_finite(mag)?;
     check_finite(accel)?;
     if !(opts.inclination_weight.is_finite() && opts.inclination_weight >= 0.0) {
