@@ -98,8 +98,10 @@ fn a_magnet_fastened_to_the_device_is_found() {
              found {:.2?} µT",
             on[1], off[1], found
         );
+        // Refined by every reading once found (a fit of the disturbed readings alone was off
+        // by up to 1 µT).
         assert!(
-            (found - MAGNET_UT).norm() < 1.0,
+            (found - MAGNET_UT).norm() < 0.3,
             "offset {found:?} against {MAGNET_UT:?}"
         );
         assert!(on[1] < 1.0, "heading {:.2}° with the fit", on[1]);

@@ -20,6 +20,8 @@ use nalgebra::{Matrix4, Vector3, Vector4};
 pub struct HardIron {
     /// The offset in force, µT (body frame): readings are corrected by it before every test.
     pub offset_ut: Vector3<f64>,
+    /// The standard deviation of the fit that gave the offset in force (per axis, rms), µT.
+    offset_sigma_ut: f64,
     /// `Σ w·aᵀa`, `a = [2m, 1]` (upper triangle used).
     ata: [[f64; 4]; 4],
     /// `Σ w·a·|m|²`.
@@ -58,11 +60,16 @@ const FIT_EVERY_SECS: f64 = 0.25;
 const MIN_GATHER_SECS: f64 = 2.0;
 
 /// The smallest share of the recent readings (forgotten as the fit's) that must have been
-/// judged disturbed: a part fastened to the device disturbs nearly every reading, while the
-/// field read in fast motion, a few percent off the field at rest, fails the tests only at
-/// times (on BROAD's undisturbed trials a fit of those readings alone finds offsets that are
-/// not there: `BENCHMARKS.md`, the rejected hard-iron variants).
-const MIN_DISTURBED_SHARE: f64 = 0.9;
+/// judged disturbed before an offset is first fitted: a part fastened to the device disturbs
+/// most readings, while the field read in fast motion, a few percent off the field at rest,
+/// fails the tests only at times (on BROAD's undisturbed trials a fit of those readings alone
+/// finds offsets that are not there: `docs/filter_rejected.md`, the hard-iron variants). A
+/// small part (BROAD 36's magnet, 5 µT of a 44 µT field) leaves the readings of many attitudes
+/// within the tests, so the share is not near 1. Chosen with the refinement by every reading
+/// (`HardIron::refining`) on BROAD's half A: 9D × VQF forward plus reversed 1.472 at 0.9
+/// without it, 1.468 at 0.7 without it, 1.464 with it; held out, half B 1.413 → 1.328
+/// (reversed 0.860 → 0.780, forward 0.553 → 0.548).
+const MIN_DISTURBED_SHARE: f64 = 0.7;
 
 /// What a fit must satisfy to replace the offset.
 #[derive(Clone, Copy, Debug)]
@@ -81,6 +88,7 @@ impl HardIron {
     pub fn restart(&mut self) {
         *self = Self {
             offset_ut: self.offset_ut,
+            offset_sigma_ut: self.offset_sigma_ut,
             ..Self::default()
         };
     }
@@ -102,6 +110,14 @@ impl HardIron {
         self.weight_sq += 1.0;
         self.since_fit_secs += dt;
         self.gathered_secs += dt;
+    }
+
+    /// Whether every reading goes to the fit: while an offset is in force every reading is of
+    /// the part, and the ones the tests accept (most, once the offset is right) are the ones
+    /// that refine it (a first fit of the disturbed ones alone, from the few attitudes where
+    /// the offset moves the norm most, is off by up to 1 µT).
+    pub fn refining(&self) -> bool {
+        self.offset_ut != Vector3::zeros()
     }
 
     /// A reading judged undisturbed, `dt` seconds after the previous one: it counts among all
@@ -159,7 +175,7 @@ impl HardIron {
             return false;
         }
         self.since_fit_secs = 0.0;
-        let Some(mut h) = self.fit(g) else {
+        let Some((mut h, sigma_ut)) = self.fit(g) else {
             return false;
         };
         let tol = g.norm_th * g.ref_norm_ut;
@@ -170,16 +186,26 @@ impl HardIron {
             h = Vector3::zeros();
         }
         if (h - self.offset_ut).norm() <= tol {
+            // The same part: a better determined fit refines the offset (the readings gathered
+            // go on, as nothing changed beyond the tolerance).
+            if h != Vector3::zeros()
+                && self.offset_ut != Vector3::zeros()
+                && sigma_ut < self.offset_sigma_ut
+            {
+                self.offset_ut = h;
+                self.offset_sigma_ut = sigma_ut;
+            }
             return false;
         }
         self.offset_ut = h;
+        self.offset_sigma_ut = if h == Vector3::zeros() { 0.0 } else { sigma_ut };
         self.restart();
         true
     }
 
-    /// The fitted centre, if the fit is well determined, its radius the reference norm's and
+    /// The fitted centre and its standard deviation (µT), if the fit is well determined, its radius the reference norm's and
     /// the readings close to its sphere.
-    fn fit(&self, g: &FitGates) -> Option<Vector3<f64>> {
+    fn fit(&self, g: &FitGates) -> Option<(Vector3<f64>, f64)> {
         let n = self.weight;
         // The effective number of readings (weights forgotten), less the four parameters.
         let dof = n * n / self.weight_sq.max(1e-300) - 4.0;
@@ -212,6 +238,6 @@ impl HardIron {
         let sigma_ut = ((inv[(0, 0)] + inv[(1, 1)] + inv[(2, 2)]) * var_y / 3.0)
             .max(0.0)
             .sqrt();
-        (sigma_ut <= g.max_sigma_ut).then_some(h)
+        (sigma_ut <= g.max_sigma_ut).then_some((h, sigma_ut))
     }
 }

@@ -244,7 +244,11 @@ impl Imulab {
             }
         } else {
             if p.mag_hard_iron_tau_secs > 0.0 {
-                ms.hard_iron.passed(dt);
+                if !ms.hard_iron.refining() {
+                    ms.hard_iron.passed(dt);
+                } else if hard_iron_found(ms, p, &raw, dt) {
+                    return;
+                }
             }
             let k = (dt / p.mag_ref_tau_secs).min(1.0);
             ms.ref_norm_ut += k * (norm - ms.ref_norm_ut);
