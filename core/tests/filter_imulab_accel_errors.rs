@@ -2,7 +2,7 @@
 //! accelerometer shows disagrees with the gyro as the body turns: checked against the
 //! simulator's known bias.
 
-use imulab_core::filter::{Imulab, ImulabParams, OrientationFilter};
+use imulab_core::filter::{Imulab, ImulabParams, feed_sample};
 use imulab_core::rotation::quat_from_ypr;
 use imulab_core::sim::{MotionConfig, SimConfig, simulate};
 use nalgebra::{Matrix3, Vector3};
@@ -39,14 +39,7 @@ fn run(config: &SimConfig) -> Imulab {
     let mut f = Imulab::new(ImulabParams::default()).expect("valid params");
     let mut prev: Option<f64> = None;
     for s in &out.samples {
-        let dt = prev.map_or(0.0, |t| s.time_secs - t);
-        prev = Some(s.time_secs);
-        f.update(
-            dt,
-            s.gyro_rad_per_s.expect("gyro"),
-            s.accel_m_per_s2,
-            s.mag_ut,
-        );
+        feed_sample(&mut f, s, &mut prev);
     }
     f
 }
