@@ -148,6 +148,10 @@ pub struct Overlay {
     pub lines: Vec<Line3>,
     /// Labels, world frame.
     pub labels: Vec<Label3>,
+    /// Ellipsoids `{centre + axes · u : |u| = 1}` (centre, axes) whose outline on screen the
+    /// point-cloud view's own labels (the sphere's and the current reading's) keep clear of:
+    /// the solids that [`Self::push_ellipsoid_wireframe`] draws.
+    pub keep_clear: Vec<(glam::Vec3, glam::Mat3)>,
     /// Change it whenever `lines` change.
     pub generation: u64,
 }
@@ -157,6 +161,7 @@ impl Overlay {
     pub fn clear(&mut self) {
         self.lines.clear();
         self.labels.clear();
+        self.keep_clear.clear();
     }
 
     /// One segment.
@@ -210,6 +215,7 @@ impl Overlay {
     /// The wireframe of the ellipsoid `{centre + axes · s : |s| = 1}` (`axes` maps the unit
     /// sphere onto it; for a calibration `m_cal = S·(m − h)` the raw-space ellipsoid of field
     /// `B` is `centre = h`, `axes = B·S⁻¹`): `rings` latitude circles and as many meridians.
+    /// The ellipsoid is also kept clear of by the point-cloud view's labels ([`Self::keep_clear`]).
     pub fn push_ellipsoid_wireframe(
         &mut self,
         centre: glam::Vec3,
@@ -217,6 +223,7 @@ impl Overlay {
         color: egui::Color32,
         rings: usize,
     ) {
+        self.keep_clear.push((centre, axes));
         let rings = rings.max(2);
         let segments = 48;
         for k in 1..rings {

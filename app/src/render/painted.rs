@@ -135,7 +135,7 @@ impl<'a> Placer<'a> {
     }
 
     /// The size `text` takes at `size` points.
-    fn extent(&self, text: &str, size: f32, color: egui::Color32) -> egui::Vec2 {
+    pub fn extent(&self, text: &str, size: f32, color: egui::Color32) -> egui::Vec2 {
         self.painter
             .layout_no_wrap(text.to_owned(), egui::FontId::proportional(size), color)
             .size()
@@ -146,30 +146,43 @@ impl<'a> Placer<'a> {
         self.taken.push(rect);
     }
 
-    /// Paint `text` centred on the first of `at` where it fits; `false` if none does.
+    /// Paint `text` centred on the first of `at` where it fits; where it went, `None` if it
+    /// fits nowhere.
     pub fn place(
         &mut self,
         at: &[egui::Pos2],
         text: &str,
         size: f32,
         color: egui::Color32,
-    ) -> bool {
+    ) -> Option<egui::Rect> {
         let extent = self.extent(text, size, color);
+        self.place_sized(at.iter().copied(), extent, text, size, color)
+    }
+
+    /// [`Self::place`] of a text whose extent is known, at the first of `at` where it fits.
+    pub fn place_sized(
+        &mut self,
+        at: impl IntoIterator<Item = egui::Pos2>,
+        extent: egui::Vec2,
+        text: &str,
+        size: f32,
+        color: egui::Color32,
+    ) -> Option<egui::Rect> {
         for p in at {
-            let r = egui::Rect::from_center_size(*p, extent);
+            let r = egui::Rect::from_center_size(p, extent);
             let clear = self.room.contains_rect(r)
                 && !self
                     .taken
                     .iter()
                     .any(|t| t.expand(LABEL_MARGIN).intersects(r));
             if clear {
-                super::label(self.painter, *p, text, size, color);
+                super::label(self.painter, p, text, size, color);
                 note(self.painter, self.view, text, r);
                 self.taken.push(r);
-                return true;
+                return Some(r);
             }
         }
-        false
+        None
     }
 
     /// Paint `text` at its 3D anchor's screen point `p`, or as near as it fits: moved inside
@@ -193,17 +206,19 @@ impl<'a> Placer<'a> {
             p
         };
         let line = egui::vec2(0.0, extent.y + LABEL_MARGIN);
-        self.place(
-            &[
+        self.place_sized(
+            [
                 inside,
                 inside - line,
                 inside + line,
                 inside - 2.0 * line,
                 inside + 2.0 * line,
             ],
+            extent,
             text,
             size,
             color,
         )
+        .is_some()
     }
 }

@@ -3,6 +3,7 @@
 
 use glam::{Mat4, Vec3};
 
+use super::outline::Outline;
 use super::{PointCloudView, PointColorMode, axis_length};
 use crate::render::camera::UP_Z_DOWN;
 use crate::render::painted::{Placer, note_fixed};
@@ -11,6 +12,46 @@ use crate::render::to_screen;
 /// A view lower or narrower than this (points) has no room for the labels anchored in 3D: the
 /// sphere fills it, and they would cover the cloud and the header.
 const MIN_LABELLED_SIZE: egui::Vec2 = egui::vec2(200.0, 180.0);
+
+/// Clear space between the sphere's outline and a label kept outside it (points).
+const OUTLINE_GAP: f32 = 3.0;
+
+/// Where the sphere's label goes, in order, from the outline's centre: above, below, then the
+/// corners and the sides.
+const SPHERE_LABEL_DIRECTIONS: [egui::Vec2; 8] = [
+    egui::vec2(0.0, -1.0),
+    egui::vec2(0.0, 1.0),
+    egui::vec2(-1.0, -1.0),
+    egui::vec2(1.0, -1.0),
+    egui::vec2(-1.0, 1.0),
+    egui::vec2(1.0, 1.0),
+    egui::vec2(-1.0, 0.0),
+    egui::vec2(1.0, 0.0),
+];
+
+/// The step (degrees) by which the reading's label turns round the outline's centre, either
+/// way, from the direction of the reading until it finds room: the first place found is
+/// about the nearest to the reading.
+const READING_LABEL_STEP_DEG: f32 = 10.0;
+
+/// Below this distance (points) a label is beside its point and needs no line to it.
+const LEADER_MIN_LENGTH: f32 = 8.0;
+
+/// A thin line from the point `from` (the current reading's marker) to its label's rectangle,
+/// stopping short of both.
+fn leader(painter: &egui::Painter, from: egui::Pos2, label: egui::Rect, colour: egui::Color32) {
+    let to = label.expand(2.0).clamp(from);
+    let d = to - from;
+    let length = d.length();
+    if !(length.is_finite() && length > LEADER_MIN_LENGTH) {
+        return;
+    }
+    let dir = d / length;
+    painter.line_segment(
+        [from + dir * 4.0, to],
+        egui::Stroke::new(1.0, colour.gamma_multiply(0.6)),
+    );
+}
 
 impl PointCloudView {
     /// The view's fixed texts, the header line and the colour legend (top left), taken in
@@ -59,15 +100,24 @@ impl PointCloudView {
         bottom
     }
 
-    /// The labels anchored in 3D (`sphere`'s label at its top: centre, radius and text; the
-    /// current reading's norm |m|, the axes) where they are whole inside the view and clear of
-    /// what `placer` already holds (the header, the legend, the bottom hint); none in a view too
-    /// small to hold them.
+    /// The labels anchored in 3D (`sphere`'s label: centre, radius and text; the current
+    /// reading's norm |m|, the axes) where they are whole inside the view and clear of what
+    /// `placer` already holds (the header, the legend, the bottom hint); none in a view too
+    /// small to hold them. The sphere's and the reading's labels go outside `outline` (the
+    /// sphere's and a fitted ellipsoid's outline on screen), so that they never cover the
+    /// sphere the points are read against: the sphere's above it (else below, else at a
+    /// corner), the reading's out from the sphere's centre through the reading (else turned
+    /// from there a step at a time), joined to its point by a thin line.
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "one frame's projection and its parts"
+    )]
     pub(super) fn labels(
         &self,
         placer: &mut Placer<'_>,
         clip_from_world: &Mat4,
         scene: egui::Rect,
+        outline: Option<&Outline>,
         highlight: Option<Vec3>,
         sphere: ((Vec3, f32), &str),
         unit: &str,
@@ -82,26 +132,56 @@ impl PointCloudView {
         }
         if self.settings.show_sphere && s.count > 0 {
             let ((centre, radius), text) = sphere;
-            let top = centre + UP_Z_DOWN * radius;
-            if let Some(p) = to_screen(clip_from_world, top, scene) {
+            let (size, colour) = (13.0, egui::Color32::from_gray(210));
+            if let Some(outline) = outline {
+                let extent = placer.extent(text, size, colour);
+                let at = SPHERE_LABEL_DIRECTIONS
+                    .iter()
+                    .map(|d| outline.outside(*d, extent, OUTLINE_GAP));
+                placer.place_sized(at, extent, text, size, colour);
+            } else if let Some(p) = to_screen(clip_from_world, centre + UP_Z_DOWN * radius, scene) {
+                // No outline to keep clear of (the eye inside the sphere): at its top.
                 placer.place(
                     &[p + egui::vec2(0.0, -11.0), p + egui::vec2(0.0, 11.0)],
                     text,
-                    13.0,
-                    egui::Color32::from_gray(210),
+                    size,
+                    colour,
                 );
             }
         }
         if let Some(h) = highlight
             && let Some(p) = to_screen(clip_from_world, h, scene)
         {
-            // Above the point, else below it (where the radius label is above, say).
-            placer.place(
-                &[p + egui::vec2(0.0, -16.0), p + egui::vec2(0.0, 16.0)],
-                &format!("|m| = {:.1} {unit}", h.length()),
-                12.0,
-                egui::Color32::from_rgb(255, 225, 140),
-            );
+            let text = format!("|m| = {:.1} {unit}", h.length());
+            let (size, colour) = (12.0, egui::Color32::from_rgb(255, 225, 140));
+            if let Some(outline) = outline {
+                let extent = placer.extent(&text, size, colour);
+                let out = p - outline.bounds().center();
+                let towards = if out.length() > 1.0 {
+                    out.angle()
+                } else {
+                    std::f32::consts::PI
+                };
+                // 0, +1, −1, +2, −2, … steps, round to the opposite side.
+                let steps = (180.0 / READING_LABEL_STEP_DEG) as i32;
+                let at = (0..=2 * steps)
+                    .map(|k| if k % 2 == 0 { -k / 2 } else { (k + 1) / 2 })
+                    .map(|k| {
+                        let turn = (k as f32 * READING_LABEL_STEP_DEG).to_radians();
+                        outline.outside(egui::Vec2::angled(towards + turn), extent, OUTLINE_GAP)
+                    });
+                if let Some(r) = placer.place_sized(at, extent, &text, size, colour) {
+                    leader(placer.painter(), p, r, colour);
+                }
+            } else {
+                // Above the point, else below it (where the sphere's label is above, say).
+                placer.place(
+                    &[p + egui::vec2(0.0, -16.0), p + egui::vec2(0.0, 16.0)],
+                    &text,
+                    size,
+                    colour,
+                );
+            }
         }
         if self.settings.show_axes {
             let axis_length = axis_length(s.radius);
@@ -235,7 +315,216 @@ fn turbo(x: f32) -> egui::Color32 {
 
 #[cfg(test)]
 mod tests {
+    use glam::{Mat3, Mat4, Vec3};
+
     use super::turbo;
+    use crate::render::painted::{PaintedText, drawings_this_pass, this_pass};
+    use crate::render::{GuideSphere, Overlay, PointCloud, PointCloudView};
+
+    /// Whether the line of sight through the screen point `q` of `scene` meets the ellipsoid
+    /// `{centre + axes · u : |u| = 1}`: the ray from the near to the far plane, unprojected
+    /// through `clip_from_world`, solved against the unit sphere in the ellipsoid's frame.
+    fn covers(
+        clip_from_world: &Mat4,
+        scene: egui::Rect,
+        (centre, axes): (Vec3, Mat3),
+        q: egui::Pos2,
+    ) -> bool {
+        let ndc_x = (q.x - scene.left()) / scene.width() * 2.0 - 1.0;
+        let ndc_y = 1.0 - (q.y - scene.top()) / scene.height() * 2.0;
+        let world_from_clip = clip_from_world.inverse();
+        let at = |z: f32| world_from_clip.project_point3(Vec3::new(ndc_x, ndc_y, z));
+        let to_unit = axes.inverse();
+        let a = to_unit * (at(-1.0) - centre);
+        let d = to_unit * (at(1.0) - centre) - a;
+        // |a + t·d|² = 1 for some t in [0, 1].
+        let (qa, qb, qc) = (d.dot(d), 2.0 * a.dot(d), a.dot(a) - 1.0);
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc < 0.0 {
+            return false;
+        }
+        let (t0, t1) = (
+            (-qb - disc.sqrt()) / (2.0 * qa),
+            (-qb + disc.sqrt()) / (2.0 * qa),
+        );
+        t1 >= 0.0 && t0 <= 1.0
+    }
+
+    /// Points of `rect` one point apart, its edges included.
+    fn grid(rect: egui::Rect) -> impl Iterator<Item = egui::Pos2> {
+        let nx = rect.width().ceil() as usize;
+        let ny = rect.height().ceil() as usize;
+        (0..=nx).flat_map(move |i| {
+            (0..=ny).map(move |j| {
+                egui::pos2(
+                    rect.left() + rect.width() * i as f32 / nx.max(1) as f32,
+                    rect.top() + rect.height() * j as f32 / ny.max(1) as f32,
+                )
+            })
+        })
+    }
+
+    /// A cloud of points on the sphere of `radius` about `centre`.
+    fn sphere_cloud(centre: Vec3, radius: f32) -> PointCloud {
+        let mut points = Vec::new();
+        for i in 0..30 {
+            for j in 0..60 {
+                let th = (i as f32 + 0.5) / 30.0 * std::f32::consts::PI;
+                let ph = j as f32 / 60.0 * std::f32::consts::TAU;
+                points.push(
+                    centre + radius * Vec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()),
+                );
+            }
+        }
+        let mut cloud = PointCloud::default();
+        cloud.set_points(points);
+        cloud
+    }
+
+    /// The sphere's and the current reading's labels, at every size a cloud view takes (the
+    /// Orientation mode's, a phone's Cloud tab, Calibrate's two clouds on a laptop, a tablet
+    /// and a desktop), from several directions, with the reading anywhere on the sphere: each
+    /// label lies outside the sphere (and the fitted ellipsoid drawn with it), off the other
+    /// label and off the header and legend; and where there is room they are shown.
+    #[test]
+    fn the_sphere_and_reading_labels_keep_off_the_sphere_each_other_and_the_header() {
+        let ctx = egui::Context::default();
+        let centre = Vec3::new(12.0, -8.0, 25.0);
+        let radius = 48.66;
+        let ellipsoid = (
+            centre,
+            Mat3::from_cols(
+                Vec3::new(51.2, -2.0, 1.5),
+                Vec3::new(-2.0, 45.8, -2.4),
+                Vec3::new(1.5, -2.4, 49.1),
+            ),
+        );
+        let sizes = [
+            (200.0, 180.0),
+            (230.0, 420.0),
+            (308.0, 386.0),
+            (350.0, 370.0),
+            (370.0, 280.0),
+            (390.0, 430.0),
+            (565.0, 267.0),
+            (640.0, 480.0),
+            (900.0, 700.0),
+        ];
+        let directions: Vec<Vec3> = (-1..=1)
+            .flat_map(|x| (-1..=1).flat_map(move |y| (-1..=1).map(move |z| (x, y, z))))
+            .filter(|&(x, y, z)| (x, y, z) != (0, 0, 0))
+            .map(|(x, y, z)| Vec3::new(x as f32, y as f32, z as f32).normalize())
+            .collect();
+        let cameras = [
+            (225.0_f32, 28.0_f32),
+            (0.0, 60.0),
+            (100.0, -35.0),
+            (300.0, 5.0),
+        ];
+        let (mut cases, mut both_shown) = (0, 0);
+        for guide in [true, false] {
+            let mut cloud = sphere_cloud(centre, radius);
+            cloud.guide = guide.then(|| GuideSphere {
+                centre,
+                radius,
+                label: "B = 48.66 µT".to_owned(),
+            });
+            let mut overlay = Overlay::default();
+            if guide {
+                overlay.push_ellipsoid_wireframe(
+                    ellipsoid.0,
+                    ellipsoid.1,
+                    egui::Color32::YELLOW,
+                    8,
+                );
+            }
+            let mut view = PointCloudView::new(None);
+            for (w, h) in sizes {
+                let size = egui::vec2(w, h);
+                let input = || egui::RawInput {
+                    screen_rect: Some(egui::Rect::from_min_size(
+                        egui::Pos2::ZERO,
+                        size + egui::vec2(40.0, 40.0),
+                    )),
+                    ..Default::default()
+                };
+                for (azimuth_deg, elevation_deg) in cameras {
+                    for dir in &directions {
+                        let highlight = centre + *dir * radius;
+                        // The labels noted and the scene drawn, read in the pass that painted
+                        // them.
+                        let frame = |view: &mut PointCloudView| {
+                            let mut noted = (Vec::new(), Vec::new());
+                            let mut out = ctx.run_ui(input(), |ui| {
+                                ui.allocate_ui(size, |ui| {
+                                    let _ =
+                                        view.ui_with_overlay(ui, &cloud, Some(highlight), &overlay);
+                                });
+                                noted = (this_pass(ui.ctx()), drawings_this_pass(ui.ctx()));
+                            });
+                            out.textures_delta.clear();
+                            noted
+                        };
+                        frame(&mut view);
+                        view.camera.azimuth_rad = azimuth_deg.to_radians();
+                        view.camera.elevation_rad = elevation_deg.to_radians();
+                        let (texts, drawings) = frame(&mut view);
+                        let scene = *drawings.first().expect("a scene");
+                        let clip_from_world = view.clip_from_world(scene);
+                        let context = format!(
+                            "{w}×{h}, camera {azimuth_deg}°/{elevation_deg}°, reading {dir}, guide {guide}"
+                        );
+                        let is_ours = |t: &PaintedText| {
+                            t.says.starts_with("B = ")
+                                || t.says.starts_with("mean distance")
+                                || t.says.starts_with("|m| = ")
+                        };
+                        let ours: Vec<&PaintedText> = texts.iter().filter(|t| is_ours(t)).collect();
+                        let mut solids = vec![(centre, Mat3::from_diagonal(Vec3::splat(radius)))];
+                        if guide {
+                            solids.push(ellipsoid);
+                        }
+                        for (k, a) in ours.iter().enumerate() {
+                            for b in texts
+                                .iter()
+                                .filter(|b| b.fixed)
+                                .chain(ours[k + 1..].iter().copied())
+                            {
+                                assert!(
+                                    !a.rect.intersects(b.rect),
+                                    "{context}: {:?} at {:?} over {:?} at {:?}",
+                                    a.says,
+                                    a.rect,
+                                    b.says,
+                                    b.rect
+                                );
+                            }
+                            for solid in &solids {
+                                let over = grid(a.rect)
+                                    .find(|q| covers(&clip_from_world, scene, *solid, *q));
+                                assert!(
+                                    over.is_none(),
+                                    "{context}: {:?} at {:?} covers the sphere or ellipsoid at {over:?}",
+                                    a.says,
+                                    a.rect
+                                );
+                            }
+                        }
+                        cases += 1;
+                        if ours.len() == 2 {
+                            both_shown += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // Left out only where there is no room: the smallest views, the reading's label
+        // where the sphere's took its place.
+        assert!(
+            both_shown * 10 >= cases * 8,
+            "both labels shown in only {both_shown} of {cases} views"
+        );
+    }
 
     #[test]
     fn turbo_endpoints() {

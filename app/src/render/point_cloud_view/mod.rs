@@ -10,6 +10,7 @@
 
 mod gpu;
 mod labels;
+mod outline;
 mod thin;
 
 use std::sync::Arc;
@@ -350,7 +351,6 @@ impl PointCloudView {
         let highlight = highlight.filter(|h| h.is_finite());
         let (sphere, sphere_label) = self.sphere(cloud);
         let axis_length = axis_length(r);
-        let scene_radius = r * 1.8 + self.stats.centre.length();
 
         if ui.is_rect_visible(rect) {
             let painter = ui.painter_at(rect);
@@ -375,12 +375,7 @@ impl PointCloudView {
             let strip =
                 egui::Rect::from_min_max(rect.min, egui::pos2(rect.right(), scene.top() + 1.0));
             painter.set(strip_slot, egui::Shape::rect_filled(strip, 0.0, BACKGROUND));
-            // A narrow view (a tablet's two clouds side by side) sees the whole sphere across.
-            let aspect = scene.width() / scene.height();
-            let clip_from_world = self
-                .camera
-                .fitting_width(aspect)
-                .clip_from_world(aspect, scene_radius);
+            let clip_from_world = self.clip_from_world(scene);
             let scene_painter = painter.with_clip_rect(scene);
             if self.gl.is_some() {
                 let eye_to_centre = (self.camera.eye() - self.stats.centre).length();
@@ -421,10 +416,12 @@ impl PointCloudView {
                 scene_painter.set(scene_slot, egui::Shape::Vec(shapes));
             }
             crate::render::painted::note_drawing(ui.ctx(), scene);
+            let outline = self.outline(sphere, overlay, &clip_from_world, scene);
             self.labels(
                 &mut placer,
                 &clip_from_world,
                 scene,
+                outline.as_ref(),
                 highlight,
                 (sphere, &sphere_label),
                 cloud.unit(),
@@ -443,6 +440,32 @@ impl PointCloudView {
 }
 
 impl PointCloudView {
+    /// The projection of the view's scene drawn into `scene`.
+    fn clip_from_world(&self, scene: egui::Rect) -> glam::Mat4 {
+        let scene_radius = self.stats.radius * 1.8 + self.stats.centre.length();
+        // A narrow view (a tablet's two clouds side by side) sees the whole sphere across.
+        let aspect = scene.width() / scene.height();
+        self.camera
+            .fitting_width(aspect)
+            .clip_from_world(aspect, scene_radius)
+    }
+
+    /// The outline on screen of the reference sphere (when shown) and of the overlay's solids,
+    /// which the sphere's and the reading's labels keep clear of.
+    fn outline(
+        &self,
+        sphere: (Vec3, f32),
+        overlay: &Overlay,
+        clip_from_world: &glam::Mat4,
+        scene: egui::Rect,
+    ) -> Option<outline::Outline> {
+        let mut solids = overlay.keep_clear.clone();
+        if self.settings.show_sphere && self.stats.count > 0 {
+            solids.push((sphere.0, glam::Mat3::from_diagonal(Vec3::splat(sphere.1))));
+        }
+        outline::Outline::of_ellipsoids(&solids, self.camera.eye(), clip_from_world, scene)
+    }
+
     /// The reference sphere of `cloud` (centre and radius) and its label: its calibration's
     /// where one is known (and finite), else the points' mean distance from their box centre,
     /// said to be that so that it is not read as the field strength a fit finds.
