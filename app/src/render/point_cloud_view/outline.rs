@@ -11,9 +11,6 @@ use crate::render::to_screen;
 /// which the gap kept around a label covers.
 const SILHOUETTE_POINTS: usize = 48;
 
-/// Steps of the search for how far out a label must go (halving an interval each time).
-const SEARCH_STEPS: usize = 24;
-
 /// The convex outline on screen (egui points) of one or more ellipsoids.
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct Outline {
@@ -53,7 +50,8 @@ impl Outline {
     }
 
     /// Whether `rect` lies wholly outside the outline (touching counts as outside).
-    pub(super) fn clear_of(&self, rect: egui::Rect) -> bool {
+    #[cfg(test)]
+    fn clear_of(&self, rect: egui::Rect) -> bool {
         if !rect.intersects(self.bounds) {
             return true;
         }
@@ -65,20 +63,27 @@ impl Outline {
             rect.right_bottom(),
             rect.left_bottom(),
         ];
+        self.edges()
+            .any(|(a, outward)| corners.iter().all(|c| outward.dot(*c - a) >= 0.0))
+    }
+
+    /// Each edge's first corner and its outward normal (not of unit length).
+    fn edges(&self) -> impl Iterator<Item = (egui::Pos2, egui::Vec2)> + '_ {
         let n = self.corners.len();
-        (0..n).any(|i| {
+        (0..n).map(move |i| {
             let a = self.corners[i];
             let b = self.corners[(i + 1) % n];
             // The outward normal of an edge of a hull whose turns have a negative cross
             // product (counter-clockwise as seen on a y-down screen).
-            let outward = egui::vec2(a.y - b.y, b.x - a.x);
-            corners.iter().all(|c| outward.dot(*c - a) >= 0.0)
+            (a, egui::vec2(a.y - b.y, b.x - a.x))
         })
     }
 
     /// Where a rectangle of `size` goes when moved from the outline's centre along `direction`
-    /// until it is `gap` clear of the outline: its centre. The nearest such place along that
-    /// ray (the set of clear places along a ray from inside a convex shape is one interval).
+    /// until it is `gap` clear of the outline: its centre, at the nearest such place along that
+    /// ray. The centres where the padded rectangle overlaps the outline make a convex polygon
+    /// (the outline grown by the rectangle: its edges are the outline's and the rectangle's),
+    /// so the ray leaves it at the nearest of the lines of those edges that it crosses outward.
     pub(super) fn outside(&self, direction: egui::Vec2, size: egui::Vec2, gap: f32) -> egui::Pos2 {
         let dir = direction.normalized();
         let dir = if dir.is_finite() && dir.length() > 0.5 {
@@ -87,23 +92,29 @@ impl Outline {
             egui::vec2(0.0, -1.0)
         };
         let from = self.bounds.center();
-        let padded = size + egui::Vec2::splat(2.0 * gap);
-        let clear = |t: f32| self.clear_of(egui::Rect::from_center_size(from + dir * t, padded));
-        // Far enough: beyond the bounds' half diagonal plus the rectangle's.
-        let mut lo = 0.0_f32;
-        let mut hi = 0.5 * (self.bounds.size().length() + padded.length()) + 1.0;
-        if clear(lo) {
-            return from;
-        }
-        for _ in 0..SEARCH_STEPS {
-            let mid = 0.5 * (lo + hi);
-            if clear(mid) {
-                hi = mid;
-            } else {
-                lo = mid;
+        let half = 0.5 * size + egui::Vec2::splat(gap);
+        let b = self.bounds;
+        // Each edge line of the grown polygon as (normal n, point a on the outline's edge):
+        // the centres c with n·(c − a) > |n.x|·half.x + |n.y|·half.y are clear of that edge.
+        let sides = [
+            (b.left_top(), egui::vec2(-1.0, 0.0)),
+            (b.right_top(), egui::vec2(1.0, 0.0)),
+            (b.left_top(), egui::vec2(0.0, -1.0)),
+            (b.left_bottom(), egui::vec2(0.0, 1.0)),
+        ];
+        let mut t = f32::INFINITY;
+        for (a, n) in self.edges().chain(sides) {
+            let slack = n.x.abs() * half.x + n.y.abs() * half.y - n.dot(from - a);
+            if slack < 0.0 {
+                // Clear where it starts.
+                return from;
+            }
+            let rate = n.dot(dir);
+            if rate > 1e-9 {
+                t = t.min(slack / rate);
             }
         }
-        from + dir * hi
+        if t.is_finite() { from + dir * t } else { from }
     }
 }
 
@@ -224,6 +235,45 @@ mod tests {
             (p.x - 5.0).abs() < 1e-3 && (p.y + 2.0).abs() < 1e-3,
             "{p:?}"
         );
+    }
+
+    #[test]
+    fn a_label_moved_outside_an_ellipse_is_clear_of_it_and_no_nearer_place_on_its_ray_is() {
+        let ellipse: Vec<egui::Pos2> = (0..48)
+            .map(|k| {
+                let t = std::f32::consts::TAU * k as f32 / 48.0;
+                egui::pos2(200.0 + 120.0 * t.cos(), 150.0 + 80.0 * t.sin())
+            })
+            .collect();
+        let corners = convex_hull(ellipse);
+        let bounds = egui::Rect::from_points(&corners);
+        let outline = Outline { corners, bounds };
+        for k in 0..72 {
+            let dir = egui::Vec2::angled(std::f32::consts::TAU * k as f32 / 72.0);
+            for size in [
+                egui::vec2(70.0, 15.0),
+                egui::vec2(200.0, 15.0),
+                egui::vec2(10.0, 40.0),
+            ] {
+                let gap = 3.0;
+                let p = outline.outside(dir, size, gap);
+                let padded = |c: egui::Pos2| {
+                    egui::Rect::from_center_size(c, size + egui::Vec2::splat(2.0 * gap))
+                };
+                assert!(
+                    outline.clear_of(padded(p).shrink(0.01)),
+                    "{dir:?} {size:?}: {p:?}"
+                );
+                let nearer = p - dir * 0.5;
+                assert!(
+                    !outline.clear_of(padded(nearer)),
+                    "{dir:?} {size:?}: {nearer:?} clear"
+                );
+                // Along the ray from the centre.
+                let along = (p - bounds.center()).normalized();
+                assert!((along - dir).length() < 1e-3, "{along:?} along {dir:?}");
+            }
+        }
     }
 
     #[test]
