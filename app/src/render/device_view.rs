@@ -490,7 +490,7 @@ impl GpuResources for DeviceGpu {
         } else {
             colors::BG_FLAT
         });
-        if !gl::begin_3d(gl, info, self.version, bg) {
+        if !gl::begin_3d(gl, info, self.version, Some(bg)) {
             return;
         }
         let p = &self.program;

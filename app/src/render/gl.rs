@@ -353,6 +353,28 @@ impl PixelRect {
         }
     }
 
+    /// The parts of `self` outside `inner` (which lies within it): the bands below and above
+    /// `inner` across the whole width, and those left and right of it between them; empty
+    /// bands left out.
+    pub(crate) fn around(self, inner: Self) -> impl Iterator<Item = Self> {
+        let (right, top) = (self.left + self.width, self.bottom + self.height);
+        let (inner_right, inner_top) = (inner.left + inner.width, inner.bottom + inner.height);
+        [
+            (self.left, self.bottom, right, inner.bottom),
+            (self.left, inner_top, right, top),
+            (self.left, inner.bottom, inner.left, inner_top),
+            (inner_right, inner.bottom, right, inner_top),
+        ]
+        .into_iter()
+        .filter(|(l, b, r, t)| r > l && t > b)
+        .map(|(left, bottom, r, t)| Self {
+            left,
+            bottom,
+            width: r - left,
+            height: t - bottom,
+        })
+    }
+
     /// The overlap of two rectangles (`None` if empty).
     pub(crate) fn intersect(self, other: Self) -> Option<Self> {
         let left = self.left.max(other.left);
@@ -387,6 +409,10 @@ pub(crate) fn renderer_is_software(gl: &glow::Context) -> bool {
 ///
 /// Only used when the window's framebuffer is single-sampled: a blit into a multisampled
 /// framebuffer is an error in GLES 3 / WebGL 2 (with MSAA, on a GPU, the view draws directly).
+///
+/// A software rasteriser pays for every pixel it copies (on `SwiftShader` a copied pixel costs
+/// about three cleared ones): the copy covers only the part of the picture that shows the scene
+/// (its `content`), and the rest of the view is cleared to the background colour.
 pub(crate) struct SceneCache {
     /// Whether the window framebuffer takes a blit, asked once (a `getParameter` in WebGL can
     /// be a synchronous round trip to the GPU process).
@@ -394,6 +420,9 @@ pub(crate) struct SceneCache {
     target: Option<CacheTarget>,
     /// What the cached picture shows (`None`: nothing valid).
     key: Option<Vec<u32>>,
+    /// The part of the picture (its pixels, origin bottom-left) outside which it is all
+    /// background; `None`: all background.
+    content: Option<PixelRect>,
 }
 
 struct CacheTarget {
@@ -410,6 +439,7 @@ impl SceneCache {
             usable: None,
             target: None,
             key: None,
+            content: None,
         }
     }
 
@@ -426,15 +456,16 @@ impl SceneCache {
 
     /// Make the cached picture show `key`: if it shows something else (or the view's size
     /// changed), bind the offscreen target, clear it to `clear_rgb`, run `draw` (which draws the
-    /// static scene with the 3D state of [`begin_3d`]), and rebind the window's framebuffer.
-    /// Returns `false` if the target cannot be made (then draw directly).
+    /// static scene with the 3D state of [`begin_3d`] and returns the part of the viewport's
+    /// pixels, origin bottom-left, that it may have drawn on: `None` for none), and rebind the
+    /// window's framebuffer. Returns `false` if the target cannot be made (then draw directly).
     pub(crate) fn update(
         &mut self,
         gl: &glow::Context,
         info: &eframe::egui::PaintCallbackInfo,
         key: Vec<u32>,
         clear_rgb: Vec3,
-        draw: impl FnOnce(),
+        draw: impl FnOnce() -> Option<PixelRect>,
     ) -> bool {
         let viewport = PixelRect::from_egui(&info.viewport_in_pixels());
         let clip = PixelRect::from_egui(&info.clip_rect_in_pixels());
@@ -473,7 +504,13 @@ impl SceneCache {
             gl.disable(glow::SCISSOR_TEST);
             gl.clear_color(clear_rgb.x, clear_rgb.y, clear_rgb.z, 1.0);
             gl.clear(glow::COLOR_BUFFER_BIT | glow::DEPTH_BUFFER_BIT);
-            draw();
+            let all = PixelRect {
+                left: 0,
+                bottom: 0,
+                width: w,
+                height: h,
+            };
+            self.content = draw().and_then(|c| c.intersect(all));
             gl.bind_framebuffer(glow::FRAMEBUFFER, window);
             gl.viewport(viewport.left, viewport.bottom, w, h);
             if let Some(visible) = viewport.intersect(clip) {
@@ -485,24 +522,57 @@ impl SceneCache {
         true
     }
 
-    /// Copy the cached picture (colour only) into the view's viewport of the window's
-    /// framebuffer; the scissor of [`begin_3d`] clips it to the visible part.
-    pub(crate) fn blit(&self, gl: &glow::Context, info: &eframe::egui::PaintCallbackInfo) {
+    /// Paint the cached picture into the view's viewport of the window's framebuffer, which
+    /// [`begin_3d`] left uncleared: its content copied (colour only), the rest of the viewport
+    /// cleared to `clear_rgb` (the colour the picture was cleared to). Both are clipped to the
+    /// visible part by the scissor of [`begin_3d`], which is set again at the end.
+    pub(crate) fn blit(
+        &self,
+        gl: &glow::Context,
+        info: &eframe::egui::PaintCallbackInfo,
+        clear_rgb: Vec3,
+    ) {
         let Some(target) = &self.target else { return };
         let viewport = PixelRect::from_egui(&info.viewport_in_pixels());
-        // SAFETY: binds on objects of this context; the rectangles are the target's size.
+        let clip = PixelRect::from_egui(&info.clip_rect_in_pixels());
+        let Some(visible) = viewport.intersect(clip) else {
+            return;
+        };
+        let content = self.content.map(|c| PixelRect {
+            left: viewport.left + c.left,
+            bottom: viewport.bottom + c.bottom,
+            ..c
+        });
+        // SAFETY: state changes, clears and binds on objects of this context; the blit's
+        // rectangles lie within the target and the viewport.
         unsafe {
+            gl.clear_color(clear_rgb.x, clear_rgb.y, clear_rgb.z, 1.0);
+            let empty = PixelRect {
+                width: 0,
+                height: 0,
+                ..viewport
+            };
+            for band in viewport.around(content.unwrap_or(empty)) {
+                if let Some(band) = band.intersect(visible) {
+                    gl.scissor(band.left, band.bottom, band.width, band.height);
+                    gl.clear(glow::COLOR_BUFFER_BIT);
+                }
+            }
+            gl.scissor(visible.left, visible.bottom, visible.width, visible.height);
+            let (Some(c), Some(local)) = (content, self.content) else {
+                return;
+            };
             let window = window_framebuffer(gl);
             gl.bind_framebuffer(glow::READ_FRAMEBUFFER, Some(target.framebuffer));
             gl.blit_framebuffer(
-                0,
-                0,
-                target.width,
-                target.height,
-                viewport.left,
-                viewport.bottom,
-                viewport.left + target.width,
-                viewport.bottom + target.height,
+                local.left,
+                local.bottom,
+                local.left + local.width,
+                local.bottom + local.height,
+                c.left,
+                c.bottom,
+                c.left + c.width,
+                c.bottom + c.height,
                 glow::COLOR_BUFFER_BIT,
                 glow::NEAREST,
             );
@@ -592,13 +662,15 @@ impl CacheTarget {
 }
 
 /// Set up the 3D state inside a paint callback: scissor to the visible part of the viewport,
-/// clear colour and depth there, depth test on, blending off. Returns `false` (and changes
-/// nothing) when nothing of the viewport is visible. Pair with [`end_3d`].
+/// clear depth there and colour to `clear_rgb` (`None`: the caller covers every pixel itself,
+/// as [`SceneCache::blit`] does; a clear of part of the window costs a software rasteriser
+/// about as much per pixel as filling it), depth test on, blending off. Returns `false` (and
+/// changes nothing) when nothing of the viewport is visible. Pair with [`end_3d`].
 pub(crate) fn begin_3d(
     gl: &glow::Context,
     info: &eframe::egui::PaintCallbackInfo,
     version: ShaderVersion,
-    clear_rgb: Vec3,
+    clear_rgb: Option<Vec3>,
 ) -> bool {
     let viewport = PixelRect::from_egui(&info.viewport_in_pixels());
     let clip = PixelRect::from_egui(&info.clip_rect_in_pixels());
@@ -615,8 +687,12 @@ pub(crate) fn begin_3d(
         gl.depth_func(glow::LEQUAL);
         gl.depth_mask(true);
         gl.clear_depth_f32(1.0);
-        gl.clear_color(clear_rgb.x, clear_rgb.y, clear_rgb.z, 1.0);
-        gl.clear(glow::COLOR_BUFFER_BIT | glow::DEPTH_BUFFER_BIT);
+        if let Some(c) = clear_rgb {
+            gl.clear_color(c.x, c.y, c.z, 1.0);
+            gl.clear(glow::COLOR_BUFFER_BIT | glow::DEPTH_BUFFER_BIT);
+        } else {
+            gl.clear(glow::DEPTH_BUFFER_BIT);
+        }
         if !version.is_embedded() {
             gl.enable(PROGRAM_POINT_SIZE);
             gl.enable(POINT_SPRITE);
@@ -626,6 +702,16 @@ pub(crate) fn begin_3d(
         }
     }
     true
+}
+
+/// Clear the colour of the visible part of the viewport (the scissor of [`begin_3d`]) to
+/// `clear_rgb`, for a caller that asked [`begin_3d`] not to and then draws after all.
+pub(crate) fn clear_colour(gl: &glow::Context, clear_rgb: Vec3) {
+    // SAFETY: state change and clear only (module docs); the scissor is still begin_3d's.
+    unsafe {
+        gl.clear_color(clear_rgb.x, clear_rgb.y, clear_rgb.z, 1.0);
+        gl.clear(glow::COLOR_BUFFER_BIT);
+    }
 }
 
 /// Read and drop pending GL errors (bounded: a lost context reports one forever).
@@ -760,6 +846,48 @@ pub(crate) fn end_3d(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_bands_around_an_inner_rectangle_tile_the_rest_of_the_outer_one() {
+        let outer = PixelRect {
+            left: 10,
+            bottom: 20,
+            width: 300,
+            height: 200,
+        };
+        let area = |r: PixelRect| i64::from(r.width) * i64::from(r.height);
+        for inner in [
+            PixelRect {
+                left: 40,
+                bottom: 50,
+                width: 100,
+                height: 60,
+            },
+            outer,
+            PixelRect {
+                left: 10,
+                bottom: 20,
+                width: 300,
+                height: 5,
+            },
+        ] {
+            let bands: Vec<PixelRect> = outer.around(inner).collect();
+            let mut all = bands.clone();
+            all.push(inner);
+            // Pairwise apart, all inside the outer rectangle, areas adding up to its area.
+            for (k, a) in all.iter().enumerate() {
+                assert_eq!(a.intersect(outer), Some(*a), "{a:?} inside");
+                for b in &all[k + 1..] {
+                    assert_eq!(a.intersect(*b), None, "{a:?} and {b:?} apart");
+                }
+            }
+            assert_eq!(
+                all.iter().map(|r| area(*r)).sum::<i64>(),
+                area(outer),
+                "{bands:?}"
+            );
+        }
+    }
 
     #[test]
     fn pixel_rect_intersection() {

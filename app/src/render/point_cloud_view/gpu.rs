@@ -3,13 +3,19 @@
 
 use eframe::egui_glow::ShaderVersion;
 use eframe::glow;
-use glam::{Mat4, Quat, Vec3};
+use glam::{Mat3, Mat4, Quat, Vec3};
 
 use super::PointFrame;
-use crate::render::gl::{self, Geometry, SceneCache};
+use super::outline::silhouette;
+use crate::render::camera::project_to_screen;
+use crate::render::gl::{self, Geometry, PixelRect, SceneCache};
 use crate::render::mesh::Mesh;
 use crate::render::programs::{self, MeshProgram, PointProgram, PointStyle, srgb, srgb_encoded};
 use crate::render::{GpuResources, OverlayGpu};
+
+/// Room (pixels) kept round a drawn vertex when bounding the static picture: lines are a pixel
+/// wide and rasterised to the nearest pixels.
+const LINE_MARGIN_PX: f32 = 2.0;
 
 /// What the point cloud view's static picture depends on, as bits for [`SceneCache`]: the
 /// uploaded cloud, camera, style, settings, overlay and the viewport's size and scale.
@@ -86,6 +92,8 @@ pub(super) struct PointGpu {
     sphere: Geometry,
     shaft: Geometry,
     overlay: OverlayGpu,
+    /// The vertices of `axes` (unit length), to bound where they are drawn.
+    axes_positions: Vec<Vec3>,
     cache: SceneCache,
     /// The scene key of the previous frame: a scene that changed since then is drawn directly.
     last_key: Option<Vec<u32>>,
@@ -131,6 +139,90 @@ impl PointGpu {
         p.bind(gl, lighting);
         self.overlay.draw(gl, p, lighting, frame.overlay.as_deref());
     }
+
+    /// The viewport's pixels (origin bottom-left) that [`Self::draw_static`] may draw on:
+    /// the screen box of every vertex it draws (the sphere by its outline), widened by a point's
+    /// half size and a pixel more; the whole viewport with the gradient background or when
+    /// something reaches behind the eye; `None` when it draws nothing.
+    fn static_bounds(
+        &self,
+        info: &egui::PaintCallbackInfo,
+        frame: &PointFrame,
+    ) -> Option<PixelRect> {
+        let viewport = info.viewport_in_pixels();
+        let size = glam::Vec2::new(viewport.width_px as f32, viewport.height_px as f32);
+        let whole = PixelRect {
+            left: 0,
+            bottom: 0,
+            width: viewport.width_px,
+            height: viewport.height_px,
+        };
+        if frame.settings.gradient_background {
+            return Some(whole);
+        }
+        let clip_from_world = &frame.lighting.clip_from_world;
+        let s = frame.stats;
+        // Box corners in pixels, y down from the viewport's top.
+        let mut lo = glam::Vec2::splat(f32::INFINITY);
+        let mut hi = glam::Vec2::splat(f32::NEG_INFINITY);
+        let mut add = |p: Vec3, margin: f32| -> bool {
+            let Some(q) = project_to_screen(clip_from_world, p, glam::Vec2::ZERO, size) else {
+                return false;
+            };
+            lo = lo.min(q - margin);
+            hi = hi.max(q + margin);
+            true
+        };
+        let mut bounded = true;
+        if frame.settings.show_sphere && s.count > 0 {
+            let (centre, radius) = frame.sphere;
+            let axes = Mat3::from_diagonal(Vec3::splat(radius));
+            bounded &= silhouette(centre, axes, frame.lighting.eye)
+                .is_some_and(|outline| outline.into_iter().all(|p| add(p, LINE_MARGIN_PX)));
+        }
+        if frame.settings.show_axes {
+            bounded &= self
+                .axes_positions
+                .iter()
+                .all(|p| add(*p * frame.axis_length, LINE_MARGIN_PX));
+        }
+        if self.points.count() > 0
+            && let Some(up) = &frame.upload
+        {
+            let half_px = 0.5 * frame.style.point_size_px * info.pixels_per_point;
+            bounded &= up
+                .vertices
+                .chunks_exact(4)
+                .all(|v| add(Vec3::new(v[0], v[1], v[2]), half_px + LINE_MARGIN_PX));
+        }
+        if let Some(overlay) = &frame.overlay {
+            bounded &= overlay
+                .segments
+                .iter()
+                .all(|(a, b, _)| add(*a, LINE_MARGIN_PX) && add(*b, LINE_MARGIN_PX));
+        }
+        if !bounded {
+            return Some(whole);
+        }
+        if !(lo.x <= hi.x && lo.y <= hi.y) {
+            return None;
+        }
+        let (left, right) = (lo.x.floor(), hi.x.ceil());
+        let (bottom, top) = (size.y - hi.y.ceil(), size.y - lo.y.floor());
+        #[expect(
+            clippy::cast_possible_truncation,
+            reason = "clamped to the viewport first"
+        )]
+        let px = |v: f32, max: i32| v.clamp(0.0, max as f32) as i32;
+        let (left, right) = (px(left, whole.width), px(right, whole.width));
+        let (bottom, top) = (px(bottom, whole.height), px(top, whole.height));
+        (right > left && top > bottom).then_some(PixelRect {
+            left,
+            bottom,
+            width: right - left,
+            height: top - bottom,
+        })
+    }
 }
 
 impl GpuResources for PointGpu {
@@ -154,6 +246,7 @@ impl GpuResources for PointGpu {
                 .rotated(Quat::from_rotation_y(-std::f32::consts::FRAC_PI_2)),
         );
         axes.append(&Mesh::sphere(0.015, 8, 12, srgb(0xdd_dddd)));
+        let axes_positions = axes.positions.clone();
         let axes = programs::upload_mesh(gl, &axes)?;
         let circles = programs::upload_lines(
             gl,
@@ -177,6 +270,7 @@ impl GpuResources for PointGpu {
             sphere,
             shaft,
             overlay: OverlayGpu::default(),
+            axes_positions,
             cache: SceneCache::new(),
             last_key: None,
         })
@@ -190,9 +284,6 @@ impl GpuResources for PointGpu {
             self.uploaded = Some(up.id);
         }
         let bg = srgb_encoded(0x0e_1014);
-        if !gl::begin_3d(gl, info, self.version, bg) {
-            return;
-        }
         // The static scene (everything but the current reading) is drawn once into the scene
         // cache and copied every frame while it shows the same thing. A scene that changed since
         // the previous frame (a live stream adding readings, an orbit drag) is drawn directly:
@@ -201,15 +292,27 @@ impl GpuResources for PointGpu {
         let key = scene_key(frame, info);
         let steady = self.last_key.as_ref() == Some(&key);
         self.last_key = Some(key.clone());
-        let cached = steady && self.cache.usable(gl, self.version) && {
+        let from_cache = steady && self.cache.usable(gl, self.version);
+        // The cached picture paints every pixel of the view (copied, or cleared where it shows
+        // only the background): no colour clear before it.
+        if !gl::begin_3d(gl, info, self.version, (!from_cache).then_some(bg)) {
+            return;
+        }
+        let cached = from_cache && {
             let mut cache = std::mem::replace(&mut self.cache, SceneCache::new());
-            let ok = cache.update(gl, info, key, bg, || self.draw_static(gl, info, frame));
+            let ok = cache.update(gl, info, key, bg, || {
+                self.draw_static(gl, info, frame);
+                self.static_bounds(info, frame)
+            });
             self.cache = cache;
             ok
         };
         if cached {
-            self.cache.blit(gl, info);
+            self.cache.blit(gl, info, bg);
         } else {
+            if from_cache {
+                gl::clear_colour(gl, bg);
+            }
             self.draw_static(gl, info, frame);
         }
         let p = &self.mesh_program;

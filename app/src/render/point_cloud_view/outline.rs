@@ -122,7 +122,7 @@ impl Outline {
 /// `{centre + axes · u : |u| = 1}` (the circle that bounds it as seen from the eye, mapped from
 /// the unit sphere, since a linear map keeps tangency); `None` for a degenerate or non-finite
 /// ellipsoid, or the eye on or inside it.
-fn silhouette(centre: Vec3, axes: Mat3, eye: Vec3) -> Option<Vec<Vec3>> {
+pub(super) fn silhouette(centre: Vec3, axes: Mat3, eye: Vec3) -> Option<Vec<Vec3>> {
     if !(centre.is_finite() && axes.is_finite()) || axes.determinant().abs() < 1e-12 {
         return None;
     }
