@@ -45,6 +45,7 @@ mod device_view;
 mod gl;
 pub mod mesh;
 pub mod painted;
+mod pixels;
 mod point_cloud_view;
 mod programs;
 

@@ -311,7 +311,8 @@ impl GpuResources for PointGpu {
             self.cache.blit(gl, info, bg);
         } else {
             if from_cache {
-                gl::clear_colour(gl, bg);
+                // No cached picture after all: the colour clear that was left out.
+                gl::begin_3d(gl, info, self.version, Some(bg));
             }
             self.draw_static(gl, info, frame);
         }
