@@ -66,7 +66,7 @@ const MIN_GATHER_SECS: f64 = 2.0;
 /// finds offsets that are not there: `docs/filter_rejected.md`, the hard-iron variants). A
 /// small part (BROAD 36's magnet, 5 µT of a 44 µT field) leaves the readings of many attitudes
 /// within the tests, so the share is not near 1. Chosen with the refinement by every reading
-/// (`HardIron::refining`) on BROAD's half A: 9D × VQF forward plus reversed 1.472 at 0.9
+/// (`HardIron::has_offset`) on BROAD's half A: 9D × VQF forward plus reversed 1.472 at 0.9
 /// without it, 1.468 at 0.7 without it, 1.464 with it; held out, half B 1.413 → 1.328
 /// (reversed 0.860 → 0.780, forward 0.553 → 0.548).
 const MIN_DISTURBED_SHARE: f64 = 0.7;
@@ -112,11 +112,11 @@ impl HardIron {
         self.gathered_secs += dt;
     }
 
-    /// Whether every reading goes to the fit: while an offset is in force every reading is of
+    /// Whether an offset is in force. Then every reading goes to the fit: every reading is of
     /// the part, and the ones the tests accept (most, once the offset is right) are the ones
     /// that refine it (a first fit of the disturbed ones alone, from the few attitudes where
     /// the offset moves the norm most, is off by up to 1 µT).
-    pub fn refining(&self) -> bool {
+    pub fn has_offset(&self) -> bool {
         self.offset_ut != Vector3::zeros()
     }
 
@@ -152,9 +152,10 @@ impl HardIron {
     /// A reading with the offset in force (`dt` seconds after the last): whether its raw value
     /// passed the tests while the corrected one failed them. After [`TAKEN_OFF_SECS`] of such
     /// readings the part was taken off: the offset is dropped (at rest no fit can tell, as every
-    /// reading is the same point of the sphere), and `true` returned.
+    /// reading is the same point of the sphere), and `true` returned. Called only while
+    /// [`Self::has_offset`]; every change of the offset restarts the count.
     pub fn raw_passed(&mut self, passed: bool, dt: f64) -> bool {
-        if !passed || self.offset_ut == Vector3::zeros() {
+        if !passed {
             self.raw_agrees_secs = 0.0;
             return false;
         }
@@ -188,10 +189,7 @@ impl HardIron {
         if (h - self.offset_ut).norm() <= tol {
             // The same part: a better determined fit refines the offset (the readings gathered
             // go on, as nothing changed beyond the tolerance).
-            if h != Vector3::zeros()
-                && self.offset_ut != Vector3::zeros()
-                && sigma_ut < self.offset_sigma_ut
-            {
+            if h != Vector3::zeros() && self.has_offset() && sigma_ut < self.offset_sigma_ut {
                 self.offset_ut = h;
                 self.offset_sigma_ut = sigma_ut;
             }
@@ -203,8 +201,8 @@ impl HardIron {
         true
     }
 
-    /// The fitted centre and its standard deviation (µT), if the fit is well determined, its radius the reference norm's and
-    /// the readings close to its sphere.
+    /// The fitted centre and its standard deviation (µT), if the fit is well determined, its
+    /// radius the reference norm's and the readings close to its sphere.
     fn fit(&self, g: &FitGates) -> Option<(Vector3<f64>, f64)> {
         let n = self.weight;
         // The effective number of readings (weights forgotten), less the four parameters.

@@ -203,7 +203,7 @@ impl Imulab {
             (n - rn).abs() > p.mag_norm_th * rn || (d - rd).abs() > p.mag_dip_th_rad
         };
         let mut disturbed = off(norm, dip, ms.ref_norm_ut, ms.ref_dip_rad);
-        if ms.hard_iron.offset_ut != Vector3::zeros() {
+        if ms.hard_iron.has_offset() {
             // With an offset in force the raw reading is tested too: if it passes while the
             // corrected one fails for long enough, the part was taken off; if both pass (the
             // two differ by the offset, so one passes by chance), the reading is not used.
@@ -244,7 +244,7 @@ impl Imulab {
             }
         } else {
             if p.mag_hard_iron_tau_secs > 0.0 {
-                if !ms.hard_iron.refining() {
+                if !ms.hard_iron.has_offset() {
                     ms.hard_iron.passed(dt);
                 } else if hard_iron_found(ms, p, &raw, dt) {
                     return;
