@@ -183,13 +183,19 @@ impl Imulab {
     pub(super) fn mag_update(&mut self, raw: Vector3<f64>, dt: f64) {
         let p = &self.params;
         let q6 = self.state.q6;
-        // Norm, earth-frame field and dip of a reading.
-        let field = |m: Vector3<f64>| {
+        // Norm, earth-frame field and dip of a reading (inlined: out of line, as the compiler
+        // left it for its two calls, the call cost more than the arithmetic).
+        #[inline(always)]
+        fn reading_field(
+            q6: &UnitQuaternion<f64>,
+            m: Vector3<f64>,
+        ) -> (f64, Vector3<f64>, f64, f64) {
             let h = q6 * m;
             // Not hypot (several times slower); a field in µT cannot overflow.
             let horizontal = (h.x * h.x + h.y * h.y).sqrt();
             (m.norm(), h, horizontal, atan2(h.z, horizontal))
-        };
+        }
+        let field = |m: Vector3<f64>| reading_field(&q6, m);
         let (mut norm, mut h, mut horizontal, mut dip) = field(self.state.mag.corrected_ut(&raw));
         let ms = &mut self.state.mag;
         if ms.ref_norm_ut <= 0.0 {
