@@ -125,6 +125,23 @@ fn hard_iron_found(ms: &mut MagState, p: &ImulabParams, raw: &Vector3<f64>, dt: 
     })
 }
 
+/// A reading's norm (µT), field rotated into the 6D earth frame, its horizontal part's
+/// length and its dip (rad). Always inlined: left out of line for its two calls in
+/// [`Imulab::mag_update`], its tuple went back through memory and the call cost more than the
+/// arithmetic (imulab 9D 238–245 ns a sample against 203–215 ns inlined, with the same
+/// instructions: `BENCHMARKS.md` "Filter speed").
+#[expect(
+    clippy::inline_always,
+    reason = "out of line, its tuple went back through memory (measured in BENCHMARKS.md)"
+)]
+#[inline(always)]
+fn reading_field(q6: &UnitQuaternion<f64>, m: Vector3<f64>) -> (f64, Vector3<f64>, f64, f64) {
+    let h = q6 * m;
+    // Not hypot (several times slower); a field in µT cannot overflow.
+    let horizontal = (h.x * h.x + h.y * h.y).sqrt();
+    (m.norm(), h, horizontal, atan2(h.z, horizontal))
+}
+
 impl Imulab {
     /// The 9D heading filter's prediction: `δ ← δ − s·ω_up·dt`, `P ← Φ·P·Φᵀ + Q` with
     /// `Φ = [[1, −ω_up·dt], [0, 1]]`, `Q = diag(σ_g²·dt, σ_s²·dt)` (no `δ` noise while the
@@ -183,18 +200,6 @@ impl Imulab {
     pub(super) fn mag_update(&mut self, raw: Vector3<f64>, dt: f64) {
         let p = &self.params;
         let q6 = self.state.q6;
-        // Norm, earth-frame field and dip of a reading (inlined: out of line, as the compiler
-        // left it for its two calls, the call cost more than the arithmetic).
-        #[inline(always)]
-        fn reading_field(
-            q6: &UnitQuaternion<f64>,
-            m: Vector3<f64>,
-        ) -> (f64, Vector3<f64>, f64, f64) {
-            let h = q6 * m;
-            // Not hypot (several times slower); a field in µT cannot overflow.
-            let horizontal = (h.x * h.x + h.y * h.y).sqrt();
-            (m.norm(), h, horizontal, atan2(h.z, horizontal))
-        }
         let field = |m: Vector3<f64>| reading_field(&q6, m);
         let (mut norm, mut h, mut horizontal, mut dip) = field(self.state.mag.corrected_ut(&raw));
         let ms = &mut self.state.mag;
