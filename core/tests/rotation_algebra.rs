@@ -388,6 +388,66 @@ fn dot_and_cross_product_identities() {
 }
 
 #[test]
+fn directions_of_any_length_give_the_same_rotation() {
+    // The rotation between two directions depends on their directions only, whatever the
+    // lengths (a field in tesla or in µT, a vector of 1e-7 or of 1e7), and an axis too long to
+    // square (beyond 1.3e154) is still an axis.
+    // x to y is a quarter turn about z, y to z one about x.
+    for (from, to, axis) in [
+        (Vector3::x(), Vector3::y(), Vector3::z()),
+        (Vector3::y(), Vector3::z(), Vector3::x()),
+    ] {
+        for (u, v) in [
+            (1e-7, 1e-7),
+            (1e-7, 1.0),
+            (1.0, 1e-7),
+            (1.0, 1.0),
+            (1e7, 1e-7),
+        ] {
+            let aa = axis_angle_between(from * u, to * v).expect("non-zero");
+            assert!(
+                (aa.axis - axis).norm() < 1e-15 && (aa.angle_rad - PI / 2.0).abs() < 1e-15,
+                "|u| = {u}, |v| = {v}: {aa:?}"
+            );
+        }
+    }
+    // The axis is a unit vector at every angle: x turned 60° and 150° towards y.
+    for deg in [60.0_f64, 150.0] {
+        let (sin, cos) = deg.to_radians().sin_cos();
+        let aa = axis_angle_between(Vector3::x(), Vector3::new(cos, sin, 0.0)).expect("non-zero");
+        assert!((aa.axis - Vector3::z()).norm() < 1e-15, "{deg}°: {aa:?}");
+        assert!(
+            (aa.angle_rad.to_degrees() - deg).abs() < 1e-12,
+            "{deg}°: {aa:?}"
+        );
+    }
+    // Opposite directions along each axis: a half turn about an axis perpendicular to them.
+    for u in [
+        Vector3::x(),
+        Vector3::y(),
+        Vector3::z(),
+        Vector3::new(0.6, 0.0, 0.8),
+    ] {
+        let aa = axis_angle_between(u, -u).expect("non-zero");
+        assert!((aa.angle_rad - PI).abs() < 1e-15, "{u:?}: {aa:?}");
+        assert!(
+            (aa.axis.norm() - 1.0).abs() < 1e-15 && aa.axis.dot(&u).abs() < 1e-15,
+            "{u:?}: {aa:?}"
+        );
+    }
+    // Either direction zero: no rotation.
+    assert!(axis_angle_between(Vector3::x(), Vector3::zeros()).is_none());
+    assert!(axis_angle_between(Vector3::zeros(), Vector3::zeros()).is_none());
+    // 90° about the direction (3, 4, 0) given with components of 1e200: q = cos 45° + sin 45°·(0.6, 0.8, 0).
+    let q = quat_from_axis_angle(Vector3::new(3e200, 4e200, 0.0), PI / 2.0).expect("finite");
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let want = [s, 0.6 * s, 0.8 * s, 0.0];
+    for (got, want) in quat_to_wxyz(&q).iter().zip(want) {
+        assert!((got - want).abs() < 1e-15, "{:?}", quat_to_wxyz(&q));
+    }
+}
+
+#[test]
 fn nxp_frame_matrices_are_transposes_of_the_active_ones() {
     let (psi, theta, phi) = (0.7, -0.4, 2.1);
     // Eqn. 24 (C_RPY) is body_from_earth, Eqn. 25 its transpose, earth_from_body.

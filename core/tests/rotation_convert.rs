@@ -149,6 +149,38 @@ fn intermediate_frames_and_gimbal_axes() {
 }
 
 #[test]
+fn the_gimbal_axes_are_the_axes_each_rotation_turns_about() {
+    // Intrinsic yaw 90°, pitch 30°, roll 45° in NED: yaw turns about down; pitch about the right
+    // wing once the nose faces east, pointing south; roll about the nose, east and 30° up.
+    let c30 = 30f64.to_radians().cos();
+    let axes = rotation_axes_earth(
+        EulerSequence::ZYX,
+        EulerKind::Intrinsic,
+        [FRAC_PI_2, 30f64.to_radians(), 45f64.to_radians()],
+    );
+    let want = [Vector3::z(), -Vector3::x(), Vector3::new(0.0, c30, -0.5)];
+    for (got, want) in axes.iter().zip(want) {
+        assert!((got - want).norm() < 1e-15, "{axes:?}");
+    }
+    // In every sequence: intrinsic, the third axis is the body's own (the full rotation of its
+    // unit vector) and the second the once-turned one; extrinsic, the earth's axes.
+    let angles = [0.4, -0.7, 1.2];
+    let unit = |n: usize| Vector3::ith(n, 1.0);
+    for seq in EulerSequence::ALL {
+        let [i, j, k] = seq.axes();
+        let axes = rotation_axes_earth(seq, EulerKind::Intrinsic, angles);
+        let first = quat_from_euler(seq, EulerKind::Intrinsic, [angles[0], 0.0, 0.0]);
+        let full = quat_from_euler(seq, EulerKind::Intrinsic, angles);
+        let want = [unit(i), first * unit(j), full * unit(k)];
+        for (got, want) in axes.iter().zip(want) {
+            assert!((got - want).norm() < 1e-15, "{seq} intrinsic: {axes:?}");
+        }
+        let axes = rotation_axes_earth(seq, EulerKind::Extrinsic, angles);
+        assert_eq!(axes, [unit(i), unit(j), unit(k)], "{seq} extrinsic");
+    }
+}
+
+#[test]
 fn euler_interpolation_is_not_slerp() {
     use imulab_core::rotation::{lerp_euler, slerp};
     let (seq, kind) = (EulerSequence::ZYX, EulerKind::Intrinsic);
@@ -223,4 +255,30 @@ fn convert_input_reads_every_option_and_names_the_bad_field() {
             field: "inf".into(),
         }
     );
+}
+
+#[test]
+fn a_quaternion_typed_off_unit_is_normalised_and_the_user_told_its_norm() {
+    use imulab_core::rotation::convert::{ConvertInput, convert_input};
+    let max_abs_diff = |a: [f64; 4], b: [f64; 4]| {
+        a.iter()
+            .zip(b)
+            .fold(0.0_f64, |m, (x, y)| m.max((x - y).abs()))
+    };
+    // A half turn about z typed with norm 3 is the unit quaternion (0, 0, 0, 1).
+    let (q, norm) = normalised_quat_from_wxyz([0.0, 0.0, 0.0, 3.0]).expect("valid");
+    assert!(max_abs_diff([q.w, q.i, q.j, q.k], [0.0, 0.0, 0.0, 1.0]) < 1e-15);
+    assert!((norm - 3.0).abs() < 1e-15);
+    let c = convert_input(&ConvertInput::Quat("0, 0, 0, 3".into())).expect("valid");
+    let wxyz = c.representations.quaternion_wxyz;
+    assert!(max_abs_diff(wxyz, [0.0, 0.0, 0.0, 1.0]) < 1e-15, "{wxyz:?}");
+    assert_eq!(
+        c.warnings,
+        ["the quaternion's norm is 3, not 1: it was normalised"]
+    );
+    // A unit quaternion, and one within the warning's 1e-6 of unit, are taken without a word.
+    for text in ["0.5, 0.5, 0.5, 0.5", "0.5000001, 0.5, 0.5, 0.5"] {
+        let c = convert_input(&ConvertInput::Quat(text.into())).expect("valid");
+        assert!(c.warnings.is_empty(), "{text}: {:?}", c.warnings);
+    }
 }

@@ -235,6 +235,18 @@ fn the_yaw_pitch_roll_meter_reads_the_pitchs_distance_from_lock() {
 }
 
 #[test]
+fn yaw_pitch_roll_read_out_in_degrees_in_their_order() {
+    // Heading 30° east of north, nose 45° down, right wing 60° down: Rz(30°)·Ry(−45°)·Rx(60°).
+    let q = UnitQuaternion::from_axis_angle(&nalgebra::Vector3::z_axis(), 30f64.to_radians())
+        * UnitQuaternion::from_axis_angle(&nalgebra::Vector3::y_axis(), (-45f64).to_radians())
+        * UnitQuaternion::from_axis_angle(&nalgebra::Vector3::x_axis(), 60f64.to_radians());
+    let [yaw, pitch, roll] = ypr_from_quat(&q).to_degrees();
+    assert!((yaw - 30.0).abs() < 1e-12, "yaw {yaw}°");
+    assert!((pitch + 45.0).abs() < 1e-12, "pitch {pitch}°");
+    assert!((roll - 60.0).abs() < 1e-12, "roll {roll}°");
+}
+
+#[test]
 fn names_parse() {
     for seq in EulerSequence::ALL {
         assert_eq!(seq.name().parse::<EulerSequence>(), Ok(seq));

@@ -533,4 +533,96 @@ mod tests {
         let late = wmm2025(&ok, 2031.0).unwrap();
         assert!(late.date_warning().is_some());
     }
+
+    #[test]
+    fn leap_years_follow_the_gregorian_rule() {
+        // Every fourth year is a leap year, except the centuries, except every fourth century.
+        for (year, leap) in [
+            (2024, true),
+            (2025, false),
+            (1900, false),
+            (2000, true),
+            (2100, false),
+            (1600, true),
+            (100, false),
+            (400, true),
+        ] {
+            assert_eq!(decimal_year(year, 2, 29).is_ok(), leap, "{year}-02-29");
+            // The year's last day starts (days − 1)/days into it.
+            let days = if leap { 366.0 } else { 365.0 };
+            let last = decimal_year(year, 12, 31).unwrap();
+            assert!(
+                (last - (f64::from(year) + (days - 1.0) / days)).abs() < 1e-9,
+                "{year}"
+            );
+        }
+        assert!(decimal_year(2025, 1, 0).is_err());
+        assert!(decimal_year(2025, 1, 31).is_ok());
+        assert!(decimal_year(2025, 4, 31).is_err());
+    }
+
+    #[test]
+    fn unix_days_walk_the_calendar_one_day_at_a_time() {
+        // Dates counted by Python's `datetime` (`(date(y, m, d) − date(1970, 1, 1)).days`).
+        for (days, date) in [
+            (11_016, (2000, 2, 29)),
+            (-25_509, (1900, 2, 28)),
+            (-25_508, (1900, 3, 1)),
+            (47_540, (2100, 2, 28)),
+            (47_541, (2100, 3, 1)),
+            (-135_081, (1600, 2, 29)),
+            (157_113, (2400, 2, 29)),
+            (20_088, (2024, 12, 31)),
+        ] {
+            assert_eq!(civil_from_unix_days(days), date, "{days}");
+        }
+        // One whole Gregorian cycle (146 097 days) from 1900-01-01: every day is the one after
+        // the day before, with the month lengths and leap years the decimal year counts.
+        let start = -25_567;
+        let mut previous = civil_from_unix_days(start);
+        assert_eq!(previous, (1900, 1, 1));
+        for days in start + 1..=start + 146_097 {
+            let (y, m, d) = previous;
+            let expected = if decimal_year(y, m, d + 1).is_ok() {
+                (y, m, d + 1)
+            } else if m < 12 {
+                (y, m + 1, 1)
+            } else {
+                (y + 1, 1, 1)
+            };
+            previous = civil_from_unix_days(days);
+            assert_eq!(previous, expected, "{days}");
+        }
+        assert_eq!(previous, (2300, 1, 1));
+    }
+
+    #[test]
+    fn the_model_years_are_2025_to_2030_and_it_extrapolates_five_years_either_side() {
+        let place = Location::from_degrees(45.0, 7.0, 200.0).unwrap();
+        for (year, within) in [
+            (2025.0, true),
+            (2029.99, true),
+            (2030.0, false),
+            (2024.99, false),
+        ] {
+            let m = wmm2025(&place, year).unwrap();
+            assert_eq!(m.within_model_years(), within, "{year}");
+            assert_eq!(m.date_warning().is_none(), within, "{year}");
+        }
+        let warning = wmm2025(&place, 2031.0).unwrap().date_warning().unwrap();
+        assert_eq!(
+            warning,
+            "2031.00 is outside WMM2025's years (2025 to 2030): the field is extrapolated and \
+             less certain"
+        );
+        for year in [2020.0, 2035.0] {
+            assert!(wmm2025(&place, year).is_ok(), "{year}");
+        }
+        for year in [2019.99, 2035.01] {
+            assert_eq!(
+                wmm2025(&place, year),
+                Err(GeomagError::Date { decimal_year: year })
+            );
+        }
+    }
 }
