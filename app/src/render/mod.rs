@@ -428,12 +428,16 @@ fn to_screen(clip_from_world: &glam::Mat4, p: glam::Vec3, rect: egui::Rect) -> O
     .map(|v| egui::pos2(v.x, v.y))
 }
 
+/// How far a [`label`]'s halo reaches beyond its glyphs (points).
+const LABEL_HALO_REACH: f32 = 1.0;
+
 /// A text label with a dark halo, readable over any 3D background. The halo is five offset
 /// copies of the text; on a software rasteriser, where every glyph's two triangles have a fixed
 /// cost, one (a drop shadow): the labels of the two 3D views are then ~330 triangles instead of
 /// ~1,000 a frame.
 fn label(painter: &egui::Painter, pos: egui::Pos2, text: &str, size: f32, color: egui::Color32) {
-    const HALO: [(f32, f32); 5] = [(-1.0, 0.0), (1.0, 0.0), (0.0, -1.0), (0.0, 1.0), (1.0, 1.0)];
+    const R: f32 = LABEL_HALO_REACH;
+    const HALO: [(f32, f32); 5] = [(-R, 0.0), (R, 0.0), (0.0, -R), (0.0, R), (R, R)];
     let font = egui::FontId::proportional(size);
     let halo = egui::Color32::from_black_alpha(190);
     let offsets = if software_rasteriser() {

@@ -5,8 +5,8 @@ use eframe::egui_glow::ShaderVersion;
 use eframe::glow;
 use glam::{Mat3, Mat4, Quat, Vec3};
 
-use super::PointFrame;
 use super::outline::silhouette;
+use super::{MARKER_RADIUS_PER_CLOUD_RADIUS, PointFrame};
 use crate::render::camera::project_to_screen;
 use crate::render::gl::{self, Geometry, PixelRect, SceneCache};
 use crate::render::mesh::Mesh;
@@ -328,7 +328,8 @@ impl GpuResources for PointGpu {
                     * Mat4::from_scale(Vec3::new(len, thickness, thickness));
                 p.draw(gl, lighting, &m, true, &self.shaft);
             }
-            let m = Mat4::from_translation(h) * Mat4::from_scale(Vec3::splat(s.radius * 0.045));
+            let m = Mat4::from_translation(h)
+                * Mat4::from_scale(Vec3::splat(s.radius * MARKER_RADIUS_PER_CLOUD_RADIUS));
             p.draw(gl, lighting, &m, true, &self.sphere);
         }
         gl::end_3d(gl, info, self.version);

@@ -7,14 +7,28 @@ use super::outline::Outline;
 use super::{PointCloudView, PointColorMode, axis_length};
 use crate::render::camera::UP_Z_DOWN;
 use crate::render::painted::{Placer, note_fixed};
-use crate::render::to_screen;
+use crate::render::{LABEL_HALO_REACH, to_screen};
 
 /// A view lower or narrower than this (points) has no room for the labels anchored in 3D: the
 /// sphere fills it, and they would cover the cloud and the header.
 const MIN_LABELLED_SIZE: egui::Vec2 = egui::vec2(200.0, 180.0);
 
-/// Clear space between the sphere's outline and a label kept outside it (points).
-const OUTLINE_GAP: f32 = 3.0;
+/// Clear space seen between a label kept outside the sphere's outline and the lines drawn
+/// along that outline (points).
+const OUTLINE_CLEARANCE: f32 = 3.0;
+
+/// How far a label kept outside the outline is put from the outline's geometric line
+/// (points): the clearance, the label's halo (drawn [`LABEL_HALO_REACH`] beyond its glyphs) and
+/// the reach of the lines drawn on the surface (a GL line a pixel wide lights pixels up to a
+/// pixel beyond the line it is drawn along).
+fn outline_gap(pixels_per_point: f32) -> f32 {
+    let line_reach = if pixels_per_point.is_finite() && pixels_per_point > 0.0 {
+        1.0 / pixels_per_point
+    } else {
+        1.0
+    };
+    OUTLINE_CLEARANCE + LABEL_HALO_REACH + line_reach
+}
 
 /// Where the sphere's label goes, in order, from the outline's centre: above, below, then the
 /// corners and the sides.
@@ -130,6 +144,7 @@ impl PointCloudView {
         if rect.width() < MIN_LABELLED_SIZE.x || rect.height() < MIN_LABELLED_SIZE.y {
             return;
         }
+        let gap = outline_gap(placer.painter().ctx().pixels_per_point());
         if self.settings.show_sphere && s.count > 0 {
             let ((centre, radius), text) = sphere;
             let (size, colour) = (13.0, egui::Color32::from_gray(210));
@@ -137,7 +152,7 @@ impl PointCloudView {
                 let extent = placer.extent(text, size, colour);
                 let at = SPHERE_LABEL_DIRECTIONS
                     .iter()
-                    .map(|d| outline.outside(*d, extent, OUTLINE_GAP));
+                    .map(|d| outline.outside(*d, extent, gap));
                 placer.place_sized(at, extent, text, size, colour);
             } else if let Some(p) = to_screen(clip_from_world, centre + UP_Z_DOWN * radius, scene) {
                 // No outline to keep clear of (the eye inside the sphere): at its top.
@@ -168,7 +183,7 @@ impl PointCloudView {
                     .map(|k| if k % 2 == 0 { -k / 2 } else { (k + 1) / 2 })
                     .map(|k| {
                         let turn = (k as f32 * READING_LABEL_STEP_DEG).to_radians();
-                        outline.outside(egui::Vec2::angled(towards + turn), extent, OUTLINE_GAP)
+                        outline.outside(egui::Vec2::angled(towards + turn), extent, gap)
                     });
                 if let Some(r) = placer.place_sized(at, extent, &text, size, colour) {
                     leader(placer.painter(), p, r, colour);
@@ -317,6 +332,7 @@ fn turbo(x: f32) -> egui::Color32 {
 mod tests {
     use glam::{Mat3, Mat4, Vec3};
 
+    use super::super::MARKER_RADIUS_PER_CLOUD_RADIUS;
     use super::turbo;
     use crate::render::painted::{PaintedText, drawings_this_pass, this_pass};
     use crate::render::{GuideSphere, Overlay, PointCloud, PointCloudView};
@@ -383,12 +399,18 @@ mod tests {
 
     /// The sphere's and the current reading's labels, at every size a cloud view takes (the
     /// Orientation mode's, a phone's Cloud tab, Calibrate's two clouds on a laptop, a tablet
-    /// and a desktop), from several directions, with the reading anywhere on the sphere: each
-    /// label lies outside the sphere (and the fitted ellipsoid drawn with it), off the other
-    /// label and off the header and legend; and where there is room they are shown.
+    /// and a desktop), at one and two pixels per point, from several directions, with the
+    /// reading anywhere on the sphere or a little off it (as a noisy reading is): each label,
+    /// with the halo drawn round its glyphs, stays 3 points clear of the sphere, the fitted
+    /// ellipsoid drawn with it and the current reading's marker as they are drawn (a line a
+    /// pixel wide lights pixels up to a pixel beyond the surface it is drawn on); it is off the
+    /// other label and off the header and legend; and where there is room both are shown.
     #[test]
-    fn the_sphere_and_reading_labels_keep_off_the_sphere_each_other_and_the_header() {
-        let ctx = egui::Context::default();
+    fn the_sphere_and_reading_labels_keep_clear_of_the_drawn_sphere_each_other_and_the_header() {
+        // The clear space a user sees between a label and the sphere's lines, and how far the
+        // label's halo reaches beyond its glyphs (`render::label` draws it a point off them).
+        const CLEAR: f32 = 3.0;
+        const HALO: f32 = 1.0;
         let centre = Vec3::new(12.0, -8.0, 25.0);
         let radius = 48.66;
         let ellipsoid = (
@@ -422,7 +444,11 @@ mod tests {
             (300.0, 5.0),
         ];
         let (mut cases, mut both_shown) = (0, 0);
-        for guide in [true, false] {
+        for (pixels_per_point, guide) in [(1.0, true), (1.0, false), (2.0, true), (2.0, false)] {
+            let ctx = egui::Context::default();
+            ctx.set_pixels_per_point(pixels_per_point);
+            // A pixel beyond the drawn surface, in points.
+            let line_reach = 1.0 / pixels_per_point;
             let mut cloud = sphere_cloud(centre, radius);
             cloud.guide = guide.then(|| GuideSphere {
                 centre,
@@ -449,8 +475,11 @@ mod tests {
                     ..Default::default()
                 };
                 for (azimuth_deg, elevation_deg) in cameras {
-                    for dir in &directions {
-                        let highlight = centre + *dir * radius;
+                    for (dir, off) in directions
+                        .iter()
+                        .flat_map(|d| [(d, 1.0), (d, 1.04), (d, 0.97)])
+                    {
+                        let highlight = centre + *dir * radius * off;
                         // The labels noted and the scene drawn, read in the pass that painted
                         // them.
                         let frame = |view: &mut PointCloudView| {
@@ -469,10 +498,11 @@ mod tests {
                         view.camera.azimuth_rad = azimuth_deg.to_radians();
                         view.camera.elevation_rad = elevation_deg.to_radians();
                         let (texts, drawings) = frame(&mut view);
+                        assert!((ctx.pixels_per_point() - pixels_per_point).abs() < 1e-6);
                         let scene = *drawings.first().expect("a scene");
                         let clip_from_world = view.clip_from_world(scene);
                         let context = format!(
-                            "{w}×{h}, camera {azimuth_deg}°/{elevation_deg}°, reading {dir}, guide {guide}"
+                            "{w}×{h} at {pixels_per_point} px/pt, camera {azimuth_deg}°/{elevation_deg}°, reading {dir} × {off}, guide {guide}"
                         );
                         let is_ours = |t: &PaintedText| {
                             t.says.starts_with("B = ")
@@ -480,7 +510,11 @@ mod tests {
                                 || t.says.starts_with("|m| = ")
                         };
                         let ours: Vec<&PaintedText> = texts.iter().filter(|t| is_ours(t)).collect();
-                        let mut solids = vec![(centre, Mat3::from_diagonal(Vec3::splat(radius)))];
+                        let marker = view.stats().radius * MARKER_RADIUS_PER_CLOUD_RADIUS;
+                        let mut solids = vec![
+                            (centre, Mat3::from_diagonal(Vec3::splat(radius))),
+                            (highlight, Mat3::from_diagonal(Vec3::splat(marker))),
+                        ];
                         if guide {
                             solids.push(ellipsoid);
                         }
@@ -499,14 +533,20 @@ mod tests {
                                     b.rect
                                 );
                             }
-                            for solid in &solids {
-                                let over = grid(a.rect)
+                            // Everywhere within the clear space round the drawn label, no
+                            // line of sight meets a solid grown by a line's reach.
+                            // (Less a hundredth of a point: a grid point on the edge of that
+                            // space where the sphere touches it.)
+                            let kept = a.rect.expand(HALO + CLEAR + line_reach - 0.01);
+                            for (k, solid) in solids.iter().enumerate() {
+                                let over = grid(kept)
                                     .find(|q| covers(&clip_from_world, scene, *solid, *q));
                                 assert!(
                                     over.is_none(),
-                                    "{context}: {:?} at {:?} covers the sphere or ellipsoid at {over:?}",
+                                    "{context}: {:?} at {:?} is less than {CLEAR} points clear of {} at {over:?}",
                                     a.says,
-                                    a.rect
+                                    a.rect,
+                                    ["the sphere", "the reading's marker", "the ellipsoid"][k]
                                 );
                             }
                         }

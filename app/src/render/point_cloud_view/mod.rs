@@ -416,7 +416,7 @@ impl PointCloudView {
                 scene_painter.set(scene_slot, egui::Shape::Vec(shapes));
             }
             crate::render::painted::note_drawing(ui.ctx(), scene);
-            let outline = self.outline(sphere, overlay, &clip_from_world, scene);
+            let outline = self.outline(sphere, overlay, highlight, &clip_from_world, scene);
             self.labels(
                 &mut placer,
                 &clip_from_world,
@@ -451,17 +451,29 @@ impl PointCloudView {
     }
 
     /// The outline on screen of the reference sphere (when shown) and of the overlay's solids,
-    /// which the sphere's and the reading's labels keep clear of.
+    /// which the sphere's and the reading's labels keep clear of, with the current reading's
+    /// marker: a reading on the sphere's rim (or a noisy one just outside it) puts the marker
+    /// partly outside the sphere's outline, where a label kept clear of the sphere alone would
+    /// touch it.
     fn outline(
         &self,
         sphere: (Vec3, f32),
         overlay: &Overlay,
+        highlight: Option<Vec3>,
         clip_from_world: &glam::Mat4,
         scene: egui::Rect,
     ) -> Option<outline::Outline> {
+        let ball =
+            |centre: Vec3, radius: f32| (centre, glam::Mat3::from_diagonal(Vec3::splat(radius)));
         let mut solids = overlay.keep_clear.clone();
         if self.settings.show_sphere && self.stats.count > 0 {
-            solids.push((sphere.0, glam::Mat3::from_diagonal(Vec3::splat(sphere.1))));
+            solids.push(ball(sphere.0, sphere.1));
+        }
+        if solids.is_empty() {
+            return None;
+        }
+        if let Some(h) = highlight {
+            solids.push(ball(h, self.stats.radius * MARKER_RADIUS_PER_CLOUD_RADIUS));
         }
         outline::Outline::of_ellipsoids(&solids, self.camera.eye(), clip_from_world, scene)
     }
@@ -494,6 +506,10 @@ const BACKGROUND: egui::Color32 = egui::Color32::from_rgb(0x0e, 0x10, 0x14);
 
 /// Room between the fixed texts and the scene below them (points).
 const SCENE_GAP: f32 = 4.0;
+
+/// The current reading's marker: a ball of this fraction of the cloud's mean radius
+/// ([`CloudStats::radius`]) about the reading.
+const MARKER_RADIUS_PER_CLOUD_RADIUS: f32 = 0.045;
 
 /// Where the scene is drawn in the view `rect` whose fixed texts reach down to `texts_bottom`:
 /// below them, at any size (at least a point high, for the camera's aspect ratio).

@@ -6,9 +6,10 @@ use glam::{Mat3, Mat4, Vec3};
 
 use crate::render::to_screen;
 
-/// Points sampled on each silhouette: the polygon through them lies inside the true outline
-/// by at most `1 - cos(π/48)` (0.2 %) of its radius, a fraction of a point at any view size,
-/// which the gap kept around a label covers.
+/// Points sampled on each silhouette. The polygon through them lies inside the true outline
+/// by up to `1 - cos(π/48)` (0.2 %) of its radius, half a point in a large view; the outline
+/// is the polygon round it instead ([`around_silhouette`]), which holds the true outline whole,
+/// so that the gap kept round a label is kept from the sphere itself.
 const SILHOUETTE_POINTS: usize = 48;
 
 /// The convex outline on screen (egui points) of one or more ellipsoids.
@@ -32,7 +33,7 @@ impl Outline {
     ) -> Option<Self> {
         let mut points = Vec::with_capacity(ellipsoids.len() * SILHOUETTE_POINTS);
         for (centre, axes) in ellipsoids {
-            for p in silhouette(*centre, *axes, eye)? {
+            for p in around_silhouette(*centre, *axes, eye)? {
                 points.push(to_screen(clip_from_world, p, scene)?);
             }
         }
@@ -123,6 +124,20 @@ impl Outline {
 /// the unit sphere, since a linear map keeps tangency); `None` for a degenerate or non-finite
 /// ellipsoid, or the eye on or inside it.
 pub(super) fn silhouette(centre: Vec3, axes: Mat3, eye: Vec3) -> Option<Vec<Vec3>> {
+    tangent_circle(centre, axes, eye, 1.0)
+}
+
+/// The polygon whose sides touch the silhouette of [`silhouette`] at the middle of each side:
+/// its points moved out from the circle's centre by `1 / cos(π / n)`. The polygon and the
+/// circle lie in one plane in front of the eye, so the polygon seen from the eye holds the
+/// ellipsoid's outline whole.
+fn around_silhouette(centre: Vec3, axes: Mat3, eye: Vec3) -> Option<Vec<Vec3>> {
+    let out = 1.0 / (std::f32::consts::PI / SILHOUETTE_POINTS as f32).cos();
+    tangent_circle(centre, axes, eye, out)
+}
+
+/// [`silhouette`]'s circle with its radius scaled by `scale`, at `SILHOUETTE_POINTS` points.
+fn tangent_circle(centre: Vec3, axes: Mat3, eye: Vec3, scale: f32) -> Option<Vec<Vec3>> {
     if !(centre.is_finite() && axes.is_finite()) || axes.determinant().abs() < 1e-12 {
         return None;
     }
@@ -134,7 +149,7 @@ pub(super) fn silhouette(centre: Vec3, axes: Mat3, eye: Vec3) -> Option<Vec<Vec3
         return None;
     }
     let middle = e / d2;
-    let radius = (1.0 - 1.0 / d2).sqrt();
+    let radius = (1.0 - 1.0 / d2).sqrt() * scale;
     let (u, v) = (e / d2.sqrt()).any_orthonormal_pair();
     Some(
         (0..SILHOUETTE_POINTS)
