@@ -212,9 +212,7 @@ impl DeviceView {
             Quat::IDENTITY
         };
         let world_from_body = Mat4::from_quat(q);
-        let clip_from_world = self
-            .camera
-            .clip_from_world(rect.width() / rect.height(), SCENE_RADIUS);
+        let clip_from_world = self.clip_from_world(rect);
 
         if ui.is_rect_visible(rect) {
             let painter = ui.painter_at(rect);
@@ -277,6 +275,17 @@ impl DeviceView {
         }
         crate::panels::context_menu(&response, &mut |ui| self.settings_ui(ui));
         response
+    }
+
+    /// The projection of the scene drawn into `rect`. A view narrower than it is high (a
+    /// tablet's column, the Learn mode's two views side by side) sees as far across as a
+    /// square one: the camera is framed for the height, and would cut the model and the
+    /// compass at the sides.
+    fn clip_from_world(&self, rect: egui::Rect) -> Mat4 {
+        let aspect = rect.width() / rect.height();
+        self.camera
+            .fitting_width(aspect)
+            .clip_from_world(aspect, SCENE_RADIUS)
     }
 
     fn labels(&self, placer: &mut Placer<'_>, rect: egui::Rect, clip_from_world: &Mat4, q: Quat) {
@@ -729,6 +738,41 @@ mod tests {
             .expect("vertices");
         assert!(north_tip.1.x > north_tip.1.y * 3.0, "red");
         assert!(m.positions.iter().all(|p| (p.z - FLOOR_Z).abs() < 0.01));
+    }
+
+    /// The compass rose and its N/E/S/W labels, seen from the default camera, lie inside the
+    /// view at the shapes the views take: a laptop's, a phone's, a tablet's column (the
+    /// Gyro & accel page) and one of the Learn mode's two views side by side on a tablet.
+    #[test]
+    fn the_compass_and_its_labels_are_inside_the_view_at_every_shape() {
+        let view = DeviceView::new(None);
+        let ring = (0..48).map(|k| {
+            let a = std::f32::consts::TAU * k as f32 / 48.0;
+            Vec3::new(a.cos(), a.sin(), 0.0)
+        });
+        let points: Vec<Vec3> = ring
+            .map(|d| d * ROSE_RADIUS + Vec3::Z * FLOOR_Z)
+            .chain(
+                [Vec3::X, Vec3::Y, Vec3::NEG_X, Vec3::NEG_Y]
+                    .map(|d| d * LABEL_RADIUS + Vec3::Z * FLOOR_Z),
+            )
+            .collect();
+        for (w, h) in [
+            (930.0, 650.0),
+            (390.0, 590.0),
+            (470.0, 1000.0),
+            (190.0, 930.0),
+        ] {
+            let rect = egui::Rect::from_min_size(egui::pos2(10.0, 20.0), egui::vec2(w, h));
+            let clip_from_world = view.clip_from_world(rect);
+            for p in &points {
+                let s = to_screen(&clip_from_world, *p, rect).expect("in front of the camera");
+                assert!(
+                    rect.contains(s),
+                    "{w}×{h}: the floor point {p} at {s:?}, outside {rect:?}"
+                );
+            }
+        }
     }
 
     #[test]
