@@ -329,6 +329,46 @@ fn the_clouds_labels_keep_off_its_header_and_inside_it_at_laptop_and_phone_size(
 }
 
 #[test]
+fn on_a_phone_the_calibrate_clouds_fill_their_tab_with_room_for_their_labels() {
+    let mut h = app_at(egui::vec2(390.0, 844.0));
+    h.state().bridge().send(Command::SetMode {
+        name: "Calibrate".into(),
+    });
+    h.run_steps(4);
+    h.get_by_label("Clouds").click();
+    h.run_steps(4);
+    let r = assert_sound(&mut h, "phone, Calibrate's Clouds tab");
+    let labels = cloud_labels(&r, "phone, Calibrate's Clouds tab");
+    // Both clouds are high enough for the labels anchored in 3D: the fit's sphere is labelled
+    // in each.
+    assert!(
+        labels.iter().filter(|(s, _)| s.starts_with("B = ")).count() >= 2,
+        "{labels:?}"
+    );
+    // Each takes about half the page: its header is more than 200 points below the other's.
+    let headers: Vec<f32> = labels
+        .iter()
+        .filter(|(s, _)| s.contains(" points"))
+        .map(|(_, r)| r[1])
+        .collect();
+    assert!(
+        headers.len() == 2 && headers[1] - headers[0] > 200.0,
+        "the clouds' headers at {headers:?}"
+    );
+    // And the lower one ends within the page, above the playback bar.
+    let playback_top = r
+        .panels
+        .iter()
+        .find(|p| p.what == "playback_bar")
+        .map(|p| p.rect[1])
+        .expect("the playback bar");
+    assert!(
+        headers[1] + 200.0 < playback_top,
+        "{headers:?}, {playback_top}"
+    );
+}
+
+#[test]
 fn at_laptop_size_the_euler_angles_are_above_the_plots() {
     let mut h = app_at(egui::vec2(1366.0, 768.0));
     let plots_top = plots_top(&report(&mut h));

@@ -63,6 +63,9 @@ pub const FITS_HEADING: &str = "The fits side by side";
 const RAW_CLOUD_CAPTION: &str = "raw, with the fitted ellipsoid";
 /// Caption of the corrected cloud.
 const CORRECTED_CLOUD_CAPTION: &str = "corrected, with the ideal sphere";
+/// The least height (points) of the phone's Clouds tab: two clouds stacked, each high enough
+/// for the labels anchored in 3D (180 points), under the layout buttons, with their captions.
+const CLOUDS_MIN_PAGE_HEIGHT: f32 = 460.0;
 /// Below this width (points) the fits are listed one under another instead of in a grid.
 const COMPACT_TABLE_WIDTH: f32 = 600.0;
 
@@ -390,6 +393,8 @@ impl CalibrateMode {
             });
         });
         egui::CentralPanel::default().show(ui, |ui| {
+            // The page's height on screen (inside the scroll area the height is unbounded).
+            let page_height = ui.available_height();
             crate::panels::page_scroll(ui, ("calibrate_phone", self.phone_tab))
                 .auto_shrink(false)
                 .show(ui, |ui| {
@@ -402,7 +407,9 @@ impl CalibrateMode {
                             self.fits_ui(ui, unit, true);
                         }
                         PhoneTab::Clouds => {
-                            let height = (ui.available_width() * 1.1).clamp(220.0, 420.0);
+                            // The clouds fill the page (two stacked share it), with room for
+                            // their labels; on a page lower than that they scroll.
+                            let height = page_height.max(CLOUDS_MIN_PAGE_HEIGHT);
                             ui.allocate_ui(egui::vec2(ui.available_width(), height), |ui| {
                                 self.clouds_ui(ui, now, unit, true);
                             });
