@@ -386,3 +386,39 @@ fn on_a_phone_the_tabs_and_the_source_wrap_within_the_screen() {
         );
     }
 }
+
+/// Every text shape drawn in the last frame (inside `Shape::Vec`s too).
+fn drawn_texts(h: &Harness<'static, ImulabApp>) -> Vec<std::sync::Arc<egui::Galley>> {
+    fn walk(shape: &egui::Shape, out: &mut Vec<std::sync::Arc<egui::Galley>>) {
+        match shape {
+            egui::Shape::Text(t) => out.push(t.galley.clone()),
+            egui::Shape::Vec(v) => v.iter().for_each(|s| walk(s, out)),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for clipped in &h.output().shapes {
+        walk(&clipped.shape, &mut out);
+    }
+    out
+}
+
+#[test]
+fn the_titles_over_the_learn_views_wrap_with_plain_word_spaces_on_a_tablet() {
+    // A tablet's views side by side are narrow: their titles and the quaternion under them
+    // wrap. egui stretches the wrapped lines of a label in a justified layout (`ui.columns`)
+    // to the column's width, with wide gaps between the words: none may be drawn so.
+    let mut h = common::harness(ImulabApp::new_for_tests(), egui::vec2(820.0, 1180.0));
+    h.get_by_label("Learn").click();
+    h.run_steps(2);
+    for tab in ["Order matters", "Interpolation", "Hard & soft iron"] {
+        h.get_by_label(tab).click();
+        h.run_steps(3);
+        let stretched: Vec<String> = drawn_texts(&h)
+            .iter()
+            .filter(|g| g.job.justify && g.rows.len() > 1)
+            .map(|g| g.job.text.clone())
+            .collect();
+        assert!(stretched.is_empty(), "{tab}: justified {stretched:?}");
+    }
+}

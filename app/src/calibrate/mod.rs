@@ -704,14 +704,14 @@ impl CalibrateMode {
             CloudLayout::SideBySide => {
                 ui.columns(2, |cols| {
                     if let [left, right] = cols {
-                        left.label(RAW_CLOUD_CAPTION);
+                        crate::panels::plain_label(left, RAW_CLOUD_CAPTION);
                         self.raw_view.ui_with_overlay(
                             left,
                             &self.clouds.raw,
                             raw_highlight,
                             &self.clouds.raw_overlay,
                         );
-                        right.label(CORRECTED_CLOUD_CAPTION);
+                        crate::panels::plain_label(right, CORRECTED_CLOUD_CAPTION);
                         self.corrected_view.ui_with_overlay(
                             right,
                             &self.clouds.corrected,

@@ -345,7 +345,8 @@ impl IronTab {
         ui.columns(2, |cols| {
             for (n, col) in cols.iter_mut().enumerate() {
                 if n == 0 {
-                    col.label(
+                    crate::panels::plain_label(
+                        col,
                         egui::RichText::new("Raw readings m (what the sensor sees)").strong(),
                     );
                     col.horizontal(|ui| {
@@ -353,7 +354,10 @@ impl IronTab {
                         ui.colored_label(text_color(ui, FIT_COLOR), "fitted ellipsoid");
                     });
                 } else {
-                    col.label(egui::RichText::new("Calibrated m_cal = S·(m − h)").strong());
+                    crate::panels::plain_label(
+                        col,
+                        egui::RichText::new("Calibrated m_cal = S·(m − h)").strong(),
+                    );
                     col.colored_label(text_color(col, TRUE_COLOR), "sphere of the fitted field");
                 }
                 if let (Some(view), Some(cloud), Some(o)) =

@@ -178,8 +178,9 @@ impl OrderTab {
                 ("q1·q2: q2 first, then q1", q12, q2),
             ];
             for (n, (col, (title, q, first))) in cols.iter_mut().zip(cases).enumerate() {
-                col.label(egui::RichText::new(title).strong());
-                col.label(
+                crate::panels::plain_label(col, egui::RichText::new(title).strong());
+                crate::panels::plain_label(
+                    col,
                     egui::RichText::new(quat_text(quat_to_wxyz(&canonical(&q))))
                         .monospace()
                         .small(),

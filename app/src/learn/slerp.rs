@@ -320,11 +320,10 @@ impl SlerpTab {
                 } else {
                     ("Euler lerp: yaw, pitch, roll each linear", EULER_COLOR)
                 };
-                col.label(
-                    egui::RichText::new(title)
-                        .strong()
-                        .color(text_color(col, color)),
-                );
+                let title = egui::RichText::new(title)
+                    .strong()
+                    .color(text_color(col, color));
+                crate::panels::plain_label(col, title);
                 if let (Some(view), Some(q)) = (views.get_mut(n), qs.get(n)) {
                     view.ui_with_overlay(col, glam_quat(q), overlay);
                 }

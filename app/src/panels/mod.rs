@@ -64,6 +64,16 @@ pub fn menu(ui: &mut egui::Ui, label: &str, add: &mut dyn FnMut(&mut egui::Ui)) 
     ui.menu_button(label, |ui| add(ui)).response
 }
 
+/// A label whose wrapped lines keep plain spaces between words, in any layout: in a justified
+/// one (`ui.columns`' columns) egui stretches a wrapped label's lines to the full width, which
+/// in a narrow column leaves gaps of several spaces between the words.
+pub fn plain_label(ui: &mut egui::Ui, text: impl Into<egui::WidgetText>) -> egui::Response {
+    ui.with_layout(egui::Layout::top_down(egui::Align::Min), |ui| {
+        ui.label(text)
+    })
+    .inner
+}
+
 /// `response`'s right-click menu showing `add`; through `dyn` like [`menu`].
 pub fn context_menu(response: &egui::Response, add: &mut dyn FnMut(&mut egui::Ui)) {
     response.context_menu(|ui| add(ui));
