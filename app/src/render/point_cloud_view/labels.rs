@@ -6,7 +6,7 @@ use glam::{Mat4, Vec3};
 use super::outline::Outline;
 use super::{PointCloudView, PointColorMode, axis_length};
 use crate::render::camera::UP_Z_DOWN;
-use crate::render::painted::{Placer, note_fixed};
+use crate::render::painted::{LABEL_MARGIN, Placer, note_fixed};
 use crate::render::{LABEL_HALO_REACH, to_screen};
 
 /// A view lower or narrower than this (points) has no room for the labels anchored in 3D: the
@@ -29,6 +29,10 @@ fn outline_gap(pixels_per_point: f32) -> f32 {
     };
     OUTLINE_CLEARANCE + LABEL_HALO_REACH + line_reach
 }
+
+/// The least space (points) between the sphere's and the reading's labels side by side on a
+/// line: more than twice the space between the words in either.
+const SIDE_BY_SIDE_GAP: f32 = 8.0;
 
 /// Where the sphere's label goes, in order, from the outline's centre: above, below, then the
 /// corners and the sides.
@@ -153,7 +157,11 @@ impl PointCloudView {
                 let at = SPHERE_LABEL_DIRECTIONS
                     .iter()
                     .map(|d| outline.outside(*d, extent, gap));
-                placer.place_sized(at, extent, text, size, colour);
+                if let Some(r) = placer.place_sized(at, extent, text, size, colour) {
+                    // Beside it on the same line, the reading's label keeps further off than
+                    // the words in either, so that the two do not read as one.
+                    placer.take(r.expand2(egui::vec2(SIDE_BY_SIDE_GAP - LABEL_MARGIN, 0.0)));
+                }
             } else if let Some(p) = to_screen(clip_from_world, centre + UP_Z_DOWN * radius, scene) {
                 // No outline to keep clear of (the eye inside the sphere): at its top.
                 placer.place(
@@ -527,6 +535,22 @@ mod tests {
                                 assert!(
                                     !a.rect.intersects(b.rect),
                                     "{context}: {:?} at {:?} over {:?} at {:?}",
+                                    a.says,
+                                    a.rect,
+                                    b.says,
+                                    b.rect
+                                );
+                            }
+                            // Side by side on the same line, the two labels are further apart
+                            // than the words in them: two spaces at least, else they read as
+                            // one ("|m| = 34.7 µT B = 48.66 µT").
+                            for b in &ours[k + 1..] {
+                                let side_by_side = a.rect.y_range().intersects(b.rect.y_range());
+                                let apart = (b.rect.left() - a.rect.right())
+                                    .max(a.rect.left() - b.rect.right());
+                                assert!(
+                                    !side_by_side || apart >= 8.0,
+                                    "{context}: {:?} at {:?} {apart} points beside {:?} at {:?}",
                                     a.says,
                                     a.rect,
                                     b.says,
