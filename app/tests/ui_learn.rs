@@ -387,38 +387,47 @@ fn on_a_phone_the_tabs_and_the_source_wrap_within_the_screen() {
     }
 }
 
-/// Every text shape drawn in the last frame (inside `Shape::Vec`s too).
-fn drawn_texts(h: &Harness<'static, ImulabApp>) -> Vec<std::sync::Arc<egui::Galley>> {
-    fn walk(shape: &egui::Shape, out: &mut Vec<std::sync::Arc<egui::Galley>>) {
-        match shape {
-            egui::Shape::Text(t) => out.push(t.galley.clone()),
-            egui::Shape::Vec(v) => v.iter().for_each(|s| walk(s, out)),
-            _ => {}
-        }
-    }
-    let mut out = Vec::new();
-    for clipped in &h.output().shapes {
-        walk(&clipped.shape, &mut out);
-    }
-    out
-}
-
 #[test]
-fn the_titles_over_the_learn_views_wrap_with_plain_word_spaces_on_a_tablet() {
-    // A tablet's views side by side are narrow: their titles and the quaternion under them
-    // wrap. egui stretches the wrapped lines of a label in a justified layout (`ui.columns`)
-    // to the column's width, with wide gaps between the words: none may be drawn so.
-    let mut h = common::harness(ImulabApp::new_for_tests(), egui::vec2(820.0, 1180.0));
-    h.get_by_label("Learn").click();
-    h.run_steps(2);
-    for tab in ["Order matters", "Interpolation", "Hard & soft iron"] {
-        h.get_by_label(tab).click();
-        h.run_steps(3);
-        let stretched: Vec<String> = drawn_texts(&h)
-            .iter()
-            .filter(|g| g.job.justify && g.rows.len() > 1)
-            .map(|g| g.job.text.clone())
-            .collect();
-        assert!(stretched.is_empty(), "{tab}: justified {stretched:?}");
+fn on_an_upright_tablet_the_two_views_of_a_tab_are_one_above_the_other() {
+    // Side by side, a tablet's views were strips 190 points wide and 930 high, the scene small
+    // in the middle of each; a laptop keeps them side by side.
+    for ((w, hgt), stacked) in [((820.0, 1180.0), true), ((1366.0, 768.0), false)] {
+        let mut h = common::harness(ImulabApp::new_for_tests(), egui::vec2(w, hgt));
+        h.get_by_label("Learn").click();
+        h.run_steps(2);
+        for (tab, first, second) in [
+            (
+                "Order matters",
+                "q2·q1: q1 first, then q2",
+                "q1·q2: q2 first, then q1",
+            ),
+            (
+                "Interpolation",
+                "slerp: shortest arc, constant rate",
+                "Euler lerp: yaw, pitch, roll each linear",
+            ),
+            (
+                "Hard & soft iron",
+                "Raw readings m (what the sensor sees)",
+                "Calibrated m_cal = S·(m − h)",
+            ),
+        ] {
+            h.get_by_label(tab).click();
+            h.run_steps(3);
+            let (a, b) = (h.get_by_label(first).rect(), h.get_by_label(second).rect());
+            let context = format!("{tab} at {w}×{hgt}: {first:?} at {a:?}, {second:?} at {b:?}");
+            if stacked {
+                // The second view starts half-way down, at the first's left edge.
+                assert!(
+                    b.top() > a.bottom() + 0.35 * hgt && (b.left() - a.left()).abs() < 1.0,
+                    "{context}"
+                );
+            } else {
+                assert!(
+                    (b.top() - a.top()).abs() < 1.0 && b.left() > a.right(),
+                    "{context}"
+                );
+            }
+        }
     }
 }

@@ -342,29 +342,27 @@ impl IronTab {
         self.refit_if_changed();
         let clouds = [&self.raw, &self.calibrated];
         let (views, overlays) = (&mut self.views, &self.overlays);
-        ui.columns(2, |cols| {
-            for (n, col) in cols.iter_mut().enumerate() {
-                if n == 0 {
-                    crate::panels::plain_label(
-                        col,
-                        egui::RichText::new("Raw readings m (what the sensor sees)").strong(),
-                    );
-                    col.horizontal(|ui| {
-                        ui.colored_label(text_color(ui, TRUE_COLOR), "true ellipsoid");
-                        ui.colored_label(text_color(ui, FIT_COLOR), "fitted ellipsoid");
-                    });
-                } else {
-                    crate::panels::plain_label(
-                        col,
-                        egui::RichText::new("Calibrated m_cal = S·(m − h)").strong(),
-                    );
-                    col.colored_label(text_color(col, TRUE_COLOR), "sphere of the fitted field");
-                }
-                if let (Some(view), Some(cloud), Some(o)) =
-                    (views.get_mut(n), clouds.get(n), overlays.get(n))
-                {
-                    view.ui_with_overlay(col, cloud, None, &o.overlay);
-                }
+        super::two_views(ui, |n, col| {
+            if n == 0 {
+                crate::panels::plain_label(
+                    col,
+                    egui::RichText::new("Raw readings m (what the sensor sees)").strong(),
+                );
+                col.horizontal(|ui| {
+                    ui.colored_label(text_color(ui, TRUE_COLOR), "true ellipsoid");
+                    ui.colored_label(text_color(ui, FIT_COLOR), "fitted ellipsoid");
+                });
+            } else {
+                crate::panels::plain_label(
+                    col,
+                    egui::RichText::new("Calibrated m_cal = S·(m − h)").strong(),
+                );
+                col.colored_label(text_color(col, TRUE_COLOR), "sphere of the fitted field");
+            }
+            if let (Some(view), Some(cloud), Some(o)) =
+                (views.get_mut(n), clouds.get(n), overlays.get(n))
+            {
+                view.ui_with_overlay(col, cloud, None, &o.overlay);
             }
         });
     }

@@ -265,6 +265,29 @@ pub fn hash_key(tag: u64, values: &[f64]) -> u64 {
     h.finish()
 }
 
+/// The two views of a tab (`view(0, ui)`, `view(1, ui)`): side by side in columns, or one
+/// above the other where the room is higher than wide (a tablet held upright), where side by
+/// side each would be a tall strip with the scene small in its middle.
+pub fn two_views(ui: &mut egui::Ui, mut view: impl FnMut(usize, &mut egui::Ui)) {
+    let size = ui.available_size();
+    if size.is_finite() && size.y > size.x {
+        let height = ((size.y - ui.spacing().item_spacing.y) / 2.0).max(0.0);
+        for n in 0..2 {
+            ui.allocate_ui_with_layout(
+                egui::vec2(size.x, height),
+                egui::Layout::top_down_justified(egui::Align::Min),
+                |ui| view(n, ui),
+            );
+        }
+    } else {
+        ui.columns(2, |cols| {
+            for (n, col) in cols.iter_mut().enumerate() {
+                view(n, col);
+            }
+        });
+    }
+}
+
 /// A device view for a half-width column (two side by side): the camera a little farther
 /// back, so the overlays around the model stay in the narrower view.
 pub fn paired_device_view(gl: Option<Arc<glow::Context>>) -> DeviceView {

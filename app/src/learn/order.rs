@@ -172,12 +172,12 @@ impl OrderTab {
     pub fn central_ui(&mut self, ui: &mut egui::Ui) {
         let [q1, q2, q21, q12] = self.products();
         let (views, overlays) = (&mut self.views, &mut self.overlays);
-        ui.columns(2, |cols| {
-            let cases = [
-                ("q2·q1: q1 first, then q2", q21, q1),
-                ("q1·q2: q2 first, then q1", q12, q2),
-            ];
-            for (n, (col, (title, q, first))) in cols.iter_mut().zip(cases).enumerate() {
+        let cases = [
+            ("q2·q1: q1 first, then q2", q21, q1),
+            ("q1·q2: q2 first, then q1", q12, q2),
+        ];
+        super::two_views(ui, |n, col| {
+            if let Some(&(title, q, first)) = cases.get(n) {
                 crate::panels::plain_label(col, egui::RichText::new(title).strong());
                 crate::panels::plain_label(
                     col,
@@ -187,7 +187,7 @@ impl OrderTab {
                 );
                 let key = hash_key(n as u64, &[q1.w, q1.i, q1.j, q1.k, q2.w, q2.i, q2.j, q2.k]);
                 let (Some(view), Some(overlay)) = (views.get_mut(n), overlays.get_mut(n)) else {
-                    continue;
+                    return;
                 };
                 overlay.update(key, |o| {
                     o.push_axes(glam::Vec3::ZERO, glam_mat3(&first), 0.6, "1st ");

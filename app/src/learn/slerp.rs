@@ -313,20 +313,18 @@ impl SlerpTab {
         }
         let overlay = &self.overlay.overlay;
         let views = &mut self.views;
-        ui.columns(2, |cols| {
-            for (n, col) in cols.iter_mut().enumerate() {
-                let (title, color) = if n == 0 {
-                    ("slerp: shortest arc, constant rate", SLERP_COLOR)
-                } else {
-                    ("Euler lerp: yaw, pitch, roll each linear", EULER_COLOR)
-                };
-                let title = egui::RichText::new(title)
-                    .strong()
-                    .color(text_color(col, color));
-                crate::panels::plain_label(col, title);
-                if let (Some(view), Some(q)) = (views.get_mut(n), qs.get(n)) {
-                    view.ui_with_overlay(col, glam_quat(q), overlay);
-                }
+        super::two_views(ui, |n, col| {
+            let (title, color) = if n == 0 {
+                ("slerp: shortest arc, constant rate", SLERP_COLOR)
+            } else {
+                ("Euler lerp: yaw, pitch, roll each linear", EULER_COLOR)
+            };
+            let title = egui::RichText::new(title)
+                .strong()
+                .color(text_color(col, color));
+            crate::panels::plain_label(col, title);
+            if let (Some(view), Some(q)) = (views.get_mut(n), qs.get(n)) {
+                view.ui_with_overlay(col, glam_quat(q), overlay);
             }
         });
     }

@@ -116,6 +116,54 @@ pub fn format_time(secs: f64) -> String {
 
 #[cfg(test)]
 mod tests {
+    /// The text shapes painted by `add` in one of two columns 150 points wide: whether each
+    /// wrapped, and whether its lines were stretched to the column's width.
+    fn in_a_column(add: impl Fn(&mut egui::Ui)) -> Vec<(usize, bool)> {
+        let ctx = egui::Context::default();
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(310.0, 400.0),
+            )),
+            ..Default::default()
+        };
+        let mut out = ctx.run_ui(input, |ui| {
+            ui.columns(2, |cols| {
+                if let [left, _] = cols {
+                    add(left);
+                }
+            });
+        });
+        out.textures_delta.clear();
+        out.shapes
+            .iter()
+            .filter_map(|c| match &c.shape {
+                egui::Shape::Text(t) => Some((t.galley.rows.len(), t.galley.job.justify)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_plain_label_wraps_in_a_column_without_stretching_its_lines() {
+        let text = "q2·q1: q1 first, then q2 (+0.5000, +0.5000, +0.5000, +0.5000)";
+        // What egui does with a label there, which the plain label avoids.
+        assert!(
+            in_a_column(|ui| {
+                ui.label(text);
+            })
+            .iter()
+            .any(|&(rows, justified)| rows > 1 && justified)
+        );
+        let drawn = in_a_column(|ui| {
+            super::plain_label(ui, text);
+        });
+        assert!(
+            drawn.iter().any(|&(rows, _)| rows > 1) && drawn.iter().all(|&(_, j)| !j),
+            "{drawn:?}"
+        );
+    }
+
     #[test]
     fn time_format() {
         assert_eq!(super::format_time(0.0), "0:00.0");
