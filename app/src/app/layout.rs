@@ -558,20 +558,25 @@ impl ImulabApp {
         } else if let Some(s) = &mut self.recording {
             s.cloud.guide = guide(s.mag_calibration.as_ref(), &s.cloud);
         }
-        let (cloud, highlight) = match (&self.live, &self.recording) {
+        let (cloud, highlight, cal) = match (&self.live, &self.recording) {
             (Some(live), _) => (
                 &live.cloud,
                 live.mag_ut().as_ref().map(convert::vec_to_glam),
+                live.pipeline().calibration_in_force(),
             ),
             (None, Some(s)) => (
                 &s.cloud,
                 s.mag_at(self.playback.time_secs)
                     .as_ref()
                     .map(convert::vec_to_glam),
+                s.mag_calibration.as_ref(),
             ),
-            (None, None) => (&self.empty_cloud, None),
+            (None, None) => (&self.empty_cloud, None, None),
         };
-        panels::point_cloud::ui(ui, &mut self.cloud_view, cloud, highlight);
+        // The raw readings lie on the calibration's ellipsoid, which reaches outside its
+        // sphere along the soft iron's long axes: the view's labels keep clear of it too.
+        let ellipsoid = cal.and_then(crate::calibrate::cloud::raw_ellipsoid);
+        panels::point_cloud::ui(ui, &mut self.cloud_view, cloud, highlight, ellipsoid);
     }
 
     /// The other filters' orientations, drawn faintly beside the device.
@@ -694,4 +699,68 @@ fn drop_overlay(ctx: &egui::Context) {
         egui::FontId::proportional(26.0),
         egui::Color32::WHITE,
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use egui_kittest::Harness;
+
+    use super::ImulabApp;
+    use crate::bridge::Command;
+
+    /// The Orientation mode's cloud on a tablet, the demo (its calibration in force) paused at
+    /// moments spread over the recording: no raw reading is drawn under the sphere's or the
+    /// current reading's label. The readings lie on the calibration's ellipsoid, which reaches
+    /// outside the sphere drawn (of the same volume) along the soft iron's long axes.
+    #[test]
+    fn the_orientation_clouds_labels_keep_off_the_raw_readings() {
+        let mut h = Harness::builder()
+            .with_size(egui::vec2(820.0, 1180.0))
+            .build_ui_state(
+                |ui, app: &mut ImulabApp| app.ui_contents(ui),
+                ImulabApp::new_for_tests(),
+            );
+        h.run_steps(4);
+        let bridge = h.state().bridge();
+        bridge.send(Command::SetPlaying { playing: false });
+        let mut labelled = 0;
+        for t in (0..60).step_by(3) {
+            bridge.send(Command::Seek {
+                time_secs: f64::from(t),
+            });
+            h.run_steps(2);
+            bridge.request_layout_report();
+            h.run_steps(1);
+            let report = bridge.layout_report().expect("a report was asked for");
+            let app = h.state();
+            let (clip_from_world, scene) = app.cloud_view.last_scene.expect("the cloud drawn");
+            let points = &app.recording.as_ref().expect("the demo").cloud.points_ut;
+            // A point's sprite (3 points across) and the label's halo (a point round it).
+            let reach = 0.5 * app.cloud_view.settings.point_size + 1.0;
+            for label in report
+                .labels
+                .iter()
+                .filter(|l| l.what.starts_with("|m| = ") || l.what.starts_with("B = "))
+            {
+                labelled += 1;
+                let [x0, y0, x1, y1] = label.rect;
+                let rect =
+                    egui::Rect::from_min_max(egui::pos2(x0, y0), egui::pos2(x1, y1)).expand(reach);
+                let under = points.iter().find_map(|p| {
+                    let at = glam::Vec2::new(scene.min.x, scene.min.y);
+                    let size = glam::Vec2::new(scene.width(), scene.height());
+                    crate::render::camera::project_to_screen(&clip_from_world, *p, at, size)
+                        .map(|s| egui::pos2(s.x, s.y))
+                        .filter(|s| rect.contains(*s))
+                });
+                assert!(
+                    under.is_none(),
+                    "at {t} s: {:?} at {:?} over a reading drawn at {under:?}",
+                    label.what,
+                    label.rect
+                );
+            }
+        }
+        assert!(labelled >= 30, "{labelled} labels in 20 frames");
+    }
 }

@@ -102,22 +102,25 @@ pub fn raw_guide(cal: &MagCalibration, unit: &str) -> GuideSphere {
     }
 }
 
-/// The raw-space ellipsoid `{h + F·S⁻¹·u : |u| = 1}` of a calibration (empty if `S` is
-/// singular).
+/// The raw-space ellipsoid `{h + F·S⁻¹·u : |u| = 1}` of a calibration, where it puts the raw
+/// readings of a field of its strength `F`, as (centre, axes); `None` if `S` is singular.
+pub fn raw_ellipsoid(cal: &MagCalibration) -> Option<(glam::Vec3, glam::Mat3)> {
+    let axes = cal.soft_iron.try_inverse()? * cal.field_strength;
+    let a = |c: usize| vec_to_glam(&Vector3::new(axes[(0, c)], axes[(1, c)], axes[(2, c)]));
+    let m = glam::Mat3::from_cols(a(0), a(1), a(2));
+    let centre = vec_to_glam(&cal.hard_iron);
+    (m.is_finite() && centre.is_finite()).then_some((centre, m))
+}
+
+/// The wireframe of a calibration's [`raw_ellipsoid`] (empty if there is none).
 fn ellipsoid_overlay(cal: &MagCalibration, generation: u64) -> Overlay {
     let mut overlay = Overlay {
         generation,
         ..Overlay::default()
     };
-    if let Some(inv) = cal.soft_iron.try_inverse() {
-        let axes = inv * cal.field_strength;
-        let a = |c: usize| vec_to_glam(&Vector3::new(axes[(0, c)], axes[(1, c)], axes[(2, c)]));
-        let m = glam::Mat3::from_cols(a(0), a(1), a(2));
-        if m.is_finite() {
-            let centre = vec_to_glam(&cal.hard_iron);
-            overlay.push_ellipsoid_wireframe(centre, m, ELLIPSOID_COLOR, 8);
-            overlay.push_label(centre, "hard iron", ELLIPSOID_COLOR);
-        }
+    if let Some((centre, m)) = raw_ellipsoid(cal) {
+        overlay.push_ellipsoid_wireframe(centre, m, ELLIPSOID_COLOR, 8);
+        overlay.push_label(centre, "hard iron", ELLIPSOID_COLOR);
     }
     overlay
 }
@@ -138,4 +141,42 @@ fn sphere_overlay(field: f64, generation: u64) -> Overlay {
         );
     }
     overlay
+}
+
+#[cfg(test)]
+mod tests {
+    use imulab_core::calibration::MagCalibration;
+    use nalgebra::{Matrix3, Vector3};
+
+    use super::raw_ellipsoid;
+
+    /// The readings a calibration explains, `m = h + S⁻¹·b` for a field `b` of its strength
+    /// in any direction, lie on its raw ellipsoid.
+    #[test]
+    fn the_raw_ellipsoid_holds_the_readings_the_calibration_explains() {
+        let soft_iron = Matrix3::new(
+            1.0523, 0.0397, -0.0297, 0.0397, 0.9433, 0.0498, -0.0297, 0.0498, 1.0127,
+        );
+        let cal = MagCalibration {
+            hard_iron: Vector3::new(11.98, -8.02, 25.02),
+            soft_iron,
+            ..MagCalibration::identity(48.66)
+        };
+        let (centre, axes) = raw_ellipsoid(&cal).expect("an invertible soft iron");
+        let to_unit = axes.inverse();
+        let inverse = soft_iron.try_inverse().expect("invertible");
+        for k in 0..64 {
+            let (t, p) = (f64::from(k) * 0.7, f64::from(k) * 1.3);
+            let b = 48.66 * Vector3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos());
+            let m = cal.hard_iron + inverse * b;
+            let m = glam::Vec3::new(m.x as f32, m.y as f32, m.z as f32);
+            let u = to_unit * (m - centre);
+            assert!((u.length() - 1.0).abs() < 1e-4, "|u| = {}", u.length());
+        }
+        let singular = MagCalibration {
+            soft_iron: Matrix3::zeros(),
+            ..cal
+        };
+        assert!(raw_ellipsoid(&singular).is_none());
+    }
 }

@@ -151,7 +151,8 @@ pub struct Overlay {
     pub labels: Vec<Label3>,
     /// Ellipsoids `{centre + axes · u : |u| = 1}` (centre, axes) whose outline on screen the
     /// point-cloud view's own labels (the sphere's and the current reading's) keep clear of:
-    /// the solids that [`Self::push_ellipsoid_wireframe`] draws.
+    /// the solids that [`Self::push_ellipsoid_wireframe`] draws, and any other the points lie
+    /// on.
     pub keep_clear: Vec<(glam::Vec3, glam::Mat3)>,
     /// Change it whenever `lines` change.
     pub generation: u64,

@@ -165,6 +165,9 @@ pub struct PointCloudView {
     pub settings: PointCloudSettings,
     /// The orbit camera (drag, scroll, double-click to reset).
     pub camera: OrbitCamera,
+    /// The last frame's scene rectangle and projection, for tests of what lies under the labels.
+    #[cfg(test)]
+    pub(crate) last_scene: Option<(glam::Mat4, egui::Rect)>,
 }
 
 /// Everything the paint callback needs for one frame.
@@ -201,6 +204,8 @@ impl PointCloudView {
             overlay_cache: OverlayCache::default(),
             settings: PointCloudSettings::default(),
             camera: OrbitCamera::default(),
+            #[cfg(test)]
+            last_scene: None,
         };
         view.fit_camera();
         view
@@ -376,6 +381,10 @@ impl PointCloudView {
                 egui::Rect::from_min_max(rect.min, egui::pos2(rect.right(), scene.top() + 1.0));
             painter.set(strip_slot, egui::Shape::rect_filled(strip, 0.0, BACKGROUND));
             let clip_from_world = self.clip_from_world(scene);
+            #[cfg(test)]
+            {
+                self.last_scene = Some((clip_from_world, scene));
+            }
             let scene_painter = painter.with_clip_rect(scene);
             if self.gl.is_some() {
                 let eye_to_centre = (self.camera.eye() - self.stats.centre).length();
