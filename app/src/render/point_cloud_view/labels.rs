@@ -52,6 +52,34 @@ const SPHERE_LABEL_DIRECTIONS: [egui::Vec2; 8] = [
 /// about the nearest to the reading.
 const READING_LABEL_STEP_DEG: f32 = 10.0;
 
+/// Whether the segment `a`–`b` meets the rectangle `r` (Liang–Barsky: the part of the segment
+/// inside each of the rectangle's four half-planes, intersected).
+fn segment_meets_rect(a: egui::Pos2, b: egui::Pos2, r: egui::Rect) -> bool {
+    let d = b - a;
+    let (mut enter, mut leave) = (0.0_f32, 1.0_f32);
+    for (p, q) in [
+        (-d.x, a.x - r.left()),
+        (d.x, r.right() - a.x),
+        (-d.y, a.y - r.top()),
+        (d.y, r.bottom() - a.y),
+    ] {
+        if p.abs() < 1e-9 {
+            // Parallel to this side: inside its half-plane throughout, or never.
+            if q < 0.0 {
+                return false;
+            }
+        } else if p < 0.0 {
+            enter = enter.max(q / p);
+        } else {
+            leave = leave.min(q / p);
+        }
+        if enter > leave {
+            return false;
+        }
+    }
+    true
+}
+
 /// Below this distance (points) a label is beside its point and needs no line to it.
 const LEADER_MIN_LENGTH: f32 = 8.0;
 
@@ -149,6 +177,31 @@ impl PointCloudView {
             return;
         }
         let gap = outline_gap(placer.painter().ctx().pixels_per_point());
+        // The axes reach out of the sphere from the sensor's origin (wherever the hard iron
+        // puts it): a label goes where it is clear of them if it can, else where it would have.
+        let axes: Vec<(egui::Pos2, egui::Pos2)> = if self.settings.show_axes {
+            let origin = to_screen(clip_from_world, Vec3::ZERO, scene);
+            [Vec3::X, Vec3::Y, Vec3::Z]
+                .into_iter()
+                .filter_map(|d| {
+                    Some((
+                        origin?,
+                        to_screen(clip_from_world, d * axis_length(s.radius), scene)?,
+                    ))
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let clear_of_axes = |c: &egui::Pos2, extent: egui::Vec2| {
+            let r = egui::Rect::from_center_size(*c, extent).expand(gap);
+            !axes.iter().any(|(a, b)| segment_meets_rect(*a, *b, r))
+        };
+        let clear_first = |at: Vec<egui::Pos2>, extent: egui::Vec2| {
+            let (clear, crossed): (Vec<_>, Vec<_>) =
+                at.into_iter().partition(|c| clear_of_axes(c, extent));
+            clear.into_iter().chain(crossed)
+        };
         if self.settings.show_sphere && s.count > 0 {
             let ((centre, radius), text) = sphere;
             let (size, colour) = (13.0, egui::Color32::from_gray(210));
@@ -156,8 +209,11 @@ impl PointCloudView {
                 let extent = placer.extent(text, size, colour);
                 let at = SPHERE_LABEL_DIRECTIONS
                     .iter()
-                    .map(|d| outline.outside(*d, extent, gap));
-                if let Some(r) = placer.place_sized(at, extent, text, size, colour) {
+                    .map(|d| outline.outside(*d, extent, gap))
+                    .collect();
+                if let Some(r) =
+                    placer.place_sized(clear_first(at, extent), extent, text, size, colour)
+                {
                     // Beside it on the same line, the reading's label keeps further off than
                     // the words in either, so that the two do not read as one.
                     placer.take(r.expand2(egui::vec2(SIDE_BY_SIDE_GAP - LABEL_MARGIN, 0.0)));
@@ -192,8 +248,11 @@ impl PointCloudView {
                     .map(|k| {
                         let turn = (k as f32 * READING_LABEL_STEP_DEG).to_radians();
                         outline.outside(egui::Vec2::angled(towards + turn), extent, gap)
-                    });
-                if let Some(r) = placer.place_sized(at, extent, &text, size, colour) {
+                    })
+                    .collect();
+                if let Some(r) =
+                    placer.place_sized(clear_first(at, extent), extent, &text, size, colour)
+                {
                     leader(placer.painter(), p, r, colour);
                 }
             } else {
@@ -340,9 +399,10 @@ fn turbo(x: f32) -> egui::Color32 {
 mod tests {
     use glam::{Mat3, Mat4, Vec3};
 
-    use super::super::MARKER_RADIUS_PER_CLOUD_RADIUS;
-    use super::turbo;
+    use super::super::{MARKER_RADIUS_PER_CLOUD_RADIUS, axis_length};
+    use super::{segment_meets_rect, turbo};
     use crate::render::painted::{PaintedText, drawings_this_pass, this_pass};
+    use crate::render::to_screen;
     use crate::render::{GuideSphere, Overlay, PointCloud, PointCloudView};
 
     /// Whether the line of sight through the screen point `q` of `scene` meets the ellipsoid
@@ -451,7 +511,7 @@ mod tests {
             (100.0, -35.0),
             (300.0, 5.0),
         ];
-        let (mut cases, mut both_shown) = (0, 0);
+        let (mut cases, mut both_shown, mut crossed_by_an_axis) = (0, 0, 0);
         for (pixels_per_point, guide) in [(1.0, true), (1.0, false), (2.0, true), (2.0, false)] {
             let ctx = egui::Context::default();
             ctx.set_pixels_per_point(pixels_per_point);
@@ -519,6 +579,14 @@ mod tests {
                         };
                         let ours: Vec<&PaintedText> = texts.iter().filter(|t| is_ours(t)).collect();
                         let marker = view.stats().radius * MARKER_RADIUS_PER_CLOUD_RADIUS;
+                        // The axes as drawn: from the sensor's origin, out of the sphere.
+                        let to = |p: Vec3| to_screen(&clip_from_world, p, scene);
+                        let axes: Vec<(egui::Pos2, egui::Pos2)> = [Vec3::X, Vec3::Y, Vec3::Z]
+                            .into_iter()
+                            .filter_map(|d| {
+                                Some((to(Vec3::ZERO)?, to(d * axis_length(view.stats().radius))?))
+                            })
+                            .collect();
                         let mut solids = vec![
                             (centre, Mat3::from_diagonal(Vec3::splat(radius))),
                             (highlight, Mat3::from_diagonal(Vec3::splat(marker))),
@@ -557,6 +625,10 @@ mod tests {
                                     b.rect
                                 );
                             }
+                            let crossed = axes.iter().any(|(p, q)| {
+                                segment_meets_rect(*p, *q, a.rect.expand(HALO + CLEAR))
+                            });
+                            crossed_by_an_axis += usize::from(crossed);
                             // Everywhere within the clear space round the drawn label, no
                             // line of sight meets a solid grown by a line's reach.
                             // (Less a hundredth of a point: a grid point on the edge of that
@@ -582,11 +654,41 @@ mod tests {
                 }
             }
         }
+        // An axis crosses a label only where no place outside the sphere is clear of them.
+        assert!(
+            crossed_by_an_axis * 100 <= cases,
+            "an axis crosses {crossed_by_an_axis} labels in {cases} views"
+        );
         // Left out only where there is no room: the smallest views, the reading's label
         // where the sphere's took its place.
         assert!(
             both_shown * 10 >= cases * 8,
             "both labels shown in only {both_shown} of {cases} views"
+        );
+    }
+
+    #[test]
+    fn a_segment_meets_a_rectangle_it_crosses_or_enters_and_not_one_beside_it() {
+        let r = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(10.0, 4.0));
+        let p = egui::pos2;
+        assert!(segment_meets_rect(p(-5.0, 2.0), p(15.0, 2.0), r), "across");
+        assert!(
+            segment_meets_rect(p(5.0, 2.0), p(5.0, 20.0), r),
+            "out of it"
+        );
+        assert!(segment_meets_rect(p(1.0, 1.0), p(2.0, 2.0), r), "inside");
+        assert!(
+            segment_meets_rect(p(-2.0, -1.0), p(3.0, 9.0), r),
+            "a corner cut"
+        );
+        assert!(!segment_meets_rect(p(-5.0, 5.0), p(15.0, 5.0), r), "below");
+        assert!(
+            !segment_meets_rect(p(8.0, -6.0), p(16.0, 2.0), r),
+            "past a corner"
+        );
+        assert!(
+            !segment_meets_rect(p(11.0, 0.0), p(11.0, 4.0), r),
+            "beside, parallel"
         );
     }
 
