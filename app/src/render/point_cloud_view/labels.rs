@@ -6,15 +6,33 @@ use glam::{Mat4, Vec3};
 use super::outline::Outline;
 use super::{PointCloudView, PointColorMode, axis_length};
 use crate::render::camera::UP_Z_DOWN;
-use crate::render::painted::{Placer, note_fixed};
-use crate::render::to_screen;
+use crate::render::painted::{LABEL_MARGIN, Placer, note_fixed};
+use crate::render::{LABEL_HALO_REACH, to_screen};
 
 /// A view lower or narrower than this (points) has no room for the labels anchored in 3D: the
 /// sphere fills it, and they would cover the cloud and the header.
 const MIN_LABELLED_SIZE: egui::Vec2 = egui::vec2(200.0, 180.0);
 
-/// Clear space between the sphere's outline and a label kept outside it (points).
-const OUTLINE_GAP: f32 = 3.0;
+/// Clear space seen between a label kept outside the sphere's outline and the lines drawn
+/// along that outline (points).
+const OUTLINE_CLEARANCE: f32 = 3.0;
+
+/// How far a label kept outside the outline is put from the outline's geometric line
+/// (points): the clearance, the label's halo (drawn [`LABEL_HALO_REACH`] beyond its glyphs) and
+/// the reach of the lines drawn on the surface (a GL line a pixel wide lights pixels up to a
+/// pixel beyond the line it is drawn along).
+fn outline_gap(pixels_per_point: f32) -> f32 {
+    let line_reach = if pixels_per_point.is_finite() && pixels_per_point > 0.0 {
+        1.0 / pixels_per_point
+    } else {
+        1.0
+    };
+    OUTLINE_CLEARANCE + LABEL_HALO_REACH + line_reach
+}
+
+/// The least space (points) between the sphere's and the reading's labels side by side on a
+/// line: more than twice the space between the words in either.
+const SIDE_BY_SIDE_GAP: f32 = 8.0;
 
 /// Where the sphere's label goes, in order, from the outline's centre: above, below, then the
 /// corners and the sides.
@@ -33,6 +51,34 @@ const SPHERE_LABEL_DIRECTIONS: [egui::Vec2; 8] = [
 /// way, from the direction of the reading until it finds room: the first place found is
 /// about the nearest to the reading.
 const READING_LABEL_STEP_DEG: f32 = 10.0;
+
+/// Whether the segment `a`–`b` meets the rectangle `r` (Liang–Barsky: the part of the segment
+/// inside each of the rectangle's four half-planes, intersected).
+fn segment_meets_rect(a: egui::Pos2, b: egui::Pos2, r: egui::Rect) -> bool {
+    let d = b - a;
+    let (mut enter, mut leave) = (0.0_f32, 1.0_f32);
+    for (p, q) in [
+        (-d.x, a.x - r.left()),
+        (d.x, r.right() - a.x),
+        (-d.y, a.y - r.top()),
+        (d.y, r.bottom() - a.y),
+    ] {
+        if p.abs() < 1e-9 {
+            // Parallel to this side: inside its half-plane throughout, or never.
+            if q < 0.0 {
+                return false;
+            }
+        } else if p < 0.0 {
+            enter = enter.max(q / p);
+        } else {
+            leave = leave.min(q / p);
+        }
+        if enter > leave {
+            return false;
+        }
+    }
+    true
+}
 
 /// Below this distance (points) a label is beside its point and needs no line to it.
 const LEADER_MIN_LENGTH: f32 = 8.0;
@@ -130,6 +176,32 @@ impl PointCloudView {
         if rect.width() < MIN_LABELLED_SIZE.x || rect.height() < MIN_LABELLED_SIZE.y {
             return;
         }
+        let gap = outline_gap(placer.painter().ctx().pixels_per_point());
+        // The axes reach out of the sphere from the sensor's origin (wherever the hard iron
+        // puts it): a label goes where it is clear of them if it can, else where it would have.
+        let axes: Vec<(egui::Pos2, egui::Pos2)> = if self.settings.show_axes {
+            let origin = to_screen(clip_from_world, Vec3::ZERO, scene);
+            [Vec3::X, Vec3::Y, Vec3::Z]
+                .into_iter()
+                .filter_map(|d| {
+                    Some((
+                        origin?,
+                        to_screen(clip_from_world, d * axis_length(s.radius), scene)?,
+                    ))
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let clear_of_axes = |c: &egui::Pos2, extent: egui::Vec2| {
+            let r = egui::Rect::from_center_size(*c, extent).expand(gap);
+            !axes.iter().any(|(a, b)| segment_meets_rect(*a, *b, r))
+        };
+        let clear_first = |at: Vec<egui::Pos2>, extent: egui::Vec2| {
+            let (clear, crossed): (Vec<_>, Vec<_>) =
+                at.into_iter().partition(|c| clear_of_axes(c, extent));
+            clear.into_iter().chain(crossed)
+        };
         if self.settings.show_sphere && s.count > 0 {
             let ((centre, radius), text) = sphere;
             let (size, colour) = (13.0, egui::Color32::from_gray(210));
@@ -137,8 +209,15 @@ impl PointCloudView {
                 let extent = placer.extent(text, size, colour);
                 let at = SPHERE_LABEL_DIRECTIONS
                     .iter()
-                    .map(|d| outline.outside(*d, extent, OUTLINE_GAP));
-                placer.place_sized(at, extent, text, size, colour);
+                    .map(|d| outline.outside(*d, extent, gap))
+                    .collect();
+                if let Some(r) =
+                    placer.place_sized(clear_first(at, extent), extent, text, size, colour)
+                {
+                    // Beside it on the same line, the reading's label keeps further off than
+                    // the words in either, so that the two do not read as one.
+                    placer.take(r.expand2(egui::vec2(SIDE_BY_SIDE_GAP - LABEL_MARGIN, 0.0)));
+                }
             } else if let Some(p) = to_screen(clip_from_world, centre + UP_Z_DOWN * radius, scene) {
                 // No outline to keep clear of (the eye inside the sphere): at its top.
                 placer.place(
@@ -168,9 +247,12 @@ impl PointCloudView {
                     .map(|k| if k % 2 == 0 { -k / 2 } else { (k + 1) / 2 })
                     .map(|k| {
                         let turn = (k as f32 * READING_LABEL_STEP_DEG).to_radians();
-                        outline.outside(egui::Vec2::angled(towards + turn), extent, OUTLINE_GAP)
-                    });
-                if let Some(r) = placer.place_sized(at, extent, &text, size, colour) {
+                        outline.outside(egui::Vec2::angled(towards + turn), extent, gap)
+                    })
+                    .collect();
+                if let Some(r) =
+                    placer.place_sized(clear_first(at, extent), extent, &text, size, colour)
+                {
                     leader(placer.painter(), p, r, colour);
                 }
             } else {
@@ -317,8 +399,10 @@ fn turbo(x: f32) -> egui::Color32 {
 mod tests {
     use glam::{Mat3, Mat4, Vec3};
 
-    use super::turbo;
+    use super::super::{MARKER_RADIUS_PER_CLOUD_RADIUS, axis_length};
+    use super::{segment_meets_rect, turbo};
     use crate::render::painted::{PaintedText, drawings_this_pass, this_pass};
+    use crate::render::to_screen;
     use crate::render::{GuideSphere, Overlay, PointCloud, PointCloudView};
 
     /// Whether the line of sight through the screen point `q` of `scene` meets the ellipsoid
@@ -383,12 +467,18 @@ mod tests {
 
     /// The sphere's and the current reading's labels, at every size a cloud view takes (the
     /// Orientation mode's, a phone's Cloud tab, Calibrate's two clouds on a laptop, a tablet
-    /// and a desktop), from several directions, with the reading anywhere on the sphere: each
-    /// label lies outside the sphere (and the fitted ellipsoid drawn with it), off the other
-    /// label and off the header and legend; and where there is room they are shown.
+    /// and a desktop), at one and two pixels per point, from several directions, with the
+    /// reading anywhere on the sphere or a little off it (as a noisy reading is): each label,
+    /// with the halo drawn round its glyphs, stays 3 points clear of the sphere, the fitted
+    /// ellipsoid drawn with it and the current reading's marker as they are drawn (a line a
+    /// pixel wide lights pixels up to a pixel beyond the surface it is drawn on); it is off the
+    /// other label and off the header and legend; and where there is room both are shown.
     #[test]
-    fn the_sphere_and_reading_labels_keep_off_the_sphere_each_other_and_the_header() {
-        let ctx = egui::Context::default();
+    fn the_sphere_and_reading_labels_keep_clear_of_the_drawn_sphere_each_other_and_the_header() {
+        // The clear space a user sees between a label and the sphere's lines, and how far the
+        // label's halo reaches beyond its glyphs (`render::label` draws it a point off them).
+        const CLEAR: f32 = 3.0;
+        const HALO: f32 = 1.0;
         let centre = Vec3::new(12.0, -8.0, 25.0);
         let radius = 48.66;
         let ellipsoid = (
@@ -421,8 +511,12 @@ mod tests {
             (100.0, -35.0),
             (300.0, 5.0),
         ];
-        let (mut cases, mut both_shown) = (0, 0);
-        for guide in [true, false] {
+        let (mut cases, mut both_shown, mut crossed_by_an_axis) = (0, 0, 0);
+        for (pixels_per_point, guide) in [(1.0, true), (1.0, false), (2.0, true), (2.0, false)] {
+            let ctx = egui::Context::default();
+            ctx.set_pixels_per_point(pixels_per_point);
+            // A pixel beyond the drawn surface, in points.
+            let line_reach = 1.0 / pixels_per_point;
             let mut cloud = sphere_cloud(centre, radius);
             cloud.guide = guide.then(|| GuideSphere {
                 centre,
@@ -449,8 +543,11 @@ mod tests {
                     ..Default::default()
                 };
                 for (azimuth_deg, elevation_deg) in cameras {
-                    for dir in &directions {
-                        let highlight = centre + *dir * radius;
+                    for (dir, off) in directions
+                        .iter()
+                        .flat_map(|d| [(d, 1.0), (d, 1.04), (d, 0.97)])
+                    {
+                        let highlight = centre + *dir * radius * off;
                         // The labels noted and the scene drawn, read in the pass that painted
                         // them.
                         let frame = |view: &mut PointCloudView| {
@@ -469,10 +566,11 @@ mod tests {
                         view.camera.azimuth_rad = azimuth_deg.to_radians();
                         view.camera.elevation_rad = elevation_deg.to_radians();
                         let (texts, drawings) = frame(&mut view);
+                        assert!((ctx.pixels_per_point() - pixels_per_point).abs() < 1e-6);
                         let scene = *drawings.first().expect("a scene");
                         let clip_from_world = view.clip_from_world(scene);
                         let context = format!(
-                            "{w}×{h}, camera {azimuth_deg}°/{elevation_deg}°, reading {dir}, guide {guide}"
+                            "{w}×{h} at {pixels_per_point} px/pt, camera {azimuth_deg}°/{elevation_deg}°, reading {dir} × {off}, guide {guide}"
                         );
                         let is_ours = |t: &PaintedText| {
                             t.says.starts_with("B = ")
@@ -480,7 +578,19 @@ mod tests {
                                 || t.says.starts_with("|m| = ")
                         };
                         let ours: Vec<&PaintedText> = texts.iter().filter(|t| is_ours(t)).collect();
-                        let mut solids = vec![(centre, Mat3::from_diagonal(Vec3::splat(radius)))];
+                        let marker = view.stats().radius * MARKER_RADIUS_PER_CLOUD_RADIUS;
+                        // The axes as drawn: from the sensor's origin, out of the sphere.
+                        let to = |p: Vec3| to_screen(&clip_from_world, p, scene);
+                        let axes: Vec<(egui::Pos2, egui::Pos2)> = [Vec3::X, Vec3::Y, Vec3::Z]
+                            .into_iter()
+                            .filter_map(|d| {
+                                Some((to(Vec3::ZERO)?, to(d * axis_length(view.stats().radius))?))
+                            })
+                            .collect();
+                        let mut solids = vec![
+                            (centre, Mat3::from_diagonal(Vec3::splat(radius))),
+                            (highlight, Mat3::from_diagonal(Vec3::splat(marker))),
+                        ];
                         if guide {
                             solids.push(ellipsoid);
                         }
@@ -499,14 +609,40 @@ mod tests {
                                     b.rect
                                 );
                             }
-                            for solid in &solids {
-                                let over = grid(a.rect)
+                            // Side by side on the same line, the two labels are further apart
+                            // than the words in them: two spaces at least, else they read as
+                            // one ("|m| = 34.7 µT B = 48.66 µT").
+                            for b in &ours[k + 1..] {
+                                let side_by_side = a.rect.y_range().intersects(b.rect.y_range());
+                                let apart = (b.rect.left() - a.rect.right())
+                                    .max(a.rect.left() - b.rect.right());
+                                assert!(
+                                    !side_by_side || apart >= 8.0,
+                                    "{context}: {:?} at {:?} {apart} points beside {:?} at {:?}",
+                                    a.says,
+                                    a.rect,
+                                    b.says,
+                                    b.rect
+                                );
+                            }
+                            let crossed = axes.iter().any(|(p, q)| {
+                                segment_meets_rect(*p, *q, a.rect.expand(HALO + CLEAR))
+                            });
+                            crossed_by_an_axis += usize::from(crossed);
+                            // Everywhere within the clear space round the drawn label, no
+                            // line of sight meets a solid grown by a line's reach.
+                            // (Less a hundredth of a point: a grid point on the edge of that
+                            // space where the sphere touches it.)
+                            let kept = a.rect.expand(HALO + CLEAR + line_reach - 0.01);
+                            for (k, solid) in solids.iter().enumerate() {
+                                let over = grid(kept)
                                     .find(|q| covers(&clip_from_world, scene, *solid, *q));
                                 assert!(
                                     over.is_none(),
-                                    "{context}: {:?} at {:?} covers the sphere or ellipsoid at {over:?}",
+                                    "{context}: {:?} at {:?} is less than {CLEAR} points clear of {} at {over:?}",
                                     a.says,
-                                    a.rect
+                                    a.rect,
+                                    ["the sphere", "the reading's marker", "the ellipsoid"][k]
                                 );
                             }
                         }
@@ -518,11 +654,41 @@ mod tests {
                 }
             }
         }
+        // An axis crosses a label only where no place outside the sphere is clear of them.
+        assert!(
+            crossed_by_an_axis * 100 <= cases,
+            "an axis crosses {crossed_by_an_axis} labels in {cases} views"
+        );
         // Left out only where there is no room: the smallest views, the reading's label
         // where the sphere's took its place.
         assert!(
             both_shown * 10 >= cases * 8,
             "both labels shown in only {both_shown} of {cases} views"
+        );
+    }
+
+    #[test]
+    fn a_segment_meets_a_rectangle_it_crosses_or_enters_and_not_one_beside_it() {
+        let r = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(10.0, 4.0));
+        let p = egui::pos2;
+        assert!(segment_meets_rect(p(-5.0, 2.0), p(15.0, 2.0), r), "across");
+        assert!(
+            segment_meets_rect(p(5.0, 2.0), p(5.0, 20.0), r),
+            "out of it"
+        );
+        assert!(segment_meets_rect(p(1.0, 1.0), p(2.0, 2.0), r), "inside");
+        assert!(
+            segment_meets_rect(p(-2.0, -1.0), p(3.0, 9.0), r),
+            "a corner cut"
+        );
+        assert!(!segment_meets_rect(p(-5.0, 5.0), p(15.0, 5.0), r), "below");
+        assert!(
+            !segment_meets_rect(p(8.0, -6.0), p(16.0, 2.0), r),
+            "past a corner"
+        );
+        assert!(
+            !segment_meets_rect(p(11.0, 0.0), p(11.0, 4.0), r),
+            "beside, parallel"
         );
     }
 
