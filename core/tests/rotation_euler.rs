@@ -253,7 +253,10 @@ fn names_parse() {
         assert_eq!(seq.name().to_lowercase().parse::<EulerSequence>(), Ok(seq));
         assert_eq!(EulerSequence::from_axes(seq.axes()), Some(seq));
         assert_eq!(seq.reversed().reversed(), seq);
+        // `Display` writes the name.
+        assert_eq!(seq.to_string(), seq.name());
     }
+    assert_eq!(EulerSequence::ZXZ.to_string(), "ZXZ");
     assert!("XXY".parse::<EulerSequence>().is_err());
     assert!("".parse::<EulerSequence>().is_err());
     assert_eq!(
