@@ -200,8 +200,8 @@ impl Imulab {
     pub(super) fn mag_update(&mut self, raw: Vector3<f64>, dt: f64) {
         let p = &self.params;
         let q6 = self.state.q6;
-        let field = |m: Vector3<f64>| reading_field(&q6, m);
-        let (mut norm, mut h, mut horizontal, mut dip) = field(self.state.mag.corrected_ut(&raw));
+        let (mut norm, mut h, mut horizontal, mut dip) =
+            reading_field(&q6, self.state.mag.corrected_ut(&raw));
         let ms = &mut self.state.mag;
         if ms.ref_norm_ut <= 0.0 {
             ms.ref_norm_ut = norm;
@@ -218,7 +218,7 @@ impl Imulab {
             // With an offset in force the raw reading is tested too: if it passes while the
             // corrected one fails for long enough, the part was taken off; if both pass (the
             // two differ by the offset, so one passes by chance), the reading is not used.
-            let r = field(raw);
+            let r = reading_field(&q6, raw);
             let raw_passes = !off(r.0, r.3, ms.ref_norm_ut, ms.ref_dip_rad);
             if !disturbed && raw_passes {
                 ms.disturbed = true;
