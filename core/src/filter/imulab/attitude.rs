@@ -131,10 +131,13 @@ impl Imulab {
     }
 
     /// `P ← P − K·(P·Hᵀ)ᵀ` for a measurement of the states `H` selects (`N` of them, from
-    /// `first`), with the gain `K` (D × N): the Kalman update of the covariance. `K·(P·Hᵀ)ᵀ`
-    /// is symmetric (`K = P·Hᵀ·S⁻¹`, `S` symmetric): its upper triangle is computed and
-    /// mirrored.
-    pub(super) fn covariance_update<const N: usize, const D: usize>(
+    /// `first`), with the gain `K` (D × N) whose rows are zero after the first `G`: the Kalman
+    /// update of the covariance, a Schmidt "consider" update of the states from `G` on (their
+    /// covariance with the others is updated, their own block is not). `K·(P·Hᵀ)ᵀ` is
+    /// symmetric (`K = P·Hᵀ·S⁻¹`, `S` symmetric): its upper triangle is computed and mirrored,
+    /// `(K·H·P)_ij = K_i·(P·Hᵀ)_j` for the gain rows `i < G`, zero between two later rows.
+    /// Every bound is a constant, so the loops unroll into straight-line code.
+    pub(super) fn covariance_update<const N: usize, const D: usize, const G: usize>(
         &mut self,
         k: &[[f64; N]; DIM],
         first: usize,
@@ -142,15 +145,36 @@ impl Imulab {
         let p = &mut self.state.covariance;
         let ph: [[f64; N]; DIM] =
             std::array::from_fn(|i| std::array::from_fn(|n| p[(i, first + n)]));
-        for i in 0..D {
-            // A row with zero gain (a "consider" state) takes its term from the other row:
-            // `(K·H·P)_ij` is `K_i·(P·Hᵀ)_j` for a gain row `i`, and `K_j·(P·Hᵀ)_i` otherwise.
-            let gain_row = k[i].iter().any(|&v| v != 0.0);
+        for i in 0..G {
             for j in i..D {
-                let (a, b) = if gain_row {
-                    (&k[i], &ph[j])
-                } else {
-                    (&k[j], &ph[i])
+                let mut d = k[i][0] * ph[j][0];
+                for n in 1..N {
+                    d += k[i][n] * ph[j][n];
+                }
+                let v = p[(i, j)] - d;
+                p[(i, j)] = v;
+                p[(j, i)] = v;
+            }
+        }
+    }
+
+    /// [`Self::covariance_update`] for gain rows anywhere (`gain_rows`): a row `i` without gain
+    /// takes its term from the other row, `(K·H·P)_ij = K_j·(P·Hᵀ)_i`.
+    pub(super) fn covariance_update_rows<const N: usize, const D: usize>(
+        &mut self,
+        k: &[[f64; N]; DIM],
+        first: usize,
+        gain_rows: &[bool; DIM],
+    ) {
+        let p = &mut self.state.covariance;
+        let ph: [[f64; N]; DIM] =
+            std::array::from_fn(|i| std::array::from_fn(|n| p[(i, first + n)]));
+        for i in 0..D {
+            for j in i..D {
+                let (a, b) = match (gain_rows[i], gain_rows[j]) {
+                    (true, _) => (&k[i], &ph[j]),
+                    (false, true) => (&k[j], &ph[i]),
+                    (false, false) => continue,
                 };
                 let mut d = 0.0;
                 for n in 0..N {
@@ -209,11 +233,19 @@ impl Imulab {
         // first two states, S = P[0..2, 0..2] + r·I.
         let z = [lp.y * inv_lp_norm, -lp.x * inv_lp_norm];
         let motion_bias = self.params.motion_bias_noise_rad_per_sqrt_s > 0.0;
-        let x = if self.state.scale_states {
-            let learn = w2 < c.scale_gate_rate_sq;
-            self.tilt_update::<DIM>(z, r, learn, !motion_bias)
-        } else {
-            self.tilt_update::<6>(z, r, false, !motion_bias)
+        // One instantiation for each state count and bias role, so that the covariance step
+        // knows its structure at compile time.
+        let x = match (self.state.scale_states, motion_bias) {
+            (true, true) => {
+                let learn = w2 < c.scale_gate_rate_sq;
+                self.tilt_update::<DIM, false>(z, r, learn)
+            }
+            (true, false) => {
+                let learn = w2 < c.scale_gate_rate_sq;
+                self.tilt_update::<DIM, true>(z, r, learn)
+            }
+            (false, true) => self.tilt_update::<6, false>(z, r, false),
+            (false, false) => self.tilt_update::<6, true>(z, r, false),
         };
         if motion_bias && let Some(x) = x {
             let lp = &mut self.state.bias_lp;
@@ -251,14 +283,14 @@ impl Imulab {
     }
 
     /// The accelerometer's Kalman update of the first `D` states; with `learn_scale` false the
-    /// scale states (6..9) get a zero gain (a Schmidt "consider" update: their covariance with
-    /// the other states is still updated, their own block is not).
-    pub(super) fn tilt_update<const D: usize>(
+    /// scale states (6..9) get a zero gain, and with `LEARN_BIAS` false the bias states (3..6)
+    /// (a Schmidt "consider" update: their covariance with the other states is still updated,
+    /// their own block is not).
+    pub(super) fn tilt_update<const D: usize, const LEARN_BIAS: bool>(
         &mut self,
         z: [f64; 2],
         r: f64,
         learn_scale: bool,
-        learn_bias: bool,
     ) -> Option<[f64; 3]> {
         let p = &self.state.covariance;
         let (s00, s01, s11) = (p[(0, 0)] + r, p[(0, 1)], p[(1, 1)] + r);
@@ -270,15 +302,25 @@ impl Imulab {
         let inv_det = det.recip();
         let (i00, i01, i11) = (s11 * inv_det, -s01 * inv_det, s00 * inv_det);
         // K = P·Hᵀ·S⁻¹ (D × 2) and x̂ = K·z.
+        let gain_rows: [bool; DIM] = std::array::from_fn(|i| {
+            i < D && (i < 6 || learn_scale) && (LEARN_BIAS || !(3..6).contains(&i))
+        });
         let k: [[f64; 2]; DIM] = std::array::from_fn(|i| {
-            if i >= D || (i >= 6 && !learn_scale) || ((3..6).contains(&i) && !learn_bias) {
+            if !gain_rows[i] {
                 return [0.0; 2];
             }
             let (p0, p1) = (p[(i, 0)], p[(i, 1)]);
             [p0 * i00 + p1 * i01, p0 * i01 + p1 * i11]
         });
         let x: [f64; DIM] = std::array::from_fn(|i| k[i][0] * z[0] + k[i][1] * z[1]);
-        self.covariance_update::<2, D>(&k, 0);
+        // The gain rows are the first 3 (tilt), 6 (tilt and bias) or all, except when the
+        // scale states learn and the bias does not.
+        match (D > 6 && learn_scale, LEARN_BIAS) {
+            (false, false) => self.covariance_update::<2, D, 3>(&k, 0),
+            (false, true) => self.covariance_update::<2, D, 6>(&k, 0),
+            (true, true) => self.covariance_update::<2, D, D>(&k, 0),
+            (true, false) => self.covariance_update_rows::<2, D>(&k, 0, &gain_rows),
+        }
         self.apply::<D>(&x);
         Some([x[0], x[1], x[2]])
     }
@@ -314,7 +356,7 @@ impl Imulab {
             std::array::from_fn(|j| (0..3).map(|n| p[(i, n + 3)] * s_inv[(n, j)]).sum::<f64>())
         });
         let x: [f64; DIM] = std::array::from_fn(|i| (0..3).map(|n| k[i][n] * z[n]).sum::<f64>());
-        self.covariance_update::<3, D>(&k, 3);
+        self.covariance_update::<3, D, D>(&k, 3);
         self.apply::<D>(&x);
     }
 
