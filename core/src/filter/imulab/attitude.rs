@@ -407,3 +407,121 @@ pub(super) fn consider_bias_update<const K: usize>(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filter::imulab::ImulabParams;
+    use nalgebra::DMatrix;
+
+    /// A symmetric positive definite `DIM × DIM` covariance with every entry non-zero.
+    fn covariance() -> SMatrix<f64, DIM, DIM> {
+        let a = SMatrix::<f64, DIM, DIM>::from_fn(|i, j| {
+            let x = (i * DIM + j) as f64;
+            (0.37 * x).sin() + 0.1 * (1.3 * x).cos()
+        });
+        a * a.transpose() * 1e-3 + SMatrix::identity() * 1e-4
+    }
+
+    /// The Schmidt–Kalman update by its definition, in the Joseph form: the gain `K = P·Hᵀ·S⁻¹`
+    /// with the rows of the states not in `gains` zeroed, `P' = (I − K·H)·P·(I − K·H)ᵀ +
+    /// K·R·Kᵀ` over the first `d` states; `H` selects `n` states from `first`.
+    fn schmidt(
+        p: &SMatrix<f64, DIM, DIM>,
+        d: usize,
+        first: usize,
+        n: usize,
+        r: f64,
+        gains: &[usize],
+    ) -> (DMatrix<f64>, DMatrix<f64>) {
+        let p = DMatrix::from_fn(d, d, |i, j| p[(i, j)]);
+        let h = DMatrix::from_fn(n, d, |i, j| if j == first + i { 1.0 } else { 0.0 });
+        let rm = DMatrix::identity(n, n) * r;
+        let s = &h * &p * h.transpose() + &rm;
+        let mut k = &p * h.transpose() * s.try_inverse().expect("S invertible");
+        for i in (0..d).filter(|i| !gains.contains(i)) {
+            k.row_mut(i).fill(0.0);
+        }
+        let ikh = DMatrix::identity(d, d) - &k * &h;
+        (&ikh * &p * ikh.transpose() + &k * &rm * k.transpose(), k)
+    }
+
+    /// Runs the update under test on `p` with the gain `k` (`d × n`, padded to `DIM` rows).
+    fn gain_rows<const N: usize>(k: &DMatrix<f64>) -> [[f64; N]; DIM] {
+        std::array::from_fn(|i| {
+            std::array::from_fn(|n| if i < k.nrows() { k[(i, n)] } else { 0.0 })
+        })
+    }
+
+    fn assert_matches(
+        got: &SMatrix<f64, DIM, DIM>,
+        want: &DMatrix<f64>,
+        before: &SMatrix<f64, DIM, DIM>,
+    ) {
+        let d = want.nrows();
+        for i in 0..DIM {
+            for j in 0..DIM {
+                let expected = if i < d && j < d {
+                    want[(i, j)]
+                } else {
+                    before[(i, j)]
+                };
+                assert!(
+                    (got[(i, j)] - expected).abs() < 1e-15,
+                    "({i}, {j}): {} against {expected}",
+                    got[(i, j)]
+                );
+                assert_eq!(
+                    got[(i, j)].to_bits(),
+                    got[(j, i)].to_bits(),
+                    "symmetric at ({i}, {j})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn covariance_updates_are_the_schmidt_kalman_update_for_every_gain_structure() {
+        let p0 = covariance();
+        let r = 2e-4;
+        let mut f = Imulab::new(ImulabParams::default()).expect("defaults are valid");
+        // The tilt update (H selects states 0 and 1): tilt alone, tilt and bias, all states;
+        // gain rows not first (tilt and scale, bias held).
+        let cases: [(usize, &[usize]); 5] = [
+            (6, &[0, 1, 2]),
+            (6, &[0, 1, 2, 3, 4, 5]),
+            (9, &[0, 1, 2, 3, 4, 5]),
+            (9, &[0, 1, 2, 3, 4, 5, 6, 7, 8]),
+            (9, &[0, 1, 2, 6, 7, 8]),
+        ];
+        for (case, (d, gains)) in cases.into_iter().enumerate() {
+            let (want, k) = schmidt(&p0, d, 0, 2, r, gains);
+            let k = gain_rows::<2>(&k);
+            f.state.covariance = p0;
+            match case {
+                0 => f.covariance_update::<2, 6, 3>(&k, 0),
+                1 => f.covariance_update::<2, 6, 6>(&k, 0),
+                2 => f.covariance_update::<2, 9, 6>(&k, 0),
+                3 => f.covariance_update::<2, 9, 9>(&k, 0),
+                _ => {
+                    let rows = std::array::from_fn(|i| gains.contains(&i));
+                    f.covariance_update_rows::<2, 9>(&k, 0, &rows);
+                }
+            }
+            assert_matches(&f.state.covariance, &want, &p0);
+        }
+        // The rest update (H selects the bias, states 3..6), every state learning.
+        for d in [6, 9] {
+            let gains: Vec<usize> = (0..d).collect();
+            let (want, k) = schmidt(&p0, d, 3, 3, r, &gains);
+            let k = gain_rows::<3>(&k);
+            f.state.covariance = p0;
+            if d == 6 {
+                f.covariance_update::<3, 6, 6>(&k, 3);
+            } else {
+                f.covariance_update::<3, 9, 9>(&k, 3);
+            }
+            assert_matches(&f.state.covariance, &want, &p0);
+        }
+    }
+}
