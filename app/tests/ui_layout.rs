@@ -402,3 +402,47 @@ fn with_the_simulated_device_connected_every_mode_lays_out_inside_the_window() {
         }
     }
 }
+
+/// The hints of how the 3D views move ("drag: orbit · …") the next frame painted.
+fn view_hints(h: &mut Harness<'static, ImulabApp>) -> Vec<String> {
+    report(h)
+        .labels
+        .into_iter()
+        .map(|l| l.what)
+        .filter(|says| says.starts_with("drag: orbit"))
+        .collect()
+}
+
+#[test]
+fn the_3d_views_hints_name_touch_gestures_on_a_phone_and_mouse_actions_on_a_laptop() {
+    // A phone has no wheel to scroll and no right button: its hints said "scroll: zoom" and
+    // "right-click: options". On a touch layout the views zoom with a pinch and open their
+    // options on a press held still (`render::camera_input`, egui's long touch).
+    let mut h = app_at(egui::vec2(390.0, 844.0));
+    for tab in [
+        imulab_app::app::PhoneTab::View,
+        imulab_app::app::PhoneTab::Cloud,
+    ] {
+        h.get_by_label(tab.label()).click();
+        h.run_steps(3);
+        let hints = view_hints(&mut h);
+        assert_eq!(hints.len(), 1, "{}: {hints:?}", tab.label());
+        for hint in &hints {
+            assert!(hint.contains("pinch: zoom"), "{}: {hint:?}", tab.label());
+            for mouse in ["scroll", "click", "wheel"] {
+                assert!(!hint.contains(mouse), "{}: {hint:?}", tab.label());
+            }
+        }
+    }
+    let mut h = app_at(egui::vec2(1366.0, 768.0));
+    let hints = view_hints(&mut h);
+    assert_eq!(
+        hints.len(),
+        2,
+        "the device view's and the cloud's: {hints:?}"
+    );
+    for hint in &hints {
+        assert!(hint.contains("scroll: zoom"), "{hint:?}");
+        assert!(!hint.contains("pinch"), "{hint:?}");
+    }
+}

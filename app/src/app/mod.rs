@@ -322,6 +322,8 @@ impl ImulabApp {
     pub fn ui_contents(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.apply_theme(&ctx);
+        // A layout made for a finger names the gestures that move the 3D views.
+        crate::render::set_touch_hints(&ctx, crate::screen::ScreenClass::of(&ctx).is_touch());
         let duration = self.recording.as_ref().map(|s| s.duration_secs);
         // Once per frame, not per layout pass (egui may run a frame twice after a discard).
         if ctx.current_pass_index() == 0 {

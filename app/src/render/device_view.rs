@@ -258,11 +258,7 @@ impl DeviceView {
                 }
             }
             // The hint first, so that the labels keep off it.
-            let hint_rect = hint(
-                &painter,
-                rect,
-                "drag: orbit · scroll: zoom · double-click: reset · right-click: options",
-            );
+            let hint_rect = hint(&painter, rect, crate::render::view_hint(ui.ctx()));
             let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
             self.labels(&mut placer, rect, &clip_from_world, q);
             paint_overlay_2d(

@@ -458,9 +458,42 @@ fn label(painter: &egui::Painter, pos: egui::Pos2, text: &str, size: f32, color:
     painter.text(pos, egui::Align2::CENTER_CENTER, text, font, color);
 }
 
+/// How a 3D view is moved with a mouse (or a trackpad), as `camera_input` and the views'
+/// context menus take it.
+pub const MOUSE_VIEW_HINT: &str =
+    "drag: orbit · scroll: zoom · double-click: reset · right-click: options";
+
+/// How a 3D view is moved on a touch screen, as `camera_input` takes it: one finger orbits,
+/// two pinch-zoom, a double tap resets, and egui opens the context menu on a press held still
+/// (its long touch).
+pub const TOUCH_VIEW_HINT: &str = "drag: orbit · pinch: zoom · double-tap: reset · hold: options";
+
+fn touch_hints_id() -> egui::Id {
+    egui::Id::unique("imulab_touch_hints")
+}
+
+/// Say whether the views' hints name touch gestures (a layout made for a finger) or mouse
+/// actions, from this frame on.
+pub fn set_touch_hints(ctx: &egui::Context, touch: bool) {
+    ctx.data_mut(|d| d.insert_temp(touch_hints_id(), touch));
+}
+
+/// The hint of how a 3D view is moved: [`TOUCH_VIEW_HINT`] after [`set_touch_hints`] with
+/// `true`, else [`MOUSE_VIEW_HINT`].
+pub fn view_hint(ctx: &egui::Context) -> &'static str {
+    if ctx
+        .data(|d| d.get_temp::<bool>(touch_hints_id()))
+        .unwrap_or(false)
+    {
+        TOUCH_VIEW_HINT
+    } else {
+        MOUSE_VIEW_HINT
+    }
+}
+
 /// A short hint in the bottom-left corner of a view: as many of its ` · `-separated parts as
-/// fit in the view's width (a hint cut at the view's edge reads as a fault). Returns where it
-/// went, so that labels can keep clear of it.
+/// fit in the view's width (a hint cut at the view's edge reads as a fault), noted for the
+/// layout report. Returns where it went, so that labels can keep clear of it.
 fn hint(painter: &egui::Painter, rect: egui::Rect, text: &str) -> Option<egui::Rect> {
     let colour = egui::Color32::from_white_alpha(90);
     let room = rect.width() - 16.0;
@@ -472,6 +505,7 @@ fn hint(painter: &egui::Painter, rect: egui::Rect, text: &str) -> Option<egui::R
             let at = rect.left_bottom() + egui::vec2(8.0, -6.0 - galley.size().y);
             let placed = egui::Rect::from_min_size(at, galley.size());
             painter.galley(at, galley, colour);
+            painted::note(painter, rect, shown, placed);
             return Some(placed);
         }
         shown = &shown[..shown.rfind(" · ")?];

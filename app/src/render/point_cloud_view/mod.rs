@@ -368,11 +368,7 @@ impl PointCloudView {
             // (BENCHMARKS.md, "Where a frame goes on software WebGL").
             let scene_slot = painter.add(egui::Shape::Noop);
             let strip_slot = painter.add(egui::Shape::Noop);
-            let hint_rect = hint(
-                &painter,
-                rect,
-                "drag: orbit · scroll: zoom · double-click: reset · right-click: options",
-            );
+            let hint_rect = hint(&painter, rect, crate::render::view_hint(ui.ctx()));
             let mut placer = Placer::new(&painter, rect, hint_rect.into_iter().collect());
             let texts_bottom = self.fixed_texts(&mut placer, cloud.unit());
             let scene = scene_rect(rect, texts_bottom);
