@@ -589,3 +589,37 @@ fn on_a_tablet_calibrates_two_narrow_clouds_show_their_whole_sphere() {
     assert!(all > 1000, "both clouds are drawn ({all} points)");
     assert_eq!(cut, 0, "{cut} of {all} points off the views' sides");
 }
+
+#[test]
+fn on_a_phone_the_plots_time_axis_has_several_readable_ticks() {
+    // egui_plot labels its power-of-ten ticks 60 points apart at least: a phone's plot, under
+    // 300 points wide, showed the ten seconds of its window with one labelled tick.
+    let mut h = demo(egui::vec2(390.0, 844.0));
+    h.get_by_label(imulab_app::app::PhoneTab::Plots.label())
+        .click();
+    h.run_steps(4);
+    let texts = painted_texts(&h);
+    let axis_label = texts
+        .iter()
+        .find(|(t, _)| t == imulab_app::panels::plots::TIME_AXIS_LABEL)
+        .map(|(_, r)| *r)
+        .expect("the time axis is labelled");
+    // The ticks' numbers: in the line just above the axis's label.
+    let mut ticks: Vec<(f64, egui::Rect)> = texts
+        .iter()
+        .filter(|(_, r)| r.bottom() <= axis_label.top() + 1.0 && r.top() > axis_label.top() - 30.0)
+        .filter_map(|(t, r)| Some((t.parse::<f64>().ok()?, *r)))
+        .collect();
+    ticks.sort_by(|a, b| a.1.left().total_cmp(&b.1.left()));
+    assert!(ticks.len() >= 3, "time ticks {ticks:?}");
+    for pair in ticks.windows(2) {
+        let ((t0, r0), (t1, r1)) = (pair[0], pair[1]);
+        assert!(t1 > t0, "times in order: {ticks:?}");
+        // Readable apart: more than a space between two.
+        assert!(
+            r1.left() - r0.right() >= 8.0,
+            "{t0} at {r0:?} and {t1} at {r1:?}"
+        );
+        assert!(r0.left() >= 0.0 && r1.right() <= 390.0, "{ticks:?}");
+    }
+}

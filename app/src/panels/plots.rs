@@ -197,7 +197,7 @@ impl TimeAxis {
     /// plot's y range from its data), a hover readout in `unit`, no background.
     pub fn plot<'a>(&self, id: &'a str, unit: &'a str) -> Plot<'a> {
         let link = egui::Id::unique("imulab_time_link");
-        let plot = value_axis(Plot::new(id), unit)
+        let plot = time_axis(value_axis(Plot::new(id), unit))
             .allow_boxed_zoom(false)
             .allow_double_click_reset(false)
             .show_background(false)
@@ -280,6 +280,73 @@ pub fn value_axis<'a>(plot: Plot<'a>, unit: &'a str) -> Plot<'a> {
     .y_grid_spacer(ticks_1_2_5)
     .y_axis_min_width(40.0)
     .grid_spacing(TICK_SPACING..=300.0)
+}
+
+/// Smallest distance between two labelled ticks of the time axis, points: the widest time
+/// label ("1250.5") and as much again between two.
+const TIME_LABEL_SPACING: f32 = 48.0;
+
+/// The most labelled ticks the time axis is given room for across the plot (fewer, wider
+/// apart, than `TIME_LABEL_SPACING` allows on a wide plot: whole seconds on a laptop).
+const TIME_LABELS_ACROSS: f64 = 10.0;
+
+/// Labelled ticks closer than this to the plot's side (points) are left unlabelled: half the
+/// widest label, which would hang out of the plot (and out of the window at its right).
+const TIME_LABEL_HALF_WIDTH: f64 = 20.0;
+
+/// `plot`'s time (x) axis: a grid line at 1, 2 or 5 × 10ⁿ seconds every `TICK_SPACING` points
+/// or more, and a label every `TIME_LABEL_SPACING` points or more (`egui_plot`'s own ticks
+/// are powers of ten, labelled 60 points apart at least: a phone's ten-second window, 290
+/// points wide, had one label).
+pub fn time_axis(plot: Plot<'_>) -> Plot<'_> {
+    plot.custom_x_axes(vec![
+        egui_plot::AxisHints::new_x()
+            .formatter(|mark, _| tick_text(mark.value, mark.step_size))
+            // Every labelled tick at full strength: egui_plot fades a label in over this range,
+            // and the labelled step is never shorter than its top.
+            .label_spacing(TIME_LABEL_SPACING - 0.5..=TIME_LABEL_SPACING),
+    ])
+    .x_grid_spacer(time_ticks)
+}
+
+/// The time axis's marks: grid lines at the steps of [`ticks_1_2_5`], and among them (or
+/// between them) the labelled ticks, at the smallest 1, 2 or 5 × 10ⁿ step at least
+/// `TIME_LABEL_SPACING` points long, each mark with the larger step it is on.
+pub fn time_ticks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    let (lo, hi) = (
+        input.bounds.0.min(input.bounds.1),
+        input.bounds.0.max(input.bounds.1),
+    );
+    let secs_per_point = input.base_step_size / f64::from(TICK_SPACING);
+    let labelled_step =
+        (secs_per_point * f64::from(TIME_LABEL_SPACING)).max((hi - lo) / TIME_LABELS_ACROSS);
+    let labelled = ticks_1_2_5(egui_plot::GridInput {
+        bounds: input.bounds,
+        base_step_size: labelled_step,
+    });
+    let mut marks = ticks_1_2_5(input);
+    let Some(step) = labelled.first().map(|m| m.step_size) else {
+        return marks;
+    };
+    let fine = marks.first().map_or(step, |m| m.step_size);
+    marks.retain(|m| {
+        let on_labelled = (m.value / step - (m.value / step).round()).abs() < 1e-6;
+        !on_labelled
+    });
+    let edge = TIME_LABEL_HALF_WIDTH * secs_per_point;
+    marks.extend(labelled.into_iter().map(|m| {
+        if m.value - lo < edge || hi - m.value < edge {
+            // A grid line there, unlabelled.
+            egui_plot::GridMark {
+                step_size: fine,
+                ..m
+            }
+        } else {
+            m
+        }
+    }));
+    marks.sort_by(|a, b| a.value.total_cmp(&b.value));
+    marks
 }
 
 /// A tick's value with as many decimals as its step needs (0.5 shows as 0.5, 20 as 20).
@@ -634,6 +701,42 @@ mod tests {
         let peak = pts.iter().map(|p| p[1]).fold(f64::NEG_INFINITY, f64::max);
         assert!((peak - 50.0).abs() < 1e-12);
         assert!(pts.windows(2).all(|w| w[0][0] <= w[1][0]), "time order");
+    }
+
+    #[test]
+    fn the_time_axis_labels_ticks_a_labels_width_apart_and_none_at_the_sides() {
+        // The labelled ticks of a window `secs` long on a plot `points` wide: those at the
+        // largest step (egui_plot labels those far enough apart).
+        let labelled = |bounds: (f64, f64), points: f64| -> Vec<f64> {
+            let marks = super::time_ticks(egui_plot::GridInput {
+                bounds,
+                base_step_size: (bounds.1 - bounds.0) / points * f64::from(super::TICK_SPACING),
+            });
+            let step = marks.iter().map(|m| m.step_size).fold(0.0, f64::max);
+            let px = step * points / (bounds.1 - bounds.0);
+            assert!(
+                px >= f64::from(super::TIME_LABEL_SPACING) - 1e-6,
+                "{step} s is {px} points"
+            );
+            marks
+                .iter()
+                .filter(|m| (m.step_size - step).abs() < 1e-12 * step)
+                .map(|m| m.value)
+                .collect()
+        };
+        // A phone's ten seconds, 290 points: every two seconds, not at the sides.
+        assert_eq!(labelled((0.0, 10.0), 290.0), [2.0, 4.0, 6.0, 8.0]);
+        // A laptop's, 1,300 points: whole seconds (not every half second at 48 points).
+        assert_eq!(
+            labelled((15.0, 25.0), 1300.0),
+            [16.0, 17.0, 18.0, 19.0, 20.0, 21.0, 22.0, 23.0, 24.0]
+        );
+        // Grid lines between them.
+        let all = super::time_ticks(egui_plot::GridInput {
+            bounds: (0.0, 10.0),
+            base_step_size: 10.0 / 290.0 * 18.0,
+        });
+        assert!(all.len() > 6, "{all:?}");
     }
 
     #[test]
