@@ -202,6 +202,9 @@ impl PointCloudView {
                 at.into_iter().partition(|c| clear_of_axes(c, extent));
             clear.into_iter().chain(crossed)
         };
+        // The sphere's and the reading's labels, which the axes' letters keep as far off as
+        // those two keep off each other.
+        let mut texts = Vec::new();
         if self.settings.show_sphere && s.count > 0 {
             let ((centre, radius), text) = sphere;
             let (size, colour) = (13.0, egui::Color32::from_gray(210));
@@ -217,15 +220,16 @@ impl PointCloudView {
                     // Beside it on the same line, the reading's label keeps further off than
                     // the words in either, so that the two do not read as one.
                     placer.take(r.expand2(egui::vec2(SIDE_BY_SIDE_GAP - LABEL_MARGIN, 0.0)));
+                    texts.push(r);
                 }
             } else if let Some(p) = to_screen(clip_from_world, centre + UP_Z_DOWN * radius, scene) {
                 // No outline to keep clear of (the eye inside the sphere): at its top.
-                placer.place(
+                texts.extend(placer.place(
                     &[p + egui::vec2(0.0, -11.0), p + egui::vec2(0.0, 11.0)],
                     text,
                     size,
                     colour,
-                );
+                ));
             }
         }
         if let Some(h) = highlight
@@ -254,27 +258,44 @@ impl PointCloudView {
                     placer.place_sized(clear_first(at, extent), extent, &text, size, colour)
                 {
                     leader(placer.painter(), p, r, colour);
+                    texts.push(r);
                 }
             } else {
                 // Above the point, else below it (where the sphere's label is above, say).
-                placer.place(
+                texts.extend(placer.place(
                     &[p + egui::vec2(0.0, -16.0), p + egui::vec2(0.0, 16.0)],
                     &text,
                     size,
                     colour,
-                );
+                ));
             }
         }
         if self.settings.show_axes {
+            // Beside those labels an axis's letter keeps the space between them, above or
+            // below them the clear space they keep off the sphere, halos apart: placed at the
+            // placer's margin, "x" read as part of "|m| = 48.3 µT x".
+            for r in texts {
+                placer.take(r.expand2(egui::vec2(
+                    SIDE_BY_SIDE_GAP - LABEL_MARGIN,
+                    OUTLINE_CLEARANCE + 2.0 * LABEL_HALO_REACH - LABEL_MARGIN,
+                )));
+            }
             let axis_length = axis_length(s.radius);
             for (text, dir, color) in [
                 ("x", Vec3::X, egui::Color32::from_rgb(255, 110, 100)),
                 ("y", Vec3::Y, egui::Color32::from_rgb(110, 230, 120)),
                 ("z", Vec3::Z, egui::Color32::from_rgb(120, 170, 255)),
             ] {
-                if let Some(p) = to_screen(clip_from_world, dir * (axis_length * 1.08), scene) {
-                    placer.place(&[p], text, 16.0, color);
+                // At the axis's tip, else a little further out along it, else a line below or
+                // above the tip.
+                let mut at: Vec<egui::Pos2> = [1.08, 1.2, 1.32]
+                    .into_iter()
+                    .filter_map(|f| to_screen(clip_from_world, dir * (axis_length * f), scene))
+                    .collect();
+                if let Some(&tip) = at.first() {
+                    at.extend([tip + egui::vec2(0.0, 18.0), tip - egui::vec2(0.0, 18.0)]);
                 }
+                placer.place(&at, text, 16.0, color);
             }
         }
     }
@@ -292,7 +313,7 @@ impl PointCloudView {
         } else {
             String::new()
         };
-        format!(
+format!(
             "{} points{drawn} · box centre ({:.1}, {:.1}, {:.1}) {unit}",
             s.count, s.centre.x, s.centre.y, s.centre.z
         )
@@ -578,6 +599,22 @@ mod tests {
                                 || t.says.starts_with("|m| = ")
                         };
                         let ours: Vec<&PaintedText> = texts.iter().filter(|t| is_ours(t)).collect();
+                        // An axis's letter keeps off them as they keep off each other: the
+                        // space between them beside them, the clear space round the sphere
+                        // (halos apart) above or below.
+                        for letter in texts.iter().filter(|t| ["x", "y", "z"].contains(&&*t.says)) {
+                            for a in &ours {
+                                let (l, r) = (letter.rect, a.rect);
+                                let beside = (l.left() - r.right()).max(r.left() - l.right());
+                                let above = (l.top() - r.bottom()).max(r.top() - l.bottom());
+                                assert!(
+                                    beside >= 8.0 || above >= CLEAR + 2.0 * HALO,
+                                    "{context}: {:?} at {l:?} {beside} points beside and {above} above or below {:?} at {r:?}",
+                                    letter.says,
+                                    a.says
+                                );
+                            }
+                        }
                         let marker = view.stats().radius * MARKER_RADIUS_PER_CLOUD_RADIUS;
                         // The axes as drawn: from the sensor's origin, out of the sphere.
                         let to = |p: Vec3| to_screen(&clip_from_world, p, scene);
