@@ -623,3 +623,38 @@ fn on_a_phone_the_plots_time_axis_has_several_readable_ticks() {
         assert!(r0.left() >= 0.0 && r1.right() <= 390.0, "{ticks:?}");
     }
 }
+
+/// The lines of every text the last frame painted that contains `part`.
+fn painted_rows(h: &Harness<'static, ImulabApp>, part: &str) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    each_shape(h, |shape, _| {
+        if let egui::Shape::Text(t) = shape
+            && t.galley.text().contains(part)
+        {
+            out.push(t.galley.rows.iter().map(|r| r.text()).collect());
+        }
+    });
+    out
+}
+
+#[test]
+fn on_a_tablet_the_clouds_headers_keep_the_unit_on_its_numbers_line() {
+    // Calibrate's two clouds on a tablet wrap their header, which put "µT" on a line of its own.
+    for size in [egui::vec2(820.0, 1180.0), egui::vec2(768.0, 1024.0)] {
+        let h = demo_in(size, "Calibrate");
+        let headers = painted_rows(&h, "box centre (");
+        assert!(
+            headers.len() >= 2,
+            "{size:?}: the two clouds' headers: {headers:?}"
+        );
+        for rows in &headers {
+            for (k, row) in rows.iter().enumerate() {
+                let row = row.trim();
+                assert!(
+                    !(row.starts_with("µT") || row.starts_with("counts")),
+                    "{size:?}: line {k} of {rows:?} starts with the unit"
+                );
+            }
+        }
+    }
+}

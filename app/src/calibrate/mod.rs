@@ -672,7 +672,7 @@ impl CalibrateMode {
             ui.selectable_value(&mut self.layout, CloudLayout::Raw, "raw");
             ui.selectable_value(&mut self.layout, CloudLayout::Corrected, "corrected");
             ui.weak(format!(
-                "colour: |residual| (0 … {} {unit}), grey: not used",
+                "colour: |residual| (0 … {}\u{a0}{unit}), grey: not used",
                 numbers::fmt_num(self.clouds.scale, 2)
             ));
         });

@@ -313,8 +313,10 @@ impl PointCloudView {
         } else {
             String::new()
         };
-format!(
-            "{} points{drawn} · box centre ({:.1}, {:.1}, {:.1}) {unit}",
+        // The unit after a no-break space: wrapped to a narrow view (Calibrate's two clouds on
+        // a tablet), it stays on the line of the number it belongs to.
+        format!(
+            "{} points{drawn} · box centre ({:.1}, {:.1}, {:.1})\u{a0}{unit}",
             s.count, s.centre.x, s.centre.y, s.centre.z
         )
     }
