@@ -658,3 +658,57 @@ fn on_a_tablet_the_clouds_headers_keep_the_unit_on_its_numbers_line() {
         }
     }
 }
+
+#[test]
+fn the_field_lessons_side_view_fills_its_room_as_the_view_from_above_does() {
+    // Drawn to the view from above's scale, fitted to its 67 µT ring, the side view of a
+    // tablet's upright column filled a third of its room: one scale still, fitted to the
+    // place's field, so that each picture fills its room.
+    for size in [
+        egui::vec2(820.0, 1180.0),
+        egui::vec2(768.0, 1024.0),
+        egui::vec2(1180.0, 820.0),
+    ] {
+        let mut h = loaded(600, size);
+        h.state().bridge().send(Command::SetMode {
+            name: "Learn".into(),
+        });
+        h.run_steps(2);
+        h.get_by_label(imulab_app::learn::LearnTab::Field.label())
+            .click();
+        h.run_steps(3);
+        let texts = painted_texts(&h);
+        let find = |what: &str| -> Vec<egui::Rect> {
+            texts
+                .iter()
+                .filter(|(t, _)| t.starts_with(what))
+                .map(|(_, r)| *r)
+                .collect()
+        };
+        let title = find("from the side, looking west")[0];
+        let caption = find("inclination I = ")
+            .into_iter()
+            .find(|r| r.top() > title.top())
+            .expect("the side view's caption");
+        // The side view: below its title, above its caption, right of its title's start.
+        let in_side_view = |r: &egui::Rect| {
+            r.top() > title.bottom() && r.bottom() < caption.top() && r.left() >= title.left() - 8.0
+        };
+        let label = |what: &str| {
+            texts
+                .iter()
+                .find(|(t, r)| t == what && in_side_view(r))
+                .map_or_else(|| panic!("{size:?}: {what} in the side view"), |(_, r)| *r)
+        };
+        // The field's foot is on the horizon, where H's label is; B's tip is below it.
+        let (h_label, b_label) = (label("H"), label("B"));
+        let room = caption.top() - title.bottom();
+        let drawn = b_label.center().y - h_label.center().y;
+        // (Side by side, the view from above's width sets the scale: under half the side
+        // view's height then, a tenth before.)
+        assert!(
+            drawn >= 0.45 * room,
+            "{size:?}: the field drawn {drawn} points down in a room {room} high"
+        );
+    }
+}

@@ -171,10 +171,12 @@ impl FieldTab {
             let (side, _) = ui.allocate_exact_size(each, egui::Sense::hover());
             let above = framed(ui, top, &format!("{name}, from above"), &above_caption);
             let beside = framed(ui, side, "from the side, looking west", &side_caption);
-            // One scale for both: the larger of the two fits where the smaller does.
-            let s = scale(above).min(scale(beside));
+            // One scale for both, so that H has the same length in both: the largest at which
+            // each picture fits its room.
+            let (h_ut, down_ut) = (f.horizontal_ut(), f.down_ut());
+            let s = scale_above(above, h_ut).min(scale_beside(beside, h_ut, down_ut));
             from_above(ui, above, s, f.north_ut(), f.east_ut());
-            from_the_side(ui, beside, s, f.horizontal_ut(), f.down_ut());
+            from_the_side(ui, beside, s, h_ut, down_ut);
         });
     }
 }
@@ -182,10 +184,28 @@ impl FieldTab {
 /// Room (points) an arrow's label takes beyond the arrow's tip: its offset and half a line.
 const LABEL_ROOM: f32 = 24.0;
 
-/// Points per µT so that the strongest field on Earth (~67 µT) and the labels at its arrows'
-/// tips fit into `area` either way from its centre.
-fn scale(area: egui::Rect) -> f32 {
-    ((0.5 * area.width().min(area.height()) - LABEL_ROOM) / 67.0).max(0.05)
+/// Room (points) the side view keeps left of the field's foot (the horizon drawn past it) and
+/// right of its tip (the down part's label beside its arrow, H's beyond its tip).
+const SIDE_ROOM: (f32, f32) = (24.0, 60.0);
+
+/// The radius (points) of the compass ring from above: the room's, less the labels'.
+fn ring_radius(area: egui::Rect) -> f32 {
+    (0.5 * area.width().min(area.height()) - LABEL_ROOM).max(10.0)
+}
+
+/// Points per µT at which the horizontal field `h_ut` reaches a label's room short of the
+/// compass ring from above (H's label then stays off "true N" and "E" at the ring).
+fn scale_above(area: egui::Rect, h_ut: f64) -> f32 {
+    (ring_radius(area) - LABEL_ROOM).max(10.0) / (h_ut.abs() as f32).max(1.0)
+}
+
+/// Points per µT at which the field (`h_ut` across, `down_ut` down) and its labels fill the
+/// side view's `area`.
+fn scale_beside(area: egui::Rect, h_ut: f64, down_ut: f64) -> f32 {
+    let across =
+        (area.width() - SIDE_ROOM.0 - SIDE_ROOM.1).max(10.0) / (h_ut.abs() as f32).max(1.0);
+    let down = (area.height() - 2.0 * LABEL_ROOM).max(10.0) / (down_ut.abs() as f32).max(1.0);
+    across.min(down).max(0.05)
 }
 
 /// Paint a picture's `title` at the top of `rect` and its `caption` at the bottom, each
@@ -220,10 +240,27 @@ fn framed(ui: &egui::Ui, rect: egui::Rect, title: &str, caption: &str) -> egui::
     room
 }
 
+/// The length (points) of an arrow's head: fixed, so that a long arrow's head does not cover
+/// the arrows beside it (egui's grows with the arrow, a quarter of it).
+const ARROW_HEAD: f32 = 10.0;
+
+/// An arrow from `from` along `vec`, its head at most [`ARROW_HEAD`] long.
+fn arrow_line(painter: &egui::Painter, from: egui::Pos2, vec: egui::Vec2, colour: egui::Color32) {
+    let stroke = egui::Stroke::new(2.5, colour);
+    let tip = from + vec;
+    painter.line_segment([from, tip], stroke);
+    let head = ARROW_HEAD.min(0.4 * vec.length());
+    if head > 0.5 {
+        let back = -vec.normalized() * head;
+        let turn = egui::emath::Rot2::from_angle(25_f32.to_radians());
+        painter.line_segment([tip, tip + turn * back], stroke);
+        painter.line_segment([tip, tip + turn.inverse() * back], stroke);
+    }
+}
+
 /// An arrow from `from` along `vec`, labelled `text` just beyond its tip.
 fn arrow(ui: &egui::Ui, from: egui::Pos2, vec: egui::Vec2, colour: egui::Color32, text: &str) {
-    ui.painter()
-        .arrow(from, vec, egui::Stroke::new(2.5, colour));
+    arrow_line(ui.painter(), from, vec, colour);
     label(ui, from + vec + vec.normalized() * 14.0, text, colour);
 }
 
@@ -238,37 +275,42 @@ fn label(ui: &egui::Ui, at: egui::Pos2, text: &str, colour: egui::Color32) {
 }
 
 /// North up, east right, `s` points per µT: true north, the horizontal field and the
-/// declination between them.
+/// declination between them, in a compass ring that fills `area`.
 fn from_above(ui: &egui::Ui, area: egui::Rect, s: f32, north_ut: f64, east_ut: f64) {
     let c = area.center();
+    let r = ring_radius(area);
     let weak = ui.visuals().weak_text_color();
     ui.painter()
-        .circle_stroke(c, 67.0 * s, egui::Stroke::new(1.0, weak));
-    arrow(ui, c, egui::vec2(0.0, -67.0 * s), weak, "true N");
-    arrow(ui, c, egui::vec2(67.0 * s, 0.0), weak, "E");
+        .circle_stroke(c, r, egui::Stroke::new(1.0, weak));
+    arrow(ui, c, egui::vec2(0.0, -r), weak, "true N");
+    arrow(ui, c, egui::vec2(r, 0.0), weak, "E");
     let h = egui::vec2(east_ut as f32, -(north_ut as f32)) * s;
     arrow(ui, c, h, egui::Color32::from_rgb(80, 160, 255), "H");
 }
 
 /// Horizontal to the right (towards magnetic north), down downwards, `s` points per µT: the
-/// field vector and its components.
+/// field vector and its components, centred in `area`.
 fn from_the_side(ui: &egui::Ui, area: egui::Rect, s: f32, horizontal_ut: f64, down_ut: f64) {
-    let c = area.center() - egui::vec2(area.width() * 0.2, 0.0);
+    let h = egui::vec2(horizontal_ut as f32 * s, 0.0);
+    let d = egui::vec2(0.0, down_ut as f32 * s);
+    let width = SIDE_ROOM.0 + h.x.abs() + SIDE_ROOM.1;
+    let c = egui::pos2(
+        area.center().x - 0.5 * width + SIDE_ROOM.0,
+        area.center().y - 0.5 * d.y,
+    );
     let weak = ui.visuals().weak_text_color();
     ui.painter().line_segment(
         [
             c - egui::vec2(20.0, 0.0),
-            c + egui::vec2(80.0 * s + 20.0, 0.0),
+            c + egui::vec2(h.x.abs() + 20.0, 0.0),
         ],
         egui::Stroke::new(1.0, weak),
     );
-    let h = egui::vec2(horizontal_ut as f32 * s, 0.0);
-    let d = egui::vec2(0.0, down_ut as f32 * s);
     let down = egui::Color32::from_rgb(90, 200, 110);
     arrow(ui, c, h, egui::Color32::from_rgb(80, 160, 255), "H");
     // B and its down part end at the same point: B's label goes beyond the tip, the down
     // part's beside the middle of its arrow, on the side away from B.
-    ui.painter().arrow(c + h, d, egui::Stroke::new(2.5, down));
+    arrow_line(ui.painter(), c + h, d, down);
     ui.painter().text(
         c + h + d * 0.5 + egui::vec2(8.0, 0.0),
         egui::Align2::LEFT_CENTER,
