@@ -26,11 +26,20 @@ fn loaded(n: usize, size: egui::Vec2) -> Harness<'static, ImulabApp> {
 }
 
 #[test]
-fn a_recording_of_59_98_seconds_lasts_1_00_0_not_0_60_0() {
-    // 3000 samples at 50 Hz, like the demo: the last one at 59.98 s.
-    let h = loaded(3000, egui::vec2(1280.0, 800.0));
-    h.get_by_label_contains(" / 1:00.0");
-    assert!(h.query_by_label_contains(" / 0:60.0").is_none());
+fn a_recording_of_59_98_seconds_ends_at_0_59_9_as_its_info_says_59_98_s() {
+    // 3000 samples at 50 Hz, like the demo: the last one at 59.98 s. The clock once split the
+    // time before rounding it ("0:60.0"), then rounded it to "1:00.0" beside the info's
+    // "59.98 s": it counts down to the tenth as a clock does, and the two agree.
+    let mut h = loaded(3000, egui::vec2(1280.0, 800.0));
+    h.get_by_label_contains(" / 0:59.9");
+    for wrong in [" / 0:60.0", " / 1:00.0"] {
+        assert!(h.query_by_label_contains(wrong).is_none(), "{wrong}");
+    }
+    if h.query_by_label("59.98 s").is_none() {
+        h.get_by_label("Recording info").click();
+        h.run_steps(3);
+    }
+    h.get_by_label("59.98 s");
 }
 
 /// The layout report of the next frame.

@@ -38,7 +38,11 @@ pub fn ui(ui: &mut egui::Ui, loaded: Option<&LoadedRecording>) {
                         .rate_hz
                         .map_or_else(|| "unknown".to_owned(), |r| format!("{r:.2} Hz")),
                 ),
-                ("Duration", format!("{:.2} s", loaded.duration_secs)),
+                // As the playback bar's clock counts it.
+                (
+                    "Duration",
+                    crate::format::seconds_text(loaded.duration_secs),
+                ),
                 ("Sensors", sensors_text(rec.sensors)),
             ];
             for (name, value) in rows {

@@ -105,15 +105,6 @@ pub fn page_scroll(
     }
 }
 
-/// Format seconds as `m:ss.s` for readouts.
-pub fn format_time(secs: f64) -> String {
-    // Rounded to the tenth shown before it is split, so that 59.98 s is "1:00.0", not "0:60.0".
-    let tenths = (secs.max(0.0) * 10.0).round_ties_even();
-    let minutes = (tenths / 600.0).floor();
-    let rest = (tenths - minutes * 600.0) / 10.0;
-    format!("{minutes:.0}:{rest:04.1}")
-}
-
 #[cfg(test)]
 mod tests {
     /// The text shapes painted by `add` in one of two columns 150 points wide: whether each
@@ -162,15 +153,5 @@ mod tests {
             drawn.iter().any(|&(rows, _)| rows > 1) && drawn.iter().all(|&(_, j)| !j),
             "{drawn:?}"
         );
-    }
-
-    #[test]
-    fn time_format() {
-        assert_eq!(super::format_time(0.0), "0:00.0");
-        assert_eq!(super::format_time(65.25), "1:05.2");
-        assert_eq!(super::format_time(-1.0), "0:00.0");
-        assert_eq!(super::format_time(59.98), "1:00.0");
-        assert_eq!(super::format_time(119.96), "2:00.0");
-        assert_eq!(super::format_time(59.94), "0:59.9");
     }
 }

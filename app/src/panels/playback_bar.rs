@@ -2,7 +2,7 @@
 //! live source is shown, what the source is doing instead (the recording holds still behind
 //! it); and a short notice, for a few seconds, of where a saved file went.
 
-use super::format_time;
+use crate::format::clock_text;
 use crate::playback::{LiveShown, Notice, Playback};
 
 /// Label of the play button (paused state).
@@ -135,8 +135,8 @@ fn time_ui(ui: &mut egui::Ui, playback: &Playback, duration_secs: f64) {
     ui.label(
         egui::RichText::new(format!(
             "{} / {}",
-            format_time(playback.time_secs),
-            format_time(duration_secs)
+            clock_text(playback.time_secs),
+            clock_text(duration_secs)
         ))
         .monospace(),
     );
