@@ -445,4 +445,51 @@ fn the_3d_views_hints_name_touch_gestures_on_a_phone_and_mouse_actions_on_a_lapt
         assert!(hint.contains("scroll: zoom"), "{hint:?}");
         assert!(!hint.contains("pinch"), "{hint:?}");
     }
+    // A tablet held sideways is laid out as a laptop: once touched, its hints name gestures.
+    let at = egui::pos2(600.0, 200.0);
+    for phase in [egui::TouchPhase::Start, egui::TouchPhase::End] {
+        h.event(egui::Event::Touch {
+            device_id: egui::TouchDeviceId(0),
+            id: egui::TouchId(0),
+            phase,
+            pos: at,
+            force: None,
+        });
+        h.run_steps(1);
+    }
+    let hints = view_hints(&mut h);
+    assert_eq!(hints.len(), 2, "{hints:?}");
+    for hint in &hints {
+        assert!(hint.contains("pinch: zoom"), "touched: {hint:?}");
+    }
+}
+
+#[test]
+fn on_a_phone_a_press_held_on_the_3d_view_opens_its_options_as_its_hint_says() {
+    // The touch hint says "hold: options": egui opens a context menu on a touch held still.
+    let mut h = app_at(egui::vec2(390.0, 844.0));
+    assert!(h.query_by_label("Body axes").is_none());
+    let at = egui::pos2(195.0, 400.0);
+    let touch = |phase| egui::Event::Touch {
+        device_id: egui::TouchDeviceId(0),
+        id: egui::TouchId(0),
+        phase,
+        pos: at,
+        force: None,
+    };
+    let button = |pressed| egui::Event::PointerButton {
+        pos: at,
+        button: egui::PointerButton::Primary,
+        pressed,
+        modifiers: egui::Modifiers::NONE,
+    };
+    h.event(touch(egui::TouchPhase::Start));
+    h.event(egui::Event::PointerMoved(at));
+    h.event(button(true));
+    // Held a second and a quarter (the harness steps a quarter of a second).
+    h.run_steps(5);
+    h.event(touch(egui::TouchPhase::End));
+    h.event(button(false));
+    h.run_steps(2);
+    h.get_by_label("Body axes");
 }

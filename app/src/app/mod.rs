@@ -322,8 +322,11 @@ impl ImulabApp {
     pub fn ui_contents(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         self.apply_theme(&ctx);
-        // A layout made for a finger names the gestures that move the 3D views.
-        crate::render::set_touch_hints(&ctx, crate::screen::ScreenClass::of(&ctx).is_touch());
+        // A layout made for a finger, or a screen that has been touched (a tablet held
+        // sideways is laid out as a laptop), names the gestures that move the 3D views.
+        let touch = crate::screen::ScreenClass::of(&ctx).is_touch()
+            || ctx.input(egui::InputState::has_touch_screen);
+        crate::render::set_touch_hints(&ctx, touch);
         let duration = self.recording.as_ref().map(|s| s.duration_secs);
         // Once per frame, not per layout pass (egui may run a frame twice after a discard).
         if ctx.current_pass_index() == 0 {
