@@ -26,11 +26,20 @@ fn loaded(n: usize, size: egui::Vec2) -> Harness<'static, ImulabApp> {
 }
 
 #[test]
-fn a_recording_of_59_98_seconds_lasts_1_00_0_not_0_60_0() {
-    // 3000 samples at 50 Hz, like the demo: the last one at 59.98 s.
-    let h = loaded(3000, egui::vec2(1280.0, 800.0));
-    h.get_by_label_contains(" / 1:00.0");
-    assert!(h.query_by_label_contains(" / 0:60.0").is_none());
+fn a_recording_of_59_98_seconds_ends_at_0_59_9_as_its_info_says_59_98_s() {
+    // 3000 samples at 50 Hz, like the demo: the last one at 59.98 s. The clock once split the
+    // time before rounding it ("0:60.0"), then rounded it to "1:00.0" beside the info's
+    // "59.98 s": it counts down to the tenth as a clock does, and the two agree.
+    let mut h = loaded(3000, egui::vec2(1280.0, 800.0));
+    h.get_by_label_contains(" / 0:59.9");
+    for wrong in [" / 0:60.0", " / 1:00.0"] {
+        assert!(h.query_by_label_contains(wrong).is_none(), "{wrong}");
+    }
+    if h.query_by_label("59.98 s").is_none() {
+        h.get_by_label("Recording info").click();
+        h.run_steps(3);
+    }
+    h.get_by_label("59.98 s");
 }
 
 /// The layout report of the next frame.
@@ -588,4 +597,127 @@ fn on_a_tablet_calibrates_two_narrow_clouds_show_their_whole_sphere() {
         .count();
     assert!(all > 1000, "both clouds are drawn ({all} points)");
     assert_eq!(cut, 0, "{cut} of {all} points off the views' sides");
+}
+
+#[test]
+fn on_a_phone_the_plots_time_axis_has_several_readable_ticks() {
+    // egui_plot labels its power-of-ten ticks 60 points apart at least: a phone's plot, under
+    // 300 points wide, showed the ten seconds of its window with one labelled tick.
+    let mut h = demo(egui::vec2(390.0, 844.0));
+    h.get_by_label(imulab_app::app::PhoneTab::Plots.label())
+        .click();
+    h.run_steps(4);
+    let texts = painted_texts(&h);
+    let axis_label = texts
+        .iter()
+        .find(|(t, _)| t == imulab_app::panels::plots::TIME_AXIS_LABEL)
+        .map(|(_, r)| *r)
+        .expect("the time axis is labelled");
+    // The ticks' numbers: in the line just above the axis's label.
+    let mut ticks: Vec<(f64, egui::Rect)> = texts
+        .iter()
+        .filter(|(_, r)| r.bottom() <= axis_label.top() + 1.0 && r.top() > axis_label.top() - 30.0)
+        .filter_map(|(t, r)| Some((t.parse::<f64>().ok()?, *r)))
+        .collect();
+    ticks.sort_by(|a, b| a.1.left().total_cmp(&b.1.left()));
+    assert!(ticks.len() >= 3, "time ticks {ticks:?}");
+    for pair in ticks.windows(2) {
+        let ((t0, r0), (t1, r1)) = (pair[0], pair[1]);
+        assert!(t1 > t0, "times in order: {ticks:?}");
+        // Readable apart: more than a space between two.
+        assert!(
+            r1.left() - r0.right() >= 8.0,
+            "{t0} at {r0:?} and {t1} at {r1:?}"
+        );
+        assert!(r0.left() >= 0.0 && r1.right() <= 390.0, "{ticks:?}");
+    }
+}
+
+/// The lines of every text the last frame painted that contains `part`.
+fn painted_rows(h: &Harness<'static, ImulabApp>, part: &str) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    each_shape(h, |shape, _| {
+        if let egui::Shape::Text(t) = shape
+            && t.galley.text().contains(part)
+        {
+            out.push(t.galley.rows.iter().map(|r| r.text()).collect());
+        }
+    });
+    out
+}
+
+#[test]
+fn on_a_tablet_the_clouds_headers_keep_the_unit_on_its_numbers_line() {
+    // Calibrate's two clouds on a tablet wrap their header, which put "µT" on a line of its own.
+    for size in [egui::vec2(820.0, 1180.0), egui::vec2(768.0, 1024.0)] {
+        let h = demo_in(size, "Calibrate");
+        let headers = painted_rows(&h, "box centre (");
+        assert!(
+            headers.len() >= 2,
+            "{size:?}: the two clouds' headers: {headers:?}"
+        );
+        for rows in &headers {
+            for (k, row) in rows.iter().enumerate() {
+                let row = row.trim();
+                assert!(
+                    !(row.starts_with("µT") || row.starts_with("counts")),
+                    "{size:?}: line {k} of {rows:?} starts with the unit"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_field_lessons_side_view_fills_its_room_as_the_view_from_above_does() {
+    // Drawn to the view from above's scale, fitted to its 67 µT ring, the side view of a
+    // tablet's upright column filled a third of its room: one scale still, fitted to the
+    // place's field, so that each picture fills its room.
+    for size in [
+        egui::vec2(820.0, 1180.0),
+        egui::vec2(768.0, 1024.0),
+        egui::vec2(1180.0, 820.0),
+    ] {
+        let mut h = loaded(600, size);
+        h.state().bridge().send(Command::SetMode {
+            name: "Learn".into(),
+        });
+        h.run_steps(2);
+        h.get_by_label(imulab_app::learn::LearnTab::Field.label())
+            .click();
+        h.run_steps(3);
+        let texts = painted_texts(&h);
+        let find = |what: &str| -> Vec<egui::Rect> {
+            texts
+                .iter()
+                .filter(|(t, _)| t.starts_with(what))
+                .map(|(_, r)| *r)
+                .collect()
+        };
+        let title = find("from the side, looking west")[0];
+        let caption = find("inclination I = ")
+            .into_iter()
+            .find(|r| r.top() > title.top())
+            .expect("the side view's caption");
+        // The side view: below its title, above its caption, right of its title's start.
+        let in_side_view = |r: &egui::Rect| {
+            r.top() > title.bottom() && r.bottom() < caption.top() && r.left() >= title.left() - 8.0
+        };
+        let label = |what: &str| {
+            texts
+                .iter()
+                .find(|(t, r)| t == what && in_side_view(r))
+                .map_or_else(|| panic!("{size:?}: {what} in the side view"), |(_, r)| *r)
+        };
+        // The field's foot is on the horizon, where H's label is; B's tip is below it.
+        let (h_label, b_label) = (label("H"), label("B"));
+        let room = caption.top() - title.bottom();
+        let drawn = b_label.center().y - h_label.center().y;
+        // (Side by side, the view from above's width sets the scale: under half the side
+        // view's height then, a tenth before.)
+        assert!(
+            drawn >= 0.45 * room,
+            "{size:?}: the field drawn {drawn} points down in a room {room} high"
+        );
+    }
 }
