@@ -325,6 +325,30 @@ impl Imulab {
         Some([x[0], x[1], x[2]])
     }
 
+    /// A reading at rest: used as a bias measurement at once, or with `rest_commit_delay_secs`
+    /// gathered into blocks, each used (as one measurement of its mean over its length) once
+    /// the next block has also been completed at rest.
+    pub(super) fn rest_sample(&mut self, gyro: &Vector3<f64>, dt: f64) {
+        let delay = self.params.rest_commit_delay_secs;
+        if delay <= 0.0 {
+            self.rest_bias_update(gyro, dt);
+            return;
+        }
+        let blocks = &mut self.state.rest_blocks;
+        blocks.sum_rad += gyro * dt;
+        blocks.secs += dt;
+        if blocks.secs < delay {
+            return;
+        }
+        let done = (blocks.sum_rad / blocks.secs, blocks.secs);
+        let ready = blocks.complete.replace(done);
+        blocks.sum_rad = Vector3::zeros();
+        blocks.secs = 0.0;
+        if let Some((mean, secs)) = ready {
+            self.rest_bias_update(&mean, secs);
+        }
+    }
+
     pub(super) fn rest_bias_update(&mut self, gyro: &Vector3<f64>, dt: f64) {
         if self.state.scale_states {
             self.rest_bias_update_n::<DIM>(gyro, dt);

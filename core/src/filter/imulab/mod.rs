@@ -232,7 +232,7 @@ mod state;
 pub use gyro_error_step::BiasLowPass;
 pub use lowpass::EarthLowPass;
 pub use params::{ImulabCoefficients, ImulabParams};
-pub use state::{ImulabState, MagState};
+pub use state::{ImulabState, MagState, RestBlocks};
 
 use super::common::{begin_update, finite, gyro_bookkeeping, stale_mag};
 use super::gyro_error::{GYRO_ERROR_PARAMS, GyroErrorEstimate};
@@ -539,7 +539,9 @@ impl OrientationFilter for Imulab {
                 // At rest the bias is measured directly: the ramp has done its work.
                 self.state.since_cold_start_secs = f64::INFINITY;
             }
-            self.rest_bias_update(&gyro_rad_per_s, dt);
+            self.rest_sample(&gyro_rad_per_s, dt);
+        } else {
+            self.state.rest_blocks = RestBlocks::default();
         }
         if let Some(a) = a {
             self.accel_update(&a, &gyro_rad_per_s, dt);

@@ -287,6 +287,17 @@ filter_params! {
         /// faster at rest. Default 0.003.
         #[param(unit = "rad/s/√Hz", min = 1e-6, max = 1.0)]
         pub rest_bias_noise_rad_per_s_sqrt_hz: f64 = 0.003,
+        /// Delay before a reading at rest is used as a bias measurement, seconds (0: at once).
+        /// The rest detector sees the end of a rest only once the gyro has moved away from its
+        /// low-pass by `rest_gyro_th_rad_per_s`, so the last tens of milliseconds it calls rest
+        /// carry up to that rate of real motion. The readings at rest are averaged over blocks
+        /// of this length, and a block is used once the next one has also been completed at
+        /// rest; when the rest ends, the blocks not yet used are dropped. Without it, on the
+        /// simulator's error-free cell the bias estimate went from 0.003 to 0.032 °/s off as
+        /// each rest ended. Default 0.1 s (0.05 and 0.2 s gave the same figures on the
+        /// sweep's tuning set).
+        #[param(unit = "s", min = 0.0, max = 10.0)]
+        pub rest_commit_delay_secs: f64 = 0.1,
         /// Heading time constant of the magnetometer correction. Larger: less affected by
         /// magnetometer noise and short disturbances, slower to correct heading drift. Default
         /// 10.

@@ -64,6 +64,18 @@ impl MagState {
     }
 }
 
+/// The readings at rest waiting to be used as bias measurements (`rest_commit_delay_secs`): the
+/// block being gathered and the last complete one.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RestBlocks {
+    /// Sum of the gyro readings times their steps over the current block, rad.
+    pub sum_rad: Vector3<f64>,
+    /// Length of the current block, seconds.
+    pub secs: f64,
+    /// The last complete block: its mean reading (rad/s) and its length (seconds).
+    pub complete: Option<(Vector3<f64>, f64)>,
+}
+
 /// The evolving state of [`Imulab`](super::Imulab).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ImulabState {
@@ -121,6 +133,8 @@ pub struct ImulabState {
     /// Low-passed power of the horizontal earth-frame specific force's deviation from the
     /// low-passed one (the linear acceleration the low-pass is removing), m²/s⁴.
     pub accel_linacc_power_m2_per_s4: f64,
+    /// The readings at rest not yet used as bias measurements.
+    pub rest_blocks: RestBlocks,
     /// Magnetometer part.
     pub mag: MagState,
     /// What was done with the input so far.
@@ -152,6 +166,7 @@ impl Default for ImulabState {
             accel_deviation_dt_secs: 0.0,
             accel_deviation_gain: 0.0,
             accel_linacc_power_m2_per_s4: 0.0,
+            rest_blocks: RestBlocks::default(),
             mag: MagState::default(),
             stats: FilterStats::default(),
         }
