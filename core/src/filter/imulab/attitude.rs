@@ -881,6 +881,11 @@ mod tests {
         f.clip_spike(small, dt2);
         let ms = ms + (1.0 - (-dt2).exp()) * (9.0 - ms);
         assert!((f.state.accel_deviation_sq_m2_per_s4 - ms).abs() < 1e-12);
+        // A step longer than the time constant (a gap within a larger `max_dt_secs`).
+        let dt3 = 1.5;
+        f.clip_spike(small, dt3);
+        let ms = ms + (1.0 - (-dt3).exp()) * (9.0 - ms);
+        assert!((f.state.accel_deviation_sq_m2_per_s4 - ms).abs() < 1e-12);
         // Below the floor of 1 m/s² the bound is 4 m/s².
         f.state.accel_deviation_sq_m2_per_s4 = 0.01;
         let d = Vector3::new(0.0, 10.0, 0.0);
