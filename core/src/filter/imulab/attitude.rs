@@ -608,6 +608,21 @@ mod tests {
             let want_q = tilted() * UnitQuaternion::from_scaled_axis(want_w * dt);
             assert!(f.state.q6.angle_to(&want_q) < 1e-14);
         }
+        // With the gyro error matrix: the gyro reads ω + b + M·ω, so ω ≈ ω_m − b − M·ω_m.
+        let m = Matrix3::new(0.01, -0.02, 0.003, 0.015, -0.01, 0.02, -0.004, 0.012, 0.008);
+        f.state.scale_states = false;
+        f.state.q6 = tilted();
+        f.state.gyro_error = crate::filter::gyro_error::GyroErrorEstimate::new(0.01, 0.01);
+        for j in 0..3 {
+            for i in 0..3 {
+                f.state.gyro_error.theta[3 + 3 * j + i] = m[(i, j)];
+            }
+        }
+        let (_, w) = f.predict(&gyro, dt);
+        let want_w = gyro - b - m * gyro;
+        assert!((w - want_w).norm() < 1e-15, "{w} against {want_w}");
+        let want_q = tilted() * UnitQuaternion::from_scaled_axis(want_w * dt);
+        assert!(f.state.q6.angle_to(&want_q) < 1e-14);
     }
 
     #[test]
@@ -842,6 +857,27 @@ mod tests {
             assert!((pending[0] - pending0[0] - x[0]).abs() < 1e-16);
             assert!((pending[1] - pending0[1] - x[1]).abs() < 1e-16);
         }
+        // The accelerometer's bias, when the gyro error model estimates it, is taken off the
+        // reading: a reading `a + β` with the bias `β` updates as `a` without it.
+        let beta = [0.2, -0.1, 0.3];
+        let run = |with_bias: bool| {
+            let mut f = Imulab::new(params).expect("valid");
+            f.state.q6 = tilted();
+            f.state.covariance = covariance();
+            let mut a = a1;
+            if with_bias {
+                f.state.gyro_error =
+                    crate::filter::gyro_error::GyroErrorEstimate::new(0.0, 0.0)
+                        .with_accel_bias(0.1, 1.0);
+                f.state.gyro_error.theta[12..15].copy_from_slice(&beta);
+                a += Vector3::from(beta);
+            }
+            f.accel_update(&a, &gyro, dt);
+            (f.state.q6, f.state.covariance)
+        };
+        let ((q_b, p_b), (q, p)) = (run(true), run(false));
+        assert!(q_b.angle_to(&q) < 1e-15);
+        assert!((p_b - p).norm() < 1e-18);
         // No direction to measure: no update.
         let mut f = Imulab::new(params).expect("valid");
         f.state.covariance = covariance();
