@@ -866,9 +866,8 @@ mod tests {
             f.state.covariance = covariance();
             let mut a = a1;
             if with_bias {
-                f.state.gyro_error =
-                    crate::filter::gyro_error::GyroErrorEstimate::new(0.0, 0.0)
-                        .with_accel_bias(0.1, 1.0);
+                f.state.gyro_error = crate::filter::gyro_error::GyroErrorEstimate::new(0.0, 0.0)
+                    .with_accel_bias(0.1, 1.0);
                 f.state.gyro_error.theta[12..15].copy_from_slice(&beta);
                 a += Vector3::from(beta);
             }
