@@ -826,6 +826,8 @@ mod tests {
             // The low-pass's running mean: the first reading is its output, no deviation.
             f.accel_update(&a1, &gyro, dt);
             assert_eq!(f.state.accel_linacc_power_m2_per_s4, 0.0);
+            // A fresh covariance: the first update may have left the tilt block near zero.
+            f.state.covariance = covariance();
             let (p0, q0, pending0) = (f.state.covariance, f.state.q6, f.state.bias_lp.pending_x);
             f.accel_update(&a2, &gyro, dt);
             let (e1, e2) = (q0 * a1, q0 * a2);
@@ -856,6 +858,13 @@ mod tests {
             let pending = f.state.bias_lp.pending_x;
             assert!((pending[0] - pending0[0] - x[0]).abs() < 1e-16);
             assert!((pending[1] - pending0[1] - x[1]).abs() < 1e-16);
+            // A third reading: the power moves from its last value toward the new deviation's.
+            let (a3, q) = (Vector3::new(1.2, 0.3, -9.9), f.state.q6);
+            f.accel_update(&a3, &gyro, dt);
+            let h = q * a3 - f.state.accel_lp_out_m_per_s2;
+            let power = power + (1.0 - (-dt / tau).exp()) * (h.x * h.x + h.y * h.y - power);
+            let got = f.state.accel_linacc_power_m2_per_s4;
+            assert!((got - power).abs() < 1e-12 * power, "{got} against {power}");
         }
         // The accelerometer's bias, when the gyro error model estimates it, is taken off the
         // reading: a reading `a + β` with the bias `β` updates as `a` without it.
@@ -995,6 +1004,31 @@ mod tests {
             f.rest_detect(&(gyro + gyro_jump / (1.0 - k)), has_accel.then_some(&a), dt);
             assert!(!f.state.rest, "case {i}");
             assert_eq!(f.state.rest_secs, 0.0, "case {i}");
+        }
+    }
+
+    #[test]
+    fn with_the_earth_frame_low_pass_off_each_reading_is_its_own_direction() {
+        let params = ImulabParams {
+            use_mag: false,
+            accel_lp_tau_secs: 0.0,
+            ..ImulabParams::default()
+        };
+        let mut f = Imulab::new(params).expect("valid");
+        f.state.q6 = tilted();
+        f.state.covariance = covariance();
+        let g = crate::STANDARD_GRAVITY_M_PER_S2;
+        let readings = [
+            Vector3::new(0.5, -0.3, -g),
+            Vector3::new(-2.0, 1.5, -9.0),
+            Vector3::new(1.0, 3.0, -9.5),
+        ];
+        for a in readings {
+            let q = f.state.q6;
+            f.accel_update(&a, &Vector3::zeros(), 0.01);
+            let want = q * a;
+            let got = f.state.accel_lp_out_m_per_s2;
+            assert!((got - want).norm() < 1e-12, "{got} against {want}");
         }
     }
 }
