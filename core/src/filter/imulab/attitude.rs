@@ -818,14 +818,20 @@ mod tests {
         let b = Vector3::new(0.01, 0.02, -0.01);
         for rest in [false, true] {
             let mut f = Imulab::new(params).expect("valid");
-            assert_eq!(f.state.gyro_error.accel_bias(), [0.0; 3]);
+            assert!(
+                f.state
+                    .gyro_error
+                    .accel_bias()
+                    .iter()
+                    .all(|b| b.to_bits() == 0)
+            );
             f.state.q6 = tilted();
             f.state.covariance = covariance();
             f.state.bias_rad_per_s = b;
             f.state.rest = rest;
             // The low-pass's running mean: the first reading is its output, no deviation.
             f.accel_update(&a1, &gyro, dt);
-            assert_eq!(f.state.accel_linacc_power_m2_per_s4, 0.0);
+            assert_eq!(f.state.accel_linacc_power_m2_per_s4.to_bits(), 0);
             // A fresh covariance: the first update may have left the tilt block near zero.
             f.state.covariance = covariance();
             let (p0, q0, pending0) = (f.state.covariance, f.state.q6, f.state.bias_lp.pending_x);
@@ -906,7 +912,10 @@ mod tests {
         // The first deviation starts the mean square and passes.
         let first = lp_out + Vector3::new(0.0, 2.0, 0.0);
         assert_eq!(f.clip_spike(first, dt), first);
-        assert_eq!(f.state.accel_deviation_sq_m2_per_s4, 4.0);
+        assert_eq!(
+            f.state.accel_deviation_sq_m2_per_s4.to_bits(),
+            4f64.to_bits()
+        );
         // rms 2 m/s²: the bound is 4·2 = 8 m/s²; a 20 m/s² spike is pulled in to 8 along its
         // direction, and the mean square moves toward 8², not 20².
         let gain = 1.0 - (-dt / ACCEL_DEVIATION_TAU_SECS).exp();
@@ -937,6 +946,10 @@ mod tests {
         assert!((out - (lp_out + d * 0.4)).norm() < 1e-14, "{out}");
     }
 
+    /// A rest case: the gyro's jump, the bias's offset, the accelerometer's jump, whether
+    /// there is an accelerometer reading.
+    type RestCase = (Vector3<f64>, Vector3<f64>, Vector3<f64>, bool);
+
     #[test]
     fn rest_is_declared_once_gyro_and_accelerometer_have_been_steady_for_the_minimum_time() {
         let params = ImulabParams::default();
@@ -955,7 +968,10 @@ mod tests {
         steady(&mut f);
         for step in 1..=7 {
             f.rest_detect(&gyro, Some(&accel), dt);
-            assert_eq!(f.state.rest_secs, step as f64 * dt);
+            assert_eq!(
+                f.state.rest_secs.to_bits(),
+                (f64::from(step) * dt).to_bits()
+            );
             assert_eq!(f.state.rest, step >= 6, "step {step}");
         }
         // The low-passes: gain 1 − exp(−dt/τ) toward the reading.
@@ -968,7 +984,7 @@ mod tests {
         assert!(f.state.rest, "small changes keep the rest");
         // Each criterion alone ends it: a gyro 3 °/s off its low-pass, a low-passed rate 3 °/s
         // off the bias, an accelerometer 1 m/s² off its low-pass, no accelerometer.
-        let cases: [(Vector3<f64>, Vector3<f64>, Vector3<f64>, bool); 4] = [
+        let cases: [RestCase; 4] = [
             (
                 Vector3::new(3.0 * deg, 0.0, 0.0),
                 Vector3::zeros(),
@@ -1003,7 +1019,7 @@ mod tests {
             let a = accel + accel_jump;
             f.rest_detect(&(gyro + gyro_jump / (1.0 - k)), has_accel.then_some(&a), dt);
             assert!(!f.state.rest, "case {i}");
-            assert_eq!(f.state.rest_secs, 0.0, "case {i}");
+            assert_eq!(f.state.rest_secs.to_bits(), 0, "case {i}");
         }
     }
 
