@@ -50,6 +50,19 @@ fn report(h: &mut Harness<'static, ImulabApp>) -> LayoutReport {
     bridge.layout_report().expect("a report was asked for")
 }
 
+/// The app at `size` with the demo loaded, showing Learn's Earth's-field lesson.
+fn field_lesson(size: egui::Vec2) -> Harness<'static, ImulabApp> {
+    let mut h = loaded(600, size);
+    h.state().bridge().send(Command::SetMode {
+        name: "Learn".into(),
+    });
+    h.run_steps(2);
+    h.get_by_label(imulab_app::learn::LearnTab::Field.label())
+        .click();
+    h.run_steps(3);
+    h
+}
+
 /// What the layout report of the next frame finds wrong.
 fn problems(h: &mut Harness<'static, ImulabApp>) -> Vec<String> {
     report(h)
@@ -89,14 +102,7 @@ fn the_field_lessons_pictures_keep_their_texts_apart_and_inside_the_window() {
         egui::vec2(820.0, 1180.0),
         egui::vec2(1280.0, 800.0),
     ] {
-        let mut h = loaded(600, size);
-        h.state().bridge().send(Command::SetMode {
-            name: "Learn".into(),
-        });
-        h.run_steps(2);
-        h.get_by_label(imulab_app::learn::LearnTab::Field.label())
-            .click();
-        h.run_steps(3);
+        let mut h = field_lesson(size);
         let problems = problems(&mut h);
         assert!(problems.is_empty(), "{size:?}: {problems:#?}");
     }
@@ -678,14 +684,7 @@ fn the_field_lessons_side_view_fills_its_room_as_the_view_from_above_does() {
         egui::vec2(768.0, 1024.0),
         egui::vec2(1180.0, 820.0),
     ] {
-        let mut h = loaded(600, size);
-        h.state().bridge().send(Command::SetMode {
-            name: "Learn".into(),
-        });
-        h.run_steps(2);
-        h.get_by_label(imulab_app::learn::LearnTab::Field.label())
-            .click();
-        h.run_steps(3);
+        let h = field_lesson(size);
         let texts = painted_texts(&h);
         let find = |what: &str| -> Vec<egui::Rect> {
             texts

@@ -166,14 +166,19 @@ fn covariance_propagation_is_phi_p_phi_transposed_plus_the_process_noise() {
     }
 }
 
-#[test]
-fn prediction_turns_by_the_bias_and_scale_corrected_rate() {
+/// A 6D filter with the gyro scale states on (9 error states), and its parameters.
+fn with_scale_states() -> (ImulabParams, Imulab) {
     let params = ImulabParams {
         gyro_scale_sigma_init: 0.01,
         use_mag: false,
         ..ImulabParams::default()
     };
-    let mut f = Imulab::new(params).expect("valid");
+    (params, Imulab::new(params).expect("valid"))
+}
+
+#[test]
+fn prediction_turns_by_the_bias_and_scale_corrected_rate() {
+    let (_, mut f) = with_scale_states();
     let (gyro, dt) = (Vector3::new(0.9, -0.4, 1.7), 0.02);
     let (b, k) = (
         Vector3::new(0.01, -0.02, 0.005),
@@ -285,12 +290,7 @@ fn tilt_update_is_the_kalman_update_with_the_gains_its_structure_allows() {
 
 #[test]
 fn corrections_are_clipped_and_their_heading_part_counted_against_the_6d_heading() {
-    let params = ImulabParams {
-        gyro_scale_sigma_init: 0.01,
-        use_mag: false,
-        ..ImulabParams::default()
-    };
-    let mut f = Imulab::new(params).expect("valid");
+    let (params, mut f) = with_scale_states();
     let (bclip, kclip) = (params.bias_clip_rad_per_s, params.gyro_scale_clip);
     f.state.q6 = UnitQuaternion::identity();
     let mut x = [0.0; DIM];
