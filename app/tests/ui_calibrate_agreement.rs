@@ -252,7 +252,7 @@ fn a_counts_dump_is_counts_everywhere_and_gets_no_device_pose() {
     assert!(
         texts
             .iter()
-            .any(|t| t.contains("centre (") && t.ends_with(" counts")),
+            .any(|t| t.contains("centre (") && t.ends_with("\u{a0}counts")),
         "cloud centre in counts: {texts:#?}"
     );
     // The clouds' spheres are the fit's, with its field strength in counts.
