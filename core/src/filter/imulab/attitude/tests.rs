@@ -261,7 +261,10 @@ fn tilt_update_is_the_kalman_update_with_the_gains_its_structure_allows() {
             .map(|i| kg[(i, 0)] * z[0] + kg[(i, 1)] * z[1])
             .collect();
         for i in 0..3 {
-            assert!((x[i] - xs[i]).abs() < 1e-15, "{d} {gains:?}: φ̂_{i}");
+            assert!(
+                (x[i] - xs[i]).abs() < 1e-15,
+                "{d} {gains:?}: correction {i}"
+            );
         }
         assert_matches(&f.state.covariance, &want, &p0);
         // The correction: q ← exp(−φ̂)·q, b ← b − δb̂, k ← k − δk̂ (k only with D = 9).
